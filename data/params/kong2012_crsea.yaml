@@ -1,0 +1,92 @@
+# Compact RSEA of Kong, Bae & Tomizuka, IEEE/ASME Trans. Mechatronics 17(2):288-297 (2012) [TMECH12].
+# Every value: value, unit, and either `source:` (where the paper prints it) or
+# `assumed:` (why this value, when the paper does not print one).
+name: kong2012_crsea
+model: crsea
+citation: "K. Kong, J. Bae, M. Tomizuka, IEEE/ASME Trans. Mechatronics 17(2):288-297, 2012, doi:10.1109/TMECH.2010.2100046"
+values:
+  n_worm:
+    value: 10.0
+    unit: "1"
+    source: "[TMECH12] worm gear reduction N_W = 10"
+  n_spur:
+    value: 6.0
+    unit: "1"
+    source: "[TMECH12] spur gears N_S = 6 (15:90 teeth)"
+  extended_inertia_kg_m2:
+    value: 4.255e-4
+    unit: kg m^2
+    source: "[TMECH12] open-loop FRF fit 1/(I_E s^2), Fig. 8: I_E = 4.255e-4 kg m^2"
+  motor_inertia_kg_m2:
+    value: 1.42e-5
+    unit: kg m^2
+    assumed: "Not printed; rotor inertia of the Maxon RE40 (142 g cm^2, Maxon datasheet)."
+  worm_wheel_inertia_kg_m2:
+    value: 0.04113
+    unit: kg m^2
+    assumed: >-
+      Not printed; chosen so that I_E = I_ww / N_W^2 + I_M = 4.255e-4 kg m^2 holds with the
+      assumed rotor inertia: I_ww = (4.255e-4 - 1.42e-5) * 100.
+  spring_k_Nm_per_rad:
+    value: 12.0
+    unit: N m/rad
+    assumed: >-
+      Spring-side constant (tau_O = N_S k (theta_W - theta_S)); its value is in the paper's
+      Table I, not in the text we have. 12 N m/rad puts the full spring-side torque of
+      1.67 N m at 0.14 rad of deflection, a usual travel for a compact torsional spring.
+  worm_angle_rad:
+    value: 1.4660765717
+    unit: rad
+    assumed: >-
+      Not printed. 84 deg (a 6 deg lead angle, common for a single-start worm that is still
+      back-drivable). Above 45 deg, A(phi, mu) falls as mu grows, as their Fig. 6 shows.
+  worm_radius_ratio:
+    value: 1.0510423527
+    unit: "1"
+    assumed: "r_ww / r_wg chosen so that A(phi, 0) = (r_ww/r_wg) tan(phi) = N_W = 10 with phi = 84 deg."
+  worm_friction_mu:
+    value: 0.0
+    unit: "1"
+    assumed: >-
+      Nominal design value: the paper's control law uses 1/(N_S N_W), i.e. A = N_W, mu = 0.
+      The bench's true mu differs (see the bench rig settings).
+  motor_torque_constant_Nm_per_A:
+    value: 0.0302
+    unit: N m/A
+    assumed: "Not printed; Maxon RE40 150 W, 24 V winding: 30.2 mN m/A (datasheet)."
+  motor_continuous_torque_Nm:
+    value: 0.181
+    unit: N m
+    source: "[TMECH12] Maxon RE40: max continuous torque 0.181 N m"
+  motor_stall_torque_Nm:
+    value: 2.29
+    unit: N m
+    source: "[TMECH12] Maxon RE40: stall torque 2.290 N m"
+  motor_max_speed_rad_s:
+    value: 858.7
+    unit: rad/s
+    source: "[TMECH12] Maxon RE40: max continuous speed 8200 rpm"
+  output_torque_range_Nm:
+    value: 10.0
+    unit: N m
+    source: "[TMECH12] design range of assistive torque +-10 N m"
+  pid_kp:
+    value: 5.0
+    unit: "1"
+    source: "[TMECH12] K_P = 5"
+  pid_kd:
+    value: 0.251
+    unit: s
+    source: "[TMECH12] K_D = 0.251 (p1 = p2 = 10 rad/s)"
+  pid_ki:
+    value: 25.1
+    unit: 1/s
+    source: "[TMECH12] K_I = 25.1"
+  sample_time_s:
+    value: 0.001
+    unit: s
+    assumed: "Not printed; 1 kHz on the Stellaris LM3S8962 (seed-papers.md)."
+  encoder_counts_per_rev:
+    value: 2000
+    unit: counts/rev
+    assumed: "Not printed; a 500-line quadrature encoder on the motor (Maxon MR encoder), 2000 counts/rev."

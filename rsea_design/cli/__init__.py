@@ -1,0 +1,68 @@
+"""The ``rsea-design`` command line: argument parsing only.
+
+Each subcommand lives in a module ``rsea_design/cli/cmd_<name>.py`` that defines
+
+- ``ORDER`` (int): its place in ``--help``,
+- ``register(subparsers)``: adds its parser and sets ``func`` on it,
+
+and whose ``func(args) -> int`` calls the package's API and prints. Modules are
+discovered, so adding a command touches no other file. An
+:class:`~rsea_design.errors.RseaError` becomes one line on stderr and exit 2.
+"""
+
+from __future__ import annotations
+
+import argparse
+import importlib
+import json
+import pkgutil
+import sys
+
+from .. import __version__
+from ..errors import RseaError
+
+
+def _command_modules():
+    mods = []
+    for info in pkgutil.iter_modules(__path__):
+        if info.name.startswith("cmd_"):
+            mods.append(importlib.import_module(f"{__name__}.{info.name}"))
+    return sorted(mods, key=lambda m: (getattr(m, "ORDER", 100), m.__name__))
+
+
+def build_parser() -> argparse.ArgumentParser:
+    """The top-level parser with every discovered subcommand."""
+    parser = argparse.ArgumentParser(
+        prog="rsea-design",
+        description="From logged bench data of a rotary series elastic actuator to tuned, "
+                    "verified controller gains in its firmware.",
+    )
+    parser.add_argument("--version", action="version", version=f"rsea-design {__version__}")
+    sub = parser.add_subparsers(dest="command", metavar="COMMAND")
+    for mod in _command_modules():
+        mod.register(sub)
+    return parser
+
+
+def print_json(data) -> None:
+    """Print JSON data (standard JSON: no NaN) on stdout."""
+    from ..results import to_jsonable
+
+    print(json.dumps(to_jsonable(data), indent=2, allow_nan=False))
+
+
+def main(argv: list[str] | None = None) -> int:
+    """Entry point of the console script; returns the exit code."""
+    parser = build_parser()
+    args = parser.parse_args(argv)
+    if not getattr(args, "func", None):
+        parser.print_help()
+        return 2
+    try:
+        return int(args.func(args) or 0)
+    except RseaError as err:
+        print(f"rsea-design {args.command}: error: {err}", file=sys.stderr)
+        return 2
+    except KeyboardInterrupt:
+        print("rsea-design: interrupted", file=sys.stderr)
+        return 130

@@ -1,0 +1,7 @@
+"""Log and FRF formats: read, validate, write (atomically); importers of foreign formats."""
+
+from .atomic import atomic_write
+from .logs import FRF_COLUMNS, LOG_COLUMNS, Frf, Log, read_frf, read_log, write_frf, write_log
+
+__all__ = ["atomic_write", "FRF_COLUMNS", "LOG_COLUMNS", "Frf", "Log", "read_frf", "read_log",
+           "write_frf", "write_log"]

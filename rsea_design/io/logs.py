@@ -1,0 +1,250 @@
+"""Time-series logs and frequency-response files: the project's formats.
+
+Time-series log (CSV): optional leading metadata lines ``# key: value``, one
+header row of column names, then numeric rows, SI units. Known columns are in
+:data:`LOG_COLUMNS`. Frequency-response file (CSV): ``w`` [rad/s] and either
+``re``, ``im`` or ``mag_db``, ``phase_deg``; optional ``coherence``.
+MATLAB ``.mat`` files with the same variable names are read too.
+
+This module reads and writes; :mod:`rsea_design.io.validate` lists every problem
+of a file. Readers raise :class:`~rsea_design.errors.InputError` naming the file.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import io as _io
+from pathlib import Path
+from typing import Mapping
+
+import numpy as np
+
+from ..errors import InputError
+from .atomic import atomic_write
+
+#: column name -> (unit, description)
+LOG_COLUMNS: dict[str, tuple[str, str]] = {
+    "t": ("s", "time, strictly increasing, uniformly sampled within 1 %"),
+    "tau_m": ("N m", "motor torque command"),
+    "theta_m": ("rad", "motor angle"),
+    "theta_h": ("rad", "human joint (knee) angle"),
+    "tau_d": ("N m", "desired output torque"),
+    "tau_o": ("N m", "measured output (spring) torque"),
+    "omega_m": ("rad/s", "motor speed"),
+    "i_m": ("A", "motor current"),
+    "grf": ("N", "summed ground contact force"),
+    "contact": ("1", "foot on the ground (0 or 1)"),
+    "theta_hip": ("rad", "hip angle"),
+}
+
+#: FRF column name -> (unit, description)
+FRF_COLUMNS: dict[str, tuple[str, str]] = {
+    "w": ("rad/s", "frequency, positive and increasing"),
+    "re": ("1", "real part of the response"),
+    "im": ("1", "imaginary part of the response"),
+    "mag_db": ("dB", "magnitude"),
+    "phase_deg": ("deg", "phase"),
+    "coherence": ("1", "coherence, 0 to 1"),
+}
+
+
+@dataclasses.dataclass(frozen=True)
+class Log:
+    """A time-series log: named SI columns of equal length, and metadata."""
+
+    columns: Mapping[str, np.ndarray]
+    metadata: Mapping[str, str] = dataclasses.field(default_factory=dict)
+    source: str = ""
+
+    def __getitem__(self, name: str) -> np.ndarray:
+        try:
+            return self.columns[name]
+        except KeyError:
+            raise InputError(
+                f"{self.source or 'log'}: no column '{name}' (columns: {', '.join(self.columns)})"
+            ) from None
+
+    def __contains__(self, name: str) -> bool:
+        return name in self.columns
+
+    @property
+    def n_samples(self) -> int:
+        return len(next(iter(self.columns.values()))) if self.columns else 0
+
+    @property
+    def sample_time_s(self) -> float:
+        t = self.columns["t"]
+        return float((t[-1] - t[0]) / (len(t) - 1))
+
+    def require(self, *names: str, purpose: str = "") -> None:
+        """Raise InputError naming every missing column (and what needs it)."""
+        missing = [n for n in names if n not in self.columns]
+        if missing:
+            why = f" for {purpose}" if purpose else ""
+            raise InputError(
+                f"{self.source or 'log'}: missing column(s) {', '.join(missing)}{why}; "
+                f"found {', '.join(self.columns) or 'none'}"
+            )
+
+
+@dataclasses.dataclass(frozen=True)
+class Frf:
+    """A measured frequency response: w [rad/s] and complex response, optional coherence."""
+
+    w_rad_s: np.ndarray
+    response: np.ndarray
+    coherence: np.ndarray | None = None
+    metadata: Mapping[str, str] = dataclasses.field(default_factory=dict)
+    source: str = ""
+
+
+def _format_metadata(metadata: Mapping[str, str]) -> str:
+    lines = []
+    for k, v in metadata.items():
+        v = str(v).replace("\n", " ")
+        if ":" in k or "\n" in k:
+            raise InputError(f"metadata key {k!r} may not contain ':' or a newline")
+        lines.append(f"# {k}: {v}\n")
+    return "".join(lines)
+
+
+def _format_table(names: list[str], cols: list[np.ndarray]) -> str:
+    buf = _io.StringIO()
+    buf.write(",".join(names) + "\n")
+    mat = np.column_stack([np.asarray(c, dtype=float) for c in cols])
+    for row in mat:
+        buf.write(",".join(repr(float(x)) for x in row) + "\n")
+    return buf.getvalue()
+
+
+def write_log(path: str | Path, log: Log) -> Path:
+    """Write a log as CSV atomically (full float precision, byte-identical for equal data)."""
+    names = list(log.columns)
+    if "t" in names:
+        names.remove("t")
+        names.insert(0, "t")
+    return atomic_write(path, _format_metadata(log.metadata) +
+                        _format_table(names, [log.columns[n] for n in names]))
+
+
+def write_frf(path: str | Path, frf: Frf) -> Path:
+    """Write an FRF file (``w``, ``re``, ``im`` and ``coherence`` when known) atomically."""
+    names = ["w", "re", "im"]
+    cols = [frf.w_rad_s, np.real(frf.response), np.imag(frf.response)]
+    if frf.coherence is not None:
+        names.append("coherence")
+        cols.append(frf.coherence)
+    return atomic_write(path, _format_metadata(frf.metadata) + _format_table(names, cols))
+
+
+def _parse_csv(path: Path) -> tuple[dict[str, str], list[str], np.ndarray, int]:
+    """Metadata, header names, data matrix and the line number of the header."""
+    try:
+        text = path.read_text(encoding="utf-8")
+    except FileNotFoundError:
+        raise InputError(f"{path}: no such file") from None
+    except UnicodeDecodeError:
+        raise InputError(f"{path}: not a text CSV file (not UTF-8); expected CSV or .mat") from None
+    lines = text.splitlines()
+    metadata: dict[str, str] = {}
+    i = 0
+    while i < len(lines) and (lines[i].startswith("#") or not lines[i].strip()):
+        body = lines[i][1:].strip()
+        if ":" in body:
+            k, v = body.split(":", 1)
+            metadata[k.strip()] = v.strip()
+        i += 1
+    if i >= len(lines):
+        raise InputError(f"{path}: empty file (no header row); expected a CSV header of column names")
+    names = [c.strip() for c in lines[i].split(",")]
+    header_line = i + 1
+    rows = []
+    for j, line in enumerate(lines[i + 1:], start=header_line + 1):
+        if not line.strip():
+            continue
+        cells = line.split(",")
+        if len(cells) != len(names):
+            raise InputError(f"{path}: line {j}: {len(cells)} cells, expected {len(names)} (one per column)")
+        row = []
+        for name, cell in zip(names, cells):
+            try:
+                row.append(float(cell))
+            except ValueError:
+                raise InputError(
+                    f"{path}: line {j}, column '{name}': found {cell.strip()!r}, expected a number"
+                ) from None
+        rows.append(row)
+    data = np.array(rows, dtype=float).reshape(len(rows), len(names))
+    return metadata, names, data, header_line
+
+
+def _read_mat(path: Path) -> tuple[dict[str, str], dict[str, np.ndarray]]:
+    import scipy.io
+
+    try:
+        raw = scipy.io.loadmat(str(path), squeeze_me=True)
+    except Exception as err:  # scipy raises several types for non-MAT input
+        raise InputError(f"{path}: not a readable MATLAB .mat file ({err})") from None
+    cols = {}
+    metadata = {}
+    for k, v in raw.items():
+        if k.startswith("__"):
+            continue
+        if isinstance(v, str):
+            metadata[k] = v
+            continue
+        arr = np.asarray(v)
+        if arr.dtype.kind in "fiub" and arr.ndim == 1:
+            cols[k] = arr.astype(float)
+        elif arr.dtype.kind == "c" and arr.ndim == 1:
+            cols[k] = arr
+    return metadata, cols
+
+
+def _load_columns(path: str | Path) -> tuple[dict[str, str], dict[str, np.ndarray], Path]:
+    path = Path(path)
+    if not path.exists():
+        raise InputError(f"{path}: no such file")
+    if path.suffix.lower() == ".mat":
+        metadata, cols = _read_mat(path)
+    else:
+        metadata, names, data, _ = _parse_csv(path)
+        if len(set(names)) != len(names):
+            dup = sorted({n for n in names if names.count(n) > 1})
+            raise InputError(f"{path}: duplicated column(s) {', '.join(dup)}")
+        cols = {n: data[:, i].copy() for i, n in enumerate(names)}
+    return metadata, cols, path
+
+
+def read_log(path: str | Path, validate: bool = True) -> Log:
+    """Read a time-series log (CSV or .mat). With ``validate``, raise on the first problem."""
+    metadata, cols, path = _load_columns(path)
+    log = Log(columns=cols, metadata=metadata, source=str(path))
+    if validate:
+        from .validate import log_problems
+
+        problems = log_problems(log)
+        if problems:
+            raise InputError(problems[0])
+    return log
+
+
+def read_frf(path: str | Path, validate: bool = True) -> Frf:
+    """Read an FRF file (CSV or .mat) into an :class:`Frf`."""
+    metadata, cols, path = _load_columns(path)
+    if validate:
+        from .validate import frf_problems
+
+        problems = frf_problems(Log(columns=cols, metadata=metadata, source=str(path)))
+        if problems:
+            raise InputError(problems[0])
+    if "w" not in cols:
+        raise InputError(f"{path}: missing column 'w' [rad/s]")
+    if "re" in cols and "im" in cols:
+        resp = cols["re"] + 1j * cols["im"]
+    elif "mag_db" in cols and "phase_deg" in cols:
+        resp = 10 ** (cols["mag_db"] / 20) * np.exp(1j * np.deg2rad(cols["phase_deg"]))
+    else:
+        raise InputError(f"{path}: expected columns re,im or mag_db,phase_deg; found {', '.join(cols)}")
+    return Frf(w_rad_s=cols["w"], response=resp, coherence=cols.get("coherence"),
+               metadata=metadata, source=str(path))

@@ -1,0 +1,85 @@
+"""Compact RSEA of [TMECH12] as CasADi expressions (motor-side coordinates).
+
+Worm gear angle theta_W = theta_M / N_W, spring inside the gear chain between
+the worm wheel and the small spur gear (angle theta_S; knee theta_H = theta_S / N_S).
+From their eq. (2) with the spur-gear side imposed (knee frame fixed or moved)::
+
+    (I_ww/(N_W A) + I_M) ddtheta_M = tau_M - tau_fm(dtheta_M) - k (theta_W - theta_S) / A
+    tau_O = N_S k (theta_W - theta_S)                        (torque output)
+
+A = A(phi, mu) is the worm amplification (:mod:`.worm`), tau_fm an optional
+motor-side friction a1 + a2 sgn + a3 w (zero by default). State x = (theta_M,
+dtheta_M), input tau_M, exogenous theta_S. Parameters :data:`PARAM_NAMES`.
+"""
+
+from __future__ import annotations
+
+import casadi as ca
+import numpy as np
+
+from ..params import CrseaParams
+from .friction import stick_slip_velocity_step
+from .worm import worm_amplification
+
+#: order of the parameter vector p of the functions below
+PARAM_NAMES = ("n_worm", "n_spur", "motor_inertia_kg_m2", "worm_wheel_inertia_kg_m2",
+               "k_Nm_per_rad", "worm_angle_rad", "worm_radius_ratio", "mu",
+               "fm_a1_Nm", "fm_a2_Nm", "fm_a3_Nm_s_per_rad")
+
+
+def param_vector(p: CrseaParams, mu: float | None = None,
+                 motor_friction: tuple[float, float, float] = (0.0, 0.0, 0.0)) -> np.ndarray:
+    """Parameter vector of a parameter set; ``mu`` overrides the nominal worm friction."""
+    return np.array([p.n_worm, p.n_spur, p.motor_inertia_kg_m2, p.worm_wheel_inertia_kg_m2,
+                     p.spring_k_Nm_per_rad, p.worm_angle_rad, p.worm_radius_ratio,
+                     p.worm_friction_mu if mu is None else mu, *motor_friction])
+
+
+def amplification(p):
+    """A(phi, mu) from a parameter vector."""
+    return worm_amplification(p[5], p[7], p[6])
+
+
+def effective_inertia(p):
+    """I_ww/(N_W A) + I_M [kg m^2]; equals I_E = I_ww/N_W^2 + I_M when A = N_W."""
+    return p[3] / (p[0] * amplification(p)) + p[2]
+
+
+def output_torque(theta_m, theta_s, p):
+    """tau_O = N_S k (theta_M/N_W - theta_S) [N m]."""
+    return p[1] * p[4] * (theta_m / p[0] - theta_s)
+
+
+def _drive_torque(x, u, theta_s, p):
+    return u - p[4] * (x[0] / p[0] - theta_s) / amplification(p)
+
+
+def rhs(x, u, theta_s, p, eps: float = 0.0):
+    """dx/dt with a smooth (eps > 0) or true (eps = 0) sign in the motor friction."""
+    from .friction import resistive_torque
+
+    fric = resistive_torque(x[1], p[8], p[9], p[10], eps)
+    return ca.vertcat(x[1], (_drive_torque(x, u, theta_s, p) - fric) / effective_inertia(p))
+
+
+def stick_slip_step(x, u, theta_s, p, h):
+    """One step of length h [s] with true stick-slip of the motor friction (symplectic Euler)."""
+    w_next = stick_slip_velocity_step(x[1], _drive_torque(x, u, theta_s, p), effective_inertia(p),
+                                      p[8], p[9], p[10], h)
+    return ca.vertcat(x[0] + h * w_next, w_next)
+
+
+def step_function(h: float) -> ca.Function:
+    """CasADi Function ``F(x[2], u, theta_s, p[11]) -> x_next[2]``, step h [s]."""
+    x, p = ca.SX.sym("x", 2), ca.SX.sym("p", len(PARAM_NAMES))
+    u, ths = ca.SX.sym("u"), ca.SX.sym("theta_s")
+    return ca.Function("crsea_step", [x, u, ths, p], [stick_slip_step(x, u, ths, p, h)],
+                       ["x", "u", "theta_s", "p"], ["x_next"])
+
+
+def ode_function(eps: float = 0.0) -> ca.Function:
+    """CasADi Function ``f(x[2], u, theta_s, p[11]) -> dx[2]``."""
+    x, p = ca.SX.sym("x", 2), ca.SX.sym("p", len(PARAM_NAMES))
+    u, ths = ca.SX.sym("u"), ca.SX.sym("theta_s")
+    return ca.Function("crsea_ode", [x, u, ths, p], [rhs(x, u, ths, p, eps)],
+                       ["x", "u", "theta_s", "p"], ["dx"])

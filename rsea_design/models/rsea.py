@@ -1,0 +1,64 @@
+"""RSEA of [JMD11] as CasADi expressions (output-side quantities).
+
+    I_M ddtheta_M = tau_M + k (theta_H - theta_M) - tau_res(dtheta_M)
+    tau_res = a1 + a2 sgn(dtheta_M) + a3 dtheta_M
+    spring torque tau_o = k (theta_M - theta_H)
+
+State x = (theta_M [rad], dtheta_M [rad/s]), input u = tau_M [N m], exogenous
+theta_H [rad]. The parameter vector, in this order, is :data:`PARAM_NAMES`
+so that identification can treat it as a decision variable.
+"""
+
+from __future__ import annotations
+
+import casadi as ca
+import numpy as np
+
+from ..params import RseaParams
+from .friction import resistive_torque, stick_slip_velocity_step
+
+#: order of the parameter vector p of the functions below
+PARAM_NAMES = ("a1_Nm", "a2_Nm", "a3_Nm_s_per_rad", "inertia_kg_m2", "k_Nm_per_rad")
+
+
+def param_vector(p: RseaParams) -> np.ndarray:
+    """The parameter vector (a1, a2, a3, I_M, k) of a parameter set."""
+    return np.array([p.friction_a1_Nm, p.friction_a2_Nm, p.friction_a3_Nm_s_per_rad,
+                     p.inertia_kg_m2, p.spring_k_Nm_per_rad])
+
+
+def rhs(x, u, theta_h, p, eps: float = 0.0):
+    """dx/dt of the RSEA; ``eps > 0`` smooths the Coulomb sign as tanh(w/eps)."""
+    a1, a2, a3, inertia, k = (p[i] for i in range(5))
+    w = x[1]
+    acc = (u + k * (theta_h - x[0]) - resistive_torque(w, a1, a2, a3, eps)) / inertia
+    return ca.vertcat(w, acc)
+
+
+def spring_torque(theta_m, theta_h, k):
+    """Output (spring) torque k (theta_M - theta_H) [N m], the torque applied to the knee."""
+    return k * (theta_m - theta_h)
+
+
+def stick_slip_step(x, u, theta_h, p, h):
+    """One integration step of length h [s] with true stick-slip (symplectic Euler)."""
+    a1, a2, a3, inertia, k = (p[i] for i in range(5))
+    tau_drive = u + k * (theta_h - x[0])
+    w_next = stick_slip_velocity_step(x[1], tau_drive, inertia, a1, a2, a3, h)
+    return ca.vertcat(x[0] + h * w_next, w_next)
+
+
+def ode_function(eps: float = 0.0) -> ca.Function:
+    """CasADi Function ``f(x[2], u, theta_h, p[5]) -> dx[2]``."""
+    x, p = ca.SX.sym("x", 2), ca.SX.sym("p", 5)
+    u, th = ca.SX.sym("u"), ca.SX.sym("theta_h")
+    return ca.Function("rsea_ode", [x, u, th, p], [rhs(x, u, th, p, eps)],
+                       ["x", "u", "theta_h", "p"], ["dx"])
+
+
+def step_function(h: float) -> ca.Function:
+    """CasADi Function ``F(x[2], u, theta_h, p[5]) -> x_next[2]`` with stick-slip, step h [s]."""
+    x, p = ca.SX.sym("x", 2), ca.SX.sym("p", 5)
+    u, th = ca.SX.sym("u"), ca.SX.sym("theta_h")
+    return ca.Function("rsea_step", [x, u, th, p], [stick_slip_step(x, u, th, p, h)],
+                       ["x", "u", "theta_h", "p"], ["x_next"])

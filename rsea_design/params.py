@@ -1,0 +1,164 @@
+"""Named parameter sets (``data/params/*.yaml``) as frozen dataclasses.
+
+A parameter-set file has ``name``, ``model`` (``rsea`` or ``crsea``), ``citation``
+and ``values``: each value a mapping with ``value``, ``unit`` and either
+``source`` (where the paper prints it) or ``assumed`` (the reasoning, when the
+paper does not). :func:`load_params` returns the typed set for the model:
+:class:`RseaParams` [JMD11] or :class:`CrseaParams` [TMECH12].
+
+>>> p = load_params("bae2011_rsea")
+>>> p.friction_a1_Nm
+1.509
+>>> p.provenance("friction_a1_Nm")
+'[JMD11] Table 1 (bias term a1)'
+"""
+
+from __future__ import annotations
+
+import dataclasses
+from pathlib import Path
+from typing import Any
+
+import yaml
+
+from .errors import ConfigError, did_you_mean
+from .results import Result
+
+#: folder of the shipped parameter sets
+PARAMS_DIR = Path(__file__).resolve().parent.parent / "data" / "params"
+
+
+@dataclasses.dataclass(frozen=True)
+class ParamSource(Result):
+    """Where one parameter value comes from."""
+
+    unit: str
+    source: str = ""
+    assumed: str = ""
+
+
+@dataclasses.dataclass(frozen=True)
+class _ParamsBase(Result):
+    name: str
+    citation: str
+    sources: dict[str, ParamSource]
+
+    def provenance(self, field: str) -> str:
+        """The source of ``field``, or ``'assumed: ...'`` when the paper does not print it."""
+        s = self.sources[field]
+        return s.source if s.source else f"assumed: {s.assumed}"
+
+    def replace(self, **changes: Any):
+        """A copy with some values changed (e.g. a bench with other truth values)."""
+        return dataclasses.replace(self, **changes)
+
+
+@dataclasses.dataclass(frozen=True)
+class RseaParams(_ParamsBase):
+    """RSEA of [JMD11], output-side quantities: I_M ddth = tau_M + k (th_H - th) - tau_res."""
+
+    kind = "rsea_params"
+    friction_a1_Nm: float
+    friction_a2_Nm: float
+    friction_a3_Nm_s_per_rad: float
+    inertia_kg_m2: float
+    spring_k_Nm_per_rad: float
+    motor_torque_limit_Nm: float
+    sample_time_s: float
+    encoder_counts_per_rev: float
+    stance_grf_fraction: float
+    body_weight_N: float
+
+
+@dataclasses.dataclass(frozen=True)
+class CrseaParams(_ParamsBase):
+    """Compact RSEA of [TMECH12]: motor, worm gear A(phi, mu), spring, spur gears N_S."""
+
+    kind = "crsea_params"
+    n_worm: float
+    n_spur: float
+    extended_inertia_kg_m2: float
+    motor_inertia_kg_m2: float
+    worm_wheel_inertia_kg_m2: float
+    spring_k_Nm_per_rad: float
+    worm_angle_rad: float
+    worm_radius_ratio: float
+    worm_friction_mu: float
+    motor_torque_constant_Nm_per_A: float
+    motor_continuous_torque_Nm: float
+    motor_stall_torque_Nm: float
+    motor_max_speed_rad_s: float
+    output_torque_range_Nm: float
+    pid_kp: float
+    pid_kd: float
+    pid_ki: float
+    sample_time_s: float
+    encoder_counts_per_rev: float
+
+
+_MODELS: dict[str, type[_ParamsBase]] = {"rsea": RseaParams, "crsea": CrseaParams}
+
+
+def available_params() -> list[str]:
+    """Names of the shipped parameter sets."""
+    return sorted(p.stem for p in PARAMS_DIR.glob("*.yaml"))
+
+
+def _resolve(name_or_path: str | Path) -> Path:
+    p = Path(name_or_path)
+    if p.suffix in (".yaml", ".yml") or p.exists():
+        if not p.exists():
+            raise ConfigError(f"{p}: parameter-set file not found")
+        return p
+    cand = PARAMS_DIR / f"{name_or_path}.yaml"
+    if not cand.exists():
+        names = available_params()
+        raise ConfigError(
+            f"unknown parameter set '{name_or_path}'{did_you_mean(str(name_or_path), names)}; "
+            f"available: {', '.join(names)}"
+        )
+    return cand
+
+
+def load_params(name_or_path: str | Path) -> RseaParams | CrseaParams:
+    """Load a parameter set by name (``bae2011_rsea``) or path to a YAML file."""
+    path = _resolve(name_or_path)
+    try:
+        raw = yaml.safe_load(path.read_text(encoding="utf-8"))
+    except yaml.YAMLError as err:
+        raise ConfigError(f"{path}: not valid YAML ({err})") from None
+    if not isinstance(raw, dict):
+        raise ConfigError(f"{path}: expected a mapping with name, model, citation, values")
+    for key in ("name", "model", "values"):
+        if key not in raw:
+            raise ConfigError(f"{path}: missing key '{key}'")
+    model = raw["model"]
+    if model not in _MODELS:
+        raise ConfigError(f"{path}: model: found {model!r}, expected one of {', '.join(_MODELS)}")
+    cls = _MODELS[model]
+    fields = [f.name for f in dataclasses.fields(cls) if f.name not in ("name", "citation", "sources")]
+    values = raw["values"]
+    if not isinstance(values, dict):
+        raise ConfigError(f"{path}: values: expected a mapping of parameter names")
+    unknown = [k for k in values if k not in fields]
+    if unknown:
+        k = unknown[0]
+        raise ConfigError(f"{path}: values.{k}: unknown parameter{did_you_mean(k, fields)}")
+    missing = [f for f in fields if f not in values]
+    if missing:
+        raise ConfigError(f"{path}: values: missing {', '.join(missing)}")
+    kwargs: dict[str, Any] = {}
+    sources: dict[str, ParamSource] = {}
+    for f in fields:
+        entry = values[f]
+        if not isinstance(entry, dict) or "value" not in entry or "unit" not in entry:
+            raise ConfigError(f"{path}: values.{f}: expected a mapping with value and unit")
+        if not (entry.get("source") or entry.get("assumed")):
+            raise ConfigError(f"{path}: values.{f}: needs `source:` or `assumed:` (with the reasoning)")
+        v = entry["value"]
+        if isinstance(v, bool) or not isinstance(v, (int, float)):
+            raise ConfigError(f"{path}: values.{f}.value: found {v!r}, expected a number")
+        kwargs[f] = float(v)
+        sources[f] = ParamSource(unit=str(entry["unit"]), source=str(entry.get("source", "") or ""),
+                                 assumed=str(entry.get("assumed", "") or ""))
+    return cls(name=str(raw["name"]), citation=str(raw.get("citation", "")), sources=sources, **kwargs)
