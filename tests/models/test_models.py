@@ -67,6 +67,6 @@ def test_crsea_static_balance():
     th_m = 0.5
     tau_m = p.spring_k_Nm_per_rad * (th_m / p.n_worm) / p.n_worm
     dx = np.array(f([th_m, 0.0], tau_m, 0.0, pv)).ravel()
-    assert dx[1] == pytest.approx(0.0, abs=1e-9)
+    assert dx[1] == pytest.approx(0.0, abs=1e-8 * tau_m / 4.255e-4)  # vs tau_m / I_E
     tau_o = float(crsea.output_torque(th_m, 0.0, pv))
     assert tau_o == pytest.approx(p.n_spur * p.n_worm * tau_m, rel=1e-5)
