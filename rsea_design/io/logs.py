@@ -108,33 +108,37 @@ def _format_metadata(metadata: Mapping[str, str]) -> str:
     return "".join(lines)
 
 
-def _format_table(names: list[str], cols: list[np.ndarray]) -> str:
+def _format_table(names: list[str], cols: list[np.ndarray], digits: int | None = None) -> str:
+    fmt = repr if digits is None else (lambda x: f"{x:.{digits}g}")
     buf = _io.StringIO()
     buf.write(",".join(names) + "\n")
     mat = np.column_stack([np.asarray(c, dtype=float) for c in cols])
     for row in mat:
-        buf.write(",".join(repr(float(x)) for x in row) + "\n")
+        buf.write(",".join(fmt(float(x)) for x in row) + "\n")
     return buf.getvalue()
 
 
-def write_log(path: str | Path, log: Log) -> Path:
-    """Write a log as CSV atomically (full float precision, byte-identical for equal data)."""
+def write_log(path: str | Path, log: Log, digits: int | None = None) -> Path:
+    """Write a log as CSV atomically, byte-identical for equal data.
+
+    ``digits``: significant digits per value (``None``: full precision, lossless).
+    """
     names = list(log.columns)
     if "t" in names:
         names.remove("t")
         names.insert(0, "t")
     return atomic_write(path, _format_metadata(log.metadata) +
-                        _format_table(names, [log.columns[n] for n in names]))
+                        _format_table(names, [log.columns[n] for n in names], digits))
 
 
-def write_frf(path: str | Path, frf: Frf) -> Path:
+def write_frf(path: str | Path, frf: Frf, digits: int | None = None) -> Path:
     """Write an FRF file (``w``, ``re``, ``im`` and ``coherence`` when known) atomically."""
     names = ["w", "re", "im"]
     cols = [frf.w_rad_s, np.real(frf.response), np.imag(frf.response)]
     if frf.coherence is not None:
         names.append("coherence")
         cols.append(frf.coherence)
-    return atomic_write(path, _format_metadata(frf.metadata) + _format_table(names, cols))
+    return atomic_write(path, _format_metadata(frf.metadata) + _format_table(names, cols, digits))
 
 
 def _parse_csv(path: Path) -> tuple[dict[str, str], list[str], np.ndarray, int]:
