@@ -1,0 +1,398 @@
+"""Frequency-response estimation from logs: sine dwell, Welch H1, periodic multisine.
+
+Three estimators, each returning :class:`~rsea_design.io.Frf` objects
+(w [rad/s], complex response output/input, coherence in [0, 1]):
+
+- :func:`sine_dwell_frf`: one line per dwell frequency from the Fourier
+  coefficients of input and output over the settled part of each dwell, as
+  [TMECH12] measures its closed-loop FRFs. The "coherence" of a line is the
+  product of the fractions of input and output variance that the fitted
+  sinusoid explains (1 for a clean sinusoid; the value that the coherence
+  of a single line with noise on both signals tends to).
+- :func:`h1_frf`: Welch-averaged H1 = S_uy / S_uu with the magnitude-squared
+  coherence |S_uy|^2 / (S_uu S_yy), for chirp or random excitation.
+- :func:`periodic_frf`: one FRF per period of a periodic (multisine)
+  excitation at its excited FFT lines, and :func:`mean_periodic_frf` the H1
+  average over periods with its coherence.
+
+:func:`frf_from_file_or_log` picks the right one for a file.
+"""
+
+from __future__ import annotations
+
+from pathlib import Path
+from typing import Sequence
+
+import numpy as np
+
+from ..errors import IdentificationError, InputError
+from ..io import Frf, Log, read_frf, read_log
+
+__all__ = ["sine_dwell_frf", "h1_frf", "periodic_frf", "mean_periodic_frf",
+           "frf_from_file_or_log", "fit_sinusoid"]
+
+
+def _name(log: Log) -> str:
+    return log.source or "log"
+
+
+def _float_list(log: Log, key: str) -> np.ndarray:
+    if key not in log.metadata:
+        raise InputError(f"{_name(log)}: metadata '{key}' missing; a sine-dwell log needs "
+                         "input, output, dwell_w_rad_s, dwell_start_s, dwell_end_s")
+    text = str(log.metadata[key]).replace(",", " ").split()
+    try:
+        vals = np.array([float(v) for v in text], dtype=float)
+    except ValueError:
+        raise InputError(f"{_name(log)}: metadata '{key}': found {log.metadata[key]!r}, "
+                         "expected space-separated numbers") from None
+    if vals.size == 0 or not np.all(np.isfinite(vals)):
+        raise InputError(f"{_name(log)}: metadata '{key}': found {log.metadata[key]!r}, "
+                         "expected finite numbers")
+    return vals
+
+
+def fit_sinusoid(t: np.ndarray, x: np.ndarray, w: float, trend: bool = True) -> tuple[complex, float]:
+    """Least-squares phasor X of ``x(t) ~ c0 [+ c1 t] + Re(X exp(j w t))`` and the explained fraction.
+
+    Returns ``(X, fraction)`` where ``fraction`` is the share of the variance of
+    ``x`` (after the offset and trend) that the sinusoid explains.
+
+    >>> t = np.arange(1000) * 1e-3
+    >>> X, q = fit_sinusoid(t, 1.0 + 2.0 * np.cos(2 * np.pi * 5 * t - 0.3), 2 * np.pi * 5)
+    >>> round(abs(X), 9), round(float(np.angle(X)), 9), round(q, 9)
+    (2.0, -0.3, 1.0)
+    """
+    t = np.asarray(t, dtype=float)
+    x = np.asarray(x, dtype=float)
+    tc = t - t.mean()
+    base = [np.ones_like(tc)] + ([tc] if trend else [])
+    cols = base + [np.cos(w * t), np.sin(w * t)]
+    a = np.column_stack(cols)
+    coef, *_ = np.linalg.lstsq(a, x, rcond=None)
+    nb = len(base)
+    phasor = complex(coef[nb], -coef[nb + 1])
+    b = np.column_stack(base)
+    cb, *_ = np.linalg.lstsq(b, x, rcond=None)
+    var_detrended = float(np.sum((x - b @ cb) ** 2))
+    resid = float(np.sum((x - a @ coef) ** 2))
+    frac = 0.0 if var_detrended <= 0 else max(0.0, 1.0 - resid / var_detrended)
+    return phasor, frac
+
+
+def sine_dwell_frf(log: Log) -> Frf:
+    """FRF of a sine-dwell log: Fourier coefficients of input and output per dwell.
+
+    The log's metadata gives ``input`` and ``output`` (column names),
+    ``dwell_w_rad_s``, ``dwell_start_s`` and ``dwell_end_s`` (space-separated
+    lists of equal length: frequency and the settled segment of each dwell) and,
+    optionally, ``amplitude_Nm`` (kept in the FRF's metadata).
+
+    Parameters
+    ----------
+    log : Log
+        The sine-dwell log.
+
+    Returns
+    -------
+    Frf
+        One line per dwell, sorted by frequency; ``coherence`` holds the
+        sinusoid-fit quality (product of the explained-variance fractions of
+        input and output, 1 for noise-free sinusoids).
+
+    Examples
+    --------
+    >>> t = np.arange(0, 4, 1e-3)
+    >>> u = np.sin(2 * np.pi * t)
+    >>> y = 0.5 * np.sin(2 * np.pi * t - 0.2)
+    >>> log = Log({"t": t, "tau_d": u, "tau_o": y}, {"input": "tau_d", "output": "tau_o",
+    ...     "dwell_w_rad_s": "6.283185307179586", "dwell_start_s": "1", "dwell_end_s": "3"})
+    >>> frf = sine_dwell_frf(log)
+    >>> round(float(abs(frf.response[0])), 6), round(float(np.angle(frf.response[0])), 6)
+    (0.5, -0.2)
+    """
+    for key in ("input", "output"):
+        if key not in log.metadata:
+            raise InputError(f"{_name(log)}: metadata '{key}' missing; a sine-dwell log names its "
+                             "input and output columns (e.g. '# input: tau_d')")
+    u_name, y_name = str(log.metadata["input"]).strip(), str(log.metadata["output"]).strip()
+    log.require("t", u_name, y_name, purpose="a sine-dwell FRF")
+    w = _float_list(log, "dwell_w_rad_s")
+    t0 = _float_list(log, "dwell_start_s")
+    t1 = _float_list(log, "dwell_end_s")
+    if not (len(w) == len(t0) == len(t1)):
+        raise InputError(f"{_name(log)}: metadata dwell_w_rad_s, dwell_start_s, dwell_end_s have "
+                         f"{len(w)}, {len(t0)}, {len(t1)} entries; expected equal lengths")
+    if np.any(w <= 0):
+        raise InputError(f"{_name(log)}: metadata dwell_w_rad_s: found {w[w <= 0][0]}, expected > 0")
+    t = np.asarray(log["t"], dtype=float)
+    u = np.asarray(log[u_name], dtype=float)
+    y = np.asarray(log[y_name], dtype=float)
+    resp = np.empty(len(w), dtype=complex)
+    qual = np.empty(len(w))
+    for i, (wi, a, b) in enumerate(zip(w, t0, t1)):
+        sel = (t >= a - 1e-9) & (t < b - 1e-9)
+        n = int(sel.sum())
+        if b <= a or n < 8:
+            raise InputError(f"{_name(log)}: dwell {i} at {wi:g} rad/s: segment [{a:g}, {b:g}] s "
+                             f"holds {n} samples; expected at least 8 (t covers {t[0]:g} to {t[-1]:g} s)")
+        periods = (b - a) * wi / (2 * np.pi)
+        if periods < 0.99:
+            raise InputError(f"{_name(log)}: dwell {i} at {wi:g} rad/s: segment of {b - a:g} s is "
+                             f"{periods:.2f} periods; expected at least one whole period")
+        U, qu = fit_sinusoid(t[sel], u[sel], wi)
+        Y, qy = fit_sinusoid(t[sel], y[sel], wi)
+        if abs(U) == 0:
+            raise IdentificationError(f"{_name(log)}: dwell {i} at {wi:g} rad/s: input '{u_name}' "
+                                      "has no component at the dwell frequency")
+        resp[i] = Y / U
+        qual[i] = qu * qy
+    order = np.argsort(w)
+    meta = {"method": "sine_dwell", "input": u_name, "output": y_name}
+    for key in ("amplitude_Nm", "experiment", "actuator", "seed"):
+        if key in log.metadata:
+            meta[key] = str(log.metadata[key])
+    return Frf(w_rad_s=w[order], response=resp[order], coherence=qual[order], metadata=meta,
+               source=log.source)
+
+
+def _signals(log: Log, input: str, output: str, purpose: str):
+    log.require("t", input, output, purpose=purpose)
+    t = np.asarray(log["t"], dtype=float)
+    if len(t) < 16:
+        raise InputError(f"{_name(log)}: {len(t)} samples; expected at least 16 for {purpose}")
+    dt = np.diff(t)
+    h = float(np.median(dt))
+    if h <= 0 or np.max(np.abs(dt - h)) > 0.01 * h:
+        raise InputError(f"{_name(log)}: column 't' is not uniformly sampled (steps {dt.min():g} to "
+                         f"{dt.max():g} s); expected a constant step within 1 %")
+    return h, np.asarray(log[input], dtype=float), np.asarray(log[output], dtype=float)
+
+
+def h1_frf(log: Log, input: str, output: str, nperseg: int | None = None,
+           band: tuple[float, float] | None = None, detrend: str = "linear") -> Frf:
+    """Welch-averaged H1 estimate S_uy/S_uu with magnitude-squared coherence.
+
+    Parameters
+    ----------
+    log : Log
+        Log with ``t`` and the two columns.
+    input, output : str
+        Column names of the input u and output y.
+    nperseg : int, optional
+        Samples per Welch segment (Hann window, 50 % overlap); default an eighth
+        of the record (at least 64 samples), i.e. about 15 averages.
+    band : (lo, hi), optional
+        Keep only lines with lo <= w <= hi [rad/s].
+    detrend : {"linear", "constant", False}
+        Per-segment detrending (``"linear"`` suits angle outputs that drift).
+
+    Returns
+    -------
+    Frf
+        Lines above 0 rad/s, response y/u and coherence.
+
+    Examples
+    --------
+    >>> rng = np.random.default_rng(0)
+    >>> t = np.arange(20000) * 1e-3
+    >>> u = rng.standard_normal(t.size)
+    >>> log = Log({"t": t, "u": u, "y": 3.0 * u})
+    >>> frf = h1_frf(log, "u", "y")
+    >>> bool(np.allclose(frf.response, 3.0)), bool(np.allclose(frf.coherence, 1.0))
+    (True, True)
+    """
+    from scipy import signal
+
+    h, u, y = _signals(log, input, output, "an H1 FRF")
+    n = len(u)
+    if nperseg is None:
+        nperseg = max(64, n // 8)
+    nperseg = int(min(nperseg, n))
+    if nperseg < 8:
+        raise InputError(f"nperseg: found {nperseg}, expected at least 8 samples per segment")
+    fs = 1.0 / h
+    kw = dict(fs=fs, window="hann", nperseg=nperseg, detrend=detrend)
+    f, puu = signal.welch(u, **kw)
+    _, pyy = signal.welch(y, **kw)
+    _, puy = signal.csd(u, y, **kw)
+    w = 2 * np.pi * f
+    keep = (w > 0) & (puu > 0)
+    if band is not None:
+        lo, hi = float(band[0]), float(band[1])
+        if not lo < hi:
+            raise InputError(f"band: found [{lo:g}, {hi:g}] rad/s, expected lo < hi")
+        keep &= (w >= lo) & (w <= hi)
+    if not np.any(keep):
+        raise IdentificationError(f"{_name(log)}: no frequency line with input power in the band; "
+                                  f"input '{input}' carries no excitation there")
+    resp = puy[keep] / puu[keep]
+    coh = np.clip(np.abs(puy[keep]) ** 2 / (puu[keep] * np.maximum(pyy[keep], 1e-300)), 0.0, 1.0)
+    meta = {"method": "h1_welch", "input": input, "output": output, "nperseg": str(nperseg),
+            "averages": str(max(1, (n - nperseg) // (nperseg // 2) + 1))}
+    for key in ("amplitude_Nm", "experiment", "actuator", "seed"):
+        if key in log.metadata:
+            meta[key] = str(log.metadata[key])
+    return Frf(w_rad_s=w[keep], response=resp, coherence=coh, metadata=meta, source=log.source)
+
+
+def _period_spectra(log: Log, input: str, output: str, period_samples: int,
+                    lines: Sequence[int] | None, drop_last: bool, skip_periods: int):
+    h, u, y = _signals(log, input, output, "a periodic FRF")
+    n = int(period_samples)
+    if n < 4:
+        raise InputError(f"period_samples: found {period_samples}, expected at least 4")
+    n_per = len(u) // n
+    if drop_last:
+        n_per -= 1
+    first = int(skip_periods)
+    if n_per - first < 1:
+        raise IdentificationError(
+            f"{_name(log)}: {len(u)} samples hold {len(u) // n} whole period(s) of {n} samples"
+            f"{' (the last dropped)' if drop_last else ''}, skipping {first}; expected at least one")
+    idx = slice(first * n, n_per * n)
+    U = np.fft.rfft(u[idx].reshape(-1, n), axis=1)
+    Y = np.fft.rfft(y[idx].reshape(-1, n), axis=1)
+    if lines is None:
+        power = np.mean(np.abs(U) ** 2, axis=0)
+        power[0] = 0.0
+        lines = np.flatnonzero(power > 1e-2 * power.max()) if power.max() > 0 else np.array([], int)
+    lines = np.asarray(lines, dtype=int)
+    if lines.size == 0:
+        raise IdentificationError(f"{_name(log)}: input '{input}' excites no FFT line; expected a "
+                                  "periodic multisine with period_samples per period")
+    if lines.min() < 1 or lines.max() >= U.shape[1]:
+        raise InputError(f"lines: found {lines.min()} to {lines.max()}, expected FFT lines 1 to "
+                         f"{U.shape[1] - 1} of a {n}-sample period")
+    w = 2 * np.pi * lines / (n * h)
+    return w, U[:, lines], Y[:, lines], first
+
+
+def periodic_frf(log: Log, input: str, output: str, period_samples: int,
+                 lines: Sequence[int] | None = None, drop_last: bool = False,
+                 skip_periods: int = 0) -> list[Frf]:
+    """One FRF per period of a periodic excitation, at the excited FFT lines.
+
+    Parameters
+    ----------
+    log : Log
+        Log with ``t`` and the two columns, sampled uniformly.
+    input, output : str
+        Column names of input u and output y.
+    period_samples : int
+        Samples per period of the excitation.
+    lines : sequence of int, optional
+        FFT line indices (line l is at l / (period_samples dt) Hz); default the lines
+        where the input's mean power exceeds 1 % of its largest line.
+    drop_last : bool
+        Drop the last whole period (e.g. a record whose last sample is corrupt).
+    skip_periods : int
+        Periods to skip at the start (transient).
+
+    Returns
+    -------
+    list of Frf
+        Per period, Y_p/U_p at the lines; every one carries the across-period
+        coherence (|mean conj(U) Y|^2 / (mean |U|^2 mean |Y|^2), 1 for one period)
+        and metadata ``period`` (index in the record).
+
+    Examples
+    --------
+    >>> t = np.arange(4000) * 1e-3
+    >>> u = sum(np.cos(2 * np.pi * k * t + k) for k in (5, 10, 20))
+    >>> frfs = periodic_frf(Log({"t": t, "u": u, "y": 2 * u}), "u", "y", 1000)
+    >>> len(frfs), frfs[0].w_rad_s.round(3).tolist(), bool(np.allclose(frfs[0].response, 2))
+    (4, [31.416, 62.832, 125.664], True)
+    """
+    w, U, Y, first = _period_spectra(log, input, output, period_samples, lines, drop_last,
+                                     skip_periods)
+    coh = _period_coherence(U, Y)
+    out = []
+    for p in range(U.shape[0]):
+        meta = {"method": "periodic", "input": input, "output": output,
+                "period": str(first + p), "period_samples": str(int(period_samples))}
+        out.append(Frf(w_rad_s=w.copy(), response=Y[p] / U[p], coherence=coh.copy(), metadata=meta,
+                       source=log.source))
+    return out
+
+
+def _period_coherence(U: np.ndarray, Y: np.ndarray) -> np.ndarray:
+    suu = np.mean(np.abs(U) ** 2, axis=0)
+    syy = np.mean(np.abs(Y) ** 2, axis=0)
+    suy = np.mean(np.conj(U) * Y, axis=0)
+    return np.clip(np.abs(suy) ** 2 / np.maximum(suu * syy, 1e-300), 0.0, 1.0)
+
+
+def mean_periodic_frf(log: Log, input: str, output: str, period_samples: int,
+                      lines: Sequence[int] | None = None, drop_last: bool = False,
+                      skip_periods: int = 0) -> Frf:
+    """The H1 average over periods, sum conj(U_p) Y_p / sum |U_p|^2, with its coherence.
+
+    Same arguments as :func:`periodic_frf`; metadata ``periods`` holds the count and
+    ``rel_std`` the across-period relative standard deviation of |H| (median over lines).
+    """
+    w, U, Y, _ = _period_spectra(log, input, output, period_samples, lines, drop_last, skip_periods)
+    resp = np.sum(np.conj(U) * Y, axis=0) / np.sum(np.abs(U) ** 2, axis=0)
+    per = Y / U
+    rel = float(np.median(np.std(np.abs(per), axis=0) / np.abs(resp))) if U.shape[0] > 1 else 0.0
+    meta = {"method": "periodic_mean", "input": input, "output": output,
+            "periods": str(U.shape[0]), "period_samples": str(int(period_samples)),
+            "rel_std": f"{rel:.6g}"}
+    return Frf(w_rad_s=w, response=resp, coherence=_period_coherence(U, Y), metadata=meta,
+               source=log.source)
+
+
+def _have_validator() -> bool:
+    import importlib.util
+
+    return importlib.util.find_spec("rsea_design.io.validate") is not None
+
+
+def _read_log_any(path: Path) -> Log:
+    return read_log(path, validate=_have_validator())
+
+
+def is_frf_file(path: str | Path) -> bool:
+    """True when the file holds an FRF (``w`` with ``re``/``im`` or ``mag_db``/``phase_deg``)."""
+    cols = read_log(path, validate=False).columns
+    return "w" in cols and (("re" in cols and "im" in cols) or ("mag_db" in cols and "phase_deg" in cols))
+
+
+def frf_from_file_or_log(path: str | Path | Log, input: str | None = None, output: str | None = None,
+                         nperseg: int | None = None, band: tuple[float, float] | None = None,
+                         period_samples: int | None = None, drop_last: bool = False) -> Frf:
+    """An FRF from an FRF file, or estimated from a log by the method its content calls for.
+
+    - an FRF file (columns ``w``, ``re``, ``im`` ...) is read as it is;
+    - a log with ``dwell_w_rad_s`` metadata: :func:`sine_dwell_frf`;
+    - ``period_samples`` given (or in the metadata): :func:`mean_periodic_frf`;
+    - otherwise :func:`h1_frf`. ``input``/``output`` default to the metadata's
+      ``input``/``output``, else ``tau_m`` and ``theta_m`` (the open-loop test).
+    """
+    if isinstance(path, Log):
+        log = path
+    else:
+        path = Path(path)
+        if not path.exists():
+            raise InputError(f"{path}: no such file")
+        if is_frf_file(path):
+            return read_frf(path, validate=_have_validator())
+        log = _read_log_any(path)
+    if "dwell_w_rad_s" in log.metadata:
+        return sine_dwell_frf(log)
+    u = input or str(log.metadata.get("input", "tau_m")).strip()
+    y = output or str(log.metadata.get("output", "theta_m")).strip()
+    if period_samples is None and "period_samples" in log.metadata:
+        try:
+            period_samples = int(float(log.metadata["period_samples"]))
+        except ValueError:
+            raise InputError(f"{_name(log)}: metadata 'period_samples': found "
+                             f"{log.metadata['period_samples']!r}, expected an integer") from None
+    if period_samples:
+        frf = mean_periodic_frf(log, u, y, int(period_samples), drop_last=drop_last)
+        if band is not None:
+            keep = (frf.w_rad_s >= band[0]) & (frf.w_rad_s <= band[1])
+            frf = Frf(frf.w_rad_s[keep], frf.response[keep], frf.coherence[keep], frf.metadata,
+                      frf.source)
+        return frf
+    return h1_frf(log, u, y, nperseg=nperseg, band=band)
