@@ -1,0 +1,286 @@
+"""The virtual rig: its settings (:class:`RigSpec`) and CasADi building blocks.
+
+A real bench differs from the ideal model of :mod:`rsea_design.models` in ways
+that every identification and design downstream has to survive:
+
+- the controller runs at a fixed sample time T (1 ms) and holds its output
+  (zero-order hold) while the plant is integrated at ``plant_substeps`` per
+  sample (>= 10 kHz);
+- the commanded motor torque is clipped at ``torque_limit_Nm`` (amplifier /
+  stall torque) and reaches the shaft through a first-order current loop with
+  time constant ``current_lag_s``, ``delay_samples`` samples late (transport
+  delay: computation, bus, PWM update);
+- the encoders count: angles are multiples of 2 pi / counts_per_rev, with
+  count flicker from angle noise (noise added before the quantizer, so the
+  logged angle still takes only multiples of the encoder step);
+- the friction sticks and slips (Karnopp update of
+  :func:`rsea_design.models.friction.stick_slip_velocity_step`), and the worm
+  gear's true friction coefficient ``worm_mu_true`` differs from the nominal 0;
+- randomness is seeded (numpy ``default_rng(seed)``), generated up front and fed
+  to the simulation as inputs, so that a log is byte-identical for a seed.
+
+The blocks below are CasADi Functions so that a closed-loop simulator can
+compose one controller sample and run it with ``mapaccum``:
+
+======================  ====================================================
+:func:`quantizer`        ``q(x) -> x_q``, nearest multiple of 2 pi / cpr
+:func:`lag_step`         ``(y, u) -> y_next``, exact first-order lag over h
+:func:`delay_line`       ``(buf[n], u) -> (y, buf_next)``, n-sample delay
+:func:`saturation`       ``u -> clip(u, -limit, limit)``
+:func:`plant_substep`    the model's stick-slip step (``models.*.stick_slip_step``)
+:func:`plant_sample`     one controller sample: lag + substeps under ZOH
+======================  ====================================================
+
+>>> rig = default_rig("crsea")
+>>> rig.sample_time_s, rig.plant_substeps
+(0.001, 10)
+>>> float(quantizer(2000)(0.0040))  # nearest count of a 2000-count encoder
+0.0031415926535897933
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import math
+
+import casadi as ca
+import numpy as np
+
+from ..errors import ConfigError
+from ..models import crsea as _crsea
+from ..models import rsea as _rsea
+from ..results import Result
+
+ACTUATORS = ("rsea", "crsea")
+
+
+@dataclasses.dataclass(frozen=True)
+class RigSpec(Result):
+    """Settings of a virtual test bench (everything the ideal model lacks).
+
+    Attributes
+    ----------
+    actuator : str
+        ``"rsea"`` [JMD11] or ``"crsea"`` [TMECH12].
+    sample_time_s : float
+        Controller sample time T (ZOH on the motor torque command).
+    plant_substeps : int
+        Plant integration steps per sample (T / substeps <= 1e-4 s).
+    encoder_counts_per_rev : float
+        Motor encoder counts per revolution (quadrature counts).
+    output_encoder_counts_per_rev : float
+        Counts per revolution of the second encoder (RSEA: knee side theta_H;
+        cRSEA: small spur gear theta_S).
+    angle_noise_std_rad : float
+        Standard deviation of the angle noise added before quantization.
+    torque_sensor_noise_std_Nm : float
+        Noise of the load cell / measured output torque.
+    torque_limit_Nm : float
+        Motor torque saturation (cRSEA: Maxon RE40 stall torque).
+    current_lag_s : float
+        Time constant of the first-order current loop.
+    delay_samples : int
+        Transport delay of the motor command, in samples.
+    worm_mu_true : float
+        The rig's true worm friction coefficient (cRSEA; nominal is 0).
+    motor_friction_a1_Nm, motor_friction_a2_Nm, motor_friction_a3_Nm_s_per_rad : float
+        cRSEA motor-side bias, Coulomb and viscous friction (stick-slip).
+    accel_filter_cutoff_rad_s, accel_filter_damping : float
+        Second-order low-pass applied to the double difference of the motor
+        encoder that gives the controller's acceleration estimate.
+    derivative_filter_cutoff_rad_s : float
+        First-order low-pass of the PID's derivative term.
+    seed : int
+        Default seed of the rig's noise.
+    """
+
+    kind = "rig_spec"
+    actuator: str
+    sample_time_s: float = 1e-3
+    plant_substeps: int = 10
+    encoder_counts_per_rev: float = 2000.0
+    output_encoder_counts_per_rev: float = 4096.0
+    angle_noise_std_rad: float = 0.0
+    torque_sensor_noise_std_Nm: float = 0.0
+    torque_limit_Nm: float = 2.29
+    current_lag_s: float = 2e-4
+    delay_samples: int = 1
+    worm_mu_true: float = 0.0
+    motor_friction_a1_Nm: float = 0.0
+    motor_friction_a2_Nm: float = 0.0
+    motor_friction_a3_Nm_s_per_rad: float = 0.0
+    accel_filter_cutoff_rad_s: float = 300.0
+    accel_filter_damping: float = 0.7
+    derivative_filter_cutoff_rad_s: float = 300.0
+    seed: int = 0
+
+    def __post_init__(self):
+        if self.actuator not in ACTUATORS:
+            raise ConfigError(f"RigSpec.actuator: found {self.actuator!r}, expected one of {ACTUATORS}")
+        checks = [
+            ("sample_time_s", self.sample_time_s > 0, "> 0"),
+            ("plant_substeps", int(self.plant_substeps) == self.plant_substeps and self.plant_substeps >= 1,
+             "an integer >= 1"),
+            ("encoder_counts_per_rev", self.encoder_counts_per_rev > 0, "> 0"),
+            ("output_encoder_counts_per_rev", self.output_encoder_counts_per_rev > 0, "> 0"),
+            ("angle_noise_std_rad", self.angle_noise_std_rad >= 0, ">= 0"),
+            ("torque_sensor_noise_std_Nm", self.torque_sensor_noise_std_Nm >= 0, ">= 0"),
+            ("torque_limit_Nm", self.torque_limit_Nm > 0, "> 0"),
+            ("current_lag_s", self.current_lag_s >= 0, ">= 0"),
+            ("delay_samples", int(self.delay_samples) == self.delay_samples and self.delay_samples >= 0,
+             "an integer >= 0"),
+            ("worm_mu_true", self.worm_mu_true >= 0, ">= 0"),
+            ("motor_friction_a2_Nm", self.motor_friction_a2_Nm >= 0, ">= 0"),
+            ("motor_friction_a3_Nm_s_per_rad", self.motor_friction_a3_Nm_s_per_rad >= 0, ">= 0"),
+            ("accel_filter_cutoff_rad_s", self.accel_filter_cutoff_rad_s > 0, "> 0"),
+            ("accel_filter_damping", self.accel_filter_damping > 0, "> 0"),
+            ("derivative_filter_cutoff_rad_s", self.derivative_filter_cutoff_rad_s > 0, "> 0"),
+        ]
+        for name, ok, expected in checks:
+            if not ok:
+                raise ConfigError(f"RigSpec.{name}: found {getattr(self, name)!r}, expected {expected}")
+
+    @property
+    def substep_s(self) -> float:
+        """Plant integration step h = T / substeps [s]."""
+        return self.sample_time_s / self.plant_substeps
+
+    @property
+    def encoder_step_rad(self) -> float:
+        """Motor encoder resolution 2 pi / counts [rad]."""
+        return 2 * math.pi / self.encoder_counts_per_rev
+
+    def metadata(self) -> dict[str, str]:
+        """The settings as ``rig_<field>`` log metadata."""
+        return {f"rig_{f.name}": repr(getattr(self, f.name)) if isinstance(getattr(self, f.name), float)
+                else str(getattr(self, f.name)) for f in dataclasses.fields(self)}
+
+
+def default_rig(actuator: str) -> RigSpec:
+    """The shipped bench for ``"rsea"`` [JMD11] or ``"crsea"`` [TMECH12].
+
+    The cRSEA values are calibrated (see ``data/logs/README.md``) so that the
+    closed-loop FRFs of the paper's PID look like their Fig. 9: 0 dB at low
+    frequency, spread with amplitude and at high frequency, motor saturation
+    near 180 rad/s at 1 N m.
+    """
+    if actuator == "rsea":
+        return RigSpec(actuator="rsea", encoder_counts_per_rev=4096.0, output_encoder_counts_per_rev=4096.0,
+                       angle_noise_std_rad=2e-4, torque_sensor_noise_std_Nm=0.01, torque_limit_Nm=15.0,
+                       current_lag_s=1e-3, delay_samples=1, accel_filter_cutoff_rad_s=200.0,
+                       derivative_filter_cutoff_rad_s=200.0)
+    if actuator == "crsea":
+        return RigSpec(actuator="crsea", encoder_counts_per_rev=2000.0, output_encoder_counts_per_rev=4096.0,
+                       angle_noise_std_rad=2e-4, torque_sensor_noise_std_Nm=0.005, torque_limit_Nm=2.29,
+                       current_lag_s=5e-4, delay_samples=1, worm_mu_true=0.02,
+                       motor_friction_a1_Nm=0.0, motor_friction_a2_Nm=0.004,
+                       motor_friction_a3_Nm_s_per_rad=2e-5, accel_filter_cutoff_rad_s=300.0,
+                       accel_filter_damping=0.7, derivative_filter_cutoff_rad_s=300.0)
+    raise ConfigError(f"default_rig: actuator {actuator!r}, expected one of {', '.join(ACTUATORS)}")
+
+
+# --------------------------------------------------------------------------- building blocks
+
+def quantizer(counts_per_rev: float) -> ca.Function:
+    """``q(x) -> x_q``: x rounded to the nearest multiple of 2 pi / counts_per_rev."""
+    step = 2 * math.pi / counts_per_rev
+    x = ca.SX.sym("x")
+    return ca.Function("quantizer", [x], [step * ca.floor(x / step + 0.5)], ["x"], ["x_q"])
+
+
+def lag_step(time_constant_s: float, h: float) -> ca.Function:
+    """``(y, u) -> y_next``: first-order lag tau dy/dt = u - y, exact for u held over h.
+
+    ``time_constant_s == 0`` passes u through.
+    """
+    y, u = ca.SX.sym("y"), ca.SX.sym("u")
+    alpha = 1.0 if time_constant_s <= 0 else 1.0 - math.exp(-h / time_constant_s)
+    return ca.Function("lag_step", [y, u], [y + alpha * (u - y)], ["y", "u"], ["y_next"])
+
+
+def delay_line(n: int) -> ca.Function:
+    """``(buf[n], u) -> (y, buf_next)``: y is u delayed by n calls (n = 0: y = u).
+
+    ``buf[0]`` is the oldest value; for ``n == 0`` the buffer has size 1 and is unused.
+    """
+    n = int(n)
+    buf, u = ca.SX.sym("buf", max(n, 1)), ca.SX.sym("u")
+    if n == 0:
+        return ca.Function("delay_line", [buf, u], [u, buf], ["buf", "u"], ["y", "buf_next"])
+    nxt = ca.vertcat(buf[1:], u) if n > 1 else u
+    return ca.Function("delay_line", [buf, u], [buf[0], nxt], ["buf", "u"], ["y", "buf_next"])
+
+
+def saturation(limit: float) -> ca.Function:
+    """``u -> clip(u, -limit, limit)``."""
+    u = ca.SX.sym("u")
+    return ca.Function("saturation", [u], [ca.fmin(ca.fmax(u, -limit), limit)], ["u"], ["y"])
+
+
+def plant_substep(actuator: str, h: float) -> ca.Function:
+    """The model's stick-slip step ``F(x[2], u, theta_ext, p) -> x_next[2]`` of length h.
+
+    ``theta_ext`` is theta_H for the RSEA and theta_S for the cRSEA; ``p`` the
+    model's parameter vector (:func:`plant_params`).
+    """
+    if actuator == "rsea":
+        return _rsea.step_function(h)
+    if actuator == "crsea":
+        return _crsea.step_function(h)
+    raise ConfigError(f"plant_substep: actuator {actuator!r}, expected one of {', '.join(ACTUATORS)}")
+
+
+def plant_params(params, rig: RigSpec, free_output: bool = False) -> np.ndarray:
+    """The plant parameter vector of a parameter set on a rig (the rig's true values).
+
+    RSEA: (a1, a2, a3, I_M, k); ``free_output`` sets k = 0 (spring disconnected).
+    cRSEA: :data:`rsea_design.models.crsea.PARAM_NAMES` with ``mu = rig.worm_mu_true``
+    and the rig's motor friction.
+    """
+    if rig.actuator == "rsea":
+        p = _rsea.param_vector(params)
+        if free_output:
+            p[4] = 0.0
+        return p
+    return _crsea.param_vector(params, mu=rig.worm_mu_true,
+                               motor_friction=(rig.motor_friction_a1_Nm, rig.motor_friction_a2_Nm,
+                                               rig.motor_friction_a3_Nm_s_per_rad))
+
+
+def n_plant_params(actuator: str) -> int:
+    """Length of the plant parameter vector."""
+    return len(_rsea.PARAM_NAMES) if actuator == "rsea" else len(_crsea.PARAM_NAMES)
+
+
+def plant_sample(rig: RigSpec) -> ca.Function:
+    """One controller sample of the plant under ZOH.
+
+    ``G(x[2], i, u_cmd, theta_ext, p) -> (x_next[2], i_next)``: the command
+    ``u_cmd`` (already delayed) is clipped at the torque limit and held for T;
+    over each of the ``plant_substeps`` substeps the shaft torque ``i`` follows
+    it through the current lag and the plant takes one stick-slip step with
+    ``theta_ext`` held.
+    """
+    h = rig.substep_s
+    step = plant_substep(rig.actuator, h)
+    lag = lag_step(rig.current_lag_s, h)
+    sat = saturation(rig.torque_limit_Nm)
+    x, i, u, th = ca.SX.sym("x", 2), ca.SX.sym("i"), ca.SX.sym("u_cmd"), ca.SX.sym("theta_ext")
+    p = ca.SX.sym("p", n_plant_params(rig.actuator))
+    us = sat(u)
+    xk, ik = x, i
+    for _ in range(int(rig.plant_substeps)):
+        ik = lag(ik, us)
+        xk = step(xk, ik, th, p)
+    return ca.Function("plant_sample", [x, i, u, th, p], [xk, ik],
+                       ["x", "i", "u_cmd", "theta_ext", "p"], ["x_next", "i_next"])
+
+
+def noise(rig: RigSpec, n: int, seed: int) -> dict[str, np.ndarray]:
+    """Seeded noise sequences of length n: ``angle``, ``angle_out``, ``torque`` (std of the rig)."""
+    rng = np.random.default_rng(seed)
+    return {
+        "angle": rng.standard_normal(n) * rig.angle_noise_std_rad,
+        "angle_out": rng.standard_normal(n) * rig.angle_noise_std_rad,
+        "torque": rng.standard_normal(n) * rig.torque_sensor_noise_std_Nm,
+    }
