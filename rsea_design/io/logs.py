@@ -141,14 +141,45 @@ def write_frf(path: str | Path, frf: Frf, digits: int | None = None) -> Path:
     return atomic_write(path, _format_metadata(frf.metadata) + _format_table(names, cols, digits))
 
 
-def _parse_csv(path: Path) -> tuple[dict[str, str], list[str], np.ndarray, int]:
-    """Metadata, header names, data matrix and the line number of the header."""
+@dataclasses.dataclass(frozen=True)
+class _CsvScan:
+    """A CSV read without stopping: what could be parsed and every problem met."""
+
+    metadata: dict[str, str]
+    names: list[str]
+    data: np.ndarray          # rows x columns, NaN where a cell was not a number
+    header_line: int          # 1-based line of the header row (0: none)
+    row_lines: np.ndarray     # 1-based file line of each data row
+    bad_cells: np.ndarray     # bool mask, True where a cell was not a number
+    problems: list[str]
+
+
+_MAX_CELL_PROBLEMS = 10  # per column; the rest are counted in one line
+
+
+def _scan_csv(path: Path) -> _CsvScan:
+    """Parse a CSV log or FRF file, collecting every problem instead of raising."""
+    empty = _CsvScan({}, [], np.zeros((0, 0)), 0, np.zeros(0, dtype=int),
+                     np.zeros((0, 0), dtype=bool), [])
     try:
-        text = path.read_text(encoding="utf-8")
+        raw = path.read_bytes()
     except FileNotFoundError:
-        raise InputError(f"{path}: no such file") from None
-    except UnicodeDecodeError:
-        raise InputError(f"{path}: not a text CSV file (not UTF-8); expected CSV or .mat") from None
+        return dataclasses.replace(empty, problems=[f"{path}: no such file"])
+    except OSError as err:
+        return dataclasses.replace(empty, problems=[f"{path}: cannot be read ({err.strerror})"])
+    if not raw.strip():
+        return dataclasses.replace(empty, problems=[
+            f"{path}: empty file; expected a CSV header of column names and data rows"])
+    if b"\x00" in raw[:4096]:
+        return dataclasses.replace(empty, problems=[
+            f"{path}: binary content (NUL bytes), not a CSV text file; expected CSV or .mat"])
+    try:
+        text = raw.decode("utf-8")
+    except UnicodeDecodeError as err:
+        return dataclasses.replace(empty, problems=[
+            f"{path}: not a text CSV file (byte {err.start} is not UTF-8); expected CSV or .mat"])
+    if text.startswith("\ufeff"):
+        text = text[1:]
     lines = text.splitlines()
     metadata: dict[str, str] = {}
     i = 0
@@ -159,27 +190,63 @@ def _parse_csv(path: Path) -> tuple[dict[str, str], list[str], np.ndarray, int]:
             metadata[k.strip()] = v.strip()
         i += 1
     if i >= len(lines):
-        raise InputError(f"{path}: empty file (no header row); expected a CSV header of column names")
+        return dataclasses.replace(empty, metadata=metadata, problems=[
+            f"{path}: empty file (metadata only, no header row); "
+            "expected a CSV header of column names and data rows"])
+    problems: list[str] = []
     names = [c.strip() for c in lines[i].split(",")]
     header_line = i + 1
-    rows = []
+    for k, n in enumerate(names):
+        if not n:
+            problems.append(f"{path}: line {header_line}: column {k + 1} of the header has no "
+                            "name; expected a column name")
+    rows: list[list[str]] = []
+    row_lines: list[int] = []
     for j, line in enumerate(lines[i + 1:], start=header_line + 1):
         if not line.strip():
             continue
         cells = line.split(",")
         if len(cells) != len(names):
-            raise InputError(f"{path}: line {j}: {len(cells)} cells, expected {len(names)} (one per column)")
-        row = []
-        for name, cell in zip(names, cells):
-            try:
-                row.append(float(cell))
-            except ValueError:
-                raise InputError(
-                    f"{path}: line {j}, column '{name}': found {cell.strip()!r}, expected a number"
-                ) from None
-        rows.append(row)
-    data = np.array(rows, dtype=float).reshape(len(rows), len(names))
-    return metadata, names, data, header_line
+            problems.append(f"{path}: line {j}: {len(cells)} cells, expected {len(names)} "
+                            "(one per column)")
+            cells = (cells + [""] * len(names))[:len(names)]
+        rows.append(cells)
+        row_lines.append(j)
+    n_rows, n_cols = len(rows), len(names)
+    try:  # fast path: every cell a number
+        data = np.array(rows, dtype=float).reshape(n_rows, n_cols)
+        bad = np.zeros((n_rows, n_cols), dtype=bool)
+    except ValueError:
+        data = np.full((n_rows, n_cols), np.nan)
+        bad = np.zeros((n_rows, n_cols), dtype=bool)
+        for r, cells in enumerate(rows):
+            for c, cell in enumerate(cells):
+                try:
+                    data[r, c] = float(cell)
+                except ValueError:
+                    bad[r, c] = True
+        for c, name in enumerate(names):
+            where = np.flatnonzero(bad[:, c])
+            for r in where[:_MAX_CELL_PROBLEMS]:
+                problems.append(f"{path}: line {row_lines[r]}, column '{name}': found "
+                                f"{rows[r][c].strip()!r}, expected a number")
+            if len(where) > _MAX_CELL_PROBLEMS:
+                problems.append(f"{path}: column '{name}': {len(where) - _MAX_CELL_PROBLEMS} "
+                                "more non-numeric cells (expected numbers)")
+    # problems in file order: header, then rows by line
+    return _CsvScan(metadata, names, data, header_line, np.array(row_lines, dtype=int), bad,
+                    problems)
+
+
+def _parse_csv(path: Path) -> tuple[dict[str, str], list[str], np.ndarray, int]:
+    """Metadata, header names, data matrix and the line number of the header.
+
+    Raises :class:`InputError` with the first problem met (see :func:`_scan_csv`).
+    """
+    scan = _scan_csv(path)
+    if scan.problems:
+        raise InputError(scan.problems[0])
+    return scan.metadata, scan.names, scan.data, scan.header_line
 
 
 def _read_mat(path: Path) -> tuple[dict[str, str], dict[str, np.ndarray]]:
@@ -205,29 +272,38 @@ def _read_mat(path: Path) -> tuple[dict[str, str], dict[str, np.ndarray]]:
     return metadata, cols
 
 
-def _load_columns(path: str | Path) -> tuple[dict[str, str], dict[str, np.ndarray], Path]:
+def _load(path: str | Path):
+    """Metadata, columns, path and the file line of each row (``None`` for .mat)."""
     path = Path(path)
     if not path.exists():
         raise InputError(f"{path}: no such file")
     if path.suffix.lower() == ".mat":
         metadata, cols = _read_mat(path)
-    else:
-        metadata, names, data, _ = _parse_csv(path)
-        if len(set(names)) != len(names):
-            dup = sorted({n for n in names if names.count(n) > 1})
-            raise InputError(f"{path}: duplicated column(s) {', '.join(dup)}")
-        cols = {n: data[:, i].copy() for i, n in enumerate(names)}
+        return metadata, cols, path, None
+    scan = _scan_csv(path)
+    if scan.problems:
+        raise InputError(scan.problems[0])
+    names = scan.names
+    if len(set(names)) != len(names):
+        dup = sorted({n for n in names if names.count(n) > 1})
+        raise InputError(f"{path}: duplicated column(s) {', '.join(dup)}")
+    cols = {n: scan.data[:, i].copy() for i, n in enumerate(names)}
+    return scan.metadata, cols, path, scan.row_lines
+
+
+def _load_columns(path: str | Path) -> tuple[dict[str, str], dict[str, np.ndarray], Path]:
+    metadata, cols, path, _ = _load(path)
     return metadata, cols, path
 
 
 def read_log(path: str | Path, validate: bool = True) -> Log:
     """Read a time-series log (CSV or .mat). With ``validate``, raise on the first problem."""
-    metadata, cols, path = _load_columns(path)
+    metadata, cols, path, lines = _load(path)
     log = Log(columns=cols, metadata=metadata, source=str(path))
     if validate:
         from .validate import log_problems
 
-        problems = log_problems(log)
+        problems = log_problems(log, lines=lines)
         if problems:
             raise InputError(problems[0])
     return log
@@ -235,11 +311,12 @@ def read_log(path: str | Path, validate: bool = True) -> Log:
 
 def read_frf(path: str | Path, validate: bool = True) -> Frf:
     """Read an FRF file (CSV or .mat) into an :class:`Frf`."""
-    metadata, cols, path = _load_columns(path)
+    metadata, cols, path, lines = _load(path)
     if validate:
         from .validate import frf_problems
 
-        problems = frf_problems(Log(columns=cols, metadata=metadata, source=str(path)))
+        problems = frf_problems(Log(columns=cols, metadata=metadata, source=str(path)),
+                                lines=lines)
         if problems:
             raise InputError(problems[0])
     if "w" not in cols:
