@@ -1,0 +1,45 @@
+"""``rsea-design report DIR``: rebuild figures and report.html from DIR/results.json."""
+
+from __future__ import annotations
+
+import argparse
+
+ORDER = 81
+
+_EPILOG = """\
+Reads DIR/results.json (written by `rsea-design run`) and rebuilds DIR/figures/
+(PNG and SVG) and DIR/report.html from it alone: nothing is recomputed, so the
+report of a study can be regenerated (e.g. after a figure style change) in seconds.
+Figures that fail to draw are named in the report and on stderr; exit status 0.
+"""
+
+
+def register(subparsers) -> None:
+    """Add the ``report`` subcommand."""
+    p = subparsers.add_parser(
+        "report", help="rebuild figures and report.html from a study's results.json",
+        description="Rebuild DIR/figures and DIR/report.html from DIR/results.json, "
+                    "without recomputing anything.",
+        epilog=_EPILOG, formatter_class=argparse.RawDescriptionHelpFormatter)
+    p.add_argument("dir", metavar="DIR", help="a folder written by `rsea-design run`")
+    p.add_argument("--json", action="store_true",
+                   help='print {"report", "figures", "figure_errors"} as JSON')
+    p.set_defaults(func=run)
+
+
+def run(args) -> int:
+    """Rebuild the report and print where it is."""
+    import sys
+
+    from ..report import build_report
+    from . import print_json
+
+    rep = build_report(args.dir)
+    for e in rep.figure_errors:
+        print(f"rsea-design report: figure failed: {e}", file=sys.stderr)
+    if args.json:
+        print_json({"report": str(rep.html_path), "figures": [str(p) for p in rep.figures],
+                    "figure_errors": rep.figure_errors})
+        return 0
+    print(f"report:  {rep.html_path} ({len(rep.figures)} figure files)")
+    return 0

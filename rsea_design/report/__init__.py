@@ -1,0 +1,197 @@
+"""Figures and the HTML report, drawn from stage results (never recomputing a design).
+
+Each stage keeps its figures in ``rsea_design/report/figures_<stage>.py`` as
+functions ``fig_<name>(result, ...) -> matplotlib.figure.Figure`` whose
+parameters without defaults are annotated with the ``Result`` classes they
+draw. :func:`collect_figures` finds every such function and calls it with the
+matching results of a study; :func:`build_report` rebuilds ``DIR/figures/``
+and ``DIR/report.html`` from ``DIR/results.json`` alone (the same code path
+``rsea-design run`` and ``rsea-design report DIR`` use).
+
+Importing this package does not import matplotlib; drawing uses the ``Agg`` backend.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import importlib
+import inspect
+import io
+import pkgutil
+import typing
+from pathlib import Path
+from typing import Any
+
+from ..io import atomic_write
+from ..results import Result
+
+__all__ = ["FigureFile", "ReportFiles", "build_report", "collect_figures", "figure_functions"]
+
+
+@dataclasses.dataclass
+class FigureFile:
+    """One drawn figure: its name, the stage it belongs to, its files and PNG bytes."""
+
+    name: str
+    stage: str
+    title: str
+    png: bytes
+    svg: str | None
+    paths: list[Path]
+    error: str | None = None
+
+
+@dataclasses.dataclass
+class ReportFiles:
+    """What :func:`build_report` wrote."""
+
+    html_path: Path
+    figures: list[Path]
+    figure_errors: list[str]
+
+
+def figure_functions() -> list[tuple[str, Any]]:
+    """Every ``fig_*`` function of the ``figures_<stage>`` modules: ``(module stage, function)``."""
+    out = []
+    for info in sorted(pkgutil.iter_modules(__path__), key=lambda i: i.name):
+        if not info.name.startswith("figures_"):
+            continue
+        mod = importlib.import_module(f"{__name__}.{info.name}")
+        for name, fn in sorted(vars(mod).items()):
+            if name.startswith("fig_") and inspect.isfunction(fn) and fn.__module__ == mod.__name__:
+                out.append((info.name[len("figures_"):], fn))
+    return out
+
+
+def _required_params(fn) -> list[tuple[str, Any]]:
+    """(name, annotated class or None) of the parameters without defaults."""
+    try:
+        hints = typing.get_type_hints(fn)
+    except Exception:  # noqa: BLE001 - unresolvable annotations: treat as unannotated
+        hints = {}
+    out = []
+    for p in inspect.signature(fn).parameters.values():
+        if p.default is not inspect.Parameter.empty or p.kind in (p.VAR_POSITIONAL, p.VAR_KEYWORD):
+            continue
+        tp = hints.get(p.name)
+        classes = tuple(c for c in (typing.get_args(tp) or (tp,))
+                        if isinstance(c, type) and issubclass(c, Result))
+        out.append((p.name, classes or None))
+    return out
+
+
+def _plan_calls(module_stage: str, fn, results: dict[str, Result]) -> list[tuple[str, list[Result]]]:
+    """The calls to make: ``(stage of the first argument, arguments)`` for each match."""
+    params = _required_params(fn)
+    if not params:
+        return []
+
+    def candidates(classes):
+        if classes is None:
+            return [(n, r) for n, r in results.items()
+                    if n == module_stage or n.startswith(module_stage + ".")]
+        return [(n, r) for n, r in results.items() if isinstance(r, classes)]
+
+    first = candidates(params[0][1])
+    if params[0][1] is None and len(first) != 1:
+        return []  # unannotated and ambiguous: nothing safe to pass
+    rest = []
+    for _, classes in params[1:]:
+        c = candidates(classes)
+        if len(c) != 1 or classes is None:
+            return []
+        rest.append(c[0][1])
+    return [(n, [r, *rest]) for n, r in first]
+
+
+def collect_figures(results: dict[str, Result], formats=("png", "svg"), out_dir: Path | None = None,
+                    dpi: int = 110) -> list[FigureFile]:
+    """Draw every figure that the study's results allow.
+
+    Parameters
+    ----------
+    results : dict
+        Stage name -> result (as rebuilt from ``results.json``).
+    formats : sequence of {"png", "svg"}
+        Files written per figure (PNG is always drawn, to embed in the HTML).
+    out_dir : Path, optional
+        Where ``<stage>-<name>.<ext>`` files go; none: nothing written.
+    dpi : int
+        PNG resolution.
+
+    Returns
+    -------
+    list of FigureFile
+        One per drawn figure; a figure function that raises gives an entry with
+        ``error`` set (the report shows it), never a silent gap.
+    """
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    figs: list[FigureFile] = []
+    for module_stage, fn in figure_functions():
+        for stage, args in _plan_calls(module_stage, fn, results):
+            name = f"{stage.replace('.', '-')}-{fn.__name__[4:]}"
+            title = (inspect.getdoc(fn) or fn.__name__).splitlines()[0]
+            try:
+                fig = fn(*args)
+            except Exception as err:  # noqa: BLE001 - a broken figure is reported, not fatal
+                figs.append(FigureFile(name, stage, title, b"", None, [],
+                                       error=f"{fn.__module__}.{fn.__name__}: "
+                                             f"{type(err).__name__}: {err}"))
+                continue
+            buf = io.BytesIO()
+            fig.savefig(buf, format="png", dpi=dpi, bbox_inches="tight")
+            png = buf.getvalue()
+            svg = None
+            if "svg" in formats:
+                sbuf = io.StringIO()
+                fig.savefig(sbuf, format="svg", bbox_inches="tight", metadata={"Date": None})
+                svg = sbuf.getvalue()
+            plt.close(fig)
+            paths = []
+            if out_dir is not None:
+                if "png" in formats:
+                    paths.append(atomic_write(out_dir / f"{name}.png", png))
+                if svg is not None:
+                    paths.append(atomic_write(out_dir / f"{name}.svg", svg))
+            figs.append(FigureFile(name, stage, title, png, svg, paths))
+    return figs
+
+
+def build_report(out_dir: str | Path, exported: list[Path] | None = None) -> ReportFiles:
+    """Rebuild ``figures/`` and ``report.html`` in ``out_dir`` from its ``results.json``.
+
+    Nothing is recomputed: the results are rebuilt from JSON and handed to the
+    figure functions and the HTML template.
+
+    Parameters
+    ----------
+    out_dir : str or Path
+        A folder written by ``rsea-design run``.
+    exported : list of Path, optional
+        Files the export stage wrote (listed in the report); default: the
+        header named in the study's export section, when it exists in ``out_dir``.
+
+    Returns
+    -------
+    ReportFiles
+    """
+    from ..study.runner import load_results
+    from .html import render_html
+
+    out = Path(out_dir)
+    doc, results = load_results(out)
+    rep_cfg = (doc.get("config") or {}).get("report") or {}
+    formats = tuple(rep_cfg.get("formats") or ("png", "svg"))
+    figs = collect_figures(results, formats=formats, out_dir=out / "figures") \
+        if rep_cfg.get("figures", True) else []
+    if exported is None:
+        exp = (doc.get("config") or {}).get("export") or {}
+        exported = [out / n for n in (exp.get("header"), exp.get("source")) if n and (out / n).exists()]
+    html = render_html(doc, results, figs, exported=[Path(p).name for p in exported])
+    html_path = atomic_write(out / "report.html", html)
+    paths = [p for f in figs for p in f.paths]
+    return ReportFiles(html_path, paths, [f.error for f in figs if f.error])

@@ -1,0 +1,92 @@
+"""The two papers' published numbers, as data with their source, for the report's comparisons.
+
+Every value restates ``shared/reference/seed-papers.md`` (the summary of [JMD11]
+and [TMECH12] this project works from). ``ours`` lists where the same quantity
+lives in a study's results, as ``"<stage>:<field path>"`` candidates tried in
+order (the first one present is shown); a value with no match in a study is
+shown with an empty "ours" cell, never left out.
+
+>>> v = by_key()["jmd11.a1"]
+>>> v.value, v.unit
+(1.509, 'N m')
+"""
+
+from __future__ import annotations
+
+import dataclasses
+
+JMD11 = ("J. Bae, K. Kong, M. Tomizuka, \"Gait Phase-Based Control for a Rotary Series Elastic "
+         "Actuator Assisting the Knee Joint\", ASME J. Medical Devices 5(3) 031010, 2011")
+TMECH12 = ("K. Kong, J. Bae, M. Tomizuka, \"A Compact Rotary Series Elastic Actuator for Human "
+           "Assistive Systems\", IEEE/ASME Trans. Mechatronics 17(2):288-297, 2012")
+
+
+@dataclasses.dataclass(frozen=True)
+class PaperValue:
+    """One published number, where it is printed, and where ours is in the results."""
+
+    key: str
+    label: str
+    value: float
+    unit: str
+    paper: str          # "JMD11" or "TMECH12"
+    where: str          # table / figure / section of the paper
+    ours: tuple[str, ...] = ()
+    note: str = ""      # e.g. "at least", "about"
+
+
+PAPER_VALUES: tuple[PaperValue, ...] = (
+    # [JMD11] Table 1: resistive torque a1 + a2 sgn(w) + a3 w
+    PaperValue("jmd11.a1", "friction bias a1", 1.509, "N m", "JMD11", "Table 1",
+               ("identify.friction:a1_Nm", "identify.friction:a1", "smc:friction_a1_Nm")),
+    PaperValue("jmd11.a2", "Coulomb friction a2", 0.9572, "N m", "JMD11", "Table 1",
+               ("identify.friction:a2_Nm", "identify.friction:a2", "smc:friction_a2_Nm")),
+    PaperValue("jmd11.a3", "viscous friction a3", 0.1414, "N m s/rad", "JMD11", "Table 1",
+               ("identify.friction:a3_Nm_s_per_rad", "identify.friction:a3",
+                "smc:friction_a3_Nm_s_per_rad")),
+    # [JMD11] Table 2: RMS torque error [N m]
+    PaperValue("jmd11.t2.fixed.swing", "RMS error, fixed layer, swing", 0.1283, "N m", "JMD11",
+               "Table 2", ("smc:fixed.rms_error_Nm.swing",)),
+    PaperValue("jmd11.t2.fixed.stance", "RMS error, fixed layer, stance", 0.0558, "N m", "JMD11",
+               "Table 2", ("smc:fixed.rms_error_Nm.stance",)),
+    PaperValue("jmd11.t2.varying.swing", "RMS error, phase-varying layer, swing", 0.0984, "N m",
+               "JMD11", "Table 2", ("smc:rms_error_Nm.swing",)),
+    PaperValue("jmd11.t2.varying.stance", "RMS error, phase-varying layer, stance", 0.0507, "N m",
+               "JMD11", "Table 2", ("smc:rms_error_Nm.stance",)),
+    PaperValue("jmd11.stance_threshold", "stance threshold (fraction of body weight)", 0.05, "1",
+               "JMD11", "phase detection (Smart Shoes)", ("actuator:stance_grf_fraction",)),
+    # [TMECH12]
+    PaperValue("tmech12.ie", "extended inertia I_E", 4.255e-4, "kg m^2", "TMECH12",
+               "open-loop FRF fit, Fig. 8",
+               ("identify.inertia:inertia_kg_m2", "identify.inertia:ie_kg_m2",
+                "identify.inertia:IE", "identify.friction:inertia_kg_m2")),
+    PaperValue("tmech12.kp", "PID K_P", 5.0, "1", "TMECH12", "PID from poles p1 = p2 = 10 rad/s",
+               ("synthesis:pid.KP", "synthesis:pid.kp")),
+    PaperValue("tmech12.kd", "PID K_D", 0.251, "s", "TMECH12", "PID from poles p1 = p2 = 10 rad/s",
+               ("synthesis:pid.KD", "synthesis:pid.kd")),
+    PaperValue("tmech12.ki", "PID K_I", 25.1, "1/s", "TMECH12", "PID from poles p1 = p2 = 10 rad/s",
+               ("synthesis:pid.KI", "synthesis:pid.ki")),
+    PaperValue("tmech12.margin", "robust stability margin min |W^-1/Q|", 15.0, "dB", "TMECH12",
+               "Fig. 10b (at least 15 dB)", ("synthesis:margin_db",), note="at least"),
+    PaperValue("tmech12.q_cutoff", "Q(s) cutoff, 2500/(s^2 + 70.5 s + 2500)", 50.0, "rad/s",
+               "TMECH12", "Q filter design", ("synthesis:q_bandwidth_rad_s",)),
+    PaperValue("tmech12.bw_pid", "torque-loop bandwidth, PID alone", 12.57, "rad/s", "TMECH12",
+               "about 2 Hz", ("synthesis:pid_bandwidth_rad_s",), note="about"),
+    PaperValue("tmech12.bw_q", "torque-loop bandwidth with the Q loop", 125.7, "rad/s", "TMECH12",
+               "about 20 Hz", ("synthesis:closed_loop_bandwidth_rad_s",), note="about"),
+    PaperValue("tmech12.sine_err", "RMS error, tau_d = sin(2 pi t), % of RMS desired", 0.5, "%",
+               "TMECH12", "human-subject experiment (below 0.5 %)",
+               ("analysis:sine_rms_error_percent",), note="below"),
+    PaperValue("tmech12.walk_err", "RMS error walking, % of RMS desired", 5.5, "%", "TMECH12",
+               "treadmill walking", ("analysis:walking_rms_error_percent",)),
+)
+
+
+def by_key() -> dict[str, PaperValue]:
+    """The paper values by key."""
+    return {v.key: v for v in PAPER_VALUES}
+
+
+def citation(paper: str) -> str:
+    """Full citation of ``"JMD11"`` or ``"TMECH12"``."""
+    return {"JMD11": JMD11, "TMECH12": TMECH12}[paper]

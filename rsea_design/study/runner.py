@@ -1,0 +1,297 @@
+"""Run a study: validate, run the stages in order (cached), write results, header and report.
+
+:func:`run_study` only wires stages together: each stage's adapter
+(:mod:`rsea_design.study.stages`) calls that stage's package API with its config
+section and the upstream results; nothing is computed here.
+
+Output folder ``DIR``:
+
+- ``DIR/results.json``: ``{"format": "rsea-design-results/1", "study", "provenance",
+  "config", "stages"}``; ``stages`` maps a stage name (``identify.friction``,
+  ``synthesis``, ...) to its record ``{"stage", "key", "type", "kind", "hash",
+  "result"}`` (``result`` is the stage result's ``to_dict()``; ``type`` the
+  ``module:Class`` that rebuilds it); ``provenance`` holds ``toolkit_version``,
+  ``config_hash`` (of the validated config with every input path replaced by
+  its file's SHA-256, so it does not depend on where the files live),
+  ``study_file``, ``inputs`` (file -> SHA-256, paths relative to the study
+  file) and ``python``.
+- ``DIR/figures/*.png``, ``*.svg`` and ``DIR/report.html``: see :mod:`rsea_design.report`.
+- the firmware header named in the ``export`` section, when the study has one.
+- ``DIR/.cache/``: stage records keyed by the hash of their inputs (see :mod:`.cache`).
+
+Nothing is written when the config does not validate.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import json
+import platform
+import sys
+import time
+from pathlib import Path
+from typing import Any, Callable
+
+from .. import __version__
+from ..errors import ConfigError
+from ..io import atomic_write
+from ..results import Result
+from .cache import ResultCache, file_hash, make_record, rebuild
+from .schema import StudyConfig, canonical_hash, load_study
+
+RESULTS_FORMAT = "rsea-design-results/1"
+
+
+@dataclasses.dataclass
+class StudyRun:
+    """What a run did and wrote."""
+
+    out_dir: Path
+    results_path: Path
+    report_path: Path | None
+    figures: list[Path]
+    ran: list[str]
+    cached: list[str]
+    exported: list[Path]
+    results: dict[str, Result]
+    seconds: dict[str, float]
+
+
+class Progress:
+    """Stage progress as plain lines on stderr: only on a terminal and when not quiet."""
+
+    def __init__(self, enabled: bool | None = None, quiet: bool = False, stream=None):
+        self.stream = stream if stream is not None else sys.stderr
+        if quiet:
+            self.enabled = False
+        elif enabled is None:
+            self.enabled = bool(getattr(self.stream, "isatty", lambda: False)())
+        else:
+            self.enabled = bool(enabled)
+        self._t0 = time.perf_counter()
+
+    def line(self, text: str) -> None:
+        """Print one line (when enabled)."""
+        if self.enabled:
+            print(f"rsea-design run: {text}", file=self.stream, flush=True)
+
+    def jobs(self, label: str) -> Callable[[int, int], None] | None:
+        """A ``progress(done, total)`` callback for :func:`run_jobs` (None when disabled)."""
+        if not self.enabled:
+            return None
+        step = {"last": -1}
+
+        def cb(done: int, total: int) -> None:
+            pct = int(100 * done / total)
+            if pct // 10 != step["last"] // 10 or done == total:
+                step["last"] = pct
+                self.line(f"    {label}: {done}/{total} jobs")
+        return cb
+
+
+def _portable(data: Any, file_hashes: dict[str, str]) -> Any:
+    """``data`` with every input path replaced by ``sha256:<its hash>``."""
+    if isinstance(data, dict):
+        return {k: _portable(v, file_hashes) for k, v in data.items()}
+    if isinstance(data, (list, tuple)):
+        return [_portable(v, file_hashes) for v in data]
+    if isinstance(data, str) and data in file_hashes:
+        return f"sha256:{file_hashes[data]}"
+    return data
+
+
+def _relative(path: str, base: Path) -> str:
+    """``path`` relative to the study folder (or its parent), else to the toolkit, else absolute."""
+    import os
+
+    p, b = Path(path).resolve(), base.resolve()
+    if p.is_relative_to(b.parent):
+        return os.path.relpath(p, b)
+    toolkit = Path(__file__).resolve().parents[2]
+    try:
+        return f"<rsea-design>/{p.relative_to(toolkit)}"
+    except ValueError:
+        return str(p)
+
+
+def run_study(path: str | Path, out_dir: str | Path, force: bool = False, quiet: bool = False,
+              progress: bool | None = None, cache_dir: str | Path | None = None,
+              stages=None) -> StudyRun:
+    """Run the study ``path`` into ``out_dir``.
+
+    Parameters
+    ----------
+    path : str or Path
+        The study YAML (validated before anything runs or is written).
+    out_dir : str or Path
+        Output folder (created).
+    force : bool
+        Recompute every stage, ignoring the cache.
+    quiet : bool
+        No progress output.
+    progress : bool, optional
+        Force progress lines on (True) or off (False); default: on when stderr is a terminal.
+    cache_dir : str or Path, optional
+        Cache folder; default ``out_dir/.cache``.
+    stages : sequence of Stage, optional
+        The stage registry (default :data:`rsea_design.study.stages.STAGES`).
+
+    Returns
+    -------
+    StudyRun
+        Paths written, which stages ran and which came from the cache.
+
+    Raises
+    ------
+    ConfigError
+        The study does not validate (nothing written).
+    RseaError
+        A stage failed on its input (the message names the stage).
+    """
+    from .stages import STAGES, StageContext
+
+    path = Path(path)
+    cfg = load_study(path)
+    registry = list(STAGES if stages is None else stages)
+    active = [s for s in registry if s.present(cfg)]
+    from .stages import api_missing
+
+    for s in active:
+        missing = api_missing(s)
+        if missing:
+            raise ConfigError(f"{path}: stage '{s.name}' needs {', '.join(missing)}, which this "
+                              f"installation lacks; remove its section from the study")
+    out = Path(out_dir)
+    if out.exists() and not out.is_dir():
+        raise ConfigError(f"--out {out}: exists and is not a folder")
+    prog = Progress(progress, quiet)
+    study_dir = path.resolve().parent
+
+    # hash the input files once
+    file_hashes: dict[str, str] = {}
+    for s in active:
+        for f in s.inputs(cfg):
+            if f not in file_hashes:
+                file_hashes[f] = file_hash(f)
+
+    cache = ResultCache(Path(cache_dir) if cache_dir is not None else out / ".cache")
+    records: dict[str, dict] = {}
+    results: dict[str, Result] = {}
+    ran: list[str] = []
+    cached: list[str] = []
+    seconds: dict[str, float] = {}
+    for i, s in enumerate(active, 1):
+        upstream = {n: records[n] for n in s.needs if n in records}
+        key = canonical_hash({
+            "stage": s.name,
+            "section": _portable(s.section(cfg), file_hashes),
+            "upstream": {n: r["hash"] for n, r in upstream.items()},
+            "inputs": sorted(file_hashes[f] for f in s.inputs(cfg)),
+            "toolkit_version": __version__,
+        })
+        rec = None if force else cache.get(s.name, key)
+        label = f"[{i}/{len(active)}] {s.name}"
+        if rec is not None:
+            cached.append(s.name)
+            prog.line(f"{label} (cached)")
+        else:
+            prog.line(f"{label} ...")
+            t0 = time.perf_counter()
+            ctx = StageContext(cfg=cfg, study_path=path.resolve(),
+                               upstream={n: r["result_obj"] for n, r in upstream.items()},
+                               progress=prog)
+            result = s.run(ctx)
+            if not isinstance(result, Result):
+                raise TypeError(f"stage {s.name} returned {type(result).__name__}, expected a Result")
+            seconds[s.name] = time.perf_counter() - t0
+            rec = cache.put(s.name, key, result)
+            ran.append(s.name)
+            prog.line(f"{label} done in {seconds[s.name]:.1f} s")
+        records[s.name] = rec
+        results[s.name] = rec["result_obj"]
+
+    config_dump = cfg.model_dump(mode="json")
+    doc = {
+        "format": RESULTS_FORMAT,
+        "study": cfg.name,
+        "description": cfg.description,
+        "provenance": {
+            "toolkit_version": __version__,
+            "config_hash": canonical_hash(_portable(config_dump, file_hashes)),
+            "study_file": path.name,
+            "inputs": {_relative(f, study_dir): h for f, h in sorted(file_hashes.items())},
+            "python": platform.python_version(),
+        },
+        "config": _portable_paths(config_dump, file_hashes, study_dir),
+        "stages": {n: {k: v for k, v in r.items() if k != "result_obj"} for n, r in records.items()},
+    }
+    results_path = out / "results.json"
+    atomic_write(results_path, json.dumps(doc, indent=1, allow_nan=False))
+    prog.line(f"wrote {results_path}")
+
+    exported: list[Path] = []
+    if cfg.export is not None:
+        from .stages import run_export
+
+        exported = run_export(cfg, results_path, out)
+        for p in exported:
+            prog.line(f"wrote {p}")
+
+    report_path = None
+    figures: list[Path] = []
+    if cfg.report is not None:
+        from ..report import build_report
+
+        rep = build_report(out, exported=exported)
+        report_path, figures = rep.html_path, rep.figures
+        prog.line(f"wrote {report_path} ({len(figures)} figure files)")
+    return StudyRun(out_dir=out, results_path=results_path, report_path=report_path,
+                    figures=figures, ran=ran, cached=cached, exported=exported, results=results,
+                    seconds=seconds)
+
+
+def _portable_paths(data: Any, file_hashes: dict[str, str], base: Path) -> Any:
+    """The config with input paths written relative to the study file (for results.json)."""
+    if isinstance(data, dict):
+        return {k: _portable_paths(v, file_hashes, base) for k, v in data.items()}
+    if isinstance(data, (list, tuple)):
+        return [_portable_paths(v, file_hashes, base) for v in data]
+    if isinstance(data, str) and data in file_hashes:
+        return _relative(data, base)
+    return data
+
+
+def load_results(path: str | Path) -> tuple[dict, dict[str, Result]]:
+    """Read ``results.json`` (a file or the folder holding it): (document, stage -> Result).
+
+    Every result is rebuilt by its class's ``from_dict``; nothing is recomputed.
+
+    Raises
+    ------
+    InputError
+        The file is missing, not JSON, or not a study results file.
+    """
+    from ..errors import InputError
+
+    p = Path(path)
+    if p.is_dir():
+        p = p / "results.json"
+    if not p.is_file():
+        raise InputError(f"{p}: no such file; expected the results.json that `rsea-design run` writes")
+    try:
+        doc = json.loads(p.read_text(encoding="utf-8"))
+    except ValueError as err:
+        raise InputError(f"{p}: not valid JSON ({err})") from None
+    if not isinstance(doc, dict) or doc.get("format") != RESULTS_FORMAT:
+        raise InputError(f"{p}: 'format': found {doc.get('format') if isinstance(doc, dict) else None!r}, "
+                         f"expected {RESULTS_FORMAT!r} (a results.json written by `rsea-design run`)")
+    out: dict[str, Result] = {}
+    for name, rec in doc.get("stages", {}).items():
+        try:
+            out[name] = rebuild(rec)
+        except (ImportError, AttributeError, TypeError, ValueError, KeyError) as err:
+            raise InputError(f"{p}: stages.{name}: cannot rebuild {rec.get('type')!r} ({err})") from None
+    return doc, out
+
+
+__all__ = ["run_study", "load_results", "StudyRun", "Progress", "RESULTS_FORMAT", "make_record"]

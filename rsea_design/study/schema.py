@@ -1,0 +1,593 @@
+"""The study config (``studies/*.yaml``), validated with pydantic before anything runs.
+
+A study is a YAML mapping with the optional sections below; a study leaves out
+the stages it does not need. Every section forbids unknown keys, every path is
+checked to exist (relative to the study file), numbers carry their unit in the
+key name and are range-checked. All problems become a
+:class:`~rsea_design.errors.ConfigError` naming the file, the key path and what
+was expected, e.g.::
+
+    studies/x.yaml: synthesis.q_filter.margin_db: found -3, expected a number >= 0
+
+Sections and the stage each one drives (in the order the runner runs them):
+
+- ``actuator``: the parameter set (``params: kong2012_crsea`` or a YAML path).
+- ``identify``: logs per estimator: ``friction``, ``inertia``, ``spring``, ``frf``.
+- ``uncertainty``: the weight W(s) from the closed-loop FRFs.
+- ``synthesis``: PID (+ Q filter) and its discretization.
+- ``smc``: the sliding-mode design of [JMD11] (the smc package's own config).
+- ``analysis``: Monte Carlo on the bench.
+- ``report``, ``export``: the HTML report and the firmware header.
+- ``sweep``: a grid over config values, each point a job; ``executor``: who runs them.
+
+>>> import pathlib, tempfile
+>>> d = pathlib.Path(tempfile.mkdtemp())
+>>> _ = (d / "s.yaml").write_text("name: demo\\nactuator: {params: kong2012_crsea}\\n")
+>>> load_study(d / "s.yaml").actuator.params
+'kong2012_crsea'
+>>> _ = (d / "bad.yaml").write_text("name: demo\\nactuater: {params: kong2012_crsea}\\n")
+>>> load_study(d / "bad.yaml")  # doctest: +ELLIPSIS
+Traceback (most recent call last):
+...
+rsea_design.errors.ConfigError: ...bad.yaml: actuater: unknown key (did you mean 'actuator'?)...
+"""
+
+from __future__ import annotations
+
+import hashlib
+import json
+from pathlib import Path
+from typing import Annotated, Any, Literal
+
+import yaml
+from pydantic import (AfterValidator, BaseModel, ConfigDict, Field, ValidationError,
+                      ValidationInfo, field_validator, model_validator)
+
+from ..errors import ConfigError, did_you_mean
+
+# ---------------------------------------------------------------------------------------------
+# building blocks
+
+
+def _existing_path(value: str, info: ValidationInfo) -> str:
+    """Resolve ``value`` against the study folder; it must exist."""
+    base = Path((info.context or {}).get("base_dir", "."))
+    p = Path(value).expanduser()
+    full = p if p.is_absolute() else base / p
+    if not full.exists():
+        raise ValueError(f"file not found: {value} (looked for {full.resolve()}; "
+                         f"paths are relative to the study file's folder)")
+    return str(full.resolve())
+
+
+#: a path that must exist, resolved relative to the study file
+InputPath = Annotated[str, AfterValidator(_existing_path)]
+
+
+def _output_name(value: str) -> str:
+    if not value or "/" in value or "\\" in value or value in (".", ".."):
+        raise ValueError(f"expected a plain file name (written inside the output folder), "
+                         f"found {value!r}")
+    return value
+
+
+#: a file name written inside the output folder
+OutputName = Annotated[str, AfterValidator(_output_name)]
+
+PositiveFloat = Annotated[float, Field(gt=0, allow_inf_nan=False)]
+
+
+class _Section(BaseModel):
+    model_config = ConfigDict(extra="forbid", frozen=True, validate_default=True)
+
+
+def _band(v: tuple[float, float]) -> tuple[float, float]:
+    lo, hi = v
+    if not 0 < lo < hi:
+        raise ValueError(f"expected [low, high] with 0 < low < high, found [{lo}, {hi}]")
+    return v
+
+
+Band = Annotated[tuple[float, float], AfterValidator(_band)]
+
+
+# ---------------------------------------------------------------------------------------------
+# sections
+
+
+class ActuatorSection(_Section):
+    """The actuator's parameter set: a shipped name (``data/params``) or a YAML path."""
+
+    params: str = Field(description="parameter-set name (e.g. kong2012_crsea) or path to a YAML file")
+
+    @field_validator("params")
+    @classmethod
+    def _known(cls, v: str, info: ValidationInfo) -> str:
+        from ..params import available_params
+
+        names = available_params()
+        if v in names:
+            return v
+        if v.endswith((".yaml", ".yml")):
+            return _existing_path(v, info)
+        raise ValueError(f"unknown parameter set {v!r}{did_you_mean(v, names)}; expected one of "
+                         f"{', '.join(names)} or a path to a .yaml file")
+
+
+class FrictionSection(_Section):
+    """Friction (a1, a2, a3) and inertia from a friction-test log."""
+
+    log: InputPath
+    method: Literal["simulation", "regression"] = "simulation"
+
+
+class InertiaSection(_Section):
+    """Extended inertia I_E from an open-loop log or FRF file."""
+
+    log: InputPath
+    input_gain: PositiveFloat | None = Field(
+        None, description="N m per unit of the logged input (e.g. a torque constant)")
+    band_rad_s: Band | None = None
+    min_coherence: float = Field(0.8, ge=0, le=1)
+
+
+class SpringSection(_Section):
+    """Spring constant k from a spring-test log."""
+
+    log: InputPath
+
+
+class FrfSection(_Section):
+    """Closed-loop FRFs (sine dwell) of the PID loop, one log per excitation amplitude."""
+
+    logs: list[InputPath] = Field(min_length=1)
+
+
+class IdentifySection(_Section):
+    """Logs per estimator; leave out what the study does not identify."""
+
+    friction: FrictionSection | None = None
+    inertia: InertiaSection | None = None
+    spring: SpringSection | None = None
+    frf: FrfSection | None = None
+
+
+class UncertaintySection(_Section):
+    """W(s) bounding |G_i/G_nom - 1| of the closed-loop FRFs."""
+
+    frfs: list[InputPath] | None = Field(
+        None, description="FRF files; default: the FRFs estimated by identify.frf")
+    nominal: Literal["1", "mean"] = "1"
+    order: int | Literal["auto"] = 2
+    margin_db: float = Field(0.0, ge=0, le=20, allow_inf_nan=False,
+                             description="safety margin added on top of the envelope [dB]")
+
+    @field_validator("nominal", mode="before")
+    @classmethod
+    def _nominal_str(cls, v):
+        return "1" if v == 1 else v
+
+    @field_validator("order")
+    @classmethod
+    def _order(cls, v):
+        if v != "auto" and not 1 <= v <= 6:
+            raise ValueError(f"expected an integer from 1 to 6 or 'auto', found {v}")
+        return v
+
+
+class PidSection(_Section):
+    """PID gains: by pole placement (the paper) or by optimization."""
+
+    method: Literal["poles", "optimize", "fixed"] = "poles"
+    poles_rad_s: tuple[PositiveFloat, PositiveFloat] = (10.0, 10.0)
+    kp: PositiveFloat | None = 5.0
+    kd_s: PositiveFloat | None = None
+    ki_per_s: PositiveFloat | None = None
+    min_damping: float = Field(0.7, gt=0, le=2)
+
+    @model_validator(mode="after")
+    def _consistent(self):
+        if self.method == "fixed" and None in (self.kp, self.kd_s, self.ki_per_s):
+            raise ValueError("method 'fixed' needs kp, kd_s and ki_per_s")
+        return self
+
+
+class QFilterSection(_Section):
+    """Q(s) of the outer (DOB-like) loop, optimized under |W Q| <= 10^(-margin/20)."""
+
+    enabled: bool = True
+    order: int = Field(2, ge=2, le=4)
+    margin_db: float = Field(15.0, ge=0, le=40, allow_inf_nan=False)
+    band_rad_s: Band = (0.1, 30.0)
+    starts: int = Field(4, ge=1, le=50)
+
+
+class DiscretizationSection(_Section):
+    """Discretization of Q and the PID at the controller's sample time."""
+
+    sample_time_s: float = Field(0.001, gt=0, le=0.1, allow_inf_nan=False)
+    method: Literal["matched", "tustin", "zoh"] = "matched"
+
+
+class SynthesisSection(_Section):
+    """Torque controller of the compact RSEA [TMECH12]: PID + Q, discretized."""
+
+    uncertainty: InputPath | None = Field(
+        None, description="W.json (rsea-design uncertainty --json); default: the uncertainty stage")
+    pid: PidSection = PidSection()
+    q_filter: QFilterSection = QFilterSection()
+    discretization: DiscretizationSection = DiscretizationSection()
+    mode: Literal["two_stage", "joint"] = "two_stage"
+
+
+class MonteCarloSection(_Section):
+    """Monte Carlo on the nonlinear sampled bench."""
+
+    samples: int = Field(200, ge=1, le=100000)
+    seed: int = Field(0, ge=0)
+    worm_friction_mu: Band = (0.02, 0.12)
+    inertia_error_fraction: float = Field(0.2, ge=0, lt=1)
+    friction_error_fraction: float = Field(0.2, ge=0, lt=1)
+    delay_s: tuple[float, float] = (0.0, 0.002)
+    duration_s: float = Field(2.0, gt=0, le=120)
+
+    @field_validator("delay_s")
+    @classmethod
+    def _delay(cls, v):
+        if not 0 <= v[0] <= v[1] <= 0.1:
+            raise ValueError(f"expected [min, max] with 0 <= min <= max <= 0.1 s, found {list(v)}")
+        return v
+
+
+class AnalysisSection(_Section):
+    """Robustness analysis of the synthesized design."""
+
+    monte_carlo: MonteCarloSection = MonteCarloSection()
+
+
+class ReportSection(_Section):
+    """The self-contained HTML report."""
+
+    title: str | None = None
+    figures: bool = True
+    formats: list[Literal["png", "svg"]] = ["png", "svg"]
+
+
+class ExportSection(_Section):
+    """The firmware header (and optionally the C controller step)."""
+
+    header: OutputName = "rsea_gains.h"
+    source: OutputName | None = None
+    precision: Literal["float", "double"] = "float"
+
+
+class ExecutorSection(_Section):
+    """Who runs independent jobs (sweep points, Monte Carlo samples)."""
+
+    kind: Literal["local", "dask"] = "local"
+    address: str | None = Field(None, description="dask scheduler address; none: a LocalCluster")
+    max_workers: int = Field(2, ge=1, le=256)
+
+
+class SweepSection(_Section):
+    """A grid over config values; each point runs the stages after identification.
+
+    ``parameters`` maps dotted key paths of this study (``synthesis.q_filter.margin_db``)
+    or of the bench (``bench.worm_friction_mu``) to lists of values; the grid is
+    their Cartesian product.
+    """
+
+    parameters: dict[str, list[Any]] = Field(min_length=1)
+
+    @field_validator("parameters")
+    @classmethod
+    def _nonempty(cls, v):
+        for k, vals in v.items():
+            if not vals:
+                raise ValueError(f"{k}: expected a non-empty list of values")
+        return v
+
+
+#: section name -> model, in the order the stages run
+SECTIONS: dict[str, type[_Section] | None] = {
+    "actuator": ActuatorSection,
+    "identify": IdentifySection,
+    "uncertainty": UncertaintySection,
+    "synthesis": SynthesisSection,
+    "smc": None,  # validated by rsea_design.smc.config.SmcConfig when the smc package is present
+    "analysis": AnalysisSection,
+    "report": ReportSection,
+    "export": ExportSection,
+    "sweep": SweepSection,
+    "executor": ExecutorSection,
+}
+
+
+class StudyConfig(_Section):
+    """A whole study; every stage section is optional."""
+
+    name: str = Field(min_length=1)
+    description: str = ""
+    actuator: ActuatorSection | None = None
+    identify: IdentifySection | None = None
+    uncertainty: UncertaintySection | None = None
+    synthesis: SynthesisSection | None = None
+    smc: dict[str, Any] | None = None
+    analysis: AnalysisSection | None = None
+    report: ReportSection | None = None
+    export: ExportSection | None = None
+    sweep: SweepSection | None = None
+    executor: ExecutorSection = ExecutorSection()
+
+
+# ---------------------------------------------------------------------------------------------
+# loading and error messages
+
+
+def _fields_at(model: type[BaseModel], loc: tuple) -> list[str]:
+    """Field names of the (sub)model reached by following ``loc`` from ``model``."""
+    cur: Any = model
+    for part in loc:
+        if not (isinstance(cur, type) and issubclass(cur, BaseModel)):
+            return []
+        f = cur.model_fields.get(str(part))
+        if f is None:
+            return []
+        cur = _model_in(f.annotation)
+    if isinstance(cur, type) and issubclass(cur, BaseModel):
+        return list(cur.model_fields)
+    return []
+
+
+def _model_in(tp: Any):
+    import typing
+
+    if isinstance(tp, type) and issubclass(tp, BaseModel):
+        return tp
+    for a in typing.get_args(tp):
+        m = _model_in(a)
+        if m is not None:
+            return m
+    return None
+
+
+def _keypath(loc: tuple) -> str:
+    out = ""
+    for part in loc:
+        if isinstance(part, int):
+            out += f"[{part}]"
+        elif str(part).startswith(("function-", "union[", "literal[", "json-or-python")) or \
+                part in ("int", "float", "str", "bool", "tuple", "list", "dict", "none",
+                         "function-after[_existing_path(), str]"):
+            continue
+        else:
+            out += ("." if out else "") + str(part)
+    return out
+
+
+def _clean_loc(loc: tuple) -> tuple:
+    """Drop pydantic's union-member tags (``int``, ``literal['auto']``, ...) from a location."""
+    keep = []
+    for part in loc:
+        s = str(part)
+        if isinstance(part, str) and ("[" in s or s in ("int", "float", "str", "bool", "tuple",
+                                                         "list", "dict", "none")):
+            continue
+        keep.append(part)
+    return tuple(keep)
+
+
+def _describe(err: dict, model: type[BaseModel]) -> tuple[str, str]:
+    """(key path, message) for one pydantic error."""
+    loc = _clean_loc(tuple(err.get("loc", ())))
+    key = _keypath(loc) or "(top level)"
+    typ = err.get("type", "")
+    found = err.get("input")
+    if typ == "extra_forbidden":
+        fields = _fields_at(model, loc[:-1])
+        word = str(loc[-1]) if loc else ""
+        return key, (f"unknown key{did_you_mean(word, fields)}; expected one of "
+                     f"{', '.join(fields)}" if fields else f"unknown key{did_you_mean(word, fields)}")
+    if typ == "missing":
+        return key, "missing (required)"
+    msg = err.get("msg", "")
+    for prefix in ("Value error, ", "Assertion failed, "):
+        if msg.startswith(prefix):
+            msg = msg[len(prefix):]
+    if msg.startswith("Input should be "):
+        msg = "expected " + msg[len("Input should be "):]
+    elif msg.startswith("Input "):
+        msg = "expected the input " + msg[len("Input "):]
+    if typ.startswith("value_error") or "not found" in msg or msg.startswith("expected ["):
+        return key, msg
+    shown = found if not isinstance(found, (dict, list)) or len(repr(found)) < 60 else type(found).__name__
+    return key, f"found {shown!r}, {msg}"
+
+
+def _merge(msgs: list[str]) -> str:
+    """One message from the alternatives of a union ("found 'x', expected A" + "..., expected B")."""
+    if len(msgs) == 1:
+        return msgs[0]
+    found = {m.split(", expected ")[0] for m in msgs if m.startswith("found ") and ", expected " in m}
+    if len(found) == 1 and all(", expected " in m for m in msgs):
+        alts = [m.split(", expected ", 1)[1] for m in msgs]
+        return f"{found.pop()}, expected " + " or ".join(alts)
+    return "; ".join(msgs)
+
+
+def config_error(path: str | Path, err: ValidationError, model: type[BaseModel] = StudyConfig,
+                 prefix: str = "") -> ConfigError:
+    """Turn a pydantic ``ValidationError`` into one ConfigError naming file, key path, expectation."""
+    by_key: dict[str, list[str]] = {}
+    for e in err.errors():
+        key, msg = _describe(e, model)
+        key = f"{prefix}{key}" if prefix else key
+        if msg not in by_key.setdefault(key, []):
+            by_key[key].append(msg)
+    lines = [f"{key}: {_merge(msgs)}" for key, msgs in by_key.items()]
+    first, rest = lines[0], lines[1:]
+    text = f"{path}: {first}"
+    if rest:
+        text += f" (and {len(rest)} more: " + "; ".join(rest[:4]) + ("; ..." if len(rest) > 4 else "") + ")"
+    return ConfigError(text)
+
+
+def _smc_config_class():
+    try:
+        from ..smc.config import SmcConfig
+    except ImportError:
+        return None
+    return SmcConfig
+
+
+def _validate_smc(path: Path, raw: Any, base_dir: Path):
+    """Validate the ``smc`` section with the smc package's own config model."""
+    cls = _smc_config_class()
+    if cls is None:
+        raise ConfigError(f"{path}: smc: this installation has no SMC stage (rsea_design.smc.config "
+                          f"is missing); remove the section or install the full toolkit")
+    try:
+        if hasattr(cls, "model_validate"):
+            return cls.model_validate(raw, context={"base_dir": str(base_dir)})
+        return cls(**raw)
+    except ValidationError as err:
+        raise config_error(path, err, cls, prefix="smc.") from None
+    except ConfigError as err:
+        raise ConfigError(f"{path}: smc: {err}") from None
+
+
+#: stage -> the sections (or alternatives) it needs before it can run
+_NEEDS = {
+    "identify": ("actuator",),
+    "uncertainty": ("actuator",),
+    "synthesis": ("actuator",),
+    "smc": (),
+    "analysis": ("synthesis",),
+    "export": (),
+}
+
+
+def _check_dependencies(path: Path, cfg: StudyConfig) -> None:
+    def need(cond: bool, msg: str):
+        if not cond:
+            raise ConfigError(f"{path}: {msg}")
+
+    have = {name for name in SECTIONS if getattr(cfg, name, None) is not None}
+    for stage, needs in _NEEDS.items():
+        if stage in have:
+            for n in needs:
+                need(n in have, f"{stage}: needs the '{n}' section, which the study leaves out")
+    if cfg.uncertainty is not None and cfg.uncertainty.frfs is None:
+        need(cfg.identify is not None and cfg.identify.frf is not None,
+             "uncertainty: needs closed-loop FRFs: give uncertainty.frfs (FRF files) or an "
+             "identify.frf section (sine-dwell logs), which the study leaves out")
+    if cfg.synthesis is not None and cfg.synthesis.uncertainty is None:
+        need(cfg.uncertainty is not None,
+             "synthesis: needs the uncertainty weight W(s): add an 'uncertainty' section or give "
+             "synthesis.uncertainty (a W.json file); the study leaves out both")
+    if cfg.synthesis is not None and cfg.synthesis.mode == "joint":
+        need(cfg.identify is not None and cfg.identify.frf is not None,
+             "synthesis.mode: 'joint' needs the measured FRFs of identify.frf, which the study "
+             "leaves out")
+    if cfg.export is not None:
+        need(cfg.synthesis is not None or cfg.smc is not None,
+             "export: needs a design to export: a 'synthesis' or an 'smc' section, which the "
+             "study leaves out")
+    if cfg.sweep is not None:
+        need(cfg.synthesis is not None,
+             "sweep: needs a 'synthesis' section to vary, which the study leaves out")
+        for key in cfg.sweep.parameters:
+            _check_sweep_key(path, cfg, key)
+
+
+#: bench settings a sweep may vary (fields of the bench's RigSpec)
+SWEEP_BENCH_KEYS = ("worm_friction_mu",)
+
+
+def _check_sweep_key(path: Path, cfg: StudyConfig, key: str) -> None:
+    parts = key.split(".")
+    if parts[0] == "bench":
+        if len(parts) != 2 or parts[1] not in SWEEP_BENCH_KEYS:
+            word = parts[1] if len(parts) > 1 else ""
+            raise ConfigError(f"{path}: sweep.parameters.{key}: unknown bench setting"
+                              f"{did_you_mean(word, SWEEP_BENCH_KEYS)}; expected one of "
+                              + ", ".join(f"bench.{k}" for k in SWEEP_BENCH_KEYS))
+        return
+    if parts[0] not in ("uncertainty", "synthesis", "analysis"):
+        raise ConfigError(f"{path}: sweep.parameters.{key}: expected a key path under "
+                          f"uncertainty, synthesis, analysis or bench"
+                          f"{did_you_mean(parts[0], ('uncertainty', 'synthesis', 'analysis', 'bench'))}")
+    model: Any = StudyConfig
+    for i, part in enumerate(parts):
+        fields = _fields_at(model, tuple(parts[:i]))
+        if part not in fields:
+            raise ConfigError(f"{path}: sweep.parameters.{key}: unknown key '{part}'"
+                              f"{did_you_mean(part, fields)}; expected one of {', '.join(fields)}")
+
+
+def read_yaml(path: str | Path) -> dict:
+    """Read a study file as a mapping (ConfigError naming the file otherwise)."""
+    path = Path(path)
+    if not path.is_file():
+        raise ConfigError(f"{path}: study file not found")
+    try:
+        raw = yaml.safe_load(path.read_text(encoding="utf-8"))
+    except yaml.YAMLError as err:
+        raise ConfigError(f"{path}: not valid YAML ({err})") from None
+    if not isinstance(raw, dict):
+        raise ConfigError(f"{path}: expected a mapping of sections (name, actuator, identify, ...), "
+                          f"found {type(raw).__name__}")
+    return raw
+
+
+def validate_study(raw: dict, path: str | Path, base_dir: str | Path | None = None) -> StudyConfig:
+    """Validate a study mapping; ``path`` names it in errors, paths resolve against ``base_dir``."""
+    path = Path(path)
+    base = Path(base_dir) if base_dir is not None else path.parent
+    try:
+        cfg = StudyConfig.model_validate(raw, context={"base_dir": str(base)})
+    except ValidationError as err:
+        raise config_error(path, err) from None
+    if cfg.smc is not None:
+        _validate_smc(path, cfg.smc, base)
+    _check_dependencies(path, cfg)
+    return cfg
+
+
+def load_study(path: str | Path) -> StudyConfig:
+    """Read and validate a study file (see the module docstring).
+
+    Parameters
+    ----------
+    path : str or Path
+        The study YAML; relative paths inside it are relative to its folder.
+
+    Returns
+    -------
+    StudyConfig
+        The validated config (paths resolved to absolute ones).
+
+    Raises
+    ------
+    ConfigError
+        Naming the file, the key path and what was expected.
+    """
+    return validate_study(read_yaml(path), path)
+
+
+def canonical_hash(data: Any) -> str:
+    """SHA-256 of the canonical JSON of ``data`` (sorted keys): stable across runs."""
+    from ..results import to_jsonable
+
+    text = json.dumps(to_jsonable(data), sort_keys=True, separators=(",", ":"), allow_nan=False)
+    return hashlib.sha256(text.encode("utf-8")).hexdigest()
+
+
+def section_data(cfg: StudyConfig, name: str) -> Any:
+    """The validated section ``name`` as plain JSON-able data (None when left out)."""
+    value = getattr(cfg, name)
+    if value is None:
+        return None
+    if isinstance(value, BaseModel):
+        return value.model_dump(mode="json")
+    return value

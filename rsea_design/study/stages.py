@@ -1,0 +1,176 @@
+"""The stages a study runs, in order, each an adapter onto its package's API.
+
+A :class:`Stage` names its config section (hashed for the cache), the upstream
+stages whose results it reads, the input files it reads, and ``run(ctx)``: a
+thin adapter that calls the stage's own API and returns its ``Result``. The
+adapters compute nothing themselves.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import importlib
+from pathlib import Path
+from typing import Any, Callable
+
+import numpy as np
+
+from ..errors import ConfigError
+from ..results import Result
+from .schema import StudyConfig, section_data
+
+# ---------------------------------------------------------------------------------------------
+# the registry
+
+
+@dataclasses.dataclass(frozen=True)
+class StageContext:
+    """What an adapter gets: the whole validated config, the study file, upstream results."""
+
+    cfg: StudyConfig
+    study_path: Path
+    upstream: dict[str, Result]
+    progress: Any = None
+
+    def need(self, name: str) -> Result:
+        """The upstream result ``name`` (ConfigError when the study did not produce it)."""
+        if name not in self.upstream:
+            raise ConfigError(f"{self.study_path}: this stage needs the result of '{name}', "
+                              f"which the study leaves out")
+        return self.upstream[name]
+
+    def jobs_progress(self, label: str):
+        return self.progress.jobs(label) if self.progress is not None else None
+
+
+@dataclasses.dataclass(frozen=True)
+class Stage:
+    """One stage of a study (see the module docstring)."""
+
+    name: str
+    present: Callable[[StudyConfig], bool]
+    section: Callable[[StudyConfig], Any]
+    needs: tuple[str, ...]
+    inputs: Callable[[StudyConfig], list[str]]
+    run: Callable[[StageContext], Result]
+    api: tuple[str, ...] = ()  # "module:attr" the adapter calls; checked before running
+
+
+def api_missing(stage: Stage) -> list[str]:
+    """The ``module:attr`` entries of a stage's API that this installation lacks."""
+    missing = []
+    for ref in stage.api:
+        mod, _, attr = ref.partition(":")
+        try:
+            m = importlib.import_module(mod)
+        except ImportError:
+            missing.append(ref)
+            continue
+        if attr and not hasattr(m, attr):
+            missing.append(ref)
+    return missing
+
+
+def _api(ref: str):
+    mod, _, attr = ref.partition(":")
+    return getattr(importlib.import_module(mod), attr)
+
+
+# ---------------------------------------------------------------------------------------------
+# FRFs as a Result (identify.frf produces several io.Frf objects)
+
+
+@dataclasses.dataclass(frozen=True)
+class FrfData(Result):
+    """One measured FRF in JSON-able form (see :class:`rsea_design.io.Frf`)."""
+
+    kind = "frf"
+    w_rad_s: tuple[float, ...]
+    response: tuple[complex, ...]
+    coherence: tuple[float, ...] | None
+    metadata: dict[str, str]
+    source: str
+
+    @classmethod
+    def from_frf(cls, frf) -> "FrfData":
+        coh = None if frf.coherence is None else tuple(float(c) for c in frf.coherence)
+        return cls(tuple(float(w) for w in frf.w_rad_s), tuple(complex(r) for r in frf.response),
+                   coh, {str(k): str(v) for k, v in dict(frf.metadata).items()}, str(frf.source))
+
+    def to_frf(self):
+        """The :class:`rsea_design.io.Frf`."""
+        from ..io import Frf
+
+        coh = None if self.coherence is None else np.asarray(self.coherence)
+        return Frf(np.asarray(self.w_rad_s), np.asarray(self.response, dtype=complex), coh,
+                   dict(self.metadata), self.source)
+
+
+@dataclasses.dataclass(frozen=True)
+class FrfSet(Result):
+    """The closed-loop FRFs of a study (one per log / excitation amplitude)."""
+
+    kind = "frf_set"
+    frfs: tuple[FrfData, ...]
+
+    def to_frfs(self) -> list:
+        return [f.to_frf() for f in self.frfs]
+
+
+# ---------------------------------------------------------------------------------------------
+# adapters
+
+
+def _sec(name: str):
+    return lambda cfg: section_data(cfg, name)
+
+
+def _sub(name: str, sub: str):
+    def f(cfg):
+        s = getattr(cfg, name)
+        v = getattr(s, sub) if s is not None else None
+        return None if v is None else v.model_dump(mode="json")
+    return f
+
+
+def _params_file(cfg: StudyConfig) -> list[str]:
+    from ..params import PARAMS_DIR, available_params
+
+    p = cfg.actuator.params
+    return [str((PARAMS_DIR / f"{p}.yaml").resolve())] if p in available_params() else [p]
+
+
+def run_actuator(ctx: StageContext) -> Result:
+    """The parameter set (``rsea_design.params.load_params``)."""
+    from ..params import load_params
+
+    return load_params(ctx.cfg.actuator.params)
+
+
+def run_identify_frf(ctx: StageContext) -> Result:
+    """Closed-loop FRFs, one per log (``identify.frf.frf_from_file_or_log``)."""
+    est = _api("rsea_design.identify.frf:frf_from_file_or_log")
+    return FrfSet(tuple(FrfData.from_frf(est(p)) for p in ctx.cfg.identify.frf.logs))
+
+
+def _identify_present(sub: str):
+    return lambda cfg: cfg.identify is not None and getattr(cfg.identify, sub) is not None
+
+
+STAGES: list[Stage] = [
+    Stage("actuator", lambda c: c.actuator is not None, _sec("actuator"), (), _params_file,
+          run_actuator, ("rsea_design.params:load_params",)),
+    Stage("identify.frf", _identify_present("frf"), _sub("identify", "frf"), (),
+          lambda c: list(c.identify.frf.logs), run_identify_frf,
+          ("rsea_design.identify.frf:frf_from_file_or_log",)),
+]
+
+
+def run_export(cfg: StudyConfig, results_path: Path, out_dir: Path) -> list[Path]:
+    """Write the firmware header (and source) from ``results.json`` via ``rsea_design.export``."""
+    try:
+        mod = importlib.import_module("rsea_design.export")
+    except ImportError:
+        raise ConfigError("export: this installation has no export stage (rsea_design.export); "
+                          "remove the 'export' section") from None
+    raise ConfigError(f"export: rsea_design.export has no study entry point yet ({mod.__name__})")
