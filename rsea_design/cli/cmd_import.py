@@ -1,0 +1,117 @@
+"""``rsea-design import KIND FILE... --out LOG.csv``: convert foreign data to the log format."""
+
+from __future__ import annotations
+
+import argparse
+
+ORDER = 11
+
+_EPILOG = """\
+kinds (one FILE each, except epos --steady-state):
+  epos        Maxon EPOS Studio recorder export (';'-separated; ms, rpm, %)
+              -> t, omega_m [rad/s] = sign*rpm*pi/30, tau_m [N m] = sign*%/100*nominal
+              (sign -1 and nominal 9.84e-3 N m by default, as the TRO 2021 authors convert).
+              With --steady-state, several constant-speed runs give a speed/torque map
+              written as JSON to --out (mean speed and torque per run, outliers dropped by
+              a median/MAD rule on torque; SteadyStateMap keys: speed_rad_s, torque_Nm,
+              torque_std_Nm, n_samples, n_dropped, source_files, outlier, metadata).
+  gaitprint   NONAN GaitPrint CSV -> t, theta_h [rad] (knee flexion), theta_hip [rad],
+              contact (0/1 from 0/1000); --side rt|lt.
+  fukuchi     Fukuchi 2018 treadmill force text (tab-separated, Time = frame at 300 Hz)
+              -> t, grf [N] (vertical Fy of the side's belt: lt = belt 1, rt = belt 2;
+              --belts sum adds both). Swing-phase offsets are measured, not removed.
+  motorbench  motor-bench multisine CSV -> t, i_m [A] (measured current), theta_m [rad]
+              (--output motor: motor encoder; load: minus the load encoder).
+
+Every log carries metadata lines saying where the data came from (source_file, dataset,
+citation, license from a SOURCE.md beside the file) and the conversions applied.
+The output is written atomically. --json prints the summary: {out, kind, sources,
+columns, samples, rate_hz, duration_s, metadata} (for --steady-state: {out, kind,
+sources, runs, speed_min_rad_s, speed_max_rad_s, metadata}).
+"""
+
+
+def register(subparsers) -> None:
+    """Add the ``import`` subcommand."""
+    p = subparsers.add_parser(
+        "import", help="convert measured data in foreign formats to the log format",
+        description="Convert EPOS, GaitPrint, Fukuchi force-plate and motor-bench files "
+                    "to the project's time-series log format (SI units, metadata).",
+        epilog=_EPILOG, formatter_class=argparse.RawDescriptionHelpFormatter)
+    p.add_argument("kind", metavar="KIND", help="epos, gaitprint, fukuchi or motorbench")
+    p.add_argument("files", nargs="+", metavar="FILE", help="input file(s)")
+    p.add_argument("--out", required=True, metavar="LOG.csv",
+                   help="output log (CSV; JSON for epos --steady-state)")
+    p.add_argument("--side", help="gaitprint, fukuchi: leg, rt (default) or lt")
+    p.add_argument("--belts", help="fukuchi: 'side' (default: the side's belt) or 'sum'")
+    p.add_argument("--rate-hz", type=float, help="fukuchi: frame rate (default 300)")
+    p.add_argument("--output", dest="output_angle",
+                   help="motorbench: angle that becomes theta_m, 'motor' (default) or 'load'")
+    p.add_argument("--sign", type=float, help="epos: sign of speed and torque (default -1)")
+    p.add_argument("--nominal-torque-Nm", type=float, dest="nominal_torque_Nm",
+                   help="epos: the motor's nominal torque, 100 %% (default 9.84e-3)")
+    p.add_argument("--steady-state", action="store_true",
+                   help="epos: combine constant-speed runs into a speed/torque map (JSON)")
+    p.add_argument("--outlier", type=float,
+                   help="epos --steady-state: outlier threshold in robust std (default 8)")
+    p.add_argument("--digits", type=int, help="significant digits in the CSV (default: full)")
+    p.add_argument("--json", action="store_true", help="print the summary as JSON")
+    p.set_defaults(func=run)
+
+
+_OPTION_FLAGS = {"side": "--side", "belts": "--belts", "rate_hz": "--rate-hz",
+                 "output": "--output", "sign": "--sign",
+                 "nominal_torque_Nm": "--nominal-torque-Nm"}
+
+
+def run(args) -> int:
+    """Convert, write atomically, print a one-line (or JSON) summary."""
+    import numpy as np
+
+    from ..errors import InputError
+    from ..io import atomic_write, write_log
+    from ..io.importers import KINDS, import_file, steady_state_map
+    from . import print_json
+
+    given = {"side": args.side, "belts": args.belts, "rate_hz": args.rate_hz,
+             "output": args.output_angle, "sign": args.sign,
+             "nominal_torque_Nm": args.nominal_torque_Nm}
+    options = {k: v for k, v in given.items() if v is not None}
+    kind = args.kind.lower()
+    if kind in KINDS:
+        bad = [k for k in options if k not in KINDS[kind].OPTIONS]
+        if bad:
+            raise InputError(f"{_OPTION_FLAGS[bad[0]]} does not apply to {kind}; its options: "
+                             f"{', '.join(_OPTION_FLAGS[o] for o in KINDS[kind].OPTIONS)}")
+    if args.steady_state or args.outlier is not None:
+        if kind != "epos" or not args.steady_state:
+            raise InputError("--steady-state/--outlier apply to 'epos' only, together")
+        if args.outlier is not None:
+            options["outlier"] = args.outlier
+        smap = steady_state_map(args.files, **options)
+        out = atomic_write(args.out, smap.to_json() + "\n")
+        summary = {"out": str(out), "kind": "epos-steady-state", "sources": list(args.files),
+                   "runs": len(smap.speed_rad_s), "speed_min_rad_s": min(smap.speed_rad_s),
+                   "speed_max_rad_s": max(smap.speed_rad_s), "metadata": smap.metadata}
+        if args.json:
+            print_json(summary)
+        else:
+            print(f"wrote {out}: steady-state map of {summary['runs']} runs, speed "
+                  f"{summary['speed_min_rad_s']:.4g}..{summary['speed_max_rad_s']:.4g} rad/s, "
+                  f"outliers dropped: {smap.metadata['outliers_dropped']}")
+        return 0
+    log = import_file(kind, args.files, **options)
+    out = write_log(args.out, log, digits=args.digits)
+    t = np.asarray(log["t"])
+    rate = float(1.0 / np.median(np.diff(t))) if len(t) > 1 else None
+    dur = float(t[-1] - t[0]) if len(t) > 1 else 0.0
+    summary = {"out": str(out), "kind": kind, "sources": list(args.files),
+               "columns": list(log.columns), "samples": log.n_samples, "rate_hz": rate,
+               "duration_s": dur, "metadata": dict(log.metadata)}
+    if args.json:
+        print_json(summary)
+    else:
+        rate_s = f"{rate:.6g} Hz" if rate else "rate unknown"
+        print(f"wrote {out}: {kind} from {', '.join(args.files)}, columns "
+              f"{','.join(log.columns)}, {log.n_samples} samples, {rate_s}, {dur:.6g} s")
+    return 0
