@@ -1,0 +1,13 @@
+"""Sliding-mode torque control of the RSEA [JMD11] with gait-phase boundary layers.
+
+Modules: :mod:`.config` (the ``smc`` study section), :mod:`.control` (control laws, layer
+schedule, gain bound), :mod:`.gait` (walk, phase detection, desired torque),
+:mod:`.simulate` (compiled closed loop), :mod:`.metrics` (per-phase error and chattering),
+:mod:`.design` (optimization, :class:`SmcDesign`).
+"""
+
+from .config import SmcConfig, load_smc_config
+from .design import FixedLayer, ParetoPoint, SgnResult, SmcDesign, design_smc, evaluate_layers, prepare
+
+__all__ = ["SmcConfig", "load_smc_config", "FixedLayer", "ParetoPoint", "SgnResult", "SmcDesign",
+           "design_smc", "evaluate_layers", "prepare"]

@@ -1,0 +1,270 @@
+"""The ``smc`` (and ``actuator``) sections of a study file, as pydantic v2 models.
+
+A study YAML may hold other sections (``identify``, ``report``, ...); :func:`load_smc_config`
+reads only ``actuator`` and ``smc``, and rejects unknown keys inside them with the key path
+and a close match. Units are in the key names.
+
+>>> cfg = SmcConfig.model_validate({"gait": {"file": "data/real/gait/gaitprint/healthy_young.csv"}})
+>>> cfg.controller.lambda_per_s, cfg.cost.form
+(50.0, 'weighted')
+"""
+
+from __future__ import annotations
+
+from pathlib import Path
+from typing import Literal
+
+import yaml
+from pydantic import BaseModel, ConfigDict, Field, ValidationError, model_validator
+
+from ..errors import ConfigError, did_you_mean
+
+
+class _Strict(BaseModel):
+    model_config = ConfigDict(extra="forbid", frozen=True)
+
+
+class ActuatorSection(_Strict):
+    """``actuator``: which actuator and parameter set the study is about."""
+
+    type: Literal["rsea", "crsea"] = "rsea"
+    params: str = "bae2011_rsea"
+
+
+class GaitSection(_Strict):
+    """``smc.gait``: the walk imposed on the human side."""
+
+    file: str
+    side: Literal["rt", "lt"] = "rt"
+    held_out_file: str | None = None
+    duration_s: float | None = Field(default=None, gt=0)
+    skip_s: float = Field(default=1.0, ge=0, description="settling time left out of the metrics")
+    body_mass_kg: float = Field(default=66.3, gt=0)
+    height_m: float = Field(default=1.70, gt=0)
+    body_weight_N: float | None = Field(default=None, gt=0,
+                                        description="None: estimated from the force data")
+    grf_fraction: float = Field(default=0.05, gt=0, lt=1)
+    likelihood_transition_s: float = Field(default=0.05, gt=0)
+
+
+class ProfileSection(_Strict):
+    """Amplitudes [N m] of the per-stride profile ([JMD11] Fig. 8 shape)."""
+
+    stance_flexion_Nm: float = 0.5
+    swing_flexion_Nm: float = 1.0
+    swing_extension_Nm: float = 1.0
+
+
+class FictitiousGainSection(_Strict):
+    """[TMECH12] fictitious gain K(s) = (s + a w_B)/(s + w_B)."""
+
+    a: float = Field(default=1.5, gt=1)
+    w_b_rad_s: float = Field(default=20.0, gt=0)
+
+
+class DesiredSection(_Strict):
+    """``smc.desired``: the desired output torque."""
+
+    method: Literal["profile", "fictitious_gain"] = "profile"
+    profile: ProfileSection = ProfileSection()
+    fictitious_gain: FictitiousGainSection = FictitiousGainSection()
+
+
+class UncertaintySection(_Strict):
+    """Relative +- ranges of the controller's model used in the gain bound."""
+
+    a1: float = Field(default=0.2, ge=0, lt=1)
+    a2: float = Field(default=0.2, ge=0, lt=1)
+    a3: float = Field(default=0.2, ge=0, lt=1)
+    inertia: float = Field(default=0.2, ge=0, lt=1)
+    k: float = Field(default=0.1, ge=0, lt=1)
+
+
+class ControllerSection(_Strict):
+    """``smc.controller``: sliding surface, reaching margin and gain."""
+
+    lambda_per_s: float = Field(default=50.0, gt=0)
+    eta_rad_s2: float = Field(default=20.0, gt=0)
+    gain: Literal["bound"] | float = "bound"
+    uncertainty: UncertaintySection = UncertaintySection()
+    speed_filter_hz: float = Field(default=50.0, gt=0)
+    knee_accel_filter_hz: float = Field(default=30.0, gt=0)
+    sign_width_rad_s: float = Field(default=0.3, ge=0)
+
+    @model_validator(mode="after")
+    def _gain_positive(self):
+        if not isinstance(self.gain, str) and self.gain <= 0:
+            raise ValueError(f"gain: found {self.gain}, expected 'bound' or a number > 0 [rad/s^2]")
+        return self
+
+
+class LayersSection(_Strict):
+    """``smc.layers``: bounds of the optimized layers [rad/s] and of the transition [s]."""
+
+    phi_min_rad_s: float = 0.1
+    phi_max_rad_s: float = 10.0
+    transition_min_s: float = 0.02
+    transition_max_s: float = 0.2
+    shape: Literal["smoothstep", "cosine", "linear"] = "smoothstep"
+    swing_thinner: bool = True
+
+    @model_validator(mode="after")
+    def _check(self):
+        if self.phi_min_rad_s <= 0:
+            raise ValueError(f"phi_min_rad_s: found {self.phi_min_rad_s}, expected Phi > 0 rad/s")
+        if self.phi_max_rad_s <= self.phi_min_rad_s:
+            raise ValueError(f"phi_max_rad_s: found {self.phi_max_rad_s}, expected > "
+                             f"phi_min_rad_s = {self.phi_min_rad_s}")
+        if not 0 < self.transition_min_s < self.transition_max_s:
+            raise ValueError("transition_min_s, transition_max_s: expected 0 < min < max, found "
+                             f"{self.transition_min_s}, {self.transition_max_s}")
+        return self
+
+
+class FixedLayers(_Strict):
+    """``smc.evaluate``: layers to evaluate as given (no optimization)."""
+
+    phi_swing_rad_s: float
+    phi_stance_rad_s: float
+    transition_s: float = Field(default=0.1, gt=0)
+
+
+class RigSection(_Strict):
+    """``smc.rig``: overrides of the virtual bench (None keeps the default)."""
+
+    sample_time_s: float | None = Field(default=None, gt=0)
+    substeps: int = Field(default=10, ge=1)
+    encoder_counts_per_rev: float | None = Field(default=None, gt=0)
+    angle_noise_rad: float = Field(default=5e-5, ge=0)
+    current_lag_s: float = Field(default=5e-4, ge=0)
+    delay_samples: Literal[0, 1] = 1
+    torque_limit_Nm: float | None = Field(default=None, gt=0)
+    static_friction_ratio: float = Field(default=1.0, ge=1.0)
+    plant_scale: dict[Literal["a1", "a2", "a3", "inertia", "k"], float] = Field(
+        default_factory=lambda: {"inertia": 1.15})
+    seed: int = 0
+
+
+class CostSection(_Strict):
+    """``smc.cost``: weights [1/N m] of RMS errors and chattering per phase, or the limit form."""
+
+    form: Literal["weighted", "constrained"] = "weighted"
+    error_swing: float = Field(default=1.0, ge=0)
+    error_stance: float = Field(default=1.0, ge=0)
+    chatter_swing: float = Field(default=2.0, ge=0)
+    chatter_stance: float = Field(default=2.0, ge=0)
+    chatter_limit_Nm: float = Field(default=0.004, gt=0)
+    penalty: float = Field(default=100.0, gt=0)
+    chatter_signal: Literal["output", "input"] = "output"
+    cutoff_hz: float = Field(default=20.0, gt=0)
+
+
+class OptimizerSection(_Strict):
+    """``smc.optimizer``: coarse grid, refinement and the dense verification grid."""
+
+    grid_phi: int = Field(default=8, ge=2)
+    grid_transition: int = Field(default=3, ge=1)
+    refine: Literal["nelder-mead", "none"] = "nelder-mead"
+    max_evaluations: int = Field(default=60, ge=1)
+    verify_grid_phi: int = Field(default=16, ge=2)
+    verify_grid_transition: int = Field(default=3, ge=1)
+    pareto_points: int = Field(default=12, ge=2)
+    threads: int = Field(default=2, ge=1)
+
+
+class SmcConfig(_Strict):
+    """``smc``: everything of the sliding-mode study."""
+
+    params: str | None = None
+    gait: GaitSection
+    desired: DesiredSection = DesiredSection()
+    controller: ControllerSection = ControllerSection()
+    layers: LayersSection = LayersSection()
+    evaluate: FixedLayers | None = None
+    rig: RigSection = RigSection()
+    cost: CostSection = CostSection()
+    optimizer: OptimizerSection = OptimizerSection()
+
+    @model_validator(mode="after")
+    def _check_evaluate(self):
+        ev = self.evaluate
+        if ev is not None:
+            for name in ("phi_swing_rad_s", "phi_stance_rad_s"):
+                if getattr(ev, name) <= 0:
+                    raise ValueError(f"evaluate.{name}: found {getattr(ev, name)}, expected Phi > 0 rad/s")
+            if self.layers.swing_thinner and ev.phi_swing_rad_s > ev.phi_stance_rad_s:
+                raise ValueError(
+                    f"evaluate: phi_swing_rad_s = {ev.phi_swing_rad_s} > phi_stance_rad_s = "
+                    f"{ev.phi_stance_rad_s}, but layers.swing_thinner is true (Phi_SW <= Phi_ST)")
+        return self
+
+
+def _format_error(err: ValidationError, section: str, path: str, model) -> str:
+    lines = []
+    for e in err.errors():
+        loc = ".".join(str(x) for x in (section, *e["loc"]))
+        if e["type"] == "extra_forbidden":
+            key = str(e["loc"][-1])
+            sub = model
+            for part in e["loc"][:-1]:
+                f = sub.model_fields.get(str(part)) if hasattr(sub, "model_fields") else None
+                ann = getattr(f, "annotation", None) if f else None
+                sub = ann if isinstance(ann, type) and issubclass(ann, BaseModel) else None
+                if sub is None:
+                    break
+            names = list(sub.model_fields) if sub is not None else []
+            lines.append(f"{loc}: unknown key{did_you_mean(key, names)}")
+        else:
+            msg = e["msg"].removeprefix("Value error, ")
+            lines.append(f"{loc}: {msg} (found {e.get('input')!r})" if e["type"] != "value_error"
+                         else f"{loc}: {msg}")
+    return f"{path}: " + "; ".join(lines)
+
+
+def parse_smc_sections(raw: dict, path: str = "<config>") -> tuple[ActuatorSection, SmcConfig]:
+    """Validate the ``actuator`` and ``smc`` sections of a parsed study mapping."""
+    if not isinstance(raw, dict):
+        raise ConfigError(f"{path}: expected a mapping with an 'smc' section")
+    if "smc" not in raw:
+        raise ConfigError(f"{path}: no 'smc' section{did_you_mean('smc', list(raw))}; "
+                          f"found {', '.join(map(str, raw)) or 'nothing'}")
+    try:
+        act = ActuatorSection.model_validate(raw.get("actuator") or {})
+    except ValidationError as err:
+        raise ConfigError(_format_error(err, "actuator", path, ActuatorSection)) from None
+    try:
+        smc = SmcConfig.model_validate(raw["smc"] or {})
+    except ValidationError as err:
+        raise ConfigError(_format_error(err, "smc", path, SmcConfig)) from None
+    if act.type != "rsea":
+        raise ConfigError(f"{path}: actuator.type: found {act.type!r}, expected 'rsea' "
+                          "(the sliding-mode study is about the RSEA of [JMD11])")
+    return act, smc
+
+
+def load_smc_config(path) -> tuple[ActuatorSection, SmcConfig]:
+    """Read a study YAML and validate its ``actuator`` and ``smc`` sections.
+
+    Relative gait paths are resolved against the current directory first, then the
+    folder of the YAML file and its parent.
+    """
+    path = Path(path)
+    if not path.exists():
+        raise ConfigError(f"{path}: config file not found")
+    try:
+        raw = yaml.safe_load(path.read_text(encoding="utf-8"))
+    except yaml.YAMLError as err:
+        raise ConfigError(f"{path}: not valid YAML ({err})") from None
+    return parse_smc_sections(raw, str(path))
+
+
+def resolve_path(name: str, config_path=None) -> Path:
+    """A data path as written in a config: absolute, cwd-relative, or next to the config."""
+    p = Path(name)
+    if p.is_absolute() or p.exists() or config_path is None:
+        return p
+    base = Path(config_path).resolve().parent
+    for cand in (base / p, base.parent / p):
+        if cand.exists():
+            return cand
+    return p

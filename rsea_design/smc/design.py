@@ -1,0 +1,444 @@
+"""Gait-phase boundary layers optimized on a real walk: the :class:`SmcDesign` stage.
+
+:func:`design_smc` prepares the walk (knee angle imposed on the human side, phase from
+force or contact, desired torque), builds the compiled closed loop, and optimizes
+(Phi_SW, Phi_ST, transition time) against the cost of :mod:`rsea_design.smc.config`:
+
+* weighted: ``J = w_e,SW e_SW + w_e,ST e_ST + w_c,SW c_SW + w_c,ST c_ST``;
+* constrained: the same error terms plus ``penalty * sum(max(0, c - limit))`` (an exact
+  penalty: with a large enough penalty the minimizer has each phase's chattering at most the
+  limit; the reported optimum is the best *feasible* point evaluated).
+
+``e`` are RMS torque errors and ``c`` chattering indices ([N m], :mod:`.metrics`). The search
+is a coarse grid (all candidates in one CasADi ``map``), a Nelder-Mead refinement in
+(log Phi_SW, log Phi_ST, transition) from the best grid point, and a check against a dense
+grid: the reported optimum is the best point seen, within 1 % of the best dense-grid cost.
+The best fixed layer is found by the same search in one dimension under the same cost.
+
+Why the phases differ (what the simulation shows): in swing the knee is fast, so the
+model error that the layer must absorb (inertia mismatch times the motor's acceleration,
+lag of the knee-acceleration estimate) is large and the error inside the layer, about
+``k Phi |f - f_hat| / (K lambda)``, grows quickly with Phi; in stance the knee hardly moves,
+the motor speed keeps crossing zero, stick-slip and quantization make a thin layer hunt,
+and a thicker layer costs little error. Which effect wins in a given set-up is what the
+optimizer measures; the result reports both phases' numbers.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+from pathlib import Path
+
+import numpy as np
+from scipy import optimize
+
+from ..errors import ConfigError
+from ..models.rsea import param_vector
+from ..params import load_params
+from ..results import Result
+from . import gait as gaitmod
+from .config import SmcConfig, resolve_path
+from .control import gain_bound, parameter_box
+from .metrics import trial_metrics
+from .simulate import INPUT_NAMES, LoopSetup, TrialRunner, initial_state
+
+PHASES = ("swing", "stance")
+
+
+@dataclasses.dataclass(frozen=True)
+class FixedLayer(Result):
+    """The best fixed layer under the same cost."""
+
+    kind = "smc_fixed_layer"
+    phi: float
+    rms_error_Nm: dict[str, float]
+    chatter_Nm: dict[str, float]
+    cost: float
+
+
+@dataclasses.dataclass(frozen=True)
+class SgnResult(Result):
+    """Plain sign SMC ([JMD11] eq. 21) on the same walk."""
+
+    kind = "smc_sgn"
+    rms_error_Nm: dict[str, float]
+    chatter_Nm: dict[str, float]
+    input_chatter_Nm: dict[str, float]
+
+
+@dataclasses.dataclass(frozen=True)
+class ParetoPoint(Result):
+    """One non-dominated (total RMS error, total chattering) point."""
+
+    kind = "smc_pareto_point"
+    layer: str              # "fixed" or "varying"
+    phi_swing: float
+    phi_stance: float
+    transition_s: float
+    rms_error_Nm: float
+    chatter_Nm: float
+
+
+@dataclasses.dataclass(frozen=True)
+class SmcDesign(Result):
+    """Optimized gait-phase boundary layers of the RSEA sliding-mode torque controller.
+
+    Layers ``phi_*`` are in rad/s (units of S = de + lambda e); ``rms_error_Nm`` and
+    ``chatter_Nm`` per phase (``swing``, ``stance``); ``cost`` the optimized cost; ``fixed``
+    the best fixed layer, ``sgn`` plain sign SMC, ``pareto`` the fronts; ``trace`` a
+    decimated trace of the optimized trial for figures.
+    """
+
+    kind = "smc_design"
+    phi_swing: float
+    phi_stance: float
+    transition_s: float
+    rms_error_Nm: dict[str, float]
+    chatter_Nm: dict[str, float]
+    input_chatter_Nm: dict[str, float]
+    cost: float
+    cost_form: str
+    chatter_limit_Nm: float
+    fixed: FixedLayer
+    sgn: SgnResult
+    pareto: tuple[ParetoPoint, ...]
+    dense_grid_best_cost: float
+    n_candidates: int
+    lambda_per_s: float
+    K_rad_s2: float
+    eta_rad_s2: float
+    sample_time_s: float
+    stance_grf_fraction: float
+    body_weight_N: float
+    params: str
+    gait_file: str
+    n_strides: int
+    duration_s: float
+    desired_method: str
+    trace: dict[str, tuple[float, ...]]
+
+
+@dataclasses.dataclass
+class Prepared:
+    """A walk on the compiled closed loop: inputs, masks and runners (internal)."""
+
+    cfg: SmcConfig
+    walk: gaitmod.Walk
+    tau_d: np.ndarray
+    inputs: np.ndarray
+    setup: LoopSetup
+    x0: np.ndarray
+    valid: np.ndarray
+    body_weight_N: float
+    gain: float
+    params_name: str
+    gait_file: str
+    _runners: dict = dataclasses.field(default_factory=dict)
+
+    def runner(self, law: str) -> TrialRunner:
+        if law not in self._runners:
+            self._runners[law] = TrialRunner(self.setup, self.inputs, self.x0, law,
+                                             threads=self.cfg.optimizer.threads)
+        return self._runners[law]
+
+    def simulate(self, layers, law: str = "sat") -> np.ndarray:
+        """Outputs (n, 5, N) of the candidate layers (n, 3)."""
+        return self.runner(law).run(layers)
+
+    def metrics(self, layers, law: str = "sat") -> dict:
+        y = self.simulate(layers, law)
+        return trial_metrics(y[:, 0], y[:, 1], self.tau_d, self.walk.stance, self.valid,
+                             self.setup.sample_time_s, self.cfg.cost.cutoff_hz)
+
+
+_SCALE_INDEX = {"a1": 0, "a2": 1, "a3": 2, "inertia": 3, "k": 4}
+
+
+def prepare(cfg: SmcConfig, params: str = "bae2011_rsea", config_path=None,
+            gait_file: str | None = None) -> Prepared:
+    """Build the walk, desired torque, gain and compiled loop of a config (no optimization)."""
+    pset = load_params(cfg.params or params)
+    if pset.kind != "rsea_params":
+        raise ConfigError(f"smc.params: '{pset.name}' is a {pset.kind} set; expected an RSEA "
+                          "parameter set (model: rsea), e.g. bae2011_rsea")
+    model = tuple(float(v) for v in param_vector(pset))
+    rig = cfg.rig
+    T = rig.sample_time_s or pset.sample_time_s
+    counts = rig.encoder_counts_per_rev or pset.encoder_counts_per_rev
+    gpath = resolve_path(gait_file or cfg.gait.file, config_path)
+    log = gaitmod.read_gait(gpath, cfg.gait.side)
+    bw_cfg = cfg.gait.body_weight_N
+    walk = gaitmod.walk_from_log(log, T, cfg.gait.duration_s, bw_cfg, cfg.gait.grf_fraction)
+    if "grf" in log:
+        bw = bw_cfg if bw_cfg is not None else gaitmod.estimate_body_weight(log["t"], log["grf"])
+    else:
+        bw = bw_cfg if bw_cfg is not None else cfg.gait.body_mass_kg * gaitmod.G
+    d = cfg.desired
+    if d.method == "profile":
+        tau = gaitmod.profile_torque(walk, d.profile.stance_flexion_Nm, d.profile.swing_flexion_Nm,
+                                     d.profile.swing_extension_Nm)
+    else:
+        seg = gaitmod.winter_segments(cfg.gait.body_mass_kg, cfg.gait.height_m)
+        tau = gaitmod.fictitious_gain_torque(walk, seg, d.fictitious_gain.a,
+                                             d.fictitious_gain.w_b_rad_s,
+                                             cfg.gait.likelihood_transition_s)
+    dtau = np.gradient(tau, T)
+    ddtau = np.gradient(dtau, T)
+    n = len(walk.t)
+    rng = np.random.default_rng(rig.seed)
+    th1 = np.r_[walk.theta_h[1:], walk.theta_h[-1]]
+    inputs = np.vstack([walk.theta_h, th1, tau, dtau, ddtau, walk.stance,
+                        gaitmod.time_since_change(walk.t, walk.stance),
+                        rng.normal(0.0, rig.angle_noise_rad, n),
+                        rng.normal(0.0, rig.angle_noise_rad, n)])
+    assert inputs.shape[0] == len(INPUT_NAMES)
+    plant = np.array(model)
+    for name, scale in rig.plant_scale.items():
+        plant[_SCALE_INDEX[name]] *= scale
+    unc = cfg.controller.uncertainty
+    rel = [unc.a1, unc.a2, unc.a3, unc.inertia, unc.k]
+    lower, upper = parameter_box(model, rel)
+    lam = cfg.controller.lambda_per_s
+    if cfg.controller.gain == "bound":
+        # worst case of the bound along the nominal (perfectly tracked) trajectory
+        th_md = tau / model[4] + walk.theta_h
+        w_md = np.gradient(th_md, T)
+        dd_md = np.gradient(w_md, T)
+        gain = float(np.max(gain_bound(th_md, w_md, walk.theta_h, dd_md, np.zeros(n), lam,
+                                       cfg.controller.eta_rad_s2, model, lower, upper)))
+    else:
+        gain = float(cfg.controller.gain)
+    inertia_hat = float(np.sqrt(lower[3] * upper[3]))
+    setup = LoopSetup(model=model, plant=tuple(float(v) for v in plant), lam_per_s=lam,
+                      gain_rad_s2=gain, inertia_hat_kg_m2=inertia_hat, sample_time_s=T,
+                      substeps=rig.substeps, encoder_counts_per_rev=counts,
+                      torque_limit_Nm=rig.torque_limit_Nm or pset.motor_torque_limit_Nm,
+                      current_lag_s=rig.current_lag_s, delay_samples=rig.delay_samples,
+                      speed_filter_hz=cfg.controller.speed_filter_hz,
+                      knee_accel_filter_hz=cfg.controller.knee_accel_filter_hz,
+                      sign_width_rad_s=cfg.controller.sign_width_rad_s, shape=cfg.layers.shape,
+                      static_friction_ratio=rig.static_friction_ratio)
+    x0 = initial_state(walk.theta_h[0], tau[0], model[4], 2 * np.pi / counts)
+    valid = walk.t - walk.t[0] >= cfg.gait.skip_s
+    return Prepared(cfg, walk, tau, inputs, setup, x0, valid, float(bw), gain, pset.name, str(gpath))
+
+
+def phase_cost(m: dict, cfg: SmcConfig) -> np.ndarray:
+    """Cost of each candidate from its metrics (see module docstring)."""
+    c = cfg.cost
+    e, ch = m["rms_error_Nm"], (m["chatter_Nm"] if c.chatter_signal == "output" else m["input_chatter_Nm"])
+    j = c.error_swing * e["swing"] + c.error_stance * e["stance"]
+    if c.form == "weighted":
+        j = j + c.chatter_swing * ch["swing"] + c.chatter_stance * ch["stance"]
+    else:
+        j = j + c.penalty * (np.maximum(ch["swing"] - c.chatter_limit_Nm, 0)
+                             + np.maximum(ch["stance"] - c.chatter_limit_Nm, 0))
+    return np.asarray(j, dtype=float)
+
+
+def _feasible(m: dict, cfg: SmcConfig) -> np.ndarray:
+    c = cfg.cost
+    ch = m["chatter_Nm"] if c.chatter_signal == "output" else m["input_chatter_Nm"]
+    if c.form == "weighted":
+        return np.ones_like(ch["swing"], dtype=bool)
+    return (ch["swing"] <= c.chatter_limit_Nm) & (ch["stance"] <= c.chatter_limit_Nm)
+
+
+class _Search:
+    """Evaluations of one prepared walk, remembered (candidates -> metrics, cost)."""
+
+    def __init__(self, prep: Prepared):
+        self.prep, self.cfg = prep, prep.cfg
+        self.layers: list[np.ndarray] = []
+        self.metrics: list[dict] = []
+        self.cost: list[float] = []
+        self.feasible: list[bool] = []
+
+    def eval(self, layers: np.ndarray) -> np.ndarray:
+        layers = np.atleast_2d(np.asarray(layers, dtype=float))
+        m = self.prep.metrics(layers)
+        j = phase_cost(m, self.cfg)
+        f = _feasible(m, self.cfg)
+        for i in range(len(layers)):
+            self.layers.append(layers[i])
+            self.metrics.append({k: ({p: float(v[p][i]) for p in PHASES} if isinstance(v, dict)
+                                     else float(v[i])) for k, v in m.items()})
+            self.cost.append(float(j[i]))
+            self.feasible.append(bool(f[i]))
+        return j
+
+    def best(self, mask=None) -> int:
+        j = np.array(self.cost)
+        ok = np.array(self.feasible)
+        if mask is not None:
+            ok &= mask
+        if not ok.any():
+            ok = np.ones_like(ok) if mask is None else mask
+        j = np.where(ok, j, np.inf)
+        return int(np.argmin(j))
+
+
+def _grid(lo, hi, n):
+    return np.geomspace(lo, hi, n)
+
+
+def _refine(search: _Search, x0: np.ndarray, fixed: bool, cfg: SmcConfig) -> None:
+    """Nelder-Mead in (log Phi_SW, log Phi_ST, transition) or (log Phi) from x0."""
+    L = cfg.layers
+    lo, hi = np.log(L.phi_min_rad_s), np.log(L.phi_max_rad_s)
+
+    def to_layer(z):
+        if fixed:
+            p = float(np.exp(np.clip(z[0], lo, hi)))
+            return np.array([p, p, x0[2]]), 0.0
+        a, b = np.clip(z[:2], lo, hi)
+        tr = float(np.clip(z[2], L.transition_min_s, L.transition_max_s))
+        viol = float(np.sum(np.abs(z[:2] - np.clip(z[:2], lo, hi))) + abs(z[2] - tr))
+        if L.swing_thinner and a > b:
+            viol += a - b
+            a = b = 0.5 * (a + b)
+        return np.array([np.exp(a), np.exp(b), tr]), viol
+
+    def f(z):
+        layer, viol = to_layer(z)
+        return float(search.eval(layer[None, :])[0]) + 10.0 * viol
+
+    if fixed:
+        z0 = np.array([np.log(x0[0])])
+        simplex = np.array([z0, z0 + 0.25])
+    else:
+        z0 = np.array([np.log(x0[0]), np.log(x0[1]), x0[2]])
+        simplex = np.array([z0, z0 + [0.25, 0, 0], z0 + [0, 0.25, 0],
+                            z0 + [0, 0, 0.25 * (L.transition_max_s - L.transition_min_s)]])
+    optimize.minimize(f, z0, method="Nelder-Mead",
+                      options={"maxfev": cfg.optimizer.max_evaluations, "initial_simplex": simplex,
+                               "xatol": 1e-3, "fatol": 1e-7})
+
+
+def varying_grid(cfg: SmcConfig, n_phi: int, n_tr: int) -> np.ndarray:
+    """Grid of (Phi_SW, Phi_ST, transition) candidates (Phi_SW <= Phi_ST when required)."""
+    L = cfg.layers
+    phis = _grid(L.phi_min_rad_s, L.phi_max_rad_s, n_phi)
+    trs = np.linspace(L.transition_min_s, L.transition_max_s, n_tr) if n_tr > 1 else \
+        np.array([0.5 * (L.transition_min_s + L.transition_max_s)])
+    out = [(a, b, t) for a in phis for b in phis for t in trs
+           if not (L.swing_thinner and a > b)]
+    return np.array(out)
+
+
+def _pareto(points: list[tuple]) -> list[tuple]:
+    pts = sorted(points, key=lambda p: (p[4], p[5]))
+    front, best_c = [], np.inf
+    for p in pts:
+        if p[5] < best_c:
+            front.append(p)
+            best_c = p[5]
+    return front
+
+
+def _phase(m: dict, key: str) -> dict[str, float]:
+    return {p: float(m[key][p]) for p in PHASES}
+
+
+def design_smc(cfg: SmcConfig, params: str = "bae2011_rsea", config_path=None,
+               gait_file: str | None = None, prepared: Prepared | None = None) -> SmcDesign:
+    """Optimize the gait-phase layers of a config on its walk (see module docstring).
+
+    Parameters
+    ----------
+    cfg : SmcConfig
+        The ``smc`` section.
+    params : str
+        Parameter set when ``cfg.params`` is not given (the ``actuator.params`` of the study).
+    config_path : path, optional
+        The study file (relative gait paths are resolved next to it).
+    gait_file : str, optional
+        Another walk than ``cfg.gait.file`` (e.g. the held-out one).
+    prepared : Prepared, optional
+        A walk already prepared with :func:`prepare`.
+    """
+    prep = prepared or prepare(cfg, params, config_path, gait_file)
+    L, O = cfg.layers, cfg.optimizer
+    search = _Search(prep)
+    tr_mid = 0.5 * (L.transition_min_s + L.transition_max_s)
+    # fixed layers: coarse grid + refinement
+    fixed_grid = np.array([[p, p, tr_mid] for p in _grid(L.phi_min_rad_s, L.phi_max_rad_s, O.grid_phi)])
+    search.eval(fixed_grid)
+    n_fixed_start = 0
+    is_fixed = lambda: np.array([abs(l[0] - l[1]) < 1e-12 for l in search.layers])  # noqa: E731
+    if O.refine != "none":
+        _refine(search, search.layers[search.best(is_fixed())], True, cfg)
+    # phase-varying layers
+    search.eval(varying_grid(cfg, O.grid_phi, O.grid_transition))
+    if O.refine != "none":
+        _refine(search, search.layers[search.best(~is_fixed())], False, cfg)
+    # dense verification grids (fixed and varying)
+    dense_fixed = np.array([[p, p, tr_mid] for p in
+                            _grid(L.phi_min_rad_s, L.phi_max_rad_s, 4 * O.verify_grid_phi)])
+    dense_var = varying_grid(cfg, O.verify_grid_phi, O.verify_grid_transition)
+    n_before = len(search.layers)
+    search.eval(np.vstack([dense_fixed, dense_var]))
+    dense_mask = np.zeros(len(search.layers), dtype=bool)
+    dense_mask[n_before:] = True
+    fmask = is_fixed()
+    i_fix = search.best(fmask)
+    # a fixed layer is a special case of the schedule: the optimum is the best of all
+    i_var_best = search.best()
+    i_dense = search.best(dense_mask)
+    del n_fixed_start
+    # sgn SMC
+    ms = prep.metrics(np.array([[1.0, 1.0, tr_mid]]), law="sgn")
+    sgn = SgnResult({p: float(ms["rms_error_Nm"][p][0]) for p in PHASES},
+                    {p: float(ms["chatter_Nm"][p][0]) for p in PHASES},
+                    {p: float(ms["input_chatter_Nm"][p][0]) for p in PHASES})
+    mf, mv = search.metrics[i_fix], search.metrics[i_var_best]
+    fixed = FixedLayer(float(search.layers[i_fix][0]), _phase(mf, "rms_error_Nm"),
+                       _phase(mf, "chatter_Nm"), search.cost[i_fix])
+    # Pareto fronts over everything evaluated
+    pts = [("fixed" if fmask[i] else "varying", *map(float, search.layers[i]),
+            search.metrics[i]["rms_error_total_Nm"], search.metrics[i]["chatter_total_Nm"])
+           for i in range(len(search.layers))]
+    pareto = []
+    for kind in ("fixed", "varying"):
+        front = _pareto([p for p in pts if p[0] == kind])
+        if len(front) > O.pareto_points:
+            idx = np.unique(np.linspace(0, len(front) - 1, O.pareto_points).round().astype(int))
+            front = [front[i] for i in idx]
+        pareto += [ParetoPoint(*p) for p in front]
+    best = search.layers[i_var_best]
+    trace = _trace(prep, best)
+    return SmcDesign(
+        phi_swing=float(best[0]), phi_stance=float(best[1]), transition_s=float(best[2]),
+        rms_error_Nm=_phase(mv, "rms_error_Nm"), chatter_Nm=_phase(mv, "chatter_Nm"),
+        input_chatter_Nm=_phase(mv, "input_chatter_Nm"), cost=search.cost[i_var_best],
+        cost_form=cfg.cost.form, chatter_limit_Nm=cfg.cost.chatter_limit_Nm, fixed=fixed,
+        sgn=sgn, pareto=tuple(pareto), dense_grid_best_cost=search.cost[i_dense],
+        n_candidates=len(search.layers), lambda_per_s=prep.setup.lam_per_s, K_rad_s2=prep.gain,
+        eta_rad_s2=cfg.controller.eta_rad_s2, sample_time_s=prep.setup.sample_time_s,
+        stance_grf_fraction=cfg.gait.grf_fraction, body_weight_N=prep.body_weight_N,
+        params=prep.params_name, gait_file=prep.gait_file, n_strides=prep.walk.n_strides,
+        duration_s=float(prep.walk.t[-1] - prep.walk.t[0]), desired_method=cfg.desired.method,
+        trace=trace)
+
+
+def _trace(prep: Prepared, layer, decimate: int = 10, seconds: float = 5.0) -> dict:
+    """Decimated trace (a few strides) of a trial with the given layer, for figures."""
+    y = prep.simulate(np.asarray(layer)[None, :])[0]
+    T = prep.setup.sample_time_s
+    i0 = int(np.argmax(prep.valid))
+    sl = slice(i0, min(i0 + int(seconds / T), len(prep.tau_d)), decimate)
+    t = prep.walk.t[sl]
+    return {"t_s": tuple(map(float, t - t[0])), "theta_h_rad": tuple(map(float, prep.walk.theta_h[sl])),
+            "theta_m_rad": tuple(map(float, y[2][sl])), "tau_d_Nm": tuple(map(float, prep.tau_d[sl])),
+            "tau_o_Nm": tuple(map(float, y[0][sl])), "u_Nm": tuple(map(float, y[1][sl])),
+            "phi_rad_s": tuple(map(float, y[4][sl])), "stance": tuple(map(float, prep.walk.stance[sl]))}
+
+
+def evaluate_layers(prep: Prepared, phi_swing: float, phi_stance: float, transition_s: float,
+                    law: str = "sat") -> dict:
+    """Per-phase metrics and cost of given layers on a prepared walk."""
+    m = prep.metrics(np.array([[phi_swing, phi_stance, transition_s]]), law)
+    out = {k: ({p: float(v[p][0]) for p in PHASES} if isinstance(v, dict) else float(v[0]))
+           for k, v in m.items()}
+    out["cost"] = float(phase_cost(m, prep.cfg)[0])
+    return out

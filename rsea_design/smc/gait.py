@@ -1,0 +1,285 @@
+"""Walking input of the SMC study: knee angle, gait phase and desired torque.
+
+* The knee angle of a recorded walk is imposed on the human side (as on the paper's
+  treadmill). GaitPrint files are read with ``rsea_design.io.importers.import_file`` when
+  that importer exists, otherwise by the small private reader here.
+* Phase detection ([JMD11]): stance while the summed ground contact force exceeds a fraction
+  (5 %) of body weight; body weight, when not given, is the mean vertical force over whole
+  strides (heel strike to heel strike, both feet together when both are given). When the log
+  has no force but a contact flag, stance is the flag.
+* Phase likelihood: ``l_ST`` goes smoothly (smoothstep) from 0 to 1 over ``transition_s``
+  after heel strike and back after toe off; ``l_SW = 1 - l_ST`` ([TMECH12]).
+* Desired torque: a per-stride profile in the shape of [JMD11] Fig. 8 (a flexion bump just
+  after heel strike; a flexion then an extension bump in swing), or the fictitious-gain
+  method of [TMECH12] eqs. 24-28.
+
+Sign convention: knee angle and torque positive in flexion; [rad], [N m].
+"""
+
+from __future__ import annotations
+
+import dataclasses
+from pathlib import Path
+
+import numpy as np
+from scipy import signal
+from scipy.interpolate import CubicSpline
+
+from ..errors import InputError
+from ..io import Log
+from .control import transition_shape
+
+G = 9.81
+
+
+@dataclasses.dataclass(frozen=True)
+class Walk:
+    """A walk on the controller's time grid: time, knee and hip angle, phase, events."""
+
+    t: np.ndarray            # [s]
+    theta_h: np.ndarray      # knee angle [rad]
+    theta_hip: np.ndarray    # hip angle [rad] (zeros when the log has none)
+    stance: np.ndarray       # detected phase, 1 stance / 0 swing
+    heel_strikes: np.ndarray # sample indices of heel strikes (swing -> stance)
+    toe_offs: np.ndarray     # sample indices of toe offs (stance -> swing)
+    source: str = ""
+
+    @property
+    def n_strides(self) -> int:
+        return max(len(self.heel_strikes) - 1, 0)
+
+
+def _read_gaitprint_private(path: Path, side: str) -> Log:
+    import csv
+
+    with open(path, newline="", encoding="utf-8") as fh:
+        header = next(csv.reader(fh))
+    data = np.loadtxt(path, delimiter=",", skiprows=1, ndmin=2)
+    col = {name.strip(): data[:, i] for i, name in enumerate(header)}
+    need = ["time", f"knee_flexion_{side}_deg"]
+    for n in need:
+        if n not in col:
+            raise InputError(f"{path}: no column '{n}' (GaitPrint file expected)")
+    cols = {"t": col["time"], "theta_h": np.deg2rad(col[f"knee_flexion_{side}_deg"])}
+    if f"hip_flexion_{side}_deg" in col:
+        cols["theta_hip"] = np.deg2rad(col[f"hip_flexion_{side}_deg"])
+    if f"contact_{side}" in col:
+        cols["contact"] = (col[f"contact_{side}"] > 0).astype(float)
+    return Log(columns=cols, metadata={"format": "gaitprint", "side": side}, source=str(path))
+
+
+def read_gait(path, side: str = "rt") -> Log:
+    """Read a gait log: GaitPrint CSV (``*.csv`` with ``time``) or a project log.
+
+    Returns a :class:`~rsea_design.io.Log` with ``t``, ``theta_h`` [rad] and, when present,
+    ``theta_hip``, ``contact``, ``grf``.
+    """
+    path = Path(path)
+    if not path.exists():
+        raise InputError(f"{path}: gait file not found")
+    with open(path, encoding="utf-8") as fh:
+        first = fh.readline()
+    if first.startswith("time,"):
+        try:
+            from ..io.importers import import_file  # provided by the io helper
+        except ImportError:
+            return _read_gaitprint_private(path, side)
+        return import_file("gaitprint", [path], side=side)
+    from ..io import read_log
+
+    return read_log(path)
+
+
+def read_fukuchi_grf(path) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """(t [s], vertical force belt 1 [N], belt 2 [N]) of a Fukuchi 2018 treadmill file."""
+    path = Path(path)
+    try:
+        from ..io.importers import import_file  # noqa: F401  (columns of its Log not fixed yet)
+    except ImportError:
+        pass
+    with open(path, encoding="utf-8") as fh:
+        header = fh.readline().split()
+    data = np.loadtxt(path, skiprows=1, ndmin=2)
+    col = {n: data[:, i] for i, n in enumerate(header)}
+    for n in ("Time", "Fy1", "Fy2"):
+        if n not in col:
+            raise InputError(f"{path}: no column '{n}' (Fukuchi 2018 GRF file expected)")
+    return (col["Time"] - 1.0) / 300.0, col["Fy1"], col["Fy2"]
+
+
+def _edges(stance: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    d = np.diff(stance.astype(int))
+    return np.flatnonzero(d == 1) + 1, np.flatnonzero(d == -1) + 1
+
+
+def estimate_body_weight(t, force, contact=None) -> float:
+    """Body weight [N] as the mean vertical force over whole strides.
+
+    ``force`` is the summed vertical force of both feet (one array) or of one foot; strides
+    are heel strike to heel strike found with a 20 N (or ``contact``) threshold. Over whole
+    strides the mean vertical force equals body weight (no net vertical acceleration).
+    """
+    force = np.asarray(force, dtype=float)
+    ref = contact if contact is not None else force > 20.0
+    hs, _ = _edges(np.asarray(ref, dtype=bool))
+    if len(hs) < 2:
+        raise InputError("cannot estimate body weight: fewer than two heel strikes in the force")
+    return float(np.mean(force[hs[0]:hs[-1]]))
+
+
+def stance_from_force(force, body_weight_N: float, fraction: float = 0.05,
+                      source: str = "gait log") -> np.ndarray:
+    """Stance flag (1/0): ``force > fraction * body_weight`` ([JMD11], 5 % of body weight)."""
+    force = np.asarray(force, dtype=float)
+    thr = fraction * body_weight_N
+    if not np.any(force > thr):
+        raise InputError(
+            f"{source}: column 'grf': no sample exceeds the stance threshold {thr:.1f} N "
+            f"({fraction:g} x body weight {body_weight_N:g} N; max force {force.max():.1f} N); "
+            "expected the body weight of the subject in N (check the units, kg vs N)")
+    if np.all(force > thr):
+        raise InputError(f"{source}: column 'grf': every sample is above the stance threshold "
+                         f"{thr:.1f} N; no swing phase found")
+    return (force > thr).astype(float)
+
+
+def phase_likelihood(t, stance, transition_s: float = 0.05) -> np.ndarray:
+    """Smooth stance likelihood l_ST in [0, 1] (causal: starts at each detected change)."""
+    t = np.asarray(t, dtype=float)
+    st = np.asarray(stance) > 0.5
+    since = time_since_change(t, st)
+    s = transition_shape(since / transition_s)
+    return np.where(st, s, 1.0 - s)
+
+
+def time_since_change(t, stance) -> np.ndarray:
+    """Time [s] since the last phase change (time since start before the first)."""
+    t = np.asarray(t, dtype=float)
+    st = np.asarray(stance) > 0.5
+    change = np.zeros(len(t), dtype=bool)
+    change[1:] = st[1:] != st[:-1]
+    idx = np.where(change, np.arange(len(t)), 0)
+    last = np.maximum.accumulate(idx)
+    since = t - t[last]
+    since[last == 0] = t[last == 0] - t[0] + 1e3   # before the first change: settled
+    return since
+
+
+def walk_from_log(log: Log, sample_time_s: float, duration_s: float | None = None,
+                  body_weight_N: float | None = None, grf_fraction: float = 0.05,
+                  min_strides: int = 2) -> Walk:
+    """Resample a gait log onto the controller grid and detect the phase.
+
+    Uses ``grf`` (with the body-weight threshold) when present, else ``contact``.
+    """
+    src = log.source or "gait log"
+    if "grf" not in log and "contact" not in log:
+        raise InputError(f"{src}: needs a column 'grf' (ground contact force) or 'contact' "
+                         f"for phase detection; found {', '.join(log.columns)}")
+    t_raw = np.asarray(log["t"], dtype=float)
+    th_raw = np.asarray(log["theta_h"], dtype=float)
+    t_end = t_raw[-1] if duration_s is None else min(t_raw[-1], t_raw[0] + duration_s)
+    t = np.arange(t_raw[0], t_end + 1e-12, sample_time_s)
+    knee = CubicSpline(t_raw, th_raw)(t)
+    hip = (CubicSpline(t_raw, np.asarray(log["theta_hip"], dtype=float))(t)
+           if "theta_hip" in log else np.zeros_like(t))
+    idx = np.clip(np.searchsorted(t_raw, t, side="right") - 1, 0, len(t_raw) - 1)
+    if "grf" in log:
+        grf = np.asarray(log["grf"], dtype=float)
+        bw = body_weight_N if body_weight_N is not None else estimate_body_weight(t_raw, grf)
+        stance = stance_from_force(grf, bw, grf_fraction, src)[idx]
+    else:
+        stance = (np.asarray(log["contact"], dtype=float) > 0.5).astype(float)[idx]
+    hs, to = _edges(stance > 0.5)
+    if len(hs) - 1 < min_strides:
+        raise InputError(f"{src}: {max(len(hs) - 1, 0)} whole stride(s) found in "
+                         f"{t[-1] - t[0]:.2f} s; expected at least {min_strides} "
+                         "(heel strike to heel strike)")
+    return Walk(t=t, theta_h=knee, theta_hip=hip, stance=stance, heel_strikes=hs, toe_offs=to,
+                source=src)
+
+
+def _bump(r):
+    """sin^2 bump on r in [0, 1], zero outside."""
+    r = np.asarray(r, dtype=float)
+    return np.where((r > 0) & (r < 1), np.sin(np.pi * np.clip(r, 0, 1)) ** 2, 0.0)
+
+
+def profile_torque(walk: Walk, stance_flexion_Nm: float = 1.0, swing_flexion_Nm: float = 1.0,
+                   swing_extension_Nm: float = 1.0, stance_window=(0.0, 0.35),
+                   swing_flexion_window=(0.0, 0.5), swing_extension_window=(0.45, 1.0)) -> np.ndarray:
+    """Per-stride desired torque [N m] in the shape of [JMD11] Fig. 8.
+
+    Within each stance (heel strike to toe off, fraction r) a flexion bump
+    ``+stance_flexion * sin^2`` on ``stance_window``; within each swing (toe off to heel
+    strike) a flexion bump on ``swing_flexion_window`` and an extension bump (negative) on
+    ``swing_extension_window``. Zero before the first heel strike.
+    """
+    n = len(walk.t)
+    tau = np.zeros(n)
+    events = sorted([(i, "hs") for i in walk.heel_strikes] + [(i, "to") for i in walk.toe_offs])
+    for (i0, kind), (i1, _) in zip(events[:-1], events[1:]):
+        r = (np.arange(i0, i1) - i0) / max(i1 - i0, 1)
+        if kind == "hs":
+            a, b = stance_window
+            tau[i0:i1] += stance_flexion_Nm * _bump((r - a) / (b - a))
+        else:
+            a, b = swing_flexion_window
+            tau[i0:i1] += swing_flexion_Nm * _bump((r - a) / (b - a))
+            a, b = swing_extension_window
+            tau[i0:i1] -= swing_extension_Nm * _bump((r - a) / (b - a))
+    return tau
+
+
+@dataclasses.dataclass(frozen=True)
+class Segments:
+    """Shank-foot (C) and thigh (U) parameters for the fictitious-gain torque [TMECH12]."""
+
+    shank_foot_mass_kg: float
+    shank_foot_com_m: float       # knee to centre of mass
+    shank_foot_inertia_kg_m2: float  # about the knee
+    thigh_mass_kg: float
+    thigh_com_m: float            # hip to centre of mass
+
+
+def winter_segments(body_mass_kg: float, height_m: float) -> Segments:
+    """Segment parameters from Winter's anthropometric table.
+
+    D. A. Winter, *Biomechanics and Motor Control of Human Movement*, 4th ed., Wiley 2009,
+    Table 4.1: segment mass / body mass (foot 0.0145, leg 0.0465, thigh 0.100), segment
+    length / height (leg 0.246 H, foot length 0.152 H, thigh 0.245 H), centre of mass from
+    proximal end (leg 0.433, thigh 0.433), radius of gyration about the centre of mass
+    (leg 0.302, foot 0.475). The foot is lumped at the ankle (0.246 H below the knee).
+
+    >>> s = winter_segments(70.0, 1.75)
+    >>> round(s.shank_foot_mass_kg, 3), round(s.thigh_mass_kg, 3)
+    (4.27, 7.0)
+    """
+    m_leg, m_foot, m_thigh = 0.0465 * body_mass_kg, 0.0145 * body_mass_kg, 0.100 * body_mass_kg
+    l_leg, l_foot, l_thigh = 0.246 * height_m, 0.152 * height_m, 0.245 * height_m
+    c_leg = 0.433 * l_leg
+    m_c = m_leg + m_foot
+    l_c = (m_leg * c_leg + m_foot * l_leg) / m_c
+    i_leg = m_leg * ((0.302 * l_leg) ** 2 + c_leg ** 2)
+    i_foot = m_foot * ((0.475 * l_foot) ** 2 + l_leg ** 2)
+    return Segments(m_c, l_c, i_leg + i_foot, m_thigh, 0.433 * l_thigh)
+
+
+def fictitious_gain_torque(walk: Walk, segments: Segments, a: float = 1.5, w_b_rad_s: float = 20.0,
+                           likelihood_transition_s: float = 0.05) -> np.ndarray:
+    """Desired torque [N m] by the fictitious-gain method of [TMECH12] (eqs. 24-28).
+
+    ``tau_D = ((K(s) - 1)/K(s)) tau_knee`` with ``K(s) = (s + a w_B)/(s + w_B)``, i.e.
+    ``(K-1)/K = (a-1) w_B / (s + a w_B)`` (a first-order low pass), and
+    ``tau_knee = l_SW tau_SW + l_ST tau_ST``, ``tau_SW = I_C ddtheta + m_C g l_C sin(theta)``,
+    ``tau_ST = -m_U g l_U sin(theta_hip)``. Discretized by the bilinear transform (causal).
+    """
+    T = float(walk.t[1] - walk.t[0])
+    l_st = phase_likelihood(walk.t, walk.stance, likelihood_transition_s)
+    dd = np.gradient(np.gradient(walk.theta_h, T), T)
+    tau_sw = (segments.shank_foot_inertia_kg_m2 * dd
+              + segments.shank_foot_mass_kg * G * segments.shank_foot_com_m * np.sin(walk.theta_h))
+    tau_st = -segments.thigh_mass_kg * G * segments.thigh_com_m * np.sin(walk.theta_hip)
+    tau_knee = (1 - l_st) * tau_sw + l_st * tau_st
+    b, den = signal.bilinear([(a - 1) * w_b_rad_s], [1.0, a * w_b_rad_s], fs=1.0 / T)
+    return signal.lfilter(b, den, tau_knee)

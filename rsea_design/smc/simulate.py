@@ -1,0 +1,196 @@
+"""Closed-loop walking simulation of the RSEA torque loop on the virtual bench.
+
+One controller sample (period T, default 1 ms) is compiled as a CasADi Function:
+
+1. measure: encoder quantization of motor and knee angles plus seeded angle noise;
+2. estimate speeds by first-order filtered differences (knee acceleration likewise);
+3. the control law (:mod:`rsea_design.smc.control`) with the layer schedule;
+4. torque limit, optional one-sample computation delay, zero-order hold;
+5. ``substeps`` plant steps of length T/substeps with the current-loop lag and the true
+   stick-slip friction of :func:`rsea_design.models.rsea.stick_slip_step`; the knee angle
+   is interpolated linearly within the sample.
+
+A trial is that step run with ``mapaccum`` over the whole walk; many candidate layers are
+run at once with ``map`` (threads). The plant is the truth (``plant`` parameters), the
+controller uses its own model (``model``) and never sees the truth.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+
+import casadi as ca
+import numpy as np
+
+from .control import feedback_linearization_torque, f_hat, layer_schedule, smc_torque
+
+#: order of the per-sample exogenous input vector
+INPUT_NAMES = ("theta_h0", "theta_h1", "tau_d", "dtau_d", "ddtau_d", "stance", "t_since_s",
+               "noise_m", "noise_h")
+#: order of the state vector
+STATE_NAMES = ("theta_m", "omega_m", "tau_act", "meas_m_prev", "omega_hat", "meas_h_prev",
+               "omega_h_hat", "alpha_h_hat", "u_prev")
+#: order of the per-sample outputs
+OUTPUT_NAMES = ("tau_o", "u", "theta_m", "s", "phi")
+#: control laws
+LAWS = ("sat", "sgn", "fl")
+
+
+@dataclasses.dataclass(frozen=True)
+class LoopSetup:
+    """Everything fixed in one closed-loop set-up (controller, rig and plant)."""
+
+    model: tuple[float, float, float, float, float]     # controller's (a1, a2, a3, I, k)
+    plant: tuple[float, float, float, float, float]     # truth (a1, a2, a3, I, k)
+    lam_per_s: float
+    gain_rad_s2: float
+    inertia_hat_kg_m2: float
+    sample_time_s: float = 1e-3
+    substeps: int = 10
+    encoder_counts_per_rev: float = 4096.0
+    torque_limit_Nm: float = 15.0
+    current_lag_s: float = 5e-4
+    delay_samples: int = 0
+    speed_filter_hz: float = 150.0
+    knee_accel_filter_hz: float = 30.0
+    sign_width_rad_s: float = 0.0
+    shape: str = "smoothstep"
+    fl_c0: float = 2500.0
+    fl_c1: float = 100.0
+    static_friction_ratio: float = 1.0
+
+
+def plant_substep(x, u, theta_h, plant, h, static_ratio: float = 1.0):
+    """One plant step of length h [s]: symplectic Euler with Karnopp stick-slip.
+
+    Same as :func:`rsea_design.models.rsea.stick_slip_step` when ``static_ratio == 1``;
+    with ``static_ratio > 1`` a shaft at rest breaks away only when the driving torque net
+    of the bias exceeds ``static_ratio * a2`` (static friction above the Coulomb level).
+    """
+    a1, a2, a3, inertia, k = plant
+    w = x[1]
+    net = u + k * (theta_h - x[0]) - a1
+    at_rest = w == 0
+    stuck = ca.logic_and(at_rest, ca.fabs(net) <= static_ratio * a2)
+    direction = ca.if_else(at_rest, ca.sign(net), ca.sign(w))
+    w_free = (w + h * (net - a2 * direction) / inertia) / (1 + h * a3 / inertia)
+    crossed = w_free * direction < 0
+    w_next = ca.if_else(ca.logic_or(stuck, crossed), 0 * w, w_free)
+    return ca.vertcat(x[0] + h * w_next, w_next)
+
+
+def build_step(setup: LoopSetup, law: str = "sat") -> ca.Function:
+    """The per-sample step ``F(x[9], w[9], p[3]) -> (x_next[9], y[5])`` as a CasADi Function.
+
+    ``p`` = (Phi_SW [rad/s], Phi_ST [rad/s], transition [s]); ignored by ``sgn`` and ``fl``.
+    """
+    if law not in LAWS:
+        raise ValueError(f"unknown control law {law!r}; expected one of {', '.join(LAWS)}")
+    T, n = setup.sample_time_s, int(setup.substeps)
+    h = T / n
+    q = 2 * np.pi / setup.encoder_counts_per_rev
+    a_w = float(np.exp(-2 * np.pi * setup.speed_filter_hz * T))
+    a_acc = float(np.exp(-2 * np.pi * setup.knee_accel_filter_hz * T))
+    lag = float(np.exp(-h / setup.current_lag_s)) if setup.current_lag_s > 0 else 0.0
+    k_hat = setup.model[4]
+    x = ca.SX.sym("x", len(STATE_NAMES))
+    w = ca.SX.sym("w", len(INPUT_NAMES))
+    p = ca.SX.sym("p", 3)
+    th_m, om_m, tau_act, mm_prev, om_hat, mh_prev, omh_hat, alh_hat, u_prev = (x[i] for i in range(9))
+    th_h0, th_h1, tau_d, dtau_d, ddtau_d, stance, t_since, n_m, n_h = (w[i] for i in range(9))
+    # measurement: quantization then angle noise
+    meas_m = q * ca.floor(th_m / q + 0.5) + n_m
+    meas_h = q * ca.floor(th_h0 / q + 0.5) + n_h
+    om_hat_n = a_w * om_hat + (1 - a_w) * (meas_m - mm_prev) / T
+    omh_n = a_w * omh_hat + (1 - a_w) * (meas_h - mh_prev) / T
+    alh_n = a_acc * alh_hat + (1 - a_acc) * (omh_n - omh_hat) / T
+    th_md = tau_d / k_hat + meas_h
+    dth_md = dtau_d / k_hat + omh_n
+    ddth_md = ddtau_d / k_hat + alh_n
+    e = meas_m - th_md
+    de = om_hat_n - dth_md
+    s = de + setup.lam_per_s * e
+    phi = layer_schedule(stance, t_since, p[0], p[1], p[2], setup.shape)
+    if law == "fl":
+        u = feedback_linearization_torque(meas_m, om_hat_n, meas_h, th_md, dth_md, ddth_md,
+                                          setup.fl_c0, setup.fl_c1, setup.model,
+                                          setup.sign_width_rad_s)
+    else:
+        fh = f_hat(meas_m, om_hat_n, meas_h, ddth_md, de, setup.lam_per_s, setup.model,
+                   setup.sign_width_rad_s)
+        u = smc_torque(s, fh, setup.gain_rad_s2, setup.inertia_hat_kg_m2,
+                       None if law == "sgn" else phi)
+    u = ca.fmin(ca.fmax(u, -setup.torque_limit_Nm), setup.torque_limit_Nm)
+    u_apply = u_prev if setup.delay_samples else u
+    k_true = setup.plant[4]
+    tau_o = k_true * (th_m - th_h0)
+    xp = ca.vertcat(th_m, om_m)
+    for j in range(n):
+        tau_act = lag * tau_act + (1 - lag) * u_apply
+        th_h = th_h0 + (th_h1 - th_h0) * (j + 1) / n
+        xp = plant_substep(xp, tau_act, th_h, setup.plant, h, setup.static_friction_ratio)
+    x_next = ca.vertcat(xp[0], xp[1], tau_act, meas_m, om_hat_n, meas_h, omh_n, alh_n, u)
+    y = ca.vertcat(tau_o, u, th_m, s, phi)
+    return ca.Function(f"rsea_{law}_step", [x, w, p], [x_next, y], ["x", "w", "p"],
+                       ["x_next", "y"])
+
+
+def initial_state(theta_h0: float, tau_d0: float, k: float, q: float) -> np.ndarray:
+    """State at rest with the motor at the angle giving the first desired torque."""
+    th_m = theta_h0 + tau_d0 / k
+    x = np.zeros(len(STATE_NAMES))
+    x[0] = th_m
+    x[3] = q * np.floor(th_m / q + 0.5)
+    x[5] = q * np.floor(theta_h0 / q + 0.5)
+    return x
+
+
+class TrialRunner:
+    """Compiled walking trials for one set-up and one walk; call :meth:`run` with layers.
+
+    Parameters
+    ----------
+    setup : LoopSetup
+    inputs : ndarray, shape (9, N)
+        Per-sample exogenous inputs in the order :data:`INPUT_NAMES`.
+    x0 : ndarray
+        Initial state.
+    law : str
+        ``"sat"`` (layer), ``"sgn"`` or ``"fl"``.
+    threads : int
+        Threads of the candidate ``map``.
+    """
+
+    def __init__(self, setup: LoopSetup, inputs: np.ndarray, x0: np.ndarray, law: str = "sat",
+                 threads: int = 2, chunk: int = 16):
+        self.setup, self.law = setup, law
+        self.inputs = ca.DM(np.asarray(inputs, dtype=float))
+        self.n_samples = int(inputs.shape[1])
+        self.x0 = ca.DM(np.asarray(x0, dtype=float))
+        self.threads, self.chunk = int(threads), int(chunk)
+        step = build_step(setup, law)
+        self._trial = step.mapaccum("trial", self.n_samples, [0], [0])
+        self._maps: dict[int, ca.Function] = {}
+
+    def _mapped(self, n: int) -> ca.Function:
+        if n not in self._maps:
+            x, w, p = ca.MX.sym("x", self.x0.shape[0]), ca.MX.sym("w", *self.inputs.shape), ca.MX.sym("p", 3)
+            xs, ys = self._trial(x, w, ca.repmat(p, 1, self.n_samples))
+            one = ca.Function("one", [x, w, p], [ys])
+            par = "thread" if self.threads > 1 and n > 1 else "serial"
+            self._maps[n] = one.map(f"many{n}", par, n, [0, 1], [])
+        return self._maps[n]
+
+    def run(self, layers) -> np.ndarray:
+        """Outputs of every candidate: array (n_candidates, 5, N) in :data:`OUTPUT_NAMES` order.
+
+        ``layers`` is an array (n_candidates, 3) of (Phi_SW, Phi_ST, transition_s).
+        """
+        layers = np.atleast_2d(np.asarray(layers, dtype=float))
+        out = []
+        for i in range(0, len(layers), self.chunk):
+            blk = layers[i:i + self.chunk]
+            f = self._mapped(len(blk))
+            y = np.asarray(f(self.x0, self.inputs, ca.DM(blk.T)))
+            out.append(np.stack(np.split(y, len(blk), axis=1)))
+        return np.concatenate(out, axis=0)
