@@ -21,7 +21,7 @@ from typing import Any
 import jinja2
 
 from ..results import Result
-from .paper_values import PAPER_VALUES, citation
+from .paper_values import PAPER_MODEL, PAPER_VALUES, citation
 
 #: sequences longer than this are summarized in tables, not listed
 _MAX_LIST = 6
@@ -129,9 +129,13 @@ def fmt(v: Any) -> str:
 def paper_rows(results: dict[str, Result]) -> list[dict]:
     """The papers' numbers with ours beside them (only those whose stage the study ran)."""
     rows = []
+    act = results.get("actuator")
+    model = {"rsea_params": "rsea", "crsea_params": "crsea"}.get(getattr(type(act), "kind", ""))
     for pv in PAPER_VALUES:
         stages = {ref.partition(":")[0] for ref in pv.ours}
         if not stages & set(results):
+            continue
+        if model is not None and PAPER_MODEL.get(pv.paper) != model:
             continue
         ours, ref_used = None, ""
         for ref in pv.ours:
@@ -140,7 +144,7 @@ def paper_rows(results: dict[str, Result]) -> list[dict]:
                 ours, ref_used = float(val), ref
                 break
         diff = ""
-        if ours is not None and pv.value != 0:
+        if ours is not None and pv.value != 0 and math.isfinite(ours):
             diff = f"{100 * (ours - pv.value) / abs(pv.value):+.1f} %"
         rows.append({"label": pv.label, "paper": fmt(pv.value), "unit": pv.unit,
                      "source": f"[{pv.paper}] {pv.where}", "note": pv.note,
@@ -181,7 +185,7 @@ th, td { border: 1px solid #ccc; padding: .25em .6em; text-align: left; vertical
 th { background: #f2f2f2; } td.num { text-align: right; font-variant-numeric: tabular-nums; }
 figure { margin: 1em 0; } figure img { max-width: 100%; height: auto; border: 1px solid #eee; }
 figcaption { font-size: .9em; color: #555; }
-.error { color: #a00; } code { font-size: .9em; } .muted { color: #777; }
+.error { color: #a00; } .warning { color: #8a5a00; font-size: .9em; } code { font-size: .9em; } .muted { color: #777; }
 </style>
 </head>
 <body>
@@ -223,6 +227,7 @@ figcaption { font-size: .9em; color: #555; }
 
 {% for s in stages %}
 <h2 id="{{ s.anchor }}">{{ s.name }} <span class="muted">({{ s.kind }})</span></h2>
+{% for w in s.warnings %}<p class="warning">warning: {{ w }}</p>{% endfor %}
 {% if s.rows %}
 <table>
 <tr><th>field</th><th>value</th>{% if s.has_se %}<th>standard error</th>{% endif %}{% if s.sources %}<th>source</th>{% endif %}</tr>
@@ -261,6 +266,7 @@ def render_html(doc: dict, results: dict[str, Result], figures, exported=()) -> 
         stages.append({"name": name, "anchor": name.replace(".", "-"),
                        "kind": getattr(type(res), "kind", "result"), "rows": rows,
                        "has_se": any(r["se"] for r in rows), "sources": bool(sources),
+                       "warnings": (doc.get("stages", {}).get(name) or {}).get("warnings", []),
                        "figures": figs})
     prov = doc.get("provenance", {})
     title = ((doc.get("config") or {}).get("report") or {}).get("title") or \

@@ -68,8 +68,13 @@ PAPER_VALUES: tuple[PaperValue, ...] = (
                ("synthesis:pid.KI", "synthesis:pid.ki")),
     PaperValue("tmech12.margin", "robust stability margin min |W^-1/Q|", 15.0, "dB", "TMECH12",
                "Fig. 10b (at least 15 dB)", ("synthesis:margin_db",), note="at least"),
-    PaperValue("tmech12.q_cutoff", "Q(s) cutoff, 2500/(s^2 + 70.5 s + 2500)", 50.0, "rad/s",
-               "TMECH12", "Q filter design", ("synthesis:q_bandwidth_rad_s",)),
+    PaperValue("tmech12.paper_q_margin", "margin of the paper's Q on this study's W and FRFs", 15.0,
+               "dB", "TMECH12", "Fig. 10b (at least 15 dB)", ("synthesis.paper_q:margin_db",),
+               note="at least"),
+    PaperValue("tmech12.paper_q_bw", "-3 dB bandwidth of the paper's Q", 50.0, "rad/s", "TMECH12",
+               "Q filter design (cutoff 50 rad/s)", ("synthesis.paper_q:q_bandwidth_rad_s",)),
+    PaperValue("tmech12.q_cutoff", "-3 dB bandwidth of Q (paper: 2500/(s^2 + 70.5 s + 2500))", 50.0,
+               "rad/s", "TMECH12", "Q filter design", ("synthesis:q_bandwidth_rad_s",)),
     PaperValue("tmech12.bw_pid", "torque-loop bandwidth, PID alone", 12.57, "rad/s", "TMECH12",
                "about 2 Hz", ("synthesis:pid_bandwidth_rad_s",), note="about"),
     PaperValue("tmech12.bw_q", "torque-loop bandwidth with the Q loop", 125.7, "rad/s", "TMECH12",
@@ -80,6 +85,10 @@ PAPER_VALUES: tuple[PaperValue, ...] = (
     PaperValue("tmech12.walk_err", "RMS error walking, % of RMS desired", 5.5, "%", "TMECH12",
                "treadmill walking", ("analysis:walking_rms_error_percent",)),
 )
+
+
+#: which actuator model each paper is about (rows of the other paper are left out of a study)
+PAPER_MODEL = {"JMD11": "rsea", "TMECH12": "crsea"}
 
 
 def by_key() -> dict[str, PaperValue]:

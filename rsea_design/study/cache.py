@@ -7,7 +7,8 @@ reads, and the toolkit version. An entry is one JSON file
 into ``results.json``)::
 
     {"stage": "identify.friction", "key": "...", "type": "rsea_design.identify...:FrictionFit",
-     "kind": "friction_fit", "hash": "<sha256 of the result's JSON>", "result": {...}}
+     "kind": "friction_fit", "hash": "<sha256 of the result's JSON>",
+     "warnings": ["WeightFitWarning: ...", ...], "result": {...}}
 
 A result is rebuilt with its class's ``from_dict``; a corrupt or stale entry is
 ignored (and recomputed), never trusted.
@@ -68,12 +69,12 @@ def result_class(name: str) -> type[Result]:
     return obj
 
 
-def make_record(stage: str, key: str, result: Result) -> dict:
+def make_record(stage: str, key: str, result: Result, warnings: list[str] | None = None) -> dict:
     """The JSON record of a stage result (see the module docstring)."""
     data = result.to_dict()
     return {"stage": stage, "key": key, "type": type_name(result),
             "kind": getattr(type(result), "kind", "result"), "hash": canonical_hash(data),
-            "result": data}
+            "warnings": list(warnings or []), "result": data}
 
 
 def rebuild(record: dict) -> Result:
@@ -110,9 +111,9 @@ class ResultCache:
             return None
         return rec
 
-    def put(self, stage: str, key: str, result: Result) -> dict:
-        """Store a result; returns its record (with ``result_obj``)."""
-        rec = make_record(stage, key, result)
+    def put(self, stage: str, key: str, result: Result, warnings: list[str] | None = None) -> dict:
+        """Store a result (and the warnings its stage gave); returns its record (with ``result_obj``)."""
+        rec = make_record(stage, key, result, warnings)
         atomic_write(self._path(stage, key), json.dumps(rec, indent=1, allow_nan=False))
         rec["result_obj"] = result
         return rec

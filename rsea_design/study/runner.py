@@ -9,7 +9,7 @@ Output folder ``DIR``:
 - ``DIR/results.json``: ``{"format": "rsea-design-results/1", "study", "provenance",
   "config", "stages"}``; ``stages`` maps a stage name (``identify.friction``,
   ``synthesis``, ...) to its record ``{"stage", "key", "type", "kind", "hash",
-  "result"}`` (``result`` is the stage result's ``to_dict()``; ``type`` the
+  "warnings", "result"}`` (``result`` is the stage result's ``to_dict()``; ``type`` the
   ``module:Class`` that rebuilds it); ``provenance`` holds ``toolkit_version``,
   ``config_hash`` (of the validated config with every input path replaced by
   its file's SHA-256, so it does not depend on where the files live),
@@ -29,6 +29,7 @@ import json
 import platform
 import sys
 import time
+import warnings
 from pathlib import Path
 from typing import Any, Callable
 
@@ -181,7 +182,7 @@ def run_study(path: str | Path, out_dir: str | Path, force: bool = False, quiet:
     cached: list[str] = []
     seconds: dict[str, float] = {}
     for i, s in enumerate(active, 1):
-        upstream = {n: records[n] for n in s.needs if n in records}
+        upstream = {n: records[n] for n in s.upstream(cfg) if n in records}
         key = canonical_hash({
             "stage": s.name,
             "section": _portable(s.section(cfg), file_hashes),
@@ -200,11 +201,21 @@ def run_study(path: str | Path, out_dir: str | Path, force: bool = False, quiet:
             ctx = StageContext(cfg=cfg, study_path=path.resolve(),
                                upstream={n: r["result_obj"] for n, r in upstream.items()},
                                progress=prog)
-            result = s.run(ctx)
+            with warnings.catch_warnings(record=True) as caught:
+                warnings.simplefilter("always")
+                result = s.run(ctx)
             if not isinstance(result, Result):
                 raise TypeError(f"stage {s.name} returned {type(result).__name__}, expected a Result")
             seconds[s.name] = time.perf_counter() - t0
-            rec = cache.put(s.name, key, result)
+            notes = []
+            for w in caught:
+                text = f"{w.category.__name__}: {w.message}"
+                if text not in notes and not issubclass(w.category, (DeprecationWarning,
+                                                                      PendingDeprecationWarning)):
+                    notes.append(text)
+            rec = cache.put(s.name, key, result, warnings=notes)
+            for n in notes:
+                prog.line(f"    warning: {n}")
             ran.append(s.name)
             prog.line(f"{label} done in {seconds[s.name]:.1f} s")
         records[s.name] = rec

@@ -176,30 +176,34 @@ class UncertaintySection(_Section):
 
 
 class PidSection(_Section):
-    """PID gains: by pole placement (the paper) or by optimization."""
+    """PID gains: by pole placement from K_P or K_D (the paper), or given."""
 
-    method: Literal["poles", "optimize", "fixed"] = "poles"
+    method: Literal["poles", "fixed"] = "poles"
     poles_rad_s: tuple[PositiveFloat, PositiveFloat] = (10.0, 10.0)
-    kp: PositiveFloat | None = 5.0
-    kd_s: PositiveFloat | None = None
-    ki_per_s: PositiveFloat | None = None
-    min_damping: float = Field(0.7, gt=0, le=2)
+    kp: float | None = Field(5.0, allow_inf_nan=False, description="K_P [1]")
+    kd_s: PositiveFloat | None = Field(None, description="K_D [s]")
+    ki_per_s: PositiveFloat | None = Field(None, description="K_I [1/s] (method 'fixed')")
 
     @model_validator(mode="after")
     def _consistent(self):
-        if self.method == "fixed" and None in (self.kp, self.kd_s, self.ki_per_s):
-            raise ValueError("method 'fixed' needs kp, kd_s and ki_per_s")
+        if self.method == "fixed":
+            if None in (self.kp, self.kd_s, self.ki_per_s):
+                raise ValueError("method 'fixed' needs kp, kd_s and ki_per_s")
+        elif self.kd_s is not None and "kp" in self.model_fields_set and self.kp is not None:
+            raise ValueError("method 'poles' takes one of kp and kd_s, found both")
         return self
 
 
 class QFilterSection(_Section):
     """Q(s) of the outer (DOB-like) loop, optimized under |W Q| <= 10^(-margin/20)."""
 
-    enabled: bool = True
+    source: Literal["optimize", "paper"] = Field(
+        "optimize", description="'paper': the paper's 2500/(s^2 + 70.5 s + 2500), verified only")
     order: int = Field(2, ge=2, le=4)
     margin_db: float = Field(15.0, ge=0, le=40, allow_inf_nan=False)
     band_rad_s: Band = (0.1, 30.0)
-    starts: int = Field(4, ge=1, le=50)
+    starts: int = Field(6, ge=1, le=50)
+    max_q_peak_db: float = Field(1.0, ge=0, le=20, allow_inf_nan=False)
 
 
 class DiscretizationSection(_Section):
@@ -217,7 +221,8 @@ class SynthesisSection(_Section):
     pid: PidSection = PidSection()
     q_filter: QFilterSection = QFilterSection()
     discretization: DiscretizationSection = DiscretizationSection()
-    mode: Literal["two_stage", "joint"] = "two_stage"
+    compare_paper_q: bool = Field(
+        True, description="also verify the paper's Q on the same W and FRFs (stage synthesis.paper_q)")
 
 
 class MonteCarloSection(_Section):
@@ -485,10 +490,6 @@ def _check_dependencies(path: Path, cfg: StudyConfig) -> None:
         need(cfg.uncertainty is not None,
              "synthesis: needs the uncertainty weight W(s): add an 'uncertainty' section or give "
              "synthesis.uncertainty (a W.json file); the study leaves out both")
-    if cfg.synthesis is not None and cfg.synthesis.mode == "joint":
-        need(cfg.identify is not None and cfg.identify.frf is not None,
-             "synthesis.mode: 'joint' needs the measured FRFs of identify.frf, which the study "
-             "leaves out")
     if cfg.export is not None:
         need(cfg.synthesis is not None or cfg.smc is not None,
              "export: needs a design to export: a 'synthesis' or an 'smc' section, which the "

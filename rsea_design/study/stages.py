@@ -50,10 +50,14 @@ class Stage:
     name: str
     present: Callable[[StudyConfig], bool]
     section: Callable[[StudyConfig], Any]
-    needs: tuple[str, ...]
+    needs: tuple[str, ...] | Callable[[StudyConfig], tuple[str, ...]]
     inputs: Callable[[StudyConfig], list[str]]
     run: Callable[[StageContext], Result]
     api: tuple[str, ...] = ()  # "module:attr" the adapter calls; checked before running
+
+    def upstream(self, cfg: StudyConfig) -> tuple[str, ...]:
+        """The upstream stages whose results this stage reads (for this config)."""
+        return tuple(self.needs(cfg)) if callable(self.needs) else tuple(self.needs)
 
 
 def api_missing(stage: Stage) -> list[str]:
@@ -153,16 +157,117 @@ def run_identify_frf(ctx: StageContext) -> Result:
     return FrfSet(tuple(FrfData.from_frf(est(p)) for p in ctx.cfg.identify.frf.logs))
 
 
+def run_identify_friction(ctx: StageContext) -> Result:
+    """Friction a1, a2, a3 and inertia (``identify.friction.identify_friction``)."""
+    from ..io import read_log
+
+    sec = ctx.cfg.identify.friction
+    return _api("rsea_design.identify.friction:identify_friction")(read_log(sec.log), method=sec.method)
+
+
+def _frfs_for(ctx: StageContext, files) -> list:
+    """The closed-loop FRFs: from the given files, else from the identify.frf stage."""
+    if files:
+        est = _api("rsea_design.identify.frf:frf_from_file_or_log")
+        return [est(p) for p in files]
+    return ctx.need("identify.frf").to_frfs()
+
+
+def run_uncertainty(ctx: StageContext) -> Result:
+    """W(s) over the closed-loop FRFs (``uncertainty.fit_weight``)."""
+    sec = ctx.cfg.uncertainty
+    frfs = _frfs_for(ctx, sec.frfs)
+    nominal = 1 if sec.nominal == "1" else sec.nominal
+    return _api("rsea_design.uncertainty:fit_weight")(frfs, nominal=nominal, order=sec.order,
+                                                      margin_db=sec.margin_db)
+
+
+def _weight(ctx: StageContext):
+    sec = ctx.cfg.synthesis
+    if sec.uncertainty is not None:
+        return _api("rsea_design.uncertainty:load_weight")(sec.uncertainty)
+    return ctx.need("uncertainty")
+
+
+def _pid(ctx: StageContext):
+    sec = ctx.cfg.synthesis.pid
+    if sec.method == "fixed":
+        return _api("rsea_design.synthesis.closed_loop:PidGains")(
+            KP=float(sec.kp), KI=float(sec.ki_per_s), KD=float(sec.kd_s))
+    params = ctx.need("actuator")
+    kw = {"kd": sec.kd_s} if sec.kd_s is not None else {"kp": sec.kp}
+    return _api("rsea_design.synthesis.pid:pid_from_poles")(
+        sec.poles_rad_s[0], sec.poles_rad_s[1], n_spur=params.n_spur, n_worm=params.n_worm, **kw)
+
+
+def _synthesis(ctx: StageContext, paper: bool) -> Result:
+    sec = ctx.cfg.synthesis
+    frfs = ctx.upstream["identify.frf"].to_frfs() if "identify.frf" in ctx.upstream else None
+    q = sec.q_filter
+    return _api("rsea_design.synthesis.qfilter:design_torque_controller")(
+        _weight(ctx), frfs, _pid(ctx), order=q.order, margin_db=q.margin_db,
+        use_paper_q=paper or q.source == "paper", ts=sec.discretization.sample_time_s,
+        method=sec.discretization.method, band_rad_s=tuple(q.band_rad_s),
+        max_q_peak_db=q.max_q_peak_db, n_starts=q.starts)
+
+
+def run_synthesis(ctx: StageContext) -> Result:
+    """PID + Q(s), verified and discretized (``synthesis.qfilter.design_torque_controller``)."""
+    return _synthesis(ctx, paper=False)
+
+
+def run_synthesis_paper_q(ctx: StageContext) -> Result:
+    """The paper's Q(s) = 2500/(s^2 + 70.5 s + 2500) verified on the same W and FRFs."""
+    return _synthesis(ctx, paper=True)
+
+
 def _identify_present(sub: str):
     return lambda cfg: cfg.identify is not None and getattr(cfg.identify, sub) is not None
 
 
+def _files(*getters):
+    def f(cfg):
+        out = []
+        for g in getters:
+            v = g(cfg)
+            if v:
+                out.extend([v] if isinstance(v, str) else list(v))
+        return out
+    return f
+
+
+def _synth_present(paper: bool):
+    def f(cfg):
+        s = cfg.synthesis
+        if s is None:
+            return False
+        return (s.compare_paper_q and s.q_filter.source != "paper") if paper else True
+    return f
+
+
+def _SYNTH_NEEDS(cfg: StudyConfig) -> tuple[str, ...]:
+    return ("actuator", "identify.frf") + (() if cfg.synthesis.uncertainty else ("uncertainty",))
+
 STAGES: list[Stage] = [
     Stage("actuator", lambda c: c.actuator is not None, _sec("actuator"), (), _params_file,
           run_actuator, ("rsea_design.params:load_params",)),
+    Stage("identify.friction", _identify_present("friction"), _sub("identify", "friction"), (),
+          _files(lambda c: c.identify.friction.log), run_identify_friction,
+          ("rsea_design.identify.friction:identify_friction",)),
     Stage("identify.frf", _identify_present("frf"), _sub("identify", "frf"), (),
           lambda c: list(c.identify.frf.logs), run_identify_frf,
           ("rsea_design.identify.frf:frf_from_file_or_log",)),
+    Stage("uncertainty", lambda c: c.uncertainty is not None, _sec("uncertainty"),
+          lambda c: () if c.uncertainty.frfs else ("identify.frf",),
+          _files(lambda c: c.uncertainty.frfs), run_uncertainty,
+          ("rsea_design.uncertainty:fit_weight",)),
+    Stage("synthesis", _synth_present(False), _sec("synthesis"), _SYNTH_NEEDS,
+          _files(lambda c: c.synthesis.uncertainty), run_synthesis,
+          ("rsea_design.synthesis.qfilter:design_torque_controller",
+           "rsea_design.synthesis.pid:pid_from_poles")),
+    Stage("synthesis.paper_q", _synth_present(True), _sec("synthesis"), _SYNTH_NEEDS,
+          _files(lambda c: c.synthesis.uncertainty), run_synthesis_paper_q,
+          ("rsea_design.synthesis.qfilter:design_torque_controller",)),
 ]
 
 

@@ -41,7 +41,7 @@ _DELETE = object()
 BAD = [
     # (case, change, message regex)
     ("unknown key", ("synthesis.q_filter.colour", "red"), r"study\.yaml: synthesis\.q_filter\.colour: "
-                                                            r"unknown key; expected one of enabled, order, margin_db"),
+                                                            r"unknown key; expected one of source, order, margin_db"),
     ("misspelt key", ("synthesis.q_filter.margn_db", 15), r"synthesis\.q_filter\.margn_db: unknown key "
                                                           r"\(did you mean 'margin_db'\?\)"),
     ("misspelt section", ("uncertainity", {}), r"uncertainity: unknown key \(did you mean 'uncertainty'\?\)"),

@@ -1,0 +1,141 @@
+"""Runner and cache: what re-runs when an input changes (the run's own log of stages), --force,
+results.json provenance, and the report rebuilt from results.json alone."""
+
+import json
+
+import numpy as np
+import pytest
+import yaml
+
+from rsea_design import __version__
+from rsea_design.cli import main
+from rsea_design.io import write_frf
+from rsea_design.study.runner import load_results, run_study
+
+from .conftest import dwell_log
+
+
+def _study(d, **changes):
+    data = {"name": "cache-test", "actuator": {"params": "kong2012_crsea"},
+            "identify": {"frf": {"logs": ["dwell.csv"]}},
+            "uncertainty": {"frfs": ["g0.csv", "g1.csv"], "order": 1},
+            "report": {"formats": ["png"]}}
+    data.update(changes)
+    p = d / "study.yaml"
+    p.write_text(yaml.safe_dump(data), encoding="utf-8")
+    return p
+
+
+@pytest.fixture
+def frf_files(study_dir):
+    from rsea_design.uncertainty.synthetic import tmech12_closed_loop_frfs
+
+    for i, f in enumerate(tmech12_closed_loop_frfs(np.logspace(0, 2.5, 25), amplitudes_Nm=(0.2, 1.0))):
+        write_frf(study_dir / f"g{i}.csv", f)
+    return study_dir
+
+
+def test_cache_reruns_only_what_changed(frf_files):
+    d = frf_files
+    out = d / "out"
+    first = run_study(_study(d), out, quiet=True)
+    assert first.ran == ["actuator", "identify.frf", "uncertainty"] and first.cached == []
+    doc1 = json.loads((out / "results.json").read_text())
+
+    again = run_study(_study(d), out, quiet=True)
+    assert again.ran == [] and again.cached == ["actuator", "identify.frf", "uncertainty"]
+    assert json.loads((out / "results.json").read_text()) == doc1
+
+    # one uncertainty setting changed: only the uncertainty stage re-runs
+    changed = run_study(_study(d, uncertainty={"frfs": ["g0.csv", "g1.csv"], "order": 2}), out, quiet=True)
+    assert changed.ran == ["uncertainty"] and changed.cached == ["actuator", "identify.frf"]
+
+    # an input file changed: its stage and the ones reading its result re-run
+    dwell_log(d / "dwell.csv", gain=0.9)
+    changed = run_study(_study(d), out, quiet=True)
+    assert changed.ran == ["identify.frf"], "uncertainty reads g*.csv, not identify.frf"
+    assert changed.cached == ["actuator", "uncertainty"]
+
+    forced = run_study(_study(d), out, force=True, quiet=True)
+    assert forced.ran == ["actuator", "identify.frf", "uncertainty"]
+
+
+def test_downstream_of_a_changed_result_reruns(study_dir):
+    d = study_dir
+    study = _study(d, uncertainty={"order": 1})  # W from identify.frf's result
+    out = d / "out"
+    run_study(study, out, quiet=True)
+    dwell_log(d / "dwell.csv", gain=0.95)
+    r = run_study(study, out, quiet=True)
+    assert r.ran == ["identify.frf", "uncertainty"] and r.cached == ["actuator"]
+
+
+def test_results_json_provenance_and_round_trip(frf_files):
+    d = frf_files
+    out = d / "out"
+    run = run_study(_study(d), out, quiet=True)
+    doc, results = load_results(out)
+    prov = doc["provenance"]
+    assert prov["toolkit_version"] == __version__
+    assert set(prov["inputs"]) >= {"dwell.csv", "g0.csv", "g1.csv"}
+    assert all(len(h) == 64 for h in prov["inputs"].values())
+    assert len(prov["config_hash"]) == 64
+    assert doc["config"]["identify"]["frf"]["logs"] == ["dwell.csv"]  # relative, portable
+    for name, res in run.results.items():
+        assert results[name] == res, name  # exact JSON round trip
+        assert doc["stages"][name]["kind"] == type(res).kind
+    # the FRF of the first-order lag 1/(1 + s/50) at 2 rad/s (closed form, 1e-6)
+    frf = results["identify.frf"].frfs[0]
+    assert abs(frf.response[0] - 1 / (1 + 2j / 50)) < 1e-6
+
+
+def test_config_hash_independent_of_location(frf_files, tmp_path):
+    import shutil
+
+    d = frf_files
+    run_study(_study(d), d / "out", quiet=True)
+    d2 = tmp_path / "elsewhere" / "copy"
+    shutil.copytree(d, d2, ignore=shutil.ignore_patterns("out"))
+    run_study(d2 / "study.yaml", d2 / "out", quiet=True)
+    h1 = load_results(d / "out")[0]["provenance"]["config_hash"]
+    h2 = load_results(d2 / "out")[0]["provenance"]["config_hash"]
+    assert h1 == h2
+
+
+def test_report_rebuilds_from_results_json_alone(frf_files, monkeypatch, capsys):
+    d = frf_files
+    out = d / "out"
+    run_study(_study(d), out, quiet=True)
+    html1 = (out / "report.html").read_text()
+    (out / "report.html").unlink()
+
+    def boom(*a, **k):
+        raise AssertionError("a stage was recomputed by `rsea-design report`")
+
+    import rsea_design.identify.frf as ifrf
+    import rsea_design.study.stages as stages
+    import rsea_design.uncertainty as unc
+    import rsea_design.uncertainty.weight as uw
+
+    for mod, name in ((ifrf, "frf_from_file_or_log"), (unc, "fit_weight"), (uw, "fit_weight"),
+                      (stages, "run_uncertainty"), (stages, "run_identify_frf")):
+        monkeypatch.setattr(mod, name, boom)
+    assert main(["report", str(out)]) == 0
+    assert "report:" in capsys.readouterr().out
+    assert (out / "report.html").read_text() == html1
+
+
+def test_progress_lines_only_when_asked(frf_files, capsys):
+    d = frf_files
+    run_study(_study(d), d / "out", progress=True)
+    err = capsys.readouterr().err
+    assert "[1/3] actuator" in err and "wrote" in err
+    run_study(_study(d), d / "out", progress=True, quiet=True)
+    assert capsys.readouterr().err == ""
+    run_study(_study(d), d / "out")  # stderr is not a terminal under pytest: quiet
+    assert capsys.readouterr().err == ""
+
+
+def test_report_of_a_folder_without_results(tmp_path, capsys):
+    assert main(["report", str(tmp_path)]) == 2
+    assert "results.json: no such file" in capsys.readouterr().err
