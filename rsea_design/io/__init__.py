@@ -2,6 +2,8 @@
 
 from .atomic import atomic_write
 from .logs import FRF_COLUMNS, LOG_COLUMNS, Frf, Log, read_frf, read_log, write_frf, write_log
+from .validate import FileReport, frf_problems, log_problems, validate_file
 
-__all__ = ["atomic_write", "FRF_COLUMNS", "LOG_COLUMNS", "Frf", "Log", "read_frf", "read_log",
+__all__ = ["atomic_write", "FRF_COLUMNS", "LOG_COLUMNS", "FileReport", "Frf", "Log",
+           "frf_problems", "log_problems", "read_frf", "read_log", "validate_file",
            "write_frf", "write_log"]

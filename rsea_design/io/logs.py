@@ -101,11 +101,24 @@ class Frf:
 def _format_metadata(metadata: Mapping[str, str]) -> str:
     lines = []
     for k, v in metadata.items():
-        v = str(v).replace("\n", " ")
-        if ":" in k or "\n" in k:
-            raise InputError(f"metadata key {k!r} may not contain ':' or a newline")
+        # every line break str.splitlines knows (\r, U+2028, ...) would split the line
+        v = " ".join(str(v).splitlines())
+        if ":" in k or len(str(k).splitlines()) > 1:
+            raise InputError(f"metadata key {k!r} may not contain ':' or a line break")
+        if "\x00" in k or "\x00" in v:
+            raise InputError(f"metadata {k!r}: NUL characters cannot be written to a text file")
         lines.append(f"# {k}: {v}\n")
     return "".join(lines)
+
+
+def _check_names(names: list[str]) -> None:
+    """Column names must survive the CSV header: no ',', line break, '#' start, padding."""
+    for n in names:
+        if (not n or "," in n or len(n.splitlines()) != 1 or n != n.strip()
+                or n.startswith("#")):
+            raise InputError(f"column name {n!r} cannot be written to a CSV header; expected a "
+                             "non-empty name without ',', line breaks, a leading '#' or "
+                             "surrounding spaces")
 
 
 def _format_table(names: list[str], cols: list[np.ndarray], digits: int | None = None) -> str:
@@ -124,6 +137,7 @@ def write_log(path: str | Path, log: Log, digits: int | None = None) -> Path:
     ``digits``: significant digits per value (``None``: full precision, lossless).
     """
     names = list(log.columns)
+    _check_names(names)
     if "t" in names:
         names.remove("t")
         names.insert(0, "t")
@@ -225,13 +239,15 @@ def _scan_csv(path: Path) -> _CsvScan:
                     data[r, c] = float(cell)
                 except ValueError:
                     bad[r, c] = True
-        for c, name in enumerate(names):
-            where = np.flatnonzero(bad[:, c])
-            for r in where[:_MAX_CELL_PROBLEMS]:
-                problems.append(f"{path}: line {row_lines[r]}, column '{name}': found "
+        shown = np.zeros(n_cols, dtype=int)
+        for r, c in zip(*np.nonzero(bad)):  # in file order (row-major)
+            shown[c] += 1
+            if shown[c] <= _MAX_CELL_PROBLEMS:
+                problems.append(f"{path}: line {row_lines[r]}, column '{names[c]}': found "
                                 f"{rows[r][c].strip()!r}, expected a number")
-            if len(where) > _MAX_CELL_PROBLEMS:
-                problems.append(f"{path}: column '{name}': {len(where) - _MAX_CELL_PROBLEMS} "
+        for c, name in enumerate(names):
+            if shown[c] > _MAX_CELL_PROBLEMS:
+                problems.append(f"{path}: column '{name}': {shown[c] - _MAX_CELL_PROBLEMS} "
                                 "more non-numeric cells (expected numbers)")
     # problems in file order: header, then rows by line
     return _CsvScan(metadata, names, data, header_line, np.array(row_lines, dtype=int), bad,
