@@ -40,7 +40,7 @@ from pathlib import Path
 from typing import Annotated, Any, Literal
 
 import yaml
-from pydantic import (AfterValidator, BaseModel, ConfigDict, Field, ValidationError,
+from pydantic import (AfterValidator, BaseModel, ConfigDict, Field, PrivateAttr, ValidationError,
                       ValidationInfo, field_validator, model_validator)
 
 from ..errors import ConfigError, did_you_mean
@@ -119,6 +119,8 @@ class FrictionSection(_Section):
 
     log: InputPath
     method: Literal["simulation", "regression"] = "simulation"
+    use_in_design: bool = Field(
+        True, description="the SMC stage uses the identified a1, a2, a3 and inertia")
 
 
 class InertiaSection(_Section):
@@ -324,6 +326,13 @@ class StudyConfig(_Section):
     sweep: SweepSection | None = None
     executor: ExecutorSection = ExecutorSection()
 
+    _base_dir: str = PrivateAttr(default=".")
+
+    @property
+    def smc_base_dir(self) -> str:
+        """The study file's folder (relative paths of the smc section resolve against it)."""
+        return self._base_dir
+
 
 # ---------------------------------------------------------------------------------------------
 # loading and error messages
@@ -452,13 +461,31 @@ def _validate_smc(path: Path, raw: Any, base_dir: Path):
         raise ConfigError(f"{path}: smc: this installation has no SMC stage (rsea_design.smc.config "
                           f"is missing); remove the section or install the full toolkit")
     try:
-        if hasattr(cls, "model_validate"):
-            return cls.model_validate(raw, context={"base_dir": str(base_dir)})
-        return cls(**raw)
+        smc = cls.model_validate(raw if raw is not None else {}, context={"base_dir": str(base_dir)})
     except ValidationError as err:
         raise config_error(path, err, cls, prefix="smc.") from None
     except ConfigError as err:
         raise ConfigError(f"{path}: smc: {err}") from None
+    for key in ("file", "held_out_file"):
+        name = getattr(smc.gait, key, None)
+        if name is not None and smc_gait_path(name, base_dir) is None:
+            raise ConfigError(f"{path}: smc.gait.{key}: file not found: {name} (looked next to the "
+                              f"study file, in {base_dir.resolve()}, and its parent folder)")
+    return smc
+
+
+def smc_gait_path(name: str, base_dir: Path) -> Path | None:
+    """A gait path of the smc section, resolved as the smc package resolves it (None: missing).
+
+    Relative paths are tried next to the study file, then in its parent folder
+    (a study in ``studies/`` naming ``data/...``).
+    """
+    p = Path(name).expanduser()
+    cands = [p] if p.is_absolute() else [base_dir / p, base_dir.parent / p]
+    for c in cands:
+        if c.exists():
+            return c.resolve()
+    return None
 
 
 #: stage -> the sections (or alternatives) it needs before it can run
@@ -549,6 +576,7 @@ def validate_study(raw: dict, path: str | Path, base_dir: str | Path | None = No
         cfg = StudyConfig.model_validate(raw, context={"base_dir": str(base)})
     except ValidationError as err:
         raise config_error(path, err) from None
+    cfg._base_dir = str(base.resolve())
     if cfg.smc is not None:
         _validate_smc(path, cfg.smc, base)
     _check_dependencies(path, cfg)

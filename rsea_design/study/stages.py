@@ -221,6 +221,86 @@ def run_synthesis_paper_q(ctx: StageContext) -> Result:
     return _synthesis(ctx, paper=True)
 
 
+def _smc_gait_files(cfg: StudyConfig) -> list[str]:
+    from .schema import smc_gait_path
+
+    base = Path(cfg.smc_base_dir)
+    gait = (cfg.smc or {}).get("gait") or {}
+    out = []
+    for key in ("file", "held_out_file"):
+        if gait.get(key):
+            p = smc_gait_path(gait[key], base)
+            if p is not None:
+                out.append(str(p))
+    return out
+
+
+def identified_params(base, fit, study: str):
+    """A copy of the RSEA parameter set ``base`` with the friction and inertia of ``fit``.
+
+    The sources say where the values come from, so the report and the SMC result
+    name them as identified, not as the paper's.
+    """
+    from ..params import ParamSource
+
+    src = dict(base.sources)
+    where = f"identified by study '{study}' from {Path(fit.source).name or 'the friction log'} ({fit.method})"
+    changes = {"friction_a1_Nm": fit.a1_Nm, "friction_a2_Nm": fit.a2_Nm,
+               "friction_a3_Nm_s_per_rad": fit.a3_Nm_s_per_rad, "inertia_kg_m2": fit.IE_kg_m2}
+    for k in changes:
+        src[k] = ParamSource(unit=src[k].unit, source=where)
+    return base.replace(name=f"{base.name}+identified", sources=src, **changes)
+
+
+def _params_yaml(p) -> str:
+    """A parameter-set YAML (the ``data/params`` format) of a params object."""
+    import yaml
+
+    values = {}
+    for f in dataclasses.fields(p):
+        if f.name in ("name", "citation", "sources"):
+            continue
+        s = p.sources[f.name]
+        entry = {"value": float(getattr(p, f.name)), "unit": s.unit}
+        entry["source" if s.source else "assumed"] = s.source or s.assumed
+        values[f.name] = entry
+    model = {"rsea_params": "rsea", "crsea_params": "crsea"}[type(p).kind]
+    return yaml.safe_dump({"name": p.name, "model": model, "citation": p.citation, "values": values},
+                          sort_keys=False)
+
+
+def run_smc(ctx: StageContext) -> Result:
+    """Gait-phase boundary layers of the RSEA SMC (``smc.design_smc``) on the study's walk.
+
+    When the study identifies friction (``identify.friction`` with ``use_in_design``),
+    the SMC's model uses the identified a1, a2, a3 and inertia instead of the
+    parameter set's.
+    """
+    import tempfile
+
+    SmcConfig = _api("rsea_design.smc:SmcConfig")
+    design_smc = _api("rsea_design.smc:design_smc")
+    cfg = ctx.cfg
+    smc_cfg = SmcConfig.model_validate(cfg.smc)
+    gait = _smc_gait_files(cfg)
+    params = smc_cfg.params or (cfg.actuator.params if cfg.actuator else "bae2011_rsea")
+    fit = ctx.upstream.get("identify.friction")
+    use = fit is not None and cfg.identify.friction.use_in_design
+    if not use:
+        return design_smc(smc_cfg, params=params, config_path=ctx.study_path, gait_file=gait[0])
+    from ..params import load_params
+
+    base = load_params(params)
+    if type(base).kind != "rsea_params":
+        raise ConfigError(f"{ctx.study_path}: smc: the parameter set '{base.name}' is not an RSEA "
+                          f"set (model: rsea); the sliding-mode stage is about the RSEA of [JMD11]")
+    with tempfile.TemporaryDirectory(prefix="rsea-smc-") as tmp:
+        path = Path(tmp) / "identified.yaml"
+        path.write_text(_params_yaml(identified_params(base, fit, cfg.name)), encoding="utf-8")
+        smc_cfg = smc_cfg.model_copy(update={"params": str(path)})
+        return design_smc(smc_cfg, params=str(path), config_path=ctx.study_path, gait_file=gait[0])
+
+
 def _identify_present(sub: str):
     return lambda cfg: cfg.identify is not None and getattr(cfg.identify, sub) is not None
 
@@ -265,6 +345,9 @@ STAGES: list[Stage] = [
           _files(lambda c: c.synthesis.uncertainty), run_synthesis,
           ("rsea_design.synthesis.qfilter:design_torque_controller",
            "rsea_design.synthesis.pid:pid_from_poles")),
+    Stage("smc", lambda c: c.smc is not None, _sec("smc"),
+          lambda c: ("actuator", "identify.friction"), _smc_gait_files, run_smc,
+          ("rsea_design.smc:design_smc", "rsea_design.smc:SmcConfig")),
     Stage("synthesis.paper_q", _synth_present(True), _sec("synthesis"), _SYNTH_NEEDS,
           _files(lambda c: c.synthesis.uncertainty), run_synthesis_paper_q,
           ("rsea_design.synthesis.qfilter:design_torque_controller",)),
