@@ -288,6 +288,15 @@ def _read_mat(path: Path) -> tuple[dict[str, str], dict[str, np.ndarray]]:
     return metadata, cols
 
 
+def _foreign_hint(path: Path) -> str | None:
+    """A "convert it with rsea-design import KIND" message when the file is a foreign format."""
+    from .importers import detect_kind
+    from .validate import foreign_format_message
+
+    kind = detect_kind(path)
+    return foreign_format_message(path, kind) if kind else None
+
+
 def _load(path: str | Path):
     """Metadata, columns, path and the file line of each row (``None`` for .mat)."""
     path = Path(path)
@@ -298,7 +307,7 @@ def _load(path: str | Path):
         return metadata, cols, path, None
     scan = _scan_csv(path)
     if scan.problems:
-        raise InputError(scan.problems[0])
+        raise InputError(_foreign_hint(path) or scan.problems[0])
     names = scan.names
     if len(set(names)) != len(names):
         dup = sorted({n for n in names if names.count(n) > 1})
@@ -321,7 +330,7 @@ def read_log(path: str | Path, validate: bool = True) -> Log:
 
         problems = log_problems(log, lines=lines)
         if problems:
-            raise InputError(problems[0])
+            raise InputError(_foreign_hint(path) or problems[0])
     return log
 
 
@@ -334,7 +343,7 @@ def read_frf(path: str | Path, validate: bool = True) -> Frf:
         problems = frf_problems(Log(columns=cols, metadata=metadata, source=str(path)),
                                 lines=lines)
         if problems:
-            raise InputError(problems[0])
+            raise InputError(_foreign_hint(path) or problems[0])
     if "w" not in cols:
         raise InputError(f"{path}: missing column 'w' [rad/s]")
     if "re" in cols and "im" in cols:

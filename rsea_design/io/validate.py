@@ -388,10 +388,20 @@ def validate_file(path: str | Path) -> FileReport:
                             "like the log columns (t, tau_m, ...) or FRF columns (w, re, im)")
             return report()
     else:
+        from .importers import detect_kind
+
+        kind = detect_kind(path)
+        if kind:
+            problems.append(foreign_format_message(path, kind))
+            return report()
         if suffix not in _OK_SUFFIXES:
             problems.append(f"{src}: extension '{path.suffix or '(none)'}' is not a known "
                             "format; expected a .csv or .mat file")
         scan = _scan_csv(path)
+        wrong_sep = _wrong_delimiter(path, scan)
+        if wrong_sep:
+            problems.append(wrong_sep)
+            return report()
         problems += scan.problems
         if not scan.names:
             return report()
@@ -431,6 +441,27 @@ def validate_file(path: str | Path) -> FileReport:
             if len(d):
                 rate = float(1.0 / np.median(d))
     return report("log", cols, n=n, rate=rate, dur=dur)
+
+
+def foreign_format_message(path: str | Path, kind: str) -> str:
+    """The message for a file in a format that ``rsea-design import`` converts.
+
+    >>> foreign_format_message("run.csv", "epos")
+    "run.csv: looks like an 'epos' file (a foreign format), not a log; convert it with: rsea-design import epos run.csv --out LOG.csv"
+    """
+    article = "an" if kind[:1] in "aeiou" else "a"
+    return (f"{path}: looks like {article} '{kind}' file (a foreign format), not a log; "
+            f"convert it with: rsea-design import {kind} {path} --out LOG.csv")
+
+
+def _wrong_delimiter(path: Path, scan) -> str | None:
+    """One message for a header separated by ';' or tabs instead of commas."""
+    if len(scan.names) == 1:
+        for sep, name in ((";", "';'"), ("\t", "tabs")):
+            if sep in scan.names[0]:
+                return (f"{path}: line {scan.header_line}: header cells separated by {name}, "
+                        "expected ',' (comma-separated values)")
+    return None
 
 
 def validate_files(paths: Sequence[str | Path]) -> list[FileReport]:

@@ -248,3 +248,14 @@ def test_cli_import_epos_steady_state_map(tmp_path, capsys):
     assert m.n_dropped == (1, 1, 0)  # sorted by speed: n1 (negative), 1, 10
     assert main(["import", "epos", *files, "--out", str(tmp_path / "x.csv")]) == 2
     assert "3 files given" in capsys.readouterr().err
+
+
+@pytest.mark.parametrize("kind, path", [("epos", DRIVE3 / "2.csv"), ("gaitprint", GAIT),
+                                        ("fukuchi", FUKUCHI / "WBDS04walkT05grf.txt"),
+                                        ("motorbench", BENCH)])
+def test_validate_recognizes_real_foreign_files(kind, path, capsys):
+    from rsea_design.io.importers import detect_kind
+
+    assert detect_kind(path) == kind
+    assert main(["validate", str(path)]) == 2
+    assert f"rsea-design import {kind} {path} --out LOG.csv" in capsys.readouterr().err

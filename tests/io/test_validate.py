@@ -337,3 +337,20 @@ def test_many_bad_cells_are_capped(tmp_path, capsys):
 def test_missing_file_and_directory(tmp_path, capsys):
     assert problems_of(capsys, tmp_path / "nope.csv") == [f"{tmp_path / 'nope.csv'}: no such file"]
     assert "is a directory" in problems_of(capsys, tmp_path)[0]
+
+
+def test_semicolon_separated(tmp_path, capsys):
+    p = write_lines(tmp_path, "semi.csv", ["t;tau_m"] + [f"{i * DT};0" for i in range(N)])
+    assert problems_of(capsys, p) == [
+        f"{p}: line 1: header cells separated by ';', expected ',' (comma-separated values)"]
+
+
+def test_foreign_format_points_to_import(tmp_path, capsys):
+    # a GaitPrint-like header (the real files are tested in test_importers.py)
+    p = write_lines(tmp_path, "walk.csv", ["time,knee_flexion_rt_deg,contact_rt"]
+                    + [f"{i / 200},10,1000" for i in range(N)])
+    expected = (f"{p}: looks like a 'gaitprint' file (a foreign format), not a log; convert "
+                f"it with: rsea-design import gaitprint {p} --out LOG.csv")
+    assert problems_of(capsys, p) == [expected]
+    with pytest.raises(InputError, match="rsea-design import gaitprint"):
+        read_log(p)

@@ -34,7 +34,24 @@ from .epos import SteadyStateMap, steady_state_map
 #: kind -> module with ``read(path, **options)``, ``FORMAT``, ``OPTIONS``
 KINDS = {"epos": epos, "gaitprint": gaitprint, "fukuchi": fukuchi, "motorbench": motorbench}
 
-__all__ = ["KINDS", "SteadyStateMap", "import_file", "steady_state_map"]
+__all__ = ["KINDS", "SteadyStateMap", "detect_kind", "import_file", "steady_state_map"]
+
+
+def detect_kind(path: str | Path) -> str | None:
+    """The import kind whose format the file looks like (its first lines), else ``None``.
+
+    >>> detect_kind("no/such/file.csv") is None
+    True
+    """
+    try:
+        with open(path, encoding="utf-8", errors="replace") as fh:
+            lines = [fh.readline().rstrip("\r\n") for _ in range(40)]
+    except OSError:
+        return None
+    for name, mod in KINDS.items():
+        if mod.sniff(lines):
+            return name
+    return None
 
 
 def import_file(kind: str, paths: str | Path | Sequence[str | Path], **options) -> Log:

@@ -36,6 +36,12 @@ CONCATENATES = False
 OPTIONS = ("sign", "nominal_torque_Nm")
 
 
+def sniff(lines: list[str]) -> bool:
+    """True when the first lines look like an EPOS Studio export."""
+    return any(ln.startswith("EPOS Studio Version:") or ln.startswith(";Velocity actual")
+               or ln.startswith(";Torque actual") for ln in lines[:40])
+
+
 def _channel(name: str, unit: str, path: Path) -> tuple[str, str]:
     """(log column, conversion) for an EPOS channel name and unit."""
     low = name.lower()

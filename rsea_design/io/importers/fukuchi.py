@@ -27,6 +27,11 @@ BELT = {"lt": "1", "rt": "2"}
 BELTS = {"side": "side", "sum": "sum", "both": "sum"}
 
 
+def sniff(lines: list[str]) -> bool:
+    """True when the header looks like a Fukuchi force file."""
+    return bool(lines) and lines[0].startswith("Time\t") and "Fy1" in lines[0]
+
+
 def _swing_offset(f: np.ndarray) -> str:
     """The negative offset while the belt is unloaded, as text for the metadata.
 

@@ -25,6 +25,11 @@ OPTIONS = ("side",)
 CONTACT_ON = 1000.0
 
 
+def sniff(lines: list[str]) -> bool:
+    """True when the header looks like a GaitPrint CSV."""
+    return bool(lines) and lines[0].startswith("time,") and "knee_flexion_" in lines[0]
+
+
 def read(path: str | Path, side: str = "rt") -> Log:
     """Read one GaitPrint CSV for one leg.
 

@@ -25,6 +25,11 @@ OUTPUTS = {"motor": "motor", "load": "load"}
 PERIOD_SAMPLES = 2500
 
 
+def sniff(lines: list[str]) -> bool:
+    """True when the header looks like the motor-bench multisine CSV."""
+    return bool(lines) and lines[0].startswith("time_s,") and "iq_meas_A" in lines[0]
+
+
 def read(path: str | Path, output: str = "motor") -> Log:
     """Read the bench CSV into ``t``, ``i_m``, ``theta_m``.
 
