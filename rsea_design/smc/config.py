@@ -226,8 +226,10 @@ def parse_smc_sections(raw: dict, path: str = "<config>") -> tuple[ActuatorSecti
     if not isinstance(raw, dict):
         raise ConfigError(f"{path}: expected a mapping with an 'smc' section")
     if "smc" not in raw:
-        raise ConfigError(f"{path}: no 'smc' section{did_you_mean('smc', list(raw))}; "
-                          f"found {', '.join(map(str, raw)) or 'nothing'}")
+        near = [k for k in map(str, raw) if did_you_mean(k, ["smc"])]
+        hint = f" ('{near[0]}' is not 'smc': a typo?)" if near else ""
+        raise ConfigError(f"{path}: no 'smc' section{hint}; found sections "
+                          f"{', '.join(map(str, raw)) or 'none'}")
     try:
         act = ActuatorSection.model_validate(raw.get("actuator") or {})
     except ValidationError as err:

@@ -170,7 +170,7 @@ def prepare(cfg: SmcConfig, params: str = "bae2011_rsea", config_path=None,
     bw_cfg = cfg.gait.body_weight_N
     walk = gaitmod.walk_from_log(log, T, cfg.gait.duration_s, bw_cfg, cfg.gait.grf_fraction)
     if "grf" in log:
-        bw = bw_cfg if bw_cfg is not None else gaitmod.estimate_body_weight(log["t"], log["grf"])
+        bw = bw_cfg if bw_cfg is not None else gaitmod.estimate_body_weight(log["grf"])
     else:
         bw = bw_cfg if bw_cfg is not None else cfg.gait.body_mass_kg * gaitmod.G
     d = cfg.desired

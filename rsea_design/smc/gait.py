@@ -1,8 +1,8 @@
 """Walking input of the SMC study: knee angle, gait phase and desired torque.
 
 * The knee angle of a recorded walk is imposed on the human side (as on the paper's
-  treadmill). GaitPrint files are read with ``rsea_design.io.importers.import_file`` when
-  that importer exists, otherwise by the small private reader here.
+  treadmill). GaitPrint files are read with ``rsea_design.io.importers.import_file``,
+  project logs with :func:`rsea_design.io.read_log`.
 * Phase detection ([JMD11]): stance while the summed ground contact force exceeds a fraction
   (5 %) of body weight; body weight, when not given, is the mean vertical force over whole
   strides (heel strike to heel strike, both feet together when both are given). When the log
@@ -49,25 +49,6 @@ class Walk:
         return max(len(self.heel_strikes) - 1, 0)
 
 
-def _read_gaitprint_private(path: Path, side: str) -> Log:
-    import csv
-
-    with open(path, newline="", encoding="utf-8") as fh:
-        header = next(csv.reader(fh))
-    data = np.loadtxt(path, delimiter=",", skiprows=1, ndmin=2)
-    col = {name.strip(): data[:, i] for i, name in enumerate(header)}
-    need = ["time", f"knee_flexion_{side}_deg"]
-    for n in need:
-        if n not in col:
-            raise InputError(f"{path}: no column '{n}' (GaitPrint file expected)")
-    cols = {"t": col["time"], "theta_h": np.deg2rad(col[f"knee_flexion_{side}_deg"])}
-    if f"hip_flexion_{side}_deg" in col:
-        cols["theta_hip"] = np.deg2rad(col[f"hip_flexion_{side}_deg"])
-    if f"contact_{side}" in col:
-        cols["contact"] = (col[f"contact_{side}"] > 0).astype(float)
-    return Log(columns=cols, metadata={"format": "gaitprint", "side": side}, source=str(path))
-
-
 def read_gait(path, side: str = "rt") -> Log:
     """Read a gait log: GaitPrint CSV (``*.csv`` with ``time``) or a project log.
 
@@ -79,32 +60,22 @@ def read_gait(path, side: str = "rt") -> Log:
         raise InputError(f"{path}: gait file not found")
     with open(path, encoding="utf-8") as fh:
         first = fh.readline()
-    if first.startswith("time,"):
-        try:
-            from ..io.importers import import_file  # provided by the io helper
-        except ImportError:
-            return _read_gaitprint_private(path, side)
+    if first.startswith("time,") and "knee_flexion" in first:
+        from ..io.importers import import_file
+
         return import_file("gaitprint", [path], side=side)
     from ..io import read_log
 
     return read_log(path)
 
 
-def read_fukuchi_grf(path) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
-    """(t [s], vertical force belt 1 [N], belt 2 [N]) of a Fukuchi 2018 treadmill file."""
-    path = Path(path)
-    try:
-        from ..io.importers import import_file  # noqa: F401  (columns of its Log not fixed yet)
-    except ImportError:
-        pass
-    with open(path, encoding="utf-8") as fh:
-        header = fh.readline().split()
-    data = np.loadtxt(path, skiprows=1, ndmin=2)
-    col = {n: data[:, i] for i, n in enumerate(header)}
-    for n in ("Time", "Fy1", "Fy2"):
-        if n not in col:
-            raise InputError(f"{path}: no column '{n}' (Fukuchi 2018 GRF file expected)")
-    return (col["Time"] - 1.0) / 300.0, col["Fy1"], col["Fy2"]
+def read_fukuchi_grf(path, side: str = "rt") -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """(t [s], vertical force of ``side``'s belt [N], both belts summed [N]) of a Fukuchi file."""
+    from ..io.importers import import_file
+
+    one = import_file("fukuchi", [path], side=side, belts="side")
+    both = import_file("fukuchi", [path], side=side, belts="sum")
+    return np.asarray(one["t"]), np.asarray(one["grf"]), np.asarray(both["grf"])
 
 
 def _edges(stance: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
@@ -112,24 +83,37 @@ def _edges(stance: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
     return np.flatnonzero(d == 1) + 1, np.flatnonzero(d == -1) + 1
 
 
-def estimate_body_weight(t, force, contact=None) -> float:
+def estimate_body_weight(force, stride_force=None, threshold_N: float = 50.0) -> float:
     """Body weight [N] as the mean vertical force over whole strides.
 
-    ``force`` is the summed vertical force of both feet (one array) or of one foot; strides
-    are heel strike to heel strike found with a 20 N (or ``contact``) threshold. Over whole
-    strides the mean vertical force equals body weight (no net vertical acceleration).
+    ``force`` is the vertical force carrying the body (both feet summed; with one foot's
+    force alone, half the stride's weight is on the other foot, so pass the sum);
+    ``stride_force`` (default ``force``) is one foot's force whose rising edges through
+    ``threshold_N`` mark heel strikes. Over whole strides the mean vertical force equals
+    body weight (no net vertical acceleration of the centre of mass).
+
+    >>> t = np.arange(0, 3, 0.01)
+    >>> f = 700 * (1 + 0.3 * np.sin(2 * np.pi * t))   # sums to 700 N per whole period
+    >>> one = np.where(np.sin(2 * np.pi * t) > 0, 500.0, 0.0)
+    >>> round(estimate_body_weight(f, one), 1)
+    700.0
     """
     force = np.asarray(force, dtype=float)
-    ref = contact if contact is not None else force > 20.0
-    hs, _ = _edges(np.asarray(ref, dtype=bool))
+    ref = np.asarray(force if stride_force is None else stride_force, dtype=float)
+    hs, _ = _edges(ref > threshold_N)
     if len(hs) < 2:
-        raise InputError("cannot estimate body weight: fewer than two heel strikes in the force")
+        raise InputError("cannot estimate body weight: fewer than two heel strikes "
+                         f"(rising edges through {threshold_N:g} N) in the force")
     return float(np.mean(force[hs[0]:hs[-1]]))
 
 
 def stance_from_force(force, body_weight_N: float, fraction: float = 0.05,
-                      source: str = "gait log") -> np.ndarray:
-    """Stance flag (1/0): ``force > fraction * body_weight`` ([JMD11], 5 % of body weight)."""
+                      source: str = "gait log", min_phase_samples: int = 1) -> np.ndarray:
+    """Stance flag (1/0): ``force > fraction * body_weight`` ([JMD11], 5 % of body weight).
+
+    ``min_phase_samples > 1`` removes stance or swing runs shorter than that (binary closing
+    then opening), against the flicker of a raw force signal around the threshold.
+    """
     force = np.asarray(force, dtype=float)
     thr = fraction * body_weight_N
     if not np.any(force > thr):
@@ -140,7 +124,13 @@ def stance_from_force(force, body_weight_N: float, fraction: float = 0.05,
     if np.all(force > thr):
         raise InputError(f"{source}: column 'grf': every sample is above the stance threshold "
                          f"{thr:.1f} N; no swing phase found")
-    return (force > thr).astype(float)
+    st = force > thr
+    if min_phase_samples > 1:
+        from scipy import ndimage
+
+        structure = np.ones(int(min_phase_samples), dtype=bool)
+        st = ndimage.binary_opening(ndimage.binary_closing(st, structure), structure)
+    return st.astype(float)
 
 
 def phase_likelihood(t, stance, transition_s: float = 0.05) -> np.ndarray:
@@ -186,8 +176,10 @@ def walk_from_log(log: Log, sample_time_s: float, duration_s: float | None = Non
     idx = np.clip(np.searchsorted(t_raw, t, side="right") - 1, 0, len(t_raw) - 1)
     if "grf" in log:
         grf = np.asarray(log["grf"], dtype=float)
-        bw = body_weight_N if body_weight_N is not None else estimate_body_weight(t_raw, grf)
-        stance = stance_from_force(grf, bw, grf_fraction, src)[idx]
+        bw = body_weight_N if body_weight_N is not None else estimate_body_weight(grf)
+        dt_raw = float(np.median(np.diff(t_raw)))
+        stance = stance_from_force(grf, bw, grf_fraction, src,
+                                   max(1, int(round(0.05 / dt_raw))))[idx]
     else:
         stance = (np.asarray(log["contact"], dtype=float) > 0.5).astype(float)[idx]
     hs, to = _edges(stance > 0.5)

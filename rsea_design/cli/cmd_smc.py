@@ -1,0 +1,58 @@
+"""``rsea-design smc CONFIG.yaml [--json]``: optimize gait-phase boundary layers."""
+
+from __future__ import annotations
+
+import argparse
+
+ORDER = 50
+
+_KEYS = ("phi_swing", "phi_stance", "transition_s", "rms_error_Nm", "chatter_Nm", "cost",
+         "chatter_limit_Nm", "fixed", "sgn", "pareto")
+
+
+def register(subparsers) -> None:
+    p = subparsers.add_parser(
+        "smc", help="optimize sliding-mode boundary layers (Phi_SW, Phi_ST) on a real walk",
+        description="Simulate the RSEA sliding-mode torque loop of [JMD11] on the virtual bench "
+                    "with the knee angle of a recorded walk imposed on the human side, and "
+                    "optimize the swing and stance boundary layers and the transition time "
+                    "against the chattering-vs-error cost of the config's `smc` section. "
+                    "Prints the optimized layers, per-phase RMS torque error and chattering "
+                    "[N m], the best fixed layer, plain sign SMC and the Pareto fronts.",
+        formatter_class=argparse.RawDescriptionHelpFormatter,
+        epilog="JSON keys: phi_swing, phi_stance [rad/s], transition_s, rms_error_Nm "
+               "{swing, stance}, chatter_Nm {swing, stance}, cost, chatter_limit_Nm, fixed "
+               "{phi, rms_error_Nm, chatter_Nm, cost}, sgn {rms_error_Nm, chatter_Nm}, pareto "
+               "(points), and lambda_per_s, K_rad_s2, eta_rad_s2, sample_time_s, "
+               "stance_grf_fraction, trace, ...")
+    p.add_argument("config", metavar="CONFIG.yaml", help="study file with an `smc` section")
+    p.add_argument("--json", action="store_true", help="print the whole result as JSON")
+    p.add_argument("--gait", metavar="FILE", default=None,
+                   help="run on another walk than smc.gait.file (e.g. the held-out one)")
+    p.set_defaults(func=run)
+
+
+def run(args) -> int:
+    from ..smc import design_smc, load_smc_config
+    from . import print_json
+
+    act, cfg = load_smc_config(args.config)
+    design = design_smc(cfg, act.params, config_path=args.config, gait_file=args.gait)
+    if args.json:
+        print_json(design)
+        return 0
+    d = design
+    print(f"walk: {d.gait_file} ({d.n_strides} strides, {d.duration_s:.1f} s), "
+          f"K = {d.K_rad_s2:.1f} rad/s^2, lambda = {d.lambda_per_s:g} 1/s")
+    print(f"{'layer':<26}{'err SW':>9}{'err ST':>9}{'chat SW':>9}{'chat ST':>9}{'cost':>9}")
+    print(f"{'varying %.3g/%.3g, %.3f s' % (d.phi_swing, d.phi_stance, d.transition_s):<26}"
+          f"{d.rms_error_Nm['swing']:9.4f}{d.rms_error_Nm['stance']:9.4f}"
+          f"{d.chatter_Nm['swing']:9.4f}{d.chatter_Nm['stance']:9.4f}{d.cost:9.4f}")
+    f = d.fixed
+    print(f"{'fixed %.3g' % f.phi:<26}{f.rms_error_Nm['swing']:9.4f}{f.rms_error_Nm['stance']:9.4f}"
+          f"{f.chatter_Nm['swing']:9.4f}{f.chatter_Nm['stance']:9.4f}{f.cost:9.4f}")
+    s = d.sgn
+    print(f"{'sgn':<26}{s.rms_error_Nm['swing']:9.4f}{s.rms_error_Nm['stance']:9.4f}"
+          f"{s.chatter_Nm['swing']:9.4f}{s.chatter_Nm['stance']:9.4f}{'':>9}")
+    print(f"chatter limit {d.chatter_limit_Nm:g} N m; errors and chattering in N m, layers in rad/s")
+    return 0

@@ -1,0 +1,58 @@
+# Sliding-mode torque control of the RSEA of [JMD11] with gait-phase boundary layers,
+# optimized on a real walk (NONAN GaitPrint, healthy young adult, right knee) and checked on a
+# second walk (healthy middle-aged) that the tuning does not use.
+# The study helper adds identify/report/export sections; the smc stage reads only
+# `actuator` and `smc`.
+actuator:
+  type: rsea
+  params: bae2011_rsea
+
+smc:
+  gait:
+    file: data/real/gait/gaitprint/healthy_young.csv
+    held_out_file: data/real/gait/gaitprint/healthy_middle.csv
+    side: rt
+    duration_s: 15.0          # 13 strides of the young walk; metrics after skip_s
+    skip_s: 1.0
+    body_mass_kg: 66.3        # 650 N, the body weight of [JMD11]'s experiment
+    grf_fraction: 0.05        # [JMD11]: stance above 5 % of body weight
+  desired:
+    method: profile           # [JMD11] Fig. 8 shape
+    profile: {stance_flexion_Nm: 0.5, swing_flexion_Nm: 1.0, swing_extension_Nm: 1.0}
+  controller:
+    lambda_per_s: 50.0
+    eta_rad_s2: 20.0
+    gain: bound               # Slotine & Li bound over the +- ranges below
+    uncertainty: {a1: 0.2, a2: 0.2, a3: 0.2, inertia: 0.2, k: 0.1}
+    speed_filter_hz: 50.0
+    knee_accel_filter_hz: 30.0
+    sign_width_rad_s: 0.3
+  layers:
+    phi_min_rad_s: 0.2
+    phi_max_rad_s: 5.0
+    transition_min_s: 0.02
+    transition_max_s: 0.2
+    shape: smoothstep
+    # [JMD11] orders Phi_SW < Phi_ST; on this bench the simulation finds the opposite
+    # (swing chatters more), so the order is left to the optimizer (see the smc docs).
+    swing_thinner: false
+  rig:
+    substeps: 10              # plant at 10 kHz
+    angle_noise_rad: 5.0e-5
+    current_lag_s: 5.0e-4
+    delay_samples: 1
+    plant_scale: {inertia: 1.15}   # the true inertia 15 % above the controller's model
+    seed: 0
+  cost:
+    form: constrained
+    chatter_limit_Nm: 0.003
+    error_swing: 1.0
+    error_stance: 1.0
+    cutoff_hz: 20.0
+  optimizer:
+    grid_phi: 7
+    grid_transition: 3
+    max_evaluations: 40
+    verify_grid_phi: 10
+    verify_grid_transition: 2
+    threads: 2
