@@ -1,0 +1,142 @@
+"""Open a report in headless Chromium: check every image loaded, no console errors, screenshot.
+
+Dependency-light: only the ``chromium`` binary (Debian package ``chromium``) and
+the standard library. The page is not changed: a copy with a small probe script
+(loaded first, in ``<head>``) records the load status of every ``<img>``
+(``naturalWidth``), every error event and every ``console.error`` call, and
+writes them as JSON into the DOM, which ``--dump-dom`` prints. The screenshot
+is taken of the original report at its full height.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import json
+import os
+import shutil
+import subprocess
+import tempfile
+from pathlib import Path
+
+from ..errors import InputError
+
+CHROMIUM_CANDIDATES = ("/usr/bin/chromium", "/usr/bin/chromium-browser", "/usr/bin/google-chrome")
+
+#: flags of every launch (no network services, no GPU, fresh profile added per launch)
+BASE_FLAGS = ("--headless", "--no-sandbox", "--disable-gpu", "--disable-quic", "--no-first-run",
+              "--disable-background-networking", "--disable-component-update", "--disable-sync",
+              "--hide-scrollbars", "--allow-file-access-from-files")
+
+_PROBE = """<script>
+(function () {
+  var errors = [];
+  window.addEventListener("error", function (e) {
+    var t = e.target || {};
+    errors.push(t.tagName ? ("resource failed: " + (t.src || t.href || t.tagName).slice(0, 120))
+                          : ("error: " + e.message));
+  }, true);
+  var ce = console.error;
+  console.error = function () { errors.push("console.error: " + Array.prototype.join.call(arguments, " ")); ce.apply(console, arguments); };
+  window.addEventListener("load", function () {
+    var imgs = Array.prototype.map.call(document.images, function (im) {
+      return {alt: im.alt, complete: im.complete, naturalWidth: im.naturalWidth, naturalHeight: im.naturalHeight};
+    });
+    var pre = document.createElement("pre");
+    pre.id = "rsea-probe";
+    pre.textContent = JSON.stringify({images: imgs, errors: errors,
+      height: Math.max(document.body.scrollHeight, document.documentElement.scrollHeight)});
+    document.body.appendChild(pre);
+  });
+})();
+</script>"""
+
+
+@dataclasses.dataclass
+class BrowserCheck:
+    """What Chromium saw: per-image status, errors, page height, screenshot path."""
+
+    images: list[dict]
+    errors: list[str]
+    console: list[str]
+    height_px: int
+    screenshot: Path | None
+
+    @property
+    def broken_images(self) -> list[dict]:
+        return [im for im in self.images if not im.get("complete") or im.get("naturalWidth", 0) <= 0]
+
+
+def find_chromium() -> str | None:
+    """Path of a Chromium binary, or None."""
+    for c in CHROMIUM_CANDIDATES:
+        if os.access(c, os.X_OK):
+            return c
+    return shutil.which("chromium")
+
+
+def _launch(binary: str, args: list[str], timeout_s: float) -> subprocess.CompletedProcess:
+    with tempfile.TemporaryDirectory(prefix="rsea-chromium-") as profile:
+        cmd = [binary, *BASE_FLAGS, f"--user-data-dir={profile}", *args]
+        return subprocess.run(cmd, capture_output=True, text=True, timeout=timeout_s,
+                              env={**os.environ, "HOME": profile})
+
+
+def check_report(html_path: str | Path, screenshot: str | Path | None = None, width_px: int = 1280,
+                 timeout_s: float = 90.0, binary: str | None = None) -> BrowserCheck:
+    """Load ``html_path`` in headless Chromium and report what it saw.
+
+    Parameters
+    ----------
+    html_path : str or Path
+        The report.
+    screenshot : str or Path, optional
+        Where to save a full-page PNG screenshot (default: none).
+    width_px : int
+        Window width.
+    timeout_s : float
+        Per launch.
+    binary : str, optional
+        The Chromium executable (default: :func:`find_chromium`).
+
+    Raises
+    ------
+    InputError
+        No report file, no Chromium, or Chromium printed no DOM.
+    """
+    html_path = Path(html_path).resolve()
+    if not html_path.is_file():
+        raise InputError(f"{html_path}: no such report")
+    binary = binary or find_chromium()
+    if binary is None:
+        raise InputError("no Chromium found (looked for " + ", ".join(CHROMIUM_CANDIDATES) +
+                         "); install the Debian package 'chromium'")
+    text = html_path.read_text(encoding="utf-8")
+    low = text.lower()
+    i = low.find("<head>")
+    probed = (text[: i + 6] + _PROBE + text[i + 6:]) if i >= 0 else _PROBE + text
+    with tempfile.TemporaryDirectory(prefix="rsea-probe-") as tmp:
+        probe_file = Path(tmp) / html_path.name
+        probe_file.write_text(probed, encoding="utf-8")
+        proc = _launch(binary, ["--enable-logging=stderr", "--v=0", "--virtual-time-budget=10000",
+                                f"--window-size={width_px},900", "--dump-dom",
+                                probe_file.as_uri()], timeout_s)
+    dom = proc.stdout
+    start = dom.find('<pre id="rsea-probe">')
+    if start < 0:
+        raise InputError(f"{html_path}: Chromium printed no probe result (exit {proc.returncode}); "
+                         f"stderr: {proc.stderr.strip()[-500:]}")
+    end = dom.find("</pre>", start)
+    import html as _html
+
+    data = json.loads(_html.unescape(dom[start + len('<pre id="rsea-probe">'):end]))
+    console = [ln for ln in proc.stderr.splitlines() if ":CONSOLE(" in ln or "Uncaught" in ln]
+    shot = None
+    if screenshot is not None:
+        shot = Path(screenshot).resolve()
+        height = max(int(data.get("height", 900)), 200)
+        _launch(binary, [f"--screenshot={shot}", f"--window-size={width_px},{height}",
+                         "--virtual-time-budget=10000", html_path.as_uri()], timeout_s)
+        if not shot.is_file():
+            raise InputError(f"{html_path}: Chromium wrote no screenshot to {shot}")
+    return BrowserCheck(images=data.get("images", []), errors=data.get("errors", []),
+                        console=console, height_px=int(data.get("height", 0)), screenshot=shot)
