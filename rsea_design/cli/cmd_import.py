@@ -42,10 +42,10 @@ def register(subparsers) -> None:
     p.add_argument("files", nargs="+", metavar="FILE", help="input file(s)")
     p.add_argument("--out", required=True, metavar="LOG.csv",
                    help="output log (CSV; JSON for epos --steady-state)")
-    p.add_argument("--side", help="gaitprint, fukuchi: leg, rt (default) or lt")
-    p.add_argument("--belts", help="fukuchi: 'side' (default: the side's belt) or 'sum'")
+    p.add_argument("--side", metavar="{rt,lt}", help="gaitprint, fukuchi: leg, rt (default) or lt")
+    p.add_argument("--belts", metavar="{side,sum}", help="fukuchi: 'side' (default: the side's belt) or 'sum'")
     p.add_argument("--rate-hz", type=float, help="fukuchi: frame rate (default 300)")
-    p.add_argument("--output", dest="output_angle",
+    p.add_argument("--output", dest="output_angle", metavar="{motor,load}",
                    help="motorbench: angle that becomes theta_m, 'motor' (default) or 'load'")
     p.add_argument("--sign", type=float, help="epos: sign of speed and torque (default -1)")
     p.add_argument("--nominal-torque-Nm", type=float, dest="nominal_torque_Nm",
@@ -88,6 +88,9 @@ def run(args) -> int:
             raise InputError("--steady-state/--outlier apply to 'epos' only, together")
         if args.outlier is not None:
             options["outlier"] = args.outlier
+        if not args.out.lower().endswith(".json"):
+            raise InputError(f"--out {args.out}: a steady-state map is written as JSON; "
+                             "expected a file name ending in .json")
         smap = steady_state_map(args.files, **options)
         out = atomic_write(args.out, smap.to_json() + "\n")
         summary = {"out": str(out), "kind": "epos-steady-state", "sources": list(args.files),
@@ -100,6 +103,9 @@ def run(args) -> int:
                   f"{summary['speed_min_rad_s']:.4g}..{summary['speed_max_rad_s']:.4g} rad/s, "
                   f"outliers dropped: {smap.metadata['outliers_dropped']}")
         return 0
+    if not args.out.lower().endswith(".csv"):
+        raise InputError(f"--out {args.out}: logs are written as CSV; expected a file name "
+                         "ending in .csv")
     log = import_file(kind, args.files, **options)
     out = write_log(args.out, log, digits=args.digits)
     t = np.asarray(log["t"])

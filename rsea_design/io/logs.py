@@ -208,7 +208,8 @@ def _scan_csv(path: Path) -> _CsvScan:
             f"{path}: empty file (metadata only, no header row); "
             "expected a CSV header of column names and data rows"])
     problems: list[str] = []
-    names = [c.strip() for c in lines[i].split(",")]
+    # names as written, or quoted as spreadsheet programs write them ("t","tau_m")
+    names = [_unquote(c.strip()) for c in lines[i].split(",")]
     header_line = i + 1
     for k, n in enumerate(names):
         if not n:
@@ -252,6 +253,12 @@ def _scan_csv(path: Path) -> _CsvScan:
     # problems in file order: header, then rows by line
     return _CsvScan(metadata, names, data, header_line, np.array(row_lines, dtype=int), bad,
                     problems)
+
+
+def _unquote(name: str) -> str:
+    if len(name) >= 2 and name[0] == name[-1] and name[0] in "\"'":
+        return name[1:-1].strip()
+    return name
 
 
 def _parse_csv(path: Path) -> tuple[dict[str, str], list[str], np.ndarray, int]:

@@ -333,11 +333,12 @@ def _mat_columns(path: Path) -> tuple[dict, dict, list[str]]:
     for k, v in raw.items():
         if k.startswith("__") or k in cols or k in metadata:
             continue
+        arr = np.asarray(v)
+        if arr.ndim == 0 and arr.dtype.kind in "fiub":
+            continue  # a numeric scalar (e.g. a sample time): not a column, not a problem
         shape = "x".join(str(s) for s in np.shape(v)) or "scalar"
         problems.append(f"{path}: variable '{k}': found a {shape} {np.asarray(v).dtype} value, "
                         "expected a numeric vector (one column) or a string (metadata)")
-    if cols and len({len(np.atleast_1d(c)) for c in cols.values()}) > 1:
-        pass  # reported by _length_problems
     return metadata, cols, problems
 
 

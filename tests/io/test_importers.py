@@ -259,3 +259,11 @@ def test_validate_recognizes_real_foreign_files(kind, path, capsys):
     assert detect_kind(path) == kind
     assert main(["validate", str(path)]) == 2
     assert f"rsea-design import {kind} {path} --out LOG.csv" in capsys.readouterr().err
+
+
+def test_cli_import_out_extension(tmp_path, capsys):
+    assert main(["import", "gaitprint", str(GAIT), "--out", str(tmp_path / "k.mat")]) == 2
+    assert "logs are written as CSV" in capsys.readouterr().err
+    assert main(["import", "epos", str(DRIVE3 / "1.csv"), "--steady-state",
+                 "--out", str(tmp_path / "m.csv")]) == 2
+    assert "expected a file name ending in .json" in capsys.readouterr().err

@@ -354,3 +354,11 @@ def test_foreign_format_points_to_import(tmp_path, capsys):
     assert problems_of(capsys, p) == [expected]
     with pytest.raises(InputError, match="rsea-design import gaitprint"):
         read_log(p)
+
+
+def test_quoted_header_and_mat_scalar_are_fine(tmp_path):
+    p = write_lines(tmp_path, "q.csv", ['"t","tau_m"'] + [f"{i * DT},0" for i in range(N)])
+    assert validate_file(p).columns == ("t", "tau_m") and validate_file(p).problems == ()
+    m = tmp_path / "s.mat"
+    scipy.io.savemat(m, {"t": np.arange(N) * DT, "Ts": 1e-3})
+    assert validate_file(m).problems == ()
