@@ -98,7 +98,20 @@ Band = Annotated[tuple[float, float], AfterValidator(_band)]
 class ActuatorSection(_Section):
     """The actuator's parameter set: a shipped name (``data/params``) or a YAML path."""
 
+    type: Literal["rsea", "crsea"] | None = Field(
+        None, description="the actuator model; checked against the parameter set's model")
     params: str = Field(description="parameter-set name (e.g. kong2012_crsea) or path to a YAML file")
+
+    @model_validator(mode="after")
+    def _model_matches(self):
+        if self.type is not None:
+            from ..params import load_params
+
+            kind = {"rsea_params": "rsea", "crsea_params": "crsea"}[type(load_params(self.params)).kind]
+            if kind != self.type:
+                raise ValueError(f"type: found {self.type!r}, but the parameter set '{self.params}' "
+                                 f"is of model {kind!r}")
+        return self
 
     @field_validator("params")
     @classmethod
@@ -313,7 +326,7 @@ SECTIONS: dict[str, type[_Section] | None] = {
 class StudyConfig(_Section):
     """A whole study; every stage section is optional."""
 
-    name: str = Field(min_length=1)
+    name: str | None = Field(None, min_length=1, description="default: the study file's name")
     description: str = ""
     actuator: ActuatorSection | None = None
     identify: IdentifySection | None = None
@@ -577,6 +590,9 @@ def validate_study(raw: dict, path: str | Path, base_dir: str | Path | None = No
     except ValidationError as err:
         raise config_error(path, err) from None
     cfg._base_dir = str(base.resolve())
+    if cfg.name is None:
+        cfg = cfg.model_copy(update={"name": path.stem})
+        cfg._base_dir = str(base.resolve())
     if cfg.smc is not None:
         _validate_smc(path, cfg.smc, base)
     _check_dependencies(path, cfg)

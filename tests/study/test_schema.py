@@ -61,7 +61,9 @@ BAD = [
      r"synthesis: needs the uncertainty weight W\(s\).*leaves out"),
     ("needs the FRFs", ("identify", _DELETE),
      r"uncertainty: needs closed-loop FRFs.*leaves out"),
-    ("missing required", ("name", _DELETE), r"study\.yaml: name: missing \(required\)"),
+    ("missing required", ("actuator.params", _DELETE), r"study\.yaml: actuator\.params: missing \(required\)"),
+    ("model mismatch", ("actuator.type", "rsea"),
+     r"actuator: type: found 'rsea', but the parameter set 'kong2012_crsea' is of model 'crsea'"),
     ("executor", ("executor", {"kind": "dusk"}), r"executor\.kind: found 'dusk', expected 'local' or 'dask'"),
 ]
 
