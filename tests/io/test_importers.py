@@ -267,3 +267,20 @@ def test_cli_import_out_extension(tmp_path, capsys):
     assert main(["import", "epos", str(DRIVE3 / "1.csv"), "--steady-state",
                  "--out", str(tmp_path / "m.csv")]) == 2
     assert "expected a file name ending in .json" in capsys.readouterr().err
+
+
+def test_epos_unsupported_channel_and_bad_row(tmp_path):
+    head = (DRIVE1 / "20.csv").read_text().splitlines()[:14]
+    p = tmp_path / "pos.csv"
+    p.write_text("\n".join(head[:12] + [";Position actual value", "ms;qc", "0.000;12"]) + "\n")
+    with pytest.raises(InputError, match=r"pos\.csv: channel 'Position actual value' in \[qc\] "
+                                         r"is not supported"):
+        import_file("epos", p)
+    q = tmp_path / "row.csv"
+    q.write_text("\n".join(head + ["0.000;-20;-26.1", "32.000;-20;abc"]) + "\n")
+    with pytest.raises(InputError, match=r"row\.csv: line 16, column 'Torque actual value "
+                                         r"averaged': found 'abc', expected a number"):
+        import_file("epos", q)
+    r = tmp_path / "short.csv"
+    r.write_text("\n".join(head + ["0.000;-20;-26.1", "32.000;-20;-26.0"]) + "\n")
+    assert "2 rows, the recorder says 500 samples" in import_file("epos", r).metadata["warning"]

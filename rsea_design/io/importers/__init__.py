@@ -8,7 +8,7 @@ the data came from (``source_file``, ``dataset``, ``citation``, ``license`` from
 ========== ================================================ ==============================
 kind       format                                           columns
 ========== ================================================ ==============================
-epos       Maxon EPOS Studio recorder export (``;`` text)   t, omega_m, tau_m (, i_m)
+epos       Maxon EPOS Studio recorder export (``;`` text)   t, omega_m, tau_m
 gaitprint  NONAN GaitPrint CSV (IMU angles, contact 0/1000) t, theta_h, theta_hip, contact
 fukuchi    Fukuchi 2018 treadmill force plates (tab text)   t, grf
 motorbench Motor-bench multisine CSV (FdiTools example)     t, i_m, theta_m

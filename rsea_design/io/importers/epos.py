@@ -9,8 +9,8 @@ from the first comma is dropped (the note is kept in the metadata).
 
 Conversions, as the data's authors do them: speed [rad/s] = sign * rpm * pi / 30,
 torque [N m] = sign * percent / 100 * nominal torque, with sign = -1 and nominal
-torque 9.84e-3 N m by default (options ``sign`` and ``nominal_torque_Nm``). Current
-channels in mA or A become ``i_m`` [A] (with the same sign).
+torque 9.84e-3 N m by default (options ``sign`` and ``nominal_torque_Nm``). Other
+channels (position, current) are refused with a message naming them.
 """
 
 from __future__ import annotations
@@ -50,10 +50,8 @@ def _channel(name: str, unit: str, path: Path) -> tuple[str, str]:
         return "omega_m", "rpm"
     if "torque" in low and u == "%":
         return "tau_m", "percent"
-    if "current" in low and u in ("ma", "a"):
-        return "i_m", u
     raise InputError(f"{path}: channel '{name}' in [{unit}] is not supported; expected "
-                     "'Velocity ...' in [rpm], 'Torque ...' in [%] or 'Current ...' in [mA] or [A]")
+                     "'Velocity ...' in [rpm] or 'Torque ...' in [%]")
 
 
 def _split(line: str) -> tuple[list[str], str]:
@@ -69,7 +67,7 @@ def read(path: str | Path, sign: float = -1.0, nominal_torque_Nm: float = NOMINA
     ----------
     path : str or Path
     sign : float
-        Multiplies speed, torque and current (-1: the TRO 2021 authors' convention).
+        Multiplies speed and torque (-1: the TRO 2021 authors' convention).
     nominal_torque_Nm : float
         The motor's nominal torque, to which the torque channel's percent refer.
 
@@ -87,9 +85,9 @@ def read(path: str | Path, sign: float = -1.0, nominal_torque_Nm: float = NOMINA
         raise InputError(f"{path}: option nominal_torque_Nm={nominal_torque_Nm!r}; expected a "
                          "positive torque in N m")
     lines = read_text(path, FORMAT).splitlines()
+    # the channel header: a line starting with ';' followed by the units line 'ms;...'
     head = next((i for i, ln in enumerate(lines[:60]) if ln.startswith(";")
-                 and ("velocity" in ln.lower() or "torque" in ln.lower()
-                      or "current" in ln.lower())), None)
+                 and i + 1 < len(lines) and lines[i + 1].lower().startswith("ms;")), None)
     if head is None or head + 1 >= len(lines):
         first = lines[0][:60] if lines else ""
         raise InputError(f"{path}: not an EPOS Studio export (no channel header line like "
@@ -138,9 +136,6 @@ def read(path: str | Path, sign: float = -1.0, nominal_torque_Nm: float = NOMINA
             cols[col] = sign * units.percent_to_fraction(x) * nominal_torque_Nm
             conv.append(f"{col} [N m] = {sign:+g} * percent / 100 * {nominal_torque_Nm:g} N m "
                         "(nominal torque)")
-        else:
-            cols[col] = sign * (x * 1e-3 if kind == "ma" else x)
-            conv.append(f"{col} [A] = {sign:+g} * current [{kind}]")
     meta = {"importer": "epos", "source_file": str(path), **provenance(path)}
     for k in ("date", "sampling_period", "recorded_samples", "epos_studio_version"):
         if k in rec:
@@ -150,12 +145,18 @@ def read(path: str | Path, sign: float = -1.0, nominal_torque_Nm: float = NOMINA
     meta["torque_note"] = "controller's current-based torque estimate, not a torque sensor"
     if notes:
         meta["row_notes"] = " | ".join(notes)
+    warnings = []
+    n_rec = rec.get("recorded_samples", "")
+    if n_rec.isdigit() and int(n_rec) != len(data):
+        warnings.append(f"{len(data)} rows, the recorder says {n_rec} samples")
     period = rec.get("sampling_period")
     if period and _isnum(period) and len(data) > 1:
         dt_ms = float(np.median(np.diff(data[:, 0])))
         if abs(dt_ms - float(period)) > 0.01 * float(period):
-            meta["warning"] = (f"time column step {dt_ms:g} ms differs from the recorder's "
-                               f"sampling period {period} ms")
+            warnings.append(f"time column step {dt_ms:g} ms differs from the recorder's "
+                            f"sampling period {period} ms")
+    if warnings:
+        meta["warning"] = "; ".join(warnings)
     return Log(columns=cols, metadata=meta, source=str(path))
 
 
