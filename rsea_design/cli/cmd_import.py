@@ -43,7 +43,8 @@ def register(subparsers) -> None:
     p.add_argument("--out", required=True, metavar="LOG.csv",
                    help="output log (CSV; JSON for epos --steady-state)")
     p.add_argument("--side", metavar="{rt,lt}", help="gaitprint, fukuchi: leg, rt (default) or lt")
-    p.add_argument("--belts", metavar="{side,sum}", help="fukuchi: 'side' (default: the side's belt) or 'sum'")
+    p.add_argument("--belts", metavar="{side,sum}",
+                   help="fukuchi: 'side' (default: the side's belt) or 'sum'")
     p.add_argument("--rate-hz", type=float, help="fukuchi: frame rate (default 300)")
     p.add_argument("--output", dest="output_angle", metavar="{motor,load}",
                    help="motorbench: angle that becomes theta_m, 'motor' (default) or 'load'")

@@ -12,8 +12,9 @@ expected.
 >>> t = np.arange(200) * 1e-3
 >>> log_problems(Log({"t": t, "tau_m": np.zeros(200)}, source="ok.csv"))
 []
->>> log_problems(Log({"t": t, "tau_mm": np.zeros(200)}, source="x.csv"))
-["x.csv: column 'tau_mm': unknown column (did you mean 'tau_m'?); expected one of t, tau_m, theta_m, theta_h, tau_d, tau_o, omega_m, i_m, grf, contact, theta_hip (or declare it in '# extra_columns:')"]
+>>> (msg,) = log_problems(Log({"t": t, "tau_mm": np.zeros(200)}, source="x.csv"))
+>>> msg[:60]
+"x.csv: column 'tau_mm': unknown column (did you mean 'tau_m'"
 """
 
 from __future__ import annotations
@@ -260,8 +261,10 @@ def _frf_problems(log: Log, lines, skip) -> list[str]:
         w = np.asarray(cols["w"], dtype=float)
         nonpos = np.flatnonzero(np.isfinite(w) & (w <= 0))
         if len(nonpos):
-            out.append(f"{src}: {_where(lines, nonpos[0])}, column 'w': found {_num(w[nonpos[0]])} "
-                       f"({len(nonpos)} such value{'s' if len(nonpos) > 1 else ''}), expected positive frequencies [rad/s]")
+            out.append(f"{src}: {_where(lines, nonpos[0])}, column 'w': found "
+                       f"{_num(w[nonpos[0]])} ({len(nonpos)} such "
+                       f"value{'s' if len(nonpos) > 1 else ''}), expected positive "
+                       "frequencies [rad/s]")
         ok = np.flatnonzero(np.isfinite(w))
         d = np.diff(w[ok])
         for k in np.flatnonzero(d <= 0)[:_MAX_LOCATIONS]:
@@ -275,7 +278,8 @@ def _frf_problems(log: Log, lines, skip) -> list[str]:
         bad = np.flatnonzero(np.isfinite(c) & ((c < 0) | (c > 1)))
         if len(bad):
             out.append(f"{src}: {_where(lines, bad[0])}, column 'coherence': found "
-                       f"{_num(c[bad[0]])} ({len(bad)} such value{'s' if len(bad) > 1 else ''}), expected a value in [0, 1]")
+                       f"{_num(c[bad[0]])} ({len(bad)} such value{'s' if len(bad) > 1 else ''}), "
+                       "expected a value in [0, 1]")
     if log.n_samples == 0:
         out.append(f"{src}: no data rows; expected at least one frequency")
     return out
@@ -447,8 +451,8 @@ def validate_file(path: str | Path) -> FileReport:
 def foreign_format_message(path: str | Path, kind: str) -> str:
     """The message for a file in a format that ``rsea-design import`` converts.
 
-    >>> foreign_format_message("run.csv", "epos")
-    "run.csv: looks like an 'epos' file (a foreign format), not a log; convert it with: rsea-design import epos run.csv --out LOG.csv"
+    >>> foreign_format_message("run.csv", "epos").split("; ")
+    ["run.csv: looks like an 'epos' file (a foreign format), not a log", 'convert it with: rsea-design import epos run.csv --out LOG.csv']
     """
     article = "an" if kind[:1] in "aeiou" else "a"
     return (f"{path}: looks like {article} '{kind}' file (a foreign format), not a log; "

@@ -97,7 +97,8 @@ def read(path: str | Path, sign: float = -1.0, nominal_torque_Nm: float = NOMINA
     for ln in lines[:head]:
         cells, _ = _split(ln.strip('"').replace('""', '"'))
         if cells and cells[0].endswith(":"):
-            key = cells[0][:-1].strip().lower().replace(". ", "_").replace(" ", "_").replace(".", "")
+            key = cells[0][:-1].strip().lower()
+            key = key.replace(". ", "_").replace(" ", "_").replace(".", "")
             rec[key] = ";".join(cells[1:])
     names, _ = _split(lines[head])
     unit_cells, _ = _split(lines[head + 1])

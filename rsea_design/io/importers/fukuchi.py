@@ -88,8 +88,10 @@ def read(path: str | Path, side: str = "rt", belts: str = "side", rate_hz: float
         what = f"grf [N] = Fy{BELT[side]} (belt {BELT[side]} = {side} foot, vertical)"
     meta = {"importer": "fukuchi", "source_file": str(path), **provenance(path),
             "side": side if belts == "side" else "both", "belts": belts,
-            "conversions": f"t [s] = (Time - 1) / {rate_hz:g}; {what}; no filtering, no offset removal",
+            "conversions": (f"t [s] = (Time - 1) / {rate_hz:g}; {what}; "
+                            "no filtering, no offset removal"),
             "swing_offset_lt": off["lt"], "swing_offset_rt": off["rt"],
             "note": ("raw force-plate signals: unfiltered; swing-phase offsets (median force "
-                     "below 10 % of the peak, per belt) are not removed; some crosstalk between belts")}
+                     "below 10 % of the peak, per belt) are not removed; some crosstalk "
+                     "between belts")}
     return Log(columns={"t": t, "grf": grf}, metadata=meta, source=str(path))

@@ -57,8 +57,8 @@ def read(path: str | Path, output: str = "motor") -> Log:
     meta = {"importer": "motorbench", "source_file": str(path), **provenance(path),
             "input": "i_m", "output": "theta_m", "output_angle": output,
             "conversions": ("t [s] = time_s; i_m [A] = iq_meas_A (measured q-axis current); "
-                            + ("theta_m [rad] = theta_motor_rad (motor encoder)" if output == "motor"
-                               else "theta_m [rad] = -theta_load_rad (load encoder, sign flipped "
+                            + ("theta_m [rad] = theta_motor_rad (motor encoder)"
+                               if output == "motor" else "theta_m [rad] = -theta_load_rad (load encoder, sign flipped "
                                     "as the source documents)")),
             "period_samples": str(PERIOD_SAMPLES), "excited_lines_hz": "11..250",
             "excited_line_spacing_hz": "1", "drop_last_period": "true",
