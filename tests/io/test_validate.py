@@ -362,3 +362,18 @@ def test_quoted_header_and_mat_scalar_are_fine(tmp_path):
     m = tmp_path / "s.mat"
     scipy.io.savemat(m, {"t": np.arange(N) * DT, "Ts": 1e-3})
     assert validate_file(m).problems == ()
+
+
+def test_mat_nan_located_by_sample_and_unit_suffix_of_w(tmp_path, capsys):
+    t = np.arange(N) * DT
+    tau = np.zeros(N)
+    tau[41] = np.nan
+    m = tmp_path / "n.mat"
+    scipy.io.savemat(m, {"t": t, "tau_m": tau})
+    assert problems_of(capsys, m) == [
+        f"{m}: sample 42, column 'tau_m': found nan, expected a finite number"]
+    p = frf_file(tmp_path, "w_Hz,re,im", [(1, 1, 0), (2, 1, 0)])
+    msgs = problems_of(capsys, p)
+    assert msgs[0] == (f"{p}: column 'w_Hz': unknown unit suffix 'Hz' (did you mean 'w'?); FRF "
+                       "columns carry no suffix and are SI: 'w' is in [rad/s]")
+    assert msgs[1].startswith(f"{p}: missing required column 'w' [rad/s]")
