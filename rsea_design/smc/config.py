@@ -134,7 +134,10 @@ class RigSection(_Strict):
 
     sample_time_s: float | None = Field(default=None, gt=0)
     substeps: int = Field(default=10, ge=1)
-    encoder_counts_per_rev: float | None = Field(default=None, gt=0)
+    encoder_counts_per_rev: float | None = Field(default=None, gt=0,
+                                                 description="knee-side encoder, output side")
+    motor_encoder_counts_per_rev: float | None = Field(
+        default=None, gt=0, description="motor encoder referred to the output (counts x gear ratio)")
     angle_noise_rad: float = Field(default=5e-5, ge=0)
     current_lag_s: float = Field(default=5e-4, ge=0)
     delay_samples: Literal[0, 1] = 1
@@ -170,6 +173,7 @@ class OptimizerSection(_Strict):
     verify_grid_transition: int = Field(default=3, ge=1)
     pareto_points: int = Field(default=12, ge=2)
     threads: int = Field(default=2, ge=1)
+    jit: bool = True
 
 
 class SmcConfig(_Strict):

@@ -11,8 +11,8 @@ force or contact, desired torque), builds the compiled closed loop, and optimize
 
 ``e`` are RMS torque errors and ``c`` chattering indices ([N m], :mod:`.metrics`). The search
 is a coarse grid (all candidates in one CasADi ``map``), a Nelder-Mead refinement in
-(log Phi_SW, log Phi_ST, transition) from the best grid point, and a check against a dense
-grid: the reported optimum is the best point seen, within 1 % of the best dense-grid cost.
+(log Phi_SW, log Phi_ST, transition) from the best grid point; the optimum is then checked
+against a dense grid it was not chosen from (``dense_grid_best_cost``; expected within 1 %).
 The best fixed layer is found by the same search in one dimension under the same cost.
 
 Why the phases differ (what the simulation shows): in swing the knee is fast, so the
@@ -138,7 +138,8 @@ class Prepared:
     def runner(self, law: str) -> TrialRunner:
         if law not in self._runners:
             self._runners[law] = TrialRunner(self.setup, self.inputs, self.x0, law,
-                                             threads=self.cfg.optimizer.threads)
+                                             threads=self.cfg.optimizer.threads,
+                                             jit=self.cfg.optimizer.jit)
         return self._runners[law]
 
     def simulate(self, layers, law: str = "sat") -> np.ndarray:
@@ -212,13 +213,15 @@ def prepare(cfg: SmcConfig, params: str = "bae2011_rsea", config_path=None,
     setup = LoopSetup(model=model, plant=tuple(float(v) for v in plant), lam_per_s=lam,
                       gain_rad_s2=gain, inertia_hat_kg_m2=inertia_hat, sample_time_s=T,
                       substeps=rig.substeps, encoder_counts_per_rev=counts,
+                      motor_encoder_counts_per_rev=rig.motor_encoder_counts_per_rev,
                       torque_limit_Nm=rig.torque_limit_Nm or pset.motor_torque_limit_Nm,
                       current_lag_s=rig.current_lag_s, delay_samples=rig.delay_samples,
                       speed_filter_hz=cfg.controller.speed_filter_hz,
                       knee_accel_filter_hz=cfg.controller.knee_accel_filter_hz,
                       sign_width_rad_s=cfg.controller.sign_width_rad_s, shape=cfg.layers.shape,
                       static_friction_ratio=rig.static_friction_ratio)
-    x0 = initial_state(walk.theta_h[0], tau[0], model[4], 2 * np.pi / counts)
+    x0 = initial_state(walk.theta_h[0], tau[0], model[4],
+                       2 * np.pi / (rig.motor_encoder_counts_per_rev or counts), 2 * np.pi / counts)
     valid = walk.t - walk.t[0] >= cfg.gait.skip_s
     return Prepared(cfg, walk, tau, inputs, setup, x0, valid, float(bw), gain, pset.name, str(gpath))
 
@@ -364,7 +367,6 @@ def design_smc(cfg: SmcConfig, params: str = "bae2011_rsea", config_path=None,
     # fixed layers: coarse grid + refinement
     fixed_grid = np.array([[p, p, tr_mid] for p in _grid(L.phi_min_rad_s, L.phi_max_rad_s, O.grid_phi)])
     search.eval(fixed_grid)
-    n_fixed_start = 0
     is_fixed = lambda: np.array([abs(l[0] - l[1]) < 1e-12 for l in search.layers])  # noqa: E731
     if O.refine != "none":
         _refine(search, search.layers[search.best(is_fixed())], True, cfg)
@@ -372,20 +374,20 @@ def design_smc(cfg: SmcConfig, params: str = "bae2011_rsea", config_path=None,
     search.eval(varying_grid(cfg, O.grid_phi, O.grid_transition))
     if O.refine != "none":
         _refine(search, search.layers[search.best(~is_fixed())], False, cfg)
-    # dense verification grids (fixed and varying)
-    dense_fixed = np.array([[p, p, tr_mid] for p in
-                            _grid(L.phi_min_rad_s, L.phi_max_rad_s, 4 * O.verify_grid_phi)])
-    dense_var = varying_grid(cfg, O.verify_grid_phi, O.verify_grid_transition)
-    n_before = len(search.layers)
-    search.eval(np.vstack([dense_fixed, dense_var]))
-    dense_mask = np.zeros(len(search.layers), dtype=bool)
-    dense_mask[n_before:] = True
+    n_opt = len(search.layers)
+    opt_mask = np.ones(n_opt, dtype=bool)
     fmask = is_fixed()
+    # the optimizer's results: a fixed layer is a special case of the schedule, so the
+    # phase-varying optimum is the best of everything the optimizer evaluated
     i_fix = search.best(fmask)
-    # a fixed layer is a special case of the schedule: the optimum is the best of all
-    i_var_best = search.best()
+    i_var_best = search.best(opt_mask)
+    # verification on a dense grid (not used to choose the optimum)
+    dense_var = varying_grid(cfg, O.verify_grid_phi, O.verify_grid_transition)
+    search.eval(dense_var)
+    dense_mask = np.zeros(len(search.layers), dtype=bool)
+    dense_mask[n_opt:] = True
     i_dense = search.best(dense_mask)
-    del n_fixed_start
+    fmask = is_fixed()
     # sgn SMC
     ms = prep.metrics(np.array([[1.0, 1.0, tr_mid]]), law="sgn")
     sgn = SgnResult({p: float(ms["rms_error_Nm"][p][0]) for p in PHASES},

@@ -48,6 +48,7 @@ class LoopSetup:
     sample_time_s: float = 1e-3
     substeps: int = 10
     encoder_counts_per_rev: float = 4096.0
+    motor_encoder_counts_per_rev: float | None = None   # None: same as the knee encoder
     torque_limit_Nm: float = 15.0
     current_lag_s: float = 5e-4
     delay_samples: int = 0
@@ -89,6 +90,7 @@ def build_step(setup: LoopSetup, law: str = "sat") -> ca.Function:
     T, n = setup.sample_time_s, int(setup.substeps)
     h = T / n
     q = 2 * np.pi / setup.encoder_counts_per_rev
+    q_m = 2 * np.pi / (setup.motor_encoder_counts_per_rev or setup.encoder_counts_per_rev)
     a_w = float(np.exp(-2 * np.pi * setup.speed_filter_hz * T))
     a_acc = float(np.exp(-2 * np.pi * setup.knee_accel_filter_hz * T))
     lag = float(np.exp(-h / setup.current_lag_s)) if setup.current_lag_s > 0 else 0.0
@@ -99,7 +101,7 @@ def build_step(setup: LoopSetup, law: str = "sat") -> ca.Function:
     th_m, om_m, tau_act, mm_prev, om_hat, mh_prev, omh_hat, alh_hat, u_prev = (x[i] for i in range(9))
     th_h0, th_h1, tau_d, dtau_d, ddtau_d, stance, t_since, n_m, n_h = (w[i] for i in range(9))
     # measurement: quantization then angle noise
-    meas_m = q * ca.floor(th_m / q + 0.5) + n_m
+    meas_m = q_m * ca.floor(th_m / q_m + 0.5) + n_m
     meas_h = q * ca.floor(th_h0 / q + 0.5) + n_h
     om_hat_n = a_w * om_hat + (1 - a_w) * (meas_m - mm_prev) / T
     omh_n = a_w * omh_hat + (1 - a_w) * (meas_h - mh_prev) / T
@@ -135,18 +137,34 @@ def build_step(setup: LoopSetup, law: str = "sat") -> ca.Function:
                        ["x_next", "y"])
 
 
-def initial_state(theta_h0: float, tau_d0: float, k: float, q: float) -> np.ndarray:
-    """State at rest with the motor at the angle giving the first desired torque."""
+def initial_state(theta_h0: float, tau_d0: float, k: float, q_m: float,
+                  q_h: float | None = None) -> np.ndarray:
+    """State at rest with the motor at the angle giving the first desired torque.
+
+    ``q_m``, ``q_h`` are the motor and knee encoder quanta [rad] (``q_h`` defaults to ``q_m``).
+    """
+    q_h = q_m if q_h is None else q_h
     th_m = theta_h0 + tau_d0 / k
     x = np.zeros(len(STATE_NAMES))
     x[0] = th_m
-    x[3] = q * np.floor(th_m / q + 0.5)
-    x[5] = q * np.floor(theta_h0 / q + 0.5)
+    x[3] = q_m * np.floor(th_m / q_m + 0.5)
+    x[5] = q_h * np.floor(theta_h0 / q_h + 0.5)
     return x
+
+
+def jit_available() -> bool:
+    """True when a C compiler is on the PATH for CasADi's ``shell`` JIT."""
+    import shutil
+
+    return ca.Importer.has_plugin("shell") and shutil.which("gcc") is not None
 
 
 class TrialRunner:
     """Compiled walking trials for one set-up and one walk; call :meth:`run` with layers.
+
+    The per-sample step is run over the walk with ``mapaccum``; the whole trial is one
+    CasADi Function (JIT-compiled to C when ``jit`` and a compiler is present), mapped over
+    candidate layers in chunks with ``map(..., "thread")``.
 
     Parameters
     ----------
@@ -158,27 +176,39 @@ class TrialRunner:
     law : str
         ``"sat"`` (layer), ``"sgn"`` or ``"fl"``.
     threads : int
-        Threads of the candidate ``map``.
+        Threads of the candidate ``map`` (1: serial).
+    chunk : int
+        Candidates per ``map`` call.
+    jit : bool
+        Compile the trial to C (CasADi ``shell`` JIT, ``-O2``) when possible.
     """
 
     def __init__(self, setup: LoopSetup, inputs: np.ndarray, x0: np.ndarray, law: str = "sat",
-                 threads: int = 2, chunk: int = 16):
+                 threads: int = 2, chunk: int = 16, jit: bool = True):
         self.setup, self.law = setup, law
-        self.inputs = ca.DM(np.asarray(inputs, dtype=float))
+        inputs = np.asarray(inputs, dtype=float)
+        if inputs.shape[0] != len(INPUT_NAMES):
+            raise ValueError(f"inputs: {inputs.shape[0]} rows, expected {len(INPUT_NAMES)}")
+        self.inputs = ca.DM(inputs)
         self.n_samples = int(inputs.shape[1])
         self.x0 = ca.DM(np.asarray(x0, dtype=float))
         self.threads, self.chunk = int(threads), int(chunk)
+        self.jit = bool(jit) and jit_available()
         step = build_step(setup, law)
-        self._trial = step.mapaccum("trial", self.n_samples, [0], [0])
+        acc = step.mapaccum("trial", self.n_samples, [0], [0])
+        x = ca.MX.sym("x", len(STATE_NAMES))
+        w = ca.MX.sym("w", len(INPUT_NAMES), self.n_samples)
+        p = ca.MX.sym("p", 3)
+        _, ys = acc(x, w, ca.repmat(p, 1, self.n_samples))
+        opts = ({"jit": True, "compiler": "shell", "jit_options": {"flags": ["-O2"], "verbose": False}}
+                if self.jit else {})
+        self.trial = ca.Function(f"trial_{law}", [x, w, p], [ys], ["x0", "w", "p"], ["y"], opts)
         self._maps: dict[int, ca.Function] = {}
 
     def _mapped(self, n: int) -> ca.Function:
         if n not in self._maps:
-            x, w, p = ca.MX.sym("x", self.x0.shape[0]), ca.MX.sym("w", *self.inputs.shape), ca.MX.sym("p", 3)
-            xs, ys = self._trial(x, w, ca.repmat(p, 1, self.n_samples))
-            one = ca.Function("one", [x, w, p], [ys])
             par = "thread" if self.threads > 1 and n > 1 else "serial"
-            self._maps[n] = one.map(f"many{n}", par, n, [0, 1], [])
+            self._maps[n] = self.trial.map(f"many{n}", par, n, [0, 1], [])
         return self._maps[n]
 
     def run(self, layers) -> np.ndarray:
@@ -190,7 +220,11 @@ class TrialRunner:
         out = []
         for i in range(0, len(layers), self.chunk):
             blk = layers[i:i + self.chunk]
-            f = self._mapped(len(blk))
-            y = np.asarray(f(self.x0, self.inputs, ca.DM(blk.T)))
+            y = np.asarray(self._mapped(len(blk))(self.x0, self.inputs, ca.DM(blk.T)))
             out.append(np.stack(np.split(y, len(blk), axis=1)))
-        return np.concatenate(out, axis=0)
+        y = np.concatenate(out, axis=0)
+        if not np.all(np.isfinite(y)):
+            from ..errors import SimulationError
+
+            raise SimulationError(f"walking simulation ({self.law}) diverged: non-finite outputs")
+        return y

@@ -1,0 +1,115 @@
+"""Control laws, gain bound, layer schedule and the compiled loop (short walks)."""
+
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+from rsea_design.smc import control
+from rsea_design.smc.config import SmcConfig
+from rsea_design.smc.design import prepare
+from rsea_design.smc.metrics import highpass
+from rsea_design.smc.simulate import LoopSetup, TrialRunner
+
+ROOT = Path(__file__).resolve().parents[2]
+YOUNG = str(ROOT / "data/real/gait/gaitprint/healthy_young.csv")
+MODEL = (1.509, 0.9572, 0.1414, 0.02, 5.0)   # bae2011_rsea
+
+
+def test_gain_bound_closed_forms():
+    one = np.ones(1)
+    z = np.zeros(1)
+    # only a1 uncertain by +-0.3 N m: F = 0.3/I, beta = 1 -> K = F + eta (Slotine & Li 7.1.3)
+    lo, hi = np.array(MODEL), np.array(MODEL)
+    lo[0], hi[0] = MODEL[0] - 0.3, MODEL[0] + 0.3
+    K = control.gain_bound(z, one, z, z, z, 50.0, 10.0, MODEL, lo, hi)
+    assert K[0] == pytest.approx(0.3 / 0.02 + 10.0, rel=1e-12)
+    # only the inertia uncertain, I in [I/1.2, 1.2 I]: b_max/b_min = 1.44, beta = 1.2;
+    # f = g/I - dd + lam de with g = k(th_h - th_m) - tau_res; F = max |g/I' - g/I|
+    lo, hi = np.array(MODEL), np.array(MODEL)
+    lo[3], hi[3] = 0.02 / 1.2, 0.02 * 1.2
+    K = control.gain_bound(z, one, z, z, z, 50.0, 10.0, MODEL, lo, hi)
+    g = -(1.509 + 0.9572 + 0.1414)
+    F = abs(g / lo[3] - g / 0.02)
+    assert K[0] == pytest.approx(1.2 * (F + 10.0) + 0.2 * abs(g / 0.02), rel=1e-12)
+
+
+def test_layer_schedule_moves_smoothly_between_phases():
+    t = np.linspace(0, 0.3, 301)
+    phi = control.layer_schedule(np.ones_like(t), t, 0.5, 2.0, 0.1)
+    assert phi[0] == pytest.approx(0.5) and phi[-1] == pytest.approx(2.0)
+    assert np.all(np.diff(phi) >= -1e-15)               # monotone
+    assert np.max(np.abs(np.diff(phi))) < 1.5 * 1.5 / 100 + 1e-12  # smoothstep slope 1.5/T
+    with pytest.raises(ValueError, match="unknown transition shape 'step'"):
+        control.transition_shape(0.5, "step")
+
+
+def _prep(duration=4.0, **rig):
+    d = {"gait": {"file": YOUNG, "duration_s": duration, "skip_s": 1.0},
+         "rig": {"plant_scale": {"inertia": 1.15}, **rig}}
+    return prepare(SmcConfig.model_validate(d))
+
+
+def test_boundary_layer_is_attractive_under_the_bound():
+    # ideal sensors, no delay or lag, plant at a corner of the uncertainty box (inertia +15 %
+    # within +-20 %): with K from the bound, S enters the layer and stays near it
+    # (Slotine & Li 7.2: the layer is invariant up to the sampling effect)
+    prep = _prep(angle_noise_rad=0.0, delay_samples=0, current_lag_s=0.0,
+                 encoder_counts_per_rev=2.0 ** 24)
+    phi = 2.0
+    y = prep.simulate(np.array([[phi, phi, 0.1]]))[0]
+    s = y[3][prep.valid]
+    assert np.max(np.abs(s)) < 1.5 * phi
+    # the sign law keeps S closer to zero, within the discrete switching band of a few
+    # K T (K [rad/s^2] times the sample time: the change of S in one sample)
+    ys = prep.simulate(np.array([[phi, phi, 0.1]]), law="sgn")[0]
+    s_sgn = ys[3][prep.valid]
+    assert np.sqrt(np.mean(s_sgn ** 2)) < np.sqrt(np.mean(s ** 2))
+    assert np.max(np.abs(s_sgn)) < 3 * prep.gain * prep.setup.sample_time_s
+
+
+def test_chattering_appears_with_sgn_and_thin_layers():
+    prep = _prep()
+    m = prep.metrics(np.array([[0.1, 0.1, 0.1], [3.0, 3.0, 0.1]]))
+    ms = prep.metrics(np.array([[1.0, 1.0, 0.1]]), law="sgn")
+    for ph in ("swing", "stance"):
+        # thin layer and sgn chatter at least twice as much as a thick layer (output torque
+        # above 20 Hz), and the motor command at least three times as much
+        assert m["chatter_Nm"][ph][0] > 2 * m["chatter_Nm"][ph][1]
+        assert ms["chatter_Nm"][ph][0] > 2 * m["chatter_Nm"][ph][1]
+        assert ms["input_chatter_Nm"][ph][0] > 3 * m["input_chatter_Nm"][ph][1]
+        # and the thick layer pays in tracking error
+        assert m["rms_error_Nm"][ph][1] > m["rms_error_Nm"][ph][0]
+
+
+def test_feedback_linearization_tracks_with_exact_model():
+    prep = _prep(plant_scale={}, angle_noise_rad=0.0, delay_samples=0, current_lag_s=0.0,
+                 encoder_counts_per_rev=2.0 ** 24)
+    m = prep.metrics(np.array([[1.0, 1.0, 0.1]]), law="fl")
+    # exact model, ideal sensors: what is left is the lag of the estimated derivatives,
+    # sampling and stick-slip; under 10 % of the RMS desired torque ([TMECH12] reached
+    # 5.5 % on walking with its own controller)
+    rms_d = np.sqrt(np.mean(prep.tau_d[prep.valid] ** 2))
+    assert m["rms_error_total_Nm"][0] < 0.1 * rms_d
+
+
+def test_jit_and_vm_agree():
+    prep = _prep(duration=3.0)
+    vm = TrialRunner(prep.setup, prep.inputs, prep.x0, "sat", threads=1, jit=False)
+    jt = TrialRunner(prep.setup, prep.inputs, prep.x0, "sat", threads=2, jit=True)
+    layers = np.array([[0.3, 1.0, 0.05], [1.0, 0.5, 0.15]])
+    np.testing.assert_allclose(jt.run(layers), vm.run(layers), rtol=0, atol=1e-9)
+
+
+def test_highpass_definition():
+    # 1 Hz sine passes as ~0; 100 Hz ripple of amplitude 0.1 keeps its RMS 0.1/sqrt(2)
+    t = np.arange(0, 4, 1e-3)
+    y = highpass(np.sin(2 * np.pi * t) + 0.1 * np.sin(2 * np.pi * 100 * t), 20.0, 1e-3)
+    assert np.sqrt(np.mean(y[1000:-1000] ** 2)) == pytest.approx(0.1 / np.sqrt(2), rel=1e-3)
+
+
+def test_loopsetup_rejects_unknown_law():
+    setup = LoopSetup(model=MODEL, plant=MODEL, lam_per_s=50, gain_rad_s2=100,
+                      inertia_hat_kg_m2=0.02)
+    with pytest.raises(ValueError, match="unknown control law 'pid'"):
+        TrialRunner(setup, np.zeros((9, 10)), np.zeros(9), "pid")
