@@ -159,10 +159,16 @@ class RigSpec(Result):
 def default_rig(actuator: str) -> RigSpec:
     """The shipped bench for ``"rsea"`` [JMD11] or ``"crsea"`` [TMECH12].
 
-    The cRSEA values are calibrated (see ``data/logs/README.md``) so that the
-    closed-loop FRFs of the paper's PID look like their Fig. 9: 0 dB at low
-    frequency, spread with amplitude and at high frequency, motor saturation
-    near 180 rad/s at 1 N m.
+    cRSEA calibration (``data/logs/README.md`` has the numbers): the paper's PID
+    (K_D = 0.251) on the motor inertia is a velocity feedback of gain
+    N_S k K_D / N_W = 1.8 N m s/rad; sampled at 1 kHz it is stable only when the
+    reflected inertia is large enough (K_D N_S k T / (N_W J) below about 1.6).
+    With the nominal mu = 0 (J = I_E = 4.255e-4 kg m^2) the loop is unstable (one
+    closed-loop pole at |z| = 1.19); the rig's true worm friction mu = 0.2
+    (A = 3.5, J = 1.18e-3 kg m^2) makes it stable for an I_E error of +-50 %, and
+    puts the 2.29 N m stall-torque saturation at 1 N m near 130 rad/s. There is
+    no transport delay beyond the ZOH (one more sample destabilizes the loop),
+    a 0.1 ms current loop, and 300 rad/s derivative and acceleration filters.
     """
     if actuator == "rsea":
         return RigSpec(actuator="rsea", encoder_counts_per_rev=4096.0, output_encoder_counts_per_rev=4096.0,
@@ -170,9 +176,9 @@ def default_rig(actuator: str) -> RigSpec:
                        current_lag_s=1e-3, delay_samples=1, accel_filter_cutoff_rad_s=200.0,
                        derivative_filter_cutoff_rad_s=200.0)
     if actuator == "crsea":
-        return RigSpec(actuator="crsea", encoder_counts_per_rev=2000.0, output_encoder_counts_per_rev=4096.0,
+        return RigSpec(actuator="crsea", encoder_counts_per_rev=4096.0, output_encoder_counts_per_rev=4096.0,
                        angle_noise_std_rad=2e-4, torque_sensor_noise_std_Nm=0.005, torque_limit_Nm=2.29,
-                       current_lag_s=5e-4, delay_samples=1, worm_mu_true=0.02,
+                       current_lag_s=1e-4, delay_samples=0, worm_mu_true=0.2,
                        motor_friction_a1_Nm=0.0, motor_friction_a2_Nm=0.004,
                        motor_friction_a3_Nm_s_per_rad=2e-5, accel_filter_cutoff_rad_s=300.0,
                        accel_filter_damping=0.7, derivative_filter_cutoff_rad_s=300.0)

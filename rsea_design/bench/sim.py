@@ -1,0 +1,287 @@
+"""Closed- and open-loop simulation on the virtual rig, one compiled sample step + ``mapaccum``.
+
+The cRSEA torque loop of [TMECH12] eq. (11) as the bench's firmware runs it,
+at sample time T (index k, all signals sampled at t_k = k T):
+
+Measurement (``q_M``, ``q_S``: encoder quantizers; n: seeded noise)::
+
+    thM[k] = q_M(theta_M(t_k) + n_a[k])            motor encoder
+    thS[k] = q_S(theta_S(t_k) + n_s[k])            spur-gear encoder (theta_S = N_S theta_H)
+    tauO[k] = N_S k_s (thM[k]/N_W - thS[k]) + n_t[k]
+
+Outer Q loop (optional, ``q = (num_z, den_z)``, descending powers of z, one-sample delay)::
+
+    y[k] = Q(z) v[k-1],   r[k] = tauD[k] - y[k],   v[k] = tauO[k] - r[k]
+    (no Q: r[k] = tauD[k])
+
+PID (backward differences; first-order derivative filter, alpha_d = exp(-w_d T))::
+
+    e[k] = r[k] - tauO[k]
+    d[k] = alpha_d d[k-1] + (1 - alpha_d) (e[k] - e[k-1]) / T
+    i[k] = i[k-1] + T e[k]            (not updated when the unclipped output is
+                                       beyond the limit and e[k] drives it further)
+
+Inertia cancellation (double difference of the motor encoder through the
+biquad F(z) = Tustin of w_a^2/(s^2 + 2 z_a w_a s + w_a^2), Direct Form II
+transposed)::
+
+    a_raw[k] = (thM[k] - 2 thM[k-1] + thM[k-2]) / T^2,     a[k] = F(z) a_raw[k]
+
+Output, clipped at the torque limit::
+
+    u[k] = ie_scale I_E a[k] + r[k]/(N_S N_W) + K_P e[k] + K_D d[k] + K_I i[k]
+    tau_m[k] = clip(u[k], -tau_max, tau_max)
+
+The command reaches the motor ``delay_samples`` samples later, is held (ZOH)
+for T, passes the current-loop lag and drives the stick-slip plant integrated
+at T / plant_substeps (:func:`rsea_design.bench.rig.plant_sample`).
+"""
+
+from __future__ import annotations
+
+import math
+
+import casadi as ca
+import numpy as np
+
+from ..errors import ConfigError, SimulationError
+from ..io import Log
+from ..models import crsea as _crsea
+from .rig import RigSpec, delay_line, noise, plant_params, plant_sample, quantizer
+
+
+def accel_filter_coefficients(rig: RigSpec) -> tuple[np.ndarray, np.ndarray]:
+    """Biquad (b, a) of the acceleration-estimate low-pass (Tustin, a[0] = 1)."""
+    from scipy.signal import bilinear
+
+    wa, za = rig.accel_filter_cutoff_rad_s, rig.accel_filter_damping
+    b, a = bilinear([wa**2], [1.0, 2 * za * wa, wa**2], fs=1.0 / rig.sample_time_s)
+    return np.asarray(b, float) / a[0], np.asarray(a, float) / a[0]
+
+
+def _df2t(b, a, x, s):
+    """Direct Form II transposed step: output and next states (a[0] == 1)."""
+    n = len(a) - 1
+    y = b[0] * x + (s[0] if n else 0)
+    nxt = []
+    for j in range(n):
+        v = b[j + 1] * x - a[j + 1] * y
+        if j + 1 < n:
+            v = v + s[j + 1]
+        nxt.append(v)
+    return y, nxt
+
+
+def _normalize_q(q):
+    if q is None:
+        return None
+    try:
+        num, den = (np.atleast_1d(np.asarray(c, dtype=float)) for c in q)
+    except (TypeError, ValueError):
+        raise ConfigError(f"q: found {q!r}, expected (num_z, den_z) coefficient lists") from None
+    if den.size == 0 or den[0] == 0 or not np.all(np.isfinite(num)) or not np.all(np.isfinite(den)):
+        raise ConfigError(f"q: denominator {den.tolist()} must be finite with a nonzero leading coefficient")
+    if num.size > den.size:
+        raise ConfigError(f"q: numerator order {num.size - 1} > denominator order {den.size - 1} (not causal)")
+    if np.any(np.abs(np.roots(den)) >= 1) if den.size > 1 else False:
+        raise ConfigError(f"q: denominator {den.tolist()} has poles on or outside the unit circle")
+    num = np.concatenate([np.zeros(den.size - num.size), num]) / den[0]
+    return num, den / den[0]
+
+
+def torque_loop_step(params, rig: RigSpec, pid, q=None, mu=None, ie_scale: float = 1.0) -> ca.Function:
+    """The compiled sample step of the cRSEA torque loop (module docstring equations).
+
+    ``F(s, w) -> (s_next, y)`` with inputs ``w = (tauD, theta_S, n_a, n_s, n_t)`` and
+    outputs ``y = (tau_o measured, tau_m command, theta_m measured, r)``.
+    """
+    KP, KI, KD = (float(g) for g in pid)
+    T = rig.sample_time_s
+    p = plant_params(params, rig) if mu is None else _crsea.param_vector(
+        params, mu=mu, motor_friction=(rig.motor_friction_a1_Nm, rig.motor_friction_a2_Nm,
+                                       rig.motor_friction_a3_Nm_s_per_rad))
+    G = plant_sample(rig)
+    qm, qs = quantizer(rig.encoder_counts_per_rev), quantizer(rig.output_encoder_counts_per_rev)
+    nd = int(rig.delay_samples)
+    dl = delay_line(nd)
+    bq, aq = accel_filter_coefficients(rig)
+    qn = _normalize_q(q)
+    nq = 0 if qn is None else len(qn[1]) - 1
+    ns, nw = params.n_spur, params.n_worm
+    ks = params.spring_k_Nm_per_rad
+    ie = params.extended_inertia_kg_m2 * ie_scale
+    ad = math.exp(-rig.derivative_filter_cutoff_rad_s * T)
+    lim = rig.torque_limit_Nm
+    # state layout
+    names = ["x0", "x1", "i", "e1", "d1", "I1", "th1", "th2", "f1", "f2", "v1"]
+    n_fixed = len(names)
+    n_state = n_fixed + max(nd, 1) + nq
+    s = ca.SX.sym("s", n_state)
+    w = ca.SX.sym("w", 5)
+    tau_d, th_s, n_a, n_s, n_t = (w[j] for j in range(5))
+    x = s[0:2]
+    cur, e1, d1, I1, th1, th2, f1, f2, v1 = (s[j] for j in range(2, n_fixed))
+    buf = s[n_fixed:n_fixed + max(nd, 1)]
+    qst = s[n_fixed + max(nd, 1):]
+    # measurement
+    thm = qm(x[0] + n_a)
+    ths = qs(th_s + n_s)
+    tau_o = ns * ks * (thm / nw - ths) + n_t
+    # outer Q loop
+    if qn is None:
+        r = tau_d
+        qnext = []
+        v = tau_o - r
+    else:
+        yq, qnext = _df2t(qn[0], qn[1], v1, [qst[j] for j in range(nq)])
+        r = tau_d - yq
+        v = tau_o - r
+    # PID
+    e = r - tau_o
+    d = ad * d1 + (1 - ad) * (e - e1) / T
+    I_try = I1 + T * e
+    a_raw = (thm - 2 * th1 + th2) / T**2
+    acc, fnext = _df2t(bq, aq, a_raw, [f1, f2])
+    base = ie * acc + r / (ns * nw) + KP * e + KD * d
+    u_try = base + KI * I_try
+    windup = ca.logic_or(ca.logic_and(u_try > lim, e > 0), ca.logic_and(u_try < -lim, e < 0))
+    I_new = ca.if_else(windup, I1, I_try)
+    u = base + KI * I_new
+    u_cl = ca.fmin(ca.fmax(u, -lim), lim)
+    u_app, buf_next = dl(buf, u_cl)
+    x_next, cur_next = G(x, cur, u_app, th_s, p)
+    s_next = ca.vertcat(x_next, cur_next, e, d, I_new, thm, th1, fnext[0], fnext[1], v, buf_next,
+                        *qnext)
+    y = ca.vertcat(tau_o, u_cl, thm, r)
+    return ca.Function("torque_loop_step", [s, w], [s_next, y], ["s", "w"], ["s_next", "y"])
+
+
+def open_loop_step(params, rig: RigSpec, free_output: bool = False) -> ca.Function:
+    """Compiled sample step of the open-loop rig (command given): ``F(s, w) -> (s_next, y)``.
+
+    ``w = (tau_cmd, theta_ext, n_a, n_s, n_t)``; ``y = (tau_m command (clipped),
+    theta_m measured, theta_ext measured, output torque: RSEA k (theta_M - theta_H),
+    cRSEA N_S k (theta_W - theta_S), plus load-cell noise)``.
+    """
+    p = plant_params(params, rig, free_output=free_output)
+    if rig.actuator == "crsea" and free_output:
+        p = p.copy()
+        p[4] = 0.0   # spring disconnected: motor + worm gear + worm wheel only
+    G = plant_sample(rig)
+    qm, qs = quantizer(rig.encoder_counts_per_rev), quantizer(rig.output_encoder_counts_per_rev)
+    nd = int(rig.delay_samples)
+    dl = delay_line(nd)
+    lim = rig.torque_limit_Nm
+    s = ca.SX.sym("s", 3 + max(nd, 1))
+    w = ca.SX.sym("w", 5)
+    x, cur, buf = s[0:2], s[2], s[3:]
+    u_cl = ca.fmin(ca.fmax(w[0], -lim), lim)
+    u_app, buf_next = dl(buf, u_cl)
+    x_next, cur_next = G(x, cur, u_app, w[1], p)
+    thm, the = qm(x[0] + w[2]), qs(w[1] + w[3])
+    if rig.actuator == "rsea":
+        tau_out = p[4] * (x[0] - w[1])
+    else:
+        tau_out = p[1] * p[4] * (x[0] / p[0] - w[1])
+    y = ca.vertcat(u_cl, thm, the, tau_out + w[4])
+    return ca.Function("open_loop_step", [s, w], [ca.vertcat(x_next, cur_next, buf_next), y],
+                       ["s", "w"], ["s_next", "y"])
+
+
+def run_steps(step: ca.Function, s0: np.ndarray, inputs: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """Run ``step`` over the columns of ``inputs`` with ``mapaccum``; returns (states, outputs).
+
+    ``states[:, k]`` is the state after step k; ``outputs[:, k]`` the outputs of step k.
+    """
+    n = inputs.shape[1]
+    if n == 0:
+        raise SimulationError("simulation: empty input record")
+    F = step.mapaccum("sim", n)
+    S, Y = F(ca.DM(s0), ca.DM(inputs))
+    S, Y = np.asarray(S), np.asarray(Y)
+    if not (np.all(np.isfinite(S)) and np.all(np.isfinite(Y))):
+        k = int(np.argmax(~np.all(np.isfinite(Y), axis=0)))
+        raise SimulationError(f"simulation diverged (non-finite values from sample {k})")
+    return S, Y
+
+
+def _initial_state(step: ca.Function) -> np.ndarray:
+    return np.zeros(step.size1_in(0))
+
+
+def simulate_torque_loop(params, rig: RigSpec | None = None, tau_d=None, theta_s=None, pid=None,
+                         q=None, mu=None, ie_scale: float = 1.0, seed: int = 0) -> Log:
+    """The cRSEA torque loop (PID + optional Q loop) on the sampled nonlinear bench.
+
+    Parameters
+    ----------
+    params : CrseaParams
+        The actuator (true spring, inertias, worm geometry). The controller
+        uses its ``extended_inertia_kg_m2`` (times ``ie_scale``) and 1/(N_S N_W).
+    rig : RigSpec, optional
+        The bench (default :func:`default_rig` ``("crsea")``).
+    tau_d : array
+        Desired output torque [N m], one value per sample (time t = k T).
+    theta_s : array, optional
+        Small spur gear angle theta_S = N_S theta_H [rad] per sample (default 0:
+        knee frame fixed).
+    pid : (KP, KI, KD), optional
+        Gains (default: those of ``params``, [TMECH12]).
+    q : (num_z, den_z), optional
+        Discrete Q(z) at the rig's sample time, descending powers of z; the loop
+        r = tau_D - Q(z) z^-1 (tau_O - r) (one-sample delay). Must be stable.
+    mu : float, optional
+        Worm friction coefficient of the plant (default: the rig's ``worm_mu_true``).
+    ie_scale : float
+        Scale of I_E in the controller's inertia cancellation (Monte Carlo of I_E error).
+    seed : int
+        Seed of the measurement noise.
+
+    Returns
+    -------
+    Log
+        Columns ``t``, ``tau_d``, ``tau_o`` (measured), ``tau_m`` (command),
+        ``theta_m`` (measured), ``theta_h`` (= theta_S / N_S) and ``r``.
+
+    Examples
+    --------
+    >>> from rsea_design.params import load_params
+    >>> p = load_params("kong2012_crsea")
+    >>> log = simulate_torque_loop(p, tau_d=np.full(500, 0.5))
+    >>> abs(float(log["tau_o"][-100:].mean()) - 0.5) < 0.02
+    True
+    """
+    from .rig import default_rig
+
+    rig = default_rig("crsea") if rig is None else rig
+    if rig.actuator != "crsea":
+        raise ConfigError(f"simulate_torque_loop: rig.actuator is {rig.actuator!r}, expected 'crsea'")
+    if tau_d is None:
+        raise ConfigError("simulate_torque_loop: tau_d (desired torque per sample) is required")
+    tau_d = np.asarray(tau_d, dtype=float).ravel()
+    n = tau_d.size
+    if n < 2 or not np.all(np.isfinite(tau_d)):
+        raise ConfigError(f"simulate_torque_loop: tau_d: found {n} samples (finite required), expected >= 2")
+    th_s = np.zeros(n) if theta_s is None else np.asarray(theta_s, dtype=float).ravel()
+    if th_s.size != n:
+        raise ConfigError(f"simulate_torque_loop: theta_s has {th_s.size} samples, expected {n} (as tau_d)")
+    if not (np.isfinite(ie_scale) and ie_scale >= 0):
+        raise ConfigError(f"simulate_torque_loop: ie_scale: found {ie_scale}, expected >= 0")
+    if pid is None:
+        pid = (params.pid_kp, params.pid_ki, params.pid_kd)
+    if len(pid) != 3:
+        raise ConfigError(f"simulate_torque_loop: pid: found {pid!r}, expected (KP, KI, KD)")
+    step = torque_loop_step(params, rig, pid, q=q, mu=mu, ie_scale=ie_scale)
+    nz = noise(rig, n, seed)
+    W = np.vstack([tau_d, th_s, nz["angle"], nz["angle_out"], nz["torque"]])
+    s0 = _initial_state(step)
+    # start at rest at the torque-free position of the spring for theta_s[0]
+    s0[0] = th_s[0] * params.n_worm
+    _, Y = run_steps(step, s0, W)
+    t = np.arange(n) * rig.sample_time_s
+    cols = {"t": t, "tau_d": tau_d, "tau_o": Y[0], "tau_m": Y[1], "theta_m": Y[2],
+            "theta_h": th_s / params.n_spur, "r": Y[3]}
+    if np.max(np.abs(Y[0])) > 50 * max(1.0, float(np.max(np.abs(tau_d)))):
+        raise SimulationError("simulate_torque_loop: the loop went unstable "
+                              f"(|tau_o| reached {np.max(np.abs(Y[0])):.3g} N m)")
+    return Log(columns=cols, metadata={"actuator": params.name, "seed": str(seed)}, source="bench")

@@ -1,0 +1,47 @@
+"""``rsea-design bench``: run the virtual test bench and write its logs."""
+
+from __future__ import annotations
+
+import argparse
+
+ORDER = 20
+
+
+def register(subparsers) -> None:
+    from ..bench.experiments import EXPERIMENTS
+
+    p = subparsers.add_parser(
+        "bench", help="run virtual bench experiments and write their logs (CSV)",
+        description="Run experiments on the virtual test bench (sampled nonlinear rig: ZOH, encoder "
+                    "quantization, noise, torque saturation, current-loop lag, stick-slip, true worm "
+                    "friction) and write one CSV log per experiment (closed_loop_frf: one per "
+                    "amplitude 0.2 ... 1.0 N m). With --check, regenerate into a temporary folder "
+                    "and compare byte for byte with the files in --out (exit 2 listing differences).",
+        formatter_class=argparse.ArgumentDefaultsHelpFormatter)
+    p.add_argument("experiment", choices=[*EXPERIMENTS, "all"], metavar="EXPERIMENT",
+                   help=f"one of {', '.join(EXPERIMENTS)}, or all")
+    p.add_argument("--out", required=True, metavar="DIR", help="folder of the logs")
+    p.add_argument("--seed", type=int, default=0, help="seed of every random sequence")
+    p.add_argument("--check", action="store_true",
+                   help="do not write; verify that DIR holds byte-identical logs")
+    p.set_defaults(func=run)
+
+
+def run(args) -> int:
+    import sys
+
+    from ..bench.logs import check_logs, write_bench_logs
+    from . import print_json
+
+    names = None if args.experiment == "all" else [args.experiment]
+    if args.check:
+        diffs = check_logs(args.out, names, seed=args.seed)
+        if diffs:
+            for d in diffs:
+                print(f"rsea-design bench: {d}", file=sys.stderr)
+            return 2
+        print_json({"check": "ok", "out": args.out, "seed": args.seed})
+        return 0
+    paths = write_bench_logs(args.out, names, seed=args.seed)
+    print_json({"written": [str(p) for p in paths], "seed": args.seed})
+    return 0
