@@ -287,6 +287,8 @@ class ExecutorSection(_Section):
     kind: Literal["local", "dask"] = "local"
     address: str | None = Field(None, description="dask scheduler address; none: a LocalCluster")
     max_workers: int = Field(2, ge=1, le=256)
+    processes: bool = Field(True, description="dask LocalCluster only: workers as processes "
+                                              "(default) or threads of this process")
 
 
 class SweepSection(_Section):
@@ -541,18 +543,30 @@ def _check_dependencies(path: Path, cfg: StudyConfig) -> None:
             _check_sweep_key(path, cfg, key)
 
 
-#: bench settings a sweep may vary (fields of the bench's RigSpec)
-SWEEP_BENCH_KEYS = ("worm_friction_mu",)
+def sweep_bench_keys() -> tuple[str, ...]:
+    """Bench settings a sweep may vary: the numeric fields of the bench's ``RigSpec``."""
+    try:
+        from ..bench.rig import RigSpec
+    except ImportError:
+        return ()
+    import dataclasses
+
+    return tuple(f.name for f in dataclasses.fields(RigSpec) if f.type in ("float", "int", float, int)
+                 and f.name != "seed")
 
 
 def _check_sweep_key(path: Path, cfg: StudyConfig, key: str) -> None:
     parts = key.split(".")
     if parts[0] == "bench":
-        if len(parts) != 2 or parts[1] not in SWEEP_BENCH_KEYS:
+        keys = sweep_bench_keys()
+        if len(parts) != 2 or parts[1] not in keys:
             word = parts[1] if len(parts) > 1 else ""
             raise ConfigError(f"{path}: sweep.parameters.{key}: unknown bench setting"
-                              f"{did_you_mean(word, SWEEP_BENCH_KEYS)}; expected one of "
-                              + ", ".join(f"bench.{k}" for k in SWEEP_BENCH_KEYS))
+                              f"{did_you_mean(word, keys)}; expected one of "
+                              + ", ".join(f"bench.{k}" for k in keys))
+        if cfg.analysis is None:
+            raise ConfigError(f"{path}: sweep.parameters.{key}: a bench setting only changes the "
+                              f"Monte Carlo, which needs an 'analysis' section the study leaves out")
         return
     if parts[0] not in ("uncertainty", "synthesis", "analysis"):
         raise ConfigError(f"{path}: sweep.parameters.{key}: expected a key path under "

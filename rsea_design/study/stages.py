@@ -31,6 +31,7 @@ class StageContext:
     study_path: Path
     upstream: dict[str, Result]
     progress: Any = None
+    overrides: dict[str, Any] = dataclasses.field(default_factory=dict)
 
     def need(self, name: str) -> Result:
         """The upstream result ``name`` (ConfigError when the study did not produce it)."""
@@ -40,7 +41,19 @@ class StageContext:
         return self.upstream[name]
 
     def jobs_progress(self, label: str):
+        """A ``progress(done, total)`` callback for run_jobs (None when quiet)."""
         return self.progress.jobs(label) if self.progress is not None else None
+
+    def executor(self) -> dict[str, Any]:
+        """``run_jobs`` keyword arguments for jobs inside a stage (Monte Carlo samples).
+
+        Inside a sweep point (already one job of the sweep's executor) they run in-process.
+        """
+        if self.overrides.get("inner_executor"):
+            return {"executor": "local", "max_workers": 1}
+        ex = self.cfg.executor
+        return {"executor": ex.kind, "address": ex.address, "max_workers": ex.max_workers,
+                "processes": ex.processes}
 
 
 @dataclasses.dataclass(frozen=True)
@@ -328,6 +341,20 @@ def _synth_present(paper: bool):
 def _SYNTH_NEEDS(cfg: StudyConfig) -> tuple[str, ...]:
     return ("actuator", "identify.frf") + (() if cfg.synthesis.uncertainty else ("uncertainty",))
 
+def run_sweep(ctx: StageContext) -> Result:
+    """The sweep grid, one job per point (:func:`rsea_design.study.sweep.run_sweep`)."""
+    from .sweep import run_sweep as _run
+
+    return _run(ctx)
+
+
+def _sweep_section(cfg: StudyConfig):
+    from .sweep import POINT_STAGES
+
+    return {"sweep": section_data(cfg, "sweep"),
+            **{s: section_data(cfg, s) for s in POINT_STAGES}}
+
+
 STAGES: list[Stage] = [
     Stage("actuator", lambda c: c.actuator is not None, _sec("actuator"), (), _params_file,
           run_actuator, ("rsea_design.params:load_params",)),
@@ -351,6 +378,11 @@ STAGES: list[Stage] = [
     Stage("synthesis.paper_q", _synth_present(True), _sec("synthesis"), _SYNTH_NEEDS,
           _files(lambda c: c.synthesis.uncertainty), run_synthesis_paper_q,
           ("rsea_design.synthesis.qfilter:design_torque_controller",)),
+    Stage("sweep", lambda c: c.sweep is not None, _sweep_section,
+          lambda c: ("actuator", "identify.friction", "identify.frf", "uncertainty"),
+          _files(lambda c: c.uncertainty.frfs if c.uncertainty else None,
+                 lambda c: c.synthesis.uncertainty if c.synthesis else None),
+          run_sweep, ("rsea_design.study.sweep:run_point",)),
 ]
 
 

@@ -1,0 +1,200 @@
+"""Sweeps: a grid over study settings, one independent job per point, run by an executor.
+
+The ``sweep`` section maps dotted key paths to lists of values::
+
+    sweep:
+      parameters:
+        synthesis.q_filter.margin_db: [10, 15, 20]
+        synthesis.q_filter.order: [2, 3]
+        bench.worm_mu_true: [0.05, 0.15]
+
+The grid is the Cartesian product, in the order the keys are written (the last
+key varies fastest). Each point is the study with those values set, validated
+like the study itself, and runs the stages that depend on what it changes
+(``uncertainty`` when it changes an ``uncertainty.*`` key, then ``synthesis``,
+then ``analysis``), reusing the results of the stages before (identification,
+W) from the main run. ``bench.<field>`` values change the virtual bench
+(:class:`rsea_design.bench.RigSpec`) that the Monte Carlo runs on.
+
+A point is the job ``run_point(job)``: plain data in, plain data out, so the
+``local`` process pool and a dask cluster give identical results in the same
+order. A point whose design is infeasible (e.g. no Q meets the margin) is kept,
+with the error message, rather than failing the whole sweep.
+"""
+
+from __future__ import annotations
+
+import copy
+import dataclasses
+import itertools
+from pathlib import Path
+from typing import Any
+
+from ..errors import RseaError
+from ..results import Result
+
+#: stages a sweep point may re-run, in order
+POINT_STAGES = ("uncertainty", "synthesis", "analysis")
+
+
+@dataclasses.dataclass(frozen=True)
+class SweepPoint(Result):
+    """One grid point: its values, the stage results it produced (JSON), or the error."""
+
+    kind = "sweep_point"
+    values: dict[str, Any]
+    ok: bool
+    error: str
+    metrics: dict[str, float]
+    results: dict[str, dict[str, Any]]
+
+
+@dataclasses.dataclass(frozen=True)
+class SweepResult(Result):
+    """All points of a sweep, in grid order."""
+
+    kind = "sweep"
+    parameters: tuple[str, ...]
+    grid: dict[str, tuple[Any, ...]]
+    points: tuple[SweepPoint, ...]
+    executor: str
+    stages: tuple[str, ...]
+
+    def table(self) -> list[dict[str, Any]]:
+        """One row per point: the values, then the metrics (and ``error`` when it failed)."""
+        rows = []
+        for p in self.points:
+            row = dict(p.values)
+            row.update(p.metrics)
+            if not p.ok:
+                row["error"] = p.error
+            rows.append(row)
+        return rows
+
+
+def expand(parameters: dict[str, list]) -> list[dict[str, Any]]:
+    """The Cartesian product of the parameter lists (last key fastest).
+
+    >>> expand({"a": [1, 2], "b": ["x", "y"]})
+    [{'a': 1, 'b': 'x'}, {'a': 1, 'b': 'y'}, {'a': 2, 'b': 'x'}, {'a': 2, 'b': 'y'}]
+    """
+    keys = list(parameters)
+    return [dict(zip(keys, combo)) for combo in itertools.product(*(parameters[k] for k in keys))]
+
+
+def apply_point(raw: dict, point: dict[str, Any]) -> tuple[dict, dict[str, Any]]:
+    """(study mapping with the point's config values set, bench overrides).
+
+    >>> apply_point({"synthesis": {"q_filter": {"order": 2}}},
+    ...             {"synthesis.q_filter.order": 3, "bench.worm_mu_true": 0.1})
+    ({'synthesis': {'q_filter': {'order': 3}}}, {'worm_mu_true': 0.1})
+    """
+    out = copy.deepcopy(raw)
+    out.pop("sweep", None)
+    bench: dict[str, Any] = {}
+    for key, value in point.items():
+        parts = key.split(".")
+        if parts[0] == "bench":
+            bench[parts[1]] = value
+            continue
+        cur = out
+        for part in parts[:-1]:
+            nxt = cur.get(part)
+            if not isinstance(nxt, dict):
+                nxt = {}
+                cur[part] = nxt
+            cur = nxt
+        cur[parts[-1]] = value
+    return out, bench
+
+
+def point_stages(point: dict[str, Any], present: set[str]) -> list[str]:
+    """The stages a point re-runs: the first one it changes and every later one present."""
+    touched = {k.split(".")[0] for k in point}
+    first = len(POINT_STAGES)
+    for i, s in enumerate(POINT_STAGES):
+        if s in touched or (s == "analysis" and "bench" in touched):
+            first = min(first, i)
+    first = min(first, POINT_STAGES.index("synthesis"))
+    return [s for s in POINT_STAGES[first:] if s in present]
+
+
+def _metrics(results: dict[str, Result]) -> dict[str, float]:
+    """Scalar headline numbers of a point, for the sweep table and figure."""
+    from ..report.html import lookup
+
+    out: dict[str, float] = {}
+    wanted = {
+        "margin_db": ("synthesis:margin_db",),
+        "margin_at_rad_s": ("synthesis:margin_at_rad_s",),
+        "q_bandwidth_rad_s": ("synthesis:q_bandwidth_rad_s",),
+        "closed_loop_bandwidth_rad_s": ("synthesis:closed_loop_bandwidth_rad_s",),
+        "fraction_stable": ("analysis:fraction_stable",),
+        "worst_rms_error_Nm": ("analysis:worst_rms_error_Nm", "analysis:worst.rms_error_Nm",
+                               "analysis:worst_case_rms_error_Nm"),
+        "mean_rms_error_Nm": ("analysis:mean_rms_error_Nm",),
+    }
+    for name, refs in wanted.items():
+        for ref in refs:
+            v = lookup(results, ref)
+            if isinstance(v, (int, float)) and not isinstance(v, bool):
+                out[name] = float(v)
+                break
+    return out
+
+
+def run_point(job: dict) -> dict:
+    """Run one sweep point (a top-level, picklable job; see the module docstring).
+
+    ``job``: ``{"study_path", "raw", "point", "upstream": {stage: record}, "stages": [...]}``.
+    Returns the :class:`SweepPoint` as a dict.
+    """
+    from .cache import make_record, rebuild
+    from .schema import validate_study
+    from .stages import STAGES, StageContext
+
+    path = Path(job["study_path"])
+    raw, bench = apply_point(job["raw"], job["point"])
+    upstream = {n: rebuild(r) for n, r in job["upstream"].items()}
+    by_name = {s.name: s for s in STAGES}
+    produced: dict[str, Result] = {}
+    try:
+        cfg = validate_study(raw, path)
+        for name in job["stages"]:
+            ctx = StageContext(cfg=cfg, study_path=path, upstream={**upstream, **produced},
+                               overrides={"bench": bench, "inner_executor": True})
+            produced[name] = by_name[name].run(ctx)
+    except RseaError as err:
+        return SweepPoint(values=dict(job["point"]), ok=False, error=f"{type(err).__name__}: {err}",
+                          metrics=_metrics(produced),
+                          results={n: make_record(n, "", r) for n, r in produced.items()}).to_dict()
+    return SweepPoint(values=dict(job["point"]), ok=True, error="", metrics=_metrics(produced),
+                      results={n: make_record(n, "", r) for n, r in produced.items()}).to_dict()
+
+
+def run_sweep(ctx) -> SweepResult:
+    """The ``sweep`` stage: expand the grid and run every point through ``run_jobs``."""
+    from .executor import run_jobs
+    from .schema import read_yaml
+
+    cfg = ctx.cfg
+    raw = read_yaml(ctx.study_path)
+    present = {s for s in POINT_STAGES if getattr(cfg, s, None) is not None}
+    points = expand(cfg.sweep.parameters)
+    upstream = {n: {"type": f"{type(r).__module__}:{type(r).__qualname__}", "result": r.to_dict()}
+                for n, r in ctx.upstream.items()}
+    jobs = []
+    stages_run: set[str] = set()
+    for p in points:
+        st = point_stages(p, present)
+        stages_run.update(st)
+        jobs.append({"study_path": str(ctx.study_path), "raw": raw, "point": p,
+                     "upstream": {n: r for n, r in upstream.items() if n not in st}, "stages": st})
+    ex = cfg.executor
+    out = run_jobs(run_point, jobs, executor=ex.kind, address=ex.address,
+                   max_workers=ex.max_workers, processes=ex.processes,
+                   progress=ctx.jobs_progress("sweep"))
+    grid = {k: tuple(v) for k, v in cfg.sweep.parameters.items()}
+    return SweepResult(parameters=tuple(cfg.sweep.parameters), grid=grid,
+                       points=tuple(SweepPoint.from_dict(d) for d in out), executor=ex.kind,
+                       stages=tuple(s for s in POINT_STAGES if s in stages_run))
