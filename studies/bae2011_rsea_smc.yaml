@@ -36,11 +36,8 @@ smc:
     # [JMD11] orders Phi_SW < Phi_ST; on this bench the simulation finds the opposite
     # (swing chatters more), so the order is left to the optimizer (see the smc docs).
     swing_thinner: false
-  rig:
-    substeps: 10              # plant at 10 kHz
-    angle_noise_rad: 5.0e-5
-    current_lag_s: 5.0e-4
-    delay_samples: 1
+  rig:                        # default_rig("rsea") of rsea_design.bench, with:
+    plant_substeps: 10        # plant at 10 kHz
     plant_scale: {inertia: 1.15}   # the true inertia 15 % above the controller's model
     seed: 0
   cost:

@@ -130,22 +130,26 @@ class FixedLayers(_Strict):
 
 
 class RigSection(_Strict):
-    """``smc.rig``: overrides of the virtual bench (None keeps the default)."""
+    """``smc.rig``: overrides of the bench's :class:`~rsea_design.bench.rig.RigSpec`.
+
+    Keys named as the RigSpec fields (None keeps ``default_rig("rsea")``), plus the truth
+    of the plant relative to the controller's model and a static friction level.
+    """
 
     sample_time_s: float | None = Field(default=None, gt=0)
-    substeps: int = Field(default=10, ge=1)
+    plant_substeps: int | None = Field(default=None, ge=1)
     encoder_counts_per_rev: float | None = Field(default=None, gt=0,
-                                                 description="knee-side encoder, output side")
-    motor_encoder_counts_per_rev: float | None = Field(
-        default=None, gt=0, description="motor encoder referred to the output (counts x gear ratio)")
-    angle_noise_rad: float = Field(default=5e-5, ge=0)
-    current_lag_s: float = Field(default=5e-4, ge=0)
-    delay_samples: Literal[0, 1] = 1
+                                                 description="motor encoder, output side")
+    output_encoder_counts_per_rev: float | None = Field(default=None, gt=0,
+                                                        description="knee-side encoder")
+    angle_noise_std_rad: float | None = Field(default=None, ge=0)
+    current_lag_s: float | None = Field(default=None, ge=0)
+    delay_samples: int | None = Field(default=None, ge=0, le=5)
     torque_limit_Nm: float | None = Field(default=None, gt=0)
+    seed: int | None = None
     static_friction_ratio: float = Field(default=1.0, ge=1.0)
     plant_scale: dict[Literal["a1", "a2", "a3", "inertia", "k"], float] = Field(
         default_factory=lambda: {"inertia": 1.15})
-    seed: int = 0
 
 
 class CostSection(_Strict):

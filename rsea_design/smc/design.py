@@ -163,9 +163,8 @@ def prepare(cfg: SmcConfig, params: str = "bae2011_rsea", config_path=None,
         raise ConfigError(f"smc.params: '{pset.name}' is a {pset.kind} set; expected an RSEA "
                           "parameter set (model: rsea), e.g. bae2011_rsea")
     model = tuple(float(v) for v in param_vector(pset))
-    rig = cfg.rig
-    T = rig.sample_time_s or pset.sample_time_s
-    counts = rig.encoder_counts_per_rev or pset.encoder_counts_per_rev
+    rig = rig_spec(cfg)
+    T = rig.sample_time_s
     gpath = resolve_path(gait_file or cfg.gait.file, config_path)
     log = gaitmod.read_gait(gpath, cfg.gait.side)
     bw_cfg = cfg.gait.body_weight_N
@@ -186,15 +185,16 @@ def prepare(cfg: SmcConfig, params: str = "bae2011_rsea", config_path=None,
     dtau = np.gradient(tau, T)
     ddtau = np.gradient(dtau, T)
     n = len(walk.t)
-    rng = np.random.default_rng(rig.seed)
+    from ..bench.rig import noise
+
+    nz = noise(rig, n, rig.seed)
     th1 = np.r_[walk.theta_h[1:], walk.theta_h[-1]]
     inputs = np.vstack([walk.theta_h, th1, tau, dtau, ddtau, walk.stance,
                         gaitmod.time_since_change(walk.t, walk.stance),
-                        rng.normal(0.0, rig.angle_noise_rad, n),
-                        rng.normal(0.0, rig.angle_noise_rad, n)])
+                        nz["angle"], nz["angle_out"]])
     assert inputs.shape[0] == len(INPUT_NAMES)
     plant = np.array(model)
-    for name, scale in rig.plant_scale.items():
+    for name, scale in cfg.rig.plant_scale.items():
         plant[_SCALE_INDEX[name]] *= scale
     unc = cfg.controller.uncertainty
     rel = [unc.a1, unc.a2, unc.a3, unc.inertia, unc.k]
@@ -212,18 +212,28 @@ def prepare(cfg: SmcConfig, params: str = "bae2011_rsea", config_path=None,
     inertia_hat = float(np.sqrt(lower[3] * upper[3]))
     setup = LoopSetup(model=model, plant=tuple(float(v) for v in plant), lam_per_s=lam,
                       gain_rad_s2=gain, inertia_hat_kg_m2=inertia_hat, sample_time_s=T,
-                      substeps=rig.substeps, encoder_counts_per_rev=counts,
-                      motor_encoder_counts_per_rev=rig.motor_encoder_counts_per_rev,
-                      torque_limit_Nm=rig.torque_limit_Nm or pset.motor_torque_limit_Nm,
+                      substeps=rig.plant_substeps,
+                      encoder_counts_per_rev=rig.output_encoder_counts_per_rev,
+                      motor_encoder_counts_per_rev=rig.encoder_counts_per_rev,
+                      torque_limit_Nm=rig.torque_limit_Nm,
                       current_lag_s=rig.current_lag_s, delay_samples=rig.delay_samples,
                       speed_filter_hz=cfg.controller.speed_filter_hz,
                       knee_accel_filter_hz=cfg.controller.knee_accel_filter_hz,
                       sign_width_rad_s=cfg.controller.sign_width_rad_s, shape=cfg.layers.shape,
-                      static_friction_ratio=rig.static_friction_ratio)
-    x0 = initial_state(walk.theta_h[0], tau[0], model[4],
-                       2 * np.pi / (rig.motor_encoder_counts_per_rev or counts), 2 * np.pi / counts)
+                      static_friction_ratio=cfg.rig.static_friction_ratio)
+    x0 = initial_state(walk.theta_h[0], tau[0], model[4], 2 * np.pi / rig.encoder_counts_per_rev,
+                       2 * np.pi / rig.output_encoder_counts_per_rev, rig.delay_samples)
     valid = walk.t - walk.t[0] >= cfg.gait.skip_s
     return Prepared(cfg, walk, tau, inputs, setup, x0, valid, float(bw), gain, pset.name, str(gpath))
+
+
+def rig_spec(cfg: SmcConfig):
+    """The bench of the study: ``default_rig("rsea")`` with the config's overrides."""
+    from ..bench.rig import default_rig
+
+    over = {k: v for k, v in cfg.rig.model_dump().items()
+            if k not in ("static_friction_ratio", "plant_scale") and v is not None}
+    return dataclasses.replace(default_rig("rsea"), **over)
 
 
 def phase_cost(m: dict, cfg: SmcConfig) -> np.ndarray:

@@ -2,13 +2,17 @@
 
 One controller sample (period T, default 1 ms) is compiled as a CasADi Function:
 
-1. measure: encoder quantization of motor and knee angles plus seeded angle noise;
+1. measure: seeded angle noise then encoder quantization of motor and knee angles
+   (:func:`rsea_design.bench.rig.quantizer`, as on the bench: count flicker);
 2. estimate speeds by first-order filtered differences (knee acceleration likewise);
 3. the control law (:mod:`rsea_design.smc.control`) with the layer schedule;
-4. torque limit, optional one-sample computation delay, zero-order hold;
-5. ``substeps`` plant steps of length T/substeps with the current-loop lag and the true
-   stick-slip friction of :func:`rsea_design.models.rsea.stick_slip_step`; the knee angle
-   is interpolated linearly within the sample.
+4. torque limit, transport delay of ``delay_samples`` samples, zero-order hold
+   (:func:`~rsea_design.bench.rig.saturation`, :func:`~rsea_design.bench.rig.delay_line`);
+5. ``substeps`` plant steps of length T/substeps with the current-loop lag
+   (:func:`~rsea_design.bench.rig.lag_step`) and the true stick-slip friction of
+   :func:`rsea_design.bench.rig.plant_substep` (the model's ``stick_slip_step``; the local
+   :func:`plant_substep` when a static friction level above Coulomb is asked for); the knee
+   angle is interpolated linearly within the sample.
 
 A trial is that step run with ``mapaccum`` over the whole walk; many candidate layers are
 run at once with ``map`` (threads). The plant is the truth (``plant`` parameters), the
@@ -27,9 +31,14 @@ from .control import feedback_linearization_torque, f_hat, layer_schedule, smc_t
 #: order of the per-sample exogenous input vector
 INPUT_NAMES = ("theta_h0", "theta_h1", "tau_d", "dtau_d", "ddtau_d", "stance", "t_since_s",
                "noise_m", "noise_h")
-#: order of the state vector
+#: order of the state vector; the delay line of the motor command follows (max(delay, 1))
 STATE_NAMES = ("theta_m", "omega_m", "tau_act", "meas_m_prev", "omega_hat", "meas_h_prev",
-               "omega_h_hat", "alpha_h_hat", "u_prev")
+               "omega_h_hat", "alpha_h_hat")
+
+
+def n_states(setup) -> int:
+    """Length of the state vector of a set-up (states + delay buffer)."""
+    return len(STATE_NAMES) + max(int(setup.delay_samples), 1)
 #: order of the per-sample outputs
 OUTPUT_NAMES = ("tau_o", "u", "theta_m", "s", "phi")
 #: control laws
@@ -81,28 +90,40 @@ def plant_substep(x, u, theta_h, plant, h, static_ratio: float = 1.0):
 
 
 def build_step(setup: LoopSetup, law: str = "sat") -> ca.Function:
-    """The per-sample step ``F(x[9], w[9], p[3]) -> (x_next[9], y[5])`` as a CasADi Function.
+    """The per-sample step ``F(x[nx], w[9], p[3]) -> (x_next[nx], y[5])`` as a CasADi Function.
 
     ``p`` = (Phi_SW [rad/s], Phi_ST [rad/s], transition [s]); ignored by ``sgn`` and ``fl``.
     """
     if law not in LAWS:
         raise ValueError(f"unknown control law {law!r}; expected one of {', '.join(LAWS)}")
+    from ..bench import rig as blocks
+
     T, n = setup.sample_time_s, int(setup.substeps)
     h = T / n
-    q = 2 * np.pi / setup.encoder_counts_per_rev
-    q_m = 2 * np.pi / (setup.motor_encoder_counts_per_rev or setup.encoder_counts_per_rev)
     a_w = float(np.exp(-2 * np.pi * setup.speed_filter_hz * T))
     a_acc = float(np.exp(-2 * np.pi * setup.knee_accel_filter_hz * T))
-    lag = float(np.exp(-h / setup.current_lag_s)) if setup.current_lag_s > 0 else 0.0
+    quant_m = blocks.quantizer(setup.motor_encoder_counts_per_rev or setup.encoder_counts_per_rev)
+    quant_h = blocks.quantizer(setup.encoder_counts_per_rev)
+    lag = blocks.lag_step(setup.current_lag_s, h)
+    limit = blocks.saturation(setup.torque_limit_Nm)
+    delay = blocks.delay_line(int(setup.delay_samples))
+    if setup.static_friction_ratio == 1.0:
+        plant = blocks.plant_substep("rsea", h)
+        substep = lambda xp, u, th: plant(xp, u, th, ca.DM(setup.plant))  # noqa: E731
+    else:
+        substep = lambda xp, u, th: plant_substep(xp, u, th, setup.plant, h,  # noqa: E731
+                                                  setup.static_friction_ratio)
     k_hat = setup.model[4]
-    x = ca.SX.sym("x", len(STATE_NAMES))
+    nb = max(int(setup.delay_samples), 1)
+    x = ca.SX.sym("x", len(STATE_NAMES) + nb)
     w = ca.SX.sym("w", len(INPUT_NAMES))
     p = ca.SX.sym("p", 3)
-    th_m, om_m, tau_act, mm_prev, om_hat, mh_prev, omh_hat, alh_hat, u_prev = (x[i] for i in range(9))
+    th_m, om_m, tau_act, mm_prev, om_hat, mh_prev, omh_hat, alh_hat = (x[i] for i in range(8))
+    buf = x[8:]
     th_h0, th_h1, tau_d, dtau_d, ddtau_d, stance, t_since, n_m, n_h = (w[i] for i in range(9))
-    # measurement: quantization then angle noise
-    meas_m = q_m * ca.floor(th_m / q_m + 0.5) + n_m
-    meas_h = q * ca.floor(th_h0 / q + 0.5) + n_h
+    # measurement: angle noise, then the encoder's quantizer (bench convention)
+    meas_m = quant_m(th_m + n_m)
+    meas_h = quant_h(th_h0 + n_h)
     om_hat_n = a_w * om_hat + (1 - a_w) * (meas_m - mm_prev) / T
     omh_n = a_w * omh_hat + (1 - a_w) * (meas_h - mh_prev) / T
     alh_n = a_acc * alh_hat + (1 - a_acc) * (omh_n - omh_hat) / T
@@ -122,30 +143,30 @@ def build_step(setup: LoopSetup, law: str = "sat") -> ca.Function:
                    setup.sign_width_rad_s)
         u = smc_torque(s, fh, setup.gain_rad_s2, setup.inertia_hat_kg_m2,
                        None if law == "sgn" else phi)
-    u = ca.fmin(ca.fmax(u, -setup.torque_limit_Nm), setup.torque_limit_Nm)
-    u_apply = u_prev if setup.delay_samples else u
+    u = limit(u)
+    u_apply, buf_next = delay(buf, u)
     k_true = setup.plant[4]
     tau_o = k_true * (th_m - th_h0)
     xp = ca.vertcat(th_m, om_m)
     for j in range(n):
-        tau_act = lag * tau_act + (1 - lag) * u_apply
+        tau_act = lag(tau_act, u_apply)
         th_h = th_h0 + (th_h1 - th_h0) * (j + 1) / n
-        xp = plant_substep(xp, tau_act, th_h, setup.plant, h, setup.static_friction_ratio)
-    x_next = ca.vertcat(xp[0], xp[1], tau_act, meas_m, om_hat_n, meas_h, omh_n, alh_n, u)
+        xp = substep(xp, tau_act, th_h)
+    x_next = ca.vertcat(xp[0], xp[1], tau_act, meas_m, om_hat_n, meas_h, omh_n, alh_n, buf_next)
     y = ca.vertcat(tau_o, u, th_m, s, phi)
     return ca.Function(f"rsea_{law}_step", [x, w, p], [x_next, y], ["x", "w", "p"],
                        ["x_next", "y"])
 
 
 def initial_state(theta_h0: float, tau_d0: float, k: float, q_m: float,
-                  q_h: float | None = None) -> np.ndarray:
+                  q_h: float | None = None, delay_samples: int = 0) -> np.ndarray:
     """State at rest with the motor at the angle giving the first desired torque.
 
     ``q_m``, ``q_h`` are the motor and knee encoder quanta [rad] (``q_h`` defaults to ``q_m``).
     """
     q_h = q_m if q_h is None else q_h
     th_m = theta_h0 + tau_d0 / k
-    x = np.zeros(len(STATE_NAMES))
+    x = np.zeros(len(STATE_NAMES) + max(int(delay_samples), 1))
     x[0] = th_m
     x[3] = q_m * np.floor(th_m / q_m + 0.5)
     x[5] = q_h * np.floor(theta_h0 / q_h + 0.5)
@@ -196,7 +217,7 @@ class TrialRunner:
         self.jit = bool(jit) and jit_available()
         step = build_step(setup, law)
         acc = step.mapaccum("trial", self.n_samples, [0], [0])
-        x = ca.MX.sym("x", len(STATE_NAMES))
+        x = ca.MX.sym("x", n_states(setup))
         w = ca.MX.sym("w", len(INPUT_NAMES), self.n_samples)
         p = ca.MX.sym("p", 3)
         _, ys = acc(x, w, ca.repmat(p, 1, self.n_samples))
@@ -228,3 +249,79 @@ class TrialRunner:
 
             raise SimulationError(f"walking simulation ({self.law}) diverged: non-finite outputs")
         return y
+
+
+def python_loop_trial(setup: LoopSetup, inputs: np.ndarray, x0: np.ndarray, layer,
+                      law: str = "sat") -> np.ndarray:
+    """The same closed loop as :func:`build_step`, as a plain per-sample Python loop.
+
+    A reference for tests (it must give the same numbers as the compiled trial) and the
+    baseline of ``benchmarks/bench_smc.py``. Returns outputs (5, N).
+    """
+    import math
+
+    from .control import transition_shape
+
+    if law not in ("sat", "sgn"):
+        raise ValueError(f"python_loop_trial: law {law!r}; expected 'sat' or 'sgn'")
+    T, n = setup.sample_time_s, int(setup.substeps)
+    h = T / n
+    q = 2 * np.pi / setup.encoder_counts_per_rev
+    q_m = 2 * np.pi / (setup.motor_encoder_counts_per_rev or setup.encoder_counts_per_rev)
+    a_w = math.exp(-2 * np.pi * setup.speed_filter_hz * T)
+    a_acc = math.exp(-2 * np.pi * setup.knee_accel_filter_hz * T)
+    alpha = 1.0 - math.exp(-h / setup.current_lag_s) if setup.current_lag_s > 0 else 1.0
+    a1, a2, a3, inertia, k_hat = setup.model
+    pa1, pa2, pa3, p_inertia, pk = setup.plant
+    lam, gain, i_hat, lim = (setup.lam_per_s, setup.gain_rad_s2, setup.inertia_hat_kg_m2,
+                             setup.torque_limit_Nm)
+    sw_w = setup.sign_width_rad_s
+    phi_sw, phi_st, tr = (float(v) for v in layer)
+    th_m, om_m, tau_act, mm_prev, om_hat, mh_prev, omh_hat, alh_hat = map(float, x0[:8])
+    nd = int(setup.delay_samples)
+    buf = [float(v) for v in x0[8:]]
+    W = np.asarray(inputs, dtype=float).T.tolist()
+    N = len(W)
+    out = np.empty((5, N))
+    sign = lambda v: 1.0 if v > 0 else (-1.0 if v < 0 else 0.0)  # noqa: E731
+    for i in range(N):
+        th_h0, th_h1, tau_d, dtau_d, ddtau_d, stance, t_since, n_m, n_h = W[i]
+        meas_m = q_m * math.floor((th_m + n_m) / q_m + 0.5)
+        meas_h = q * math.floor((th_h0 + n_h) / q + 0.5)
+        om_hat_n = a_w * om_hat + (1 - a_w) * (meas_m - mm_prev) / T
+        omh_n = a_w * omh_hat + (1 - a_w) * (meas_h - mh_prev) / T
+        alh_n = a_acc * alh_hat + (1 - a_acc) * (omh_n - omh_hat) / T
+        th_md = tau_d / k_hat + meas_h
+        dth_md = dtau_d / k_hat + omh_n
+        ddth_md = ddtau_d / k_hat + alh_n
+        e = meas_m - th_md
+        de = om_hat_n - dth_md
+        s = de + lam * e
+        r = transition_shape(t_since / tr, setup.shape)
+        w_st = stance * r + (1 - stance) * (1 - r)
+        phi = phi_sw + (phi_st - phi_sw) * w_st
+        sg = sign(om_hat_n) if sw_w == 0 else math.tanh(om_hat_n / sw_w)
+        fh = (k_hat * (meas_h - meas_m) - (a1 + a2 * sg + a3 * om_hat_n)) / inertia - ddth_md + lam * de
+        swf = sign(s) if law == "sgn" else min(max(s / phi, -1.0), 1.0)
+        u = min(max(i_hat * (-fh - gain * swf), -lim), lim)
+        if nd == 0:
+            u_apply = u
+        else:
+            u_apply = buf[0]
+            buf = buf[1:] + [u]
+        out[:, i] = (pk * (th_m - th_h0), u, th_m, s, phi)
+        for j in range(n):
+            tau_act = tau_act + alpha * (u_apply - tau_act)
+            th_h = th_h0 + (th_h1 - th_h0) * (j + 1) / n
+            net = tau_act + pk * (th_h - th_m) - pa1
+            at_rest = om_m == 0
+            if at_rest and abs(net) <= setup.static_friction_ratio * pa2:
+                om_next = 0.0
+            else:
+                direction = sign(net) if at_rest else sign(om_m)
+                w_free = (om_m + h * (net - pa2 * direction) / p_inertia) / (1 + h * pa3 / p_inertia)
+                om_next = 0.0 if w_free * direction < 0 else w_free
+            th_m = th_m + h * om_next
+            om_m = om_next
+        mm_prev, om_hat, mh_prev, omh_hat, alh_hat = meas_m, om_hat_n, meas_h, omh_n, alh_n
+    return out

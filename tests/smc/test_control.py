@@ -54,8 +54,8 @@ def test_boundary_layer_is_attractive_under_the_bound():
     # ideal sensors, no delay or lag, plant at a corner of the uncertainty box (inertia +15 %
     # within +-20 %): with K from the bound, S enters the layer and stays near it
     # (Slotine & Li 7.2: the layer is invariant up to the sampling effect)
-    prep = _prep(angle_noise_rad=0.0, delay_samples=0, current_lag_s=0.0,
-                 encoder_counts_per_rev=2.0 ** 24)
+    prep = _prep(angle_noise_std_rad=0.0, delay_samples=0, current_lag_s=0.0,
+                 encoder_counts_per_rev=2.0 ** 24, output_encoder_counts_per_rev=2.0 ** 24)
     phi = 2.0
     y = prep.simulate(np.array([[phi, phi, 0.1]]))[0]
     s = y[3][prep.valid]
@@ -83,8 +83,8 @@ def test_chattering_appears_with_sgn_and_thin_layers():
 
 
 def test_feedback_linearization_tracks_with_exact_model():
-    prep = _prep(plant_scale={}, angle_noise_rad=0.0, delay_samples=0, current_lag_s=0.0,
-                 encoder_counts_per_rev=2.0 ** 24)
+    prep = _prep(plant_scale={}, angle_noise_std_rad=0.0, delay_samples=0, current_lag_s=0.0,
+                 encoder_counts_per_rev=2.0 ** 24, output_encoder_counts_per_rev=2.0 ** 24)
     m = prep.metrics(np.array([[1.0, 1.0, 0.1]]), law="fl")
     # exact model, ideal sensors: what is left is the lag of the estimated derivatives,
     # sampling and stick-slip; under 10 % of the RMS desired torque ([TMECH12] reached
@@ -113,3 +113,14 @@ def test_loopsetup_rejects_unknown_law():
                       inertia_hat_kg_m2=0.02)
     with pytest.raises(ValueError, match="unknown control law 'pid'"):
         TrialRunner(setup, np.zeros((9, 10)), np.zeros(9), "pid")
+
+
+def test_compiled_trial_equals_plain_python_loop():
+    # the benchmark's baseline and the compiled loop are the same model: same numbers
+    from rsea_design.smc.simulate import python_loop_trial
+
+    prep = _prep(duration=3.0)
+    layer = (0.4, 1.5, 0.08)
+    y = prep.simulate(np.array([layer]))[0]
+    yp = python_loop_trial(prep.setup, prep.inputs, prep.x0, layer)
+    np.testing.assert_allclose(y, yp, rtol=0, atol=1e-8)
