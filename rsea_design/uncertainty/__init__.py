@@ -1,0 +1,20 @@
+"""Uncertainty stage: envelope of |G_i/G_nom - 1| and a convex, stable, minimum-phase W(s) overbound.
+
+>>> import numpy as np
+>>> from rsea_design.uncertainty import fit_weight
+>>> w = np.logspace(0, 3, 30)
+>>> W = fit_weight((w, 0.01 * w / np.sqrt(1 + (w / 200) ** 2)), order=1)
+>>> W.max_violation_db <= 0.0
+True
+"""
+
+from .envelope import (FrequencyGridWarning, SingleExperimentWarning, UncertaintyEnvelope,
+                       UncertaintyWarning, ZeroUncertaintyWarning, interp_log_frequency,
+                       uncertainty_envelope)
+from .weight import (DEFAULT_SOLVER_OPTIONS, ORDERS, UncertaintyWeight, WeightFitWarning,
+                     fit_weight, frequency_weights, load_weight)
+
+__all__ = ["DEFAULT_SOLVER_OPTIONS", "FrequencyGridWarning", "ORDERS", "SingleExperimentWarning",
+           "UncertaintyEnvelope", "UncertaintyWarning", "UncertaintyWeight", "WeightFitWarning",
+           "ZeroUncertaintyWarning", "fit_weight", "frequency_weights", "interp_log_frequency",
+           "load_weight", "uncertainty_envelope"]

@@ -1,0 +1,728 @@
+"""A stable, minimum-phase rational W(s) that overbounds an uncertainty envelope.
+
+Method (convex, cvxpy + CLARABEL)
+---------------------------------
+Frequencies are normalized by ``w_ref = sqrt(w_min w_max)`` and mapped onto
+``y = (1 - x)/(1 + x)`` in [-1, 1], ``x = (w/w_ref)^2`` (the bilinear map of the
+jw axis onto the unit circle, ``y = cos(theta)``). For a W(s) of order n,
+``|W(jw)|^2 = P(y)/R(y)`` with P, R polynomials of degree n in y, written in the
+Chebyshev basis (well conditioned from 0.1 to 1e4 rad/s and beyond). Both are
+kept nonnegative on [-1, 1] *exactly* by the Markov-Lukacs sum-of-squares
+parametrization (PSD Gram matrices): ``s0 + (1 - y^2) s1`` for even n,
+``(1 + y) s0 + (1 - y) s1`` for odd n. The overbound ``P(y_k) >= l_k^2 R(y_k)`` at
+every measured frequency is linear in the coefficients.
+
+1. Weighted log-Chebyshev fit: bisection on t with the linear feasibility
+   problem ``l_k^2 R_k <= P_k <= (1 + t/rho_k) l_k^2 R_k`` (quasi-convex: minimal
+   weighted max excess; rho_k the frequency weights).
+2. Tightening of the weighted *mean* log excess ``sum rho_k log(P_k / (l_k^2 R_k))``
+   by majorization-minimization (log P_k is concave: replaced by its tangent; -log R_k
+   stays exact, an exponential cone), each step convex and never worse than the
+   last, starting from step 1.
+3. Spectral factor: the roots of P and R in y map to x, then to s = +-j w_ref
+   sqrt(x); the left-half-plane ones are the zeros and poles of W (stable, minimum
+   phase).
+4. Final rescale of the gain so that ``|W(jw_k)| >= l_k`` holds at every measured
+   frequency from the returned coefficients themselves (``max_violation_db <= 0``,
+   ``<= -margin_db`` with a margin), reported as ``rescale_db``.
+
+Frequency weighting (default ``"small-gain"``): weight 1 where the envelope is
+between -15 dB and 0 dB -- where the small-gain condition |Q W| < 1 binds for a
+Q(s) with Q(0) = 1 rolling off -- decaying (Gaussian in dB distance, 5 dB) to 0.25
+away from that band.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import time
+import warnings
+from typing import Any, Sequence
+
+import numpy as np
+from numpy.polynomial import chebyshev as C
+
+from ..errors import InputError, UncertaintyError
+from ..io import Frf
+from ..results import Result
+from .envelope import UncertaintyEnvelope, UncertaintyWarning, ZeroUncertaintyWarning, uncertainty_envelope
+
+#: orders that fit_weight accepts
+ORDERS = (1, 2, 3, 4, 5, 6)
+
+#: default solver options (CLARABEL)
+DEFAULT_SOLVER_OPTIONS = {"max_iter": 200}
+
+
+_INFEASIBLE = object()
+
+
+class WeightFitWarning(UncertaintyWarning):
+    """The fit needed a repair (root moved off the jw axis, far zero dropped, ...)."""
+
+
+@dataclasses.dataclass(frozen=True)
+class UncertaintyWeight(Result):
+    """A fitted multiplicative-uncertainty weight W(s) and its fit statistics.
+
+    Attributes
+    ----------
+    num, den : tuple of float
+        W(s) = num(s)/den(s), descending powers of s (den monic).
+    order : int
+        Order n of W (number of poles).
+    max_violation_db : float
+        ``max_k 20 log10(l_k / |W(jw_k)|)`` over the measured frequencies: <= 0
+        (<= -margin_db with a margin).
+    mean_excess_db, max_excess_db : float
+        Mean and max of ``20 log10(|W(jw_k)| / l_k)`` over the measured frequencies.
+    w : tuple of float
+        The measured frequencies [rad/s].
+    envelope : tuple of float
+        The envelope magnitude ``l_k = max_i |G_i/G_nom - 1|`` at each (not dB).
+    pointwise : tuple of tuple of float
+        Each experiment's ``|G_i/G_nom - 1|`` (for the figure).
+    sources : tuple of str
+        Each experiment's source.
+    nominal : str
+        The nominal model used.
+    margin_db : float
+        Safety margin put on top of the envelope.
+    weighting : str
+        The frequency weighting used.
+    weights : tuple of float
+        The weight rho_k of each frequency in the fit.
+    w_ref_rad_s : float
+        Frequency normalization sqrt(w_min w_max) [rad/s].
+    chebyshev_level_db : float
+        Weighted max excess after the log-Chebyshev bisection (step 1).
+    rescale_db : float
+        Gain change of the final rescale (besides the margin); near 0 when the SDP is accurate.
+    zeros, poles : tuple of complex
+        Zeros and poles of W [rad/s], all in the open left half plane.
+    fit_time_s : float
+        Wall time of the fit.
+    order_scan : tuple of tuple of float
+        With ``order="auto"``: rows (order, mean_excess_db, max_excess_db, fit_time_s).
+    diagnostics : tuple of str
+        Every warning of the envelope and the fit.
+    """
+
+    kind = "uncertainty_weight"
+
+    num: tuple[float, ...]
+    den: tuple[float, ...]
+    order: int
+    max_violation_db: float
+    mean_excess_db: float
+    max_excess_db: float
+    w: tuple[float, ...]
+    envelope: tuple[float, ...]
+    pointwise: tuple[tuple[float, ...], ...] = ()
+    sources: tuple[str, ...] = ()
+    nominal: str = ""
+    margin_db: float = 0.0
+    weighting: str = ""
+    weights: tuple[float, ...] = ()
+    w_ref_rad_s: float = 1.0
+    chebyshev_level_db: float = 0.0
+    rescale_db: float = 0.0
+    zeros: tuple[complex, ...] = ()
+    poles: tuple[complex, ...] = ()
+    fit_time_s: float = 0.0
+    order_scan: tuple[tuple[float, ...], ...] = ()
+    diagnostics: tuple[str, ...] = ()
+
+    def tf(self):
+        """W(s) as a ``control.TransferFunction``."""
+        import control
+
+        return control.TransferFunction(list(self.num), list(self.den))
+
+    def magnitude(self, w_rad_s) -> np.ndarray:
+        """|W(jw)| at the given frequencies [rad/s]."""
+        s = 1j * np.asarray(w_rad_s, dtype=float)
+        return np.abs(np.polyval(self.num, s) / np.polyval(self.den, s))
+
+
+# ----------------------------------------------------------------------------- weights
+
+
+def frequency_weights(envelope: np.ndarray, weighting: Any = "small-gain") -> tuple[np.ndarray, str]:
+    """Frequency weights rho_k in (0, 1] for the fit, and a description.
+
+    Parameters
+    ----------
+    envelope : array
+        Envelope magnitude at each frequency.
+    weighting : "small-gain", "uniform", (lo_db, hi_db) or array
+        ``"small-gain"``: the band (-15 dB, 0 dB); a tuple: another band in dB; an
+        array: the weights themselves (positive, one per frequency).
+
+    >>> rho, _ = frequency_weights(np.array([1e-3, 0.1, 0.5, 3.0]))
+    >>> np.round(rho, 3).tolist()
+    [0.25, 0.526, 1.0, 0.27]
+    """
+    env_db = 20 * np.log10(np.maximum(envelope, 1e-300))
+    if isinstance(weighting, str):
+        key = weighting.strip().lower()
+        if key == "uniform":
+            return np.ones_like(env_db), "uniform"
+        if key not in ("small-gain", "small_gain", "default"):
+            raise UncertaintyError(f"weighting: found {weighting!r}; expected 'small-gain', "
+                                   "'uniform', a band (lo_db, hi_db) or an array of weights")
+        lo, hi = -15.0, 0.0
+    else:
+        arr = np.asarray(weighting, dtype=float).ravel()
+        if arr.size == 2 and env_db.size != 2:
+            lo, hi = sorted(float(v) for v in arr)
+        else:
+            if arr.size != env_db.size:
+                raise UncertaintyError(f"weighting: {arr.size} weights for {env_db.size} frequencies; "
+                                       "expected one positive weight per frequency or a band (lo_db, hi_db)")
+            if not (np.isfinite(arr).all() and (arr > 0).all()):
+                raise UncertaintyError("weighting: expected finite positive weights")
+            return arr / arr.max(), "user weights"
+    dist = np.where(env_db < lo, lo - env_db, np.where(env_db > hi, env_db - hi, 0.0))
+    rho = 0.25 + 0.75 * np.exp(-(dist / 5.0) ** 2)
+    return rho, f"band {lo:g} dB to {hi:g} dB (weight 1 inside, 0.25 far away)"
+
+
+# ----------------------------------------------------------------------------- SOS pieces
+
+
+def _gram_map(mult: np.ndarray, d: int, n: int) -> np.ndarray:
+    """Matrix M with coef(mult * b^T G b) = M vec(G), b = [T_0..T_{d-1}], length n+1."""
+    M = np.zeros((n + 1, d, d))
+    for i in range(d):
+        for j in range(d):
+            c = C.chebmul(mult, C.chebmul(np.eye(d)[i], np.eye(d)[j]))
+            c = c[: n + 1] if len(c) > n + 1 else c
+            M[: len(c), i, j] = c
+    return M.reshape(n + 1, d * d)
+
+
+def _nonneg_on_interval(n: int, cp):
+    """(coefficient expression, PSD variables) of a degree-n polynomial >= 0 on [-1, 1]."""
+    if n % 2 == 0:
+        m = n // 2
+        pieces = [(np.array([1.0]), m + 1)]
+        if m >= 1:
+            pieces.append((np.array([0.5, 0.0, -0.5]), m))
+    else:
+        m = (n - 1) // 2
+        pieces = [(np.array([1.0, 1.0]), m + 1), (np.array([1.0, -1.0]), m + 1)]
+    expr = 0
+    grams = []
+    for mult, d in pieces:
+        G = cp.Variable((d, d), PSD=True)
+        grams.append(G)
+        expr = expr + _gram_map(mult, d, n) @ cp.vec(G, order="F")
+    return expr, grams
+
+
+# ----------------------------------------------------------------------------- core fit
+
+
+def _solve(prob, cp, options: dict) -> str:
+    try:
+        with warnings.catch_warnings():
+            warnings.simplefilter("ignore")
+            prob.solve(solver=cp.CLARABEL, **options)
+    except cp.error.SolverError:
+        return "solver_error"
+    return prob.status
+
+
+def _fit_fixed_order(w: np.ndarray, env: np.ndarray, rho: np.ndarray, n: int,
+                     solver_options: dict, mm_iterations: int, max_excess_slack_db: float | None,
+                     start: tuple[np.ndarray, np.ndarray] | None = None,
+                     mean_method: str = "both") -> dict:
+    """Chebyshev coefficients (p, r) of |W|^2 = P/R for the normalized envelope ``env``.
+
+    ``start``: a feasible (p, r) of a lower order (padded with zeros, it is feasible
+    here too), so the fit of order n is never worse than that of order n - 1.
+    """
+    import cvxpy as cp
+
+    w_ref = float(np.sqrt(w[0] * w[-1]))
+    x = (w / w_ref) ** 2
+    y = (1 - x) / (1 + x)
+    V = C.chebvander(y, n)
+    e2 = env ** 2
+    A = V / e2[:, None]          # P_k / l_k^2
+    B = V                        # R_k
+    # between the measured points (3 per interval, log spaced) |W| may exceed the larger
+    # neighbour by at most the fit's level + 3 dB: no resonance hides between the points
+    lw = np.log(w)
+    frac = np.array([0.25, 0.5, 0.75])
+    wm = np.exp((lw[:-1, None] + frac[None, :] * np.diff(lw)[:, None]).ravel())
+    xm = (wm / w_ref) ** 2
+    Vm = C.chebvander((1 - xm) / (1 + xm), n)
+    cm = 2.0 * np.repeat(np.maximum(e2[:-1], e2[1:]), len(frac))
+    rhom = np.repeat(np.minimum(rho[:-1], rho[1:]), len(frac))
+    Am = Vm / cm[:, None]
+    Vg = C.chebvander(np.cos(np.linspace(0, np.pi, 2001)), n)
+    p = cp.Variable(n + 1)
+    r = cp.Variable(n + 1)
+    Pp, _ = _nonneg_on_interval(n, cp)
+    Rp, _ = _nonneg_on_interval(n, cp)
+    Mp, _ = _nonneg_on_interval(n, cp)
+    # floors keep the roots of P and R off [-1, 1] (zeros and poles off the jw axis): R >= 1e-7
+    # (R has mean 1) bounds how lightly damped a pole can be, P >= 1e-4 min l^2 how deep a notch
+    delta_r = 1e-7
+    delta_p = 1e-4 * e2.min()
+    # |W|^2 <= 4 max l^2 at every frequency (+6 dB over the envelope's peak, also beyond
+    # the measured band): M^2 R - P >= 0 on [-1, 1]
+    peak2 = 4.0 * e2.max()
+    base = [r[0] == 1.0, p - np.eye(n + 1)[0] * delta_p == Pp, r - np.eye(n + 1)[0] * delta_r == Rp,
+            peak2 * r - p == Mp]
+    # data rows scaled per point; the scaling does not change the feasible set but the
+    # solver's numerics: by 1/R_k of the last accepted solution (R spans decades), and as
+    # fallbacks by 1 and by the row norm
+    sc = cp.Parameter(len(w), nonneg=True)
+    gap = cp.multiply(sc, A @ p - B @ r)
+    row_norm = 1.0 / np.abs(A).max(axis=1)
+    failures = [0]
+
+    def ratios(pv, rv):
+        rk = B @ rv
+        if not (np.isfinite(rk).all() and (rk > 0).all()):
+            return None
+        return (A @ pv) / rk
+
+    def mid_ratios(pv, rv):
+        rk = Vm @ rv
+        if not (np.isfinite(rk).all() and (rk > 0).all()):
+            return None
+        return (Am @ pv) / rk
+
+    def repaired(cap_ratio):
+        """(p, r) of the solver, P raised to meet the overbound; None if unusable."""
+        if p.value is None or r.value is None:
+            return None
+        q = ratios(p.value, r.value)
+        if q is None or not q.min() > 1 - 1e-3:
+            return None
+        k = 1.0 / min(q.min(), 1.0)
+        qm = mid_ratios(p.value, r.value)
+        if qm is None:
+            return None
+        # the solver's SOS certificates, checked on a dense grid of the whole interval
+        pg, rg = Vg @ p.value * k, Vg @ r.value
+        if not (rg.min() >= 0.5 * delta_r and pg.min() >= 0 and (pg <= 1.01 * peak2 * rg).all()):
+            return None
+        if cap_ratio is not None:
+            cap_d, cap_m = cap_ratio
+            if not ((q * k <= cap_d * (1 + 1e-3)).all() and (qm * k <= cap_m * (1 + 1e-3)).all()):
+                return None
+        return p.value * k, r.value.copy()
+
+    def solve_scaled(prob, set_params, ok):
+        for rows in ("last", "one", "norm"):
+            set_params(rows)
+            st = _solve(prob, cp, solver_options)
+            if st in ("optimal", "optimal_inaccurate"):
+                got = ok()
+                if got is _INFEASIBLE:
+                    return None, "infeasible"
+                if got is not None:
+                    return got, st
+            if st in ("infeasible", "unbounded"):
+                return None, st
+            failures[0] += 1
+        return None, "failed"
+
+    def row_scale(rows, rv):
+        return {"last": 1.0 / (B @ rv), "one": np.ones(len(w)), "norm": row_norm}[rows]
+
+    def level_of(pv, rv):
+        q = ratios(pv, rv)
+        qm = mid_ratios(pv, rv)
+        return float(max(np.max((q - 1) * rho), np.max((qm - 1) * rhom)))
+
+    # feasible start: the lower-order fit, or the constant weight W = max l
+    if start is not None:
+        p_best = np.zeros(n + 1)
+        r_best = np.zeros(n + 1)
+        p_best[: len(start[0])] = start[0]
+        r_best[: len(start[1])] = start[1]
+        p_start, r_start = p_best.copy(), r_best.copy()
+    else:
+        p_best = np.eye(n + 1)[0] * e2.max()
+        r_best = np.eye(n + 1)[0]
+
+    # 1. weighted log-Chebyshev bisection; feasibility as "maximize the slack": strictly
+    # feasible for any t, so the interior point method converges; t is feasible when the
+    # optimal slack is >= 0
+    tsc = cp.Parameter(len(w), nonneg=True)
+    tm = cp.Parameter(len(wm), nonneg=True)
+    slack = cp.Variable()
+    mid_gap = Am @ p - Vm @ r
+    cheb = cp.Problem(cp.Maximize(slack), base + [slack <= 1.0, gap >= slack,
+                                                 gap <= cp.multiply(tsc, B @ r) - slack,
+                                                 mid_gap <= cp.multiply(tm, Vm @ r)])
+    u_hi = float(np.log1p(level_of(p_best, r_best)))
+    u_lo = 0.0
+    tol = np.log(10 ** (0.01 / 10))   # 0.01 dB on the weighted max excess
+    while u_hi - u_lo > tol:
+        u = 0.5 * (u_lo + u_hi)
+        t = float(np.expm1(u))
+
+        def set_params(rows, t=t):
+            scale_rows = row_scale(rows, r_best)
+            sc.value = scale_rows
+            tsc.value = scale_rows * t / rho
+            tm.value = t / rhom
+
+        def ok(t=t):
+            if slack.value is None:
+                return None
+            if slack.value < -1e-7:
+                return _INFEASIBLE
+            return repaired((1 + t / rho, 1 + t / rhom))
+
+        got, st = solve_scaled(cheb, set_params, ok)
+        if got is not None:
+            p_best, r_best = got
+            u_hi = min(u, float(np.log1p(level_of(p_best, r_best))))
+        else:
+            u_lo = u
+    level = level_of(p_best, r_best)
+    level_db = float(10 * np.log10(1 + level))
+
+    # 2. majorization-minimization on the weighted mean log excess
+    def mean_log(pv, rv):
+        q = ratios(pv, rv)
+        if q is None or (q <= 0).any():
+            return np.inf
+        return float(np.sum(rho * np.log(q)) / rho.sum())
+
+    if mm_iterations > 0:
+        inv = cp.Parameter(len(w), nonneg=True)
+        invr = cp.Parameter(len(w), nonneg=True)
+        cap = None
+        cons = base + [gap >= 0]
+        if max_excess_slack_db is not None and np.isfinite(max_excess_slack_db):
+            cap = 10 ** (max_excess_slack_db / 10) * (1 + level / rho)
+            capm = 10 ** (max_excess_slack_db / 10) * (1 + level / rhom)
+            capsc = cp.Parameter(len(w), nonneg=True)
+            cons.append(gap <= cp.multiply(capsc, B @ r))
+            cons.append(mid_gap <= cp.multiply(capm - 1, Vm @ r))
+        # -log(R_k) = -log(R_k / R_prev_k) + const: better scaled for the exponential cone
+        obj = (cp.sum(cp.multiply(rho * 1.0, cp.multiply(inv, A @ p)))
+               - rho @ cp.log(cp.multiply(invr, B @ r)))
+        mm = cp.Problem(cp.Minimize(obj), cons)
+        # Sanathanan-Koerner step: sum rho_k (P_k - l_k^2 R_k) / (l_k^2 R_prev_k), an SDP with
+        # a linear objective (no exponential cone); its iterates are kept only when better
+        sk = cp.Problem(cp.Minimize(rho @ gap), cons)
+
+        def descend(pb, rb, prob_mean):
+            fb = mean_log(pb, rb)
+            for _ in range(mm_iterations):
+                rp = B @ rb
+                inv.value = 1.0 / np.maximum(A @ pb, 1e-300)
+                invr.value = 1.0 / rp
+
+                def set_params(rows, rb=rb):
+                    scale_rows = row_scale(rows, rb)
+                    sc.value = scale_rows
+                    if cap is not None:
+                        capsc.value = (cap - 1) * scale_rows
+
+                got, st = solve_scaled(prob_mean, set_params,
+                                       lambda: repaired(None if cap is None else (cap, capm)))
+                if got is None:
+                    break
+                f_new = mean_log(*got)
+                if not f_new < fb:
+                    break
+                gain = fb - f_new
+                (pb, rb), fb = got, f_new
+                if gain < np.log(10 ** (1e-4 / 10)):
+                    break
+            return pb, rb, fb
+
+        # from the Chebyshev solution and from the lower-order fit: the better one
+        # SK first (fast, large steps), then the exact log majorizer from there
+        seq = {"both": (sk, mm), "sk": (sk,), "mm": (mm,)}[mean_method]
+        cands = []
+        for pb, rb in [(p_best, r_best)] + ([(p_start, r_start)] if start is not None else []):
+            fb = mean_log(pb, rb)
+            for prob_mean in seq:
+                pb, rb, fb = descend(pb, rb, prob_mean)
+            cands.append((pb, rb, fb))
+        p_best, r_best, _ = min(cands, key=lambda c: c[2])
+    return dict(p=p_best, r=r_best, w_ref=w_ref, level_db=level_db, solver_failures=failures[0])
+
+
+def _roots_to_s(c: np.ndarray, w_ref: float, n: int, what: str, notes: list[str]) -> list[complex]:
+    """Left-half-plane s-roots (rad/s) of the spectral factor of a Chebyshev polynomial in y."""
+    c = np.array(c, dtype=float)
+    scale = np.max(np.abs(c))
+    while len(c) > 1 and abs(c[-1]) <= 1e-13 * scale:
+        c = c[:-1]
+    yr = C.chebroots(c) if len(c) > 1 else np.array([])
+    out: list[complex] = []
+    n_inf = 0
+    for yv in yr:
+        if abs(1 + yv) < 1e-14:
+            n_inf += 1
+            continue
+        xv = (1 - yv) / (1 + yv)
+        if abs(xv) > 1e12:      # |s| > 1e6 w_ref: a root at infinity for the measured band
+            n_inf += 1
+            continue
+        if abs(np.imag(xv)) <= 1e-10 * max(1.0, abs(xv)) and np.real(xv) >= 0:
+            # a root on the jw axis (x >= 0): reflected onto the negative real axis, which can
+            # only raise |W| for a zero (x + x_r >= |x - x_r|); tiny x_r is the zero at s ~ 0
+            xr = float(np.real(xv))
+            if xr > 1e-8:
+                notes.append(f"a {what} of W on the jw axis at {w_ref * np.sqrt(xr):.4g} rad/s was "
+                             "moved onto the negative real axis")
+            out.append(complex(-w_ref * max(np.sqrt(xr), 1e-8), 0.0))
+            continue
+        q = np.sqrt(complex(xv))
+        s = 1j * q * w_ref
+        if s.real > 0:
+            s = -s
+        if abs(s.real) < 1e-9 * abs(s):
+            notes.append(f"a {what} of W near the jw axis at {abs(s):.4g} rad/s got damping 1e-9")
+            s = complex(-1e-9 * abs(s), s.imag)
+        out.append(s)
+    # degree deficit in y: factors (1 + x), i.e. roots at s = -w_ref
+    out += [complex(-w_ref, 0.0)] * (n - len(yr))
+    if n_inf:
+        notes.append(f"{n_inf} {what}(s) of W beyond 1e6 w_ref treated as at infinity")
+    return out
+
+
+def _poly_from_roots(roots: Sequence[complex]) -> np.ndarray:
+    if not len(roots):
+        return np.array([1.0])
+    c = np.poly(np.asarray(roots, dtype=complex))
+    return np.real(c)
+
+
+def _stats(num, den, w, env) -> tuple[float, float, float]:
+    s = 1j * w
+    mag = np.abs(np.polyval(num, s) / np.polyval(den, s))
+    ex = 20 * np.log10(mag / env)
+    return float(-ex.min()), float(ex.mean()), float(ex.max())
+
+
+def _single_order(w, env, rho, n, margin_db, solver_options, mm_iterations, max_excess_slack_db,
+                  start=None):
+    t0 = time.perf_counter()
+    notes: list[str] = []
+    scale = env.max()
+    fit = _fit_fixed_order(w, env / scale, rho, n, solver_options, mm_iterations,
+                           max_excess_slack_db, start)
+    p, r, w_ref, level_db = fit["p"], fit["r"], fit["w_ref"], fit["level_db"]
+    zeros = _roots_to_s(p, w_ref, n, "zero", notes)
+    poles = _roots_to_s(r, w_ref, n, "pole", notes)
+    num = _poly_from_roots(zeros)
+    den = _poly_from_roots(poles)
+    # SDP gain: match |W|^2 to scale^2 P/R in the log-mean over the measured points
+    x = (w / w_ref) ** 2
+    y = (1 - x) / (1 + x)
+    target = np.log(scale ** 2 * C.chebval(y, p) / C.chebval(y, r)) / 2
+    s = 1j * w
+    raw = np.log(np.abs(np.polyval(num, s) / np.polyval(den, s)))
+    k_sdp = float(np.exp(np.mean(target - raw)))
+    num = num * k_sdp
+    ratio = np.abs(np.polyval(num, s) / np.polyval(den, s)) / env
+    k_fix = 10 ** (margin_db / 20) / ratio.min()
+    num_f = num * k_fix
+    for _ in range(60):
+        viol, _, _ = _stats(num_f, den, w, env)
+        if viol <= -margin_db:
+            break
+        num_f = num_f * (1 + 1e-12 + 4 * abs(viol) / 8.686)
+    viol, mean_ex, max_ex = _stats(num_f, den, w, env)
+    rescale_db = float(20 * np.log10(k_fix) - margin_db)
+    return dict(num=num_f, den=den, zeros=[complex(z) for z in zeros], poles=[complex(q) for q in poles],
+                viol=viol, mean=mean_ex, max=max_ex, level_db=level_db, w_ref=w_ref,
+                rescale_db=rescale_db, notes=notes, time=time.perf_counter() - t0, p=p, r=r,
+                solver_failures=fit["solver_failures"])
+
+
+def _as_envelope(frfs_or_envelope, nominal) -> UncertaintyEnvelope:
+    if isinstance(frfs_or_envelope, UncertaintyEnvelope):
+        return frfs_or_envelope
+    if isinstance(frfs_or_envelope, Frf) or (
+            isinstance(frfs_or_envelope, (list, tuple)) and frfs_or_envelope
+            and all(isinstance(f, Frf) for f in frfs_or_envelope)):
+        return uncertainty_envelope(frfs_or_envelope, nominal=nominal)
+    if isinstance(frfs_or_envelope, tuple) and len(frfs_or_envelope) == 2:
+        w = np.asarray(frfs_or_envelope[0], dtype=float).ravel()
+        e = np.asarray(frfs_or_envelope[1], dtype=float).ravel()
+        if w.size != e.size:
+            raise UncertaintyError(f"envelope: {w.size} frequencies but {e.size} values")
+        if not np.isfinite(e).all() or (e < 0).any():
+            raise UncertaintyError("envelope: expected finite nonnegative magnitudes")
+        # reuse the frequency checks
+        from .envelope import _check_frf
+        _check_frf(Frf(w, e.astype(complex) + 1.0), "envelope")
+        return UncertaintyEnvelope(tuple(map(float, w)), tuple(map(float, e)), (tuple(map(float, e)),),
+                                   ("envelope",), "given envelope")
+    raise UncertaintyError(f"expected a list of Frf, an UncertaintyEnvelope or (w, envelope); found "
+                           f"{type(frfs_or_envelope).__name__}")
+
+
+def fit_weight(frfs_or_envelope, nominal: Any = 1, order: int | str = "auto", margin_db: float = 0.0,
+               weighting: Any = "small-gain", solver_options: dict | None = None,
+               mm_iterations: int = 25, max_excess_slack_db: float | None = 6.0,
+               auto_tolerance_db: float = 0.5) -> UncertaintyWeight:
+    """Fit a stable, minimum-phase W(s) with |W(jw_k)| >= envelope at every measured w_k.
+
+    Parameters
+    ----------
+    frfs_or_envelope : list of Frf, UncertaintyEnvelope or (w, envelope)
+        Measured FRFs (the envelope is built with ``nominal``), or an envelope.
+    nominal : 1, number, "mean", control.TransferFunction, (num, den) or Frf
+        Nominal model (see :func:`uncertainty_envelope`); default 1 [TMECH12].
+    order : int 1..6 or "auto"
+        Order of W; ``"auto"``: the lowest order whose mean excess is within
+        ``auto_tolerance_db`` (0.5 dB) of order 6.
+    margin_db : float
+        Safety margin: W bounds the envelope raised by this many dB.
+    weighting : "small-gain", "uniform", (lo_db, hi_db) or array
+        Frequency weighting of the fit (see :func:`frequency_weights`).
+    solver_options : dict, optional
+        CLARABEL options (default :data:`DEFAULT_SOLVER_OPTIONS`).
+    mm_iterations : int
+        Iterations of the mean-excess tightening (0: log-Chebyshev only).
+    max_excess_slack_db : float or None
+        In the tightening, the weighted excess may exceed the Chebyshev level by at
+        most this much (None: no cap).
+    auto_tolerance_db : float
+        Tolerance of the automatic order choice.
+
+    Returns
+    -------
+    UncertaintyWeight
+
+    Raises
+    ------
+    UncertaintyError
+        Bad FRFs (see :func:`uncertainty_envelope`), a bad order or margin, an
+        envelope at or above 0 dB at the lowest frequency.
+
+    Examples
+    --------
+    >>> w = np.logspace(0, 3, 40)
+    >>> env = np.abs(1j * w / 100 / (1j * w / 300 + 1))
+    >>> W = fit_weight((w, env), order=1)
+    >>> W.order, W.max_violation_db <= 0, W.mean_excess_db < 0.5
+    (1, True, True)
+    """
+    t0 = time.perf_counter()
+    if isinstance(order, str):
+        if order.strip().lower() != "auto":
+            raise UncertaintyError(f"order: found {order!r}; expected an integer 1 to 6 or 'auto'")
+        orders = list(ORDERS)
+    else:
+        if isinstance(order, bool) or not isinstance(order, (int, np.integer)) or order not in ORDERS:
+            raise UncertaintyError(f"order: found {order!r}; expected an integer 1 to 6 or 'auto'")
+        orders = [int(order)]
+    try:
+        margin_db = float(margin_db)
+    except (TypeError, ValueError):
+        raise UncertaintyError(f"margin_db: found {margin_db!r}; expected a number of dB") from None
+    if not np.isfinite(margin_db) or margin_db < 0:
+        raise UncertaintyError(f"margin_db: found {margin_db}; expected a finite number >= 0 dB")
+    opts = dict(DEFAULT_SOLVER_OPTIONS if solver_options is None else solver_options)
+
+    with warnings.catch_warnings(record=True) as caught:
+        warnings.simplefilter("always")
+        env_res = _as_envelope(frfs_or_envelope, nominal)
+    for c in caught:
+        warnings.warn_explicit(c.message, c.category, c.filename, c.lineno)
+    diagnostics = list(env_res.diagnostics)
+    w = np.asarray(env_res.w_rad_s, dtype=float)
+    env = np.asarray(env_res.envelope, dtype=float)
+    if env[0] >= 1.0:
+        raise UncertaintyError(
+            f"envelope is {20 * np.log10(env[0]):.2f} dB at the lowest frequency {w[0]:g} rad/s "
+            f"(nominal: {env_res.nominal}); expected below 0 dB: the small-gain condition "
+            "|Q(jw) W(jw)| < 1 with Q(0) = 1 then fails at low frequency, so no Q(s) can meet any "
+            "margin. Check the nominal model (e.g. its DC gain) or the measurement")
+    if (env <= 0).any():
+        floor = 1e-6 * env.max()
+        msg = (f"the envelope is 0 at {int(np.sum(env <= 0))} frequencies; floored at "
+               f"{floor:.3g} (1e-6 of its maximum) for the fit")
+        diagnostics.append(msg)
+        warnings.warn(msg, ZeroUncertaintyWarning, stacklevel=2)
+        env = np.maximum(env, floor)
+    rho, wdesc = frequency_weights(env, weighting)
+
+    # orders fitted in turn, each starting from the one below (never worse than it)
+    fits = {}
+    start = None
+    for n in range(1, max(orders) + 1):
+        fits[n] = _single_order(w, env, rho, n, margin_db, opts, int(mm_iterations),
+                                max_excess_slack_db, start)
+        start = (fits[n]["p"], fits[n]["r"])
+    if len(orders) == 1:
+        chosen = orders[0]
+    else:
+        ref = fits[max(orders)]["mean"]
+        chosen = min(n for n in orders if fits[n]["mean"] <= ref + auto_tolerance_db)
+    f = fits[chosen]
+    for note in f["notes"]:
+        diagnostics.append(note)
+        warnings.warn(note, WeightFitWarning, stacklevel=2)
+    bad = [z for z in f["zeros"] + f["poles"] if not z.real < 0]
+    if bad:  # cannot happen by construction; a guard, not a validation
+        raise UncertaintyError(f"the fitted W has roots {bad} outside the open left half plane")
+    scan = tuple((float(n), fits[n]["mean"], fits[n]["max"], fits[n]["time"]) for n in orders) \
+        if len(orders) > 1 else ()
+    return UncertaintyWeight(
+        num=tuple(float(c) for c in f["num"]), den=tuple(float(c) for c in f["den"]), order=chosen,
+        max_violation_db=f["viol"], mean_excess_db=f["mean"], max_excess_db=f["max"],
+        w=tuple(float(v) for v in w), envelope=tuple(float(v) for v in env),
+        pointwise=env_res.pointwise, sources=env_res.sources, nominal=env_res.nominal,
+        margin_db=margin_db, weighting=wdesc, weights=tuple(float(v) for v in rho),
+        w_ref_rad_s=f["w_ref"], chebyshev_level_db=f["level_db"], rescale_db=f["rescale_db"],
+        zeros=tuple(f["zeros"]), poles=tuple(f["poles"]), fit_time_s=time.perf_counter() - t0,
+        order_scan=scan, diagnostics=tuple(diagnostics))
+
+
+_REQUIRED = ("num", "den", "order", "max_violation_db", "mean_excess_db", "max_excess_db", "w",
+             "envelope")
+
+
+def load_weight(path) -> UncertaintyWeight:
+    """Read a weight JSON (what ``rsea-design uncertainty --json`` prints).
+
+    Raises
+    ------
+    InputError
+        Unreadable file, not JSON, missing or malformed keys (named).
+    """
+    import json
+    from pathlib import Path
+
+    p = Path(path)
+    try:
+        data = json.loads(p.read_text())
+    except OSError as err:
+        raise InputError(f"{p}: cannot read the weight file ({err.strerror})") from None
+    except json.JSONDecodeError as err:
+        raise InputError(f"{p}: not JSON (line {err.lineno}: {err.msg}); expected the output of "
+                         "'rsea-design uncertainty --json'") from None
+    if not isinstance(data, dict):
+        raise InputError(f"{p}: expected a JSON object with keys {', '.join(_REQUIRED)}")
+    missing = [k for k in _REQUIRED if k not in data]
+    if missing:
+        raise InputError(f"{p}: missing key(s) {', '.join(missing)}; expected the output of "
+                         "'rsea-design uncertainty --json'")
+    data = {k: v for k, v in data.items() if k in {f.name for f in dataclasses.fields(UncertaintyWeight)}}
+    try:
+        weight = UncertaintyWeight.from_dict(data)
+    except (TypeError, ValueError, KeyError) as err:
+        raise InputError(f"{p}: malformed weight: {err}") from None
+    if not weight.den or not any(weight.den) or not weight.num:
+        raise InputError(f"{p}: 'den' and 'num' must be nonempty coefficient lists")
+    return weight
