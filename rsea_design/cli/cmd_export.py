@@ -1,0 +1,96 @@
+"""``rsea-design export``: C header (and controller step) from a study's results."""
+
+from __future__ import annotations
+
+import argparse
+
+ORDER = 80
+
+DESCRIPTION = """\
+Write the firmware files of a design: a C99 header with every constant (units in a
+comment on each, provenance, Q(z) as second-order sections for Direct Form II
+transposed, compile-time size checks) and, with --source, the reference controller
+step rsea_controller.c/.h (no allocation, no libm) that mirrors the Python
+reference in rsea_design/controller line by line.
+
+RESULTS is a study's results.json (or its folder), or the JSON that
+`rsea-design synthesize --json` or `rsea-design smc --json` prints.
+
+Before writing, the design is refused (exit 2, nothing written) when it holds NaN/inf,
+when its discrete closed loop is unstable (torque loop: the exported difference
+equations around the sampled actuator model, nominal and at the study's Monte Carlo
+worm-friction end points), when its verified margin is below the required one, or
+when an SMC layer is non-positive or too thin for the sample time.
+
+--verify compiles the files with the machine's C compiler (cc/gcc/clang, or $CC) as
+strict C99, runs them over a 10 s sine and 10 s of the shipped real walk (or --log),
+prints the maximum error against the Python reference, and exits 2 when it is above
+1e-5 (double) or 1e-3 (float) of the command's range.
+"""
+
+
+def register(subparsers) -> None:
+    p = subparsers.add_parser("export", help="write the C firmware header and controller step",
+                              description=DESCRIPTION,
+                              formatter_class=argparse.RawDescriptionHelpFormatter)
+    p.add_argument("results", metavar="RESULTS",
+                   help="results.json of a study (or its folder), or a synthesis / SMC JSON")
+    p.add_argument("--header", metavar="OUT.h", default=None,
+                   help="constants header to write (default: rsea_gains.h beside RESULTS)")
+    p.add_argument("--source", metavar="OUT.c", default=None,
+                   help="also write the controller step OUT.c and its header OUT.h")
+    p.add_argument("--precision", choices=("float", "double"), default="float",
+                   help="type of rsea_real_t and of every literal (default: float)")
+    p.add_argument("--verify", action="store_true",
+                   help="compile and compare with the Python reference before writing; "
+                        "exit 2 above tolerance")
+    p.add_argument("--log", metavar="LOG", action="append", default=None,
+                   help="with --verify: a log (theta_m, theta_h, tau_d, contact or grf) to run "
+                        "instead of the built-in sine and walk; may repeat")
+    p.add_argument("--params", metavar="NAME", default=None,
+                   help="parameter set, when RESULTS does not name one (default: the study's)")
+    p.add_argument("--controller", choices=("torque_loop", "smc"), default=None,
+                   help="which design to export when RESULTS holds both (default: torque_loop)")
+    p.add_argument("--min-margin-db", type=float, default=None,
+                   help="required robust-stability margin [dB] (default: the study's "
+                        "synthesis.q_filter.margin_db, else 15)")
+    p.add_argument("--json", action="store_true", help="print the export report as JSON")
+    p.set_defaults(func=run)
+
+
+def run(args) -> int:
+    from ..errors import ExportError
+    from ..export import export_results, load_design, trajectory_from_log
+    from . import print_json
+
+    trajs = None
+    if args.log:
+        from ..io import read_log
+
+        design = load_design(args.results, params=args.params, controller=args.controller,
+                             min_margin_db=args.min_margin_db)
+        trajs = [trajectory_from_log(read_log(p), design, name=str(p)) for p in args.log]
+    try:
+        rep = export_results(args.results, args.header, args.source, args.precision, args.verify,
+                             params=args.params, controller=args.controller,
+                             min_margin_db=args.min_margin_db, trajectories=trajs)
+    except ExportError as err:
+        report = getattr(err, "report", None)
+        if report is not None:
+            print(report.table())
+        raise
+    if args.json:
+        print_json(rep)
+        return 0
+    if rep.verify is not None:
+        print(rep.verify.table())
+    c = rep.check
+    if rep.controller == "torque_loop":
+        print(f"discrete closed loop: max |pole| {c.max_pole_modulus:.6f} (nominal"
+              f"{', mu ' + ', '.join(f'{m:g}' for m in c.mu_checked) if c.mu_checked else ''}); "
+              f"margin {c.margin_db:.2f} dB (required {c.margin_required_db:.2f} dB)")
+    else:
+        print(f"sliding layer: K T / Phi_min = {c.smc_layer_contraction:.3g} (< 2 required)")
+    for f in rep.files:
+        print(f"wrote {f}")
+    return 0

@@ -1,0 +1,129 @@
+"""The complete discrete controller that firmware runs: every number, in SI units.
+
+:class:`ControllerDesign` gathers what the export writes into the C header and
+what the reference step (:mod:`.torque_loop`, :mod:`.smc_step`) executes: the
+actuator constants, the discrete PID and Q(z) of the torque loop [TMECH12], the
+gait-phase sliding-mode layer [JMD11], the torque limit and the provenance.
+It holds no computation of a design: the synthesis and SMC stages make the
+numbers, :func:`rsea_design.export.load_design` reads them into this object.
+
+The discrete PID (error ``e = r - tau_O``, sample ``k``)::
+
+    i[k] = i[k-1] + pid_i_b0 * e[k] + pid_i_b1 * e[k-1]         (integrator, N m)
+    d[k] = pid_d_a * d[k-1] + pid_d_b * (e[k] - e[k-1])        (derivative, N m)
+    a[k] = F(z) (theta_M[k] - 2 theta_M[k-1] + theta_M[k-2]) / T^2   (acceleration)
+    u    = r / (N_S N_W) + K_P e + i + d + c_I I_E a[k]         (TMECH12 eq. 11)
+
+``F(z)`` is one biquad ``accel_sos`` (the bench's Tustin low-pass of the double
+difference; ``(1, 0, 0, 0, 0)`` for none) and ``c_I`` the inertia-cancellation
+gain (1: the paper's law).
+
+Backward Euler gives ``pid_i_b0 = K_I T``, ``pid_i_b1 = 0``; Tustin
+``pid_i_b0 = pid_i_b1 = K_I T / 2``. The bench's first-order derivative filter
+``d[k] = alpha d[k-1] + (1 - alpha) (e[k] - e[k-1]) / T`` (times K_D),
+``alpha = exp(-w_d T)``, gives ``pid_d_a = alpha``, ``pid_d_b = K_D (1 - alpha) / T``
+(no filter: ``0`` and ``K_D / T``).
+
+The sliding mode ([JMD11] eq. 25) uses speeds from first-order filtered
+backward differences, ``w[k] = a w[k-1] + (1 - a) (theta[k] - theta[k-1]) / T``
+with ``a = exp(-2 pi f_c T)`` (``smc_speed_filter_a``; knee acceleration
+likewise with ``smc_accel_filter_a``), as the SMC stage's simulation does.
+
+The Coulomb sign in f_hat is ``tanh(w / smc_sign_width_rad_s)`` when the width is
+positive (as the SMC stage runs it), evaluated by the rational approximation of
+:func:`rsea_design.controller.step.tanh_approx` (no libm), else ``sgn(w)``.
+
+Q(z) is a cascade of second-order sections ``(b0, b1, b2, a1, a2)`` with
+``a0 = 1``: ``H(z) = (b0 + b1 z^-1 + b2 z^-2) / (1 + a1 z^-1 + a2 z^-2)``.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import math
+
+from ..results import Result
+
+#: names of the controllers a design can hold
+CONTROLLER_KINDS = ("torque_loop", "smc")
+
+
+@dataclasses.dataclass(frozen=True)
+class ControllerDesign(Result):
+    """Every number the firmware controller needs (see the module docstring for the laws)."""
+
+    kind = "controller_design"
+
+    #: which controller ``rsea_controller_step`` runs: ``"torque_loop"`` or ``"smc"``
+    controller: str
+    # provenance
+    toolkit_version: str
+    study_name: str
+    config_hash: str
+    actuator: str
+    # actuator constants
+    sample_time_s: float
+    n_spur: float
+    n_worm: float
+    spring_k_Nm_per_rad: float
+    extended_inertia_kg_m2: float
+    friction_a1_Nm: float
+    friction_a2_Nm: float
+    friction_a3_Nm_s_per_rad: float
+    torque_limit_Nm: float
+    # torque loop [TMECH12]: PID (continuous gains and discrete form) and Q(z)
+    has_torque_loop: bool = False
+    pid_kp: float = 0.0
+    pid_ki_per_s: float = 0.0
+    pid_kd_s: float = 0.0
+    pid_i_b0: float = 0.0
+    pid_i_b1: float = 0.0
+    pid_d_a: float = 0.0
+    pid_d_b: float = 0.0
+    pid_method: str = ""
+    inertia_compensation: float = 0.0
+    accel_sos: tuple[float, ...] = (1.0, 0.0, 0.0, 0.0, 0.0)
+    q_method: str = ""
+    q_cont_num: tuple[float, ...] = ()
+    q_cont_den: tuple[float, ...] = ()
+    q_num: tuple[float, ...] = ()
+    q_den: tuple[float, ...] = ()
+    q_sos: tuple[tuple[float, ...], ...] = ()
+    q_delay_samples: int = 1
+    margin_db: float = math.nan
+    margin_required_db: float = math.nan
+    # gait-phase sliding mode [JMD11]
+    has_smc: bool = False
+    phi_swing_rad_s: float = 0.0
+    phi_stance_rad_s: float = 0.0
+    phi_transition_s: float = 0.0
+    phi_shape: str = "smoothstep"
+    smc_lambda_per_s: float = 0.0
+    smc_k_rad_per_s2: float = 0.0
+    smc_model_inertia_kg_m2: float = 0.0
+    smc_inertia_hat_kg_m2: float = 0.0
+    smc_speed_filter_a: float = 0.0
+    smc_accel_filter_a: float = 0.0
+    smc_sign_width_rad_s: float = 0.0
+    stance_grf_fraction: float = 0.05
+    body_weight_N: float = 0.0
+
+    def numbers(self) -> dict[str, float]:
+        """Every float the firmware uses, by field name (for the NaN/inf check)."""
+        out: dict[str, float] = {}
+        for f in dataclasses.fields(self):
+            v = getattr(self, f.name)
+            if isinstance(v, bool) or isinstance(v, str):
+                continue
+            if isinstance(v, (int, float)):
+                if f.name in ("margin_db", "margin_required_db"):
+                    continue
+                out[f.name] = float(v)
+            elif f.name == "q_sos":  # noqa: SIM114
+                for i, sec in enumerate(v):
+                    for j, c in enumerate(sec):
+                        out[f"q_sos[{i}][{j}]"] = float(c)
+            elif isinstance(v, tuple):
+                for i, c in enumerate(v):
+                    out[f"{f.name}[{i}]"] = float(c)
+        return out

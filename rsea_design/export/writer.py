@@ -1,0 +1,145 @@
+"""Export a design: check, render, optionally verify, then write the files atomically.
+
+:func:`export_results` is what ``rsea-design export`` and a study's ``export``
+section run. Nothing is written unless every check passes (and, with
+``verify=True``, unless the compiled C step matches the Python reference within
+tolerance); each file is written atomically.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+from pathlib import Path
+from typing import Mapping
+
+from ..controller.design import ControllerDesign
+from ..errors import ExportError
+from ..io import atomic_write
+from ..results import Result
+from .adapter import load_design
+from .checks import DesignCheck, check_design
+from .render import as_exported, render_files
+from .verify import Trajectory, VerifyReport, verify_files
+
+DEFAULT_HEADER = "rsea_gains.h"
+DEFAULT_SOURCE = "rsea_controller.c"
+
+
+@dataclasses.dataclass(frozen=True)
+class ExportReport(Result):
+    """What an export wrote and verified."""
+
+    kind = "export_report"
+    controller: str
+    precision: str
+    files: tuple[str, ...]
+    check: DesignCheck
+    verify: VerifyReport | None = None
+
+
+def _mu_values(doc: Mapping | None) -> tuple[float, ...]:
+    """The worm-friction range of the study's Monte Carlo (its end points), if any."""
+    try:
+        band = doc["config"]["analysis"]["monte_carlo"]["worm_friction_mu"]
+        return tuple(float(v) for v in band)
+    except (KeyError, TypeError, ValueError):
+        return ()
+
+
+def export_design(design: ControllerDesign, header: str | Path = DEFAULT_HEADER,
+                  source: str | Path | None = None, precision: str = "float",
+                  verify: bool = False, trajectories: list[Trajectory] | None = None,
+                  mu_values=(), write_source: bool = True) -> ExportReport:
+    """Check ``design`` (and its float-rounded form), render, verify if asked, write.
+
+    Parameters
+    ----------
+    design : ControllerDesign
+    header : path
+        The constants header (``#define``s, Q(z) sections).
+    source : path, optional
+        The controller step ``.c`` (its ``.h`` is written beside it); default
+        ``rsea_controller.c`` next to the header, written only when ``source`` is given
+        or ``write_source`` is true.
+    precision : {"float", "double"}
+    verify : bool
+        Compile and compare with the Python reference first (:mod:`.verify`).
+    trajectories : list of Trajectory, optional
+        For the verification (default: the built-in sine and walk).
+    mu_values : sequence of float
+        Worm friction coefficients at which the torque loop must also be stable.
+    """
+    header = Path(header)
+    src = Path(source) if source is not None else header.parent / DEFAULT_SOURCE
+    chk = check_design(design, mu_values)
+    if precision == "float":
+        try:
+            check_design(as_exported(design, "float"), mu_values)
+        except ExportError as err:
+            raise ExportError(f"rounded to float: {err}; export in double (--precision double)") \
+                from None
+    files = render_files(design, precision, header.name, src.name)
+    rep = None
+    if verify:
+        rep = verify_files(design, files, precision, trajectories)
+        if not rep.passed:
+            worst = max(rep.trajectories, key=lambda t: t.relative_error / t.tolerance)
+            err = ExportError(
+                f"--verify: the C step differs from the Python reference on '{worst.name}': max "
+                f"error {worst.max_abs_error_Nm:.3g} N m = {worst.relative_error:.3g} of the "
+                f"command's range, above the {worst.tolerance:g} tolerance ({precision}); nothing "
+                "written")
+            err.report = rep        # the CLI prints its table
+            raise err
+    paths = {header.name: header}
+    if source is not None or write_source:
+        paths[src.name] = src
+        paths[src.name[:-2] + ".h"] = src.with_suffix(".h")
+    written = []
+    for name, path in paths.items():
+        atomic_write(path, files[name])
+        written.append(str(path))
+    return ExportReport(controller=design.controller, precision=precision, files=tuple(written),
+                        check=chk, verify=rep)
+
+
+def export_results(results: str | Path | Mapping, header: str | Path | None = None,
+                   source: str | Path | None = None, precision: str = "float",
+                   verify: bool = False, *, params: str | None = None,
+                   controller: str | None = None, min_margin_db: float | None = None,
+                   trajectories: list[Trajectory] | None = None,
+                   write_source: bool | None = None) -> ExportReport:
+    """Export from a study ``results.json`` (or a synthesis / SMC JSON, or its parsed dict).
+
+    ``header`` defaults to ``rsea_gains.h`` beside the results file. The step
+    (``rsea_controller.c/.h``) is written when ``source`` is given or ``write_source``
+    is true. The torque loop is also checked at the end points of the study's Monte
+    Carlo worm-friction range. See :func:`export_design` for the rest.
+
+    Examples
+    --------
+    >>> import tempfile, pathlib
+    >>> from rsea_design.export.examples import paper_results
+    >>> out = pathlib.Path(tempfile.mkdtemp())
+    >>> rep = export_results(paper_results(kp=2.0), out / "rsea_gains.h", precision="double")
+    >>> [pathlib.Path(f).name for f in rep.files]
+    ['rsea_gains.h']
+    """
+    import json
+
+    doc = None
+    if isinstance(results, Mapping):
+        doc = results
+        base = Path(".")
+    else:
+        p = Path(results)
+        base = p if p.is_dir() else p.parent
+        try:
+            doc = json.loads((p / "results.json" if p.is_dir() else p).read_text(encoding="utf-8"))
+        except (OSError, ValueError):
+            doc = None      # load_design reports the problem with the file's name
+    design = load_design(results, params=params, controller=controller, min_margin_db=min_margin_db)
+    hdr = Path(header) if header is not None else base / DEFAULT_HEADER
+    return export_design(design, hdr, source, precision, verify, trajectories,
+                         _mu_values(doc if isinstance(doc, Mapping) else None),
+                         write_source=bool(write_source))
