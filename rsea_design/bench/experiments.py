@@ -204,7 +204,7 @@ def read_gait(path: Path | None = None) -> tuple[np.ndarray, np.ndarray, np.ndar
     try:
         from ..io.importers import import_file  # the io helper's importer, when present
 
-        log = import_file("gaitprint", [path])
+        log = import_file("gaitprint", [path], side="rt")
         return log["t"], log["theta_h"], log["contact"]
     except ImportError:
         pass

@@ -277,6 +277,7 @@ def simulate_torque_loop(params, rig: RigSpec | None = None, tau_d=None, theta_s
     s0 = _initial_state(step)
     # start at rest at the torque-free position of the spring for theta_s[0]
     s0[0] = th_s[0] * params.n_worm
+    s0[6] = s0[7] = s0[0]      # encoder history: no acceleration spike at the first sample
     _, Y = run_steps(step, s0, W)
     t = np.arange(n) * rig.sample_time_s
     cols = {"t": t, "tau_d": tau_d, "tau_o": Y[0], "tau_m": Y[1], "theta_m": Y[2],
