@@ -51,12 +51,21 @@ from .rig import RigSpec, delay_line, noise, plant_params, plant_sample, quantiz
 
 
 def accel_filter_coefficients(rig: RigSpec) -> tuple[np.ndarray, np.ndarray]:
-    """Biquad (b, a) of the acceleration-estimate low-pass (Tustin, a[0] = 1)."""
-    from scipy.signal import bilinear
+    """Biquad (b, a) of the acceleration-estimate low-pass (Tustin, a[0] = 1).
 
+    s = K (z - 1)/(z + 1), K = 2/T, in w_a^2 / (s^2 + 2 z_a w_a s + w_a^2) (no prewarping,
+    as ``scipy.signal.bilinear``).
+
+    >>> from rsea_design.bench.rig import default_rig
+    >>> b, a = accel_filter_coefficients(default_rig("crsea"))
+    >>> round(float(sum(b) / sum(a)), 12)        # unit DC gain
+    1.0
+    """
     wa, za = rig.accel_filter_cutoff_rad_s, rig.accel_filter_damping
-    b, a = bilinear([wa**2], [1.0, 2 * za * wa, wa**2], fs=1.0 / rig.sample_time_s)
-    return np.asarray(b, float) / a[0], np.asarray(a, float) / a[0]
+    K = 2.0 / rig.sample_time_s
+    a = np.array([K * K + 2 * za * wa * K + wa * wa, 2 * wa * wa - 2 * K * K, K * K - 2 * za * wa * K + wa * wa])
+    b = wa * wa * np.array([1.0, 2.0, 1.0])
+    return b / a[0], a / a[0]
 
 
 def _df2t(b, a, x, s):
@@ -89,12 +98,50 @@ def _normalize_q(q):
     return num, den / den[0]
 
 
+_CACHE: dict[str, ca.Function] = {}
+_CACHE_MAX = 32
+
+
+_KEEP: dict[int, ca.Function] = {}
+
+
+def _cached(key: str, build):
+    """A small cache of CasADi Functions keyed by the full JSON of their inputs.
+
+    Record functions are keyed by the id of their step; ``_KEEP`` holds every step
+    that ever keyed one so that the id is never reused by another object.
+    """
+    f = _CACHE.get(key)
+    if f is None:
+        if len(_CACHE) >= _CACHE_MAX:
+            _CACHE.clear()
+            _KEEP.clear()
+        f = _CACHE[key] = build()
+    return f
+
+
+def _key(*parts) -> str:
+    import json
+
+    from ..results import to_jsonable
+
+    return json.dumps([to_jsonable(p) for p in parts], sort_keys=True)
+
+
 def torque_loop_step(params, rig: RigSpec, pid, q=None, mu=None, ie_scale: float = 1.0) -> ca.Function:
     """The compiled sample step of the cRSEA torque loop (module docstring equations).
 
     ``F(s, w) -> (s_next, y)`` with inputs ``w = (tauD, theta_S, n_a, n_s, n_t)`` and
-    outputs ``y = (tau_o measured, tau_m command, theta_m measured, r)``.
+    outputs ``y = (tau_o measured, tau_m command, theta_m measured, r)``. Cached by
+    the full content of its arguments.
     """
+    qn = _normalize_q(q)
+    qk = None if qn is None else (qn[0].tolist(), qn[1].tolist())
+    key = _key("torque_loop", params, rig, [float(g) for g in pid], qk, mu, float(ie_scale))
+    return _cached(key, lambda: _torque_loop_step(params, rig, pid, qn, mu, ie_scale))
+
+
+def _torque_loop_step(params, rig: RigSpec, pid, qn, mu, ie_scale) -> ca.Function:
     KP, KI, KD = (float(g) for g in pid)
     T = rig.sample_time_s
     p = plant_params(params, rig) if mu is None else _crsea.param_vector(
@@ -105,7 +152,6 @@ def torque_loop_step(params, rig: RigSpec, pid, q=None, mu=None, ie_scale: float
     nd = int(rig.delay_samples)
     dl = delay_line(nd)
     bq, aq = accel_filter_coefficients(rig)
-    qn = _normalize_q(q)
     nq = 0 if qn is None else len(qn[1]) - 1
     ns, nw = params.n_spur, params.n_worm
     ks = params.spring_k_Nm_per_rad
@@ -188,21 +234,47 @@ def open_loop_step(params, rig: RigSpec, free_output: bool = False) -> ca.Functi
                        ["s", "w"], ["s_next", "y"])
 
 
-def run_steps(step: ca.Function, s0: np.ndarray, inputs: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-    """Run ``step`` over the columns of ``inputs`` with ``mapaccum``; returns (states, outputs).
+def _record_function(step: ca.Function, n: int) -> ca.Function:
+    """``R(s0, W[:, n]) -> (s_final, Y[:, n])``: ``step`` run n times by ``mapaccum``."""
+    F = step.mapaccum("sim", n)
+    s0 = ca.MX.sym("s0", step.size1_in(0))
+    W = ca.MX.sym("W", step.size1_in(1), n)
+    S, Y = F(s0, W)
+    return ca.Function("record", [s0, W], [S[:, n - 1], Y], ["s0", "W"], ["s_final", "Y"])
 
-    ``states[:, k]`` is the state after step k; ``outputs[:, k]`` the outputs of step k.
+
+#: samples per ``mapaccum`` call: long records run as a few calls of one cached chunk
+CHUNK = 2000
+
+
+def run_steps(step: ca.Function, s0: np.ndarray, inputs: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """Run ``step`` over the columns of ``inputs`` with ``mapaccum``; returns (final state, outputs).
+
+    ``outputs[:, k]`` are the outputs of step k (one column per sample). The record
+    runs in chunks of :data:`CHUNK` samples, each one ``mapaccum`` call of compiled
+    CasADi (no per-sample Python), so building the record costs the same for any length.
     """
     n = inputs.shape[1]
     if n == 0:
         raise SimulationError("simulation: empty input record")
-    F = step.mapaccum("sim", n)
-    S, Y = F(ca.DM(s0), ca.DM(inputs))
-    S, Y = np.asarray(S), np.asarray(Y)
-    if not (np.all(np.isfinite(S)) and np.all(np.isfinite(Y))):
-        k = int(np.argmax(~np.all(np.isfinite(Y), axis=0)))
+    _KEEP[id(step)] = step   # the cache keys records by id(step): keep the id unique
+    s = np.asarray(s0, dtype=float)
+    out = []
+    k = 0
+    while k < n:
+        m = min(CHUNK, n - k)
+        R = _cached(f"record:{id(step)}:{m}", lambda m=m: _record_function(step, m))
+        _KEEP[id(step)] = step
+        sf, Y = R(s, inputs[:, k:k + m])
+        s = sf.full().ravel()
+        out.append(Y.full())
+        k += m
+    Y = np.hstack(out)
+    if not (np.all(np.isfinite(s)) and np.all(np.isfinite(Y))):
+        bad = ~np.all(np.isfinite(Y), axis=0)
+        k = int(np.argmax(bad)) if bad.any() else n - 1
         raise SimulationError(f"simulation diverged (non-finite values from sample {k})")
-    return S, Y
+    return s, Y
 
 
 def _initial_state(step: ca.Function) -> np.ndarray:
