@@ -42,7 +42,7 @@ smc:
     seed: 0
   cost:
     form: constrained
-    chatter_limit_Nm: 0.003
+    chatter_limit_Nm: 0.004
     error_swing: 1.0
     error_stance: 1.0
     cutoff_hz: 20.0

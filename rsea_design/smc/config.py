@@ -171,7 +171,7 @@ class OptimizerSection(_Strict):
 
     grid_phi: int = Field(default=8, ge=2)
     grid_transition: int = Field(default=3, ge=1)
-    refine: Literal["nelder-mead", "none"] = "nelder-mead"
+    refine: Literal["zoom", "nelder-mead", "zoom+nelder-mead", "none"] = "zoom"
     max_evaluations: int = Field(default=60, ge=1)
     verify_grid_phi: int = Field(default=16, ge=2)
     verify_grid_transition: int = Field(default=3, ge=1)

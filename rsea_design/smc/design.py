@@ -10,8 +10,9 @@ force or contact, desired torque), builds the compiled closed loop, and optimize
   limit; the reported optimum is the best *feasible* point evaluated).
 
 ``e`` are RMS torque errors and ``c`` chattering indices ([N m], :mod:`.metrics`). The search
-is a coarse grid (all candidates in one CasADi ``map``), a Nelder-Mead refinement in
-(log Phi_SW, log Phi_ST, transition) from the best grid point; the optimum is then checked
+is a coarse grid (all candidates in one CasADi ``map``), then a refinement in
+(log Phi_SW, log Phi_ST, transition) from the best grid point: zoom grids (each one
+batched ``map``; default) and/or Nelder-Mead; the optimum is then checked
 against a dense grid it was not chosen from (``dense_grid_best_cost``; expected within 1 %).
 The best fixed layer is found by the same search in one dimension under the same cost.
 
@@ -295,7 +296,47 @@ def _grid(lo, hi, n):
     return np.geomspace(lo, hi, n)
 
 
+def _zoom(search: _Search, x0: np.ndarray, fixed: bool, cfg: SmcConfig, spans) -> None:
+    """Zoom grids around the best point (each level one batched ``map`` of candidates).
+
+    Level i evaluates a 5 x 5 x 3 grid (5 for a fixed layer) in (log Phi_SW, log Phi_ST,
+    transition) of half-widths ``spans[i]`` x the coarse spacing around the best point so far;
+    robust against the small ripple that stick-slip and noise put on the cost.
+    """
+    L, O = cfg.layers, cfg.optimizer
+    lo, hi = np.log(L.phi_min_rad_s), np.log(L.phi_max_rad_s)
+    d_phi = (hi - lo) / max(O.grid_phi - 1, 1)
+    d_tr = (L.transition_max_s - L.transition_min_s) / max(O.grid_transition - 1, 1)
+    best = np.asarray(x0, dtype=float)
+    for span in spans:
+        offs = np.linspace(-1, 1, 5) * span
+        if fixed:
+            c = np.clip(np.log(best[0]) + offs * d_phi, lo, hi)
+            cand = np.array([[np.exp(v), np.exp(v), best[2]] for v in c])
+        else:
+            a = np.clip(np.log(best[0]) + offs * d_phi, lo, hi)
+            b = np.clip(np.log(best[1]) + offs * d_phi, lo, hi)
+            t = np.clip(best[2] + np.linspace(-1, 1, 3) * span * d_tr, L.transition_min_s,
+                        L.transition_max_s)
+            cand = np.array([[np.exp(x), np.exp(y), z] for x in a for y in b for z in t
+                             if not (L.swing_thinner and x > y)])
+        search.eval(np.unique(cand, axis=0))
+        mask = np.array([abs(l[0] - l[1]) < 1e-12 for l in search.layers]) if fixed else None
+        best = search.layers[search.best(mask)]
+
+
 def _refine(search: _Search, x0: np.ndarray, fixed: bool, cfg: SmcConfig) -> None:
+    """Refine from x0 by the configured method (zoom grids, then Nelder-Mead if asked)."""
+    O = cfg.optimizer
+    if O.refine in ("zoom", "zoom+nelder-mead"):
+        _zoom(search, x0, fixed, cfg, (0.5, 0.25, 0.125))
+        mask = np.array([abs(l[0] - l[1]) < 1e-12 for l in search.layers]) if fixed else None
+        x0 = search.layers[search.best(mask)]
+    if O.refine in ("nelder-mead", "zoom+nelder-mead"):
+        _nelder_mead(search, x0, fixed, cfg)
+
+
+def _nelder_mead(search: _Search, x0: np.ndarray, fixed: bool, cfg: SmcConfig) -> None:
     """Nelder-Mead in (log Phi_SW, log Phi_ST, transition) or (log Phi) from x0."""
     L = cfg.layers
     lo, hi = np.log(L.phi_min_rad_s), np.log(L.phi_max_rad_s)
@@ -383,7 +424,7 @@ def design_smc(cfg: SmcConfig, params: str = "bae2011_rsea", config_path=None,
     # phase-varying layers
     search.eval(varying_grid(cfg, O.grid_phi, O.grid_transition))
     if O.refine != "none":
-        _refine(search, search.layers[search.best(~is_fixed())], False, cfg)
+        _refine(search, search.layers[search.best()], False, cfg)
     n_opt = len(search.layers)
     opt_mask = np.ones(n_opt, dtype=bool)
     fmask = is_fixed()

@@ -191,6 +191,28 @@ def walk_from_log(log: Log, sample_time_s: float, duration_s: float | None = Non
                 source=src)
 
 
+def repeat_strides(log: Log, duration_s: float) -> Log:
+    """A longer walk made of the log's whole strides repeated (heel strike to heel strike).
+
+    Needs ``contact`` (the GaitPrint flag); the copies are joined at heel strikes, where the
+    knee angle of consecutive strides nearly agrees. Used for walks longer than a recording.
+    """
+    log.require("t", "theta_h", "contact", purpose="repeat_strides")
+    t = np.asarray(log["t"], dtype=float)
+    hs, _ = _edges(np.asarray(log["contact"]) > 0.5)
+    if len(hs) < 2:
+        raise InputError(f"{log.source or 'gait log'}: fewer than two heel strikes to repeat")
+    seg = slice(hs[0], hs[-1])
+    dt = float(np.median(np.diff(t)))
+    n_seg = hs[-1] - hs[0]
+    reps = int(np.ceil(duration_s / (n_seg * dt)))
+    cols = {k: np.tile(np.asarray(v)[seg], reps) for k, v in log.columns.items() if k != "t"}
+    n = int(round(duration_s / dt)) + 1
+    cols = {k: v[:n] for k, v in cols.items()}
+    cols["t"] = np.arange(len(next(iter(cols.values())))) * dt
+    return Log(columns=cols, metadata=dict(log.metadata), source=f"{log.source} (strides repeated)")
+
+
 def _bump(r):
     """sin^2 bump on r in [0, 1], zero outside."""
     r = np.asarray(r, dtype=float)

@@ -159,3 +159,16 @@ def test_layers_transfer_between_walks(both_walks):
 def test_jmd11_ordering_swing_thinner(both_walks):
     a = both_walks[1]
     assert a.phi_swing < a.phi_stance
+
+
+def test_figures_draw_from_the_result(small):
+    from rsea_design.report import figures_smc
+
+    d = small[2]
+    for fn in (figures_smc.fig_walking_traces, figures_smc.fig_pareto,
+               figures_smc.fig_layer_schedule, figures_smc.fig_table2):
+        fig = fn(d)
+        assert fig.axes
+        import matplotlib.pyplot as plt
+
+        plt.close(fig)

@@ -1,0 +1,96 @@
+"""Speed of the SMC walking simulation and layer optimization (prints a table).
+
+1. one 60 s walking trial at 1 kHz, plant at 10 kHz (the GaitPrint walk's strides repeated),
+   compiled with CasADi (``mapaccum``; JIT to C and the CasADi VM), against the same loop as
+   a plain per-sample Python loop (:func:`rsea_design.smc.simulate.python_loop_trial`);
+2. one ``map`` of >= 200 candidate layers over the study's walk;
+3. the whole optimization of ``studies/bae2011_rsea_smc.yaml`` (grid, refinement, dense
+   verification grid, sgn run).
+
+Run: ``.venv/bin/python benchmarks/bench_smc.py``. Timings on a shared machine are pessimistic.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import time
+from pathlib import Path
+
+import numpy as np
+
+from rsea_design.smc import design_smc, load_smc_config, prepare
+from rsea_design.smc import gait as gaitmod
+from rsea_design.smc.simulate import TrialRunner, python_loop_trial
+
+ROOT = Path(__file__).resolve().parents[1]
+STUDY = ROOT / "studies/bae2011_rsea_smc.yaml"
+
+
+def _timed(fn, *args, repeat=3):
+    best = np.inf
+    out = None
+    for _ in range(repeat):
+        t0 = time.perf_counter()
+        out = fn(*args)
+        best = min(best, time.perf_counter() - t0)
+    return best, out
+
+
+def main() -> None:
+    act, cfg = load_smc_config(STUDY)
+    rows = []
+    # 1. a 60 s trial
+    log60 = gaitmod.repeat_strides(gaitmod.read_gait(ROOT / cfg.gait.file, cfg.gait.side), 60.0)
+    path60 = Path("/tmp") / "rsea_smc_bench_walk60.csv"
+    from rsea_design.io import write_log
+
+    write_log(path60, log60)
+    cfg60 = cfg.model_copy(update={"gait": cfg.gait.model_copy(update={"file": str(path60),
+                                                                        "duration_s": 60.0})})
+    prep = prepare(cfg60, act.params)
+    n = prep.inputs.shape[1]
+    sim_s = n * prep.setup.sample_time_s
+    layer = np.array([[0.5, 1.5, 0.1]])
+    for jit in (True, False):
+        t0 = time.perf_counter()
+        r = TrialRunner(prep.setup, prep.inputs, prep.x0, "sat", threads=1, jit=jit)
+        build = time.perf_counter() - t0
+        dt, y = _timed(r.run, layer)
+        rows.append((f"60 s trial, {'JIT C' if jit else 'CasADi VM'} (mapaccum)", dt, sim_s / dt,
+                     f"build {build:.2f} s"))
+        if jit:
+            t_jit, y_jit = dt, y
+    n_py = int(5.0 / prep.setup.sample_time_s)
+    t0 = time.perf_counter()
+    yp = python_loop_trial(prep.setup, prep.inputs[:, :n_py], prep.x0, layer[0])
+    t_py = (time.perf_counter() - t0) * n / n_py
+    same = float(np.max(np.abs(yp - y_jit[0][:, :n_py])))
+    rows.append(("60 s trial, plain Python loop (from 5 s)", t_py, sim_s / t_py,
+                 f"max |diff| {same:.1e}"))
+    rows.append(("  ratio compiled / Python loop", t_py / t_jit, None, "x faster"))
+    # 2. one map over >= 200 candidates on the study's walk
+    prep15 = prepare(cfg, act.params, config_path=STUDY)
+    from rsea_design.smc.design import varying_grid
+
+    cands = varying_grid(cfg, 9, 5)[:225]
+    r15 = prep15.runner("sat")
+    r15.run(cands[:2])                               # compile + first call
+    dt, m = _timed(lambda: prep15.metrics(cands), repeat=1)
+    s15 = prep15.inputs.shape[1] * prep15.setup.sample_time_s
+    rows.append((f"{len(cands)} candidates x {s15:.0f} s (map, {cfg.optimizer.threads} threads) + metrics",
+                 dt, len(cands) * s15 / dt, ""))
+    # 3. the whole optimization of the study
+    t0 = time.perf_counter()
+    d = design_smc(cfg, act.params, config_path=STUDY)
+    dt = time.perf_counter() - t0
+    rows.append((f"design_smc on the study ({d.n_candidates} candidates)", dt,
+                 d.n_candidates * d.duration_s / dt, f"cost {d.cost:.4f}"))
+    print(f"{'case':<58}{'time [s]':>10}{'x real time':>13}  note")
+    for name, t, rt, note in rows:
+        rts = f"{rt:13.0f}" if rt is not None else f"{'':>13}"
+        ts = f"{t:10.3f}" if rt is not None else f"{t:10.0f}"
+        print(f"{name:<58}{ts}{rts}  {note}")
+
+
+if __name__ == "__main__":
+    main()
