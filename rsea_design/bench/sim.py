@@ -35,6 +35,15 @@ Output, clipped at the torque limit::
 The command reaches the motor ``delay_samples`` samples later, is held (ZOH)
 for T, passes the current-loop lag and drives the stick-slip plant integrated
 at T / plant_substeps (:func:`rsea_design.bench.rig.plant_sample`).
+
+Initial conditions: plant at rest with the spring relaxed (theta_M = N_W
+theta_S[0]); e[-1] = d[-1] = i[-1] = 0; thM[-1] = thM[-2] = N_W theta_S[0];
+accel filter, Q filter and v[-1] at 0; delay line and current at 0.
+
+The record is run in chunks of :data:`CHUNK` samples, each one ``mapaccum``
+call of the compiled step; the step functions are cached by the full content of
+their arguments, so a Monte Carlo pays the construction once per distinct
+(params, rig, pid, q, mu, ie_scale).
 """
 
 from __future__ import annotations
