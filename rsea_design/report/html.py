@@ -196,6 +196,7 @@ figcaption { font-size: .9em; color: #555; }
 <tr><th>study file</th><td><code>{{ prov.study_file }}</code></td></tr>
 <tr><th>config hash (SHA-256)</th><td><code>{{ prov.config_hash }}</code></td></tr>
 <tr><th>stages</th><td>{{ stage_names | join(", ") }}</td></tr>
+{% if refused %}<tr><th>firmware export</th><td class="error">refused: {{ refused }}</td></tr>{% endif %}
 {% if exported %}<tr><th>firmware files</th><td>{% for e in exported %}<code>{{ e }}</code> {% endfor %}</td></tr>{% endif %}
 </table>
 {% if prov.inputs %}
@@ -235,6 +236,12 @@ figcaption { font-size: .9em; color: #555; }
 {% if s.has_se %}<td class="num">{{ r.se }}</td>{% endif %}{% if s.sources %}<td>{{ r.source }}</td>{% endif %}</tr>
 {% endfor %}</table>
 {% endif %}
+{% if s.grid %}
+<table>
+<tr>{% for c in s.grid.columns %}<th>{{ c }}</th>{% endfor %}</tr>
+{% for r in s.grid.rows %}<tr>{% for v in r %}<td class="num">{{ v }}</td>{% endfor %}</tr>
+{% endfor %}</table>
+{% endif %}
 {% for f in s.figures %}
 {% if f.error %}<p class="error">Figure {{ f.name }} could not be drawn: {{ f.error }}</p>
 {% else %}<figure><img src="data:image/png;base64,{{ f.b64 }}" alt="{{ f.title }}">
@@ -263,7 +270,13 @@ def render_html(doc: dict, results: dict[str, Result], figures, exported=()) -> 
         figs = [{"name": f.name, "title": f.title, "error": f.error,
                  "b64": base64.b64encode(f.png).decode("ascii") if f.png else ""}
                 for f in figures if f.stage == name]
-        stages.append({"name": name, "anchor": name.replace(".", "-"),
+        grid = None
+        if callable(getattr(res, "table", None)):
+            trows = res.table()
+            cols = list(dict.fromkeys(k for r in trows for k in r))
+            grid = {"columns": cols, "rows": [[fmt(r.get(c)) for c in cols] for r in trows]}
+            rows = [r for r in rows if not r["value"].startswith("<")]
+        stages.append({"name": name, "anchor": name.replace(".", "-"), "grid": grid,
                        "kind": getattr(type(res), "kind", "result"), "rows": rows,
                        "has_se": any(r["se"] for r in rows), "sources": bool(sources),
                        "warnings": (doc.get("stages", {}).get(name) or {}).get("warnings", []),
@@ -277,5 +290,6 @@ def render_html(doc: dict, results: dict[str, Result], figures, exported=()) -> 
                              "config_hash": prov.get("config_hash", ""),
                              "inputs": prov.get("inputs", {})},
                        stage_names=list(results), exported=list(exported),
+                       refused=doc.get("export_refused", ""),
                        paper=paper_rows(results), t2=table2(results), stages=stages,
                        cite_jmd=citation("JMD11"), cite_tmech=citation("TMECH12"))

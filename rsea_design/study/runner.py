@@ -34,7 +34,7 @@ from pathlib import Path
 from typing import Any, Callable
 
 from .. import __version__
-from ..errors import ConfigError
+from ..errors import ConfigError, RseaError
 from ..io import atomic_write
 from ..results import Result
 from .cache import ResultCache, file_hash, make_record, rebuild
@@ -241,12 +241,24 @@ def run_study(path: str | Path, out_dir: str | Path, force: bool = False, quiet:
     prog.line(f"wrote {results_path}")
 
     exported: list[Path] = []
+    refused: RseaError | None = None
     if cfg.export is not None:
         from .stages import run_export
 
-        exported = run_export(cfg, results_path, out)
-        for p in exported:
-            prog.line(f"wrote {p}")
+        prog.line("export ...")
+        try:
+            rep = run_export(cfg, results_path, out)
+        except RseaError as err:
+            refused = err
+            doc["export_refused"] = f"{type(err).__name__}: {err}"
+        else:
+            exported = [Path(f) for f in rep.files]
+            rec = make_record("export", "", rep)
+            doc["stages"]["export"] = rec
+            results["export"] = rep
+            for p in exported:
+                prog.line(f"wrote {p}")
+        atomic_write(results_path, json.dumps(doc, indent=1, allow_nan=False))
 
     report_path = None
     figures: list[Path] = []
@@ -256,6 +268,11 @@ def run_study(path: str | Path, out_dir: str | Path, force: bool = False, quiet:
         rep = build_report(out, exported=exported)
         report_path, figures = rep.html_path, rep.figures
         prog.line(f"wrote {report_path} ({len(figures)} figure files)")
+    if refused is not None:
+        from ..errors import ExportError
+
+        raise ExportError(f"export refused the design (results.json and the report are written; "
+                          f"no header): {refused}") from refused
     return StudyRun(out_dir=out, results_path=results_path, report_path=report_path,
                     figures=figures, ran=ran, cached=cached, exported=exported, results=results,
                     seconds=seconds)

@@ -277,8 +277,21 @@ class ExportSection(_Section):
     """The firmware header (and optionally the C controller step)."""
 
     header: OutputName = "rsea_gains.h"
-    source: OutputName | None = None
+    source: OutputName | None = Field(
+        None, description="also write the C controller step (e.g. rsea_controller.c and its .h)")
     precision: Literal["float", "double"] = "float"
+    controller: Literal["torque_loop", "smc"] | None = Field(
+        None, description="which design to export; default: the torque loop when the study "
+                          "has a synthesis section, else the SMC")
+    verify: bool = Field(False, description="compile the C step and compare it with Python")
+
+    @model_validator(mode="after")
+    def _names(self):
+        if not self.header.endswith(".h"):
+            raise ValueError(f"header: found {self.header!r}, expected a file name ending in .h")
+        if self.source is not None and not self.source.endswith(".c"):
+            raise ValueError(f"source: found {self.source!r}, expected a file name ending in .c")
+        return self
 
 
 class ExecutorSection(_Section):
@@ -536,6 +549,12 @@ def _check_dependencies(path: Path, cfg: StudyConfig) -> None:
         need(cfg.synthesis is not None or cfg.smc is not None,
              "export: needs a design to export: a 'synthesis' or an 'smc' section, which the "
              "study leaves out")
+        if cfg.export.controller == "torque_loop":
+            need(cfg.synthesis is not None, "export.controller: 'torque_loop' needs the "
+                                            "'synthesis' section, which the study leaves out")
+        if cfg.export.controller == "smc":
+            need(cfg.smc is not None, "export.controller: 'smc' needs the 'smc' section, which "
+                                      "the study leaves out")
     if cfg.sweep is not None:
         need(cfg.synthesis is not None,
              "sweep: needs a 'synthesis' section to vary, which the study leaves out")

@@ -386,11 +386,15 @@ STAGES: list[Stage] = [
 ]
 
 
-def run_export(cfg: StudyConfig, results_path: Path, out_dir: Path) -> list[Path]:
-    """Write the firmware header (and source) from ``results.json`` via ``rsea_design.export``."""
-    try:
-        mod = importlib.import_module("rsea_design.export")
-    except ImportError:
-        raise ConfigError("export: this installation has no export stage (rsea_design.export); "
-                          "remove the 'export' section") from None
-    raise ConfigError(f"export: rsea_design.export has no study entry point yet ({mod.__name__})")
+def run_export(cfg: StudyConfig, results_path: Path, out_dir: Path):
+    """Write the firmware header (and the C step) from ``results.json`` (``export.export_results``).
+
+    Returns the export report (a Result: files written, discrete-loop and margin checks).
+    Raises the export's ``ExportError`` when it refuses the design (nothing written).
+    """
+    export_results = _api("rsea_design.export:export_results")
+    sec = cfg.export
+    controller = sec.controller or ("torque_loop" if cfg.synthesis is not None else "smc")
+    return export_results(results_path, out_dir / sec.header,
+                          (out_dir / sec.source) if sec.source else None, sec.precision,
+                          sec.verify, controller=controller)
