@@ -2,6 +2,8 @@
 
 from pathlib import Path
 
+import pytest
+
 from rsea_design.cli import main
 
 LOGS = Path(__file__).resolve().parents[2] / "data" / "logs"
@@ -39,3 +41,9 @@ def test_bench_help_lists_experiments(capsys):
         assert e.code == 0
     out = capsys.readouterr().out
     assert "closed_loop_frf" in out and "--check" in out and "--seed" in out
+
+
+@pytest.mark.slow
+def test_all_shipped_logs_are_current():
+    # what `make demo` runs: every shipped log regenerates byte for byte from seed 0
+    assert main(["bench", "all", "--out", str(LOGS), "--check"]) == 0

@@ -146,10 +146,18 @@ def test_friction_log_recovers_the_friction_law():
 
 
 def test_logged_angles_are_encoder_multiples():
-    log = read_log(LOGS / "friction.csv")
-    step = 2 * math.pi / float(log.metadata["rig_encoder_counts_per_rev"])
+    # in memory: exact multiples of 2 pi / counts (noise is added before the quantizer)
+    log = run_experiment("friction", level_s=0.2)
+    step = 2 * math.pi / default_rig("rsea").encoder_counts_per_rev
     c = log["theta_m"] / step
-    assert np.allclose(c, np.round(c), atol=1e-3)   # written with 7 significant digits
+    assert np.max(np.abs(c - np.round(c))) < 1e-9
+    assert np.unique(np.round(c)).size > 100          # the shaft did turn
+    # the shipped file: multiples up to the 7 significant digits it is written with
+    log = read_log(LOGS / "friction.csv")
+    th = log["theta_m"]
+    q = step * np.round(th / step)
+    ulp7 = 10.0 ** (np.floor(np.log10(np.maximum(np.abs(th), 1e-30))) - 6)
+    assert np.all(np.abs(th - q) <= 0.5 * ulp7 + 1e-12)
 
 
 def test_same_seed_same_bytes_other_seed_other_bytes(tmp_path):
@@ -211,3 +219,15 @@ def test_ie_scale_changes_the_loop():
     a = simulate_torque_loop(p, tau_d=tau_d, ie_scale=1.0)
     b = simulate_torque_loop(p, tau_d=tau_d, ie_scale=0.5)
     assert not np.array_equal(a["tau_m"], b["tau_m"])
+
+
+def test_paper_pid_needs_the_worm_friction_inertia_at_1kHz():
+    # documented in data/logs/README.md: with mu = 0 (J = I_E) the sampled loop of the paper's
+    # gains is unstable in the linearization (|z| = 1.18); on the nonlinear bench the motor
+    # saturation bounds it to a limit cycle, several times the ripple of the rig's mu = 0.2
+    p = load_params("kong2012_crsea")
+    tau_d = np.full(3000, 0.3)
+    ok = simulate_torque_loop(p, tau_d=tau_d)["tau_o"][-1000:]
+    bad = simulate_torque_loop(p, tau_d=tau_d, mu=0.0)["tau_o"][-1000:]
+    assert abs(ok.mean() - 0.3) < 0.01
+    assert bad.std() > 3 * ok.std()
