@@ -1,0 +1,223 @@
+"""PID gains of the cRSEA torque loop: by pole placement [TMECH12] and by optimization.
+
+The closed-loop characteristic polynomial of the PID loop (A = N_W) is
+``K_D s^2 + (K_P + 1/(N_S N_W)) s + K_I``; with poles at -p1, -p2::
+
+    (K_P + 1/(N_S N_W)) / K_D = p1 + p2,     K_I / K_D = p1 p2
+
+>>> g = pid_from_poles(10.0, 10.0, kp=5.0)      # [TMECH12]: K_D = 0.251, K_I = 25.1
+>>> round(g.KD, 4), round(g.KI, 2)
+(0.2508, 25.08)
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import time
+
+import casadi as ca
+import numpy as np
+
+from ..errors import ConfigError, SynthesisError
+from ..results import Result
+from .closed_loop import PidGains
+
+N_SPUR_DEFAULT = 6.0
+N_WORM_DEFAULT = 10.0
+
+
+def pid_from_poles(p1: float, p2: float, kp: float | None = None, kd: float | None = None,
+                   n_spur: float = N_SPUR_DEFAULT, n_worm: float = N_WORM_DEFAULT) -> PidGains:
+    """PID gains placing the closed-loop poles at -p1, -p2 [rad/s], given K_P or K_D.
+
+    Parameters
+    ----------
+    p1, p2 : float
+        Pole magnitudes [rad/s] (the poles are -p1, -p2; both > 0).
+    kp, kd : float, optional
+        Exactly one of them.
+    n_spur, n_worm : float
+        Gear ratios N_S and N_W.
+    """
+    for name, v in (("p1", p1), ("p2", p2)):
+        if not (np.isfinite(v) and v > 0):
+            raise ConfigError(f"pid poles: {name} found {v}, expected a positive number [rad/s]")
+    if (kp is None) == (kd is None):
+        raise ConfigError("pid poles: give exactly one of K_P (--kp) and K_D")
+    ff = 1.0 / (n_spur * n_worm)
+    if kp is not None:
+        if not np.isfinite(kp) or kp + ff <= 0:
+            raise ConfigError(f"K_P: found {kp}, expected K_P + 1/(N_S N_W) > 0")
+        kd_v = (kp + ff) / (p1 + p2)
+        kp_v = float(kp)
+    else:
+        if not (np.isfinite(kd) and kd > 0):
+            raise ConfigError(f"K_D: found {kd}, expected a positive number [s]")
+        kd_v = float(kd)
+        kp_v = kd_v * (p1 + p2) - ff
+    return PidGains(KP=float(kp_v), KI=float(kd_v * p1 * p2), KD=float(kd_v))
+
+
+def pid_poles(pid: PidGains, n_spur: float = N_SPUR_DEFAULT, n_worm: float = N_WORM_DEFAULT,
+              amplification: float | None = None) -> np.ndarray:
+    """Closed-loop poles (roots of K_D s^2 + (K_P + 1/(N_S A)) s + K_I)."""
+    a = n_worm if amplification is None else amplification
+    return np.roots([pid.KD, pid.KP + 1.0 / (n_spur * a), pid.KI])
+
+
+@dataclasses.dataclass(frozen=True)
+class PidDesign(Result):
+    """Optimized PID: gains, closed-loop natural frequency and damping, active limits."""
+
+    kind = "pid_design"
+    pid: PidGains
+    natural_frequency_rad_s: float
+    damping: float
+    bandwidth_rad_s: float
+    motor_torque_rms_Nm: float
+    motor_torque_limit_Nm: float
+    hf_gain: float
+    hf_gain_limit: float
+    hf_frequency_rad_s: float
+    solve_time_s: float
+    solver_status: str
+
+
+def _default_ipopt(options):
+    opts = {"ipopt.print_level": 0, "print_time": False, "ipopt.sb": "yes",
+            "ipopt.max_iter": 500, "ipopt.tol": 1e-9}
+    if options:
+        opts.update(options)
+    return opts
+
+
+def motor_torque_response(tau_d: np.ndarray, t: np.ndarray, pid, params, mu: float = 0.0,
+                          ie_scale: float = 1.0, symbolic=None):
+    """Periodic steady-state motor torque [N m] for a periodic desired torque (knee fixed).
+
+    The model: ``I_E s^2 theta_M = tau_M - tau_O/(N_S A)``, ``theta_M = N_W tau_O/(N_S k)``,
+    the controller ``tau_M = ie_scale I_E s^2 theta_M + r/(N_S N_W) + C (r - tau_O)`` with
+    ``r = tau_d``. With ``ie_scale = 1`` and A = N_W the torque does not depend on the PID;
+    an inertia estimate error (``ie_scale != 1``) or A != N_W makes it depend on it.
+    ``symbolic`` = (KP, KI, KD) CasADi symbols: returns a CasADi expression of the RMS torque.
+    """
+    from ..models.worm import worm_amplification
+
+    a = float(worm_amplification(params.worm_angle_rad, mu, params.worm_radius_ratio))
+    n = len(tau_d)
+    T = float(t[-1] - t[0]) * n / (n - 1)
+    spec = np.fft.rfft(tau_d)
+    k = np.arange(len(spec))
+    w = 2 * np.pi * k / T
+    beta = params.n_worm / (params.n_spur * params.spring_k_Nm_per_rad)
+    ie = params.extended_inertia_kg_m2
+    ff = 1.0 / (params.n_spur * params.n_worm)
+    # everything times s (s = jw): C s = KD s^2 + KP s + KI
+    # G = (ff s + Cs) / ((1-ie_scale) ie beta s^3 + s/(N_S A) + Cs); tau_M = (ie beta s^2 + 1/(N_S A)) G tau_d
+    s_re, s_im = np.zeros_like(w), w
+    if symbolic is None:
+        KP, KI, KD = pid.KP, pid.KI, pid.KD
+        s = 1j * w
+        cs = KD * s**2 + KP * s + KI
+        g = (ff * s + cs) / ((1 - ie_scale) * ie * beta * s**3 + s / (params.n_spur * a) + cs)
+        g[0] = (cs[0]) / cs[0] if abs(cs[0]) > 0 else 1.0
+        h = (ie * beta * s**2 + 1 / (params.n_spur * a)) * g
+        return np.fft.irfft(h * spec, n=n)
+    KP, KI, KD = symbolic
+    # real/imag parts of the polynomials at s = jw
+    w2, w3 = w**2, w**3
+    cs_re = KI - KD * w2
+    cs_im = KP * w
+    num_re, num_im = cs_re, cs_im + ff * w
+    den_re = cs_re
+    den_im = cs_im + w / (params.n_spur * a) - (1 - ie_scale) * ie * beta * w3
+    m_re = 1 / (params.n_spur * a) - ie * beta * w2
+    # h = m * num / den ; |h spec|^2 summed (Parseval) gives the RMS
+    mag2 = (m_re**2) * (num_re**2 + num_im**2) / (den_re**2 + den_im**2)
+    wts = np.full(len(spec), 2.0)
+    wts[0] = 1.0
+    if n % 2 == 0:
+        wts[-1] = 1.0
+    ms = ca.sum1(ca.DM(wts * np.abs(spec) ** 2) * mag2) / n**2
+    del s_re, s_im
+    return ca.sqrt(ms)
+
+
+def optimize_pid(tau_d: np.ndarray, t: np.ndarray, params=None, *, min_damping: float = 0.7,
+                 motor_torque_limit_Nm: float | None = None, hf_gain_limit: float = 50.0,
+                 hf_frequency_rad_s: float = 314.0, mu: float = 0.0, ie_scale: float = 0.8,
+                 max_natural_frequency_rad_s: float | None = None,
+                 solver_options: dict | None = None) -> PidDesign:
+    """PID maximizing the closed-loop bandwidth under limits (CasADi + IPOPT).
+
+    Decision variables: natural frequency w_n, damping zeta and K_D of the closed-loop
+    polynomial ``K_D (s^2 + 2 zeta w_n s + w_n^2)``, so ``K_P = 2 zeta w_n K_D - 1/(N_S N_W)``
+    and ``K_I = w_n^2 K_D``. Maximize the -3 dB bandwidth of w_n^2/(s^2 + 2 zeta w_n s + w_n^2)
+    (the rejection bandwidth of G_HO, whose poles these are), up to
+    ``max_natural_frequency_rad_s`` (default a tenth of the Nyquist frequency of the
+    parameter set's sample time: the nominal model has G_RO = 1 for any gains, so
+    nothing inside it bounds the poles), subject to zeta >= ``min_damping``, K_P >= 0,
+    ``|C(j w_hf)| <= hf_gain_limit`` (noise amplification from torque sensing to motor
+    torque at ``hf_frequency_rad_s``), and the RMS motor torque for the periodic desired
+    torque ``tau_d(t)`` (model of :func:`motor_torque_response` at ``mu``, ``ie_scale``)
+    within the motor's continuous torque (default from the parameter set, 0.181 N m).
+
+    Parameters
+    ----------
+    tau_d, t : ndarray
+        One period of the desired torque [N m] and its uniform time [s].
+    params : CrseaParams, optional
+        Default ``kong2012_crsea``.
+    solver_options : dict, optional
+        CasADi nlpsol options (merged over quiet IPOPT defaults).
+    """
+    from ..params import load_params
+
+    p = params if params is not None else load_params("kong2012_crsea")
+    tau_d = np.asarray(tau_d, dtype=float)
+    t = np.asarray(t, dtype=float)
+    if tau_d.shape != t.shape or tau_d.ndim != 1 or len(t) < 8:
+        raise ConfigError("optimize_pid: tau_d and t must be 1-D of equal length >= 8")
+    if not (0 < min_damping < 10):
+        raise ConfigError(f"min_damping: found {min_damping}, expected in (0, 10)")
+    wmax = (0.1 * np.pi / p.sample_time_s if max_natural_frequency_rad_s is None
+            else float(max_natural_frequency_rad_s))
+    lim = p.motor_continuous_torque_Nm if motor_torque_limit_Nm is None else motor_torque_limit_Nm
+    ff = 1.0 / (p.n_spur * p.n_worm)
+    x = ca.SX.sym("x", 3)  # log w_n, zeta, log K_D
+    wn, zeta, kd = ca.exp(x[0]), x[1], ca.exp(x[2])
+    kp = 2 * zeta * wn * kd - ff
+    ki = wn**2 * kd
+    wh = hf_frequency_rad_s
+    hf2 = kp**2 + (kd * wh - ki / wh) ** 2
+    rms = motor_torque_response(tau_d, t, None, p, mu, ie_scale, symbolic=(kp, ki, kd))
+    g = ca.vertcat(zeta - min_damping, kp, hf_gain_limit**2 - hf2, lim - rms,
+                   np.log(wmax) - x[0])
+    bw = wn * ca.sqrt(1 - 2 * zeta**2 + ca.sqrt(4 * zeta**4 - 4 * zeta**2 + 2))
+    solver = ca.nlpsol("pid", "ipopt", {"x": x, "f": -ca.log(bw), "g": g},
+                       _default_ipopt(solver_options))
+    best = None
+    t0 = time.perf_counter()
+    for x0 in ([np.log(10.0), 1.0, np.log(0.25)], [np.log(30.0), 0.8, np.log(0.1)],
+               [np.log(5.0), 1.5, np.log(1.0)]):
+        sol = solver(x0=x0, lbx=[np.log(0.1), 0.0, np.log(1e-6)], ubx=[np.log(1e4), 10.0, np.log(1e3)],
+                     lbg=0, ubg=np.inf)
+        st = solver.stats()
+        if st["success"] and (best is None or float(sol["f"]) < float(best[0]["f"])):
+            best = (sol, st["return_status"])
+    elapsed = time.perf_counter() - t0
+    if best is None:
+        raise SynthesisError(
+            f"optimize_pid: no PID meets damping >= {min_damping}, |C(j{wh:g})| <= {hf_gain_limit:g} "
+            f"and RMS motor torque <= {lim:g} N m for the given trajectory (IPOPT: {st['return_status']})")
+    xs = np.asarray(best[0]["x"]).ravel()
+    wn_v, z_v, kd_v = float(np.exp(xs[0])), float(xs[1]), float(np.exp(xs[2]))
+    gains = PidGains(KP=2 * z_v * wn_v * kd_v - ff, KI=wn_v**2 * kd_v, KD=kd_v)
+    tau_m = motor_torque_response(tau_d, t, gains, p, mu, ie_scale)
+    c = gains.KP + gains.KI / (1j * wh) + gains.KD * 1j * wh
+    bw_v = wn_v * np.sqrt(1 - 2 * z_v**2 + np.sqrt(4 * z_v**4 - 4 * z_v**2 + 2))
+    return PidDesign(pid=gains, natural_frequency_rad_s=wn_v, damping=z_v, bandwidth_rad_s=float(bw_v),
+                     motor_torque_rms_Nm=float(np.sqrt(np.mean(tau_m**2))),
+                     motor_torque_limit_Nm=float(lim), hf_gain=float(abs(c)),
+                     hf_gain_limit=float(hf_gain_limit), hf_frequency_rad_s=float(wh),
+                     solve_time_s=elapsed, solver_status=str(best[1]))

@@ -1,0 +1,668 @@
+"""Q(s) by optimization under the small-gain constraint, verified, discretized.
+
+Robust stability of the Q loop [TMECH12]: with G = 1 + W Delta, ||Delta|| < 1, the loop is
+stable if |W(jw) Q(jw)| < 1 for all w; a margin of M dB asks |W Q| <= 10^(-M/20).
+
+:func:`synthesize_q` (CasADi + IPOPT, several starts) finds Q of order 2 to 4,
+
+- stable by construction: the denominator is a cascade of sections ``s^2 + 2 zeta w s + w^2``
+  (and ``s + w`` for odd orders) with ``w = exp(.)``, ``zeta = exp(.)`` > 0,
+- unit DC gain and strictly proper: ``Q = a(0) (1 + c_1 s + ... + c_{n-1} s^{n-1}) / a(s)``,
+
+minimizing the mean of |1 - Q(jw)|^2 over the human-motion band (default 0.1 to 30 rad/s,
+i.e. keeping Q near 1 there and so pushing its -3 dB bandwidth out), subject to
+|W Q| <= 10^(-M/20) on a log grid (and, when FRFs are given, |(G_i - 1) Q| <= 10^(-M/20)
+at every measured point) and |Q| <= 10^(peak/20).
+
+:func:`verify_q` checks a Q afterwards on a grid 10x denser and pointwise against the
+measured uncertainty max_i |G_i - 1|. :func:`design_torque_controller` puts PID, Q,
+verification and discretization into one :class:`TorqueController`.
+
+>>> res = verify_q([2500.0], [1.0, 70.5, 2500.0], weight=([0.01, 0.0], [0.002, 1.0]))
+>>> round(res.q_bandwidth_rad_s, 1)     # the paper's Q: -3 dB at 50 rad/s
+50.0
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import math
+import time
+
+import casadi as ca
+import control
+import numpy as np
+
+from ..errors import ConfigError, SynthesisError
+from ..results import Result
+from .closed_loop import PidGains, frd_from_frf, paper_q
+from .discretize import DiscretePid, c2d, discretize_pid, max_mismatch_db, to_sos
+
+#: default frequency grid of the constraint [rad/s] (min, max, points)
+DEFAULT_GRID = (1e-2, 1e4, 300)
+#: default human-motion band [rad/s]
+DEFAULT_BAND = (0.1, 30.0)
+
+
+# --------------------------------------------------------------------------- inputs
+
+def weight_tf(weight) -> control.TransferFunction | None:
+    """W(s) from (num, den), an object with ``num``/``den`` (UncertaintyWeight), a dict or a TF."""
+    if weight is None:
+        return None
+    if isinstance(weight, control.TransferFunction):
+        return weight
+    if isinstance(weight, dict):
+        if "num" not in weight or "den" not in weight:
+            raise ConfigError(f"uncertainty weight: expected keys 'num' and 'den', found {sorted(weight)}")
+        num, den = weight["num"], weight["den"]
+    elif hasattr(weight, "num") and hasattr(weight, "den"):
+        num, den = weight.num, weight.den
+    else:
+        num, den = weight
+    num = np.atleast_1d(np.asarray(num, dtype=float))
+    den = np.atleast_1d(np.asarray(den, dtype=float))
+    if not (np.all(np.isfinite(num)) and np.all(np.isfinite(den))) or not np.any(den):
+        raise ConfigError("uncertainty weight: num/den must be finite numbers, den not all zero")
+    if len(np.trim_zeros(num, "f")) > len(np.trim_zeros(den, "f")):
+        raise ConfigError(f"uncertainty weight: improper W(s) (num {list(num)}, den {list(den)}); "
+                          "expected deg num <= deg den")
+    wtf = control.tf(num, den)
+    if np.any(np.real(wtf.poles()) >= 0):
+        raise ConfigError(f"uncertainty weight: W(s) must be stable; poles {wtf.poles()}")
+    return wtf
+
+
+def uncertainty_points(frfs) -> tuple[np.ndarray, np.ndarray]:
+    """All measured (w, |G_i - 1|) points of the FRFs, sorted by frequency."""
+    ws, ms = [], []
+    for f in frfs:
+        d = frd_from_frf(f)
+        ws.append(d.omega)
+        ms.append(np.abs(d.frdata[0, 0, :] - 1.0))
+    w = np.concatenate(ws)
+    m = np.concatenate(ms)
+    i = np.argsort(w, kind="stable")
+    return w[i], m[i]
+
+
+def uncertainty_envelope(frfs) -> tuple[np.ndarray, np.ndarray]:
+    """max_i |G_i - 1| at each distinct measured frequency."""
+    w, m = uncertainty_points(frfs)
+    wu, inv = np.unique(np.round(w, 12), return_inverse=True)
+    env = np.zeros(len(wu))
+    np.maximum.at(env, inv, m)
+    return wu, env
+
+
+def _wmag(wtf, w):
+    return np.abs(np.asarray(wtf(1j * np.asarray(w)), dtype=complex).reshape(-1))
+
+
+def _q_resp(num, den, w):
+    s = 1j * np.asarray(w, dtype=float)
+    return np.polyval(num, s) / np.polyval(den, s)
+
+
+def bandwidth_3db(num, den, w_lo: float = 1e-3, w_hi: float = 1e5) -> float:
+    """First frequency [rad/s] where |H(jw)| drops below |H(0)|/sqrt(2) (inf if none up to w_hi)."""
+    w = np.logspace(np.log10(w_lo), np.log10(w_hi), 4000)
+    h0 = abs(np.polyval(num, 0.0) / np.polyval(den, 0.0))
+    mag = np.abs(_q_resp(num, den, w)) / h0
+    below = np.flatnonzero(mag < (1 - 1e-6) / math.sqrt(2))
+    if len(below) == 0:
+        return math.inf
+    i = below[0]
+    if i == 0:
+        return float(w[0])
+    from scipy.optimize import brentq
+    f = lambda x: abs(_q_resp(num, den, [x])[0]) / h0 - 1 / math.sqrt(2)  # noqa: E731
+    return float(brentq(f, w[i - 1], w[i], xtol=1e-10))
+
+
+def frd_bandwidth_3db(w: np.ndarray, h: np.ndarray) -> float:
+    """First measured frequency where |h| falls below -3 dB (log-interpolated); inf if none."""
+    mag = np.abs(h)
+    below = np.flatnonzero(mag < 1 / math.sqrt(2))
+    if len(below) == 0:
+        return math.inf
+    i = below[0]
+    if i == 0:
+        return float(w[0])
+    l0, l1 = np.log(mag[i - 1]), np.log(mag[i])
+    frac = (np.log(1 / math.sqrt(2)) - l0) / (l1 - l0)
+    return float(np.exp(np.log(w[i - 1]) + frac * (np.log(w[i]) - np.log(w[i - 1]))))
+
+
+# --------------------------------------------------------------------------- results
+
+@dataclasses.dataclass(frozen=True)
+class QVerification(Result):
+    """Margin of a Q checked on a dense grid (W) and pointwise on measured FRFs."""
+
+    kind = "q_verification"
+    margin_db: float
+    margin_at_rad_s: float
+    margin_w_db: float
+    margin_w_at_rad_s: float
+    margin_frf_db: float
+    margin_frf_at_rad_s: float
+    q_bandwidth_rad_s: float
+    closed_loop_bandwidth_rad_s: float
+    closed_loop_bandwidth_source: str
+    q_peak_db: float
+    n_grid: int
+
+
+@dataclasses.dataclass(frozen=True)
+class SolveStats(Result):
+    """What the optimizer did."""
+
+    kind = "solve_stats"
+    solver: str
+    solve_time_s: float
+    n_starts: int
+    n_success: int
+    status: str
+    objective: float
+    grid_points: int
+    rounds: int = 1
+
+
+@dataclasses.dataclass(frozen=True)
+class QDesign(Result):
+    """An optimized Q(s) (descending powers of s) with its solve statistics."""
+
+    kind = "q_design"
+    num: tuple[float, ...]
+    den: tuple[float, ...]
+    order: int
+    margin_target_db: float
+    stats: SolveStats
+
+
+@dataclasses.dataclass(frozen=True)
+class DiscreteController(Result):
+    """The Q filter and the PID at the controller's sample time."""
+
+    kind = "discrete_controller"
+    ts_s: float
+    method: str
+    q_num: tuple[float, ...]
+    q_den: tuple[float, ...]
+    q_sos: tuple[tuple[float, ...], ...]
+    q_max_mismatch_db: float
+    q_mismatch_up_to_rad_s: float
+    pid: DiscretePid
+
+
+@dataclasses.dataclass(frozen=True)
+class TorqueController(Result):
+    """PID + Q(s) torque controller of the cRSEA, verified and discretized."""
+
+    kind = "torque_controller"
+    q_num: tuple[float, ...]
+    q_den: tuple[float, ...]
+    order: int
+    source: str
+    pid: PidGains
+    margin_target_db: float
+    margin_db: float
+    margin_at_rad_s: float
+    verification: QVerification
+    q_bandwidth_rad_s: float
+    closed_loop_bandwidth_rad_s: float
+    discrete: DiscreteController
+    stats: SolveStats | None = None
+    weight_num: tuple[float, ...] = ()
+    weight_den: tuple[float, ...] = ()
+
+    def cli_dict(self) -> dict:
+        """The JSON of ``rsea-design synthesize --json`` (a contract: keys as in the issue)."""
+        d = self.discrete
+        return {
+            "Q": {"num": list(self.q_num), "den": list(self.q_den)},
+            "pid": {"KP": self.pid.KP, "KI": self.pid.KI, "KD": self.pid.KD},
+            "margin_db": self.margin_db,
+            "margin_at_rad_s": self.margin_at_rad_s,
+            "q_bandwidth_rad_s": self.q_bandwidth_rad_s,
+            "closed_loop_bandwidth_rad_s": self.closed_loop_bandwidth_rad_s,
+            "discrete": {
+                "ts": d.ts_s, "method": d.method, "Q_num": list(d.q_num), "Q_den": list(d.q_den),
+                "Q_sos": [list(s) for s in d.q_sos],
+                "pid_KP": d.pid.KP, "pid_KI_Ts": d.pid.KI_Ts, "pid_KD_over_Ts": d.pid.KD_over_Ts,
+                "pid_q0": d.pid.q0, "pid_q1": d.pid.q1, "pid_q2": d.pid.q2,
+                "q_max_mismatch_db": d.q_max_mismatch_db,
+            },
+            "order": self.order,
+            "source": self.source,
+            "margin_w_db": self.verification.margin_w_db,
+            "margin_frf_db": self.verification.margin_frf_db,
+            "solve_time_s": self.stats.solve_time_s if self.stats else 0.0,
+        }
+
+
+# --------------------------------------------------------------------------- feasibility
+
+def _check_feasible(wtf, frf_w, frf_m, level: float, margin_db: float) -> None:
+    """SynthesisError when no unit-DC-gain Q can meet the margin."""
+    if wtf is not None:
+        w0 = abs(complex(np.asarray(wtf(0j)).reshape(-1)[0]))
+        if w0 >= level:
+            wg = np.logspace(-4, 4, 2000)
+            above = wg[_wmag(wtf, wg) >= level]
+            upto = f" and stays above it up to {above[np.flatnonzero(np.diff(np.r_[above, np.inf]) > above * 0.01)[0]]:.3g} rad/s" if len(above) else ""
+            raise SynthesisError(
+                f"no Q can meet a {margin_db:g} dB margin: the uncertainty weight |W| is "
+                f"{20 * np.log10(w0):.2f} dB at 0 rad/s (DC), above -{margin_db:g} dB{upto}; "
+                f"every Q with Q(0) = 1 has |Q| -> 1 there, so the best margin any unit-DC-gain Q "
+                f"can reach is {-20 * np.log10(w0):.2f} dB (approached as its bandwidth goes to 0)")
+    if frf_w is not None and len(frf_w):
+        i0 = np.flatnonzero(frf_w == frf_w[0])
+        m0 = float(np.max(frf_m[i0]))
+        if m0 >= level:
+            raise SynthesisError(
+                f"no Q can meet a {margin_db:g} dB margin: the measured uncertainty max_i |G_i - 1| "
+                f"is {20 * np.log10(m0):.2f} dB at the lowest measured frequency {frf_w[0]:.4g} rad/s, "
+                f"above -{margin_db:g} dB; a unit-DC-gain Q is near 1 there unless its bandwidth is "
+                f"far below {frf_w[0]:.4g} rad/s, so the best margin reachable with Q near 1 there is "
+                f"{-20 * np.log10(m0):.2f} dB")
+
+
+# --------------------------------------------------------------------------- optimization
+
+def _ipopt_opts(options):
+    opts = {"ipopt.print_level": 0, "print_time": False, "ipopt.sb": "yes",
+            "ipopt.max_iter": 800, "ipopt.tol": 1e-8}
+    if options:
+        opts.update(options)
+    return opts
+
+
+def _sections(order: int):
+    """Kinds of the denominator sections: 1 (s + w) or 2 (s^2 + 2 zeta w s + w^2)."""
+    return ([1] if order % 2 else []) + [2] * (order // 2)
+
+
+def _q_from_x(x: np.ndarray, order: int, w_ref: float) -> tuple[list[float], list[float]]:
+    """Coefficients (descending powers of s, physical units) from the decision vector."""
+    den = np.array([1.0])
+    i = 0
+    for kind in _sections(order):
+        if kind == 1:
+            w = np.exp(x[i]) * w_ref
+            den = np.polymul(den, [1.0, w])
+            i += 1
+        else:
+            w, z = np.exp(x[i]) * w_ref, np.exp(x[i + 1])
+            den = np.polymul(den, [1.0, 2 * z * w, w * w])
+            i += 2
+    c = np.where(np.abs(x[i:]) < 1e-7, 0.0, x[i:])   # solver round-off: no zeros at |s| ~ 1e7 w_ref
+    a0 = den[-1]
+    # b(s) = a0 (1 + sum c_k (s/w_ref)^k)
+    num = np.trim_zeros(np.array([a0 * c[k - 1] / w_ref**k for k in range(order - 1, 0, -1)] + [a0]), "f")
+    return [float(v) for v in num], [float(v) for v in den]
+
+
+def _q_eval(x, order, nu):
+    """Real/imag parts of a(j nu), b(j nu) and log|a|^2 (CasADi; nu numeric or symbolic)."""
+    nsec = _sections(order)
+    one = nu * 0 + 1
+    are, aim = one, nu * 0
+    loga2 = 0
+    a0 = 1
+    i = 0
+    for kind in nsec:
+        if kind == 1:
+            w = ca.exp(x[i])
+            sr, si = w * one, nu
+            a0 = a0 * w
+            i += 1
+        else:
+            w, z = ca.exp(x[i]), ca.exp(x[i + 1])
+            sr, si = w**2 - nu**2, 2 * z * w * nu
+            a0 = a0 * w**2
+            i += 2
+        loga2 = loga2 + ca.log(sr**2 + si**2)
+        are, aim = are * sr - aim * si, are * si + aim * sr
+    c = x[i:]
+    bre, bim = one, nu * 0
+    for k in range(1, order):
+        p = nu**k
+        r = k % 4          # (j nu)^k = j^k nu^k
+        if r == 1:
+            bim = bim + c[k - 1] * p
+        elif r == 2:
+            bre = bre - c[k - 1] * p
+        elif r == 3:
+            bim = bim - c[k - 1] * p
+        else:
+            bre = bre + c[k - 1] * p
+    return are, aim, loga2, a0 * bre, a0 * bim
+
+
+#: relative frequencies r_k at which |Q(j w_b r_k)| >= -3 dB is imposed (bandwidth mode)
+_PASSBAND_FRACTIONS = np.logspace(-3, 0, 40)
+
+
+def _build_solver(order, nu_con, logw2_con, nu_band, level, peak, objective, options,
+                  ripple=10 ** (-1 / 20)):
+    nx = sum(_sections(order)) + (order - 1)
+    x = ca.SX.sym("x", nx + (1 if objective == "bandwidth" else 0))
+    xq = x[:nx]
+    _, _, loga2, bre, bim = _q_eval(xq, order, ca.DM(nu_con))
+    logq2 = ca.log(bre**2 + bim**2 + 1e-300) - loga2
+    g = [ca.DM(logw2_con) + logq2 - 2 * math.log(level), logq2 - 2 * math.log(peak)]
+    if objective == "bandwidth":
+        nub = ca.exp(x[nx]) * ca.DM(_PASSBAND_FRACTIONS)
+        _, _, loga2_p, bre_p, bim_p = _q_eval(xq, order, nub)
+        floor = np.where(_PASSBAND_FRACTIONS <= 0.5, 2 * math.log(ripple), math.log(0.5))
+        g.append(ca.DM(floor) - (ca.log(bre_p**2 + bim_p**2 + 1e-300) - loga2_p))
+        f = -x[nx]
+    else:
+        are_b, aim_b, loga2_b, bre_b, bim_b = _q_eval(xq, order, ca.DM(nu_band))
+        s2 = ((are_b - bre_b) ** 2 + (aim_b - bim_b) ** 2) / ca.exp(loga2_b)
+        f = ca.log(ca.sum1(s2) / len(nu_band))
+    g = ca.vertcat(*g)
+    solver = ca.nlpsol("qfilter", "ipopt", {"x": x, "f": f, "g": g}, _ipopt_opts(options))
+    return solver, nx, g.shape[0]
+
+
+#: accepted objectives of :func:`synthesize_q`
+OBJECTIVES = ("bandwidth", "band")
+
+
+def synthesize_q(weight=None, frfs=None, *, order: int = 2, margin_db: float = 15.0,
+                 objective: str = "bandwidth", band_rad_s: tuple[float, float] = DEFAULT_BAND,
+                 grid: tuple[float, float, int] = DEFAULT_GRID, max_q_peak_db: float = 1.0,
+                 passband_ripple_db: float = 1.0, zeros: bool = False,
+                 n_starts: int = 4, max_refinements: int = 3, solver_options: dict | None = None) -> QDesign:
+    """Optimize Q(s) of ``order`` (2..4) under |W Q| <= 10^(-margin/20) (CasADi + IPOPT).
+
+    Parameters
+    ----------
+    weight : (num, den) or UncertaintyWeight or dict or TransferFunction, optional
+        The uncertainty weight W(s). At least one of ``weight`` and ``frfs``.
+    frfs : list of Frf, optional
+        Measured closed-loop FRFs of the PID loop; the envelope max_i |G_i - 1| at each
+        measured frequency adds the constraint max_i |(G_i - 1) Q| <= level there.
+    order : int
+        Order of Q, 2 to 4.
+    margin_db : float
+        Robust-stability margin [dB] (|W^-1/Q| >= margin).
+    objective : {"bandwidth", "band"}
+        ``"bandwidth"`` (default): maximize w_b such that |Q(jw)| >= -3 dB for all
+        w <= w_b and >= -``passband_ripple_db`` for w <= w_b/2 (imposed at w_b r_k, r_k
+        log-spaced in [1e-3, 1]), i.e. the -3 dB bandwidth with a flat passband (without
+        the ripple bound the optimum sags by 3 dB over the whole band). ``"band"``: minimize the mean of |1 - Q(jw)|^2 over ``band_rad_s``
+        (this keeps Q near 1 in the band but, with a free numerator, may trade the -3 dB
+        bandwidth for a smaller low-frequency |1 - Q|).
+    band_rad_s : (float, float)
+        Human-motion band of the ``"band"`` objective.
+    grid : (float, float, int)
+        Log grid (w_min, w_max [rad/s], points) of the W constraint.
+    max_q_peak_db : float
+        Bound on |Q| [dB] on the grid (no resonant Q).
+    passband_ripple_db : float
+        Lowest |Q| [-dB] allowed up to half the bandwidth (``"bandwidth"`` objective).
+    zeros : bool
+        Free numerator (zeros of Q; relative degree 1). Default False: all-pole Q like
+        the paper's, which IPOPT solves reliably; with zeros the problem is badly
+        conditioned (near pole-zero cancellations) and converges less often.
+    n_starts : int
+        Number of starting points.
+    max_refinements : int
+        Exchange rounds: after a solve, the local maxima of |W Q| on the 10x denser
+        verification grid that exceed the level are added as constraint points and the
+        best solution is re-solved from there (at most this many times).
+    solver_options : dict, optional
+        CasADi ``nlpsol`` options merged over quiet IPOPT defaults.
+
+    Raises
+    ------
+    SynthesisError
+        When no unit-DC-gain Q can meet the margin (says where and the best reachable
+        margin), or when no start converges to a feasible Q.
+    """
+    if isinstance(order, bool) or not isinstance(order, int) or not 2 <= order <= 4:
+        raise ConfigError(f"Q order: found {order!r}, expected an integer 2, 3 or 4")
+    if not (np.isfinite(margin_db) and 0 <= margin_db < 80):
+        raise ConfigError(f"margin_db: found {margin_db}, expected a number in [0, 80) dB")
+    if objective not in OBJECTIVES:
+        from ..errors import did_you_mean
+        raise ConfigError(f"Q objective: found {objective!r}, expected one of "
+                          f"{', '.join(OBJECTIVES)}{did_you_mean(str(objective), OBJECTIVES)}")
+    if not (0 < band_rad_s[0] < band_rad_s[1]):
+        raise ConfigError(f"band_rad_s: found {band_rad_s}, expected 0 < low < high [rad/s]")
+    if not (0 < grid[0] < grid[1]) or int(grid[2]) < 20:
+        raise ConfigError(f"grid: found {grid}, expected (w_min > 0, w_max > w_min, points >= 20)")
+    if isinstance(n_starts, bool) or not isinstance(n_starts, int) or n_starts < 1:
+        raise ConfigError(f"n_starts: found {n_starts!r}, expected an integer >= 1")
+    if not (np.isfinite(max_q_peak_db) and max_q_peak_db >= 0):
+        raise ConfigError(f"max_q_peak_db: found {max_q_peak_db}, expected a number >= 0 dB")
+    wtf = weight_tf(weight)
+    if wtf is None and not frfs:
+        raise ConfigError("synthesize_q: give an uncertainty weight, measured FRFs, or both")
+    level = 10 ** (-margin_db / 20)
+    frf_w, frf_m = uncertainty_points(frfs) if frfs else (None, None)
+    _check_feasible(wtf, frf_w, frf_m, level, margin_db)
+
+    if wtf is not None:
+        wc = np.logspace(np.log10(grid[0]), np.log10(grid[1]), int(grid[2]))
+        mc = _wmag(wtf, wc)
+    else:
+        wc, mc = np.zeros(0), np.zeros(0)
+    if frfs:
+        ew, em = uncertainty_envelope(frfs)
+        keep = em > 0
+        wc = np.concatenate([wc, ew[keep]])
+        mc = np.concatenate([mc, em[keep]])
+    # reference frequency: where the uncertainty first reaches the margin level
+    above = wc[mc >= level]
+    w_ref = float(np.min(above)) if len(above) else float(band_rad_s[1]) * 3
+    active = mc > level * 1e-3     # points far below the level cannot bind
+    nu_w = wc[active] / w_ref
+    logw2 = 2 * np.log(mc[active])
+    wpk = np.logspace(np.log10(grid[0]), np.log10(grid[1]), 100)
+    nu_all = np.concatenate([nu_w, wpk / w_ref])
+    logw2_all = np.concatenate([logw2, np.full(len(wpk), -700.0)])
+    nu_band = np.logspace(np.log10(band_rad_s[0]), np.log10(band_rad_s[1]), 120) / w_ref
+    peak = 10 ** (max_q_peak_db / 20)
+    if not (np.isfinite(passband_ripple_db) and 0 < passband_ripple_db <= 3.0103):
+        raise ConfigError(f"passband_ripple_db: found {passband_ripple_db}, expected in (0, 3.01] dB")
+    nsec = _sections(order)
+    nx = sum(nsec) + (order - 1)
+    lbx, ubx = [], []
+    for kind in nsec:
+        lbx += [math.log(1e-3)] + ([math.log(0.05)] if kind == 2 else [])
+        ubx += [math.log(1e3)] + ([math.log(5.0)] if kind == 2 else [])
+    lim = 1e3 if zeros else 0.0
+    lbx += [-lim] * (order - 1)
+    ubx += [lim] * (order - 1)
+    if objective == "bandwidth":
+        lbx.append(math.log(1e-4))
+        ubx.append(math.log(1e3))
+    rng = np.random.default_rng(12345)
+    starts = []
+    for j in range(n_starts):
+        scale = [0.5, 1.0, 0.3, 1.5, 0.7, 1.2][j % 6] * (1 + 0.1 * (j // 6))
+        x0 = []
+        for kind in nsec:
+            x0 += [math.log(scale)] + ([math.log([0.7, 1.0, 0.5][j % 3])] if kind == 2 else [])
+        x0 += list(0.1 * rng.standard_normal(order - 1)) if (j % 2 and zeros) else [0.0] * (order - 1)
+        if objective == "bandwidth":
+            x0.append(math.log(0.3 * scale))
+        starts.append(x0)
+    # exchange rounds: solve on the grid, check |W Q| on the 10x denser verification grid,
+    # add the violating local maxima to the constraint points, solve again
+    wdense = np.logspace(np.log10(grid[0]), np.log10(grid[1]), int(grid[2]) * 10)
+    mdense = _wmag(wtf, wdense) if wtf is not None else None
+    best, n_ok, status, rounds = None, 0, "", 0
+    t0 = time.perf_counter()
+    for rounds in range(1, max_refinements + 2):
+        solver, nx, ng = _build_solver(order, nu_all, logw2_all, nu_band, level, peak, objective,
+                                       solver_options, 10 ** (-passband_ripple_db / 20))
+        best, n_ok = None, 0
+        for x0 in (starts if rounds == 1 else [list(best_x)]):
+            sol = solver(x0=x0, lbx=lbx, ubx=ubx, lbg=-np.inf, ubg=0.0)
+            st = solver.stats()
+            status = st["return_status"]
+            g = np.asarray(sol["g"]).ravel()
+            ok = st["success"] or status == "Solved_To_Acceptable_Level"
+            if ok and np.max(g) <= 1e-6:
+                n_ok += 1
+                if best is None or float(sol["f"]) < best[1]:
+                    best = (np.asarray(sol["x"]).ravel()[:nx], float(sol["f"]), status)
+                    best_x = np.asarray(sol["x"]).ravel()
+        if best is None or mdense is None:
+            break
+        num_c, den_c = _q_from_x(best[0], order, w_ref)
+        prod = mdense * np.abs(_q_resp(num_c, den_c, wdense))
+        viol = np.flatnonzero((prod > level * (1 + 1e-4)) & (prod >= np.r_[0, prod[:-1]])
+                              & (prod >= np.r_[prod[1:], 0]))
+        if len(viol) == 0:
+            break
+        nu_all = np.concatenate([nu_all, wdense[viol] / w_ref])
+        logw2_all = np.concatenate([logw2_all, 2 * np.log(mdense[viol])])
+    elapsed = time.perf_counter() - t0
+    if best is None:
+        raise SynthesisError(
+            f"Q synthesis (order {order}, margin {margin_db:g} dB): none of {n_starts} starts "
+            f"converged to a Q meeting the margin (last IPOPT status: {status}); try a lower "
+            f"margin, another order or more starts")
+    num, den = _q_from_x(best[0], order, w_ref)
+    obj = float(np.exp(-best[1]) * w_ref) if objective == "bandwidth" else float(np.exp(best[1]))
+    stats = SolveStats(solver="ipopt", solve_time_s=elapsed, n_starts=n_starts, n_success=n_ok,
+                       status=best[2], objective=obj, grid_points=ng, rounds=rounds)
+    return QDesign(num=tuple(num), den=tuple(den), order=order, margin_target_db=float(margin_db),
+                   stats=stats)
+
+
+# --------------------------------------------------------------------------- verification
+
+#: what the margin is taken against: the weight, the measured FRFs, or both (the smaller)
+BASES = ("both", "weight", "frf")
+
+
+def verify_q(q_num, q_den, weight=None, frfs=None, *, grid: tuple[float, float, int] = DEFAULT_GRID,
+             density: int = 10, basis: str = "both") -> QVerification:
+    """Margin of Q on a grid ``density`` times denser than ``grid`` and pointwise on FRFs.
+
+    The margin is min_w -20 log10 |W Q| (= |W^-1/Q| in dB) for the weight and
+    min_{i,w} -20 log10 |(G_i - 1) Q| on the measured points; ``margin_db`` is the one of
+    ``basis`` (``"both"``: the smaller of those available).
+    The closed-loop bandwidth is the lowest -3 dB frequency of G*_DO,i = G_i/(1 - Q + G_i Q)
+    over the FRFs (or of G = 1 + W(s) when no FRFs are given).
+    """
+    wtf = weight_tf(weight)
+    q_num = np.asarray(q_num, dtype=float)
+    q_den = np.asarray(q_den, dtype=float)
+    if np.any(np.real(np.roots(q_den)) >= 0):
+        raise SynthesisError(f"Q(s) is unstable: poles {np.roots(q_den)}")
+    n = int(grid[2]) * density
+    wd = np.logspace(np.log10(grid[0]), np.log10(grid[1]), n)
+    qd = _q_resp(q_num, q_den, wd)
+    mw, mw_at = math.inf, math.nan
+    if wtf is not None:
+        prod = _wmag(wtf, wd) * np.abs(qd)
+        i = int(np.argmax(prod))
+        mw, mw_at = float(-20 * np.log10(prod[i])), float(wd[i])
+    mf, mf_at = math.inf, math.nan
+    cl_bw, cl_src = math.inf, "none"
+    if frfs:
+        fw, fm = uncertainty_points(frfs)
+        prod = fm * np.abs(_q_resp(q_num, q_den, fw))
+        i = int(np.argmax(prod))
+        mf, mf_at = float(-20 * np.log10(prod[i])), float(fw[i])
+        bws = []
+        for f in frfs:
+            d = frd_from_frf(f)
+            g = d.frdata[0, 0, :]
+            q = _q_resp(q_num, q_den, d.omega)
+            bws.append(frd_bandwidth_3db(d.omega, g / (1 - q + g * q)))
+        cl_bw, cl_src = float(min(bws)), "measured FRFs: min over i of G_i/(1 - Q + G_i Q)"
+        if not np.isfinite(cl_bw):
+            cl_bw = float(max(np.max(f.w_rad_s) for f in frfs))
+            cl_src += " (no -3 dB crossing up to the highest measured frequency: a lower bound)"
+    elif wtf is not None:
+        g = 1 + np.asarray(wtf(1j * wd), dtype=complex).reshape(-1)
+        cl_bw = frd_bandwidth_3db(wd, g / (1 - qd + g * qd))
+        cl_src = "G = 1 + W(s) (no FRFs given)"
+    if basis not in BASES:
+        raise ConfigError(f"margin basis: found {basis!r}, expected one of {', '.join(BASES)}")
+    if basis == "weight" or (basis == "both" and mw <= mf):
+        m, at = mw, mw_at
+    else:
+        m, at = mf, mf_at
+    return QVerification(margin_db=m, margin_at_rad_s=at, margin_w_db=mw, margin_w_at_rad_s=mw_at,
+                         margin_frf_db=mf, margin_frf_at_rad_s=mf_at,
+                         q_bandwidth_rad_s=bandwidth_3db(q_num, q_den),
+                         closed_loop_bandwidth_rad_s=cl_bw, closed_loop_bandwidth_source=cl_src,
+                         q_peak_db=float(20 * np.log10(np.max(np.abs(qd)))), n_grid=n)
+
+
+# --------------------------------------------------------------------------- whole design
+
+def discretize_controller(q_num, q_den, pid: PidGains, ts: float = 1e-3,
+                          method: str = "matched", prewarp_rad_s: float | None = None
+                          ) -> DiscreteController:
+    """Q(z) by ``method`` and the backward-Euler PID at ``ts``, with SOS and the Q mismatch."""
+    nz, dz = c2d(q_num, q_den, ts, method, prewarp_rad_s)
+    wmax = 0.1 * math.pi / ts
+    return DiscreteController(ts_s=float(ts), method=method, q_num=tuple(nz), q_den=tuple(dz),
+                              q_sos=tuple(tuple(s) for s in to_sos(nz, dz)),
+                              q_max_mismatch_db=max_mismatch_db(q_num, q_den, nz, dz, ts, wmax),
+                              q_mismatch_up_to_rad_s=float(wmax), pid=discretize_pid(pid, ts))
+
+
+def design_torque_controller(weight=None, frfs=None, pid: PidGains | None = None, *,
+                             order: int = 2, margin_db: float = 15.0, use_paper_q: bool = False,
+                             ts: float = 1e-3, method: str = "matched",
+                             prewarp_rad_s: float | None = None,
+                             band_rad_s: tuple[float, float] = DEFAULT_BAND,
+                             grid: tuple[float, float, int] = DEFAULT_GRID,
+                             max_q_peak_db: float = 1.0, passband_ripple_db: float = 1.0,
+                             zeros: bool = False, n_starts: int = 4, constrain: str = "both",
+                             objective: str = "bandwidth",
+                             solver_options: dict | None = None) -> TorqueController:
+    """PID + Q(s): optimize Q (or take the paper's), verify it, discretize both.
+
+    ``pid`` defaults to the paper's pole placement (K_P = 5, p1 = p2 = 10 rad/s).
+    ``constrain``: impose the margin against the ``"weight"``, the measured ``"frf"``
+    points, or ``"both"`` (whichever are given); ``margin_db`` is verified on the same.
+    """
+    if constrain not in BASES:
+        raise ConfigError(f"constrain: found {constrain!r}, expected one of {', '.join(BASES)}")
+    if constrain == "weight" and weight is None:
+        raise ConfigError("constrain='weight' needs an uncertainty weight")
+    if constrain == "frf" and not frfs:
+        raise ConfigError("constrain='frf' needs measured FRFs (--frf)")
+    cw = weight if constrain in ("both", "weight") else None
+    cf = frfs if constrain in ("both", "frf") else None
+    from .pid import pid_from_poles
+
+    pid = pid if pid is not None else pid_from_poles(10.0, 10.0, kp=5.0)
+    stats = None
+    if use_paper_q:
+        q = paper_q()
+        num, den = [float(v) for v in q.num[0][0]], [float(v) for v in q.den[0][0]]
+        src, order_v = "paper: 2500/(s^2 + 70.5 s + 2500)", 2
+    else:
+        qd = synthesize_q(cw, cf, order=order, margin_db=margin_db, band_rad_s=band_rad_s,
+                          grid=grid, max_q_peak_db=max_q_peak_db, n_starts=n_starts,
+                          objective=objective, passband_ripple_db=passband_ripple_db,
+                          zeros=zeros,
+                          solver_options=solver_options)
+        num, den, stats, src, order_v = list(qd.num), list(qd.den), qd.stats, "optimized", order
+    basis = constrain if (weight is not None and frfs) else "both"
+    ver = verify_q(num, den, weight, frfs, grid=grid, basis=basis)
+    disc = discretize_controller(num, den, pid, ts, method, prewarp_rad_s)
+    wtf = weight_tf(weight)
+    return TorqueController(
+        q_num=tuple(num), q_den=tuple(den), order=order_v, source=src, pid=pid,
+        margin_target_db=float(margin_db), margin_db=ver.margin_db,
+        margin_at_rad_s=ver.margin_at_rad_s, verification=ver,
+        q_bandwidth_rad_s=ver.q_bandwidth_rad_s,
+        closed_loop_bandwidth_rad_s=ver.closed_loop_bandwidth_rad_s, discrete=disc, stats=stats,
+        weight_num=tuple(float(v) for v in wtf.num[0][0]) if wtf is not None else (),
+        weight_den=tuple(float(v) for v in wtf.den[0][0]) if wtf is not None else ())
