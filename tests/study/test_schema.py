@@ -90,7 +90,7 @@ def test_sweep_key_checked(study_dir):
                                           r"unknown key 'margn_db' \(did you mean 'margin_db'\?\)"):
         load_study(_write(study_dir, bad))
     bad = dict(GOOD, sweep={"parameters": {"bench.worm_mu": [0.1]}})
-    with pytest.raises(ConfigError, match=r"did you mean 'worm_friction_mu'"):
+    with pytest.raises(ConfigError, match=r"did you mean 'worm_mu_true'"):
         load_study(_write(study_dir, bad))
 
 
