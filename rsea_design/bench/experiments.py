@@ -22,7 +22,6 @@ settings (``rig_*``) and the values identification should recover
 
 from __future__ import annotations
 
-import dataclasses
 import math
 from pathlib import Path
 

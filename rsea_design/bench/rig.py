@@ -91,7 +91,9 @@ class RigSpec(Result):
     derivative_filter_cutoff_rad_s : float
         First-order low-pass of the PID's derivative term.
     seed : int
-        Default seed of the rig's noise.
+        Seed of the rig's noise for simulators that take no seed of their own (the
+        SMC walking simulator); :func:`run_experiment` and :func:`simulate_torque_loop`
+        use their ``seed`` argument.
     """
 
     kind = "rig_spec"
