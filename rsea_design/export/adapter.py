@@ -208,7 +208,10 @@ def _discrete_pid(disc: Mapping, pid: Mapping, syn: Mapping, ts: float,
     if found is not None:
         p, d = found
         w = f"{where}.discrete.{p}" if p else f"{where}.discrete"
-        kp = _num(d.get("KP", kp), f"{w}.KP")
+        kp_d = _num(d.get("KP", kp), f"{w}.KP")
+        if math.isfinite(kp) and math.isfinite(kp_d) and abs(kp_d - kp) > 1e-12 * max(1.0, abs(kp)):
+            raise InputError(f"{w}.KP: found {kp_d}, but {where}.pid.KP is {kp}; expected the "
+                             "same proportional gain")
         i_b0 = _num(d["KI_Ts"], f"{w}.KI_Ts")
     wd = _setting("derivative_filter_cutoff_rad_s", disc, syn,
                   found[1] if found is not None else {})

@@ -34,7 +34,8 @@ def c_literal(x: float, precision: str = "double") -> str:
     if not math.isfinite(v):
         raise ExportError(f"cannot write the non-finite value {v} into C")
     if precision == "float":
-        f = np.float32(v)
+        with np.errstate(over="ignore"):
+            f = np.float32(v)
         if not np.isfinite(f):
             raise ExportError(f"value {v} overflows a float")
         return np.format_float_scientific(f, unique=True, trim="0") + "f"

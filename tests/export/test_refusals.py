@@ -1,0 +1,147 @@
+"""Every refusal of the export: clear error, exit 2 from the CLI, nothing written."""
+
+from __future__ import annotations
+
+import copy
+import json
+
+import pytest
+
+from rsea_design.cli import main
+from rsea_design.errors import ExportError
+from rsea_design.export import export_results, load_design
+from rsea_design.export import verify as verify_mod
+
+from .conftest import synthesis_results
+
+
+def _write(tmp_path, results) -> str:
+    p = tmp_path / "results.json"
+    p.write_text(json.dumps(results))
+    return str(p)
+
+
+def _assert_nothing_written(out):
+    assert not out.exists() or not any(out.iterdir()), list(out.iterdir())
+
+
+def _syn(results):
+    return results["stages"]["synthesis"]["result"]
+
+
+def test_nan_in_q_is_refused(tmp_path):
+    r = synthesis_results()
+    _syn(r)["discrete"]["Q_num"][0] = "nan"
+    out = tmp_path / "fw"
+    with pytest.raises(ExportError, match=r"non-finite numbers: q_num\[0\] = nan"):
+        export_results(r, out / "rsea_gains.h", out / "rsea_controller.c")
+    _assert_nothing_written(out)
+
+
+def test_inf_gain_is_refused_by_the_cli(tmp_path, capsys):
+    r = synthesis_results()
+    _syn(r)["discrete"]["pid"]["KD_over_Ts"] = "inf"
+    _syn(r)["pid"]["KD"] = "inf"
+    path = _write(tmp_path, r)
+    out = tmp_path / "fw"
+    assert main(["export", path, "--header", str(out / "g.h")]) == 2
+    assert "non-finite numbers: pid_kd_s = inf, pid_d_b = inf" in capsys.readouterr().err
+    _assert_nothing_written(out)
+
+
+def test_paper_pid_is_unstable_in_discrete_time_and_refused(tmp_path):
+    # [TMECH12] K_P = 5, K_D = 0.251, K_I = 25.1 at 1 ms: the loop gain crosses over near
+    # K_D N_S k / (N_W I_E) = 4.2e3 rad/s, above the Nyquist frequency (3.1e3 rad/s), so the
+    # sampled loop has a pole outside the unit circle (|z| = 1.136 with the bench's filters)
+    r = synthesis_results(kp=None)
+    out = tmp_path / "fw"
+    with pytest.raises(ExportError, match=r"discrete closed loop unstable at nominal.*\|z\| = 1\.1"):
+        export_results(r, out / "rsea_gains.h")
+    _assert_nothing_written(out)
+
+
+def test_worm_friction_range_of_the_study_is_checked(tmp_path):
+    # the study's Monte Carlo range of mu ([TMECH12]: A falls as mu grows) is checked too
+    r = synthesis_results()
+    r["config"]["analysis"] = {"monte_carlo": {"worm_friction_mu": [0.02, 0.12]}}
+    rep = export_results(r, tmp_path / "g.h")
+    assert rep.check.mu_checked == (0.02, 0.12)
+    assert rep.check.max_pole_modulus < 1.0
+    # the paper's gains fail at every mu; the error names the first case that fails
+    r = synthesis_results(kp=None)
+    r["config"]["analysis"] = {"monte_carlo": {"worm_friction_mu": [0.02, 0.12]}}
+    with pytest.raises(ExportError, match=r"unstable at nominal \(A = N_W\)"):
+        export_results(r, tmp_path / "h.h")
+
+
+def test_margin_below_requirement_is_refused(tmp_path, capsys):
+    r = synthesis_results(margin_db=12.5)     # the study asks for 15 dB (config)
+    path = _write(tmp_path, r)
+    out = tmp_path / "fw"
+    assert main(["export", path, "--header", str(out / "g.h")]) == 2
+    err = capsys.readouterr().err
+    assert "verified robust-stability margin 12.50 dB is below the required 15.00 dB" in err
+    _assert_nothing_written(out)
+    # a lower requirement, given explicitly, lets it through
+    assert main(["export", path, "--header", str(out / "g.h"), "--min-margin-db", "12"]) == 0
+    assert (out / "g.h").is_file()
+
+
+def test_sos_that_drop_the_delay_are_refused():
+    # what scipy.signal.tf2sos returns for a matched Q(z) = k (z + 1)/(z^2 + a1 z + a2):
+    # [k, k, 0, a1, a2], i.e. z Q(z), a filter one sample early
+    r = synthesis_results()
+    disc = _syn(r)["discrete"]
+    k = disc["Q_num"][0]
+    disc["Q_sos"] = [[k, k, 0.0, disc["Q_den"][1], disc["Q_den"][2]]]
+    with pytest.raises(ExportError, match=r"Q_sos: Q\(z\): the second-order sections do not multiply"):
+        load_design(r)
+
+
+@pytest.mark.parametrize("key,value,match", [
+    ("phi_swing", 0.0, r"phi_swing_rad_s: found 0.0, expected > 0"),
+    ("phi_stance", -1.0, r"phi_stance_rad_s: found -1.0, expected > 0"),
+    ("lambda_per_s", 0.0, r"smc_lambda_per_s: found 0.0, expected > 0"),
+    ("shape", "cosine", r"phi_shape: found 'cosine'.*no libm"),
+    ("K_rad_per_s2", 7000.0, r"sliding layer too thin for the sample time: K T / Phi = 2.33"),
+])
+def test_smc_refusals(tmp_path, smc_results, key, value, match):
+    r = copy.deepcopy(smc_results)
+    r["stages"]["smc"]["result"][key] = value
+    out = tmp_path / "fw"
+    with pytest.raises(ExportError, match=match):
+        export_results(r, out / "rsea_gains.h", out / "rsea_controller.c")
+    _assert_nothing_written(out)
+
+
+def test_verify_above_tolerance_exits_2_and_writes_nothing(tmp_path, monkeypatch, capsys):
+    # a tolerance no float arithmetic can meet: the float C step differs from Python by ~1e-6
+    monkeypatch.setitem(verify_mod.TOLERANCE, "float", 1e-12)
+    path = _write(tmp_path, synthesis_results())
+    out = tmp_path / "fw"
+    rc = main(["export", path, "--header", str(out / "g.h"), "--source", str(out / "c.c"),
+               "--verify"])
+    assert rc == 2
+    cap = capsys.readouterr()
+    assert "--verify: the C step differs from the Python reference" in cap.err
+    assert "FAIL" in cap.out and "max |err|" in cap.out
+    _assert_nothing_written(out)
+
+
+def test_file_errors(tmp_path):
+    with pytest.raises(Exception, match=r"no such file; expected a study results.json"):
+        load_design(tmp_path / "missing.json")
+    bad = tmp_path / "bad.json"
+    bad.write_text("{not json")
+    with pytest.raises(Exception, match=r"bad.json: not valid JSON"):
+        load_design(bad)
+    empty = tmp_path / "empty.json"
+    empty.write_text(json.dumps({"study": "x", "stages": {}}))
+    with pytest.raises(Exception, match=r"holds no design to export.*found top-level keys: stages, study"):
+        load_design(empty)
+    r = synthesis_results()
+    del _syn(r)["discrete"]["Q_den"]
+    with pytest.raises(Exception, match=r"stages.synthesis.result.discrete: missing key 'Q_den'"):
+        load_design(r)
+    with pytest.raises(ExportError, match=r"controller 'smc' asked for, but the file holds no SMC"):
+        load_design(synthesis_results(), controller="smc")
