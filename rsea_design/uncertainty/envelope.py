@@ -185,7 +185,8 @@ def _nominal_response(nominal: Any, w: np.ndarray, grids: list[tuple[np.ndarray,
         raise UncertaintyError(f"nominal: num {num.tolist()}, den {den.tolist()}; expected finite "
                                "coefficients and a nonzero denominator")
     s = 1j * w
-    gn = np.polyval(num, s) / np.polyval(den, s)
+    with np.errstate(divide="ignore", invalid="ignore"):
+        gn = np.polyval(num, s) / np.polyval(den, s)
     if not np.isfinite(gn).all() or (gn == 0).any():
         raise UncertaintyError(f"nominal: ({num.tolist()}, {den.tolist()}) has a pole or zero on the "
                                "measured frequencies; expected finite nonzero values")

@@ -44,7 +44,7 @@ def tmech12_closed_loop_frfs(w_rad_s=None, amplitudes_Nm: Sequence[float] = (0.2
     Default grid: 60 points from 1 to 500 rad/s.
 
     >>> frfs = tmech12_closed_loop_frfs()
-    >>> len(frfs), frfs[0].w_rad_s.size, abs(frfs[0].response[0] - 1) < 0.01
+    >>> len(frfs), frfs[0].w_rad_s.size, bool(abs(frfs[0].response[0] - 1) < 0.01)
     (5, 60, True)
     """
     w = np.logspace(0, np.log10(500), 60) if w_rad_s is None else np.asarray(w_rad_s, dtype=float)

@@ -51,7 +51,7 @@ from .envelope import UncertaintyEnvelope, UncertaintyWarning, ZeroUncertaintyWa
 ORDERS = (1, 2, 3, 4, 5, 6)
 
 #: default solver options (CLARABEL)
-DEFAULT_SOLVER_OPTIONS = {"max_iter": 200}
+DEFAULT_SOLVER_OPTIONS = {"max_iter": 60}
 
 
 _INFEASIBLE = object()
@@ -364,7 +364,7 @@ def _fit_fixed_order(w: np.ndarray, env: np.ndarray, rho: np.ndarray, n: int,
                                                  mid_gap <= cp.multiply(tm, Vm @ r)])
     u_hi = float(np.log1p(level_of(p_best, r_best)))
     u_lo = 0.0
-    tol = np.log(10 ** (0.01 / 10))   # 0.01 dB on the weighted max excess
+    tol = np.log(10 ** (0.05 / 10))   # 0.05 dB on the weighted max excess
     while u_hi - u_lo > tol:
         u = 0.5 * (u_lo + u_hi)
         t = float(np.expm1(u))
@@ -538,7 +538,7 @@ def _single_order(w, env, rho, n, margin_db, solver_options, mm_iterations, max_
         viol, _, _ = _stats(num_f, den, w, env)
         if viol <= -margin_db:
             break
-        num_f = num_f * (1 + 1e-12 + 4 * abs(viol) / 8.686)
+        num_f = num_f * 10 ** ((viol + margin_db) / 20) * (1 + 1e-12)
     viol, mean_ex, max_ex = _stats(num_f, den, w, env)
     rescale_db = float(20 * np.log10(k_fix) - margin_db)
     return dict(num=num_f, den=den, zeros=[complex(z) for z in zeros], poles=[complex(q) for q in poles],
@@ -573,7 +573,7 @@ def _as_envelope(frfs_or_envelope, nominal) -> UncertaintyEnvelope:
 def fit_weight(frfs_or_envelope, nominal: Any = 1, order: int | str = "auto", margin_db: float = 0.0,
                weighting: Any = "small-gain", solver_options: dict | None = None,
                mm_iterations: int = 25, max_excess_slack_db: float | None = 6.0,
-               auto_tolerance_db: float = 0.5) -> UncertaintyWeight:
+               auto_tolerance_db: float = 0.5, _orders: Sequence[int] | None = None):
     """Fit a stable, minimum-phase W(s) with |W(jw_k)| >= envelope at every measured w_k.
 
     Parameters
@@ -617,7 +617,6 @@ def fit_weight(frfs_or_envelope, nominal: Any = 1, order: int | str = "auto", ma
     >>> W.order, W.max_violation_db <= 0, W.mean_excess_db < 0.5
     (1, True, True)
     """
-    t0 = time.perf_counter()
     if isinstance(order, str):
         if order.strip().lower() != "auto":
             raise UncertaintyError(f"order: found {order!r}; expected an integer 1 to 6 or 'auto'")
@@ -626,6 +625,9 @@ def fit_weight(frfs_or_envelope, nominal: Any = 1, order: int | str = "auto", ma
         if isinstance(order, bool) or not isinstance(order, (int, np.integer)) or order not in ORDERS:
             raise UncertaintyError(f"order: found {order!r}; expected an integer 1 to 6 or 'auto'")
         orders = [int(order)]
+    all_orders = _orders is not None
+    if all_orders:
+        orders = sorted(set(int(n) for n in _orders))
     try:
         margin_db = float(margin_db)
     except (TypeError, ValueError):
@@ -664,29 +666,59 @@ def fit_weight(frfs_or_envelope, nominal: Any = 1, order: int | str = "auto", ma
         fits[n] = _single_order(w, env, rho, n, margin_db, opts, int(mm_iterations),
                                 max_excess_slack_db, start)
         start = (fits[n]["p"], fits[n]["r"])
-    if len(orders) == 1:
-        chosen = orders[0]
-    else:
-        ref = fits[max(orders)]["mean"]
-        chosen = min(n for n in orders if fits[n]["mean"] <= ref + auto_tolerance_db)
-    f = fits[chosen]
-    for note in f["notes"]:
-        diagnostics.append(note)
-        warnings.warn(note, WeightFitWarning, stacklevel=2)
-    bad = [z for z in f["zeros"] + f["poles"] if not z.real < 0]
-    if bad:  # cannot happen by construction; a guard, not a validation
-        raise UncertaintyError(f"the fitted W has roots {bad} outside the open left half plane")
     scan = tuple((float(n), fits[n]["mean"], fits[n]["max"], fits[n]["time"]) for n in orders) \
         if len(orders) > 1 else ()
-    return UncertaintyWeight(
-        num=tuple(float(c) for c in f["num"]), den=tuple(float(c) for c in f["den"]), order=chosen,
-        max_violation_db=f["viol"], mean_excess_db=f["mean"], max_excess_db=f["max"],
-        w=tuple(float(v) for v in w), envelope=tuple(float(v) for v in env),
-        pointwise=env_res.pointwise, sources=env_res.sources, nominal=env_res.nominal,
-        margin_db=margin_db, weighting=wdesc, weights=tuple(float(v) for v in rho),
-        w_ref_rad_s=f["w_ref"], chebyshev_level_db=f["level_db"], rescale_db=f["rescale_db"],
-        zeros=tuple(f["zeros"]), poles=tuple(f["poles"]), fit_time_s=time.perf_counter() - t0,
-        order_scan=scan, diagnostics=tuple(diagnostics))
+
+    def build(n: int) -> UncertaintyWeight:
+        f = fits[n]
+        diag = list(diagnostics)
+        notes = list(f["notes"])
+        for z in f["zeros"]:
+            if any(abs(z - q) <= 1e-9 * max(abs(q), 1.0) for q in f["poles"]):
+                notes.append(f"W of order {n} has a cancelling pole-zero pair at {z:.4g} rad/s: "
+                             f"no better than order {n - 1} on these data")
+                break
+        for note in notes:
+            diag.append(note)
+            warnings.warn(note, WeightFitWarning, stacklevel=3)
+        bad = [z for z in f["zeros"] + f["poles"] if not z.real < 0]
+        if bad:  # cannot happen by construction; a guard, not a validation
+            raise UncertaintyError(f"the fitted W has roots {bad} outside the open left half plane")
+        return UncertaintyWeight(
+            num=tuple(float(c) for c in f["num"]), den=tuple(float(c) for c in f["den"]), order=n,
+            max_violation_db=f["viol"], mean_excess_db=f["mean"], max_excess_db=f["max"],
+            w=tuple(float(v) for v in w), envelope=tuple(float(v) for v in env),
+            pointwise=env_res.pointwise, sources=env_res.sources, nominal=env_res.nominal,
+            margin_db=margin_db, weighting=wdesc, weights=tuple(float(v) for v in rho),
+            w_ref_rad_s=f["w_ref"], chebyshev_level_db=f["level_db"], rescale_db=f["rescale_db"],
+            zeros=tuple(f["zeros"]), poles=tuple(f["poles"]),
+            fit_time_s=float(sum(fits[k]["time"] for k in range(1, n + 1))),
+            order_scan=scan, diagnostics=tuple(diag))
+
+    if all_orders:
+        return {n: build(n) for n in orders}
+    if len(orders) == 1:
+        return build(orders[0])
+    ref = fits[max(orders)]["mean"]
+    return build(min(n for n in orders if fits[n]["mean"] <= ref + auto_tolerance_db))
+
+
+def fit_weights(frfs_or_envelope, nominal: Any = 1, orders: Sequence[int] = ORDERS,
+                **options) -> dict[int, UncertaintyWeight]:
+    """W(s) at each of several orders from one chain of fits (see :func:`fit_weight`).
+
+    Orders are fitted in turn from 1 to ``max(orders)``, each starting from the one
+    below, so the result at each order is what ``fit_weight(..., order=n)`` returns.
+
+    >>> w = np.logspace(0, 2, 20)
+    >>> sorted(fit_weights((w, 0.01 * w), orders=(1, 2)))
+    [1, 2]
+    """
+    orders = list(orders)
+    if not orders or any(isinstance(n, bool) or n not in ORDERS for n in orders):
+        raise UncertaintyError(f"orders: found {orders!r}; expected integers 1 to 6")
+    return fit_weight(frfs_or_envelope, nominal=nominal, order=max(orders), _orders=orders,
+                      **options)
 
 
 _REQUIRED = ("num", "den", "order", "max_violation_db", "mean_excess_db", "max_excess_db", "w",

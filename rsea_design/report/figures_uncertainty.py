@@ -1,0 +1,94 @@
+"""Figures of the uncertainty stage (draw from an UncertaintyWeight; never fit)."""
+
+from __future__ import annotations
+
+import numpy as np
+
+
+def fig_uncertainty_weight(weight, ax=None, n_dense: int = 400):
+    """Pointwise uncertainties of each experiment, their envelope and |W(jw)| [TMECH12 Fig. 10a].
+
+    Parameters
+    ----------
+    weight : UncertaintyWeight
+        The fitted weight (holds the envelope and the per-experiment uncertainties).
+    ax : matplotlib Axes, optional
+        Draw into this axes (default: a new figure).
+    n_dense : int
+        Points of the dense |W| curve (log spaced over the measured band, half a decade
+        beyond it on each side).
+
+    Returns
+    -------
+    matplotlib.figure.Figure
+
+    >>> from rsea_design.uncertainty import fit_weight
+    >>> w = np.logspace(0, 2, 20)
+    >>> fig = fig_uncertainty_weight(fit_weight((w, 0.01 * w), order=1))
+    >>> len(fig.axes[0].lines) >= 3
+    True
+    """
+    import matplotlib
+
+    matplotlib.use("Agg", force=False)
+    import matplotlib.pyplot as plt
+
+    if ax is None:
+        fig, ax = plt.subplots(figsize=(6.4, 4.2))
+    else:
+        fig = ax.figure
+    w = np.asarray(weight.w, dtype=float)
+    db = lambda x: 20 * np.log10(np.maximum(np.asarray(x, dtype=float), 1e-300))  # noqa: E731
+    many = len(weight.pointwise) > 8
+    for i, row in enumerate(weight.pointwise):
+        label = None
+        if not many:
+            label = weight.sources[i] if i < len(weight.sources) else f"experiment {i + 1}"
+        elif i == 0:
+            label = f"{len(weight.pointwise)} experiments"
+        ax.semilogx(w, db(row), ".", ms=3, alpha=0.6, color=f"C{i % 10}" if not many else "0.55",
+                    label=label)
+    ax.semilogx(w, db(weight.envelope), "k-", lw=1.2, label="envelope")
+    wd = np.logspace(np.log10(w[0]) - 0.5, np.log10(w[-1]) + 0.5, int(n_dense))
+    ax.semilogx(wd, db(weight.magnitude(wd)), "r-", lw=2,
+                label=f"|W(jw)|, order {weight.order} (mean excess {weight.mean_excess_db:.2f} dB)")
+    ax.axhline(0.0, color="0.3", lw=0.8, ls=":")
+    ax.axvspan(wd[0], w[0], color="0.92", lw=0)
+    ax.axvspan(w[-1], wd[-1], color="0.92", lw=0)
+    ax.set_xlim(wd[0], wd[-1])
+    ax.set_xlabel("frequency [rad/s]")
+    ax.set_ylabel("magnitude [dB]")
+    ax.set_title(f"Multiplicative uncertainty |G/G_nom - 1| (nominal: {weight.nominal})", fontsize=9)
+    ax.grid(True, which="both", alpha=0.3)
+    ax.legend(fontsize=7, loc="best")
+    fig.tight_layout()
+    return fig
+
+
+def fig_uncertainty_order_scan(weight, ax=None):
+    """Mean and max excess against the order (from ``order="auto"``'s ``order_scan``).
+
+    >>> from rsea_design.uncertainty import UncertaintyWeight
+    >>> fig = fig_uncertainty_order_scan(UncertaintyWeight((1.0,), (1.0, 1.0), 1, 0.0, 1.0, 2.0,
+    ...     (1.0,), (0.5,), order_scan=((1.0, 1.0, 2.0, 0.1), (2.0, 0.5, 1.0, 0.2))))
+    >>> len(fig.axes[0].lines)
+    2
+    """
+    import matplotlib
+
+    matplotlib.use("Agg", force=False)
+    import matplotlib.pyplot as plt
+
+    if ax is None:
+        fig, ax = plt.subplots(figsize=(4.8, 3.4))
+    else:
+        fig = ax.figure
+    scan = np.asarray(weight.order_scan, dtype=float).reshape(-1, 4)
+    ax.plot(scan[:, 0], scan[:, 1], "o-", label="mean excess")
+    ax.plot(scan[:, 0], scan[:, 2], "s--", label="max excess")
+    ax.set_xlabel("order of W")
+    ax.set_ylabel("excess over the envelope [dB]")
+    ax.grid(True, alpha=0.3)
+    ax.legend(fontsize=8)
+    fig.tight_layout()
+    return fig
