@@ -147,18 +147,33 @@ def to_sos(num_z, den_z) -> list[tuple[float, float, float, float, float]]:
     >>> sos = to_sos([0.5, 0.5], [1.0, -0.2])
     >>> [round(c, 6) for c in sos[0]]
     [0.5, 0.5, 0.0, -0.2, 0.0]
+    >>> [round(c, 6) for c in to_sos([0.4], [1.0, -0.6])[0]]    # 0.4 z^-1 / (1 - 0.6 z^-1)
+    [0.0, 0.4, 0.0, -0.6, 0.0]
     """
     b = np.atleast_1d(np.asarray(num_z, dtype=float))
     a = np.atleast_1d(np.asarray(den_z, dtype=float))
     if len(b) > len(a):
         raise SynthesisError(f"to_sos: improper filter (numerator length {len(b)} > denominator {len(a)})")
-    b = np.concatenate([np.zeros(len(a) - len(b)), b]) / a[0]
-    a = a / a[0]
+    b = np.trim_zeros(b, "f")
+    if len(b) == 0:
+        raise SynthesisError("to_sos: the numerator is all zeros")
+    k = b[0] / a[0]
     if len(a) == 1:
-        return [(float(b[0]), 0.0, 0.0, 0.0, 0.0)]
-    # strip common leading zeros of b in z^-1 form is not allowed (delay); scipy handles them
-    sos = scipy.signal.tf2sos(b, a)
-    return [(float(s[0]), float(s[1]), float(s[2]), float(s[4]), float(s[5])) for s in sos]
+        return [(float(k), 0.0, 0.0, 0.0, 0.0)]
+    # zpk2sos pairs poles and zeros and pads the missing zeros at z = 0, which makes the
+    # sections H(z) z^(n-m); undo that by turning n - m of those padded zeros into delays
+    sos = scipy.signal.zpk2sos(np.roots(b), np.roots(a), k)
+    delay = (len(a) - 1) - (len(b) - 1)
+    out = []
+    for sec in reversed(sos.tolist()):
+        b0, b1, b2 = sec[0], sec[1], sec[2]
+        while delay > 0 and b2 == 0.0 and (b0 != 0.0 or b1 != 0.0):
+            b0, b1, b2 = 0.0, b0, b1
+            delay -= 1
+        out.append((float(b0), float(b1), float(b2), float(sec[4]), float(sec[5])))
+    if delay:
+        raise SynthesisError("to_sos: could not place the filter's delay in the sections")
+    return out[::-1]
 
 
 def sos_filter(sos, x) -> np.ndarray:

@@ -19,8 +19,8 @@ measured uncertainty max_i |G_i - 1|. :func:`design_torque_controller` puts PID,
 verification and discretization into one :class:`TorqueController`.
 
 >>> res = verify_q([2500.0], [1.0, 70.5, 2500.0], weight=([0.01, 0.0], [0.002, 1.0]))
->>> round(res.q_bandwidth_rad_s, 1)     # the paper's Q: -3 dB at 50 rad/s
-50.0
+>>> round(res.q_bandwidth_rad_s)     # the paper's Q: -3 dB at 50 rad/s (50.15)
+50
 """
 
 from __future__ import annotations

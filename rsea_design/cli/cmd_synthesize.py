@@ -1,0 +1,145 @@
+"""``rsea-design synthesize``: PID + Q(s) under the small-gain margin, verified and discretized."""
+
+from __future__ import annotations
+
+import argparse
+
+ORDER = 50
+
+_EPILOG = """\
+The PID of the cRSEA torque loop [TMECH12] comes from pole placement
+(--pid-poles P1,P2 with --kp or --kd; default 10,10 with K_P = 5, the paper's
+K_D = 0.2508, K_I = 25.08) or from optimization (--pid optimize: maximize the
+closed-loop bandwidth subject to damping, high-frequency gain and the motor's
+continuous torque for a 1 Hz, 1 N m sine).
+
+Q(s) (order 2..4, stable by construction, unit DC gain, strictly proper) is
+optimized with CasADi + IPOPT to the widest -3 dB bandwidth with
+|W(jw) Q(jw)| <= 10^(-margin/20) on a log grid, refined and then verified on a
+grid 10x denser; with --frf, also pointwise against max_i |G_i(jw) - 1| of the
+measured closed-loop FRFs (--constrain chooses which bound the design: both,
+weight, frf). --paper-q evaluates the paper's Q(s) = 2500/(s^2 + 70.5 s + 2500)
+instead. Q and the PID are discretized at --ts (default 1 ms): Q by --method
+(matched = MATLAB c2d 'matched', tustin [with --prewarp], zoh), the PID by
+backward Euler.
+
+W.json is what 'rsea-design uncertainty --json' prints (keys num, den, ...).
+Each --frf is an FRF file or a sine-dwell log (data/logs/closed_loop_frf_*.csv).
+
+--json keys: Q {num, den}, pid {KP, KI, KD}, margin_db (verified minimum),
+margin_at_rad_s, q_bandwidth_rad_s, closed_loop_bandwidth_rad_s, discrete {ts,
+method, Q_num, Q_den, Q_sos [[b0,b1,b2,a1,a2], ...] (DF2T, a0 = 1), pid_KP,
+pid_KI_Ts, pid_KD_over_Ts, pid_q0, pid_q1, pid_q2, q_max_mismatch_db}, and
+order, source, margin_w_db, margin_frf_db, solve_time_s.
+An infeasible margin exits 2 with the frequency and the best reachable margin.
+"""
+
+
+def _poles(text: str) -> tuple[float, float]:
+    try:
+        parts = [float(v) for v in text.split(",")]
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"found {text!r}, expected P1,P2 in rad/s (e.g. 10,10)") from None
+    if len(parts) != 2:
+        raise argparse.ArgumentTypeError(f"found {text!r}, expected two numbers P1,P2")
+    return parts[0], parts[1]
+
+
+def register(subparsers) -> None:
+    """Add the ``synthesize`` subcommand."""
+    p = subparsers.add_parser(
+        "synthesize", help="PID + Q(s) under the small-gain margin, verified and discretized",
+        description="Synthesize the cRSEA torque controller: PID (pole placement or "
+                    "optimization) and Q(s) maximizing bandwidth under |W Q| <= -margin dB.",
+        epilog=_EPILOG, formatter_class=argparse.RawDescriptionHelpFormatter)
+    p.add_argument("--uncertainty", required=True, metavar="W.json",
+                   help="uncertainty weight (output of 'rsea-design uncertainty --json')")
+    p.add_argument("--frf", nargs="+", default=[], metavar="FRF",
+                   help="measured closed-loop FRFs (files or sine-dwell logs) for the pointwise check")
+    p.add_argument("--margin-db", type=float, default=15.0, metavar="M",
+                   help="robust-stability margin |W^-1/Q| in dB (default 15)")
+    p.add_argument("--order", type=int, default=2, choices=[2, 3, 4], help="order of Q (default 2)")
+    p.add_argument("--pid-poles", type=_poles, default=(10.0, 10.0), metavar="P1,P2",
+                   help="closed-loop pole magnitudes in rad/s (default 10,10)")
+    g = p.add_mutually_exclusive_group()
+    g.add_argument("--kp", type=float, default=None, help="K_P for pole placement (default 5)")
+    g.add_argument("--kd", type=float, default=None, help="K_D [s] for pole placement instead of K_P")
+    p.add_argument("--pid", choices=["poles", "optimize"], default="poles",
+                   help="PID by pole placement (default) or by optimization")
+    p.add_argument("--paper-q", action="store_true",
+                   help="evaluate the paper's Q(s) = 2500/(s^2 + 70.5 s + 2500) instead of optimizing")
+    p.add_argument("--constrain", choices=["both", "weight", "frf"], default="both",
+                   help="what the margin is imposed and verified against (default both)")
+    p.add_argument("--ts", type=float, default=0.001, metavar="S", help="sample time in s (default 0.001)")
+    p.add_argument("--method", choices=["matched", "tustin", "zoh"], default="matched",
+                   help="discretization of Q (default matched, as MATLAB c2d)")
+    p.add_argument("--prewarp", type=float, default=None, metavar="RAD_S",
+                   help="Tustin prewarp frequency in rad/s")
+    p.add_argument("--out", metavar="FILE", help="also write the full TorqueController JSON (atomically)")
+    p.add_argument("--json", action="store_true", help="print the result as JSON")
+    p.set_defaults(func=run)
+
+
+def _load_weight(path: str):
+    try:
+        from ..uncertainty import load_weight
+    except ImportError:  # pragma: no cover
+        load_weight = None
+    if load_weight is not None:
+        return load_weight(path)
+    import json
+    from pathlib import Path
+
+    from ..errors import InputError
+    try:
+        data = json.loads(Path(path).read_text())
+    except (OSError, json.JSONDecodeError) as err:
+        raise InputError(f"{path}: cannot read the weight JSON ({err})") from None
+    if not isinstance(data, dict) or "num" not in data or "den" not in data:
+        raise InputError(f"{path}: expected keys 'num' and 'den' (output of 'rsea-design uncertainty --json')")
+    return data
+
+
+def run(args) -> int:
+    """Design, verify, discretize; print a summary or JSON."""
+    import numpy as np
+
+    from ..errors import ConfigError
+    from ..identify.frf import frf_from_file_or_log
+    from ..io import atomic_write
+    from ..synthesis.pid import optimize_pid, pid_from_poles
+    from ..synthesis.qfilter import design_torque_controller
+    from . import print_json
+
+    weight = _load_weight(args.uncertainty)
+    frfs = [frf_from_file_or_log(f) for f in args.frf]
+    if args.pid == "optimize":
+        if args.kp is not None or args.kd is not None:
+            raise ConfigError("--pid optimize chooses K_P and K_D itself; drop --kp/--kd")
+        t = np.arange(1000) * 1e-3
+        pid = optimize_pid(np.sin(2 * np.pi * t), t).pid
+    else:
+        kp = args.kp if (args.kp is not None or args.kd is not None) else 5.0
+        pid = pid_from_poles(*args.pid_poles, kp=kp, kd=args.kd)
+    constrain = args.constrain if frfs else "weight"
+    ctl = design_torque_controller(weight, frfs or None, pid, order=args.order, margin_db=args.margin_db,
+                                   use_paper_q=args.paper_q, ts=args.ts, method=args.method,
+                                   prewarp_rad_s=args.prewarp, constrain=constrain)
+    if args.out:
+        atomic_write(args.out, ctl.to_json() + "\n")
+    if args.json:
+        print_json(ctl.cli_dict())
+        return 0
+    v = ctl.verification
+    print(f"PID: K_P = {ctl.pid.KP:.6g}, K_I = {ctl.pid.KI:.6g}, K_D = {ctl.pid.KD:.6g}")
+    print(f"Q(s) [{ctl.source}, order {ctl.order}]: num {[float(f'{c:.6g}') for c in ctl.q_num]}, "
+          f"den {[float(f'{c:.6g}') for c in ctl.q_den]}")
+    print(f"margin: {ctl.margin_db:.2f} dB at {ctl.margin_at_rad_s:.4g} rad/s "
+          f"(W: {v.margin_w_db:.2f} dB, FRFs pointwise: {v.margin_frf_db:.2f} dB)")
+    print(f"-3 dB bandwidth: Q {ctl.q_bandwidth_rad_s:.2f} rad/s, G*_DO "
+          f"{ctl.closed_loop_bandwidth_rad_s:.1f} rad/s ({v.closed_loop_bandwidth_source})")
+    d = ctl.discrete
+    print(f"discrete ({d.method}, ts = {d.ts_s:g} s): Q_num {list(d.q_num)}, Q_den {list(d.q_den)}; "
+          f"max |Q(z)| - |Q(s)| up to {d.q_mismatch_up_to_rad_s:.4g} rad/s: {d.q_max_mismatch_db:.3f} dB")
+    print(f"discrete PID: q0 = {d.pid.q0:.6g}, q1 = {d.pid.q1:.6g}, q2 = {d.pid.q2:.6g}")
+    return 0
