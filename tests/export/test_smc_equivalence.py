@@ -1,0 +1,93 @@
+"""The exported SMC step is the controller the SMC stage simulates and tunes.
+
+The SMC stage's plain-Python closed loop (``rsea_design.smc.simulate.python_loop_trial``,
+equal to its compiled trial) is run on a 3 s walk-like input; the exported design's Python
+reference step (which the C code mirrors, see test_c_vs_python) is fed the same measured
+angles and must give the same motor torque: to rounding with the true sign, within the
+rational-tanh error (< 1e-4 of a2, [JMD11] a2 = 0.9572 N m) with the smoothed sign.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+from rsea_design.controller import Trajectory, run_reference
+from rsea_design.export import load_design
+from rsea_design.export.examples import paper_smc_results
+
+simulate = pytest.importorskip("rsea_design.smc.simulate")
+gait = pytest.importorskip("rsea_design.smc.gait")
+
+
+@pytest.mark.parametrize("sign_width,atol", [(0.0, 1e-9), (0.3, 2e-4)])
+def test_step_equals_the_smc_stage_loop(sign_width, atol):
+    results = paper_smc_results()
+    res = results["stages"]["smc"]["result"]
+    results["config"]["smc"] = {"controller": {"speed_filter_hz": 50.0, "knee_accel_filter_hz": 30.0,
+                                               "sign_width_rad_s": sign_width}}
+    d = load_design(results)
+    T, n = d.sample_time_s, 3000
+    t = np.arange(n) * T
+    knee = 0.5 * (1 - np.cos(2 * np.pi * t / 1.1))                 # 1.1 s strides, 0..1 rad
+    stance = ((t % 1.1) < 0.66).astype(float)                       # 60 % stance
+    tau_d = 2.0 * np.sin(2 * np.pi * t / 1.1) ** 2
+    dtau = np.gradient(tau_d, T)
+    ddtau = np.gradient(dtau, T)
+    since = gait.time_since_change(t, stance)
+    zeros = np.zeros(n)
+    inputs = np.vstack([knee, np.r_[knee[1:], knee[-1]], tau_d, dtau, ddtau, stance, since,
+                        zeros, zeros])
+    model = (d.friction_a1_Nm, d.friction_a2_Nm, d.friction_a3_Nm_s_per_rad,
+             d.smc_model_inertia_kg_m2, d.spring_k_Nm_per_rad)
+    setup = simulate.LoopSetup(model=model, plant=model, lam_per_s=d.smc_lambda_per_s,
+                               gain_rad_s2=d.smc_k_rad_per_s2,
+                               inertia_hat_kg_m2=d.smc_inertia_hat_kg_m2, sample_time_s=T,
+                               encoder_counts_per_rev=4096.0, torque_limit_Nm=d.torque_limit_Nm,
+                               speed_filter_hz=50.0, knee_accel_filter_hz=30.0,
+                               sign_width_rad_s=sign_width, shape="smoothstep")
+    q = 2 * np.pi / 4096.0
+    x0 = simulate.initial_state(knee[0], tau_d[0], model[4], q, q)
+    layer = (res["phi_swing"], res["phi_stance"], res["transition_s"])
+    y = simulate.python_loop_trial(setup, inputs, x0, layer)
+    u_stage, th_m, phi_stage = y[1], y[2], y[4]
+    meas_m = q * np.floor(th_m / q + 0.5)
+    meas_h = q * np.floor(knee / q + 0.5)
+    tr = Trajectory("walk", t, meas_m, meas_h, meas_m - meas_h, tau_d, dtau, ddtau, zeros,
+                    stance.astype(int))
+    u = run_reference(d, tr)
+    assert np.ptp(u_stage) > 1.0                                    # a real trajectory
+    assert np.max(np.abs(u - u_stage)) <= atol
+
+
+def test_torque_loop_step_equals_the_bench_firmware():
+    """The exported torque loop is the bench's firmware law (rsea_design.bench.sim): fed the
+    bench's measured motor angle and output torque, the reference step gives the bench's
+    motor torque command, to rounding (K_P = 2, poles -10, -10 rad/s; paper Q at 1 ms)."""
+    sim = pytest.importorskip("rsea_design.bench.sim")
+    from rsea_design.params import load_params
+
+    from .conftest import synthesis_results
+
+    results = synthesis_results(kp=2.0)
+    d = load_design(results)
+    syn = results["stages"]["synthesis"]["result"]
+    p = load_params("kong2012_crsea")
+    n = 3000
+    t = np.arange(n) * d.sample_time_s
+    tau_d = np.sin(2 * np.pi * t)                                   # [TMECH12] test signal
+    log = sim.simulate_torque_loop(p, tau_d=tau_d, pid=(d.pid_kp, d.pid_ki_per_s, d.pid_kd_s),
+                                   q=(syn["discrete"]["Q_num"], syn["discrete"]["Q_den"]))
+    defl = log["tau_o"] / (d.n_spur * d.spring_k_Nm_per_rad)      # tau_O = N_S k x
+    zeros = np.zeros(n)
+    tr = Trajectory("bench", t, log["theta_m"], log["theta_h"], defl, tau_d, zeros, zeros, zeros,
+                    -np.ones(n, dtype=int))
+    u = run_reference(d, tr)
+    assert np.ptp(log["tau_m"]) > 0.1
+    err = np.abs(u - log["tau_m"])
+    # the first sample differs on purpose: the exported step starts with e[-1] = e[0] (no
+    # derivative kick), the bench with e[-1] = 0; that start-up difference decays (the
+    # derivative filter pole exp(-300 T) = 0.74, the loop's slowest poles |z| = 0.99) and
+    # after 1 s the two laws agree to rounding
+    assert err[0] > 1e-3
+    assert np.max(err[1000:]) < 1e-9 * max(1.0, np.ptp(log["tau_m"]))
