@@ -3,7 +3,7 @@
 ======================  =======================================================================
 ``friction``            RSEA [JMD11] Fig. 2: output free (spring disconnected), slow staircase
                         torque sweeps up and down through both directions of rotation;
-                        columns t, tau_m, theta_m (logged at 200 Hz).
+                        columns t, tau_m, theta_m (logged at the 1 kHz controller rate).
 ``inertia``             cRSEA [TMECH12] Fig. 8: open loop, motor + worm gear + worm wheel only,
                         periodic random-phase multisine torque; columns t, tau_m, theta_m.
 ``spring``              cRSEA [TMECH12] Fig. 4: knee frame fixed, slow motor torque triangle;
@@ -67,14 +67,21 @@ def _open_loop(params, rig, tau_cmd, theta_ext, seed, free_output):
     return Y
 
 
-def _friction(params: RseaParams, rig: RigSpec, seed: int, level_s: float = 1.5,
-              decimation: int = 5) -> Log:
+def _friction(params: RseaParams, rig: RigSpec, seed: int, level_s: float = 1.0,
+              decimation: int = 1, duration_s: float | None = None) -> Log:
     # staircase sweeps: up through both directions of rotation, then down again
     a1, a2 = params.friction_a1_Nm, params.friction_a2_Nm
     lo, hi = a1 - a2 - 3.0, a1 + a2 + 3.0
     up = np.round(np.arange(lo, hi + 1e-9, 0.5), 6)
     levels = np.concatenate([up, up[::-1][1:]])
+    if duration_s is not None:
+        if not (np.isfinite(duration_s) and duration_s > 0):
+            raise ConfigError(f"friction: duration_s: found {duration_s}, expected > 0 [s]")
+        level_s = duration_s / levels.size     # the same staircase, shorter or longer levels
     n_level = int(round(level_s / rig.sample_time_s))
+    if n_level < 10 * decimation:
+        raise ConfigError(f"friction: level_s {level_s:.4g} s is too short: expected at least "
+                          f"{10 * decimation * rig.sample_time_s:.3g} s per torque level")
     tau = np.repeat(levels, n_level)
     Y = _open_loop(params, rig, tau, np.zeros(tau.size), seed, free_output=True)
     t = np.arange(tau.size) * rig.sample_time_s
