@@ -39,7 +39,25 @@ _MISSING = object()
 
 
 def _is_synthesis(d: Any) -> bool:
-    return isinstance(d, Mapping) and "pid" in d and "discrete" in d and "Q" in d
+    """The CLI form (``Q``, ``pid``, ``discrete``) or a ``TorqueController`` (``q_num``, ...)."""
+    return isinstance(d, Mapping) and "pid" in d and "discrete" in d and (
+        "Q" in d or ("q_num" in d and "q_den" in d))
+
+
+def _cli_form(syn: Mapping) -> Mapping:
+    """A ``TorqueController.to_dict()`` (study results.json) in the CLI's key names."""
+    if "Q" in syn:
+        return syn
+    out = dict(syn)
+    out["Q"] = {"num": syn["q_num"], "den": syn["q_den"]}
+    disc = syn["discrete"]
+    if isinstance(disc, Mapping):
+        d = dict(disc)
+        for a, b in (("ts_s", "ts"), ("q_num", "Q_num"), ("q_den", "Q_den"), ("q_sos", "Q_sos")):
+            if a in d and b not in d:
+                d[b] = d.pop(a)
+        out["discrete"] = d
+    return out
 
 
 def _is_smc(d: Any) -> bool:
@@ -200,6 +218,8 @@ def _discrete_pid(disc: Mapping, pid: Mapping, syn: Mapping, ts: float,
     present); the derivative filter cut-off is the result's
     ``derivative_filter_cutoff_rad_s`` if it names one, else the bench firmware's.
     """
+    if "pid_KI_Ts" in disc:        # the flat keys of `rsea-design synthesize --json`
+        disc = {**disc, "pid": {"KP": disc.get("pid_KP", pid.get("KP")), "KI_Ts": disc["pid_KI_Ts"]}}
     found = _find(disc, lambda d: isinstance(d, Mapping) and "KI_Ts" in d)
     kp = _num(_get(pid, ("KP", "kp"), f"{where}.pid"), f"{where}.pid.KP")
     ki = _num(_get(pid, ("KI", "ki", "ki_per_s"), f"{where}.pid"), f"{where}.pid.KI")
@@ -351,6 +371,7 @@ def load_design(source: str | Path | Mapping, *, params: str | None = None,
 
     if controller == "torque_loop":
         where, syn = syn_hit
+        syn = _cli_form(syn)
         where = f"{name}: {where}" if where else name
         disc = syn["discrete"]
         if not isinstance(disc, Mapping):

@@ -113,3 +113,39 @@ def test_cli_json_and_help(tmp_path, torque_results, capsys):
     with pytest.raises(SystemExit):
         main(["export", "--help"])
     assert "--verify" in capsys.readouterr().out
+
+
+def test_torque_controller_result_and_cli_json_forms(tmp_path):
+    """The synthesis stage's TorqueController (study results.json) and its CLI JSON."""
+    qf = pytest.importorskip("rsea_design.synthesis.qfilter")
+    from rsea_design.synthesis.closed_loop import PidGains
+    from rsea_design.synthesis.discretize import c2d_matched, discretize_pid, to_sos
+    from rsea_design.synthesis.pid import pid_from_poles
+
+    gains = pid_from_poles(10.0, 10.0, kp=2.0)
+    num, den = c2d_matched([2500.0], [1.0, 70.5, 2500.0], 1e-3)     # [TMECH12] Q(s)
+    disc = qf.DiscreteController(ts_s=1e-3, method="matched", q_num=tuple(num), q_den=tuple(den),
+                                 q_sos=tuple(tuple(s) for s in to_sos(num, den)),
+                                 q_max_mismatch_db=0.01, q_mismatch_up_to_rad_s=314.0,
+                                 pid=discretize_pid(gains, 1e-3))
+    ver = qf.QVerification(margin_db=16.0, margin_at_rad_s=100.0, margin_w_db=16.0,
+                           margin_w_at_rad_s=100.0, margin_frf_db=17.0, margin_frf_at_rad_s=90.0,
+                           q_bandwidth_rad_s=50.0, closed_loop_bandwidth_rad_s=120.0,
+                           closed_loop_bandwidth_source="model", q_peak_db=0.0, n_grid=4000)
+    tc = qf.TorqueController(q_num=(2500.0,), q_den=(1.0, 70.5, 2500.0), order=2, source="paper",
+                             pid=PidGains(gains.KP, gains.KI, gains.KD), margin_target_db=15.0,
+                             margin_db=16.0, margin_at_rad_s=100.0, verification=ver,
+                             q_bandwidth_rad_s=50.0, closed_loop_bandwidth_rad_s=120.0,
+                             discrete=disc)
+    doc = {"format": "rsea-design-results/1", "study": "s", "provenance": {"config_hash": "h"},
+           "config": {"actuator": {"params": "kong2012_crsea"}},
+           "stages": {"synthesis": {"stage": "synthesis", "result": tc.to_dict()}}}
+    d1 = load_design(doc)
+    d2 = load_design(tc.cli_dict())
+    assert d1.margin_required_db == 15.0 and d1.margin_db == 16.0
+    for d in (d1, d2):
+        assert d.q_sos == tuple(tuple(s) for s in to_sos(num, den))
+        assert d.pid_i_b0 == pytest.approx(gains.KI * 1e-3, rel=1e-15)
+        assert d.pid_kp == gains.KP
+    rep = export_results(doc, tmp_path / "g.h")
+    assert rep.check.max_pole_modulus < 1
