@@ -26,16 +26,17 @@ def bench_frfs() -> tuple[Frf, ...]:
 
 
 @functools.lru_cache(maxsize=None)
-def motorbench_period_frfs() -> tuple[Frf, ...]:
+def motorbench_period_frfs(skip_periods: int = 1) -> tuple[Frf, ...]:
     """Per-period FRFs iq_meas_A -> theta_motor_rad of the motor-bench multisine (SOURCE.md):
-    2500-sample periods at 2500 Hz, lines 11..250 Hz, 20 periods, the last dropped."""
+    2500-sample periods at 2500 Hz, lines 11..250 Hz, 20 periods, the last dropped; by
+    default the first skipped too (a start-up transient: see test_real_motorbench)."""
     from rsea_design.identify.frf import periodic_frf
 
     d = np.genfromtxt(MOTORBENCH, delimiter=",", names=True)
     log = Log({"t": d["time_s"], "iq_meas_A": d["iq_meas_A"], "theta_motor_rad": d["theta_motor_rad"]},
               {}, str(MOTORBENCH))
     return tuple(periodic_frf(log, "iq_meas_A", "theta_motor_rad", 2500, lines=range(11, 251),
-                              drop_last=True))
+                              drop_last=True, skip_periods=skip_periods))
 
 
 def excess_db(num, den, w, env) -> np.ndarray:
