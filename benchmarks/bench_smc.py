@@ -51,15 +51,21 @@ def main() -> None:
     n = prep.inputs.shape[1]
     sim_s = n * prep.setup.sample_time_s
     layer = np.array([[0.5, 1.5, 0.1]])
-    for jit in (True, False):
+    t_fast = None
+    for jit, fast in ((True, False), (True, True), (False, False)):
         t0 = time.perf_counter()
-        r = TrialRunner(prep.setup, prep.inputs, prep.x0, "sat", threads=1, jit=jit)
+        r = TrialRunner(prep.setup, prep.inputs, prep.x0, "sat", threads=1, jit=jit, fast_math=fast)
         build = time.perf_counter() - t0
-        dt, y = _timed(r.run, layer)
-        rows.append((f"60 s trial, {'JIT C' if jit else 'CasADi VM'} (mapaccum)", dt, sim_s / dt,
-                     f"build {build:.2f} s"))
-        if jit:
+        dt, y = _timed(r.run, layer, repeat=5)
+        name = "JIT C -O2 -ffast-math" if fast else ("JIT C -O2" if jit else "CasADi VM")
+        if jit and not fast:
             t_jit, y_jit = dt, y
+            note = f"build {build:.2f} s"
+        else:
+            note = f"build {build:.2f} s, max |diff| to -O2 {np.max(np.abs(y - y_jit)):.1e}"
+        if fast:
+            t_fast = dt
+        rows.append((f"60 s trial, {name} (mapaccum)", dt, sim_s / dt, note))
     n_py = int(5.0 / prep.setup.sample_time_s)
     t0 = time.perf_counter()
     yp = python_loop_trial(prep.setup, prep.inputs[:, :n_py], prep.x0, layer[0])
@@ -67,18 +73,38 @@ def main() -> None:
     same = float(np.max(np.abs(yp - y_jit[0][:, :n_py])))
     rows.append(("60 s trial, plain Python loop (from 5 s)", t_py, sim_s / t_py,
                  f"max |diff| {same:.1e}"))
-    rows.append(("  ratio compiled / Python loop", t_py / t_jit, None, "x faster"))
+    rows.append(("  ratio JIT -O2 / Python loop", t_py / t_jit, None, "x faster"))
+    rows.append(("  ratio JIT -ffast-math / Python loop", t_py / t_fast, None, "x faster"))
+    # the naive way: the compiled step called from Python once per sample
+    from rsea_design.smc.simulate import build_step
+
+    step = build_step(prep.setup, "sat")
+    x = np.asarray(prep.x0, dtype=float)
+    n_st = int(2.0 / prep.setup.sample_time_s)
+    t0 = time.perf_counter()
+    for i in range(n_st):
+        x, _ = step(x, prep.inputs[:, i], layer[0])
+    t_step = (time.perf_counter() - t0) * n / n_st
+    rows.append(("60 s trial, CasADi step called per sample (from 2 s)", t_step, sim_s / t_step, ""))
+    rows.append(("  ratio JIT -O2 / per-sample step calls", t_step / t_jit, None, "x faster"))
     # 2. one map over >= 200 candidates on the study's walk
     prep15 = prepare(cfg, act.params, config_path=STUDY)
     from rsea_design.smc.design import varying_grid
 
     cands = varying_grid(cfg, 9, 5)[:225]
-    r15 = prep15.runner("sat")
-    r15.run(cands[:2])                               # compile + first call
-    dt, m = _timed(lambda: prep15.metrics(cands), repeat=1)
     s15 = prep15.inputs.shape[1] * prep15.setup.sample_time_s
-    rows.append((f"{len(cands)} candidates x {s15:.0f} s (map, {cfg.optimizer.threads} threads) + metrics",
-                 dt, len(cands) * s15 / dt, ""))
+    for threads in (1, 2):
+        r15 = TrialRunner(prep15.setup, prep15.inputs, prep15.x0, "sat", threads=threads)
+        r15.run(cands[:2])                           # first call of the map
+        t0 = time.perf_counter()
+        y = r15.run(cands)
+        from rsea_design.smc.metrics import trial_metrics
+
+        trial_metrics(y[:, 0], y[:, 1], prep15.tau_d, prep15.walk.stance, prep15.valid,
+                      prep15.setup.sample_time_s)
+        dt = time.perf_counter() - t0
+        rows.append((f"{len(cands)} candidates x {s15:.0f} s (map {'thread x2' if threads > 1 else 'serial'}) + metrics",
+                     dt, len(cands) * s15 / dt, ""))
     # 3. the whole optimization of the study
     t0 = time.perf_counter()
     d = design_smc(cfg, act.params, config_path=STUDY)

@@ -178,6 +178,7 @@ class OptimizerSection(_Strict):
     pareto_points: int = Field(default=12, ge=2)
     threads: int = Field(default=2, ge=1)
     jit: bool = True
+    jit_fast_math: bool = False
 
 
 class SmcConfig(_Strict):

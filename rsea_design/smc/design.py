@@ -140,7 +140,8 @@ class Prepared:
         if law not in self._runners:
             self._runners[law] = TrialRunner(self.setup, self.inputs, self.x0, law,
                                              threads=self.cfg.optimizer.threads,
-                                             jit=self.cfg.optimizer.jit)
+                                             jit=self.cfg.optimizer.jit,
+                                             fast_math=self.cfg.optimizer.jit_fast_math)
         return self._runners[law]
 
     def simulate(self, layers, law: str = "sat") -> np.ndarray:

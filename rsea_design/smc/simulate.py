@@ -202,10 +202,13 @@ class TrialRunner:
         Candidates per ``map`` call.
     jit : bool
         Compile the trial to C (CasADi ``shell`` JIT, ``-O2``) when possible.
+    fast_math : bool
+        Add ``-ffast-math`` (about 3x faster here; floating-point reassociation can move a
+        value across an encoder count and so change a trajectory, hence off by default).
     """
 
     def __init__(self, setup: LoopSetup, inputs: np.ndarray, x0: np.ndarray, law: str = "sat",
-                 threads: int = 2, chunk: int = 16, jit: bool = True):
+                 threads: int = 2, chunk: int = 16, jit: bool = True, fast_math: bool = False):
         self.setup, self.law = setup, law
         inputs = np.asarray(inputs, dtype=float)
         if inputs.shape[0] != len(INPUT_NAMES):
@@ -221,16 +224,35 @@ class TrialRunner:
         w = ca.MX.sym("w", len(INPUT_NAMES), self.n_samples)
         p = ca.MX.sym("p", 3)
         _, ys = acc(x, w, ca.repmat(p, 1, self.n_samples))
-        opts = ({"jit": True, "compiler": "shell", "jit_options": {"flags": ["-O2"], "verbose": False}}
+        flags = ["-O2", "-ffast-math"] if fast_math else ["-O2"]
+        opts = ({"jit": True, "compiler": "shell", "jit_options": {"flags": flags, "verbose": False}}
                 if self.jit else {})
         self.trial = ca.Function(f"trial_{law}", [x, w, p], [ys], ["x0", "w", "p"], ["y"], opts)
         self._maps: dict[int, ca.Function] = {}
+        self._buffers: dict = {}
+        self._x0 = np.ascontiguousarray(np.asarray(x0, dtype=float).ravel())
+        self._w = np.ascontiguousarray(inputs.T)            # 9 x N column-major
 
     def _mapped(self, n: int) -> ca.Function:
         if n not in self._maps:
             par = "thread" if self.threads > 1 and n > 1 else "serial"
             self._maps[n] = self.trial.map(f"many{n}", par, n, [0, 1], [])
         return self._maps[n]
+
+    def _call(self, f: ca.Function, layers: np.ndarray) -> np.ndarray:
+        """Evaluate f on numpy buffers (no DM conversion): outputs (n, 5, N)."""
+        n = len(layers)
+        if f not in self._buffers:
+            self._buffers[f] = f.buffer()
+        buf, run = self._buffers[f]
+        p = np.ascontiguousarray(layers, dtype=float)          # 3 x n column-major
+        res = np.empty((n * self.n_samples, 5))               # 5 x (n N) column-major
+        buf.set_arg(0, memoryview(self._x0))
+        buf.set_arg(1, memoryview(self._w))
+        buf.set_arg(2, memoryview(p))
+        buf.set_res(0, memoryview(res))
+        run()
+        return res.reshape(n, self.n_samples, 5).transpose(0, 2, 1)
 
     def run(self, layers) -> np.ndarray:
         """Outputs of every candidate: array (n_candidates, 5, N) in :data:`OUTPUT_NAMES` order.
@@ -241,8 +263,11 @@ class TrialRunner:
         out = []
         for i in range(0, len(layers), self.chunk):
             blk = layers[i:i + self.chunk]
-            y = np.asarray(self._mapped(len(blk))(self.x0, self.inputs, ca.DM(blk.T)))
-            out.append(np.stack(np.split(y, len(blk), axis=1)))
+            m = len(blk)
+            f = self.trial if m == 1 else self._mapped(self.chunk)
+            # one map size only (the last chunk padded), so the map is built once
+            pad = blk if m == 1 else np.vstack([blk, np.repeat(blk[-1:], self.chunk - m, axis=0)])
+            out.append(self._call(f, pad)[:m])
         y = np.concatenate(out, axis=0)
         if not np.all(np.isfinite(y)):
             from ..errors import SimulationError
