@@ -53,3 +53,22 @@ smc:
     verify_grid_phi: 10
     verify_grid_transition: 2
     threads: 2
+
+# --- sections added by the study helper (the smc stage above is the smc helper's) ---
+name: bae2011_rsea_smc
+description: >-
+  RSEA [JMD11]: friction identified from the bench friction test, then the gait-phase boundary
+  layers of the sliding-mode torque controller optimized on a real walk, Table 2 reproduced in
+  kind, and the firmware header of the SMC.
+identify:
+  friction:
+    log: ../data/logs/friction.csv   # bench friction test of the RSEA (truth: [JMD11] Table 1)
+    method: regression               # Savitzky-Golay + least squares
+    use_in_design: true              # the SMC's model uses the identified a1, a2, a3 and inertia
+report:
+  title: "RSEA [JMD11]: gait-phase sliding-mode control, from bench friction test to firmware"
+export:
+  header: rsea_smc_gains.h
+  source: rsea_smc_controller.c
+  precision: float
+  controller: smc

@@ -8,7 +8,9 @@ into ``results.json``)::
 
     {"stage": "identify.friction", "key": "...", "type": "rsea_design.identify...:FrictionFit",
      "kind": "friction_fit", "hash": "<sha256 of the result's JSON>",
-     "warnings": ["WeightFitWarning: ...", ...], "result": {...}}
+     "warnings": ["WeightFitWarning: ...", ...], "result": {...}, "cli": {...}}
+
+(``cli``: the stage's command-line JSON, when its result has a ``cli_dict()``.)
 
 A result is rebuilt with its class's ``from_dict``; a corrupt or stale entry is
 ignored (and recomputed), never trusted.
@@ -71,10 +73,16 @@ def result_class(name: str) -> type[Result]:
 
 def make_record(stage: str, key: str, result: Result, warnings: list[str] | None = None) -> dict:
     """The JSON record of a stage result (see the module docstring)."""
+    from ..results import to_jsonable
+
     data = result.to_dict()
-    return {"stage": stage, "key": key, "type": type_name(result),
-            "kind": getattr(type(result), "kind", "result"), "hash": canonical_hash(data),
-            "warnings": list(warnings or []), "result": data}
+    rec = {"stage": stage, "key": key, "type": type_name(result),
+           "kind": getattr(type(result), "kind", "result"), "hash": canonical_hash(data),
+           "warnings": list(warnings or []), "result": data}
+    if callable(getattr(result, "cli_dict", None)):
+        # the stage's command-line JSON (e.g. `rsea-design synthesize --json` keys), read by export
+        rec["cli"] = to_jsonable(result.cli_dict())
+    return rec
 
 
 def rebuild(record: dict) -> Result:

@@ -9,7 +9,8 @@ Output folder ``DIR``:
 - ``DIR/results.json``: ``{"format": "rsea-design-results/1", "study", "provenance",
   "config", "stages"}``; ``stages`` maps a stage name (``identify.friction``,
   ``synthesis``, ...) to its record ``{"stage", "key", "type", "kind", "hash",
-  "warnings", "result"}`` (``result`` is the stage result's ``to_dict()``; ``type`` the
+  "warnings", "result"}`` (and ``"cli"``: the stage's command-line JSON, e.g. the keys
+  of ``rsea-design synthesize --json``, when its result has a ``cli_dict()``) (``result`` is the stage result's ``to_dict()``; ``type`` the
   ``module:Class`` that rebuilds it); ``provenance`` holds ``toolkit_version``,
   ``config_hash`` (of the validated config with every input path replaced by
   its file's SHA-256, so it does not depend on where the files live),
@@ -247,12 +248,12 @@ def run_study(path: str | Path, out_dir: str | Path, force: bool = False, quiet:
 
         prog.line("export ...")
         try:
-            rep = run_export(cfg, results_path, out)
+            rep, extra = run_export(cfg, results_path, out, results)
         except RseaError as err:
             refused = err
             doc["export_refused"] = f"{type(err).__name__}: {err}"
         else:
-            exported = [Path(f) for f in rep.files]
+            exported = [Path(f) for f in rep.files] + extra
             rec = make_record("export", "", rep)
             doc["stages"]["export"] = rec
             results["export"] = rep

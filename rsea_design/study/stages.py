@@ -386,15 +386,37 @@ STAGES: list[Stage] = [
 ]
 
 
-def run_export(cfg: StudyConfig, results_path: Path, out_dir: Path):
+def effective_params(cfg: StudyConfig, results: dict[str, Result]):
+    """The parameter set the designs used: the identified one when the SMC used it, else None."""
+    fit = results.get("identify.friction")
+    act = results.get("actuator")
+    if (fit is None or act is None or not cfg.identify.friction.use_in_design
+            or type(act).kind != "rsea_params" or "smc" not in results):
+        return None
+    return identified_params(act, fit, cfg.name)
+
+
+def run_export(cfg: StudyConfig, results_path: Path, out_dir: Path, results: dict[str, Result]):
     """Write the firmware header (and the C step) from ``results.json`` (``export.export_results``).
 
-    Returns the export report (a Result: files written, discrete-loop and margin checks).
-    Raises the export's ``ExportError`` when it refuses the design (nothing written).
+    When the design used identified parameters, they are written to
+    ``out_dir/params_identified.yaml`` (the ``data/params`` format) and the export
+    reads its constants from there. Returns ``(export report, extra files written)``;
+    raises the export's ``ExportError`` when it refuses the design (no header written).
     """
+    from ..io import atomic_write
+
     export_results = _api("rsea_design.export:export_results")
     sec = cfg.export
     controller = sec.controller or ("torque_loop" if cfg.synthesis is not None else "smc")
-    return export_results(results_path, out_dir / sec.header,
-                          (out_dir / sec.source) if sec.source else None, sec.precision,
-                          sec.verify, controller=controller)
+    extra: list[Path] = []
+    params = None
+    eff = effective_params(cfg, results)
+    if eff is not None:
+        params = atomic_write(out_dir / "params_identified.yaml", _params_yaml(eff))
+        extra.append(params)
+    rep = export_results(results_path, out_dir / sec.header,
+                         (out_dir / sec.source) if sec.source else None, sec.precision,
+                         sec.verify, controller=controller,
+                         params=str(params) if params is not None else None)
+    return rep, extra

@@ -1,0 +1,36 @@
+# The compact RSEA of Kong, Bae & Tomizuka [TMECH12], from bench logs to firmware:
+# closed-loop FRFs of the PID loop (sine dwell at 0.2 to 1.0 N m) -> uncertainty weight W(s)
+# -> PID by pole placement (p1 = p2 = 10 rad/s, K_P = 5) + Q(s) optimized under
+# |W Q| <= -15 dB -> discretization at 1 ms (pole-zero matching) -> report -> C header.
+# Paths are relative to this file. Run: rsea-design run studies/kong2012_crsea.yaml --out DIR
+name: kong2012_crsea
+description: >-
+  Compact RSEA [TMECH12] on the virtual bench: identification, uncertainty weight, PID + Q
+  synthesis at a 15 dB robust-stability margin, discretization, Monte Carlo, firmware header.
+actuator:
+  type: crsea
+  params: kong2012_crsea
+identify:
+  frf:
+    logs:
+      - ../data/logs/closed_loop_frf_0.2Nm.csv
+      - ../data/logs/closed_loop_frf_0.4Nm.csv
+      - ../data/logs/closed_loop_frf_0.6Nm.csv
+      - ../data/logs/closed_loop_frf_0.8Nm.csv
+      - ../data/logs/closed_loop_frf_1.0Nm.csv
+uncertainty:
+  nominal: 1            # G_nom = 1, as the paper: W Delta = G_RO - 1
+  order: auto
+  margin_db: 0.0
+synthesis:
+  pid: {method: poles, poles_rad_s: [10, 10], kp: 5.0}
+  q_filter: {source: optimize, order: 2, margin_db: 15.0, band_rad_s: [0.1, 30.0], starts: 6}
+  discretization: {sample_time_s: 0.001, method: matched}
+  compare_paper_q: true
+report:
+  title: "Compact RSEA [TMECH12]: from bench logs to firmware"
+export:
+  header: rsea_gains.h
+  source: rsea_controller.c
+  precision: float
+  controller: torque_loop
