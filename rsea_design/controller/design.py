@@ -89,7 +89,6 @@ class ControllerDesign(Result):
     q_num: tuple[float, ...] = ()
     q_den: tuple[float, ...] = ()
     q_sos: tuple[tuple[float, ...], ...] = ()
-    q_delay_samples: int = 1
     margin_db: float = math.nan
     margin_required_db: float = math.nan
     # gait-phase sliding mode [JMD11]

@@ -360,14 +360,15 @@ def load_design(source: str | Path | Mapping, *, params: str | None = None,
                       extended_inertia_kg_m2=p.extended_inertia_kg_m2, friction_a1_Nm=0.0,
                       friction_a2_Nm=0.0, friction_a3_Nm_s_per_rad=0.0,
                       torque_limit_Nm=p.motor_stall_torque_Nm, sample_time_s=p.sample_time_s)
-    else:
-        assert isinstance(p, RseaParams)
+    elif isinstance(p, RseaParams):
         fields.update(n_spur=1.0, n_worm=1.0, spring_k_Nm_per_rad=p.spring_k_Nm_per_rad,
                       extended_inertia_kg_m2=p.inertia_kg_m2, friction_a1_Nm=p.friction_a1_Nm,
                       friction_a2_Nm=p.friction_a2_Nm,
                       friction_a3_Nm_s_per_rad=p.friction_a3_Nm_s_per_rad,
                       torque_limit_Nm=p.motor_torque_limit_Nm, sample_time_s=p.sample_time_s,
                       stance_grf_fraction=p.stance_grf_fraction, body_weight_N=p.body_weight_N)
+    else:  # pragma: no cover - load_params returns one of the two
+        raise InputError(f"parameter set {pname!r}: unsupported model {type(p).__name__}")
 
     if controller == "torque_loop":
         where, syn = syn_hit

@@ -50,9 +50,11 @@ class DesignCheck(Result):
 def _crsea_params(design: ControllerDesign):
     from ..params import load_params
 
+    from ..errors import RseaError
+
     try:
         return load_params(design.actuator)
-    except Exception:  # noqa: BLE001 - an unknown set: fall back to the design's own numbers
+    except (RseaError, OSError):   # an unknown set: the design's own numbers only
         return None
 
 
@@ -160,11 +162,17 @@ def check_design(design: ControllerDesign, mu_values=()) -> DesignCheck:
             m = float(np.max(np.abs(poles))) if poles.size else 0.0
             if not m < 1.0 - 1e-9:
                 worst = poles[int(np.argmax(np.abs(poles)))]
+                w_c = (design.pid_kd_s * design.n_spur * design.spring_k_Nm_per_rad
+                       / (design.n_worm * design.extended_inertia_kg_m2))
+                hint = (f"; the derivative term crosses over near K_D N_S k/(N_W I_E) = {w_c:.0f} "
+                        f"rad/s, above the Nyquist frequency pi/T = {math.pi / design.sample_time_s:.0f}"
+                        " rad/s: lower K_D (and K_P) or sample faster"
+                        if w_c > math.pi / design.sample_time_s else "")
                 raise ExportError(
                     f"discrete closed loop unstable at {label}: pole {worst.real:.6f}"
                     f"{worst.imag:+.6f}j, |z| = {m:.6f} (expected every |z| < 1) with the PID "
                     f"(K_P {design.pid_kp:g}, K_I {design.pid_ki_per_s:g}, K_D {design.pid_kd_s:g}), "
-                    f"Q(z) and T = {design.sample_time_s:g} s")
+                    f"Q(z) and T = {design.sample_time_s:g} s{hint}")
             max_mod = max(max_mod, m)
     else:
         for name in ("phi_swing_rad_s", "phi_stance_rad_s", "smc_lambda_per_s",

@@ -157,11 +157,12 @@ def render_files(design: ControllerDesign, precision: str = "float",
                           "would be the same file; choose another --header or --source name")
     d = as_exported(design, precision)
     crsea = d.controller == "torque_loop"
-    try:
-        from ..params import load_params
+    from ..errors import RseaError
+    from ..params import load_params
 
+    try:
         citation = load_params(d.actuator).citation
-    except Exception:  # noqa: BLE001 - a parameter set that moved: no citation in the comment
+    except (RseaError, OSError):   # a parameter set that moved: no citation in the comment
         citation = ""
     ts = d.sample_time_s
     ctx = dict(
@@ -183,7 +184,8 @@ def render_files(design: ControllerDesign, precision: str = "float",
         ramp_step=1.0 if d.phi_transition_s <= 0.0 else ts / d.phi_transition_s,
         grf_threshold=d.stance_grf_fraction * d.body_weight_N,
         inv_width=(1.0 / d.smc_sign_width_rad_s) if d.smc_sign_width_rad_s > 0.0 else 0.0,
-        q_cont=(_poly_text(d.q_cont_num, d.q_cont_den, "s") if d.q_cont_num else "(not given)"), q_disc=_poly_text(d.q_num, d.q_den, "z") if crsea else "",
+        q_cont=(_poly_text(d.q_cont_num, d.q_cont_den, "s") if d.q_cont_num else "(not given)"),
+        q_disc=_poly_text(d.q_num, d.q_den, "z") if crsea else "",
     )
     env = _env(precision)
     return {

@@ -116,11 +116,12 @@ def _plant(design: ControllerDesign, substeps: int):
 
     h = design.sample_time_s / substeps
     if design.controller == "torque_loop":
+        from ..errors import RseaError
         from ..params import CrseaParams, load_params
 
         try:
             pset = load_params(design.actuator)
-        except Exception:  # noqa: BLE001 - not a shipped set: an equivalent one below
+        except (RseaError, OSError):   # not a shipped set: an equivalent one below
             pset = None
         if isinstance(pset, CrseaParams):
             p = crsea.param_vector(pset)

@@ -9,10 +9,10 @@ import pytest
 
 from rsea_design.cli import main
 from rsea_design.controller import ControllerDesign
+from rsea_design.errors import ExportError
 from rsea_design.export import (DesignCheck, ExportReport, VerifyReport, c_literal, check_design,
                                 export_results, load_design, render_files)
 
-from .conftest import synthesis_results
 
 
 def _files(d):
@@ -88,19 +88,19 @@ def test_literals_read_back(x):
 
 
 def test_literal_errors():
-    with pytest.raises(Exception, match=r"value 1e\+300 overflows a float"):
+    with pytest.raises(ExportError, match=r"value 1e\+300 overflows a float"):
         c_literal(1e300, "float")
-    with pytest.raises(Exception, match=r"non-finite value nan"):
+    with pytest.raises(ExportError, match=r"non-finite value nan"):
         c_literal(float("nan"))
 
 
 def test_precision_and_name_errors(torque_results):
     d = load_design(torque_results)
-    with pytest.raises(Exception, match=r"precision: found 'half', expected 'float' or 'double'"):
+    with pytest.raises(ExportError, match=r"precision: found 'half', expected 'float' or 'double'"):
         render_files(d, "half")
-    with pytest.raises(Exception, match=r"source: found 'x.cpp', expected a file name ending in .c"):
+    with pytest.raises(ExportError, match=r"source: found 'x.cpp', expected a file name ending in .c"):
         render_files(d, "float", source_name="x.cpp")
-    with pytest.raises(Exception, match=r"would be the same file"):
+    with pytest.raises(ExportError, match=r"would be the same file"):
         render_files(d, "float", header_name="ctl.h", source_name="ctl.c")
 
 

@@ -8,7 +8,7 @@ import json
 import pytest
 
 from rsea_design.cli import main
-from rsea_design.errors import ExportError
+from rsea_design.errors import ExportError, InputError
 from rsea_design.export import export_results, load_design
 from rsea_design.export import verify as verify_mod
 
@@ -55,7 +55,9 @@ def test_paper_pid_is_unstable_in_discrete_time_and_refused(tmp_path):
     # sampled loop has a pole outside the unit circle (|z| = 1.136 with the bench's filters)
     r = synthesis_results(kp=None)
     out = tmp_path / "fw"
-    with pytest.raises(ExportError, match=r"discrete closed loop unstable at nominal.*\|z\| = 1\.1"):
+    with pytest.raises(ExportError, match=r"discrete closed loop unstable at nominal.*\|z\| = 1\.1"
+                                          r".*crosses over near .* = 4247 rad/s, above the "
+                                          r"Nyquist frequency pi/T = 3142 rad/s"):
         export_results(r, out / "rsea_gains.h")
     _assert_nothing_written(out)
 
@@ -129,19 +131,19 @@ def test_verify_above_tolerance_exits_2_and_writes_nothing(tmp_path, monkeypatch
 
 
 def test_file_errors(tmp_path):
-    with pytest.raises(Exception, match=r"no such file; expected a study results.json"):
+    with pytest.raises(InputError, match=r"no such file; expected a study results.json"):
         load_design(tmp_path / "missing.json")
     bad = tmp_path / "bad.json"
     bad.write_text("{not json")
-    with pytest.raises(Exception, match=r"bad.json: not valid JSON"):
+    with pytest.raises(InputError, match=r"bad.json: not valid JSON"):
         load_design(bad)
     empty = tmp_path / "empty.json"
     empty.write_text(json.dumps({"study": "x", "stages": {}}))
-    with pytest.raises(Exception, match=r"holds no design to export.*found top-level keys: stages, study"):
+    with pytest.raises(InputError, match=r"holds no design to export.*found top-level keys: stages, study"):
         load_design(empty)
     r = synthesis_results()
     del _syn(r)["discrete"]["Q_den"]
-    with pytest.raises(Exception, match=r"stages.synthesis.result.discrete: missing key 'Q_den'"):
+    with pytest.raises(InputError, match=r"stages.synthesis.result.discrete: missing key 'Q_den'"):
         load_design(r)
     with pytest.raises(ExportError, match=r"controller 'smc' asked for, but the file holds no SMC"):
         load_design(synthesis_results(), controller="smc")

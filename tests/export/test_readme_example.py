@@ -1,0 +1,66 @@
+"""The firmware example of the README compiles against the exported files and runs."""
+
+from __future__ import annotations
+
+import subprocess
+
+from rsea_design.export import load_design, render_files
+from rsea_design.export.verify import FLOAT_FLAGS, STRICT_FLAGS
+
+#: the README's example (firmware side), verbatim
+EXAMPLE = """\
+#include "rsea_controller.h"            /* includes rsea_gains.h */
+
+static rsea_controller_state_t ctl;
+
+void control_init(void) { rsea_controller_init(&ctl); }
+
+void control_isr(void)                  /* every RSEA_SAMPLE_TIME_S seconds */
+{
+    rsea_measurement_t m = {0};
+    m.motor_angle_rad       = read_motor_angle_rad();
+    m.spring_deflection_rad = read_spring_deflection_rad(); /* theta_M/N_W - theta_S */
+    m.knee_angle_rad        = read_knee_angle_rad();
+    m.desired_torque_Nm     = desired_torque_Nm();
+    m.contact               = foot_contact();  /* 1 stance, 0 swing, -1: m.ground_force_N */
+    set_motor_torque_Nm(rsea_controller_step(&ctl, &m));
+}
+"""
+
+STUBS = """\
+#include "rsea_gains.h"
+static rsea_real_t read_motor_angle_rad(void) { return (rsea_real_t)0.01; }
+static rsea_real_t read_spring_deflection_rad(void) { return (rsea_real_t)0.001; }
+static rsea_real_t read_knee_angle_rad(void) { return (rsea_real_t)0.0; }
+static rsea_real_t desired_torque_Nm(void) { return (rsea_real_t)0.5; }
+static int foot_contact(void) { return 1; }
+static rsea_real_t last;
+static void set_motor_torque_Nm(rsea_real_t u) { last = u; }
+"""
+
+MAIN = """\
+#include <stdio.h>
+int main(void)
+{
+    int k;
+    control_init();
+    for (k = 0; k < 1000; ++k) {
+        control_isr();
+    }
+    printf("%.9g\\n", (double)last);
+    return 0;
+}
+"""
+
+
+def test_readme_example_compiles_and_runs(tmp_path, gcc, torque_results):
+    for name, text in render_files(load_design(torque_results), "float").items():
+        (tmp_path / name).write_text(text)
+    (tmp_path / "app.c").write_text(STUBS + EXAMPLE + MAIN)
+    flags = [*STRICT_FLAGS, *FLOAT_FLAGS]
+    proc = subprocess.run([gcc, *flags, "app.c", "rsea_controller.c", "-o", "app"], cwd=tmp_path,
+                          capture_output=True, text=True)
+    assert proc.returncode == 0, proc.stderr
+    out = subprocess.run([str(tmp_path / "app")], capture_output=True, text=True, check=True)
+    u = float(out.stdout)
+    assert abs(u) <= 2.29 + 1e-6            # within the cRSEA torque limit (stall torque)
