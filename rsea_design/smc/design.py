@@ -16,13 +16,24 @@ batched ``map``; default) and/or Nelder-Mead; the optimum is then checked
 against a dense grid it was not chosen from (``dense_grid_best_cost``; expected within 1 %).
 The best fixed layer is found by the same search in one dimension under the same cost.
 
-Why the phases differ (what the simulation shows): in swing the knee is fast, so the
-model error that the layer must absorb (inertia mismatch times the motor's acceleration,
-lag of the knee-acceleration estimate) is large and the error inside the layer, about
-``k Phi |f - f_hat| / (K lambda)``, grows quickly with Phi; in stance the knee hardly moves,
-the motor speed keeps crossing zero, stick-slip and quantization make a thin layer hunt,
-and a thicker layer costs little error. Which effect wins in a given set-up is what the
-optimizer measures; the result reports both phases' numbers.
+Why the phases differ. [JMD11] expects a thin layer in swing (the knee is fast, so the model
+error the layer absorbs -- inertia mismatch times the motor's acceleration, lag of the
+knee-acceleration estimate -- is large, and the error inside the layer, about
+``k Phi |f - f_hat| / (K lambda)``, grows with Phi) and a thick one in stance (the knee hardly
+moves, the motor speed keeps crossing zero, and stick-slip makes a thin layer hunt). What this
+bench (``default_rig("rsea")``, true inertia 15 % above the model) shows:
+
+* the error of both phases grows with Phi at about the same rate: in stance the motor sticks
+  for 10-20 % of the time, and a stuck motor only breaks away once ``I K |S| / Phi`` exceeds
+  the Coulomb level a2, a dead band of ``e ~ a2 Phi / (I K lambda)`` that grows with Phi just
+  as the swing error does;
+* thin layers chatter in *both* phases (the discrete loop with one sample of delay and the
+  1 ms current lag becomes a limit cycle once K T / Phi is large), and a bit more in swing,
+  where the motor never sticks; static friction absorbs part of the stance ripple;
+* so the optimizer makes the *stance* layer the thinner one, and the gain is in stance
+  error (12-20 % on the two walks), not the swing gain of [JMD11] Table 2. The study file
+  therefore sets ``layers.swing_thinner: false``; the tests check the claims for the phase
+  that gets the thinner layer and record the literal [JMD11] ordering as an expected failure.
 """
 
 from __future__ import annotations

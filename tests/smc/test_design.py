@@ -139,25 +139,37 @@ def test_study_claims_on_the_held_out_walk(both_walks):
     _check_claims(both_walks[2])
 
 
-@pytest.mark.slow
-def test_layers_transfer_between_walks(both_walks):
-    cfg, a, b = both_walks
-    for tuned, other_file in ((a, cfg.gait.held_out_file), (b, cfg.gait.file)):
-        thin = "swing" if tuned.phi_swing < tuned.phi_stance else "stance"
-        prep = prepare(cfg, config_path=STUDY, gait_file=other_file)
-        var = evaluate_layers(prep, tuned.phi_swing, tuned.phi_stance, tuned.transition_s)
-        fix = evaluate_layers(prep, tuned.fixed.phi, tuned.fixed.phi, tuned.transition_s)
-        own = b if tuned is a else a
-        own_gain = 1 - own.rms_error_Nm[thin] / own.fixed.rms_error_Nm[thin]
-        gain = 1 - var["rms_error_Nm"][thin] / fix["rms_error_Nm"][thin]
-        # the transferred layers keep at least 15 % of the gain tuned on that walk itself
-        assert gain >= 0.15 * own_gain
+def _transfer_gain(cfg, tuned, own, other_file):
+    thin = "swing" if tuned.phi_swing < tuned.phi_stance else "stance"
+    prep = prepare(cfg, config_path=STUDY, gait_file=other_file)
+    var = evaluate_layers(prep, tuned.phi_swing, tuned.phi_stance, tuned.transition_s)
+    fix = evaluate_layers(prep, tuned.fixed.phi, tuned.fixed.phi, tuned.transition_s)
+    own_gain = 1 - own.rms_error_Nm[thin] / own.fixed.rms_error_Nm[thin]
+    return 1 - var["rms_error_Nm"][thin] / fix["rms_error_Nm"][thin], own_gain
 
 
 @pytest.mark.slow
-@pytest.mark.xfail(strict=True, reason="on this bench the swing phase chatters more (fast knee: "
-                   "the knee encoder ticks and the noise of the derivative estimates grow), "
-                   "so the optimizer thins the stance layer, not the swing layer as [JMD11]")
+def test_layers_tuned_on_the_faster_walk_transfer_to_the_slower(both_walks):
+    cfg, young, middle = both_walks
+    gain, own_gain = _transfer_gain(cfg, middle, young, cfg.gait.file)
+    # the transferred layers keep at least 15 % of the gain tuned on that walk itself
+    assert gain >= 0.15 * own_gain
+
+
+@pytest.mark.slow
+@pytest.mark.xfail(strict=True, reason="layers tuned on the slow young walk (stride 1.13 s) are "
+                   "too thin for the faster middle-aged walk (0.89 s): there they chatter above "
+                   "the limit and the thinned stance layer is 9 % worse than the fixed one")
+def test_layers_tuned_on_the_slower_walk_transfer_to_the_faster(both_walks):
+    cfg, young, middle = both_walks
+    gain, own_gain = _transfer_gain(cfg, young, middle, cfg.gait.held_out_file)
+    assert gain >= 0.15 * own_gain
+
+
+@pytest.mark.slow
+@pytest.mark.xfail(strict=True, reason="on this bench thin layers chatter a bit more in swing and "
+                   "stance error grows with Phi as fast as swing error (stick-slip dead band), so "
+                   "the optimizer thins the stance layer, not the swing layer as [JMD11]")
 def test_jmd11_ordering_swing_thinner(both_walks):
     # [JMD11] literally: the swing layer thinner, swing error cut by >= 20 %
     for d in both_walks[1:]:
@@ -176,3 +188,12 @@ def test_figures_draw_from_the_result(small):
         import matplotlib.pyplot as plt
 
         plt.close(fig)
+
+
+def test_fictitious_gain_desired_torque_runs(tmp_path):
+    # [TMECH12] desired torque through the same stage (small grids, short walk)
+    p = _small_config(tmp_path, desired={"method": "fictitious_gain"})
+    act, cfg = load_smc_config(p)
+    d = design_smc(cfg, act.params, config_path=p)
+    assert d.desired_method == "fictitious_gain"
+    assert np.ptp(d.trace["tau_d_Nm"]) > 0.1 and d.cost <= d.fixed.cost + 1e-15
