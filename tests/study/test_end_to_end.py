@@ -1,0 +1,74 @@
+"""End to end: the shipped studies, run as a user runs them (slow)."""
+
+import json
+import shutil
+from pathlib import Path
+
+import pytest
+
+from rsea_design.cli import main
+from rsea_design.study.runner import load_results
+
+ROOT = Path(__file__).resolve().parents[2]
+
+
+def _numbers(obj, out):
+    if isinstance(obj, bool):
+        return out
+    if isinstance(obj, (int, float)):
+        out.add(obj)
+    elif isinstance(obj, dict):
+        for v in obj.values():
+            _numbers(v, out)
+    elif isinstance(obj, list):
+        for v in obj:
+            _numbers(v, out)
+    return out
+
+
+@pytest.mark.slow
+@pytest.mark.parametrize("study", ["kong2012_crsea", "bae2011_rsea_smc"])
+def test_shipped_study_runs_and_rebuilds(tmp_path, study, capsys):
+    out = tmp_path / "out"
+    code = main(["run", str(ROOT / "studies" / f"{study}.yaml"), "--out", str(out), "--quiet",
+                 "--json"])
+    printed = capsys.readouterr()
+    assert code == 0, printed.err
+    info = json.loads(printed.out)
+    assert info["cached"] == [] and info["ran"]
+    doc, results = load_results(out)
+    assert doc["provenance"]["inputs"] and doc["provenance"]["config_hash"]
+    assert set(info["ran"]) <= set(results)
+    html = (out / "report.html").read_text()
+    figs = sorted((out / "figures").glob("*.png"))
+    assert figs and len(figs) == len(list((out / "figures").glob("*.svg")))
+    assert html.count("<img ") == len(figs)
+    for f in info["exported"]:
+        assert Path(f).is_file() and Path(f).name in html
+    # every number in the report's tables is a number of results.json (as shown, 4 significant
+    # digits) or one of the papers' values; differences (%) are computed from the two
+    import re
+
+    from rsea_design.report.html import fmt
+    from rsea_design.report.paper_values import PAPER_VALUES
+
+    known = {fmt(v) for v in _numbers(json.loads((out / "results.json").read_text()), set())}
+    known |= {fmt(float(v)) for v in _numbers(json.loads((out / "results.json").read_text()), set())}
+    known |= {fmt(p.value) for p in PAPER_VALUES}
+    cells = re.findall(r'<td class="num">(.*?)</td>', html, flags=re.S)
+    assert cells
+    for cell in cells:
+        text = re.sub(r"^(at least|about|below)\s+", "", cell.strip())
+        if not text or text.endswith(" %") or not re.match(r"^[\[\-0-9]", text):
+            continue
+        for part in text.strip("[]").split(", "):
+            assert part in known or part in ("inf", "-inf", "NaN"), (study, part)
+    # a second run is all cache; the report is rebuilt from results.json alone
+    assert main(["run", str(ROOT / "studies" / f"{study}.yaml"), "--out", str(out), "--quiet",
+                 "--json"]) == 0
+    again = json.loads(capsys.readouterr().out)
+    assert again["ran"] == [] and again["cached"] == info["ran"]
+    shutil.rmtree(out / "figures")
+    (out / "report.html").unlink()
+    assert main(["report", str(out)]) == 0
+    assert (out / "report.html").read_text() == html
