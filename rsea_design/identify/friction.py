@@ -1,0 +1,851 @@
+"""Friction and inertia from a friction-test log (output free), [JMD11] eq. (2).
+
+Model (motor side, spring disconnected)::
+
+    I ddtheta = tau - tau_res,     tau_res = a1 + a2 sgn(dtheta) + a3 dtheta
+
+``tau`` is the shaft torque: the logged command ``tau_m`` delayed by
+``delay_s`` seconds and passed through a first-order current loop of
+time constant ``lag_s`` (both known properties of the amplifier; both 0 by
+default, or read from the log's ``rig_delay_samples`` x ``rig_sample_time_s``
+and ``rig_current_lag_s`` metadata when present). The command is held between samples (zero-order hold).
+
+Two estimators, both on CasADi / numpy:
+
+- :func:`friction_regression`: speed and acceleration from the angle by a
+  Savitzky-Golay differentiating filter, samples near zero speed (and within
+  half a filter window of it) excluded, linear least squares on
+  tau = I ddtheta + a1 + a2 sgn(dtheta) + a3 dtheta with standard errors
+  sigma^2 (A^T A)^-1. Quick; the start of the next method.
+- :func:`friction_simulation` (the estimate reported): simulation error (grey
+  box). The log is cut into segments of motion; CasADi Opti with IPOPT fits the
+  parameters and each segment's initial state so that the simulated angle (RK4
+  with substeps, sign smoothed as tanh(w/eps), eps shrunk in steps) matches
+  the measured angle, with continuity between consecutive segments (multiple
+  shooting). Standard errors from the Jacobian J of the residuals at the
+  optimum, sigma^2 (J^T J)^-1 restricted to the continuity constraints.
+
+Both raise :class:`~rsea_design.errors.IdentificationError` naming the missing
+excitation when the log cannot identify the model.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import math
+from typing import Any, Mapping, Sequence
+
+import casadi as ca
+import numpy as np
+
+from ..errors import IdentificationError, InputError
+from ..io import Log
+from ..models.friction import resistive_torque
+from ..results import Result
+
+#: parameter names, in the order of the parameter vector (a1, a2, a3, I)
+PARAM_FIELDS = ("a1_Nm", "a2_Nm", "a3_Nm_s_per_rad", "IE_kg_m2")
+
+_DEFAULT_IPOPT = {"print_level": 0, "sb": "yes", "max_iter": 300, "tol": 1e-10,
+                  "acceptable_tol": 1e-8}
+
+
+@dataclasses.dataclass(frozen=True)
+class FrictionFit(Result):
+    """Friction law and inertia identified from a friction-test log.
+
+    Attributes
+    ----------
+    a1_Nm, a2_Nm, a3_Nm_s_per_rad, IE_kg_m2 : float
+        Bias, Coulomb, viscous term and the inertia (the extended inertia I_E
+        when the log is of a geared drive on the motor side).
+    stderr : dict
+        Standard error of each of the four, same keys. For the simulation
+        error, sqrt(statistical^2 + smoothing^2) of the two below.
+    stderr_statistical : dict
+        Simulation error: from the Jacobian J of the residuals at the optimum,
+        the larger of sigma^2 (J^T J)^-1 (white residuals) and the
+        cluster-robust sandwich with the shooting segments as clusters (model
+        mismatch makes residuals correlated along a segment); both restricted
+        to the continuity constraints.
+    stderr_smoothing : dict
+        Simulation error: change of the estimate over the last step of eps, an
+        estimate of the error the smoothed sign still leaves.
+    stderr_method : dict
+        Simulation error: |simulation - regression|. The two estimators err
+        differently when the model is not exact (filter and true sign against
+        smoothed sign and integrator), so their disagreement measures the model
+        error that no residual statistic shows.
+    method : str
+        ``"regression"`` or ``"simulation"``.
+    rms_residual_Nm : float
+        RMS of tau - I ddtheta - tau_res over the samples used (derivatives from
+        the Savitzky-Golay filter, both methods), [N m].
+    r2 : float
+        Coefficient of determination of that torque fit.
+    rms_angle_residual_rad : float
+        Simulation error: RMS of simulated minus measured angle (NaN for the regression).
+    fit_percent : float
+        Simulation error: 100 (1 - |e| / |theta - segment mean|) (NaN for the regression).
+    n_samples, n_samples_total : int
+        Samples used by the fit, and in the log.
+    speed_min_rad_s, speed_max_rad_s : float
+        Lowest (most negative) and highest speed seen.
+    n_positive, n_negative : int
+        Samples in motion at positive / negative speed.
+    speed_threshold_rad_s : float
+        |speed| below which samples count as at rest (excluded from the regression).
+    eps_rad_s : float
+        Final smoothing width of the sign (simulation), 0 for the regression.
+    lag_s, delay_s : float
+        Current-loop lag and transport delay assumed between tau_m and the shaft [s].
+    n_segments, iterations : int
+        Shooting segments and IPOPT iterations (simulation).
+    solver_status : str
+        IPOPT return status (simulation), ``"lstsq"`` for the regression.
+    start : FrictionFit or None
+        The regression that started the simulation-error fit.
+    fit_speed_rad_s, fit_torque_Nm : tuple of float
+        Decimated data for the figure: speed and tau - I ddtheta (the resistive
+        torque the data show), samples in motion.
+    source : str
+        The log's file.
+    """
+
+    kind = "friction_fit"
+    a1_Nm: float
+    a2_Nm: float
+    a3_Nm_s_per_rad: float
+    IE_kg_m2: float
+    stderr: dict[str, float]
+    method: str
+    rms_residual_Nm: float
+    r2: float
+    rms_angle_residual_rad: float
+    fit_percent: float
+    n_samples: int
+    n_samples_total: int
+    speed_min_rad_s: float
+    speed_max_rad_s: float
+    n_positive: int
+    n_negative: int
+    speed_threshold_rad_s: float
+    eps_rad_s: float
+    lag_s: float
+    delay_s: float
+    n_segments: int = 0
+    iterations: int = 0
+    solver_status: str = ""
+    start: FrictionFit | None = None
+    stderr_statistical: dict[str, float] = dataclasses.field(default_factory=dict)
+    stderr_smoothing: dict[str, float] = dataclasses.field(default_factory=dict)
+    stderr_method: dict[str, float] = dataclasses.field(default_factory=dict)
+    fit_speed_rad_s: tuple[float, ...] = ()
+    fit_torque_Nm: tuple[float, ...] = ()
+    source: str = ""
+
+    @property
+    def params(self) -> np.ndarray:
+        """(a1, a2, a3, I) as an array."""
+        return np.array([getattr(self, f) for f in PARAM_FIELDS])
+
+    def resistive_torque(self, w):
+        """The fitted tau_res(w) [N m] (true sign)."""
+        return resistive_torque(np.asarray(w, dtype=float), self.a1_Nm, self.a2_Nm, self.a3_Nm_s_per_rad)
+
+    def summary(self) -> dict[str, Any]:
+        """The CLI's JSON: a1, a2, a3, IE, stderr (same keys), rms_residual, method, and diagnostics."""
+        se = self.stderr
+        return {"a1": self.a1_Nm, "a2": self.a2_Nm, "a3": self.a3_Nm_s_per_rad, "IE": self.IE_kg_m2,
+                "stderr": {"a1": se["a1_Nm"], "a2": se["a2_Nm"], "a3": se["a3_Nm_s_per_rad"],
+                           "IE": se["IE_kg_m2"]},
+                "rms_residual": self.rms_residual_Nm, "method": self.method,
+                "units": {"a1": "N m", "a2": "N m", "a3": "N m s/rad", "IE": "kg m^2",
+                          "rms_residual": "N m"},
+                "r2": self.r2, "rms_angle_residual_rad": self.rms_angle_residual_rad,
+                "fit_percent": self.fit_percent, "n_samples": self.n_samples,
+                "speed_range_rad_s": [self.speed_min_rad_s, self.speed_max_rad_s],
+                "source": self.source}
+
+
+# --------------------------------------------------------------------------- preprocessing
+
+@dataclasses.dataclass
+class _Prepared:
+    t: np.ndarray
+    h: float
+    tau_cmd: np.ndarray
+    tau_shaft: np.ndarray      # shaft torque at the sample instants
+    theta: np.ndarray
+    omega: np.ndarray
+    alpha: np.ndarray
+    window: int
+    noise_rad: float
+    threshold: float
+    moving: np.ndarray         # regression mask
+    omega_f: np.ndarray        # g * omega   (state-variable filter, kernel g)
+    alpha_f: np.ndarray        # g * ddtheta
+    tau_f: np.ndarray          # g * tau_shaft
+    kernel_s: float            # half-width of g [s]
+    lag_s: float
+    delay: float
+    source: str
+
+
+def _meta_float(log: Log, key: str, default: float) -> float:
+    if key not in log.metadata:
+        return default
+    try:
+        return float(log.metadata[key])
+    except ValueError:
+        raise InputError(f"{log.source or 'log'}: metadata '{key}': found {log.metadata[key]!r}, "
+                         "expected a number") from None
+
+
+def shaft_torque(tau_cmd: np.ndarray, h: float, substeps: int, lag_s: float, delay_s: float
+                 ) -> tuple[np.ndarray, np.ndarray]:
+    """Shaft torque from the logged command: ZOH, ``delay_s`` late, first-order lag ``lag_s``.
+
+    Returns ``(mean, at_samples)``: the mean torque over each of the ``substeps``
+    substeps of every sample (shape (N, substeps)), exact for the held command
+    (the delay is resolved to a tenth of a substep or finer), and the torque at
+    the sample instants (N,). Before the log starts the command is taken as its
+    first value, in steady state.
+
+    >>> m, s = shaft_torque(np.array([0.0, 1.0, 1.0]), 1e-3, 2, 0.0, 1e-3)
+    >>> m.tolist(), s.tolist()
+    ([[0.0, 0.0], [0.0, 0.0], [1.0, 1.0]], [0.0, 0.0, 0.0])
+    """
+    tau_cmd = np.asarray(tau_cmd, dtype=float)
+    n = tau_cmd.size
+    m = int(substeps)
+    r = max(1, math.ceil(10 / m))
+    hf = h / (m * r)
+    d = int(round(delay_s / hf))
+    u = np.repeat(tau_cmd, m * r)
+    u = np.concatenate([np.full(min(d, u.size), tau_cmd[0]), u[: max(u.size - d, 0)]])
+    if lag_s <= 0:
+        mean_f, start_f = u, u
+    else:
+        from scipy.signal import lfilter
+
+        a = math.exp(-hf / lag_s)
+        y, _ = lfilter([1 - a], [1, -a], u, zi=[a * u[0]])
+        start_f = np.concatenate([[u[0]], y[:-1]])     # value at the start of each fine step
+        mean_f = u + (start_f - u) * (1 - a) * lag_s / hf
+    mean = mean_f.reshape(n, m, r).mean(axis=2)
+    return mean, start_f[:: m * r].copy()
+
+
+def _runs(mask: np.ndarray) -> list[tuple[int, int]]:
+    """(start, stop) index pairs of the runs of True in mask."""
+    m = np.concatenate([[False], mask.astype(bool), [False]])
+    d = np.diff(m.astype(int))
+    return list(zip(np.flatnonzero(d == 1), np.flatnonzero(d == -1)))
+
+
+def _erode(mask: np.ndarray, r: int) -> np.ndarray:
+    if r <= 0:
+        return mask.copy()
+    from scipy.ndimage import binary_erosion
+
+    return binary_erosion(mask, structure=np.ones(2 * r + 1, bool), border_value=0)
+
+
+def _prepare(log: Log, window_s: float | None, polyorder: int, speed_threshold_rad_s: float | None,
+             lag_s: float | None, delay_s: float | None) -> _Prepared:
+    from scipy.signal import savgol_coeffs, savgol_filter
+
+    name = log.source or "log"
+    log.require("t", "tau_m", "theta_m", purpose="friction identification")
+    t = np.asarray(log["t"], dtype=float)
+    tau = np.asarray(log["tau_m"], dtype=float)
+    th = np.asarray(log["theta_m"], dtype=float)
+    n = t.size
+    if n < 100:
+        raise IdentificationError(f"{name}: {n} samples; too few samples for friction identification "
+                                  "(expected at least 100 samples, most of them in motion)")
+    for col, v in (("t", t), ("tau_m", tau), ("theta_m", th)):
+        if not np.all(np.isfinite(v)):
+            raise InputError(f"{name}: column '{col}': non-finite values at line(s) "
+                             f"{(np.flatnonzero(~np.isfinite(v))[:5] + 1).tolist()}; expected numbers")
+    dt = np.diff(t)
+    h = float(np.median(dt))
+    if h <= 0 or np.max(np.abs(dt - h)) > 0.01 * h:
+        raise InputError(f"{name}: column 't' is not uniformly sampled (steps {dt.min():g} to "
+                         f"{dt.max():g} s); expected a constant step within 1 %")
+    lag = _meta_float(log, "rig_current_lag_s", 0.0) if lag_s is None else float(lag_s)
+    if delay_s is None:
+        delay = (_meta_float(log, "rig_delay_samples", 0.0)
+                 * _meta_float(log, "rig_sample_time_s", h))
+    else:
+        delay = float(delay_s)
+    if lag < 0 or delay < 0:
+        raise InputError(f"lag_s, delay_s: found {lag:g}, {delay:g}; expected >= 0")
+
+    tau_span = float(np.ptp(tau))
+    if tau_span <= 1e-9 * max(1.0, float(np.max(np.abs(tau)))):
+        raise IdentificationError(
+            f"{name}: torque 'tau_m' is constant at {tau[0]:g} N m; missing excitation: the friction test "
+            "needs a varying torque that turns the motor both ways and changes its speed")
+    steps = np.abs(np.diff(th))
+    steps = steps[steps > 1e-12 * max(1.0, float(np.max(np.abs(th))))]
+    enc = float(steps.min()) if steps.size else 0.0
+    if np.ptp(th) <= max(3 * enc, 1e-9):
+        raise IdentificationError(
+            f"{name}: the motor never moved ('theta_m' spans {np.ptp(th):.3g} rad); missing excitation: "
+            "a torque that overcomes static friction in both directions")
+    tmax = float(np.max(np.abs(tau)))
+    sat_frac = float(np.mean(np.abs(tau) >= tmax * (1 - 1e-3)))
+    if sat_frac > 0.5:
+        raise IdentificationError(
+            f"{name}: torque 'tau_m' saturated at +-{tmax:g} N m in {100 * sat_frac:.0f} % of the samples; "
+            "missing excitation: a torque that varies inside its limits")
+
+    if window_s is None:
+        window_s = 0.025
+    w = int(round(window_s / h)) | 1
+    w = max(w, polyorder + 3 if (polyorder + 3) % 2 else polyorder + 4)
+    if w >= n:
+        raise IdentificationError(f"{name}: {n} samples; too few samples for a {w}-sample "
+                                  "differentiating filter")
+    omega = savgol_filter(th, w, polyorder, deriv=1, delta=h)
+    alpha = savgol_filter(th, w, polyorder, deriv=2, delta=h)
+    smooth = savgol_filter(th, w, polyorder)
+    noise = max(float(np.std(th - smooth)), enc / math.sqrt(12.0) if enc else 0.0, 1e-12)
+    w_noise = noise * float(np.linalg.norm(savgol_coeffs(w, polyorder, deriv=1, delta=h)))
+    speed_scale = float(np.percentile(np.abs(omega), 99))
+    if speed_threshold_rad_s is None:
+        thr = max(0.05 * speed_scale, 5 * w_noise)
+    else:
+        thr = float(speed_threshold_rad_s)
+    in_motion = np.abs(omega) > thr
+    tau_mean, tau_shaft = shaft_torque(tau, h, 1, lag, delay)
+    tau_mean = tau_mean[:, 0]
+    # state-variable filter: choose the shortest kernel whose acceleration noise stays below
+    # 1e-3 of the filtered acceleration's variance (errors-in-variables bias below ~0.1 %)
+    best = None
+    for k_half in _kernel_sizes(h, n):
+        om_f, al_f, ta_f = _svf(th, tau_mean, h, k_half)
+        mov = in_motion.copy()
+        mov[:k_half + w] = False
+        mov[n - k_half - w:] = False
+        mov = _erode(mov, k_half + w // 2)
+        if mov.sum() < 10:
+            break
+        noise_var = (noise * h * np.linalg.norm(_kernel(k_half, h)[2])) ** 2
+        sig_var = float(np.var(al_f[mov]))
+        best = (k_half, om_f, al_f, ta_f, mov)
+        if sig_var > 0 and noise_var < 1e-3 * sig_var:
+            break
+    if best is None:
+        k_half = w // 2
+        om_f, al_f, ta_f = omega, alpha, tau_shaft
+        best = (k_half, om_f, al_f, ta_f, np.zeros(n, bool))
+    k_half, om_f, al_f, ta_f, moving = best
+    return _Prepared(t=t, h=h, tau_cmd=tau, tau_shaft=tau_shaft, theta=th, omega=omega, alpha=alpha,
+                     window=w, noise_rad=noise, threshold=thr, moving=moving, omega_f=om_f,
+                     alpha_f=al_f, tau_f=ta_f, kernel_s=k_half * h, lag_s=lag, delay=delay,
+                     source=name)
+
+
+def _kernel_sizes(h: float, n: int):
+    """Candidate half-widths (samples) of the state-variable filter: 10 ms to 0.32 s."""
+    out = []
+    for sec in (0.01, 0.015, 0.02, 0.03, 0.04, 0.06, 0.08, 0.12, 0.16, 0.24, 0.32):
+        k = max(int(round(sec / h)), 4)
+        if 2 * k + 1 < n // 4 and (not out or k > out[-1]):
+            out.append(k)
+    return out or [max(min(n // 10, 4), 2)]
+
+
+def _kernel(k_half: int, h: float):
+    """g, g', g'' of g(t) = c (1 - (t/T)^2)^4 on |t| < T = k_half h, at t = j h, j = -K..K,
+    and g at the midpoints (j + 1/2) h (for the held torque); c makes the integral of g 1."""
+    big_t = k_half * h
+    c = 315.0 / (256.0 * big_t)
+
+    def parts(tt):
+        x = tt / big_t
+        inside = np.abs(x) < 1
+        s = np.where(inside, 1 - x**2, 0.0)
+        g = c * s**4
+        g1 = c * (-8 * tt / big_t**2) * s**3
+        g2 = c * (-8 / big_t**2 * s**3 + 48 * tt**2 / big_t**4 * s**2)
+        return g, g1, g2
+
+    tj = np.arange(-k_half, k_half + 1) * h
+    g, g1, g2 = parts(tj)
+    gm, _, _ = parts(np.arange(-k_half - 1, k_half + 1) * h + h / 2)
+    # make the sampled kernels satisfy the moments of the continuous ones exactly, so that
+    # constants and ramps (large angle offsets) pass without error:
+    # sum g h = 1, sum g' t h = -1, sum g'' h = 0, sum g'' t^2 h = 2
+    g = g / (g.sum() * h)
+    gm = gm / (gm.sum() * h)
+    g1 = g1 * (-1.0 / (np.sum(g1 * tj) * h))
+    m = np.array([[g2.sum() * h, g.sum() * h], [np.sum(g2 * tj**2) * h, np.sum(g * tj**2) * h]])
+    ab = np.linalg.solve(m, [0.0, 2.0])
+    g2 = ab[0] * g2 + ab[1] * g
+    return g, g1, g2, gm
+
+
+def _svf(theta: np.ndarray, tau_mean: np.ndarray, h: float, k_half: int):
+    """(g*omega, g*ddtheta, g*tau) at every sample, by integration by parts:
+    g*omega = g'*theta and g*ddtheta = g''*theta (g and g' vanish at the ends of its support).
+
+    Sample j of theta is at t_j; the held torque's mean over [t_j, t_j+1] at t_j + h/2.
+    """
+    g, g1, g2, gm = _kernel(k_half, h)
+    # (g' * theta)(t_k) = sum_j g'(t_k - t_j) theta_j h ; np.convolve computes sum_j a[k-j] b[j]
+    om = np.convolve(theta, g1, mode="same") * h
+    al = np.convolve(theta, g2, mode="same") * h
+    # torque: sum_j g(t_k - t_j - h/2) tau_j h; offsets t_k - t_j - h/2 = (k - j - 1/2) h
+    # gm[i] is g at (i - K - 1) h + h/2 = (i - K - 1/2) h, i = 0..2K+1, so k - j = i - K
+    full = np.convolve(tau_mean, gm) * h                      # index m = j + i
+    ta = full[k_half: k_half + theta.size]
+    return om, al, ta
+
+
+def _check_excitation(pre: _Prepared, min_samples: int) -> None:
+    name = pre.source
+    pos = int(np.sum(pre.moving & (pre.omega > 0)))
+    neg = int(np.sum(pre.moving & (pre.omega < 0)))
+    lo, hi = float(pre.omega.min()), float(pre.omega.max())
+    min_dir = max(20, int(0.02 * (pos + neg)))
+    if pos < min_dir or neg < min_dir:
+        which = "positive" if pos >= neg else "negative"
+        other = "negative" if which == "positive" else "positive"
+        raise IdentificationError(
+            f"{name}: the motor turned in the {which} direction only (speed {lo:.3g} to {hi:.3g} rad/s; "
+            f"{min(pos, neg)} samples in motion at {other} speed, expected at least {min_dir}); "
+            "missing excitation: motion in both directions, without which the Coulomb term a2 "
+            "cannot be told from the bias a1")
+    if pos + neg < min_samples:
+        raise IdentificationError(
+            f"{name}: only {pos + neg} samples in motion (|speed| > {pre.threshold:.3g} rad/s, away from "
+            f"stops); too few samples in motion, expected at least {min_samples}: drive the motor "
+            "longer or with more torque")
+
+
+def _regressor(pre: _Prepared, mask: np.ndarray) -> np.ndarray:
+    # sgn(omega) is constant over the kernel's support at the samples of the mask, so g*sgn = sgn
+    return np.column_stack([np.ones(int(mask.sum())), np.sign(pre.omega[mask]), pre.omega_f[mask],
+                            pre.alpha_f[mask]])
+
+
+_TERM_HINT = {
+    0: "bias a1 (it needs motion both ways at several speeds)",
+    1: "Coulomb term a2 (it needs motion in both directions)",
+    2: "viscous term a3 (it needs several speed levels in each direction)",
+    3: "inertia I (it needs changes of speed: the speed was nearly constant)",
+}
+
+
+def _lstsq(pre: _Prepared, mask: np.ndarray):
+    a = _regressor(pre, mask)
+    y = pre.tau_f[mask]
+    scale = np.linalg.norm(a, axis=0)
+    scale[scale == 0] = 1.0
+    an = a / scale
+    u, s, vt = np.linalg.svd(an, full_matrices=False)
+    if s[-1] <= 1e-7 * s[0]:
+        worst = int(np.argmax(np.abs(vt[-1])))
+        raise IdentificationError(f"{pre.source}: the log cannot identify the {_TERM_HINT[worst]}; "
+                                  "missing excitation")
+    cov_n = (vt.T / s**2) @ vt
+    vif = np.diag(cov_n)
+    if np.max(vif) > 1e5:
+        worst = int(np.argmax(vif))
+        raise IdentificationError(f"{pre.source}: the log hardly identifies the {_TERM_HINT[worst]} "
+                                  f"(variance inflation {vif[worst]:.3g}); missing excitation")
+    coef_n = vt.T @ ((u.T @ y) / s)
+    coef = coef_n / scale
+    r = y - a @ coef
+    dof = max(len(y) - 4, 1)
+    s2 = float(r @ r) / dof
+    cov_white = s2 * cov_n
+    # filtered residuals are correlated over a kernel width: cluster-robust (sandwich)
+    # covariance over blocks of one kernel width, the larger of the two is reported
+    idx = np.flatnonzero(mask)
+    blk = max(2 * int(round(pre.kernel_s / pre.h)) + 1, 1)
+    labels = np.cumsum(np.concatenate([[0], np.diff(idx) > 1])) * 0 + (idx - idx[0]) // blk
+    contrib = np.zeros((int(labels.max()) + 1, 4))
+    np.add.at(contrib, labels, an * r[:, None])
+    nb = contrib.shape[0]
+    meat = contrib.T @ contrib * (nb / max(nb - 1, 1))
+    cov_robust = cov_n @ meat @ cov_n
+    var = np.maximum(np.diag(cov_white), np.diag(cov_robust))
+    cov = np.diag(var) / np.outer(scale, scale)
+    ss_tot = float(np.sum((y - y.mean()) ** 2))
+    r2 = 1.0 - float(r @ r) / ss_tot if ss_tot > 0 else float("nan")
+    se = np.sqrt(np.diag(cov))
+    if not coef[3] > 3 * se[3]:
+        raise IdentificationError(
+            f"{pre.source}: the log hardly identifies the {_TERM_HINT[3]}; the regression gives "
+            f"I = {coef[3]:.3g} +- {se[3]:.2g} kg m^2; missing excitation")
+    # (a1, a2, a3, I)
+    return coef, se, float(np.sqrt(np.mean(r**2))), r2
+
+
+def _torque_residual(pre: _Prepared, params: np.ndarray, mask: np.ndarray):
+    a = _regressor(pre, mask)
+    y = pre.tau_f[mask]
+    r = y - a @ params
+    ss_tot = float(np.sum((y - y.mean()) ** 2))
+    r2 = 1.0 - float(r @ r) / ss_tot if ss_tot > 0 else float("nan")
+    return float(np.sqrt(np.mean(r**2))), r2
+
+
+def _fit_data(pre: _Prepared, inertia: float, max_points: int = 2000):
+    idx = np.flatnonzero(pre.moving)
+    if idx.size > max_points:
+        idx = idx[np.linspace(0, idx.size - 1, max_points).astype(int)]
+    return (tuple(float(v) for v in pre.omega_f[idx]),
+            tuple(float(v) for v in pre.tau_f[idx] - inertia * pre.alpha_f[idx]))
+
+
+def _min_samples(min_samples_in_motion: int | None, pre: _Prepared) -> int:
+    return int(min_samples_in_motion) if min_samples_in_motion is not None else max(200, 4 * pre.window)
+
+
+def friction_regression(log: Log, window_s: float | None = None, polyorder: int = 3,
+                        speed_threshold_rad_s: float | None = None, lag_s: float | None = None,
+                        delay_s: float | None = None,
+                        min_samples_in_motion: int | None = None) -> FrictionFit:
+    """Friction law and inertia by linear regression on filtered derivatives.
+
+    Parameters
+    ----------
+    log : Log
+        Friction test with columns ``t`` [s], ``tau_m`` [N m], ``theta_m`` [rad].
+    window_s : float, optional
+        Savitzky-Golay window [s] (default 25 ms, at least ``polyorder + 3`` samples).
+    polyorder : int
+        Savitzky-Golay polynomial order.
+    speed_threshold_rad_s : float, optional
+        Samples with |speed| below this are excluded (and half a window around them);
+        default the larger of 5 % of the 99th-percentile speed and 5 times the speed noise.
+    lag_s, delay_s : float, optional
+        Current-loop lag and transport delay of the command [s] (default: the log's
+        ``rig_current_lag_s`` and ``rig_delay_samples`` x ``rig_sample_time_s``
+        metadata, else 0).
+    min_samples_in_motion : int, optional
+        Fewest samples in motion accepted (default max(200, 4 windows)).
+
+    Returns
+    -------
+    FrictionFit
+        ``method == "regression"``.
+
+    Raises
+    ------
+    IdentificationError
+        The log misses an excitation (one direction only, never moved, torque
+        constant or saturated, too few samples in motion, no speed change).
+    """
+    pre = _prepare(log, window_s, polyorder, speed_threshold_rad_s, lag_s, delay_s)
+    _check_excitation(pre, _min_samples(min_samples_in_motion, pre))
+    coef, se, rms, r2 = _lstsq(pre, pre.moving)
+    return _make_fit(pre, coef, se, "regression", rms, r2)
+
+
+def _make_fit(pre: _Prepared, coef, se, method, rms, r2, **extra) -> FrictionFit:
+    speed, torque = _fit_data(pre, float(coef[3]))
+    return FrictionFit(
+        a1_Nm=float(coef[0]), a2_Nm=float(coef[1]), a3_Nm_s_per_rad=float(coef[2]),
+        IE_kg_m2=float(coef[3]), stderr={f: float(s) for f, s in zip(PARAM_FIELDS, se)},
+        method=method, rms_residual_Nm=rms, r2=r2,
+        rms_angle_residual_rad=extra.pop("rms_angle", float("nan")),
+        fit_percent=extra.pop("fit_percent", float("nan")),
+        n_samples=int(extra.pop("n_samples", int(pre.moving.sum()))),
+        n_samples_total=int(pre.t.size),
+        speed_min_rad_s=float(pre.omega.min()), speed_max_rad_s=float(pre.omega.max()),
+        n_positive=int(np.sum(pre.moving & (pre.omega > 0))),
+        n_negative=int(np.sum(pre.moving & (pre.omega < 0))),
+        speed_threshold_rad_s=float(pre.threshold), eps_rad_s=float(extra.pop("eps", 0.0)),
+        lag_s=float(pre.lag_s), delay_s=float(pre.delay),
+        solver_status=str(extra.pop("status", "lstsq")),
+        fit_speed_rad_s=speed, fit_torque_Nm=torque, source=pre.source, **extra)
+
+
+# --------------------------------------------------------------------------- simulation error
+
+def sample_step_function(h: float, substeps: int) -> ca.Function:
+    """One sample of the smoothed model, RK4 with ``substeps`` substeps.
+
+    ``F(x[2], u[substeps], p[4], eps) -> x_next[2]``: x = (theta, omega), u the
+    mean shaft torque over each substep, p = (a1, a2, a3, I), the sign smoothed
+    as tanh(omega/eps).
+    """
+    x = ca.SX.sym("x", 2)
+    u = ca.SX.sym("u", substeps)
+    p = ca.SX.sym("p", 4)
+    eps = ca.SX.sym("eps")
+    hs = h / substeps
+
+    def f(xx, uu):
+        tau_res = p[0] + p[1] * ca.tanh(xx[1] / eps) + p[2] * xx[1]
+        return ca.vertcat(xx[1], (uu - tau_res) / p[3])
+
+    xk = x
+    for j in range(substeps):
+        k1 = f(xk, u[j])
+        k2 = f(xk + hs / 2 * k1, u[j])
+        k3 = f(xk + hs / 2 * k2, u[j])
+        k4 = f(xk + hs * k3, u[j])
+        xk = xk + hs / 6 * (k1 + 2 * k2 + 2 * k3 + k4)
+    return ca.Function("friction_sample", [x, u, p, eps], [xk], ["x", "u", "p", "eps"], ["x_next"])
+
+
+def simulate_smooth(params: Sequence[float], tau_m: np.ndarray, h: float, x0: Sequence[float],
+                    eps: float, substeps: int = 2, lag_s: float = 0.0, delay_s: float = 0.0
+                    ) -> np.ndarray:
+    """Simulate the estimator's own smoothed model: angle at every sample (theta[0] = x0[0]).
+
+    This is the model :func:`friction_simulation` fits (same integrator, same
+    input handling), used for parity tests.
+
+    >>> th = simulate_smooth([0.0, 0.0, 0.0, 2.0], np.ones(3), 1.0, [0.0, 0.0], 0.1, 1)
+    >>> [round(v, 12) for v in th.tolist()]   # I = 2 under 1 N m: theta = t^2 / 4
+    [0.0, 0.25, 1.0]
+    """
+    tau_m = np.asarray(tau_m, dtype=float)
+    u, _ = shaft_torque(tau_m, h, substeps, lag_s, delay_s)
+    step = sample_step_function(h, substeps).mapaccum(tau_m.size - 1)
+    xs = np.array(step(ca.DM(x0), u[:-1].T, ca.DM(params), eps))
+    return np.concatenate([[x0[0]], xs[0]])
+
+
+def _segments(pre: _Prepared, seg_len: int, rest_s: float):
+    """Segments of L samples over the runs of motion; rests longer than rest_s cut the runs."""
+    n = pre.t.size
+    at_rest = np.abs(pre.omega) <= pre.threshold
+    rest = np.zeros(n, bool)
+    min_rest = max(int(round(rest_s / pre.h)), 1)
+    for a, b in _runs(at_rest):
+        if b - a >= min_rest:
+            rest[a:b] = True
+    active = ~rest
+    active[: pre.window // 2] = False
+    active[n - pre.window // 2:] = False
+    starts, linked = [], []
+    for a, b in _runs(active):
+        k = (b - a) // seg_len
+        for j in range(k):
+            starts.append(a + j * seg_len)
+            linked.append(j > 0)        # continuity with the previous segment
+    return np.array(starts, dtype=int), np.array(linked, dtype=bool)
+
+
+def friction_simulation(log: Log, start: FrictionFit | None = None,
+                        eps_schedule: Sequence[float] | None = None, substeps: int | None = None,
+                        segment_s: float = 0.25, rest_s: float = 0.05, window_s: float | None = None,
+                        polyorder: int = 3, speed_threshold_rad_s: float | None = None,
+                        lag_s: float | None = None, delay_s: float | None = None,
+                        min_samples_in_motion: int | None = None,
+                        solver_options: Mapping[str, Any] | None = None) -> FrictionFit:
+    """Friction law and inertia by simulation error (grey box, multiple shooting, IPOPT).
+
+    Parameters
+    ----------
+    log : Log
+        Friction test with columns ``t``, ``tau_m``, ``theta_m``.
+    start : FrictionFit, optional
+        Initial guess; default :func:`friction_regression` on the same log.
+    eps_schedule : sequence of float, optional
+        Smoothing widths of the sign [rad/s], solved in turn, each warm-started
+        from the last; default (0.1, 0.03, 0.01, 0.003) times the 99th-percentile speed.
+    substeps : int, optional
+        RK4 substeps per sample; default the fewest that keep the step stable
+        for the smallest eps (h a2 / (I eps) <= 1 per substep), capped at 20
+        (the smallest eps is then raised to fit and reported).
+    segment_s : float
+        Length of a shooting segment [s].
+    rest_s : float
+        Rests (|speed| below the threshold) longer than this are left out; the
+        smoothed model cannot stick, so segments are cut there.
+    window_s, polyorder, speed_threshold_rad_s, lag_s, delay_s, min_samples_in_motion
+        As in :func:`friction_regression`.
+    solver_options : mapping, optional
+        IPOPT options merged over the defaults (``print_level`` 0, ``tol`` 1e-10,
+        ``max_iter`` 300).
+
+    Returns
+    -------
+    FrictionFit
+        ``method == "simulation"``, with the regression in ``start``.
+    """
+    pre = _prepare(log, window_s, polyorder, speed_threshold_rad_s, lag_s, delay_s)
+    _check_excitation(pre, _min_samples(min_samples_in_motion, pre))
+    if start is None:
+        coef, se, rms, r2 = _lstsq(pre, pre.moving)
+        start = _make_fit(pre, coef, se, "regression", rms, r2)
+    p0 = start.params.copy()
+    if not (p0[3] > 0):
+        raise IdentificationError(f"{pre.source}: the regression gives a non-positive inertia "
+                                  f"{p0[3]:.3g} kg m^2; missing excitation: changes of speed")
+    p0[1] = max(p0[1], 1e-6 * max(abs(p0[0]), 1e-12))
+    p0[2] = max(p0[2], 0.0)
+    h = pre.h
+    speed_scale = float(np.percentile(np.abs(pre.omega), 99))
+    if eps_schedule is None:
+        eps_schedule = [speed_scale * f for f in (0.1, 0.03, 0.01, 0.003)]
+    eps_schedule = [float(e) for e in eps_schedule]
+    if not eps_schedule or min(eps_schedule) <= 0:
+        raise InputError(f"eps_schedule: found {eps_schedule}, expected positive widths [rad/s]")
+    if substeps is None:
+        need = h * abs(p0[1]) / (p0[3] * min(eps_schedule))
+        substeps = int(min(max(math.ceil(need), 1), 20))
+        eps_floor = h * abs(p0[1]) / (p0[3] * substeps)
+        eps_schedule = [max(e, eps_floor) for e in eps_schedule]
+    substeps = int(substeps)
+    seg_len = max(int(round(segment_s / h)), 10)
+    starts, linked = _segments(pre, seg_len, rest_s)
+    if starts.size == 0:
+        raise IdentificationError(f"{pre.source}: no stretch of motion of {seg_len} samples "
+                                  f"({segment_s:g} s); too few samples in motion for the simulation-error fit")
+    n_seg = starts.size
+    idx = starts[:, None] + np.arange(seg_len)[None, :]          # (n_seg, L)
+    u_sub, _ = shaft_torque(pre.tau_cmd, h, substeps, pre.lag_s, pre.delay)
+    # inputs of the L-1 steps of each segment (the last sample's step feeds the next segment)
+    u_steps = u_sub[idx]                                           # (n_seg, L, m)
+    theta_meas = pre.theta[idx]                                    # (n_seg, L)
+
+    step = sample_step_function(h, substeps)
+    acc = step.mapaccum(seg_len)
+    xs_sym = ca.SX.sym("x0", 2)
+    us_sym = ca.SX.sym("u", substeps, seg_len)
+    ps_sym = ca.SX.sym("p", 4)
+    eps_sym = ca.SX.sym("eps")
+    traj = acc(xs_sym, us_sym, ps_sym, eps_sym)                    # states after each step
+    th_pred = ca.horzcat(xs_sym[0], traj[0, : seg_len - 1])
+    seg_fun = ca.Function("segment", [xs_sym, us_sym, ps_sym, eps_sym], [th_pred, traj[:, -1]])
+    seg_map = seg_fun.map(n_seg)
+
+    sigma = max(pre.noise_rad, 1e-9)
+    p_scale = np.abs(p0).copy()
+    tau_scale = max(float(np.std(pre.tau_shaft)), 1e-12)
+    p_scale[0] = max(p_scale[0], 0.1 * tau_scale)
+    p_scale[1] = max(p_scale[1], 0.1 * tau_scale)
+    p_scale[2] = max(p_scale[2], 0.1 * tau_scale / max(speed_scale, 1e-12))
+    x_guess = np.vstack([pre.theta[starts], pre.omega[starts]])
+    x_scale = np.array([sigma, max(speed_scale * 1e-2, 1e-9)])
+
+    opti = ca.Opti()
+    q = opti.variable(4)
+    d = opti.variable(2, n_seg)
+    eps_par = opti.parameter()
+    p = ca.DM(p_scale) * q
+    x0 = ca.DM(x_guess) + ca.DM(x_scale) * d
+    u_flat = ca.DM(u_steps.transpose(2, 0, 1).reshape(substeps, n_seg * seg_len))
+    th_all, x_end = seg_map(x0, u_flat, p, eps_par)
+    meas = ca.DM(theta_meas.reshape(1, -1))
+    res = (th_all - meas) / sigma
+    opti.minimize(0.5 * ca.sumsqr(res))
+    link_b = np.flatnonzero(linked)
+    if link_b.size:
+        gap = (x_end[:, link_b - 1] - x0[:, link_b]) / ca.DM(x_scale)
+        opti.subject_to(ca.vec(gap) == 0)
+    opti.subject_to(q[3] > 0)
+    opts = dict(_DEFAULT_IPOPT)
+    if solver_options:
+        opts.update(dict(solver_options))
+    opti.solver("ipopt", {"print_time": False}, opts)
+    opti.set_initial(q, p0 / p_scale)
+    opti.set_initial(d, np.zeros((2, n_seg)))
+    iters = 0
+    stage_params = []
+    status = ""
+    sol = None
+    last_x = None
+    for j, eps in enumerate(eps_schedule):
+        opti.set_value(eps_par, eps)
+        final = j == len(eps_schedule) - 1
+        try:
+            sol = opti.solve()
+            stats = sol.stats()
+            xv = np.array(sol.value(opti.x)).ravel()
+            qv_stage = np.array(sol.value(q)).ravel()
+        except RuntimeError as err:
+            stats = opti.stats()
+            status = str(stats.get("return_status", err))
+            if final or status not in ("Maximum_Iterations_Exceeded", "Restoration_Failed",
+                                       "Solved_To_Acceptable_Level"):
+                raise IdentificationError(
+                    f"{pre.source}: the simulation-error fit failed at eps = {eps:.3g} rad/s ({status}); "
+                    "the log may miss excitation or the model may not fit (check the torque column "
+                    "and the assumed lag/delay)") from None
+            # an intermediate stage only warm-starts the next one: go on from its last iterate
+            xv = np.array(opti.debug.value(opti.x)).ravel()
+            qv_stage = np.array(opti.debug.value(q)).ravel()
+        iters += int(stats.get("iter_count", 0))
+        status = str(stats.get("return_status", ""))
+        opti.set_initial(opti.x, xv)
+        last_x = xv
+        stage_params.append(p_scale * qv_stage)
+    qv = stage_params[-1] / p_scale
+    params = p_scale * qv
+    # --- standard errors: sigma^2 (J^T J)^-1 restricted to the continuity constraints
+    xvec = opti.x
+    jac = ca.Function("resid_jac", [xvec, eps_par], [ca.jacobian(res, xvec)])
+    jm = jac(last_x, eps_schedule[-1]).sparse()
+    rv = np.array(ca.Function("resid", [xvec, eps_par], [res])(last_x, eps_schedule[-1])).ravel() * sigma                  # [rad]
+    nv = xvec.shape[0]
+    hmat = (jm.T @ jm).toarray()
+    if link_b.size:
+        g = ca.vec((x_end[:, link_b - 1] - x0[:, link_b]) / ca.DM(x_scale))
+        cmat = ca.Function("cont_jac", [xvec, eps_par], [ca.jacobian(g, xvec)])(
+            last_x, eps_schedule[-1]).sparse().toarray()
+    else:
+        cmat = np.zeros((0, nv))
+    nc = cmat.shape[0]
+    kkt = np.block([[hmat, cmat.T], [cmat, np.zeros((nc, nc))]])
+    # the first 4 decision variables are q (Opti orders them as declared)
+    rhs = np.zeros((nv + nc, 4))
+    rhs[:4, :4] = np.eye(4)
+    try:
+        sol_k = np.linalg.solve(kkt, rhs)
+    except np.linalg.LinAlgError:
+        sol_k = np.linalg.lstsq(kkt, rhs, rcond=None)[0]
+    dof = max(rv.size - (nv - nc), 1)
+    rs = rv / sigma                                                # residuals as the NLP scales them
+    s2 = float(rs @ rs) / dof
+    cov_white = s2 * sol_k[:4, :4]
+    # residuals of a smoothed model on a sticking, quantized rig are correlated along a segment:
+    # the cluster-robust (sandwich) covariance with the segments as clusters, M J^T S J M
+    mp = sol_k[:nv, :4]
+    b = np.asarray(jm @ mp)                                        # (N, 4)
+    contrib = np.einsum("sjk,sj->sk", b.reshape(n_seg, seg_len, 4), rs.reshape(n_seg, seg_len))
+    cov_robust = contrib.T @ contrib * (n_seg / max(n_seg - 1, 1))
+    var_q = np.maximum(np.abs(np.diag(cov_white)), np.abs(np.diag(cov_robust)))
+    se_stat = p_scale * np.sqrt(var_q)
+    # the smoothed sign is an approximation: the change of the estimate over the last eps step
+    # bounds what smoothing still costs; it is added to the statistical error in quadrature
+    se_smooth = (np.abs(stage_params[-1] - stage_params[-2]) if len(stage_params) > 1
+                 else np.zeros(4))
+    # the two estimators err differently when the model is not exact (the regression: filter and
+    # true sign; this one: smoothed sign and integrator); their disagreement is a third term
+    se_method = np.abs(stage_params[-1] - start.params)
+    se = np.sqrt(se_stat**2 + se_smooth**2 + se_method**2)
+    rms_angle = float(np.sqrt(np.mean(rv**2)))
+    dev = theta_meas - theta_meas.mean(axis=1, keepdims=True)
+    fit_pct = float(100.0 * (1.0 - np.linalg.norm(rv) / max(np.linalg.norm(dev), 1e-300)))
+    rms, r2 = _torque_residual(pre, params, pre.moving)
+    return _make_fit(pre, params, se, "simulation", rms, r2, rms_angle=rms_angle, fit_percent=fit_pct,
+                     n_samples=int(rv.size), eps=eps_schedule[-1], status=status,
+                     n_segments=int(n_seg), iterations=iters, start=start,
+                     stderr_statistical={f: float(v) for f, v in zip(PARAM_FIELDS, se_stat)},
+                     stderr_smoothing={f: float(v) for f, v in zip(PARAM_FIELDS, se_smooth)},
+                     stderr_method={f: float(v) for f, v in zip(PARAM_FIELDS, se_method)})
+
+
+def identify_friction(log: Log, method: str = "simulation", **options) -> FrictionFit:
+    """Friction and inertia from a friction-test log by ``"simulation"`` (default) or ``"regression"``.
+
+    Options are those of :func:`friction_simulation` / :func:`friction_regression`.
+    """
+    if method == "simulation":
+        return friction_simulation(log, **options)
+    if method == "regression":
+        return friction_regression(log, **options)
+    raise InputError(f"method: found {method!r}, expected 'regression' or 'simulation'")
