@@ -65,10 +65,30 @@ def test_no_peak_between_the_measured_points(bench_fits):
 
 
 def test_higher_order_is_never_looser(bench_fits, synthetic_fits):
-    # each order starts from the one below (its solution is feasible one order up); 1e-6 dB
+    # each order starts from the one below (its solution is feasible one order up) and keeps
+    # the better one in the fit's objective, the *weighted* mean excess; 1e-6 dB
     for fits in (bench_fits, synthetic_fits):
-        means = [fits[n].mean_excess_db for n in ORDERS]
+        means = []
+        for n in ORDERS:
+            W = fits[n]
+            ex = excess_db(W.num, W.den, W.w, W.envelope)
+            means.append(float(np.sum(np.asarray(W.weights) * ex) / np.sum(W.weights)))
         assert all(b <= a + 1e-6 for a, b in zip(means, means[1:]))
+
+
+def test_wide_band_0p1_to_1e4_rad_s():
+    # frequency normalization: an envelope over 5 decades and 53 dB that is exactly
+    # |W0(jw)|, W0 = 0.02 (s + 0.5)(s + 30)(s + 2000) / ((s + 5)(s + 300)(s + 20000)), order 3:
+    # zero violations at every order, and at order 3 a mean excess under 0.5 dB (measured 0.13)
+    # and no larger than dkpy 0.1.9's on the same envelope (measured 0.55)
+    w = np.logspace(-1, 4, 100)
+    s = 1j * w
+    env = np.abs(0.02 * (s + 0.5) * (s + 30) * (s + 2000) / ((s + 5) * (s + 300) * (s + 20000)))
+    fits = fit_weights((w, env), orders=(1, 2, 3))
+    for W in fits.values():
+        _check_weight(W)
+    assert fits[3].mean_excess_db < 0.5
+    assert fits[3].mean_excess_db <= dkpy_excess_db(w, env, 3).mean()
 
 
 def test_tightness_on_an_envelope_that_is_a_rational_magnitude():
