@@ -97,8 +97,11 @@ class SmcDesign(Result):
 
     Layers ``phi_*`` are in rad/s (units of S = de + lambda e); ``rms_error_Nm`` and
     ``chatter_Nm`` per phase (``swing``, ``stance``); ``cost`` the optimized cost; ``fixed``
-    the best fixed layer, ``sgn`` plain sign SMC, ``pareto`` the fronts; ``trace`` a
-    decimated trace of the optimized trial for figures.
+    the best fixed layer, ``sgn`` plain sign SMC, ``pareto`` the fronts (total RMS error
+    and chattering over the whole walk); ``trace`` a decimated trace of the optimized trial
+    for figures; ``evaluated`` the metrics of the layers of ``smc.evaluate`` when given.
+    ``lambda_per_s``, ``K_rad_s2`` and ``stance_grf_fraction`` are what the firmware export
+    writes as RSEA_SMC_LAMBDA, RSEA_SMC_K and RSEA_STANCE_GRF_FRACTION.
     """
 
     kind = "smc_design"
@@ -128,6 +131,7 @@ class SmcDesign(Result):
     duration_s: float
     desired_method: str
     trace: dict[str, tuple[float, ...]]
+    evaluated: dict[str, float | dict[str, float]] | None = None
 
 
 @dataclasses.dataclass
@@ -205,7 +209,6 @@ def prepare(cfg: SmcConfig, params: str = "bae2011_rsea", config_path=None,
     inputs = np.vstack([walk.theta_h, th1, tau, dtau, ddtau, walk.stance,
                         gaitmod.time_since_change(walk.t, walk.stance),
                         nz["angle"], nz["angle_out"]])
-    assert inputs.shape[0] == len(INPUT_NAMES)
     plant = np.array(model)
     for name, scale in cfg.rig.plant_scale.items():
         plant[_SCALE_INDEX[name]] *= scale
@@ -472,6 +475,13 @@ def design_smc(cfg: SmcConfig, params: str = "bae2011_rsea", config_path=None,
         pareto += [ParetoPoint(*p) for p in front]
     best = search.layers[i_var_best]
     trace = _trace(prep, best)
+    evaluated = None
+    if cfg.evaluate is not None:
+        ev = cfg.evaluate
+        m = evaluate_layers(prep, ev.phi_swing_rad_s, ev.phi_stance_rad_s, ev.transition_s)
+        evaluated = {"phi_swing": ev.phi_swing_rad_s, "phi_stance": ev.phi_stance_rad_s,
+                     "transition_s": ev.transition_s, "rms_error_Nm": m["rms_error_Nm"],
+                     "chatter_Nm": m["chatter_Nm"], "cost": m["cost"]}
     return SmcDesign(
         phi_swing=float(best[0]), phi_stance=float(best[1]), transition_s=float(best[2]),
         rms_error_Nm=_phase(mv, "rms_error_Nm"), chatter_Nm=_phase(mv, "chatter_Nm"),
@@ -483,7 +493,7 @@ def design_smc(cfg: SmcConfig, params: str = "bae2011_rsea", config_path=None,
         stance_grf_fraction=cfg.gait.grf_fraction, body_weight_N=prep.body_weight_N,
         params=prep.params_name, gait_file=prep.gait_file, n_strides=prep.walk.n_strides,
         duration_s=float(prep.walk.t[-1] - prep.walk.t[0]), desired_method=cfg.desired.method,
-        trace=trace)
+        trace=trace, evaluated=evaluated)
 
 
 def _trace(prep: Prepared, layer, decimate: int = 10, seconds: float = 5.0) -> dict:

@@ -197,3 +197,17 @@ def test_fictitious_gain_desired_torque_runs(tmp_path):
     d = design_smc(cfg, act.params, config_path=p)
     assert d.desired_method == "fictitious_gain"
     assert np.ptp(d.trace["tau_d_Nm"]) > 0.1 and d.cost <= d.fixed.cost + 1e-15
+
+
+def test_evaluate_section_reports_given_layers(tmp_path):
+    p = _small_config(tmp_path)
+    raw = yaml.safe_load(p.read_text())
+    raw["smc"]["evaluate"] = {"phi_swing_rad_s": 0.5, "phi_stance_rad_s": 2.0, "transition_s": 0.1}
+    p.write_text(yaml.safe_dump(raw))
+    act, cfg = load_smc_config(p)
+    d = design_smc(cfg, act.params, config_path=p)
+    assert SmcDesign.from_json(d.to_json()) == d
+    prep = prepare(cfg, config_path=p)
+    m = evaluate_layers(prep, 0.5, 2.0, 0.1)
+    assert d.evaluated["cost"] == pytest.approx(m["cost"], rel=1e-12)
+    assert d.evaluated["rms_error_Nm"] == pytest.approx(m["rms_error_Nm"], rel=1e-12)
