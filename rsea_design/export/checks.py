@@ -30,6 +30,10 @@ from ..controller.design import ControllerDesign
 from ..errors import ExportError
 from ..results import Result
 
+#: a verified margin this far below the requirement still passes: the synthesis optimizes to
+#: the constraint itself, and its solver tolerance leaves ~1e-8 dB (1e-3 dB is far below any
+#: physical meaning of a margin)
+MARGIN_TOL_DB = 1e-3
 #: transition shapes the firmware can run without libm
 FIRMWARE_SHAPES = ("smoothstep", "linear")
 
@@ -140,10 +144,10 @@ def check_design(design: ControllerDesign, mu_values=()) -> DesignCheck:
         if not math.isfinite(design.margin_db):
             raise ExportError(f"margin_db: found {design.margin_db}; the design carries no verified "
                               "robust-stability margin")
-        if design.margin_db < design.margin_required_db:
+        if design.margin_db < design.margin_required_db - MARGIN_TOL_DB:
             raise ExportError(
-                f"margin_db: the verified robust-stability margin {design.margin_db:.2f} dB is below "
-                f"the required {design.margin_required_db:.2f} dB (min |W^-1/Q|); re-run the "
+                f"margin_db: the verified robust-stability margin {design.margin_db:.3f} dB is below "
+                f"the required {design.margin_required_db:.3f} dB (min |W^-1/Q|); re-run the "
                 "synthesis with a smaller Q bandwidth, or lower the requirement")
         cases: list[tuple[str, float | None, float | None]] = [("nominal (A = N_W)", None, None)]
         p = _crsea_params(design)

@@ -80,11 +80,12 @@ class VerifyReport(Result):
 
     def table(self) -> str:
         """A plain-text table of the checks."""
+        w = max([12, *(len(t.name) for t in self.trajectories)])
         lines = [f"C step ({self.precision}, {self.compiler}) against the Python reference:",
-                 f"{'trajectory':<12} {'samples':>8} {'max |err| [N m]':>16} {'range [N m]':>12} "
+                 f"{'trajectory':<{w}} {'samples':>8} {'max |err| [N m]':>16} {'range [N m]':>12} "
                  f"{'err/range':>10} {'tol':>8}  result"]
         for t in self.trajectories:
-            lines.append(f"{t.name:<12} {t.n_samples:>8d} {t.max_abs_error_Nm:>16.3e} "
+            lines.append(f"{t.name:<{w}} {t.n_samples:>8d} {t.max_abs_error_Nm:>16.3e} "
                          f"{t.range_Nm:>12.4g} {t.relative_error:>10.2e} {t.tolerance:>8.0e}  "
                          f"{'ok' if t.passed else 'FAIL'}")
         return "\n".join(lines)

@@ -82,7 +82,7 @@ def test_margin_below_requirement_is_refused(tmp_path, capsys):
     out = tmp_path / "fw"
     assert main(["export", path, "--header", str(out / "g.h")]) == 2
     err = capsys.readouterr().err
-    assert "verified robust-stability margin 12.50 dB is below the required 15.00 dB" in err
+    assert "verified robust-stability margin 12.500 dB is below the required 15.000 dB" in err
     _assert_nothing_written(out)
     # a lower requirement, given explicitly, lets it through
     assert main(["export", path, "--header", str(out / "g.h"), "--min-margin-db", "12"]) == 0
@@ -147,3 +147,14 @@ def test_file_errors(tmp_path):
         load_design(r)
     with pytest.raises(ExportError, match=r"controller 'smc' asked for, but the file holds no SMC"):
         load_design(synthesis_results(), controller="smc")
+
+
+def test_margin_at_the_requirement_within_solver_tolerance_passes(tmp_path):
+    # the synthesis optimizes to the constraint: its verified margin is the requirement to
+    # ~1e-8 dB (seen: 14.999999974671145 for 15 dB); 1e-3 dB below still passes, 2e-3 does not
+    from rsea_design.export.checks import MARGIN_TOL_DB
+
+    assert MARGIN_TOL_DB == 1e-3
+    export_results(synthesis_results(margin_db=14.999999974671145), tmp_path / "a.h")
+    with pytest.raises(ExportError, match=r"margin 14.998 dB is below the required 15.000 dB"):
+        export_results(synthesis_results(margin_db=14.998), tmp_path / "b.h")
