@@ -114,7 +114,7 @@ def g_do_star(groo, q):
     """G*_DO = G_RO / (1 - Q + G_RO Q): desired torque to output torque with the Q loop."""
     q = _as_like(q, groo)
     out = groo / (1 - q + groo * q)
-    return out.minreal() if isinstance(out, control.TransferFunction) else out
+    return out.minreal(tol=1e-9) if isinstance(out, control.TransferFunction) else out
 
 
 def g_ho_star(groo, gho, q, amplification: float, n_spur: float):
@@ -122,7 +122,7 @@ def g_ho_star(groo, gho, q, amplification: float, n_spur: float):
     q = _as_like(q, groo)
     gho = _as_like(gho, groo)
     out = (1 - q) * gho / ((1 - q + groo * q) * (float(amplification) * float(n_spur)))
-    return out.minreal() if isinstance(out, control.TransferFunction) else out
+    return out.minreal(tol=1e-9) if isinstance(out, control.TransferFunction) else out
 
 
 def response(sys, w_rad_s) -> np.ndarray:

@@ -236,10 +236,14 @@ class TorqueController(Result):
             },
             "order": self.order,
             "source": self.source,
-            "margin_w_db": self.verification.margin_w_db,
-            "margin_frf_db": self.verification.margin_frf_db,
+            "margin_w_db": _finite_or_none(self.verification.margin_w_db),
+            "margin_frf_db": _finite_or_none(self.verification.margin_frf_db),
             "solve_time_s": self.stats.solve_time_s if self.stats else 0.0,
         }
+
+
+def _finite_or_none(x: float) -> float | None:
+    return float(x) if np.isfinite(x) else None
 
 
 # --------------------------------------------------------------------------- feasibility
@@ -485,7 +489,8 @@ def synthesize_q(weight=None, frfs=None, *, order: int = 2, margin_db: float = 1
     rng = np.random.default_rng(12345)
     starts = []
     for j in range(n_starts):
-        scale = [0.5, 1.0, 0.3, 1.5, 0.7, 1.2][j % 6] * (1 + 0.1 * (j // 6))
+        scales = [0.5, 1.0, 0.3, 1.5, 0.7, 1.2] if objective == "bandwidth" else [0.2, 0.35, 0.5, 0.8, 0.1, 1.0]
+        scale = scales[j % 6] * (1 + 0.1 * (j // 6))
         x0 = []
         for kind in nsec:
             x0 += [math.log(scale)] + ([math.log([0.7, 1.0, 0.5][j % 3])] if kind == 2 else [])
@@ -500,9 +505,16 @@ def synthesize_q(weight=None, frfs=None, *, order: int = 2, margin_db: float = 1
     best, n_ok, status, rounds = None, 0, "", 0
     t0 = time.perf_counter()
     for rounds in range(1, max_refinements + 2):
+        opts = dict(solver_options or {})
+        if objective == "band":
+            # the exact Hessian of log mean |1 - Q|^2 is indefinite far from the optimum and
+            # IPOPT then walks to a flat Q ~ 0; L-BFGS converges reliably
+            opts = {"ipopt.hessian_approximation": "limited-memory", **opts}
+        if rounds > 1:
+            opts = {"ipopt.warm_start_init_point": "yes", "ipopt.mu_init": 1e-4, **opts}
         solver, nx, ng = _build_solver(order, nu_all, logw2_all, nu_band, level, peak, objective,
-                                       solver_options, 10 ** (-passband_ripple_db / 20))
-        best, n_ok = None, 0
+                                       opts, 10 ** (-passband_ripple_db / 20))
+        best, n_round = None, 0
         for x0 in (starts if rounds == 1 else [list(best_x)]):
             sol = solver(x0=x0, lbx=lbx, ubx=ubx, lbg=-np.inf, ubg=0.0)
             st = solver.stats()
@@ -510,20 +522,32 @@ def synthesize_q(weight=None, frfs=None, *, order: int = 2, margin_db: float = 1
             g = np.asarray(sol["g"]).ravel()
             ok = st["success"] or status == "Solved_To_Acceptable_Level"
             if ok and np.max(g) <= 1e-6:
-                n_ok += 1
+                n_round += 1
                 if best is None or float(sol["f"]) < best[1]:
                     best = (np.asarray(sol["x"]).ravel()[:nx], float(sol["f"]), status)
                     best_x = np.asarray(sol["x"]).ravel()
-        if best is None or mdense is None:
+        if rounds == 1:
+            n_ok = n_round
+        if best is None:
             break
         num_c, den_c = _q_from_x(best[0], order, w_ref)
-        prod = mdense * np.abs(_q_resp(num_c, den_c, wdense))
-        viol = np.flatnonzero((prod > level * (1 + 1e-4)) & (prod >= np.r_[0, prod[:-1]])
-                              & (prod >= np.r_[prod[1:], 0]))
-        if len(viol) == 0:
+        qmag = np.abs(_q_resp(num_c, den_c, wdense))
+        new_w, new_l = [], []
+        if mdense is not None:
+            prod = mdense * qmag
+            viol = np.flatnonzero((prod > level * (1 + 1e-4)) & (prod >= np.r_[0, prod[:-1]])
+                                  & (prod >= np.r_[prod[1:], 0]))
+            new_w.append(wdense[viol])
+            new_l.append(2 * np.log(mdense[viol]))
+        vpk = np.flatnonzero((qmag > peak * (1 + 1e-4)) & (qmag >= np.r_[0, qmag[:-1]])
+                             & (qmag >= np.r_[qmag[1:], 0]))
+        new_w.append(wdense[vpk])
+        new_l.append(np.full(len(vpk), -700.0))
+        new_w, new_l = np.concatenate(new_w), np.concatenate(new_l)
+        if len(new_w) == 0:
             break
-        nu_all = np.concatenate([nu_all, wdense[viol] / w_ref])
-        logw2_all = np.concatenate([logw2_all, 2 * np.log(mdense[viol])])
+        nu_all = np.concatenate([nu_all, new_w / w_ref])
+        logw2_all = np.concatenate([logw2_all, new_l])
     elapsed = time.perf_counter() - t0
     if best is None:
         raise SynthesisError(
@@ -588,6 +612,9 @@ def verify_q(q_num, q_den, weight=None, frfs=None, *, grid: tuple[float, float, 
         g = 1 + np.asarray(wtf(1j * wd), dtype=complex).reshape(-1)
         cl_bw = frd_bandwidth_3db(wd, g / (1 - qd + g * qd))
         cl_src = "G = 1 + W(s) (no FRFs given)"
+        if not np.isfinite(cl_bw):
+            cl_bw = float(wd[-1])
+            cl_src += " (no -3 dB crossing on the grid: a lower bound)"
     if basis not in BASES:
         raise ConfigError(f"margin basis: found {basis!r}, expected one of {', '.join(BASES)}")
     if basis == "weight" or (basis == "both" and mw <= mf):
