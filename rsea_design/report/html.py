@@ -229,24 +229,26 @@ figcaption { font-size: .9em; color: #555; }
 {% for s in stages %}
 <h2 id="{{ s.anchor }}">{{ s.name }} <span class="muted">({{ s.kind }})</span></h2>
 {% for w in s.warnings %}<p class="warning">warning: {{ w }}</p>{% endfor %}
-{% if s.rows %}
-<table>
-<tr><th>field</th><th>value</th>{% if s.has_se %}<th>standard error</th>{% endif %}{% if s.sources %}<th>source</th>{% endif %}</tr>
-{% for r in s.rows %}<tr><td><code>{{ r.name }}</code></td><td class="num">{{ r.value }}</td>
-{% if s.has_se %}<td class="num">{{ r.se }}</td>{% endif %}{% if s.sources %}<td>{{ r.source }}</td>{% endif %}</tr>
-{% endfor %}</table>
-{% endif %}
+{% for f in s.figures %}
+{% if f.error %}<p class="error">Figure {{ f.name }} could not be drawn: {{ f.error }}</p>
+{% else %}<figure><img src="data:image/png;base64,{{ f.b64 }}" alt="{{ f.title }}">
+<figcaption>{{ f.title }} <span class="muted">({{ f.name }})</span></figcaption></figure>{% endif %}
+{% endfor %}
 {% if s.grid %}
 <table>
 <tr>{% for c in s.grid.columns %}<th>{{ c }}</th>{% endfor %}</tr>
 {% for r in s.grid.rows %}<tr>{% for v in r %}<td class="num">{{ v }}</td>{% endfor %}</tr>
 {% endfor %}</table>
 {% endif %}
-{% for f in s.figures %}
-{% if f.error %}<p class="error">Figure {{ f.name }} could not be drawn: {{ f.error }}</p>
-{% else %}<figure><img src="data:image/png;base64,{{ f.b64 }}" alt="{{ f.title }}">
-<figcaption>{{ f.title }} <span class="muted">({{ f.name }})</span></figcaption></figure>{% endif %}
-{% endfor %}
+{% if s.rows %}
+<details{% if s.rows | length <= 30 %} open{% endif %}><summary>{{ s.rows | length }} values of the {{ s.name }} result{% if s.has_se %}, with standard errors{% endif %}</summary>
+<table>
+<tr><th>field</th><th>value</th>{% if s.has_se %}<th>standard error</th>{% endif %}{% if s.sources %}<th>source</th>{% endif %}</tr>
+{% for r in s.rows %}<tr><td><code>{{ r.name }}</code></td><td class="num">{{ r.value }}</td>
+{% if s.has_se %}<td class="num">{{ r.se }}</td>{% endif %}{% if s.sources %}<td>{{ r.source }}</td>{% endif %}</tr>
+{% endfor %}</table>
+</details>
+{% endif %}
 {% endfor %}
 </body>
 </html>
