@@ -6,25 +6,37 @@ Frequencies are normalized by ``w_ref = sqrt(w_min w_max)`` and mapped onto
 ``y = (1 - x)/(1 + x)`` in [-1, 1], ``x = (w/w_ref)^2`` (the bilinear map of the
 jw axis onto the unit circle, ``y = cos(theta)``). For a W(s) of order n,
 ``|W(jw)|^2 = P(y)/R(y)`` with P, R polynomials of degree n in y, written in the
-Chebyshev basis (well conditioned from 0.1 to 1e4 rad/s and beyond). Both are
-kept nonnegative on [-1, 1] *exactly* by the Markov-Lukacs sum-of-squares
-parametrization (PSD Gram matrices): ``s0 + (1 - y^2) s1`` for even n,
-``(1 + y) s0 + (1 - y) s1`` for odd n. The overbound ``P(y_k) >= l_k^2 R(y_k)`` at
-every measured frequency is linear in the coefficients.
+Chebyshev basis (well conditioned; tested from 0.1 to 1e4 rad/s). P and R are kept
+nonnegative on all of [-1, 1] (every frequency, 0 to infinity) *exactly* by the
+Markov-Lukacs sum-of-squares parametrization (PSD Gram matrices):
+``s0 + (1 - y^2) s1`` for even n, ``(1 + y) s0 + (1 - y) s1`` for odd n. The overbound
+``P(y_k) >= l_k^2 R(y_k)`` at every measured frequency is linear in the coefficients.
+Also linear / SOS: floors ``R >= 1e-7`` (mean of R = 1) and ``P >= 1e-4 min l^2`` (no
+roots on the jw axis), a peak bound ``|W| <= 2 max l`` at every frequency, and at 3
+points between each pair of measured ones ``|W|`` at most the fit's level + 3 dB over the
+larger neighbour (no resonance hidden between the points).
 
-1. Weighted log-Chebyshev fit: bisection on t with the linear feasibility
+1. Weighted log-Chebyshev fit: bisection (to 0.05 dB) on t with the linear feasibility
    problem ``l_k^2 R_k <= P_k <= (1 + t/rho_k) l_k^2 R_k`` (quasi-convex: minimal
-   weighted max excess; rho_k the frequency weights).
-2. Tightening of the weighted *mean* log excess ``sum rho_k log(P_k / (l_k^2 R_k))``
-   by majorization-minimization (log P_k is concave: replaced by its tangent; -log R_k
-   stays exact, an exponential cone), each step convex and never worse than the
-   last, starting from step 1.
-3. Spectral factor: the roots of P and R in y map to x, then to s = +-j w_ref
-   sqrt(x); the left-half-plane ones are the zeros and poles of W (stable, minimum
-   phase).
-4. Final rescale of the gain so that ``|W(jw_k)| >= l_k`` holds at every measured
+   weighted max excess; rho_k the frequency weights), each posed as "maximize the
+   slack", which is strictly feasible so the interior-point method converges.
+2. Tightening of the weighted *mean* excess: Sanathanan-Koerner steps (linear objective
+   ``sum rho_k (P_k - l_k^2 R_k) / (l_k^2 R_prev_k)``), then majorization-minimization of
+   ``sum rho_k log(P_k / (l_k^2 R_k))`` (log P replaced by its tangent, -log R exact: an
+   exponential cone), a step kept only when it lowers the weighted mean log excess;
+   the weighted max excess stays within ``max_excess_slack_db`` of step 1's.
+3. Orders are fitted in turn from 1: order n starts from order n - 1 (padded, it is
+   feasible) and keeps the better of the two descents, so it is never looser.
+4. Spectral factor: the roots of P and R in y map to x, then to s = +-j w_ref sqrt(x);
+   the left-half-plane ones are the zeros and poles of W (stable, minimum phase).
+5. Final rescale of the gain so that ``|W(jw_k)| >= l_k`` holds at every measured
    frequency from the returned coefficients themselves (``max_violation_db <= 0``,
-   ``<= -margin_db`` with a margin), reported as ``rescale_db``.
+   ``<= -margin_db`` with a margin); its size is reported as ``rescale_db``.
+
+Every solver answer is checked (overbound to 1e-3 relative, then repaired by raising
+P; positivity and the peak bound on a 2001-point grid of [-1, 1]); a failed or
+inaccurate solve is retried with two other row scalings, else treated as infeasible
+(counted in ``solver_failures``): the fit can then be looser, never invalid.
 
 Frequency weighting (default ``"small-gain"``): weight 1 where the envelope is
 between -15 dB and 0 dB -- where the small-gain condition |Q W| < 1 binds for a
@@ -101,7 +113,9 @@ class UncertaintyWeight(Result):
     zeros, poles : tuple of complex
         Zeros and poles of W [rad/s], all in the open left half plane.
     fit_time_s : float
-        Wall time of the fit.
+        Wall time of the fit (all orders 1..n of the chain).
+    solver_failures : int
+        Solver calls that failed or were inaccurate (retried, else treated as infeasible).
     order_scan : tuple of tuple of float
         With ``order="auto"``: rows (order, mean_excess_db, max_excess_db, fit_time_s).
     diagnostics : tuple of str
@@ -130,6 +144,7 @@ class UncertaintyWeight(Result):
     zeros: tuple[complex, ...] = ()
     poles: tuple[complex, ...] = ()
     fit_time_s: float = 0.0
+    solver_failures: int = 0
     order_scan: tuple[tuple[float, ...], ...] = ()
     diagnostics: tuple[str, ...] = ()
 
@@ -592,7 +607,8 @@ def fit_weight(frfs_or_envelope, nominal: Any = 1, order: int | str = "auto", ma
     solver_options : dict, optional
         CLARABEL options (default :data:`DEFAULT_SOLVER_OPTIONS`).
     mm_iterations : int
-        Iterations of the mean-excess tightening (0: log-Chebyshev only).
+        Iterations of each mean-excess tightening (SK, then log majorization; 0:
+        log-Chebyshev only).
     max_excess_slack_db : float or None
         In the tightening, the weighted excess may exceed the Chebyshev level by at
         most this much (None: no cap).
@@ -693,6 +709,7 @@ def fit_weight(frfs_or_envelope, nominal: Any = 1, order: int | str = "auto", ma
             w_ref_rad_s=f["w_ref"], chebyshev_level_db=f["level_db"], rescale_db=f["rescale_db"],
             zeros=tuple(f["zeros"]), poles=tuple(f["poles"]),
             fit_time_s=float(sum(fits[k]["time"] for k in range(1, n + 1))),
+            solver_failures=int(sum(fits[k]["solver_failures"] for k in range(1, n + 1))),
             order_scan=scan, diagnostics=tuple(diag))
 
     if all_orders:
