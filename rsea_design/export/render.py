@@ -28,7 +28,9 @@ def c_literal(x: float, precision: str = "double") -> str:
     """A C literal of ``x`` that reads back exactly (double) or to the nearest float.
 
     >>> c_literal(0.001), c_literal(5.0), c_literal(1e-05), c_literal(0.1, "float")
-    ('0.001', '5.0', '1e-05', '1.0e-01f')
+    ('0.001', '5.0', '1e-05', '0.1f')
+    >>> c_literal(1e-05, "float"), c_literal(-1.9295143323942572, "float")
+    ('1.0e-05f', '-1.9295143f')
     """
     v = float(x)
     if not math.isfinite(v):
@@ -38,6 +40,8 @@ def c_literal(x: float, precision: str = "double") -> str:
             f = np.float32(v)
         if not np.isfinite(f):
             raise ExportError(f"value {v} overflows a float")
+        if f == 0 or 1e-4 <= abs(f) < 1e7:
+            return np.format_float_positional(f, unique=True, trim="0") + "f"
         return np.format_float_scientific(f, unique=True, trim="0") + "f"
     s = repr(v)
     if not re.search(r"[.eE]", s):

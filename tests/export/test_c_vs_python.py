@@ -114,5 +114,5 @@ def test_smc_header_has_the_schedule(designs):
                  "RSEA_SMC_K", "RSEA_STANCE_GRF_FRACTION", "RSEA_FRICTION_A1", "RSEA_SPRING_K"):
         assert re.search(rf"#define {name} \S+f\s", h), name
     # [JMD11] Table 1 and the 5 % threshold, as float literals
-    assert "#define RSEA_FRICTION_A1 1.509e+00f" in h
-    assert "#define RSEA_STANCE_GRF_FRACTION 5.0e-02f" in h
+    assert "#define RSEA_FRICTION_A1 1.509f" in h
+    assert "#define RSEA_STANCE_GRF_FRACTION 0.05f" in h
