@@ -12,7 +12,6 @@ Run: ``.venv/bin/python benchmarks/bench_smc.py``. Timings on a shared machine a
 
 from __future__ import annotations
 
-import dataclasses
 import time
 from pathlib import Path
 
@@ -20,7 +19,8 @@ import numpy as np
 
 from rsea_design.smc import design_smc, load_smc_config, prepare
 from rsea_design.smc import gait as gaitmod
-from rsea_design.smc.simulate import TrialRunner, python_loop_trial
+from rsea_design.smc.metrics import trial_metrics
+from rsea_design.smc.simulate import TrialRunner, build_step, python_loop_trial
 
 ROOT = Path(__file__).resolve().parents[1]
 STUDY = ROOT / "studies/bae2011_rsea_smc.yaml"
@@ -76,8 +76,6 @@ def main() -> None:
     rows.append(("  ratio JIT -O2 / Python loop", t_py / t_jit, None, "x faster"))
     rows.append(("  ratio JIT -ffast-math / Python loop", t_py / t_fast, None, "x faster"))
     # the naive way: the compiled step called from Python once per sample
-    from rsea_design.smc.simulate import build_step
-
     step = build_step(prep.setup, "sat")
     x = np.asarray(prep.x0, dtype=float)
     n_st = int(2.0 / prep.setup.sample_time_s)
@@ -98,12 +96,11 @@ def main() -> None:
         r15.run(cands[:2])                           # first call of the map
         t0 = time.perf_counter()
         y = r15.run(cands)
-        from rsea_design.smc.metrics import trial_metrics
-
         trial_metrics(y[:, 0], y[:, 1], prep15.tau_d, prep15.walk.stance, prep15.valid,
                       prep15.setup.sample_time_s)
         dt = time.perf_counter() - t0
-        rows.append((f"{len(cands)} candidates x {s15:.0f} s (map {'thread x2' if threads > 1 else 'serial'}) + metrics",
+        how = "thread x2" if threads > 1 else "serial"
+        rows.append((f"{len(cands)} candidates x {s15:.0f} s (map {how}) + metrics",
                      dt, len(cands) * s15 / dt, ""))
     # 3. the whole optimization of the study
     t0 = time.perf_counter()

@@ -39,7 +39,6 @@ bench (``default_rig("rsea")``, true inertia 15 % above the model) shows:
 from __future__ import annotations
 
 import dataclasses
-from pathlib import Path
 
 import numpy as np
 from scipy import optimize
@@ -52,7 +51,7 @@ from . import gait as gaitmod
 from .config import SmcConfig, resolve_path
 from .control import gain_bound, parameter_box
 from .metrics import trial_metrics
-from .simulate import INPUT_NAMES, LoopSetup, TrialRunner, initial_state
+from .simulate import LoopSetup, TrialRunner, initial_state
 
 PHASES = ("swing", "stance")
 

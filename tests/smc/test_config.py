@@ -29,8 +29,10 @@ def test_study_file_loads_and_ignores_other_sections(tmp_path):
 @pytest.mark.parametrize("path,value,match", [
     (("layers", "phi_min_rad_s"), 0.0, r"smc.layers: phi_min_rad_s: found 0.0, expected Phi > 0"),
     (("layers", "phi_min_rad_s"), -1.0, r"expected Phi > 0"),
-    (("evaluate",), {"phi_swing_rad_s": -0.5, "phi_stance_rad_s": 1.0}, r"evaluate.phi_swing_rad_s: found -0.5, expected Phi > 0"),
-    (("cost", "chater_limit_Nm"), 1.0, r"smc.cost.chater_limit_Nm: unknown key \(did you mean 'chatter_limit_Nm'\?\)"),
+    (("evaluate",), {"phi_swing_rad_s": -0.5, "phi_stance_rad_s": 1.0},
+     r"evaluate.phi_swing_rad_s: found -0.5, expected Phi > 0"),
+    (("cost", "chater_limit_Nm"), 1.0,
+     r"smc.cost.chater_limit_Nm: unknown key \(did you mean 'chatter_limit_Nm'\?\)"),
     (("controller", "lambda_per_s"), -2.0, r"smc.controller.lambda_per_s: Input should be greater than 0"),
     (("controller", "gain"), -5.0, r"gain: found -5.0, expected 'bound' or a number > 0"),
     (("desired", "method"), "magic", r"smc.desired.method: Input should be 'profile' or 'fictitious_gain'"),

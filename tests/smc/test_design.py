@@ -9,7 +9,6 @@ import yaml
 
 from rsea_design.cli import main
 from rsea_design.smc import SmcDesign, design_smc, evaluate_layers, load_smc_config, prepare
-from rsea_design.smc.config import SmcConfig
 
 ROOT = Path(__file__).resolve().parents[2]
 STUDY = ROOT / "studies/bae2011_rsea_smc.yaml"

@@ -21,7 +21,8 @@ def test_force_phase_detection_on_real_treadmill_forces(trial, speed):
     # the same subject on three trials: body weight estimates agree within 2 % (one person),
     # and lie in the adult range 400..1000 N
     assert 400 < bw < 1000
-    bw_ref = gait.estimate_body_weight(*gait.read_fukuchi_grf(FUKUCHI / "WBDS04walkT06grf.txt")[:0:-1])
+    _, one_ref, both_ref = gait.read_fukuchi_grf(FUKUCHI / "WBDS04walkT06grf.txt")
+    bw_ref = gait.estimate_body_weight(both_ref, one_ref)
     assert abs(bw / bw_ref - 1) < 0.02
     st = gait.stance_from_force(one, bw, 0.05, min_phase_samples=15)
     hs = np.flatnonzero(np.diff(st) == 1)
