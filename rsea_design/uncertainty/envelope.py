@@ -79,7 +79,9 @@ class UncertaintyEnvelope(Result):
 
 
 def _label(frf: Frf, i: int) -> str:
-    return frf.source or frf.metadata.get("label", "") or f"FRF #{i + 1}"
+    base = frf.source or frf.metadata.get("label", "") or f"FRF #{i + 1}"
+    extra = [f"{k} {frf.metadata[k]}" for k in ("amplitude_Nm", "period") if k in frf.metadata]
+    return f"{base} ({', '.join(extra)})" if extra else base
 
 
 def _check_frf(frf: Any, label: str) -> tuple[np.ndarray, np.ndarray]:
