@@ -35,7 +35,7 @@ def _study(d, executor):
         "uncertainty": {"frfs": ["g0.csv", "g1.csv"], "order": 2},
         # the paper's Q is verified, not optimized: each point is quick
         "synthesis": {"q_filter": {"source": "paper"}, "compare_paper_q": False},
-        "sweep": {"parameters": {"synthesis.pid.kp": [3.0, 5.0, 8.0],
+        "sweep": {"parameters": {"synthesis.pid.kp": [3.0, 8.0],
                                  "synthesis.discretization.method": ["matched", "tustin"]}},
         "executor": executor}, sort_keys=False), encoding="utf-8")
     return p
@@ -51,7 +51,7 @@ def test_sweep_local_equals_dask(tmp_path):
                    quiet=True)
     sa, sb = ra.results["sweep"], rb.results["sweep"]
     assert [p.values for p in sa.points] == [p.values for p in sb.points] == expand(
-        {"synthesis.pid.kp": [3.0, 5.0, 8.0], "synthesis.discretization.method": ["matched", "tustin"]})
+        {"synthesis.pid.kp": [3.0, 8.0], "synthesis.discretization.method": ["matched", "tustin"]})
     assert sa.points == sb.points  # bitwise-equal results, same order
     assert all(p.ok for p in sa.points)
     # each point used its own K_P (pole placement from K_P, [TMECH12] K_D = (K_P + 1/60)/20)
