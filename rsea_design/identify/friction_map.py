@@ -1,0 +1,321 @@
+"""Friction law from a steady-state friction map (constant-speed runs).
+
+Each constant-speed run gives one point (mean speed w_i, mean torque tau_i,
+its scatter s_i), as a Maxon EPOS export provides (read with
+:func:`rsea_design.io.importers.steady_state_map`). At constant speed the
+inertia plays no part, so the map identifies the friction law only:
+
+- bias + Coulomb + viscous, tau = a1 + a2 sgn(w) + a3 w ([JMD11] eq. 2), by
+  weighted linear least squares (weights 1/s_i^2);
+- optionally the Stribeck extension
+  tau = a1 + (a2 + (a_s - a2) exp(-(w/w_s)^2)) sgn(w) + a3 w
+  (scipy ``least_squares`` from several starting w_s), *chosen* only when it
+  lowers the RMS residual by at least 25 % and an F test of the two extra
+  parameters gives p < 0.01. Both fits are reported, with the rule.
+
+:func:`predict_runs` checks a fitted law on other runs (e.g. start-stop speed
+profiles): the quasi-static friction torque at the measured speed against the
+measured torque, over the samples in motion.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+from pathlib import Path
+from typing import Sequence
+
+import numpy as np
+
+from ..errors import IdentificationError, InputError
+from ..io import Log
+from ..models.friction import resistive_torque, stribeck_torque
+from ..results import Result
+
+#: the selection rule of the Stribeck extension, as reported
+STRIBECK_RULE = ("Stribeck chosen when it lowers the RMS residual by >= 25 % and the F test of its "
+                 "2 extra parameters gives p < 0.01")
+
+
+@dataclasses.dataclass(frozen=True)
+class StribeckFit(Result):
+    """The Stribeck extension of a friction map fit (a_s breakaway level, w_s Stribeck speed)."""
+
+    kind = "stribeck_fit"
+    a1_Nm: float
+    a2_Nm: float
+    a3_Nm_s_per_rad: float
+    as_Nm: float
+    ws_rad_s: float
+    stderr: dict[str, float]
+    rms_residual_Nm: float
+    f_statistic: float
+    p_value: float
+
+    def torque(self, w):
+        """The fitted law at speeds w [rad/s] (true sign)."""
+        return stribeck_torque(np.asarray(w, float), self.a1_Nm, self.a2_Nm, self.a3_Nm_s_per_rad,
+                               self.as_Nm, self.ws_rad_s)
+
+
+@dataclasses.dataclass(frozen=True)
+class FrictionMapFit(Result):
+    """Friction law fitted to a steady-state map.
+
+    ``a1_Nm``, ``a2_Nm``, ``a3_Nm_s_per_rad`` and ``stderr`` are the
+    bias/Coulomb/viscous fit; ``stribeck`` the extension (or None when not
+    asked); ``chosen`` says which law the rule :data:`STRIBECK_RULE` picks.
+    ``rms_residual_percent_of_coulomb`` is 100 rms / |a2| of the linear law.
+    ``speed_rad_s``, ``torque_Nm``, ``torque_std_Nm`` hold the map (one point per run).
+    """
+
+    kind = "friction_map_fit"
+    a1_Nm: float
+    a2_Nm: float
+    a3_Nm_s_per_rad: float
+    stderr: dict[str, float]
+    rms_residual_Nm: float
+    rms_residual_percent_of_coulomb: float
+    r2: float
+    n_runs: int
+    chosen: str
+    rule: str
+    stribeck: StribeckFit | None
+    speed_rad_s: tuple[float, ...]
+    torque_Nm: tuple[float, ...]
+    torque_std_Nm: tuple[float, ...]
+    source: str = ""
+    method: str = "steady_state_map"
+
+    def torque(self, w, law: str | None = None):
+        """The fitted friction torque at speeds w [rad/s]; ``law`` default the chosen one."""
+        law = law or self.chosen
+        if law == "stribeck":
+            if self.stribeck is None:
+                raise InputError("law 'stribeck': this fit has no Stribeck extension")
+            return self.stribeck.torque(w)
+        return resistive_torque(np.asarray(w, float), self.a1_Nm, self.a2_Nm, self.a3_Nm_s_per_rad)
+
+    def summary(self) -> dict:
+        """The CLI's JSON: a1, a2, a3, IE (None: a map does not identify it), stderr, rms_residual, method."""
+        se = self.stderr
+        out = {"a1": self.a1_Nm, "a2": self.a2_Nm, "a3": self.a3_Nm_s_per_rad, "IE": None,
+               "stderr": {"a1": se["a1_Nm"], "a2": se["a2_Nm"], "a3": se["a3_Nm_s_per_rad"], "IE": None},
+               "rms_residual": self.rms_residual_Nm, "method": self.method,
+               "units": {"a1": "N m", "a2": "N m", "a3": "N m s/rad", "rms_residual": "N m"},
+               "note": "a steady-state map (constant speeds) does not identify the inertia",
+               "rms_residual_percent_of_coulomb": self.rms_residual_percent_of_coulomb,
+               "n_runs": self.n_runs, "chosen": self.chosen, "rule": self.rule, "source": self.source}
+        if self.stribeck is not None:
+            s = self.stribeck
+            out["stribeck"] = {"a1": s.a1_Nm, "a2": s.a2_Nm, "a3": s.a3_Nm_s_per_rad, "as": s.as_Nm,
+                               "ws": s.ws_rad_s, "stderr": s.stderr, "rms_residual": s.rms_residual_Nm,
+                               "p_value": s.p_value}
+        return out
+
+
+@dataclasses.dataclass(frozen=True)
+class RunPrediction(Result):
+    """A fitted friction law checked on a run: quasi-static torque at the measured speed."""
+
+    kind = "friction_run_prediction"
+    source: str
+    law: str
+    n_samples: int
+    rms_error_Nm: float
+    rms_measured_Nm: float
+    error_percent: float
+    max_abs_error_Nm: float
+    speed_threshold_rad_s: float
+
+
+def _as_arrays(speed, torque, torque_std):
+    w = np.asarray(speed, float).ravel()
+    tau = np.asarray(torque, float).ravel()
+    if w.size != tau.size:
+        raise InputError(f"friction map: {w.size} speeds and {tau.size} torques; expected equal counts")
+    if torque_std is None:
+        s = np.ones_like(w)
+    else:
+        s = np.asarray(torque_std, float).ravel()
+        if s.size != w.size:
+            raise InputError(f"friction map: {s.size} torque_std values for {w.size} runs")
+    if not (np.all(np.isfinite(w)) and np.all(np.isfinite(tau))):
+        raise InputError("friction map: non-finite speed or torque")
+    pos = s[np.isfinite(s) & (s > 0)]
+    floor = float(np.median(pos)) * 1e-3 if pos.size else 1.0
+    s = np.where(np.isfinite(s) & (s > 0), s, floor)
+    return w, tau, np.maximum(s, floor)
+
+
+def fit_friction_map(speed_rad_s, torque_Nm, torque_std_Nm=None, stribeck: bool = True,
+                     source: str = "") -> FrictionMapFit:
+    """Fit bias, Coulomb and viscous terms (and optionally Stribeck) to a steady-state map.
+
+    Parameters
+    ----------
+    speed_rad_s, torque_Nm : array_like
+        Mean speed and torque of each constant-speed run.
+    torque_std_Nm : array_like, optional
+        Scatter of the torque within each run (weights 1/std^2); default equal weights.
+    stribeck : bool
+        Also fit the Stribeck extension and apply :data:`STRIBECK_RULE`.
+    source : str
+        Where the map came from (reported).
+
+    Returns
+    -------
+    FrictionMapFit
+
+    Examples
+    --------
+    >>> w = np.array([-4.0, -2.0, -1.0, 1.0, 2.0, 4.0])
+    >>> fit = fit_friction_map(w, 0.1 + 0.5 * np.sign(w) + 0.02 * w, stribeck=False)
+    >>> round(fit.a1_Nm, 9), round(fit.a2_Nm, 9), round(fit.a3_Nm_s_per_rad, 9)
+    (0.1, 0.5, 0.02)
+    """
+    w, tau, s = _as_arrays(speed_rad_s, torque_Nm, torque_std_Nm)
+    name = source or "friction map"
+    npos, nneg = int(np.sum(w > 0)), int(np.sum(w < 0))
+    if npos < 2 or nneg < 2:
+        which = "positive" if npos >= nneg else "negative"
+        raise IdentificationError(
+            f"{name}: {npos} run(s) at positive and {nneg} at negative speed; the map covers the {which} "
+            "direction only: missing excitation, runs in both directions (at least 2 speeds each) "
+            "are needed to tell the Coulomb term a2 from the bias a1 and the viscous term a3")
+    a = np.column_stack([np.ones_like(w), np.sign(w), w])
+    wt = 1.0 / s
+    coef, *_ = np.linalg.lstsq(a * wt[:, None], tau * wt, rcond=None)
+    r = tau - a @ coef
+    n = w.size
+    dof = max(n - 3, 1)
+    s2 = float(np.sum((r * wt) ** 2)) / dof
+    cov = s2 * np.linalg.inv((a * wt[:, None]).T @ (a * wt[:, None]))
+    se = np.sqrt(np.diag(cov))
+    rms = float(np.sqrt(np.mean(r**2)))
+    ss_tot = float(np.sum((tau - tau.mean()) ** 2))
+    r2 = 1 - float(np.sum(r**2)) / ss_tot if ss_tot > 0 else float("nan")
+    st = _fit_stribeck(w, tau, s, coef, rms, n) if stribeck and n > 5 else None
+    chosen = "coulomb_viscous"
+    if st is not None and st.rms_residual_Nm <= 0.75 * rms and st.p_value < 0.01:
+        chosen = "stribeck"
+    return FrictionMapFit(
+        a1_Nm=float(coef[0]), a2_Nm=float(coef[1]), a3_Nm_s_per_rad=float(coef[2]),
+        stderr={"a1_Nm": float(se[0]), "a2_Nm": float(se[1]), "a3_Nm_s_per_rad": float(se[2])},
+        rms_residual_Nm=rms, rms_residual_percent_of_coulomb=100 * rms / abs(coef[1]) if coef[1] else
+        float("inf"), r2=r2, n_runs=int(n), chosen=chosen, rule=STRIBECK_RULE, stribeck=st,
+        speed_rad_s=tuple(map(float, w)), torque_Nm=tuple(map(float, tau)),
+        torque_std_Nm=tuple(map(float, s)), source=source)
+
+
+def _fit_stribeck(w, tau, s, lin, rms_lin, n) -> StribeckFit | None:
+    from scipy import stats
+    from scipy.optimize import least_squares
+
+    wt = 1.0 / s
+
+    def resid(x):
+        return (stribeck_torque(w, x[0], x[1], x[2], x[3], x[4]) - tau) * wt
+
+    aw = np.abs(w[w != 0])
+    best = None
+    for ws0 in np.geomspace(max(aw.min(), 1e-9), aw.max(), 6):
+        x0 = np.array([lin[0], lin[1], lin[2], lin[1] * 1.3, ws0])
+        # physical bounds: Coulomb, breakaway and viscous terms >= 0, w_s inside the measured range
+        lo = [-np.inf, 0.0, 0.0, 0.0, aw.min() * 1e-2]
+        hi = [np.inf, np.inf, np.inf, np.inf, aw.max()]
+        x0 = np.clip(x0, np.array(lo) + 1e-12 * np.abs(x0), np.array(hi) * (1 - 1e-12))
+        try:
+            sol = least_squares(resid, x0, bounds=(lo, hi), x_scale="jac", method="trf")
+        except ValueError:
+            continue
+        if best is None or sol.cost < best.cost:
+            best = sol
+    if best is None:
+        return None
+    x = best.x
+    r = stribeck_torque(w, *x) - tau
+    rms = float(np.sqrt(np.mean(r**2)))
+    dof = max(n - 5, 1)
+    s2 = float(np.sum((r * wt) ** 2)) / dof
+    jtj = best.jac.T @ best.jac
+    try:
+        cov = s2 * np.linalg.inv(jtj)
+        se = np.sqrt(np.abs(np.diag(cov)))
+    except np.linalg.LinAlgError:
+        se = np.full(5, np.inf)
+    ssr1 = float(np.sum(((resistive_torque(w, *lin) - tau) * wt) ** 2))
+    ssr2 = float(np.sum((r * wt) ** 2))
+    f = ((ssr1 - ssr2) / 2) / (ssr2 / dof) if ssr2 > 0 else float("inf")
+    p = float(stats.f.sf(f, 2, dof)) if np.isfinite(f) else 0.0
+    names = ("a1_Nm", "a2_Nm", "a3_Nm_s_per_rad", "as_Nm", "ws_rad_s")
+    return StribeckFit(a1_Nm=float(x[0]), a2_Nm=float(x[1]), a3_Nm_s_per_rad=float(x[2]), as_Nm=float(x[3]),
+                       ws_rad_s=float(x[4]), stderr={k: float(v) for k, v in zip(names, se)},
+                       rms_residual_Nm=rms, f_statistic=float(f), p_value=p)
+
+
+def steady_state_files(path_or_paths) -> list[Path]:
+    """The EPOS run files of a folder (``*.csv``, sorted) or the given files."""
+    if isinstance(path_or_paths, (str, Path)):
+        path_or_paths = [path_or_paths]
+    files: list[Path] = []
+    for p in map(Path, path_or_paths):
+        if p.is_dir():
+            found = sorted(p.glob("*.csv"))
+            if not found:
+                raise InputError(f"{p}: folder holds no *.csv steady-state runs")
+            files.extend(found)
+        elif p.exists():
+            files.append(p)
+        else:
+            raise InputError(f"{p}: no such file or folder")
+    return files
+
+
+def fit_friction_map_files(path_or_paths, stribeck: bool = True) -> FrictionMapFit:
+    """Read EPOS steady-state runs (a folder or files) and fit the map (:func:`fit_friction_map`)."""
+    from ..io.importers import steady_state_map
+
+    files = steady_state_files(path_or_paths)
+    m = steady_state_map([str(f) for f in files])
+    src = str(Path(files[0]).parent) if len({f.parent for f in files}) == 1 else ", ".join(map(str, files))
+    return fit_friction_map(m.speed_rad_s, m.torque_Nm, m.torque_std_Nm, stribeck=stribeck, source=src)
+
+
+def predict_runs(fit: FrictionMapFit, log: Log, law: str | None = None,
+                 speed_threshold_rad_s: float | None = None) -> RunPrediction:
+    """Quasi-static friction torque at the measured speed against the measured torque.
+
+    Parameters
+    ----------
+    fit : FrictionMapFit
+    log : Log
+        A run with ``omega_m`` [rad/s] and ``tau_m`` [N m] (e.g. an EPOS start-stop profile).
+    law : {"coulomb_viscous", "stribeck"}, optional
+        Default the law the fit chose.
+    speed_threshold_rad_s : float, optional
+        Samples slower than this are at rest (static friction is undefined there) and
+        left out; default 5 % of the largest |speed| of the run.
+    """
+    log.require("omega_m", "tau_m", purpose="a friction-law prediction")
+    w = np.asarray(log["omega_m"], float)
+    tau = np.asarray(log["tau_m"], float)
+    thr = 0.05 * float(np.max(np.abs(w))) if speed_threshold_rad_s is None else float(speed_threshold_rad_s)
+    m = np.abs(w) > thr
+    if m.sum() < 2:
+        raise IdentificationError(f"{log.source or 'log'}: {int(m.sum())} samples faster than {thr:.3g} rad/s;"
+                                  " the run never moved, nothing to predict")
+    law = law or fit.chosen
+    err = np.asarray(fit.torque(w[m], law)) - tau[m]
+    rms = float(np.sqrt(np.mean(err**2)))
+    rms_meas = float(np.sqrt(np.mean(tau[m] ** 2)))
+    return RunPrediction(source=log.source, law=law, n_samples=int(m.sum()), rms_error_Nm=rms,
+                         rms_measured_Nm=rms_meas, error_percent=100 * rms / rms_meas if rms_meas else float("inf"),
+                         max_abs_error_Nm=float(np.max(np.abs(err))), speed_threshold_rad_s=thr)
+
+
+def predict_files(fit: FrictionMapFit, paths: Sequence[str | Path], law: str | None = None
+                  ) -> list[RunPrediction]:
+    """:func:`predict_runs` on EPOS exports (e.g. the ``start_stop`` runs)."""
+    from ..io.importers import import_file
+
+    return [predict_runs(fit, import_file("epos", [str(p)]), law=law) for p in paths]
