@@ -21,7 +21,9 @@ contact flag, resampled to the sample time, with a desired torque of the
 [JMD11] Fig. 8 shape). The measured angles come from the Python reference step
 closing the loop on the actuator model (:func:`closed_loop_trajectory`,
 quantized encoders), so the controller's states stay where a real loop keeps
-them; the C step is then fed those measurements. Or give a log with
+them; the C step is then fed those measurements. For the cRSEA torque loop the
+first 10 s of the bench's shipped walking log ``data/logs/walking.csv`` (recorded
+on the bench, :func:`bench_walk_trajectory`) are run too. Or give a log with
 :func:`trajectory_from_log` (a bench or study log with ``theta_m``, ``theta_h``,
 ``tau_d`` and ``contact`` or ``grf``).
 """
@@ -265,9 +267,34 @@ def trajectory_from_log(log: Log, design: ControllerDesign, name: str = "log") -
     return Trajectory(name, t, th_m, th_h, defl, tau_d, dtau, ddtau, grf, contact)
 
 
+#: the bench's shipped walking log of the cRSEA (``rsea-design bench``), when present
+BENCH_WALK_LOG = Path(__file__).resolve().parents[2] / "data" / "logs" / "walking.csv"
+
+
+def bench_walk_trajectory(design: ControllerDesign, duration_s: float = 10.0,
+                          path: str | Path = BENCH_WALK_LOG) -> Trajectory | None:
+    """The first ``duration_s`` of the bench's walking log, for a torque loop on the cRSEA
+    it was recorded on (None when the log is missing or from another actuator)."""
+    from ..io import read_log
+
+    path = Path(path)
+    if design.controller != "torque_loop" or not path.is_file():
+        return None
+    log = read_log(path)
+    if log.metadata.get("actuator", "") != design.actuator:
+        return None
+    tr = trajectory_from_log(log, design, "bench-walk")
+    n = min(tr.n_samples, int(round(duration_s / design.sample_time_s)))
+    return dataclasses.replace(tr, **{c: getattr(tr, c)[:n] for c in ("t_s", *Trajectory.COLUMNS)})
+
+
 def builtin_trajectories(design: ControllerDesign, duration_s: float = 10.0) -> list[Trajectory]:
-    """The sine and the walking trajectory (module docstring)."""
-    return [sine_trajectory(design, duration_s), walking_trajectory(design, duration_s)]
+    """The sine, the real walk and, for the cRSEA torque loop, the bench's walking log."""
+    out = [sine_trajectory(design, duration_s), walking_trajectory(design, duration_s)]
+    bench = bench_walk_trajectory(design, duration_s)
+    if bench is not None:
+        out.append(bench)
+    return out
 
 
 # ---------------------------------------------------------------------------------------------

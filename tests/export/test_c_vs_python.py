@@ -31,12 +31,20 @@ def designs(torque_results, smc_results):
 @pytest.fixture(scope="module")
 def trajectories(designs):
     out = {k: builtin_trajectories(d) for k, d in designs.items()}
-    log = read_log(ROOT / "data" / "logs" / "walking.csv")
-    tr = trajectory_from_log(log, designs["torque_loop"], "bench-walk")
-    n = int(round(10.0 / designs["torque_loop"].sample_time_s))
-    out["torque_loop"].append(dataclasses.replace(
-        tr, **{c: getattr(tr, c)[:n] for c in ("t_s", *tr.COLUMNS)}))
+    # the torque loop also runs the bench's shipped walking log (recorded on the cRSEA)
+    assert [t.name for t in out["torque_loop"]] == ["sine", "walking", "bench-walk"]
+    assert [t.name for t in out["smc"]] == ["sine", "walking"]
     return out
+
+
+def test_log_trajectory_spring_deflection(designs):
+    # tau_O = N_S k (theta_M/N_W - theta_S), theta_S = N_S theta_H ([TMECH12])
+    log = read_log(ROOT / "data" / "logs" / "walking.csv")
+    d = designs["torque_loop"]
+    tr = trajectory_from_log(log, d)
+    defl = log["theta_m"] / 10.0 - 6.0 * log["theta_h"]
+    assert np.allclose(tr.spring_deflection_rad, defl, rtol=0, atol=1e-15)
+    assert dataclasses.is_dataclass(tr)
 
 
 @pytest.mark.parametrize("kind", ["torque_loop", "smc"])
