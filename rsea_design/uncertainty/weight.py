@@ -749,6 +749,9 @@ def load_weight(path) -> UncertaintyWeight:
     ------
     InputError
         Unreadable file, not JSON, missing or malformed keys (named).
+
+    A file with only ``num`` and ``den`` (a hand-written weight) is accepted: the fit
+    statistics are then NaN and ``w``/``envelope`` empty.
     """
     import json
     from pathlib import Path
@@ -763,11 +766,20 @@ def load_weight(path) -> UncertaintyWeight:
                          "'rsea-design uncertainty --json'") from None
     if not isinstance(data, dict):
         raise InputError(f"{p}: expected a JSON object with keys {', '.join(_REQUIRED)}")
-    missing = [k for k in _REQUIRED if k not in data]
+    missing = [k for k in ("num", "den") if k not in data]
     if missing:
         raise InputError(f"{p}: missing key(s) {', '.join(missing)}; expected the output of "
-                         "'rsea-design uncertainty --json'")
+                         "'rsea-design uncertainty --json' (or at least num and den)")
     data = {k: v for k, v in data.items() if k in {f.name for f in dataclasses.fields(UncertaintyWeight)}}
+    if any(k not in data for k in _REQUIRED):
+        # a hand-written weight {num, den}: no fit statistics
+        den = data["den"] if isinstance(data["den"], list) else []
+        data.setdefault("order", max(len(den) - 1, 0))
+        for k in ("max_violation_db", "mean_excess_db", "max_excess_db"):
+            data.setdefault(k, "nan")
+        data.setdefault("w", [])
+        data.setdefault("envelope", [])
+        data.setdefault("diagnostics", [f"{p}: a weight without fit statistics (only num, den)"])
     try:
         weight = UncertaintyWeight.from_dict(data)
     except (TypeError, ValueError, KeyError) as err:

@@ -185,9 +185,13 @@ def test_load_weight_errors(tmp_path):
     p.write_text("{not json")
     with pytest.raises(InputError, match=r"W.json: not JSON \(line 1"):
         load_weight(p)
-    p.write_text('{"num": [1], "den": [1, 1]}')
-    with pytest.raises(InputError, match="missing key.*order, max_violation_db"):
+    p.write_text('{"num": [1]}')
+    with pytest.raises(InputError, match=r"missing key\(s\) den"):
         load_weight(p)
+    # a hand-written weight: only num and den, no statistics
+    p.write_text('{"num": [1, 2], "den": [1, 20]}')
+    W = load_weight(p)
+    assert W.order == 1 and np.isnan(W.mean_excess_db) and W.w == ()
     p.write_text('{"num": "x", "den": [1, 1], "order": 1, "max_violation_db": 0, "mean_excess_db": 0,'
                  ' "max_excess_db": 0, "w": [1], "envelope": [1]}')
     with pytest.raises(InputError, match="malformed weight"):
