@@ -278,8 +278,6 @@ def _fit_fixed_order(w: np.ndarray, env: np.ndarray, rho: np.ndarray, n: int,
     rhom = np.repeat(np.minimum(rho[:-1], rho[1:]), len(frac))
     Am = Vm / cm[:, None]
     Vg = C.chebvander(np.cos(np.linspace(0, np.pi, 2001)), n)
-    p = cp.Variable(n + 1)
-    r = cp.Variable(n + 1)
     Pp, _ = _nonneg_on_interval(n, cp)
     Rp, _ = _nonneg_on_interval(n, cp)
     Mp, _ = _nonneg_on_interval(n, cp)
@@ -287,11 +285,13 @@ def _fit_fixed_order(w: np.ndarray, env: np.ndarray, rho: np.ndarray, n: int,
     # (R has mean 1) bounds how lightly damped a pole can be, P >= 1e-4 min l^2 how deep a notch
     delta_r = 1e-7
     delta_p = 1e-4 * e2.min()
+    # P and R are their SOS certificates themselves (no separate coefficient variables)
+    p = Pp + np.eye(n + 1)[0] * delta_p
+    r = Rp + np.eye(n + 1)[0] * delta_r
     # |W|^2 <= 4 max l^2 at every frequency (+6 dB over the envelope's peak, also beyond
     # the measured band): M^2 R - P >= 0 on [-1, 1]
     peak2 = 4.0 * e2.max()
-    base = [r[0] == 1.0, p - np.eye(n + 1)[0] * delta_p == Pp, r - np.eye(n + 1)[0] * delta_r == Rp,
-            peak2 * r - p == Mp]
+    base = [r[0] == 1.0, peak2 * r - p == Mp]
     # data rows scaled per point; the scaling does not change the feasible set but the
     # solver's numerics: by 1/R_k of the last accepted solution (R spans decades), and as
     # fallbacks by 1 and by the row norm
