@@ -1,0 +1,198 @@
+"""Monte Carlo of a torque controller on the nonlinear, sampled bench.
+
+Each sample draws, from its own seed, the worm friction mu, the I_E estimate error
+(``ie_scale``), the current-loop lag (the rig's sub-sample delay: one whole sample of
+transport delay destabilizes the paper's PID at 1 kHz, see ``data/logs/README.md``)
+and the motor friction (Coulomb a2, viscous a3, scaled), then runs
+:func:`rsea_design.bench.simulate_torque_loop` for
+
+- a sine desired torque ``tau_d = sin(2 pi t)`` N m, knee frame fixed ([TMECH12]), and
+- the walking desired torque and knee motion of the shipped ``data/logs/walking.csv``,
+
+and records the RMS torque error of each. A sample is *stable* when the simulation
+does not diverge (no :class:`~rsea_design.errors.SimulationError`, finite output, the
+error over the last half of each run below ``divergence_Nm``) **and** the linear discrete
+closed loop of the same sample (:func:`rsea_design.analysis.discrete.discrete_loop`) has
+all poles inside the unit circle: the torque limit bounds a slowly growing oscillation,
+so the nonlinear run alone would count a saturated limit cycle as stable. Jobs are plain dicts run by a top-level function, so
+:func:`rsea_design.study.executor.run_jobs` can spread them over local processes or a
+dask cluster with the same results.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import math
+import time
+from pathlib import Path
+
+import numpy as np
+
+from ..errors import ConfigError, SimulationError
+from ..results import Result
+
+ROOT = Path(__file__).resolve().parents[2]
+WALKING_LOG = ROOT / "data" / "logs" / "walking.csv"
+
+#: default sampling ranges (uniform): name -> (low, high)
+#: (the rig's true mu is 0.2 and its current lag 0.1 ms; the paper's PID on this bench is
+#: linearly unstable below mu ~ 0.19 with a 0.1 ms lag and I_E underestimated by 20 %, and
+#: for a lag of 0.15 ms at mu = 0.2: :func:`rsea_design.analysis.discrete.discrete_check`)
+DEFAULT_RANGES: dict[str, tuple[float, float]] = {
+    "mu": (0.20, 0.30),
+    "ie_scale": (0.8, 1.2),
+    "current_lag_s": (0.2e-4, 1.2e-4),
+    "friction_scale": (0.5, 2.0),
+}
+
+
+@dataclasses.dataclass(frozen=True)
+class RobustnessReport(Result):
+    """Monte Carlo of a controller on the bench: stability fraction, RMS errors, worst case."""
+
+    kind = "robustness_report"
+    n_samples: int
+    n_stable: int
+    fraction_stable: float
+    n_linear_stable: int
+    sine_rms_error_Nm: tuple[float, ...]
+    walking_rms_error_Nm: tuple[float, ...]
+    sine_rms_desired_Nm: float
+    walking_rms_desired_Nm: float
+    sine_rms_error_median_Nm: float
+    walking_rms_error_median_Nm: float
+    worst_sine_rms_error_Nm: float
+    worst_walking_rms_error_Nm: float
+    worst_sample: dict[str, float]
+    samples: tuple[dict[str, float], ...]
+    ranges: dict[str, tuple[float, float]]
+    executor: str
+    wall_time_s: float
+    samples_per_s: float
+
+
+def _sine(ts: float, duration_s: float) -> np.ndarray:
+    t = np.arange(int(round(duration_s / ts))) * ts
+    return np.sin(2 * math.pi * t)
+
+
+def _walking(n: int) -> tuple[np.ndarray, np.ndarray]:
+    from ..io import read_log
+
+    log = read_log(WALKING_LOG)
+    return np.asarray(log["tau_d"][:n], float), np.asarray(log["theta_h"][:n], float)
+
+
+def sample_jobs(pid, q_z, n_samples: int = 200, seed: int = 0,
+                ranges: dict[str, tuple[float, float]] | None = None, sine_s: float = 2.0,
+                walking_s: float = 4.0, params_name: str = "kong2012_crsea") -> list[dict]:
+    """The Monte Carlo jobs: one picklable dict per sample, parameters drawn from ``seed``."""
+    if isinstance(n_samples, bool) or not isinstance(n_samples, int) or n_samples < 1:
+        raise ConfigError(f"n_samples: found {n_samples!r}, expected an integer >= 1")
+    rg = dict(DEFAULT_RANGES)
+    if ranges:
+        unknown = set(ranges) - set(DEFAULT_RANGES)
+        if unknown:
+            from ..errors import did_you_mean
+            k = sorted(unknown)[0]
+            raise ConfigError(f"Monte Carlo range '{k}' unknown{did_you_mean(k, DEFAULT_RANGES)}; "
+                              f"known: {', '.join(DEFAULT_RANGES)}")
+        rg.update(ranges)
+    for k, (lo, hi) in rg.items():
+        if not (np.isfinite(lo) and np.isfinite(hi) and lo <= hi):
+            raise ConfigError(f"Monte Carlo range {k}: found ({lo}, {hi}), expected low <= high")
+    kp, ki, kd = (pid.KP, pid.KI, pid.KD) if hasattr(pid, "KP") else (float(g) for g in pid)
+    qj = None if q_z is None else ([float(c) for c in q_z[0]], [float(c) for c in q_z[1]])
+    rng = np.random.default_rng(seed)
+    jobs = []
+    for i in range(n_samples):
+        draw = {k: float(rng.uniform(lo, hi)) for k, (lo, hi) in rg.items()}
+        jobs.append({"index": i, "seed": int(seed) * 100003 + i, "pid": [kp, ki, kd], "q_z": qj,
+                     "params": params_name, "sine_s": float(sine_s), "walking_s": float(walking_s),
+                     **draw})
+    return jobs
+
+
+def run_sample(job: dict, divergence_Nm: float = 5.0) -> dict:
+    """Run one Monte Carlo sample (a top-level function: picklable for the executors)."""
+    from ..bench import default_rig, simulate_torque_loop
+    from ..params import load_params
+    from .discrete import discrete_loop
+
+    p = load_params(job["params"])
+    base = default_rig("crsea")
+    rig = dataclasses.replace(base, current_lag_s=job["current_lag_s"],
+                              motor_friction_a2_Nm=base.motor_friction_a2_Nm * job["friction_scale"],
+                              motor_friction_a3_Nm_s_per_rad=base.motor_friction_a3_Nm_s_per_rad
+                              * job["friction_scale"])
+    q = None if job["q_z"] is None else tuple(job["q_z"])
+    out = {k: job[k] for k in ("index", "seed", "mu", "ie_scale", "current_lag_s", "friction_scale")}
+    sys = discrete_loop(p, rig, job["pid"], q, mu=job["mu"], ie_scale=job["ie_scale"])
+    out["linear_max_pole_abs"] = float(np.max(np.abs(np.linalg.eigvals(sys.A))))
+    stable = True
+    T = rig.sample_time_s
+    runs = {"sine": (_sine(T, job["sine_s"]), None)}
+    n_w = int(round(job["walking_s"] / T))
+    tau_w, th_w = _walking(n_w)
+    runs["walking"] = (tau_w, p.n_spur * th_w)
+    for name, (tau_d, th_s) in runs.items():
+        try:
+            log = simulate_torque_loop(p, rig, tau_d, theta_s=th_s, pid=tuple(job["pid"]), q=q,
+                                       mu=job["mu"], ie_scale=job["ie_scale"], seed=job["seed"])
+            e = np.asarray(log["tau_o"]) - tau_d
+            ok = bool(np.all(np.isfinite(e)) and np.max(np.abs(e[len(e) // 2:])) < divergence_Nm)
+            out[f"{name}_rms_error_Nm"] = float(np.sqrt(np.mean(e**2))) if ok else math.inf
+        except SimulationError:
+            ok = False
+            out[f"{name}_rms_error_Nm"] = math.inf
+        stable = stable and ok
+    out["nonlinear_ok"] = 1.0 if stable else 0.0
+    out["stable"] = 1.0 if (stable and out["linear_max_pole_abs"] < 1.0) else 0.0
+    return out
+
+
+def monte_carlo(pid, q_z, n_samples: int = 200, seed: int = 0,
+                ranges: dict[str, tuple[float, float]] | None = None, executor: str = "local",
+                max_workers: int = 1, address: str | None = None, sine_s: float = 2.0,
+                walking_s: float = 4.0) -> RobustnessReport:
+    """Monte Carlo of PID + discrete Q on the bench (see the module docstring).
+
+    Parameters
+    ----------
+    pid : PidGains or (KP, KI, KD)
+    q_z : (num_z, den_z) or None
+        Discrete Q at the rig's sample time (``TorqueController.discrete``), or None.
+    n_samples, seed : int
+        Number of samples and the seed all draws and noise come from.
+    ranges : dict, optional
+        Overrides of :data:`DEFAULT_RANGES` (``mu``, ``ie_scale``, ``current_lag_s``,
+        ``friction_scale``).
+    executor, max_workers, address
+        Passed to :func:`rsea_design.study.executor.run_jobs` (``"local"`` or ``"dask"``).
+    """
+    from ..study.executor import run_jobs
+
+    jobs = sample_jobs(pid, q_z, n_samples, seed, ranges, sine_s, walking_s)
+    t0 = time.perf_counter()
+    res = run_jobs(run_sample, jobs, executor=executor, max_workers=max_workers, address=address)
+    wall = time.perf_counter() - t0
+    sine = np.array([r["sine_rms_error_Nm"] for r in res])
+    walk = np.array([r["walking_rms_error_Nm"] for r in res])
+    stable = np.array([r["stable"] > 0.5 for r in res])
+    score = np.where(np.isfinite(sine), sine, np.inf) + np.where(np.isfinite(walk), walk, np.inf)
+    worst = res[int(np.argmax(score))]
+    tw, _ = _walking(int(round(walking_s / 1e-3)))
+    rg = dict(DEFAULT_RANGES)
+    rg.update(ranges or {})
+    fin = lambda a: float(np.median(a[np.isfinite(a)])) if np.any(np.isfinite(a)) else math.inf  # noqa: E731
+    return RobustnessReport(
+        n_samples=len(res), n_stable=int(stable.sum()), fraction_stable=float(stable.mean()),
+        n_linear_stable=int(sum(r["linear_max_pole_abs"] < 1 for r in res)),
+        sine_rms_error_Nm=tuple(float(v) for v in sine), walking_rms_error_Nm=tuple(float(v) for v in walk),
+        sine_rms_desired_Nm=float(1 / math.sqrt(2)), walking_rms_desired_Nm=float(np.sqrt(np.mean(tw**2))),
+        sine_rms_error_median_Nm=fin(sine), walking_rms_error_median_Nm=fin(walk),
+        worst_sine_rms_error_Nm=float(np.max(sine)), worst_walking_rms_error_Nm=float(np.max(walk)),
+        worst_sample={k: float(v) for k, v in worst.items()},
+        samples=tuple({k: float(v) for k, v in r.items()} for r in res),
+        ranges={k: (float(a), float(b)) for k, (a, b) in rg.items()}, executor=executor,
+        wall_time_s=wall, samples_per_s=len(res) / wall if wall > 0 else math.inf)

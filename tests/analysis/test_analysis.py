@@ -1,0 +1,103 @@
+"""Discrete closed-loop check and Monte Carlo on the bench."""
+
+from __future__ import annotations
+
+import dataclasses
+import glob
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+from rsea_design.analysis import (DEFAULT_RANGES, RobustnessReport, discrete_check, discrete_loop,
+                                  monte_carlo, run_sample, sample_jobs)
+from rsea_design.bench import default_rig
+from rsea_design.errors import ConfigError
+from rsea_design.params import load_params
+from rsea_design.synthesis.discretize import c2d
+
+ROOT = Path(__file__).resolve().parents[2]
+P = load_params("kong2012_crsea")
+RIG = default_rig("crsea")
+PID = (5.0, 25.08, 0.2508)
+QZ = c2d([2500.0], [1.0, 70.5, 2500.0], 1e-3)
+
+
+def test_linear_discrete_loop_matches_bench_frf():
+    # independent: the nonlinear sampled bench, sine-dwell log at 0.2 N m estimated by the
+    # identify helper; below saturation (<= 200 rad/s) the linear model agrees within 0.3 dB, 3 deg
+    from rsea_design.identify.frf import sine_dwell_frf
+    from rsea_design.io import read_log
+
+    paths = glob.glob(str(ROOT / "data" / "logs" / "closed_loop_frf_0.2Nm.csv"))
+    if not paths:
+        pytest.skip("bench FRF log not shipped")
+    f = sine_dwell_frf(read_log(paths[0]))
+    sys = discrete_loop(P, RIG, (5.0, 25.1, 0.251))
+    keep = f.w_rad_s <= 201
+    h = np.array([complex(sys(np.exp(1j * w * RIG.sample_time_s))) for w in f.w_rad_s[keep]])
+    m = f.response[keep]
+    assert np.max(np.abs(20 * np.log10(np.abs(h / m)))) < 0.3
+    assert np.max(np.abs(np.angle(h / m, deg=True))) < 3.0
+
+
+def test_discrete_check_nominal_and_mu_range():
+    chk = discrete_check(P, RIG, PID, QZ, mu_range=(0.0, 0.3), n_mu=16)
+    assert chk.nominal_stable and chk.nominal_max_pole_abs < 1
+    # bench README (linear analysis and simulation): at mu = 0 the paper's PID at 1 kHz has a
+    # closed-loop pole at |z| = 1.19; tolerance 0.02 (their model vs ours)
+    assert chk.max_pole_abs[0] == pytest.approx(1.19, abs=0.02)
+    assert not chk.all_stable
+    # stable from mu ~ 0.17 upward on this rig (README: unstable below ~0.15)
+    assert 0.14 <= chk.stable_mu_min <= 0.22 and chk.stable_mu_max == pytest.approx(0.3)
+    assert type(chk).from_json(chk.to_json()) == chk
+    # one sample of transport delay destabilizes it (README)
+    rig1 = dataclasses.replace(RIG, delay_samples=1)
+    assert not discrete_check(P, rig1, PID, QZ, n_mu=1, mu_range=(0.2, 0.2)).nominal_stable
+
+
+def test_sample_jobs_reproducible_and_validated():
+    a = sample_jobs(PID, QZ, 5, seed=3)
+    b = sample_jobs(PID, QZ, 5, seed=3)
+    assert a == b and a != sample_jobs(PID, QZ, 5, seed=4)
+    for j in a:
+        for k, (lo, hi) in DEFAULT_RANGES.items():
+            assert lo <= j[k] <= hi
+    with pytest.raises(ConfigError, match="did you mean 'mu'"):
+        sample_jobs(PID, QZ, 5, ranges={"muu": (0, 1)})
+    with pytest.raises(ConfigError, match="expected low <= high"):
+        sample_jobs(PID, QZ, 5, ranges={"mu": (0.3, 0.2)})
+    with pytest.raises(ConfigError, match="n_samples"):
+        sample_jobs(PID, QZ, 0)
+
+
+def test_unstable_sample_is_reported_unstable():
+    # mu = 0: the PID loop is unstable on this rig; the sample must say so
+    job = sample_jobs(PID, QZ, 1, ranges={"mu": (0.0, 0.0)}, sine_s=1.0, walking_s=1.0)[0]
+    out = run_sample(job)
+    assert out["stable"] == 0.0 and out["linear_max_pole_abs"] > 1
+
+
+def test_monte_carlo_small_fast():
+    r = monte_carlo(PID, QZ, n_samples=6, seed=1, sine_s=1.0, walking_s=2.0)
+    assert r.n_samples == 6 and r.fraction_stable == 1.0
+    # the sine error is small against its RMS (0.707 N m): below 5 % on this bench
+    assert r.worst_sine_rms_error_Nm < 0.05 * r.sine_rms_desired_Nm
+    assert RobustnessReport.from_json(r.to_json()) == r
+
+
+@pytest.mark.slow
+def test_monte_carlo_200_samples_all_stable():
+    # done-when: >= 200 seeded samples; every sample of the nominal design stable
+    r = monte_carlo(PID, QZ, n_samples=200, seed=0, max_workers=2)
+    assert r.n_samples == 200 and r.n_stable == 200
+    assert np.all(np.isfinite(r.walking_rms_error_Nm))
+
+
+@pytest.mark.slow
+def test_monte_carlo_dask_equals_local():
+    pytest.importorskip("distributed")
+    a = monte_carlo(PID, QZ, n_samples=4, seed=5, sine_s=1.0, walking_s=1.0, executor="local")
+    b = monte_carlo(PID, QZ, n_samples=4, seed=5, sine_s=1.0, walking_s=1.0, executor="dask",
+                    max_workers=2)
+    assert a.samples == b.samples
