@@ -237,7 +237,8 @@ def h1_frf(log: Log, input: str, output: str, nperseg: int | None = None,
 
 
 def _period_spectra(log: Log, input: str, output: str, period_samples: int,
-                    lines: Sequence[int] | None, drop_last: bool, skip_periods: int):
+                    lines: Sequence[int] | None, drop_last: bool, skip_periods: int,
+                    detrend: bool = False):
     h, u, y = _signals(log, input, output, "a periodic FRF")
     n = int(period_samples)
     if n < 4:
@@ -251,8 +252,18 @@ def _period_spectra(log: Log, input: str, output: str, period_samples: int,
             f"{_name(log)}: {len(u)} samples hold {len(u) // n} whole period(s) of {n} samples"
             f"{' (the last dropped)' if drop_last else ''}, skipping {first}; expected at least one")
     idx = slice(first * n, n_per * n)
+    yp = y[idx].reshape(-1, n).copy()
+    if detrend:
+        # periodic response + drift (a free double integrator turns on): the drift over a period
+        # is y[start of next period] - y[start]; the periodic part cancels in that difference
+        nxt = np.array([y[(first + p + 1) * n] if (first + p + 1) * n < y.size else np.nan
+                        for p in range(yp.shape[0])])
+        if np.isnan(nxt[-1]):
+            nxt[-1] = yp[-1, -1] + (yp[-1, -1] - yp[-1, -2])
+        slope = (nxt - yp[:, 0]) / n
+        yp -= slope[:, None] * np.arange(n)[None, :]
     U = np.fft.rfft(u[idx].reshape(-1, n), axis=1)
-    Y = np.fft.rfft(y[idx].reshape(-1, n), axis=1)
+    Y = np.fft.rfft(yp, axis=1)
     if lines is None:
         power = np.mean(np.abs(U) ** 2, axis=0)
         power[0] = 0.0
@@ -270,7 +281,7 @@ def _period_spectra(log: Log, input: str, output: str, period_samples: int,
 
 def periodic_frf(log: Log, input: str, output: str, period_samples: int,
                  lines: Sequence[int] | None = None, drop_last: bool = False,
-                 skip_periods: int = 0) -> list[Frf]:
+                 skip_periods: int = 0, detrend: bool = False) -> list[Frf]:
     """One FRF per period of a periodic excitation, at the excited FFT lines.
 
     Parameters
@@ -288,6 +299,10 @@ def periodic_frf(log: Log, input: str, output: str, period_samples: int,
         Drop the last whole period (e.g. a record whose last sample is corrupt).
     skip_periods : int
         Periods to skip at the start (transient).
+    detrend : bool
+        Remove from each period of the output the drift y[start of next period] -
+        y[start], spread linearly (exact for a periodic response plus a constant-speed
+        drift, e.g. the angle of a free shaft).
 
     Returns
     -------
@@ -305,7 +320,7 @@ def periodic_frf(log: Log, input: str, output: str, period_samples: int,
     (4, [31.416, 62.832, 125.664], True)
     """
     w, U, Y, first = _period_spectra(log, input, output, period_samples, lines, drop_last,
-                                     skip_periods)
+                                     skip_periods, detrend)
     coh = _period_coherence(U, Y)
     out = []
     for p in range(U.shape[0]):
@@ -325,13 +340,14 @@ def _period_coherence(U: np.ndarray, Y: np.ndarray) -> np.ndarray:
 
 def mean_periodic_frf(log: Log, input: str, output: str, period_samples: int,
                       lines: Sequence[int] | None = None, drop_last: bool = False,
-                      skip_periods: int = 0) -> Frf:
+                      skip_periods: int = 0, detrend: bool = False) -> Frf:
     """The H1 average over periods, sum conj(U_p) Y_p / sum |U_p|^2, with its coherence.
 
     Same arguments as :func:`periodic_frf`; metadata ``periods`` holds the count and
     ``rel_std`` the across-period relative standard deviation of |H| (median over lines).
     """
-    w, U, Y, _ = _period_spectra(log, input, output, period_samples, lines, drop_last, skip_periods)
+    w, U, Y, _ = _period_spectra(log, input, output, period_samples, lines, drop_last, skip_periods,
+                                 detrend)
     resp = np.sum(np.conj(U) * Y, axis=0) / np.sum(np.abs(U) ** 2, axis=0)
     per = Y / U
     rel = float(np.median(np.std(np.abs(per), axis=0) / np.abs(resp))) if U.shape[0] > 1 else 0.0
