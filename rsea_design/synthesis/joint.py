@@ -1,0 +1,224 @@
+"""Joint PID + Q design on measured data (beyond [TMECH12]).
+
+The weight W was measured with one PID C0 in the loop. From each measured closed loop
+G_i and C0 the equivalent plant is ``P_i = G_i / (1/(N_S N_W) + C0 - G_i C0)``; for
+candidate gains C the loop would be ``G_i(C) = P_i (1/(N_S N_W) + C) / (1 + P_i C)``, so
+its uncertainty is::
+
+    Delta_i(C) = G_i(C) - 1 = (P_i/(N_S N_W) - 1) / (1 + P_i C)
+
+:func:`joint_design` maximizes the -3 dB bandwidth of Q over the PID gains and Q
+together (CasADi + IPOPT) subject to |Delta_i(C) Q| <= 10^(-margin/20) at every
+measured point, a modulus margin |1 + P_i C| >= ``min_modulus`` on the data, and gains
+within a trust region around C0 (the P_i are linear estimates near C0; by default K_D
+may not grow: on the 1 kHz bench a larger K_D destabilizes the loop near the Nyquist
+frequency, above any measured point). Afterwards the inner loop 1 + P_i C is checked
+by the Nyquist criterion on the data (:func:`nyquist_crossings`).
+
+C is the PID as the firmware runs it when ``ts`` is given (backward-Euler integral,
+first-order filtered derivative, see :mod:`rsea_design.bench.sim`), else continuous.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import math
+import time
+
+import casadi as ca
+import numpy as np
+
+from ..errors import ConfigError, SynthesisError
+from ..results import Result
+from .closed_loop import PidGains, frd_from_frf
+from .qfilter import (SolveStats, _PASSBAND_FRACTIONS, _ipopt_opts, _q_eval, _q_from_x,
+                      _sections, bandwidth_3db, synthesize_q)
+
+
+def pid_basis(w_rad_s, ts: float | None = None, derivative_cutoff_rad_s: float | None = None):
+    """(1, d(jw), i(jw)) with C(jw) = K_P + K_D d + K_I i (firmware PID when ``ts`` is given)."""
+    w = np.asarray(w_rad_s, dtype=float)
+    if ts is None:
+        s = 1j * w
+        return np.ones_like(s), s, 1 / s
+    z = np.exp(1j * w * ts)
+    ad = 0.0 if derivative_cutoff_rad_s is None else math.exp(-derivative_cutoff_rad_s * ts)
+    d = (1 - ad) * (1 - 1 / z) / (ts * (1 - ad / z))
+    i = ts / (1 - 1 / z)
+    return np.ones_like(z), d, i
+
+
+def nyquist_crossings(loop: np.ndarray) -> int:
+    """Net number of crossings of the real axis left of -1 by L(jw) along the data.
+
+    For a stable plant with the PID's integrator (L ~ K/(jw) at low frequency, |L| >> 1
+    below the first point) the closed loop 1 + L is stable when this count is 0 (no net
+    encirclement of -1), provided nothing happens above the last measured frequency.
+    """
+    L = np.asarray(loop, dtype=complex)
+    n = 0
+    for a, b in zip(L[:-1], L[1:]):
+        if (a.imag < 0) != (b.imag < 0) and a.imag != b.imag:
+            x = a.real - a.imag * (b.real - a.real) / (b.imag - a.imag)
+            if x < -1:
+                n += 1 if b.imag > a.imag else -1
+    return n
+
+
+@dataclasses.dataclass(frozen=True)
+class JointDesign(Result):
+    """Joint PID + Q design on the data, against the two-stage design (same data, C0 kept)."""
+
+    kind = "joint_design"
+    pid: PidGains
+    q_num: tuple[float, ...]
+    q_den: tuple[float, ...]
+    order: int
+    margin_db: float
+    q_bandwidth_rad_s: float
+    min_modulus: float
+    nyquist_crossings: tuple[int, ...]
+    inner_stable_on_data: bool
+    two_stage_pid: PidGains
+    two_stage_q_num: tuple[float, ...]
+    two_stage_q_den: tuple[float, ...]
+    two_stage_q_bandwidth_rad_s: float
+    stats: SolveStats
+
+
+def joint_design(frfs, pid0: PidGains, *, order: int = 2, margin_db: float = 15.0,
+                 ts: float | None = 1e-3, derivative_cutoff_rad_s: float | None = 300.0,
+                 n_spur: float = 6.0, n_worm: float = 10.0, min_modulus: float = 0.5,
+                 gain_ratio: float = 2.0, allow_kd_increase: bool = False,
+                 max_q_peak_db: float = 1.0, passband_ripple_db: float = 1.0,
+                 solver_options: dict | None = None) -> JointDesign:
+    """Optimize PID gains and Q(s) together on the measured loops (see module docstring).
+
+    Parameters
+    ----------
+    frfs : list of Frf
+        Measured closed loops G_i (tau_d -> tau_o) with the PID ``pid0``.
+    pid0 : PidGains
+        The PID in the loop when the FRFs were measured.
+    order, margin_db, max_q_peak_db, passband_ripple_db
+        As :func:`rsea_design.synthesis.qfilter.synthesize_q`.
+    ts, derivative_cutoff_rad_s : float or None
+        Firmware PID (sample time, derivative filter); ``ts=None``: continuous PID.
+    min_modulus : float
+        Lower bound on |1 + P_i C| at every measured point.
+    gain_ratio : float
+        Trust region: each gain within [g0/ratio, g0*ratio].
+    allow_kd_increase : bool
+        Let K_D exceed its value in ``pid0`` (default False).
+    """
+    if not frfs:
+        raise ConfigError("joint_design: needs the measured FRFs")
+    if not (gain_ratio >= 1):
+        raise ConfigError(f"gain_ratio: found {gain_ratio}, expected >= 1")
+    ff = 1.0 / (n_spur * n_worm)
+    ws, Ps = [], []
+    for f in frfs:
+        d = frd_from_frf(f)
+        w = d.omega
+        g = d.frdata[0, 0, :]
+        one, db, ib = pid_basis(w, ts, derivative_cutoff_rad_s)
+        c0 = pid0.KP * one + pid0.KD * db + pid0.KI * ib
+        ws.append(w)
+        Ps.append(g / (ff + c0 - g * c0))
+    w = np.concatenate(ws)
+    P = np.concatenate(Ps)
+    one, db, ib = pid_basis(w, ts, derivative_cutoff_rad_s)
+    level = 10 ** (-margin_db / 20)
+    two = synthesize_q(None, frfs, order=order, margin_db=margin_db, max_q_peak_db=max_q_peak_db,
+                       passband_ripple_db=passband_ripple_db, solver_options=solver_options)
+    bw2 = bandwidth_3db(two.num, two.den)
+    w_ref = bw2
+    nsec = _sections(order)
+    nx = sum(nsec)
+    xq = ca.SX.sym("xq", nx + order - 1)
+    lg = ca.SX.sym("lg", 3)      # log gains relative to pid0
+    lb = ca.SX.sym("lb")         # log bandwidth / w_ref
+    kp, kd, ki = pid0.KP * ca.exp(lg[0]), pid0.KD * ca.exp(lg[1]), pid0.KI * ca.exp(lg[2])
+    c_re = kp * one.real + kd * db.real + ki * ib.real
+    c_im = kp * one.imag + kd * db.imag + ki * ib.imag
+    pr, pi_ = P.real, P.imag
+    l_re = 1 + pr * c_re - pi_ * c_im          # 1 + P C
+    l_im = pr * c_im + pi_ * c_re
+    mod2 = l_re**2 + l_im**2
+    num2 = np.abs(P * ff - 1) ** 2              # |P/60 - 1|^2 (data)
+    _, _, loga2, bre, bim = _q_eval(xq, order, ca.DM(w / w_ref))
+    logq2 = ca.log(bre**2 + bim**2 + 1e-300) - loga2
+    g_margin = ca.log(ca.DM(num2)) - ca.log(mod2) + logq2 - 2 * math.log(level)
+    wpk = np.logspace(-2, 4, 200) / w_ref
+    _, _, loga2p, brep, bimp = _q_eval(xq, order, ca.DM(wpk))
+    g_peak = ca.log(brep**2 + bimp**2 + 1e-300) - loga2p - 2 * math.log(10 ** (max_q_peak_db / 20))
+    nub = ca.exp(lb) * ca.DM(_PASSBAND_FRACTIONS)
+    _, _, loga2b, breb, bimb = _q_eval(xq, order, nub)
+    rip = 10 ** (-passband_ripple_db / 20)
+    floor = np.where(_PASSBAND_FRACTIONS <= 0.5, 2 * math.log(rip), math.log(0.5))
+    g_pass = ca.DM(floor) - (ca.log(breb**2 + bimb**2 + 1e-300) - loga2b)
+    g_mod = 2 * math.log(min_modulus) - ca.log(mod2)
+    x = ca.vertcat(xq, lg, lb)
+    g = ca.vertcat(g_margin, g_peak, g_pass, g_mod)
+    solver = ca.nlpsol("joint", "ipopt", {"x": x, "f": -lb, "g": g}, _ipopt_opts(solver_options))
+    # start: the two-stage Q (all-pole, in this parametrization) and C0
+    den2 = np.asarray(two.den)
+    x0q = []
+    roots = np.roots(den2)
+    cplx = sorted([r for r in roots if r.imag > 1e-9], key=lambda r: abs(r))
+    real = sorted([r.real for r in roots if abs(r.imag) <= 1e-9])
+    for kind in nsec:
+        if kind == 1:
+            x0q.append(math.log(-real.pop(0) / w_ref))
+        else:
+            if cplx:
+                r = cplx.pop(0)
+                wn, z = abs(r), -r.real / abs(r)
+            else:
+                r1, r2 = -real.pop(0), -real.pop(0)
+                wn, z = math.sqrt(r1 * r2), (r1 + r2) / (2 * math.sqrt(r1 * r2))
+            x0q += [math.log(wn / w_ref), math.log(min(max(z, 0.051), 4.99))]
+    x0q += [0.0] * (order - 1)
+    lr = math.log(gain_ratio)
+    lbx = []
+    ubx = []
+    for kind in nsec:
+        lbx += [math.log(1e-3)] + ([math.log(0.05)] if kind == 2 else [])
+        ubx += [math.log(1e3)] + ([math.log(5.0)] if kind == 2 else [])
+    lbx += [0.0] * (order - 1)
+    ubx += [0.0] * (order - 1)
+    lbx += [-lr, -lr, -lr, math.log(1e-3)]
+    ubx += [lr, lr if allow_kd_increase else 0.0, lr, math.log(1e3)]
+    t0 = time.perf_counter()
+    sol = solver(x0=x0q + [0.0, 0.0, 0.0, math.log(0.9)], lbx=lbx, ubx=ubx, lbg=-np.inf, ubg=0.0)
+    st = solver.stats()
+    elapsed = time.perf_counter() - t0
+    xs = np.asarray(sol["x"]).ravel()
+    gv = np.asarray(sol["g"]).ravel()
+    if not (st["success"] or st["return_status"] == "Solved_To_Acceptable_Level") or np.max(gv) > 1e-6:
+        raise SynthesisError(f"joint design (order {order}, margin {margin_db:g} dB): IPOPT did not "
+                             f"find a feasible point ({st['return_status']})")
+    num, den = _q_from_x(xs[:nx + order - 1], order, w_ref)
+    lgv = xs[nx + order - 1:nx + order + 2]
+    pid = PidGains(KP=float(pid0.KP * math.exp(lgv[0])), KI=float(pid0.KI * math.exp(lgv[2])),
+                   KD=float(pid0.KD * math.exp(lgv[1])))
+    # verification on the data: margin, modulus, Nyquist crossings per FRF
+    margins, mods, cross = [], [], []
+    for wi, Pi in zip(ws, Ps):
+        o, d_, i_ = pid_basis(wi, ts, derivative_cutoff_rad_s)
+        c = pid.KP * o + pid.KD * d_ + pid.KI * i_
+        L = Pi * c
+        delta = (Pi * ff - 1) / (1 + L)
+        q = np.polyval(num, 1j * wi) / np.polyval(den, 1j * wi)
+        margins.append(np.min(-20 * np.log10(np.abs(delta * q))))
+        mods.append(np.min(np.abs(1 + L)))
+        cross.append(nyquist_crossings(L))
+    stats = SolveStats(solver="ipopt", solve_time_s=elapsed, n_starts=1,
+                       n_success=1, status=st["return_status"], objective=float(math.exp(xs[-1]) * w_ref),
+                       grid_points=int(g.shape[0]))
+    return JointDesign(pid=pid, q_num=tuple(num), q_den=tuple(den), order=order,
+                       margin_db=float(min(margins)), q_bandwidth_rad_s=bandwidth_3db(num, den),
+                       min_modulus=float(min(mods)), nyquist_crossings=tuple(int(c) for c in cross),
+                       inner_stable_on_data=all(c == 0 for c in cross), two_stage_pid=pid0,
+                       two_stage_q_num=tuple(two.num), two_stage_q_den=tuple(two.den),
+                       two_stage_q_bandwidth_rad_s=bw2, stats=stats)
