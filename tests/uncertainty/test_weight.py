@@ -206,3 +206,16 @@ def test_envelope_object_and_tuple_inputs_agree():
         a = fit_weight(env, order=1)
         b = fit_weight((env.w_rad_s, env.envelope), order=1)
     assert a.num == pytest.approx(b.num, rel=1e-9)
+
+
+@pytest.mark.parametrize("seed", [1, 2, 3])
+def test_random_envelopes_never_crash_and_never_violate(seed):
+    # seeded random walks in dB on random log grids from 0.1 to 1e4 rad/s: every fit is
+    # valid (zero violations from python-control's evaluation, roots in the open LHP)
+    rng = np.random.default_rng(seed)
+    w = np.unique(np.exp(rng.uniform(np.log(0.1), np.log(1e4), int(rng.integers(5, 40)))))
+    db = np.cumsum(rng.normal(0, 3, w.size))
+    db = db - db.max() + rng.uniform(-20, 10)
+    db[0] = min(db[0], -3.0)
+    for W in fit_weights((w, 10 ** (db / 20)), orders=(1, 2, 3)).values():
+        _check_weight(W)
