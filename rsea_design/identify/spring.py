@@ -1,0 +1,142 @@
+"""Spring constant from a spring-test log [TMECH12 Fig. 4].
+
+The load cell's output torque ``tau_o`` against the encoder deflection:
+
+- cRSEA [TMECH12]: tau_O = N_S k (theta_M/N_W - theta_S), theta_S = N_S theta_H,
+  so the regressor is x = N_S (theta_m/N_W - N_S theta_h) and tau_o = k x;
+- RSEA [JMD11]: tau_o = k (theta_m - theta_h), x = theta_m - theta_h.
+
+The gear ratios come from the arguments, else from the log's parameter set
+(metadata ``actuator`` naming a shipped set, e.g. ``kong2012_crsea``), else
+the log's ``truth_n_worm``/``truth_n_spur`` metadata; with none of them the
+RSEA form is used. The fit is tau_o = k x + c (c: load-cell offset) by least
+squares with sigma^2 (A^T A)^-1 standard errors; the linearity figure is the
+largest deviation from the line in % of the measured torque range.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import math
+
+import numpy as np
+
+from ..errors import ConfigError, IdentificationError
+from ..io import Log
+from ..results import Result
+
+
+@dataclasses.dataclass(frozen=True)
+class SpringFit(Result):
+    """Spring constant k with its standard error, offset and linearity."""
+
+    kind = "spring_fit"
+    k_Nm_per_rad: float
+    stderr_k_Nm_per_rad: float
+    offset_Nm: float
+    stderr_offset_Nm: float
+    linearity_percent: float
+    rms_residual_Nm: float
+    r2: float
+    n_samples: int
+    deflection_range_rad: tuple[float, float]
+    torque_range_Nm: tuple[float, float]
+    model: str
+    n_worm: float
+    n_spur: float
+    fit_deflection_rad: tuple[float, ...]
+    fit_torque_Nm: tuple[float, ...]
+    source: str = ""
+
+    def summary(self) -> dict:
+        """The CLI's JSON: k, stderr, linearity_percent and diagnostics."""
+        return {"k": self.k_Nm_per_rad, "stderr": self.stderr_k_Nm_per_rad,
+                "linearity_percent": self.linearity_percent,
+                "units": {"k": "N m/rad", "linearity_percent": "% of torque range"},
+                "offset_Nm": self.offset_Nm, "rms_residual_Nm": self.rms_residual_Nm, "r2": self.r2,
+                "n_samples": self.n_samples, "model": self.model, "source": self.source}
+
+
+def _ratios(log: Log, n_worm, n_spur):
+    if n_worm is not None and n_spur is not None:
+        return float(n_worm), float(n_spur)
+    act = str(log.metadata.get("actuator", "")).strip()
+    if act:
+        from ..params import CrseaParams, available_params, load_params
+
+        if act in available_params():
+            p = load_params(act)
+            if isinstance(p, CrseaParams):
+                return (float(n_worm) if n_worm is not None else p.n_worm,
+                        float(n_spur) if n_spur is not None else p.n_spur)
+            return None
+    if "truth_n_worm" in log.metadata and "truth_n_spur" in log.metadata:
+        try:
+            return float(log.metadata["truth_n_worm"]), float(log.metadata["truth_n_spur"])
+        except ValueError:
+            raise ConfigError(f"{log.source or 'log'}: metadata truth_n_worm/truth_n_spur are not numbers") from None
+    return None
+
+
+def identify_spring(log: Log, n_worm: float | None = None, n_spur: float | None = None,
+                    max_points: int = 2000) -> SpringFit:
+    """Fit tau_o = k x + c, x the encoder deflection (see the module docstring).
+
+    Parameters
+    ----------
+    log : Log
+        Columns ``tau_o`` [N m], ``theta_m`` [rad] and (optional, 0 if absent) ``theta_h`` [rad].
+    n_worm, n_spur : float, optional
+        Gear ratios N_W, N_S of a cRSEA (default from the log's parameter set).
+    max_points : int
+        At most this many (decimated) points are kept for the figure.
+
+    Examples
+    --------
+    >>> th = np.linspace(-1, 1, 201)
+    >>> fit = identify_spring(Log({"theta_m": th, "theta_h": 0 * th, "tau_o": 5.0 * th}))
+    >>> round(fit.k_Nm_per_rad, 12), fit.model
+    (5.0, 'rsea: tau_o = k (theta_m - theta_h)')
+    """
+    name = log.source or "log"
+    log.require("tau_o", "theta_m", purpose="the spring constant")
+    tau = np.asarray(log["tau_o"], float)
+    thm = np.asarray(log["theta_m"], float)
+    thh = np.asarray(log["theta_h"], float) if "theta_h" in log else np.zeros_like(thm)
+    ok = np.isfinite(tau) & np.isfinite(thm) & np.isfinite(thh)
+    tau, thm, thh = tau[ok], thm[ok], thh[ok]
+    ratios = _ratios(log, n_worm, n_spur)
+    if ratios is None:
+        x = thm - thh
+        model, nw, ns = "rsea: tau_o = k (theta_m - theta_h)", 1.0, 1.0
+    else:
+        nw, ns = ratios
+        if not (nw > 0 and ns > 0):
+            raise ConfigError(f"n_worm, n_spur: found {nw}, {ns}; expected positive gear ratios")
+        x = ns * (thm / nw - ns * thh)
+        model = "crsea: tau_o = N_S k (theta_m/N_W - N_S theta_h)"
+    if x.size < 10:
+        raise IdentificationError(f"{name}: {x.size} valid samples; the spring fit needs at least 10")
+    if np.ptp(x) <= 0 or np.ptp(tau) <= 0:
+        which = "deflection" if np.ptp(x) <= 0 else "torque 'tau_o'"
+        raise IdentificationError(f"{name}: the {which} never changed; missing excitation: load the "
+                                  "spring over a range of torques")
+    a = np.column_stack([x, np.ones_like(x)])
+    coef, *_ = np.linalg.lstsq(a, tau, rcond=None)
+    r = tau - a @ coef
+    dof = max(x.size - 2, 1)
+    s2 = float(r @ r) / dof
+    cov = s2 * np.linalg.inv(a.T @ a)
+    se = np.sqrt(np.diag(cov))
+    ss_tot = float(np.sum((tau - tau.mean()) ** 2))
+    idx = np.arange(x.size)
+    if idx.size > max_points:
+        idx = idx[np.linspace(0, idx.size - 1, max_points).astype(int)]
+    return SpringFit(
+        k_Nm_per_rad=float(coef[0]), stderr_k_Nm_per_rad=float(se[0]), offset_Nm=float(coef[1]),
+        stderr_offset_Nm=float(se[1]), linearity_percent=float(100 * np.max(np.abs(r)) / np.ptp(tau)),
+        rms_residual_Nm=float(math.sqrt(np.mean(r**2))), r2=1 - float(r @ r) / ss_tot,
+        n_samples=int(x.size), deflection_range_rad=(float(x.min()), float(x.max())),
+        torque_range_Nm=(float(tau.min()), float(tau.max())), model=model, n_worm=nw, n_spur=ns,
+        fit_deflection_rad=tuple(map(float, x[idx])), fit_torque_Nm=tuple(map(float, tau[idx])),
+        source=log.source)
