@@ -1,7 +1,9 @@
 # The compact RSEA of Kong, Bae & Tomizuka [TMECH12], from bench logs to firmware:
-# closed-loop FRFs of the PID loop (sine dwell at 0.2 to 1.0 N m) -> uncertainty weight W(s)
-# -> PID by pole placement (p1 = p2 = 10 rad/s, K_P = 5) + Q(s) optimized under
-# |W Q| <= -15 dB -> discretization at 1 ms (pole-zero matching) -> report -> C header.
+# identification (open-loop inertia FRF, spring test) and closed-loop FRFs of the PID loop
+# (sine dwell at 0.2 to 1.0 N m) -> uncertainty weight W(s) -> PID by pole placement
+# (p1 = p2 = 10 rad/s, K_P = 5) + Q(s) optimized under |W Q| <= -15 dB -> discretization at
+# 1 ms (pole-zero matching) -> Monte Carlo on the bench -> report -> C header.
+# (The bench has no friction test of the cRSEA; friction is identified in bae2011_rsea_smc.)
 # Paths are relative to this file. Run: rsea-design run studies/kong2012_crsea.yaml --out DIR
 name: kong2012_crsea
 description: >-
@@ -11,6 +13,10 @@ actuator:
   type: crsea
   params: kong2012_crsea
 identify:
+  inertia:
+    log: ../data/logs/inertia.csv      # open-loop multisine, tau_m -> theta_m [TMECH12 Fig. 8]
+  spring:
+    log: ../data/logs/spring.csv       # load cell against encoder deflection [TMECH12 Fig. 4]
   frf:
     logs:
       - ../data/logs/closed_loop_frf_0.2Nm.csv
@@ -27,6 +33,17 @@ synthesis:
   q_filter: {source: optimize, order: 2, margin_db: 15.0, band_rad_s: [0.1, 30.0], starts: 6}
   discretization: {sample_time_s: 0.001, method: matched}
   compare_paper_q: true
+analysis:
+  monte_carlo:
+    samples: 200
+    seed: 0
+    worm_friction_mu: [0.20, 0.30]     # the bench's true mu is 0.2; lubricant and temperature
+    ie_scale: [0.8, 1.2]               # +-20 % error of the controller's I_E
+    current_lag_s: [2.0e-5, 1.2e-4]
+    friction_scale: [0.5, 2.0]
+executor:
+  kind: local
+  max_workers: 2
 report:
   title: "Compact RSEA [TMECH12]: from bench logs to firmware"
 export:

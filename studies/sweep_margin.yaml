@@ -1,6 +1,7 @@
 # How much torque-loop bandwidth does each dB of robust-stability margin cost? [TMECH12]
 # The bench's closed-loop FRFs -> W(s) once; then, per grid point, Q(s) optimized at that
-# margin and order (with the paper's PID), verified on a dense grid and on the measured FRFs.
+# margin and order (with the paper's PID), verified on a dense grid and on the measured FRFs,
+# and a small Monte Carlo on the bench at that point's worm friction mu.
 # Each point is an independent job run by the executor (local processes here; set
 # executor.kind: dask and an address to run it on a cluster). Small enough for a few minutes.
 name: sweep_margin
@@ -26,10 +27,13 @@ synthesis:
   q_filter: {source: optimize, order: 2, margin_db: 15.0, starts: 3}
   discretization: {sample_time_s: 0.001, method: matched}
   compare_paper_q: true
+analysis:
+  monte_carlo: {samples: 8, seed: 0, sine_s: 1.0, walking_s: 2.0}
 sweep:
   parameters:
     synthesis.q_filter.margin_db: [10.0, 15.0, 20.0]
     synthesis.q_filter.order: [2, 3]
+    bench.worm_mu_true: [0.20, 0.30]   # the Monte Carlo's mu pinned to each value
 executor:
   kind: local
   max_workers: 2

@@ -38,7 +38,7 @@ def fig_bandwidth_and_error(res: SweepResult):
 
     xkey = _x_key(res)
     groups = _series(res, xkey)
-    has_err = any("worst_rms_error_Nm" in p.metrics for p in res.points)
+    has_err = any("worst_walking_rms_error_Nm" in p.metrics for p in res.points)
     fig, axes = plt.subplots(2 if has_err else 1, 1, figsize=(7, 6.5 if has_err else 3.8),
                              sharex=True, squeeze=False)
     markers = itertools.cycle("osd^v<>p")
@@ -52,16 +52,16 @@ def fig_bandwidth_and_error(res: SweepResult):
             axes[0, 0].plot(bad, [axes[0, 0].get_ylim()[0]] * len(bad), "x", color=line.get_color(),
                             label=f"{label}: infeasible")
         if has_err:
-            xe = [x for x, met, ok in pts if ok and _finite(met.get("worst_rms_error_Nm"))]
-            ye = [met["worst_rms_error_Nm"] for x, met, ok in pts
-                  if ok and _finite(met.get("worst_rms_error_Nm"))]
+            xe = [x for x, met, ok in pts if ok and _finite(met.get("worst_walking_rms_error_Nm"))]
+            ye = [met["worst_walking_rms_error_Nm"] for x, met, ok in pts
+                  if ok and _finite(met.get("worst_walking_rms_error_Nm"))]
             axes[1, 0].plot(xe, ye, marker=m, color=line.get_color(), label=label)
     axes[0, 0].set_ylabel("-3 dB bandwidth of Q [rad/s]")
     axes[0, 0].set_yscale("log")
     axes[0, 0].grid(True, which="both", alpha=0.3)
     axes[0, 0].legend(fontsize=8)
     if has_err:
-        axes[1, 0].set_ylabel("worst-case RMS torque error [N m]")
+        axes[1, 0].set_ylabel("worst-case RMS torque error, walking [N m]")
         axes[1, 0].grid(True, alpha=0.3)
     axes[-1, 0].set_xlabel(xkey + (" [dB]" if xkey.endswith("_db") else ""))
     axes[0, 0].set_title(f"sweep over {', '.join(k.split('.')[-1] for k in res.parameters)} "

@@ -64,7 +64,7 @@ def flatten(result: Any, prefix: str = "") -> list[tuple[str, Any, Any]]:
     Nested results and dicts are flattened with dotted names; sequences longer
     than a few values are summarized as ``"<n values>"``; a field ``stderr``
     (dict or result) supplies the standard error of the same-named fields, as
-    does a sibling field ``<name>_stderr``.
+    does a sibling field ``<name>_stderr`` or ``stderr_<name>``.
     """
     rows: list[tuple[str, Any, Any]] = []
     if dataclasses.is_dataclass(result):
@@ -80,10 +80,14 @@ def flatten(result: Any, prefix: str = "") -> list[tuple[str, Any, Any]]:
             continue
         if name.endswith("_stderr") and name[: -len("_stderr")] in names:
             continue
+        if name.startswith("stderr_") and name[len("stderr_"):] in names:
+            continue
         full = f"{prefix}{name}"
         err = se.get(name)
         if err is None and f"{name}_stderr" in names:
             err = dict(items)[f"{name}_stderr"]
+        if err is None and f"stderr_{name}" in names:
+            err = dict(items)[f"stderr_{name}"]
         if name == "sources" and isinstance(value, dict):
             continue  # parameter provenance: shown in the parameter table's source column
         if dataclasses.is_dataclass(value) or isinstance(value, dict):

@@ -56,10 +56,10 @@ PAPER_VALUES: tuple[PaperValue, ...] = (
     PaperValue("jmd11.stance_threshold", "stance threshold (fraction of body weight)", 0.05, "1",
                "JMD11", "phase detection (Smart Shoes)", ("actuator:stance_grf_fraction",)),
     # [TMECH12]
-    PaperValue("tmech12.ie", "extended inertia I_E", 4.255e-4, "kg m^2", "TMECH12",
+    PaperValue("tmech12.ie", "extended inertia I_E (ours: effective, I_ww/(N_W A) + I_M at the "
+               "bench's worm friction)", 4.255e-4, "kg m^2", "TMECH12",
                "open-loop FRF fit, Fig. 8",
-               ("identify.inertia:inertia_kg_m2", "identify.inertia:ie_kg_m2",
-                "identify.inertia:IE", "identify.friction:inertia_kg_m2")),
+               ("identify.inertia:IE_kg_m2",)),
     PaperValue("tmech12.kp", "PID K_P", 5.0, "1", "TMECH12", "PID from poles p1 = p2 = 10 rad/s",
                ("synthesis:pid.KP", "synthesis:pid.kp")),
     PaperValue("tmech12.kd", "PID K_D", 0.251, "s", "TMECH12", "PID from poles p1 = p2 = 10 rad/s",
@@ -75,15 +75,8 @@ PAPER_VALUES: tuple[PaperValue, ...] = (
                "Q filter design (cutoff 50 rad/s)", ("synthesis.paper_q:q_bandwidth_rad_s",)),
     PaperValue("tmech12.q_cutoff", "-3 dB bandwidth of Q (paper: 2500/(s^2 + 70.5 s + 2500))", 50.0,
                "rad/s", "TMECH12", "Q filter design", ("synthesis:q_bandwidth_rad_s",)),
-    PaperValue("tmech12.bw_pid", "torque-loop bandwidth, PID alone", 12.57, "rad/s", "TMECH12",
-               "about 2 Hz", ("synthesis:pid_bandwidth_rad_s",), note="about"),
     PaperValue("tmech12.bw_q", "torque-loop bandwidth with the Q loop", 125.7, "rad/s", "TMECH12",
                "about 20 Hz", ("synthesis:closed_loop_bandwidth_rad_s",), note="about"),
-    PaperValue("tmech12.sine_err", "RMS error, tau_d = sin(2 pi t), % of RMS desired", 0.5, "%",
-               "TMECH12", "human-subject experiment (below 0.5 %)",
-               ("analysis:sine_rms_error_percent",), note="below"),
-    PaperValue("tmech12.walk_err", "RMS error walking, % of RMS desired", 5.5, "%", "TMECH12",
-               "treadmill walking", ("analysis:walking_rms_error_percent",)),
 )
 
 

@@ -137,13 +137,14 @@ class FrictionSection(_Section):
 
 
 class InertiaSection(_Section):
-    """Extended inertia I_E from an open-loop log or FRF file."""
+    """Extended inertia I_E from an open-loop log (multisine / chirp) or an FRF file."""
 
     log: InputPath
     input_gain: PositiveFloat | None = Field(
         None, description="N m per unit of the logged input (e.g. a torque constant)")
     band_rad_s: Band | None = None
-    min_coherence: float = Field(0.8, ge=0, le=1)
+    coherence_min: float = Field(0.8, ge=0, le=1)
+    viscous: bool = Field(False, description="fit 1/(I_E s^2 + b s) instead of 1/(I_E s^2)")
 
 
 class SpringSection(_Section):
@@ -240,23 +241,28 @@ class SynthesisSection(_Section):
         True, description="also verify the paper's Q on the same W and FRFs (stage synthesis.paper_q)")
 
 
+def _range(lo_min: float, hi_max: float):
+    def check(v: tuple[float, float]) -> tuple[float, float]:
+        lo, hi = v
+        if not lo_min <= lo <= hi <= hi_max:
+            raise ValueError(f"expected [low, high] with {lo_min:g} <= low <= high <= {hi_max:g}, "
+                             f"found [{lo:g}, {hi:g}]")
+        return v
+    return AfterValidator(check)
+
+
 class MonteCarloSection(_Section):
-    """Monte Carlo on the nonlinear sampled bench."""
+    """Monte Carlo of the torque loop on the nonlinear sampled bench (uniform draws)."""
 
     samples: int = Field(200, ge=1, le=100000)
     seed: int = Field(0, ge=0)
-    worm_friction_mu: Band = (0.02, 0.12)
-    inertia_error_fraction: float = Field(0.2, ge=0, lt=1)
-    friction_error_fraction: float = Field(0.2, ge=0, lt=1)
-    delay_s: tuple[float, float] = (0.0, 0.002)
-    duration_s: float = Field(2.0, gt=0, le=120)
-
-    @field_validator("delay_s")
-    @classmethod
-    def _delay(cls, v):
-        if not 0 <= v[0] <= v[1] <= 0.1:
-            raise ValueError(f"expected [min, max] with 0 <= min <= max <= 0.1 s, found {list(v)}")
-        return v
+    worm_friction_mu: Annotated[tuple[float, float], _range(0.0, 1.0)] = (0.20, 0.30)
+    ie_scale: Annotated[tuple[float, float], _range(0.1, 10.0)] = Field(
+        (0.8, 1.2), description="error of the controller's I_E: true / modelled")
+    current_lag_s: Annotated[tuple[float, float], _range(0.0, 0.05)] = (2e-5, 1.2e-4)
+    friction_scale: Annotated[tuple[float, float], _range(0.0, 100.0)] = (0.5, 2.0)
+    sine_s: float = Field(2.0, gt=0, le=120, description="length of the sine trial [s]")
+    walking_s: float = Field(4.0, gt=0, le=120, description="length of the walking trial [s]")
 
 
 class AnalysisSection(_Section):
@@ -562,16 +568,13 @@ def _check_dependencies(path: Path, cfg: StudyConfig) -> None:
             _check_sweep_key(path, cfg, key)
 
 
-def sweep_bench_keys() -> tuple[str, ...]:
-    """Bench settings a sweep may vary: the numeric fields of the bench's ``RigSpec``."""
-    try:
-        from ..bench.rig import RigSpec
-    except ImportError:
-        return ()
-    import dataclasses
+#: bench settings a sweep may vary -> the Monte Carlo range they pin to one value
+SWEEP_BENCH_KEYS = {"worm_mu_true": "worm_friction_mu", "current_lag_s": "current_lag_s"}
 
-    return tuple(f.name for f in dataclasses.fields(RigSpec) if f.type in ("float", "int", float, int)
-                 and f.name != "seed")
+
+def sweep_bench_keys() -> tuple[str, ...]:
+    """Bench settings a sweep may vary (each pins a Monte Carlo range to one value)."""
+    return tuple(SWEEP_BENCH_KEYS)
 
 
 def _check_sweep_key(path: Path, cfg: StudyConfig, key: str) -> None:

@@ -178,6 +178,39 @@ def run_identify_friction(ctx: StageContext) -> Result:
     return _api("rsea_design.identify.friction:identify_friction")(read_log(sec.log), method=sec.method)
 
 
+def run_identify_inertia(ctx: StageContext) -> Result:
+    """Extended inertia I_E from an open-loop log or FRF (``identify.inertia.identify_inertia``)."""
+    sec = ctx.cfg.identify.inertia
+    return _api("rsea_design.identify.inertia:identify_inertia")(
+        sec.log, input_gain=sec.input_gain, band=tuple(sec.band_rad_s) if sec.band_rad_s else None,
+        coherence_min=sec.coherence_min, viscous=sec.viscous)
+
+
+def run_identify_spring(ctx: StageContext) -> Result:
+    """Spring constant from a spring-test log (``identify.spring.identify_spring``)."""
+    from ..io import read_log
+
+    params = ctx.upstream.get("actuator")
+    kw = {}
+    if params is not None and type(params).kind == "crsea_params":
+        kw = {"n_worm": params.n_worm, "n_spur": params.n_spur}
+    return _api("rsea_design.identify.spring:identify_spring")(read_log(ctx.cfg.identify.spring.log),
+                                                              **kw)
+
+
+def run_analysis(ctx: StageContext) -> Result:
+    """Monte Carlo of the synthesized torque loop on the bench (``analysis.monte_carlo``)."""
+    mc = ctx.cfg.analysis.monte_carlo
+    ctl = ctx.need("synthesis")
+    ranges = {"mu": tuple(mc.worm_friction_mu), "ie_scale": tuple(mc.ie_scale),
+              "current_lag_s": tuple(mc.current_lag_s), "friction_scale": tuple(mc.friction_scale)}
+    ex = ctx.executor()
+    return _api("rsea_design.analysis:monte_carlo")(
+        ctl.pid, (list(ctl.discrete.q_num), list(ctl.discrete.q_den)), n_samples=mc.samples,
+        seed=mc.seed, ranges=ranges, executor=ex["executor"], max_workers=ex["max_workers"],
+        address=ex.get("address"), sine_s=mc.sine_s, walking_s=mc.walking_s)
+
+
 def _frfs_for(ctx: StageContext, files) -> list:
     """The closed-loop FRFs: from the given files, else from the identify.frf stage."""
     if files:
@@ -361,6 +394,12 @@ STAGES: list[Stage] = [
     Stage("identify.friction", _identify_present("friction"), _sub("identify", "friction"), (),
           _files(lambda c: c.identify.friction.log), run_identify_friction,
           ("rsea_design.identify.friction:identify_friction",)),
+    Stage("identify.inertia", _identify_present("inertia"), _sub("identify", "inertia"), (),
+          _files(lambda c: c.identify.inertia.log), run_identify_inertia,
+          ("rsea_design.identify.inertia:identify_inertia",)),
+    Stage("identify.spring", _identify_present("spring"), _sub("identify", "spring"), ("actuator",),
+          _files(lambda c: c.identify.spring.log), run_identify_spring,
+          ("rsea_design.identify.spring:identify_spring",)),
     Stage("identify.frf", _identify_present("frf"), _sub("identify", "frf"), (),
           lambda c: list(c.identify.frf.logs), run_identify_frf,
           ("rsea_design.identify.frf:frf_from_file_or_log",)),
@@ -372,12 +411,14 @@ STAGES: list[Stage] = [
           _files(lambda c: c.synthesis.uncertainty), run_synthesis,
           ("rsea_design.synthesis.qfilter:design_torque_controller",
            "rsea_design.synthesis.pid:pid_from_poles")),
-    Stage("smc", lambda c: c.smc is not None, _sec("smc"),
-          lambda c: ("actuator", "identify.friction"), _smc_gait_files, run_smc,
-          ("rsea_design.smc:design_smc", "rsea_design.smc:SmcConfig")),
     Stage("synthesis.paper_q", _synth_present(True), _sec("synthesis"), _SYNTH_NEEDS,
           _files(lambda c: c.synthesis.uncertainty), run_synthesis_paper_q,
           ("rsea_design.synthesis.qfilter:design_torque_controller",)),
+    Stage("smc", lambda c: c.smc is not None, _sec("smc"),
+          lambda c: ("actuator", "identify.friction"), _smc_gait_files, run_smc,
+          ("rsea_design.smc:design_smc", "rsea_design.smc:SmcConfig")),
+    Stage("analysis", lambda c: c.analysis is not None, _sec("analysis"), ("synthesis",),
+          _files(), run_analysis, ("rsea_design.analysis:monte_carlo",)),
     Stage("sweep", lambda c: c.sweep is not None, _sweep_section,
           lambda c: ("actuator", "identify.friction", "identify.frf", "uncertainty"),
           _files(lambda c: c.uncertainty.frfs if c.uncertainty else None,

@@ -13,8 +13,9 @@ key varies fastest). Each point is the study with those values set, validated
 like the study itself, and runs the stages that depend on what it changes
 (``uncertainty`` when it changes an ``uncertainty.*`` key, then ``synthesis``,
 then ``analysis``), reusing the results of the stages before (identification,
-W) from the main run. ``bench.<field>`` values change the virtual bench
-(:class:`rsea_design.bench.RigSpec`) that the Monte Carlo runs on.
+W) from the main run. ``bench.worm_mu_true`` (the bench's true worm friction) and
+``bench.current_lag_s`` pin the Monte Carlo's range of that quantity to the point's
+value (the other ranges are still sampled).
 
 A point is the job ``run_point(job)``: plain data in, plain data out, so the
 ``local`` process pool and a dask cluster give identical results in the same
@@ -86,16 +87,20 @@ def apply_point(raw: dict, point: dict[str, Any]) -> tuple[dict, dict[str, Any]]
     """(study mapping with the point's config values set, bench overrides).
 
     >>> apply_point({"synthesis": {"q_filter": {"order": 2}}},
-    ...             {"synthesis.q_filter.order": 3, "bench.worm_mu_true": 0.1})
-    ({'synthesis': {'q_filter': {'order': 3}}}, {'worm_mu_true': 0.1})
+    ...             {"synthesis.q_filter.order": 3, "bench.worm_mu_true": 0.25})[0]
+    {'synthesis': {'q_filter': {'order': 3}}, 'analysis': {'monte_carlo': {'worm_friction_mu': [0.25, 0.25]}}}
     """
     out = copy.deepcopy(raw)
     out.pop("sweep", None)
     bench: dict[str, Any] = {}
+    from .schema import SWEEP_BENCH_KEYS
+
     for key, value in point.items():
         parts = key.split(".")
         if parts[0] == "bench":
             bench[parts[1]] = value
+            mc = out.setdefault("analysis", {}).setdefault("monte_carlo", {})
+            mc[SWEEP_BENCH_KEYS[parts[1]]] = [value, value]
             continue
         cur = out
         for part in parts[:-1]:
@@ -130,9 +135,9 @@ def _metrics(results: dict[str, Result]) -> dict[str, float]:
         "q_bandwidth_rad_s": ("synthesis:q_bandwidth_rad_s",),
         "closed_loop_bandwidth_rad_s": ("synthesis:closed_loop_bandwidth_rad_s",),
         "fraction_stable": ("analysis:fraction_stable",),
-        "worst_rms_error_Nm": ("analysis:worst_rms_error_Nm", "analysis:worst.rms_error_Nm",
-                               "analysis:worst_case_rms_error_Nm"),
-        "mean_rms_error_Nm": ("analysis:mean_rms_error_Nm",),
+        "worst_sine_rms_error_Nm": ("analysis:worst_sine_rms_error_Nm",),
+        "worst_walking_rms_error_Nm": ("analysis:worst_walking_rms_error_Nm",),
+        "median_walking_rms_error_Nm": ("analysis:walking_rms_error_median_Nm",),
     }
     for name, refs in wanted.items():
         for ref in refs:

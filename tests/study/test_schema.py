@@ -12,7 +12,8 @@ from rsea_design.study.schema import load_study
 GOOD = {"name": "mini", "actuator": {"params": "kong2012_crsea"},
         "identify": {"frf": {"logs": ["dwell.csv"]}},
         "uncertainty": {"order": 2},
-        "synthesis": {"q_filter": {"order": 2, "margin_db": 15}}}
+        "synthesis": {"q_filter": {"order": 2, "margin_db": 15}},
+        "analysis": {"monte_carlo": {"samples": 10}}}
 
 
 def _write(d, data, name="study.yaml"):
@@ -61,6 +62,10 @@ BAD = [
      r"synthesis: needs the uncertainty weight W\(s\).*leaves out"),
     ("needs the FRFs", ("identify", _DELETE),
      r"uncertainty: needs closed-loop FRFs.*leaves out"),
+    ("analysis without synthesis", ("synthesis", _DELETE),
+     r"analysis: needs the 'synthesis' section, which the study leaves out"),
+    ("Monte Carlo range", ("analysis.monte_carlo.worm_friction_mu", [0.3, 0.2]),
+     r"analysis\.monte_carlo\.worm_friction_mu: expected \[low, high\] with 0 <= low <= high <= 1"),
     ("missing required", ("actuator.params", _DELETE), r"study\.yaml: actuator\.params: missing \(required\)"),
     ("model mismatch", ("actuator.type", "rsea"),
      r"actuator: type: found 'rsea', but the parameter set 'kong2012_crsea' is of model 'crsea'"),

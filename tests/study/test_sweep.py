@@ -16,7 +16,9 @@ def test_expand_and_apply():
     pts = expand({"synthesis.q_filter.margin_db": [10, 15], "bench.worm_mu_true": [0.0, 0.1, 0.2]})
     assert len(pts) == 6 and pts[1] == {"synthesis.q_filter.margin_db": 10, "bench.worm_mu_true": 0.1}
     raw, bench = apply_point({"synthesis": {"pid": {"kp": 5}}, "sweep": {}}, pts[5])
-    assert raw == {"synthesis": {"pid": {"kp": 5}, "q_filter": {"margin_db": 15}}}
+    # a bench value pins the Monte Carlo's range of that quantity to the point's value
+    assert raw == {"synthesis": {"pid": {"kp": 5}, "q_filter": {"margin_db": 15}},
+                   "analysis": {"monte_carlo": {"worm_friction_mu": [0.2, 0.2]}}}
     assert bench == {"worm_mu_true": 0.2}
     present = {"uncertainty", "synthesis", "analysis"}
     assert point_stages({"synthesis.q_filter.order": 3}, present) == ["synthesis", "analysis"]

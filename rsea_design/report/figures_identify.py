@@ -1,0 +1,145 @@
+"""Figures of the identification stage, drawn from its results only (never re-fitting).
+
+- :func:`fig_friction_law`: resistive torque against speed, data and fitted law [JMD11 Fig. 2];
+- :func:`fig_friction_map`: a steady-state map with the linear and Stribeck laws;
+- :func:`fig_open_loop_frf`: measured and fitted open-loop FRF, 1/(I_E s^2) [TMECH12 Fig. 8];
+- :func:`fig_two_mass`: |H| w^2 of a flexible drive with the two-mass fit;
+- :func:`fig_spring`: spring torque against deflection with the fitted line [TMECH12 Fig. 4].
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+from ..identify.friction import FrictionFit
+from ..identify.friction_map import FrictionMapFit
+from ..identify.inertia import InertiaFit, TwoMassFit
+from ..identify.spring import SpringFit
+
+
+def _plt():
+    import matplotlib
+
+    matplotlib.use("Agg", force=False)
+    import matplotlib.pyplot as plt
+
+    return plt
+
+
+def fig_friction_law(fit: FrictionFit):
+    """Resistive torque tau - I ddtheta against speed: data (samples in motion) and the law [JMD11 Fig. 2]."""
+    plt = _plt()
+    fig, ax = plt.subplots(figsize=(6.4, 4.2))
+    w = np.asarray(fit.fit_speed_rad_s)
+    tau = np.asarray(fit.fit_torque_Nm)
+    ax.plot(w, tau, ".", ms=2.5, alpha=0.5, color="0.45", label="data (tau - I ddtheta, in motion)")
+    lo = min(float(w.min()) if w.size else fit.speed_min_rad_s, fit.speed_min_rad_s)
+    hi = max(float(w.max()) if w.size else fit.speed_max_rad_s, fit.speed_max_rad_s)
+    for part in (np.linspace(lo, -1e-9, 100), np.linspace(1e-9, hi, 100)):
+        ax.plot(part, fit.resistive_torque(part), "C3", lw=2)
+    se = fit.stderr
+    ax.plot([], [], "C3", lw=2, label=(f"a1 = {fit.a1_Nm:.4g} +- {se['a1_Nm']:.1g}, a2 = {fit.a2_Nm:.4g} +- "
+                                       f"{se['a2_Nm']:.1g} N m,\na3 = {fit.a3_Nm_s_per_rad:.4g} N m s/rad, "
+                                       f"I = {fit.IE_kg_m2:.4g} kg m^2 ({fit.method})"))
+    ax.axhline(0, color="k", lw=0.5)
+    ax.axvline(0, color="k", lw=0.5)
+    ax.set_xlabel("motor speed [rad/s]")
+    ax.set_ylabel("resistive torque [N m]")
+    ax.set_title("Resistive torque a1 + a2 sgn(w) + a3 w [JMD11 Fig. 2]")
+    ax.legend(loc="upper left", fontsize=8)
+    ax.grid(True, alpha=0.3)
+    fig.tight_layout()
+    return fig
+
+
+def fig_friction_map(fit: FrictionMapFit):
+    """Steady-state friction map (one point per run, +- its scatter) with the fitted laws."""
+    plt = _plt()
+    fig, ax = plt.subplots(figsize=(6.4, 4.2))
+    w = np.asarray(fit.speed_rad_s)
+    tau = np.asarray(fit.torque_Nm)
+    ax.errorbar(w, 1e3 * tau, yerr=1e3 * np.asarray(fit.torque_std_Nm), fmt="o", ms=3, color="0.3",
+                elinewidth=0.6, label="constant-speed runs (mean +- std)")
+    for part in (np.linspace(w.min(), -1e-9, 200), np.linspace(1e-9, w.max(), 200)):
+        ax.plot(part, 1e3 * np.asarray(fit.torque(part, "coulomb_viscous")), "C0", lw=1.8)
+        if fit.stribeck is not None:
+            ax.plot(part, 1e3 * np.asarray(fit.torque(part, "stribeck")), "C3--", lw=1.5)
+    ax.plot([], [], "C0", label=f"a1 + a2 sgn + a3 w: rms {1e3 * fit.rms_residual_Nm:.3g} mN m "
+                                f"({fit.rms_residual_percent_of_coulomb:.1f} % of a2)")
+    if fit.stribeck is not None:
+        ax.plot([], [], "C3--", label=f"Stribeck: rms {1e3 * fit.stribeck.rms_residual_Nm:.3g} mN m")
+    ax.set_xlabel("speed [rad/s]")
+    ax.set_ylabel("torque [mN m]")
+    ax.set_title(f"Steady-state friction map, chosen: {fit.chosen}")
+    ax.legend(fontsize=8)
+    ax.grid(True, alpha=0.3)
+    fig.tight_layout()
+    return fig
+
+
+def fig_open_loop_frf(fit: InertiaFit):
+    """Measured open-loop FRF and the fitted 1/(I_E s^2) (magnitude and phase) [TMECH12 Fig. 8]."""
+    plt = _plt()
+    w = np.asarray(fit.w_rad_s)
+    used = np.asarray(fit.used, bool)
+    mag = np.asarray(fit.mag_db)
+    ph = np.asarray(fit.phase_deg)
+    fig, (a1, a2) = plt.subplots(2, 1, figsize=(6.4, 5.6), sharex=True)
+    a1.semilogx(w[~used], mag[~used], "x", ms=3, color="0.6", label="measured (not used)")
+    a1.semilogx(w[used], mag[used], "o", ms=3, color="0.2", label="measured (fitted band)")
+    wd = np.geomspace(w.min(), w.max(), 400)
+    model = fit.model(wd)
+    unit = "kg m^2" if fit.input_gain_known else "per unit of input"
+    val = fit.IE_kg_m2 if fit.input_gain_known else fit.IE_per_input_unit
+    a1.semilogx(wd, 20 * np.log10(np.abs(model)), "C3", lw=1.8, label=f"1/(I_E s^2), I_E = {val:.4g} {unit}")
+    a1.set_ylabel(f"|theta/{fit.input}| [dB]")
+    a1.legend(fontsize=8)
+    a1.grid(True, which="both", alpha=0.3)
+    a1.set_title("Open-loop FRF and rigid-body fit [TMECH12 Fig. 8]")
+    a2.semilogx(w, np.unwrap(np.radians(ph)) * 180 / np.pi, "o", ms=3, color="0.2")
+    a2.semilogx(wd, np.degrees(np.angle(model)), "C3", lw=1.5)
+    a2.set_ylabel("phase [deg]")
+    a2.set_xlabel("frequency [rad/s]")
+    a2.grid(True, which="both", alpha=0.3)
+    fig.tight_layout()
+    return fig
+
+
+def fig_two_mass(fit: TwoMassFit):
+    """|H| w^2 of a flexible drive and the two-mass fit (anti-resonance and resonance marked)."""
+    plt = _plt()
+    w = np.asarray(fit.w_rad_s)
+    g = 10 ** (np.asarray(fit.mag_db) / 20) * w**2
+    fig, ax = plt.subplots(figsize=(6.4, 4.0))
+    f = w / (2 * np.pi)
+    ax.semilogy(f, g, "o", ms=3, color="0.3", label="measured |H| (2 pi f)^2")
+    ax.semilogy(f, np.abs(fit.model(w)) * w**2, "C3", lw=1.8,
+                label=f"two-mass fit: f_z {fit.fz_Hz:.1f} Hz, f_p {fit.fp_Hz:.1f} Hz, 1/J {fit.rigid_level_per_input_unit:.4g}")
+    for fr in (fit.fz_Hz, fit.fp_Hz):
+        ax.axvline(fr, color="C3", lw=0.6, ls=":")
+    ax.set_xlabel("frequency [Hz]")
+    ax.set_ylabel("|H| w^2 [per unit of input]")
+    ax.legend(fontsize=8)
+    ax.grid(True, which="both", alpha=0.3)
+    fig.tight_layout()
+    return fig
+
+
+def fig_spring(fit: SpringFit):
+    """Spring torque against deflection with the fitted line [TMECH12 Fig. 4]."""
+    plt = _plt()
+    x = np.asarray(fit.fit_deflection_rad)
+    tau = np.asarray(fit.fit_torque_Nm)
+    fig, ax = plt.subplots(figsize=(6.0, 4.2))
+    ax.plot(x, tau, ".", ms=2.5, color="0.35", label="load cell tau_o")
+    xd = np.linspace(fit.deflection_range_rad[0], fit.deflection_range_rad[1], 2)
+    ax.plot(xd, fit.k_Nm_per_rad * xd + fit.offset_Nm, "C3", lw=1.8,
+            label=f"k = {fit.k_Nm_per_rad:.4g} +- {fit.stderr_k_Nm_per_rad:.1g} N m/rad, "
+                  f"linearity {fit.linearity_percent:.2g} %")
+    ax.set_xlabel("deflection [rad]" + (" (N_S (theta_m/N_W - N_S theta_h))" if fit.model.startswith("crsea") else ""))
+    ax.set_ylabel("output torque [N m]")
+    ax.set_title("Spring torque against deflection [TMECH12 Fig. 4]")
+    ax.legend(fontsize=8)
+    ax.grid(True, alpha=0.3)
+    fig.tight_layout()
+    return fig
