@@ -96,8 +96,13 @@ def fig_open_loop_frf(fit: InertiaFit):
     a1.legend(fontsize=8)
     a1.grid(True, which="both", alpha=0.3)
     a1.set_title("Open-loop FRF and rigid-body fit [TMECH12 Fig. 8]")
-    a2.semilogx(w, np.unwrap(np.radians(ph)) * 180 / np.pi, "o", ms=3, color="0.2")
-    a2.semilogx(wd, np.degrees(np.angle(model)), "C3", lw=1.5)
+    def _wrap(deg):
+        # unwrapped, shifted so that the first point lies in (-360, 0]
+        d = np.degrees(np.unwrap(np.radians(deg)))
+        return d - 360.0 * np.ceil(d[0] / 360.0)
+
+    a2.semilogx(w, _wrap(ph), "o", ms=3, color="0.2")
+    a2.semilogx(wd, _wrap(np.degrees(np.angle(model))), "C3", lw=1.5)
     a2.set_ylabel("phase [deg]")
     a2.set_xlabel("frequency [rad/s]")
     a2.grid(True, which="both", alpha=0.3)
