@@ -1,9 +1,11 @@
 """Figures and the HTML report, drawn from stage results (never recomputing a design).
 
 Each stage keeps its figures in ``rsea_design/report/figures_<stage>.py`` as
-functions ``fig_<name>(result, ...) -> matplotlib.figure.Figure`` whose
-parameters without defaults are annotated with the ``Result`` classes they
-draw. :func:`collect_figures` finds every such function and calls it with the
+functions ``fig_<name>(result, ...) -> matplotlib.figure.Figure``. The first
+parameter is the result drawn: annotated with its ``Result`` class, or
+unannotated for every result of the module's stage; further parameters are
+filled by annotation or by name (``frfs``, ``params``, ``weight``), see
+:func:`_plan_calls`. :func:`collect_figures` finds every such function and calls it with the
 matching results of a study; :func:`build_report` rebuilds ``DIR/figures/``
 and ``DIR/report.html`` from ``DIR/results.json`` alone (the same code path
 ``rsea-design run`` and ``rsea-design report DIR`` use).
@@ -63,45 +65,67 @@ def figure_functions() -> list[tuple[str, Any]]:
     return out
 
 
-def _required_params(fn) -> list[tuple[str, Any]]:
-    """(name, annotated class or None) of the parameters without defaults."""
+def _params(fn) -> list[tuple[str, Any, bool]]:
+    """(name, annotated Result classes or None, required) of the positional/keyword parameters."""
     try:
         hints = typing.get_type_hints(fn)
     except Exception:  # noqa: BLE001 - unresolvable annotations: treat as unannotated
         hints = {}
     out = []
     for p in inspect.signature(fn).parameters.values():
-        if p.default is not inspect.Parameter.empty or p.kind in (p.VAR_POSITIONAL, p.VAR_KEYWORD):
+        if p.kind in (p.VAR_POSITIONAL, p.VAR_KEYWORD):
             continue
         tp = hints.get(p.name)
         classes = tuple(c for c in (typing.get_args(tp) or (tp,))
                         if isinstance(c, type) and issubclass(c, Result))
-        out.append((p.name, classes or None))
+        out.append((p.name, classes or None, p.default is inspect.Parameter.empty))
     return out
 
 
-def _plan_calls(module_stage: str, fn, results: dict[str, Result]) -> list[tuple[str, list[Result]]]:
-    """The calls to make: ``(stage of the first argument, arguments)`` for each match."""
-    params = _required_params(fn)
+def _extra(name: str, results: dict[str, Result]):
+    """Data a figure may ask for by parameter name (measured FRFs, the parameter set, W)."""
+    if name == "frfs" and "identify.frf" in results:
+        frfs = results["identify.frf"]
+        return frfs.to_frfs() if hasattr(frfs, "to_frfs") else None
+    if name == "params" and "actuator" in results:
+        return results["actuator"]
+    if name == "weight" and "uncertainty" in results:
+        return results["uncertainty"]
+    return None
+
+
+def _plan_calls(module_stage: str, fn, results: dict[str, Result]) -> list[tuple[str, list, dict]]:
+    """The calls to make: ``(stage of the first argument, args, kwargs)`` per matching result.
+
+    The first parameter takes each result of its annotated class or, unannotated, each
+    result of the module's stage (``figures_synthesis`` -> ``synthesis``, ``synthesis.*``).
+    Further parameters: an annotated one takes the single result of its class; by name,
+    ``frfs`` (the study's measured FRFs), ``params`` (the parameter set) and ``weight``
+    (W); a required one that cannot be filled drops the figure.
+    """
+    params = _params(fn)
     if not params:
         return []
-
-    def candidates(classes):
-        if classes is None:
-            return [(n, r) for n, r in results.items()
-                    if n == module_stage or n.startswith(module_stage + ".")]
-        return [(n, r) for n, r in results.items() if isinstance(r, classes)]
-
-    first = candidates(params[0][1])
-    if params[0][1] is None and len(first) != 1:
-        return []  # unannotated and ambiguous: nothing safe to pass
-    rest = []
-    for _, classes in params[1:]:
-        c = candidates(classes)
-        if len(c) != 1 or classes is None:
-            return []
-        rest.append(c[0][1])
-    return [(n, [r, *rest]) for n, r in first]
+    name0, classes0, _ = params[0]
+    if classes0 is None:
+        first = [(n, r) for n, r in results.items()
+                 if n == module_stage or n.startswith(module_stage + ".")]
+    else:
+        first = [(n, r) for n, r in results.items() if isinstance(r, classes0)]
+    kwargs = {}
+    for name, classes, required in params[1:]:
+        value = None
+        if classes is not None:
+            c = [r for r in results.values() if isinstance(r, classes)]
+            value = c[0] if len(c) == 1 else None
+        if value is None:
+            value = _extra(name, results)
+        if value is None:
+            if required:
+                return []
+            continue
+        kwargs[name] = value
+    return [(n, [r], kwargs) for n, r in first]
 
 
 def collect_figures(results: dict[str, Result], formats=("png", "svg"), out_dir: Path | None = None,
@@ -132,11 +156,11 @@ def collect_figures(results: dict[str, Result], formats=("png", "svg"), out_dir:
 
     figs: list[FigureFile] = []
     for module_stage, fn in figure_functions():
-        for stage, args in _plan_calls(module_stage, fn, results):
+        for stage, args, kwargs in _plan_calls(module_stage, fn, results):
             name = f"{stage.replace('.', '-')}-{fn.__name__[4:]}"
             title = (inspect.getdoc(fn) or fn.__name__).splitlines()[0]
             try:
-                fig = fn(*args)
+                fig = fn(*args, **kwargs)
             except Exception as err:  # noqa: BLE001 - a broken figure is reported, not fatal
                 figs.append(FigureFile(name, stage, title, b"", None, [],
                                        error=f"{fn.__module__}.{fn.__name__}: "

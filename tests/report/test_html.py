@@ -89,3 +89,26 @@ def test_html_is_self_contained():
     assert not re.search(r"""(src|href)=["'](https?:|//)""", html)
     assert "<script" not in html
     assert "[JMD11] Table 1 (bias term a1)" in html  # parameter provenance shown
+
+
+def fig_unannotated(res, params, mu=0.2):
+    """Draws any result of its module's stage; takes the parameter set by name."""
+    import matplotlib.pyplot as plt
+
+    fig, ax = plt.subplots()
+    ax.set_title(f"{type(res).kind} {params.name} {mu}")
+    return fig
+
+
+def fig_needs_frfs(res, frfs):
+    """Dropped when the study has no measured FRFs."""
+    raise AssertionError("called without FRFs")
+
+
+def test_unannotated_figures_get_each_stage_result_and_named_extras(monkeypatch):
+    monkeypatch.setattr(report, "figure_functions",
+                        lambda: [("actuator", fig_unannotated), ("actuator", fig_needs_frfs)])
+    res = {"actuator": load_params("bae2011_rsea"), "actuator.other": load_params("kong2012_crsea")}
+    figs = report.collect_figures(res, formats=())
+    assert [f.name for f in figs] == ["actuator-unannotated", "actuator-other-unannotated"]
+    assert all(f.error is None and f.png for f in figs)
