@@ -26,11 +26,18 @@ backward Euler.
 W.json is what 'rsea-design uncertainty --json' prints (keys num, den, ...).
 Each --frf is an FRF file or a sine-dwell log (data/logs/closed_loop_frf_*.csv).
 
+Also checked: the discrete closed loop (linearized firmware equations, sampled
+plant, one-sample delay of the Q loop) on the bench rig default_rig('crsea') at
+--ts, at its worm friction mu = 0.2 and for mu in [0.1, 0.4].
+
 --json keys: Q {num, den}, pid {KP, KI, KD}, margin_db (verified minimum),
 margin_at_rad_s, q_bandwidth_rad_s, closed_loop_bandwidth_rad_s, discrete {ts,
 method, Q_num, Q_den, Q_sos [[b0,b1,b2,a1,a2], ...] (DF2T, a0 = 1), pid_KP,
-pid_KI_Ts, pid_KD_over_Ts, pid_q0, pid_q1, pid_q2, q_max_mismatch_db}, and
-order, source, margin_w_db, margin_frf_db, solve_time_s.
+pid_KI_Ts, pid_KD_over_Ts, pid_q0, pid_q1, pid_q2, pid_den_z (the PID as
+(q0 + q1 z^-1 + q2 z^-2)/den_z), derivative_filter_cutoff_rad_s,
+q_max_mismatch_db}, and order, source, margin_w_db, margin_frf_db (null when not
+available), solve_time_s, discrete_closed_loop {nominal_mu, nominal_max_pole_abs,
+nominal_stable, mu_range, stable_mu_min, stable_mu_max}.
 An infeasible margin exits 2 with the frequency and the best reachable margin.
 """
 
@@ -102,6 +109,8 @@ def _load_weight(path: str):
 
 def run(args) -> int:
     """Design, verify, discretize; print a summary or JSON."""
+    import dataclasses
+
     import numpy as np
 
     from ..errors import ConfigError
@@ -125,10 +134,23 @@ def run(args) -> int:
     ctl = design_torque_controller(weight, frfs or None, pid, order=args.order, margin_db=args.margin_db,
                                    use_paper_q=args.paper_q, ts=args.ts, method=args.method,
                                    prewarp_rad_s=args.prewarp, constrain=constrain)
+    from ..analysis.discrete import discrete_check
+    from ..bench import default_rig
+    from ..params import load_params
+
+    rig = dataclasses.replace(default_rig("crsea"), sample_time_s=args.ts)
+    chk = discrete_check(load_params("kong2012_crsea"), rig, ctl.pid,
+                         (ctl.discrete.q_num, ctl.discrete.q_den), mu_range=(0.1, 0.4), n_mu=31)
     if args.out:
         atomic_write(args.out, ctl.to_json() + "\n")
     if args.json:
-        print_json(ctl.cli_dict())
+        out = ctl.cli_dict()
+        out["discrete_closed_loop"] = {
+            "rig": "default_rig('crsea') at --ts", "nominal_mu": chk.nominal_mu,
+            "nominal_max_pole_abs": chk.nominal_max_pole_abs, "nominal_stable": chk.nominal_stable,
+            "mu_range": [chk.mu_grid[0], chk.mu_grid[-1]], "stable_mu_min": chk.stable_mu_min,
+            "stable_mu_max": chk.stable_mu_max}
+        print_json(out)
         return 0
     v = ctl.verification
     print(f"PID: K_P = {ctl.pid.KP:.6g}, K_I = {ctl.pid.KI:.6g}, K_D = {ctl.pid.KD:.6g}")
@@ -141,5 +163,9 @@ def run(args) -> int:
     d = ctl.discrete
     print(f"discrete ({d.method}, ts = {d.ts_s:g} s): Q_num {list(d.q_num)}, Q_den {list(d.q_den)}; "
           f"max |Q(z)| - |Q(s)| up to {d.q_mismatch_up_to_rad_s:.4g} rad/s: {d.q_max_mismatch_db:.3f} dB")
-    print(f"discrete PID: q0 = {d.pid.q0:.6g}, q1 = {d.pid.q1:.6g}, q2 = {d.pid.q2:.6g}")
+    print(f"discrete PID: q0 = {d.pid.q0:.6g}, q1 = {d.pid.q1:.6g}, q2 = {d.pid.q2:.6g}, den "
+          f"{[round(c, 6) for c in d.pid.den_z]} (derivative filter {d.pid.derivative_filter_cutoff_rad_s:g} rad/s)")
+    print(f"discrete closed loop on the bench rig (mu = {chk.nominal_mu:g}): max |z| = "
+          f"{chk.nominal_max_pole_abs:.4f} ({'stable' if chk.nominal_stable else 'UNSTABLE'}); "
+          f"stable for mu in [{chk.stable_mu_min:.3g}, {chk.stable_mu_max:.3g}] of [0.1, 0.4]")
     return 0

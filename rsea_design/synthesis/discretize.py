@@ -193,10 +193,13 @@ def sos_filter(sos, x) -> np.ndarray:
 
 @dataclasses.dataclass(frozen=True)
 class DiscretePid(Result):
-    """Discrete PID (backward Euler integral and derivative) at sample time ``ts_s``.
+    """Discrete PID at sample time ``ts_s``: backward-Euler integral, filtered derivative.
 
-    ``u[k] = KP e[k] + KI_Ts sum_{j<=k} e[j] + KD_over_Ts (e[k] - e[k-1])``, i.e. in
-    velocity form ``u[k] = u[k-1] + q0 e[k] + q1 e[k-1] + q2 e[k-2]``.
+    ``i[k] = i[k-1] + T e[k]``, ``d[k] = a_d d[k-1] + (1 - a_d)(e[k] - e[k-1])/T`` with
+    ``a_d = exp(-w_d T)`` (``a_d = 0``: no filter), ``u[k] = KP e[k] + KI i[k] + KD d[k]``;
+    as one filter ``C(z) = (q0 + q1 z^-1 + q2 z^-2) / (1 - (1 + a_d) z^-1 + a_d z^-2)``
+    (``num_z``/``den_z``, descending powers of z). Without the filter this is the velocity
+    form ``u[k] = u[k-1] + q0 e[k] + q1 e[k-1] + q2 e[k-2]``.
     """
 
     kind = "discrete_pid"
@@ -209,10 +212,12 @@ class DiscretePid(Result):
     q2: float
     num_z: tuple[float, ...]
     den_z: tuple[float, ...]
+    derivative_filter_cutoff_rad_s: float = 0.0
+    d_alpha: float = 0.0
 
 
-def discretize_pid(pid, ts: float) -> DiscretePid:
-    """Backward-Euler discrete PID of ``pid`` (a :class:`PidGains`) at ``ts`` [s].
+def discretize_pid(pid, ts: float, derivative_cutoff_rad_s: float | None = None) -> DiscretePid:
+    """Discrete PID of ``pid`` (a :class:`PidGains`) at ``ts`` [s], optional derivative filter.
 
     >>> from rsea_design.synthesis.closed_loop import PidGains
     >>> d = discretize_pid(PidGains(5.0, 25.0, 0.25), 0.001)
@@ -221,8 +226,15 @@ def discretize_pid(pid, ts: float) -> DiscretePid:
     """
     if not (np.isfinite(ts) and ts > 0):
         raise ConfigError(f"sample time: found {ts}, expected a positive number [s]")
+    wd = 0.0 if derivative_cutoff_rad_s is None else float(derivative_cutoff_rad_s)
+    if not (np.isfinite(wd) and wd >= 0):
+        raise ConfigError(f"derivative filter cut-off: found {wd}, expected >= 0 rad/s (0: none)")
+    al = float(np.exp(-wd * ts)) if wd > 0 else 0.0
     ki, kd = pid.KI * ts, pid.KD / ts
-    q0, q1, q2 = pid.KP + ki + kd, -pid.KP - 2 * kd, kd
+    kdf = kd * (1 - al)
+    q0 = pid.KP + ki + kdf
+    q1 = -pid.KP * (1 + al) - ki * al - 2 * kdf
+    q2 = pid.KP * al + kdf
     return DiscretePid(ts_s=float(ts), KP=float(pid.KP), KI_Ts=float(ki), KD_over_Ts=float(kd),
                        q0=float(q0), q1=float(q1), q2=float(q2), num_z=(q0, q1, q2),
-                       den_z=(1.0, -1.0, 0.0))
+                       den_z=(1.0, -(1.0 + al), al), derivative_filter_cutoff_rad_s=wd, d_alpha=al)

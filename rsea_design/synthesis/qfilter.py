@@ -232,6 +232,8 @@ class TorqueController(Result):
                 "Q_sos": [list(s) for s in d.q_sos],
                 "pid_KP": d.pid.KP, "pid_KI_Ts": d.pid.KI_Ts, "pid_KD_over_Ts": d.pid.KD_over_Ts,
                 "pid_q0": d.pid.q0, "pid_q1": d.pid.q1, "pid_q2": d.pid.q2,
+                "pid_den_z": list(d.pid.den_z),
+                "derivative_filter_cutoff_rad_s": d.pid.derivative_filter_cutoff_rad_s,
                 "q_max_mismatch_db": d.q_max_mismatch_db,
             },
             "order": self.order,
@@ -631,15 +633,16 @@ def verify_q(q_num, q_den, weight=None, frfs=None, *, grid: tuple[float, float, 
 # --------------------------------------------------------------------------- whole design
 
 def discretize_controller(q_num, q_den, pid: PidGains, ts: float = 1e-3,
-                          method: str = "matched", prewarp_rad_s: float | None = None
-                          ) -> DiscreteController:
+                          method: str = "matched", prewarp_rad_s: float | None = None,
+                          derivative_cutoff_rad_s: float | None = None) -> DiscreteController:
     """Q(z) by ``method`` and the backward-Euler PID at ``ts``, with SOS and the Q mismatch."""
     nz, dz = c2d(q_num, q_den, ts, method, prewarp_rad_s)
     wmax = 0.1 * math.pi / ts
     return DiscreteController(ts_s=float(ts), method=method, q_num=tuple(nz), q_den=tuple(dz),
                               q_sos=tuple(tuple(s) for s in to_sos(nz, dz)),
                               q_max_mismatch_db=max_mismatch_db(q_num, q_den, nz, dz, ts, wmax),
-                              q_mismatch_up_to_rad_s=float(wmax), pid=discretize_pid(pid, ts))
+                              q_mismatch_up_to_rad_s=float(wmax),
+                              pid=discretize_pid(pid, ts, derivative_cutoff_rad_s))
 
 
 def design_torque_controller(weight=None, frfs=None, pid: PidGains | None = None, *,
@@ -650,11 +653,14 @@ def design_torque_controller(weight=None, frfs=None, pid: PidGains | None = None
                              grid: tuple[float, float, int] = DEFAULT_GRID,
                              max_q_peak_db: float = 1.0, passband_ripple_db: float = 1.0,
                              zeros: bool = False, n_starts: int = 4, constrain: str = "both",
+                             derivative_cutoff_rad_s: float | None = 300.0,
                              objective: str = "bandwidth",
                              solver_options: dict | None = None) -> TorqueController:
     """PID + Q(s): optimize Q (or take the paper's), verify it, discretize both.
 
     ``pid`` defaults to the paper's pole placement (K_P = 5, p1 = p2 = 10 rad/s).
+    ``derivative_cutoff_rad_s``: first-order filter of the discrete PID's derivative
+    (default 300 rad/s, the bench firmware's; None: unfiltered backward difference).
     ``constrain``: impose the margin against the ``"weight"``, the measured ``"frf"``
     points, or ``"both"`` (whichever are given); ``margin_db`` is verified on the same.
     """
@@ -683,7 +689,7 @@ def design_torque_controller(weight=None, frfs=None, pid: PidGains | None = None
         num, den, stats, src, order_v = list(qd.num), list(qd.den), qd.stats, "optimized", order
     basis = constrain if (weight is not None and frfs) else "both"
     ver = verify_q(num, den, weight, frfs, grid=grid, basis=basis)
-    disc = discretize_controller(num, den, pid, ts, method, prewarp_rad_s)
+    disc = discretize_controller(num, den, pid, ts, method, prewarp_rad_s, derivative_cutoff_rad_s)
     wtf = weight_tf(weight)
     return TorqueController(
         q_num=tuple(num), q_den=tuple(den), order=order_v, source=src, pid=pid,

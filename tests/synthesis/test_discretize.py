@@ -106,3 +106,23 @@ def test_discretize_bad_input():
         c2d_matched([1.0, 0.0, 0.0], [1.0, 1.0], 0.1)
     with pytest.raises(SynthesisError, match="improper"):
         to_sos([1.0, 2.0, 3.0], [1.0, 0.5])
+
+
+def test_discrete_pid_with_derivative_filter_matches_recursion():
+    # the filter form C(z) = (q0 + q1 z^-1 + q2 z^-2)/(1 - (1+a) z^-1 + a z^-2) equals the
+    # firmware recursion (bench/sim.py) sample by sample, 1e-9
+    pid = PidGains(5.0, 25.1, 0.251)
+    T, wd = 1e-3, 300.0
+    d = discretize_pid(pid, T, wd)
+    a = math.exp(-wd * T)
+    e = np.random.default_rng(1).standard_normal(200)
+    i = dd = e1 = 0.0
+    u = []
+    for ek in e:
+        dd = a * dd + (1 - a) * (ek - e1) / T
+        i = i + T * ek
+        e1 = ek
+        u.append(pid.KP * ek + pid.KI * i + pid.KD * dd)
+    np.testing.assert_allclose(scipy.signal.lfilter(d.num_z, d.den_z, e), u, rtol=1e-9, atol=1e-9)
+    with pytest.raises(ConfigError, match="derivative filter cut-off"):
+        discretize_pid(pid, T, -1.0)

@@ -137,6 +137,12 @@ def test_cli_synthesize(tmp_path, capsys, synth_weight):
     out = json.loads(capsys.readouterr().out)
     assert out["margin_db"] == pytest.approx(15.0, abs=0.01) and len(out["Q"]["den"]) == 4
     assert out["discrete"]["ts"] == 0.002
+    assert out["discrete_closed_loop"]["nominal_mu"] == 0.2
+    # the optimized PID path
+    assert main(["synthesize", "--uncertainty", str(wfile), "--pid", "optimize", "--paper-q",
+                 "--json"]) == 0
+    out = json.loads(capsys.readouterr().out)
+    assert out["pid"]["KD"] > 0 and out["pid"]["KP"] >= 0
     # bad input: one line on stderr, exit 2
     bad = tmp_path / "bad.json"
     bad.write_text("{}")
