@@ -272,8 +272,9 @@ def run_study(path: str | Path, out_dir: str | Path, force: bool = False, quiet:
     if refused is not None:
         from ..errors import ExportError
 
-        raise ExportError(f"export refused the design (results.json and the report are written; "
-                          f"no header): {refused}") from refused
+        wrote = f"{results_path}" + (f" and {report_path}" if report_path else "")
+        raise ExportError(f"export refused the design, no header written ({wrote} are written "
+                          f"and show the design): {refused}") from refused
     return StudyRun(out_dir=out, results_path=results_path, report_path=report_path,
                     figures=figures, ran=ran, cached=cached, exported=exported, results=results,
                     seconds=seconds)

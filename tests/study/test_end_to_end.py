@@ -36,7 +36,7 @@ def test_shipped_study_runs_and_rebuilds(tmp_path, study, capsys):
     if code != 0:
         # the one allowed failure: the export refuses the design; then results.json and the
         # report are still written, the refusal is shown in the report and no header exists
-        assert code == 2 and "export refused the design" in printed.err, printed.err
+        assert code == 2 and "export refused the design, no header written" in printed.err, printed.err
         assert "refused" in (out / "report.html").read_text()
         assert not list(out.glob("*.h"))
         doc, results = load_results(out)
