@@ -95,6 +95,23 @@ def motor_torque_response(tau_d: np.ndarray, t: np.ndarray, pid, params, mu: flo
                           ie_scale: float = 1.0, symbolic=None):
     """Periodic steady-state motor torque [N m] for a periodic desired torque (knee fixed).
 
+    Parameters
+    ----------
+    tau_d, t : ndarray
+        One period of the desired torque [N m], uniformly sampled at times t [s].
+    pid : PidGains
+        Gains (ignored when ``symbolic`` is given).
+    params : CrseaParams
+        The actuator.
+    mu : float
+        Worm friction of the plant (A = A(phi, mu)).
+    ie_scale : float
+        Controller's I_E estimate / true I_E.
+    symbolic : tuple of casadi.SX, optional
+        (KP, KI, KD) symbols.
+
+    Notes
+    -----
     The model: ``I_E s^2 theta_M = tau_M - tau_O/(N_S A)``, ``theta_M = N_W tau_O/(N_S k)``,
     the controller ``tau_M = ie_scale I_E s^2 theta_M + r/(N_S N_W) + C (r - tau_O)`` with
     ``r = tau_d``. With ``ie_scale = 1`` and A = N_W the torque does not depend on the PID;
@@ -114,13 +131,11 @@ def motor_torque_response(tau_d: np.ndarray, t: np.ndarray, pid, params, mu: flo
     ff = 1.0 / (params.n_spur * params.n_worm)
     # everything times s (s = jw): C s = KD s^2 + KP s + KI
     # G = (ff s + Cs) / ((1-ie_scale) ie beta s^3 + s/(N_S A) + Cs); tau_M = (ie beta s^2 + 1/(N_S A)) G tau_d
-    s_re, s_im = np.zeros_like(w), w
     if symbolic is None:
         KP, KI, KD = pid.KP, pid.KI, pid.KD
         s = 1j * w
         cs = KD * s**2 + KP * s + KI
         g = (ff * s + cs) / ((1 - ie_scale) * ie * beta * s**3 + s / (params.n_spur * a) + cs)
-        g[0] = (cs[0]) / cs[0] if abs(cs[0]) > 0 else 1.0
         h = (ie * beta * s**2 + 1 / (params.n_spur * a)) * g
         return np.fft.irfft(h * spec, n=n)
     KP, KI, KD = symbolic
@@ -139,7 +154,6 @@ def motor_torque_response(tau_d: np.ndarray, t: np.ndarray, pid, params, mu: flo
     if n % 2 == 0:
         wts[-1] = 1.0
     ms = ca.sum1(ca.DM(wts * np.abs(spec) ** 2) * mag2) / n**2
-    del s_re, s_im
     return ca.sqrt(ms)
 
 
