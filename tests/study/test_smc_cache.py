@@ -7,6 +7,8 @@ from pathlib import Path
 
 import yaml
 
+import pytest
+
 from rsea_design.study.runner import run_study
 
 ROOT = Path(__file__).resolve().parents[2]
@@ -43,6 +45,7 @@ def test_one_smc_setting_reruns_only_smc(tmp_path):
     assert abs(fit.a1_Nm - 1.509) < 0.03 * 1.509
 
 
+@pytest.mark.slow
 def test_same_identified_result_does_not_rerun_smc(tmp_path):
     # the friction log gets a new comment line: its hash changes, so identification re-runs,
     # but the fit is the same, so the SMC (keyed by the fit's hash) stays cached
