@@ -6,12 +6,14 @@ section and the upstream results; nothing is computed here.
 
 Output folder ``DIR``:
 
-- ``DIR/results.json``: ``{"format": "rsea-design-results/1", "study", "provenance",
-  "config", "stages"}``; ``stages`` maps a stage name (``identify.friction``,
-  ``synthesis``, ...) to its record ``{"stage", "key", "type", "kind", "hash",
-  "warnings", "result"}`` (and ``"cli"``: the stage's command-line JSON, e.g. the keys
-  of ``rsea-design synthesize --json``, when its result has a ``cli_dict()``) (``result`` is the stage result's ``to_dict()``; ``type`` the
-  ``module:Class`` that rebuilds it); ``provenance`` holds ``toolkit_version``,
+- ``DIR/results.json``: ``{"format": "rsea-design-results/1", "study", "description",
+  "provenance", "config", "stages"}`` (and ``"export_refused"`` when the export refused
+  the design); ``stages`` maps a stage name (``identify.friction``, ``synthesis``, ...,
+  ``export``) to its record ``{"stage", "key", "type", "kind", "hash", "warnings",
+  "result"}``: ``result`` is the stage result's ``to_dict()``, ``type`` the
+  ``module:Class`` that rebuilds it, ``warnings`` what the stage warned, and ``cli``
+  (when the result has a ``cli_dict()``) the stage's command-line JSON, e.g. the keys
+  of ``rsea-design synthesize --json``; ``provenance`` holds ``toolkit_version``,
   ``config_hash`` (of the validated config with every input path replaced by
   its file's SHA-256, so it does not depend on where the files live),
   ``study_file``, ``inputs`` (file -> SHA-256, paths relative to the study
@@ -39,7 +41,7 @@ from ..errors import ConfigError, RseaError
 from ..io import atomic_write
 from ..results import Result
 from .cache import ResultCache, file_hash, make_record, rebuild
-from .schema import StudyConfig, canonical_hash, load_study
+from .schema import canonical_hash, load_study
 
 RESULTS_FORMAT = "rsea-design-results/1"
 

@@ -3,7 +3,6 @@
 import dataclasses
 import re
 
-import pytest
 
 import rsea_design.report as report
 from rsea_design.params import CrseaParams, RseaParams, load_params
