@@ -212,7 +212,7 @@ class DiscretePid(Result):
     q2: float
     num_z: tuple[float, ...]
     den_z: tuple[float, ...]
-    derivative_filter_cutoff_rad_s: float = 0.0
+    d_filter_cutoff_rad_s: float = 0.0
     d_alpha: float = 0.0
 
 
@@ -237,4 +237,4 @@ def discretize_pid(pid, ts: float, derivative_cutoff_rad_s: float | None = None)
     q2 = pid.KP * al + kdf
     return DiscretePid(ts_s=float(ts), KP=float(pid.KP), KI_Ts=float(ki), KD_over_Ts=float(kd),
                        q0=float(q0), q1=float(q1), q2=float(q2), num_z=(q0, q1, q2),
-                       den_z=(1.0, -(1.0 + al), al), derivative_filter_cutoff_rad_s=wd, d_alpha=al)
+                       den_z=(1.0, -(1.0 + al), al), d_filter_cutoff_rad_s=wd, d_alpha=al)

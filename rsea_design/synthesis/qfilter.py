@@ -233,7 +233,7 @@ class TorqueController(Result):
                 "pid_KP": d.pid.KP, "pid_KI_Ts": d.pid.KI_Ts, "pid_KD_over_Ts": d.pid.KD_over_Ts,
                 "pid_q0": d.pid.q0, "pid_q1": d.pid.q1, "pid_q2": d.pid.q2,
                 "pid_den_z": list(d.pid.den_z),
-                "derivative_filter_cutoff_rad_s": d.pid.derivative_filter_cutoff_rad_s,
+                "derivative_filter_cutoff_rad_s": d.pid.d_filter_cutoff_rad_s,
                 "q_max_mismatch_db": d.q_max_mismatch_db,
             },
             "order": self.order,
