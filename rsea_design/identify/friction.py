@@ -46,8 +46,8 @@ from ..results import Result
 #: parameter names, in the order of the parameter vector (a1, a2, a3, I)
 PARAM_FIELDS = ("a1_Nm", "a2_Nm", "a3_Nm_s_per_rad", "IE_kg_m2")
 
-_DEFAULT_IPOPT = {"print_level": 0, "sb": "yes", "max_iter": 300, "tol": 1e-10,
-                  "acceptable_tol": 1e-8}
+_DEFAULT_IPOPT = {"print_level": 0, "sb": "yes", "max_iter": 300, "tol": 1e-9,
+                  "acceptable_tol": 1e-6, "acceptable_iter": 10}
 
 
 @dataclasses.dataclass(frozen=True)
@@ -667,8 +667,10 @@ def friction_simulation(log: Log, start: FrictionFit | None = None,
     window_s, polyorder, speed_threshold_rad_s, lag_s, delay_s, min_samples_in_motion
         As in :func:`friction_regression`.
     solver_options : mapping, optional
-        IPOPT options merged over the defaults (``print_level`` 0, ``tol`` 1e-10,
-        ``max_iter`` 300).
+        IPOPT options merged over the defaults (``print_level`` 0, ``tol`` 1e-9,
+        ``acceptable_tol`` 1e-6, ``max_iter`` 300). If the last eps stage stops at
+        ``max_iter``, its last iterate is kept when within 10 % of the previous
+        stage's estimate (``solver_status`` says so), else the fit fails.
 
     Returns
     -------
@@ -779,7 +781,7 @@ def friction_simulation(log: Log, start: FrictionFit | None = None,
             xv = np.array(opti.debug.value(opti.x)).ravel()
             qv_stage = np.array(opti.debug.value(q)).ravel()
         iters += int(stats.get("iter_count", 0))
-        status = str(stats.get("return_status", ""))
+        status = str(stats.get("return_status", status))
         opti.set_initial(opti.x, xv)
         last_x = xv
         stage_params.append(p_scale * qv_stage)
