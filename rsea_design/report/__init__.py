@@ -196,8 +196,8 @@ def build_report(out_dir: str | Path, exported: list[Path] | None = None) -> Rep
     out_dir : str or Path
         A folder written by ``rsea-design run``.
     exported : list of Path, optional
-        Files the export stage wrote (listed in the report); default: the
-        header named in the study's export section, when it exists in ``out_dir``.
+        Files the export stage wrote (listed in the report); default: those that
+        ``results.json`` lists under ``exported`` and that exist in ``out_dir``.
 
     Returns
     -------
@@ -213,8 +213,7 @@ def build_report(out_dir: str | Path, exported: list[Path] | None = None) -> Rep
     figs = collect_figures(results, formats=formats, out_dir=out / "figures") \
         if rep_cfg.get("figures", True) else []
     if exported is None:
-        exp = (doc.get("config") or {}).get("export") or {}
-        exported = [out / n for n in (exp.get("header"), exp.get("source")) if n and (out / n).exists()]
+        exported = [out / n for n in doc.get("exported", []) if (out / n).exists()]
     html = render_html(doc, results, figs, exported=[Path(p).name for p in exported])
     html_path = atomic_write(out / "report.html", html)
     paths = [p for f in figs for p in f.paths]

@@ -7,8 +7,8 @@ section and the upstream results; nothing is computed here.
 Output folder ``DIR``:
 
 - ``DIR/results.json``: ``{"format": "rsea-design-results/1", "study", "description",
-  "provenance", "config", "stages"}`` (and ``"export_refused"`` when the export refused
-  the design); ``stages`` maps a stage name (``identify.friction``, ``synthesis``, ...,
+  "provenance", "config", "stages"}`` (and ``"exported"``: the names of the files the
+  export wrote, or ``"export_refused"`` when it refused the design); ``stages`` maps a stage name (``identify.friction``, ``synthesis``, ...,
   ``export``) to its record ``{"stage", "key", "type", "kind", "hash", "warnings",
   "result"}``: ``result`` is the stage result's ``to_dict()``, ``type`` the
   ``module:Class`` that rebuilds it, ``warnings`` what the stage warned, and ``cli``
@@ -256,6 +256,7 @@ def run_study(path: str | Path, out_dir: str | Path, force: bool = False, quiet:
             doc["export_refused"] = f"{type(err).__name__}: {err}"
         else:
             exported = [Path(f) for f in rep.files] + extra
+            doc["exported"] = [p.name for p in exported]
             rec = make_record("export", "", rep)
             doc["stages"]["export"] = rec
             results["export"] = rep
