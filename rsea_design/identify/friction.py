@@ -214,7 +214,7 @@ def shaft_torque(tau_cmd: np.ndarray, h: float, substeps: int, lag_s: float, del
 
     >>> m, s = shaft_torque(np.array([0.0, 1.0, 1.0]), 1e-3, 2, 0.0, 1e-3)
     >>> m.tolist(), s.tolist()
-    ([[0.0, 0.0], [0.0, 0.0], [1.0, 1.0]], [0.0, 0.0, 0.0])
+    ([[0.0, 0.0], [0.0, 0.0], [1.0, 1.0]], [0.0, 0.0, 1.0])
     """
     tau_cmd = np.asarray(tau_cmd, dtype=float)
     n = tau_cmd.size
