@@ -18,14 +18,21 @@ smc:
     grf_fraction: 0.05        # [JMD11]: stance above 5 % of body weight
   desired:
     method: profile           # [JMD11] Fig. 8 shape
-    profile: {stance_flexion_Nm: 0.5, swing_flexion_Nm: 1.0, swing_extension_Nm: 1.0}
+    # a few N m, as [JMD11] assists: its bench test commands a 1 rad spring deflection
+    # (5 N m with the assumed k = 5 N m/rad); 0.5-1 N m left the spring nearly undeflected and
+    # every error an order of magnitude below Table 2. 3 N m keeps the motor command of the
+    # fast middle-aged walk below the 15 N m limit.
+    profile: {stance_flexion_Nm: 2.0, swing_flexion_Nm: 3.0, swing_extension_Nm: 3.0}
   controller:
     lambda_per_s: 50.0
     eta_rad_s2: 20.0
     gain: bound               # Slotine & Li bound over the +- ranges below
     uncertainty: {a1: 0.2, a2: 0.2, a3: 0.2, inertia: 0.2, k: 0.1}
     speed_filter_hz: 50.0
-    knee_accel_filter_hz: 30.0
+    # the knee acceleration is the double difference of a 4096-count encoder: at 30 Hz its
+    # estimate error is quantization noise, the same in both phases (28 / 26 rad/s^2 RMS in
+    # swing / stance, measured on the young walk); at 10 Hz it is 21 / 15 rad/s^2, lag in swing
+    knee_accel_filter_hz: 10.0
     sign_width_rad_s: 0.3
   layers:
     phi_min_rad_s: 0.2
@@ -33,8 +40,10 @@ smc:
     transition_min_s: 0.02
     transition_max_s: 0.2
     shape: smoothstep
-    # [JMD11] orders Phi_SW < Phi_ST; on this bench the simulation finds the opposite
-    # (swing chatters more), so the order is left to the optimizer (see the smc docs).
+    # [JMD11] orders Phi_SW < Phi_ST; on this bench (inertia 0.02 kg m^2) the simulation finds
+    # the opposite (stance error grows with Phi as fast as swing error: the Coulomb dead band
+    # a2/I_M = 48 rad/s^2 while the motor sticks; swing chatters a little more), so the order
+    # is left to the optimizer (see the rsea_design.smc.design docs).
     swing_thinner: false
   rig:                        # default_rig("rsea") of rsea_design.bench, with:
     plant_substeps: 10        # plant at 10 kHz
@@ -42,7 +51,10 @@ smc:
     seed: 0
   cost:
     form: constrained
-    chatter_limit_Nm: 0.004
+    # a design requirement, not a perception threshold (no figure for knee-torque ripple at
+    # 20-100 Hz is in the seed papers): about a third of what plain sgn SMC gives on this bench
+    # (0.011-0.015 N m, both walks), i.e. the layer must remove two thirds of the ripple
+    chatter_limit_Nm: 0.005
     error_swing: 1.0
     error_stance: 1.0
     cutoff_hz: 20.0

@@ -4,11 +4,16 @@ Definitions (both per gait phase, over the samples of that phase after a settlin
 
 * **RMS torque error** [N m]: ``sqrt(mean((tau_o - tau_d)^2))`` with ``tau_o = k (theta_M -
   theta_H)`` the true spring torque applied to the knee, as in [JMD11] Table 2.
-* **Chattering index** [N m]: the RMS of the output torque ``tau_o`` after a zero-phase
-  high-pass filter (4th-order Butterworth, run forward and backward with
-  ``scipy.signal.sosfiltfilt``; cutoff 20 Hz by default, above human motion), i.e. the
-  torque ripple the wearer feels. The **input chattering** is the same index of the motor
-  torque command u [N m] (what one hears from the motor).
+* **Chattering index** [N m]: the RMS of the output torque's deviation from the desired
+  torque, ``tau_o - tau_d``, after a zero-phase high-pass filter (4th-order Butterworth, run
+  forward and backward with ``scipy.signal.sosfiltfilt``; cutoff 20 Hz by default, above
+  human motion), i.e. the torque ripple the wearer feels beyond the assistance asked for.
+  When the desired torque has nothing above the cutoff this is the high-passed output torque
+  itself; a per-stride profile of a few N m does have some (its sin^2 windows start and end
+  within 0.1-0.3 s: about 0.004 N m RMS above 20 Hz at 3 N m, as large as the chattering
+  limit), and that commanded content is not chattering, so it is taken out.
+  The **input chattering** is the same index of the motor torque command u [N m] (what one
+  hears from the motor).
 """
 
 from __future__ import annotations
@@ -44,9 +49,9 @@ def trial_metrics(tau_o: np.ndarray, u: np.ndarray, tau_d: np.ndarray, stance: n
     tau_o = np.atleast_2d(tau_o)
     u = np.atleast_2d(u)
     err = tau_o - tau_d[None, :]
+    ripple = highpass(err, cutoff_hz, sample_time_s)
     return {"rms_error_Nm": phase_rms(err, stance, valid),
-            "chatter_Nm": phase_rms(highpass(tau_o, cutoff_hz, sample_time_s), stance, valid),
+            "chatter_Nm": phase_rms(ripple, stance, valid),
             "input_chatter_Nm": phase_rms(highpass(u, cutoff_hz, sample_time_s), stance, valid),
             "rms_error_total_Nm": np.sqrt(np.mean(err[:, valid] ** 2, axis=-1)),
-            "chatter_total_Nm": np.sqrt(np.mean(
-                highpass(tau_o, cutoff_hz, sample_time_s)[:, valid] ** 2, axis=-1))}
+            "chatter_total_Nm": np.sqrt(np.mean(ripple[:, valid] ** 2, axis=-1))}
