@@ -159,3 +159,21 @@ def test_frf_from_file_or_log_dispatch(tmp_path):
     np.testing.assert_allclose(read_frf(p, validate=False).coherence, frf.coherence)
     with pytest.raises(InputError, match="no such file"):
         F.frf_from_file_or_log(tmp_path / "missing.csv")
+
+
+def test_periodic_frf_detrend_removes_constant_speed_drift():
+    # periodic response plus a constant-speed drift (a free shaft): the drift over each period
+    # is removed exactly (y[next period start] - y[start]), the lines match the periodic part
+    n, h = 500, 1e-3
+    k = np.arange(n)
+    lines = np.array([3, 7, 20])
+    u1 = sum(np.cos(2 * np.pi * line * k / n) for line in lines)
+    y1 = sum(0.5 / line * np.cos(2 * np.pi * line * k / n - 0.3) for line in lines)
+    u = np.tile(u1, 4)
+    y = np.tile(y1, 4) + 0.37 * np.arange(4 * n) * h
+    log = Log({"t": np.arange(4 * n) * h, "u": u, "y": y})
+    exact = 0.5 / lines * np.exp(-0.3j)
+    frf = F.mean_periodic_frf(log, "u", "y", n, lines=lines, detrend=True)
+    np.testing.assert_allclose(frf.response, exact, rtol=1e-10)
+    raw = F.mean_periodic_frf(log, "u", "y", n, lines=lines)
+    assert np.max(np.abs(raw.response / exact - 1)) > 0.1  # without it the ramp leaks into the lines
