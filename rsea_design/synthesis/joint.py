@@ -32,7 +32,7 @@ from ..errors import ConfigError, SynthesisError
 from ..results import Result
 from .closed_loop import PidGains, frd_from_frf
 from .qfilter import (SolveStats, _PASSBAND_FRACTIONS, _ipopt_opts, _q_eval, _q_from_x,
-                      _sections, bandwidth_3db, synthesize_q)
+                      _sections, _x_from_den, bandwidth_3db, synthesize_q)
 
 
 def pid_basis(w_rad_s, ts: float | None = None, derivative_cutoff_rad_s: float | None = None):
@@ -163,22 +163,7 @@ def joint_design(frfs, pid0: PidGains, *, order: int = 2, margin_db: float = 15.
     solver = ca.nlpsol("joint", "ipopt", {"x": x, "f": -lb, "g": g}, _ipopt_opts(solver_options))
     # start: the two-stage Q (all-pole, in this parametrization) and C0
     den2 = np.asarray(two.den)
-    x0q = []
-    roots = np.roots(den2)
-    cplx = sorted([r for r in roots if r.imag > 1e-9], key=lambda r: abs(r))
-    real = sorted([r.real for r in roots if abs(r.imag) <= 1e-9])
-    for kind in nsec:
-        if kind == 1:
-            x0q.append(math.log(-real.pop(0) / w_ref))
-        else:
-            if cplx:
-                r = cplx.pop(0)
-                wn, z = abs(r), -r.real / abs(r)
-            else:
-                r1, r2 = -real.pop(0), -real.pop(0)
-                wn, z = math.sqrt(r1 * r2), (r1 + r2) / (2 * math.sqrt(r1 * r2))
-            x0q += [math.log(wn / w_ref), math.log(min(max(z, 0.051), 4.99))]
-    x0q += [0.0] * (order - 1)
+    x0q = _x_from_den(den2, order, w_ref)
     lr = math.log(gain_ratio)
     lbx = []
     ubx = []

@@ -351,6 +351,26 @@ def _q_eval(x, order, nu):
 _PASSBAND_FRACTIONS = np.logspace(-3, 0, 40)
 
 
+def _x_from_den(den, order: int, w_ref: float) -> list[float]:
+    """Section parameters (log w/w_ref, log zeta) of an all-pole denominator; c = 0."""
+    roots = np.roots(np.asarray(den, dtype=float))
+    cplx = sorted([r for r in roots if r.imag > 1e-9], key=abs)
+    real = sorted([-r.real for r in roots if abs(r.imag) <= 1e-9])
+    x = []
+    for kind in _sections(order):
+        if kind == 1:
+            x.append(math.log(real.pop(0) / w_ref))
+        else:
+            if cplx:
+                r = cplx.pop(0)
+                wn, z = abs(r), -r.real / abs(r)
+            else:
+                r1, r2 = real.pop(0), real.pop(0)
+                wn, z = math.sqrt(r1 * r2), (r1 + r2) / (2 * math.sqrt(r1 * r2))
+            x += [math.log(wn / w_ref), math.log(min(max(z, 0.0501), 4.99))]
+    return x + [0.0] * (order - 1)
+
+
 def _build_solver(order, nu_con, logw2_con, nu_band, level, peak, objective, options,
                   ripple=10 ** (-1 / 20)):
     nx = sum(_sections(order)) + (order - 1)
@@ -500,6 +520,17 @@ def synthesize_q(weight=None, frfs=None, *, order: int = 2, margin_db: float = 1
         if objective == "bandwidth":
             x0.append(math.log(0.3 * scale))
         starts.append(x0)
+    if objective == "band" and not zeros:
+        # |1 - Q|^2 has a plateau (Q ~ 0 in the band) that IPOPT walks into from poor starts;
+        # start from the bandwidth-optimal Q instead (feasible, near the useful region)
+        try:
+            bw_q = synthesize_q(weight, frfs, order=order, margin_db=margin_db, grid=grid,
+                                max_q_peak_db=max_q_peak_db, passband_ripple_db=passband_ripple_db,
+                                n_starts=n_starts, max_refinements=max_refinements,
+                                solver_options=solver_options)
+            starts.insert(0, _x_from_den(bw_q.den, order, w_ref))
+        except SynthesisError:
+            pass
     # exchange rounds: solve on the grid, check |W Q| on the 10x denser verification grid,
     # add the violating local maxima to the constraint points, solve again
     wdense = np.logspace(np.log10(grid[0]), np.log10(grid[1]), int(grid[2]) * 10)
@@ -508,9 +539,10 @@ def synthesize_q(weight=None, frfs=None, *, order: int = 2, margin_db: float = 1
     t0 = time.perf_counter()
     for rounds in range(1, max_refinements + 2):
         opts = dict(solver_options or {})
-        if objective == "band":
+        if objective == "band" and rounds == 1:
             # the exact Hessian of log mean |1 - Q|^2 is indefinite far from the optimum and
-            # IPOPT then walks to a flat Q ~ 0; L-BFGS converges reliably
+            # IPOPT then walks to a flat Q ~ 0; L-BFGS converges reliably from the starts (the
+            # exchange rounds start at the optimum, where L-BFGS's first step is too long)
             opts = {"ipopt.hessian_approximation": "limited-memory", **opts}
         if rounds > 1:
             opts = {"ipopt.warm_start_init_point": "yes", "ipopt.mu_init": 1e-4, **opts}
