@@ -64,6 +64,7 @@ def run(args) -> int:
     if info["report"]:
         print(f"report:  {info['report']}")
     for p in info["exported"]:
-        print(f"header:  {p}" if p.endswith(".h") else f"source:  {p}")
+        label = "header:" if p.endswith(".h") else "source:" if p.endswith(".c") else "file:"
+        print(f"{label:8} {p}")
     print(f"stages run: {', '.join(res.ran) or 'none'}; from cache: {', '.join(res.cached) or 'none'}")
     return 0

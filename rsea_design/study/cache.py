@@ -125,3 +125,30 @@ class ResultCache:
         atomic_write(self._path(stage, key), json.dumps(rec, indent=1, allow_nan=False))
         rec["result_obj"] = result
         return rec
+
+    # ---- steps that write files into the output folder (export, report)
+
+    def get_step(self, name: str, key: str, out_dir: str | Path) -> dict | None:
+        """The record of a file-writing step, when its key matches and its files are unchanged."""
+        p = self.folder / f"step-{name}.json"
+        try:
+            rec = json.loads(p.read_text(encoding="utf-8"))
+        except (OSError, ValueError):
+            return None
+        if rec.get("key") != key:
+            return None
+        out = Path(out_dir)
+        for rel, h in rec.get("hashes", {}).items():
+            f = out / rel
+            if not f.is_file() or file_hash(f) != h:
+                return None
+        return rec.get("step")
+
+    def put_step(self, name: str, key: str, out_dir: str | Path, step: dict) -> None:
+        """Remember a file-writing step: its key, what it returned, the hashes of its files."""
+        out = Path(out_dir)
+        files = list(step.get("files", []))
+        hashes = {rel: file_hash(out / rel) for rel in files if (out / rel).is_file()}
+        atomic_write(self.folder / f"step-{name}.json",
+                     json.dumps({"key": key, "step": step, "hashes": hashes}, indent=1,
+                                allow_nan=False))

@@ -20,7 +20,9 @@ Output folder ``DIR``:
   file) and ``python``.
 - ``DIR/figures/*.png``, ``*.svg`` and ``DIR/report.html``: see :mod:`rsea_design.report`.
 - the firmware header named in the ``export`` section, when the study has one.
-- ``DIR/.cache/``: stage records keyed by the hash of their inputs (see :mod:`.cache`).
+- ``DIR/.cache/``: stage records keyed by the hash of their inputs (see :mod:`.cache`);
+  the export and the report are keyed too (by the hash of ``results.json`` and of the
+  toolkit's source) and are redone only when either changed or a file they wrote is gone.
 
 Nothing is written when the config does not validate.
 """
@@ -91,6 +93,20 @@ class Progress:
                 step["last"] = pct
                 self.line(f"    {label}: {done}/{total} jobs")
         return cb
+
+
+def code_hash() -> str:
+    """SHA-256 of the toolkit's source (``*.py`` and templates): keys the export and report steps."""
+    import hashlib
+
+    root = Path(__file__).resolve().parents[1]
+    h = hashlib.sha256()
+    for f in sorted(root.rglob("*")):
+        if f.is_file() and (f.suffix in (".py", ".j2") or "templates" in f.parts) \
+                and "__pycache__" not in f.parts:
+            h.update(str(f.relative_to(root)).encode())
+            h.update(f.read_bytes())
+    return h.hexdigest()
 
 
 def _portable(data: Any, file_hashes: dict[str, str]) -> Any:
@@ -244,22 +260,35 @@ def run_study(path: str | Path, out_dir: str | Path, force: bool = False, quiet:
     prog.line(f"wrote {results_path}")
 
     exported: list[Path] = []
-    refused: RseaError | None = None
+    refused: str | None = None
+    code = code_hash()
     if cfg.export is not None:
         from .stages import run_export
 
-        prog.line("export ...")
-        try:
-            rep, extra = run_export(cfg, results_path, out, results)
-        except RseaError as err:
-            refused = err
-            doc["export_refused"] = f"{type(err).__name__}: {err}"
+        key = canonical_hash({"results": file_hash(results_path), "export": doc["config"]["export"],
+                              "code": code, "force": False})
+        step = None if force else cache.get_step("export", key, out)
+        if step is not None:
+            prog.line("export (cached)")
         else:
-            exported = [Path(f) for f in rep.files] + extra
-            doc["exported"] = [p.name for p in exported]
-            rec = make_record("export", "", rep)
-            doc["stages"]["export"] = rec
-            results["export"] = rep
+            prog.line("export ...")
+            try:
+                rep, extra = run_export(cfg, results_path, out, results)
+            except RseaError as err:
+                step = {"refused": f"{type(err).__name__}: {err}", "files": [], "record": None}
+            else:
+                files = [Path(f) for f in rep.files] + extra
+                step = {"refused": None, "files": [p.name for p in files],
+                        "record": {k: v for k, v in make_record("export", key, rep).items()}}
+            cache.put_step("export", key, out, step)
+        if step["refused"] is not None:
+            refused = step["refused"]
+            doc["export_refused"] = refused
+        else:
+            exported = [out / n for n in step["files"]]
+            doc["exported"] = list(step["files"])
+            doc["stages"]["export"] = step["record"]
+            results["export"] = rebuild(step["record"])
             for p in exported:
                 prog.line(f"wrote {p}")
         atomic_write(results_path, json.dumps(doc, indent=1, allow_nan=False))
@@ -269,15 +298,25 @@ def run_study(path: str | Path, out_dir: str | Path, force: bool = False, quiet:
     if cfg.report is not None:
         from ..report import build_report
 
-        rep = build_report(out, exported=exported)
-        report_path, figures = rep.html_path, rep.figures
-        prog.line(f"wrote {report_path} ({len(figures)} figure files)")
+        key = canonical_hash({"results": file_hash(results_path), "code": code})
+        step = None if force else cache.get_step("report", key, out)
+        if step is not None:
+            report_path = out / "report.html"
+            figures = [out / "figures" / n for n in step["figures"]]
+            prog.line(f"report (cached): {report_path}")
+        else:
+            rep = build_report(out, exported=exported)
+            report_path, figures = rep.html_path, rep.figures
+            cache.put_step("report", key, out,
+                           {"files": ["report.html"] + [f"figures/{p.name}" for p in figures],
+                            "figures": [p.name for p in figures]})
+            prog.line(f"wrote {report_path} ({len(figures)} figure files)")
     if refused is not None:
         from ..errors import ExportError
 
         wrote = f"{results_path}" + (f" and {report_path}" if report_path else "")
         raise ExportError(f"export refused the design, no header written ({wrote} are written "
-                          f"and show the design): {refused}") from refused
+                          f"and show the design): {refused}")
     return StudyRun(out_dir=out, results_path=results_path, report_path=report_path,
                     figures=figures, ran=ran, cached=cached, exported=exported, results=results,
                     seconds=seconds)

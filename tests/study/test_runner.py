@@ -139,3 +139,23 @@ def test_progress_lines_only_when_asked(frf_files, capsys):
 def test_report_of_a_folder_without_results(tmp_path, capsys):
     assert main(["report", str(tmp_path)]) == 2
     assert "results.json: no such file" in capsys.readouterr().err
+
+
+def test_unchanged_run_does_not_redraw_the_report(frf_files, monkeypatch):
+    import rsea_design.report as report
+
+    d = frf_files
+    out = d / "out"
+    run_study(_study(d), out, quiet=True)
+    html = (out / "report.html").read_text()
+
+    def boom(*a, **k):
+        raise AssertionError("report redrawn although nothing changed")
+
+    monkeypatch.setattr(report, "build_report", boom)
+    again = run_study(_study(d), out, quiet=True)
+    assert again.report_path.read_text() == html and again.figures
+    # a report file gone (or edited): the report step runs again
+    (out / "report.html").unlink()
+    with pytest.raises(AssertionError, match="report redrawn"):
+        run_study(_study(d), out, quiet=True)
