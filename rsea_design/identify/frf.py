@@ -258,9 +258,11 @@ def _period_spectra(log: Log, input: str, output: str, period_samples: int,
         # is y[start of next period] - y[start]; the periodic part cancels in that difference
         nxt = np.array([y[(first + p + 1) * n] if (first + p + 1) * n < y.size else np.nan
                         for p in range(yp.shape[0])])
-        if np.isnan(nxt[-1]):
-            nxt[-1] = yp[-1, -1] + (yp[-1, -1] - yp[-1, -2])
         slope = (nxt - yp[:, 0]) / n
+        if np.isnan(slope[-1]):
+            # the record ends with this period: take the drift of the period before (constant
+            # speed), or the last step when there is only one period
+            slope[-1] = slope[-2] if slope.size > 1 else yp[-1, -1] - yp[-1, -2]
         yp -= slope[:, None] * np.arange(n)[None, :]
     U = np.fft.rfft(u[idx].reshape(-1, n), axis=1)
     Y = np.fft.rfft(yp, axis=1)
