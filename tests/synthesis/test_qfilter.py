@@ -71,8 +71,21 @@ def test_band_objective_keeps_q_near_one_in_band(synth_weight):
     qp = 2500 / (s**2 + 70.5 * s + 2500)
     v = verify_q(d.num, d.den, synth_weight)
     assert v.margin_w_db >= 15 - 1e-3
-    # its mean |1 - Q|^2 in the band is no worse than the paper's Q scaled to the same margin
-    assert d.stats.objective <= np.mean(np.abs(1 - qp) ** 2) * 4
+    # the objective is what it says (mean |1 - Q|^2 over 0.1..30 rad/s, 120 log points) and
+    # lower than the paper Q's on the same band
+    assert d.stats.objective == pytest.approx(np.mean(np.abs(1 - q) ** 2), rel=0.05)
+    assert d.stats.objective < np.mean(np.abs(1 - qp) ** 2)
+
+
+def test_band_objective_on_bench(bench_frfs):
+    w = np.logspace(-1, np.log10(30), 120)
+    s = 1j * w
+    qp = 2500 / (s**2 + 70.5 * s + 2500)
+    for order in (2, 3):
+        d = synthesize_q(None, bench_frfs, order=order, objective="band")
+        q = np.polyval(d.num, s) / np.polyval(d.den, s)
+        assert verify_q(d.num, d.den, frfs=bench_frfs).margin_frf_db >= 15 - 1e-4
+        assert np.mean(np.abs(1 - q) ** 2) < np.mean(np.abs(1 - qp) ** 2)
 
 
 def test_infeasible_margin_says_where_and_best_margin():
