@@ -21,19 +21,35 @@ error the layer absorbs -- inertia mismatch times the motor's acceleration, lag 
 knee-acceleration estimate -- is large, and the error inside the layer, about
 ``k Phi |f - f_hat| / (K lambda)``, grows with Phi) and a thick one in stance (the knee hardly
 moves, the motor speed keeps crossing zero, and stick-slip makes a thin layer hunt). What this
-bench (``default_rig("rsea")``, true inertia 15 % above the model) shows:
+bench (``default_rig("rsea")``: one sample of delay, 1 ms current lag, 4096-count encoders;
+true inertia 15 % above the model; the study's 2-3 N m profile) shows, measured term by term:
 
-* the error of both phases grows with Phi at about the same rate: in stance the motor sticks
-  for 10-20 % of the time, and a stuck motor only breaks away once ``I K |S| / Phi`` exceeds
-  the Coulomb level a2, a dead band of ``e ~ a2 Phi / (I K lambda)`` that grows with Phi just
-  as the swing error does;
-* thin layers chatter in *both* phases (the discrete loop with one sample of delay and the
-  1 ms current lag becomes a limit cycle once K T / Phi is large), and a bit more in swing,
-  where the motor never sticks; static friction absorbs part of the stance ripple;
-* so the optimizer makes the *stance* layer the thinner one, and the gain is in stance
-  error (12-20 % on the two walks), not the swing gain of [JMD11] Table 2. The study file
-  therefore sets ``layers.swing_thinner: false``; the tests check the claims for the phase
-  that gets the thinner layer and record the literal [JMD11] ordering as an expected failure.
+* the model error in swing is larger, but not by much: inertia mismatch x motor acceleration
+  30 vs 11 rad/s^2 RMS (swing vs stance), knee-acceleration estimate 21 vs 15 rad/s^2 with
+  the 10 Hz filter (at 30 Hz it is encoder noise, 28 vs 26, the same in both phases);
+* in stance the motor sticks (10-20 % of the samples, 20-35 speed reversals per second
+  against 4-5 in swing), and a stuck motor breaks away only once ``I K |S| / Phi`` exceeds
+  the Coulomb level a2 (the friction compensation is zero at zero speed): a dead band of
+  ``|S| ~ a2 Phi / (I K)``, i.e. an equivalent model error a2/I = 48 rad/s^2 that makes the
+  stance error grow with Phi almost as fast as the swing error (0.040 vs 0.051 N m at
+  Phi = 6.4 rad/s); the swing error also has a floor that no layer removes (the 50 Hz
+  speed filter lags the unfiltered d(tau_d)/dt / k in S: about 0.03 N m on the young walk);
+* thin layers chatter in *both* phases, a bit more in swing: the chattering is a limit cycle
+  of the sampled loop once ``K T_d / Phi`` is large (T_d: delay + ZOH + current lag). With
+  no delay and no current lag the thin-layer chattering falls five-fold (0.015 -> 0.003 N m
+  at Phi = 0.1 rad/s); static friction above Coulomb (``rig.static_friction_ratio`` 1.4-1.5)
+  changes it by less than 2 %, so the stick-slip hunting [JMD11] sees in stance is not what
+  limits the layer here (the soft 5 N m/rad spring filters the motor's ripple);
+* so the optimizer makes the *stance* layer the thinner one on the tuning walk, and the
+  gain is in stance error, not the swing gain of [JMD11] Table 2. The study file therefore
+  sets ``layers.swing_thinner: false``; the tests check the claims for the phase that gets
+  the thinner layer and record the literal [JMD11] ordering as an expected failure.
+
+A heavier output-side inertia (0.1 kg m^2, an RE40 behind ~80:1; k = 10 N m/rad) doubles the
+swing error's slope against stance and gives Table 2's magnitudes at Phi = 3.2 rad/s (0.127 /
+0.056 N m), but not the ordering (swing still chatters as much), and the faster middle-aged
+walk then needs more than the 15 N m torque limit -- consistent with [JMD11] walking slowly
+(1.5 km/h). That is a change of the shared parameter set's assumptions, left for review.
 """
 
 from __future__ import annotations
