@@ -20,8 +20,9 @@ smc:
     method: profile           # [JMD11] Fig. 8 shape
     # a few N m, as [JMD11] assists: its bench test commands a 1 rad spring deflection
     # (5 N m with the assumed k = 5 N m/rad); 0.5-1 N m left the spring nearly undeflected and
-    # every error an order of magnitude below Table 2. 3 N m keeps the motor command of the
-    # fast middle-aged walk below the 15 N m limit.
+    # every error an order of magnitude below Table 2. At 3 N m the motor command peaks at
+    # 11.7 N m on the young walk; on the faster middle-aged walk it touches the 15 N m limit
+    # (0.4 % of the samples at Phi = 3 rad/s).
     profile: {stance_flexion_Nm: 2.0, swing_flexion_Nm: 3.0, swing_extension_Nm: 3.0}
   controller:
     lambda_per_s: 50.0
@@ -52,8 +53,9 @@ smc:
   cost:
     form: constrained
     # a design requirement, not a perception threshold (no figure for knee-torque ripple at
-    # 20-100 Hz is in the seed papers): about a third of what plain sgn SMC gives on this bench
-    # (0.011-0.015 N m, both walks), i.e. the layer must remove two thirds of the ripple
+    # 20-100 Hz is in the seed papers): well under half of what plain sgn SMC gives on this
+    # bench (0.011-0.015 N m, both walks), and above the ripple of thick layers on the faster
+    # walk (0.0044 N m at Phi = 5 rad/s), so that both walks have feasible layers
     chatter_limit_Nm: 0.005
     error_swing: 1.0
     error_stance: 1.0

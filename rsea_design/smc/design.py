@@ -33,13 +33,17 @@ true inertia 15 % above the model; the study's 2-3 N m profile) shows, measured 
   ``|S| ~ a2 Phi / (I K)``, i.e. an equivalent model error a2/I = 48 rad/s^2 that makes the
   stance error grow with Phi almost as fast as the swing error (0.040 vs 0.051 N m at
   Phi = 6.4 rad/s); the swing error also has a floor that no layer removes (the 50 Hz
-  speed filter lags the unfiltered d(tau_d)/dt / k in S: about 0.03 N m on the young walk);
+  speed filter lags the unfiltered d(tau_d)/dt / k in S: about 0.03 N m on the young walk,
+  0.012 N m with a 150 Hz filter, which also halves the chattering -- and leaves sgn SMC
+  itself near the limit, so there is no trade-off left to optimize);
 * thin layers chatter in *both* phases, a bit more in swing: the chattering is a limit cycle
-  of the sampled loop once ``K T_d / Phi`` is large (T_d: delay + ZOH + current lag). With
-  no delay and no current lag the thin-layer chattering falls five-fold (0.015 -> 0.003 N m
-  at Phi = 0.1 rad/s); static friction above Coulomb (``rig.static_friction_ratio`` 1.4-1.5)
-  changes it by less than 2 %, so the stick-slip hunting [JMD11] sees in stance is not what
-  limits the layer here (the soft 5 N m/rad spring filters the motor's ripple);
+  of the sampled loop once ``K T_d / Phi`` is large (T_d: delay + ZOH + current lag + speed
+  filter). At Phi = 0.1 rad/s it is 0.0122 / 0.0105 N m (swing / stance), 0.0066 / 0.0061
+  without the sample of delay, 0.0041 / 0.0040 without the current lag too; static friction
+  40 % above Coulomb (``rig.static_friction_ratio: 1.4``) adds 4 %, and the plain sgn of
+  eq. 14 in f_hat instead of tanh (``sign_width_rad_s: 0``) 1 %, so the stick-slip hunting
+  [JMD11] sees in stance is not what limits the layer here (the soft 5 N m/rad spring
+  filters the motor's ripple);
 * so the optimizer makes the *stance* layer the thinner one on the tuning walk, and the
   gain is in stance error, not the swing gain of [JMD11] Table 2. The study file therefore
   sets ``layers.swing_thinner: false``; the tests check the claims for the phase that gets
