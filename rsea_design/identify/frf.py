@@ -32,6 +32,18 @@ __all__ = ["sine_dwell_frf", "h1_frf", "periodic_frf", "mean_periodic_frf",
            "frf_from_file_or_log", "fit_sinusoid"]
 
 
+#: log metadata copied into the FRF's metadata
+_PASS_KEYS = ("amplitude_Nm", "experiment", "actuator", "seed", "rig_current_lag_s",
+              "rig_delay_samples", "rig_sample_time_s")
+
+
+def _pass_metadata(log: Log, meta: dict) -> dict:
+    for key in _PASS_KEYS:
+        if key in log.metadata:
+            meta[key] = str(log.metadata[key])
+    return meta
+
+
 def _name(log: Log) -> str:
     return log.source or "log"
 
@@ -149,7 +161,7 @@ def sine_dwell_frf(log: Log) -> Frf:
         qual[i] = qu * qy
     order = np.argsort(w)
     meta = {"method": "sine_dwell", "input": u_name, "output": y_name}
-    for key in ("amplitude_Nm", "experiment", "actuator", "seed"):
+    for key in _PASS_KEYS:
         if key in log.metadata:
             meta[key] = str(log.metadata[key])
     return Frf(w_rad_s=w[order], response=resp[order], coherence=qual[order], metadata=meta,
@@ -230,7 +242,7 @@ def h1_frf(log: Log, input: str, output: str, nperseg: int | None = None,
     coh = np.clip(np.abs(puy[keep]) ** 2 / (puu[keep] * np.maximum(pyy[keep], 1e-300)), 0.0, 1.0)
     meta = {"method": "h1_welch", "input": input, "output": output, "nperseg": str(nperseg),
             "averages": str(max(1, (n - nperseg) // (nperseg // 2) + 1))}
-    for key in ("amplitude_Nm", "experiment", "actuator", "seed"):
+    for key in _PASS_KEYS:
         if key in log.metadata:
             meta[key] = str(log.metadata[key])
     return Frf(w_rad_s=w[keep], response=resp, coherence=coh, metadata=meta, source=log.source)
@@ -356,8 +368,8 @@ def mean_periodic_frf(log: Log, input: str, output: str, period_samples: int,
     meta = {"method": "periodic_mean", "input": input, "output": output,
             "periods": str(U.shape[0]), "period_samples": str(int(period_samples)),
             "rel_std": f"{rel:.6g}"}
-    return Frf(w_rad_s=w, response=resp, coherence=_period_coherence(U, Y), metadata=meta,
-               source=log.source)
+    return Frf(w_rad_s=w, response=resp, coherence=_period_coherence(U, Y),
+               metadata=_pass_metadata(log, meta), source=log.source)
 
 
 def _have_validator() -> bool:
@@ -383,7 +395,8 @@ def frf_from_file_or_log(path: str | Path | Log, input: str | None = None, outpu
 
     - an FRF file (columns ``w``, ``re``, ``im`` ...) is read as it is;
     - a log with ``dwell_w_rad_s`` metadata: :func:`sine_dwell_frf`;
-    - ``period_samples`` given (or in the metadata): :func:`mean_periodic_frf`;
+    - ``period_samples`` given (or in the metadata): :func:`mean_periodic_frf` (drift
+      removed; the first period skipped as a transient when there are more than two);
     - otherwise :func:`h1_frf`. ``input``/``output`` default to the metadata's
       ``input``/``output``, else ``tau_m`` and ``theta_m`` (the open-loop test).
     """
@@ -407,7 +420,9 @@ def frf_from_file_or_log(path: str | Path | Log, input: str | None = None, outpu
             raise InputError(f"{_name(log)}: metadata 'period_samples': found "
                              f"{log.metadata['period_samples']!r}, expected an integer") from None
     if period_samples:
-        frf = mean_periodic_frf(log, u, y, int(period_samples), drop_last=drop_last)
+        n_per = log.n_samples // int(period_samples) - int(drop_last)
+        frf = mean_periodic_frf(log, u, y, int(period_samples), drop_last=drop_last,
+                                skip_periods=1 if n_per > 2 else 0, detrend=True)
         if band is not None:
             keep = (frf.w_rad_s >= band[0]) & (frf.w_rad_s <= band[1])
             frf = Frf(frf.w_rad_s[keep], frf.response[keep], frf.coherence[keep], frf.metadata,

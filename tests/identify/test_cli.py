@@ -45,6 +45,11 @@ def test_identify_inertia_and_spring_json(tmp_path, capsys):
     assert set(("IE", "stderr", "band_rad_s")) <= set(out) and len(out["band_rad_s"]) == 2
     truth = float(log.metadata["truth_extended_inertia_kg_m2"])
     assert abs(out["IE"] / truth - 1) < 0.03 and out["per_unit"] is False
+    # the same through `rsea-design frf` and the FRF file it writes
+    listed = _json(capsys, ["frf", str(p), "--out", str(tmp_path / "frf"), "--json"])
+    assert listed[0]["method"] == "periodic_mean"
+    again = _json(capsys, ["identify", "inertia", listed[0]["frf"], "--json"])
+    assert again["IE"] == pytest.approx(out["IE"], rel=1e-9)
     sp = run_experiment("spring", seed=2)
     p = write_log(tmp_path / "spring.csv", sp)
     out = _json(capsys, ["identify", "spring", str(p), "--json"])
