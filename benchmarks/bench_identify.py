@@ -38,8 +38,10 @@ def main() -> None:
     t_sim = time.perf_counter() - t0
     for name, fit, t in (("friction: regression", reg, t_reg), ("friction: simulation error", sim, t_sim)):
         err = np.max(np.abs(fit.params / truth - 1)) * 100
-        rows.append((name, log.n_samples, dur, t, f"max |err| {err:.3f} % of a1,a2,a3,I"
-                     + (f"; {fit.n_segments} segments, {fit.iterations} IPOPT it." if fit.method == "simulation" else "")))
+        note = f"max |err| {err:.3f} % of a1,a2,a3,I"
+        if fit.method == "simulation":
+            note += f"; {fit.n_segments} segments, {fit.iterations} IPOPT it."
+        rows.append((name, log.n_samples, dur, t, note))
     ilog = run_experiment("inertia", seed=0, periods=20, period_s=2.0)
     ie = float(ilog.metadata["truth_extended_inertia_kg_m2"])
     t0 = time.perf_counter()

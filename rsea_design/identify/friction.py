@@ -791,7 +791,8 @@ def friction_simulation(log: Log, start: FrictionFit | None = None,
     xvec = opti.x
     jac = ca.Function("resid_jac", [xvec, eps_par], [ca.jacobian(res, xvec)])
     jm = jac(last_x, eps_schedule[-1]).sparse()
-    rv = np.array(ca.Function("resid", [xvec, eps_par], [res])(last_x, eps_schedule[-1])).ravel() * sigma                  # [rad]
+    resid_fun = ca.Function("resid", [xvec, eps_par], [res])
+    rv = np.array(resid_fun(last_x, eps_schedule[-1])).ravel() * sigma   # [rad]
     nv = xvec.shape[0]
     hmat = (jm.T @ jm).toarray()
     if link_b.size:

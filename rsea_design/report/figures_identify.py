@@ -119,7 +119,8 @@ def fig_two_mass(fit: TwoMassFit):
     f = w / (2 * np.pi)
     ax.semilogy(f, g, "o", ms=3, color="0.3", label="measured |H| (2 pi f)^2")
     ax.semilogy(f, np.abs(fit.model(w)) * w**2, "C3", lw=1.8,
-                label=f"two-mass fit: f_z {fit.fz_Hz:.1f} Hz, f_p {fit.fp_Hz:.1f} Hz, 1/J {fit.rigid_level_per_input_unit:.4g}")
+                label=f"two-mass fit: f_z {fit.fz_Hz:.1f} Hz, f_p {fit.fp_Hz:.1f} Hz, "
+                      f"1/J {fit.rigid_level_per_input_unit:.4g}")
     for fr in (fit.fz_Hz, fit.fp_Hz):
         ax.axvline(fr, color="C3", lw=0.6, ls=":")
     ax.set_xlabel("frequency [Hz]")

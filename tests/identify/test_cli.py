@@ -75,7 +75,8 @@ def test_cli_errors_one_line_exit_2(tmp_path, capsys):
     t = np.arange(2000) * 1e-3
     from rsea_design.io import Log
 
-    p = write_log(tmp_path / "oneway.csv", Log({"t": t, "tau_m": 2 + np.sin(t), "theta_m": 3 * t + 0.1 * np.sin(5 * t)}))
+    one_way = {"t": t, "tau_m": 2 + np.sin(t), "theta_m": 3 * t + 0.1 * np.sin(5 * t)}
+    p = write_log(tmp_path / "oneway.csv", Log(one_way))
     assert main(["identify", "friction", str(p), "--method", "regression"]) == 2
     err = capsys.readouterr().err.strip().splitlines()
     assert len(err) == 1 and "direction only" in err[0] and "missing excitation" in err[0]
