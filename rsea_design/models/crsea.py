@@ -45,6 +45,36 @@ def effective_inertia(p):
     return p[3] / (p[0] * amplification(p)) + p[2]
 
 
+def worm_friction_from_inertia(effective_inertia_kg_m2: float, p: CrseaParams) -> float:
+    """The worm friction mu that makes I_ww/(N_W A(phi, mu)) + I_M equal a measured inertia.
+
+    The open-loop FRF of [TMECH12] Fig. 8 measures the effective inertia; with the
+    parameter set's I_ww, I_M and worm geometry this gives A and hence mu (the rig's
+    actual worm friction, which the nominal model A = N_W leaves out).
+    Raises ConfigError when the inertia is below the frictionless I_E (it would need
+    A above N_W, which no mu >= 0 gives).
+
+    >>> from rsea_design.params import load_params
+    >>> p = load_params("kong2012_crsea")
+    >>> round(worm_friction_from_inertia(4.255e-4, p), 6)
+    0.0
+    """
+    from ..errors import ConfigError
+    from .worm import worm_friction_for
+
+    excess = effective_inertia_kg_m2 - p.motor_inertia_kg_m2
+    if not excess > 0:
+        raise ConfigError(f"effective inertia {effective_inertia_kg_m2:.4g} kg m^2 is not above the "
+                          f"motor's {p.motor_inertia_kg_m2:.4g} kg m^2: no worm amplification explains it")
+    amp = p.worm_wheel_inertia_kg_m2 / (p.n_worm * excess)
+    mu = float(worm_friction_for(amp, p.worm_angle_rad, p.worm_radius_ratio))
+    if mu < -1e-9:
+        raise ConfigError(f"effective inertia {effective_inertia_kg_m2:.4g} kg m^2 is below the "
+                          f"frictionless I_E = {p.extended_inertia_kg_m2:.4g} kg m^2 (it would need "
+                          f"A = {amp:.3f} > N_W = {p.n_worm:g}); expected an inertia at or above I_E")
+    return max(mu, 0.0)
+
+
 def output_torque(theta_m, theta_s, p):
     """tau_O = N_S k (theta_M/N_W - theta_S) [N m]."""
     return p[1] * p[4] * (theta_m / p[0] - theta_s)

@@ -30,3 +30,19 @@ def worm_amplification(phi, mu, radius_ratio):
 def radius_ratio_for(n_worm: float, phi: float) -> float:
     """The r_ww/r_wg that makes A(phi, 0) = n_worm."""
     return float(n_worm / np.tan(phi))
+
+
+def worm_friction_for(amplification, phi, radius_ratio):
+    """The friction coefficient mu at which A(phi, mu) equals ``amplification`` (inverse of A).
+
+    mu = (sin phi - a cos phi) / (a sin phi - cos phi), with a = A / (r_ww/r_wg).
+
+    >>> import math
+    >>> phi = math.radians(84); r = radius_ratio_for(10.0, phi)
+    >>> round(float(worm_friction_for(worm_amplification(phi, 0.2, r), phi, r)), 12)
+    0.2
+    """
+    sym = _is_symbolic(amplification, phi, radius_ratio)
+    sin, cos = (ca.sin, ca.cos) if sym else (np.sin, np.cos)
+    a = amplification / radius_ratio
+    return (sin(phi) - a * cos(phi)) / (a * sin(phi) - cos(phi))

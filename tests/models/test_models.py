@@ -70,3 +70,19 @@ def test_crsea_static_balance():
     assert dx[1] == pytest.approx(0.0, abs=1e-8 * tau_m / 4.255e-4)  # vs tau_m / I_E
     tau_o = float(crsea.output_torque(th_m, 0.0, pv))
     assert tau_o == pytest.approx(p.n_spur * p.n_worm * tau_m, rel=1e-5)
+
+
+@pytest.mark.parametrize("mu", [0.0, 0.05, 0.2, 0.35])
+def test_worm_friction_from_effective_inertia_inverts_the_model(mu):
+    # closed form: I_eff = I_ww / (N_W A(phi, mu)) + I_M, inverted for mu
+    p = load_params("kong2012_crsea")
+    ieff = float(crsea.effective_inertia(crsea.param_vector(p, mu=mu)))
+    assert crsea.worm_friction_from_inertia(ieff, p) == pytest.approx(mu, abs=1e-9)
+
+
+def test_worm_friction_from_too_small_inertia_is_an_error():
+    from rsea_design.errors import ConfigError
+
+    p = load_params("kong2012_crsea")
+    with pytest.raises(ConfigError, match="below the frictionless I_E"):
+        crsea.worm_friction_from_inertia(3e-4, p)
