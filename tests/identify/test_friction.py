@@ -162,3 +162,25 @@ def test_error_bad_columns_and_method():
     tau, theta = _turning()
     with pytest.raises(InputError, match=r"method: found 'newton', expected 'regression' or 'simulation'"):
         Fr.identify_friction(_log(tau, theta), method="newton")
+
+
+@pytest.mark.slow
+def test_statistical_stderr_calibrated_when_the_model_is_exact():
+    # the estimator's own smoothed model + white angle noise (2 mrad): the Jacobian standard
+    # errors (larger of sigma^2 (J^T J)^-1 and the segment-cluster sandwich) must describe the
+    # spread of the estimates: over 8 noise draws |z| < 3.5 and the spread of z within 0.3..1.6
+    # (measured 0.5..0.9: the max of the two covariances is slightly conservative)
+    truth = np.array([0.8, 0.5, 0.12, 0.025])
+    h, n = 1e-3, 5000
+    t = np.arange(n) * h
+    u = 0.8 + 2.5 * np.sin(2 * np.pi * 0.9 * t) + 1.5 * np.sin(2 * np.pi * 2.3 * t + 1)
+    th = Fr.simulate_smooth(truth, u, h, [0.0, 0.0], 0.05, substeps=2)
+    z = []
+    for seed in range(8):
+        rng = np.random.default_rng(seed)
+        log = Log({"t": t, "tau_m": u, "theta_m": th + 2e-3 * rng.standard_normal(n)}, {}, "mc.csv")
+        fit = Fr.friction_simulation(log, eps_schedule=[0.5, 0.05], substeps=2)
+        z.append((fit.params - truth) / np.array([fit.stderr_statistical[f] for f in Fr.PARAM_FIELDS]))
+    z = np.array(z)
+    assert np.all(np.abs(z) < 3.5), z
+    assert np.all((z.std(axis=0) > 0.3) & (z.std(axis=0) < 1.6)), z.std(axis=0)
