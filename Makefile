@@ -1,10 +1,11 @@
-# Quick start: `make demo` then `make test`. Both create .venv on first use.
+# Quick start: `make demo`, then `make test`. Both create .venv on first use.
 PY ?= python3
 VENV := .venv
 BIN := $(VENV)/bin
 STAMP := $(VENV)/.installed
+OUT := reports
 
-.PHONY: demo test test-slow bench data clean
+.PHONY: demo test test-slow test-all bench browser clean
 
 $(STAMP): pyproject.toml
 	$(PY) -m venv $(VENV)
@@ -12,21 +13,36 @@ $(STAMP): pyproject.toml
 	$(BIN)/pip install --quiet -e '.[test]'
 	touch $(STAMP)
 
-# Runs the default studies on the shipped data; writes the report and the firmware header.
+# Checks the shipped bench logs regenerate byte for byte, runs the two default studies on the
+# shipped data, and prints where their reports and firmware headers are.
 demo: $(STAMP)
 	$(BIN)/rsea-design bench all --out data/logs --check
+	$(BIN)/rsea-design run studies/kong2012_crsea.yaml --out $(OUT)/kong2012_crsea
+	$(BIN)/rsea-design run studies/bae2011_rsea_smc.yaml --out $(OUT)/bae2011_rsea_smc
+	@echo
+	@echo "reports:  $(OUT)/kong2012_crsea/report.html  $(OUT)/bae2011_rsea_smc/report.html"
+	@echo "headers:  $(OUT)/kong2012_crsea/rsea_gains.h  $(OUT)/bae2011_rsea_smc/rsea_gains.h"
 
-# The tests that `make test` runs (everything not marked slow), within 10 minutes on 2 cores.
-test: $(STAMP)
+# Every test not marked slow (under 10 minutes on 2 cores). Installs Debian's chromium for the
+# report's browser test when it is missing and we are root; without it that test skips.
+test: $(STAMP) browser
 	$(BIN)/python -m pytest -q -m "not slow" rsea_design tests
 
-# The slow tests only.
-test-slow: $(STAMP)
+# The slow tests only (end-to-end studies, 200-sample Monte Carlo, held-out walk checks).
+test-slow: $(STAMP) browser
 	$(BIN)/python -m pytest -q -m slow tests
+
+test-all: test test-slow
+
+browser:
+	@command -v chromium >/dev/null 2>&1 || { [ "$$(id -u)" = 0 ] && \
+	  apt-get update -qq >/dev/null && \
+	  DEBIAN_FRONTEND=noninteractive apt-get install -y -qq chromium >/dev/null; } || \
+	  echo "chromium is not installed: the browser test of the report will skip"
 
 # Benchmarks: each script prints a table.
 bench: $(STAMP)
 	@for f in benchmarks/*.py; do echo "== $$f"; $(BIN)/python $$f || exit 1; done
 
 clean:
-	rm -rf $(VENV) reports/out .pytest_cache
+	rm -rf $(VENV) .pytest_cache $(OUT)/kong2012_crsea $(OUT)/bae2011_rsea_smc $(OUT)/sweep_margin
