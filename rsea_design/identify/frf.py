@@ -372,6 +372,24 @@ def mean_periodic_frf(log: Log, input: str, output: str, period_samples: int,
                metadata=_pass_metadata(log, meta), source=log.source)
 
 
+def signals_and_period(log: Log, input: str | None = None, output: str | None = None,
+                       period_samples: int | None = None) -> tuple[str, str, int | None]:
+    """Input and output column names and the period (samples) of a log, from its metadata.
+
+    Explicit arguments win; otherwise ``input``/``output`` metadata (default ``tau_m`` ->
+    ``theta_m``) and ``period_samples`` metadata (None for a non-periodic log).
+    """
+    u = input or str(log.metadata.get("input", "tau_m")).strip()
+    y = output or str(log.metadata.get("output", "theta_m")).strip()
+    if period_samples is None and "period_samples" in log.metadata:
+        try:
+            period_samples = int(float(log.metadata["period_samples"]))
+        except ValueError:
+            raise InputError(f"{_name(log)}: metadata 'period_samples': found "
+                             f"{log.metadata['period_samples']!r}, expected an integer") from None
+    return u, y, period_samples
+
+
 def _have_validator() -> bool:
     import importlib.util
 
@@ -411,14 +429,7 @@ def frf_from_file_or_log(path: str | Path | Log, input: str | None = None, outpu
         log = _read_log_any(path)
     if "dwell_w_rad_s" in log.metadata:
         return sine_dwell_frf(log)
-    u = input or str(log.metadata.get("input", "tau_m")).strip()
-    y = output or str(log.metadata.get("output", "theta_m")).strip()
-    if period_samples is None and "period_samples" in log.metadata:
-        try:
-            period_samples = int(float(log.metadata["period_samples"]))
-        except ValueError:
-            raise InputError(f"{_name(log)}: metadata 'period_samples': found "
-                             f"{log.metadata['period_samples']!r}, expected an integer") from None
+    u, y, period_samples = signals_and_period(log, input, output, period_samples)
     if period_samples:
         n_per = log.n_samples // int(period_samples) - int(drop_last)
         frf = mean_periodic_frf(log, u, y, int(period_samples), drop_last=drop_last,

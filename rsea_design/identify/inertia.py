@@ -32,7 +32,8 @@ import numpy as np
 from ..errors import IdentificationError, InputError
 from ..io import Frf, Log
 from ..results import Result
-from .frf import _have_validator, frf_from_file_or_log, h1_frf, is_frf_file, mean_periodic_frf
+from .frf import (_have_validator, frf_from_file_or_log, h1_frf, is_frf_file, mean_periodic_frf,
+                  signals_and_period)
 
 #: the input columns that are torques [N m] (input_gain 1 unless given)
 TORQUE_INPUTS = ("tau_m", "tau_d", "tau_o")
@@ -263,14 +264,7 @@ def inertia_frf(source: str | Path | Log | Frf, input: str | None = None, output
 
         source = read_log(path, validate=_have_validator())
     log = source
-    u = input or str(log.metadata.get("input", "tau_m")).strip()
-    y = output or str(log.metadata.get("output", "theta_m")).strip()
-    if period_samples is None and "period_samples" in log.metadata:
-        try:
-            period_samples = int(float(log.metadata["period_samples"]))
-        except ValueError:
-            raise InputError(f"{log.source or 'log'}: metadata 'period_samples': found "
-                             f"{log.metadata['period_samples']!r}, expected an integer") from None
+    u, y, period_samples = signals_and_period(log, input, output, period_samples)
     if period_samples:
         n_per = log.n_samples // int(period_samples)
         skip = (1 if n_per - int(drop_last) > 2 else 0) if skip_periods is None else int(skip_periods)
