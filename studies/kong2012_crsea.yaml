@@ -3,6 +3,10 @@
 # (sine dwell at 0.2 to 1.0 N m) -> uncertainty weight W(s) -> PID by pole placement
 # (p1 = p2 = 10 rad/s, K_P = 5) + Q(s) optimized under |W Q| <= -15 dB -> discretization at
 # 1 ms (pole-zero matching) -> Monte Carlo on the bench -> report -> C header.
+# The verification plant is the identified one: the worm friction mu follows from the measured
+# effective inertia (plant stage); the discrete closed-loop check, the Monte Carlo range and the
+# export's stability check all use it. (The paper's PID is unstable at 1 kHz with an ideal
+# worm, mu = 0: the report says so; the rig's mu ~ 0.2 stabilizes it.)
 # (The bench has no friction test of the cRSEA; friction is identified in bae2011_rsea_smc.)
 # Paths are relative to this file. Run: rsea-design run studies/kong2012_crsea.yaml --out DIR
 name: kong2012_crsea
@@ -37,7 +41,9 @@ analysis:
   monte_carlo:
     samples: 200
     seed: 0
-    worm_friction_mu: [0.20, 0.30]     # the bench's true mu is 0.2; lubricant and temperature
+    # worm friction mu: not set, so the range starts at the mu identified from the open-loop
+    # inertia (plant stage: I_eff = I_ww/(N_W A(mu)) + I_M) and goes 0.1 up (lubricant, cold,
+    # wear raise it); set worm_friction_mu: [lo, hi] to override.
     ie_scale: [0.8, 1.2]               # +-20 % error of the controller's I_E
     current_lag_s: [2.0e-5, 1.2e-4]
     friction_scale: [0.5, 2.0]

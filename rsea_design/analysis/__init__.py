@@ -1,7 +1,8 @@
-"""Analysis stage: discrete closed-loop checks and Monte Carlo robustness on the bench."""
+"""Analysis stage: the verification plant, discrete closed-loop checks, Monte Carlo on the bench."""
 
-from .discrete import DiscreteCheck, discrete_check, discrete_loop
+from .discrete import DiscreteCheck, discrete_check, discrete_loop, loop_design
 from .montecarlo import DEFAULT_RANGES, RobustnessReport, monte_carlo, run_sample, sample_jobs
+from .plant import WormPlant, worm_plant
 
-__all__ = ["DEFAULT_RANGES", "DiscreteCheck", "RobustnessReport", "discrete_check", "discrete_loop",
-           "monte_carlo", "run_sample", "sample_jobs"]
+__all__ = ["DEFAULT_RANGES", "DiscreteCheck", "RobustnessReport", "WormPlant", "discrete_check",
+           "discrete_loop", "loop_design", "monte_carlo", "run_sample", "sample_jobs", "worm_plant"]

@@ -12,7 +12,9 @@ noise, saturation and Coulomb friction, at sample time T::
 with J = I_ww/(N_W A) + I_M the motor-side inertia for the worm amplification
 A(phi, mu), F(z) the acceleration-estimate biquad and a_d = exp(-w_d T). The
 closed-loop poles are the eigenvalues of the interconnection (python-control
-``interconnect``); the loop is stable when all have |z| < 1.
+``interconnect``, built once for the whole toolkit by
+:func:`rsea_design.controller.linear.torque_loop_linear`, which the export's check
+uses too); the loop is stable when all have |z| < 1.
 """
 
 from __future__ import annotations
@@ -20,20 +22,45 @@ from __future__ import annotations
 import dataclasses
 import math
 
-import control
 import numpy as np
 
 from ..errors import ConfigError
 from ..results import Result
 
 
-def _tf(num, den, dt):
-    return control.tf(list(np.atleast_1d(num).astype(float)), list(np.atleast_1d(den).astype(float)), dt)
+def loop_design(params, rig, pid, ie_scale: float = 1.0):
+    """The bench firmware's torque controller as a :class:`~rsea_design.controller.ControllerDesign`.
+
+    PID with backward-Euler integrator and the rig's first-order derivative filter,
+    the rig's acceleration biquad, I_E scaled by ``ie_scale`` in the inertia term; no
+    Q sections (:func:`discrete_loop` passes Q(z) itself).
+    """
+    from ..bench.sim import accel_filter_coefficients
+    from ..controller.design import ControllerDesign
+
+    kp, ki, kd = (pid.KP, pid.KI, pid.KD) if hasattr(pid, "KP") else (float(g) for g in pid)
+    T = rig.sample_time_s
+    ad = math.exp(-rig.derivative_filter_cutoff_rad_s * T)
+    b_a, a_a = accel_filter_coefficients(rig)
+    return ControllerDesign(
+        controller="torque_loop", toolkit_version="", study_name="", config_hash="",
+        actuator=params.name, sample_time_s=T, n_spur=params.n_spur, n_worm=params.n_worm,
+        spring_k_Nm_per_rad=params.spring_k_Nm_per_rad,
+        extended_inertia_kg_m2=params.extended_inertia_kg_m2, friction_a1_Nm=0.0,
+        friction_a2_Nm=0.0, friction_a3_Nm_s_per_rad=0.0, torque_limit_Nm=math.inf,
+        has_torque_loop=True, pid_kp=float(kp), pid_ki_per_s=float(ki), pid_kd_s=float(kd),
+        pid_i_b0=float(ki) * T, pid_i_b1=0.0, pid_d_a=ad, pid_d_b=float(kd) * (1 - ad) / T,
+        inertia_compensation=float(ie_scale),
+        accel_sos=(float(b_a[0]), float(b_a[1]), float(b_a[2]), float(a_a[1]), float(a_a[2])))
 
 
 def discrete_loop(params, rig, pid, q_z=None, mu: float | None = None, ie_scale: float = 1.0,
                   motor_friction_a3_Nm_s_per_rad: float | None = None):
     """Linear discrete closed loop tau_D -> tau_O (python-control StateSpace, dt = T).
+
+    Built by :func:`rsea_design.controller.linear.torque_loop_linear` (the firmware's
+    difference equations) for the controller of :func:`loop_design` and the bench's
+    plant (current lag, delay, viscous friction, worm amplification A(phi, mu)).
 
     Parameters
     ----------
@@ -49,11 +76,9 @@ def discrete_loop(params, rig, pid, q_z=None, mu: float | None = None, ie_scale:
     ie_scale : float
         Scale of I_E in the controller's inertia cancellation.
     """
-    from ..bench.sim import accel_filter_coefficients
+    from ..controller.linear import torque_loop_linear
     from ..models.worm import worm_amplification
 
-    kp, ki, kd = (pid.KP, pid.KI, pid.KD) if hasattr(pid, "KP") else (float(g) for g in pid)
-    T = rig.sample_time_s
     mu_v = rig.worm_mu_true if mu is None else float(mu)
     if not (np.isfinite(mu_v) and mu_v >= 0):
         raise ConfigError(f"mu: found {mu_v}, expected >= 0")
@@ -61,39 +86,10 @@ def discrete_loop(params, rig, pid, q_z=None, mu: float | None = None, ie_scale:
     J = params.worm_wheel_inertia_kg_m2 / (params.n_worm * a) + params.motor_inertia_kg_m2
     a3 = rig.motor_friction_a3_Nm_s_per_rad if motor_friction_a3_Nm_s_per_rad is None \
         else motor_friction_a3_Nm_s_per_rad
-    kk = params.spring_k_Nm_per_rad / (params.n_worm * a)
-    den = np.array([J, a3, kk])
-    if rig.current_lag_s > 0:
-        den = np.polymul(den, [rig.current_lag_s, 1.0])
-    pz = control.sample_system(control.tf([1.0], list(den)), T, method="zoh")
-    if rig.delay_samples:
-        pz = pz * _tf([1.0], [1.0] + [0.0] * int(rig.delay_samples), T)
-    gamma = params.n_spur * params.spring_k_Nm_per_rad / params.n_worm
-    b_a, a_a = accel_filter_coefficients(rig)
-    ie = params.extended_inertia_kg_m2 * ie_scale
-    acc = _tf(b_a, a_a, T) * _tf(np.array([1.0, -2.0, 1.0]) / T**2, [1.0, 0.0, 0.0], T)
-    ad = math.exp(-rig.derivative_filter_cutoff_rad_s * T)
-    c = (_tf([kp], [1.0], T) + _tf(np.array([1.0, -1.0]) * kd * (1 - ad) / T, [1.0, -ad], T)
-         + _tf([ki * T, 0.0], [1.0, -1.0], T))
-    P = control.ss(pz, inputs="u", outputs="thm", name="P")
-    A = control.ss(ie * acc, inputs="thm", outputs="ua", name="acc")
-    C = control.ss(c, inputs="e", outputs="uc", name="C")
-    blocks = [P, A, C]
-    ff = 1.0 / (params.n_spur * params.n_worm)
-    sums = [control.summing_junction(["ua", "uc", "rff"], "u", name="su"),
-            control.summing_junction(["r", "-tauo"], "e", name="se")]
-    K_tau = control.ss([], [], [], [[gamma]], dt=T, inputs="thm", outputs="tauo", name="g")
-    K_ff = control.ss([], [], [], [[ff]], dt=T, inputs="r", outputs="rff", name="ff")
-    blocks += [K_tau, K_ff]
-    if q_z is not None:
-        nz, dz = (np.atleast_1d(np.asarray(v, dtype=float)) for v in q_z)
-        Qd = control.ss(_tf(nz, dz, T) * _tf([1.0], [1.0, 0.0], T), inputs="v", outputs="y", name="Q")
-        blocks += [Qd]
-        sums += [control.summing_junction(["tau_d", "-y"], "r", name="sr"),
-                 control.summing_junction(["tauo", "-r"], "v", name="sv")]
-    else:
-        sums += [control.summing_junction(["tau_d"], "r", name="sr")]
-    return control.interconnect(blocks + sums, inputs="tau_d", outputs="tauo", dt=T)
+    qz = None if q_z is None else tuple(np.atleast_1d(np.asarray(v, dtype=float)) for v in q_z)
+    return torque_loop_linear(loop_design(params, rig, pid, ie_scale), a, J,
+                              viscous_Nm_s_per_rad=a3, current_lag_s=rig.current_lag_s,
+                              delay_samples=int(rig.delay_samples), q_z=qz)
 
 
 @dataclasses.dataclass(frozen=True)
@@ -115,8 +111,12 @@ class DiscreteCheck(Result):
 
 
 def discrete_check(params, rig, pid, q_z=None, mu_range: tuple[float, float] = (0.15, 0.35),
-                   n_mu: int = 21, ie_scale: float = 1.0) -> DiscreteCheck:
-    """Largest closed-loop |pole| at the rig's mu and on a grid over ``mu_range``.
+                   n_mu: int = 21, ie_scale: float = 1.0,
+                   nominal_mu: float | None = None) -> DiscreteCheck:
+    """Largest closed-loop |pole| at the nominal mu and on a grid over ``mu_range``.
+
+    ``nominal_mu``: the worm friction of the nominal plant (default the rig's
+    ``worm_mu_true``; a study passes the identified one).
 
     ``stable_mu_min``/``stable_mu_max``: the smallest/largest grid mu with a stable loop
     (nan when none).
@@ -136,12 +136,13 @@ def discrete_check(params, rig, pid, q_z=None, mu_range: tuple[float, float] = (
         p = np.linalg.eigvals(sys.A) if sys.nstates else np.zeros(0)
         return float(np.max(np.abs(p))) if len(p) else 0.0
 
-    nom = maxpole(rig.worm_mu_true)
+    mu0 = rig.worm_mu_true if nominal_mu is None else float(nominal_mu)
+    nom = maxpole(mu0)
     grid = np.linspace(mu_range[0], mu_range[1], n_mu)
     mp = [maxpole(m) for m in grid]
     ok = [m < 1.0 for m in mp]
     st = grid[np.array(ok)]
-    return DiscreteCheck(ts_s=rig.sample_time_s, with_q=q_z is not None, nominal_mu=rig.worm_mu_true,
+    return DiscreteCheck(ts_s=rig.sample_time_s, with_q=q_z is not None, nominal_mu=mu0,
                          nominal_max_pole_abs=nom, nominal_stable=nom < 1.0,
                          mu_grid=tuple(float(g) for g in grid), max_pole_abs=tuple(mp),
                          all_stable=all(ok), stable_mu_min=float(st.min()) if len(st) else math.nan,

@@ -33,6 +33,11 @@ The Coulomb sign in f_hat is ``tanh(w / smc_sign_width_rad_s)`` when the width i
 positive (as the SMC stage runs it), evaluated by the rational approximation of
 :func:`rsea_design.controller.step.tanh_approx` (no libm), else ``sgn(w)``.
 
+The torque loop is verified (:func:`rsea_design.export.check_design`) on the
+plant with worm friction ``plant_worm_mu`` (amplification A(phi, mu) of
+[TMECH12] eq. 3 in the inertia and the spring term), the identified one when the
+study identified the effective inertia.
+
 Q(z) is a cascade of second-order sections ``(b0, b1, b2, a1, a2)`` with
 ``a0 = 1``: ``H(z) = (b0 + b1 z^-1 + b2 z^-2) / (1 + a1 z^-1 + a2 z^-2)``.
 """
@@ -91,6 +96,11 @@ class ControllerDesign(Result):
     q_sos: tuple[tuple[float, ...], ...] = ()
     margin_db: float = math.nan
     margin_required_db: float = math.nan
+    #: worm friction mu of the plant the torque loop is verified on (0: the ideal worm,
+    #: A = N_W); a study that identifies the effective inertia carries the identified mu
+    plant_worm_mu: float = 0.0
+    #: where ``plant_worm_mu`` comes from (empty: the parameter set's nominal value)
+    plant_worm_mu_source: str = ""
     # gait-phase sliding mode [JMD11]
     has_smc: bool = False
     phi_swing_rad_s: float = 0.0

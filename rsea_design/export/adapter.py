@@ -171,6 +171,25 @@ def _required_margin(doc: dict, syn: Mapping) -> float:
     return DEFAULT_MARGIN_DB
 
 
+def plant_result(doc: Mapping) -> Mapping | None:
+    """The ``plant`` stage result (``WormPlant.to_dict()``) of a study results.json, if any."""
+    stages = doc.get("stages") if isinstance(doc, Mapping) else None
+    rec = stages.get("plant") if isinstance(stages, Mapping) else None
+    res = rec.get("result") if isinstance(rec, Mapping) else None
+    return res if isinstance(res, Mapping) and "worm_friction_mu" in res else None
+
+
+def _plant_worm(doc: Mapping, p, name: str) -> dict[str, Any]:
+    """``plant_worm_mu`` (and its source): the study's plant stage, else the parameter set's mu."""
+    res = plant_result(doc)
+    if res is not None:
+        mu = _num(res["worm_friction_mu"], f"{name}: stages.plant.result.worm_friction_mu")
+        return {"plant_worm_mu": mu, "plant_worm_mu_source": str(res.get("source", "stages.plant"))}
+    mu = float(getattr(p, "worm_friction_mu", 0.0))
+    return {"plant_worm_mu": mu,
+            "plant_worm_mu_source": f"parameter set '{p.name}' (worm_friction_mu)"}
+
+
 def _rig_filters() -> dict[str, float]:
     """The bench firmware's filter settings (``default_rig("crsea")``), the default here."""
     try:
@@ -402,6 +421,7 @@ def load_design(source: str | Path | Mapping, *, params: str | None = None,
             margin_required_db=(float(min_margin_db) if min_margin_db is not None
                                 else _required_margin(doc, syn)),
         )
+        fields.update(_plant_worm(doc, p, name))
     if controller == "smc":
         where, smc = smc_hit
         where = f"{name}: {where}" if where else name

@@ -4,7 +4,10 @@
 
 - any NaN or infinite number the firmware would use (named by field);
 - torque loop [TMECH12]: a discrete closed loop with a pole on or outside the
-  unit circle, or a verified margin below the required one;
+  unit circle on the design's plant (worm friction ``plant_worm_mu``: the identified
+  one when the study identified the effective inertia, else the parameter set's,
+  0 = the ideal worm) or at any worm friction of the study's range, or a verified
+  margin below the required one;
 - sliding mode [JMD11]: a non-positive layer, lambda, gain, inertia or spring
   constant, a transition shape that needs libm at run time, or a layer so thin
   that inside it the sampled loop ``S[k+1] = (1 - K T / Phi) S[k]`` (nominal
@@ -14,8 +17,14 @@ The discrete closed loop is built from the very difference equations the
 firmware runs (:mod:`rsea_design.controller.step`), linearized (no saturation,
 no friction), around the zero-order-hold sampled plant of [TMECH12] with the
 knee fixed: ``I_eff ddtheta_M = tau_M - k theta_M / (N_W A)``,
-``tau_O = N_S k theta_M / N_W``, at A = N_W (nominal) and at every worm friction
-coefficient asked for.
+``tau_O = N_S k theta_M / N_W``, ``I_eff = I_ww/(N_W A) + I_M``, at the plant's
+A(phi, mu) and at every worm friction coefficient asked for
+(:func:`rsea_design.controller.linear.torque_loop_linear`).
+
+The ideal worm (A = N_W, mu = 0) is always evaluated too; when the plant's mu is
+not 0 its result is a diagnostic in :class:`DesignCheck` (``ideal_worm_*``,
+``notes``), not a refusal: a loop that the rig's worm friction stabilizes is
+stable on the rig, but would not be on a better-lubricated or lower-friction worm.
 """
 
 from __future__ import annotations
@@ -27,6 +36,7 @@ import control
 import numpy as np
 
 from ..controller.design import ControllerDesign
+from ..controller.linear import max_pole_modulus, torque_loop_linear
 from ..errors import ExportError
 from ..results import Result
 
@@ -49,6 +59,14 @@ class DesignCheck(Result):
     margin_db: float
     margin_required_db: float
     smc_layer_contraction: float
+    #: worm friction of the plant checked as nominal, and its largest closed-loop |z|
+    plant_worm_mu: float = 0.0
+    plant_max_pole_modulus: float = math.nan
+    #: the ideal worm (A = N_W, mu = 0): largest |z| and whether that loop is stable
+    ideal_worm_max_pole_modulus: float = math.nan
+    ideal_worm_stable: bool = True
+    #: diagnostics in words (e.g. a design that only the rig's worm friction stabilizes)
+    notes: tuple[str, ...] = ()
 
 
 def _crsea_params(design: ControllerDesign):
@@ -66,43 +84,23 @@ def discrete_closed_loop(design: ControllerDesign, amplification: float | None =
                          effective_inertia_kg_m2: float | None = None) -> control.StateSpace:
     """The linearized sampled closed loop tau_D -> tau_O of the exported torque loop.
 
-    Plant ``1 / (I_eff s^2 + k / (N_W A))`` (ZOH at the sample time), controller the
-    firmware's difference equations: the PID (integrator, derivative), the
-    feed-forward r / (N_S N_W), the inertia term c_I I_E (1 - z^-1)^2 / T^2 theta_M,
-    and the Q loop ``r = tau_D - z^-1 Q(z) (tau_O - r)``.
+    Plant ``1 / (I_eff s^2 + k / (N_W A))`` (ZOH at the sample time; default A = N_W,
+    I_eff = I_E), controller the firmware's difference equations: the PID
+    (integrator, derivative), the feed-forward r / (N_S N_W), the inertia term
+    c_I I_E (1 - z^-1)^2 / T^2 theta_M, and the Q loop ``r = tau_D - z^-1 Q(z) (tau_O - r)``
+    (:func:`rsea_design.controller.linear.torque_loop_linear`).
     """
-    d = design
-    ts = d.sample_time_s
-    a = d.n_worm if amplification is None else float(amplification)
-    ie = d.extended_inertia_kg_m2 if effective_inertia_kg_m2 is None else effective_inertia_kg_m2
-    plant = control.sample_system(
-        control.tf([1.0], [ie, 0.0, d.spring_k_Nm_per_rad / (d.n_worm * a)]), ts, method="zoh")
-    plant = control.ss(plant, inputs="u", outputs="th", name="plant")
-    g = d.n_spur * d.spring_k_Nm_per_rad / d.n_worm
-    zi = lambda *c: list(c)  # noqa: E731 - coefficient lists in descending powers of z
-    # PID: (i_b0 z + i_b1)/(z - 1) + d_b (z - 1)/(z - d_a) + K_P
-    c_tf = (control.tf([d.pid_kp], [1.0], ts)
-            + control.tf(zi(d.pid_i_b0, d.pid_i_b1), zi(1.0, -1.0), ts)
-            + control.tf(zi(d.pid_d_b, -d.pid_d_b), zi(1.0, -d.pid_d_a), ts))
-    pid = control.ss(c_tf, inputs="e", outputs="uc", name="pid")
-    b0, b1, b2, a1, a2 = d.accel_sos
-    comp = control.ss(control.tf(
-        np.array([1.0, -2.0, 1.0]) * d.inertia_compensation * d.extended_inertia_kg_m2 / ts**2,
-        [1.0, 0.0, 0.0], ts) * control.tf([b0, b1, b2], [1.0, a1, a2], ts),
-        inputs="th", outputs="ua", name="inertia")
-    q_tf = control.tf([1.0], [1.0, 0.0], ts)          # the one-sample delay of the Q loop
-    for b0, b1, b2, a1, a2 in d.q_sos:
-        q_tf = q_tf * control.tf([b0, b1, b2], [1.0, a1, a2], ts)
-    qf = control.ss(q_tf, inputs="eq", outputs="qo", name="q")
-    gain = control.ss([], [], [], [[g]], ts, inputs="th", outputs="tau_o", name="spring")
-    s_r = control.summing_junction(["tau_d", "-qo"], "r", name="sum_r", dt=ts)
-    s_e = control.summing_junction(["r", "-tau_o"], "e", name="sum_e", dt=ts)
-    s_q = control.summing_junction(["tau_o", "-r"], "eq", name="sum_q", dt=ts)
-    ff = control.ss([], [], [], [[1.0 / (d.n_spur * d.n_worm)]], ts, inputs="r", outputs="uf",
-                    name="ff")
-    s_u = control.summing_junction(["uf", "uc", "ua"], "u", name="sum_u", dt=ts)
-    return control.interconnect([plant, gain, pid, comp, qf, s_r, s_e, s_q, ff, s_u],
-                                inplist="tau_d", outlist="tau_o", dt=ts)
+    return torque_loop_linear(design, amplification, effective_inertia_kg_m2)
+
+
+def _worm_case(design: ControllerDesign, p, mu: float) -> tuple[float | None, float | None]:
+    """(A, I_eff) of the plant at worm friction ``mu`` (None, None: the ideal worm at mu = 0)."""
+    if mu == 0.0 or p is None or not hasattr(p, "worm_angle_rad"):
+        return None, None
+    from ..models.worm import worm_amplification
+
+    a = float(worm_amplification(p.worm_angle_rad, mu, p.worm_radius_ratio))
+    return a, p.worm_wheel_inertia_kg_m2 / (p.n_worm * a) + p.motor_inertia_kg_m2
 
 
 def check_design(design: ControllerDesign, mu_values=()) -> DesignCheck:
@@ -123,7 +121,11 @@ def check_design(design: ControllerDesign, mu_values=()) -> DesignCheck:
     >>> check_design(paper_design())                    # doctest: +ELLIPSIS
     Traceback (most recent call last):
     ...
-    rsea_design.errors.ExportError: discrete closed loop unstable at nominal (A = N_W): ...
+    rsea_design.errors.ExportError: discrete closed loop unstable at nominal plant (worm mu = 0: ...
+    >>> import dataclasses
+    >>> chk = check_design(dataclasses.replace(paper_design(), plant_worm_mu=0.2))
+    >>> chk.max_pole_modulus < 1.0, chk.ideal_worm_stable    # the rig's worm friction stabilizes it
+    (True, False)
     """
     bad = {k: v for k, v in design.numbers().items() if not math.isfinite(v)}
     if bad:
@@ -135,6 +137,7 @@ def check_design(design: ControllerDesign, mu_values=()) -> DesignCheck:
     if design.torque_limit_Nm <= 0:
         raise ExportError(f"torque_limit_Nm: found {design.torque_limit_Nm}, expected > 0 [N m]")
     max_mod, mus, contraction = 0.0, (), math.nan
+    extra: dict = {}
     if design.controller == "torque_loop":
         if not design.q_sos:
             raise ExportError("torque loop: Q(z) has no sections")
@@ -149,22 +152,31 @@ def check_design(design: ControllerDesign, mu_values=()) -> DesignCheck:
                 f"margin_db: the verified robust-stability margin {design.margin_db:.3f} dB is below "
                 f"the required {design.margin_required_db:.3f} dB (min |W^-1/Q|); re-run the "
                 "synthesis with a smaller Q bandwidth, or lower the requirement")
-        cases: list[tuple[str, float | None, float | None]] = [("nominal (A = N_W)", None, None)]
         p = _crsea_params(design)
+        mu0 = float(design.plant_worm_mu)
+        if not (math.isfinite(mu0) and mu0 >= 0):
+            raise ExportError(f"plant_worm_mu: found {mu0}, expected a worm friction >= 0")
+        if mu0 > 0 and (p is None or not hasattr(p, "worm_angle_rad")):
+            raise ExportError(f"plant_worm_mu = {mu0:g}: the parameter set '{design.actuator}' has no "
+                              "worm geometry to evaluate A(phi, mu); expected a compact-RSEA set")
+        a0, ie0 = _worm_case(design, p, mu0)
+        src = f" ({design.plant_worm_mu_source})" if design.plant_worm_mu_source else ""
+        plant_label = (f"nominal plant (worm mu = {mu0:g}, A = {a0:.3f}){src}" if a0 is not None
+                       else "nominal plant (worm mu = 0: the ideal worm, A = N_W)")
+        cases: list[tuple[str, float | None, float | None]] = [(plant_label, a0, ie0)]
         for mu in mu_values:
             if p is None or not hasattr(p, "worm_angle_rad"):
                 break
-            from ..models.worm import worm_amplification
-
-            a = float(worm_amplification(p.worm_angle_rad, mu, p.worm_radius_ratio))
-            ieff = p.worm_wheel_inertia_kg_m2 / (p.n_worm * a) + p.motor_inertia_kg_m2
-            cases.append((f"worm friction mu = {mu:g} (A = {a:.3f})", a, ieff))
+            a, ieff = _worm_case(design, p, float(mu))
+            cases.append((f"worm friction mu = {mu:g} (A = {a if a is not None else design.n_worm:.3f})",
+                          a, ieff))
             mus = (*mus, float(mu))
+        plant_mod = math.nan
         for label, a, ieff in cases:
             sys = discrete_closed_loop(design, a, ieff)
-            poles = np.linalg.eigvals(sys.A) if sys.nstates else np.zeros(0)
-            m = float(np.max(np.abs(poles))) if poles.size else 0.0
+            m = max_pole_modulus(sys)
             if not m < 1.0 - 1e-9:
+                poles = np.linalg.eigvals(sys.A)
                 worst = poles[int(np.argmax(np.abs(poles)))]
                 w_c = (design.pid_kd_s * design.n_spur * design.spring_k_Nm_per_rad
                        / (design.n_worm * design.extended_inertia_kg_m2))
@@ -177,7 +189,19 @@ def check_design(design: ControllerDesign, mu_values=()) -> DesignCheck:
                     f"{worst.imag:+.6f}j, |z| = {m:.6f} (expected every |z| < 1) with the PID "
                     f"(K_P {design.pid_kp:g}, K_I {design.pid_ki_per_s:g}, K_D {design.pid_kd_s:g}), "
                     f"Q(z) and T = {design.sample_time_s:g} s{hint}")
+            if math.isnan(plant_mod):
+                plant_mod = m
             max_mod = max(max_mod, m)
+        ideal = plant_mod if a0 is None else max_pole_modulus(discrete_closed_loop(design))
+        ideal_stable = ideal < 1.0 - 1e-9
+        notes: tuple[str, ...] = ()
+        if not ideal_stable:
+            notes = (f"with an ideal worm (mu = 0, A = N_W) this design is unstable at "
+                     f"{1.0 / design.sample_time_s:g} Hz: |z| = {ideal:.4f}; the plant's worm "
+                     f"friction mu = {mu0:.4g}{src} stabilizes it (|z| = {plant_mod:.4f}): do not "
+                     "run it on a worm with much less friction",)
+        extra = dict(plant_worm_mu=mu0, plant_max_pole_modulus=plant_mod,
+                     ideal_worm_max_pole_modulus=ideal, ideal_worm_stable=ideal_stable, notes=notes)
     else:
         for name in ("phi_swing_rad_s", "phi_stance_rad_s", "smc_lambda_per_s",
                      "smc_model_inertia_kg_m2", "smc_inertia_hat_kg_m2", "spring_k_Nm_per_rad"):
@@ -202,4 +226,4 @@ def check_design(design: ControllerDesign, mu_values=()) -> DesignCheck:
                 f"{phi_min:g} rad/s), expected < 2 so that S[k+1] = (1 - K T/Phi) S[k] contracts")
     return DesignCheck(controller=design.controller, max_pole_modulus=max_mod, mu_checked=mus,
                        margin_db=design.margin_db, margin_required_db=design.margin_required_db,
-                       smc_layer_contraction=contraction)
+                       smc_layer_contraction=contraction, **extra)

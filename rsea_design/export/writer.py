@@ -38,11 +38,23 @@ class ExportReport(Result):
 
 
 def _mu_values(doc: Mapping | None) -> tuple[float, ...]:
-    """The worm-friction range of the study's Monte Carlo (its end points), if any."""
+    """The worm-friction range the torque loop must also be stable over (its end points).
+
+    The study's plant stage range (the one its discrete check and Monte Carlo used),
+    else the config's ``analysis.monte_carlo.worm_friction_mu``, else none.
+    """
+    from .adapter import plant_result
+
+    res = plant_result(doc) if isinstance(doc, Mapping) else None
+    band = res.get("mu_range") if res is not None else None
+    if band is None:
+        try:
+            band = doc["config"]["analysis"]["monte_carlo"]["worm_friction_mu"]
+        except (KeyError, TypeError):
+            band = None
     try:
-        band = doc["config"]["analysis"]["monte_carlo"]["worm_friction_mu"]
-        return tuple(float(v) for v in band)
-    except (KeyError, TypeError, ValueError):
+        return tuple(dict.fromkeys(float(v) for v in band)) if band is not None else ()
+    except (TypeError, ValueError):
         return ()
 
 

@@ -202,6 +202,8 @@ figcaption { font-size: .9em; color: #555; }
 <tr><th>stages</th><td>{{ stage_names | join(", ") }}</td></tr>
 {% if refused %}<tr><th>firmware export</th><td class="error">refused: {{ refused }}</td></tr>{% endif %}
 {% if exported %}<tr><th>firmware files</th><td>{% for e in exported %}<code>{{ e }}</code> {% endfor %}</td></tr>{% endif %}
+{% if check %}<tr><th>firmware stability check</th><td>discrete closed loop stable at the plant's worm friction mu = {{ check.mu }} (max |z| = {{ check.plant }}){% if check.range %} and over mu = {{ check.range }} (max |z| = {{ check.max }}){% endif %}{% if check.source %}; plant: {{ check.source }}{% endif %}
+{% for n in check.notes %}<br><span class="warning">{{ n }}</span>{% endfor %}</td></tr>{% endif %}
 </table>
 {% if prov.inputs %}
 <details><summary>input files and their SHA-256</summary>
@@ -287,6 +289,15 @@ def render_html(doc: dict, results: dict[str, Result], figures, exported=()) -> 
                        "has_se": any(r["se"] for r in rows), "sources": bool(sources),
                        "warnings": (doc.get("stages", {}).get(name) or {}).get("warnings", []),
                        "figures": figs})
+    check = None
+    chk = getattr(results.get("export"), "check", None)
+    if chk is not None and getattr(chk, "controller", "") == "torque_loop":
+        plant = results.get("plant")
+        check = {"mu": fmt(getattr(chk, "plant_worm_mu", math.nan)),
+                 "plant": fmt(getattr(chk, "plant_max_pole_modulus", math.nan)),
+                 "max": fmt(chk.max_pole_modulus),
+                 "range": ", ".join(fmt(m) for m in chk.mu_checked),
+                 "source": getattr(plant, "source", ""), "notes": list(getattr(chk, "notes", ()))}
     prov = doc.get("provenance", {})
     title = ((doc.get("config") or {}).get("report") or {}).get("title") or \
         f"rsea-design study: {doc.get('study', '')}"
@@ -296,6 +307,6 @@ def render_html(doc: dict, results: dict[str, Result], figures, exported=()) -> 
                              "config_hash": prov.get("config_hash", ""),
                              "inputs": prov.get("inputs", {})},
                        stage_names=list(results), exported=list(exported),
-                       refused=doc.get("export_refused", ""),
+                       refused=doc.get("export_refused", ""), check=check,
                        paper=paper_rows(results), t2=table2(results), stages=stages,
                        cite_jmd=citation("JMD11"), cite_tmech=citation("TMECH12"))

@@ -256,7 +256,9 @@ class MonteCarloSection(_Section):
 
     samples: int = Field(200, ge=1, le=100000)
     seed: int = Field(0, ge=0)
-    worm_friction_mu: Annotated[tuple[float, float], _range(0.0, 1.0)] = (0.20, 0.30)
+    worm_friction_mu: Annotated[tuple[float, float], _range(0.0, 1.0)] | None = Field(
+        None, description="range of the worm friction mu; default from the verification plant's "
+        "mu (identified from the effective inertia when the study identifies it) up by 0.1")
     ie_scale: Annotated[tuple[float, float], _range(0.1, 10.0)] = Field(
         (0.8, 1.2), description="error of the controller's I_E: true / modelled")
     current_lag_s: Annotated[tuple[float, float], _range(0.0, 0.05)] = (2e-5, 1.2e-4)

@@ -198,11 +198,55 @@ def run_identify_spring(ctx: StageContext) -> Result:
                                                               **kw)
 
 
+def run_plant(ctx: StageContext) -> Result:
+    """The verification plant's worm friction (``analysis.worm_plant``).
+
+    From the identify.inertia result when the study has one (identify -> model ->
+    verify), else the parameter set's ``worm_friction_mu``; the range is the study's
+    ``analysis.monte_carlo.worm_friction_mu`` when set, else from the plant's mu up.
+    """
+    mc = ctx.cfg.analysis.monte_carlo if ctx.cfg.analysis is not None else None
+    rng = tuple(mc.worm_friction_mu) if mc is not None and mc.worm_friction_mu is not None else None
+    return _api("rsea_design.analysis:worm_plant")(ctx.need("actuator"),
+                                                   ctx.upstream.get("identify.inertia"), rng)
+
+
+def _mu_range(ctx: StageContext) -> tuple[float, float]:
+    """The worm-friction range: the study's, else the plant stage's, else the Monte Carlo default."""
+    mc = ctx.cfg.analysis.monte_carlo if ctx.cfg.analysis is not None else None
+    if mc is not None and mc.worm_friction_mu is not None:
+        return tuple(mc.worm_friction_mu)
+    plant = ctx.upstream.get("plant")
+    if plant is not None:
+        return tuple(plant.mu_range)
+    return tuple(_api("rsea_design.analysis:DEFAULT_RANGES")["mu"])
+
+
+def run_discrete_check(ctx: StageContext) -> Result:
+    """The discrete closed loop of the synthesized design on the bench rig (``analysis.discrete_check``).
+
+    Nominal plant: the plant stage's worm friction (the identified one when the
+    study identifies the inertia); grid over the study's worm-friction range.
+    """
+    from ..bench import default_rig
+
+    ctl = ctx.need("synthesis")
+    plant = ctx.need("plant")
+    return _api("rsea_design.analysis:discrete_check")(
+        ctx.need("actuator"), default_rig("crsea"), ctl.pid,
+        (list(ctl.discrete.q_num), list(ctl.discrete.q_den)), mu_range=_mu_range(ctx), n_mu=11,
+        nominal_mu=plant.worm_friction_mu)
+
+
 def run_analysis(ctx: StageContext) -> Result:
-    """Monte Carlo of the synthesized torque loop on the bench (``analysis.monte_carlo``)."""
+    """Monte Carlo of the synthesized torque loop on the bench (``analysis.monte_carlo``).
+
+    The worm-friction range: ``analysis.monte_carlo.worm_friction_mu`` when the study
+    sets it, else the plant stage's (from the identified mu up).
+    """
     mc = ctx.cfg.analysis.monte_carlo
     ctl = ctx.need("synthesis")
-    ranges = {"mu": tuple(mc.worm_friction_mu), "ie_scale": tuple(mc.ie_scale),
+    ranges = {"mu": _mu_range(ctx), "ie_scale": tuple(mc.ie_scale),
               "current_lag_s": tuple(mc.current_lag_s), "friction_scale": tuple(mc.friction_scale)}
     ex = ctx.executor()
     return _api("rsea_design.analysis:monte_carlo")(
@@ -371,6 +415,31 @@ def _synth_present(paper: bool):
     return f
 
 
+def _plant_present(cfg: StudyConfig) -> bool:
+    """A compact-RSEA study with a torque-loop design or a Monte Carlo has a verification plant."""
+    from ..errors import RseaError
+    from ..params import load_params
+
+    if cfg.actuator is None or (cfg.synthesis is None and cfg.analysis is None):
+        return False
+    if cfg.actuator.type is not None:
+        return cfg.actuator.type == "crsea"
+    try:
+        return type(load_params(cfg.actuator.params)).kind == "crsea_params"
+    except (RseaError, OSError):
+        return False
+
+
+def _plant_section(cfg: StudyConfig):
+    mc = cfg.analysis.monte_carlo if cfg.analysis is not None else None
+    return {"worm_friction_mu": None if mc is None or mc.worm_friction_mu is None
+            else list(mc.worm_friction_mu)}
+
+
+def _discrete_check_section(cfg: StudyConfig):
+    return {"synthesis": section_data(cfg, "synthesis"), **_plant_section(cfg)}
+
+
 def _SYNTH_NEEDS(cfg: StudyConfig) -> tuple[str, ...]:
     return ("actuator", "identify.frf") + (() if cfg.synthesis.uncertainty else ("uncertainty",))
 
@@ -407,6 +476,9 @@ STAGES: list[Stage] = [
           lambda c: () if c.uncertainty.frfs else ("identify.frf",),
           _files(lambda c: c.uncertainty.frfs), run_uncertainty,
           ("rsea_design.uncertainty:fit_weight",)),
+    Stage("plant", _plant_present, _plant_section,
+          lambda c: ("actuator",) + (("identify.inertia",) if _identify_present("inertia")(c) else ()),
+          _files(), run_plant, ("rsea_design.analysis:worm_plant",)),
     Stage("synthesis", _synth_present(False), _sec("synthesis"), _SYNTH_NEEDS,
           _files(lambda c: c.synthesis.uncertainty), run_synthesis,
           ("rsea_design.synthesis.qfilter:design_torque_controller",
@@ -414,13 +486,16 @@ STAGES: list[Stage] = [
     Stage("synthesis.paper_q", _synth_present(True), _sec("synthesis"), _SYNTH_NEEDS,
           _files(lambda c: c.synthesis.uncertainty), run_synthesis_paper_q,
           ("rsea_design.synthesis.qfilter:design_torque_controller",)),
+    Stage("synthesis.discrete_check", lambda c: _synth_present(False)(c) and _plant_present(c),
+          _discrete_check_section, ("actuator", "plant", "synthesis"), _files(), run_discrete_check,
+          ("rsea_design.analysis:discrete_check",)),
     Stage("smc", lambda c: c.smc is not None, _sec("smc"),
           lambda c: ("actuator", "identify.friction"), _smc_gait_files, run_smc,
           ("rsea_design.smc:design_smc", "rsea_design.smc:SmcConfig")),
-    Stage("analysis", lambda c: c.analysis is not None, _sec("analysis"), ("synthesis",),
+    Stage("analysis", lambda c: c.analysis is not None, _sec("analysis"), ("synthesis", "plant"),
           _files(), run_analysis, ("rsea_design.analysis:monte_carlo",)),
     Stage("sweep", lambda c: c.sweep is not None, _sweep_section,
-          lambda c: ("actuator", "identify.friction", "identify.frf", "uncertainty"),
+          lambda c: ("actuator", "identify.friction", "identify.frf", "uncertainty", "plant"),
           _files(lambda c: c.uncertainty.frfs if c.uncertainty else None,
                  lambda c: c.synthesis.uncertainty if c.synthesis else None),
           run_sweep, ("rsea_design.study.sweep:run_point",)),

@@ -6,7 +6,7 @@ The ``sweep`` section maps dotted key paths to lists of values::
       parameters:
         synthesis.q_filter.margin_db: [10, 15, 20]
         synthesis.q_filter.order: [2, 3]
-        bench.worm_mu_true: [0.05, 0.15]
+        bench.worm_mu_true: [0.2, 0.3]
 
 The grid is the Cartesian product, in the order the keys are written (the last
 key varies fastest). Each point is the study with those values set, validated

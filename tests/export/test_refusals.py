@@ -72,8 +72,51 @@ def test_worm_friction_range_of_the_study_is_checked(tmp_path):
     # the paper's gains fail at every mu; the error names the first case that fails
     r = synthesis_results(kp=None)
     r["config"]["analysis"] = {"monte_carlo": {"worm_friction_mu": [0.02, 0.12]}}
-    with pytest.raises(ExportError, match=r"unstable at nominal \(A = N_W\)"):
+    with pytest.raises(ExportError, match=r"unstable at nominal plant \(worm mu = 0: the ideal worm"):
         export_results(r, tmp_path / "h.h")
+
+
+def _with_plant(r, mu, mu_range):
+    """A results dict with a study's plant stage (the identified worm friction and its range)."""
+    r["stages"]["plant"] = {"stage": "plant", "result": {
+        "worm_friction_mu": mu, "mu_range": list(mu_range),
+        "source": "identified: from the effective inertia (test)"}}
+    return r
+
+
+def test_paper_pid_exports_on_the_identified_plant_with_the_ideal_worm_as_diagnostic(tmp_path):
+    # the paper's K_P = 5 loop: |z| = 1.136 at A = N_W (mu = 0), but stable at the rig's
+    # identified mu ~ 0.2 (A = 3.5 raises I_eff and lowers the loop gain k/(N_W A) term's
+    # crossover); linearized firmware loop, |z| computed here, not hard-coded beyond < 1 / > 1
+    r = _with_plant(synthesis_results(kp=None), 0.195, (0.195, 0.295))
+    rep = export_results(r, tmp_path / "g.h", precision="double")
+    chk = rep.check
+    assert chk.plant_worm_mu == 0.195 and chk.mu_checked == (0.195, 0.295)
+    assert chk.plant_max_pole_modulus < 1.0 and chk.max_pole_modulus < 1.0
+    assert not chk.ideal_worm_stable and chk.ideal_worm_max_pole_modulus > 1.1
+    assert len(chk.notes) == 1
+    assert "with an ideal worm (mu = 0, A = N_W) this design is unstable at 1000 Hz: |z| = 1.13" \
+        in chk.notes[0] and "mu = 0.195" in chk.notes[0]
+
+
+def test_unstable_at_the_identified_plant_is_refused(tmp_path):
+    # K_P = 10 by the paper's pole placement (K_D = 0.50): unstable even at mu = 0.2
+    # (|z| ~ 1.07 > 1), so the rig's friction does not save it
+    r = _with_plant(synthesis_results(kp=10.0), 0.2, (0.2, 0.3))
+    out = tmp_path / "fw"
+    with pytest.raises(ExportError, match=r"unstable at nominal plant \(worm mu = 0\.2, A = 3\.5"
+                                          r".*\(identified: from"):
+        export_results(r, out / "g.h")
+    _assert_nothing_written(out)
+
+
+def test_unstable_inside_the_range_is_refused(tmp_path):
+    # stable at the identified mu, but the range reaches the ideal worm (mu = 0): refused there
+    r = _with_plant(synthesis_results(kp=None), 0.2, (0.0, 0.3))
+    out = tmp_path / "fw"
+    with pytest.raises(ExportError, match=r"unstable at worm friction mu = 0 \(A = 10\.000\)"):
+        export_results(r, out / "g.h")
+    _assert_nothing_written(out)
 
 
 def test_margin_below_requirement_is_refused(tmp_path, capsys):

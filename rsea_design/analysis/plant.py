@@ -1,0 +1,122 @@
+"""The plant a torque-loop design is verified on: the worm friction mu, identified or nominal.
+
+The controller of [TMECH12] assumes the ideal worm, A = N_W (mu = 0). The rig's
+worm has friction, which lowers the amplification A(phi, mu) ([TMECH12] eq. 3,
+phi > 45 deg) and so raises the effective inertia the open-loop test measures,
+I_eff = I_ww/(N_W A) + I_M. From the identified I_eff and the parameter set's
+I_ww, I_M and worm geometry, :func:`rsea_design.models.crsea.worm_friction_from_inertia`
+gives mu; that is the plant of identify -> model -> verify (the discrete check of
+the synthesis, the Monte Carlo range, the export's stability check).
+
+Without an inertia identification the plant is the parameter set's
+``worm_friction_mu`` (0 for ``kong2012_crsea``: the ideal worm).
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import math
+
+from ..errors import ConfigError
+from ..results import Result
+
+#: width of the worm-friction range above the plant's mu when the study gives none: friction
+#: rises with load, cold lubricant and wear; a lower mu than identified is not expected
+DEFAULT_MU_SPAN = 0.1
+
+
+@dataclasses.dataclass(frozen=True)
+class WormPlant(Result):
+    """Worm friction of the verification plant, with its provenance and the range checked."""
+
+    kind = "worm_plant"
+    worm_friction_mu: float
+    #: mu at the identified inertia -/+ one standard error (nan when not identified)
+    worm_friction_mu_low: float
+    worm_friction_mu_high: float
+    worm_amplification: float
+    effective_inertia_kg_m2: float
+    stderr_effective_inertia_kg_m2: float
+    #: I_E of the ideal worm (A = N_W): I_ww / N_W^2 + I_M
+    ideal_effective_inertia_kg_m2: float
+    identified: bool
+    source: str
+    #: the worm-friction range the checks and the Monte Carlo use, and where it comes from
+    mu_range: tuple[float, float]
+    mu_range_source: str
+
+
+def _mu_at(ie: float, p) -> float:
+    from ..models.crsea import worm_friction_from_inertia
+
+    try:
+        return worm_friction_from_inertia(ie, p)
+    except ConfigError:
+        return 0.0 if ie <= p.extended_inertia_kg_m2 else math.nan
+
+
+def worm_plant(params, inertia_fit=None, mu_range=None, span: float = DEFAULT_MU_SPAN) -> WormPlant:
+    """The verification plant's worm friction: from ``inertia_fit`` when given, else nominal.
+
+    Parameters
+    ----------
+    params : CrseaParams
+        The parameter set (I_ww, I_M, N_W, worm angle and radius ratio, nominal mu).
+    inertia_fit : InertiaFit, optional
+        The identify.inertia result (``IE_kg_m2``, ``stderr_IE_kg_m2``): the measured
+        effective inertia.
+    mu_range : (lo, hi), optional
+        The study's worm-friction range; default ``(mu, mu + span)``.
+    span : float
+        Width of the default range.
+
+    Examples
+    --------
+    >>> from rsea_design.params import load_params
+    >>> p = load_params("kong2012_crsea")
+    >>> w = worm_plant(p)
+    >>> w.worm_friction_mu, w.identified, w.mu_range
+    (0.0, False, (0.0, 0.1))
+    """
+    from ..models.worm import worm_amplification
+
+    if not hasattr(params, "worm_angle_rad"):
+        raise ConfigError(f"parameter set '{params.name}': not a compact RSEA (model: crsea); the "
+                          "worm plant needs the worm geometry")
+    if inertia_fit is None:
+        mu = float(params.worm_friction_mu)
+        lo = hi = math.nan
+        ie_meas, se = math.nan, math.nan
+        src = (f"parameter set '{params.name}': worm_friction_mu = {mu:g} "
+               f"({'the ideal worm, A = N_W' if mu == 0 else 'nominal value'}); no inertia identified")
+        ident = False
+    else:
+        ie_meas = float(inertia_fit.IE_kg_m2)
+        se = float(getattr(inertia_fit, "stderr_IE_kg_m2", math.nan))
+        if not (math.isfinite(ie_meas) and ie_meas > 0):
+            raise ConfigError(f"identify.inertia: IE_kg_m2 = {ie_meas}: expected a positive "
+                              "effective inertia [kg m^2] (is the input gain known?)")
+        from ..models.crsea import worm_friction_from_inertia
+
+        mu = float(worm_friction_from_inertia(ie_meas, params))
+        lo = _mu_at(ie_meas - se, params) if math.isfinite(se) else math.nan
+        hi = _mu_at(ie_meas + se, params) if math.isfinite(se) else math.nan
+        src = (f"identified: from the effective inertia {ie_meas:.5g} kg m^2 of identify.inertia and "
+               f"the I_ww, I_M and worm geometry (phi, r_ww/r_wg) of parameter set {params.name}")
+        ident = True
+    a = float(worm_amplification(params.worm_angle_rad, mu, params.worm_radius_ratio))
+    if mu_range is not None:
+        rng = (float(mu_range[0]), float(mu_range[1]))
+        rsrc = "the study's analysis.monte_carlo.worm_friction_mu"
+    else:
+        rng = (mu, mu + float(span))
+        rsrc = f"from the plant's mu up by {span:g}"
+    if not (0 <= rng[0] <= rng[1]):
+        raise ConfigError(f"worm friction range: found {rng}, expected 0 <= lo <= hi")
+    return WormPlant(
+        worm_friction_mu=mu, worm_friction_mu_low=float(lo), worm_friction_mu_high=float(hi),
+        worm_amplification=a,
+        effective_inertia_kg_m2=params.worm_wheel_inertia_kg_m2 / (params.n_worm * a)
+        + params.motor_inertia_kg_m2 if not ident else ie_meas,
+        stderr_effective_inertia_kg_m2=se, ideal_effective_inertia_kg_m2=params.extended_inertia_kg_m2,
+        identified=ident, source=src, mu_range=rng, mu_range_source=rsrc)
