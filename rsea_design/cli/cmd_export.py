@@ -18,8 +18,10 @@ RESULTS is a study's results.json (or its folder), or the JSON that
 
 Before writing, the design is refused (exit 2, nothing written) when it holds NaN/inf,
 when its discrete closed loop is unstable (torque loop: the exported difference
-equations around the sampled actuator model, nominal and at the study's Monte Carlo
-worm-friction end points), when its verified margin is below the required one, or
+equations around the sampled actuator model, at the design's plant worm friction (the
+mu the study identified from the effective inertia, else the parameter set's; 0 = the
+ideal worm) and at the end points of the study's worm-friction range; an ideal-worm
+instability that the plant's friction cures is printed as a note), when its verified margin is below the required one, or
 when an SMC layer is non-positive or too thin for the sample time.
 
 --verify compiles the files with the machine's C compiler (cc/gcc/clang, or $CC) as
@@ -86,9 +88,12 @@ def run(args) -> int:
         print(rep.verify.table())
     c = rep.check
     if rep.controller == "torque_loop":
-        print(f"discrete closed loop: max |pole| {c.max_pole_modulus:.6f} (nominal"
-              f"{', mu ' + ', '.join(f'{m:g}' for m in c.mu_checked) if c.mu_checked else ''}); "
+        print(f"discrete closed loop: max |pole| {c.max_pole_modulus:.6f} (plant mu "
+              f"{c.plant_worm_mu:g}: {c.plant_max_pole_modulus:.6f}"
+              f"{'; range mu ' + ', '.join(f'{m:g}' for m in c.mu_checked) if c.mu_checked else ''}); "
               f"margin {c.margin_db:.2f} dB (required {c.margin_required_db:.2f} dB)")
+        for n in c.notes:
+            print(f"note: {n}")
     else:
         print(f"sliding layer: K T / Phi_min = {c.smc_layer_contraction:.3g} (< 2 required)")
     for f in rep.files:

@@ -91,6 +91,8 @@ def _extra(name: str, results: dict[str, Result]):
         return results["actuator"]
     if name == "weight" and "uncertainty" in results:
         return results["uncertainty"]
+    if name == "mu" and "plant" in results:      # the verification plant's worm friction
+        return float(results["plant"].worm_friction_mu)
     return None
 
 
@@ -100,8 +102,8 @@ def _plan_calls(module_stage: str, fn, results: dict[str, Result]) -> list[tuple
     The first parameter takes each result of its annotated class or, unannotated, each
     result of the module's stage (``figures_synthesis`` -> ``synthesis``, ``synthesis.*``).
     Further parameters: an annotated one takes the single result of its class; by name,
-    ``frfs`` (the study's measured FRFs), ``params`` (the parameter set) and ``weight``
-    (W); a required one that cannot be filled drops the figure.
+    ``frfs`` (the study's measured FRFs), ``params`` (the parameter set), ``weight``
+    (W) and ``mu`` (the plant stage's worm friction); a required one that cannot be filled drops the figure.
     """
     params = _params(fn)
     if not params:

@@ -486,7 +486,7 @@ STAGES: list[Stage] = [
     Stage("synthesis.paper_q", _synth_present(True), _sec("synthesis"), _SYNTH_NEEDS,
           _files(lambda c: c.synthesis.uncertainty), run_synthesis_paper_q,
           ("rsea_design.synthesis.qfilter:design_torque_controller",)),
-    Stage("synthesis.discrete_check", lambda c: _synth_present(False)(c) and _plant_present(c),
+    Stage("discrete_check", lambda c: _synth_present(False)(c) and _plant_present(c),
           _discrete_check_section, ("actuator", "plant", "synthesis"), _files(), run_discrete_check,
           ("rsea_design.analysis:discrete_check",)),
     Stage("smc", lambda c: c.smc is not None, _sec("smc"),

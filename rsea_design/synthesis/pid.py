@@ -83,9 +83,14 @@ class PidDesign(Result):
     solver_status: str
 
 
-def _default_ipopt(options):
+def ipopt_options(options: dict | None = None, max_iter: int = 500, tol: float = 1e-9) -> dict:
+    """CasADi ``nlpsol`` options for a silent IPOPT (``options`` override the defaults).
+
+    >>> ipopt_options({"ipopt.tol": 1e-6})["ipopt.tol"], ipopt_options()["ipopt.sb"]
+    (1e-06, 'yes')
+    """
     opts = {"ipopt.print_level": 0, "print_time": False, "ipopt.sb": "yes",
-            "ipopt.max_iter": 500, "ipopt.tol": 1e-9}
+            "ipopt.max_iter": max_iter, "ipopt.tol": tol}
     if options:
         opts.update(options)
     return opts
@@ -209,7 +214,7 @@ def optimize_pid(tau_d: np.ndarray, t: np.ndarray, params=None, *, min_damping: 
                    np.log(wmax) - x[0])
     bw = wn * ca.sqrt(1 - 2 * zeta**2 + ca.sqrt(4 * zeta**4 - 4 * zeta**2 + 2))
     solver = ca.nlpsol("pid", "ipopt", {"x": x, "f": -ca.log(bw), "g": g},
-                       _default_ipopt(solver_options))
+                       ipopt_options(solver_options))
     best = None
     t0 = time.perf_counter()
     for x0 in ([np.log(10.0), 1.0, np.log(0.25)], [np.log(30.0), 0.8, np.log(0.1)],

@@ -278,11 +278,9 @@ def _check_feasible(wtf, frf_w, frf_m, level: float, margin_db: float) -> None:
 # --------------------------------------------------------------------------- optimization
 
 def _ipopt_opts(options):
-    opts = {"ipopt.print_level": 0, "print_time": False, "ipopt.sb": "yes",
-            "ipopt.max_iter": 800, "ipopt.tol": 1e-8}
-    if options:
-        opts.update(options)
-    return opts
+    from .pid import ipopt_options
+
+    return ipopt_options(options, max_iter=800, tol=1e-8)
 
 
 def _sections(order: int):

@@ -37,3 +37,12 @@ def study_dir(tmp_path):
     d.mkdir()
     dwell_log(d / "dwell.csv")
     return d
+
+
+def synthetic_frfs(d, n=30, w_max_exp=2.7):
+    """Write g0.csv, g1.csv: the [TMECH12] closed-loop FRFs at 0.2 and 1.0 N m (synthetic model)."""
+    from rsea_design.io import write_frf
+    from rsea_design.uncertainty.synthetic import tmech12_closed_loop_frfs
+
+    for i, f in enumerate(tmech12_closed_loop_frfs(np.logspace(0, w_max_exp, n), amplitudes_Nm=(0.2, 1.0))):
+        write_frf(d / f"g{i}.csv", f)

@@ -46,6 +46,20 @@ def test_shipped_study_runs_and_rebuilds(tmp_path, study, capsys):
         info = json.loads(printed.out)
     assert info["cached"] == [] and info["ran"]
     doc, results = load_results(out)
+    if study == "kong2012_crsea":
+        # identify -> model -> verify: the worm friction identified from the open-loop inertia
+        # (bench truth mu = 0.2, data/logs/README.md; within 0.01) is the plant the discrete
+        # check, the Monte Carlo and the export use; the paper's PID then exports (its ideal-worm
+        # instability, |z| = 1.136, is a note), and every Monte Carlo sample is stable (issue 5)
+        assert code == 0, printed.err
+        mu = results["plant"].worm_friction_mu
+        assert results["plant"].identified and mu == pytest.approx(0.2, abs=0.01)
+        assert results["discrete_check"].nominal_mu == mu and results["discrete_check"].all_stable
+        assert results["analysis"].ranges["mu"][0] == mu and results["analysis"].fraction_stable == 1.0
+        chk = results["export"].check
+        assert chk.plant_worm_mu == mu and chk.max_pole_modulus < 1 and not chk.ideal_worm_stable
+        assert "with an ideal worm (mu = 0, A = N_W) this design is unstable" in \
+            (out / "report.html").read_text()
     assert doc["provenance"]["inputs"] and doc["provenance"]["config_hash"]
     assert set(info["ran"]) <= set(results)
     html = (out / "report.html").read_text()

@@ -2,14 +2,14 @@
 
 from pathlib import Path
 
-import numpy as np
 import pytest
 import yaml
 
 from rsea_design.errors import ExportError
-from rsea_design.io import write_frf
 from rsea_design.params import load_params
 from rsea_design.study.runner import load_results, run_study
+
+from .conftest import synthetic_frfs
 
 ROOT = Path(__file__).resolve().parents[2]
 
@@ -39,10 +39,7 @@ def test_smc_study_writes_header_with_identified_friction(tmp_path):
 
 
 def test_refused_export_keeps_results_and_report(tmp_path):
-    from rsea_design.uncertainty.synthetic import tmech12_closed_loop_frfs
-
-    for i, f in enumerate(tmech12_closed_loop_frfs(np.logspace(0, 2.7, 30), amplitudes_Nm=(0.2, 1.0))):
-        write_frf(tmp_path / f"g{i}.csv", f)
+    synthetic_frfs(tmp_path)
     p = tmp_path / "s.yaml"
     # a 60 dB margin no Q with Q(0) = 1 meets on this W: the paper's Q is verified, then the
     # export refuses it (margin below the requirement, or the discrete loop)

@@ -3,16 +3,14 @@ results.json provenance, and the report rebuilt from results.json alone."""
 
 import json
 
-import numpy as np
 import pytest
 import yaml
 
 from rsea_design import __version__
 from rsea_design.cli import main
-from rsea_design.io import write_frf
 from rsea_design.study.runner import load_results, run_study
 
-from .conftest import dwell_log
+from .conftest import dwell_log, synthetic_frfs
 
 
 def _study(d, **changes):
@@ -28,10 +26,7 @@ def _study(d, **changes):
 
 @pytest.fixture
 def frf_files(study_dir):
-    from rsea_design.uncertainty.synthetic import tmech12_closed_loop_frfs
-
-    for i, f in enumerate(tmech12_closed_loop_frfs(np.logspace(0, 2.5, 25), amplitudes_Nm=(0.2, 1.0))):
-        write_frf(study_dir / f"g{i}.csv", f)
+    synthetic_frfs(study_dir, n=25, w_max_exp=2.5)
     return study_dir
 
 

@@ -1,15 +1,15 @@
 """Sweeps: grid expansion, and a small sweep run on local processes equals the same sweep on a
 dask LocalCluster (same results, same order)."""
 
-import numpy as np
 import pytest
 import yaml
 
 from rsea_design.errors import ConfigError
-from rsea_design.io import write_frf
 from rsea_design.study.runner import run_study
 from rsea_design.study.schema import load_study
 from rsea_design.study.sweep import apply_point, expand, point_stages
+
+from .conftest import synthetic_frfs
 
 
 def test_expand_and_apply():
@@ -27,10 +27,7 @@ def test_expand_and_apply():
 
 
 def _study(d, executor):
-    from rsea_design.uncertainty.synthetic import tmech12_closed_loop_frfs
-
-    for i, f in enumerate(tmech12_closed_loop_frfs(np.logspace(0, 2.7, 30), amplitudes_Nm=(0.2, 1.0))):
-        write_frf(d / f"g{i}.csv", f)
+    synthetic_frfs(d)
     p = d / "sweep.yaml"
     p.write_text(yaml.safe_dump({
         "name": "sweep-test", "actuator": {"params": "kong2012_crsea"},
