@@ -12,6 +12,8 @@ actuator:
   type: crsea
   params: kong2012_crsea
 identify:
+  inertia:
+    log: ../data/logs/inertia.csv      # the plant's worm friction mu, identified (plant stage)
   frf:
     logs:
       - ../data/logs/closed_loop_frf_0.2Nm.csv
@@ -33,7 +35,10 @@ sweep:
   parameters:
     synthesis.q_filter.margin_db: [10.0, 15.0, 20.0]
     synthesis.q_filter.order: [2, 3]
-    bench.worm_mu_true: [0.20, 0.30]   # the Monte Carlo's mu pinned to each value
+    # the Monte Carlo's mu pinned to each value; both at or above the 0.18 below which the
+    # paper's PID limit-cycles on this rig (data/logs/README.md): this sweep is about margin
+    # and bandwidth, not about showing the instability
+    bench.worm_mu_true: [0.20, 0.30]
 executor:
   kind: local
   max_workers: 2

@@ -13,7 +13,11 @@ Output folder ``DIR``:
   "result"}``: ``result`` is the stage result's ``to_dict()``, ``type`` the
   ``module:Class`` that rebuilds it, ``warnings`` what the stage warned, and ``cli``
   (when the result has a ``cli_dict()``) the stage's command-line JSON, e.g. the keys
-  of ``rsea-design synthesize --json``; ``provenance`` holds ``toolkit_version``,
+  of ``rsea-design synthesize --json``. A compact-RSEA study with a synthesis or a
+  Monte Carlo also has ``plant`` (:class:`rsea_design.analysis.WormPlant`: the worm
+  friction mu of the verification plant, identified from ``identify.inertia`` when the
+  study has it, its source and the worm-friction range) and ``discrete_check`` (the
+  synthesized loop's largest |z| at that mu and over the range); ``provenance`` holds ``toolkit_version``,
   ``config_hash`` (of the validated config with every input path replaced by
   its file's SHA-256, so it does not depend on where the files live),
   ``study_file``, ``inputs`` (file -> SHA-256, paths relative to the study
