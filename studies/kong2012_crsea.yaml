@@ -12,7 +12,7 @@
 name: kong2012_crsea
 description: >-
   Compact RSEA [TMECH12] on the virtual bench: identification, uncertainty weight, PID + Q
-  synthesis at a 15 dB robust-stability margin, discretization, Monte Carlo, firmware header.
+  synthesis (third-order Q) at a 15 dB robust-stability margin, discretization, Monte Carlo, firmware header.
 actuator:
   type: crsea
   params: kong2012_crsea
@@ -34,7 +34,9 @@ uncertainty:
   margin_db: 0.0
 synthesis:
   pid: {method: poles, poles_rad_s: [10, 10], kp: 5.0}
-  q_filter: {source: optimize, order: 2, margin_db: 15.0, band_rad_s: [0.1, 30.0], starts: 6}
+  # order 3: at the same 15 dB margin (verified on W and pointwise on the FRFs) its -3 dB
+  # bandwidth is about 81 rad/s against the paper's 50 rad/s (order 2 gets 50.4 rad/s under W)
+  q_filter: {source: optimize, order: 3, margin_db: 15.0, band_rad_s: [0.1, 30.0], starts: 6}
   discretization: {sample_time_s: 0.001, method: matched}
   compare_paper_q: true
 analysis:
