@@ -21,7 +21,7 @@ demo: $(STAMP)
 	$(BIN)/rsea-design run studies/bae2011_rsea_smc.yaml --out $(OUT)/bae2011_rsea_smc
 	@echo
 	@echo "reports:  $(OUT)/kong2012_crsea/report.html  $(OUT)/bae2011_rsea_smc/report.html"
-	@echo "headers:  $(OUT)/kong2012_crsea/rsea_gains.h  $(OUT)/bae2011_rsea_smc/rsea_gains.h"
+	@echo "headers:  $(OUT)/kong2012_crsea/rsea_gains.h  $(OUT)/bae2011_rsea_smc/rsea_smc_gains.h"
 
 # Every test not marked slow (under 10 minutes on 2 cores). Installs Debian's chromium for the
 # report's browser test when it is missing and we are root; without it that test skips.
