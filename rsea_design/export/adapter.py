@@ -364,6 +364,10 @@ def load_design(source: str | Path | Mapping, *, params: str | None = None,
 
     if params is None and controller == "smc" and isinstance(smc_hit[1].get("params"), str):
         params = smc_hit[1]["params"]
+        # a study whose SMC used identified parameters writes them beside its results.json
+        beside = Path(name).parent / "params_identified.yaml"
+        if params.endswith("+identified") and name != "<results>" and beside.is_file():
+            params = str(beside)
     pname = _params_name(doc, controller, params)
     p = load_params(pname)
     prov = doc.get("provenance") if isinstance(doc.get("provenance"), Mapping) else {}
