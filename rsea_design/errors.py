@@ -45,6 +45,10 @@ class ExportError(RseaError, ValueError):
     """A design is refused for export (unstable, margin too small, NaN/inf)."""
 
 
+class OutputError(RseaError, OSError):
+    """An output file cannot be written (folder not writable, a file in the way, disk full)."""
+
+
 def close_matches(word: str, candidates, n: int = 3) -> list[str]:
     """Return up to ``n`` close matches of ``word`` among ``candidates``.
 
