@@ -107,7 +107,11 @@ def run(args) -> int:
     if not args.out.lower().endswith(".csv"):
         raise InputError(f"--out {args.out}: logs are written as CSV; expected a file name "
                          "ending in .csv")
+    if args.digits is not None and not 1 <= args.digits <= 17:
+        raise InputError(f"--digits: found {args.digits}, expected 1 to 17 significant digits")
     log = import_file(kind, args.files, **options)
+    if args.digits is not None:
+        _check_digits(log, args.digits, np)
     out = write_log(args.out, log, digits=args.digits)
     t = np.asarray(log["t"])
     rate = float(1.0 / np.median(np.diff(t))) if len(t) > 1 else None
@@ -122,3 +126,21 @@ def run(args) -> int:
         print(f"wrote {out}: {kind} from {', '.join(args.files)}, columns "
               f"{','.join(log.columns)}, {log.n_samples} samples, {rate_s}, {dur:.6g} s")
     return 0
+
+
+def _check_digits(log, digits: int, np) -> None:
+    """Refuse a ``--digits`` that would make the written time column not strictly increasing."""
+    from ..errors import InputError
+
+    t = np.asarray(log["t"], dtype=float)
+
+    def rounded(d: int) -> np.ndarray:
+        return np.array([float(f"{x:.{d}g}") for x in t])
+
+    if t.size < 2 or np.all(np.diff(rounded(digits)) > 0):
+        return
+    need = next((d for d in range(digits + 1, 18) if np.all(np.diff(rounded(d)) > 0)), 17)
+    k = int(np.argmax(np.diff(rounded(digits)) <= 0))
+    raise InputError(f"--digits {digits}: column 't' would not stay strictly increasing (data rows "
+                     f"{k + 1} and {k + 2} both written as {rounded(digits)[k]:g} s); expected "
+                     f"--digits {need} or more for this log")
