@@ -46,7 +46,8 @@ def register(subparsers) -> None:
 
 def run(args) -> int:
     """Estimate and write one FRF file per log."""
-    from ..identify.frf import frf_from_file_or_log
+    from ..errors import InputError
+    from ..identify.frf import frf_from_file_or_log, is_frf_file
     from ..io import read_log, write_frf
     from . import print_json
 
@@ -54,6 +55,10 @@ def run(args) -> int:
     written = []
     frfs = []
     for path in args.logs:
+        if Path(path).is_file() and is_frf_file(path):
+            raise InputError(f"{path}: is an FRF file (columns w and re, im or mag_db, phase_deg), "
+                             "not a log; expected a time-series log (t and the input and output "
+                             "columns) to estimate an FRF from")
         log = read_log(path)
         frf = frf_from_file_or_log(log, input=args.input, output=args.output, nperseg=args.nperseg,
                                    period_samples=args.period_samples, drop_last=args.drop_last)

@@ -430,7 +430,10 @@ def frf_from_file_or_log(path: str | Path | Log, input: str | None = None, outpu
     if "dwell_w_rad_s" in log.metadata:
         return sine_dwell_frf(log)
     u, y, period_samples = signals_and_period(log, input, output, period_samples)
-    if period_samples:
+    if period_samples is not None:
+        if int(period_samples) < 4:
+            raise InputError(f"{_name(log)}: period_samples: found {period_samples}, expected at "
+                             "least 4 samples per period")
         n_per = log.n_samples // int(period_samples) - int(drop_last)
         frf = mean_periodic_frf(log, u, y, int(period_samples), drop_last=drop_last,
                                 skip_periods=1 if n_per > 2 else 0, detrend=True)
