@@ -21,7 +21,8 @@ def register(subparsers) -> None:
         description="Rebuild DIR/figures and DIR/report.html from DIR/results.json, "
                     "without recomputing anything.",
         epilog=_EPILOG, formatter_class=argparse.RawDescriptionHelpFormatter)
-    p.add_argument("dir", metavar="DIR", help="a folder written by `rsea-design run`")
+    p.add_argument("dir", metavar="DIR",
+                   help="a folder written by `rsea-design run` (or its results.json)")
     p.add_argument("--json", action="store_true",
                    help='print {"report", "figures", "figure_errors"} as JSON')
     p.set_defaults(func=run)
@@ -34,7 +35,17 @@ def run(args) -> int:
     from ..report import build_report
     from . import print_json
 
-    rep = build_report(args.dir)
+    from pathlib import Path
+
+    from ..errors import InputError
+
+    out = Path(args.dir)
+    if out.is_file():
+        if out.name != "results.json":
+            raise InputError(f"{out}: is a file; expected a folder written by `rsea-design run` "
+                             "(holding results.json), or its results.json")
+        out = out.parent  # DIR/results.json: the report goes to DIR, as for DIR
+    rep = build_report(out)
     for e in rep.figure_errors:
         print(f"rsea-design report: figure failed: {e}", file=sys.stderr)
     if args.json:
