@@ -7,7 +7,7 @@
 # effective inertia (plant stage); the discrete closed-loop check, the Monte Carlo range and the
 # export's stability check all use it. (The paper's PID is unstable at 1 kHz with an ideal
 # worm, mu = 0: the report says so; the rig's mu ~ 0.2 stabilizes it.)
-# (The bench has no friction test of the cRSEA; friction is identified in bae2011_rsea_smc.)
+# (Friction: the real 60:1 worm-drive map of TRO 2021; the RSEA's bench friction test is in bae2011_rsea_smc.)
 # Paths are relative to this file. Run: rsea-design run studies/kong2012_crsea.yaml --out DIR
 name: kong2012_crsea
 description: >-
@@ -17,6 +17,12 @@ actuator:
   type: crsea
   params: kong2012_crsea
 identify:
+  friction:
+    # The bench has no friction test of the cRSEA; the real steady-state friction map of a
+    # 60:1 worm drive on a Maxon motor (TRO 2021, data/real/friction/tro2021/SOURCE.md) stands
+    # in: bias, Coulomb, viscous (+ Stribeck when it pays). Not fed into the design.
+    log: ../data/real/friction/tro2021/driveNo3/steady_state/0.096kg
+    use_in_design: false
   inertia:
     log: ../data/logs/inertia.csv      # open-loop multisine, tau_m -> theta_m [TMECH12 Fig. 8]
   spring:

@@ -43,7 +43,7 @@ import yaml
 from pydantic import (AfterValidator, BaseModel, ConfigDict, Field, PrivateAttr, ValidationError,
                       ValidationInfo, field_validator, model_validator)
 
-from ..errors import ConfigError, did_you_mean
+from ..errors import ConfigError, did_you_mean, yaml_problem
 
 # ---------------------------------------------------------------------------------------------
 # building blocks
@@ -128,7 +128,12 @@ class ActuatorSection(_Section):
 
 
 class FrictionSection(_Section):
-    """Friction (a1, a2, a3) and inertia from a friction-test log."""
+    """Friction (a1, a2, a3) and inertia from a friction-test log, or a steady-state map.
+
+    ``log`` is a friction-test log, or a folder of constant-speed runs (Maxon EPOS
+    Studio exports, one speed per file) fitted as a steady-state friction map with the
+    optional Stribeck term (no inertia from a map).
+    """
 
     log: InputPath
     method: Literal["simulation", "regression"] = "simulation"
@@ -612,7 +617,7 @@ def read_yaml(path: str | Path) -> dict:
     try:
         raw = yaml.safe_load(path.read_text(encoding="utf-8"))
     except yaml.YAMLError as err:
-        raise ConfigError(f"{path}: not valid YAML ({err})") from None
+        raise ConfigError(f"{path}: not valid YAML ({yaml_problem(err)})") from None
     if not isinstance(raw, dict):
         raise ConfigError(f"{path}: expected a mapping of sections (name, actuator, identify, ...), "
                           f"found {type(raw).__name__}")

@@ -175,6 +175,8 @@ def run_identify_friction(ctx: StageContext) -> Result:
     from ..io import read_log
 
     sec = ctx.cfg.identify.friction
+    if Path(sec.log).is_dir():   # a folder of steady-state runs: a friction map
+        return _api("rsea_design.identify.friction_map:fit_friction_map_files")(sec.log)
     return _api("rsea_design.identify.friction:identify_friction")(read_log(sec.log), method=sec.method)
 
 
@@ -395,6 +397,12 @@ def _identify_present(sub: str):
     return lambda cfg: cfg.identify is not None and getattr(cfg.identify, sub) is not None
 
 
+def _log_or_folder(path: str) -> list[str]:
+    """A log file, or the files of a folder of runs (sorted), as the inputs to hash."""
+    p = Path(path)
+    return sorted(str(f) for f in p.iterdir() if f.is_file()) if p.is_dir() else [str(p)]
+
+
 def _files(*getters):
     def f(cfg):
         out = []
@@ -461,8 +469,9 @@ STAGES: list[Stage] = [
     Stage("actuator", lambda c: c.actuator is not None, _sec("actuator"), (), _params_file,
           run_actuator, ("rsea_design.params:load_params",)),
     Stage("identify.friction", _identify_present("friction"), _sub("identify", "friction"), (),
-          _files(lambda c: c.identify.friction.log), run_identify_friction,
-          ("rsea_design.identify.friction:identify_friction",)),
+          _files(lambda c: _log_or_folder(c.identify.friction.log)), run_identify_friction,
+          ("rsea_design.identify.friction:identify_friction",
+           "rsea_design.identify.friction_map:fit_friction_map_files")),
     Stage("identify.inertia", _identify_present("inertia"), _sub("identify", "inertia"), (),
           _files(lambda c: c.identify.inertia.log), run_identify_inertia,
           ("rsea_design.identify.inertia:identify_inertia",)),

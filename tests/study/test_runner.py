@@ -154,3 +154,22 @@ def test_unchanged_run_does_not_redraw_the_report(frf_files, monkeypatch):
     (out / "report.html").unlink()
     with pytest.raises(AssertionError, match="report redrawn"):
         run_study(_study(d), out, quiet=True)
+
+
+def test_friction_stage_fits_a_folder_of_steady_state_runs(tmp_path):
+    # identify.friction.log may be a folder of EPOS constant-speed runs: a friction map.
+    # Reference: the real 60:1 worm drive of TRO 2021 (data/real/friction/tro2021/driveNo3),
+    # whose fitted RMS residual must stay below 10 % of the Coulomb term (issue 3).
+    from pathlib import Path
+
+    from rsea_design.study import run_study
+
+    root = Path(__file__).resolve().parents[2]
+    folder = root / "data/real/friction/tro2021/driveNo3/steady_state/0.096kg"
+    study = tmp_path / "s.yaml"
+    study.write_text(f"name: fmap\nactuator: {{params: kong2012_crsea}}\n"
+                     f"identify:\n  friction: {{log: {folder}, use_in_design: false}}\n")
+    run = run_study(study, tmp_path / "out", quiet=True)
+    fit = run.results["identify.friction"]
+    assert type(fit).__name__ == "FrictionMapFit"
+    assert fit.to_dict()["rms_residual_Nm"] < 0.1 * abs(fit.to_dict()["a2_Nm"])
