@@ -49,6 +49,22 @@ class OutputError(RseaError, OSError):
     """An output file cannot be written (folder not writable, a file in the way, disk full)."""
 
 
+def yaml_problem(err: Exception) -> str:
+    """A one-line description of a PyYAML error: ``line L, column C: problem``.
+
+    >>> import yaml
+    >>> try:
+    ...     yaml.safe_load("a: b: c")
+    ... except yaml.YAMLError as e:
+    ...     print(yaml_problem(e))
+    line 1, column 5: mapping values are not allowed here
+    """
+    mark = getattr(err, "problem_mark", None)
+    problem = getattr(err, "problem", None) or " ".join(str(err).split())
+    where = f"line {mark.line + 1}, column {mark.column + 1}: " if mark is not None else ""
+    return where + problem
+
+
 def close_matches(word: str, candidates, n: int = 3) -> list[str]:
     """Return up to ``n`` close matches of ``word`` among ``candidates``.
 

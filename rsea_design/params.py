@@ -21,7 +21,7 @@ from typing import Any
 
 import yaml
 
-from .errors import ConfigError, did_you_mean
+from .errors import ConfigError, did_you_mean, yaml_problem
 from .results import Result
 
 #: folder of the shipped parameter sets
@@ -126,7 +126,7 @@ def load_params(name_or_path: str | Path) -> RseaParams | CrseaParams:
     try:
         raw = yaml.safe_load(path.read_text(encoding="utf-8"))
     except yaml.YAMLError as err:
-        raise ConfigError(f"{path}: not valid YAML ({err})") from None
+        raise ConfigError(f"{path}: not valid YAML ({yaml_problem(err)})") from None
     if not isinstance(raw, dict):
         raise ConfigError(f"{path}: expected a mapping with name, model, citation, values")
     for key in ("name", "model", "values"):

@@ -61,7 +61,9 @@ def main(argv: list[str] | None = None) -> int:
     try:
         return int(args.func(args) or 0)
     except RseaError as err:
-        print(f"rsea-design {args.command}: error: {err}", file=sys.stderr)
+        # one line, whatever the message holds (e.g. a parser's multi-line context)
+        msg = " ".join(part.strip() for part in str(err).splitlines() if part.strip())
+        print(f"rsea-design {args.command}: error: {msg}", file=sys.stderr)
         return 2
     except KeyboardInterrupt:
         print("rsea-design: interrupted", file=sys.stderr)

@@ -17,7 +17,7 @@ from typing import Literal
 import yaml
 from pydantic import BaseModel, ConfigDict, Field, ValidationError, model_validator
 
-from ..errors import ConfigError, did_you_mean
+from ..errors import ConfigError, did_you_mean, yaml_problem
 
 
 class _Strict(BaseModel):
@@ -265,7 +265,7 @@ def load_smc_config(path) -> tuple[ActuatorSection, SmcConfig]:
     try:
         raw = yaml.safe_load(path.read_text(encoding="utf-8"))
     except yaml.YAMLError as err:
-        raise ConfigError(f"{path}: not valid YAML ({err})") from None
+        raise ConfigError(f"{path}: not valid YAML ({yaml_problem(err)})") from None
     return parse_smc_sections(raw, str(path))
 
 
