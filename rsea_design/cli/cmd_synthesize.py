@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import argparse
+import math
 
 ORDER = 50
 
@@ -156,8 +157,10 @@ def run(args) -> int:
     print(f"PID: K_P = {ctl.pid.KP:.6g}, K_I = {ctl.pid.KI:.6g}, K_D = {ctl.pid.KD:.6g}")
     print(f"Q(s) [{ctl.source}, order {ctl.order}]: num {[float(f'{c:.6g}') for c in ctl.q_num]}, "
           f"den {[float(f'{c:.6g}') for c in ctl.q_den]}")
+    frf_txt = (f"{v.margin_frf_db:.2f} dB" if v.margin_frf_db is not None
+               and math.isfinite(v.margin_frf_db) else "no FRFs given")
     print(f"margin: {ctl.margin_db:.2f} dB at {ctl.margin_at_rad_s:.4g} rad/s "
-          f"(W: {v.margin_w_db:.2f} dB, FRFs pointwise: {v.margin_frf_db:.2f} dB)")
+          f"(W: {v.margin_w_db:.2f} dB, FRFs pointwise: {frf_txt})")
     print(f"-3 dB bandwidth: Q {ctl.q_bandwidth_rad_s:.2f} rad/s, G*_DO "
           f"{ctl.closed_loop_bandwidth_rad_s:.1f} rad/s ({v.closed_loop_bandwidth_source})")
     d = ctl.discrete
