@@ -168,7 +168,10 @@ def run(args) -> int:
           f"max |Q(z)| - |Q(s)| up to {d.q_mismatch_up_to_rad_s:.4g} rad/s: {d.q_max_mismatch_db:.3f} dB")
     print(f"discrete PID: q0 = {d.pid.q0:.6g}, q1 = {d.pid.q1:.6g}, q2 = {d.pid.q2:.6g}, den "
           f"{[round(c, 6) for c in d.pid.den_z]} (derivative filter {d.pid.d_filter_cutoff_rad_s:g} rad/s)")
+    stable_txt = (f"stable for mu in [{chk.stable_mu_min:.3g}, {chk.stable_mu_max:.3g}]"
+                  if math.isfinite(chk.stable_mu_min) and math.isfinite(chk.stable_mu_max)
+                  else "stable for no mu")
     print(f"discrete closed loop on the bench rig (mu = {chk.nominal_mu:g}): max |z| = "
           f"{chk.nominal_max_pole_abs:.4f} ({'stable' if chk.nominal_stable else 'UNSTABLE'}); "
-          f"stable for mu in [{chk.stable_mu_min:.3g}, {chk.stable_mu_max:.3g}] of [0.1, 0.4]")
+          f"{stable_txt} of [0.1, 0.4]")
     return 0
