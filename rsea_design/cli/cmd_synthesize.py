@@ -114,7 +114,7 @@ def run(args) -> int:
 
     import numpy as np
 
-    from ..errors import ConfigError
+    from ..errors import ConfigError, InputError
     from ..identify.frf import frf_from_file_or_log
     from ..io import atomic_write
     from ..synthesis.pid import optimize_pid, pid_from_poles
@@ -123,6 +123,12 @@ def run(args) -> int:
 
     weight = _load_weight(args.uncertainty)
     frfs = [frf_from_file_or_log(f) for f in args.frf]
+    for f, frf in zip(args.frf, frfs):
+        io_ = (frf.metadata.get("input"), frf.metadata.get("output"))
+        if any(io_) and io_ != ("tau_d", "tau_o"):
+            raise InputError(f"--frf {f}: an FRF of {io_[0]} -> {io_[1]}; expected the closed "
+                             "torque loop tau_d -> tau_o (an FRF file or a sine-dwell log such "
+                             "as data/logs/closed_loop_frf_*.csv)")
     if args.pid == "optimize":
         if args.kp is not None or args.kd is not None:
             raise ConfigError("--pid optimize chooses K_P and K_D itself; drop --kp/--kd")

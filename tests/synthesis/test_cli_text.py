@@ -26,3 +26,23 @@ def test_sampled_loop_stable_for_no_mu_is_said_so(tmp_path, capsys):
     out = capsys.readouterr().out
     assert "(UNSTABLE); stable for no mu of [0.1, 0.4]" in out
     assert "nan" not in out
+
+
+def test_frf_of_another_transfer_is_refused(tmp_path, capsys):
+    # an open-loop tau_m -> theta_m log is not the closed torque loop G_RO = tau_o/tau_d whose
+    # |G - 1| the pointwise check bounds: refused, naming the transfer found
+    import numpy as np
+
+    from rsea_design.io import Log, write_log
+
+    rng = np.random.default_rng(0)
+    t = np.arange(2000) * 1e-3
+    tau = rng.standard_normal(t.size)
+    log = write_log(tmp_path / "ol.csv", Log({"t": t, "tau_m": tau,
+                                              "theta_m": np.cumsum(np.cumsum(tau)) * 1e-6}, {}, ""))
+    w = tmp_path / "W.json"
+    w.write_text(json.dumps({"num": [0.005, 0.05], "den": [0.001, 1.0]}), encoding="utf-8")
+    assert main(["synthesize", "--uncertainty", str(w), "--paper-q", "--frf", str(log)]) == 2
+    err = capsys.readouterr().err
+    assert err.count("\n") == 1
+    assert "an FRF of tau_m -> theta_m; expected the closed torque loop tau_d -> tau_o" in err
