@@ -81,6 +81,11 @@ class PidDesign(Result):
     hf_frequency_rad_s: float
     solve_time_s: float
     solver_status: str
+    #: largest |z| of the linearized sampled loop (bench firmware) at ``discrete_check_mu``
+    discrete_max_pole_abs: float = float("nan")
+    discrete_check_mu: float = float("nan")
+    #: the natural-frequency bound in force (lowered until the sampled loop is stable)
+    natural_frequency_cap_rad_s: float = float("nan")
 
 
 def ipopt_options(options: dict | None = None, max_iter: int = 500, tol: float = 1e-9) -> dict:
@@ -162,10 +167,76 @@ def motor_torque_response(tau_d: np.ndarray, t: np.ndarray, pid, params, mu: flo
     return ca.sqrt(ms)
 
 
-def optimize_pid(tau_d: np.ndarray, t: np.ndarray, params=None, *, min_damping: float = 0.7,
+def optimize_pid(tau_d: np.ndarray, t: np.ndarray, params=None, *, rig=None,
+                 verify_mu: float | None = None, gain_margin: float = 1.25,
+                 max_backoff_steps: int = 12, **options) -> PidDesign:
+    """PID maximizing the closed-loop bandwidth under limits, verified on the sampled loop.
+
+    Solves :func:`optimize_pid_continuous` (all ``options`` go there), then checks the
+    linearized sampled loop of the bench firmware (:func:`rsea_design.analysis.discrete_check`
+    on ``rig``, default ``default_rig("crsea")``, at worm friction ``verify_mu``, default
+    the rig's). The continuous model cannot see the sample time, so the design must keep the
+    sampled loop stable with all three gains as designed and scaled by 1/``gain_margin`` and
+    ``gain_margin`` (default 1.25, about 2 dB; the paper's PID has only about 1.09 on the bench: unstable at 1.1); when it does
+    not, the natural-frequency bound is lowered by bisection (in log w_n) to the widest
+    design that does. Raises SynthesisError when even w_n = 1 rad/s does not.
+    """
+    import dataclasses as _dc
+
+    from ..analysis.discrete import discrete_check
+    from ..bench import default_rig
+    from ..params import load_params
+
+    p = params if params is not None else load_params("kong2012_crsea")
+    rig = rig if rig is not None else default_rig("crsea")
+    mu_v = float(rig.worm_mu_true if verify_mu is None else verify_mu)
+
+    def pole_abs(pid):
+        c = discrete_check(p, rig, pid, mu_range=(mu_v, mu_v), n_mu=1, nominal_mu=mu_v)
+        return float(c.nominal_max_pole_abs)
+
+    def check(design):  # largest |z| with the gains as designed and scaled by 1/margin, margin
+        g = design.pid
+        return max(pole_abs(PidGains(KP=f * g.KP, KI=f * g.KI, KD=f * g.KD))
+                   for f in (1.0, 1.0 / gain_margin, gain_margin))
+
+    def done(design, _m, cap):
+        return _dc.replace(design, discrete_max_pole_abs=pole_abs(design.pid), discrete_check_mu=mu_v,
+                           natural_frequency_cap_rad_s=float(cap))
+
+    cap = options.pop("max_natural_frequency_rad_s", None)
+    cap = 0.1 * np.pi / p.sample_time_s if cap is None else float(cap)
+    design = optimize_pid_continuous(tau_d, t, p, max_natural_frequency_rad_s=cap, **options)
+    if not gain_margin >= 1:
+        raise ConfigError(f"gain_margin: found {gain_margin}, expected >= 1")
+    m = check(design)
+    if m < 1.0:
+        return done(design, m, cap)
+    lo, hi, best = 1.0, min(cap, design.natural_frequency_rad_s), None
+    d_lo = optimize_pid_continuous(tau_d, t, p, max_natural_frequency_rad_s=lo, **options)
+    m_lo = check(d_lo)
+    if not m_lo < 1.0:
+        raise SynthesisError(
+            f"optimize_pid: the sampled loop (T = {p.sample_time_s:g} s, worm mu = {mu_v:g}) with "
+            f"the gains x{gain_margin:g} has |z| = {m_lo:.4f} even with the closed-loop poles at "
+            "1 rad/s; expected < 1: lower the gain margin or the noise limit, or sample faster")
+    best = (d_lo, m_lo, lo)
+    for _ in range(max_backoff_steps):
+        mid = float(np.sqrt(lo * hi))
+        d_mid = optimize_pid_continuous(tau_d, t, p, max_natural_frequency_rad_s=mid, **options)
+        m_mid = check(d_mid)
+        if m_mid < 1.0:
+            lo, best = mid, (d_mid, m_mid, mid)
+        else:
+            hi = mid
+    return done(*best)
+
+
+def optimize_pid_continuous(tau_d: np.ndarray, t: np.ndarray, params=None, *, min_damping: float = 0.7,
                  motor_torque_limit_Nm: float | None = None, hf_gain_limit: float = 50.0,
                  hf_frequency_rad_s: float = 314.0, mu: float = 0.0, ie_scale: float = 0.8,
                  max_natural_frequency_rad_s: float | None = None,
+                 derivative_crossover_fraction: float = 0.5,
                  solver_options: dict | None = None) -> PidDesign:
     """PID maximizing the closed-loop bandwidth under limits (CasADi + IPOPT).
 
@@ -179,7 +250,12 @@ def optimize_pid(tau_d: np.ndarray, t: np.ndarray, params=None, *, min_damping: 
     ``|C(j w_hf)| <= hf_gain_limit`` (noise amplification from torque sensing to motor
     torque at ``hf_frequency_rad_s``), and the RMS motor torque for the periodic desired
     torque ``tau_d(t)`` (model of :func:`motor_torque_response` at ``mu``, ``ie_scale``)
-    within the motor's continuous torque (default from the parameter set, 0.181 N m).
+    within the motor's continuous torque (default from the parameter set, 0.181 N m),
+    and the derivative term's crossover ``K_D N_S k / (N_W I_eff(mu))`` (a motor-speed
+    feedback on the spring) at most ``derivative_crossover_fraction`` of the Nyquist
+    frequency pi/T: above it the sampled loop goes unstable whatever the continuous model
+    says (the paper's K_D = 0.251 crosses at 4244 rad/s > pi/T = 3142 rad/s with an ideal
+    worm).
 
     Parameters
     ----------
@@ -210,8 +286,16 @@ def optimize_pid(tau_d: np.ndarray, t: np.ndarray, params=None, *, min_damping: 
     wh = hf_frequency_rad_s
     hf2 = kp**2 + (kd * wh - ki / wh) ** 2
     rms = motor_torque_response(tau_d, t, None, p, mu, ie_scale, symbolic=(kp, ki, kd))
+    if not 0 < derivative_crossover_fraction <= 1:
+        raise ConfigError(f"derivative_crossover_fraction: found {derivative_crossover_fraction}, "
+                          "expected in (0, 1]")
+    from ..models import crsea as _crsea
+
+    i_eff = float(_crsea.effective_inertia(_crsea.param_vector(p, mu=mu)))
+    w_d_max = derivative_crossover_fraction * np.pi / p.sample_time_s
+    w_d = kd * p.n_spur * p.spring_k_Nm_per_rad / (p.n_worm * i_eff)
     g = ca.vertcat(zeta - min_damping, kp, hf_gain_limit**2 - hf2, lim - rms,
-                   np.log(wmax) - x[0])
+                   np.log(wmax) - x[0], np.log(w_d_max) - ca.log(w_d))
     bw = wn * ca.sqrt(1 - 2 * zeta**2 + ca.sqrt(4 * zeta**4 - 4 * zeta**2 + 2))
     solver = ca.nlpsol("pid", "ipopt", {"x": x, "f": -ca.log(bw), "g": g},
                        ipopt_options(solver_options))

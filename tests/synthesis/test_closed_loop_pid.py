@@ -131,3 +131,28 @@ def test_pid_optimization_infeasible_torque():
         optimize_pid(30.0 * np.sin(2 * np.pi * t), t, P)
     with pytest.raises(ConfigError, match="min_damping"):
         optimize_pid(np.sin(t), t, P, min_damping=-1)
+
+
+def test_pid_optimization_is_stable_on_the_sampled_loop_with_a_gain_margin():
+    # The continuous model has G_RO = 1 for any gains, so alone it would pick a PID whose
+    # 1 kHz loop is unstable. The verified design keeps the linearized sampled loop of the
+    # bench firmware (analysis.discrete_check at the rig's mu) stable with the gains as designed
+    # and scaled by 1/1.25 and 1.25; a wider cap than the found one fails that check.
+    from rsea_design.analysis import discrete_check
+    from rsea_design.bench import default_rig
+
+    t = np.arange(1000) * 1e-3
+    d = optimize_pid(np.sin(2 * np.pi * t), t, P)
+    rig = default_rig("crsea")
+    assert d.discrete_max_pole_abs < 1.0 and d.discrete_check_mu == rig.worm_mu_true
+    for f in (1.0, 0.8, 1.25):
+        g = PidGains(KP=f * d.pid.KP, KI=f * d.pid.KI, KD=f * d.pid.KD)
+        c = discrete_check(P, rig, g, mu_range=(0.2, 0.2), n_mu=1, nominal_mu=0.2)
+        assert c.nominal_max_pole_abs < 1.0, f
+    # without the sampled-loop check (the continuous optimum) the loop is unstable there
+    from rsea_design.synthesis.pid import optimize_pid_continuous
+
+    d0 = optimize_pid_continuous(np.sin(2 * np.pi * t), t, P)
+    c0 = discrete_check(P, rig, d0.pid, mu_range=(0.2, 0.2), n_mu=1, nominal_mu=0.2)
+    assert c0.nominal_max_pole_abs > 1.0
+    assert d.natural_frequency_cap_rad_s < d0.natural_frequency_rad_s
