@@ -226,6 +226,14 @@ def fit_inertia(frf: Frf, band: tuple[float, float] | None = None, coherence_min
         b = float(sol.x[1] * i0 * w.mean()) * gain
         se_b = float(math.sqrt(abs(cov[1, 1])) * i0 * w.mean()) * gain
         rms = float(np.sqrt(np.mean(r**2)))
+    # a rigid body falls at 40 dB/decade: a response that does not (a closed-loop FRF, a
+    # spring test) cannot give an inertia, however well a line fits it
+    slope = float(np.polyfit(np.log10(w), 20 * np.log10(np.abs(frf.response[m])), 1)[0])
+    if not -60.0 <= slope <= -20.0:
+        raise IdentificationError(
+            f"{frf.source or 'FRF'}: the response {inp} -> {out} falls at {-slope:.1f} dB/decade over "
+            f"{w.min():.3g} to {w.max():.3g} rad/s; expected about 40 dB/decade (a rigid body "
+            "1/(I_E s^2)): give an open-loop torque -> motor angle log or FRF")
     note = "" if known else (f"input '{inp}' is not a torque and no input_gain was given: IE is per "
                              f"unit of input ({inp} unit s^2/rad); give input_gain (N m per unit) for kg m^2")
     mags = 20 * np.log10(np.abs(frf.response))

@@ -91,3 +91,19 @@ def test_inertia_errors():
         IN.fit_inertia(frf, band=(50.0, 10.0))
     with pytest.raises(InputError, match="no such file"):
         IN.identify_inertia("/no/such/log.csv")
+
+
+def test_inertia_refuses_a_response_that_is_not_a_rigid_body():
+    # A rigid body 1/(I s^2) falls at 40 dB/decade; a closed-loop torque FRF (flat, ~0 dB/decade
+    # at low frequency on the bench) cannot give an inertia and is refused with the slope found.
+    from pathlib import Path
+
+    from rsea_design.errors import IdentificationError
+    from rsea_design.identify.frf import sine_dwell_frf
+    from rsea_design.identify.inertia import identify_inertia
+    from rsea_design.io import read_log
+
+    root = Path(__file__).resolve().parents[2]
+    frf = sine_dwell_frf(read_log(root / "data/logs/closed_loop_frf_0.2Nm.csv"))
+    with pytest.raises(IdentificationError, match=r"falls at -?\d+\.\d dB/decade .* expected about 40"):
+        identify_inertia(frf)
