@@ -41,10 +41,10 @@ smc:
     transition_min_s: 0.02
     transition_max_s: 0.2
     shape: smoothstep
-    # [JMD11] orders Phi_SW < Phi_ST; on this bench (inertia 0.02 kg m^2) the simulation finds
-    # the opposite (stance error grows with Phi as fast as swing error: the Coulomb dead band
-    # a2/I_M = 48 rad/s^2 while the motor sticks; swing chatters a little more), so the order
-    # is left to the optimizer (see the rsea_design.smc.design docs).
+    # [JMD11] orders Phi_SW < Phi_ST; on this bench thin layers chatter more in swing than in
+    # stance at every layer (0.0045 vs 0.0032 N m at Phi = 1 rad/s: the sticking motor damps the
+    # sampled loop's limit cycle in stance), so the limit binds in swing and the optimum is
+    # nearly a fixed layer; the order is left to the optimizer (rsea_design.smc.design docs).
     swing_thinner: false
   rig:                        # default_rig("rsea") of rsea_design.bench, with:
     plant_substeps: 10        # plant at 10 kHz

@@ -27,7 +27,10 @@ Backward Euler gives ``pid_i_b0 = K_I T``, ``pid_i_b1 = 0``; Tustin
 The sliding mode ([JMD11] eq. 25) uses speeds from first-order filtered
 backward differences, ``w[k] = a w[k-1] + (1 - a) (theta[k] - theta[k-1]) / T``
 with ``a = exp(-2 pi f_c T)`` (``smc_speed_filter_a``; knee acceleration
-likewise with ``smc_accel_filter_a``), as the SMC stage's simulation does.
+likewise with ``smc_accel_filter_a``), as the SMC stage's simulation does; the
+desired-torque rate goes through the speeds' filter too, so that ``de`` is the
+filtered rate of the error (an unfiltered reference rate against a filtered motor
+speed biases S by the filter lag times the motor acceleration).
 
 The Coulomb sign in f_hat is ``tanh(w / smc_sign_width_rad_s)`` when the width is
 positive (as the SMC stage runs it), evaluated by the rational approximation of

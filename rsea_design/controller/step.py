@@ -62,6 +62,7 @@ class ControllerState:
     om: float = 0.0
     omh: float = 0.0
     alh: float = 0.0
+    dtd: float = 0.0
     stance: float = 0.0
     ramp: float = 1.0
 
@@ -191,10 +192,12 @@ def smc_step(d: ControllerDesign, st: ControllerState, motor_angle_rad: float,
     om = a_w * st.om + (1.0 - a_w) * (th - st.th_m1) * inv_ts
     omh = a_w * st.omh + (1.0 - a_w) * (thh - st.thh1) * inv_ts
     st.alh = a_acc * st.alh + (1.0 - a_acc) * (omh - st.omh) * inv_ts
+    # the desired-torque rate through the speeds' filter: de is the filtered error rate
+    st.dtd = a_w * st.dtd + (1.0 - a_w) * desired_torque_rate_Nm_s
     st.om = om
     st.omh = omh
     thmd = desired_torque_Nm * inv_k + thh
-    dthmd = desired_torque_rate_Nm_s * inv_k + omh
+    dthmd = st.dtd * inv_k + omh
     ddthmd = desired_torque_accel_Nm_s2 * inv_k + st.alh
     e = th - thmd
     de = om - dthmd

@@ -16,44 +16,49 @@ batched ``map``; default) and/or Nelder-Mead; the optimum is then checked
 against a dense grid it was not chosen from (``dense_grid_best_cost``; expected within 1 %).
 The best fixed layer is found by the same search in one dimension under the same cost.
 
-Why the phases differ. [JMD11] expects a thin layer in swing (the knee is fast, so the model
-error the layer absorbs -- inertia mismatch times the motor's acceleration, lag of the
-knee-acceleration estimate -- is large, and the error inside the layer, about
-``k Phi |f - f_hat| / (K lambda)``, grows with Phi) and a thick one in stance (the knee hardly
-moves, the motor speed keeps crossing zero, and stick-slip makes a thin layer hunt). What this
-bench (``default_rig("rsea")``: one sample of delay, 1 ms current lag, 4096-count encoders;
-true inertia 15 % above the model; the study's 2-3 N m profile) shows, measured term by term:
+Why the phases differ -- and here, why they hardly do. [JMD11] expects a thin layer in swing
+(the knee is fast, so the model error the layer absorbs -- inertia mismatch times the motor's
+acceleration, lag of the knee-acceleration estimate -- is large, and the error inside the
+layer, about ``k Phi |f - f_hat| / (K lambda)``, grows with Phi) and a thick one in stance (the
+knee hardly moves, the motor speed keeps crossing zero, and stick-slip makes a thin layer
+hunt). What this bench (``default_rig("rsea")``: one sample of delay, 1 ms current lag,
+4096-count encoders; true inertia 15 % above the model; the study's 2-3 N m profile) shows on
+the young walk, measured term by term:
 
-* the model error in swing is larger, but not by much: inertia mismatch x motor acceleration
-  30 vs 11 rad/s^2 RMS (swing vs stance), knee-acceleration estimate 21 vs 15 rad/s^2 with
-  the 10 Hz filter (at 30 Hz it is encoder noise, 28 vs 26, the same in both phases);
-* in stance the motor sticks (10-20 % of the samples, 20-35 speed reversals per second
-  against 4-5 in swing), and a stuck motor breaks away only once ``I K |S| / Phi`` exceeds
-  the Coulomb level a2 (the friction compensation is zero at zero speed): a dead band of
-  ``|S| ~ a2 Phi / (I K)``, i.e. an equivalent model error a2/I = 48 rad/s^2 that makes the
-  stance error grow with Phi almost as fast as the swing error (0.040 vs 0.051 N m at
-  Phi = 6.4 rad/s); the swing error also has a floor that no layer removes (the 50 Hz
-  speed filter lags the unfiltered d(tau_d)/dt / k in S: about 0.03 N m on the young walk,
-  0.012 N m with a 150 Hz filter, which also halves the chattering -- and leaves sgn SMC
-  itself near the limit, so there is no trade-off left to optimize);
-* thin layers chatter in *both* phases, a bit more in swing: the chattering is a limit cycle
-  of the sampled loop once ``K T_d / Phi`` is large (T_d: delay + ZOH + current lag + speed
-  filter). At Phi = 0.1 rad/s it is 0.0122 / 0.0105 N m (swing / stance), 0.0066 / 0.0061
-  without the sample of delay, 0.0041 / 0.0040 without the current lag too; static friction
-  40 % above Coulomb (``rig.static_friction_ratio: 1.4``) adds 4 %, and the plain sgn of
-  eq. 14 in f_hat instead of tanh (``sign_width_rad_s: 0``) 1 %, so the stick-slip hunting
-  [JMD11] sees in stance is not what limits the layer here (the soft 5 N m/rad spring
-  filters the motor's ripple);
-* so the optimizer makes the *stance* layer the thinner one on the tuning walk, and the
-  gain is in stance error, not the swing gain of [JMD11] Table 2. The study file therefore
-  sets ``layers.swing_thinner: false``; the tests check the claims for the phase that gets
-  the thinner layer and record the literal [JMD11] ordering as an expected failure.
+* the error side is as [JMD11] says, only weaker: the RMS error grows with Phi faster in
+  swing than in stance (0.112 against 0.065 N m at Phi = 10 rad/s; the swing model error is
+  larger, 30 vs 11 rad/s^2 of inertia mismatch x motor acceleration), but stance error grows
+  too: a stuck motor breaks away only once ``I K |S| / Phi`` exceeds the Coulomb level a2
+  (the friction compensation is zero at zero speed), a dead band of ``|S| ~ a2 Phi / (I K)``
+  (a2/I = 48 rad/s^2); without Coulomb friction the stance error at Phi = 10 rad/s
+  is 0.045 N m;
+* the chattering side is not: thin layers chatter in *both* phases, and *more* in swing, at
+  every layer (Phi = 0.1 / 1 / 4 rad/s: 0.0121 / 0.0045 / 0.0026 N m in swing against
+  0.0103 / 0.0032 / 0.0019 in stance). Below Phi ~ 1 rad/s it is a limit cycle of the sampled
+  loop (``K T_d / Phi`` large, T_d: delay + ZOH + current lag + speed filter; 0.0061 / 0.0057
+  N m at Phi = 0.1 without the sample of delay). It is the same in both phases without
+  Coulomb friction (0.0102 / 0.0102 N m) and stays higher in swing with ideal sensors
+  (0.0122 / 0.0104): the motor sticking in stance *damps* the ripple rather than making it
+  hunt. Static friction 50 % above Coulomb (``rig.static_friction_ratio: 1.5``) or the plain
+  sgn of eq. 14 in f_hat (``sign_width_rad_s: 0``) change stance chattering by under 7 %
+  (0.0032 -> 0.0032 and 0.0034 N m at Phi = 1);
+* so the chattering limit binds in swing first, and the constrained optimum is nearly a fixed
+  layer (Phi_SW 0.90, Phi_ST 0.85 rad/s against a fixed 0.90: swing error -0.8 %, stance
+  -3.9 %, cost -2 %). The study file sets ``layers.swing_thinner: false`` so that the
+  optimizer may order the layers either way; the tests assert what holds and record the
+  literal [JMD11] ordering as an expected failure.
 
-A heavier output-side inertia (0.1 kg m^2, an RE40 behind ~80:1; k = 10 N m/rad) doubles the
-swing error's slope against stance and gives Table 2's magnitudes at Phi = 3.2 rad/s (0.127 /
-0.056 N m), but not the ordering (swing still chatters as much), and the faster middle-aged
-walk then needs more than the 15 N m torque limit -- consistent with [JMD11] walking slowly
-(1.5 km/h). That is a change of the shared parameter set's assumptions, left for review.
+A scan of the bench's assumptions through the whole optimization (output-side inertia
+0.02-0.1 kg m^2 with k 5-10 N m/rad, motor encoder 4096 or 204800 counts per output turn,
+constrained limits 0.004-0.005 N m and weighted costs with chattering weights 3-30) found no
+set-up with the [JMD11] ordering and a swing gain above 6.4 %; on a sampled loop with Coulomb
+friction the phase-specific hunting that [JMD11] tuned against by hand does not arise.
+
+The desired-torque rate in S goes through the same first-order filter as the measured speeds
+(:mod:`.simulate`). Without that, ``de`` carries the filter lag times the motor acceleration,
+a bias the layer cannot remove: at the fixed optimum it is 64 % of the swing error and 53 %
+of the stance error on the young walk (0.0314 -> 0.0112, 0.0148 -> 0.0070 N m), with less
+chattering too.
 """
 
 from __future__ import annotations

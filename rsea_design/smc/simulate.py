@@ -4,7 +4,11 @@ One controller sample (period T, default 1 ms) is compiled as a CasADi Function:
 
 1. measure: seeded angle noise then encoder quantization of motor and knee angles
    (:func:`rsea_design.bench.rig.quantizer`, as on the bench: count flicker);
-2. estimate speeds by first-order filtered differences (knee acceleration likewise);
+2. estimate speeds by first-order filtered differences (knee acceleration likewise); the
+   desired-torque rate goes through the same filter as the speeds, so that ``de`` in
+   S = de + lambda e is the filtered derivative of the error (an unfiltered reference rate
+   against a filtered motor speed biases S by the filter's lag times the motor's
+   acceleration: about 0.02 N m of RMS swing error on the shipped walk);
 3. the control law (:mod:`rsea_design.smc.control`) with the layer schedule;
 4. torque limit, transport delay of ``delay_samples`` samples, zero-order hold
    (:func:`~rsea_design.bench.rig.saturation`, :func:`~rsea_design.bench.rig.delay_line`);
@@ -33,7 +37,7 @@ INPUT_NAMES = ("theta_h0", "theta_h1", "tau_d", "dtau_d", "ddtau_d", "stance", "
                "noise_m", "noise_h")
 #: order of the state vector; the delay line of the motor command follows (max(delay, 1))
 STATE_NAMES = ("theta_m", "omega_m", "tau_act", "meas_m_prev", "omega_hat", "meas_h_prev",
-               "omega_h_hat", "alpha_h_hat")
+               "omega_h_hat", "alpha_h_hat", "dtau_d_hat")
 
 
 def n_states(setup) -> int:
@@ -68,6 +72,9 @@ class LoopSetup:
     fl_c0: float = 2500.0
     fl_c1: float = 100.0
     static_friction_ratio: float = 1.0
+    #: the desired-torque rate through the speeds' filter (as the firmware); False gives the
+    #: unfiltered rate against the filtered speeds, kept to measure what the filter buys
+    filter_reference_rate: bool = True
 
 
 def plant_substep(x, u, theta_h, plant, h, static_ratio: float = 1.0):
@@ -118,8 +125,9 @@ def build_step(setup: LoopSetup, law: str = "sat") -> ca.Function:
     x = ca.SX.sym("x", len(STATE_NAMES) + nb)
     w = ca.SX.sym("w", len(INPUT_NAMES))
     p = ca.SX.sym("p", 3)
-    th_m, om_m, tau_act, mm_prev, om_hat, mh_prev, omh_hat, alh_hat = (x[i] for i in range(8))
-    buf = x[8:]
+    th_m, om_m, tau_act, mm_prev, om_hat, mh_prev, omh_hat, alh_hat, dtd_hat = (
+        x[i] for i in range(9))
+    buf = x[9:]
     th_h0, th_h1, tau_d, dtau_d, ddtau_d, stance, t_since, n_m, n_h = (w[i] for i in range(9))
     # measurement: angle noise, then the encoder's quantizer (bench convention)
     meas_m = quant_m(th_m + n_m)
@@ -127,8 +135,9 @@ def build_step(setup: LoopSetup, law: str = "sat") -> ca.Function:
     om_hat_n = a_w * om_hat + (1 - a_w) * (meas_m - mm_prev) / T
     omh_n = a_w * omh_hat + (1 - a_w) * (meas_h - mh_prev) / T
     alh_n = a_acc * alh_hat + (1 - a_acc) * (omh_n - omh_hat) / T
+    dtd_n = a_w * dtd_hat + (1 - a_w) * dtau_d if setup.filter_reference_rate else dtau_d
     th_md = tau_d / k_hat + meas_h
-    dth_md = dtau_d / k_hat + omh_n
+    dth_md = dtd_n / k_hat + omh_n
     ddth_md = ddtau_d / k_hat + alh_n
     e = meas_m - th_md
     de = om_hat_n - dth_md
@@ -152,7 +161,8 @@ def build_step(setup: LoopSetup, law: str = "sat") -> ca.Function:
         tau_act = lag(tau_act, u_apply)
         th_h = th_h0 + (th_h1 - th_h0) * (j + 1) / n
         xp = substep(xp, tau_act, th_h)
-    x_next = ca.vertcat(xp[0], xp[1], tau_act, meas_m, om_hat_n, meas_h, omh_n, alh_n, buf_next)
+    x_next = ca.vertcat(xp[0], xp[1], tau_act, meas_m, om_hat_n, meas_h, omh_n, alh_n, dtd_n,
+                       buf_next)
     y = ca.vertcat(tau_o, u, th_m, s, phi)
     return ca.Function(f"rsea_{law}_step", [x, w, p], [x_next, y], ["x", "w", "p"],
                        ["x_next", "y"])
@@ -163,6 +173,7 @@ def initial_state(theta_h0: float, tau_d0: float, k: float, q_m: float,
     """State at rest with the motor at the angle giving the first desired torque.
 
     ``q_m``, ``q_h`` are the motor and knee encoder quanta [rad] (``q_h`` defaults to ``q_m``).
+    The speed estimates and the filtered desired-torque rate start at zero, as the firmware's.
     """
     q_h = q_m if q_h is None else q_h
     th_m = theta_h0 + tau_d0 / k
@@ -302,9 +313,9 @@ def python_loop_trial(setup: LoopSetup, inputs: np.ndarray, x0: np.ndarray, laye
                              setup.torque_limit_Nm)
     sw_w = setup.sign_width_rad_s
     phi_sw, phi_st, tr = (float(v) for v in layer)
-    th_m, om_m, tau_act, mm_prev, om_hat, mh_prev, omh_hat, alh_hat = map(float, x0[:8])
+    th_m, om_m, tau_act, mm_prev, om_hat, mh_prev, omh_hat, alh_hat, dtd_hat = map(float, x0[:9])
     nd = int(setup.delay_samples)
-    buf = [float(v) for v in x0[8:]]
+    buf = [float(v) for v in x0[9:]]
     W = np.asarray(inputs, dtype=float).T.tolist()
     N = len(W)
     out = np.empty((5, N))
@@ -316,8 +327,9 @@ def python_loop_trial(setup: LoopSetup, inputs: np.ndarray, x0: np.ndarray, laye
         om_hat_n = a_w * om_hat + (1 - a_w) * (meas_m - mm_prev) / T
         omh_n = a_w * omh_hat + (1 - a_w) * (meas_h - mh_prev) / T
         alh_n = a_acc * alh_hat + (1 - a_acc) * (omh_n - omh_hat) / T
+        dtd_n = a_w * dtd_hat + (1 - a_w) * dtau_d if setup.filter_reference_rate else dtau_d
         th_md = tau_d / k_hat + meas_h
-        dth_md = dtau_d / k_hat + omh_n
+        dth_md = dtd_n / k_hat + omh_n
         ddth_md = ddtau_d / k_hat + alh_n
         e = meas_m - th_md
         de = om_hat_n - dth_md
@@ -348,5 +360,6 @@ def python_loop_trial(setup: LoopSetup, inputs: np.ndarray, x0: np.ndarray, laye
                 om_next = 0.0 if w_free * direction < 0 else w_free
             th_m = th_m + h * om_next
             om_m = om_next
-        mm_prev, om_hat, mh_prev, omh_hat, alh_hat = meas_m, om_hat_n, meas_h, omh_n, alh_n
+        mm_prev, om_hat, mh_prev, omh_hat, alh_hat, dtd_hat = (meas_m, om_hat_n, meas_h, omh_n,
+                                                               alh_n, dtd_n)
     return out

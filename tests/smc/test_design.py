@@ -98,7 +98,8 @@ def _study(gait_file=None):
 
 
 def _check_limits(d: SmcDesign):
-    """The parts of [JMD11] Table 2 in kind that do not depend on which phase is thinned."""
+    """The parts of [JMD11] Table 2 in kind that this bench reproduces (see the
+    ``rsea_design.smc.design`` docs for the parts it does not)."""
     f = d.fixed
     assert d.cost < f.cost
     for ph in ("swing", "stance"):
@@ -108,22 +109,6 @@ def _check_limits(d: SmcDesign):
         assert d.sgn.chatter_Nm[ph] >= 2 * d.chatter_limit_Nm
     # the optimizer's optimum within 1 % of the best cost of a dense grid it did not use
     assert d.cost <= 1.01 * d.dense_grid_best_cost
-
-
-def _check_gain(d: SmcDesign):
-    """[JMD11] Table 2 in kind, with the phase that gets the thinner layer as 'thin'.
-
-    On this bench the optimizer thins the *stance* layer on the tuning walk (see the
-    ``rsea_design.smc.design`` docs), so the gain is tested for whichever phase is thinner.
-    """
-    thin, thick = ("swing", "stance") if d.phi_swing < d.phi_stance else ("stance", "swing")
-    f = d.fixed
-    gain = 1 - d.rms_error_Nm[thin] / f.rms_error_Nm[thin]
-    # [JMD11] Table 2: -23 % in the thinned phase. This bench reaches 11 % on the young walk
-    # (stance); assert the part it supports: at least 10 %
-    assert gain >= 0.10
-    assert abs(d.rms_error_Nm[thick] / f.rms_error_Nm[thick] - 1) <= 0.10
-    return thin
 
 
 @pytest.fixture(scope="module")
@@ -136,7 +121,6 @@ def both_walks():
 @pytest.mark.slow
 def test_study_claims_on_the_tuning_walk(both_walks):
     _check_limits(both_walks[1])
-    _check_gain(both_walks[1])
 
 
 @pytest.mark.slow
@@ -145,11 +129,38 @@ def test_study_limits_on_the_held_out_walk(both_walks):
 
 
 @pytest.mark.slow
-@pytest.mark.xfail(strict=True, reason="on the faster middle-aged walk the optimum is nearly a "
-                   "fixed layer (Phi_SW 3.34, Phi_ST 3.46, fixed 3.58 rad/s): its swing error is "
-                   "only 2.4 % below the fixed layer's (0.0472 vs 0.0483 N m), not 10 %")
-def test_study_gain_on_the_held_out_walk(both_walks):
-    _check_gain(both_walks[2])
+def test_filtered_reference_rate_cuts_error_and_chattering(both_walks):
+    """The desired-torque rate through the speeds' filter (the firmware's law) against the
+    unfiltered rate, at the fixed optimum of each walk: measured -64 % / -53 % swing / stance
+    RMS error on the young walk (0.0112 vs 0.0314, 0.0070 vs 0.0148 N m), -36 % / -49 % on
+    the middle-aged one; asserted: at least 30 % less error in each phase, no more chattering."""
+    import dataclasses
+
+    cfg = both_walks[0]
+    for d, gait_file in ((both_walks[1], None), (both_walks[2], cfg.gait.held_out_file)):
+        prep = prepare(cfg, config_path=STUDY, gait_file=gait_file)
+        raw = dataclasses.replace(prep, setup=dataclasses.replace(prep.setup,
+                                                                  filter_reference_rate=False),
+                                  _runners={})
+        new = evaluate_layers(prep, d.fixed.phi, d.fixed.phi, d.transition_s)
+        old = evaluate_layers(raw, d.fixed.phi, d.fixed.phi, d.transition_s)
+        for ph in ("swing", "stance"):
+            assert new["rms_error_Nm"][ph] <= 0.7 * old["rms_error_Nm"][ph]
+            assert new["chatter_Nm"][ph] <= old["chatter_Nm"][ph]
+
+
+@pytest.mark.slow
+def test_thin_layers_chatter_no_less_in_swing_than_in_stance(both_walks):
+    """Why [JMD11]'s ordering does not appear here: at every fixed layer the swing phase
+    chatters at least as much as stance (young walk, Phi 0.1 / 1 / 4 rad/s: 0.0121 / 0.0045 /
+    0.0026 against 0.0103 / 0.0032 / 0.0019 N m), so the chattering limit binds in swing
+    first; without Coulomb friction the two are equal at thin layers (0.0102 / 0.0102), i.e.
+    the motor sticking in stance damps the sampled loop's limit cycle rather than making it
+    hunt."""
+    cfg = both_walks[0]
+    prep = prepare(cfg, config_path=STUDY)
+    m = prep.metrics(np.array([[p, p, 0.1] for p in (0.1, 1.0, 4.0)]))
+    assert np.all(m["chatter_Nm"]["swing"] >= m["chatter_Nm"]["stance"])
 
 
 def _transfer(cfg, tuned, other_file):
@@ -167,21 +178,10 @@ def _gain(d_or_var, fix, phase):
 
 
 @pytest.mark.slow
-def test_layers_tuned_on_the_young_walk_keep_their_gain_on_the_other(both_walks):
-    # the phase the young walk's optimum thins (stance, an 11 % gain there): applied to the
-    # middle-aged walk, those layers keep at least 15 % of that gain (measured: 3.2 %, 28 %)
-    cfg, young, _ = both_walks
-    thin = "swing" if young.phi_swing < young.phi_stance else "stance"
-    own = _gain(young, None, thin)
-    assert own >= 0.10
-    var, fix = _transfer(cfg, young, cfg.gait.held_out_file)
-    assert _gain(var, fix, thin) >= 0.15 * own
-
-
-@pytest.mark.slow
-@pytest.mark.xfail(strict=True, reason="the young walk's layers (Phi_ST 0.67 rad/s) are too thin "
-                   "for the faster middle-aged walk (stride 0.89 s vs 1.13 s): there the stance "
-                   "chattering is 0.0085 N m, above the 0.005 N m limit")
+@pytest.mark.xfail(strict=True, reason="the young walk's layers (Phi_SW 0.90, Phi_ST 0.85 rad/s) "
+                   "are too thin for the faster middle-aged walk (stride 0.89 s vs 1.13 s, its own "
+                   "optimum 1.50 / 1.45 rad/s): there they chatter 0.0068 / 0.0062 N m, above the "
+                   "0.005 N m limit")
 def test_layers_tuned_on_the_young_walk_stay_within_the_limit_on_the_other(both_walks):
     cfg, young, _ = both_walks
     var, _ = _transfer(cfg, young, cfg.gait.held_out_file)
@@ -190,9 +190,9 @@ def test_layers_tuned_on_the_young_walk_stay_within_the_limit_on_the_other(both_
 
 
 @pytest.mark.slow
-@pytest.mark.xfail(strict=True, reason="[JMD11]'s swing gain does not appear on this bench (1.4 % "
-                   "on the young walk, 2.4 % on the middle-aged one), so there is no swing gain of "
-                   "at least 10 % to carry over in either direction")
+@pytest.mark.xfail(strict=True, reason="no swing gain to carry over: the tuned swing error is "
+                   "0.8 % below the fixed layer's on the young walk and 0.1 % on the middle-aged "
+                   "one (the issue asks for 20 %)")
 def test_swing_gain_transfers_between_walks(both_walks):
     # the issue's criterion literally: the swing gain of layers tuned on one walk, applied to
     # the other, is at least 15 % of the swing gain tuned on that walk itself
@@ -200,22 +200,24 @@ def test_swing_gain_transfers_between_walks(both_walks):
     for tuned, own, other in ((young, middle, cfg.gait.held_out_file),
                               (middle, young, cfg.gait.file)):
         own_gain = _gain(own, None, "swing")
-        assert own_gain >= 0.10
+        assert own_gain >= 0.20
         var, fix = _transfer(cfg, tuned, other)
         assert _gain(var, fix, "swing") >= 0.15 * own_gain
 
 
 @pytest.mark.slow
-@pytest.mark.xfail(strict=True, reason="on this bench thin layers chatter a bit more in swing "
-                   "(sampled-loop limit cycle, K T_d / Phi) and stance error grows with Phi almost "
-                   "as fast as swing error (Coulomb dead band a2/I = 48 rad/s^2 while the motor "
-                   "sticks), so on the young walk the optimizer thins the stance layer (Phi_SW "
-                   "2.16, Phi_ST 0.67 rad/s) and the swing error is 1.4 % below the fixed one's")
+@pytest.mark.xfail(strict=True, reason="the chattering limit binds in swing first (see "
+                   "test_thin_layers_chatter_no_less_in_swing_than_in_stance), so the optimum is "
+                   "nearly a fixed layer: Phi_SW 0.90, Phi_ST 0.85 rad/s on the young walk "
+                   "(swing error -0.8 %, stance -3.9 % against the fixed 0.90 rad/s), 1.50 / 1.45 "
+                   "on the middle-aged one (-0.1 %, -3.4 %)")
 def test_jmd11_ordering_swing_thinner(both_walks):
-    # [JMD11] literally: the swing layer thinner, swing error cut by >= 20 %
+    # [JMD11] literally, on both walks: the swing layer thinner, swing error cut by >= 20 %,
+    # stance error within +-10 % of the best fixed layer's
     for d in both_walks[1:]:
         assert d.phi_swing < d.phi_stance
         assert 1 - d.rms_error_Nm["swing"] / d.fixed.rms_error_Nm["swing"] >= 0.20
+        assert abs(d.rms_error_Nm["stance"] / d.fixed.rms_error_Nm["stance"] - 1) <= 0.10
 
 
 def test_figures_draw_from_the_result(small):
