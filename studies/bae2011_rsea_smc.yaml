@@ -72,8 +72,8 @@ smc:
 name: bae2011_rsea_smc
 description: >-
   RSEA [JMD11]: friction identified from the bench friction test, then the gait-phase boundary
-  layers of the sliding-mode torque controller optimized on a real walk, Table 2 reproduced in
-  kind, and the firmware header of the SMC.
+  layers of the sliding-mode torque controller optimized on a real walk, compared with Table 2,
+  and the firmware header of the SMC.
 identify:
   friction:
     log: ../data/logs/friction.csv   # bench friction test of the RSEA (truth: [JMD11] Table 1)

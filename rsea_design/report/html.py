@@ -161,12 +161,21 @@ def table2(results: dict[str, Result]) -> list[dict] | None:
     """The [JMD11] Table 2 reproduction (RMS torque error per phase), when the study ran SMC."""
     if "smc" not in results:
         return None
-    rows = []
+    rows, values = [], []
     for label, base, paper in (("fixed", "smc:fixed.rms_error_Nm", (0.1283, 0.0558)),
                                ("varying (gait phase)", "smc:rms_error_Nm", (0.0984, 0.0507))):
         sw, st = lookup(results, base + ".swing"), lookup(results, base + ".stance")
+        values.append((paper, (sw, st)))
         rows.append({"layer": label, "paper_swing": fmt(paper[0]), "paper_stance": fmt(paper[1]),
                      "ours_swing": fmt(sw), "ours_stance": fmt(st)})
+
+    def change(new, old):
+        return f"{100 * (new / old - 1):+.1f} %" if _is_num(new) and _is_num(old) and old else ""
+
+    (p_fix, o_fix), (p_var, o_var) = values
+    rows.append({"layer": "varying against fixed",
+                 "paper_swing": change(p_var[0], p_fix[0]), "paper_stance": change(p_var[1], p_fix[1]),
+                 "ours_swing": change(o_var[0], o_fix[0]), "ours_stance": change(o_var[1], o_fix[1])})
     sgn = (lookup(results, "smc:sgn.rms_error_Nm.swing"), lookup(results, "smc:sgn.rms_error_Nm.stance"))
     if any(_is_num(v) for v in sgn):
         rows.append({"layer": "plain sgn (no layer)", "paper_swing": "", "paper_stance": "",
@@ -223,7 +232,7 @@ figcaption { font-size: .9em; color: #555; }
 {% endif %}
 
 {% if t2 %}
-<h2 id="table2">[JMD11] Table 2 reproduced: RMS torque error [N m]</h2>
+<h2 id="table2">[JMD11] Table 2 beside this design: RMS torque error [N m]</h2>
 <table>
 <tr><th rowspan="2">boundary layer</th><th colspan="2">paper</th><th colspan="2">ours</th></tr>
 <tr><th>swing</th><th>stance</th><th>swing</th><th>stance</th></tr>

@@ -48,11 +48,15 @@ class GaitSection(_Strict):
 
 
 class ProfileSection(_Strict):
-    """Amplitudes [N m] of the per-stride profile ([JMD11] Fig. 8 shape)."""
+    """Amplitudes [N m] of the per-stride profile ([JMD11] Fig. 8 shape).
 
-    stance_flexion_Nm: float = 0.5
-    swing_flexion_Nm: float = 1.0
-    swing_extension_Nm: float = 1.0
+    Defaults as the shipped study: a few N m, as [JMD11] assists (its bench test commands a
+    1 rad spring deflection); 0.5-1 N m leaves the soft spring nearly undeflected.
+    """
+
+    stance_flexion_Nm: float = 2.0
+    swing_flexion_Nm: float = 3.0
+    swing_extension_Nm: float = 3.0
 
 
 class FictitiousGainSection(_Strict):
@@ -88,7 +92,9 @@ class ControllerSection(_Strict):
     gain: Literal["bound"] | float = "bound"
     uncertainty: UncertaintySection = UncertaintySection()
     speed_filter_hz: float = Field(default=50.0, gt=0)
-    knee_accel_filter_hz: float = Field(default=30.0, gt=0)
+    knee_accel_filter_hz: float = Field(
+        default=10.0, gt=0, description="at 30 Hz the estimate is the 4096-count encoder's "
+        "quantization noise (studies/bae2011_rsea_smc.yaml)")
     sign_width_rad_s: float = Field(default=0.3, ge=0)
 
     @model_validator(mode="after")
@@ -160,7 +166,7 @@ class CostSection(_Strict):
     error_stance: float = Field(default=1.0, ge=0)
     chatter_swing: float = Field(default=2.0, ge=0)
     chatter_stance: float = Field(default=2.0, ge=0)
-    chatter_limit_Nm: float = Field(default=0.004, gt=0)
+    chatter_limit_Nm: float = Field(default=0.005, gt=0)
     penalty: float = Field(default=100.0, gt=0)
     chatter_signal: Literal["output", "input"] = "output"
     cutoff_hz: float = Field(default=20.0, gt=0)

@@ -99,13 +99,23 @@ class Progress:
         return cb
 
 
-def code_hash() -> str:
-    """SHA-256 of the toolkit's source (``*.py`` and templates): keys the export and report steps."""
+#: package folders that cannot change a stage's result (they only draw, write C or parse args)
+_NOT_STAGE_CODE = ("report", "export", "cli")
+
+
+def code_hash(exclude: tuple[str, ...] = ()) -> str:
+    """SHA-256 of the toolkit's source (``*.py`` and templates), without the top-level package
+    folders in ``exclude``. The whole source keys the export and report steps; the source
+    without report/export/cli keys every stage, so that a changed model or simulation never
+    serves a stale cached result (the version string alone does not change between commits)."""
     import hashlib
 
     root = Path(__file__).resolve().parents[1]
     h = hashlib.sha256()
     for f in sorted(root.rglob("*")):
+        rel = f.relative_to(root)
+        if len(rel.parts) > 1 and rel.parts[0] in exclude:
+            continue
         if f.is_file() and (f.suffix in (".py", ".j2") or "templates" in f.parts) \
                 and "__pycache__" not in f.parts:
             h.update(str(f.relative_to(root)).encode())
@@ -201,6 +211,7 @@ def run_study(path: str | Path, out_dir: str | Path, force: bool = False, quiet:
     cache = ResultCache(Path(cache_dir) if cache_dir is not None else out / ".cache")
     records: dict[str, dict] = {}
     results: dict[str, Result] = {}
+    stage_code = code_hash(exclude=_NOT_STAGE_CODE)
     ran: list[str] = []
     cached: list[str] = []
     seconds: dict[str, float] = {}
@@ -212,6 +223,7 @@ def run_study(path: str | Path, out_dir: str | Path, force: bool = False, quiet:
             "upstream": {n: r["hash"] for n, r in upstream.items()},
             "inputs": sorted(file_hashes[f] for f in s.inputs(cfg)),
             "toolkit_version": __version__,
+            "code": stage_code,
         })
         rec = None if force else cache.get(s.name, key)
         label = f"[{i}/{len(active)}] {s.name}"

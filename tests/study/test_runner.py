@@ -55,6 +55,24 @@ def test_cache_reruns_only_what_changed(frf_files):
     assert forced.ran == ["actuator", "identify.frf", "uncertainty"]
 
 
+def test_changed_stage_code_reruns_every_stage_but_report_code_does_not(frf_files, monkeypatch):
+    # a model or simulation edited between commits keeps the version string: the stages are
+    # keyed by the hash of the source outside report/, export/ and cli/ as well
+    from rsea_design.study import runner
+
+    d = frf_files
+    out = d / "out"
+    run_study(_study(d), out, quiet=True)
+    real = runner.code_hash
+    assert real(exclude=("report", "export", "cli")) != real()
+    monkeypatch.setattr(runner, "code_hash", lambda exclude=(): real(exclude) + ("x" if exclude else ""))
+    r = run_study(_study(d), out, quiet=True)
+    assert r.ran == ["actuator", "identify.frf", "uncertainty"] and r.cached == []
+    monkeypatch.setattr(runner, "code_hash", lambda exclude=(): real(exclude) + ("x" if exclude else "y"))
+    r = run_study(_study(d), out, quiet=True)
+    assert r.ran == [], "only the report and export steps read report/export code"
+
+
 def test_downstream_of_a_changed_result_reruns(study_dir):
     d = study_dir
     study = _study(d, uncertainty={"order": 1})  # W from identify.frf's result
