@@ -48,6 +48,44 @@ def stick_slip_step(x, u, theta_h, p, h):
     return ca.vertcat(x[0] + h * w_next, w_next)
 
 
+def backlash_step(x, u, theta_h, p, h, backlash_rad, output_inertia_kg_m2,
+                  gear_stiffness_Nm_per_rad, gear_damping_Nm_s_per_rad):
+    """One step of length h [s] of the RSEA with gearhead backlash (symplectic Euler).
+
+    The gearhead's play sits between the motor side (inertia I_M, friction, motor encoder;
+    angle theta_M) and the output shaft (inertia J_O; angle theta_O) that holds the spring::
+
+        d = theta_M - theta_O,  gap = backlash / 2
+        tau_c = k_c (d - gap sgn d) + c_c (dtheta_M - dtheta_O)   when |d| > gap, else 0
+        I_M ddtheta_M = tau_M - tau_c - tau_res(dtheta_M)          (true stick-slip)
+        J_O ddtheta_O = tau_c - k (theta_O - theta_H)
+        spring torque tau_o = k (theta_O - theta_H)
+
+    State x = (theta_M, dtheta_M, theta_O, dtheta_O). Within the gap the output shaft rides
+    on the spring alone (natural frequency sqrt(k / J_O)); stable for sqrt(k_c / J_O) h < 2.
+    Works on CasADi expressions and on numbers.
+
+    >>> x = backlash_step([0.0, 0.0, 0.0, 0.0], 0.0, 0.0, [0.0, 1.0, 0.1, 0.02, 5.0], 1e-4,
+    ...                   0.01, 5e-4, 2000.0, 0.2)
+    >>> [float(v) for v in x]     # at rest, in the gap, no torque: nothing moves
+    [0.0, 0.0, 0.0, 0.0]
+    """
+    a1, a2, a3, inertia, k = (p[i] for i in range(5))
+    sym = any(isinstance(v, (ca.SX, ca.MX)) for v in (x, u, theta_h))
+    if_else = ca.if_else if sym else (lambda c, a, b: a if c else b)
+    fabs, sign = (ca.fabs, ca.sign) if sym else (abs, np.sign)
+    th_m, om_m, th_o, om_o = (x[i] for i in range(4))
+    gap = 0.5 * backlash_rad
+    d = th_m - th_o
+    contact = fabs(d) > gap
+    tau_c = if_else(contact, gear_stiffness_Nm_per_rad * (d - gap * sign(d))
+                    + gear_damping_Nm_s_per_rad * (om_m - om_o), 0 * d)
+    w_next = stick_slip_velocity_step(om_m, u - tau_c, inertia, a1, a2, a3, h)
+    om_o_next = om_o + h * (tau_c - k * (th_o - theta_h)) / output_inertia_kg_m2
+    out = (th_m + h * w_next, w_next, th_o + h * om_o_next, om_o_next)
+    return ca.vertcat(*out) if sym else np.array([float(v) for v in out])
+
+
 def ode_function(eps: float = 0.0) -> ca.Function:
     """CasADi Function ``f(x[2], u, theta_h, p[5]) -> dx[2]``."""
     x, p = ca.SX.sym("x", 2), ca.SX.sym("p", 5)

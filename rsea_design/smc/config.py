@@ -139,7 +139,10 @@ class RigSection(_Strict):
     """``smc.rig``: overrides of the bench's :class:`~rsea_design.bench.rig.RigSpec`.
 
     Keys named as the RigSpec fields (None keeps ``default_rig("rsea")``), plus the truth
-    of the plant relative to the controller's model and a static friction level.
+    of the plant relative to the controller's model, a static friction level, and gearhead
+    backlash (``backlash_rad`` > 0: the play between the motor side and an output shaft of
+    ``output_inertia_kg_m2`` on a mesh of ``gear_stiffness_Nm_per_rad`` and
+    ``gear_damping_ratio``; :func:`rsea_design.models.rsea.backlash_step`).
     """
 
     sample_time_s: float | None = Field(default=None, gt=0)
@@ -154,6 +157,10 @@ class RigSection(_Strict):
     torque_limit_Nm: float | None = Field(default=None, gt=0)
     seed: int | None = None
     static_friction_ratio: float = Field(default=1.0, ge=1.0)
+    backlash_rad: float = Field(default=0.0, ge=0.0, description="gearhead play, total, output side")
+    output_inertia_kg_m2: float = Field(default=5e-4, gt=0, description="output shaft behind the play")
+    gear_stiffness_Nm_per_rad: float = Field(default=2000.0, gt=0, description="gear mesh in contact")
+    gear_damping_ratio: float = Field(default=0.1, ge=0, description="of the mesh on the output shaft")
     plant_scale: dict[Literal["a1", "a2", "a3", "inertia", "k"], float] = Field(
         default_factory=lambda: {"inertia": 1.15})
 

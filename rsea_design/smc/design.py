@@ -54,6 +54,21 @@ constrained limits 0.004-0.005 N m and weighted costs with chattering weights 3-
 set-up with the [JMD11] ordering and a swing gain above 6.4 %; on a sampled loop with Coulomb
 friction the phase-specific hunting that [JMD11] tuned against by hand does not arise.
 
+What does make stance the chattering phase is gearhead backlash, which the rig does not have
+by default (``smc.rig.backlash_rad``, :func:`rsea_design.models.rsea.backlash_step`): in
+the Fig. 8 profile the desired torque is zero over 65 % of stance, and there the output shaft
+rattles in the play, more the thinner the layer. With 0.5 deg of play, an output shaft of
+2e-4 kg m^2 and mesh damping 0.1, stance chatters more than swing at every layer and the
+young walk's optimum is Phi_SW 0.90 < Phi_ST 4.09 rad/s (swing -44.8 %, stance +0.1 %
+against the fixed 3.58). But it is not robust. Over play 0.25 / 0.5 / 1 deg x output inertia
+2e-4 / 5e-4 / 1e-3 kg m^2 x mesh damping 0.1 / 0.5 x the two walks (36 runs):
+
+* Phi_SW < Phi_ST in 29;
+* both phases within the 0.005 N m limit in 17 (none at 1 deg);
+* every [JMD11] criterion (ordering, swing -20 %, stance +-10 %, limit) in 5, never on both
+  walks with one set-up.
+
+[JMD11] gives none of these gear properties, so the shipped study keeps the default rig.
 The desired-torque rate in S goes through the same first-order filter as the measured speeds
 (:mod:`.simulate`). Without that, ``de`` carries the filter lag times the motor acceleration,
 a bias the layer cannot remove: at the fixed optimum it is 64 % of the swing error and 53 %
@@ -250,21 +265,39 @@ def prepare(cfg: SmcConfig, params: str = "bae2011_rsea", config_path=None,
     else:
         gain = float(cfg.controller.gain)
     inertia_hat = float(np.sqrt(lower[3] * upper[3]))
-    setup = LoopSetup(model=model, plant=tuple(float(v) for v in plant), lam_per_s=lam,
-                      gain_rad_s2=gain, inertia_hat_kg_m2=inertia_hat, sample_time_s=T,
-                      substeps=rig.plant_substeps,
-                      encoder_counts_per_rev=rig.output_encoder_counts_per_rev,
-                      motor_encoder_counts_per_rev=rig.encoder_counts_per_rev,
-                      torque_limit_Nm=rig.torque_limit_Nm,
-                      current_lag_s=rig.current_lag_s, delay_samples=rig.delay_samples,
-                      speed_filter_hz=cfg.controller.speed_filter_hz,
-                      knee_accel_filter_hz=cfg.controller.knee_accel_filter_hz,
-                      sign_width_rad_s=cfg.controller.sign_width_rad_s, shape=cfg.layers.shape,
-                      static_friction_ratio=cfg.rig.static_friction_ratio)
+    try:
+        setup = _loop_setup(cfg, rig, model, plant, lam, gain, inertia_hat)
+    except ValueError as err:
+        raise ConfigError(f"smc.rig: {err}") from None
     x0 = initial_state(walk.theta_h[0], tau[0], model[4], 2 * np.pi / rig.encoder_counts_per_rev,
                        2 * np.pi / rig.output_encoder_counts_per_rev, rig.delay_samples)
     valid = walk.t - walk.t[0] >= cfg.gait.skip_s
     return Prepared(cfg, walk, tau, inputs, setup, x0, valid, float(bw), gain, pset.name, str(gpath))
+
+
+def _loop_setup(cfg, rig, model, plant, lam, gain, inertia_hat) -> LoopSetup:
+    """The closed loop of a config on its rig (raises ValueError on an impossible rig)."""
+    T = rig.sample_time_s
+    return LoopSetup(model=model, plant=tuple(float(v) for v in plant), lam_per_s=lam,
+                     gain_rad_s2=gain, inertia_hat_kg_m2=inertia_hat, sample_time_s=T,
+                     substeps=rig.plant_substeps,
+                     encoder_counts_per_rev=rig.output_encoder_counts_per_rev,
+                     motor_encoder_counts_per_rev=rig.encoder_counts_per_rev,
+                     torque_limit_Nm=rig.torque_limit_Nm,
+                     current_lag_s=rig.current_lag_s, delay_samples=rig.delay_samples,
+                     speed_filter_hz=cfg.controller.speed_filter_hz,
+                     knee_accel_filter_hz=cfg.controller.knee_accel_filter_hz,
+                     sign_width_rad_s=cfg.controller.sign_width_rad_s, shape=cfg.layers.shape,
+                     static_friction_ratio=cfg.rig.static_friction_ratio,
+                     backlash_rad=cfg.rig.backlash_rad,
+                     output_inertia_kg_m2=cfg.rig.output_inertia_kg_m2,
+                     gear_stiffness_Nm_per_rad=cfg.rig.gear_stiffness_Nm_per_rad,
+                     gear_damping_ratio=cfg.rig.gear_damping_ratio)
+
+
+#: ``smc.rig`` keys of the walking loop that are not RigSpec fields
+_LOOP_ONLY = ("static_friction_ratio", "plant_scale", "backlash_rad", "output_inertia_kg_m2",
+              "gear_stiffness_Nm_per_rad", "gear_damping_ratio")
 
 
 def rig_spec(cfg: SmcConfig):
@@ -272,7 +305,7 @@ def rig_spec(cfg: SmcConfig):
     from ..bench.rig import default_rig
 
     over = {k: v for k, v in cfg.rig.model_dump().items()
-            if k not in ("static_friction_ratio", "plant_scale") and v is not None}
+            if k not in _LOOP_ONLY and v is not None}
     return dataclasses.replace(default_rig("rsea"), **over)
 
 

@@ -15,8 +15,12 @@ One controller sample (period T, default 1 ms) is compiled as a CasADi Function:
 5. ``substeps`` plant steps of length T/substeps with the current-loop lag
    (:func:`~rsea_design.bench.rig.lag_step`) and the true stick-slip friction of
    :func:`rsea_design.bench.rig.plant_substep` (the model's ``stick_slip_step``; the local
-   :func:`plant_substep` when a static friction level above Coulomb is asked for); the knee
-   angle is interpolated linearly within the sample.
+   :func:`plant_substep` when a static friction level above Coulomb is asked for; with
+   ``backlash_rad > 0`` the gearhead's play between the motor side and an output shaft of
+   its own inertia, :func:`rsea_design.models.rsea.backlash_step`); the knee angle is
+   interpolated linearly within the sample. The output torque is the true spring torque
+   (of the output shaft's angle when there is backlash; the controller, which knows no
+   backlash, computes it from the motor angle).
 
 A trial is that step run with ``mapaccum`` over the whole walk; many candidate layers are
 run at once with ``map`` (threads). The plant is the truth (``plant`` parameters), the
@@ -30,6 +34,7 @@ import dataclasses
 import casadi as ca
 import numpy as np
 
+from ..models.rsea import backlash_step
 from .control import feedback_linearization_torque, f_hat, layer_schedule, smc_torque
 
 #: order of the per-sample exogenous input vector
@@ -37,7 +42,7 @@ INPUT_NAMES = ("theta_h0", "theta_h1", "tau_d", "dtau_d", "ddtau_d", "stance", "
                "noise_m", "noise_h")
 #: order of the state vector; the delay line of the motor command follows (max(delay, 1))
 STATE_NAMES = ("theta_m", "omega_m", "tau_act", "meas_m_prev", "omega_hat", "meas_h_prev",
-               "omega_h_hat", "alpha_h_hat", "dtau_d_hat")
+               "omega_h_hat", "alpha_h_hat", "dtau_d_hat", "theta_o", "omega_o")
 
 
 def n_states(setup) -> int:
@@ -75,6 +80,35 @@ class LoopSetup:
     #: the desired-torque rate through the speeds' filter (as the firmware); False gives the
     #: unfiltered rate against the filtered speeds, kept to measure what the filter buys
     filter_reference_rate: bool = True
+    #: gearhead backlash [rad] (total play, output side; 0: none) and the output shaft behind it
+    backlash_rad: float = 0.0
+    output_inertia_kg_m2: float = 5e-4
+    gear_stiffness_Nm_per_rad: float = 2000.0
+    gear_damping_ratio: float = 0.1
+
+    def __post_init__(self):
+        if self.backlash_rad < 0:
+            raise ValueError(f"backlash_rad: found {self.backlash_rad}, expected >= 0")
+        if self.backlash_rad > 0:
+            if self.static_friction_ratio != 1.0:
+                raise ValueError("backlash_rad > 0 with static_friction_ratio != 1 is not modelled: "
+                                 "the backlash plant has Coulomb-level breakaway")
+            if self.output_inertia_kg_m2 <= 0 or self.gear_stiffness_Nm_per_rad <= 0:
+                raise ValueError("output_inertia_kg_m2 and gear_stiffness_Nm_per_rad: expected > 0 "
+                                 f"with backlash, found {self.output_inertia_kg_m2}, "
+                                 f"{self.gear_stiffness_Nm_per_rad}")
+            h = self.sample_time_s / self.substeps
+            wh = np.sqrt(self.gear_stiffness_Nm_per_rad / self.output_inertia_kg_m2) * h
+            if wh >= 1.0:
+                raise ValueError(
+                    f"gear mesh sqrt(k_c / J_O) = {wh / h:.0f} rad/s is too stiff for the plant step "
+                    f"{h:g} s (sqrt(k_c/J_O) h = {wh:.2f}, expected < 1): raise plant_substeps")
+
+    @property
+    def gear_damping_Nm_s_per_rad(self) -> float:
+        """Mesh damping c_c = 2 zeta sqrt(k_c J_O) [N m s/rad]."""
+        return 2 * self.gear_damping_ratio * float(np.sqrt(self.gear_stiffness_Nm_per_rad
+                                                           * self.output_inertia_kg_m2))
 
 
 def plant_substep(x, u, theta_h, plant, h, static_ratio: float = 1.0):
@@ -125,9 +159,9 @@ def build_step(setup: LoopSetup, law: str = "sat") -> ca.Function:
     x = ca.SX.sym("x", len(STATE_NAMES) + nb)
     w = ca.SX.sym("w", len(INPUT_NAMES))
     p = ca.SX.sym("p", 3)
-    th_m, om_m, tau_act, mm_prev, om_hat, mh_prev, omh_hat, alh_hat, dtd_hat = (
-        x[i] for i in range(9))
-    buf = x[9:]
+    th_m, om_m, tau_act, mm_prev, om_hat, mh_prev, omh_hat, alh_hat, dtd_hat, th_o, om_o = (
+        x[i] for i in range(11))
+    buf = x[11:]
     th_h0, th_h1, tau_d, dtau_d, ddtau_d, stance, t_since, n_m, n_h = (w[i] for i in range(9))
     # measurement: angle noise, then the encoder's quantizer (bench convention)
     meas_m = quant_m(th_m + n_m)
@@ -155,14 +189,22 @@ def build_step(setup: LoopSetup, law: str = "sat") -> ca.Function:
     u = limit(u)
     u_apply, buf_next = delay(buf, u)
     k_true = setup.plant[4]
-    tau_o = k_true * (th_m - th_h0)
-    xp = ca.vertcat(th_m, om_m)
+    bl = setup.backlash_rad > 0
+    tau_o = k_true * ((th_o if bl else th_m) - th_h0)
+    xp = ca.vertcat(th_m, om_m, th_o, om_o)
     for j in range(n):
         tau_act = lag(tau_act, u_apply)
         th_h = th_h0 + (th_h1 - th_h0) * (j + 1) / n
-        xp = substep(xp, tau_act, th_h)
+        if bl:
+            xp = backlash_step(xp, tau_act, th_h, setup.plant, h, setup.backlash_rad,
+                               setup.output_inertia_kg_m2, setup.gear_stiffness_Nm_per_rad,
+                               setup.gear_damping_Nm_s_per_rad)
+        else:
+            xp = ca.vertcat(substep(xp[:2], tau_act, th_h), xp[0], 0)
+    if not bl:
+        xp[2] = xp[0]                       # no play: the output shaft is the motor shaft
     x_next = ca.vertcat(xp[0], xp[1], tau_act, meas_m, om_hat_n, meas_h, omh_n, alh_n, dtd_n,
-                       buf_next)
+                       xp[2], xp[3], buf_next)
     y = ca.vertcat(tau_o, u, th_m, s, phi)
     return ca.Function(f"rsea_{law}_step", [x, w, p], [x_next, y], ["x", "w", "p"],
                        ["x_next", "y"])
@@ -179,6 +221,7 @@ def initial_state(theta_h0: float, tau_d0: float, k: float, q_m: float,
     th_m = theta_h0 + tau_d0 / k
     x = np.zeros(len(STATE_NAMES) + max(int(delay_samples), 1))
     x[0] = th_m
+    x[9] = th_m                              # output shaft centred in the play
     x[3] = q_m * np.floor(th_m / q_m + 0.5)
     x[5] = q_h * np.floor(theta_h0 / q_h + 0.5)
     return x
@@ -313,9 +356,13 @@ def python_loop_trial(setup: LoopSetup, inputs: np.ndarray, x0: np.ndarray, laye
                              setup.torque_limit_Nm)
     sw_w = setup.sign_width_rad_s
     phi_sw, phi_st, tr = (float(v) for v in layer)
-    th_m, om_m, tau_act, mm_prev, om_hat, mh_prev, omh_hat, alh_hat, dtd_hat = map(float, x0[:9])
+    th_m, om_m, tau_act, mm_prev, om_hat, mh_prev, omh_hat, alh_hat, dtd_hat, th_o, om_o = map(
+        float, x0[:11])
     nd = int(setup.delay_samples)
-    buf = [float(v) for v in x0[9:]]
+    buf = [float(v) for v in x0[11:]]
+    bl = setup.backlash_rad > 0
+    gap, j_o, k_c, c_c = (0.5 * setup.backlash_rad, setup.output_inertia_kg_m2,
+                          setup.gear_stiffness_Nm_per_rad, setup.gear_damping_Nm_s_per_rad)
     W = np.asarray(inputs, dtype=float).T.tolist()
     N = len(W)
     out = np.empty((5, N))
@@ -346,11 +393,16 @@ def python_loop_trial(setup: LoopSetup, inputs: np.ndarray, x0: np.ndarray, laye
         else:
             u_apply = buf[0]
             buf = buf[1:] + [u]
-        out[:, i] = (pk * (th_m - th_h0), u, th_m, s, phi)
+        out[:, i] = (pk * ((th_o if bl else th_m) - th_h0), u, th_m, s, phi)
         for j in range(n):
             tau_act = tau_act + alpha * (u_apply - tau_act)
             th_h = th_h0 + (th_h1 - th_h0) * (j + 1) / n
-            net = tau_act + pk * (th_h - th_m) - pa1
+            if bl:
+                d = th_m - th_o
+                tau_c = (k_c * (d - gap * sign(d)) + c_c * (om_m - om_o)) if abs(d) > gap else 0.0
+                net = tau_act - tau_c - pa1
+            else:
+                net = tau_act + pk * (th_h - th_m) - pa1
             at_rest = om_m == 0
             if at_rest and abs(net) <= setup.static_friction_ratio * pa2:
                 om_next = 0.0
@@ -360,6 +412,9 @@ def python_loop_trial(setup: LoopSetup, inputs: np.ndarray, x0: np.ndarray, laye
                 om_next = 0.0 if w_free * direction < 0 else w_free
             th_m = th_m + h * om_next
             om_m = om_next
+            if bl:
+                om_o = om_o + h * (tau_c - pk * (th_o - th_h)) / j_o
+                th_o = th_o + h * om_o
         mm_prev, om_hat, mh_prev, omh_hat, alh_hat, dtd_hat = (meas_m, om_hat_n, meas_h, omh_n,
                                                                alh_n, dtd_n)
     return out

@@ -124,3 +124,59 @@ def test_compiled_trial_equals_plain_python_loop():
     y = prep.simulate(np.array([layer]))[0]
     yp = python_loop_trial(prep.setup, prep.inputs, prep.x0, layer)
     np.testing.assert_allclose(y, yp, rtol=0, atol=1e-8)
+
+
+def test_compiled_trial_equals_plain_python_loop_with_backlash():
+    from rsea_design.smc.simulate import python_loop_trial
+
+    prep = _prep(duration=3.0, backlash_rad=0.0088, output_inertia_kg_m2=2e-4)
+    layer = (0.4, 1.5, 0.08)
+    y = prep.simulate(np.array([layer]))[0]
+    yp = python_loop_trial(prep.setup, prep.inputs, prep.x0, layer)
+    assert np.ptp(y[0]) > 1.0
+    np.testing.assert_allclose(y, yp, rtol=0, atol=1e-8)
+
+
+def test_backlash_output_shaft_rings_on_the_spring_inside_the_play():
+    # motor side held by friction, output shaft released 2 mrad off centre inside a 10 mrad
+    # play: it oscillates on the spring alone, period 2 pi sqrt(J_O / k) (closed form), 1e-3
+    from rsea_design.models.rsea import backlash_step
+
+    k, j_o, h = 5.0, 5e-4, 1e-5
+    p = [0.0, 50.0, 0.0, 0.02, k]                    # a2 = 50 N m: the motor never moves
+    x = np.array([0.0, 0.0, 0.002, 0.0])
+    th_o = []
+    for _ in range(int(0.3 / h)):
+        x = backlash_step(x, 0.0, 0.0, p, h, 0.01, j_o, 2000.0, 0.2)
+        th_o.append(x[2])
+    th_o = np.array(th_o)
+    up = np.flatnonzero((th_o[:-1] < 0) & (th_o[1:] >= 0)) * h
+    assert x[0] == 0.0 and np.max(np.abs(th_o)) <= 0.002 * (1 + 1e-3)   # never reaches the mesh
+    assert np.mean(np.diff(up)) == pytest.approx(2 * np.pi * np.sqrt(j_o / k), rel=1e-3)
+
+
+def test_backlash_plant_tends_to_the_rigid_one():
+    # with a play of 1 urad, a stiff mesh and an output shaft of 1 % of I_M, the spring torque
+    # under a 1 Hz motor torque follows the rigid plant's (stick_slip_step) within 1 % of its range
+    from rsea_design.models.rsea import backlash_step, step_function
+
+    p, h = list(MODEL), 2e-5
+    rigid = step_function(h)
+    xr, xb = np.zeros(2), np.zeros(4)
+    tr, tb = [], []
+    for i in range(int(1.0 / h)):
+        u = 4.0 * np.sin(2 * np.pi * i * h)
+        xr = np.asarray(rigid(xr, u, 0.0, p)).ravel()
+        xb = backlash_step(xb, u, 0.0, p, h, 1e-6, 2e-4, 5e4, 0.5)
+        tr.append(p[4] * xr[0])
+        tb.append(p[4] * xb[2])
+    tr, tb = np.array(tr), np.array(tb)
+    assert np.ptp(tr) > 1.0
+    assert np.max(np.abs(tb - tr)) <= 0.01 * np.ptp(tr)
+
+
+def test_backlash_with_too_stiff_a_mesh_is_a_config_error():
+    from rsea_design.errors import ConfigError
+
+    with pytest.raises(ConfigError, match=r"smc.rig: gear mesh .* too stiff .* raise plant_substeps"):
+        _prep(duration=3.0, backlash_rad=0.01, output_inertia_kg_m2=1e-6)

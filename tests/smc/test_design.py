@@ -163,6 +163,32 @@ def test_thin_layers_chatter_no_less_in_swing_than_in_stance(both_walks):
     assert np.all(m["chatter_Nm"]["swing"] >= m["chatter_Nm"]["stance"])
 
 
+def _with_backlash(cfg, **rig):
+    return cfg.model_copy(update={"rig": cfg.rig.model_copy(update=rig)})
+
+
+@pytest.mark.slow
+def test_with_gearhead_backlash_stance_chatters_more_and_the_jmd11_ordering_appears(both_walks):
+    """The mechanism that [JMD11]'s ordering needs, shown with the optional backlash plant: a
+    0.5 deg play (planetary gearheads: 0.5-1.5 deg) behind which an output shaft of 2e-4 kg m^2
+    rattles while the desired torque is zero (65 % of stance in the Fig. 8 profile). Then stance
+    chatters more than swing at every layer, and on the young walk the optimizer orders the
+    layers as [JMD11]: measured Phi_SW 0.90 < Phi_ST 4.09 rad/s, swing -44.8 %, stance +0.1 %
+    against the fixed 3.58 rad/s. Not robust (rsea_design.smc.design docs: 5 of 36 set-ups x
+    walks meet every criterion), hence not the shipped study's rig."""
+    cfg = _with_backlash(both_walks[0], backlash_rad=float(np.deg2rad(0.5)),
+                         output_inertia_kg_m2=2e-4, gear_damping_ratio=0.1)
+    prep = prepare(cfg, config_path=STUDY)
+    m = prep.metrics(np.array([[p, p, 0.1] for p in (0.1, 1.0, 4.0)]))
+    assert np.all(m["chatter_Nm"]["stance"] > m["chatter_Nm"]["swing"])
+    d = design_smc(cfg, config_path=STUDY, prepared=prep)
+    assert d.phi_swing < d.phi_stance
+    assert 1 - d.rms_error_Nm["swing"] / d.fixed.rms_error_Nm["swing"] >= 0.20
+    assert abs(d.rms_error_Nm["stance"] / d.fixed.rms_error_Nm["stance"] - 1) <= 0.10
+    for ph in ("swing", "stance"):
+        assert d.chatter_Nm[ph] <= d.chatter_limit_Nm
+
+
 def _transfer(cfg, tuned, other_file):
     """Metrics of the tuned varying and fixed layers on the other walk."""
     prep = prepare(cfg, config_path=STUDY, gait_file=other_file)
