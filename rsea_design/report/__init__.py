@@ -1,7 +1,8 @@
 """Figures and the HTML report, drawn from stage results (never recomputing a design).
 
 Each stage keeps its figures in ``rsea_design/report/figures_<stage>.py`` as
-functions ``fig_<name>(result, ...) -> matplotlib.figure.Figure``. The first
+functions ``fig_<name>(result, ...) -> matplotlib.figure.Figure`` (or ``None`` when the
+result has nothing that figure draws, e.g. a sweep without torque-loop points). The first
 parameter is the result drawn: annotated with its ``Result`` class, or
 unannotated for every result of the module's stage; further parameters are
 filled by annotation or by name (``frfs``, ``params``, ``weight``), see
@@ -167,6 +168,8 @@ def collect_figures(results: dict[str, Result], formats=("png", "svg"), out_dir:
                 figs.append(FigureFile(name, stage, title, b"", None, [],
                                        error=f"{fn.__module__}.{fn.__name__}: "
                                              f"{type(err).__name__}: {err}"))
+                continue
+            if fig is None:                 # nothing of this kind in the result
                 continue
             buf = io.BytesIO()
             fig.savefig(buf, format="png", dpi=dpi, bbox_inches="tight")

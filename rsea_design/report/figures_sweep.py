@@ -1,6 +1,8 @@
-"""Figures of a sweep: bandwidth and worst-case error against the swept margin.
+"""Figures of a sweep: bandwidth and worst-case error against the swept margin (torque
+loop); the gait-phase layers' error changes against the best fixed layer (SMC).
 
-Drawn from :class:`rsea_design.study.sweep.SweepResult` alone (the metrics of each point).
+Drawn from :class:`rsea_design.study.sweep.SweepResult` alone (the metrics of each point);
+a figure whose metrics no point has returns None (not drawn).
 """
 
 from __future__ import annotations
@@ -36,6 +38,8 @@ def fig_bandwidth_and_error(res: SweepResult):
     """Sweep: Q bandwidth and worst-case Monte Carlo RMS error against the margin."""
     import matplotlib.pyplot as plt
 
+    if not any("q_bandwidth_rad_s" in p.metrics for p in res.points):
+        return None
     xkey = _x_key(res)
     groups = _series(res, xkey)
     has_err = any("worst_walking_rms_error_Nm" in p.metrics for p in res.points)
@@ -74,6 +78,8 @@ def fig_achieved_margin(res: SweepResult):
     """Sweep: verified margin against the required one (points on the diagonal meet it exactly)."""
     import matplotlib.pyplot as plt
 
+    if not any("margin_db" in p.metrics for p in res.points):
+        return None
     xkey = _x_key(res)
     fig, ax = plt.subplots(figsize=(6, 4))
     markers = itertools.cycle("osd^v<>p")
@@ -90,5 +96,41 @@ def fig_achieved_margin(res: SweepResult):
     ax.set_ylabel("verified margin min |W^-1/Q| [dB]")
     ax.grid(True, alpha=0.3)
     ax.legend(fontsize=8)
+    fig.tight_layout()
+    return fig
+
+
+def fig_smc_layer_gains(res: SweepResult):
+    """Sweep: swing and stance RMS-error change of the gait-phase layer against the best fixed
+    layer, per point ([JMD11] Table 2: -23 % / -9 %; shaded: swing <= -20 %, stance +-10 %)."""
+    import matplotlib.pyplot as plt
+
+    pts = [p for p in res.points if p.ok and _finite(p.metrics.get("swing_error_change"))]
+    if not pts:
+        return None
+    fig, ax = plt.subplots(figsize=(7.5, 5))
+    lo = min([-0.5] + [p.metrics["swing_error_change"] for p in pts]) * 100 - 5
+    ax.axvspan(lo, -20, ymin=0, ymax=1, color="0.9")
+    ax.axhspan(-10, 10, color="tab:green", alpha=0.08)
+    ax.plot([-23.3], [-9.1], "k*", ms=12, label="[JMD11] Table 2")
+    for i, p in enumerate(pts):
+        m = p.metrics
+        x, y = 100 * m["swing_error_change"], 100 * m["stance_error_change"]
+        feasible = bool(m.get("within_chatter_limit", 1.0))
+        ordered = m.get("phi_swing_rad_s", 0) < m.get("phi_stance_rad_s", 0)
+        ax.plot(x, y, "o" if ordered else "s", ms=7,
+                mfc=("tab:blue" if ordered else "tab:orange") if feasible else "none",
+                mec="tab:blue" if ordered else "tab:orange")
+        ax.annotate(str(i + 1), (x, y), textcoords="offset points", xytext=(4, 3), fontsize=7)
+    ax.plot([], [], "o", color="tab:blue", label="Phi_SW < Phi_ST")
+    ax.plot([], [], "s", color="tab:orange", label="Phi_SW >= Phi_ST")
+    ax.plot([], [], "o", mfc="none", mec="0.4", label="above the chattering limit")
+    ax.set_xlabel("swing RMS error, varying against fixed layer [%]")
+    ax.set_ylabel("stance RMS error, varying against fixed layer [%]")
+    n_ok = sum(1 for p in pts if p.metrics.get("jmd11_in_kind") == 1.0)
+    ax.set_title(f"{len(pts)} points (numbers: grid order), {n_ok} meet every [JMD11] criterion",
+                 fontsize=10)
+    ax.grid(True, alpha=0.3)
+    ax.legend(fontsize=8, loc="best")
     fig.tight_layout()
     return fig

@@ -60,8 +60,10 @@ the Fig. 8 profile the desired torque is zero over 65 % of stance, and there the
 rattles in the play, more the thinner the layer. With 0.5 deg of play, an output shaft of
 2e-4 kg m^2 and mesh damping 0.1, stance chatters more than swing at every layer and the
 young walk's optimum is Phi_SW 0.90 < Phi_ST 4.09 rad/s (swing -44.8 %, stance +0.1 %
-against the fixed 3.58). But it is not robust. Over play 0.25 / 0.5 / 1 deg x output inertia
-2e-4 / 5e-4 / 1e-3 kg m^2 x mesh damping 0.1 / 0.5 x the two walks (36 runs):
+against the fixed 3.58; with the play rounded to 0.0087266 rad, as in the sweep study, Phi_ST
+3.82 and -45.7 % / -4.5 %: the rattle is that sensitive). But it is not robust. Over play
+0.25 / 0.5 / 1 deg x output inertia 2e-4 / 5e-4 / 1e-3 kg m^2 x mesh damping 0.1 / 0.5 x the
+two walks (36 runs, ``studies/sweep_smc_backlash.yaml``):
 
 * Phi_SW < Phi_ST in 29;
 * both phases within the 0.005 N m limit in 17 (none at 1 deg);

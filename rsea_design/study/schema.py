@@ -320,9 +320,9 @@ class ExecutorSection(_Section):
 class SweepSection(_Section):
     """A grid over config values; each point runs the stages after identification.
 
-    ``parameters`` maps dotted key paths of this study (``synthesis.q_filter.margin_db``)
-    or of the bench (``bench.worm_friction_mu``) to lists of values; the grid is
-    their Cartesian product.
+    ``parameters`` maps dotted key paths of this study (``synthesis.q_filter.margin_db``,
+    ``smc.rig.backlash_rad``) or of the bench (``bench.worm_friction_mu``) to lists of
+    values; the grid is their Cartesian product.
     """
 
     parameters: dict[str, list[Any]] = Field(min_length=1)
@@ -569,8 +569,8 @@ def _check_dependencies(path: Path, cfg: StudyConfig) -> None:
             need(cfg.smc is not None, "export.controller: 'smc' needs the 'smc' section, which "
                                       "the study leaves out")
     if cfg.sweep is not None:
-        need(cfg.synthesis is not None,
-             "sweep: needs a 'synthesis' section to vary, which the study leaves out")
+        need(cfg.synthesis is not None or cfg.smc is not None,
+             "sweep: needs a 'synthesis' or an 'smc' section to vary, which the study leaves out")
         for key in cfg.sweep.parameters:
             _check_sweep_key(path, cfg, key)
 
@@ -597,11 +597,16 @@ def _check_sweep_key(path: Path, cfg: StudyConfig, key: str) -> None:
             raise ConfigError(f"{path}: sweep.parameters.{key}: a bench setting only changes the "
                               f"Monte Carlo, which needs an 'analysis' section the study leaves out")
         return
-    if parts[0] not in ("uncertainty", "synthesis", "analysis"):
+    roots = ("uncertainty", "synthesis", "analysis", "smc", "bench")
+    if parts[0] not in roots[:-1]:
         raise ConfigError(f"{path}: sweep.parameters.{key}: expected a key path under "
-                          f"uncertainty, synthesis, analysis or bench"
-                          f"{did_you_mean(parts[0], ('uncertainty', 'synthesis', 'analysis', 'bench'))}")
+                          f"{', '.join(roots[:-1])} or bench{did_you_mean(parts[0], roots)}")
+    if getattr(cfg, parts[0]) is None:
+        raise ConfigError(f"{path}: sweep.parameters.{key}: varies the '{parts[0]}' section, which "
+                          "the study leaves out")
     model: Any = StudyConfig
+    if parts[0] == "smc":                     # the smc package's own config model
+        model, parts = _smc_config_class(), parts[1:]
     for i, part in enumerate(parts):
         fields = _fields_at(model, tuple(parts[:i]))
         if part not in fields:

@@ -458,6 +458,23 @@ def run_sweep(ctx: StageContext) -> Result:
     return _run(ctx)
 
 
+def _sweep_smc_files(cfg: StudyConfig) -> list[str]:
+    """The smc section's walks and every walk a sweep puts in ``smc.gait.*`` (cache inputs)."""
+    if cfg.smc is None:
+        return []
+    from .schema import smc_gait_path
+
+    out = _smc_gait_files(cfg)
+    base = Path(cfg.smc_base_dir)
+    for key, values in cfg.sweep.parameters.items():
+        if key.startswith("smc.gait."):
+            for v in values:
+                p = smc_gait_path(v, base) if isinstance(v, str) else None
+                if p is not None and str(p) not in out:
+                    out.append(str(p))
+    return out
+
+
 def _sweep_section(cfg: StudyConfig):
     from .sweep import POINT_STAGES
 
@@ -506,8 +523,8 @@ STAGES: list[Stage] = [
     Stage("sweep", lambda c: c.sweep is not None, _sweep_section,
           lambda c: ("actuator", "identify.friction", "identify.frf", "uncertainty", "plant"),
           _files(lambda c: c.uncertainty.frfs if c.uncertainty else None,
-                 lambda c: c.synthesis.uncertainty if c.synthesis else None),
-          run_sweep, ("rsea_design.study.sweep:run_point",)),
+                 lambda c: c.synthesis.uncertainty if c.synthesis else None, _sweep_smc_files),
+          run_sweep, ("rsea_design.study.sweep:run_point", "rsea_design.smc:design_smc")),
 ]
 
 

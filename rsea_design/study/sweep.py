@@ -12,7 +12,8 @@ The grid is the Cartesian product, in the order the keys are written (the last
 key varies fastest). Each point is the study with those values set, validated
 like the study itself, and runs the stages that depend on what it changes
 (``uncertainty`` when it changes an ``uncertainty.*`` key, then ``synthesis``,
-then ``analysis``), reusing the results of the stages before (identification,
+then ``analysis``; ``smc`` alone for ``smc.*`` keys, e.g. ``smc.rig.backlash_rad`` or
+``smc.gait.file``), reusing the results of the stages before (identification,
 W) from the main run. ``bench.worm_mu_true`` (the bench's true worm friction) and
 ``bench.current_lag_s`` pin the Monte Carlo's range of that quantity to the point's
 value (the other ranges are still sampled).
@@ -34,8 +35,10 @@ from typing import Any
 from ..errors import RseaError
 from ..results import Result
 
+#: the torque-loop chain a sweep point may re-run, in order
+CHAIN = ("uncertainty", "synthesis", "analysis")
 #: stages a sweep point may re-run, in order
-POINT_STAGES = ("uncertainty", "synthesis", "analysis")
+POINT_STAGES = CHAIN + ("smc",)
 
 
 @dataclasses.dataclass(frozen=True)
@@ -114,14 +117,28 @@ def apply_point(raw: dict, point: dict[str, Any]) -> tuple[dict, dict[str, Any]]
 
 
 def point_stages(point: dict[str, Any], present: set[str]) -> list[str]:
-    """The stages a point re-runs: the first one it changes and every later one present."""
+    """The stages a point re-runs.
+
+    For the torque loop, from the first of :data:`CHAIN` it changes (at the latest
+    ``synthesis``) on, those present; ``smc`` when it changes an ``smc.*`` key.
+
+    >>> point_stages({"synthesis.q_filter.order": 3}, {"synthesis", "analysis", "smc"})
+    ['synthesis', 'analysis']
+    >>> point_stages({"smc.rig.backlash_rad": 0.01}, {"synthesis", "smc"})
+    ['smc']
+    """
     touched = {k.split(".")[0] for k in point}
-    first = len(POINT_STAGES)
-    for i, s in enumerate(POINT_STAGES):
-        if s in touched or (s == "analysis" and "bench" in touched):
-            first = min(first, i)
-    first = min(first, POINT_STAGES.index("synthesis"))
-    return [s for s in POINT_STAGES[first:] if s in present]
+    out = []
+    if touched - {"smc"}:
+        first = len(CHAIN)
+        for i, s in enumerate(CHAIN):
+            if s in touched or (s == "analysis" and "bench" in touched):
+                first = min(first, i)
+        first = min(first, CHAIN.index("synthesis"))
+        out = [s for s in CHAIN[first:] if s in present]
+    if "smc" in touched and "smc" in present:
+        out.append("smc")
+    return out
 
 
 def _metrics(results: dict[str, Result]) -> dict[str, float]:
@@ -138,6 +155,11 @@ def _metrics(results: dict[str, Result]) -> dict[str, float]:
         "worst_sine_rms_error_Nm": ("analysis:worst_sine_rms_error_Nm",),
         "worst_walking_rms_error_Nm": ("analysis:worst_walking_rms_error_Nm",),
         "median_walking_rms_error_Nm": ("analysis:walking_rms_error_median_Nm",),
+        "phi_swing_rad_s": ("smc:phi_swing",),
+        "phi_stance_rad_s": ("smc:phi_stance",),
+        "fixed_phi_rad_s": ("smc:fixed.phi",),
+        "smc_cost": ("smc:cost",),
+        "smc_fixed_cost": ("smc:fixed.cost",),
     }
     for name, refs in wanted.items():
         for ref in refs:
@@ -145,6 +167,16 @@ def _metrics(results: dict[str, Result]) -> dict[str, float]:
             if isinstance(v, (int, float)) and not isinstance(v, bool):
                 out[name] = float(v)
                 break
+    d = results.get("smc")
+    if d is not None:
+        # [JMD11] Table 2 in kind: the varying layer's error change against the best fixed one
+        for ph in ("swing", "stance"):
+            out[f"{ph}_error_change"] = d.rms_error_Nm[ph] / d.fixed.rms_error_Nm[ph] - 1
+        out["chatter_max_Nm"] = max(d.chatter_Nm.values())
+        out["within_chatter_limit"] = float(out["chatter_max_Nm"] <= d.chatter_limit_Nm)
+        out["jmd11_in_kind"] = float(d.phi_swing < d.phi_stance and out["swing_error_change"] <= -0.2
+                                     and abs(out["stance_error_change"]) <= 0.1
+                                     and bool(out["within_chatter_limit"]))
     return out
 
 

@@ -1,6 +1,8 @@
 """Bad study configs: one test per kind; the message names file, key path, expectation,
 and nothing is written to the output folder."""
 
+from pathlib import Path
+
 import pytest
 import yaml
 
@@ -118,3 +120,10 @@ def test_cli_bad_config_one_line_exit_2(study_dir, capsys):
     err = capsys.readouterr().err.strip()
     assert len(err.splitlines()) == 1 and "did you mean 'margin_db'" in err
     assert not out.exists()
+
+
+@pytest.mark.parametrize("name", sorted(p.name for p in (Path(__file__).resolve().parents[2]
+                                                          / "studies").glob("*.yaml")))
+def test_every_shipped_study_validates(name):
+    cfg = load_study(Path(__file__).resolve().parents[2] / "studies" / name)
+    assert cfg.name == Path(name).stem

@@ -75,3 +75,73 @@ def test_sweep_key_errors(tmp_path):
     p.write_text(yaml.safe_dump(data))
     with pytest.raises(ConfigError, match=r"sweep\.parameters: .*expected a non-empty list"):
         load_study(p)
+
+
+def _smc_sweep(d, **extra):
+    from pathlib import Path
+
+    root = Path(__file__).resolve().parents[2]
+    young = str(root / "data/real/gait/gaitprint/healthy_young.csv")
+    middle = str(root / "data/real/gait/gaitprint/healthy_middle.csv")
+    data = {
+        "name": "smc-sweep", "actuator": {"type": "rsea", "params": "bae2011_rsea"},
+        "smc": {"gait": {"file": young, "duration_s": 3.0, "skip_s": 0.5},
+                "cost": {"form": "constrained", "chatter_limit_Nm": 0.005},
+                # a tiny search: this test is about the sweep's wiring, not about the optimum
+                "optimizer": {"grid_phi": 2, "grid_transition": 1, "max_evaluations": 2,
+                              "verify_grid_phi": 2, "verify_grid_transition": 1,
+                              "pareto_points": 2, "threads": 1}},
+        "sweep": {"parameters": {"smc.rig.backlash_rad": [0.0, 0.0087],
+                                 "smc.gait.file": [young, middle]}},
+        "executor": {"kind": "local", "max_workers": 2}, "report": {"formats": ["png"]}}
+    data.update(extra)
+    p = d / "sweep.yaml"
+    p.write_text(yaml.safe_dump(data, sort_keys=False), encoding="utf-8")
+    return p
+
+
+def test_smc_sweep_runs_one_design_per_point(tmp_path):
+    # each point is the SMC stage on its own rig and walk: the same numbers as designing that
+    # config directly, and the backlash-free young point equals the study's own SMC result
+    import json
+
+    from rsea_design.smc import design_smc
+    from rsea_design.smc.config import SmcConfig
+
+    assert point_stages({"smc.rig.backlash_rad": 0.01}, {"synthesis", "smc"}) == ["smc"]
+    r = run_study(_smc_sweep(tmp_path), tmp_path / "out", quiet=True)
+    sw = r.results["sweep"]
+    assert [p.ok for p in sw.points] == [True] * 4 and sw.stages == ("smc",)
+    base = r.results["smc"]
+    assert sw.points[0].results["smc"]["result"]["cost"] == base.cost
+    raw = yaml.safe_load((tmp_path / "sweep.yaml").read_text())
+    for p in sw.points:
+        cfg = dict(raw["smc"])
+        cfg["rig"] = {"backlash_rad": p.values["smc.rig.backlash_rad"]}
+        cfg["gait"] = dict(cfg["gait"], file=p.values["smc.gait.file"])
+        d = design_smc(SmcConfig.model_validate(cfg), "bae2011_rsea", config_path=tmp_path / "sweep.yaml")
+        assert p.results["smc"]["result"]["cost"] == d.cost
+        m = p.metrics
+        assert m["swing_error_change"] == d.rms_error_Nm["swing"] / d.fixed.rms_error_Nm["swing"] - 1
+        assert m["within_chatter_limit"] == float(max(d.chatter_Nm.values()) <= d.chatter_limit_Nm)
+    # a play changes the result; the walk is a cache input of the sweep
+    assert sw.points[0].metrics["smc_cost"] != sw.points[2].metrics["smc_cost"]
+    doc = json.loads((tmp_path / "out" / "results.json").read_text())
+    assert any(k.endswith("healthy_middle.csv") for k in doc["provenance"]["inputs"])
+    assert (tmp_path / "out" / "figures" / "sweep-smc_layer_gains.png").is_file()
+    assert not (tmp_path / "out" / "figures" / "sweep-bandwidth_and_error.png").exists()
+
+
+def test_smc_sweep_key_errors(tmp_path):
+    p = _smc_sweep(tmp_path)
+    data = yaml.safe_load(p.read_text())
+    data["sweep"]["parameters"] = {"smc.rig.backlash_deg": [0.5]}
+    p.write_text(yaml.safe_dump(data))
+    with pytest.raises(ConfigError, match=r"sweep\.parameters\.smc\.rig\.backlash_deg: unknown key "
+                                          r"'backlash_deg' \(did you mean 'backlash_rad'\?\)"):
+        load_study(p)
+    data["sweep"]["parameters"] = {"synthesis.q_filter.order": [2]}
+    p.write_text(yaml.safe_dump(data))
+    with pytest.raises(ConfigError, match=r"sweep\.parameters\.synthesis\.q_filter\.order: varies the "
+                                          r"'synthesis' section, which the study leaves out"):
+        load_study(p)
