@@ -75,8 +75,19 @@ class DesiredSection(_Strict):
 
 
 class UncertaintySection(_Strict):
-    """Relative +- ranges of the controller's model used in the gain bound."""
+    """Relative +- ranges of the controller's model used in the gain bound.
 
+    ``source: configured`` (default) takes the fractions as written. ``source:
+    identification`` (a study with ``identify.friction`` only) replaces a1, a2, a3 and the
+    inertia by ``coverage`` standard errors of the identified values (relative), never below
+    ``min_fraction``; ``k`` keeps its configured fraction (the friction test does not see the
+    spring). Standard errors are statistical: they do not cover a model mismatch such as
+    the bench's true inertia 15 % above the identified one, which ``min_fraction`` can.
+    """
+
+    source: Literal["configured", "identification"] = "configured"
+    coverage: float = Field(default=3.0, gt=0, description="identification: standard errors per +- range")
+    min_fraction: float = Field(default=0.0, ge=0, lt=1, description="identification: floor of each range")
     a1: float = Field(default=0.2, ge=0, lt=1)
     a2: float = Field(default=0.2, ge=0, lt=1)
     a3: float = Field(default=0.2, ge=0, lt=1)

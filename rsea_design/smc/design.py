@@ -173,6 +173,8 @@ class SmcDesign(Result):
     desired_method: str
     trace: dict[str, tuple[float, ...]]
     evaluated: dict[str, float | dict[str, float]] | None = None
+    #: the +- fractions of (a1, a2, a3, inertia, k) behind K_rad_s2 (``smc.controller.uncertainty``)
+    uncertainty: dict[str, float] | None = None
 
 
 @dataclasses.dataclass
@@ -254,6 +256,11 @@ def prepare(cfg: SmcConfig, params: str = "bae2011_rsea", config_path=None,
     for name, scale in cfg.rig.plant_scale.items():
         plant[_SCALE_INDEX[name]] *= scale
     unc = cfg.controller.uncertainty
+    if unc.source == "identification":
+        raise ConfigError("smc.controller.uncertainty.source: 'identification' takes the ranges "
+                          "from the standard errors of a study's friction identification; run the "
+                          "study (rsea-design run, with identify.friction), or give the +- "
+                          "fractions with source: configured")
     rel = [unc.a1, unc.a2, unc.a3, unc.inertia, unc.k]
     lower, upper = parameter_box(model, rel)
     lam = cfg.controller.lambda_per_s
@@ -552,7 +559,9 @@ def design_smc(cfg: SmcConfig, params: str = "bae2011_rsea", config_path=None,
         stance_grf_fraction=cfg.gait.grf_fraction, body_weight_N=prep.body_weight_N,
         params=prep.params_name, gait_file=prep.gait_file, n_strides=prep.walk.n_strides,
         duration_s=float(prep.walk.t[-1] - prep.walk.t[0]), desired_method=cfg.desired.method,
-        trace=trace, evaluated=evaluated)
+        trace=trace, evaluated=evaluated,
+        uncertainty={k: float(getattr(cfg.controller.uncertainty, k))
+                     for k in ("a1", "a2", "a3", "inertia", "k")})
 
 
 def _trace(prep: Prepared, layer, decimate: int = 10, seconds: float = 5.0) -> dict:

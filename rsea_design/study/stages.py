@@ -327,6 +327,27 @@ def _smc_gait_files(cfg: StudyConfig) -> list[str]:
     return out
 
 
+def identified_ranges(fit, unc) -> dict:
+    """``smc.controller.uncertainty`` from a friction fit: ``coverage`` standard errors of a1,
+    a2, a3 and the inertia relative to their values, at least ``min_fraction`` (and below 1);
+    ``source`` becomes ``configured`` (the ranges are now given).
+
+    >>> from types import SimpleNamespace as N
+    >>> fit = N(a1_Nm=1.5, a2_Nm=1.0, a3_Nm_s_per_rad=0.1, IE_kg_m2=0.02,
+    ...         stderr={"a1_Nm": 0.015, "a2_Nm": 1e-4, "a3_Nm_s_per_rad": 1e-4, "IE_kg_m2": 2e-4})
+    >>> r = identified_ranges(fit, N(coverage=3.0, min_fraction=0.001))
+    >>> {k: round(v, 6) for k, v in r.items() if k != "source"}
+    {'a1': 0.03, 'a2': 0.001, 'a3': 0.003, 'inertia': 0.03}
+    """
+    out = {"source": "configured"}
+    for key, field in (("a1", "a1_Nm"), ("a2", "a2_Nm"), ("a3", "a3_Nm_s_per_rad"),
+                       ("inertia", "IE_kg_m2")):
+        value, se = abs(float(getattr(fit, field))), float(fit.stderr[field])
+        rel = unc.coverage * se / value if value > 0 else 1.0
+        out[key] = float(min(max(rel, unc.min_fraction), 0.999))
+    return out
+
+
 def identified_params(base, fit, study: str):
     """A copy of the RSEA parameter set ``base`` with the friction and inertia of ``fit``.
 
@@ -377,6 +398,14 @@ def run_smc(ctx: StageContext) -> Result:
     gait = _smc_gait_files(cfg)
     params = smc_cfg.params or (cfg.actuator.params if cfg.actuator else "bae2011_rsea")
     fit = ctx.upstream.get("identify.friction")
+    unc = smc_cfg.controller.uncertainty
+    if unc.source == "identification":
+        if fit is None:
+            raise ConfigError(f"{ctx.study_path}: smc.controller.uncertainty.source: "
+                              "'identification' needs the study's identify.friction, which it "
+                              "leaves out")
+        smc_cfg = smc_cfg.model_copy(update={"controller": smc_cfg.controller.model_copy(
+            update={"uncertainty": unc.model_copy(update=identified_ranges(fit, unc))})})
     use = fit is not None and cfg.identify.friction.use_in_design
     if not use:
         return design_smc(smc_cfg, params=params, config_path=ctx.study_path, gait_file=gait[0])
