@@ -144,3 +144,29 @@ class Result:
     def from_json(cls, text: str):
         """Rebuild the result from :meth:`to_json` text."""
         return cls.from_dict(json.loads(text))
+
+
+def lookup(results: dict[str, Result], ref: str) -> Any:
+    """The value at ``"<stage>:<field path>"`` (dots into fields and dict keys), or None.
+
+    >>> import dataclasses
+    >>> @dataclasses.dataclass(frozen=True)
+    ... class R(Result):
+    ...     x: dict
+    >>> lookup({"s": R({"a": 1.5})}, "s:x.a"), lookup({"s": R({"a": 1.5})}, "s:x.b")
+    (1.5, None)
+    """
+    stage, _, fpath = ref.partition(":")
+    obj: Any = results.get(stage)
+    if obj is None:
+        return None
+    for part in fpath.split(".") if fpath else ():
+        if isinstance(obj, dict):
+            if part not in obj:
+                return None
+            obj = obj[part]
+        elif dataclasses.is_dataclass(obj) and hasattr(obj, part):
+            obj = getattr(obj, part)
+        else:
+            return None
+    return obj

@@ -62,7 +62,9 @@ def backlash_step(x, u, theta_h, p, h, backlash_rad, output_inertia_kg_m2,
         spring torque tau_o = k (theta_O - theta_H)
 
     State x = (theta_M, dtheta_M, theta_O, dtheta_O). Within the gap the output shaft rides
-    on the spring alone (natural frequency sqrt(k / J_O)); stable for sqrt(k_c / J_O) h < 2.
+    on the spring alone (natural frequency sqrt(k / J_O)). In contact the output shaft on the
+    mesh (a = sqrt(k_c / J_O) h, damping ratio zeta) is stable for a^2 + 4 zeta a < 4 under
+    this symplectic Euler step; :func:`backlash_step_problem` asks for half of that.
     Works on CasADi expressions and on numbers.
 
     >>> x = backlash_step([0.0, 0.0, 0.0, 0.0], 0.0, 0.0, [0.0, 1.0, 0.1, 0.02, 5.0], 1e-4,
@@ -84,6 +86,32 @@ def backlash_step(x, u, theta_h, p, h, backlash_rad, output_inertia_kg_m2,
     om_o_next = om_o + h * (tau_c - k * (th_o - theta_h)) / output_inertia_kg_m2
     out = (th_m + h * w_next, w_next, th_o + h * om_o_next, om_o_next)
     return ca.vertcat(*out) if sym else np.array([float(v) for v in out])
+
+
+def backlash_step_problem(output_inertia_kg_m2: float, gear_stiffness_Nm_per_rad: float,
+                          gear_damping_ratio: float, h: float) -> str | None:
+    """Why :func:`backlash_step` with these values and step h [s] is unfit, or None.
+
+    The output shaft on the mesh, ``a = sqrt(k_c / J_O) h``, must have ``a^2 + 4 zeta a < 2``
+    (half the stability limit of the step).
+
+    >>> backlash_step_problem(5e-4, 2000.0, 0.1, 1e-4) is None
+    True
+    >>> backlash_step_problem(2e-4, 2000.0, 5.0, 1e-4)[:9]
+    'gear mesh'
+    """
+    if output_inertia_kg_m2 <= 0 or gear_stiffness_Nm_per_rad <= 0 or gear_damping_ratio < 0:
+        return ("output_inertia_kg_m2 and gear_stiffness_Nm_per_rad: expected > 0, "
+                f"gear_damping_ratio >= 0; found {output_inertia_kg_m2}, "
+                f"{gear_stiffness_Nm_per_rad}, {gear_damping_ratio}")
+    w = float(np.sqrt(gear_stiffness_Nm_per_rad / output_inertia_kg_m2))
+    a = w * h
+    if a * a + 4 * gear_damping_ratio * a >= 2.0:
+        return (f"gear mesh sqrt(k_c / J_O) = {w:.0f} rad/s with damping ratio {gear_damping_ratio:g} "
+                f"is too stiff for the plant step {h:g} s (a = {a:.2f}, a^2 + 4 zeta a = "
+                f"{a * a + 4 * gear_damping_ratio * a:.2f}, expected < 2): raise plant_substeps, or "
+                "lower gear_stiffness_Nm_per_rad or gear_damping_ratio")
+    return None
 
 
 def ode_function(eps: float = 0.0) -> ca.Function:

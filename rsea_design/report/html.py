@@ -20,29 +20,11 @@ from typing import Any
 
 import jinja2
 
-from ..results import Result
+from ..results import Result, lookup  # noqa: F401 - lookup: also imported from here
 from .paper_values import PAPER_MODEL, PAPER_VALUES, citation
 
 #: sequences longer than this are summarized in tables, not listed
 _MAX_LIST = 6
-
-
-def lookup(results: dict[str, Result], ref: str) -> Any:
-    """The value at ``"<stage>:<field path>"`` (dots into fields and dict keys), or None."""
-    stage, _, fpath = ref.partition(":")
-    obj: Any = results.get(stage)
-    if obj is None:
-        return None
-    for part in fpath.split(".") if fpath else ():
-        if isinstance(obj, dict):
-            if part not in obj:
-                return None
-            obj = obj[part]
-        elif dataclasses.is_dataclass(obj) and hasattr(obj, part):
-            obj = getattr(obj, part)
-        else:
-            return None
-    return obj
 
 
 def _stderr_map(result: Result) -> dict[str, Any]:

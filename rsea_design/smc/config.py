@@ -175,6 +175,27 @@ class RigSection(_Strict):
     plant_scale: dict[Literal["a1", "a2", "a3", "inertia", "k"], float] = Field(
         default_factory=lambda: {"inertia": 1.15})
 
+    @model_validator(mode="after")
+    def _check_backlash(self):
+        r = self
+        if r.backlash_rad == 0:
+            return self
+        if r.static_friction_ratio != 1.0:
+            raise ValueError(f"static_friction_ratio: found {r.static_friction_ratio} with "
+                             f"backlash_rad = {r.backlash_rad}; expected 1 (the backlash plant "
+                             "breaks away at the Coulomb level)")
+        from ..bench.rig import default_rig
+        from ..models.rsea import backlash_step_problem
+
+        base = default_rig("rsea")
+        T = r.sample_time_s or base.sample_time_s
+        n = r.plant_substeps or base.plant_substeps
+        problem = backlash_step_problem(r.output_inertia_kg_m2, r.gear_stiffness_Nm_per_rad,
+                                        r.gear_damping_ratio, T / n)
+        if problem:
+            raise ValueError(problem)
+        return self
+
 
 class CostSection(_Strict):
     """``smc.cost``: weights [1/N m] of RMS errors and chattering per phase, or the limit form."""

@@ -34,7 +34,7 @@ import dataclasses
 import casadi as ca
 import numpy as np
 
-from ..models.rsea import backlash_step
+from ..models.rsea import backlash_step, backlash_step_problem
 from .control import feedback_linearization_torque, f_hat, layer_schedule, smc_torque
 
 #: order of the per-sample exogenous input vector
@@ -91,18 +91,14 @@ class LoopSetup:
             raise ValueError(f"backlash_rad: found {self.backlash_rad}, expected >= 0")
         if self.backlash_rad > 0:
             if self.static_friction_ratio != 1.0:
-                raise ValueError("backlash_rad > 0 with static_friction_ratio != 1 is not modelled: "
-                                 "the backlash plant has Coulomb-level breakaway")
-            if self.output_inertia_kg_m2 <= 0 or self.gear_stiffness_Nm_per_rad <= 0:
-                raise ValueError("output_inertia_kg_m2 and gear_stiffness_Nm_per_rad: expected > 0 "
-                                 f"with backlash, found {self.output_inertia_kg_m2}, "
-                                 f"{self.gear_stiffness_Nm_per_rad}")
-            h = self.sample_time_s / self.substeps
-            wh = np.sqrt(self.gear_stiffness_Nm_per_rad / self.output_inertia_kg_m2) * h
-            if wh >= 1.0:
-                raise ValueError(
-                    f"gear mesh sqrt(k_c / J_O) = {wh / h:.0f} rad/s is too stiff for the plant step "
-                    f"{h:g} s (sqrt(k_c/J_O) h = {wh:.2f}, expected < 1): raise plant_substeps")
+                raise ValueError(f"static_friction_ratio: found {self.static_friction_ratio} with "
+                                 f"backlash_rad = {self.backlash_rad}; expected 1 (the backlash "
+                                 "plant breaks away at the Coulomb level)")
+            problem = backlash_step_problem(self.output_inertia_kg_m2,
+                                            self.gear_stiffness_Nm_per_rad, self.gear_damping_ratio,
+                                            self.sample_time_s / self.substeps)
+            if problem:
+                raise ValueError(problem)
 
     @property
     def gear_damping_Nm_s_per_rad(self) -> float:

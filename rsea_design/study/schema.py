@@ -573,6 +573,8 @@ def _check_dependencies(path: Path, cfg: StudyConfig) -> None:
              "sweep: needs a 'synthesis' or an 'smc' section to vary, which the study leaves out")
         for key in cfg.sweep.parameters:
             _check_sweep_key(path, cfg, key)
+        if cfg.smc is not None:
+            _check_smc_sweep_points(path, cfg, Path(cfg.smc_base_dir))
 
 
 #: bench settings a sweep may vary -> the Monte Carlo range they pin to one value
@@ -605,13 +607,43 @@ def _check_sweep_key(path: Path, cfg: StudyConfig, key: str) -> None:
         raise ConfigError(f"{path}: sweep.parameters.{key}: varies the '{parts[0]}' section, which "
                           "the study leaves out")
     model: Any = StudyConfig
-    if parts[0] == "smc":                     # the smc package's own config model
+    smc = parts[0] == "smc"
+    if smc:                                   # the smc package's own config model
         model, parts = _smc_config_class(), parts[1:]
     for i, part in enumerate(parts):
         fields = _fields_at(model, tuple(parts[:i]))
+        if not fields and i > 0 and smc:
+            break                             # inside a mapping (rig.plant_scale): checked per point
         if part not in fields:
             raise ConfigError(f"{path}: sweep.parameters.{key}: unknown key '{part}'"
                               f"{did_you_mean(part, fields)}; expected one of {', '.join(fields)}")
+
+
+def _check_smc_sweep_points(path: Path, cfg: StudyConfig, base: Path) -> None:
+    """Validate the smc section of every sweep point that sets ``smc.*`` keys, at load time."""
+    import copy
+
+    from .sweep import expand
+
+    params = {k: v for k, v in cfg.sweep.parameters.items() if k.startswith("smc.")}
+    if not params:
+        return
+    for point in expand(params):
+        smc = copy.deepcopy(cfg.smc or {})
+        for key, value in point.items():
+            cur = smc
+            parts = key.split(".")[1:]
+            for part in parts[:-1]:
+                if not isinstance(cur.get(part), dict):
+                    cur[part] = {}
+                cur = cur[part]
+            cur[parts[-1]] = value
+        try:
+            _validate_smc(path, smc, base)
+        except ConfigError as err:
+            where = ", ".join(f"{k} = {v}" for k, v in point.items())
+            msg = str(err).removeprefix(f"{path}: ")
+            raise ConfigError(f"{path}: sweep point ({where}): {msg}") from None
 
 
 def read_yaml(path: str | Path) -> dict:
@@ -642,7 +674,15 @@ def validate_study(raw: dict, path: str | Path, base_dir: str | Path | None = No
         cfg = cfg.model_copy(update={"name": path.stem})
         cfg._base_dir = str(base.resolve())
     if cfg.smc is not None:
-        _validate_smc(path, cfg.smc, base)
+        smc = _validate_smc(path, cfg.smc, base)
+        if smc.controller.uncertainty.source == "identification":
+            fr = cfg.identify.friction if cfg.identify is not None else None
+            if fr is None or not fr.use_in_design:
+                raise ConfigError(
+                    f"{path}: smc.controller.uncertainty.source: 'identification' needs the "
+                    "study's identify.friction with use_in_design: true (the ranges are around "
+                    "the identified values), found "
+                    + ("no identify.friction" if fr is None else "use_in_design: false"))
     _check_dependencies(path, cfg)
     return cfg
 

@@ -330,26 +330,36 @@ def _smc_gait_files(cfg: StudyConfig) -> list[str]:
 def identified_ranges(fit, unc) -> dict:
     """``smc.controller.uncertainty`` from a friction fit: ``coverage`` standard errors of a1,
     a2, a3 and the inertia relative to their values, at least ``min_fraction`` (and below 1);
-    ``source`` becomes ``configured`` (the ranges are now given).
+    ``source`` becomes ``configured`` (the ranges are now given). A fit without an inertia (a
+    steady-state friction map) keeps the configured inertia fraction.
 
     >>> from types import SimpleNamespace as N
     >>> fit = N(a1_Nm=1.5, a2_Nm=1.0, a3_Nm_s_per_rad=0.1, IE_kg_m2=0.02,
     ...         stderr={"a1_Nm": 0.015, "a2_Nm": 1e-4, "a3_Nm_s_per_rad": 1e-4, "IE_kg_m2": 2e-4})
-    >>> r = identified_ranges(fit, N(coverage=3.0, min_fraction=0.001))
+    >>> r = identified_ranges(fit, N(coverage=3.0, min_fraction=0.001, inertia=0.2))
     >>> {k: round(v, 6) for k, v in r.items() if k != "source"}
     {'a1': 0.03, 'a2': 0.001, 'a3': 0.003, 'inertia': 0.03}
     """
+    import math
+
     out = {"source": "configured"}
     for key, field in (("a1", "a1_Nm"), ("a2", "a2_Nm"), ("a3", "a3_Nm_s_per_rad"),
                        ("inertia", "IE_kg_m2")):
+        if not hasattr(fit, field) or field not in fit.stderr:
+            continue                          # not identified: the configured fraction stays
         value, se = abs(float(getattr(fit, field))), float(fit.stderr[field])
-        rel = unc.coverage * se / value if value > 0 else 1.0
-        out[key] = float(min(max(rel, unc.min_fraction), 0.999))
+        if not (math.isfinite(value) and math.isfinite(se) and value > 0):
+            raise ConfigError(f"smc.controller.uncertainty.source: 'identification': the friction "
+                              f"fit's {field} = {value:g} with standard error {se:g} gives no "
+                              "range; expected finite values (give the fractions with source: "
+                              "configured)")
+        out[key] = float(min(max(unc.coverage * se / value, unc.min_fraction), 0.999))
     return out
 
 
 def identified_params(base, fit, study: str):
-    """A copy of the RSEA parameter set ``base`` with the friction and inertia of ``fit``.
+    """A copy of the RSEA parameter set ``base`` with the friction and inertia of ``fit``
+    (the set's own inertia when the fit has none: a steady-state friction map).
 
     The sources say where the values come from, so the report and the SMC result
     name them as identified, not as the paper's.
@@ -359,7 +369,9 @@ def identified_params(base, fit, study: str):
     src = dict(base.sources)
     where = f"identified by study '{study}' from {Path(fit.source).name or 'the friction log'} ({fit.method})"
     changes = {"friction_a1_Nm": fit.a1_Nm, "friction_a2_Nm": fit.a2_Nm,
-               "friction_a3_Nm_s_per_rad": fit.a3_Nm_s_per_rad, "inertia_kg_m2": fit.IE_kg_m2}
+               "friction_a3_Nm_s_per_rad": fit.a3_Nm_s_per_rad}
+    if getattr(fit, "IE_kg_m2", None) is not None:   # a steady-state map has no inertia
+        changes["inertia_kg_m2"] = fit.IE_kg_m2
     for k in changes:
         src[k] = ParamSource(unit=src[k].unit, source=where)
     return base.replace(name=f"{base.name}+identified", sources=src, **changes)
@@ -504,11 +516,29 @@ def _sweep_smc_files(cfg: StudyConfig) -> list[str]:
     return out
 
 
-def _sweep_section(cfg: StudyConfig):
-    from .sweep import POINT_STAGES
+def _uses_identified_friction(cfg: StudyConfig) -> bool:
+    fr = cfg.identify.friction if cfg.identify is not None else None
+    return fr is not None and bool(fr.use_in_design)
 
-    return {"sweep": section_data(cfg, "sweep"),
-            **{s: section_data(cfg, s) for s in POINT_STAGES}}
+
+def _smc_section(cfg: StudyConfig):
+    # use_in_design decides which friction the SMC's model takes: part of the key
+    return {"smc": section_data(cfg, "smc"), "use_identified_friction": _uses_identified_friction(cfg)}
+
+
+def _sweep_section(cfg: StudyConfig):
+    """The sweep, and the sections of the stages its points re-run (only those)."""
+    from .sweep import POINT_STAGES, expand, point_stages
+
+    present = {s for s in POINT_STAGES if getattr(cfg, s, None) is not None}
+    run: set[str] = set()
+    for point in expand(cfg.sweep.parameters):
+        run.update(point_stages(point, present))
+    out = {"sweep": section_data(cfg, "sweep"),
+           **{s: section_data(cfg, s) for s in POINT_STAGES if s in run}}
+    if "smc" in run:
+        out["use_identified_friction"] = _uses_identified_friction(cfg)
+    return out
 
 
 STAGES: list[Stage] = [
@@ -544,7 +574,7 @@ STAGES: list[Stage] = [
     Stage("discrete_check", lambda c: _synth_present(False)(c) and _plant_present(c),
           _discrete_check_section, ("actuator", "plant", "synthesis"), _files(), run_discrete_check,
           ("rsea_design.analysis:discrete_check",)),
-    Stage("smc", lambda c: c.smc is not None, _sec("smc"),
+    Stage("smc", lambda c: c.smc is not None, _smc_section,
           lambda c: ("actuator", "identify.friction"), _smc_gait_files, run_smc,
           ("rsea_design.smc:design_smc", "rsea_design.smc:SmcConfig")),
     Stage("analysis", lambda c: c.analysis is not None, _sec("analysis"), ("synthesis", "plant"),

@@ -143,7 +143,7 @@ def point_stages(point: dict[str, Any], present: set[str]) -> list[str]:
 
 def _metrics(results: dict[str, Result]) -> dict[str, float]:
     """Scalar headline numbers of a point, for the sweep table and figure."""
-    from ..report.html import lookup
+    from ..results import lookup
 
     out: dict[str, float] = {}
     wanted = {

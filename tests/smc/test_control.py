@@ -176,7 +176,19 @@ def test_backlash_plant_tends_to_the_rigid_one():
 
 
 def test_backlash_with_too_stiff_a_mesh_is_a_config_error():
+    # checked when the config is read (a^2 + 4 zeta a < 2 with a = sqrt(k_c / J_O) h), and by
+    # LoopSetup itself for direct API use
     from rsea_design.errors import ConfigError
+    from rsea_design.smc.config import parse_smc_sections
 
-    with pytest.raises(ConfigError, match=r"smc.rig: gear mesh .* too stiff .* raise plant_substeps"):
-        _prep(duration=3.0, backlash_rad=0.01, output_inertia_kg_m2=1e-6)
+    raw = {"smc": {"gait": {"file": YOUNG},
+                   "rig": {"backlash_rad": 0.01, "output_inertia_kg_m2": 1e-6}}}
+    with pytest.raises(ConfigError, match=r"smc\.rig: gear mesh .* too stiff .* raise plant_substeps"):
+        parse_smc_sections(raw, "cfg.yaml")
+    raw["smc"]["rig"] = {"backlash_rad": 0.01, "static_friction_ratio": 1.4}
+    with pytest.raises(ConfigError, match=r"smc\.rig: static_friction_ratio: found 1\.4 with "
+                                          r"backlash_rad = 0\.01; expected 1"):
+        parse_smc_sections(raw, "cfg.yaml")
+    with pytest.raises(ValueError, match=r"gear mesh .* a\^2 \+ 4 zeta a = .* expected < 2"):
+        LoopSetup(model=MODEL, plant=MODEL, lam_per_s=50, gain_rad_s2=100, inertia_hat_kg_m2=0.02,
+                  backlash_rad=0.01, output_inertia_kg_m2=2e-4, gear_damping_ratio=5.0)

@@ -53,7 +53,30 @@ def test_identification_ranges_need_an_identification(tmp_path, capsys):
     with pytest.raises(ConfigError, match=r"smc\.controller\.uncertainty\.source: 'identification' "
                                           r"needs the study's identify\.friction"):
         run_study(p, tmp_path / "out", quiet=True)
-    assert not (tmp_path / "out" / "results.json").exists()
+    assert not (tmp_path / "out").exists()       # found at load time: nothing written
     # the smc command has no identification: a clear error, exit 2
     assert main(["smc", str(p)]) == 2
     assert "'identification' takes the ranges from the standard errors" in capsys.readouterr().err
+
+
+def test_identification_ranges_need_use_in_design(tmp_path):
+    p = _study(tmp_path, {"source": "identification"})
+    data = yaml.safe_load(p.read_text())
+    data["identify"]["friction"]["use_in_design"] = False
+    p.write_text(yaml.safe_dump(data))
+    with pytest.raises(ConfigError, match=r"use_in_design: true .*found use_in_design: false"):
+        run_study(p, tmp_path / "out", quiet=True)
+    assert not (tmp_path / "out").exists()
+
+
+def test_use_in_design_is_part_of_the_smc_key(tmp_path):
+    # toggling which friction the SMC's model uses changes its result: the stage re-runs
+    p = _study(tmp_path, {})
+    first = run_study(p, tmp_path / "out", quiet=True)
+    data = yaml.safe_load(p.read_text())
+    data["identify"]["friction"]["use_in_design"] = False
+    p.write_text(yaml.safe_dump(data))
+    second = run_study(p, tmp_path / "out", quiet=True)
+    assert "smc" in first.ran and "smc" in second.ran   # (the friction fit itself is unchanged)
+    assert second.results["smc"].params == "bae2011_rsea"
+    assert first.results["smc"].params != "bae2011_rsea"

@@ -145,3 +145,37 @@ def test_smc_sweep_key_errors(tmp_path):
     with pytest.raises(ConfigError, match=r"sweep\.parameters\.synthesis\.q_filter\.order: varies the "
                                           r"'synthesis' section, which the study leaves out"):
         load_study(p)
+
+
+def test_smc_sweep_points_are_validated_at_load(tmp_path):
+    p = _smc_sweep(tmp_path)
+    data = yaml.safe_load(p.read_text())
+    data["sweep"]["parameters"] = {"smc.rig.backlash_rad": [0.0087, -0.1]}
+    p.write_text(yaml.safe_dump(data))
+    with pytest.raises(ConfigError, match=r"sweep point \(smc\.rig\.backlash_rad = -0\.1\): "
+                                          r"smc\.rig\.backlash_rad: .*greater than or equal to 0"):
+        load_study(p)
+    data["sweep"]["parameters"] = {"smc.gait.file": ["nope.csv"]}
+    p.write_text(yaml.safe_dump(data))
+    with pytest.raises(ConfigError, match=r"sweep point \(smc\.gait\.file = nope\.csv\): "
+                                          r"smc\.gait\.file: file not found"):
+        load_study(p)
+    # a key inside a mapping is checked per point: valid here
+    data["sweep"]["parameters"] = {"smc.rig.plant_scale.inertia": [1.0, 1.15]}
+    p.write_text(yaml.safe_dump(data))
+    assert load_study(p).sweep.parameters == {"smc.rig.plant_scale.inertia": [1.0, 1.15]}
+    # a mesh too stiff for the plant step (with its damping) is found at load time too
+    data["sweep"]["parameters"] = {"smc.rig.gear_damping_ratio": [0.1, 5.0]}
+    data["smc"]["rig"] = {"backlash_rad": 0.0087, "output_inertia_kg_m2": 2e-4}
+    p.write_text(yaml.safe_dump(data))
+    with pytest.raises(ConfigError, match=r"gear_damping_ratio = 5\.0\): smc\.rig: gear mesh .* "
+                                          r"too stiff .*expected < 2"):
+        load_study(p)
+
+
+def test_smc_only_sweep_key_leaves_out_the_torque_loop_sections(tmp_path):
+    from rsea_design.study.stages import _sweep_section
+
+    cfg = load_study(_smc_sweep(tmp_path))
+    sec = _sweep_section(cfg)
+    assert set(sec) == {"sweep", "smc", "use_identified_friction"}
