@@ -33,7 +33,7 @@ the young walk, measured term by term:
   (a2/I = 48 rad/s^2); without Coulomb friction the stance error at Phi = 10 rad/s
   is 0.045 N m;
 * the chattering side is not: thin layers chatter in *both* phases, and *more* in swing, at
-  every layer (Phi = 0.1 / 1 / 4 rad/s: 0.0121 / 0.0045 / 0.0026 N m in swing against
+  every layer (Phi = 0.1 / 1 / 4 rad/s: 0.0121 / 0.0045 / 0.0027 N m in swing against
   0.0103 / 0.0032 / 0.0019 in stance). Below Phi ~ 1 rad/s it is a limit cycle of the sampled
   loop (``K T_d / Phi`` large, T_d: delay + ZOH + current lag + speed filter; 0.0061 / 0.0057
   N m at Phi = 0.1 without the sample of delay). It is the same in both phases without

@@ -153,7 +153,7 @@ def test_filtered_reference_rate_cuts_error_and_chattering(both_walks):
 def test_thin_layers_chatter_no_less_in_swing_than_in_stance(both_walks):
     """Why [JMD11]'s ordering does not appear here: at every fixed layer the swing phase
     chatters at least as much as stance (young walk, Phi 0.1 / 1 / 4 rad/s: 0.0121 / 0.0045 /
-    0.0026 against 0.0103 / 0.0032 / 0.0019 N m), so the chattering limit binds in swing
+    0.0027 against 0.0103 / 0.0032 / 0.0019 N m), so the chattering limit binds in swing
     first; without Coulomb friction the two are equal at thin layers (0.0102 / 0.0102), i.e.
     the motor sticking in stance damps the sampled loop's limit cycle rather than making it
     hunt."""
