@@ -63,18 +63,22 @@ def test_sweep_local_equals_dask(tmp_path):
     assert sa.executor == "local" and sb.executor == "dask"
 
 
+def _refused(p, data, parameters, pattern):
+    """Write the study with these sweep parameters; loading it must fail with ``pattern``."""
+    data["sweep"]["parameters"] = parameters
+    p.write_text(yaml.safe_dump(data))
+    with pytest.raises(ConfigError, match=pattern):
+        load_study(p)
+
+
 def test_sweep_key_errors(tmp_path):
     p = _study(tmp_path, {"kind": "local"})
     data = yaml.safe_load(p.read_text())
-    data["sweep"]["parameters"] = {"bench.worm_mu_true": [0.1]}
-    p.write_text(yaml.safe_dump(data))
-    with pytest.raises(ConfigError, match=r"sweep\.parameters\.bench\.worm_mu_true: a bench setting "
-                                          r"only changes the Monte Carlo.*'analysis' section"):
-        load_study(p)
-    data["sweep"]["parameters"] = {"synthesis.q_filter.order": []}
-    p.write_text(yaml.safe_dump(data))
-    with pytest.raises(ConfigError, match=r"sweep\.parameters: .*expected a non-empty list"):
-        load_study(p)
+    _refused(p, data, {"bench.worm_mu_true": [0.1]},
+             r"sweep\.parameters\.bench\.worm_mu_true: a bench setting only changes the Monte "
+             r"Carlo.*'analysis' section")
+    _refused(p, data, {"synthesis.q_filter.order": []},
+             r"sweep\.parameters: .*expected a non-empty list")
 
 
 def _smc_sweep(d, **extra):
@@ -135,42 +139,30 @@ def test_smc_sweep_runs_one_design_per_point(tmp_path):
 def test_smc_sweep_key_errors(tmp_path):
     p = _smc_sweep(tmp_path)
     data = yaml.safe_load(p.read_text())
-    data["sweep"]["parameters"] = {"smc.rig.backlash_deg": [0.5]}
-    p.write_text(yaml.safe_dump(data))
-    with pytest.raises(ConfigError, match=r"sweep\.parameters\.smc\.rig\.backlash_deg: unknown key "
-                                          r"'backlash_deg' \(did you mean 'backlash_rad'\?\)"):
-        load_study(p)
-    data["sweep"]["parameters"] = {"synthesis.q_filter.order": [2]}
-    p.write_text(yaml.safe_dump(data))
-    with pytest.raises(ConfigError, match=r"sweep\.parameters\.synthesis\.q_filter\.order: varies the "
-                                          r"'synthesis' section, which the study leaves out"):
-        load_study(p)
+    _refused(p, data, {"smc.rig.backlash_deg": [0.5]},
+             r"sweep\.parameters\.smc\.rig\.backlash_deg: unknown key 'backlash_deg' "
+             r"\(did you mean 'backlash_rad'\?\)")
+    _refused(p, data, {"synthesis.q_filter.order": [2]},
+             r"sweep\.parameters\.synthesis\.q_filter\.order: varies the 'synthesis' section, "
+             r"which the study leaves out")
 
 
 def test_smc_sweep_points_are_validated_at_load(tmp_path):
     p = _smc_sweep(tmp_path)
     data = yaml.safe_load(p.read_text())
-    data["sweep"]["parameters"] = {"smc.rig.backlash_rad": [0.0087, -0.1]}
-    p.write_text(yaml.safe_dump(data))
-    with pytest.raises(ConfigError, match=r"sweep point \(smc\.rig\.backlash_rad = -0\.1\): "
-                                          r"smc\.rig\.backlash_rad: .*greater than or equal to 0"):
-        load_study(p)
-    data["sweep"]["parameters"] = {"smc.gait.file": ["nope.csv"]}
-    p.write_text(yaml.safe_dump(data))
-    with pytest.raises(ConfigError, match=r"sweep point \(smc\.gait\.file = nope\.csv\): "
-                                          r"smc\.gait\.file: file not found"):
-        load_study(p)
+    _refused(p, data, {"smc.rig.backlash_rad": [0.0087, -0.1]},
+             r"sweep point \(smc\.rig\.backlash_rad = -0\.1\): smc\.rig\.backlash_rad: "
+             r".*greater than or equal to 0")
+    _refused(p, data, {"smc.gait.file": ["nope.csv"]},
+             r"sweep point \(smc\.gait\.file = nope\.csv\): smc\.gait\.file: file not found")
     # a key inside a mapping is checked per point: valid here
     data["sweep"]["parameters"] = {"smc.rig.plant_scale.inertia": [1.0, 1.15]}
     p.write_text(yaml.safe_dump(data))
     assert load_study(p).sweep.parameters == {"smc.rig.plant_scale.inertia": [1.0, 1.15]}
     # a mesh too stiff for the plant step (with its damping) is found at load time too
-    data["sweep"]["parameters"] = {"smc.rig.gear_damping_ratio": [0.1, 5.0]}
     data["smc"]["rig"] = {"backlash_rad": 0.0087, "output_inertia_kg_m2": 2e-4}
-    p.write_text(yaml.safe_dump(data))
-    with pytest.raises(ConfigError, match=r"gear_damping_ratio = 5\.0\): smc\.rig: gear mesh .* "
-                                          r"too stiff .*expected < 2"):
-        load_study(p)
+    _refused(p, data, {"smc.rig.gear_damping_ratio": [0.1, 5.0]},
+             r"gear_damping_ratio = 5\.0\): smc\.rig: gear mesh .* too stiff .*expected < 2")
 
 
 def test_smc_only_sweep_key_leaves_out_the_torque_loop_sections(tmp_path):
