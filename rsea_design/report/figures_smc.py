@@ -87,6 +87,40 @@ def fig_layer_schedule(design):
     return fig
 
 
+def fig_phase_curves(design):
+    """RMS error and chattering of each phase against a fixed layer Phi: which phase's
+    chattering limit binds first, and how fast each phase's error grows with Phi."""
+    sc = design.fixed_scan
+    if not sc or len(sc["phi_rad_s"]) < 2:
+        return None
+    phi = np.asarray(sc["phi_rad_s"])
+    fig, (a0, a1) = plt.subplots(2, 1, figsize=(7, 6), sharex=True)
+    for ph, color in (("swing", "C1"), ("stance", "C0")):
+        a0.plot(phi, sc[f"rms_error_{ph}_Nm"], "o-", color=color, ms=4, label=ph)
+        a1.plot(phi, sc[f"chatter_{ph}_Nm"], "o-", color=color, ms=4, label=ph)
+    for ax in (a0, a1):
+        ax.axvline(design.fixed.phi, color="0.5", ls="--", lw=0.8)
+        ax.grid(True, which="both", alpha=0.3)
+    a1.axhline(design.chatter_limit_Nm, color="k", ls=":", label="chattering limit")
+    for ph, ls in (("swing", "-."), ("stance", ":")):
+        a1.axhline(design.sgn.chatter_Nm[ph], color="C1" if ph == "swing" else "C0", ls=ls,
+                   lw=0.8, label=f"sgn SMC, {ph}")
+    a0.set_ylabel("RMS torque error [N m]")
+    a1.set_ylabel("chattering index [N m]")
+    a1.set_xlabel("fixed boundary layer Phi [rad/s] (dashed: best fixed)")
+    a1.set_xscale("log")
+    from matplotlib.ticker import FixedLocator, FormatStrFormatter, NullFormatter
+
+    ticks = [t for t in (0.1, 0.2, 0.3, 0.5, 1, 2, 3, 5, 10, 20) if phi[0] <= t <= phi[-1]]
+    a1.xaxis.set_major_locator(FixedLocator(ticks))
+    a1.xaxis.set_major_formatter(FormatStrFormatter("%g"))
+    a1.xaxis.set_minor_formatter(NullFormatter())
+    a0.legend(fontsize=8)
+    a1.legend(fontsize=8, ncol=2)
+    fig.tight_layout()
+    return fig
+
+
 def fig_table2(design):
     """[JMD11] Table 2 (RMS torque error per phase) next to this design's numbers."""
     rows = [["fixed", f"{JMD11_TABLE2['fixed']['swing']:.4f}", f"{JMD11_TABLE2['fixed']['stance']:.4f}",

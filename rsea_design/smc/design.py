@@ -175,6 +175,9 @@ class SmcDesign(Result):
     evaluated: dict[str, float | dict[str, float]] | None = None
     #: the +- fractions of (a1, a2, a3, inertia, k) behind K_rad_s2 (``smc.controller.uncertainty``)
     uncertainty: dict[str, float] | None = None
+    #: every fixed layer the search evaluated, by Phi: ``phi_rad_s`` and per-phase
+    #: ``rms_error_<phase>_Nm`` and ``chatter_<phase>_Nm`` (why the phases want different layers)
+    fixed_scan: dict[str, tuple[float, ...]] | None = None
 
 
 @dataclasses.dataclass
@@ -541,6 +544,7 @@ def design_smc(cfg: SmcConfig, params: str = "bae2011_rsea", config_path=None,
         pareto += [ParetoPoint(*p) for p in front]
     best = search.layers[i_var_best]
     trace = _trace(prep, best)
+    fixed_scan = _fixed_scan(search, fmask)
     evaluated = None
     if cfg.evaluate is not None:
         ev = cfg.evaluate
@@ -559,9 +563,23 @@ def design_smc(cfg: SmcConfig, params: str = "bae2011_rsea", config_path=None,
         stance_grf_fraction=cfg.gait.grf_fraction, body_weight_N=prep.body_weight_N,
         params=prep.params_name, gait_file=prep.gait_file, n_strides=prep.walk.n_strides,
         duration_s=float(prep.walk.t[-1] - prep.walk.t[0]), desired_method=cfg.desired.method,
-        trace=trace, evaluated=evaluated,
+        trace=trace, evaluated=evaluated, fixed_scan=fixed_scan,
         uncertainty={k: float(getattr(cfg.controller.uncertainty, k))
                      for k in ("a1", "a2", "a3", "inertia", "k")})
+
+
+def _fixed_scan(search: _Search, fmask: np.ndarray) -> dict[str, tuple[float, ...]]:
+    """Per-phase metrics of every distinct fixed layer evaluated, sorted by Phi."""
+    rows = {}
+    for i in np.flatnonzero(fmask):
+        phi = float(search.layers[i][0])
+        rows.setdefault(round(phi, 12), search.metrics[i])
+    phis = sorted(rows)
+    out: dict[str, tuple[float, ...]] = {"phi_rad_s": tuple(phis)}
+    for ph in PHASES:
+        out[f"rms_error_{ph}_Nm"] = tuple(rows[p]["rms_error_Nm"][ph] for p in phis)
+        out[f"chatter_{ph}_Nm"] = tuple(rows[p]["chatter_Nm"][ph] for p in phis)
+    return out
 
 
 def _trace(prep: Prepared, layer, decimate: int = 10, seconds: float = 5.0) -> dict:

@@ -51,6 +51,19 @@ def test_result_round_trip_and_contract(small):
     assert d.cost <= d.fixed.cost + 1e-15
 
 
+def test_fixed_scan_holds_the_best_fixed_layer(small):
+    # every fixed layer the search evaluated, sorted by Phi; the best one is among them
+    d = small[2]
+    sc = d.fixed_scan
+    phi = np.asarray(sc["phi_rad_s"])
+    assert np.all(np.diff(phi) > 0) and len(phi) >= small[1].optimizer.grid_phi
+    i = int(np.argmin(np.abs(phi - d.fixed.phi)))
+    assert phi[i] == pytest.approx(d.fixed.phi, rel=1e-12)
+    for ph in ("swing", "stance"):
+        assert sc[f"rms_error_{ph}_Nm"][i] == d.fixed.rms_error_Nm[ph]
+        assert sc[f"chatter_{ph}_Nm"][i] == d.fixed.chatter_Nm[ph]
+
+
 def test_reported_numbers_are_reproduced_by_a_fresh_simulation(small):
     _, cfg, d = small
     prep = prepare(cfg, config_path=small[0])
@@ -251,7 +264,7 @@ def test_figures_draw_from_the_result(small):
 
     d = small[2]
     for fn in (figures_smc.fig_walking_traces, figures_smc.fig_pareto,
-               figures_smc.fig_layer_schedule, figures_smc.fig_table2):
+               figures_smc.fig_layer_schedule, figures_smc.fig_table2, figures_smc.fig_phase_curves):
         fig = fn(d)
         assert fig.axes
         import matplotlib.pyplot as plt
