@@ -88,18 +88,28 @@ def backlash_step(x, u, theta_h, p, h, backlash_rad, output_inertia_kg_m2,
     return ca.vertcat(*out) if sym else np.array([float(v) for v in out])
 
 
-def backlash_step_problem(output_inertia_kg_m2: float, gear_stiffness_Nm_per_rad: float,
-                          gear_damping_ratio: float, h: float) -> str | None:
-    """Why :func:`backlash_step` with these values and step h [s] is unfit, or None.
+def backlash_step_problem(backlash_rad: float, output_inertia_kg_m2: float,
+                          gear_stiffness_Nm_per_rad: float, gear_damping_ratio: float, h: float,
+                          static_friction_ratio: float = 1.0) -> str | None:
+    """Why a walking plant with this backlash and step h [s] is unfit, or None.
 
-    The output shaft on the mesh, ``a = sqrt(k_c / J_O) h``, must have ``a^2 + 4 zeta a < 2``
-    (half the stability limit of the step).
+    No play (``backlash_rad == 0``) is always fit. With play: the backlash plant breaks away at
+    the Coulomb level (``static_friction_ratio`` must be 1), and the output shaft on the mesh,
+    ``a = sqrt(k_c / J_O) h``, must have ``a^2 + 4 zeta a < 2`` (half the stability limit of
+    :func:`backlash_step`).
 
-    >>> backlash_step_problem(5e-4, 2000.0, 0.1, 1e-4) is None
+    >>> backlash_step_problem(0.0087, 5e-4, 2000.0, 0.1, 1e-4) is None
     True
-    >>> backlash_step_problem(2e-4, 2000.0, 5.0, 1e-4)[:9]
+    >>> backlash_step_problem(0.0087, 2e-4, 2000.0, 5.0, 1e-4)[:9]
     'gear mesh'
     """
+    if backlash_rad < 0:
+        return f"backlash_rad: found {backlash_rad}, expected >= 0"
+    if backlash_rad == 0:
+        return None
+    if static_friction_ratio != 1.0:
+        return (f"static_friction_ratio: found {static_friction_ratio} with backlash_rad = "
+                f"{backlash_rad}; expected 1 (the backlash plant breaks away at the Coulomb level)")
     if output_inertia_kg_m2 <= 0 or gear_stiffness_Nm_per_rad <= 0 or gear_damping_ratio < 0:
         return ("output_inertia_kg_m2 and gear_stiffness_Nm_per_rad: expected > 0, "
                 f"gear_damping_ratio >= 0; found {output_inertia_kg_m2}, "

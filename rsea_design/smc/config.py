@@ -14,10 +14,9 @@ from __future__ import annotations
 from pathlib import Path
 from typing import Literal
 
-import yaml
 from pydantic import BaseModel, ConfigDict, Field, ValidationError, model_validator
 
-from ..errors import ConfigError, did_you_mean, yaml_problem
+from ..errors import ConfigError, did_you_mean
 
 
 class _Strict(BaseModel):
@@ -177,21 +176,16 @@ class RigSection(_Strict):
 
     @model_validator(mode="after")
     def _check_backlash(self):
-        r = self
-        if r.backlash_rad == 0:
+        if self.backlash_rad == 0:
             return self
-        if r.static_friction_ratio != 1.0:
-            raise ValueError(f"static_friction_ratio: found {r.static_friction_ratio} with "
-                             f"backlash_rad = {r.backlash_rad}; expected 1 (the backlash plant "
-                             "breaks away at the Coulomb level)")
         from ..bench.rig import default_rig
         from ..models.rsea import backlash_step_problem
 
         base = default_rig("rsea")
-        T = r.sample_time_s or base.sample_time_s
-        n = r.plant_substeps or base.plant_substeps
-        problem = backlash_step_problem(r.output_inertia_kg_m2, r.gear_stiffness_Nm_per_rad,
-                                        r.gear_damping_ratio, T / n)
+        h = (self.sample_time_s or base.sample_time_s) / (self.plant_substeps or base.plant_substeps)
+        problem = backlash_step_problem(self.backlash_rad, self.output_inertia_kg_m2,
+                                        self.gear_stiffness_Nm_per_rad, self.gear_damping_ratio, h,
+                                        self.static_friction_ratio)
         if problem:
             raise ValueError(problem)
         return self
@@ -304,14 +298,9 @@ def load_smc_config(path) -> tuple[ActuatorSection, SmcConfig]:
     Relative gait paths are resolved against the current directory first, then the
     folder of the YAML file and its parent.
     """
-    path = Path(path)
-    if not path.exists():
-        raise ConfigError(f"{path}: config file not found")
-    try:
-        raw = yaml.safe_load(path.read_text(encoding="utf-8"))
-    except yaml.YAMLError as err:
-        raise ConfigError(f"{path}: not valid YAML ({yaml_problem(err)})") from None
-    return parse_smc_sections(raw, str(path))
+    from ..study.schema import read_yaml
+
+    return parse_smc_sections(read_yaml(path, "config file"), str(path))
 
 
 def resolve_path(name: str, config_path=None) -> Path:

@@ -87,18 +87,12 @@ class LoopSetup:
     gear_damping_ratio: float = 0.1
 
     def __post_init__(self):
-        if self.backlash_rad < 0:
-            raise ValueError(f"backlash_rad: found {self.backlash_rad}, expected >= 0")
-        if self.backlash_rad > 0:
-            if self.static_friction_ratio != 1.0:
-                raise ValueError(f"static_friction_ratio: found {self.static_friction_ratio} with "
-                                 f"backlash_rad = {self.backlash_rad}; expected 1 (the backlash "
-                                 "plant breaks away at the Coulomb level)")
-            problem = backlash_step_problem(self.output_inertia_kg_m2,
-                                            self.gear_stiffness_Nm_per_rad, self.gear_damping_ratio,
-                                            self.sample_time_s / self.substeps)
-            if problem:
-                raise ValueError(problem)
+        problem = backlash_step_problem(self.backlash_rad, self.output_inertia_kg_m2,
+                                        self.gear_stiffness_Nm_per_rad, self.gear_damping_ratio,
+                                        self.sample_time_s / self.substeps,
+                                        self.static_friction_ratio)
+        if problem:
+            raise ValueError(problem)
 
     @property
     def gear_damping_Nm_s_per_rad(self) -> float:
@@ -187,7 +181,7 @@ def build_step(setup: LoopSetup, law: str = "sat") -> ca.Function:
     k_true = setup.plant[4]
     bl = setup.backlash_rad > 0
     tau_o = k_true * ((th_o if bl else th_m) - th_h0)
-    xp = ca.vertcat(th_m, om_m, th_o, om_o)
+    xp = ca.vertcat(th_m, om_m, th_o, om_o) if bl else ca.vertcat(th_m, om_m)
     for j in range(n):
         tau_act = lag(tau_act, u_apply)
         th_h = th_h0 + (th_h1 - th_h0) * (j + 1) / n
@@ -196,9 +190,9 @@ def build_step(setup: LoopSetup, law: str = "sat") -> ca.Function:
                                setup.output_inertia_kg_m2, setup.gear_stiffness_Nm_per_rad,
                                setup.gear_damping_Nm_s_per_rad)
         else:
-            xp = ca.vertcat(substep(xp[:2], tau_act, th_h), xp[0], 0)
+            xp = substep(xp, tau_act, th_h)
     if not bl:
-        xp[2] = xp[0]                       # no play: the output shaft is the motor shaft
+        xp = ca.vertcat(xp, xp[0], 0)       # no play: the output shaft is the motor shaft
     x_next = ca.vertcat(xp[0], xp[1], tau_act, meas_m, om_hat_n, meas_h, omh_n, alh_n, dtd_n,
                        xp[2], xp[3], buf_next)
     y = ca.vertcat(tau_o, u, th_m, s, phi)

@@ -621,36 +621,25 @@ def _check_sweep_key(path: Path, cfg: StudyConfig, key: str) -> None:
 
 def _check_smc_sweep_points(path: Path, cfg: StudyConfig, base: Path) -> None:
     """Validate the smc section of every sweep point that sets ``smc.*`` keys, at load time."""
-    import copy
-
-    from .sweep import expand
+    from .sweep import apply_point, expand
 
     params = {k: v for k, v in cfg.sweep.parameters.items() if k.startswith("smc.")}
-    if not params:
-        return
-    for point in expand(params):
-        smc = copy.deepcopy(cfg.smc or {})
-        for key, value in point.items():
-            cur = smc
-            parts = key.split(".")[1:]
-            for part in parts[:-1]:
-                if not isinstance(cur.get(part), dict):
-                    cur[part] = {}
-                cur = cur[part]
-            cur[parts[-1]] = value
+    for point in expand(params) if params else ():
+        raw, _ = apply_point({"smc": cfg.smc or {}}, point)
         try:
-            _validate_smc(path, smc, base)
+            _validate_smc(path, raw["smc"], base)
         except ConfigError as err:
             where = ", ".join(f"{k} = {v}" for k, v in point.items())
             msg = str(err).removeprefix(f"{path}: ")
             raise ConfigError(f"{path}: sweep point ({where}): {msg}") from None
 
 
-def read_yaml(path: str | Path) -> dict:
-    """Read a study file as a mapping (ConfigError naming the file otherwise)."""
+def read_yaml(path: str | Path, what: str = "study file") -> dict:
+    """Read a study file (or another YAML ``what``) as a mapping (ConfigError naming the file
+    otherwise)."""
     path = Path(path)
     if not path.is_file():
-        raise ConfigError(f"{path}: study file not found")
+        raise ConfigError(f"{path}: {what} not found")
     try:
         raw = yaml.safe_load(path.read_text(encoding="utf-8"))
     except yaml.YAMLError as err:

@@ -411,11 +411,7 @@ def run_smc(ctx: StageContext) -> Result:
     params = smc_cfg.params or (cfg.actuator.params if cfg.actuator else "bae2011_rsea")
     fit = ctx.upstream.get("identify.friction")
     unc = smc_cfg.controller.uncertainty
-    if unc.source == "identification":
-        if fit is None:
-            raise ConfigError(f"{ctx.study_path}: smc.controller.uncertainty.source: "
-                              "'identification' needs the study's identify.friction, which it "
-                              "leaves out")
+    if unc.source == "identification":   # the study's schema ensured identify.friction
         smc_cfg = smc_cfg.model_copy(update={"controller": smc_cfg.controller.model_copy(
             update={"uncertainty": unc.model_copy(update=identified_ranges(fit, unc))})})
     use = fit is not None and cfg.identify.friction.use_in_design
