@@ -414,7 +414,7 @@ def run_smc(ctx: StageContext) -> Result:
     if unc.source == "identification":   # the study's schema ensured identify.friction
         smc_cfg = smc_cfg.model_copy(update={"controller": smc_cfg.controller.model_copy(
             update={"uncertainty": unc.model_copy(update=identified_ranges(fit, unc))})})
-    use = fit is not None and cfg.identify.friction.use_in_design
+    use = fit is not None and _uses_identified_friction(cfg)
     if not use:
         return design_smc(smc_cfg, params=params, config_path=ctx.study_path, gait_file=gait[0])
     from ..params import load_params
