@@ -31,7 +31,7 @@ from ..errors import ConfigError, InputError
 from ..io import Log
 from ..models.worm import worm_amplification
 from ..params import CrseaParams, RseaParams, load_params
-from .rig import RigSpec, default_rig, noise
+from .rig import RigSpec, default_rig, meta_float, noise
 from .sim import _initial_state, open_loop_step, run_steps, simulate_torque_loop
 
 EXPERIMENTS = ("friction", "inertia", "spring", "closed_loop_frf", "walking")
@@ -43,8 +43,7 @@ _ACTUATOR = {"friction": "rsea", "inertia": "crsea", "spring": "crsea", "closed_
 _DEFAULT_PARAMS = {"rsea": "bae2011_rsea", "crsea": "kong2012_crsea"}
 
 
-def _fmt(x: float) -> str:
-    return repr(float(x))
+_fmt = meta_float
 
 
 def _effective_inertia(p: CrseaParams, mu: float) -> float:

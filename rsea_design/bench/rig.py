@@ -54,6 +54,22 @@ from ..results import Result
 ACTUATORS = ("rsea", "crsea")
 
 
+#: significant digits of the float metadata of a log (fixed, so that a last-bit difference of
+#: another numpy or libm build does not change the file; the columns have ``logs.DIGITS``)
+META_DIGITS = 12
+
+
+def meta_float(x: float) -> str:
+    """``x`` rounded to :data:`META_DIGITS` significant digits, in Python's shortest form.
+
+    >>> meta_float(50.310304925409056), meta_float(50.31030492540905)
+    ('50.3103049254', '50.3103049254')
+    >>> meta_float(4096.0), meta_float(31.124000000000002), meta_float(2e-05)
+    ('4096.0', '31.124', '2e-05')
+    """
+    return repr(float(f"{float(x):.{META_DIGITS}g}"))
+
+
 @dataclasses.dataclass(frozen=True)
 class RigSpec(Result):
     """Settings of a virtual test bench (everything the ideal model lacks).
@@ -154,7 +170,7 @@ class RigSpec(Result):
 
     def metadata(self) -> dict[str, str]:
         """The settings as ``rig_<field>`` log metadata."""
-        return {f"rig_{f.name}": repr(getattr(self, f.name)) if isinstance(getattr(self, f.name), float)
+        return {f"rig_{f.name}": meta_float(getattr(self, f.name)) if isinstance(getattr(self, f.name), float)
                 else str(getattr(self, f.name)) for f in dataclasses.fields(self)}
 
 
