@@ -7,13 +7,29 @@ OUT := reports
 
 .PHONY: demo test test-slow test-all bench browser clean
 
-$(STAMP): pyproject.toml
+LOCK := requirements.lock
+LOCK_TOOL := .venv-lock
+UV_VERSION := 0.13.15
+
+.PHONY: lock
+
+# The venv installs exactly the locked versions (hashes checked), then the package itself without
+# dependencies; a changed lock (or pyproject.toml) reinstalls.
+$(STAMP): $(LOCK) pyproject.toml
 	$(PY) -m venv $(VENV)
-	$(BIN)/pip install --quiet --upgrade pip
-	$(BIN)/pip install --quiet -e '.[test]'
+	$(BIN)/pip install --quiet --require-hashes -r $(LOCK)
+	$(BIN)/pip install --quiet --no-deps --no-build-isolation -e .
 	touch $(STAMP)
 
-# Checks the shipped bench logs regenerate byte for byte, runs the two default studies on the
+# Renews requirements.lock from pyproject.toml's ranges (newest versions that satisfy them, for
+# every platform and Python >= 3.11), with hashes. Installs its own tool (uv) in $(LOCK_TOOL).
+lock:
+	$(PY) -m venv $(LOCK_TOOL)
+	$(LOCK_TOOL)/bin/pip install --quiet uv==$(UV_VERSION)
+	$(LOCK_TOOL)/bin/uv pip compile pyproject.toml --extra test --extra distributed \
+	  --generate-hashes --universal --python-version 3.11 --quiet -o $(LOCK)
+
+# Checks the shipped bench logs regenerate from their seed (to the 7 digits they are written with), runs the two default studies on the
 # shipped data, and prints where their reports and firmware headers are.
 demo: $(STAMP)
 	$(BIN)/rsea-design bench all --out data/logs --check
@@ -45,4 +61,4 @@ bench: $(STAMP)
 	@for f in benchmarks/*.py; do echo "== $$f"; $(BIN)/python $$f || exit 1; done
 
 clean:
-	rm -rf $(VENV) .pytest_cache $(OUT)/kong2012_crsea $(OUT)/bae2011_rsea_smc $(OUT)/sweep_margin
+	rm -rf $(VENV) $(LOCK_TOOL) .pytest_cache $(OUT)/kong2012_crsea $(OUT)/bae2011_rsea_smc $(OUT)/sweep_margin

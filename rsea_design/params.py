@@ -1,4 +1,4 @@
-"""Named parameter sets (``data/params/*.yaml``) as frozen dataclasses.
+"""Named parameter sets (package data ``rsea_design/data/params/*.yaml``) as frozen dataclasses.
 
 A parameter-set file has ``name``, ``model`` (``rsea`` or ``crsea``), ``citation``
 and ``values``: each value a mapping with ``value``, ``unit`` and either
@@ -22,10 +22,11 @@ from typing import Any
 import yaml
 
 from .errors import ConfigError, did_you_mean, yaml_problem
+from .resources import data_file
 from .results import Result
 
 #: folder of the shipped parameter sets
-PARAMS_DIR = Path(__file__).resolve().parent.parent / "data" / "params"
+PARAMS_DIR = data_file("params")
 
 
 @dataclasses.dataclass(frozen=True)

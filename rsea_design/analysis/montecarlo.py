@@ -24,15 +24,14 @@ from __future__ import annotations
 import dataclasses
 import math
 import time
-from pathlib import Path
 
 import numpy as np
 
 from ..errors import ConfigError, SimulationError
+from ..resources import data_file
 from ..results import Result
 
-ROOT = Path(__file__).resolve().parents[2]
-WALKING_LOG = ROOT / "data" / "logs" / "walking.csv"
+WALKING_LOG = data_file("logs", "walking.csv")
 
 #: default sampling ranges (uniform): name -> (low, high)
 #: (the rig's true mu is 0.2 and its current lag 0.1 ms; the paper's PID on this bench is

@@ -43,14 +43,14 @@ from ..controller.design import ControllerDesign
 from ..controller.step import Trajectory, run_reference
 from ..errors import ExportError, InputError
 from ..io import Log
+from ..resources import data_file
 from ..results import Result
 from .render import _env, as_exported, render_files
 
 #: relative tolerance of the C step against Python, by precision (of the command's range)
 TOLERANCE = {"double": 1e-5, "float": 1e-3}
 #: the shipped real walk used by the built-in walking trajectory
-WALK_FILE = Path(__file__).resolve().parents[2] / "data" / "real" / "gait" / "gaitprint" / \
-    "healthy_young.csv"
+WALK_FILE = data_file("gait", "healthy_young.csv")
 STRICT_FLAGS = ("-std=c99", "-Wall", "-Wextra", "-Werror", "-pedantic")
 FLOAT_FLAGS = ("-Wdouble-promotion", "-Wconversion")
 
@@ -268,7 +268,7 @@ def trajectory_from_log(log: Log, design: ControllerDesign, name: str = "log") -
 
 
 #: the bench's shipped walking log of the cRSEA (``rsea-design bench``), when present
-BENCH_WALK_LOG = Path(__file__).resolve().parents[2] / "data" / "logs" / "walking.csv"
+BENCH_WALK_LOG = data_file("logs", "walking.csv")
 
 
 def bench_walk_trajectory(design: ControllerDesign, duration_s: float = 10.0,

@@ -68,7 +68,12 @@ def _run_local(fn, jobs: Sequence, max_workers: int, progress) -> list:
 
 def _run_dask(fn, jobs: Sequence, address: str | None, max_workers: int, processes: bool,
               progress) -> list:
-    from dask.distributed import Client, LocalCluster, as_completed
+    try:
+        from dask.distributed import Client, LocalCluster, as_completed
+    except ImportError as err:
+        raise ConfigError(f"executor.kind: 'dask' needs dask.distributed, which is not installed "
+                          f"({err}); install the extra: pip install 'rsea-design[distributed]', "
+                          f"or use executor kind 'local'") from None
 
     n = len(jobs)
     cluster = None
