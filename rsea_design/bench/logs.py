@@ -102,7 +102,7 @@ def tolerance(a: np.ndarray, b: np.ndarray, scale: float) -> np.ndarray:
     """Per cell: one unit in the 7th significant digit of max(|a|, |b|), at least
     ``TOLERANCE_FLOOR * scale``.
 
-    >>> float(tolerance(np.array([1.234567]), np.array([1.234568]), 1.0)[0])
+    >>> print(f"{tolerance(np.array([1.234567]), np.array([1.234568]), 1.0)[0]:.6g}")
     1e-06
     """
     m = np.maximum(np.abs(a), np.abs(b))

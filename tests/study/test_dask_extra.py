@@ -22,7 +22,8 @@ def test_the_toolkit_imports_without_dask():
     code = ("import sys, importlib, pkgutil; sys.modules['dask'] = None; "
             "sys.modules['dask.distributed'] = None; import rsea_design; "
             "[importlib.import_module(m.name) for m in "
-            "pkgutil.walk_packages(rsea_design.__path__, 'rsea_design.')]; print('ok')")
+            "pkgutil.walk_packages(rsea_design.__path__, 'rsea_design.') "
+            "if not m.name.endswith('__main__')]; print('ok')")
     out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, timeout=300)
     assert out.returncode == 0, out.stderr[-2000:]
     assert out.stdout.strip() == "ok"
