@@ -13,12 +13,14 @@ from __future__ import annotations
 import math
 import re
 from pathlib import Path
+from types import SimpleNamespace
 
 import jinja2
 import numpy as np
 
 from ..controller.design import ControllerDesign
 from ..errors import ExportError
+from .ctext import CIdent, CNum, CText, c_ident, c_name, c_text, finalize, strip_comments
 
 TEMPLATE_DIR = Path(__file__).resolve().parent / "templates"
 PRECISIONS = ("float", "double")
@@ -41,12 +43,12 @@ def c_literal(x: float, precision: str = "double") -> str:
         if not np.isfinite(f):
             raise ExportError(f"value {v} overflows a float")
         if f == 0 or 1e-4 <= abs(f) < 1e7:
-            return np.format_float_positional(f, unique=True, trim="0") + "f"
-        return np.format_float_scientific(f, unique=True, trim="0") + "f"
+            return CNum(np.format_float_positional(f, unique=True, trim="0") + "f")
+        return CNum(np.format_float_scientific(f, unique=True, trim="0") + "f")
     s = repr(v)
     if not re.search(r"[.eE]", s):
         s += ".0"
-    return s
+    return CNum(s)
 
 
 def _f32(x: float) -> float:
@@ -92,17 +94,20 @@ def as_exported(design: ControllerDesign, precision: str) -> ControllerDesign:
     return dataclasses.replace(design, **changes)
 
 
-def _guard(name: str) -> str:
+def _guard(name: str) -> CIdent:
     g = re.sub(r"[^A-Za-z0-9]", "_", Path(name).name).upper()
     if g[0].isdigit():
         g = "_" + g
-    return g
+    return c_ident(g, f"include guard of {name!r}")
 
 
 def _env(precision: str) -> jinja2.Environment:
+    """The templates' environment: strict undefined names, and a ``finalize`` that prints only
+    the exporter's numbers, checked names and escaped text (:mod:`.ctext`)."""
     env = jinja2.Environment(loader=jinja2.FileSystemLoader(str(TEMPLATE_DIR)),
                              undefined=jinja2.StrictUndefined, keep_trailing_newline=True,
-                             trim_blocks=True, lstrip_blocks=True, autoescape=False)
+                             trim_blocks=True, lstrip_blocks=True, autoescape=False,
+                             finalize=finalize)
     env.filters["c"] = lambda x: c_literal(x, precision)
     return env
 
@@ -149,18 +154,13 @@ def render_files(design: ControllerDesign, precision: str = "float",
     """
     if precision not in PRECISIONS:
         raise ExportError(f"precision: found {precision!r}, expected 'float' or 'double'")
-    header_name = Path(header_name).name
-    source_name = Path(source_name).name
-    if not source_name.endswith(".c"):
-        raise ExportError(f"source: found {source_name!r}, expected a file name ending in .c")
-    if not header_name.endswith(".h"):
-        raise ExportError(f"header: found {header_name!r}, expected a file name ending in .h")
-    controller_header = source_name[:-2] + ".h"
+    header_name = c_name(Path(header_name).name, "header", ".h")
+    source_name = c_name(Path(source_name).name, "source", ".c")
+    controller_header = c_name(source_name[:-2] + ".h", "source")
     if controller_header == header_name:
         raise ExportError(f"header {header_name!r} and the step's header {controller_header!r} "
                           "would be the same file; choose another --header or --source name")
     d = as_exported(design, precision)
-    crsea = d.controller == "torque_loop"
     from ..errors import RseaError
     from ..params import load_params
 
@@ -168,16 +168,97 @@ def render_files(design: ControllerDesign, precision: str = "float",
         citation = load_params(d.actuator).citation
     except (RseaError, OSError):   # a parameter set that moved: no citation in the comment
         citation = ""
-    ts = d.sample_time_s
-    ctx = dict(
-        d=d, precision=precision, ctype="float" if precision == "float" else "double",
-        header_name=header_name, source_name=source_name, controller_header=controller_header,
-        guard=_guard(header_name), controller_guard=_guard(controller_header), crsea=crsea,
-        citation=citation,
-        controller_title=("torque loop: PID + Q(z) of [TMECH12]" if crsea
-                          else "gait-phase sliding mode of [JMD11]"),
-        zero=c_literal(0.0, precision), one=c_literal(1.0, precision),
-        c=lambda x: c_literal(x, precision),
+    names = dict(header_name=header_name, source_name=source_name,
+                 controller_header=controller_header)
+    env = _env(precision)
+    out = {}
+    for blank in (False, True):
+        ctx = _context(d, precision, citation, names, blank)
+        files = {
+            header_name: env.get_template("rsea_gains.h.j2").render(**ctx),
+            controller_header: env.get_template("rsea_controller.h.j2").render(**ctx),
+            source_name: env.get_template("rsea_controller.c.j2").render(**ctx),
+        }
+        if not blank:
+            out = files
+    # every text field went into a comment: the code (comments removed) does not depend on them
+    for name, text in out.items():
+        bad = [ch for ch in text if not (ch == "\n" or 0x20 <= ord(ch) <= 0x7E)]
+        if bad or strip_comments(text) != strip_comments(files[name]):
+            raise ExportError(f"internal: {name}: text from the results reached the C code "
+                              "(or a non-ASCII character was written); nothing written")
+    return out
+
+
+#: the fields of a ControllerDesign the templates see, as numbers (everything else is text or
+#: a checked name, built in _context); a template naming any other field fails (StrictUndefined)
+_NUMBER_FIELDS = (
+    "sample_time_s", "n_spur", "n_worm", "spring_k_Nm_per_rad", "extended_inertia_kg_m2",
+    "friction_a1_Nm", "friction_a2_Nm", "friction_a3_Nm_s_per_rad", "torque_limit_Nm",
+    "pid_kp", "pid_ki_per_s", "pid_kd_s", "pid_i_b0", "pid_i_b1", "pid_d_a", "pid_d_b",
+    "inertia_compensation", "plant_worm_mu", "phi_swing_rad_s", "phi_stance_rad_s",
+    "phi_transition_s", "smc_lambda_per_s", "smc_k_rad_per_s2", "smc_model_inertia_kg_m2",
+    "smc_inertia_hat_kg_m2", "smc_speed_filter_a", "smc_accel_filter_a", "smc_sign_width_rad_s",
+    "stance_grf_fraction", "body_weight_N")
+
+
+def _finite(x: float, field: str) -> float:
+    v = float(x)
+    if not math.isfinite(v):
+        raise ExportError(f"{field}: found {v}, expected a finite number")
+    return v
+
+
+def _context(d: ControllerDesign, precision: str, citation: str, names: dict,
+             blank: bool) -> dict:
+    """The templates' whole context: numbers (floats the templates format with ``c``, ints),
+    checked identifiers and names, and text through :func:`~.ctext.c_text`. With ``blank``
+    every text is a placeholder (the render whose code must equal the real one's)."""
+    def text(value, field):
+        return CText("text") if blank else c_text(value, field)
+
+    crsea = d.controller == "torque_loop"
+    if d.controller not in ("torque_loop", "smc"):
+        raise ExportError(f"controller: found {d.controller!r}, expected 'torque_loop' or 'smc'")
+    dd = {f: _finite(getattr(d, f), f) for f in _NUMBER_FIELDS}
+    dd.update(
+        controller=c_ident(d.controller, "controller"),
+        phi_shape=c_ident(d.phi_shape, "phi_shape"),
+        toolkit_version=text(d.toolkit_version, "provenance.toolkit_version"),
+        pid_method=text(d.pid_method, "pid_method"),
+        q_sos=tuple(tuple(_finite(c, "q_sos") for c in sec) for sec in d.q_sos),
+        accel_sos=tuple(_finite(c, "accel_sos") for c in d.accel_sos),
+    )
+    ts = dd["sample_time_s"]
+    if not ts > 0:
+        raise ExportError(f"sample_time_s: found {ts}, expected > 0 [s]")
+    src = d.plant_worm_mu_source or ""
+    mu_word = ("identified from the effective inertia" if src.startswith("identified")
+               else ("the ideal worm, A = N_W" if d.plant_worm_mu == 0 else "nominal"))
+
+    def c(x):
+        return c_literal(x, precision)
+
+    def c_list(xs):
+        return CNum(", ".join(c(x) for x in xs))
+
+    return dict(
+        d=SimpleNamespace(**dd), precision=c_ident(precision, "precision"),
+        ctype=CIdent("float" if precision == "float" else "double"),
+        guard=_guard(names["header_name"]), controller_guard=_guard(names["controller_header"]),
+        crsea=crsea, **names,
+        study_text=text(d.study_name or "(none: exported from a stage result)", "study"),
+        study_short=text(d.study_name or "(none)", "study"),
+        config_hash_text=text(d.config_hash or "(none)", "provenance.config_hash"),
+        actuator_text=text(d.actuator + (f" ({citation})" if citation else ""), "actuator"),
+        plant_text=text(f"worm friction mu = {d.plant_worm_mu:.4g} ({mu_word})", "plant"),
+        q_method_text=text(d.q_method or "(unnamed method)", "discrete.method"),
+        margin_text=CNum(f"{_finite(d.margin_db, 'margin_db'):.2f}") if crsea else CNum("0"),
+        margin_required_text=(CNum(f"{_finite(d.margin_required_db, 'margin_required_db'):.2f}")
+                              if crsea else CNum("0")),
+        controller_title=CText("torque loop: PID + Q(z) of [TMECH12]" if crsea
+                               else "gait-phase sliding mode of [JMD11]"),
+        zero=c(0.0), one=c(1.0), c=c, c_list=c_list,
         # derived constants, computed exactly as rsea_design/controller/step.py does
         inv_ts2=1.0 / (ts * ts), inv_ts=1.0 / ts,
         tau_o_gain=d.n_spur * d.spring_k_Nm_per_rad,
@@ -188,12 +269,7 @@ def render_files(design: ControllerDesign, precision: str = "float",
         ramp_step=1.0 if d.phi_transition_s <= 0.0 else ts / d.phi_transition_s,
         grf_threshold=d.stance_grf_fraction * d.body_weight_N,
         inv_width=(1.0 / d.smc_sign_width_rad_s) if d.smc_sign_width_rad_s > 0.0 else 0.0,
-        q_cont=(_poly_text(d.q_cont_num, d.q_cont_den, "s") if d.q_cont_num else "(not given)"),
-        q_disc=_poly_text(d.q_num, d.q_den, "z") if crsea else "",
+        q_cont=text(_poly_text(d.q_cont_num, d.q_cont_den, "s") if d.q_cont_num else "(not given)",
+                    "Q"),
+        q_disc=text(_poly_text(d.q_num, d.q_den, "z") if crsea else "", "discrete.Q_num"),
     )
-    env = _env(precision)
-    return {
-        header_name: env.get_template("rsea_gains.h.j2").render(**ctx),
-        controller_header: env.get_template("rsea_controller.h.j2").render(**ctx),
-        source_name: env.get_template("rsea_controller.c.j2").render(**ctx),
-    }

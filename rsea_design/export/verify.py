@@ -44,6 +44,7 @@ from ..controller.step import Trajectory, run_reference
 from ..errors import ExportError, InputError
 from ..io import Log
 from ..results import Result
+from .ctext import c_name
 from .render import _env, as_exported, render_files
 
 #: relative tolerance of the C step against Python, by precision (of the command's range)
@@ -313,10 +314,17 @@ def compile_step(files: dict[str, str], workdir: Path, precision: str,
                  compiler: str | None = None) -> tuple[Path, str, tuple[str, ...]]:
     """Write ``files`` and the harness into ``workdir`` and build the harness executable."""
     cc = compiler or find_compiler()
+    # only the exporter's own files, under checked plain names, in a fresh folder: the compile
+    # sees nothing else (no other file of the target folder, no -I)
+    names = [c_name(n, "--verify: file") for n in files]
+    sources = [n for n in names if n.endswith(".c")]
+    if len(sources) != 1 or "rsea_verify_main.c" in names:
+        raise ExportError(f"--verify: expected the exporter's files with one .c source, found "
+                          f"{', '.join(names)}")
     for name, text in files.items():
         (workdir / name).write_text(text, encoding="utf-8")
-    source = next(n for n in files if n.endswith(".c"))
-    controller_header = source[:-2] + ".h"
+    source = sources[0]
+    controller_header = c_name(source[:-2] + ".h", "--verify: source")
     main = _env(precision).get_template("rsea_verify_main.c.j2").render(
         controller_header=controller_header)
     (workdir / "rsea_verify_main.c").write_text(main, encoding="utf-8")
