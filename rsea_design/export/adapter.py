@@ -31,6 +31,7 @@ from .. import __version__
 from ..controller.design import ControllerDesign
 from ..errors import ExportError, InputError, did_you_mean
 from ..params import CrseaParams, RseaParams, load_params
+from .bounds import check_number, recorded_weight, verified_margin
 from .sos import check_sos, tf_to_sos
 
 #: the paper's robust-stability requirement [TMECH12] (and synthesize's default), dB
@@ -157,10 +158,10 @@ def _params_name(doc: dict, kind: str, params: str | None) -> str:
     return "kong2012_crsea" if kind == "torque_loop" else "bae2011_rsea"
 
 
-def _required_margin(doc: dict, syn: Mapping) -> float:
+def _required_margin(doc: dict, syn: Mapping, where: str = "") -> float:
     for n in ("margin_required_db", "margin_target_db", "required_margin_db", "target_margin_db"):
         if n in syn:
-            return float(syn[n])
+            return _num(syn[n], f"{where}.{n}")
     cfg = doc.get("config")
     try:
         v = cfg["synthesis"]["q_filter"]["margin_db"]
@@ -206,9 +207,21 @@ def _rig_filters() -> dict[str, float]:
 
 def _setting(name: str, *sources: Mapping) -> float:
     for src in sources:
-        if isinstance(src, Mapping) and isinstance(src.get(name), (int, float)):
-            return float(src[name])
+        if isinstance(src, Mapping) and name in src:
+            v = src[name]
+            if isinstance(v, bool) or not isinstance(v, (int, float)) or not math.isfinite(v) \
+                    or v < 0 or v > 1e6:
+                raise InputError(f"{name}: found {v!r:.40}, expected a finite number in [0, 1e6]")
+            return float(v)
     return _rig_filters()[name]
+
+
+def _cutoff(name: str, v: float, ts: float) -> float:
+    """A filter cut-off [rad/s] below the Nyquist frequency pi/T (0: no filter)."""
+    if not 0.0 <= v < math.pi / ts:
+        raise InputError(f"{name}: found {v:g} rad/s, expected 0 (no filter) up to the Nyquist "
+                         f"frequency pi/T = {math.pi / ts:.0f} rad/s")
+    return v
 
 
 def accel_biquad(cutoff_rad_s: float, damping: float, ts: float) -> tuple[float, ...]:
@@ -244,6 +257,17 @@ def _discrete_pid(disc: Mapping, pid: Mapping, syn: Mapping, ts: float,
     ki = _num(_get(pid, ("KI", "ki", "ki_per_s"), f"{where}.pid"), f"{where}.pid.KI")
     kd = _num(_get(pid, ("KD", "kd", "kd_s"), f"{where}.pid"), f"{where}.pid.KD")
     i_b0 = ki * ts
+    for key, cont, scale in (("KI_Ts", ki, ts), ("KD_over_Ts", kd, 1.0 / ts)):
+        stored = disc.get(key) if isinstance(disc, Mapping) else None
+        if found is not None and key in found[1]:
+            stored = found[1][key]
+        if stored is None or not math.isfinite(cont):
+            continue
+        sv = _num(stored, f"{where}.discrete.{key}")
+        if math.isfinite(sv) and abs(sv - cont * scale) > 1e-9 * max(1.0, abs(cont * scale)):
+            raise InputError(f"{where}.discrete.{key}: found {sv:g}, but {where}.pid gives "
+                             f"{cont * scale:g} at T = {ts:g} s; expected the same gain (the "
+                             "discrete PID is compared with the continuous one, not believed)")
     if found is not None:
         p, d = found
         w = f"{where}.discrete.{p}" if p else f"{where}.discrete"
@@ -252,15 +276,24 @@ def _discrete_pid(disc: Mapping, pid: Mapping, syn: Mapping, ts: float,
             raise InputError(f"{w}.KP: found {kp_d}, but {where}.pid.KP is {kp}; expected the "
                              "same proportional gain")
         i_b0 = _num(d["KI_Ts"], f"{w}.KI_Ts")
-    wd = _setting("derivative_filter_cutoff_rad_s", disc, syn,
-                  found[1] if found is not None else {})
+    wd = _cutoff("derivative_filter_cutoff_rad_s",
+                 _setting("derivative_filter_cutoff_rad_s", disc, syn,
+                          found[1] if found is not None else {}), ts)
     alpha = float(np.exp(-wd * ts)) if wd > 0 else 0.0
     return {"kp": kp, "ki": ki, "kd": kd, "i_b0": i_b0, "i_b1": 0.0, "d_a": alpha,
             "d_b": kd * (1.0 - alpha) / ts,
             "method": (f"backward Euler, derivative filter {wd:g} rad/s" if wd > 0
                        else "backward Euler"),
-            "accel_sos": accel_biquad(_setting("accel_filter_cutoff_rad_s", disc, syn),
-                                      _setting("accel_filter_damping", disc, syn), ts)}
+            "accel_sos": accel_biquad(
+                _cutoff("accel_filter_cutoff_rad_s", _setting("accel_filter_cutoff_rad_s", disc, syn),
+                        ts),
+                _damping(_setting("accel_filter_damping", disc, syn)), ts)}
+
+
+def _damping(z: float) -> float:
+    if not 0.0 < z <= 10.0:
+        raise InputError(f"accel_filter_damping: found {z:g}, expected (0, 10]")
+    return z
 
 
 def _sos(disc: Mapping, num: tuple[float, ...], den: tuple[float, ...], where: str):
@@ -310,9 +343,35 @@ def _smc_defaults() -> dict[str, Any]:
                 "shape": "smoothstep", "inertia_uncertainty": 0.2}
 
 
-def _filter_pole(hz: float, ts: float) -> float:
-    """a = exp(-2 pi f T) of a first-order filtered difference (0 when f <= 0: none)."""
+def _filter_pole(hz: float, ts: float, where: str = "filter") -> float:
+    """a = exp(-2 pi f T) of a first-order filtered difference (0 when f = 0: none); a
+    negative, non-finite or above-Nyquist frequency is refused."""
+    if not (math.isfinite(hz) and 0.0 <= hz < 0.5 / ts):
+        raise InputError(f"{where}: found {hz:g} Hz, expected 0 (no filter) up to the Nyquist "
+                         f"frequency 1/(2T) = {0.5 / ts:g} Hz")
     return float(np.exp(-2.0 * np.pi * hz * ts)) if hz > 0 else 0.0
+
+
+#: the SMC stage's metrics: stored numbers that must be finite when present (a NaN means the
+#: optimization never measured the design, e.g. a skip longer than the walk)
+SMC_METRICS = ("rms_error_Nm", "chatter_Nm", "input_chatter_Nm", "cost")
+
+
+def _check_smc_metrics(smc: Mapping, where: str) -> None:
+    for key in SMC_METRICS:
+        if key not in smc:
+            continue
+        v = smc[key]
+        items = v.items() if isinstance(v, Mapping) else [(None, v)]
+        for k, x in items:
+            label = f"{where}.{key}" + (f".{k}" if k is not None else "")
+            if isinstance(x, bool) or not isinstance(x, (int, float, str)):
+                raise InputError(f"{label}: found {x!r:.40}, expected a number")
+            xv = _num(x, label) if not isinstance(x, str) or x in ("nan", "inf", "-inf") else None
+            if xv is None or not math.isfinite(xv):
+                raise ExportError(f"{label}: found {x!r:.40}, expected a finite metric; the SMC "
+                                  "design was never measured (e.g. skip_s longer than the walk), "
+                                  "refused")
 
 
 def load_design(source: str | Path | Mapping, *, params: str | None = None,
@@ -400,8 +459,9 @@ def load_design(source: str | Path | Mapping, *, params: str | None = None,
         disc = syn["discrete"]
         if not isinstance(disc, Mapping):
             raise InputError(f"{where}.discrete: expected a mapping (ts, method, Q_num, Q_den, ...)")
-        ts = _num(_get(disc, ("ts", "ts_s", "sample_time_s"), f"{where}.discrete"),
-                  f"{where}.discrete.ts")
+        ts = check_number("sample_time_s", _num(_get(disc, ("ts", "ts_s", "sample_time_s"),
+                                                     f"{where}.discrete"), f"{where}.discrete.ts"),
+                          f"{where}.discrete.ts")
         q_num = _nums(_get(disc, ("Q_num",), f"{where}.discrete"), f"{where}.discrete.Q_num")
         q_den = _nums(_get(disc, ("Q_den",), f"{where}.discrete"), f"{where}.discrete.Q_den")
         pid = syn["pid"]
@@ -412,6 +472,14 @@ def load_design(source: str | Path | Mapping, *, params: str | None = None,
         qc_num = _nums(qc["num"], f"{where}.Q.num") if "num" in qc else ()
         qc_den = _nums(qc["den"], f"{where}.Q.den") if "den" in qc else ()
         ic = syn.get("inertia_compensation", disc.get("inertia_compensation", True))
+        if not isinstance(ic, bool):
+            ic = _num(ic, f"{where}.inertia_compensation")
+        stored_margin = _num(_get(syn, ("margin_db",), where), f"{where}.margin_db")
+        ver = syn.get("verification")
+        stored_w = (ver.get("margin_w_db") if isinstance(ver, Mapping) else syn.get("margin_w_db"))
+        stored_w = None if stored_w is None else _num(stored_w, f"{where}.margin_w_db")
+        if min_margin_db is not None:
+            check_number("margin_required_db", min_margin_db, "--min-margin-db")
         fields.update(
             has_torque_loop=True, sample_time_s=ts,
             pid_kp=dp["kp"], pid_ki_per_s=dp["ki"], pid_kd_s=dp["kd"], pid_i_b0=dp["i_b0"],
@@ -421,9 +489,12 @@ def load_design(source: str | Path | Mapping, *, params: str | None = None,
             q_method=str(disc.get("method", "")), q_num=q_num, q_den=q_den,
             q_cont_num=qc_num, q_cont_den=qc_den,
             q_sos=_sos(disc, q_num, q_den, where),
-            margin_db=_num(_get(syn, ("margin_db",), where), f"{where}.margin_db"),
+            margin_db=verified_margin(qc_num, qc_den, q_num, q_den, ts,
+                                      recorded_weight(doc, syn, where), stored_margin, stored_w,
+                                      where) if all(math.isfinite(c) for c in q_num + q_den)
+            else math.nan,
             margin_required_db=(float(min_margin_db) if min_margin_db is not None
-                                else _required_margin(doc, syn)),
+                                else _required_margin(doc, syn, where)),
         )
         fields.update(_plant_worm(doc, p, name))
     if controller == "smc":
@@ -439,8 +510,10 @@ def load_design(source: str | Path | Mapping, *, params: str | None = None,
                 v = section.get(key)
             return defaults[default_key or key] if v is None else v
 
-        ts = _num(_get(smc, ("sample_time_s", "ts"), where, fields["sample_time_s"]),
-                  f"{where}.sample_time_s")
+        ts = check_number("sample_time_s", _num(_get(smc, ("sample_time_s", "ts"), where,
+                                                     fields["sample_time_s"]),
+                                                f"{where}.sample_time_s"), f"{where}.sample_time_s")
+        _check_smc_metrics(smc, where)
         model = _get(smc, ("model",), where, None)
         if model is not None:
             m = _nums(model, f"{where}.model")
@@ -451,8 +524,12 @@ def load_design(source: str | Path | Mapping, *, params: str | None = None,
                  fields["friction_a3_Nm_s_per_rad"], fields["extended_inertia_kg_m2"],
                  fields["spring_k_Nm_per_rad"])
         unc = ctl.get("uncertainty", {}) if isinstance(ctl, Mapping) else {}
-        r_i = float(unc.get("inertia", defaults["inertia_uncertainty"])) if isinstance(unc, Mapping) \
+        r_i = _num(unc.get("inertia", defaults["inertia_uncertainty"]),
+                   "config.smc.controller.uncertainty.inertia") if isinstance(unc, Mapping) \
             else defaults["inertia_uncertainty"]
+        if not 0.0 <= r_i < 1.0:
+            raise InputError(f"config.smc.controller.uncertainty.inertia: found {r_i:g}, expected "
+                             "a fraction in [0, 1)")
         # the SMC stage's b_hat: I_hat = sqrt(I_min I_max) of the +-r inertia box
         i_hat_default = m[3] * math.sqrt((1.0 - r_i) * (1.0 + r_i))
         fields.update(
@@ -470,9 +547,11 @@ def load_design(source: str | Path | Mapping, *, params: str | None = None,
             smc_inertia_hat_kg_m2=_num(_get(smc, ("inertia_hat_kg_m2",), where, i_hat_default),
                                        f"{where}.inertia_hat_kg_m2"),
             smc_speed_filter_a=_filter_pole(_num(setting("speed_filter_hz", ctl),
-                                                 f"{where}.speed_filter_hz"), ts),
+                                                 f"{where}.speed_filter_hz"), ts,
+                                            f"{where}.speed_filter_hz"),
             smc_accel_filter_a=_filter_pole(_num(setting("knee_accel_filter_hz", ctl),
-                                                 f"{where}.knee_accel_filter_hz"), ts),
+                                                 f"{where}.knee_accel_filter_hz"), ts,
+                                            f"{where}.knee_accel_filter_hz"),
             smc_sign_width_rad_s=_num(setting("sign_width_rad_s", ctl), f"{where}.sign_width_rad_s"),
             stance_grf_fraction=_num(_get(smc, ("stance_grf_fraction",), where,
                                           fields.get("stance_grf_fraction", 0.05)),

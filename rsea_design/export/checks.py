@@ -39,6 +39,7 @@ from ..controller.design import ControllerDesign
 from ..controller.linear import max_pole_modulus, torque_loop_linear
 from ..errors import ExportError
 from ..results import Result
+from .bounds import check_bounds
 
 #: a verified margin this far below the requirement still passes: the synthesis optimizes to
 #: the constraint itself, and its solver tolerance leaves ~1e-8 dB (1e-3 dB is far below any
@@ -144,6 +145,7 @@ def check_design(design: ControllerDesign, mu_values=()) -> DesignCheck:
         for name in ("n_spur", "n_worm", "spring_k_Nm_per_rad", "extended_inertia_kg_m2"):
             if getattr(design, name) <= 0:
                 raise ExportError(f"{name}: found {getattr(design, name)}, expected > 0")
+        check_bounds(design)
         if not math.isfinite(design.margin_db):
             raise ExportError(f"margin_db: found {design.margin_db}; the design carries no verified "
                               "robust-stability margin")
@@ -211,6 +213,7 @@ def check_design(design: ControllerDesign, mu_values=()) -> DesignCheck:
             raise ExportError(f"smc_k_rad_per_s2: found {design.smc_k_rad_per_s2}, expected >= 0")
         if design.phi_transition_s < 0:
             raise ExportError(f"phi_transition_s: found {design.phi_transition_s}, expected >= 0 [s]")
+        check_bounds(design)
         if design.phi_shape not in FIRMWARE_SHAPES:
             raise ExportError(f"phi_shape: found {design.phi_shape!r}, expected one of "
                               f"{', '.join(FIRMWARE_SHAPES)} (the firmware step uses no libm)")

@@ -13,8 +13,7 @@ from pathlib import Path
 from typing import Mapping
 
 from ..controller.design import ControllerDesign
-from ..errors import ExportError
-from ..io import atomic_write
+from ..errors import ExportError, InputError, OutputError
 from ..results import Result
 from .adapter import load_design
 from .checks import DesignCheck, check_design
@@ -41,21 +40,86 @@ def _mu_values(doc: Mapping | None) -> tuple[float, ...]:
     """The worm-friction range the torque loop must also be stable over (its end points).
 
     The study's plant stage range (the one its discrete check and Monte Carlo used),
-    else the config's ``analysis.monte_carlo.worm_friction_mu``, else none.
+    else the config's ``analysis.monte_carlo.worm_friction_mu``, else none. A range that
+    is not a list of numbers in [0, 1] is refused (InputError naming the field).
     """
     from .adapter import plant_result
+    from .bounds import check_number
 
     res = plant_result(doc) if isinstance(doc, Mapping) else None
     band = res.get("mu_range") if res is not None else None
+    field = "stages.plant.result.mu_range"
     if band is None:
+        field = "config.analysis.monte_carlo.worm_friction_mu"
         try:
             band = doc["config"]["analysis"]["monte_carlo"]["worm_friction_mu"]
         except (KeyError, TypeError):
             band = None
-    try:
-        return tuple(dict.fromkeys(float(v) for v in band)) if band is not None else ()
-    except (TypeError, ValueError):
+    if band is None:
         return ()
+    if not isinstance(band, (list, tuple)) or not 1 <= len(band) <= 16 or any(
+            isinstance(v, bool) or not isinstance(v, (int, float)) for v in band):
+        raise InputError(f"{field}: found {band!r:.80}, expected a list of worm friction "
+                         "coefficients (numbers)")
+    vals = [check_number("plant_worm_mu", v, f"{field}[{i}]") for i, v in enumerate(band)]
+    return tuple(dict.fromkeys(vals))
+
+
+def write_all(texts: Mapping[Path, str]) -> list[Path]:
+    """Write the files of one export all or nothing.
+
+    Each text goes to a temporary file beside its target (same folder, so the rename is
+    atomic); only when every one is written and flushed are they renamed over the targets.
+    A failure while writing any of them removes the temporaries and leaves every old file
+    untouched. (Between the renames a reader could see a new header with the old source for
+    microseconds; a crash exactly there is the one window left, as with any set of files.)
+    """
+    import os
+    import tempfile
+
+    tmps: list[tuple[Path, Path]] = []
+    try:
+        for path, text in texts.items():
+            path = Path(path)
+            path.parent.mkdir(parents=True, exist_ok=True)
+            fd, tmp = tempfile.mkstemp(prefix=f".{path.name}.", suffix=".tmp", dir=path.parent)
+            tmps.append((Path(tmp), path))
+            with os.fdopen(fd, "w", encoding="utf-8", newline="\n") as fh:
+                _write_text(fh, text)
+                fh.flush()
+                os.fsync(fh.fileno())
+            os.chmod(tmp, 0o666 & ~_umask())   # mkstemp makes 0600; the usual file mode
+        for tmp, path in tmps:
+            os.replace(tmp, path)
+    except OSError as err:
+        for tmp, _ in tmps:
+            try:
+                tmp.unlink()
+            except OSError:
+                pass
+        raise OutputError(f"{err.filename or 'export'}: cannot write the exported files "
+                          f"({err.strerror or err}); the old files are left as they were") from None
+    except BaseException:
+        for tmp, _ in tmps:
+            try:
+                tmp.unlink()
+            except OSError:
+                pass
+        raise
+    return [p for _, p in tmps]
+
+
+def _umask() -> int:
+    import os
+
+    mask = os.umask(0)
+    os.umask(mask)
+    return mask
+
+
+def _write_text(fh, text: str) -> None:
+    """Write one file's text (a seam for the all-or-nothing test)."""
+    fh.write(text)
 
 
 def export_design(design: ControllerDesign, header: str | Path = DEFAULT_HEADER,
@@ -107,10 +171,7 @@ def export_design(design: ControllerDesign, header: str | Path = DEFAULT_HEADER,
     if source is not None or write_source:
         paths[src.name] = src
         paths[src.name[:-2] + ".h"] = src.with_suffix(".h")
-    written = []
-    for name, path in paths.items():
-        atomic_write(path, files[name])
-        written.append(str(path))
+    written = [str(p) for p in write_all({p: files[n] for n, p in paths.items()})]
     return ExportReport(controller=design.controller, precision=precision, files=tuple(written),
                         check=chk, verify=rep)
 

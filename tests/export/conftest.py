@@ -15,7 +15,8 @@ import shutil
 
 import pytest
 
-from rsea_design.export.examples import PAPER_Q_DEN, PAPER_Q_NUM, paper_smc_results
+from rsea_design.export.examples import (PAPER_Q_DEN, PAPER_Q_NUM, PAPER_W_DEN, PAPER_W_NUM,
+                                         paper_smc_results)
 
 
 def synthesis_results(kp: float | None = 2.0, margin_db: float = 15.0, ts: float = 1e-3) -> dict:
@@ -37,6 +38,9 @@ def synthesis_results(kp: float | None = 2.0, margin_db: float = 15.0, ts: float
         "stages": {"synthesis": {"stage": "synthesis", "result": {
             "Q": {"num": list(PAPER_Q_NUM), "den": list(PAPER_Q_DEN)},
             "pid": gains.to_dict(), "margin_db": margin_db,
+            # W(s) = 0.2 s/(s + 50), assumed (examples.PAPER_W_NUM/DEN): the paper's Q has
+            # 19.53 dB against it, so a stored margin up to that is consistent
+            "weight": {"num": list(PAPER_W_NUM), "den": list(PAPER_W_DEN)},
             "discrete": {"ts": ts, "method": "matched", "Q_num": num, "Q_den": den,
                          "pid": dpid.to_dict()}}}},
     }

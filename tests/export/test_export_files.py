@@ -128,7 +128,11 @@ def test_torque_controller_result_and_cli_json_forms(tmp_path):
                                  q_sos=tuple(tuple(s) for s in to_sos(num, den)),
                                  q_max_mismatch_db=0.01, q_mismatch_up_to_rad_s=314.0,
                                  pid=discretize_pid(gains, 1e-3))
-    ver = qf.QVerification(margin_db=16.0, margin_at_rad_s=100.0, margin_w_db=16.0,
+    from rsea_design.export.examples import PAPER_W_DEN, PAPER_W_NUM
+
+    # margin_w_db: the paper's Q against the assumed W = 0.2 s/(s + 50) is 19.53 dB (numpy, see
+    # examples.PAPER_W_NUM); the stored margin_db of 16 (e.g. on FRF points) is lower: kept
+    ver = qf.QVerification(margin_db=16.0, margin_at_rad_s=100.0, margin_w_db=19.53,
                            margin_w_at_rad_s=100.0, margin_frf_db=17.0, margin_frf_at_rad_s=90.0,
                            q_bandwidth_rad_s=50.0, closed_loop_bandwidth_rad_s=120.0,
                            closed_loop_bandwidth_source="model", q_peak_db=0.0, n_grid=4000)
@@ -136,12 +140,16 @@ def test_torque_controller_result_and_cli_json_forms(tmp_path):
                              pid=PidGains(gains.KP, gains.KI, gains.KD), margin_target_db=15.0,
                              margin_db=16.0, margin_at_rad_s=100.0, verification=ver,
                              q_bandwidth_rad_s=50.0, closed_loop_bandwidth_rad_s=120.0,
-                             discrete=disc)
+                             discrete=disc, weight_num=PAPER_W_NUM, weight_den=PAPER_W_DEN)
     doc = {"format": "rsea-design-results/1", "study": "s", "provenance": {"config_hash": "h"},
            "config": {"actuator": {"params": "kong2012_crsea"}},
            "stages": {"synthesis": {"stage": "synthesis", "result": tc.to_dict()}}}
     d1 = load_design(doc)
-    d2 = load_design(tc.cli_dict())
+    # the CLI JSON records no W: its margin cannot be verified, so it is refused until a W is given
+    with pytest.raises(ExportError, match=r"margin_db: the results record no uncertainty weight"):
+        load_design(tc.cli_dict())
+    d2 = load_design({**tc.cli_dict(), "weight": {"num": list(PAPER_W_NUM),
+                                                  "den": list(PAPER_W_DEN)}})
     assert d1.margin_required_db == 15.0 and d1.margin_db == 16.0
     for d in (d1, d2):
         assert d.q_sos == tuple(tuple(s) for s in to_sos(num, den))
