@@ -258,14 +258,15 @@ def _discrete_pid(disc: Mapping, pid: Mapping, syn: Mapping, ts: float,
     kd = _num(_get(pid, ("KD", "kd", "kd_s"), f"{where}.pid"), f"{where}.pid.KD")
     i_b0 = ki * ts
     for key, cont, scale in (("KI_Ts", ki, ts), ("KD_over_Ts", kd, 1.0 / ts)):
-        stored = disc.get(key) if isinstance(disc, Mapping) else None
+        stored, label = disc.get(key), f"{where}.discrete.{key}"
         if found is not None and key in found[1]:
             stored = found[1][key]
+            label = f"{where}.discrete.{found[0]}.{key}" if found[0] else label
         if stored is None or not math.isfinite(cont):
             continue
-        sv = _num(stored, f"{where}.discrete.{key}")
+        sv = _num(stored, label)
         if math.isfinite(sv) and abs(sv - cont * scale) > 1e-9 * max(1.0, abs(cont * scale)):
-            raise InputError(f"{where}.discrete.{key}: found {sv:g}, but {where}.pid gives "
+            raise InputError(f"{label}: found {sv:g}, but {where}.pid gives "
                              f"{cont * scale:g} at T = {ts:g} s; expected the same gain (the "
                              "discrete PID is compared with the continuous one, not believed)")
     if found is not None:
