@@ -13,8 +13,12 @@ transposed, compile-time size checks) and, with --source, the reference controll
 step rsea_controller.c/.h (no allocation, no libm) that mirrors the Python
 reference in rsea_design/controller line by line.
 
-RESULTS is a study's results.json (or its folder), or the JSON that
-`rsea-design synthesize --json` or `rsea-design smc --json` prints.
+RESULTS is a study's results.json (or its folder), the TorqueController JSON of
+`rsea-design synthesize --out`, or the JSON that `rsea-design smc --json` prints.
+A results file is not trusted: the margin is recomputed from its Q(s) and W(s) (a stored
+margin above that is refused; a file with no W is refused), every number is checked
+against the physical ranges of rsea_design/export/bounds.py, and text from it reaches the
+C files only escaped inside comments (see the README).
 
 Before writing, the design is refused (exit 2, nothing written) when it holds NaN/inf,
 when its discrete closed loop is unstable (torque loop: the exported difference
