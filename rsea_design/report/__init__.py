@@ -11,7 +11,10 @@ matching results of a study; :func:`build_report` rebuilds ``DIR/figures/``
 and ``DIR/report.html`` from ``DIR/results.json`` alone (the same code path
 ``rsea-design run`` and ``rsea-design report DIR`` use).
 
-Importing this package does not import matplotlib; drawing uses the ``Agg`` backend.
+Importing this package does not import matplotlib, and nothing here switches the pyplot
+backend: the figure functions build :class:`matplotlib.figure.Figure` objects directly
+(:mod:`rsea_design.report.mplfig`), which save through matplotlib's own PNG and SVG canvases.
+A function with ``in_report = False`` is left out of the report (still callable).
 """
 
 from __future__ import annotations
@@ -21,6 +24,8 @@ import importlib
 import inspect
 import io
 import pkgutil
+import re
+import sys
 import typing
 from pathlib import Path
 from typing import Any
@@ -28,7 +33,8 @@ from typing import Any
 from ..io import atomic_write
 from ..results import Result
 
-__all__ = ["FigureFile", "ReportFiles", "build_report", "collect_figures", "figure_functions"]
+__all__ = ["FigureFile", "ReportFiles", "build_report", "caption", "collect_figures",
+           "figure_functions"]
 
 
 @dataclasses.dataclass
@@ -61,7 +67,8 @@ def figure_functions() -> list[tuple[str, Any]]:
             continue
         mod = importlib.import_module(f"{__name__}.{info.name}")
         for name, fn in sorted(vars(mod).items()):
-            if name.startswith("fig_") and inspect.isfunction(fn) and fn.__module__ == mod.__name__:
+            if name.startswith("fig_") and inspect.isfunction(fn) and fn.__module__ == mod.__name__ \
+                    and getattr(fn, "in_report", True):
                 out.append((info.name[len("figures_"):], fn))
     return out
 
@@ -92,6 +99,8 @@ def _extra(name: str, results: dict[str, Result]):
         return results["actuator"]
     if name == "weight" and "uncertainty" in results:
         return results["uncertainty"]
+    if name == "paper_q" and "synthesis.paper_q" in results:   # drawn over our Q
+        return results["synthesis.paper_q"]
     if name == "mu" and "plant" in results:      # the verification plant's worm friction
         return float(results["plant"].worm_friction_mu)
     return None
@@ -131,8 +140,38 @@ def _plan_calls(module_stage: str, fn, results: dict[str, Result]) -> list[tuple
     return [(n, [r], kwargs) for n, r in first]
 
 
+_RST = ((re.compile(r":[a-z]+:`~([^`]+)`"), lambda m: m.group(1).rpartition(".")[2]),
+        (re.compile(r":[a-z]+:`([^`]+)`"), r"\1"), (re.compile(r"``([^`]+)``"), r"\1"),
+        (re.compile(r"`([^`]+)`"), r"\1"))
+
+
+def caption(fn) -> str:
+    """A figure's caption: the first paragraph of its docstring as one sentence, RST roles and
+    literals reduced to their text, ending with a full stop.
+
+    >>> def fig_x():
+    ...     '''Margin of :class:`~a.Q` with ``W``
+    ...     over the band.
+    ...
+    ...     >>> more'''
+    >>> caption(fig_x)
+    'Margin of Q with W over the band.'
+    """
+    doc = inspect.getdoc(fn) or fn.__name__
+    para = []
+    for line in doc.splitlines():
+        if not line.strip() or line.lstrip().startswith(">>>"):
+            break
+        para.append(line.strip())
+    text = " ".join(para)
+    for pat, rep in _RST:
+        text = pat.sub(rep, text)
+    text = text[:1].upper() + text[1:]
+    return text if text.endswith((".", "?", "!")) else text + "."
+
+
 def collect_figures(results: dict[str, Result], formats=("png", "svg"), out_dir: Path | None = None,
-                    dpi: int = 110) -> list[FigureFile]:
+                    dpi: int = 200) -> list[FigureFile]:
     """Draw every figure that the study's results allow.
 
     Parameters
@@ -149,19 +188,15 @@ def collect_figures(results: dict[str, Result], formats=("png", "svg"), out_dir:
     Returns
     -------
     list of FigureFile
-        One per drawn figure; a figure function that raises gives an entry with
+        One per drawn figure (``title``: its caption, see :func:`caption`); a figure
+        function that raises gives an entry with
         ``error`` set (the report shows it), never a silent gap.
     """
-    import matplotlib
-
-    matplotlib.use("Agg")
-    import matplotlib.pyplot as plt
-
     figs: list[FigureFile] = []
     for module_stage, fn in figure_functions():
         for stage, args, kwargs in _plan_calls(module_stage, fn, results):
             name = f"{stage.replace('.', '-')}-{fn.__name__[4:]}"
-            title = (inspect.getdoc(fn) or fn.__name__).splitlines()[0]
+            title = caption(fn)
             try:
                 fig = fn(*args, **kwargs)
             except Exception as err:  # noqa: BLE001 - a broken figure is reported, not fatal
@@ -179,7 +214,8 @@ def collect_figures(results: dict[str, Result], formats=("png", "svg"), out_dir:
                 sbuf = io.StringIO()
                 fig.savefig(sbuf, format="svg", bbox_inches="tight", metadata={"Date": None})
                 svg = sbuf.getvalue()
-            plt.close(fig)
+            if "matplotlib.pyplot" in sys.modules:   # a figure made with pyplot: release it
+                sys.modules["matplotlib.pyplot"].close(fig)
             paths = []
             if out_dir is not None:
                 if "png" in formats:
@@ -219,7 +255,7 @@ def build_report(out_dir: str | Path, exported: list[Path] | None = None) -> Rep
         if rep_cfg.get("figures", True) else []
     if exported is None:
         exported = [out / n for n in doc.get("exported", []) if (out / n).exists()]
-    html = render_html(doc, results, figs, exported=[Path(p).name for p in exported])
+    html = render_html(doc, results, figs, exported=[Path(p).name for p in exported], base=out)
     html_path = atomic_write(out / "report.html", html)
     paths = [p for f in figs for p in f.paths]
     return ReportFiles(html_path, paths, [f.error for f in figs if f.error])

@@ -5,7 +5,7 @@ from __future__ import annotations
 from ..analysis.montecarlo import RobustnessReport
 
 
-def fig_monte_carlo(rep: RobustnessReport):
+def fig_monte_carlo(rep: RobustnessReport, ax=None):
     """RMS torque error of every Monte Carlo sample (sine and walking) against each drawn quantity.
 
     One column per sampled quantity (worm friction mu, I_E error, current lag, friction scale);
@@ -24,10 +24,7 @@ def fig_monte_carlo(rep: RobustnessReport):
     >>> len(fig_monte_carlo(rep).axes)
     8
     """
-    import matplotlib
-
-    matplotlib.use("Agg", force=False)
-    import matplotlib.pyplot as plt
+    from .mplfig import finish, subplots
     import numpy as np
 
     keys = [("mu", "worm friction mu [1]", 1.0), ("ie_scale", "controller I_E / true [1]", 1.0),
@@ -35,7 +32,8 @@ def fig_monte_carlo(rep: RobustnessReport):
     rows = [("sine_rms_error_Nm", f"sine: RMS error [N m]\n(desired {rep.sine_rms_desired_Nm:.3g} RMS)"),
             ("walking_rms_error_Nm",
              f"walking: RMS error [N m]\n(desired {rep.walking_rms_desired_Nm:.3g} RMS)")]
-    fig, axes = plt.subplots(2, len(keys), figsize=(11, 5.2), sharey="row", squeeze=False)
+    own = ax is None
+    fig, axes = subplots(ax, 2, len(keys), figsize=(11, 5.2), sharey="row", squeeze=False)
     stable = np.array([bool(s.get("stable", 1.0)) for s in rep.samples])
     worst = max(range(len(rep.samples)), key=lambda i: rep.samples[i].get("walking_rms_error_Nm", 0.0))
     for j, (key, label, scale) in enumerate(keys):
@@ -56,5 +54,4 @@ def fig_monte_carlo(rep: RobustnessReport):
     fig.suptitle(f"Monte Carlo on the bench: {rep.n_stable}/{rep.n_samples} stable, "
                  f"worst RMS error sine {rep.worst_sine_rms_error_Nm:.3g} N m, "
                  f"walking {rep.worst_walking_rms_error_Nm:.3g} N m ({rep.executor})", fontsize=10)
-    fig.tight_layout()
-    return fig
+    return finish(fig, own)

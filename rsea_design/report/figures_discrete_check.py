@@ -3,7 +3,7 @@
 from __future__ import annotations
 
 
-def fig_pole_modulus(chk):
+def fig_pole_modulus(chk, ax=None):
     """Largest closed-loop |z| against the worm friction mu, the nominal plant marked.
 
     >>> from rsea_design.analysis.discrete import DiscreteCheck
@@ -13,12 +13,10 @@ def fig_pole_modulus(chk):
     >>> len(fig_pole_modulus(c).axes)
     1
     """
-    import matplotlib
+    from .mplfig import finish, subplots
 
-    matplotlib.use("Agg", force=False)
-    import matplotlib.pyplot as plt
-
-    fig, ax = plt.subplots(figsize=(6.4, 3.8))
+    own = ax is None
+    fig, ax = subplots(ax, figsize=(6.4, 3.8))
     ax.plot(chk.mu_grid, chk.max_pole_abs, "b.-", label="max |z| over the range")
     ax.plot([chk.nominal_mu], [chk.nominal_max_pole_abs], "r*", ms=12,
             label=f"nominal plant, mu = {chk.nominal_mu:.4g}: |z| = {chk.nominal_max_pole_abs:.4f}")
@@ -29,5 +27,4 @@ def fig_pole_modulus(chk):
                  f"({'PID + Q' if chk.with_q else 'PID only'})")
     ax.grid(True, alpha=0.3)
     ax.legend(fontsize=8)
-    fig.tight_layout()
-    return fig
+    return finish(fig, own)

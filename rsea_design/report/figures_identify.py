@@ -17,19 +17,15 @@ from ..identify.inertia import InertiaFit, TwoMassFit
 from ..identify.spring import SpringFit
 
 
-def _plt():
-    import matplotlib
-
-    matplotlib.use("Agg", force=False)
-    import matplotlib.pyplot as plt
-
-    return plt
+from .mplfig import finish, subplots
 
 
-def fig_friction_law(fit: FrictionFit):
-    """Resistive torque tau - I ddtheta against speed: data (samples in motion) and the law [JMD11 Fig. 2]."""
-    plt = _plt()
-    fig, ax = plt.subplots(figsize=(6.4, 4.2))
+def fig_friction_law(fit: FrictionFit, ax=None):
+    """Resistive torque tau - I ddtheta against speed: the samples in motion and the fitted law
+    [JMD11 Fig. 2], with the residual (data minus law) below."""
+    own = ax is None
+    fig, axes = subplots(ax, 2, 1, figsize=(6.8, 5.6), sharex=True, height_ratios=(3, 1))
+    ax, axr = axes
     w = np.asarray(fit.fit_speed_rad_s)
     tau = np.asarray(fit.fit_torque_Nm)
     ax.plot(w, tau, ".", ms=2.5, alpha=0.5, color="0.45", label="data (tau - I ddtheta, in motion)")
@@ -43,19 +39,26 @@ def fig_friction_law(fit: FrictionFit):
                                        f"I = {fit.IE_kg_m2:.4g} kg m^2 ({fit.method})"))
     ax.axhline(0, color="k", lw=0.5)
     ax.axvline(0, color="k", lw=0.5)
-    ax.set_xlabel("motor speed [rad/s]")
     ax.set_ylabel("resistive torque [N m]")
     ax.set_title("Resistive torque a1 + a2 sgn(w) + a3 w [JMD11 Fig. 2]")
     ax.legend(loc="upper left", fontsize=8)
     ax.grid(True, alpha=0.3)
-    fig.tight_layout()
-    return fig
+    res = tau - np.asarray(fit.resistive_torque(w)) if w.size else w
+    axr.plot(w, res, ".", ms=2.5, alpha=0.5, color="0.45")
+    axr.axhline(0, color="C3", lw=1)
+    axr.set_ylabel("residual [N m]")
+    axr.set_xlabel("motor speed [rad/s]")
+    axr.set_title(f"residual: RMS {fit.rms_residual_Nm:.3g} N m, R^2 = {fit.r2:.6f}", fontsize=8)
+    axr.grid(True, alpha=0.3)
+    return finish(fig, own)
 
 
-def fig_friction_map(fit: FrictionMapFit):
-    """Steady-state friction map (one point per run, +- its scatter) with the fitted laws."""
-    plt = _plt()
-    fig, ax = plt.subplots(figsize=(6.4, 4.2))
+def fig_friction_map(fit: FrictionMapFit, ax=None):
+    """Steady-state friction map (one point per constant-speed run, +- its scatter) with the
+    fitted laws, and each law's residual at the runs below."""
+    own = ax is None
+    fig, axes = subplots(ax, 2, 1, figsize=(6.8, 5.6), sharex=True, height_ratios=(3, 1))
+    ax, axr = axes
     w = np.asarray(fit.speed_rad_s)
     tau = np.asarray(fit.torque_Nm)
     ax.errorbar(w, 1e3 * tau, yerr=1e3 * np.asarray(fit.torque_std_Nm), fmt="o", ms=3, color="0.3",
@@ -68,23 +71,31 @@ def fig_friction_map(fit: FrictionMapFit):
                                 f"({fit.rms_residual_percent_of_coulomb:.1f} % of a2)")
     if fit.stribeck is not None:
         ax.plot([], [], "C3--", label=f"Stribeck: rms {1e3 * fit.stribeck.rms_residual_Nm:.3g} mN m")
-    ax.set_xlabel("speed [rad/s]")
     ax.set_ylabel("torque [mN m]")
     ax.set_title(f"Steady-state friction map, chosen: {fit.chosen}")
     ax.legend(fontsize=8)
     ax.grid(True, alpha=0.3)
-    fig.tight_layout()
-    return fig
+    axr.plot(w, 1e3 * (tau - np.asarray(fit.torque(w, "coulomb_viscous"))), "o", ms=3, color="C0",
+             label="a1 + a2 sgn + a3 w")
+    if fit.stribeck is not None:
+        axr.plot(w, 1e3 * (tau - np.asarray(fit.torque(w, "stribeck"))), "s", ms=3, mfc="none",
+                 color="C3", label="Stribeck")
+    axr.axhline(0, color="k", lw=0.6)
+    axr.set_ylabel("residual [mN m]")
+    axr.set_xlabel("speed [rad/s]")
+    axr.legend(fontsize=7)
+    axr.grid(True, alpha=0.3)
+    return finish(fig, own)
 
 
-def fig_open_loop_frf(fit: InertiaFit):
-    """Measured open-loop FRF and the fitted 1/(I_E s^2) (magnitude and phase) [TMECH12 Fig. 8]."""
-    plt = _plt()
+def fig_open_loop_frf(fit: InertiaFit, ax=None):
+    """Measured open-loop FRF and the fitted 1/(I_E s^2), magnitude and phase [TMECH12 Fig. 8]."""
     w = np.asarray(fit.w_rad_s)
     used = np.asarray(fit.used, bool)
     mag = np.asarray(fit.mag_db)
     ph = np.asarray(fit.phase_deg)
-    fig, (a1, a2) = plt.subplots(2, 1, figsize=(6.4, 5.6), sharex=True)
+    own = ax is None
+    fig, (a1, a2) = subplots(ax, 2, 1, figsize=(6.4, 5.6), sharex=True)
     a1.semilogx(w[~used], mag[~used], "x", ms=3, color="0.6", label="measured (not used)")
     a1.semilogx(w[used], mag[used], "o", ms=3, color="0.2", label="measured (fitted band)")
     wd = np.geomspace(w.min(), w.max(), 400)
@@ -106,16 +117,15 @@ def fig_open_loop_frf(fit: InertiaFit):
     a2.set_ylabel("phase [deg]")
     a2.set_xlabel("frequency [rad/s]")
     a2.grid(True, which="both", alpha=0.3)
-    fig.tight_layout()
-    return fig
+    return finish(fig, own)
 
 
-def fig_two_mass(fit: TwoMassFit):
-    """|H| w^2 of a flexible drive and the two-mass fit (anti-resonance and resonance marked)."""
-    plt = _plt()
+def fig_two_mass(fit: TwoMassFit, ax=None):
+    """|H| w^2 of a flexible drive and the two-mass fit, anti-resonance and resonance marked."""
+    own = ax is None
     w = np.asarray(fit.w_rad_s)
     g = 10 ** (np.asarray(fit.mag_db) / 20) * w**2
-    fig, ax = plt.subplots(figsize=(6.4, 4.0))
+    fig, ax = subplots(ax, figsize=(6.4, 4.0))
     f = w / (2 * np.pi)
     ax.semilogy(f, g, "o", ms=3, color="0.3", label="measured |H| (2 pi f)^2")
     ax.semilogy(f, np.abs(fit.model(w)) * w**2, "C3", lw=1.8,
@@ -127,25 +137,28 @@ def fig_two_mass(fit: TwoMassFit):
     ax.set_ylabel("|H| w^2 [per unit of input]")
     ax.legend(fontsize=8)
     ax.grid(True, which="both", alpha=0.3)
-    fig.tight_layout()
-    return fig
+    return finish(fig, own)
 
 
-def fig_spring(fit: SpringFit):
-    """Spring torque against deflection with the fitted line [TMECH12 Fig. 4]."""
-    plt = _plt()
+def fig_spring(fit: SpringFit, ax=None):
+    """Spring torque against deflection with the fitted line [TMECH12 Fig. 4], and the residual
+    (load cell minus line) below."""
+    own = ax is None
     x = np.asarray(fit.fit_deflection_rad)
     tau = np.asarray(fit.fit_torque_Nm)
-    fig, ax = plt.subplots(figsize=(6.0, 4.2))
+    fig, (ax, axr) = subplots(ax, 2, 1, figsize=(6.4, 5.4), sharex=True, height_ratios=(3, 1))
     ax.plot(x, tau, ".", ms=2.5, color="0.35", label="load cell tau_o")
     xd = np.linspace(fit.deflection_range_rad[0], fit.deflection_range_rad[1], 2)
     ax.plot(xd, fit.k_Nm_per_rad * xd + fit.offset_Nm, "C3", lw=1.8,
             label=f"k = {fit.k_Nm_per_rad:.4g} +- {fit.stderr_k_Nm_per_rad:.1g} N m/rad, "
                   f"linearity {fit.linearity_percent:.2g} %")
-    ax.set_xlabel("deflection [rad]" + (" (N_S (theta_m/N_W - N_S theta_h))" if fit.model.startswith("crsea") else ""))
+    axr.set_xlabel("deflection [rad]" + (" (N_S (theta_m/N_W - N_S theta_h))" if fit.model.startswith("crsea") else ""))
     ax.set_ylabel("output torque [N m]")
     ax.set_title("Spring torque against deflection [TMECH12 Fig. 4]")
     ax.legend(fontsize=8)
     ax.grid(True, alpha=0.3)
-    fig.tight_layout()
-    return fig
+    axr.plot(x, tau - (fit.k_Nm_per_rad * x + fit.offset_Nm), ".", ms=2.5, color="0.35")
+    axr.axhline(0, color="C3", lw=1)
+    axr.set_ylabel("residual [N m]")
+    axr.grid(True, alpha=0.3)
+    return finish(fig, own)

@@ -1,17 +1,18 @@
 """Figures of the sliding-mode stage, drawn from an :class:`~rsea_design.smc.SmcDesign`.
 
 Each ``fig_*`` takes the result (never recomputes a design) and returns a matplotlib Figure
-(``Agg`` backend): walking traces like [JMD11] Fig. 9, the Pareto fronts of RMS error
-against chattering, the layer schedule, and [JMD11] Table 2 next to ours.
+made without pyplot (importing this module switches no backend, so inline figures in a
+notebook keep working); ``ax`` draws into the caller's axes instead. Walking traces like
+[JMD11] Fig. 9, the Pareto fronts of RMS error against chattering, the layer schedule and
+the per-phase curves are in the report; :func:`fig_table2` (the HTML report's table as a
+figure, for notebooks) is not.
 """
 
 from __future__ import annotations
 
-import matplotlib
+import numpy as np
 
-matplotlib.use("Agg")
-import matplotlib.pyplot as plt  # noqa: E402
-import numpy as np  # noqa: E402
+from .mplfig import finish, subplots
 
 #: [JMD11] Table 2, RMS torque error [N m]
 JMD11_TABLE2 = {"fixed": {"swing": 0.1283, "stance": 0.0558},
@@ -25,11 +26,12 @@ def _shade_stance(ax, t, stance):
         ax.axvspan(t[a], t[min(b, len(t) - 1)], color="0.92", lw=0)
 
 
-def fig_walking_traces(design):
+def fig_walking_traces(design, ax=None):
     """Knee and motor angle, desired and output torque, error, phase and layer ([JMD11] Fig. 9)."""
     tr = {k: np.asarray(v) for k, v in design.trace.items()}
     t = tr["t_s"]
-    fig, axs = plt.subplots(5, 1, figsize=(8, 9), sharex=True)
+    own = ax is None
+    fig, axs = subplots(ax, 5, 1, figsize=(8, 9), sharex=True)
     for ax in axs:
         _shade_stance(ax, t, tr["stance"])
     axs[0].plot(t, np.rad2deg(tr["theta_h_rad"]), "k")
@@ -51,13 +53,13 @@ def fig_walking_traces(design):
     axs[-1].set_xlabel("time [s] (stance shaded)")
     fig.suptitle(f"Walking with the phase-varying layer (Phi_SW {design.phi_swing:.2f}, "
                  f"Phi_ST {design.phi_stance:.2f} rad/s)")
-    fig.tight_layout()
-    return fig
+    return finish(fig, own)
 
 
-def fig_pareto(design):
+def fig_pareto(design, ax=None):
     """Pareto fronts of total RMS error against chattering, fixed and phase-varying layers."""
-    fig, ax = plt.subplots(figsize=(6, 4.5))
+    own = ax is None
+    fig, ax = subplots(ax, figsize=(6, 4.5))
     for kind, style in (("fixed", "o-"), ("varying", "s-")):
         pts = sorted((p.chatter_Nm, p.rms_error_Nm) for p in design.pareto if p.layer == kind)
         if pts:
@@ -68,33 +70,48 @@ def fig_pareto(design):
     ax.set_ylabel("RMS torque error [N m]")
     ax.set_title("Error against chattering (whole walk)")
     ax.legend(fontsize=8)
-    fig.tight_layout()
-    return fig
+    return finish(fig, own)
 
 
-def fig_layer_schedule(design):
-    """The layer Phi(t) over a few strides with the phases and the best fixed layer."""
+def is_fixed_optimum(design, rtol: float = 1e-6) -> bool:
+    """Whether the optimum's swing and stance layers are equal (to ``rtol``): a fixed layer."""
+    a, b = float(design.phi_swing), float(design.phi_stance)
+    return abs(a - b) <= rtol * max(abs(a), abs(b), 1e-300)
+
+
+def fig_layer_schedule(design, ax=None):
+    """The layer Phi(t) over a few strides with the phases and the best fixed layer; when the
+    optimum is a fixed layer (Phi_SW = Phi_ST) the figure says so."""
     tr = {k: np.asarray(v) for k, v in design.trace.items()}
-    fig, ax = plt.subplots(figsize=(8, 3))
+    own = ax is None
+    fig, ax = subplots(ax, figsize=(8, 3.2))
     _shade_stance(ax, tr["t_s"], tr["stance"])
     ax.plot(tr["t_s"], tr["phi_rad_s"], "C2", label="phase-varying Phi(t)")
     ax.axhline(design.fixed.phi, color="C0", ls="--", label="best fixed Phi")
     ax.set_xlabel("time [s] (stance shaded)")
     ax.set_ylabel("Phi [rad/s]")
-    ax.set_title(f"Layer schedule (transition {design.transition_s * 1e3:.0f} ms)")
-    ax.legend(fontsize=8)
-    fig.tight_layout()
-    return fig
+    if is_fixed_optimum(design):
+        ax.set_title("Layer schedule: the optimum is a fixed layer", fontsize=10)
+        ax.text(0.5, 0.5, f"optimum: Phi_SW = Phi_ST = {design.phi_swing:.4g} rad/s\n"
+                          "a fixed layer; the gait phase brings no gain on this walk",
+                transform=ax.transAxes, ha="center", va="center", fontsize=10,
+                bbox=dict(boxstyle="round", fc="white", ec="0.5"))
+    else:
+        ax.set_title(f"Layer schedule: Phi_SW {design.phi_swing:.3g}, Phi_ST {design.phi_stance:.3g} "
+                     f"rad/s (transition {design.transition_s * 1e3:.0f} ms)", fontsize=10)
+    ax.legend(fontsize=8, loc="upper right")
+    return finish(fig, own)
 
 
-def fig_phase_curves(design):
+def fig_phase_curves(design, ax=None):
     """RMS error and chattering of each phase against a fixed layer Phi: which phase's
     chattering limit binds first, and how fast each phase's error grows with Phi."""
     sc = design.fixed_scan
     if not sc or len(sc["phi_rad_s"]) < 2:
         return None
     phi = np.asarray(sc["phi_rad_s"])
-    fig, (a0, a1) = plt.subplots(2, 1, figsize=(7, 6), sharex=True)
+    own = ax is None
+    fig, (a0, a1) = subplots(ax, 2, 1, figsize=(7, 6), sharex=True)
     for ph, color in (("swing", "C1"), ("stance", "C0")):
         a0.plot(phi, sc[f"rms_error_{ph}_Nm"], "o-", color=color, ms=4, label=ph)
         a1.plot(phi, sc[f"chatter_{ph}_Nm"], "o-", color=color, ms=4, label=ph)
@@ -117,28 +134,36 @@ def fig_phase_curves(design):
     a1.xaxis.set_minor_formatter(NullFormatter())
     a0.legend(fontsize=8)
     a1.legend(fontsize=8, ncol=2)
-    fig.tight_layout()
-    return fig
+    return finish(fig, own)
 
 
-def fig_table2(design):
-    """[JMD11] Table 2 (RMS torque error per phase) next to this design's numbers."""
-    rows = [["fixed", f"{JMD11_TABLE2['fixed']['swing']:.4f}", f"{JMD11_TABLE2['fixed']['stance']:.4f}",
-             f"{design.fixed.rms_error_Nm['swing']:.4f}", f"{design.fixed.rms_error_Nm['stance']:.4f}"],
-            ["varying", f"{JMD11_TABLE2['varying']['swing']:.4f}",
-             f"{JMD11_TABLE2['varying']['stance']:.4f}", f"{design.rms_error_Nm['swing']:.4f}",
-             f"{design.rms_error_Nm['stance']:.4f}"]]
-    chg = lambda a, b: f"{100 * (a / b - 1):+.0f} %"  # noqa: E731
-    rows.append(["change", chg(0.0984, 0.1283), chg(0.0507, 0.0558),
-                 chg(design.rms_error_Nm["swing"], design.fixed.rms_error_Nm["swing"]),
-                 chg(design.rms_error_Nm["stance"], design.fixed.rms_error_Nm["stance"])])
-    rows.append(["sgn", "-", "-", f"{design.sgn.rms_error_Nm['swing']:.4f}",
-                 f"{design.sgn.rms_error_Nm['stance']:.4f}"])
-    fig, ax = plt.subplots(figsize=(7, 2.2))
+def fig_table2(design, ax=None):
+    """[JMD11] Table 2 (RMS torque error per phase) next to this design's, as a figure with the
+    HTML report's numbers (4 significant digits, changes to 0.1 %); not drawn in the report."""
+    from .html import fmt
+
+    def chg(a, b):
+        return f"{100 * (a / b - 1):+.1f} %"
+
+    t2 = JMD11_TABLE2
+    rows = [["fixed", fmt(t2["fixed"]["swing"]), fmt(t2["fixed"]["stance"]),
+             fmt(design.fixed.rms_error_Nm["swing"]), fmt(design.fixed.rms_error_Nm["stance"])],
+            ["varying", fmt(t2["varying"]["swing"]), fmt(t2["varying"]["stance"]),
+             fmt(design.rms_error_Nm["swing"]), fmt(design.rms_error_Nm["stance"])],
+            ["varying against fixed", chg(t2["varying"]["swing"], t2["fixed"]["swing"]),
+             chg(t2["varying"]["stance"], t2["fixed"]["stance"]),
+             chg(design.rms_error_Nm["swing"], design.fixed.rms_error_Nm["swing"]),
+             chg(design.rms_error_Nm["stance"], design.fixed.rms_error_Nm["stance"])],
+            ["plain sgn (no layer)", "", "", fmt(design.sgn.rms_error_Nm["swing"]),
+             fmt(design.sgn.rms_error_Nm["stance"])]]
+    own = ax is None
+    fig, ax = subplots(ax, figsize=(7, 2.2))
     ax.axis("off")
     tab = ax.table(cellText=rows, colLabels=["layer", "[JMD11] swing", "[JMD11] stance",
                                              "ours swing", "ours stance"], loc="center")
     tab.scale(1, 1.4)
     ax.set_title("RMS torque error [N m]: [JMD11] Table 2 and this simulation", fontsize=10)
-    fig.tight_layout()
-    return fig
+    return finish(fig, own)
+
+
+fig_table2.in_report = False  # the HTML report has this table; a raster copy beside it is noise

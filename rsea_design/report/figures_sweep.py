@@ -36,14 +36,14 @@ def _finite(v) -> bool:
 
 def fig_bandwidth_and_error(res: SweepResult):
     """Sweep: Q bandwidth and worst-case Monte Carlo RMS error against the margin."""
-    import matplotlib.pyplot as plt
+    from .mplfig import subplots
 
     if not any("q_bandwidth_rad_s" in p.metrics for p in res.points):
         return None
     xkey = _x_key(res)
     groups = _series(res, xkey)
     has_err = any("worst_walking_rms_error_Nm" in p.metrics for p in res.points)
-    fig, axes = plt.subplots(2 if has_err else 1, 1, figsize=(7, 6.5 if has_err else 3.8),
+    fig, axes = subplots(None, 2 if has_err else 1, 1, figsize=(7, 6.5 if has_err else 3.8),
                              sharex=True, squeeze=False)
     markers = itertools.cycle("osd^v<>p")
     for label, pts in groups.items():
@@ -76,12 +76,12 @@ def fig_bandwidth_and_error(res: SweepResult):
 
 def fig_achieved_margin(res: SweepResult):
     """Sweep: verified margin against the required one (points on the diagonal meet it exactly)."""
-    import matplotlib.pyplot as plt
+    from .mplfig import subplots
 
     if not any("margin_db" in p.metrics for p in res.points):
         return None
     xkey = _x_key(res)
-    fig, ax = plt.subplots(figsize=(6, 4))
+    fig, ax = subplots(None, figsize=(6, 4))
     markers = itertools.cycle("osd^v<>p")
     xs_all = []
     for label, pts in _series(res, xkey).items():
@@ -103,12 +103,12 @@ def fig_achieved_margin(res: SweepResult):
 def fig_smc_layer_gains(res: SweepResult):
     """Sweep: swing and stance RMS-error change of the gait-phase layer against the best fixed
     layer, per point ([JMD11] Table 2: -23 % / -9 %; shaded: swing <= -20 %, stance +-10 %)."""
-    import matplotlib.pyplot as plt
+    from .mplfig import subplots
 
     pts = [p for p in res.points if p.ok and _finite(p.metrics.get("swing_error_change"))]
     if not pts:
         return None
-    fig, ax = plt.subplots(figsize=(7.5, 5))
+    fig, ax = subplots(None, figsize=(7.5, 5))
     lo = min([-0.5] + [p.metrics["swing_error_change"] for p in pts]) * 100 - 5
     ax.axvspan(lo, -20, ymin=0, ymax=1, color="0.9")
     ax.axhspan(-10, 10, color="tab:green", alpha=0.08)

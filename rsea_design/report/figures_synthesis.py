@@ -2,21 +2,18 @@
 
 Each ``fig_*`` takes the :class:`~rsea_design.synthesis.qfilter.TorqueController`
 (and, where a figure shows measured data, the FRFs it was verified on) and returns a
-matplotlib Figure (Agg backend).
+matplotlib Figure made without pyplot; ``ax`` draws into the caller's axes instead.
+The paper's Q (stage ``synthesis.paper_q``) is drawn over ours in the margin and
+impedance figures (argument ``paper_q``), not in a second set of figures.
 """
 
 from __future__ import annotations
 
+from pathlib import PurePath
+
 import numpy as np
 
-
-def _plt():
-    import matplotlib
-
-    matplotlib.use("Agg", force=False)
-    import matplotlib.pyplot as plt
-
-    return plt
+from .mplfig import finish, subplots
 
 
 def _db(x):
@@ -40,140 +37,218 @@ def _grid(frfs=None, lo=0.1, hi=3000.0, n=800):
     return np.logspace(np.log10(lo), np.log10(hi), n)
 
 
-def fig_margin(ctl, frfs=None):
-    """|W^-1| and |Q| and the robust-stability margin |W^-1/Q| in dB [TMECH12 Fig. 10b].
+def _is_paper(ctl) -> bool:
+    return str(getattr(ctl, "source", "")).startswith("paper")
+
+
+def frf_label(f, i: int) -> str:
+    """A short legend label of a measured FRF: its amplitude, else its file name, else its index."""
+    meta = getattr(f, "metadata", None) or {}
+    if meta.get("amplitude_Nm") not in (None, ""):
+        return f"{meta['amplitude_Nm']} N m"
+    src = getattr(f, "source", "") or ""
+    return PurePath(str(src)).stem if src else f"FRF {i + 1}"
+
+
+def _wrap(deg):
+    d = np.degrees(np.unwrap(np.radians(np.asarray(deg, dtype=float))))
+    return d - 360.0 * np.round(d[0] / 360.0) if d.size else d
+
+
+def fig_margin(ctl, frfs=None, paper_q=None, ax=None):
+    """Robust-stability margin |W^-1/Q| of our Q and of the paper's Q on the same W and FRFs.
+
+    Top: |Q| of both filters and |W^-1|; bottom: the margin |W^-1/Q| (lines: from W;
+    dots: pointwise from the measured FRFs) against the target, with each filter's
+    minimum marked [TMECH12 Fig. 10b]. Drawn once, from the optimized design.
 
     >>> from rsea_design.synthesis.qfilter import design_torque_controller
     >>> c = design_torque_controller(([0.005, 0.0], [0.002, 1.0]), use_paper_q=True)
-    >>> len(fig_margin(c).axes)
-    2
+    >>> fig_margin(c) is None   # the paper's Q alone is drawn over ours, never on its own
+    True
     """
-    plt = _plt()
-    fig, (ax1, ax2) = plt.subplots(2, 1, figsize=(6.4, 6.0), sharex=True)
+    if _is_paper(ctl):
+        return None
+    fig, axes = subplots(ax, 2, 1, figsize=(7.0, 6.2), sharex=True)
+    ax1, ax2 = axes
     w = _grid(frfs)
-    q = _q(ctl, w)
-    ax1.semilogx(w, _db(q), "b-", label=f"|Q| ({ctl.source})")
+    ctls = [(ctl, "C0", "-", f"our Q ({ctl.source}, order {ctl.order})")]
+    if paper_q is not None:
+        ctls.append((paper_q, "C1", "--", "paper's Q, 2500/(s^2 + 70.5 s + 2500)"))
     if ctl.weight_num:
-        ax1.semilogx(w, -_db(_w(ctl, w)), "r-", label="|W^-1|")
-        ax2.semilogx(w, -_db(_w(ctl, w) * q), "r-", label="|W^-1 / Q|")
+        ax1.semilogx(w, -_db(_w(ctl, w)), "k-", lw=1.4, label="|W^-1|")
+    we = env = None
     if frfs:
         from ..synthesis.qfilter import uncertainty_envelope
 
         we, env = uncertainty_envelope(frfs)
-        ax1.semilogx(we, -_db(env), "k.", label="1/max_i |G_i - 1| (measured)")
-        ax2.semilogx(we, -_db(env * _q(ctl, we)), "k.", label="measured, pointwise")
-    ax2.axhline(ctl.margin_target_db, color="0.3", ls="--", lw=1, label=f"{ctl.margin_target_db:g} dB")
-    ax2.plot([ctl.margin_at_rad_s], [ctl.margin_db], "o", mfc="none", color="m",
-             label=f"min {ctl.margin_db:.2f} dB at {ctl.margin_at_rad_s:.3g} rad/s")
+        ax1.semilogx(we, -_db(env), "k.", ms=5, label="1/max_i |G_i - 1| (measured)")
+    for c, color, ls, label in ctls:
+        q = _q(c, w)
+        ax1.semilogx(w, _db(q), color=color, ls=ls, label=f"|Q|, {label}")
+        if c.weight_num:
+            ax2.semilogx(w, -_db(_w(c, w) * q), color=color, ls=ls,
+                         label=f"{label}: min {c.margin_db:.2f} dB at {c.margin_at_rad_s:.3g} rad/s")
+        if we is not None:
+            ax2.semilogx(we, -_db(env * _q(c, we)), ".", color=color, ms=5)
+        ax2.plot([c.margin_at_rad_s], [c.margin_db], "o", mfc="none", mec=color, ms=9)
+    if we is not None:
+        ax2.plot([], [], "k.", label="dots: pointwise from the measured FRFs")
+    ax2.axhline(ctl.margin_target_db, color="0.3", ls=":", lw=1.2,
+                label=f"target {ctl.margin_target_db:g} dB")
     ax1.set_ylabel("magnitude [dB]")
-    ax2.set_ylabel("margin [dB]")
+    ax1.set_ylim(-60, 25)
+    ax2.set_ylabel("margin |W^-1/Q| [dB]")
     ax2.set_xlabel("frequency [rad/s]")
-    ax2.set_ylim(min(0.0, ctl.margin_db - 5), max(60.0, ctl.margin_target_db + 20))
-    for ax in (ax1, ax2):
-        ax.grid(True, which="both", alpha=0.3)
-        ax.legend(fontsize=7)
+    lo = min(c.margin_db for c, *_ in ctls)
+    ax2.set_ylim(min(0.0, lo - 5), max(60.0, ctl.margin_target_db + 30))
+    for a in (ax1, ax2):
+        a.grid(True, which="both", alpha=0.3)
+        a.legend(fontsize=7, loc="lower left")
     ax1.set_title("Robust stability margin |W^-1/Q| [TMECH12 Fig. 10b]")
-    fig.tight_layout()
-    return fig
+    return finish(fig, ax is None)
 
 
-def fig_impedance(ctl, params=None, mu: float = 0.2):
-    """|G*_HO| with and without Q (mechanical impedance) at worm friction mu [TMECH12 Fig. 11]."""
+def fig_impedance(ctl, params=None, mu: float = 0.2, paper_q=None, ax=None):
+    """Output impedance |G*_HO| without Q, with our Q and with the paper's Q, at the plant's
+    worm friction mu [TMECH12 Fig. 11]."""
     from ..models.worm import worm_amplification
     from ..params import load_params
     from ..synthesis.closed_loop import g_ho, g_ho_star, g_ro, response
 
-    plt = _plt()
+    if _is_paper(ctl):
+        return None
+    import control
+
     p = params if params is not None else load_params("kong2012_crsea")
     a = float(worm_amplification(p.worm_angle_rad, mu, p.worm_radius_ratio))
     w = np.logspace(-1, 3, 400)
     gr, gh = g_ro(ctl.pid, p.n_spur, p.n_worm, a), g_ho(ctl.pid, p.n_spur, p.n_worm, a)
-    import control
+    fig, ax_ = subplots(ax, figsize=(6.8, 4.2))
+    ax_.semilogx(w, _db(response(gh, w) / (a * p.n_spur)), "k:", label="PID only (Q = 0)")
+    for c, style, label in ((ctl, "C0-", f"with our Q ({ctl.source})"),
+                            (paper_q, "C1--", "with the paper's Q")):
+        if c is None:
+            continue
+        q = control.tf(list(c.q_num), list(c.q_den))
+        ax_.semilogx(w, _db(response(g_ho_star(gr, gh, q, a, p.n_spur), w)), style, label=label)
+    ax_.set_xlabel("frequency [rad/s]")
+    ax_.set_ylabel("|G*_HO| [dB]")
+    ax_.set_title(f"Output impedance with and without Q, mu = {mu:.3g} [TMECH12 Fig. 11]")
+    ax_.grid(True, which="both", alpha=0.3)
+    ax_.legend(fontsize=8)
+    return finish(fig, ax is None)
 
-    q = control.tf(list(ctl.q_num), list(ctl.q_den))
-    fig, ax = plt.subplots(figsize=(6.4, 4.2))
-    ax.semilogx(w, _db(response(gh, w) / (a * p.n_spur)), "k--", label="PID only (Q = 0)")
-    ax.semilogx(w, _db(response(g_ho_star(gr, gh, q, a, p.n_spur), w)), "b-", label=f"with Q ({ctl.source})")
-    ax.set_xlabel("frequency [rad/s]")
-    ax.set_ylabel("|G*_HO| [dB]")
-    ax.set_title(f"Output impedance with and without Q, mu = {mu:g} [TMECH12 Fig. 11]")
-    ax.grid(True, which="both", alpha=0.3)
-    ax.legend(fontsize=8)
-    fig.tight_layout()
-    return fig
 
-
-def fig_tracking(ctl, frfs):
-    """|G*_DO| = |G_i/(1 - Q + G_i Q)| with Q and |G_i| without, from measured FRFs [Fig. 12]."""
-    plt = _plt()
-    fig, ax = plt.subplots(figsize=(6.4, 4.2))
+def fig_tracking(ctl, frfs, ax=None):
+    """Desired-to-output torque of each measured FRF: left without Q (PID only, as measured),
+    right with Q, |G_i/(1 - Q + G_i Q)|; magnitude above, phase below [TMECH12 Fig. 12]."""
+    if _is_paper(ctl):
+        return None
+    fig, axes = subplots(ax, 2, 2, figsize=(10, 6.2), sharex=True, sharey="row")
+    axes = np.asarray(axes)
     for i, f in enumerate(frfs):
+        w = np.asarray(f.w_rad_s)
         g = np.asarray(f.response)
-        q = _q(ctl, f.w_rad_s)
-        lab = f.metadata.get("amplitude_Nm", str(i)) if hasattr(f, "metadata") else str(i)
-        ax.semilogx(f.w_rad_s, _db(g), "--", color=f"C{i}", lw=0.8, label=f"without Q ({lab} N m)")
-        ax.semilogx(f.w_rad_s, _db(g / (1 - q + g * q)), "-", color=f"C{i}", label=f"with Q ({lab} N m)")
-    ax.axhline(-3, color="0.4", ls=":", lw=1)
-    ax.set_xlabel("frequency [rad/s]")
-    ax.set_ylabel("|G*_DO| [dB]")
-    ax.set_title("Desired-to-output torque, with and without Q [TMECH12 Fig. 12]")
-    ax.grid(True, which="both", alpha=0.3)
-    ax.legend(fontsize=6, ncol=2)
-    fig.tight_layout()
-    return fig
+        q = _q(ctl, w)
+        for j, h in enumerate((g, g / (1 - q + g * q))):
+            axes[0, j].semilogx(w, _db(h), "o-", ms=3.5, lw=0.9, color=f"C{i}", label=frf_label(f, i))
+            axes[1, j].semilogx(w, _wrap(np.degrees(np.angle(h))), "o-", ms=3.5, lw=0.9, color=f"C{i}")
+    for j, title in enumerate(("without Q (PID only, measured)", f"with Q ({ctl.source})")):
+        a0, a1 = axes[0, j], axes[1, j]
+        a0.axhline(-3, color="0.3", ls="--", lw=1, label="-3 dB (bandwidth)")
+        a0.set_title(title, fontsize=10)
+        a0.set_ylim(-20, 6)
+        a1.set_xlabel("frequency [rad/s]")
+        for a in (a0, a1):
+            a.grid(True, which="both", alpha=0.3)
+    axes[0, 0].set_ylabel("|tau_o / tau_d| [dB]")
+    axes[1, 0].set_ylabel("phase [deg]")
+    axes[0, 1].annotate(f"closed-loop bandwidth {ctl.closed_loop_bandwidth_rad_s:.3g} rad/s",
+                        xy=(ctl.closed_loop_bandwidth_rad_s, -3), xytext=(0.03, 0.08),
+                        textcoords="axes fraction", fontsize=8,
+                        arrowprops=dict(arrowstyle="->", color="0.3"))
+    axes[0, 0].legend(fontsize=7, loc="lower left", title="desired amplitude", title_fontsize=7)
+    return finish(fig, ax is None)
 
 
-def fig_nyquist_wq(ctl, frfs=None):
-    """Nyquist plot of W Q (and of (G_i - 1) Q): inside the circle of radius 10^(-margin/20)."""
-    plt = _plt()
-    fig, ax = plt.subplots(figsize=(5.2, 5.2))
+def fig_nyquist_wq(ctl, frfs=None, ax=None):
+    """Nyquist plot of W Q and of each (G_i - 1) Q: the design holds while every curve stays
+    inside the margin circle of radius 10^(-margin/20); inset: the same curves with the unit
+    circle (the small-gain limit)."""
+    if _is_paper(ctl):
+        return None
+    fig, ax_ = subplots(ax, figsize=(6.0, 5.6))
     th = np.linspace(0, 2 * np.pi, 400)
     r = 10 ** (-ctl.margin_target_db / 20)
-    ax.plot(np.cos(th), np.sin(th), "k-", lw=0.8, label="unit circle (small gain)")
-    ax.plot(r * np.cos(th), r * np.sin(th), "k--", lw=0.8, label=f"-{ctl.margin_target_db:g} dB")
+    curves = []
     w = np.logspace(-2, 4, 2000)
     if ctl.weight_num:
         h = _w(ctl, w) * _q(ctl, w)
-        ax.plot(h.real, h.imag, "r-", label="W Q")
-        ax.plot(h.real, -h.imag, "r:", lw=0.8)
+        curves.append((h, dict(color="k", lw=1.6, label="W Q (fitted weight), w > 0")))
     for i, f in enumerate(frfs or []):
         h = (np.asarray(f.response) - 1) * _q(ctl, f.w_rad_s)
-        ax.plot(h.real, h.imag, ".-", ms=3, lw=0.6, color=f"C{i}", label="(G_i - 1) Q" if i == 0 else None)
-    ax.set_aspect("equal")
-    lim = 1.1
-    ax.set_xlim(-lim, lim)
-    ax.set_ylim(-lim, lim)
-    ax.axhline(0, color="0.7", lw=0.5)
-    ax.axvline(0, color="0.7", lw=0.5)
-    ax.set_title("Nyquist of W Q")
-    ax.legend(fontsize=7, loc="lower left")
-    fig.tight_layout()
-    return fig
+        curves.append((h, dict(marker=".", ms=4, lw=0.7, color=f"C{i}",
+                               label=f"(G_i - 1) Q, {frf_label(f, i)}")))
+
+    def draw(a, legend):
+        a.plot(r * np.cos(th), r * np.sin(th), "r--", lw=1.0,
+               label=f"margin circle, -{ctl.margin_target_db:g} dB" if legend else None)
+        a.plot(np.cos(th), np.sin(th), "0.4", lw=0.8, label="unit circle (small gain)" if legend else None)
+        for h, kw in curves:
+            a.plot(h.real, h.imag, **(kw if legend else {**kw, "label": None}))
+        a.axhline(0, color="0.7", lw=0.5)
+        a.axvline(0, color="0.7", lw=0.5)
+        a.set_aspect("equal")
+
+    draw(ax_, True)
+    ext = max([r] + [float(np.max(np.abs(h))) for h, _ in curves]) * 1.12
+    ax_.set_xlim(-ext, ext)
+    ax_.set_ylim(-ext, ext)
+    ax_.set_xlabel("real part")
+    ax_.set_ylabel("imaginary part")
+    ax_.set_title("Nyquist of W Q: inside the margin circle")
+    ax_.legend(fontsize=7, loc="upper left", bbox_to_anchor=(1.02, 1.0))
+    ins = ax_.inset_axes([0.66, 0.0, 0.34, 0.34])
+    draw(ins, False)
+    ins.set_xlim(-1.1, 1.1)
+    ins.set_ylim(-1.1, 1.1)
+    ins.set_xticks([])
+    ins.set_yticks([])
+    ins.set_title("with the unit circle", fontsize=6)
+    return finish(fig, ax is None)
 
 
-def fig_discrete_bode(ctl):
-    """Bode of Q(s) against the discrete Q(z) at the controller's sample time."""
+def fig_discrete_bode(ctl, ax=None):
+    """Bode of Q(s) against the discrete Q(z) at the controller's sample time, the magnitude
+    axis limited to the useful range (down to 60 dB below the peak), the dotted line at a tenth
+    of the Nyquist frequency."""
     from ..synthesis.discretize import freq_response_z
 
-    plt = _plt()
+    if _is_paper(ctl):
+        return None
     d = ctl.discrete
     wn = np.pi / d.ts_s
     w = np.logspace(-1, np.log10(wn * 0.999), 600)
     hc = _q(ctl, w)
     hd = freq_response_z(d.q_num, d.q_den, d.ts_s, w)
-    fig, (ax1, ax2) = plt.subplots(2, 1, figsize=(6.4, 5.6), sharex=True)
+    fig, axes = subplots(ax, 2, 1, figsize=(6.8, 5.6), sharex=True)
+    ax1, ax2 = axes
     ax1.semilogx(w, _db(hc), "b-", label="Q(s)")
     ax1.semilogx(w, _db(hd), "r--", label=f"Q(z), {d.method}, T = {d.ts_s:g} s")
     ax2.semilogx(w, np.degrees(np.unwrap(np.angle(hc))), "b-")
     ax2.semilogx(w, np.degrees(np.unwrap(np.angle(hd))), "r--")
-    for ax in (ax1, ax2):
-        ax.axvline(0.1 * wn, color="0.5", ls=":", lw=1)
-        ax.grid(True, which="both", alpha=0.3)
+    top = float(max(np.max(_db(hc)), np.max(_db(hd))))
+    ax1.set_ylim(top - 60, top + 5)
+    ax1.text(0.02, 0.04, "below -60 dB from the peak: clipped (Q(z) falls to its zero at Nyquist)",
+             transform=ax1.transAxes, fontsize=7, color="0.35")
+    for a in (ax1, ax2):
+        a.axvline(0.1 * wn, color="0.5", ls=":", lw=1)
+        a.grid(True, which="both", alpha=0.3)
     ax1.set_ylabel("magnitude [dB]")
     ax2.set_ylabel("phase [deg]")
     ax2.set_xlabel("frequency [rad/s]")
-    ax1.legend(fontsize=8)
+    ax1.legend(fontsize=8, loc="upper right")
     ax1.set_title(f"Discrete vs continuous Q (max {d.q_max_mismatch_db:.3f} dB up to "
                   f"{d.q_mismatch_up_to_rad_s:.3g} rad/s)")
-    fig.tight_layout()
-    return fig
+    return finish(fig, ax is None)

@@ -2,7 +2,26 @@
 
 from __future__ import annotations
 
+from pathlib import PurePath
+
 import numpy as np
+
+from .mplfig import subplots
+
+
+def short_source(text: str, i: int) -> str:
+    """A legend label of an experiment: its file name without folder or extension, plus any
+    trailing description (``/a/b/frf_0.2Nm.csv (amplitude_Nm 0.2)`` -> ``frf_0.2Nm (amplitude_Nm 0.2)``).
+
+    >>> short_source("/data/logs/closed_loop_frf_0.2Nm.csv (amplitude_Nm 0.2)", 0)
+    'closed_loop_frf_0.2Nm (amplitude_Nm 0.2)'
+    >>> short_source("", 2)
+    'experiment 3'
+    """
+    if not text:
+        return f"experiment {i + 1}"
+    path, sep, rest = str(text).partition(" (")
+    return PurePath(path).stem + (f" ({rest}" if sep else "")
 
 
 def fig_uncertainty_weight(weight, ax=None, n_dense: int = 400):
@@ -28,22 +47,15 @@ def fig_uncertainty_weight(weight, ax=None, n_dense: int = 400):
     >>> len(fig.axes[0].lines) >= 3
     True
     """
-    import matplotlib
-
-    matplotlib.use("Agg", force=False)
-    import matplotlib.pyplot as plt
-
-    if ax is None:
-        fig, ax = plt.subplots(figsize=(6.4, 4.2))
-    else:
-        fig = ax.figure
+    own = ax is None
+    fig, ax = subplots(ax, figsize=(8.6, 4.4))
     w = np.asarray(weight.w, dtype=float)
     db = lambda x: 20 * np.log10(np.maximum(np.asarray(x, dtype=float), 1e-300))  # noqa: E731
     many = len(weight.pointwise) > 8
     for i, row in enumerate(weight.pointwise):
         label = None
         if not many:
-            label = weight.sources[i] if i < len(weight.sources) else f"experiment {i + 1}"
+            label = short_source(weight.sources[i] if i < len(weight.sources) else "", i)
         elif i == 0:
             label = f"{len(weight.pointwise)} experiments"
         ax.semilogx(w, db(row), ".", ms=3, alpha=0.6, color=f"C{i % 10}" if not many else "0.55",
@@ -53,15 +65,16 @@ def fig_uncertainty_weight(weight, ax=None, n_dense: int = 400):
     ax.semilogx(wd, db(weight.magnitude(wd)), "r-", lw=2,
                 label=f"|W(jw)|, order {weight.order} (mean excess {weight.mean_excess_db:.2f} dB)")
     ax.axhline(0.0, color="0.3", lw=0.8, ls=":")
-    ax.axvspan(wd[0], w[0], color="0.92", lw=0)
+    ax.axvspan(wd[0], w[0], color="0.92", lw=0, label="outside the measured band (W extrapolated)")
     ax.axvspan(w[-1], wd[-1], color="0.92", lw=0)
     ax.set_xlim(wd[0], wd[-1])
     ax.set_xlabel("frequency [rad/s]")
     ax.set_ylabel("magnitude [dB]")
     ax.set_title(f"Multiplicative uncertainty |G/G_nom - 1| (nominal: {weight.nominal})", fontsize=9)
     ax.grid(True, which="both", alpha=0.3)
-    ax.legend(fontsize=7, loc="best")
-    fig.tight_layout()
+    ax.legend(fontsize=7, loc="upper left", bbox_to_anchor=(1.02, 1.0))
+    if own:
+        fig.tight_layout()
     return fig
 
 
@@ -74,15 +87,8 @@ def fig_uncertainty_order_scan(weight, ax=None):
     >>> len(fig.axes[0].lines)
     2
     """
-    import matplotlib
-
-    matplotlib.use("Agg", force=False)
-    import matplotlib.pyplot as plt
-
-    if ax is None:
-        fig, ax = plt.subplots(figsize=(4.8, 3.4))
-    else:
-        fig = ax.figure
+    own = ax is None
+    fig, ax = subplots(ax, figsize=(4.8, 3.4))
     scan = np.asarray(weight.order_scan, dtype=float).reshape(-1, 4)
     ax.plot(scan[:, 0], scan[:, 1], "o-", label="mean excess")
     ax.plot(scan[:, 0], scan[:, 2], "s--", label="max excess")
@@ -90,5 +96,6 @@ def fig_uncertainty_order_scan(weight, ax=None):
     ax.set_ylabel("excess over the envelope [dB]")
     ax.grid(True, alpha=0.3)
     ax.legend(fontsize=8)
-    fig.tight_layout()
+    if own:
+        fig.tight_layout()
     return fig

@@ -1,9 +1,16 @@
-"""The self-contained HTML report: tables from the results, figures embedded as base64 PNG.
+"""The self-contained HTML report, laid out as a design review.
+
+First screen: the design sheet (controller, gains, Q(s) and Q(z), margin against its
+target, bandwidths, sampled-loop stability, Monte Carlo, export status and every
+warning of every stage); then a table of contents; one section per stage with its
+figures and a short numeric table; the papers' numbers with a verdict each; the raw
+fields of every result in a collapsed appendix. Figures are embedded (SVG, else PNG).
 
 No script, no external file, no network: the page is one file that opens
 anywhere. Every number it shows is read from ``results.json`` (stage results,
 provenance) or from :mod:`rsea_design.report.paper_values` (the papers' numbers,
-each with its source).
+each with its source). Paths are shown relative to the report's folder, never as
+the absolute paths of the machine that ran the study.
 
 >>> from rsea_design.params import load_params
 >>> rows = flatten(load_params("bae2011_rsea"))
@@ -16,12 +23,15 @@ from __future__ import annotations
 import base64
 import dataclasses
 import math
+import os
+import re
+from pathlib import Path, PurePath
 from typing import Any
 
 import jinja2
 
 from ..results import Result, lookup  # noqa: F401 - lookup: also imported from here
-from .paper_values import PAPER_MODEL, PAPER_VALUES, citation
+from .paper_values import PAPER_MODEL, PAPER_VALUES, citation, verdict
 
 #: sequences longer than this are summarized in tables, not listed
 _MAX_LIST = 6
@@ -44,9 +54,9 @@ def flatten(result: Any, prefix: str = "") -> list[tuple[str, Any, Any]]:
     """Rows ``(field path, value, standard error or None)`` of a result's scalar fields.
 
     Nested results and dicts are flattened with dotted names; sequences longer
-    than a few values are summarized as ``"<n values>"``; a field ``stderr``
-    (dict or result) supplies the standard error of the same-named fields, as
-    does a sibling field ``<name>_stderr`` or ``stderr_<name>``.
+    than a few values are summarized (``"24 values, 0.1 to 3000"``, ``"<24 items>"``);
+    a field ``stderr`` (dict or result) supplies the standard error of the same-named
+    fields, as does a numeric sibling field ``<name>_stderr`` or ``stderr_<name>``.
     """
     rows: list[tuple[str, Any, Any]] = []
     if dataclasses.is_dataclass(result):
@@ -70,23 +80,41 @@ def flatten(result: Any, prefix: str = "") -> list[tuple[str, Any, Any]]:
             err = dict(items)[f"{name}_stderr"]
         if err is None and f"stderr_{name}" in names:
             err = dict(items)[f"stderr_{name}"]
+        if not (_is_num(err) or (isinstance(err, (list, tuple)) and err and all(map(_is_num, err)))):
+            err = None   # e.g. a dict stderr_method next to a text field method: not its error
         if name == "sources" and isinstance(value, dict):
             continue  # parameter provenance: shown in the parameter table's source column
         if dataclasses.is_dataclass(value) or isinstance(value, dict):
             if isinstance(value, dict) and len(value) > 3 * _MAX_LIST:
-                rows.append((full, f"<{len(value)} entries>", None))
+                rows.append((full, f"{len(value)} entries", None))
             else:
                 rows.extend(flatten(value, full + "."))
         elif isinstance(value, (list, tuple)):
             if len(value) <= _MAX_LIST and all(_is_num(v) or isinstance(v, str) for v in value):
                 rows.append((full, list(value), err))
             elif value and all(dataclasses.is_dataclass(v) for v in value):
-                rows.append((full, f"<{len(value)} items>", None))
+                rows.append((full, f"{len(value)} records", None))
             else:
-                rows.append((full, f"<{len(value)} values>", None))
+                rows.append((full, summarize(value), None))
         else:
             rows.append((full, value, err))
     return rows
+
+
+def summarize(seq) -> str:
+    """A long sequence in words: its length and, when numeric, its range.
+
+    >>> summarize([3.0, 1.0, 2.0])
+    '3 values, 1 to 3'
+    >>> summarize([[1, 2], [3]])
+    '2 rows of values'
+    """
+    flat = [v for v in seq if _is_num(v)]
+    if flat and len(flat) == len(seq):
+        return f"{len(seq)} values, {fmt(min(flat))} to {fmt(max(flat))}"
+    if seq and all(isinstance(v, (list, tuple)) for v in seq):
+        return f"{len(seq)} rows of values"
+    return f"{len(seq)} values"
 
 
 def fmt(v: Any) -> str:
@@ -112,8 +140,88 @@ def fmt(v: Any) -> str:
     return str(v)
 
 
+# ---------------------------------------------------------------------------------------------
+# paths: relative to the report's folder, never the absolute paths of the machine
+
+#: an absolute POSIX path (at least two components) not glued to a word before it
+_ABS_PATH = re.compile(r"(?<![\w.:/~-])/(?:[\w.+@-]+/)+[\w.+@-]*")
+
+
+def relativize(text: str, base: str | Path | None) -> str:
+    """Every absolute path in ``text`` rewritten relative to ``base`` (the report's folder).
+
+    >>> relativize("fit of /w/s/data/f.csv (used)", "/w/s/reports/k")
+    'fit of ../../data/f.csv (used)'
+    >>> relativize("ratio 1/(I_E s^2) and N m/rad", "/w")
+    'ratio 1/(I_E s^2) and N m/rad'
+    """
+    if not isinstance(text, str) or "/" not in text:
+        return text
+    root = os.path.abspath(str(base)) if base is not None else None
+
+    def rel(m):
+        path = m.group(0)
+        if root is None:
+            return PurePath(path).name or path
+        try:
+            return os.path.relpath(path, root)
+        except ValueError:
+            return PurePath(path).name
+    return _ABS_PATH.sub(rel, text)
+
+
+def _show(value: Any, base) -> str:
+    """A formatted value, its paths relative to the report folder; a path written relative to
+    the working directory of the run (``reports/k/rsea_gains.h``) shown by its name when that
+    file is in the report folder."""
+    if isinstance(value, (list, tuple)) and value and all(isinstance(v, str) for v in value):
+        return ", ".join(_show(v, base) for v in value)
+    text = relativize(fmt(value), base)
+    if base is not None and isinstance(value, str) and "/" in value and " " not in value \
+            and not os.path.isabs(value):
+        name = PurePath(value).name
+        if PurePath(value).parent.name == Path(base).name and (Path(base) / name).exists():
+            return name
+    return text
+
+
+# ---------------------------------------------------------------------------------------------
+# field notes: what a bare number means
+
+#: explanation of fields whose name alone does not say it (shown beside the value)
+FIELD_NOTES = {
+    "solver_failures": "SDP solver calls (over all orders tried) that failed or were inaccurate: "
+                       "each was retried with two other row scalings, else that bisection step "
+                       "was treated as infeasible; the fit can then be looser, never invalid "
+                       "(max_violation_db <= 0 is checked on the returned W)",
+    "max_violation_db": "largest excess of the envelope over |W| at a measured frequency "
+                        "(<= 0: W covers every measured uncertainty)",
+    "mean_excess_db": "mean of |W| over the envelope (conservatism of the fit)",
+    "margin_db": "robust-stability margin: min over w of |W^-1/Q| (small gain: > 0 dB)",
+    "margin_frf_db": "the same margin from the measured FRFs pointwise, min |1/((G_i - 1) Q)|",
+    "q_bandwidth_rad_s": "-3 dB bandwidth of Q (disturbance-rejection band)",
+    "closed_loop_bandwidth_rad_s": "-3 dB bandwidth of tau_o/tau_d with Q",
+    "nominal_max_pole_abs": "largest closed-loop |z| of the sampled loop at the plant's worm friction",
+    "fraction_stable": "fraction of Monte Carlo samples whose closed loop stayed stable",
+    "cost_form": "how the layer optimization weighs error and chattering",
+}
+
+
+def _note(field: str) -> str:
+    return FIELD_NOTES.get(field.rpartition(".")[2], "")
+
+
+# ---------------------------------------------------------------------------------------------
+# the papers' numbers with a verdict
+
+
 def paper_rows(results: dict[str, Result]) -> list[dict]:
-    """The papers' numbers with ours beside them (only those whose stage the study ran)."""
+    """The papers' numbers with ours beside them and a verdict (only those whose stage ran).
+
+    The verdict (reproduced, better, not reproduced, not comparable) is computed by
+    :func:`rsea_design.report.paper_values.verdict` from the numbers, the row's kind of
+    comparison and its stated tolerance.
+    """
     rows = []
     act = results.get("actuator")
     model = {"rsea_params": "rsea", "crsea_params": "crsea"}.get(getattr(type(act), "kind", ""))
@@ -132,37 +240,254 @@ def paper_rows(results: dict[str, Result]) -> list[dict]:
         diff = ""
         if ours is not None and pv.value != 0 and math.isfinite(ours):
             diff = f"{100 * (ours - pv.value) / abs(pv.value):+.1f} %"
+        v, why = verdict(pv, ours)
         rows.append({"label": pv.label, "paper": fmt(pv.value), "unit": pv.unit,
                      "source": f"[{pv.paper}] {pv.where}", "note": pv.note,
                      "ours": fmt(ours) if ours is not None else "not in this study's results",
-                     "where": ref_used, "diff": diff})
+                     "where": ref_used, "diff": diff if v != "not comparable" else "",
+                     "verdict": v, "reason": why})
     return rows
 
 
+#: [JMD11] Table 2's effect of the gait-phase layer is reproduced when ours is within this
+#: many percentage points of the paper's change (swing -23.3 %, stance -9.1 %)
+TABLE2_TOLERANCE_POINTS = 5.0
+
+
+def _effect_verdict(paper: tuple[float, float], ours: tuple[Any, Any]) -> tuple[str, str]:
+    """Verdict of the varying-against-fixed change per phase [%], within
+    :data:`TABLE2_TOLERANCE_POINTS` percentage points (lower is better)."""
+    if not all(_is_num(o) and math.isfinite(o) for o in ours):
+        return "not comparable", "no change computed"
+    tol = TABLE2_TOLERANCE_POINTS
+    parts, kinds = [], []
+    for phase, p, o in zip(("swing", "stance"), paper, ours):
+        if abs(o - p) <= tol:
+            kinds.append("reproduced")
+        elif o < p - tol:
+            kinds.append("better")
+        else:
+            kinds.append("not reproduced")
+        parts.append(f"{phase}: ours {o:+.1f} % against the paper's {p:+.1f} % ({kinds[-1]})")
+    v = "not reproduced" if "not reproduced" in kinds else \
+        ("better" if "better" in kinds else "reproduced")
+    return v, "; ".join(parts) + f"; tolerance +-{tol:g} percentage points"
+
+
 def table2(results: dict[str, Result]) -> list[dict] | None:
-    """The [JMD11] Table 2 reproduction (RMS torque error per phase), when the study ran SMC."""
+    """The [JMD11] Table 2 reproduction (RMS torque error per phase), when the study ran SMC.
+
+    The absolute errors are a hardware experiment in the paper and a bench simulation here:
+    not comparable. The effect of the gait-phase layer (varying against fixed, in %) is,
+    and gets a verdict.
+    """
     if "smc" not in results:
         return None
     rows, values = [], []
+    hw = "not comparable", "hardware against bench: the paper's errors are measured while walking " \
+                           "on a treadmill, ours are a bench simulation"
     for label, base, paper in (("fixed", "smc:fixed.rms_error_Nm", (0.1283, 0.0558)),
                                ("varying (gait phase)", "smc:rms_error_Nm", (0.0984, 0.0507))):
         sw, st = lookup(results, base + ".swing"), lookup(results, base + ".stance")
         values.append((paper, (sw, st)))
         rows.append({"layer": label, "paper_swing": fmt(paper[0]), "paper_stance": fmt(paper[1]),
-                     "ours_swing": fmt(sw), "ours_stance": fmt(st)})
+                     "ours_swing": fmt(sw), "ours_stance": fmt(st), "verdict": hw[0], "reason": hw[1]})
 
     def change(new, old):
-        return f"{100 * (new / old - 1):+.1f} %" if _is_num(new) and _is_num(old) and old else ""
+        return 100 * (new / old - 1) if _is_num(new) and _is_num(old) and old else None
 
     (p_fix, o_fix), (p_var, o_var) = values
-    rows.append({"layer": "varying against fixed",
-                 "paper_swing": change(p_var[0], p_fix[0]), "paper_stance": change(p_var[1], p_fix[1]),
-                 "ours_swing": change(o_var[0], o_fix[0]), "ours_stance": change(o_var[1], o_fix[1])})
+    pc = (change(p_var[0], p_fix[0]), change(p_var[1], p_fix[1]))
+    oc = (change(o_var[0], o_fix[0]), change(o_var[1], o_fix[1]))
+    v, why = _effect_verdict(pc, oc)
+    pct = lambda x: "" if x is None else f"{x:+.1f} %"  # noqa: E731
+    rows.append({"layer": "varying against fixed", "paper_swing": pct(pc[0]), "paper_stance": pct(pc[1]),
+                 "ours_swing": pct(oc[0]), "ours_stance": pct(oc[1]), "verdict": v, "reason": why})
     sgn = (lookup(results, "smc:sgn.rms_error_Nm.swing"), lookup(results, "smc:sgn.rms_error_Nm.stance"))
     if any(_is_num(v) for v in sgn):
         rows.append({"layer": "plain sgn (no layer)", "paper_swing": "", "paper_stance": "",
-                     "ours_swing": fmt(sgn[0]), "ours_stance": fmt(sgn[1])})
+                     "ours_swing": fmt(sgn[0]), "ours_stance": fmt(sgn[1]), "verdict": "",
+                     "reason": "not in the paper's table"})
     return rows
+
+
+# ---------------------------------------------------------------------------------------------
+# the design sheet
+
+
+def poly(coefs, var: str = "s") -> str:
+    """A polynomial in ``var`` from its coefficients, highest power first.
+
+    >>> poly([1.0, 70.5, 2500.0])
+    's^2 + 70.5 s + 2500'
+    >>> poly([4.36e-05, -2.9, 0.0, -1.0], "z")
+    '4.3600e-05 z^3 - 2.9 z^2 - 1'
+    """
+    n = len(coefs) - 1
+    out = []
+    for i, c in enumerate(coefs):
+        c = float(c)
+        if c == 0:
+            continue
+        p = n - i
+        mag = abs(c)
+        num = "" if (mag == 1 and p > 0) else fmt(mag)
+        term = num + ("" if p == 0 else ((" " if num else "") + var + (f"^{p}" if p > 1 else "")))
+        sign = "-" if c < 0 else "+"
+        out.append((sign, term))
+    if not out:
+        return "0"
+    text = ("-" if out[0][0] == "-" else "") + out[0][1]
+    return text + "".join(f" {s} {t}" for s, t in out[1:])
+
+
+def _tf(num, den, var="s") -> str:
+    n, d = poly(num, var), poly(den, var)
+    n = n if len(num) == 1 or " " not in n else f"({n})"
+    return f"{n} / ({d})"
+
+
+def _row(item, value, target="", status="", note=""):
+    return {"item": item, "value": value, "target": target, "status": status, "note": note}
+
+
+def _pct(x, of):
+    return f" ({100 * x / of:.1f} % of the desired RMS {fmt(of)} N m)" if _is_num(of) and of else ""
+
+
+def design_sheet(doc: dict, results: dict[str, Result], base=None) -> dict:
+    """The design on one screen: ``{"rows": [...], "warnings": [...]}``.
+
+    Each row: ``item``, ``value``, ``target`` and ``status`` ("ok", "bad", "warn" or
+    ""); the warnings are every warning of every stage, with the stage named.
+    """
+    rows = []
+    syn, paper_q = results.get("synthesis"), results.get("synthesis.paper_q")
+    if syn is not None:
+        rows.append(_row("controller", f"PID + Q (DOB-like) torque loop; Q {syn.source}, order {syn.order}"))
+        pid = syn.pid
+        rows.append(_row("PID gains", f"K_P = {fmt(pid.KP)}, K_I = {fmt(pid.KI)} 1/s, "
+                                      f"K_D = {fmt(pid.KD)} s"))
+        rows.append(_row("Q(s)", _tf(syn.q_num, syn.q_den, "s")))
+        d = getattr(syn, "discrete", None)
+        if d is not None:
+            rows.append(_row(f"Q(z), T = {fmt(d.ts_s * 1e3)} ms, {d.method}", _tf(d.q_num, d.q_den, "z"),
+                             f"within {fmt(d.q_max_mismatch_db)} dB of Q(s) up to "
+                             f"{fmt(d.q_mismatch_up_to_rad_s)} rad/s"))
+        ok = syn.margin_db >= syn.margin_target_db - 1e-3
+        ver = getattr(syn, "verification", None)
+        frf = getattr(ver, "margin_frf_db", None) if ver is not None else None
+        rows.append(_row("robust margin min |W^-1/Q|",
+                         f"{fmt(syn.margin_db)} dB at {fmt(syn.margin_at_rad_s)} rad/s"
+                         + (f"; {fmt(frf)} dB from the measured FRFs" if _is_num(frf) else ""),
+                         f">= {fmt(syn.margin_target_db)} dB", "ok" if ok else "bad"))
+        rows.append(_row("bandwidths", f"Q: {fmt(syn.q_bandwidth_rad_s)} rad/s; closed loop "
+                                       f"tau_o/tau_d: {fmt(syn.closed_loop_bandwidth_rad_s)} rad/s "
+                                       f"({fmt(syn.closed_loop_bandwidth_rad_s / (2 * math.pi))} Hz)",
+                         "[TMECH12]: about 20 Hz with Q"))
+        if paper_q is not None:
+            okp = paper_q.margin_db >= paper_q.margin_target_db - 1e-3
+            rows.append(_row("the paper's Q on this W", f"margin {fmt(paper_q.margin_db)} dB, Q bandwidth "
+                                                        f"{fmt(paper_q.q_bandwidth_rad_s)} rad/s",
+                             f">= {fmt(paper_q.margin_target_db)} dB", "ok" if okp else "warn"))
+    smc = results.get("smc")
+    if smc is not None:
+        from .figures_smc import is_fixed_optimum
+
+        rows.append(_row("controller", f"sliding mode with a gait-phase boundary layer; lambda = "
+                                       f"{fmt(smc.lambda_per_s)} 1/s, K = {fmt(smc.K_rad_s2)} rad/s^2, "
+                                       f"eta = {fmt(smc.eta_rad_s2)} rad/s^2, T = {fmt(smc.sample_time_s * 1e3)} ms"))
+        layer = f"Phi_SW = {fmt(smc.phi_swing)}, Phi_ST = {fmt(smc.phi_stance)} rad/s"
+        rows.append(_row("boundary layer", layer + (" (a fixed layer: equal in both phases)"
+                                                    if is_fixed_optimum(smc) else "")))
+        rows.append(_row("RMS torque error (bench walk)",
+                         f"swing {fmt(smc.rms_error_Nm['swing'])}, stance {fmt(smc.rms_error_Nm['stance'])} N m"))
+        worst = max(smc.chatter_Nm.values())
+        rows.append(_row("chattering", f"swing {fmt(smc.chatter_Nm['swing'])}, stance "
+                                       f"{fmt(smc.chatter_Nm['stance'])} N m",
+                         f"<= {fmt(smc.chatter_limit_Nm)} N m per phase",
+                         "ok" if worst <= smc.chatter_limit_Nm * (1 + 1e-9) else "bad"))
+        t2 = table2(results) or []
+        eff = [r for r in t2 if r["layer"] == "varying against fixed"]
+        if eff:
+            r = eff[0]
+            rows.append(_row("[JMD11] Table 2 effect of the gait-phase layer",
+                             f"swing {r['ours_swing']}, stance {r['ours_stance']}",
+                             f"paper: swing {r['paper_swing']}, stance {r['paper_stance']}",
+                             {"not reproduced": "warn", "not comparable": ""}.get(r["verdict"], "ok"),
+                             r["verdict"]))
+    chk = results.get("discrete_check")
+    if chk is not None:
+        rows.append(_row("sampled-loop stability",
+                         f"max |z| = {fmt(chk.nominal_max_pole_abs)} at mu = {fmt(chk.nominal_mu)}; "
+                         f"{'stable' if chk.all_stable else 'NOT stable'} over mu "
+                         f"{fmt(min(chk.mu_grid))} to {fmt(max(chk.mu_grid))} "
+                         f"({'PID + Q' if chk.with_q else 'PID only'}, T = {fmt(chk.ts_s * 1e3)} ms)",
+                         "|z| < 1", "ok" if chk.all_stable and chk.nominal_stable else "bad"))
+    mc = results.get("analysis")
+    if mc is not None and hasattr(mc, "n_samples"):
+        rows.append(_row("Monte Carlo on the bench",
+                         f"{mc.n_stable}/{mc.n_samples} stable; worst RMS error walking "
+                         f"{fmt(mc.worst_walking_rms_error_Nm)} N m{_pct(mc.worst_walking_rms_error_Nm, mc.walking_rms_desired_Nm)}, "
+                         f"sine {fmt(mc.worst_sine_rms_error_Nm)} N m{_pct(mc.worst_sine_rms_error_Nm, mc.sine_rms_desired_Nm)}",
+                         "all stable", "ok" if mc.n_stable == mc.n_samples else "bad"))
+    refused = doc.get("export_refused")
+    exp = results.get("export")
+    if refused:
+        rows.append(_row("firmware export", "refused: " + relativize(str(refused), base), "", "bad"))
+    elif exp is not None or doc.get("exported"):
+        files = list(doc.get("exported") or [])
+        c = getattr(exp, "check", None)
+        txt = "written: " + ", ".join(files) if files else "no files"
+        if c is not None and getattr(c, "controller", "") == "torque_loop":
+            txt += f"; discrete check max |z| = {fmt(c.max_pole_modulus)} over mu = " \
+                   + ", ".join(fmt(m) for m in c.mu_checked)
+        elif c is not None and getattr(c, "controller", "") == "smc":
+            txt += f"; boundary-layer contraction per sample {fmt(c.smc_layer_contraction)}"
+        rows.append(_row("firmware export", txt, "", "ok" if files else "warn"))
+    else:
+        rows.append(_row("firmware export", "not part of this study"))
+    warnings = []
+    for name, rec in (doc.get("stages") or {}).items():
+        for w in (rec or {}).get("warnings") or []:
+            warnings.append({"stage": name, "text": relativize(str(w), base)})
+    c = getattr(exp, "check", None)
+    for n in getattr(c, "notes", ()) or ():
+        warnings.append({"stage": "export", "text": relativize(str(n), base)})
+    for r in rows:
+        r["value"] = relativize(r["value"], base)
+    return {"rows": rows, "warnings": warnings}
+
+
+# ---------------------------------------------------------------------------------------------
+# per-stage short tables
+
+#: per result kind, the fields of its short table (others: the first scalar fields)
+SUMMARY_FIELDS = {
+    "uncertainty_weight": ("order", "nominal", "weighting", "max_violation_db", "mean_excess_db",
+                           "max_excess_db", "margin_db", "rescale_db", "fit_time_s", "solver_failures"),
+    "torque_controller": ("source", "order", "margin_target_db", "margin_db", "margin_at_rad_s",
+                          "verification.margin_frf_db", "q_bandwidth_rad_s",
+                          "closed_loop_bandwidth_rad_s", "verification.q_peak_db",
+                          "discrete.q_max_mismatch_db", "stats.solver", "stats.status",
+                          "stats.solve_time_s"),
+}
+_SHORT_MAX = 14
+
+
+def _short_rows(res: Result, flat: list, base) -> list[dict]:
+    kind = getattr(type(res), "kind", "")
+    by = {n: (v, e) for n, v, e in flat}
+    want = SUMMARY_FIELDS.get(kind)
+    if want is None:
+        want = [n for n, v, _ in flat if "." not in n and (_is_num(v) or isinstance(v, bool) or
+                (isinstance(v, str) and len(v) <= 60 and not v[:1].isdigit()))][:_SHORT_MAX]
+    out = []
+    for n in want:
+        if n in by:
+            v, e = by[n]
+            out.append({"name": n, "value": _show(v, base), "se": fmt(e), "note": _note(n)})
+    return out
 
 
 _TEMPLATE = """<!DOCTYPE html>
@@ -172,43 +497,57 @@ _TEMPLATE = """<!DOCTYPE html>
 <meta name="viewport" content="width=device-width, initial-scale=1">
 <title>{{ title }}</title>
 <style>
-body { font-family: system-ui, -apple-system, "Segoe UI", sans-serif; margin: 2em auto; max-width: 70em;
-       padding: 0 1em; color: #222; line-height: 1.4; }
-h1 { font-size: 1.6em; } h2 { border-bottom: 1px solid #ccc; padding-bottom: .2em; margin-top: 2em; }
-table { border-collapse: collapse; margin: .8em 0; font-size: .92em; }
-th, td { border: 1px solid #ccc; padding: .25em .6em; text-align: left; vertical-align: top; }
+body { font-family: system-ui, -apple-system, "Segoe UI", sans-serif; margin: 1.2em auto; max-width: 72em;
+       padding: 0 1em; color: #222; line-height: 1.35; }
+h1 { font-size: 1.45em; margin: .2em 0; } h2 { border-bottom: 1px solid #ccc; padding-bottom: .2em; margin-top: 1.8em; }
+h3 { font-size: 1.05em; margin: 1.2em 0 .3em; }
+table { border-collapse: collapse; margin: .6em 0; font-size: .9em; }
+th, td { border: 1px solid #ccc; padding: .2em .55em; text-align: left; vertical-align: top; }
 th { background: #f2f2f2; } td.num { text-align: right; font-variant-numeric: tabular-nums; }
-figure { margin: 1em 0; } figure img { max-width: 100%; height: auto; border: 1px solid #eee; }
-figcaption { font-size: .9em; color: #555; }
+table.sheet td:first-child { font-weight: 600; white-space: nowrap; }
+.ok { color: #116611; } .bad { color: #a00; font-weight: 600; } .warn { color: #8a5a00; }
+td.status { white-space: nowrap; }
+.figs { display: flex; flex-wrap: wrap; gap: 1em; }
+figure { margin: .6em 0; flex: 1 1 30em; max-width: 100%; } figure img { width: 100%; height: auto; border: 1px solid #eee; }
+figcaption { font-size: .88em; color: #444; }
 .error { color: #a00; } .warning { color: #8a5a00; font-size: .9em; } code { font-size: .9em; } .muted { color: #777; }
+nav ol { columns: 3; font-size: .92em; } ul.warnings { font-size: .9em; color: #8a5a00; margin: .3em 0; }
+.meta { font-size: .85em; color: #555; }
 </style>
 </head>
 <body>
 <h1>{{ title }}</h1>
-{% if description %}<p>{{ description }}</p>{% endif %}
-<table>
-<tr><th>toolkit version</th><td>{{ prov.toolkit_version }}</td></tr>
-<tr><th>study file</th><td><code>{{ prov.study_file }}</code></td></tr>
-<tr><th>config hash (SHA-256)</th><td><code>{{ prov.config_hash }}</code></td></tr>
-<tr><th>stages</th><td>{{ stage_names | join(", ") }}</td></tr>
-{% if refused %}<tr><th>firmware export</th><td class="error">refused: {{ refused }}</td></tr>{% endif %}
-{% if exported %}<tr><th>firmware files</th><td>{% for e in exported %}<code>{{ e }}</code> {% endfor %}</td></tr>{% endif %}
-{% if check %}<tr><th>firmware stability check</th><td>discrete closed loop stable at the plant's worm friction mu = {{ check.mu }} (max |z| = {{ check.plant }}){% if check.range %} and over mu = {{ check.range }} (max |z| = {{ check.max }}){% endif %}{% if check.source %}; plant: {{ check.source }}{% endif %}
-{% for n in check.notes %}<br><span class="warning">{{ n }}</span>{% endfor %}</td></tr>{% endif %}
-</table>
-{% if prov.inputs %}
-<details><summary>input files and their SHA-256</summary>
-<table><tr><th>file</th><th>SHA-256</th></tr>
-{% for f, h in prov.inputs.items() %}<tr><td><code>{{ f }}</code></td><td><code>{{ h }}</code></td></tr>{% endfor %}
-</table></details>
-{% endif %}
+<p class="meta">{% if description %}{{ description }} &middot; {% endif %}study <code>{{ prov.study_file }}</code>
+&middot; rsea-design {{ prov.toolkit_version }} &middot; config <code>{{ prov.config_hash[:12] }}</code></p>
+
+<section id="design">
+<h2 style="margin-top:.6em">Design sheet</h2>
+<table class="sheet">
+<tr><th>item</th><th>this design</th><th>target / reference</th><th>status</th></tr>
+{% for r in sheet.rows %}<tr><td>{{ r.item }}</td><td>{{ r.value }}</td><td>{{ r.target }}</td>
+<td class="status {{ r.status }}">{% if r.status == "ok" %}met{% elif r.status == "bad" %}NOT met{% elif r.status == "warn" %}check{% endif %}{% if r.note %} {{ r.note }}{% endif %}</td></tr>
+{% endfor %}</table>
+{% if sheet.warnings %}<p><b>{{ sheet.warnings | length }} warning{{ "s" if sheet.warnings | length > 1 }}</b></p>
+<ul class="warnings">{% for w in sheet.warnings %}<li><b>{{ w.stage }}</b>: {{ w.text }}</li>{% endfor %}</ul>
+{% else %}<p class="ok">No stage raised a warning.</p>{% endif %}
+{% for e in figure_errors %}<p class="error">Figure {{ e.name }} could not be drawn: {{ e.error }}</p>{% endfor %}
+</section>
+
+<nav id="contents"><h2>Contents</h2><ol>
+<li><a href="#design">Design sheet</a></li>
+{% if paper %}<li><a href="#papers">The papers' numbers beside ours</a></li>{% endif %}
+{% if t2 %}<li><a href="#table2">[JMD11] Table 2</a></li>{% endif %}
+{% for s in stages %}<li><a href="#{{ s.anchor }}">{{ s.name }}</a></li>{% endfor %}
+<li><a href="#appendix">Appendix: every field</a></li>
+</ol></nav>
 
 {% if paper %}
 <h2 id="papers">The papers' numbers beside ours</h2>
 <table>
-<tr><th>quantity</th><th>paper</th><th>ours</th><th>difference</th><th>unit</th><th>source</th></tr>
+<tr><th>quantity</th><th>paper</th><th>ours</th><th>difference</th><th>unit</th><th>verdict</th><th>reason</th><th>source</th></tr>
 {% for r in paper %}<tr><td>{{ r.label }}</td><td class="num">{{ r.note }} {{ r.paper }}</td>
-<td class="num">{{ r.ours }}</td><td class="num">{{ r.diff }}</td><td>{{ r.unit }}</td><td>{{ r.source }}</td></tr>
+<td class="num">{{ r.ours }}</td><td class="num">{{ r.diff }}</td><td>{{ r.unit }}</td>
+<td class="status {{ vclass[r.verdict] }}">{{ r.verdict }}</td><td>{{ r.reason }}</td><td>{{ r.source }}</td></tr>
 {% endfor %}</table>
 <p class="muted">Sources: [JMD11] {{ cite_jmd }}; [TMECH12] {{ cite_tmech }}.</p>
 {% endif %}
@@ -216,88 +555,121 @@ figcaption { font-size: .9em; color: #555; }
 {% if t2 %}
 <h2 id="table2">[JMD11] Table 2 beside this design: RMS torque error [N m]</h2>
 <table>
-<tr><th rowspan="2">boundary layer</th><th colspan="2">paper</th><th colspan="2">ours</th></tr>
+<tr><th rowspan="2">boundary layer</th><th colspan="2">paper</th><th colspan="2">ours</th><th rowspan="2">verdict</th><th rowspan="2">reason</th></tr>
 <tr><th>swing</th><th>stance</th><th>swing</th><th>stance</th></tr>
 {% for r in t2 %}<tr><td>{{ r.layer }}</td><td class="num">{{ r.paper_swing }}</td><td class="num">{{ r.paper_stance }}</td>
-<td class="num">{{ r.ours_swing }}</td><td class="num">{{ r.ours_stance }}</td></tr>{% endfor %}
+<td class="num">{{ r.ours_swing }}</td><td class="num">{{ r.ours_stance }}</td>
+<td class="status {{ vclass.get(r.verdict, '') }}">{{ r.verdict }}</td><td>{{ r.reason }}</td></tr>{% endfor %}
 </table>
 {% endif %}
 
 {% for s in stages %}
 <h2 id="{{ s.anchor }}">{{ s.name }} <span class="muted">({{ s.kind }})</span></h2>
 {% for w in s.warnings %}<p class="warning">warning: {{ w }}</p>{% endfor %}
+{% if s.figures %}<div class="figs">
 {% for f in s.figures %}
 {% if f.error %}<p class="error">Figure {{ f.name }} could not be drawn: {{ f.error }}</p>
-{% else %}<figure><img src="data:image/png;base64,{{ f.b64 }}" alt="{{ f.title }}">
+{% else %}<figure><img src="data:{{ f.mime }};base64,{{ f.b64 }}" alt="{{ f.name }}">
 <figcaption>{{ f.title }} <span class="muted">({{ f.name }})</span></figcaption></figure>{% endif %}
-{% endfor %}
+{% endfor %}</div>{% endif %}
 {% if s.grid %}
 <table>
 <tr>{% for c in s.grid.columns %}<th>{{ c }}</th>{% endfor %}</tr>
 {% for r in s.grid.rows %}<tr>{% for v in r %}<td class="num">{{ v }}</td>{% endfor %}</tr>
 {% endfor %}</table>
 {% endif %}
-{% if s.rows %}
-<details{% if s.rows | length <= 30 %} open{% endif %}><summary>{{ s.rows | length }} values of the {{ s.name }} result{% if s.has_se %}, with standard errors{% endif %}</summary>
+{% if s.short %}
+<table>
+<tr><th>field</th><th>value</th>{% if s.short_se %}<th>standard error</th>{% endif %}<th>meaning</th></tr>
+{% for r in s.short %}<tr><td><code>{{ r.name }}</code></td><td class="num">{{ r.value }}</td>
+{% if s.short_se %}<td class="num">{{ r.se }}</td>{% endif %}<td class="muted">{{ r.note }}</td></tr>
+{% endfor %}</table>
+{% endif %}
+<p class="muted">Every field: <a href="#raw-{{ s.anchor }}">appendix</a>.</p>
+{% endfor %}
+
+<h2 id="appendix">Appendix: every field of every result</h2>
+{% if prov.inputs %}
+<details><summary>input files and their SHA-256</summary>
+<table><tr><th>file</th><th>SHA-256</th></tr>
+{% for f, h in prov.inputs.items() %}<tr><td><code>{{ f }}</code></td><td><code>{{ h }}</code></td></tr>{% endfor %}
+</table></details>
+{% endif %}
+<p class="meta">config hash (SHA-256) <code>{{ prov.config_hash }}</code>; stages: {{ stage_names | join(", ") }}</p>
+{% for s in stages %}
+<details id="raw-{{ s.anchor }}"><summary>{{ s.rows | length }} fields of the {{ s.name }} result{% if s.has_se %}, with standard errors{% endif %}</summary>
 <table>
 <tr><th>field</th><th>value</th>{% if s.has_se %}<th>standard error</th>{% endif %}{% if s.sources %}<th>source</th>{% endif %}</tr>
 {% for r in s.rows %}<tr><td><code>{{ r.name }}</code></td><td class="num">{{ r.value }}</td>
 {% if s.has_se %}<td class="num">{{ r.se }}</td>{% endif %}{% if s.sources %}<td>{{ r.source }}</td>{% endif %}</tr>
 {% endfor %}</table>
 </details>
-{% endif %}
 {% endfor %}
 </body>
 </html>
 """
 
+_VCLASS = {"reproduced": "ok", "better": "ok", "not reproduced": "bad", "not comparable": "muted", "": ""}
 
-def render_html(doc: dict, results: dict[str, Result], figures, exported=()) -> str:
-    """The report page (a string) for a results document, its rebuilt results and figures."""
+
+def render_html(doc: dict, results: dict[str, Result], figures, exported=(), base=None) -> str:
+    """The report page (a string) for a results document, its rebuilt results and figures.
+
+    ``base`` is the report's folder: every path shown is made relative to it.
+    """
     env = jinja2.Environment(autoescape=True, undefined=jinja2.StrictUndefined)
     tmpl = env.from_string(_TEMPLATE)
     stages = []
     for name, res in results.items():
         rows = []
         sources = getattr(res, "sources", None) if isinstance(getattr(res, "sources", None), dict) else None
-        for fname, value, err in flatten(res):
+        flat = flatten(res)
+        for fname, value, err in flat:
             src = ""
             if sources and fname in sources:
                 s = sources[fname]
                 src = getattr(s, "source", "") or f"assumed: {getattr(s, 'assumed', '')}"
-            rows.append({"name": fname, "value": fmt(value), "se": fmt(err), "source": src})
-        figs = [{"name": f.name, "title": f.title, "error": f.error,
-                 "b64": base64.b64encode(f.png).decode("ascii") if f.png else ""}
-                for f in figures if f.stage == name]
+            rows.append({"name": fname, "value": _show(value, base), "se": fmt(err),
+                         "source": relativize(src, base)})
+        rec = (doc.get("stages") or {}).get(name) or {}
+        timings = rec.get("timings")
+        if isinstance(timings, dict):
+            rows += [{"name": f"timings.{k}", "value": _show(v, base), "se": "", "source": ""}
+                     for k, v, _ in flatten(timings)]
+        figs = []
+        for f in figures:
+            if f.stage != name:
+                continue
+            if f.svg:
+                mime, data = "image/svg+xml", f.svg.encode("utf-8")
+            else:
+                mime, data = "image/png", f.png
+            figs.append({"name": f.name, "title": relativize(f.title, base), "error": f.error,
+                         "mime": mime, "b64": base64.b64encode(data).decode("ascii") if data else ""})
         grid = None
         if callable(getattr(res, "table", None)):
             trows = res.table()
             cols = list(dict.fromkeys(k for r in trows for k in r))
-            grid = {"columns": cols, "rows": [[fmt(r.get(c)) for c in cols] for r in trows]}
-            rows = [r for r in rows if not r["value"].startswith("<")]
+            grid = {"columns": cols, "rows": [[_show(r.get(c), base) for c in cols] for r in trows]}
+        short = [] if grid else _short_rows(res, flat, base)
         stages.append({"name": name, "anchor": name.replace(".", "-"), "grid": grid,
                        "kind": getattr(type(res), "kind", "result"), "rows": rows,
+                       "short": short, "short_se": any(r["se"] for r in short),
                        "has_se": any(r["se"] for r in rows), "sources": bool(sources),
-                       "warnings": (doc.get("stages", {}).get(name) or {}).get("warnings", []),
+                       "warnings": [relativize(str(w), base) for w in rec.get("warnings", [])],
                        "figures": figs})
-    check = None
-    chk = getattr(results.get("export"), "check", None)
-    if chk is not None and getattr(chk, "controller", "") == "torque_loop":
-        plant = results.get("plant")
-        check = {"mu": fmt(getattr(chk, "plant_worm_mu", math.nan)),
-                 "plant": fmt(getattr(chk, "plant_max_pole_modulus", math.nan)),
-                 "max": fmt(chk.max_pole_modulus),
-                 "range": ", ".join(fmt(m) for m in chk.mu_checked),
-                 "source": getattr(plant, "source", ""), "notes": list(getattr(chk, "notes", ()))}
     prov = doc.get("provenance", {})
     title = ((doc.get("config") or {}).get("report") or {}).get("title") or \
         f"rsea-design study: {doc.get('study', '')}"
-    return tmpl.render(title=title, description=doc.get("description", ""),
+    known = set(results)
+    errs = [{"name": f.name, "error": relativize(f.error, base)} for f in figures
+            if f.error and f.stage not in known]
+    return tmpl.render(title=title, description=relativize(doc.get("description", ""), base),
                        prov={"toolkit_version": prov.get("toolkit_version", ""),
-                             "study_file": prov.get("study_file", ""),
+                             "study_file": relativize(str(prov.get("study_file", "")), base),
                              "config_hash": prov.get("config_hash", ""),
-                             "inputs": prov.get("inputs", {})},
+                             "inputs": {relativize(k, base): v for k, v in (prov.get("inputs") or {}).items()}},
                        stage_names=list(results), exported=list(exported),
-                       refused=doc.get("export_refused", ""), check=check,
-                       paper=paper_rows(results), t2=table2(results), stages=stages,
+                       sheet=design_sheet(doc, results, base), figure_errors=errs,
+                       paper=paper_rows(results), t2=table2(results), stages=stages, vclass=_VCLASS,
                        cite_jmd=citation("JMD11"), cite_tmech=citation("TMECH12"))
