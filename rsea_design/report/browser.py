@@ -1,4 +1,5 @@
-"""Open a report in headless Chromium: check every image loaded, no console errors, screenshot.
+"""Open a report in headless Chromium: every image loaded, every in-page link resolves, no
+absolute path in the visible text, no console errors; screenshot.
 
 Dependency-light: only the ``chromium`` binary (Debian package ``chromium``) and
 the standard library. The page is not changed: a copy with a small probe script
@@ -27,7 +28,7 @@ BASE_FLAGS = ("--headless", "--no-sandbox", "--disable-gpu", "--disable-quic", "
               "--disable-background-networking", "--disable-component-update", "--disable-sync",
               "--hide-scrollbars", "--allow-file-access-from-files")
 
-_PROBE = """<script>
+_PROBE = r"""<script>
 (function () {
   var errors = [];
   window.addEventListener("error", function (e) {
@@ -41,9 +42,15 @@ _PROBE = """<script>
     var imgs = Array.prototype.map.call(document.images, function (im) {
       return {alt: im.alt, complete: im.complete, naturalWidth: im.naturalWidth, naturalHeight: im.naturalHeight};
     });
+    var links = Array.prototype.map.call(document.querySelectorAll('a[href^="#"]'), function (a) {
+      var id = decodeURIComponent(a.getAttribute("href").slice(1));
+      return {href: id, resolves: !!document.getElementById(id)};
+    });
+    var text = document.body.innerText;
     var pre = document.createElement("pre");
     pre.id = "rsea-probe";
-    pre.textContent = JSON.stringify({images: imgs, errors: errors,
+    pre.textContent = JSON.stringify({images: imgs, errors: errors, links: links,
+      abs_paths: (text.match(/(^|[\s(:,"'=])\/(?:[\w.+@-]+\/)+[\w.+@-]*/g) || []).slice(0, 20),
       height: Math.max(document.body.scrollHeight, document.documentElement.scrollHeight)});
     document.body.appendChild(pre);
   });
@@ -60,10 +67,19 @@ class BrowserCheck:
     console: list[str]
     height_px: int
     screenshot: Path | None
+    #: every in-page link ``{"href": id, "resolves": bool}`` (the table of contents)
+    links: list[dict] = dataclasses.field(default_factory=list)
+    #: absolute paths found in the page's visible text
+    abs_paths: list[str] = dataclasses.field(default_factory=list)
 
     @property
     def broken_images(self) -> list[dict]:
         return [im for im in self.images if not im.get("complete") or im.get("naturalWidth", 0) <= 0]
+
+    @property
+    def broken_links(self) -> list[str]:
+        """In-page anchors (``href="#id"``) with no element of that id."""
+        return [ln["href"] for ln in self.links if not ln.get("resolves")]
 
 
 def find_chromium() -> str | None:
@@ -139,4 +155,6 @@ def check_report(html_path: str | Path, screenshot: str | Path | None = None, wi
         if not shot.is_file():
             raise InputError(f"{html_path}: Chromium wrote no screenshot to {shot}")
     return BrowserCheck(images=data.get("images", []), errors=data.get("errors", []),
-                        console=console, height_px=int(data.get("height", 0)), screenshot=shot)
+                        console=console, height_px=int(data.get("height", 0)), screenshot=shot,
+                        links=data.get("links", []),
+                        abs_paths=[p.strip(" (:,\"'=") for p in data.get("abs_paths", [])])

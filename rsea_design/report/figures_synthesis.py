@@ -69,7 +69,7 @@ def fig_margin(ctl, frfs=None, paper_q=None, ax=None):
     """
     if _is_paper(ctl):
         return None
-    fig, axes = subplots(ax, 2, 1, figsize=(7.0, 6.2), sharex=True)
+    fig, axes = subplots(ax, 2, 1, figsize=(10.0, 6.2), sharex=True)
     ax1, ax2 = axes
     w = _grid(frfs)
     ctls = [(ctl, "C0", "-", f"our Q ({ctl.source}, order {ctl.order})")]
@@ -104,7 +104,7 @@ def fig_margin(ctl, frfs=None, paper_q=None, ax=None):
     ax2.set_ylim(min(0.0, lo - 5), max(60.0, ctl.margin_target_db + 30))
     for a in (ax1, ax2):
         a.grid(True, which="both", alpha=0.3)
-        a.legend(fontsize=7, loc="lower left")
+        a.legend(fontsize=7, loc="upper left", bbox_to_anchor=(1.02, 1.0))
     ax1.set_title("Robust stability margin |W^-1/Q| [TMECH12 Fig. 10b]")
     return finish(fig, ax is None)
 

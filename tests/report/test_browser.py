@@ -42,10 +42,15 @@ def test_checker_sees_broken_images_and_console_errors(tmp_path):
     page.write_text(f"""<!DOCTYPE html><html><head><meta charset="utf-8"></head><body>
 <img alt="good" src="data:image/png;base64,{_png_b64()}">
 <img alt="broken" src="data:image/png;base64,AAAA">
+<a href="#here">ok</a><a href="#nowhere">dangling</a><h2 id="here">x</h2>
+<p>read from /home/someone/data/f.csv, ratio 1/(I_E s^2)</p>
 <script>console.error("boom");</script></body></html>""", encoding="utf-8")
     r = check_report(page)
     assert [im["alt"] for im in r.broken_images] == ["broken"]
     assert any("boom" in e for e in r.errors)
+    # the checker sees a dangling anchor and an absolute path (and not a ratio)
+    assert r.broken_links == ["nowhere"]
+    assert r.abs_paths == ["/home/someone/data/f.csv"]
 
 
 def test_study_report_in_chromium(tmp_path):
@@ -73,6 +78,9 @@ def test_study_report_in_chromium(tmp_path):
     assert len(r.images) == n_fig
     assert r.broken_images == [], r.broken_images
     assert r.errors == [] and r.console == [], (r.errors, r.console)
+    # the table of contents resolves; no path of this machine in the page (tmp_path is absolute)
+    assert len(r.links) >= 5 and r.broken_links == [], r.broken_links
+    assert r.abs_paths == [] and str(tmp_path) not in html, r.abs_paths
     assert shot.is_file() and shot.stat().st_size > 10_000
     # a full-page shot: as tall as the page (PNG header: width, height at bytes 16..24)
     head = shot.read_bytes()[16:24]

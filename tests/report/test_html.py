@@ -53,7 +53,7 @@ def test_figures_matched_by_annotation(monkeypatch, tmp_path):
 def test_flatten_pairs_standard_errors_and_summarizes_arrays():
     rows = {r[0]: r for r in flatten(_Fit(12.0, {"k_Nm_per_rad": 0.05}, tuple(range(100))))}
     assert rows["k_Nm_per_rad"][1:] == (12.0, 0.05)
-    assert rows["trace"][1] == "<100 values>"
+    assert rows["trace"][1] == "100 values, 0 to 99"
     assert "stderr" not in rows
 
 
