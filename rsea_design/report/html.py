@@ -525,7 +525,7 @@ nav ol { columns: 3; font-size: .92em; } ul.warnings { font-size: .9em; color: #
 <table class="sheet">
 <tr><th>item</th><th>this design</th><th>target / reference</th><th>status</th></tr>
 {% for r in sheet.rows %}<tr><td>{{ r.item }}</td><td>{{ r.value }}</td><td>{{ r.target }}</td>
-<td class="status {{ r.status }}">{% if r.status == "ok" %}met{% elif r.status == "bad" %}NOT met{% elif r.status == "warn" %}check{% endif %}{% if r.note %} {{ r.note }}{% endif %}</td></tr>
+<td class="status {{ r.status }}">{% if r.note %}{{ r.note }}{% elif r.status == "ok" %}met{% elif r.status == "bad" %}NOT met{% elif r.status == "warn" %}check{% endif %}</td></tr>
 {% endfor %}</table>
 {% if sheet.warnings %}<p><b>{{ sheet.warnings | length }} warning{{ "s" if sheet.warnings | length > 1 }}</b></p>
 <ul class="warnings">{% for w in sheet.warnings %}<li><b>{{ w.stage }}</b>: {{ w.text }}</li>{% endfor %}</ul>
