@@ -258,4 +258,10 @@ def build_report(out_dir: str | Path, exported: list[Path] | None = None) -> Rep
     html = render_html(doc, results, figs, exported=[Path(p).name for p in exported], base=out)
     html_path = atomic_write(out / "report.html", html)
     paths = [p for f in figs for p in f.paths]
+    fig_dir = out / "figures"
+    if fig_dir.is_dir():   # a figure no longer drawn (e.g. smc-table2) must not linger beside the new ones
+        keep = {p.name for p in paths}
+        for old in list(fig_dir.glob("*.png")) + list(fig_dir.glob("*.svg")):
+            if old.name not in keep:
+                old.unlink()
     return ReportFiles(html_path, paths, [f.error for f in figs if f.error])
