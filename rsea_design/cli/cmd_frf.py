@@ -10,7 +10,10 @@ ORDER = 21
 _EPILOG = """\
 Each LOG gives one FRF file DIR/<log name>_frf.csv (w [rad/s], re, im, coherence;
 metadata: method, input, output and, for sine dwells, amplitude_Nm), so a set of
-sine-dwell logs at several excitation amplitudes gives one FRF per amplitude.
+sine-dwell logs at several excitation amplitudes gives one FRF per amplitude. Output
+names come from the log's file name only: logs sharing a file name (in different
+folders) give <log name>_1_frf.csv, <log name>_2_frf.csv, ... in the order given.
+An output that would overwrite one of the LOGs is refused.
 
 The method follows the log:
   - metadata dwell_w_rad_s / dwell_start_s / dwell_end_s (sine dwell, e.g. the bench's
@@ -51,8 +54,11 @@ def run(args) -> int:
     from ..io import read_log, write_frf
     from . import print_json
 
+    from ..io.atomic import child_path, refuse_overwriting_inputs
+
     out_dir = Path(args.out)
-    written = []
+    if out_dir.exists() and not out_dir.is_dir():
+        raise InputError(f"--out {args.out}: is a file; expected a folder for the FRF files")
     frfs = []
     for path in args.logs:
         if Path(path).is_file() and is_frf_file(path):
@@ -63,17 +69,18 @@ def run(args) -> int:
         frf = frf_from_file_or_log(log, input=args.input, output=args.output, nperseg=args.nperseg,
                                    period_samples=args.period_samples, drop_last=args.drop_last)
         frfs.append((path, frf))
-    names = [Path(p).stem for p, _ in frfs]
-    for (path, frf), stem in zip(frfs, names):
-        if names.count(stem) > 1 and "amplitude_Nm" in frf.metadata:
-            stem = f"{stem}_{frf.metadata['amplitude_Nm']}Nm"
+    # output names come from each input's own file name, numbered when two share it; never
+    # from the log's content (metadata such as amplitude_Nm is data, not a path)
+    targets = [child_path(out_dir, name) for name in output_names(args.logs)]
+    refuse_overwriting_inputs(targets, args.logs)
+    written = []
+    for (path, frf), target in zip(frfs, targets):
         meta = dict(frf.metadata)
         meta["source_log"] = str(path)
-        target = write_frf(out_dir / f"{stem}_frf.csv", type(frf)(frf.w_rad_s, frf.response, frf.coherence,
-                                                                  meta, frf.source))
-        amp = frf.metadata.get("amplitude_Nm")
+        target = write_frf(target, type(frf)(frf.w_rad_s, frf.response, frf.coherence,
+                                             meta, frf.source))
         written.append({"log": str(path), "frf": str(target), "method": frf.metadata.get("method", ""),
-                        "amplitude_Nm": float(amp) if amp is not None else None,
+                        "amplitude_Nm": _amplitude(frf.metadata.get("amplitude_Nm")),
                         "n_lines": int(len(frf.w_rad_s)), "w_min_rad_s": float(frf.w_rad_s.min()),
                         "w_max_rad_s": float(frf.w_rad_s.max())})
     if args.json:
@@ -84,3 +91,45 @@ def run(args) -> int:
         print(f"{w['frf']}: {w['method']}{amp}, {w['n_lines']} lines, {w['w_min_rad_s']:.4g} to "
               f"{w['w_max_rad_s']:.4g} rad/s (from {w['log']})")
     return 0
+
+
+def output_names(logs) -> list[str]:
+    """``<stem>_frf.csv`` per log, from the log's own file name; ``<stem>_<k>_frf.csv``
+    (k = 1, 2, ... in the order given) for every log whose stem another log shares.
+
+    >>> output_names(["a/run.csv", "b/run.csv", "c/other.csv"])
+    ['run_1_frf.csv', 'run_2_frf.csv', 'other_frf.csv']
+    """
+    from collections import Counter
+
+    stems = [Path(p).stem or "log" for p in logs]
+    count = Counter(stems)
+    seen: Counter = Counter()
+    names = []
+    for stem in stems:
+        if count[stem] > 1:
+            seen[stem] += 1
+            names.append(f"{stem}_{seen[stem]}_frf.csv")
+        else:
+            names.append(f"{stem}_frf.csv")
+    taken = Counter(names)
+    if len(taken) != len(names):  # e.g. logs 'run_1.csv' and two 'run.csv': refuse, do not guess
+        dup = sorted(n for n, c in taken.items() if c > 1)
+        from ..errors import InputError
+
+        raise InputError(f"frf: the logs would give the same output name(s) {', '.join(dup)}; "
+                         "expected logs with distinct file names")
+    return names
+
+
+def _amplitude(value) -> float | None:
+    """The log's amplitude_Nm as a number (None when absent or not a finite number)."""
+    import math
+
+    if value is None:
+        return None
+    try:
+        x = float(value)
+    except (TypeError, ValueError):
+        return None
+    return x if math.isfinite(x) else None

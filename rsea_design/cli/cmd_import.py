@@ -70,9 +70,12 @@ def run(args) -> int:
     import numpy as np
 
     from ..errors import InputError
-    from ..io import atomic_write, write_log
+    from ..io import atomic_write
+    from ..io.atomic import refuse_overwriting_inputs
     from ..io.importers import KINDS, import_file, steady_state_map
     from . import print_json
+
+    refuse_overwriting_inputs(args.out, args.files)
 
     given = {"side": args.side, "belts": args.belts, "rate_hz": args.rate_hz,
              "output": args.output_angle, "sign": args.sign,
@@ -112,7 +115,7 @@ def run(args) -> int:
     log = import_file(kind, args.files, **options)
     if args.digits is not None:
         _check_digits(log, args.digits, np)
-    out = write_log(args.out, log, digits=args.digits)
+    out = _write_valid_log(args.out, log, args.digits, kind, args.files)
     t = np.asarray(log["t"])
     rate = float(1.0 / np.median(np.diff(t))) if len(t) > 1 else None
     dur = float(t[-1] - t[0]) if len(t) > 1 else 0.0
@@ -144,3 +147,46 @@ def _check_digits(log, digits: int, np) -> None:
     raise InputError(f"--digits {digits}: column 't' would not stay strictly increasing (data rows "
                      f"{k + 1} and {k + 2} both written as {rounded(digits)[k]:g} s); expected "
                      f"--digits {need} or more for this log")
+
+
+def _write_valid_log(out, log, digits, kind: str, sources):
+    """Write the log only if the file as written passes ``rsea-design validate``.
+
+    The CSV is written to a temporary file beside ``out``, validated there (the same
+    check as ``validate``), then renamed onto ``out``: a refused log leaves ``out`` as
+    it was.
+    """
+    import os
+    import tempfile
+    from pathlib import Path
+
+    from ..errors import InputError, OutputError
+    from ..io import write_log
+    from ..io.validate import validate_file
+
+    out = Path(out)
+    try:
+        out.parent.mkdir(parents=True, exist_ok=True)
+        tmpdir = tempfile.mkdtemp(prefix=f".{out.name}.", dir=out.parent)
+    except OSError as err:
+        raise OutputError(f"--out {out}: cannot write ({err.strerror or err}); expected a path "
+                          "in a writable folder") from err
+    tmp = Path(tmpdir) / out.name
+    try:
+        write_log(tmp, log, digits=digits)
+        problems = validate_file(tmp).problems
+        if problems:
+            first = problems[0].replace(str(tmp), str(out))
+            more = f" (and {len(problems) - 1} more)" if len(problems) > 1 else ""
+            raise InputError(f"import {kind}: the log converted from {', '.join(map(str, sources))} "
+                             f"would not pass 'rsea-design validate', not written: {first}{more}")
+        try:
+            os.replace(tmp, out)
+        except OSError as err:
+            raise OutputError(f"--out {out}: cannot write ({err.strerror or err}); expected a "
+                              "writable file path") from err
+    finally:
+        if tmp.exists():
+            tmp.unlink()
+        os.rmdir(tmpdir)
+    return out

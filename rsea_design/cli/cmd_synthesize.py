@@ -108,6 +108,43 @@ def _load_weight(path: str):
     return data
 
 
+#: the range of --margin-db the synthesis accepts [dB] (as synthesize_q)
+MARGIN_DB_RANGE = (0.0, 80.0)
+
+
+def _check_numbers(args) -> None:
+    """Refuse NaN, infinite and out-of-range numeric options, naming the flag."""
+    from ..errors import ConfigError
+
+    def finite(flag, value):
+        if value is not None and not math.isfinite(value):
+            raise ConfigError(f"{flag}: found {value!r}, expected a finite number")
+
+    lo, hi = MARGIN_DB_RANGE
+    finite("--margin-db", args.margin_db)
+    if not lo <= args.margin_db < hi:
+        raise ConfigError(f"--margin-db: found {args.margin_db:g}, expected a margin in "
+                          f"[{lo:g}, {hi:g}) dB")
+    finite("--ts", args.ts)
+    if not 0 < args.ts <= 1.0:
+        raise ConfigError(f"--ts: found {args.ts:g}, expected a sample time in (0, 1] s")
+    for flag, v in (("--kp", args.kp), ("--kd", args.kd)):
+        finite(flag, v)
+        if v is not None and v <= 0:
+            raise ConfigError(f"{flag}: found {v:g}, expected a positive gain")
+    for v in args.pid_poles:
+        finite("--pid-poles", v)
+        if v <= 0:
+            raise ConfigError(f"--pid-poles: found {v:g}, expected positive pole magnitudes "
+                              "in rad/s")
+    if args.prewarp is not None:
+        finite("--prewarp", args.prewarp)
+        nyq = math.pi / args.ts
+        if not 0 < args.prewarp < nyq:
+            raise ConfigError(f"--prewarp: found {args.prewarp:g} rad/s, expected a frequency "
+                              f"in (0, {nyq:.6g}) rad/s (below the Nyquist frequency pi/ts)")
+
+
 def run(args) -> int:
     """Design, verify, discretize; print a summary or JSON."""
     import dataclasses
@@ -121,6 +158,10 @@ def run(args) -> int:
     from ..synthesis.qfilter import design_torque_controller
     from . import print_json
 
+    from ..io.atomic import refuse_overwriting_inputs
+
+    refuse_overwriting_inputs(args.out, [args.uncertainty, *args.frf])
+    _check_numbers(args)
     weight = _load_weight(args.uncertainty)
     frfs = [frf_from_file_or_log(f) for f in args.frf]
     for f, frf in zip(args.frf, frfs):

@@ -81,6 +81,9 @@ def run(args) -> int:
             order = int(order)
         except ValueError:
             raise UncertaintyError(f"--order: found {args.order!r}; expected 1 to 6 or auto") from None
+    from ..io.atomic import refuse_overwriting_inputs
+
+    refuse_overwriting_inputs(args.out, [*args.frfs, args.nominal])
     frfs = [_load_frf(p) for p in args.frfs]
     nominal = read_nominal(args.nominal)
     with warnings.catch_warnings():

@@ -169,32 +169,101 @@ class _CsvScan:
 
 
 _MAX_CELL_PROBLEMS = 10  # per column; the rest are counted in one line
+#: most columns a CSV log or FRF file may have (the formats know 11; extras are declared)
+MAX_COLUMNS = 1000
+#: most data rows a CSV log or FRF file may have (10^7: about 3 h at 1 kHz)
+MAX_ROWS = 10_000_000
+# line breaks str.splitlines knows besides \n and \r\n: their presence sends a file to the
+# careful (line by line) parser, so both parsers agree on what a line is
+_OTHER_BREAKS = (b"\r", b"\x0b", b"\x0c", b"\x1c", b"\x1d", b"\x1e")
 
 
 def _scan_csv(path: Path) -> _CsvScan:
-    """Parse a CSV log or FRF file, collecting every problem instead of raising."""
+    """Parse a CSV log or FRF file, collecting every problem instead of raising.
+
+    Linear in the file's size: a valid ASCII file is parsed by ``numpy.loadtxt`` (C);
+    anything it refuses is parsed again line by line to name every bad cell. Only
+    regular files are read, at most :data:`~rsea_design.io.inputs.MAX_INPUT_BYTES`,
+    with at most :data:`MAX_COLUMNS` columns and :data:`MAX_ROWS` rows.
+    """
+    from .inputs import read_input_bytes
+
     empty = _CsvScan({}, [], np.zeros((0, 0)), 0, np.zeros(0, dtype=int),
                      np.zeros((0, 0), dtype=bool), [])
     try:
-        raw = path.read_bytes()
-    except FileNotFoundError:
-        return dataclasses.replace(empty, problems=[f"{path}: no such file"])
-    except OSError as err:
-        return dataclasses.replace(empty, problems=[f"{path}: cannot be read ({err.strerror})"])
-    if not raw.strip():
+        raw = read_input_bytes(path, "a CSV log or FRF file")
+    except InputError as err:
+        return dataclasses.replace(empty, problems=[str(err)])
+    if not raw or raw.isspace():
         return dataclasses.replace(empty, problems=[
             f"{path}: empty file; expected a CSV header of column names and data rows"])
     if b"\x00" in raw[:4096]:
         return dataclasses.replace(empty, problems=[
             f"{path}: binary content (NUL bytes), not a CSV text file; expected CSV or .mat"])
+    if raw.isascii() and raw.count(b"\r") == raw.count(b"\r\n") and not any(
+            c in raw for c in _OTHER_BREAKS[1:]):
+        fast = _scan_fast(path, raw, empty)
+        if fast is not None:
+            return fast
     try:
         text = raw.decode("utf-8")
     except UnicodeDecodeError as err:
         return dataclasses.replace(empty, problems=[
             f"{path}: not a text CSV file (byte {err.start} is not UTF-8); expected CSV or .mat"])
+    del raw
     if text.startswith("\ufeff"):
         text = text[1:]
     lines = text.splitlines()
+    del text
+    head = _head(path, lines, empty)
+    if isinstance(head, _CsvScan):
+        return head
+    metadata, names, header_line, problems = head
+    i = header_line  # index of the first line after the header
+    n_cols = len(names)
+    if len(lines) - i > MAX_ROWS:
+        return _too_many_rows(path, empty, metadata, names, header_line, len(lines) - i)
+    data = np.full((len(lines) - i, n_cols), np.nan)
+    bad = np.zeros((len(lines) - i, n_cols), dtype=bool)
+    row_lines: list[int] = []
+    bad_text: dict[tuple[int, int], str] = {}
+    shown = np.zeros(n_cols, dtype=int)
+    r = 0
+    for j, line in enumerate(lines[i:], start=header_line + 1):
+        if not line.strip():
+            continue
+        cells = line.split(",")
+        if len(cells) != n_cols:
+            problems.append(f"{path}: line {j}: {len(cells)} cells, expected {n_cols} "
+                            "(one per column)")
+            cells = (cells + [""] * n_cols)[:n_cols]
+        try:
+            data[r] = [float(c) for c in cells]
+        except ValueError:
+            for c, cell in enumerate(cells):
+                try:
+                    data[r, c] = float(cell)
+                except ValueError:
+                    bad[r, c] = True
+                    shown[c] += 1
+                    if shown[c] <= _MAX_CELL_PROBLEMS:
+                        bad_text[(r, c)] = cell.strip()
+        row_lines.append(j)
+        r += 1
+    data, bad = data[:r], bad[:r]
+    for (rr, c), cell in sorted(bad_text.items()):  # in file order (row-major)
+        problems.append(f"{path}: line {row_lines[rr]}, column '{names[c]}': found "
+                        f"{cell!r}, expected a number")
+    for c, name in enumerate(names):
+        if shown[c] > _MAX_CELL_PROBLEMS:
+            problems.append(f"{path}: column '{name}': {shown[c] - _MAX_CELL_PROBLEMS} "
+                            "more non-numeric cells (expected numbers)")
+    return _CsvScan(metadata, names, data, header_line, np.array(row_lines, dtype=int), bad,
+                    problems)
+
+
+def _head(path: Path, lines, empty):
+    """Metadata, header names, the header's 1-based line and header problems (or a scan)."""
     metadata: dict[str, str] = {}
     i = 0
     while i < len(lines) and (lines[i].startswith("#") or not lines[i].strip()):
@@ -208,51 +277,103 @@ def _scan_csv(path: Path) -> _CsvScan:
             f"{path}: empty file (metadata only, no header row); "
             "expected a CSV header of column names and data rows"])
     problems: list[str] = []
+    header = lines[i]
+    n_cols = header.count(",") + 1
+    if n_cols > MAX_COLUMNS:
+        return dataclasses.replace(empty, metadata=metadata, header_line=i + 1, problems=[
+            f"{path}: line {i + 1}: {n_cols} columns in the header, more than the "
+            f"{MAX_COLUMNS} accepted; expected a log or FRF file of at most {MAX_COLUMNS} columns"])
     # names as written, or quoted as spreadsheet programs write them ("t","tau_m")
-    names = [_unquote(c.strip()) for c in lines[i].split(",")]
-    header_line = i + 1
+    names = [_unquote(c.strip()) for c in header.split(",")]
     for k, n in enumerate(names):
         if not n:
-            problems.append(f"{path}: line {header_line}: column {k + 1} of the header has no "
+            problems.append(f"{path}: line {i + 1}: column {k + 1} of the header has no "
                             "name; expected a column name")
-    rows: list[list[str]] = []
-    row_lines: list[int] = []
-    for j, line in enumerate(lines[i + 1:], start=header_line + 1):
-        if not line.strip():
-            continue
-        cells = line.split(",")
-        if len(cells) != len(names):
-            problems.append(f"{path}: line {j}: {len(cells)} cells, expected {len(names)} "
-                            "(one per column)")
-            cells = (cells + [""] * len(names))[:len(names)]
-        rows.append(cells)
-        row_lines.append(j)
-    n_rows, n_cols = len(rows), len(names)
-    try:  # fast path: every cell a number
-        data = np.array(rows, dtype=float).reshape(n_rows, n_cols)
-        bad = np.zeros((n_rows, n_cols), dtype=bool)
-    except ValueError:
-        data = np.full((n_rows, n_cols), np.nan)
-        bad = np.zeros((n_rows, n_cols), dtype=bool)
-        for r, cells in enumerate(rows):
-            for c, cell in enumerate(cells):
-                try:
-                    data[r, c] = float(cell)
-                except ValueError:
-                    bad[r, c] = True
-        shown = np.zeros(n_cols, dtype=int)
-        for r, c in zip(*np.nonzero(bad)):  # in file order (row-major)
-            shown[c] += 1
-            if shown[c] <= _MAX_CELL_PROBLEMS:
-                problems.append(f"{path}: line {row_lines[r]}, column '{names[c]}': found "
-                                f"{rows[r][c].strip()!r}, expected a number")
-        for c, name in enumerate(names):
-            if shown[c] > _MAX_CELL_PROBLEMS:
-                problems.append(f"{path}: column '{name}': {shown[c] - _MAX_CELL_PROBLEMS} "
-                                "more non-numeric cells (expected numbers)")
-    # problems in file order: header, then rows by line
-    return _CsvScan(metadata, names, data, header_line, np.array(row_lines, dtype=int), bad,
-                    problems)
+    return metadata, names, i + 1, problems
+
+
+def _too_many_rows(path, empty, metadata, names, header_line, n) -> _CsvScan:
+    return dataclasses.replace(empty, metadata=metadata, names=names, header_line=header_line,
+                               problems=[f"{path}: about {n} data rows, more than the "
+                                         f"{MAX_ROWS} accepted; expected a log of at most "
+                                         f"{MAX_ROWS} rows (split it)"])
+
+
+class _Lines:
+    """The first lines of an ASCII byte string, read lazily (for the header only)."""
+
+    def __init__(self, raw: bytes):
+        self.raw, self.starts, self.pos = raw, [], 0
+
+    def _more(self, k: int) -> None:
+        while len(self.starts) <= k and self.pos < len(self.raw):
+            self.starts.append(self.pos)
+            end = self.raw.find(b"\n", self.pos)
+            self.pos = len(self.raw) if end < 0 else end + 1
+
+    def __getitem__(self, k: int) -> str:
+        self._more(k)
+        if k >= len(self.starts):
+            raise IndexError(k)
+        a = self.starts[k]
+        b = self.raw.find(b"\n", a)
+        return self.raw[a:len(self.raw) if b < 0 else b].rstrip(b"\r").decode("ascii")
+
+    def has(self, k: int) -> bool:
+        self._more(k)
+        return k < len(self.starts)
+
+
+def _scan_fast(path: Path, raw: bytes, empty) -> _CsvScan | None:
+    """The scan of a well-formed ASCII CSV by ``numpy.loadtxt``; None to parse it line by line."""
+    lines = _Lines(raw)
+    metadata: dict[str, str] = {}
+    i = 0
+    while lines.has(i) and (lines[i].startswith("#") or not lines[i].strip()):
+        i += 1
+    if not lines.has(i) or i > 10_000:
+        return None  # metadata only, or an absurd preamble: the careful parser says why
+    # the header and everything before it, through the shared code (same messages)
+    head = _head(path, [lines[k] for k in range(i + 1)], empty)
+    if isinstance(head, _CsvScan):
+        return head
+    metadata, names, header_line, problems = head
+    if problems:
+        return None
+    end = raw.find(b"\n", lines.starts[i])
+    body_start = len(raw) if end < 0 else end + 1
+    n_lines = raw.count(b"\n", body_start) + (0 if raw.endswith(b"\n") else 1)
+    if n_lines > MAX_ROWS:
+        return _too_many_rows(path, empty, metadata, names, header_line, n_lines)
+    import io as _bio
+    import warnings
+
+    fh = _bio.BytesIO(raw)  # shares the bytes, no copy
+    fh.seek(min(body_start, len(raw)))
+    try:
+        with warnings.catch_warnings():
+            warnings.simplefilter("error")  # "input contained no data" and the like
+            data = np.loadtxt(fh, delimiter=",", dtype=float, ndmin=2, comments=None,
+                              encoding="ascii")
+    except (ValueError, UserWarning):
+        return None
+    n_rows, n_cols = data.shape[0], len(names)
+    if data.shape[1] != n_cols or n_rows != n_lines or n_rows == 0:
+        return None  # blank lines between rows, or a column count the careful parser reports
+    row_lines = np.arange(header_line + 1, header_line + 1 + n_rows)
+    return _CsvScan(metadata, names, data, header_line, row_lines,
+                    np.zeros(data.shape, dtype=bool), [])
+
+
+def duplicates(names) -> list[str]:
+    """The names that occur more than once, sorted; linear in the number of names.
+
+    >>> duplicates(["t", "a", "t", "b", "a"])
+    ['a', 't']
+    """
+    from collections import Counter
+
+    return sorted(n for n, k in Counter(names).items() if k > 1)
 
 
 def _unquote(name: str) -> str:
@@ -275,6 +396,9 @@ def _parse_csv(path: Path) -> tuple[dict[str, str], list[str], np.ndarray, int]:
 def _read_mat(path: Path) -> tuple[dict[str, str], dict[str, np.ndarray]]:
     import scipy.io
 
+    from .inputs import check_input_file
+
+    check_input_file(path, "a MATLAB .mat file")
     try:
         raw = scipy.io.loadmat(str(path), squeeze_me=True)
     except Exception as err:  # scipy raises several types for non-MAT input
@@ -306,9 +430,9 @@ def _foreign_hint(path: Path) -> str | None:
 
 def _load(path: str | Path):
     """Metadata, columns, path and the file line of each row (``None`` for .mat)."""
-    path = Path(path)
-    if not path.exists():
-        raise InputError(f"{path}: no such file")
+    from .inputs import check_input_file
+
+    path = check_input_file(path, "a CSV or .mat log or FRF file")
     if path.suffix.lower() == ".mat":
         metadata, cols = _read_mat(path)
         return metadata, cols, path, None
@@ -317,7 +441,7 @@ def _load(path: str | Path):
         raise InputError(_foreign_hint(path) or scan.problems[0])
     names = scan.names
     if len(set(names)) != len(names):
-        dup = sorted({n for n in names if names.count(n) > 1})
+        dup = duplicates(names)
         raise InputError(f"{path}: duplicated column(s) {', '.join(dup)}")
     cols = {n: scan.data[:, i].copy() for i, n in enumerate(names)}
     return scan.metadata, cols, path, scan.row_lines

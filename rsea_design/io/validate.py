@@ -28,7 +28,8 @@ import numpy as np
 
 from ..errors import InputError, close_matches, did_you_mean
 from ..results import Result
-from .logs import FRF_COLUMNS, LOG_COLUMNS, Log, _read_mat, _scan_csv
+from .inputs import check_input_file
+from .logs import FRF_COLUMNS, LOG_COLUMNS, Log, _read_mat, _scan_csv, duplicates
 
 #: fewest samples a time-series log may have
 MIN_SAMPLES = 100
@@ -372,11 +373,10 @@ def validate_file(path: str | Path) -> FileReport:
                           problems=tuple(problems), w_min_rad_s=kw.get("wmin"),
                           w_max_rad_s=kw.get("wmax"))
 
-    if not path.exists():
-        problems.append(f"{src}: no such file")
-        return report()
-    if path.is_dir():
-        problems.append(f"{src}: is a directory, expected a CSV or .mat file")
+    try:
+        check_input_file(path, "a CSV or .mat file")
+    except InputError as err:
+        problems.append(str(err))
         return report()
     suffix = path.suffix.lower()
     lines = None
@@ -410,7 +410,7 @@ def validate_file(path: str | Path) -> FileReport:
         problems += scan.problems
         if not scan.names:
             return report()
-        dup = sorted({n for n in scan.names if scan.names.count(n) > 1 and n})
+        dup = [n for n in duplicates(scan.names) if n]
         if dup:
             problems.append(f"{src}: line {scan.header_line}: duplicated column(s) "
                             f"{', '.join(dup)}; expected each column once")

@@ -55,11 +55,14 @@ def read_gait(path, side: str = "rt") -> Log:
     Returns a :class:`~rsea_design.io.Log` with ``t``, ``theta_h`` [rad] and, when present,
     ``theta_hip``, ``contact``, ``grf``.
     """
+    from ..io.inputs import check_input_file
+
     path = Path(path)
     if not path.exists():
         raise InputError(f"{path}: gait file not found")
-    with open(path, encoding="utf-8") as fh:
-        first = fh.readline()
+    check_input_file(path, "a gait file (GaitPrint CSV or a log)")  # no dir, FIFO or device
+    with open(path, encoding="utf-8", errors="replace") as fh:  # the readers check decoding
+        first = fh.readline(4096)
     if first.startswith("time,") and "knee_flexion" in first:
         from ..io.importers import import_file
 

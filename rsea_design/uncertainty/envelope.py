@@ -315,8 +315,14 @@ def read_nominal(spec: str):
     if path.suffix.lower() in (".json", ".yaml", ".yml"):
         import yaml
 
+        from ..io.inputs import MAX_JSON_BYTES, read_input_text
+
+        text = read_input_text(path, "a transfer-function file {num, den}", MAX_JSON_BYTES)
         try:
-            data = yaml.safe_load(path.read_text())  # JSON is YAML
+            data = yaml.safe_load(text)  # JSON is YAML
+        except RecursionError:
+            raise UncertaintyError(f"{path}: nested too deeply; expected {{num: [...], "
+                                   "den: [...]}") from None
         except yaml.YAMLError as err:
             raise UncertaintyError(f"{path}: not valid JSON/YAML ({err}); expected "
                                    "{num: [...], den: [...]}") from None

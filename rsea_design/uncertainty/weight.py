@@ -753,17 +753,13 @@ def load_weight(path) -> UncertaintyWeight:
     A file with only ``num`` and ``den`` (a hand-written weight) is accepted: the fit
     statistics are then NaN and ``w``/``envelope`` empty.
     """
-    import json
     from pathlib import Path
 
+    from ..io.inputs import load_json_file
+
     p = Path(path)
-    try:
-        data = json.loads(p.read_text())
-    except OSError as err:
-        raise InputError(f"{p}: cannot read the weight file ({err.strerror})") from None
-    except json.JSONDecodeError as err:
-        raise InputError(f"{p}: not JSON (line {err.lineno}: {err.msg}); expected the output of "
-                         "'rsea-design uncertainty --json'") from None
+    # regular file, bounded size, UTF-8, bounded nesting: else one InputError naming the file
+    data = load_json_file(p, "a weight JSON (the output of 'rsea-design uncertainty --json')")
     if not isinstance(data, dict):
         raise InputError(f"{p}: expected a JSON object with keys {', '.join(_REQUIRED)}")
     missing = [k for k in ("num", "den") if k not in data]
@@ -782,7 +778,8 @@ def load_weight(path) -> UncertaintyWeight:
         data.setdefault("diagnostics", [f"{p}: a weight without fit statistics (only num, den)"])
     try:
         weight = UncertaintyWeight.from_dict(data)
-    except (TypeError, ValueError, KeyError) as err:
+    except (TypeError, ValueError, KeyError, AttributeError, IndexError, OverflowError,
+            ZeroDivisionError) as err:
         raise InputError(f"{p}: malformed weight: {err}") from None
     if not weight.den or not any(weight.den) or not weight.num:
         raise InputError(f"{p}: 'den' and 'num' must be nonempty coefficient lists")

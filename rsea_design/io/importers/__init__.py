@@ -43,10 +43,13 @@ def detect_kind(path: str | Path) -> str | None:
     >>> detect_kind("no/such/file.csv") is None
     True
     """
+    from ..inputs import check_input_file
+
     try:
+        check_input_file(path)
         with open(path, encoding="utf-8", errors="replace") as fh:
             lines = [fh.readline().rstrip("\r\n") for _ in range(40)]
-    except OSError:
+    except (OSError, InputError):
         return None
     for name, mod in KINDS.items():
         if mod.sniff(lines):

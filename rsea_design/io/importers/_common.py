@@ -13,13 +13,11 @@ from ...errors import InputError, did_you_mean
 
 def read_text(path: Path, what: str) -> str:
     """The file's text (UTF-8, else Latin-1), with clear errors for missing/binary files."""
+    from ..inputs import read_input_bytes
+
     path = Path(path)
-    if not path.exists():
-        raise InputError(f"{path}: no such file")
-    if path.is_dir():
-        raise InputError(f"{path}: is a directory, expected {what}")
-    raw = path.read_bytes()
-    if not raw.strip():
+    raw = read_input_bytes(path, what)
+    if not raw or raw.isspace():
         raise InputError(f"{path}: empty file, expected {what}")
     if b"\x00" in raw[:4096]:
         raise InputError(f"{path}: binary content (NUL bytes), expected {what}")
@@ -75,35 +73,92 @@ def require_columns(path: Path, cols: Mapping[str, np.ndarray], names, fmt: str)
                          f"found {', '.join(list(cols)[:12])}{' ...' if len(cols) > 12 else ''}")
 
 
-def provenance(path: Path) -> dict[str, str]:
-    """Metadata from a ``SOURCE.md`` next to the file (or up to 3 folders above).
+#: how many folders above the file's own folder are searched for a SOURCE.md
+SOURCE_LEVELS = 3
 
-    Picks the first ``- Data:`` bullet as the citation and the ``License:`` sentence;
-    records the SOURCE.md path. Empty when there is none (a user's own file).
-    """
+
+def nearest_source_md(path: Path) -> Path | None:
+    """The ``SOURCE.md`` nearest to a data file: beside it, else up to 3 folders above."""
     here = Path(path).resolve().parent
-    for folder in [here, *list(here.parents)[:3]]:
+    for folder in [here, *list(here.parents)[:SOURCE_LEVELS]]:
         src = folder / "SOURCE.md"
         if src.is_file():
-            text = src.read_text(encoding="utf-8", errors="replace")
-            out = {"source_notes": str(src)}
-            title = next((ln.lstrip("# ").strip() for ln in text.splitlines()
-                          if ln.startswith("# ")), "")
-            if title:
-                out["dataset"] = title
-            bullets = _bullets(text)
-            data = next((b for b in bullets if b.startswith("Data:")), "")
-            if data:
-                out["citation"] = data[len("Data:"):].strip()
-            lic = re.search(r"License:?\s*([^.]*(?:\.\d[^.]*)*\.?)", text)
-            if lic:
-                out["license"] = " ".join(lic.group(1).split())
-            else:
-                m = re.search(r"\b(CC BY(?:-SA)? \d\.\d|MIT|GPL \(>= ?\d\))", text)
-                if m:
-                    out["license"] = m.group(1)
-            return out
-    return {}
+            return src
+    return None
+
+
+def provenance(path: Path) -> dict[str, str]:
+    """Metadata from the nearest ``SOURCE.md`` (beside the file, else up to 3 folders up).
+
+    Everything comes from that one file, never from a farther one: the title as
+    ``dataset``, the first ``- Data:`` bullet as ``citation``, the first licence
+    statement (``License:``/``Licence:``, or ``licensed``/``redistributed under ...``)
+    as ``license``, and the SOURCE.md's path as ``source_notes``. Empty when there is
+    none (a user's own file); no ``license`` key when that SOURCE.md states none.
+    """
+    src = nearest_source_md(path)
+    if src is None:
+        return {}
+    try:
+        from ..inputs import MAX_JSON_BYTES, read_input_bytes
+
+        text = read_input_bytes(src, "a SOURCE.md", MAX_JSON_BYTES).decode("utf-8", "replace")
+    except InputError:
+        return {"source_notes": str(src)}
+    out = {"source_notes": str(src)}
+    title = next((ln.lstrip("# ").strip() for ln in text.splitlines()
+                  if ln.startswith("# ")), "")
+    if title:
+        out["dataset"] = title
+    bullets = _bullets(text)
+    data = next((b for b in bullets if b.startswith("Data:")), "")
+    if data:
+        out["citation"] = data[len("Data:"):].strip()
+    lic = license_statement(text)
+    if lic:
+        out["license"] = lic
+    return out
+
+
+# "License: X." / "Licence: X." ; X ends at a full stop followed by a space or the block end
+_LICENSE_LABEL = re.compile(r"\blicen[cs]e\s*:\s*(.+?)(?:\.(?=\s|$)|$)", re.I)
+# "licensed under X", "which redistributes them under X", "released under the X"
+_LICENSE_UNDER = re.compile(r"\b(?:licen[cs]ed|redistribut\w*|released|distributed|published)"
+                            r"\b[^.;]{0,40}?\bunder\s+(?:the\s+)?(.+?)(?=[.;(](?:\s|$)|\s\(|;|$)",
+                            re.I)
+
+
+def _blocks(text: str) -> list[str]:
+    """Paragraphs and bullets of a Markdown text, each on one line."""
+    blocks: list[list[str]] = [[]]
+    for ln in text.splitlines():
+        s = ln.strip()
+        if not s or ln.startswith(("- ", "* ", "#")):
+            blocks.append([])
+        if s:
+            blocks[-1].append(s.lstrip("-* ").strip() if ln.startswith(("- ", "* ")) else s)
+    return [" ".join(b) for b in blocks if b]
+
+
+def license_statement(text: str) -> str | None:
+    """The first licence statement of a SOURCE.md text, whitespace collapsed.
+
+    >>> license_statement("# X\\n- Licence: MIT, copyright 2016 A.\\n- Also CC BY 4.0 data.")
+    'MIT, copyright 2016 A.'
+    >>> license_statement("- Copied from y, which redistributes them under CC BY 4.0 (note).")
+    'CC BY 4.0'
+    >>> license_statement("no statement here") is None
+    True
+    """
+    for block in _blocks(text):
+        m = _LICENSE_LABEL.search(block)
+        if m and m.group(1).strip():
+            lic = m.group(1).strip()
+            return lic + "." if m.group(0).rstrip().endswith(".") else lic
+        m = _LICENSE_UNDER.search(block)
+        if m and m.group(1).strip():
+            return m.group(1).strip().rstrip(".")
+    return None
 
 
 def _bullets(text: str) -> list[str]:
