@@ -159,6 +159,11 @@ def run_inertia(args) -> int:
     from ..identify import identify_inertia
     from . import print_json
 
+    from ..io.inputs import check_number_options
+
+    check_number_options(args, {"input_gain": ("--input-gain", None, None),
+                                "coherence_min": ("--coherence-min", None, 1.0),
+                                "band": ("--band", 0, None)})
     fit = identify_inertia(args.source, input_gain=args.input_gain, band=args.band,
                            coherence_min=args.coherence_min, viscous=args.viscous,
                            input=args.input, output=args.output)
@@ -180,6 +185,9 @@ def run_spring(args) -> int:
     from ..identify import identify_spring
     from . import print_json
 
+    from ..io.inputs import check_number_options
+
+    check_number_options(args, {"n_worm": ("--n-worm", 0, None), "n_spur": ("--n-spur", 0, None)})
     fit = identify_spring(_read(args.log), n_worm=args.n_worm, n_spur=args.n_spur)
     summ = fit.summary()
     if args.json:

@@ -132,3 +132,30 @@ def load_json_file(path: str | os.PathLike, what: str = "a JSON file",
     if _depth(data, max_depth) > max_depth:
         raise InputError(f"{path}: nested deeper than {max_depth} levels; expected {what}")
     return data
+
+
+def check_number_options(args, spec: dict) -> None:
+    """Refuse NaN, infinite or out-of-range numeric command-line options, naming the flag.
+
+    ``spec`` maps an ``args`` attribute to ``(flag, lo, hi)``: the value (or each value of
+    a list) must be finite and in ``(lo, hi]``; ``None`` bounds are open; an option
+    left at ``None`` is not checked.
+
+    >>> import argparse
+    >>> check_number_options(argparse.Namespace(n_spur=float("inf")), {"n_spur": ("--n-spur", 0, None)})
+    Traceback (most recent call last):
+    ...
+    rsea_design.errors.InputError: --n-spur: found inf, expected a finite number
+    """
+    import math
+
+    for attr, (flag, lo, hi) in spec.items():
+        value = getattr(args, attr, None)
+        if value is None:
+            continue
+        for v in (value if isinstance(value, (list, tuple)) else [value]):
+            if not math.isfinite(v):
+                raise InputError(f"{flag}: found {v!r}, expected a finite number")
+            if (lo is not None and v <= lo) or (hi is not None and v > hi):
+                rng = f"({'-inf' if lo is None else f'{lo:g}'}, {'inf' if hi is None else f'{hi:g}'}]"
+                raise InputError(f"{flag}: found {v:g}, expected a number in {rng}")

@@ -26,7 +26,8 @@ from typing import Sequence
 
 import numpy as np
 
-from ..errors import InputError, close_matches, did_you_mean
+from ..errors import InputError, RseaError, close_matches, did_you_mean
+
 from ..results import Result
 from .inputs import check_input_file
 from .logs import FRF_COLUMNS, LOG_COLUMNS, Log, _read_mat, _scan_csv, duplicates
@@ -45,6 +46,10 @@ _UNIT_SUFFIXES = {
 }
 _TIME_ALIASES = {"time", "time_s", "t_s", "time_ms", "t_ms", "times", "timestamp", "t [s]"}
 _MAX_LOCATIONS = 10  # per column and kind of problem; the rest are counted
+#: largest magnitude of a value in a log or FRF (SI units): beyond it arithmetic overflows
+MAX_ABS_VALUE = 1e100
+#: the frequencies an FRF file may hold [rad/s]: 1 microrad/s to 1 Grad/s
+W_RANGE_RAD_S = (1e-6, 1e9)
 
 
 def _num(x) -> str:
@@ -119,6 +124,11 @@ def _finite_problems(src: str, log: Log, lines, skip: dict[str, np.ndarray] | No
         if len(where) > _MAX_LOCATIONS:
             out.append(f"{src}: column '{name}': {len(where) - _MAX_LOCATIONS} more NaN/inf "
                        "values (expected finite numbers)")
+        huge = np.flatnonzero(np.isfinite(col) & (np.abs(col) > MAX_ABS_VALUE))
+        if len(huge):
+            out.append(f"{src}: {_where(lines, huge[0])}, column '{name}': found "
+                       f"{_num(col[huge[0]])} ({len(huge)} such value{'s' if len(huge) > 1 else ''}"
+                       f"), expected a magnitude of at most {MAX_ABS_VALUE:g} (SI units)")
     return out
 
 
@@ -266,6 +276,12 @@ def _frf_problems(log: Log, lines, skip) -> list[str]:
                        f"{_num(w[nonpos[0]])} ({len(nonpos)} such "
                        f"value{'s' if len(nonpos) > 1 else ''}), expected positive "
                        "frequencies [rad/s]")
+        lo, hi = W_RANGE_RAD_S
+        far = np.flatnonzero(np.isfinite(w) & (w > 0) & ((w < lo) | (w > hi)))
+        if len(far):
+            out.append(f"{src}: {_where(lines, far[0])}, column 'w': found {_num(w[far[0]])} "
+                       f"({len(far)} such value{'s' if len(far) > 1 else ''}), expected "
+                       f"frequencies from {lo:g} to {hi:g} rad/s")
         ok = np.flatnonzero(np.isfinite(w))
         d = np.diff(w[ok])
         for k in np.flatnonzero(d <= 0)[:_MAX_LOCATIONS]:
@@ -304,6 +320,8 @@ class FileReport(Result):
     problems: tuple[str, ...] = ()
     w_min_rad_s: float | None = None
     w_max_rad_s: float | None = None
+    #: for a JSON file: what it is, e.g. "uncertainty weight W(s) of order 2, 58 frequencies"
+    description: str = ""
 
     @property
     def ok(self) -> bool:
@@ -313,6 +331,8 @@ class FileReport(Result):
     def summary(self) -> str:
         """One line: path, kind, columns, samples, rate and duration (or frequency range)."""
         cols = ",".join(self.columns)
+        if self.kind in JSON_KINDS:
+            return f"{self.path}: {self.kind}: {self.description}"
         if self.kind == "frf":
             rng = (f", w {self.w_min_rad_s:.4g}..{self.w_max_rad_s:.4g} rad/s"
                    if self.w_min_rad_s is not None else "")
@@ -322,7 +342,126 @@ class FileReport(Result):
         return f"{self.path}: {self.kind}, columns {cols}, {self.samples} samples, {rate}, {dur}"
 
 
-_OK_SUFFIXES = (".csv", ".mat")
+_OK_SUFFIXES = (".csv", ".mat", ".json")
+
+#: the JSON formats validate recognises -> what writes them
+JSON_KINDS = {
+    "weight": "an uncertainty weight W(s) ('rsea-design uncertainty --json' or --out)",
+    "friction_map": "a steady-state speed/torque map ('rsea-design import epos --steady-state')",
+    "torque_controller": "a torque controller ('rsea-design synthesize --out', or --json)",
+}
+
+
+def _json_kind(data) -> str | None:
+    """Which documented JSON format a parsed document has the keys of, else None."""
+    if not isinstance(data, dict):
+        return None
+    keys = set(data)
+    if {"speed_rad_s", "torque_Nm"} <= keys:
+        return "friction_map"
+    if {"q_num", "q_den", "pid", "discrete"} <= keys or {"Q", "pid", "discrete"} <= keys:
+        return "torque_controller"
+    if {"num", "den"} <= keys:
+        return "weight"
+    return None
+
+
+def _json_report(path: Path) -> tuple[str, str, list[str], int, list[str]]:
+    """(kind, description, keys, count, problems) of a JSON file."""
+    from .inputs import load_json_file
+
+    expected = "; ".join(JSON_KINDS.values())
+    try:
+        data = load_json_file(path, "a JSON file of a documented format")
+    except InputError as err:
+        return "unknown", "", [], 0, [str(err)]
+    kind = _json_kind(data)
+    if kind is None:
+        found = (", ".join(sorted(map(str, data))[:12]) if isinstance(data, dict)
+                 else f"a JSON {type(data).__name__}")
+        return "unknown", "", [], 0, [f"{path}: a JSON file of no known format (found {found or 'no keys'}); "
+                                      f"expected {expected}"]
+    keys = list(data)
+    try:
+        if kind == "weight":
+            from ..uncertainty.weight import load_weight
+
+            w = load_weight(path)
+            fit = (f", max violation {w.max_violation_db:.3g} dB, mean excess "
+                   f"{w.mean_excess_db:.3g} dB" if w.w else ", no fit statistics (num, den only)")
+            return kind, (f"uncertainty weight W(s) of order {w.order}, {len(w.w)} frequencies"
+                          f"{fit}"), keys, len(w.w), []
+        if kind == "friction_map":
+            return kind, *_friction_map(path, data), []
+        return kind, *_controller(path, data), []
+    except RseaError as err:
+        return kind, "", keys, 0, [" ".join(str(err).split())]
+
+
+def _finite_list(path, key, v, min_len=1) -> list[float]:
+    if not isinstance(v, list) or len(v) < min_len or not all(
+            isinstance(x, (int, float)) and not isinstance(x, bool) for x in v):
+        raise InputError(f"{path}: key '{key}': found {_short(v)}, expected a list of at least "
+                         f"{min_len} number(s)")
+    arr = np.asarray(v, dtype=float)
+    if not np.all(np.isfinite(arr)):
+        raise InputError(f"{path}: key '{key}': found a non-finite value, expected finite numbers")
+    return list(arr)
+
+
+def _short(v) -> str:
+    text = repr(v)
+    return text if len(text) <= 60 else text[:57] + "..."
+
+
+def _friction_map(path: Path, data: dict) -> tuple[str, list[str], int]:
+    from .importers.epos import SteadyStateMap
+
+    try:
+        smap = SteadyStateMap.from_dict(data)
+    except (TypeError, ValueError, KeyError, AttributeError) as err:
+        raise InputError(f"{path}: not a valid steady-state map ({err})") from None
+    speed = _finite_list(path, "speed_rad_s", list(smap.speed_rad_s))
+    torque = _finite_list(path, "torque_Nm", list(smap.torque_Nm))
+    lengths = {k: len(getattr(smap, k)) for k in ("speed_rad_s", "torque_Nm", "torque_std_Nm",
+                                                  "n_samples", "n_dropped", "source_files")}
+    if len(set(lengths.values())) > 1:
+        desc = ", ".join(f"{k}: {n}" for k, n in lengths.items())
+        raise InputError(f"{path}: lists of different lengths ({desc}); expected one entry per run")
+    pos = sum(1 for x in speed if x > 0)
+    neg = sum(1 for x in speed if x < 0)
+    return (f"steady-state speed/torque map of {len(speed)} runs ({pos} at positive, {neg} at "
+            f"negative speed), speed {min(speed):.4g}..{max(speed):.4g} rad/s, torque "
+            f"{min(torque):.4g}..{max(torque):.4g} N m"), list(data), len(speed)
+
+
+def _controller(path: Path, data: dict) -> tuple[str, list[str], int]:
+    if "Q" in data:  # the synthesize --json summary
+        q = data.get("Q")
+        if not isinstance(q, dict):
+            raise InputError(f"{path}: key 'Q': found {_short(q)}, expected {{num, den}}")
+        num = _finite_list(path, "Q.num", q.get("num"))
+        den = _finite_list(path, "Q.den", q.get("den"), 2)
+        pid = data.get("pid")
+        if not isinstance(pid, dict):
+            raise InputError(f"{path}: key 'pid': found {_short(pid)}, expected {{KP, KI, KD}}")
+        gains = [_finite_list(path, f"pid.{k}", [pid.get(k)])[0] for k in ("KP", "KI", "KD")]
+        what = "synthesize --json summary"
+    else:
+        from ..synthesis.qfilter import TorqueController
+
+        try:
+            ctl = TorqueController.from_dict(data)
+        except (TypeError, ValueError, KeyError, AttributeError, IndexError) as err:
+            raise InputError(f"{path}: not a valid TorqueController ({' '.join(str(err).split())})"
+                             ) from None
+        num = _finite_list(path, "q_num", list(ctl.q_num))
+        den = _finite_list(path, "q_den", list(ctl.q_den), 2)
+        gains = [ctl.pid.KP, ctl.pid.KI, ctl.pid.KD]
+        what = "TorqueController"
+    return (f"{what}: Q(s) of order {len(den) - 1} (num {len(num)} coefficients), PID K_P = "
+            f"{gains[0]:.6g}, K_I = {gains[1]:.6g}, K_D = {gains[2]:.6g}; margins are "
+            "not re-verified here"), list(data), len(den) - 1
 
 
 def _mat_columns(path: Path) -> tuple[dict, dict, list[str]]:
@@ -381,6 +520,11 @@ def validate_file(path: str | Path) -> FileReport:
     suffix = path.suffix.lower()
     lines = None
     skip = None
+    if suffix == ".json":
+        kind, description, keys, n, problems_json = _json_report(path)
+        problems.extend(problems_json)
+        return FileReport(path=src, kind=kind, columns=tuple(keys), samples=n,
+                          problems=tuple(problems), description=description)
     if suffix == ".mat":
         try:
             metadata, cols, mat_problems = _mat_columns(path)
