@@ -31,7 +31,7 @@ MAX_JSON_DEPTH = 64
 
 
 def _mib(n: int) -> str:
-    return f"{n / 1024 ** 2:.4g} MiB"
+    return f"{n} bytes" if n < 1024 ** 2 else f"{n / 1024 ** 2:.4g} MiB"
 
 
 def check_input_file(path: str | os.PathLike, what: str = "a file",

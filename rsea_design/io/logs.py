@@ -293,7 +293,8 @@ def _head(path: Path, lines, empty):
 
 
 def _too_many_rows(path, empty, metadata, names, header_line, n) -> _CsvScan:
-    return dataclasses.replace(empty, metadata=metadata, names=names, header_line=header_line,
+    # no names: nothing downstream looks at the (unread) columns
+    return dataclasses.replace(empty, metadata=metadata, header_line=header_line,
                                problems=[f"{path}: about {n} data rows, more than the "
                                          f"{MAX_ROWS} accepted; expected a log of at most "
                                          f"{MAX_ROWS} rows (split it)"])
