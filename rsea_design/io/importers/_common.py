@@ -124,7 +124,7 @@ def provenance(path: Path) -> dict[str, str]:
 _LICENSE_LABEL = re.compile(r"\blicen[cs]e\s*:\s*(.+?)(?:\.(?=\s|$)|$)", re.I)
 # "licensed under X", "which redistributes them under X", "released under the X"
 _LICENSE_UNDER = re.compile(r"\b(?:licen[cs]ed|redistribut\w*|released|distributed|published)"
-                            r"\b[^.;]{0,40}?\bunder\s+(?:the\s+)?(.+?)(?=[.;(](?:\s|$)|\s\(|;|$)",
+                            r"\b[^.;]{0,40}?\bunder\s+(?:the\s+)?(.+?)(?=[.;](?:\s|$)|\s\((?![<>=\d])|;|$)",
                             re.I)
 
 
