@@ -783,4 +783,8 @@ def load_weight(path) -> UncertaintyWeight:
         raise InputError(f"{p}: malformed weight: {err}") from None
     if not weight.den or not any(weight.den) or not weight.num:
         raise InputError(f"{p}: 'den' and 'num' must be nonempty coefficient lists")
+    for key in ("num", "den"):
+        if not all(np.isfinite(c) for c in getattr(weight, key)):
+            raise InputError(f"{p}: key '{key}': found {list(getattr(weight, key))!r}, expected "
+                             "finite coefficients")
     return weight
