@@ -19,12 +19,17 @@ standard column (tau_mm, theta_M, tau_m_mNm); declare deliberate ones in
 '# extra_columns: name1, name2'.
 FRF file: w [rad/s] (positive, increasing) and re,im or mag_db,phase_deg; optional
 coherence in [0, 1].
+JSON (.json), recognised by their keys and checked by their loaders: an uncertainty
+weight W(s) (num, den: 'rsea-design uncertainty --json' or --out), a steady-state
+friction map (speed_rad_s, torque_Nm: 'rsea-design import epos --steady-state'), a
+torque controller ('rsea-design synthesize --out', or its --json summary).
+Only regular files are read (not folders, FIFOs or devices), at most 2 GiB (JSON 64 MiB).
 
 Exit status: 0 when every file is valid (one summary line per file: kind, columns,
 samples, rate, duration); 2 when any is not (one line per problem, on stderr, and
 the summary of the valid files on stdout). --json prints the reports instead:
 a list of {path, kind, columns, samples, rate_hz, duration_s, problems,
-w_min_rad_s, w_max_rad_s}.
+w_min_rad_s, w_max_rad_s, description}.
 """
 
 
@@ -35,7 +40,7 @@ def register(subparsers) -> None:
         description="Check time-series logs and FRF files (CSV or .mat) against the "
                     "project's formats and list every problem found.",
         epilog=_EPILOG, formatter_class=argparse.RawDescriptionHelpFormatter)
-    p.add_argument("files", nargs="+", metavar="FILE", help="log or FRF files (.csv, .mat)")
+    p.add_argument("files", nargs="+", metavar="FILE", help="log or FRF files (.csv, .mat) or JSON files (.json)")
     p.add_argument("--json", action="store_true", help="print the reports as JSON")
     p.set_defaults(func=run)
 
