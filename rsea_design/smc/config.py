@@ -234,6 +234,17 @@ class SmcConfig(_Strict):
     optimizer: OptimizerSection = OptimizerSection()
 
     @model_validator(mode="after")
+    def _check_cutoff(self):
+        from ..bench.rig import default_rig
+
+        ts = self.rig.sample_time_s or default_rig("rsea").sample_time_s
+        nyquist = 0.5 / ts
+        if not self.cost.cutoff_hz < nyquist:
+            raise ValueError(f"cost.cutoff_hz: found {self.cost.cutoff_hz:g} Hz, expected below "
+                             f"the Nyquist frequency {nyquist:g} Hz of rig.sample_time_s = {ts:g} s")
+        return self
+
+    @model_validator(mode="after")
     def _check_evaluate(self):
         ev = self.evaluate
         if ev is not None:

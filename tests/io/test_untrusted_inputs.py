@@ -297,3 +297,14 @@ def test_import_writes_a_log_validate_accepts(tmp_path, capsys):
     out = tmp_path / "mb.csv"
     assert main(["import", "motorbench", str(MOTORBENCH), "--out", str(out)]) == 0
     assert validate_file(out).ok
+
+
+def test_smc_cutoff_above_nyquist_is_one_line(tmp_path, capsys):
+    import yaml
+
+    doc = yaml.safe_load((ROOT / "studies" / "bae2011_rsea_smc.yaml").read_text(encoding="utf-8"))
+    doc["smc"].setdefault("cost", {})["cutoff_hz"] = 600.0  # rig: 1 kHz, Nyquist 500 Hz
+    f = tmp_path / "smc.yaml"
+    f.write_text(yaml.safe_dump(doc), encoding="utf-8")
+    one_line_error(capsys, ["smc", f], str(f), "cost.cutoff_hz: found 600 Hz, expected below "
+                   "the Nyquist frequency 500 Hz")
