@@ -20,7 +20,9 @@ The method follows the log:
     closed_loop_frf): Fourier coefficients of input and output at each dwell frequency
     over its settled segment; coherence = sinusoid-fit quality;
   - metadata period_samples or --period-samples (periodic multisine): H1 averaged over
-    the periods at the excited lines, with coherence across periods;
+    the periods at the excited lines, with coherence across periods; the last period is
+    dropped with --drop-last or the log's metadata 'drop_last_period: true' (the FRF's
+    metadata then says last_period_dropped: true);
   - otherwise (chirp, noise): Welch H1 with magnitude-squared coherence.
 Input and output columns come from the log's 'input'/'output' metadata, else
 --input/--output (default tau_m -> theta_m).
@@ -66,8 +68,15 @@ def run(args) -> int:
                              "not a log; expected a time-series log (t and the input and output "
                              "columns) to estimate an FRF from")
         log = read_log(path)
+        # the log's own 'drop_last_period: true' (e.g. the motor bench's) counts as --drop-last
+        drop = args.drop_last or (
+            str(log.metadata.get("drop_last_period", "")).strip().lower() == "true"
+            and (args.period_samples is not None or "period_samples" in log.metadata))
         frf = frf_from_file_or_log(log, input=args.input, output=args.output, nperseg=args.nperseg,
-                                   period_samples=args.period_samples, drop_last=args.drop_last)
+                                   period_samples=args.period_samples, drop_last=drop)
+        if drop:
+            frf = type(frf)(frf.w_rad_s, frf.response, frf.coherence,
+                            {**frf.metadata, "last_period_dropped": "true"}, frf.source)
         frfs.append((path, frf))
     # output names come from each input's own file name, numbered when two share it; never
     # from the log's content (metadata such as amplitude_Nm is data, not a path)

@@ -308,3 +308,18 @@ def test_smc_cutoff_above_nyquist_is_one_line(tmp_path, capsys):
     f.write_text(yaml.safe_dump(doc), encoding="utf-8")
     one_line_error(capsys, ["smc", f], str(f), "cost.cutoff_hz: found 600 Hz, expected below "
                    "the Nyquist frequency 500 Hz")
+
+
+def test_frf_honours_the_logs_drop_last_period(tmp_path, capsys):
+    log = tmp_path / "mb.csv"
+    assert main(["import", "motorbench", str(MOTORBENCH), "--out", str(log)]) == 0
+    assert read_log(log).metadata["drop_last_period"] == "true"
+    assert main(["frf", str(log), "--out", str(tmp_path / "o")]) == 0
+    capsys.readouterr()
+    from rsea_design.io import read_frf
+
+    with_meta = read_frf(tmp_path / "o" / "mb_frf.csv")
+    assert with_meta.metadata["last_period_dropped"] == "true"
+    assert main(["frf", str(log), "--drop-last", "--out", str(tmp_path / "p")]) == 0
+    flag = read_frf(tmp_path / "p" / "mb_frf.csv")
+    np.testing.assert_array_equal(with_meta.response, flag.response)  # same as --drop-last
