@@ -65,6 +65,10 @@ def run(args) -> int:
     from ..export import export_results, load_design, trajectory_from_log
     from . import print_json
 
+    from ..io.atomic import refuse_overwriting_inputs
+
+    for flag in ("--header", "--source"):
+        refuse_overwriting_inputs(getattr(args, flag[2:]), [args.results, *(args.log or [])], flag)
     trajs = None
     if args.log:
         from ..io import read_log

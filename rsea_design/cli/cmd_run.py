@@ -51,6 +51,9 @@ def run(args) -> int:
     from . import print_json
 
     out = args.out or str(Path("reports") / "out" / Path(args.study).stem)
+    from ..io.atomic import refuse_overwriting_inputs
+
+    refuse_overwriting_inputs(out, [args.study])
     res = run_study(args.study, out, force=args.force, quiet=args.quiet)
     info = {"results": str(res.results_path),
             "report": str(res.report_path) if res.report_path else None,

@@ -323,3 +323,19 @@ def test_frf_honours_the_logs_drop_last_period(tmp_path, capsys):
     assert main(["frf", str(log), "--drop-last", "--out", str(tmp_path / "p")]) == 0
     flag = read_frf(tmp_path / "p" / "mb_frf.csv")
     np.testing.assert_array_equal(with_meta.response, flag.response)  # same as --drop-last
+
+
+@pytest.mark.parametrize("argv", [
+    ["export", "{res}", "--header", "{res}"],
+    ["export", "{res}", "--header", "{here}/x.h", "--source", "{res}"],
+    ["run", "{study}", "--out", "{study}"],
+])
+def test_export_and_run_outputs_never_overwrite_inputs(tmp_path, capsys, argv):
+    res = tmp_path / "results.json"
+    res.write_text("{}", encoding="utf-8")
+    study = tmp_path / "study.yaml"
+    study.write_text("name: x\n", encoding="utf-8")
+    before = {p: p.read_bytes() for p in (res, study)}
+    one_line_error(capsys, [a.format(res=res, study=study, here=tmp_path) for a in argv],
+                   "is the input")
+    assert {p: p.read_bytes() for p in before} == before
