@@ -394,12 +394,61 @@ def _parse_csv(path: Path) -> tuple[dict[str, str], list[str], np.ndarray, int]:
     return scan.metadata, scan.names, scan.data, scan.header_line
 
 
+#: most bytes the variables of a .mat file may hold once decompressed (16 M doubles, e.g.
+#: 10^6 rows of 16 columns); loading and checking take several times this in memory
+MAX_MAT_DECODED_BYTES = 128 * 1024 ** 2
+
+
+def _check_mat_size(path: Path) -> None:
+    """Refuse a .mat file whose variables decompress to more than :data:`MAX_MAT_DECODED_BYTES`.
+
+    A MAT v5 file stores each variable as a data element, compressed (zlib) or not: the
+    elements are walked and every compressed one is inflated in 1 MiB steps that are
+    counted and discarded, so a small file that inflates to gigabytes (a zip bomb) is
+    refused after at most the bound's worth of work, before ``scipy.io.loadmat`` would
+    hold it all in memory. Other layouts (v4, v7.3/HDF5) are left to scipy.
+    """
+    import struct
+    import zlib
+
+    from .inputs import read_input_bytes
+
+    raw = read_input_bytes(path, "a MATLAB .mat file")
+    if len(raw) < 128 or raw[126:128] not in (b"IM", b"MI"):
+        return
+    end = "<" if raw[126:128] == b"IM" else ">"
+    total = 0
+    pos = 128
+    while pos + 8 <= len(raw):
+        typ, nbytes = struct.unpack(end + "II", raw[pos:pos + 8])
+        if typ >> 16:  # small data element: its data sits in the tag
+            pos += 8
+            continue
+        if typ == 15:  # miCOMPRESSED
+            d = zlib.decompressobj()
+            data = raw[pos + 8:pos + 8 + nbytes]
+            try:
+                while data and total <= MAX_MAT_DECODED_BYTES:
+                    total += len(d.decompress(data, 1 << 20))
+                    data = d.unconsumed_tail
+            except zlib.error:
+                return  # corrupt: scipy reports it
+            pos += 8 + nbytes
+        else:
+            total += nbytes
+            pos += 8 + nbytes + (-nbytes) % 8
+        if total > MAX_MAT_DECODED_BYTES:
+            from .inputs import _mib
+
+            raise InputError(f"{path}: its variables decompress to more than "
+                             f"{_mib(MAX_MAT_DECODED_BYTES)}; expected a .mat log or FRF file of "
+                             "at most that size")
+
+
 def _read_mat(path: Path) -> tuple[dict[str, str], dict[str, np.ndarray]]:
     import scipy.io
 
-    from .inputs import check_input_file
-
-    check_input_file(path, "a MATLAB .mat file")
+    _check_mat_size(path)
     try:
         raw = scipy.io.loadmat(str(path), squeeze_me=True)
     except Exception as err:  # scipy raises several types for non-MAT input

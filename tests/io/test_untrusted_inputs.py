@@ -339,3 +339,23 @@ def test_export_and_run_outputs_never_overwrite_inputs(tmp_path, capsys, argv):
     one_line_error(capsys, [a.format(res=res, study=study, here=tmp_path) for a in argv],
                    "is the input")
     assert {p: p.read_bytes() for p in before} == before
+
+
+def test_mat_zip_bomb_is_refused_before_loading(tmp_path, monkeypatch):
+    import scipy.io
+
+    import rsea_design.io.logs as logs
+
+    f = tmp_path / "bomb.mat"
+    scipy.io.savemat(str(f), {"t": np.zeros(200_000)}, do_compression=True)  # 1.6 MB inflated
+    assert f.stat().st_size < 20_000
+    monkeypatch.setattr(logs, "MAX_MAT_DECODED_BYTES", 1_000_000)
+    msg = f"{f}: its variables decompress to more than 1000000 bytes; expected a .mat log"
+    with pytest.raises(InputError, match=msg):
+        read_log(f)
+    (problem,) = validate_file(f).problems
+    assert problem.startswith(msg)
+    small = tmp_path / "ok.mat"
+    scipy.io.savemat(str(small), {"t": np.arange(150) * 1e-3, "tau_m": np.zeros(150)},
+                     do_compression=True)
+    assert read_log(small).n_samples == 150  # within the bound: read as before
