@@ -758,6 +758,8 @@ def load_weight(path) -> UncertaintyWeight:
     from ..io.inputs import load_json_file
 
     p = Path(path)
+    if not p.exists():
+        raise InputError(f"{p}: cannot read the weight file (no such file)")
     # regular file, bounded size, UTF-8, bounded nesting: else one InputError naming the file
     data = load_json_file(p, "a weight JSON (the output of 'rsea-design uncertainty --json')")
     if not isinstance(data, dict):
