@@ -640,8 +640,16 @@ def read_yaml(path: str | Path, what: str = "study file") -> dict:
     path = Path(path)
     if not path.is_file():
         raise ConfigError(f"{path}: {what} not found")
-    try:
-        raw = yaml.safe_load(path.read_text(encoding="utf-8"))
+    from ..errors import RseaError
+    from ..io.inputs import MAX_JSON_BYTES, read_input_text
+
+    try:  # a regular file of bounded size, UTF-8 (else one line naming the byte)
+        text = read_input_text(path, f"a {what} (YAML)", MAX_JSON_BYTES)
+        raw = yaml.safe_load(text)
+    except RseaError as err:
+        raise ConfigError(str(err)) from None
+    except RecursionError:
+        raise ConfigError(f"{path}: not valid YAML (nested too deeply); expected a {what}") from None
     except yaml.YAMLError as err:
         raise ConfigError(f"{path}: not valid YAML ({yaml_problem(err)})") from None
     if not isinstance(raw, dict):

@@ -359,3 +359,13 @@ def test_mat_zip_bomb_is_refused_before_loading(tmp_path, monkeypatch):
     scipy.io.savemat(str(small), {"t": np.arange(150) * 1e-3, "tau_m": np.zeros(150)},
                      do_compression=True)
     assert read_log(small).n_samples == 150  # within the bound: read as before
+
+
+@pytest.mark.parametrize("cmd", ["run", "smc"])
+def test_yaml_decoding_and_depth_are_one_line(tmp_path, capsys, cmd):
+    bad = tmp_path / "bad.yaml"
+    bad.write_bytes(b"name: \xff\n")
+    one_line_error(capsys, [cmd, bad], str(bad), "byte 6 (0xff) is not UTF-8")
+    deep = tmp_path / "deep.yaml"
+    deep.write_text("a: " + "[" * 20000 + "]" * 20000 + "\n", encoding="utf-8")
+    one_line_error(capsys, [cmd, deep], str(deep), "nested too deeply")
