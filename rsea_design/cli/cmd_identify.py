@@ -1,4 +1,4 @@
-"""``rsea-design identify friction|inertia|spring``: estimates with standard errors from logs."""
+"""``rsea-design identify friction|inertia|two-mass|spring``: estimates with standard errors from logs."""
 
 from __future__ import annotations
 
@@ -17,7 +17,8 @@ identify friction LOG [--method simulation|regression]
     The current-loop lag and transport delay between tau_m and the shaft default to the
     log's rig_current_lag_s / rig_delay_samples x rig_sample_time_s metadata (else 0).
   A steady-state friction map instead: give a folder of Maxon EPOS Studio exports (one
-    constant-speed run per *.csv file) or several such files. Fits a1, a2, a3 by weighted
+    constant-speed run per *.csv file) or several such files, or the MAP.json that
+    'rsea-design import epos ... --steady-state --out MAP.json' writes. Fits a1, a2, a3 by weighted
     least squares (and the Stribeck extension, chosen by the rule it reports); IE is null
     (constant speeds do not identify it).
   JSON keys: a1 [N m], a2 [N m], a3 [N m s/rad], IE [kg m^2], stderr (same keys),
@@ -31,6 +32,21 @@ identify inertia LOG_OR_FRF [--input-gain G]
     without it a non-torque input gives IE per unit of input (said in the output).
   JSON keys: IE, stderr, band_rad_s [lo, hi], plus units, per_unit, n_lines.
 
+    With no --band, the band is found: all coherent lines for a rigid body; when |H| w^2
+    departs from its low-frequency level by more than 6 dB (an anti-resonance or resonance of
+    a compliant drive), only the lines below half that mode where |H| w^2 stays within 0.5 dB
+    of that level (a warning says so). A fit whose rms residual exceeds 1 dB warns too
+    (stderr, and JSON diagnostics).
+  JSON keys also: band_source, first_mode_rad_s, residual_bound_db, diagnostics.
+
+identify two-mass LOG_OR_FRF [--band LO HI] [--input-gain G]
+    The motor side of a compliant drive (motor, coupling, load):
+    H = (1/(J s^2)) (s^2/wz^2 + 2 zeta_z s/wz + 1) / (s^2/wp^2 + 2 zeta_p s/wp + 1),
+    fitted in log magnitude; default band the coherent lines up to twice the first resonance.
+  JSON keys: rigid_level (1/J, |H| w^2 at low frequency), J, fz_Hz, zeta_z (anti-resonance),
+    fp_Hz, zeta_p (resonance), wz_rad_s, wp_rad_s, stderr (same keys), band_rad_s,
+    rms_residual_db, units, per_unit, input, output, n_lines, diagnostics.
+
 identify spring LOG
     A spring-test log (tau_o [N m] from the load cell, theta_m and theta_h [rad]).
     cRSEA: tau_o = N_S k (theta_m/N_W - N_S theta_h), the ratios from the log's parameter
@@ -43,7 +59,7 @@ one line on stderr naming the missing excitation; exit status 2.
 
 
 def register(subparsers) -> None:
-    """Add ``identify`` with its ``friction``, ``inertia`` and ``spring`` subcommands."""
+    """Add ``identify`` with its ``friction``, ``inertia``, ``two-mass`` and ``spring`` subcommands."""
     p = subparsers.add_parser(
         "identify", help="friction, inertia or spring constant (with standard errors) from a log",
         description="Identify the actuator's friction law and inertia, its extended inertia, or "
@@ -80,6 +96,22 @@ def register(subparsers) -> None:
     i.add_argument("--output", default=None, help="output column of a log (default theta_m)")
     i.add_argument("--json", action="store_true", help="print the result as JSON")
     i.set_defaults(func=run_inertia)
+
+    t = sub.add_parser("two-mass", help="rigid level, anti-resonance and resonance of a compliant drive",
+                       description="Two-mass fit (1/(J s^2)) (anti-resonance)/(resonance) of an "
+                                   "open-loop log or FRF file, in log magnitude.",
+                       epilog=_EPILOG, formatter_class=argparse.RawDescriptionHelpFormatter)
+    t.add_argument("source", metavar="LOG_OR_FRF", help="open-loop log or FRF file")
+    t.add_argument("--input-gain", type=float, default=None, metavar="G",
+                   help="N m per unit of the logged input (J in kg m^2)")
+    t.add_argument("--coherence-min", type=float, default=0.8, metavar="C",
+                   help="leave out lines with coherence below C (default 0.8)")
+    t.add_argument("--band", type=float, nargs=2, default=None, metavar=("LO", "HI"),
+                   help="use only lines in [LO, HI] rad/s (default up to twice the first resonance)")
+    t.add_argument("--input", default=None, help="input column of a log (default tau_m)")
+    t.add_argument("--output", default=None, help="output column of a log (default theta_m)")
+    t.add_argument("--json", action="store_true", help="print the result as JSON")
+    t.set_defaults(func=run_two_mass)
 
     s = sub.add_parser("spring", help="spring constant k and linearity from a spring test",
                        description="Spring constant k (with standard error) and linearity from the "
@@ -154,15 +186,27 @@ def run_friction(args) -> int:
     return 0
 
 
+def _warn(diagnostics) -> None:
+    import sys
+
+    for d in diagnostics:
+        print(f"warning: {d}", file=sys.stderr)
+
+
 def run_inertia(args) -> int:
     """I_E from an open-loop log or FRF file."""
+    import warnings
+
     from ..identify import identify_inertia
     from . import print_json
 
-    fit = identify_inertia(args.source, input_gain=args.input_gain, band=args.band,
-                           coherence_min=args.coherence_min, viscous=args.viscous,
-                           input=args.input, output=args.output)
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore")  # in the result's diagnostics, printed below
+        fit = identify_inertia(args.source, input_gain=args.input_gain, band=args.band,
+                               coherence_min=args.coherence_min, viscous=args.viscous,
+                               input=args.input, output=args.output)
     summ = fit.summary()
+    _warn(fit.diagnostics)
     if args.json:
         print_json(summ)
         return 0
@@ -172,6 +216,34 @@ def run_inertia(args) -> int:
     print(f"  band {lo:.4g} to {hi:.4g} rad/s, {summ['n_lines']} lines, rms residual {summ['rms_residual_db']:.3g} dB")
     if "note" in summ:
         print(f"  note: {summ['note']}")
+    return 0
+
+
+def run_two_mass(args) -> int:
+    """The two-mass fit of an open-loop log or FRF file."""
+    import warnings
+
+    from ..identify import identify_two_mass
+    from . import print_json
+
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore")  # in the result's diagnostics, printed below
+        fit = identify_two_mass(args.source, band=args.band, coherence_min=args.coherence_min,
+                                input_gain=args.input_gain, input=args.input, output=args.output)
+    summ = fit.summary()
+    _warn(fit.diagnostics)
+    if args.json:
+        print_json(summ)
+        return 0
+    se = summ["stderr"]
+    print(f"two-mass fit from {fit.source or args.source} ({summ['input']} -> {summ['output']})")
+    print(f"  rigid level 1/J = {_fmt(summ['rigid_level'], se['rigid_level'])}   ({summ['units']['rigid_level']})")
+    print(f"  J = {_fmt(summ['J'], se['J'], summ['units']['J'])}")
+    print(f"  anti-resonance {_fmt(summ['fz_Hz'], se['fz_Hz'], 'Hz')}, zeta {_fmt(summ['zeta_z'], se['zeta_z'])}")
+    print(f"  resonance      {_fmt(summ['fp_Hz'], se['fp_Hz'], 'Hz')}, zeta {_fmt(summ['zeta_p'], se['zeta_p'])}")
+    lo, hi = summ["band_rad_s"]
+    print(f"  band {lo:.4g} to {hi:.4g} rad/s, {summ['n_lines']} lines, rms residual "
+          f"{summ['rms_residual_db']:.3g} dB")
     return 0
 
 

@@ -223,6 +223,11 @@ def h1_frf(log: Log, input: str, output: str, nperseg: int | None = None,
     nperseg = int(min(nperseg, n))
     if nperseg < 8:
         raise InputError(f"nperseg: found {nperseg}, expected at least 8 samples per segment")
+    if (n - nperseg) // (nperseg // 2) + 1 < 2:
+        raise IdentificationError(
+            f"{_name(log)}: {n} samples give one Welch segment of {nperseg}; too short for an H1 "
+            "FRF, whose coherence needs at least 2 averaged segments (one segment gives coherence 1 "
+            "whatever the data): give a longer record or a smaller --nperseg")
     fs = 1.0 / h
     kw = dict(fs=fs, window="hann", nperseg=nperseg, detrend=detrend)
     f, puu = signal.welch(u, **kw)
@@ -263,6 +268,14 @@ def _period_spectra(log: Log, input: str, output: str, period_samples: int,
         raise IdentificationError(
             f"{_name(log)}: {len(u)} samples hold {len(u) // n} whole period(s) of {n} samples"
             f"{' (the last dropped)' if drop_last else ''}, skipping {first}; expected at least one")
+    if detrend and n_per - first < 2 and (n_per * n >= y.size):
+        # one period and no sample after it: its drift cannot be told from its periodic part
+        # (a one-sample step is no estimate of it; FRFs 9x to 238x off were seen that way)
+        raise IdentificationError(
+            f"{_name(log)}: {len(u)} samples hold {len(u) // n} whole period(s) of {n} samples"
+            f"{' (the last dropped)' if drop_last else ''}, skipping {first}: too short for a "
+            "periodic FRF with drift removal, which needs at least 2 periods (the drift of a period "
+            "is read from the start of the next); give the whole record, not one period")
     idx = slice(first * n, n_per * n)
     yp = y[idx].reshape(-1, n).copy()
     if detrend:
@@ -372,6 +385,63 @@ def mean_periodic_frf(log: Log, input: str, output: str, period_samples: int,
                metadata=_pass_metadata(log, meta), source=log.source)
 
 
+def drop_last_from(log: Log, drop_last: bool = False) -> bool:
+    """``drop_last`` or the log's ``drop_last_period`` metadata (true/yes/1), e.g. a motorbench import."""
+    if drop_last:
+        return True
+    val = str(log.metadata.get("drop_last_period", "")).strip().lower()
+    if val in ("", "false", "no", "0"):
+        return False
+    if val in ("true", "yes", "1"):
+        return True
+    raise InputError(f"{_name(log)}: metadata 'drop_last_period': found {val!r}, expected true or false")
+
+
+def excited_lines(log: Log, period_samples: int) -> np.ndarray | None:
+    """FFT line indices of the log's ``excited_lines_hz`` metadata, or None when it has none.
+
+    The metadata is a list of frequencies [Hz] (``13 17 21``, commas allowed) or a range
+    ``a..b`` stepped by ``excited_line_spacing_hz`` (default one line, 1/period). Line l of
+    a period of N samples at step dt is at l / (N dt) Hz; a frequency that is not on a line
+    is refused.
+    """
+    text = str(log.metadata.get("excited_lines_hz", "")).strip()
+    if not text:
+        return None
+    h = float(np.median(np.diff(np.asarray(log["t"], float)))) if "t" in log.columns else None
+    if not h or h <= 0:
+        return None
+    df = 1.0 / (int(period_samples) * h)
+    bad = (f"{_name(log)}: metadata 'excited_lines_hz': found {text!r}, expected frequencies [Hz] "
+           "('13 17 21') or a range 'a..b' (step excited_line_spacing_hz)")
+    try:
+        if ".." in text:
+            a, b = (float(v) for v in text.split(".."))
+            step = float(log.metadata.get("excited_line_spacing_hz", df))
+            if not step > 0:
+                raise ValueError
+            f = np.arange(a, b + step / 2, step)
+        else:
+            f = np.array([float(v) for v in text.replace(",", " ").split()])
+    except ValueError:
+        raise InputError(bad) from None
+    if f.size == 0 or not np.all(np.isfinite(f)) or np.any(f <= 0):
+        raise InputError(bad)
+    lines = f / df
+    off = np.abs(lines - np.round(lines))
+    if np.any(off > 1e-3):
+        k = int(np.argmax(off))
+        raise InputError(f"{_name(log)}: metadata 'excited_lines_hz': {f[k]:g} Hz is not on an FFT line "
+                         f"of the {int(period_samples)}-sample period (spacing {df:g} Hz)")
+    return np.round(lines).astype(int)
+
+
+def periods_used(log: Log, period_samples: int, drop_last: bool) -> tuple[int, int]:
+    """(whole periods after the dropped one, periods skipped as a transient: 1 when more than 2)."""
+    n_per = log.n_samples // int(period_samples) - int(drop_last)
+    return n_per, 1 if n_per > 2 else 0
+
+
 def signals_and_period(log: Log, input: str | None = None, output: str | None = None,
                        period_samples: int | None = None) -> tuple[str, str, int | None]:
     """Input and output column names and the period (samples) of a log, from its metadata.
@@ -430,13 +500,22 @@ def frf_from_file_or_log(path: str | Path | Log, input: str | None = None, outpu
     if "dwell_w_rad_s" in log.metadata:
         return sine_dwell_frf(log)
     u, y, period_samples = signals_and_period(log, input, output, period_samples)
+    drop_last = drop_last_from(log, drop_last)
     if period_samples is not None:
         if int(period_samples) < 4:
             raise InputError(f"{_name(log)}: period_samples: found {period_samples}, expected at "
                              "least 4 samples per period")
-        n_per = log.n_samples // int(period_samples) - int(drop_last)
+        n_per, skip = periods_used(log, int(period_samples), drop_last)
+        if n_per - skip < 2:
+            raise IdentificationError(
+                f"{_name(log)}: {log.n_samples} samples hold {n_per} whole period(s) of "
+                f"{int(period_samples)} samples{' after dropping the last' if drop_last else ''}; "
+                "too short for a periodic FRF, which needs at least 2 periods (its coherence and "
+                "drift removal compare periods; one period gives coherence 1 whatever the data): "
+                "give the whole record")
         frf = mean_periodic_frf(log, u, y, int(period_samples), drop_last=drop_last,
-                                skip_periods=1 if n_per > 2 else 0, detrend=True)
+                                skip_periods=skip, detrend=True,
+                                lines=excited_lines(log, int(period_samples)))
         if band is not None:
             keep = (frf.w_rad_s >= band[0]) & (frf.w_rad_s <= band[1])
             frf = Frf(frf.w_rad_s[keep], frf.response[keep], frf.coherence[keep], frf.metadata,

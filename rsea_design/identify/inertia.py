@@ -32,11 +32,54 @@ import numpy as np
 from ..errors import IdentificationError, InputError
 from ..io import Frf, Log
 from ..results import Result
-from .frf import (_have_validator, frf_from_file_or_log, h1_frf, is_frf_file, mean_periodic_frf,
-                  signals_and_period)
+from .frf import (_have_validator, drop_last_from, excited_lines, frf_from_file_or_log, h1_frf, is_frf_file,
+                  mean_periodic_frf, signals_and_period)
 
 #: the input columns that are torques [N m] (input_gain 1 unless given)
 TORQUE_INPUTS = ("tau_m", "tau_d", "tau_o")
+#: bound on the RMS log-magnitude residual of the rigid-body fit [dB]: above it the fit warns
+#: (a rigid body fitted where it holds leaves well under 1 dB: 0.05-0.3 dB on the bench logs)
+RESIDUAL_BOUND_DB = 1.0
+#: a departure of |H| w^2 from its low-frequency level by more than this [dB] is a mode
+#: (anti-resonance or resonance of a compliant drive), not a rigid body
+MODE_DB = 6.0
+#: the automatic band keeps the lines, from the lowest up, whose |H| w^2 stays within this of
+#: the low-frequency level [dB], and at most half the first mode's frequency
+FLAT_DB = 0.5
+
+
+class InertiaFitWarning(UserWarning):
+    """The rigid-body fit is poor (residual above :data:`RESIDUAL_BOUND_DB`) or the band was cut."""
+
+
+def _running_median(x: np.ndarray, k: int = 5) -> np.ndarray:
+    h = k // 2
+    return np.array([np.median(x[max(0, i - h):i + h + 1]) for i in range(x.size)])
+
+
+def first_mode(w: np.ndarray, level_db: np.ndarray) -> tuple[int | None, float, int]:
+    """The first mode of a rigid-body response, from 20 log10(|H| w^2) at increasing w.
+
+    Returns ``(i_mode, l0_db, j_flat)``: the index of the first mode (the extreme of the
+    first excursion of the smoothed level beyond :data:`MODE_DB` from its low-frequency
+    value ``l0_db``, the median of the 5 lowest lines), None when there is none, and the
+    last index up to which the level stays within :data:`FLAT_DB` of ``l0_db``.
+    """
+    d = _running_median(np.asarray(level_db, float))
+    l0 = float(np.median(d[:min(5, d.size)]))
+    dev = np.abs(d - l0)
+    out = np.flatnonzero(dev > FLAT_DB)
+    j_flat = int(out[0]) - 1 if out.size else d.size - 1
+    big = np.flatnonzero(dev > MODE_DB)
+    if not big.size:
+        return None, l0, j_flat
+    i0 = int(big[0])
+    i1 = i0
+    while i1 + 1 < d.size and dev[i1 + 1] > MODE_DB:
+        i1 += 1
+    raw = np.abs(np.asarray(level_db, float) - l0)     # the extreme of the unsmoothed level
+    lo, hi = max(0, i0 - 2), min(d.size, i1 + 3)
+    return lo + int(np.argmax(raw[lo:hi])), l0, j_flat
 
 
 @dataclasses.dataclass(frozen=True)
@@ -74,6 +117,9 @@ class InertiaFit(Result):
     coherence: tuple[float, ...]
     used: tuple[bool, ...]
     source: str = ""
+    band_source: str = "given"
+    first_mode_rad_s: float = float("nan")
+    diagnostics: tuple[str, ...] = ()
 
     def model(self, w) -> np.ndarray:
         """The fitted response (per unit of input) at w [rad/s]."""
@@ -96,6 +142,10 @@ class InertiaFit(Result):
             out["b"] = self.b_Nm_s_per_rad
         if self.per_unit_note:
             out["note"] = self.per_unit_note
+        out["band_source"] = self.band_source
+        out["first_mode_rad_s"] = self.first_mode_rad_s if math.isfinite(self.first_mode_rad_s) else None
+        out["residual_bound_db"] = RESIDUAL_BOUND_DB
+        out["diagnostics"] = list(self.diagnostics)
         return out
 
 
@@ -116,6 +166,12 @@ class TwoMassFit(Result):
     w_rad_s: tuple[float, ...]
     mag_db: tuple[float, ...]
     source: str = ""
+    input: str = ""
+    output: str = ""
+    input_gain: float = 1.0
+    input_gain_known: bool = False
+    band_source: str = "given"
+    diagnostics: tuple[str, ...] = ()
 
     def model(self, w) -> np.ndarray:
         """The fitted response at w [rad/s]."""
@@ -124,6 +180,32 @@ class TwoMassFit(Result):
         num = s**2 / wz**2 + 2 * self.zeta_z * s / wz + 1
         den = s**2 / wp**2 + 2 * self.zeta_p * s / wp + 1
         return num / den / (self.J_per_input_unit * s**2)
+
+    def summary(self) -> dict:
+        """The CLI's JSON (``identify two-mass``): rigid level, J, the mode pair, stderr, diagnostics."""
+        known = self.input_gain_known
+        g = self.input_gain
+        se = self.stderr
+        unit = f"({self.input or 'input'} unit)"
+        out = {"rigid_level": self.rigid_level_per_input_unit,
+               "J": self.J_per_input_unit * g if known else self.J_per_input_unit,
+               "fz_Hz": self.fz_Hz, "zeta_z": self.zeta_z, "fp_Hz": self.fp_Hz, "zeta_p": self.zeta_p,
+               "wz_rad_s": 2 * math.pi * self.fz_Hz, "wp_rad_s": 2 * math.pi * self.fp_Hz,
+               "stderr": {"rigid_level": se["rigid_level_per_input_unit"],
+                          "J": se["J_per_input_unit"] * (g if known else 1.0),
+                          "fz_Hz": se["fz_Hz"], "zeta_z": se["zeta_z"], "fp_Hz": se["fp_Hz"],
+                          "zeta_p": se["zeta_p"], "wz_rad_s": 2 * math.pi * se["fz_Hz"],
+                          "wp_rad_s": 2 * math.pi * se["fp_Hz"]},
+               "units": {"rigid_level": f"rad/s^2 per {unit}: |H| w^2 below the anti-resonance, 1/J",
+                         "J": "kg m^2" if known else f"{unit} s^2/rad, per unit of input",
+                         "fz_Hz": "Hz (anti-resonance)", "fp_Hz": "Hz (resonance)",
+                         "zeta_z": "1", "zeta_p": "1", "band_rad_s": "rad/s"},
+               "per_unit": not known, "input": self.input, "output": self.output,
+               "input_gain": g if known else None, "band_rad_s": list(self.band_rad_s),
+               "band_source": self.band_source, "n_lines": len(self.w_rad_s),
+               "rms_residual_db": self.rms_residual_db, "residual_bound_db": RESIDUAL_BOUND_DB,
+               "source": self.source, "diagnostics": list(self.diagnostics)}
+        return out
 
 
 def _band_mask(frf: Frf, band, coherence_min):
@@ -149,7 +231,11 @@ def fit_inertia(frf: Frf, band: tuple[float, float] | None = None, coherence_min
     frf : Frf
         Response from the input (torque, or a current) to the motor angle [rad].
     band : (lo, hi), optional
-        Lines to use [rad/s]; default all lines with coherence >= ``coherence_min``.
+        Lines to use [rad/s]. Default: the rigid-body band, found from the lines with
+        coherence >= ``coherence_min``: all of them when |H| w^2 shows no mode (no
+        departure beyond :data:`MODE_DB` from its low-frequency level); else the lines
+        from the lowest up that stay within :data:`FLAT_DB` of that level and below half
+        the first mode (anti-resonance or resonance; a warning says so).
     coherence_min : float
         Lines with lower coherence are left out (ignored when the FRF has none).
     input_gain : float, optional
@@ -193,6 +279,49 @@ def fit_inertia(frf: Frf, band: tuple[float, float] | None = None, coherence_min
         coh = "" if frf.coherence is None else f" with coherence >= {coherence_min:g}"
         raise IdentificationError(f"{name}: {n} line(s){coh} in the band; missing excitation: the "
                                   "inertia fit needs at least 2 coherent lines (3 with viscous)")
+    # a rigid body falls at 40 dB/decade: a response that does not (a closed-loop FRF, a
+    # spring test) cannot give an inertia, however well a line fits it
+    wm = np.asarray(frf.w_rad_s, float)[m]
+    slope = float(np.polyfit(np.log10(wm), 20 * np.log10(np.abs(frf.response[m])), 1)[0])
+    if not -60.0 <= slope <= -20.0:
+        raise IdentificationError(
+            f"{frf.source or 'FRF'}: the response {inp} -> {out} falls at {-slope:.1f} dB/decade over "
+            f"{wm.min():.3g} to {wm.max():.3g} rad/s; expected about 40 dB/decade (a rigid body "
+            "1/(I_E s^2)): give an open-loop torque -> motor angle log or FRF")
+    diagnostics: list[str] = []
+    band_source = "given" if band is not None else "coherent lines (no mode found)"
+    mode_w = float("nan")
+    if band is None:
+        idx = np.flatnonzero(m)
+        wa = np.asarray(frf.w_rad_s, float)[idx]
+        order = np.argsort(wa)
+        idx, wa = idx[order], wa[order]
+        ga = (20 * np.log10(np.abs(np.asarray(frf.response)[idx]) * wa**2)
+              + 10 * np.log10(1 + (wa * lag_s) ** 2))
+        i_mode, _, j_flat = first_mode(wa, ga)
+        if i_mode is not None:
+            mode_w = float(wa[i_mode])
+            kind = "anti-resonance" if ga[i_mode] < np.median(ga[:min(5, ga.size)]) else "resonance"
+            keep = (np.arange(wa.size) <= j_flat) & (wa <= mode_w / 2)
+            need = 3 if viscous else 2
+            if int(keep.sum()) < need:
+                raise IdentificationError(
+                    f"{name}: the response {inp} -> {out} has {'an' if kind[0] == 'a' else 'a'} {kind} at {mode_w:.4g} rad/s "
+                    f"({mode_w / (2 * math.pi):.4g} Hz) and {int(keep.sum())} coherent line(s) below it "
+                    f"where |H| w^2 is flat within {FLAT_DB:g} dB; a rigid body needs at least {need}: "
+                    "excite lower frequencies, give --band, or fit the two-mass model "
+                    "(rsea-design identify two-mass)")
+            m = np.zeros_like(m)
+            m[idx[keep]] = True
+            n = int(m.sum())
+            band_source = (f"automatic: below the first {kind} at {mode_w:.4g} rad/s, where |H| w^2 "
+                           f"is within {FLAT_DB:g} dB of its low-frequency level")
+            diagnostics.append(
+                f"{name}: |H| w^2 of {inp} -> {out} departs by more than {MODE_DB:g} dB from a rigid "
+                f"body at {'an' if kind[0] == 'a' else 'a'} {kind} near {mode_w:.4g} rad/s ({mode_w / (2 * math.pi):.4g} Hz): a compliant "
+                f"drive; the rigid body is fitted at {float(wa[keep].min()):.4g} to "
+                f"{float(wa[keep].max()):.4g} rad/s ({n} lines) only; for the modes use "
+                "'rsea-design identify two-mass'")
     w = np.asarray(frf.w_rad_s, float)[m]
     h = np.asarray(frf.response)[m]
     lag_mag = np.sqrt(1 + (w * lag_s) ** 2)
@@ -226,28 +355,31 @@ def fit_inertia(frf: Frf, band: tuple[float, float] | None = None, coherence_min
         b = float(sol.x[1] * i0 * w.mean()) * gain
         se_b = float(math.sqrt(abs(cov[1, 1])) * i0 * w.mean()) * gain
         rms = float(np.sqrt(np.mean(r**2)))
-    # a rigid body falls at 40 dB/decade: a response that does not (a closed-loop FRF, a
-    # spring test) cannot give an inertia, however well a line fits it
-    slope = float(np.polyfit(np.log10(w), 20 * np.log10(np.abs(frf.response[m])), 1)[0])
-    if not -60.0 <= slope <= -20.0:
-        raise IdentificationError(
-            f"{frf.source or 'FRF'}: the response {inp} -> {out} falls at {-slope:.1f} dB/decade over "
-            f"{w.min():.3g} to {w.max():.3g} rad/s; expected about 40 dB/decade (a rigid body "
-            "1/(I_E s^2)): give an open-loop torque -> motor angle log or FRF")
     note = "" if known else (f"input '{inp}' is not a torque and no input_gain was given: IE is per "
                              f"unit of input ({inp} unit s^2/rad); give input_gain (N m per unit) for kg m^2")
     mags = 20 * np.log10(np.abs(frf.response))
+    rms_db = rms * 20 / math.log(10)
+    if rms_db > RESIDUAL_BOUND_DB:
+        diagnostics.append(
+            f"{name}: rms residual {rms_db:.3g} dB of the rigid-body fit over {w.min():.4g} to "
+            f"{w.max():.4g} rad/s exceeds {RESIDUAL_BOUND_DB:g} dB: the response is not 1/(IE s^2) "
+            "there and IE (with its stderr) is not to be trusted; give --band where |H| w^2 is flat")
+    import warnings
+
+    for d in diagnostics:
+        warnings.warn(d, InertiaFitWarning, stacklevel=2)
     return InertiaFit(
         IE_kg_m2=ie_u * gain if known else float("nan"), IE_per_input_unit=ie_u,
         stderr_IE_kg_m2=se_u * gain if known else float("nan"), stderr_IE_per_input_unit=se_u,
         b_Nm_s_per_rad=b, stderr_b_Nm_s_per_rad=se_b,
         band_rad_s=(float(w.min()), float(w.max())), n_lines=n, coherence_min=float(coherence_min),
-        rms_residual_db=rms * 20 / math.log(10), input=inp, output=out, input_gain=gain,
+        rms_residual_db=rms_db, input=inp, output=out, input_gain=gain,
         input_gain_known=known, lag_s=float(lag_s), per_unit_note=note,
         w_rad_s=tuple(map(float, frf.w_rad_s)), mag_db=tuple(map(float, mags)),
         phase_deg=tuple(map(float, np.degrees(np.angle(frf.response)))),
         coherence=tuple(map(float, frf.coherence)) if frf.coherence is not None else (),
-        used=tuple(bool(v) for v in m), source=frf.source)
+        used=tuple(bool(v) for v in m), source=frf.source, band_source=band_source,
+        first_mode_rad_s=mode_w, diagnostics=tuple(diagnostics))
 
 
 def inertia_frf(source: str | Path | Log | Frf, input: str | None = None, output: str | None = None,
@@ -274,10 +406,11 @@ def inertia_frf(source: str | Path | Log | Frf, input: str | None = None, output
     log = source
     u, y, period_samples = signals_and_period(log, input, output, period_samples)
     if period_samples:
+        drop_last = drop_last_from(log, drop_last)
         n_per = log.n_samples // int(period_samples)
         skip = (1 if n_per - int(drop_last) > 2 else 0) if skip_periods is None else int(skip_periods)
         frf = mean_periodic_frf(log, u, y, int(period_samples), drop_last=drop_last, skip_periods=skip,
-                                detrend=True)
+                                detrend=True, lines=excited_lines(log, int(period_samples)))
     else:
         frf = h1_frf(log, u, y, nperseg=nperseg)
     return frf
@@ -313,11 +446,68 @@ def rigid_body_level(frf: Frf, band_rad_s: tuple[float, float]) -> float:
     return float(np.mean(np.abs(frf.response[m]) * frf.w_rad_s[m] ** 2))
 
 
+def two_mass_band(frf: Frf, coherence_min: float = 0.8) -> tuple[float, float]:
+    """The band of a two-mass fit: the coherent lines up to twice the first resonance.
+
+    The first resonance is the maximum of |H| w^2 after its first anti-resonance (found as
+    in :func:`first_mode`); a response with no anti-resonance is refused.
+    """
+    name = frf.source or "FRF"
+    m = _band_mask(frf, None, coherence_min)
+    w = np.asarray(frf.w_rad_s, float)[m]
+    if w.size < 8:
+        raise IdentificationError(f"{name}: {w.size} line(s) with coherence >= {coherence_min:g}; the "
+                                  "two-mass fit needs at least 8")
+    order = np.argsort(w)
+    w = w[order]
+    g = 20 * np.log10(np.abs(np.asarray(frf.response)[m][order]) * w**2)
+    i_mode, l0, _ = first_mode(w, g)
+    if i_mode is None or g[i_mode] > l0:
+        what = ("no mode: |H| w^2 stays within "
+                f"{MODE_DB:g} dB of its low-frequency level (a rigid body: use 'identify inertia')"
+                if i_mode is None else f"a resonance at {w[i_mode]:.4g} rad/s before any anti-resonance")
+        raise IdentificationError(f"{name}: {what}; expected an anti-resonance followed by a resonance "
+                                  "(the motor side of a compliant drive)")
+    i_p = i_mode + int(np.argmax(_running_median(g)[i_mode:]))
+    if i_p == i_mode:
+        raise IdentificationError(f"{name}: an anti-resonance at {w[i_mode]:.4g} rad/s and no resonance "
+                                  "above it among the coherent lines; expected the pair")
+    return float(w[0]), float(min(w[-1], 2 * w[i_p]))
+
+
+def identify_two_mass(source: str | Path | Log | Frf, band: tuple[float, float] | None = None,
+                      coherence_min: float = 0.8, input_gain: float | None = None,
+                      input: str | None = None, output: str | None = None) -> TwoMassFit:
+    """The two-mass fit (:func:`fit_two_mass`) of an open-loop log or FRF file.
+
+    ``band`` defaults to :func:`two_mass_band` (coherent lines up to twice the first resonance).
+    ``input_gain`` (N m per unit of input; default 1 for a torque input) gives J in kg m^2.
+    """
+    frf = inertia_frf(source, input=input, output=output)
+    inp = input or str(frf.metadata.get("input", "")).strip() or "input"
+    out = str(frf.metadata.get("output", "")).strip() or output or "output"
+    if input_gain is None:
+        known, gain = inp in TORQUE_INPUTS, 1.0
+    else:
+        if not (math.isfinite(input_gain) and input_gain > 0):
+            raise InputError(f"input_gain: found {input_gain!r}, expected a positive number "
+                             "(N m per unit of the logged input)")
+        known, gain = True, float(input_gain)
+    src = "given"
+    if band is None:
+        band = two_mass_band(frf, coherence_min)
+        src = "automatic: the coherent lines up to twice the first resonance"
+    fit = fit_two_mass(frf, band, coherence_min=coherence_min)
+    return dataclasses.replace(fit, input=inp, output=out, input_gain=gain, input_gain_known=known,
+                               band_source=src)
+
+
 def fit_two_mass(frf: Frf, band_rad_s: tuple[float, float], coherence_min: float = 0.0) -> TwoMassFit:
     """Fit (1/(J s^2)) (anti-resonance)/(resonance) to |H| in log magnitude over the band.
 
     Starting values: 1/J the level of |H| w^2 at the lowest lines, the anti-resonance
-    and resonance at the minimum and maximum of |H| w^2, damping ratios 0.1.
+    and resonance at the minimum and maximum of |H| w^2, damping ratios 0.1. An RMS
+    residual above :data:`RESIDUAL_BOUND_DB` is reported in ``diagnostics`` (and warned).
     """
     from scipy.optimize import least_squares
 
@@ -358,12 +548,25 @@ def fit_two_mass(frf: Frf, band_rad_s: tuple[float, float], coherence_min: float
     vals = np.exp(x)
     lvl, wz, zz, wp, zp = vals
     se = vals * se_log        # delta method on the log parameters
+    rms_db = float(np.sqrt(np.mean(r**2)) * 20 / math.log(10))
+    diagnostics = []
+    if rms_db > RESIDUAL_BOUND_DB:
+        diagnostics.append(f"{frf.source or 'FRF'}: rms residual {rms_db:.3g} dB of the two-mass fit over "
+                           f"{w.min():.4g} to {w.max():.4g} rad/s exceeds {RESIDUAL_BOUND_DB:g} dB: the "
+                           "response is not one anti-resonance/resonance pair there (another mode, "
+                           "noise); narrow the band")
+    import warnings
+
+    for d in diagnostics:
+        warnings.warn(d, InertiaFitWarning, stacklevel=2)
     return TwoMassFit(
         J_per_input_unit=float(1 / lvl), rigid_level_per_input_unit=float(lvl),
         fz_Hz=float(wz / (2 * math.pi)), zeta_z=float(zz), fp_Hz=float(wp / (2 * math.pi)), zeta_p=float(zp),
         stderr={"rigid_level_per_input_unit": float(se[0]), "fz_Hz": float(se[1] / (2 * math.pi)),
                 "zeta_z": float(se[2]), "fp_Hz": float(se[3] / (2 * math.pi)), "zeta_p": float(se[4]),
                 "J_per_input_unit": float(se[0] / lvl**2)},
-        rms_residual_db=float(np.sqrt(np.mean(r**2)) * 20 / math.log(10)),
+        rms_residual_db=rms_db,
         band_rad_s=(float(w.min()), float(w.max())), w_rad_s=tuple(map(float, w)),
-        mag_db=tuple(map(float, 20 * np.log10(h))), source=frf.source)
+        mag_db=tuple(map(float, 20 * np.log10(h))), source=frf.source,
+        input=str(frf.metadata.get("input", "")), output=str(frf.metadata.get("output", "")),
+        diagnostics=tuple(diagnostics))
