@@ -148,17 +148,84 @@ def _fmt(v, se=None, unit=""):
     return txt + (f" {unit}" if unit else "")
 
 
+def _read_map_json(path: str):
+    """(speed, torque, torque_std or None) of the MAP.json that ``import epos --steady-state`` writes."""
+    import json
+
+    from ..errors import InputError
+
+    try:
+        data = json.loads(Path(path).read_text())
+    except (OSError, UnicodeDecodeError) as err:
+        raise InputError(f"{path}: cannot read ({err})") from None
+    except json.JSONDecodeError as err:
+        raise InputError(f"{path}: not valid JSON ({err.msg} at line {err.lineno}); expected the "
+                         "friction map of 'rsea-design import epos ... --steady-state'") from None
+    if not isinstance(data, dict) or "speed_rad_s" not in data or "torque_Nm" not in data:
+        found = sorted(data)[:8] if isinstance(data, dict) else type(data).__name__
+        raise InputError(f"{path}: expected a steady-state friction map with keys speed_rad_s and "
+                         f"torque_Nm (from 'rsea-design import epos ... --steady-state'), found {found}")
+    out = []
+    for key in ("speed_rad_s", "torque_Nm", "torque_std_Nm"):
+        val = data.get(key)
+        if val is None and key == "torque_std_Nm":
+            out.append(None)
+            continue
+        if not isinstance(val, list) or not all(isinstance(v, (int, float)) and not isinstance(v, bool)
+                                                 for v in val):
+            raise InputError(f"{path}: '{key}' is {str(val)[:60]}; expected a list of numbers")
+        out.append(val)
+    n = len(out[0])
+    for key, val in zip(("torque_Nm", "torque_std_Nm"), out[1:]):
+        if val is not None and len(val) != n:
+            raise InputError(f"{path}: '{key}' has {len(val)} values for {n} speeds; expected one per run")
+    return out
+
+
+def _not_constant_speed_runs(paths: list[str]) -> list[str]:
+    """The runs whose speed reverses (5th and 95th percentiles of opposite sign): start-stop profiles."""
+    import numpy as np
+
+    from ..identify.friction_map import steady_state_files
+    from ..io.importers import import_file
+
+    found = []
+    for f in steady_state_files(paths):
+        try:
+            w = np.asarray(import_file("epos", f)["omega_m"], float)
+        except Exception:  # noqa: BLE001 - a file that does not read is reported by the fit itself
+            continue
+        lo, hi = np.percentile(w, [5, 95])
+        if lo < 0 < hi and min(-lo, hi) >= 0.25 * max(-lo, hi):
+            rest = 100 * float(np.mean(np.abs(w) <= 1e-9))
+            found.append(f"{Path(f).name}: {w.min():.3g} to {w.max():.3g} rad/s, at rest {rest:.0f} %")
+    return found
+
+
 def run_friction(args) -> int:
     """Friction from a log (simulation/regression) or a steady-state map."""
-    from ..errors import InputError
-    from ..identify import fit_friction_map_files, identify_friction
+    from ..errors import IdentificationError, InputError
+    from ..identify import fit_friction_map, fit_friction_map_files, identify_friction
     from . import print_json
 
-    if _is_map(args.log):
+    if len(args.log) == 1 and Path(args.log[0]).suffix.lower() == ".json":
+        speed, torque, std = _read_map_json(args.log[0])
+        fit = fit_friction_map(speed, torque, std, stribeck=not args.no_stribeck, source=args.log[0])
+    elif _is_map(args.log):
         if len(args.log) == 1 and not Path(args.log[0]).is_dir():
             raise InputError(f"{args.log[0]}: one EPOS run is one point of a friction map; give the "
                              "folder of constant-speed runs or several run files")
-        fit = fit_friction_map_files(args.log, stribeck=not args.no_stribeck)
+        try:
+            fit = fit_friction_map_files(args.log, stribeck=not args.no_stribeck)
+        except IdentificationError:
+            moving = _not_constant_speed_runs(args.log)
+            if not moving:
+                raise
+            where = args.log[0] if len(args.log) == 1 else f"{len(args.log)} files"
+            raise IdentificationError(
+                f"{where}: {len(moving)} run(s) whose speed reverses within the run ({'; '.join(moving)}): "
+                "start-stop profiles, not constant-speed runs; a friction map needs one constant speed "
+                "per file, in both directions (e.g. a steady_state folder)") from None
     else:
         fit = identify_friction(_read(args.log[0]), method=args.method)
     summ = fit.summary()
