@@ -23,6 +23,15 @@ log-magnitude and unwrapped phase) onto their common range, with a warning.
 the given FRFs: repeatability), or a file: an FRF file, or a transfer-function
 file (.json/.yaml) {"num": [...], "den": [...]} in descending powers of s.
 
+--periods: each LOG (a periodic log: period_samples metadata) gives one FRF per period
+(the first skipped as a transient when there are more than two; the last dropped when its
+metadata says drop_last_period: true) and the nominal defaults to their mean: the
+period-to-period envelope, the repeatability of a rig (e.g. the motor bench's multisine).
+A single periodic log with no --nominal is split so without --periods (said on stderr).
+
+Every diagnostic (interpolated grids, a floored envelope, a mean excess above 20 dB, ...)
+is printed on stderr as 'warning: ...', with or without --json.
+
 --json prints the weight: keys num, den (descending powers of s), order,
 max_violation_db (<= 0: max of 20 log10(envelope/|W|) over the measured points),
 mean_excess_db, max_excess_db (20 log10(|W|/envelope)), w [rad/s], envelope
@@ -39,9 +48,12 @@ def register(subparsers) -> None:
                     "bounds |G_i/G_nom - 1| of the measured FRFs at every measured frequency.",
         epilog=_EPILOG, formatter_class=argparse.RawDescriptionHelpFormatter)
     p.add_argument("frfs", nargs="+", metavar="FRF", help="FRF files or logs (.csv, .mat)")
-    p.add_argument("--nominal", default="1", metavar="1|mean|FILE",
-                   help="nominal model: 1 (default), mean, an FRF file or a .json/.yaml "
-                        "{num, den} transfer-function file")
+    p.add_argument("--nominal", default=None, metavar="1|mean|FILE",
+                   help="nominal model: 1 (default; mean with --periods), mean, an FRF file or a "
+                        ".json/.yaml {num, den} transfer-function file")
+    p.add_argument("--periods", action="store_true",
+                   help="periodic logs: one FRF per period, nominal their mean (period-to-period "
+                        "envelope)")
     p.add_argument("--order", default="auto", metavar="N|auto",
                    help="order of W, 1 to 6, or auto (default: the lowest order whose mean "
                         "excess is within 0.5 dB of order 6)")
@@ -65,8 +77,43 @@ def _load_frf(path: str):
     return frf_from_file_or_log(path)
 
 
+def _periodic_log(path: str):
+    """The log at ``path`` when it is a periodic log (period_samples metadata), else None."""
+    from pathlib import Path
+
+    from ..identify.frf import _read_log_any, is_frf_file
+
+    p = Path(path)
+    if not p.is_file() or p.suffix.lower() == ".mat" or is_frf_file(p):
+        return None
+    log = _read_log_any(p)
+    return log if "period_samples" in log.metadata and "dwell_w_rad_s" not in log.metadata else None
+
+
+def period_frfs(path: str, log=None) -> list:
+    """One FRF per period of a periodic log (transient period skipped, drift removed)."""
+    from ..errors import UncertaintyError
+    from ..identify.frf import (drop_last_from, excited_lines, periodic_frf, periods_used,
+                                signals_and_period)
+
+    log = log if log is not None else _periodic_log(path)
+    if log is None:
+        raise UncertaintyError(f"{path}: --periods needs a periodic log (metadata period_samples, "
+                               "e.g. a motorbench import); found an FRF file or a log without it")
+    u, y, n = signals_and_period(log)
+    drop = drop_last_from(log)
+    n_per, skip = periods_used(log, int(n), drop)
+    if n_per - skip < 2:
+        raise UncertaintyError(f"{path}: {n_per} whole period(s) of {int(n)} samples"
+                               f"{' after dropping the last' if drop else ''}; a period-to-period "
+                               "envelope needs at least 2")
+    return periodic_frf(log, u, y, int(n), drop_last=drop, skip_periods=skip, detrend=True,
+                        lines=excited_lines(log, int(n)))
+
+
 def run(args) -> int:
     """Fit W(s) and print it (summary or JSON)."""
+    import sys
     import warnings
 
     from ..errors import UncertaintyError
@@ -81,21 +128,30 @@ def run(args) -> int:
             order = int(order)
         except ValueError:
             raise UncertaintyError(f"--order: found {args.order!r}; expected 1 to 6 or auto") from None
-    frfs = [_load_frf(p) for p in args.frfs]
-    nominal = read_nominal(args.nominal)
+    periods = bool(getattr(args, "periods", False))
+    nominal_arg = getattr(args, "nominal", None)
+    single = _periodic_log(args.frfs[0]) if len(args.frfs) == 1 and not periods else None
+    if single is not None and nominal_arg is None:
+        periods = True
+        print(f"note: {args.frfs[0]} is a periodic log: one FRF per period, nominal their mean "
+              "(the period-to-period envelope; give --nominal to fit its mean FRF instead)",
+              file=sys.stderr)
+    if periods:
+        frfs = [f for p in args.frfs for f in period_frfs(p, single)]
+    else:
+        frfs = [_load_frf(p) for p in args.frfs]
+    nominal = read_nominal(nominal_arg if nominal_arg is not None else ("mean" if periods else "1"))
     with warnings.catch_warnings():
         warnings.simplefilter("ignore")  # recorded in the result's diagnostics, printed below
         weight = fit_weight(frfs, nominal=nominal, order=order, margin_db=args.margin_db,
                             weighting=args.weighting)
+    for d in weight.diagnostics:
+        print(f"warning: {d}", file=sys.stderr)
     if args.out:
         atomic_write(args.out, weight.to_json() + "\n")
     if args.json:
         print_json(weight.to_dict())
         return 0
-    import sys
-
-    for d in weight.diagnostics:
-        print(f"warning: {d}", file=sys.stderr)
     print(f"W(s) of order {weight.order} ({len(weight.w)} frequencies, {weight.w[0]:.4g} to "
           f"{weight.w[-1]:.4g} rad/s; nominal: {weight.nominal})")
     print(f"  num = {list(weight.num)}")

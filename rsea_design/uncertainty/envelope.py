@@ -270,10 +270,14 @@ def uncertainty_envelope(frfs: Sequence[Frf] | Frf, nominal: Any = 1) -> Uncerta
         warn(f"the FRFs are on different frequency grids; interpolated (linearly in log frequency, "
              f"on log-magnitude and unwrapped phase) onto the {w.size} points of {labels[ref]} within "
              f"their common range {lo:g} to {hi:g} rad/s", FrequencyGridWarning)
+    if len(frfs) == 1 and isinstance(nominal, str) and nominal.strip().lower() == "mean":
+        raise UncertaintyError(f"{labels[0]}: a single FRF against the mean of the FRFs (itself): the "
+                               "uncertainty is zero; expected several FRFs (for a periodic log, one per "
+                               "period: 'rsea-design uncertainty LOG --periods')")
     gn, desc = _nominal_response(nominal, w, [(w, r) for r in resp])
     pointwise = np.vstack([np.abs(r / gn - 1.0) for r in resp])
     env = pointwise.max(axis=0)
-    if not (env > 0).any():
+    if not (env > 1e-12).any():     # round-off of G/G_nom - 1 is ~1e-16
         raise UncertaintyError(f"the FRFs equal the nominal ({desc}) at every frequency: the "
                                "uncertainty is zero; expected measured responses that differ "
                                "(with 'mean', give more than one FRF)")

@@ -585,6 +585,11 @@ def _as_envelope(frfs_or_envelope, nominal) -> UncertaintyEnvelope:
                            f"{type(frfs_or_envelope).__name__}")
 
 
+#: a mean excess of W over the envelope above this [dB] is no useful fit (warned): the bench's
+#: FRFs give 2.6-7.4 dB at orders 2-4, the motor bench's periods 8.2 dB at order 2
+MEAN_EXCESS_BOUND_DB = 20.0
+
+
 def fit_weight(frfs_or_envelope, nominal: Any = 1, order: int | str = "auto", margin_db: float = 0.0,
                weighting: Any = "small-gain", solver_options: dict | None = None,
                mm_iterations: int = 25, max_excess_slack_db: float | None = 6.0,
@@ -694,6 +699,12 @@ def fit_weight(frfs_or_envelope, nominal: Any = 1, order: int | str = "auto", ma
                 notes.append(f"W of order {n} has a cancelling pole-zero pair at {z:.4g} rad/s: "
                              f"no better than order {n - 1} on these data")
                 break
+        if f["mean"] > MEAN_EXCESS_BOUND_DB:
+            notes.append(f"W of order {n}: mean excess {f['mean']:.3g} dB over the envelope (above "
+                         f"{MEAN_EXCESS_BOUND_DB:g} dB): |W| lies far above most measured points, so it "
+                         "bounds a few of them and none of the rest; the envelope has points near zero "
+                         f"(smallest {float(env.min()):.3g}, largest {float(env.max()):.3g}; e.g. FRFs that "
+                         "equal their nominal, or a nominal taken from too few FRFs): no useful weight")
         for note in notes:
             diag.append(note)
             warnings.warn(note, WeightFitWarning, stacklevel=3)
