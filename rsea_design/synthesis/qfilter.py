@@ -171,7 +171,12 @@ class SolveStats(Result):
 
 @dataclasses.dataclass(frozen=True)
 class QDesign(Result):
-    """An optimized Q(s) (descending powers of s) with its solve statistics."""
+    """An optimized Q(s) (descending powers of s) with its solve statistics.
+
+    ``diagnostics``: the bounds active at the optimum (the |Q| peak cap, the passband
+    ripple floor, a box bound on a pole, damping or numerator coefficient) and whether the
+    lower order's optimum was kept (no better Q of this order found from it).
+    """
 
     kind = "q_design"
     num: tuple[float, ...]
@@ -179,6 +184,11 @@ class QDesign(Result):
     order: int
     margin_target_db: float
     stats: SolveStats
+    diagnostics: tuple[str, ...] = ()
+
+
+class QBoundWarning(UserWarning):
+    """A bound of the Q synthesis (peak cap, ripple floor, box bound) is active at the optimum."""
 
 
 @dataclasses.dataclass(frozen=True)
@@ -216,6 +226,7 @@ class TorqueController(Result):
     stats: SolveStats | None = None
     weight_num: tuple[float, ...] = ()
     weight_den: tuple[float, ...] = ()
+    diagnostics: tuple[str, ...] = ()
 
     def cli_dict(self) -> dict:
         """The JSON of ``rsea-design synthesize --json`` (a contract: keys as in the issue)."""
@@ -241,6 +252,7 @@ class TorqueController(Result):
             "margin_w_db": _finite_or_none(self.verification.margin_w_db),
             "margin_frf_db": _finite_or_none(self.verification.margin_frf_db),
             "solve_time_s": self.stats.solve_time_s if self.stats else 0.0,
+            "diagnostics": list(self.diagnostics),
         }
 
 
@@ -347,6 +359,22 @@ def _q_eval(x, order, nu):
 
 #: relative frequencies r_k at which |Q(j w_b r_k)| >= -3 dB is imposed (bandwidth mode)
 _PASSBAND_FRACTIONS = np.logspace(-3, 0, 40)
+#: the dense fractions on which the passband is verified (between the 40 points an optimum of
+#: order 4 could dip below -3 dB and come back: a -3 dB bandwidth of 39.6 rad/s was seen for
+#: w_b = 48.3); the local minima that break the floor are added to the constraint points
+_PASSBAND_DENSE = np.logspace(-3, 0, 3000)
+
+
+def _passband_floor(r, ripple: float) -> np.ndarray:
+    return np.where(np.asarray(r) <= 0.5, ripple, math.sqrt(0.5))
+
+
+def _passband_violations(num, den, w_b: float, ripple: float) -> np.ndarray:
+    """Fractions r (dense grid) at local minima of |Q(j w_b r)| below the passband floor."""
+    r = _PASSBAND_DENSE
+    mag = np.abs(_q_resp(num, den, w_b * r)) / _passband_floor(r, ripple)
+    loc = (mag < 1 - 1e-4) & (mag <= np.r_[np.inf, mag[:-1]]) & (mag <= np.r_[mag[1:], np.inf])
+    return r[loc]
 
 
 def _x_from_den(den, order: int, w_ref: float) -> list[float]:
@@ -369,8 +397,113 @@ def _x_from_den(den, order: int, w_ref: float) -> list[float]:
     return x + [0.0] * (order - 1)
 
 
+#: the new real pole of an order-(n-1) Q embedded in order n: this many times the largest
+#: pole magnitude (even -> odd order), or, merged with the real pole w1 into one section
+#: (odd -> even), at this many times w1 (damping (1 + r)/(2 sqrt r) = 4.79 < 5, the bound)
+_FAR_POLE_RATIO = 90.0
+
+
+def _embed_lower(lower, order: int, w_ref: float) -> tuple[list[float], list[float], list[float]] | None:
+    """An order-``order`` Q equal to the order-(n-1) ``lower`` times a far real pole.
+
+    Returns ``(x, num, den)``: the decision vector (section parameters and numerator
+    coefficients c, without the bandwidth variable) and the embedded Q's coefficients,
+    or None when the lower Q does not fit the section bounds.
+    """
+    den_l = np.asarray(lower.den, float)
+    num_l = np.asarray(lower.num, float)
+    a0 = den_l[-1]
+    b = num_l[::-1] / a0                          # ascending: 1 + b1 s + ...
+    c = [float(b[k] * w_ref**k) if k < b.size else 0.0 for k in range(1, order)]
+    roots = np.roots(den_l)
+    x: list[float] = []
+    if order % 2:                                  # even lower order: its quadratics, plus s + p
+        p = min(_FAR_POLE_RATIO * float(np.max(np.abs(roots))), 0.99e3 * w_ref)
+        quads = []
+        cplx = [r for r in roots if r.imag > 1e-12 * abs(r)]
+        real = sorted(float(-r.real) for r in roots if abs(r.imag) <= 1e-12 * abs(r))
+        for r in cplx:
+            quads.append((abs(r), -r.real / abs(r)))
+        while len(real) >= 2:
+            r1, r2 = real.pop(0), real.pop(0)
+            quads.append((math.sqrt(r1 * r2), (r1 + r2) / (2 * math.sqrt(r1 * r2))))
+        x.append(math.log(p / w_ref))
+        extra = [1.0, p]
+    else:                                          # odd lower order: merge its real pole with p
+        real_idx = [i for i, r in enumerate(roots) if abs(r.imag) <= 1e-9 * max(abs(r), 1.0)]
+        if not real_idx:
+            return None
+        best = None
+        for i in real_idx:
+            w1 = float(-roots[i].real)
+            rest = np.real(np.poly(np.delete(roots, i)))
+            quads_i, ok = [], True
+            rr = np.roots(rest)
+            cplx = [r for r in rr if r.imag > 1e-12 * abs(r)]
+            real = sorted(float(-r.real) for r in rr if abs(r.imag) <= 1e-12 * abs(r))
+            for r in cplx:
+                quads_i.append((abs(r), -r.real / abs(r)))
+            while len(real) >= 2:
+                r1, r2 = real.pop(0), real.pop(0)
+                quads_i.append((math.sqrt(r1 * r2), (r1 + r2) / (2 * math.sqrt(r1 * r2))))
+            ok = all(0.05 <= z <= 5.0 for _, z in quads_i)
+            if ok and (best is None or w1 > best[0]):
+                best = (w1, quads_i)
+        if best is None:
+            return None
+        w1, quads = best
+        p = _FAR_POLE_RATIO * w1
+        quads.append((math.sqrt(w1 * p), (w1 + p) / (2 * math.sqrt(w1 * p))))
+        extra = [1.0, p]
+    for wn, z in quads:
+        if not (1e-3 <= wn / w_ref <= 1e3 and 0.05 <= z <= 5.0):
+            return None
+        x += [math.log(wn / w_ref), math.log(z)]
+    den = np.polymul(den_l, extra)
+    num = num_l * extra[1]
+    return x + c, [float(v) for v in num], [float(v) for v in den]
+
+
+def _passband_ok(num, den, w_b: float, ripple: float) -> bool:
+    return _passband_violations(num, den, w_b, ripple).size == 0
+
+
+def _active_bounds(x, lbx, ubx, order, num, den, peak_db, ripple_db, w_b, objective, grid) -> list[str]:
+    """What bounds the optimum touches: box bounds of x, the |Q| peak cap, the ripple floor."""
+    notes = []
+    names = []
+    for k, kind in enumerate(_sections(order)):
+        names.append(f"pole frequency of section {k + 1} (bounds 1e-3 to 1e3 x w_ref)")
+        if kind == 2:
+            names.append(f"damping ratio of section {k + 1} (bounds 0.05 to 5)")
+    names += [f"numerator coefficient c{k} (bounds +-1e3)" for k in range(1, order)]
+    for i, name in enumerate(names):
+        lo, hi = lbx[i], ubx[i]
+        if lo == hi:
+            continue
+        tol = 1e-4 * max(1.0, hi - lo)
+        if x[i] <= lo + tol:
+            notes.append(f"the {name} is at its lower bound")
+        elif x[i] >= hi - tol:
+            notes.append(f"the {name} is at its upper bound")
+    wd = np.logspace(np.log10(grid[0]), np.log10(grid[1]), int(grid[2]) * 10)
+    mag_db = 20 * np.log10(np.abs(_q_resp(num, den, wd)))
+    i = int(np.argmax(mag_db))
+    if mag_db[i] >= peak_db - 0.01:
+        notes.append(f"the peak cap on |Q| is active: {mag_db[i]:.3f} dB at {wd[i]:.4g} rad/s against "
+                     f"max_q_peak_db {peak_db:g} dB (a higher cap trades peaking for bandwidth)")
+    if objective == "bandwidth" and np.isfinite(w_b):
+        r = _PASSBAND_FRACTIONS[_PASSBAND_FRACTIONS <= 0.5]
+        low = 20 * np.log10(np.abs(_q_resp(num, den, w_b * r)))
+        j = int(np.argmin(low))
+        if low[j] <= -ripple_db + 0.01:
+            notes.append(f"the passband ripple floor is active: |Q| = {low[j]:.3f} dB at "
+                         f"{w_b * r[j]:.4g} rad/s (-{ripple_db:g} dB allowed up to half the bandwidth)")
+    return notes
+
+
 def _build_solver(order, nu_con, logw2_con, nu_band, level, peak, objective, options,
-                  ripple=10 ** (-1 / 20)):
+                  ripple=10 ** (-1 / 20), fractions=_PASSBAND_FRACTIONS):
     nx = sum(_sections(order)) + (order - 1)
     x = ca.SX.sym("x", nx + (1 if objective == "bandwidth" else 0))
     xq = x[:nx]
@@ -378,9 +511,12 @@ def _build_solver(order, nu_con, logw2_con, nu_band, level, peak, objective, opt
     logq2 = ca.log(bre**2 + bim**2 + 1e-300) - loga2
     g = [ca.DM(logw2_con) + logq2 - 2 * math.log(level), logq2 - 2 * math.log(peak)]
     if objective == "bandwidth":
-        nub = ca.exp(x[nx]) * ca.DM(_PASSBAND_FRACTIONS)
+        fractions = np.asarray(fractions, dtype=float)
+        nub = ca.exp(x[nx]) * ca.DM(fractions)
         _, _, loga2_p, bre_p, bim_p = _q_eval(xq, order, nub)
-        floor = np.where(_PASSBAND_FRACTIONS <= 0.5, 2 * math.log(ripple), math.log(0.5))
+        # 1e-3 (0.009 dB) above the floors: an optimum that sits on a -3 dB shelf (order 4 does)
+        # must not dip below it between the constraint points
+        floor = np.where(fractions <= 0.5, 2 * math.log(ripple), math.log(0.5)) + 2 * math.log(1 + 1e-3)
         g.append(ca.DM(floor) - (ca.log(bre_p**2 + bim_p**2 + 1e-300) - loga2_p))
         f = -x[nx]
     else:
@@ -392,6 +528,33 @@ def _build_solver(order, nu_con, logw2_con, nu_band, level, peak, objective, opt
     return solver, nx, g.shape[0]
 
 
+#: results of :func:`synthesize_q` in this process, by a digest of all its inputs: an order n
+#: solves order n-1 first (monotone), so a loop over the orders reuses each lower optimum
+_MEMO: dict[str, QDesign] = {}
+
+
+def _memo_key(wtf, frfs, *rest) -> str | None:
+    import hashlib
+
+    h = hashlib.sha256()
+    if wtf is not None:
+        h.update(np.asarray(wtf.num[0][0], float).tobytes() + b"|" + np.asarray(wtf.den[0][0], float).tobytes())
+    h.update(b"#")
+    for f in frfs or ():
+        try:
+            h.update(np.asarray(f.w_rad_s, float).tobytes() + np.asarray(f.response, complex).tobytes())
+        except (AttributeError, TypeError, ValueError):
+            return None
+        h.update(b";")
+    for v in rest:
+        if isinstance(v, QDesign):
+            v = (v.num, v.den, v.order, v.stats.objective)
+        elif isinstance(v, dict):
+            v = sorted((str(k), repr(x)) for k, x in v.items())
+        h.update(repr(v).encode() + b",")
+    return h.hexdigest()
+
+
 #: accepted objectives of :func:`synthesize_q`
 OBJECTIVES = ("bandwidth", "band")
 
@@ -400,8 +563,15 @@ def synthesize_q(weight=None, frfs=None, *, order: int = 2, margin_db: float = 1
                  objective: str = "bandwidth", band_rad_s: tuple[float, float] = DEFAULT_BAND,
                  grid: tuple[float, float, int] = DEFAULT_GRID, max_q_peak_db: float = 1.0,
                  passband_ripple_db: float = 1.0, zeros: bool = False,
-                 n_starts: int = 4, max_refinements: int = 3, solver_options: dict | None = None) -> QDesign:
+                 n_starts: int = 4, max_refinements: int = 3, solver_options: dict | None = None,
+                 lower: QDesign | None = None, monotone: bool = True) -> QDesign:
     """Optimize Q(s) of ``order`` (2..4) under |W Q| <= 10^(-margin/20) (CasADi + IPOPT).
+
+    Monotone in the order (``monotone``, default): an order n > 2 also starts from the
+    order n-1 optimum (``lower``, else solved first with the same arguments) embedded as an
+    order-n Q with one more, far real pole (feasible: |Q| only drops), and keeps that
+    embedded Q when no start does better, so the objective of order n is never worse than
+    that of order n-1 (the far pole costs at most ~1e-4 of the bandwidth).
 
     Parameters
     ----------
@@ -435,6 +605,8 @@ def synthesize_q(weight=None, frfs=None, *, order: int = 2, margin_db: float = 1
         conditioned (near pole-zero cancellations) and converges less often.
     n_starts : int
         Number of starting points.
+    lower, monotone : QDesign, bool
+        See above; ``monotone=False`` solves this order from its own starts only.
     max_refinements : int
         Exchange rounds: after a solve, the local maxima of |W Q| on the 10x denser
         verification grid that exceed the level are added as constraint points and the
@@ -467,6 +639,16 @@ def synthesize_q(weight=None, frfs=None, *, order: int = 2, margin_db: float = 1
     wtf = weight_tf(weight)
     if wtf is None and not frfs:
         raise ConfigError("synthesize_q: give an uncertainty weight, measured FRFs, or both")
+    key = _memo_key(wtf, frfs, order, margin_db, objective, band_rad_s, grid, max_q_peak_db,
+                    passband_ripple_db, zeros, n_starts, max_refinements, solver_options, lower,
+                    monotone)
+    if key is not None and key in _MEMO:
+        hit = _MEMO[key]
+        import warnings
+
+        for d in hit.diagnostics:
+            warnings.warn(d, QBoundWarning, stacklevel=2)
+        return hit
     level = 10 ** (-margin_db / 20)
     frf_w, frf_m = uncertainty_points(frfs) if frfs else (None, None)
     _check_feasible(wtf, frf_w, frf_m, level, margin_db)
@@ -518,6 +700,35 @@ def synthesize_q(weight=None, frfs=None, *, order: int = 2, margin_db: float = 1
         if objective == "bandwidth":
             x0.append(math.log(0.3 * scale))
         starts.append(x0)
+    emb = None
+    if monotone and order > 2:
+        if lower is None:
+            lower = synthesize_q(weight, frfs, order=order - 1, margin_db=margin_db,
+                                 objective=objective, band_rad_s=band_rad_s, grid=grid,
+                                 max_q_peak_db=max_q_peak_db, passband_ripple_db=passband_ripple_db,
+                                 zeros=zeros, n_starts=n_starts, max_refinements=max_refinements,
+                                 solver_options=solver_options)
+        if lower.order != order - 1:
+            raise ConfigError(f"lower: an order-{lower.order} Q given for order {order}; expected "
+                              f"order {order - 1}")
+        emb = _embed_lower(lower, order, w_ref)
+        if emb is not None:
+            x_emb = list(emb[0])
+            if objective == "bandwidth":
+                wb = float(lower.stats.objective)
+                ripple = 10 ** (-passband_ripple_db / 20)
+                if not _passband_ok(emb[1], emb[2], wb, ripple):
+                    lo, hi = 0.0, wb          # the largest w_b whose passband floors hold
+                    for _ in range(50):
+                        mid = 0.5 * (lo + hi)
+                        lo, hi = (mid, hi) if _passband_ok(emb[1], emb[2], mid, ripple) else (lo, mid)
+                    wb = lo
+                emb = (emb[0], emb[1], emb[2], wb)
+                x_emb.append(math.log(wb / w_ref))
+            else:
+                emb = (emb[0], emb[1], emb[2], float(lower.stats.objective))
+            x_emb = [min(max(v, lo), hi) for v, lo, hi in zip(x_emb, lbx, ubx)]
+            starts.insert(0, x_emb)
     if objective == "band" and not zeros:
         # |1 - Q|^2 has a plateau (Q ~ 0 in the band) that IPOPT walks into from poor starts;
         # start from the bandwidth-optimal Q instead (feasible, near the useful region)
@@ -534,6 +745,8 @@ def synthesize_q(weight=None, frfs=None, *, order: int = 2, margin_db: float = 1
     wdense = np.logspace(np.log10(grid[0]), np.log10(grid[1]), int(grid[2]) * 10)
     mdense = _wmag(wtf, wdense) if wtf is not None else None
     best, n_ok, status, rounds = None, 0, "", 0
+    fractions = _PASSBAND_FRACTIONS.copy()
+    kept, best_x = None, None
     t0 = time.perf_counter()
     for rounds in range(1, max_refinements + 2):
         opts = dict(solver_options or {})
@@ -545,7 +758,7 @@ def synthesize_q(weight=None, frfs=None, *, order: int = 2, margin_db: float = 1
         if rounds > 1:
             opts = {"ipopt.warm_start_init_point": "yes", "ipopt.mu_init": 1e-4, **opts}
         solver, nx, ng = _build_solver(order, nu_all, logw2_all, nu_band, level, peak, objective,
-                                       opts, 10 ** (-passband_ripple_db / 20))
+                                       opts, 10 ** (-passband_ripple_db / 20), fractions)
         best, n_round = None, 0
         for x0 in (starts if rounds == 1 else [list(best_x)]):
             sol = solver(x0=x0, lbx=lbx, ubx=ubx, lbg=-np.inf, ubg=0.0)
@@ -561,7 +774,9 @@ def synthesize_q(weight=None, frfs=None, *, order: int = 2, margin_db: float = 1
         if rounds == 1:
             n_ok = n_round
         if best is None:
+            best, best_x = kept if kept is not None else (None, None)
             break
+        kept = (best, best_x)
         num_c, den_c = _q_from_x(best[0], order, w_ref)
         qmag = np.abs(_q_resp(num_c, den_c, wdense))
         new_w, new_l = [], []
@@ -576,11 +791,22 @@ def synthesize_q(weight=None, frfs=None, *, order: int = 2, margin_db: float = 1
         new_w.append(wdense[vpk])
         new_l.append(np.full(len(vpk), -700.0))
         new_w, new_l = np.concatenate(new_w), np.concatenate(new_l)
-        if len(new_w) == 0:
+        new_r = (_passband_violations(num_c, den_c, float(np.exp(best_x[nx]) * w_ref),
+                                      10 ** (-passband_ripple_db / 20))
+                 if objective == "bandwidth" else np.zeros(0))
+        if len(new_w) == 0 and len(new_r) == 0:
             break
+        fractions = np.concatenate([fractions, new_r])
         nu_all = np.concatenate([nu_all, new_w / w_ref])
         logw2_all = np.concatenate([logw2_all, new_l])
     elapsed = time.perf_counter() - t0
+    from_lower = best is None and emb is not None
+    if from_lower:
+        # no start converged: the lower order's optimum, embedded, is feasible (|Q| only drops)
+        x_e = list(emb[0]) + ([math.log(emb[3] / w_ref)] if objective == "bandwidth" else [])
+        best_x = np.asarray(x_e)
+        best = (best_x[:nx], -math.log(emb[3] / w_ref) if objective == "bandwidth"
+                else math.log(emb[3]), status)
     if best is None:
         raise SynthesisError(
             f"Q synthesis (order {order}, margin {margin_db:g} dB): none of {n_starts} starts "
@@ -588,10 +814,49 @@ def synthesize_q(weight=None, frfs=None, *, order: int = 2, margin_db: float = 1
             f"margin, another order or more starts")
     num, den = _q_from_x(best[0], order, w_ref)
     obj = float(np.exp(-best[1]) * w_ref) if objective == "bandwidth" else float(np.exp(best[1]))
+    status_out, x_out = best[2], list(best[0])
+    w_b = float(np.exp(best_x[nx]) * w_ref) if objective == "bandwidth" else math.nan
+    diagnostics = []
+    if objective == "bandwidth":
+        bad_r = _passband_violations(num, den, w_b, 10 ** (-passband_ripple_db / 20))
+        if bad_r.size:
+            diagnostics.append(
+                f"order {order}: after {rounds} exchange round(s) |Q| still dips below the passband "
+                f"floor at {bad_r.size} point(s) below w_b = {w_b:.4g} rad/s (first at "
+                f"{w_b * bad_r[0]:.4g} rad/s); its -3 dB bandwidth is {bandwidth_3db(num, den):.4g} rad/s")
+    if emb is not None:
+        if objective == "bandwidth":
+            new_v, low_v = bandwidth_3db(num, den), bandwidth_3db(emb[1], emb[2])
+            worse = new_v < low_v
+        else:
+            new_v, low_v = obj, emb[3]
+            worse = new_v > low_v
+        if worse or from_lower:
+            diagnostics.append(
+                f"order {order}: none of {n_starts} starts converged to a feasible Q; the "
+                f"order-{order - 1} optimum is kept, with a far real pole added" if from_lower else
+                f"order {order}: no start did better than the order-{order - 1} optimum "
+                f"({'-3 dB bandwidth' if objective == 'bandwidth' else 'objective'} {new_v:.6g} "
+                f"against {low_v:.6g}); that Q is kept, with a far real pole added")
+            num, den, obj = emb[1], emb[2], emb[3]
+            status_out, x_out, w_b = "lower order kept", list(emb[0]), emb[3]
+    notes = _active_bounds(x_out, lbx, ubx, order, num, den, max_q_peak_db, passband_ripple_db,
+                           w_b, objective, grid)
+    if notes:
+        diagnostics.append(f"order {order}: bound(s) active at the optimum: " + "; ".join(notes))
+    import warnings
+
+    for d in diagnostics:
+        warnings.warn(d, QBoundWarning, stacklevel=2)
     stats = SolveStats(solver="ipopt", solve_time_s=elapsed, n_starts=n_starts, n_success=n_ok,
-                       status=best[2], objective=obj, grid_points=ng, rounds=rounds)
-    return QDesign(num=tuple(num), den=tuple(den), order=order, margin_target_db=float(margin_db),
-                   stats=stats)
+                       status=status_out, objective=obj, grid_points=ng, rounds=rounds)
+    out = QDesign(num=tuple(num), den=tuple(den), order=order, margin_target_db=float(margin_db),
+                  stats=stats, diagnostics=tuple(diagnostics))
+    if key is not None:
+        if len(_MEMO) >= 32:
+            _MEMO.pop(next(iter(_MEMO)))
+        _MEMO[key] = out
+    return out
 
 
 # --------------------------------------------------------------------------- verification
@@ -706,6 +971,7 @@ def design_torque_controller(weight=None, frfs=None, pid: PidGains | None = None
 
     pid = pid if pid is not None else pid_from_poles(10.0, 10.0, kp=5.0)
     stats = None
+    diag: tuple[str, ...] = ()
     if use_paper_q:
         q = paper_q()
         num, den = [float(v) for v in q.num[0][0]], [float(v) for v in q.den[0][0]]
@@ -717,6 +983,7 @@ def design_torque_controller(weight=None, frfs=None, pid: PidGains | None = None
                           zeros=zeros,
                           solver_options=solver_options)
         num, den, stats, src, order_v = list(qd.num), list(qd.den), qd.stats, "optimized", order
+        diag = qd.diagnostics
     basis = constrain if (weight is not None and frfs) else "both"
     ver = verify_q(num, den, weight, frfs, grid=grid, basis=basis)
     disc = discretize_controller(num, den, pid, ts, method, prewarp_rad_s, derivative_cutoff_rad_s)
@@ -728,4 +995,5 @@ def design_torque_controller(weight=None, frfs=None, pid: PidGains | None = None
         q_bandwidth_rad_s=ver.q_bandwidth_rad_s,
         closed_loop_bandwidth_rad_s=ver.closed_loop_bandwidth_rad_s, discrete=disc, stats=stats,
         weight_num=tuple(float(v) for v in wtf.num[0][0]) if wtf is not None else (),
-        weight_den=tuple(float(v) for v in wtf.den[0][0]) if wtf is not None else ())
+        weight_den=tuple(float(v) for v in wtf.den[0][0]) if wtf is not None else (),
+        diagnostics=tuple(diag))
