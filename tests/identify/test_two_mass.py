@@ -82,6 +82,7 @@ def test_two_mass_fit_recovers_the_truth_within_2_percent():
     assert summ["J"] == pytest.approx(J_M + J_L, rel=0.02) and summ["per_unit"] is False
     assert set(summ["stderr"]) >= {"rigid_level", "J", "fz_Hz", "zeta_z", "fp_Hz", "zeta_p"}
     assert summ["band_rad_s"][1] == pytest.approx(2 * WP, rel=0.05)
+    assert IN.TwoMassFit.from_json(fit.to_json()).to_json() == fit.to_json()
 
 
 def test_two_mass_refuses_a_rigid_body():
