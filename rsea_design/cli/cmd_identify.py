@@ -1,4 +1,4 @@
-"""``rsea-design identify friction|inertia|spring``: estimates with standard errors from logs."""
+"""``rsea-design identify friction|inertia|two-mass|spring``: estimates with standard errors from logs."""
 
 from __future__ import annotations
 
@@ -17,7 +17,8 @@ identify friction LOG [--method simulation|regression]
     The current-loop lag and transport delay between tau_m and the shaft default to the
     log's rig_current_lag_s / rig_delay_samples x rig_sample_time_s metadata (else 0).
   A steady-state friction map instead: give a folder of Maxon EPOS Studio exports (one
-    constant-speed run per *.csv file) or several such files. Fits a1, a2, a3 by weighted
+    constant-speed run per *.csv file) or several such files, or the MAP.json that
+    'rsea-design import epos ... --steady-state --out MAP.json' writes. Fits a1, a2, a3 by weighted
     least squares (and the Stribeck extension, chosen by the rule it reports); IE is null
     (constant speeds do not identify it).
   JSON keys: a1 [N m], a2 [N m], a3 [N m s/rad], IE [kg m^2], stderr (same keys),
@@ -31,6 +32,21 @@ identify inertia LOG_OR_FRF [--input-gain G]
     without it a non-torque input gives IE per unit of input (said in the output).
   JSON keys: IE, stderr, band_rad_s [lo, hi], plus units, per_unit, n_lines.
 
+    With no --band, the band is found: all coherent lines for a rigid body; when |H| w^2
+    departs from its low-frequency level by more than 6 dB (an anti-resonance or resonance of
+    a compliant drive), only the lines below half that mode where |H| w^2 stays within 0.5 dB
+    of that level (a warning says so). A fit whose rms residual exceeds 1 dB warns too
+    (stderr, and JSON diagnostics).
+  JSON keys also: band_source, first_mode_rad_s, residual_bound_db, diagnostics.
+
+identify two-mass LOG_OR_FRF [--band LO HI] [--input-gain G]
+    The motor side of a compliant drive (motor, coupling, load):
+    H = (1/(J s^2)) (s^2/wz^2 + 2 zeta_z s/wz + 1) / (s^2/wp^2 + 2 zeta_p s/wp + 1),
+    fitted in log magnitude; default band the coherent lines up to twice the first resonance.
+  JSON keys: rigid_level (1/J, |H| w^2 at low frequency), J, fz_Hz, zeta_z (anti-resonance),
+    fp_Hz, zeta_p (resonance), wz_rad_s, wp_rad_s, stderr (same keys), band_rad_s,
+    rms_residual_db, units, per_unit, input, output, n_lines, diagnostics.
+
 identify spring LOG
     A spring-test log (tau_o [N m] from the load cell, theta_m and theta_h [rad]).
     cRSEA: tau_o = N_S k (theta_m/N_W - N_S theta_h), the ratios from the log's parameter
@@ -43,7 +59,7 @@ one line on stderr naming the missing excitation; exit status 2.
 
 
 def register(subparsers) -> None:
-    """Add ``identify`` with its ``friction``, ``inertia`` and ``spring`` subcommands."""
+    """Add ``identify`` with its ``friction``, ``inertia``, ``two-mass`` and ``spring`` subcommands."""
     p = subparsers.add_parser(
         "identify", help="friction, inertia or spring constant (with standard errors) from a log",
         description="Identify the actuator's friction law and inertia, its extended inertia, or "
@@ -81,6 +97,22 @@ def register(subparsers) -> None:
     i.add_argument("--json", action="store_true", help="print the result as JSON")
     i.set_defaults(func=run_inertia)
 
+    t = sub.add_parser("two-mass", help="rigid level, anti-resonance and resonance of a compliant drive",
+                       description="Two-mass fit (1/(J s^2)) (anti-resonance)/(resonance) of an "
+                                   "open-loop log or FRF file, in log magnitude.",
+                       epilog=_EPILOG, formatter_class=argparse.RawDescriptionHelpFormatter)
+    t.add_argument("source", metavar="LOG_OR_FRF", help="open-loop log or FRF file")
+    t.add_argument("--input-gain", type=float, default=None, metavar="G",
+                   help="N m per unit of the logged input (J in kg m^2)")
+    t.add_argument("--coherence-min", type=float, default=0.8, metavar="C",
+                   help="leave out lines with coherence below C (default 0.8)")
+    t.add_argument("--band", type=float, nargs=2, default=None, metavar=("LO", "HI"),
+                   help="use only lines in [LO, HI] rad/s (default up to twice the first resonance)")
+    t.add_argument("--input", default=None, help="input column of a log (default tau_m)")
+    t.add_argument("--output", default=None, help="output column of a log (default theta_m)")
+    t.add_argument("--json", action="store_true", help="print the result as JSON")
+    t.set_defaults(func=run_two_mass)
+
     s = sub.add_parser("spring", help="spring constant k and linearity from a spring test",
                        description="Spring constant k (with standard error) and linearity from the "
                                    "load-cell torque against the encoder deflection [TMECH12 Fig. 4].",
@@ -116,17 +148,84 @@ def _fmt(v, se=None, unit=""):
     return txt + (f" {unit}" if unit else "")
 
 
+def _read_map_json(path: str):
+    """(speed, torque, torque_std or None) of the MAP.json that ``import epos --steady-state`` writes."""
+    import json
+
+    from ..errors import InputError
+
+    try:
+        data = json.loads(Path(path).read_text())
+    except (OSError, UnicodeDecodeError) as err:
+        raise InputError(f"{path}: cannot read ({err})") from None
+    except json.JSONDecodeError as err:
+        raise InputError(f"{path}: not valid JSON ({err.msg} at line {err.lineno}); expected the "
+                         "friction map of 'rsea-design import epos ... --steady-state'") from None
+    if not isinstance(data, dict) or "speed_rad_s" not in data or "torque_Nm" not in data:
+        found = sorted(data)[:8] if isinstance(data, dict) else type(data).__name__
+        raise InputError(f"{path}: expected a steady-state friction map with keys speed_rad_s and "
+                         f"torque_Nm (from 'rsea-design import epos ... --steady-state'), found {found}")
+    out = []
+    for key in ("speed_rad_s", "torque_Nm", "torque_std_Nm"):
+        val = data.get(key)
+        if val is None and key == "torque_std_Nm":
+            out.append(None)
+            continue
+        if not isinstance(val, list) or not all(isinstance(v, (int, float)) and not isinstance(v, bool)
+                                                 for v in val):
+            raise InputError(f"{path}: '{key}' is {str(val)[:60]}; expected a list of numbers")
+        out.append(val)
+    n = len(out[0])
+    for key, val in zip(("torque_Nm", "torque_std_Nm"), out[1:]):
+        if val is not None and len(val) != n:
+            raise InputError(f"{path}: '{key}' has {len(val)} values for {n} speeds; expected one per run")
+    return out
+
+
+def _not_constant_speed_runs(paths: list[str]) -> list[str]:
+    """The runs whose speed reverses (5th and 95th percentiles of opposite sign): start-stop profiles."""
+    import numpy as np
+
+    from ..identify.friction_map import steady_state_files
+    from ..io.importers import import_file
+
+    found = []
+    for f in steady_state_files(paths):
+        try:
+            w = np.asarray(import_file("epos", f)["omega_m"], float)
+        except Exception:  # noqa: BLE001 - a file that does not read is reported by the fit itself
+            continue
+        lo, hi = np.percentile(w, [5, 95])
+        if lo < 0 < hi and min(-lo, hi) >= 0.25 * max(-lo, hi):
+            rest = 100 * float(np.mean(np.abs(w) <= 1e-9))
+            found.append(f"{Path(f).name}: {w.min():.3g} to {w.max():.3g} rad/s, at rest {rest:.0f} %")
+    return found
+
+
 def run_friction(args) -> int:
     """Friction from a log (simulation/regression) or a steady-state map."""
-    from ..errors import InputError
-    from ..identify import fit_friction_map_files, identify_friction
+    from ..errors import IdentificationError, InputError
+    from ..identify import fit_friction_map, fit_friction_map_files, identify_friction
     from . import print_json
 
-    if _is_map(args.log):
+    if len(args.log) == 1 and Path(args.log[0]).suffix.lower() == ".json":
+        speed, torque, std = _read_map_json(args.log[0])
+        fit = fit_friction_map(speed, torque, std, stribeck=not args.no_stribeck, source=args.log[0])
+    elif _is_map(args.log):
         if len(args.log) == 1 and not Path(args.log[0]).is_dir():
             raise InputError(f"{args.log[0]}: one EPOS run is one point of a friction map; give the "
                              "folder of constant-speed runs or several run files")
-        fit = fit_friction_map_files(args.log, stribeck=not args.no_stribeck)
+        try:
+            fit = fit_friction_map_files(args.log, stribeck=not args.no_stribeck)
+        except IdentificationError:
+            moving = _not_constant_speed_runs(args.log)
+            if not moving:
+                raise
+            where = args.log[0] if len(args.log) == 1 else f"{len(args.log)} files"
+            raise IdentificationError(
+                f"{where}: {len(moving)} run(s) whose speed reverses within the run ({'; '.join(moving)}): "
+                "start-stop profiles, not constant-speed runs; a friction map needs one constant speed "
+                "per file, in both directions (e.g. a steady_state folder)") from None
     else:
         fit = identify_friction(_read(args.log[0]), method=args.method)
     summ = fit.summary()
@@ -154,8 +253,17 @@ def run_friction(args) -> int:
     return 0
 
 
+def _warn(diagnostics) -> None:
+    import sys
+
+    for d in diagnostics:
+        print(f"warning: {d}", file=sys.stderr)
+
+
 def run_inertia(args) -> int:
     """I_E from an open-loop log or FRF file."""
+    import warnings
+
     from ..identify import identify_inertia
     from . import print_json
 
@@ -164,10 +272,13 @@ def run_inertia(args) -> int:
     check_number_options(args, {"input_gain": ("--input-gain", None, None),
                                 "coherence_min": ("--coherence-min", None, 1.0),
                                 "band": ("--band", 0, None)})
-    fit = identify_inertia(args.source, input_gain=args.input_gain, band=args.band,
-                           coherence_min=args.coherence_min, viscous=args.viscous,
-                           input=args.input, output=args.output)
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore")  # in the result's diagnostics, printed below
+        fit = identify_inertia(args.source, input_gain=args.input_gain, band=args.band,
+                               coherence_min=args.coherence_min, viscous=args.viscous,
+                               input=args.input, output=args.output)
     summ = fit.summary()
+    _warn(fit.diagnostics)
     if args.json:
         print_json(summ)
         return 0
@@ -177,6 +288,34 @@ def run_inertia(args) -> int:
     print(f"  band {lo:.4g} to {hi:.4g} rad/s, {summ['n_lines']} lines, rms residual {summ['rms_residual_db']:.3g} dB")
     if "note" in summ:
         print(f"  note: {summ['note']}")
+    return 0
+
+
+def run_two_mass(args) -> int:
+    """The two-mass fit of an open-loop log or FRF file."""
+    import warnings
+
+    from ..identify import identify_two_mass
+    from . import print_json
+
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore")  # in the result's diagnostics, printed below
+        fit = identify_two_mass(args.source, band=args.band, coherence_min=args.coherence_min,
+                                input_gain=args.input_gain, input=args.input, output=args.output)
+    summ = fit.summary()
+    _warn(fit.diagnostics)
+    if args.json:
+        print_json(summ)
+        return 0
+    se = summ["stderr"]
+    print(f"two-mass fit from {fit.source or args.source} ({summ['input']} -> {summ['output']})")
+    print(f"  rigid level 1/J = {_fmt(summ['rigid_level'], se['rigid_level'])}   ({summ['units']['rigid_level']})")
+    print(f"  J = {_fmt(summ['J'], se['J'], summ['units']['J'])}")
+    print(f"  anti-resonance {_fmt(summ['fz_Hz'], se['fz_Hz'], 'Hz')}, zeta {_fmt(summ['zeta_z'], se['zeta_z'])}")
+    print(f"  resonance      {_fmt(summ['fp_Hz'], se['fp_Hz'], 'Hz')}, zeta {_fmt(summ['zeta_p'], se['zeta_p'])}")
+    lo, hi = summ["band_rad_s"]
+    print(f"  band {lo:.4g} to {hi:.4g} rad/s, {summ['n_lines']} lines, rms residual "
+          f"{summ['rms_residual_db']:.3g} dB")
     return 0
 
 
