@@ -8,22 +8,29 @@ Model (motor side, spring disconnected)::
 ``delay_s`` seconds and passed through a first-order current loop of
 time constant ``lag_s`` (both known properties of the amplifier; both 0 by
 default, or read from the log's ``rig_delay_samples`` x ``rig_sample_time_s``
-and ``rig_current_lag_s`` metadata when present). The command is held between samples (zero-order hold).
+and ``rig_current_lag_s`` metadata when present; a log of the simulated bench,
+which declares ``rig_plant_substeps``, has its delay reduced by one plant substep,
+the lead of the bench's symplectic-Euler plant and substep current loop over the
+exact model). The command is held between samples (zero-order hold).
 
 Two estimators, both on CasADi / numpy:
 
 - :func:`friction_regression`: speed and acceleration from the angle by a
-  Savitzky-Golay differentiating filter, samples near zero speed (and within
-  half a filter window of it) excluded, linear least squares on
-  tau = I ddtheta + a1 + a2 sgn(dtheta) + a3 dtheta with standard errors
-  sigma^2 (A^T A)^-1. Quick; the start of the next method.
+  state-variable filter (kernel g, integration by parts), samples near zero speed
+  (and within a kernel of it) excluded, linear least squares on
+  g*tau = I g*ddtheta + a1 + a2 sgn(dtheta) + a3 g*dtheta, corrected for the
+  angle noise in the filtered speed and acceleration columns (errors in
+  variables), standard errors from a HAC (Newey-West) sandwich. Quick; the start
+  of the next method.
 - :func:`friction_simulation` (the estimate reported): simulation error (grey
   box). The log is cut into segments of motion; CasADi Opti with IPOPT fits the
   parameters and each segment's initial state so that the simulated angle (RK4
   with substeps, sign smoothed as tanh(w/eps), eps shrunk in steps) matches
   the measured angle, with continuity between consecutive segments (multiple
   shooting). Standard errors from the Jacobian J of the residuals at the
-  optimum, sigma^2 (J^T J)^-1 restricted to the continuity constraints.
+  optimum restricted to the continuity constraints: the largest of
+  sigma^2 (J^T J)^-1, the segment-cluster sandwich and a HAC (Newey-West)
+  sandwich of the per-sample scores.
 
 Both raise :class:`~rsea_design.errors.IdentificationError` naming the missing
 excitation when the log cannot identify the model.
@@ -32,6 +39,7 @@ excitation when the log cannot identify the model.
 from __future__ import annotations
 
 import dataclasses
+import functools
 import math
 from typing import Any, Mapping, Sequence
 
@@ -45,9 +53,6 @@ from ..results import Result
 
 #: parameter names, in the order of the parameter vector (a1, a2, a3, I)
 PARAM_FIELDS = ("a1_Nm", "a2_Nm", "a3_Nm_s_per_rad", "IE_kg_m2")
-
-_DEFAULT_IPOPT = {"print_level": 0, "sb": "yes", "max_iter": 300, "tol": 1e-9,
-                  "acceptable_tol": 1e-6, "acceptable_iter": 10}
 
 
 @dataclasses.dataclass(frozen=True)
@@ -64,10 +69,13 @@ class FrictionFit(Result):
         error, sqrt(statistical^2 + smoothing^2) of the two below.
     stderr_statistical : dict
         Simulation error: from the Jacobian J of the residuals at the optimum,
-        the larger of sigma^2 (J^T J)^-1 (white residuals) and the
-        cluster-robust sandwich with the shooting segments as clusters (model
-        mismatch makes residuals correlated along a segment); both restricted
-        to the continuity constraints.
+        the largest of sigma^2 (J^T J)^-1 (white residuals), the sandwich
+        with the shooting segments as clusters and a HAC
+        (Newey-West, Bartlett kernel, Andrews' AR(1) bandwidth, at least one
+        segment) sandwich of the per-sample scores on the time grid (unlogged
+        torque errors and model mismatch correlate the residuals along a
+        chain of linked segments); both restricted to the continuity
+        constraints.
     stderr_smoothing : dict
         Simulation error: change of the estimate over the last step of eps, an
         estimate of the error the smoothed sign still leaves.
@@ -278,6 +286,14 @@ def _prepare(log: Log, window_s: float | None, polyorder: int, speed_threshold_r
     if delay_s is None:
         delay = (_meta_float(log, "rig_delay_samples", 0.0)
                  * _meta_float(log, "rig_sample_time_s", h))
+        if "rig_plant_substeps" in log.metadata:
+            # a log of the simulated bench (rsea_design.bench): its plant is integrated by
+            # symplectic Euler (the angle leads the exact solution by half a substep) under a
+            # current loop updated at the start of each substep (the torque leads by half a
+            # substep), so its response leads the exact model by one plant substep
+            sub = _meta_float(log, "rig_plant_substeps", 1.0)
+            if sub >= 1:
+                delay = max(delay - _meta_float(log, "rig_sample_time_s", h) / sub, 0.0)
     else:
         delay = float(delay_s)
     if lag < 0 or delay < 0:
@@ -433,6 +449,52 @@ def _regressor(pre: _Prepared, mask: np.ndarray) -> np.ndarray:
                             pre.alpha_f[mask]])
 
 
+def hac_bandwidth(scores: np.ndarray, idx: np.ndarray, floor: int) -> int:
+    """Andrews' (1991) AR(1) plug-in bandwidth (Bartlett kernel) of score series, in samples.
+
+    ``scores`` (T, k) on the time grid, ``idx`` the samples that carry a score. Per column an
+    AR(1) coefficient rho from consecutive used samples; alpha(1) = sum 4 rho^2 s^4 /
+    ((1-rho)^6 (1+rho)^2) / sum s^4 / (1-rho)^4 and L = 1.1447 (alpha(1) T)^(1/3), clipped to
+    [floor, T/4].
+    """
+    t_len = idx.size
+    consec = idx[1:][np.diff(idx) == 1]
+    num = den = 0.0
+    for j in range(scores.shape[1]):
+        x, y = scores[consec - 1, j], scores[consec, j]
+        sxx = float(x @ x)
+        if sxx <= 0:
+            continue
+        rho = min(max(float(x @ y) / sxx, -0.99), 0.999)
+        s2 = float(np.mean((y - rho * x) ** 2))
+        num += 4 * rho**2 * s2**2 / ((1 - rho) ** 6 * (1 + rho) ** 2)
+        den += s2**2 / (1 - rho) ** 4
+    if den <= 0:
+        return int(floor)
+    band = 1.1447 * ((num / den) * t_len) ** (1.0 / 3.0)
+    return int(min(max(math.ceil(band), floor), max(t_len // 4, floor)))
+
+
+def _hac_meat(scores: np.ndarray, idx: np.ndarray, floor: int) -> tuple[np.ndarray, int]:
+    """Newey-West sum_l (1 - |l|/(L+1)) Gamma(l) of the score series (zeros where unused)."""
+    band = hac_bandwidth(scores, idx, floor)
+    t_len, k = scores.shape
+    nfft = 1 << int(math.ceil(math.log2(2 * t_len)))
+    f = np.fft.rfft(scores, nfft, axis=0)
+    lags = np.arange(band + 1)
+    wts = 1.0 - lags / (band + 1.0)
+    meat = np.zeros((k, k))
+    for a in range(k):
+        for b in range(a, k):
+            cc = np.fft.irfft(f[:, a] * np.conj(f[:, b]), nfft)      # cc[l] = sum_t s_a[t+l] s_b[t]
+            pos = cc[: band + 1]
+            neg = cc[nfft - band: nfft][::-1] if band > 0 else np.zeros(0)   # lags -1..-band
+            val = pos[0] + float(np.sum(wts[1:] * (pos[1:] + neg)))
+            meat[a, b] = meat[b, a] = val
+    n = idx.size
+    return meat * n / max(n - k, 1), band
+
+
 _TERM_HINT = {
     0: "bias a1 (it needs motion both ways at several speeds)",
     1: "Coulomb term a2 (it needs motion in both directions)",
@@ -458,21 +520,38 @@ def _lstsq(pre: _Prepared, mask: np.ndarray):
         worst = int(np.argmax(vif))
         raise IdentificationError(f"{pre.source}: the log hardly identifies the {_TERM_HINT[worst]} "
                                   f"(variance inflation {vif[worst]:.3g}); missing excitation")
-    coef_n = vt.T @ ((u.T @ y) / s)
+    # errors in variables: the angle noise (white, std noise_rad) reaches the filtered speed and
+    # acceleration columns with variances (sigma h |g'|)^2 and (sigma h |g''|)^2 (uncorrelated:
+    # g' is odd, g'' even) and biases I and a3 toward zero by about their share of the columns'
+    # variance; corrected by subtracting N times that noise covariance from A^T A
+    k_half = int(round(pre.kernel_s / pre.h))
+    _, g1, g2, _ = _kernel(k_half, pre.h)
+    nv = np.zeros(4)
+    nv[2] = (pre.noise_rad * pre.h * float(np.linalg.norm(g1))) ** 2
+    nv[3] = (pre.noise_rad * pre.h * float(np.linalg.norm(g2))) ** 2
+    sig_n = len(y) * nv / scale**2
+    gram = an.T @ an - np.diag(sig_n)
+    if np.min(np.linalg.eigvalsh(gram)) > 0.5 * s[-1] ** 2:
+        cov_n = np.linalg.inv(gram)
+        coef_n = cov_n @ (an.T @ y)
+    else:                       # noise as large as the signal: no correction (the vif check bites)
+        sig_n = np.zeros(4)
+        coef_n = vt.T @ ((u.T @ y) / s)
     coef = coef_n / scale
     r = y - a @ coef
     dof = max(len(y) - 4, 1)
     s2 = float(r @ r) / dof
     cov_white = s2 * cov_n
-    # filtered residuals are correlated over a kernel width: cluster-robust (sandwich)
-    # covariance over blocks of one kernel width, the larger of the two is reported
+    # filtered residuals are correlated over at least a kernel width, and an unlogged torque
+    # error (current-loop ripple, drift) or a model error correlates them further: a HAC
+    # (Newey-West, Bartlett kernel) covariance of the scores on the time grid (gaps count as
+    # time), bandwidth by Andrews' AR(1) plug-in rule, at least one kernel width; the larger of
+    # it and the white-residual covariance is reported
     idx = np.flatnonzero(mask)
+    scores = np.zeros((pre.t.size, 4))
+    scores[idx] = an * r[:, None] + (sig_n / len(y)) * coef_n      # the corrected estimating equation
     blk = max(2 * int(round(pre.kernel_s / pre.h)) + 1, 1)
-    labels = np.cumsum(np.concatenate([[0], np.diff(idx) > 1])) * 0 + (idx - idx[0]) // blk
-    contrib = np.zeros((int(labels.max()) + 1, 4))
-    np.add.at(contrib, labels, an * r[:, None])
-    nb = contrib.shape[0]
-    meat = contrib.T @ contrib * (nb / max(nb - 1, 1))
+    meat, _ = _hac_meat(scores, idx, blk)
     cov_robust = cov_n @ meat @ cov_n
     var = np.maximum(np.diag(cov_white), np.diag(cov_robust))
     cov = np.diag(var) / np.outer(scale, scale)
@@ -616,6 +695,154 @@ def simulate_smooth(params: Sequence[float], tau_m: np.ndarray, h: float, x0: Se
     return np.concatenate([[x0[0]], xs[0]])
 
 
+@functools.lru_cache(maxsize=16)
+def _segment_functions(h: float, substeps: int, seg_len: int) -> tuple[ca.Function, ca.Function]:
+    """(plain, with sensitivities) simulation of one shooting segment of ``seg_len`` steps.
+
+    ``plain(x0[2], u[substeps, L], p[4], eps) -> X[2, L]`` (states after each step);
+    ``sens(z0[14], u, p, eps) -> Z[14, L]`` where z = (x, vec(S)) and S = dx/d(x0, p) (2 x 6,
+    column-major) is propagated by the chain rule through each RK4 sample (forward
+    sensitivities: 6 directions, no second derivatives).
+    """
+    step = sample_step_function(h, substeps)
+    x = ca.SX.sym("x", 2)
+    sm = ca.SX.sym("S", 2, 6)
+    u = ca.SX.sym("u", substeps)
+    p = ca.SX.sym("p", 4)
+    eps = ca.SX.sym("eps")
+    xn = step(x, u, p, eps)
+    sn = ca.mtimes(ca.jacobian(xn, x), sm) + ca.horzcat(ca.SX.zeros(2, 2), ca.jacobian(xn, p))
+    sens_step = ca.Function("friction_sens_step", [ca.vertcat(x, ca.vec(sm)), u, p, eps],
+                            [ca.vertcat(xn, ca.vec(sn))])
+    return step.mapaccum(seg_len), sens_step.mapaccum(seg_len)
+
+
+_S0 = np.hstack([np.eye(2), np.zeros((2, 4))]).flatten(order="F")
+_ROW0 = np.array([2 + 2 * c for c in range(6)])      # rows of Z that hold dtheta/d(x0, p)
+
+
+class _ShootingProblem:
+    """Multiple-shooting least squares of the simulation-error fit, solved by Gauss-Newton.
+
+    Variables z = (q[4], d[n_seg, 2]): p = p_scale q, x0_s = x_guess_s + x_scale d_s.
+    Residuals (theta_sim - theta_meas) / sigma; continuity (x_end_{s-1} - x0_s) / x_scale = 0
+    for the linked segments. Each iteration solves the equality-constrained Gauss-Newton
+    (Levenberg-Marquardt damped) step from its KKT system, with a backtracking line search on
+    the l1 merit function; the Jacobian comes from forward sensitivities of the segments, all
+    segments at once (CasADi ``map`` over ``mapaccum``).
+    """
+
+    def __init__(self, funs, n_seg, seg_len, u_flat, theta_meas, sigma, p_scale, x_guess, x_scale,
+                 link_b):
+        plain, sens = funs
+        self.plain = plain.map(n_seg)
+        self.sens = sens.map(n_seg)
+        self.n_seg, self.L = n_seg, seg_len
+        self.u = ca.DM(u_flat)
+        self.meas = theta_meas
+        self.sigma = sigma
+        self.p_scale, self.x_guess, self.x_scale = p_scale, x_guess, x_scale
+        self.link = link_b
+        self.nv = 4 + 2 * n_seg
+
+    def _x0(self, z):
+        return self.x_guess + self.x_scale[:, None] * z[4:].reshape(self.n_seg, 2).T
+
+    def merit_parts(self, z, eps):
+        """(cost, continuity gaps) without sensitivities."""
+        x0 = self._x0(z)
+        out = np.array(self.plain(ca.DM(x0), self.u, ca.DM(self.p_scale * z[:4]), eps))
+        out = out.reshape(2, self.n_seg, self.L)
+        th = np.concatenate([x0[0][:, None], out[0, :, : self.L - 1]], axis=1)
+        r = (th - self.meas) / self.sigma
+        b = self.link
+        gap = ((out[:, b - 1, -1] - x0[:, b]) / self.x_scale[:, None]).T.ravel() if b.size else np.zeros(0)
+        return 0.5 * float(np.sum(r * r)), gap
+
+    def evaluate(self, z, eps):
+        n, L = self.n_seg, self.L
+        x0 = self._x0(z)
+        z0 = np.vstack([x0, np.repeat(_S0[:, None], n, axis=1)])
+        out = np.array(self.sens(ca.DM(z0), self.u, ca.DM(self.p_scale * z[:4]), eps)).reshape(14, n, L)
+        th = np.concatenate([x0[0][:, None], out[0, :, : L - 1]], axis=1)
+        r = (th - self.meas) / self.sigma                                    # (n, L)
+        dth = np.empty((n, L, 6))
+        dth[:, 0, :] = _S0.reshape(2, 6, order="F")[0]
+        dth[:, 1:, :] = out[_ROW0][:, :, : L - 1].transpose(1, 2, 0)
+        jd = dth[:, :, :2] * (self.x_scale / self.sigma)
+        jq = dth[:, :, 2:] * (self.p_scale / self.sigma)
+        nv = self.nv
+        hmat = np.zeros((nv, nv))
+        hmat[:4, :4] = np.einsum("slk,slm->km", jq, jq)
+        hqd = np.einsum("slk,slm->skm", jq, jd)                           # (n, 4, 2)
+        hmat[:4, 4:] = hqd.transpose(1, 0, 2).reshape(4, 2 * n)
+        hmat[4:, :4] = hmat[:4, 4:].T
+        hdd = np.einsum("slk,slm->skm", jd, jd)
+        for s in range(n):
+            hmat[4 + 2 * s: 6 + 2 * s, 4 + 2 * s: 6 + 2 * s] = hdd[s]
+        grad = np.concatenate([np.einsum("slk,sl->k", jq, r), np.einsum("slk,sl->sk", jd, r).ravel()])
+        b = self.link
+        cmat = np.zeros((2 * b.size, nv))
+        gap = np.zeros(2 * b.size)
+        if b.size:
+            x_end = out[0:2, b - 1, -1]
+            s_end = out[2:, b - 1, -1].reshape(2, 6, b.size, order="F")
+            gap = ((x_end - x0[:, b]) / self.x_scale[:, None]).T.ravel()
+            for i, bb in enumerate(b):
+                rows = slice(2 * i, 2 * i + 2)
+                se = s_end[:, :, i]
+                cmat[rows, :4] = se[:, 2:] * self.p_scale / self.x_scale[:, None]
+                cmat[rows, 4 + 2 * (bb - 1): 6 + 2 * (bb - 1)] = se[:, :2] * self.x_scale / self.x_scale[:, None]
+                cmat[rows, 4 + 2 * bb: 6 + 2 * bb] = -np.eye(2)
+        return {"r": r, "Jq": jq, "Jd": jd, "H": hmat, "g": grad, "C": cmat, "c": gap,
+                "cost": 0.5 * float(np.sum(r * r))}
+
+    def solve(self, z, eps, max_iter, tol):
+        """Gauss-Newton from z at this eps: (z, iterations, status)."""
+        mu, nu = 0.0, 1.0
+        nc = 2 * self.link.size
+        ev = self.evaluate(z, eps)
+        for it in range(1, max_iter + 1):
+            hmat, g, cmat, c = ev["H"], ev["g"], ev["C"], ev["c"]
+            dscale = np.maximum(np.diag(hmat), 1e-12 * max(float(np.max(np.diag(hmat))), 1e-300))
+            accepted = False
+            for _ in range(12):
+                kkt = np.block([[hmat + mu * np.diag(dscale), cmat.T], [cmat, np.zeros((nc, nc))]])
+                try:
+                    sol = np.linalg.solve(kkt, -np.concatenate([g, c]))
+                except np.linalg.LinAlgError:
+                    sol = np.linalg.lstsq(kkt, -np.concatenate([g, c]), rcond=None)[0]
+                dz, lam = sol[: self.nv], sol[self.nv:]
+                nu = max(nu, 1.1 * float(np.max(np.abs(lam))) if lam.size else 0.0)
+                m0 = ev["cost"] + nu * float(np.sum(np.abs(c)))
+                pred = -(g @ dz + 0.5 * dz @ hmat @ dz) + nu * float(np.sum(np.abs(c)))
+                alpha = 1.0
+                while alpha > 1e-3:
+                    zn = z + alpha * dz
+                    if zn[3] > 0:
+                        cost, gap = self.merit_parts(zn, eps)
+                        m1 = cost + nu * float(np.sum(np.abs(gap)))
+                        if np.isfinite(m1) and m1 <= m0 - 1e-4 * alpha * max(pred, 0.0):
+                            accepted = True
+                            break
+                    alpha *= 0.5
+                if accepted:
+                    break
+                mu = max(10.0 * mu, 1e-6)
+            if not accepted:
+                return z, it, "Search_Direction_Becomes_Too_Small"
+            step = float(np.max(np.abs(alpha * dz)))
+            z = zn
+            mu = mu / 10.0 if alpha == 1.0 else mu
+            ev = self.evaluate(z, eps)
+            small_gap = float(np.max(np.abs(ev["c"]))) if nc else 0.0
+            if (step < 1e-8 or m0 - m1 <= tol * max(m1, 1.0)) and small_gap < 1e-6:
+                self.last = ev
+                return z, it, "Solve_Succeeded"
+        self.last = ev
+        return z, max_iter, "Maximum_Iterations_Exceeded"
+
+
 def _segments(pre: _Prepared, seg_len: int, rest_s: float):
     """Segments of L samples over the runs of motion; rests longer than rest_s cut the runs."""
     n = pre.t.size
@@ -713,17 +940,7 @@ def friction_simulation(log: Log, start: FrictionFit | None = None,
     u_steps = u_sub[idx]                                           # (n_seg, L, m)
     theta_meas = pre.theta[idx]                                    # (n_seg, L)
 
-    step = sample_step_function(h, substeps)
-    acc = step.mapaccum(seg_len)
-    xs_sym = ca.SX.sym("x0", 2)
-    us_sym = ca.SX.sym("u", substeps, seg_len)
-    ps_sym = ca.SX.sym("p", 4)
-    eps_sym = ca.SX.sym("eps")
-    traj = acc(xs_sym, us_sym, ps_sym, eps_sym)                    # states after each step
-    th_pred = ca.horzcat(xs_sym[0], traj[0, : seg_len - 1])
-    seg_fun = ca.Function("segment", [xs_sym, us_sym, ps_sym, eps_sym], [th_pred, traj[:, -1]])
-    seg_map = seg_fun.map(n_seg)
-
+    seg_fun = _segment_functions(h, substeps, seg_len)
     sigma = max(pre.noise_rad, 1e-9)
     p_scale = np.abs(p0).copy()
     tau_scale = max(float(np.std(pre.tau_shaft)), 1e-12)
@@ -732,95 +949,69 @@ def friction_simulation(log: Log, start: FrictionFit | None = None,
     p_scale[2] = max(p_scale[2], 0.1 * tau_scale / max(speed_scale, 1e-12))
     x_guess = np.vstack([pre.theta[starts], pre.omega[starts]])
     x_scale = np.array([sigma, max(speed_scale * 1e-2, 1e-9)])
-
-    opti = ca.Opti()
-    q = opti.variable(4)
-    d = opti.variable(2, n_seg)
-    eps_par = opti.parameter()
-    p = ca.DM(p_scale) * q
-    x0 = ca.DM(x_guess) + ca.DM(x_scale) * d
-    u_flat = ca.DM(u_steps.transpose(2, 0, 1).reshape(substeps, n_seg * seg_len))
-    th_all, x_end = seg_map(x0, u_flat, p, eps_par)
-    meas = ca.DM(theta_meas.reshape(1, -1))
-    res = (th_all - meas) / sigma
-    opti.minimize(0.5 * ca.sumsqr(res))
+    u_flat = u_steps.transpose(2, 0, 1).reshape(substeps, n_seg * seg_len)
     link_b = np.flatnonzero(linked)
-    if link_b.size:
-        gap = (x_end[:, link_b - 1] - x0[:, link_b]) / ca.DM(x_scale)
-        opti.subject_to(ca.vec(gap) == 0)
-    opti.subject_to(q[3] > 0)
-    opts = dict(_DEFAULT_IPOPT)
+    problem = _ShootingProblem(seg_fun, n_seg, seg_len, u_flat, theta_meas, sigma, p_scale, x_guess,
+                               x_scale, link_b)
+    opts = {"max_iter": 300, "tol": 1e-9}
     if solver_options:
-        opts.update(dict(solver_options))
-    opti.solver("ipopt", {"print_time": False}, opts)
-    opti.set_initial(q, p0 / p_scale)
-    opti.set_initial(d, np.zeros((2, n_seg)))
+        unknown = set(solver_options) - set(opts)
+        if unknown:
+            raise InputError(f"solver_options: found {sorted(unknown)}, expected keys among "
+                             f"{sorted(opts)} (the Gauss-Newton solver's options)")
+        opts.update({k: solver_options[k] for k in opts if k in solver_options})
+    z = np.concatenate([p0 / p_scale, np.zeros(2 * n_seg)])
     iters = 0
     stage_params = []
     status = ""
-    sol = None
-    last_x = None
     for j, eps in enumerate(eps_schedule):
-        opti.set_value(eps_par, eps)
         final = j == len(eps_schedule) - 1
-        try:
-            sol = opti.solve()
-            stats = sol.stats()
-            xv = np.array(sol.value(opti.x)).ravel()
-            qv_stage = np.array(sol.value(q)).ravel()
-        except RuntimeError as err:
-            stats = opti.stats()
-            status = str(stats.get("return_status", err))
-            if final or status not in ("Maximum_Iterations_Exceeded", "Restoration_Failed",
-                                       "Solved_To_Acceptable_Level"):
+        z, it, status = problem.solve(z, eps, int(opts["max_iter"]), float(opts["tol"]))
+        iters += it
+        if status != "Solve_Succeeded":
+            near = (len(stage_params) > 0
+                    and np.all(np.abs(p_scale * z[:4] - stage_params[-1])
+                               <= 0.1 * np.abs(stage_params[-1])))
+            if final and not near or not np.all(np.isfinite(z)):
                 raise IdentificationError(
                     f"{pre.source}: the simulation-error fit failed at eps = {eps:.3g} rad/s ({status}); "
                     "the log may miss excitation or the model may not fit (check the torque column "
-                    "and the assumed lag/delay)") from None
-            # an intermediate stage only warm-starts the next one: go on from its last iterate
-            xv = np.array(opti.debug.value(opti.x)).ravel()
-            qv_stage = np.array(opti.debug.value(q)).ravel()
-        iters += int(stats.get("iter_count", 0))
-        status = str(stats.get("return_status", status))
-        opti.set_initial(opti.x, xv)
-        last_x = xv
-        stage_params.append(p_scale * qv_stage)
-    qv = stage_params[-1] / p_scale
-    params = p_scale * qv
-    # --- standard errors: sigma^2 (J^T J)^-1 restricted to the continuity constraints
-    xvec = opti.x
-    jac = ca.Function("resid_jac", [xvec, eps_par], [ca.jacobian(res, xvec)])
-    jm = jac(last_x, eps_schedule[-1]).sparse()
-    resid_fun = ca.Function("resid", [xvec, eps_par], [res])
-    rv = np.array(resid_fun(last_x, eps_schedule[-1])).ravel() * sigma   # [rad]
-    nv = xvec.shape[0]
-    hmat = (jm.T @ jm).toarray()
-    if link_b.size:
-        g = ca.vec((x_end[:, link_b - 1] - x0[:, link_b]) / ca.DM(x_scale))
-        cmat = ca.Function("cont_jac", [xvec, eps_par], [ca.jacobian(g, xvec)])(
-            last_x, eps_schedule[-1]).sparse().toarray()
-    else:
-        cmat = np.zeros((0, nv))
+                    "and the assumed lag/delay)")
+        stage_params.append(p_scale * z[:4])
+    params = stage_params[-1]
+    # --- standard errors: the Jacobian at the optimum restricted to the continuity constraints
+    ev = problem.evaluate(z, eps_schedule[-1])
+    hmat, cmat = ev["H"], ev["C"]
+    nv = hmat.shape[0]
     nc = cmat.shape[0]
     kkt = np.block([[hmat, cmat.T], [cmat, np.zeros((nc, nc))]])
-    # the first 4 decision variables are q (Opti orders them as declared)
     rhs = np.zeros((nv + nc, 4))
     rhs[:4, :4] = np.eye(4)
     try:
         sol_k = np.linalg.solve(kkt, rhs)
     except np.linalg.LinAlgError:
         sol_k = np.linalg.lstsq(kkt, rhs, rcond=None)[0]
+    rs = ev["r"].ravel()                                           # residuals as the fit scales them
+    rv = rs * sigma                                                # [rad]
     dof = max(rv.size - (nv - nc), 1)
-    rs = rv / sigma                                                # residuals as the NLP scales them
     s2 = float(rs @ rs) / dof
     cov_white = s2 * sol_k[:4, :4]
-    # residuals of a smoothed model on a sticking, quantized rig are correlated along a segment:
-    # the cluster-robust (sandwich) covariance with the segments as clusters, M J^T S J M
     mp = sol_k[:nv, :4]
-    b = np.asarray(jm @ mp)                                        # (N, 4)
+    # per-sample influence J M: (n_seg, L, 4)
+    b = (np.einsum("slk,km->slm", ev["Jq"], mp[:4])
+         + np.einsum("slk,skm->slm", ev["Jd"], mp[4:].reshape(n_seg, 2, 4))).reshape(-1, 4)
+    # residuals of a smoothed model on a sticking, quantized rig with unlogged torque errors are
+    # correlated, and the continuity constraints chain the segments of a run of motion into one
+    # trajectory: a HAC (Newey-West) covariance of the per-sample scores on the time grid, the
+    # bandwidth by Andrews' AR(1) rule (at least one segment), in place of M J^T J M
+    scores = np.zeros((pre.t.size, 4))
+    np.add.at(scores, idx.ravel(), b * rs[:, None])
+    meat, _ = _hac_meat(scores, np.unique(idx.ravel()), seg_len)
+    # and the cluster sandwich with the segments as clusters (all lags within a segment at full
+    # weight, where the Bartlett kernel tapers them); the largest of the three is reported
     contrib = np.einsum("sjk,sj->sk", b.reshape(n_seg, seg_len, 4), rs.reshape(n_seg, seg_len))
-    cov_robust = contrib.T @ contrib * (n_seg / max(n_seg - 1, 1))
-    var_q = np.maximum(np.abs(np.diag(cov_white)), np.abs(np.diag(cov_robust)))
+    cov_cluster = contrib.T @ contrib * (n_seg / max(n_seg - 1, 1))
+    var_q = np.max(np.abs([np.diag(cov_white), np.diag(meat), np.diag(cov_cluster)]), axis=0)
     se_stat = p_scale * np.sqrt(var_q)
     # the smoothed sign is an approximation: the change of the estimate over the last eps step
     # bounds what smoothing still costs; it is added to the statistical error in quadrature

@@ -6,7 +6,16 @@ its scatter s_i), as a Maxon EPOS export provides (read with
 inertia plays no part, so the map identifies the friction law only:
 
 - bias + Coulomb + viscous, tau = a1 + a2 sgn(w) + a3 w ([JMD11] eq. 2), by
-  weighted linear least squares (weights 1/s_i^2);
+  feasible weighted least squares: the variance of run i is modelled as
+  lambda s_i^2 + tau^2 (its own scatter, scaled, plus a run-to-run error common to
+  all runs), lambda and tau fitted to the leverage-corrected squared residuals of
+  ordinary least squares (non-negative least squares), standard errors from the HC3
+  sandwich (valid when that variance model is wrong). A run's scatter is a noisy
+  estimate of the error of its mean and the runs of a real map differ more than
+  their scatter says, so plain weights 1/s_i^2 can move the estimate by several
+  standard errors; the choice was made on simulated maps with known truth
+  (``tests/identify/test_friction_map.py``). Plain WLS (1/s_i^2) and OLS (HC3) are
+  reported beside it (``alternatives``);
 - optionally the Stribeck extension
   tau = a1 + (a2 + (a_s - a2) exp(-(w/w_s)^2)) sgn(w) + a3 w
   (scipy ``least_squares`` from several starting w_s), *chosen* only when it
@@ -85,6 +94,9 @@ class FrictionMapFit(Result):
     torque_std_Nm: tuple[float, ...]
     source: str = ""
     method: str = "steady_state_map"
+    weighting: str = "fgls"
+    variance_model: dict[str, float] = dataclasses.field(default_factory=dict)
+    alternatives: dict[str, dict] = dataclasses.field(default_factory=dict)
 
     def torque(self, w, law: str | None = None):
         """The fitted friction torque at speeds w [rad/s]; ``law`` default the chosen one."""
@@ -104,7 +116,9 @@ class FrictionMapFit(Result):
                "units": {"a1": "N m", "a2": "N m", "a3": "N m s/rad", "rms_residual": "N m"},
                "note": "a steady-state map (constant speeds) does not identify the inertia",
                "rms_residual_percent_of_coulomb": self.rms_residual_percent_of_coulomb,
-               "n_runs": self.n_runs, "chosen": self.chosen, "rule": self.rule, "source": self.source}
+               "n_runs": self.n_runs, "chosen": self.chosen, "rule": self.rule, "source": self.source,
+               "weighting": self.weighting, "variance_model": dict(self.variance_model),
+               "alternatives": {k: dict(v) for k, v in self.alternatives.items()}}
         if self.stribeck is not None:
             s = self.stribeck
             out["stribeck"] = {"a1": s.a1_Nm, "a2": s.a2_Nm, "a3": s.a3_Nm_s_per_rad, "as": s.as_Nm,
@@ -156,7 +170,9 @@ def fit_friction_map(speed_rad_s, torque_Nm, torque_std_Nm=None, stribeck: bool 
     speed_rad_s, torque_Nm : array_like
         Mean speed and torque of each constant-speed run.
     torque_std_Nm : array_like, optional
-        Scatter of the torque within each run (weights 1/std^2); default equal weights.
+        Scatter of the torque within each run; default equal. It enters the variance model
+        lambda std^2 + tau^2 of the weights (module docstring); plain 1/std^2 weights are
+        reported in ``alternatives["wls"]``.
     stribeck : bool
         Also fit the Stribeck extension and apply :data:`STRIBECK_RULE`.
     source : str
@@ -183,18 +199,35 @@ def fit_friction_map(speed_rad_s, torque_Nm, torque_std_Nm=None, stribeck: bool 
             "direction only: missing excitation, runs in both directions (at least 2 speeds each) "
             "are needed to tell the Coulomb term a2 from the bias a1 and the viscous term a3")
     a = np.column_stack([np.ones_like(w), np.sign(w), w])
-    wt = 1.0 / s
-    coef, *_ = np.linalg.lstsq(a * wt[:, None], tau * wt, rcond=None)
-    r = tau - a @ coef
     n = w.size
-    dof = max(n - 3, 1)
-    s2 = float(np.sum((r * wt) ** 2)) / dof
-    cov = s2 * np.linalg.inv((a * wt[:, None]).T @ (a * wt[:, None]))
-    se = np.sqrt(np.diag(cov))
+    coef_ols, se_ols, r_ols, lev = _wls_hc3(a, tau, np.ones(n))
+    # variance model lambda s^2 + tau^2 from the leverage-corrected squared OLS residuals
+    from scipy.optimize import nnls
+
+    e2 = r_ols**2 / np.maximum(1.0 - lev, 1e-6)
+    m = np.column_stack([s**2, np.ones(n)])
+    cs = np.linalg.norm(m, axis=0)
+    x, _ = nnls(m / cs, e2)
+    x = x / cs
+    v = m @ x
+    if not np.mean(v) > 0:
+        v = np.ones(n)
+    v = np.maximum(v, 1e-3 * float(np.mean(v)))
+    coef, se, r, _ = _wls_hc3(a, tau, 1.0 / v)
+    coef_wls, se_wls, _, _ = _wls_hc3(a, tau, 1.0 / s**2, model_based=True)
+    lam, tau_common = float(x[0]), float(np.sqrt(x[1]))
+
+    def alt(c, e, note):
+        return {"a1": float(c[0]), "a2": float(c[1]), "a3": float(c[2]),
+                "stderr": {"a1": float(e[0]), "a2": float(e[1]), "a3": float(e[2])}, "note": note}
+
+    alternatives = {"wls": alt(coef_wls, se_wls, "weights 1/torque_std^2, stderr sigma^2 (A^T W A)^-1"),
+                    "ols": alt(coef_ols, se_ols, "equal weights, HC3 sandwich stderr")}
+    wt = 1.0 / np.sqrt(v)
     rms = float(np.sqrt(np.mean(r**2)))
     ss_tot = float(np.sum((tau - tau.mean()) ** 2))
     r2 = 1 - float(np.sum(r**2)) / ss_tot if ss_tot > 0 else float("nan")
-    st = _fit_stribeck(w, tau, s, coef, rms, n) if stribeck and n > 5 else None
+    st = _fit_stribeck(w, tau, 1.0 / wt, coef, rms, n) if stribeck and n > 5 else None
     chosen = "coulomb_viscous"
     if st is not None and st.rms_residual_Nm <= 0.75 * rms and st.p_value < 0.01:
         chosen = "stribeck"
@@ -204,7 +237,29 @@ def fit_friction_map(speed_rad_s, torque_Nm, torque_std_Nm=None, stribeck: bool 
         rms_residual_Nm=rms, rms_residual_percent_of_coulomb=100 * rms / abs(coef[1]) if coef[1] else
         float("inf"), r2=r2, n_runs=int(n), chosen=chosen, rule=STRIBECK_RULE, stribeck=st,
         speed_rad_s=tuple(map(float, w)), torque_Nm=tuple(map(float, tau)),
-        torque_std_Nm=tuple(map(float, s)), source=source)
+        torque_std_Nm=tuple(map(float, s)), source=source, weighting="fgls",
+        variance_model={"lambda": lam, "tau_Nm": tau_common}, alternatives=alternatives)
+
+
+def _wls_hc3(a: np.ndarray, y: np.ndarray, wts: np.ndarray, model_based: bool = False):
+    """Weighted least squares with weights ``wts``: (coef, stderr, residual, leverage).
+
+    stderr: the HC3 sandwich (B M B with B = (A^T W A)^-1 and M the sum of
+    (w_i r_i / (1 - h_ii))^2 a_i a_i^T); ``model_based``: s^2 (A^T W A)^-1 instead.
+    """
+    sw = np.sqrt(wts)
+    aw = a * sw[:, None]
+    coef, *_ = np.linalg.lstsq(aw, y * sw, rcond=None)
+    r = y - a @ coef
+    bread = np.linalg.pinv(aw.T @ aw)
+    lev = np.sum((aw @ bread) * aw, axis=1)
+    if model_based:
+        s2 = float(np.sum(wts * r**2)) / max(y.size - a.shape[1], 1)
+        cov = s2 * bread
+    else:
+        u = (wts * r / np.maximum(1.0 - lev, 1e-6))[:, None] * a
+        cov = bread @ (u.T @ u) @ bread
+    return coef, np.sqrt(np.abs(np.diag(cov))), r, lev
 
 
 def _fit_stribeck(w, tau, s, lin, rms_lin, n) -> StribeckFit | None:

@@ -76,3 +76,64 @@ def test_map_errors():
         FM.fit_friction_map([1.0, 2.0, 3.0], [1.0, 1.1])
     with pytest.raises(InputError, match=r"no such file or folder"):
         FM.steady_state_files("/no/such/folder")
+
+
+def _map_draws(sig_true, common, mis, n_draws, seed0=0):
+    """Estimates and z-scores of the chosen fit and of plain WLS on simulated maps with known truth.
+
+    Run i's mean torque errs by sig_true[i] (heteroscedastic) plus a common run-to-run error of
+    std ``common``; the reported torque_std is sig_true[i] times a lognormal factor exp(mis N(0,1))
+    (a run's own scatter misestimates the error of its mean).
+    """
+    w = np.r_[-np.geomspace(0.1, 20, 16), np.geomspace(0.1, 20, 16)]
+    truth = np.array([0.3e-3, 1.4e-3, 1.2e-5])
+    out = {"fgls": [], "wls": [], "ols": []}
+    for k in range(n_draws):
+        r = np.random.default_rng(seed0 + k)
+        tau = (truth[0] + truth[1] * np.sign(w) + truth[2] * w + sig_true * r.standard_normal(w.size)
+               + common * r.standard_normal(w.size))
+        std = sig_true * np.exp(mis * r.standard_normal(w.size))
+        f = FM.fit_friction_map(w, tau, std, stribeck=False)
+        est = np.array([f.a1_Nm, f.a2_Nm, f.a3_Nm_s_per_rad])
+        se = np.array([f.stderr[k] for k in ("a1_Nm", "a2_Nm", "a3_Nm_s_per_rad")])
+        out["fgls"].append(np.r_[est - truth, (est - truth) / se])
+        for name in ("wls", "ols"):
+            a = f.alternatives[name]
+            e2 = np.array([a["a1"], a["a2"], a["a3"]])
+            s2 = np.array([a["stderr"][k] for k in ("a1", "a2", "a3")])
+            out[name].append(np.r_[e2 - truth, (e2 - truth) / s2])
+    return {k: np.array(v) for k, v in out.items()}
+
+
+@pytest.mark.parametrize("scenario", ["hetero_misestimated", "common_error_misestimated"])
+def test_map_weighting_chosen_on_maps_with_known_truth(scenario):
+    # issue 17 item 2: weights robust to a run's own noise estimate. Simulated maps (32 runs,
+    # per-run error std spread over ~10x, reported std off by a lognormal factor of sd 0.7;
+    # second scenario: plus a common run-to-run error as large as the typical run error).
+    # Measured over 2000 draws (tests/identify, 2026-12): plain WLS covers 2 sigma in 53-80 %,
+    # the chosen FGLS + HC3 in 93-96 %, with an RMS error 0.73-0.93 of OLS (WLS: 0.43-2.0).
+    sig = 2e-5 * np.exp(1.2 * np.random.default_rng(0).standard_normal(32))
+    if scenario == "hetero_misestimated":
+        d = _map_draws(sig, 0.0, 0.7, 300)
+    else:
+        d = _map_draws(0.5 * sig, 2e-5, 0.7, 300)
+    cover2 = {k: np.mean(np.abs(v[:, 3:]) <= 2, axis=0) for k, v in d.items()}
+    rmse = {k: np.sqrt(np.mean(v[:, :3] ** 2, axis=0)) for k, v in d.items()}
+    # the chosen fit: 2-sigma coverage >= 90 % per parameter (binomial sd at 95 %, 300 draws: 1.3 %)
+    assert np.all(cover2["fgls"] >= 0.90), cover2
+    # the plain 1/std^2 weights do not cover (the test can fail): below 85 % for some parameter
+    assert np.min(cover2["wls"]) < 0.85, cover2
+    # and the chosen fit is no worse than OLS (5 % slack for 300 draws)
+    assert np.all(rmse["fgls"] <= 1.05 * rmse["ols"]), (rmse["fgls"] / rmse["ols"])
+
+
+def test_map_alternatives_in_json_and_real_maps_reported():
+    fit = FM.fit_friction_map_files(ROOT / "driveNo3" / "steady_state" / "0.096kg", stribeck=False)
+    out = fit.summary()
+    assert out["weighting"] == "fgls" and set(out["alternatives"]) == {"wls", "ols"}
+    assert set(out["variance_model"]) == {"lambda", "tau_Nm"}
+    for alt in out["alternatives"].values():
+        # each alternative within 4 of its own standard errors of the chosen estimate on a real map
+        for k in ("a1", "a2", "a3"):
+            assert abs(alt[k] - out[k]) < 4 * max(alt["stderr"][k], out["stderr"][k]), (k, alt, out)
+    assert FM.FrictionMapFit.from_json(fit.to_json()).to_json() == fit.to_json()
