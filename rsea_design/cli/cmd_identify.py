@@ -12,13 +12,14 @@ _EPILOG = """\
 identify friction LOG [--method simulation|regression]
     A friction-test log (columns t [s], tau_m [N m], theta_m [rad]; output free).
     Fits tau_res = a1 + a2 sgn(w) + a3 w and the inertia IE (IE ddtheta = tau - tau_res).
-    --method simulation (default): simulation error, multiple shooting, IPOPT, started
+    --method simulation (default): simulation error, multiple shooting, Gauss-Newton, started
     from the regression; regression: state-variable-filter derivatives and least squares.
     The current-loop lag and transport delay between tau_m and the shaft default to the
     log's rig_current_lag_s / rig_delay_samples x rig_sample_time_s metadata (else 0).
   A steady-state friction map instead: give a folder of Maxon EPOS Studio exports (one
     constant-speed run per *.csv file) or several such files. Fits a1, a2, a3 by weighted
-    least squares (and the Stribeck extension, chosen by the rule it reports); IE is null
+    least squares, weights from a variance model fitted to the residuals, HC3 stderr (plain
+    1/std^2 WLS and OLS in "alternatives"), and the Stribeck extension, chosen by the rule it reports); IE is null
     (constant speeds do not identify it).
   JSON keys: a1 [N m], a2 [N m], a3 [N m s/rad], IE [kg m^2], stderr (same keys),
     rms_residual [N m], method, plus units and diagnostics.

@@ -23,7 +23,8 @@ Two estimators, both on CasADi / numpy:
   variables), standard errors from a HAC (Newey-West) sandwich. Quick; the start
   of the next method.
 - :func:`friction_simulation` (the estimate reported): simulation error (grey
-  box). The log is cut into segments of motion; CasADi Opti with IPOPT fits the
+  box). The log is cut into segments of motion; a Gauss-Newton solver (forward
+  sensitivities of compiled CasADi functions, ``map`` over the segments) fits the
   parameters and each segment's initial state so that the simulated angle (RK4
   with substeps, sign smoothed as tanh(w/eps), eps shrunk in steps) matches
   the measured angle, with continuity between consecutive segments (multiple
@@ -108,9 +109,10 @@ class FrictionFit(Result):
     lag_s, delay_s : float
         Current-loop lag and transport delay assumed between tau_m and the shaft [s].
     n_segments, iterations : int
-        Shooting segments and IPOPT iterations (simulation).
+        Shooting segments and Gauss-Newton iterations (simulation).
     solver_status : str
-        IPOPT return status (simulation), ``"lstsq"`` for the regression.
+        Solver status of the last eps stage (simulation: ``"Solve_Succeeded"``,
+        ``"Maximum_Iterations_Exceeded"``, ...), ``"lstsq"`` for the regression.
     start : FrictionFit or None
         The regression that started the simulation-error fit.
     fit_speed_rad_s, fit_torque_Nm : tuple of float
@@ -695,14 +697,19 @@ def simulate_smooth(params: Sequence[float], tau_m: np.ndarray, h: float, x0: Se
     return np.concatenate([[x0[0]], xs[0]])
 
 
-@functools.lru_cache(maxsize=16)
-def _segment_functions(h: float, substeps: int, seg_len: int) -> tuple[ca.Function, ca.Function]:
-    """(plain, with sensitivities) simulation of one shooting segment of ``seg_len`` steps.
+_S0 = np.hstack([np.eye(2), np.zeros((2, 4))]).flatten(order="F")
+_ROW0 = np.array([2 + 2 * c for c in range(6)])      # rows of z that hold dtheta/d(x0, p)
+_JIT = {"jit": True, "compiler": "shell", "jit_options": {"flags": ["-O2"], "verbose": False}}
 
-    ``plain(x0[2], u[substeps, L], p[4], eps) -> X[2, L]`` (states after each step);
-    ``sens(z0[14], u, p, eps) -> Z[14, L]`` where z = (x, vec(S)) and S = dx/d(x0, p) (2 x 6,
-    column-major) is propagated by the chain rule through each RK4 sample (forward
-    sensitivities: 6 directions, no second derivatives).
+
+@functools.lru_cache(maxsize=16)
+def _sample_functions(h: float, substeps: int) -> tuple[ca.Function, ca.Function]:
+    """(plain, with sensitivities) one sample of the smoothed model, compiled when a C compiler is
+    available (CasADi JIT, about 1 s once per process; else CasADi's virtual machine).
+
+    ``plain(x[2], u[substeps], p[4], eps) -> x_next``; ``sens(z[14], u, p, eps) -> z_next`` where
+    z = (x, vec(S)) and S = dx/d(x0, p) (2 x 6, column-major) is propagated by the chain rule
+    (forward sensitivities: 6 directions, no second derivatives).
     """
     step = sample_step_function(h, substeps)
     x = ca.SX.sym("x", 2)
@@ -712,13 +719,61 @@ def _segment_functions(h: float, substeps: int, seg_len: int) -> tuple[ca.Functi
     eps = ca.SX.sym("eps")
     xn = step(x, u, p, eps)
     sn = ca.mtimes(ca.jacobian(xn, x), sm) + ca.horzcat(ca.SX.zeros(2, 2), ca.jacobian(xn, p))
-    sens_step = ca.Function("friction_sens_step", [ca.vertcat(x, ca.vec(sm)), u, p, eps],
-                            [ca.vertcat(xn, ca.vec(sn))])
-    return step.mapaccum(seg_len), sens_step.mapaccum(seg_len)
+    z = ca.vertcat(x, ca.vec(sm))
+    out = []
+    for name, ins, res in (("friction_step", [x, u, p, eps], [xn]),
+                           ("friction_sens_step", [z, u, p, eps], [ca.vertcat(xn, ca.vec(sn))])):
+        try:
+            f = ca.Function(name + "_jit", ins, res, _JIT)
+            f(*[np.zeros(i.shape) + 0.5 for i in ins])              # compiles (or raises) here
+        except Exception:  # noqa: BLE001 - no compiler: the virtual machine is as exact, slower
+            f = ca.Function(name, ins, res)
+        out.append(f)
+    return out[0], out[1]
 
 
-_S0 = np.hstack([np.eye(2), np.zeros((2, 4))]).flatten(order="F")
-_ROW0 = np.array([2 + 2 * c for c in range(6)])      # rows of Z that hold dtheta/d(x0, p)
+def _segment_functions(h: float, substeps: int, seg_len: int) -> tuple[ca.Function, ca.Function]:
+    """(plain, with sensitivities) simulation of one shooting segment of ``seg_len`` steps:
+    ``plain(x0[2], u[substeps, L], p, eps) -> (theta[1, L], x_end[2])``,
+    ``sens(z0[14], u, p, eps) -> (rows[7, L], z_end[14])``: the angle and its 6 sensitivities
+    after each step, and the state after the last step (:func:`_sample_functions`)."""
+    plain, sens = _sample_functions(float(h), int(substeps))
+    out = []
+    for f, nz, rows in ((plain, 2, [0]), (sens, 14, [0] + list(_ROW0))):
+        acc = f.mapaccum(seg_len)
+        ins = [ca.MX.sym(f"in{i}", *f.size_in(i)) if i else ca.MX.sym("z0", nz) for i in range(4)]
+        ins[1] = ca.MX.sym("u", substeps, seg_len)
+        traj = acc(*ins)
+        # only what the fit reads: the angle (and its sensitivities) after each step, and the
+        # whole state after the last step (continuity); halves the data handed to numpy
+        out.append(ca.Function(f.name() + "_segment", ins, [traj[rows, :], traj[:, -1]]))
+    return out[0], out[1]
+
+
+
+
+def _solve_kkt(hmat: np.ndarray, cmat: np.ndarray, rhs: np.ndarray) -> np.ndarray:
+    """Solve [[H, C^T], [C, 0]] x = rhs (sparse LU: H is block-arrow, C banded), lstsq if singular."""
+    import scipy.sparse as sp
+    from scipy.sparse.linalg import spsolve
+
+    nc = cmat.shape[0]
+    kkt = sp.bmat([[sp.csc_matrix(hmat), sp.csc_matrix(cmat.T)],
+                   [sp.csc_matrix(cmat), None if nc == 0 else sp.csc_matrix((nc, nc))]], format="csc")
+    if nc == 0:
+        kkt = sp.csc_matrix(hmat)
+    import warnings
+
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore")
+        x = spsolve(kkt, rhs)
+    x = np.asarray(x, dtype=float)
+    if x.ndim == 1 and rhs.ndim == 2:
+        x = x[:, None]
+    if not np.all(np.isfinite(x)):
+        dense = kkt.toarray()
+        x = np.linalg.lstsq(dense, rhs, rcond=None)[0]
+    return x
 
 
 class _ShootingProblem:
@@ -751,24 +806,27 @@ class _ShootingProblem:
     def merit_parts(self, z, eps):
         """(cost, continuity gaps) without sensitivities."""
         x0 = self._x0(z)
-        out = np.array(self.plain(ca.DM(x0), self.u, ca.DM(self.p_scale * z[:4]), eps))
-        out = out.reshape(2, self.n_seg, self.L)
-        th = np.concatenate([x0[0][:, None], out[0, :, : self.L - 1]], axis=1)
+        rows, xe = self.plain(ca.DM(x0), self.u, ca.DM(self.p_scale * z[:4]), eps)
+        rows = np.array(rows).reshape(self.n_seg, self.L)
+        xe = np.array(xe)                                                     # (2, n_seg)
+        th = np.concatenate([x0[0][:, None], rows[:, : self.L - 1]], axis=1)
         r = (th - self.meas) / self.sigma
         b = self.link
-        gap = ((out[:, b - 1, -1] - x0[:, b]) / self.x_scale[:, None]).T.ravel() if b.size else np.zeros(0)
+        gap = ((xe[:, b - 1] - x0[:, b]) / self.x_scale[:, None]).T.ravel() if b.size else np.zeros(0)
         return 0.5 * float(np.sum(r * r)), gap
 
     def evaluate(self, z, eps):
         n, L = self.n_seg, self.L
         x0 = self._x0(z)
         z0 = np.vstack([x0, np.repeat(_S0[:, None], n, axis=1)])
-        out = np.array(self.sens(ca.DM(z0), self.u, ca.DM(self.p_scale * z[:4]), eps)).reshape(14, n, L)
-        th = np.concatenate([x0[0][:, None], out[0, :, : L - 1]], axis=1)
+        rows, ze = self.sens(ca.DM(z0), self.u, ca.DM(self.p_scale * z[:4]), eps)
+        rows = np.array(rows).reshape(7, n, L)
+        ze = np.array(ze)                                                     # (14, n)
+        th = np.concatenate([x0[0][:, None], rows[0, :, : L - 1]], axis=1)
         r = (th - self.meas) / self.sigma                                    # (n, L)
         dth = np.empty((n, L, 6))
         dth[:, 0, :] = _S0.reshape(2, 6, order="F")[0]
-        dth[:, 1:, :] = out[_ROW0][:, :, : L - 1].transpose(1, 2, 0)
+        dth[:, 1:, :] = rows[1:, :, : L - 1].transpose(1, 2, 0)
         jd = dth[:, :, :2] * (self.x_scale / self.sigma)
         jq = dth[:, :, 2:] * (self.p_scale / self.sigma)
         nv = self.nv
@@ -785,8 +843,8 @@ class _ShootingProblem:
         cmat = np.zeros((2 * b.size, nv))
         gap = np.zeros(2 * b.size)
         if b.size:
-            x_end = out[0:2, b - 1, -1]
-            s_end = out[2:, b - 1, -1].reshape(2, 6, b.size, order="F")
+            x_end = ze[0:2, b - 1]
+            s_end = ze[2:, b - 1].reshape(2, 6, b.size, order="F")
             gap = ((x_end - x0[:, b]) / self.x_scale[:, None]).T.ravel()
             for i, bb in enumerate(b):
                 rows = slice(2 * i, 2 * i + 2)
@@ -807,11 +865,7 @@ class _ShootingProblem:
             dscale = np.maximum(np.diag(hmat), 1e-12 * max(float(np.max(np.diag(hmat))), 1e-300))
             accepted = False
             for _ in range(12):
-                kkt = np.block([[hmat + mu * np.diag(dscale), cmat.T], [cmat, np.zeros((nc, nc))]])
-                try:
-                    sol = np.linalg.solve(kkt, -np.concatenate([g, c]))
-                except np.linalg.LinAlgError:
-                    sol = np.linalg.lstsq(kkt, -np.concatenate([g, c]), rcond=None)[0]
+                sol = _solve_kkt(hmat + mu * np.diag(dscale), cmat, -np.concatenate([g, c]))
                 dz, lam = sol[: self.nv], sol[self.nv:]
                 nu = max(nu, 1.1 * float(np.max(np.abs(lam))) if lam.size else 0.0)
                 m0 = ev["cost"] + nu * float(np.sum(np.abs(c)))
@@ -871,7 +925,7 @@ def friction_simulation(log: Log, start: FrictionFit | None = None,
                         lag_s: float | None = None, delay_s: float | None = None,
                         min_samples_in_motion: int | None = None,
                         solver_options: Mapping[str, Any] | None = None) -> FrictionFit:
-    """Friction law and inertia by simulation error (grey box, multiple shooting, IPOPT).
+    """Friction law and inertia by simulation error (grey box, multiple shooting, Gauss-Newton).
 
     Parameters
     ----------
@@ -894,9 +948,12 @@ def friction_simulation(log: Log, start: FrictionFit | None = None,
     window_s, polyorder, speed_threshold_rad_s, lag_s, delay_s, min_samples_in_motion
         As in :func:`friction_regression`.
     solver_options : mapping, optional
-        IPOPT options merged over the defaults (``print_level`` 0, ``tol`` 1e-9,
-        ``acceptable_tol`` 1e-6, ``max_iter`` 300). If the last eps stage stops at
-        ``max_iter``, its last iterate is kept when within 10 % of the previous
+        Options of the Gauss-Newton solver: ``max_iter`` (default 300 per eps stage) and
+        ``tol`` (default 1e-9, relative decrease of the merit function); other keys are
+        refused. Each step solves the equality-constrained Gauss-Newton problem (its KKT
+        system, Levenberg-Marquardt damping when a step fails), with a backtracking line
+        search on the l1 merit function. If the last eps stage stops at ``max_iter``, its
+        last iterate is kept when within 10 % of the previous
         stage's estimate (``solver_status`` says so), else the fit fails.
 
     Returns
@@ -984,13 +1041,9 @@ def friction_simulation(log: Log, start: FrictionFit | None = None,
     hmat, cmat = ev["H"], ev["C"]
     nv = hmat.shape[0]
     nc = cmat.shape[0]
-    kkt = np.block([[hmat, cmat.T], [cmat, np.zeros((nc, nc))]])
     rhs = np.zeros((nv + nc, 4))
     rhs[:4, :4] = np.eye(4)
-    try:
-        sol_k = np.linalg.solve(kkt, rhs)
-    except np.linalg.LinAlgError:
-        sol_k = np.linalg.lstsq(kkt, rhs, rcond=None)[0]
+    sol_k = _solve_kkt(hmat, cmat, rhs)
     rs = ev["r"].ravel()                                           # residuals as the fit scales them
     rv = rs * sigma                                                # [rad]
     dof = max(rv.size - (nv - nc), 1)
