@@ -9,9 +9,9 @@ Model (motor side, spring disconnected)::
 time constant ``lag_s`` (both known properties of the amplifier; both 0 by
 default, or read from the log's ``rig_delay_samples`` x ``rig_sample_time_s``
 and ``rig_current_lag_s`` metadata when present; a log of the simulated bench,
-which declares ``rig_plant_substeps``, has its delay reduced by one plant substep,
-the lead of the bench's symplectic-Euler plant and substep current loop over the
-exact model). The command is held between samples (zero-order hold).
+which declares ``rig_plant_substeps``, has its delay reduced by half a plant
+substep, the lead of the bench's symplectic-Euler plant and substep current loop
+over the exact model). The command is held between samples (zero-order hold).
 
 Two estimators, both on CasADi / numpy:
 
@@ -218,7 +218,7 @@ def shaft_torque(tau_cmd: np.ndarray, h: float, substeps: int, lag_s: float, del
 
     Returns ``(mean, at_samples)``: the mean torque over each of the ``substeps``
     substeps of every sample (shape (N, substeps)), exact for the held command
-    (the delay is resolved to a tenth of a substep or finer), and the torque at
+    (the delay is resolved to a twentieth of a sample or finer), and the torque at
     the sample instants (N,). Before the log starts the command is taken as its
     first value, in steady state.
 
@@ -229,7 +229,7 @@ def shaft_torque(tau_cmd: np.ndarray, h: float, substeps: int, lag_s: float, del
     tau_cmd = np.asarray(tau_cmd, dtype=float)
     n = tau_cmd.size
     m = int(substeps)
-    r = max(1, math.ceil(10 / m))
+    r = max(1, math.ceil(20 / m))
     hf = h / (m * r)
     d = int(round(delay_s / hf))
     u = np.repeat(tau_cmd, m * r)
@@ -289,13 +289,14 @@ def _prepare(log: Log, window_s: float | None, polyorder: int, speed_threshold_r
         delay = (_meta_float(log, "rig_delay_samples", 0.0)
                  * _meta_float(log, "rig_sample_time_s", h))
         if "rig_plant_substeps" in log.metadata:
-            # a log of the simulated bench (rsea_design.bench): its plant is integrated by
-            # symplectic Euler (the angle leads the exact solution by half a substep) under a
-            # current loop updated at the start of each substep (the torque leads by half a
-            # substep), so its response leads the exact model by one plant substep
+            # a log of the simulated bench (rsea_design.bench): its plant, integrated by
+            # symplectic Euler under a current loop updated once per substep, responds half a
+            # plant substep earlier than the exact model (on a 10-substep bench log the
+            # regression's I error changes sign between delays of 1 and 0.9 ms, and vanishes
+            # at 0.95 ms); the log declares its substeps, so the delay is taken that much shorter
             sub = _meta_float(log, "rig_plant_substeps", 1.0)
             if sub >= 1:
-                delay = max(delay - _meta_float(log, "rig_sample_time_s", h) / sub, 0.0)
+                delay = max(delay - 0.5 * _meta_float(log, "rig_sample_time_s", h) / sub, 0.0)
     else:
         delay = float(delay_s)
     if lag < 0 or delay < 0:
