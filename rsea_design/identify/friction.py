@@ -871,8 +871,12 @@ class _ShootingProblem:
                 nu = max(nu, 1.1 * float(np.max(np.abs(lam))) if lam.size else 0.0)
                 m0 = ev["cost"] + nu * float(np.sum(np.abs(c)))
                 pred = -(g @ dz + 0.5 * dz @ hmat @ dz) + nu * float(np.sum(np.abs(c)))
+                if (pred <= tol * max(m0, 1.0)
+                        and (float(np.max(np.abs(c))) if nc else 0.0) < 1e-6):
+                    self.last = ev                 # the model predicts no further decrease
+                    return z, it - 1, "Solve_Succeeded"
                 alpha = 1.0
-                while alpha > 1e-3:
+                while alpha > 0.03:
                     zn = z + alpha * dz
                     if zn[3] > 0:
                         cost, gap = self.merit_parts(zn, eps)
@@ -885,10 +889,14 @@ class _ShootingProblem:
                     break
                 mu = max(10.0 * mu, 1e-6)
             if not accepted:
-                return z, it, "Search_Direction_Becomes_Too_Small"
+                self.last = ev
+                gap_ok = (float(np.max(np.abs(c))) if nc else 0.0) < 1e-6
+                # no decrease left to find within the merit function's round-off: converged
+                return z, it, ("Solve_Succeeded" if gap_ok and pred <= 1e-7 * max(m0, 1.0)
+                               else "Search_Direction_Becomes_Too_Small")
             step = float(np.max(np.abs(alpha * dz)))
             z = zn
-            mu = mu / 10.0 if alpha == 1.0 else mu
+            mu = (0.0 if mu < 1e-9 else mu / 10.0) if alpha == 1.0 else mu
             ev = self.evaluate(z, eps)
             small_gap = float(np.max(np.abs(ev["c"]))) if nc else 0.0
             if (step < 1e-8 or m0 - m1 <= tol * max(m1, 1.0)) and small_gap < 1e-6:
@@ -950,7 +958,8 @@ def friction_simulation(log: Log, start: FrictionFit | None = None,
         As in :func:`friction_regression`.
     solver_options : mapping, optional
         Options of the Gauss-Newton solver: ``max_iter`` (default 300 per eps stage) and
-        ``tol`` (default 1e-9, relative decrease of the merit function); other keys are
+        ``tol`` (default 1e-9, relative decrease of the merit function, at most 1e-6 for
+        the stages before the last); other keys are
         refused. Each step solves the equality-constrained Gauss-Newton problem (its KKT
         system, Levenberg-Marquardt damping when a step fails), with a backtracking line
         search on the l1 merit function. If the last eps stage stops at ``max_iter``, its
@@ -1024,7 +1033,9 @@ def friction_simulation(log: Log, start: FrictionFit | None = None,
     status = ""
     for j, eps in enumerate(eps_schedule):
         final = j == len(eps_schedule) - 1
-        z, it, status = problem.solve(z, eps, int(opts["max_iter"]), float(opts["tol"]))
+        # an intermediate stage only warm-starts the next one: a looser tolerance suffices
+        tol_j = float(opts["tol"]) if final else max(float(opts["tol"]), 1e-6)
+        z, it, status = problem.solve(z, eps, int(opts["max_iter"]), tol_j)
         iters += it
         if status != "Solve_Succeeded":
             near = (len(stage_params) > 0
