@@ -167,7 +167,7 @@ def test_error_bad_columns_and_method():
 @pytest.mark.slow
 def test_statistical_stderr_calibrated_when_the_model_is_exact():
     # the estimator's own smoothed model + white angle noise (2 mrad): the Jacobian standard
-    # errors (larger of sigma^2 (J^T J)^-1 and the segment-cluster sandwich) must describe the
+    # errors (largest of sigma^2 (J^T J)^-1, the segment-cluster and the HAC sandwich) must describe the
     # spread of the estimates: over 8 noise draws |z| < 3.5 and the spread of z within 0.3..1.6
     # (measured 0.5..0.9: the max of the two covariances is slightly conservative)
     truth = np.array([0.8, 0.5, 0.12, 0.025])

@@ -57,7 +57,7 @@ def test_independent_simulator_matches_a_numerical_integrator():
 
 def test_regression_stderr_covers_on_independent_logs():
     # 8 logs (2 truths x 4 seeds, 10 s, 1 and 2 ms): every 3-sigma interval covers (>= 90 % with 8
-    # logs means all). Measured 2026-12 over 20 logs: max |z| 2.1, spread of z 0.7-0.9.
+    # logs means all). Measured on 20 other logs (seeds 100-109): max |z| 2.96, spread of z 0.9-1.0.
     z = np.array([_z(Fr.friction_regression(log), tr) for tr, log in _logs(4, 10.0)])
     cover = np.mean(np.abs(z) <= 3.0, axis=0)
     assert np.all(cover >= 0.9), (cover, z)
@@ -76,6 +76,7 @@ def test_simulation_stderr_covers_on_independent_logs_fast():
 @pytest.mark.slow
 def test_both_stderrs_cover_on_independent_logs_many_seeds():
     # 2 truths x 6 seeds, 10 s: >= 90 % of 3-sigma intervals cover per parameter, both methods
+    # (measured on 20 other logs: regression 100 %, simulation 95-100 %)
     zr, zs = [], []
     for tr, log in _logs(6, 10.0):
         sim = Fr.friction_simulation(log)

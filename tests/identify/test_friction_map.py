@@ -110,8 +110,8 @@ def test_map_weighting_chosen_on_maps_with_known_truth(scenario):
     # issue 17 item 2: weights robust to a run's own noise estimate. Simulated maps (32 runs,
     # per-run error std spread over ~10x, reported std off by a lognormal factor of sd 0.7;
     # second scenario: plus a common run-to-run error as large as the typical run error).
-    # Measured over 2000 draws (tests/identify, 2026-12): plain WLS covers 2 sigma in 53-80 %,
-    # the chosen FGLS + HC3 in 93-96 %, with an RMS error 0.73-0.93 of OLS (WLS: 0.43-2.0).
+    # Measured with _map_draws over 2000 draws: plain WLS covers 2 sigma in 53-80 %,
+    # the chosen FGLS + HC3 in 93-96 %, with an RMS error 0.73-0.98 of OLS (WLS: 0.43-2.0).
     sig = 2e-5 * np.exp(1.2 * np.random.default_rng(0).standard_normal(32))
     if scenario == "hetero_misestimated":
         d = _map_draws(sig, 0.0, 0.7, 300)
