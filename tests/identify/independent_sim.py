@@ -93,8 +93,10 @@ def simulate(p: Truth, tau_cmd: np.ndarray, h: float, lag_s: float, delay_sample
         t_left = h
         i0 = i
         guard = 0
-        while t_left > 1e-15 and guard < 8:
+        while t_left > 1e-15:
             guard += 1
+            if guard > 64:
+                raise RuntimeError(f"independent_sim: more than 64 events in sample {kk}")
             if w == 0.0:
                 net = i0 - p.a1
                 if abs(net) <= p.a2:
