@@ -6,10 +6,10 @@ the papers' experiments (:func:`run_experiment`) and :mod:`.logs` the shipped lo
 """
 
 from .experiments import EXPERIMENTS, FRF_AMPLITUDES_NM, run_experiment
-from .rig import (RigSpec, default_rig, delay_line, lag_step, plant_params, plant_sample, plant_substep,
+from .rig import (RIG_NAMES, RigSpec, default_rig, delay_line, lag_step, plant_params, plant_sample, plant_substep,
                   quantizer, saturation)
 from .sim import simulate_torque_loop
 
-__all__ = ["EXPERIMENTS", "FRF_AMPLITUDES_NM", "RigSpec", "default_rig", "delay_line", "lag_step",
+__all__ = ["EXPERIMENTS", "FRF_AMPLITUDES_NM", "RIG_NAMES", "RigSpec", "default_rig", "delay_line", "lag_step",
            "plant_params", "plant_sample", "plant_substep", "quantizer", "run_experiment", "saturation",
            "simulate_torque_loop"]

@@ -174,8 +174,18 @@ class RigSpec(Result):
                 else str(getattr(self, f.name)) for f in dataclasses.fields(self)}
 
 
+#: the named rigs of :func:`default_rig`: the actuator names give the shipped bench
+#: (``"crsea"`` is ``"crsea_1khz"``, what ``data/logs/`` was made with); the others are
+#: alternatives (``benchmarks/search_crsea_rig.py`` prints each against [TMECH12])
+RIG_NAMES = ("rsea", "crsea", "crsea_1khz")
+
+
 def default_rig(actuator: str) -> RigSpec:
-    """The shipped bench for ``"rsea"`` [JMD11] or ``"crsea"`` [TMECH12].
+    """The shipped bench for ``"rsea"`` [JMD11] or ``"crsea"`` [TMECH12], or a named rig.
+
+    Names: :data:`RIG_NAMES`. ``"crsea_1khz"`` is the shipped cRSEA bench under its own
+    name (kept so that its findings, the mu = 0.2 analysis and the limit cycles at low mu,
+    stay reproducible when the default moves).
 
     cRSEA calibration (``data/logs/README.md`` has the numbers): the paper's PID
     (K_D = 0.251) on the motor inertia is a velocity feedback of gain
@@ -187,20 +197,23 @@ def default_rig(actuator: str) -> RigSpec:
     puts the 2.29 N m stall-torque saturation at 1 N m near 130 rad/s. There is
     no transport delay beyond the ZOH (one more sample destabilizes the loop),
     a 0.1 ms current loop, and 300 rad/s derivative and acceleration filters.
+
+    >>> default_rig("crsea_1khz") == default_rig("crsea")
+    True
     """
     if actuator == "rsea":
         return RigSpec(actuator="rsea", encoder_counts_per_rev=4096.0, output_encoder_counts_per_rev=4096.0,
                        angle_noise_std_rad=2e-4, torque_sensor_noise_std_Nm=0.01, torque_limit_Nm=15.0,
                        current_lag_s=1e-3, delay_samples=1, accel_filter_cutoff_rad_s=200.0,
                        derivative_filter_cutoff_rad_s=200.0)
-    if actuator == "crsea":
+    if actuator in ("crsea", "crsea_1khz"):
         return RigSpec(actuator="crsea", encoder_counts_per_rev=4096.0, output_encoder_counts_per_rev=4096.0,
                        angle_noise_std_rad=2e-4, torque_sensor_noise_std_Nm=0.005, torque_limit_Nm=2.29,
                        current_lag_s=1e-4, delay_samples=0, worm_mu_true=0.2,
                        motor_friction_a1_Nm=0.0, motor_friction_a2_Nm=0.004,
                        motor_friction_a3_Nm_s_per_rad=2e-5, accel_filter_cutoff_rad_s=300.0,
                        accel_filter_damping=0.7, derivative_filter_cutoff_rad_s=300.0)
-    raise ConfigError(f"default_rig: actuator {actuator!r}, expected one of {', '.join(ACTUATORS)}")
+    raise ConfigError(f"default_rig: found {actuator!r}, expected one of {', '.join(RIG_NAMES)}")
 
 
 # --------------------------------------------------------------------------- building blocks

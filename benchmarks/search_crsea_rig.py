@@ -1,0 +1,335 @@
+"""Search the cRSEA bench values [TMECH12] does not print, against the figures it does print.
+
+The paper prints no controller rate, derivative filter, current-loop bandwidth, encoder
+resolution or spring constant. This script evaluates candidate sets of those on the paper's
+NOMINAL model (ideal worm, A = N_W, mu = 0: the true plant inertia is the paper's I_E) and
+prints, for the chosen set, each printed figure of [TMECH12] against the bench's:
+
+1. the paper's PID (K_P 5, K_I 25.1, K_D 0.251) stable on the nominal sampled plant, with gain
+   margin (linearized sampled loop, :func:`rsea_design.analysis.discrete.discrete_loop`; the
+   margin is the factor on all three gains at which a pole leaves the unit circle);
+2. at 1 N m, motor saturation starting near 180 rad/s (sine dwell on the nonlinear bench; the
+   onset is the lowest dwell frequency whose settled segment has the command at the stall
+   torque in at least 2 % of its samples);
+3. the paper's Q(s) = 2500/(s^2 + 70.5 s + 2500) at a pointwise margin
+   min_w -20 log10(|Q| max_i |G_i - 1|) of 15-18 dB against the bench's FRFs (0.2 to 1.0 N m);
+4. torque-loop bandwidth about 2 Hz with the PID alone and about 20 Hz with Q (the toolkit's
+   definition: lowest -3 dB frequency over the FRFs of G_i and of G_i/(1 - Q + G_i Q));
+5. walking RMS torque error near 5.5 % of the RMS desired torque (3.5 % after an 8 rad/s
+   first-order low-pass of both), on the shipped walk (GaitPrint, 3x slower: the papers'
+   treadmill pace);
+6. the open-loop multisine test identifying I_E = 4.255e-4 kg m^2 within two standard errors.
+
+Pruning before simulating: the paper's K_D acts on tau_O = N_S k theta_M / N_W, a motor
+velocity feedback of N_S k K_D / N_W; sampled at T it is stable only while about
+K_D N_S k T / (N_W J) < 1.6 (data/logs/README.md), so candidates with the bound above 1.6
+are dropped without any simulation, then those whose linear sampled loop is unstable.
+
+Run: ``python benchmarks/search_crsea_rig.py`` (about 2 to 5 minutes on 2 cores);
+``--quick`` simulates fewer candidates; ``--rig NAME`` prints the table for one named rig
+(:func:`rsea_design.bench.default_rig`) instead of searching.
+"""
+
+from __future__ import annotations
+
+import argparse
+import dataclasses
+import itertools
+import math
+import sys
+import time
+
+import numpy as np
+
+from rsea_design.analysis.discrete import discrete_loop
+from rsea_design.bench import default_rig, run_experiment, simulate_torque_loop
+from rsea_design.bench.experiments import FRF_AMPLITUDES_NM, dwell_grid, sine_dwell_signal
+from rsea_design.params import load_params
+from rsea_design.synthesis.qfilter import frd_bandwidth_3db
+
+PAPER_PID = (5.0, 25.1, 0.251)
+PAPER_IE = 4.255e-4
+PAPER = {"walk_pct": 5.5, "walk_filt_pct": 3.5, "sat_onset": 180.0, "margin": (15.0, 18.0),
+         "bw_pid_hz": 2.0, "bw_q_hz": 20.0}
+
+# the candidate values (each a physically plausible choice for an LM3S8962 controller, a Maxon
+# RE40 with a servo amplifier, and an encoder on the motor and the small spur gear)
+SAMPLE_TIMES = (1e-3, 5e-4, 2.5e-4, 2e-4, 1e-4)         # 1, 2, 4, 5, 10 kHz
+DERIV_FILTERS = (300.0, 1000.0, 3000.0)                 # rad/s (accel-estimate filter: the same)
+CURRENT_LAGS = (1e-4, 5e-5)                             # 1.6 kHz, 3.2 kHz current loop
+#: 1024-line (today's rig), 4096-line, 16-bit; 4096 counts is simulated only in the table of the
+#: 1 kHz rig: at T <= 0.25 ms its count steps through K_D saturate the command (measured: walking
+#: error 80 to 100 %)
+COUNTS = (4096.0, 16384.0, 65536.0)
+SPRINGS = (10.0, 12.0)                                  # N m/rad (spring side)
+TORQUE_NOISE = (0.005, 0.0)                             # N m in the controller's tau_O
+#: count flicker, as a fraction of one encoder count (today's rig: 2e-4 rad at 4096 counts)
+FLICKER_COUNTS = 0.13
+
+
+def candidate(T, wd, lag, cpr, k, tn, params):
+    """(rig, params) of one candidate on the nominal model (true mu = 0)."""
+    base = default_rig("crsea")
+    rig = dataclasses.replace(
+        base, sample_time_s=T, plant_substeps=max(1, int(round(T / 1e-4))), derivative_filter_cutoff_rad_s=wd,
+        accel_filter_cutoff_rad_s=wd, current_lag_s=lag, encoder_counts_per_rev=cpr,
+        output_encoder_counts_per_rev=cpr, angle_noise_std_rad=FLICKER_COUNTS * 2 * math.pi / cpr,
+        torque_sensor_noise_std_Nm=tn, worm_mu_true=0.0)
+    return rig, dataclasses.replace(params, spring_k_Nm_per_rad=k)
+
+
+def pole_bound(params, T):
+    """The closed-form sampled-loop number K_D N_S k T / (N_W J) at J = I_E."""
+    return PAPER_PID[2] * params.n_spur * params.spring_k_Nm_per_rad * T / (params.n_worm
+                                                                           * params.extended_inertia_kg_m2)
+
+
+def max_pole(params, rig, g=1.0, mu=0.0):
+    sys_ = discrete_loop(params, rig, tuple(g * x for x in PAPER_PID), mu=mu)
+    return float(np.max(np.abs(np.linalg.eigvals(sys_.A))))
+
+
+def gain_margin(params, rig, hi=8.0, mu=0.0):
+    """Factor on (K_P, K_I, K_D) at which the linear sampled loop loses stability (<= hi)."""
+    if max_pole(params, rig, 1.0, mu) >= 1.0:
+        return 0.0
+    if max_pole(params, rig, hi, mu) < 1.0:
+        return hi
+    lo, up = 1.0, hi
+    for _ in range(10):
+        mid = math.sqrt(lo * up)
+        lo, up = (mid, up) if max_pole(params, rig, mid, mu) < 1.0 else (lo, mid)
+    return lo
+
+
+def paper_q_discrete(T):
+    poles = np.roots([1, 70.5, 2500])
+    den = np.real(np.poly(np.exp(poles * T)))
+    num = np.array([1.0, 2.0, 1.0])
+    return num * np.polyval(den, 1.0) / np.polyval(num, 1.0), den
+
+
+def dwell(params, rig, amplitude, w=None, seed=0):
+    """Sine dwell on the bench: (w, G(jw), saturated fraction per dwell)."""
+    w = dwell_grid() if w is None else np.asarray(w, float)
+    T = rig.sample_time_s
+    sig, st, en = sine_dwell_signal(w, amplitude, T)
+    log = simulate_torque_loop(params, rig, sig, seed=seed)
+    t = log["t"]
+    g, sat = [], []
+    for wi, a, b in zip(w, st, en):
+        m = (t >= a - 1e-9) & (t < b - 1e-9)
+        e = np.exp(-1j * wi * t[m])
+        g.append(np.sum(log["tau_o"][m] * e) / np.sum(log["tau_d"][m] * e))
+        sat.append(float(np.mean(np.abs(log["tau_m"][m]) >= rig.torque_limit_Nm * (1 - 1e-9))))
+    return w, np.array(g), np.array(sat)
+
+
+def lowpass(x, wc, T):
+    """First-order low-pass at wc [rad/s], exact discretization (ZOH), zero initial state."""
+    a = math.exp(-wc * T)
+    y = np.empty_like(x)
+    acc = 0.0
+    for i, v in enumerate(x):
+        acc = a * acc + (1 - a) * v
+        y[i] = acc
+    return y
+
+
+def walking_figures(params, rig):
+    log = run_experiment("walking", params, rig)
+    tau_d, tau_o = log["tau_d"], log["tau_o"]
+    rd = float(np.sqrt(np.mean(tau_d**2)))
+    err = float(np.sqrt(np.mean((tau_o - tau_d) ** 2)))
+    T = rig.sample_time_s
+    ef = lowpass(tau_o, 8.0, T) - lowpass(tau_d, 8.0, T)
+    sat = float(np.mean(np.abs(log["tau_m"]) >= rig.torque_limit_Nm * (1 - 1e-9)))
+    return {"walk_rms_Nm": err, "walk_pct": 100 * err / rd,
+            "walk_filt_pct": 100 * float(np.sqrt(np.mean(ef**2))) / float(np.sqrt(np.mean(lowpass(tau_d, 8.0, T) ** 2))),
+            "walk_sat": sat}
+
+
+def inertia_figures(params, rig):
+    """The open-loop multisine FRF fitted by 1/(J s^2) on the lines 30 to 200 rad/s (numpy FFT)."""
+    log = run_experiment("inertia", params, rig)
+    n = int(log.metadata["period_samples"])
+    T = rig.sample_time_s
+    th = log["theta_m"][n:]
+    drift = np.mean(th[n:] - th[:-n]) / n
+    th = (th - drift * np.arange(th.size)).reshape(-1, n)
+    tau = log["tau_m"][n:].reshape(-1, n)
+    U, Y = np.fft.rfft(tau, axis=1).mean(0), np.fft.rfft(th, axis=1).mean(0)
+    w = 2 * np.pi * np.fft.rfftfreq(n, T)
+    lines = (np.abs(U) > 0.1 * np.abs(U).max()) & (w > 30) & (w < 200)
+    j = np.real(-U[lines] / (Y[lines] * w[lines] ** 2))
+    return {"ie": float(np.mean(j)), "ie_se": float(np.std(j, ddof=1) / math.sqrt(j.size))}
+
+
+def frf_figures(params, rig, amplitudes=FRF_AMPLITUDES_NM):
+    frfs, sat1 = {}, None
+    for a in amplitudes:
+        w, g, sat = dwell(params, rig, a)
+        frfs[a] = g
+        if a == max(amplitudes):
+            sat1 = sat
+    s = 1j * w
+    q = 2500 / (s**2 + 70.5 * s + 2500)
+    env = np.max([np.abs(g - 1) for g in frfs.values()], axis=0)
+    pm = -20 * np.log10(np.abs(q) * env)
+    i = int(np.argmin(pm))
+    onset = w[np.argmax(sat1 >= 0.02)] if np.any(sat1 >= 0.02) else math.inf
+    bw_pid = min(frd_bandwidth_3db(w, g) for g in frfs.values())
+    bw_q = min(frd_bandwidth_3db(w, g / (1 - q + g * q)) for g in frfs.values())
+    return {"margin": float(pm[i]), "margin_at": float(w[i]), "env_at": float(env[i]),
+            "q_at": float(np.abs(q[i])), "sat_onset": float(onset),
+            "bw_pid": float(bw_pid), "bw_q": float(bw_q), "w_max": float(w[-1])}
+
+
+def score(f):
+    """Distance of a candidate's figures to the paper's (0 = every figure reproduced).
+
+    A linear gain margin below 2 (6 dB) costs 10, a saturation onset at 1 N m outside
+    140-230 rad/s (the command at the limit at low frequency: encoder or noise chatter
+    through K_D) costs 5; then the walking error's relative distance to 5.5 % and the paper-Q
+    margin's distance to 15-18 dB (per 10 dB).
+    """
+    lo, hi = PAPER["margin"]
+    m = f["margin"]
+    pen_m = 0.0 if lo <= m <= hi else min(abs(m - lo), abs(m - hi)) / 10.0
+    return ((0.0 if f["gm"] >= 2.0 else 10.0) + (0.0 if 140 <= f["sat_onset"] <= 230 else 5.0)
+            + abs(f["walk_pct"] - PAPER["walk_pct"]) / PAPER["walk_pct"] + pen_m)
+
+
+def describe(rig, params):
+    return (f"T = {rig.sample_time_s * 1e3:g} ms ({1 / rig.sample_time_s / 1e3:g} kHz), "
+            f"w_d = w_a = {rig.derivative_filter_cutoff_rad_s:g} rad/s, current lag "
+            f"{rig.current_lag_s * 1e6:g} us, {rig.encoder_counts_per_rev:g} counts/rev, "
+            f"k = {params.spring_k_Nm_per_rad:g} N m/rad, torque noise {rig.torque_sensor_noise_std_Nm:g} N m")
+
+
+def figure_table(rig, params, mu_nominal=0.0):
+    """Every figure of the chosen rig against the paper, as printed rows."""
+    gm = gain_margin(params, rig, mu=mu_nominal)
+    mp = max_pole(params, rig, 1.0, mu_nominal)
+    f = {"gm": gm, "max_pole": mp}
+    if mp < 1.0 or rig.worm_mu_true != mu_nominal:
+        f.update(frf_figures(params, rig))
+        f.update(walking_figures(params, rig))
+    f.update(inertia_figures(params, rig))
+    rows = []
+
+    def row(name, paper, bench, ok, why=""):
+        rows.append((name, paper, bench, "reproduced" if ok else "NOT reproduced", why))
+
+    row("paper's PID stable on the nominal sampled plant (mu = 0)", "stable",
+        f"max |z| = {mp:.4f}, gain margin x{gm:.2f} ({20 * math.log10(gm) if gm > 0 else -math.inf:.1f} dB)",
+        mp < 1.0 and gm >= 2.0,
+        "" if mp < 1.0 and gm >= 2.0 else "sampled velocity loop K_D N_S k T/(N_W J) = "
+        f"{pole_bound(params, rig.sample_time_s):.2f} (stable below ~1.6)")
+    if "margin" in f:
+        lo, hi = PAPER["margin"]
+        row("saturation onset at 1 N m", "near 180 rad/s", f"{f['sat_onset']:.0f} rad/s",
+            140 <= f["sat_onset"] <= 230,
+            "" if 140 <= f["sat_onset"] <= 230 else "the stall torque must accelerate J")
+        row("paper's Q pointwise margin on the FRFs", "15-18 dB",
+            f"{f['margin']:.2f} dB at {f['margin_at']:.0f} rad/s", lo <= f["margin"] <= hi,
+            "" if lo <= f["margin"] <= hi else
+            f"measured: max_i |G_i - 1| = {f['env_at']:.2f} where |Q| = {f['q_at']:.3f}; 15-18 dB needs "
+            f"|G_i - 1| of {10 ** (-18 / 20) / f['q_at']:.2f} to {10 ** (-15 / 20) / f['q_at']:.2f} there")
+        bwp = f["bw_pid"] / (2 * math.pi)
+        bwq = f["bw_q"] / (2 * math.pi)
+        txt = (f"{bwp:.1f} Hz" if np.isfinite(bwp) else f"> {f['w_max'] / (2 * math.pi):.0f} Hz")
+        row("torque-loop bandwidth, PID alone", "about 2 Hz", txt, 1.0 <= bwp <= 4.0,
+            "tau_o/tau_d is G_RO = 1 in the paper's own model at A = N_W (its inertia cancellation "
+            "and 1/(N_S N_W) feedforward), so the bench's -3 dB is set by saturation, not by "
+            "the PID poles at 10 rad/s (1.6 Hz); the paper's 2 Hz is the inner-loop pole figure")
+        txt = (f"{bwq:.1f} Hz" if np.isfinite(bwq) else f"> {f['w_max'] / (2 * math.pi):.0f} Hz")
+        row("torque-loop bandwidth with Q", "about 20 Hz", txt, 14.0 <= bwq <= 28.0,
+            "" if 14.0 <= bwq <= 28.0 else "see above")
+        row("walking RMS error / RMS desired", "5.5 %", f"{f['walk_pct']:.2f} % ({f['walk_rms_Nm']:.4f} N m; "
+            f"command saturated {100 * f['walk_sat']:.0f} % of the time)", 3.5 <= f["walk_pct"] <= 8.0,
+            "" if 3.5 <= f["walk_pct"] <= 8.0 else "")
+        row("the same after an 8 rad/s low-pass", "3.5 %", f"{f['walk_filt_pct']:.2f} %",
+            2.0 <= f["walk_filt_pct"] <= 5.5, "")
+    ok = abs(f["ie"] - PAPER_IE) <= 2 * f["ie_se"]
+    row("open-loop test identifies I_E", "4.255e-4 kg m^2",
+        f"{f['ie']:.4e} +- {f['ie_se']:.1e} (SE), {100 * (f['ie'] / PAPER_IE - 1):+.2f} %", ok,
+        "" if ok else f"the rig's effective inertia at mu = {rig.worm_mu_true:g} is not I_E")
+    return f, rows
+
+
+def print_table(rows):
+    print(f"| {'figure':<55} | {'[TMECH12]':<16} | {'bench':<60} | verdict |")
+    print(f"|{'-' * 57}|{'-' * 18}|{'-' * 62}|---------|")
+    for name, paper, bench, verdict, why in rows:
+        print(f"| {name:<55} | {paper:<16} | {bench:<60} | {verdict}{' (' + why + ')' if why else ''} |")
+
+
+def search(quick: bool):
+    params = load_params("kong2012_crsea")
+    t0 = time.time()
+    # 1. closed-form pruning and the linear sampled loop (independent of encoder and noise)
+    lin = []
+    n_bound = 0
+    for T, wd, lag, k in itertools.product(SAMPLE_TIMES, DERIV_FILTERS, CURRENT_LAGS, SPRINGS):
+        rig, p = candidate(T, wd, lag, 4096.0, k, 0.005, params)
+        b = pole_bound(p, T)
+        if b >= 1.6:
+            n_bound += 1
+            continue
+        gm = gain_margin(p, rig)
+        lin.append((T, wd, lag, k, b, gm))
+    print(f"# {len(SAMPLE_TIMES) * len(DERIV_FILTERS) * len(CURRENT_LAGS) * len(SPRINGS)} (T, w_d, lag, k) "
+          f"sets; {n_bound} pruned by K_D N_S k T/(N_W J) >= 1.6; linear sampled loop of the rest:")
+    print("| T [ms] | w_d [rad/s] | lag [us] | k | bound | gain margin |")
+    for T, wd, lag, k, b, gm in lin:
+        print(f"| {T * 1e3:g} | {wd:g} | {lag * 1e6:g} | {k:g} | {b:.2f} | x{gm:.2f} |")
+    # every set with a linear gain margin of at least 2 (6 dB) is simulated, slowest first
+    stable = [c for c in lin if c[5] >= 2.0]
+    if quick:   # one filter per (T, k): the lowest derivative cutoff (least encoder chatter)
+        keep = {}
+        for c in stable:
+            keep.setdefault((c[0], c[3]), c)
+        stable = list(keep.values())
+    if not stable:
+        stable = sorted(lin, key=lambda c: -c[5])[:3]
+    sims = []
+    print(f"\n# simulated (walk, FRFs at 0.2 and 1.0 N m) [{time.time() - t0:.0f} s]:")
+    print("| candidate | gain margin | sat onset [rad/s] | paper-Q margin [dB] | walk % | walk sat | score |")
+    counts = (16384.0, 65536.0) if quick else COUNTS[1:]
+    for T, wd, lag, k, b, gm in sorted(stable, key=lambda c: (-c[0], c[1], c[3])):
+        for cpr, tn in itertools.product(counts, TORQUE_NOISE):
+            rig, p = candidate(T, wd, lag, cpr, k, tn, params)
+            f = {"gm": gm}
+            f.update(frf_figures(p, rig, amplitudes=(0.2, 1.0)))
+            f.update(walking_figures(p, rig))
+            sc = score(f)
+            sims.append((sc, rig, p))
+            print(f"| {describe(rig, p)} | x{gm:.2f} | {f['sat_onset']:.0f} | {f['margin']:.2f} | "
+                  f"{f['walk_pct']:.2f} | {100 * f['walk_sat']:.0f} % | {sc:.3f} |", flush=True)
+    sims.sort(key=lambda s: (round(s[0], 2), -s[1].sample_time_s))
+    sc, rig, p = sims[0]
+    print(f"\n# chosen (lowest score; ties: slowest controller) [{time.time() - t0:.0f} s]: {describe(rig, p)}")
+    f, rows = figure_table(rig, p)
+    print_table(rows)
+    print(f"\n[{time.time() - t0:.0f} s]")
+
+
+def main(argv=None):
+    ap = argparse.ArgumentParser(description=__doc__.split("\n")[0])
+    ap.add_argument("--quick", action="store_true", help="fewer candidates (the linear margin >= 2.5)")
+    ap.add_argument("--rig", help="print the figure table of one named rig (default_rig NAME) and stop")
+    a = ap.parse_args(argv)
+    if a.rig:
+        rig = default_rig(a.rig)
+        params = load_params("kong2012_crsea")
+        print(f"# rig {a.rig!r}: {describe(rig, params)}, true worm mu {rig.worm_mu_true:g}")
+        _, rows = figure_table(rig, params, mu_nominal=0.0)
+        print_table(rows)
+        return 0
+    search(a.quick)
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())
