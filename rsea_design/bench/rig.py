@@ -177,7 +177,7 @@ class RigSpec(Result):
 #: the named rigs of :func:`default_rig`: the actuator names give the shipped bench
 #: (``"crsea"`` is ``"crsea_1khz"``, what ``data/logs/`` was made with); the others are
 #: alternatives (``benchmarks/search_crsea_rig.py`` prints each against [TMECH12])
-RIG_NAMES = ("rsea", "crsea", "crsea_1khz")
+RIG_NAMES = ("rsea", "crsea", "crsea_1khz", "crsea_nominal")
 
 
 def default_rig(actuator: str) -> RigSpec:
@@ -213,6 +213,26 @@ def default_rig(actuator: str) -> RigSpec:
                        motor_friction_a1_Nm=0.0, motor_friction_a2_Nm=0.004,
                        motor_friction_a3_Nm_s_per_rad=2e-5, accel_filter_cutoff_rad_s=300.0,
                        accel_filter_damping=0.7, derivative_filter_cutoff_rad_s=300.0)
+    if actuator == "crsea_nominal":
+        # benchmarks/search_crsea_rig.py: the best candidate with the parameter set's k = 12 N m/rad
+        # (the search's overall best needs k = 10, a parameter-set change), on the paper's
+        # nominal model; every value below is assumed (the paper prints none of them):
+        # - 4 kHz controller: K_D N_S k T/(N_W I_E) = 1.06 < 1.6; linear gain margin x2.27;
+        # - 3000 rad/s derivative and acceleration filters (x0 gain margin at a 0.1 ms current loop,
+        #   x2.27 at 50 us; 1000 rad/s: x1.72);
+        # - 50 us current loop (a 3.2 kHz servo amplifier);
+        # - 16-bit (65536 counts/rev) encoders, count flicker 0.13 count: with 4096 counts the
+        #   count steps through K_D saturate the command (walking error 80-100 %);
+        # - no load-cell noise in the controller's tau_O (the paper computes it from the encoders);
+        # - the ideal worm mu = 0, so the open-loop test measures I_E itself.
+        step = 2 * math.pi / 65536.0
+        return RigSpec(actuator="crsea", sample_time_s=2.5e-4, plant_substeps=2,
+                       encoder_counts_per_rev=65536.0, output_encoder_counts_per_rev=65536.0,
+                       angle_noise_std_rad=0.13 * step, torque_sensor_noise_std_Nm=0.0, torque_limit_Nm=2.29,
+                       current_lag_s=5e-5, delay_samples=0, worm_mu_true=0.0,
+                       motor_friction_a1_Nm=0.0, motor_friction_a2_Nm=0.004,
+                       motor_friction_a3_Nm_s_per_rad=2e-5, accel_filter_cutoff_rad_s=3000.0,
+                       accel_filter_damping=0.7, derivative_filter_cutoff_rad_s=3000.0)
     raise ConfigError(f"default_rig: found {actuator!r}, expected one of {', '.join(RIG_NAMES)}")
 
 

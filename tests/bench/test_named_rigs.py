@@ -31,7 +31,7 @@ def _max_pole(rig, mu, g=1.0):
 def test_crsea_1khz_is_the_shipped_crsea_rig():
     assert default_rig("crsea_1khz") == default_rig("crsea")
     assert set(RIG_NAMES) >= {"rsea", "crsea", "crsea_1khz"}
-    with pytest.raises(ConfigError, match="found 'crsea_2khz', expected one of rsea, crsea, crsea_1khz"):
+    with pytest.raises(ConfigError, match="found .crsea_2khz., expected one of rsea, crsea, crsea_1khz, crsea_nominal"):
         default_rig("crsea_2khz")
 
 
@@ -72,3 +72,24 @@ def test_lowpass_is_the_exact_first_order_step_response():
     mod = _search_module()
     y = mod.lowpass(np.ones(50), 8.0, 1e-3)
     assert y[-1] == pytest.approx(1 - math.exp(-8.0 * 50e-3), rel=1e-12)
+
+
+def test_crsea_nominal_runs_the_paper_pid_on_the_ideal_worm():
+    # benchmarks/search_crsea_rig.py's k = 12 choice: stable on the nominal plant (mu = 0) with a
+    # linear gain margin of at least 2 (6 dB; measured x2.27), and its pruning bound below 1.6
+    mod = _search_module()
+    rig = default_rig("crsea_nominal")
+    p = load_params("kong2012_crsea")
+    assert rig.worm_mu_true == 0.0
+    assert mod.pole_bound(p, rig.sample_time_s) < 1.6
+    assert _max_pole(rig, 0.0) < 1.0
+    assert _max_pole(rig, 0.0, g=2.0) < 1.0
+
+
+def test_crsea_nominal_open_loop_test_identifies_the_papers_inertia():
+    # [TMECH12] Fig. 8: I_E = 4.255e-4 kg m^2; the rig's ideal worm makes the effective inertia
+    # I_E itself, so the multisine fit (numpy FFT, lines 30-200 rad/s) is within 2 standard errors
+    mod = _search_module()
+    f = mod.inertia_figures(load_params("kong2012_crsea"), default_rig("crsea_nominal"))
+    assert abs(f["ie"] - 4.255e-4) <= 2 * f["ie_se"]
+    assert f["ie_se"] < 0.02 * 4.255e-4
