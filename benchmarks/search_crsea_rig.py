@@ -25,7 +25,7 @@ velocity feedback of N_S k K_D / N_W; sampled at T it is stable only while about
 K_D N_S k T / (N_W J) < 1.6 (data/logs/README.md), so candidates with the bound above 1.6
 are dropped without any simulation, then those whose linear sampled loop is unstable.
 
-Run: ``python benchmarks/search_crsea_rig.py`` (about 2 to 5 minutes on 2 cores);
+Run: ``python benchmarks/search_crsea_rig.py`` (about 3 minutes on 2 cores; the table of 48 simulated sets);
 ``--quick`` simulates fewer candidates; ``--rig NAME`` prints the table for one named rig
 (:func:`rsea_design.bench.default_rig`) instead of searching.
 """
