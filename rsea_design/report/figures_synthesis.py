@@ -37,8 +37,12 @@ def _grid(frfs=None, lo=0.1, hi=3000.0, n=800):
     return np.logspace(np.log10(lo), np.log10(hi), n)
 
 
-def _is_paper(ctl) -> bool:
-    return str(getattr(ctl, "source", "")).startswith("paper")
+def _is_comparison(ctl, paper_q) -> bool:
+    """True for the study's ``synthesis.paper_q`` stage, which is drawn over our Q only.
+
+    A design whose Q *is* the paper's (``q_filter.source: paper``) has no comparison stage and is
+    drawn like any other design."""
+    return paper_q is not None and ctl is paper_q
 
 
 def frf_label(f, i: int) -> str:
@@ -67,7 +71,7 @@ def fig_margin(ctl, frfs=None, paper_q=None, ax=None):
     >>> fig_margin(c) is None   # the paper's Q alone is drawn over ours, never on its own
     True
     """
-    if _is_paper(ctl):
+    if _is_comparison(ctl, paper_q):
         return None
     fig, axes = subplots(ax, 2, 1, figsize=(10.0, 6.2), sharex=True)
     ax1, ax2 = axes
@@ -116,7 +120,7 @@ def fig_impedance(ctl, params=None, mu: float = 0.2, paper_q=None, ax=None):
     from ..params import load_params
     from ..synthesis.closed_loop import g_ho, g_ho_star, g_ro, response
 
-    if _is_paper(ctl):
+    if _is_comparison(ctl, paper_q):
         return None
     import control
 
@@ -140,10 +144,10 @@ def fig_impedance(ctl, params=None, mu: float = 0.2, paper_q=None, ax=None):
     return finish(fig, ax is None)
 
 
-def fig_tracking(ctl, frfs, ax=None):
+def fig_tracking(ctl, frfs, paper_q=None, ax=None):
     """Desired-to-output torque of each measured FRF: left without Q (PID only, as measured),
     right with Q, |G_i/(1 - Q + G_i Q)|; magnitude above, phase below [TMECH12 Fig. 12]."""
-    if _is_paper(ctl):
+    if _is_comparison(ctl, paper_q):
         return None
     fig, axes = subplots(ax, 2, 2, figsize=(10, 6.2), sharex=True, sharey="row")
     axes = np.asarray(axes)
@@ -172,11 +176,11 @@ def fig_tracking(ctl, frfs, ax=None):
     return finish(fig, ax is None)
 
 
-def fig_nyquist_wq(ctl, frfs=None, ax=None):
+def fig_nyquist_wq(ctl, frfs=None, paper_q=None, ax=None):
     """Nyquist plot of W Q and of each (G_i - 1) Q: the design holds while every curve stays
     inside the margin circle of radius 10^(-margin/20); inset: the same curves with the unit
     circle (the small-gain limit)."""
-    if _is_paper(ctl):
+    if _is_comparison(ctl, paper_q):
         return None
     fig, ax_ = subplots(ax, figsize=(6.0, 5.6))
     th = np.linspace(0, 2 * np.pi, 400)
@@ -219,13 +223,13 @@ def fig_nyquist_wq(ctl, frfs=None, ax=None):
     return finish(fig, ax is None)
 
 
-def fig_discrete_bode(ctl, ax=None):
+def fig_discrete_bode(ctl, paper_q=None, ax=None):
     """Bode of Q(s) against the discrete Q(z) at the controller's sample time, the magnitude
     axis limited to the useful range (down to 60 dB below the peak), the dotted line at a tenth
     of the Nyquist frequency."""
     from ..synthesis.discretize import freq_response_z
 
-    if _is_paper(ctl):
+    if _is_comparison(ctl, paper_q):
         return None
     d = ctl.discrete
     wn = np.pi / d.ts_s
