@@ -7,6 +7,17 @@ with string keys, or other ``Result`` objects. Units go in the field names
 non-finite floats are written as the strings ``"nan"``, ``"inf"``, ``"-inf"``
 so the JSON stays standard, and complex numbers as ``{"re": .., "im": ..}``.
 
+Every subclass registers itself under its ``module:QualName`` (the ``type`` of a
+stage record) and, when it names its own ``kind``, under that kind: a record read
+from a file is decoded by :func:`result_class`, a lookup in that registry (loading
+only the toolkit modules of :data:`RESULT_MODULES`), never by importing a name the
+file gives.
+
+Wall-clock fields (a solve time) are marked with :func:`timing_field`: they are
+not part of what a run computes, so :func:`split_timings` takes them out of the
+data that is hashed and cached (the stage record keeps them under ``timings``)
+and :func:`merge_timings` puts them back (NaN when absent).
+
 >>> from dataclasses import dataclass
 >>> @dataclass(frozen=True)
 ... class Fit(Result):
@@ -29,6 +40,33 @@ from typing import Any, ClassVar
 import numpy as np
 
 _NONFINITE = {"nan": math.nan, "inf": math.inf, "-inf": -math.inf}
+
+#: the field metadata that marks a wall-clock measurement (see :func:`timing_field`)
+TIMING = "rsea_timing"
+
+
+def timing_field(default: Any = dataclasses.MISSING, **kw):
+    """A dataclass field holding a wall-clock time (or a rate from one): outside the hash.
+
+    (Without a default the field keeps its place among the required fields.)
+
+    >>> @dataclasses.dataclass(frozen=True)
+    ... class Solve(Result):
+    ...     x: float
+    ...     solve_time_s: float = timing_field()
+    >>> split_timings(Solve, Solve(1.0, 0.25).to_dict())
+    ({'x': 1.0}, {'solve_time_s': 0.25})
+    """
+    return dataclasses.field(default=default, metadata={TIMING: True}, **kw)
+
+
+def timing_column(column: int, default: Any = dataclasses.MISSING, **kw):
+    """A dataclass field of rows (a table) whose column ``column`` is a wall-clock time.
+
+    The column is outside the hash: :func:`split_timings` writes it as NaN in the data
+    and keeps the values in the timings (``"<field>[*][<column>]": [...]``).
+    """
+    return dataclasses.field(default=default, metadata={TIMING: ("column", int(column))}, **kw)
 
 
 def to_jsonable(value: Any) -> Any:
@@ -144,6 +182,230 @@ class Result:
     def from_json(cls, text: str):
         """Rebuild the result from :meth:`to_json` text."""
         return cls.from_dict(json.loads(text))
+
+    def __init_subclass__(cls, **kw):
+        super().__init_subclass__(**kw)
+        _REGISTRY[type_name(cls)] = cls
+        own = cls.__dict__.get("kind")
+        if isinstance(own, str) and own != "result":
+            _KINDS.setdefault(own, cls)
+
+
+# ---------------------------------------------------------------------------------------------
+# the registry of result kinds
+
+_REGISTRY: dict[str, type[Result]] = {}
+_KINDS: dict[str, type[Result]] = {}
+
+#: the toolkit modules that define the Result classes a stage record may hold; only these are
+#: ever loaded to decode a record (tests/test_results.py checks that the list is complete)
+RESULT_MODULES = (
+    "rsea_design.params",
+    "rsea_design.bench.rig",
+    "rsea_design.identify.friction",
+    "rsea_design.identify.friction_map",
+    "rsea_design.identify.spring",
+    "rsea_design.identify.inertia",
+    "rsea_design.io.validate",
+    "rsea_design.io.importers.epos",
+    "rsea_design.uncertainty.envelope",
+    "rsea_design.uncertainty.weight",
+    "rsea_design.synthesis.closed_loop",
+    "rsea_design.synthesis.discretize",
+    "rsea_design.synthesis.pid",
+    "rsea_design.synthesis.qfilter",
+    "rsea_design.synthesis.joint",
+    "rsea_design.analysis.plant",
+    "rsea_design.analysis.discrete",
+    "rsea_design.analysis.montecarlo",
+    "rsea_design.controller.design",
+    "rsea_design.smc.design",
+    "rsea_design.export.checks",
+    "rsea_design.export.verify",
+    "rsea_design.export.writer",
+    "rsea_design.study.stages",
+    "rsea_design.study.sweep",
+)
+
+
+def type_name(cls: type) -> str:
+    """``module:QualName`` of a result class: the ``type`` of its stage record."""
+    return f"{cls.__module__}:{cls.__qualname__}"
+
+
+def _load_known(module: str | None = None) -> None:
+    import importlib
+
+    for m in RESULT_MODULES if module is None else (module,):
+        if m in RESULT_MODULES:
+            try:
+                importlib.import_module(m)
+            except ImportError:     # a part this installation lacks: its kinds are unknown
+                pass
+
+
+def _defined_in_known(type_: str) -> type[Result] | None:
+    """The top-level Result class ``module:Name`` of a module of :data:`RESULT_MODULES`, as that
+    module defines it now (a test runner may have loaded a second copy of this module)."""
+    import sys
+
+    mod, _, name = type_.partition(":")
+    m = sys.modules.get(mod) if mod in RESULT_MODULES else None
+    obj = vars(m).get(name) if m is not None and name.isidentifier() else None
+    if isinstance(obj, type) and dataclasses.is_dataclass(obj) and any(
+            b.__name__ == "Result" and b.__module__ == __name__ for b in obj.__mro__):
+        return obj
+    return None
+
+
+def result_class(type_: Any = None, kind: Any = None) -> type[Result]:
+    """The registered Result class of a record's ``type`` (``module:QualName``) or ``kind``.
+
+    Only a lookup: the one module of :data:`RESULT_MODULES` the ``type`` names (or all of
+    them, for a ``kind``) is loaded; a name outside the registry is a ``LookupError``.
+
+    >>> result_class("rsea_design.synthesis.closed_loop:PidGains").__name__
+    'PidGains'
+    >>> result_class("os:system")
+    Traceback (most recent call last):
+    ...
+    LookupError: unknown result type 'os:system' (not a result kind of this toolkit)
+    """
+    if isinstance(type_, str) and type_:
+        if type_ not in _REGISTRY:
+            _load_known(type_.partition(":")[0])
+        cls = _REGISTRY.get(type_) or _defined_in_known(type_)
+        if cls is None:
+            raise LookupError(f"unknown result type {type_!r} (not a result kind of this toolkit)")
+        own = getattr(cls, "kind", "result")
+        if isinstance(kind, str) and isinstance(own, str) and kind != own:
+            raise LookupError(f"type {type_!r} is of kind {own!r}, but the record says {kind!r}")
+        return cls
+    if isinstance(kind, str) and kind:
+        if kind not in _KINDS:
+            _load_known()
+        cls = _KINDS.get(kind)
+        if cls is None:
+            for name in list(_REGISTRY):
+                c = _defined_in_known(name)
+                if c is not None and c.__dict__.get("kind") == kind:
+                    cls = c
+                    break
+        if cls is not None:
+            return cls
+        raise LookupError(f"unknown result kind {kind!r} (not a result kind of this toolkit)")
+    raise LookupError(f"no result type: found type {type_!r}, kind {kind!r}; expected a "
+                      "'type' string such as 'rsea_design.synthesis.qfilter:TorqueController'")
+
+
+# ---------------------------------------------------------------------------------------------
+# timings: wall-clock fields, outside the hashed data
+
+
+def _result_in(tp: Any) -> tuple[str, type[Result]] | None:
+    """(``"one"``/``"seq"``/``"map"``, class) when the type hint holds Result objects."""
+    if isinstance(tp, type) and issubclass(tp, Result):
+        return "one", tp
+    origin, args = typing.get_origin(tp), typing.get_args(tp)
+    if origin in (typing.Union, types.UnionType):
+        for a in args:
+            r = _result_in(a)
+            if r is not None and r[0] == "one":
+                return r
+        return None
+    if origin in (tuple, list) and args and isinstance(args[0], type) and issubclass(args[0], Result):
+        return "seq", args[0]
+    if origin is dict and len(args) == 2 and isinstance(args[1], type) and issubclass(args[1], Result):
+        return "map", args[1]
+    return None
+
+
+def _walk(cls: type, data: Any, path: str, fn) -> Any:
+    """Apply ``fn(cls, data, path)`` to the data of ``cls`` and of each Result inside it."""
+    if not isinstance(data, dict) or not (isinstance(cls, type) and dataclasses.is_dataclass(cls)):
+        return data
+    data = fn(cls, data, path)
+    hints = typing.get_type_hints(cls)
+    for f in dataclasses.fields(cls):
+        if f.name not in data or f.metadata.get(TIMING):
+            continue
+        r = _result_in(hints[f.name])
+        if r is None:
+            continue
+        how, sub = r
+        v, p = data[f.name], f"{path}{f.name}"
+        if how == "one":
+            data[f.name] = _walk(sub, v, p + ".", fn)
+        elif how == "seq" and isinstance(v, list):
+            data[f.name] = [_walk(sub, x, f"{p}[{i}].", fn) for i, x in enumerate(v)]
+        elif how == "map" and isinstance(v, dict):
+            data[f.name] = {k: _walk(sub, x, f"{p}.{k}.", fn) for k, x in v.items()}
+    return data
+
+
+def split_timings(cls: type, data: dict) -> tuple[dict, dict[str, Any]]:
+    """(``data`` without the timing fields, ``{"path.to.field": value}`` of them).
+
+    ``data`` is a ``to_dict()`` of ``cls`` (not changed).
+    """
+    timings: dict[str, Any] = {}
+
+    def take(c, d, path):
+        d = dict(d)
+        for f in dataclasses.fields(c):
+            mark = f.metadata.get(TIMING)
+            if not mark or f.name not in d:
+                continue
+            if mark is True:
+                timings[path + f.name] = d.pop(f.name)
+            elif isinstance(d[f.name], list):
+                col = mark[1]
+                rows = [list(r) if isinstance(r, list) else r for r in d[f.name]]
+                timings[f"{path}{f.name}[*][{col}]"] = [
+                    r[col] if isinstance(r, list) and len(r) > col else None for r in rows]
+                for r in rows:
+                    if isinstance(r, list) and len(r) > col:
+                        r[col] = "nan"
+                d[f.name] = rows
+        return d
+
+    return _walk(cls, copy_json(data), "", take), timings
+
+
+def merge_timings(cls: type, data: dict, timings: Any) -> dict:
+    """``data`` with the timing fields put back from ``timings`` (NaN where absent)."""
+    timings = timings if isinstance(timings, dict) else {}
+
+    def number(v):
+        return v if isinstance(v, (int, float, str)) and not isinstance(v, bool) else "nan"
+
+    def put(c, d, path):
+        d = dict(d)
+        for f in dataclasses.fields(c):
+            mark = f.metadata.get(TIMING)
+            if mark is True:
+                d[f.name] = number(timings.get(path + f.name, d.get(f.name, "nan")))
+            elif mark and isinstance(d.get(f.name), list):
+                col = mark[1]
+                col_vals = timings.get(f"{path}{f.name}[*][{col}]")
+                rows = [list(r) if isinstance(r, list) else r for r in d[f.name]]
+                if isinstance(col_vals, list) and len(col_vals) == len(rows):
+                    for r, v in zip(rows, col_vals):
+                        if isinstance(r, list) and len(r) > col:
+                            r[col] = number(v)
+                d[f.name] = rows
+        return d
+
+    return _walk(cls, data, "", put)
+
+
+def copy_json(data: Any) -> Any:
+    """A deep copy of JSON data (dicts and lists)."""
+    if isinstance(data, dict):
+        return {k: copy_json(v) for k, v in data.items()}
+    if isinstance(data, list):
+        return [copy_json(v) for v in data]
+    return data
 
 
 def lookup(results: dict[str, Result], ref: str) -> Any:

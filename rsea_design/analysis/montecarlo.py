@@ -29,7 +29,7 @@ from pathlib import Path
 import numpy as np
 
 from ..errors import ConfigError, SimulationError
-from ..results import Result
+from ..results import Result, timing_field
 
 ROOT = Path(__file__).resolve().parents[2]
 WALKING_LOG = ROOT / "data" / "logs" / "walking.csv"
@@ -67,8 +67,8 @@ class RobustnessReport(Result):
     samples: tuple[dict[str, float], ...]
     ranges: dict[str, tuple[float, float]]
     executor: str
-    wall_time_s: float
-    samples_per_s: float
+    wall_time_s: float = timing_field()
+    samples_per_s: float = timing_field()
 
 
 def _sine(ts: float, duration_s: float) -> np.ndarray:

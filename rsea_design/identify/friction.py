@@ -42,6 +42,7 @@ from ..errors import IdentificationError, InputError
 from ..io import Log
 from ..models.friction import resistive_torque
 from ..results import Result
+from ..solver import call_solver
 
 #: parameter names, in the order of the parameter vector (a1, a2, a3, I)
 PARAM_FIELDS = ("a1_Nm", "a2_Nm", "a3_Nm_s_per_rad", "IE_kg_m2")
@@ -764,7 +765,7 @@ def friction_simulation(log: Log, start: FrictionFit | None = None,
         opti.set_value(eps_par, eps)
         final = j == len(eps_schedule) - 1
         try:
-            sol = opti.solve()
+            sol = call_solver(opti.solve)
             stats = sol.stats()
             xv = np.array(sol.value(opti.x)).ravel()
             qv_stage = np.array(sol.value(q)).ravel()

@@ -16,6 +16,7 @@ from typing import Literal
 
 from pydantic import BaseModel, ConfigDict, Field, ValidationError, model_validator
 
+from .. import limits as _limits
 from ..errors import ConfigError, did_you_mean
 
 
@@ -155,8 +156,9 @@ class RigSection(_Strict):
     ``gear_damping_ratio``; :func:`rsea_design.models.rsea.backlash_step`).
     """
 
-    sample_time_s: float | None = Field(default=None, gt=0)
-    plant_substeps: int | None = Field(default=None, ge=1)
+    sample_time_s: float | None = Field(default=None, ge=_limits.MIN_SAMPLE_TIME_S, le=0.1,
+                                        allow_inf_nan=False)
+    plant_substeps: int | None = Field(default=None, ge=1, le=_limits.MAX_PLANT_SUBSTEPS)
     encoder_counts_per_rev: float | None = Field(default=None, gt=0,
                                                  description="motor encoder, output side")
     output_encoder_counts_per_rev: float | None = Field(default=None, gt=0,
@@ -208,16 +210,26 @@ class CostSection(_Strict):
 class OptimizerSection(_Strict):
     """``smc.optimizer``: coarse grid, refinement and the dense verification grid."""
 
-    grid_phi: int = Field(default=8, ge=2)
-    grid_transition: int = Field(default=3, ge=1)
+    grid_phi: int = Field(default=8, ge=2, le=_limits.MAX_GRID_PHI)
+    grid_transition: int = Field(default=3, ge=1, le=_limits.MAX_GRID_TRANSITION)
     refine: Literal["zoom", "nelder-mead", "zoom+nelder-mead", "none"] = "zoom"
-    max_evaluations: int = Field(default=60, ge=1)
-    verify_grid_phi: int = Field(default=16, ge=2)
-    verify_grid_transition: int = Field(default=3, ge=1)
-    pareto_points: int = Field(default=12, ge=2)
-    threads: int = Field(default=2, ge=1)
+    max_evaluations: int = Field(default=60, ge=1, le=_limits.MAX_EVALUATIONS)
+    verify_grid_phi: int = Field(default=16, ge=2, le=_limits.MAX_GRID_PHI)
+    verify_grid_transition: int = Field(default=3, ge=1, le=_limits.MAX_GRID_TRANSITION)
+    pareto_points: int = Field(default=12, ge=2, le=_limits.MAX_PARETO_POINTS)
+    threads: int = Field(default=2, ge=1, le=_limits.MAX_THREADS)
     jit: bool = True
     jit_fast_math: bool = False
+
+    @model_validator(mode="after")
+    def _grid_size(self):
+        for a, b in (("grid_phi", "grid_transition"), ("verify_grid_phi", "verify_grid_transition")):
+            n = getattr(self, a) ** 2 * getattr(self, b)
+            if n > _limits.MAX_GRID_CANDIDATES:
+                raise ValueError(f"{a}^2 x {b} = {n} candidate layers, more than the limit of "
+                                 f"{_limits.MAX_GRID_CANDIDATES} walks (rsea_design.limits."
+                                 "MAX_GRID_CANDIDATES)")
+        return self
 
 
 class SmcConfig(_Strict):

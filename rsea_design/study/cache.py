@@ -8,12 +8,19 @@ into ``results.json``)::
 
     {"stage": "identify.friction", "key": "...", "type": "rsea_design.identify...:FrictionFit",
      "kind": "friction_fit", "hash": "<sha256 of the result's JSON>",
-     "warnings": ["WeightFitWarning: ...", ...], "result": {...}, "cli": {...}}
+     "warnings": ["WeightFitWarning: ...", ...], "result": {...}, "timings": {...},
+     "cli": {...}}
 
-(``cli``: the stage's command-line JSON, when its result has a ``cli_dict()``.)
+(``cli``: the stage's command-line JSON, when its result has a ``cli_dict()``;
+``timings``: the result's wall-clock fields, ``"stats.solve_time_s": 1.2``, which
+are neither in ``result`` nor in ``hash``, so two identical runs give identical
+results and keys.)
 
-A result is rebuilt with its class's ``from_dict``; a corrupt or stale entry is
-ignored (and recomputed), never trusted.
+A result is rebuilt with the ``from_dict`` of the class the registry of
+:mod:`rsea_design.results` knows under its ``type`` (nothing named in the file is
+imported). Before a cache entry is used, the canonical hash of its ``result`` is
+recomputed and compared with its ``hash``: an entry edited by hand (or corrupt,
+stale, of an unknown kind) is refused with a warning and the stage re-runs.
 
 >>> import tempfile
 >>> from rsea_design.params import load_params
@@ -29,14 +36,18 @@ True
 from __future__ import annotations
 
 import hashlib
-import importlib
 import json
+import warnings
 from pathlib import Path
-from typing import Any
 
 from ..io import atomic_write
-from ..results import Result
+from ..results import Result, merge_timings, result_class, split_timings
+from ..results import type_name as _class_name
 from .schema import canonical_hash
+
+
+class CacheEntryWarning(UserWarning):
+    """A cache entry was refused (edited, corrupt, unknown kind); its stage re-runs."""
 
 
 def file_hash(path: str | Path, _memo: dict | None = None) -> str:
@@ -55,39 +66,71 @@ def file_hash(path: str | Path, _memo: dict | None = None) -> str:
 
 
 def type_name(obj: Result) -> str:
-    """``module:QualName`` of a result's class, used to rebuild it."""
-    cls = type(obj)
-    return f"{cls.__module__}:{cls.__qualname__}"
-
-
-def result_class(name: str) -> type[Result]:
-    """The class named by :func:`type_name` (imports its module)."""
-    mod, _, qual = name.partition(":")
-    obj: Any = importlib.import_module(mod)
-    for part in qual.split("."):
-        obj = getattr(obj, part)
-    if not (isinstance(obj, type) and issubclass(obj, Result)):
-        raise TypeError(f"{name} is not a Result class")
-    return obj
+    """``module:QualName`` of a result's class: the record's ``type``, looked up to rebuild it."""
+    return _class_name(type(obj))
 
 
 def make_record(stage: str, key: str, result: Result, warnings: list[str] | None = None) -> dict:
     """The JSON record of a stage result (see the module docstring)."""
     from ..results import to_jsonable
 
-    data = result.to_dict()
+    data, timings = split_timings(type(result), result.to_dict())
     rec = {"stage": stage, "key": key, "type": type_name(result),
            "kind": getattr(type(result), "kind", "result"), "hash": canonical_hash(data),
-           "warnings": list(warnings or []), "result": data}
+           "warnings": list(warnings or []), "result": data, "timings": timings}
     if callable(getattr(result, "cli_dict", None)):
-        # the stage's command-line JSON (e.g. `rsea-design synthesize --json` keys), read by export
-        rec["cli"] = to_jsonable(result.cli_dict())
+        # the stage's command-line JSON (e.g. `rsea-design synthesize --json` keys), read by
+        # export; its wall-clock keys go to the timings too
+        cli = to_jsonable(result.cli_dict())
+        for k in [k for k in cli if k in _TIMING_KEYS]:
+            timings[f"cli.{k}"] = cli.pop(k)
+        rec["cli"] = cli
     return rec
 
 
+#: command-line JSON keys that are wall-clock measurements (moved to a record's timings)
+_TIMING_KEYS = ("solve_time_s", "fit_time_s", "wall_time_s", "samples_per_s")
+
+
+def record_problem(record) -> str | None:
+    """Why a stage record cannot be used as it stands (None: it can).
+
+    The record must be a mapping with a known ``type``, a ``result`` mapping and a
+    ``hash`` equal to the canonical hash of that ``result``.
+    """
+    if not isinstance(record, dict):
+        return f"expected a stage record (a JSON object), found {type(record).__name__}"
+    data = record.get("result")
+    if not isinstance(data, dict):
+        return "'result': missing or not a JSON object"
+    try:
+        cls = result_class(record.get("type"), record.get("kind"))
+    except LookupError as err:
+        return str(err)
+    try:
+        h = canonical_hash(data)
+    except (TypeError, ValueError) as err:
+        return f"'result' cannot be hashed ({err})"
+    if record.get("hash") != h:
+        return (f"'hash': found {str(record.get('hash'))[:16]!r}..., but the result hashes to "
+                f"{h[:16]!r}... (the entry was edited or is corrupt)")
+    del cls
+    return None
+
+
 def rebuild(record: dict) -> Result:
-    """The result object of a stage record."""
-    return result_class(record["type"]).from_dict(record["result"])
+    """The result object of a stage record (looked up in the registry of result kinds).
+
+    Raises ``LookupError`` (unknown type), ``TypeError``/``ValueError``/``KeyError``
+    (data that does not fit the class).
+    """
+    if not isinstance(record, dict):
+        raise TypeError(f"expected a stage record (a JSON object), found {type(record).__name__}")
+    cls = result_class(record.get("type"), record.get("kind"))
+    data = record.get("result")
+    if not isinstance(data, dict):
+        raise TypeError("'result': missing or not a JSON object")
+    return cls.from_dict(merge_timings(cls, data, record.get("timings")))
 
 
 class ResultCache:
@@ -112,12 +155,24 @@ class ResultCache:
             return None
         try:
             rec = json.loads(p.read_text(encoding="utf-8"))
-            if rec.get("key") != key or rec.get("stage") != stage:
-                return None
+        except (OSError, ValueError, RecursionError) as err:
+            return self._refuse(p, f"not readable JSON ({type(err).__name__})")
+        if not isinstance(rec, dict) or rec.get("key") != key or rec.get("stage") != stage:
+            return self._refuse(p, "its stage or key is not the one asked for")
+        problem = record_problem(rec)
+        if problem is not None:
+            return self._refuse(p, problem)
+        try:
             rec["result_obj"] = rebuild(rec)
-        except (OSError, ValueError, TypeError, KeyError, AttributeError, ImportError):
-            return None
+        except (LookupError, ValueError, TypeError, AttributeError, RecursionError) as err:
+            return self._refuse(p, f"cannot rebuild its result ({type(err).__name__}: {err})")
         return rec
+
+    @staticmethod
+    def _refuse(p: Path, why: str) -> None:
+        warnings.warn(f"{p}: cache entry refused, the stage re-runs: {why}", CacheEntryWarning,
+                      stacklevel=3)
+        return None
 
     def put(self, stage: str, key: str, result: Result, warnings: list[str] | None = None) -> dict:
         """Store a result (and the warnings its stage gave); returns its record (with ``result_obj``)."""

@@ -50,20 +50,34 @@ def _run_local(fn, jobs: Sequence, max_workers: int, progress) -> list:
         return out
     ctx = multiprocessing.get_context("spawn")
     results: list[Any] = [None] * n
-    with concurrent.futures.ProcessPoolExecutor(max_workers=workers, mp_context=ctx) as pool:
+    pool = concurrent.futures.ProcessPoolExecutor(max_workers=workers, mp_context=ctx)
+    try:
         futures = {pool.submit(fn, job): i for i, job in enumerate(jobs)}
         done = 0
-        try:
-            for fut in concurrent.futures.as_completed(futures):
-                results[futures[fut]] = fut.result()
-                done += 1
-                if progress is not None:
-                    progress(done, n)
-        except BaseException:
-            for f in futures:
-                f.cancel()
-            raise
+        for fut in concurrent.futures.as_completed(futures):
+            results[futures[fut]] = fut.result()
+            done += 1
+            if progress is not None:
+                progress(done, n)
+    except BaseException:
+        # an error, Ctrl-C or SystemExit: no job is left running or queued
+        _stop_pool(pool)
+        raise
+    pool.shutdown(wait=True)
     return results
+
+
+def _stop_pool(pool: concurrent.futures.ProcessPoolExecutor) -> None:
+    """Cancel the queued jobs and terminate the workers of ``pool`` (without waiting for jobs)."""
+    procs = list((getattr(pool, "_processes", None) or {}).values())
+    pool.shutdown(wait=False, cancel_futures=True)
+    for p in procs:
+        if p.is_alive():
+            p.terminate()
+    for p in procs:
+        p.join(timeout=5)
+        if p.is_alive():
+            p.kill()
 
 
 def _run_dask(fn, jobs: Sequence, address: str | None, max_workers: int, processes: bool,

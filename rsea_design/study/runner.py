@@ -46,7 +46,7 @@ from .. import __version__
 from ..errors import ConfigError, RseaError
 from ..io import atomic_write
 from ..results import Result
-from .cache import ResultCache, file_hash, make_record, rebuild
+from .cache import CacheEntryWarning, ResultCache, file_hash, make_record, rebuild
 from .schema import canonical_hash, load_study
 
 RESULTS_FORMAT = "rsea-design-results/1"
@@ -123,14 +123,33 @@ def code_hash(exclude: tuple[str, ...] = ()) -> str:
     return h.hexdigest()
 
 
+def _input_path(data: str, file_hashes: dict[str, str]) -> str | None:
+    """The SHA-256 of ``data`` when it is an input path, or a folder holding input files (the
+    folder of a friction map: the hash of its input files' names and hashes); else None."""
+    if data in file_hashes:
+        return file_hashes[data]
+    import os
+
+    if len(data) < 4096 and os.path.isabs(data) and os.path.isdir(data):
+        base = Path(data)
+        inside = sorted((str(Path(f).relative_to(base)), h) for f, h in file_hashes.items()
+                        if Path(f).is_relative_to(base) and Path(f) != base)
+        if inside:
+            file_hashes[data] = canonical_hash(inside)
+            return file_hashes[data]
+    return None
+
+
 def _portable(data: Any, file_hashes: dict[str, str]) -> Any:
     """``data`` with every input path replaced by ``sha256:<its hash>``."""
     if isinstance(data, dict):
         return {k: _portable(v, file_hashes) for k, v in data.items()}
     if isinstance(data, (list, tuple)):
         return [_portable(v, file_hashes) for v in data]
-    if isinstance(data, str) and data in file_hashes:
-        return f"sha256:{file_hashes[data]}"
+    if isinstance(data, str):
+        h = _input_path(data, file_hashes)
+        if h is not None:
+            return f"sha256:{h}"
     return data
 
 
@@ -207,6 +226,7 @@ def run_study(path: str | Path, out_dir: str | Path, force: bool = False, quiet:
         for f in s.inputs(cfg):
             if f not in file_hashes:
                 file_hashes[f] = file_hash(f)
+    inputs = dict(file_hashes)   # provenance: the files the stages read
 
     cache = ResultCache(Path(cache_dir) if cache_dir is not None else out / ".cache")
     records: dict[str, dict] = {}
@@ -225,7 +245,14 @@ def run_study(path: str | Path, out_dir: str | Path, force: bool = False, quiet:
             "toolkit_version": __version__,
             "code": stage_code,
         })
-        rec = None if force else cache.get(s.name, key)
+        with warnings.catch_warnings(record=True) as refused_entry:
+            warnings.simplefilter("always", CacheEntryWarning)
+            rec = None if force else cache.get(s.name, key)
+        entry_notes = [f"{w.category.__name__}: {w.message}" for w in refused_entry
+                       if issubclass(w.category, CacheEntryWarning)]
+        for n in entry_notes:
+            if not quiet:
+                print(f"rsea-design run: warning: {n}", file=sys.stderr, flush=True)
         label = f"[{i}/{len(active)}] {s.name}"
         if rec is not None:
             cached.append(s.name)
@@ -242,7 +269,7 @@ def run_study(path: str | Path, out_dir: str | Path, force: bool = False, quiet:
             if not isinstance(result, Result):
                 raise TypeError(f"stage {s.name} returned {type(result).__name__}, expected a Result")
             seconds[s.name] = time.perf_counter() - t0
-            notes = []
+            notes = list(entry_notes)
             for w in caught:
                 text = f"{w.category.__name__}: {w.message}"
                 if text not in notes and not issubclass(w.category, (DeprecationWarning,
@@ -265,7 +292,7 @@ def run_study(path: str | Path, out_dir: str | Path, force: bool = False, quiet:
             "toolkit_version": __version__,
             "config_hash": canonical_hash(_portable(config_dump, file_hashes)),
             "study_file": path.name,
-            "inputs": {_relative(f, study_dir): h for f, h in sorted(file_hashes.items())},
+            "inputs": {_relative(f, study_dir): h for f, h in sorted(inputs.items())},
             "python": platform.python_version(),
         },
         "config": _portable_paths(config_dump, file_hashes, study_dir),
@@ -344,7 +371,7 @@ def _portable_paths(data: Any, file_hashes: dict[str, str], base: Path) -> Any:
         return {k: _portable_paths(v, file_hashes, base) for k, v in data.items()}
     if isinstance(data, (list, tuple)):
         return [_portable_paths(v, file_hashes, base) for v in data]
-    if isinstance(data, str) and data in file_hashes:
+    if isinstance(data, str) and _input_path(data, file_hashes) is not None:
         return _relative(data, base)
     return data
 
@@ -366,19 +393,34 @@ def load_results(path: str | Path) -> tuple[dict, dict[str, Result]]:
         p = p / "results.json"
     if not p.is_file():
         raise InputError(f"{p}: no such file; expected the results.json that `rsea-design run` writes")
+    from ..limits import MAX_RESULTS_BYTES, check_file_size
+
+    check_file_size(p, MAX_RESULTS_BYTES, "results file", InputError)
     try:
         doc = json.loads(p.read_text(encoding="utf-8"))
+    except UnicodeDecodeError as err:
+        raise InputError(f"{p}: not UTF-8 text (byte {err.start}); expected the results.json "
+                         "that `rsea-design run` writes") from None
+    except RecursionError:
+        raise InputError(f"{p}: nested too deeply to be a results.json") from None
     except ValueError as err:
         raise InputError(f"{p}: not valid JSON ({err})") from None
     if not isinstance(doc, dict) or doc.get("format") != RESULTS_FORMAT:
         raise InputError(f"{p}: 'format': found {doc.get('format') if isinstance(doc, dict) else None!r}, "
                          f"expected {RESULTS_FORMAT!r} (a results.json written by `rsea-design run`)")
+    stages = doc.get("stages", {})
+    if not isinstance(stages, dict):
+        raise InputError(f"{p}: 'stages': found {type(stages).__name__}, expected a JSON object "
+                         "of stage records")
     out: dict[str, Result] = {}
-    for name, rec in doc.get("stages", {}).items():
+    for name, rec in stages.items():
         try:
             out[name] = rebuild(rec)
-        except (ImportError, AttributeError, TypeError, ValueError, KeyError) as err:
-            raise InputError(f"{p}: stages.{name}: cannot rebuild {rec.get('type')!r} ({err})") from None
+        except (LookupError, AttributeError, TypeError, ValueError, RecursionError,
+                ArithmeticError) as err:
+            what = rec.get("type") if isinstance(rec, dict) else None
+            raise InputError(f"{p}: stages.{name}: cannot rebuild {what!r} "
+                             f"({' '.join(str(err).split())[:300]})") from None
     return doc, out
 
 

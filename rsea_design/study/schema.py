@@ -43,6 +43,7 @@ import yaml
 from pydantic import (AfterValidator, BaseModel, ConfigDict, Field, PrivateAttr, ValidationError,
                       ValidationInfo, field_validator, model_validator)
 
+from .. import limits as _limits
 from ..errors import ConfigError, did_you_mean, yaml_problem
 
 # ---------------------------------------------------------------------------------------------
@@ -230,7 +231,7 @@ class QFilterSection(_Section):
 class DiscretizationSection(_Section):
     """Discretization of Q and the PID at the controller's sample time."""
 
-    sample_time_s: float = Field(0.001, gt=0, le=0.1, allow_inf_nan=False)
+    sample_time_s: float = Field(0.001, ge=_limits.MIN_SAMPLE_TIME_S, le=0.1, allow_inf_nan=False)
     method: Literal["matched", "tustin", "zoh"] = "matched"
 
 
@@ -259,7 +260,7 @@ def _range(lo_min: float, hi_max: float):
 class MonteCarloSection(_Section):
     """Monte Carlo of the torque loop on the nonlinear sampled bench (uniform draws)."""
 
-    samples: int = Field(200, ge=1, le=100000)
+    samples: int = Field(200, ge=1, le=_limits.MAX_MONTE_CARLO_SAMPLES)
     seed: int = Field(0, ge=0)
     worm_friction_mu: Annotated[tuple[float, float], _range(0.0, 1.0)] | None = Field(
         None, description="range of the worm friction mu; default from the verification plant's "
@@ -571,6 +572,7 @@ def _check_dependencies(path: Path, cfg: StudyConfig) -> None:
     if cfg.sweep is not None:
         need(cfg.synthesis is not None or cfg.smc is not None,
              "sweep: needs a 'synthesis' or an 'smc' section to vary, which the study leaves out")
+        _check_sweep_size(path, cfg.sweep.parameters)
         for key in cfg.sweep.parameters:
             _check_sweep_key(path, cfg, key)
         if cfg.smc is not None:
@@ -619,11 +621,39 @@ def _check_sweep_key(path: Path, cfg: StudyConfig, key: str) -> None:
                               f"{did_you_mean(part, fields)}; expected one of {', '.join(fields)}")
 
 
+def sweep_size(parameters: dict[str, list]) -> int:
+    """Points of a sweep grid: the product of the value counts (without building the grid).
+
+    >>> sweep_size({"a": [1, 2, 3], "b": [1, 2]})
+    6
+    """
+    n = 1
+    for vals in parameters.values():
+        n *= max(len(vals), 1)
+    return n
+
+
+def _check_sweep_size(path: Path, parameters: dict[str, list]) -> None:
+    from ..limits import MAX_SWEEP_POINTS
+
+    n = sweep_size(parameters)
+    if n > MAX_SWEEP_POINTS:
+        counts = " x ".join(str(len(v)) for v in parameters.values())
+        raise ConfigError(f"{path}: sweep.parameters: {counts} = {n} points, more than the limit "
+                          f"of {MAX_SWEEP_POINTS} (rsea_design.limits.MAX_SWEEP_POINTS); split the "
+                          "sweep into several studies")
+
+
 def _check_smc_sweep_points(path: Path, cfg: StudyConfig, base: Path) -> None:
-    """Validate the smc section of every sweep point that sets ``smc.*`` keys, at load time."""
+    """Validate the smc section of every sweep point that sets ``smc.*`` keys, at load time.
+
+    Linear in the points, which :data:`rsea_design.limits.MAX_SWEEP_POINTS` bounds (checked
+    from the value counts before the grid is built).
+    """
     from .sweep import apply_point, expand
 
     params = {k: v for k, v in cfg.sweep.parameters.items() if k.startswith("smc.")}
+    _check_sweep_size(path, params)
     for point in expand(params) if params else ():
         raw, _ = apply_point({"smc": cfg.smc or {}}, point)
         try:
@@ -637,11 +667,16 @@ def _check_smc_sweep_points(path: Path, cfg: StudyConfig, base: Path) -> None:
 def read_yaml(path: str | Path, what: str = "study file") -> dict:
     """Read a study file (or another YAML ``what``) as a mapping (ConfigError naming the file
     otherwise)."""
+    from ..limits import MAX_YAML_BYTES, LimitError, bounded_yaml, read_text_bounded
+
     path = Path(path)
-    if not path.is_file():
+    if not path.exists():
         raise ConfigError(f"{path}: {what} not found")
+    text = read_text_bounded(path, MAX_YAML_BYTES, what, ConfigError)
     try:
-        raw = yaml.safe_load(path.read_text(encoding="utf-8"))
+        raw = bounded_yaml(text, str(path))
+    except LimitError as err:
+        raise ConfigError(str(err)) from None
     except yaml.YAMLError as err:
         raise ConfigError(f"{path}: not valid YAML ({yaml_problem(err)})") from None
     if not isinstance(raw, dict):

@@ -211,6 +211,7 @@ def run_point(job: dict) -> dict:
 
 def run_sweep(ctx) -> SweepResult:
     """The ``sweep`` stage: expand the grid and run every point through ``run_jobs``."""
+    from .cache import make_record
     from .executor import run_jobs
     from .schema import read_yaml
 
@@ -218,8 +219,7 @@ def run_sweep(ctx) -> SweepResult:
     raw = read_yaml(ctx.study_path)
     present = {s for s in POINT_STAGES if getattr(cfg, s, None) is not None}
     points = expand(cfg.sweep.parameters)
-    upstream = {n: {"type": f"{type(r).__module__}:{type(r).__qualname__}", "result": r.to_dict()}
-                for n, r in ctx.upstream.items()}
+    upstream = {n: make_record(n, "", r) for n, r in ctx.upstream.items()}
     jobs = []
     stages_run: set[str] = set()
     for p in points:

@@ -30,6 +30,7 @@ import numpy as np
 
 from ..errors import ConfigError, SynthesisError
 from ..results import Result
+from ..solver import call_solver
 from .closed_loop import PidGains, frd_from_frf
 from .qfilter import (SolveStats, _PASSBAND_FRACTIONS, _ipopt_opts, _q_eval, _q_from_x,
                       _sections, _x_from_den, bandwidth_3db, synthesize_q)
@@ -175,7 +176,7 @@ def joint_design(frfs, pid0: PidGains, *, order: int = 2, margin_db: float = 15.
     lbx += [-lr, -lr, -lr, math.log(1e-3)]
     ubx += [lr, lr if allow_kd_increase else 0.0, lr, math.log(1e3)]
     t0 = time.perf_counter()
-    sol = solver(x0=x0q + [0.0, 0.0, 0.0, math.log(0.9)], lbx=lbx, ubx=ubx, lbg=-np.inf, ubg=0.0)
+    sol = call_solver(solver, x0=x0q + [0.0, 0.0, 0.0, math.log(0.9)], lbx=lbx, ubx=ubx, lbg=-np.inf, ubg=0.0)
     st = solver.stats()
     elapsed = time.perf_counter() - t0
     xs = np.asarray(sol["x"]).ravel()

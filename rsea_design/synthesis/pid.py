@@ -19,7 +19,8 @@ import casadi as ca
 import numpy as np
 
 from ..errors import ConfigError, SynthesisError
-from ..results import Result
+from ..results import Result, timing_field
+from ..solver import call_solver
 from .closed_loop import PidGains
 
 N_SPUR_DEFAULT = 6.0
@@ -79,7 +80,7 @@ class PidDesign(Result):
     hf_gain: float
     hf_gain_limit: float
     hf_frequency_rad_s: float
-    solve_time_s: float
+    solve_time_s: float = timing_field()
     solver_status: str
     #: largest |z| of the linearized sampled loop (bench firmware) at ``discrete_check_mu``
     discrete_max_pole_abs: float = float("nan")
@@ -303,7 +304,7 @@ def optimize_pid_continuous(tau_d: np.ndarray, t: np.ndarray, params=None, *, mi
     t0 = time.perf_counter()
     for x0 in ([np.log(10.0), 1.0, np.log(0.25)], [np.log(30.0), 0.8, np.log(0.1)],
                [np.log(5.0), 1.5, np.log(1.0)]):
-        sol = solver(x0=x0, lbx=[np.log(0.1), 0.0, np.log(1e-6)], ubx=[np.log(1e4), 10.0, np.log(1e3)],
+        sol = call_solver(solver, x0=x0, lbx=[np.log(0.1), 0.0, np.log(1e-6)], ubx=[np.log(1e4), 10.0, np.log(1e3)],
                      lbg=0, ubg=np.inf)
         st = solver.stats()
         if st["success"] and (best is None or float(sol["f"]) < float(best[0]["f"])):

@@ -34,7 +34,8 @@ import control
 import numpy as np
 
 from ..errors import ConfigError, SynthesisError
-from ..results import Result
+from ..results import Result, timing_field
+from ..solver import call_solver
 from .closed_loop import PidGains, frd_from_frf, paper_q
 from .discretize import DiscretePid, c2d, discretize_pid, max_mismatch_db, to_sos
 
@@ -160,7 +161,7 @@ class SolveStats(Result):
 
     kind = "solve_stats"
     solver: str
-    solve_time_s: float
+    solve_time_s: float = timing_field()
     n_starts: int
     n_success: int
     status: str
@@ -548,7 +549,7 @@ def synthesize_q(weight=None, frfs=None, *, order: int = 2, margin_db: float = 1
                                        opts, 10 ** (-passband_ripple_db / 20))
         best, n_round = None, 0
         for x0 in (starts if rounds == 1 else [list(best_x)]):
-            sol = solver(x0=x0, lbx=lbx, ubx=ubx, lbg=-np.inf, ubg=0.0)
+            sol = call_solver(solver, x0=x0, lbx=lbx, ubx=ubx, lbg=-np.inf, ubg=0.0)
             st = solver.stats()
             status = st["return_status"]
             g = np.asarray(sol["g"]).ravel()

@@ -56,7 +56,7 @@ from numpy.polynomial import chebyshev as C
 
 from ..errors import InputError, UncertaintyError
 from ..io import Frf
-from ..results import Result
+from ..results import Result, timing_column, timing_field
 from .envelope import UncertaintyEnvelope, UncertaintyWarning, ZeroUncertaintyWarning, uncertainty_envelope
 
 #: orders that fit_weight accepts
@@ -143,9 +143,9 @@ class UncertaintyWeight(Result):
     rescale_db: float = 0.0
     zeros: tuple[complex, ...] = ()
     poles: tuple[complex, ...] = ()
-    fit_time_s: float = 0.0
+    fit_time_s: float = timing_field(0.0)
     solver_failures: int = 0
-    order_scan: tuple[tuple[float, ...], ...] = ()
+    order_scan: tuple[tuple[float, ...], ...] = timing_column(3, ())
     diagnostics: tuple[str, ...] = ()
 
     def tf(self):
