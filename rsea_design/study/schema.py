@@ -693,6 +693,8 @@ def validate_study(raw: dict, path: str | Path, base_dir: str | Path | None = No
         cfg = StudyConfig.model_validate(raw, context={"base_dir": str(base)})
     except ValidationError as err:
         raise config_error(path, err) from None
+    if cfg.sweep is not None:      # before any point is looked at
+        _check_sweep_size(path, cfg.sweep.parameters)
     cfg._base_dir = str(base.resolve())
     if cfg.name is None:
         cfg = cfg.model_copy(update={"name": path.stem})
