@@ -41,6 +41,7 @@ import warnings
 from pathlib import Path
 
 from ..io import atomic_write
+from ..limits import MAX_CACHE_ENTRY_BYTES
 from ..results import Result, merge_timings, result_class, split_timings
 from ..results import type_name as _class_name
 from .schema import canonical_hash
@@ -154,6 +155,8 @@ class ResultCache:
         if not p.is_file():
             return None
         try:
+            if p.stat().st_size > MAX_CACHE_ENTRY_BYTES:
+                return self._refuse(p, f"larger than {MAX_CACHE_ENTRY_BYTES} bytes")
             rec = json.loads(p.read_text(encoding="utf-8"))
         except (OSError, ValueError, RecursionError) as err:
             return self._refuse(p, f"not readable JSON ({type(err).__name__})")
@@ -164,7 +167,7 @@ class ResultCache:
             return self._refuse(p, problem)
         try:
             rec["result_obj"] = rebuild(rec)
-        except (LookupError, ValueError, TypeError, AttributeError, RecursionError) as err:
+        except Exception as err:   # whatever a corrupt entry does: refused, the stage re-runs
             return self._refuse(p, f"cannot rebuild its result ({type(err).__name__}: {err})")
         return rec
 

@@ -53,11 +53,20 @@ from ..errors import ConfigError, did_you_mean, yaml_problem
 def _existing_path(value: str, info: ValidationInfo) -> str:
     """Resolve ``value`` against the study folder; it must exist."""
     base = Path((info.context or {}).get("base_dir", "."))
-    p = Path(value).expanduser()
-    full = p if p.is_absolute() else base / p
-    if not full.exists():
+    if len(value) > 4096 or "\x00" in value:
+        raise ValueError(f"expected a file path, found {value[:60]!r}...")
+    try:
+        p = Path(value).expanduser()
+        full = p if p.is_absolute() else base / p
+        exists = full.exists()
+    except (OSError, RuntimeError) as err:
+        raise ValueError(f"{value[:60]!r}: not a usable path ({type(err).__name__})") from None
+    if not exists:
         raise ValueError(f"file not found: {value} (looked for {full.resolve()}; "
                          f"paths are relative to the study file's folder)")
+    if not (full.is_file() or full.is_dir()):
+        raise ValueError(f"{value}: not a regular file (a FIFO, socket or device); expected a "
+                         "data file or a folder of them")
     return str(full.resolve())
 
 
@@ -522,11 +531,16 @@ def smc_gait_path(name: str, base_dir: Path) -> Path | None:
     Relative paths are tried next to the study file, then in its parent folder
     (a study in ``studies/`` naming ``data/...``).
     """
-    p = Path(name).expanduser()
-    cands = [p] if p.is_absolute() else [base_dir / p, base_dir.parent / p]
-    for c in cands:
-        if c.exists():
-            return c.resolve()
+    if not isinstance(name, str) or len(name) > 4096 or "\x00" in name:
+        return None
+    try:
+        p = Path(name).expanduser()
+        cands = [p] if p.is_absolute() else [base_dir / p, base_dir.parent / p]
+        for c in cands:
+            if c.is_file():
+                return c.resolve()
+    except (OSError, ValueError, RuntimeError):   # a name too long, a loop of links
+        return None
     return None
 
 
