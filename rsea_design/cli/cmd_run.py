@@ -24,6 +24,11 @@ Writes:
   DIR/<header>.h     firmware header, when the study has an export section
 Progress goes to stderr on a terminal; --quiet silences it. --json prints
 {"results", "report", "figures", "exported", "ran", "cached"} on stdout.
+
+A cache entry whose result no longer hashes to its recorded hash (edited by hand,
+corrupt) is refused with a warning and its stage re-runs. Ctrl-C stops the run,
+also inside a solver: exit 130, nothing cached from the interrupted stage.
+Size limits (YAML size and aliases, sweep points, grids, samples): rsea_design/limits.py.
 """
 
 

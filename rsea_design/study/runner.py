@@ -10,8 +10,9 @@ Output folder ``DIR``:
   "provenance", "config", "stages"}`` (and ``"exported"``: the names of the files the
   export wrote, or ``"export_refused"`` when it refused the design); ``stages`` maps a stage name (``identify.friction``, ``synthesis``, ...,
   ``export``) to its record ``{"stage", "key", "type", "kind", "hash", "warnings",
-  "result"}``: ``result`` is the stage result's ``to_dict()``, ``type`` the
-  ``module:Class`` that rebuilds it, ``warnings`` what the stage warned, and ``cli``
+  "result", "timings"}``: ``result`` is the stage result's ``to_dict()`` less its wall-clock
+  fields (those are in ``timings``, outside ``hash``), ``type`` the ``module:Class`` looked up
+  in the registry of result kinds to rebuild it, ``warnings`` what the stage warned, and ``cli``
   (when the result has a ``cli_dict()``) the stage's command-line JSON, e.g. the keys
   of ``rsea-design synthesize --json``. A compact-RSEA study with a synthesis or a
   Monte Carlo also has ``plant`` (:class:`rsea_design.analysis.WormPlant`: the worm
