@@ -384,7 +384,12 @@ def merge_timings(cls: type, data: dict, timings: Any) -> dict:
         for f in dataclasses.fields(c):
             mark = f.metadata.get(TIMING)
             if mark is True:
-                d[f.name] = number(timings.get(path + f.name, d.get(f.name, "nan")))
+                v = timings.get(path + f.name, d.get(f.name, dataclasses.MISSING))
+                if isinstance(v, dict):
+                    d[f.name] = v
+                elif v is not dataclasses.MISSING or (f.default is dataclasses.MISSING
+                                                      and f.default_factory is dataclasses.MISSING):
+                    d[f.name] = number(v)
             elif mark and isinstance(d.get(f.name), list):
                 col = mark[1]
                 col_vals = timings.get(f"{path}{f.name}[*][{col}]")

@@ -105,7 +105,7 @@ def record_problem(record) -> str | None:
     if not isinstance(data, dict):
         return "'result': missing or not a JSON object"
     try:
-        cls = result_class(record.get("type"), record.get("kind"))
+        result_class(record.get("type"), record.get("kind"))
     except LookupError as err:
         return str(err)
     try:
@@ -115,7 +115,6 @@ def record_problem(record) -> str | None:
     if record.get("hash") != h:
         return (f"'hash': found {str(record.get('hash'))[:16]!r}..., but the result hashes to "
                 f"{h[:16]!r}... (the entry was edited or is corrupt)")
-    del cls
     return None
 
 

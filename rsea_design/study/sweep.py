@@ -33,7 +33,7 @@ from pathlib import Path
 from typing import Any
 
 from ..errors import RseaError
-from ..results import Result
+from ..results import Result, timing_field
 
 #: the torque-loop chain a sweep point may re-run, in order
 CHAIN = ("uncertainty", "synthesis", "analysis")
@@ -51,6 +51,8 @@ class SweepPoint(Result):
     error: str
     metrics: dict[str, float]
     results: dict[str, dict[str, Any]]
+    #: the wall-clock fields of each stage's result (outside the hash, see rsea_design.results)
+    timings: dict[str, Any] = timing_field(default_factory=dict)
 
 
 @dataclasses.dataclass(frozen=True)
@@ -186,7 +188,7 @@ def run_point(job: dict) -> dict:
     ``job``: ``{"study_path", "raw", "point", "upstream": {stage: record}, "stages": [...]}``.
     Returns the :class:`SweepPoint` as a dict.
     """
-    from .cache import make_record, rebuild
+    from .cache import rebuild
     from .schema import validate_study
     from .stages import STAGES, StageContext
 
@@ -203,10 +205,21 @@ def run_point(job: dict) -> dict:
             produced[name] = by_name[name].run(ctx)
     except RseaError as err:
         return SweepPoint(values=dict(job["point"]), ok=False, error=f"{type(err).__name__}: {err}",
-                          metrics=_metrics(produced),
-                          results={n: make_record(n, "", r) for n, r in produced.items()}).to_dict()
+                          metrics=_metrics(produced), **_point_records(produced)).to_dict()
     return SweepPoint(values=dict(job["point"]), ok=True, error="", metrics=_metrics(produced),
-                      results={n: make_record(n, "", r) for n, r in produced.items()}).to_dict()
+                      **_point_records(produced)).to_dict()
+
+
+def _point_records(produced: dict[str, Result]) -> dict[str, dict]:
+    """``results`` (the stage records, without their timings) and ``timings`` of a point."""
+    from .cache import make_record
+
+    results, timings = {}, {}
+    for n, r in produced.items():
+        rec = make_record(n, "", r)
+        timings[n] = rec.pop("timings", {})
+        results[n] = rec
+    return {"results": results, "timings": timings}
 
 
 def run_sweep(ctx) -> SweepResult:

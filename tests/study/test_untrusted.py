@@ -304,3 +304,18 @@ def test_two_runs_give_identical_results_and_keys_and_a_moved_study_the_same_has
         {n: r["key"] for n, r in d1["stages"].items()}
     assert d3["config"]["uncertainty"]["frfs"] == ["g0.csv", "g1.csv"]
     assert str(tmp_path) not in json.dumps(d3["config"])
+
+
+def test_sweep_point_timings_are_outside_the_sweep_hash():
+    from rsea_design.study.sweep import SweepPoint, SweepResult
+
+    def sweep(t):
+        p = SweepPoint(values={"a": 1}, ok=True, error="", metrics={}, results={"s": {"x": 1}},
+                       timings={"s": {"fit_time_s": t}})
+        return SweepResult(parameters=("a",), grid={"a": (1,)}, points=(p,), executor="local",
+                           stages=("s",))
+
+    r1, r2 = make_record("sweep", "k", sweep(0.3)), make_record("sweep", "k", sweep(0.9))
+    assert r1["hash"] == r2["hash"] and r1["result"] == r2["result"]
+    assert r1["timings"] == {"points[0].timings": {"s": {"fit_time_s": 0.3}}}
+    assert rebuild(r1) == sweep(0.3)
