@@ -167,7 +167,7 @@ class RigSection(_Strict):
     current_lag_s: float | None = Field(default=None, ge=0)
     delay_samples: int | None = Field(default=None, ge=0, le=5)
     torque_limit_Nm: float | None = Field(default=None, gt=0)
-    seed: int | None = None
+    seed: int | None = Field(default=None, ge=0, le=2**63 - 1)
     static_friction_ratio: float = Field(default=1.0, ge=1.0)
     backlash_rad: float = Field(default=0.0, ge=0.0, description="gearhead play, total, output side")
     output_inertia_kg_m2: float = Field(default=5e-4, gt=0, description="output shaft behind the play")
