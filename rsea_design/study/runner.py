@@ -309,7 +309,11 @@ def run_study(path: str | Path, out_dir: str | Path, force: bool = False, quiet:
     if cfg.export is not None:
         from .stages import run_export
 
-        key = canonical_hash({"results": file_hash(results_path), "export": doc["config"]["export"],
+        # keyed by what the run computed (results.json less the timings), so that two identical
+        # runs give the same export record
+        computed = {**doc, "stages": {n: {k: v for k, v in r.items() if k != "timings"}
+                                      for n, r in doc["stages"].items()}}
+        key = canonical_hash({"results": canonical_hash(computed), "export": doc["config"]["export"],
                               "code": code, "force": False})
         step = None if force else cache.get_step("export", key, out)
         if step is not None:
@@ -322,8 +326,10 @@ def run_study(path: str | Path, out_dir: str | Path, force: bool = False, quiet:
                 step = {"refused": f"{type(err).__name__}: {err}", "files": [], "record": None}
             else:
                 files = [Path(f) for f in rep.files] + extra
+                # the record names the files inside the output folder (not where it is)
+                named = dataclasses.replace(rep, files=tuple(Path(f).name for f in rep.files))
                 step = {"refused": None, "files": [p.name for p in files],
-                        "record": {k: v for k, v in make_record("export", key, rep).items()}}
+                        "record": make_record("export", key, named)}
             cache.put_step("export", key, out, step)
         if step["refused"] is not None:
             refused = step["refused"]
