@@ -29,7 +29,7 @@ import numpy as np
 
 from ..errors import ConfigError, SimulationError
 from ..resources import data_file
-from ..results import Result
+from ..results import Result, timing_field
 
 WALKING_LOG = data_file("logs", "walking.csv")
 
@@ -66,8 +66,8 @@ class RobustnessReport(Result):
     samples: tuple[dict[str, float], ...]
     ranges: dict[str, tuple[float, float]]
     executor: str
-    wall_time_s: float
-    samples_per_s: float
+    wall_time_s: float = timing_field()
+    samples_per_s: float = timing_field()
 
 
 def _sine(ts: float, duration_s: float) -> np.ndarray:

@@ -10,8 +10,9 @@ Output folder ``DIR``:
   "provenance", "config", "stages"}`` (and ``"exported"``: the names of the files the
   export wrote, or ``"export_refused"`` when it refused the design); ``stages`` maps a stage name (``identify.friction``, ``synthesis``, ...,
   ``export``) to its record ``{"stage", "key", "type", "kind", "hash", "warnings",
-  "result"}``: ``result`` is the stage result's ``to_dict()``, ``type`` the
-  ``module:Class`` that rebuilds it, ``warnings`` what the stage warned, and ``cli``
+  "result", "timings"}``: ``result`` is the stage result's ``to_dict()`` less its wall-clock
+  fields (those are in ``timings``, outside ``hash``), ``type`` the ``module:Class`` looked up
+  in the registry of result kinds to rebuild it, ``warnings`` what the stage warned, and ``cli``
   (when the result has a ``cli_dict()``) the stage's command-line JSON, e.g. the keys
   of ``rsea-design synthesize --json``. A compact-RSEA study with a synthesis or a
   Monte Carlo also has ``plant`` (:class:`rsea_design.analysis.WormPlant`: the worm
@@ -46,7 +47,7 @@ from .. import __version__
 from ..errors import ConfigError, RseaError
 from ..io import atomic_write
 from ..results import Result
-from .cache import ResultCache, file_hash, make_record, rebuild
+from .cache import CacheEntryWarning, ResultCache, file_hash, make_record, rebuild
 from .schema import canonical_hash, load_study
 
 RESULTS_FORMAT = "rsea-design-results/1"
@@ -123,14 +124,33 @@ def code_hash(exclude: tuple[str, ...] = ()) -> str:
     return h.hexdigest()
 
 
+def _input_path(data: str, file_hashes: dict[str, str]) -> str | None:
+    """The SHA-256 of ``data`` when it is an input path, or a folder holding input files (the
+    folder of a friction map: the hash of its input files' names and hashes); else None."""
+    if data in file_hashes:
+        return file_hashes[data]
+    import os
+
+    if len(data) < 4096 and os.path.isabs(data) and os.path.isdir(data):
+        base = Path(data)
+        inside = sorted((str(Path(f).relative_to(base)), h) for f, h in file_hashes.items()
+                        if Path(f).is_relative_to(base) and Path(f) != base)
+        if inside:
+            file_hashes[data] = canonical_hash(inside)
+            return file_hashes[data]
+    return None
+
+
 def _portable(data: Any, file_hashes: dict[str, str]) -> Any:
     """``data`` with every input path replaced by ``sha256:<its hash>``."""
     if isinstance(data, dict):
         return {k: _portable(v, file_hashes) for k, v in data.items()}
     if isinstance(data, (list, tuple)):
         return [_portable(v, file_hashes) for v in data]
-    if isinstance(data, str) and data in file_hashes:
-        return f"sha256:{file_hashes[data]}"
+    if isinstance(data, str):
+        h = _input_path(data, file_hashes)
+        if h is not None:
+            return f"sha256:{h}"
     return data
 
 
@@ -207,6 +227,7 @@ def run_study(path: str | Path, out_dir: str | Path, force: bool = False, quiet:
         for f in s.inputs(cfg):
             if f not in file_hashes:
                 file_hashes[f] = file_hash(f)
+    inputs = dict(file_hashes)   # provenance: the files the stages read
 
     cache = ResultCache(Path(cache_dir) if cache_dir is not None else out / ".cache")
     records: dict[str, dict] = {}
@@ -225,7 +246,14 @@ def run_study(path: str | Path, out_dir: str | Path, force: bool = False, quiet:
             "toolkit_version": __version__,
             "code": stage_code,
         })
-        rec = None if force else cache.get(s.name, key)
+        with warnings.catch_warnings(record=True) as refused_entry:
+            warnings.simplefilter("always", CacheEntryWarning)
+            rec = None if force else cache.get(s.name, key)
+        entry_notes = [f"{w.category.__name__}: {w.message}" for w in refused_entry
+                       if issubclass(w.category, CacheEntryWarning)]
+        for n in entry_notes:
+            if not quiet:
+                print(f"rsea-design run: warning: {n}", file=sys.stderr, flush=True)
         label = f"[{i}/{len(active)}] {s.name}"
         if rec is not None:
             cached.append(s.name)
@@ -242,7 +270,7 @@ def run_study(path: str | Path, out_dir: str | Path, force: bool = False, quiet:
             if not isinstance(result, Result):
                 raise TypeError(f"stage {s.name} returned {type(result).__name__}, expected a Result")
             seconds[s.name] = time.perf_counter() - t0
-            notes = []
+            notes = list(entry_notes)
             for w in caught:
                 text = f"{w.category.__name__}: {w.message}"
                 if text not in notes and not issubclass(w.category, (DeprecationWarning,
@@ -265,7 +293,7 @@ def run_study(path: str | Path, out_dir: str | Path, force: bool = False, quiet:
             "toolkit_version": __version__,
             "config_hash": canonical_hash(_portable(config_dump, file_hashes)),
             "study_file": path.name,
-            "inputs": {_relative(f, study_dir): h for f, h in sorted(file_hashes.items())},
+            "inputs": {_relative(f, study_dir): h for f, h in sorted(inputs.items())},
             "python": platform.python_version(),
         },
         "config": _portable_paths(config_dump, file_hashes, study_dir),
@@ -281,7 +309,11 @@ def run_study(path: str | Path, out_dir: str | Path, force: bool = False, quiet:
     if cfg.export is not None:
         from .stages import run_export
 
-        key = canonical_hash({"results": file_hash(results_path), "export": doc["config"]["export"],
+        # keyed by what the run computed (results.json less the timings), so that two identical
+        # runs give the same export record
+        computed = {**doc, "stages": {n: {k: v for k, v in r.items() if k != "timings"}
+                                      for n, r in doc["stages"].items()}}
+        key = canonical_hash({"results": canonical_hash(computed), "export": doc["config"]["export"],
                               "code": code, "force": False})
         step = None if force else cache.get_step("export", key, out)
         if step is not None:
@@ -294,8 +326,10 @@ def run_study(path: str | Path, out_dir: str | Path, force: bool = False, quiet:
                 step = {"refused": f"{type(err).__name__}: {err}", "files": [], "record": None}
             else:
                 files = [Path(f) for f in rep.files] + extra
+                # the record names the files inside the output folder (not where it is)
+                named = dataclasses.replace(rep, files=tuple(Path(f).name for f in rep.files))
                 step = {"refused": None, "files": [p.name for p in files],
-                        "record": {k: v for k, v in make_record("export", key, rep).items()}}
+                        "record": make_record("export", key, named)}
             cache.put_step("export", key, out, step)
         if step["refused"] is not None:
             refused = step["refused"]
@@ -344,7 +378,7 @@ def _portable_paths(data: Any, file_hashes: dict[str, str], base: Path) -> Any:
         return {k: _portable_paths(v, file_hashes, base) for k, v in data.items()}
     if isinstance(data, (list, tuple)):
         return [_portable_paths(v, file_hashes, base) for v in data]
-    if isinstance(data, str) and data in file_hashes:
+    if isinstance(data, str) and _input_path(data, file_hashes) is not None:
         return _relative(data, base)
     return data
 
@@ -366,19 +400,34 @@ def load_results(path: str | Path) -> tuple[dict, dict[str, Result]]:
         p = p / "results.json"
     if not p.is_file():
         raise InputError(f"{p}: no such file; expected the results.json that `rsea-design run` writes")
+    from ..limits import MAX_RESULTS_BYTES, check_file_size
+
+    check_file_size(p, MAX_RESULTS_BYTES, "results file", InputError)
     try:
         doc = json.loads(p.read_text(encoding="utf-8"))
+    except UnicodeDecodeError as err:
+        raise InputError(f"{p}: not UTF-8 text (byte {err.start}); expected the results.json "
+                         "that `rsea-design run` writes") from None
+    except RecursionError:
+        raise InputError(f"{p}: nested too deeply to be a results.json") from None
     except ValueError as err:
         raise InputError(f"{p}: not valid JSON ({err})") from None
     if not isinstance(doc, dict) or doc.get("format") != RESULTS_FORMAT:
         raise InputError(f"{p}: 'format': found {doc.get('format') if isinstance(doc, dict) else None!r}, "
                          f"expected {RESULTS_FORMAT!r} (a results.json written by `rsea-design run`)")
+    stages = doc.get("stages", {})
+    if not isinstance(stages, dict):
+        raise InputError(f"{p}: 'stages': found {type(stages).__name__}, expected a JSON object "
+                         "of stage records")
     out: dict[str, Result] = {}
-    for name, rec in doc.get("stages", {}).items():
+    for name, rec in stages.items():
         try:
             out[name] = rebuild(rec)
-        except (ImportError, AttributeError, TypeError, ValueError, KeyError) as err:
-            raise InputError(f"{p}: stages.{name}: cannot rebuild {rec.get('type')!r} ({err})") from None
+        except (LookupError, AttributeError, TypeError, ValueError, RecursionError,
+                ArithmeticError) as err:
+            what = rec.get("type") if isinstance(rec, dict) else None
+            raise InputError(f"{p}: stages.{name}: cannot rebuild {what!r} "
+                             f"({' '.join(str(err).split())[:300]})") from None
     return doc, out
 
 
