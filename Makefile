@@ -5,7 +5,7 @@ BIN := $(VENV)/bin
 STAMP := $(VENV)/.installed
 OUT := reports
 
-.PHONY: demo test test-slow test-all bench browser clean
+.PHONY: demo test test-slow test-all bench browser clean docs
 
 LOCK := requirements.lock
 LOCK_TOOL := .venv-lock
@@ -26,7 +26,7 @@ $(STAMP): $(LOCK) pyproject.toml
 lock:
 	$(PY) -m venv $(LOCK_TOOL)
 	$(LOCK_TOOL)/bin/pip install --quiet uv==$(UV_VERSION)
-	$(LOCK_TOOL)/bin/uv pip compile pyproject.toml --extra test --extra distributed \
+	$(LOCK_TOOL)/bin/uv pip compile pyproject.toml --extra test --extra distributed --extra docs \
 	  --generate-hashes --universal --python-version 3.11 --quiet -o $(LOCK)
 
 # Checks the shipped bench logs regenerate from their seed (to the 7 digits they are written with), runs the two default studies on the
@@ -55,6 +55,11 @@ browser:
 	  apt-get update -qq >/dev/null && \
 	  DEBIAN_FRONTEND=noninteractive apt-get install -y -qq chromium >/dev/null; } || \
 	  echo "chromium is not installed: the browser test of the report will skip"
+
+# The documentation site in site/ (MkDocs, warnings as errors); its reference pages are generated
+# from the code at build time (docs/hooks/reference.py). `make test` builds it too (tests/test_docs.py).
+docs: $(STAMP)
+	$(BIN)/mkdocs build --strict --site-dir site
 
 # Benchmarks: each script prints a table.
 bench: $(STAMP)

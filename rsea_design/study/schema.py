@@ -40,7 +40,7 @@ from pathlib import Path
 from typing import Annotated, Any, Literal
 
 import yaml
-from pydantic import (AfterValidator, BaseModel, ConfigDict, Field, PrivateAttr, ValidationError,
+from pydantic import (AfterValidator, WithJsonSchema, BaseModel, ConfigDict, Field, PrivateAttr, ValidationError,
                       ValidationInfo, field_validator, model_validator)
 
 from .. import limits as _limits
@@ -188,7 +188,9 @@ class UncertaintySection(_Section):
 
     frfs: list[InputPath] | None = Field(
         None, description="FRF files; default: the FRFs estimated by identify.frf")
-    nominal: Literal["1", "mean"] = "1"
+    # YAML's bare 1 is accepted too (the validator below); the JSON Schema says so
+    nominal: Annotated[Literal["1", "mean"], WithJsonSchema({"enum": ["1", 1, "mean"]})] = Field(
+        "1", description="the nominal model: 1 (G_RO = 1 with an ideal worm) or the FRFs' mean")
     order: int | Literal["auto"] = 2
     margin_db: float = Field(0.0, ge=0, le=20, allow_inf_nan=False,
                              description="safety margin added on top of the envelope [dB]")
