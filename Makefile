@@ -5,7 +5,7 @@ BIN := $(VENV)/bin
 STAMP := $(VENV)/.installed
 OUT := reports
 
-.PHONY: demo test test-slow test-all bench browser clean docs
+.PHONY: demo test test-slow test-all bench browser clean docs findings
 
 LOCK := requirements.lock
 LOCK_TOOL := .venv-lock
@@ -60,6 +60,12 @@ browser:
 # from the code at build time (docs/hooks/reference.py). `make test` builds it too (tests/test_docs.py).
 docs: $(STAMP)
 	$(BIN)/mkdocs build --strict --site-dir site
+
+# The papers' numbers beside ours, from the demo's studies, into docs/findings.json (the docs'
+# findings page) and the README's results block: run after a change that moves a result.
+findings: demo
+	$(BIN)/rsea-design findings $(OUT)/kong2012_crsea $(OUT)/bae2011_rsea_smc \
+	  --out docs/findings.json --readme README.md
 
 # Benchmarks: each script prints a table.
 bench: $(STAMP)

@@ -3,6 +3,9 @@ site_description: From logged bench data of a rotary series elastic actuator to 
 docs_dir: docs
 site_dir: site
 strict: true
+exclude_docs: |
+  _partials/
+  findings.json
 theme:
   name: material
   features:

@@ -5,6 +5,9 @@
 - ``reference/study-yaml.md`` from the pydantic models that validate study files and SMC configs
   (every key, type, default, bound and description), with the JSON Schema that
   ``rsea-design schema`` prints,
+- ``findings.md`` from ``docs/findings.json`` (written by ``make findings`` from the demo's
+  studies: the same rows and computed verdicts as each report's papers' table), followed by the
+  notes in ``docs/_partials/findings_notes.md``,
 - ``reference/results.md`` from the frozen result dataclasses (every JSON key of every stage
   result, its type and unit as the field name states it).
 
@@ -235,7 +238,24 @@ def results_page() -> str:
 
 # --------------------------------------------------------------------------------------------
 
-PAGES = {"reference/cli.md": cli_page, "reference/study-yaml.md": yaml_page,
+def findings_page() -> str:
+    from pathlib import Path
+
+    from rsea_design.report.findings import findings_markdown
+
+    docs = Path(__file__).resolve().parents[1]
+    doc = json.loads((docs / "findings.json").read_text(encoding="utf-8"))
+    notes = (docs / "_partials" / "findings_notes.md").read_text(encoding="utf-8")
+    studies = ", ".join(f"`{s['study']}`" for s in doc["studies"])
+    out = ["# What it reproduces, and where it does better", "",
+           f"The papers' numbers beside ours on the demo's studies ({studies}; rsea-design "
+           f"{doc['toolkit_version']}), each with the verdict the report computes from the numbers "
+           "and a stated tolerance. Written by `make findings` into `docs/findings.json`; nothing "
+           "in this table is typed by hand.", "", findings_markdown(doc), "", notes]
+    return "\n".join(out)
+
+
+PAGES = {"findings.md": findings_page, "reference/cli.md": cli_page, "reference/study-yaml.md": yaml_page,
          "reference/results.md": results_page}
 
 
