@@ -1,31 +1,17 @@
-"""The firmware example of the README compiles against the exported files and runs."""
+"""The firmware example of the export guide compiles against the exported files and runs."""
 
 from __future__ import annotations
 
 import subprocess
+from pathlib import Path
 
 from rsea_design.export import load_design, render_files
 from rsea_design.export.verify import FLOAT_FLAGS, STRICT_FLAGS
 
-#: the README's example (firmware side), verbatim
-EXAMPLE = """\
-#include "rsea_controller.h"            /* includes rsea_gains.h */
+#: the firmware example of the export guide (docs/guide/export.md), read from the page itself
+_GUIDE = (Path(__file__).resolve().parents[2] / "docs" / "guide" / "export.md").read_text(encoding="utf-8")
+EXAMPLE = _GUIDE.split("```c\n", 1)[1].split("```", 1)[0]
 
-static rsea_controller_state_t ctl;
-
-void control_init(void) { rsea_controller_init(&ctl); }
-
-void control_isr(void)                  /* every RSEA_SAMPLE_TIME_S seconds */
-{
-    rsea_measurement_t m = {0};
-    m.motor_angle_rad       = read_motor_angle_rad();
-    m.spring_deflection_rad = read_spring_deflection_rad(); /* theta_M/N_W - theta_S */
-    m.knee_angle_rad        = read_knee_angle_rad();
-    m.desired_torque_Nm     = desired_torque_Nm();
-    m.contact               = foot_contact();  /* 1 stance, 0 swing, -1: m.ground_force_N */
-    set_motor_torque_Nm(rsea_controller_step(&ctl, &m));
-}
-"""
 
 STUBS = """\
 #include "rsea_gains.h"
