@@ -202,6 +202,7 @@ _KINDS: dict[str, type[Result]] = {}
 RESULT_MODULES = (
     "rsea_design.params",
     "rsea_design.bench.rig",
+    "rsea_design.bench.logs",
     "rsea_design.identify.friction",
     "rsea_design.identify.friction_map",
     "rsea_design.identify.spring",

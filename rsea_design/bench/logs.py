@@ -123,10 +123,9 @@ class _Parsed:
 
 def _parse(path: Path) -> _Parsed:
     """The metadata, header and numeric rows of a bench log (InputError naming what is wrong)."""
-    try:
-        text = path.read_text(encoding="utf-8")
-    except (OSError, UnicodeDecodeError) as err:
-        raise InputError(f"{path}: cannot be read as a text log ({err})") from None
+    from ..limits import read_input_text
+
+    text = read_input_text(path, "a text log of the bench")
     lines = text.splitlines()
     meta, i = [], 0
     while i < len(lines) and lines[i].startswith("#"):

@@ -152,17 +152,10 @@ def _fmt(v, se=None, unit=""):
 
 def _read_map_json(path: str):
     """(speed, torque, torque_std or None) of the MAP.json that ``import epos --steady-state`` writes."""
-    import json
-
     from ..errors import InputError
+    from ..limits import load_json_file
 
-    try:
-        data = json.loads(Path(path).read_text())
-    except (OSError, UnicodeDecodeError) as err:
-        raise InputError(f"{path}: cannot read ({err})") from None
-    except json.JSONDecodeError as err:
-        raise InputError(f"{path}: not valid JSON ({err.msg} at line {err.lineno}); expected the "
-                         "friction map of 'rsea-design import epos ... --steady-state'") from None
+    data = load_json_file(path, "the friction map of 'rsea-design import epos ... --steady-state'")
     if not isinstance(data, dict) or "speed_rad_s" not in data or "torque_Nm" not in data:
         found = sorted(data)[:8] if isinstance(data, dict) else type(data).__name__
         raise InputError(f"{path}: expected a steady-state friction map with keys speed_rad_s and "
@@ -269,7 +262,7 @@ def run_inertia(args) -> int:
     from ..identify import identify_inertia
     from . import print_json
 
-    from ..io.inputs import check_number_options
+    from ..limits import check_number_options
 
     check_number_options(args, {"input_gain": ("--input-gain", None, None),
                                 "coherence_min": ("--coherence-min", None, 1.0),
@@ -326,7 +319,7 @@ def run_spring(args) -> int:
     from ..identify import identify_spring
     from . import print_json
 
-    from ..io.inputs import check_number_options
+    from ..limits import check_number_options
 
     check_number_options(args, {"n_worm": ("--n-worm", 0, None), "n_spur": ("--n-spur", 0, None)})
     fit = identify_spring(_read(args.log), n_worm=args.n_worm, n_spur=args.n_spur)

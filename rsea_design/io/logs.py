@@ -19,6 +19,7 @@ from typing import Mapping
 
 import numpy as np
 
+from .. import limits as _limits
 from ..errors import InputError
 from .atomic import atomic_write
 
@@ -169,10 +170,6 @@ class _CsvScan:
 
 
 _MAX_CELL_PROBLEMS = 10  # per column; the rest are counted in one line
-#: most columns a CSV log or FRF file may have (the formats know 11; extras are declared)
-MAX_COLUMNS = 1000
-#: most data rows a CSV log or FRF file may have (10^7: about 3 h at 1 kHz)
-MAX_ROWS = 10_000_000
 # line breaks str.splitlines knows besides \n and \r\n: their presence sends a file to the
 # careful (line by line) parser, so both parsers agree on what a line is
 _OTHER_BREAKS = (b"\r", b"\x0b", b"\x0c", b"\x1c", b"\x1d", b"\x1e")
@@ -183,10 +180,10 @@ def _scan_csv(path: Path) -> _CsvScan:
 
     Linear in the file's size: a valid ASCII file is parsed by ``numpy.loadtxt`` (C);
     anything it refuses is parsed again line by line to name every bad cell. Only
-    regular files are read, at most :data:`~rsea_design.io.inputs.MAX_INPUT_BYTES`,
+    regular files are read, at most :data:`~rsea_design.limits.MAX_INPUT_BYTES`,
     with at most :data:`MAX_COLUMNS` columns and :data:`MAX_ROWS` rows.
     """
-    from .inputs import read_input_bytes
+    from ..limits import read_input_bytes
 
     empty = _CsvScan({}, [], np.zeros((0, 0)), 0, np.zeros(0, dtype=int),
                      np.zeros((0, 0), dtype=bool), [])
@@ -221,7 +218,7 @@ def _scan_csv(path: Path) -> _CsvScan:
     metadata, names, header_line, problems = head
     i = header_line  # index of the first line after the header
     n_cols = len(names)
-    if len(lines) - i > MAX_ROWS:
+    if len(lines) - i > _limits.MAX_ROWS:
         return _too_many_rows(path, empty, metadata, names, header_line, len(lines) - i)
     data = np.full((len(lines) - i, n_cols), np.nan)
     bad = np.zeros((len(lines) - i, n_cols), dtype=bool)
@@ -279,10 +276,11 @@ def _head(path: Path, lines, empty):
     problems: list[str] = []
     header = lines[i]
     n_cols = header.count(",") + 1
-    if n_cols > MAX_COLUMNS:
+    if n_cols > _limits.MAX_COLUMNS:
         return dataclasses.replace(empty, metadata=metadata, header_line=i + 1, problems=[
             f"{path}: line {i + 1}: {n_cols} columns in the header, more than the "
-            f"{MAX_COLUMNS} accepted; expected a log or FRF file of at most {MAX_COLUMNS} columns"])
+            f"{_limits.MAX_COLUMNS} accepted; expected a log or FRF file of at most "
+            f"{_limits.MAX_COLUMNS} columns"])
     # names as written, or quoted as spreadsheet programs write them ("t","tau_m")
     names = [_unquote(c.strip()) for c in header.split(",")]
     for k, n in enumerate(names):
@@ -296,8 +294,8 @@ def _too_many_rows(path, empty, metadata, names, header_line, n) -> _CsvScan:
     # no names: nothing downstream looks at the (unread) columns
     return dataclasses.replace(empty, metadata=metadata, header_line=header_line,
                                problems=[f"{path}: about {n} data rows, more than the "
-                                         f"{MAX_ROWS} accepted; expected a log of at most "
-                                         f"{MAX_ROWS} rows (split it)"])
+                                         f"{_limits.MAX_ROWS} accepted; expected a log of at most "
+                                         f"{_limits.MAX_ROWS} rows (split it)"])
 
 
 class _Lines:
@@ -344,7 +342,7 @@ def _scan_fast(path: Path, raw: bytes, empty) -> _CsvScan | None:
     end = raw.find(b"\n", lines.starts[i])
     body_start = len(raw) if end < 0 else end + 1
     n_lines = raw.count(b"\n", body_start) + (0 if raw.endswith(b"\n") else 1)
-    if n_lines > MAX_ROWS:
+    if n_lines > _limits.MAX_ROWS:
         return _too_many_rows(path, empty, metadata, names, header_line, n_lines)
     import io as _bio
     import warnings
@@ -394,9 +392,6 @@ def _parse_csv(path: Path) -> tuple[dict[str, str], list[str], np.ndarray, int]:
     return scan.metadata, scan.names, scan.data, scan.header_line
 
 
-#: most bytes the variables of a .mat file may hold once decompressed (16 M doubles, e.g.
-#: 10^6 rows of 16 columns); loading and checking take several times this in memory
-MAX_MAT_DECODED_BYTES = 128 * 1024 ** 2
 
 
 def _check_mat_size(path: Path) -> None:
@@ -411,7 +406,7 @@ def _check_mat_size(path: Path) -> None:
     import struct
     import zlib
 
-    from .inputs import read_input_bytes
+    from ..limits import read_input_bytes
 
     raw = read_input_bytes(path, "a MATLAB .mat file")
     if len(raw) < 128 or raw[126:128] not in (b"IM", b"MI"):
@@ -428,7 +423,7 @@ def _check_mat_size(path: Path) -> None:
             d = zlib.decompressobj()
             data = raw[pos + 8:pos + 8 + nbytes]
             try:
-                while data and total <= MAX_MAT_DECODED_BYTES:
+                while data and total <= _limits.MAX_MAT_DECODED_BYTES:
                     total += len(d.decompress(data, 1 << 20))
                     data = d.unconsumed_tail
             except zlib.error:
@@ -437,12 +432,10 @@ def _check_mat_size(path: Path) -> None:
         else:
             total += nbytes
             pos += 8 + nbytes + (-nbytes) % 8
-        if total > MAX_MAT_DECODED_BYTES:
-            from .inputs import _mib
-
+        if total > _limits.MAX_MAT_DECODED_BYTES:
             raise InputError(f"{path}: its variables decompress to more than "
-                             f"{_mib(MAX_MAT_DECODED_BYTES)}; expected a .mat log or FRF file of "
-                             "at most that size")
+                             f"{_limits._mib(_limits.MAX_MAT_DECODED_BYTES)}; expected a .mat log or "
+                             "FRF file of at most that size")
 
 
 def _read_mat(path: Path) -> tuple[dict[str, str], dict[str, np.ndarray]]:
@@ -480,7 +473,7 @@ def _foreign_hint(path: Path) -> str | None:
 
 def _load(path: str | Path):
     """Metadata, columns, path and the file line of each row (``None`` for .mat)."""
-    from .inputs import check_input_file
+    from ..limits import check_input_file
 
     path = check_input_file(path, "a CSV or .mat log or FRF file")
     if path.suffix.lower() == ".mat":

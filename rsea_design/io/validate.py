@@ -29,7 +29,7 @@ import numpy as np
 from ..errors import InputError, RseaError, close_matches, did_you_mean
 
 from ..results import Result
-from .inputs import check_input_file
+from ..limits import check_input_file
 from .logs import FRF_COLUMNS, LOG_COLUMNS, Log, _read_mat, _scan_csv, duplicates
 
 #: fewest samples a time-series log may have
@@ -368,7 +368,7 @@ def _json_kind(data) -> str | None:
 
 def _json_report(path: Path) -> tuple[str, str, list[str], int, list[str]]:
     """(kind, description, keys, count, problems) of a JSON file."""
-    from .inputs import load_json_file
+    from ..limits import load_json_file
 
     expected = "; ".join(JSON_KINDS.values())
     try:

@@ -55,7 +55,7 @@ def read_gait(path, side: str = "rt") -> Log:
     Returns a :class:`~rsea_design.io.Log` with ``t``, ``theta_h`` [rad] and, when present,
     ``theta_hip``, ``contact``, ``grf``.
     """
-    from ..io.inputs import check_input_file
+    from ..limits import check_input_file
 
     path = Path(path)
     if not path.exists():

@@ -40,8 +40,9 @@ import json
 import warnings
 from pathlib import Path
 
+from ..errors import InputError
 from ..io import atomic_write
-from ..limits import MAX_CACHE_ENTRY_BYTES
+from ..limits import MAX_CACHE_ENTRY_BYTES, load_json_file
 from ..results import Result, merge_timings, result_class, split_timings
 from ..results import type_name as _class_name
 from .schema import canonical_hash
@@ -154,11 +155,9 @@ class ResultCache:
         if not p.is_file():
             return None
         try:
-            if p.stat().st_size > MAX_CACHE_ENTRY_BYTES:
-                return self._refuse(p, f"larger than {MAX_CACHE_ENTRY_BYTES} bytes")
-            rec = json.loads(p.read_text(encoding="utf-8"))
-        except (OSError, ValueError, RecursionError) as err:
-            return self._refuse(p, f"not readable JSON ({type(err).__name__})")
+            rec = load_json_file(p, "a cache entry", MAX_CACHE_ENTRY_BYTES)
+        except InputError as err:
+            return self._refuse(p, str(err).removeprefix(f"{p}: "))
         if not isinstance(rec, dict) or rec.get("key") != key or rec.get("stage") != stage:
             return self._refuse(p, "its stage or key is not the one asked for")
         problem = record_problem(rec)
@@ -189,10 +188,10 @@ class ResultCache:
         """The record of a file-writing step, when its key matches and its files are unchanged."""
         p = self.folder / f"step-{name}.json"
         try:
-            rec = json.loads(p.read_text(encoding="utf-8"))
-        except (OSError, ValueError):
+            rec = load_json_file(p, "a step record", MAX_CACHE_ENTRY_BYTES)
+        except InputError:
             return None
-        if rec.get("key") != key:
+        if not isinstance(rec, dict) or rec.get("key") != key:
             return None
         out = Path(out_dir)
         for rel, h in rec.get("hashes", {}).items():

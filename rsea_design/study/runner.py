@@ -400,18 +400,9 @@ def load_results(path: str | Path) -> tuple[dict, dict[str, Result]]:
         p = p / "results.json"
     if not p.is_file():
         raise InputError(f"{p}: no such file; expected the results.json that `rsea-design run` writes")
-    from ..limits import MAX_RESULTS_BYTES, check_file_size
+    from ..limits import MAX_RESULTS_BYTES, load_json_file
 
-    check_file_size(p, MAX_RESULTS_BYTES, "results file", InputError)
-    try:
-        doc = json.loads(p.read_text(encoding="utf-8"))
-    except UnicodeDecodeError as err:
-        raise InputError(f"{p}: not UTF-8 text (byte {err.start}); expected the results.json "
-                         "that `rsea-design run` writes") from None
-    except RecursionError:
-        raise InputError(f"{p}: nested too deeply to be a results.json") from None
-    except ValueError as err:
-        raise InputError(f"{p}: not valid JSON ({err})") from None
+    doc = load_json_file(p, "the results.json that `rsea-design run` writes", MAX_RESULTS_BYTES)
     if not isinstance(doc, dict) or doc.get("format") != RESULTS_FORMAT:
         raise InputError(f"{p}: 'format': found {doc.get('format') if isinstance(doc, dict) else None!r}, "
                          f"expected {RESULTS_FORMAT!r} (a results.json written by `rsea-design run`)")

@@ -681,16 +681,14 @@ def _check_smc_sweep_points(path: Path, cfg: StudyConfig, base: Path) -> None:
 def read_yaml(path: str | Path, what: str = "study file") -> dict:
     """Read a study file (or another YAML ``what``) as a mapping (ConfigError naming the file
     otherwise)."""
-    from ..limits import MAX_YAML_BYTES, LimitError, bounded_yaml, read_text_bounded
+    from ..limits import MAX_YAML_BYTES, bounded_yaml, read_input_text
 
     path = Path(path)
     if not path.exists():
         raise ConfigError(f"{path}: {what} not found")
-    text = read_text_bounded(path, MAX_YAML_BYTES, what, ConfigError)
+    text = read_input_text(path, f"a {what}", MAX_YAML_BYTES, ConfigError)
     try:
-        raw = bounded_yaml(text, str(path))
-    except LimitError as err:
-        raise ConfigError(str(err)) from None
+        raw = bounded_yaml(text, str(path), error=ConfigError)
     except yaml.YAMLError as err:
         raise ConfigError(f"{path}: not valid YAML ({yaml_problem(err)})") from None
     if not isinstance(raw, dict):

@@ -319,14 +319,11 @@ def read_nominal(spec: str):
     if path.suffix.lower() in (".json", ".yaml", ".yml"):
         import yaml
 
-        from ..io.inputs import MAX_JSON_BYTES, read_input_text
+        from ..limits import MAX_JSON_BYTES, bounded_yaml, read_input_text
 
         text = read_input_text(path, "a transfer-function file {num, den}", MAX_JSON_BYTES)
-        try:
-            data = yaml.safe_load(text)  # JSON is YAML
-        except RecursionError:
-            raise UncertaintyError(f"{path}: nested too deeply; expected {{num: [...], "
-                                   "den: [...]}") from None
+        try:  # JSON is YAML; aliases, depth and recursion bounded
+            data = bounded_yaml(text, str(path), error=UncertaintyError)
         except yaml.YAMLError as err:
             raise UncertaintyError(f"{path}: not valid JSON/YAML ({err}); expected "
                                    "{num: [...], den: [...]}") from None

@@ -766,7 +766,7 @@ def load_weight(path) -> UncertaintyWeight:
     """
     from pathlib import Path
 
-    from ..io.inputs import load_json_file
+    from ..limits import load_json_file
 
     p = Path(path)
     if not p.exists():

@@ -16,7 +16,7 @@ from rsea_design.cli import main
 from rsea_design.errors import InputError, OutputError, RseaError
 from rsea_design.io import Log, read_log, write_log
 from rsea_design.io.atomic import child_path, refuse_overwriting_inputs
-from rsea_design.io.inputs import check_input_file, load_json_file, read_input_text
+from rsea_design.limits import check_input_file, load_json_file, read_input_text
 from rsea_design.io.validate import validate_file
 
 ROOT = Path(__file__).resolve().parents[2]
@@ -175,11 +175,11 @@ def test_directory_fifo_and_device_are_refused_before_reading(tmp_path, capsys):
 
 
 def test_input_size_is_bounded(tmp_path):
-    import rsea_design.io.inputs as inputs
+    import rsea_design.limits as limits
 
     f = small_log(tmp_path / "log.csv")
     with pytest.raises(InputError, match="larger than"):
-        inputs.read_input_bytes(f, max_bytes=100)
+        limits.read_input_bytes(f, max_bytes=100)
     size = f.stat().st_size
     with pytest.raises(InputError, match=f"log.csv: {size} bytes, larger than the 100 bytes read"):
         check_input_file(f, max_bytes=100)
@@ -267,10 +267,10 @@ def test_duplicate_columns_found_among_many(tmp_path):
 
 
 def test_rows_are_bounded(tmp_path, monkeypatch):
-    import rsea_design.io.logs as logs
+    import rsea_design.limits as limits
 
     f = small_log(tmp_path / "log.csv", n=300)
-    monkeypatch.setattr(logs, "MAX_ROWS", 250)
+    monkeypatch.setattr(limits, "MAX_ROWS", 250)
     (msg,) = validate_file(f).problems
     assert msg == (f"{f}: about 300 data rows, more than the 250 accepted; expected a log of at "
                    "most 250 rows (split it)")
@@ -344,12 +344,12 @@ def test_export_and_run_outputs_never_overwrite_inputs(tmp_path, capsys, argv):
 def test_mat_zip_bomb_is_refused_before_loading(tmp_path, monkeypatch):
     import scipy.io
 
-    import rsea_design.io.logs as logs
+    import rsea_design.limits as limits
 
     f = tmp_path / "bomb.mat"
     scipy.io.savemat(str(f), {"t": np.zeros(200_000)}, do_compression=True)  # 1.6 MB inflated
     assert f.stat().st_size < 20_000
-    monkeypatch.setattr(logs, "MAX_MAT_DECODED_BYTES", 1_000_000)
+    monkeypatch.setattr(limits, "MAX_MAT_DECODED_BYTES", 1_000_000)
     msg = f"{f}: its variables decompress to more than 1000000 bytes; expected a .mat log"
     with pytest.raises(InputError, match=msg):
         read_log(f)
@@ -368,4 +368,4 @@ def test_yaml_decoding_and_depth_are_one_line(tmp_path, capsys, cmd):
     one_line_error(capsys, [cmd, bad], str(bad), "byte 6 (0xff) is not UTF-8")
     deep = tmp_path / "deep.yaml"
     deep.write_text("a: " + "[" * 20000 + "]" * 20000 + "\n", encoding="utf-8")
-    one_line_error(capsys, [cmd, deep], str(deep), "nested too deeply")
+    one_line_error(capsys, [cmd, deep], str(deep), "nested deeper than 64 levels")

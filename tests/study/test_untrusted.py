@@ -41,8 +41,8 @@ def test_alias_bomb_in_sweep_parameters_is_refused_before_it_expands(tmp_path, m
 
     # refused from the composed node graph, before any Python object is built
     monkeypatch.setattr(yaml.SafeLoader, "construct_document", no_objects)
-    with pytest.raises(ConfigError, match=r"bomb\.yaml: not a study file: its aliases expand to "
-                                          r"more than 100000 values"):
+    with pytest.raises(ConfigError, match=r"bomb\.yaml: its aliases expand to more than "
+                                          r"100000 values"):
         load_study(p)
 
 
@@ -52,17 +52,18 @@ def test_recursive_alias_deep_nesting_large_file_and_non_utf8(tmp_path):
     with pytest.raises(ConfigError, match=r"s\.yaml: .*(recursive alias|nested)"):
         load_study(p)
     p.write_text("name: " + "[" * 5000 + "]" * 5000 + "\n", encoding="utf-8")
-    with pytest.raises(ConfigError, match=r"s\.yaml: nested (more than 64 levels|too deeply)"):
+    with pytest.raises(ConfigError, match=r"s\.yaml: nested deeper than 64 levels"):
         load_study(p)
     p.write_text("name: x\n" + "#" * (limits.MAX_YAML_BYTES + 1) + "\n", encoding="utf-8")
-    with pytest.raises(ConfigError, match=r"s\.yaml: study file is \d+ bytes, more than the limit"):
+    with pytest.raises(ConfigError, match=r"s\.yaml: 1 MiB, larger than the 1 MiB read at most; "
+                                          r"expected a study file"):
         load_study(p)
     p.write_bytes(b"name: caf\xe9\n")
-    with pytest.raises(ConfigError, match=r"s\.yaml: study file is not UTF-8 text \(byte 9"):
+    with pytest.raises(ConfigError, match=r"s\.yaml: byte 9 \(0xe9\) is not UTF-8 text; expected a study file"):
         load_study(p)
     d = tmp_path / "dir.yaml"
     d.mkdir()
-    with pytest.raises(ConfigError, match=r"dir\.yaml: study file is not a regular file"):
+    with pytest.raises(ConfigError, match=r"dir\.yaml: is a directory, expected a study file"):
         load_study(d)
 
 

@@ -43,7 +43,7 @@ def detect_kind(path: str | Path) -> str | None:
     >>> detect_kind("no/such/file.csv") is None
     True
     """
-    from ..inputs import check_input_file
+    from ...limits import check_input_file
 
     try:
         check_input_file(path)

@@ -13,7 +13,7 @@ from ...errors import InputError, did_you_mean
 
 def read_text(path: Path, what: str) -> str:
     """The file's text (UTF-8, else Latin-1), with clear errors for missing/binary files."""
-    from ..inputs import read_input_bytes
+    from ...limits import read_input_bytes
 
     path = Path(path)
     raw = read_input_bytes(path, what)
@@ -100,7 +100,7 @@ def provenance(path: Path) -> dict[str, str]:
     if src is None:
         return {}
     try:
-        from ..inputs import MAX_JSON_BYTES, read_input_bytes
+        from ...limits import MAX_JSON_BYTES, read_input_bytes
 
         text = read_input_bytes(src, "a SOURCE.md", MAX_JSON_BYTES).decode("utf-8", "replace")
     except InputError:
