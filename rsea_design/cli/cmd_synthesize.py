@@ -40,7 +40,22 @@ q_max_mismatch_db}, and order, source, margin_w_db, margin_frf_db (null when not
 available), solve_time_s, discrete_closed_loop {nominal_mu, nominal_max_pole_abs,
 nominal_stable, mu_range, stable_mu_min, stable_mu_max}.
 An infeasible margin exits 2 with the frequency and the best reachable margin.
+Every warning (a bound of the Q synthesis active at the optimum, the weight's
+and the result's diagnostics) is printed on stderr as one line 'warning: ...',
+with or without --json.
 """
+
+
+def _print_warnings(diagnostics, caught) -> None:
+    """Each diagnostic, then each caught warning not among them, as one 'warning:' line."""
+    import sys
+
+    seen = set()
+    for msg in [*diagnostics, *(str(c.message) for c in caught)]:
+        line = " ".join(str(msg).split())
+        if line and line not in seen:
+            seen.add(line)
+            print(f"warning: {line}", file=sys.stderr)
 
 
 def _poles(text: str) -> tuple[float, float]:
@@ -179,16 +194,22 @@ def run(args) -> int:
         kp = args.kp if (args.kp is not None or args.kd is not None) else 5.0
         pid = pid_from_poles(*args.pid_poles, kp=kp, kd=args.kd)
     constrain = args.constrain if frfs else "weight"
-    ctl = design_torque_controller(weight, frfs or None, pid, order=args.order, margin_db=args.margin_db,
-                                   use_paper_q=args.paper_q, ts=args.ts, method=args.method,
-                                   prewarp_rad_s=args.prewarp, constrain=constrain)
+    import warnings
+
     from ..analysis.discrete import discrete_check
     from ..bench import default_rig
     from ..params import load_params
 
-    rig = dataclasses.replace(default_rig("crsea"), sample_time_s=args.ts)
-    chk = discrete_check(load_params("kong2012_crsea"), rig, ctl.pid,
-                         (ctl.discrete.q_num, ctl.discrete.q_den), mu_range=(0.1, 0.4), n_mu=31)
+    with warnings.catch_warnings(record=True) as caught:   # printed below, one line each
+        warnings.simplefilter("always")
+        ctl = design_torque_controller(weight, frfs or None, pid, order=args.order,
+                                       margin_db=args.margin_db, use_paper_q=args.paper_q,
+                                       ts=args.ts, method=args.method,
+                                       prewarp_rad_s=args.prewarp, constrain=constrain)
+        rig = dataclasses.replace(default_rig("crsea"), sample_time_s=args.ts)
+        chk = discrete_check(load_params("kong2012_crsea"), rig, ctl.pid,
+                             (ctl.discrete.q_num, ctl.discrete.q_den), mu_range=(0.1, 0.4), n_mu=31)
+    _print_warnings(ctl.diagnostics, caught)
     if args.out:
         atomic_write(args.out, ctl.to_json() + "\n")
     if args.json:

@@ -46,3 +46,28 @@ def test_frf_of_another_transfer_is_refused(tmp_path, capsys):
     err = capsys.readouterr().err
     assert err.count("\n") == 1
     assert "an FRF of tau_m -> theta_m; expected the closed torque loop tau_d -> tau_o" in err
+
+
+def test_warnings_are_one_clean_line_each_on_stderr(tmp_path, capsys, monkeypatch):
+    # a QBoundWarning (raised by the synthesis and also kept in the result's diagnostics) and a
+    # second diagnostic: each printed once as 'warning: ...', no Python warning format
+    import dataclasses
+    import warnings
+
+    import rsea_design.synthesis.qfilter as qf
+
+    real = qf.design_torque_controller
+    bound = "order 2: bound(s) active at the optimum: the peak cap on |Q| is active"
+
+    def warning_design(*args, **kwargs):
+        warnings.warn(bound, qf.QBoundWarning, stacklevel=2)
+        ctl = real(*args, **kwargs)
+        return dataclasses.replace(ctl, diagnostics=(bound, "another\ndiagnostic"))
+
+    monkeypatch.setattr(qf, "design_torque_controller", warning_design)
+    w = tmp_path / "W.json"
+    w.write_text(json.dumps({"num": [0.005, 0.05], "den": [0.001, 1.0]}), encoding="utf-8")
+    for extra in ([], ["--json"]):
+        assert main(["synthesize", "--uncertainty", str(w), "--paper-q", *extra]) == 0
+        err = capsys.readouterr().err
+        assert err.splitlines() == [f"warning: {bound}", "warning: another diagnostic"], err
