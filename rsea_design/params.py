@@ -17,7 +17,7 @@ from __future__ import annotations
 
 import dataclasses
 from pathlib import Path
-from typing import Any
+from typing import Any, Union
 
 import yaml
 
@@ -43,6 +43,9 @@ class _ParamsBase(Result):
     name: str
     citation: str
     sources: dict[str, ParamSource]
+    #: where the set comes from: ``shipped set '<name>'``, ``file '<file name>'`` or what made
+    #: it (an identification); results record the whole set, so nothing has to find it again
+    origin: str = dataclasses.field(default="", kw_only=True)
 
     def provenance(self, field: str) -> str:
         """The source of ``field``, or ``'assumed: ...'`` when the paper does not print it."""
@@ -121,9 +124,20 @@ def _resolve(name_or_path: str | Path) -> Path:
     return cand
 
 
-def load_params(name_or_path: str | Path) -> RseaParams | CrseaParams:
-    """Load a parameter set by name (``bae2011_rsea``) or path to a YAML file."""
+#: either kind of parameter set (a type hint for results that carry one)
+ParamSet = Union[RseaParams, CrseaParams]
+
+
+def load_params(name_or_path: "str | Path | RseaParams | CrseaParams") -> RseaParams | CrseaParams:
+    """Load a parameter set by name (``bae2011_rsea``) or path to a YAML file.
+
+    A parameter-set object is returned as it is (stages take the object; loading it
+    again by a name is never needed). ``origin`` says where the set came from.
+    """
+    if isinstance(name_or_path, _ParamsBase):
+        return name_or_path
     path = _resolve(name_or_path)
+    shipped = path.resolve().parent == PARAMS_DIR.resolve()
     try:
         raw = yaml.safe_load(path.read_text(encoding="utf-8"))
     except yaml.YAMLError as err:
@@ -137,7 +151,7 @@ def load_params(name_or_path: str | Path) -> RseaParams | CrseaParams:
     if model not in _MODELS:
         raise ConfigError(f"{path}: model: found {model!r}, expected one of {', '.join(_MODELS)}")
     cls = _MODELS[model]
-    fields = [f.name for f in dataclasses.fields(cls) if f.name not in ("name", "citation", "sources")]
+    fields = [f.name for f in dataclasses.fields(cls) if f.name not in ("name", "citation", "sources", "origin")]
     values = raw["values"]
     if not isinstance(values, dict):
         raise ConfigError(f"{path}: values: expected a mapping of parameter names")
@@ -162,4 +176,6 @@ def load_params(name_or_path: str | Path) -> RseaParams | CrseaParams:
         kwargs[f] = float(v)
         sources[f] = ParamSource(unit=str(entry["unit"]), source=str(entry.get("source", "") or ""),
                                  assumed=str(entry.get("assumed", "") or ""))
-    return cls(name=str(raw["name"]), citation=str(raw.get("citation", "")), sources=sources, **kwargs)
+    origin = f"shipped set '{path.stem}'" if shipped else f"file '{path.name}'"
+    return cls(name=str(raw["name"]), citation=str(raw.get("citation", "")), sources=sources,
+               origin=origin, **kwargs)

@@ -50,6 +50,7 @@ from __future__ import annotations
 import dataclasses
 import math
 
+from ..params import ParamSet
 from ..results import Result
 
 #: names of the controllers a design can hold
@@ -104,6 +105,9 @@ class ControllerDesign(Result):
     plant_worm_mu: float = 0.0
     #: where ``plant_worm_mu`` comes from (empty: the parameter set's nominal value)
     plant_worm_mu_source: str = ""
+    #: worm friction coefficients at which the torque loop must also be stable (the study's
+    #: plant range; empty: the plant's mu only)
+    plant_mu_range: tuple[float, ...] = ()
     # gait-phase sliding mode [JMD11]
     has_smc: bool = False
     phi_swing_rad_s: float = 0.0
@@ -119,13 +123,16 @@ class ControllerDesign(Result):
     smc_sign_width_rad_s: float = 0.0
     stance_grf_fraction: float = 0.05
     body_weight_N: float = 0.0
+    #: the parameter set the design was made for (its content, from the results): the
+    #: citation, the motor's torque limit and the worm geometry of the check come from it
+    params: ParamSet | None = None
 
     def numbers(self) -> dict[str, float]:
         """Every float the firmware uses, by field name (for the NaN/inf check)."""
         out: dict[str, float] = {}
         for f in dataclasses.fields(self):
             v = getattr(self, f.name)
-            if isinstance(v, bool) or isinstance(v, str):
+            if isinstance(v, bool) or isinstance(v, str) or f.name in ("params", "plant_mu_range"):
                 continue
             if isinstance(v, (int, float)):
                 if f.name in ("margin_db", "margin_required_db"):

@@ -21,9 +21,10 @@ control); a value outside is a corrupted or hostile file, not a design:
 from __future__ import annotations
 
 import math
-from typing import Any, Mapping
 
 from ..errors import ExportError, RseaError
+from ..synthesis.discretize import max_mismatch_db
+from ..synthesis.qfilter import verify_q
 
 #: field: (low, high, low inclusive, reason)
 BOUNDS: dict[str, tuple[float, float, bool, str]] = {
@@ -117,59 +118,21 @@ def check_bounds(design) -> None:
                           f" (lambda {design.smc_lambda_per_s:g} 1/s, T {design.sample_time_s:g} s), "
                           "expected < 2 so that the sampled surface e[k+1] = (1 - lambda T) e[k] "
                           "contracts")
-    limit, what = motor_limit(design.actuator)
+    limit, what = motor_limit(design.params)
     if limit is not None and design.torque_limit_Nm > limit * (1 + 1e-9):
         raise ExportError(f"torque_limit_Nm: found {design.torque_limit_Nm:g} N m, above the "
                           f"{what} {limit:g} N m of the parameter set '{design.actuator}': the clamp "
                           "would never saturate where the motor does")
 
 
-def motor_limit(actuator: str) -> tuple[float | None, str]:
-    """The recorded actuator's motor torque limit [N m] (None if the set cannot be read)."""
-    from ..params import load_params
-
-    try:
-        p = load_params(actuator)
-    except (RseaError, OSError):
-        return None, ""
+def motor_limit(params) -> tuple[float | None, str]:
+    """The motor torque limit [N m] of a parameter set (None without a set)."""
     for attr, what in (("motor_stall_torque_Nm", "motor stall torque"),
                        ("motor_torque_limit_Nm", "motor torque limit")):
-        v = getattr(p, attr, None)
+        v = getattr(params, attr, None)
         if isinstance(v, (int, float)) and math.isfinite(v) and v > 0:
             return float(v), what
     return None, ""
-
-
-def _coeffs(v: Any, where: str) -> tuple[float, ...]:
-    if not isinstance(v, (list, tuple)) or not v or len(v) > 40:
-        raise ExportError(f"{where}: found {v!r:.80}, expected a list of 1 to 40 numbers")
-    out = []
-    for i, x in enumerate(v):
-        if isinstance(x, bool) or not isinstance(x, (int, float)) or not math.isfinite(float(x)):
-            raise ExportError(f"{where}[{i}]: found {x!r:.40}, expected a finite number")
-        out.append(float(x))
-    return tuple(out)
-
-
-def recorded_weight(doc: Mapping, syn: Mapping, where: str):
-    """W(s) as (num, den) from the synthesis result (``weight_num``/``weight_den`` or
-    ``weight`` {num, den}) or the study's ``uncertainty`` stage; None if the results hold none."""
-    if "weight_num" in syn or "weight_den" in syn:
-        num, den = syn.get("weight_num"), syn.get("weight_den")
-        if num == [] and den == []:
-            num = den = None
-        else:
-            return (_coeffs(num, f"{where}.weight_num"), _coeffs(den, f"{where}.weight_den"))
-    w = syn.get("weight")
-    if isinstance(w, Mapping):
-        return (_coeffs(w.get("num"), f"{where}.weight.num"), _coeffs(w.get("den"), f"{where}.weight.den"))
-    stages = doc.get("stages") if isinstance(doc, Mapping) else None
-    rec = stages.get("uncertainty") if isinstance(stages, Mapping) else None
-    res = rec.get("result") if isinstance(rec, Mapping) else None
-    if isinstance(res, Mapping) and "num" in res and "den" in res:
-        return (_coeffs(res["num"], "stages.uncertainty.result.num"),
-                _coeffs(res["den"], "stages.uncertainty.result.den"))
-    return None
 
 
 def verified_margin(q_num, q_den, q_num_z, q_den_z, ts: float, weight, stored_db: float,
@@ -179,15 +142,13 @@ def verified_margin(q_num, q_den, q_num_z, q_den_z, ts: float, weight, stored_db
     measured FRF points, never more optimistic); ExportError on any mismatch or missing input."""
     if weight is None:
         raise ExportError(f"{where}.margin_db: the results record no uncertainty weight W(s) "
-                          "(weight_num/weight_den of the synthesis result, or the study's "
-                          "uncertainty stage), so the stored margin cannot be verified; export a "
-                          "study's results.json or the TorqueController JSON of `synthesize --out`")
+                          "(weight_num/weight_den of the synthesis result, 'weight' of "
+                          "`synthesize --json`), so the stored margin cannot be verified; export "
+                          "a study's results.json, or the JSON of `synthesize --json`/`--out` of "
+                          "this toolkit")
     if not q_num or not q_den:
         raise ExportError(f"{where}.Q: the results give no continuous Q(s) (num, den) to verify "
                           "the margin on")
-    from ..synthesis.discretize import max_mismatch_db
-    from ..synthesis.qfilter import verify_q
-
     try:
         ver = verify_q(list(q_num), list(q_den), weight, basis="weight")
         mism = max_mismatch_db(list(q_num), list(q_den), list(q_num_z), list(q_den_z), ts,

@@ -38,6 +38,7 @@ import numpy as np
 from ..controller.design import ControllerDesign
 from ..controller.linear import max_pole_modulus, torque_loop_linear
 from ..errors import ExportError
+from ..models.worm import worm_amplification
 from ..results import Result
 from .bounds import check_bounds
 
@@ -70,17 +71,6 @@ class DesignCheck(Result):
     notes: tuple[str, ...] = ()
 
 
-def _crsea_params(design: ControllerDesign):
-    from ..params import load_params
-
-    from ..errors import RseaError
-
-    try:
-        return load_params(design.actuator)
-    except (RseaError, OSError):   # an unknown set: the design's own numbers only
-        return None
-
-
 def discrete_closed_loop(design: ControllerDesign, amplification: float | None = None,
                          effective_inertia_kg_m2: float | None = None) -> control.StateSpace:
     """The linearized sampled closed loop tau_D -> tau_O of the exported torque loop.
@@ -98,8 +88,6 @@ def _worm_case(design: ControllerDesign, p, mu: float) -> tuple[float | None, fl
     """(A, I_eff) of the plant at worm friction ``mu`` (None, None: the ideal worm at mu = 0)."""
     if mu == 0.0 or p is None or not hasattr(p, "worm_angle_rad"):
         return None, None
-    from ..models.worm import worm_amplification
-
     a = float(worm_amplification(p.worm_angle_rad, mu, p.worm_radius_ratio))
     return a, p.worm_wheel_inertia_kg_m2 / (p.n_worm * a) + p.motor_inertia_kg_m2
 
@@ -154,7 +142,7 @@ def check_design(design: ControllerDesign, mu_values=()) -> DesignCheck:
                 f"margin_db: the verified robust-stability margin {design.margin_db:.3f} dB is below "
                 f"the required {design.margin_required_db:.3f} dB (min |W^-1/Q|); re-run the "
                 "synthesis with a smaller Q bandwidth, or lower the requirement")
-        p = _crsea_params(design)
+        p = design.params
         mu0 = float(design.plant_worm_mu)
         if not (math.isfinite(mu0) and mu0 >= 0):
             raise ExportError(f"plant_worm_mu: found {mu0}, expected a worm friction >= 0")

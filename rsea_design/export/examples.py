@@ -1,14 +1,15 @@
 """Hand-written results from the papers' numbers (for examples, doctests and tests).
 
-:func:`paper_results` is a synthesis result in the contract shape of
-``rsea-design synthesize --json`` with the design of [TMECH12]:
+:func:`paper_results` is a study results document whose synthesis record is a
+:class:`~rsea_design.synthesis.qfilter.TorqueController` with the design of [TMECH12]:
 Q(s) = 2500 / (s^2 + 70.5 s + 2500) and K_P = 5, K_D = 0.251, K_I = 25.1,
-discretized at 1 ms by pole-zero matching (closed form below, the MATLAB
-``c2d(..., 'matched')`` rule) and the backward-Euler PID. Its margin (15 dB)
-is the paper's "at least 15 dB"; the export verifies it against an assumed W(s)
+discretized at 1 ms by the synthesis (pole-zero matching, the MATLAB
+``c2d(..., 'matched')`` rule, whose closed form is :func:`matched_second_order`) and the
+backward-Euler PID with the bench firmware's filters. Its required margin (15 dB)
+is the paper's "at least 15 dB"; it is verified against an assumed W(s)
 (:data:`PAPER_W_NUM`, :data:`PAPER_W_DEN`), on which the paper's Q has 19.53 dB.
 
-:func:`paper_smc_results` is an SMC result with the [JMD11] plant numbers
+:func:`paper_smc_results` holds an SMC result with the [JMD11] plant numbers
 (Table 1 friction, 5 % of 650 N) and layer and gain values that the paper does
 not print (assumed, marked below).
 """
@@ -17,7 +18,12 @@ from __future__ import annotations
 
 import math
 
-from .adapter import load_design
+from ..params import load_params
+from ..smc.config import ControllerSection
+from ..smc.design import FixedLayer, SgnResult, SmcDesign
+from ..synthesis.closed_loop import PidGains
+from ..synthesis.qfilter import TorqueController, design_torque_controller
+from .adapter import RESULTS_FORMAT, load_design
 
 #: [TMECH12]: Q(s) = 2500 / (s^2 + 70.5 s + 2500), K_P, K_I, K_D, 1 ms (assumed sample time)
 PAPER_Q_NUM = (2500.0,)
@@ -64,51 +70,85 @@ def pole_placement_pid(kp: float, p1: float = 10.0, p2: float = 10.0, n_spur: fl
     return {"KP": float(kp), "KI": kd * p1 * p2, "KD": kd}
 
 
+def record(stage: str, result) -> dict:
+    """A stage record of ``result`` as a study's results.json holds it (type, kind, result)."""
+    from ..results import split_timings, type_name
+
+    data, timings = split_timings(type(result), result.to_dict())
+    return {"stage": stage, "type": type_name(type(result)), "kind": type(result).kind,
+            "result": data, "timings": timings}
+
+
+def results_doc(study: str, config_hash: str, **stages) -> dict:
+    """A results.json document holding the given stage results."""
+    return {"format": RESULTS_FORMAT, "study": study,
+            "provenance": {"toolkit_version": "0.1.0", "config_hash": config_hash},
+            "stages": {name.replace("__", "."): record(name.replace("__", "."), r)
+                       for name, r in stages.items()}}
+
+
+def paper_controller(kp: float | None = None, ts: float = PAPER_TS_S,
+                     margin_db: float = 15.0) -> TorqueController:
+    """The [TMECH12] torque controller: the paper's Q(s) and PID, verified against the assumed
+    W(s), discretized by the synthesis (:func:`~rsea_design.synthesis.qfilter.design_torque_controller`
+    with the bench firmware's filters), for ``kong2012_crsea``."""
+    g = dict(PAPER_PID) if kp is None else pole_placement_pid(kp)
+    return design_torque_controller((PAPER_W_NUM, PAPER_W_DEN), None,
+                                    PidGains(KP=g["KP"], KI=g["KI"], KD=g["KD"]),
+                                    use_paper_q=True, margin_db=margin_db, ts=ts,
+                                    params=load_params("kong2012_crsea"))
+
+
 def paper_results(margin_db: float = 15.0, study: str = "tmech12-paper",
                   kp: float | None = None) -> dict:
-    """A study-like results dict holding the [TMECH12] torque-loop design (see module doc).
+    """A study results dict holding the [TMECH12] torque-loop design (see module doc).
 
     ``kp`` given: the PID by the paper's pole-placement rule (poles at -10, -10 rad/s)
     with that K_P instead of the paper's K_P = 5. (At 1 kHz with the bench firmware's
     filters, the paper's K_P = 5 loop is unstable in discrete time; K_P = 2 is stable.)
+    ``margin_db``: the required margin (the result's ``margin_target_db``).
     """
-    num, den = matched_second_order(PAPER_Q_DEN[2], PAPER_Q_DEN[1], PAPER_TS_S)
-    ts = PAPER_TS_S
-    pid = dict(PAPER_PID) if kp is None else pole_placement_pid(kp)
-    return {
-        "study": study,
-        "provenance": {"toolkit_version": "0.1.0", "config_hash": "paper-tmech12"},
-        "config": {"actuator": {"params": "kong2012_crsea"},
-                   "synthesis": {"q_filter": {"margin_db": 15.0}}},
-        "stages": {"synthesis": {"stage": "synthesis", "result": {
-            "Q": {"num": list(PAPER_Q_NUM), "den": list(PAPER_Q_DEN)},
-            "pid": pid,
-            "margin_db": margin_db,
-            "weight": {"num": list(PAPER_W_NUM), "den": list(PAPER_W_DEN)},
-            "discrete": {"ts": ts, "method": "matched", "Q_num": num, "Q_den": den,
-                         "pid": {"ts_s": ts, "KP": pid["KP"], "KI_Ts": pid["KI"] * ts,
-                                 "KD_over_Ts": pid["KD"] / ts}},
-        }}},
-    }
+    tc = paper_controller(kp, margin_db=margin_db)
+    return results_doc(study, "paper-tmech12", actuator=tc.params, synthesis=tc)
 
 
-def paper_smc_results(study: str = "jmd11-paper") -> dict:
-    """A study-like results dict holding an SMC design on the [JMD11] RSEA.
+def paper_smc_design_result() -> SmcDesign:
+    """An SMC design on the [JMD11] RSEA (``bae2011_rsea``).
 
     Assumed (not printed in [JMD11]): Phi_SW = 3 rad/s, Phi_ST = 12 rad/s, a 0.1 s
     smoothstep transition, lambda = 40 1/s, K = 300 rad/s^2 (of the order the
-    Slotine-Li bound gives for +-20 % parameter ranges on the walking trajectory).
+    Slotine-Li bound gives for +-20 % parameter ranges on the walking trajectory); the
+    filters, the tanh width and the +-20 % inertia box are the SMC stage's defaults
+    (``smc.controller``), the 15 N m limit the RSEA bench's; the metrics are placeholders
+    of a design never simulated (0: nothing measured is claimed by them).
     """
-    return {
-        "study": study,
-        "provenance": {"toolkit_version": "0.1.0", "config_hash": "paper-jmd11"},
-        "config": {"actuator": {"params": "bae2011_rsea"}},
-        "stages": {"smc": {"stage": "smc", "result": {
-            "phi_swing": 3.0, "phi_stance": 12.0, "transition_s": 0.1, "shape": "smoothstep",
-            "lambda_per_s": 40.0, "K_rad_per_s2": 300.0,
-            "stance_grf_fraction": 0.05, "body_weight_N": 650.0,
-        }}},
-    }
+    p = load_params("bae2011_rsea")
+    ctl = ControllerSection()
+    ts = p.sample_time_s
+    r_i = ctl.uncertainty.inertia
+    zero = {"swing": 0.0, "stance": 0.0}
+    return SmcDesign(
+        phi_swing=3.0, phi_stance=12.0, transition_s=0.1, rms_error_Nm=zero, chatter_Nm=zero,
+        input_chatter_Nm=zero, cost=0.0, cost_form="weighted", chatter_limit_Nm=0.005,
+        fixed=FixedLayer(phi=3.0, rms_error_Nm=zero, chatter_Nm=zero, cost=0.0),
+        sgn=SgnResult(rms_error_Nm=zero, chatter_Nm=zero, input_chatter_Nm=zero), pareto=(),
+        dense_grid_best_cost=0.0, n_candidates=0, lambda_per_s=40.0, K_rad_s2=300.0,
+        eta_rad_s2=ctl.eta_rad_s2, sample_time_s=ts, stance_grf_fraction=0.05,
+        body_weight_N=650.0, params=p.name, gait_file="", n_strides=0, duration_s=0.0,
+        desired_method="profile", trace={},
+        model=(p.friction_a1_Nm, p.friction_a2_Nm, p.friction_a3_Nm_s_per_rad, p.inertia_kg_m2,
+               p.spring_k_Nm_per_rad),
+        inertia_hat_kg_m2=p.inertia_kg_m2 * math.sqrt((1.0 - r_i) * (1.0 + r_i)),
+        speed_filter_a=math.exp(-2 * math.pi * ctl.speed_filter_hz * ts),
+        knee_accel_filter_a=math.exp(-2 * math.pi * ctl.knee_accel_filter_hz * ts),
+        sign_width_rad_s=ctl.sign_width_rad_s, shape="smoothstep", torque_limit_Nm=15.0,
+        param_set=p)
+
+
+def paper_smc_results(study: str = "jmd11-paper") -> dict:
+    """A study results dict holding :func:`paper_smc_design_result`."""
+    sd = paper_smc_design_result()
+    return results_doc(study, "paper-jmd11", actuator=sd.param_set, smc=sd)
 
 
 def paper_design(kp: float | None = None):

@@ -10,6 +10,7 @@ same design gives byte-identical text (no date, no platform-dependent output).
 
 from __future__ import annotations
 
+import dataclasses
 import math
 import re
 from pathlib import Path
@@ -79,8 +80,6 @@ def as_exported(design: ControllerDesign, precision: str) -> ControllerDesign:
     """
     if precision == "double":
         return design
-    import dataclasses
-
     changes = {}
     for f in dataclasses.fields(design):
         v = getattr(design, f.name)
@@ -161,13 +160,7 @@ def render_files(design: ControllerDesign, precision: str = "float",
         raise ExportError(f"header {header_name!r} and the step's header {controller_header!r} "
                           "would be the same file; choose another --header or --source name")
     d = as_exported(design, precision)
-    from ..errors import RseaError
-    from ..params import load_params
-
-    try:
-        citation = load_params(d.actuator).citation
-    except (RseaError, OSError):   # a parameter set that moved: no citation in the comment
-        citation = ""
+    citation = d.params.citation if d.params is not None else ""
     names = dict(header_name=header_name, source_name=source_name,
                  controller_header=controller_header)
     env = _env(precision)

@@ -9,11 +9,13 @@ tolerance); each file is written atomically.
 from __future__ import annotations
 
 import dataclasses
+import os
+import tempfile
 from pathlib import Path
 from typing import Mapping
 
 from ..controller.design import ControllerDesign
-from ..errors import ExportError, InputError, OutputError
+from ..errors import ExportError, OutputError
 from ..results import Result
 from .adapter import load_design
 from .checks import DesignCheck, check_design
@@ -36,35 +38,6 @@ class ExportReport(Result):
     verify: VerifyReport | None = None
 
 
-def _mu_values(doc: Mapping | None) -> tuple[float, ...]:
-    """The worm-friction range the torque loop must also be stable over (its end points).
-
-    The study's plant stage range (the one its discrete check and Monte Carlo used),
-    else the config's ``analysis.monte_carlo.worm_friction_mu``, else none. A range that
-    is not a list of numbers in [0, 1] is refused (InputError naming the field).
-    """
-    from .adapter import plant_result
-    from .bounds import check_number
-
-    res = plant_result(doc) if isinstance(doc, Mapping) else None
-    band = res.get("mu_range") if res is not None else None
-    field = "stages.plant.result.mu_range"
-    if band is None:
-        field = "config.analysis.monte_carlo.worm_friction_mu"
-        try:
-            band = doc["config"]["analysis"]["monte_carlo"]["worm_friction_mu"]
-        except (KeyError, TypeError):
-            band = None
-    if band is None:
-        return ()
-    if not isinstance(band, (list, tuple)) or not 1 <= len(band) <= 16 or any(
-            isinstance(v, bool) or not isinstance(v, (int, float)) for v in band):
-        raise InputError(f"{field}: found {band!r:.80}, expected a list of worm friction "
-                         "coefficients (numbers)")
-    vals = [check_number("plant_worm_mu", v, f"{field}[{i}]") for i, v in enumerate(band)]
-    return tuple(dict.fromkeys(vals))
-
-
 def write_all(texts: Mapping[Path, str]) -> list[Path]:
     """Write the files of one export all or nothing.
 
@@ -74,9 +47,6 @@ def write_all(texts: Mapping[Path, str]) -> list[Path]:
     untouched. (Between the renames a reader could see a new header with the old source for
     microseconds; a crash exactly there is the one window left, as with any set of files.)
     """
-    import os
-    import tempfile
-
     tmps: list[tuple[Path, Path]] = []
     try:
         for path, text in texts.items():
@@ -110,8 +80,6 @@ def write_all(texts: Mapping[Path, str]) -> list[Path]:
 
 
 def _umask() -> int:
-    import os
-
     mask = os.umask(0)
     os.umask(mask)
     return mask
@@ -143,9 +111,11 @@ def export_design(design: ControllerDesign, header: str | Path = DEFAULT_HEADER,
     trajectories : list of Trajectory, optional
         For the verification (default: the built-in sine and walk).
     mu_values : sequence of float
-        Worm friction coefficients at which the torque loop must also be stable.
+        Worm friction coefficients at which the torque loop must also be stable (default
+        the design's ``plant_mu_range``: the study's plant range).
     """
     header = Path(header)
+    mu_values = tuple(mu_values) or tuple(design.plant_mu_range)
     src = Path(source) if source is not None else header.parent / DEFAULT_SOURCE
     chk = check_design(design, mu_values)
     if precision == "float":
@@ -198,21 +168,12 @@ def export_results(results: str | Path | Mapping, header: str | Path | None = No
     >>> [pathlib.Path(f).name for f in rep.files]
     ['rsea_gains.h']
     """
-    import json
-
-    doc = None
     if isinstance(results, Mapping):
-        doc = results
         base = Path(".")
     else:
         p = Path(results)
         base = p if p.is_dir() else p.parent
-        try:
-            doc = json.loads((p / "results.json" if p.is_dir() else p).read_text(encoding="utf-8"))
-        except (OSError, ValueError):
-            doc = None      # load_design reports the problem with the file's name
     design = load_design(results, params=params, controller=controller, min_margin_db=min_margin_db)
     hdr = Path(header) if header is not None else base / DEFAULT_HEADER
     return export_design(design, hdr, source, precision, verify, trajectories,
-                         _mu_values(doc if isinstance(doc, Mapping) else None),
                          write_source=bool(write_source))

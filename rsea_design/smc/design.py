@@ -87,7 +87,7 @@ from scipy import optimize
 
 from ..errors import ConfigError
 from ..models.rsea import param_vector
-from ..params import load_params
+from ..params import RseaParams, load_params
 from ..results import Result
 from . import gait as gaitmod
 from .config import SmcConfig, resolve_path
@@ -178,6 +178,22 @@ class SmcDesign(Result):
     #: every fixed layer the search evaluated, by Phi: ``phi_rad_s`` and per-phase
     #: ``rms_error_<phase>_Nm`` and ``chatter_<phase>_Nm`` (why the phases want different layers)
     fixed_scan: dict[str, tuple[float, ...]] | None = None
+    # the law the firmware runs, as the stage simulated it (the export writes these numbers):
+    #: the controller's model (a1 [N m], a2 [N m], a3 [N m s/rad], I [kg m^2], k [N m/rad])
+    model: tuple[float, ...] = ()
+    #: I_hat = sqrt(I_min I_max) of the inertia box, the gain b_hat of the switching term
+    inertia_hat_kg_m2: float = float("nan")
+    #: poles a = exp(-2 pi f_c T) of the first-order filtered differences (speeds; knee accel)
+    speed_filter_a: float = float("nan")
+    knee_accel_filter_a: float = float("nan")
+    #: width of tanh(w / width) in f_hat's Coulomb sign (0: sgn)
+    sign_width_rad_s: float = float("nan")
+    #: the layers' transition shape (``layers.shape``)
+    shape: str = ""
+    #: the motor torque command limit of the loop [N m]
+    torque_limit_Nm: float = float("nan")
+    #: the parameter set the design used (identified values when the study identified friction)
+    param_set: RseaParams | None = None
 
 
 @dataclasses.dataclass
@@ -196,6 +212,7 @@ class Prepared:
     params_name: str
     gait_file: str
     _runners: dict = dataclasses.field(default_factory=dict)
+    param_set: RseaParams | None = None
 
     def runner(self, law: str) -> TrialRunner:
         if law not in self._runners:
@@ -218,9 +235,12 @@ class Prepared:
 _SCALE_INDEX = {"a1": 0, "a2": 1, "a3": 2, "inertia": 3, "k": 4}
 
 
-def prepare(cfg: SmcConfig, params: str = "bae2011_rsea", config_path=None,
+def prepare(cfg: SmcConfig, params: "str | RseaParams" = "bae2011_rsea", config_path=None,
             gait_file: str | None = None) -> Prepared:
-    """Build the walk, desired torque, gain and compiled loop of a config (no optimization)."""
+    """Build the walk, desired torque, gain and compiled loop of a config (no optimization).
+
+    ``params``: a parameter-set object, or its name or file (when ``cfg.params`` is not given).
+    """
     pset = load_params(cfg.params or params)
     if pset.kind != "rsea_params":
         raise ConfigError(f"smc.params: '{pset.name}' is a {pset.kind} set; expected an RSEA "
@@ -284,7 +304,8 @@ def prepare(cfg: SmcConfig, params: str = "bae2011_rsea", config_path=None,
     x0 = initial_state(walk.theta_h[0], tau[0], model[4], 2 * np.pi / rig.encoder_counts_per_rev,
                        2 * np.pi / rig.output_encoder_counts_per_rev, rig.delay_samples)
     valid = walk.t - walk.t[0] >= cfg.gait.skip_s
-    return Prepared(cfg, walk, tau, inputs, setup, x0, valid, float(bw), gain, pset.name, str(gpath))
+    return Prepared(cfg, walk, tau, inputs, setup, x0, valid, float(bw), gain, pset.name, str(gpath),
+                    param_set=pset)
 
 
 def _loop_setup(cfg, rig, model, plant, lam, gain, inertia_hat) -> LoopSetup:
@@ -478,7 +499,7 @@ def _phase(m: dict, key: str) -> dict[str, float]:
     return {p: float(m[key][p]) for p in PHASES}
 
 
-def design_smc(cfg: SmcConfig, params: str = "bae2011_rsea", config_path=None,
+def design_smc(cfg: SmcConfig, params: "str | RseaParams" = "bae2011_rsea", config_path=None,
                gait_file: str | None = None, prepared: Prepared | None = None) -> SmcDesign:
     """Optimize the gait-phase layers of a config on its walk (see module docstring).
 
@@ -486,8 +507,9 @@ def design_smc(cfg: SmcConfig, params: str = "bae2011_rsea", config_path=None,
     ----------
     cfg : SmcConfig
         The ``smc`` section.
-    params : str
-        Parameter set when ``cfg.params`` is not given (the ``actuator.params`` of the study).
+    params : RseaParams or str
+        Parameter set (the object, or its name or file) when ``cfg.params`` is not given (the
+        study's actuator, or its identified set).
     config_path : path, optional
         The study file (relative gait paths are resolved next to it).
     gait_file : str, optional
@@ -565,7 +587,21 @@ def design_smc(cfg: SmcConfig, params: str = "bae2011_rsea", config_path=None,
         duration_s=float(prep.walk.t[-1] - prep.walk.t[0]), desired_method=cfg.desired.method,
         trace=trace, evaluated=evaluated, fixed_scan=fixed_scan,
         uncertainty={k: float(getattr(cfg.controller.uncertainty, k))
-                     for k in ("a1", "a2", "a3", "inertia", "k")})
+                     for k in ("a1", "a2", "a3", "inertia", "k")},
+        **firmware_law(prep))
+
+
+def firmware_law(prep: Prepared) -> dict:
+    """The law's numbers of a prepared loop, as :class:`SmcDesign` carries them for the export
+    (the filter poles as the simulation computes them, :mod:`.simulate`)."""
+    st = prep.setup
+    T = st.sample_time_s
+    return dict(model=tuple(float(v) for v in st.model),
+                inertia_hat_kg_m2=float(st.inertia_hat_kg_m2),
+                speed_filter_a=float(np.exp(-2 * np.pi * st.speed_filter_hz * T)),
+                knee_accel_filter_a=float(np.exp(-2 * np.pi * st.knee_accel_filter_hz * T)),
+                sign_width_rad_s=float(st.sign_width_rad_s), shape=str(st.shape),
+                torque_limit_Nm=float(st.torque_limit_Nm), param_set=prep.param_set)
 
 
 def _fixed_scan(search: _Search, fmask: np.ndarray) -> dict[str, tuple[float, ...]]:

@@ -297,7 +297,8 @@ def _synthesis(ctx: StageContext, paper: bool) -> Result:
     frfs = ctx.upstream["identify.frf"].to_frfs() if "identify.frf" in ctx.upstream else None
     q = sec.q_filter
     return _api("rsea_design.synthesis.qfilter:design_torque_controller")(
-        _weight(ctx), frfs, _pid(ctx), order=q.order, margin_db=q.margin_db,
+        _weight(ctx), frfs, _pid(ctx), params=ctx.need("actuator"), order=q.order,
+        margin_db=q.margin_db,
         use_paper_q=paper or q.source == "paper", ts=sec.discretization.sample_time_s,
         method=sec.discretization.method, band_rad_s=tuple(q.band_rad_s),
         max_q_peak_db=q.max_q_peak_db, n_starts=q.starts)
@@ -374,7 +375,8 @@ def identified_params(base, fit, study: str):
         changes["inertia_kg_m2"] = fit.IE_kg_m2
     for k in changes:
         src[k] = ParamSource(unit=src[k].unit, source=where)
-    return base.replace(name=f"{base.name}+identified", sources=src, **changes)
+    return base.replace(name=f"{base.name}+identified", sources=src,
+                        origin=f"{base.origin or base.name}, friction {where}", **changes)
 
 
 def _params_yaml(p) -> str:
@@ -383,7 +385,7 @@ def _params_yaml(p) -> str:
 
     values = {}
     for f in dataclasses.fields(p):
-        if f.name in ("name", "citation", "sources"):
+        if f.name in ("name", "citation", "sources", "origin"):
             continue
         s = p.sources[f.name]
         entry = {"value": float(getattr(p, f.name)), "unit": s.unit}
@@ -399,35 +401,31 @@ def run_smc(ctx: StageContext) -> Result:
 
     When the study identifies friction (``identify.friction`` with ``use_in_design``),
     the SMC's model uses the identified a1, a2, a3 and inertia instead of the
-    parameter set's.
+    parameter set's: the identified set is an object passed to ``design_smc`` (and
+    recorded in its result), never a file.
     """
-    import tempfile
-
     SmcConfig = _api("rsea_design.smc:SmcConfig")
     design_smc = _api("rsea_design.smc:design_smc")
+    load_params = _api("rsea_design.params:load_params")
     cfg = ctx.cfg
     smc_cfg = SmcConfig.model_validate(cfg.smc)
     gait = _smc_gait_files(cfg)
-    params = smc_cfg.params or (cfg.actuator.params if cfg.actuator else "bae2011_rsea")
+    act = ctx.upstream.get("actuator")
+    params = load_params(smc_cfg.params) if smc_cfg.params else (
+        act if act is not None else load_params("bae2011_rsea"))
     fit = ctx.upstream.get("identify.friction")
     unc = smc_cfg.controller.uncertainty
     if unc.source == "identification":   # the study's schema ensured identify.friction
         smc_cfg = smc_cfg.model_copy(update={"controller": smc_cfg.controller.model_copy(
             update={"uncertainty": unc.model_copy(update=identified_ranges(fit, unc))})})
-    use = fit is not None and _uses_identified_friction(cfg)
-    if not use:
-        return design_smc(smc_cfg, params=params, config_path=ctx.study_path, gait_file=gait[0])
-    from ..params import load_params
-
-    base = load_params(params)
-    if type(base).kind != "rsea_params":
-        raise ConfigError(f"{ctx.study_path}: smc: the parameter set '{base.name}' is not an RSEA "
-                          f"set (model: rsea); the sliding-mode stage is about the RSEA of [JMD11]")
-    with tempfile.TemporaryDirectory(prefix="rsea-smc-") as tmp:
-        path = Path(tmp) / "identified.yaml"
-        path.write_text(_params_yaml(identified_params(base, fit, cfg.name)), encoding="utf-8")
-        smc_cfg = smc_cfg.model_copy(update={"params": str(path)})
-        return design_smc(smc_cfg, params=str(path), config_path=ctx.study_path, gait_file=gait[0])
+    if fit is not None and _uses_identified_friction(cfg):
+        if type(params).kind != "rsea_params":
+            raise ConfigError(f"{ctx.study_path}: smc: the parameter set '{params.name}' is not an "
+                              "RSEA set (model: rsea); the sliding-mode stage is about the RSEA of "
+                              "[JMD11]")
+        params = identified_params(params, fit, cfg.name)
+    smc_cfg = smc_cfg.model_copy(update={"params": None})
+    return design_smc(smc_cfg, params=params, config_path=ctx.study_path, gait_file=gait[0])
 
 
 def _identify_present(sub: str):
@@ -596,10 +594,11 @@ def effective_params(cfg: StudyConfig, results: dict[str, Result]):
 def run_export(cfg: StudyConfig, results_path: Path, out_dir: Path, results: dict[str, Result]):
     """Write the firmware header (and the C step) from ``results.json`` (``export.export_results``).
 
-    When the design used identified parameters, they are written to
-    ``out_dir/params_identified.yaml`` (the ``data/params`` format) and the export
-    reads its constants from there. Returns ``(export report, extra files written)``;
-    raises the export's ``ExportError`` when it refuses the design (no header written).
+    The export reads everything from the typed results (the SMC result carries the
+    parameter set it used). When the design used identified parameters, they are also
+    written to ``out_dir/params_identified.yaml`` (the ``data/params`` format), for the
+    user only. Returns ``(export report, extra files written)``; raises the export's
+    ``ExportError`` when it refuses the design (no header written).
     """
     from ..io import atomic_write
 
@@ -614,6 +613,5 @@ def run_export(cfg: StudyConfig, results_path: Path, out_dir: Path, results: dic
         extra.append(params)
     rep = export_results(results_path, out_dir / sec.header,
                          (out_dir / sec.source) if sec.source else None, sec.precision,
-                         sec.verify, controller=controller,
-                         params=str(params) if params is not None else None)
+                         sec.verify, controller=controller)
     return rep, extra

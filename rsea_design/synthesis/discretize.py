@@ -24,6 +24,7 @@ a1, a2 negated).
 from __future__ import annotations
 
 import dataclasses
+import math
 
 import control
 import numpy as np
@@ -214,6 +215,9 @@ class DiscretePid(Result):
     den_z: tuple[float, ...]
     d_filter_cutoff_rad_s: float = 0.0
     d_alpha: float = 0.0
+    #: the filtered derivative's input gain K_D (1 - a_d) / T: ``D[k] = a_d D[k-1] + d_b
+    #: (e[k] - e[k-1])`` is the firmware's derivative term in N m (NaN: a result from before)
+    d_b: float = math.nan
 
 
 def discretize_pid(pid, ts: float, derivative_cutoff_rad_s: float | None = None) -> DiscretePid:
@@ -237,4 +241,5 @@ def discretize_pid(pid, ts: float, derivative_cutoff_rad_s: float | None = None)
     q2 = pid.KP * al + kdf
     return DiscretePid(ts_s=float(ts), KP=float(pid.KP), KI_Ts=float(ki), KD_over_Ts=float(kd),
                        q0=float(q0), q1=float(q1), q2=float(q2), num_z=(q0, q1, q2),
-                       den_z=(1.0, -(1.0 + al), al), d_filter_cutoff_rad_s=wd, d_alpha=al)
+                       den_z=(1.0, -(1.0 + al), al), d_filter_cutoff_rad_s=wd, d_alpha=al,
+                       d_b=float(kdf))

@@ -33,11 +33,18 @@ import casadi as ca
 import control
 import numpy as np
 
-from ..errors import ConfigError, SynthesisError
+from ..bench.rig import default_rig
+from ..errors import ConfigError, SynthesisError, did_you_mean
+from ..params import CrseaParams
 from ..results import Result, timing_field
 from ..solver import call_solver
 from .closed_loop import PidGains, frd_from_frf, paper_q
 from .discretize import DiscretePid, c2d, discretize_pid, max_mismatch_db, to_sos
+from .pid import ipopt_options, pid_from_poles
+
+#: the bench firmware's filters (``default_rig("crsea")``): the defaults of the discrete
+#: controller's derivative filter and acceleration low-pass, in one place
+FIRMWARE_RIG = default_rig("crsea")
 
 #: default frequency grid of the constraint [rad/s] (min, max, points)
 DEFAULT_GRID = (1e-2, 1e4, 300)
@@ -205,6 +212,13 @@ class DiscreteController(Result):
     q_max_mismatch_db: float
     q_mismatch_up_to_rad_s: float
     pid: DiscretePid
+    #: the acceleration estimate's low-pass F(z) as one biquad (b0, b1, b2, a1, a2): Tustin of
+    #: w^2/(s^2 + 2 zeta w s + w^2) (``(1, 0, 0, 0, 0)``: none; empty: a result from before)
+    accel_sos: tuple[float, ...] = ()
+    accel_filter_cutoff_rad_s: float = math.nan
+    accel_filter_damping: float = math.nan
+    #: c_I of the inertia term c_I I_E F(z) (1 - z^-1)^2/T^2 theta_M (1: [TMECH12] eq. 11)
+    inertia_compensation: float = 1.0
 
 
 @dataclasses.dataclass(frozen=True)
@@ -228,6 +242,9 @@ class TorqueController(Result):
     weight_num: tuple[float, ...] = ()
     weight_den: tuple[float, ...] = ()
     diagnostics: tuple[str, ...] = ()
+    #: the actuator the controller was designed for (its constants N_S, N_W, k, I_E go into the
+    #: firmware; its worm geometry into the check of the sampled loop); None: not given
+    params: CrseaParams | None = None
 
     def cli_dict(self) -> dict:
         """The JSON of ``rsea-design synthesize --json`` (a contract: keys as in the issue)."""
@@ -236,6 +253,7 @@ class TorqueController(Result):
             "Q": {"num": list(self.q_num), "den": list(self.q_den)},
             "pid": {"KP": self.pid.KP, "KI": self.pid.KI, "KD": self.pid.KD},
             "margin_db": self.margin_db,
+            "margin_target_db": self.margin_target_db,
             "margin_at_rad_s": self.margin_at_rad_s,
             "q_bandwidth_rad_s": self.q_bandwidth_rad_s,
             "closed_loop_bandwidth_rad_s": self.closed_loop_bandwidth_rad_s,
@@ -254,6 +272,12 @@ class TorqueController(Result):
             "margin_frf_db": _finite_or_none(self.verification.margin_frf_db),
             "solve_time_s": self.stats.solve_time_s if self.stats else 0.0,
             "diagnostics": list(self.diagnostics),
+            # what `rsea-design export` needs: W(s) to re-verify the margin, the firmware
+            # controller (typed: DiscreteController.to_dict()) and the actuator (its content)
+            "weight": ({"num": list(self.weight_num), "den": list(self.weight_den)}
+                       if self.weight_num else None),
+            "firmware": d.to_dict(),
+            "params": self.params.to_dict() if self.params is not None else None,
         }
 
 
@@ -291,8 +315,6 @@ def _check_feasible(wtf, frf_w, frf_m, level: float, margin_db: float) -> None:
 # --------------------------------------------------------------------------- optimization
 
 def _ipopt_opts(options):
-    from .pid import ipopt_options
-
     return ipopt_options(options, max_iter=800, tol=1e-8)
 
 
@@ -626,7 +648,6 @@ def synthesize_q(weight=None, frfs=None, *, order: int = 2, margin_db: float = 1
     if not (np.isfinite(margin_db) and 0 <= margin_db < 80):
         raise ConfigError(f"margin_db: found {margin_db}, expected a number in [0, 80) dB")
     if objective not in OBJECTIVES:
-        from ..errors import did_you_mean
         raise ConfigError(f"Q objective: found {objective!r}, expected one of "
                           f"{', '.join(OBJECTIVES)}{did_you_mean(str(objective), OBJECTIVES)}")
     if not (0 < band_rad_s[0] < band_rad_s[1]):
@@ -928,17 +949,55 @@ def verify_q(q_num, q_den, weight=None, frfs=None, *, grid: tuple[float, float, 
 
 # --------------------------------------------------------------------------- whole design
 
+def accel_biquad(cutoff_rad_s: float, damping: float, ts: float) -> tuple[float, ...]:
+    """Tustin of w^2 / (s^2 + 2 zeta w s + w^2) as (b0, b1, b2, a1, a2), no prewarping: the
+    acceleration low-pass of the bench firmware (as :func:`rsea_design.bench.sim.accel_filter_coefficients`);
+    ``(1, 0, 0, 0, 0)`` for a cut-off of 0 (no filter).
+
+    >>> b = accel_biquad(300.0, 0.7, 1e-3)
+    >>> round((b[0] + b[1] + b[2]) / (1 + b[3] + b[4]), 12)     # unit DC gain
+    1.0
+    """
+    if not (np.isfinite(cutoff_rad_s) and 0.0 <= cutoff_rad_s < math.pi / ts):
+        raise ConfigError(f"acceleration filter cut-off: found {cutoff_rad_s:g} rad/s, expected 0 "
+                          f"(no filter) up to the Nyquist frequency pi/T = {math.pi / ts:.0f} rad/s")
+    if cutoff_rad_s == 0.0:
+        return (1.0, 0.0, 0.0, 0.0, 0.0)
+    if not (np.isfinite(damping) and 0.0 < damping <= 10.0):
+        raise ConfigError(f"acceleration filter damping: found {damping:g}, expected (0, 10]")
+    wa, k = float(cutoff_rad_s), 2.0 / ts
+    a = (k * k + 2 * damping * wa * k + wa * wa, 2 * wa * wa - 2 * k * k,
+         k * k - 2 * damping * wa * k + wa * wa)
+    b = wa * wa
+    return (b / a[0], 2 * b / a[0], b / a[0], a[1] / a[0], a[2] / a[0])
+
+
 def discretize_controller(q_num, q_den, pid: PidGains, ts: float = 1e-3,
                           method: str = "matched", prewarp_rad_s: float | None = None,
-                          derivative_cutoff_rad_s: float | None = None) -> DiscreteController:
-    """Q(z) by ``method`` and the backward-Euler PID at ``ts``, with SOS and the Q mismatch."""
+                          derivative_cutoff_rad_s: float | None = None,
+                          accel_filter_cutoff_rad_s: float | None = None,
+                          accel_filter_damping: float | None = None,
+                          inertia_compensation: float = 1.0) -> DiscreteController:
+    """The firmware controller at ``ts``: Q(z) by ``method`` (with SOS and its mismatch), the
+    backward-Euler PID with its derivative filter, the acceleration biquad (default the bench
+    firmware's, :data:`FIRMWARE_RIG`) and the inertia-compensation gain c_I."""
+    if not (np.isfinite(inertia_compensation) and 0.0 <= inertia_compensation <= 2.0):
+        raise ConfigError(f"inertia compensation c_I: found {inertia_compensation}, expected "
+                          "[0, 2] (1: the paper's cancellation, 0: none)")
     nz, dz = c2d(q_num, q_den, ts, method, prewarp_rad_s)
     wmax = 0.1 * math.pi / ts
+    wa = FIRMWARE_RIG.accel_filter_cutoff_rad_s if accel_filter_cutoff_rad_s is None \
+        else float(accel_filter_cutoff_rad_s)
+    za = FIRMWARE_RIG.accel_filter_damping if accel_filter_damping is None \
+        else float(accel_filter_damping)
     return DiscreteController(ts_s=float(ts), method=method, q_num=tuple(nz), q_den=tuple(dz),
                               q_sos=tuple(tuple(s) for s in to_sos(nz, dz)),
                               q_max_mismatch_db=max_mismatch_db(q_num, q_den, nz, dz, ts, wmax),
                               q_mismatch_up_to_rad_s=float(wmax),
-                              pid=discretize_pid(pid, ts, derivative_cutoff_rad_s))
+                              pid=discretize_pid(pid, ts, derivative_cutoff_rad_s),
+                              accel_sos=accel_biquad(wa, za, ts), accel_filter_cutoff_rad_s=wa,
+                              accel_filter_damping=za,
+                              inertia_compensation=float(inertia_compensation))
 
 
 def design_torque_controller(weight=None, frfs=None, pid: PidGains | None = None, *,
@@ -949,14 +1008,22 @@ def design_torque_controller(weight=None, frfs=None, pid: PidGains | None = None
                              grid: tuple[float, float, int] = DEFAULT_GRID,
                              max_q_peak_db: float = 1.0, passband_ripple_db: float = 1.0,
                              zeros: bool = False, n_starts: int = 4, constrain: str = "both",
-                             derivative_cutoff_rad_s: float | None = 300.0,
+                             derivative_cutoff_rad_s: float | None = FIRMWARE_RIG.derivative_filter_cutoff_rad_s,
                              objective: str = "bandwidth",
-                             solver_options: dict | None = None) -> TorqueController:
+                             solver_options: dict | None = None,
+                             params: CrseaParams | None = None,
+                             accel_filter_cutoff_rad_s: float | None = None,
+                             accel_filter_damping: float | None = None,
+                             inertia_compensation: float = 1.0) -> TorqueController:
     """PID + Q(s): optimize Q (or take the paper's), verify it, discretize both.
 
     ``pid`` defaults to the paper's pole placement (K_P = 5, p1 = p2 = 10 rad/s).
     ``derivative_cutoff_rad_s``: first-order filter of the discrete PID's derivative
-    (default 300 rad/s, the bench firmware's; None: unfiltered backward difference).
+    (default the bench firmware's, 300 rad/s; None: unfiltered backward difference);
+    ``accel_filter_cutoff_rad_s``, ``accel_filter_damping``: the acceleration estimate's
+    low-pass (default the bench firmware's); ``inertia_compensation``: c_I.
+    ``params``: the actuator (a :class:`~rsea_design.params.CrseaParams`), carried by the
+    result so that the export and the sampled-loop check need nothing else.
     ``constrain``: impose the margin against the ``"weight"``, the measured ``"frf"``
     points, or ``"both"`` (whichever are given); ``margin_db`` is verified on the same.
     """
@@ -968,8 +1035,6 @@ def design_torque_controller(weight=None, frfs=None, pid: PidGains | None = None
         raise ConfigError("constrain='frf' needs measured FRFs (--frf)")
     cw = weight if constrain in ("both", "weight") else None
     cf = frfs if constrain in ("both", "frf") else None
-    from .pid import pid_from_poles
-
     pid = pid if pid is not None else pid_from_poles(10.0, 10.0, kp=5.0)
     stats = None
     diag: tuple[str, ...] = ()
@@ -987,7 +1052,9 @@ def design_torque_controller(weight=None, frfs=None, pid: PidGains | None = None
         diag = qd.diagnostics
     basis = constrain if (weight is not None and frfs) else "both"
     ver = verify_q(num, den, weight, frfs, grid=grid, basis=basis)
-    disc = discretize_controller(num, den, pid, ts, method, prewarp_rad_s, derivative_cutoff_rad_s)
+    disc = discretize_controller(num, den, pid, ts, method, prewarp_rad_s, derivative_cutoff_rad_s,
+                                 accel_filter_cutoff_rad_s, accel_filter_damping,
+                                 inertia_compensation)
     wtf = weight_tf(weight)
     return TorqueController(
         q_num=tuple(num), q_den=tuple(den), order=order_v, source=src, pid=pid,
@@ -997,4 +1064,4 @@ def design_torque_controller(weight=None, frfs=None, pid: PidGains | None = None
         closed_loop_bandwidth_rad_s=ver.closed_loop_bandwidth_rad_s, discrete=disc, stats=stats,
         weight_num=tuple(float(v) for v in wtf.num[0][0]) if wtf is not None else (),
         weight_den=tuple(float(v) for v in wtf.den[0][0]) if wtf is not None else (),
-        diagnostics=tuple(diag))
+        diagnostics=tuple(diag), params=params)

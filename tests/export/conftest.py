@@ -15,35 +15,15 @@ import shutil
 
 import pytest
 
-from rsea_design.export.examples import (PAPER_Q_DEN, PAPER_Q_NUM, PAPER_W_DEN, PAPER_W_NUM,
-                                         paper_smc_results)
+from rsea_design.export.examples import paper_controller, paper_smc_results, results_doc
 
 
 def synthesis_results(kp: float | None = 2.0, margin_db: float = 15.0, ts: float = 1e-3) -> dict:
-    """A study-like results dict whose synthesis result comes from the synthesis API."""
-    from rsea_design.synthesis.discretize import c2d_matched, discretize_pid
-    from rsea_design.synthesis.pid import pid_from_poles
-    from rsea_design.synthesis.closed_loop import PidGains
-
-    num, den = c2d_matched(list(PAPER_Q_NUM), list(PAPER_Q_DEN), ts)
-    gains = (PidGains(KP=5.0, KI=25.1, KD=0.251) if kp is None
-             else pid_from_poles(10.0, 10.0, kp=kp))
-    dpid = discretize_pid(gains, ts)
-    return {
-        "format": "rsea-design-results/1",
-        "study": "export-test",
-        "provenance": {"toolkit_version": "0.1.0", "config_hash": "0123abcd"},
-        "config": {"actuator": {"params": "kong2012_crsea"},
-                   "synthesis": {"q_filter": {"margin_db": 15.0}}},
-        "stages": {"synthesis": {"stage": "synthesis", "result": {
-            "Q": {"num": list(PAPER_Q_NUM), "den": list(PAPER_Q_DEN)},
-            "pid": gains.to_dict(), "margin_db": margin_db,
-            # W(s) = 0.2 s/(s + 50), assumed (examples.PAPER_W_NUM/DEN): the paper's Q has
-            # 19.53 dB against it, so a stored margin up to that is consistent
-            "weight": {"num": list(PAPER_W_NUM), "den": list(PAPER_W_DEN)},
-            "discrete": {"ts": ts, "method": "matched", "Q_num": num, "Q_den": den,
-                         "pid": dpid.to_dict()}}}},
-    }
+    """A study results dict whose synthesis record is a TorqueController made by the synthesis
+    API (the paper's Q(s), W(s) = 0.2 s/(s + 50) assumed: examples.PAPER_W_NUM/DEN, on which
+    the paper's Q has 19.53 dB), with the actuator record of kong2012_crsea."""
+    tc = paper_controller(kp, ts=ts, margin_db=margin_db)
+    return results_doc("export-test", "0123abcd", actuator=tc.params, synthesis=tc)
 
 
 @pytest.fixture(scope="session")

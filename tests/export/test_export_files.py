@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import dataclasses
 import json
 
 import numpy as np
@@ -10,6 +11,8 @@ import pytest
 from rsea_design.cli import main
 from rsea_design.controller import ControllerDesign
 from rsea_design.errors import ExportError
+from rsea_design.smc.design import SmcDesign
+from rsea_design.synthesis.qfilter import TorqueController
 from rsea_design.export import (DesignCheck, ExportReport, VerifyReport, c_literal, check_design,
                                 export_results, load_design, render_files)
 
@@ -42,25 +45,41 @@ def test_provenance_and_guard(torque_results):
     assert "20" + "26" not in text        # no date of any kind
 
 
-def test_flat_synthesis_json_and_smc_json(tmp_path, torque_results, smc_results):
-    # what `rsea-design synthesize --json` prints: the synthesis result at top level
-    flat = torque_results["stages"]["synthesis"]["result"]
-    d = load_design(flat)
+def test_bare_result_json_forms(torque_results, smc_results):
+    """What `synthesize --out` writes (a TorqueController) and `smc --json` prints (an SmcDesign)
+    load as they are: typed, carrying their parameter set, nothing looked up by a name."""
+    tc = torque_results["stages"]["synthesis"]["result"]
+    d = load_design(tc)
     assert d.controller == "torque_loop" and d.actuator == "kong2012_crsea"
-    assert d.margin_required_db == 15.0            # [TMECH12] default when none is named
-    assert d.study_name == ""
-    # an SmcDesign-like JSON (keys of rsea_design.smc.design.SmcDesign)
-    smc = dict(smc_results["stages"]["smc"]["result"])
-    smc["K_rad_s2"] = smc.pop("K_rad_per_s2")
-    smc["params"] = "bae2011_rsea"
-    smc["sample_time_s"] = 0.001
-    ds = load_design(smc)
+    assert d.margin_required_db == 15.0           # the result's own margin_target_db
+    assert d.study_name == "" and d.params is not None
+    sd = SmcDesign.from_dict(smc_results["stages"]["smc"]["result"])
+    ds = load_design(sd.to_dict())
     assert ds.controller == "smc" and ds.smc_k_rad_per_s2 == 300.0
     assert ds.friction_a1_Nm == 1.509 and ds.friction_a2_Nm == 0.9572   # [JMD11] Table 1
+    # the SMC stage's numbers, exactly (the export computes none of them)
+    assert ds.smc_inertia_hat_kg_m2 == sd.inertia_hat_kg_m2
+    assert ds.smc_speed_filter_a == sd.speed_filter_a
+    assert ds.smc_accel_filter_a == sd.knee_accel_filter_a
+    assert ds.smc_sign_width_rad_s == sd.sign_width_rad_s and ds.phi_shape == sd.shape
     # I_hat = sqrt(I_min I_max) over +-20 % (the SMC stage's b_hat): I sqrt(1 - 0.2^2)
     assert ds.smc_inertia_hat_kg_m2 == pytest.approx(0.02 * np.sqrt(0.96), rel=1e-12)
-    # speed filter pole from the SMC stage's default 50 Hz: exp(-2 pi 50 T)
-    assert ds.smc_speed_filter_a == pytest.approx(np.exp(-2 * np.pi * 50 * 1e-3), rel=1e-12)
+
+
+def test_export_computes_no_design_number(torque_results):
+    """Every firmware number of the torque loop is the synthesis result's own, bit for bit."""
+    tc = TorqueController.from_dict(torque_results["stages"]["synthesis"]["result"])
+    d = load_design(torque_results)
+    fw = tc.discrete
+    assert d.q_sos == fw.q_sos and d.q_num == fw.q_num and d.q_den == fw.q_den
+    assert d.accel_sos == fw.accel_sos and d.inertia_compensation == fw.inertia_compensation
+    assert (d.pid_i_b0, d.pid_d_a, d.pid_d_b) == (fw.pid.KI_Ts, fw.pid.d_alpha, fw.pid.d_b)
+    assert (d.pid_kp, d.pid_ki_per_s, d.pid_kd_s) == (tc.pid.KP, tc.pid.KI, tc.pid.KD)
+    assert d.sample_time_s == fw.ts_s
+    assert d.extended_inertia_kg_m2 == tc.params.extended_inertia_kg_m2
+    # a result changed on purpose (a 10 Hz acceleration filter): the export writes that one
+    changed = dataclasses.replace(tc, discrete=dataclasses.replace(fw, accel_sos=(1.0, 0, 0, 0, 0)))
+    assert load_design(changed.to_dict()).accel_sos == (1.0, 0, 0, 0, 0)
 
 
 def test_results_folder_and_default_header_location(tmp_path, torque_results):
@@ -116,44 +135,34 @@ def test_cli_json_and_help(tmp_path, torque_results, capsys):
 
 
 def test_torque_controller_result_and_cli_json_forms(tmp_path):
-    """The synthesis stage's TorqueController (study results.json) and its CLI JSON."""
-    qf = pytest.importorskip("rsea_design.synthesis.qfilter")
-    from rsea_design.synthesis.closed_loop import PidGains
-    from rsea_design.synthesis.discretize import c2d_matched, discretize_pid, to_sos
+    """The synthesis stage's TorqueController (study results.json) and `synthesize --json`."""
+    from rsea_design.export.examples import PAPER_W_DEN, PAPER_W_NUM, results_doc
+    from rsea_design.params import load_params
+    from rsea_design.synthesis.discretize import c2d_matched, to_sos
     from rsea_design.synthesis.pid import pid_from_poles
+    from rsea_design.synthesis.qfilter import design_torque_controller
 
     gains = pid_from_poles(10.0, 10.0, kp=2.0)
+    tc = design_torque_controller((PAPER_W_NUM, PAPER_W_DEN), None, gains, use_paper_q=True,
+                                  params=load_params("kong2012_crsea"))
     num, den = c2d_matched([2500.0], [1.0, 70.5, 2500.0], 1e-3)     # [TMECH12] Q(s)
-    disc = qf.DiscreteController(ts_s=1e-3, method="matched", q_num=tuple(num), q_den=tuple(den),
-                                 q_sos=tuple(tuple(s) for s in to_sos(num, den)),
-                                 q_max_mismatch_db=0.01, q_mismatch_up_to_rad_s=314.0,
-                                 pid=discretize_pid(gains, 1e-3))
-    from rsea_design.export.examples import PAPER_W_DEN, PAPER_W_NUM
-
-    # margin_w_db: the paper's Q against the assumed W = 0.2 s/(s + 50) is 19.53 dB (numpy, see
-    # examples.PAPER_W_NUM); the stored margin_db of 16 (e.g. on FRF points) is lower: kept
-    ver = qf.QVerification(margin_db=16.0, margin_at_rad_s=100.0, margin_w_db=19.53,
-                           margin_w_at_rad_s=100.0, margin_frf_db=17.0, margin_frf_at_rad_s=90.0,
-                           q_bandwidth_rad_s=50.0, closed_loop_bandwidth_rad_s=120.0,
-                           closed_loop_bandwidth_source="model", q_peak_db=0.0, n_grid=4000)
-    tc = qf.TorqueController(q_num=(2500.0,), q_den=(1.0, 70.5, 2500.0), order=2, source="paper",
-                             pid=PidGains(gains.KP, gains.KI, gains.KD), margin_target_db=15.0,
-                             margin_db=16.0, margin_at_rad_s=100.0, verification=ver,
-                             q_bandwidth_rad_s=50.0, closed_loop_bandwidth_rad_s=120.0,
-                             discrete=disc, weight_num=PAPER_W_NUM, weight_den=PAPER_W_DEN)
-    doc = {"format": "rsea-design-results/1", "study": "s", "provenance": {"config_hash": "h"},
-           "config": {"actuator": {"params": "kong2012_crsea"}},
-           "stages": {"synthesis": {"stage": "synthesis", "result": tc.to_dict()}}}
+    doc = results_doc("s", "h", synthesis=tc)
     d1 = load_design(doc)
-    # the CLI JSON records no W: its margin cannot be verified, so it is refused until a W is given
-    with pytest.raises(ExportError, match=r"margin_db: the results record no uncertainty weight"):
-        load_design(tc.cli_dict())
-    d2 = load_design({**tc.cli_dict(), "weight": {"num": list(PAPER_W_NUM),
-                                                  "den": list(PAPER_W_DEN)}})
-    assert d1.margin_required_db == 15.0 and d1.margin_db == 16.0
+    # the CLI JSON carries W(s), the firmware controller and the parameter set: it exports
+    cli = json.loads(json.dumps(tc.cli_dict()))
+    assert cli["weight"] == {"num": list(PAPER_W_NUM), "den": list(PAPER_W_DEN)}
+    d2 = load_design(cli)
+    # margin_w_db: the paper's Q against the assumed W = 0.2 s/(s + 50) is 19.53 dB (numpy, see
+    # examples.PAPER_W_NUM)
+    assert d1.margin_required_db == 15.0 and d1.margin_db == pytest.approx(19.53, abs=0.01)
     for d in (d1, d2):
         assert d.q_sos == tuple(tuple(s) for s in to_sos(num, den))
         assert d.pid_i_b0 == pytest.approx(gains.KI * 1e-3, rel=1e-15)
         assert d.pid_kp == gains.KP
+    assert d1 == d2 or dataclasses.replace(d1, study_name="", config_hash="") == \
+        dataclasses.replace(d2, study_name="", config_hash="")
+    # a CLI JSON without W cannot have its margin verified: refused
+    with pytest.raises(ExportError, match=r"margin_db: the results record no uncertainty weight"):
+        load_design({**cli, "weight": None})
     rep = export_results(doc, tmp_path / "g.h")
     assert rep.check.max_pole_modulus < 1
