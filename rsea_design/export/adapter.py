@@ -238,7 +238,7 @@ def _check_pid(fw: DiscreteController, pid: PidGains, where: str) -> None:
 def _torque_fields(t: _Torque, where: str) -> dict[str, Any]:
     fw = t.fw
     ts = check_number("sample_time_s", fw.ts_s, f"{where}.discrete.ts_s")
-    if not fw.accel_sos or not math.isfinite(fw.pid.d_b):
+    if not fw.accel_sos or math.isnan(fw.pid.d_b):
         raise ExportError(f"{where}.discrete: the result carries no firmware filters (accel_sos, "
                           "pid.d_b): it was written by an older toolkit; re-run the synthesis "
                           "(rsea-design run --force, or synthesize) and export its result")
@@ -380,7 +380,10 @@ def load_design(source: str | Path | Mapping, *, params: Any = None,
         if plant is not None:
             fields.update(plant_worm_mu=plant.worm_friction_mu,
                           plant_worm_mu_source=plant.source,
-                          plant_mu_range=tuple(dict.fromkeys(float(m) for m in plant.mu_range)))
+                          plant_mu_range=tuple(dict.fromkeys(
+                              check_number("plant_worm_mu", m,
+                                           f"{name}: stages.plant.result.mu_range[{i}]")
+                              for i, m in enumerate(plant.mu_range))))
         else:
             fields.update(plant_worm_mu=p.worm_friction_mu,
                           plant_worm_mu_source=f"parameter set '{p.name}' (worm_friction_mu)")

@@ -11,6 +11,7 @@ that the paper does not print (assumed: see rsea_design.export.examples.paper_sm
 
 from __future__ import annotations
 
+import dataclasses
 import shutil
 
 import pytest
@@ -22,8 +23,23 @@ def synthesis_results(kp: float | None = 2.0, margin_db: float = 15.0, ts: float
     """A study results dict whose synthesis record is a TorqueController made by the synthesis
     API (the paper's Q(s), W(s) = 0.2 s/(s + 50) assumed: examples.PAPER_W_NUM/DEN, on which
     the paper's Q has 19.53 dB), with the actuator record of kong2012_crsea."""
-    tc = paper_controller(kp, ts=ts, margin_db=margin_db)
+    tc = paper_controller(kp, ts=ts)
+    # the stored margin (a synthesis on FRF points may state less than the 19.53 dB on W)
+    tc = dataclasses.replace(tc, margin_db=margin_db)
     return results_doc("export-test", "0123abcd", actuator=tc.params, synthesis=tc)
+
+
+def plant_record(mu: float, mu_range, source: str = "identified: from the effective inertia (test)"):
+    """A study's plant stage record (the verification plant's worm friction and its range)."""
+    from rsea_design.analysis.plant import WormPlant
+    from rsea_design.export.examples import record
+
+    nan = float("nan")
+    return record("plant", WormPlant(
+        worm_friction_mu=mu, worm_friction_mu_low=nan, worm_friction_mu_high=nan,
+        worm_amplification=nan, effective_inertia_kg_m2=nan, stderr_effective_inertia_kg_m2=nan,
+        ideal_effective_inertia_kg_m2=nan, identified=True, source=source,
+        mu_range=tuple(mu_range), mu_range_source="test"))
 
 
 @pytest.fixture(scope="session")

@@ -19,7 +19,7 @@ from rsea_design.export import export_results, load_design, render_files
 from rsea_design.export import writer as writer_mod
 from rsea_design.export.ctext import c_text, strip_comments
 
-from .conftest import synthesis_results
+from .conftest import plant_record, synthesis_results
 
 HOSTILE = ('x */ #include "/etc/passwd"\n__attribute__((constructor)) static void p(void)'
            '{ system("id > /tmp/pwned"); } /* \x00 \u202e "q" \\\n??/ // end')
@@ -114,7 +114,7 @@ def _kong_like(stored_margin):
     results.json). min |W^-1/Q| = 11.94 dB (verify_q on that W; the issue's probe: 11.94 dB)."""
     r = synthesis_results()
     _syn(r)["margin_db"] = stored_margin
-    _syn(r).pop("weight")
+    _syn(r)["verification"]["margin_w_db"] = "nan"      # not stored: recomputed only
     _syn(r)["weight_num"] = [1.1159421616106464, 79.58594713507027, 11997.615006396656,
                              606165.5485980529, 9468718.44447213, 226633713.2243262,
                              337041158.5830582]
@@ -137,22 +137,22 @@ def test_stored_margin_above_the_recomputed_one_is_refused(tmp_path):
 
 def test_stored_margin_w_is_compared(tmp_path):
     r = synthesis_results()
-    _syn(r)["margin_w_db"] = 25.0           # true: 19.53 dB (examples.PAPER_W_NUM)
+    _syn(r)["verification"]["margin_w_db"] = 25.0           # true: 19.53 dB (examples.PAPER_W_NUM)
     with pytest.raises(ExportError, match=r"margin_w_db: the results state 25\.00 dB.* is 19\.53 dB"):
         export_results(r, tmp_path / "g.h")
 
 
 def test_q_z_not_a_discretization_of_q_s_is_refused(tmp_path):
     r = synthesis_results()
-    _syn(r)["Q"]["den"] = [1.0, 70.5, 900.0]      # Q(s) changed, Q(z) kept
-    _syn(r)["Q"]["num"] = [900.0]
+    _syn(r)["q_den"] = [1.0, 70.5, 900.0]      # Q(s) changed, Q(z) kept
+    _syn(r)["q_num"] = [900.0]
     with pytest.raises(ExportError, match=r"Q\(z\) differs from Q\(s\) by .* dB"):
         export_results(r, tmp_path / "g.h")
 
 
 def test_results_without_a_weight_are_refused(tmp_path):
     r = synthesis_results()
-    _syn(r).pop("weight")
+    _syn(r)["weight_num"], _syn(r)["weight_den"] = [], []
     with pytest.raises(ExportError, match=r"margin_db: the results record no uncertainty weight"):
         export_results(r, tmp_path / "g.h")
 
@@ -175,10 +175,9 @@ def test_min_margin_nan_is_refused(tmp_path, capsys):
 
 def test_mu_range_not_numbers_is_refused(tmp_path):
     r = synthesis_results()
-    r["stages"]["plant"] = {"result": {"worm_friction_mu": 0.2, "mu_range": "abc",
-                                       "source": "identified"}}
-    with pytest.raises(InputError, match=r"stages\.plant\.result\.mu_range: found 'abc', expected "
-                                         r"a list of worm friction"):
+    r["stages"]["plant"] = plant_record(0.2, (0.2, 0.3))
+    r["stages"]["plant"]["result"]["mu_range"] = "abc"
+    with pytest.raises(InputError, match=r"stages\.plant\.result: not a WormPlant"):
         export_results(r, tmp_path / "g.h")
     r["stages"]["plant"]["result"]["mu_range"] = [0.2, 5.0]
     with pytest.raises(ExportError, match=r"mu_range\[1\]: found 5, expected \[0, 1\]"):
@@ -187,7 +186,7 @@ def test_mu_range_not_numbers_is_refused(tmp_path):
 
 def test_plant_mu_huge_is_refused(tmp_path):
     r = synthesis_results()
-    r["stages"]["plant"] = {"result": {"worm_friction_mu": 1e9, "source": "identified"}}
+    r["stages"]["plant"] = plant_record(1e9, (0.2, 0.3))
     with pytest.raises(ExportError, match=r"plant_worm_mu: found 1e\+09, expected \[0, 1\]"):
         export_results(r, tmp_path / "g.h")
 
@@ -201,9 +200,9 @@ def test_plant_mu_huge_is_refused(tmp_path):
     ("phi_swing", 1e30, r"phi_swing_rad_s: found 1e\+30, expected \(0, 10000\]"),
     ("phi_stance", 1e30, r"phi_stance_rad_s: found 1e\+30, expected \(0, 10000\]"),
     ("body_weight_N", -650.0, r"body_weight_N: found -650, expected \[0, 5000\]"),
-    ("speed_filter_hz", -50.0, r"speed_filter_hz: found -50 Hz, expected 0 \(no filter\) up to"),
-    ("knee_accel_filter_hz", -1.0, r"knee_accel_filter_hz: found -1 Hz"),
-    ("speed_filter_hz", 600.0, r"speed_filter_hz: found 600 Hz.*Nyquist frequency 1/\(2T\) = 500"),
+    ("speed_filter_a", -0.5, r"smc_speed_filter_a: found -0.5, expected \[0, 1\)"),
+    ("knee_accel_filter_a", 1.0, r"smc_accel_filter_a: found 1, expected \[0, 1\)"),
+    ("sign_width_rad_s", -1.0, r"smc_sign_width_rad_s: found -1, expected \[0, 1000\]"),
     ("stance_grf_fraction", 7.0, r"stance_grf_fraction: found 7, expected \[0, 1\]"),
 ])
 def test_smc_out_of_range_values_are_refused(tmp_path, smc_results, key, value, match):
@@ -223,18 +222,18 @@ def test_smc_design_with_nan_metrics_is_refused(tmp_path, smc_results, capsys):
     p.write_text(json.dumps(r))
     assert main(["export", str(p)]) == 2
     err = capsys.readouterr().err
-    assert "stages.smc.result.rms_error_Nm.swing: found 'nan', expected a finite metric" in err
+    assert "stages.smc.result.rms_error_Nm.swing: found nan, expected a finite metric" in err
     assert not (tmp_path / "rsea_gains.h").exists()
 
 
 def test_torque_loop_out_of_range_values_are_refused(tmp_path):
     r = synthesis_results()
-    _syn(r)["discrete"]["ts"] = 0.0
-    with pytest.raises(ExportError, match=r"discrete\.ts: found 0, expected \[1e-05, 0\.1\]"):
+    _syn(r)["discrete"]["ts_s"] = 0.0
+    with pytest.raises(ExportError, match=r"discrete\.ts_s: found 0, expected \[1e-05, 0\.1\]"):
         export_results(r, tmp_path / "g.h")
     r = synthesis_results()
-    _syn(r)["discrete"]["derivative_filter_cutoff_rad_s"] = -300.0
-    with pytest.raises(InputError, match=r"derivative_filter_cutoff_rad_s: found -300"):
+    _syn(r)["discrete"]["pid"]["d_alpha"] = 1.5     # d_b no longer K_D (1 - a_d) / T
+    with pytest.raises(InputError, match=r"discrete\.pid\.d_b: found .* but pid"):
         export_results(r, tmp_path / "g.h")
 
 

@@ -12,7 +12,7 @@ from rsea_design.errors import ExportError, InputError
 from rsea_design.export import export_results, load_design
 from rsea_design.export import verify as verify_mod
 
-from .conftest import synthesis_results
+from .conftest import plant_record, synthesis_results
 
 
 def _write(tmp_path, results) -> str:
@@ -31,7 +31,7 @@ def _syn(results):
 
 def test_nan_in_q_is_refused(tmp_path):
     r = synthesis_results()
-    _syn(r)["discrete"]["Q_num"][0] = "nan"
+    _syn(r)["discrete"]["q_num"][0] = "nan"
     out = tmp_path / "fw"
     with pytest.raises(ExportError, match=r"non-finite numbers: q_num\[0\] = nan"):
         export_results(r, out / "rsea_gains.h", out / "rsea_controller.c")
@@ -41,6 +41,7 @@ def test_nan_in_q_is_refused(tmp_path):
 def test_inf_gain_is_refused_by_the_cli(tmp_path, capsys):
     r = synthesis_results()
     _syn(r)["discrete"]["pid"]["KD_over_Ts"] = "inf"
+    _syn(r)["discrete"]["pid"]["d_b"] = "inf"
     _syn(r)["pid"]["KD"] = "inf"
     path = _write(tmp_path, r)
     out = tmp_path / "fw"
@@ -64,23 +65,19 @@ def test_paper_pid_is_unstable_in_discrete_time_and_refused(tmp_path):
 
 def test_worm_friction_range_of_the_study_is_checked(tmp_path):
     # the study's Monte Carlo range of mu ([TMECH12]: A falls as mu grows) is checked too
-    r = synthesis_results()
-    r["config"]["analysis"] = {"monte_carlo": {"worm_friction_mu": [0.02, 0.12]}}
+    r = _with_plant(synthesis_results(), 0.0, (0.02, 0.12))
     rep = export_results(r, tmp_path / "g.h")
     assert rep.check.mu_checked == (0.02, 0.12)
     assert rep.check.max_pole_modulus < 1.0
     # the paper's gains fail at every mu; the error names the first case that fails
-    r = synthesis_results(kp=None)
-    r["config"]["analysis"] = {"monte_carlo": {"worm_friction_mu": [0.02, 0.12]}}
+    r = _with_plant(synthesis_results(kp=None), 0.0, (0.02, 0.12))
     with pytest.raises(ExportError, match=r"unstable at nominal plant \(worm mu = 0: the ideal worm"):
         export_results(r, tmp_path / "h.h")
 
 
 def _with_plant(r, mu, mu_range):
     """A results dict with a study's plant stage (the identified worm friction and its range)."""
-    r["stages"]["plant"] = {"stage": "plant", "result": {
-        "worm_friction_mu": mu, "mu_range": list(mu_range),
-        "source": "identified: from the effective inertia (test)"}}
+    r["stages"]["plant"] = plant_record(mu, mu_range)
     return r
 
 
@@ -137,9 +134,9 @@ def test_sos_that_drop_the_delay_are_refused():
     # [k, k, 0, a1, a2], i.e. z Q(z), a filter one sample early
     r = synthesis_results()
     disc = _syn(r)["discrete"]
-    k = disc["Q_num"][0]
-    disc["Q_sos"] = [[k, k, 0.0, disc["Q_den"][1], disc["Q_den"][2]]]
-    with pytest.raises(ExportError, match=r"Q_sos: Q\(z\): the second-order sections do not multiply"):
+    k = disc["q_num"][-1]
+    disc["q_sos"] = [[k, k, 0.0, disc["q_den"][1], disc["q_den"][2]]]
+    with pytest.raises(ExportError, match=r"q_sos: Q\(z\): the second-order sections do not multiply"):
         load_design(r)
 
 
@@ -148,7 +145,7 @@ def test_sos_that_drop_the_delay_are_refused():
     ("phi_stance", -1.0, r"phi_stance_rad_s: found -1.0, expected > 0"),
     ("lambda_per_s", 0.0, r"smc_lambda_per_s: found 0.0, expected > 0"),
     ("shape", "cosine", r"phi_shape: found 'cosine'.*no libm"),
-    ("K_rad_per_s2", 7000.0, r"sliding layer too thin for the sample time: K T / Phi = 2.33"),
+    ("K_rad_s2", 7000.0, r"sliding layer too thin for the sample time: K T / Phi = 2.33"),
 ])
 def test_smc_refusals(tmp_path, smc_results, key, value, match):
     r = copy.deepcopy(smc_results)
@@ -181,12 +178,15 @@ def test_file_errors(tmp_path):
     with pytest.raises(InputError, match=r"bad.json: not valid JSON"):
         load_design(bad)
     empty = tmp_path / "empty.json"
-    empty.write_text(json.dumps({"study": "x", "stages": {}}))
-    with pytest.raises(InputError, match=r"holds no design to export.*found top-level keys: stages, study"):
+    empty.write_text(json.dumps({"study": "x"}))
+    with pytest.raises(InputError, match=r"holds no design to export.*found top-level keys: study"):
+        load_design(empty)
+    empty.write_text(json.dumps({"format": "rsea-design-results/1", "stages": {}}))
+    with pytest.raises(InputError, match=r"holds no design to export"):
         load_design(empty)
     r = synthesis_results()
-    del _syn(r)["discrete"]["Q_den"]
-    with pytest.raises(InputError, match=r"stages.synthesis.result.discrete: missing key 'Q_den'"):
+    del _syn(r)["discrete"]["q_den"]
+    with pytest.raises(InputError, match=r"stages.synthesis.result: not a TorqueController .*q_den"):
         load_design(r)
     with pytest.raises(ExportError, match=r"controller 'smc' asked for, but the file holds no SMC"):
         load_design(synthesis_results(), controller="smc")
