@@ -229,8 +229,8 @@ def _check_pid(fw: DiscreteController, pid: PidGains, where: str) -> None:
         if not (math.isfinite(disc) and math.isfinite(cont)):
             continue
         if abs(disc - cont) > 1e-9 * max(1.0, abs(cont)):
-            raise InputError(f"{where}.discrete.pid.{label}: found {disc:g}, but pid (K_P "
-                             f"{pid.KP:g}, K_I {pid.KI:g}, K_D {pid.KD:g}) gives {cont:g} at T = "
+            raise InputError(f"{where}.discrete.pid.{label}: found {disc:g}, but pid gives "
+                             f"{cont:g} (K_P {pid.KP:g}, K_I {pid.KI:g}, K_D {pid.KD:g}) at T = "
                              f"{ts:g} s; expected the same gain (the discrete PID is compared with "
                              "the continuous one, not believed)")
 

@@ -146,6 +146,7 @@ def test_q_z_not_a_discretization_of_q_s_is_refused(tmp_path):
     r = synthesis_results()
     _syn(r)["q_den"] = [1.0, 70.5, 900.0]      # Q(s) changed, Q(z) kept
     _syn(r)["q_num"] = [900.0]
+    _syn(r)["verification"]["margin_w_db"] = "nan"
     with pytest.raises(ExportError, match=r"Q\(z\) differs from Q\(s\) by .* dB"):
         export_results(r, tmp_path / "g.h")
 
@@ -282,7 +283,7 @@ def test_export_imports_no_name_from_the_file():
 
     r = synthesis_results()
     r["stages"]["synthesis"]["type"] = "this:Zen"
-    r["stages"]["synthesis"]["result"]["type"] = "this"
     sys.modules.pop("this", None)
-    load_design(r)
+    with pytest.raises(InputError, match=r"stages\.synthesis\.type: unknown result type 'this:Zen'"):
+        load_design(r)
     assert "this" not in sys.modules

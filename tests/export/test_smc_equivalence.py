@@ -24,8 +24,10 @@ gait = pytest.importorskip("rsea_design.smc.gait")
 def test_step_equals_the_smc_stage_loop(sign_width, atol):
     results = paper_smc_results()
     res = results["stages"]["smc"]["result"]
-    results["config"]["smc"] = {"controller": {"speed_filter_hz": 50.0, "knee_accel_filter_hz": 30.0,
-                                               "sign_width_rad_s": sign_width}}
+    T0 = res["sample_time_s"]       # the SMC stage's filter poles exp(-2 pi f T) (simulate.py)
+    res.update(speed_filter_a=float(np.exp(-2 * np.pi * 50.0 * T0)),
+               knee_accel_filter_a=float(np.exp(-2 * np.pi * 30.0 * T0)),
+               sign_width_rad_s=sign_width)
     d = load_design(results)
     T, n = d.sample_time_s, 3000
     t = np.arange(n) * T
@@ -77,7 +79,7 @@ def test_torque_loop_step_equals_the_bench_firmware():
     t = np.arange(n) * d.sample_time_s
     tau_d = np.sin(2 * np.pi * t)                                   # [TMECH12] test signal
     log = sim.simulate_torque_loop(p, tau_d=tau_d, pid=(d.pid_kp, d.pid_ki_per_s, d.pid_kd_s),
-                                   q=(syn["discrete"]["Q_num"], syn["discrete"]["Q_den"]))
+                                   q=(syn["discrete"]["q_num"], syn["discrete"]["q_den"]))
     defl = log["tau_o"] / (d.n_spur * d.spring_k_Nm_per_rad)      # tau_O = N_S k x
     zeros = np.zeros(n)
     tr = Trajectory("bench", t, log["theta_m"], log["theta_h"], defl, tau_d, zeros, zeros, zeros,
