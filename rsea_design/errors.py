@@ -80,3 +80,9 @@ def did_you_mean(word: str, candidates) -> str:
     """``" (did you mean 'x'?)"`` when a close match exists, else ``""``."""
     m = close_matches(word, candidates, n=1)
     return f" (did you mean '{m[0]}'?)" if m else ""
+
+
+class DesignWarning(UserWarning):
+    """A design that runs but that a user must look at: an unstable sampled loop, a Monte Carlo
+    below 100 % stable, a saturated motor, a margin short of its target, an optimizer at a
+    bound, FRFs without a pointwise check. Stage warnings, the report's summary, stderr."""

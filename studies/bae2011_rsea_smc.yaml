@@ -9,8 +9,8 @@ actuator:
 
 smc:
   gait:
-    file: data/real/gait/gaitprint/healthy_young.csv
-    held_out_file: data/real/gait/gaitprint/healthy_middle.csv
+    file: ../data/real/gait/gaitprint/healthy_young.csv
+    held_out_file: ../data/real/gait/gaitprint/healthy_middle.csv
     side: rt
     duration_s: 15.0          # 13 strides of the young walk; metrics after skip_s
     skip_s: 1.0

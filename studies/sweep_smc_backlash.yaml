@@ -15,7 +15,7 @@ actuator:
   type: rsea
   params: bae2011_rsea
 smc:
-  gait: {file: data/real/gait/gaitprint/healthy_young.csv, held_out_file: null, side: rt, duration_s: 15.0,
+  gait: {file: ../data/real/gait/gaitprint/healthy_young.csv, held_out_file: null, side: rt, duration_s: 15.0,
     skip_s: 1.0, body_mass_kg: 66.3, grf_fraction: 0.05}
   desired:
     method: profile
@@ -42,7 +42,7 @@ sweep:
     smc.rig.backlash_rad: [0.0043633, 0.0087266, 0.0174533]   # 0.25, 0.5, 1 deg
     smc.rig.output_inertia_kg_m2: [2.0e-4, 5.0e-4, 1.0e-3]
     smc.rig.gear_damping_ratio: [0.1, 0.5]
-    smc.gait.file: [data/real/gait/gaitprint/healthy_young.csv, data/real/gait/gaitprint/healthy_middle.csv]
+    smc.gait.file: [../data/real/gait/gaitprint/healthy_young.csv, ../data/real/gait/gaitprint/healthy_middle.csv]
 executor:
   kind: local
   max_workers: 2

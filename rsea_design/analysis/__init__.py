@@ -2,7 +2,7 @@
 
 from .discrete import DiscreteCheck, discrete_check, discrete_loop, loop_design
 from .montecarlo import DEFAULT_RANGES, RobustnessReport, monte_carlo, run_sample, sample_jobs
-from .plant import WormPlant, worm_plant
+from .plant import PlantWarning, WormPlant, worm_plant
 
-__all__ = ["DEFAULT_RANGES", "DiscreteCheck", "RobustnessReport", "WormPlant", "discrete_check",
+__all__ = ["PlantWarning", "DEFAULT_RANGES", "DiscreteCheck", "RobustnessReport", "WormPlant", "discrete_check",
            "discrete_loop", "loop_design", "monte_carlo", "run_sample", "sample_jobs", "worm_plant"]

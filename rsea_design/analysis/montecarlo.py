@@ -153,7 +153,7 @@ def run_sample(job: dict, divergence_Nm: float = 5.0) -> dict:
 def monte_carlo(pid, q_z, n_samples: int = 200, seed: int = 0,
                 ranges: dict[str, tuple[float, float]] | None = None, executor: str = "local",
                 max_workers: int = 1, address: str | None = None, sine_s: float = 2.0,
-                walking_s: float = 4.0) -> RobustnessReport:
+                walking_s: float = 4.0, params_name: str = "kong2012_crsea") -> RobustnessReport:
     """Monte Carlo of PID + discrete Q on the bench (see the module docstring).
 
     Parameters
@@ -168,10 +168,12 @@ def monte_carlo(pid, q_z, n_samples: int = 200, seed: int = 0,
         ``friction_scale``).
     executor, max_workers, address
         Passed to :func:`rsea_design.study.executor.run_jobs` (``"local"`` or ``"dask"``).
+    params_name : str
+        The cRSEA parameter set (a shipped name or a YAML path) of the bench's actuator.
     """
     from ..study.executor import run_jobs
 
-    jobs = sample_jobs(pid, q_z, n_samples, seed, ranges, sine_s, walking_s)
+    jobs = sample_jobs(pid, q_z, n_samples, seed, ranges, sine_s, walking_s, params_name)
     t0 = time.perf_counter()
     res = run_jobs(run_sample, jobs, executor=executor, max_workers=max_workers, address=address)
     wall = time.perf_counter() - t0

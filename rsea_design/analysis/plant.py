@@ -10,12 +10,20 @@ the synthesis, the Monte Carlo range, the export's stability check).
 
 Without an inertia identification the plant is the parameter set's
 ``worm_friction_mu`` (0 for ``kong2012_crsea``: the ideal worm).
+
+The frictionless worm (A = N_W) gives the smallest effective inertia the model
+explains, I_E = I_ww/N_W^2 + I_M. An identified inertia below it within one
+standard error is that plant: mu = 0, with a note (a :class:`PlantWarning`). One
+further below, or a parameter set whose ``extended_inertia_kg_m2`` disagrees with
+I_ww/N_W^2 + I_M, is refused naming the parameter-set file, its keys and what to
+change.
 """
 
 from __future__ import annotations
 
 import dataclasses
 import math
+import warnings
 
 from ..errors import ConfigError
 from ..results import Result
@@ -23,6 +31,14 @@ from ..results import Result
 #: width of the worm-friction range above the plant's mu when the study gives none: friction
 #: rises with load, cold lubricant and wear; a lower mu than identified is not expected
 DEFAULT_MU_SPAN = 0.1
+
+#: relative tolerance of I_E = I_ww/N_W^2 + I_M in a parameter set (the shipped sets agree to
+#: 4 digits: kong2012_crsea 4.255e-4 printed against 4.2551e-4 computed)
+IE_CONSISTENCY_RTOL = 0.01
+
+
+class PlantWarning(UserWarning):
+    """A note on the verification plant (e.g. an identified inertia at the ideal worm's)."""
 
 
 @dataclasses.dataclass(frozen=True)
@@ -44,6 +60,8 @@ class WormPlant(Result):
     #: the worm-friction range the checks and the Monte Carlo use, and where it comes from
     mu_range: tuple[float, float]
     mu_range_source: str
+    #: what the plant stage decided and why (e.g. an inertia at I_E within its error: mu = 0)
+    notes: tuple[str, ...] = ()
 
 
 def _mu_at(ie: float, p) -> float:
@@ -55,7 +73,31 @@ def _mu_at(ie: float, p) -> float:
         return 0.0 if ie <= p.extended_inertia_kg_m2 else math.nan
 
 
-def worm_plant(params, inertia_fit=None, mu_range=None, span: float = DEFAULT_MU_SPAN) -> WormPlant:
+def _where(params, params_file) -> str:
+    return f"parameter set {params_file}" if params_file else f"parameter set '{params.name}'"
+
+
+def check_ideal_inertia(params, params_file: str | None = None) -> float:
+    """I_ww/N_W^2 + I_M of a cRSEA parameter set; ConfigError when ``extended_inertia_kg_m2``
+    disagrees by more than :data:`IE_CONSISTENCY_RTOL` (naming the file and the keys).
+
+    >>> from rsea_design.params import load_params
+    >>> round(check_ideal_inertia(load_params("kong2012_crsea")) * 1e4, 4)
+    4.2551
+    """
+    ideal = params.worm_wheel_inertia_kg_m2 / params.n_worm ** 2 + params.motor_inertia_kg_m2
+    ie = params.extended_inertia_kg_m2
+    if not (math.isfinite(ie) and ie > 0 and abs(ie - ideal) <= IE_CONSISTENCY_RTOL * ideal):
+        raise ConfigError(
+            f"{_where(params, params_file)}: values.extended_inertia_kg_m2 = {ie:.6g} kg m^2 "
+            f"disagrees with I_ww/N_W^2 + I_M = {ideal:.6g} kg m^2 (values.worm_wheel_inertia_kg_m2"
+            f" / values.n_worm^2 + values.motor_inertia_kg_m2); expected them equal within "
+            f"{100 * IE_CONSISTENCY_RTOL:g} %: change extended_inertia_kg_m2 or the inertias")
+    return ideal
+
+
+def worm_plant(params, inertia_fit=None, mu_range=None, span: float = DEFAULT_MU_SPAN,
+               params_file: str | None = None, inertia_log: str | None = None) -> WormPlant:
     """The verification plant's worm friction: from ``inertia_fit`` when given, else nominal.
 
     Parameters
@@ -69,6 +111,8 @@ def worm_plant(params, inertia_fit=None, mu_range=None, span: float = DEFAULT_MU
         The study's worm-friction range; default ``(mu, mu + span)``.
     span : float
         Width of the default range.
+    params_file, inertia_log : str, optional
+        Where the parameter set and the inertia log come from (named in errors and notes).
 
     Examples
     --------
@@ -80,6 +124,7 @@ def worm_plant(params, inertia_fit=None, mu_range=None, span: float = DEFAULT_MU
     """
     from ..models.worm import worm_amplification
 
+    notes: list[str] = []
     if not hasattr(params, "worm_angle_rad"):
         raise ConfigError(f"parameter set '{params.name}': not a compact RSEA (model: crsea); the "
                           "worm plant needs the worm geometry")
@@ -98,9 +143,33 @@ def worm_plant(params, inertia_fit=None, mu_range=None, span: float = DEFAULT_MU
                               "effective inertia [kg m^2] (is the input gain known?)")
         from ..models.crsea import worm_friction_from_inertia
 
-        mu = float(worm_friction_from_inertia(ie_meas, params))
-        lo = _mu_at(ie_meas - se, params) if math.isfinite(se) else math.nan
-        hi = _mu_at(ie_meas + se, params) if math.isfinite(se) else math.nan
+        ideal = check_ideal_inertia(params, params_file)
+        log = f" ({inertia_log})" if inertia_log else ""
+        se_ok = math.isfinite(se) and se >= 0
+        if ie_meas < ideal:
+            short = ideal - ie_meas
+            if not (se_ok and short <= se):
+                err_txt = (f" +- {se:.4g} (one standard error)" if se_ok
+                           else " (no standard error)")
+                raise ConfigError(
+                    f"identify.inertia{log}: effective inertia {ie_meas:.6g}{err_txt} kg m^2 is "
+                    f"below the frictionless I_E = I_ww/N_W^2 + I_M = {ideal:.6g} kg m^2 of "
+                    f"{_where(params, params_file)} by {100 * short / ideal:.2f} %: no worm "
+                    f"friction mu >= 0 explains it (A would exceed N_W = {params.n_worm:g}); "
+                    "expected an inertia at or above I_E: if the log is right, lower "
+                    "values.worm_wheel_inertia_kg_m2 or values.motor_inertia_kg_m2 (and "
+                    "values.extended_inertia_kg_m2 with them) in the parameter set to the "
+                    "actuator's, else check identify.inertia.input_gain")
+            mu = 0.0
+            notes.append(
+                f"identify.inertia{log}: effective inertia {ie_meas:.6g} kg m^2 is below the "
+                f"frictionless I_E = {ideal:.6g} kg m^2 of {_where(params, params_file)} by "
+                f"{100 * short / ideal:.3f} %, within one standard error ({se:.4g} kg m^2): "
+                "taken as the ideal worm, mu = 0")
+        else:
+            mu = float(worm_friction_from_inertia(ie_meas, params))
+        lo = _mu_at(ie_meas - se, params) if se_ok else math.nan
+        hi = _mu_at(ie_meas + se, params) if se_ok else math.nan
         src = (f"identified: from the effective inertia {ie_meas:.5g} kg m^2 of identify.inertia and "
                f"the I_ww, I_M and worm geometry (phi, r_ww/r_wg) of parameter set {params.name}")
         ident = True
@@ -113,10 +182,13 @@ def worm_plant(params, inertia_fit=None, mu_range=None, span: float = DEFAULT_MU
         rsrc = f"from the plant's mu up by {span:g}"
     if not (0 <= rng[0] <= rng[1]):
         raise ConfigError(f"worm friction range: found {rng}, expected 0 <= lo <= hi")
-    return WormPlant(
+    out = WormPlant(
         worm_friction_mu=mu, worm_friction_mu_low=float(lo), worm_friction_mu_high=float(hi),
         worm_amplification=a,
         effective_inertia_kg_m2=params.worm_wheel_inertia_kg_m2 / (params.n_worm * a)
         + params.motor_inertia_kg_m2 if not ident else ie_meas,
         stderr_effective_inertia_kg_m2=se, ideal_effective_inertia_kg_m2=params.extended_inertia_kg_m2,
-        identified=ident, source=src, mu_range=rng, mu_range_source=rsrc)
+        identified=ident, source=src, mu_range=rng, mu_range_source=rsrc, notes=tuple(notes))
+    for n in notes:
+        warnings.warn(n, PlantWarning, stacklevel=2)
+    return out

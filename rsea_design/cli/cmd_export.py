@@ -64,6 +64,35 @@ def register(subparsers) -> None:
     p.set_defaults(func=run)
 
 
+def stored_params(results: str) -> str | None:
+    """The parameter-set file a results.json names (``config.actuator.params``), resolved
+    against results.json's own folder (the one path rule); None for a shipped set's name or
+    another kind of RESULTS (export then finds the set as before)."""
+    import json
+    from pathlib import Path
+
+    from ..params import available_params
+    from ..study.runner import RESULTS_FORMAT, resolve_stored_path
+
+    p = Path(results)
+    p = p / "results.json" if p.is_dir() else p
+    try:
+        doc = json.loads(p.read_text(encoding="utf-8"))
+    except (OSError, ValueError, RecursionError):
+        return None                      # export_results names the problem
+    if not isinstance(doc, dict) or doc.get("format") != RESULTS_FORMAT:
+        return None
+    act = (doc.get("config") or {}).get("actuator") if isinstance(doc.get("config"), dict) else None
+    value = act.get("params") if isinstance(act, dict) else None
+    if not isinstance(value, str) or value in available_params() or len(value) > 4096:
+        return None
+    ident = p.parent / "params_identified.yaml"
+    if "smc" in (doc.get("stages") or {}) and ident.is_file() and "exported" in doc \
+            and "params_identified.yaml" in doc.get("exported", []):
+        return str(ident)                 # the identified set the SMC used
+    return str(resolve_stored_path(value, p.parent))
+
+
 def run(args) -> int:
     from ..errors import ExportError
     from ..export import export_results, load_design, trajectory_from_log
@@ -73,6 +102,8 @@ def run(args) -> int:
 
     for flag in ("--header", "--source"):
         refuse_overwriting_inputs(getattr(args, flag[2:]), [args.results, *(args.log or [])], flag)
+    if args.params is None:
+        args.params = stored_params(args.results)
     trajs = None
     if args.log:
         from ..io import read_log

@@ -21,8 +21,16 @@ Output folder ``DIR``:
   synthesized loop's largest |z| at that mu and over the range); ``provenance`` holds ``toolkit_version``,
   ``config_hash`` (of the validated config with every input path replaced by
   its file's SHA-256, so it does not depend on where the files live),
-  ``study_file``, ``inputs`` (file -> SHA-256, paths relative to the study
-  file) and ``python``.
+  ``study_file``, ``inputs`` (file -> SHA-256) and ``python``; ``warnings`` lists what a
+  user must look at (``"<stage>: <warning>"``: an unstable sampled loop, a Monte Carlo
+  below 100 % stable, a saturated motor, a margin short of its target, an optimizer at a
+  bound, FRFs without a pointwise check, a refused export), also printed on stderr.
+
+  One path rule: a relative path is relative to the file that names it. The study's
+  paths are relative to the study file; the paths results.json stores (``config``,
+  ``provenance.inputs``, ``provenance.study_file``) are relative to results.json's own
+  folder (a shipped file: ``<rsea-design>/...``), so the output folder can be read from
+  any working directory.
 - ``DIR/figures/*.png``, ``*.svg`` and ``DIR/report.html``: see :mod:`rsea_design.report`.
 - the firmware header named in the ``export`` section, when the study has one.
 - ``DIR/.cache/``: stage records keyed by the hash of their inputs (see :mod:`.cache`);
@@ -48,7 +56,7 @@ from ..errors import ConfigError, RseaError
 from ..io import atomic_write
 from ..results import Result
 from .cache import CacheEntryWarning, ResultCache, file_hash, make_record, rebuild
-from .schema import canonical_hash, load_study
+from .schema import StudyConfig, canonical_hash, load_study, validate_study
 
 RESULTS_FORMAT = "rsea-design-results/1"
 
@@ -155,28 +163,52 @@ def _portable(data: Any, file_hashes: dict[str, str]) -> Any:
 
 
 def _relative(path: str, base: Path) -> str:
-    """``path`` relative to the study folder (or its parent), else to the toolkit, else absolute."""
+    """``path`` as results.json stores it: a file of the toolkit as ``<rsea-design>/...``,
+    else relative to ``base`` (the folder of results.json), else absolute."""
     import os
 
     p, b = Path(path).resolve(), base.resolve()
-    if p.is_relative_to(b.parent):
-        return os.path.relpath(p, b)
     toolkit = Path(__file__).resolve().parents[2]
-    try:
+    if p.is_relative_to(toolkit) and not b.is_relative_to(toolkit):
         return f"<rsea-design>/{p.relative_to(toolkit)}"
-    except ValueError:
+    try:
+        return os.path.relpath(p, b)
+    except ValueError:            # another drive (Windows)
         return str(p)
 
 
-def run_study(path: str | Path, out_dir: str | Path, force: bool = False, quiet: bool = False,
-              progress: bool | None = None, cache_dir: str | Path | None = None,
-              stages=None) -> StudyRun:
+def resolve_stored_path(value: str, results_dir: str | Path) -> Path:
+    """A path that results.json stores (see :func:`_relative`) as an absolute path."""
+    if value.startswith("<rsea-design>/"):
+        return Path(__file__).resolve().parents[2] / value[len("<rsea-design>/"):]
+    p = Path(value)
+    return p if p.is_absolute() else (Path(results_dir) / p).resolve()
+
+
+#: warning categories that go into results.json's ``warnings`` and onto stderr
+_USER_WARNINGS = ("DesignWarning", "PlantWarning", "WeightFitWarning", "InertiaFitWarning")
+
+
+def _user_warnings(records: dict[str, dict]) -> list[str]:
+    out = []
+    for name, rec in records.items():
+        for w in rec.get("warnings") or []:
+            if str(w).split(":", 1)[0] in _USER_WARNINGS:
+                out.append(f"{name}: {w}")
+    return out
+
+
+def run_study(path: "str | Path | StudyConfig", out_dir: str | Path, force: bool = False,
+              quiet: bool = False, progress: bool | None = None,
+              cache_dir: str | Path | None = None, stages=None) -> StudyRun:
     """Run the study ``path`` into ``out_dir``.
 
     Parameters
     ----------
-    path : str or Path
-        The study YAML (validated before anything runs or is written).
+    path : str, Path or StudyConfig
+        The study YAML (validated before anything runs or is written), or a config made in
+        memory: a :class:`StudyConfig` from :func:`~rsea_design.study.schema.validate_study`
+        (its relative paths resolved against the ``base_dir`` given there), re-validated here.
     out_dir : str or Path
         Output folder (created).
     force : bool
@@ -204,8 +236,17 @@ def run_study(path: str | Path, out_dir: str | Path, force: bool = False, quiet:
     """
     from .stages import STAGES, StageContext
 
-    path = Path(path)
-    cfg = load_study(path)
+    if isinstance(path, StudyConfig):
+        base = Path(path.smc_base_dir).resolve()
+        name = f"<in-memory study '{path.name or 'study'}'>"
+        # the dependency checks and path resolution of a file, on what the caller set
+        cfg = validate_study(path.model_dump(mode="json", exclude_unset=True), name, base)
+        path = base / f"{cfg.name}.yaml"       # names the study in messages; need not exist
+        in_memory = True
+    else:
+        path = Path(path)
+        cfg = load_study(path)
+        in_memory = False
     registry = list(STAGES if stages is None else stages)
     active = [s for s in registry if s.present(cfg)]
     from .stages import api_missing
@@ -219,7 +260,6 @@ def run_study(path: str | Path, out_dir: str | Path, force: bool = False, quiet:
     if out.exists() and not out.is_dir():
         raise ConfigError(f"--out {out}: exists and is not a folder")
     prog = Progress(progress, quiet)
-    study_dir = path.resolve().parent
 
     # hash the input files once
     file_hashes: dict[str, str] = {}
@@ -292,12 +332,13 @@ def run_study(path: str | Path, out_dir: str | Path, force: bool = False, quiet:
         "provenance": {
             "toolkit_version": __version__,
             "config_hash": canonical_hash(_portable(config_dump, file_hashes)),
-            "study_file": path.name,
-            "inputs": {_relative(f, study_dir): h for f, h in sorted(inputs.items())},
+            "study_file": None if in_memory else _relative(str(path), out),
+            "inputs": {_relative(f, out): h for f, h in sorted(inputs.items())},
             "python": platform.python_version(),
         },
-        "config": _portable_paths(config_dump, file_hashes, study_dir),
+        "config": _portable_paths(config_dump, file_hashes, out),
         "stages": {n: {k: v for k, v in r.items() if k != "result_obj"} for n, r in records.items()},
+        "warnings": _user_warnings(records),
     }
     results_path = out / "results.json"
     atomic_write(results_path, json.dumps(doc, indent=1, allow_nan=False))
@@ -316,6 +357,8 @@ def run_study(path: str | Path, out_dir: str | Path, force: bool = False, quiet:
         key = canonical_hash({"results": canonical_hash(computed), "export": doc["config"]["export"],
                               "code": code, "force": False})
         step = None if force else cache.get_step("export", key, out)
+        if step is not None and step.get("refused") is not None:
+            step = None     # a refusal is never replayed: it may depend on a file since changed
         if step is not None:
             prog.line("export (cached)")
         else:
@@ -334,6 +377,7 @@ def run_study(path: str | Path, out_dir: str | Path, force: bool = False, quiet:
         if step["refused"] is not None:
             refused = step["refused"]
             doc["export_refused"] = refused
+            doc["warnings"].append(f"export: refused, no header written: {refused}")
         else:
             exported = [out / n for n in step["files"]]
             doc["exported"] = list(step["files"])
@@ -343,6 +387,9 @@ def run_study(path: str | Path, out_dir: str | Path, force: bool = False, quiet:
                 prog.line(f"wrote {p}")
         atomic_write(results_path, json.dumps(doc, indent=1, allow_nan=False))
 
+    if not quiet:
+        for w in doc["warnings"]:
+            print(f"rsea-design run: warning: {w}", file=sys.stderr, flush=True)
     report_path = None
     figures: list[Path] = []
     if cfg.report is not None:

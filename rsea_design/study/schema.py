@@ -207,9 +207,15 @@ class UncertaintySection(_Section):
 
 
 class PidSection(_Section):
-    """PID gains: by pole placement from K_P or K_D (the paper), or given."""
+    """PID gains: by pole placement from K_P or K_D (the paper), given, or optimized.
 
-    method: Literal["poles", "fixed"] = "poles"
+    ``optimize`` (``rsea-design synthesize --pid optimize``): the widest closed-loop
+    bandwidth under damping, high-frequency gain and the motor's continuous torque for a
+    1 Hz, 1 N m sine, verified on the sampled loop of the study's plant (the identified
+    worm friction when the study identifies the inertia).
+    """
+
+    method: Literal["poles", "fixed", "optimize"] = "poles"
     poles_rad_s: tuple[PositiveFloat, PositiveFloat] = (10.0, 10.0)
     kp: float | None = Field(5.0, allow_inf_nan=False, description="K_P [1]")
     kd_s: PositiveFloat | None = Field(None, description="K_D [s]")
@@ -220,6 +226,10 @@ class PidSection(_Section):
         if self.method == "fixed":
             if None in (self.kp, self.kd_s, self.ki_per_s):
                 raise ValueError("method 'fixed' needs kp, kd_s and ki_per_s")
+        elif self.method == "optimize":
+            given = [k for k in ("kp", "kd_s", "ki_per_s", "poles_rad_s") if k in self.model_fields_set]
+            if given:
+                raise ValueError(f"method 'optimize' chooses the gains itself; drop {', '.join(given)}")
         elif self.kd_s is not None and "kp" in self.model_fields_set and self.kp is not None:
             raise ValueError("method 'poles' takes one of kp and kd_s, found both")
         return self
@@ -520,25 +530,39 @@ def _validate_smc(path: Path, raw: Any, base_dir: Path):
     for key in ("file", "held_out_file"):
         name = getattr(smc.gait, key, None)
         if name is not None and smc_gait_path(name, base_dir) is None:
-            raise ConfigError(f"{path}: smc.gait.{key}: file not found: {name} (looked next to the "
-                              f"study file, in {base_dir.resolve()}, and its parent folder)")
+            raise ConfigError(f"{path}: smc.gait.{key}: file not found: {name} (looked for "
+                              f"{(Path(base_dir) / str(name)).resolve()}; paths are relative to "
+                              "the study file's folder)")
     return smc
 
 
-def smc_gait_path(name: str, base_dir: Path) -> Path | None:
-    """A gait path of the smc section, resolved as the smc package resolves it (None: missing).
+def _absolute_gait(raw: Any, base_dir: Path) -> Any:
+    """The raw ``smc`` section with its gait paths resolved against the study folder (so that
+    no later reader resolves them by another rule, e.g. against the working directory)."""
+    if not isinstance(raw, dict) or not isinstance(raw.get("gait"), dict):
+        return raw
+    gait = dict(raw["gait"])
+    for key in ("file", "held_out_file"):
+        if isinstance(gait.get(key), str):
+            p = smc_gait_path(gait[key], base_dir)
+            if p is not None:
+                gait[key] = str(p)
+    return {**raw, "gait": gait}
 
-    Relative paths are tried next to the study file, then in its parent folder
-    (a study in ``studies/`` naming ``data/...``).
+
+def smc_gait_path(name: str, base_dir: Path) -> Path | None:
+    """A gait path of the smc section, resolved by the one path rule (None: missing).
+
+    A relative path is relative to the folder of the file that names it (the study file),
+    as every other input path of a study.
     """
     if not isinstance(name, str) or len(name) > 4096 or "\x00" in name:
         return None
     try:
         p = Path(name).expanduser()
-        cands = [p] if p.is_absolute() else [base_dir / p, base_dir.parent / p]
-        for c in cands:
-            if c.is_file():
-                return c.resolve()
+        c = p if p.is_absolute() else Path(base_dir) / p
+        if c.is_file():
+            return c.resolve()
     except (OSError, ValueError, RuntimeError):   # a name too long, a loop of links
         return None
     return None
@@ -715,6 +739,8 @@ def validate_study(raw: dict, path: str | Path, base_dir: str | Path | None = No
         cfg._base_dir = str(base.resolve())
     if cfg.smc is not None:
         smc = _validate_smc(path, cfg.smc, base)
+        cfg = cfg.model_copy(update={"smc": _absolute_gait(cfg.smc, base)})
+        cfg._base_dir = str(base.resolve())
         if smc.controller.uncertainty.source == "identification":
             fr = cfg.identify.friction if cfg.identify is not None else None
             if fr is None or not fr.use_in_design:

@@ -10,14 +10,16 @@ from __future__ import annotations
 
 import dataclasses
 import importlib
+import math
+import warnings
 from pathlib import Path
 from typing import Any, Callable
 
 import numpy as np
 
-from ..errors import ConfigError
+from ..errors import ConfigError, DesignWarning
 from ..results import Result
-from .schema import StudyConfig, section_data
+from .schema import PidSection, StudyConfig, section_data
 
 # ---------------------------------------------------------------------------------------------
 # the registry
@@ -150,11 +152,16 @@ def _sub(name: str, sub: str):
     return f
 
 
-def _params_file(cfg: StudyConfig) -> list[str]:
+def params_path(cfg: StudyConfig) -> str:
+    """The file of the study's parameter set (a shipped set's file in ``data/params``)."""
     from ..params import PARAMS_DIR, available_params
 
     p = cfg.actuator.params
-    return [str((PARAMS_DIR / f"{p}.yaml").resolve())] if p in available_params() else [p]
+    return str((PARAMS_DIR / f"{p}.yaml").resolve()) if p in available_params() else p
+
+
+def _params_file(cfg: StudyConfig) -> list[str]:
+    return [params_path(cfg)]
 
 
 def run_actuator(ctx: StageContext) -> Result:
@@ -209,8 +216,10 @@ def run_plant(ctx: StageContext) -> Result:
     """
     mc = ctx.cfg.analysis.monte_carlo if ctx.cfg.analysis is not None else None
     rng = tuple(mc.worm_friction_mu) if mc is not None and mc.worm_friction_mu is not None else None
-    return _api("rsea_design.analysis:worm_plant")(ctx.need("actuator"),
-                                                   ctx.upstream.get("identify.inertia"), rng)
+    inertia = ctx.cfg.identify.inertia if ctx.cfg.identify is not None else None
+    return _api("rsea_design.analysis:worm_plant")(
+        ctx.need("actuator"), ctx.upstream.get("identify.inertia"), rng,
+        params_file=params_path(ctx.cfg), inertia_log=inertia.log if inertia is not None else None)
 
 
 def _mu_range(ctx: StageContext) -> tuple[float, float]:
@@ -234,10 +243,25 @@ def run_discrete_check(ctx: StageContext) -> Result:
 
     ctl = ctx.need("synthesis")
     plant = ctx.need("plant")
-    return _api("rsea_design.analysis:discrete_check")(
+    chk = _api("rsea_design.analysis:discrete_check")(
         ctx.need("actuator"), default_rig("crsea"), ctl.pid,
         (list(ctl.discrete.q_num), list(ctl.discrete.q_den)), mu_range=_mu_range(ctx), n_mu=11,
         nominal_mu=plant.worm_friction_mu)
+    if not chk.nominal_stable:
+        remedy = ("synthesis.pid.method: optimize designs a PID for this plant"
+                  if ctx.cfg.synthesis.pid.method != "optimize" else
+                  "sample faster or lower synthesis.q_filter bandwidth")
+        warnings.warn(
+            f"the sampled torque loop is UNSTABLE on the study's plant: max |z| = "
+            f"{chk.nominal_max_pole_abs:.4f} at worm friction mu = {chk.nominal_mu:g} "
+            f"({plant.source.split(':')[0]}), T = {chk.ts_s:g} s, K_P {ctl.pid.KP:.4g}, K_I "
+            f"{ctl.pid.KI:.4g}, K_D {ctl.pid.KD:.4g}; export refuses it: {remedy}", DesignWarning)
+    elif not chk.all_stable:
+        warnings.warn(
+            f"the sampled torque loop is unstable for part of the worm-friction range "
+            f"[{chk.mu_grid[0]:g}, {chk.mu_grid[-1]:g}] (stable for mu in [{chk.stable_mu_min:.3g}, "
+            f"{chk.stable_mu_max:.3g}]; max |z| {max(chk.max_pole_abs):.4f})", DesignWarning)
+    return chk
 
 
 def run_analysis(ctx: StageContext) -> Result:
@@ -251,10 +275,17 @@ def run_analysis(ctx: StageContext) -> Result:
     ranges = {"mu": _mu_range(ctx), "ie_scale": tuple(mc.ie_scale),
               "current_lag_s": tuple(mc.current_lag_s), "friction_scale": tuple(mc.friction_scale)}
     ex = ctx.executor()
-    return _api("rsea_design.analysis:monte_carlo")(
+    rep = _api("rsea_design.analysis:monte_carlo")(
         ctl.pid, (list(ctl.discrete.q_num), list(ctl.discrete.q_den)), n_samples=mc.samples,
         seed=mc.seed, ranges=ranges, executor=ex["executor"], max_workers=ex["max_workers"],
-        address=ex.get("address"), sine_s=mc.sine_s, walking_s=mc.walking_s)
+        address=ex.get("address"), sine_s=mc.sine_s, walking_s=mc.walking_s,
+        params_name=params_path(ctx.cfg))
+    if rep.n_stable < rep.n_samples:
+        warnings.warn(f"Monte Carlo: {rep.n_stable}/{rep.n_samples} samples stable "
+                      f"({100 * rep.fraction_stable:.1f} %, below 100 %) over mu in "
+                      f"[{ranges['mu'][0]:g}, {ranges['mu'][1]:g}], I_E error "
+                      f"{ranges['ie_scale'][0]:g}..{ranges['ie_scale'][1]:g}", DesignWarning)
+    return rep
 
 
 def _frfs_for(ctx: StageContext, files) -> list:
@@ -281,26 +312,81 @@ def _weight(ctx: StageContext):
     return ctx.need("uncertainty")
 
 
-def _pid(ctx: StageContext):
-    sec = ctx.cfg.synthesis.pid
+#: the test signal of ``pid: optimize`` (study and ``synthesize --pid optimize``): 1 Hz, 1 N m
+#: sine for 1 s at 1 kHz, the motor's continuous-torque limit is checked against it
+PID_TEST_SINE_S = 1.0
+
+
+def design_pid(sec: PidSection, params, ts_s: float = 0.001, verify_mu: float | None = None):
+    """The PID gains of a ``synthesis.pid`` section (the study's and the CLI's one function).
+
+    ``poles``: pole placement from K_P or K_D; ``fixed``: as given; ``optimize``: the
+    widest bandwidth under limits, verified on the sampled loop of the bench rig at
+    ``ts_s`` with worm friction ``verify_mu`` (the study's plant; default the rig's).
+    """
+    PidGains = _api("rsea_design.synthesis.closed_loop:PidGains")
     if sec.method == "fixed":
-        return _api("rsea_design.synthesis.closed_loop:PidGains")(
-            KP=float(sec.kp), KI=float(sec.ki_per_s), KD=float(sec.kd_s))
-    params = ctx.need("actuator")
+        return PidGains(KP=float(sec.kp), KI=float(sec.ki_per_s), KD=float(sec.kd_s))
+    if sec.method == "optimize":
+        from ..bench import default_rig
+
+        rig = dataclasses.replace(default_rig("crsea"), sample_time_s=float(ts_s))
+        t = np.arange(int(round(PID_TEST_SINE_S / ts_s))) * ts_s
+        d = _api("rsea_design.synthesis.pid:optimize_pid")(
+            np.sin(2 * np.pi * t), t, params, rig=rig, verify_mu=verify_mu)
+        cap = d.natural_frequency_cap_rad_s
+        if math.isfinite(cap) and d.natural_frequency_rad_s >= 0.999 * cap:
+            warnings.warn(f"synthesis.pid: the optimizer stopped at its bound: natural frequency "
+                          f"{d.natural_frequency_rad_s:.4g} rad/s = the cap {cap:.4g} rad/s (the "
+                          f"sampled loop at mu = {d.discrete_check_mu:g} limits it)", DesignWarning)
+        return d.pid
     kw = {"kd": sec.kd_s} if sec.kd_s is not None else {"kp": sec.kp}
     return _api("rsea_design.synthesis.pid:pid_from_poles")(
         sec.poles_rad_s[0], sec.poles_rad_s[1], n_spur=params.n_spur, n_worm=params.n_worm, **kw)
 
 
+def _pid(ctx: StageContext):
+    plant = ctx.upstream.get("plant")
+    return design_pid(ctx.cfg.synthesis.pid, ctx.need("actuator"),
+                      ctx.cfg.synthesis.discretization.sample_time_s,
+                      plant.worm_friction_mu if plant is not None else None)
+
+
+#: a verified margin may fall short of its target by this much before the study warns [dB]
+MARGIN_SHORTFALL_DB = 0.01
+
+
 def _synthesis(ctx: StageContext, paper: bool) -> Result:
     sec = ctx.cfg.synthesis
-    frfs = ctx.upstream["identify.frf"].to_frfs() if "identify.frf" in ctx.upstream else None
+    if "identify.frf" in ctx.upstream:
+        frfs = ctx.upstream["identify.frf"].to_frfs()
+    elif ctx.cfg.uncertainty is not None and ctx.cfg.uncertainty.frfs:   # the README's key
+        frfs = _frfs_for(ctx, ctx.cfg.uncertainty.frfs)
+    else:
+        frfs = None
     q = sec.q_filter
-    return _api("rsea_design.synthesis.qfilter:design_torque_controller")(
+    ctl = _api("rsea_design.synthesis.qfilter:design_torque_controller")(
         _weight(ctx), frfs, _pid(ctx), order=q.order, margin_db=q.margin_db,
         use_paper_q=paper or q.source == "paper", ts=sec.discretization.sample_time_s,
         method=sec.discretization.method, band_rad_s=tuple(q.band_rad_s),
         max_q_peak_db=q.max_q_peak_db, n_starts=q.starts)
+    what = "synthesis.paper_q" if paper else "synthesis"
+    if not frfs:
+        warnings.warn(f"{what}: no measured FRFs: the margin is checked against W(s) only, with no "
+                      "pointwise check (give identify.frf or uncertainty.frfs)", DesignWarning)
+    if ctl.margin_db < ctl.margin_target_db - MARGIN_SHORTFALL_DB:
+        warnings.warn(f"{what}: verified margin {ctl.margin_db:.2f} dB at {ctl.margin_at_rad_s:.4g} "
+                      f"rad/s is short of the target {ctl.margin_target_db:.2f} dB by "
+                      f"{ctl.margin_target_db - ctl.margin_db:.2f} dB", DesignWarning)
+    if not paper and q.source == "optimize" and ctl.q_bandwidth_rad_s >= 0.99 * q.band_rad_s[1]:
+        warnings.warn(f"{what}: the Q optimizer stopped at its bound: bandwidth "
+                      f"{ctl.q_bandwidth_rad_s:.4g} rad/s at the top of synthesis.q_filter."
+                      f"band_rad_s = {list(q.band_rad_s)}", DesignWarning)
+    if "lower bound" in ctl.verification.closed_loop_bandwidth_source:
+        warnings.warn(f"{what}: closed-loop bandwidth {ctl.closed_loop_bandwidth_rad_s:.4g} rad/s "
+                      "is a lower bound (no -3 dB crossing: "
+                      f"{ctl.verification.closed_loop_bandwidth_source})", DesignWarning)
+    return ctl
 
 
 def run_synthesis(ctx: StageContext) -> Result:
@@ -486,7 +572,9 @@ def _discrete_check_section(cfg: StudyConfig):
 
 
 def _SYNTH_NEEDS(cfg: StudyConfig) -> tuple[str, ...]:
-    return ("actuator", "identify.frf") + (() if cfg.synthesis.uncertainty else ("uncertainty",))
+    plant = ("plant",) if cfg.synthesis.pid.method == "optimize" and _plant_present(cfg) else ()
+    return (("actuator", "identify.frf") + (() if cfg.synthesis.uncertainty else ("uncertainty",))
+            + plant)
 
 def run_sweep(ctx: StageContext) -> Result:
     """The sweep grid, one job per point (:func:`rsea_design.study.sweep.run_sweep`)."""
@@ -561,11 +649,14 @@ STAGES: list[Stage] = [
           lambda c: ("actuator",) + (("identify.inertia",) if _identify_present("inertia")(c) else ()),
           _files(), run_plant, ("rsea_design.analysis:worm_plant",)),
     Stage("synthesis", _synth_present(False), _sec("synthesis"), _SYNTH_NEEDS,
-          _files(lambda c: c.synthesis.uncertainty), run_synthesis,
+          _files(lambda c: c.synthesis.uncertainty,
+                 lambda c: c.uncertainty.frfs if c.uncertainty is not None else None), run_synthesis,
           ("rsea_design.synthesis.qfilter:design_torque_controller",
            "rsea_design.synthesis.pid:pid_from_poles")),
     Stage("synthesis.paper_q", _synth_present(True), _sec("synthesis"), _SYNTH_NEEDS,
-          _files(lambda c: c.synthesis.uncertainty), run_synthesis_paper_q,
+          _files(lambda c: c.synthesis.uncertainty,
+                 lambda c: c.uncertainty.frfs if c.uncertainty is not None else None),
+          run_synthesis_paper_q,
           ("rsea_design.synthesis.qfilter:design_torque_controller",)),
     Stage("discrete_check", lambda c: _synth_present(False)(c) and _plant_present(c),
           _discrete_check_section, ("actuator", "plant", "synthesis"), _files(), run_discrete_check,
@@ -612,6 +703,8 @@ def run_export(cfg: StudyConfig, results_path: Path, out_dir: Path, results: dic
     if eff is not None:
         params = atomic_write(out_dir / "params_identified.yaml", _params_yaml(eff))
         extra.append(params)
+    elif cfg.actuator is not None:
+        params = params_path(cfg)          # absolute: the export does not resolve it again
     rep = export_results(results_path, out_dir / sec.header,
                          (out_dir / sec.source) if sec.source else None, sec.precision,
                          sec.verify, controller=controller,

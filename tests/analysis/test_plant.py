@@ -56,7 +56,9 @@ def test_nominal_plant_without_identification_and_range_override():
 
 
 def test_bad_inertia_and_bad_params_are_errors():
-    with pytest.raises(ConfigError, match=r"below the frictionless I_E = 0\.0004255 kg m\^2"):
+    with pytest.raises(ConfigError, match=r"below the frictionless I_E = I_ww/N_W\^2 \+ I_M = "
+                                          r"0\.0004255 kg m\^2 of parameter set 'kong2012_crsea' "
+                                          r"by 10\.00 %.*lower values\.worm_wheel_inertia_kg_m2"):
         worm_plant(P, _Fit(P.extended_inertia_kg_m2 * 0.9, 1e-6))
     with pytest.raises(ConfigError, match=r"IE_kg_m2 = nan: expected a positive effective inertia"):
         worm_plant(P, _Fit(math.nan, math.nan))
@@ -90,3 +92,34 @@ def test_analysis_loop_and_export_loop_are_one_model():
         pa = np.sort_complex(np.linalg.eigvals(discrete_loop(P, rig0, PID, QZ, mu=mu).A))
         pe = np.sort_complex(np.linalg.eigvals(discrete_closed_loop(d, a, _ie(mu)).A))
         assert np.allclose(pa, pe, atol=1e-9)
+
+
+def test_inertia_at_the_ideal_worm_within_its_error_is_mu_zero_with_a_note():
+    # issue 14 failure 1: an identified I_E 0.006 % below I_ww/N_W^2 + I_M with a 1.6 % standard
+    # error is the ideal worm (mu = 0), noted; 10 % below with the same error is refused
+    from rsea_design.analysis import PlantWarning
+    from rsea_design.analysis.plant import check_ideal_inertia
+
+    ideal = check_ideal_inertia(P)
+    # closed form: I_ww / N_W^2 + I_M of the parameter set (4 digits as printed, 1e-12 float)
+    assert ideal == pytest.approx(P.worm_wheel_inertia_kg_m2 / P.n_worm**2 + P.motor_inertia_kg_m2,
+                                  rel=1e-12)
+    ie = ideal * (1 - 6e-5)
+    with pytest.warns(PlantWarning, match=r"within one standard error.*mu = 0"):
+        w = worm_plant(P, _Fit(ie, 0.016 * ie), params_file="/x/my_crsea.yaml",
+                       inertia_log="/x/inertia.csv")
+    assert w.worm_friction_mu == 0.0 and w.identified
+    assert w.worm_amplification == pytest.approx(P.n_worm, rel=1e-9)
+    assert any("parameter set /x/my_crsea.yaml" in n and "/x/inertia.csv" in n for n in w.notes)
+    assert WormPlant.from_json(w.to_json()) == w
+    with pytest.raises(ConfigError, match=r"identify\.inertia \(/x/inertia\.csv\): .* parameter "
+                                          r"set /x/my_crsea\.yaml by 10\.00 %"):
+        worm_plant(P, _Fit(ideal * 0.9, 0.016 * ideal * 0.9), params_file="/x/my_crsea.yaml",
+                   inertia_log="/x/inertia.csv")
+
+
+def test_parameter_set_whose_ie_disagrees_with_its_inertias_is_refused():
+    bad = dataclasses.replace(P, extended_inertia_kg_m2=P.extended_inertia_kg_m2 * 0.9)
+    with pytest.raises(ConfigError, match=r"parameter set /p\.yaml: values\.extended_inertia_kg_m2 = "
+                                          r".* disagrees with I_ww/N_W\^2 \+ I_M"):
+        worm_plant(bad, _Fit(P.extended_inertia_kg_m2, 1e-6), params_file="/p.yaml")

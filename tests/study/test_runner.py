@@ -90,10 +90,12 @@ def test_results_json_provenance_and_round_trip(frf_files):
     doc, results = load_results(out)
     prov = doc["provenance"]
     assert prov["toolkit_version"] == __version__
-    assert set(prov["inputs"]) >= {"dwell.csv", "g0.csv", "g1.csv"}
+    # one path rule: results.json's paths are relative to its own folder (out = study/out)
+    assert set(prov["inputs"]) >= {"../dwell.csv", "../g0.csv", "../g1.csv"}
     assert all(len(h) == 64 for h in prov["inputs"].values())
     assert len(prov["config_hash"]) == 64
-    assert doc["config"]["identify"]["frf"]["logs"] == ["dwell.csv"]  # relative, portable
+    assert doc["config"]["identify"]["frf"]["logs"] == ["../dwell.csv"]  # relative, portable
+    assert (out / prov["study_file"]).resolve() == (d / "study.yaml").resolve()
     for name, res in run.results.items():
         assert results[name] == res, name  # exact JSON round trip
         assert doc["stages"][name]["kind"] == type(res).kind
