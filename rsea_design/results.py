@@ -218,6 +218,7 @@ RESULT_MODULES = (
     "rsea_design.analysis.plant",
     "rsea_design.analysis.discrete",
     "rsea_design.analysis.montecarlo",
+    "rsea_design.analysis.smc_trial",
     "rsea_design.controller.design",
     "rsea_design.smc.design",
     "rsea_design.export.checks",

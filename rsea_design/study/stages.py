@@ -8,6 +8,7 @@ adapters compute nothing themselves.
 
 from __future__ import annotations
 
+import contextlib
 import dataclasses
 import importlib
 import math
@@ -378,10 +379,6 @@ def _synthesis(ctx: StageContext, paper: bool) -> Result:
         warnings.warn(f"{what}: verified margin {ctl.margin_db:.2f} dB at {ctl.margin_at_rad_s:.4g} "
                       f"rad/s is short of the target {ctl.margin_target_db:.2f} dB by "
                       f"{ctl.margin_target_db - ctl.margin_db:.2f} dB", DesignWarning)
-    if not paper and q.source == "optimize" and ctl.q_bandwidth_rad_s >= 0.99 * q.band_rad_s[1]:
-        warnings.warn(f"{what}: the Q optimizer stopped at its bound: bandwidth "
-                      f"{ctl.q_bandwidth_rad_s:.4g} rad/s at the top of synthesis.q_filter."
-                      f"band_rad_s = {list(q.band_rad_s)}", DesignWarning)
     if "lower bound" in ctl.verification.closed_loop_bandwidth_source:
         warnings.warn(f"{what}: closed-loop bandwidth {ctl.closed_loop_bandwidth_rad_s:.4g} rad/s "
                       "is a lower bound (no -3 dB crossing: "
@@ -480,21 +477,18 @@ def _params_yaml(p) -> str:
                           sort_keys=False)
 
 
-def run_smc(ctx: StageContext) -> Result:
-    """Gait-phase boundary layers of the RSEA SMC (``smc.design_smc``) on the study's walk.
-
-    When the study identifies friction (``identify.friction`` with ``use_in_design``),
-    the SMC's model uses the identified a1, a2, a3 and inertia instead of the
-    parameter set's.
-    """
+@contextlib.contextmanager
+def _smc_inputs(ctx: StageContext):
+    """``(SmcConfig, parameter set name or path, gait files)`` of the study's smc section: the
+    identified friction and inertia in the model when the study identifies them (a
+    temporary parameter-set file for the duration of the block)."""
     import tempfile
 
     SmcConfig = _api("rsea_design.smc:SmcConfig")
-    design_smc = _api("rsea_design.smc:design_smc")
     cfg = ctx.cfg
     smc_cfg = SmcConfig.model_validate(cfg.smc)
     gait = _smc_gait_files(cfg)
-    params = smc_cfg.params or (cfg.actuator.params if cfg.actuator else "bae2011_rsea")
+    params = smc_cfg.params or (params_path(cfg) if cfg.actuator else "bae2011_rsea")
     fit = ctx.upstream.get("identify.friction")
     unc = smc_cfg.controller.uncertainty
     if unc.source == "identification":   # the study's schema ensured identify.friction
@@ -502,7 +496,8 @@ def run_smc(ctx: StageContext) -> Result:
             update={"uncertainty": unc.model_copy(update=identified_ranges(fit, unc))})})
     use = fit is not None and _uses_identified_friction(cfg)
     if not use:
-        return design_smc(smc_cfg, params=params, config_path=ctx.study_path, gait_file=gait[0])
+        yield smc_cfg, params, gait
+        return
     from ..params import load_params
 
     base = load_params(params)
@@ -512,8 +507,44 @@ def run_smc(ctx: StageContext) -> Result:
     with tempfile.TemporaryDirectory(prefix="rsea-smc-") as tmp:
         path = Path(tmp) / "identified.yaml"
         path.write_text(_params_yaml(identified_params(base, fit, cfg.name)), encoding="utf-8")
-        smc_cfg = smc_cfg.model_copy(update={"params": str(path)})
-        return design_smc(smc_cfg, params=str(path), config_path=ctx.study_path, gait_file=gait[0])
+        yield smc_cfg.model_copy(update={"params": str(path)}), str(path), gait
+
+
+def run_smc(ctx: StageContext) -> Result:
+    """Gait-phase boundary layers of the RSEA SMC (``smc.design_smc``) on the study's walk.
+
+    When the study identifies friction (``identify.friction`` with ``use_in_design``),
+    the SMC's model uses the identified a1, a2, a3 and inertia instead of the
+    parameter set's.
+    """
+    design_smc = _api("rsea_design.smc:design_smc")
+    with _smc_inputs(ctx) as (smc_cfg, params, gait):
+        return design_smc(smc_cfg, params=params, config_path=ctx.study_path, gait_file=gait[0])
+
+
+def run_smc_evaluation(ctx: StageContext) -> Result:
+    """The SMC design on the design walk and ``smc.gait.held_out_file`` (when given): errors
+    and motor saturation per phase (``analysis.smc_trial.evaluate_smc``); warns when the
+    motor is at its limit for more than 5 % of a trial."""
+    design = ctx.need("smc")
+    cfg = ctx.cfg
+    gait = (cfg.smc or {}).get("gait") or {}
+    with _smc_inputs(ctx) as (smc_cfg, params, files):
+        walks = [("design", files[0])]
+        if gait.get("held_out_file"):
+            walks.append(("held_out", str(gait["held_out_file"])))
+        ev = _api("rsea_design.analysis.smc_trial:evaluate_smc")(design, smc_cfg, params,
+                                                                  ctx.study_path, walks)
+    for t in ev.saturated():
+        warnings.warn(
+            f"smc: the motor is at its {t.torque_limit_Nm:g} N m limit for "
+            f"{100 * t.saturated_fraction:.1f} % of the {t.role.replace('_', '-')} walk "
+            f"{Path(t.gait_file).name} ({100 * t.saturated_fraction_by_phase['swing']:.0f} % of "
+            f"swing, {100 * t.saturated_fraction_by_phase['stance']:.0f} % of stance), more than "
+            f"{100 * ev.saturation_warn_fraction:g} %: the sliding-mode law assumes an "
+            f"unsaturated motor; export refuses it: lower smc.controller.lambda_per_s or the "
+            f"gain, or use a motor with more torque", DesignWarning)
+    return ev
 
 
 def _identify_present(sub: str):
@@ -664,6 +695,9 @@ STAGES: list[Stage] = [
     Stage("smc", lambda c: c.smc is not None, _smc_section,
           lambda c: ("actuator", "identify.friction"), _smc_gait_files, run_smc,
           ("rsea_design.smc:design_smc", "rsea_design.smc:SmcConfig")),
+    Stage("smc.evaluation", lambda c: c.smc is not None, _smc_section,
+          lambda c: ("actuator", "identify.friction", "smc"), _smc_gait_files, run_smc_evaluation,
+          ("rsea_design.analysis.smc_trial:evaluate_smc",)),
     Stage("analysis", lambda c: c.analysis is not None, _sec("analysis"), ("synthesis", "plant"),
           _files(), run_analysis, ("rsea_design.analysis:monte_carlo",)),
     Stage("sweep", lambda c: c.sweep is not None, _sweep_section,
@@ -705,6 +739,14 @@ def run_export(cfg: StudyConfig, results_path: Path, out_dir: Path, results: dic
         extra.append(params)
     elif cfg.actuator is not None:
         params = params_path(cfg)          # absolute: the export does not resolve it again
+    ev = results.get("smc.evaluation")
+    if controller == "smc" and ev is not None and ev.saturated():
+        t = ev.saturated()[0]
+        raise _api("rsea_design.errors:ExportError")(
+            f"the SMC design saturates the motor: at its {t.torque_limit_Nm:g} N m limit for "
+            f"{100 * t.saturated_fraction:.1f} % of the {t.role.replace('_', '-')} walk "
+            f"{Path(t.gait_file).name} (more than {100 * ev.saturation_warn_fraction:g} %); lower "
+            "smc.controller.lambda_per_s or the gain, or use a motor with more torque")
     rep = export_results(results_path, out_dir / sec.header,
                          (out_dir / sec.source) if sec.source else None, sec.precision,
                          sec.verify, controller=controller,
