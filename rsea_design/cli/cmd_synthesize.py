@@ -145,16 +145,35 @@ def _check_numbers(args) -> None:
                               f"in (0, {nyq:.6g}) rad/s (below the Nyquist frequency pi/ts)")
 
 
+def pid_section(args):
+    """The ``synthesis.pid`` section (:class:`rsea_design.study.schema.PidSection`) of the
+    command's --pid, --pid-poles, --kp and --kd: the YAML key of each option."""
+    from pydantic import ValidationError
+
+    from ..study.schema import PidSection, config_error
+
+    kw: dict = {"method": args.pid}
+    if args.pid != "optimize":
+        kw["poles_rad_s"] = tuple(args.pid_poles)
+        if args.kd is not None:
+            kw["kd_s"] = args.kd
+        elif args.kp is not None:
+            kw["kp"] = args.kp
+    try:
+        return PidSection(**kw)
+    except ValidationError as err:
+        raise config_error("synthesize", err, PidSection, prefix="--pid: ") from None
+
+
 def run(args) -> int:
     """Design, verify, discretize; print a summary or JSON."""
     import dataclasses
 
-    import numpy as np
-
     from ..errors import ConfigError, InputError
     from ..identify.frf import frf_from_file_or_log
     from ..io import atomic_write
-    from ..synthesis.pid import optimize_pid, pid_from_poles
+    from ..params import load_params
+    from ..study.stages import design_pid
     from ..synthesis.qfilter import design_torque_controller
     from . import print_json
 
@@ -170,21 +189,16 @@ def run(args) -> int:
             raise InputError(f"--frf {f}: an FRF of {io_[0]} -> {io_[1]}; expected the closed "
                              "torque loop tau_d -> tau_o (an FRF file or a sine-dwell log such "
                              "as data/logs/closed_loop_frf_*.csv)")
-    if args.pid == "optimize":
-        if args.kp is not None or args.kd is not None:
-            raise ConfigError("--pid optimize chooses K_P and K_D itself; drop --kp/--kd")
-        t = np.arange(1000) * 1e-3
-        pid = optimize_pid(np.sin(2 * np.pi * t), t).pid
-    else:
-        kp = args.kp if (args.kp is not None or args.kd is not None) else 5.0
-        pid = pid_from_poles(*args.pid_poles, kp=kp, kd=args.kd)
+    if args.pid == "optimize" and (args.kp is not None or args.kd is not None):
+        raise ConfigError("--pid optimize chooses K_P and K_D itself; drop --kp/--kd")
+    # the study's synthesis.pid section and its stage function (one orchestration)
+    pid = design_pid(pid_section(args), load_params("kong2012_crsea"), args.ts)
     constrain = args.constrain if frfs else "weight"
     ctl = design_torque_controller(weight, frfs or None, pid, order=args.order, margin_db=args.margin_db,
                                    use_paper_q=args.paper_q, ts=args.ts, method=args.method,
                                    prewarp_rad_s=args.prewarp, constrain=constrain)
     from ..analysis.discrete import discrete_check
     from ..bench import default_rig
-    from ..params import load_params
 
     rig = dataclasses.replace(default_rig("crsea"), sample_time_s=args.ts)
     chk = discrete_check(load_params("kong2012_crsea"), rig, ctl.pid,
