@@ -28,7 +28,6 @@ saying what to re-run.
 
 from __future__ import annotations
 
-import json
 import math
 from pathlib import Path
 from typing import Any, Mapping
@@ -37,7 +36,7 @@ from .. import __version__
 from ..analysis.plant import WormPlant
 from ..controller.design import ControllerDesign
 from ..errors import ExportError, InputError
-from ..limits import MAX_RESULTS_BYTES, check_file_size
+from ..limits import MAX_RESULTS_BYTES, load_json_file
 from ..params import CrseaParams, RseaParams, load_params
 from ..results import merge_timings, result_class
 from ..smc.design import SmcDesign
@@ -65,11 +64,7 @@ def _read(source: str | Path | Mapping) -> tuple[dict, str]:
     if not p.is_file():
         raise InputError(f"{p}: no such file; expected a study results.json, the JSON of "
                          "rsea-design synthesize --json / --out or of rsea-design smc --json")
-    check_file_size(p, MAX_RESULTS_BYTES, "results file", InputError)
-    try:
-        doc = json.loads(p.read_text(encoding="utf-8"))
-    except (ValueError, RecursionError) as err:
-        raise InputError(f"{p}: not valid JSON ({str(err)[:200]})") from None
+    doc = load_json_file(p, "a results file", MAX_RESULTS_BYTES, error=InputError)
     if not isinstance(doc, dict):
         raise InputError(f"{p}: expected a JSON object, found {type(doc).__name__}")
     return doc, str(p)

@@ -175,7 +175,7 @@ def test_file_errors(tmp_path):
         load_design(tmp_path / "missing.json")
     bad = tmp_path / "bad.json"
     bad.write_text("{not json")
-    with pytest.raises(InputError, match=r"bad.json: not valid JSON"):
+    with pytest.raises(InputError, match=r"bad.json: not JSON \(line 1, column 2"):
         load_design(bad)
     empty = tmp_path / "empty.json"
     empty.write_text(json.dumps({"study": "x"}))

@@ -18,7 +18,7 @@ KEYS = {"phi_swing", "phi_stance", "transition_s", "rms_error_Nm", "chatter_Nm",
 
 def _small_config(tmp_path, **smc):
     raw = yaml.safe_load(STUDY.read_text())
-    raw["smc"]["gait"]["file"] = str(ROOT / raw["smc"]["gait"]["file"])
+    raw["smc"]["gait"]["file"] = str((STUDY.parent / raw["smc"]["gait"]["file"]).resolve())
     raw["smc"]["gait"]["held_out_file"] = None
     raw["smc"]["gait"]["duration_s"] = 4.0
     raw["smc"]["optimizer"].update({"grid_phi": 3, "grid_transition": 1, "max_evaluations": 6,

@@ -34,11 +34,14 @@ def _study(d, chatter_limit=0.003, method="regression", log=None):
 def test_one_smc_setting_reruns_only_smc(tmp_path):
     out = tmp_path / "out"
     first = run_study(_study(tmp_path), out, quiet=True)
-    assert first.ran == ["actuator", "identify.friction", "smc"]
+    assert first.ran == ["actuator", "identify.friction", "smc", "smc.evaluation"]
     again = run_study(_study(tmp_path), out, quiet=True)
-    assert again.ran == [] and again.cached == ["actuator", "identify.friction", "smc"]
+    assert again.ran == [] and again.cached == ["actuator", "identify.friction", "smc",
+                                                "smc.evaluation"]
     changed = run_study(_study(tmp_path, chatter_limit=0.004), out, quiet=True)
-    assert changed.ran == ["smc"] and changed.cached == ["actuator", "identify.friction"]
+    # the evaluation of the design depends on it: it reruns with it
+    assert changed.ran == ["smc", "smc.evaluation"]
+    assert changed.cached == ["actuator", "identify.friction"]
     assert changed.results["smc"].chatter_limit_Nm == 0.004
     # the SMC model used the identified friction ([JMD11] Table 1 is the bench's truth)
     fit = changed.results["identify.friction"]

@@ -303,7 +303,8 @@ def test_two_runs_give_identical_results_and_keys_and_a_moved_study_the_same_has
     assert d3["provenance"]["config_hash"] == d1["provenance"]["config_hash"]
     assert {n: r["key"] for n, r in d3["stages"].items()} == \
         {n: r["key"] for n, r in d1["stages"].items()}
-    assert d3["config"]["uncertainty"]["frfs"] == ["g0.csv", "g1.csv"]
+    # the one path rule: results.json's paths are relative to its own folder (out/)
+    assert d3["config"]["uncertainty"]["frfs"] == ["../g0.csv", "../g1.csv"]
     assert str(tmp_path) not in json.dumps(d3["config"])
 
 
