@@ -27,6 +27,7 @@ import time
 
 import numpy as np
 
+from .. import progress
 from ..errors import ConfigError, SimulationError
 from ..resources import data_file
 from ..results import Result, timing_field
@@ -173,7 +174,9 @@ def monte_carlo(pid, q_z, n_samples: int = 200, seed: int = 0,
 
     jobs = sample_jobs(pid, q_z, n_samples, seed, ranges, sine_s, walking_s)
     t0 = time.perf_counter()
-    res = run_jobs(run_sample, jobs, executor=executor, max_workers=max_workers, address=address)
+    with progress.task("Monte Carlo", total=len(jobs), unit="sample") as bar:
+        res = run_jobs(run_sample, jobs, executor=executor, max_workers=max_workers, address=address,
+                       progress=bar.jobs_callback())
     wall = time.perf_counter() - t0
     sine = np.array([r["sine_rms_error_Nm"] for r in res])
     walk = np.array([r["walking_rms_error_Nm"] for r in res])

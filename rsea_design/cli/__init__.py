@@ -44,6 +44,28 @@ def build_parser() -> argparse.ArgumentParser:
     return parser
 
 
+def add_progress_flags(parser: argparse.ArgumentParser) -> None:
+    """``--progress`` (plain progress lines) and ``--quiet`` (none) of a long-running command.
+
+    Without either, progress follows :mod:`rsea_design.progress` (tqdm bars on a terminal
+    when tqdm is installed, plain lines on stderr otherwise).
+    """
+    g = parser.add_mutually_exclusive_group()
+    g.add_argument("--progress", action="store_true",
+                   help="progress as plain lines on stderr (also when stderr is a terminal)")
+    g.add_argument("--quiet", action="store_true", help="no progress output")
+
+
+def _progress_mode(args) -> str:
+    from .. import progress
+
+    if getattr(args, "quiet", False):
+        return "off"
+    if getattr(args, "progress", False):
+        return "lines"
+    return progress.mode()
+
+
 def print_json(data) -> None:
     """Print JSON data (standard JSON: no NaN) on stdout."""
     from ..results import to_jsonable
@@ -58,8 +80,11 @@ def main(argv: list[str] | None = None) -> int:
     if not getattr(args, "func", None):
         parser.print_help()
         return 2
+    from .. import progress
+
     try:
-        return int(args.func(args) or 0)
+        with progress.using(_progress_mode(args)):
+            return int(args.func(args) or 0)
     except RseaError as err:
         # one line, whatever the message holds (e.g. a parser's multi-line context)
         msg = " ".join(part.strip() for part in str(err).splitlines() if part.strip())

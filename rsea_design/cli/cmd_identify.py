@@ -6,6 +6,8 @@ import argparse
 import math
 from pathlib import Path
 
+from . import add_progress_flags
+
 ORDER = 20
 
 _EPILOG = """\
@@ -80,6 +82,7 @@ def register(subparsers) -> None:
                    help="simulation error (default) or regression (logs only)")
     f.add_argument("--no-stribeck", action="store_true", help="maps only: do not try the Stribeck law")
     f.add_argument("--json", action="store_true", help="print the result as JSON")
+    add_progress_flags(f)
     f.set_defaults(func=run_friction)
 
     i = sub.add_parser("inertia", help="extended inertia IE from an open-loop log or FRF file",

@@ -4,6 +4,8 @@ from __future__ import annotations
 
 import argparse
 
+from . import add_progress_flags
+
 ORDER = 81
 
 _EPILOG = """\
@@ -25,6 +27,7 @@ def register(subparsers) -> None:
                    help="a folder written by `rsea-design run` (or its results.json)")
     p.add_argument("--json", action="store_true",
                    help='print {"report", "figures", "figure_errors"} as JSON')
+    add_progress_flags(p)
     p.set_defaults(func=run)
 
 

@@ -4,6 +4,8 @@ from __future__ import annotations
 
 import argparse
 
+from . import add_progress_flags
+
 ORDER = 80
 
 _EPILOG = """\
@@ -22,7 +24,8 @@ Writes:
   DIR/figures/       one PNG and one SVG per figure
   DIR/report.html    self-contained report (figures embedded)
   DIR/<header>.h     firmware header, when the study has an export section
-Progress goes to stderr on a terminal; --quiet silences it. --json prints
+Progress goes to stderr: tqdm bars on a terminal when tqdm is installed, plain
+lines otherwise (a CI log) or with --progress; --quiet silences it. --json prints
 {"results", "report", "figures", "exported", "ran", "cached"} on stdout.
 
 A cache entry whose result no longer hashes to its recorded hash (edited by hand,
@@ -43,7 +46,7 @@ def register(subparsers) -> None:
     p.add_argument("--out", metavar="DIR", default=None,
                    help="output folder (default: reports/out/<study file name>)")
     p.add_argument("--force", action="store_true", help="recompute every stage (ignore the cache)")
-    p.add_argument("--quiet", action="store_true", help="no progress output")
+    add_progress_flags(p)
     p.add_argument("--json", action="store_true", help="print what was written as JSON")
     p.set_defaults(func=run)
 
@@ -59,7 +62,8 @@ def run(args) -> int:
     from ..io.atomic import refuse_overwriting_inputs
 
     refuse_overwriting_inputs(out, [args.study])
-    res = run_study(args.study, out, force=args.force, quiet=args.quiet)
+    res = run_study(args.study, out, force=args.force, quiet=args.quiet,
+                    progress=True if args.progress else None)
     info = {"results": str(res.results_path),
             "report": str(res.report_path) if res.report_path else None,
             "figures": [str(p) for p in res.figures],

@@ -4,6 +4,8 @@ from __future__ import annotations
 
 import argparse
 
+from . import add_progress_flags
+
 ORDER = 50
 
 _KEYS = ("phi_swing", "phi_stance", "transition_s", "rms_error_Nm", "chatter_Nm", "cost",
@@ -29,6 +31,7 @@ def register(subparsers) -> None:
     p.add_argument("--json", action="store_true", help="print the whole result as JSON")
     p.add_argument("--gait", metavar="FILE", default=None,
                    help="run on another walk than smc.gait.file (e.g. the held-out one)")
+    add_progress_flags(p)
     p.set_defaults(func=run)
 
 

@@ -5,6 +5,8 @@ from __future__ import annotations
 import argparse
 import math
 
+from . import add_progress_flags
+
 ORDER = 50
 
 _EPILOG = """\
@@ -85,6 +87,7 @@ def register(subparsers) -> None:
                    help="Tustin prewarp frequency in rad/s")
     p.add_argument("--out", metavar="FILE", help="also write the full TorqueController JSON (atomically)")
     p.add_argument("--json", action="store_true", help="print the result as JSON")
+    add_progress_flags(p)
     p.set_defaults(func=run)
 
 

@@ -47,6 +47,7 @@ from typing import Any, Mapping, Sequence
 import casadi as ca
 import numpy as np
 
+from .. import progress
 from ..errors import IdentificationError, InputError
 from ..io import Log
 from ..models.friction import resistive_torque
@@ -1007,7 +1008,11 @@ def friction_simulation(log: Log, start: FrictionFit | None = None,
     u_steps = u_sub[idx]                                           # (n_seg, L, m)
     theta_meas = pre.theta[idx]                                    # (n_seg, L)
 
+    # progress: compiling the segment functions, then each continuation stage of eps
+    bar = progress.task(f"friction fit (simulation error) {pre.source}".rstrip(),
+                        total=len(eps_schedule) + 1, unit="step")
     seg_fun = _segment_functions(h, substeps, seg_len)
+    bar.update()
     sigma = max(pre.noise_rad, 1e-9)
     p_scale = np.abs(p0).copy()
     tau_scale = max(float(np.std(pre.tau_shaft)), 1e-12)
@@ -1037,6 +1042,7 @@ def friction_simulation(log: Log, start: FrictionFit | None = None,
         tol_j = float(opts["tol"]) if final else max(float(opts["tol"]), 1e-6)
         z, it, status = problem.solve(z, eps, int(opts["max_iter"]), tol_j)
         iters += it
+        bar.update()
         if status != "Solve_Succeeded":
             near = (len(stage_params) > 0
                     and np.all(np.abs(p_scale * z[:4] - stage_params[-1])
@@ -1047,6 +1053,7 @@ def friction_simulation(log: Log, start: FrictionFit | None = None,
                     "the log may miss excitation or the model may not fit (check the torque column "
                     "and the assumed lag/delay)")
         stage_params.append(p_scale * z[:4])
+    bar.close()
     params = stage_params[-1]
     # --- standard errors: the Jacobian at the optimum restricted to the continuity constraints
     ev = problem.evaluate(z, eps_schedule[-1])

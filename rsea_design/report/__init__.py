@@ -30,6 +30,7 @@ import typing
 from pathlib import Path
 from typing import Any
 
+from .. import progress
 from ..io import atomic_write
 from ..results import Result
 
@@ -193,36 +194,37 @@ def collect_figures(results: dict[str, Result], formats=("png", "svg"), out_dir:
         ``error`` set (the report shows it), never a silent gap.
     """
     figs: list[FigureFile] = []
-    for module_stage, fn in figure_functions():
-        for stage, args, kwargs in _plan_calls(module_stage, fn, results):
-            name = f"{stage.replace('.', '-')}-{fn.__name__[4:]}"
-            title = caption(fn)
-            try:
-                fig = fn(*args, **kwargs)
-            except Exception as err:  # noqa: BLE001 - a broken figure is reported, not fatal
-                figs.append(FigureFile(name, stage, title, b"", None, [],
-                                       error=f"{fn.__module__}.{fn.__name__}: "
-                                             f"{type(err).__name__}: {err}"))
-                continue
-            if fig is None:                 # nothing of this kind in the result
-                continue
-            buf = io.BytesIO()
-            fig.savefig(buf, format="png", dpi=dpi, bbox_inches="tight")
-            png = buf.getvalue()
-            svg = None
-            if "svg" in formats:
-                sbuf = io.StringIO()
-                fig.savefig(sbuf, format="svg", bbox_inches="tight", metadata={"Date": None})
-                svg = sbuf.getvalue()
-            if "matplotlib.pyplot" in sys.modules:   # a figure made with pyplot: release it
-                sys.modules["matplotlib.pyplot"].close(fig)
-            paths = []
-            if out_dir is not None:
-                if "png" in formats:
-                    paths.append(atomic_write(out_dir / f"{name}.png", png))
-                if svg is not None:
-                    paths.append(atomic_write(out_dir / f"{name}.svg", svg))
-            figs.append(FigureFile(name, stage, title, png, svg, paths))
+    plan = [(fn, call) for module_stage, fn in figure_functions()
+            for call in _plan_calls(module_stage, fn, results)]
+    for fn, (stage, args, kwargs) in progress.iterate(plan, "report figures", unit="figure"):
+        name = f"{stage.replace('.', '-')}-{fn.__name__[4:]}"
+        title = caption(fn)
+        try:
+            fig = fn(*args, **kwargs)
+        except Exception as err:  # noqa: BLE001 - a broken figure is reported, not fatal
+            figs.append(FigureFile(name, stage, title, b"", None, [],
+                                   error=f"{fn.__module__}.{fn.__name__}: "
+                                         f"{type(err).__name__}: {err}"))
+            continue
+        if fig is None:                 # nothing of this kind in the result
+            continue
+        buf = io.BytesIO()
+        fig.savefig(buf, format="png", dpi=dpi, bbox_inches="tight")
+        png = buf.getvalue()
+        svg = None
+        if "svg" in formats:
+            sbuf = io.StringIO()
+            fig.savefig(sbuf, format="svg", bbox_inches="tight", metadata={"Date": None})
+            svg = sbuf.getvalue()
+        if "matplotlib.pyplot" in sys.modules:   # a figure made with pyplot: release it
+            sys.modules["matplotlib.pyplot"].close(fig)
+        paths = []
+        if out_dir is not None:
+            if "png" in formats:
+                paths.append(atomic_write(out_dir / f"{name}.png", png))
+            if svg is not None:
+                paths.append(atomic_write(out_dir / f"{name}.svg", svg))
+        figs.append(FigureFile(name, stage, title, png, svg, paths))
     return figs
 
 

@@ -85,6 +85,7 @@ import dataclasses
 import numpy as np
 from scipy import optimize
 
+from .. import progress
 from ..errors import ConfigError
 from ..models.rsea import param_vector
 from ..params import load_params
@@ -345,8 +346,9 @@ def _feasible(m: dict, cfg: SmcConfig) -> np.ndarray:
 class _Search:
     """Evaluations of one prepared walk, remembered (candidates -> metrics, cost)."""
 
-    def __init__(self, prep: Prepared):
+    def __init__(self, prep: Prepared, bar: progress.Task | None = None):
         self.prep, self.cfg = prep, prep.cfg
+        self.bar = bar
         self.layers: list[np.ndarray] = []
         self.metrics: list[dict] = []
         self.cost: list[float] = []
@@ -363,6 +365,8 @@ class _Search:
                                      else float(v[i])) for k, v in m.items()})
             self.cost.append(float(j[i]))
             self.feasible.append(bool(f[i]))
+        if self.bar is not None:
+            self.bar.update(len(layers))
         return j
 
     def best(self, mask=None) -> int:
@@ -497,7 +501,8 @@ def design_smc(cfg: SmcConfig, params: str = "bae2011_rsea", config_path=None,
     """
     prep = prepared or prepare(cfg, params, config_path, gait_file)
     L, O = cfg.layers, cfg.optimizer
-    search = _Search(prep)
+    # progress: the candidates simulated (coarse grids, refinements, dense verification grid)
+    search = _Search(prep, progress.task("SMC boundary layers", unit="candidate"))
     tr_mid = 0.5 * (L.transition_min_s + L.transition_max_s)
     # fixed layers: coarse grid + refinement
     fixed_grid = np.array([[p, p, tr_mid] for p in _grid(L.phi_min_rad_s, L.phi_max_rad_s, O.grid_phi)])
@@ -524,6 +529,7 @@ def design_smc(cfg: SmcConfig, params: str = "bae2011_rsea", config_path=None,
     i_dense = search.best(dense_mask)
     fmask = is_fixed()
     # sgn SMC
+    search.bar.close()
     ms = prep.metrics(np.array([[1.0, 1.0, tr_mid]]), law="sgn")
     sgn = SgnResult({p: float(ms["rms_error_Nm"][p][0]) for p in PHASES},
                     {p: float(ms["chatter_Nm"][p][0]) for p in PHASES},

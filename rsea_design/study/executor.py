@@ -18,12 +18,14 @@ and dask but means workers import ``fn``'s module afresh.
 from __future__ import annotations
 
 import concurrent.futures
+import functools
 import logging
 import multiprocessing
 from collections.abc import Callable, Iterable, Sequence
 from typing import Any
 
 from ..errors import ConfigError, did_you_mean
+from ..progress import silent_call
 
 #: names accepted by ``executor=``
 EXECUTORS = ("local", "dask")
@@ -39,6 +41,7 @@ def _check(executor: str, max_workers: int) -> None:
 
 
 def _run_local(fn, jobs: Sequence, max_workers: int, progress) -> list:
+    fn = functools.partial(silent_call, fn)    # a job reports no progress of its own
     n = len(jobs)
     workers = min(max_workers, n)
     if workers <= 1:
@@ -104,7 +107,7 @@ def _run_dask(fn, jobs: Sequence, address: str | None, max_workers: int, process
                               f"{address!r} ({err}); expected a running scheduler, e.g. "
                               f"tcp://host:8786, or no address for a local cluster") from None
     try:
-        futures = client.map(fn, list(jobs), pure=False)
+        futures = client.map(functools.partial(silent_call, fn), list(jobs), pure=False)
         index = {f.key: i for i, f in enumerate(futures)}
         results: list[Any] = [None] * n
         done = 0
@@ -145,7 +148,9 @@ def run_jobs(fn: Callable[[Any], Any], jobs: Iterable, executor: str = "local",
         For a dask ``LocalCluster`` only: workers as processes (default) or
         threads in this process (quick to start, used in tests).
     progress : callable, optional
-        Called as ``progress(done, total)`` after each finished job.
+        Called as ``progress(done, total)`` after each finished job (e.g.
+        :meth:`rsea_design.progress.Task.jobs_callback`). The jobs themselves run with
+        progress off (:func:`rsea_design.progress.silent_call`).
 
     Returns
     -------

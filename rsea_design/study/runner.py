@@ -44,6 +44,7 @@ from pathlib import Path
 from typing import Any, Callable
 
 from .. import __version__
+from .. import progress as _progress
 from ..errors import ConfigError, RseaError
 from ..io import atomic_write
 from ..results import Result
@@ -69,34 +70,46 @@ class StudyRun:
 
 
 class Progress:
-    """Stage progress as plain lines on stderr: only on a terminal and when not quiet."""
+    """Stage progress of a run, through :mod:`rsea_design.progress` (the hook every step shares).
+
+    ``quiet``: nothing; ``enabled=True``: plain lines (``--progress``); ``enabled=False``:
+    nothing; default: the hook's mode (``"auto"``: tqdm bars on a terminal or in a notebook
+    when tqdm is installed, plain lines otherwise, e.g. in a CI log).
+    """
 
     def __init__(self, enabled: bool | None = None, quiet: bool = False, stream=None):
-        self.stream = stream if stream is not None else sys.stderr
-        if quiet:
-            self.enabled = False
-        elif enabled is None:
-            self.enabled = bool(getattr(self.stream, "isatty", lambda: False)())
+        self.stream = stream
+        if quiet or enabled is False:
+            self.mode = "off"
+        elif enabled:
+            self.mode = "lines"
         else:
-            self.enabled = bool(enabled)
-        self._t0 = time.perf_counter()
+            self.mode = _progress.mode()
+        self.enabled = self.mode != "off"
+
+    def using(self):
+        """The block in which every step's progress follows this run's mode."""
+        return _progress.using(self.mode, self.stream)
 
     def line(self, text: str) -> None:
         """Print one line (when enabled)."""
-        if self.enabled:
-            print(f"rsea-design run: {text}", file=self.stream, flush=True)
+        with self.using():
+            _progress.line(f"rsea-design run: {text}")
 
     def jobs(self, label: str) -> Callable[[int, int], None] | None:
         """A ``progress(done, total)`` callback for :func:`run_jobs` (None when disabled)."""
         if not self.enabled:
             return None
-        step = {"last": -1}
+        state: dict[str, Any] = {}
 
         def cb(done: int, total: int) -> None:
-            pct = int(100 * done / total)
-            if pct // 10 != step["last"] // 10 or done == total:
-                step["last"] = pct
-                self.line(f"    {label}: {done}/{total} jobs")
+            if "task" not in state:
+                with self.using():
+                    state["task"] = _progress.task(f"    {label}", total=total, unit="job")
+            t = state["task"]
+            t.jobs_callback()(done, total)
+            if done >= total:
+                t.close()
         return cb
 
 
@@ -184,7 +197,9 @@ def run_study(path: str | Path, out_dir: str | Path, force: bool = False, quiet:
     quiet : bool
         No progress output.
     progress : bool, optional
-        Force progress lines on (True) or off (False); default: on when stderr is a terminal.
+        Force plain progress lines on (True, ``--progress``) or progress off (False); default:
+        the mode of :mod:`rsea_design.progress` (tqdm bars on a terminal or in a notebook when
+        tqdm is installed, plain lines otherwise, e.g. in a CI log).
     cache_dir : str or Path, optional
         Cache folder; default ``out_dir/.cache``.
     stages : sequence of Stage, optional
@@ -202,6 +217,13 @@ def run_study(path: str | Path, out_dir: str | Path, force: bool = False, quiet:
     RseaError
         A stage failed on its input (the message names the stage).
     """
+    prog = Progress(progress, quiet)
+    with prog.using():      # every step of the run (Monte Carlo, report, ...) in the run's mode
+        return _run_study(Path(path), Path(out_dir), force, quiet, prog, cache_dir, stages)
+
+
+def _run_study(path: Path, out_dir: Path, force: bool, quiet: bool, prog: Progress,
+               cache_dir, stages) -> StudyRun:
     from .stages import STAGES, StageContext
 
     path = Path(path)
@@ -218,7 +240,6 @@ def run_study(path: str | Path, out_dir: str | Path, force: bool = False, quiet:
     out = Path(out_dir)
     if out.exists() and not out.is_dir():
         raise ConfigError(f"--out {out}: exists and is not a folder")
-    prog = Progress(progress, quiet)
     study_dir = path.resolve().parent
 
     # hash the input files once

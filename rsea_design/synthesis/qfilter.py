@@ -33,6 +33,7 @@ import casadi as ca
 import control
 import numpy as np
 
+from .. import progress
 from ..errors import ConfigError, SynthesisError
 from ..results import Result, timing_field
 from ..solver import call_solver
@@ -761,7 +762,10 @@ def synthesize_q(weight=None, frfs=None, *, order: int = 2, margin_db: float = 1
         solver, nx, ng = _build_solver(order, nu_all, logw2_all, nu_band, level, peak, objective,
                                        opts, 10 ** (-passband_ripple_db / 20), fractions)
         best, n_round = None, 0
-        for x0 in (starts if rounds == 1 else [list(best_x)]):
+        # progress: the multi-start solves of the first round (an exchange round is one solve)
+        round_starts = (progress.iterate(starts, f"Q synthesis, order {order}", unit="start")
+                        if rounds == 1 else [list(best_x)])
+        for x0 in round_starts:
             sol = call_solver(solver, x0=x0, lbx=lbx, ubx=ubx, lbg=-np.inf, ubg=0.0)
             st = solver.stats()
             status = st["return_status"]

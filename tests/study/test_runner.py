@@ -138,15 +138,18 @@ def test_report_rebuilds_from_results_json_alone(frf_files, monkeypatch, capsys)
     assert (out / "report.html").read_text() == html1
 
 
-def test_progress_lines_only_when_asked(frf_files, capsys):
+def test_progress_lines_unless_quiet(frf_files, capsys):
     d = frf_files
     run_study(_study(d), d / "out", progress=True)
     err = capsys.readouterr().err
     assert "[1/3] actuator" in err and "wrote" in err
     run_study(_study(d), d / "out", progress=True, quiet=True)
     assert capsys.readouterr().err == ""
-    run_study(_study(d), d / "out")  # stderr is not a terminal under pytest: quiet
+    run_study(_study(d), d / "out", progress=False)
     assert capsys.readouterr().err == ""
+    # stderr is not a terminal under pytest (a CI log): plain lines by default (issue 18)
+    run_study(_study(d), d / "out")
+    assert "rsea-design run: [1/3] actuator (cached)" in capsys.readouterr().err
 
 
 def test_report_of_a_folder_without_results(tmp_path, capsys):
