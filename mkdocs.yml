@@ -20,6 +20,8 @@ markdown_extensions:
   - toc:
       permalink: true
   - pymdownx.superfences
+  - pymdownx.snippets:        # docs/tutorial.md includes docs/tutorial.py (paths from the root)
+      check_paths: true
 plugins:
   - search
   - mkdocstrings:

@@ -12,4 +12,33 @@ __version__ = "0.1.0"
 from .errors import RseaError  # noqa: E402
 from .params import load_params  # noqa: E402
 
-__all__ = ["__version__", "RseaError", "load_params"]
+#: the main entry point of each stage, importable as ``rsea_design.<name>`` (loaded on first
+#: use, so that ``import rsea_design`` stays light for worker processes): name -> module
+ENTRY_POINTS = {
+    "read_log": "io", "read_frf": "io", "Frf": "io", "Log": "io",
+    "identify_friction": "identify", "identify_inertia": "identify", "identify_spring": "identify",
+    "sine_dwell_frf": "identify", "h1_frf": "identify",
+    "uncertainty_envelope": "uncertainty", "fit_weight": "uncertainty",
+    "design_torque_controller": "synthesis", "synthesize_q": "synthesis", "verify_q": "synthesis",
+    "pid_from_poles": "synthesis", "joint_design": "synthesis",
+    "design_smc": "smc", "load_smc_config": "smc",
+    "discrete_check": "analysis", "discrete_loop": "analysis", "monte_carlo": "analysis",
+    "load_study": "study", "run_study": "study", "run_jobs": "study",
+    "build_report": "report", "collect_figures": "report",
+    "export_design": "export", "export_results": "export", "load_design": "export",
+}
+
+__all__ = ["__version__", "RseaError", "load_params", *ENTRY_POINTS]
+
+
+def __getattr__(name):
+    mod = ENTRY_POINTS.get(name)
+    if mod is None:
+        raise AttributeError(f"module {__name__!r} has no attribute {name!r}")
+    import importlib
+
+    return getattr(importlib.import_module(f"{__name__}.{mod}"), name)
+
+
+def __dir__():
+    return sorted(set(globals()) | set(ENTRY_POINTS))

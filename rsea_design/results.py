@@ -183,12 +183,129 @@ class Result:
         """Rebuild the result from :meth:`to_json` text."""
         return cls.from_dict(json.loads(text))
 
+    def __repr__(self) -> str:
+        """A short repr (under ~1,000 characters): scalar fields as they are, sequences and
+        tables summarized by length and range, nested results by their own short repr."""
+        return _short_repr(self)
+
+    def _repr_html_(self) -> str:
+        """The fields as an HTML table (how Jupyter shows a result)."""
+        return _html_repr(self)
+
     def __init_subclass__(cls, **kw):
         super().__init_subclass__(**kw)
+        # keep the short repr: @dataclass adds its own __repr__ only when the class has none
+        if "__repr__" not in cls.__dict__:
+            cls.__repr__ = Result.__repr__
         _REGISTRY[type_name(cls)] = cls
         own = cls.__dict__.get("kind")
         if isinstance(own, str) and own != "result":
             _KINDS.setdefault(own, cls)
+
+
+# ---------------------------------------------------------------------------------------------
+# short reprs (a notebook shows results; the dataclass repr of a fit with its data is 80 k chars)
+
+#: the longest repr of a result (characters), and of one field's value in it
+REPR_MAX_CHARS = 1000
+_FIELD_MAX_CHARS = 110
+
+
+def _num(v: Any) -> str:
+    if isinstance(v, (bool, np.bool_)):
+        return repr(bool(v))
+    if isinstance(v, (int, np.integer)):
+        return str(int(v))
+    if isinstance(v, (complex, np.complexfloating)):
+        return f"{complex(v):.6g}"
+    text = f"{float(v):.6g}"
+    return text if any(c in text for c in ".en") else text + ".0"     # 2500.0, not 2500
+
+
+def _is_num(v: Any) -> bool:
+    return isinstance(v, (int, float, complex, np.number, np.bool_)) and not isinstance(v, bool)
+
+
+def _summary(v: Any, depth: int = 0) -> str:
+    """One value, shortened: numbers to 6 digits, long sequences as count and range."""
+    if isinstance(v, Result):
+        return _inline(v, depth + 1)
+    if isinstance(v, np.ndarray):
+        v = v.tolist() if v.ndim <= 1 else v
+        if isinstance(v, np.ndarray):
+            return f"<array {'x'.join(map(str, v.shape))}>"
+    if isinstance(v, (list, tuple)):
+        if not v:
+            return "()" if isinstance(v, tuple) else "[]"
+        if all(_is_num(x) and not isinstance(x, complex) for x in v) and len(v) > 6:
+            arr = np.asarray(v, dtype=float)
+            fin = arr[np.isfinite(arr)]
+            rng = f", {_num(fin.min())} to {_num(fin.max())}" if fin.size else ""
+            return f"<{len(v)} values{rng}>"
+        if len(v) > 6 or depth > 1:
+            kinds = sorted({type(x).__name__ for x in v})
+            return f"<{len(v)} {'/'.join(kinds)}>"
+        open_, close = ("(", ")") if isinstance(v, tuple) else ("[", "]")
+        inner = ", ".join(_summary(x, depth + 1) for x in v)
+        return open_ + inner + ("," if isinstance(v, tuple) and len(v) == 1 else "") + close
+    if isinstance(v, dict):
+        if len(v) > 6 or depth > 1:
+            keys = ", ".join(map(str, list(v)[:4])) + (", ..." if len(v) > 4 else "")
+            return f"<dict of {len(v)}: {keys}>"
+        return "{" + ", ".join(f"{k!r}: {_summary(x, depth + 1)}" for k, x in v.items()) + "}"
+    if isinstance(v, str):
+        return repr(v if len(v) <= 60 else v[:57] + "...")
+    if _is_num(v) or isinstance(v, bool):
+        return _num(v) if not isinstance(v, bool) else repr(v)
+    text = repr(v)
+    return text if len(text) <= 60 else text[:57] + "..."
+
+
+def _cut(text: str, n: int) -> str:
+    return text if len(text) <= n else text[:n - 3] + "..."
+
+
+def _inline(res: "Result", depth: int) -> str:
+    name = type(res).__name__
+    if depth > 2:
+        return f"<{name}>"
+    parts = [f"{f.name}={_summary(getattr(res, f.name), depth)}" for f in dataclasses.fields(res)]
+    return _cut(f"{name}(" + ", ".join(parts) + ")", 90)
+
+
+def _short_repr(res: "Result") -> str:
+    name = type(res).__name__
+    fields = dataclasses.fields(res)
+    lines = [_cut(f"{f.name}={_summary(getattr(res, f.name), 0)}", _FIELD_MAX_CHARS) for f in fields]
+    one = f"{name}(" + ", ".join(lines) + ")"
+    if len(one) <= 100:
+        return one
+    out, used = [f"{name}("], len(name) + 3
+    for i, ln in enumerate(lines):
+        if used + len(ln) + 4 > REPR_MAX_CHARS - 30:
+            out.append(f"  ... ({len(lines) - i} more fields)")
+            break
+        out.append(f"  {ln},")
+        used += len(ln) + 4
+    out.append(")")
+    return "\n".join(out)
+
+
+def _html_repr(res: "Result") -> str:
+    import html
+
+    rows = []
+    for f in dataclasses.fields(res):
+        v = getattr(res, f.name)
+        if isinstance(v, Result):
+            cell = (f"<details><summary>{html.escape(_inline(v, 1))}</summary>"
+                    f"{_html_repr(v)}</details>")
+        else:
+            cell = html.escape(_cut(_summary(v, 0), 200))
+        rows.append(f"<tr><th style='text-align:left'>{html.escape(f.name)}</th>"
+                    f"<td style='text-align:left'><code>{cell}</code></td></tr>")
+    return (f"<table><caption style='text-align:left'><b>{html.escape(type(res).__name__)}</b>"
+            f"</caption>{''.join(rows)}</table>")
 
 
 # ---------------------------------------------------------------------------------------------

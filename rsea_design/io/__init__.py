@@ -1,9 +1,10 @@
 """Log and FRF formats: read, validate, write (atomically); importers of foreign formats."""
 
 from .atomic import atomic_write
-from .logs import FRF_COLUMNS, LOG_COLUMNS, Frf, Log, read_frf, read_log, write_frf, write_log
+from .logs import (FRF_COLUMNS, LOG_COLUMNS, Frf, Log, as_frf, as_frfs, read_frf, read_log, write_frf,
+                   write_log)
 from .validate import FileReport, frf_problems, log_problems, validate_file
 
-__all__ = ["atomic_write", "FRF_COLUMNS", "LOG_COLUMNS", "FileReport", "Frf", "Log",
+__all__ = ["atomic_write", "FRF_COLUMNS", "LOG_COLUMNS", "FileReport", "Frf", "Log", "as_frf", "as_frfs",
            "frf_problems", "log_problems", "read_frf", "read_log", "validate_file",
            "write_frf", "write_log"]

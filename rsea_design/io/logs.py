@@ -97,6 +97,71 @@ class Frf:
     metadata: Mapping[str, str] = dataclasses.field(default_factory=dict)
     source: str = ""
 
+    def __repr__(self) -> str:
+        w = np.asarray(self.w_rad_s, dtype=float)
+        span = f", {w.min():.4g} to {w.max():.4g} rad/s" if w.size else ""
+        coh = ", with coherence" if self.coherence is not None else ""
+        return f"Frf({self.source or 'unnamed'!r}: {w.size} points{span}{coh})"
+
+    def to_frd(self):
+        """The response as a ``control.FRD`` (python-control), at ``w_rad_s``.
+
+        >>> f = Frf(np.array([1.0, 10.0]), np.array([1.0 + 0j, 0.5j]), source="g")
+        >>> d = f.to_frd()
+        >>> d.omega.tolist()
+        [1.0, 10.0]
+        >>> Frf.from_frd(d, source="g")
+        Frf('g': 2 points, 1 to 10 rad/s)
+        >>> np.allclose(Frf.from_frd(d).response, f.response)
+        True
+        """
+        import control   # python-control: only when an FRD is asked for (io stays light)
+
+        return control.frd(np.asarray(self.response, dtype=complex),
+                           np.asarray(self.w_rad_s, dtype=float))
+
+    @classmethod
+    def from_frd(cls, frd, source: str = "", metadata: Mapping[str, str] | None = None) -> "Frf":
+        """An :class:`Frf` from a SISO ``control.FRD`` (its ``omega`` [rad/s] and response).
+
+        Raises
+        ------
+        InputError
+            Not an FRD, not SISO, or a response that is not finite.
+        """
+        return as_frf(frd, source=source, metadata=metadata)
+
+
+def as_frf(obj, source: str = "", metadata: Mapping[str, str] | None = None) -> Frf:
+    """``obj`` as an :class:`Frf`: an Frf unchanged, a SISO ``control.FRD`` converted.
+
+    Every stage that takes measured FRFs (``fit_weight``, ``uncertainty_envelope``,
+    ``synthesize_q``, ``verify_q``, ``design_torque_controller``) accepts either.
+    """
+    if isinstance(obj, Frf):
+        return obj
+    omega, frdata = getattr(obj, "omega", None), getattr(obj, "frdata", None)
+    if omega is None or frdata is None:
+        raise InputError(f"FRF: found {type(obj).__name__}, expected an Frf or a control.FRD")
+    frdata = np.asarray(frdata)
+    if frdata.ndim != 3 or frdata.shape[:2] != (1, 1):
+        raise InputError(f"FRF {source or getattr(obj, 'name', '')}: a {frdata.shape[0]}x"
+                         f"{frdata.shape[1] if frdata.ndim > 1 else 1} FRD; expected SISO (1x1)")
+    w = np.asarray(omega, dtype=float).ravel()
+    h = frdata[0, 0, :].astype(complex)
+    if not (np.all(np.isfinite(w)) and np.all(np.isfinite(h))):
+        raise InputError(f"FRF {source or getattr(obj, 'name', '')}: omega or response contains NaN/inf")
+    return Frf(w, h, None, dict(metadata or {}), source or str(getattr(obj, "name", "") or ""))
+
+
+def as_frfs(frfs) -> list[Frf] | None:
+    """A list of :class:`Frf` from an Frf, a ``control.FRD`` or a sequence of them (None: None)."""
+    if frfs is None:
+        return None
+    if isinstance(frfs, Frf) or hasattr(frfs, "frdata"):
+        return [as_frf(frfs)]
+    return [as_frf(f) for f in frfs]
+
 
 def _format_metadata(metadata: Mapping[str, str]) -> str:
     lines = []

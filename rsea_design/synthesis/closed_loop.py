@@ -30,6 +30,7 @@ import control
 import numpy as np
 
 from ..errors import InputError, SynthesisError
+from ..io import as_frf
 from ..results import Result
 
 
@@ -91,7 +92,10 @@ def paper_q() -> control.TransferFunction:
 
 
 def frd_from_frf(frf) -> control.FRD:
-    """An :class:`~rsea_design.io.Frf` (w [rad/s], complex response) as ``control.FRD``."""
+    """An :class:`~rsea_design.io.Frf` (w [rad/s], complex response) as ``control.FRD``.
+
+    A ``control.FRD`` is checked the same way and returned as an FRD of its points."""
+    frf = as_frf(frf)
     w = np.asarray(frf.w_rad_s, dtype=float)
     h = np.asarray(frf.response, dtype=complex)
     if w.ndim != 1 or w.shape != h.shape or len(w) < 2:

@@ -28,6 +28,7 @@ import time
 import casadi as ca
 import numpy as np
 
+from ..io import as_frfs
 from ..errors import ConfigError, SynthesisError
 from ..results import Result
 from ..solver import call_solver
@@ -97,7 +98,7 @@ def joint_design(frfs, pid0: PidGains, *, order: int = 2, margin_db: float = 15.
 
     Parameters
     ----------
-    frfs : list of Frf
+    frfs : list of Frf or control.FRD
         Measured closed loops G_i (tau_d -> tau_o) with the PID ``pid0``.
     pid0 : PidGains
         The PID in the loop when the FRFs were measured.
@@ -112,6 +113,7 @@ def joint_design(frfs, pid0: PidGains, *, order: int = 2, margin_db: float = 15.
     allow_kd_increase : bool
         Let K_D exceed its value in ``pid0`` (default False).
     """
+    frfs = as_frfs(frfs)        # Frf or control.FRD
     if not frfs:
         raise ConfigError("joint_design: needs the measured FRFs")
     if not (gain_ratio >= 1):

@@ -35,6 +35,7 @@ import numpy as np
 
 from .. import progress
 from ..errors import ConfigError, SynthesisError
+from ..io import as_frfs
 from ..results import Result, timing_field
 from ..solver import call_solver
 from .closed_loop import PidGains, frd_from_frf, paper_q
@@ -256,6 +257,82 @@ class TorqueController(Result):
             "solve_time_s": self.stats.solve_time_s if self.stats else 0.0,
             "diagnostics": list(self.diagnostics),
         }
+
+    # --- LTI objects (python-control) for a notebook: Bode, margins, step responses
+
+    def q_tf(self) -> control.TransferFunction:
+        """Q(s) as a python-control transfer function (input ``e``, output ``q``).
+
+        >>> tc = design_torque_controller(([0.01, 0.0], [0.002, 1.0]), use_paper_q=True)
+        >>> tc.q_tf().num[0][0].tolist(), tc.q_tf().den[0][0].tolist()
+        ([2500.0], [1.0, 70.5, 2500.0])
+        """
+        return control.tf(list(self.q_num), list(self.q_den), inputs="e", outputs="q", name="Q")
+
+    def q_z(self) -> control.TransferFunction:
+        """Q(z) as the firmware runs it: a discrete transfer function with ``dt`` the sample time.
+
+        >>> tc = design_torque_controller(([0.01, 0.0], [0.002, 1.0]), use_paper_q=True, ts=1e-3)
+        >>> tc.q_z().dt, round(float(tc.q_z().dcgain()), 12)
+        (0.001, 1.0)
+        """
+        d = self.discrete
+        return control.tf(list(d.q_num), list(d.q_den), d.ts_s, inputs="e", outputs="q", name="Q_z")
+
+    def pid_tf(self, discrete: bool = False) -> control.TransferFunction:
+        """C(s) = K_P + K_I/s + K_D s (input ``e``, output ``u``); ``discrete=True``: the
+        firmware's C(z) at ``dt`` = the sample time (backward-Euler integral, filtered derivative).
+
+        >>> tc = design_torque_controller(([0.01, 0.0], [0.002, 1.0]), use_paper_q=True)
+        >>> [round(float(v), 2) for v in tc.pid_tf().num[0][0]]    # K_D, K_P, K_I of [TMECH12]
+        [0.25, 5.0, 25.08]
+        """
+        if discrete:
+            d = self.discrete.pid
+            return control.tf(list(d.num_z), list(d.den_z), d.ts_s, inputs="e", outputs="u",
+                              name="C_z")
+        p = self.pid
+        return control.tf([p.KD, p.KP, p.KI], [1.0, 0.0], inputs="e", outputs="u", name="C")
+
+    def loop(self, params, mu: float | None = None) -> control.TransferFunction:
+        """The closed torque loop of [TMECH12] as one named 1x2 system: inputs ``tau_d``
+        (desired torque) and ``tau_h`` (human torque), output ``tau_o`` (output torque).
+
+        ``tau_o = G*_DO tau_d + G*_HO tau_h`` with this PID and Q(s), the spur ratio of
+        ``params`` (a :class:`~rsea_design.params.CrseaParams` or its name) and the worm
+        amplification A(phi, mu): ``mu=None`` takes A = N_W (the design's ideal worm, for which
+        G_RO = 1); a friction ``mu`` >= 0 the true A of the worm. The sampled loop of the bench
+        (delay, current lag, Q(z)) is :func:`rsea_design.analysis.discrete_loop`.
+
+        >>> tc = design_torque_controller(([0.01, 0.0], [0.002, 1.0]), use_paper_q=True)
+        >>> g = tc.loop("kong2012_crsea", mu=0.1)
+        >>> g.input_labels, g.output_labels
+        (['tau_d', 'tau_h'], ['tau_o'])
+        >>> round(float(abs(g(0.0)[0][0])), 9)      # tau_d -> tau_o: unit DC gain (integral action)
+        1.0
+        """
+        from ..models.worm import worm_amplification
+        from ..params import load_params
+        from .closed_loop import g_do_star, g_ho, g_ho_star, g_ro
+
+        pset = load_params(params) if isinstance(params, str) else params
+        if not (hasattr(pset, "n_spur") and hasattr(pset, "n_worm")):
+            raise ConfigError(f"loop: params {getattr(pset, 'name', pset)!r} is not a compact-RSEA "
+                              "parameter set (n_spur, n_worm); expected e.g. 'kong2012_crsea'")
+        if mu is None:
+            amp = float(pset.n_worm)
+        else:
+            mu = float(mu)
+            if not (np.isfinite(mu) and mu >= 0):
+                raise ConfigError(f"loop: mu found {mu}, expected a friction coefficient >= 0")
+            amp = float(worm_amplification(pset.worm_angle_rad, mu, pset.worm_radius_ratio))
+        q = control.tf(list(self.q_num), list(self.q_den))
+        gro = g_ro(self.pid, pset.n_spur, pset.n_worm, amp)
+        gdo = g_do_star(gro, q)
+        gho = g_ho_star(gro, g_ho(self.pid, pset.n_spur, pset.n_worm, amp), q, amp, pset.n_spur)
+        return control.tf([[list(gdo.num[0][0]), list(gho.num[0][0])]],
+                          [[list(gdo.den[0][0]), list(gho.den[0][0])]],
+                          inputs=["tau_d", "tau_h"], outputs=["tau_o"], name="torque_loop")
 
 
 def _finite_or_none(x: float) -> float | None:
@@ -579,7 +656,7 @@ def synthesize_q(weight=None, frfs=None, *, order: int = 2, margin_db: float = 1
     ----------
     weight : (num, den) or UncertaintyWeight or dict or TransferFunction, optional
         The uncertainty weight W(s). At least one of ``weight`` and ``frfs``.
-    frfs : list of Frf, optional
+    frfs : list of Frf or control.FRD, optional
         Measured closed-loop FRFs of the PID loop; the envelope max_i |G_i - 1| at each
         measured frequency adds the constraint max_i |(G_i - 1) Q| <= level there.
     order : int
@@ -634,6 +711,7 @@ def synthesize_q(weight=None, frfs=None, *, order: int = 2, margin_db: float = 1
         raise ConfigError(f"band_rad_s: found {band_rad_s}, expected 0 < low < high [rad/s]")
     if not (0 < grid[0] < grid[1]) or int(grid[2]) < 20:
         raise ConfigError(f"grid: found {grid}, expected (w_min > 0, w_max > w_min, points >= 20)")
+    frfs = as_frfs(frfs)        # Frf or control.FRD
     if isinstance(n_starts, bool) or not isinstance(n_starts, int) or n_starts < 1:
         raise ConfigError(f"n_starts: found {n_starts!r}, expected an integer >= 1")
     if not (np.isfinite(max_q_peak_db) and max_q_peak_db >= 0):
@@ -881,6 +959,7 @@ def verify_q(q_num, q_den, weight=None, frfs=None, *, grid: tuple[float, float, 
     over the FRFs (or of G = 1 + W(s) when no FRFs are given).
     """
     wtf = weight_tf(weight)
+    frfs = as_frfs(frfs)        # Frf or control.FRD
     q_num = np.asarray(q_num, dtype=float)
     q_den = np.asarray(q_den, dtype=float)
     if np.any(np.real(np.roots(q_den)) >= 0):
@@ -966,6 +1045,7 @@ def design_torque_controller(weight=None, frfs=None, pid: PidGains | None = None
     """
     if constrain not in BASES:
         raise ConfigError(f"constrain: found {constrain!r}, expected one of {', '.join(BASES)}")
+    frfs = as_frfs(frfs)        # Frf or control.FRD
     if constrain == "weight" and weight is None:
         raise ConfigError("constrain='weight' needs an uncertainty weight")
     if constrain == "frf" and not frfs:

@@ -28,7 +28,7 @@ from typing import Any, Sequence
 import numpy as np
 
 from ..errors import UncertaintyError
-from ..io import Frf
+from ..io import Frf, as_frf
 from ..results import Result
 
 
@@ -200,7 +200,7 @@ def uncertainty_envelope(frfs: Sequence[Frf] | Frf, nominal: Any = 1) -> Uncerta
 
     Parameters
     ----------
-    frfs : Frf or sequence of Frf
+    frfs : Frf, control.FRD or a sequence of them
         Measured responses G_i(jw), frequencies in rad/s, positive and increasing.
     nominal : 1, number, "mean", control.TransferFunction, (num, den) or Frf
         The nominal model (default 1, as in [TMECH12]).
@@ -231,9 +231,11 @@ def uncertainty_envelope(frfs: Sequence[Frf] | Frf, nominal: Any = 1) -> Uncerta
     >>> np.round(env.envelope, 6).tolist()
     [0.01, 0.1, 0.5]
     """
-    if isinstance(frfs, Frf):
+    if isinstance(frfs, Frf) or hasattr(frfs, "frdata"):
         frfs = [frfs]
-    frfs = list(frfs)
+    frfs = [as_frf(f) if hasattr(f, "frdata") else f for f in frfs]   # control.FRD -> Frf
+    if hasattr(nominal, "frdata"):
+        nominal = as_frf(nominal, source="nominal")
     if not frfs:
         raise UncertaintyError("no FRF given; expected at least one measured frequency response")
     diagnostics: list[str] = []

@@ -565,9 +565,10 @@ def _single_order(w, env, rho, n, margin_db, solver_options, mm_iterations, max_
 def _as_envelope(frfs_or_envelope, nominal) -> UncertaintyEnvelope:
     if isinstance(frfs_or_envelope, UncertaintyEnvelope):
         return frfs_or_envelope
-    if isinstance(frfs_or_envelope, Frf) or (
+    is_frf = lambda f: isinstance(f, Frf) or hasattr(f, "frdata")   # noqa: E731 - or a control.FRD
+    if is_frf(frfs_or_envelope) or (
             isinstance(frfs_or_envelope, (list, tuple)) and frfs_or_envelope
-            and all(isinstance(f, Frf) for f in frfs_or_envelope)):
+            and all(is_frf(f) for f in frfs_or_envelope)):
         return uncertainty_envelope(frfs_or_envelope, nominal=nominal)
     if isinstance(frfs_or_envelope, tuple) and len(frfs_or_envelope) == 2:
         w = np.asarray(frfs_or_envelope[0], dtype=float).ravel()
@@ -581,7 +582,7 @@ def _as_envelope(frfs_or_envelope, nominal) -> UncertaintyEnvelope:
         _check_frf(Frf(w, e.astype(complex) + 1.0), "envelope")
         return UncertaintyEnvelope(tuple(map(float, w)), tuple(map(float, e)), (tuple(map(float, e)),),
                                    ("envelope",), "given envelope")
-    raise UncertaintyError(f"expected a list of Frf, an UncertaintyEnvelope or (w, envelope); found "
+    raise UncertaintyError(f"expected a list of Frf or control.FRD, an UncertaintyEnvelope or (w, envelope); found "
                            f"{type(frfs_or_envelope).__name__}")
 
 
@@ -598,7 +599,7 @@ def fit_weight(frfs_or_envelope, nominal: Any = 1, order: int | str = "auto", ma
 
     Parameters
     ----------
-    frfs_or_envelope : list of Frf, UncertaintyEnvelope or (w, envelope)
+    frfs_or_envelope : list of Frf or control.FRD, UncertaintyEnvelope or (w, envelope)
         Measured FRFs (the envelope is built with ``nominal``), or an envelope.
     nominal : 1, number, "mean", control.TransferFunction, (num, den) or Frf
         Nominal model (see :func:`uncertainty_envelope`); default 1 [TMECH12].
