@@ -33,8 +33,10 @@ import casadi as ca
 import control
 import numpy as np
 
+from .. import progress
 from ..bench.rig import default_rig
 from ..errors import ConfigError, SynthesisError, did_you_mean
+from ..io import as_frfs
 from ..params import CrseaParams
 from ..results import Result, timing_field
 from ..solver import call_solver
@@ -279,6 +281,88 @@ class TorqueController(Result):
             "firmware": d.to_dict(),
             "params": self.params.to_dict() if self.params is not None else None,
         }
+
+    # --- LTI objects (python-control) for a notebook: Bode, margins, step responses
+
+    def q_tf(self) -> control.TransferFunction:
+        """Q(s) as a python-control transfer function (input ``e``, output ``q``).
+
+        >>> tc = design_torque_controller(([0.01, 0.0], [0.002, 1.0]), use_paper_q=True)
+        >>> tc.q_tf().num[0][0].tolist(), tc.q_tf().den[0][0].tolist()
+        ([2500.0], [1.0, 70.5, 2500.0])
+        """
+        return control.tf(list(self.q_num), list(self.q_den), inputs="e", outputs="q", name="Q")
+
+    def q_z(self) -> control.TransferFunction:
+        """Q(z) as the firmware runs it: a discrete transfer function with ``dt`` the sample time.
+
+        >>> tc = design_torque_controller(([0.01, 0.0], [0.002, 1.0]), use_paper_q=True, ts=1e-3)
+        >>> tc.q_z().dt, round(float(tc.q_z().dcgain()), 12)
+        (0.001, 1.0)
+        """
+        d = self.discrete
+        return control.tf(list(d.q_num), list(d.q_den), d.ts_s, inputs="e", outputs="q", name="Q_z")
+
+    def pid_tf(self, discrete: bool = False) -> control.TransferFunction:
+        """C(s) = K_P + K_I/s + K_D s (input ``e``, output ``u``); ``discrete=True``: the
+        firmware's C(z) at ``dt`` = the sample time (backward-Euler integral, filtered derivative).
+
+        >>> tc = design_torque_controller(([0.01, 0.0], [0.002, 1.0]), use_paper_q=True)
+        >>> [round(float(v), 2) for v in tc.pid_tf().num[0][0]]    # K_D, K_P, K_I of [TMECH12]
+        [0.25, 5.0, 25.08]
+        """
+        if discrete:
+            d = self.discrete.pid
+            return control.tf(list(d.num_z), list(d.den_z), d.ts_s, inputs="e", outputs="u",
+                              name="C_z")
+        p = self.pid
+        return control.tf([p.KD, p.KP, p.KI], [1.0, 0.0], inputs="e", outputs="u", name="C")
+
+    def loop(self, params=None, mu: float | None = None) -> control.TransferFunction:
+        """The closed torque loop of [TMECH12] as one named 1x2 system: inputs ``tau_d``
+        (desired torque) and ``tau_h`` (human torque), output ``tau_o`` (output torque).
+
+        ``tau_o = G*_DO tau_d + G*_HO tau_h`` with this PID and Q(s), the spur ratio of
+        ``params`` (a :class:`~rsea_design.params.CrseaParams` or its name; default the set the
+        design was made for, when it carries one) and the worm
+        amplification A(phi, mu): ``mu=None`` takes A = N_W (the design's ideal worm, for which
+        G_RO = 1); a friction ``mu`` >= 0 the true A of the worm. The sampled loop of the bench
+        (delay, current lag, Q(z)) is :func:`rsea_design.analysis.discrete_loop`.
+
+        >>> tc = design_torque_controller(([0.01, 0.0], [0.002, 1.0]), use_paper_q=True)
+        >>> g = tc.loop("kong2012_crsea", mu=0.1)
+        >>> g.input_labels, g.output_labels
+        (['tau_d', 'tau_h'], ['tau_o'])
+        >>> round(float(abs(g(0.0)[0][0])), 9)      # tau_d -> tau_o: unit DC gain (integral action)
+        1.0
+        """
+        from ..models.worm import worm_amplification
+        from ..params import load_params
+        from .closed_loop import g_do_star, g_ho, g_ho_star, g_ro
+
+        if params is None:
+            if self.params is None:
+                raise ConfigError("loop: this design carries no parameter set; pass params, "
+                                  "e.g. 'kong2012_crsea'")
+            params = self.params
+        pset = load_params(params) if isinstance(params, str) else params
+        if not (hasattr(pset, "n_spur") and hasattr(pset, "n_worm")):
+            raise ConfigError(f"loop: params {getattr(pset, 'name', pset)!r} is not a compact-RSEA "
+                              "parameter set (n_spur, n_worm); expected e.g. 'kong2012_crsea'")
+        if mu is None:
+            amp = float(pset.n_worm)
+        else:
+            mu = float(mu)
+            if not (np.isfinite(mu) and mu >= 0):
+                raise ConfigError(f"loop: mu found {mu}, expected a friction coefficient >= 0")
+            amp = float(worm_amplification(pset.worm_angle_rad, mu, pset.worm_radius_ratio))
+        q = control.tf(list(self.q_num), list(self.q_den))
+        gro = g_ro(self.pid, pset.n_spur, pset.n_worm, amp)
+        gdo = g_do_star(gro, q)
+        gho = g_ho_star(gro, g_ho(self.pid, pset.n_spur, pset.n_worm, amp), q, amp, pset.n_spur)
+        return control.tf([[list(gdo.num[0][0]), list(gho.num[0][0])]],
+                          [[list(gdo.den[0][0]), list(gho.den[0][0])]],
+                          inputs=["tau_d", "tau_h"], outputs=["tau_o"], name="torque_loop")
 
 
 def _finite_or_none(x: float) -> float | None:
@@ -600,7 +684,7 @@ def synthesize_q(weight=None, frfs=None, *, order: int = 2, margin_db: float = 1
     ----------
     weight : (num, den) or UncertaintyWeight or dict or TransferFunction, optional
         The uncertainty weight W(s). At least one of ``weight`` and ``frfs``.
-    frfs : list of Frf, optional
+    frfs : list of Frf or control.FRD, optional
         Measured closed-loop FRFs of the PID loop; the envelope max_i |G_i - 1| at each
         measured frequency adds the constraint max_i |(G_i - 1) Q| <= level there.
     order : int
@@ -654,6 +738,7 @@ def synthesize_q(weight=None, frfs=None, *, order: int = 2, margin_db: float = 1
         raise ConfigError(f"band_rad_s: found {band_rad_s}, expected 0 < low < high [rad/s]")
     if not (0 < grid[0] < grid[1]) or int(grid[2]) < 20:
         raise ConfigError(f"grid: found {grid}, expected (w_min > 0, w_max > w_min, points >= 20)")
+    frfs = as_frfs(frfs)        # Frf or control.FRD
     if isinstance(n_starts, bool) or not isinstance(n_starts, int) or n_starts < 1:
         raise ConfigError(f"n_starts: found {n_starts!r}, expected an integer >= 1")
     if not (np.isfinite(max_q_peak_db) and max_q_peak_db >= 0):
@@ -782,7 +867,10 @@ def synthesize_q(weight=None, frfs=None, *, order: int = 2, margin_db: float = 1
         solver, nx, ng = _build_solver(order, nu_all, logw2_all, nu_band, level, peak, objective,
                                        opts, 10 ** (-passband_ripple_db / 20), fractions)
         best, n_round = None, 0
-        for x0 in (starts if rounds == 1 else [list(best_x)]):
+        # progress: the multi-start solves of the first round (an exchange round is one solve)
+        round_starts = (progress.iterate(starts, f"Q synthesis, order {order}", unit="start")
+                        if rounds == 1 else [list(best_x)])
+        for x0 in round_starts:
             sol = call_solver(solver, x0=x0, lbx=lbx, ubx=ubx, lbg=-np.inf, ubg=0.0)
             st = solver.stats()
             status = st["return_status"]
@@ -898,6 +986,7 @@ def verify_q(q_num, q_den, weight=None, frfs=None, *, grid: tuple[float, float, 
     over the FRFs (or of G = 1 + W(s) when no FRFs are given).
     """
     wtf = weight_tf(weight)
+    frfs = as_frfs(frfs)        # Frf or control.FRD
     q_num = np.asarray(q_num, dtype=float)
     q_den = np.asarray(q_den, dtype=float)
     if np.any(np.real(np.roots(q_den)) >= 0):
@@ -1011,7 +1100,7 @@ def design_torque_controller(weight=None, frfs=None, pid: PidGains | None = None
                              derivative_cutoff_rad_s: float | None = FIRMWARE_RIG.derivative_filter_cutoff_rad_s,
                              objective: str = "bandwidth",
                              solver_options: dict | None = None,
-                             params: CrseaParams | None = None,
+                             params: "CrseaParams | str | None" = None,
                              accel_filter_cutoff_rad_s: float | None = None,
                              accel_filter_damping: float | None = None,
                              inertia_compensation: float = 1.0) -> TorqueController:
@@ -1022,13 +1111,22 @@ def design_torque_controller(weight=None, frfs=None, pid: PidGains | None = None
     (default the bench firmware's, 300 rad/s; None: unfiltered backward difference);
     ``accel_filter_cutoff_rad_s``, ``accel_filter_damping``: the acceleration estimate's
     low-pass (default the bench firmware's); ``inertia_compensation``: c_I.
-    ``params``: the actuator (a :class:`~rsea_design.params.CrseaParams`), carried by the
-    result so that the export and the sampled-loop check need nothing else.
+    ``params``: the actuator (a :class:`~rsea_design.params.CrseaParams`, or its name or file),
+    carried by the result so that the export and the sampled-loop check need nothing else.
     ``constrain``: impose the margin against the ``"weight"``, the measured ``"frf"``
     points, or ``"both"`` (whichever are given); ``margin_db`` is verified on the same.
     """
     if constrain not in BASES:
         raise ConfigError(f"constrain: found {constrain!r}, expected one of {', '.join(BASES)}")
+    if params is not None:
+        from ..params import load_params
+
+        params = load_params(params)
+        if params.kind != "crsea_params":
+            raise ConfigError(f"params: '{params.name}' is a {params.kind} set; the torque loop of "
+                              "[TMECH12] is designed for a compact RSEA (model: crsea), e.g. "
+                              "kong2012_crsea")
+    frfs = as_frfs(frfs)        # Frf or control.FRD
     if constrain == "weight" and weight is None:
         raise ConfigError("constrain='weight' needs an uncertainty weight")
     if constrain == "frf" and not frfs:
