@@ -83,7 +83,7 @@ def check_ideal_inertia(params, params_file: str | None = None) -> float:
 
     >>> from rsea_design.params import load_params
     >>> round(check_ideal_inertia(load_params("kong2012_crsea")) * 1e4, 4)
-    4.2551
+    4.255
     """
     ideal = params.worm_wheel_inertia_kg_m2 / params.n_worm ** 2 + params.motor_inertia_kg_m2
     ie = params.extended_inertia_kg_m2

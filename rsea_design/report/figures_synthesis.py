@@ -68,8 +68,10 @@ def fig_margin(ctl, frfs=None, paper_q=None, ax=None):
 
     >>> from rsea_design.synthesis.qfilter import design_torque_controller
     >>> c = design_torque_controller(([0.005, 0.0], [0.002, 1.0]), use_paper_q=True)
-    >>> fig_margin(c) is None   # the paper's Q alone is drawn over ours, never on its own
+    >>> fig_margin(c, paper_q=c) is None   # the comparison stage is drawn over ours only
     True
+    >>> fig_margin(c) is None              # a design whose Q is the paper's has its figure
+    False
     """
     if _is_comparison(ctl, paper_q):
         return None

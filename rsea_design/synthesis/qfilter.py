@@ -287,6 +287,8 @@ class TorqueController(Result):
     def q_tf(self) -> control.TransferFunction:
         """Q(s) as a python-control transfer function (input ``e``, output ``q``).
 
+        Examples
+        --------
         >>> tc = design_torque_controller(([0.01, 0.0], [0.002, 1.0]), use_paper_q=True)
         >>> tc.q_tf().num[0][0].tolist(), tc.q_tf().den[0][0].tolist()
         ([2500.0], [1.0, 70.5, 2500.0])
@@ -296,6 +298,8 @@ class TorqueController(Result):
     def q_z(self) -> control.TransferFunction:
         """Q(z) as the firmware runs it: a discrete transfer function with ``dt`` the sample time.
 
+        Examples
+        --------
         >>> tc = design_torque_controller(([0.01, 0.0], [0.002, 1.0]), use_paper_q=True, ts=1e-3)
         >>> tc.q_z().dt, round(float(tc.q_z().dcgain()), 12)
         (0.001, 1.0)
@@ -307,6 +311,8 @@ class TorqueController(Result):
         """C(s) = K_P + K_I/s + K_D s (input ``e``, output ``u``); ``discrete=True``: the
         firmware's C(z) at ``dt`` = the sample time (backward-Euler integral, filtered derivative).
 
+        Examples
+        --------
         >>> tc = design_torque_controller(([0.01, 0.0], [0.002, 1.0]), use_paper_q=True)
         >>> [round(float(v), 2) for v in tc.pid_tf().num[0][0]]    # K_D, K_P, K_I of [TMECH12]
         [0.25, 5.0, 25.08]
@@ -329,6 +335,8 @@ class TorqueController(Result):
         G_RO = 1); a friction ``mu`` >= 0 the true A of the worm. The sampled loop of the bench
         (delay, current lag, Q(z)) is :func:`rsea_design.analysis.discrete_loop`.
 
+        Examples
+        --------
         >>> tc = design_torque_controller(([0.01, 0.0], [0.002, 1.0]), use_paper_q=True)
         >>> g = tc.loop("kong2012_crsea", mu=0.1)
         >>> g.input_labels, g.output_labels

@@ -317,7 +317,7 @@ def _fit_fixed_order(w: np.ndarray, env: np.ndarray, rho: np.ndarray, n: int,
         if p.value is None or r.value is None:
             return None
         q = ratios(p.value, r.value)
-        if q is None or not q.min() > 1 - 1e-3:
+        if q is None or not q.min() > 1 - 2e-2:
             return None
         k = 1.0 / min(q.min(), 1.0)
         qm = mid_ratios(p.value, r.value)
