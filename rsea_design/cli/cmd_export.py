@@ -51,8 +51,9 @@ def register(subparsers) -> None:
                    help="compile and compare with the Python reference before writing; "
                         "exit 2 above tolerance")
     p.add_argument("--log", metavar="LOG", action="append", default=None,
-                   help="with --verify: a log (theta_m, theta_h, tau_d, contact or grf) to run "
-                        "instead of the built-in sine and walk; may repeat")
+                   help="with --verify: a closed-loop log (theta_m, theta_h, tau_d) to replay, or "
+                        "a walk (theta_h with contact or grf, e.g. from import gaitprint) to run "
+                        "the loop over, instead of the built-in sine and walk; may repeat")
     p.add_argument("--params", metavar="NAME", default=None,
                    help="parameter set, when RESULTS does not name one (default: the study's)")
     p.add_argument("--controller", choices=("torque_loop", "smc"), default=None,

@@ -45,6 +45,7 @@ from ..errors import ExportError, InputError
 from ..io import Log
 from ..resources import data_file
 from ..results import Result
+from ..smc.gait import Walk, _edges, estimate_body_weight, profile_torque
 from .ctext import c_name
 from .render import _env, as_exported, render_files
 
@@ -210,15 +211,10 @@ def sine_trajectory(design: ControllerDesign, duration_s: float = 10.0) -> Traje
 
 def _fig8_torque(stance: np.ndarray, amp_Nm: float) -> np.ndarray:
     """Per-stride desired torque in the shape of [JMD11] Fig. 8 (sin^2 bumps; see smc.gait)."""
-    try:
-        from ..smc.gait import Walk, _edges, profile_torque
-
-        hs, to = _edges(stance > 0.5)
-        walk = Walk(t=np.arange(stance.size, dtype=float), theta_h=np.zeros(stance.size),
-                    theta_hip=np.zeros(stance.size), stance=stance, heel_strikes=hs, toe_offs=to)
-        return amp_Nm * profile_torque(walk)
-    except ImportError:  # pragma: no cover - the smc package is part of the toolkit
-        return amp_Nm * stance
+    hs, to = _edges(stance > 0.5)
+    walk = Walk(t=np.arange(stance.size, dtype=float), theta_h=np.zeros(stance.size),
+                theta_hip=np.zeros(stance.size), stance=stance, heel_strikes=hs, toe_offs=to)
+    return amp_Nm * profile_torque(walk)
 
 
 def walking_trajectory(design: ControllerDesign, duration_s: float = 10.0,
@@ -248,10 +244,31 @@ def walking_trajectory(design: ControllerDesign, duration_s: float = 10.0,
     return closed_loop_trajectory(design, "walking", t, tau_d, knee, grf, contact)
 
 
-def trajectory_from_log(log: Log, design: ControllerDesign, name: str = "log") -> Trajectory:
-    """A trajectory from a log with ``theta_m``, ``theta_h``, ``tau_d`` and optional
-    ``contact`` / ``grf`` (e.g. a bench walking log); the spring deflection is
-    ``theta_m/N_W - N_S theta_h`` (cRSEA) or ``theta_m - theta_h`` (RSEA)."""
+def trajectory_from_log(log: Log, design: ControllerDesign, name: str = "log",
+                        duration_s: float = 10.0) -> Trajectory:
+    """A verification trajectory from a log, of one of two kinds:
+
+    - a closed-loop log with ``theta_m``, ``theta_h``, ``tau_d`` and optional ``contact`` /
+      ``grf`` (e.g. a bench walking log), replayed as it is; the spring deflection is
+      ``theta_m/N_W - N_S theta_h`` (cRSEA) or ``theta_m - theta_h`` (RSEA);
+    - a walk (``theta_h`` with ``contact`` or ``grf``, e.g. from ``rsea-design import
+      gaitprint``): its first ``duration_s`` resampled to the design's sample time, the desired
+      torque of [JMD11] Fig. 8 on each stride, and the loop closed on the design's own plant
+      by the Python reference step (as the built-in walk); stance is ``contact``, else the
+      force above the design's ``stance_grf_fraction`` of the body weight (the design's, else
+      estimated from the force).
+    """
+    if "theta_m" in log and "tau_d" in log:
+        return _replayed_log(log, design, name)
+    if "theta_h" in log and ("contact" in log or "grf" in log):
+        return _walk_from_log(log, design, name, duration_s)
+    missing = [c for c in ("theta_m", "tau_d") if c not in log]
+    raise InputError(f"{name}: columns {', '.join(log.columns)}; expected a closed-loop log "
+                     f"(theta_m, theta_h, tau_d; missing {', '.join(missing)}) or a walk "
+                     "(theta_h with contact or grf, e.g. from rsea-design import gaitprint)")
+
+
+def _replayed_log(log: Log, design: ControllerDesign, name: str) -> Trajectory:
     log.require("t", "theta_m", "theta_h", "tau_d", purpose="export --verify")
     t = np.asarray(log["t"], dtype=float)
     ts = float(np.median(np.diff(t)))
@@ -266,6 +283,37 @@ def trajectory_from_log(log: Log, design: ControllerDesign, name: str = "log") -
     defl = (th_m / design.n_worm - design.n_spur * th_h if design.controller == "torque_loop"
             else th_m - th_h)
     return Trajectory(name, t, th_m, th_h, defl, tau_d, dtau, ddtau, grf, contact)
+
+
+def _walk_from_log(log: Log, design: ControllerDesign, name: str, duration_s: float) -> Trajectory:
+    t_log = np.asarray(log["t"], dtype=float) - float(log["t"][0])
+    ts = design.sample_time_s
+    span = min(float(duration_s), float(t_log[-1]))
+    n = int(np.floor(span / ts)) + 1
+    if n < 100:
+        raise InputError(f"{name}: {t_log[-1]:.3g} s of walk; expected at least {100 * ts:g} s "
+                         f"(100 samples at the design's {ts:g} s) for export --verify")
+    t = np.arange(n) * ts
+    knee = np.interp(t, t_log, np.asarray(log["theta_h"], dtype=float))
+    idx = np.clip(np.searchsorted(t_log, t, side="right") - 1, 0, t_log.size - 1)
+    grf_log = np.asarray(log["grf"], dtype=float) if "grf" in log else None
+    if design.body_weight_N > 0:
+        bw = float(design.body_weight_N)
+    elif grf_log is not None:
+        bw = float(estimate_body_weight(grf_log))
+    else:
+        bw = 650.0          # the built-in walk's force for the flag: only the step's phase detection reads it
+    if "contact" in log:
+        stance = (np.asarray(log["contact"], dtype=float)[idx] > 0.5).astype(float)
+    else:
+        stance = (grf_log[idx] > design.stance_grf_fraction * bw).astype(float)
+    if not (stance.any() and not stance.all()):
+        raise InputError(f"{name}: no stance/swing change in the first {span:.3g} s "
+                         f"({'contact' if 'contact' in log else 'grf'}); expected a walk")
+    grf = grf_log[idx] if grf_log is not None else stance * bw
+    amp_Nm = 1.0 if design.controller == "torque_loop" else 2.0
+    return closed_loop_trajectory(design, name, t, _fig8_torque(stance, amp_Nm), knee, grf,
+                                  np.full(n, -1, dtype=int))
 
 
 #: the bench's shipped walking log of the cRSEA (``rsea-design bench``), when present
