@@ -148,3 +148,21 @@ def discrete_check(params, rig, pid, q_z=None, mu_range: tuple[float, float] = (
                          all_stable=all(ok), stable_mu_min=float(st.min()) if len(st) else math.nan,
                          stable_mu_max=float(st.max()) if len(st) else math.nan,
                          ie_scale=float(ie_scale))
+
+
+def sampled_loop_check(params, ctl, plant, mu_range: tuple[float, float] | None = None,
+                       n_mu: int = 11) -> DiscreteCheck:
+    """The one check of the sampled firmware loop, used by ``synthesize`` and the study alike.
+
+    ``ctl``: a :class:`~rsea_design.synthesis.qfilter.TorqueController` (its PID and Q(z));
+    ``plant``: a :class:`~rsea_design.analysis.plant.WormPlant` (the nominal worm friction: the
+    identified one when there is an inertia log, else the parameter set's). The rig is the
+    shipped cRSEA bench at the design's own sample time; the grid spans ``mu_range``
+    (default the plant's range).
+    """
+    from ..bench.rig import default_rig
+
+    rig = dataclasses.replace(default_rig("crsea"), sample_time_s=float(ctl.discrete.ts_s))
+    rng = tuple(mu_range) if mu_range is not None else tuple(plant.mu_range)
+    return discrete_check(params, rig, ctl.pid, (list(ctl.discrete.q_num), list(ctl.discrete.q_den)),
+                          mu_range=rng, n_mu=n_mu, nominal_mu=plant.worm_friction_mu)

@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import argparse
+import json
 import math
 
 from . import add_progress_flags
@@ -100,6 +101,12 @@ def register(subparsers) -> None:
                    help="discretization of Q (default matched, as MATLAB c2d)")
     p.add_argument("--prewarp", type=float, default=None, metavar="RAD_S",
                    help="Tustin prewarp frequency in rad/s")
+    p.add_argument("--params", default="kong2012_crsea", metavar="NAME|FILE",
+                   help="the actuator's parameter set (actuator.params; default kong2012_crsea)")
+    p.add_argument("--inertia-log", default=None, metavar="LOG",
+                   help="open-loop log or FRF of the actuator (identify.inertia.log): the sampled "
+                        "loop is checked at the worm friction it identifies, as the study's plant "
+                        "stage does (default: the parameter set's nominal mu)")
     p.add_argument("--out", metavar="FILE", help="also write the full TorqueController JSON (atomically)")
     p.add_argument("--json", action="store_true", help="print the result as JSON")
     add_progress_flags(p)
@@ -185,7 +192,6 @@ def pid_section(args):
 
 def run(args) -> int:
     """Design, verify, discretize; print a summary or JSON."""
-    import dataclasses
 
     from ..errors import ConfigError, InputError
     from ..identify.frf import frf_from_file_or_log
@@ -197,7 +203,8 @@ def run(args) -> int:
 
     from ..io.atomic import refuse_overwriting_inputs
 
-    refuse_overwriting_inputs(args.out, [args.uncertainty, *args.frf])
+    refuse_overwriting_inputs(args.out, [args.uncertainty, *args.frf,
+                                         *([args.inertia_log] if args.inertia_log else [])])
     _check_numbers(args)
     weight = _load_weight(args.uncertainty)
     frfs = [frf_from_file_or_log(f) for f in args.frf]
@@ -209,30 +216,41 @@ def run(args) -> int:
                              "as data/logs/closed_loop_frf_*.csv)")
     if args.pid == "optimize" and (args.kp is not None or args.kd is not None):
         raise ConfigError("--pid optimize chooses K_P and K_D itself; drop --kp/--kd")
-    # the study's synthesis.pid section and its stage function (one orchestration)
-    pid = design_pid(pid_section(args), load_params("kong2012_crsea"), args.ts)
-    constrain = args.constrain if frfs else "weight"
     import warnings
 
-    from ..analysis.discrete import discrete_check
-    from ..bench import default_rig
+    from ..analysis import sampled_loop_check, worm_plant
+    from ..identify.inertia import identify_inertia
 
+    params = load_params(args.params)
+    if params.kind != "crsea_params":
+        raise ConfigError(f"--params {args.params}: a {params.kind} set; the torque loop of "
+                          "[TMECH12] is for a compact RSEA (model: crsea), e.g. kong2012_crsea")
     with warnings.catch_warnings(record=True) as caught:   # printed below, one line each
         warnings.simplefilter("always")
+        # the study's plant stage: the identified worm friction when an inertia log is given
+        fit = identify_inertia(args.inertia_log) if args.inertia_log else None
+        plant = worm_plant(params, fit, params_file=args.params, inertia_log=args.inertia_log)
+        # the study's synthesis.pid section and its stage function (one orchestration)
+        pid = design_pid(pid_section(args), params, args.ts, plant.worm_friction_mu)
+        constrain = args.constrain if frfs else "weight"
         ctl = design_torque_controller(weight, frfs or None, pid, order=args.order,
                                        margin_db=args.margin_db, use_paper_q=args.paper_q,
                                        ts=args.ts, method=args.method,
-                                       prewarp_rad_s=args.prewarp, constrain=constrain)
-        rig = dataclasses.replace(default_rig("crsea"), sample_time_s=args.ts)
-        chk = discrete_check(load_params("kong2012_crsea"), rig, ctl.pid,
-                             (ctl.discrete.q_num, ctl.discrete.q_den), mu_range=(0.1, 0.4), n_mu=31)
+                                       prewarp_rad_s=args.prewarp, constrain=constrain,
+                                       params=params)
+        # the one check of the sampled firmware loop (the study's discrete_check stage)
+        chk = sampled_loop_check(params, ctl, plant, n_mu=31)
     _print_warnings(ctl.diagnostics, caught)
     if args.out:
-        atomic_write(args.out, ctl.to_json() + "\n")
+        # the TorqueController and the plant its sampled loop was checked on (export checks it)
+        atomic_write(args.out, json.dumps({**ctl.to_dict(), "plant": plant.to_dict()}, indent=2,
+                                          allow_nan=False) + "\n")
     if args.json:
         out = ctl.cli_dict()
+        out["plant"] = plant.to_dict()
         out["discrete_closed_loop"] = {
             "rig": "default_rig('crsea') at --ts", "nominal_mu": chk.nominal_mu,
+            "nominal_mu_source": plant.source,
             "nominal_max_pole_abs": chk.nominal_max_pole_abs, "nominal_stable": chk.nominal_stable,
             "mu_range": [chk.mu_grid[0], chk.mu_grid[-1]], "stable_mu_min": chk.stable_mu_min,
             "stable_mu_max": chk.stable_mu_max}
@@ -258,5 +276,5 @@ def run(args) -> int:
                   else "stable for no mu")
     print(f"discrete closed loop on the bench rig (mu = {chk.nominal_mu:g}): max |z| = "
           f"{chk.nominal_max_pole_abs:.4f} ({'stable' if chk.nominal_stable else 'UNSTABLE'}); "
-          f"{stable_txt} of [0.1, 0.4]")
+          f"{stable_txt} of [{chk.mu_grid[0]:.3g}, {chk.mu_grid[-1]:.3g}] ({plant.source})")
     return 0

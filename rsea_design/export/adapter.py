@@ -181,10 +181,14 @@ def _form(doc: dict, name: str):
         plant = _record(doc, "plant", (WormPlant,), name)
         act = _record(doc, "actuator", (CrseaParams, RseaParams), name)
         return (_Torque.from_result(syn) if syn is not None else None), smc, plant, act
+    # synthesize's --json and --out: the plant its sampled loop was checked on, when recorded
+    plant = (_decode(WormPlant, doc["plant"], f"{name}: plant")
+             if isinstance(doc.get("plant"), Mapping) else None)
     if "firmware" in doc and "Q" in doc:
-        return _Torque.from_cli(doc, name), None, None, None
+        return _Torque.from_cli(doc, name), None, plant, None
     if "q_num" in doc and "discrete" in doc:
-        return _Torque.from_result(_decode(TorqueController, doc, name)), None, None, None
+        ctl = {k: v for k, v in doc.items() if k != "plant"}
+        return _Torque.from_result(_decode(TorqueController, ctl, name)), None, plant, None
     if "phi_swing" in doc and "phi_stance" in doc:
         return None, _decode(SmcDesign, doc, name), None, None
     raise InputError(f"{name}: holds no design to export: expected a study results.json (key "

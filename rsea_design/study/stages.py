@@ -239,14 +239,10 @@ def run_discrete_check(ctx: StageContext) -> Result:
     Nominal plant: the plant stage's worm friction (the identified one when the
     study identifies the inertia); grid over the study's worm-friction range.
     """
-    from ..bench import default_rig
-
     ctl = ctx.need("synthesis")
     plant = ctx.need("plant")
-    chk = _api("rsea_design.analysis:discrete_check")(
-        ctx.need("actuator"), default_rig("crsea"), ctl.pid,
-        (list(ctl.discrete.q_num), list(ctl.discrete.q_den)), mu_range=_mu_range(ctx), n_mu=11,
-        nominal_mu=plant.worm_friction_mu)
+    chk = _api("rsea_design.analysis:sampled_loop_check")(
+        ctx.need("actuator"), ctl, plant, _mu_range(ctx), n_mu=11)
     if not chk.nominal_stable:
         remedy = ("synthesis.pid.method: optimize designs a PID for this plant"
                   if ctx.cfg.synthesis.pid.method != "optimize" else
@@ -686,7 +682,7 @@ STAGES: list[Stage] = [
           ("rsea_design.synthesis.qfilter:design_torque_controller",)),
     Stage("discrete_check", lambda c: _synth_present(False)(c) and _plant_present(c),
           _discrete_check_section, ("actuator", "plant", "synthesis"), _files(), run_discrete_check,
-          ("rsea_design.analysis:discrete_check",)),
+          ("rsea_design.analysis:sampled_loop_check",)),
     Stage("smc", lambda c: c.smc is not None, _smc_section,
           lambda c: ("actuator", "identify.friction"), _smc_gait_files, run_smc,
           ("rsea_design.smc:design_smc", "rsea_design.smc:SmcConfig")),

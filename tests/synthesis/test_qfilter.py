@@ -150,7 +150,9 @@ def test_cli_synthesize(tmp_path, capsys, synth_weight):
     out = json.loads(capsys.readouterr().out)
     assert out["margin_db"] == pytest.approx(15.0, abs=0.01) and len(out["Q"]["den"]) == 4
     assert out["discrete"]["ts"] == 0.002
-    assert out["discrete_closed_loop"]["nominal_mu"] == 0.2
+    # the plant of the study's plant stage without an inertia log: the parameter set's
+    # worm_friction_mu (kong2012_crsea: 0, the ideal worm), as export checks it
+    assert out["discrete_closed_loop"]["nominal_mu"] == 0.0
     # the optimized PID path
     assert main(["synthesize", "--uncertainty", str(wfile), "--pid", "optimize", "--paper-q",
                  "--json"]) == 0
