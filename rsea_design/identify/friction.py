@@ -233,19 +233,35 @@ def shaft_torque(tau_cmd: np.ndarray, h: float, substeps: int, lag_s: float, del
     r = max(1, math.ceil(20 / m))
     hf = h / (m * r)
     d = int(round(delay_s / hf))
-    u = np.repeat(tau_cmd, m * r)
-    u = np.concatenate([np.full(min(d, u.size), tau_cmd[0]), u[: max(u.size - d, 0)]])
+    # the delay in whole substeps and the fine steps e < r left over: within substep g the
+    # delayed command holds the value of substep g - ds - 1 for e fine steps (segment A), then
+    # that of substep g - ds (segment B); before the log, the first command. Computed per
+    # segment in closed form (the lag's exact response to a held input), without the fine grid.
+    ds, e = divmod(d, r)
+    g = np.arange(n * m) - ds
+    u_b = tau_cmd[np.clip(g, 0, None) // m]
+    u_a = tau_cmd[np.clip(g - 1, 0, None) // m]
+    t_a, t_b = e * hf, (r - e) * hf
     if lag_s <= 0:
-        mean_f, start_f = u, u
-    else:
-        from scipy.signal import lfilter
+        mean = (t_a * u_a + t_b * u_b) / (t_a + t_b)
+        start = (u_a if e > 0 else u_b)[::m]
+        return mean.reshape(n, m), start.copy()
+    from scipy.signal import lfilter
 
-        a = math.exp(-hf / lag_s)
-        y, _ = lfilter([1 - a], [1, -a], u, zi=[a * u[0]])
-        start_f = np.concatenate([[u[0]], y[:-1]])     # value at the start of each fine step
-        mean_f = u + (start_f - u) * (1 - a) * lag_s / hf
-    mean = mean_f.reshape(n, m, r).mean(axis=2)
-    return mean, start_f[:: m * r].copy()
+    a_a, a_b = math.exp(-t_a / lag_s), math.exp(-t_b / lag_s)
+    # x at the start of each substep: x[g+1] = a_a a_b x[g] + a_b (1 - a_a) u_a + (1 - a_b) u_b
+    beta = a_b * (1 - a_a) * u_a + (1 - a_b) * u_b
+    x0 = tau_cmd[0]                      # in steady state at the first command
+    nxt, _ = lfilter([1.0], [1.0, -a_a * a_b], beta, zi=[a_a * a_b * x0])
+    x = np.concatenate([[x0], nxt[:-1]])
+    # the segments' means: u + (x_start - u) lag/tau (1 - exp(-tau/lag)); x at the end of A
+    x_mid = u_a + (x - u_a) * a_a
+    f_a = lag_s * (1 - a_a) / t_a if t_a > 0 else 0.0
+    f_b = lag_s * (1 - a_b) / t_b
+    mean_a = u_a + (x - u_a) * f_a
+    mean_b = u_b + (x_mid - u_b) * f_b
+    mean = (t_a * mean_a + t_b * mean_b) / (t_a + t_b)
+    return mean.reshape(n, m), x[::m].copy()
 
 
 def _runs(mask: np.ndarray) -> list[tuple[int, int]]:
@@ -256,11 +272,18 @@ def _runs(mask: np.ndarray) -> list[tuple[int, int]]:
 
 
 def _erode(mask: np.ndarray, r: int) -> np.ndarray:
+    """Binary erosion by a window of 2 r + 1 samples, outside the array counted False (as
+    ``scipy.ndimage.binary_erosion(..., border_value=0)``), in O(N) by a running count."""
     if r <= 0:
         return mask.copy()
-    from scipy.ndimage import binary_erosion
-
-    return binary_erosion(mask, structure=np.ones(2 * r + 1, bool), border_value=0)
+    n = mask.size
+    c = np.zeros(n + 1, dtype=np.int64)
+    np.cumsum(mask, out=c[1:])
+    out = np.zeros(n, dtype=bool)
+    if n >= 2 * r + 1:
+        # sample k survives when all of k - r .. k + r are True (and inside the array)
+        out[r:n - r] = (c[2 * r + 1:] - c[:n - 2 * r]) == 2 * r + 1
+    return out
 
 
 def _prepare(log: Log, window_s: float | None, polyorder: int, speed_threshold_rad_s: float | None,
@@ -415,13 +438,16 @@ def _svf(theta: np.ndarray, tau_mean: np.ndarray, h: float, k_half: int):
 
     Sample j of theta is at t_j; the held torque's mean over [t_j, t_j+1] at t_j + h/2.
     """
+    from scipy.signal import oaconvolve
+
     g, g1, g2, gm = _kernel(k_half, h)
-    # (g' * theta)(t_k) = sum_j g'(t_k - t_j) theta_j h ; np.convolve computes sum_j a[k-j] b[j]
-    om = np.convolve(theta, g1, mode="same") * h
-    al = np.convolve(theta, g2, mode="same") * h
+    # (g' * theta)(t_k) = sum_j g'(t_k - t_j) theta_j h, a convolution sum_j a[k-j] b[j]
+    # (overlap-add FFT: O(N log K) instead of the direct O(N K); equal to rounding)
+    om = oaconvolve(theta, g1, mode="same") * h
+    al = oaconvolve(theta, g2, mode="same") * h
     # torque: sum_j g(t_k - t_j - h/2) tau_j h; offsets t_k - t_j - h/2 = (k - j - 1/2) h
     # gm[i] is g at (i - K - 1) h + h/2 = (i - K - 1/2) h, i = 0..2K+1, so k - j = i - K
-    full = np.convolve(tau_mean, gm) * h                      # index m = j + i
+    full = oaconvolve(tau_mean, gm) * h                       # index m = j + i
     ta = full[k_half: k_half + theta.size]
     return om, al, ta
 
@@ -480,21 +506,31 @@ def hac_bandwidth(scores: np.ndarray, idx: np.ndarray, floor: int) -> int:
 
 
 def _hac_meat(scores: np.ndarray, idx: np.ndarray, floor: int) -> tuple[np.ndarray, int]:
-    """Newey-West sum_l (1 - |l|/(L+1)) Gamma(l) of the score series (zeros where unused)."""
+    """Newey-West sum_l (1 - |l|/(L+1)) Gamma(l) of the score series (zeros where unused).
+
+    In the frequency domain: with X = F_a conj(F_b) the cross-spectrum on an FFT of length
+    M >= T + L (no wrap-around at lags up to L), sum_{|l| <= L} w_l cc_ab[l] equals
+    (1/M) sum_f X(f) K(f) with K the Fejer kernel, the DFT of the Bartlett weights:
+    K(f) = (1/(L+1)) (sin(pi f (L+1)/M) / sin(pi f/M))^2, K(0) = L + 1. One FFT of the scores
+    and one weighted inner product per pair of columns.
+    """
+    from scipy import fft as sfft
+
     band = hac_bandwidth(scores, idx, floor)
     t_len, k = scores.shape
-    nfft = 1 << int(math.ceil(math.log2(2 * t_len)))
-    f = np.fft.rfft(scores, nfft, axis=0)
-    lags = np.arange(band + 1)
-    wts = 1.0 - lags / (band + 1.0)
-    meat = np.zeros((k, k))
-    for a in range(k):
-        for b in range(a, k):
-            cc = np.fft.irfft(f[:, a] * np.conj(f[:, b]), nfft)      # cc[l] = sum_t s_a[t+l] s_b[t]
-            pos = cc[: band + 1]
-            neg = cc[nfft - band: nfft][::-1] if band > 0 else np.zeros(0)   # lags -1..-band
-            val = pos[0] + float(np.sum(wts[1:] * (pos[1:] + neg)))
-            meat[a, b] = meat[b, a] = val
+    m = sfft.next_fast_len(t_len + band + 1, real=True)
+    f = sfft.rfft(scores, m, axis=0)
+    fr = np.arange(f.shape[0], dtype=float)
+    with np.errstate(invalid="ignore", divide="ignore"):
+        ker = (np.sin(np.pi * fr * (band + 1) / m) / np.sin(np.pi * fr / m)) ** 2 / (band + 1)
+    ker[0] = band + 1.0
+    # the half spectrum stands for both halves: weight 2 except at f = 0 (and f = M/2)
+    ker[1:] *= 2.0
+    if m % 2 == 0:
+        ker[-1] /= 2.0
+    fw = f * ker[:, None]
+    meat = np.real(fw.T @ np.conj(f)) / m
+    meat = 0.5 * (meat + meat.T)
     n = idx.size
     return meat * n / max(n - k, 1), band
 
