@@ -47,7 +47,7 @@ from typing import Any, Mapping, Sequence
 import casadi as ca
 import numpy as np
 
-from .. import progress
+from .. import jit, progress
 from ..errors import IdentificationError, InputError
 from ..io import Log
 from ..models.friction import resistive_torque
@@ -737,7 +737,6 @@ def simulate_smooth(params: Sequence[float], tau_m: np.ndarray, h: float, x0: Se
 
 _S0 = np.hstack([np.eye(2), np.zeros((2, 4))]).flatten(order="F")
 _ROW0 = np.array([2 + 2 * c for c in range(6)])      # rows of z that hold dtheta/d(x0, p)
-_JIT = {"jit": True, "compiler": "shell", "jit_options": {"flags": ["-O2"], "verbose": False}}
 
 
 @functools.lru_cache(maxsize=16)
@@ -762,7 +761,7 @@ def _sample_functions(h: float, substeps: int) -> tuple[ca.Function, ca.Function
     for name, ins, res in (("friction_step", [x, u, p, eps], [xn]),
                            ("friction_sens_step", [z, u, p, eps], [ca.vertcat(xn, ca.vec(sn))])):
         try:
-            f = ca.Function(name + "_jit", ins, res, _JIT)
+            f = ca.Function(name + "_jit", ins, res, jit.options(["-O2"]))
             f(*[np.zeros(i.shape) + 0.5 for i in ins])              # compiles (or raises) here
         except Exception:  # noqa: BLE001 - no compiler: the virtual machine is as exact, slower
             f = ca.Function(name, ins, res)

@@ -34,6 +34,7 @@ import dataclasses
 import casadi as ca
 import numpy as np
 
+from .. import jit as _jit
 from ..models.rsea import backlash_step, backlash_step_problem
 from .control import feedback_linearization_torque, f_hat, layer_schedule, smc_torque
 
@@ -219,9 +220,7 @@ def initial_state(theta_h0: float, tau_d0: float, k: float, q_m: float,
 
 def jit_available() -> bool:
     """True when a C compiler is on the PATH for CasADi's ``shell`` JIT."""
-    import shutil
-
-    return ca.Importer.has_plugin("shell") and shutil.which("gcc") is not None
+    return _jit.available()
 
 
 class TrialRunner:
@@ -269,8 +268,7 @@ class TrialRunner:
         p = ca.MX.sym("p", 3)
         _, ys = acc(x, w, ca.repmat(p, 1, self.n_samples))
         flags = ["-O2", "-ffast-math"] if fast_math else ["-O2"]
-        opts = ({"jit": True, "compiler": "shell", "jit_options": {"flags": flags, "verbose": False}}
-                if self.jit else {})
+        opts = _jit.options(flags) if self.jit else {}
         self.trial = ca.Function(f"trial_{law}", [x, w, p], [ys], ["x0", "w", "p"], ["y"], opts)
         self._maps: dict[int, ca.Function] = {}
         self._buffers: dict = {}

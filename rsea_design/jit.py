@@ -1,0 +1,42 @@
+"""CasADi's just-in-time compilation (the ``shell`` compiler plugin), in one place.
+
+CasADi writes the generated C, the object and the shared library of a JIT-compiled Function
+into the working directory by default (``jit_tmp*.c``, ``tmp_casadi_compiler_shell*.so``),
+and leaves them there when the process is killed. Here they go into one private temporary
+folder per process, removed at exit, so a user's folder never receives them.
+"""
+
+from __future__ import annotations
+
+import atexit
+import functools
+import shutil
+import tempfile
+
+import casadi as ca
+
+
+def available() -> bool:
+    """True when CasADi's ``shell`` JIT plugin and a C compiler (gcc) are present."""
+    return ca.Importer.has_plugin("shell") and shutil.which("gcc") is not None
+
+
+@functools.lru_cache(maxsize=1)
+def _directory() -> str:
+    d = tempfile.mkdtemp(prefix="rsea-design-jit-")
+    atexit.register(shutil.rmtree, d, True)
+    return d + "/"
+
+
+def options(flags=("-O2",)) -> dict:
+    """Function options that JIT-compile with ``flags``, the files in a private temporary folder.
+
+    >>> import os
+    >>> opts = options(["-O2"])
+    >>> opts["compiler"], opts["jit_options"]["flags"], os.path.isdir(opts["jit_options"]["directory"])
+    ('shell', ['-O2'], True)
+    """
+    return {"jit": True, "compiler": "shell", "jit_cleanup": False,
+            # the folder is removed at exit (CasADi's own clean-up would run after it and warn)
+            "jit_options": {"flags": list(flags), "verbose": False, "directory": _directory(),
+                            "cleanup": False}}
