@@ -1,9 +1,10 @@
-"""Python discrete reference of the firmware controller step, mirrored line by line in C.
+"""Python discrete reference of the firmware controller step.
 
-Each function below does exactly what ``rsea_controller.c`` (generated from
+The torque loop below does exactly what ``rsea_controller.c`` (generated from
 ``rsea_design/export/templates/rsea_controller.c.j2``) does, operation for
 operation and in the same order, so that the double-precision C step agrees
-with it to rounding. Keep both in step when either changes.
+with it to rounding. The sliding mode is not written here: it is the CasADi Function
+whose generated C the firmware runs.
 
 Torque loop of the compact RSEA [TMECH12] (:func:`torque_loop_step`)::
 
@@ -20,17 +21,9 @@ Torque loop of the compact RSEA [TMECH12] (:func:`torque_loop_step`)::
             in C always in double (``rsea_acc_t``): the loop's mode at z = 1
             integrates rounding
 
-Gait-phase sliding mode of the RSEA [JMD11] (:func:`smc_step`), the law of
-:mod:`rsea_design.smc.simulate` (filtered differences for the speeds)::
-
-    stance    = contact (when given, 0/1) or grf > fraction * body weight
-    Phi       = Phi_SW + (Phi_ST - Phi_SW) w,  w = s (stance) or 1 - s (swing),
-                s = shape(time since the last phase change / transition time)  (Fig. 5)
-    theta_Md  = tau_D / k + theta_H   (and its rate and acceleration)
-    e = theta_M - theta_Md,  S = de + lambda e
-    f_hat = (k (theta_H - theta_M) - tau_res(w)) / I - ddtheta_Md + lambda de
-                (sgn in tau_res smoothed as tanh(w / width) when width > 0)
-    u = I_hat (-f_hat - K sat(S / Phi))                  eq. 25, clamped to the limit
+Gait-phase sliding mode of the RSEA [JMD11] (:func:`smc_step`): the CasADi Function of
+:mod:`rsea_design.controller.smc_law` (the one definition of the law, which the SMC stage
+simulates and the export code-generates), evaluated sample by sample.
 
 The first call sets every past sample to the current one (no start-up spike).
 """
@@ -41,6 +34,7 @@ import dataclasses
 
 import numpy as np
 
+from . import smc_law
 from .design import ControllerDesign
 
 
@@ -58,13 +52,10 @@ class ControllerState:
     err_prev: float = 0.0
     th_m1: float = 0.0
     th_m2: float = 0.0
-    thh1: float = 0.0
-    om: float = 0.0
-    omh: float = 0.0
-    alh: float = 0.0
-    dtd: float = 0.0
-    stance: float = 0.0
-    ramp: float = 1.0
+    #: the sliding mode's state (:data:`~.smc_law.STATE_NAMES`)
+    smc_x: list = dataclasses.field(default_factory=lambda: list(smc_law.INITIAL_STATE))
+    #: the law's parameters, set from the design at the first sample
+    smc_p: list | None = None
 
     def __post_init__(self):
         if not self.q_state:
@@ -82,28 +73,6 @@ def _clamp(x: float, lo: float, hi: float) -> float:
     if x < lo:
         return lo
     return x
-
-
-#: beyond this |x| the rational tanh below is clamped to +-1 (error < 1e-4 there)
-TANH_CLAMP = 4.97
-
-
-def tanh_approx(x: float) -> float:
-    """tanh(x) by Lambert's continued fraction (7th order), clamped to +-1 beyond 4.97.
-
-    Error below 1e-4 everywhere, below 1e-7 for |x| < 3; no exp (the firmware has no libm).
-
-    >>> import math
-    >>> max(abs(tanh_approx(i / 100) - math.tanh(i / 100)) for i in range(-800, 801)) < 1e-4
-    True
-    """
-    if x > TANH_CLAMP:
-        return 1.0
-    if x < -TANH_CLAMP:
-        return -1.0
-    x2 = x * x
-    return (x * (135135.0 + x2 * (17325.0 + x2 * (378.0 + x2)))
-            / (135135.0 + x2 * (62370.0 + x2 * (3150.0 + x2 * 28.0))))
 
 
 def _sos_df2t(sos, state, x: float) -> float:
@@ -154,66 +123,18 @@ def torque_loop_step(d: ControllerDesign, st: ControllerState, motor_angle_rad: 
 def smc_step(d: ControllerDesign, st: ControllerState, motor_angle_rad: float,
              knee_angle_rad: float, desired_torque_Nm: float, desired_torque_rate_Nm_s: float,
              desired_torque_accel_Nm_s2: float, ground_force_N: float, contact: int) -> float:
-    """One sample of the gait-phase sliding-mode control [JMD11] eq. 25; returns tau_M [N m]."""
-    inv_ts = 1.0 / d.sample_time_s
-    inv_k = 1.0 / d.spring_k_Nm_per_rad
-    inv_i = 1.0 / d.smc_model_inertia_kg_m2
-    ramp_step = 1.0 if d.phi_transition_s <= 0.0 else d.sample_time_s / d.phi_transition_s
-    grf_threshold = d.stance_grf_fraction * d.body_weight_N
-    a_w = d.smc_speed_filter_a
-    inv_width = 1.0 / d.smc_sign_width_rad_s if d.smc_sign_width_rad_s > 0.0 else 0.0
-    a_acc = d.smc_accel_filter_a
-    lim = d.torque_limit_Nm
+    """One sample of the gait-phase sliding-mode control [JMD11] eq. 25; returns tau_M [N m].
 
-    if contact >= 0:
-        stance = 1.0 if contact > 0 else 0.0
-    else:
-        stance = 1.0 if ground_force_N > grf_threshold else 0.0
-    th = motor_angle_rad
-    thh = knee_angle_rad
-    if not st.started:
-        st.started = True
-        st.th_m1 = th
-        st.thh1 = thh
-        st.stance = stance
-        st.ramp = 1.0
-    if stance != st.stance:
-        st.stance = stance
-        st.ramp = 0.0
-    # boundary-layer schedule (Fig. 5): s = shape(time since the phase change / transition)
-    r = st.ramp
-    s = r * r * (3.0 - 2.0 * r) if d.phi_shape == "smoothstep" else r
-    w_stance = stance * s + (1.0 - stance) * (1.0 - s)
-    phi = d.phi_swing_rad_s + (d.phi_stance_rad_s - d.phi_swing_rad_s) * w_stance
-    st.ramp = st.ramp + ramp_step
-    if st.ramp > 1.0:
-        st.ramp = 1.0
-    # filtered backward differences
-    om = a_w * st.om + (1.0 - a_w) * (th - st.th_m1) * inv_ts
-    omh = a_w * st.omh + (1.0 - a_w) * (thh - st.thh1) * inv_ts
-    st.alh = a_acc * st.alh + (1.0 - a_acc) * (omh - st.omh) * inv_ts
-    # the desired-torque rate through the speeds' filter: de is the filtered error rate
-    st.dtd = a_w * st.dtd + (1.0 - a_w) * desired_torque_rate_Nm_s
-    st.om = om
-    st.omh = omh
-    thmd = desired_torque_Nm * inv_k + thh
-    dthmd = st.dtd * inv_k + omh
-    ddthmd = desired_torque_accel_Nm_s2 * inv_k + st.alh
-    e = th - thmd
-    de = om - dthmd
-    sl = de + d.smc_lambda_per_s * e
-    if d.smc_sign_width_rad_s > 0.0:
-        sgn_w = tanh_approx(om * inv_width)
-    else:
-        sgn_w = 1.0 if om > 0.0 else (-1.0 if om < 0.0 else 0.0)
-    tau_res = d.friction_a1_Nm + d.friction_a2_Nm * sgn_w + d.friction_a3_Nm_s_per_rad * om
-    fh = (d.spring_k_Nm_per_rad * (thh - th) - tau_res) * inv_i - ddthmd + d.smc_lambda_per_s * de
-    x = _clamp(sl / phi, -1.0, 1.0)
-    u = d.smc_inertia_hat_kg_m2 * (-fh - d.smc_k_rad_per_s2 * x)
-    u = _clamp(u, -lim, lim)
-    st.th_m1 = th
-    st.thh1 = thh
-    return u
+    Evaluates :func:`~.smc_law.law_function` on the state ``st.smc_x`` and the design's
+    parameters (:func:`~.smc_law.design_parameters`).
+    """
+    if st.smc_p is None:
+        st.smc_p = list(smc_law.design_parameters(d).values())
+    m = [motor_angle_rad, knee_angle_rad, desired_torque_Nm, desired_torque_rate_Nm_s,
+         desired_torque_accel_Nm_s2, ground_force_N, float(contact)]
+    x_next, u, _, _ = smc_law.law_function()(st.smc_x, m, st.smc_p)
+    st.smc_x = x_next.nonzeros()
+    return float(u)
 
 
 def controller_step(d: ControllerDesign, st: ControllerState, motor_angle_rad: float,

@@ -122,7 +122,8 @@ class LayersSection(_Strict):
     phi_max_rad_s: float = 10.0
     transition_min_s: float = 0.02
     transition_max_s: float = 0.2
-    shape: Literal["smoothstep", "cosine", "linear"] = "smoothstep"
+    #: the transitions the firmware's law implements (rsea_design.controller.smc_law.SHAPES)
+    shape: Literal["smoothstep", "linear"] = "smoothstep"
     swing_thinner: bool = True
 
     @model_validator(mode="after")

@@ -1,7 +1,9 @@
-"""Torque controllers of the RSEA [JMD11] as CasADi expressions, in discrete time.
+"""The sliding-mode design of the RSEA [JMD11]: the laws, the parameter box and the gain bound.
 
-All laws act on the motor angle: the desired output torque tau_d is turned into the
-motor angle that makes that spring deflection, ``theta_Md = tau_d/k + theta_H``, and
+The laws themselves are written once, as the firmware's CasADi Function
+(:func:`rsea_design.controller.smc_law.law_function`); this module states them and computes
+what their parameters need. All laws act on the motor angle: the desired output torque
+tau_d is turned into the motor angle that makes that spring deflection, ``theta_Md = tau_d/k + theta_H``, and
 the motor torque u [N m] is computed once per controller sample from the measured
 (quantized, noisy) angles and their filtered differences.
 
@@ -19,7 +21,7 @@ the motor torque u [N m] is computed once per controller sample from the measure
 
 * gait-phase layer ([JMD11] Fig. 5): Phi moves from Phi_SW to Phi_ST (and back) over
   a transition time after each detected phase change, with a smooth shape
-  (:data:`SHAPES`).
+  (:data:`rsea_design.controller.smc_law.SHAPES`).
 
 K comes from the standard bound of Slotine & Li, *Applied Nonlinear Control*
 (Prentice Hall 1991), ch. 7.1.3: with ``|f - f_hat| <= F`` and ``b`` in
@@ -34,88 +36,7 @@ from __future__ import annotations
 
 import itertools
 
-import casadi as ca
 import numpy as np
-
-#: transition shapes of the layer schedule: s(0) = 0, s(1) = 1
-SHAPES = ("smoothstep", "cosine", "linear")
-
-
-def transition_shape(r, shape: str = "smoothstep"):
-    """Monotone shape s(r) on r in [0, 1] (clipped outside), s(0) = 0, s(1) = 1.
-
-    ``smoothstep`` is 3r^2 - 2r^3 (zero slope at both ends), ``cosine`` is
-    (1 - cos(pi r))/2, ``linear`` is r.
-
-    >>> float(transition_shape(0.5)), float(transition_shape(2.0, "cosine"))
-    (0.5, 1.0)
-    """
-    sym = isinstance(r, (ca.SX, ca.MX))
-    fmin, fmax = (ca.fmin, ca.fmax) if sym else (np.minimum, np.maximum)
-    r = fmin(fmax(r, 0.0), 1.0)
-    if shape == "smoothstep":
-        return r * r * (3.0 - 2.0 * r)
-    if shape == "cosine":
-        return 0.5 * (1.0 - (ca.cos(np.pi * r) if sym else np.cos(np.pi * r)))
-    if shape == "linear":
-        return r
-    raise ValueError(f"unknown transition shape {shape!r}; expected one of {', '.join(SHAPES)}")
-
-
-def layer_schedule(stance, t_since_s, phi_swing, phi_stance, transition_s, shape="smoothstep"):
-    """Boundary-layer thickness Phi(t) [rad/s] of the gait-phase layer ([JMD11] Fig. 5).
-
-    ``stance`` is the detected phase (1 stance, 0 swing), ``t_since_s`` the time since the
-    last phase change. After a change Phi moves from the old phase's value to the new one's
-    over ``transition_s`` with the given shape.
-
-    >>> round(float(layer_schedule(1, 0.05, 0.5, 2.0, 0.1, "linear")), 6)
-    1.25
-    >>> float(layer_schedule(0, 1.0, 0.5, 2.0, 0.1))
-    0.5
-    """
-    s = transition_shape(t_since_s / transition_s, shape)
-    w_stance = stance * s + (1 - stance) * (1 - s)
-    return phi_swing + (phi_stance - phi_swing) * w_stance
-
-
-def sat(x):
-    """sat(x) = x for |x| <= 1, sgn(x) otherwise."""
-    if isinstance(x, (ca.SX, ca.MX)):
-        return ca.fmin(ca.fmax(x, -1.0), 1.0)
-    return np.clip(x, -1.0, 1.0)
-
-
-def f_hat(theta_m, omega_m, theta_h, dd_theta_md, de, lam, model, sign_width_rad_s=0.0):
-    """Nominal drift f_hat(x) [rad/s^2] of dS = f + b u ([JMD11] eq. 14).
-
-    ``model`` is (a1, a2, a3, I, k) of the controller's model; ``sign_width_rad_s > 0``
-    smooths the Coulomb sign as tanh(w/width).
-    """
-    a1, a2, a3, inertia, k = model
-    sgn = ca.sign(omega_m) if sign_width_rad_s == 0 else ca.tanh(omega_m / sign_width_rad_s)
-    tau_res = a1 + a2 * sgn + a3 * omega_m
-    return (k * (theta_h - theta_m) - tau_res) / inertia - dd_theta_md + lam * de
-
-
-def smc_torque(s, fh, gain, inertia_hat, phi=None):
-    """Sliding-mode motor torque u = I_hat (-f_hat - K sw(S)) [N m].
-
-    ``phi=None`` gives the plain sign law (eq. 21); otherwise sat(S/Phi) (eq. 25).
-    """
-    sw = ca.sign(s) if phi is None else sat(s / phi)
-    return inertia_hat * (-fh - gain * sw)
-
-
-def feedback_linearization_torque(theta_m, omega_m, theta_h, y_d, dy_d, ddy_d, c0, c1, model,
-                                  sign_width_rad_s=0.0):
-    """Feedback-linearizing motor torque of [JMD11] eq. 7 [N m]."""
-    a1, a2, a3, inertia, k = model
-    sgn = ca.sign(omega_m) if sign_width_rad_s == 0 else ca.tanh(omega_m / sign_width_rad_s)
-    tau_res = a1 + a2 * sgn + a3 * omega_m
-    v = -c0 * (theta_m - y_d) - c1 * (omega_m - dy_d) + ddy_d
-    return inertia * (v + (k / inertia) * theta_m + tau_res / inertia - (k / inertia) * theta_h)
-
 
 def parameter_box(model, rel_uncertainty):
     """Lower and upper parameter vectors for relative ranges ``+-rel`` per parameter."""

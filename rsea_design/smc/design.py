@@ -72,10 +72,11 @@ two walks (36 runs, ``studies/sweep_smc_backlash.yaml``):
 
 [JMD11] gives none of these gear properties, so the shipped study keeps the default rig.
 The desired-torque rate in S goes through the same first-order filter as the measured speeds
-(:mod:`.simulate`). Without that, ``de`` carries the filter lag times the motor acceleration,
-a bias the layer cannot remove: at the fixed optimum it is 64 % of the swing error and 53 %
-of the stance error on the young walk (0.0314 -> 0.0112, 0.0148 -> 0.0070 N m), with less
-chattering too.
+(the firmware's law, :mod:`rsea_design.controller.smc_law`). Without that, ``de`` carries the
+filter lag times the motor acceleration, a bias the layer cannot remove: measured with the
+unfiltered variant the simulation offered before the law was written once (issue 15), at the
+fixed optimum it was 64 % of the swing error and 53 % of the stance error on the young walk
+(0.0314 -> 0.0112, 0.0148 -> 0.0070 N m), with less chattering too.
 """
 
 from __future__ import annotations
@@ -273,9 +274,8 @@ def prepare(cfg: SmcConfig, params: "str | RseaParams" = "bae2011_rsea", config_
 
     nz = noise(rig, n, rig.seed)
     th1 = np.r_[walk.theta_h[1:], walk.theta_h[-1]]
-    inputs = np.vstack([walk.theta_h, th1, tau, dtau, ddtau, walk.stance,
-                        gaitmod.time_since_change(walk.t, walk.stance),
-                        nz["angle"], nz["angle_out"]])
+    inputs = np.vstack([walk.theta_h, th1, tau, dtau, ddtau, walk.stance, nz["angle"],
+                        nz["angle_out"]])
     plant = np.array(model)
     for name, scale in cfg.rig.plant_scale.items():
         plant[_SCALE_INDEX[name]] *= scale
@@ -302,8 +302,7 @@ def prepare(cfg: SmcConfig, params: "str | RseaParams" = "bae2011_rsea", config_
         setup = _loop_setup(cfg, rig, model, plant, lam, gain, inertia_hat)
     except ValueError as err:
         raise ConfigError(f"smc.rig: {err}") from None
-    x0 = initial_state(walk.theta_h[0], tau[0], model[4], 2 * np.pi / rig.encoder_counts_per_rev,
-                       2 * np.pi / rig.output_encoder_counts_per_rev, rig.delay_samples)
+    x0 = initial_state(walk.theta_h[0], tau[0], model[4], rig.delay_samples)
     valid = walk.t - walk.t[0] >= cfg.gait.skip_s
     return Prepared(cfg, walk, tau, inputs, setup, x0, valid, float(bw), gain, pset.name, str(gpath),
                     param_set=pset)

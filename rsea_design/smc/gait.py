@@ -27,7 +27,7 @@ from scipy.interpolate import CubicSpline
 
 from ..errors import InputError
 from ..io import Log
-from .control import transition_shape
+from ..controller.smc_law import transition_shape
 
 G = 9.81
 

@@ -4,15 +4,15 @@ One controller sample (period T, default 1 ms) is compiled as a CasADi Function:
 
 1. measure: seeded angle noise then encoder quantization of motor and knee angles
    (:func:`rsea_design.bench.rig.quantizer`, as on the bench: count flicker);
-2. estimate speeds by first-order filtered differences (knee acceleration likewise); the
-   desired-torque rate goes through the same filter as the speeds, so that ``de`` in
-   S = de + lambda e is the filtered derivative of the error (an unfiltered reference rate
-   against a filtered motor speed biases S by the filter's lag times the motor's
-   acceleration: about 0.02 N m of RMS swing error on the shipped walk);
-3. the control law (:mod:`rsea_design.smc.control`) with the layer schedule;
-4. torque limit, transport delay of ``delay_samples`` samples, zero-order hold
-   (:func:`~rsea_design.bench.rig.saturation`, :func:`~rsea_design.bench.rig.delay_line`);
-5. ``substeps`` plant steps of length T/substeps with the current-loop lag
+2. the controller: the firmware's law, :func:`rsea_design.controller.smc_law.law_function`
+   (filtered differences for the speeds and the desired-torque rate, the ramp state of the
+   layer schedule with stance from the contact flag, the rational tanh, the torque clamp),
+   called on the measurements with the set-up's parameters and the candidate layer. It is
+   the Function the export code-generates, so the optimizer tunes the controller that is
+   flashed, and can only choose what the firmware implements;
+3. transport delay of ``delay_samples`` samples, zero-order hold
+   (:func:`~rsea_design.bench.rig.delay_line`);
+4. ``substeps`` plant steps of length T/substeps with the current-loop lag
    (:func:`~rsea_design.bench.rig.lag_step`) and the true stick-slip friction of
    :func:`rsea_design.bench.rig.plant_substep` (the model's ``stick_slip_step``; the local
    :func:`plant_substep` when a static friction level above Coulomb is asked for; with
@@ -24,7 +24,8 @@ One controller sample (period T, default 1 ms) is compiled as a CasADi Function:
 
 A trial is that step run with ``mapaccum`` over the whole walk; many candidate layers are
 run at once with ``map`` (threads). The plant is the truth (``plant`` parameters), the
-controller uses its own model (``model``) and never sees the truth.
+controller uses its own model (``model``) and never sees the truth. An independent
+plain-Python loop of the same plant and law lives in ``tests/smc/oracle.py``.
 """
 
 from __future__ import annotations
@@ -35,14 +36,16 @@ import casadi as ca
 import numpy as np
 
 from ..models.rsea import backlash_step, backlash_step_problem
-from .control import feedback_linearization_torque, f_hat, layer_schedule, smc_torque
+from ..controller import smc_law
+from .config import ControllerSection, LayersSection
 
-#: order of the per-sample exogenous input vector
-INPUT_NAMES = ("theta_h0", "theta_h1", "tau_d", "dtau_d", "ddtau_d", "stance", "t_since_s",
-               "noise_m", "noise_h")
-#: order of the state vector; the delay line of the motor command follows (max(delay, 1))
-STATE_NAMES = ("theta_m", "omega_m", "tau_act", "meas_m_prev", "omega_hat", "meas_h_prev",
-               "omega_h_hat", "alpha_h_hat", "dtau_d_hat", "theta_o", "omega_o")
+#: order of the per-sample exogenous input vector (``stance``: the contact flag, 1 or 0)
+INPUT_NAMES = ("theta_h0", "theta_h1", "tau_d", "dtau_d", "ddtau_d", "stance", "noise_m",
+               "noise_h")
+#: order of the plant's states; the controller's state (``smc_law.STATE_NAMES``) follows,
+#: then the delay line of the motor command (max(delay, 1))
+PLANT_STATE_NAMES = ("theta_m", "omega_m", "tau_act", "theta_o", "omega_o")
+STATE_NAMES = PLANT_STATE_NAMES + tuple(f"ctrl_{n}" for n in smc_law.STATE_NAMES)
 
 
 def n_states(setup) -> int:
@@ -50,8 +53,12 @@ def n_states(setup) -> int:
     return len(STATE_NAMES) + max(int(setup.delay_samples), 1)
 #: order of the per-sample outputs
 OUTPUT_NAMES = ("tau_o", "u", "theta_m", "s", "phi")
-#: control laws
-LAWS = ("sat", "sgn", "fl")
+#: control laws (:data:`rsea_design.controller.smc_law.SWITCHING`)
+LAWS = smc_law.SWITCHING
+
+
+def _default(section, name):
+    return section.model_fields[name].default
 
 
 @dataclasses.dataclass(frozen=True)
@@ -70,16 +77,14 @@ class LoopSetup:
     torque_limit_Nm: float = 15.0
     current_lag_s: float = 5e-4
     delay_samples: int = 0
-    speed_filter_hz: float = 150.0
-    knee_accel_filter_hz: float = 30.0
-    sign_width_rad_s: float = 0.0
-    shape: str = "smoothstep"
+    # the controller's defaults are the config's (smc.controller, smc.layers)
+    speed_filter_hz: float = _default(ControllerSection, "speed_filter_hz")
+    knee_accel_filter_hz: float = _default(ControllerSection, "knee_accel_filter_hz")
+    sign_width_rad_s: float = _default(ControllerSection, "sign_width_rad_s")
+    shape: str = _default(LayersSection, "shape")
     fl_c0: float = 2500.0
     fl_c1: float = 100.0
     static_friction_ratio: float = 1.0
-    #: the desired-torque rate through the speeds' filter (as the firmware); False gives the
-    #: unfiltered rate against the filtered speeds, kept to measure what the filter buys
-    filter_reference_rate: bool = True
     #: gearhead backlash [rad] (total play, output side; 0: none) and the output shaft behind it
     backlash_rad: float = 0.0
     output_inertia_kg_m2: float = 5e-4
@@ -87,6 +92,9 @@ class LoopSetup:
     gear_damping_ratio: float = 0.1
 
     def __post_init__(self):
+        if self.shape not in smc_law.SHAPES:
+            raise ValueError(f"shape: found {self.shape!r}, expected one of "
+                             f"{', '.join(smc_law.SHAPES)}")
         problem = backlash_step_problem(self.backlash_rad, self.output_inertia_kg_m2,
                                         self.gear_stiffness_Nm_per_rad, self.gear_damping_ratio,
                                         self.sample_time_s / self.substeps,
@@ -120,23 +128,34 @@ def plant_substep(x, u, theta_h, plant, h, static_ratio: float = 1.0):
     return ca.vertcat(x[0] + h * w_next, w_next)
 
 
+def law_parameters(setup: LoopSetup, layer, law: str = "sat") -> list:
+    """The law's parameter vector of a set-up, with ``layer`` = (Phi_SW, Phi_ST, transition)."""
+    T = setup.sample_time_s
+    p = smc_law.parameters(
+        sample_time_s=T, phi_swing_rad_s=layer[0], phi_stance_rad_s=layer[1],
+        phi_transition_s=layer[2], shape=setup.shape, lambda_per_s=setup.lam_per_s,
+        gain_rad_s2=setup.gain_rad_s2, model=setup.model,
+        inertia_hat_kg_m2=setup.inertia_hat_kg_m2,
+        speed_filter_a=float(np.exp(-2 * np.pi * setup.speed_filter_hz * T)),
+        accel_filter_a=float(np.exp(-2 * np.pi * setup.knee_accel_filter_hz * T)),
+        sign_width_rad_s=setup.sign_width_rad_s, grf_threshold_N=0.0,
+        torque_limit_Nm=setup.torque_limit_Nm)
+    return p + ([setup.fl_c0, setup.fl_c1] if law == "fl" else [])
+
+
 def build_step(setup: LoopSetup, law: str = "sat") -> ca.Function:
-    """The per-sample step ``F(x[nx], w[9], p[3]) -> (x_next[nx], y[5])`` as a CasADi Function.
+    """The per-sample step ``F(x[nx], w[8], p[3]) -> (x_next[nx], y[5])`` as a CasADi Function.
 
     ``p`` = (Phi_SW [rad/s], Phi_ST [rad/s], transition [s]); ignored by ``sgn`` and ``fl``.
     """
-    if law not in LAWS:
-        raise ValueError(f"unknown control law {law!r}; expected one of {', '.join(LAWS)}")
+    ctrl = smc_law.law_function(law)          # raises on an unknown law
     from ..bench import rig as blocks
 
     T, n = setup.sample_time_s, int(setup.substeps)
     h = T / n
-    a_w = float(np.exp(-2 * np.pi * setup.speed_filter_hz * T))
-    a_acc = float(np.exp(-2 * np.pi * setup.knee_accel_filter_hz * T))
     quant_m = blocks.quantizer(setup.motor_encoder_counts_per_rev or setup.encoder_counts_per_rev)
     quant_h = blocks.quantizer(setup.encoder_counts_per_rev)
     lag = blocks.lag_step(setup.current_lag_s, h)
-    limit = blocks.saturation(setup.torque_limit_Nm)
     delay = blocks.delay_line(int(setup.delay_samples))
     if setup.static_friction_ratio == 1.0:
         plant = blocks.plant_substep("rsea", h)
@@ -144,39 +163,19 @@ def build_step(setup: LoopSetup, law: str = "sat") -> ca.Function:
     else:
         substep = lambda xp, u, th: plant_substep(xp, u, th, setup.plant, h,  # noqa: E731
                                                   setup.static_friction_ratio)
-    k_hat = setup.model[4]
+    n_pl, n_c = len(PLANT_STATE_NAMES), len(smc_law.STATE_NAMES)
     nb = max(int(setup.delay_samples), 1)
-    x = ca.SX.sym("x", len(STATE_NAMES) + nb)
+    x = ca.SX.sym("x", n_pl + n_c + nb)
     w = ca.SX.sym("w", len(INPUT_NAMES))
     p = ca.SX.sym("p", 3)
-    th_m, om_m, tau_act, mm_prev, om_hat, mh_prev, omh_hat, alh_hat, dtd_hat, th_o, om_o = (
-        x[i] for i in range(11))
-    buf = x[11:]
-    th_h0, th_h1, tau_d, dtau_d, ddtau_d, stance, t_since, n_m, n_h = (w[i] for i in range(9))
+    th_m, om_m, tau_act, th_o, om_o = (x[i] for i in range(n_pl))
+    xc = x[n_pl:n_pl + n_c]
+    buf = x[n_pl + n_c:]
+    th_h0, th_h1, tau_d, dtau_d, ddtau_d, stance, n_m, n_h = (w[i] for i in range(8))
     # measurement: angle noise, then the encoder's quantizer (bench convention)
-    meas_m = quant_m(th_m + n_m)
-    meas_h = quant_h(th_h0 + n_h)
-    om_hat_n = a_w * om_hat + (1 - a_w) * (meas_m - mm_prev) / T
-    omh_n = a_w * omh_hat + (1 - a_w) * (meas_h - mh_prev) / T
-    alh_n = a_acc * alh_hat + (1 - a_acc) * (omh_n - omh_hat) / T
-    dtd_n = a_w * dtd_hat + (1 - a_w) * dtau_d if setup.filter_reference_rate else dtau_d
-    th_md = tau_d / k_hat + meas_h
-    dth_md = dtd_n / k_hat + omh_n
-    ddth_md = ddtau_d / k_hat + alh_n
-    e = meas_m - th_md
-    de = om_hat_n - dth_md
-    s = de + setup.lam_per_s * e
-    phi = layer_schedule(stance, t_since, p[0], p[1], p[2], setup.shape)
-    if law == "fl":
-        u = feedback_linearization_torque(meas_m, om_hat_n, meas_h, th_md, dth_md, ddth_md,
-                                          setup.fl_c0, setup.fl_c1, setup.model,
-                                          setup.sign_width_rad_s)
-    else:
-        fh = f_hat(meas_m, om_hat_n, meas_h, ddth_md, de, setup.lam_per_s, setup.model,
-                   setup.sign_width_rad_s)
-        u = smc_torque(s, fh, setup.gain_rad_s2, setup.inertia_hat_kg_m2,
-                       None if law == "sgn" else phi)
-    u = limit(u)
+    meas = ca.vertcat(quant_m(th_m + n_m), quant_h(th_h0 + n_h), tau_d, dtau_d, ddtau_d, 0.0,
+                      stance)
+    xc_next, u, s, phi = ctrl(xc, meas, ca.vertcat(*law_parameters(setup, [p[0], p[1], p[2]], law)))
     u_apply, buf_next = delay(buf, u)
     k_true = setup.plant[4]
     bl = setup.backlash_rad > 0
@@ -193,27 +192,25 @@ def build_step(setup: LoopSetup, law: str = "sat") -> ca.Function:
             xp = substep(xp, tau_act, th_h)
     if not bl:
         xp = ca.vertcat(xp, xp[0], 0)       # no play: the output shaft is the motor shaft
-    x_next = ca.vertcat(xp[0], xp[1], tau_act, meas_m, om_hat_n, meas_h, omh_n, alh_n, dtd_n,
-                       xp[2], xp[3], buf_next)
+    x_next = ca.vertcat(xp[0], xp[1], tau_act, xp[2], xp[3], xc_next, buf_next)
     y = ca.vertcat(tau_o, u, th_m, s, phi)
     return ca.Function(f"rsea_{law}_step", [x, w, p], [x_next, y], ["x", "w", "p"],
                        ["x_next", "y"])
 
 
-def initial_state(theta_h0: float, tau_d0: float, k: float, q_m: float,
-                  q_h: float | None = None, delay_samples: int = 0) -> np.ndarray:
+def initial_state(theta_h0: float, tau_d0: float, k: float, delay_samples: int = 0) -> np.ndarray:
     """State at rest with the motor at the angle giving the first desired torque.
 
-    ``q_m``, ``q_h`` are the motor and knee encoder quanta [rad] (``q_h`` defaults to ``q_m``).
-    The speed estimates and the filtered desired-torque rate start at zero, as the firmware's.
+    The controller starts as the firmware's after ``rsea_controller_init``
+    (:data:`~rsea_design.controller.smc_law.INITIAL_STATE`: its first sample takes the
+    current measurements as the past ones).
     """
-    q_h = q_m if q_h is None else q_h
     th_m = theta_h0 + tau_d0 / k
     x = np.zeros(len(STATE_NAMES) + max(int(delay_samples), 1))
     x[0] = th_m
-    x[9] = th_m                              # output shaft centred in the play
-    x[3] = q_m * np.floor(th_m / q_m + 0.5)
-    x[5] = q_h * np.floor(theta_h0 / q_h + 0.5)
+    x[3] = th_m                              # output shaft centred in the play
+    n_pl = len(PLANT_STATE_NAMES)
+    x[n_pl:n_pl + len(smc_law.STATE_NAMES)] = smc_law.INITIAL_STATE
     return x
 
 
@@ -318,93 +315,3 @@ class TrialRunner:
 
             raise SimulationError(f"walking simulation ({self.law}) diverged: non-finite outputs")
         return y
-
-
-def python_loop_trial(setup: LoopSetup, inputs: np.ndarray, x0: np.ndarray, layer,
-                      law: str = "sat") -> np.ndarray:
-    """The same closed loop as :func:`build_step`, as a plain per-sample Python loop.
-
-    A reference for tests (it must give the same numbers as the compiled trial) and the
-    baseline of ``benchmarks/bench_smc.py``. Returns outputs (5, N).
-    """
-    import math
-
-    from .control import transition_shape
-
-    if law not in ("sat", "sgn"):
-        raise ValueError(f"python_loop_trial: law {law!r}; expected 'sat' or 'sgn'")
-    T, n = setup.sample_time_s, int(setup.substeps)
-    h = T / n
-    q = 2 * np.pi / setup.encoder_counts_per_rev
-    q_m = 2 * np.pi / (setup.motor_encoder_counts_per_rev or setup.encoder_counts_per_rev)
-    a_w = math.exp(-2 * np.pi * setup.speed_filter_hz * T)
-    a_acc = math.exp(-2 * np.pi * setup.knee_accel_filter_hz * T)
-    alpha = 1.0 - math.exp(-h / setup.current_lag_s) if setup.current_lag_s > 0 else 1.0
-    a1, a2, a3, inertia, k_hat = setup.model
-    pa1, pa2, pa3, p_inertia, pk = setup.plant
-    lam, gain, i_hat, lim = (setup.lam_per_s, setup.gain_rad_s2, setup.inertia_hat_kg_m2,
-                             setup.torque_limit_Nm)
-    sw_w = setup.sign_width_rad_s
-    phi_sw, phi_st, tr = (float(v) for v in layer)
-    th_m, om_m, tau_act, mm_prev, om_hat, mh_prev, omh_hat, alh_hat, dtd_hat, th_o, om_o = map(
-        float, x0[:11])
-    nd = int(setup.delay_samples)
-    buf = [float(v) for v in x0[11:]]
-    bl = setup.backlash_rad > 0
-    gap, j_o, k_c, c_c = (0.5 * setup.backlash_rad, setup.output_inertia_kg_m2,
-                          setup.gear_stiffness_Nm_per_rad, setup.gear_damping_Nm_s_per_rad)
-    W = np.asarray(inputs, dtype=float).T.tolist()
-    N = len(W)
-    out = np.empty((5, N))
-    sign = lambda v: 1.0 if v > 0 else (-1.0 if v < 0 else 0.0)  # noqa: E731
-    for i in range(N):
-        th_h0, th_h1, tau_d, dtau_d, ddtau_d, stance, t_since, n_m, n_h = W[i]
-        meas_m = q_m * math.floor((th_m + n_m) / q_m + 0.5)
-        meas_h = q * math.floor((th_h0 + n_h) / q + 0.5)
-        om_hat_n = a_w * om_hat + (1 - a_w) * (meas_m - mm_prev) / T
-        omh_n = a_w * omh_hat + (1 - a_w) * (meas_h - mh_prev) / T
-        alh_n = a_acc * alh_hat + (1 - a_acc) * (omh_n - omh_hat) / T
-        dtd_n = a_w * dtd_hat + (1 - a_w) * dtau_d if setup.filter_reference_rate else dtau_d
-        th_md = tau_d / k_hat + meas_h
-        dth_md = dtd_n / k_hat + omh_n
-        ddth_md = ddtau_d / k_hat + alh_n
-        e = meas_m - th_md
-        de = om_hat_n - dth_md
-        s = de + lam * e
-        r = transition_shape(t_since / tr, setup.shape)
-        w_st = stance * r + (1 - stance) * (1 - r)
-        phi = phi_sw + (phi_st - phi_sw) * w_st
-        sg = sign(om_hat_n) if sw_w == 0 else math.tanh(om_hat_n / sw_w)
-        fh = (k_hat * (meas_h - meas_m) - (a1 + a2 * sg + a3 * om_hat_n)) / inertia - ddth_md + lam * de
-        swf = sign(s) if law == "sgn" else min(max(s / phi, -1.0), 1.0)
-        u = min(max(i_hat * (-fh - gain * swf), -lim), lim)
-        if nd == 0:
-            u_apply = u
-        else:
-            u_apply = buf[0]
-            buf = buf[1:] + [u]
-        out[:, i] = (pk * ((th_o if bl else th_m) - th_h0), u, th_m, s, phi)
-        for j in range(n):
-            tau_act = tau_act + alpha * (u_apply - tau_act)
-            th_h = th_h0 + (th_h1 - th_h0) * (j + 1) / n
-            if bl:
-                d = th_m - th_o
-                tau_c = (k_c * (d - gap * sign(d)) + c_c * (om_m - om_o)) if abs(d) > gap else 0.0
-                net = tau_act - tau_c - pa1
-            else:
-                net = tau_act + pk * (th_h - th_m) - pa1
-            at_rest = om_m == 0
-            if at_rest and abs(net) <= setup.static_friction_ratio * pa2:
-                om_next = 0.0
-            else:
-                direction = sign(net) if at_rest else sign(om_m)
-                w_free = (om_m + h * (net - pa2 * direction) / p_inertia) / (1 + h * pa3 / p_inertia)
-                om_next = 0.0 if w_free * direction < 0 else w_free
-            th_m = th_m + h * om_next
-            om_m = om_next
-            if bl:
-                om_o = om_o + h * (tau_c - pk * (th_o - th_h)) / j_o
-                th_o = th_o + h * om_o
-        mm_prev, om_hat, mh_prev, omh_hat, alh_hat, dtd_hat = (meas_m, om_hat_n, meas_h, omh_n,
-                                                               alh_n, dtd_n)
-    return out

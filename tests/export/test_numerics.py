@@ -9,7 +9,7 @@ import pytest
 import scipy.signal
 
 from rsea_design.controller import Trajectory, controller_init, controller_step
-from rsea_design.controller.step import tanh_approx
+from rsea_design.controller.smc_law import TANH_CLAMP, law_function, tanh_rational
 from rsea_design.export import check_sos, discrete_closed_loop, load_design, tf_to_sos
 from rsea_design.export.examples import matched_second_order
 
@@ -91,9 +91,21 @@ def test_closed_loop_poles_match_a_simulation_of_the_step(kp):
 
 
 def test_tanh_approximation():
+    # the stated bound against numpy's tanh (clamp at |x| = 159/32, exact in float)
     x = np.linspace(-10, 10, 4001)
-    err = np.max(np.abs([tanh_approx(v) - np.tanh(v) for v in x]))
-    assert err < 1e-4                         # stated bound (clamp at |x| = 4.97)
+    err = np.max(np.abs([tanh_rational(v) - np.tanh(v) for v in x]))
+    assert err < 1e-4
+    assert float(np.float32(TANH_CLAMP)) == TANH_CLAMP
+    # and the law's Coulomb sign is that function: a2 tanh_r(w / width) in tau_res, read off
+    # u = I_hat (-f_hat - K sat(S/Phi)) with everything else zero (K = 0, a1 = a3 = 0, k tiny)
+    f = law_function()
+    width, a2, inertia = 0.3, 0.9572, 0.02
+    p = [1e-3, 1.0, 1.0, 0.1, 1.0, 0.0, 0.0, 0.0, a2, 0.0, inertia, 1e-12, 1.0, 0.0, 0.0,
+         1.0 / width, 0.0, 1e9]
+    for w in (0.05, 0.7, 1.6, 3.0):
+        x = [1.0, -w * 1e-3, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 1.0]      # om = (th - th_m1)/T = w
+        _, u, _, _ = f(x, [0.0] * 6 + [0], p)
+        assert float(u) == pytest.approx(a2 / inertia * tanh_rational(w / width), rel=1e-12)
 
 
 def test_trajectory_rounding_to_float():

@@ -35,13 +35,35 @@ def test_gain_bound_closed_forms():
 
 
 def test_layer_schedule_moves_smoothly_between_phases():
-    t = np.linspace(0, 0.3, 301)
-    phi = control.layer_schedule(np.ones_like(t), t, 0.5, 2.0, 0.1)
-    assert phi[0] == pytest.approx(0.5) and phi[-1] == pytest.approx(2.0)
+    # the law's ramp state: after a swing -> stance change Phi moves from Phi_SW to Phi_ST over
+    # the transition time (0.1 s = 100 samples), monotone, with the smoothstep's peak slope
+    # 1.5 (Phi_ST - Phi_SW) / 100 per sample (closed form of d/dr r^2 (3 - 2 r) at r = 1/2)
+    from rsea_design.controller import smc_law
+
+    f = smc_law.law_function()
+    p = smc_law.parameters(sample_time_s=1e-3, phi_swing_rad_s=0.5, phi_stance_rad_s=2.0,
+                           phi_transition_s=0.1, shape="smoothstep", lambda_per_s=50.0,
+                           gain_rad_s2=100.0, model=MODEL, inertia_hat_kg_m2=0.02,
+                           speed_filter_a=0.7, accel_filter_a=0.9, sign_width_rad_s=0.3,
+                           grf_threshold_N=32.5, torque_limit_Nm=15.0)
+    x = list(smc_law.INITIAL_STATE)
+    phi = []
+    for i in range(300):
+        contact = 0 if i < 50 else 1
+        x, _, _, ph = f(x, [0.0, 0.0, 0.0, 0.0, 0.0, 0.0, contact], p)
+        phi.append(float(ph))
+    phi = np.array(phi)
+    assert np.all(phi[:50] == 0.5) and phi[50] == 0.5 and phi[150] == 2.0 and phi[-1] == 2.0
     assert np.all(np.diff(phi) >= -1e-15)               # monotone
-    assert np.max(np.abs(np.diff(phi))) < 1.5 * 1.5 / 100 + 1e-12  # smoothstep slope 1.5/T
+    assert np.max(np.diff(phi)) == pytest.approx(1.5 * 1.5 / 100, rel=1e-3)
     with pytest.raises(ValueError, match="unknown transition shape 'step'"):
-        control.transition_shape(0.5, "step")
+        smc_law.transition_shape(0.5, "step")
+    # the same phases from the ground force (contact -1): stance above the threshold
+    x = list(smc_law.INITIAL_STATE)
+    x, _, _, ph = f(x, [0.0] * 5 + [10.0, -1], p)
+    assert float(ph) == 0.5 and float(x[7]) == 0.0
+    x, _, _, ph = f(x, [0.0] * 5 + [40.0, -1], p)
+    assert float(ph) == 0.5 and float(x[7]) == 1.0 and float(x[8]) == 0.01
 
 
 def _prep(duration=4.0, **rig):
@@ -112,27 +134,39 @@ def test_loopsetup_rejects_unknown_law():
     setup = LoopSetup(model=MODEL, plant=MODEL, lam_per_s=50, gain_rad_s2=100,
                       inertia_hat_kg_m2=0.02)
     with pytest.raises(ValueError, match="unknown control law 'pid'"):
-        TrialRunner(setup, np.zeros((9, 10)), np.zeros(9), "pid")
+        TrialRunner(setup, np.zeros((8, 10)), np.zeros(15), "pid")
 
 
-def test_compiled_trial_equals_plain_python_loop():
-    # the benchmark's baseline and the compiled loop are the same model: same numbers
-    from rsea_design.smc.simulate import python_loop_trial
+@pytest.mark.parametrize("law,rig", [
+    ("sat", {}),
+    ("sgn", {}),
+    ("sat", {"plant_substeps": 4, "delay_samples": 2, "static_friction_ratio": 1.3,
+             "plant_scale": {"inertia": 0.9, "a2": 1.2, "k": 1.05}}),
+])
+def test_compiled_trial_equals_the_independent_oracle(law, rig):
+    # the compiled trial (the law's Function composed with the sensor and plant blocks) and
+    # the plain-Python oracle of tests/smc/oracle.py, on the default rig: angle noise 2e-4 rad
+    # then 4096-count encoders, one sample of delay, a plant unlike the model (inertia +15 %;
+    # or -10 %, Coulomb +20 %, k +5 %, static friction 30 % above Coulomb); same numbers to
+    # rounding (1e-8: a rounding difference that moved an encoder count would show as 1.5e-3)
+    from .oracle import loop_trial
 
-    prep = _prep(duration=3.0)
+    prep = _prep(duration=3.0, **rig)
+    assert prep.setup.plant != prep.setup.model and np.ptp(prep.inputs[6]) > 1e-3
     layer = (0.4, 1.5, 0.08)
-    y = prep.simulate(np.array([layer]))[0]
-    yp = python_loop_trial(prep.setup, prep.inputs, prep.x0, layer)
+    y = prep.simulate(np.array([layer]), law=law)[0]
+    yp = loop_trial(prep.setup, prep.inputs, prep.x0, layer, law)
+    assert np.ptp(y[1]) > 1.0
     np.testing.assert_allclose(y, yp, rtol=0, atol=1e-8)
 
 
-def test_compiled_trial_equals_plain_python_loop_with_backlash():
-    from rsea_design.smc.simulate import python_loop_trial
+def test_compiled_trial_equals_the_independent_oracle_with_backlash():
+    from .oracle import loop_trial
 
     prep = _prep(duration=3.0, backlash_rad=0.0088, output_inertia_kg_m2=2e-4)
     layer = (0.4, 1.5, 0.08)
     y = prep.simulate(np.array([layer]))[0]
-    yp = python_loop_trial(prep.setup, prep.inputs, prep.x0, layer)
+    yp = loop_trial(prep.setup, prep.inputs, prep.x0, layer)
     assert np.ptp(y[0]) > 1.0
     np.testing.assert_allclose(y, yp, rtol=0, atol=1e-8)
 

@@ -142,27 +142,6 @@ def test_study_limits_on_the_held_out_walk(both_walks):
 
 
 @pytest.mark.slow
-def test_filtered_reference_rate_cuts_error_and_chattering(both_walks):
-    """The desired-torque rate through the speeds' filter (the firmware's law) against the
-    unfiltered rate, at the fixed optimum of each walk: measured -64 % / -53 % swing / stance
-    RMS error on the young walk (0.0112 vs 0.0314, 0.0070 vs 0.0148 N m), -36 % / -49 % on
-    the middle-aged one; asserted: at least 30 % less error in each phase, no more chattering."""
-    import dataclasses
-
-    cfg = both_walks[0]
-    for d, gait_file in ((both_walks[1], None), (both_walks[2], cfg.gait.held_out_file)):
-        prep = prepare(cfg, config_path=STUDY, gait_file=gait_file)
-        raw = dataclasses.replace(prep, setup=dataclasses.replace(prep.setup,
-                                                                  filter_reference_rate=False),
-                                  _runners={})
-        new = evaluate_layers(prep, d.fixed.phi, d.fixed.phi, d.transition_s)
-        old = evaluate_layers(raw, d.fixed.phi, d.fixed.phi, d.transition_s)
-        for ph in ("swing", "stance"):
-            assert new["rms_error_Nm"][ph] <= 0.7 * old["rms_error_Nm"][ph]
-            assert new["chatter_Nm"][ph] <= old["chatter_Nm"][ph]
-
-
-@pytest.mark.slow
 def test_thin_layers_chatter_no_less_in_swing_than_in_stance(both_walks):
     """Why [JMD11]'s ordering does not appear here: at every fixed layer the swing phase
     chatters at least as much as stance (young walk, Phi 0.1 / 1 / 4 rad/s: 0.0121 / 0.0045 /
