@@ -17,7 +17,7 @@ What one sample does (``T`` the sample time)::
     stance  = contact > 0 when contact >= 0, else ground_force > grf_threshold
     (first sample: every past value := the current one, ramp := 1)
     ramp    := 0 when stance changed;  r = ramp;  ramp := min(ramp + T/transition, 1)
-    s       = r^2 (3 - 2 r) (smoothstep) or r (linear);  w = s (stance), 1 - s (swing)
+    s       = r^2 (3 - r) - r^2 r (smoothstep) or r (linear);  w = s (stance), 1 - s (swing)
     Phi     = Phi_SW + (Phi_ST - Phi_SW) w                                  ([JMD11] Fig. 5)
     w_M     = a w_M + (1 - a) (theta_M - theta_M[k-1]) / T   (knee speed likewise, knee
               acceleration with a_acc, desired-torque rate through the speeds' filter)
@@ -92,6 +92,13 @@ def _clamp(x, lo, hi):
     return _select(x > hi, hi, _select(x < lo, lo, x))
 
 
+def _smoothstep(r):
+    """3 r^2 - 2 r^3, written r^2 (3 - r) - r^2 r: no constant 2 (CasADi would generate the
+    product 2 r as the double literal ``2.*r``, a double operation in float C)."""
+    r2 = r * r
+    return r2 * (3.0 - r) - r2 * r
+
+
 def transition_shape(r, shape: str = "smoothstep"):
     """The layer transition s(r) on r in [0, 1] (clipped outside), s(0) = 0, s(1) = 1.
 
@@ -104,7 +111,7 @@ def transition_shape(r, shape: str = "smoothstep"):
     if shape not in SHAPES:
         raise ValueError(f"unknown transition shape {shape!r}; expected one of {', '.join(SHAPES)}")
     r = _clamp(r, 0.0, 1.0)
-    return r * r * (3.0 - 2.0 * r) if shape == "smoothstep" else r
+    return _smoothstep(r) if shape == "smoothstep" else r
 
 
 def tanh_rational(x):
@@ -156,7 +163,7 @@ def law_function(switching: str = "sat") -> ca.Function:
     ramp = _select(stance != stance0, 0.0, ramp)
     # boundary-layer schedule (Fig. 5): s = shape(time since the phase change / transition)
     r = ramp
-    s = _select(smooth > 0.5, r * r * (3.0 - 2.0 * r), r)
+    s = _select(smooth > 0.5, _smoothstep(r), r)
     w_stance = stance * s + (1.0 - stance) * (1.0 - s)
     phi = phi_sw + (phi_st - phi_sw) * w_stance
     ramp_next = ramp + _select(transition > 0, T / transition, 1.0)

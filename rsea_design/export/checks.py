@@ -35,6 +35,7 @@ import math
 import control
 import numpy as np
 
+from ..controller import smc_law
 from ..controller.design import ControllerDesign
 from ..controller.linear import max_pole_modulus, torque_loop_linear
 from ..errors import ExportError
@@ -46,8 +47,6 @@ from .bounds import check_bounds
 #: the constraint itself, and its solver tolerance leaves ~1e-8 dB (1e-3 dB is far below any
 #: physical meaning of a margin)
 MARGIN_TOL_DB = 1e-3
-#: transition shapes the firmware can run without libm
-FIRMWARE_SHAPES = ("smoothstep", "linear")
 
 
 @dataclasses.dataclass(frozen=True)
@@ -202,9 +201,10 @@ def check_design(design: ControllerDesign, mu_values=()) -> DesignCheck:
         if design.phi_transition_s < 0:
             raise ExportError(f"phi_transition_s: found {design.phi_transition_s}, expected >= 0 [s]")
         check_bounds(design)
-        if design.phi_shape not in FIRMWARE_SHAPES:
+        if design.phi_shape not in smc_law.SHAPES:     # a result of an older toolkit
             raise ExportError(f"phi_shape: found {design.phi_shape!r}, expected one of "
-                              f"{', '.join(FIRMWARE_SHAPES)} (the firmware step uses no libm)")
+                              f"{', '.join(smc_law.SHAPES)} (the shapes the law implements); "
+                              "re-run the smc stage with this toolkit")
         for name in ("smc_speed_filter_a", "smc_accel_filter_a"):
             if not 0.0 <= getattr(design, name) < 1.0:
                 raise ExportError(f"{name}: found {getattr(design, name)}, expected in [0, 1)")

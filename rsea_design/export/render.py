@@ -19,12 +19,27 @@ from types import SimpleNamespace
 import jinja2
 import numpy as np
 
+from ..controller import smc_law
 from ..controller.design import ControllerDesign
 from ..errors import ExportError
+from . import lawgen
 from .ctext import CIdent, CNum, CText, c_ident, c_name, c_text, finalize, strip_comments
 
 TEMPLATE_DIR = Path(__file__).resolve().parent / "templates"
 PRECISIONS = ("float", "double")
+#: the constants header's macro of each parameter of the SMC law (``smc_law.PARAM_NAMES``)
+SMC_PARAM_MACROS = {
+    "sample_time_s": "RSEA_SAMPLE_TIME_S", "phi_swing_rad_s": "RSEA_PHI_SWING",
+    "phi_stance_rad_s": "RSEA_PHI_STANCE", "phi_transition_s": "RSEA_PHI_TRANSITION_S",
+    "smoothstep": "RSEA_PHI_SHAPE_SMOOTHSTEP", "lambda_per_s": "RSEA_SMC_LAMBDA",
+    "gain_rad_s2": "RSEA_SMC_K", "a1_Nm": "RSEA_FRICTION_A1", "a2_Nm": "RSEA_FRICTION_A2",
+    "a3_Nm_s_per_rad": "RSEA_FRICTION_A3", "inertia_kg_m2": "RSEA_SMC_INERTIA",
+    "spring_k_Nm_per_rad": "RSEA_SPRING_K", "inertia_hat_kg_m2": "RSEA_SMC_INERTIA_HAT",
+    "speed_filter_a": "RSEA_SMC_SPEED_FILTER_A", "accel_filter_a": "RSEA_SMC_ACCEL_FILTER_A",
+    "inv_sign_width_s_per_rad": "RSEA_SMC_INV_SIGN_WIDTH",
+    "grf_threshold_N": "RSEA_STANCE_GRF_THRESHOLD_N", "torque_limit_Nm": "RSEA_TORQUE_LIMIT_NM"}
+if tuple(SMC_PARAM_MACROS) != smc_law.PARAM_NAMES:      # pragma: no cover - a coding error
+    raise ImportError("export.render.SMC_PARAM_MACROS does not follow smc_law.PARAM_NAMES")
 
 
 def c_literal(x: float, precision: str = "double") -> str:
@@ -129,10 +144,11 @@ def _poly_text(num, den, var: str) -> str:
 def render_files(design: ControllerDesign, precision: str = "float",
                  header_name: str = "rsea_gains.h",
                  source_name: str = "rsea_controller.c") -> dict[str, str]:
-    """The text of the three C files, keyed by file name.
+    """The text of the C files, keyed by file name.
 
     In float the numbers are those of :func:`as_exported` (rounded to float, biquads
-    with their DC gain kept).
+    with their DC gain kept). The SMC adds the law's generated unit, ``rsea_smc_law.c`` /
+    ``.h`` (:func:`~.lawgen.law_files`), which the step includes.
 
     Parameters
     ----------
@@ -161,8 +177,13 @@ def render_files(design: ControllerDesign, precision: str = "float",
                           "would be the same file; choose another --header or --source name")
     d = as_exported(design, precision)
     citation = d.params.citation if d.params is not None else ""
+    law_header = c_name(lawgen.LAW_NAME + ".h", "law header")
+    if d.controller == "smc" and {header_name, source_name, controller_header} & {
+            law_header, lawgen.LAW_NAME + ".c"}:
+        raise ExportError(f"header {header_name!r} / source {source_name!r}: the name "
+                          f"{lawgen.LAW_NAME!r} is the generated SMC law's; choose another name")
     names = dict(header_name=header_name, source_name=source_name,
-                 controller_header=controller_header)
+                 controller_header=controller_header, law_header=law_header)
     env = _env(precision)
     out = {}
     for blank in (False, True):
@@ -172,6 +193,8 @@ def render_files(design: ControllerDesign, precision: str = "float",
             controller_header: env.get_template("rsea_controller.h.j2").render(**ctx),
             source_name: env.get_template("rsea_controller.c.j2").render(**ctx),
         }
+        if d.controller == "smc":
+            files.update(lawgen.law_files(precision))
         if not blank:
             out = files
     # every text field went into a comment: the code (comments removed) does not depend on them
@@ -200,6 +223,27 @@ def _finite(x: float, field: str) -> float:
     if not math.isfinite(v):
         raise ExportError(f"{field}: found {v}, expected a finite number")
     return v
+
+
+def _smc_context(d: ControllerDesign, crsea: bool, precision: str) -> dict:
+    """What the SMC templates map onto the generated law: its parameters (the numbers of
+    :func:`~rsea_design.controller.smc_law.design_parameters`, as macros), state and
+    measurement names, the initial state and the arrays' sizes."""
+    if crsea:
+        return dict(smc_p=None)
+    try:
+        p = smc_law.design_parameters(d)
+    except ValueError as err:
+        raise ExportError(str(err)) from None
+    return dict(
+        smc_p=SimpleNamespace(**{k: _finite(v, k) for k, v in p.items()}),
+        smc_param_macros=[CIdent(SMC_PARAM_MACROS[k]) for k in smc_law.PARAM_NAMES],
+        smc_states=[(c_ident(n, "state"), CText(smc_law.STATE_UNITS[n]))
+                    for n in smc_law.STATE_NAMES],
+        smc_init=[(c_ident(n, "state"), c_literal(v, precision))
+                  for n, v in zip(smc_law.STATE_NAMES, smc_law.INITIAL_STATE)],
+        smc_meas=[c_ident(n, "measurement") for n in smc_law.MEASUREMENT_NAMES],
+        sizes=SimpleNamespace(**lawgen.sizes()))
 
 
 def _context(d: ControllerDesign, precision: str, citation: str, names: dict,
@@ -253,15 +297,11 @@ def _context(d: ControllerDesign, precision: str, citation: str, names: dict,
                                else "gait-phase sliding mode of [JMD11]"),
         zero=c(0.0), one=c(1.0), c=c, c_list=c_list,
         # derived constants, computed exactly as rsea_design/controller/step.py does
-        inv_ts2=1.0 / (ts * ts), inv_ts=1.0 / ts,
+        inv_ts2=1.0 / (ts * ts),
         tau_o_gain=d.n_spur * d.spring_k_Nm_per_rad,
         ff_gain=1.0 / (d.n_spur * d.n_worm),
         comp_gain=d.inertia_compensation * d.extended_inertia_kg_m2,
-        inv_k=1.0 / d.spring_k_Nm_per_rad if d.spring_k_Nm_per_rad else 0.0,
-        inv_i=(1.0 / d.smc_model_inertia_kg_m2) if d.smc_model_inertia_kg_m2 else 0.0,
-        ramp_step=1.0 if d.phi_transition_s <= 0.0 else ts / d.phi_transition_s,
-        grf_threshold=d.stance_grf_fraction * d.body_weight_N,
-        inv_width=(1.0 / d.smc_sign_width_rad_s) if d.smc_sign_width_rad_s > 0.0 else 0.0,
+        **_smc_context(d, crsea, precision),
         q_cont=text(_poly_text(d.q_cont_num, d.q_cont_den, "s") if d.q_cont_num else "(not given)",
                     "Q"),
         q_disc=text(_poly_text(d.q_num, d.q_den, "z") if crsea else "", "discrete.Q_num"),

@@ -45,6 +45,7 @@ from ..errors import ExportError, InputError
 from ..io import Log
 from ..resources import data_file
 from ..results import Result
+from . import lawgen
 from .ctext import c_name
 from .render import _env, as_exported, render_files
 
@@ -312,28 +313,45 @@ def _input_text(traj: Trajectory) -> str:
 
 def compile_step(files: dict[str, str], workdir: Path, precision: str,
                  compiler: str | None = None) -> tuple[Path, str, tuple[str, ...]]:
-    """Write ``files`` and the harness into ``workdir`` and build the harness executable."""
+    """Write ``files`` and the harness into ``workdir`` and build the harness executable.
+
+    Each ``.c`` is compiled on its own with the strict flags (the generated SMC law,
+    ``rsea_smc_law.c``, with :data:`~.lawgen.GENERATED_FLAGS` added), then linked.
+    """
     cc = compiler or find_compiler()
     # only the exporter's own files, under checked plain names, in a fresh folder: the compile
     # sees nothing else (no other file of the target folder, no -I)
     names = [c_name(n, "--verify: file") for n in files]
+    law_source = lawgen.LAW_NAME + ".c"
     sources = [n for n in names if n.endswith(".c")]
-    if len(sources) != 1 or "rsea_verify_main.c" in names:
-        raise ExportError(f"--verify: expected the exporter's files with one .c source, found "
+    steps = [n for n in sources if n != law_source]
+    if len(steps) != 1 or "rsea_verify_main.c" in names:
+        raise ExportError(f"--verify: expected the exporter's files with one .c step, found "
                           f"{', '.join(names)}")
     for name, text in files.items():
         (workdir / name).write_text(text, encoding="utf-8")
-    source = sources[0]
+    source = steps[0]
     controller_header = c_name(source[:-2] + ".h", "--verify: source")
     main = _env(precision).get_template("rsea_verify_main.c.j2").render(
         controller_header=controller_header)
     (workdir / "rsea_verify_main.c").write_text(main, encoding="utf-8")
     flags = STRICT_FLAGS + (FLOAT_FLAGS if precision == "float" else ()) + ("-O2", "-ffp-contract=off")
+    objects = []
+    for src in [*sources, "rsea_verify_main.c"]:
+        extra = lawgen.GENERATED_FLAGS if src == law_source else ()
+        obj = src[:-2] + ".o"
+        cmd = [cc, *flags, *extra, "-c", src, "-o", obj]
+        proc = subprocess.run(cmd, cwd=workdir, capture_output=True, text=True)
+        if proc.returncode != 0:
+            raise ExportError(f"--verify: the exported C does not compile with "
+                              f"{' '.join(cmd[:1] + list(flags) + list(extra))}:\n"
+                              f"{(proc.stderr or proc.stdout).strip()[:4000]}")
+        objects.append(obj)
     exe = workdir / "rsea_verify"
-    cmd = [cc, *flags, source, "rsea_verify_main.c", "-o", str(exe)]
-    proc = subprocess.run(cmd, cwd=workdir, capture_output=True, text=True)
+    proc = subprocess.run([cc, *objects, "-o", str(exe)], cwd=workdir, capture_output=True,
+                          text=True)
     if proc.returncode != 0:
-        raise ExportError(f"--verify: the exported C does not compile with {' '.join(cmd[:1] + list(flags))}:\n"
+        raise ExportError(f"--verify: the exported C does not link:\n"
                           f"{(proc.stderr or proc.stdout).strip()[:4000]}")
     return exe, cc, flags
 

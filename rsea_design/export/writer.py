@@ -141,6 +141,10 @@ def export_design(design: ControllerDesign, header: str | Path = DEFAULT_HEADER,
     if source is not None or write_source:
         paths[src.name] = src
         paths[src.name[:-2] + ".h"] = src.with_suffix(".h")
+        # the SMC step's generated law (rsea_smc_law.c / .h) goes beside it
+        for name in files:
+            if name not in paths and name not in (header.name,):
+                paths[name] = src.parent / name
     written = [str(p) for p in write_all({p: files[n] for n, p in paths.items()})]
     return ExportReport(controller=design.controller, precision=precision, files=tuple(written),
                         check=chk, verify=rep)

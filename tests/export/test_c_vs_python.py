@@ -87,8 +87,9 @@ def test_c_step_matches_python(designs, trajectories, gcc, kind, precision, tol)
         assert t.relative_error <= tol, (t.name, t.relative_error)
         assert t.passed
     if precision == "double":
-        # same operations in the same order: the double C step equals Python to rounding
-        assert max(t.max_abs_error_Nm for t in rep.trajectories) < 1e-12
+        # same operations in the same order (the torque loop: the template mirrors step.py;
+        # the SMC: the generated C of the Function that Python evaluates): bit-identical
+        assert max(t.max_abs_error_Nm for t in rep.trajectories) == 0.0
 
 
 def test_header_values_read_back_exactly(designs):

@@ -76,7 +76,8 @@ def test_hostile_text_fields_compile_and_stay_comments(tmp_path, gcc, smc_result
             assert bad not in code, (name, bad)
         # the only includes are the exporter's own files
         incs = [ln for ln in text.splitlines() if ln.lstrip().startswith("#include")]
-        assert set(incs) <= {'#include "rsea_gains.h"', '#include "rsea_controller.h"'}, incs
+        assert set(incs) <= {'#include "rsea_gains.h"', '#include "rsea_controller.h"',
+                             '#include "rsea_smc_law.h"'}, incs
     pre = _compile(gcc, tmp_path, files)
     for bad in ("passwd", "system", "__attribute__", "constructor", "pwned"):
         assert bad not in pre, bad

@@ -144,7 +144,8 @@ def test_sos_that_drop_the_delay_are_refused():
     ("phi_swing", 0.0, r"phi_swing_rad_s: found 0.0, expected > 0"),
     ("phi_stance", -1.0, r"phi_stance_rad_s: found -1.0, expected > 0"),
     ("lambda_per_s", 0.0, r"smc_lambda_per_s: found 0.0, expected > 0"),
-    ("shape", "cosine", r"phi_shape: found 'cosine'.*no libm"),
+    # an SmcDesign of an older toolkit (the config offers only the law's shapes now)
+    ("shape", "cosine", r"phi_shape: found 'cosine', expected one of smoothstep, linear"),
     ("K_rad_s2", 7000.0, r"sliding layer too thin for the sample time: K T / Phi = 2.33"),
 ])
 def test_smc_refusals(tmp_path, smc_results, key, value, match):
