@@ -2,16 +2,21 @@
 
 1. one 60 s walking trial at 1 kHz, plant at 10 kHz (the GaitPrint walk's strides repeated),
    compiled with CasADi (``mapaccum``; JIT to C and the CasADi VM), against the same loop as
-   a plain per-sample Python loop (:func:`rsea_design.smc.simulate.python_loop_trial`);
+   a plain per-sample Python loop (the independent oracle of ``tests/smc/oracle.py``); the
+   line ``walking trial:`` gives the compiled trial's real-time factor and its ratio to it
+   (issue 15's targets: >= 2,500x real time, >= 100x the Python loop);
 2. one ``map`` of >= 200 candidate layers over the study's walk;
 3. the whole optimization of ``studies/bae2011_rsea_smc.yaml`` (grid, refinement, dense
    verification grid, sgn run).
 
-Run: ``.venv/bin/python benchmarks/bench_smc.py``. Timings on a shared machine are pessimistic.
+Run: ``.venv/bin/python benchmarks/bench_smc.py`` (``--trial`` for part 1 only). Timings on a
+shared machine are pessimistic.
 """
 
 from __future__ import annotations
 
+import importlib.util
+import sys
 import time
 from pathlib import Path
 
@@ -19,11 +24,20 @@ import numpy as np
 
 from rsea_design.smc import design_smc, load_smc_config, prepare
 from rsea_design.smc import gait as gaitmod
+from rsea_design.smc.config import resolve_path
 from rsea_design.smc.metrics import trial_metrics
-from rsea_design.smc.simulate import TrialRunner, build_step, python_loop_trial
+from rsea_design.smc.simulate import TrialRunner, build_step
 
 ROOT = Path(__file__).resolve().parents[1]
 STUDY = ROOT / "studies/bae2011_rsea_smc.yaml"
+
+
+def _oracle():
+    """tests/smc/oracle.py (the plain-Python loop of the plant and the law), by its path."""
+    spec = importlib.util.spec_from_file_location("smc_oracle", ROOT / "tests/smc/oracle.py")
+    mod = importlib.util.module_from_spec(spec)
+    spec.loader.exec_module(mod)
+    return mod
 
 
 def _timed(fn, *args, repeat=3):
@@ -36,11 +50,12 @@ def _timed(fn, *args, repeat=3):
     return best, out
 
 
-def main() -> None:
+def main(trial_only: bool = False) -> None:
     act, cfg = load_smc_config(STUDY)
     rows = []
     # 1. a 60 s trial
-    log60 = gaitmod.repeat_strides(gaitmod.read_gait(ROOT / cfg.gait.file, cfg.gait.side), 60.0)
+    log60 = gaitmod.repeat_strides(gaitmod.read_gait(resolve_path(cfg.gait.file, STUDY),
+                                                     cfg.gait.side), 60.0)
     path60 = Path("/tmp") / "rsea_smc_bench_walk60.csv"
     from rsea_design.io import write_log
 
@@ -68,7 +83,7 @@ def main() -> None:
         rows.append((f"60 s trial, {name} (mapaccum)", dt, sim_s / dt, note))
     n_py = int(5.0 / prep.setup.sample_time_s)
     t0 = time.perf_counter()
-    yp = python_loop_trial(prep.setup, prep.inputs[:, :n_py], prep.x0, layer[0])
+    yp = _oracle().loop_trial(prep.setup, prep.inputs[:, :n_py], prep.x0, layer[0])
     t_py = (time.perf_counter() - t0) * n / n_py
     same = float(np.max(np.abs(yp - y_jit[0][:, :n_py])))
     rows.append(("60 s trial, plain Python loop (from 5 s)", t_py, sim_s / t_py,
@@ -85,6 +100,11 @@ def main() -> None:
     t_step = (time.perf_counter() - t0) * n / n_st
     rows.append(("60 s trial, CasADi step called per sample (from 2 s)", t_step, sim_s / t_step, ""))
     rows.append(("  ratio JIT -O2 / per-sample step calls", t_step / t_jit, None, "x faster"))
+    print(f"walking trial: {sim_s / t_jit:.0f}x real time (JIT C -O2, one thread), "
+          f"{t_py / t_jit:.0f}x the plain-Python loop")
+    if trial_only:
+        _print(rows)
+        return
     # 2. one map over >= 200 candidates on the study's walk
     prep15 = prepare(cfg, act.params, config_path=STUDY)
     from rsea_design.smc.design import varying_grid
@@ -108,6 +128,10 @@ def main() -> None:
     dt = time.perf_counter() - t0
     rows.append((f"design_smc on the study ({d.n_candidates} candidates)", dt,
                  d.n_candidates * d.duration_s / dt, f"cost {d.cost:.4f}"))
+    _print(rows)
+
+
+def _print(rows) -> None:
     print(f"{'case':<58}{'time [s]':>10}{'x real time':>13}  note")
     for name, t, rt, note in rows:
         rts = f"{rt:13.0f}" if rt is not None else f"{'':>13}"
@@ -116,4 +140,4 @@ def main() -> None:
 
 
 if __name__ == "__main__":
-    main()
+    main(trial_only="--trial" in sys.argv[1:])
