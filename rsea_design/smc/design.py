@@ -43,8 +43,9 @@ the young walk, measured term by term:
   sgn of eq. 14 in f_hat (``sign_width_rad_s: 0``) change stance chattering by under 7 %
   (0.0032 -> 0.0032 and 0.0034 N m at Phi = 1);
 * so the chattering limit binds in swing first, and the constrained optimum is nearly a fixed
-  layer (Phi_SW 0.90, Phi_ST 0.85 rad/s against a fixed 0.90: swing error -0.8 %, stance
-  -3.9 %, cost -2 %). The study file sets ``layers.swing_thinner: false`` so that the
+  layer (Phi_SW 0.90, Phi_ST 0.85 rad/s against a fixed 0.90: swing error +0.05 %, stance
+  -5.3 %, cost -2.0 %, with the firmware's law simulated since issue 15; -0.8 %, -3.9 % and
+  -2 % before, with tanh and an offline phase clock). The study file sets ``layers.swing_thinner: false`` so that the
   optimizer may order the layers either way; the tests assert what holds and record the
   literal [JMD11] ordering as an expected failure.
 
