@@ -27,7 +27,11 @@ are dropped without any simulation, then those whose linear sampled loop is unst
 
 Run: ``python benchmarks/search_crsea_rig.py`` (about 3 minutes on 2 cores; the table of 48 simulated sets);
 ``--quick`` simulates fewer candidates; ``--rig NAME`` prints the table for one named rig
-(:func:`rsea_design.bench.default_rig`) instead of searching.
+(:func:`rsea_design.bench.default_rig`) instead of searching, and with it the Q optimization's
+gain over the paper's Q at 15 dB on that rig's FRFs (W(s) fitted as the kong study does; the
+paper's Q shape scaled in frequency to a 15 dB margin against the optimized Q of order 2 and 3).
+``--rig crsea --markdown docs/_partials/tmech12_bench.md`` writes both tables for the docs
+(docs/data.md includes that file; nothing in it is typed by hand), ``--json PATH`` the numbers.
 """
 
 from __future__ import annotations
@@ -35,9 +39,11 @@ from __future__ import annotations
 import argparse
 import dataclasses
 import itertools
+import json
 import math
 import sys
 import time
+import warnings
 
 import numpy as np
 
@@ -69,7 +75,7 @@ FLICKER_COUNTS = 0.13
 
 def candidate(T, wd, lag, cpr, k, tn, params):
     """(rig, params) of one candidate on the nominal model (true mu = 0)."""
-    base = default_rig("crsea")
+    base = default_rig("crsea_1khz")      # the earlier bench; every field the search varies is set
     rig = dataclasses.replace(
         base, sample_time_s=T, plant_substeps=max(1, int(round(T / 1e-4))), derivative_filter_cutoff_rad_s=wd,
         accel_filter_cutoff_rad_s=wd, current_lag_s=lag, encoder_counts_per_rev=cpr,
@@ -165,7 +171,7 @@ def inertia_figures(params, rig):
     return {"ie": float(np.mean(j)), "ie_se": float(np.std(j, ddof=1) / math.sqrt(j.size))}
 
 
-def frf_figures(params, rig, amplitudes=FRF_AMPLITUDES_NM):
+def frf_figures(params, rig, amplitudes=FRF_AMPLITUDES_NM, keep=False):
     frfs, sat1 = {}, None
     for a in amplitudes:
         w, g, sat = dwell(params, rig, a)
@@ -180,9 +186,67 @@ def frf_figures(params, rig, amplitudes=FRF_AMPLITUDES_NM):
     onset = w[np.argmax(sat1 >= 0.02)] if np.any(sat1 >= 0.02) else math.inf
     bw_pid = min(frd_bandwidth_3db(w, g) for g in frfs.values())
     bw_q = min(frd_bandwidth_3db(w, g / (1 - q + g * q)) for g in frfs.values())
-    return {"margin": float(pm[i]), "margin_at": float(w[i]), "env_at": float(env[i]),
-            "q_at": float(np.abs(q[i])), "sat_onset": float(onset),
-            "bw_pid": float(bw_pid), "bw_q": float(bw_q), "w_max": float(w[-1])}
+    out = {"margin": float(pm[i]), "margin_at": float(w[i]), "env_at": float(env[i]),
+           "q_at": float(np.abs(q[i])), "sat_onset": float(onset),
+           "bw_pid": float(bw_pid), "bw_q": float(bw_q), "w_max": float(w[-1])}
+    if keep:
+        out["_frfs"] = (w, frfs)
+    return out
+
+
+def q_gain_figures(w, frfs, margin_db=15.0, orders=(2, 3)):
+    """The Q optimization's gain over the paper's Q at ``margin_db`` on these FRFs.
+
+    W(s) is fitted as the kong study does (nominal 1, order auto, no extra margin); every margin
+    is the synthesis' verified one (dense grid on W and pointwise on the FRFs, the smaller). The
+    paper's Q(s) = 2500/(s^2 + 70.5 s + 2500) is scaled in frequency, Q(s/a), until its margin is
+    ``margin_db`` (bisection on log a; -3 dB bandwidth 50.15 a rad/s); the optimized Q of each
+    order is :func:`rsea_design.synthesis.qfilter.design_torque_controller` at ``margin_db`` with
+    the paper's PID.
+    """
+    import control
+
+    from rsea_design.synthesis.closed_loop import PidGains
+    from rsea_design.synthesis.qfilter import bandwidth_3db, design_torque_controller, verify_q
+    from rsea_design.uncertainty import fit_weight
+
+    data = [control.FRD(g, w) for g in frfs.values()]
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore")
+        W = fit_weight(data, nominal=1, order="auto", margin_db=0.0)
+
+        def paper_scaled(a):
+            num, den = [2500.0 * a * a], [1.0, 70.5 * a, 2500.0 * a * a]
+            return num, den, verify_q(num, den, W, data).margin_db
+
+        m1 = paper_scaled(1.0)[2]
+        lo, hi = (1.0, 16.0) if m1 > margin_db else (1.0 / 16.0, 1.0)
+        for _ in range(40):
+            mid = math.sqrt(lo * hi)
+            lo, hi = (mid, hi) if paper_scaled(mid)[2] > margin_db else (lo, mid)
+        num, den, m_a = paper_scaled(lo)
+        out = {"paper_q_margin_db": m1, "paper_q_bw": bandwidth_3db([2500.0], [1.0, 70.5, 2500.0]),
+               "paper_scale": lo, "paper_scaled_margin_db": m_a,
+               "paper_scaled_bw": bandwidth_3db(num, den), "w_order": int(W.order), "ours": {}}
+        pid = PidGains(*PAPER_PID)
+        for k in orders:
+            c = design_torque_controller(W, data, pid, order=k, margin_db=margin_db)
+            out["ours"][k] = {"bw": float(c.q_bandwidth_rad_s), "margin_db": float(c.margin_db),
+                              "loop_bw": float(c.closed_loop_bandwidth_rad_s)}
+    return out
+
+
+def q_gain_rows(g, margin_db=15.0):
+    """The Q-gain block as (what, bandwidth, margin, against the paper's Q at the same margin)."""
+    base = g["paper_scaled_bw"]
+    rows = [("paper's Q, 2500/(s^2 + 70.5 s + 2500)", f"{g['paper_q_bw']:.1f} rad/s",
+             f"{g['paper_q_margin_db']:.2f} dB", ""),
+            (f"paper's Q scaled to {margin_db:g} dB, Q(s/a), a = {g['paper_scale']:.3f}",
+             f"{base:.1f} rad/s", f"{g['paper_scaled_margin_db']:.2f} dB", "(reference)")]
+    for k, o in sorted(g["ours"].items()):
+        rows.append((f"optimized Q, order {k} (paper's PID)", f"{o['bw']:.1f} rad/s",
+                     f"{o['margin_db']:.2f} dB", f"{100 * (o['bw'] / base - 1):+.0f} %"))
+    return rows
 
 
 def score(f):
@@ -207,13 +271,13 @@ def describe(rig, params):
             f"k = {params.spring_k_Nm_per_rad:g} N m/rad, torque noise {rig.torque_sensor_noise_std_Nm:g} N m")
 
 
-def figure_table(rig, params, mu_nominal=0.0):
+def figure_table(rig, params, mu_nominal=0.0, keep_frfs=False):
     """Every figure of the chosen rig against the paper, as printed rows."""
     gm = gain_margin(params, rig, mu=mu_nominal)
     mp = max_pole(params, rig, 1.0, mu_nominal)
     f = {"gm": gm, "max_pole": mp}
     if mp < 1.0 or rig.worm_mu_true != mu_nominal:
-        f.update(frf_figures(params, rig))
+        f.update(frf_figures(params, rig, keep=keep_frfs))
         f.update(walking_figures(params, rig))
     f.update(inertia_figures(params, rig))
     rows = []
@@ -258,11 +322,28 @@ def figure_table(rig, params, mu_nominal=0.0):
     return f, rows
 
 
-def print_table(rows):
-    print(f"| {'figure':<55} | {'[TMECH12]':<16} | {'bench':<60} | verdict |")
-    print(f"|{'-' * 57}|{'-' * 18}|{'-' * 62}|---------|")
+def _cell(x):
+    return str(x).replace("|", "\\|")
+
+
+def table_lines(rows):
+    """The figure table as markdown lines."""
+    out = ["| [TMECH12] figure | paper | bench | verdict |", "|---|---|---|---|"]
     for name, paper, bench, verdict, why in rows:
-        print(f"| {name:<55} | {paper:<16} | {bench:<60} | {verdict}{' (' + why + ')' if why else ''} |")
+        v = f"**{verdict}**" if verdict != "reproduced" else verdict
+        out.append(f"| {_cell(name)} | {_cell(paper)} | {_cell(bench)} | {v}{': ' + _cell(why) if why else ''} |")
+    return out
+
+
+def q_gain_lines(rows):
+    out = ["| Q(s) | -3 dB bandwidth | verified margin (W and FRFs) | bandwidth against the paper's Q at the same margin |",
+           "|---|---|---|---|"]
+    out += [f"| {_cell(a)} | {b} | {c} | {d} |" for a, b, c, d in rows]
+    return out
+
+
+def print_table(rows):
+    print("\n".join(table_lines(rows)))
 
 
 def search(quick: bool):
@@ -319,13 +400,40 @@ def main(argv=None):
     ap = argparse.ArgumentParser(description=__doc__.split("\n")[0])
     ap.add_argument("--quick", action="store_true", help="fewer candidates (the linear margin >= 2.5)")
     ap.add_argument("--rig", help="print the figure table of one named rig (default_rig NAME) and stop")
+    ap.add_argument("--markdown", metavar="PATH", help="with --rig: also write both tables as markdown")
+    ap.add_argument("--json", metavar="PATH", help="with --rig: also write the figures as JSON")
     a = ap.parse_args(argv)
+    if (a.markdown or a.json) and not a.rig:
+        ap.error("--markdown and --json go with --rig NAME")
     if a.rig:
         rig = default_rig(a.rig)
         params = load_params("kong2012_crsea")
-        print(f"# rig {a.rig!r}: {describe(rig, params)}, true worm mu {rig.worm_mu_true:g}")
-        _, rows = figure_table(rig, params, mu_nominal=0.0)
+        head = f"rig `{a.rig}`: {describe(rig, params)}, true worm mu {rig.worm_mu_true:g}"
+        print(f"# {head}")
+        f, rows = figure_table(rig, params, mu_nominal=0.0, keep_frfs=True)
         print_table(rows)
+        qrows, g = [], None
+        if "_frfs" in f:
+            g = q_gain_figures(*f["_frfs"])
+            qrows = q_gain_rows(g)
+            print(f"\n# the Q optimization at 15 dB on this rig's FRFs (W(s) of order {g['w_order']}):")
+            print("\n".join(q_gain_lines(qrows)))
+        if a.markdown:
+            text = [f"<!-- written by `python benchmarks/search_crsea_rig.py --rig {a.rig} --markdown "
+                    f"{a.markdown}`; do not edit -->", "", f"On {head}:", "", *table_lines(rows)]
+            if qrows:
+                text += ["", f"The Q optimization at 15 dB on the same FRFs (W(s) of order {g['w_order']}, "
+                         "fitted as the kong study does; the paper's PID):", "", *q_gain_lines(qrows)]
+            with open(a.markdown, "w", encoding="utf-8") as fh:
+                fh.write("\n".join(text) + "\n")
+        if a.json:
+            doc = {"rig": a.rig, "rig_spec": rig.to_dict() if hasattr(rig, "to_dict") else {},
+                   "figures": {k: v for k, v in f.items() if not k.startswith("_")},
+                   "rows": [dict(zip(("figure", "paper", "bench", "verdict", "reason"), r)) for r in rows],
+                   "q_gain": g}
+            with open(a.json, "w", encoding="utf-8") as fh:
+                json.dump(doc, fh, indent=1, default=float)
+                fh.write("\n")
         return 0
     search(a.quick)
     return 0

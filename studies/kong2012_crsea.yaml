@@ -2,11 +2,13 @@
 # identification (open-loop inertia FRF, spring test) and closed-loop FRFs of the PID loop
 # (sine dwell at 0.2 to 1.0 N m) -> uncertainty weight W(s) -> PID by pole placement
 # (p1 = p2 = 10 rad/s, K_P = 5) + Q(s) optimized under |W Q| <= -15 dB -> discretization at
-# 1 ms (pole-zero matching) -> Monte Carlo on the bench -> report -> C header.
+# the parameter set's 0.25 ms (4 kHz, the bench rig's; pole-zero matching) -> Monte Carlo on
+# the bench -> report -> C header.
 # The verification plant is the identified one: the worm friction mu follows from the measured
-# effective inertia (plant stage); the discrete closed-loop check, the Monte Carlo range and the
-# export's stability check all use it. (The paper's PID is unstable at 1 kHz with an ideal
-# worm, mu = 0: the report says so; the rig's mu ~ 0.2 stabilizes it.)
+# effective inertia (plant stage; on the bench, default_rig("crsea"), the ideal worm mu = 0, and
+# the identified inertia is I_E within its standard error); the discrete closed-loop check, the
+# Monte Carlo range and the export's stability check all use it. (At 1 kHz the paper's PID is
+# unstable with an ideal worm: default_rig("crsea_1khz") needs mu = 0.2; data/logs/README.md.)
 # (Friction: the real 60:1 worm-drive map of TRO 2021; the RSEA's bench friction test is in bae2011_rsea_smc.)
 # Paths are relative to this file. Run: rsea-design run studies/kong2012_crsea.yaml --out DIR
 name: kong2012_crsea
@@ -43,7 +45,7 @@ synthesis:
   # order 3: at the same 15 dB margin (verified on W and pointwise on the FRFs) its -3 dB
   # bandwidth is about 81 rad/s against the paper's 50 rad/s (order 2 gets 50.4 rad/s under W)
   q_filter: {source: optimize, order: 3, margin_db: 15.0, band_rad_s: [0.1, 30.0], starts: 6}
-  discretization: {sample_time_s: 0.001, method: matched}
+  discretization: {sample_time_s: 0.00025, method: matched}   # the bench rig's 4 kHz
   compare_paper_q: true
 analysis:
   monte_carlo:
@@ -53,7 +55,10 @@ analysis:
     # inertia (plant stage: I_eff = I_ww/(N_W A(mu)) + I_M) and goes 0.1 up (lubricant, cold,
     # wear raise it); set worm_friction_mu: [lo, hi] to override.
     ie_scale: [0.8, 1.2]               # +-20 % error of the controller's I_E
-    current_lag_s: [2.0e-5, 1.2e-4]
+    # 0.2 to 1.2 x the rig's 50 us current loop (the 1 kHz rig's range was 0.2 to 1.2 x its
+    # 0.1 ms). On the ideal worm an I_E overestimated by more than about 10 % at a 50 us lag
+    # makes the cancellation exceed the plant's inertia: the Monte Carlo says how often.
+    current_lag_s: [1.0e-5, 6.0e-5]
     friction_scale: [0.5, 2.0]
 executor:
   kind: local

@@ -27,7 +27,7 @@ uncertainty:
 synthesis:
   pid: {method: poles, poles_rad_s: [10, 10], kp: 5.0}
   q_filter: {source: optimize, order: 2, margin_db: 15.0, starts: 3}
-  discretization: {sample_time_s: 0.001, method: matched}
+  discretization: {method: matched}   # at the parameter set's sample time (4 kHz, the bench's)
   compare_paper_q: true
 analysis:
   monte_carlo: {samples: 8, seed: 0, sine_s: 1.0, walking_s: 2.0}
@@ -35,10 +35,9 @@ sweep:
   parameters:
     synthesis.q_filter.margin_db: [10.0, 15.0, 20.0]
     synthesis.q_filter.order: [2, 3]
-    # the Monte Carlo's mu pinned to each value; both at or above the 0.18 below which the
-    # paper's PID limit-cycles on this rig (data/logs/README.md): this sweep is about margin
-    # and bandwidth, not about showing the instability
-    bench.worm_mu_true: [0.20, 0.30]
+    # the Monte Carlo's mu pinned to each value: the bench's ideal worm (mu = 0) and a worm
+    # with friction (default_rig("crsea_1khz") has 0.2; data/logs/README.md)
+    bench.worm_mu_true: [0.0, 0.2]
 executor:
   kind: local
   max_workers: 2

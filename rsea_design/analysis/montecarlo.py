@@ -1,8 +1,8 @@
 """Monte Carlo of a torque controller on the nonlinear, sampled bench.
 
 Each sample draws, from its own seed, the worm friction mu, the I_E estimate error
-(``ie_scale``), the current-loop lag (the rig's sub-sample delay: one whole sample of
-transport delay destabilizes the paper's PID at 1 kHz, see ``data/logs/README.md``)
+(``ie_scale``), the current-loop lag (the rig's sub-sample delay; on the bench rig a
+lag of 0.1 ms or more destabilizes the paper's PID, see ``data/logs/README.md``)
 and the motor friction (Coulomb a2, viscous a3, scaled), then runs
 :func:`rsea_design.bench.simulate_torque_loop` for
 
@@ -35,13 +35,15 @@ from ..results import Result, timing_field
 WALKING_LOG = data_file("logs", "walking.csv")
 
 #: default sampling ranges (uniform): name -> (low, high)
-#: (the rig's true mu is 0.2 and its current lag 0.1 ms; the paper's PID on this bench is
-#: linearly unstable below mu ~ 0.19 with a 0.1 ms lag and I_E underestimated by 20 %, and
-#: for a lag of 0.15 ms at mu = 0.2: :func:`rsea_design.analysis.discrete.discrete_check`)
+#: (the bench rig's true mu is 0, the ideal worm, and its current lag 50 us; with the paper's
+#: PID on it the linear sampled loop at mu = 0 loses stability when I_E is overestimated by
+#: more than about 10 % at a 50 us lag, and for any overestimate at 80 us: the inertia
+#: cancellation then exceeds the plant's inertia; a little worm friction (mu >= 0.05) restores
+#: it: :func:`rsea_design.analysis.discrete.discrete_check`)
 DEFAULT_RANGES: dict[str, tuple[float, float]] = {
-    "mu": (0.20, 0.30),
+    "mu": (0.0, 0.1),
     "ie_scale": (0.8, 1.2),
-    "current_lag_s": (0.2e-4, 1.2e-4),
+    "current_lag_s": (3e-5, 7e-5),
     "friction_scale": (0.5, 2.0),
 }
 
@@ -76,16 +78,25 @@ def _sine(ts: float, duration_s: float) -> np.ndarray:
     return np.sin(2 * math.pi * t)
 
 
-def _walking(n: int) -> tuple[np.ndarray, np.ndarray]:
+def _walking(n: int, ts: float) -> tuple[np.ndarray, np.ndarray]:
+    """The first n samples at ts of the shipped walk's tau_d and theta_h (linear
+    interpolation in time when the log was recorded at another rate)."""
     from ..io import read_log
 
     log = read_log(WALKING_LOG)
-    return np.asarray(log["tau_d"][:n], float), np.asarray(log["theta_h"][:n], float)
+    t_log = np.asarray(log["t"], float)
+    t = np.arange(n) * ts
+    if t[-1] > t_log[-1] + 1e-9:
+        raise ConfigError(f"Monte Carlo walking_s: {n * ts:g} s, expected at most the "
+                          f"{t_log[-1]:g} s of {WALKING_LOG}")
+    return (np.interp(t, t_log, np.asarray(log["tau_d"], float)),
+            np.interp(t, t_log, np.asarray(log["theta_h"], float)))
 
 
 def sample_jobs(pid, q_z, n_samples: int = 200, seed: int = 0,
                 ranges: dict[str, tuple[float, float]] | None = None, sine_s: float = 2.0,
-                walking_s: float = 4.0, params_name: str = "kong2012_crsea") -> list[dict]:
+                walking_s: float = 4.0, params_name: str = "kong2012_crsea",
+                sample_time_s: float | None = None) -> list[dict]:
     """The Monte Carlo jobs: one picklable dict per sample, parameters drawn from ``seed``."""
     if isinstance(n_samples, bool) or not isinstance(n_samples, int) or n_samples < 1:
         raise ConfigError(f"n_samples: found {n_samples!r}, expected an integer >= 1")
@@ -109,6 +120,7 @@ def sample_jobs(pid, q_z, n_samples: int = 200, seed: int = 0,
         draw = {k: float(rng.uniform(lo, hi)) for k, (lo, hi) in rg.items()}
         jobs.append({"index": i, "seed": int(seed) * 100003 + i, "pid": [kp, ki, kd], "q_z": qj,
                      "params": params_name, "sine_s": float(sine_s), "walking_s": float(walking_s),
+                     "sample_time_s": None if sample_time_s is None else float(sample_time_s),
                      **draw})
     return jobs
 
@@ -121,7 +133,9 @@ def run_sample(job: dict, divergence_Nm: float = 5.0) -> dict:
 
     p = load_params(job["params"])
     base = default_rig("crsea")
-    rig = dataclasses.replace(base, current_lag_s=job["current_lag_s"],
+    ts = job.get("sample_time_s")
+    rig = dataclasses.replace(base, sample_time_s=base.sample_time_s if ts is None else float(ts),
+                              current_lag_s=job["current_lag_s"],
                               motor_friction_a2_Nm=base.motor_friction_a2_Nm * job["friction_scale"],
                               motor_friction_a3_Nm_s_per_rad=base.motor_friction_a3_Nm_s_per_rad
                               * job["friction_scale"])
@@ -133,7 +147,7 @@ def run_sample(job: dict, divergence_Nm: float = 5.0) -> dict:
     T = rig.sample_time_s
     runs = {"sine": (_sine(T, job["sine_s"]), None)}
     n_w = int(round(job["walking_s"] / T))
-    tau_w, th_w = _walking(n_w)
+    tau_w, th_w = _walking(n_w, T)
     runs["walking"] = (tau_w, p.n_spur * th_w)
     for name, (tau_d, th_s) in runs.items():
         try:
@@ -154,7 +168,8 @@ def run_sample(job: dict, divergence_Nm: float = 5.0) -> dict:
 def monte_carlo(pid, q_z, n_samples: int = 200, seed: int = 0,
                 ranges: dict[str, tuple[float, float]] | None = None, executor: str = "local",
                 max_workers: int = 1, address: str | None = None, sine_s: float = 2.0,
-                walking_s: float = 4.0, params_name: str = "kong2012_crsea") -> RobustnessReport:
+                walking_s: float = 4.0, params_name: str = "kong2012_crsea",
+                sample_time_s: float | None = None) -> RobustnessReport:
     """Monte Carlo of PID + discrete Q on the bench (see the module docstring).
 
     Parameters
@@ -171,10 +186,14 @@ def monte_carlo(pid, q_z, n_samples: int = 200, seed: int = 0,
         Passed to :func:`rsea_design.study.executor.run_jobs` (``"local"`` or ``"dask"``).
     params_name : str
         The cRSEA parameter set (a shipped name or a YAML path) of the bench's actuator.
+    sample_time_s : float, optional
+        The controller's sample time (the one Q was discretized at); default the bench
+        rig's (``default_rig("crsea")``).
     """
     from ..study.executor import run_jobs
 
-    jobs = sample_jobs(pid, q_z, n_samples, seed, ranges, sine_s, walking_s, params_name)
+    jobs = sample_jobs(pid, q_z, n_samples, seed, ranges, sine_s, walking_s, params_name,
+                       sample_time_s)
     t0 = time.perf_counter()
     with progress.task("Monte Carlo", total=len(jobs), unit="sample") as bar:
         res = run_jobs(run_sample, jobs, executor=executor, max_workers=max_workers, address=address,
@@ -185,7 +204,12 @@ def monte_carlo(pid, q_z, n_samples: int = 200, seed: int = 0,
     stable = np.array([r["stable"] > 0.5 for r in res])
     score = np.where(np.isfinite(sine), sine, np.inf) + np.where(np.isfinite(walk), walk, np.inf)
     worst = res[int(np.argmax(score))]
-    tw, _ = _walking(int(round(walking_s / 1e-3)))
+    ts = jobs[0]["sample_time_s"]
+    if ts is None:
+        from ..bench import default_rig
+
+        ts = default_rig("crsea").sample_time_s
+    tw, _ = _walking(int(round(walking_s / ts)), ts)
     rg = dict(DEFAULT_RANGES)
     rg.update(ranges or {})
     fin = lambda a: float(np.median(a[np.isfinite(a)])) if np.any(np.isfinite(a)) else math.inf  # noqa: E731

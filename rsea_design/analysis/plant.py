@@ -36,6 +36,11 @@ DEFAULT_MU_SPAN = 0.1
 #: 4 digits: kong2012_crsea 4.255e-4 printed against 4.2551e-4 computed)
 IE_CONSISTENCY_RTOL = 0.01
 
+#: an identified inertia above I_E by less than this (relative) is reported as the ideal worm
+#: within the identification (a note; mu stays the identified one): the parameter set's own
+#: I_E is trusted only to IE_CONSISTENCY_RTOL
+NEAR_IDEAL_RTOL = IE_CONSISTENCY_RTOL
+
 
 class PlantWarning(UserWarning):
     """A note on the verification plant (e.g. an identified inertia at the ideal worm's)."""
@@ -168,6 +173,16 @@ def worm_plant(params, inertia_fit=None, mu_range=None, span: float = DEFAULT_MU
                 "taken as the ideal worm, mu = 0")
         else:
             mu = float(worm_friction_from_inertia(ie_meas, params))
+            excess = (ie_meas - ideal) / ideal
+            if excess < NEAR_IDEAL_RTOL:
+                a_id = float(worm_amplification(params.worm_angle_rad, mu, params.worm_radius_ratio))
+                n_se = f", {(ie_meas - ideal) / se:.2g} standard errors" if se_ok and se > 0 else ""
+                notes.append(
+                    f"identify.inertia{log}: effective inertia {ie_meas:.6g} kg m^2 is "
+                    f"{100 * excess:.3f} % above the frictionless I_E = {ideal:.6g} kg m^2 of "
+                    f"{_where(params, params_file)}{n_se}: worm friction mu = {mu:.3g} "
+                    f"(A = {a_id:.4g} against N_W = {params.n_worm:g}), the ideal worm within "
+                    f"{100 * NEAR_IDEAL_RTOL:g} %; the checks use this mu")
         lo = _mu_at(ie_meas - se, params) if se_ok else math.nan
         hi = _mu_at(ie_meas + se, params) if se_ok else math.nan
         src = (f"identified: from the effective inertia {ie_meas:.5g} kg m^2 of identify.inertia and "

@@ -11,6 +11,7 @@
 ``closed_loop_frf``     cRSEA [TMECH12] Fig. 9: PID loop (K_P = 5, K_D = 0.251, K_I = 25.1),
                         knee frame fixed, sine dwell of tau_d over a log grid (2 to 400 rad/s)
                         at ``amplitude_Nm``; columns t, tau_d, tau_o (logged at 500 Hz).
+``spring`` is logged at 100 Hz; ``inertia`` and ``walking`` at the controller rate.
 ``walking``             cRSEA on a knee replaying a recorded gait (GaitPrint, right knee),
                         PID loop tracking a gait-phase desired torque.
 ======================  =======================================================================
@@ -130,9 +131,24 @@ def _inertia(params: CrseaParams, rig: RigSpec, seed: int, periods: int = 5, per
     return Log({"t": t, "tau_m": Y[0], "theta_m": Y[1]}, md, "bench:inertia")
 
 
+def _log_decimation(decimation, log_period_s: float, T: float, what: str) -> int:
+    """The decimation of a log: as given, or the whole number of samples closest to log_period_s."""
+    if decimation is None:
+        return max(1, int(round(log_period_s / T)))
+    if isinstance(decimation, bool) or int(decimation) != decimation or decimation < 1:
+        raise ConfigError(f"{what}: decimation: found {decimation!r}, expected an integer >= 1")
+    return int(decimation)
+
+
+#: log periods of the decimated experiments [s] (the same rows whatever the controller rate)
+SPRING_LOG_PERIOD_S = 0.01
+FRF_LOG_PERIOD_S = 0.002
+
+
 def _spring(params: CrseaParams, rig: RigSpec, seed: int, cycles: int = 2, period_s: float = 10.0,
-            decimation: int = 10) -> Log:
+            decimation: int | None = None) -> Log:
     T = rig.sample_time_s
+    decimation = _log_decimation(decimation, SPRING_LOG_PERIOD_S, T, "spring")
     n = int(round(cycles * period_s / T))
     t = np.arange(n) * T
     # triangle of output torque +-0.9 x the design range, commanded as motor torque tau_O/(N_S A)
@@ -182,12 +198,13 @@ def sine_dwell_signal(w, amplitude: float, T: float, settle_s: float = 0.25, mea
 
 
 def _closed_loop_frf(params: CrseaParams, rig: RigSpec, seed: int, amplitude_Nm: float = 0.4,
-                     decimation: int = 2) -> Log:
+                     decimation: int | None = None) -> Log:
     if not (np.isfinite(amplitude_Nm) and 0 < amplitude_Nm <= params.output_torque_range_Nm):
         raise ConfigError(f"closed_loop_frf: amplitude_Nm: found {amplitude_Nm}, expected 0 < a <= "
                           f"{params.output_torque_range_Nm}")
     w = dwell_grid()
     T = rig.sample_time_s
+    decimation = _log_decimation(decimation, FRF_LOG_PERIOD_S, T, "closed_loop_frf")
     tau_d, st, en = sine_dwell_signal(w, amplitude_Nm, T)
     log = simulate_torque_loop(params, rig, tau_d, seed=seed)
     sl = slice(0, None, decimation)

@@ -3,9 +3,9 @@
 A real bench differs from the ideal model of :mod:`rsea_design.models` in ways
 that every identification and design downstream has to survive:
 
-- the controller runs at a fixed sample time T (1 ms) and holds its output
-  (zero-order hold) while the plant is integrated at ``plant_substeps`` per
-  sample (>= 10 kHz);
+- the controller runs at a fixed sample time T (RSEA 1 ms, cRSEA 0.25 ms) and
+  holds its output (zero-order hold) while the plant is integrated at
+  ``plant_substeps`` per sample (>= 8 kHz);
 - the commanded motor torque is clipped at ``torque_limit_Nm`` (amplifier /
   stall torque) and reaches the shaft through a first-order current loop with
   time constant ``current_lag_s``, ``delay_samples`` samples late (transport
@@ -15,7 +15,8 @@ that every identification and design downstream has to survive:
   logged angle still takes only multiples of the encoder step);
 - the friction sticks and slips (Karnopp update of
   :func:`rsea_design.models.friction.stick_slip_velocity_step`), and the worm
-  gear's true friction coefficient ``worm_mu_true`` differs from the nominal 0;
+  gear's true friction coefficient ``worm_mu_true`` may differ from the nominal 0
+  (``default_rig("crsea_1khz")``: 0.2);
 - randomness is seeded (numpy ``default_rng(seed)``), generated up front and fed
   to the simulation as inputs, so that a log is byte-identical for a seed.
 
@@ -33,7 +34,7 @@ compose one controller sample and run it with ``mapaccum``:
 
 >>> rig = default_rig("crsea")
 >>> rig.sample_time_s, rig.plant_substeps
-(0.001, 10)
+(0.00025, 2)
 >>> float(quantizer(2000)(0.0040))  # nearest count of a 2000-count encoder
 0.0031415926535897933
 """
@@ -175,45 +176,50 @@ class RigSpec(Result):
 
 
 #: the named rigs of :func:`default_rig`: the actuator names give the shipped bench
-#: (``"crsea"`` is ``"crsea_1khz"``, what ``data/logs/`` was made with); the others are
-#: alternatives (``benchmarks/search_crsea_rig.py`` prints each against [TMECH12])
+#: (``"crsea"`` is ``"crsea_nominal"``, what ``data/logs/`` is made with); ``"crsea_1khz"`` is
+#: the earlier cRSEA bench (``benchmarks/search_crsea_rig.py --rig NAME`` prints each against
+#: [TMECH12])
 RIG_NAMES = ("rsea", "crsea", "crsea_1khz", "crsea_nominal")
 
 
 def default_rig(actuator: str) -> RigSpec:
     """The shipped bench for ``"rsea"`` [JMD11] or ``"crsea"`` [TMECH12], or a named rig.
 
-    Names: :data:`RIG_NAMES`. ``"crsea_1khz"`` is the shipped cRSEA bench under its own
-    name (kept so that its findings, the mu = 0.2 analysis and the limit cycles at low mu,
-    stay reproducible when the default moves).
+    Names: :data:`RIG_NAMES`. ``"crsea"`` is ``"crsea_nominal"``: the paper's nominal
+    model (ideal worm, mu = 0) with the values [TMECH12] does not print chosen by
+    ``benchmarks/search_crsea_rig.py`` so that its printed figures hold together (4 kHz
+    controller, 3000 rad/s derivative and acceleration filters, 50 us current loop,
+    16-bit encoders; ``data/logs/README.md`` has the figure table).
 
-    cRSEA calibration (``data/logs/README.md`` has the numbers): the paper's PID
+    ``"crsea_1khz"`` is the earlier cRSEA bench, kept by name so that its findings (the
+    mu = 0.2 analysis, the limit cycles at low mu) stay reproducible: the paper's PID
     (K_D = 0.251) on the motor inertia is a velocity feedback of gain
     N_S k K_D / N_W = 1.8 N m s/rad; sampled at 1 kHz it is stable only when the
     reflected inertia is large enough (K_D N_S k T / (N_W J) below about 1.6).
-    With the nominal mu = 0 (J = I_E = 4.255e-4 kg m^2) the loop is unstable (one
-    closed-loop pole at |z| = 1.19); the rig's true worm friction mu = 0.2
-    (A = 3.5, J = 1.18e-3 kg m^2) makes it stable for an I_E error of +-50 %, and
-    puts the 2.29 N m stall-torque saturation at 1 N m near 130 rad/s. There is
-    no transport delay beyond the ZOH (one more sample destabilizes the loop),
-    a 0.1 ms current loop, and 300 rad/s derivative and acceleration filters.
+    With the nominal mu = 0 (J = I_E = 4.255e-4 kg m^2) that loop is unstable (one
+    closed-loop pole at |z| = 1.18), so that rig's true worm friction is mu = 0.2
+    (A = 3.5, J = 1.18e-3 kg m^2), which stabilizes it and puts the 2.29 N m
+    stall-torque saturation at 1 N m near 120-130 rad/s; no transport delay beyond the
+    ZOH, a 0.1 ms current loop, and 300 rad/s derivative and acceleration filters.
 
-    >>> default_rig("crsea_1khz") == default_rig("crsea")
+    >>> default_rig("crsea_nominal") == default_rig("crsea")
     True
+    >>> default_rig("crsea_1khz").sample_time_s, default_rig("crsea_1khz").worm_mu_true
+    (0.001, 0.2)
     """
     if actuator == "rsea":
         return RigSpec(actuator="rsea", encoder_counts_per_rev=4096.0, output_encoder_counts_per_rev=4096.0,
                        angle_noise_std_rad=2e-4, torque_sensor_noise_std_Nm=0.01, torque_limit_Nm=15.0,
                        current_lag_s=1e-3, delay_samples=1, accel_filter_cutoff_rad_s=200.0,
                        derivative_filter_cutoff_rad_s=200.0)
-    if actuator in ("crsea", "crsea_1khz"):
+    if actuator == "crsea_1khz":
         return RigSpec(actuator="crsea", encoder_counts_per_rev=4096.0, output_encoder_counts_per_rev=4096.0,
                        angle_noise_std_rad=2e-4, torque_sensor_noise_std_Nm=0.005, torque_limit_Nm=2.29,
                        current_lag_s=1e-4, delay_samples=0, worm_mu_true=0.2,
                        motor_friction_a1_Nm=0.0, motor_friction_a2_Nm=0.004,
                        motor_friction_a3_Nm_s_per_rad=2e-5, accel_filter_cutoff_rad_s=300.0,
                        accel_filter_damping=0.7, derivative_filter_cutoff_rad_s=300.0)
-    if actuator == "crsea_nominal":
+    if actuator in ("crsea", "crsea_nominal"):
         # benchmarks/search_crsea_rig.py: the best candidate with the parameter set's k = 12 N m/rad
         # (the search's overall best needs k = 10, a parameter-set change), on the paper's
         # nominal model; every value below is assumed (the paper prints none of them):

@@ -55,7 +55,7 @@ uncertainty:
 synthesis:
   pid: {{method: optimize}}            # designed on the identified plant (method: poles = the paper's)
   q_filter: {{source: optimize, order: 2, margin_db: 15.0}}
-  discretization: {{sample_time_s: 0.001, method: matched}}
+  discretization: {{sample_time_s: {ts}, method: matched}}   # the template set's sample_time_s
   compare_paper_q: false
 analysis:
   monte_carlo: {{samples: 40, seed: 0}}
@@ -168,7 +168,10 @@ def run(args) -> int:
     name = args.name or d.resolve().name or args.actuator
     files = {d / "params.yaml": params_template(args.actuator, name)}
     if args.actuator == "crsea":
-        files[d / "study.yaml"] = _CRSEA_STUDY.format(name=name)
+        from ..params import load_params
+
+        files[d / "study.yaml"] = _CRSEA_STUDY.format(
+            name=name, ts=repr(float(load_params("kong2012_crsea").sample_time_s)))
     else:
         files[d / "study.yaml"] = _RSEA_STUDY.format(
             name=name, gait=data_file("gait", "healthy_young.csv").resolve())

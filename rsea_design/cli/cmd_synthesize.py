@@ -7,6 +7,10 @@ import math
 
 from . import add_progress_flags
 
+#: the worm-friction range of the discrete closed-loop check: from the bench rig's mu = 0 (the
+#: ideal worm) up to a worm with much friction (default_rig('crsea_1khz') has 0.2)
+MU_RANGE = (0.0, 0.3)
+
 ORDER = 50
 
 _EPILOG = """\
@@ -22,7 +26,7 @@ optimized with CasADi + IPOPT to the widest -3 dB bandwidth with
 grid 10x denser; with --frf, also pointwise against max_i |G_i(jw) - 1| of the
 measured closed-loop FRFs (--constrain chooses which bound the design: both,
 weight, frf). --paper-q evaluates the paper's Q(s) = 2500/(s^2 + 70.5 s + 2500)
-instead. Q and the PID are discretized at --ts (default 1 ms): Q by --method
+instead. Q and the PID are discretized at --ts (default: the bench rig's, 0.25 ms): Q by --method
 (matched = MATLAB c2d 'matched', tustin [with --prewarp], zoh), the PID by
 backward Euler.
 
@@ -31,7 +35,7 @@ Each --frf is an FRF file or a sine-dwell log (data/logs/closed_loop_frf_*.csv).
 
 Also checked: the discrete closed loop (linearized firmware equations, sampled
 plant, one-sample delay of the Q loop) on the bench rig default_rig('crsea') at
---ts, at its worm friction mu = 0.2 and for mu in [0.1, 0.4].
+--ts, at its worm friction (mu = 0, the ideal worm) and for mu in [0, 0.3].
 
 --json keys: Q {num, den}, pid {KP, KI, KD}, margin_db (verified minimum),
 margin_at_rad_s, q_bandwidth_rad_s, closed_loop_bandwidth_rad_s, discrete {ts,
@@ -95,7 +99,8 @@ def register(subparsers) -> None:
                    help="evaluate the paper's Q(s) = 2500/(s^2 + 70.5 s + 2500) instead of optimizing")
     p.add_argument("--constrain", choices=["both", "weight", "frf"], default="both",
                    help="what the margin is imposed and verified against (default both)")
-    p.add_argument("--ts", type=float, default=0.001, metavar="S", help="sample time in s (default 0.001)")
+    p.add_argument("--ts", type=float, default=None, metavar="S",
+                   help="sample time in s (default: the bench rig's, default_rig('crsea'), 0.00025)")
     p.add_argument("--method", choices=["matched", "tustin", "zoh"], default="matched",
                    help="discretization of Q (default matched, as MATLAB c2d)")
     p.add_argument("--prewarp", type=float, default=None, metavar="RAD_S",
@@ -143,6 +148,10 @@ def _check_numbers(args) -> None:
     if not lo <= args.margin_db < hi:
         raise ConfigError(f"--margin-db: found {args.margin_db:g}, expected a margin in "
                           f"[{lo:g}, {hi:g}) dB")
+    if args.ts is None:
+        from ..bench import default_rig
+
+        args.ts = default_rig("crsea").sample_time_s
     finite("--ts", args.ts)
     if not 0 < args.ts <= 1.0:
         raise ConfigError(f"--ts: found {args.ts:g}, expected a sample time in (0, 1] s")
@@ -225,7 +234,7 @@ def run(args) -> int:
                                        prewarp_rad_s=args.prewarp, constrain=constrain)
         rig = dataclasses.replace(default_rig("crsea"), sample_time_s=args.ts)
         chk = discrete_check(load_params("kong2012_crsea"), rig, ctl.pid,
-                             (ctl.discrete.q_num, ctl.discrete.q_den), mu_range=(0.1, 0.4), n_mu=31)
+                             (ctl.discrete.q_num, ctl.discrete.q_den), mu_range=MU_RANGE, n_mu=31)
     _print_warnings(ctl.diagnostics, caught)
     if args.out:
         atomic_write(args.out, ctl.to_json() + "\n")
@@ -258,5 +267,5 @@ def run(args) -> int:
                   else "stable for no mu")
     print(f"discrete closed loop on the bench rig (mu = {chk.nominal_mu:g}): max |z| = "
           f"{chk.nominal_max_pole_abs:.4f} ({'stable' if chk.nominal_stable else 'UNSTABLE'}); "
-          f"{stable_txt} of [0.1, 0.4]")
+          f"{stable_txt} of [{MU_RANGE[0]:g}, {MU_RANGE[1]:g}]")
     return 0

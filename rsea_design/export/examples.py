@@ -5,7 +5,9 @@
 Q(s) = 2500 / (s^2 + 70.5 s + 2500) and K_P = 5, K_D = 0.251, K_I = 25.1,
 discretized at 1 ms by the synthesis (pole-zero matching, the MATLAB
 ``c2d(..., 'matched')`` rule, whose closed form is :func:`matched_second_order`) and the
-backward-Euler PID with the bench firmware's filters. Its required margin (15 dB)
+backward-Euler PID with the filters of the 1 kHz firmware (``default_rig("crsea_1khz")``:
+300 rad/s; at 1 kHz the paper's PID is unstable on the ideal worm, which the export's
+refusal examples show; the shipped bench runs at 4 kHz, ``default_rig("crsea")``). Its required margin (15 dB)
 is the paper's "at least 15 dB"; it is verified against an assumed W(s)
 (:data:`PAPER_W_NUM`, :data:`PAPER_W_DEN`), on which the paper's Q has 19.53 dB.
 
@@ -18,6 +20,7 @@ from __future__ import annotations
 
 import math
 
+from ..bench.rig import default_rig
 from ..params import load_params
 from ..smc.config import ControllerSection
 from ..smc.design import FixedLayer, SgnResult, SmcDesign
@@ -25,7 +28,8 @@ from ..synthesis.closed_loop import PidGains
 from ..synthesis.qfilter import TorqueController, design_torque_controller
 from .adapter import RESULTS_FORMAT, load_design
 
-#: [TMECH12]: Q(s) = 2500 / (s^2 + 70.5 s + 2500), K_P, K_I, K_D, 1 ms (assumed sample time)
+#: [TMECH12]: Q(s) = 2500 / (s^2 + 70.5 s + 2500), K_P, K_I, K_D, 1 ms (the earlier assumed
+#: sample time, default_rig("crsea_1khz"), whose filters the examples use)
 PAPER_Q_NUM = (2500.0,)
 PAPER_Q_DEN = (1.0, 70.5, 2500.0)
 PAPER_PID = {"KP": 5.0, "KI": 25.1, "KD": 0.251}
@@ -91,12 +95,16 @@ def paper_controller(kp: float | None = None, ts: float = PAPER_TS_S,
                      margin_db: float = 15.0) -> TorqueController:
     """The [TMECH12] torque controller: the paper's Q(s) and PID, verified against the assumed
     W(s), discretized by the synthesis (:func:`~rsea_design.synthesis.qfilter.design_torque_controller`
-    with the bench firmware's filters), for ``kong2012_crsea``."""
+    with the 1 kHz firmware's filters, ``default_rig("crsea_1khz")``), for ``kong2012_crsea``."""
     g = dict(PAPER_PID) if kp is None else pole_placement_pid(kp)
+    fw = default_rig("crsea_1khz")
     return design_torque_controller((PAPER_W_NUM, PAPER_W_DEN), None,
                                     PidGains(KP=g["KP"], KI=g["KI"], KD=g["KD"]),
                                     use_paper_q=True, margin_db=margin_db, ts=ts,
-                                    params=load_params("kong2012_crsea"))
+                                    params=load_params("kong2012_crsea"),
+                                    derivative_cutoff_rad_s=fw.derivative_filter_cutoff_rad_s,
+                                    accel_filter_cutoff_rad_s=fw.accel_filter_cutoff_rad_s,
+                                    accel_filter_damping=fw.accel_filter_damping)
 
 
 def paper_results(margin_db: float = 15.0, study: str = "tmech12-paper",

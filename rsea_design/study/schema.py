@@ -252,7 +252,9 @@ class QFilterSection(_Section):
 class DiscretizationSection(_Section):
     """Discretization of Q and the PID at the controller's sample time."""
 
-    sample_time_s: float = Field(0.001, ge=_limits.MIN_SAMPLE_TIME_S, le=0.1, allow_inf_nan=False)
+    sample_time_s: float | None = Field(
+        None, ge=_limits.MIN_SAMPLE_TIME_S, le=0.1, allow_inf_nan=False,
+        description="controller sample time [s]; default the parameter set's sample_time_s")
     method: Literal["matched", "tustin", "zoh"] = "matched"
 
 

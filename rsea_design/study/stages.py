@@ -243,8 +243,10 @@ def run_discrete_check(ctx: StageContext) -> Result:
 
     ctl = ctx.need("synthesis")
     plant = ctx.need("plant")
+    # the bench firmware at the controller's sample time (the synthesis discretized Q at it)
+    rig = dataclasses.replace(default_rig("crsea"), sample_time_s=float(ctl.discrete.ts_s))
     chk = _api("rsea_design.analysis:discrete_check")(
-        ctx.need("actuator"), default_rig("crsea"), ctl.pid,
+        ctx.need("actuator"), rig, ctl.pid,
         (list(ctl.discrete.q_num), list(ctl.discrete.q_den)), mu_range=_mu_range(ctx), n_mu=11,
         nominal_mu=plant.worm_friction_mu)
     if not chk.nominal_stable:
@@ -279,7 +281,7 @@ def run_analysis(ctx: StageContext) -> Result:
         ctl.pid, (list(ctl.discrete.q_num), list(ctl.discrete.q_den)), n_samples=mc.samples,
         seed=mc.seed, ranges=ranges, executor=ex["executor"], max_workers=ex["max_workers"],
         address=ex.get("address"), sine_s=mc.sine_s, walking_s=mc.walking_s,
-        params_name=params_path(ctx.cfg))
+        params_name=params_path(ctx.cfg), sample_time_s=float(ctl.discrete.ts_s))
     if rep.n_stable < rep.n_samples:
         warnings.warn(f"Monte Carlo: {rep.n_stable}/{rep.n_samples} samples stable "
                       f"({100 * rep.fraction_stable:.1f} %, below 100 %) over mu in "
@@ -313,16 +315,18 @@ def _weight(ctx: StageContext):
 
 
 #: the test signal of ``pid: optimize`` (study and ``synthesize --pid optimize``): 1 Hz, 1 N m
-#: sine for 1 s at 1 kHz, the motor's continuous-torque limit is checked against it
+#: sine for 1 s at the controller's sample time, the motor's continuous-torque limit is checked
+#: against it
 PID_TEST_SINE_S = 1.0
 
 
-def design_pid(sec: PidSection, params, ts_s: float = 0.001, verify_mu: float | None = None):
+def design_pid(sec: PidSection, params, ts_s: float | None = None, verify_mu: float | None = None):
     """The PID gains of a ``synthesis.pid`` section (the study's and the CLI's one function).
 
     ``poles``: pole placement from K_P or K_D; ``fixed``: as given; ``optimize``: the
     widest bandwidth under limits, verified on the sampled loop of the bench rig at
-    ``ts_s`` with worm friction ``verify_mu`` (the study's plant; default the rig's).
+    ``ts_s`` (default the parameter set's ``sample_time_s``) with worm friction
+    ``verify_mu`` (the study's plant; default the rig's).
     """
     PidGains = _api("rsea_design.synthesis.closed_loop:PidGains")
     if sec.method == "fixed":
@@ -330,7 +334,8 @@ def design_pid(sec: PidSection, params, ts_s: float = 0.001, verify_mu: float | 
     if sec.method == "optimize":
         from ..bench import default_rig
 
-        rig = dataclasses.replace(default_rig("crsea"), sample_time_s=float(ts_s))
+        ts_s = float(params.sample_time_s if ts_s is None else ts_s)
+        rig = dataclasses.replace(default_rig("crsea"), sample_time_s=ts_s)
         t = np.arange(int(round(PID_TEST_SINE_S / ts_s))) * ts_s
         d = _api("rsea_design.synthesis.pid:optimize_pid")(
             np.sin(2 * np.pi * t), t, params, rig=rig, verify_mu=verify_mu)
@@ -345,10 +350,16 @@ def design_pid(sec: PidSection, params, ts_s: float = 0.001, verify_mu: float | 
         sec.poles_rad_s[0], sec.poles_rad_s[1], n_spur=params.n_spur, n_worm=params.n_worm, **kw)
 
 
+def sample_time(ctx: StageContext) -> float:
+    """The controller's sample time: ``synthesis.discretization.sample_time_s``, else the
+    parameter set's ``sample_time_s``."""
+    ts = ctx.cfg.synthesis.discretization.sample_time_s
+    return float(ctx.need("actuator").sample_time_s if ts is None else ts)
+
+
 def _pid(ctx: StageContext):
     plant = ctx.upstream.get("plant")
-    return design_pid(ctx.cfg.synthesis.pid, ctx.need("actuator"),
-                      ctx.cfg.synthesis.discretization.sample_time_s,
+    return design_pid(ctx.cfg.synthesis.pid, ctx.need("actuator"), sample_time(ctx),
                       plant.worm_friction_mu if plant is not None else None)
 
 
@@ -368,7 +379,7 @@ def _synthesis(ctx: StageContext, paper: bool) -> Result:
     ctl = _api("rsea_design.synthesis.qfilter:design_torque_controller")(
         _weight(ctx), frfs, _pid(ctx), params=ctx.need("actuator"), order=q.order,
         margin_db=q.margin_db,
-        use_paper_q=paper or q.source == "paper", ts=sec.discretization.sample_time_s,
+        use_paper_q=paper or q.source == "paper", ts=sample_time(ctx),
         method=sec.discretization.method, band_rad_s=tuple(q.band_rad_s),
         max_q_peak_db=q.max_q_peak_db, n_starts=q.starts)
     what = "synthesis.paper_q" if paper else "synthesis"

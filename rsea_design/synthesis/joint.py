@@ -11,8 +11,8 @@ its uncertainty is::
 together (CasADi + IPOPT) subject to |Delta_i(C) Q| <= 10^(-margin/20) at every
 measured point, a modulus margin |1 + P_i C| >= ``min_modulus`` on the data, and gains
 within a trust region around C0 (the P_i are linear estimates near C0; by default K_D
-may not grow: on the 1 kHz bench a larger K_D destabilizes the loop near the Nyquist
-frequency, above any measured point). Afterwards the inner loop 1 + P_i C is checked
+may not grow: on a sampled bench a larger K_D destabilizes the loop near the Nyquist
+frequency, above any measured point; on the 1 kHz rig the paper's K_D already does). Afterwards the inner loop 1 + P_i C is checked
 by the Nyquist criterion on the data (:func:`nyquist_crossings`).
 
 C is the PID as the firmware runs it when ``ts`` is given (backward-Euler integral,
@@ -33,7 +33,7 @@ from ..errors import ConfigError, SynthesisError
 from ..results import Result
 from ..solver import call_solver
 from .closed_loop import PidGains, frd_from_frf
-from .qfilter import (SolveStats, _PASSBAND_FRACTIONS, _ipopt_opts, _q_eval, _q_from_x,
+from .qfilter import (FIRMWARE_RIG, SolveStats, _PASSBAND_FRACTIONS, _ipopt_opts, _q_eval, _q_from_x,
                       _sections, _x_from_den, bandwidth_3db, synthesize_q)
 
 
@@ -89,7 +89,8 @@ class JointDesign(Result):
 
 
 def joint_design(frfs, pid0: PidGains, *, order: int = 2, margin_db: float = 15.0,
-                 ts: float | None = 1e-3, derivative_cutoff_rad_s: float | None = 300.0,
+                 ts: float | None = FIRMWARE_RIG.sample_time_s,
+                 derivative_cutoff_rad_s: float | None = FIRMWARE_RIG.derivative_filter_cutoff_rad_s,
                  n_spur: float = 6.0, n_worm: float = 10.0, min_modulus: float = 0.5,
                  gain_ratio: float = 2.0, allow_kd_increase: bool = False,
                  max_q_peak_db: float = 1.0, passband_ripple_db: float = 1.0,
@@ -105,7 +106,8 @@ def joint_design(frfs, pid0: PidGains, *, order: int = 2, margin_db: float = 15.
     order, margin_db, max_q_peak_db, passband_ripple_db
         As :func:`rsea_design.synthesis.qfilter.synthesize_q`.
     ts, derivative_cutoff_rad_s : float or None
-        Firmware PID (sample time, derivative filter); ``ts=None``: continuous PID.
+        Firmware PID (sample time, derivative filter; default the bench firmware's,
+        :data:`~rsea_design.synthesis.qfilter.FIRMWARE_RIG`); ``ts=None``: continuous PID.
     min_modulus : float
         Lower bound on |1 + P_i C| at every measured point.
     gain_ratio : float

@@ -44,8 +44,8 @@ from .closed_loop import PidGains, frd_from_frf, paper_q
 from .discretize import DiscretePid, c2d, discretize_pid, max_mismatch_db, to_sos
 from .pid import ipopt_options, pid_from_poles
 
-#: the bench firmware's filters (``default_rig("crsea")``): the defaults of the discrete
-#: controller's derivative filter and acceleration low-pass, in one place
+#: the bench firmware (``default_rig("crsea")``): the defaults of the discrete controller's
+#: sample time, derivative filter and acceleration low-pass, in one place
 FIRMWARE_RIG = default_rig("crsea")
 
 #: default frequency grid of the constraint [rad/s] (min, max, points)
@@ -1069,7 +1069,7 @@ def accel_biquad(cutoff_rad_s: float, damping: float, ts: float) -> tuple[float,
     return (b / a[0], 2 * b / a[0], b / a[0], a[1] / a[0], a[2] / a[0])
 
 
-def discretize_controller(q_num, q_den, pid: PidGains, ts: float = 1e-3,
+def discretize_controller(q_num, q_den, pid: PidGains, ts: float = FIRMWARE_RIG.sample_time_s,
                           method: str = "matched", prewarp_rad_s: float | None = None,
                           derivative_cutoff_rad_s: float | None = None,
                           accel_filter_cutoff_rad_s: float | None = None,
@@ -1099,7 +1099,7 @@ def discretize_controller(q_num, q_den, pid: PidGains, ts: float = 1e-3,
 
 def design_torque_controller(weight=None, frfs=None, pid: PidGains | None = None, *,
                              order: int = 2, margin_db: float = 15.0, use_paper_q: bool = False,
-                             ts: float = 1e-3, method: str = "matched",
+                             ts: float = FIRMWARE_RIG.sample_time_s, method: str = "matched",
                              prewarp_rad_s: float | None = None,
                              band_rad_s: tuple[float, float] = DEFAULT_BAND,
                              grid: tuple[float, float, int] = DEFAULT_GRID,
@@ -1116,7 +1116,8 @@ def design_torque_controller(weight=None, frfs=None, pid: PidGains | None = None
 
     ``pid`` defaults to the paper's pole placement (K_P = 5, p1 = p2 = 10 rad/s).
     ``derivative_cutoff_rad_s``: first-order filter of the discrete PID's derivative
-    (default the bench firmware's, 300 rad/s; None: unfiltered backward difference);
+    (default the bench firmware's, 3000 rad/s; None: unfiltered backward difference);
+    ``ts``: the sample time (default the bench firmware's, 0.25 ms);
     ``accel_filter_cutoff_rad_s``, ``accel_filter_damping``: the acceleration estimate's
     low-pass (default the bench firmware's); ``inertia_compensation``: c_I.
     ``params``: the actuator (a :class:`~rsea_design.params.CrseaParams`, or its name or file),

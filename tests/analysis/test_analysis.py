@@ -18,9 +18,11 @@ from rsea_design.synthesis.discretize import c2d
 
 ROOT = Path(__file__).resolve().parents[2]
 P = load_params("kong2012_crsea")
-RIG = default_rig("crsea")
+RIG = default_rig("crsea")                   # the shipped bench: 4 kHz, ideal worm (mu = 0)
+RIG_1K = default_rig("crsea_1khz")           # the earlier 1 kHz bench (true mu = 0.2)
 PID = (5.0, 25.08, 0.2508)
-QZ = c2d([2500.0], [1.0, 70.5, 2500.0], 1e-3)
+QZ = c2d([2500.0], [1.0, 70.5, 2500.0], RIG.sample_time_s)
+QZ_1K = c2d([2500.0], [1.0, 70.5, 2500.0], 1e-3)
 
 
 def test_linear_discrete_loop_matches_bench_frf():
@@ -41,8 +43,8 @@ def test_linear_discrete_loop_matches_bench_frf():
     assert np.max(np.abs(np.angle(h / m, deg=True))) < 3.0
 
 
-def test_discrete_check_nominal_and_mu_range():
-    chk = discrete_check(P, RIG, PID, QZ, mu_range=(0.0, 0.3), n_mu=16)
+def test_discrete_check_nominal_and_mu_range_at_1kHz():
+    chk = discrete_check(P, RIG_1K, PID, QZ_1K, mu_range=(0.0, 0.3), n_mu=16)
     assert chk.nominal_stable and chk.nominal_max_pole_abs < 1
     # bench README (linear analysis and simulation): at mu = 0 the paper's PID at 1 kHz has a
     # closed-loop pole at |z| = 1.19; tolerance 0.02 (their model vs ours)
@@ -52,8 +54,21 @@ def test_discrete_check_nominal_and_mu_range():
     assert 0.14 <= chk.stable_mu_min <= 0.22 and chk.stable_mu_max == pytest.approx(0.3)
     assert type(chk).from_json(chk.to_json()) == chk
     # one sample of transport delay destabilizes it (README)
+    rig1 = dataclasses.replace(RIG_1K, delay_samples=1)
+    assert not discrete_check(P, rig1, PID, QZ_1K, n_mu=1, mu_range=(0.2, 0.2)).nominal_stable
+
+
+def test_discrete_check_nominal_and_mu_range_on_the_shipped_rig():
+    # benchmarks/search_crsea_rig.py: at 4 kHz the paper's PID is stable on the ideal worm
+    # (max |z| 0.9975 for the PID alone; the paper's Q does not move the slowest pole), and stays so
+    # with worm friction up to mu = 0.3
+    chk = discrete_check(P, RIG, PID, QZ, mu_range=(0.0, 0.3), n_mu=16)
+    assert chk.nominal_mu == 0.0 and chk.nominal_stable
+    assert chk.nominal_max_pole_abs == pytest.approx(0.9975, abs=5e-4)
+    assert chk.all_stable and chk.stable_mu_min == 0.0 and chk.stable_mu_max == pytest.approx(0.3)
+    # one sample of transport delay destabilizes it here too
     rig1 = dataclasses.replace(RIG, delay_samples=1)
-    assert not discrete_check(P, rig1, PID, QZ, n_mu=1, mu_range=(0.2, 0.2)).nominal_stable
+    assert not discrete_check(P, rig1, PID, QZ, n_mu=1, mu_range=(0.0, 0.0)).nominal_stable
 
 
 def test_sample_jobs_reproducible_and_validated():
@@ -72,8 +87,11 @@ def test_sample_jobs_reproducible_and_validated():
 
 
 def test_unstable_sample_is_reported_unstable():
-    # mu = 0: the PID loop is unstable on this rig; the sample must say so
-    job = sample_jobs(PID, QZ, 1, ranges={"mu": (0.0, 0.0)}, sine_s=1.0, walking_s=1.0)[0]
+    # ideal worm, I_E overestimated by 20 % and a 0.12 ms current loop: the inertia cancellation
+    # exceeds the plant's inertia and the linear sampled loop is unstable on this rig (|z| 1.03,
+    # analysis.montecarlo.DEFAULT_RANGES); the sample must say so
+    ranges = {"mu": (0.0, 0.0), "ie_scale": (1.2, 1.2), "current_lag_s": (1.2e-4, 1.2e-4)}
+    job = sample_jobs(PID, QZ, 1, ranges=ranges, sine_s=1.0, walking_s=1.0)[0]
     out = run_sample(job)
     assert out["stable"] == 0.0 and out["linear_max_pole_abs"] > 1
 

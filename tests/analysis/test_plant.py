@@ -17,8 +17,10 @@ from rsea_design.synthesis.discretize import c2d
 
 P = load_params("kong2012_crsea")
 RIG = default_rig("crsea")
+RIG_1K = default_rig("crsea_1khz")
 PID = (5.0, 25.08, 0.2508)
-QZ = c2d([2500.0], [1.0, 70.5, 2500.0], 1e-3)
+QZ = c2d([2500.0], [1.0, 70.5, 2500.0], RIG.sample_time_s)
+QZ_1K = c2d([2500.0], [1.0, 70.5, 2500.0], 1e-3)
 
 
 @dataclasses.dataclass(frozen=True)
@@ -69,12 +71,14 @@ def test_bad_inertia_and_bad_params_are_errors():
 
 
 def test_discrete_check_at_the_given_nominal_mu():
-    # the paper's PID + Q: unstable with the ideal worm (data/logs/README.md: |z| = 1.19 with
-    # the rig's lag and filters), stable at the rig's mu = 0.2
-    assert not discrete_check(P, RIG, PID, QZ, mu_range=(0.2, 0.3), n_mu=2,
+    # the paper's PID + Q on the 1 kHz rig: unstable with the ideal worm (data/logs/README.md:
+    # |z| = 1.19 with that rig's lag and filters), stable at its mu = 0.2
+    assert not discrete_check(P, RIG_1K, PID, QZ_1K, mu_range=(0.2, 0.3), n_mu=2,
                               nominal_mu=0.0).nominal_stable
-    chk = discrete_check(P, RIG, PID, QZ, mu_range=(0.2, 0.3), n_mu=2, nominal_mu=0.2)
+    chk = discrete_check(P, RIG_1K, PID, QZ_1K, mu_range=(0.2, 0.3), n_mu=2, nominal_mu=0.2)
     assert chk.nominal_stable and chk.nominal_mu == 0.2
+    # on the shipped 4 kHz rig the ideal worm is a stable nominal plant
+    assert discrete_check(P, RIG, PID, QZ, mu_range=(0.0, 0.1), n_mu=2, nominal_mu=0.0).nominal_stable
 
 
 def test_analysis_loop_and_export_loop_are_one_model():
@@ -116,6 +120,30 @@ def test_inertia_at_the_ideal_worm_within_its_error_is_mu_zero_with_a_note():
                                           r"set /x/my_crsea\.yaml by 10\.00 %"):
         worm_plant(P, _Fit(ideal * 0.9, 0.016 * ideal * 0.9), params_file="/x/my_crsea.yaml",
                    inertia_log="/x/inertia.csv")
+
+
+def test_inertia_just_above_the_ideal_worm_is_noted_as_the_ideal_worm():
+    # issue 16: the shipped rig has the ideal worm; its open-loop test identifies I_eff 0.26 %
+    # above I_E. The plant keeps the identified (tiny) mu and says it is the ideal worm within
+    # NEAR_IDEAL_RTOL; 2 % above is worm friction, without the note
+    from rsea_design.analysis import PlantWarning
+    from rsea_design.analysis.plant import NEAR_IDEAL_RTOL, check_ideal_inertia
+
+    ideal = check_ideal_inertia(P)
+    with pytest.warns(PlantWarning, match=r"0\.260 % above the frictionless I_E.*2\.2 standard "
+                                          r"errors.*the ideal worm within 1 %"):
+        w = worm_plant(P, _Fit(ideal * 1.0026, ideal * 1.0026 * 0.0026 / 2.2 / 1.0026))
+    assert 0 < w.worm_friction_mu < 0.002 and len(w.notes) == 1
+    assert w.worm_friction_mu == pytest.approx(float(_mu_of(ideal * 1.0026)), rel=1e-9)
+    assert NEAR_IDEAL_RTOL == 0.01
+    w = worm_plant(P, _Fit(ideal * 1.02, 1e-7))
+    assert w.notes == () and w.worm_friction_mu > 0.002
+
+
+def _mu_of(ie):
+    from rsea_design.models.crsea import worm_friction_from_inertia
+
+    return worm_friction_from_inertia(ie, P)
 
 
 def test_parameter_set_whose_ie_disagrees_with_its_inertias_is_refused():

@@ -72,25 +72,41 @@ def test_closed_loop_frf_is_0dB_at_low_frequency(shipped_frfs):
 
 
 def test_closed_loop_frf_differs_with_amplitude_at_high_frequency(shipped_frfs):
-    # saturation (2.29 N m stall torque): at 150-250 rad/s the 1 N m FRF is >= 3 dB below 0.2 N m's
+    # saturation (2.29 N m stall torque; [TMECH12]: at 1 N m from about 180 rad/s): up to 200 rad/s
+    # the 0.2 and 1 N m FRFs agree within 0.1 dB (the ideal worm's G_RO = 1), from 250 rad/s the
+    # 1 N m FRF is >= 2 dB below 0.2 N m's and the gap grows with frequency (measured on the shipped
+    # logs: 2.3, 6.4, 10.6 dB at 252, 318, 400 rad/s)
     w, frfs = shipped_frfs
-    band = (w > 150) & (w < 260)
-    d = 20 * np.log10(np.abs(frfs[0.2][band])) - 20 * np.log10(np.abs(frfs[1.0][band]))
-    assert np.all(d > 3.0)
+    d = 20 * np.log10(np.abs(frfs[0.2])) - 20 * np.log10(np.abs(frfs[1.0]))
+    assert np.all(np.abs(d[w <= 201]) < 0.1)
+    high = w > 240
+    assert np.all(d[high] > 2.0) and np.all(np.diff(d[high]) > 0)
 
 
-def test_paper_q_pointwise_margin_is_15_to_18_dB(shipped_frfs):
-    # calibration target of the bench: Q(s) = 2500/(s^2 + 70.5 s + 2500) [TMECH12] has a
-    # pointwise robust-stability margin min_w -20 log10(|Q| max_i |G_i - 1|) in [15, 18] dB
-    w, frfs = shipped_frfs
+def _paper_q_pointwise_margin(w, frfs):
     s = 1j * w
     q = 2500 / (s**2 + 70.5 * s + 2500)
     env = np.max([np.abs(g - 1) for g in frfs.values()], axis=0)
-    margin = -20 * np.log10(np.max(np.abs(q) * env))
-    assert 15.0 <= margin <= 18.0
-    # and the envelope is not flat at the margin above 50 rad/s: room for a wider Q
-    above = w > 50
-    assert np.sum(-20 * np.log10(np.abs(q[above]) * env[above]) > margin + 5) >= 3
+    m = -20 * np.log10(np.abs(q) * env)
+    return float(m.min()), float(w[np.argmin(m)])
+
+
+def test_paper_q_pointwise_margin_is_set_by_saturation(shipped_frfs):
+    # Q(s) = 2500/(s^2 + 70.5 s + 2500) [TMECH12]: pointwise robust-stability margin
+    # min_w -20 log10(|Q| max_i |G_i - 1|). On the ideal worm G_i stays within 0.1 dB of 1 up to
+    # the saturation onset, so the binding point is at or above it (>= 200 rad/s), where |Q| is
+    # below 0.04: the margin is far above the paper's 15-18 dB (measured 31.5 dB at 252 rad/s)
+    w, frfs = shipped_frfs
+    margin, at = _paper_q_pointwise_margin(w, frfs)
+    assert at >= 200.0
+    assert 25.0 <= margin <= 35.0
+
+
+@pytest.mark.xfail(strict=True, reason="[TMECH12] Fig. 10b's 15-18 dB is not reproduced on the "
+                   "nominal bench: 31.5 dB (data/logs/README.md, benchmarks/search_crsea_rig.py)")
+def test_paper_q_pointwise_margin_is_15_to_18_dB(shipped_frfs):
+    w, frfs = shipped_frfs
+    assert 15.0 <= _paper_q_pointwise_margin(w, frfs)[0] <= 18.0
 
 
 def test_spring_log_identifies_k_to_1_percent():
@@ -222,12 +238,26 @@ def test_ie_scale_changes_the_loop():
 
 
 def test_paper_pid_needs_the_worm_friction_inertia_at_1kHz():
-    # documented in data/logs/README.md: with mu = 0 (J = I_E) the sampled loop of the paper's
-    # gains is unstable in the linearization (|z| = 1.18); on the nonlinear bench the motor
-    # saturation bounds it to a limit cycle, several times the ripple of the rig's mu = 0.2
+    # documented in data/logs/README.md: on default_rig("crsea_1khz") with mu = 0 (J = I_E) the
+    # sampled loop of the paper's gains is unstable in the linearization (|z| = 1.18); on the
+    # nonlinear bench the motor saturation bounds it to a limit cycle, several times the ripple
+    # of that rig's mu = 0.2
     p = load_params("kong2012_crsea")
+    rig = default_rig("crsea_1khz")
     tau_d = np.full(3000, 0.3)
-    ok = simulate_torque_loop(p, tau_d=tau_d)["tau_o"][-1000:]
-    bad = simulate_torque_loop(p, tau_d=tau_d, mu=0.0)["tau_o"][-1000:]
+    ok = simulate_torque_loop(p, rig, tau_d=tau_d)["tau_o"][-1000:]
+    bad = simulate_torque_loop(p, rig, tau_d=tau_d, mu=0.0)["tau_o"][-1000:]
     assert abs(ok.mean() - 0.3) < 0.01
     assert bad.std() > 3 * ok.std()
+
+
+def test_paper_pid_holds_on_the_ideal_worm_at_4kHz():
+    # the shipped rig (default_rig("crsea"), 4 kHz, mu = 0): the same 0.3 N m step settles on the
+    # ideal worm with a ripple below a third of the 1 kHz rig's at its stabilizing mu = 0.2
+    # (measured: 0.0020 against 0.0133 N m RMS)
+    p = load_params("kong2012_crsea")
+    tau_d = np.full(3000, 0.3)
+    new = simulate_torque_loop(p, tau_d=tau_d)["tau_o"][-1000:]
+    old = simulate_torque_loop(p, default_rig("crsea_1khz"), tau_d=np.full(750, 0.3))["tau_o"][-250:]
+    assert abs(new.mean() - 0.3) < 0.01
+    assert new.std() < old.std() / 3

@@ -28,8 +28,11 @@ def _max_pole(rig, mu, g=1.0):
     return float(np.max(np.abs(np.linalg.eigvals(sys_.A))))
 
 
-def test_crsea_1khz_is_the_shipped_crsea_rig():
-    assert default_rig("crsea_1khz") == default_rig("crsea")
+def test_crsea_nominal_is_the_shipped_crsea_rig():
+    # issue 16: the nominal rig is the cRSEA default; the 1 kHz rig stays reproducible by name
+    assert default_rig("crsea_nominal") == default_rig("crsea")
+    assert default_rig("crsea_1khz") != default_rig("crsea")
+    assert default_rig("crsea_1khz").sample_time_s == 1e-3 and default_rig("crsea_1khz").worm_mu_true == 0.2
     assert set(RIG_NAMES) >= {"rsea", "crsea", "crsea_1khz"}
     with pytest.raises(ConfigError, match="found .crsea_2khz., expected one of rsea, crsea, crsea_1khz, crsea_nominal"):
         default_rig("crsea_2khz")

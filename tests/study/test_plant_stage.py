@@ -32,28 +32,34 @@ def test_identified_worm_friction_is_the_verification_plant(tmp_path):
     run_study(_study(tmp_path, inertia=True), tmp_path / "out", quiet=True)
     doc, res = load_results(tmp_path / "out")
     plant = res["plant"]
-    # data/logs/README.md: the bench's true worm friction is 0.2; the open-loop inertia test
-    # identifies I_eff within ~1 %, i.e. mu within 0.01
-    assert plant.identified and plant.worm_friction_mu == pytest.approx(0.2, abs=0.01)
+    # data/logs/README.md: the bench's true worm friction is 0 (the ideal worm); the open-loop
+    # inertia test identifies I_eff within 1 % of I_E (measured +0.26 %), i.e. mu within 0.002,
+    # and the plant says it is the ideal worm
+    assert plant.identified and plant.worm_friction_mu == pytest.approx(0.0, abs=0.002)
     assert "identify.inertia" in plant.source
+    assert any("the ideal worm within 1 %" in n for n in plant.notes)
     assert plant.mu_range == pytest.approx((plant.worm_friction_mu, plant.worm_friction_mu + 0.1))
     chk = res["discrete_check"]
     assert chk.nominal_mu == plant.worm_friction_mu and chk.nominal_stable and chk.all_stable
     exp = res["export"].check
     assert exp.plant_worm_mu == plant.worm_friction_mu
     assert exp.mu_checked == tuple(plant.mu_range) and exp.max_pole_modulus < 1
-    # the ideal worm (A = N_W): |z| = 1.136 for this PID (test_refusals); reported, not refused
-    assert not exp.ideal_worm_stable and exp.ideal_worm_max_pole_modulus > 1.1
+    # at the parameter set's 4 kHz the ideal worm (A = N_W) is stable too: no ideal-worm note
+    assert exp.ideal_worm_stable and exp.ideal_worm_max_pole_modulus < 1 and exp.notes == ()
     html = (tmp_path / "out" / "report.html").read_text()
-    assert "with an ideal worm (mu = 0, A = N_W) this design is unstable at 1000 Hz" in html
+    assert "this design is unstable at" not in html
     assert "discrete_check-pole_modulus" in html
     assert (tmp_path / "out" / "rsea_gains.h").is_file()
 
 
 def test_without_identification_the_nominal_ideal_worm_is_checked_and_refused(tmp_path):
+    # at 1 kHz (the earlier assumption) the paper's PID is unstable on the ideal worm
     mc = {"monte_carlo": {"samples": 2, "sine_s": 0.1, "walking_s": 0.1,
                           "worm_friction_mu": [0.2, 0.3]}}
     p = _study(tmp_path, inertia=False, analysis=mc)
+    data = yaml.safe_load(p.read_text(encoding="utf-8"))
+    data["synthesis"]["discretization"] = {"sample_time_s": 0.001}
+    p.write_text(yaml.safe_dump(data), encoding="utf-8")
     with pytest.raises(ExportError, match=r"unstable at nominal plant \(worm mu = 0: the ideal worm"):
         run_study(p, tmp_path / "out", quiet=True)
     doc, res = load_results(tmp_path / "out")

@@ -83,9 +83,9 @@ values:
     unit: 1/s
     source: "[TMECH12] K_I = 25.1"
   sample_time_s:
-    value: 0.001
+    value: 0.00025
     unit: s
-    assumed: "Not printed; 1 kHz on the Stellaris LM3S8962 (seed-papers.md)."
+    assumed: "Not printed; 4 kHz, the slowest rate at which the paper's PID (K_D = 0.251) is stable on its nominal sampled plant with a gain margin of 2 (benchmarks/search_crsea_rig.py: K_D N_S k T/(N_W I_E) = 1.06 < 1.6; every 1 and 2 kHz candidate fails); within reach of the Stellaris LM3S8962 (50 MHz Cortex-M3). The earlier assumption, 1 kHz, left that PID unstable (|z| = 1.18): default_rig('crsea_1khz')."
   encoder_counts_per_rev:
     value: 2000
     unit: counts/rev
