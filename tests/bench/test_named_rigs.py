@@ -96,3 +96,18 @@ def test_crsea_nominal_open_loop_test_identifies_the_papers_inertia():
     f = mod.inertia_figures(load_params("kong2012_crsea"), default_rig("crsea_nominal"))
     assert abs(f["ie"] - 4.255e-4) <= 2 * f["ie_se"]
     assert f["ie_se"] < 0.02 * 4.255e-4
+
+
+def test_docs_figure_table_is_of_the_shipped_rig():
+    # docs/_partials/tmech12_bench.md is written by the search script (--rig crsea --markdown);
+    # its header names the rig it was computed on: it must be today's default_rig("crsea")
+    mod = _search_module()
+    text = (ROOT / "docs" / "_partials" / "tmech12_bench.md").read_text(encoding="utf-8")
+    rig = default_rig("crsea")
+    head = f"On rig `crsea`: {mod.describe(rig, load_params('kong2012_crsea'))}, true worm mu {rig.worm_mu_true:g}:"
+    assert head in text
+    assert "--8<-- \"docs/_partials/tmech12_bench.md\"" in (ROOT / "docs" / "data.md").read_text(encoding="utf-8")
+    for figure in ("paper's PID stable", "saturation onset at 1 N m", "paper's Q pointwise margin",
+                   "torque-loop bandwidth, PID alone", "torque-loop bandwidth with Q",
+                   "walking RMS error", "open-loop test identifies I_E", "optimized Q, order 3"):
+        assert figure in text, figure

@@ -18,13 +18,13 @@ def test_paper_q_without_frfs_says_no_frfs(tmp_path, capsys):
 
 
 def test_sampled_loop_stable_for_no_mu_is_said_so(tmp_path, capsys):
-    # the paper's K_D = 0.2508 s at 4 ms: the derivative crossover K_D N_S k/(N_W I_E) ~ 4244
-    # rad/s (README, export) is far above pi/T = 785 rad/s: unstable for every mu in [0.1, 0.4]
+    # K_D = 0.5 s at 1 ms: the derivative crossover K_D N_S k/(N_W I_E) ~ 8460 rad/s (README,
+    # export) is far above pi/T = 3142 rad/s: unstable for every mu in the check's [0, 0.3]
     w = tmp_path / "W.json"
     w.write_text(json.dumps({"num": [0.005, 0.05], "den": [0.001, 1.0]}), encoding="utf-8")
-    assert main(["synthesize", "--uncertainty", str(w), "--paper-q", "--ts", "0.004"]) == 0
+    assert main(["synthesize", "--uncertainty", str(w), "--paper-q", "--ts", "0.001", "--kd", "0.5"]) == 0
     out = capsys.readouterr().out
-    assert "(UNSTABLE); stable for no mu of [0.1, 0.4]" in out
+    assert "(UNSTABLE); stable for no mu of [0, 0.3]" in out
     assert "nan" not in out
 
 
