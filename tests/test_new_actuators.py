@@ -52,7 +52,9 @@ def crsea(tmp_path_factory):
         "motor_inertia_kg_m2": 1.6e-5, "worm_wheel_inertia_kg_m2": 0.04,
         "extended_inertia_kg_m2": 0.04 / 100 + 1.6e-5,
         # the lab's own PID for the FRF test (stable at mu = 0: |z| = 0.99)
-        "pid_kp": 2.0, "pid_ki": 10.0, "pid_kd": 0.1})
+        "pid_kp": 2.0, "pid_ki": 10.0, "pid_kd": 0.1,
+        # the lab's controller runs at 1 kHz (the template's 4 kHz is the shipped bench's)
+        "sample_time_s": 0.001})
     logs = top / "data" / "logs"
     for exp in ("inertia", "closed_loop_frf"):
         assert main(["bench", exp, "--params", str(p), "--worm-mu", "0", "--out", str(logs)]) == 0

@@ -144,7 +144,9 @@ def test_torque_controller_result_and_cli_json_forms(tmp_path):
 
     gains = pid_from_poles(10.0, 10.0, kp=2.0)
     tc = design_torque_controller((PAPER_W_NUM, PAPER_W_DEN), None, gains, use_paper_q=True,
-                                  params=load_params("kong2012_crsea"))
+                                  params=load_params("kong2012_crsea"), ts=1e-3,
+                                  # the 1 kHz firmware's filters (at 3000 rad/s K_P = 2 is unstable)
+                                  derivative_cutoff_rad_s=300.0, accel_filter_cutoff_rad_s=300.0)
     num, den = c2d_matched([2500.0], [1.0, 70.5, 2500.0], 1e-3)     # [TMECH12] Q(s)
     doc = results_doc("s", "h", synthesis=tc)
     d1 = load_design(doc)

@@ -78,7 +78,11 @@ def test_torque_loop_step_equals_the_bench_firmware():
     n = 3000
     t = np.arange(n) * d.sample_time_s
     tau_d = np.sin(2 * np.pi * t)                                   # [TMECH12] test signal
-    log = sim.simulate_torque_loop(p, tau_d=tau_d, pid=(d.pid_kp, d.pid_ki_per_s, d.pid_kd_s),
+    from rsea_design.bench import default_rig
+
+    # the design is at 1 ms with the 1 kHz firmware's filters (examples.paper_controller)
+    log = sim.simulate_torque_loop(p, default_rig("crsea_1khz"), tau_d=tau_d,
+                                   pid=(d.pid_kp, d.pid_ki_per_s, d.pid_kd_s),
                                    q=(syn["discrete"]["q_num"], syn["discrete"]["q_den"]))
     defl = log["tau_o"] / (d.n_spur * d.spring_k_Nm_per_rad)      # tau_O = N_S k x
     zeros = np.zeros(n)

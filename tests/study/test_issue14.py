@@ -95,6 +95,7 @@ def test_the_cache_never_replays_a_refused_export(tmp_path, monkeypatch):
     # export refuses the paper's PID on kong2012_crsea's ideal worm both times: the
     # export is attempted twice)
     data = _synthesis_study(tmp_path, export={"header": "g.h"})
+    data["synthesis"]["discretization"] = {"sample_time_s": 0.001}   # at 1 kHz: unstable, refused
     study = _write(tmp_path, data)
     calls = []
     real = stages_mod.run_export
