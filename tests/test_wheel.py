@@ -111,7 +111,7 @@ def test_wheel_examples_then_a_study_to_export(wheel_venv):
              "uncertainty": {"nominal": 1, "order": 2, "margin_db": 0.0},
              "synthesis": {"pid": {"method": "poles", "poles_rad_s": [10, 10], "kp": 5.0},
                            "q_filter": {"source": "paper", "margin_db": 10.0},
-                           "discretization": {"sample_time_s": 0.001, "method": "matched"},
+                           "discretization": {"method": "matched"},   # the set's 4 kHz
                            "compare_paper_q": False},
              "report": {"formats": ["png"]},
              "export": {"header": "rsea_gains.h", "precision": "double",

@@ -211,7 +211,8 @@ def test_read_input_text_names_the_byte(tmp_path):
     (["identify", "inertia", "{spring}", "--band", "1", "inf"], "--band: found inf"),
     (["synthesize", "--uncertainty", "{w}", "--margin-db", "1e9"], "--margin-db: found 1e+09"),
     (["synthesize", "--uncertainty", "{w}", "--margin-db", "nan"], "--margin-db: found nan"),
-    (["synthesize", "--uncertainty", "{w}", "--method", "tustin", "--prewarp", "4000"],
+    # above pi/T = 12566 rad/s at the default --ts (the bench rig's 0.25 ms)
+    (["synthesize", "--uncertainty", "{w}", "--method", "tustin", "--prewarp", "20000"],
      "below the Nyquist frequency"),
     (["synthesize", "--uncertainty", "{w}", "--ts", "0"], "--ts: found 0"),
 ])
