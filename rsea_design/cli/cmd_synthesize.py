@@ -23,7 +23,7 @@ optimized with CasADi + IPOPT to the widest -3 dB bandwidth with
 grid 10x denser; with --frf, also pointwise against max_i |G_i(jw) - 1| of the
 measured closed-loop FRFs (--constrain chooses which bound the design: both,
 weight, frf). --paper-q evaluates the paper's Q(s) = 2500/(s^2 + 70.5 s + 2500)
-instead. Q and the PID are discretized at --ts (default 1 ms): Q by --method
+instead. Q and the PID are discretized at --ts (default: the bench rig's, 0.25 ms): Q by --method
 (matched = MATLAB c2d 'matched', tustin [with --prewarp], zoh), the PID by
 backward Euler.
 
@@ -32,7 +32,8 @@ Each --frf is an FRF file or a sine-dwell log (data/logs/closed_loop_frf_*.csv).
 
 Also checked: the discrete closed loop (linearized firmware equations, sampled
 plant, one-sample delay of the Q loop) on the bench rig default_rig('crsea') at
---ts, at its worm friction mu = 0.2 and for mu in [0.1, 0.4].
+--ts, at the worm friction of the study's plant stage (identified from
+--inertia-log, else the --params set's) and over that mu up by 0.1.
 
 --json keys: Q {num, den}, pid {KP, KI, KD}, margin_db (verified minimum),
 margin_at_rad_s, q_bandwidth_rad_s, closed_loop_bandwidth_rad_s, discrete {ts,
@@ -40,8 +41,9 @@ method, Q_num, Q_den, Q_sos [[b0,b1,b2,a1,a2], ...] (DF2T, a0 = 1), pid_KP,
 pid_KI_Ts, pid_KD_over_Ts, pid_q0, pid_q1, pid_q2, pid_den_z (the PID as
 (q0 + q1 z^-1 + q2 z^-2)/den_z), derivative_filter_cutoff_rad_s,
 q_max_mismatch_db}, and order, source, margin_w_db, margin_frf_db (null when not
-available), solve_time_s, discrete_closed_loop {nominal_mu, nominal_max_pole_abs,
-nominal_stable, mu_range, stable_mu_min, stable_mu_max}.
+available), solve_time_s, discrete_closed_loop {rig, nominal_mu, nominal_mu_source,
+nominal_max_pole_abs, nominal_stable, mu_range, stable_mu_min, stable_mu_max},
+plant (the WormPlant the loop was checked on; export checks it again).
 An infeasible margin exits 2 with the frequency and the best reachable margin.
 Every warning (a bound of the Q synthesis active at the optimum, the weight's
 and the result's diagnostics) is printed on stderr as one line 'warning: ...',
@@ -96,7 +98,8 @@ def register(subparsers) -> None:
                    help="evaluate the paper's Q(s) = 2500/(s^2 + 70.5 s + 2500) instead of optimizing")
     p.add_argument("--constrain", choices=["both", "weight", "frf"], default="both",
                    help="what the margin is imposed and verified against (default both)")
-    p.add_argument("--ts", type=float, default=0.001, metavar="S", help="sample time in s (default 0.001)")
+    p.add_argument("--ts", type=float, default=None, metavar="S",
+                   help="sample time in s (default: the bench rig's, default_rig('crsea'), 0.00025)")
     p.add_argument("--method", choices=["matched", "tustin", "zoh"], default="matched",
                    help="discretization of Q (default matched, as MATLAB c2d)")
     p.add_argument("--prewarp", type=float, default=None, metavar="RAD_S",
@@ -150,6 +153,10 @@ def _check_numbers(args) -> None:
     if not lo <= args.margin_db < hi:
         raise ConfigError(f"--margin-db: found {args.margin_db:g}, expected a margin in "
                           f"[{lo:g}, {hi:g}) dB")
+    if args.ts is None:
+        from ..bench import default_rig
+
+        args.ts = default_rig("crsea").sample_time_s
     finite("--ts", args.ts)
     if not 0 < args.ts <= 1.0:
         raise ConfigError(f"--ts: found {args.ts:g}, expected a sample time in (0, 1] s")

@@ -72,8 +72,13 @@ def _run_local(fn, jobs: Sequence, max_workers: int, progress) -> list:
 
 def _stop_pool(pool: concurrent.futures.ProcessPoolExecutor) -> None:
     """Cancel the queued jobs and terminate the workers of ``pool`` (without waiting for jobs)."""
-    procs = list((getattr(pool, "_processes", None) or {}).values())
+    def workers():
+        return list((getattr(pool, "_processes", None) or {}).values())
+
+    procs = workers()
     pool.shutdown(wait=False, cancel_futures=True)
+    # a worker the pool was still starting (on demand, e.g. under load) appears only now
+    procs += [p for p in workers() if p not in procs]
     for p in procs:
         if p.is_alive():
             p.terminate()

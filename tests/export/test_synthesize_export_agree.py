@@ -29,8 +29,12 @@ def test_identified_plant_travels_to_the_export(tmp_path, capsys, weight):
                  str(LOGS / "inertia.csv"), "--out", str(out), "--json"]) in (0, None)
     summary = json.loads(capsys.readouterr().out)
     chk = summary["discrete_closed_loop"]
-    # the bench rig's true worm friction is 0.2 (default_rig('crsea')); identified within 0.01
-    assert chk["nominal_mu"] == pytest.approx(0.2, abs=0.01) and chk["nominal_stable"]
+    # the bench rig's true worm friction (default_rig('crsea').worm_mu_true), identified within
+    # 0.01 from the shipped inertia log
+    from rsea_design.bench import default_rig
+
+    assert chk["nominal_mu"] == pytest.approx(default_rig("crsea").worm_mu_true, abs=0.01)
+    assert chk["nominal_stable"]
     assert summary["plant"]["identified"] is True
     # export re-checks the loop on that plant and writes the header (both files)
     for src in (out, tmp_path / "summary.json"):
@@ -39,14 +43,16 @@ def test_identified_plant_travels_to_the_export(tmp_path, capsys, weight):
         hdr = tmp_path / src.stem / "g.h"
         assert main(["export", str(src), "--header", str(hdr)]) in (0, None)
         assert hdr.is_file()
-        assert "plant mu 0.2" in capsys.readouterr().out
+        assert f"plant mu {chk['nominal_mu']:g}" in capsys.readouterr().out
 
 
 def test_nominal_plant_is_refused_by_both(tmp_path, capsys, weight):
     # kong2012_crsea's worm_friction_mu = 0 (the ideal worm): the paper's PID is unstable at
-    # 1 kHz there ([TMECH12] prints no sample time; data/logs/README.md: |z| = 1.14 to 1.18)
+    # 1 kHz there ([TMECH12] prints no sample time; docs/data.md: |z| = 1.14 to 1.18); both
+    # commands check the design's own 1 ms loop
     out = tmp_path / "s.json"
-    assert main(["synthesize", "--uncertainty", str(weight), "--out", str(out), "--json"]) in (0, None)
+    assert main(["synthesize", "--uncertainty", str(weight), "--ts", "0.001", "--out", str(out),
+                 "--json"]) in (0, None)
     chk = json.loads(capsys.readouterr().out)["discrete_closed_loop"]
     assert chk["nominal_mu"] == 0.0 and not chk["nominal_stable"]
     assert main(["export", str(out), "--header", str(tmp_path / "g.h")]) == 2
