@@ -179,8 +179,9 @@ def optimize_pid(tau_d: np.ndarray, t: np.ndarray, params=None, *, rig=None,
     the rig's). The continuous model cannot see the sample time, so the design must keep the
     sampled loop stable with all three gains as designed and scaled by 1/``gain_margin`` and
     ``gain_margin`` (default 1.25, about 2 dB; the paper's PID has only about 1.09 on the bench: unstable at 1.1); when it does
-    not, the natural-frequency bound is lowered by bisection (in log w_n) to the widest
-    design that does. Raises SynthesisError when even w_n = 1 rad/s does not.
+    not, the natural-frequency bound is lowered along a log grid down to 1 rad/s to the widest
+    design that does, then refined by bisection (in log w_n). Raises SynthesisError when no
+    bound on the grid gives a stable loop.
     """
     import dataclasses as _dc
 
@@ -213,15 +214,28 @@ def optimize_pid(tau_d: np.ndarray, t: np.ndarray, params=None, *, rig=None,
     m = check(design)
     if m < 1.0:
         return done(design, m, cap)
-    lo, hi, best = 1.0, min(cap, design.natural_frequency_rad_s), None
-    d_lo = optimize_pid_continuous(tau_d, t, p, max_natural_frequency_rad_s=lo, **options)
-    m_lo = check(d_lo)
-    if not m_lo < 1.0:
+    # the widest stable design on a log grid of natural-frequency bounds, from the continuous
+    # optimum down to 1 rad/s: stability need not hold at the low end (on an ideal worm whose
+    # inertia the firmware cancels, a small K_D leaves the sampled loop undamped), so the grid
+    # is scanned rather than bisected from 1 rad/s up
+    top = min(cap, design.natural_frequency_rad_s)
+    grid = np.geomspace(top, 1.0, 16)
+    best, above = None, top
+    for wn in grid[1:]:
+        d = optimize_pid_continuous(tau_d, t, p, max_natural_frequency_rad_s=float(wn), **options)
+        m_d = check(d)
+        if m_d < 1.0:
+            best = (d, m_d, float(wn))
+            break
+        above = float(wn)
+    if best is None:
         raise SynthesisError(
             f"optimize_pid: the sampled loop (T = {p.sample_time_s:g} s, worm mu = {mu_v:g}) with "
-            f"the gains x{gain_margin:g} has |z| = {m_lo:.4f} even with the closed-loop poles at "
-            "1 rad/s; expected < 1: lower the gain margin or the noise limit, or sample faster")
-    best = (d_lo, m_lo, lo)
+            f"the gains x{gain_margin:g} is unstable for every bound on the closed-loop poles from "
+            f"{top:.4g} down to 1 rad/s; expected |z| < 1: lower the gain margin or the noise "
+            "limit, or sample faster")
+    # refine between the widest stable bound and the unstable one above it
+    lo, hi = best[2], above
     for _ in range(max_backoff_steps):
         mid = float(np.sqrt(lo * hi))
         d_mid = optimize_pid_continuous(tau_d, t, p, max_natural_frequency_rad_s=mid, **options)
