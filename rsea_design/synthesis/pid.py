@@ -168,6 +168,13 @@ def motor_torque_response(tau_d: np.ndarray, t: np.ndarray, pid, params, mu: flo
     return ca.sqrt(ms)
 
 
+#: default bound on |C(j w_hf)|, the PID's noise gain from torque error to motor torque at
+#: w_hf = 314 rad/s: 100 admits the paper's own PID ([TMECH12]: K_P 5, K_I 25.1, K_D 0.251 gives
+#: |C(j314)| = 78.8) with about 2 dB to spare; 50 excluded it, and with it every K_D >= 0.2 s
+#: that the 4 kHz ideal-worm bench needs
+HF_GAIN_LIMIT = 100.0
+
+
 def optimize_pid(tau_d: np.ndarray, t: np.ndarray, params=None, *, rig=None,
                  verify_mu: float | None = None, gain_margin: float = 1.25,
                  max_backoff_steps: int = 12, **options) -> PidDesign:
@@ -217,23 +224,39 @@ def optimize_pid(tau_d: np.ndarray, t: np.ndarray, params=None, *, rig=None,
     # the widest stable design on a log grid of natural-frequency bounds, from the continuous
     # optimum down to 1 rad/s: stability need not hold at the low end (on an ideal worm whose
     # inertia the firmware cancels, a small K_D leaves the sampled loop undamped), so the grid
-    # is scanned rather than bisected from 1 rad/s up
+    # is scanned rather than bisected from 1 rad/s up; when no bound works, the same scan with
+    # a rising floor on K_D (the derivative term is then the loop's only damping)
     top = min(cap, design.natural_frequency_rad_s)
-    grid = np.geomspace(top, 1.0, 16)
-    best, above = None, top
-    for wn in grid[1:]:
-        d = optimize_pid_continuous(tau_d, t, p, max_natural_frequency_rad_s=float(wn), **options)
-        m_d = check(d)
-        if m_d < 1.0:
-            best = (d, m_d, float(wn))
+    grid = np.geomspace(top, 1.0, 10)
+
+    def scan(kd_floor):
+        above = top
+        for wn in grid[1:]:
+            try:
+                d = optimize_pid_continuous(tau_d, t, p, max_natural_frequency_rad_s=float(wn),
+                                            min_kd_s=kd_floor, **options)
+            except SynthesisError:          # no PID meets the limits with this floor
+                return None, above
+            m_d = check(d)
+            if m_d < 1.0:
+                return (d, m_d, float(wn)), above
+            above = float(wn)
+        return None, above
+
+    best, above = scan(options.pop("min_kd_s", None))
+    floors = np.geomspace(max(design.pid.KD, 1e-3) * 1.5, 2.0, 6)
+    for kd_floor in floors if best is None else ():
+        best, above = scan(float(kd_floor))
+        if best is not None:
+            options["min_kd_s"] = float(kd_floor)
             break
-        above = float(wn)
     if best is None:
         raise SynthesisError(
             f"optimize_pid: the sampled loop (T = {p.sample_time_s:g} s, worm mu = {mu_v:g}) with "
             f"the gains x{gain_margin:g} is unstable for every bound on the closed-loop poles from "
-            f"{top:.4g} down to 1 rad/s; expected |z| < 1: lower the gain margin or the noise "
-            "limit, or sample faster")
+            f"{top:.4g} down to 1 rad/s, also with K_D held at least {floors[0]:.3g} to "
+            f"{floors[-1]:.3g} s; expected |z| < 1: lower the gain margin, raise the "
+            "high-frequency gain limit, or sample faster")
     # refine between the widest stable bound and the unstable one above it
     lo, hi = best[2], above
     for _ in range(max_backoff_steps):
@@ -248,10 +271,11 @@ def optimize_pid(tau_d: np.ndarray, t: np.ndarray, params=None, *, rig=None,
 
 
 def optimize_pid_continuous(tau_d: np.ndarray, t: np.ndarray, params=None, *, min_damping: float = 0.7,
-                 motor_torque_limit_Nm: float | None = None, hf_gain_limit: float = 50.0,
+                 motor_torque_limit_Nm: float | None = None, hf_gain_limit: float = HF_GAIN_LIMIT,
                  hf_frequency_rad_s: float = 314.0, mu: float = 0.0, ie_scale: float = 0.8,
                  max_natural_frequency_rad_s: float | None = None,
                  derivative_crossover_fraction: float = 0.5,
+                 min_kd_s: float | None = None,
                  solver_options: dict | None = None) -> PidDesign:
     """PID maximizing the closed-loop bandwidth under limits (CasADi + IPOPT).
 
@@ -318,7 +342,9 @@ def optimize_pid_continuous(tau_d: np.ndarray, t: np.ndarray, params=None, *, mi
     t0 = time.perf_counter()
     for x0 in ([np.log(10.0), 1.0, np.log(0.25)], [np.log(30.0), 0.8, np.log(0.1)],
                [np.log(5.0), 1.5, np.log(1.0)]):
-        sol = call_solver(solver, x0=x0, lbx=[np.log(0.1), 0.0, np.log(1e-6)], ubx=[np.log(1e4), 10.0, np.log(1e3)],
+        kd_lo = np.log(1e-6 if min_kd_s is None else float(min_kd_s))
+        x0 = [x0[0], x0[1], max(x0[2], kd_lo)]
+        sol = call_solver(solver, x0=x0, lbx=[np.log(0.1), 0.0, kd_lo], ubx=[np.log(1e4), 10.0, np.log(1e3)],
                      lbg=0, ubg=np.inf)
         st = solver.stats()
         if st["success"] and (best is None or float(sol["f"]) < float(best[0]["f"])):

@@ -99,12 +99,16 @@ def test_frd_from_frf_bad_input():
         g_ro(PidGains(1.0, 1.0, 0.0), 6, 10)
 
 
-@pytest.mark.xfail(strict=True, raises=SynthesisError, reason='issue 16 (open): on the ideal-worm 4 kHz bench optimize_pid cannot verify any design: a K_D below about 0.2 s is unstable there (|z| 1.005 at K_D 0.1; the cancellation leaves no net inertia) and its x1/1.25 gain check scales K_D down; measured |z| 1.005-1.006 at w_n = 1 rad/s')
 def test_pid_optimization_meets_its_constraints():
+    # a tight noise gain (|C(j300)| <= 20) excludes the K_D the 4 kHz ideal-worm bench needs, so
+    # the constraints are checked on the 1 kHz bench with worm friction, where such a PID runs
+    from rsea_design.bench import default_rig
+
+    rig = default_rig("crsea_1khz")
     t = np.arange(1000) * 1e-3
     tau = 3.0 * np.sin(2 * np.pi * t)
-    d = optimize_pid(tau, t, P, min_damping=0.8, hf_gain_limit=20.0, hf_frequency_rad_s=300.0,
-                     max_natural_frequency_rad_s=150.0)
+    d = optimize_pid(tau, t, P, rig=rig, min_damping=0.8, hf_gain_limit=20.0,
+                     hf_frequency_rad_s=300.0, max_natural_frequency_rad_s=150.0)
     g = d.pid
     # constraints hold at the solution (IPOPT tolerance 1e-6)
     assert d.damping >= 0.8 - 1e-6
@@ -119,8 +123,8 @@ def test_pid_optimization_meets_its_constraints():
     tm = motor_torque_response(tau, t, g, P, 0.0, 0.8)
     assert d.motor_torque_rms_Nm == pytest.approx(float(np.sqrt(np.mean(tm**2))), rel=1e-9)
     # a tighter high-frequency gain bound gives a slower (or equal) loop
-    d2 = optimize_pid(tau, t, P, min_damping=0.8, hf_gain_limit=5.0, hf_frequency_rad_s=300.0,
-                      max_natural_frequency_rad_s=150.0)
+    d2 = optimize_pid(tau, t, P, rig=rig, min_damping=0.8, hf_gain_limit=5.0,
+                      hf_frequency_rad_s=300.0, max_natural_frequency_rad_s=150.0)
     assert d2.bandwidth_rad_s <= d.bandwidth_rad_s + 1e-6
     assert type(d).from_json(d.to_json()) == d
 
@@ -134,12 +138,13 @@ def test_pid_optimization_infeasible_torque():
         optimize_pid(np.sin(t), t, P, min_damping=-1)
 
 
-@pytest.mark.xfail(strict=True, raises=SynthesisError, reason='issue 16 (open): on the ideal-worm 4 kHz bench optimize_pid cannot verify any design: a K_D below about 0.2 s is unstable there (|z| 1.005 at K_D 0.1; the cancellation leaves no net inertia) and its x1/1.25 gain check scales K_D down; measured |z| 1.005-1.006 at w_n = 1 rad/s')
 def test_pid_optimization_is_stable_on_the_sampled_loop_with_a_gain_margin():
     # The continuous model has G_RO = 1 for any gains, so alone it would pick a PID whose
-    # 1 kHz loop is unstable. The verified design keeps the linearized sampled loop of the
-    # bench firmware (analysis.discrete_check at the rig's mu) stable with the gains as designed
-    # and scaled by 1/1.25 and 1.25; a wider cap than the found one fails that check.
+    # sampled loop is unstable. The verified design keeps the linearized sampled loop of the
+    # bench firmware (analysis.discrete_check at the rig's mu: the shipped 4 kHz ideal worm)
+    # stable with the gains as designed and scaled by 1/1.25 and 1.25. On the ideal worm the
+    # derivative term is the loop's only damping: the design holds K_D at the sampled loop's
+    # floor (the paper's K_D = 0.251 s is stable there; K_D 0.1 s is not, |z| 1.011).
     from rsea_design.analysis import discrete_check
     from rsea_design.bench import default_rig
 
@@ -149,12 +154,15 @@ def test_pid_optimization_is_stable_on_the_sampled_loop_with_a_gain_margin():
     assert d.discrete_max_pole_abs < 1.0 and d.discrete_check_mu == rig.worm_mu_true
     for f in (1.0, 0.8, 1.25):
         g = PidGains(KP=f * d.pid.KP, KI=f * d.pid.KI, KD=f * d.pid.KD)
-        c = discrete_check(P, rig, g, mu_range=(0.2, 0.2), n_mu=1, nominal_mu=0.2)
+        mu = rig.worm_mu_true
+        c = discrete_check(P, rig, g, mu_range=(mu, mu), n_mu=1, nominal_mu=mu)
         assert c.nominal_max_pole_abs < 1.0, f
+    assert d.pid.KD >= 0.15
     # without the sampled-loop check (the continuous optimum) the loop is unstable there
     from rsea_design.synthesis.pid import optimize_pid_continuous
 
     d0 = optimize_pid_continuous(np.sin(2 * np.pi * t), t, P)
-    c0 = discrete_check(P, rig, d0.pid, mu_range=(0.2, 0.2), n_mu=1, nominal_mu=0.2)
+    mu = rig.worm_mu_true
+    c0 = discrete_check(P, rig, d0.pid, mu_range=(mu, mu), n_mu=1, nominal_mu=mu)
     assert c0.nominal_max_pole_abs > 1.0
     assert d.natural_frequency_cap_rad_s < d0.natural_frequency_rad_s

@@ -160,11 +160,12 @@ def test_cli_synthesize(tmp_path, capsys, synth_weight):
     # the plant of the study's plant stage without an inertia log: the parameter set's
     # worm_friction_mu (kong2012_crsea: 0, the ideal worm), as export checks it
     assert out["discrete_closed_loop"]["nominal_mu"] == 0.0
-    # the optimized PID path: refused on the ideal-worm 4 kHz bench (issue 16, open: see
-    # tests/synthesis/test_closed_loop_pid.py), one line on stderr, exit 2
+    # the optimized PID path: on the 4 kHz ideal worm it holds K_D at the sampled loop's floor
     assert main(["synthesize", "--uncertainty", str(wfile), "--pid", "optimize", "--paper-q",
-                 "--json"]) == 2
-    assert "optimize_pid: the sampled loop (T = 0.00025 s, worm mu = 0)" in capsys.readouterr().err
+                 "--json"]) == 0
+    out = json.loads(capsys.readouterr().out)
+    assert out["pid"]["KD"] > 0 and out["pid"]["KP"] >= 0
+    assert out["discrete_closed_loop"]["nominal_stable"]
     # bad input: one line on stderr, exit 2
     bad = tmp_path / "bad.json"
     bad.write_text("{}")
