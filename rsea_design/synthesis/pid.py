@@ -177,7 +177,7 @@ HF_GAIN_LIMIT = 100.0
 
 def optimize_pid(tau_d: np.ndarray, t: np.ndarray, params=None, *, rig=None,
                  verify_mu: float | None = None, gain_margin: float = 1.25,
-                 max_backoff_steps: int = 12, **options) -> PidDesign:
+                 max_backoff_steps: int = 6, **options) -> PidDesign:
     """PID maximizing the closed-loop bandwidth under limits, verified on the sampled loop.
 
     Solves :func:`optimize_pid_continuous` (all ``options`` go there), then checks the
@@ -229,7 +229,19 @@ def optimize_pid(tau_d: np.ndarray, t: np.ndarray, params=None, *, rig=None,
     top = min(cap, design.natural_frequency_rad_s)
     grid = np.geomspace(top, 1.0, 10)
 
-    def scan(kd_floor):
+    def solve_check(wn, kd_floor):
+        d = optimize_pid_continuous(tau_d, t, p, max_natural_frequency_rad_s=float(wn),
+                                    min_kd_s=kd_floor, **options)
+        return d, check(d)
+
+    def scan(kd_floor, quick=False):
+        if quick:
+            # a floor that leaves even the slowest poles unstable is passed over with one solve
+            try:
+                if not solve_check(grid[-1], kd_floor)[1] < 1.0:
+                    return None, top
+            except SynthesisError:
+                return None, top
         above = top
         for wn in grid[1:]:
             try:
@@ -246,7 +258,7 @@ def optimize_pid(tau_d: np.ndarray, t: np.ndarray, params=None, *, rig=None,
     best, above = scan(options.pop("min_kd_s", None))
     floors = np.geomspace(max(design.pid.KD, 1e-3) * 1.5, 2.0, 6)
     for kd_floor in floors if best is None else ():
-        best, above = scan(float(kd_floor))
+        best, above = scan(float(kd_floor), quick=True)
         if best is not None:
             options["min_kd_s"] = float(kd_floor)
             break
