@@ -53,7 +53,11 @@ def test_shipped_study_runs_and_rebuilds(tmp_path, study, capsys):
         # instability, |z| = 1.136, is a note), and every Monte Carlo sample is stable (issue 5)
         assert code == 0, printed.err
         mu = results["plant"].worm_friction_mu
-        assert results["plant"].identified and mu == pytest.approx(0.2, abs=0.01)
+        # the bench's true worm friction (default_rig('crsea'): the ideal worm), identified
+        from rsea_design.bench import default_rig
+
+        assert results["plant"].identified
+        assert mu == pytest.approx(default_rig("crsea").worm_mu_true, abs=0.01)
         assert results["discrete_check"].nominal_mu == mu and results["discrete_check"].all_stable
         assert results["analysis"].ranges["mu"][0] == mu and results["analysis"].fraction_stable == 1.0
         chk = results["export"].check
