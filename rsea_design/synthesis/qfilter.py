@@ -761,6 +761,13 @@ def synthesize_q(weight=None, frfs=None, *, order: int = 2, margin_db: float = 1
         hit = _MEMO[key]
         import warnings
 
+        if monotone and order > 2 and lower is None:
+            # the order n-1 design this one started from (a memo hit too): its warnings come
+            # first, as when it was computed, so a second run warns as the first did
+            synthesize_q(weight, frfs, order=order - 1, margin_db=margin_db, objective=objective,
+                         band_rad_s=band_rad_s, grid=grid, max_q_peak_db=max_q_peak_db,
+                         passband_ripple_db=passband_ripple_db, zeros=zeros, n_starts=n_starts,
+                         max_refinements=max_refinements, solver_options=solver_options)
         for d in hit.diagnostics:
             warnings.warn(d, QBoundWarning, stacklevel=2)
         return hit
