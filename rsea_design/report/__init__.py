@@ -111,8 +111,7 @@ def _plan_calls(module_stage: str, fn, results: dict[str, Result]) -> list[tuple
     """The calls to make: ``(stage of the first argument, args, kwargs)`` per matching result.
 
     The first parameter takes each result of its annotated class or, unannotated, each
-    result of the module's stage (``figures_synthesis`` -> ``synthesis``, and the
-    ``synthesis.*`` results of the same class).
+    result of the module's stage (``figures_synthesis`` -> ``synthesis``, ``synthesis.*``).
     Further parameters: an annotated one takes the single result of its class; by name,
     ``frfs`` (the study's measured FRFs), ``params`` (the parameter set), ``weight``
     (W) and ``mu`` (the plant stage's worm friction); a required one that cannot be filled drops the figure.
@@ -122,12 +121,8 @@ def _plan_calls(module_stage: str, fn, results: dict[str, Result]) -> list[tuple
         return []
     name0, classes0, _ = params[0]
     if classes0 is None:
-        # the stage's result and its sub-stages' results of the same class (synthesis.paper_q
-        # is a TorqueController like synthesis; smc.evaluation is not an SmcDesign)
-        main = results.get(module_stage)
         first = [(n, r) for n, r in results.items()
-                 if n == module_stage or (n.startswith(module_stage + ".")
-                                          and (main is None or type(r) is type(main)))]
+                 if n == module_stage or n.startswith(module_stage + ".")]
     else:
         first = [(n, r) for n, r in results.items() if isinstance(r, classes0)]
     kwargs = {}

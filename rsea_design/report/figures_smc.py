@@ -12,6 +12,7 @@ from __future__ import annotations
 
 import numpy as np
 
+from ..smc.design import SmcDesign
 from .mplfig import finish, subplots
 
 #: [JMD11] Table 2, RMS torque error [N m]
@@ -26,7 +27,7 @@ def _shade_stance(ax, t, stance):
         ax.axvspan(t[a], t[min(b, len(t) - 1)], color="0.92", lw=0)
 
 
-def fig_walking_traces(design, ax=None):
+def fig_walking_traces(design: SmcDesign, ax=None):
     """Knee and motor angle, desired and output torque, error, phase and layer ([JMD11] Fig. 9)."""
     tr = {k: np.asarray(v) for k, v in design.trace.items()}
     t = tr["t_s"]
@@ -56,7 +57,7 @@ def fig_walking_traces(design, ax=None):
     return finish(fig, own)
 
 
-def fig_pareto(design, ax=None):
+def fig_pareto(design: SmcDesign, ax=None):
     """Pareto fronts of total RMS error against chattering, fixed and phase-varying layers."""
     own = ax is None
     fig, ax = subplots(ax, figsize=(6, 4.5))
@@ -79,7 +80,7 @@ def is_fixed_optimum(design, rtol: float = 1e-6) -> bool:
     return abs(a - b) <= rtol * max(abs(a), abs(b), 1e-300)
 
 
-def fig_layer_schedule(design, ax=None):
+def fig_layer_schedule(design: SmcDesign, ax=None):
     """The layer Phi(t) over a few strides with the phases and the best fixed layer; when the
     optimum is a fixed layer (Phi_SW = Phi_ST) the figure says so."""
     tr = {k: np.asarray(v) for k, v in design.trace.items()}
@@ -103,7 +104,7 @@ def fig_layer_schedule(design, ax=None):
     return finish(fig, own)
 
 
-def fig_phase_curves(design, ax=None):
+def fig_phase_curves(design: SmcDesign, ax=None):
     """RMS error and chattering of each phase against a fixed layer Phi: which phase's
     chattering limit binds first, and how fast each phase's error grows with Phi."""
     sc = design.fixed_scan
@@ -137,7 +138,7 @@ def fig_phase_curves(design, ax=None):
     return finish(fig, own)
 
 
-def fig_table2(design, ax=None):
+def fig_table2(design: SmcDesign, ax=None):
     """[JMD11] Table 2 (RMS torque error per phase) next to this design's, as a figure with the
     HTML report's numbers (4 significant digits, changes to 0.1 %); not drawn in the report."""
     from .html import fmt
