@@ -59,11 +59,15 @@ def test_shipped_study_runs_and_rebuilds(tmp_path, study, capsys):
         assert results["plant"].identified
         assert mu == pytest.approx(default_rig("crsea").worm_mu_true, abs=0.01)
         assert results["discrete_check"].nominal_mu == mu and results["discrete_check"].all_stable
-        assert results["analysis"].ranges["mu"][0] == mu and results["analysis"].fraction_stable == 1.0
+        # the Monte Carlo on the ideal worm: 195/200 stable as measured (an I_E over-estimated
+        # by more than about 10 % over-cancels the inertia: docs findings notes), a DesignWarning
+        assert results["analysis"].ranges["mu"][0] == mu
+        assert results["analysis"].fraction_stable == pytest.approx(0.975, abs=1e-12)
         chk = results["export"].check
-        assert chk.plant_worm_mu == mu and chk.max_pole_modulus < 1 and not chk.ideal_worm_stable
-        assert "with an ideal worm (mu = 0, A = N_W) this design is unstable" in \
-            (out / "report.html").read_text()
+        # [TMECH12]'s PID on the 4 kHz nominal bench: stable with the ideal worm, so the export
+        # carries no ideal-worm note (issue 16)
+        assert chk.plant_worm_mu == mu and chk.max_pole_modulus < 1 and chk.ideal_worm_stable
+        assert "this design is unstable" not in (out / "report.html").read_text()
     assert doc["provenance"]["inputs"] and doc["provenance"]["config_hash"]
     assert set(info["ran"]) <= set(results)
     html = (out / "report.html").read_text()
