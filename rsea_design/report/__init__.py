@@ -214,7 +214,12 @@ def collect_figures(results: dict[str, Result], formats=("png", "svg"), out_dir:
         svg = None
         if "svg" in formats:
             sbuf = io.StringIO()
-            fig.savefig(sbuf, format="svg", bbox_inches="tight", metadata={"Date": None})
+            # a fixed salt for the SVG's element ids (else random per process), so a rebuilt
+            # report is byte-identical to the first
+            import matplotlib
+
+            with matplotlib.rc_context({"svg.hashsalt": "rsea-design"}):
+                fig.savefig(sbuf, format="svg", bbox_inches="tight", metadata={"Date": None})
             svg = sbuf.getvalue()
         if "matplotlib.pyplot" in sys.modules:   # a figure made with pyplot: release it
             sys.modules["matplotlib.pyplot"].close(fig)
