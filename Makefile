@@ -39,14 +39,19 @@ demo: $(STAMP)
 	@echo "reports:  $(OUT)/kong2012_crsea/report.html  $(OUT)/bae2011_rsea_smc/report.html"
 	@echo "headers:  $(OUT)/kong2012_crsea/rsea_gains.h  $(OUT)/bae2011_rsea_smc/rsea_smc_gains.h"
 
+# Test processes (pytest-xdist): one per core by default; `make test JOBS=1` runs them in one.
+# Each test file runs whole in one process (--dist loadfile), so module fixtures are built once.
+JOBS ?= auto
+PYTEST := $(BIN)/python -m pytest -q -n $(JOBS) --dist loadfile
+
 # Every test not marked slow (under 10 minutes on 2 cores). Installs Debian's chromium for the
 # report's browser test when it is missing and we are root; without it that test skips.
 test: $(STAMP) browser
-	$(BIN)/python -m pytest -q -m "not slow" rsea_design tests
+	$(PYTEST) -m "not slow" rsea_design tests
 
 # The slow tests only (end-to-end studies, 200-sample Monte Carlo, held-out walk checks).
 test-slow: $(STAMP) browser
-	$(BIN)/python -m pytest -q -m slow tests
+	$(PYTEST) -m slow tests
 
 test-all: test test-slow
 
