@@ -1,29 +1,16 @@
 """Python discrete reference of the firmware controller step.
 
-The torque loop below does exactly what ``rsea_controller.c`` (generated from
-``rsea_design/export/templates/rsea_controller.c.j2``) does, operation for
-operation and in the same order, so that the double-precision C step agrees
-with it to rounding. The sliding mode is not written here: it is the CasADi Function
-whose generated C the firmware runs.
+Neither law is written here: each is a CasADi Function (the one definition of the law,
+which the simulation runs and the export code-generates into the firmware C), evaluated
+here sample by sample.
 
-Torque loop of the compact RSEA [TMECH12] (:func:`torque_loop_step`)::
+Torque loop of the compact RSEA [TMECH12] (:func:`torque_loop_step`): PID with inertia
+cancellation (eq. 11) inside the Q(z) loop (eq. 15), the Function of
+:mod:`rsea_design.controller.torque_law`, which the bench's simulation
+(:mod:`rsea_design.bench.sim`) runs between its sensor and plant blocks.
 
-    tau_O = N_S k delta,  delta = theta_M / N_W - theta_S   measured output torque
-            (the spring deflection, from the two encoders: in firmware best in integer
-            counts, so that a float controller keeps its precision at large angles)
-    r     = tau_D - q                                  eq. 15, q = Q(z) (tau_O - r), one sample old
-    e     = r - tau_O
-    u     = r/(N_S N_W) + K_P e + i + d + c_I I_E a     eq. 11 (PID, see design.py;
-            a = F(z) of the double difference of theta_M)
-    u     = clamp(u, -limit, limit); the integrator holds while u is clamped
-            and the error would drive it further (conditional integration)
-    q     = Q(z) (tau_O - r)                           DF2T cascade, used at the next sample;
-            in C always in double (``rsea_acc_t``): the loop's mode at z = 1
-            integrates rounding
-
-Gait-phase sliding mode of the RSEA [JMD11] (:func:`smc_step`): the CasADi Function of
-:mod:`rsea_design.controller.smc_law` (the one definition of the law, which the SMC stage
-simulates and the export code-generates), evaluated sample by sample.
+Gait-phase sliding mode of the RSEA [JMD11] (:func:`smc_step`): the Function of
+:mod:`rsea_design.controller.smc_law`, which the SMC stage simulates.
 
 The first call sets every past sample to the current one (no start-up spike).
 """
@@ -34,7 +21,7 @@ import dataclasses
 
 import numpy as np
 
-from . import smc_law
+from . import smc_law, torque_law
 from .design import ControllerDesign
 
 
@@ -43,81 +30,38 @@ class ControllerState:
     """Mutable state of the step (the C ``rsea_controller_state_t``)."""
 
     n_sections: int
-    started: bool = False
-    q_state: list = dataclasses.field(default_factory=list)
-    q_out: float = 0.0
-    acc_state: list = dataclasses.field(default_factory=lambda: [[0.0, 0.0]])
-    integ: float = 0.0
-    deriv: float = 0.0
-    err_prev: float = 0.0
-    th_m1: float = 0.0
-    th_m2: float = 0.0
+    #: the torque loop's state (:func:`~.torque_law.state_names`)
+    law_x: list = dataclasses.field(default_factory=list)
+    #: the torque loop's parameters, set from the design at the first sample
+    law_p: list | None = None
     #: the sliding mode's state (:data:`~.smc_law.STATE_NAMES`)
     smc_x: list = dataclasses.field(default_factory=lambda: list(smc_law.INITIAL_STATE))
     #: the law's parameters, set from the design at the first sample
     smc_p: list | None = None
 
     def __post_init__(self):
-        if not self.q_state:
-            self.q_state = [[0.0, 0.0] for _ in range(self.n_sections)]
+        if not self.law_x:
+            self.law_x = torque_law.initial_state(self.n_sections)
 
 
 def controller_init(design: ControllerDesign) -> ControllerState:
     """A fresh state (``rsea_controller_init``)."""
-    return ControllerState(n_sections=len(design.q_sos))
-
-
-def _clamp(x: float, lo: float, hi: float) -> float:
-    if x > hi:
-        return hi
-    if x < lo:
-        return lo
-    return x
-
-
-def _sos_df2t(sos, state, x: float) -> float:
-    """Cascade of DF2T biquads: y = b0 x + s1; s1 = b1 x - a1 y + s2; s2 = b2 x - a2 y."""
-    for (b0, b1, b2, a1, a2), s in zip(sos, state):
-        y = b0 * x + s[0]
-        s[0] = b1 * x - a1 * y + s[1]
-        s[1] = b2 * x - a2 * y
-        x = y
-    return x
+    return ControllerState(n_sections=torque_law.n_sections(design))
 
 
 def torque_loop_step(d: ControllerDesign, st: ControllerState, motor_angle_rad: float,
                      spring_deflection_rad: float, desired_torque_Nm: float) -> float:
-    """One sample of the Q-filter torque loop with PID [TMECH12]; returns tau_M [N m]."""
-    inv_ts2 = 1.0 / (d.sample_time_s * d.sample_time_s)
-    tau_o_gain = d.n_spur * d.spring_k_Nm_per_rad
-    ff_gain = 1.0 / (d.n_spur * d.n_worm)
-    comp_gain = d.inertia_compensation * d.extended_inertia_kg_m2
-    lim = d.torque_limit_Nm
+    """One sample of the Q-filter torque loop with PID [TMECH12]; returns tau_M [N m].
 
-    th = motor_angle_rad
-    tau_o = tau_o_gain * spring_deflection_rad
-    r = desired_torque_Nm - st.q_out
-    e = r - tau_o
-    if not st.started:
-        st.started = True
-        st.err_prev = e
-        st.th_m1 = th
-        st.th_m2 = th
-    integ_new = st.integ + d.pid_i_b0 * e + d.pid_i_b1 * st.err_prev
-    st.deriv = d.pid_d_a * st.deriv + d.pid_d_b * (e - st.err_prev)
-    acc = _sos_df2t((d.accel_sos,), st.acc_state,
-                    ((th - st.th_m1) - (st.th_m1 - st.th_m2)) * inv_ts2)
-    u_lin = ff_gain * r + d.pid_kp * e + st.deriv + comp_gain * acc
-    u_new = u_lin + integ_new
-    if not ((u_new > lim and e > 0.0) or (u_new < -lim and e < 0.0)):
-        st.integ = integ_new
-    u = _clamp(u_lin + st.integ, -lim, lim)
-    # tau_O - r written as (tau_O - tau_D) + q: the C code runs this in double (rsea_acc_t)
-    st.q_out = _sos_df2t(d.q_sos, st.q_state, (tau_o - desired_torque_Nm) + st.q_out)
-    st.err_prev = e
-    st.th_m2 = st.th_m1
-    st.th_m1 = th
-    return u
+    Evaluates :func:`~.torque_law.law_function` on the state ``st.law_x`` and the design's
+    parameters (:func:`~.torque_law.design_parameters`).
+    """
+    if st.law_p is None:
+        st.law_p = torque_law.design_parameters(d)
+    m = [motor_angle_rad, spring_deflection_rad, desired_torque_Nm]
+    x_next, u, _, _ = torque_law.law_function(st.n_sections)(st.law_x, m, st.law_p)
+    st.law_x = x_next.nonzeros()
+    return float(u)
 
 
 def smc_step(d: ControllerDesign, st: ControllerState, motor_angle_rad: float,

@@ -19,7 +19,7 @@ from types import SimpleNamespace
 import jinja2
 import numpy as np
 
-from ..controller import smc_law
+from ..controller import smc_law, torque_law
 from ..controller.design import ControllerDesign
 from ..errors import ExportError
 from . import lawgen
@@ -40,6 +40,15 @@ SMC_PARAM_MACROS = {
     "grf_threshold_N": "RSEA_STANCE_GRF_THRESHOLD_N", "torque_limit_Nm": "RSEA_TORQUE_LIMIT_NM"}
 if tuple(SMC_PARAM_MACROS) != smc_law.PARAM_NAMES:      # pragma: no cover - a coding error
     raise ImportError("export.render.SMC_PARAM_MACROS does not follow smc_law.PARAM_NAMES")
+#: the constants header's macro of each scalar parameter of the torque loop
+#: (``torque_law.PARAM_NAMES``)
+TORQUE_PARAM_MACROS = {
+    "tau_o_gain_Nm_per_rad": "RSEA_TAU_O_GAIN", "feedforward_gain": "RSEA_PID_FF",
+    "kp": "RSEA_PID_KP", "i_b0": "RSEA_PID_I_B0", "i_b1": "RSEA_PID_I_B1", "d_a": "RSEA_PID_D_A",
+    "d_b": "RSEA_PID_D_B", "inertia_comp_kg_m2": "RSEA_INERTIA_COMP",
+    "inv_ts2_per_s2": "RSEA_INV_TS2", "torque_limit_Nm": "RSEA_TORQUE_LIMIT_NM"}
+if tuple(TORQUE_PARAM_MACROS) != torque_law.PARAM_NAMES:   # pragma: no cover - a coding error
+    raise ImportError("export.render.TORQUE_PARAM_MACROS does not follow torque_law.PARAM_NAMES")
 
 
 def c_literal(x: float, precision: str = "double") -> str:
@@ -148,7 +157,8 @@ def render_files(design: ControllerDesign, precision: str = "float",
 
     In float the numbers are those of :func:`as_exported` (rounded to float, biquads
     with their DC gain kept). The SMC adds the law's generated unit, ``rsea_smc_law.c`` /
-    ``.h`` (:func:`~.lawgen.law_files`), which the step includes.
+    ``.h`` (:func:`~.lawgen.law_files`), the torque loop its two, ``rsea_torque_law.c`` / ``.h``
+    and ``rsea_torque_q.c`` / ``.h`` (:func:`~.lawgen.torque_files`), which the step includes.
 
     Parameters
     ----------
@@ -162,8 +172,9 @@ def render_files(design: ControllerDesign, precision: str = "float",
     --------
     >>> from rsea_design.export.examples import paper_design
     >>> files = render_files(paper_design(kp=2.0), "double")
-    >>> sorted(files)
-    ['rsea_controller.c', 'rsea_controller.h', 'rsea_gains.h']
+    >>> sorted(files)      # doctest: +NORMALIZE_WHITESPACE
+    ['rsea_controller.c', 'rsea_controller.h', 'rsea_gains.h', 'rsea_torque_law.c',
+     'rsea_torque_law.h', 'rsea_torque_q.c', 'rsea_torque_q.h']
     >>> "#define RSEA_Q_NUM_SECTIONS 1" in files["rsea_gains.h"]
     True
     """
@@ -178,12 +189,18 @@ def render_files(design: ControllerDesign, precision: str = "float",
     d = as_exported(design, precision)
     citation = d.params.citation if d.params is not None else ""
     law_header = c_name(lawgen.LAW_NAME + ".h", "law header")
-    if d.controller == "smc" and {header_name, source_name, controller_header} & {
-            law_header, lawgen.LAW_NAME + ".c"}:
-        raise ExportError(f"header {header_name!r} / source {source_name!r}: the name "
-                          f"{lawgen.LAW_NAME!r} is the generated SMC law's; choose another name")
+    torque_law_header = c_name(lawgen.TORQUE_LAW_NAME + ".h", "law header")
+    torque_q_header = c_name(lawgen.TORQUE_Q_NAME + ".h", "law header")
+    generated = ({lawgen.LAW_NAME} if d.controller == "smc"
+                 else {lawgen.TORQUE_LAW_NAME, lawgen.TORQUE_Q_NAME})
+    if {header_name, source_name, controller_header} & {g + ext for g in generated
+                                                          for ext in (".c", ".h")}:
+        raise ExportError(f"header {header_name!r} / source {source_name!r}: the names "
+                          f"{', '.join(sorted(generated))} are the generated law's; choose "
+                          "another name")
     names = dict(header_name=header_name, source_name=source_name,
-                 controller_header=controller_header, law_header=law_header)
+                 controller_header=controller_header, law_header=law_header,
+                 torque_law_header=torque_law_header, torque_q_header=torque_q_header)
     env = _env(precision)
     out = {}
     for blank in (False, True):
@@ -195,6 +212,8 @@ def render_files(design: ControllerDesign, precision: str = "float",
         }
         if d.controller == "smc":
             files.update(lawgen.law_files(precision))
+        else:
+            files.update(lawgen.torque_files(precision, len(d.q_sos)))
         if not blank:
             out = files
     # every text field went into a comment: the code (comments removed) does not depend on them
@@ -244,6 +263,24 @@ def _smc_context(d: ControllerDesign, crsea: bool, precision: str) -> dict:
                   for n, v in zip(smc_law.STATE_NAMES, smc_law.INITIAL_STATE)],
         smc_meas=[c_ident(n, "measurement") for n in smc_law.MEASUREMENT_NAMES],
         sizes=SimpleNamespace(**lawgen.sizes()))
+
+
+def _torque_context(d: ControllerDesign, crsea: bool) -> dict:
+    """What the torque-loop templates map onto the generated law: its scalar parameters (the
+    numbers of :func:`~rsea_design.controller.torque_law.scalar_parameters`, as macros), state
+    and measurement names and the arrays' sizes."""
+    if not crsea:
+        return dict(torque_p=None)
+    if not d.q_sos:
+        raise ExportError("q_sos: found no section, expected Q(z) as one or more biquads")
+    p = torque_law.scalar_parameters(d)
+    return dict(
+        torque_p=SimpleNamespace(**{k: _finite(v, k) for k, v in p.items()}),
+        torque_param_macros=[CIdent(TORQUE_PARAM_MACROS[k]) for k in torque_law.PARAM_NAMES],
+        torque_states=[(c_ident(n, "state"), CText(torque_law.STATE_UNITS[n]))
+                       for n in torque_law.PID_STATE_NAMES],
+        torque_meas=[c_ident(n, "measurement") for n in torque_law.MEASUREMENT_NAMES],
+        sizes=SimpleNamespace(**lawgen.torque_sizes(len(d.q_sos))))
 
 
 def _context(d: ControllerDesign, precision: str, citation: str, names: dict,
@@ -296,12 +333,8 @@ def _context(d: ControllerDesign, precision: str, citation: str, names: dict,
         controller_title=CText("torque loop: PID + Q(z) of [TMECH12]" if crsea
                                else "gait-phase sliding mode of [JMD11]"),
         zero=c(0.0), one=c(1.0), c=c, c_list=c_list,
-        # derived constants, computed exactly as rsea_design/controller/step.py does
-        inv_ts2=1.0 / (ts * ts),
-        tau_o_gain=d.n_spur * d.spring_k_Nm_per_rad,
-        ff_gain=1.0 / (d.n_spur * d.n_worm),
-        comp_gain=d.inertia_compensation * d.extended_inertia_kg_m2,
         **_smc_context(d, crsea, precision),
+        **_torque_context(d, crsea),
         q_cont=text(_poly_text(d.q_cont_num, d.q_cont_den, "s") if d.q_cont_num else "(not given)",
                     "Q"),
         q_disc=text(_poly_text(d.q_num, d.q_den, "z") if crsea else "", "discrete.Q_num"),

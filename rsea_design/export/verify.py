@@ -363,16 +363,15 @@ def compile_step(files: dict[str, str], workdir: Path, precision: str,
                  compiler: str | None = None) -> tuple[Path, str, tuple[str, ...]]:
     """Write ``files`` and the harness into ``workdir`` and build the harness executable.
 
-    Each ``.c`` is compiled on its own with the strict flags (the generated SMC law,
-    ``rsea_smc_law.c``, with :data:`~.lawgen.GENERATED_FLAGS` added), then linked.
+    Each ``.c`` is compiled on its own with the strict flags (the generated law units,
+    :data:`~.lawgen.GENERATED_SOURCES`, with :data:`~.lawgen.GENERATED_FLAGS` added), then linked.
     """
     cc = compiler or find_compiler()
     # only the exporter's own files, under checked plain names, in a fresh folder: the compile
     # sees nothing else (no other file of the target folder, no -I)
     names = [c_name(n, "--verify: file") for n in files]
-    law_source = lawgen.LAW_NAME + ".c"
     sources = [n for n in names if n.endswith(".c")]
-    steps = [n for n in sources if n != law_source]
+    steps = [n for n in sources if n not in lawgen.GENERATED_SOURCES]
     if len(steps) != 1 or "rsea_verify_main.c" in names:
         raise ExportError(f"--verify: expected the exporter's files with one .c step, found "
                           f"{', '.join(names)}")
@@ -386,7 +385,7 @@ def compile_step(files: dict[str, str], workdir: Path, precision: str,
     flags = STRICT_FLAGS + (FLOAT_FLAGS if precision == "float" else ()) + ("-O2", "-ffp-contract=off")
     objects = []
     for src in [*sources, "rsea_verify_main.c"]:
-        extra = lawgen.GENERATED_FLAGS if src == law_source else ()
+        extra = lawgen.GENERATED_FLAGS if src in lawgen.GENERATED_SOURCES else ()
         obj = src[:-2] + ".o"
         cmd = [cc, *flags, *extra, "-c", src, "-o", obj]
         proc = subprocess.run(cmd, cwd=workdir, capture_output=True, text=True)

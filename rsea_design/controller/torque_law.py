@@ -1,0 +1,216 @@
+"""The cRSEA torque loop of [TMECH12] (PID + Q(z), eq. 11 and 15), written once, as CasADi.
+
+:func:`law_function` is the firmware's controller step: controller state and one sample of
+measurements in, next state and motor torque command out::
+
+    F(x[9 + 2 n], m[3], p[15 + 5 n]) -> (x_next, u, tau_o, r)      (n: sections of Q(z))
+
+It is the only definition of the law. The bench's compiled simulation
+(:func:`rsea_design.bench.sim.simulate_torque_loop`) calls it inside its ``mapaccum`` between
+the sensor block (encoder quantizers, noise) and the plant and delay blocks, so the bench runs
+the exported controller; the export's Python reference
+(:func:`rsea_design.controller.step.torque_loop_step`) evaluates it sample by sample; the
+firmware C is CasADi's code generation of its two pieces (:mod:`rsea_design.export.lawgen`):
+
+- :func:`pid_function` ``rsea_torque_law(x[8], m[3], q[1], p[10], a[5]) -> (x_next[8], u,
+  tau_o, r)``: everything but Q, in ``rsea_real_t`` (the export precision);
+- :func:`q_function` ``rsea_torque_q(xq[1 + 2 n], v[2], c[5 n]) -> xq_next``: the Q cascade,
+  generated with ``casadi_real`` = ``double`` in every build (``rsea_acc_t``): with Q(1) = 1
+  the loop's mode 1/(1 - z^-1 Q) sits at z = 1 and integrates rounding, which in float grows
+  to ~1e-3 of the command's range in 10 s.
+
+:func:`law_function` is the composition of the two (their expressions, inlined), so the
+simulation, the reference and the C run the same operations in the same order (in double the
+C is bit-identical to the Python evaluation; tested).
+
+What one sample does (the firmware's semantics; ``T`` the sample time)::
+
+    tau_O = N_S k delta                 delta = theta_M/N_W - theta_S, the spring deflection
+                                        from the two encoders (the firmware forms it in integer
+                                        counts, so that a float controller keeps its precision)
+    r     = tau_D - q                   eq. 15, q = Q(z) (tau_O - r) of the previous sample
+    e     = r - tau_O
+    (first sample: e[k-1] := e, theta_M[k-1] := theta_M[k-2] := theta_M: no start-up kick)
+    i'    = i + b_I0 e + b_I1 e[k-1]                      integrator (N m)
+    d     = a_D d + b_D (e - e[k-1])                      filtered derivative (N m)
+    a     = F(z) ((theta_M - theta_M[k-1]) - (theta_M[k-1] - theta_M[k-2])) / T^2
+    u_lin = r/(N_S N_W) + K_P e + d + c_I I_E a           eq. 11
+    i     = i' unless (u_lin + i' > limit and e > 0) or (u_lin + i' < -limit and e < 0)
+    u     = clamp(u_lin + i, -limit, limit)               (conditional integration)
+    q     = Q(z) ((tau_O - tau_D) + q)                    = Q (tau_O - r), used at the next sample
+
+F(z) is one Direct Form II transposed biquad, Q(z) a cascade of them
+(``y = b0 x + s1; s1 = b1 x - a1 y + s2; s2 = b2 x - a2 y``). No Q loop (the bench's PID
+alone) is one section of zeros: q stays exactly 0 and r = tau_D. Every branch is a select
+(``if_else``), so the generated C calls no library function.
+"""
+
+from __future__ import annotations
+
+import functools
+
+import casadi as ca
+
+#: controller state of the PID piece, in order (``rsea_controller_state_t``)
+PID_STATE_NAMES = ("started", "integ", "deriv", "err_prev", "th_m1", "th_m2", "acc_s1",
+                   "acc_s2")
+#: what the export writes as each state's comment
+STATE_UNITS = {"started": "[1] 0 until the first step", "integ": "[N m] integrator of the PID",
+               "deriv": "[N m] filtered derivative of the PID", "err_prev": "[N m] e[k-1]",
+               "th_m1": "[rad] theta_M[k-1]", "th_m2": "[rad] theta_M[k-2]",
+               "acc_s1": "[rad/s^2] DF2T state 1 of the acceleration filter",
+               "acc_s2": "[rad/s^2] DF2T state 2 of the acceleration filter",
+               "q_out": "[N m] Q output, used at the next sample"}
+#: one sample of measurements, in order (the fields of ``rsea_measurement_t`` the law reads)
+MEASUREMENT_NAMES = ("motor_angle_rad", "spring_deflection_rad", "desired_torque_Nm")
+#: the law's scalar parameters, in order; the acceleration biquad (5) and the Q sections
+#: (5 per section, section by section) follow in :func:`law_function`'s ``p``
+PARAM_NAMES = ("tau_o_gain_Nm_per_rad", "feedforward_gain", "kp", "i_b0", "i_b1", "d_a", "d_b",
+               "inertia_comp_kg_m2", "inv_ts2_per_s2", "torque_limit_Nm")
+#: the outputs after the next state
+OUTPUT_NAMES = ("u", "tau_o", "r")
+#: a section that makes Q(z) = 0 (no Q loop: q stays 0, r = tau_D exactly)
+NO_Q = ((0.0, 0.0, 0.0, 0.0, 0.0),)
+
+
+def state_names(n_sections: int) -> tuple[str, ...]:
+    """The whole law's state: the PID piece's, then Q's output and its DF2T states."""
+    return PID_STATE_NAMES + q_state_names(n_sections)
+
+
+def q_state_names(n_sections: int) -> tuple[str, ...]:
+    """The Q piece's state: ``q_out``, then two DF2T states per section."""
+    return ("q_out",) + tuple(f"q_s{i}_{j}" for i in range(n_sections) for j in (1, 2))
+
+
+def initial_state(n_sections: int) -> list[float]:
+    """The state before the first sample (``rsea_controller_init``): all zero."""
+    return [0.0] * len(state_names(n_sections))
+
+
+def _select(c, a, b):
+    return ca.if_else(c, a, b)
+
+
+def _biquad(c, s1, s2, x):
+    """One DF2T biquad ``c = (b0, b1, b2, a1, a2)``: output and next states."""
+    y = c[0] * x + s1
+    return y, c[1] * x - c[3] * y + s2, c[2] * x - c[4] * y
+
+
+@functools.lru_cache(maxsize=None)
+def pid_function() -> ca.Function:
+    """Everything but Q: ``(x[8], m[3], q[1], p[10], a[5]) -> (x_next[8], u, tau_o, r)``.
+
+    >>> f = pid_function()
+    >>> f.name(), [f.size1_in(i) for i in range(5)]
+    ('rsea_torque_law', [8, 3, 1, 10, 5])
+    """
+    x = ca.SX.sym("x", len(PID_STATE_NAMES))
+    m = ca.SX.sym("m", len(MEASUREMENT_NAMES))
+    q = ca.SX.sym("q", 1)
+    p = ca.SX.sym("p", len(PARAM_NAMES))
+    a = ca.SX.sym("a", 5)
+    started, integ, deriv, err_prev, th_m1, th_m2, f1, f2 = (x[i] for i in range(8))
+    th, defl, tau_d = m[0], m[1], m[2]
+    tau_o_gain, ff, kp, i_b0, i_b1, d_a, d_b, comp, inv_ts2, lim = (p[i] for i in range(10))
+    tau_o = tau_o_gain * defl
+    r = tau_d - q[0]
+    e = r - tau_o
+    first = started < 0.5
+    err_prev = _select(first, e, err_prev)
+    th_m1 = _select(first, th, th_m1)
+    th_m2 = _select(first, th, th_m2)
+    integ_new = integ + i_b0 * e + i_b1 * err_prev
+    deriv = d_a * deriv + d_b * (e - err_prev)
+    acc, f1, f2 = _biquad(a, f1, f2, ((th - th_m1) - (th_m1 - th_m2)) * inv_ts2)
+    u_lin = ff * r + kp * e + deriv + comp * acc
+    u_new = u_lin + integ_new
+    windup = ca.logic_or(ca.logic_and(u_new > lim, e > 0), ca.logic_and(u_new < -lim, e < 0))
+    integ = _select(windup, integ, integ_new)
+    u = u_lin + integ
+    u = _select(u > lim, lim, _select(u < -lim, -lim, u))
+    x_next = ca.vertcat(1.0, integ, deriv, e, th, th_m1, f1, f2)
+    return ca.Function("rsea_torque_law", [x, m, q, p, a], [x_next, u, tau_o, r],
+                       ["x", "m", "q", "p", "a"], ["x_next", *OUTPUT_NAMES])
+
+
+@functools.lru_cache(maxsize=None)
+def q_function(n_sections: int) -> ca.Function:
+    """The Q cascade: ``(xq[1 + 2 n], v[2] = (tau_o, tau_d), c[5 n]) -> xq_next``.
+
+    ``xq = (q_out, s1, s2 of section 0, ...)``; the input of Q is
+    ``(tau_o - tau_d) + q_out`` (= tau_O - r), its output the next ``q_out``.
+
+    >>> f = q_function(1)
+    >>> f.name(), [f.size1_in(i) for i in range(3)]
+    ('rsea_torque_q', [3, 2, 5])
+    """
+    n = _sections(n_sections)
+    xq = ca.SX.sym("xq", 1 + 2 * n)
+    v = ca.SX.sym("v", 2)
+    c = ca.SX.sym("c", 5 * n)
+    y = (v[0] - v[1]) + xq[0]
+    nxt = []
+    for i in range(n):
+        y, s1, s2 = _biquad(c[5 * i:5 * i + 5], xq[1 + 2 * i], xq[2 + 2 * i], y)
+        nxt += [s1, s2]
+    return ca.Function("rsea_torque_q", [xq, v, c], [ca.vertcat(y, *nxt)], ["xq", "v", "c"],
+                       ["xq_next"])
+
+
+def _sections(n_sections) -> int:
+    if isinstance(n_sections, bool) or not isinstance(n_sections, int) or n_sections < 1:
+        raise ValueError(f"Q sections: found {n_sections!r}, expected an integer >= 1 "
+                         f"(no Q loop: one section of zeros, {NO_Q[0]})")
+    return n_sections
+
+
+@functools.lru_cache(maxsize=None)
+def law_function(n_sections: int) -> ca.Function:
+    """The whole law, ``(x, m, p) -> (x_next, u, tau_o, r)`` (module docstring).
+
+    ``x`` in the order of :func:`state_names`, ``m`` of :data:`MEASUREMENT_NAMES`, ``p`` the
+    :data:`PARAM_NAMES`, then the acceleration biquad, then the Q sections.
+
+    >>> f = law_function(1)
+    >>> f.name(), f.size1_in(0), f.size1_in(1), f.size1_in(2)
+    ('rsea_torque_loop', 11, 3, 20)
+    """
+    n = _sections(n_sections)
+    n_pid, n_p = len(PID_STATE_NAMES), len(PARAM_NAMES)
+    x = ca.SX.sym("x", n_pid + 1 + 2 * n)
+    m = ca.SX.sym("m", len(MEASUREMENT_NAMES))
+    p = ca.SX.sym("p", n_p + 5 + 5 * n)
+    xq = x[n_pid:]
+    x_pid, u, tau_o, r = pid_function()(x[:n_pid], m, xq[0], p[:n_p], p[n_p:n_p + 5])
+    xq_next = q_function(n)(xq, ca.vertcat(tau_o, m[2]), p[n_p + 5:])
+    return ca.Function("rsea_torque_loop", [x, m, p], [ca.vertcat(x_pid, xq_next), u, tau_o, r],
+                       ["x", "m", "p"], ["x_next", *OUTPUT_NAMES])
+
+
+def scalar_parameters(d) -> dict[str, float]:
+    """The scalar parameters of a :class:`~rsea_design.controller.ControllerDesign`, by name
+    (:data:`PARAM_NAMES`; the export writes each as the gains header's macro)."""
+    ts = d.sample_time_s
+    values = (d.n_spur * d.spring_k_Nm_per_rad, 1.0 / (d.n_spur * d.n_worm), d.pid_kp,
+              d.pid_i_b0, d.pid_i_b1, d.pid_d_a, d.pid_d_b,
+              d.inertia_compensation * d.extended_inertia_kg_m2, 1.0 / (ts * ts),
+              d.torque_limit_Nm)
+    return dict(zip(PARAM_NAMES, (float(v) for v in values)))
+
+
+def design_parameters(d) -> list[float]:
+    """The whole parameter vector ``p`` of :func:`law_function` for a design: the scalars,
+    the acceleration biquad ``accel_sos``, the sections ``q_sos`` (:data:`NO_Q` when empty)."""
+    sos = d.q_sos or NO_Q
+    if len(d.accel_sos) != 5 or any(len(s) != 5 for s in sos):
+        raise ValueError(f"accel_sos / q_sos: found {len(d.accel_sos)} / "
+                         f"{[len(s) for s in sos]} numbers, expected 5 per biquad")
+    return [*scalar_parameters(d).values(), *(float(c) for c in d.accel_sos),
+            *(float(c) for s in sos for c in s)]
+
+
+def n_sections(d) -> int:
+    """Sections of the design's Q cascade as the law runs it (no Q: the one zero section)."""
+    return len(d.q_sos) or len(NO_Q)
