@@ -1,44 +1,31 @@
 """Closed- and open-loop simulation on the virtual rig, one compiled sample step + ``mapaccum``.
 
-The cRSEA torque loop of [TMECH12] eq. (11) as the bench's firmware runs it,
-at sample time T (index k, all signals sampled at t_k = k T):
+The cRSEA torque loop of [TMECH12] eq. (11) as the bench's firmware runs it, at sample time T
+(index k, all signals sampled at t_k = k T). One sample is three blocks:
 
-Measurement (``q_M``, ``q_S``: encoder quantizers; n: seeded noise)::
+Sensors (``q_M``, ``q_S``: encoder quantizers; n: seeded noise)::
 
-    thM[k] = q_M(theta_M(t_k) + n_a[k])            motor encoder
-    thS[k] = q_S(theta_S(t_k) + n_s[k])            spur-gear encoder (theta_S = N_S theta_H)
-    tauO[k] = N_S k_s (thM[k]/N_W - thS[k]) + n_t[k]
+    thM[k]   = q_M(theta_M(t_k) + n_a[k])            motor encoder
+    thS[k]   = q_S(theta_S(t_k) + n_s[k])            spur-gear encoder (theta_S = N_S theta_H)
+    delta[k] = (thM[k]/N_W - thS[k]) + n_t[k]/(N_S k_s)   spring deflection (n_t: the rig's
+                                                     torque-reading noise, in N m)
 
-Outer Q loop (optional, ``q = (num_z, den_z)``, descending powers of z, one-sample delay)::
+The controller: the firmware's law, :func:`rsea_design.controller.torque_law.law_function`
+(the Function the export code-generates), on (thM, delta, tau_D) with the parameters of
+:func:`firmware_design`: the PID of ``pid`` discretized as the synthesis does it (backward-Euler
+integrator, the rig's first-order derivative filter a_D = exp(-w_d T)), the rig's acceleration
+biquad F(z) (Tustin of w_a^2/(s^2 + 2 z_a w_a s + w_a^2)), the inertia term ie_scale I_E, the
+feed-forward 1/(N_S N_W), the rig's torque limit, and Q(z) as the firmware's second-order
+sections (:func:`rsea_design.synthesis.discretize.to_sos` of ``q``; no ``q``: the law's zero
+section, r = tau_D). Its first sample starts its history from the first measurement
+(e[-1] = e[0], thM[-1] = thM[-2] = thM[0]), as the firmware does.
 
-    y[k] = Q(z) v[k-1],   r[k] = tauD[k] - y[k],   v[k] = tauO[k] - r[k]
-    (no Q: r[k] = tauD[k])
+Plant: the command reaches the motor ``delay_samples`` samples later, is held (ZOH) for T,
+passes the current-loop lag and drives the stick-slip plant integrated at T / plant_substeps
+(:func:`rsea_design.bench.rig.plant_sample`).
 
-PID (backward differences; first-order derivative filter, alpha_d = exp(-w_d T))::
-
-    e[k] = r[k] - tauO[k]
-    d[k] = alpha_d d[k-1] + (1 - alpha_d) (e[k] - e[k-1]) / T
-    i[k] = i[k-1] + T e[k]            (not updated when the unclipped output is
-                                       beyond the limit and e[k] drives it further)
-
-Inertia cancellation (double difference of the motor encoder through the
-biquad F(z) = Tustin of w_a^2/(s^2 + 2 z_a w_a s + w_a^2), Direct Form II
-transposed)::
-
-    a_raw[k] = (thM[k] - 2 thM[k-1] + thM[k-2]) / T^2,     a[k] = F(z) a_raw[k]
-
-Output, clipped at the torque limit::
-
-    u[k] = ie_scale I_E a[k] + r[k]/(N_S N_W) + K_P e[k] + K_D d[k] + K_I i[k]
-    tau_m[k] = clip(u[k], -tau_max, tau_max)
-
-The command reaches the motor ``delay_samples`` samples later, is held (ZOH)
-for T, passes the current-loop lag and drives the stick-slip plant integrated
-at T / plant_substeps (:func:`rsea_design.bench.rig.plant_sample`).
-
-Initial conditions: plant at rest with the spring relaxed (theta_M = N_W
-theta_S[0]); e[-1] = d[-1] = i[-1] = 0; thM[-1] = thM[-2] = N_W theta_S[0];
-accel filter, Q filter and v[-1] at 0; delay line and current at 0.
+Initial conditions: plant at rest with the spring relaxed (theta_M = N_W theta_S[0]); the
+controller as after ``rsea_controller_init``; delay line and current at 0.
 
 The record is run in chunks of :data:`CHUNK` samples, each one ``mapaccum``
 call of the compiled step; the step functions are cached by the full content of
@@ -53,9 +40,12 @@ import math
 import casadi as ca
 import numpy as np
 
+from ..controller import torque_law
+from ..controller.design import ControllerDesign
 from ..errors import ConfigError, SimulationError
 from ..io import Log
 from ..models import crsea as _crsea
+from ..synthesis.discretize import to_sos
 from .rig import RigSpec, delay_line, noise, plant_params, plant_sample, quantizer
 
 
@@ -75,19 +65,6 @@ def accel_filter_coefficients(rig: RigSpec) -> tuple[np.ndarray, np.ndarray]:
     a = np.array([K * K + 2 * za * wa * K + wa * wa, 2 * wa * wa - 2 * K * K, K * K - 2 * za * wa * K + wa * wa])
     b = wa * wa * np.array([1.0, 2.0, 1.0])
     return b / a[0], a / a[0]
-
-
-def _df2t(b, a, x, s):
-    """Direct Form II transposed step: output and next states (a[0] == 1)."""
-    n = len(a) - 1
-    y = b[0] * x + (s[0] if n else 0)
-    nxt = []
-    for j in range(n):
-        v = b[j + 1] * x - a[j + 1] * y
-        if j + 1 < n:
-            v = v + s[j + 1]
-        nxt.append(v)
-    return y, nxt
 
 
 def _normalize_q(q):
@@ -137,22 +114,59 @@ def _key(*parts) -> str:
     return json.dumps([to_jsonable(p) for p in parts], sort_keys=True)
 
 
+def firmware_design(params, rig: RigSpec, pid, q=None, ie_scale: float = 1.0) -> ControllerDesign:
+    """The bench firmware's torque controller as a typed
+    :class:`~rsea_design.controller.ControllerDesign` (module docstring).
+
+    ``pid`` = (KP, KI, KD); ``q`` = (num_z, den_z) at the rig's sample time or None.
+
+    >>> from rsea_design.bench.rig import default_rig
+    >>> from rsea_design.params import load_params
+    >>> d = firmware_design(load_params("kong2012_crsea"), default_rig("crsea"), (5.0, 50.0, 0.1))
+    >>> d.q_sos, round(d.pid_d_a, 6)            # no Q loop; a_D = exp(-3000 rad/s * 0.25 ms)
+    ((), 0.472367)
+    """
+    kp, ki, kd = (float(g) for g in pid)
+    qn = _normalize_q(q)
+    T = rig.sample_time_s
+    ad = math.exp(-rig.derivative_filter_cutoff_rad_s * T)
+    b, a = accel_filter_coefficients(rig)
+    return ControllerDesign(
+        controller="torque_loop", toolkit_version="", study_name="", config_hash="",
+        actuator=params.name, sample_time_s=T, n_spur=params.n_spur, n_worm=params.n_worm,
+        spring_k_Nm_per_rad=params.spring_k_Nm_per_rad,
+        extended_inertia_kg_m2=params.extended_inertia_kg_m2, friction_a1_Nm=0.0,
+        friction_a2_Nm=0.0, friction_a3_Nm_s_per_rad=0.0, torque_limit_Nm=rig.torque_limit_Nm,
+        has_torque_loop=True, pid_kp=kp, pid_ki_per_s=ki, pid_kd_s=kd, pid_i_b0=ki * T,
+        pid_i_b1=0.0, pid_d_a=ad, pid_d_b=kd * (1 - ad) / T,
+        pid_method=f"backward Euler, derivative filter {rig.derivative_filter_cutoff_rad_s:g} rad/s",
+        inertia_compensation=float(ie_scale),
+        accel_sos=(float(b[0]), float(b[1]), float(b[2]), float(a[1]), float(a[2])),
+        q_num=() if qn is None else tuple(qn[0].tolist()),
+        q_den=() if qn is None else tuple(qn[1].tolist()),
+        q_sos=() if qn is None else tuple(tuple(sec) for sec in to_sos(*qn)))
+
+
 def torque_loop_step(params, rig: RigSpec, pid, q=None, mu=None, ie_scale: float = 1.0) -> ca.Function:
     """The compiled sample step of the cRSEA torque loop (module docstring equations).
 
     ``F(s, w) -> (s_next, y)`` with inputs ``w = (tauD, theta_S, n_a, n_s, n_t)`` and
-    outputs ``y = (tau_o measured, tau_m command, theta_m measured, r)``. Cached by
+    outputs ``y = (tau_o measured, tau_m command, theta_m measured, r)``; the state is the
+    plant's (theta_M, omega_M), the motor current, the law's state
+    (:func:`~rsea_design.controller.torque_law.state_names`) and the delay line. Cached by
     the full content of its arguments.
     """
     qn = _normalize_q(q)
     qk = None if qn is None else (qn[0].tolist(), qn[1].tolist())
     key = _key("torque_loop", params, rig, [float(g) for g in pid], qk, mu, float(ie_scale))
-    return _cached(key, lambda: _torque_loop_step(params, rig, pid, qn, mu, ie_scale))
+    return _cached(key, lambda: _torque_loop_step(params, rig, pid, q, mu, ie_scale))
 
 
-def _torque_loop_step(params, rig: RigSpec, pid, qn, mu, ie_scale) -> ca.Function:
-    KP, KI, KD = (float(g) for g in pid)
-    T = rig.sample_time_s
+def _torque_loop_step(params, rig: RigSpec, pid, q, mu, ie_scale) -> ca.Function:
+    design = firmware_design(params, rig, pid, q, ie_scale)
+    n_sec = torque_law.n_sections(design)
+    law = torque_law.law_function(n_sec)
+    p_law = ca.DM(torque_law.design_parameters(design))
     p = plant_params(params, rig) if mu is None else _crsea.param_vector(
         params, mu=mu, motor_friction=(rig.motor_friction_a1_Nm, rig.motor_friction_a2_Nm,
                                        rig.motor_friction_a3_Nm_s_per_rad))
@@ -160,54 +174,24 @@ def _torque_loop_step(params, rig: RigSpec, pid, qn, mu, ie_scale) -> ca.Functio
     qm, qs = quantizer(rig.encoder_counts_per_rev), quantizer(rig.output_encoder_counts_per_rev)
     nd = int(rig.delay_samples)
     dl = delay_line(nd)
-    bq, aq = accel_filter_coefficients(rig)
-    nq = 0 if qn is None else len(qn[1]) - 1
     ns, nw = params.n_spur, params.n_worm
-    ks = params.spring_k_Nm_per_rad
-    ie = params.extended_inertia_kg_m2 * ie_scale
-    ad = math.exp(-rig.derivative_filter_cutoff_rad_s * T)
-    lim = rig.torque_limit_Nm
-    # state layout
-    names = ["x0", "x1", "i", "e1", "d1", "I1", "th1", "th2", "f1", "f2", "v1"]
-    n_fixed = len(names)
-    n_state = n_fixed + max(nd, 1) + nq
-    s = ca.SX.sym("s", n_state)
+    torque_to_defl = 1.0 / (ns * params.spring_k_Nm_per_rad)
+    nc = len(torque_law.state_names(n_sec))
+    s = ca.SX.sym("s", 3 + nc + max(nd, 1))
     w = ca.SX.sym("w", 5)
     tau_d, th_s, n_a, n_s, n_t = (w[j] for j in range(5))
-    x = s[0:2]
-    cur, e1, d1, I1, th1, th2, f1, f2, v1 = (s[j] for j in range(2, n_fixed))
-    buf = s[n_fixed:n_fixed + max(nd, 1)]
-    qst = s[n_fixed + max(nd, 1):]
-    # measurement
+    x, cur, xc, buf = s[0:2], s[2], s[3:3 + nc], s[3 + nc:]
+    # sensors
     thm = qm(x[0] + n_a)
     ths = qs(th_s + n_s)
-    tau_o = ns * ks * (thm / nw - ths) + n_t
-    # outer Q loop
-    if qn is None:
-        r = tau_d
-        qnext = []
-        v = tau_o - r
-    else:
-        yq, qnext = _df2t(qn[0], qn[1], v1, [qst[j] for j in range(nq)])
-        r = tau_d - yq
-        v = tau_o - r
-    # PID
-    e = r - tau_o
-    d = ad * d1 + (1 - ad) * (e - e1) / T
-    I_try = I1 + T * e
-    a_raw = (thm - 2 * th1 + th2) / T**2
-    acc, fnext = _df2t(bq, aq, a_raw, [f1, f2])
-    base = ie * acc + r / (ns * nw) + KP * e + KD * d
-    u_try = base + KI * I_try
-    windup = ca.logic_or(ca.logic_and(u_try > lim, e > 0), ca.logic_and(u_try < -lim, e < 0))
-    I_new = ca.if_else(windup, I1, I_try)
-    u = base + KI * I_new
-    u_cl = ca.fmin(ca.fmax(u, -lim), lim)
-    u_app, buf_next = dl(buf, u_cl)
+    defl = (thm / nw - ths) + n_t * torque_to_defl
+    # the firmware's controller
+    xc_next, u, tau_o, r = law(xc, ca.vertcat(thm, defl, tau_d), p_law)
+    # delay line and plant
+    u_app, buf_next = dl(buf, u)
     x_next, cur_next = G(x, cur, u_app, th_s, p)
-    s_next = ca.vertcat(x_next, cur_next, e, d, I_new, thm, th1, fnext[0], fnext[1], v, buf_next,
-                        *qnext)
-    y = ca.vertcat(tau_o, u_cl, thm, r)
+    s_next = ca.vertcat(x_next, cur_next, xc_next, buf_next)
+    y = ca.vertcat(tau_o, u, thm, r)
     return ca.Function("torque_loop_step", [s, w], [s_next, y], ["s", "w"], ["s_next", "y"])
 
 
@@ -355,10 +339,9 @@ def simulate_torque_loop(params, rig: RigSpec | None = None, tau_d=None, theta_s
     step = torque_loop_step(params, rig, pid, q=q, mu=mu, ie_scale=ie_scale)
     nz = noise(rig, n, seed)
     W = np.vstack([tau_d, th_s, nz["angle"], nz["angle_out"], nz["torque"]])
-    s0 = _initial_state(step)
+    s0 = _initial_state(step)      # the law's initial state is all zero (rsea_controller_init)
     # start at rest at the torque-free position of the spring for theta_s[0]
     s0[0] = th_s[0] * params.n_worm
-    s0[6] = s0[7] = s0[0]      # encoder history: no acceleration spike at the first sample
     _, Y = run_steps(step, s0, W)
     t = np.arange(n) * rig.sample_time_s
     cols = {"t": t, "tau_d": tau_d, "tau_o": Y[0], "tau_m": Y[1], "theta_m": Y[2],

@@ -65,8 +65,9 @@ def test_step_equals_the_smc_stage_loop(sign_width):
 
 def test_torque_loop_step_equals_the_bench_firmware():
     """The exported torque loop is the bench's firmware law (rsea_design.bench.sim): fed the
-    bench's measured motor angle and output torque, the reference step gives the bench's
-    motor torque command, to rounding (K_P = 2, poles -10, -10 rad/s; paper Q at 1 ms)."""
+    bench's measured motor angle and spring deflection, the reference step gives the bench's
+    motor torque command, to rounding (K_P = 2, poles -10, -10 rad/s; paper Q at 1 ms, run as
+    the design's second-order sections by both)."""
     from rsea_design.params import load_params
 
     from .conftest import synthesis_results
@@ -91,9 +92,7 @@ def test_torque_loop_step_equals_the_bench_firmware():
     u = run_reference(d, tr)
     assert np.ptp(log["tau_m"]) > 0.1
     err = np.abs(u - log["tau_m"])
-    # the first sample differs on purpose: the exported step starts with e[-1] = e[0] (no
-    # derivative kick), the bench with e[-1] = 0; that start-up difference decays (the
-    # derivative filter pole exp(-300 T) = 0.74, the loop's slowest poles |z| = 0.99) and
-    # after 1 s the two laws agree to rounding
-    assert err[0] > 1e-3
-    assert np.max(err[1000:]) < 1e-9 * max(1.0, np.ptp(log["tau_m"]))
+    # the bench runs the exported law's Function (controller/torque_law.py) from the firmware's
+    # initial state (e[-1] = e[0], no derivative kick): the same numbers from the first sample
+    # (measured 2.2e-16 N m: the test rebuilds the deflection as tau_O / (N_S k), one rounding)
+    assert np.max(err) <= 1e-12 * np.ptp(log["tau_m"]), (int(np.argmax(err)), float(np.max(err)))
