@@ -10,8 +10,9 @@ DESCRIPTION = """\
 Write the firmware files of a design: a C99 header with every constant (units in a
 comment on each, provenance, Q(z) as second-order sections for Direct Form II
 transposed, compile-time size checks) and, with --source, the reference controller
-step rsea_controller.c/.h (no allocation, no libm) that mirrors the Python
-reference in rsea_design/controller line by line.
+step rsea_controller.c/.h (no allocation, no libm) and beside it the law's C, generated
+by CasADi from the one definition of the law in rsea_design/controller (the Function the
+simulation runs and the Python reference evaluates).
 
 RESULTS is a study's results.json (or its folder), the TorqueController JSON of
 `rsea-design synthesize --out`, or the JSON that `rsea-design smc --json` prints.

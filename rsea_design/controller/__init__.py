@@ -1,7 +1,9 @@
-"""Python discrete reference of the firmware controller (what the exported C code mirrors).
+"""The firmware controller: each law written once as a CasADi Function, and its Python reference.
 
 - :class:`ControllerDesign`: every number of the controller, in SI units;
-- :func:`controller_init`, :func:`controller_step`: the step, line by line as in C;
+- :mod:`.torque_law` (PID + Q(z) [TMECH12]) and :mod:`.smc_law` (gait-phase sliding mode
+  [JMD11]): the laws, simulated, evaluated and code-generated to C from the same Function;
+- :func:`controller_init`, :func:`controller_step`: the step, those Functions sample by sample;
 - :class:`Trajectory`, :func:`run_reference`: a run over sampled measurements.
 """
 

@@ -1,7 +1,7 @@
 """The complete discrete controller that firmware runs: every number, in SI units.
 
 :class:`ControllerDesign` gathers what the export writes into the C header and
-what the reference step (:mod:`.torque_loop`, :mod:`.smc_step`) executes: the
+what the laws (:mod:`.torque_law`, :mod:`.smc_law`) run with: the
 actuator constants, the discrete PID and Q(z) of the torque loop [TMECH12], the
 gait-phase sliding-mode layer [JMD11], the torque limit and the provenance.
 It holds no computation of a design: the synthesis and SMC stages make the
@@ -34,7 +34,7 @@ speed biases S by the filter lag times the motor acceleration).
 
 The Coulomb sign in f_hat is ``tanh(w / smc_sign_width_rad_s)`` when the width is
 positive (as the SMC stage runs it), evaluated by the rational approximation of
-:func:`rsea_design.controller.step.tanh_approx` (no libm), else ``sgn(w)``.
+:func:`rsea_design.controller.smc_law.tanh_rational` (no libm), else ``sgn(w)``.
 
 The torque loop is verified (:func:`rsea_design.export.check_design`) on the
 plant with worm friction ``plant_worm_mu`` (amplification A(phi, mu) of

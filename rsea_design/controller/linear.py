@@ -4,7 +4,7 @@ One implementation, used by the export's stability check
 (:func:`rsea_design.export.discrete_closed_loop`) and by the analysis
 (:func:`rsea_design.analysis.discrete_loop`, with the bench's current lag, delay
 and viscous friction). The controller is the difference equations of
-:func:`rsea_design.controller.step.torque_loop_step` without saturation; the
+:func:`rsea_design.controller.torque_law.law_function` without saturation; the
 plant, knee fixed, zero-order hold at the sample time T::
 
     theta_M = z^-nd P_zoh(z) u      P(s) = 1 / ((J s^2 + a3 s + k/(N_W A)) (tau_c s + 1))
