@@ -5,7 +5,7 @@ from __future__ import annotations
 import subprocess
 from pathlib import Path
 
-from rsea_design.export import load_design, render_files
+from rsea_design.export import lawgen, load_design, render_files
 from rsea_design.export.verify import FLOAT_FLAGS, STRICT_FLAGS
 
 #: the firmware example of the export guide (docs/guide/export.md), read from the page itself
@@ -44,8 +44,15 @@ def test_readme_example_compiles_and_runs(tmp_path, gcc, torque_results):
         (tmp_path / name).write_text(text)
     (tmp_path / "app.c").write_text(STUBS + EXAMPLE + MAIN)
     flags = [*STRICT_FLAGS, *FLOAT_FLAGS]
-    proc = subprocess.run([gcc, *flags, "app.c", "rsea_controller.c", "-o", "app"], cwd=tmp_path,
-                          capture_output=True, text=True)
+    # the law's generated units with their documented extra flag (the guide says so)
+    objs = []
+    for src in ("rsea_torque_law.c", "rsea_torque_q.c"):
+        proc = subprocess.run([gcc, *flags, *lawgen.GENERATED_FLAGS, "-c", src], cwd=tmp_path,
+                              capture_output=True, text=True)
+        assert proc.returncode == 0, proc.stderr
+        objs.append(src[:-2] + ".o")
+    proc = subprocess.run([gcc, *flags, "app.c", "rsea_controller.c", *objs, "-o", "app"],
+                          cwd=tmp_path, capture_output=True, text=True)
     assert proc.returncode == 0, proc.stderr
     out = subprocess.run([str(tmp_path / "app")], capture_output=True, text=True, check=True)
     u = float(out.stdout)
