@@ -28,6 +28,17 @@ def _directory() -> str:
     return d + "/"
 
 
+#: gcc flags that change no floating-point result: each operation of the generated C stays the
+#: IEEE operation CasADi wrote, in its order. ``-fno-semantic-interposition``: CasADi's helpers
+#: (``casadi_sign``, ``casadi_fabs``, ``casadi_copy``) have external linkage in the generated
+#: unit, so in a ``-fPIC`` shared object gcc otherwise calls them through the PLT and spills
+#: every xmm register around each call (about 70 calls a sample in the SMC walking step); with
+#: it they are inlined (the walking trial 1.3x faster, bit-identical). ``-ffp-contract=off``:
+#: no fused multiply-add, so a machine whose baseline has FMA (aarch64) computes the same
+#: bits as x86-64, which has none without ``-march``.
+EXACT_FLAGS = ("-fno-semantic-interposition", "-ffp-contract=off")
+
+
 def options(flags=("-O2",)) -> dict:
     """Function options that JIT-compile with ``flags``, the files in a private temporary folder.
 

@@ -215,6 +215,12 @@ def initial_state(theta_h0: float, tau_d0: float, k: float, delay_samples: int =
     return x
 
 
+#: the C compiler's flags of the JIT-compiled trial: ``-O3`` and flags that change no result
+#: (:data:`rsea_design.jit.EXACT_FLAGS`); the trial's outputs are bit-identical to ``-O2``'s
+#: (``tests/smc/test_control.py``), measured 1.3x faster (``benchmarks/bench_smc.py``)
+JIT_FLAGS = ("-O3", *_jit.EXACT_FLAGS)
+
+
 def jit_available() -> bool:
     """True when a C compiler is on the PATH for CasADi's ``shell`` JIT."""
     return _jit.available()
@@ -241,14 +247,17 @@ class TrialRunner:
     chunk : int
         Candidates per ``map`` call.
     jit : bool
-        Compile the trial to C (CasADi ``shell`` JIT, ``-O2``) when possible.
+        Compile the trial to C (CasADi ``shell`` JIT, :data:`JIT_FLAGS`) when possible.
     fast_math : bool
-        Add ``-ffast-math`` (about 3x faster here; floating-point reassociation can move a
+        Add ``-ffast-math`` (about 1.5x faster here; floating-point reassociation can move a
         value across an encoder count and so change a trajectory, hence off by default).
+    flags : sequence of str, optional
+        The compiler's flags instead of :data:`JIT_FLAGS` (``fast_math`` still appends).
     """
 
     def __init__(self, setup: LoopSetup, inputs: np.ndarray, x0: np.ndarray, law: str = "sat",
-                 threads: int = 2, chunk: int = 16, jit: bool = True, fast_math: bool = False):
+                 threads: int = 2, chunk: int = 16, jit: bool = True, fast_math: bool = False,
+                 flags=None):
         self.setup, self.law = setup, law
         inputs = np.asarray(inputs, dtype=float)
         if inputs.shape[0] != len(INPUT_NAMES):
@@ -264,7 +273,7 @@ class TrialRunner:
         w = ca.MX.sym("w", len(INPUT_NAMES), self.n_samples)
         p = ca.MX.sym("p", 3)
         _, ys = acc(x, w, ca.repmat(p, 1, self.n_samples))
-        flags = ["-O2", "-ffast-math"] if fast_math else ["-O2"]
+        flags = [*(JIT_FLAGS if flags is None else flags), *(["-ffast-math"] if fast_math else [])]
         opts = _jit.options(flags) if self.jit else {}
         self.trial = ca.Function(f"trial_{law}", [x, w, p], [ys], ["x0", "w", "p"], ["y"], opts)
         self._maps: dict[int, ca.Function] = {}
@@ -307,7 +316,7 @@ class TrialRunner:
             # one map size only (the last chunk padded), so the map is built once
             pad = blk if m == 1 else np.vstack([blk, np.repeat(blk[-1:], self.chunk - m, axis=0)])
             out.append(self._call(f, pad)[:m])
-        y = np.concatenate(out, axis=0)
+        y = out[0] if len(out) == 1 else np.concatenate(out, axis=0)
         if not np.all(np.isfinite(y)):
             from ..errors import SimulationError
 

@@ -9,7 +9,7 @@ from rsea_design.smc import control
 from rsea_design.smc.config import SmcConfig
 from rsea_design.smc.design import prepare
 from rsea_design.smc.metrics import highpass
-from rsea_design.smc.simulate import LoopSetup, TrialRunner
+from rsea_design.smc.simulate import LoopSetup, TrialRunner, jit_available
 
 ROOT = Path(__file__).resolve().parents[2]
 YOUNG = str(ROOT / "data/real/gait/gaitprint/healthy_young.csv")
@@ -121,6 +121,27 @@ def test_jit_and_vm_agree():
     jt = TrialRunner(prep.setup, prep.inputs, prep.x0, "sat", threads=2, jit=True)
     layers = np.array([[0.3, 1.0, 0.05], [1.0, 0.5, 0.15]])
     np.testing.assert_allclose(jt.run(layers), vm.run(layers), rtol=0, atol=1e-9)
+
+
+def test_compile_flags_change_no_bit():
+    # JIT_FLAGS (-O3 and jit.EXACT_FLAGS) only let gcc inline CasADi's helpers and forbid
+    # FMA contraction: the compiled trial's outputs are the CasADi VM's (which evaluates the
+    # same operations in order) to the last bit, on rigs with every block active (delay 2,
+    # static friction above Coulomb; gearhead backlash), serial and in the threaded map
+    from rsea_design.smc.simulate import JIT_FLAGS
+
+    if not jit_available():
+        pytest.skip("no C compiler for CasADi's JIT: nothing is compiled")
+    layers = np.array([[0.3, 1.0, 0.05], [1.0, 0.5, 0.15]])
+    for law, rig in (("sat", {"delay_samples": 2, "static_friction_ratio": 1.3}),
+                     ("sgn", {"backlash_rad": 0.0088, "output_inertia_kg_m2": 2e-4})):
+        prep = _prep(duration=3.0, **rig)
+        vm = TrialRunner(prep.setup, prep.inputs, prep.x0, law, threads=1, jit=False)
+        jt = TrialRunner(prep.setup, prep.inputs, prep.x0, law, threads=2, chunk=2,
+                         flags=JIT_FLAGS)
+        assert jt.jit
+        np.testing.assert_array_equal(jt.run(layers), vm.run(layers))
+        np.testing.assert_array_equal(jt.run(layers[1]), vm.run(layers[1]))
 
 
 def test_highpass_definition():
