@@ -1,10 +1,13 @@
 """Speed of the SMC walking simulation and layer optimization (prints a table).
 
 1. one 60 s walking trial at 1 kHz, plant at 10 kHz (the GaitPrint walk's strides repeated),
-   compiled with CasADi (``mapaccum``; JIT to C and the CasADi VM), against the same loop as
-   a plain per-sample Python loop (the independent oracle of ``tests/smc/oracle.py``); the
-   line ``walking trial:`` gives the compiled trial's real-time factor and its ratio to it
-   (issue 15's targets: >= 2,500x real time, >= 100x the Python loop);
+   compiled with CasADi (``mapaccum``; JIT to C with the trial's flags
+   ``rsea_design.smc.simulate.JIT_FLAGS``, with plain ``-O2`` as before them, with
+   ``-ffast-math``, and the CasADi VM), against the same loop as a plain per-sample Python
+   loop (the independent oracle of ``tests/smc/oracle.py``); the line ``walking trial:``
+   gives the compiled trial's real-time factor and its ratio to it (issue 15's targets:
+   >= 2,500x real time, >= 100x the Python loop; the second is out of reach for one serial
+   trial, see ``docs/guide/smc.md``, "Speed");
 2. one ``map`` of >= 200 candidate layers over the study's walk;
 3. the whole optimization of ``studies/bae2011_rsea_smc.yaml`` (grid, refinement, dense
    verification grid, sgn run).
@@ -16,6 +19,7 @@ shared machine are pessimistic.
 from __future__ import annotations
 
 import importlib.util
+import os
 import sys
 import time
 from pathlib import Path
@@ -26,7 +30,7 @@ from rsea_design.smc import design_smc, load_smc_config, prepare
 from rsea_design.smc import gait as gaitmod
 from rsea_design.smc.config import resolve_path
 from rsea_design.smc.metrics import trial_metrics
-from rsea_design.smc.simulate import TrialRunner, build_step
+from rsea_design.smc.simulate import JIT_FLAGS, TrialRunner, build_step
 
 ROOT = Path(__file__).resolve().parents[1]
 STUDY = ROOT / "studies/bae2011_rsea_smc.yaml"
@@ -41,6 +45,7 @@ def _oracle():
 
 
 def _timed(fn, *args, repeat=3):
+    """Best wall time of ``repeat`` calls (the machine is shared) and the last output."""
     best = np.inf
     out = None
     for _ in range(repeat):
@@ -67,28 +72,37 @@ def main(trial_only: bool = False) -> None:
     sim_s = n * prep.setup.sample_time_s
     layer = np.array([[0.5, 1.5, 0.1]])
     t_fast = None
-    for jit, fast in ((True, False), (True, True), (False, False)):
+    exact = " ".join(JIT_FLAGS)
+    for jit, flags, fast in ((True, None, False), (True, ("-O2",), False), (True, None, True),
+                             (False, None, False)):
         t0 = time.perf_counter()
-        r = TrialRunner(prep.setup, prep.inputs, prep.x0, "sat", threads=1, jit=jit, fast_math=fast)
+        r = TrialRunner(prep.setup, prep.inputs, prep.x0, "sat", threads=1, jit=jit,
+                        fast_math=fast, flags=flags)
         build = time.perf_counter() - t0
-        dt, y = _timed(r.run, layer, repeat=5)
-        name = "JIT C -O2 -ffast-math" if fast else ("JIT C -O2" if jit else "CasADi VM")
-        if jit and not fast:
+        dt, y = _timed(r.run, layer, repeat=7)
+        name = ("CasADi VM" if not jit else f"JIT C {' '.join(flags)}" if flags
+                else f"JIT C JIT_FLAGS{' -ffast-math' if fast else ''}")
+        if jit and flags is None and not fast:
             t_jit, y_jit = dt, y
             note = f"build {build:.2f} s"
         else:
-            note = f"build {build:.2f} s, max |diff| to -O2 {np.max(np.abs(y - y_jit)):.1e}"
+            note = f"build {build:.2f} s, max |diff| {np.max(np.abs(y - y_jit)):.1e}"
         if fast:
             t_fast = dt
+        if flags:
+            t_o2 = dt
         rows.append((f"60 s trial, {name} (mapaccum)", dt, sim_s / dt, note))
+    # the oracle on its first 5 s (best of 3, as the compiled rows take their best)
     n_py = int(5.0 / prep.setup.sample_time_s)
-    t0 = time.perf_counter()
-    yp = _oracle().loop_trial(prep.setup, prep.inputs[:, :n_py], prep.x0, layer[0])
-    t_py = (time.perf_counter() - t0) * n / n_py
+    oracle = _oracle()
+    t_py, yp = _timed(oracle.loop_trial, prep.setup, prep.inputs[:, :n_py], prep.x0, layer[0],
+                      repeat=3)
+    t_py *= n / n_py
     same = float(np.max(np.abs(yp - y_jit[0][:, :n_py])))
     rows.append(("60 s trial, plain Python loop (from 5 s)", t_py, sim_s / t_py,
                  f"max |diff| {same:.1e}"))
-    rows.append(("  ratio JIT -O2 / Python loop", t_py / t_jit, None, "x faster"))
+    rows.append(("  ratio JIT JIT_FLAGS / Python loop", t_py / t_jit, None, "x faster"))
+    rows.append(("  ratio JIT -O2 / Python loop", t_py / t_o2, None, "x faster"))
     rows.append(("  ratio JIT -ffast-math / Python loop", t_py / t_fast, None, "x faster"))
     # the naive way: the compiled step called from Python once per sample
     step = build_step(prep.setup, "sat")
@@ -99,9 +113,11 @@ def main(trial_only: bool = False) -> None:
         x, _ = step(x, prep.inputs[:, i], layer[0])
     t_step = (time.perf_counter() - t0) * n / n_st
     rows.append(("60 s trial, CasADi step called per sample (from 2 s)", t_step, sim_s / t_step, ""))
-    rows.append(("  ratio JIT -O2 / per-sample step calls", t_step / t_jit, None, "x faster"))
-    print(f"walking trial: {sim_s / t_jit:.0f}x real time (JIT C -O2, one thread), "
-          f"{t_py / t_jit:.0f}x the plain-Python loop")
+    rows.append(("  ratio JIT JIT_FLAGS / per-sample step calls", t_step / t_jit, None, "x faster"))
+    load = os.getloadavg()[0]
+    print(f"JIT_FLAGS: {exact}")
+    print(f"walking trial: {sim_s / t_jit:.0f}x real time (JIT C JIT_FLAGS, one thread), "
+          f"{t_py / t_jit:.0f}x the plain-Python loop (load {load:.1f} on {os.cpu_count()} cores)")
     if trial_only:
         _print(rows)
         return

@@ -31,6 +31,7 @@ plain-Python loop of the same plant and law lives in ``tests/smc/oracle.py``.
 from __future__ import annotations
 
 import dataclasses
+import functools
 
 import casadi as ca
 import numpy as np
@@ -221,6 +222,26 @@ def initial_state(theta_h0: float, tau_d0: float, k: float, delay_samples: int =
 JIT_FLAGS = ("-O3", *_jit.EXACT_FLAGS)
 
 
+@functools.lru_cache(maxsize=16)
+def trial_function(setup: LoopSetup, law: str, n_samples: int, flags=JIT_FLAGS) -> ca.Function:
+    """One whole trial ``(x0[nx], w[8 x N], p[3]) -> y[N x 5]`` (the outputs' time series as
+    columns, so that a candidate ``map`` stacks them as (n, 5, N) in C order).
+
+    The per-sample step (:func:`build_step`) is run over the walk with ``mapaccum``; the
+    Function is JIT-compiled with ``flags`` (``None``: the CasADi VM). Cached by set-up, law,
+    length and flags: a loop built again in the same process (another runner of the same
+    walk, the study's evaluation of its tuning walk) is not compiled again.
+    """
+    step = build_step(setup, law)
+    acc = step.mapaccum("trial", int(n_samples), [0], [0])
+    x = ca.MX.sym("x", n_states(setup))
+    w = ca.MX.sym("w", len(INPUT_NAMES), int(n_samples))
+    p = ca.MX.sym("p", 3)
+    _, ys = acc(x, w, ca.repmat(p, 1, int(n_samples)))
+    opts = _jit.options(list(flags)) if flags is not None else {}
+    return ca.Function(f"trial_{law}", [x, w, p], [ys.T], ["x0", "w", "p"], ["y"], opts)
+
+
 def jit_available() -> bool:
     """True when a C compiler is on the PATH for CasADi's ``shell`` JIT."""
     return _jit.available()
@@ -230,7 +251,8 @@ class TrialRunner:
     """Compiled walking trials for one set-up and one walk; call :meth:`run` with layers.
 
     The per-sample step is run over the walk with ``mapaccum``; the whole trial is one
-    CasADi Function (JIT-compiled to C when ``jit`` and a compiler is present), mapped over
+    CasADi Function (:func:`trial_function`, JIT-compiled to C when ``jit`` and a compiler is
+    present, compiled once per set-up, law, length and flags in a process), mapped over
     candidate layers in chunks with ``map(..., "thread")``.
 
     Parameters
@@ -262,24 +284,15 @@ class TrialRunner:
         inputs = np.asarray(inputs, dtype=float)
         if inputs.shape[0] != len(INPUT_NAMES):
             raise ValueError(f"inputs: {inputs.shape[0]} rows, expected {len(INPUT_NAMES)}")
-        self.inputs = ca.DM(inputs)
         self.n_samples = int(inputs.shape[1])
-        self.x0 = ca.DM(np.asarray(x0, dtype=float))
         self.threads, self.chunk = int(threads), int(chunk)
         self.jit = bool(jit) and jit_available()
-        step = build_step(setup, law)
-        acc = step.mapaccum("trial", self.n_samples, [0], [0])
-        x = ca.MX.sym("x", n_states(setup))
-        w = ca.MX.sym("w", len(INPUT_NAMES), self.n_samples)
-        p = ca.MX.sym("p", 3)
-        _, ys = acc(x, w, ca.repmat(p, 1, self.n_samples))
-        flags = [*(JIT_FLAGS if flags is None else flags), *(["-ffast-math"] if fast_math else [])]
-        opts = _jit.options(flags) if self.jit else {}
-        self.trial = ca.Function(f"trial_{law}", [x, w, p], [ys], ["x0", "w", "p"], ["y"], opts)
+        flags = (*(JIT_FLAGS if flags is None else flags), *(("-ffast-math",) if fast_math else ()))
+        self.trial = trial_function(setup, law, self.n_samples, flags if self.jit else None)
         self._maps: dict[int, ca.Function] = {}
         self._buffers: dict = {}
         self._x0 = np.ascontiguousarray(np.asarray(x0, dtype=float).ravel())
-        self._w = np.ascontiguousarray(inputs.T)            # 9 x N column-major
+        self._w = np.ascontiguousarray(inputs.T)            # 8 x N column-major
 
     def _mapped(self, n: int) -> ca.Function:
         if n not in self._maps:
@@ -288,19 +301,19 @@ class TrialRunner:
         return self._maps[n]
 
     def _call(self, f: ca.Function, layers: np.ndarray) -> np.ndarray:
-        """Evaluate f on numpy buffers (no DM conversion): outputs (n, 5, N)."""
+        """Evaluate f on numpy buffers (no DM conversion): outputs (n, 5, N), C-contiguous."""
         n = len(layers)
         if f not in self._buffers:
             self._buffers[f] = f.buffer()
         buf, run = self._buffers[f]
         p = np.ascontiguousarray(layers, dtype=float)          # 3 x n column-major
-        res = np.empty((n * self.n_samples, 5))               # 5 x (n N) column-major
+        res = np.empty((n, len(OUTPUT_NAMES), self.n_samples))  # N x (5 n) column-major
         buf.set_arg(0, memoryview(self._x0))
         buf.set_arg(1, memoryview(self._w))
         buf.set_arg(2, memoryview(p))
-        buf.set_res(0, memoryview(res))
+        buf.set_res(0, memoryview(res.reshape(-1)))
         run()
-        return res.reshape(n, self.n_samples, 5).transpose(0, 2, 1)
+        return res
 
     def run(self, layers) -> np.ndarray:
         """Outputs of every candidate: array (n_candidates, 5, N) in :data:`OUTPUT_NAMES` order.
