@@ -30,7 +30,7 @@ from rsea_design.smc import design_smc, load_smc_config, prepare
 from rsea_design.smc import gait as gaitmod
 from rsea_design.smc.config import resolve_path
 from rsea_design.smc.metrics import trial_metrics
-from rsea_design.smc.simulate import JIT_FLAGS, TrialRunner, build_step
+from rsea_design.smc.simulate import JIT_FLAGS, TrialRunner, build_step, trial_function
 
 ROOT = Path(__file__).resolve().parents[1]
 STUDY = ROOT / "studies/bae2011_rsea_smc.yaml"
@@ -55,6 +55,71 @@ def _timed(fn, *args, repeat=3):
     return best, out
 
 
+def _cpu_timed(fn, *args, repeat=3):
+    """Best CPU time of the calling thread over ``repeat`` calls, best wall time, last output.
+
+    A one-thread computation's CPU time does not count the time other processes hold the
+    core, so a short compiled run and a long Python loop are measured alike on a loaded
+    machine (their best wall times are not: the short one finds a quiet moment, the long
+    one rarely does).
+    """
+    cpu = wall = np.inf
+    out = None
+    for _ in range(repeat):
+        c0, t0 = time.thread_time(), time.perf_counter()
+        out = fn(*args)
+        cpu, wall = min(cpu, time.thread_time() - c0), min(wall, time.perf_counter() - t0)
+    return cpu, wall, out
+
+
+#: the plant's serial recurrence alone, as
+#: :func:`rsea_design.models.friction.stick_slip_velocity_step` writes it (the stick and zero-crossing selects, the law, the sensors and all I/O left out):
+#: per substep theta_M -> net -> (w + h (net - a2 sgn w) / I) / (1 + h a3 / I) -> theta_M,
+#: two dependent divisions; no compiled trial of this plant can beat this time
+_FLOOR_C = r"""
+#include <stdio.h>
+#include <time.h>
+static double sgn(double x) { return x < 0 ? -1.0 : x > 0 ? 1.0 : x; }
+int main(void) {
+  const double h = %(h)r, a1 = %(a1)r, a2 = %(a2)r, a3 = %(a3)r, inertia = %(inertia)r, k = %(k)r;
+  double th = 0.0, w = 0.1, th_h = 0.01, u = 1.6, best = 1e9;
+  for (int rep = 0; rep < 15; ++rep) {
+    struct timespec t0, t1;
+    clock_gettime(CLOCK_THREAD_CPUTIME_ID, &t0);
+    for (long i = 0; i < %(n)dL; ++i) {
+      double net = u + k * (th_h - th) - a1;
+      w = (w + h * (net - a2 * sgn(w)) / inertia) / (1 + h * a3 / inertia);
+      th = th + h * w;
+    }
+    clock_gettime(CLOCK_THREAD_CPUTIME_ID, &t1);
+    double dt = (t1.tv_sec - t0.tv_sec) + 1e-9 * (t1.tv_nsec - t0.tv_nsec);
+    if (dt < best) best = dt;
+  }
+  printf("%%.9f %%g\n", best, th + w);
+  return 0;
+}
+"""
+
+
+def _plant_floor(setup, n_samples: int) -> float | None:
+    """Best CPU time [s] of the plant recurrence alone over ``n_samples`` samples (gcc
+    ``JIT_FLAGS``), or None without a compiler."""
+    import shutil
+    import subprocess
+    import tempfile
+
+    if shutil.which("gcc") is None:
+        return None
+    a1, a2, a3, inertia, k = setup.plant
+    src = _FLOOR_C % dict(h=setup.sample_time_s / setup.substeps, a1=a1, a2=a2, a3=a3,
+                          inertia=inertia, k=k, n=n_samples * int(setup.substeps))
+    with tempfile.TemporaryDirectory() as d:
+        Path(d, "floor.c").write_text(src)
+        subprocess.run(["gcc", *JIT_FLAGS, "floor.c", "-o", "floor"], cwd=d, check=True)
+        out = subprocess.run([str(Path(d, "floor"))], capture_output=True, text=True, check=True)
+    return float(out.stdout.split()[0])
+
+
 def main(trial_only: bool = False) -> None:
     act, cfg = load_smc_config(STUDY)
     rows = []
@@ -71,53 +136,57 @@ def main(trial_only: bool = False) -> None:
     n = prep.inputs.shape[1]
     sim_s = n * prep.setup.sample_time_s
     layer = np.array([[0.5, 1.5, 0.1]])
-    t_fast = None
     exact = " ".join(JIT_FLAGS)
-    for jit, flags, fast in ((True, None, False), (True, ("-O2",), False), (True, None, True),
-                             (False, None, False)):
+    t = {}
+    o3 = ("-O3", *JIT_FLAGS[1:])
+    for key, jit, flags, fast in (("jit", True, None, False), ("-O2", True, ("-O2",), False),
+                                  ("-O3", True, o3, False), ("fast", True, None, True),
+                                  ("vm", False, None, False)):
         t0 = time.perf_counter()
         r = TrialRunner(prep.setup, prep.inputs, prep.x0, "sat", threads=1, jit=jit,
                         fast_math=fast, flags=flags)
         build = time.perf_counter() - t0
-        dt, y = _timed(r.run, layer, repeat=7)
-        name = ("CasADi VM" if not jit else f"JIT C {' '.join(flags)}" if flags
+        t[key], wall, y = _cpu_timed(r.run, layer, repeat=7 if jit else 3)
+        name = ("CasADi VM" if not jit else "JIT C -O3 + EXACT_FLAGS" if flags == o3
+                else f"JIT C {' '.join(flags)}" if flags
                 else f"JIT C JIT_FLAGS{' -ffast-math' if fast else ''}")
-        if jit and flags is None and not fast:
-            t_jit, y_jit = dt, y
-            note = f"build {build:.2f} s"
+        note = f"wall {wall:.3f} s, build {build:.2f} s"
+        if key == "jit":
+            y_jit = y
         else:
-            note = f"build {build:.2f} s, max |diff| {np.max(np.abs(y - y_jit)):.1e}"
-        if fast:
-            t_fast = dt
-        if flags:
-            t_o2 = dt
-        rows.append((f"60 s trial, {name} (mapaccum)", dt, sim_s / dt, note))
-    # the oracle on its first 5 s (best of 3, as the compiled rows take their best)
+            note += f", max |diff| {np.max(np.abs(y - y_jit)):.1e}"
+        rows.append((f"60 s trial, {name} (mapaccum)", t[key], sim_s / t[key], note))
+    # the oracle on its first 5 s, best of 3 as the compiled rows take their best
     n_py = int(5.0 / prep.setup.sample_time_s)
     oracle = _oracle()
-    t_py, yp = _timed(oracle.loop_trial, prep.setup, prep.inputs[:, :n_py], prep.x0, layer[0],
-                      repeat=3)
-    t_py *= n / n_py
+    t_py, wall, yp = _cpu_timed(oracle.loop_trial, prep.setup, prep.inputs[:, :n_py], prep.x0,
+                                layer[0], repeat=3)
+    t_py, wall = t_py * n / n_py, wall * n / n_py
     same = float(np.max(np.abs(yp - y_jit[0][:, :n_py])))
     rows.append(("60 s trial, plain Python loop (from 5 s)", t_py, sim_s / t_py,
-                 f"max |diff| {same:.1e}"))
-    rows.append(("  ratio JIT JIT_FLAGS / Python loop", t_py / t_jit, None, "x faster"))
-    rows.append(("  ratio JIT -O2 / Python loop", t_py / t_o2, None, "x faster"))
-    rows.append(("  ratio JIT -ffast-math / Python loop", t_py / t_fast, None, "x faster"))
+                 f"wall {wall:.3f} s, max |diff| {same:.1e}"))
+    for key, name in (("jit", "JIT_FLAGS"), ("-O2", "-O2"), ("fast", "-ffast-math")):
+        rows.append((f"  ratio JIT {name} / Python loop", t_py / t[key], None, "x faster"))
+    t_floor = _plant_floor(prep.setup, n)
+    if t_floor is not None:
+        rows.append(("60 s trial, the plant's recurrence alone (C, a floor)", t_floor,
+                     sim_s / t_floor, f"{t_py / t_floor:.0f}x the Python loop at most"))
     # the naive way: the compiled step called from Python once per sample
     step = build_step(prep.setup, "sat")
     x = np.asarray(prep.x0, dtype=float)
     n_st = int(2.0 / prep.setup.sample_time_s)
-    t0 = time.perf_counter()
+    c0 = time.thread_time()
     for i in range(n_st):
         x, _ = step(x, prep.inputs[:, i], layer[0])
-    t_step = (time.perf_counter() - t0) * n / n_st
-    rows.append(("60 s trial, CasADi step called per sample (from 2 s)", t_step, sim_s / t_step, ""))
-    rows.append(("  ratio JIT JIT_FLAGS / per-sample step calls", t_step / t_jit, None, "x faster"))
-    load = os.getloadavg()[0]
-    print(f"JIT_FLAGS: {exact}")
-    print(f"walking trial: {sim_s / t_jit:.0f}x real time (JIT C JIT_FLAGS, one thread), "
-          f"{t_py / t_jit:.0f}x the plain-Python loop (load {load:.1f} on {os.cpu_count()} cores)")
+    t_step = (time.thread_time() - c0) * n / n_st
+    rows.append(("60 s trial, CasADi step called per sample (from 2 s)", t_step, sim_s / t_step,
+                 ""))
+    rows.append(("  ratio JIT JIT_FLAGS / per-sample step calls", t_step / t["jit"], None,
+                 "x faster"))
+    print(f"JIT_FLAGS: {exact}; 60 s trial rows: CPU time of the one thread, best of 7 "
+          f"(load {os.getloadavg()[0]:.1f} on {os.cpu_count()} cores)")
+    print(f"walking trial: {sim_s / t['jit']:.0f}x real time (JIT C JIT_FLAGS, one thread), "
+          f"{t_py / t['jit']:.0f}x the plain-Python loop")
     if trial_only:
         _print(rows)
         return
@@ -137,8 +206,9 @@ def main(trial_only: bool = False) -> None:
         dt = time.perf_counter() - t0
         how = "thread x2" if threads > 1 else "serial"
         rows.append((f"{len(cands)} candidates x {s15:.0f} s (map {how}) + metrics",
-                     dt, len(cands) * s15 / dt, ""))
-    # 3. the whole optimization of the study
+                     dt, len(cands) * s15 / dt, f"{len(cands) / dt:.0f} candidates/s"))
+    # 3. the whole optimization of the study, compiling its trials as a fresh process does
+    trial_function.cache_clear()
     t0 = time.perf_counter()
     d = design_smc(cfg, act.params, config_path=STUDY)
     dt = time.perf_counter() - t0
@@ -151,7 +221,7 @@ def _print(rows) -> None:
     print(f"{'case':<58}{'time [s]':>10}{'x real time':>13}  note")
     for name, t, rt, note in rows:
         rts = f"{rt:13.0f}" if rt is not None else f"{'':>13}"
-        ts = f"{t:10.3f}" if rt is not None else f"{t:10.0f}"
+        ts = f"{t:10.4f}" if rt is not None else f"{t:10.0f}"
         print(f"{name:<58}{ts}{rts}  {note}")
 
 

@@ -33,7 +33,7 @@ def _directory() -> str:
 #: (``casadi_sign``, ``casadi_fabs``, ``casadi_copy``) have external linkage in the generated
 #: unit, so in a ``-fPIC`` shared object gcc otherwise calls them through the PLT and spills
 #: every xmm register around each call (about 70 calls a sample in the SMC walking step); with
-#: it they are inlined (the walking trial 1.3x faster, bit-identical). ``-ffp-contract=off``:
+#: it they are inlined (the SMC walking trial 1.2x faster, bit-identical). ``-ffp-contract=off``:
 #: no fused multiply-add, so a machine whose baseline has FMA (aarch64) computes the same
 #: bits as x86-64, which has none without ``-march``.
 EXACT_FLAGS = ("-fno-semantic-interposition", "-ffp-contract=off")

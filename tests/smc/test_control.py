@@ -124,7 +124,7 @@ def test_jit_and_vm_agree():
 
 
 def test_compile_flags_change_no_bit():
-    # JIT_FLAGS (-O3 and jit.EXACT_FLAGS) only let gcc inline CasADi's helpers and forbid
+    # JIT_FLAGS (-O2 and jit.EXACT_FLAGS) only let gcc inline CasADi's helpers and forbid
     # FMA contraction: the compiled trial's outputs are the CasADi VM's (which evaluates the
     # same operations in order) to the last bit, on rigs with every block active (delay 2,
     # static friction above Coulomb; gearhead backlash), serial and in the threaded map
