@@ -144,6 +144,28 @@ def test_compile_flags_change_no_bit():
         np.testing.assert_array_equal(jt.run(layers[1]), vm.run(layers[1]))
 
 
+def test_a_trial_is_built_once_per_setup_law_and_length():
+    # trial_function's cache: a second runner of the same loop reuses the Function; a change
+    # of set-up, law or walk length builds another (and gives other numbers)
+    import dataclasses
+
+    prep = _prep(duration=3.0)
+    layer = np.array([[0.4, 1.5, 0.08]])
+
+    def runner(setup=prep.setup, law="sat", n=None, **kw):
+        return TrialRunner(setup, prep.inputs[:, :n], prep.x0, law, jit=False, **kw)
+
+    a = runner()
+    assert runner(threads=1, chunk=4).trial is a.trial
+    other = (runner(law="sgn"), runner(n=-1),
+             runner(dataclasses.replace(prep.setup, lam_per_s=40.0)))
+    assert all(r.trial is not a.trial for r in other)
+    ya = a.run(layer)[0]
+    assert not np.array_equal(other[0].run(layer)[0], ya)
+    assert other[1].run(layer)[0].shape[1] == ya.shape[1] - 1
+    assert not np.array_equal(other[2].run(layer)[0], ya)
+
+
 def test_highpass_definition():
     # 1 Hz sine passes as ~0; 100 Hz ripple of amplitude 0.1 keeps its RMS 0.1/sqrt(2)
     t = np.arange(0, 4, 1e-3)
