@@ -73,7 +73,8 @@ def _cpu_timed(fn, *args, repeat=3):
 
 
 #: the plant's serial recurrence alone, as
-#: :func:`rsea_design.models.friction.stick_slip_velocity_step` writes it (the stick and zero-crossing selects, the law, the sensors and all I/O left out):
+#: :func:`rsea_design.models.friction.stick_slip_velocity_step` writes it (the stick and
+#: zero-crossing selects, the law, the sensors and all I/O left out):
 #: per substep theta_M -> net -> (w + h (net - a2 sgn w) / I) / (1 + h a3 / I) -> theta_M,
 #: two dependent divisions; no compiled trial of this plant can beat this time
 _FLOOR_C = r"""
