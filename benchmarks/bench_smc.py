@@ -44,17 +44,6 @@ def _oracle():
     return mod
 
 
-def _timed(fn, *args, repeat=3):
-    """Best wall time of ``repeat`` calls (the machine is shared) and the last output."""
-    best = np.inf
-    out = None
-    for _ in range(repeat):
-        t0 = time.perf_counter()
-        out = fn(*args)
-        best = min(best, time.perf_counter() - t0)
-    return best, out
-
-
 def _cpu_timed(fn, *args, repeat=3):
     """Best CPU time of the calling thread over ``repeat`` calls, best wall time, last output.
 
