@@ -219,8 +219,8 @@ def initial_state(theta_h0: float, tau_d0: float, k: float, delay_samples: int =
 #: the C compiler's flags of the JIT-compiled trial: ``-O2`` and flags that change no result
 #: (:data:`rsea_design.jit.EXACT_FLAGS`); the trial's outputs are bit-identical to plain
 #: ``-O2``'s and the CasADi VM's (``tests/smc/test_control.py``), the 60 s walking trial 1.2x
-#: faster (``benchmarks/bench_smc.py``). ``-O3`` is another 8 % faster on the trial but
-#: compiles 1.6x longer, which the study's optimization does not win back.
+#: faster (``benchmarks/bench_smc.py``). ``-O3`` is another 10 % faster on the trial but
+#: compiles 1.5x longer, which the study's optimization does not win back.
 JIT_FLAGS = ("-O2", *_jit.EXACT_FLAGS)
 
 
