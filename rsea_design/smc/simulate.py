@@ -31,6 +31,7 @@ plain-Python loop of the same plant and law lives in ``tests/smc/oracle.py``.
 from __future__ import annotations
 
 import dataclasses
+import functools
 
 import casadi as ca
 import numpy as np
@@ -215,6 +216,34 @@ def initial_state(theta_h0: float, tau_d0: float, k: float, delay_samples: int =
     return x
 
 
+#: the C compiler's flags of the JIT-compiled trial: ``-O2`` and flags that change no result
+#: (:data:`rsea_design.jit.EXACT_FLAGS`); the trial's outputs are bit-identical to plain
+#: ``-O2``'s and the CasADi VM's (``tests/smc/test_control.py``), the 60 s walking trial 1.2x
+#: faster (``benchmarks/bench_smc.py``). ``-O3`` is another 10 % faster on the trial but
+#: compiles 1.5x longer, which the study's optimization does not win back.
+JIT_FLAGS = ("-O2", *_jit.EXACT_FLAGS)
+
+
+@functools.lru_cache(maxsize=16)
+def trial_function(setup: LoopSetup, law: str, n_samples: int, flags=JIT_FLAGS) -> ca.Function:
+    """One whole trial ``(x0[nx], w[8 x N], p[3]) -> y[N x 5]`` (the outputs' time series as
+    columns, so that a candidate ``map`` stacks them as (n, 5, N) in C order).
+
+    The per-sample step (:func:`build_step`) is run over the walk with ``mapaccum``; the
+    Function is JIT-compiled with ``flags`` (``None``: the CasADi VM). Cached by set-up, law,
+    length and flags: a loop built again in the same process (another runner of the same
+    walk, the study's evaluation of its tuning walk) is not compiled again.
+    """
+    step = build_step(setup, law)
+    acc = step.mapaccum("trial", int(n_samples), [0], [0])
+    x = ca.MX.sym("x", n_states(setup))
+    w = ca.MX.sym("w", len(INPUT_NAMES), int(n_samples))
+    p = ca.MX.sym("p", 3)
+    _, ys = acc(x, w, ca.repmat(p, 1, int(n_samples)))
+    opts = _jit.options(list(flags)) if flags is not None else {}
+    return ca.Function(f"trial_{law}", [x, w, p], [ys.T], ["x0", "w", "p"], ["y"], opts)
+
+
 def jit_available() -> bool:
     """True when a C compiler is on the PATH for CasADi's ``shell`` JIT."""
     return _jit.available()
@@ -224,7 +253,8 @@ class TrialRunner:
     """Compiled walking trials for one set-up and one walk; call :meth:`run` with layers.
 
     The per-sample step is run over the walk with ``mapaccum``; the whole trial is one
-    CasADi Function (JIT-compiled to C when ``jit`` and a compiler is present), mapped over
+    CasADi Function (:func:`trial_function`, JIT-compiled to C when ``jit`` and a compiler is
+    present, compiled once per set-up, law, length and flags in a process), mapped over
     candidate layers in chunks with ``map(..., "thread")``.
 
     Parameters
@@ -241,36 +271,30 @@ class TrialRunner:
     chunk : int
         Candidates per ``map`` call.
     jit : bool
-        Compile the trial to C (CasADi ``shell`` JIT, ``-O2``) when possible.
+        Compile the trial to C (CasADi ``shell`` JIT, :data:`JIT_FLAGS`) when possible.
     fast_math : bool
-        Add ``-ffast-math`` (about 3x faster here; floating-point reassociation can move a
+        Add ``-ffast-math`` (about 1.5x faster here; floating-point reassociation can move a
         value across an encoder count and so change a trajectory, hence off by default).
+    flags : sequence of str, optional
+        The compiler's flags instead of :data:`JIT_FLAGS` (``fast_math`` still appends).
     """
 
     def __init__(self, setup: LoopSetup, inputs: np.ndarray, x0: np.ndarray, law: str = "sat",
-                 threads: int = 2, chunk: int = 16, jit: bool = True, fast_math: bool = False):
+                 threads: int = 2, chunk: int = 16, jit: bool = True, fast_math: bool = False,
+                 flags=None):
         self.setup, self.law = setup, law
         inputs = np.asarray(inputs, dtype=float)
         if inputs.shape[0] != len(INPUT_NAMES):
             raise ValueError(f"inputs: {inputs.shape[0]} rows, expected {len(INPUT_NAMES)}")
-        self.inputs = ca.DM(inputs)
         self.n_samples = int(inputs.shape[1])
-        self.x0 = ca.DM(np.asarray(x0, dtype=float))
         self.threads, self.chunk = int(threads), int(chunk)
         self.jit = bool(jit) and jit_available()
-        step = build_step(setup, law)
-        acc = step.mapaccum("trial", self.n_samples, [0], [0])
-        x = ca.MX.sym("x", n_states(setup))
-        w = ca.MX.sym("w", len(INPUT_NAMES), self.n_samples)
-        p = ca.MX.sym("p", 3)
-        _, ys = acc(x, w, ca.repmat(p, 1, self.n_samples))
-        flags = ["-O2", "-ffast-math"] if fast_math else ["-O2"]
-        opts = _jit.options(flags) if self.jit else {}
-        self.trial = ca.Function(f"trial_{law}", [x, w, p], [ys], ["x0", "w", "p"], ["y"], opts)
+        flags = (*(JIT_FLAGS if flags is None else flags), *(("-ffast-math",) if fast_math else ()))
+        self.trial = trial_function(setup, law, self.n_samples, flags if self.jit else None)
         self._maps: dict[int, ca.Function] = {}
         self._buffers: dict = {}
         self._x0 = np.ascontiguousarray(np.asarray(x0, dtype=float).ravel())
-        self._w = np.ascontiguousarray(inputs.T)            # 9 x N column-major
+        self._w = np.ascontiguousarray(inputs.T)            # 8 x N column-major
 
     def _mapped(self, n: int) -> ca.Function:
         if n not in self._maps:
@@ -279,19 +303,19 @@ class TrialRunner:
         return self._maps[n]
 
     def _call(self, f: ca.Function, layers: np.ndarray) -> np.ndarray:
-        """Evaluate f on numpy buffers (no DM conversion): outputs (n, 5, N)."""
+        """Evaluate f on numpy buffers (no DM conversion): outputs (n, 5, N), C-contiguous."""
         n = len(layers)
         if f not in self._buffers:
             self._buffers[f] = f.buffer()
         buf, run = self._buffers[f]
         p = np.ascontiguousarray(layers, dtype=float)          # 3 x n column-major
-        res = np.empty((n * self.n_samples, 5))               # 5 x (n N) column-major
+        res = np.empty((n, len(OUTPUT_NAMES), self.n_samples))  # N x (5 n) column-major
         buf.set_arg(0, memoryview(self._x0))
         buf.set_arg(1, memoryview(self._w))
         buf.set_arg(2, memoryview(p))
-        buf.set_res(0, memoryview(res))
+        buf.set_res(0, memoryview(res.reshape(-1)))
         run()
-        return res.reshape(n, self.n_samples, 5).transpose(0, 2, 1)
+        return res
 
     def run(self, layers) -> np.ndarray:
         """Outputs of every candidate: array (n_candidates, 5, N) in :data:`OUTPUT_NAMES` order.
@@ -307,7 +331,7 @@ class TrialRunner:
             # one map size only (the last chunk padded), so the map is built once
             pad = blk if m == 1 else np.vstack([blk, np.repeat(blk[-1:], self.chunk - m, axis=0)])
             out.append(self._call(f, pad)[:m])
-        y = np.concatenate(out, axis=0)
+        y = out[0] if len(out) == 1 else np.concatenate(out, axis=0)
         if not np.all(np.isfinite(y)):
             from ..errors import SimulationError
 
