@@ -12,8 +12,18 @@ together (CasADi + IPOPT) subject to |Delta_i(C) Q| <= 10^(-margin/20) at every
 measured point, a modulus margin |1 + P_i C| >= ``min_modulus`` on the data, and gains
 within a trust region around C0 (the P_i are linear estimates near C0; by default K_D
 may not grow: on a sampled bench a larger K_D destabilizes the loop near the Nyquist
-frequency, above any measured point; on the 1 kHz rig the paper's K_D already does). Afterwards the inner loop 1 + P_i C is checked
-by the Nyquist criterion on the data (:func:`nyquist_crossings`).
+frequency, above any measured point; on the 1 kHz rig the paper's K_D already does).
+
+Afterwards the inner loop is checked on the data against the measured one
+(:func:`pole_count_change`): C0 ran stably on the bench, and the ratio of the two
+closed-loop characteristic polynomials ``R_i = (1 + P_i C)/(1 + P_i C0) = 1 + G_i (C - C0)/(1/(N_S N_W) + C0)``
+winds around 0 by minus the number of unstable poles C adds. The absolute count of
+:func:`nyquist_crossings` cannot decide this on the bench: the inertia cancellation makes
+the equivalent plant P_i unstable (on the nominal 4 kHz bench a pole pair at |z| = 1.0084,
+so a stable loop L = P C encircles -1 twice counter-clockwise), and the measured points stop
+at 400 rad/s with |L| near 30 and its phase near -180 deg (the crossover |L| = 1 lies near
+2150 rad/s), where noise and the saturated points of the larger amplitudes move the curve
+across the negative real axis.
 
 C is the PID as the firmware runs it when ``ts`` is given (backward-Euler integral,
 first-order filtered derivative, see :mod:`rsea_design.bench.sim`), else continuous.
@@ -55,7 +65,9 @@ def nyquist_crossings(loop: np.ndarray) -> int:
 
     For a stable plant with the PID's integrator (L ~ K/(jw) at low frequency, |L| >> 1
     below the first point) the closed loop 1 + L is stable when this count is 0 (no net
-    encirclement of -1), provided nothing happens above the last measured frequency.
+    encirclement of -1), provided nothing happens above the last measured frequency. Not
+    for the joint design's check: its equivalent plant may be unstable and the data may end
+    below the crossover (see the module docstring and :func:`pole_count_change`).
     """
     L = np.asarray(loop, dtype=complex)
     n = 0
@@ -67,9 +79,61 @@ def nyquist_crossings(loop: np.ndarray) -> int:
     return n
 
 
+def pole_count_change(ratio: np.ndarray) -> int:
+    """Unstable closed-loop poles gained from the measured loop to a candidate, by the argument principle.
+
+    ``ratio`` is ``R(jw) = (1 + P C)/(1 + P C0)`` along increasing frequency (for a measured
+    loop G with C0 in it, ``R = 1 + G (C - C0)/(1/(N_S N_W) + C0)``). When C and C0 share
+    their poles (the integrator, the derivative filter), R is the ratio of the two closed-loop
+    characteristic polynomials, of equal degree, and its phase grows by ``-pi`` per unstable
+    pole C has more than C0 as w runs from 0 to the top of the contour (pi/T sampled, infinity
+    continuous); the plant's own unstable poles cancel. R is real and positive at both ends
+    when ``|R - 1| < 1`` there (at w = 0 it is K_I/K_I0); this function takes it so, i.e. it
+    counts the phase from 0 to the first point, along the points (each step wrapped into
+    (-pi, pi], so they must resolve the curve) and back to 0 after the last.
+
+    >>> w = np.logspace(-2, 2, 400)
+    >>> s = 1j * w                      # P = 1/(s (s + 1)^2) with C0 = 1 (stable), C = 4
+    >>> pole_count_change((1 + 4 / (s * (s + 1) ** 2)) / (1 + 1 / (s * (s + 1) ** 2)))
+    2
+    """
+    r = np.asarray(ratio, dtype=complex)
+    if r.size == 0:
+        return 0
+    ph = np.angle(r[0]) + np.sum(np.angle(r[1:] / r[:-1])) - np.angle(r[-1])
+    return int(-round(ph / math.pi))
+
+
+def _tail_factors(w_lo: float, w_hi: float, pid: PidGains, pid0: PidGains, ts, derivative_cutoff_rad_s,
+                  ff: float) -> tuple[float, float]:
+    """max |C - C0| / |ff + C0| below ``w_lo`` and above ``w_hi`` (to pi/T, or far up if continuous)."""
+    top = math.pi / ts if ts is not None else 1e6 * w_hi
+    out = []
+    for w in (np.logspace(math.log10(w_lo) - 4, math.log10(w_lo), 200),
+              np.logspace(math.log10(w_hi), math.log10(top), 400)):
+        o, d, i = pid_basis(w, ts, derivative_cutoff_rad_s)
+        c0 = pid0.KP * o + pid0.KD * d + pid0.KI * i
+        dc = (pid.KP - pid0.KP) * o + (pid.KD - pid0.KD) * d + (pid.KI - pid0.KI) * i
+        out.append(float(np.max(np.abs(dc / (ff + c0)))))
+    return out[0], out[1]
+
+
 @dataclasses.dataclass(frozen=True)
 class JointDesign(Result):
-    """Joint PID + Q design on the data, against the two-stage design (same data, C0 kept)."""
+    """Joint PID + Q design on the data, against the two-stage design (same data, C0 kept).
+
+    ``pole_count_change``: per FRF, the unstable inner-loop poles the design's PID adds to
+    the measured loop's (:func:`pole_count_change`). ``tail_gain_limit_low`` and
+    ``tail_gain_limit_high``: the count assumes |G_i| stays below these below the first and
+    above the last measured point (1 / max |C - C0|/|ff + C0| there, from the controllers
+    alone; then |R_i - 1| < 1 there and R_i cannot wind). Below the data the integral action
+    holds G_i near 1; above it the data cannot say: on the nominal bench the paper's PID loop
+    peaks at |G| = 26 (28 dB) near 2140 rad/s, far above the last point (400 rad/s), so a
+    design is certified by the data only if its ``tail_gain_limit_high`` exceeds the loop's
+    peak there (a K_D below C0's lowers it to about 1/(1 - K_D/K_D0)).
+    ``inner_stable_on_data``: every count 0, the phase of R_i resolved by the points (steps
+    below 90 deg) and |G_i| at the first and last point below the tail limits.
+    """
 
     kind = "joint_design"
     pid: PidGains
@@ -79,7 +143,9 @@ class JointDesign(Result):
     margin_db: float
     q_bandwidth_rad_s: float
     min_modulus: float
-    nyquist_crossings: tuple[int, ...]
+    pole_count_change: tuple[int, ...]
+    tail_gain_limit_low: float
+    tail_gain_limit_high: float
     inner_stable_on_data: bool
     two_stage_pid: PidGains
     two_stage_q_num: tuple[float, ...]
@@ -192,23 +258,36 @@ def joint_design(frfs, pid0: PidGains, *, order: int = 2, margin_db: float = 15.
     lgv = xs[nx + order - 1:nx + order + 2]
     pid = PidGains(KP=float(pid0.KP * math.exp(lgv[0])), KI=float(pid0.KI * math.exp(lgv[2])),
                    KD=float(pid0.KD * math.exp(lgv[1])))
-    # verification on the data: margin, modulus, Nyquist crossings per FRF
-    margins, mods, cross = [], [], []
-    for wi, Pi in zip(ws, Ps):
+    # verification on the data: margin, modulus, unstable poles gained against C0 per FRF
+    margins, mods, changes, resolved, lo, hi, t_lo, t_hi = ([] for _ in range(8))
+    for wi, Pi, f in zip(ws, Ps, frfs):
         o, d_, i_ = pid_basis(wi, ts, derivative_cutoff_rad_s)
         c = pid.KP * o + pid.KD * d_ + pid.KI * i_
+        c0 = pid0.KP * o + pid0.KD * d_ + pid0.KI * i_
         L = Pi * c
         delta = (Pi * ff - 1) / (1 + L)
         q = np.polyval(num, 1j * wi) / np.polyval(den, 1j * wi)
         margins.append(np.min(-20 * np.log10(np.abs(delta * q))))
         mods.append(np.min(np.abs(1 + L)))
-        cross.append(nyquist_crossings(L))
+        gi = frd_from_frf(f).frdata[0, 0, :]
+        ratio = 1 + gi * (c - c0) / (ff + c0)
+        changes.append(pole_count_change(ratio))
+        resolved.append(bool(np.all(np.abs(np.angle(ratio[1:] / ratio[:-1])) < math.pi / 2)))
+        a, b = _tail_factors(float(wi[0]), float(wi[-1]), pid, pid0, ts, derivative_cutoff_rad_s, ff)
+        t_lo.append(a)
+        t_hi.append(b)
+        lo.append(abs(gi[0]) * a)
+        hi.append(abs(gi[-1]) * b)
     stats = SolveStats(solver="ipopt", solve_time_s=elapsed, n_starts=1,
                        n_success=1, status=st["return_status"], objective=float(math.exp(xs[-1]) * w_ref),
                        grid_points=int(g.shape[0]))
     return JointDesign(pid=pid, q_num=tuple(num), q_den=tuple(den), order=order,
                        margin_db=float(min(margins)), q_bandwidth_rad_s=bandwidth_3db(num, den),
-                       min_modulus=float(min(mods)), nyquist_crossings=tuple(int(c) for c in cross),
-                       inner_stable_on_data=all(c == 0 for c in cross), two_stage_pid=pid0,
+                       min_modulus=float(min(mods)), pole_count_change=tuple(changes),
+                       tail_gain_limit_low=1 / max(t_lo) if max(t_lo) > 0 else math.inf,
+                       tail_gain_limit_high=1 / max(t_hi) if max(t_hi) > 0 else math.inf,
+                       inner_stable_on_data=(all(c == 0 for c in changes) and all(resolved)
+                                             and max(lo) < 1 and max(hi) < 1),
+                       two_stage_pid=pid0,
                        two_stage_q_num=tuple(two.num), two_stage_q_den=tuple(two.den),
                        two_stage_q_bandwidth_rad_s=bw2, stats=stats)
