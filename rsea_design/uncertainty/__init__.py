@@ -12,9 +12,9 @@ from .envelope import (FrequencyGridWarning, SingleExperimentWarning, Uncertaint
                        UncertaintyWarning, ZeroUncertaintyWarning, interp_log_frequency,
                        uncertainty_envelope)
 from .weight import (DEFAULT_SOLVER_OPTIONS, ORDERS, UncertaintyWeight, WeightFitWarning,
-                     fit_weight, fit_weights, frequency_weights, load_weight)
+                     fit_weight, fit_weights, frequency_weights, load_weight, reference_frequency)
 
 __all__ = ["DEFAULT_SOLVER_OPTIONS", "FrequencyGridWarning", "ORDERS", "SingleExperimentWarning",
            "UncertaintyEnvelope", "UncertaintyWarning", "UncertaintyWeight", "WeightFitWarning",
            "ZeroUncertaintyWarning", "fit_weight", "fit_weights", "frequency_weights", "interp_log_frequency",
-           "load_weight", "uncertainty_envelope"]
+           "load_weight", "reference_frequency", "uncertainty_envelope"]

@@ -2,9 +2,17 @@
 
 Method (convex, cvxpy + CLARABEL)
 ---------------------------------
-Frequencies are normalized by ``w_ref = sqrt(w_min w_max)`` and mapped onto
-``y = (1 - x)/(1 + x)`` in [-1, 1], ``x = (w/w_ref)^2`` (the bilinear map of the
-jw axis onto the unit circle, ``y = cos(theta)``). For a W(s) of order n,
+Frequencies are normalized by ``w_ref`` and mapped onto ``y = (1 - x)/(1 + x)`` in
+[-1, 1], ``x = (w/w_ref)^2`` (the bilinear map of the jw axis onto the unit circle,
+``y = cos(theta)``; ``y = -tanh(ln(w/w_ref))``, so the log-frequency axis is compressed
+towards both ends). ``w_ref`` is where the envelope crosses the middle of its dB range
+(:func:`reference_frequency`): the rise of |W| then sits near y = 0, where a low-degree
+P/R resolves it, instead of near an end, where it takes a denominator R at its floor (a
+pole pair on the verge of the jw axis) and the interior-point solves turn inaccurate (on
+the nominal bench's FRFs, whose envelope rises 36 dB between 200 and 252 rad/s, the
+geometric mean 28 rad/s of the band put that rise at y = -0.96 to -0.975: 227 failed or
+inaccurate solves in the chain of orders 1-6 and orders 4 and 5 stuck at order 3's fit;
+at the crossing, 207 rad/s: 24). For a W(s) of order n,
 ``|W(jw)|^2 = P(y)/R(y)`` with P, R polynomials of degree n in y, written in the
 Chebyshev basis (well conditioned; tested from 0.1 to 1e4 rad/s). P and R are kept
 nonnegative on all of [-1, 1] (every frequency, 0 to infinity) *exactly* by the
@@ -33,7 +41,7 @@ larger neighbour (no resonance hidden between the points).
    frequency from the returned coefficients themselves (``max_violation_db <= 0``,
    ``<= -margin_db`` with a margin); its size is reported as ``rescale_db``.
 
-Every solver answer is checked (overbound to 1e-3 relative, then repaired by raising
+Every solver answer is checked (overbound to 2e-2 relative, then repaired by raising
 P; positivity and the peak bound on a 2001-point grid of [-1, 1]); a failed or
 inaccurate solve is retried with two other row scalings, else treated as infeasible
 (counted in ``solver_failures``): the fit can then be looser, never invalid.
@@ -105,7 +113,7 @@ class UncertaintyWeight(Result):
     weights : tuple of float
         The weight rho_k of each frequency in the fit.
     w_ref_rad_s : float
-        Frequency normalization sqrt(w_min w_max) [rad/s].
+        Frequency normalization [rad/s] (:func:`reference_frequency`).
     chebyshev_level_db : float
         Weighted max excess after the log-Chebyshev bisection (step 1).
     rescale_db : float
@@ -249,6 +257,30 @@ def _solve(prob, cp, options: dict) -> str:
     return prob.status
 
 
+def reference_frequency(w: np.ndarray, env: np.ndarray) -> float:
+    """The frequency normalization ``w_ref`` of the fit [rad/s].
+
+    The geometric mean of the frequencies where the envelope crosses the middle of its
+    range in dB (log-interpolated between the points), i.e. where |W| has to rise; the
+    geometric mean of the band, ``sqrt(w_min w_max)``, for a flat envelope.
+
+    >>> w = np.logspace(0, 3, 31)
+    >>> round(reference_frequency(w, 1e-3 + (w / 1000) ** 2), 1)   # -60 to 0 dB, -30 dB here
+    175.0
+    >>> reference_frequency(w, np.ones(31))
+    31.622776601683793
+    """
+    w = np.asarray(w, dtype=float)
+    le = np.log(np.asarray(env, dtype=float))
+    d = le - 0.5 * (le.min() + le.max())
+    lw = np.log(w)
+    k = np.nonzero((d[:-1] < 0) != (d[1:] < 0))[0]
+    if not k.size or not np.ptp(le) > 0:
+        return float(np.sqrt(w[0] * w[-1]))
+    cross = lw[k] + (lw[k + 1] - lw[k]) * d[k] / (d[k] - d[k + 1])
+    return float(np.exp(np.mean(cross)))
+
+
 def _fit_fixed_order(w: np.ndarray, env: np.ndarray, rho: np.ndarray, n: int,
                      solver_options: dict, mm_iterations: int, max_excess_slack_db: float | None,
                      start: tuple[np.ndarray, np.ndarray] | None = None,
@@ -260,7 +292,7 @@ def _fit_fixed_order(w: np.ndarray, env: np.ndarray, rho: np.ndarray, n: int,
     """
     import cvxpy as cp
 
-    w_ref = float(np.sqrt(w[0] * w[-1]))
+    w_ref = reference_frequency(w, env)      # the same at every order of a chain
     x = (w / w_ref) ** 2
     y = (1 - x) / (1 + x)
     V = C.chebvander(y, n)
@@ -587,7 +619,7 @@ def _as_envelope(frfs_or_envelope, nominal) -> UncertaintyEnvelope:
 
 
 #: a mean excess of W over the envelope above this [dB] is no useful fit (warned): the bench's
-#: FRFs give 2.6-7.4 dB at orders 2-4, the motor bench's periods 8.2 dB at order 2
+#: FRFs give 12.0, 8.3, 4.4 dB at orders 2, 3, 4, the motor bench's periods 7.8 dB at order 2
 MEAN_EXCESS_BOUND_DB = 20.0
 
 

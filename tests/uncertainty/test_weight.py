@@ -91,6 +91,33 @@ def test_wide_band_0p1_to_1e4_rad_s():
     assert fits[3].mean_excess_db <= dkpy_excess_db(w, env, 3).mean()
 
 
+def test_a_sharp_rise_near_the_top_of_the_band():
+    # issue 16's failure mode: an envelope that rises from a floor to a peak near the top of
+    # the band (the bench's rises 36 dB between 200 and 252 rad/s). Here exactly |W0(jw)| of
+    # order 4, 77 dB range, W0 = (s/3 + 1)(s^2/80^2 + 0.2 s/80 + 1)/((s^2/250^2 + 0.06 s/250 + 1)
+    # (s/400 + 1)^2), normalized to max 1, on the bench's 24 points 2-400 rad/s. The map is
+    # centred where the envelope crosses -38.5 dB (133 rad/s); centred at sqrt(w_min w_max)
+    # = 28 rad/s the fits measured 8.55 / 1.21 / 0.09 dB at orders 2 / 3 / 4, centred at the
+    # crossing 3.58 / 0.05 / 0.00 dB: bars 5 / 0.5 / 0.3 dB; dkpy 0.1.9's fit on the same
+    # envelope measured 10.77 / 7.98 / 5.24 dB
+    from rsea_design.uncertainty import reference_frequency
+
+    w = np.logspace(np.log10(2.0), np.log10(400.0), 24)
+    s = 1j * w
+    env = np.abs((s / 3 + 1) * (s ** 2 / 80 ** 2 + 0.2 * s / 80 + 1)
+                 / ((s ** 2 / 250 ** 2 + 0.06 * s / 250 + 1) * (s / 400 + 1) ** 2))
+    env = env / env.max()
+    assert 120 < reference_frequency(w, env) < 150
+    fits = fit_weights((w, env), orders=(2, 3, 4))
+    for W in fits.values():
+        _check_weight(W)
+    assert fits[2].mean_excess_db < 5.0
+    assert fits[3].mean_excess_db < 0.5
+    assert fits[4].mean_excess_db < 0.3
+    for n in (2, 3, 4):
+        assert fits[n].mean_excess_db <= dkpy_excess_db(w, env, n).mean()
+
+
 def test_tightness_on_an_envelope_that_is_a_rational_magnitude():
     # the envelope is exactly |W0(jw)| of a stable minimum-phase W0 of order 2:
     # W0 = 0.05 (s + 2)(s + 50) / ((s + 20)(s + 400)); an order-2 fit can reproduce it,
@@ -126,7 +153,6 @@ def test_auto_order_is_the_lowest_within_half_a_db_of_order_six(bench_fits):
     np.testing.assert_allclose(scan[:, 1], [bench_fits[n].mean_excess_db for n in ORDERS], atol=1e-9)
 
 
-@pytest.mark.xfail(strict=True, reason="issue 16 (open): on the nominal bench's FRFs our order-4 weight is looser than dkpy's (mean excess 9.15 against 7.04 dB); not investigated")
 def test_ours_is_at_least_as_tight_as_dkpy_on_the_bench(bench_fits):
     # [issue 4] on the bench's closed-loop FRFs, mean excess at orders 2, 3, 4 no larger
     # than dkpy 0.1.9's fit_uncertainty_weight on the same envelope (the reference tool)
