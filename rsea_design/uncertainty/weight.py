@@ -32,7 +32,13 @@ larger neighbour (no resonance hidden between the points).
    ``sum rho_k (P_k - l_k^2 R_k) / (l_k^2 R_prev_k)``), then majorization-minimization of
    ``sum rho_k log(P_k / (l_k^2 R_k))`` (log P replaced by its tangent, -log R exact: an
    exponential cone), a step kept only when it lowers the weighted mean log excess;
-   the weighted max excess stays within ``max_excess_slack_db`` of step 1's.
+   the weighted max excess stays within ``max_excess_slack_db`` of step 1's. The mean
+   also counts the excess between the points over the log-interpolated envelope (the 3
+   inner points of an interval together weigh as one point, with the smaller weight of its
+   ends): without it the tightening buys excess at the points with a resonance of |W|
+   between them (on the nominal bench's FRFs order 4 put +6.1 dB at 264 rad/s between
+   -3.4 and -0.5 dB at 252 and 317 rad/s, where |Q W| binds: the paper's Q's margin fell
+   to 22.8 dB; with it 29.0 dB, the mean excess at the points 4.48 dB instead of 4.39).
 3. Orders are fitted in turn from 1: order n starts from order n - 1 (padded, it is
    feasible) and keeps the better of the two descents, so it is never looser.
 4. Spectral factor: the roots of P and R in y map to x, then to s = +-j w_ref sqrt(x);
@@ -69,6 +75,10 @@ from .envelope import UncertaintyEnvelope, UncertaintyWarning, ZeroUncertaintyWa
 
 #: orders that fit_weight accepts
 ORDERS = (1, 2, 3, 4, 5, 6)
+
+#: weight of the excess between two measured points (over the log-interpolated envelope) in the
+#: mean that the fit tightens: the 3 inner points of an interval together weigh as one point
+BETWEEN_POINTS_WEIGHT = 1.0 / 3.0
 
 #: default solver options (CLARABEL)
 DEFAULT_SOLVER_OPTIONS = {"max_iter": 60}
@@ -439,11 +449,21 @@ def _fit_fixed_order(w: np.ndarray, env: np.ndarray, rho: np.ndarray, n: int,
     level_db = float(10 * np.log10(1 + level))
 
     # 2. majorization-minimization on the weighted mean log excess
+    # between the points: the excess over the log-interpolated envelope, in the mean
+    e2i = np.exp((np.log(e2[:-1])[:, None] * (1 - frac)[None, :]
+                  + np.log(e2[1:])[:, None] * frac[None, :]).ravel())
+    Ai = Vm / e2i[:, None]
+    rhoi = rhom * BETWEEN_POINTS_WEIGHT
+
     def mean_log(pv, rv):
         q = ratios(pv, rv)
-        if q is None or (q <= 0).any():
+        rm_ = Vm @ rv
+        if q is None or (q <= 0).any() or not (rm_ > 0).all():
             return np.inf
-        return float(np.sum(rho * np.log(q)) / rho.sum())
+        qi = (Ai @ pv) / rm_
+        if not (qi > 0).all():
+            return np.inf
+        return float((np.sum(rho * np.log(q)) + np.sum(rhoi * np.log(qi))) / (rho.sum() + rhoi.sum()))
 
     if mm_iterations > 0:
         inv = cp.Parameter(len(w), nonneg=True)
@@ -457,12 +477,16 @@ def _fit_fixed_order(w: np.ndarray, env: np.ndarray, rho: np.ndarray, n: int,
             cons.append(gap <= cp.multiply(capsc, B @ r))
             cons.append(mid_gap <= cp.multiply(capm - 1, Vm @ r))
         # -log(R_k) = -log(R_k / R_prev_k) + const: better scaled for the exponential cone
+        invi = cp.Parameter(len(wm), nonneg=True)
+        invri = cp.Parameter(len(wm), nonneg=True)
         obj = (cp.sum(cp.multiply(rho * 1.0, cp.multiply(inv, A @ p)))
-               - rho @ cp.log(cp.multiply(invr, B @ r)))
+               - rho @ cp.log(cp.multiply(invr, B @ r))
+               + cp.sum(cp.multiply(rhoi, cp.multiply(invi, Ai @ p)))
+               - rhoi @ cp.log(cp.multiply(invri, Vm @ r)))
         mm = cp.Problem(cp.Minimize(obj), cons)
         # Sanathanan-Koerner step: sum rho_k (P_k - l_k^2 R_k) / (l_k^2 R_prev_k), an SDP with
         # a linear objective (no exponential cone); its iterates are kept only when better
-        sk = cp.Problem(cp.Minimize(rho @ gap), cons)
+        sk = cp.Problem(cp.Minimize(rho @ gap + rhoi @ cp.multiply(invri, Ai @ p - Vm @ r)), cons)
 
         def descend(pb, rb, prob_mean):
             fb = mean_log(pb, rb)
@@ -470,6 +494,8 @@ def _fit_fixed_order(w: np.ndarray, env: np.ndarray, rho: np.ndarray, n: int,
                 rp = B @ rb
                 inv.value = 1.0 / np.maximum(A @ pb, 1e-300)
                 invr.value = 1.0 / rp
+                invi.value = 1.0 / np.maximum(Ai @ pb, 1e-300)
+                invri.value = 1.0 / np.maximum(Vm @ rb, 1e-300)
 
                 def set_params(rows, rb=rb):
                     scale_rows = row_scale(rows, rb)
@@ -619,7 +645,7 @@ def _as_envelope(frfs_or_envelope, nominal) -> UncertaintyEnvelope:
 
 
 #: a mean excess of W over the envelope above this [dB] is no useful fit (warned): the bench's
-#: FRFs give 12.0, 8.3, 4.4 dB at orders 2, 3, 4, the motor bench's periods 7.8 dB at order 2
+#: FRFs give 12.0, 8.4, 4.5 dB at orders 2, 3, 4, the motor bench's periods 7.8 dB at order 2
 MEAN_EXCESS_BOUND_DB = 20.0
 
 

@@ -66,13 +66,21 @@ def test_no_peak_between_the_measured_points(bench_fits):
 
 def test_higher_order_is_never_looser(bench_fits, synthetic_fits):
     # each order starts from the one below (its solution is feasible one order up) and keeps
-    # the better one in the fit's objective, the *weighted* mean excess; 1e-6 dB
+    # the better one in the fit's objective: the *weighted* mean excess at the points and, at
+    # 3 log-spaced points inside each interval, over the log-interpolated envelope (the three
+    # together weigh 1/3 each of the smaller weight of the interval's ends); 1e-6 dB
+    frac = np.array([0.25, 0.5, 0.75])
     for fits in (bench_fits, synthetic_fits):
         means = []
         for n in ORDERS:
             W = fits[n]
-            ex = excess_db(W.num, W.den, W.w, W.envelope)
-            means.append(float(np.sum(np.asarray(W.weights) * ex) / np.sum(W.weights)))
+            w, env, rho = (np.asarray(v) for v in (W.w, W.envelope, W.weights))
+            lw, le = np.log(w), np.log(env)
+            wi = np.exp((lw[:-1, None] + frac * np.diff(lw)[:, None]).ravel())
+            ei = np.exp((le[:-1, None] + frac * np.diff(le)[:, None]).ravel())
+            rhoi = np.repeat(np.minimum(rho[:-1], rho[1:]), 3) / 3
+            total = np.sum(rho * excess_db(W.num, W.den, w, env)) + np.sum(rhoi * excess_db(W.num, W.den, wi, ei))
+            means.append(float(total / (rho.sum() + rhoi.sum())))
         assert all(b <= a + 1e-6 for a, b in zip(means, means[1:]))
 
 
@@ -98,7 +106,7 @@ def test_a_sharp_rise_near_the_top_of_the_band():
     # (s/400 + 1)^2), normalized to max 1, on the bench's 24 points 2-400 rad/s. The map is
     # centred where the envelope crosses -38.5 dB (133 rad/s); centred at sqrt(w_min w_max)
     # = 28 rad/s the fits measured 8.55 / 1.21 / 0.09 dB at orders 2 / 3 / 4, centred at the
-    # crossing 3.58 / 0.05 / 0.00 dB: bars 5 / 0.5 / 0.3 dB; dkpy 0.1.9's fit on the same
+    # crossing 3.63 / 0.05 / 0.02 dB: bars 5 / 0.5 / 0.3 dB; dkpy 0.1.9's fit on the same
     # envelope measured 10.77 / 7.98 / 5.24 dB
     from rsea_design.uncertainty import reference_frequency
 
