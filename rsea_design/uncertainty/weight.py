@@ -2,9 +2,17 @@
 
 Method (convex, cvxpy + CLARABEL)
 ---------------------------------
-Frequencies are normalized by ``w_ref = sqrt(w_min w_max)`` and mapped onto
-``y = (1 - x)/(1 + x)`` in [-1, 1], ``x = (w/w_ref)^2`` (the bilinear map of the
-jw axis onto the unit circle, ``y = cos(theta)``). For a W(s) of order n,
+Frequencies are normalized by ``w_ref`` and mapped onto ``y = (1 - x)/(1 + x)`` in
+[-1, 1], ``x = (w/w_ref)^2`` (the bilinear map of the jw axis onto the unit circle,
+``y = cos(theta)``; ``y = -tanh(ln(w/w_ref))``, so the log-frequency axis is compressed
+towards both ends). ``w_ref`` is where the envelope crosses the middle of its dB range
+(:func:`reference_frequency`): the rise of |W| then sits near y = 0, where a low-degree
+P/R resolves it, instead of near an end, where it takes a denominator R at its floor (a
+pole pair on the verge of the jw axis) and the interior-point solves turn inaccurate (on
+the nominal bench's FRFs, whose envelope rises 36 dB between 200 and 252 rad/s, the
+geometric mean 28 rad/s of the band put that rise at y = -0.96 to -0.975: 227 failed or
+inaccurate solves in the chain of orders 1-6 and orders 4 and 5 stuck at order 3's fit;
+at the crossing, 207 rad/s: 24). For a W(s) of order n,
 ``|W(jw)|^2 = P(y)/R(y)`` with P, R polynomials of degree n in y, written in the
 Chebyshev basis (well conditioned; tested from 0.1 to 1e4 rad/s). P and R are kept
 nonnegative on all of [-1, 1] (every frequency, 0 to infinity) *exactly* by the
@@ -24,7 +32,13 @@ larger neighbour (no resonance hidden between the points).
    ``sum rho_k (P_k - l_k^2 R_k) / (l_k^2 R_prev_k)``), then majorization-minimization of
    ``sum rho_k log(P_k / (l_k^2 R_k))`` (log P replaced by its tangent, -log R exact: an
    exponential cone), a step kept only when it lowers the weighted mean log excess;
-   the weighted max excess stays within ``max_excess_slack_db`` of step 1's.
+   the weighted max excess stays within ``max_excess_slack_db`` of step 1's. The mean
+   also counts the excess between the points over the log-interpolated envelope (the 3
+   inner points of an interval together weigh as one point, with the smaller weight of its
+   ends): without it the tightening buys excess at the points with a resonance of |W|
+   between them (on the nominal bench's FRFs order 4 put +6.1 dB at 264 rad/s between
+   -3.4 and -0.5 dB at 252 and 317 rad/s, where |Q W| binds: the paper's Q's margin fell
+   to 22.8 dB; with it 29.0 dB, the mean excess at the points 4.48 dB instead of 4.39).
 3. Orders are fitted in turn from 1: order n starts from order n - 1 (padded, it is
    feasible) and keeps the better of the two descents, so it is never looser.
 4. Spectral factor: the roots of P and R in y map to x, then to s = +-j w_ref sqrt(x);
@@ -33,7 +47,7 @@ larger neighbour (no resonance hidden between the points).
    frequency from the returned coefficients themselves (``max_violation_db <= 0``,
    ``<= -margin_db`` with a margin); its size is reported as ``rescale_db``.
 
-Every solver answer is checked (overbound to 1e-3 relative, then repaired by raising
+Every solver answer is checked (overbound to 2e-2 relative, then repaired by raising
 P; positivity and the peak bound on a 2001-point grid of [-1, 1]); a failed or
 inaccurate solve is retried with two other row scalings, else treated as infeasible
 (counted in ``solver_failures``): the fit can then be looser, never invalid.
@@ -61,6 +75,10 @@ from .envelope import UncertaintyEnvelope, UncertaintyWarning, ZeroUncertaintyWa
 
 #: orders that fit_weight accepts
 ORDERS = (1, 2, 3, 4, 5, 6)
+
+#: weight of the excess between two measured points (over the log-interpolated envelope) in the
+#: mean that the fit tightens: the 3 inner points of an interval together weigh as one point
+BETWEEN_POINTS_WEIGHT = 1.0 / 3.0
 
 #: default solver options (CLARABEL)
 DEFAULT_SOLVER_OPTIONS = {"max_iter": 60}
@@ -105,7 +123,7 @@ class UncertaintyWeight(Result):
     weights : tuple of float
         The weight rho_k of each frequency in the fit.
     w_ref_rad_s : float
-        Frequency normalization sqrt(w_min w_max) [rad/s].
+        Frequency normalization [rad/s] (:func:`reference_frequency`).
     chebyshev_level_db : float
         Weighted max excess after the log-Chebyshev bisection (step 1).
     rescale_db : float
@@ -249,6 +267,30 @@ def _solve(prob, cp, options: dict) -> str:
     return prob.status
 
 
+def reference_frequency(w: np.ndarray, env: np.ndarray) -> float:
+    """The frequency normalization ``w_ref`` of the fit [rad/s].
+
+    The geometric mean of the frequencies where the envelope crosses the middle of its
+    range in dB (log-interpolated between the points), i.e. where |W| has to rise; the
+    geometric mean of the band, ``sqrt(w_min w_max)``, for a flat envelope.
+
+    >>> w = np.logspace(0, 3, 31)
+    >>> round(reference_frequency(w, 1e-3 + (w / 1000) ** 2), 1)   # -60 to 0 dB, -30 dB here
+    175.0
+    >>> reference_frequency(w, np.ones(31))
+    31.622776601683793
+    """
+    w = np.asarray(w, dtype=float)
+    le = np.log(np.asarray(env, dtype=float))
+    d = le - 0.5 * (le.min() + le.max())
+    lw = np.log(w)
+    k = np.nonzero((d[:-1] < 0) != (d[1:] < 0))[0]
+    if not k.size or not np.ptp(le) > 0:
+        return float(np.sqrt(w[0] * w[-1]))
+    cross = lw[k] + (lw[k + 1] - lw[k]) * d[k] / (d[k] - d[k + 1])
+    return float(np.exp(np.mean(cross)))
+
+
 def _fit_fixed_order(w: np.ndarray, env: np.ndarray, rho: np.ndarray, n: int,
                      solver_options: dict, mm_iterations: int, max_excess_slack_db: float | None,
                      start: tuple[np.ndarray, np.ndarray] | None = None,
@@ -260,7 +302,7 @@ def _fit_fixed_order(w: np.ndarray, env: np.ndarray, rho: np.ndarray, n: int,
     """
     import cvxpy as cp
 
-    w_ref = float(np.sqrt(w[0] * w[-1]))
+    w_ref = reference_frequency(w, env)      # the same at every order of a chain
     x = (w / w_ref) ** 2
     y = (1 - x) / (1 + x)
     V = C.chebvander(y, n)
@@ -407,11 +449,21 @@ def _fit_fixed_order(w: np.ndarray, env: np.ndarray, rho: np.ndarray, n: int,
     level_db = float(10 * np.log10(1 + level))
 
     # 2. majorization-minimization on the weighted mean log excess
+    # between the points: the excess over the log-interpolated envelope, in the mean
+    e2i = np.exp((np.log(e2[:-1])[:, None] * (1 - frac)[None, :]
+                  + np.log(e2[1:])[:, None] * frac[None, :]).ravel())
+    Ai = Vm / e2i[:, None]
+    rhoi = rhom * BETWEEN_POINTS_WEIGHT
+
     def mean_log(pv, rv):
         q = ratios(pv, rv)
-        if q is None or (q <= 0).any():
+        rm_ = Vm @ rv
+        if q is None or (q <= 0).any() or not (rm_ > 0).all():
             return np.inf
-        return float(np.sum(rho * np.log(q)) / rho.sum())
+        qi = (Ai @ pv) / rm_
+        if not (qi > 0).all():
+            return np.inf
+        return float((np.sum(rho * np.log(q)) + np.sum(rhoi * np.log(qi))) / (rho.sum() + rhoi.sum()))
 
     if mm_iterations > 0:
         inv = cp.Parameter(len(w), nonneg=True)
@@ -425,12 +477,16 @@ def _fit_fixed_order(w: np.ndarray, env: np.ndarray, rho: np.ndarray, n: int,
             cons.append(gap <= cp.multiply(capsc, B @ r))
             cons.append(mid_gap <= cp.multiply(capm - 1, Vm @ r))
         # -log(R_k) = -log(R_k / R_prev_k) + const: better scaled for the exponential cone
+        invi = cp.Parameter(len(wm), nonneg=True)
+        invri = cp.Parameter(len(wm), nonneg=True)
         obj = (cp.sum(cp.multiply(rho * 1.0, cp.multiply(inv, A @ p)))
-               - rho @ cp.log(cp.multiply(invr, B @ r)))
+               - rho @ cp.log(cp.multiply(invr, B @ r))
+               + cp.sum(cp.multiply(rhoi, cp.multiply(invi, Ai @ p)))
+               - rhoi @ cp.log(cp.multiply(invri, Vm @ r)))
         mm = cp.Problem(cp.Minimize(obj), cons)
         # Sanathanan-Koerner step: sum rho_k (P_k - l_k^2 R_k) / (l_k^2 R_prev_k), an SDP with
         # a linear objective (no exponential cone); its iterates are kept only when better
-        sk = cp.Problem(cp.Minimize(rho @ gap), cons)
+        sk = cp.Problem(cp.Minimize(rho @ gap + rhoi @ cp.multiply(invri, Ai @ p - Vm @ r)), cons)
 
         def descend(pb, rb, prob_mean):
             fb = mean_log(pb, rb)
@@ -438,6 +494,8 @@ def _fit_fixed_order(w: np.ndarray, env: np.ndarray, rho: np.ndarray, n: int,
                 rp = B @ rb
                 inv.value = 1.0 / np.maximum(A @ pb, 1e-300)
                 invr.value = 1.0 / rp
+                invi.value = 1.0 / np.maximum(Ai @ pb, 1e-300)
+                invri.value = 1.0 / np.maximum(Vm @ rb, 1e-300)
 
                 def set_params(rows, rb=rb):
                     scale_rows = row_scale(rows, rb)
@@ -587,7 +645,7 @@ def _as_envelope(frfs_or_envelope, nominal) -> UncertaintyEnvelope:
 
 
 #: a mean excess of W over the envelope above this [dB] is no useful fit (warned): the bench's
-#: FRFs give 2.6-7.4 dB at orders 2-4, the motor bench's periods 8.2 dB at order 2
+#: FRFs give 12.0, 8.4, 4.5 dB at orders 2, 3, 4, the motor bench's periods 7.8 dB at order 2
 MEAN_EXCESS_BOUND_DB = 20.0
 
 

@@ -66,13 +66,21 @@ def test_no_peak_between_the_measured_points(bench_fits):
 
 def test_higher_order_is_never_looser(bench_fits, synthetic_fits):
     # each order starts from the one below (its solution is feasible one order up) and keeps
-    # the better one in the fit's objective, the *weighted* mean excess; 1e-6 dB
+    # the better one in the fit's objective: the *weighted* mean excess at the points and, at
+    # 3 log-spaced points inside each interval, over the log-interpolated envelope (the three
+    # together weigh 1/3 each of the smaller weight of the interval's ends); 1e-6 dB
+    frac = np.array([0.25, 0.5, 0.75])
     for fits in (bench_fits, synthetic_fits):
         means = []
         for n in ORDERS:
             W = fits[n]
-            ex = excess_db(W.num, W.den, W.w, W.envelope)
-            means.append(float(np.sum(np.asarray(W.weights) * ex) / np.sum(W.weights)))
+            w, env, rho = (np.asarray(v) for v in (W.w, W.envelope, W.weights))
+            lw, le = np.log(w), np.log(env)
+            wi = np.exp((lw[:-1, None] + frac * np.diff(lw)[:, None]).ravel())
+            ei = np.exp((le[:-1, None] + frac * np.diff(le)[:, None]).ravel())
+            rhoi = np.repeat(np.minimum(rho[:-1], rho[1:]), 3) / 3
+            total = np.sum(rho * excess_db(W.num, W.den, w, env)) + np.sum(rhoi * excess_db(W.num, W.den, wi, ei))
+            means.append(float(total / (rho.sum() + rhoi.sum())))
         assert all(b <= a + 1e-6 for a, b in zip(means, means[1:]))
 
 
@@ -89,6 +97,33 @@ def test_wide_band_0p1_to_1e4_rad_s():
         _check_weight(W)
     assert fits[3].mean_excess_db < 0.5
     assert fits[3].mean_excess_db <= dkpy_excess_db(w, env, 3).mean()
+
+
+def test_a_sharp_rise_near_the_top_of_the_band():
+    # issue 16's failure mode: an envelope that rises from a floor to a peak near the top of
+    # the band (the bench's rises 36 dB between 200 and 252 rad/s). Here exactly |W0(jw)| of
+    # order 4, 77 dB range, W0 = (s/3 + 1)(s^2/80^2 + 0.2 s/80 + 1)/((s^2/250^2 + 0.06 s/250 + 1)
+    # (s/400 + 1)^2), normalized to max 1, on the bench's 24 points 2-400 rad/s. The map is
+    # centred where the envelope crosses -38.5 dB (133 rad/s); centred at sqrt(w_min w_max)
+    # = 28 rad/s the fits measured 8.55 / 1.21 / 0.09 dB at orders 2 / 3 / 4, centred at the
+    # crossing 3.63 / 0.05 / 0.02 dB: bars 5 / 0.5 / 0.3 dB; dkpy 0.1.9's fit on the same
+    # envelope measured 10.77 / 7.98 / 5.24 dB
+    from rsea_design.uncertainty import reference_frequency
+
+    w = np.logspace(np.log10(2.0), np.log10(400.0), 24)
+    s = 1j * w
+    env = np.abs((s / 3 + 1) * (s ** 2 / 80 ** 2 + 0.2 * s / 80 + 1)
+                 / ((s ** 2 / 250 ** 2 + 0.06 * s / 250 + 1) * (s / 400 + 1) ** 2))
+    env = env / env.max()
+    assert 120 < reference_frequency(w, env) < 150
+    fits = fit_weights((w, env), orders=(2, 3, 4))
+    for W in fits.values():
+        _check_weight(W)
+    assert fits[2].mean_excess_db < 5.0
+    assert fits[3].mean_excess_db < 0.5
+    assert fits[4].mean_excess_db < 0.3
+    for n in (2, 3, 4):
+        assert fits[n].mean_excess_db <= dkpy_excess_db(w, env, n).mean()
 
 
 def test_tightness_on_an_envelope_that_is_a_rational_magnitude():
@@ -126,7 +161,6 @@ def test_auto_order_is_the_lowest_within_half_a_db_of_order_six(bench_fits):
     np.testing.assert_allclose(scan[:, 1], [bench_fits[n].mean_excess_db for n in ORDERS], atol=1e-9)
 
 
-@pytest.mark.xfail(strict=True, reason="issue 16 (open): on the nominal bench's FRFs our order-4 weight is looser than dkpy's (mean excess 9.15 against 7.04 dB); not investigated")
 def test_ours_is_at_least_as_tight_as_dkpy_on_the_bench(bench_fits):
     # [issue 4] on the bench's closed-loop FRFs, mean excess at orders 2, 3, 4 no larger
     # than dkpy 0.1.9's fit_uncertainty_weight on the same envelope (the reference tool)
