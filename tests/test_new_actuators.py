@@ -7,7 +7,8 @@ study is run from a fourth working directory:
   identified effective inertia is near its nominal I_E = I_ww/N_W^2 + I_M and the paper's
   PID (pole placement p1 = p2 = 10 rad/s, K_P = 5) is unstable at 1 kHz
   (``rsea_design.bench.rig.default_rig`` documents |z| = 1.19 at mu = 0);
-  ``synthesis.pid.method: optimize`` designs a PID for that plant;
+  ``synthesis.pid.method: optimize`` designs a PID for that plant and the firmware the header
+  runs at 1 kHz (acceleration filter at pi/(4T));
 - an RSEA whose friction (a1 = 3, a2 = 4 N m, a3 = 1.5 N m s/rad: twice to ten times
   [JMD11]'s) saturates the motor with the shipped SMC gains (lambda = 50 1/s, K from the
   bound), and a walk imported with ``rsea-design import gaitprint`` as the held-out walk.
@@ -16,6 +17,7 @@ study is run from a fourth working directory:
 from __future__ import annotations
 
 import json
+import math
 import shutil
 import subprocess
 from pathlib import Path
@@ -98,26 +100,35 @@ def test_crsea_paper_pid_unstable_on_the_identified_plant_is_warned_and_refused(
     assert "UNSTABLE" in capsys.readouterr().err
 
 
-@pytest.mark.slow   # 22 s: the PID optimization's back-off on the sampled loop
-@pytest.mark.xfail(strict=True, reason="issues 14 and 16 (open): since the shipped bench is the 4 kHz "
-                   "nominal rig, its firmware's 3000 rad/s filters and inertia cancellation leave this "
-                   "1 kHz near-ideal-worm cRSEA with no stable PID: damping needs K_D >= about 0.2 s, "
-                   "whose derivative crossover is above pi/T; measured: optimize_pid finds none from "
-                   "314 rad/s down to 1 rad/s with K_D floors 0.048 to 2 s")
+@pytest.mark.slow   # 35 s: the PID optimization's back-off on the sampled loop, the Monte Carlo
 def test_crsea_pid_optimize_gives_a_stable_sampled_loop_on_the_identified_plant(crsea, monkeypatch):
-    # issue 14 failure 4: `synthesis.pid.method: optimize` in YAML, designed against the plant
-    # the study identified; its sampled loop is stable there and on the whole Monte Carlo
+    """issue 14 failure 4: `synthesis.pid.method: optimize` in YAML, designed against the plant
+    the study identified and the firmware the header runs; its sampled loop is stable there and
+    on the whole Monte Carlo.
+
+    The firmware at 1 kHz: the bench firmware's 3000 rad/s derivative filter and an acceleration
+    filter at pi/(4T) = 785 rad/s (the stage's default caps the bench's 3000 rad/s, which is
+    0.95 pi/T at 1 kHz). Measured on this plant (mu = 0.0003, I_E = 4.16e-4 kg m^2) before the
+    cap: with the 3000 rad/s acceleration filter no PID is stable (optimize_pid finds none from
+    314 rad/s down to 1 rad/s with K_D floors 0.048 to 2 s; none on a grid of K_D 0.003 to
+    0.3 s, w_n 1 to 300 rad/s, damping 0.7 to 3); with 785 rad/s optimize_pid gives K_P 3.51,
+    K_I 194, K_D 0.0327 (|z| = 0.983 on the identified plant).
+    """
     monkeypatch.chdir(crsea / "work")
     study = _crsea_study(crsea, {"method": "optimize"}, "optimized")
     out = crsea / "out" / "optimized"
-    try:
-        run_study(Path("..") / "studies" / study.name, Path("../out/optimized"), quiet=True)
-    except ExportError:
-        pass                      # the header: test_crsea_optimized_header_compiles_and_verifies
+    run_study(Path("..") / "studies" / study.name, Path("../out/optimized"), quiet=True)
     doc, res = load_results(out)
     chk = res["discrete_check"]
-    assert chk.nominal_stable and chk.nominal_max_pole_abs < 1.0
+    assert chk.nominal_stable and chk.nominal_max_pole_abs < 1.0 and chk.all_stable
     assert chk.nominal_mu == pytest.approx(res["plant"].worm_friction_mu)
+    # the check ran the design's own firmware (its filters and c_I), at 1 kHz
+    fw = res["synthesis"].discrete
+    assert fw.ts_s == 0.001 and chk.ts_s == 0.001
+    assert fw.accel_filter_cutoff_rad_s == pytest.approx(math.pi / 4 / 0.001, rel=1e-12)
+    assert chk.accel_filter_cutoff_rad_s == fw.accel_filter_cutoff_rad_s
+    assert chk.derivative_filter_cutoff_rad_s == fw.pid.d_filter_cutoff_rad_s == 3000.0
+    assert chk.ie_scale == fw.inertia_compensation == 1.0
     assert res["analysis"].n_stable == res["analysis"].n_samples
     assert not [w for w in doc["warnings"] if "UNSTABLE" in w or "Monte Carlo" in w]
     # one path rule: results.json names the parameter set relative to its own folder
@@ -126,16 +137,17 @@ def test_crsea_pid_optimize_gives_a_stable_sampled_loop_on_the_identified_plant(
 
 
 @pytest.mark.slow
-@pytest.mark.xfail(strict=True, reason="export re-loads a parameter set by its name (export/checks.py "
-                   "_crsea_params): 'has no worm geometry' for a set given by path; the typed "
-                   "export of branch wt-typed carries the set in the design")
 def test_crsea_optimized_header_compiles_and_verifies(crsea, monkeypatch, tmp_path):
+    # issue 14 failure 2: the parameter set given by path travels in results.json; export and
+    # --verify from another working directory never look for it by its name
     monkeypatch.chdir(crsea / "work")
     study = _crsea_study(crsea, {"method": "optimize"}, "optimized")
     run = run_study(Path("..") / "studies" / study.name, Path("../out/optimized"), quiet=True)
-    _compile(run.out_dir / "rsea_gains.h", run.out_dir / "rsea_controller.c", tmp_path)
+    out = crsea / "out" / "optimized"
+    _compile(out / "rsea_gains.h", out / "rsea_controller.c", tmp_path)
     monkeypatch.chdir(tmp_path)
-    assert main(["export", str(run.out_dir), "--header", str(tmp_path / "g.h"), "--verify"]) == 0
+    assert main(["export", str(out), "--header", str(tmp_path / "g.h"), "--verify"]) == 0
+    assert run.results["actuator"].name == "lab_crsea"
 
 
 def _compile(header: Path, source: Path, tmp: Path) -> None:

@@ -15,6 +15,12 @@ closed-loop poles are the eigenvalues of the interconnection (python-control
 ``interconnect``, built once for the whole toolkit by
 :func:`rsea_design.controller.linear.torque_loop_linear`, which the export's check
 uses too); the loop is stable when all have |z| < 1.
+
+The firmware a design runs is its own: :func:`firmware_rig` is the shipped bench (current
+lag, delay, encoders, motor friction) at the design's sample time with the design's
+derivative filter, acceleration filter F(z) and damping, and ``ie_scale`` carries its
+inertia-cancellation gain c_I (:func:`sampled_loop_check`, the Monte Carlo and
+``pid: optimize`` all check that firmware, not the 4 kHz bench's 3000 rad/s filters).
 """
 
 from __future__ import annotations
@@ -24,6 +30,7 @@ import math
 
 import numpy as np
 
+from ..bench.rig import default_rig
 from ..errors import ConfigError
 from ..results import Result
 
@@ -108,6 +115,9 @@ class DiscreteCheck(Result):
     stable_mu_min: float
     stable_mu_max: float
     ie_scale: float
+    #: the firmware's filters the loop was checked with (the rig's; NaN: a result from before)
+    derivative_filter_cutoff_rad_s: float = math.nan
+    accel_filter_cutoff_rad_s: float = math.nan
 
 
 def discrete_check(params, rig, pid, q_z=None, mu_range: tuple[float, float] = (0.15, 0.35),
@@ -147,22 +157,67 @@ def discrete_check(params, rig, pid, q_z=None, mu_range: tuple[float, float] = (
                          mu_grid=tuple(float(g) for g in grid), max_pole_abs=tuple(mp),
                          all_stable=all(ok), stable_mu_min=float(st.min()) if len(st) else math.nan,
                          stable_mu_max=float(st.max()) if len(st) else math.nan,
-                         ie_scale=float(ie_scale))
+                         ie_scale=float(ie_scale),
+                         derivative_filter_cutoff_rad_s=float(rig.derivative_filter_cutoff_rad_s),
+                         accel_filter_cutoff_rad_s=float(rig.accel_filter_cutoff_rad_s))
+
+
+def bench_rig(sample_time_s: float, derivative_filter_cutoff_rad_s: float | None = None,
+              accel_filter_cutoff_rad_s: float | None = None,
+              accel_filter_damping: float | None = None):
+    """The shipped cRSEA bench (``default_rig("crsea")``) running a firmware of its own.
+
+    Sample time and filters are the firmware's; the current lag, delay, encoders and motor
+    friction are the bench's. A filter given as None is the bench firmware's (3000 rad/s,
+    damping 0.7); a derivative cut-off of 0 is no filter (a_d = exp(-inf T) = 0).
+
+    >>> bench_rig(1e-3, 3000.0, 785.0).accel_filter_cutoff_rad_s
+    785.0
+    """
+    base = default_rig("crsea")
+
+    def pick(v, default):
+        return default if v is None or not math.isfinite(v) else float(v)
+
+    wd = pick(derivative_filter_cutoff_rad_s, base.derivative_filter_cutoff_rad_s)
+    wa = pick(accel_filter_cutoff_rad_s, base.accel_filter_cutoff_rad_s)
+    if wa == 0.0:
+        raise ConfigError("acceleration filter cut-off: found 0 (no filter); the bench runs the "
+                          "acceleration estimate through its low-pass: expected a cut-off in "
+                          f"(0, pi/T = {math.pi / sample_time_s:.0f}) rad/s")
+    return dataclasses.replace(
+        base, sample_time_s=float(sample_time_s),
+        derivative_filter_cutoff_rad_s=math.inf if wd == 0.0 else wd,
+        accel_filter_cutoff_rad_s=wa,
+        accel_filter_damping=pick(accel_filter_damping, base.accel_filter_damping))
+
+
+def firmware_rig(discrete):
+    """The bench running the firmware of ``discrete`` (a
+    :class:`~rsea_design.synthesis.qfilter.DiscreteController`): its sample time, derivative
+    filter and acceleration filter, as the C header runs them (:func:`bench_rig`).
+
+    A result from before the filters were recorded (NaN cut-offs) ran the bench firmware's.
+    """
+    return bench_rig(float(discrete.ts_s), discrete.pid.d_filter_cutoff_rad_s,
+                     discrete.accel_filter_cutoff_rad_s, discrete.accel_filter_damping)
 
 
 def sampled_loop_check(params, ctl, plant, mu_range: tuple[float, float] | None = None,
                        n_mu: int = 11) -> DiscreteCheck:
     """The one check of the sampled firmware loop, used by ``synthesize`` and the study alike.
 
-    ``ctl``: a :class:`~rsea_design.synthesis.qfilter.TorqueController` (its PID and Q(z));
+    ``ctl``: a :class:`~rsea_design.synthesis.qfilter.TorqueController` (its PID, Q(z) and
+    firmware: derivative filter, acceleration filter F(z), inertia-cancellation gain c_I);
     ``plant``: a :class:`~rsea_design.analysis.plant.WormPlant` (the nominal worm friction: the
-    identified one when there is an inertia log, else the parameter set's). The rig is the
-    shipped cRSEA bench at the design's own sample time; the grid spans ``mu_range``
-    (default the plant's range).
+    identified one when there is an inertia log, else the parameter set's). The controller is
+    the design's firmware as the C header runs it (:func:`firmware_rig`, c_I as ``ie_scale``),
+    on the parameter set's actuator (its spring, gears, I_ww, I_M: J at A(mu)) and the shipped
+    bench's current lag, delay and viscous friction; the grid spans ``mu_range`` (default the
+    plant's range).
     """
-    from ..bench.rig import default_rig
-
-    rig = dataclasses.replace(default_rig("crsea"), sample_time_s=float(ctl.discrete.ts_s))
+    fw = ctl.discrete
     rng = tuple(mu_range) if mu_range is not None else tuple(plant.mu_range)
-    return discrete_check(params, rig, ctl.pid, (list(ctl.discrete.q_num), list(ctl.discrete.q_den)),
-                          mu_range=rng, n_mu=n_mu, nominal_mu=plant.worm_friction_mu)
+    return discrete_check(params, firmware_rig(fw), ctl.pid, (list(fw.q_num), list(fw.q_den)),
+                          mu_range=rng, n_mu=n_mu, nominal_mu=plant.worm_friction_mu,
+                          ie_scale=float(fw.inertia_compensation))

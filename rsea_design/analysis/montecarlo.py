@@ -93,11 +93,30 @@ def _walking(n: int, ts: float) -> tuple[np.ndarray, np.ndarray]:
             np.interp(t, t_log, np.asarray(log["theta_h"], float)))
 
 
+def _firmware_job(firmware, sample_time_s: float | None) -> dict:
+    """The firmware's numbers a job carries (None: the bench firmware of ``default_rig``)."""
+    if firmware is None:
+        return {"sample_time_s": None if sample_time_s is None else float(sample_time_s)}
+    if sample_time_s is not None and float(sample_time_s) != float(firmware.ts_s):
+        raise ConfigError(f"Monte Carlo: sample_time_s {sample_time_s:g} s differs from the "
+                          f"firmware's {firmware.ts_s:g} s; give one of them")
+    return {"sample_time_s": float(firmware.ts_s),
+            "derivative_filter_cutoff_rad_s": float(firmware.pid.d_filter_cutoff_rad_s),
+            "accel_filter_cutoff_rad_s": float(firmware.accel_filter_cutoff_rad_s),
+            "accel_filter_damping": float(firmware.accel_filter_damping),
+            "inertia_compensation": float(firmware.inertia_compensation)}
+
+
 def sample_jobs(pid, q_z, n_samples: int = 200, seed: int = 0,
                 ranges: dict[str, tuple[float, float]] | None = None, sine_s: float = 2.0,
                 walking_s: float = 4.0, params_name: str = "kong2012_crsea",
-                sample_time_s: float | None = None) -> list[dict]:
-    """The Monte Carlo jobs: one picklable dict per sample, parameters drawn from ``seed``."""
+                sample_time_s: float | None = None, firmware=None) -> list[dict]:
+    """The Monte Carlo jobs: one picklable dict per sample, parameters drawn from ``seed``.
+
+    ``firmware`` (a :class:`~rsea_design.synthesis.qfilter.DiscreteController`): the design's
+    sample time, filters and inertia-cancellation gain, run on the bench instead of the bench
+    firmware's (:func:`rsea_design.analysis.discrete.firmware_rig`).
+    """
     if isinstance(n_samples, bool) or not isinstance(n_samples, int) or n_samples < 1:
         raise ConfigError(f"n_samples: found {n_samples!r}, expected an integer >= 1")
     rg = dict(DEFAULT_RANGES)
@@ -114,14 +133,14 @@ def sample_jobs(pid, q_z, n_samples: int = 200, seed: int = 0,
             raise ConfigError(f"Monte Carlo range {k}: found ({lo}, {hi}), expected low <= high")
     kp, ki, kd = (pid.KP, pid.KI, pid.KD) if hasattr(pid, "KP") else (float(g) for g in pid)
     qj = None if q_z is None else ([float(c) for c in q_z[0]], [float(c) for c in q_z[1]])
+    fw = _firmware_job(firmware, sample_time_s)
     rng = np.random.default_rng(seed)
     jobs = []
     for i in range(n_samples):
         draw = {k: float(rng.uniform(lo, hi)) for k, (lo, hi) in rg.items()}
         jobs.append({"index": i, "seed": int(seed) * 100003 + i, "pid": [kp, ki, kd], "q_z": qj,
                      "params": params_name, "sine_s": float(sine_s), "walking_s": float(walking_s),
-                     "sample_time_s": None if sample_time_s is None else float(sample_time_s),
-                     **draw})
+                     **fw, **draw})
     return jobs
 
 
@@ -129,19 +148,24 @@ def run_sample(job: dict, divergence_Nm: float = 5.0) -> dict:
     """Run one Monte Carlo sample (a top-level function: picklable for the executors)."""
     from ..bench import default_rig, simulate_torque_loop
     from ..params import load_params
-    from .discrete import discrete_loop
+    from .discrete import bench_rig, discrete_loop
 
     p = load_params(job["params"])
     base = default_rig("crsea")
     ts = job.get("sample_time_s")
-    rig = dataclasses.replace(base, sample_time_s=base.sample_time_s if ts is None else float(ts),
-                              current_lag_s=job["current_lag_s"],
+    # the design's firmware (filters, c_I) on the bench, else the bench firmware's
+    fw_rig = bench_rig(base.sample_time_s if ts is None else float(ts),
+                       job.get("derivative_filter_cutoff_rad_s"),
+                       job.get("accel_filter_cutoff_rad_s"), job.get("accel_filter_damping"))
+    rig = dataclasses.replace(fw_rig, current_lag_s=job["current_lag_s"],
                               motor_friction_a2_Nm=base.motor_friction_a2_Nm * job["friction_scale"],
                               motor_friction_a3_Nm_s_per_rad=base.motor_friction_a3_Nm_s_per_rad
                               * job["friction_scale"])
+    # the controller's I_E: the firmware's c_I times the drawn estimate error
+    ie = job["ie_scale"] * float(job.get("inertia_compensation", 1.0))
     q = None if job["q_z"] is None else tuple(job["q_z"])
     out = {k: job[k] for k in ("index", "seed", "mu", "ie_scale", "current_lag_s", "friction_scale")}
-    sys = discrete_loop(p, rig, job["pid"], q, mu=job["mu"], ie_scale=job["ie_scale"])
+    sys = discrete_loop(p, rig, job["pid"], q, mu=job["mu"], ie_scale=ie)
     out["linear_max_pole_abs"] = float(np.max(np.abs(np.linalg.eigvals(sys.A))))
     stable = True
     T = rig.sample_time_s
@@ -152,7 +176,7 @@ def run_sample(job: dict, divergence_Nm: float = 5.0) -> dict:
     for name, (tau_d, th_s) in runs.items():
         try:
             log = simulate_torque_loop(p, rig, tau_d, theta_s=th_s, pid=tuple(job["pid"]), q=q,
-                                       mu=job["mu"], ie_scale=job["ie_scale"], seed=job["seed"])
+                                       mu=job["mu"], ie_scale=ie, seed=job["seed"])
             e = np.asarray(log["tau_o"]) - tau_d
             ok = bool(np.all(np.isfinite(e)) and np.max(np.abs(e[len(e) // 2:])) < divergence_Nm)
             out[f"{name}_rms_error_Nm"] = float(np.sqrt(np.mean(e**2))) if ok else math.inf
@@ -169,7 +193,7 @@ def monte_carlo(pid, q_z, n_samples: int = 200, seed: int = 0,
                 ranges: dict[str, tuple[float, float]] | None = None, executor: str = "local",
                 max_workers: int = 1, address: str | None = None, sine_s: float = 2.0,
                 walking_s: float = 4.0, params_name: str = "kong2012_crsea",
-                sample_time_s: float | None = None) -> RobustnessReport:
+                sample_time_s: float | None = None, firmware=None) -> RobustnessReport:
     """Monte Carlo of PID + discrete Q on the bench (see the module docstring).
 
     Parameters
@@ -189,11 +213,15 @@ def monte_carlo(pid, q_z, n_samples: int = 200, seed: int = 0,
     sample_time_s : float, optional
         The controller's sample time (the one Q was discretized at); default the bench
         rig's (``default_rig("crsea")``).
+    firmware : DiscreteController, optional
+        The design's firmware (``TorqueController.discrete``): its sample time, derivative
+        and acceleration filters and inertia-cancellation gain c_I run on the bench (the
+        drawn ``ie_scale`` multiplies c_I); default the bench firmware's.
     """
     from ..study.executor import run_jobs
 
     jobs = sample_jobs(pid, q_z, n_samples, seed, ranges, sine_s, walking_s, params_name,
-                       sample_time_s)
+                       sample_time_s, firmware)
     t0 = time.perf_counter()
     with progress.task("Monte Carlo", total=len(jobs), unit="sample") as bar:
         res = run_jobs(run_sample, jobs, executor=executor, max_workers=max_workers, address=address,

@@ -104,6 +104,13 @@ def register(subparsers) -> None:
                    help="discretization of Q (default matched, as MATLAB c2d)")
     p.add_argument("--prewarp", type=float, default=None, metavar="RAD_S",
                    help="Tustin prewarp frequency in rad/s")
+    p.add_argument("--derivative-filter", type=float, default=None, metavar="RAD_S",
+                   help="the firmware's derivative-filter cut-off in rad/s "
+                        "(synthesis.discretization.derivative_filter_cutoff_rad_s; default 3000)")
+    p.add_argument("--accel-filter", type=float, default=None, metavar="RAD_S",
+                   help="the firmware's acceleration-filter cut-off in rad/s "
+                        "(synthesis.discretization.accel_filter_cutoff_rad_s; default 3000, at "
+                        "most pi/(4 ts))")
     p.add_argument("--params", default="kong2012_crsea", metavar="NAME|FILE",
                    help="the actuator's parameter set (actuator.params; default kong2012_crsea)")
     p.add_argument("--inertia-log", default=None, metavar="LOG",
@@ -197,6 +204,26 @@ def pid_section(args):
         raise config_error("synthesize", err, PidSection, prefix="--pid: ") from None
 
 
+def discretization_section(args):
+    """The ``synthesis.discretization`` section
+    (:class:`rsea_design.study.schema.DiscretizationSection`) of --method, --derivative-filter
+    and --accel-filter (--ts is checked by the command itself)."""
+    from pydantic import ValidationError
+
+    from ..study.schema import DiscretizationSection, config_error
+
+    kw: dict = {"method": args.method}
+    if args.derivative_filter is not None:
+        kw["derivative_filter_cutoff_rad_s"] = args.derivative_filter
+    if args.accel_filter is not None:
+        kw["accel_filter_cutoff_rad_s"] = args.accel_filter
+    try:
+        return DiscretizationSection(**kw)
+    except ValidationError as err:
+        raise config_error("synthesize", err, DiscretizationSection,
+                           prefix="--derivative-filter/--accel-filter: ") from None
+
+
 def run(args) -> int:
     """Design, verify, discretize; print a summary or JSON."""
 
@@ -204,7 +231,7 @@ def run(args) -> int:
     from ..identify.frf import frf_from_file_or_log
     from ..io import atomic_write
     from ..params import load_params
-    from ..study.stages import design_pid
+    from ..study.stages import INERTIA_COMPENSATION, design_pid, firmware_filters
     from ..synthesis.qfilter import design_torque_controller
     from . import print_json
 
@@ -237,14 +264,19 @@ def run(args) -> int:
         # the study's plant stage: the identified worm friction when an inertia log is given
         fit = identify_inertia(args.inertia_log) if args.inertia_log else None
         plant = worm_plant(params, fit, params_file=args.params, inertia_log=args.inertia_log)
-        # the study's synthesis.pid section and its stage function (one orchestration)
-        pid = design_pid(pid_section(args), params, args.ts, plant.worm_friction_mu)
+        # the study's synthesis.pid and .discretization sections and their stage functions
+        # (one orchestration): the firmware's filters and the PID designed on them
+        disc = discretization_section(args)
+        wd, wa = firmware_filters(disc, args.ts)
+        pid = design_pid(pid_section(args), params, args.ts, plant.worm_friction_mu, disc)
         constrain = args.constrain if frfs else "weight"
         ctl = design_torque_controller(weight, frfs or None, pid, order=args.order,
                                        margin_db=args.margin_db, use_paper_q=args.paper_q,
                                        ts=args.ts, method=args.method,
                                        prewarp_rad_s=args.prewarp, constrain=constrain,
-                                       params=params)
+                                       params=params, derivative_cutoff_rad_s=wd,
+                                       accel_filter_cutoff_rad_s=wa,
+                                       inertia_compensation=INERTIA_COMPENSATION)
         # the one check of the sampled firmware loop (the study's discrete_check stage)
         chk = sampled_loop_check(params, ctl, plant, n_mu=31)
     _print_warnings(ctl.diagnostics, caught)
@@ -256,7 +288,8 @@ def run(args) -> int:
         out = ctl.cli_dict()
         out["plant"] = plant.to_dict()
         out["discrete_closed_loop"] = {
-            "rig": "default_rig('crsea') at --ts", "nominal_mu": chk.nominal_mu,
+            "rig": "default_rig('crsea') running the design's firmware (--ts, its filters)",
+            "nominal_mu": chk.nominal_mu,
             "nominal_mu_source": plant.source,
             "nominal_max_pole_abs": chk.nominal_max_pole_abs, "nominal_stable": chk.nominal_stable,
             "mu_range": [chk.mu_grid[0], chk.mu_grid[-1]], "stable_mu_min": chk.stable_mu_min,

@@ -43,6 +43,7 @@ from ..controller.design import ControllerDesign
 from ..controller.step import Trajectory, run_reference
 from ..errors import ExportError, InputError
 from ..io import Log
+from ..params import CrseaParams
 from ..resources import data_file
 from ..results import Result
 from ..smc.gait import Walk, _edges, estimate_body_weight, profile_torque
@@ -122,16 +123,12 @@ def _plant(design: ControllerDesign, substeps: int):
 
     h = design.sample_time_s / substeps
     if design.controller == "torque_loop":
-        from ..errors import RseaError
-        from ..params import CrseaParams, load_params
-
-        try:
-            pset = load_params(design.actuator)
-        except (RseaError, OSError):   # not a shipped set: an equivalent one below
-            pset = None
-        if isinstance(pset, CrseaParams):
-            p = crsea.param_vector(pset)
-        else:
+        # the parameter set the design records (its content, from the results): never found
+        # again by its name, which need not be a shipped set's
+        pset = design.params
+        if isinstance(pset, CrseaParams):     # at the worm friction the design was checked on
+            p = crsea.param_vector(pset, mu=float(design.plant_worm_mu))
+        else:                          # a design that records no set: the ideal worm at I_E
             phi = np.deg2rad(84.0)
             p = np.array([design.n_worm, design.n_spur, design.extended_inertia_kg_m2, 0.0,
                           design.spring_k_Nm_per_rad, phi, design.n_worm / np.tan(phi), 0.0,

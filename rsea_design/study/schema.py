@@ -250,12 +250,20 @@ class QFilterSection(_Section):
 
 
 class DiscretizationSection(_Section):
-    """Discretization of Q and the PID at the controller's sample time."""
+    """Discretization of Q and the PID at the controller's sample time, and the firmware's
+    filters (``rsea-design synthesize --derivative-filter``, ``--accel-filter``)."""
 
     sample_time_s: float | None = Field(
         None, ge=_limits.MIN_SAMPLE_TIME_S, le=0.1, allow_inf_nan=False,
         description="controller sample time [s]; default the parameter set's sample_time_s")
     method: Literal["matched", "tustin", "zoh"] = "matched"
+    derivative_filter_cutoff_rad_s: PositiveFloat | None = Field(
+        None, description="first-order low-pass of the PID's derivative term in the firmware "
+        "[rad/s]; default the bench firmware's (3000 rad/s)")
+    accel_filter_cutoff_rad_s: PositiveFloat | None = Field(
+        None, description="cut-off of the firmware's acceleration-estimate low-pass [rad/s], "
+        "below pi/T; default the bench firmware's 3000 rad/s, at most a quarter of the Nyquist "
+        "frequency pi/(4T) (785 rad/s at 1 kHz)")
 
 
 class SynthesisSection(_Section):

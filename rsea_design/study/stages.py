@@ -19,7 +19,7 @@ import numpy as np
 
 from ..errors import ConfigError, DesignWarning
 from ..results import Result
-from .schema import PidSection, StudyConfig, section_data
+from .schema import DiscretizationSection, PidSection, StudyConfig, section_data
 
 # ---------------------------------------------------------------------------------------------
 # the registry
@@ -275,7 +275,7 @@ def run_analysis(ctx: StageContext) -> Result:
         ctl.pid, (list(ctl.discrete.q_num), list(ctl.discrete.q_den)), n_samples=mc.samples,
         seed=mc.seed, ranges=ranges, executor=ex["executor"], max_workers=ex["max_workers"],
         address=ex.get("address"), sine_s=mc.sine_s, walking_s=mc.walking_s,
-        params_name=params_path(ctx.cfg), sample_time_s=float(ctl.discrete.ts_s))
+        params_name=params_path(ctx.cfg), firmware=ctl.discrete)
     if rep.n_stable < rep.n_samples:
         warnings.warn(f"Monte Carlo: {rep.n_stable}/{rep.n_samples} samples stable "
                       f"({100 * rep.fraction_stable:.1f} %, below 100 %) over mu in "
@@ -314,25 +314,57 @@ def _weight(ctx: StageContext):
 PID_TEST_SINE_S = 1.0
 
 
-def design_pid(sec: PidSection, params, ts_s: float | None = None, verify_mu: float | None = None):
+#: the firmware's inertia-cancellation gain c_I ([TMECH12] eq. 11: the whole I_E)
+INERTIA_COMPENSATION = 1.0
+#: the acceleration estimate's low-pass sits at most at this fraction of the Nyquist frequency
+#: pi/T by default: the bench firmware's 3000 rad/s is 0.24 pi/T at 4 kHz but 0.95 pi/T at
+#: 1 kHz, where the Tustin low-pass of the double difference no longer filters (measured on a
+#: 1 kHz cRSEA at mu = 0, I_E = 4.16e-4 kg m^2: no PID on a 2000-point grid of K_D 0.003 to
+#: 0.3 s and w_n 1 to 300 rad/s gives a stable sampled loop with it; at 785 rad/s
+#: ``pid: optimize`` finds one, tests/test_new_actuators.py)
+ACCEL_FILTER_MAX_NYQUIST_FRACTION = 0.25
+
+
+def firmware_filters(sec: DiscretizationSection, ts_s: float) -> tuple[float, float]:
+    """(derivative, acceleration) filter cut-offs [rad/s] of the firmware at ``ts_s``.
+
+    The section's ``derivative_filter_cutoff_rad_s`` and ``accel_filter_cutoff_rad_s``, each by
+    default the bench firmware's (``default_rig("crsea")``: 3000 rad/s), the acceleration
+    filter's at most ``ACCEL_FILTER_MAX_NYQUIST_FRACTION`` pi/T (the study's and the
+    ``synthesize`` command's one rule; at 4 kHz both stay 3000 rad/s).
+    """
+    rig = _api("rsea_design.bench.rig:default_rig")("crsea")
+    wd = sec.derivative_filter_cutoff_rad_s
+    wa = sec.accel_filter_cutoff_rad_s
+    if wd is None:
+        wd = rig.derivative_filter_cutoff_rad_s
+    if wa is None:
+        wa = min(rig.accel_filter_cutoff_rad_s,
+                 ACCEL_FILTER_MAX_NYQUIST_FRACTION * math.pi / float(ts_s))
+    return float(wd), float(wa)
+
+
+def design_pid(sec: PidSection, params, ts_s: float | None = None, verify_mu: float | None = None,
+               discretization: DiscretizationSection | None = None):
     """The PID gains of a ``synthesis.pid`` section (the study's and the CLI's one function).
 
     ``poles``: pole placement from K_P or K_D; ``fixed``: as given; ``optimize``: the
-    widest bandwidth under limits, verified on the sampled loop of the bench rig at
-    ``ts_s`` (default the parameter set's ``sample_time_s``) with worm friction
+    widest bandwidth under limits, verified on the sampled loop of the firmware at
+    ``ts_s`` (default the parameter set's ``sample_time_s``) with the filters of
+    ``discretization`` (:func:`firmware_filters`) on the shipped bench, with worm friction
     ``verify_mu`` (the study's plant; default the rig's).
     """
     PidGains = _api("rsea_design.synthesis.closed_loop:PidGains")
     if sec.method == "fixed":
         return PidGains(KP=float(sec.kp), KI=float(sec.ki_per_s), KD=float(sec.kd_s))
     if sec.method == "optimize":
-        from ..bench import default_rig
-
         ts_s = float(params.sample_time_s if ts_s is None else ts_s)
-        rig = dataclasses.replace(default_rig("crsea"), sample_time_s=ts_s)
+        wd, wa = firmware_filters(discretization or DiscretizationSection(), ts_s)
+        rig = _api("rsea_design.analysis.discrete:bench_rig")(ts_s, wd, wa)
         t = np.arange(int(round(PID_TEST_SINE_S / ts_s))) * ts_s
         d = _api("rsea_design.synthesis.pid:optimize_pid")(
-            np.sin(2 * np.pi * t), t, params, rig=rig, verify_mu=verify_mu)
+            np.sin(2 * np.pi * t), t, params, rig=rig, verify_mu=verify_mu,
+            inertia_compensation=INERTIA_COMPENSATION)
         cap = d.natural_frequency_cap_rad_s
         if math.isfinite(cap) and d.natural_frequency_rad_s >= 0.999 * cap:
             warnings.warn(f"synthesis.pid: the optimizer stopped at its bound: natural frequency "
@@ -354,7 +386,8 @@ def sample_time(ctx: StageContext) -> float:
 def _pid(ctx: StageContext):
     plant = ctx.upstream.get("plant")
     return design_pid(ctx.cfg.synthesis.pid, ctx.need("actuator"), sample_time(ctx),
-                      plant.worm_friction_mu if plant is not None else None)
+                      plant.worm_friction_mu if plant is not None else None,
+                      ctx.cfg.synthesis.discretization)
 
 
 #: a verified margin may fall short of its target by this much before the study warns [dB]
@@ -370,12 +403,14 @@ def _synthesis(ctx: StageContext, paper: bool) -> Result:
     else:
         frfs = None
     q = sec.q_filter
+    wd, wa = firmware_filters(sec.discretization, sample_time(ctx))
     ctl = _api("rsea_design.synthesis.qfilter:design_torque_controller")(
         _weight(ctx), frfs, _pid(ctx), params=ctx.need("actuator"), order=q.order,
         margin_db=q.margin_db,
         use_paper_q=paper or q.source == "paper", ts=sample_time(ctx),
         method=sec.discretization.method, band_rad_s=tuple(q.band_rad_s),
-        max_q_peak_db=q.max_q_peak_db, n_starts=q.starts)
+        max_q_peak_db=q.max_q_peak_db, n_starts=q.starts, derivative_cutoff_rad_s=wd,
+        accel_filter_cutoff_rad_s=wa, inertia_compensation=INERTIA_COMPENSATION)
     what = "synthesis.paper_q" if paper else "synthesis"
     if not frfs:
         warnings.warn(f"{what}: no measured FRFs: the margin is checked against W(s) only, with no "

@@ -176,14 +176,17 @@ HF_GAIN_LIMIT = 100.0
 
 
 def optimize_pid(tau_d: np.ndarray, t: np.ndarray, params=None, *, rig=None,
-                 verify_mu: float | None = None, gain_margin: float = 1.25,
-                 max_backoff_steps: int = 6, **options) -> PidDesign:
+                 verify_mu: float | None = None, inertia_compensation: float = 1.0,
+                 gain_margin: float = 1.25, max_backoff_steps: int = 6, **options) -> PidDesign:
     """PID maximizing the closed-loop bandwidth under limits, verified on the sampled loop.
 
     Solves :func:`optimize_pid_continuous` (all ``options`` go there), then checks the
-    linearized sampled loop of the bench firmware (:func:`rsea_design.analysis.discrete_check`
-    on ``rig``, default ``default_rig("crsea")``, at worm friction ``verify_mu``, default
-    the rig's). The continuous model cannot see the sample time, so the design must keep the
+    linearized sampled loop of the firmware (:func:`rsea_design.analysis.discrete_check`
+    on ``rig``, default ``default_rig("crsea")``: the rig's sample time, derivative and
+    acceleration filters are the firmware's, so a study passes
+    :func:`rsea_design.analysis.discrete.bench_rig` with its own; the inertia term scaled by
+    the firmware's c_I ``inertia_compensation``) at worm friction ``verify_mu``, default
+    the rig's. The continuous model cannot see the sample time, so the design must keep the
     sampled loop stable with all three gains as designed and scaled by 1/``gain_margin`` and
     ``gain_margin`` (default 1.25, about 2 dB; the paper's PID has only about 1.09 on the bench: unstable at 1.1); when it does
     not, the natural-frequency bound is lowered along a log grid down to 1 rad/s to the widest
@@ -198,10 +201,13 @@ def optimize_pid(tau_d: np.ndarray, t: np.ndarray, params=None, *, rig=None,
 
     p = params if params is not None else load_params("kong2012_crsea")
     rig = rig if rig is not None else default_rig("crsea")
+    if p.sample_time_s != rig.sample_time_s:     # the firmware's rate bounds the design
+        p = p.replace(sample_time_s=float(rig.sample_time_s))
     mu_v = float(rig.worm_mu_true if verify_mu is None else verify_mu)
 
     def pole_abs(pid):
-        c = discrete_check(p, rig, pid, mu_range=(mu_v, mu_v), n_mu=1, nominal_mu=mu_v)
+        c = discrete_check(p, rig, pid, mu_range=(mu_v, mu_v), n_mu=1, nominal_mu=mu_v,
+                           ie_scale=inertia_compensation)
         return float(c.nominal_max_pole_abs)
 
     def check(design):  # largest |z| with the gains as designed and scaled by 1/margin, margin
