@@ -268,7 +268,8 @@ def run(args) -> int:
         # (one orchestration): the firmware's filters and the PID designed on them
         disc = discretization_section(args)
         wd, wa = firmware_filters(disc, args.ts)
-        pid = design_pid(pid_section(args), params, args.ts, plant.worm_friction_mu, disc)
+        pid = design_pid(pid_section(args), params, args.ts, plant.worm_friction_mu, disc,
+                         tuple(plant.mu_range))
         constrain = args.constrain if frfs else "weight"
         ctl = design_torque_controller(weight, frfs or None, pid, order=args.order,
                                        margin_db=args.margin_db, use_paper_q=args.paper_q,

@@ -345,14 +345,17 @@ def firmware_filters(sec: DiscretizationSection, ts_s: float) -> tuple[float, fl
 
 
 def design_pid(sec: PidSection, params, ts_s: float | None = None, verify_mu: float | None = None,
-               discretization: DiscretizationSection | None = None):
+               discretization: DiscretizationSection | None = None,
+               mu_range: tuple[float, float] | None = None):
     """The PID gains of a ``synthesis.pid`` section (the study's and the CLI's one function).
 
     ``poles``: pole placement from K_P or K_D; ``fixed``: as given; ``optimize``: the
     widest bandwidth under limits, verified on the sampled loop of the firmware at
     ``ts_s`` (default the parameter set's ``sample_time_s``) with the filters of
     ``discretization`` (:func:`firmware_filters`) on the shipped bench, with worm friction
-    ``verify_mu`` (the study's plant; default the rig's).
+    ``verify_mu`` (the study's plant; default the rig's) and, with the gains as designed, at
+    the ends of ``mu_range`` (the plant's range, which the discrete check and the export
+    check too).
     """
     PidGains = _api("rsea_design.synthesis.closed_loop:PidGains")
     if sec.method == "fixed":
@@ -364,6 +367,7 @@ def design_pid(sec: PidSection, params, ts_s: float | None = None, verify_mu: fl
         t = np.arange(int(round(PID_TEST_SINE_S / ts_s))) * ts_s
         d = _api("rsea_design.synthesis.pid:optimize_pid")(
             np.sin(2 * np.pi * t), t, params, rig=rig, verify_mu=verify_mu,
+            also_mu=tuple(mu_range) if mu_range is not None else (),
             inertia_compensation=INERTIA_COMPENSATION)
         cap = d.natural_frequency_cap_rad_s
         if math.isfinite(cap) and d.natural_frequency_rad_s >= 0.999 * cap:
@@ -387,7 +391,8 @@ def _pid(ctx: StageContext):
     plant = ctx.upstream.get("plant")
     return design_pid(ctx.cfg.synthesis.pid, ctx.need("actuator"), sample_time(ctx),
                       plant.worm_friction_mu if plant is not None else None,
-                      ctx.cfg.synthesis.discretization)
+                      ctx.cfg.synthesis.discretization,
+                      _mu_range(ctx) if plant is not None else None)
 
 
 #: a verified margin may fall short of its target by this much before the study warns [dB]

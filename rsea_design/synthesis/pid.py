@@ -176,8 +176,9 @@ HF_GAIN_LIMIT = 100.0
 
 
 def optimize_pid(tau_d: np.ndarray, t: np.ndarray, params=None, *, rig=None,
-                 verify_mu: float | None = None, inertia_compensation: float = 1.0,
-                 gain_margin: float = 1.25, max_backoff_steps: int = 6, **options) -> PidDesign:
+                 verify_mu: float | None = None, also_mu: tuple[float, ...] = (),
+                 inertia_compensation: float = 1.0, gain_margin: float = 1.25,
+                 max_backoff_steps: int = 6, **options) -> PidDesign:
     """PID maximizing the closed-loop bandwidth under limits, verified on the sampled loop.
 
     Solves :func:`optimize_pid_continuous` (all ``options`` go there), then checks the
@@ -190,8 +191,10 @@ def optimize_pid(tau_d: np.ndarray, t: np.ndarray, params=None, *, rig=None,
     sampled loop stable with all three gains as designed and scaled by 1/``gain_margin`` and
     ``gain_margin`` (default 1.25, about 2 dB; the paper's PID has only about 1.09 on the bench: unstable at 1.1); when it does
     not, the natural-frequency bound is lowered along a log grid down to 1 rad/s to the widest
-    design that does, then refined by bisection (in log w_n). Raises SynthesisError when no
-    bound on the grid gives a stable loop.
+    design that does, then refined by bisection (in log w_n). The gains as designed must
+    also keep the loop stable at each worm friction of ``also_mu`` (the plant's range, which
+    the export checks too). Raises SynthesisError when no bound on the grid gives a stable
+    loop.
     """
     import dataclasses as _dc
 
@@ -204,16 +207,18 @@ def optimize_pid(tau_d: np.ndarray, t: np.ndarray, params=None, *, rig=None,
     if p.sample_time_s != rig.sample_time_s:     # the firmware's rate bounds the design
         p = p.replace(sample_time_s=float(rig.sample_time_s))
     mu_v = float(rig.worm_mu_true if verify_mu is None else verify_mu)
+    mu_more = tuple(dict.fromkeys(float(m) for m in also_mu if float(m) != mu_v))
 
-    def pole_abs(pid):
-        c = discrete_check(p, rig, pid, mu_range=(mu_v, mu_v), n_mu=1, nominal_mu=mu_v,
+    def pole_abs(pid, mu=mu_v):
+        c = discrete_check(p, rig, pid, mu_range=(mu, mu), n_mu=1, nominal_mu=mu,
                            ie_scale=inertia_compensation)
         return float(c.nominal_max_pole_abs)
 
-    def check(design):  # largest |z| with the gains as designed and scaled by 1/margin, margin
-        g = design.pid
-        return max(pole_abs(PidGains(KP=f * g.KP, KI=f * g.KI, KD=f * g.KD))
-                   for f in (1.0, 1.0 / gain_margin, gain_margin))
+    def check(design):  # largest |z| with the gains as designed and scaled by 1/margin, margin,
+        g = design.pid  # and with the gains as designed at the other worm frictions
+        return max([pole_abs(PidGains(KP=f * g.KP, KI=f * g.KI, KD=f * g.KD))
+                    for f in (1.0, 1.0 / gain_margin, gain_margin)]
+                   + [pole_abs(g, m) for m in mu_more])
 
     def done(design, _m, cap):
         return _dc.replace(design, discrete_max_pole_abs=pole_abs(design.pid), discrete_check_mu=mu_v,

@@ -120,3 +120,30 @@ def test_synthesize_filter_flags_are_the_discretization_keys(capsys):
     assert main(["synthesize", "--uncertainty", str(W_JSON), "--paper-q",
                  "--accel-filter", "-1"]) == 2
     assert "accel_filter_cutoff_rad_s" in capsys.readouterr().err
+
+
+@pytest.mark.slow      # 11 s: two PID optimizations with their sampled-loop back-off
+def test_optimize_pid_keeps_the_loop_stable_over_the_plants_mu_range():
+    """``pid: optimize`` designs against the plant's range too, which the export checks.
+
+    Measured on kong2012_crsea at 1 kHz with a 300 rad/s acceleration filter: verified at mu = 0
+    alone the optimum sits at the 314 rad/s cap (K_P 14.4, K_I 3227, K_D 0.0327) and is unstable
+    at mu = 0.05 and 0.1 (|z| 1.005, 1.031); with the range ends (0, 0.1) it backs off to
+    w_n 219 rad/s, stable at 0, 0.05 and 0.1 (|z| 0.934, 0.977, 0.999).
+    """
+    import numpy as np
+
+    from rsea_design.synthesis.pid import optimize_pid
+
+    rig = bench_rig(1e-3, 3000.0, 300.0)
+    t = np.arange(1000) * 1e-3
+
+    def worst(pid):
+        return max(discrete_check(P, rig, pid, mu_range=(m, m), n_mu=1, nominal_mu=m)
+                   .nominal_max_pole_abs for m in (0.0, 0.05, 0.1))
+
+    alone = optimize_pid(np.sin(2 * np.pi * t), t, P, rig=rig, verify_mu=0.0)
+    ranged = optimize_pid(np.sin(2 * np.pi * t), t, P, rig=rig, verify_mu=0.0, also_mu=(0.0, 0.1))
+    assert worst(alone.pid) > 1.0                  # the negative case: the check is needed
+    assert worst(ranged.pid) < 1.0
+    assert ranged.natural_frequency_rad_s < alone.natural_frequency_rad_s
