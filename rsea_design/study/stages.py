@@ -246,7 +246,9 @@ def run_discrete_check(ctx: StageContext) -> Result:
     if not chk.nominal_stable:
         remedy = ("synthesis.pid.method: optimize designs a PID for this plant"
                   if ctx.cfg.synthesis.pid.method != "optimize" else
-                  "sample faster or lower synthesis.q_filter bandwidth")
+                  "sample faster, lower synthesis.discretization.accel_filter_cutoff_rad_s "
+                  f"(now {ctl.discrete.accel_filter_cutoff_rad_s:.4g} rad/s) or lower the "
+                  "synthesis.q_filter bandwidth")
         warnings.warn(
             f"the sampled torque loop is UNSTABLE on the study's plant: max |z| = "
             f"{chk.nominal_max_pole_abs:.4f} at worm friction mu = {chk.nominal_mu:g} "

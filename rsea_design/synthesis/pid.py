@@ -279,7 +279,9 @@ def optimize_pid(tau_d: np.ndarray, t: np.ndarray, params=None, *, rig=None,
             f"the gains x{gain_margin:g} is unstable for every bound on the closed-loop poles from "
             f"{top:.4g} down to 1 rad/s, also with K_D held at least {floors[0]:.3g} to "
             f"{floors[-1]:.3g} s; expected |z| < 1: lower the gain margin, raise the "
-            "high-frequency gain limit, or sample faster")
+            "high-frequency gain limit, lower the firmware's acceleration-filter cut-off "
+            f"({rig.accel_filter_cutoff_rad_s:.4g} rad/s; "
+            "synthesis.discretization.accel_filter_cutoff_rad_s), or sample faster")
     # refine between the widest stable bound and the unstable one above it
     lo, hi = best[2], above
     for _ in range(max_backoff_steps):

@@ -147,3 +147,25 @@ def test_optimize_pid_keeps_the_loop_stable_over_the_plants_mu_range():
     assert worst(alone.pid) > 1.0                  # the negative case: the check is needed
     assert worst(ranged.pid) < 1.0
     assert ranged.natural_frequency_rad_s < alone.natural_frequency_rad_s
+
+
+@pytest.mark.slow      # 15 s: the optimizer's whole back-off, twice
+def test_at_1khz_no_pid_is_stable_with_the_4khz_acceleration_filter_and_one_is_below_pi_over_4t():
+    """The measurement behind the default cap of the acceleration filter (issue 14).
+
+    kong2012_crsea at 1 kHz on the ideal worm (mu = 0, J = I_E: the inertia term cancels it
+    all): with the bench firmware's 3000 rad/s acceleration filter (0.95 pi/T) optimize_pid
+    finds no stable loop from 314 rad/s down to 1 rad/s, also with K_D floors up to 2 s; with
+    the stage's default pi/(4T) = 785 rad/s it finds one (|z| < 1 with the gains x0.8, x1.25).
+    """
+    import numpy as np
+
+    from rsea_design.errors import SynthesisError
+    from rsea_design.synthesis.pid import optimize_pid
+
+    t = np.arange(1000) * 1e-3
+    with pytest.raises(SynthesisError, match="acceleration-filter cut-off .3000 rad/s"):
+        optimize_pid(np.sin(2 * np.pi * t), t, P, rig=bench_rig(1e-3, 3000.0, 3000.0), verify_mu=0.0)
+    wd, wa = firmware_filters(DiscretizationSection(), 1e-3)
+    d = optimize_pid(np.sin(2 * np.pi * t), t, P, rig=bench_rig(1e-3, wd, wa), verify_mu=0.0)
+    assert d.discrete_max_pole_abs < 1.0
