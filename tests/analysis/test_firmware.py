@@ -7,21 +7,25 @@ firmware's 3000 rad/s filters whatever the design's sample time (issue 14).
 
 from __future__ import annotations
 
+import argparse
 import json
 import math
 from pathlib import Path
 
+import numpy as np
 import pytest
 
 from rsea_design.analysis import loop_design, sample_jobs, sampled_loop_check, worm_plant
 from rsea_design.analysis.discrete import bench_rig, discrete_check, firmware_rig
 from rsea_design.bench import default_rig
 from rsea_design.cli import main
-from rsea_design.errors import ConfigError
+from rsea_design.cli.cmd_synthesize import discretization_section
+from rsea_design.errors import ConfigError, SynthesisError
 from rsea_design.params import load_params
 from rsea_design.study.schema import DiscretizationSection
 from rsea_design.study.stages import firmware_filters
 from rsea_design.synthesis.closed_loop import PidGains
+from rsea_design.synthesis.pid import optimize_pid
 from rsea_design.synthesis.qfilter import design_torque_controller
 
 P = load_params("kong2012_crsea")
@@ -97,10 +101,6 @@ def test_bench_rig_refuses_a_missing_acceleration_filter():
 
 
 def test_synthesize_filter_flags_build_the_discretization_section():
-    import argparse
-
-    from rsea_design.cli.cmd_synthesize import discretization_section
-
     ns = argparse.Namespace(method="tustin", derivative_filter=2000.0, accel_filter=None)
     assert discretization_section(ns) == DiscretizationSection(
         method="tustin", derivative_filter_cutoff_rad_s=2000.0)
@@ -131,10 +131,6 @@ def test_optimize_pid_keeps_the_loop_stable_over_the_plants_mu_range():
     at mu = 0.05 and 0.1 (|z| 1.005, 1.031); with the range ends (0, 0.1) it backs off to
     w_n 219 rad/s, stable at 0, 0.05 and 0.1 (|z| 0.934, 0.977, 0.999).
     """
-    import numpy as np
-
-    from rsea_design.synthesis.pid import optimize_pid
-
     rig = bench_rig(1e-3, 3000.0, 300.0)
     t = np.arange(1000) * 1e-3
 
@@ -158,11 +154,6 @@ def test_at_1khz_no_pid_is_stable_with_the_4khz_acceleration_filter_and_one_is_b
     finds no stable loop from 314 rad/s down to 1 rad/s, also with K_D floors up to 2 s; with
     the stage's default pi/(4T) = 785 rad/s it finds one (|z| < 1 with the gains x0.8, x1.25).
     """
-    import numpy as np
-
-    from rsea_design.errors import SynthesisError
-    from rsea_design.synthesis.pid import optimize_pid
-
     t = np.arange(1000) * 1e-3
     with pytest.raises(SynthesisError, match="acceleration-filter cut-off .3000 rad/s"):
         optimize_pid(np.sin(2 * np.pi * t), t, P, rig=bench_rig(1e-3, 3000.0, 3000.0), verify_mu=0.0)
