@@ -176,19 +176,25 @@ HF_GAIN_LIMIT = 100.0
 
 
 def optimize_pid(tau_d: np.ndarray, t: np.ndarray, params=None, *, rig=None,
-                 verify_mu: float | None = None, gain_margin: float = 1.25,
+                 verify_mu: float | None = None, also_mu: tuple[float, ...] = (),
+                 inertia_compensation: float = 1.0, gain_margin: float = 1.25,
                  max_backoff_steps: int = 6, **options) -> PidDesign:
     """PID maximizing the closed-loop bandwidth under limits, verified on the sampled loop.
 
     Solves :func:`optimize_pid_continuous` (all ``options`` go there), then checks the
-    linearized sampled loop of the bench firmware (:func:`rsea_design.analysis.discrete_check`
-    on ``rig``, default ``default_rig("crsea")``, at worm friction ``verify_mu``, default
-    the rig's). The continuous model cannot see the sample time, so the design must keep the
+    linearized sampled loop of the firmware (:func:`rsea_design.analysis.discrete_check`
+    on ``rig``, default ``default_rig("crsea")``: the rig's sample time, derivative and
+    acceleration filters are the firmware's, so a study passes
+    :func:`rsea_design.analysis.discrete.bench_rig` with its own; the inertia term scaled by
+    the firmware's c_I ``inertia_compensation``) at worm friction ``verify_mu``, default
+    the rig's. The continuous model cannot see the sample time, so the design must keep the
     sampled loop stable with all three gains as designed and scaled by 1/``gain_margin`` and
     ``gain_margin`` (default 1.25, about 2 dB; the paper's PID has only about 1.09 on the bench: unstable at 1.1); when it does
     not, the natural-frequency bound is lowered along a log grid down to 1 rad/s to the widest
-    design that does, then refined by bisection (in log w_n). Raises SynthesisError when no
-    bound on the grid gives a stable loop.
+    design that does, then refined by bisection (in log w_n). The gains as designed must
+    also keep the loop stable at each worm friction of ``also_mu`` (the plant's range, which
+    the export checks too). Raises SynthesisError when no bound on the grid gives a stable
+    loop.
     """
     import dataclasses as _dc
 
@@ -198,16 +204,21 @@ def optimize_pid(tau_d: np.ndarray, t: np.ndarray, params=None, *, rig=None,
 
     p = params if params is not None else load_params("kong2012_crsea")
     rig = rig if rig is not None else default_rig("crsea")
+    if p.sample_time_s != rig.sample_time_s:     # the firmware's rate bounds the design
+        p = p.replace(sample_time_s=float(rig.sample_time_s))
     mu_v = float(rig.worm_mu_true if verify_mu is None else verify_mu)
+    mu_more = tuple(dict.fromkeys(float(m) for m in also_mu if float(m) != mu_v))
 
-    def pole_abs(pid):
-        c = discrete_check(p, rig, pid, mu_range=(mu_v, mu_v), n_mu=1, nominal_mu=mu_v)
+    def pole_abs(pid, mu=mu_v):
+        c = discrete_check(p, rig, pid, mu_range=(mu, mu), n_mu=1, nominal_mu=mu,
+                           ie_scale=inertia_compensation)
         return float(c.nominal_max_pole_abs)
 
-    def check(design):  # largest |z| with the gains as designed and scaled by 1/margin, margin
-        g = design.pid
-        return max(pole_abs(PidGains(KP=f * g.KP, KI=f * g.KI, KD=f * g.KD))
-                   for f in (1.0, 1.0 / gain_margin, gain_margin))
+    def check(design):  # largest |z| with the gains as designed and scaled by 1/margin, margin,
+        g = design.pid  # and with the gains as designed at the other worm frictions
+        return max([pole_abs(PidGains(KP=f * g.KP, KI=f * g.KI, KD=f * g.KD))
+                    for f in (1.0, 1.0 / gain_margin, gain_margin)]
+                   + [pole_abs(g, m) for m in mu_more])
 
     def done(design, _m, cap):
         return _dc.replace(design, discrete_max_pole_abs=pole_abs(design.pid), discrete_check_mu=mu_v,
@@ -268,7 +279,9 @@ def optimize_pid(tau_d: np.ndarray, t: np.ndarray, params=None, *, rig=None,
             f"the gains x{gain_margin:g} is unstable for every bound on the closed-loop poles from "
             f"{top:.4g} down to 1 rad/s, also with K_D held at least {floors[0]:.3g} to "
             f"{floors[-1]:.3g} s; expected |z| < 1: lower the gain margin, raise the "
-            "high-frequency gain limit, or sample faster")
+            "high-frequency gain limit, lower the firmware's acceleration-filter cut-off "
+            f"({rig.accel_filter_cutoff_rad_s:.4g} rad/s; "
+            "synthesis.discretization.accel_filter_cutoff_rad_s), or sample faster")
     # refine between the widest stable bound and the unstable one above it
     lo, hi = best[2], above
     for _ in range(max_backoff_steps):
