@@ -48,7 +48,7 @@ def test_unknown_total_gives_a_final_count():
 
 
 def test_jobs_callback_counts_finished_jobs():
-    from rsea_design.study.executor import run_jobs
+    from rsea_design.executor import run_jobs
 
     def work():
         with progress.task("Monte Carlo", total=4, unit="sample") as t:
@@ -62,7 +62,7 @@ def _mode_in_job(_job):
 
 
 def test_jobs_run_with_progress_off():
-    from rsea_design.study.executor import run_jobs
+    from rsea_design.executor import run_jobs
 
     with progress.using("lines"):
         assert run_jobs(_mode_in_job, [0, 1], max_workers=1) == ["off", "off"]

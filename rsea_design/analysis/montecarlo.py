@@ -190,7 +190,7 @@ def monte_carlo(pid, q_z, n_samples: int = 200, seed: int = 0,
         The controller's sample time (the one Q was discretized at); default the bench
         rig's (``default_rig("crsea")``).
     """
-    from ..study.executor import run_jobs
+    from ..executor import run_jobs
 
     jobs = sample_jobs(pid, q_z, n_samples, seed, ranges, sine_s, walking_s, params_name,
                        sample_time_s)

@@ -6,7 +6,7 @@ worker process that only needs the executor does not import the whole toolkit.
 
 from __future__ import annotations
 
-from .executor import EXECUTORS, run_jobs
+from ..executor import EXECUTORS, run_jobs
 
 __all__ = ["EXECUTORS", "run_jobs", "run_study", "load_study"]
 

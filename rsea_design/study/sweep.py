@@ -225,7 +225,7 @@ def _point_records(produced: dict[str, Result]) -> dict[str, dict]:
 def run_sweep(ctx) -> SweepResult:
     """The ``sweep`` stage: expand the grid and run every point through ``run_jobs``."""
     from .cache import make_record
-    from .executor import run_jobs
+    from ..executor import run_jobs
     from .schema import read_yaml
 
     cfg = ctx.cfg

@@ -6,7 +6,7 @@ import numpy as np
 import pytest
 
 from rsea_design.errors import ConfigError
-from rsea_design.study.executor import run_jobs
+from rsea_design.executor import run_jobs
 
 
 def test_dask_executor_without_the_extra_names_it(monkeypatch):

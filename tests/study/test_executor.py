@@ -4,7 +4,7 @@ import numpy as np
 import pytest
 
 from rsea_design.errors import ConfigError
-from rsea_design.study.executor import run_jobs
+from rsea_design.executor import run_jobs
 
 
 def _pid_sweep_jobs():

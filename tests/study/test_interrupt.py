@@ -11,7 +11,7 @@ import time
 import pytest
 import yaml
 
-from rsea_design.study.executor import run_jobs
+from rsea_design.executor import run_jobs
 
 from .conftest import synthetic_frfs
 

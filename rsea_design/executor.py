@@ -24,8 +24,8 @@ import multiprocessing
 from collections.abc import Callable, Iterable, Sequence
 from typing import Any
 
-from ..errors import ConfigError, did_you_mean
-from ..progress import silent_call
+from .errors import ConfigError, did_you_mean
+from .progress import silent_call
 
 #: names accepted by ``executor=``
 EXECUTORS = ("local", "dask")
