@@ -31,6 +31,7 @@ True
 from __future__ import annotations
 
 import dataclasses
+import hashlib
 import json
 import math
 import types
@@ -95,6 +96,12 @@ def to_jsonable(value: Any) -> Any:
     if value is None or isinstance(value, str):
         return value
     raise TypeError(f"cannot serialize {type(value).__name__} to JSON: {value!r}")
+
+
+def canonical_hash(data: Any) -> str:
+    """SHA-256 of the canonical JSON of ``data`` (sorted keys): stable across runs."""
+    text = json.dumps(to_jsonable(data), sort_keys=True, separators=(",", ":"), allow_nan=False)
+    return hashlib.sha256(text.encode("utf-8")).hexdigest()
 
 
 def _from_jsonable(tp: Any, data: Any) -> Any:

@@ -73,7 +73,7 @@ def stored_params(results: str) -> str | None:
     from pathlib import Path
 
     from ..params import available_params
-    from ..study.runner import RESULTS_FORMAT, resolve_stored_path
+    from ..document import RESULTS_FORMAT, resolve_stored_path
 
     p = Path(results)
     p = p / "results.json" if p.is_dir() else p

@@ -251,7 +251,7 @@ def build_report(out_dir: str | Path, exported: list[Path] | None = None) -> Rep
     -------
     ReportFiles
     """
-    from ..study.runner import load_results
+    from ..document import load_results
     from .html import render_html
 
     out = Path(out_dir)

@@ -17,7 +17,7 @@ from pathlib import Path
 from typing import Any
 
 from .. import __version__
-from ..study.runner import load_results
+from ..document import load_results
 from .html import paper_rows, table2
 
 __all__ = ["collect_findings", "findings_markdown", "README_BEGIN", "README_END", "replace_block"]

@@ -40,12 +40,11 @@ import json
 import warnings
 from pathlib import Path
 
+from ..document import make_record, rebuild, record_problem
 from ..errors import InputError
 from ..io import atomic_write
 from ..limits import MAX_CACHE_ENTRY_BYTES, load_json_file
-from ..results import Result, merge_timings, result_class, split_timings
-from ..results import type_name as _class_name
-from .schema import canonical_hash
+from ..results import Result
 
 
 class CacheEntryWarning(UserWarning):
@@ -65,73 +64,6 @@ def file_hash(path: str | Path, _memo: dict | None = None) -> str:
             for block in iter(lambda: fh.read(1 << 20), b""):
                 h.update(block)
     return h.hexdigest()
-
-
-def type_name(obj: Result) -> str:
-    """``module:QualName`` of a result's class: the record's ``type``, looked up to rebuild it."""
-    return _class_name(type(obj))
-
-
-def make_record(stage: str, key: str, result: Result, warnings: list[str] | None = None) -> dict:
-    """The JSON record of a stage result (see the module docstring)."""
-    from ..results import to_jsonable
-
-    data, timings = split_timings(type(result), result.to_dict())
-    rec = {"stage": stage, "key": key, "type": type_name(result),
-           "kind": getattr(type(result), "kind", "result"), "hash": canonical_hash(data),
-           "warnings": list(warnings or []), "result": data, "timings": timings}
-    if callable(getattr(result, "cli_dict", None)):
-        # the stage's command-line JSON (e.g. `rsea-design synthesize --json` keys), read by
-        # export; its wall-clock keys go to the timings too
-        cli = to_jsonable(result.cli_dict())
-        for k in [k for k in cli if k in _TIMING_KEYS]:
-            timings[f"cli.{k}"] = cli.pop(k)
-        rec["cli"] = cli
-    return rec
-
-
-#: command-line JSON keys that are wall-clock measurements (moved to a record's timings)
-_TIMING_KEYS = ("solve_time_s", "fit_time_s", "wall_time_s", "samples_per_s")
-
-
-def record_problem(record) -> str | None:
-    """Why a stage record cannot be used as it stands (None: it can).
-
-    The record must be a mapping with a known ``type``, a ``result`` mapping and a
-    ``hash`` equal to the canonical hash of that ``result``.
-    """
-    if not isinstance(record, dict):
-        return f"expected a stage record (a JSON object), found {type(record).__name__}"
-    data = record.get("result")
-    if not isinstance(data, dict):
-        return "'result': missing or not a JSON object"
-    try:
-        result_class(record.get("type"), record.get("kind"))
-    except LookupError as err:
-        return str(err)
-    try:
-        h = canonical_hash(data)
-    except (TypeError, ValueError) as err:
-        return f"'result' cannot be hashed ({err})"
-    if record.get("hash") != h:
-        return (f"'hash': found {str(record.get('hash'))[:16]!r}..., but the result hashes to "
-                f"{h[:16]!r}... (the entry was edited or is corrupt)")
-    return None
-
-
-def rebuild(record: dict) -> Result:
-    """The result object of a stage record (looked up in the registry of result kinds).
-
-    Raises ``LookupError`` (unknown type), ``TypeError``/``ValueError``/``KeyError``
-    (data that does not fit the class).
-    """
-    if not isinstance(record, dict):
-        raise TypeError(f"expected a stage record (a JSON object), found {type(record).__name__}")
-    cls = result_class(record.get("type"), record.get("kind"))
-    data = record.get("result")
-    if not isinstance(data, dict):
-        raise TypeError("'result': missing or not a JSON object")
-    return cls.from_dict(merge_timings(cls, data, record.get("timings")))
 
 
 class ResultCache:

@@ -53,14 +53,12 @@ from typing import Any, Callable
 
 from .. import __version__
 from .. import progress as _progress
+from ..document import RESULTS_FORMAT, load_results, make_record, rebuild, stored_path
 from ..errors import ConfigError, RseaError
 from ..io import atomic_write
 from ..results import Result
-from .cache import CacheEntryWarning, ResultCache, file_hash, make_record, rebuild
+from .cache import CacheEntryWarning, ResultCache, file_hash
 from .schema import StudyConfig, canonical_hash, load_study, validate_study
-
-RESULTS_FORMAT = "rsea-design-results/1"
-
 
 @dataclasses.dataclass
 class StudyRun:
@@ -173,29 +171,6 @@ def _portable(data: Any, file_hashes: dict[str, str]) -> Any:
         if h is not None:
             return f"sha256:{h}"
     return data
-
-
-def _relative(path: str, base: Path) -> str:
-    """``path`` as results.json stores it: a file of the toolkit as ``<rsea-design>/...``,
-    else relative to ``base`` (the folder of results.json), else absolute."""
-    import os
-
-    p, b = Path(path).resolve(), base.resolve()
-    toolkit = Path(__file__).resolve().parents[2]
-    if p.is_relative_to(toolkit) and not b.is_relative_to(toolkit):
-        return f"<rsea-design>/{p.relative_to(toolkit)}"
-    try:
-        return os.path.relpath(p, b)
-    except ValueError:            # another drive (Windows)
-        return str(p)
-
-
-def resolve_stored_path(value: str, results_dir: str | Path) -> Path:
-    """A path that results.json stores (see :func:`_relative`) as an absolute path."""
-    if value.startswith("<rsea-design>/"):
-        return Path(__file__).resolve().parents[2] / value[len("<rsea-design>/"):]
-    p = Path(value)
-    return p if p.is_absolute() else (Path(results_dir) / p).resolve()
 
 
 #: warning categories that go into results.json's ``warnings`` and onto stderr
@@ -354,8 +329,8 @@ def _run_study(path: "Path | StudyConfig", out_dir: Path, force: bool, quiet: bo
         "provenance": {
             "toolkit_version": __version__,
             "config_hash": canonical_hash(_portable(config_dump, file_hashes)),
-            "study_file": None if in_memory else _relative(str(path), out),
-            "inputs": {_relative(f, out): h for f, h in sorted(inputs.items())},
+            "study_file": None if in_memory else stored_path(str(path), out),
+            "inputs": {stored_path(f, out): h for f, h in sorted(inputs.items())},
             "python": platform.python_version(),
         },
         "config": _portable_paths(config_dump, file_hashes, out),
@@ -448,47 +423,8 @@ def _portable_paths(data: Any, file_hashes: dict[str, str], base: Path) -> Any:
     if isinstance(data, (list, tuple)):
         return [_portable_paths(v, file_hashes, base) for v in data]
     if isinstance(data, str) and _input_path(data, file_hashes) is not None:
-        return _relative(data, base)
+        return stored_path(data, base)
     return data
-
-
-def load_results(path: str | Path) -> tuple[dict, dict[str, Result]]:
-    """Read ``results.json`` (a file or the folder holding it): (document, stage -> Result).
-
-    Every result is rebuilt by its class's ``from_dict``; nothing is recomputed.
-
-    Raises
-    ------
-    InputError
-        The file is missing, not JSON, or not a study results file.
-    """
-    from ..errors import InputError
-
-    p = Path(path)
-    if p.is_dir():
-        p = p / "results.json"
-    if not p.is_file():
-        raise InputError(f"{p}: no such file; expected the results.json that `rsea-design run` writes")
-    from ..limits import MAX_RESULTS_BYTES, load_json_file
-
-    doc = load_json_file(p, "the results.json that `rsea-design run` writes", MAX_RESULTS_BYTES)
-    if not isinstance(doc, dict) or doc.get("format") != RESULTS_FORMAT:
-        raise InputError(f"{p}: 'format': found {doc.get('format') if isinstance(doc, dict) else None!r}, "
-                         f"expected {RESULTS_FORMAT!r} (a results.json written by `rsea-design run`)")
-    stages = doc.get("stages", {})
-    if not isinstance(stages, dict):
-        raise InputError(f"{p}: 'stages': found {type(stages).__name__}, expected a JSON object "
-                         "of stage records")
-    out: dict[str, Result] = {}
-    for name, rec in stages.items():
-        try:
-            out[name] = rebuild(rec)
-        except (LookupError, AttributeError, TypeError, ValueError, RecursionError,
-                ArithmeticError) as err:
-            what = rec.get("type") if isinstance(rec, dict) else None
-            raise InputError(f"{p}: stages.{name}: cannot rebuild {what!r} "
-                             f"({' '.join(str(err).split())[:300]})") from None
-    return doc, out
 
 
 __all__ = ["run_study", "load_results", "StudyRun", "Progress", "RESULTS_FORMAT", "make_record"]

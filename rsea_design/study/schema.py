@@ -34,8 +34,6 @@ rsea_design.errors.ConfigError: ...bad.yaml: actuater: unknown key (did you mean
 
 from __future__ import annotations
 
-import hashlib
-import json
 from pathlib import Path
 from typing import Annotated, Any, Literal
 
@@ -45,6 +43,7 @@ from pydantic import (AfterValidator, WithJsonSchema, BaseModel, ConfigDict, Fie
 
 from .. import limits as _limits
 from ..errors import ConfigError, did_you_mean, yaml_problem
+from ..results import canonical_hash
 
 # ---------------------------------------------------------------------------------------------
 # building blocks
@@ -776,12 +775,6 @@ def load_study(path: str | Path) -> StudyConfig:
     return validate_study(read_yaml(path), path)
 
 
-def canonical_hash(data: Any) -> str:
-    """SHA-256 of the canonical JSON of ``data`` (sorted keys): stable across runs."""
-    from ..results import to_jsonable
-
-    text = json.dumps(to_jsonable(data), sort_keys=True, separators=(",", ":"), allow_nan=False)
-    return hashlib.sha256(text.encode("utf-8")).hexdigest()
 
 
 def section_data(cfg: StudyConfig, name: str) -> Any:

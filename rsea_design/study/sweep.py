@@ -188,7 +188,7 @@ def run_point(job: dict) -> dict:
     ``job``: ``{"study_path", "raw", "point", "upstream": {stage: record}, "stages": [...]}``.
     Returns the :class:`SweepPoint` as a dict.
     """
-    from .cache import rebuild
+    from ..document import rebuild
     from .schema import validate_study
     from .stages import STAGES, StageContext
 
@@ -212,7 +212,7 @@ def run_point(job: dict) -> dict:
 
 def _point_records(produced: dict[str, Result]) -> dict[str, dict]:
     """``results`` (the stage records, without their timings) and ``timings`` of a point."""
-    from .cache import make_record
+    from ..document import make_record
 
     results, timings = {}, {}
     for n, r in produced.items():
@@ -224,7 +224,7 @@ def _point_records(produced: dict[str, Result]) -> dict[str, dict]:
 
 def run_sweep(ctx) -> SweepResult:
     """The ``sweep`` stage: expand the grid and run every point through ``run_jobs``."""
-    from .cache import make_record
+    from ..document import make_record
     from ..executor import run_jobs
     from .schema import read_yaml
 
