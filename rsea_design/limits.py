@@ -39,7 +39,9 @@ import os
 import stat
 from pathlib import Path
 
-from .errors import InputError
+import yaml
+
+from .errors import ConfigError, InputError, yaml_problem
 
 # ---- files ----------------------------------------------------------------------------------
 
@@ -215,8 +217,6 @@ def _expanded_size(root, max_nodes: int, max_depth: int, where: str, error) -> N
     Linear in the number of distinct nodes (sizes are memoized per node); a cycle
     (an anchor inside itself) is refused.
     """
-    import yaml
-
     too_deep = (f"{where}: nested deeper than {max_depth} levels "
                 f"(rsea_design.limits.MAX_NESTING_DEPTH)")
     size: dict[int, int] = {}
@@ -268,8 +268,6 @@ def bounded_yaml(text: str, where: str, max_nodes: int = MAX_YAML_NODES,
     (too big, too deep, recursive) or ``yaml.YAMLError`` (not YAML); ``where`` names
     the file in messages.
     """
-    import yaml
-
     loader = yaml.SafeLoader(text)
     try:
         try:
@@ -284,6 +282,23 @@ def bounded_yaml(text: str, where: str, max_nodes: int = MAX_YAML_NODES,
     finally:
         loader.dispose()
 
+
+
+def read_yaml(path: str | Path, what: str = "study file") -> dict:
+    """Read a study file (or another YAML ``what``) as a mapping, bounded as
+    :func:`bounded_yaml` (ConfigError naming the file otherwise)."""
+    path = Path(path)
+    if not path.exists():
+        raise ConfigError(f"{path}: {what} not found")
+    text = read_input_text(path, f"a {what}", MAX_YAML_BYTES, ConfigError)
+    try:
+        raw = bounded_yaml(text, str(path), error=ConfigError)
+    except yaml.YAMLError as err:
+        raise ConfigError(f"{path}: not valid YAML ({yaml_problem(err)})") from None
+    if not isinstance(raw, dict):
+        raise ConfigError(f"{path}: expected a mapping of sections (name, actuator, identify, ...), "
+                          f"found {type(raw).__name__}")
+    return raw
 
 # ---- command-line numbers -------------------------------------------------------------------
 

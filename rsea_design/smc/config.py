@@ -322,7 +322,7 @@ def load_smc_config(path) -> tuple[ActuatorSection, SmcConfig]:
     Relative gait paths are resolved against the current directory first, then the
     folder of the YAML file and its parent.
     """
-    from ..study.schema import read_yaml
+    from ..limits import read_yaml
 
     return parse_smc_sections(read_yaml(path, "config file"), str(path))
 

@@ -37,12 +37,12 @@ from __future__ import annotations
 from pathlib import Path
 from typing import Annotated, Any, Literal
 
-import yaml
 from pydantic import (AfterValidator, WithJsonSchema, BaseModel, ConfigDict, Field, PrivateAttr, ValidationError,
                       ValidationInfo, field_validator, model_validator)
 
 from .. import limits as _limits
-from ..errors import ConfigError, did_you_mean, yaml_problem
+from ..errors import ConfigError, did_you_mean
+from ..limits import read_yaml
 from ..results import canonical_hash
 
 # ---------------------------------------------------------------------------------------------
@@ -703,25 +703,6 @@ def _check_smc_sweep_points(path: Path, cfg: StudyConfig, base: Path) -> None:
             where = ", ".join(f"{k} = {v}" for k, v in point.items())
             msg = str(err).removeprefix(f"{path}: ")
             raise ConfigError(f"{path}: sweep point ({where}): {msg}") from None
-
-
-def read_yaml(path: str | Path, what: str = "study file") -> dict:
-    """Read a study file (or another YAML ``what``) as a mapping (ConfigError naming the file
-    otherwise)."""
-    from ..limits import MAX_YAML_BYTES, bounded_yaml, read_input_text
-
-    path = Path(path)
-    if not path.exists():
-        raise ConfigError(f"{path}: {what} not found")
-    text = read_input_text(path, f"a {what}", MAX_YAML_BYTES, ConfigError)
-    try:
-        raw = bounded_yaml(text, str(path), error=ConfigError)
-    except yaml.YAMLError as err:
-        raise ConfigError(f"{path}: not valid YAML ({yaml_problem(err)})") from None
-    if not isinstance(raw, dict):
-        raise ConfigError(f"{path}: expected a mapping of sections (name, actuator, identify, ...), "
-                          f"found {type(raw).__name__}")
-    return raw
 
 
 def validate_study(raw: dict, path: str | Path, base_dir: str | Path | None = None) -> StudyConfig:

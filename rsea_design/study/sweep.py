@@ -226,7 +226,7 @@ def run_sweep(ctx) -> SweepResult:
     """The ``sweep`` stage: expand the grid and run every point through ``run_jobs``."""
     from ..document import make_record
     from ..executor import run_jobs
-    from .schema import read_yaml
+    from ..limits import read_yaml
 
     cfg = ctx.cfg
     raw = read_yaml(ctx.study_path)
