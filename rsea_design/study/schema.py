@@ -44,6 +44,7 @@ from .. import limits as _limits
 from ..errors import ConfigError, did_you_mean
 from ..limits import read_yaml
 from ..results import canonical_hash
+from .sweep import SWEEP_BENCH_KEYS
 
 # ---------------------------------------------------------------------------------------------
 # building blocks
@@ -618,10 +619,6 @@ def _check_dependencies(path: Path, cfg: StudyConfig) -> None:
             _check_sweep_key(path, cfg, key)
         if cfg.smc is not None:
             _check_smc_sweep_points(path, cfg, Path(cfg.smc_base_dir))
-
-
-#: bench settings a sweep may vary -> the Monte Carlo range they pin to one value
-SWEEP_BENCH_KEYS = {"worm_mu_true": "worm_friction_mu", "current_lag_s": "current_lag_s"}
 
 
 def sweep_bench_keys() -> tuple[str, ...]:

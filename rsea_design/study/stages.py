@@ -17,9 +17,14 @@ from typing import Any, Callable
 
 import numpy as np
 
-from ..errors import ConfigError, DesignWarning
+from ..document import make_record, rebuild
+from ..errors import ConfigError, DesignWarning, RseaError
+from ..executor import run_jobs
+from ..limits import read_yaml
 from ..results import Result
-from .schema import PidSection, StudyConfig, section_data
+from .schema import PidSection, StudyConfig, section_data, validate_study
+from .sweep import (POINT_STAGES, SweepPoint, SweepResult, apply_point, expand, point_metrics,
+                    point_records, point_stages)
 
 # ---------------------------------------------------------------------------------------------
 # the registry
@@ -607,11 +612,52 @@ def _SYNTH_NEEDS(cfg: StudyConfig) -> tuple[str, ...]:
     return (("actuator", "identify.frf") + (() if cfg.synthesis.uncertainty else ("uncertainty",))
             + plant)
 
-def run_sweep(ctx: StageContext) -> Result:
-    """The sweep grid, one job per point (:func:`rsea_design.study.sweep.run_sweep`)."""
-    from .sweep import run_sweep as _run
+def run_point(job: dict) -> dict:
+    """Run one sweep point (a top-level, picklable job; see :mod:`rsea_design.study.sweep`).
 
-    return _run(ctx)
+    ``job``: ``{"study_path", "raw", "point", "upstream": {stage: record}, "stages": [...]}``.
+    Returns the :class:`SweepPoint` as a dict.
+    """
+    path = Path(job["study_path"])
+    raw, bench = apply_point(job["raw"], job["point"])
+    upstream = {n: rebuild(r) for n, r in job["upstream"].items()}
+    by_name = {s.name: s for s in STAGES}
+    produced: dict[str, Result] = {}
+    try:
+        cfg = validate_study(raw, path)
+        for name in job["stages"]:
+            ctx = StageContext(cfg=cfg, study_path=path, upstream={**upstream, **produced},
+                               overrides={"bench": bench, "inner_executor": True})
+            produced[name] = by_name[name].run(ctx)
+    except RseaError as err:
+        return SweepPoint(values=dict(job["point"]), ok=False, error=f"{type(err).__name__}: {err}",
+                          metrics=point_metrics(produced), **point_records(produced)).to_dict()
+    return SweepPoint(values=dict(job["point"]), ok=True, error="", metrics=point_metrics(produced),
+                      **point_records(produced)).to_dict()
+
+
+def run_sweep(ctx: StageContext) -> Result:
+    """The ``sweep`` stage: expand the grid and run every point through ``run_jobs``."""
+    cfg = ctx.cfg
+    raw = read_yaml(ctx.study_path)
+    present = {s for s in POINT_STAGES if getattr(cfg, s, None) is not None}
+    points = expand(cfg.sweep.parameters)
+    upstream = {n: make_record(n, "", r) for n, r in ctx.upstream.items()}
+    jobs = []
+    stages_run: set[str] = set()
+    for p in points:
+        st = point_stages(p, present)
+        stages_run.update(st)
+        jobs.append({"study_path": str(ctx.study_path), "raw": raw, "point": p,
+                     "upstream": {n: r for n, r in upstream.items() if n not in st}, "stages": st})
+    ex = cfg.executor
+    out = run_jobs(run_point, jobs, executor=ex.kind, address=ex.address,
+                   max_workers=ex.max_workers, processes=ex.processes,
+                   progress=ctx.jobs_progress("sweep"))
+    grid = {k: tuple(v) for k, v in cfg.sweep.parameters.items()}
+    return SweepResult(parameters=tuple(cfg.sweep.parameters), grid=grid,
+                       points=tuple(SweepPoint.from_dict(d) for d in out), executor=ex.kind,
+                       stages=tuple(s for s in POINT_STAGES if s in stages_run))
 
 
 def _sweep_smc_files(cfg: StudyConfig) -> list[str]:
@@ -643,8 +689,6 @@ def _smc_section(cfg: StudyConfig):
 
 def _sweep_section(cfg: StudyConfig):
     """The sweep, and the sections of the stages its points re-run (only those)."""
-    from .sweep import POINT_STAGES, expand, point_stages
-
     present = {s for s in POINT_STAGES if getattr(cfg, s, None) is not None}
     run: set[str] = set()
     for point in expand(cfg.sweep.parameters):
@@ -704,7 +748,7 @@ STAGES: list[Stage] = [
           lambda c: ("actuator", "identify.friction", "identify.frf", "uncertainty", "plant"),
           _files(lambda c: c.uncertainty.frfs if c.uncertainty else None,
                  lambda c: c.synthesis.uncertainty if c.synthesis else None, _sweep_smc_files),
-          run_sweep, ("rsea_design.study.sweep:run_point", "rsea_design.smc:design_smc")),
+          run_sweep, ("rsea_design.study.stages:run_point", "rsea_design.smc:design_smc")),
 ]
 
 

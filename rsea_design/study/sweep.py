@@ -18,7 +18,7 @@ W) from the main run. ``bench.worm_mu_true`` (the bench's true worm friction) an
 ``bench.current_lag_s`` pin the Monte Carlo's range of that quantity to the point's
 value (the other ranges are still sampled).
 
-A point is the job ``run_point(job)``: plain data in, plain data out, so the
+A point is the job :func:`rsea_design.study.stages.run_point`: plain data in, plain data out, so the
 ``local`` process pool and a dask cluster give identical results in the same
 order. A point whose design is infeasible (e.g. no Q meets the margin) is kept,
 with the error message, rather than failing the whole sweep.
@@ -29,16 +29,18 @@ from __future__ import annotations
 import copy
 import dataclasses
 import itertools
-from pathlib import Path
 from typing import Any
 
-from ..errors import RseaError
-from ..results import Result, timing_field
+from ..document import make_record
+from ..results import Result, lookup, timing_field
 
 #: the torque-loop chain a sweep point may re-run, in order
 CHAIN = ("uncertainty", "synthesis", "analysis")
 #: stages a sweep point may re-run, in order
 POINT_STAGES = CHAIN + ("smc",)
+
+#: bench settings a sweep may vary -> the Monte Carlo range they pin to one value
+SWEEP_BENCH_KEYS = {"worm_mu_true": "worm_friction_mu", "current_lag_s": "current_lag_s"}
 
 
 @dataclasses.dataclass(frozen=True)
@@ -98,8 +100,6 @@ def apply_point(raw: dict, point: dict[str, Any]) -> tuple[dict, dict[str, Any]]
     out = copy.deepcopy(raw)
     out.pop("sweep", None)
     bench: dict[str, Any] = {}
-    from .schema import SWEEP_BENCH_KEYS
-
     for key, value in point.items():
         parts = key.split(".")
         if parts[0] == "bench":
@@ -143,10 +143,8 @@ def point_stages(point: dict[str, Any], present: set[str]) -> list[str]:
     return out
 
 
-def _metrics(results: dict[str, Result]) -> dict[str, float]:
+def point_metrics(results: dict[str, Result]) -> dict[str, float]:
     """Scalar headline numbers of a point, for the sweep table and figure."""
-    from ..results import lookup
-
     out: dict[str, float] = {}
     wanted = {
         "margin_db": ("synthesis:margin_db",),
@@ -182,69 +180,11 @@ def _metrics(results: dict[str, Result]) -> dict[str, float]:
     return out
 
 
-def run_point(job: dict) -> dict:
-    """Run one sweep point (a top-level, picklable job; see the module docstring).
-
-    ``job``: ``{"study_path", "raw", "point", "upstream": {stage: record}, "stages": [...]}``.
-    Returns the :class:`SweepPoint` as a dict.
-    """
-    from ..document import rebuild
-    from .schema import validate_study
-    from .stages import STAGES, StageContext
-
-    path = Path(job["study_path"])
-    raw, bench = apply_point(job["raw"], job["point"])
-    upstream = {n: rebuild(r) for n, r in job["upstream"].items()}
-    by_name = {s.name: s for s in STAGES}
-    produced: dict[str, Result] = {}
-    try:
-        cfg = validate_study(raw, path)
-        for name in job["stages"]:
-            ctx = StageContext(cfg=cfg, study_path=path, upstream={**upstream, **produced},
-                               overrides={"bench": bench, "inner_executor": True})
-            produced[name] = by_name[name].run(ctx)
-    except RseaError as err:
-        return SweepPoint(values=dict(job["point"]), ok=False, error=f"{type(err).__name__}: {err}",
-                          metrics=_metrics(produced), **_point_records(produced)).to_dict()
-    return SweepPoint(values=dict(job["point"]), ok=True, error="", metrics=_metrics(produced),
-                      **_point_records(produced)).to_dict()
-
-
-def _point_records(produced: dict[str, Result]) -> dict[str, dict]:
+def point_records(produced: dict[str, Result]) -> dict[str, dict]:
     """``results`` (the stage records, without their timings) and ``timings`` of a point."""
-    from ..document import make_record
-
     results, timings = {}, {}
     for n, r in produced.items():
         rec = make_record(n, "", r)
         timings[n] = rec.pop("timings", {})
         results[n] = rec
     return {"results": results, "timings": timings}
-
-
-def run_sweep(ctx) -> SweepResult:
-    """The ``sweep`` stage: expand the grid and run every point through ``run_jobs``."""
-    from ..document import make_record
-    from ..executor import run_jobs
-    from ..limits import read_yaml
-
-    cfg = ctx.cfg
-    raw = read_yaml(ctx.study_path)
-    present = {s for s in POINT_STAGES if getattr(cfg, s, None) is not None}
-    points = expand(cfg.sweep.parameters)
-    upstream = {n: make_record(n, "", r) for n, r in ctx.upstream.items()}
-    jobs = []
-    stages_run: set[str] = set()
-    for p in points:
-        st = point_stages(p, present)
-        stages_run.update(st)
-        jobs.append({"study_path": str(ctx.study_path), "raw": raw, "point": p,
-                     "upstream": {n: r for n, r in upstream.items() if n not in st}, "stages": st})
-    ex = cfg.executor
-    out = run_jobs(run_point, jobs, executor=ex.kind, address=ex.address,
-                   max_workers=ex.max_workers, processes=ex.processes,
-                   progress=ctx.jobs_progress("sweep"))
-    grid = {k: tuple(v) for k, v in cfg.sweep.parameters.items()}
-    return SweepResult(parameters=tuple(cfg.sweep.parameters), grid=grid,
-                       points=tuple(SweepPoint.from_dict(d) for d in out), executor=ex.kind,
-                       stages=tuple(s for s in POINT_STAGES if s in stages_run))
