@@ -31,8 +31,10 @@ from pathlib import Path
 from typing import Any
 
 from .. import progress
+from ..document import load_results
 from ..io import atomic_write
 from ..results import Result
+from .html import render_html
 
 __all__ = ["FigureFile", "ReportFiles", "build_report", "caption", "collect_figures",
            "figure_functions"]
@@ -215,7 +217,8 @@ def collect_figures(results: dict[str, Result], formats=("png", "svg"), out_dir:
         if "svg" in formats:
             sbuf = io.StringIO()
             # a fixed salt for the SVG's element ids (else random per process), so a rebuilt
-            # report is byte-identical to the first
+            # report is byte-identical to the first; matplotlib is imported here, not at the
+            # top, so that importing the report (the study runner, sweep workers) stays without it
             import matplotlib
 
             with matplotlib.rc_context({"svg.hashsalt": "rsea-design"}):
@@ -251,9 +254,6 @@ def build_report(out_dir: str | Path, exported: list[Path] | None = None) -> Rep
     -------
     ReportFiles
     """
-    from ..document import load_results
-    from .html import render_html
-
     out = Path(out_dir)
     doc, results = load_results(out)
     rep_cfg = (doc.get("config") or {}).get("report") or {}

@@ -12,6 +12,7 @@ is taken of the original report at its full height.
 from __future__ import annotations
 
 import dataclasses
+import html as _html
 import json
 import os
 import shutil
@@ -142,8 +143,6 @@ def check_report(html_path: str | Path, screenshot: str | Path | None = None, wi
         raise InputError(f"{html_path}: Chromium printed no probe result (exit {proc.returncode}); "
                          f"stderr: {proc.stderr.strip()[-500:]}")
     end = dom.find("</pre>", start)
-    import html as _html
-
     data = json.loads(_html.unescape(dom[start + len('<pre id="rsea-probe">'):end]))
     console = [ln for ln in proc.stderr.splitlines() if ":CONSOLE(" in ln or "Uncaught" in ln]
     shot = None

@@ -2,7 +2,10 @@
 
 from __future__ import annotations
 
+import numpy as np
+
 from ..analysis.montecarlo import RobustnessReport
+from .mplfig import finish, subplots
 
 
 def fig_monte_carlo(rep: RobustnessReport, ax=None):
@@ -24,9 +27,6 @@ def fig_monte_carlo(rep: RobustnessReport, ax=None):
     >>> len(fig_monte_carlo(rep).axes)
     8
     """
-    from .mplfig import finish, subplots
-    import numpy as np
-
     keys = [("mu", "worm friction mu [1]", 1.0), ("ie_scale", "controller I_E / true [1]", 1.0),
             ("current_lag_s", "current-loop lag [ms]", 1e3), ("friction_scale", "friction scale [1]", 1.0)]
     rows = [("sine_rms_error_Nm", f"sine: RMS error [N m]\n(desired {rep.sine_rms_desired_Nm:.3g} RMS)"),

@@ -2,6 +2,8 @@
 
 from __future__ import annotations
 
+from .mplfig import finish, subplots
+
 
 def fig_pole_modulus(chk, ax=None):
     """Largest closed-loop |z| against the worm friction mu, the nominal plant marked.
@@ -13,8 +15,6 @@ def fig_pole_modulus(chk, ax=None):
     >>> len(fig_pole_modulus(c).axes)
     1
     """
-    from .mplfig import finish, subplots
-
     own = ax is None
     fig, ax = subplots(ax, figsize=(6.4, 3.8))
     ax.plot(chk.mu_grid, chk.max_pole_abs, "b.-", label="max |z| over the range")

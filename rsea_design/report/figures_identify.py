@@ -15,8 +15,6 @@ from ..identify.friction import FrictionFit
 from ..identify.friction_map import FrictionMapFit
 from ..identify.inertia import InertiaFit, TwoMassFit
 from ..identify.spring import SpringFit
-
-
 from .mplfig import finish, subplots
 
 

@@ -11,8 +11,10 @@ figure, for notebooks) is not.
 from __future__ import annotations
 
 import numpy as np
+from matplotlib.ticker import FixedLocator, FormatStrFormatter, NullFormatter
 
 from ..smc.design import SmcDesign
+from .html import fmt, is_fixed_optimum
 from .mplfig import finish, subplots
 
 #: [JMD11] Table 2, RMS torque error [N m]
@@ -74,12 +76,6 @@ def fig_pareto(design: SmcDesign, ax=None):
     return finish(fig, own)
 
 
-def is_fixed_optimum(design, rtol: float = 1e-6) -> bool:
-    """Whether the optimum's swing and stance layers are equal (to ``rtol``): a fixed layer."""
-    a, b = float(design.phi_swing), float(design.phi_stance)
-    return abs(a - b) <= rtol * max(abs(a), abs(b), 1e-300)
-
-
 def fig_layer_schedule(design: SmcDesign, ax=None):
     """The layer Phi(t) over a few strides with the phases and the best fixed layer; when the
     optimum is a fixed layer (Phi_SW = Phi_ST) the figure says so."""
@@ -127,8 +123,6 @@ def fig_phase_curves(design: SmcDesign, ax=None):
     a1.set_ylabel("chattering index [N m]")
     a1.set_xlabel("fixed boundary layer Phi [rad/s] (dashed: best fixed)")
     a1.set_xscale("log")
-    from matplotlib.ticker import FixedLocator, FormatStrFormatter, NullFormatter
-
     ticks = [t for t in (0.1, 0.2, 0.3, 0.5, 1, 2, 3, 5, 10, 20) if phi[0] <= t <= phi[-1]]
     a1.xaxis.set_major_locator(FixedLocator(ticks))
     a1.xaxis.set_major_formatter(FormatStrFormatter("%g"))
@@ -141,8 +135,6 @@ def fig_phase_curves(design: SmcDesign, ax=None):
 def fig_table2(design: SmcDesign, ax=None):
     """[JMD11] Table 2 (RMS torque error per phase) next to this design's, as a figure with the
     HTML report's numbers (4 significant digits, changes to 0.1 %); not drawn in the report."""
-    from .html import fmt
-
     def chg(a, b):
         return f"{100 * (a / b - 1):+.1f} %"
 

@@ -1,8 +1,10 @@
 """Figures of a sweep: bandwidth and worst-case error against the swept margin (torque
 loop); the gait-phase layers' error changes against the best fixed layer (SMC).
 
-Drawn from :class:`rsea_design.study.sweep.SweepResult` alone (the metrics of each point);
-a figure whose metrics no point has returns None (not drawn).
+Drawn from the sweep stage's result alone (a :class:`rsea_design.study.sweep.SweepResult`:
+the metrics of each point); a figure whose metrics no point has returns None (not drawn). The
+figure functions take it unannotated (the results of this module's stage, ``sweep``): the
+report draws what the study wrote and does not import the study package that wires it.
 """
 
 from __future__ import annotations
@@ -10,17 +12,17 @@ from __future__ import annotations
 import itertools
 import math
 
-from ..study.sweep import SweepResult
+from .mplfig import subplots
 
 
-def _x_key(res: SweepResult) -> str:
+def _x_key(res) -> str:
     for k in res.parameters:
         if k.endswith("margin_db"):
             return k
     return res.parameters[0]
 
 
-def _series(res: SweepResult, xkey: str):
+def _series(res, xkey: str):
     """{label of the other parameters' values: [(x, metrics, ok), ...]} in grid order."""
     others = [k for k in res.parameters if k != xkey]
     groups: dict[str, list] = {}
@@ -34,10 +36,8 @@ def _finite(v) -> bool:
     return isinstance(v, (int, float)) and math.isfinite(v)
 
 
-def fig_bandwidth_and_error(res: SweepResult):
+def fig_bandwidth_and_error(res):
     """Sweep: Q bandwidth and worst-case Monte Carlo RMS error against the margin."""
-    from .mplfig import subplots
-
     if not any("q_bandwidth_rad_s" in p.metrics for p in res.points):
         return None
     xkey = _x_key(res)
@@ -74,10 +74,8 @@ def fig_bandwidth_and_error(res: SweepResult):
     return fig
 
 
-def fig_achieved_margin(res: SweepResult):
+def fig_achieved_margin(res):
     """Sweep: verified margin against the required one (points on the diagonal meet it exactly)."""
-    from .mplfig import subplots
-
     if not any("margin_db" in p.metrics for p in res.points):
         return None
     xkey = _x_key(res)
@@ -100,11 +98,9 @@ def fig_achieved_margin(res: SweepResult):
     return fig
 
 
-def fig_smc_layer_gains(res: SweepResult):
+def fig_smc_layer_gains(res):
     """Sweep: swing and stance RMS-error change of the gait-phase layer against the best fixed
     layer, per point ([JMD11] Table 2: -23 % / -9 %; shaded: swing <= -20 %, stance +-10 %)."""
-    from .mplfig import subplots
-
     pts = [p for p in res.points if p.ok and _finite(p.metrics.get("swing_error_change"))]
     if not pts:
         return None

@@ -11,8 +11,14 @@ from __future__ import annotations
 
 from pathlib import PurePath
 
+import control
 import numpy as np
 
+from ..models.worm import worm_amplification
+from ..params import load_params
+from ..synthesis.closed_loop import g_ho, g_ho_star, g_ro, response
+from ..synthesis.discretize import freq_response_z
+from ..synthesis.qfilter import uncertainty_envelope
 from .mplfig import finish, subplots
 
 
@@ -85,8 +91,6 @@ def fig_margin(ctl, frfs=None, paper_q=None, ax=None):
         ax1.semilogx(w, -_db(_w(ctl, w)), "k-", lw=1.4, label="|W^-1|")
     we = env = None
     if frfs:
-        from ..synthesis.qfilter import uncertainty_envelope
-
         we, env = uncertainty_envelope(frfs)
         ax1.semilogx(we, -_db(env), "k.", ms=5, label="1/max_i |G_i - 1| (measured)")
     for c, color, ls, label in ctls:
@@ -118,14 +122,8 @@ def fig_margin(ctl, frfs=None, paper_q=None, ax=None):
 def fig_impedance(ctl, params=None, mu: float = 0.2, paper_q=None, ax=None):
     """Output impedance |G*_HO| without Q, with our Q and with the paper's Q, at the plant's
     worm friction mu [TMECH12 Fig. 11]."""
-    from ..models.worm import worm_amplification
-    from ..params import load_params
-    from ..synthesis.closed_loop import g_ho, g_ho_star, g_ro, response
-
     if _is_comparison(ctl, paper_q):
         return None
-    import control
-
     p = params if params is not None else load_params("kong2012_crsea")
     a = float(worm_amplification(p.worm_angle_rad, mu, p.worm_radius_ratio))
     w = np.logspace(-1, 3, 400)
@@ -229,8 +227,6 @@ def fig_discrete_bode(ctl, paper_q=None, ax=None):
     """Bode of Q(s) against the discrete Q(z) at the controller's sample time, the magnitude
     axis limited to the useful range (down to 60 dB below the peak), the dotted line at a tenth
     of the Nyquist frequency."""
-    from ..synthesis.discretize import freq_response_z
-
     if _is_comparison(ctl, paper_q):
         return None
     d = ctl.discrete

@@ -117,6 +117,12 @@ def summarize(seq) -> str:
     return f"{len(seq)} values"
 
 
+def is_fixed_optimum(design, rtol: float = 1e-6) -> bool:
+    """Whether the optimum's swing and stance layers are equal (to ``rtol``): a fixed layer."""
+    a, b = float(design.phi_swing), float(design.phi_stance)
+    return abs(a - b) <= rtol * max(abs(a), abs(b), 1e-300)
+
+
 def fmt(v: Any) -> str:
     """A number as 4 significant digits (lists item by item); other values as text."""
     if v is None:
@@ -392,8 +398,6 @@ def design_sheet(doc: dict, results: dict[str, Result], base=None) -> dict:
                              f">= {fmt(paper_q.margin_target_db)} dB", "ok" if okp else "warn"))
     smc = results.get("smc")
     if smc is not None:
-        from .figures_smc import is_fixed_optimum
-
         rows.append(_row("controller", f"sliding mode with a gait-phase boundary layer; lambda = "
                                        f"{fmt(smc.lambda_per_s)} 1/s, K = {fmt(smc.K_rad_s2)} rad/s^2, "
                                        f"eta = {fmt(smc.eta_rad_s2)} rad/s^2, T = {fmt(smc.sample_time_s * 1e3)} ms"))

@@ -16,13 +16,14 @@ from __future__ import annotations
 
 from typing import Any
 
+import numpy as np
+from matplotlib.figure import Figure
+
 __all__ = ["finish", "first_axes", "subplots"]
 
 
 def first_axes(ax: Any):
     """The first Axes of an Axes, a sequence or an array of them."""
-    import numpy as np
-
     if hasattr(ax, "figure") and not isinstance(ax, np.ndarray):
         return ax
     return np.asarray(ax, dtype=object).flat[0]
@@ -40,8 +41,6 @@ def subplots(ax: Any = None, nrows: int = 1, ncols: int = 1, figsize=(6.4, 4.2),
     """
     if ax is not None:
         return first_axes(ax).figure, ax
-    from matplotlib.figure import Figure
-
     fig = Figure(figsize=figsize)
     return fig, fig.subplots(nrows, ncols, **kw)
 

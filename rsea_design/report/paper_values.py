@@ -14,6 +14,7 @@ shown with an empty "ours" cell, never left out.
 from __future__ import annotations
 
 import dataclasses
+import math
 
 JMD11 = ("J. Bae, K. Kong, M. Tomizuka, \"Gait Phase-Based Control for a Rotary Series Elastic "
          "Actuator Assisting the Knee Joint\", ASME J. Medical Devices 5(3) 031010, 2011")
@@ -107,8 +108,6 @@ def verdict(pv: PaperValue, ours: float | None) -> tuple[str, str]:
     >>> verdict(by_key()["jmd11.t2.fixed.swing"], 0.0108)
     ('not comparable', "hardware against bench: the paper's number is measured on the hardware (treadmill walking), ours is a bench simulation")
     """
-    import math
-
     if ours is None or not math.isfinite(ours):
         return "not comparable", "not in this study's results"
     if pv.compare == "hardware":
