@@ -5,7 +5,7 @@ to 1000 s, i.e. 10^6 rows of t, tau_m, theta_m, written once as CSV (full precis
 about 60 MB). Each step then runs in a fresh Python process, so the figures are not
 flattered by a warm cache of a previous step or inflated by the log's generation:
 
-- ``validate``: :func:`rsea_design.io.validate.validate_file` (what ``rsea-design
+- ``validate``: :func:`rsea_design.validate.validate_file` (what ``rsea-design
   validate`` runs: parse, every check);
 - ``read_log``: the validated read that every command does;
 - ``friction_regression``: :func:`rsea_design.identify.friction_regression` on that log;
@@ -33,7 +33,7 @@ STEP = r"""
 import json, resource, sys, time
 import numpy as np
 from rsea_design.io import read_log
-from rsea_design.io.validate import validate_file
+from rsea_design.validate import validate_file
 from rsea_design.identify import friction_regression
 import rsea_design.identify.friction  # noqa: F401  (imports done before the baseline)
 

@@ -162,7 +162,7 @@ def _write_valid_log(out, log, digits, kind: str, sources):
 
     from ..errors import InputError, OutputError
     from ..io import write_log
-    from ..io.validate import validate_file
+    from ..io.validate import validate_table
 
     out = Path(out)
     try:
@@ -174,7 +174,7 @@ def _write_valid_log(out, log, digits, kind: str, sources):
     tmp = Path(tmpdir) / out.name
     try:
         write_log(tmp, log, digits=digits)
-        problems = validate_file(tmp).problems
+        problems = validate_table(tmp).problems
         if problems:
             first = problems[0].replace(str(tmp), str(out))
             more = f" (and {len(problems) - 1} more)" if len(problems) > 1 else ""

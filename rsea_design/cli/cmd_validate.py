@@ -47,7 +47,7 @@ def register(subparsers) -> None:
 
 def run(args) -> int:
     """Validate every file; print summaries or problems; 0 if all valid, else 2."""
-    from ..io.validate import validate_files
+    from ..validate import validate_files
     from . import print_json
 
     reports = validate_files(args.files)

@@ -6,8 +6,9 @@ header row of column names, then numeric rows, SI units. Known columns are in
 ``re``, ``im`` or ``mag_db``, ``phase_deg``; optional ``coherence``.
 MATLAB ``.mat`` files with the same variable names are read too.
 
-This module reads and writes; :mod:`rsea_design.io.validate` lists every problem
-of a file. Readers raise :class:`~rsea_design.errors.InputError` naming the file.
+This module holds the formats and writes them; :mod:`rsea_design.io.validate` lists every
+problem of a file, and :mod:`rsea_design.io.read` reads one (raising
+:class:`~rsea_design.errors.InputError` that names the file on its first problem).
 """
 
 from __future__ import annotations
@@ -525,71 +526,3 @@ def _read_mat(path: Path) -> tuple[dict[str, str], dict[str, np.ndarray]]:
         elif arr.dtype.kind == "c" and arr.ndim == 1:
             cols[k] = arr
     return metadata, cols
-
-
-def _foreign_hint(path: Path) -> str | None:
-    """A "convert it with rsea-design import KIND" message when the file is a foreign format."""
-    from .importers import detect_kind
-    from .validate import foreign_format_message
-
-    kind = detect_kind(path)
-    return foreign_format_message(path, kind) if kind else None
-
-
-def _load(path: str | Path):
-    """Metadata, columns, path and the file line of each row (``None`` for .mat)."""
-    from ..limits import check_input_file
-
-    path = check_input_file(path, "a CSV or .mat log or FRF file")
-    if path.suffix.lower() == ".mat":
-        metadata, cols = _read_mat(path)
-        return metadata, cols, path, None
-    scan = _scan_csv(path)
-    if scan.problems:
-        raise InputError(_foreign_hint(path) or scan.problems[0])
-    names = scan.names
-    if len(set(names)) != len(names):
-        dup = duplicates(names)
-        raise InputError(f"{path}: duplicated column(s) {', '.join(dup)}")
-    cols = {n: scan.data[:, i].copy() for i, n in enumerate(names)}
-    return scan.metadata, cols, path, scan.row_lines
-
-
-def _load_columns(path: str | Path) -> tuple[dict[str, str], dict[str, np.ndarray], Path]:
-    metadata, cols, path, _ = _load(path)
-    return metadata, cols, path
-
-
-def read_log(path: str | Path, validate: bool = True) -> Log:
-    """Read a time-series log (CSV or .mat). With ``validate``, raise on the first problem."""
-    metadata, cols, path, lines = _load(path)
-    log = Log(columns=cols, metadata=metadata, source=str(path))
-    if validate:
-        from .validate import log_problems
-
-        problems = log_problems(log, lines=lines)
-        if problems:
-            raise InputError(_foreign_hint(path) or problems[0])
-    return log
-
-
-def read_frf(path: str | Path, validate: bool = True) -> Frf:
-    """Read an FRF file (CSV or .mat) into an :class:`Frf`."""
-    metadata, cols, path, lines = _load(path)
-    if validate:
-        from .validate import frf_problems
-
-        problems = frf_problems(Log(columns=cols, metadata=metadata, source=str(path)),
-                                lines=lines)
-        if problems:
-            raise InputError(_foreign_hint(path) or problems[0])
-    if "w" not in cols:
-        raise InputError(f"{path}: missing column 'w' [rad/s]")
-    if "re" in cols and "im" in cols:
-        resp = cols["re"] + 1j * cols["im"]
-    elif "mag_db" in cols and "phase_deg" in cols:
-        resp = 10 ** (cols["mag_db"] / 20) * np.exp(1j * np.deg2rad(cols["phase_deg"]))
-    else:
-        raise InputError(f"{path}: expected columns re,im or mag_db,phase_deg; found {', '.join(cols)}")
-    return Frf(w_rad_s=cols["w"], response=resp, coherence=cols.get("coherence"),
-               metadata=metadata, source=str(path))

@@ -2,7 +2,7 @@
 
 :func:`log_problems` and :func:`frf_problems` check columns already read (the
 readers :func:`~rsea_design.io.read_log` and :func:`~rsea_design.io.read_frf`
-raise the first one); :func:`validate_file` reads a file without stopping at the
+raise the first one); :func:`validate_table` reads a file without stopping at the
 first problem and returns a :class:`FileReport` with all of them, one line each,
 every line naming the file, the line or column, what was found and what was
 expected.
@@ -26,7 +26,7 @@ from typing import Sequence
 
 import numpy as np
 
-from ..errors import InputError, RseaError, close_matches, did_you_mean
+from ..errors import InputError, close_matches, did_you_mean
 
 from ..results import Result
 from ..limits import check_input_file
@@ -342,126 +342,14 @@ class FileReport(Result):
         return f"{self.path}: {self.kind}, columns {cols}, {self.samples} samples, {rate}, {dur}"
 
 
-_OK_SUFFIXES = (".csv", ".mat", ".json")
+_OK_SUFFIXES = (".csv", ".mat")
 
-#: the JSON formats validate recognises -> what writes them
+#: the JSON formats :func:`rsea_design.validate.validate_file` recognises -> what writes them
 JSON_KINDS = {
     "weight": "an uncertainty weight W(s) ('rsea-design uncertainty --json' or --out)",
     "friction_map": "a steady-state speed/torque map ('rsea-design import epos --steady-state')",
     "torque_controller": "a torque controller ('rsea-design synthesize --out', or --json)",
 }
-
-
-def _json_kind(data) -> str | None:
-    """Which documented JSON format a parsed document has the keys of, else None."""
-    if not isinstance(data, dict):
-        return None
-    keys = set(data)
-    if {"speed_rad_s", "torque_Nm"} <= keys:
-        return "friction_map"
-    if {"q_num", "q_den", "pid", "discrete"} <= keys or {"Q", "pid", "discrete"} <= keys:
-        return "torque_controller"
-    if {"num", "den"} <= keys:
-        return "weight"
-    return None
-
-
-def _json_report(path: Path) -> tuple[str, str, list[str], int, list[str]]:
-    """(kind, description, keys, count, problems) of a JSON file."""
-    from ..limits import load_json_file
-
-    expected = "; ".join(JSON_KINDS.values())
-    try:
-        data = load_json_file(path, "a JSON file of a documented format")
-    except InputError as err:
-        return "unknown", "", [], 0, [str(err)]
-    kind = _json_kind(data)
-    if kind is None:
-        found = (", ".join(sorted(map(str, data))[:12]) if isinstance(data, dict)
-                 else f"a JSON {type(data).__name__}")
-        return "unknown", "", [], 0, [f"{path}: a JSON file of no known format (found {found or 'no keys'}); "
-                                      f"expected {expected}"]
-    keys = list(data)
-    try:
-        if kind == "weight":
-            from ..uncertainty.weight import load_weight
-
-            w = load_weight(path)
-            fit = (f", max violation {w.max_violation_db:.3g} dB, mean excess "
-                   f"{w.mean_excess_db:.3g} dB" if w.w else ", no fit statistics (num, den only)")
-            return kind, (f"uncertainty weight W(s) of order {w.order}, {len(w.w)} frequencies"
-                          f"{fit}"), keys, len(w.w), []
-        if kind == "friction_map":
-            return kind, *_friction_map(path, data), []
-        return kind, *_controller(path, data), []
-    except RseaError as err:
-        return kind, "", keys, 0, [" ".join(str(err).split())]
-
-
-def _finite_list(path, key, v, min_len=1) -> list[float]:
-    if not isinstance(v, list) or len(v) < min_len or not all(
-            isinstance(x, (int, float)) and not isinstance(x, bool) for x in v):
-        raise InputError(f"{path}: key '{key}': found {_short(v)}, expected a list of at least "
-                         f"{min_len} number(s)")
-    arr = np.asarray(v, dtype=float)
-    if not np.all(np.isfinite(arr)):
-        raise InputError(f"{path}: key '{key}': found a non-finite value, expected finite numbers")
-    return list(arr)
-
-
-def _short(v) -> str:
-    text = repr(v)
-    return text if len(text) <= 60 else text[:57] + "..."
-
-
-def _friction_map(path: Path, data: dict) -> tuple[str, list[str], int]:
-    from .importers.epos import SteadyStateMap
-
-    try:
-        smap = SteadyStateMap.from_dict(data)
-    except (TypeError, ValueError, KeyError, AttributeError) as err:
-        raise InputError(f"{path}: not a valid steady-state map ({err})") from None
-    speed = _finite_list(path, "speed_rad_s", list(smap.speed_rad_s))
-    torque = _finite_list(path, "torque_Nm", list(smap.torque_Nm))
-    lengths = {k: len(getattr(smap, k)) for k in ("speed_rad_s", "torque_Nm", "torque_std_Nm",
-                                                  "n_samples", "n_dropped", "source_files")}
-    if len(set(lengths.values())) > 1:
-        desc = ", ".join(f"{k}: {n}" for k, n in lengths.items())
-        raise InputError(f"{path}: lists of different lengths ({desc}); expected one entry per run")
-    pos = sum(1 for x in speed if x > 0)
-    neg = sum(1 for x in speed if x < 0)
-    return (f"steady-state speed/torque map of {len(speed)} runs ({pos} at positive, {neg} at "
-            f"negative speed), speed {min(speed):.4g}..{max(speed):.4g} rad/s, torque "
-            f"{min(torque):.4g}..{max(torque):.4g} N m"), list(data), len(speed)
-
-
-def _controller(path: Path, data: dict) -> tuple[str, list[str], int]:
-    if "Q" in data:  # the synthesize --json summary
-        q = data.get("Q")
-        if not isinstance(q, dict):
-            raise InputError(f"{path}: key 'Q': found {_short(q)}, expected {{num, den}}")
-        num = _finite_list(path, "Q.num", q.get("num"))
-        den = _finite_list(path, "Q.den", q.get("den"), 2)
-        pid = data.get("pid")
-        if not isinstance(pid, dict):
-            raise InputError(f"{path}: key 'pid': found {_short(pid)}, expected {{KP, KI, KD}}")
-        gains = [_finite_list(path, f"pid.{k}", [pid.get(k)])[0] for k in ("KP", "KI", "KD")]
-        what = "synthesize --json summary"
-    else:
-        from ..synthesis.qfilter import TorqueController
-
-        try:
-            ctl = TorqueController.from_dict(data)
-        except (TypeError, ValueError, KeyError, AttributeError, IndexError) as err:
-            raise InputError(f"{path}: not a valid TorqueController ({' '.join(str(err).split())})"
-                             ) from None
-        num = _finite_list(path, "q_num", list(ctl.q_num))
-        den = _finite_list(path, "q_den", list(ctl.q_den), 2)
-        gains = [ctl.pid.KP, ctl.pid.KI, ctl.pid.KD]
-        what = "TorqueController"
-    return (f"{what}: Q(s) of order {len(den) - 1} (num {len(num)} coefficients), PID K_P = "
-            f"{gains[0]:.6g}, K_I = {gains[1]:.6g}, K_D = {gains[2]:.6g}; margins are "
-            "not re-verified here"), list(data), len(den) - 1
 
 
 def _mat_columns(path: Path) -> tuple[dict, dict, list[str]]:
@@ -486,11 +374,12 @@ def _mat_columns(path: Path) -> tuple[dict, dict, list[str]]:
     return metadata, cols, problems
 
 
-def validate_file(path: str | Path) -> FileReport:
+def validate_table(path: str | Path) -> FileReport:
     """Read a log or FRF file (CSV or .mat) and list every problem.
 
     The kind is detected from the columns: a ``w`` column makes it an FRF file,
-    otherwise a time-series log.
+    otherwise a time-series log. (:func:`rsea_design.validate.validate_file` checks the
+    JSON files the stages write too.)
 
     Parameters
     ----------
@@ -520,11 +409,6 @@ def validate_file(path: str | Path) -> FileReport:
     suffix = path.suffix.lower()
     lines = None
     skip = None
-    if suffix == ".json":
-        kind, description, keys, n, problems_json = _json_report(path)
-        problems.extend(problems_json)
-        return FileReport(path=src, kind=kind, columns=tuple(keys), samples=n,
-                          problems=tuple(problems), description=description)
     if suffix == ".mat":
         try:
             metadata, cols, mat_problems = _mat_columns(path)
@@ -611,8 +495,3 @@ def _wrong_delimiter(path: Path, scan) -> str | None:
                 return (f"{path}: line {scan.header_line}: header cells separated by {name}, "
                         "expected ',' (comma-separated values)")
     return None
-
-
-def validate_files(paths: Sequence[str | Path]) -> list[FileReport]:
-    """:func:`validate_file` for each path, in order."""
-    return [validate_file(p) for p in paths]

@@ -22,7 +22,7 @@ from hypothesis import strategies as st
 from rsea_design.cli import main
 from rsea_design.errors import RseaError
 from rsea_design.io import read_frf, read_log
-from rsea_design.io.validate import validate_file
+from rsea_design.validate import validate_file
 
 DATA = Path(__file__).resolve().parents[1] / "io" / "data"
 # RSEA_FUZZ_EXAMPLES=500 runs a longer, random (not derandomized) search

@@ -13,7 +13,7 @@ from hypothesis import strategies as st
 from rsea_design.cli import main
 from rsea_design.errors import InputError
 from rsea_design.io import Log, read_frf, read_log, write_log
-from rsea_design.io.validate import validate_file
+from rsea_design.validate import validate_file
 
 SETTINGS = settings(max_examples=60, deadline=None,
                     suppress_health_check=[HealthCheck.function_scoped_fixture])

@@ -17,7 +17,7 @@ from rsea_design.errors import InputError, OutputError, RseaError
 from rsea_design.io import Log, read_log, write_log
 from rsea_design.io.atomic import child_path, refuse_overwriting_inputs
 from rsea_design.limits import check_input_file, load_json_file, read_input_text
-from rsea_design.io.validate import validate_file
+from rsea_design.validate import validate_file
 
 ROOT = Path(__file__).resolve().parents[2]
 DWELL = ROOT / "data" / "logs" / "closed_loop_frf_0.2Nm.csv"

@@ -17,7 +17,8 @@ from rsea_design.cli import main
 from rsea_design.errors import InputError
 from rsea_design.io import Log, read_frf, read_log, write_frf, write_log
 from rsea_design.io.logs import Frf
-from rsea_design.io.validate import FileReport, frf_problems, log_problems, validate_file
+from rsea_design.io.validate import FileReport, frf_problems, log_problems
+from rsea_design.validate import validate_file
 
 N = 200  # samples of a good log (the format asks for >= 100)
 DT = 1e-3

@@ -8,7 +8,7 @@ from pathlib import Path
 import pytest
 
 from rsea_design.cli import main
-from rsea_design.io.validate import validate_file
+from rsea_design.validate import validate_file
 
 ROOT = Path(__file__).resolve().parents[2]
 EPOS = ROOT / "data" / "real" / "friction" / "tro2021" / "driveNo1" / "steady_state" / "0.096kg"
