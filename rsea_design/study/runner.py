@@ -43,7 +43,9 @@ Nothing is written when the config does not validate.
 from __future__ import annotations
 
 import dataclasses
+import hashlib
 import json
+import os
 import platform
 import sys
 import time
@@ -54,11 +56,14 @@ from typing import Any, Callable
 from .. import __version__
 from .. import progress as _progress
 from ..document import RESULTS_FORMAT, load_results, make_record, rebuild, stored_path
-from ..errors import ConfigError, RseaError
+from ..errors import ConfigError, ExportError, RseaError
 from ..io import atomic_write
+from ..report import build_report
 from ..results import Result
 from .cache import CacheEntryWarning, ResultCache, file_hash
 from .schema import StudyConfig, canonical_hash, load_study, validate_study
+from .stages import STAGES, StageContext, run_export
+
 
 @dataclasses.dataclass
 class StudyRun:
@@ -128,8 +133,6 @@ def code_hash(exclude: tuple[str, ...] = ()) -> str:
     folders in ``exclude``. The whole source keys the export and report steps; the source
     without report/export/cli keys every stage, so that a changed model or simulation never
     serves a stale cached result (the version string alone does not change between commits)."""
-    import hashlib
-
     root = Path(__file__).resolve().parents[1]
     h = hashlib.sha256()
     for f in sorted(root.rglob("*")):
@@ -148,8 +151,6 @@ def _input_path(data: str, file_hashes: dict[str, str]) -> str | None:
     folder of a friction map: the hash of its input files' names and hashes); else None."""
     if data in file_hashes:
         return file_hashes[data]
-    import os
-
     if len(data) < 4096 and os.path.isabs(data) and os.path.isdir(data):
         base = Path(data)
         inside = sorted((str(Path(f).relative_to(base)), h) for f, h in file_hashes.items()
@@ -232,8 +233,6 @@ def run_study(path: "str | Path | StudyConfig", out_dir: str | Path, force: bool
 
 def _run_study(path: "Path | StudyConfig", out_dir: Path, force: bool, quiet: bool, prog: Progress,
                cache_dir, stages) -> StudyRun:
-    from .stages import STAGES, StageContext
-
     if isinstance(path, StudyConfig):
         base = Path(path.smc_base_dir).resolve()
         name = f"<in-memory study '{path.name or 'study'}'>"
@@ -247,13 +246,6 @@ def _run_study(path: "Path | StudyConfig", out_dir: Path, force: bool, quiet: bo
         in_memory = False
     registry = list(STAGES if stages is None else stages)
     active = [s for s in registry if s.present(cfg)]
-    from .stages import api_missing
-
-    for s in active:
-        missing = api_missing(s)
-        if missing:
-            raise ConfigError(f"{path}: stage '{s.name}' needs {', '.join(missing)}, which this "
-                              f"installation lacks; remove its section from the study")
     out = Path(out_dir)
     if out.exists() and not out.is_dir():
         raise ConfigError(f"--out {out}: exists and is not a folder")
@@ -345,8 +337,6 @@ def _run_study(path: "Path | StudyConfig", out_dir: Path, force: bool, quiet: bo
     refused: str | None = None
     code = code_hash()
     if cfg.export is not None:
-        from .stages import run_export
-
         # keyed by what the run computed (results.json less the timings), so that two identical
         # runs give the same export record
         computed = {**doc, "stages": {n: {k: v for k, v in r.items() if k != "timings"}
@@ -390,8 +380,6 @@ def _run_study(path: "Path | StudyConfig", out_dir: Path, force: bool, quiet: bo
     report_path = None
     figures: list[Path] = []
     if cfg.report is not None:
-        from ..report import build_report
-
         key = canonical_hash({"results": file_hash(results_path), "code": code})
         step = None if force else cache.get_step("report", key, out)
         if step is not None:
@@ -406,8 +394,6 @@ def _run_study(path: "Path | StudyConfig", out_dir: Path, force: bool, quiet: bo
                             "figures": [p.name for p in figures]})
             prog.line(f"wrote {report_path} ({len(figures)} figure files)")
     if refused is not None:
-        from ..errors import ExportError
-
         wrote = f"{results_path}" + (f" and {report_path}" if report_path else "")
         raise ExportError(f"export refused the design, no header written ({wrote} are written "
                           f"and show the design): {refused}")

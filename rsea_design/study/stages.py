@@ -9,20 +9,36 @@ adapters compute nothing themselves.
 from __future__ import annotations
 
 import dataclasses
-import importlib
 import math
 import warnings
 from pathlib import Path
 from typing import Any, Callable
 
 import numpy as np
+import yaml
 
+from ..analysis import DEFAULT_RANGES, monte_carlo, sampled_loop_check, worm_plant
+from ..analysis.smc_trial import evaluate_smc
+from ..bench import default_rig
 from ..document import make_record, rebuild
-from ..errors import ConfigError, DesignWarning, RseaError
+from ..errors import ConfigError, DesignWarning, ExportError, RseaError
 from ..executor import run_jobs
+from ..export import export_results
+from ..identify.frf import frf_from_file_or_log
+from ..identify.friction import identify_friction
+from ..identify.friction_map import fit_friction_map_files
+from ..identify.inertia import identify_inertia
+from ..identify.spring import identify_spring
+from ..io import Frf, atomic_write, read_log
 from ..limits import read_yaml
+from ..params import PARAMS_DIR, ParamSource, available_params, load_params
 from ..results import Result
-from .schema import PidSection, StudyConfig, section_data, validate_study
+from ..smc import SmcConfig, design_smc
+from ..synthesis.closed_loop import PidGains
+from ..synthesis.pid import optimize_pid, pid_from_poles
+from ..synthesis.qfilter import design_torque_controller
+from ..uncertainty import fit_weight, load_weight
+from .schema import PidSection, StudyConfig, section_data, smc_gait_path, validate_study
 from .sweep import (POINT_STAGES, SweepPoint, SweepResult, apply_point, expand, point_metrics,
                     point_records, point_stages)
 
@@ -73,31 +89,10 @@ class Stage:
     needs: tuple[str, ...] | Callable[[StudyConfig], tuple[str, ...]]
     inputs: Callable[[StudyConfig], list[str]]
     run: Callable[[StageContext], Result]
-    api: tuple[str, ...] = ()  # "module:attr" the adapter calls; checked before running
 
     def upstream(self, cfg: StudyConfig) -> tuple[str, ...]:
         """The upstream stages whose results this stage reads (for this config)."""
         return tuple(self.needs(cfg)) if callable(self.needs) else tuple(self.needs)
-
-
-def api_missing(stage: Stage) -> list[str]:
-    """The ``module:attr`` entries of a stage's API that this installation lacks."""
-    missing = []
-    for ref in stage.api:
-        mod, _, attr = ref.partition(":")
-        try:
-            m = importlib.import_module(mod)
-        except ImportError:
-            missing.append(ref)
-            continue
-        if attr and not hasattr(m, attr):
-            missing.append(ref)
-    return missing
-
-
-def _api(ref: str):
-    mod, _, attr = ref.partition(":")
-    return getattr(importlib.import_module(mod), attr)
 
 
 # ---------------------------------------------------------------------------------------------
@@ -123,8 +118,6 @@ class FrfData(Result):
 
     def to_frf(self):
         """The :class:`rsea_design.io.Frf`."""
-        from ..io import Frf
-
         coh = None if self.coherence is None else np.asarray(self.coherence)
         return Frf(np.asarray(self.w_rad_s), np.asarray(self.response, dtype=complex), coh,
                    dict(self.metadata), self.source)
@@ -159,8 +152,6 @@ def _sub(name: str, sub: str):
 
 def params_path(cfg: StudyConfig) -> str:
     """The file of the study's parameter set (a shipped set's file in ``data/params``)."""
-    from ..params import PARAMS_DIR, available_params
-
     p = cfg.actuator.params
     return str((PARAMS_DIR / f"{p}.yaml").resolve()) if p in available_params() else p
 
@@ -171,44 +162,37 @@ def _params_file(cfg: StudyConfig) -> list[str]:
 
 def run_actuator(ctx: StageContext) -> Result:
     """The parameter set (``rsea_design.params.load_params``)."""
-    from ..params import load_params
-
     return load_params(ctx.cfg.actuator.params)
 
 
 def run_identify_frf(ctx: StageContext) -> Result:
     """Closed-loop FRFs, one per log (``identify.frf.frf_from_file_or_log``)."""
-    est = _api("rsea_design.identify.frf:frf_from_file_or_log")
-    return FrfSet(tuple(FrfData.from_frf(est(p)) for p in ctx.cfg.identify.frf.logs))
+    return FrfSet(tuple(FrfData.from_frf(frf_from_file_or_log(p)) for p in ctx.cfg.identify.frf.logs))
 
 
 def run_identify_friction(ctx: StageContext) -> Result:
     """Friction a1, a2, a3 and inertia (``identify.friction.identify_friction``)."""
-    from ..io import read_log
-
     sec = ctx.cfg.identify.friction
     if Path(sec.log).is_dir():   # a folder of steady-state runs: a friction map
-        return _api("rsea_design.identify.friction_map:fit_friction_map_files")(sec.log)
-    return _api("rsea_design.identify.friction:identify_friction")(read_log(sec.log), method=sec.method)
+        return fit_friction_map_files(sec.log)
+    return identify_friction(read_log(sec.log), method=sec.method)
 
 
 def run_identify_inertia(ctx: StageContext) -> Result:
     """Extended inertia I_E from an open-loop log or FRF (``identify.inertia.identify_inertia``)."""
     sec = ctx.cfg.identify.inertia
-    return _api("rsea_design.identify.inertia:identify_inertia")(
+    return identify_inertia(
         sec.log, input_gain=sec.input_gain, band=tuple(sec.band_rad_s) if sec.band_rad_s else None,
         coherence_min=sec.coherence_min, viscous=sec.viscous)
 
 
 def run_identify_spring(ctx: StageContext) -> Result:
     """Spring constant from a spring-test log (``identify.spring.identify_spring``)."""
-    from ..io import read_log
-
     params = ctx.upstream.get("actuator")
     kw = {}
     if params is not None and type(params).kind == "crsea_params":
         kw = {"n_worm": params.n_worm, "n_spur": params.n_spur}
-    return _api("rsea_design.identify.spring:identify_spring")(read_log(ctx.cfg.identify.spring.log),
+    return identify_spring(read_log(ctx.cfg.identify.spring.log),
                                                               **kw)
 
 
@@ -222,7 +206,7 @@ def run_plant(ctx: StageContext) -> Result:
     mc = ctx.cfg.analysis.monte_carlo if ctx.cfg.analysis is not None else None
     rng = tuple(mc.worm_friction_mu) if mc is not None and mc.worm_friction_mu is not None else None
     inertia = ctx.cfg.identify.inertia if ctx.cfg.identify is not None else None
-    return _api("rsea_design.analysis:worm_plant")(
+    return worm_plant(
         ctx.need("actuator"), ctx.upstream.get("identify.inertia"), rng,
         params_file=params_path(ctx.cfg), inertia_log=inertia.log if inertia is not None else None)
 
@@ -235,7 +219,7 @@ def _mu_range(ctx: StageContext) -> tuple[float, float]:
     plant = ctx.upstream.get("plant")
     if plant is not None:
         return tuple(plant.mu_range)
-    return tuple(_api("rsea_design.analysis:DEFAULT_RANGES")["mu"])
+    return tuple(DEFAULT_RANGES["mu"])
 
 
 def run_discrete_check(ctx: StageContext) -> Result:
@@ -246,7 +230,7 @@ def run_discrete_check(ctx: StageContext) -> Result:
     """
     ctl = ctx.need("synthesis")
     plant = ctx.need("plant")
-    chk = _api("rsea_design.analysis:sampled_loop_check")(
+    chk = sampled_loop_check(
         ctx.need("actuator"), ctl, plant, _mu_range(ctx), n_mu=11)
     if not chk.nominal_stable:
         remedy = ("synthesis.pid.method: optimize designs a PID for this plant"
@@ -276,7 +260,7 @@ def run_analysis(ctx: StageContext) -> Result:
     ranges = {"mu": _mu_range(ctx), "ie_scale": tuple(mc.ie_scale),
               "current_lag_s": tuple(mc.current_lag_s), "friction_scale": tuple(mc.friction_scale)}
     ex = ctx.executor()
-    rep = _api("rsea_design.analysis:monte_carlo")(
+    rep = monte_carlo(
         ctl.pid, (list(ctl.discrete.q_num), list(ctl.discrete.q_den)), n_samples=mc.samples,
         seed=mc.seed, ranges=ranges, executor=ex["executor"], max_workers=ex["max_workers"],
         address=ex.get("address"), sine_s=mc.sine_s, walking_s=mc.walking_s,
@@ -292,8 +276,7 @@ def run_analysis(ctx: StageContext) -> Result:
 def _frfs_for(ctx: StageContext, files) -> list:
     """The closed-loop FRFs: from the given files, else from the identify.frf stage."""
     if files:
-        est = _api("rsea_design.identify.frf:frf_from_file_or_log")
-        return [est(p) for p in files]
+        return [frf_from_file_or_log(p) for p in files]
     return ctx.need("identify.frf").to_frfs()
 
 
@@ -302,14 +285,14 @@ def run_uncertainty(ctx: StageContext) -> Result:
     sec = ctx.cfg.uncertainty
     frfs = _frfs_for(ctx, sec.frfs)
     nominal = 1 if sec.nominal == "1" else sec.nominal
-    return _api("rsea_design.uncertainty:fit_weight")(frfs, nominal=nominal, order=sec.order,
+    return fit_weight(frfs, nominal=nominal, order=sec.order,
                                                       margin_db=sec.margin_db)
 
 
 def _weight(ctx: StageContext):
     sec = ctx.cfg.synthesis
     if sec.uncertainty is not None:
-        return _api("rsea_design.uncertainty:load_weight")(sec.uncertainty)
+        return load_weight(sec.uncertainty)
     return ctx.need("uncertainty")
 
 
@@ -327,16 +310,13 @@ def design_pid(sec: PidSection, params, ts_s: float | None = None, verify_mu: fl
     ``ts_s`` (default the parameter set's ``sample_time_s``) with worm friction
     ``verify_mu`` (the study's plant; default the rig's).
     """
-    PidGains = _api("rsea_design.synthesis.closed_loop:PidGains")
     if sec.method == "fixed":
         return PidGains(KP=float(sec.kp), KI=float(sec.ki_per_s), KD=float(sec.kd_s))
     if sec.method == "optimize":
-        from ..bench import default_rig
-
         ts_s = float(params.sample_time_s if ts_s is None else ts_s)
         rig = dataclasses.replace(default_rig("crsea"), sample_time_s=ts_s)
         t = np.arange(int(round(PID_TEST_SINE_S / ts_s))) * ts_s
-        d = _api("rsea_design.synthesis.pid:optimize_pid")(
+        d = optimize_pid(
             np.sin(2 * np.pi * t), t, params, rig=rig, verify_mu=verify_mu)
         cap = d.natural_frequency_cap_rad_s
         if math.isfinite(cap) and d.natural_frequency_rad_s >= 0.999 * cap:
@@ -345,7 +325,7 @@ def design_pid(sec: PidSection, params, ts_s: float | None = None, verify_mu: fl
                           f"sampled loop at mu = {d.discrete_check_mu:g} limits it)", DesignWarning)
         return d.pid
     kw = {"kd": sec.kd_s} if sec.kd_s is not None else {"kp": sec.kp}
-    return _api("rsea_design.synthesis.pid:pid_from_poles")(
+    return pid_from_poles(
         sec.poles_rad_s[0], sec.poles_rad_s[1], n_spur=params.n_spur, n_worm=params.n_worm, **kw)
 
 
@@ -375,7 +355,7 @@ def _synthesis(ctx: StageContext, paper: bool) -> Result:
     else:
         frfs = None
     q = sec.q_filter
-    ctl = _api("rsea_design.synthesis.qfilter:design_torque_controller")(
+    ctl = design_torque_controller(
         _weight(ctx), frfs, _pid(ctx), params=ctx.need("actuator"), order=q.order,
         margin_db=q.margin_db,
         use_paper_q=paper or q.source == "paper", ts=sample_time(ctx),
@@ -407,8 +387,6 @@ def run_synthesis_paper_q(ctx: StageContext) -> Result:
 
 
 def _smc_gait_files(cfg: StudyConfig) -> list[str]:
-    from .schema import smc_gait_path
-
     base = Path(cfg.smc_base_dir)
     gait = (cfg.smc or {}).get("gait") or {}
     out = []
@@ -433,8 +411,6 @@ def identified_ranges(fit, unc) -> dict:
     >>> {k: round(v, 6) for k, v in r.items() if k != "source"}
     {'a1': 0.03, 'a2': 0.001, 'a3': 0.003, 'inertia': 0.03}
     """
-    import math
-
     out = {"source": "configured"}
     for key, field in (("a1", "a1_Nm"), ("a2", "a2_Nm"), ("a3", "a3_Nm_s_per_rad"),
                        ("inertia", "IE_kg_m2")):
@@ -457,8 +433,6 @@ def identified_params(base, fit, study: str):
     The sources say where the values come from, so the report and the SMC result
     name them as identified, not as the paper's.
     """
-    from ..params import ParamSource
-
     src = dict(base.sources)
     where = f"identified by study '{study}' from {Path(fit.source).name or 'the friction log'} ({fit.method})"
     changes = {"friction_a1_Nm": fit.a1_Nm, "friction_a2_Nm": fit.a2_Nm,
@@ -473,8 +447,6 @@ def identified_params(base, fit, study: str):
 
 def _params_yaml(p) -> str:
     """A parameter-set YAML (the ``data/params`` format) of a params object."""
-    import yaml
-
     values = {}
     for f in dataclasses.fields(p):
         if f.name in ("name", "citation", "sources", "origin"):
@@ -492,8 +464,6 @@ def _smc_inputs(ctx: StageContext):
     """``(SmcConfig, parameter set, gait files)`` of the study's smc section: the identified
     friction and inertia in the model when the study identifies them (``identify.friction``
     with ``use_in_design``). The parameter set is an object, never a file."""
-    SmcConfig = _api("rsea_design.smc:SmcConfig")
-    load_params = _api("rsea_design.params:load_params")
     cfg = ctx.cfg
     smc_cfg = SmcConfig.model_validate(cfg.smc)
     gait = _smc_gait_files(cfg)
@@ -522,7 +492,6 @@ def run_smc(ctx: StageContext) -> Result:
     parameter set's: the identified set is an object passed to ``design_smc`` (and
     recorded in its result), never a file.
     """
-    design_smc = _api("rsea_design.smc:design_smc")
     smc_cfg, params, gait = _smc_inputs(ctx)
     return design_smc(smc_cfg, params=params, config_path=ctx.study_path, gait_file=gait[0])
 
@@ -538,7 +507,7 @@ def run_smc_evaluation(ctx: StageContext) -> Result:
     walks = [("design", files[0])]
     if gait.get("held_out_file"):
         walks.append(("held_out", str(gait["held_out_file"])))
-    ev = _api("rsea_design.analysis.smc_trial:evaluate_smc")(design, smc_cfg, params,
+    ev = evaluate_smc(design, smc_cfg, params,
                                                               ctx.study_path, walks)
     for t in ev.saturated():
         warnings.warn(
@@ -584,9 +553,6 @@ def _synth_present(paper: bool):
 
 def _plant_present(cfg: StudyConfig) -> bool:
     """A compact-RSEA study with a torque-loop design or a Monte Carlo has a verification plant."""
-    from ..errors import RseaError
-    from ..params import load_params
-
     if cfg.actuator is None or (cfg.synthesis is None and cfg.analysis is None):
         return False
     if cfg.actuator.type is not None:
@@ -664,8 +630,6 @@ def _sweep_smc_files(cfg: StudyConfig) -> list[str]:
     """The smc section's walks and every walk a sweep puts in ``smc.gait.*`` (cache inputs)."""
     if cfg.smc is None:
         return []
-    from .schema import smc_gait_path
-
     out = _smc_gait_files(cfg)
     base = Path(cfg.smc_base_dir)
     for key, values in cfg.sweep.parameters.items():
@@ -702,53 +666,41 @@ def _sweep_section(cfg: StudyConfig):
 
 STAGES: list[Stage] = [
     Stage("actuator", lambda c: c.actuator is not None, _sec("actuator"), (), _params_file,
-          run_actuator, ("rsea_design.params:load_params",)),
+          run_actuator),
     Stage("identify.friction", _identify_present("friction"), _sub("identify", "friction"), (),
-          _files(lambda c: _log_or_folder(c.identify.friction.log)), run_identify_friction,
-          ("rsea_design.identify.friction:identify_friction",
-           "rsea_design.identify.friction_map:fit_friction_map_files")),
+          _files(lambda c: _log_or_folder(c.identify.friction.log)), run_identify_friction),
     Stage("identify.inertia", _identify_present("inertia"), _sub("identify", "inertia"), (),
-          _files(lambda c: c.identify.inertia.log), run_identify_inertia,
-          ("rsea_design.identify.inertia:identify_inertia",)),
+          _files(lambda c: c.identify.inertia.log), run_identify_inertia),
     Stage("identify.spring", _identify_present("spring"), _sub("identify", "spring"), ("actuator",),
-          _files(lambda c: c.identify.spring.log), run_identify_spring,
-          ("rsea_design.identify.spring:identify_spring",)),
+          _files(lambda c: c.identify.spring.log), run_identify_spring),
     Stage("identify.frf", _identify_present("frf"), _sub("identify", "frf"), (),
-          lambda c: list(c.identify.frf.logs), run_identify_frf,
-          ("rsea_design.identify.frf:frf_from_file_or_log",)),
+          lambda c: list(c.identify.frf.logs), run_identify_frf),
     Stage("uncertainty", lambda c: c.uncertainty is not None, _sec("uncertainty"),
           lambda c: () if c.uncertainty.frfs else ("identify.frf",),
-          _files(lambda c: c.uncertainty.frfs), run_uncertainty,
-          ("rsea_design.uncertainty:fit_weight",)),
+          _files(lambda c: c.uncertainty.frfs), run_uncertainty),
     Stage("plant", _plant_present, _plant_section,
           lambda c: ("actuator",) + (("identify.inertia",) if _identify_present("inertia")(c) else ()),
-          _files(), run_plant, ("rsea_design.analysis:worm_plant",)),
+          _files(), run_plant),
     Stage("synthesis", _synth_present(False), _sec("synthesis"), _SYNTH_NEEDS,
           _files(lambda c: c.synthesis.uncertainty,
-                 lambda c: c.uncertainty.frfs if c.uncertainty is not None else None), run_synthesis,
-          ("rsea_design.synthesis.qfilter:design_torque_controller",
-           "rsea_design.synthesis.pid:pid_from_poles")),
+                 lambda c: c.uncertainty.frfs if c.uncertainty is not None else None), run_synthesis),
     Stage("synthesis.paper_q", _synth_present(True), _sec("synthesis"), _SYNTH_NEEDS,
           _files(lambda c: c.synthesis.uncertainty,
                  lambda c: c.uncertainty.frfs if c.uncertainty is not None else None),
-          run_synthesis_paper_q,
-          ("rsea_design.synthesis.qfilter:design_torque_controller",)),
+          run_synthesis_paper_q),
     Stage("discrete_check", lambda c: _synth_present(False)(c) and _plant_present(c),
-          _discrete_check_section, ("actuator", "plant", "synthesis"), _files(), run_discrete_check,
-          ("rsea_design.analysis:sampled_loop_check",)),
+          _discrete_check_section, ("actuator", "plant", "synthesis"), _files(), run_discrete_check),
     Stage("smc", lambda c: c.smc is not None, _smc_section,
-          lambda c: ("actuator", "identify.friction"), _smc_gait_files, run_smc,
-          ("rsea_design.smc:design_smc", "rsea_design.smc:SmcConfig")),
+          lambda c: ("actuator", "identify.friction"), _smc_gait_files, run_smc),
     Stage("smc.evaluation", lambda c: c.smc is not None, _smc_section,
-          lambda c: ("actuator", "identify.friction", "smc"), _smc_gait_files, run_smc_evaluation,
-          ("rsea_design.analysis.smc_trial:evaluate_smc",)),
+          lambda c: ("actuator", "identify.friction", "smc"), _smc_gait_files, run_smc_evaluation),
     Stage("analysis", lambda c: c.analysis is not None, _sec("analysis"), ("synthesis", "plant"),
-          _files(), run_analysis, ("rsea_design.analysis:monte_carlo",)),
+          _files(), run_analysis),
     Stage("sweep", lambda c: c.sweep is not None, _sweep_section,
           lambda c: ("actuator", "identify.friction", "identify.frf", "uncertainty", "plant"),
           _files(lambda c: c.uncertainty.frfs if c.uncertainty else None,
                  lambda c: c.synthesis.uncertainty if c.synthesis else None, _sweep_smc_files),
-          run_sweep, ("rsea_design.study.stages:run_point", "rsea_design.smc:design_smc")),
+          run_sweep),
 ]
 
 
@@ -771,9 +723,6 @@ def run_export(cfg: StudyConfig, results_path: Path, out_dir: Path, results: dic
     user only. Returns ``(export report, extra files written)``; raises the export's
     ``ExportError`` when it refuses the design (no header written).
     """
-    from ..io import atomic_write
-
-    export_results = _api("rsea_design.export:export_results")
     sec = cfg.export
     controller = sec.controller or ("torque_loop" if cfg.synthesis is not None else "smc")
     extra: list[Path] = []
@@ -783,7 +732,7 @@ def run_export(cfg: StudyConfig, results_path: Path, out_dir: Path, results: dic
     ev = results.get("smc.evaluation")
     if controller == "smc" and ev is not None and ev.saturated():
         t = ev.saturated()[0]
-        raise _api("rsea_design.errors:ExportError")(
+        raise ExportError(
             f"the SMC design saturates the motor: at its {t.torque_limit_Nm:g} N m limit for "
             f"{100 * t.saturated_fraction:.1f} % of the {t.role.replace('_', '-')} walk "
             f"{Path(t.gait_file).name} (more than {100 * ev.saturation_warn_fraction:g} %); lower "
