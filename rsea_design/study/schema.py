@@ -34,6 +34,7 @@ rsea_design.errors.ConfigError: ...bad.yaml: actuater: unknown key (did you mean
 
 from __future__ import annotations
 
+import typing
 from pathlib import Path
 from typing import Annotated, Any, Literal
 
@@ -42,9 +43,11 @@ from pydantic import (AfterValidator, WithJsonSchema, BaseModel, ConfigDict, Fie
 
 from .. import limits as _limits
 from ..errors import ConfigError, did_you_mean
-from ..limits import read_yaml
+from ..limits import MAX_SWEEP_POINTS, read_yaml
+from ..params import available_params, load_params
 from ..results import canonical_hash
-from .sweep import SWEEP_BENCH_KEYS
+from ..smc.config import SmcConfig
+from .sweep import SWEEP_BENCH_KEYS, apply_point, expand
 
 # ---------------------------------------------------------------------------------------------
 # building blocks
@@ -115,8 +118,6 @@ class ActuatorSection(_Section):
     @model_validator(mode="after")
     def _model_matches(self):
         if self.type is not None:
-            from ..params import load_params
-
             kind = {"rsea_params": "rsea", "crsea_params": "crsea"}[type(load_params(self.params)).kind]
             if kind != self.type:
                 raise ValueError(f"type: found {self.type!r}, but the parameter set '{self.params}' "
@@ -126,8 +127,6 @@ class ActuatorSection(_Section):
     @field_validator("params")
     @classmethod
     def _known(cls, v: str, info: ValidationInfo) -> str:
-        from ..params import available_params
-
         names = available_params()
         if v in names:
             return v
@@ -419,8 +418,6 @@ def _fields_at(model: type[BaseModel], loc: tuple) -> list[str]:
 
 
 def _model_in(tp: Any):
-    import typing
-
     if isinstance(tp, type) and issubclass(tp, BaseModel):
         return tp
     for a in typing.get_args(tp):
@@ -511,24 +508,13 @@ def config_error(path: str | Path, err: ValidationError, model: type[BaseModel] 
     return ConfigError(text)
 
 
-def _smc_config_class():
-    try:
-        from ..smc.config import SmcConfig
-    except ImportError:
-        return None
-    return SmcConfig
-
-
 def _validate_smc(path: Path, raw: Any, base_dir: Path):
     """Validate the ``smc`` section with the smc package's own config model."""
-    cls = _smc_config_class()
-    if cls is None:
-        raise ConfigError(f"{path}: smc: this installation has no SMC stage (rsea_design.smc.config "
-                          f"is missing); remove the section or install the full toolkit")
     try:
-        smc = cls.model_validate(raw if raw is not None else {}, context={"base_dir": str(base_dir)})
+        smc = SmcConfig.model_validate(raw if raw is not None else {},
+                                       context={"base_dir": str(base_dir)})
     except ValidationError as err:
-        raise config_error(path, err, cls, prefix="smc.") from None
+        raise config_error(path, err, SmcConfig, prefix="smc.") from None
     except ConfigError as err:
         raise ConfigError(f"{path}: smc: {err}") from None
     for key in ("file", "held_out_file"):
@@ -649,7 +635,7 @@ def _check_sweep_key(path: Path, cfg: StudyConfig, key: str) -> None:
     model: Any = StudyConfig
     smc = parts[0] == "smc"
     if smc:                                   # the smc package's own config model
-        model, parts = _smc_config_class(), parts[1:]
+        model, parts = SmcConfig, parts[1:]
     for i, part in enumerate(parts):
         fields = _fields_at(model, tuple(parts[:i]))
         if not fields and i > 0 and smc:
@@ -672,8 +658,6 @@ def sweep_size(parameters: dict[str, list]) -> int:
 
 
 def _check_sweep_size(path: Path, parameters: dict[str, list]) -> None:
-    from ..limits import MAX_SWEEP_POINTS
-
     n = sweep_size(parameters)
     if n > MAX_SWEEP_POINTS:
         counts = " x ".join(str(len(v)) for v in parameters.values())
@@ -688,8 +672,6 @@ def _check_smc_sweep_points(path: Path, cfg: StudyConfig, base: Path) -> None:
     Linear in the points, which :data:`rsea_design.limits.MAX_SWEEP_POINTS` bounds (checked
     from the value counts before the grid is built).
     """
-    from .sweep import apply_point, expand
-
     params = {k: v for k, v in cfg.sweep.parameters.items() if k.startswith("smc.")}
     _check_sweep_size(path, params)
     for point in expand(params) if params else ():

@@ -10,6 +10,7 @@ import pytest
 import yaml
 
 from rsea_design.errors import ConfigError, ExportError
+from rsea_design.study import runner as runner_mod
 from rsea_design.study import stages as stages_mod
 from rsea_design.study.runner import load_results, run_study
 from rsea_design.study.schema import PidSection, load_study, validate_study
@@ -98,13 +99,13 @@ def test_the_cache_never_replays_a_refused_export(tmp_path, monkeypatch):
     data["synthesis"]["discretization"] = {"sample_time_s": 0.001}   # at 1 kHz: unstable, refused
     study = _write(tmp_path, data)
     calls = []
-    real = stages_mod.run_export
+    real = runner_mod.run_export
 
     def counting(*a, **k):
         calls.append(1)
         return real(*a, **k)
 
-    monkeypatch.setattr(stages_mod, "run_export", counting)
+    monkeypatch.setattr(runner_mod, "run_export", counting)   # where the runner calls it
     for _ in range(2):                                 # no --force
         with pytest.raises(ExportError, match="export refused the design"):
             run_study(study, tmp_path / "out", quiet=True)

@@ -133,6 +133,7 @@ def test_report_rebuilds_from_results_json_alone(frf_files, monkeypatch, capsys)
     import rsea_design.uncertainty.weight as uw
 
     for mod, name in ((ifrf, "frf_from_file_or_log"), (unc, "fit_weight"), (uw, "fit_weight"),
+                      (stages, "frf_from_file_or_log"), (stages, "fit_weight"),
                       (stages, "run_uncertainty"), (stages, "run_identify_frf")):
         monkeypatch.setattr(mod, name, boom)
     assert main(["report", str(out)]) == 0
@@ -160,7 +161,7 @@ def test_report_of_a_folder_without_results(tmp_path, capsys):
 
 
 def test_unchanged_run_does_not_redraw_the_report(frf_files, monkeypatch):
-    import rsea_design.report as report
+    import rsea_design.study.runner as runner
 
     d = frf_files
     out = d / "out"
@@ -170,7 +171,7 @@ def test_unchanged_run_does_not_redraw_the_report(frf_files, monkeypatch):
     def boom(*a, **k):
         raise AssertionError("report redrawn although nothing changed")
 
-    monkeypatch.setattr(report, "build_report", boom)
+    monkeypatch.setattr(runner, "build_report", boom)     # where the runner calls it
     again = run_study(_study(d), out, quiet=True)
     assert again.report_path.read_text() == html and again.figures
     # a report file gone (or edited): the report step runs again

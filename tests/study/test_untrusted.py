@@ -78,12 +78,12 @@ def test_sweep_points_are_bounded_from_the_value_counts(tmp_path, monkeypatch):
     p = tmp_path / "big.yaml"
     p.write_text(yaml.safe_dump(study), encoding="utf-8")
     (tmp_path / "data").symlink_to(_repo() / "data")
-    import rsea_design.study.sweep as sweep
+    import rsea_design.study.schema as schema
 
     def no_grid(params):
         raise AssertionError("the grid was built")
 
-    monkeypatch.setattr(sweep, "expand", no_grid)
+    monkeypatch.setattr(schema, "expand", no_grid)   # the schema's checks build the grid
     with pytest.raises(ConfigError, match=r"big\.yaml: sweep\.parameters: 40 x 40 x 40 x 40 = "
                                           r"2560000 points, more than the limit of 1000"):
         load_study(p)
