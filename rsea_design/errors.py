@@ -12,6 +12,8 @@ number"``.
 
 from __future__ import annotations
 
+import difflib
+
 
 class RseaError(Exception):
     """Base class of every user-facing error of the toolkit."""
@@ -71,8 +73,6 @@ def close_matches(word: str, candidates, n: int = 3) -> list[str]:
     >>> close_matches("tau_mm", ["tau_m", "theta_m", "t"])
     ['tau_m', 'theta_m']
     """
-    import difflib
-
     return difflib.get_close_matches(word, list(candidates), n=n, cutoff=0.6)
 
 
