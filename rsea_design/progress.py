@@ -39,6 +39,8 @@ import threading
 import time
 from typing import IO, Iterator
 
+from .errors import ConfigError
+
 #: the accepted modes
 MODES = ("auto", "bar", "lines", "off")
 #: the environment variable read for the default mode
@@ -54,8 +56,6 @@ _session: list[str | None] = [None]
 
 def _check(mode: str) -> str:
     if mode not in MODES:
-        from .errors import ConfigError
-
         raise ConfigError(f"progress mode: found {mode!r}, expected one of {', '.join(MODES)}")
     return mode
 
