@@ -7,14 +7,20 @@
   carries them as ``rsea_design/examples/`` (``setup.py`` copies :data:`EXAMPLE_PATHS`); in a
   checkout (editable install) it is the checkout itself.
 
-This module imports only the standard library at import time (``setup.py`` reads
-:data:`EXAMPLE_PATHS` from it before the package's dependencies are installed).
+``setup.py`` reads :data:`EXAMPLE_PATHS` from this file's syntax tree (it does not import
+it: the package's dependencies need not be installed at build time).
 """
 
 from __future__ import annotations
 
+import os
+import shutil
+import tempfile
 from importlib import resources as _resources
 from pathlib import Path
+
+from .errors import InputError, OutputError
+from .io.atomic import atomic_write
 
 #: what ``rsea-design examples`` copies (and the wheel carries), relative to the checkout:
 #: the shipped studies and every file they read, with the licence and source notes of the data
@@ -34,8 +40,6 @@ def package_root() -> Path:
     """The installed ``rsea_design`` package folder (a real folder: not a zip import)."""
     root = _resources.files("rsea_design")
     if not isinstance(root, Path):
-        from .errors import InputError
-
         raise InputError(f"rsea_design is imported from {root}, not from a folder; install it "
                          "unpacked (pip install) to read its data files")
     return root
@@ -54,8 +58,6 @@ def examples_root() -> Path:
     checkout = package_root().parent
     if (checkout / "studies").is_dir() and (checkout / "data").is_dir():
         return checkout
-    from .errors import InputError
-
     raise InputError(f"no shipped examples: neither {packaged} nor {checkout} holds studies/ "
                      "and data/; expected an installed wheel of rsea-design or its checkout")
 
@@ -67,12 +69,6 @@ def copy_examples(dest: str | Path, force: bool = False) -> list[Path]:
     it, then renamed. A non-empty ``dest`` is refused unless ``force``; then each example file is
     replaced atomically and other files in ``dest`` are kept. Returns the studies copied.
     """
-    import os
-    import shutil
-    import tempfile
-
-    from .errors import OutputError
-
     src_root, dest = examples_root(), Path(dest).expanduser()
     if dest.exists() and not dest.is_dir():
         raise OutputError(f"{dest}: exists and is not a folder; expected a new or empty folder")
@@ -105,8 +101,6 @@ def copy_examples(dest: str | Path, force: bool = False) -> list[Path]:
                 shutil.rmtree(tmp, ignore_errors=True)
                 raise
         else:
-            from .io.atomic import atomic_write
-
             for f in files:
                 atomic_write(dest / f.relative_to(src_root), f.read_bytes())
     except OSError as err:
@@ -119,8 +113,6 @@ def copy_examples(dest: str | Path, force: bool = False) -> list[Path]:
 
 
 def _umask() -> int:
-    import os
-
     mask = os.umask(0)
     os.umask(mask)
     return mask
