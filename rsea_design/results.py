@@ -32,8 +32,11 @@ from __future__ import annotations
 
 import dataclasses
 import hashlib
+import html
+import importlib
 import json
 import math
+import sys
 import types
 import typing
 from typing import Any, ClassVar
@@ -299,8 +302,6 @@ def _short_repr(res: "Result") -> str:
 
 
 def _html_repr(res: "Result") -> str:
-    import html
-
     rows = []
     for f in dataclasses.fields(res):
         v = getattr(res, f.name)
@@ -360,21 +361,18 @@ def type_name(cls: type) -> str:
 
 
 def _load_known(module: str | None = None) -> None:
-    import importlib
-
+    """Import the modules of :data:`RESULT_MODULES` (or the one named, when it is one of them)
+    so that their Result classes are registered: decoding looks a record's ``type`` up by
+    name, and those modules are above this leaf in the pipeline (none of them is missing
+    from an installation of the toolkit)."""
     for m in RESULT_MODULES if module is None else (module,):
         if m in RESULT_MODULES:
-            try:
-                importlib.import_module(m)
-            except ImportError:     # a part this installation lacks: its kinds are unknown
-                pass
+            importlib.import_module(m)
 
 
 def _defined_in_known(type_: str) -> type[Result] | None:
     """The top-level Result class ``module:Name`` of a module of :data:`RESULT_MODULES`, as that
     module defines it now (a test runner may have loaded a second copy of this module)."""
-    import sys
-
     mod, _, name = type_.partition(":")
     m = sys.modules.get(mod) if mod in RESULT_MODULES else None
     obj = vars(m).get(name) if m is not None and name.isidentifier() else None
