@@ -81,12 +81,13 @@ def _periodic_log(path: str):
     """The log at ``path`` when it is a periodic log (period_samples metadata), else None."""
     from pathlib import Path
 
-    from ..identify.frf import _read_log_any, is_frf_file
+    from ..identify.frf import is_frf_file
+    from ..io import read_log
 
     p = Path(path)
     if not p.is_file() or p.suffix.lower() == ".mat" or is_frf_file(p):
         return None
-    log = _read_log_any(p)
+    log = read_log(p)
     return log if "period_samples" in log.metadata and "dwell_w_rad_s" not in log.metadata else None
 
 

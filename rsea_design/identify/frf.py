@@ -24,6 +24,7 @@ from pathlib import Path
 from typing import Sequence
 
 import numpy as np
+from scipy import signal
 
 from ..errors import IdentificationError, InputError
 from ..io import Frf, Log, read_frf, read_log
@@ -214,8 +215,6 @@ def h1_frf(log: Log, input: str, output: str, nperseg: int | None = None,
     >>> bool(np.allclose(frf.response, 3.0)), bool(np.allclose(frf.coherence, 1.0))
     (True, True)
     """
-    from scipy import signal
-
     h, u, y = _signals(log, input, output, "an H1 FRF")
     n = len(u)
     if nperseg is None:
@@ -460,14 +459,6 @@ def signals_and_period(log: Log, input: str | None = None, output: str | None = 
     return u, y, period_samples
 
 
-def _have_validator() -> bool:
-    import importlib.util
-
-    return importlib.util.find_spec("rsea_design.io.validate") is not None
-
-
-def _read_log_any(path: Path) -> Log:
-    return read_log(path, validate=_have_validator())
 
 
 def is_frf_file(path: str | Path) -> bool:
@@ -495,8 +486,8 @@ def frf_from_file_or_log(path: str | Path | Log, input: str | None = None, outpu
         if not path.exists():
             raise InputError(f"{path}: no such file")
         if is_frf_file(path):
-            return read_frf(path, validate=_have_validator())
-        log = _read_log_any(path)
+            return read_frf(path)
+        log = read_log(path)
     if "dwell_w_rad_s" in log.metadata:
         return sine_dwell_frf(log)
     u, y, period_samples = signals_and_period(log, input, output, period_samples)

@@ -25,14 +25,16 @@ from __future__ import annotations
 
 import dataclasses
 import math
+import warnings
 from pathlib import Path
 
 import numpy as np
+from scipy.optimize import least_squares
 
 from ..errors import IdentificationError, InputError
-from ..io import Frf, Log
+from ..io import Frf, Log, read_log
 from ..results import Result
-from .frf import (_have_validator, drop_last_from, excited_lines, frf_from_file_or_log, h1_frf, is_frf_file,
+from .frf import (drop_last_from, excited_lines, frf_from_file_or_log, h1_frf, is_frf_file,
                   mean_periodic_frf, signals_and_period)
 
 #: the input columns that are torques [N m] (input_gain 1 unless given)
@@ -260,8 +262,6 @@ def fit_inertia(frf: Frf, band: tuple[float, float] | None = None, coherence_min
     >>> round(fit.IE_kg_m2, 10), fit.band_rad_s == (10.0, 300.0)
     (0.0004255, True)
     """
-    from scipy.optimize import least_squares
-
     name = frf.source or "FRF"
     inp = input_name or str(frf.metadata.get("input", "")).strip() or "input"
     out = str(frf.metadata.get("output", "")).strip() or "output"
@@ -364,8 +364,6 @@ def fit_inertia(frf: Frf, band: tuple[float, float] | None = None, coherence_min
             f"{name}: rms residual {rms_db:.3g} dB of the rigid-body fit over {w.min():.4g} to "
             f"{w.max():.4g} rad/s exceeds {RESIDUAL_BOUND_DB:g} dB: the response is not 1/(IE s^2) "
             "there and IE (with its stderr) is not to be trusted; give --band where |H| w^2 is flat")
-    import warnings
-
     for d in diagnostics:
         warnings.warn(d, InertiaFitWarning, stacklevel=2)
     return InertiaFit(
@@ -400,9 +398,7 @@ def inertia_frf(source: str | Path | Log | Frf, input: str | None = None, output
             raise InputError(f"{path}: no such file")
         if is_frf_file(path):
             return frf_from_file_or_log(path)
-        from ..io import read_log
-
-        source = read_log(path, validate=_have_validator())
+        source = read_log(path)
     log = source
     u, y, period_samples = signals_and_period(log, input, output, period_samples)
     if period_samples:
@@ -509,8 +505,6 @@ def fit_two_mass(frf: Frf, band_rad_s: tuple[float, float], coherence_min: float
     and resonance at the minimum and maximum of |H| w^2, damping ratios 0.1. An RMS
     residual above :data:`RESIDUAL_BOUND_DB` is reported in ``diagnostics`` (and warned).
     """
-    from scipy.optimize import least_squares
-
     m = _band_mask(frf, band_rad_s, coherence_min)
     if m.sum() < 8:
         raise IdentificationError(f"{frf.source or 'FRF'}: {int(m.sum())} lines in the band; the two-mass "
@@ -555,8 +549,6 @@ def fit_two_mass(frf: Frf, band_rad_s: tuple[float, float], coherence_min: float
                            f"{w.min():.4g} to {w.max():.4g} rad/s exceeds {RESIDUAL_BOUND_DB:g} dB: the "
                            "response is not one anti-resonance/resonance pair there (another mode, "
                            "noise); narrow the band")
-    import warnings
-
     for d in diagnostics:
         warnings.warn(d, InertiaFitWarning, stacklevel=2)
     return TwoMassFit(
