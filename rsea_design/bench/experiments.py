@@ -23,13 +23,15 @@ settings (``rig_*``) and the values identification should recover
 
 from __future__ import annotations
 
+import inspect
 import math
 from pathlib import Path
 
 import numpy as np
 
-from ..errors import ConfigError, InputError
+from ..errors import ConfigError, InputError, did_you_mean
 from ..io import Log
+from ..io.importers import import_file
 from ..models.worm import worm_amplification
 from ..params import CrseaParams, RseaParams, load_params
 from ..resources import data_file
@@ -226,25 +228,8 @@ def _closed_loop_frf(params: CrseaParams, rig: RigSpec, seed: int, amplitude_Nm:
 def read_gait(path: Path | None = None) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
     """(t [s], right knee flexion [rad], right contact 0/1) of a GaitPrint CSV."""
     path = GAIT_FILE if path is None else Path(path)
-    try:
-        from ..io.importers import import_file  # the io helper's importer, when present
-
-        log = import_file("gaitprint", [path], side="rt")
-        return log["t"], log["theta_h"], log["contact"]
-    except ImportError:
-        pass
-    if not path.exists():
-        raise InputError(f"{path}: gait file not found")
-    with open(path, encoding="utf-8") as fh:
-        header = fh.readline().strip().split(",")
-    for col in ("time", "knee_flexion_rt_deg", "contact_rt"):
-        if col not in header:
-            raise InputError(f"{path}: missing column '{col}' (GaitPrint format)")
-    data = np.loadtxt(path, delimiter=",", skiprows=1)
-    t = data[:, header.index("time")]
-    knee = np.deg2rad(data[:, header.index("knee_flexion_rt_deg")])
-    contact = (data[:, header.index("contact_rt")] > 500).astype(float)
-    return t, knee, contact
+    log = import_file("gaitprint", [path], side="rt")
+    return log["t"], log["theta_h"], log["contact"]
 
 
 def gait_desired_torque(t: np.ndarray, contact: np.ndarray, peak_Nm: float = 3.0) -> np.ndarray:
@@ -336,8 +321,6 @@ def run_experiment(name: str, params=None, rig: RigSpec | None = None, seed: int
     '12.0'
     """
     if name not in _RUNNERS:
-        from ..errors import did_you_mean
-
         raise ConfigError(f"unknown experiment '{name}'{did_you_mean(name, EXPERIMENTS)}; "
                           f"expected one of {', '.join(EXPERIMENTS)}")
     actuator = _ACTUATOR[name]
@@ -354,13 +337,9 @@ def run_experiment(name: str, params=None, rig: RigSpec | None = None, seed: int
         raise ConfigError(f"experiment '{name}' needs a {actuator} rig, found rig.actuator={rig.actuator!r}")
     if isinstance(seed, bool) or not isinstance(seed, (int, np.integer)) or seed < 0:
         raise ConfigError(f"seed: found {seed!r}, expected an integer >= 0")
-    import inspect
-
     allowed = [p for p in inspect.signature(_RUNNERS[name]).parameters if p not in ("params", "rig", "seed")]
     for k in options:
         if k not in allowed:
-            from ..errors import did_you_mean
-
             raise ConfigError(f"experiment '{name}': unknown option '{k}'{did_you_mean(k, allowed)}; "
                               f"options: {', '.join(allowed)}")
     return _RUNNERS[name](params, rig, int(seed), **options)
