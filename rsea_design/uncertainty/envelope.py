@@ -23,12 +23,15 @@ from __future__ import annotations
 
 import dataclasses
 import warnings
+from pathlib import Path
 from typing import Any, Sequence
 
 import numpy as np
+import yaml
 
 from ..errors import UncertaintyError
-from ..io import Frf, as_frf
+from ..io import Frf, as_frf, read_frf
+from ..limits import MAX_JSON_BYTES, bounded_yaml, read_input_text
 from ..results import Result
 
 
@@ -160,20 +163,19 @@ def _nominal_response(nominal: Any, w: np.ndarray, grids: list[tuple[np.ndarray,
         return (interp_log_frequency(wn, gn, np.clip(w, wn[0], wn[-1])),
                 f"measured FRF {nominal.source} (interpolated in log frequency)")
     num = den = None
-    try:
-        import control
+    # python-control here, not at the top: it imports matplotlib (about 2 s), and this module
+    # is on the path of `rsea-design validate` (a W.json), which draws nothing
+    import control
 
-        if isinstance(nominal, control.TransferFunction):
-            if nominal.ninputs != 1 or nominal.noutputs != 1:
-                raise UncertaintyError(f"nominal: a {nominal.noutputs}x{nominal.ninputs} transfer "
-                                       "function; expected SISO")
-            if not nominal.isctime():
-                raise UncertaintyError("nominal: a discrete-time transfer function; expected a "
-                                       "continuous-time one (convert with d2c)")
-            num = np.asarray(nominal.num[0][0], dtype=float)
-            den = np.asarray(nominal.den[0][0], dtype=float)
-    except ImportError:  # pragma: no cover - control is a dependency
-        pass
+    if isinstance(nominal, control.TransferFunction):
+        if nominal.ninputs != 1 or nominal.noutputs != 1:
+            raise UncertaintyError(f"nominal: a {nominal.noutputs}x{nominal.ninputs} transfer "
+                                   "function; expected SISO")
+        if not nominal.isctime():
+            raise UncertaintyError("nominal: a discrete-time transfer function; expected a "
+                                   "continuous-time one (convert with d2c)")
+        num = np.asarray(nominal.num[0][0], dtype=float)
+        den = np.asarray(nominal.den[0][0], dtype=float)
     if num is None and isinstance(nominal, (tuple, list)) and len(nominal) == 2:
         try:
             num = np.atleast_1d(np.asarray(nominal[0], dtype=float))
@@ -305,8 +307,6 @@ def read_nominal(spec: str):
     >>> read_nominal("1"), read_nominal("mean")
     (1.0, 'mean')
     """
-    from pathlib import Path
-
     text = str(spec).strip()
     if text.lower() == "mean":
         return "mean"
@@ -319,10 +319,6 @@ def read_nominal(spec: str):
         raise UncertaintyError(f"--nominal: {text!r} is neither 1, 'mean', a number nor an existing "
                                "file (FRF file, or .json/.yaml with num and den)")
     if path.suffix.lower() in (".json", ".yaml", ".yml"):
-        import yaml
-
-        from ..limits import MAX_JSON_BYTES, bounded_yaml, read_input_text
-
         text = read_input_text(path, "a transfer-function file {num, den}", MAX_JSON_BYTES)
         try:  # JSON is YAML; aliases, depth and recursion bounded
             data = bounded_yaml(text, str(path), error=UncertaintyError)
@@ -352,6 +348,4 @@ def read_nominal(spec: str):
         if not any(out[1]):
             raise UncertaintyError(f"{path}: 'den' is all zeros")
         return tuple(out)
-    from ..io import read_frf
-
     return read_frf(path)
