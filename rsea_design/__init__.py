@@ -11,6 +11,7 @@ __version__ = "0.1.0"
 
 from .errors import RseaError  # noqa: E402
 from .params import load_params  # noqa: E402
+import importlib
 
 #: the main entry point of each stage, importable as ``rsea_design.<name>`` (loaded on first
 #: use, so that ``import rsea_design`` stays light for worker processes): name -> module
@@ -35,8 +36,6 @@ def __getattr__(name):
     mod = ENTRY_POINTS.get(name)
     if mod is None:
         raise AttributeError(f"module {__name__!r} has no attribute {name!r}")
-    import importlib
-
     return getattr(importlib.import_module(f"{__name__}.{mod}"), name)
 
 
