@@ -24,7 +24,12 @@ import math
 
 import numpy as np
 
+from ..bench.rig import default_rig
+from ..bench.sim import accel_filter_coefficients
+from ..controller.design import ControllerDesign
+from ..controller.linear import torque_loop_linear
 from ..errors import ConfigError
+from ..models.worm import worm_amplification
 from ..results import Result
 
 
@@ -35,9 +40,6 @@ def loop_design(params, rig, pid, ie_scale: float = 1.0):
     the rig's acceleration biquad, I_E scaled by ``ie_scale`` in the inertia term; no
     Q sections (:func:`discrete_loop` passes Q(z) itself).
     """
-    from ..bench.sim import accel_filter_coefficients
-    from ..controller.design import ControllerDesign
-
     kp, ki, kd = (pid.KP, pid.KI, pid.KD) if hasattr(pid, "KP") else (float(g) for g in pid)
     T = rig.sample_time_s
     ad = math.exp(-rig.derivative_filter_cutoff_rad_s * T)
@@ -76,9 +78,6 @@ def discrete_loop(params, rig, pid, q_z=None, mu: float | None = None, ie_scale:
     ie_scale : float
         Scale of I_E in the controller's inertia cancellation.
     """
-    from ..controller.linear import torque_loop_linear
-    from ..models.worm import worm_amplification
-
     mu_v = rig.worm_mu_true if mu is None else float(mu)
     if not (np.isfinite(mu_v) and mu_v >= 0):
         raise ConfigError(f"mu: found {mu_v}, expected >= 0")
@@ -160,8 +159,6 @@ def sampled_loop_check(params, ctl, plant, mu_range: tuple[float, float] | None 
     shipped cRSEA bench at the design's own sample time; the grid spans ``mu_range``
     (default the plant's range).
     """
-    from ..bench.rig import default_rig
-
     rig = dataclasses.replace(default_rig("crsea"), sample_time_s=float(ctl.discrete.ts_s))
     rng = tuple(mu_range) if mu_range is not None else tuple(plant.mu_range)
     return discrete_check(params, rig, ctl.pid, (list(ctl.discrete.q_num), list(ctl.discrete.q_den)),
