@@ -28,9 +28,14 @@ import time
 import numpy as np
 
 from .. import progress
-from ..errors import ConfigError, SimulationError
+from ..bench import default_rig, simulate_torque_loop
+from ..errors import ConfigError, SimulationError, did_you_mean
+from ..executor import run_jobs
+from ..io import read_log
+from ..params import load_params
 from ..resources import data_file
 from ..results import Result, timing_field
+from .discrete import discrete_loop
 
 WALKING_LOG = data_file("logs", "walking.csv")
 
@@ -81,8 +86,6 @@ def _sine(ts: float, duration_s: float) -> np.ndarray:
 def _walking(n: int, ts: float) -> tuple[np.ndarray, np.ndarray]:
     """The first n samples at ts of the shipped walk's tau_d and theta_h (linear
     interpolation in time when the log was recorded at another rate)."""
-    from ..io import read_log
-
     log = read_log(WALKING_LOG)
     t_log = np.asarray(log["t"], float)
     t = np.arange(n) * ts
@@ -104,7 +107,6 @@ def sample_jobs(pid, q_z, n_samples: int = 200, seed: int = 0,
     if ranges:
         unknown = set(ranges) - set(DEFAULT_RANGES)
         if unknown:
-            from ..errors import did_you_mean
             k = sorted(unknown)[0]
             raise ConfigError(f"Monte Carlo range '{k}' unknown{did_you_mean(k, DEFAULT_RANGES)}; "
                               f"known: {', '.join(DEFAULT_RANGES)}")
@@ -127,10 +129,6 @@ def sample_jobs(pid, q_z, n_samples: int = 200, seed: int = 0,
 
 def run_sample(job: dict, divergence_Nm: float = 5.0) -> dict:
     """Run one Monte Carlo sample (a top-level function: picklable for the executors)."""
-    from ..bench import default_rig, simulate_torque_loop
-    from ..params import load_params
-    from .discrete import discrete_loop
-
     p = load_params(job["params"])
     base = default_rig("crsea")
     ts = job.get("sample_time_s")
@@ -190,8 +188,6 @@ def monte_carlo(pid, q_z, n_samples: int = 200, seed: int = 0,
         The controller's sample time (the one Q was discretized at); default the bench
         rig's (``default_rig("crsea")``).
     """
-    from ..executor import run_jobs
-
     jobs = sample_jobs(pid, q_z, n_samples, seed, ranges, sine_s, walking_s, params_name,
                        sample_time_s)
     t0 = time.perf_counter()
@@ -206,8 +202,6 @@ def monte_carlo(pid, q_z, n_samples: int = 200, seed: int = 0,
     worst = res[int(np.argmax(score))]
     ts = jobs[0]["sample_time_s"]
     if ts is None:
-        from ..bench import default_rig
-
         ts = default_rig("crsea").sample_time_s
     tw, _ = _walking(int(round(walking_s / ts)), ts)
     rg = dict(DEFAULT_RANGES)
