@@ -26,6 +26,8 @@ import math
 import warnings
 
 from ..errors import ConfigError
+from ..models.crsea import worm_friction_from_inertia
+from ..models.worm import worm_amplification
 from ..results import Result
 
 #: width of the worm-friction range above the plant's mu when the study gives none: friction
@@ -70,8 +72,6 @@ class WormPlant(Result):
 
 
 def _mu_at(ie: float, p) -> float:
-    from ..models.crsea import worm_friction_from_inertia
-
     try:
         return worm_friction_from_inertia(ie, p)
     except ConfigError:
@@ -127,8 +127,6 @@ def worm_plant(params, inertia_fit=None, mu_range=None, span: float = DEFAULT_MU
     >>> w.worm_friction_mu, w.identified, w.mu_range
     (0.0, False, (0.0, 0.1))
     """
-    from ..models.worm import worm_amplification
-
     notes: list[str] = []
     if not hasattr(params, "worm_angle_rad"):
         raise ConfigError(f"parameter set '{params.name}': not a compact RSEA (model: crsea); the "
@@ -146,8 +144,6 @@ def worm_plant(params, inertia_fit=None, mu_range=None, span: float = DEFAULT_MU
         if not (math.isfinite(ie_meas) and ie_meas > 0):
             raise ConfigError(f"identify.inertia: IE_kg_m2 = {ie_meas}: expected a positive "
                               "effective inertia [kg m^2] (is the input gain known?)")
-        from ..models.crsea import worm_friction_from_inertia
-
         ideal = check_ideal_inertia(params, params_file)
         log = f" ({inertia_log})" if inertia_log else ""
         se_ok = math.isfinite(se) and se >= 0
