@@ -18,6 +18,7 @@ import dataclasses
 import numpy as np
 
 from ..results import Result
+from ..smc.design import evaluate_layers, prepare
 
 #: the fraction of a trial above which a saturated motor is a warning (and export refuses)
 SATURATION_WARN_FRACTION = 0.05
@@ -82,8 +83,6 @@ def evaluate_smc(design, cfg, params, config_path, walks: list[tuple[str, str]])
     ``cfg``: the ``SmcConfig`` the design was made with; ``params``: its parameter set
     (the object, or its name or path); ``config_path``: the study file (for the config's own relative paths).
     """
-    from ..smc.design import evaluate_layers, prepare
-
     trials = []
     for role, gait in walks:
         prep = prepare(cfg, params, config_path, gait)
