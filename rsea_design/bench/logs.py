@@ -16,6 +16,7 @@ import numpy as np
 
 from ..errors import InputError
 from ..io import write_log
+from ..limits import read_input_text
 from ..results import Result
 from .experiments import EXPERIMENTS, FRF_AMPLITUDES_NM, run_experiment
 
@@ -123,8 +124,6 @@ class _Parsed:
 
 def _parse(path: Path) -> _Parsed:
     """The metadata, header and numeric rows of a bench log (InputError naming what is wrong)."""
-    from ..limits import read_input_text
-
     text = read_input_text(path, "a text log of the bench")
     lines = text.splitlines()
     meta, i = [], 0
