@@ -48,6 +48,7 @@ their arguments, so a Monte Carlo pays the construction once per distinct
 
 from __future__ import annotations
 
+import json
 import math
 
 import casadi as ca
@@ -56,7 +57,8 @@ import numpy as np
 from ..errors import ConfigError, SimulationError
 from ..io import Log
 from ..models import crsea as _crsea
-from .rig import RigSpec, delay_line, noise, plant_params, plant_sample, quantizer
+from ..results import to_jsonable
+from .rig import RigSpec, default_rig, delay_line, noise, plant_params, plant_sample, quantizer
 
 
 def accel_filter_coefficients(rig: RigSpec) -> tuple[np.ndarray, np.ndarray]:
@@ -130,10 +132,6 @@ def _cached(key: str, build):
 
 
 def _key(*parts) -> str:
-    import json
-
-    from ..results import to_jsonable
-
     return json.dumps([to_jsonable(p) for p in parts], sort_keys=True)
 
 
@@ -332,8 +330,6 @@ def simulate_torque_loop(params, rig: RigSpec | None = None, tau_d=None, theta_s
     >>> abs(float(log["tau_o"][-100:].mean()) - 0.5) < 0.02
     True
     """
-    from .rig import default_rig
-
     rig = default_rig("crsea") if rig is None else rig
     if rig.actuator != "crsea":
         raise ConfigError(f"simulate_torque_loop: rig.actuator is {rig.actuator!r}, expected 'crsea'")
