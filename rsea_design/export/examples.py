@@ -22,6 +22,7 @@ import math
 
 from ..bench.rig import default_rig
 from ..params import load_params
+from ..results import split_timings, type_name
 from ..smc.config import ControllerSection
 from ..smc.design import FixedLayer, SgnResult, SmcDesign
 from ..synthesis.closed_loop import PidGains
@@ -76,8 +77,6 @@ def pole_placement_pid(kp: float, p1: float = 10.0, p2: float = 10.0, n_spur: fl
 
 def record(stage: str, result) -> dict:
     """A stage record of ``result`` as a study's results.json holds it (type, kind, result)."""
-    from ..results import split_timings, type_name
-
     data, timings = split_timings(type(result), result.to_dict())
     return {"stage": stage, "type": type_name(type(result)), "kind": type(result).kind,
             "result": data, "timings": timings}
