@@ -40,9 +40,11 @@ from pathlib import Path
 import numpy as np
 
 from ..controller.design import ControllerDesign
-from ..controller.step import Trajectory, run_reference
-from ..errors import ExportError, InputError
-from ..io import Log
+from ..controller.step import Trajectory, controller_init, controller_step, run_reference
+from ..errors import ExportError, InputError, RseaError
+from ..io import Log, read_log
+from ..models import crsea, rsea
+from ..params import CrseaParams, load_params
 from ..resources import data_file
 from ..results import Result
 from ..smc.gait import Walk, _edges, estimate_body_weight, profile_torque
@@ -118,13 +120,8 @@ def _quantize(x, counts_per_rev: float):
 
 def _plant(design: ControllerDesign, substeps: int):
     """(F, p): CasADi plant step over one sample (``substeps`` stick-slip steps) and params."""
-    from ..models import crsea, rsea
-
     h = design.sample_time_s / substeps
     if design.controller == "torque_loop":
-        from ..errors import RseaError
-        from ..params import CrseaParams, load_params
-
         try:
             pset = load_params(design.actuator)
         except (RseaError, OSError):   # not a shipped set: an equivalent one below
@@ -155,8 +152,6 @@ def closed_loop_trajectory(design: ControllerDesign, name: str, t: np.ndarray,
     where the real loop keeps them (a replay of made-up signals would let the Q loop's
     integral action run away).
     """
-    from ..controller.step import controller_init, controller_step
-
     ts = design.sample_time_s
     F, p = _plant(design, substeps)
     dtau, ddtau = _derivs(tau_d, ts)
@@ -325,8 +320,6 @@ def bench_walk_trajectory(design: ControllerDesign, duration_s: float = 10.0,
                           path: str | Path = BENCH_WALK_LOG) -> Trajectory | None:
     """The first ``duration_s`` of the bench's walking log, for a torque loop on the cRSEA
     it was recorded on (None when the log is missing or from another actuator)."""
-    from ..io import read_log
-
     path = Path(path)
     if design.controller != "torque_loop" or not path.is_file():
         return None
