@@ -42,10 +42,15 @@ from __future__ import annotations
 import dataclasses
 import functools
 import math
+import warnings
 from typing import Any, Mapping, Sequence
 
 import casadi as ca
 import numpy as np
+import scipy.sparse as sp
+from scipy import fft as sfft
+from scipy.signal import lfilter, oaconvolve, savgol_coeffs, savgol_filter
+from scipy.sparse.linalg import spsolve
 
 from .. import jit, progress
 from ..errors import IdentificationError, InputError
@@ -246,8 +251,6 @@ def shaft_torque(tau_cmd: np.ndarray, h: float, substeps: int, lag_s: float, del
         mean = (t_a * u_a + t_b * u_b) / (t_a + t_b)
         start = (u_a if e > 0 else u_b)[::m]
         return mean.reshape(n, m), start.copy()
-    from scipy.signal import lfilter
-
     a_a, a_b = math.exp(-t_a / lag_s), math.exp(-t_b / lag_s)
     # x at the start of each substep: x[g+1] = a_a a_b x[g] + a_b (1 - a_a) u_a + (1 - a_b) u_b
     beta = a_b * (1 - a_a) * u_a + (1 - a_b) * u_b
@@ -288,8 +291,6 @@ def _erode(mask: np.ndarray, r: int) -> np.ndarray:
 
 def _prepare(log: Log, window_s: float | None, polyorder: int, speed_threshold_rad_s: float | None,
              lag_s: float | None, delay_s: float | None) -> _Prepared:
-    from scipy.signal import savgol_coeffs, savgol_filter
-
     name = log.source or "log"
     log.require("t", "tau_m", "theta_m", purpose="friction identification")
     t = np.asarray(log["t"], dtype=float)
@@ -438,8 +439,6 @@ def _svf(theta: np.ndarray, tau_mean: np.ndarray, h: float, k_half: int):
 
     Sample j of theta is at t_j; the held torque's mean over [t_j, t_j+1] at t_j + h/2.
     """
-    from scipy.signal import oaconvolve
-
     g, g1, g2, gm = _kernel(k_half, h)
     # (g' * theta)(t_k) = sum_j g'(t_k - t_j) theta_j h, a convolution sum_j a[k-j] b[j]
     # (overlap-add FFT: O(N log K) instead of the direct O(N K); equal to rounding)
@@ -514,8 +513,6 @@ def _hac_meat(scores: np.ndarray, idx: np.ndarray, floor: int) -> tuple[np.ndarr
     K(f) = (1/(L+1)) (sin(pi f (L+1)/M) / sin(pi f/M))^2, K(0) = L + 1. One FFT of the scores
     and one weighted inner product per pair of columns.
     """
-    from scipy import fft as sfft
-
     band = hac_bandwidth(scores, idx, floor)
     t_len, k = scores.shape
     m = sfft.next_fast_len(t_len + band + 1, real=True)
@@ -791,16 +788,11 @@ def _segment_functions(h: float, substeps: int, seg_len: int) -> tuple[ca.Functi
 
 def _solve_kkt(hmat: np.ndarray, cmat: np.ndarray, rhs: np.ndarray) -> np.ndarray:
     """Solve [[H, C^T], [C, 0]] x = rhs (sparse LU: H is block-arrow, C banded), lstsq if singular."""
-    import scipy.sparse as sp
-    from scipy.sparse.linalg import spsolve
-
     nc = cmat.shape[0]
     kkt = sp.bmat([[sp.csc_matrix(hmat), sp.csc_matrix(cmat.T)],
                    [sp.csc_matrix(cmat), None if nc == 0 else sp.csc_matrix((nc, nc))]], format="csc")
     if nc == 0:
         kkt = sp.csc_matrix(hmat)
-    import warnings
-
     with warnings.catch_warnings():
         warnings.simplefilter("ignore")
         x = spsolve(kkt, rhs)
