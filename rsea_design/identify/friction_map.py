@@ -34,9 +34,12 @@ from pathlib import Path
 from typing import Sequence
 
 import numpy as np
+from scipy import stats
+from scipy.optimize import least_squares, nnls
 
 from ..errors import IdentificationError, InputError
 from ..io import Log
+from ..io.importers import import_file, steady_state_map
 from ..models.friction import resistive_torque, stribeck_torque
 from ..results import Result
 
@@ -202,8 +205,6 @@ def fit_friction_map(speed_rad_s, torque_Nm, torque_std_Nm=None, stribeck: bool 
     n = w.size
     coef_ols, se_ols, r_ols, lev = _wls_hc3(a, tau, np.ones(n))
     # variance model lambda s^2 + tau^2 from the leverage-corrected squared OLS residuals
-    from scipy.optimize import nnls
-
     e2 = r_ols**2 / np.maximum(1.0 - lev, 1e-6)
     m = np.column_stack([s**2, np.ones(n)])
     cs = np.linalg.norm(m, axis=0)
@@ -263,9 +264,6 @@ def _wls_hc3(a: np.ndarray, y: np.ndarray, wts: np.ndarray, model_based: bool = 
 
 
 def _fit_stribeck(w, tau, s, lin, rms_lin, n) -> StribeckFit | None:
-    from scipy import stats
-    from scipy.optimize import least_squares
-
     wt = 1.0 / s
 
     def resid(x):
@@ -328,8 +326,6 @@ def steady_state_files(path_or_paths) -> list[Path]:
 
 def fit_friction_map_files(path_or_paths, stribeck: bool = True) -> FrictionMapFit:
     """Read EPOS steady-state runs (a folder or files) and fit the map (:func:`fit_friction_map`)."""
-    from ..io.importers import steady_state_map
-
     files = steady_state_files(path_or_paths)
     m = steady_state_map([str(f) for f in files])
     src = str(Path(files[0]).parent) if len({f.parent for f in files}) == 1 else ", ".join(map(str, files))
@@ -371,6 +367,4 @@ def predict_runs(fit: FrictionMapFit, log: Log, law: str | None = None,
 def predict_files(fit: FrictionMapFit, paths: Sequence[str | Path], law: str | None = None
                   ) -> list[RunPrediction]:
     """:func:`predict_runs` on EPOS exports (e.g. the ``start_stop`` runs)."""
-    from ..io.importers import import_file
-
     return [predict_runs(fit, import_file("epos", [str(p)]), law=law) for p in paths]
