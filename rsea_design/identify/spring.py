@@ -23,6 +23,7 @@ import numpy as np
 
 from ..errors import ConfigError, IdentificationError
 from ..io import Log
+from ..params import CrseaParams, available_params, load_params
 from ..results import Result
 
 
@@ -62,8 +63,6 @@ def _ratios(log: Log, n_worm, n_spur):
         return float(n_worm), float(n_spur)
     act = str(log.metadata.get("actuator", "")).strip()
     if act:
-        from ..params import CrseaParams, available_params, load_params
-
         if act in available_params():
             p = load_params(act)
             if isinstance(p, CrseaParams):
