@@ -27,6 +27,7 @@ from pathlib import Path
 from typing import Sequence
 
 from ...errors import InputError, did_you_mean
+from ...limits import check_input_file
 from ..logs import Log
 from . import epos, fukuchi, gaitprint, motorbench
 from .epos import SteadyStateMap, steady_state_map
@@ -43,8 +44,6 @@ def detect_kind(path: str | Path) -> str | None:
     >>> detect_kind("no/such/file.csv") is None
     True
     """
-    from ...limits import check_input_file
-
     try:
         check_input_file(path)
         with open(path, encoding="utf-8", errors="replace") as fh:
