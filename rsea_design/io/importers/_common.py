@@ -9,12 +9,11 @@ from typing import Mapping
 import numpy as np
 
 from ...errors import InputError, did_you_mean
+from ...limits import MAX_JSON_BYTES, read_input_bytes
 
 
 def read_text(path: Path, what: str) -> str:
     """The file's text (UTF-8, else Latin-1), with clear errors for missing/binary files."""
-    from ...limits import read_input_bytes
-
     path = Path(path)
     raw = read_input_bytes(path, what)
     if not raw or raw.isspace():
@@ -100,8 +99,6 @@ def provenance(path: Path) -> dict[str, str]:
     if src is None:
         return {}
     try:
-        from ...limits import MAX_JSON_BYTES, read_input_bytes
-
         text = read_input_bytes(src, "a SOURCE.md", MAX_JSON_BYTES).decode("utf-8", "replace")
     except InputError:
         return {"source_notes": str(src)}
