@@ -15,6 +15,11 @@ from __future__ import annotations
 
 import dataclasses
 import io as _io
+import io as _bio
+import struct
+import warnings
+import zlib
+from collections import Counter
 from pathlib import Path
 from typing import Mapping
 
@@ -22,6 +27,7 @@ import numpy as np
 
 from .. import limits as _limits
 from ..errors import InputError
+from ..limits import read_input_bytes
 from .atomic import atomic_write
 
 #: column name -> (unit, description)
@@ -249,8 +255,6 @@ def _scan_csv(path: Path) -> _CsvScan:
     regular files are read, at most :data:`~rsea_design.limits.MAX_INPUT_BYTES`,
     with at most :data:`MAX_COLUMNS` columns and :data:`MAX_ROWS` rows.
     """
-    from ..limits import read_input_bytes
-
     empty = _CsvScan({}, [], np.zeros((0, 0)), 0, np.zeros(0, dtype=int),
                      np.zeros((0, 0), dtype=bool), [])
     try:
@@ -410,9 +414,6 @@ def _scan_fast(path: Path, raw: bytes, empty) -> _CsvScan | None:
     n_lines = raw.count(b"\n", body_start) + (0 if raw.endswith(b"\n") else 1)
     if n_lines > _limits.MAX_ROWS:
         return _too_many_rows(path, empty, metadata, names, header_line, n_lines)
-    import io as _bio
-    import warnings
-
     fh = _bio.BytesIO(raw)  # shares the bytes, no copy
     fh.seek(min(body_start, len(raw)))
     try:
@@ -436,8 +437,6 @@ def duplicates(names) -> list[str]:
     >>> duplicates(["t", "a", "t", "b", "a"])
     ['a', 't']
     """
-    from collections import Counter
-
     return sorted(n for n, k in Counter(names).items() if k > 1)
 
 
@@ -469,11 +468,6 @@ def _check_mat_size(path: Path) -> None:
     refused after at most the bound's worth of work, before ``scipy.io.loadmat`` would
     hold it all in memory. Other layouts (v4, v7.3/HDF5) are left to scipy.
     """
-    import struct
-    import zlib
-
-    from ..limits import read_input_bytes
-
     raw = read_input_bytes(path, "a MATLAB .mat file")
     if len(raw) < 128 or raw[126:128] not in (b"IM", b"MI"):
         return
