@@ -20,6 +20,7 @@ expected.
 from __future__ import annotations
 
 import dataclasses
+import difflib
 import re
 from pathlib import Path
 from typing import Sequence
@@ -27,9 +28,9 @@ from typing import Sequence
 import numpy as np
 
 from ..errors import InputError, close_matches, did_you_mean
-
-from ..results import Result
 from ..limits import check_input_file
+from ..results import Result
+from .importers import detect_kind
 from .logs import FRF_COLUMNS, LOG_COLUMNS, Log, _read_mat, _scan_csv, duplicates
 
 #: fewest samples a time-series log may have
@@ -101,8 +102,6 @@ def _name_problems(src: str, names: Sequence[str], known: dict, declared: set[st
 
 def _close(name: str, known) -> bool:
     """A stricter closeness than difflib's 0.6 so unrelated extra columns (``iq_ref``) pass."""
-    import difflib
-
     return any(difflib.SequenceMatcher(None, name, k).ratio() >= 0.8 for k in known)
 
 
@@ -421,8 +420,6 @@ def validate_table(path: str | Path) -> FileReport:
                             "like the log columns (t, tau_m, ...) or FRF columns (w, re, im)")
             return report()
     else:
-        from .importers import detect_kind
-
         kind = detect_kind(path)
         if kind:
             problems.append(foreign_format_message(path, kind))
