@@ -17,9 +17,10 @@ from __future__ import annotations
 import casadi as ca
 import numpy as np
 
+from ..errors import ConfigError
 from ..params import CrseaParams
-from .friction import stick_slip_velocity_step
-from .worm import worm_amplification
+from .friction import resistive_torque, stick_slip_velocity_step
+from .worm import worm_amplification, worm_friction_for
 
 #: order of the parameter vector p of the functions below
 PARAM_NAMES = ("n_worm", "n_spur", "motor_inertia_kg_m2", "worm_wheel_inertia_kg_m2",
@@ -59,9 +60,6 @@ def worm_friction_from_inertia(effective_inertia_kg_m2: float, p: CrseaParams) -
     >>> round(worm_friction_from_inertia(4.255e-4, p), 6)
     0.0
     """
-    from ..errors import ConfigError
-    from .worm import worm_friction_for
-
     excess = effective_inertia_kg_m2 - p.motor_inertia_kg_m2
     if not excess > 0:
         raise ConfigError(f"effective inertia {effective_inertia_kg_m2:.4g} kg m^2 is not above the "
@@ -86,8 +84,6 @@ def _drive_torque(x, u, theta_s, p):
 
 def rhs(x, u, theta_s, p, eps: float = 0.0):
     """dx/dt with a smooth (eps > 0) or true (eps = 0) sign in the motor friction."""
-    from .friction import resistive_torque
-
     fric = resistive_torque(x[1], p[8], p[9], p[10], eps)
     return ca.vertcat(x[1], (_drive_torque(x, u, theta_s, p) - fric) / effective_inertia(p))
 
