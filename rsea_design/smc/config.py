@@ -17,7 +17,10 @@ from typing import Literal
 from pydantic import BaseModel, ConfigDict, Field, ValidationError, model_validator
 
 from .. import limits as _limits
+from ..bench.rig import default_rig
 from ..errors import ConfigError, did_you_mean
+from ..limits import read_yaml
+from ..models.rsea import backlash_step_problem
 
 
 class _Strict(BaseModel):
@@ -181,9 +184,6 @@ class RigSection(_Strict):
     def _check_backlash(self):
         if self.backlash_rad == 0:
             return self
-        from ..bench.rig import default_rig
-        from ..models.rsea import backlash_step_problem
-
         base = default_rig("rsea")
         h = (self.sample_time_s or base.sample_time_s) / (self.plant_substeps or base.plant_substeps)
         problem = backlash_step_problem(self.backlash_rad, self.output_inertia_kg_m2,
@@ -248,8 +248,6 @@ class SmcConfig(_Strict):
 
     @model_validator(mode="after")
     def _check_cutoff(self):
-        from ..bench.rig import default_rig
-
         ts = self.rig.sample_time_s or default_rig("rsea").sample_time_s
         nyquist = 0.5 / ts
         if not self.cost.cutoff_hz < nyquist:
@@ -322,8 +320,6 @@ def load_smc_config(path) -> tuple[ActuatorSection, SmcConfig]:
     Relative gait paths are resolved against the current directory first, then the
     folder of the YAML file and its parent.
     """
-    from ..limits import read_yaml
-
     return parse_smc_sections(read_yaml(path, "config file"), str(path))
 
 
