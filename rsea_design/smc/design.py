@@ -88,6 +88,7 @@ import numpy as np
 from scipy import optimize
 
 from .. import progress
+from ..bench.rig import default_rig, noise
 from ..errors import ConfigError
 from ..models.rsea import param_vector
 from ..params import RseaParams, load_params
@@ -271,8 +272,6 @@ def prepare(cfg: SmcConfig, params: "str | RseaParams" = "bae2011_rsea", config_
     dtau = np.gradient(tau, T)
     ddtau = np.gradient(dtau, T)
     n = len(walk.t)
-    from ..bench.rig import noise
-
     nz = noise(rig, n, rig.seed)
     th1 = np.r_[walk.theta_h[1:], walk.theta_h[-1]]
     inputs = np.vstack([walk.theta_h, th1, tau, dtau, ddtau, walk.stance, nz["angle"],
@@ -336,8 +335,6 @@ _LOOP_ONLY = ("static_friction_ratio", "plant_scale", "backlash_rad", "output_in
 
 def rig_spec(cfg: SmcConfig):
     """The bench of the study: ``default_rig("rsea")`` with the config's overrides."""
-    from ..bench.rig import default_rig
-
     over = {k: v for k, v in cfg.rig.model_dump().items()
             if k not in _LOOP_ONLY and v is not None}
     return dataclasses.replace(default_rig("rsea"), **over)
