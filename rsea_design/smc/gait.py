@@ -22,12 +22,14 @@ import dataclasses
 from pathlib import Path
 
 import numpy as np
-from scipy import signal
+from scipy import ndimage, signal
 from scipy.interpolate import CubicSpline
 
-from ..errors import InputError
-from ..io import Log
 from ..controller.smc_law import transition_shape
+from ..errors import InputError
+from ..io import Log, read_log
+from ..io.importers import import_file
+from ..limits import check_input_file
 
 G = 9.81
 
@@ -55,8 +57,6 @@ def read_gait(path, side: str = "rt") -> Log:
     Returns a :class:`~rsea_design.io.Log` with ``t``, ``theta_h`` [rad] and, when present,
     ``theta_hip``, ``contact``, ``grf``.
     """
-    from ..limits import check_input_file
-
     path = Path(path)
     if not path.exists():
         raise InputError(f"{path}: gait file not found")
@@ -64,18 +64,12 @@ def read_gait(path, side: str = "rt") -> Log:
     with open(path, encoding="utf-8", errors="replace") as fh:  # the readers check decoding
         first = fh.readline(4096)
     if first.startswith("time,") and "knee_flexion" in first:
-        from ..io.importers import import_file
-
         return import_file("gaitprint", [path], side=side)
-    from ..io import read_log
-
     return read_log(path)
 
 
 def read_fukuchi_grf(path, side: str = "rt") -> tuple[np.ndarray, np.ndarray, np.ndarray]:
     """(t [s], vertical force of ``side``'s belt [N], both belts summed [N]) of a Fukuchi file."""
-    from ..io.importers import import_file
-
     one = import_file("fukuchi", [path], side=side, belts="side")
     both = import_file("fukuchi", [path], side=side, belts="sum")
     return np.asarray(one["t"]), np.asarray(one["grf"]), np.asarray(both["grf"])
@@ -129,8 +123,6 @@ def stance_from_force(force, body_weight_N: float, fraction: float = 0.05,
                          f"{thr:.1f} N; no swing phase found")
     st = force > thr
     if min_phase_samples > 1:
-        from scipy import ndimage
-
         structure = np.ones(int(min_phase_samples), dtype=bool)
         st = ndimage.binary_opening(ndimage.binary_closing(st, structure), structure)
     return st.astype(float)
