@@ -36,8 +36,10 @@ import casadi as ca
 import numpy as np
 
 from .. import jit as _jit
-from ..models.rsea import backlash_step, backlash_step_problem
+from ..bench import rig as blocks
 from ..controller import smc_law
+from ..errors import SimulationError
+from ..models.rsea import backlash_step, backlash_step_problem
 from .config import ControllerSection, LayersSection
 
 #: order of the per-sample exogenous input vector (``stance``: the contact flag, 1 or 0)
@@ -150,8 +152,6 @@ def build_step(setup: LoopSetup, law: str = "sat") -> ca.Function:
     ``p`` = (Phi_SW [rad/s], Phi_ST [rad/s], transition [s]); ignored by ``sgn`` and ``fl``.
     """
     ctrl = smc_law.law_function(law)          # raises on an unknown law
-    from ..bench import rig as blocks
-
     T, n = setup.sample_time_s, int(setup.substeps)
     h = T / n
     quant_m = blocks.quantizer(setup.motor_encoder_counts_per_rev or setup.encoder_counts_per_rev)
@@ -309,7 +309,5 @@ class TrialRunner:
             out.append(self._call(f, pad)[:m])
         y = np.concatenate(out, axis=0)
         if not np.all(np.isfinite(y)):
-            from ..errors import SimulationError
-
             raise SimulationError(f"walking simulation ({self.law}) diverged: non-finite outputs")
         return y
