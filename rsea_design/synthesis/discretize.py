@@ -30,7 +30,7 @@ import control
 import numpy as np
 import scipy.signal
 
-from ..errors import ConfigError, SynthesisError
+from ..errors import ConfigError, SynthesisError, did_you_mean
 from ..results import Result
 
 #: accepted discretization methods
@@ -104,7 +104,6 @@ def c2d(num, den, ts: float, method: str = "matched",
     Returns descending powers of z, normalized to den_z[0] = 1.
     """
     if method not in METHODS:
-        from ..errors import did_you_mean
         raise ConfigError(f"discretization method: found {method!r}, expected one of "
                           f"{', '.join(METHODS)}{did_you_mean(str(method), METHODS)}")
     if method == "matched":
