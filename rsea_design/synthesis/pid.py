@@ -13,12 +13,18 @@ The closed-loop characteristic polynomial of the PID loop (A = N_W) is
 from __future__ import annotations
 
 import dataclasses
+import dataclasses as _dc
 import time
 
 import casadi as ca
 import numpy as np
 
+from ..analysis.discrete import discrete_check
+from ..bench import default_rig
 from ..errors import ConfigError, SynthesisError
+from ..models import crsea as _crsea
+from ..models.worm import worm_amplification
+from ..params import load_params
 from ..results import Result, timing_field
 from ..solver import call_solver
 from .closed_loop import PidGains
@@ -129,8 +135,6 @@ def motor_torque_response(tau_d: np.ndarray, t: np.ndarray, pid, params, mu: flo
     an inertia estimate error (``ie_scale != 1``) or A != N_W makes it depend on it.
     ``symbolic`` = (KP, KI, KD) CasADi symbols: returns a CasADi expression of the RMS torque.
     """
-    from ..models.worm import worm_amplification
-
     a = float(worm_amplification(params.worm_angle_rad, mu, params.worm_radius_ratio))
     n = len(tau_d)
     T = float(t[-1] - t[0]) * n / (n - 1)
@@ -190,12 +194,6 @@ def optimize_pid(tau_d: np.ndarray, t: np.ndarray, params=None, *, rig=None,
     design that does, then refined by bisection (in log w_n). Raises SynthesisError when no
     bound on the grid gives a stable loop.
     """
-    import dataclasses as _dc
-
-    from ..analysis.discrete import discrete_check
-    from ..bench import default_rig
-    from ..params import load_params
-
     p = params if params is not None else load_params("kong2012_crsea")
     rig = rig if rig is not None else default_rig("crsea")
     mu_v = float(rig.worm_mu_true if verify_mu is None else verify_mu)
@@ -317,8 +315,6 @@ def optimize_pid_continuous(tau_d: np.ndarray, t: np.ndarray, params=None, *, mi
     solver_options : dict, optional
         CasADi nlpsol options (merged over quiet IPOPT defaults).
     """
-    from ..params import load_params
-
     p = params if params is not None else load_params("kong2012_crsea")
     tau_d = np.asarray(tau_d, dtype=float)
     t = np.asarray(t, dtype=float)
@@ -340,8 +336,6 @@ def optimize_pid_continuous(tau_d: np.ndarray, t: np.ndarray, params=None, *, mi
     if not 0 < derivative_crossover_fraction <= 1:
         raise ConfigError(f"derivative_crossover_fraction: found {derivative_crossover_fraction}, "
                           "expected in (0, 1]")
-    from ..models import crsea as _crsea
-
     i_eff = float(_crsea.effective_inertia(_crsea.param_vector(p, mu=mu)))
     w_d_max = derivative_crossover_fraction * np.pi / p.sample_time_s
     w_d = kd * p.n_spur * p.spring_k_Nm_per_rad / (p.n_worm * i_eff)
