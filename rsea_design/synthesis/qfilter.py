@@ -26,21 +26,25 @@ verification and discretization into one :class:`TorqueController`.
 from __future__ import annotations
 
 import dataclasses
+import hashlib
 import math
 import time
+import warnings
 
 import casadi as ca
 import control
 import numpy as np
+from scipy.optimize import brentq
 
 from .. import progress
 from ..bench.rig import default_rig
 from ..errors import ConfigError, SynthesisError, did_you_mean
 from ..io import as_frfs
-from ..params import CrseaParams
+from ..models.worm import worm_amplification
+from ..params import CrseaParams, load_params
 from ..results import Result, timing_field
 from ..solver import call_solver
-from .closed_loop import PidGains, frd_from_frf, paper_q
+from .closed_loop import PidGains, frd_from_frf, g_do_star, g_ho, g_ho_star, g_ro, paper_q
 from .discretize import DiscretePid, c2d, discretize_pid, max_mismatch_db, to_sos
 from .pid import ipopt_options, pid_from_poles
 
@@ -125,7 +129,6 @@ def bandwidth_3db(num, den, w_lo: float = 1e-3, w_hi: float = 1e5) -> float:
     i = below[0]
     if i == 0:
         return float(w[0])
-    from scipy.optimize import brentq
     f = lambda x: abs(_q_resp(num, den, [x])[0]) / h0 - 1 / math.sqrt(2)  # noqa: E731
     return float(brentq(f, w[i - 1], w[i], xtol=1e-10))
 
@@ -344,10 +347,6 @@ class TorqueController(Result):
         >>> round(float(abs(g(0.0)[0][0])), 9)      # tau_d -> tau_o: unit DC gain (integral action)
         1.0
         """
-        from ..models.worm import worm_amplification
-        from ..params import load_params
-        from .closed_loop import g_do_star, g_ho, g_ho_star, g_ro
-
         if params is None:
             if self.params is None:
                 raise ConfigError("loop: this design carries no parameter set; pass params, "
@@ -649,8 +648,6 @@ _MEMO: dict[str, QDesign] = {}
 
 
 def _memo_key(wtf, frfs, *rest) -> str | None:
-    import hashlib
-
     h = hashlib.sha256()
     if wtf is not None:
         h.update(np.asarray(wtf.num[0][0], float).tobytes() + b"|" + np.asarray(wtf.den[0][0], float).tobytes())
@@ -759,8 +756,6 @@ def synthesize_q(weight=None, frfs=None, *, order: int = 2, margin_db: float = 1
                     monotone)
     if key is not None and key in _MEMO:
         hit = _MEMO[key]
-        import warnings
-
         if monotone and order > 2 and lower is None:
             # the order n-1 design this one started from (a memo hit too): its warnings come
             # first, as when it was computed, so a second run warns as the first did
@@ -969,8 +964,6 @@ def synthesize_q(weight=None, frfs=None, *, order: int = 2, margin_db: float = 1
                            w_b, objective, grid)
     if notes:
         diagnostics.append(f"order {order}: bound(s) active at the optimum: " + "; ".join(notes))
-    import warnings
-
     for d in diagnostics:
         warnings.warn(d, QBoundWarning, stacklevel=2)
     stats = SolveStats(solver="ipopt", solve_time_s=elapsed, n_starts=n_starts, n_success=n_ok,
@@ -1135,8 +1128,6 @@ def design_torque_controller(weight=None, frfs=None, pid: PidGains | None = None
     if constrain not in BASES:
         raise ConfigError(f"constrain: found {constrain!r}, expected one of {', '.join(BASES)}")
     if params is not None:
-        from ..params import load_params
-
         params = load_params(params)
         if params.kind != "crsea_params":
             raise ConfigError(f"params: '{params.name}' is a {params.kind} set; the torque loop of "
