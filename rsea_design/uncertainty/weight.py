@@ -49,6 +49,7 @@ from __future__ import annotations
 import dataclasses
 import time
 import warnings
+from pathlib import Path
 from typing import Any, Sequence
 
 import numpy as np
@@ -56,8 +57,10 @@ from numpy.polynomial import chebyshev as C
 
 from ..errors import InputError, UncertaintyError
 from ..io import Frf
+from ..limits import load_json_file
 from ..results import Result, timing_column, timing_field
-from .envelope import UncertaintyEnvelope, UncertaintyWarning, ZeroUncertaintyWarning, uncertainty_envelope
+from .envelope import (UncertaintyEnvelope, UncertaintyWarning, ZeroUncertaintyWarning, _check_frf,
+                       uncertainty_envelope)
 
 #: orders that fit_weight accepts
 ORDERS = (1, 2, 3, 4, 5, 6)
@@ -578,7 +581,6 @@ def _as_envelope(frfs_or_envelope, nominal) -> UncertaintyEnvelope:
         if not np.isfinite(e).all() or (e < 0).any():
             raise UncertaintyError("envelope: expected finite nonnegative magnitudes")
         # reuse the frequency checks
-        from .envelope import _check_frf
         _check_frf(Frf(w, e.astype(complex) + 1.0), "envelope")
         return UncertaintyEnvelope(tuple(map(float, w)), tuple(map(float, e)), (tuple(map(float, e)),),
                                    ("envelope",), "given envelope")
@@ -765,10 +767,6 @@ def load_weight(path) -> UncertaintyWeight:
     A file with only ``num`` and ``den`` (a hand-written weight) is accepted: the fit
     statistics are then NaN and ``w``/``envelope`` empty.
     """
-    from pathlib import Path
-
-    from ..limits import load_json_file
-
     p = Path(path)
     if not p.exists():
         raise InputError(f"{p}: cannot read the weight file (no such file)")
