@@ -3,8 +3,8 @@
 Logs and FRF files (CSV or .mat) are checked by :func:`rsea_design.io.validate.validate_table`;
 the JSON files the stages write are recognised by their keys and checked by their own
 loaders: an uncertainty weight W(s) (:func:`rsea_design.uncertainty.load_weight`), a torque
-controller (:class:`rsea_design.synthesis.qfilter.TorqueController`, or the ``synthesize
---json`` summary) and a steady-state friction map
+controller (:class:`rsea_design.synthesis.qfilter.TorqueController`, looked up in the
+registry of result kinds, or the ``synthesize --json`` summary) and a steady-state friction map
 (:class:`rsea_design.io.importers.epos.SteadyStateMap`). This module sits above those
 stages (``rsea-design validate`` uses it); :mod:`rsea_design.io` below them.
 """
@@ -20,10 +20,16 @@ from .errors import InputError, RseaError
 from .io.importers.epos import SteadyStateMap
 from .io.validate import JSON_KINDS, FileReport, validate_table
 from .limits import check_input_file, load_json_file
-from .synthesis.qfilter import TorqueController
+from .results import result_class
 from .uncertainty.weight import load_weight
 
 __all__ = ["validate_file", "validate_files"]
+
+#: the torque controller's result type, decoded through the registry of result kinds
+#: (:func:`rsea_design.results.result_class`), as a stage record is: importing the synthesis
+#: package (python-control, CasADi, cvxpy: seconds) is left to a file that is a controller,
+#: so that ``rsea-design validate LOG.csv`` starts in well under a second
+_TORQUE_CONTROLLER = "rsea_design.synthesis.qfilter:TorqueController"
 
 
 def validate_file(path: str | Path) -> FileReport:
@@ -150,7 +156,7 @@ def _controller(path: Path, data: dict) -> tuple[str, list[str], int]:
         what = "synthesize --json summary"
     else:
         try:
-            ctl = TorqueController.from_dict(data)
+            ctl = result_class(_TORQUE_CONTROLLER).from_dict(data)
         except (TypeError, ValueError, KeyError, AttributeError, IndexError) as err:
             raise InputError(f"{path}: not a valid TorqueController ({' '.join(str(err).split())})"
                              ) from None
