@@ -3,6 +3,13 @@
 from __future__ import annotations
 
 import argparse
+import sys
+import warnings
+
+from ..errors import UncertaintyError
+from ..io import atomic_write
+from ..io.atomic import refuse_overwriting_inputs
+from . import print_json
 
 ORDER = 40
 
@@ -66,62 +73,12 @@ def register(subparsers) -> None:
     p.add_argument("--json", action="store_true", help="print the weight as JSON")
     p.set_defaults(func=run)
 
-
-def _load_frf(path: str):
-    from ..io import read_frf
-
-    try:
-        from ..identify.frf import frf_from_file_or_log
-    except ImportError:  # pragma: no cover - identify is part of the package
-        return read_frf(path)
-    return frf_from_file_or_log(path)
-
-
-def _periodic_log(path: str):
-    """The log at ``path`` when it is a periodic log (period_samples metadata), else None."""
-    from pathlib import Path
-
-    from ..identify.frf import is_frf_file
-    from ..io import read_log
-
-    p = Path(path)
-    if not p.is_file() or p.suffix.lower() == ".mat" or is_frf_file(p):
-        return None
-    log = read_log(p)
-    return log if "period_samples" in log.metadata and "dwell_w_rad_s" not in log.metadata else None
-
-
-def period_frfs(path: str, log=None) -> list:
-    """One FRF per period of a periodic log (transient period skipped, drift removed)."""
-    from ..errors import UncertaintyError
-    from ..identify.frf import (drop_last_from, excited_lines, periodic_frf, periods_used,
-                                signals_and_period)
-
-    log = log if log is not None else _periodic_log(path)
-    if log is None:
-        raise UncertaintyError(f"{path}: --periods needs a periodic log (metadata period_samples, "
-                               "e.g. a motorbench import); found an FRF file or a log without it")
-    u, y, n = signals_and_period(log)
-    drop = drop_last_from(log)
-    n_per, skip = periods_used(log, int(n), drop)
-    if n_per - skip < 2:
-        raise UncertaintyError(f"{path}: {n_per} whole period(s) of {int(n)} samples"
-                               f"{' after dropping the last' if drop else ''}; a period-to-period "
-                               "envelope needs at least 2")
-    return periodic_frf(log, u, y, int(n), drop_last=drop, skip_periods=skip, detrend=True,
-                        lines=excited_lines(log, int(n)))
-
-
 def run(args) -> int:
     """Fit W(s) and print it (summary or JSON)."""
-    import sys
-    import warnings
-
-    from ..errors import UncertaintyError
-    from ..io import atomic_write
+    # imported here, not at the top: `rsea-design --help` and the other commands do not load it
+    from ..identify.frf import frf_from_file_or_log, period_frfs, periodic_log
     from ..uncertainty import fit_weight
     from ..uncertainty.envelope import read_nominal
-    from . import print_json
 
     order = args.order.strip().lower()
     if order != "auto":
@@ -129,11 +86,9 @@ def run(args) -> int:
             order = int(order)
         except ValueError:
             raise UncertaintyError(f"--order: found {args.order!r}; expected 1 to 6 or auto") from None
-    from ..io.atomic import refuse_overwriting_inputs
-
     periods = bool(getattr(args, "periods", False))
     nominal_arg = getattr(args, "nominal", None)
-    single = _periodic_log(args.frfs[0]) if len(args.frfs) == 1 and not periods else None
+    single = periodic_log(args.frfs[0]) if len(args.frfs) == 1 and not periods else None
     if single is not None and nominal_arg is None:
         periods = True
         print(f"note: {args.frfs[0]} is a periodic log: one FRF per period, nominal their mean "
@@ -143,7 +98,7 @@ def run(args) -> int:
     if periods:
         frfs = [f for p in args.frfs for f in period_frfs(p, single)]
     else:
-        frfs = [_load_frf(p) for p in args.frfs]
+        frfs = [frf_from_file_or_log(p) for p in args.frfs]
     nominal = read_nominal(nominal_arg if nominal_arg is not None else ("mean" if periods else "1"))
     with warnings.catch_warnings():
         warnings.simplefilter("ignore")  # recorded in the result's diagnostics, printed below

@@ -26,11 +26,11 @@ from typing import Sequence
 import numpy as np
 from scipy import signal
 
-from ..errors import IdentificationError, InputError
+from ..errors import IdentificationError, InputError, UncertaintyError
 from ..io import Frf, Log, read_frf, read_log
 
 __all__ = ["sine_dwell_frf", "h1_frf", "periodic_frf", "mean_periodic_frf",
-           "frf_from_file_or_log", "fit_sinusoid"]
+           "frf_from_file_or_log", "fit_sinusoid", "periodic_log", "period_frfs"]
 
 
 #: log metadata copied into the FRF's metadata
@@ -513,3 +513,30 @@ def frf_from_file_or_log(path: str | Path | Log, input: str | None = None, outpu
                       frf.source)
         return frf
     return h1_frf(log, u, y, nperseg=nperseg, band=band)
+
+
+def periodic_log(path: str | Path) -> Log | None:
+    """The log at ``path`` when it is a periodic log (period_samples metadata), else None."""
+    p = Path(path)
+    if not p.is_file() or p.suffix.lower() == ".mat" or is_frf_file(p):
+        return None
+    log = read_log(p)
+    return log if "period_samples" in log.metadata and "dwell_w_rad_s" not in log.metadata else None
+
+
+def period_frfs(path: str | Path, log: Log | None = None) -> list[Frf]:
+    """One FRF per period of a periodic log (transient period skipped, drift removed): the
+    period-to-period scatter ``rsea-design uncertainty --periods`` overbounds."""
+    log = log if log is not None else periodic_log(path)
+    if log is None:
+        raise UncertaintyError(f"{path}: --periods needs a periodic log (metadata period_samples, "
+                               "e.g. a motorbench import); found an FRF file or a log without it")
+    u, y, n = signals_and_period(log)
+    drop = drop_last_from(log)
+    n_per, skip = periods_used(log, int(n), drop)
+    if n_per - skip < 2:
+        raise UncertaintyError(f"{path}: {n_per} whole period(s) of {int(n)} samples"
+                               f"{' after dropping the last' if drop else ''}; a period-to-period "
+                               "envelope needs at least 2")
+    return periodic_frf(log, u, y, int(n), drop_last=drop, skip_periods=skip, detrend=True,
+                        lines=excited_lines(log, int(n)))

@@ -28,7 +28,7 @@ def motorbench_log(tmp_path_factory):
 
 
 def test_periods_give_the_period_to_period_envelope(motorbench_log, capsys):
-    from rsea_design.cli.cmd_uncertainty import period_frfs
+    from rsea_design.identify.frf import period_frfs
 
     frfs = period_frfs(str(motorbench_log))
     # 20 periods, the last dropped (drop_last_period: true), the first skipped: 18 (SOURCE.md)
