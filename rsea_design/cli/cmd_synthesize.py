@@ -5,8 +5,14 @@ from __future__ import annotations
 import argparse
 import json
 import math
+import sys
+import warnings
 
-from . import add_progress_flags
+from ..errors import ConfigError, InputError
+from ..io import atomic_write
+from ..io.atomic import refuse_overwriting_inputs
+from ..params import load_params
+from . import add_progress_flags, print_json
 
 ORDER = 50
 
@@ -53,8 +59,6 @@ with or without --json.
 
 def _print_warnings(diagnostics, caught) -> None:
     """Each diagnostic, then each caught warning not among them, as one 'warning:' line."""
-    import sys
-
     seen = set()
     for msg in [*diagnostics, *(str(c.message) for c in caught)]:
         line = " ".join(str(msg).split())
@@ -116,34 +120,12 @@ def register(subparsers) -> None:
     p.set_defaults(func=run)
 
 
-def _load_weight(path: str):
-    try:
-        from ..uncertainty import load_weight
-    except ImportError:  # pragma: no cover
-        load_weight = None
-    if load_weight is not None:
-        return load_weight(path)
-    import json
-    from pathlib import Path
-
-    from ..errors import InputError
-    try:
-        data = json.loads(Path(path).read_text())
-    except (OSError, json.JSONDecodeError) as err:
-        raise InputError(f"{path}: cannot read the weight JSON ({err})") from None
-    if not isinstance(data, dict) or "num" not in data or "den" not in data:
-        raise InputError(f"{path}: expected keys 'num' and 'den' (output of 'rsea-design uncertainty --json')")
-    return data
-
-
 #: the range of --margin-db the synthesis accepts [dB] (as synthesize_q)
 MARGIN_DB_RANGE = (0.0, 80.0)
 
 
 def _check_numbers(args) -> None:
     """Refuse NaN, infinite and out-of-range numeric options, naming the flag."""
-    from ..errors import ConfigError
-
     def finite(flag, value):
         if value is not None and not math.isfinite(value):
             raise ConfigError(f"{flag}: found {value!r}, expected a finite number")
@@ -153,10 +135,6 @@ def _check_numbers(args) -> None:
     if not lo <= args.margin_db < hi:
         raise ConfigError(f"--margin-db: found {args.margin_db:g}, expected a margin in "
                           f"[{lo:g}, {hi:g}) dB")
-    if args.ts is None:
-        from ..bench import default_rig
-
-        args.ts = default_rig("crsea").sample_time_s
     finite("--ts", args.ts)
     if not 0 < args.ts <= 1.0:
         raise ConfigError(f"--ts: found {args.ts:g}, expected a sample time in (0, 1] s")
@@ -177,13 +155,9 @@ def _check_numbers(args) -> None:
                               f"in (0, {nyq:.6g}) rad/s (below the Nyquist frequency pi/ts)")
 
 
-def pid_section(args):
-    """The ``synthesis.pid`` section (:class:`rsea_design.study.schema.PidSection`) of the
+def pid_options(args) -> dict:
+    """The ``synthesis.pid`` keys (:class:`rsea_design.study.schema.PidSection`) of the
     command's --pid, --pid-poles, --kp and --kd: the YAML key of each option."""
-    from pydantic import ValidationError
-
-    from ..study.schema import PidSection, config_error
-
     kw: dict = {"method": args.pid}
     if args.pid != "optimize":
         kw["poles_rad_s"] = tuple(args.pid_poles)
@@ -191,29 +165,29 @@ def pid_section(args):
             kw["kd_s"] = args.kd
         elif args.kp is not None:
             kw["kp"] = args.kp
-    try:
-        return PidSection(**kw)
-    except ValidationError as err:
-        raise config_error("synthesize", err, PidSection, prefix="--pid: ") from None
+    return kw
 
 
 def run(args) -> int:
     """Design, verify, discretize; print a summary or JSON."""
+    # imported here, not at the top: `rsea-design --help` and the other commands do not load it
+    from pydantic import ValidationError
 
-    from ..errors import ConfigError, InputError
+    from ..analysis import sampled_loop_check, worm_plant
+    from ..bench import default_rig
     from ..identify.frf import frf_from_file_or_log
-    from ..io import atomic_write
-    from ..params import load_params
+    from ..identify.inertia import identify_inertia
+    from ..study.schema import PidSection, config_error
     from ..study.stages import design_pid
     from ..synthesis.qfilter import design_torque_controller
-    from . import print_json
-
-    from ..io.atomic import refuse_overwriting_inputs
+    from ..uncertainty import load_weight
 
     refuse_overwriting_inputs(args.out, [args.uncertainty, *args.frf,
                                          *([args.inertia_log] if args.inertia_log else [])])
+    if args.ts is None:
+        args.ts = default_rig("crsea").sample_time_s
     _check_numbers(args)
-    weight = _load_weight(args.uncertainty)
+    weight = load_weight(args.uncertainty)
     frfs = [frf_from_file_or_log(f) for f in args.frf]
     for f, frf in zip(args.frf, frfs):
         io_ = (frf.metadata.get("input"), frf.metadata.get("output"))
@@ -223,11 +197,6 @@ def run(args) -> int:
                              "as data/logs/closed_loop_frf_*.csv)")
     if args.pid == "optimize" and (args.kp is not None or args.kd is not None):
         raise ConfigError("--pid optimize chooses K_P and K_D itself; drop --kp/--kd")
-    import warnings
-
-    from ..analysis import sampled_loop_check, worm_plant
-    from ..identify.inertia import identify_inertia
-
     params = load_params(args.params)
     if params.kind != "crsea_params":
         raise ConfigError(f"--params {args.params}: a {params.kind} set; the torque loop of "
@@ -238,7 +207,11 @@ def run(args) -> int:
         fit = identify_inertia(args.inertia_log) if args.inertia_log else None
         plant = worm_plant(params, fit, params_file=args.params, inertia_log=args.inertia_log)
         # the study's synthesis.pid section and its stage function (one orchestration)
-        pid = design_pid(pid_section(args), params, args.ts, plant.worm_friction_mu)
+        try:
+            pid_sec = PidSection(**pid_options(args))
+        except ValidationError as err:
+            raise config_error("synthesize", err, PidSection, prefix="--pid: ") from None
+        pid = design_pid(pid_sec, params, args.ts, plant.worm_friction_mu)
         constrain = args.constrain if frfs else "weight"
         ctl = design_torque_controller(weight, frfs or None, pid, order=args.order,
                                        margin_db=args.margin_db, use_paper_q=args.paper_q,

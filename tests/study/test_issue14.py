@@ -73,22 +73,22 @@ def test_pid_optimize_is_a_yaml_key_and_refuses_given_gains(tmp_path):
 def test_cli_and_study_build_the_same_pid_section():
     # one orchestration: synthesize's --pid/--pid-poles/--kp/--kd are synthesis.pid's keys and
     # go through the stage's own function (design_pid)
-    from rsea_design.cli.cmd_synthesize import pid_section
+    from rsea_design.cli.cmd_synthesize import pid_options
     from rsea_design.params import load_params
 
     p = load_params("kong2012_crsea")
     ns = argparse.Namespace(pid="poles", pid_poles=(10.0, 10.0), kp=None, kd=None)
-    assert pid_section(ns) == PidSection()
+    assert PidSection(**pid_options(ns)) == PidSection()
     ns = argparse.Namespace(pid="poles", pid_poles=(8.0, 12.0), kp=None, kd=0.2)
-    sec = pid_section(ns)
+    sec = PidSection(**pid_options(ns))
     assert sec == PidSection(poles_rad_s=(8.0, 12.0), kd_s=0.2)
     assert stages_mod.design_pid(sec, p) == stages_mod.design_pid(
         PidSection.model_validate({"poles_rad_s": [8, 12], "kd_s": 0.2}), p)
     # the paper's gains from the defaults ([TMECH12]: K_D = 0.2508, K_I = 25.08 at K_P = 5)
     g = stages_mod.design_pid(PidSection(), p)
     assert (g.KP, round(g.KD, 4), round(g.KI, 2)) == (5.0, 0.2508, 25.08)
-    assert pid_section(argparse.Namespace(pid="optimize", pid_poles=(10.0, 10.0), kp=None,
-                                          kd=None)) == PidSection(method="optimize")
+    ns = argparse.Namespace(pid="optimize", pid_poles=(10.0, 10.0), kp=None, kd=None)
+    assert PidSection(**pid_options(ns)) == PidSection(method="optimize")
 
 
 def test_the_cache_never_replays_a_refused_export(tmp_path, monkeypatch):
