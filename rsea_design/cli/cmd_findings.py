@@ -8,7 +8,6 @@ from pathlib import Path
 
 from ..errors import OutputError
 from ..io import atomic_write
-from ..report.findings import collect_findings, findings_markdown, replace_block
 
 ORDER = 92
 
@@ -36,6 +35,9 @@ def register(subparsers) -> None:
 
 def run(args) -> int:
     """Collect, then write or print."""
+    # imported here, not at the top: `rsea-design --help` and the other commands do not load it
+    from ..report.findings import collect_findings, findings_markdown, replace_block
+
     doc = collect_findings(args.dirs)
     if args.out:
         atomic_write(args.out, json.dumps(doc, indent=1, allow_nan=False) + "\n")

@@ -5,9 +5,11 @@ from __future__ import annotations
 import argparse
 import json
 
-from ..study.json_schema import SCHEMAS
-
 ORDER = 95
+
+#: the keys of :data:`rsea_design.study.json_schema.SCHEMAS` (written here so that building the
+#: parser does not import the schemas' models; tests/test_import_order.py checks they agree)
+KINDS = ("smc", "study")
 
 _EPILOG = """\
 Prints a JSON Schema (draft 2020-12) generated from the same pydantic models that validate the
@@ -25,12 +27,15 @@ def register(subparsers) -> None:
         "schema", help="print the JSON Schema of a study file or an SMC config",
         description="Print the JSON Schema of a study file or an SMC config (for YAML editors).",
         epilog=_EPILOG, formatter_class=argparse.RawDescriptionHelpFormatter)
-    p.add_argument("kind", nargs="?", choices=sorted(SCHEMAS), default="study",
+    p.add_argument("kind", nargs="?", choices=KINDS, default="study",
                    help="which file's schema (default: study)")
     p.set_defaults(func=run)
 
 
 def run(args) -> int:
     """Print the schema."""
+    # imported here, not at the top: `rsea-design --help` and the other commands do not load it
+    from ..study.json_schema import SCHEMAS
+
     print(json.dumps(SCHEMAS[args.kind](), indent=2, sort_keys=False))
     return 0
