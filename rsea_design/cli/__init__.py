@@ -19,8 +19,9 @@ import os
 import pkgutil
 import sys
 
-from .. import __version__
+from .. import __version__, progress
 from ..errors import RseaError
+from ..results import to_jsonable
 
 
 def _command_modules():
@@ -58,8 +59,6 @@ def add_progress_flags(parser: argparse.ArgumentParser) -> None:
 
 
 def _progress_mode(args) -> str:
-    from .. import progress
-
     if getattr(args, "quiet", False):
         return "off"
     if getattr(args, "progress", False):
@@ -69,8 +68,6 @@ def _progress_mode(args) -> str:
 
 def print_json(data) -> None:
     """Print JSON data (standard JSON: no NaN) on stdout."""
-    from ..results import to_jsonable
-
     print(json.dumps(to_jsonable(data), indent=2, allow_nan=False))
 
 
@@ -81,8 +78,6 @@ def main(argv: list[str] | None = None) -> int:
     if not getattr(args, "func", None):
         parser.print_help()
         return 2
-    from .. import progress
-
     try:
         with progress.using(_progress_mode(args)):
             return int(args.func(args) or 0)
