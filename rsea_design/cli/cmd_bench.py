@@ -3,13 +3,24 @@
 from __future__ import annotations
 
 import argparse
+import dataclasses
+import math
+import sys
+from pathlib import Path
+
+# the bench package is light (about 0.1 s) and the parser lists its experiments
+from ..bench.experiments import EXPERIMENTS, _ACTUATOR, run_experiment
+from ..bench.logs import DIGITS, check_logs, log_files, write_bench_logs
+from ..bench.rig import default_rig
+from ..errors import ConfigError
+from ..io import write_log
+from ..params import load_params
+from . import print_json
 
 ORDER = 20
 
 
 def register(subparsers) -> None:
-    from ..bench.experiments import EXPERIMENTS
-
     p = subparsers.add_parser(
         "bench", help="run virtual bench experiments and write their logs (CSV)",
         description="Run experiments on the virtual test bench (sampled nonlinear rig: ZOH, encoder "
@@ -42,15 +53,8 @@ def register(subparsers) -> None:
 
 
 def run(args) -> int:
-    import sys
-
-    from ..bench.logs import check_logs, write_bench_logs
-    from . import print_json
-
     names = None if args.experiment == "all" else [args.experiment]
     if args.check and (args.params or args.rig or args.worm_mu is not None):
-        from ..errors import ConfigError
-
         raise ConfigError("--check compares with the shipped logs; drop --params, --rig and "
                           "--worm-mu")
     if args.check:
@@ -74,17 +78,6 @@ def run(args) -> int:
 
 def _write_custom(args, names) -> list:
     """The logs of a user's actuator (--params) on a named rig (--rig, --worm-mu)."""
-    import dataclasses
-    import math
-    from pathlib import Path
-
-    from ..bench.experiments import _ACTUATOR
-    from ..bench.logs import DIGITS, log_files
-    from ..bench.rig import default_rig
-    from ..errors import ConfigError
-    from ..io import write_log
-    from ..params import load_params
-
     params = load_params(args.params) if args.params else None
     kind = None if params is None else {"rsea_params": "rsea", "crsea_params": "crsea"}[params.kind]
     files = log_files(names)
@@ -109,8 +102,6 @@ def _write_custom(args, names) -> list:
                 raise ConfigError("--worm-mu: the worm friction of a cRSEA rig; experiment "
                                   f"'{exp}' runs the RSEA")
             rig = dataclasses.replace(rig, worm_mu_true=float(args.worm_mu))
-        from ..bench.experiments import run_experiment
-
         log = run_experiment(exp, params=params, rig=rig, seed=args.seed, **opts)
         out.append(write_log(Path(args.out) / fname, log, digits=DIGITS))
     return out
