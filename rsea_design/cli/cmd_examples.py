@@ -2,6 +2,11 @@
 
 from __future__ import annotations
 
+from pathlib import Path
+
+from ..resources import EXAMPLE_PATHS, copy_examples
+from . import print_json
+
 ORDER = 95
 
 
@@ -21,11 +26,6 @@ def register(subparsers) -> None:
 
 
 def run(args) -> int:
-    from pathlib import Path
-
-    from ..resources import EXAMPLE_PATHS, copy_examples
-    from . import print_json
-
     studies = copy_examples(args.dir, force=args.force)
     root = Path(args.dir)
     n = sum(1 for rel in EXAMPLE_PATHS for f in ([root / rel] if (root / rel).is_file()
