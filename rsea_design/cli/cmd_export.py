@@ -3,6 +3,15 @@
 from __future__ import annotations
 
 import argparse
+import json
+from pathlib import Path
+
+from ..document import RESULTS_FORMAT, resolve_stored_path
+from ..errors import ExportError
+from ..io import read_log
+from ..io.atomic import refuse_overwriting_inputs
+from ..params import available_params
+from . import print_json
 
 ORDER = 80
 
@@ -69,12 +78,6 @@ def stored_params(results: str) -> str | None:
     """The parameter-set file a results.json names (``config.actuator.params``), resolved
     against results.json's own folder (the one path rule); None for a shipped set's name or
     another kind of RESULTS (export then finds the set as before)."""
-    import json
-    from pathlib import Path
-
-    from ..params import available_params
-    from ..document import RESULTS_FORMAT, resolve_stored_path
-
     p = Path(results)
     p = p / "results.json" if p.is_dir() else p
     try:
@@ -95,11 +98,8 @@ def stored_params(results: str) -> str | None:
 
 
 def run(args) -> int:
-    from ..errors import ExportError
+    # imported here, not at the top: `rsea-design --help` and the other commands do not load it
     from ..export import export_results, load_design, trajectory_from_log
-    from . import print_json
-
-    from ..io.atomic import refuse_overwriting_inputs
 
     for flag in ("--header", "--source"):
         refuse_overwriting_inputs(getattr(args, flag[2:]), [args.results, *(args.log or [])], flag)
@@ -107,8 +107,6 @@ def run(args) -> int:
         args.params = stored_params(args.results)
     trajs = None
     if args.log:
-        from ..io import read_log
-
         design = load_design(args.results, params=args.params, controller=args.controller,
                              min_margin_db=args.min_margin_db)
         trajs = [trajectory_from_log(read_log(p), design, name=str(p)) for p in args.log]
