@@ -3,7 +3,14 @@
 from __future__ import annotations
 
 import argparse
+import math
+from collections import Counter
 from pathlib import Path
+
+from ..errors import InputError
+from ..io import read_log, write_frf
+from ..io.atomic import child_path, refuse_overwriting_inputs
+from . import print_json
 
 ORDER = 21
 
@@ -51,12 +58,8 @@ def register(subparsers) -> None:
 
 def run(args) -> int:
     """Estimate and write one FRF file per log."""
-    from ..errors import InputError
+    # imported here, not at the top: `rsea-design --help` and the other commands do not load it
     from ..identify.frf import frf_from_file_or_log, is_frf_file
-    from ..io import read_log, write_frf
-    from . import print_json
-
-    from ..io.atomic import child_path, refuse_overwriting_inputs
 
     out_dir = Path(args.out)
     if out_dir.exists() and not out_dir.is_dir():
@@ -109,8 +112,6 @@ def output_names(logs) -> list[str]:
     >>> output_names(["a/run.csv", "b/run.csv", "c/other.csv"])
     ['run_1_frf.csv', 'run_2_frf.csv', 'other_frf.csv']
     """
-    from collections import Counter
-
     stems = [Path(p).stem or "log" for p in logs]
     count = Counter(stems)
     seen: Counter = Counter()
@@ -124,8 +125,6 @@ def output_names(logs) -> list[str]:
     taken = Counter(names)
     if len(taken) != len(names):  # e.g. logs 'run_1.csv' and two 'run.csv': refuse, do not guess
         dup = sorted(n for n, c in taken.items() if c > 1)
-        from ..errors import InputError
-
         raise InputError(f"frf: the logs would give the same output name(s) {', '.join(dup)}; "
                          "expected logs with distinct file names")
     return names
@@ -133,8 +132,6 @@ def output_names(logs) -> list[str]:
 
 def _amplitude(value) -> float | None:
     """The log's amplitude_Nm as a number (None when absent or not a finite number)."""
-    import math
-
     if value is None:
         return None
     try:
