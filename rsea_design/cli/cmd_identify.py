@@ -4,9 +4,17 @@ from __future__ import annotations
 
 import argparse
 import math
+import sys
+import warnings
 from pathlib import Path
 
-from . import add_progress_flags
+import numpy as np
+
+from ..errors import IdentificationError, InputError
+from ..io import read_log
+from ..io.importers import detect_kind, import_file
+from ..limits import check_number_options, load_json_file
+from . import add_progress_flags, print_json
 
 ORDER = 20
 
@@ -131,16 +139,12 @@ def register(subparsers) -> None:
 
 
 def _read(path: str):
-    from ..io import read_log
-
     return read_log(path)
 
 
 def _is_map(paths: list[str]) -> bool:
     if len(paths) > 1 or Path(paths[0]).is_dir():
         return True
-    from ..io.importers import detect_kind
-
     return detect_kind(paths[0]) == "epos"
 
 
@@ -155,9 +159,6 @@ def _fmt(v, se=None, unit=""):
 
 def _read_map_json(path: str):
     """(speed, torque, torque_std or None) of the MAP.json that ``import epos --steady-state`` writes."""
-    from ..errors import InputError
-    from ..limits import load_json_file
-
     data = load_json_file(path, "the friction map of 'rsea-design import epos ... --steady-state'")
     if not isinstance(data, dict) or "speed_rad_s" not in data or "torque_Nm" not in data:
         found = sorted(data)[:8] if isinstance(data, dict) else type(data).__name__
@@ -180,15 +181,10 @@ def _read_map_json(path: str):
     return out
 
 
-def _not_constant_speed_runs(paths: list[str]) -> list[str]:
+def _not_constant_speed_runs(files: list[str]) -> list[str]:
     """The runs whose speed reverses (5th and 95th percentiles of opposite sign): start-stop profiles."""
-    import numpy as np
-
-    from ..identify.friction_map import steady_state_files
-    from ..io.importers import import_file
-
     found = []
-    for f in steady_state_files(paths):
+    for f in files:
         try:
             w = np.asarray(import_file("epos", f)["omega_m"], float)
         except Exception:  # noqa: BLE001 - a file that does not read is reported by the fit itself
@@ -202,9 +198,9 @@ def _not_constant_speed_runs(paths: list[str]) -> list[str]:
 
 def run_friction(args) -> int:
     """Friction from a log (simulation/regression) or a steady-state map."""
-    from ..errors import IdentificationError, InputError
+    # imported here, not at the top: `rsea-design --help` and the other commands do not load it
     from ..identify import fit_friction_map, fit_friction_map_files, identify_friction
-    from . import print_json
+    from ..identify.friction_map import steady_state_files
 
     if len(args.log) == 1 and Path(args.log[0]).suffix.lower() == ".json":
         speed, torque, std = _read_map_json(args.log[0])
@@ -216,7 +212,7 @@ def run_friction(args) -> int:
         try:
             fit = fit_friction_map_files(args.log, stribeck=not args.no_stribeck)
         except IdentificationError:
-            moving = _not_constant_speed_runs(args.log)
+            moving = _not_constant_speed_runs(steady_state_files(args.log))
             if not moving:
                 raise
             where = args.log[0] if len(args.log) == 1 else f"{len(args.log)} files"
@@ -252,20 +248,14 @@ def run_friction(args) -> int:
 
 
 def _warn(diagnostics) -> None:
-    import sys
-
     for d in diagnostics:
         print(f"warning: {d}", file=sys.stderr)
 
 
 def run_inertia(args) -> int:
     """I_E from an open-loop log or FRF file."""
-    import warnings
-
+    # imported here, not at the top: `rsea-design --help` and the other commands do not load it
     from ..identify import identify_inertia
-    from . import print_json
-
-    from ..limits import check_number_options
 
     check_number_options(args, {"input_gain": ("--input-gain", None, None),
                                 "coherence_min": ("--coherence-min", None, 1.0),
@@ -291,10 +281,8 @@ def run_inertia(args) -> int:
 
 def run_two_mass(args) -> int:
     """The two-mass fit of an open-loop log or FRF file."""
-    import warnings
-
+    # imported here, not at the top: `rsea-design --help` and the other commands do not load it
     from ..identify import identify_two_mass
-    from . import print_json
 
     with warnings.catch_warnings():
         warnings.simplefilter("ignore")  # in the result's diagnostics, printed below
@@ -319,10 +307,8 @@ def run_two_mass(args) -> int:
 
 def run_spring(args) -> int:
     """k and linearity from a spring test."""
+    # imported here, not at the top: `rsea-design --help` and the other commands do not load it
     from ..identify import identify_spring
-    from . import print_json
-
-    from ..limits import check_number_options
 
     check_number_options(args, {"n_worm": ("--n-worm", 0, None), "n_spur": ("--n-spur", 0, None)})
     fit = identify_spring(_read(args.log), n_worm=args.n_worm, n_spur=args.n_spur)
