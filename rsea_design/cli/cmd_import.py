@@ -3,6 +3,18 @@
 from __future__ import annotations
 
 import argparse
+import os
+import tempfile
+from pathlib import Path
+
+import numpy as np
+
+from ..errors import InputError, OutputError
+from ..io import atomic_write, write_log
+from ..io.atomic import refuse_overwriting_inputs
+from ..io.importers import KINDS, import_file, steady_state_map
+from ..io.validate import validate_table
+from . import print_json
 
 ORDER = 11
 
@@ -67,14 +79,6 @@ _OPTION_FLAGS = {"side": "--side", "belts": "--belts", "rate_hz": "--rate-hz",
 
 def run(args) -> int:
     """Convert, write atomically, print a one-line (or JSON) summary."""
-    import numpy as np
-
-    from ..errors import InputError
-    from ..io import atomic_write
-    from ..io.atomic import refuse_overwriting_inputs
-    from ..io.importers import KINDS, import_file, steady_state_map
-    from . import print_json
-
     refuse_overwriting_inputs(args.out, args.files)
 
     given = {"side": args.side, "belts": args.belts, "rate_hz": args.rate_hz,
@@ -133,8 +137,6 @@ def run(args) -> int:
 
 def _check_digits(log, digits: int, np) -> None:
     """Refuse a ``--digits`` that would make the written time column not strictly increasing."""
-    from ..errors import InputError
-
     t = np.asarray(log["t"], dtype=float)
 
     def rounded(d: int) -> np.ndarray:
@@ -156,14 +158,6 @@ def _write_valid_log(out, log, digits, kind: str, sources):
     check as ``validate``), then renamed onto ``out``: a refused log leaves ``out`` as
     it was.
     """
-    import os
-    import tempfile
-    from pathlib import Path
-
-    from ..errors import InputError, OutputError
-    from ..io import write_log
-    from ..io.validate import validate_table
-
     out = Path(out)
     try:
         out.parent.mkdir(parents=True, exist_ok=True)
