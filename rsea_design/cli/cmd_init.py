@@ -3,6 +3,15 @@
 from __future__ import annotations
 
 import argparse
+from pathlib import Path
+
+import yaml
+
+from ..errors import OutputError
+from ..io import atomic_write
+from ..params import PARAMS_DIR, load_params
+from ..resources import data_file
+from . import print_json
 
 ORDER = 15
 
@@ -130,10 +139,6 @@ def register(subparsers) -> None:
 
 def params_template(actuator: str, name: str) -> str:
     """The parameter-set YAML of a new actuator: the shipped set's values, each ``assumed:``."""
-    import yaml
-
-    from ..params import PARAMS_DIR
-
     base = {"rsea": "bae2011_rsea", "crsea": "kong2012_crsea"}[actuator]
     raw = yaml.safe_load((PARAMS_DIR / f"{base}.yaml").read_text(encoding="utf-8"))
     values = {}
@@ -155,21 +160,12 @@ def params_template(actuator: str, name: str) -> str:
 
 def run(args) -> int:
     """Write the two files; print their paths."""
-    from pathlib import Path
-
-    from ..errors import OutputError
-    from ..io import atomic_write
-    from ..resources import data_file
-    from . import print_json
-
     d = Path(args.dir)
     if d.exists() and not d.is_dir():
         raise OutputError(f"{d}: exists and is not a folder; expected a folder for the new study")
     name = args.name or d.resolve().name or args.actuator
     files = {d / "params.yaml": params_template(args.actuator, name)}
     if args.actuator == "crsea":
-        from ..params import load_params
-
         files[d / "study.yaml"] = _CRSEA_STUDY.format(
             name=name, ts=repr(float(load_params("kong2012_crsea").sample_time_s)))
     else:
