@@ -3,8 +3,11 @@
 from __future__ import annotations
 
 import argparse
+import sys
+from pathlib import Path
 
-from . import add_progress_flags
+from ..errors import InputError
+from . import add_progress_flags, print_json
 
 ORDER = 81
 
@@ -33,14 +36,8 @@ def register(subparsers) -> None:
 
 def run(args) -> int:
     """Rebuild the report and print where it is."""
-    import sys
-
+    # imported here, not at the top: `rsea-design --help` and the other commands do not load it
     from ..report import build_report
-    from . import print_json
-
-    from pathlib import Path
-
-    from ..errors import InputError
 
     out = Path(args.dir)
     if out.is_file():
