@@ -3,8 +3,10 @@
 from __future__ import annotations
 
 import argparse
+from pathlib import Path
 
-from . import add_progress_flags
+from ..io.atomic import refuse_overwriting_inputs
+from . import add_progress_flags, print_json
 
 ORDER = 80
 
@@ -53,14 +55,10 @@ def register(subparsers) -> None:
 
 def run(args) -> int:
     """Run the study and print where the outputs are."""
-    from pathlib import Path
-
+    # imported here, not at the top: `rsea-design --help` and the other commands do not load it
     from ..study.runner import run_study
-    from . import print_json
 
     out = args.out or str(Path("reports") / "out" / Path(args.study).stem)
-    from ..io.atomic import refuse_overwriting_inputs
-
     refuse_overwriting_inputs(out, [args.study])
     res = run_study(args.study, out, force=args.force, quiet=args.quiet,
                     progress=True if args.progress else None)
