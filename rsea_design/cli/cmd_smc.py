@@ -4,7 +4,7 @@ from __future__ import annotations
 
 import argparse
 
-from . import add_progress_flags
+from . import add_progress_flags, print_json
 
 ORDER = 50
 
@@ -36,8 +36,8 @@ def register(subparsers) -> None:
 
 
 def run(args) -> int:
+    # imported here, not at the top: `rsea-design --help` and the other commands do not load it
     from ..smc import design_smc, load_smc_config
-    from . import print_json
 
     act, cfg = load_smc_config(args.config)
     design = design_smc(cfg, act.params, config_path=args.config, gait_file=args.gait)
