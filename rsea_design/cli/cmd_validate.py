@@ -5,6 +5,8 @@ from __future__ import annotations
 import argparse
 import sys
 
+from . import print_json
+
 ORDER = 10
 
 _EPILOG = """\
@@ -47,8 +49,8 @@ def register(subparsers) -> None:
 
 def run(args) -> int:
     """Validate every file; print summaries or problems; 0 if all valid, else 2."""
+    # imported here, not at the top: `rsea-design --help` and the other commands do not load it
     from ..validate import validate_files
-    from . import print_json
 
     reports = validate_files(args.files)
     bad = [r for r in reports if r.problems]
