@@ -14,8 +14,11 @@ import os
 import statistics
 import subprocess
 import sys
+import tempfile
 import time
 from pathlib import Path
+
+import rsea_design
 
 ROOT = Path(__file__).resolve().parent.parent
 LOG = str(ROOT / "data" / "logs" / "friction.csv")
@@ -39,9 +42,9 @@ ROWS = {
 }
 
 
-def _once(code: str) -> tuple[float, str]:
+def _once(code: str, cwd: str) -> tuple[float, str]:
     t0 = time.perf_counter()
-    p = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, cwd=ROOT)
+    p = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, cwd=cwd)
     dt = time.perf_counter() - t0
     if p.returncode != 0:
         raise SystemExit(f"{code!r} failed:\n{p.stderr}")
@@ -54,10 +57,13 @@ def main() -> None:
     ap.add_argument("--repeat", type=int, default=5, help="fresh interpreters per row (median)")
     n = ap.parse_args().repeat
     print(f"load average (1 min): {os.getloadavg()[0]:.1f} on {os.cpu_count()} cores; "
-          f"median of {n} runs")
+          f"median of {n} runs; rsea_design from {Path(rsea_design.__file__).parent}")
     print(f"{'command':36s} {'median_s':>8s} {'min_s':>6s} {'modules (pkg/all)':>18s}")
-    for name, code in ROWS.items():
-        runs = [_once(code) for _ in range(n)]
+    # an empty working folder: `python -c` puts it first on sys.path, so the package comes from
+    # PYTHONPATH or the installation (to compare two checkouts), not from the folder run in
+    with tempfile.TemporaryDirectory() as cwd:
+        rows = {name: [_once(code, cwd) for _ in range(n)] for name, code in ROWS.items()}
+    for name, runs in rows.items():
         times = [t for t, _ in runs]
         print(f"{name:36s} {statistics.median(times):8.3f} {min(times):6.3f} {runs[-1][1]:>18s}")
 

@@ -19,8 +19,8 @@ import tempfile
 from importlib import resources as _resources
 from pathlib import Path
 
+from .atomic import atomic_write
 from .errors import InputError, OutputError
-from .io.atomic import atomic_write
 
 #: what ``rsea-design examples`` copies (and the wheel carries), relative to the checkout:
 #: the shipped studies and every file they read, with the licence and source notes of the data

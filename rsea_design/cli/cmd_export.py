@@ -6,10 +6,10 @@ import argparse
 import json
 from pathlib import Path
 
+from ..atomic import refuse_overwriting_inputs
 from ..document import RESULTS_FORMAT, resolve_stored_path
 from ..errors import ExportError
 from ..io import read_log
-from ..io.atomic import refuse_overwriting_inputs
 from ..params import available_params
 from . import print_json
 

@@ -6,8 +6,8 @@ import argparse
 import json
 from pathlib import Path
 
+from ..atomic import atomic_write
 from ..errors import OutputError
-from ..io import atomic_write
 
 ORDER = 92
 

@@ -7,9 +7,9 @@ import math
 from collections import Counter
 from pathlib import Path
 
+from ..atomic import child_path, refuse_overwriting_inputs
 from ..errors import InputError
 from ..io import read_log, write_frf
-from ..io.atomic import child_path, refuse_overwriting_inputs
 from . import print_json
 
 ORDER = 21

@@ -9,9 +9,9 @@ from pathlib import Path
 
 import numpy as np
 
+from ..atomic import atomic_write, refuse_overwriting_inputs
 from ..errors import InputError, OutputError
-from ..io import atomic_write, write_log
-from ..io.atomic import refuse_overwriting_inputs
+from ..io import write_log
 from ..io.importers import KINDS, import_file, steady_state_map
 from ..io.validate import validate_table
 from . import print_json

@@ -7,8 +7,8 @@ from pathlib import Path
 
 import yaml
 
+from ..atomic import atomic_write
 from ..errors import OutputError
-from ..io import atomic_write
 from ..params import PARAMS_DIR, load_params
 from ..resources import data_file
 from . import print_json

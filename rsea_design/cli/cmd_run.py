@@ -5,7 +5,7 @@ from __future__ import annotations
 import argparse
 from pathlib import Path
 
-from ..io.atomic import refuse_overwriting_inputs
+from ..atomic import refuse_overwriting_inputs
 from . import add_progress_flags, print_json
 
 ORDER = 80

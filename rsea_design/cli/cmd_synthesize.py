@@ -8,9 +8,8 @@ import math
 import sys
 import warnings
 
+from ..atomic import atomic_write, refuse_overwriting_inputs
 from ..errors import ConfigError, InputError
-from ..io import atomic_write
-from ..io.atomic import refuse_overwriting_inputs
 from ..params import load_params
 from . import add_progress_flags, print_json
 

@@ -6,9 +6,8 @@ import argparse
 import sys
 import warnings
 
+from ..atomic import atomic_write, refuse_overwriting_inputs
 from ..errors import UncertaintyError
-from ..io import atomic_write
-from ..io.atomic import refuse_overwriting_inputs
 from . import print_json
 
 ORDER = 40

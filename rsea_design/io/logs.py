@@ -26,9 +26,9 @@ from typing import Mapping
 import numpy as np
 
 from .. import limits as _limits
+from ..atomic import atomic_write
 from ..errors import InputError
 from ..limits import read_input_bytes
-from .atomic import atomic_write
 
 #: column name -> (unit, description)
 LOG_COLUMNS: dict[str, tuple[str, str]] = {

@@ -12,10 +12,10 @@ from pathlib import Path
 import numpy as np
 import pytest
 
+from rsea_design.atomic import child_path, refuse_overwriting_inputs
 from rsea_design.cli import main
 from rsea_design.errors import InputError, OutputError, RseaError
 from rsea_design.io import Log, read_log, write_log
-from rsea_design.io.atomic import child_path, refuse_overwriting_inputs
 from rsea_design.limits import check_input_file, load_json_file, read_input_text
 from rsea_design.validate import validate_file
 
