@@ -31,8 +31,12 @@ True
 from __future__ import annotations
 
 import dataclasses
+import hashlib
+import html
+import importlib
 import json
 import math
+import sys
 import types
 import typing
 from typing import Any, ClassVar
@@ -95,6 +99,12 @@ def to_jsonable(value: Any) -> Any:
     if value is None or isinstance(value, str):
         return value
     raise TypeError(f"cannot serialize {type(value).__name__} to JSON: {value!r}")
+
+
+def canonical_hash(data: Any) -> str:
+    """SHA-256 of the canonical JSON of ``data`` (sorted keys): stable across runs."""
+    text = json.dumps(to_jsonable(data), sort_keys=True, separators=(",", ":"), allow_nan=False)
+    return hashlib.sha256(text.encode("utf-8")).hexdigest()
 
 
 def _from_jsonable(tp: Any, data: Any) -> Any:
@@ -292,8 +302,6 @@ def _short_repr(res: "Result") -> str:
 
 
 def _html_repr(res: "Result") -> str:
-    import html
-
     rows = []
     for f in dataclasses.fields(res):
         v = getattr(res, f.name)
@@ -353,21 +361,18 @@ def type_name(cls: type) -> str:
 
 
 def _load_known(module: str | None = None) -> None:
-    import importlib
-
+    """Import the modules of :data:`RESULT_MODULES` (or the one named, when it is one of them)
+    so that their Result classes are registered: decoding looks a record's ``type`` up by
+    name, and those modules are above this leaf in the pipeline (none of them is missing
+    from an installation of the toolkit)."""
     for m in RESULT_MODULES if module is None else (module,):
         if m in RESULT_MODULES:
-            try:
-                importlib.import_module(m)
-            except ImportError:     # a part this installation lacks: its kinds are unknown
-                pass
+            importlib.import_module(m)
 
 
 def _defined_in_known(type_: str) -> type[Result] | None:
     """The top-level Result class ``module:Name`` of a module of :data:`RESULT_MODULES`, as that
     module defines it now (a test runner may have loaded a second copy of this module)."""
-    import sys
-
     mod, _, name = type_.partition(":")
     m = sys.modules.get(mod) if mod in RESULT_MODULES else None
     obj = vars(m).get(name) if m is not None and name.isidentifier() else None

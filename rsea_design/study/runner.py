@@ -43,7 +43,9 @@ Nothing is written when the config does not validate.
 from __future__ import annotations
 
 import dataclasses
+import hashlib
 import json
+import os
 import platform
 import sys
 import time
@@ -53,13 +55,14 @@ from typing import Any, Callable
 
 from .. import __version__
 from .. import progress as _progress
-from ..errors import ConfigError, RseaError
+from ..document import RESULTS_FORMAT, load_results, make_record, rebuild, stored_path
+from ..errors import ConfigError, ExportError, RseaError
 from ..io import atomic_write
+from ..report import build_report
 from ..results import Result
-from .cache import CacheEntryWarning, ResultCache, file_hash, make_record, rebuild
+from .cache import CacheEntryWarning, ResultCache, file_hash
 from .schema import StudyConfig, canonical_hash, load_study, validate_study
-
-RESULTS_FORMAT = "rsea-design-results/1"
+from .stages import STAGES, StageContext, run_export
 
 
 @dataclasses.dataclass
@@ -130,8 +133,6 @@ def code_hash(exclude: tuple[str, ...] = ()) -> str:
     folders in ``exclude``. The whole source keys the export and report steps; the source
     without report/export/cli keys every stage, so that a changed model or simulation never
     serves a stale cached result (the version string alone does not change between commits)."""
-    import hashlib
-
     root = Path(__file__).resolve().parents[1]
     h = hashlib.sha256()
     for f in sorted(root.rglob("*")):
@@ -150,8 +151,6 @@ def _input_path(data: str, file_hashes: dict[str, str]) -> str | None:
     folder of a friction map: the hash of its input files' names and hashes); else None."""
     if data in file_hashes:
         return file_hashes[data]
-    import os
-
     if len(data) < 4096 and os.path.isabs(data) and os.path.isdir(data):
         base = Path(data)
         inside = sorted((str(Path(f).relative_to(base)), h) for f, h in file_hashes.items()
@@ -173,29 +172,6 @@ def _portable(data: Any, file_hashes: dict[str, str]) -> Any:
         if h is not None:
             return f"sha256:{h}"
     return data
-
-
-def _relative(path: str, base: Path) -> str:
-    """``path`` as results.json stores it: a file of the toolkit as ``<rsea-design>/...``,
-    else relative to ``base`` (the folder of results.json), else absolute."""
-    import os
-
-    p, b = Path(path).resolve(), base.resolve()
-    toolkit = Path(__file__).resolve().parents[2]
-    if p.is_relative_to(toolkit) and not b.is_relative_to(toolkit):
-        return f"<rsea-design>/{p.relative_to(toolkit)}"
-    try:
-        return os.path.relpath(p, b)
-    except ValueError:            # another drive (Windows)
-        return str(p)
-
-
-def resolve_stored_path(value: str, results_dir: str | Path) -> Path:
-    """A path that results.json stores (see :func:`_relative`) as an absolute path."""
-    if value.startswith("<rsea-design>/"):
-        return Path(__file__).resolve().parents[2] / value[len("<rsea-design>/"):]
-    p = Path(value)
-    return p if p.is_absolute() else (Path(results_dir) / p).resolve()
 
 
 #: warning categories that go into results.json's ``warnings`` and onto stderr
@@ -257,8 +233,6 @@ def run_study(path: "str | Path | StudyConfig", out_dir: str | Path, force: bool
 
 def _run_study(path: "Path | StudyConfig", out_dir: Path, force: bool, quiet: bool, prog: Progress,
                cache_dir, stages) -> StudyRun:
-    from .stages import STAGES, StageContext
-
     if isinstance(path, StudyConfig):
         base = Path(path.smc_base_dir).resolve()
         name = f"<in-memory study '{path.name or 'study'}'>"
@@ -272,13 +246,6 @@ def _run_study(path: "Path | StudyConfig", out_dir: Path, force: bool, quiet: bo
         in_memory = False
     registry = list(STAGES if stages is None else stages)
     active = [s for s in registry if s.present(cfg)]
-    from .stages import api_missing
-
-    for s in active:
-        missing = api_missing(s)
-        if missing:
-            raise ConfigError(f"{path}: stage '{s.name}' needs {', '.join(missing)}, which this "
-                              f"installation lacks; remove its section from the study")
     out = Path(out_dir)
     if out.exists() and not out.is_dir():
         raise ConfigError(f"--out {out}: exists and is not a folder")
@@ -354,8 +321,8 @@ def _run_study(path: "Path | StudyConfig", out_dir: Path, force: bool, quiet: bo
         "provenance": {
             "toolkit_version": __version__,
             "config_hash": canonical_hash(_portable(config_dump, file_hashes)),
-            "study_file": None if in_memory else _relative(str(path), out),
-            "inputs": {_relative(f, out): h for f, h in sorted(inputs.items())},
+            "study_file": None if in_memory else stored_path(str(path), out),
+            "inputs": {stored_path(f, out): h for f, h in sorted(inputs.items())},
             "python": platform.python_version(),
         },
         "config": _portable_paths(config_dump, file_hashes, out),
@@ -370,8 +337,6 @@ def _run_study(path: "Path | StudyConfig", out_dir: Path, force: bool, quiet: bo
     refused: str | None = None
     code = code_hash()
     if cfg.export is not None:
-        from .stages import run_export
-
         # keyed by what the run computed (results.json less the timings), so that two identical
         # runs give the same export record
         computed = {**doc, "stages": {n: {k: v for k, v in r.items() if k != "timings"}
@@ -415,8 +380,6 @@ def _run_study(path: "Path | StudyConfig", out_dir: Path, force: bool, quiet: bo
     report_path = None
     figures: list[Path] = []
     if cfg.report is not None:
-        from ..report import build_report
-
         key = canonical_hash({"results": file_hash(results_path), "code": code})
         step = None if force else cache.get_step("report", key, out)
         if step is not None:
@@ -431,8 +394,6 @@ def _run_study(path: "Path | StudyConfig", out_dir: Path, force: bool, quiet: bo
                             "figures": [p.name for p in figures]})
             prog.line(f"wrote {report_path} ({len(figures)} figure files)")
     if refused is not None:
-        from ..errors import ExportError
-
         wrote = f"{results_path}" + (f" and {report_path}" if report_path else "")
         raise ExportError(f"export refused the design, no header written ({wrote} are written "
                           f"and show the design): {refused}")
@@ -448,47 +409,8 @@ def _portable_paths(data: Any, file_hashes: dict[str, str], base: Path) -> Any:
     if isinstance(data, (list, tuple)):
         return [_portable_paths(v, file_hashes, base) for v in data]
     if isinstance(data, str) and _input_path(data, file_hashes) is not None:
-        return _relative(data, base)
+        return stored_path(data, base)
     return data
-
-
-def load_results(path: str | Path) -> tuple[dict, dict[str, Result]]:
-    """Read ``results.json`` (a file or the folder holding it): (document, stage -> Result).
-
-    Every result is rebuilt by its class's ``from_dict``; nothing is recomputed.
-
-    Raises
-    ------
-    InputError
-        The file is missing, not JSON, or not a study results file.
-    """
-    from ..errors import InputError
-
-    p = Path(path)
-    if p.is_dir():
-        p = p / "results.json"
-    if not p.is_file():
-        raise InputError(f"{p}: no such file; expected the results.json that `rsea-design run` writes")
-    from ..limits import MAX_RESULTS_BYTES, load_json_file
-
-    doc = load_json_file(p, "the results.json that `rsea-design run` writes", MAX_RESULTS_BYTES)
-    if not isinstance(doc, dict) or doc.get("format") != RESULTS_FORMAT:
-        raise InputError(f"{p}: 'format': found {doc.get('format') if isinstance(doc, dict) else None!r}, "
-                         f"expected {RESULTS_FORMAT!r} (a results.json written by `rsea-design run`)")
-    stages = doc.get("stages", {})
-    if not isinstance(stages, dict):
-        raise InputError(f"{p}: 'stages': found {type(stages).__name__}, expected a JSON object "
-                         "of stage records")
-    out: dict[str, Result] = {}
-    for name, rec in stages.items():
-        try:
-            out[name] = rebuild(rec)
-        except (LookupError, AttributeError, TypeError, ValueError, RecursionError,
-                ArithmeticError) as err:
-            what = rec.get("type") if isinstance(rec, dict) else None
-            raise InputError(f"{p}: stages.{name}: cannot rebuild {what!r} "
-                             f"({' '.join(str(err).split())[:300]})") from None
-    return doc, out
 
 
 __all__ = ["run_study", "load_results", "StudyRun", "Progress", "RESULTS_FORMAT", "make_record"]

@@ -19,7 +19,7 @@ from rsea_design.analysis import loop_design, sample_jobs, sampled_loop_check, w
 from rsea_design.analysis.discrete import bench_rig, discrete_check, firmware_rig
 from rsea_design.bench import default_rig
 from rsea_design.cli import main
-from rsea_design.cli.cmd_synthesize import discretization_section
+from rsea_design.cli.cmd_synthesize import discretization_options
 from rsea_design.errors import ConfigError, SynthesisError
 from rsea_design.params import load_params
 from rsea_design.study.schema import DiscretizationSection
@@ -100,13 +100,14 @@ def test_bench_rig_refuses_a_missing_acceleration_filter():
     assert bench_rig(1e-3, 0.0).derivative_filter_cutoff_rad_s == math.inf    # a_d = 0: none
 
 
-def test_synthesize_filter_flags_build_the_discretization_section():
+def test_synthesize_filter_flags_build_the_discretization_section(capsys):
     ns = argparse.Namespace(method="tustin", derivative_filter=2000.0, accel_filter=None)
-    assert discretization_section(ns) == DiscretizationSection(
+    assert DiscretizationSection(**discretization_options(ns)) == DiscretizationSection(
         method="tustin", derivative_filter_cutoff_rad_s=2000.0)
-    with pytest.raises(ConfigError, match="accel_filter_cutoff_rad_s"):
-        discretization_section(argparse.Namespace(method="matched", derivative_filter=None,
-                                                  accel_filter=-1.0))
+    # a bad value is refused by the command, naming the flag and the key (exit 2, one line)
+    assert main(["synthesize", "--uncertainty", str(W_JSON), "--accel-filter", "-1"]) == 2
+    err = capsys.readouterr().err
+    assert "--derivative-filter/--accel-filter" in err and "accel_filter_cutoff_rad_s" in err
 
 
 @pytest.mark.slow      # 14 s under load: a whole synthesize run and its 31-point check
