@@ -260,8 +260,14 @@ def gait_desired_torque(t: np.ndarray, contact: np.ndarray, peak_Nm: float = 3.0
     return tau
 
 
+#: the walking experiment's pace: the recorded walk played ``TREADMILL_SLOW_DOWN`` times slower
+#: (the papers' treadmill pace): at full speed the knee would need motor speeds beyond the
+#: cRSEA's saturation (about 200 rad/s at 1 N m)
+TREADMILL_SLOW_DOWN = 3.0
+
+
 def _walking(params: CrseaParams, rig: RigSpec, seed: int, duration_s: float = 10.0,
-             slow_down: float = 3.0, peak_Nm: float = 3.0, gait_file=None, start_s: float = 5.0) -> Log:
+             slow_down: float = TREADMILL_SLOW_DOWN, peak_Nm: float = 3.0, gait_file=None, start_s: float = 5.0) -> Log:
     tg, knee, contact = read_gait(gait_file)
     T = rig.sample_time_s
     n = int(round(duration_s / T))

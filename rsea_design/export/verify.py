@@ -39,6 +39,7 @@ from pathlib import Path
 
 import numpy as np
 
+from ..bench.experiments import TREADMILL_SLOW_DOWN
 from ..controller.design import ControllerDesign
 from ..controller.step import Trajectory, controller_init, controller_step, run_reference
 from ..errors import ExportError, InputError
@@ -141,17 +142,25 @@ def _plant(design: ControllerDesign, substeps: int):
 def closed_loop_trajectory(design: ControllerDesign, name: str, t: np.ndarray,
                            tau_d: np.ndarray, knee: np.ndarray, grf: np.ndarray,
                            contact: np.ndarray, substeps: int = 10,
-                           counts_motor: float = 2000.0, counts_knee: float = 4096.0) -> Trajectory:
+                           counts_motor: float | None = None,
+                           counts_knee: float | None = None) -> Trajectory:
     """Measurements of the Python reference step closing the loop on the actuator model.
 
     The plant is the stick-slip model of :mod:`rsea_design.models` (cRSEA for a torque
     loop, RSEA for the SMC) with the knee angle imposed, integrated ``substeps`` times per
-    sample under a zero-order hold; the encoders quantize (``counts_*`` per revolution).
+    sample under a zero-order hold; the encoders quantize (``counts_*`` per revolution; by
+    default the ``encoder_counts_per_rev`` of the parameter set the design records, on both
+    encoders, else 2000 on the motor and 4096 on the knee or spur gear).
     The recorded measurements are what the C step is then fed: its internal states stay
     where the real loop keeps them (a replay of made-up signals would let the Q loop's
     integral action run away).
     """
     ts = design.sample_time_s
+    recorded = getattr(design.params, "encoder_counts_per_rev", None)
+    if counts_motor is None:
+        counts_motor = float(recorded) if recorded else 2000.0
+    if counts_knee is None:
+        counts_knee = float(recorded) if recorded else 4096.0
     F, p = _plant(design, substeps)
     dtau, ddtau = _derivs(tau_d, ts)
     n = t.size
@@ -213,8 +222,16 @@ def _fig8_torque(stance: np.ndarray, amp_Nm: float) -> np.ndarray:
 
 
 def walking_trajectory(design: ControllerDesign, duration_s: float = 10.0,
-                       path: str | Path = WALK_FILE, amp_Nm: float | None = None) -> Trajectory:
-    """10 s of the shipped real walk (knee angle, contact), resampled to the sample time."""
+                       path: str | Path = WALK_FILE, amp_Nm: float | None = None,
+                       slow_down: float | None = None) -> Trajectory:
+    """10 s of the shipped real walk (knee angle, contact), resampled to the sample time.
+
+    ``slow_down``: the walk is played that many times slower; by default the bench walking
+    experiment's pace for a cRSEA (:data:`~rsea_design.bench.experiments.TREADMILL_SLOW_DOWN`)
+    and the recorded pace for an RSEA. At the recorded pace the cRSEA's motor cannot follow the
+    knee: the command sits at its limit (87 % of the 10 s on kong2012_crsea, measured) and the
+    Q loop's output runs to thousands of N m, which no firmware meets in use.
+    """
     path = Path(path)
     if not path.is_file():
         raise InputError(f"{path}: walking data not found (expected the shipped GaitPrint excerpt)")
@@ -222,12 +239,16 @@ def walking_trajectory(design: ControllerDesign, duration_s: float = 10.0,
     for col in ("time", "knee_flexion_rt_deg", "contact_rt"):
         if col not in raw.dtype.names:
             raise InputError(f"{path}: no column '{col}' (columns: {', '.join(raw.dtype.names)})")
+    if slow_down is None:
+        slow_down = TREADMILL_SLOW_DOWN if design.controller == "torque_loop" else 1.0
     ts = design.sample_time_s
     t = np.arange(int(round(duration_s / ts))) * ts
-    if raw["time"][-1] < t[-1]:
-        raise InputError(f"{path}: {raw['time'][-1]:.1f} s of data, expected at least {duration_s} s")
-    knee = np.deg2rad(np.interp(t, raw["time"], raw["knee_flexion_rt_deg"]))
-    idx = np.clip(np.searchsorted(raw["time"], t, side="right") - 1, 0, raw.size - 1)
+    t_src = t / float(slow_down)
+    if raw["time"][-1] < t_src[-1]:
+        raise InputError(f"{path}: {raw['time'][-1]:.1f} s of data, expected at least "
+                         f"{t_src[-1]:.1f} s")
+    knee = np.deg2rad(np.interp(t_src, raw["time"], raw["knee_flexion_rt_deg"]))
+    idx = np.clip(np.searchsorted(raw["time"], t_src, side="right") - 1, 0, raw.size - 1)
     stance = (raw["contact_rt"][idx] > 0.5).astype(float)
     if amp_Nm is None:
         amp_Nm = 1.0 if design.controller == "torque_loop" else 2.0

@@ -87,6 +87,6 @@ values:
     unit: s
     assumed: "Not printed; 4 kHz, the slowest rate at which the paper's PID (K_D = 0.251) is stable on its nominal sampled plant with a gain margin of 2 (benchmarks/search_crsea_rig.py: K_D N_S k T/(N_W I_E) = 1.06 < 1.6; every 1 and 2 kHz candidate fails); within reach of the Stellaris LM3S8962 (50 MHz Cortex-M3). The earlier assumption, 1 kHz, left that PID unstable (|z| = 1.18): default_rig('crsea_1khz')."
   encoder_counts_per_rev:
-    value: 2000
+    value: 65536
     unit: counts/rev
-    assumed: "Not printed; a 500-line quadrature encoder on the motor (Maxon MR encoder), 2000 counts/rev."
+    assumed: "Not printed; 16-bit encoders (65536 counts/rev) on the motor and the spur gear, as on the nominal bench (default_rig('crsea'), benchmarks/search_crsea_rig.py). At 4 kHz one count of the motor encoder through the inertia cancellation (c_I I_E / T^2 of a 2 pi/counts step) is 0.66 N m at 65536 counts, 21 N m at a 500-line quadrature encoder's 2000: with 2000 the command chatters between its limits (96 % of a walk clamped; measured with export --verify's closed loop)."
