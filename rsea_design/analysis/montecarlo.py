@@ -23,6 +23,7 @@ from __future__ import annotations
 
 import dataclasses
 import math
+import os
 import time
 
 import numpy as np
@@ -32,7 +33,7 @@ from ..bench import default_rig, simulate_torque_loop
 from ..errors import ConfigError, SimulationError, did_you_mean
 from ..executor import run_jobs
 from ..io import read_log
-from ..params import load_params
+from ..params import CrseaParams, load_params
 from ..resources import data_file
 from ..results import Result, timing_field
 from .discrete import bench_rig, discrete_loop
@@ -112,9 +113,13 @@ def _firmware_job(firmware, sample_time_s: float | None) -> dict:
 
 def sample_jobs(pid, q_z, n_samples: int = 200, seed: int = 0,
                 ranges: dict[str, tuple[float, float]] | None = None, sine_s: float = 2.0,
-                walking_s: float = 4.0, params_name: str = "kong2012_crsea",
+                walking_s: float = 4.0, params: CrseaParams | str = "kong2012_crsea",
                 sample_time_s: float | None = None, firmware=None) -> list[dict]:
     """The Monte Carlo jobs: one picklable dict per sample, parameters drawn from ``seed``.
+
+    ``params``: the cRSEA parameter set (a :class:`~rsea_design.params.CrseaParams`, or a
+    shipped name or a YAML path, loaded here once); each job carries its content, so a worker
+    never reads the file again.
 
     ``firmware`` (a :class:`~rsea_design.synthesis.qfilter.DiscreteController`): the design's
     sample time, filters and inertia-cancellation gain, run on the bench instead of the bench
@@ -136,19 +141,25 @@ def sample_jobs(pid, q_z, n_samples: int = 200, seed: int = 0,
     kp, ki, kd = (pid.KP, pid.KI, pid.KD) if hasattr(pid, "KP") else (float(g) for g in pid)
     qj = None if q_z is None else ([float(c) for c in q_z[0]], [float(c) for c in q_z[1]])
     fw = _firmware_job(firmware, sample_time_s)
+    pset = load_params(params) if isinstance(params, (str, os.PathLike)) else params
+    if not isinstance(pset, CrseaParams):
+        raise ConfigError(f"Monte Carlo: the parameter set {getattr(pset, 'name', pset)!r} is "
+                          f"not a compact RSEA's (model: crsea); the torque loop of [TMECH12] "
+                          "runs on a cRSEA")
+    p_data = pset.to_dict()
     rng = np.random.default_rng(seed)
     jobs = []
     for i in range(n_samples):
         draw = {k: float(rng.uniform(lo, hi)) for k, (lo, hi) in rg.items()}
         jobs.append({"index": i, "seed": int(seed) * 100003 + i, "pid": [kp, ki, kd], "q_z": qj,
-                     "params": params_name, "sine_s": float(sine_s), "walking_s": float(walking_s),
+                     "params": p_data, "sine_s": float(sine_s), "walking_s": float(walking_s),
                      **fw, **draw})
     return jobs
 
 
 def run_sample(job: dict, divergence_Nm: float = 5.0) -> dict:
     """Run one Monte Carlo sample (a top-level function: picklable for the executors)."""
-    p = load_params(job["params"])
+    p = CrseaParams.from_dict(job["params"])
     base = default_rig("crsea")
     ts = job.get("sample_time_s")
     # the design's firmware (filters, c_I) on the bench, else the bench firmware's
@@ -190,7 +201,7 @@ def run_sample(job: dict, divergence_Nm: float = 5.0) -> dict:
 def monte_carlo(pid, q_z, n_samples: int = 200, seed: int = 0,
                 ranges: dict[str, tuple[float, float]] | None = None, executor: str = "local",
                 max_workers: int = 1, address: str | None = None, sine_s: float = 2.0,
-                walking_s: float = 4.0, params_name: str = "kong2012_crsea",
+                walking_s: float = 4.0, params: CrseaParams | str = "kong2012_crsea",
                 sample_time_s: float | None = None, firmware=None) -> RobustnessReport:
     """Monte Carlo of PID + discrete Q on the bench (see the module docstring).
 
@@ -206,8 +217,9 @@ def monte_carlo(pid, q_z, n_samples: int = 200, seed: int = 0,
         ``friction_scale``).
     executor, max_workers, address
         Passed to :func:`rsea_design.study.executor.run_jobs` (``"local"`` or ``"dask"``).
-    params_name : str
-        The cRSEA parameter set (a shipped name or a YAML path) of the bench's actuator.
+    params : CrseaParams or str
+        The cRSEA parameter set of the bench's actuator (the object, or a shipped name or a
+        YAML path, loaded once); the workers get its content, not its file.
     sample_time_s : float, optional
         The controller's sample time (the one Q was discretized at); default the bench
         rig's (``default_rig("crsea")``).
@@ -216,7 +228,7 @@ def monte_carlo(pid, q_z, n_samples: int = 200, seed: int = 0,
         and acceleration filters and inertia-cancellation gain c_I run on the bench (the
         drawn ``ie_scale`` multiplies c_I); default the bench firmware's.
     """
-    jobs = sample_jobs(pid, q_z, n_samples, seed, ranges, sine_s, walking_s, params_name,
+    jobs = sample_jobs(pid, q_z, n_samples, seed, ranges, sine_s, walking_s, params,
                        sample_time_s, firmware)
     t0 = time.perf_counter()
     with progress.task("Monte Carlo", total=len(jobs), unit="sample") as bar:

@@ -268,7 +268,7 @@ def run_analysis(ctx: StageContext) -> Result:
         ctl.pid, (list(ctl.discrete.q_num), list(ctl.discrete.q_den)), n_samples=mc.samples,
         seed=mc.seed, ranges=ranges, executor=ex["executor"], max_workers=ex["max_workers"],
         address=ex.get("address"), sine_s=mc.sine_s, walking_s=mc.walking_s,
-        params_name=params_path(ctx.cfg), firmware=ctl.discrete)
+        params=ctx.need("actuator"), firmware=ctl.discrete)
     if rep.n_stable < rep.n_samples:
         warnings.warn(f"Monte Carlo: {rep.n_stable}/{rep.n_samples} samples stable "
                       f"({100 * rep.fraction_stable:.1f} %, below 100 %) over mu in "

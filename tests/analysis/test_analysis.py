@@ -13,7 +13,7 @@ from rsea_design.analysis import (DEFAULT_RANGES, RobustnessReport, discrete_che
                                   monte_carlo, run_sample, sample_jobs)
 from rsea_design.bench import default_rig
 from rsea_design.errors import ConfigError
-from rsea_design.params import load_params
+from rsea_design.params import CrseaParams, load_params
 from rsea_design.synthesis.discretize import c2d
 
 ROOT = Path(__file__).resolve().parents[2]
@@ -126,3 +126,18 @@ def test_monte_carlo_dask_equals_local():
     b = monte_carlo(PID, QZ, n_samples=4, seed=5, sine_s=1.0, walking_s=1.0, executor="dask",
                     max_workers=2)
     assert a.samples == b.samples
+
+
+def test_jobs_carry_the_parameter_set_not_its_file(tmp_path):
+    # issue 14: a parameter set is loaded once; the workers rebuild it from the job's content,
+    # so a set that exists only in memory (no file, a name no loader knows) runs, and gives
+    # the same samples as the shipped set it copies
+    p = load_params("kong2012_crsea")
+    lab = dataclasses.replace(p, name="lab_crsea_in_memory")
+    job = sample_jobs(PID, QZ, 1, params=lab)[0]
+    assert CrseaParams.from_dict(job["params"]) == lab
+    a = monte_carlo(PID, QZ, n_samples=2, seed=2, sine_s=0.5, walking_s=0.5, params=lab)
+    b = monte_carlo(PID, QZ, n_samples=2, seed=2, sine_s=0.5, walking_s=0.5)
+    assert a.to_dict()["samples"] == b.to_dict()["samples"]
+    with pytest.raises(ConfigError, match="not a compact RSEA"):
+        sample_jobs(PID, QZ, 1, params=load_params("bae2011_rsea"))
