@@ -31,7 +31,7 @@ import math
 import numpy as np
 
 from ..bench.rig import default_rig
-from ..bench.sim import accel_filter_coefficients
+from ..bench.sim import firmware_design
 from ..controller.design import ControllerDesign
 from ..controller.linear import torque_loop_linear
 from ..errors import ConfigError
@@ -39,7 +39,7 @@ from ..models.worm import worm_amplification
 from ..results import Result
 
 
-def loop_design(params, rig, pid, ie_scale: float = 1.0):
+def loop_design(params, rig, pid, ie_scale: float = 1.0) -> ControllerDesign:
     """The bench firmware's torque controller as a :class:`~rsea_design.controller.ControllerDesign`.
 
     PID with backward-Euler integrator and the rig's first-order derivative filter,
@@ -47,19 +47,10 @@ def loop_design(params, rig, pid, ie_scale: float = 1.0):
     Q sections (:func:`discrete_loop` passes Q(z) itself).
     """
     kp, ki, kd = (pid.KP, pid.KI, pid.KD) if hasattr(pid, "KP") else (float(g) for g in pid)
-    T = rig.sample_time_s
-    ad = math.exp(-rig.derivative_filter_cutoff_rad_s * T)
-    b_a, a_a = accel_filter_coefficients(rig)
-    return ControllerDesign(
-        controller="torque_loop", toolkit_version="", study_name="", config_hash="",
-        actuator=params.name, sample_time_s=T, n_spur=params.n_spur, n_worm=params.n_worm,
-        spring_k_Nm_per_rad=params.spring_k_Nm_per_rad,
-        extended_inertia_kg_m2=params.extended_inertia_kg_m2, friction_a1_Nm=0.0,
-        friction_a2_Nm=0.0, friction_a3_Nm_s_per_rad=0.0, torque_limit_Nm=math.inf,
-        has_torque_loop=True, pid_kp=float(kp), pid_ki_per_s=float(ki), pid_kd_s=float(kd),
-        pid_i_b0=float(ki) * T, pid_i_b1=0.0, pid_d_a=ad, pid_d_b=float(kd) * (1 - ad) / T,
-        inertia_compensation=float(ie_scale),
-        accel_sos=(float(b_a[0]), float(b_a[1]), float(b_a[2]), float(a_a[1]), float(a_a[2])))
+    # the bench's own firmware design (the one the bench simulates), without the output clamp:
+    # the linear loop has no saturation
+    return dataclasses.replace(firmware_design(params, rig, (kp, ki, kd), None, ie_scale),
+                               torque_limit_Nm=math.inf)
 
 
 def discrete_loop(params, rig, pid, q_z=None, mu: float | None = None, ie_scale: float = 1.0,
