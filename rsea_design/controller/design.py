@@ -80,6 +80,9 @@ class ControllerDesign(Result):
     friction_a2_Nm: float
     friction_a3_Nm_s_per_rad: float
     torque_limit_Nm: float
+    #: [N m] bound R of the torque loop's reference, |r| <= R (anti-windup of the Q loop,
+    #: :mod:`.torque_law`): the parameter set's ``output_torque_range_Nm``; inf: no clamp
+    output_torque_range_Nm: float = math.inf
     # torque loop [TMECH12]: PID (continuous gains and discrete form) and Q(z)
     has_torque_loop: bool = False
     pid_kp: float = 0.0

@@ -3,7 +3,7 @@
 :func:`law_function` is the firmware's controller step: controller state and one sample of
 measurements in, next state and motor torque command out::
 
-    F(x[9 + 2 n], m[3], p[15 + 5 n]) -> (x_next, u, tau_o, r)      (n: sections of Q(z))
+    F(x[9 + 2 n], m[3], p[16 + 5 n]) -> (x_next, u, tau_o, r)      (n: sections of Q(z))
 
 It is the only definition of the law. The bench's compiled simulation
 (:func:`rsea_design.bench.sim.simulate_torque_loop`) calls it inside its ``mapaccum`` between
@@ -12,10 +12,10 @@ the exported controller; the export's Python reference
 (:func:`rsea_design.controller.step.torque_loop_step`) evaluates it sample by sample; the
 firmware C is CasADi's code generation of its two pieces (:mod:`rsea_design.export.lawgen`):
 
-- :func:`pid_function` ``rsea_torque_law(x[8], m[3], q[1], p[10], a[5]) -> (x_next[8], u,
+- :func:`pid_function` ``rsea_torque_law(x[8], m[3], q[1], p[11], a[5]) -> (x_next[8], u,
   tau_o, r)``: everything but Q, in ``rsea_real_t`` (the export precision);
-- :func:`q_function` ``rsea_torque_q(xq[1 + 2 n], v[2], c[5 n]) -> xq_next``: the Q cascade,
-  generated with ``casadi_real`` = ``double`` in every build (``rsea_acc_t``): with Q(1) = 1
+- :func:`q_function` ``rsea_torque_q(xq[1 + 2 n], v[2], c[5 n], rr[1]) -> xq_next``: the Q
+  cascade, generated with ``casadi_real`` = ``double`` in every build (``rsea_acc_t``): with Q(1) = 1
   the loop's mode 1/(1 - z^-1 Q) sits at z = 1 and integrates rounding, which in float grows
   to ~1e-3 of the command's range in 10 s.
 
@@ -28,7 +28,8 @@ What one sample does (the firmware's semantics; ``T`` the sample time)::
     tau_O = N_S k delta                 delta = theta_M/N_W - theta_S, the spring deflection
                                         from the two encoders (the firmware forms it in integer
                                         counts, so that a float controller keeps its precision)
-    r     = tau_D - q                   eq. 15, q = Q(z) (tau_O - r) of the previous sample
+    r     = clamp(tau_D - q, -R, R)     eq. 15, q = Q(z) (tau_O - r) of the previous sample;
+                                        R the output torque range (anti-windup, below)
     e     = r - tau_O
     (first sample: e[k-1] := e, theta_M[k-1] := theta_M[k-2] := theta_M: no start-up kick)
     i'    = i + b_I0 e + b_I1 e[k-1]                      integrator (N m)
@@ -37,7 +38,16 @@ What one sample does (the firmware's semantics; ``T`` the sample time)::
     u_lin = r/(N_S N_W) + K_P e + d + c_I I_E a           eq. 11
     i     = i' unless (u_lin + i' > limit and e > 0) or (u_lin + i' < -limit and e < 0)
     u     = clamp(u_lin + i, -limit, limit)               (conditional integration)
-    q     = Q(z) ((tau_O - tau_D) + q)                    = Q (tau_O - r), used at the next sample
+    q     = Q(z) ((tau_O - tau_D) + q)  if |tau_D - q| <= R     = Q (tau_O - r), used at the
+            Q(z) (tau_O - r)            otherwise (r = +-R)       next sample
+
+The clamp is the Q loop's anti-windup: with Q(1) = 1 the loop 1/(1 - z^-1 Q) has its mode at
+z = 1 (integral action), so while the motor sits at its limit q integrated without bound (the
+full-speed walk on kong2012_crsea: r reached -5900 N m in 10 s, and the command stayed pinned
+long after the saturation ended); feeding Q with the clamped r opens the loop once |r| = R, and
+q stays bounded because Q itself is stable. Inside the range the operations are those of the
+unclamped law (the selects return their operand unchanged), so nothing changes where |r| < R;
+R = inf (the field's default: the bench's firmware) is no clamp.
 
 F(z) is one Direct Form II transposed biquad, Q(z) a cascade of them
 (``y = b0 x + s1; s1 = b1 x - a1 y + s2; s2 = b2 x - a2 y``). No Q loop (the bench's PID
@@ -66,7 +76,7 @@ MEASUREMENT_NAMES = ("motor_angle_rad", "spring_deflection_rad", "desired_torque
 #: the law's scalar parameters, in order; the acceleration biquad (5) and the Q sections
 #: (5 per section, section by section) follow in :func:`law_function`'s ``p``
 PARAM_NAMES = ("tau_o_gain_Nm_per_rad", "feedforward_gain", "kp", "i_b0", "i_b1", "d_a", "d_b",
-               "inertia_comp_kg_m2", "inv_ts2_per_s2", "torque_limit_Nm")
+               "inertia_comp_kg_m2", "inv_ts2_per_s2", "torque_limit_Nm", "output_torque_range_Nm")
 #: the outputs after the next state
 OUTPUT_NAMES = ("u", "tau_o", "r")
 #: a section that makes Q(z) = 0 (no Q loop: q stays 0, r = tau_D exactly)
@@ -92,6 +102,11 @@ def _select(c, a, b):
     return ca.if_else(c, a, b)
 
 
+def _clamp(x, bound):
+    """``x`` limited to ``[-bound, bound]``, two selects (``x`` itself when inside)."""
+    return _select(x > bound, bound, _select(x < -bound, -bound, x))
+
+
 def _biquad(c, s1, s2, x):
     """One DF2T biquad ``c = (b0, b1, b2, a1, a2)``: output and next states."""
     y = c[0] * x + s1
@@ -100,11 +115,11 @@ def _biquad(c, s1, s2, x):
 
 @functools.lru_cache(maxsize=None)
 def pid_function() -> ca.Function:
-    """Everything but Q: ``(x[8], m[3], q[1], p[10], a[5]) -> (x_next[8], u, tau_o, r)``.
+    """Everything but Q: ``(x[8], m[3], q[1], p[11], a[5]) -> (x_next[8], u, tau_o, r)``.
 
     >>> f = pid_function()
     >>> f.name(), [f.size1_in(i) for i in range(5)]
-    ('rsea_torque_law', [8, 3, 1, 10, 5])
+    ('rsea_torque_law', [8, 3, 1, 11, 5])
     """
     x = ca.SX.sym("x", len(PID_STATE_NAMES))
     m = ca.SX.sym("m", len(MEASUREMENT_NAMES))
@@ -113,9 +128,9 @@ def pid_function() -> ca.Function:
     a = ca.SX.sym("a", 5)
     started, integ, deriv, err_prev, th_m1, th_m2, f1, f2 = (x[i] for i in range(8))
     th, defl, tau_d = m[0], m[1], m[2]
-    tau_o_gain, ff, kp, i_b0, i_b1, d_a, d_b, comp, inv_ts2, lim = (p[i] for i in range(10))
+    tau_o_gain, ff, kp, i_b0, i_b1, d_a, d_b, comp, inv_ts2, lim, r_max = (p[i] for i in range(11))
     tau_o = tau_o_gain * defl
-    r = tau_d - q[0]
+    r = _clamp(tau_d - q[0], r_max)
     e = r - tau_o
     first = started < 0.5
     err_prev = _select(first, e, err_prev)
@@ -137,26 +152,31 @@ def pid_function() -> ca.Function:
 
 @functools.lru_cache(maxsize=None)
 def q_function(n_sections: int) -> ca.Function:
-    """The Q cascade: ``(xq[1 + 2 n], v[2] = (tau_o, tau_d), c[5 n]) -> xq_next``.
+    """The Q cascade: ``(xq[1 + 2 n], v[2] = (tau_o, tau_d), c[5 n], rr[1]) -> xq_next``.
 
-    ``xq = (q_out, s1, s2 of section 0, ...)``; the input of Q is
-    ``(tau_o - tau_d) + q_out`` (= tau_O - r), its output the next ``q_out``.
+    ``xq = (q_out, s1, s2 of section 0, ...)``; the input of Q is tau_O - r with r the
+    clamped reference of :func:`pid_function` (``rr`` its bound R): ``(tau_o - tau_d) +
+    q_out`` while ``-R <= tau_d - q_out <= R``, else ``tau_o - R`` or ``tau_o + R``. Its
+    output is the next ``q_out``.
 
     >>> f = q_function(1)
-    >>> f.name(), [f.size1_in(i) for i in range(3)]
-    ('rsea_torque_q', [3, 2, 5])
+    >>> f.name(), [f.size1_in(i) for i in range(4)]
+    ('rsea_torque_q', [3, 2, 5, 1])
     """
     n = _sections(n_sections)
     xq = ca.SX.sym("xq", 1 + 2 * n)
     v = ca.SX.sym("v", 2)
     c = ca.SX.sym("c", 5 * n)
-    y = (v[0] - v[1]) + xq[0]
+    rr = ca.SX.sym("rr", 1)
+    r_raw = v[1] - xq[0]
+    y = _select(r_raw > rr[0], v[0] - rr[0],
+                _select(r_raw < -rr[0], v[0] + rr[0], (v[0] - v[1]) + xq[0]))
     nxt = []
     for i in range(n):
         y, s1, s2 = _biquad(c[5 * i:5 * i + 5], xq[1 + 2 * i], xq[2 + 2 * i], y)
         nxt += [s1, s2]
-    return ca.Function("rsea_torque_q", [xq, v, c], [ca.vertcat(y, *nxt)], ["xq", "v", "c"],
-                       ["xq_next"])
+    return ca.Function("rsea_torque_q", [xq, v, c, rr], [ca.vertcat(y, *nxt)],
+                       ["xq", "v", "c", "rr"], ["xq_next"])
 
 
 def _sections(n_sections) -> int:
@@ -175,7 +195,7 @@ def law_function(n_sections: int) -> ca.Function:
 
     >>> f = law_function(1)
     >>> f.name(), f.size1_in(0), f.size1_in(1), f.size1_in(2)
-    ('rsea_torque_loop', 11, 3, 20)
+    ('rsea_torque_loop', 11, 3, 21)
     """
     n = _sections(n_sections)
     n_pid, n_p = len(PID_STATE_NAMES), len(PARAM_NAMES)
@@ -184,7 +204,7 @@ def law_function(n_sections: int) -> ca.Function:
     p = ca.SX.sym("p", n_p + 5 + 5 * n)
     xq = x[n_pid:]
     x_pid, u, tau_o, r = pid_function()(x[:n_pid], m, xq[0], p[:n_p], p[n_p:n_p + 5])
-    xq_next = q_function(n)(xq, ca.vertcat(tau_o, m[2]), p[n_p + 5:])
+    xq_next = q_function(n)(xq, ca.vertcat(tau_o, m[2]), p[n_p + 5:], p[n_p - 1])
     return ca.Function("rsea_torque_loop", [x, m, p], [ca.vertcat(x_pid, xq_next), u, tau_o, r],
                        ["x", "m", "p"], ["x_next", *OUTPUT_NAMES])
 
@@ -196,7 +216,7 @@ def scalar_parameters(d) -> dict[str, float]:
     values = (d.n_spur * d.spring_k_Nm_per_rad, 1.0 / (d.n_spur * d.n_worm), d.pid_kp,
               d.pid_i_b0, d.pid_i_b1, d.pid_d_a, d.pid_d_b,
               d.inertia_compensation * d.extended_inertia_kg_m2, 1.0 / (ts * ts),
-              d.torque_limit_Nm)
+              d.torque_limit_Nm, d.output_torque_range_Nm)
     return dict(zip(PARAM_NAMES, (float(v) for v in values)))
 
 

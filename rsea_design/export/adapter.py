@@ -211,7 +211,7 @@ def _actuator_fields(p) -> dict[str, Any]:
                     extended_inertia_kg_m2=p.extended_inertia_kg_m2, friction_a1_Nm=0.0,
                     friction_a2_Nm=0.0, friction_a3_Nm_s_per_rad=0.0,
                     torque_limit_Nm=p.motor_stall_torque_Nm, sample_time_s=p.sample_time_s,
-                    params=p)
+                    output_torque_range_Nm=p.output_torque_range_Nm, params=p)
     return dict(actuator=p.name, n_spur=1.0, n_worm=1.0, spring_k_Nm_per_rad=p.spring_k_Nm_per_rad,
                 extended_inertia_kg_m2=p.inertia_kg_m2, friction_a1_Nm=p.friction_a1_Nm,
                 friction_a2_Nm=p.friction_a2_Nm, friction_a3_Nm_s_per_rad=p.friction_a3_Nm_s_per_rad,

@@ -46,7 +46,8 @@ TORQUE_PARAM_MACROS = {
     "tau_o_gain_Nm_per_rad": "RSEA_TAU_O_GAIN", "feedforward_gain": "RSEA_PID_FF",
     "kp": "RSEA_PID_KP", "i_b0": "RSEA_PID_I_B0", "i_b1": "RSEA_PID_I_B1", "d_a": "RSEA_PID_D_A",
     "d_b": "RSEA_PID_D_B", "inertia_comp_kg_m2": "RSEA_INERTIA_COMP",
-    "inv_ts2_per_s2": "RSEA_INV_TS2", "torque_limit_Nm": "RSEA_TORQUE_LIMIT_NM"}
+    "inv_ts2_per_s2": "RSEA_INV_TS2", "torque_limit_Nm": "RSEA_TORQUE_LIMIT_NM",
+    "output_torque_range_Nm": "RSEA_OUTPUT_TORQUE_RANGE_NM"}
 if tuple(TORQUE_PARAM_MACROS) != torque_law.PARAM_NAMES:   # pragma: no cover - a coding error
     raise ImportError("export.render.TORQUE_PARAM_MACROS does not follow torque_law.PARAM_NAMES")
 
