@@ -140,6 +140,8 @@ class ControllerDesign(Result):
             if isinstance(v, (int, float)):
                 if f.name in ("margin_db", "margin_required_db"):
                     continue
+                if f.name == "output_torque_range_Nm" and self.controller != "torque_loop":
+                    continue        # the torque loop's clamp: an SMC design keeps the default
                 out[f.name] = float(v)
             elif f.name == "q_sos":  # noqa: SIM114
                 for i, sec in enumerate(v):
