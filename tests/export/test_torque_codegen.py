@@ -81,7 +81,7 @@ def test_law_pieces_compose_to_the_law():
     p = np.abs(rng.standard_normal(len(torque_law.PARAM_NAMES) + 5 + 5 * n))
     n_pid, n_p = len(torque_law.PID_STATE_NAMES), len(torque_law.PARAM_NAMES)
     xp, u, tau_o, r = f(x[:n_pid], m, x[n_pid], p[:n_p], p[n_p:n_p + 5])
-    xq = g(x[n_pid:], [float(tau_o), m[2]], p[n_p + 5:])
+    xq = g(x[n_pid:], [float(tau_o), m[2]], p[n_p + 5:], p[n_p - 1:n_p])
     xh, uh, tau_oh, rh = h(x, m, p)
     assert np.array_equal(np.vstack([xp.full(), xq.full()]).ravel(), xh.full().ravel())
     assert float(u) == float(uh) and float(tau_o) == float(tau_oh) and float(r) == float(rh)
