@@ -43,9 +43,10 @@ What one sample does (the firmware's semantics; ``T`` the sample time)::
 
 The clamp is the Q loop's anti-windup: with Q(1) = 1 the loop 1/(1 - z^-1 Q) has its mode at
 z = 1 (integral action), so while the motor sits at its limit q integrated without bound (the
-full-speed walk on kong2012_crsea: r reached -5900 N m in 10 s, and the command stayed pinned
-long after the saturation ended); feeding Q with the clamped r opens the loop once |r| = R, and
-q stays bounded because Q itself is stable. Inside the range the operations are those of the
+recorded walk at full speed on kong2012_crsea's design: r reached thousands of N m, and with the
+knee then held the command stayed at its limit; tests/export/test_q_antiwindup.py); feeding Q
+with the clamped r opens the loop once |r| = R, and q stays bounded because Q itself is stable
+(|q| <= ||Q||_1 max |tau_O - r|). Inside the range the operations are those of the
 unclamped law (the selects return their operand unchanged), so nothing changes where |r| < R;
 R = inf (the field's default: the bench's firmware) is no clamp.
 
