@@ -139,6 +139,7 @@ def firmware_design(params, rig: RigSpec, pid, q=None, ie_scale: float = 1.0) ->
         pid_i_b1=0.0, pid_d_a=ad, pid_d_b=kd * (1 - ad) / T,
         pid_method=f"backward Euler, derivative filter {rig.derivative_filter_cutoff_rad_s:g} rad/s",
         inertia_compensation=float(ie_scale),
+        output_torque_range_Nm=float(params.output_torque_range_Nm),
         accel_sos=(float(b[0]), float(b[1]), float(b[2]), float(a[1]), float(a[2])),
         q_num=() if qn is None else tuple(qn[0].tolist()),
         q_den=() if qn is None else tuple(qn[1].tolist()),
