@@ -62,6 +62,20 @@ def loop_design(params, rig, pid, ie_scale: float = 1.0):
         accel_sos=(float(b_a[0]), float(b_a[1]), float(b_a[2]), float(a_a[1]), float(a_a[2])))
 
 
+def worm_plant_inertia(params, mu: float) -> tuple[float, float]:
+    """(A, J) of the plant at worm friction ``mu``: the amplification A(phi, mu) of [TMECH12]
+    eq. 3 and the motor-side inertia ``J = I_ww / (N_W A) + I_M`` (the sampled-loop check's and
+    the export's, :func:`rsea_design.export.check_design`, one formula).
+
+    >>> from rsea_design.params import load_params
+    >>> a, j = worm_plant_inertia(load_params("kong2012_crsea"), 0.0)
+    >>> round(a, 9), round(j * 1e4, 4)
+    (10.0, 4.255)
+    """
+    a = float(worm_amplification(params.worm_angle_rad, float(mu), params.worm_radius_ratio))
+    return a, params.worm_wheel_inertia_kg_m2 / (params.n_worm * a) + params.motor_inertia_kg_m2
+
+
 def discrete_loop(params, rig, pid, q_z=None, mu: float | None = None, ie_scale: float = 1.0,
                   motor_friction_a3_Nm_s_per_rad: float | None = None):
     """Linear discrete closed loop tau_D -> tau_O (python-control StateSpace, dt = T).
@@ -87,8 +101,7 @@ def discrete_loop(params, rig, pid, q_z=None, mu: float | None = None, ie_scale:
     mu_v = rig.worm_mu_true if mu is None else float(mu)
     if not (np.isfinite(mu_v) and mu_v >= 0):
         raise ConfigError(f"mu: found {mu_v}, expected >= 0")
-    a = float(worm_amplification(params.worm_angle_rad, mu_v, params.worm_radius_ratio))
-    J = params.worm_wheel_inertia_kg_m2 / (params.n_worm * a) + params.motor_inertia_kg_m2
+    a, J = worm_plant_inertia(params, mu_v)
     a3 = rig.motor_friction_a3_Nm_s_per_rad if motor_friction_a3_Nm_s_per_rad is None \
         else motor_friction_a3_Nm_s_per_rad
     qz = None if q_z is None else tuple(np.atleast_1d(np.asarray(v, dtype=float)) for v in q_z)
@@ -116,6 +129,12 @@ class DiscreteCheck(Result):
     #: the firmware's filters the loop was checked with (the rig's; NaN: a result from before)
     derivative_filter_cutoff_rad_s: float = math.nan
     accel_filter_cutoff_rad_s: float = math.nan
+    #: the plant's non-idealities the loop was checked with (the rig's: first-order current-loop
+    #: lag, whole samples of transport delay, motor viscous friction a3); NaN lag: a result from
+    #: before they were recorded (the export then checks the idealized plant, with a note)
+    current_lag_s: float = math.nan
+    delay_samples: int = 0
+    motor_viscous_Nm_s_per_rad: float = math.nan
 
 
 def discrete_check(params, rig, pid, q_z=None, mu_range: tuple[float, float] = (0.15, 0.35),
@@ -157,7 +176,10 @@ def discrete_check(params, rig, pid, q_z=None, mu_range: tuple[float, float] = (
                          stable_mu_max=float(st.max()) if len(st) else math.nan,
                          ie_scale=float(ie_scale),
                          derivative_filter_cutoff_rad_s=float(rig.derivative_filter_cutoff_rad_s),
-                         accel_filter_cutoff_rad_s=float(rig.accel_filter_cutoff_rad_s))
+                         accel_filter_cutoff_rad_s=float(rig.accel_filter_cutoff_rad_s),
+                         current_lag_s=float(rig.current_lag_s),
+                         delay_samples=int(rig.delay_samples),
+                         motor_viscous_Nm_s_per_rad=float(rig.motor_friction_a3_Nm_s_per_rad))
 
 
 def bench_rig(sample_time_s: float, derivative_filter_cutoff_rad_s: float | None = None,

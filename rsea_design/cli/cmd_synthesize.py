@@ -251,11 +251,13 @@ def run(args) -> int:
     _print_warnings(ctl.diagnostics, caught)
     if args.out:
         # the TorqueController and the plant its sampled loop was checked on (export checks it)
-        atomic_write(args.out, json.dumps({**ctl.to_dict(), "plant": plant.to_dict()}, indent=2,
+        atomic_write(args.out, json.dumps({**ctl.to_dict(), "plant": plant.to_dict(),
+                                           "discrete_check": chk.to_dict()}, indent=2,
                                           allow_nan=False) + "\n")
     if args.json:
         out = ctl.cli_dict()
         out["plant"] = plant.to_dict()
+        out["discrete_check"] = chk.to_dict()       # the loop export checks again
         out["discrete_closed_loop"] = {
             "rig": "default_rig('crsea') running the design's firmware (--ts, its filters)",
             "nominal_mu": chk.nominal_mu,

@@ -108,6 +108,14 @@ class ControllerDesign(Result):
     #: worm friction coefficients at which the torque loop must also be stable (the study's
     #: plant range; empty: the plant's mu only)
     plant_mu_range: tuple[float, ...] = ()
+    #: the plant's non-idealities the study's sampled-loop check used (its DiscreteCheck):
+    #: first-order current-loop lag, whole samples of transport delay, motor viscous friction;
+    #: the export's check evaluates that very loop. ``plant_nonidealities_source`` empty: not
+    #: recorded (an older result, a hand-made design): the idealized plant (none of them)
+    plant_current_lag_s: float = 0.0
+    plant_delay_samples: int = 0
+    plant_motor_viscous_Nm_s_per_rad: float = 0.0
+    plant_nonidealities_source: str = ""
     # gait-phase sliding mode [JMD11]
     has_smc: bool = False
     phi_swing_rad_s: float = 0.0

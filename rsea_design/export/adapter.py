@@ -33,6 +33,7 @@ from pathlib import Path
 from typing import Any, Mapping
 
 from .. import __version__
+from ..analysis.discrete import DiscreteCheck
 from ..analysis.plant import WormPlant
 from ..controller.design import ControllerDesign
 from ..errors import ExportError, InputError
@@ -187,7 +188,7 @@ def _form(doc: dict, name: str):
     if "firmware" in doc and "Q" in doc:
         return _Torque.from_cli(doc, name), None, plant, None
     if "q_num" in doc and "discrete" in doc:
-        ctl = {k: v for k, v in doc.items() if k != "plant"}
+        ctl = {k: v for k, v in doc.items() if k not in ("plant", "discrete_check")}
         return _Torque.from_result(_decode(TorqueController, ctl, name)), None, plant, None
     if "phi_swing" in doc and "phi_stance" in doc:
         return None, _decode(SmcDesign, doc, name), None, None
@@ -195,6 +196,43 @@ def _form(doc: dict, name: str):
                      "'format'), the JSON of rsea-design synthesize --json (keys Q, firmware, ...) "
                      "or --out (a TorqueController), or of rsea-design smc --json (an SmcDesign); "
                      f"found top-level keys: {', '.join(sorted(map(str, doc)))[:300]}")
+
+
+def _discrete_check(doc: dict, name: str) -> DiscreteCheck | None:
+    """The sampled-loop check the stage ran (a study's ``discrete_check`` record, or the
+    ``discrete_check`` key synthesize writes), or None."""
+    if "stages" in doc:
+        return _record(doc, "discrete_check", (DiscreteCheck,), name)
+    if isinstance(doc.get("discrete_check"), Mapping):
+        return _decode(DiscreteCheck, doc["discrete_check"], f"{name}: discrete_check")
+    return None
+
+
+def _check_plant_fields(chk: DiscreteCheck | None, fields: Mapping, name: str) -> dict[str, Any]:
+    """The plant non-idealities and the mu grid of the stage's sampled-loop check, when it
+    recorded them and checked this very firmware (sample time, nominal mu, c_I)."""
+    if chk is None or not math.isfinite(chk.current_lag_s):
+        return {}
+    where = f"{name}: discrete_check"
+    for key, found, expected in (("ts_s", chk.ts_s, fields["sample_time_s"]),
+                                 ("nominal_mu", chk.nominal_mu, fields["plant_worm_mu"]),
+                                 ("ie_scale", chk.ie_scale, fields["inertia_compensation"])):
+        if abs(found - expected) > 1e-12 * max(1.0, abs(expected)):
+            raise InputError(f"{where}.{key}: found {found:g}, but the design has {expected:g}; "
+                             "expected the check of this design's firmware and plant (re-run "
+                             "the study or synthesize)")
+    for key in ("current_lag_s", "motor_viscous_Nm_s_per_rad", "delay_samples"):
+        v = getattr(chk, key)
+        if not (math.isfinite(v) and v >= 0) or (key == "delay_samples" and v != int(v)):
+            raise InputError(f"{where}.{key}: found {v}, expected a finite number >= 0"
+                             f"{' (whole samples)' if key == 'delay_samples' else ''}")
+    return dict(plant_current_lag_s=float(chk.current_lag_s),
+                plant_delay_samples=int(chk.delay_samples),
+                plant_motor_viscous_Nm_s_per_rad=float(chk.motor_viscous_Nm_s_per_rad),
+                plant_nonidealities_source="the sampled-loop check's bench (discrete_check)",
+                plant_mu_range=tuple(dict.fromkeys(
+                    check_number("plant_worm_mu", m, f"{where}.mu_grid[{i}]")
+                    for i, m in enumerate(chk.mu_grid))))
 
 
 def _provenance(doc: Mapping) -> dict[str, str]:
@@ -386,6 +424,7 @@ def load_design(source: str | Path | Mapping, *, params: Any = None,
         else:
             fields.update(plant_worm_mu=p.worm_friction_mu,
                           plant_worm_mu_source=f"parameter set '{p.name}' (worm_friction_mu)")
+        fields.update(_check_plant_fields(_discrete_check(doc, name), fields, name))
     else:
         fields.update(_smc_fields(smc, where))
     if torque_limit_Nm is not None:

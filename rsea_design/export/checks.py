@@ -39,7 +39,7 @@ from ..controller import smc_law
 from ..controller.design import ControllerDesign
 from ..controller.linear import max_pole_modulus, torque_loop_linear
 from ..errors import ExportError
-from ..models.worm import worm_amplification
+from ..analysis.discrete import worm_plant_inertia
 from ..results import Result
 from .bounds import check_bounds
 
@@ -70,6 +70,11 @@ class DesignCheck(Result):
     notes: tuple[str, ...] = ()
 
 
+def plant_recorded(design: ControllerDesign) -> bool:
+    """Whether the design carries the plant non-idealities of the study's sampled-loop check."""
+    return bool(design.plant_nonidealities_source)
+
+
 def discrete_closed_loop(design: ControllerDesign, amplification: float | None = None,
                          effective_inertia_kg_m2: float | None = None) -> control.StateSpace:
     """The linearized sampled closed loop tau_D -> tau_O of the exported torque loop.
@@ -79,16 +84,25 @@ def discrete_closed_loop(design: ControllerDesign, amplification: float | None =
     (integrator, derivative), the feed-forward r / (N_S N_W), the inertia term
     c_I I_E (1 - z^-1)^2 / T^2 theta_M, and the Q loop ``r = tau_D - z^-1 Q(z) (tau_O - r)``
     (:func:`rsea_design.controller.linear.torque_loop_linear`).
+
+    When the design records the plant non-idealities of the study's check
+    (:func:`plant_recorded`), the plant has them too: current-loop lag, transport delay and
+    motor viscous friction, ``P(s) = 1 / ((J s^2 + a3 s + k/(N_W A)) (tau_c s + 1))``.
     """
-    return torque_loop_linear(design, amplification, effective_inertia_kg_m2)
+    if not plant_recorded(design):
+        return torque_loop_linear(design, amplification, effective_inertia_kg_m2)
+    return torque_loop_linear(design, amplification, effective_inertia_kg_m2,
+                              viscous_Nm_s_per_rad=design.plant_motor_viscous_Nm_s_per_rad,
+                              current_lag_s=design.plant_current_lag_s,
+                              delay_samples=int(design.plant_delay_samples))
 
 
 def _worm_case(design: ControllerDesign, p, mu: float) -> tuple[float | None, float | None]:
-    """(A, I_eff) of the plant at worm friction ``mu`` (None, None: the ideal worm at mu = 0)."""
-    if mu == 0.0 or p is None or not hasattr(p, "worm_angle_rad"):
+    """(A, I_eff) of the plant at worm friction ``mu`` (None, None: the ideal worm at mu = 0 of
+    a design that records no plant; one that does gets the check's own A(phi, 0) and J)."""
+    if (mu == 0.0 and not plant_recorded(design)) or p is None or not hasattr(p, "worm_angle_rad"):
         return None, None
-    a = float(worm_amplification(p.worm_angle_rad, mu, p.worm_radius_ratio))
-    return a, p.worm_wheel_inertia_kg_m2 / (p.n_worm * a) + p.motor_inertia_kg_m2
+    return worm_plant_inertia(p, mu)
 
 
 def check_design(design: ControllerDesign, mu_values=()) -> DesignCheck:
@@ -145,7 +159,7 @@ def check_design(design: ControllerDesign, mu_values=()) -> DesignCheck:
         mu0 = float(design.plant_worm_mu)
         if not (math.isfinite(mu0) and mu0 >= 0):
             raise ExportError(f"plant_worm_mu: found {mu0}, expected a worm friction >= 0")
-        if mu0 > 0 and (p is None or not hasattr(p, "worm_angle_rad")):
+        if (mu0 > 0 or plant_recorded(design)) and (p is None or not hasattr(p, "worm_angle_rad")):
             raise ExportError(f"plant_worm_mu = {mu0:g}: the parameter set '{design.actuator}' has no "
                               "worm geometry to evaluate A(phi, mu); expected a compact-RSEA set")
         a0, ie0 = _worm_case(design, p, mu0)
@@ -181,11 +195,20 @@ def check_design(design: ControllerDesign, mu_values=()) -> DesignCheck:
             if math.isnan(plant_mod):
                 plant_mod = m
             max_mod = max(max_mod, m)
-        ideal = plant_mod if a0 is None else max_pole_modulus(discrete_closed_loop(design))
+        if mu0 == 0.0:
+            ideal = plant_mod
+        else:
+            ideal = max_pole_modulus(discrete_closed_loop(design, *_worm_case(design, p, 0.0)))
         ideal_stable = ideal < 1.0 - 1e-9
         notes: tuple[str, ...] = ()
+        if not plant_recorded(design):
+            notes += ("the plant non-idealities (current-loop lag, transport delay, motor viscous "
+                      "friction) were not recorded with this design: the loop was checked on the "
+                      "idealized plant (none of them), which the study's sampled-loop check did "
+                      "not evaluate; export a results.json with its discrete_check stage (or "
+                      "synthesize --out) to check the same loop",)
         if not ideal_stable:
-            notes = (f"with an ideal worm (mu = 0, A = N_W) this design is unstable at "
+            notes += (f"with an ideal worm (mu = 0, A = N_W) this design is unstable at "
                      f"{1.0 / design.sample_time_s:g} Hz: |z| = {ideal:.4f}; the plant's worm "
                      f"friction mu = {mu0:.4g}{src} stabilizes it (|z| = {plant_mod:.4f}): do not "
                      "run it on a worm with much less friction",)
