@@ -39,12 +39,12 @@ from ..models.worm import worm_amplification
 from ..results import Result
 
 
-def loop_design(params, rig, pid, ie_scale: float = 1.0):
+def loop_design(params, rig, pid, ie_scale: float = 1.0, q_sos=()):
     """The bench firmware's torque controller as a :class:`~rsea_design.controller.ControllerDesign`.
 
     PID with backward-Euler integrator and the rig's first-order derivative filter,
-    the rig's acceleration biquad, I_E scaled by ``ie_scale`` in the inertia term; no
-    Q sections (:func:`discrete_loop` passes Q(z) itself).
+    the rig's acceleration biquad, I_E scaled by ``ie_scale`` in the inertia term; Q(z) as
+    the firmware's sections ``q_sos`` (none: :func:`discrete_loop` passes Q(z) itself).
     """
     kp, ki, kd = (pid.KP, pid.KI, pid.KD) if hasattr(pid, "KP") else (float(g) for g in pid)
     T = rig.sample_time_s
@@ -59,7 +59,8 @@ def loop_design(params, rig, pid, ie_scale: float = 1.0):
         has_torque_loop=True, pid_kp=float(kp), pid_ki_per_s=float(ki), pid_kd_s=float(kd),
         pid_i_b0=float(ki) * T, pid_i_b1=0.0, pid_d_a=ad, pid_d_b=float(kd) * (1 - ad) / T,
         inertia_compensation=float(ie_scale),
-        accel_sos=(float(b_a[0]), float(b_a[1]), float(b_a[2]), float(a_a[1]), float(a_a[2])))
+        accel_sos=(float(b_a[0]), float(b_a[1]), float(b_a[2]), float(a_a[1]), float(a_a[2])),
+        q_sos=tuple(tuple(float(c) for c in sec) for sec in q_sos))
 
 
 def worm_plant_inertia(params, mu: float) -> tuple[float, float]:
@@ -77,7 +78,7 @@ def worm_plant_inertia(params, mu: float) -> tuple[float, float]:
 
 
 def discrete_loop(params, rig, pid, q_z=None, mu: float | None = None, ie_scale: float = 1.0,
-                  motor_friction_a3_Nm_s_per_rad: float | None = None):
+                  motor_friction_a3_Nm_s_per_rad: float | None = None, q_sos=()):
     """Linear discrete closed loop tau_D -> tau_O (python-control StateSpace, dt = T).
 
     Built by :func:`rsea_design.controller.linear.torque_loop_linear` (the firmware's
@@ -97,6 +98,8 @@ def discrete_loop(params, rig, pid, q_z=None, mu: float | None = None, ie_scale:
         Worm friction of the plant (default ``rig.worm_mu_true``).
     ie_scale : float
         Scale of I_E in the controller's inertia cancellation.
+    q_sos : sequence of (b0, b1, b2, a1, a2), optional
+        Q(z) as the firmware's second-order sections (in place of ``q_z``).
     """
     mu_v = rig.worm_mu_true if mu is None else float(mu)
     if not (np.isfinite(mu_v) and mu_v >= 0):
@@ -105,7 +108,7 @@ def discrete_loop(params, rig, pid, q_z=None, mu: float | None = None, ie_scale:
     a3 = rig.motor_friction_a3_Nm_s_per_rad if motor_friction_a3_Nm_s_per_rad is None \
         else motor_friction_a3_Nm_s_per_rad
     qz = None if q_z is None else tuple(np.atleast_1d(np.asarray(v, dtype=float)) for v in q_z)
-    return torque_loop_linear(loop_design(params, rig, pid, ie_scale), a, J,
+    return torque_loop_linear(loop_design(params, rig, pid, ie_scale, q_sos), a, J,
                               viscous_Nm_s_per_rad=a3, current_lag_s=rig.current_lag_s,
                               delay_samples=int(rig.delay_samples), q_z=qz)
 
@@ -139,11 +142,13 @@ class DiscreteCheck(Result):
 
 def discrete_check(params, rig, pid, q_z=None, mu_range: tuple[float, float] = (0.15, 0.35),
                    n_mu: int = 21, ie_scale: float = 1.0,
-                   nominal_mu: float | None = None) -> DiscreteCheck:
+                   nominal_mu: float | None = None, q_sos=()) -> DiscreteCheck:
     """Largest closed-loop |pole| at the nominal mu and on a grid over ``mu_range``.
 
     ``nominal_mu``: the worm friction of the nominal plant (default the rig's
     ``worm_mu_true``; a study passes the identified one).
+
+    ``q_sos``: Q(z) as the firmware's sections, in place of ``q_z``.
 
     ``stable_mu_min``/``stable_mu_max``: the smallest/largest grid mu with a stable loop
     (nan when none).
@@ -159,7 +164,7 @@ def discrete_check(params, rig, pid, q_z=None, mu_range: tuple[float, float] = (
         raise ConfigError(f"mu_range: found {mu_range} with n_mu={n_mu}, expected 0 <= lo <= hi, n_mu >= 1")
 
     def maxpole(mu):
-        sys = discrete_loop(params, rig, pid, q_z, mu=mu, ie_scale=ie_scale)
+        sys = discrete_loop(params, rig, pid, q_z, mu=mu, ie_scale=ie_scale, q_sos=q_sos)
         p = np.linalg.eigvals(sys.A) if sys.nstates else np.zeros(0)
         return float(np.max(np.abs(p))) if len(p) else 0.0
 
@@ -169,7 +174,7 @@ def discrete_check(params, rig, pid, q_z=None, mu_range: tuple[float, float] = (
     mp = [maxpole(m) for m in grid]
     ok = [m < 1.0 for m in mp]
     st = grid[np.array(ok)]
-    return DiscreteCheck(ts_s=rig.sample_time_s, with_q=q_z is not None, nominal_mu=mu0,
+    return DiscreteCheck(ts_s=rig.sample_time_s, with_q=q_z is not None or bool(q_sos), nominal_mu=mu0,
                          nominal_max_pole_abs=nom, nominal_stable=nom < 1.0,
                          mu_grid=tuple(float(g) for g in grid), max_pole_abs=tuple(mp),
                          all_stable=all(ok), stable_mu_min=float(st.min()) if len(st) else math.nan,
@@ -234,10 +239,13 @@ def sampled_loop_check(params, ctl, plant, mu_range: tuple[float, float] | None 
     the design's firmware as the C header runs it (:func:`firmware_rig`, c_I as ``ie_scale``),
     on the parameter set's actuator (its spring, gears, I_ww, I_M: J at A(mu)) and the shipped
     bench's current lag, delay and viscous friction; the grid spans ``mu_range`` (default the
-    plant's range).
+    plant's range). Q(z) is the firmware's cascade of sections (``q_sos``) when the result
+    has them, as the export's check (:func:`rsea_design.export.check_design`) evaluates it.
     """
     fw = ctl.discrete
     rng = tuple(mu_range) if mu_range is not None else tuple(plant.mu_range)
-    return discrete_check(params, firmware_rig(fw), ctl.pid, (list(fw.q_num), list(fw.q_den)),
+    sos = tuple(fw.q_sos) if fw.q_sos and all(math.isfinite(c) for s in fw.q_sos for c in s) else ()
+    return discrete_check(params, firmware_rig(fw), ctl.pid,
+                          None if sos else (list(fw.q_num), list(fw.q_den)),
                           mu_range=rng, n_mu=n_mu, nominal_mu=plant.worm_friction_mu,
-                          ie_scale=float(fw.inertia_compensation))
+                          ie_scale=float(fw.inertia_compensation), q_sos=sos)
