@@ -21,6 +21,17 @@ knee fixed: ``I_eff ddtheta_M = tau_M - k theta_M / (N_W A)``,
 A(phi, mu) and at every worm friction coefficient asked for
 (:func:`rsea_design.controller.linear.torque_loop_linear`).
 
+It is the loop the study's ``discrete_check`` stage and ``synthesize`` evaluated
+(:func:`rsea_design.analysis.sampled_loop_check`): when the design records that check's
+plant non-idealities (``plant_current_lag_s``, ``plant_delay_samples``,
+``plant_motor_viscous_Nm_s_per_rad``, taken from the check's result by
+:func:`~rsea_design.export.load_design`, with its mu grid as ``plant_mu_range``), the plant is
+``1 / ((J s^2 + a3 s + k/(N_W A)) (tau_c s + 1))`` delayed by whole samples, with
+A and J from :func:`rsea_design.analysis.discrete.worm_plant_inertia` at every mu (0
+included), so the export's largest |z| is the stage's. A design without them (an older
+results.json, a hand-made design) is checked on the idealized plant above, with a note
+in :class:`DesignCheck` ``notes`` saying so.
+
 The ideal worm (A = N_W, mu = 0) is always evaluated too; when the plant's mu is
 not 0 its result is a diagnostic in :class:`DesignCheck` (``ideal_worm_*``,
 ``notes``), not a refusal: a loop that the rig's worm friction stabilizes is

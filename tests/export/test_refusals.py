@@ -91,9 +91,12 @@ def test_paper_pid_exports_on_the_identified_plant_with_the_ideal_worm_as_diagno
     assert chk.plant_worm_mu == 0.195 and chk.mu_checked == (0.195, 0.295)
     assert chk.plant_max_pole_modulus < 1.0 and chk.max_pole_modulus < 1.0
     assert not chk.ideal_worm_stable and chk.ideal_worm_max_pole_modulus > 1.1
-    assert len(chk.notes) == 1
+    # these results hold no discrete_check record: the idealized plant, said in a note first
+    assert len(chk.notes) == 2
+    assert "plant non-idealities (current-loop lag, transport delay, motor viscous friction) " \
+        "were not recorded" in chk.notes[0]
     assert "with an ideal worm (mu = 0, A = N_W) this design is unstable at 1000 Hz: |z| = 1.13" \
-        in chk.notes[0] and "mu = 0.195" in chk.notes[0]
+        in chk.notes[1] and "mu = 0.195" in chk.notes[1]
 
 
 def test_unstable_at_the_identified_plant_is_refused(tmp_path):
