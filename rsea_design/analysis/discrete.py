@@ -70,8 +70,8 @@ def worm_plant_inertia(params, mu: float) -> tuple[float, float]:
 
     >>> from rsea_design.params import load_params
     >>> a, j = worm_plant_inertia(load_params("kong2012_crsea"), 0.0)
-    >>> round(a, 9), round(j * 1e4, 4)
-    (10.0, 4.255)
+    >>> round(a, 9), round(j * 1e4, 4)      # A(phi, 0) of the set's geometry: N_W to 3e-10
+    (10.000000003, 4.255)
     """
     a = float(worm_amplification(params.worm_angle_rad, float(mu), params.worm_radius_ratio))
     return a, params.worm_wheel_inertia_kg_m2 / (params.n_worm * a) + params.motor_inertia_kg_m2
