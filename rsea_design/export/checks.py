@@ -216,8 +216,9 @@ def check_design(design: ControllerDesign, mu_values=()) -> DesignCheck:
             notes += ("the plant non-idealities (current-loop lag, transport delay, motor viscous "
                       "friction) were not recorded with this design: the loop was checked on the "
                       "idealized plant (none of them), which the study's sampled-loop check did "
-                      "not evaluate; export a results.json with its discrete_check stage (or "
-                      "synthesize --out) to check the same loop",)
+                      "not evaluate; re-run the study with this toolkit (rsea-design run "
+                      "--force: its discrete_check stage records them) or synthesize --out, and "
+                      "export that to check the same loop",)
         if not ideal_stable:
             notes += (f"with an ideal worm (mu = 0, A = N_W) this design is unstable at "
                      f"{1.0 / design.sample_time_s:g} Hz: |z| = {ideal:.4f}; the plant's worm "
