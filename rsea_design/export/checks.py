@@ -175,7 +175,7 @@ def check_design(design: ControllerDesign, mu_values=()) -> DesignCheck:
                               "worm geometry to evaluate A(phi, mu); expected a compact-RSEA set")
         a0, ie0 = _worm_case(design, p, mu0)
         src = f" ({design.plant_worm_mu_source})" if design.plant_worm_mu_source else ""
-        plant_label = (f"nominal plant (worm mu = {mu0:g}, A = {a0:.3f}){src}" if a0 is not None
+        plant_label = (f"nominal plant (worm mu = {mu0:g}, A = {a0:.3f}){src}" if mu0 > 0
                        else "nominal plant (worm mu = 0: the ideal worm, A = N_W)")
         cases: list[tuple[str, float | None, float | None]] = [(plant_label, a0, ie0)]
         for mu in mu_values:

@@ -43,7 +43,9 @@ def test_identified_worm_friction_is_the_verification_plant(tmp_path):
     assert chk.nominal_mu == plant.worm_friction_mu and chk.nominal_stable and chk.all_stable
     exp = res["export"].check
     assert exp.plant_worm_mu == plant.worm_friction_mu
-    assert exp.mu_checked == tuple(plant.mu_range) and exp.max_pole_modulus < 1
+    # export checks the discrete_check stage's own grid, which spans the plant's range
+    assert exp.mu_checked == tuple(chk.mu_grid) and exp.max_pole_modulus < 1
+    assert (chk.mu_grid[0], chk.mu_grid[-1]) == pytest.approx(tuple(plant.mu_range))
     # at the parameter set's 4 kHz the ideal worm (A = N_W) is stable too: no ideal-worm note
     assert exp.ideal_worm_stable and exp.ideal_worm_max_pole_modulus < 1 and exp.notes == ()
     html = (tmp_path / "out" / "report.html").read_text()
