@@ -39,22 +39,37 @@ from ..models.worm import worm_amplification
 from ..results import Result
 
 
-def loop_design(params, rig, pid, ie_scale: float = 1.0) -> ControllerDesign:
+def loop_design(params, rig, pid, ie_scale: float = 1.0, q_sos=()) -> ControllerDesign:
     """The bench firmware's torque controller as a :class:`~rsea_design.controller.ControllerDesign`.
 
     PID with backward-Euler integrator and the rig's first-order derivative filter,
-    the rig's acceleration biquad, I_E scaled by ``ie_scale`` in the inertia term; no
-    Q sections (:func:`discrete_loop` passes Q(z) itself).
+    the rig's acceleration biquad, I_E scaled by ``ie_scale`` in the inertia term; Q(z) as
+    the firmware's sections ``q_sos`` (none: :func:`discrete_loop` passes Q(z) itself).
     """
     kp, ki, kd = (pid.KP, pid.KI, pid.KD) if hasattr(pid, "KP") else (float(g) for g in pid)
-    # the bench's own firmware design (the one the bench simulates), without the output clamp:
-    # the linear loop has no saturation
+    # the bench's own firmware design (the one the bench simulates), without the output clamp
+    # (the linear loop has no saturation), with Q(z) as the given sections
     return dataclasses.replace(firmware_design(params, rig, (kp, ki, kd), None, ie_scale),
-                               torque_limit_Nm=math.inf)
+                               torque_limit_Nm=math.inf,
+                               q_sos=tuple(tuple(float(c) for c in sec) for sec in q_sos))
+
+
+def worm_plant_inertia(params, mu: float) -> tuple[float, float]:
+    """(A, J) of the plant at worm friction ``mu``: the amplification A(phi, mu) of [TMECH12]
+    eq. 3 and the motor-side inertia ``J = I_ww / (N_W A) + I_M`` (the sampled-loop check's and
+    the export's, :func:`rsea_design.export.check_design`, one formula).
+
+    >>> from rsea_design.params import load_params
+    >>> a, j = worm_plant_inertia(load_params("kong2012_crsea"), 0.0)
+    >>> round(a, 9), round(j * 1e4, 4)      # A(phi, 0) of the set's geometry: N_W to 3e-10
+    (10.000000003, 4.255)
+    """
+    a = float(worm_amplification(params.worm_angle_rad, float(mu), params.worm_radius_ratio))
+    return a, params.worm_wheel_inertia_kg_m2 / (params.n_worm * a) + params.motor_inertia_kg_m2
 
 
 def discrete_loop(params, rig, pid, q_z=None, mu: float | None = None, ie_scale: float = 1.0,
-                  motor_friction_a3_Nm_s_per_rad: float | None = None):
+                  motor_friction_a3_Nm_s_per_rad: float | None = None, q_sos=()):
     """Linear discrete closed loop tau_D -> tau_O (python-control StateSpace, dt = T).
 
     Built by :func:`rsea_design.controller.linear.torque_loop_linear` (the firmware's
@@ -74,16 +89,17 @@ def discrete_loop(params, rig, pid, q_z=None, mu: float | None = None, ie_scale:
         Worm friction of the plant (default ``rig.worm_mu_true``).
     ie_scale : float
         Scale of I_E in the controller's inertia cancellation.
+    q_sos : sequence of (b0, b1, b2, a1, a2), optional
+        Q(z) as the firmware's second-order sections (in place of ``q_z``).
     """
     mu_v = rig.worm_mu_true if mu is None else float(mu)
     if not (np.isfinite(mu_v) and mu_v >= 0):
         raise ConfigError(f"mu: found {mu_v}, expected >= 0")
-    a = float(worm_amplification(params.worm_angle_rad, mu_v, params.worm_radius_ratio))
-    J = params.worm_wheel_inertia_kg_m2 / (params.n_worm * a) + params.motor_inertia_kg_m2
+    a, J = worm_plant_inertia(params, mu_v)
     a3 = rig.motor_friction_a3_Nm_s_per_rad if motor_friction_a3_Nm_s_per_rad is None \
         else motor_friction_a3_Nm_s_per_rad
     qz = None if q_z is None else tuple(np.atleast_1d(np.asarray(v, dtype=float)) for v in q_z)
-    return torque_loop_linear(loop_design(params, rig, pid, ie_scale), a, J,
+    return torque_loop_linear(loop_design(params, rig, pid, ie_scale, q_sos), a, J,
                               viscous_Nm_s_per_rad=a3, current_lag_s=rig.current_lag_s,
                               delay_samples=int(rig.delay_samples), q_z=qz)
 
@@ -107,15 +123,23 @@ class DiscreteCheck(Result):
     #: the firmware's filters the loop was checked with (the rig's; NaN: a result from before)
     derivative_filter_cutoff_rad_s: float = math.nan
     accel_filter_cutoff_rad_s: float = math.nan
+    #: the plant's non-idealities the loop was checked with (the rig's: first-order current-loop
+    #: lag, whole samples of transport delay, motor viscous friction a3); NaN lag: a result from
+    #: before they were recorded (the export then checks the idealized plant, with a note)
+    current_lag_s: float = math.nan
+    delay_samples: int = 0
+    motor_viscous_Nm_s_per_rad: float = math.nan
 
 
 def discrete_check(params, rig, pid, q_z=None, mu_range: tuple[float, float] = (0.15, 0.35),
                    n_mu: int = 21, ie_scale: float = 1.0,
-                   nominal_mu: float | None = None) -> DiscreteCheck:
+                   nominal_mu: float | None = None, q_sos=()) -> DiscreteCheck:
     """Largest closed-loop |pole| at the nominal mu and on a grid over ``mu_range``.
 
     ``nominal_mu``: the worm friction of the nominal plant (default the rig's
     ``worm_mu_true``; a study passes the identified one).
+
+    ``q_sos``: Q(z) as the firmware's sections, in place of ``q_z``.
 
     ``stable_mu_min``/``stable_mu_max``: the smallest/largest grid mu with a stable loop
     (nan when none).
@@ -131,7 +155,7 @@ def discrete_check(params, rig, pid, q_z=None, mu_range: tuple[float, float] = (
         raise ConfigError(f"mu_range: found {mu_range} with n_mu={n_mu}, expected 0 <= lo <= hi, n_mu >= 1")
 
     def maxpole(mu):
-        sys = discrete_loop(params, rig, pid, q_z, mu=mu, ie_scale=ie_scale)
+        sys = discrete_loop(params, rig, pid, q_z, mu=mu, ie_scale=ie_scale, q_sos=q_sos)
         p = np.linalg.eigvals(sys.A) if sys.nstates else np.zeros(0)
         return float(np.max(np.abs(p))) if len(p) else 0.0
 
@@ -141,14 +165,17 @@ def discrete_check(params, rig, pid, q_z=None, mu_range: tuple[float, float] = (
     mp = [maxpole(m) for m in grid]
     ok = [m < 1.0 for m in mp]
     st = grid[np.array(ok)]
-    return DiscreteCheck(ts_s=rig.sample_time_s, with_q=q_z is not None, nominal_mu=mu0,
+    return DiscreteCheck(ts_s=rig.sample_time_s, with_q=q_z is not None or bool(q_sos), nominal_mu=mu0,
                          nominal_max_pole_abs=nom, nominal_stable=nom < 1.0,
                          mu_grid=tuple(float(g) for g in grid), max_pole_abs=tuple(mp),
                          all_stable=all(ok), stable_mu_min=float(st.min()) if len(st) else math.nan,
                          stable_mu_max=float(st.max()) if len(st) else math.nan,
                          ie_scale=float(ie_scale),
                          derivative_filter_cutoff_rad_s=float(rig.derivative_filter_cutoff_rad_s),
-                         accel_filter_cutoff_rad_s=float(rig.accel_filter_cutoff_rad_s))
+                         accel_filter_cutoff_rad_s=float(rig.accel_filter_cutoff_rad_s),
+                         current_lag_s=float(rig.current_lag_s),
+                         delay_samples=int(rig.delay_samples),
+                         motor_viscous_Nm_s_per_rad=float(rig.motor_friction_a3_Nm_s_per_rad))
 
 
 def bench_rig(sample_time_s: float, derivative_filter_cutoff_rad_s: float | None = None,
@@ -203,10 +230,13 @@ def sampled_loop_check(params, ctl, plant, mu_range: tuple[float, float] | None 
     the design's firmware as the C header runs it (:func:`firmware_rig`, c_I as ``ie_scale``),
     on the parameter set's actuator (its spring, gears, I_ww, I_M: J at A(mu)) and the shipped
     bench's current lag, delay and viscous friction; the grid spans ``mu_range`` (default the
-    plant's range).
+    plant's range). Q(z) is the firmware's cascade of sections (``q_sos``) when the result
+    has them, as the export's check (:func:`rsea_design.export.check_design`) evaluates it.
     """
     fw = ctl.discrete
     rng = tuple(mu_range) if mu_range is not None else tuple(plant.mu_range)
-    return discrete_check(params, firmware_rig(fw), ctl.pid, (list(fw.q_num), list(fw.q_den)),
+    sos = tuple(fw.q_sos) if fw.q_sos and all(math.isfinite(c) for s in fw.q_sos for c in s) else ()
+    return discrete_check(params, firmware_rig(fw), ctl.pid,
+                          None if sos else (list(fw.q_num), list(fw.q_den)),
                           mu_range=rng, n_mu=n_mu, nominal_mu=plant.worm_friction_mu,
-                          ie_scale=float(fw.inertia_compensation))
+                          ie_scale=float(fw.inertia_compensation), q_sos=sos)
