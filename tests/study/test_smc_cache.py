@@ -58,4 +58,5 @@ def test_same_identified_result_does_not_rerun_smc(tmp_path):
     run_study(_study(tmp_path, log=log), out, quiet=True)
     log.write_text("# note: copied for a test\n" + log.read_text())
     r = run_study(_study(tmp_path, log=log), out, quiet=True)
-    assert r.ran == ["identify.friction"] and r.cached == ["actuator", "smc"]
+    # the SMC and its evaluation on the walk are both keyed by the fit, not the log's bytes
+    assert r.ran == ["identify.friction"] and r.cached == ["actuator", "smc", "smc.evaluation"]
