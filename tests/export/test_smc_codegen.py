@@ -101,18 +101,22 @@ def _code_of_python(text: str) -> str:
     return " ".join(out)
 
 
-def test_no_second_copy_of_the_smc_update():
+def scan_for(patterns, pkg: Path = PKG) -> dict[str, list[str]]:
+    """The package's Python code and C templates (comments and strings stripped) that match
+    any of ``patterns``: file (relative to ``pkg``) -> the patterns it matches."""
     found = {}
-    for path in sorted(PKG.rglob("*.py")):
-        code = _code_of_python(path.read_text(encoding="utf-8"))
-        hits = [p.pattern for p in _SMC_CODE if p.search(code)]
+    files = [(p, _code_of_python) for p in sorted(pkg.rglob("*.py"))]
+    files += [(p, strip_comments) for p in sorted((pkg / "export" / "templates").glob("*.j2"))]
+    for path, code_of in files:
+        code = code_of(path.read_text(encoding="utf-8"))
+        hits = [p.pattern for p in patterns if p.search(code)]
         if hits:
-            found[str(path.relative_to(PKG))] = hits
-    for path in sorted((PKG / "export" / "templates").glob("*.j2")):
-        code = strip_comments(path.read_text(encoding="utf-8"))
-        hits = [p.pattern for p in _SMC_CODE if p.search(code)]
-        if hits:
-            found[str(path.relative_to(PKG))] = hits
+            found[str(path.relative_to(pkg))] = hits
+    return found
+
+
+def test_no_second_copy_of_the_smc_update():
+    found = scan_for(_SMC_CODE)
     assert set(found) == {"controller/smc_law.py"}, found
     # the patterns do find the law where it is (the test can fail)
     assert len(found["controller/smc_law.py"]) >= 4

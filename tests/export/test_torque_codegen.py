@@ -18,10 +18,9 @@ import pytest
 
 from rsea_design.controller import torque_law
 from rsea_design.export import lawgen, load_design, render_files
-from rsea_design.export.ctext import strip_comments
 from rsea_design.export.verify import FLOAT_FLAGS, STRICT_FLAGS
 
-from .test_smc_codegen import PKG, _code_of_python, _undefined
+from .test_smc_codegen import PKG, _undefined, scan_for
 
 
 @pytest.mark.parametrize("precision", ["double", "float"])
@@ -105,18 +104,7 @@ _TORQUE_CODE = [
 
 
 def _scan(pkg):
-    found = {}
-    for path in sorted(pkg.rglob("*.py")):
-        code = _code_of_python(path.read_text(encoding="utf-8"))
-        hits = [p.pattern for p in _TORQUE_CODE if p.search(code)]
-        if hits:
-            found[str(path.relative_to(pkg))] = hits
-    for path in sorted((pkg / "export" / "templates").glob("*.j2")):
-        code = strip_comments(path.read_text(encoding="utf-8"))
-        hits = [p.pattern for p in _TORQUE_CODE if p.search(code)]
-        if hits:
-            found[str(path.relative_to(pkg))] = hits
-    return found
+    return scan_for(_TORQUE_CODE, pkg)
 
 
 def test_no_second_copy_of_the_torque_loop_update():
