@@ -45,6 +45,7 @@ nav:
   - What it reproduces: findings.md
   - Commands:
       - guide/index.md
+      - guide/your-actuator.md
       - guide/validate.md
       - guide/import.md
       - guide/bench.md

@@ -3,9 +3,9 @@
 A step opens a :func:`task` and calls ``update``; how it shows depends on the mode:
 
 ==========  ========================================================================
-``"auto"``  (the default) a tqdm bar (``tqdm.auto``: a widget in a notebook) when tqdm is
-            installed and the output is a terminal or a notebook; plain lines otherwise
-            (CI logs, a pipe, no tqdm)
+``"auto"``  (the default) on a terminal or in a notebook only: a tqdm bar (``tqdm.auto``: a
+            widget in a notebook) when tqdm is installed, plain lines without it; nothing
+            when the output is not a terminal (CI logs, a pipe, a file: ask with ``"lines"``)
 ``"bar"``   a tqdm bar whenever tqdm is installed (plain lines without it)
 ``"lines"`` plain lines on stderr: a line at each tenth of the work (or every
             :data:`LINE_EVERY_S` seconds when the total is unknown) and one at the end,
@@ -128,13 +128,23 @@ def _use_bar(m: str, stream) -> bool:
         return _tqdm() is not None
     if m != "auto" or _tqdm() is None:
         return False
+    return _interactive(stream)
+
+
+def _interactive(stream) -> bool:
     return bool(getattr(stream, "isatty", lambda: False)()) or _in_notebook()
 
 
+def _shows(m: str, stream) -> bool:
+    """Whether anything is shown: not ``"off"``, and ``"auto"`` only on a terminal or notebook."""
+    return m != "off" and (m != "auto" or _interactive(stream))
+
+
 def line(text: str) -> None:
-    """One plain line (nothing when the mode is ``"off"``; above the bars when bars are on)."""
+    """One plain line (nothing when the mode is ``"off"``, or ``"auto"`` off a terminal; above
+    the bars when bars are on)."""
     m, stream = mode(), _stream()
-    if m == "off":
+    if not _shows(m, stream):
         return
     if _use_bar(m, stream):
         _tqdm().write(text, file=stream)
@@ -153,6 +163,8 @@ class Task:
         self.done = 0
         self.closed = False
         self._mode, self._stream = mode(), _stream()
+        if not _shows(self._mode, self._stream):
+            self._mode = "off"
         self._delay = float(_delay())
         self._t0 = self._last_t = time.perf_counter()
         self._last_tenth = 0

@@ -65,3 +65,37 @@ def db(x):
 def from_db(x_db):
     """Decibels to magnitude, 10^(x/20)."""
     return 10.0 ** (np.asarray(x_db, dtype=float) / 20.0)
+
+
+#: the units ``import csv`` mappings accept: name -> (quantity, factor to SI); angles in
+#: ``counts`` convert with the column's counts per revolution (:func:`counts_to_rad`)
+IMPORT_UNITS: dict[str, tuple[str, float]] = {
+    "s": ("time", 1.0), "ms": ("time", 1e-3), "us": ("time", 1e-6),
+    "N m": ("torque", 1.0), "mN m": ("torque", 1e-3), "N mm": ("torque", 1e-3),
+    "rad": ("angle", 1.0), "deg": ("angle", 1.0 / DEG_PER_RAD), "rev": ("angle", 2.0 * math.pi),
+    "counts": ("angle", math.nan),
+    "rad/s": ("angular velocity", 1.0), "deg/s": ("angular velocity", 1.0 / DEG_PER_RAD),
+    "rpm": ("angular velocity", RAD_S_PER_RPM),
+    "A": ("current", 1.0), "mA": ("current", 1e-3),
+    "N": ("force", 1.0), "kgf": ("force", STANDARD_GRAVITY_M_S2),
+    "1": ("1", 1.0),
+}
+
+
+def unit_quantity(unit: str) -> str | None:
+    """The quantity an :data:`IMPORT_UNITS` unit measures (None: not a known unit).
+
+    >>> unit_quantity("mN m"), unit_quantity("counts"), unit_quantity("furlong")
+    ('torque', 'angle', None)
+    """
+    entry = IMPORT_UNITS.get(unit)
+    return entry[0] if entry else None
+
+
+def counts_to_rad(x, counts_per_rev: float):
+    """Encoder counts to radians at ``counts_per_rev`` counts per revolution.
+
+    >>> counts_to_rad(1024, 4096)
+    1.5707963267948966
+    """
+    return _scale(x) * (2.0 * math.pi / float(counts_per_rev))

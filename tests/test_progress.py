@@ -138,12 +138,19 @@ def test_auto_uses_a_tqdm_bar_on_a_terminal(fake_tqdm):
     assert fake_tqdm.written == ["stage line"]      # lines go above the bars
 
 
-def test_auto_gives_lines_when_not_a_terminal(fake_tqdm):
+def test_auto_shows_nothing_when_not_a_terminal_and_lines_asks_for_them(fake_tqdm):
+    # docs/guide/studies.md: progress goes to stderr on a terminal only (a pipe or a CI log
+    # gets nothing unless --progress, the "lines" mode, asks)
     out = io.StringIO()
     with progress.using("auto", stream=out, delay_s=0):
         with progress.task("Monte Carlo", total=1, unit="sample") as t:
             t.update()
-    assert fake_tqdm.made == [] and "1/1 samples" in out.getvalue()
+        progress.line("a stage line")
+    assert fake_tqdm.made == [] and out.getvalue() == ""
+    with progress.using("lines", stream=out, delay_s=0):
+        with progress.task("Monte Carlo", total=1, unit="sample") as t:
+            t.update()
+    assert "1/1 samples" in out.getvalue()
 
 
 def test_auto_gives_lines_without_tqdm(monkeypatch):

@@ -27,7 +27,7 @@ import warnings
 
 from ..errors import ConfigError
 from ..models.crsea import worm_friction_from_inertia
-from ..models.worm import worm_amplification
+from ..models.worm import radius_ratio_for, worm_amplification
 from ..results import Result
 
 #: width of the worm-friction range above the plant's mu when the study gives none: friction
@@ -82,6 +82,38 @@ def _where(params, params_file) -> str:
     return f"parameter set {params_file}" if params_file else f"parameter set '{params.name}'"
 
 
+#: relative tolerance of A(phi, 0) = (r_ww/r_wg) tan(phi) = N_W in a parameter set (the shipped
+#: kong2012_crsea: 3e-10, its radius ratio written to 11 digits)
+GEOMETRY_RTOL = 1e-6
+
+
+def check_worm_geometry(params, params_file: str | None = None) -> float:
+    """A(phi, 0) of a cRSEA set's worm geometry; ConfigError unless it equals N_W within
+    :data:`GEOMETRY_RTOL` (the frictionless worm amplifies by its ratio), naming the keys and
+    the radius ratio that would make it hold.
+
+    >>> from rsea_design.params import load_params
+    >>> p = load_params("kong2012_crsea")
+    >>> round(check_worm_geometry(p), 6)
+    10.0
+    >>> check_worm_geometry(p.replace(n_worm=30.0))
+    Traceback (most recent call last):
+    ...
+    rsea_design.errors.ConfigError: parameter set 'kong2012_crsea': the worm geometry gives A(phi, 0) = (r_ww/r_wg) tan(phi) = 10 (values.worm_radius_ratio 1.05104, values.worm_angle_rad 1.46608), but values.n_worm = 30; expected them equal: set worm_radius_ratio to n_worm / tan(worm_angle_rad) = 3.15313 (or `rsea-design init crsea DIR --n-worm 30`, which derives it)
+    """
+    a0 = float(worm_amplification(params.worm_angle_rad, 0.0, params.worm_radius_ratio))
+    if not (math.isfinite(a0) and abs(a0 - params.n_worm) <= GEOMETRY_RTOL * params.n_worm):
+        ratio = radius_ratio_for(params.n_worm, params.worm_angle_rad)
+        raise ConfigError(
+            f"{_where(params, params_file)}: the worm geometry gives A(phi, 0) = (r_ww/r_wg) "
+            f"tan(phi) = {a0:.6g} (values.worm_radius_ratio {params.worm_radius_ratio:.6g}, "
+            f"values.worm_angle_rad {params.worm_angle_rad:.6g}), but values.n_worm = "
+            f"{params.n_worm:g}; expected them equal: set worm_radius_ratio to n_worm / "
+            f"tan(worm_angle_rad) = {ratio:.6g} (or `rsea-design init crsea DIR --n-worm "
+            f"{params.n_worm:g}`, which derives it)")
+    return a0
+
+
 def check_ideal_inertia(params, params_file: str | None = None) -> float:
     """I_ww/N_W^2 + I_M of a cRSEA parameter set; ConfigError when ``extended_inertia_kg_m2``
     disagrees by more than :data:`IE_CONSISTENCY_RTOL` (naming the file and the keys).
@@ -90,6 +122,7 @@ def check_ideal_inertia(params, params_file: str | None = None) -> float:
     >>> round(check_ideal_inertia(load_params("kong2012_crsea")) * 1e4, 4)
     4.255
     """
+    check_worm_geometry(params, params_file)
     ideal = params.worm_wheel_inertia_kg_m2 / params.n_worm ** 2 + params.motor_inertia_kg_m2
     ie = params.extended_inertia_kg_m2
     if not (math.isfinite(ie) and ie > 0 and abs(ie - ideal) <= IE_CONSISTENCY_RTOL * ideal):
@@ -131,6 +164,7 @@ def worm_plant(params, inertia_fit=None, mu_range=None, span: float = DEFAULT_MU
     if not hasattr(params, "worm_angle_rad"):
         raise ConfigError(f"parameter set '{params.name}': not a compact RSEA (model: crsea); the "
                           "worm plant needs the worm geometry")
+    check_worm_geometry(params, params_file)
     if inertia_fit is None:
         mu = float(params.worm_friction_mu)
         lo = hi = math.nan

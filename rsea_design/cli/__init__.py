@@ -49,12 +49,12 @@ def build_parser() -> argparse.ArgumentParser:
 def add_progress_flags(parser: argparse.ArgumentParser) -> None:
     """``--progress`` (plain progress lines) and ``--quiet`` (none) of a long-running command.
 
-    Without either, progress follows :mod:`rsea_design.progress` (tqdm bars on a terminal
-    when tqdm is installed, plain lines on stderr otherwise).
+    Without either, progress follows :mod:`rsea_design.progress` (on a terminal only: tqdm
+    bars when tqdm is installed, plain lines without it).
     """
     g = parser.add_mutually_exclusive_group()
     g.add_argument("--progress", action="store_true",
-                   help="progress as plain lines on stderr (also when stderr is a terminal)")
+                   help="progress as plain lines on stderr (also when stderr is not a terminal)")
     g.add_argument("--quiet", action="store_true", help="no progress output")
 
 

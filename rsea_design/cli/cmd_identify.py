@@ -61,8 +61,10 @@ identify two-mass LOG_OR_FRF [--band LO HI] [--input-gain G]
 
 identify spring LOG
     A spring-test log (tau_o [N m] from the load cell, theta_m and theta_h [rad]).
-    cRSEA: tau_o = N_S k (theta_m/N_W - N_S theta_h), the ratios from the log's parameter
-    set (metadata 'actuator') or --n-worm/--n-spur; RSEA: tau_o = k (theta_m - theta_h).
+    cRSEA: tau_o = N_S k (theta_m/N_W - N_S theta_h), the ratios from --n-worm/--n-spur,
+    --params (the parameter set) or the log's parameter set (metadata 'actuator');
+    RSEA: tau_o = k (theta_m - theta_h), for an RSEA set or --model rsea. With none of
+    them the fit is refused (an RSEA form on a knee-fixed cRSEA log gives k N_S/N_W).
   JSON keys: k [N m/rad], stderr, linearity_percent (max deviation from the line, % of range).
 
 Errors (a log that cannot identify the model, e.g. the motor turned one way only) are
@@ -133,6 +135,10 @@ def register(subparsers) -> None:
     s.add_argument("log", metavar="LOG", help="spring-test log")
     s.add_argument("--n-worm", type=float, default=None, help="worm ratio N_W (cRSEA)")
     s.add_argument("--n-spur", type=float, default=None, help="spur ratio N_S (cRSEA)")
+    s.add_argument("--params", default=None, metavar="NAME|FILE",
+                   help="the actuator's parameter set (a cRSEA gives N_W, N_S; an RSEA the RSEA form)")
+    s.add_argument("--model", choices=["rsea", "crsea"], default=None,
+                   help="the spring model when nothing else gives it (never guessed)")
     s.add_argument("--json", action="store_true", help="print the result as JSON")
     s.set_defaults(func=run_spring)
     p.set_defaults(func=lambda args: (p.print_help(), 2)[1])
@@ -309,9 +315,12 @@ def run_spring(args) -> int:
     """k and linearity from a spring test."""
     # imported here, not at the top: `rsea-design --help` and the other commands do not load it
     from ..identify import identify_spring
+    from ..params import load_params
 
     check_number_options(args, {"n_worm": ("--n-worm", 0, None), "n_spur": ("--n-spur", 0, None)})
-    fit = identify_spring(_read(args.log), n_worm=args.n_worm, n_spur=args.n_spur)
+    params = load_params(args.params) if args.params else None
+    fit = identify_spring(_read(args.log), n_worm=args.n_worm, n_spur=args.n_spur, params=params,
+                          model=args.model)
     summ = fit.summary()
     if args.json:
         print_json(summ)

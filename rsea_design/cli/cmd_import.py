@@ -34,6 +34,11 @@ kinds (one FILE each, except epos --steady-state):
               --belts sum adds both). Swing-phase offsets are measured, not removed.
   motorbench  motor-bench multisine CSV -> t, i_m [A] (measured current), theta_m [rad]
               (--output motor: motor encoder; load: minus the load encoder).
+  csv         any lab logger's delimited text, with --mapping MAP.yaml saying which
+              column is which log column, in which unit (s, ms, N m, mN m, rad, deg,
+              counts with counts_per_rev, rpm, A, N, ...), with scale, sign and offset,
+              and which experiment the log is (docs/guide/your-actuator.md;
+              `rsea-design init` writes a commented template, import_mapping.yaml).
 
 Every log carries metadata lines saying where the data came from (source_file, dataset,
 citation, license from a SOURCE.md beside the file) and the conversions applied.
@@ -50,7 +55,7 @@ def register(subparsers) -> None:
         description="Convert EPOS, GaitPrint, Fukuchi force-plate and motor-bench files "
                     "to the project's time-series log format (SI units, metadata).",
         epilog=_EPILOG, formatter_class=argparse.RawDescriptionHelpFormatter)
-    p.add_argument("kind", metavar="KIND", help="epos, gaitprint, fukuchi or motorbench")
+    p.add_argument("kind", metavar="KIND", help="epos, gaitprint, fukuchi, motorbench or csv")
     p.add_argument("files", nargs="+", metavar="FILE", help="input file(s)")
     p.add_argument("--out", required=True, metavar="LOG.csv",
                    help="output log (CSV; JSON for epos --steady-state)")
@@ -67,6 +72,8 @@ def register(subparsers) -> None:
                    help="epos: combine constant-speed runs into a speed/torque map (JSON)")
     p.add_argument("--outlier", type=float,
                    help="epos --steady-state: outlier threshold in robust std (default 8)")
+    p.add_argument("--mapping", metavar="MAP.yaml",
+                   help="csv: the mapping file (columns, units, signs, experiment)")
     p.add_argument("--digits", type=int, help="significant digits in the CSV (default: full)")
     p.add_argument("--json", action="store_true", help="print the summary as JSON")
     p.set_defaults(func=run)
@@ -74,16 +81,16 @@ def register(subparsers) -> None:
 
 _OPTION_FLAGS = {"side": "--side", "belts": "--belts", "rate_hz": "--rate-hz",
                  "output": "--output", "sign": "--sign",
-                 "nominal_torque_Nm": "--nominal-torque-Nm"}
+                 "nominal_torque_Nm": "--nominal-torque-Nm", "mapping": "--mapping"}
 
 
 def run(args) -> int:
     """Convert, write atomically, print a one-line (or JSON) summary."""
-    refuse_overwriting_inputs(args.out, args.files)
+    refuse_overwriting_inputs(args.out, args.files + ([args.mapping] if args.mapping else []))
 
     given = {"side": args.side, "belts": args.belts, "rate_hz": args.rate_hz,
              "output": args.output_angle, "sign": args.sign,
-             "nominal_torque_Nm": args.nominal_torque_Nm}
+             "nominal_torque_Nm": args.nominal_torque_Nm, "mapping": args.mapping}
     options = {k: v for k, v in given.items() if v is not None}
     kind = args.kind.lower()
     if kind in KINDS:

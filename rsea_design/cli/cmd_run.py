@@ -26,8 +26,9 @@ Writes:
   DIR/figures/       one PNG and one SVG per figure
   DIR/report.html    self-contained report (figures embedded)
   DIR/<header>.h     firmware header, when the study has an export section
-Progress goes to stderr: tqdm bars on a terminal when tqdm is installed, plain
-lines otherwise (a CI log) or with --progress; --quiet silences it. --json prints
+Progress goes to stderr on a terminal only: tqdm bars when tqdm is installed, plain
+lines without it; nothing when stderr is not a terminal (a CI log, a pipe) unless
+--progress asks for plain lines; --quiet silences it. --json prints
 {"results", "report", "figures", "exported", "ran", "cached"} on stdout.
 
 A cache entry whose result no longer hashes to its recorded hash (edited by hand,

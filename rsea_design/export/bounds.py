@@ -22,6 +22,8 @@ from __future__ import annotations
 
 import math
 
+import numpy as np
+
 from ..errors import ExportError, RseaError
 from ..synthesis.discretize import max_mismatch_db
 from ..synthesis.qfilter import verify_q
@@ -119,10 +121,21 @@ def check_bounds(design) -> None:
                           "expected < 2 so that the sampled surface e[k+1] = (1 - lambda T) e[k] "
                           "contracts")
     limit, what = motor_limit(design.params)
-    if limit is not None and design.torque_limit_Nm > limit * (1 + 1e-9):
+    if limit is not None and design.torque_limit_Nm > limit * (1 + 1e-9) \
+            and not same_in_float(design.torque_limit_Nm, limit):
         raise ExportError(f"torque_limit_Nm: found {design.torque_limit_Nm:g} N m, above the "
                           f"{what} {limit:g} N m of the parameter set '{design.actuator}': the clamp "
                           "would never saturate where the motor does")
+
+
+def same_in_float(a: float, b: float) -> bool:
+    """True when ``a`` and ``b`` are one float (a float export holds the limit it was given as
+    the nearest float, which may lie just above it: 0.6 is 0.60000002f).
+
+    >>> same_in_float(float(np.float32(0.6)), 0.6), same_in_float(0.6000001, 0.6)
+    (True, False)
+    """
+    return bool(np.float32(a) == np.float32(b))
 
 
 def motor_limit(params) -> tuple[float | None, str]:

@@ -6,10 +6,11 @@ The load cell's output torque ``tau_o`` against the encoder deflection:
   so the regressor is x = N_S (theta_m/N_W - N_S theta_h) and tau_o = k x;
 - RSEA [JMD11]: tau_o = k (theta_m - theta_h), x = theta_m - theta_h.
 
-The gear ratios come from the arguments, else from the log's parameter set
-(metadata ``actuator`` naming a shipped set, e.g. ``kong2012_crsea``), else
-the log's ``truth_n_worm``/``truth_n_spur`` metadata; with none of them the
-RSEA form is used. The fit is tau_o = k x + c (c: load-cell offset) by least
+The gear ratios come from the arguments, else from the given parameter set, else
+from the log's parameter set (metadata ``actuator`` naming a shipped set, e.g.
+``kong2012_crsea``), else the log's ``truth_n_worm``/``truth_n_spur`` metadata; the
+RSEA form only for an RSEA parameter set or ``model="rsea"``. With nothing to go by the fit
+is refused, naming what to give. The fit is tau_o = k x + c (c: load-cell offset) by least
 squares with sigma^2 (A^T A)^-1 standard errors; the linearity figure is the
 largest deviation from the line in % of the measured torque range.
 """
@@ -58,27 +59,51 @@ class SpringFit(Result):
                 "n_samples": self.n_samples, "model": self.model, "source": self.source}
 
 
-def _ratios(log: Log, n_worm, n_spur):
+def _ratios(log: Log, n_worm, n_spur, params=None, model: str | None = None):
+    """(N_W, N_S) of a cRSEA, or None for the RSEA form; refuses to guess the actuator."""
+    name = log.source or "log"
+    if model not in (None, "rsea", "crsea"):
+        raise ConfigError(f"model: found {model!r}, expected 'rsea' or 'crsea'")
+    if params is None:
+        act = str(log.metadata.get("actuator", "")).strip()
+        if act and act in available_params():
+            params = load_params(act)
+        elif act and not (n_worm is not None and n_spur is not None) and model is None \
+                and "truth_n_worm" not in log.metadata:
+            raise ConfigError(f"{name}: metadata actuator: {act!r} is not a shipped parameter set, "
+                              "so the gear ratios are unknown; expected the parameter set (--params "
+                              "FILE, or the study's actuator) or --n-worm and --n-spur")
+    if params is not None:
+        if isinstance(params, CrseaParams):
+            return (float(n_worm) if n_worm is not None else params.n_worm,
+                    float(n_spur) if n_spur is not None else params.n_spur)
+        if n_worm is not None or n_spur is not None:
+            raise ConfigError(f"{name}: --n-worm/--n-spur given for the RSEA parameter set "
+                              f"{params.name!r}; expected them only for a cRSEA")
+        return None
     if n_worm is not None and n_spur is not None:
         return float(n_worm), float(n_spur)
-    act = str(log.metadata.get("actuator", "")).strip()
-    if act:
-        if act in available_params():
-            p = load_params(act)
-            if isinstance(p, CrseaParams):
-                return (float(n_worm) if n_worm is not None else p.n_worm,
-                        float(n_spur) if n_spur is not None else p.n_spur)
-            return None
+    if n_worm is not None or n_spur is not None:
+        raise ConfigError(f"{name}: only one of n_worm/n_spur given; expected both (or the "
+                          "parameter set)")
     if "truth_n_worm" in log.metadata and "truth_n_spur" in log.metadata:
         try:
             return float(log.metadata["truth_n_worm"]), float(log.metadata["truth_n_spur"])
         except ValueError:
-            raise ConfigError(f"{log.source or 'log'}: metadata truth_n_worm/truth_n_spur are not numbers") from None
-    return None
+            raise ConfigError(f"{name}: metadata truth_n_worm/truth_n_spur are not numbers") from None
+    if model == "rsea":
+        return None
+    if model == "crsea":
+        raise ConfigError(f"{name}: a cRSEA spring test needs its gear ratios; expected the "
+                          "parameter set (--params) or --n-worm and --n-spur")
+    raise ConfigError(f"{name}: which actuator is this spring test of? The log names none; "
+                      "expected the parameter set (--params NAME|FILE), --n-worm and --n-spur "
+                      "(a cRSEA: tau_o = N_S k (theta_m/N_W - N_S theta_h)), or --model rsea "
+                      "(tau_o = k (theta_m - theta_h))")
 
 
 def identify_spring(log: Log, n_worm: float | None = None, n_spur: float | None = None,
-                    max_points: int = 2000) -> SpringFit:
+                    max_points: int = 2000, params=None, model: str | None = None) -> SpringFit:
     """Fit tau_o = k x + c, x the encoder deflection (see the module docstring).
 
     Parameters
@@ -86,14 +111,20 @@ def identify_spring(log: Log, n_worm: float | None = None, n_spur: float | None 
     log : Log
         Columns ``tau_o`` [N m], ``theta_m`` [rad] and (optional, 0 if absent) ``theta_h`` [rad].
     n_worm, n_spur : float, optional
-        Gear ratios N_W, N_S of a cRSEA (default from the log's parameter set).
+        Gear ratios N_W, N_S of a cRSEA (default from ``params``, else the log's parameter set).
     max_points : int
         At most this many (decimated) points are kept for the figure.
+    params : RseaParams or CrseaParams, optional
+        The actuator's parameter set: a cRSEA gives the ratios, an RSEA the RSEA form.
+    model : {"rsea", "crsea"}, optional
+        The form when neither the arguments, ``params`` nor the log's metadata give it; with
+        nothing to go by the fit is refused (it never guesses: an RSEA form on a cRSEA log
+        gives k N_S/N_W on a knee-fixed log).
 
     Examples
     --------
     >>> th = np.linspace(-1, 1, 201)
-    >>> fit = identify_spring(Log({"theta_m": th, "theta_h": 0 * th, "tau_o": 5.0 * th}))
+    >>> fit = identify_spring(Log({"theta_m": th, "theta_h": 0 * th, "tau_o": 5.0 * th}), model="rsea")
     >>> round(fit.k_Nm_per_rad, 12), fit.model
     (5.0, 'rsea: tau_o = k (theta_m - theta_h)')
     """
@@ -104,7 +135,7 @@ def identify_spring(log: Log, n_worm: float | None = None, n_spur: float | None 
     thh = np.asarray(log["theta_h"], float) if "theta_h" in log else np.zeros_like(thm)
     ok = np.isfinite(tau) & np.isfinite(thm) & np.isfinite(thh)
     tau, thm, thh = tau[ok], thm[ok], thh[ok]
-    ratios = _ratios(log, n_worm, n_spur)
+    ratios = _ratios(log, n_worm, n_spur, params, model)
     if ratios is None:
         x = thm - thh
         model, nw, ns = "rsea: tau_o = k (theta_m - theta_h)", 1.0, 1.0

@@ -67,9 +67,12 @@ def worm_friction_from_inertia(effective_inertia_kg_m2: float, p: CrseaParams) -
     amp = p.worm_wheel_inertia_kg_m2 / (p.n_worm * excess)
     mu = float(worm_friction_for(amp, p.worm_angle_rad, p.worm_radius_ratio))
     if mu < -1e-9:
+        a0 = float(worm_amplification(p.worm_angle_rad, 0.0, p.worm_radius_ratio))
+        ideal = p.worm_wheel_inertia_kg_m2 / (p.n_worm * a0) + p.motor_inertia_kg_m2
         raise ConfigError(f"effective inertia {effective_inertia_kg_m2:.4g} kg m^2 is below the "
-                          f"frictionless I_E = {p.extended_inertia_kg_m2:.4g} kg m^2 (it would need "
-                          f"A = {amp:.3f} > N_W = {p.n_worm:g}); expected an inertia at or above I_E")
+                          f"frictionless worm's {ideal:.4g} kg m^2 (it would need A = {amp:.5g}, "
+                          f"above the largest A(phi, 0) = {a0:.5g} of the worm geometry); expected "
+                          "an inertia at or above the frictionless worm's")
     return max(mu, 0.0)
 
 

@@ -190,12 +190,8 @@ def run_identify_inertia(ctx: StageContext) -> Result:
 
 def run_identify_spring(ctx: StageContext) -> Result:
     """Spring constant from a spring-test log (``identify.spring.identify_spring``)."""
-    params = ctx.upstream.get("actuator")
-    kw = {}
-    if params is not None and type(params).kind == "crsea_params":
-        kw = {"n_worm": params.n_worm, "n_spur": params.n_spur}
     return identify_spring(read_log(ctx.cfg.identify.spring.log),
-                                                              **kw)
+                           params=ctx.upstream.get("actuator"))
 
 
 def run_plant(ctx: StageContext) -> Result:

@@ -12,13 +12,14 @@ epos       Maxon EPOS Studio recorder export (``;`` text)   t, omega_m, tau_m
 gaitprint  NONAN GaitPrint CSV (IMU angles, contact 0/1000) t, theta_h, theta_hip, contact
 fukuchi    Fukuchi 2018 treadmill force plates (tab text)   t, grf
 motorbench Motor-bench multisine CSV (FdiTools example)     t, i_m, theta_m
+csv        any lab CSV, with a mapping file (:mod:`.labcsv`) the columns the mapping names
 ========== ================================================ ==============================
 
 Several EPOS constant-speed runs combine into a speed/torque map with
 :func:`steady_state_map` (a :class:`SteadyStateMap`), not into one log.
 
 >>> sorted(KINDS)
-['epos', 'fukuchi', 'gaitprint', 'motorbench']
+['csv', 'epos', 'fukuchi', 'gaitprint', 'motorbench']
 """
 
 from __future__ import annotations
@@ -29,11 +30,12 @@ from typing import Sequence
 from ...errors import InputError, did_you_mean
 from ...limits import check_input_file
 from ..logs import Log
-from . import epos, fukuchi, gaitprint, motorbench
+from . import epos, fukuchi, gaitprint, labcsv, motorbench
 from .epos import SteadyStateMap, steady_state_map
 
 #: kind -> module with ``read(path, **options)``, ``FORMAT``, ``OPTIONS``
-KINDS = {"epos": epos, "gaitprint": gaitprint, "fukuchi": fukuchi, "motorbench": motorbench}
+KINDS = {"epos": epos, "gaitprint": gaitprint, "fukuchi": fukuchi, "motorbench": motorbench,
+         "csv": labcsv}
 
 __all__ = ["KINDS", "SteadyStateMap", "detect_kind", "import_file", "steady_state_map"]
 
@@ -61,14 +63,15 @@ def import_file(kind: str, paths: str | Path | Sequence[str | Path], **options) 
 
     Parameters
     ----------
-    kind : {"epos", "gaitprint", "fukuchi", "motorbench"}
+    kind : {"epos", "gaitprint", "fukuchi", "motorbench", "csv"}
     paths : path or sequence of one path
         Every kind reads one file per log (use :func:`steady_state_map` for several
         EPOS constant-speed runs).
     **options
         Per kind: ``epos``: ``sign`` (-1), ``nominal_torque_Nm`` (9.84e-3);
         ``gaitprint``: ``side`` ("rt"/"lt"); ``fukuchi``: ``side``, ``belts``
-        ("side"/"sum"), ``rate_hz`` (300); ``motorbench``: ``output`` ("motor"/"load").
+        ("side"/"sum"), ``rate_hz`` (300); ``motorbench``: ``output`` ("motor"/"load");
+        ``csv``: ``mapping`` (the mapping file, required).
 
     Returns
     -------
