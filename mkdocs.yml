@@ -15,6 +15,7 @@ theme:
     - toc.follow
 hooks:
   - docs/hooks/reference.py
+  - docs/hooks/log_figures.py
 markdown_extensions:
   - admonition
   - tables

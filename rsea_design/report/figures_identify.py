@@ -4,7 +4,8 @@
 - :func:`fig_friction_map`: a steady-state map with the linear and Stribeck laws;
 - :func:`fig_open_loop_frf`: measured and fitted open-loop FRF, 1/(I_E s^2) [TMECH12 Fig. 8];
 - :func:`fig_two_mass`: |H| w^2 of a flexible drive with the two-mass fit;
-- :func:`fig_spring`: spring torque against deflection with the fitted line [TMECH12 Fig. 4].
+- :func:`fig_spring`: spring torque against deflection with the fitted line [TMECH12 Fig. 4];
+- :func:`fig_log`: a log's columns against time (what a good log of an experiment looks like).
 """
 
 from __future__ import annotations
@@ -15,6 +16,7 @@ from ..identify.friction import FrictionFit
 from ..identify.friction_map import FrictionMapFit
 from ..identify.inertia import InertiaFit, TwoMassFit
 from ..identify.spring import SpringFit
+from ..io.logs import LOG_COLUMNS, Log
 from .mplfig import finish, subplots
 
 
@@ -159,4 +161,26 @@ def fig_spring(fit: SpringFit, ax=None):
     axr.axhline(0, color="C3", lw=1)
     axr.set_ylabel("residual [N m]")
     axr.grid(True, alpha=0.3)
+    return finish(fig, own)
+
+
+def fig_log(log: Log, columns=None, title: str | None = None, ax=None):
+    """A log's columns against time, one axis each (units from the log format), sharing t.
+
+    ``columns``: which (default every column but ``t``); ``title`` default the log's
+    ``experiment`` metadata and source.
+    """
+    own = ax is None
+    cols = [c for c in (columns or log.columns) if c != "t"]
+    fig, axes = subplots(ax, len(cols), 1, figsize=(6.4, 1.35 * len(cols) + 0.9), sharex=True,
+                         squeeze=False)
+    axes = np.asarray(axes).ravel()
+    t = np.asarray(log["t"])
+    for a, c in zip(axes, cols):
+        a.plot(t, np.asarray(log[c]), lw=0.7, color="C0")
+        unit = LOG_COLUMNS.get(c, ("", ""))[0]
+        a.set_ylabel(f"{c} [{unit}]" if unit and unit != "1" else c, fontsize=9)
+        a.grid(True, alpha=0.3)
+    axes[-1].set_xlabel("t [s]")
+    axes[0].set_title(title or f"{log.metadata.get('experiment', 'log')}: {log.source}", fontsize=10)
     return finish(fig, own)
