@@ -4,8 +4,9 @@ Every stage returns a subclass of :class:`Result`: a frozen dataclass whose
 fields are plain values (float, int, str, bool, None), tuples of them, dicts
 with string keys, or other ``Result`` objects. Units go in the field names
 (``inertia_kg_m2``). ``to_dict``/``from_dict`` round-trip without loss;
-non-finite floats are written as the strings ``"nan"``, ``"inf"``, ``"-inf"``
-so the JSON stays standard, and complex numbers as ``{"re": .., "im": ..}``.
+NaN is written as JSON ``null`` (a value that is not there) and infinities as the strings
+``"inf"``, ``"-inf"`` so the JSON stays standard (the string ``"nan"`` of earlier files is still
+read), and complex numbers as ``{"re": .., "im": ..}``.
 
 Every subclass registers itself under its ``module:QualName`` (the ``type`` of a
 stage record) and, when it names its own ``kind``, under that kind: a record read
@@ -87,7 +88,7 @@ def to_jsonable(value: Any) -> Any:
         v = float(value)
         if math.isfinite(v):
             return v
-        return "nan" if math.isnan(v) else ("inf" if v > 0 else "-inf")
+        return None if math.isnan(v) else ("inf" if v > 0 else "-inf")
     if isinstance(value, (complex, np.complexfloating)):
         return {"re": to_jsonable(value.real), "im": to_jsonable(value.imag)}
     if isinstance(value, np.ndarray):
@@ -128,6 +129,8 @@ def _from_jsonable(tp: Any, data: Any) -> Any:
     if isinstance(tp, type) and issubclass(tp, Result):
         return tp.from_dict(data)
     if tp is float:
+        if data is None:
+            return math.nan
         if isinstance(data, str):
             if data not in _NONFINITE:
                 raise ValueError(f"expected a number, found {data!r}")
@@ -489,7 +492,7 @@ def split_timings(cls: type, data: dict) -> tuple[dict, dict[str, Any]]:
                     r[col] if isinstance(r, list) and len(r) > col else None for r in rows]
                 for r in rows:
                     if isinstance(r, list) and len(r) > col:
-                        r[col] = "nan"
+                        r[col] = None
                 d[f.name] = rows
         return d
 
@@ -501,7 +504,7 @@ def merge_timings(cls: type, data: dict, timings: Any) -> dict:
     timings = timings if isinstance(timings, dict) else {}
 
     def number(v):
-        return v if isinstance(v, (int, float, str)) and not isinstance(v, bool) else "nan"
+        return v if isinstance(v, (int, float, str)) and not isinstance(v, bool) else None
 
     def put(c, d, path):
         d = dict(d)

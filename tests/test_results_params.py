@@ -64,3 +64,28 @@ def test_param_file_errors(tmp_path):
     f.write_text("name: x\nmodel: rsea\nvalues:\n  friction_a1_Nmm: {value: 1, unit: N m, source: s}\n")
     with pytest.raises(ConfigError, match=r"values.friction_a1_Nmm: unknown parameter \(did you mean 'friction_a1_Nm'"):
         load_params(f)
+
+
+def test_nan_is_json_null_and_earlier_nan_strings_still_read():
+    # issue 26: JSON values were the string "nan"; NaN is written as null now (infinities stay
+    # the strings "inf"/"-inf", which JSON has no literal for), and a file of before reads back
+    import dataclasses as _dc
+    import json as _json
+    import math as _math
+
+    from rsea_design.results import Result as _Result
+
+    @_dc.dataclass(frozen=True)
+    class _Fit(_Result):
+        r2: float
+        band: tuple[float, ...]
+        note: float | None = None
+
+    f = _Fit(float("nan"), (1.0, float("inf"), float("nan")))
+    text = f.to_json()
+    assert '"nan"' not in text and _json.loads(text) == {"r2": None, "band": [1.0, "inf", None],
+                                                         "note": None}
+    back = _Fit.from_json(text)
+    assert _math.isnan(back.r2) and back.band[1] == _math.inf and _math.isnan(back.band[2])
+    old = _Fit.from_dict({"r2": "nan", "band": ["nan"], "note": None})
+    assert _math.isnan(old.r2) and _math.isnan(old.band[0]) and old.note is None

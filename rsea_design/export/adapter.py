@@ -148,6 +148,8 @@ class _Torque:
 
 
 def _num(v: Any, where: str) -> float:
+    if v is None:
+        return math.nan                 # JSON null: NaN (rsea_design.results)
     if isinstance(v, str) and v in ("nan", "inf", "-inf"):
         return float(v)
     if isinstance(v, bool) or not isinstance(v, (int, float)):

@@ -842,7 +842,7 @@ def load_weight(path) -> UncertaintyWeight:
         den = data["den"] if isinstance(data["den"], list) else []
         data.setdefault("order", max(len(den) - 1, 0))
         for k in ("max_violation_db", "mean_excess_db", "max_excess_db"):
-            data.setdefault(k, "nan")
+            data.setdefault(k, None)
         data.setdefault("w", [])
         data.setdefault("envelope", [])
         data.setdefault("diagnostics", [f"{p}: a weight without fit statistics (only num, den)"])

@@ -150,9 +150,10 @@ def test_progress_lines_unless_quiet(frf_files, capsys):
     assert capsys.readouterr().err == ""
     run_study(_study(d), d / "out", progress=False)
     assert capsys.readouterr().err == ""
-    # stderr is not a terminal under pytest (a CI log): plain lines by default (issue 18)
+    # stderr is not a terminal under pytest (a CI log): nothing by default (issue 26: progress
+    # on a terminal only, unless asked with progress=True / --progress, as above)
     run_study(_study(d), d / "out")
-    assert "rsea-design run: [1/3] actuator (cached)" in capsys.readouterr().err
+    assert capsys.readouterr().err == ""
 
 
 def test_report_of_a_folder_without_results(tmp_path, capsys):

@@ -262,7 +262,7 @@ def test_order_scan_fit_times_are_a_timing_column():
                           order_scan=((1.0, 1.0, 2.0, 0.1), (2.0, 0.5, 1.0, 0.2)))
     rec = make_record("uncertainty", "k", w)
     assert "fit_time_s" not in rec["result"]
-    assert rec["result"]["order_scan"] == [[1.0, 1.0, 2.0, "nan"], [2.0, 0.5, 1.0, "nan"]]
+    assert rec["result"]["order_scan"] == [[1.0, 1.0, 2.0, None], [2.0, 0.5, 1.0, None]]   # NaN is null
     assert rec["timings"] == {"fit_time_s": 0.7, "order_scan[*][3]": [0.1, 0.2]}
     assert rebuild(rec) == w
 
