@@ -116,6 +116,16 @@ def resolve_stored_path(value: str, results_dir: str | Path) -> Path:
     return p if p.is_absolute() else (Path(results_dir) / p).resolve()
 
 
+def results_path(path: str | Path) -> Path:
+    """The results file a command is given: ``path/results.json`` for a folder, else ``path``.
+
+    >>> results_path("no/such/file.json").as_posix()
+    'no/such/file.json'
+    """
+    p = Path(path)
+    return p / "results.json" if p.is_dir() else p
+
+
 def load_results(path: str | Path) -> tuple[dict, dict[str, Result]]:
     """Read ``results.json`` (a file or the folder holding it): (document, stage -> Result).
 
@@ -126,9 +136,7 @@ def load_results(path: str | Path) -> tuple[dict, dict[str, Result]]:
     InputError
         The file is missing, not JSON, or not a study results file.
     """
-    p = Path(path)
-    if p.is_dir():
-        p = p / "results.json"
+    p = results_path(path)
     if not p.is_file():
         raise InputError(f"{p}: no such file; expected the results.json that `rsea-design run` writes")
     doc = load_json_file(p, "the results.json that `rsea-design run` writes", MAX_RESULTS_BYTES)

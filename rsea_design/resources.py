@@ -19,7 +19,7 @@ import tempfile
 from importlib import resources as _resources
 from pathlib import Path
 
-from .atomic import atomic_write
+from .atomic import atomic_write, check_outputs
 from .errors import InputError, OutputError
 
 #: what ``rsea-design examples`` copies (and the wheel carries), relative to the checkout:
@@ -67,11 +67,12 @@ def copy_examples(dest: str | Path, force: bool = False) -> list[Path]:
 
     A new or empty ``dest`` is filled atomically: the copy is made in a temporary folder beside
     it, then renamed. A non-empty ``dest`` is refused unless ``force``; then each example file is
-    replaced atomically and other files in ``dest`` are kept. Returns the studies copied.
+    replaced atomically and other files in ``dest`` are kept. Either way, no file to write may
+    be a shipped example itself, a link, or below a link in ``dest``
+    (:func:`~rsea_design.atomic.check_outputs`; checked before anything is written). Returns the
+    studies copied.
     """
     src_root, dest = examples_root(), Path(dest).expanduser()
-    if dest.exists() and not dest.is_dir():
-        raise OutputError(f"{dest}: exists and is not a folder; expected a new or empty folder")
     if dest.is_dir() and any(dest.iterdir()) and not force:
         raise OutputError(f"{dest}: folder is not empty; expected a new or empty folder "
                           "(--force replaces the example files in it and keeps the others)")
@@ -84,6 +85,7 @@ def copy_examples(dest: str | Path, force: bool = False) -> list[Path]:
             files.append(p)
         else:
             raise OutputError(f"{p}: a shipped example path is missing from this installation")
+    check_outputs([dest / f.relative_to(src_root) for f in files], files, root=dest)
     try:
         dest.parent.mkdir(parents=True, exist_ok=True)
         if not dest.is_dir() or not any(dest.iterdir()):
@@ -102,7 +104,7 @@ def copy_examples(dest: str | Path, force: bool = False) -> list[Path]:
                 raise
         else:
             for f in files:
-                atomic_write(dest / f.relative_to(src_root), f.read_bytes())
+                atomic_write(dest / f.relative_to(src_root), f.read_bytes(), root=dest)
     except OSError as err:
         if isinstance(err, OutputError):
             raise

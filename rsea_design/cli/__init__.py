@@ -32,9 +32,20 @@ def _command_modules():
     return sorted(mods, key=lambda m: (getattr(m, "ORDER", 100), m.__name__))
 
 
+class OneLineParser(argparse.ArgumentParser):
+    """An argument parser whose errors are one line on stderr (``<prog>: error: <message>``,
+    e.g. ``rsea-design run: error: the following arguments are required: STUDY.yaml``),
+    exit 2, without the usage lines (``--help`` shows them). Subcommand parsers are of this
+    class too (argparse makes them with their parent's class)."""
+
+    def error(self, message: str):
+        msg = " ".join(part.strip() for part in str(message).splitlines() if part.strip())
+        self.exit(2, f"{self.prog}: error: {msg}\n")
+
+
 def build_parser() -> argparse.ArgumentParser:
     """The top-level parser with every discovered subcommand."""
-    parser = argparse.ArgumentParser(
+    parser = OneLineParser(
         prog="rsea-design",
         description="From logged bench data of a rotary series elastic actuator to tuned, "
                     "verified controller gains in its firmware.",

@@ -12,6 +12,7 @@ from pathlib import Path
 from ..bench.experiments import EXPERIMENTS, _ACTUATOR, run_experiment
 from ..bench.logs import DIGITS, check_logs, log_files, write_bench_logs
 from ..bench.rig import default_rig
+from ..atomic import check_outputs
 from ..errors import ConfigError
 from ..io import write_log
 from ..params import load_params
@@ -68,6 +69,9 @@ def run(args) -> int:
         print_json({"check": "ok", "out": args.out, "seed": args.seed,
                     "files": [c.to_dict() for c in checks]})
         return 0
+    params_file = [args.params] if args.params and Path(args.params).is_file() else []
+    check_outputs([Path(args.out) / f[0] for f in log_files(names)], params_file,
+                  root=args.out, flag="--out")
     if args.params is None and args.rig is None and args.worm_mu is None:
         paths = write_bench_logs(args.out, names, seed=args.seed)
     else:

@@ -6,8 +6,8 @@ import argparse
 import json
 from pathlib import Path
 
-from ..atomic import refuse_overwriting_inputs
-from ..document import RESULTS_FORMAT, resolve_stored_path
+from ..atomic import check_outputs
+from ..document import RESULTS_FORMAT, resolve_stored_path, results_path
 from ..errors import ExportError
 from ..io import read_log
 from ..params import available_params
@@ -79,8 +79,7 @@ def stored_params(results: str) -> str | None:
     """The parameter-set file a results.json names (``config.actuator.params``), resolved
     against results.json's own folder (the one path rule); None for a shipped set's name or
     another kind of RESULTS (export then finds the set as before)."""
-    p = Path(results)
-    p = p / "results.json" if p.is_dir() else p
+    p = results_path(results)
     try:
         doc = json.loads(p.read_text(encoding="utf-8"))
     except (OSError, ValueError, RecursionError):
@@ -103,7 +102,7 @@ def run(args) -> int:
     from ..export import export_results, load_design, trajectory_from_log
 
     for flag in ("--header", "--source"):
-        refuse_overwriting_inputs(getattr(args, flag[2:]), [args.results, *(args.log or [])], flag)
+        check_outputs(getattr(args, flag[2:]), [args.results, *(args.log or [])], flag=flag)
     if args.params is None:
         args.params = stored_params(args.results)
     trajs = None
@@ -114,7 +113,10 @@ def run(args) -> int:
     try:
         rep = export_results(args.results, args.header, args.source, args.precision, args.verify,
                              params=args.params, controller=args.controller,
-                             min_margin_db=args.min_margin_db, trajectories=trajs)
+                             min_margin_db=args.min_margin_db, trajectories=trajs,
+                             inputs=[*(args.log or []),
+                                     *([args.params] if args.params and Path(args.params).is_file()
+                                       else [])])
     except ExportError as err:
         report = getattr(err, "report", None)
         if report is not None:

@@ -6,7 +6,8 @@ import argparse
 import json
 from pathlib import Path
 
-from ..atomic import atomic_write
+from ..atomic import atomic_write, check_outputs
+from ..document import results_path
 from ..errors import OutputError
 
 ORDER = 92
@@ -38,17 +39,22 @@ def run(args) -> int:
     # imported here, not at the top: `rsea-design --help` and the other commands do not load it
     from ..report.findings import collect_findings, findings_markdown, replace_block
 
+    studies = [results_path(d) for d in args.dirs]
+    check_outputs(args.out, [*studies, args.readme], flag="--out")
+    check_outputs(args.readme, studies, flag="--readme")
     doc = collect_findings(args.dirs)
-    if args.out:
-        atomic_write(args.out, json.dumps(doc, indent=1, allow_nan=False) + "\n")
-    if args.readme:
+    new = None
+    if args.readme:          # the new README first: a refusal writes neither file
         path = Path(args.readme)
         try:
             text = path.read_text(encoding="utf-8")
             new = replace_block(text, findings_markdown(doc, reasons=False))
         except (OSError, UnicodeDecodeError, ValueError) as err:
-            raise OutputError(f"{path}: {err}") from None
-        atomic_write(path, new)
+            raise OutputError(f"--readme {path}: {err}") from None
+    if args.out:
+        atomic_write(args.out, json.dumps(doc, indent=1, allow_nan=False) + "\n")
+    if new is not None:
+        atomic_write(args.readme, new)
     if not args.out and not args.readme:
         print(findings_markdown(doc))
     return 0

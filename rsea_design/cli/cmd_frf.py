@@ -7,7 +7,7 @@ import math
 from collections import Counter
 from pathlib import Path
 
-from ..atomic import child_path, refuse_overwriting_inputs
+from ..atomic import check_outputs, child_path
 from ..errors import InputError
 from ..io import read_log, write_frf
 from . import print_json
@@ -62,8 +62,10 @@ def run(args) -> int:
     from ..identify.frf import frf_from_file_or_log, is_frf_file
 
     out_dir = Path(args.out)
-    if out_dir.exists() and not out_dir.is_dir():
-        raise InputError(f"--out {args.out}: is a file; expected a folder for the FRF files")
+    # output names come from each input's own file name, numbered when two share it; never
+    # from the log's content (metadata such as amplitude_Nm is data, not a path)
+    targets = [child_path(out_dir, name) for name in output_names(args.logs)]
+    check_outputs(targets, args.logs, root=out_dir, flag="--out")
     frfs = []
     for path in args.logs:
         if Path(path).is_file() and is_frf_file(path):
@@ -81,10 +83,6 @@ def run(args) -> int:
             frf = type(frf)(frf.w_rad_s, frf.response, frf.coherence,
                             {**frf.metadata, "last_period_dropped": "true"}, frf.source)
         frfs.append((path, frf))
-    # output names come from each input's own file name, numbered when two share it; never
-    # from the log's content (metadata such as amplitude_Nm is data, not a path)
-    targets = [child_path(out_dir, name) for name in output_names(args.logs)]
-    refuse_overwriting_inputs(targets, args.logs)
     written = []
     for (path, frf), target in zip(frfs, targets):
         meta = dict(frf.metadata)

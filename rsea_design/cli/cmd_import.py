@@ -9,7 +9,7 @@ from pathlib import Path
 
 import numpy as np
 
-from ..atomic import atomic_write, refuse_overwriting_inputs
+from ..atomic import atomic_write, check_outputs
 from ..errors import InputError, OutputError
 from ..io import write_log
 from ..io.importers import KINDS, import_file, steady_state_map
@@ -86,7 +86,7 @@ _OPTION_FLAGS = {"side": "--side", "belts": "--belts", "rate_hz": "--rate-hz",
 
 def run(args) -> int:
     """Convert, write atomically, print a one-line (or JSON) summary."""
-    refuse_overwriting_inputs(args.out, args.files + ([args.mapping] if args.mapping else []))
+    check_outputs(args.out, [*args.files, args.mapping], flag="--out")
 
     given = {"side": args.side, "belts": args.belts, "rate_hz": args.rate_hz,
              "output": args.output_angle, "sign": args.sign,
@@ -166,6 +166,7 @@ def _write_valid_log(out, log, digits, kind: str, sources):
     it was.
     """
     out = Path(out)
+    check_outputs([out], sources, flag="--out")
     try:
         out.parent.mkdir(parents=True, exist_ok=True)
         tmpdir = tempfile.mkdtemp(prefix=f".{out.name}.", dir=out.parent)

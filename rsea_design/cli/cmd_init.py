@@ -7,8 +7,8 @@ from pathlib import Path
 
 import yaml
 
-from ..atomic import atomic_write
-from ..errors import OutputError
+from ..atomic import atomic_write, check_outputs, output_folder
+from ..errors import ConfigError, OutputError
 from ..params import PARAMS_DIR, load_params
 from ..resources import data_file
 from . import print_json
@@ -42,9 +42,7 @@ _CRSEA_STUDY = """\
 # Paths are relative to this file (the one path rule). Every log is to be measured on your
 # actuator; the parameter set params.yaml holds your actuator's constants.
 name: {name}
-description: >-
-  {name}: a new compact RSEA, identified from its own logs, PID optimized on the identified
-  plant, Q(s) at a 15 dB robust-stability margin, Monte Carlo, firmware header.
+description: {description}
 actuator:
   type: crsea
   params: params.yaml
@@ -69,7 +67,7 @@ synthesis:
 analysis:
   monte_carlo: {{samples: 40, seed: 0}}
 report:
-  title: "{name}: compact RSEA torque loop"
+  title: {title}
 export:
   header: rsea_gains.h
   source: rsea_controller.c
@@ -82,8 +80,7 @@ _RSEA_STUDY = """\
 # Paths are relative to this file (the one path rule). Every log is to be measured on your
 # actuator; the parameter set params.yaml holds your actuator's constants.
 name: {name}
-description: >-
-  {name}: a new RSEA, friction identified from its own friction test, gait-phase SMC.
+description: {description}
 actuator:
   type: rsea
   params: params.yaml
@@ -112,13 +109,25 @@ smc:
   optimizer: {{grid_phi: 5, grid_transition: 2, max_evaluations: 20, verify_grid_phi: 5,
               verify_grid_transition: 2}}
 report:
-  title: "{name}: RSEA sliding-mode torque control"
+  title: {title}
 export:
   header: rsea_smc_gains.h
   source: rsea_smc_controller.c
   precision: float
   controller: smc
 """
+
+#: the values each template is filled with (after the name): (description, report title)
+_TEXTS = {
+    "crsea": ("{name}: a new compact RSEA, identified from its own logs, PID optimized on the "
+              "identified plant, Q(s) at a 15 dB robust-stability margin, Monte Carlo, firmware "
+              "header.", "{name}: compact RSEA torque loop"),
+    "rsea": ("{name}: a new RSEA, friction identified from its own friction test, gait-phase "
+             "SMC.", "{name}: RSEA sliding-mode torque control"),
+}
+
+#: the longest --name accepted (a label in the study, its report and its parameter set)
+MAX_NAME_CHARS = 200
 
 _TEMPLATE_NOTE = ("template value from the shipped set {base} ({what}); measure it on your "
                   "actuator or replace it, and give its `source:`")
@@ -146,7 +155,8 @@ def params_template(actuator: str, name: str) -> str:
         what = entry.get("source") or "assumed there"
         values[key] = {"value": entry["value"], "unit": entry["unit"],
                        "assumed": _TEMPLATE_NOTE.format(base=base, what=" ".join(str(what).split()))}
-    head = (f"# Parameter set of {name} ({actuator}), a template: every value below is the shipped\n"
+    # comments hold only the toolkit's own text; the name is a YAML value (safe_dump)
+    head = (f"# Parameter set of a new {actuator}, a template: every value below is the shipped\n"
             f"# set {base}'s and marked `assumed:`. Replace each with your actuator's (and its\n"
             "# `source:`: a datasheet, a measurement, a log).\n")
     if actuator == "crsea":
@@ -158,26 +168,59 @@ def params_template(actuator: str, name: str) -> str:
     return head + body
 
 
+def yaml_scalar(text: str) -> str:
+    """``text`` as one YAML flow scalar on one line (double-quoted, every character that is
+    not printable ASCII escaped): pasted after ``key: ``, it is that key's value and nothing
+    else, whatever it holds (``: ``, ``#``, ``{}``, quotes, line breaks).
+
+    >>> yaml_scalar('x\\nvalues: {} # z')
+    '"x\\\\nvalues: {} # z"'
+    >>> yaml.safe_load("name: " + yaml_scalar("a: b\\n#c")) == {"name": "a: b\\n#c"}
+    True
+    """
+    return yaml.safe_dump(text, default_style='"', allow_unicode=False,
+                          width=float("inf")).rstrip("\n").removesuffix("\n...")
+
+
+def check_name(name: str, given: bool) -> str:
+    """The actuator's name, refused (one line) unless it is 1 to :data:`MAX_NAME_CHARS`
+    printable characters (no line break, NUL or other control character)."""
+    what = "--name" if given else "--name (default: DIR's name)"
+    if not name or len(name) > MAX_NAME_CHARS or not name.isprintable():
+        shown = repr(name) if len(name) <= 60 else f"{name[:60]!r}... ({len(name)} characters)"
+        raise ConfigError(f"{what}: found {shown}; expected 1 to {MAX_NAME_CHARS} printable "
+                          "characters (no line break or control character)")
+    return name
+
+
+def study_template(actuator: str, name: str) -> str:
+    """The study YAML of a new actuator; every value taken from outside the toolkit's own
+    text (the name, the installed walk's path) is written by :func:`yaml_scalar`."""
+    description, title = (t.format(name=name) for t in _TEXTS[actuator])
+    values = {"name": yaml_scalar(name), "description": yaml_scalar(description),
+              "title": yaml_scalar(title)}
+    if actuator == "crsea":
+        return _CRSEA_STUDY.format(ts=repr(float(load_params("kong2012_crsea").sample_time_s)),
+                                   **values)
+    return _RSEA_STUDY.format(gait=yaml_scalar(str(data_file("gait", "healthy_young.csv")
+                                                   .resolve())), **values)
+
+
 def run(args) -> int:
     """Write the two files; print their paths."""
     d = Path(args.dir)
-    if d.exists() and not d.is_dir():
-        raise OutputError(f"{d}: exists and is not a folder; expected a folder for the new study")
-    name = args.name or d.resolve().name or args.actuator
-    files = {d / "params.yaml": params_template(args.actuator, name)}
-    if args.actuator == "crsea":
-        files[d / "study.yaml"] = _CRSEA_STUDY.format(
-            name=name, ts=repr(float(load_params("kong2012_crsea").sample_time_s)))
-    else:
-        files[d / "study.yaml"] = _RSEA_STUDY.format(
-            name=name, gait=data_file("gait", "healthy_young.csv").resolve())
+    name = check_name(args.name if args.name is not None else
+                      (d.resolve().name or args.actuator), args.name is not None)
+    files = {d / "params.yaml": params_template(args.actuator, name),
+             d / "study.yaml": study_template(args.actuator, name)}
+    check_outputs([*files, d / "logs"], root=d)
     there = [str(p) for p in files if p.exists()]
     if there:
         raise OutputError(f"{there[0]}: exists; rsea-design init does not overwrite (choose "
                           "another DIR or remove the file)")
-    (d / "logs").mkdir(parents=True, exist_ok=True)
+    output_folder(d, "logs")
     for p, text in files.items():
-        atomic_write(p, text)
+        atomic_write(p, text, root=d)
     print_json({"params": str(d / "params.yaml"), "study": str(d / "study.yaml"),
                 "logs": str(d / "logs")})
     return 0

@@ -5,7 +5,6 @@ from __future__ import annotations
 import argparse
 from pathlib import Path
 
-from ..atomic import refuse_overwriting_inputs
 from . import add_progress_flags, print_json
 
 ORDER = 80
@@ -60,7 +59,6 @@ def run(args) -> int:
     from ..study.runner import run_study
 
     out = args.out or str(Path("reports") / "out" / Path(args.study).stem)
-    refuse_overwriting_inputs(out, [args.study])
     res = run_study(args.study, out, force=args.force, quiet=args.quiet,
                     progress=True if args.progress else None)
     info = {"results": str(res.results_path),

@@ -8,7 +8,7 @@ import math
 import sys
 import warnings
 
-from ..atomic import atomic_write, refuse_overwriting_inputs
+from ..atomic import atomic_write, check_outputs
 from ..errors import ConfigError, InputError
 from ..params import load_params
 from . import add_progress_flags, print_json
@@ -200,8 +200,8 @@ def run(args) -> int:
     from ..synthesis.qfilter import design_torque_controller
     from ..uncertainty import load_weight
 
-    refuse_overwriting_inputs(args.out, [args.uncertainty, *args.frf,
-                                         *([args.inertia_log] if args.inertia_log else [])])
+    check_outputs(args.out, [args.uncertainty, *args.frf,
+                             *([args.inertia_log] if args.inertia_log else [])], flag="--out")
     if args.ts is None:
         args.ts = default_rig("crsea").sample_time_s
     _check_numbers(args)

@@ -6,7 +6,7 @@ import argparse
 import sys
 import warnings
 
-from ..atomic import atomic_write, refuse_overwriting_inputs
+from ..atomic import atomic_write, check_outputs
 from ..errors import UncertaintyError
 from . import print_json
 
@@ -93,7 +93,7 @@ def run(args) -> int:
         print(f"note: {args.frfs[0]} is a periodic log: one FRF per period, nominal their mean "
               "(the period-to-period envelope; give --nominal to fit its mean FRF instead)",
               file=sys.stderr)
-    refuse_overwriting_inputs(args.out, [*args.frfs, *([nominal_arg] if nominal_arg else [])])
+    check_outputs(args.out, [*args.frfs, *([nominal_arg] if nominal_arg else [])], flag="--out")
     if periods:
         frfs = [f for p in args.frfs for f in period_frfs(p, single)]
     else:

@@ -14,7 +14,9 @@ import tempfile
 from pathlib import Path
 from typing import Mapping
 
+from ..atomic import check_outputs
 from ..controller.design import ControllerDesign
+from ..document import results_path
 from ..errors import ExportError, OutputError
 from ..results import Result
 from .adapter import load_design
@@ -38,8 +40,11 @@ class ExportReport(Result):
     verify: VerifyReport | None = None
 
 
-def write_all(texts: Mapping[Path, str]) -> list[Path]:
+def write_all(texts: Mapping[Path, str], inputs=()) -> list[Path]:
     """Write the files of one export all or nothing.
+
+    Every target is checked first (:func:`rsea_design.atomic.check_outputs`: not a link, not
+    one of ``inputs``); a refusal writes none of them.
 
     Each text goes to a temporary file beside its target (same folder, so the rename is
     atomic); only when every one is written and flushed are they renamed over the targets.
@@ -47,6 +52,7 @@ def write_all(texts: Mapping[Path, str]) -> list[Path]:
     untouched. (Between the renames a reader could see a new header with the old source for
     microseconds; a crash exactly there is the one window left, as with any set of files.)
     """
+    check_outputs(list(texts), inputs)
     tmps: list[tuple[Path, Path]] = []
     try:
         for path, text in texts.items():
@@ -93,7 +99,7 @@ def _write_text(fh, text: str) -> None:
 def export_design(design: ControllerDesign, header: str | Path = DEFAULT_HEADER,
                   source: str | Path | None = None, precision: str = "float",
                   verify: bool = False, trajectories: list[Trajectory] | None = None,
-                  mu_values=(), write_source: bool = True) -> ExportReport:
+                  mu_values=(), write_source: bool = True, inputs=()) -> ExportReport:
     """Check ``design`` (and its float-rounded form), render, verify if asked, write.
 
     Parameters
@@ -113,6 +119,8 @@ def export_design(design: ControllerDesign, header: str | Path = DEFAULT_HEADER,
     mu_values : sequence of float
         Worm friction coefficients at which the torque loop must also be stable (default
         the design's ``plant_mu_range``: the study's plant range).
+    inputs : sequence of path
+        Files the export read (results, parameter set, logs): no file written may be one.
     """
     header = Path(header)
     mu_values = tuple(mu_values) or tuple(design.plant_mu_range)
@@ -146,7 +154,7 @@ def export_design(design: ControllerDesign, header: str | Path = DEFAULT_HEADER,
         for name in files:
             if name not in paths and name not in (header.name,):
                 paths[name] = src.parent / name
-    written = [str(p) for p in write_all({p: files[n] for n, p in paths.items()})]
+    written = [str(p) for p in write_all({p: files[n] for n, p in paths.items()}, inputs)]
     return ExportReport(controller=design.controller, precision=precision, files=tuple(written),
                         check=chk, verify=rep)
 
@@ -156,13 +164,14 @@ def export_results(results: str | Path | Mapping, header: str | Path | None = No
                    verify: bool = False, *, params: str | None = None,
                    controller: str | None = None, min_margin_db: float | None = None,
                    trajectories: list[Trajectory] | None = None,
-                   write_source: bool | None = None) -> ExportReport:
+                   write_source: bool | None = None, inputs=()) -> ExportReport:
     """Export from a study ``results.json`` (or a synthesis / SMC JSON, or its parsed dict).
 
     ``header`` defaults to ``rsea_gains.h`` beside the results file. The step
     (``rsea_controller.c/.h``) is written when ``source`` is given or ``write_source``
     is true. The torque loop is also checked at the end points of the study's Monte
-    Carlo worm-friction range. See :func:`export_design` for the rest.
+    Carlo worm-friction range. No file written may be the results file or one of
+    ``inputs``. See :func:`export_design` for the rest.
 
     Examples
     --------
@@ -178,7 +187,8 @@ def export_results(results: str | Path | Mapping, header: str | Path | None = No
     else:
         p = Path(results)
         base = p if p.is_dir() else p.parent
+        inputs = [results_path(p), *inputs]
     design = load_design(results, params=params, controller=controller, min_margin_db=min_margin_db)
     hdr = Path(header) if header is not None else base / DEFAULT_HEADER
     return export_design(design, hdr, source, precision, verify, trajectories,
-                         write_source=bool(write_source))
+                         write_source=bool(write_source), inputs=inputs)

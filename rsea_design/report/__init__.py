@@ -31,8 +31,8 @@ from pathlib import Path
 from typing import Any
 
 from .. import progress
-from ..document import load_results
-from ..io import atomic_write
+from ..atomic import atomic_write, check_outputs, output_folder
+from ..document import load_results, results_path
 from ..results import Result
 from .html import render_html
 
@@ -255,15 +255,18 @@ def build_report(out_dir: str | Path, exported: list[Path] | None = None) -> Rep
     ReportFiles
     """
     out = Path(out_dir)
+    # the one output rule before anything is drawn: report.html and figures/ are not links,
+    # and not the results.json they are drawn from
+    check_outputs([out / "report.html", out / "figures"], [results_path(out)], root=out)
     doc, results = load_results(out)
     rep_cfg = (doc.get("config") or {}).get("report") or {}
     formats = tuple(rep_cfg.get("formats") or ("png", "svg"))
-    figs = collect_figures(results, formats=formats, out_dir=out / "figures") \
+    figs = collect_figures(results, formats=formats, out_dir=output_folder(out, "figures")) \
         if rep_cfg.get("figures", True) else []
     if exported is None:
         exported = [out / n for n in doc.get("exported", []) if (out / n).exists()]
     html = render_html(doc, results, figs, exported=[Path(p).name for p in exported], base=out)
-    html_path = atomic_write(out / "report.html", html)
+    html_path = atomic_write(out / "report.html", html, root=out)
     paths = [p for f in figs for p in f.paths]
     fig_dir = out / "figures"
     if fig_dir.is_dir():   # a figure no longer drawn (e.g. smc-table2) must not linger beside the new ones

@@ -56,8 +56,8 @@ from typing import Any, Callable
 from .. import __version__
 from .. import progress as _progress
 from ..document import RESULTS_FORMAT, load_results, make_record, rebuild, stored_path
-from ..errors import ConfigError, ExportError, RseaError
-from ..io import atomic_write
+from ..errors import ExportError, RseaError
+from ..atomic import atomic_write, check_outputs
 from ..report import build_report
 from ..results import Result
 from .cache import CacheEntryWarning, ResultCache, file_hash
@@ -222,6 +222,9 @@ def run_study(path: "str | Path | StudyConfig", out_dir: str | Path, force: bool
     ------
     ConfigError
         The study does not validate (nothing written).
+    OutputError
+        Something the run would write is one of its inputs, a link, or outside ``out_dir``
+        (:func:`rsea_design.atomic.check_outputs`; nothing written).
     RseaError
         A stage failed on its input (the message names the stage).
     """
@@ -242,13 +245,12 @@ def _run_study(path: "Path | StudyConfig", out_dir: Path, force: bool, quiet: bo
         in_memory = True
     else:
         path = Path(path)
+        check_outputs(_outputs(None, out_dir, cache_dir), [path], root=out_dir, flag="--out")
         cfg = load_study(path)
         in_memory = False
     registry = list(STAGES if stages is None else stages)
     active = [s for s in registry if s.present(cfg)]
     out = Path(out_dir)
-    if out.exists() and not out.is_dir():
-        raise ConfigError(f"--out {out}: exists and is not a folder")
 
     # hash the input files once
     file_hashes: dict[str, str] = {}
@@ -257,6 +259,10 @@ def _run_study(path: "Path | StudyConfig", out_dir: Path, force: bool, quiet: bo
             if f not in file_hashes:
                 file_hashes[f] = file_hash(f)
     inputs = dict(file_hashes)   # provenance: the files the stages read
+    # the one output rule, before any stage runs: nothing the run writes is an input or a
+    # link, and figures/ and .cache/ are folders the run creates itself
+    check_outputs(_outputs(cfg, out, cache_dir), [*([] if in_memory else [path]), *inputs],
+                  root=out, flag="--out")
 
     cache = ResultCache(Path(cache_dir) if cache_dir is not None else out / ".cache")
     records: dict[str, dict] = {}
@@ -330,7 +336,7 @@ def _run_study(path: "Path | StudyConfig", out_dir: Path, force: bool, quiet: bo
         "warnings": _user_warnings(records),
     }
     results_path = out / "results.json"
-    atomic_write(results_path, json.dumps(doc, indent=1, allow_nan=False))
+    atomic_write(results_path, json.dumps(doc, indent=1, allow_nan=False), root=out)
     prog.line(f"wrote {results_path}")
 
     exported: list[Path] = []
@@ -372,7 +378,7 @@ def _run_study(path: "Path | StudyConfig", out_dir: Path, force: bool, quiet: bo
             results["export"] = rebuild(step["record"])
             for p in exported:
                 prog.line(f"wrote {p}")
-        atomic_write(results_path, json.dumps(doc, indent=1, allow_nan=False))
+        atomic_write(results_path, json.dumps(doc, indent=1, allow_nan=False), root=out)
 
     if not quiet:
         for w in doc["warnings"]:
@@ -400,6 +406,21 @@ def _run_study(path: "Path | StudyConfig", out_dir: Path, force: bool, quiet: bo
     return StudyRun(out_dir=out, results_path=results_path, report_path=report_path,
                     figures=figures, ran=ran, cached=cached, exported=exported, results=results,
                     seconds=seconds)
+
+
+def _outputs(cfg: StudyConfig | None, out: Path, cache_dir) -> list[Path]:
+    """What a run writes into ``out`` (``cfg`` None: what every run writes)."""
+    out = Path(out)
+    paths = [out / "results.json", out / "report.html", out / "figures",
+             out / "params_identified.yaml"]
+    if cache_dir is None:
+        paths.append(out / ".cache")
+    sec = cfg.export if cfg is not None else None
+    if sec is not None:
+        paths.append(out / sec.header)
+        if sec.source:
+            paths += [out / sec.source, (out / sec.source).with_suffix(".h")]
+    return paths
 
 
 def _portable_paths(data: Any, file_hashes: dict[str, str], base: Path) -> Any:

@@ -770,7 +770,8 @@ def run_export(cfg: StudyConfig, results_path: Path, out_dir: Path, results: dic
     extra: list[Path] = []
     eff = effective_params(cfg, results)
     if eff is not None:
-        extra.append(atomic_write(out_dir / "params_identified.yaml", _params_yaml(eff)))
+        extra.append(atomic_write(out_dir / "params_identified.yaml", _params_yaml(eff),
+                                  root=out_dir))
     ev = results.get("smc.evaluation")
     if controller == "smc" and ev is not None and ev.saturated():
         t = ev.saturated()[0]
