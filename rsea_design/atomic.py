@@ -65,13 +65,14 @@ def atomic_write(path: str | os.PathLike, data: str | bytes, *,
 
 
 def _same_file(a: Path, b: Path) -> bool:
-    """True when two paths name one file (hard or symbolic links, ``..``, relative paths)."""
+    """True when two paths name one file (hard or symbolic links, ``..``, relative paths);
+    False for a name that cannot be a path (too long, NUL)."""
     try:
         if a.exists() and b.exists():
             return os.path.samefile(a, b)
-    except OSError:
-        pass
-    return os.path.realpath(a) == os.path.realpath(b)
+        return os.path.realpath(a) == os.path.realpath(b)
+    except (OSError, ValueError):
+        return False
 
 
 def _as_list(paths) -> list[Path]:

@@ -109,19 +109,28 @@ def available_params() -> list[str]:
 
 
 def _resolve(name_or_path: str | Path) -> Path:
+    """The file of a parameter set: a YAML file given by path, or a shipped set looked up by
+    its name among :func:`available_params` (a name never becomes a path)."""
+    text = str(name_or_path)
     p = Path(name_or_path)
-    if p.suffix in (".yaml", ".yml") or p.exists():
-        if not p.exists():
+    try:
+        exists = bool(text.strip()) and p.exists()
+    except (OSError, ValueError):       # a name too long for a path, or holding NUL
+        exists = False
+    if p.suffix in (".yaml", ".yml") or exists:
+        if not exists:
             raise ConfigError(f"{p}: parameter-set file not found")
+        if p.is_dir():
+            raise ConfigError(f"{p}: is a folder; expected a parameter-set YAML file")
         return p
-    cand = PARAMS_DIR / f"{name_or_path}.yaml"
-    if not cand.exists():
-        names = available_params()
+    names = available_params()
+    if text not in names:
+        shown = text if len(text) <= 80 else f"{text[:80]}... ({len(text)} characters)"
         raise ConfigError(
-            f"unknown parameter set '{name_or_path}'{did_you_mean(str(name_or_path), names)}; "
+            f"unknown parameter set '{shown}'{did_you_mean(text[:200], names)}; "
             f"available: {', '.join(names)}"
         )
-    return cand
+    return PARAMS_DIR / f"{text}.yaml"
 
 
 #: either kind of parameter set (a type hint for results that carry one)

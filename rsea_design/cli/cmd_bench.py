@@ -69,8 +69,7 @@ def run(args) -> int:
         print_json({"check": "ok", "out": args.out, "seed": args.seed,
                     "files": [c.to_dict() for c in checks]})
         return 0
-    params_file = [args.params] if args.params and Path(args.params).is_file() else []
-    check_outputs([Path(args.out) / f[0] for f in log_files(names)], params_file,
+    check_outputs([Path(args.out) / f[0] for f in log_files(names)], args.params,
                   root=args.out, flag="--out")
     if args.params is None and args.rig is None and args.worm_mu is None:
         paths = write_bench_logs(args.out, names, seed=args.seed)

@@ -114,9 +114,7 @@ def run(args) -> int:
         rep = export_results(args.results, args.header, args.source, args.precision, args.verify,
                              params=args.params, controller=args.controller,
                              min_margin_db=args.min_margin_db, trajectories=trajs,
-                             inputs=[*(args.log or []),
-                                     *([args.params] if args.params and Path(args.params).is_file()
-                                       else [])])
+                             inputs=[*(args.log or []), args.params])
     except ExportError as err:
         report = getattr(err, "report", None)
         if report is not None:

@@ -12,7 +12,7 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from rsea_design.atomic import child_path, refuse_overwriting_inputs
+from rsea_design.atomic import check_outputs, child_path
 from rsea_design.cli import main
 from rsea_design.errors import InputError, OutputError, RseaError
 from rsea_design.io import Log, read_log, write_log
@@ -98,15 +98,15 @@ def test_child_path_refuses_folders():
             child_path("out", bad)
 
 
-def test_refuse_overwriting_inputs_sees_links_and_dots(tmp_path):
+def test_check_outputs_sees_links_and_dots(tmp_path):
     f = tmp_path / "in.csv"
     f.write_text("x\n")
     (tmp_path / "link.csv").symlink_to(f)
     for alias in (f, tmp_path / "sub" / ".." / "in.csv", tmp_path / "link.csv"):
         (tmp_path / "sub").mkdir(exist_ok=True)
-        with pytest.raises(OutputError, match="is the input"):
-            refuse_overwriting_inputs(alias, [f])
-    refuse_overwriting_inputs(tmp_path / "other.csv", [f])  # a new file: fine
+        with pytest.raises(OutputError, match="is the input|is a symbolic link"):
+            check_outputs(alias, [f])
+    check_outputs(tmp_path / "other.csv", [f])  # a new file: fine
 
 
 @pytest.mark.parametrize("argv", [
