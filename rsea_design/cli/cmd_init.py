@@ -16,7 +16,8 @@ from . import print_json
 ORDER = 15
 
 _EPILOG = """\
-Writes, into DIR (created; existing files are not overwritten):
+Writes, into DIR (created; existing files are not overwritten, a link among them or DIR/logs
+is refused):
 
   DIR/params.yaml   the parameter set of your actuator, in the data/params format: every
                     value is the shipped set's (bae2011_rsea or kong2012_crsea) marked
@@ -142,7 +143,9 @@ def register(subparsers) -> None:
         epilog=_EPILOG, formatter_class=argparse.RawDescriptionHelpFormatter)
     p.add_argument("actuator", choices=["rsea", "crsea"], help="the actuator model")
     p.add_argument("dir", metavar="DIR", help="folder to write into (created)")
-    p.add_argument("--name", default=None, help="the actuator's name (default: DIR's name)")
+    p.add_argument("--name", default=None,
+                   help="the actuator's name (default: DIR's name): 1 to 200 printable "
+                        "characters, written into the YAML as a quoted value")
     p.set_defaults(func=run)
 
 

@@ -37,7 +37,7 @@ from ..results import Result
 from .html import render_html
 
 __all__ = ["FigureFile", "ReportFiles", "build_report", "caption", "collect_figures",
-           "figure_functions"]
+           "figure_functions", "report_outputs"]
 
 
 @dataclasses.dataclass
@@ -236,6 +236,17 @@ def collect_figures(results: dict[str, Result], formats=("png", "svg"), out_dir:
     return figs
 
 
+def report_outputs(out_dir: str | Path) -> list[Path]:
+    """What :func:`build_report` writes or removes in ``out_dir``: ``report.html``,
+    ``figures/`` and the figure files already in it (replaced, or removed when no longer
+    drawn); :func:`rsea_design.atomic.check_outputs` refuses any that is a link."""
+    out = Path(out_dir)
+    fig_dir = out / "figures"
+    old = [] if fig_dir.is_symlink() or not fig_dir.is_dir() else \
+        sorted([*fig_dir.glob("*.png"), *fig_dir.glob("*.svg")])
+    return [out / "report.html", fig_dir, *old]
+
+
 def build_report(out_dir: str | Path, exported: list[Path] | None = None) -> ReportFiles:
     """Rebuild ``figures/`` and ``report.html`` in ``out_dir`` from its ``results.json``.
 
@@ -255,9 +266,9 @@ def build_report(out_dir: str | Path, exported: list[Path] | None = None) -> Rep
     ReportFiles
     """
     out = Path(out_dir)
-    # the one output rule before anything is drawn: report.html and figures/ are not links,
-    # and not the results.json they are drawn from
-    check_outputs([out / "report.html", out / "figures"], [results_path(out)], root=out)
+    # the one output rule before anything is drawn
+    check_outputs(report_outputs(out), [results_path(out)], root=out)
+    fig_dir = out / "figures"
     doc, results = load_results(out)
     rep_cfg = (doc.get("config") or {}).get("report") or {}
     formats = tuple(rep_cfg.get("formats") or ("png", "svg"))
@@ -268,7 +279,6 @@ def build_report(out_dir: str | Path, exported: list[Path] | None = None) -> Rep
     html = render_html(doc, results, figs, exported=[Path(p).name for p in exported], base=out)
     html_path = atomic_write(out / "report.html", html, root=out)
     paths = [p for f in figs for p in f.paths]
-    fig_dir = out / "figures"
     if fig_dir.is_dir():   # a figure no longer drawn (e.g. smc-table2) must not linger beside the new ones
         keep = {p.name for p in paths}
         for old in list(fig_dir.glob("*.png")) + list(fig_dir.glob("*.svg")):

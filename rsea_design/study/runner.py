@@ -58,7 +58,7 @@ from .. import progress as _progress
 from ..document import RESULTS_FORMAT, load_results, make_record, rebuild, stored_path
 from ..errors import ExportError, RseaError
 from ..atomic import atomic_write, check_outputs
-from ..report import build_report
+from ..report import build_report, report_outputs
 from ..results import Result
 from .cache import CacheEntryWarning, ResultCache, file_hash
 from .schema import StudyConfig, canonical_hash, load_study, validate_study
@@ -411,8 +411,7 @@ def _run_study(path: "Path | StudyConfig", out_dir: Path, force: bool, quiet: bo
 def _outputs(cfg: StudyConfig | None, out: Path, cache_dir) -> list[Path]:
     """What a run writes into ``out`` (``cfg`` None: what every run writes)."""
     out = Path(out)
-    paths = [out / "results.json", out / "report.html", out / "figures",
-             out / "params_identified.yaml"]
+    paths = [out / "results.json", *report_outputs(out), out / "params_identified.yaml"]
     if cache_dir is None:
         paths.append(out / ".cache")
     sec = cfg.export if cfg is not None else None
