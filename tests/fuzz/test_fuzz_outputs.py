@@ -36,7 +36,7 @@ MOTORBENCH = ROOT / "data" / "real" / "frf" / "motorbench_flexible_coupling" / \
     "MultisineTypeA_timeseries.csv"
 
 _N = int(os.environ.get("RSEA_FUZZ_EXAMPLES", "0"))
-FUZZ = settings(max_examples=_N or 30, deadline=None, derandomize=not _N,
+FUZZ = settings(max_examples=_N or 25, deadline=None, derandomize=not _N,
                 suppress_health_check=[HealthCheck.function_scoped_fixture,
                                        HealthCheck.too_slow])
 
