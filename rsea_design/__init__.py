@@ -9,13 +9,15 @@ Models and equations follow Kong, Bae & Tomizuka [JMD11], [TMECH12].
 
 __version__ = "0.1.0"
 
+import importlib  # noqa: E402
+
 from .errors import RseaError  # noqa: E402
-from .params import load_params  # noqa: E402
-import importlib
 
 #: the main entry point of each stage, importable as ``rsea_design.<name>`` (loaded on first
-#: use, so that ``import rsea_design`` stays light for worker processes): name -> module
+#: use, so that ``import rsea_design`` stays light for worker processes and for the console
+#: script, which handles Ctrl-C from its first line: rsea_design/console.py): name -> module
 ENTRY_POINTS = {
+    "load_params": "params",
     "read_log": "io", "read_frf": "io", "Frf": "io", "Log": "io",
     "identify_friction": "identify", "identify_inertia": "identify", "identify_spring": "identify",
     "sine_dwell_frf": "identify", "h1_frf": "identify",
@@ -29,7 +31,7 @@ ENTRY_POINTS = {
     "export_design": "export", "export_results": "export", "load_design": "export",
 }
 
-__all__ = ["__version__", "RseaError", "load_params", *ENTRY_POINTS]
+__all__ = ["__version__", "RseaError", *ENTRY_POINTS]
 
 
 def __getattr__(name):

@@ -1,7 +1,7 @@
-"""``python -m rsea_design`` runs the CLI."""
+"""``python -m rsea_design`` runs the CLI (as the ``rsea-design`` console script does)."""
 
 import sys
 
-from .cli import main
+from .console import main
 
 sys.exit(main())

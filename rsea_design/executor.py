@@ -18,9 +18,15 @@ and dask but means workers import ``fn``'s module afresh.
 from __future__ import annotations
 
 import concurrent.futures
+import contextlib
 import functools
 import logging
 import multiprocessing
+import signal
+import socket
+import struct
+import threading
+import time
 from collections.abc import Callable, Iterable, Sequence
 from typing import Any
 
@@ -30,6 +36,11 @@ from .progress import silent_call
 #: names accepted by ``executor=``
 EXECUTORS = ("local", "dask")
 
+#: seconds a dask address has to send its handshake (a scheduler sends it at once)
+HANDSHAKE_TIMEOUT_S = 5.0
+#: the largest handshake read from a dask address: a scheduler's is about 60 bytes
+MAX_HANDSHAKE_BYTES = 64 * 1024
+
 
 def _check(executor: str, max_workers: int) -> None:
     if executor not in EXECUTORS:
@@ -38,6 +49,25 @@ def _check(executor: str, max_workers: int) -> None:
             f"{did_you_mean(str(executor), EXECUTORS)}")
     if isinstance(max_workers, bool) or not isinstance(max_workers, int) or max_workers < 1:
         raise ConfigError(f"executor.max_workers: found {max_workers!r}, expected an integer >= 1")
+
+
+@contextlib.contextmanager
+def _workers_without_sigint():
+    """SIGINT blocked in this thread while worker processes (and a pool's threads) start.
+
+    The mask is inherited by the processes spawned meanwhile, so a Ctrl-C (SIGINT to the
+    whole process group) reaches only this process, which stops the workers itself
+    (:func:`_stop_pool`, a cluster's ``close``): no worker prints a ``KeyboardInterrupt``
+    traceback. A SIGINT that arrives meanwhile is held, and raised here when the block ends.
+    """
+    if threading.current_thread() is not threading.main_thread():
+        yield
+        return
+    old = signal.pthread_sigmask(signal.SIG_BLOCK, {signal.SIGINT})
+    try:
+        yield
+    finally:
+        signal.pthread_sigmask(signal.SIG_SETMASK, old)
 
 
 def _run_local(fn, jobs: Sequence, max_workers: int, progress) -> list:
@@ -55,7 +85,8 @@ def _run_local(fn, jobs: Sequence, max_workers: int, progress) -> list:
     results: list[Any] = [None] * n
     pool = concurrent.futures.ProcessPoolExecutor(max_workers=workers, mp_context=ctx)
     try:
-        futures = {pool.submit(fn, job): i for i, job in enumerate(jobs)}
+        with _workers_without_sigint():   # the pool starts its workers on submit
+            futures = {pool.submit(fn, job): i for i, job in enumerate(jobs)}
         done = 0
         for fut in concurrent.futures.as_completed(futures):
             results[futures[fut]] = fut.result()
@@ -88,6 +119,95 @@ def _stop_pool(pool: concurrent.futures.ProcessPoolExecutor) -> None:
             p.kill()
 
 
+def _probe_failure(sock: socket.socket, deadline: float) -> str | None:
+    """Why the peer on ``sock`` is not a dask scheduler (None: it sent a scheduler's handshake).
+
+    A dask comm frames each message as ``total: u64, n: u64, n lengths: u64, frames`` and a
+    scheduler writes its handshake (msgpack with ``pickle-protocol``) as soon as it accepts
+    a connection. At most :data:`MAX_HANDSHAKE_BYTES` are read, each read with the time
+    left before ``deadline``; nothing of the peer's bytes sizes an allocation.
+    """
+    def read(n: int) -> bytes:
+        buf = b""
+        while len(buf) < n:
+            sock.settimeout(max(deadline - time.monotonic(), 0.01))
+            try:
+                chunk = sock.recv(n - len(buf))
+            except (socket.timeout, TimeoutError):
+                break
+            if not chunk:
+                break
+            buf += chunk
+        return buf
+
+    head = read(16)
+    if not head:
+        # an HTTP server (e.g. the dashboard's port) speaks only when asked
+        try:
+            sock.sendall(b"GET / HTTP/1.0\r\n\r\n")
+        except OSError:
+            return "it closed the connection without sending anything"
+        deadline = time.monotonic() + 1.0
+        answer = read(64)
+        if answer.startswith(b"HTTP/"):
+            first = answer.split(b"\r\n")[0].decode("ascii", "replace")
+            return (f"an HTTP server answered ({first!r}; a dask dashboard's port?), and the "
+                    f"scheduler's port (8786 by default) is another one")
+        if answer:
+            return f"it sent {answer[:32]!r} only when written to"
+        return f"it accepted the connection but sent nothing within {HANDSHAKE_TIMEOUT_S:g} s"
+    if head.startswith(b"HTTP/"):
+        first = (head + read(48)).split(b"\r\n")[0].decode("ascii", "replace")
+        return f"an HTTP server answered ({first!r})"
+    if len(head) < 16:
+        return f"it sent {head!r} and closed the connection"
+    total, n_frames = struct.unpack("<QQ", head)
+    if not (16 <= total <= MAX_HANDSHAKE_BYTES and 1 <= n_frames <= 64
+            and total >= 8 * (1 + n_frames)):
+        return f"it sent {head!r}, not the frame header of a dask message"
+    body = read(total - 8)
+    if len(body) < total - 8 or b"pickle-protocol" not in body:
+        return f"it sent {(head + body)[:32]!r}..., not a dask scheduler's handshake"
+    return None
+
+
+def check_dask_address(address: str, timeout_s: float = HANDSHAKE_TIMEOUT_S) -> None:
+    """Refuse an ``executor.address`` whose peer is not a dask scheduler, before any work.
+
+    distributed reads a peer's first 8 bytes as the size of the frame to allocate, so an
+    HTTP server's ``HTTP/1.1`` becomes a 3 EiB allocation: the address is probed first,
+    with a timeout and a size bound (:func:`_probe_failure`). Only ``tcp://`` addresses
+    (and ``host:port``) are probed; other protocols (``tls://``, ``ucx://``) are left to
+    distributed.
+
+    >>> check_dask_address("tcp://127.0.0.1:1")          # doctest: +ELLIPSIS
+    Traceback (most recent call last):
+    ...
+    rsea_design.errors.ConfigError: executor.address: cannot connect to 'tcp://127.0.0.1:1' (...); expected a running dask scheduler, e.g. tcp://host:8786, or no address for a local cluster
+    """
+    scheme, _, loc = address.rpartition("://")
+    if scheme not in ("", "tcp"):
+        return
+    host, sep, port = loc.rpartition(":")
+    host = host.strip("[]")
+    expected = "expected a running dask scheduler, e.g. tcp://host:8786, or no address for a " \
+               "local cluster"
+    if not sep or not host or not port.isdigit() or not 0 < int(port) < 65536:
+        raise ConfigError(f"executor.address: found {address!r}, expected tcp://HOST:PORT "
+                          f"(a dask scheduler's address, e.g. tcp://host:8786)")
+    deadline = time.monotonic() + timeout_s
+    try:
+        sock = socket.create_connection((host, int(port)), timeout=timeout_s)
+    except OSError as err:
+        raise ConfigError(f"executor.address: cannot connect to {address!r} "
+                          f"({err.strerror or err}); {expected}") from None
+    with sock:
+        problem = _probe_failure(sock, deadline)
+    if problem is not None:
+        raise ConfigError(f"executor.address: {address!r} is not a dask scheduler: {problem}; "
+                          f"{expected}")
+
+
 def _run_dask(fn, jobs: Sequence, address: str | None, max_workers: int, processes: bool,
               progress) -> list:
     try:
@@ -100,11 +220,13 @@ def _run_dask(fn, jobs: Sequence, address: str | None, max_workers: int, process
     n = len(jobs)
     cluster = None
     if address is None:
-        cluster = LocalCluster(n_workers=min(max_workers, max(n, 1)), threads_per_worker=1,
-                               processes=processes, dashboard_address=None,
-                               silence_logs=logging.ERROR)
-        client = Client(cluster)
+        with _workers_without_sigint():
+            cluster = LocalCluster(n_workers=min(max_workers, max(n, 1)), threads_per_worker=1,
+                                   processes=processes, dashboard_address=None,
+                                   silence_logs=logging.ERROR)
+            client = Client(cluster)
     else:
+        check_dask_address(address)
         try:
             client = Client(address, timeout="10s")
         except (OSError, TimeoutError, ValueError) as err:

@@ -99,6 +99,9 @@ MAX_PLANT_SUBSTEPS = 1000
 #: the controller sample time's lower bound [s] (100 kHz): a walk of a few seconds then takes
 #: 10^5..10^6 controller steps
 MIN_SAMPLE_TIME_S = 1e-5
+#: the largest safety margin [dB] an uncertainty weight may add on top of the envelope (the
+#: study's ``uncertainty.margin_db``, ``rsea-design uncertainty --margin-db``, ``fit_weight``)
+MAX_WEIGHT_MARGIN_DB = 20.0
 
 
 def _mib(n: int) -> str:
@@ -259,16 +262,48 @@ def _expanded_size(root, max_nodes: int, max_depth: int, where: str, error) -> N
                 stack.append((k, False))
 
 
+class UniqueKeyLoader(yaml.SafeLoader):
+    """PyYAML's ``SafeLoader`` that refuses a key given twice in one mapping (PyYAML keeps the
+    last silently). Merge keys (``<<: *base``) may still be overridden. The one YAML loader of
+    the package (:func:`bounded_yaml`).
+
+    >>> try:
+    ...     yaml.load("a: 1\\nb: 2\\na: 3\\n", UniqueKeyLoader)
+    ... except yaml.YAMLError as err:
+    ...     print(yaml_problem(err))
+    line 3, column 1: found duplicate key 'a' (first at line 1); expected each key once
+    """
+
+    def construct_mapping(self, node, deep=False):
+        if isinstance(node, yaml.MappingNode):
+            seen: dict = {}
+            for key_node, _ in node.value:
+                if key_node.tag == "tag:yaml.org,2002:merge":
+                    continue
+                key = self.construct_object(key_node, deep=True)
+                try:
+                    first = seen.setdefault(key, key_node)
+                except TypeError:           # an unhashable key: the base class says so
+                    continue
+                if first is not key_node:
+                    raise yaml.constructor.ConstructorError(
+                        "while constructing a mapping", node.start_mark,
+                        f"found duplicate key {key!r} (first at line {first.start_mark.line + 1}); "
+                        "expected each key once", key_node.start_mark)
+        return super().construct_mapping(node, deep=deep)
+
+
 def bounded_yaml(text: str, where: str, max_nodes: int = MAX_YAML_NODES,
                  max_depth: int = MAX_NESTING_DEPTH, error: type[Exception] = InputError):
-    """``yaml.safe_load(text)``, refusing documents that expand beyond the limits.
+    """``yaml.safe_load(text)``, refusing documents that expand beyond the limits and keys
+    given twice (:class:`UniqueKeyLoader`).
 
     The document is composed (a graph of nodes, aliases shared) and its expanded
     size and depth checked before any Python object is built. Raises ``error``
-    (too big, too deep, recursive) or ``yaml.YAMLError`` (not YAML); ``where`` names
-    the file in messages.
+    (too big, too deep, recursive) or ``yaml.YAMLError`` (not YAML, a duplicate key);
+    ``where`` names the file in messages.
     """
-    loader = yaml.SafeLoader(text)
+    loader = UniqueKeyLoader(text)
     try:
         try:
             node = loader.get_single_node()

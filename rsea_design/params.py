@@ -22,6 +22,7 @@ from typing import Any, Union
 import yaml
 
 from .errors import ConfigError, did_you_mean, yaml_problem
+from .limits import MAX_YAML_BYTES, bounded_yaml, read_input_text
 from .resources import data_file
 from .results import Result
 
@@ -138,8 +139,9 @@ def load_params(name_or_path: "str | Path | RseaParams | CrseaParams") -> RseaPa
         return name_or_path
     path = _resolve(name_or_path)
     shipped = path.resolve().parent == PARAMS_DIR.resolve()
+    text = read_input_text(path, "a parameter set (YAML)", MAX_YAML_BYTES, ConfigError)
     try:
-        raw = yaml.safe_load(path.read_text(encoding="utf-8"))
+        raw = bounded_yaml(text, str(path), error=ConfigError)
     except yaml.YAMLError as err:
         raise ConfigError(f"{path}: not valid YAML ({yaml_problem(err)})") from None
     if not isinstance(raw, dict):

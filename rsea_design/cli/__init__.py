@@ -13,6 +13,7 @@ discovered, so adding a command touches no other file. An
 from __future__ import annotations
 
 import argparse
+import errno
 import importlib
 import json
 import os
@@ -80,7 +81,9 @@ def main(argv: list[str] | None = None) -> int:
         return 2
     try:
         with progress.using(_progress_mode(args)):
-            return int(args.func(args) or 0)
+            code = int(args.func(args) or 0)
+        sys.stdout.flush()         # a full disk under stdout fails here, not at exit
+        return code
     except RseaError as err:
         # one line, whatever the message holds (e.g. a parser's multi-line context)
         msg = " ".join(part.strip() for part in str(err).splitlines() if part.strip())
@@ -95,3 +98,28 @@ def main(argv: list[str] | None = None) -> int:
         # does not raise again
         os.dup2(os.open(os.devnull, os.O_WRONLY), sys.stdout.fileno())
         return 141
+    except OSError as err:
+        # the system refused a file or folder (no space, not a directory, permission, a
+        # directory where a file was expected): one line, as a user error
+        print(f"rsea-design {args.command}: error: {os_error_line(err)}", file=sys.stderr)
+        if err.errno == errno.ENOSPC:   # stdout itself may be the full device
+            os.dup2(os.open(os.devnull, os.O_WRONLY), sys.stdout.fileno())
+        return 2
+
+
+def os_error_line(err: OSError) -> str:
+    """One line for an OSError: the file, what the system said, what was expected.
+
+    >>> os_error_line(NotADirectoryError(20, "Not a directory", "/dev/null/x/logs"))
+    '/dev/null/x/logs: Not a directory (errno ENOTDIR); expected a path this command can read, or create and write'
+    >>> os_error_line(OSError(28, "No space left on device"))
+    'the output: No space left on device (errno ENOSPC); expected a device with room to write'
+    """
+    name = errno.errorcode.get(err.errno, str(err.errno)) if err.errno else type(err).__name__
+    what = err.strerror or str(err)
+    if err.errno == errno.ENOSPC:
+        return (f"{err.filename or 'the output'}: {what} (errno {name}); expected a device "
+                f"with room to write")
+    where = f"{err.filename}" + (f" -> {err.filename2}" if err.filename2 else "") \
+        if err.filename else "a file or folder"
+    return f"{where}: {what} (errno {name}); expected a path this command can read, or create and write"

@@ -64,7 +64,7 @@ def register(subparsers) -> None:
                    help="order of W, 1 to 6, or auto (default: the lowest order whose mean "
                         "excess is within 0.5 dB of order 6)")
     p.add_argument("--margin-db", type=float, default=0.0, metavar="M",
-                   help="safety margin in dB on top of the envelope (default 0)")
+                   help="safety margin in dB on top of the envelope, 0 to 20 (default 0)")
     p.add_argument("--weighting", default="small-gain", choices=["small-gain", "uniform"],
                    help="frequency weighting of the fit (default small-gain: tight where the "
                         "envelope is between -15 and 0 dB)")

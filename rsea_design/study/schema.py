@@ -191,7 +191,7 @@ class UncertaintySection(_Section):
     nominal: Annotated[Literal["1", "mean"], WithJsonSchema({"enum": ["1", 1, "mean"]})] = Field(
         "1", description="the nominal model: 1 (G_RO = 1 with an ideal worm) or the FRFs' mean")
     order: int | Literal["auto"] = 2
-    margin_db: float = Field(0.0, ge=0, le=20, allow_inf_nan=False,
+    margin_db: float = Field(0.0, ge=0, le=_limits.MAX_WEIGHT_MARGIN_DB, allow_inf_nan=False,
                              description="safety margin added on top of the envelope [dB]")
 
     @field_validator("nominal", mode="before")

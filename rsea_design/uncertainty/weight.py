@@ -71,7 +71,7 @@ from numpy.polynomial import chebyshev as C
 
 from ..errors import InputError, UncertaintyError
 from ..io import Frf
-from ..limits import load_json_file
+from ..limits import MAX_WEIGHT_MARGIN_DB, load_json_file
 from ..results import Result, timing_column, timing_field
 from .envelope import (UncertaintyEnvelope, UncertaintyWarning, ZeroUncertaintyWarning, _check_frf,
                        uncertainty_envelope)
@@ -716,6 +716,10 @@ def fit_weight(frfs_or_envelope, nominal: Any = 1, order: int | str = "auto", ma
         raise UncertaintyError(f"margin_db: found {margin_db!r}; expected a number of dB") from None
     if not np.isfinite(margin_db) or margin_db < 0:
         raise UncertaintyError(f"margin_db: found {margin_db}; expected a finite number >= 0 dB")
+    if margin_db > MAX_WEIGHT_MARGIN_DB:
+        raise UncertaintyError(f"margin_db: found {margin_db:g}; expected at most "
+                               f"{MAX_WEIGHT_MARGIN_DB:g} dB (rsea_design.limits."
+                               "MAX_WEIGHT_MARGIN_DB)")
     opts = dict(DEFAULT_SOLVER_OPTIONS if solver_options is None else solver_options)
 
     with warnings.catch_warnings(record=True) as caught:

@@ -1,0 +1,53 @@
+"""The ``rsea-design`` console script: Ctrl-C at any moment exits 130 without a traceback.
+
+The command line's own modules and, through its handlers, the stages take a second or
+more to import; a ``KeyboardInterrupt`` raised while they load (or while a command runs,
+or while the process exits) ends the process with ``rsea-design: interrupted`` on stderr
+and exit code 130, as an interrupt inside a command does (:func:`rsea_design.cli.main`).
+This module is imported before anything heavy: ``rsea_design/__init__.py`` loads only
+:mod:`rsea_design.errors`, and the import of :mod:`rsea_design.cli` below is guarded.
+
+A SIGINT that the parent process set to be ignored (a non-interactive shell does so for a
+command started with ``&``) stays ignored, as for any Unix command.
+"""
+
+from __future__ import annotations
+
+import signal
+import sys
+
+#: exit code of a command stopped by SIGINT (128 + 2, as the shell reports it)
+INTERRUPTED = 130
+
+try:
+    from .cli import main as _cli_main
+except KeyboardInterrupt:
+    _cli_main = None
+
+
+def _after_interrupt() -> int:
+    print("rsea-design: interrupted", file=sys.stderr)
+    return INTERRUPTED
+
+
+def _quiet_exit() -> None:
+    """From here on the process only exits: a further Ctrl-C is ignored, so that it cannot
+    raise inside the interpreter's clean-up (atexit handlers, worker shutdown)."""
+    if signal.getsignal(signal.SIGINT) is signal.default_int_handler:
+        signal.signal(signal.SIGINT, signal.SIG_IGN)
+
+
+def main(argv: list[str] | None = None) -> int:
+    """Entry point of the console script; returns the exit code."""
+    try:
+        try:
+            if _cli_main is None:       # interrupted while the command line was imported
+                return _after_interrupt()
+            return _cli_main(argv)
+        except KeyboardInterrupt:
+            return _after_interrupt()
+        finally:
+            _quiet_exit()
+    except KeyboardInterrupt:           # a second Ctrl-C while the first was reported
+        _quiet_exit()
+        return INTERRUPTED
