@@ -16,8 +16,8 @@ from __future__ import annotations
 import dataclasses
 import io as _io
 import io as _bio
+import re
 import struct
-import warnings
 import zlib
 from collections import Counter
 from pathlib import Path
@@ -393,6 +393,10 @@ class _Lines:
         return k < len(self.starts)
 
 
+#: a byte that is not white space (a data row after the header)
+_NON_BLANK = re.compile(rb"\S")
+
+
 def _scan_fast(path: Path, raw: bytes, empty) -> _CsvScan | None:
     """The scan of a well-formed ASCII CSV by ``numpy.loadtxt``; None to parse it line by line."""
     lines = _Lines(raw)
@@ -414,14 +418,16 @@ def _scan_fast(path: Path, raw: bytes, empty) -> _CsvScan | None:
     n_lines = raw.count(b"\n", body_start) + (0 if raw.endswith(b"\n") else 1)
     if n_lines > _limits.MAX_ROWS:
         return _too_many_rows(path, empty, metadata, names, header_line, n_lines)
+    if _NON_BLANK.search(raw, min(body_start, len(raw))) is None:
+        # no data row: loadtxt would warn ("input contained no data"), the careful parser
+        # says why (a check, not a warnings filter: those are process-wide, shared by threads)
+        return None
     fh = _bio.BytesIO(raw)  # shares the bytes, no copy
     fh.seek(min(body_start, len(raw)))
     try:
-        with warnings.catch_warnings():
-            warnings.simplefilter("error")  # "input contained no data" and the like
-            data = np.loadtxt(fh, delimiter=",", dtype=float, ndmin=2, comments=None,
-                              encoding="ascii")
-    except (ValueError, UserWarning):
+        data = np.loadtxt(fh, delimiter=",", dtype=float, ndmin=2, comments=None,
+                          encoding="ascii")
+    except ValueError:
         return None
     n_rows, n_cols = data.shape[0], len(names)
     if data.shape[1] != n_cols or n_rows != n_lines or n_rows == 0:

@@ -113,6 +113,11 @@ def _finite_problems(src: str, log: Log, lines, skip: dict[str, np.ndarray] | No
             out.append(f"{src}: column '{name}': found values of type {col.dtype}, "
                        "expected numbers")
             continue
+        if col.dtype.kind == "c":       # a .mat variable: every column of both formats is real
+            k = int(np.argmax(col.imag != 0)) if np.any(col.imag != 0) else 0
+            out.append(f"{src}: {_where(lines, k)}, column '{name}': found complex values "
+                       f"({_num(col[k])}), expected real numbers")
+            continue
         bad = ~np.isfinite(col)
         if skip is not None and name in skip:
             bad &= ~skip[name]
@@ -208,7 +213,7 @@ def _log_problems(log: Log, lines, skip) -> list[str]:
                    f"{', '.join(log.columns)}")
     out += _length_problems(src, log)
     out += _finite_problems(src, log, lines, skip)
-    if "t" in log.columns:
+    if "t" in log.columns and np.asarray(log.columns["t"]).dtype.kind in "fiu":
         out += _time_problems(src, np.asarray(log.columns["t"], dtype=float), lines)
     if "contact" in log.columns:
         c = np.asarray(log.columns["contact"])
@@ -267,7 +272,7 @@ def _frf_problems(log: Log, lines, skip) -> list[str]:
                    f"{', '.join(cols)}")
     out += _length_problems(src, log)
     out += _finite_problems(src, log, lines, skip)
-    if "w" in cols:
+    if "w" in cols and np.asarray(cols["w"]).dtype.kind in "fiu":
         w = np.asarray(cols["w"], dtype=float)
         nonpos = np.flatnonzero(np.isfinite(w) & (w <= 0))
         if len(nonpos):
@@ -290,7 +295,7 @@ def _frf_problems(log: Log, lines, skip) -> list[str]:
             out.append(f"{src}: column 'w': {np.count_nonzero(d <= 0) - _MAX_LOCATIONS} more "
                        "non-increasing steps (expected strictly increasing)")
     if "coherence" in cols:
-        c = np.asarray(cols["coherence"], dtype=float)
+        c = np.asarray(np.real(cols["coherence"]), dtype=float)   # complex: reported above
         bad = np.flatnonzero(np.isfinite(c) & ((c < 0) | (c > 1)))
         if len(bad):
             out.append(f"{src}: {_where(lines, bad[0])}, column 'coherence': found "
@@ -456,13 +461,13 @@ def validate_table(path: str | Path) -> FileReport:
         problems += _log_problems(log, lines, skip)
     n = log.n_samples
     if is_frf:
-        w = np.asarray(cols.get("w", []), dtype=float)
+        w = np.asarray(np.real(cols.get("w", [])), dtype=float)   # complex: a problem above
         w = w[np.isfinite(w)]
         return report("frf", cols, n=n, wmin=float(w.min()) if len(w) else None,
                       wmax=float(w.max()) if len(w) else None)
     rate = dur = None
     if "t" in cols:
-        t = np.asarray(cols["t"], dtype=float)
+        t = np.asarray(np.real(cols["t"]), dtype=float)     # complex: a problem above
         t = t[np.isfinite(t)]
         if len(t) >= 2:
             dur = float(t[-1] - t[0])

@@ -11,10 +11,11 @@ and a close match. Units are in the key names.
 
 from __future__ import annotations
 
+import math
 from pathlib import Path
 from typing import Literal
 
-from pydantic import BaseModel, ConfigDict, Field, ValidationError, model_validator
+from pydantic import BaseModel, ConfigDict, Field, ValidationError, field_validator, model_validator
 
 from .. import limits as _limits
 from ..bench.rig import default_rig
@@ -48,6 +49,21 @@ class GaitSection(_Strict):
                                         description="None: estimated from the force data")
     grf_fraction: float = Field(default=0.05, gt=0, lt=1)
     likelihood_transition_s: float = Field(default=0.05, gt=0)
+
+    @model_validator(mode="after")
+    def _skip_within_duration(self):
+        if self.duration_s is not None and self.skip_s >= self.duration_s:
+            raise ValueError(f"skip_s: found {self.skip_s:g} s, expected less than duration_s "
+                             f"({self.duration_s:g} s): the metrics leave out the first skip_s")
+        return self
+
+
+#: ``smc.rig.plant_scale``: the truth of the plant relative to the controller's model, per
+#: parameter; friction may vanish (>= 0), the inertia and the spring may not (> 0)
+PLANT_SCALE_LOWER = {"a1": ("ge", 0.0), "a2": ("ge", 0.0), "a3": ("ge", 0.0),
+                     "inertia": ("gt", 0.0), "k": ("gt", 0.0)}
+#: the largest plant_scale factor (a plant 100 times the model is no design question)
+MAX_PLANT_SCALE = 100.0
 
 
 class ProfileSection(_Strict):
@@ -179,6 +195,17 @@ class RigSection(_Strict):
     gear_damping_ratio: float = Field(default=0.1, ge=0, description="of the mesh on the output shaft")
     plant_scale: dict[Literal["a1", "a2", "a3", "inertia", "k"], float] = Field(
         default_factory=lambda: {"inertia": 1.15})
+
+    @field_validator("plant_scale")
+    @classmethod
+    def _scale_factors(cls, v):
+        for name, f in v.items():
+            op, lo = PLANT_SCALE_LOWER[name]
+            if not (math.isfinite(f) and (f > lo if op == "gt" else f >= lo) and f <= MAX_PLANT_SCALE):
+                raise ValueError(f"plant_scale.{name}: found {f!r}, expected a factor "
+                                 f"{'>' if op == 'gt' else '>='} {lo:g} and at most "
+                                 f"{MAX_PLANT_SCALE:g}")
+        return v
 
     @model_validator(mode="after")
     def _check_backlash(self):

@@ -304,6 +304,10 @@ def prepare(cfg: SmcConfig, params: "str | RseaParams" = "bae2011_rsea", config_
         raise ConfigError(f"smc.rig: {err}") from None
     x0 = initial_state(walk.theta_h[0], tau[0], model[4], rig.delay_samples)
     valid = walk.t - walk.t[0] >= cfg.gait.skip_s
+    if not valid.any():
+        raise ConfigError(f"smc.gait.skip_s: found {cfg.gait.skip_s:g} s, expected less than the "
+                          f"walk's {walk.t[-1] - walk.t[0]:g} s ({gpath}): the metrics leave out "
+                          "the first skip_s")
     return Prepared(cfg, walk, tau, inputs, setup, x0, valid, float(bw), gain, pset.name, str(gpath),
                     param_set=pset)
 

@@ -719,7 +719,25 @@ def validate_study(raw: dict, path: str | Path, base_dir: str | Path | None = No
                     "the identified values), found "
                     + ("no identify.friction" if fr is None else "use_in_design: false"))
     _check_dependencies(path, cfg)
+    if cfg.sweep is not None:
+        _check_sweep_values(path, raw, base)
     return cfg
+
+
+def _check_sweep_values(path: Path, raw: dict, base: Path) -> None:
+    """Each value of each sweep key outside ``smc`` (checked per point above), set into the
+    study, validates as the study does: a bad value, NaN or a path is refused before the first
+    point runs. Linear in the values (one validation each)."""
+    for key, values in raw["sweep"]["parameters"].items():
+        if key.startswith("smc."):
+            continue
+        for value in values:
+            point, _ = apply_point(raw, {key: value})
+            try:
+                StudyConfig.model_validate(point, context={"base_dir": str(base)})
+            except ValidationError as err:
+                msg = str(config_error(path, err)).removeprefix(f"{path}: ")
+                raise ConfigError(f"{path}: sweep.parameters.{key}: value {value!r}: {msg}") from None
 
 
 def load_study(path: str | Path) -> StudyConfig:

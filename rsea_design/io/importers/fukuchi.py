@@ -24,6 +24,9 @@ FORMAT = ("a Fukuchi 2018 treadmill force file: tab-separated header "
 CONCATENATES = False
 OPTIONS = ("side", "belts", "rate_hz")
 BELT = {"lt": "1", "rt": "2"}
+#: the header of a Fukuchi force file: every column is required (a file without one is not
+#: the documented format, even when the force of the chosen belt is there)
+COLUMNS = ("Time", *(f"{q}{b}" for b in "12" for q in ("Fx", "Fy", "Fz", "COPx", "COPy", "COPz", "Ty")))
 BELTS = {"side": "side", "sum": "sum", "both": "sum"}
 
 
@@ -76,7 +79,7 @@ def read(path: str | Path, side: str = "rt", belts: str = "side", rate_hz: float
         raise InputError(f"{path}: not a Fukuchi force file (header starts "
                          f"{lines[0][:50]!r}); expected {FORMAT}")
     names = [n.strip() for n in names]
-    require_columns(path, dict.fromkeys(names), ["Time", "Fy1", "Fy2"], "Fukuchi force file")
+    require_columns(path, dict.fromkeys(names), COLUMNS, "Fukuchi force file")
     cols = parse_table(path, lines[1:], 2, names, "\t")
     t = (cols["Time"] - 1.0) / rate_hz
     off = {s: _swing_offset(cols[f"Fy{b}"]) for s, b in BELT.items()}

@@ -58,7 +58,7 @@ def read(path: str | Path, output: str = "motor") -> Log:
     output = check_choice(path, "output", output, OUTPUTS)
     lines = read_text(path, FORMAT).splitlines()
     names = [c.strip() for c in lines[0].split(",")]
-    need = ["time_s", "iq_meas_A", "theta_motor_rad", "theta_load_rad"]
+    need = ["time_s", "iq_ref_A", "iq_meas_A", "theta_motor_rad", "theta_load_rad"]
     if names[0] != "time_s":
         raise InputError(f"{path}: not a motor-bench multisine CSV (header starts "
                          f"{lines[0][:50]!r}); expected {FORMAT}")
@@ -72,8 +72,7 @@ def read(path: str | Path, output: str = "motor") -> Log:
                                if output == "motor" else "theta_m [rad] = -theta_load_rad (load encoder, sign flipped "
                                     "as the source documents)")),
 }
-    meta.update(excitation_metadata(cols["time_s"], cols["iq_ref_A"]) if "iq_ref_A" in cols
-                else {"excitation": "unknown (no iq_ref_A column)"})
+    meta.update(excitation_metadata(cols["time_s"], cols["iq_ref_A"]))
     return Log(columns={"t": cols["time_s"], "i_m": cols["iq_meas_A"], "theta_m": theta},
                metadata=meta, source=str(path))
 
