@@ -8,8 +8,9 @@ from pathlib import Path
 
 from ..atomic import refuse_overwriting_inputs
 from ..document import RESULTS_FORMAT, resolve_stored_path
-from ..errors import ExportError
+from ..errors import ConfigError, ExportError
 from ..io import read_log
+from ..limits import check_input_file
 from ..params import available_params
 from . import print_json
 
@@ -95,7 +96,13 @@ def stored_params(results: str) -> str | None:
     if "smc" in (doc.get("stages") or {}) and ident.is_file() and "exported" in doc \
             and "params_identified.yaml" in doc.get("exported", []):
         return str(ident)                 # the identified set the SMC used
-    return str(resolve_stored_path(value, p.parent))
+    path = resolve_stored_path(value, p.parent)
+    try:
+        check_input_file(path, "a parameter-set YAML file (or a shipped set's name)",
+                         error=ConfigError)
+    except ConfigError as err:
+        raise ConfigError(f"{p}: config.actuator.params: found {value!r}: {err}") from None
+    return str(path)
 
 
 def run(args) -> int:
