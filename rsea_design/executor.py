@@ -127,6 +127,8 @@ def _probe_failure(sock: socket.socket, deadline: float) -> str | None:
     a connection. At most :data:`MAX_HANDSHAKE_BYTES` are read, each read with the time
     left before ``deadline``; nothing of the peer's bytes sizes an allocation.
     """
+    closed = []
+
     def read(n: int) -> bytes:
         buf = b""
         while len(buf) < n:
@@ -135,12 +137,17 @@ def _probe_failure(sock: socket.socket, deadline: float) -> str | None:
                 chunk = sock.recv(n - len(buf))
             except (socket.timeout, TimeoutError):
                 break
+            except OSError:             # reset by the peer
+                chunk = b""
             if not chunk:
+                closed.append(True)
                 break
             buf += chunk
         return buf
 
     head = read(16)
+    if not head and closed:
+        return "it closed the connection without sending anything"
     if not head:
         # an HTTP server (e.g. the dashboard's port) speaks only when asked
         try:
