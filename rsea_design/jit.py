@@ -4,12 +4,20 @@ CasADi writes the generated C, the object and the shared library of a JIT-compil
 into the working directory by default (``jit_tmp*.c``, ``tmp_casadi_compiler_shell*.so``),
 and leaves them there when the process is killed. Here they go into one private temporary
 folder per process, removed at exit, so a user's folder never receives them.
+
+CasADi runs the compiler through the C library's ``system()``, which ignores SIGINT in the
+calling process while the compiler runs: a Ctrl-C then kills only the compiler, and the
+failed compile looked like a machine without one (the caller fell back to CasADi's virtual
+machine and the run went on). The compiler is therefore called through a small shell
+script whose trap marks an interrupted compile, and :func:`function` turns the mark into
+``KeyboardInterrupt``.
 """
 
 from __future__ import annotations
 
 import atexit
 import functools
+import os
 import shutil
 import tempfile
 
@@ -26,6 +34,48 @@ def _directory() -> str:
     d = tempfile.mkdtemp(prefix="rsea-design-jit-")
     atexit.register(shutil.rmtree, d, True)
     return d + "/"
+
+
+#: the file the compiler's wrapper writes when SIGINT stopped a compile
+_MARK = "interrupted"
+
+
+@functools.lru_cache(maxsize=1)
+def _compiler() -> str:
+    """The compiler command CasADi runs: gcc, through a script that marks an interrupt."""
+    path = os.path.join(_directory(), "cc")
+    mark = os.path.join(_directory(), _MARK)
+    with open(path, "w", encoding="utf-8") as fh:
+        fh.write("#!/bin/sh\n"
+                 "# rsea_design.jit: the JIT's C compiler; a SIGINT (Ctrl-C) leaves a mark\n"
+                 f"trap ': > \"{mark}\"; exit 130' INT\n"
+                 'gcc "$@"\n')
+    os.chmod(path, 0o700)
+    return path
+
+
+def interrupted() -> bool:
+    """True (once) when SIGINT stopped a JIT compile since the last call."""
+    mark = os.path.join(_directory(), _MARK)
+    if os.path.exists(mark):
+        os.remove(mark)
+        return True
+    return False
+
+
+def function(*args, flags=("-O2",)) -> ca.Function:
+    """``casadi.Function(*args, options(flags))``, JIT-compiled; ``KeyboardInterrupt`` when
+    SIGINT stopped the compiler (else the compiler's failure as CasADi raises it)."""
+    interrupted()                        # a mark left from before is not this compile's
+    try:
+        f = ca.Function(*args, options(flags))
+    except Exception:
+        if interrupted():
+            raise KeyboardInterrupt from None
+        raise
+    if interrupted():
+        raise KeyboardInterrupt
+    return f
 
 
 #: gcc flags that change no floating-point result: each operation of the generated C stays the
@@ -50,4 +100,4 @@ def options(flags=("-O2",)) -> dict:
     return {"jit": True, "compiler": "shell", "jit_cleanup": False,
             # the folder is removed at exit (CasADi's own clean-up would run after it and warn)
             "jit_options": {"flags": list(flags), "verbose": False, "directory": _directory(),
-                            "cleanup": False}}
+                            "cleanup": False, "compiler": _compiler(), "linker": _compiler()}}

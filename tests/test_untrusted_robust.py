@@ -482,3 +482,44 @@ def test_log_reader_under_threads_does_not_turn_warnings_into_errors(tmp_path):
         stop.set()
         for t in threads:
             t.join()
+
+
+_JIT_DRIVER = """
+import sys
+import casadi as ca
+from rsea_design import jit
+x = ca.SX.sym("x", 50)
+e = x
+for i in range(200):
+    e = ca.sin(e) * x + ca.cos(e)
+print("ready", flush=True)
+try:
+    for k in range(1000):
+        jit.function(f"f{k}", [x], [e])
+except KeyboardInterrupt:
+    print("KeyboardInterrupt", flush=True)
+    sys.exit(130)
+print("compiled on", flush=True)
+"""
+
+
+def test_ctrl_c_during_a_jit_compile_is_a_keyboard_interrupt():
+    """CasADi compiles through system(), which ignores SIGINT in the caller: a Ctrl-C killed
+    only gcc, the failed compile was taken for a missing compiler (identify/friction.py fell
+    back to CasADi's VM) and the run went on. Now the compile raises KeyboardInterrupt."""
+    from rsea_design import jit
+
+    if not jit.available():
+        pytest.skip("no C compiler for CasADi's JIT")
+    proc = subprocess.Popen([sys.executable, "-c", _JIT_DRIVER], stdout=subprocess.PIPE,
+                            text=True, start_new_session=True)
+    try:
+        assert proc.stdout.readline().startswith("ready")
+        time.sleep(1.0)                   # inside one of the compiles (each takes about 1 s)
+        os.killpg(proc.pid, signal.SIGINT)
+        out = proc.communicate(timeout=120)[0]
+    finally:
+        if proc.poll() is None:
+            os.killpg(proc.pid, signal.SIGKILL)
+            proc.wait()
+    assert proc.returncode == 130 and "KeyboardInterrupt" in out, (proc.returncode, out)

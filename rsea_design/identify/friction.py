@@ -758,7 +758,7 @@ def _sample_functions(h: float, substeps: int) -> tuple[ca.Function, ca.Function
     for name, ins, res in (("friction_step", [x, u, p, eps], [xn]),
                            ("friction_sens_step", [z, u, p, eps], [ca.vertcat(xn, ca.vec(sn))])):
         try:
-            f = ca.Function(name + "_jit", ins, res, jit.options(["-O2"]))
+            f = jit.function(name + "_jit", ins, res, flags=["-O2"])  # Ctrl-C: KeyboardInterrupt
             f(*[np.zeros(i.shape) + 0.5 for i in ins])              # compiles (or raises) here
         except Exception:  # noqa: BLE001 - no compiler: the virtual machine is as exact, slower
             f = ca.Function(name, ins, res)

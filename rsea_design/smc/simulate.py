@@ -240,8 +240,8 @@ def trial_function(setup: LoopSetup, law: str, n_samples: int, flags=JIT_FLAGS) 
     w = ca.MX.sym("w", len(INPUT_NAMES), int(n_samples))
     p = ca.MX.sym("p", 3)
     _, ys = acc(x, w, ca.repmat(p, 1, int(n_samples)))
-    opts = _jit.options(list(flags)) if flags is not None else {}
-    return ca.Function(f"trial_{law}", [x, w, p], [ys.T], ["x0", "w", "p"], ["y"], opts)
+    args = (f"trial_{law}", [x, w, p], [ys.T], ["x0", "w", "p"], ["y"])
+    return _jit.function(*args, flags=list(flags)) if flags is not None else ca.Function(*args)
 
 
 def jit_available() -> bool:
