@@ -243,14 +243,15 @@ def _in(module: str, package: str) -> bool:
 
 def test_only_the_cli_imports_the_study_and_nothing_imports_the_cli():
     # study wires the stages (it imports them all), cli parses: no stage, report or export
-    # module imports either (the graph is read right: the adapters import every stage)
+    # module imports either (the entry points, __main__ and the console script, import cli) (the graph is read right: the adapters import every stage)
     edges = _graph()
     assert {f"{PKG}.identify", f"{PKG}.uncertainty", f"{PKG}.synthesis", f"{PKG}.analysis",
             f"{PKG}.smc", f"{PKG}.export", f"{PKG}.report"} <= (
         edges[f"{PKG}.study.stages"] | edges[f"{PKG}.study.runner"])
     wrong = sorted(f"{m} imports {t}" for m, ts in edges.items() for t in ts
                    if (_in(t, "study") and not (_in(m, "study") or _in(m, "cli")))
-                   or (_in(t, "cli") and not (_in(m, "cli") or m == f"{PKG}.__main__")))
+                   or (_in(t, "cli") and not (_in(m, "cli") or
+                                              m in (f"{PKG}.__main__", f"{PKG}.console"))))
     assert wrong == []
 
 
