@@ -523,3 +523,17 @@ def test_ctrl_c_during_a_jit_compile_is_a_keyboard_interrupt():
             os.killpg(proc.pid, signal.SIGKILL)
             proc.wait()
     assert proc.returncode == 130 and "KeyboardInterrupt" in out, (proc.returncode, out)
+
+
+def test_duplicate_key_in_an_import_mapping_is_refused(tmp_path):
+    from rsea_design.io.importers import import_file
+
+    mapping = tmp_path / "map.yaml"
+    mapping.write_text("format: rsea-design-import-mapping/1\nexperiment: friction\n"
+                       "time: {column: t, unit: s}\ncolumns:\n  tau_m: {column: u, unit: N m}\n"
+                       "experiment: inertia\n", encoding="utf-8")
+    data = tmp_path / "lab.csv"
+    data.write_text("t,u\n" + "".join(f"{k * 1e-3!r},0\n" for k in range(200)), encoding="utf-8")
+    with pytest.raises(RseaError, match=r"line 6, column 1: found duplicate key 'experiment' "
+                                        r"\(first at line 2\)"):
+        import_file("csv", data, mapping=mapping)
