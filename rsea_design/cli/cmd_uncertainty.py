@@ -6,7 +6,7 @@ import argparse
 import sys
 import warnings
 
-from ..atomic import atomic_write, refuse_overwriting_inputs
+from ..atomic import atomic_write, check_outputs
 from ..errors import UncertaintyError
 from . import print_json
 
@@ -64,7 +64,7 @@ def register(subparsers) -> None:
                    help="order of W, 1 to 6, or auto (default: the lowest order whose mean "
                         "excess is within 0.5 dB of order 6)")
     p.add_argument("--margin-db", type=float, default=0.0, metavar="M",
-                   help="safety margin in dB on top of the envelope (default 0)")
+                   help="safety margin in dB on top of the envelope, 0 to 20 (default 0)")
     p.add_argument("--weighting", default="small-gain", choices=["small-gain", "uniform"],
                    help="frequency weighting of the fit (default small-gain: tight where the "
                         "envelope is between -15 and 0 dB)")
@@ -93,7 +93,7 @@ def run(args) -> int:
         print(f"note: {args.frfs[0]} is a periodic log: one FRF per period, nominal their mean "
               "(the period-to-period envelope; give --nominal to fit its mean FRF instead)",
               file=sys.stderr)
-    refuse_overwriting_inputs(args.out, [*args.frfs, *([nominal_arg] if nominal_arg else [])])
+    check_outputs(args.out, [*args.frfs, *([nominal_arg] if nominal_arg else [])], flag="--out")
     if periods:
         frfs = [f for p in args.frfs for f in period_frfs(p, single)]
     else:
