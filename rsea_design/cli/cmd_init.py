@@ -3,13 +3,17 @@
 from __future__ import annotations
 
 import argparse
+import dataclasses
+import math
 from pathlib import Path
 
 import yaml
 
 from ..atomic import atomic_write, check_outputs, output_folder
-from ..errors import ConfigError, OutputError
-from ..params import PARAMS_DIR, load_params
+from ..errors import ConfigError, OutputError, did_you_mean
+from ..limits import read_yaml
+from ..models.crsea import derive_dependent_values
+from ..params import PARAMS_DIR, CrseaParams, RseaParams, load_params
 from ..resources import data_file
 from . import print_json
 
@@ -26,10 +30,17 @@ is refused):
                     study.yaml, the one path rule: logs/...), uncertainty, synthesis or
                     SMC, report and firmware export
 
-A compact RSEA (crsea) needs I_E = I_ww/N_W^2 + I_M to hold in its parameter set
-(extended_inertia_kg_m2, worm_wheel_inertia_kg_m2, n_worm, motor_inertia_kg_m2): the
-plant stage derives the worm friction mu from the identified effective inertia
-I_ww/(N_W A(mu)) + I_M, and refuses a set that breaks it. The study's PID is
+  DIR/import_mapping.yaml
+                    a commented mapping for `rsea-design import csv LOG --mapping ...`: which
+                    of your logger's columns is which, in which unit (docs/guide/your-actuator.md)
+
+Values of your actuator go in as flags (--n-worm 30 --n-spur 4 --spring-k 25
+--extended-inertia 6.2e-5 --sample-time 0.001, or --set KEY=VALUE for any key), marked as
+given. A compact RSEA (crsea) needs A(phi, 0) = (r_ww/r_wg) tan(phi) = N_W and
+I_E = I_ww/N_W^2 + I_M: init derives worm_radius_ratio and the one inertia you did not give
+(I_ww unless given) so that the set passes the plant stage as written; the plant stage
+derives the worm friction mu from the identified effective inertia I_ww/(N_W A(mu)) + I_M,
+and refuses a set that breaks either rule, naming the value to change. The study's PID is
 synthesis.pid.method: optimize (designed and verified on the identified plant); the
 paper's pole placement is `method: poles`.
 
@@ -146,25 +157,89 @@ def register(subparsers) -> None:
     p.add_argument("--name", default=None,
                    help="the actuator's name (default: DIR's name): 1 to 200 printable "
                         "characters, written into the YAML as a quoted value")
+    for flag, (key, unit) in VALUE_FLAGS.items():
+        p.add_argument(flag, type=float, default=None, dest=key, metavar="X",
+                       help=f"{key} [{unit}]")
+    p.add_argument("--set", action="append", default=[], metavar="KEY=VALUE",
+                   help="any other value of the parameter set (repeatable), e.g. "
+                        "--set motor_stall_torque_Nm=0.6")
     p.set_defaults(func=run)
 
 
-def params_template(actuator: str, name: str) -> str:
-    """The parameter-set YAML of a new actuator: the shipped set's values, each ``assumed:``."""
+#: the values most actuators differ in, as flags (crsea keys; --set reaches every key)
+VALUE_FLAGS = {
+    "--n-worm": ("n_worm", "1"), "--n-spur": ("n_spur", "1"),
+    "--spring-k": ("spring_k_Nm_per_rad", "N m/rad"),
+    "--extended-inertia": ("extended_inertia_kg_m2", "kg m^2"),
+    "--motor-inertia": ("motor_inertia_kg_m2", "kg m^2"),
+    "--sample-time": ("sample_time_s", "s"),
+}
+
+
+def given_values(args, actuator: str) -> dict[str, float]:
+    """The values stated on the command line (flags and ``--set KEY=VALUE``), checked: known
+    keys of the actuator's set, finite numbers; ConfigError (one line) naming the flag."""
+    fields = [f.name for f in dataclasses.fields(CrseaParams if actuator == "crsea" else RseaParams)
+              if f.name not in ("name", "citation", "sources", "origin")]
+    out: dict[str, float] = {}
+    for flag, (key, _) in VALUE_FLAGS.items():
+        v = getattr(args, key, None)
+        if v is None:
+            continue
+        if key not in fields:
+            raise ConfigError(f"{flag}: not a value of a {actuator} parameter set")
+        out[key] = v
+    for item in args.set:
+        key, sep, text = item.partition("=")
+        key = key.strip()
+        if not sep or key not in fields:
+            raise ConfigError(f"--set {item!r}: expected KEY=VALUE with KEY one of the {actuator} "
+                              f"set's values{did_you_mean(key, fields)}")
+        try:
+            out[key] = float(text)
+        except ValueError:
+            raise ConfigError(f"--set {key}: found {text!r}, expected a number") from None
+    for key, v in out.items():
+        if not math.isfinite(v) or v <= 0 and key not in _MAY_BE_ZERO_OR_NEGATIVE:
+            raise ConfigError(f"{key}: found {v!r} on the command line, expected a finite number > 0")
+    return out
+
+
+#: values that may be zero or negative (friction bias, a nominal worm friction of 0)
+_MAY_BE_ZERO_OR_NEGATIVE = ("friction_a1_Nm", "worm_friction_mu")
+
+
+def params_template(actuator: str, name: str, given: dict[str, float] | None = None) -> str:
+    """The parameter-set YAML of a new actuator: the shipped set's values, each ``assumed:``,
+    with the ``given`` values in their place and, for a cRSEA, the dependent values (worm
+    radius ratio, one inertia) derived from them, so that the set passes the plant stage as
+    written (:func:`rsea_design.models.crsea.derive_dependent_values`)."""
+    given = dict(given or {})
     base = {"rsea": "bae2011_rsea", "crsea": "kong2012_crsea"}[actuator]
-    raw = yaml.safe_load((PARAMS_DIR / f"{base}.yaml").read_text(encoding="utf-8"))
+    raw = read_yaml(PARAMS_DIR / f"{base}.yaml", "parameter-set file")
+    numbers = {k: float(e["value"]) for k, e in raw["values"].items()} | given
+    derived = derive_dependent_values(numbers, set(given)) if actuator == "crsea" else {}
     values = {}
     for key, entry in raw["values"].items():
         what = entry.get("source") or "assumed there"
-        values[key] = {"value": entry["value"], "unit": entry["unit"],
-                       "assumed": _TEMPLATE_NOTE.format(base=base, what=" ".join(str(what).split()))}
+        if key in given:
+            note = {"source": f"given to rsea-design init ({key} = {given[key]:g}); say where it "
+                              "comes from (a datasheet, a measurement)"}
+        elif key in derived:
+            note = {"assumed": f"derived by rsea-design init: {derived[key]}"}
+        else:
+            note = {"assumed": _TEMPLATE_NOTE.format(base=base, what=" ".join(str(what).split()))}
+        value = numbers[key] if key in given or key in derived else entry["value"]
+        values[key] = {"value": value, "unit": entry["unit"], **note}
     # comments hold only the toolkit's own text; the name is a YAML value (safe_dump)
     head = (f"# Parameter set of a new {actuator}, a template: every value below is the shipped\n"
             f"# set {base}'s and marked `assumed:`. Replace each with your actuator's (and its\n"
             "# `source:`: a datasheet, a measurement, a log).\n")
     if actuator == "crsea":
         head += ("# A compact RSEA needs I_E = I_ww/N_W^2 + I_M: extended_inertia_kg_m2 =\n"
-                 "# worm_wheel_inertia_kg_m2 / n_worm^2 + motor_inertia_kg_m2 (within 1 %).\n")
+                 "# worm_wheel_inertia_kg_m2 / n_worm^2 + motor_inertia_kg_m2 (within 1 %), and\n"
+                 "# worm_radius_ratio = n_worm / tan(worm_angle_rad) (A(phi, 0) = N_W); change\n"
+                 "# n_worm or an inertia with `rsea-design init` flags, which derive the others.\n")
     body = yaml.safe_dump({"name": name, "model": actuator,
                            "citation": f"{name}: a new actuator (values to be measured)",
                            "values": values}, sort_keys=False, width=100)
@@ -214,8 +289,11 @@ def run(args) -> int:
     d = Path(args.dir)
     name = check_name(args.name if args.name is not None else
                       (d.resolve().name or args.actuator), args.name is not None)
-    files = {d / "params.yaml": params_template(args.actuator, name),
-             d / "study.yaml": study_template(args.actuator, name)}
+    files = {d / "params.yaml": params_template(args.actuator, name,
+                                                given_values(args, args.actuator)),
+             d / "study.yaml": study_template(args.actuator, name),
+             d / "import_mapping.yaml": data_file("templates", "import_mapping.yaml")
+             .read_text(encoding="utf-8")}
     check_outputs([*files, d / "logs"], root=d)
     there = [str(p) for p in files if p.exists()]
     if there:
@@ -225,5 +303,5 @@ def run(args) -> int:
     for p, text in files.items():
         atomic_write(p, text, root=d)
     print_json({"params": str(d / "params.yaml"), "study": str(d / "study.yaml"),
-                "logs": str(d / "logs")})
+                "logs": str(d / "logs"), "mapping": str(d / "import_mapping.yaml")})
     return 0

@@ -20,7 +20,7 @@ import numpy as np
 from ..errors import ConfigError
 from ..params import CrseaParams
 from .friction import resistive_torque, stick_slip_velocity_step
-from .worm import worm_amplification, worm_friction_for
+from .worm import radius_ratio_for, worm_amplification, worm_friction_for
 
 #: order of the parameter vector p of the functions below
 PARAM_NAMES = ("n_worm", "n_spur", "motor_inertia_kg_m2", "worm_wheel_inertia_kg_m2",
@@ -112,3 +112,61 @@ def ode_function(eps: float = 0.0) -> ca.Function:
     u, ths = ca.SX.sym("u"), ca.SX.sym("theta_s")
     return ca.Function("crsea_ode", [x, u, ths, p], [rhs(x, u, ths, p, eps)],
                        ["x", "u", "theta_s", "p"], ["dx"])
+
+
+def derive_dependent_values(values: dict[str, float], given: set[str]) -> dict[str, str]:
+    """Make a cRSEA set's dependent values agree with its independent ones, in place.
+
+    Two rules hold in every cRSEA set ([TMECH12]: the frictionless worm amplifies by its
+    ratio, and I_E is the inertia seen at the motor with it):
+
+    - ``worm_radius_ratio = n_worm / tan(worm_angle_rad)`` (A(phi, 0) = N_W);
+    - ``extended_inertia_kg_m2 = worm_wheel_inertia_kg_m2 / n_worm^2 + motor_inertia_kg_m2``:
+      one inertia not in ``given`` follows from the others: I_ww unless it is given, else I_E,
+      else I_M.
+
+    ``given`` names the values the user stated; a dependent value the user stated too must
+    already agree (1e-6 relative), else ConfigError naming both. Returns, per derived key,
+    how it was derived.
+
+    >>> v = {"n_worm": 30.0, "worm_angle_rad": 1.4660765717, "worm_radius_ratio": 1.05,
+    ...      "extended_inertia_kg_m2": 6.2e-5, "motor_inertia_kg_m2": 1.42e-5,
+    ...      "worm_wheel_inertia_kg_m2": 0.04113}
+    >>> sorted(derive_dependent_values(v, {"n_worm", "extended_inertia_kg_m2"}))
+    ['worm_radius_ratio', 'worm_wheel_inertia_kg_m2']
+    >>> round(v["worm_radius_ratio"], 6), round(v["worm_wheel_inertia_kg_m2"], 6)
+    (3.153127, 0.04302)
+    """
+    how: dict[str, str] = {}
+    ratio = radius_ratio_for(values["n_worm"], values["worm_angle_rad"])
+    if "worm_radius_ratio" in given and abs(values["worm_radius_ratio"] - ratio) > 1e-6 * ratio:
+        raise ConfigError(f"worm_radius_ratio: found {values['worm_radius_ratio']:g}, but n_worm "
+                          f"{values['n_worm']:g} and worm_angle_rad {values['worm_angle_rad']:g} "
+                          f"need n_worm / tan(worm_angle_rad) = {ratio:.6g}; expected that value "
+                          "(or leave it out: it is derived)")
+    values["worm_radius_ratio"] = ratio
+    how["worm_radius_ratio"] = "n_worm / tan(worm_angle_rad), so that A(phi, 0) = N_W"
+    n2 = values["n_worm"] ** 2
+    ie, im, iww = "extended_inertia_kg_m2", "motor_inertia_kg_m2", "worm_wheel_inertia_kg_m2"
+    if all(k in given for k in (iww, ie, im)):
+        want = values[iww] / n2 + values[im]
+        if abs(values[ie] - want) > 1e-6 * want:
+            raise ConfigError(f"{ie}: found {values[ie]:g} kg m^2, but {iww} / n_worm^2 + {im} = "
+                              f"{want:.6g} kg m^2; expected them equal (state two of the three "
+                              "inertias: the third is derived)")
+        return how
+    target = iww if iww not in given else (ie if ie not in given else im)
+    if target == iww:
+        values[iww] = (values[ie] - values[im]) * n2
+        how[iww] = "(extended_inertia_kg_m2 - motor_inertia_kg_m2) n_worm^2, so that I_E = I_ww/N_W^2 + I_M"
+    elif target == ie:
+        values[ie] = values[iww] / n2 + values[im]
+        how[ie] = "worm_wheel_inertia_kg_m2 / n_worm^2 + motor_inertia_kg_m2"
+    else:
+        values[im] = values[ie] - values[iww] / n2
+        how[im] = "extended_inertia_kg_m2 - worm_wheel_inertia_kg_m2 / n_worm^2"
+    for k in (iww, ie, im):
+        if not values[k] > 0:
+            raise ConfigError(f"{k}: derived {values[k]:g} kg m^2 from the other inertias; expected "
+                              f"> 0 (I_E = I_ww/N_W^2 + I_M needs {ie} above {im})")
+    return how
