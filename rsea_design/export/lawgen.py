@@ -26,6 +26,7 @@ and the Coulomb sign is the rational tanh (``nm -u`` of the object is empty; tes
 from __future__ import annotations
 
 import functools
+import re
 import tempfile
 from pathlib import Path
 
@@ -42,7 +43,7 @@ TORQUE_Q_NAME = "rsea_torque_q"
 #: every generated C source (compiled with :data:`GENERATED_FLAGS`)
 GENERATED_SOURCES = (LAW_NAME + ".c", TORQUE_LAW_NAME + ".c", TORQUE_Q_NAME + ".c")
 #: flags the generated unit needs on top of the export's strict set
-GENERATED_FLAGS = ("-Wno-unused-parameter",)
+GENERATED_FLAGS: tuple[str, ...] = ()
 #: library symbols the generated object may need (none: see the module docstring)
 ALLOWED_UNDEFINED: tuple[str, ...] = ()
 
@@ -64,6 +65,7 @@ def _generate(name: str, f: ca.Function, casadi_real: str) -> dict[str, str]:
         for ext in (".c", ".h"):
             text = (Path(tmp) / (name + ext)).read_text(encoding="ascii")
             out[name + ext] = text.replace("\r\n", "\n")
+    out[name + ".c"] = select_branches(out[name + ".c"])
     return out
 
 
@@ -96,3 +98,197 @@ def torque_sizes(n_sections: int) -> dict[str, int]:
     return {"nx": f.size1_in(0), "nm": f.size1_in(1), "np": f.size1_in(3),
             "sz_arg": f.sz_arg(), "sz_res": f.sz_res(), "nxq": g.size1_in(0),
             "q_sz_arg": g.sz_arg(), "q_sz_res": g.sz_res()}
+
+
+# ---------------------------------------------------------------------------------------------
+# post-processing of CasADi's C (what :func:`_generate` returns)
+
+_DEF = re.compile(r"^  (a\d+)=(.*);$")
+_STORE = re.compile(r"^  if \(res\[(\d+)\]!=0\) res\[\1\]\[(\d+)\]=(a\d+);$")
+_LOAD = re.compile(r"^arg\[(\d+)\]\? arg\[\1\]\[(\d+)\] : 0$")
+_CONST = re.compile(r"^-?[0-9][0-9.]*(e[+-]?[0-9]+)?$")
+_BIN = re.compile(r"^\((a\d+)(\+|-|\*|/|<|<=|==|!=|&&|\|\|)(a\d+)\)$")
+_UN = re.compile(r"^\((-|!)(a\d+)\)$")
+_IFZ = re.compile(r"^\((a\d+)\?(a\d+):0\)$")
+_CALL = re.compile(r"^(casadi_sq|casadi_sign)\((a\d+)\)$")
+#: operations whose result is a truth value (held as ``int`` after post-processing)
+_BOOL_OPS = frozenset({"<", "<=", "==", "!=", "&&", "||", "!"})
+#: operations that read their operands as truth values (C's ``x != 0``, as CasADi's)
+_COND_OPS = frozenset({"&&", "||", "!"})
+POST_NOTE = ("/* Post-processed by rsea-design (rsea_design/export/lawgen.py, select_branches):\n"
+             " * each branch (c?a:0)+(!c?b:0) is the select c?a:b on an int condition, an\n"
+             " * operation repeated on the same operands is computed once, and unused arguments are\n"
+             " * marked (void). The same operations on the same values otherwise. */\n")
+
+
+def _parse_body(lines: list[str]):
+    """CasADi's ``casadi_f0`` body -> (nodes, statements) in SSA form."""
+    nodes, stmts, cur = [], [], {}
+    for line in lines:
+        if line.startswith("  casadi_real ") or not line.strip():
+            continue
+        if line == "  return 0;":
+            stmts.append(("ret",))
+            continue
+        m = _STORE.match(line)
+        if m:
+            stmts.append(("store", int(m.group(1)), int(m.group(2)), cur[m.group(3)]))
+            continue
+        m = _DEF.match(line)
+        if m is None:
+            raise ExportError(f"lawgen: unexpected line in CasADi's C: {line!r}")
+        dest, expr = m.groups()
+        for pat, kind in ((_LOAD, "load"), (_CONST, "const"), (_BIN, "bin"), (_UN, "un"),
+                          (_IFZ, "ifz"), (_CALL, "call")):
+            e = pat.match(expr)
+            if e:
+                break
+        else:
+            raise ExportError(f"lawgen: unexpected expression in CasADi's C: {line!r}")
+        if kind == "load":
+            node = ("load", int(e.group(1)), int(e.group(2)))
+        elif kind == "const":
+            node = ("const", expr)
+        elif kind == "bin":
+            node = (e.group(2), cur[e.group(1)], cur[e.group(3)])
+        elif kind == "un":
+            node = (e.group(1), cur[e.group(2)])
+        elif kind == "ifz":
+            node = ("ifz", cur[e.group(1)], cur[e.group(2)])
+        else:
+            node = (e.group(1), cur[e.group(2)])
+        nodes.append(node)
+        cur[dest] = len(nodes) - 1
+        stmts.append(("def", len(nodes) - 1))
+    return nodes, stmts
+
+
+def _operands(node) -> tuple[int, ...]:
+    return () if node[0] in ("load", "const") else tuple(node[1:])
+
+
+def _fuse_selects(nodes: list) -> None:
+    """``(c?a:0)+(!c?b:0)`` -> ``sel(c, a, b)`` in place (each ifz used by that add alone)."""
+    uses = [0] * len(nodes)
+    for n in nodes:
+        for a in _operands(n):
+            uses[a] += 1
+    for k, n in enumerate(nodes):
+        if n[0] != "+" or nodes[n[1]][0] != "ifz" or nodes[n[2]][0] != "ifz" \
+                or uses[n[1]] != 1 or uses[n[2]] != 1:
+            continue
+        (_, c1, a), (_, c2, b) = nodes[n[1]], nodes[n[2]]
+        if nodes[c2] == ("!", c1):
+            nodes[k] = ("sel", c1, a, b)
+        elif nodes[c1] == ("!", c2):
+            nodes[k] = ("sel", c2, b, a)
+
+
+def _cse_and_live(nodes: list, stmts: list) -> tuple[list[int], list[bool]]:
+    """Representative of each node (the first with the same operation on the same operands;
+    loads are never merged) and which representatives the stores need."""
+    rep, seen = list(range(len(nodes))), {}
+    for k, n in enumerate(nodes):
+        if n[0] == "load":
+            continue
+        key = (n[0], *(rep[a] for a in _operands(n))) if n[0] != "const" else n
+        rep[k] = seen.setdefault(key, k)
+    live = [False] * len(nodes)
+    stack = [rep[s[3]] for s in stmts if s[0] == "store"]
+    while stack:
+        k = stack.pop()
+        if not live[k]:
+            live[k] = True
+            stack.extend(rep[a] for a in _operands(nodes[k]))
+    return rep, live
+
+
+def _emit_body(nodes, stmts, rep, live) -> list[str]:
+    is_bool = [n[0] in _BOOL_OPS for n in nodes]
+    name = [f"{'c' if b else 'a'}{k}" for k, b in enumerate(is_bool)]
+
+    def real(a):
+        a = rep[a]
+        return f"(casadi_real){name[a]}" if is_bool[a] else name[a]
+
+    def cond(a):
+        return name[rep[a]]
+
+    def expr(n):
+        op = n[0]
+        if op == "load":
+            return f"arg[{n[1]}]? arg[{n[1]}][{n[2]}] : 0"
+        if op == "const":
+            return n[1]
+        if op in ("casadi_sq", "casadi_sign"):
+            return f"{op}({real(n[1])})"
+        if op == "ifz":
+            return f"({cond(n[1])}?{real(n[2])}:0)"
+        if op == "sel":
+            return f"({cond(n[1])}?{real(n[2])}:{real(n[3])})"
+        if op in ("-", "!") and len(n) == 2:
+            return f"({op}{cond(n[1]) if op == '!' else real(n[1])})"
+        f = cond if op in _COND_OPS else real
+        return f"({f(n[1])}{op}{f(n[2])})"
+
+    out = []
+    for typ, flag in (("casadi_real", False), ("int", True)):
+        names = [name[k] for k in range(len(nodes)) if live[k] and rep[k] == k
+                 and is_bool[k] == flag]
+        for i in range(0, len(names), 12):
+            out.append(f"  {typ} {', '.join(names[i:i + 12])};")
+    for s in stmts:
+        if s[0] == "def" and live[s[1]] and rep[s[1]] == s[1]:
+            out.append(f"  {name[s[1]]}={expr(nodes[s[1]])};")
+        elif s[0] == "store":
+            out.append(f"  if (res[{s[1]}]!=0) res[{s[1]}][{s[2]}]={real(s[3])};")
+        elif s[0] == "ret":
+            out.append("  return 0;")
+    return out
+
+
+_DECL = re.compile(r"^  (casadi_real|int) [\w, ]+;$")
+_FUNC = re.compile(r"^(?:static )?[A-Za-z_][\w \*]*?\b(\w+)\(([^()]*)\)\s*\{\s*$")
+
+
+def _mark_unused_arguments(lines: list[str]) -> list[str]:
+    """``(void)arg;`` at the top of each function for each argument its body does not use."""
+    out, i = [], 0
+    while i < len(lines):
+        line = lines[i]
+        out.append(line)
+        m = _FUNC.match(line)
+        i += 1
+        if m is None or m.group(2).strip() in ("", "void"):
+            continue
+        end = i
+        while end < len(lines) and lines[end] != "}":
+            end += 1
+        body = "\n".join(lines[i:end])
+        while i < end and _DECL.match(lines[i]):       # after the declarations
+            out.append(lines[i])
+            i += 1
+        for p in m.group(2).split(","):
+            arg = re.findall(r"\w+", p)[-1]
+            if not re.search(rf"\b{arg}\b", body):
+                out.append(f"  (void){arg};")
+    return out
+
+
+def select_branches(text: str) -> str:
+    """CasADi's C with the post-processing of :data:`POST_NOTE` (the module docstring).
+
+    The values are those of CasADi's C: a select returns the operand the sum returned (the
+    sum adds an exact zero), except that a -0 stays -0 where the sum made it +0.
+    """
+    lines = text.split("\n")
+    start = next(i for i, l in enumerate(lines) if l.startswith("static int casadi_f0("))
+    end = lines.index("}", start)
+    nodes, stmts = _parse_body(lines[start + 1:end])
+    _fuse_selects(nodes)
+    rep, live = _cse_and_live(nodes, stmts)
+    lines[start + 1:end] = _emit_body(nodes, stmts, rep, live)
+    lines = _mark_unused_arguments(lines)
+    head = next(i for i, l in enumerate(lines) if l.startswith("#ifdef __cplusplus"))
+    lines.insert(head, POST_NOTE.rstrip("\n"))
+    return "\n".join(lines)
