@@ -41,7 +41,9 @@ when an SMC layer is non-positive or too thin for the sample time.
 --verify compiles the files with the machine's C compiler (cc/gcc/clang, or $CC) as
 strict C99, runs them over a 10 s sine and 10 s of the shipped real walk (or --log),
 prints the maximum error against the Python reference, and exits 2 when it is above
-1e-5 (double) or 1e-3 (float) of the command's range.
+1e-5 (double) or 1e-3 (float) of the command's range. --target cortex-m3 also runs them on an
+emulated Cortex-M3 (Debian's gcc-arm-none-eabi, libnewlib-arm-none-eabi, qemu-system-arm) and
+prints the instructions per step counted in the emulator.
 """
 
 
@@ -72,7 +74,28 @@ def register(subparsers) -> None:
                    help="required robust-stability margin [dB] (default: the study's "
                         "synthesis.q_filter.margin_db, else 15)")
     p.add_argument("--json", action="store_true", help="print the export report as JSON")
+    p.add_argument("--target", metavar="CORE", choices=("cortex-m3",), default=None,
+                   help="with --verify: also cross-compile the files for CORE (arm-none-eabi-gcc) "
+                        "and run them on an emulated board (qemu-system-arm), compare with the "
+                        "host build and Python, and print the instructions per step and their "
+                        "share of the sample period (clock, CPI, memories: the study's target "
+                        "section, else the LM3S8962's); exit 2 when the worst step exceeds "
+                        "the target's max_share at its lowest CPI")
     p.set_defaults(func=run)
+
+
+def stored_config(results: str) -> dict | None:
+    """results.json's ``config`` (for ``--target``: its ``target`` section), None for another
+    kind of RESULTS or an unreadable file (export_results names that problem)."""
+    p = Path(results)
+    p = p / "results.json" if p.is_dir() else p
+    try:
+        doc = json.loads(p.read_text(encoding="utf-8"))
+    except (OSError, ValueError, RecursionError):
+        return None
+    if not isinstance(doc, dict) or doc.get("format") != RESULTS_FORMAT:
+        return None
+    return doc.get("config") if isinstance(doc.get("config"), dict) else None
 
 
 def stored_params(results: str) -> str | None:
@@ -101,11 +124,18 @@ def stored_params(results: str) -> str | None:
 def run(args) -> int:
     # imported here, not at the top: `rsea-design --help` and the other commands do not load it
     from ..export import export_results, load_design, trajectory_from_log
+    from ..export.target import require_tools, target_from_config
 
     for flag in ("--header", "--source"):
         refuse_overwriting_inputs(getattr(args, flag[2:]), [args.results, *(args.log or [])], flag)
     if args.params is None:
         args.params = stored_params(args.results)
+    target = None
+    if args.target is not None:
+        if not args.verify:
+            raise ExportError("--target: needs --verify (the target runs the verify trajectories)")
+        require_tools()
+        target = target_from_config(stored_config(args.results), args.target)
     trajs = None
     if args.log:
         design = load_design(args.results, params=args.params, controller=args.controller,
@@ -114,7 +144,8 @@ def run(args) -> int:
     try:
         rep = export_results(args.results, args.header, args.source, args.precision, args.verify,
                              params=args.params, controller=args.controller,
-                             min_margin_db=args.min_margin_db, trajectories=trajs)
+                             min_margin_db=args.min_margin_db, trajectories=trajs,
+                             target=target)
     except ExportError as err:
         report = getattr(err, "report", None)
         if report is not None:
@@ -125,6 +156,8 @@ def run(args) -> int:
         return 0
     if rep.verify is not None:
         print(rep.verify.table())
+    if rep.target is not None:
+        print(rep.target.table())
     c = rep.check
     if rep.controller == "torque_loop":
         print(f"discrete closed loop: max |pole| {c.max_pole_modulus:.6f} (plant mu "

@@ -3,7 +3,7 @@
 :func:`law_function` is the firmware's controller step: controller state and one sample
 of measurements in, next state and motor torque command out::
 
-    F(x[9], m[7], p[18]) -> (x_next[9], u, s, phi)
+    F(x[9], m[7], p[22]) -> (x_next[9], u, s, phi)
 
 It is the only definition of the law. The SMC stage's compiled walking simulation
 (:mod:`rsea_design.smc.simulate`) calls it inside its ``mapaccum`` between the sensor and
@@ -17,6 +17,8 @@ What one sample does (``T`` the sample time)::
     stance  = contact > 0 when contact >= 0, else ground_force > grf_threshold
     (first sample: every past value := the current one, ramp := 1)
     ramp    := 0 when stance changed;  r = ramp;  ramp := min(ramp + T/transition, 1)
+    (T/transition, 1/T, 1/k and 1/I are parameters, computed once by :func:`parameters`:
+    the step multiplies by them and divides only by Phi and in tanh_r)
     s       = r^2 (3 - r) - r^2 r (smoothstep) or r (linear);  w = s (stance), 1 - s (swing)
     Phi     = Phi_SW + (Phi_ST - Phi_SW) w                                  ([JMD11] Fig. 5)
     w_M     = a w_M + (1 - a) (theta_M - theta_M[k-1]) / T   (knee speed likewise, knee
@@ -63,7 +65,8 @@ PARAM_NAMES = ("sample_time_s", "phi_swing_rad_s", "phi_stance_rad_s", "phi_tran
                "smoothstep", "lambda_per_s", "gain_rad_s2", "a1_Nm", "a2_Nm", "a3_Nm_s_per_rad",
                "inertia_kg_m2", "spring_k_Nm_per_rad", "inertia_hat_kg_m2", "speed_filter_a",
                "accel_filter_a", "inv_sign_width_s_per_rad", "grf_threshold_N",
-               "torque_limit_Nm")
+               "torque_limit_Nm", "inv_sample_time_per_s", "ramp_step",
+               "inv_spring_k_rad_per_Nm", "inv_inertia_per_kg_m2")
 #: the ``fl`` variant's extra parameters (appended)
 FL_PARAM_NAMES = ("fl_c0_per_s2", "fl_c1_per_s")
 #: the outputs after the next state
@@ -139,7 +142,7 @@ def law_function(switching: str = "sat") -> ca.Function:
 
     >>> f = law_function()
     >>> f.name(), f.size1_in(0), f.size1_in(1), f.size1_in(2)
-    ('rsea_smc_law', 9, 7, 18)
+    ('rsea_smc_law', 9, 7, 22)
     """
     if switching not in SWITCHING:
         raise ValueError(f"unknown control law {switching!r}; expected one of "
@@ -148,8 +151,9 @@ def law_function(switching: str = "sat") -> ca.Function:
     m = ca.SX.sym("m", len(MEASUREMENT_NAMES))
     n_p = len(PARAM_NAMES) + (len(FL_PARAM_NAMES) if switching == "fl" else 0)
     p = ca.SX.sym("p", n_p)
-    (T, phi_sw, phi_st, transition, smooth, lam, gain, a1, a2, a3, inertia, k, inertia_hat,
-     a_w, a_acc, inv_width, grf_threshold, limit) = (p[i] for i in range(len(PARAM_NAMES)))
+    (_, phi_sw, phi_st, _, smooth, lam, gain, a1, a2, a3, inertia, k, inertia_hat,
+     a_w, a_acc, inv_width, grf_threshold, limit, inv_ts, ramp_step, inv_k,
+     inv_i) = (p[i] for i in range(len(PARAM_NAMES)))
     started, th_m1, thh1, om0, omh0, alh0, dtd0, stance0, ramp0 = (x[i] for i in range(9))
     th, thh, tau_d, dtau_d, ddtau_d, grf, contact = (m[i] for i in range(7))
 
@@ -166,16 +170,14 @@ def law_function(switching: str = "sat") -> ca.Function:
     s = _select(smooth > 0.5, _smoothstep(r), r)
     w_stance = stance * s + (1.0 - stance) * (1.0 - s)
     phi = phi_sw + (phi_st - phi_sw) * w_stance
-    ramp_next = ramp + _select(transition > 0, T / transition, 1.0)
+    ramp_next = ramp + ramp_step
     ramp_next = _select(ramp_next > 1.0, 1.0, ramp_next)
     # filtered backward differences; the desired-torque rate through the speeds' filter, so
     # that de is the filtered rate of the error
-    inv_ts = 1.0 / T
     om = a_w * om0 + (1.0 - a_w) * (th - th_m1) * inv_ts
     omh = a_w * omh0 + (1.0 - a_w) * (thh - thh1) * inv_ts
     alh = a_acc * alh0 + (1.0 - a_acc) * (omh - omh0) * inv_ts
     dtd = a_w * dtd0 + (1.0 - a_w) * dtau_d
-    inv_k = 1.0 / k
     thmd = tau_d * inv_k + thh
     dthmd = dtd * inv_k + omh
     ddthmd = ddtau_d * inv_k + alh
@@ -184,7 +186,6 @@ def law_function(switching: str = "sat") -> ca.Function:
     sl = de + lam * e
     sgn_w = _select(inv_width > 0, tanh_rational(om * inv_width), ca.sign(om))
     tau_res = a1 + a2 * sgn_w + a3 * om
-    inv_i = 1.0 / inertia
     if switching == "fl":
         c0, c1 = p[len(PARAM_NAMES)], p[len(PARAM_NAMES) + 1]
         v = -c0 * (th - thmd) - c1 * (om - dthmd) + ddthmd
@@ -213,10 +214,16 @@ def parameters(*, sample_time_s, phi_swing_rad_s, phi_stance_rad_s, phi_transiti
                          "(the transitions the controller implements)")
     a1, a2, a3, inertia, k = model
     width = float(sign_width_rad_s)
+    # the divisions by design constants, done once here (the law multiplies by them)
+    if _sym(phi_transition_s, sample_time_s):
+        ramp_step = _select(phi_transition_s > 0, sample_time_s / phi_transition_s, 1.0)
+    else:
+        ramp_step = sample_time_s / phi_transition_s if phi_transition_s > 0 else 1.0
     return [sample_time_s, phi_swing_rad_s, phi_stance_rad_s, phi_transition_s,
             1.0 if shape == "smoothstep" else 0.0, lambda_per_s, gain_rad_s2, a1, a2, a3,
             inertia, k, inertia_hat_kg_m2, speed_filter_a, accel_filter_a,
-            1.0 / width if width > 0.0 else 0.0, grf_threshold_N, torque_limit_Nm]
+            1.0 / width if width > 0.0 else 0.0, grf_threshold_N, torque_limit_Nm,
+            1.0 / sample_time_s, ramp_step, 1.0 / k, 1.0 / inertia]
 
 
 def design_parameters(d) -> dict[str, float]:

@@ -108,10 +108,28 @@ def _clamp(x, bound):
     return _select(x > bound, bound, _select(x < -bound, -bound, x))
 
 
-def _biquad(c, s1, s2, x):
-    """One DF2T biquad ``c = (b0, b1, b2, a1, a2)``: output and next states."""
-    y = c[0] * x + s1
-    return y, c[1] * x - c[3] * y + s2, c[2] * x - c[4] * y
+def _add(a, b):
+    return b if a is None else (a if b is None else a + b)
+
+
+def _sub(a, b):
+    return a if b is None else (-b if a is None else a - b)
+
+
+def _biquad(c, s1, s2, x, zero=()):
+    """One DF2T biquad ``c = (b0, b1, b2, a1, a2)``: output and next states.
+
+    The coefficients whose index (0-4) is in ``zero`` are exactly zero: their products are
+    left out (``0 x`` is an exact zero, so the sums keep their values; only the sign of a
+    zero result can differ); a state with no term left is the constant 0.
+    """
+    def mul(j, v):
+        return None if j in zero else c[j] * v
+
+    y = _add(mul(0, x), s1)
+    s1n = _add(_sub(mul(1, x), mul(3, y)), s2)
+    s2n = _sub(mul(2, x), mul(4, y))
+    return y, s1n, (0.0 if s2n is None else s2n)
 
 
 @functools.lru_cache(maxsize=None)
@@ -152,8 +170,11 @@ def pid_function() -> ca.Function:
 
 
 @functools.lru_cache(maxsize=None)
-def q_function(n_sections: int) -> ca.Function:
+def q_function(n_sections: int, zeros: tuple[int, ...] = ()) -> ca.Function:
     """The Q cascade: ``(xq[1 + 2 n], v[2] = (tau_o, tau_d), c[5 n], rr[1]) -> xq_next``.
+
+    ``zeros``: indices into ``c`` of coefficients that are exactly zero
+    (:func:`zero_coefficients`), whose products the cascade leaves out.
 
     ``xq = (q_out, s1, s2 of section 0, ...)``; the input of Q is tau_O - r with r the
     clamped reference of :func:`pid_function` (``rr`` its bound R): ``(tau_o - tau_d) +
@@ -174,7 +195,8 @@ def q_function(n_sections: int) -> ca.Function:
                 _select(r_raw < -rr[0], v[0] + rr[0], (v[0] - v[1]) + xq[0]))
     nxt = []
     for i in range(n):
-        y, s1, s2 = _biquad(c[5 * i:5 * i + 5], xq[1 + 2 * i], xq[2 + 2 * i], y)
+        zero = tuple(j - 5 * i for j in zeros if 5 * i <= j < 5 * i + 5)
+        y, s1, s2 = _biquad(c[5 * i:5 * i + 5], xq[1 + 2 * i], xq[2 + 2 * i], y, zero)
         nxt += [s1, s2]
     return ca.Function("rsea_torque_q", [xq, v, c, rr], [ca.vertcat(y, *nxt)],
                        ["xq", "v", "c", "rr"], ["xq_next"])
@@ -188,8 +210,11 @@ def _sections(n_sections) -> int:
 
 
 @functools.lru_cache(maxsize=None)
-def law_function(n_sections: int) -> ca.Function:
+def law_function(n_sections: int, zeros: tuple[int, ...] = ()) -> ca.Function:
     """The whole law, ``(x, m, p) -> (x_next, u, tau_o, r)`` (module docstring).
+
+    ``zeros``: the Q coefficients that are exactly zero (:func:`zero_coefficients`; the
+    default, none, multiplies every one: the same values but for the sign of a zero).
 
     ``x`` in the order of :func:`state_names`, ``m`` of :data:`MEASUREMENT_NAMES`, ``p`` the
     :data:`PARAM_NAMES`, then the acceleration biquad, then the Q sections.
@@ -205,7 +230,7 @@ def law_function(n_sections: int) -> ca.Function:
     p = ca.SX.sym("p", n_p + 5 + 5 * n)
     xq = x[n_pid:]
     x_pid, u, tau_o, r = pid_function()(x[:n_pid], m, xq[0], p[:n_p], p[n_p:n_p + 5])
-    xq_next = q_function(n)(xq, ca.vertcat(tau_o, m[2]), p[n_p + 5:], p[n_p - 1])
+    xq_next = q_function(n, tuple(zeros))(xq, ca.vertcat(tau_o, m[2]), p[n_p + 5:], p[n_p - 1])
     return ca.Function("rsea_torque_loop", [x, m, p], [ca.vertcat(x_pid, xq_next), u, tau_o, r],
                        ["x", "m", "p"], ["x_next", *OUTPUT_NAMES])
 
@@ -235,3 +260,16 @@ def design_parameters(d) -> list[float]:
 def n_sections(d) -> int:
     """Sections of the design's Q cascade as the law runs it (no Q: the one zero section)."""
     return len(d.q_sos) or len(NO_Q)
+
+
+def zero_coefficients(d) -> tuple[int, ...]:
+    """Indices (``5 section + j``, j in b0, b1, b2, a1, a2) of the design's Q coefficients that
+    are exactly zero (a first-order section's a2, a numerator's leading zeros): the exported
+    law leaves their products out (:func:`q_function`).
+
+    >>> from types import SimpleNamespace
+    >>> zero_coefficients(SimpleNamespace(q_sos=((0.1, 0.2, 0.1, -0.9, 0.0), (0.0, 1.0, 0.0, -1.9, 0.9))))
+    (4, 5, 7)
+    """
+    sos = d.q_sos or NO_Q
+    return tuple(5 * i + j for i, sec in enumerate(sos) for j, c in enumerate(sec) if float(c) == 0.0)

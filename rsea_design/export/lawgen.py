@@ -77,12 +77,13 @@ def law_files(precision: str) -> dict[str, str]:
 
 
 @functools.lru_cache(maxsize=None)
-def torque_files(precision: str, n_sections: int) -> dict[str, str]:
-    """The torque loop's generated units: ``rsea_torque_law.c`` / ``.h`` in ``precision``,
-    ``rsea_torque_q.c`` / ``.h`` (``n_sections`` biquads) in ``double``."""
+def torque_files(precision: str, n_sections: int, zeros: tuple[int, ...] = ()) -> dict[str, str]:
+    """The torque loop's generated units in ``precision``: ``rsea_torque_law.c`` / ``.h`` and
+    ``rsea_torque_q.c`` / ``.h`` (``n_sections`` biquads, the products of the coefficients
+    ``zeros`` left out: :func:`~rsea_design.controller.torque_law.zero_coefficients`)."""
     _check_precision(precision)
     return {**_generate(TORQUE_LAW_NAME, torque_law.pid_function(), precision),
-            **_generate(TORQUE_Q_NAME, torque_law.q_function(n_sections), "double")}
+            **_generate(TORQUE_Q_NAME, torque_law.q_function(n_sections, tuple(zeros)), precision)}
 
 
 def sizes() -> dict[str, int]:
@@ -115,10 +116,13 @@ _CALL = re.compile(r"^(casadi_sq|casadi_sign)\((a\d+)\)$")
 _BOOL_OPS = frozenset({"<", "<=", "==", "!=", "&&", "||", "!"})
 #: operations that read their operands as truth values (C's ``x != 0``, as CasADi's)
 _COND_OPS = frozenset({"&&", "||", "!"})
-POST_NOTE = ("/* Post-processed by rsea-design (rsea_design/export/lawgen.py, select_branches):\n"
-             " * each branch (c?a:0)+(!c?b:0) is the select c?a:b on an int condition, an\n"
-             " * operation repeated on the same operands is computed once, and unused arguments are\n"
-             " * marked (void). The same operations on the same values otherwise. */\n")
+POST_NOTE = """\
+/* Post-processed by rsea-design (rsea_design/export/lawgen.py, select_branches): each
+ * branch (c?a:0)+(!c?b:0) is the select c?a:b on an int condition, an operation repeated
+ * on the same operands is computed once, inputs are read without a null check (every input
+ * argument must be given) and unused arguments are marked (void). The same operations on
+ * the same values otherwise. */
+"""
 
 
 def _parse_body(lines: list[str]):
@@ -216,8 +220,8 @@ def _emit_body(nodes, stmts, rep, live) -> list[str]:
 
     def expr(n):
         op = n[0]
-        if op == "load":
-            return f"arg[{n[1]}]? arg[{n[1]}][{n[2]}] : 0"
+        if op == "load":          # every input is given (the step passes no null argument)
+            return f"arg[{n[1]}][{n[2]}]"
         if op == "const":
             return n[1]
         if op in ("casadi_sq", "casadi_sign"):

@@ -37,7 +37,9 @@ SMC_PARAM_MACROS = {
     "spring_k_Nm_per_rad": "RSEA_SPRING_K", "inertia_hat_kg_m2": "RSEA_SMC_INERTIA_HAT",
     "speed_filter_a": "RSEA_SMC_SPEED_FILTER_A", "accel_filter_a": "RSEA_SMC_ACCEL_FILTER_A",
     "inv_sign_width_s_per_rad": "RSEA_SMC_INV_SIGN_WIDTH",
-    "grf_threshold_N": "RSEA_STANCE_GRF_THRESHOLD_N", "torque_limit_Nm": "RSEA_TORQUE_LIMIT_NM"}
+    "grf_threshold_N": "RSEA_STANCE_GRF_THRESHOLD_N", "torque_limit_Nm": "RSEA_TORQUE_LIMIT_NM",
+    "inv_sample_time_per_s": "RSEA_INV_SAMPLE_TIME", "ramp_step": "RSEA_PHI_RAMP_STEP",
+    "inv_spring_k_rad_per_Nm": "RSEA_INV_SPRING_K", "inv_inertia_per_kg_m2": "RSEA_SMC_INV_INERTIA"}
 if tuple(SMC_PARAM_MACROS) != smc_law.PARAM_NAMES:      # pragma: no cover - a coding error
     raise ImportError("export.render.SMC_PARAM_MACROS does not follow smc_law.PARAM_NAMES")
 #: the constants header's macro of each scalar parameter of the torque loop
@@ -214,7 +216,7 @@ def render_files(design: ControllerDesign, precision: str = "float",
         if d.controller == "smc":
             files.update(lawgen.law_files(precision))
         else:
-            files.update(lawgen.torque_files(precision, len(d.q_sos)))
+            files.update(lawgen.torque_files(precision, len(d.q_sos), torque_law.zero_coefficients(d)))
         if not blank:
             out = files
     # every text field went into a comment: the code (comments removed) does not depend on them

@@ -374,3 +374,38 @@ def verify_on_target(design: ControllerDesign, files: dict[str, str], precision:
                         share_of_period=shares, flash_bytes=build["flash_bytes"],
                         ram_bytes=build["ram_bytes"], state_bytes=state, stack_bytes=stack,
                         verdict=verdict, messages=messages)
+
+
+def target_from_config(config, core: str) -> Target:
+    """The :class:`Target` for ``--target core``: the ``target`` section of a study's config
+    (results.json's ``config``, validated by :class:`rsea_design.study.schema.TargetSection`
+    when the study ran, checked again here) when it names that core, else the defaults."""
+    if core not in CORES:
+        raise ExportError(f"--target: found {core!r}, expected one of {', '.join(CORES)}")
+    sec = config.get("target") if isinstance(config, dict) else None
+    if not isinstance(sec, dict) or sec.get("core", core) != core:
+        return Target(core=core)
+    fields = {f.name: f for f in dataclasses.fields(Target)}
+    kw = {}
+    for key, value in sec.items():
+        if key not in fields:
+            raise ExportError(f"config.target.{key}: unknown field (expected "
+                              f"{', '.join(fields)})")
+        if key == "cpi":
+            ok = isinstance(value, (list, tuple)) and len(value) == 2 and all(
+                isinstance(v, (int, float)) and not isinstance(v, bool) for v in value)
+            value = tuple(float(v) for v in value) if ok else value
+        elif key == "fpu":
+            ok = isinstance(value, bool)
+        elif key == "core":
+            ok = True
+        else:
+            ok = isinstance(value, (int, float)) and not isinstance(value, bool) \
+                and np.isfinite(value)
+            if ok and key in ("flash_bytes", "ram_bytes"):
+                ok, value = float(value).is_integer() and value > 0, int(value)
+        if not ok:
+            raise ExportError(f"config.target.{key}: found {value!r:.60}, expected "
+                              f"{'[low, high] numbers' if key == 'cpi' else 'a number'}")
+        kw[key] = value
+    return Target(**kw)

@@ -20,7 +20,8 @@ from ..results import Result
 from .adapter import load_design
 from .checks import DesignCheck, check_design
 from .render import as_exported, render_files
-from .verify import Trajectory, VerifyReport, verify_files
+from .target import Target, TargetReport, verify_on_target
+from .verify import Trajectory, VerifyReport, builtin_trajectories, verify_files
 
 DEFAULT_HEADER = "rsea_gains.h"
 DEFAULT_SOURCE = "rsea_controller.c"
@@ -36,6 +37,7 @@ class ExportReport(Result):
     files: tuple[str, ...]
     check: DesignCheck
     verify: VerifyReport | None = None
+    target: TargetReport | None = None
 
 
 def write_all(texts: Mapping[Path, str]) -> list[Path]:
@@ -93,7 +95,8 @@ def _write_text(fh, text: str) -> None:
 def export_design(design: ControllerDesign, header: str | Path = DEFAULT_HEADER,
                   source: str | Path | None = None, precision: str = "float",
                   verify: bool = False, trajectories: list[Trajectory] | None = None,
-                  mu_values=(), write_source: bool = True) -> ExportReport:
+                  mu_values=(), write_source: bool = True,
+                  target: Target | None = None) -> ExportReport:
     """Check ``design`` (and its float-rounded form), render, verify if asked, write.
 
     Parameters
@@ -113,6 +116,9 @@ def export_design(design: ControllerDesign, header: str | Path = DEFAULT_HEADER,
     mu_values : sequence of float
         Worm friction coefficients at which the torque loop must also be stable (default
         the design's ``plant_mu_range``: the study's plant range).
+    target : Target, optional
+        With ``verify``: also run the files on this target, emulated (:mod:`.target`), and
+        refuse when its verdict is ``refuse``.
     """
     header = Path(header)
     mu_values = tuple(mu_values) or tuple(design.plant_mu_range)
@@ -125,7 +131,11 @@ def export_design(design: ControllerDesign, header: str | Path = DEFAULT_HEADER,
             raise ExportError(f"rounded to float: {err}; export in double (--precision double)") \
                 from None
     files = render_files(design, precision, header.name, src.name)
-    rep = None
+    rep = trep = None
+    if target is not None and not verify:
+        raise ExportError("--target: needs --verify (the target runs the verify trajectories)")
+    if verify and target is not None and trajectories is None:
+        trajectories = builtin_trajectories(design)     # built once, run on host and target
     if verify:
         rep = verify_files(design, files, precision, trajectories)
         if not rep.passed:
@@ -136,6 +146,12 @@ def export_design(design: ControllerDesign, header: str | Path = DEFAULT_HEADER,
                 f"command's range, above the {worst.tolerance:g} tolerance ({precision}); nothing "
                 "written")
             err.report = rep        # the CLI prints its table
+            raise err
+    if target is not None:
+        trep = verify_on_target(design, files, precision, target, trajectories)
+        if not trep.passed:
+            err = ExportError(f"--target {target.core}: {trep.messages[0]}; nothing written")
+            err.report = trep
             raise err
     paths = {header.name: header}
     if source is not None or write_source:
@@ -148,7 +164,7 @@ def export_design(design: ControllerDesign, header: str | Path = DEFAULT_HEADER,
                 paths[name] = src.parent / name
     written = [str(p) for p in write_all({p: files[n] for n, p in paths.items()})]
     return ExportReport(controller=design.controller, precision=precision, files=tuple(written),
-                        check=chk, verify=rep)
+                        check=chk, verify=rep, target=trep)
 
 
 def export_results(results: str | Path | Mapping, header: str | Path | None = None,
@@ -156,7 +172,8 @@ def export_results(results: str | Path | Mapping, header: str | Path | None = No
                    verify: bool = False, *, params: str | None = None,
                    controller: str | None = None, min_margin_db: float | None = None,
                    trajectories: list[Trajectory] | None = None,
-                   write_source: bool | None = None) -> ExportReport:
+                   write_source: bool | None = None,
+                   target: Target | None = None) -> ExportReport:
     """Export from a study ``results.json`` (or a synthesis / SMC JSON, or its parsed dict).
 
     ``header`` defaults to ``rsea_gains.h`` beside the results file. The step
@@ -181,4 +198,4 @@ def export_results(results: str | Path | Mapping, header: str | Path | None = No
     design = load_design(results, params=params, controller=controller, min_margin_db=min_margin_db)
     hdr = Path(header) if header is not None else base / DEFAULT_HEADER
     return export_design(design, hdr, source, precision, verify, trajectories,
-                         write_source=bool(write_source))
+                         write_source=bool(write_source), target=target)

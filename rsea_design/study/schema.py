@@ -43,6 +43,7 @@ from pydantic import (AfterValidator, WithJsonSchema, BaseModel, ConfigDict, Fie
 
 from .. import limits as _limits
 from ..errors import ConfigError, did_you_mean
+from ..export.target import Target as _Target
 from ..limits import MAX_SWEEP_POINTS, read_yaml
 from ..params import available_params, load_params
 from ..results import canonical_hash
@@ -277,6 +278,10 @@ class SynthesisSection(_Section):
         True, description="also verify the paper's Q on the same W and FRFs (stage synthesis.paper_q)")
 
 
+#: the default firmware target (the [TMECH12] board's class)
+_TARGET = _Target()
+
+
 def _range(lo_min: float, hi_max: float):
     def check(v: tuple[float, float]) -> tuple[float, float]:
         lo, hi = v
@@ -338,6 +343,30 @@ class ExportSection(_Section):
         return self
 
 
+class TargetSection(_Section):
+    """The firmware's processor, for ``rsea-design export --verify --target`` (which reads it
+    from results.json's config): the exported step runs on it emulated, and its worst step
+    must fit ``max_share`` of the sample period at the stated clock and CPI range."""
+
+    core: Literal["cortex-m3"] = Field(_TARGET.core, description="the processor core")
+    clock_hz: float = Field(_TARGET.clock_hz, gt=0, le=2e9, description="core clock [Hz]")
+    fpu: bool = Field(_TARGET.fpu, description="a floating-point unit (a Cortex-M3 has none: "
+                                                "false; the build is soft-float)")
+    flash_bytes: int = Field(_TARGET.flash_bytes, gt=0, le=1 << 30, description="flash [B]")
+    ram_bytes: int = Field(_TARGET.ram_bytes, gt=0, le=1 << 30, description="RAM [B]")
+    cpi: Annotated[tuple[float, float], _range(0.1, 20.0)] = Field(
+        _TARGET.cpi, description="cycles per instruction [low, high] for the time estimate")
+    max_share: float = Field(_TARGET.max_share, gt=0, le=1, description="largest share of the "
+                             "sample period the worst step may take (refused above it at the "
+                             "lowest CPI, a warning at the highest)")
+
+    @model_validator(mode="after")
+    def _no_fpu(self):
+        if self.fpu:
+            raise ValueError(f"fpu: found true, expected false (a {self.core} has no FPU)")
+        return self
+
+
 class ExecutorSection(_Section):
     """Who runs independent jobs (sweep points, Monte Carlo samples)."""
 
@@ -395,6 +424,7 @@ class StudyConfig(_Section):
     analysis: AnalysisSection | None = None
     report: ReportSection | None = None
     export: ExportSection | None = None
+    target: TargetSection | None = None
     sweep: SweepSection | None = None
     executor: ExecutorSection = ExecutorSection()
 
