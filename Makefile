@@ -5,7 +5,7 @@ BIN := $(VENV)/bin
 STAMP := $(VENV)/.installed
 OUT := reports
 
-.PHONY: demo test test-slow test-all bench browser clean docs findings
+.PHONY: demo test test-slow test-all test-target bench browser clean docs findings
 
 LOCK := requirements.lock
 LOCK_TOOL := .venv-lock
@@ -54,6 +54,12 @@ test-slow: $(STAMP) browser
 	$(PYTEST) -m slow tests
 
 test-all: test test-slow
+
+# The exported C on an emulated Cortex-M3 (export --verify --target): the whole verify
+# trajectories, float and double, both controllers. Needs Debian's gcc-arm-none-eabi,
+# libnewlib-arm-none-eabi and qemu-system-arm (the tests skip, saying so, without them).
+test-target: $(STAMP)
+	$(BIN)/python -m pytest -q -n 0 -rs tests/export/test_target_run.py tests/export/test_target_strict.py
 
 browser:
 	@command -v chromium >/dev/null 2>&1 || { [ "$$(id -u)" = 0 ] && \

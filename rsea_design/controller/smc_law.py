@@ -168,7 +168,9 @@ def law_function(switching: str = "sat") -> ca.Function:
     # boundary-layer schedule (Fig. 5): s = shape(time since the phase change / transition)
     r = ramp
     s = _select(smooth > 0.5, _smoothstep(r), r)
-    w_stance = stance * s + (1.0 - stance) * (1.0 - s)
+    # stance is exactly 1 or 0: the select is stance s + (1 - stance) (1 - s) without its
+    # two products and sum (the same value but for the sign of a zero)
+    w_stance = _select(stance > 0.5, s, 1.0 - s)
     phi = phi_sw + (phi_st - phi_sw) * w_stance
     ramp_next = ramp + ramp_step
     ramp_next = _select(ramp_next > 1.0, 1.0, ramp_next)

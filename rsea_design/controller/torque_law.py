@@ -15,9 +15,15 @@ firmware C is CasADi's code generation of its two pieces (:mod:`rsea_design.expo
 - :func:`pid_function` ``rsea_torque_law(x[8], m[3], q[1], p[11], a[5]) -> (x_next[8], u,
   tau_o, r)``: everything but Q, in ``rsea_real_t`` (the export precision);
 - :func:`q_function` ``rsea_torque_q(xq[1 + 2 n], v[2], c[5 n], rr[1]) -> xq_next``: the Q
-  cascade, generated with ``casadi_real`` = ``double`` in every build (``rsea_acc_t``): with Q(1) = 1
-  the loop's mode 1/(1 - z^-1 Q) sits at z = 1 and integrates rounding, which in float grows
-  to ~1e-3 of the command's range in 10 s.
+  cascade, in the export precision too (``rsea_acc_t`` = ``rsea_real_t``; a soft-float
+  Cortex-M3 runs a double cascade at twice the cost), the products of the coefficients that
+  are exactly zero left out (:func:`zero_coefficients`). With Q(1) = 1 the loop's mode
+  1/(1 - z^-1 Q) sits at z = 1 and integrates rounding: in float the command stays within
+  6.5e-4 of its range of the double law over 10 s on kong2012_crsea's design (4 kHz, the
+  bench's walking log; 4.2e-5 on the sine), measured by ``export --verify`` against its 1e-3
+  tolerance (a double cascade: 4e-5). Error feedback on the cascade's sums (TwoSum
+  residuals carried to the next sample) halved that error in a numpy model for five more
+  additions per section, more than the float cascade saves; it is not used.
 
 :func:`law_function` is the composition of the two (their expressions, inlined), so the
 simulation, the reference and the C run the same operations in the same order (in double the

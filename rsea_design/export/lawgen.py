@@ -10,15 +10,20 @@ precision gives byte-identical files.
 
 :func:`torque_files` does the same for the torque loop's two pieces
 (:mod:`rsea_design.controller.torque_law`): ``rsea_torque_law.c`` / ``.h`` (the PID with
-inertia cancellation, in the export precision) and ``rsea_torque_q.c`` / ``.h`` (the Q
-cascade, always with ``casadi_real`` = ``double``: the firmware's ``rsea_acc_t``). Their text
-depends on the precision and on the number of Q sections only. Both headers define the macro
+inertia cancellation) and ``rsea_torque_q.c`` / ``.h`` (the Q cascade, the firmware's
+``rsea_acc_t``), both in the export precision. Their text depends on the precision, the
+number of Q sections and which Q coefficients are exactly zero only. Both headers define the macro
 ``casadi_real`` only if it is not defined yet, so the step (``rsea_controller.c``) includes
 them with an ``#undef casadi_real`` after each and writes its own types.
 
-The generated unit compiles as strict C99 with the export's flags plus
-``-Wno-unused-parameter`` (:data:`GENERATED_FLAGS`: CasADi's entry points keep the unused
-work-vector and memory arguments of its calling convention). It calls no library function:
+CasADi's C is post-processed (:func:`select_branches`): CasADi writes each ``if_else(c, a,
+b)`` of an SX Function as ``(c?a:0)+(!c?b:0)`` with ``c`` a float, an extra compare and add
+per branch on a soft-float target; it becomes the select ``c?a:b`` on an ``int`` condition
+(the same value: the sum added an exact zero; only a -0 stays -0 where the sum gave +0),
+an operation repeated on the same operands is computed once, inputs are read without
+CasADi's null check (the step passes every argument), and the arguments a function does not
+use are marked ``(void)``, so the unit compiles as strict C99 with the export's flags alone
+(:data:`GENERATED_FLAGS` is empty). It calls no library function:
 every branch of the law is a select, the sign and the square are CasADi's own static helpers,
 and the Coulomb sign is the rational tanh (``nm -u`` of the object is empty; tested).
 """

@@ -60,3 +60,16 @@ def test_verdict_rule():
     assert v == "warn" and "CPI 1.5" in msgs[0]
     assert tgt._verdict(t, (0.55, 0.80), 1000, 100, 300, ())[0] == "refuse"
     assert tgt._verdict(t, (0.1, 0.2), 300000, 100, 300, ())[0] == "refuse"     # flash
+
+
+def test_cli_target_needs_verify(tmp_path, torque_results, capsys):
+    import json
+
+    from rsea_design.cli import main
+
+    path = tmp_path / "r.json"
+    path.write_text(json.dumps(torque_results))
+    assert main(["export", str(path), "--header", str(tmp_path / "g.h"),
+                 "--target", "cortex-m3"]) == 2
+    assert "--target: needs --verify" in capsys.readouterr().err
+    assert not (tmp_path / "g.h").exists()
