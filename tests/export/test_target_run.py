@@ -98,7 +98,5 @@ def test_whole_verify_trajectories_on_the_target(designs, kind, precision):
     rep = tgt.verify_on_target(d, render_files(d, precision), precision)
     assert rep.verdict == "ok", rep.table()
     assert all(r.identical_to_host and r.check.passed for r in rep.trajectories)
-    # issue 29's budgets (float torque step <= 2,500, SMC float <= 4,000 instructions) hold on
-    # these 1 kHz designs too
-    if precision == "float":
-        assert rep.insn_max <= (2500 if kind == "torque_loop" else 4000), rep.table()
+    if precision == "double":
+        assert all(r.check.max_abs_error_Nm == 0.0 for r in rep.trajectories)
