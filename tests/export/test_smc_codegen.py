@@ -1,6 +1,6 @@
 """The SMC law's C is CasADi's code generation of the one law Function, and nothing else.
 
-- the generated unit compiles as strict C99 (plus its documented -Wno-unused-parameter), in
+- the generated unit compiles as strict C99 (no extra flag: lawgen marks unused arguments), in
   float also with -Wdouble-promotion -Wconversion, and its object needs no library symbol
   (``nm -u`` empty: no libm); the step's object needs only the generated entry point;
 - no second copy of the SMC update: the package and the templates hold the law's code in
