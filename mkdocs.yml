@@ -15,6 +15,7 @@ theme:
     - toc.follow
 hooks:
   - docs/hooks/reference.py
+  - docs/hooks/log_figures.py
 markdown_extensions:
   - admonition
   - tables
@@ -45,6 +46,7 @@ nav:
   - What it reproduces: findings.md
   - Commands:
       - guide/index.md
+      - guide/your-actuator.md
       - guide/validate.md
       - guide/import.md
       - guide/bench.md

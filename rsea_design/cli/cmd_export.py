@@ -6,10 +6,11 @@ import argparse
 import json
 from pathlib import Path
 
-from ..atomic import refuse_overwriting_inputs
-from ..document import RESULTS_FORMAT, resolve_stored_path
-from ..errors import ExportError
+from ..atomic import check_outputs
+from ..document import RESULTS_FORMAT, resolve_stored_path, results_path
+from ..errors import ConfigError, ExportError
 from ..io import read_log
+from ..limits import check_input_file
 from ..params import available_params
 from . import print_json
 
@@ -102,8 +103,7 @@ def stored_params(results: str) -> str | None:
     """The parameter-set file a results.json names (``config.actuator.params``), resolved
     against results.json's own folder (the one path rule); None for a shipped set's name or
     another kind of RESULTS (export then finds the set as before)."""
-    p = Path(results)
-    p = p / "results.json" if p.is_dir() else p
+    p = results_path(results)
     try:
         doc = json.loads(p.read_text(encoding="utf-8"))
     except (OSError, ValueError, RecursionError):
@@ -118,7 +118,13 @@ def stored_params(results: str) -> str | None:
     if "smc" in (doc.get("stages") or {}) and ident.is_file() and "exported" in doc \
             and "params_identified.yaml" in doc.get("exported", []):
         return str(ident)                 # the identified set the SMC used
-    return str(resolve_stored_path(value, p.parent))
+    path = resolve_stored_path(value, p.parent)
+    try:
+        check_input_file(path, "a parameter-set YAML file (or a shipped set's name)",
+                         error=ConfigError)
+    except ConfigError as err:
+        raise ConfigError(f"{p}: config.actuator.params: found {value!r}: {err}") from None
+    return str(path)
 
 
 def run(args) -> int:
@@ -127,7 +133,7 @@ def run(args) -> int:
     from ..export.target import require_tools, target_from_config
 
     for flag in ("--header", "--source"):
-        refuse_overwriting_inputs(getattr(args, flag[2:]), [args.results, *(args.log or [])], flag)
+        check_outputs(getattr(args, flag[2:]), [args.results, *(args.log or [])], flag=flag)
     if args.params is None:
         args.params = stored_params(args.results)
     target = None
@@ -145,7 +151,7 @@ def run(args) -> int:
         rep = export_results(args.results, args.header, args.source, args.precision, args.verify,
                              params=args.params, controller=args.controller,
                              min_margin_db=args.min_margin_db, trajectories=trajs,
-                             target=target)
+                             inputs=[*(args.log or []), args.params], target=target)
     except ExportError as err:
         report = getattr(err, "report", None)
         if report is not None:

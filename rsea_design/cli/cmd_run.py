@@ -5,7 +5,6 @@ from __future__ import annotations
 import argparse
 from pathlib import Path
 
-from ..atomic import refuse_overwriting_inputs
 from . import add_progress_flags, print_json
 
 ORDER = 80
@@ -26,8 +25,9 @@ Writes:
   DIR/figures/       one PNG and one SVG per figure
   DIR/report.html    self-contained report (figures embedded)
   DIR/<header>.h     firmware header, when the study has an export section
-Progress goes to stderr: tqdm bars on a terminal when tqdm is installed, plain
-lines otherwise (a CI log) or with --progress; --quiet silences it. --json prints
+Progress goes to stderr on a terminal only: tqdm bars when tqdm is installed, plain
+lines without it; nothing when stderr is not a terminal (a CI log, a pipe) unless
+--progress asks for plain lines; --quiet silences it. --json prints
 {"results", "report", "figures", "exported", "ran", "cached"} on stdout.
 
 A cache entry whose result no longer hashes to its recorded hash (edited by hand,
@@ -59,7 +59,6 @@ def run(args) -> int:
     from ..study.runner import run_study
 
     out = args.out or str(Path("reports") / "out" / Path(args.study).stem)
-    refuse_overwriting_inputs(out, [args.study])
     res = run_study(args.study, out, force=args.force, quiet=args.quiet,
                     progress=True if args.progress else None)
     info = {"results": str(res.results_path),

@@ -190,12 +190,8 @@ def run_identify_inertia(ctx: StageContext) -> Result:
 
 def run_identify_spring(ctx: StageContext) -> Result:
     """Spring constant from a spring-test log (``identify.spring.identify_spring``)."""
-    params = ctx.upstream.get("actuator")
-    kw = {}
-    if params is not None and type(params).kind == "crsea_params":
-        kw = {"n_worm": params.n_worm, "n_spur": params.n_spur}
     return identify_spring(read_log(ctx.cfg.identify.spring.log),
-                                                              **kw)
+                           params=ctx.upstream.get("actuator"))
 
 
 def run_plant(ctx: StageContext) -> Result:
@@ -774,7 +770,8 @@ def run_export(cfg: StudyConfig, results_path: Path, out_dir: Path, results: dic
     extra: list[Path] = []
     eff = effective_params(cfg, results)
     if eff is not None:
-        extra.append(atomic_write(out_dir / "params_identified.yaml", _params_yaml(eff)))
+        extra.append(atomic_write(out_dir / "params_identified.yaml", _params_yaml(eff),
+                                  root=out_dir))
     ev = results.get("smc.evaluation")
     if controller == "smc" and ev is not None and ev.saturated():
         t = ev.saturated()[0]
