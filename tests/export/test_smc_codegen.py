@@ -1,6 +1,6 @@
 """The SMC law's C is CasADi's code generation of the one law Function, and nothing else.
 
-- the generated unit compiles as strict C99 (plus its documented -Wno-unused-parameter), in
+- the generated unit compiles as strict C99 (no extra flag: lawgen marks unused arguments), in
   float also with -Wdouble-promotion -Wconversion, and its object needs no library symbol
   (``nm -u`` empty: no libm); the step's object needs only the generated entry point;
 - no second copy of the SMC update: the package and the templates hold the law's code in
@@ -75,7 +75,7 @@ _SMC_CODE = [
     re.compile(r"62370"),
     re.compile(r"\b(s|sl|S)\s*/\s*(phi|Phi)\b"),
     re.compile(r"\(\s*1(\.0)?\s*-\s*a_w\s*\)"),
-    re.compile(r"\(\s*1(\.0)?\s*-\s*stance\s*\)\s*\*\s*\(\s*1(\.0)?\s*-\s*s\s*\)"),
+    re.compile(r"stance\s*>\s*0\.5\s*,\s*s\s*,\s*1(\.0)?\s*-\s*s\b"),
     re.compile(r"RSEA_SMC_\w+\s*\*|\*\s*RSEA_SMC_\w+"),
 ]
 
