@@ -18,7 +18,8 @@ from ..models.worm import worm_amplification
 from ..params import load_params
 from ..synthesis.closed_loop import g_ho, g_ho_star, g_ro, response
 from ..synthesis.discretize import freq_response_z
-from ..synthesis.qfilter import uncertainty_envelope
+from ..synthesis.qfilter import measured_envelope
+from ..uncertainty.envelope import nominal_from_key
 from .mplfig import finish, subplots
 
 
@@ -90,9 +91,10 @@ def fig_margin(ctl, frfs=None, paper_q=None, ax=None):
     if ctl.weight_num:
         ax1.semilogx(w, -_db(_w(ctl, w)), "k-", lw=1.4, label="|W^-1|")
     we = env = None
-    if frfs:
-        we, env = uncertainty_envelope(frfs)
-        ax1.semilogx(we, -_db(env), "k.", ms=5, label="1/max_i |G_i - 1| (measured)")
+    nominal = nominal_from_key(ctl.weight_nominal_key) if ctl.weight_nominal_key else 1.0
+    if frfs and nominal is not None:      # None: a measured nominal FRF, not rebuilt here
+        we, env = measured_envelope(frfs, nominal)
+        ax1.semilogx(we, -_db(env), "k.", ms=5, label="1/max_i |G_i/G_nom - 1| (measured)")
     for c, color, ls, label in ctls:
         q = _q(c, w)
         ax1.semilogx(w, _db(q), color=color, ls=ls, label=f"|Q|, {label}")

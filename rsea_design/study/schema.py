@@ -246,6 +246,11 @@ class QFilterSection(_Section):
     band_rad_s: Band = (0.1, 30.0)
     starts: int = Field(6, ge=1, le=50)
     max_q_peak_db: float = Field(1.0, ge=0, le=20, allow_inf_nan=False)
+    weight_dip_tolerance_db: float = Field(
+        3.0, ge=0, le=60, allow_inf_nan=False,
+        description="refuse a W(s) whose magnitude falls below the uncertainty envelope, "
+        "interpolated between the measured lines (linear in log-magnitude against log-frequency), "
+        "by more than this [dB]")
 
 
 class DiscretizationSection(_Section):

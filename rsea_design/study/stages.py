@@ -406,6 +406,7 @@ def _synthesis(ctx: StageContext, paper: bool) -> Result:
         use_paper_q=paper or q.source == "paper", ts=sample_time(ctx),
         method=sec.discretization.method, band_rad_s=tuple(q.band_rad_s),
         max_q_peak_db=q.max_q_peak_db, n_starts=q.starts, derivative_cutoff_rad_s=wd,
+        weight_dip_tolerance_db=q.weight_dip_tolerance_db,
         accel_filter_cutoff_rad_s=wa, inertia_compensation=INERTIA_COMPENSATION)
     what = "synthesis.paper_q" if paper else "synthesis"
     if not frfs:

@@ -44,6 +44,8 @@ from ..models.worm import worm_amplification
 from ..params import CrseaParams, load_params
 from ..results import Result, timing_field
 from ..solver import call_solver
+from ..uncertainty.envelope import interp_envelope, nominal_key, uncertainty_envelope
+from ..uncertainty.weight import weight_nominal
 from .closed_loop import PidGains, frd_from_frf, g_do_star, g_ho, g_ho_star, g_ro, paper_q
 from .discretize import DiscretePid, c2d, discretize_pid, max_mismatch_db, to_sos
 from .pid import ipopt_options, pid_from_poles
@@ -87,26 +89,37 @@ def weight_tf(weight) -> control.TransferFunction | None:
     return wtf
 
 
-def uncertainty_points(frfs) -> tuple[np.ndarray, np.ndarray]:
-    """All measured (w, |G_i - 1|) points of the FRFs, sorted by frequency."""
-    ws, ms = [], []
-    for f in frfs:
-        d = frd_from_frf(f)
-        ws.append(d.omega)
-        ms.append(np.abs(d.frdata[0, 0, :] - 1.0))
-    w = np.concatenate(ws)
-    m = np.concatenate(ms)
-    i = np.argsort(w, kind="stable")
-    return w[i], m[i]
+def measured_envelope(frfs, nominal=1, weight=None) -> tuple[np.ndarray, np.ndarray]:
+    """(w, max_i |G_i/G_nom - 1|) of the FRFs: :func:`~rsea_design.uncertainty.uncertainty_envelope`.
+
+    ``nominal``: as the uncertainty stage takes it (1, ``"mean"``, ...); the weight's own
+    (:func:`~rsea_design.uncertainty.weight_nominal`) so that W is checked against the envelope
+    it was fitted to. None (a measured nominal FRF, which a weight cannot rebuild): the
+    envelope recorded in ``weight`` itself.
+    """
+    if nominal is None:
+        w, env = np.asarray(getattr(weight, "w", ()), float), np.asarray(getattr(weight, "envelope", ()), float)
+        if not w.size:
+            raise SynthesisError("the weight's nominal is a measured FRF and the weight records no "
+                                 "envelope: cannot check Q against the FRFs' uncertainty; give the "
+                                 "weight JSON that 'rsea-design uncertainty --json' wrote")
+        return w, env
+    env = uncertainty_envelope(frfs, nominal=nominal, warn=False)
+    return np.asarray(env.w_rad_s, dtype=float), np.asarray(env.envelope, dtype=float)
 
 
-def uncertainty_envelope(frfs) -> tuple[np.ndarray, np.ndarray]:
-    """max_i |G_i - 1| at each distinct measured frequency."""
-    w, m = uncertainty_points(frfs)
-    wu, inv = np.unique(np.round(w, 12), return_inverse=True)
-    env = np.zeros(len(wu))
-    np.maximum.at(env, inv, m)
-    return wu, env
+#: interior points per interval between two measured lines where W and |Q W| are checked
+BETWEEN_LINES_POINTS = 16
+#: how far |W| may fall below the envelope interpolated between the lines
+#: (:func:`~rsea_design.uncertainty.interp_envelope`) before the design refuses W [dB]
+WEIGHT_DIP_TOLERANCE_DB = 3.0
+
+
+def between_lines(w: np.ndarray) -> np.ndarray:
+    """``BETWEEN_LINES_POINTS`` log-spaced points strictly inside each interval of ``w``."""
+    lw = np.log(np.asarray(w, dtype=float))
+    frac = np.arange(1, BETWEEN_LINES_POINTS + 1) / (BETWEEN_LINES_POINTS + 1)
+    return np.exp((lw[:-1, None] + frac[None, :] * np.diff(lw)[:, None]).ravel())
 
 
 def _wmag(wtf, w):
@@ -165,6 +178,15 @@ class QVerification(Result):
     closed_loop_bandwidth_source: str
     q_peak_db: float
     n_grid: int
+    #: between the measured lines (``BETWEEN_LINES_POINTS`` per interval, the envelope
+    #: interpolated by :func:`~rsea_design.uncertainty.interp_envelope`): the smallest
+    #: -20 log10(|Q| max(|W|, envelope)) and where (nan: no FRFs)
+    margin_between_lines_db: float = math.nan
+    margin_between_lines_at_rad_s: float = math.nan
+    #: the most |W| falls below the interpolated envelope between the lines [dB] (> 0: below) and
+    #: where (nan: no W or no FRFs)
+    weight_dip_db: float = math.nan
+    weight_dip_at_rad_s: float = math.nan
 
 
 @dataclasses.dataclass(frozen=True)
@@ -250,6 +272,9 @@ class TorqueController(Result):
     #: the actuator the controller was designed for (its constants N_S, N_W, k, I_E go into the
     #: firmware; its worm geometry into the check of the sampled loop); None: not given
     params: CrseaParams | None = None
+    #: the nominal of the uncertainty W was fitted with and the FRFs were checked against
+    #: (:func:`~rsea_design.uncertainty.nominal_key`; "": no weight)
+    weight_nominal_key: str = ""
 
     def cli_dict(self) -> dict:
         """The JSON of ``rsea-design synthesize --json`` (a contract: keys as in the issue)."""
@@ -275,6 +300,12 @@ class TorqueController(Result):
             "source": self.source,
             "margin_w_db": _finite_or_none(self.verification.margin_w_db),
             "margin_frf_db": _finite_or_none(self.verification.margin_frf_db),
+            "margin_between_lines_db": _finite_or_none(self.verification.margin_between_lines_db),
+            "margin_between_lines_at_rad_s": _finite_or_none(
+                self.verification.margin_between_lines_at_rad_s),
+            "weight_dip_db": _finite_or_none(self.verification.weight_dip_db),
+            "weight_dip_at_rad_s": _finite_or_none(self.verification.weight_dip_at_rad_s),
+            "weight_nominal": self.weight_nominal_key,
             "solve_time_s": self.stats.solve_time_s if self.stats else 0.0,
             "diagnostics": list(self.diagnostics),
             # what `rsea-design export` needs: W(s) to re-verify the margin, the firmware
@@ -392,8 +423,7 @@ def _check_feasible(wtf, frf_w, frf_m, level: float, margin_db: float) -> None:
                 f"every Q with Q(0) = 1 has |Q| -> 1 there, so the best margin any unit-DC-gain Q "
                 f"can reach is {-20 * np.log10(w0):.2f} dB (approached as its bandwidth goes to 0)")
     if frf_w is not None and len(frf_w):
-        i0 = np.flatnonzero(frf_w == frf_w[0])
-        m0 = float(np.max(frf_m[i0]))
+        m0 = float(frf_m[0])
         if m0 >= level:
             raise SynthesisError(
                 f"no Q can meet a {margin_db:g} dB margin: the measured uncertainty max_i |G_i - 1| "
@@ -676,7 +706,7 @@ def synthesize_q(weight=None, frfs=None, *, order: int = 2, margin_db: float = 1
                  grid: tuple[float, float, int] = DEFAULT_GRID, max_q_peak_db: float = 1.0,
                  passband_ripple_db: float = 1.0, zeros: bool = False,
                  n_starts: int = 4, max_refinements: int = 3, solver_options: dict | None = None,
-                 lower: QDesign | None = None, monotone: bool = True) -> QDesign:
+                 lower: QDesign | None = None, monotone: bool = True, nominal=1) -> QDesign:
     """Optimize Q(s) of ``order`` (2..4) under |W Q| <= 10^(-margin/20) (CasADi + IPOPT).
 
     Monotone in the order (``monotone``, default): an order n > 2 also starts from the
@@ -725,6 +755,9 @@ def synthesize_q(weight=None, frfs=None, *, order: int = 2, margin_db: float = 1
         best solution is re-solved from there (at most this many times).
     solver_options : dict, optional
         CasADi ``nlpsol`` options merged over quiet IPOPT defaults.
+    nominal : 1, "mean", ... or None
+        The nominal of the FRFs' uncertainty max_i |G_i/G_nom - 1| (:func:`measured_envelope`):
+        the one W was fitted against (:func:`~rsea_design.uncertainty.weight_nominal`).
 
     Raises
     ------
@@ -753,7 +786,7 @@ def synthesize_q(weight=None, frfs=None, *, order: int = 2, margin_db: float = 1
         raise ConfigError("synthesize_q: give an uncertainty weight, measured FRFs, or both")
     key = _memo_key(wtf, frfs, order, margin_db, objective, band_rad_s, grid, max_q_peak_db,
                     passband_ripple_db, zeros, n_starts, max_refinements, solver_options, lower,
-                    monotone)
+                    monotone, nominal, getattr(weight, "envelope", None) if nominal is None else None)
     if key is not None and key in _MEMO:
         hit = _MEMO[key]
         if monotone and order > 2 and lower is None:
@@ -762,12 +795,13 @@ def synthesize_q(weight=None, frfs=None, *, order: int = 2, margin_db: float = 1
             synthesize_q(weight, frfs, order=order - 1, margin_db=margin_db, objective=objective,
                          band_rad_s=band_rad_s, grid=grid, max_q_peak_db=max_q_peak_db,
                          passband_ripple_db=passband_ripple_db, zeros=zeros, n_starts=n_starts,
-                         max_refinements=max_refinements, solver_options=solver_options)
+                         max_refinements=max_refinements, solver_options=solver_options,
+                         nominal=nominal)
         for d in hit.diagnostics:
             warnings.warn(d, QBoundWarning, stacklevel=2)
         return hit
     level = 10 ** (-margin_db / 20)
-    frf_w, frf_m = uncertainty_points(frfs) if frfs else (None, None)
+    frf_w, frf_m = measured_envelope(frfs, nominal, weight) if frfs else (None, None)
     _check_feasible(wtf, frf_w, frf_m, level, margin_db)
 
     if wtf is not None:
@@ -776,7 +810,7 @@ def synthesize_q(weight=None, frfs=None, *, order: int = 2, margin_db: float = 1
     else:
         wc, mc = np.zeros(0), np.zeros(0)
     if frfs:
-        ew, em = uncertainty_envelope(frfs)
+        ew, em = frf_w, frf_m
         keep = em > 0
         wc = np.concatenate([wc, ew[keep]])
         mc = np.concatenate([mc, em[keep]])
@@ -824,7 +858,7 @@ def synthesize_q(weight=None, frfs=None, *, order: int = 2, margin_db: float = 1
                                  objective=objective, band_rad_s=band_rad_s, grid=grid,
                                  max_q_peak_db=max_q_peak_db, passband_ripple_db=passband_ripple_db,
                                  zeros=zeros, n_starts=n_starts, max_refinements=max_refinements,
-                                 solver_options=solver_options)
+                                 solver_options=solver_options, nominal=nominal)
         if lower.order != order - 1:
             raise ConfigError(f"lower: an order-{lower.order} Q given for order {order}; expected "
                               f"order {order - 1}")
@@ -853,7 +887,7 @@ def synthesize_q(weight=None, frfs=None, *, order: int = 2, margin_db: float = 1
             bw_q = synthesize_q(weight, frfs, order=order, margin_db=margin_db, grid=grid,
                                 max_q_peak_db=max_q_peak_db, passband_ripple_db=passband_ripple_db,
                                 n_starts=n_starts, max_refinements=max_refinements,
-                                solver_options=solver_options)
+                                solver_options=solver_options, nominal=nominal)
             starts.insert(0, _x_from_den(bw_q.den, order, w_ref))
         except SynthesisError:
             pass
@@ -984,12 +1018,15 @@ BASES = ("both", "weight", "frf")
 
 
 def verify_q(q_num, q_den, weight=None, frfs=None, *, grid: tuple[float, float, int] = DEFAULT_GRID,
-             density: int = 10, basis: str = "both") -> QVerification:
+             density: int = 10, basis: str = "both", nominal=1) -> QVerification:
     """Margin of Q on a grid ``density`` times denser than ``grid`` and pointwise on FRFs.
 
     The margin is min_w -20 log10 |W Q| (= |W^-1/Q| in dB) for the weight and
-    min_{i,w} -20 log10 |(G_i - 1) Q| on the measured points; ``margin_db`` is the one of
-    ``basis`` (``"both"``: the smaller of those available).
+    min_w -20 log10 |Q| max_i |G_i/G_nom - 1| on the measured lines (``nominal`` as in
+    :func:`measured_envelope`); ``margin_db`` is the one of ``basis`` (``"both"``: the smaller
+    of those available). Between the lines (reported, not in ``margin_db``): the margin
+    against the larger of |W| and the interpolated envelope, and how far |W| dips below that
+    envelope (``weight_dip_db``).
     The closed-loop bandwidth is the lowest -3 dB frequency of G*_DO,i = G_i/(1 - Q + G_i Q)
     over the FRFs (or of G = 1 + W(s) when no FRFs are given).
     """
@@ -1009,11 +1046,22 @@ def verify_q(q_num, q_den, weight=None, frfs=None, *, grid: tuple[float, float, 
         mw, mw_at = float(-20 * np.log10(prod[i])), float(wd[i])
     mf, mf_at = math.inf, math.nan
     cl_bw, cl_src = math.inf, "none"
+    mb = mb_at = dip = dip_at = math.nan
     if frfs:
-        fw, fm = uncertainty_points(frfs)
+        fw, fm = measured_envelope(frfs, nominal, weight)
         prod = fm * np.abs(_q_resp(q_num, q_den, fw))
         i = int(np.argmax(prod))
         mf, mf_at = float(-20 * np.log10(prod[i])), float(fw[i])
+        wb = between_lines(fw)
+        eb = interp_envelope(fw, fm, wb)
+        ub = np.maximum(eb, _wmag(wtf, wb)) if wtf is not None else eb
+        prod_b = ub * np.abs(_q_resp(q_num, q_den, wb))
+        i = int(np.argmax(prod_b))
+        mb, mb_at = float(-20 * np.log10(prod_b[i])), float(wb[i])
+        if wtf is not None:
+            below = 20 * np.log10(eb / np.maximum(_wmag(wtf, wb), 1e-300))
+            i = int(np.argmax(below))
+            dip, dip_at = float(below[i]), float(wb[i])
         bws = []
         for f in frfs:
             d = frd_from_frf(f)
@@ -1041,7 +1089,9 @@ def verify_q(q_num, q_den, weight=None, frfs=None, *, grid: tuple[float, float, 
                          margin_frf_db=mf, margin_frf_at_rad_s=mf_at,
                          q_bandwidth_rad_s=bandwidth_3db(q_num, q_den),
                          closed_loop_bandwidth_rad_s=cl_bw, closed_loop_bandwidth_source=cl_src,
-                         q_peak_db=float(20 * np.log10(np.max(np.abs(qd)))), n_grid=n)
+                         q_peak_db=float(20 * np.log10(np.max(np.abs(qd)))), n_grid=n,
+                         margin_between_lines_db=mb, margin_between_lines_at_rad_s=mb_at,
+                         weight_dip_db=dip, weight_dip_at_rad_s=dip_at)
 
 
 # --------------------------------------------------------------------------- whole design
@@ -1111,7 +1161,8 @@ def design_torque_controller(weight=None, frfs=None, pid: PidGains | None = None
                              params: "CrseaParams | str | None" = None,
                              accel_filter_cutoff_rad_s: float | None = None,
                              accel_filter_damping: float | None = None,
-                             inertia_compensation: float = 1.0) -> TorqueController:
+                             inertia_compensation: float = 1.0,
+                             weight_dip_tolerance_db: float = WEIGHT_DIP_TOLERANCE_DB) -> TorqueController:
     """PID + Q(s): optimize Q (or take the paper's), verify it, discretize both.
 
     ``pid`` defaults to the paper's pole placement (K_P = 5, p1 = p2 = 10 rad/s).
@@ -1124,6 +1175,10 @@ def design_torque_controller(weight=None, frfs=None, pid: PidGains | None = None
     carried by the result so that the export and the sampled-loop check need nothing else.
     ``constrain``: impose the margin against the ``"weight"``, the measured ``"frf"``
     points, or ``"both"`` (whichever are given); ``margin_db`` is verified on the same.
+    The FRFs' uncertainty is taken against the nominal W was fitted with
+    (:func:`~rsea_design.uncertainty.weight_nominal`). A W that falls below the envelope
+    interpolated between the lines by more than ``weight_dip_tolerance_db`` is refused
+    (SynthesisError naming where and by how much).
     """
     if constrain not in BASES:
         raise ConfigError(f"constrain: found {constrain!r}, expected one of {', '.join(BASES)}")
@@ -1140,6 +1195,7 @@ def design_torque_controller(weight=None, frfs=None, pid: PidGains | None = None
         raise ConfigError("constrain='frf' needs measured FRFs (--frf)")
     cw = weight if constrain in ("both", "weight") else None
     cf = frfs if constrain in ("both", "frf") else None
+    nominal = weight_nominal(weight) if weight is not None else 1.0
     pid = pid if pid is not None else pid_from_poles(10.0, 10.0, kp=5.0)
     stats = None
     diag: tuple[str, ...] = ()
@@ -1152,11 +1208,19 @@ def design_torque_controller(weight=None, frfs=None, pid: PidGains | None = None
                           grid=grid, max_q_peak_db=max_q_peak_db, n_starts=n_starts,
                           objective=objective, passband_ripple_db=passband_ripple_db,
                           zeros=zeros,
-                          solver_options=solver_options)
+                          solver_options=solver_options, nominal=nominal)
         num, den, stats, src, order_v = list(qd.num), list(qd.den), qd.stats, "optimized", order
         diag = qd.diagnostics
     basis = constrain if (weight is not None and frfs) else "both"
-    ver = verify_q(num, den, weight, frfs, grid=grid, basis=basis)
+    ver = verify_q(num, den, weight, frfs, grid=grid, basis=basis, nominal=nominal)
+    if ver.weight_dip_db > weight_dip_tolerance_db:
+        raise SynthesisError(
+            f"uncertainty weight: |W| falls {ver.weight_dip_db:.1f} dB below the envelope max_i "
+            f"|G_i/G_nom - 1| interpolated between the measured lines (linear in log-magnitude "
+            f"against log-frequency) at {ver.weight_dip_at_rad_s:.4g} rad/s, more than the tolerance "
+            f"{weight_dip_tolerance_db:g} dB (synthesis.q_filter.weight_dip_tolerance_db): the "
+            "small-gain check would trust a notch of W between the lines; refit W (rsea-design "
+            "uncertainty) or measure more lines there")
     disc = discretize_controller(num, den, pid, ts, method, prewarp_rad_s, derivative_cutoff_rad_s,
                                  accel_filter_cutoff_rad_s, accel_filter_damping,
                                  inertia_compensation)
@@ -1169,4 +1233,6 @@ def design_torque_controller(weight=None, frfs=None, pid: PidGains | None = None
         closed_loop_bandwidth_rad_s=ver.closed_loop_bandwidth_rad_s, discrete=disc, stats=stats,
         weight_num=tuple(float(v) for v in wtf.num[0][0]) if wtf is not None else (),
         weight_den=tuple(float(v) for v in wtf.den[0][0]) if wtf is not None else (),
-        diagnostics=tuple(diag), params=params)
+        diagnostics=tuple(diag), params=params,
+        weight_nominal_key=("" if weight is None else
+                            getattr(weight, "nominal_key", "") or nominal_key(nominal or 1.0)))

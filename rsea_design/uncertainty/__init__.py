@@ -9,12 +9,14 @@ True
 """
 
 from .envelope import (FrequencyGridWarning, SingleExperimentWarning, UncertaintyEnvelope,
-                       UncertaintyWarning, ZeroUncertaintyWarning, interp_log_frequency,
-                       uncertainty_envelope)
+                       UncertaintyWarning, ZeroUncertaintyWarning, interp_envelope,
+                       interp_log_frequency, nominal_from_key, nominal_key, uncertainty_envelope)
 from .weight import (DEFAULT_SOLVER_OPTIONS, ORDERS, UncertaintyWeight, WeightFitWarning,
-                     fit_weight, fit_weights, frequency_weights, load_weight, reference_frequency)
+                     fit_weight, fit_weights, frequency_weights, load_weight, reference_frequency,
+                     weight_nominal)
 
 __all__ = ["DEFAULT_SOLVER_OPTIONS", "FrequencyGridWarning", "ORDERS", "SingleExperimentWarning",
            "UncertaintyEnvelope", "UncertaintyWarning", "UncertaintyWeight", "WeightFitWarning",
-           "ZeroUncertaintyWarning", "fit_weight", "fit_weights", "frequency_weights", "interp_log_frequency",
-           "load_weight", "reference_frequency", "uncertainty_envelope"]
+           "ZeroUncertaintyWarning", "fit_weight", "fit_weights", "frequency_weights", "interp_envelope",
+           "interp_log_frequency", "load_weight", "nominal_from_key", "nominal_key", "reference_frequency",
+           "uncertainty_envelope", "weight_nominal"]

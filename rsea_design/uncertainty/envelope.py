@@ -22,6 +22,7 @@ magnitude between points where the phase turns); a
 from __future__ import annotations
 
 import dataclasses
+import json
 import warnings
 from pathlib import Path
 from typing import Any, Sequence
@@ -69,6 +70,10 @@ class UncertaintyEnvelope(Result):
         Description of the nominal model.
     diagnostics : tuple of str
         Every warning raised while building the envelope.
+    nominal_key : str
+        The nominal as :func:`nominal_key` writes it (``"1"``, ``"mean"``, ``"tf:..."``; ``"frf:..."``
+        for a measured nominal, which cannot be rebuilt): what the synthesis rebuilds the
+        envelope with (:func:`nominal_from_key`).
     """
 
     kind = "uncertainty_envelope"
@@ -79,6 +84,7 @@ class UncertaintyEnvelope(Result):
     sources: tuple[str, ...]
     nominal: str
     diagnostics: tuple[str, ...] = ()
+    nominal_key: str = "1"
 
 
 def _label(frf: Frf, i: int) -> str:
@@ -140,6 +146,75 @@ def interp_log_frequency(w: np.ndarray, g: np.ndarray, w_new: np.ndarray) -> np.
     return np.exp(np.interp(ln, lw, mag) + 1j * np.interp(ln, lw, ph))
 
 
+def interp_envelope(w: np.ndarray, env: np.ndarray, w_new: np.ndarray) -> np.ndarray:
+    """The envelope between the measured lines: **linear in log-magnitude against log-frequency**.
+
+    The one rule of the toolkit for the uncertainty between two measured frequencies (the fit
+    of W tightens against it, the synthesis checks W and |Q W| against it). Outside
+    ``[w[0], w[-1]]`` the end values are held.
+
+    >>> w = np.array([1.0, 100.0])
+    >>> np.round(interp_envelope(w, np.array([0.01, 1.0]), np.array([0.5, 10.0, 1e3])), 6).tolist()
+    [0.01, 0.1, 1.0]
+    """
+    lw = np.log(np.asarray(w, dtype=float))
+    le = np.log(np.maximum(np.asarray(env, dtype=float), 1e-300))
+    return np.exp(np.interp(np.log(np.asarray(w_new, dtype=float)), lw, le))
+
+
+def nominal_key(nominal: Any) -> str:
+    """The nominal model as a string that :func:`nominal_from_key` rebuilds it from.
+
+    ``"mean"``; a number (``"1"``); ``"tf:{json num, den}"``; ``"frf:SOURCE"`` for a measured
+    nominal (not rebuilt: its data are not in the string).
+
+    >>> nominal_key(1), nominal_key("mean"), nominal_key(([1.0], [0.01, 1.0]))
+    ('1', 'mean', 'tf:{"num": [1.0], "den": [0.01, 1.0]}')
+    """
+    if isinstance(nominal, str):
+        return "mean"
+    if isinstance(nominal, (int, float, np.floating, np.integer)):
+        return format(float(nominal), ".17g")
+    if isinstance(nominal, (complex, np.complexfloating)):
+        return repr(complex(nominal))
+    if isinstance(nominal, Frf):
+        return f"frf:{nominal.source}"
+    if hasattr(nominal, "num") and hasattr(nominal, "den") and not isinstance(nominal, (tuple, list)):
+        num, den = nominal.num[0][0], nominal.den[0][0]      # control.TransferFunction
+    else:
+        num, den = nominal
+    return "tf:" + json.dumps({"num": [float(v) for v in np.atleast_1d(num)],
+                               "den": [float(v) for v in np.atleast_1d(den)]})
+
+
+def nominal_from_key(key: str) -> Any:
+    """The nominal that :func:`nominal_key` wrote (what :func:`uncertainty_envelope` takes);
+    None for a measured nominal (``"frf:..."``), which the key cannot rebuild.
+
+    >>> nominal_from_key("1"), nominal_from_key("mean"), nominal_from_key('tf:{"num": [1], "den": [1, 1]}')
+    (1.0, 'mean', ([1.0], [1.0, 1.0]))
+    """
+    key = str(key).strip()
+    if key == "mean":
+        return "mean"
+    if key.startswith("frf:"):
+        return None
+    if key.startswith("tf:"):
+        try:
+            d = json.loads(key[3:])
+            return ([float(v) for v in d["num"]], [float(v) for v in d["den"]])
+        except (ValueError, TypeError, KeyError) as err:
+            raise UncertaintyError(f"nominal_key: {key!r} is not a transfer function "
+                                   f"'tf:{{\"num\": [...], \"den\": [...]}}' ({err})") from None
+    for kind in (float, complex):
+        try:
+            return kind(key)
+        except ValueError:
+            pass
+    raise UncertaintyError(f"nominal_key: found {key!r}; expected a number, 'mean', 'tf:...' or "
+                           "'frf:...'")
+
+
 def _nominal_response(nominal: Any, w: np.ndarray, grids: list[tuple[np.ndarray, np.ndarray]]
                       ) -> tuple[np.ndarray, str]:
     """The nominal response on grid w and its description."""
@@ -197,7 +272,8 @@ def _nominal_response(nominal: Any, w: np.ndarray, grids: list[tuple[np.ndarray,
     return gn, f"transfer function num={num.tolist()} den={den.tolist()}"
 
 
-def uncertainty_envelope(frfs: Sequence[Frf] | Frf, nominal: Any = 1) -> UncertaintyEnvelope:
+def uncertainty_envelope(frfs: Sequence[Frf] | Frf, nominal: Any = 1, *,
+                         warn: bool = True) -> UncertaintyEnvelope:
     """Pointwise multiplicative uncertainty ``|G_i/G_nom - 1|`` and its envelope.
 
     Parameters
@@ -206,6 +282,9 @@ def uncertainty_envelope(frfs: Sequence[Frf] | Frf, nominal: Any = 1) -> Uncerta
         Measured responses G_i(jw), frequencies in rad/s, positive and increasing.
     nominal : 1, number, "mean", control.TransferFunction, (num, den) or Frf
         The nominal model (default 1, as in [TMECH12]).
+    warn : bool
+        Emit the diagnostics as Python warnings too (default); False: only in the result's
+        ``diagnostics`` (what the fit and the synthesis use: they report them themselves).
 
     Returns
     -------
@@ -242,9 +321,12 @@ def uncertainty_envelope(frfs: Sequence[Frf] | Frf, nominal: Any = 1) -> Uncerta
         raise UncertaintyError("no FRF given; expected at least one measured frequency response")
     diagnostics: list[str] = []
 
+    emit = warn
+
     def warn(msg: str, category: type[Warning]) -> None:
         diagnostics.append(msg)
-        warnings.warn(msg, category, stacklevel=3)
+        if emit:
+            warnings.warn(msg, category, stacklevel=3)
 
     labels = [_label(f, i) for i, f in enumerate(frfs)]
     grids = [_check_frf(f, lab) for f, lab in zip(frfs, labels)]
@@ -289,7 +371,7 @@ def uncertainty_envelope(frfs: Sequence[Frf] | Frf, nominal: Any = 1) -> Uncerta
                                envelope=tuple(float(x) for x in env),
                                pointwise=tuple(tuple(float(x) for x in row) for row in pointwise),
                                sources=tuple(labels), nominal=desc,
-                               diagnostics=tuple(diagnostics))
+                               diagnostics=tuple(diagnostics), nominal_key=nominal_key(nominal))
 
 
 def read_nominal(spec: str):

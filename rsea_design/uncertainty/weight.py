@@ -74,7 +74,7 @@ from ..io import Frf
 from ..limits import load_json_file
 from ..results import Result, timing_column, timing_field
 from .envelope import (UncertaintyEnvelope, UncertaintyWarning, ZeroUncertaintyWarning, _check_frf,
-                       uncertainty_envelope)
+                       interp_envelope, nominal_from_key, uncertainty_envelope)
 
 #: orders that fit_weight accepts
 ORDERS = (1, 2, 3, 4, 5, 6)
@@ -141,6 +141,11 @@ class UncertaintyWeight(Result):
         With ``order="auto"``: rows (order, mean_excess_db, max_excess_db, fit_time_s).
     diagnostics : tuple of str
         Every warning of the envelope and the fit.
+    nominal_key : str
+        The nominal the envelope was built with, as :func:`~.envelope.nominal_key` writes it
+        (``"1"``, ``"mean"``, ...): the synthesis checks W against the envelope of the same
+        nominal (:func:`weight_nominal`); ``""``: not recorded (a weight from before, or given
+        as an envelope).
     """
 
     kind = "uncertainty_weight"
@@ -168,6 +173,7 @@ class UncertaintyWeight(Result):
     solver_failures: int = 0
     order_scan: tuple[tuple[float, ...], ...] = timing_column(3, ())
     diagnostics: tuple[str, ...] = ()
+    nominal_key: str = ""
 
     def tf(self):
         """W(s) as a ``control.TransferFunction``."""
@@ -641,7 +647,7 @@ def _as_envelope(frfs_or_envelope, nominal) -> UncertaintyEnvelope:
         # reuse the frequency checks
         _check_frf(Frf(w, e.astype(complex) + 1.0), "envelope")
         return UncertaintyEnvelope(tuple(map(float, w)), tuple(map(float, e)), (tuple(map(float, e)),),
-                                   ("envelope",), "given envelope")
+                                   ("envelope",), "given envelope", nominal_key="")
     raise UncertaintyError(f"expected a list of Frf or control.FRD, an UncertaintyEnvelope or (w, envelope); found "
                            f"{type(frfs_or_envelope).__name__}")
 
@@ -782,7 +788,7 @@ def fit_weight(frfs_or_envelope, nominal: Any = 1, order: int | str = "auto", ma
             zeros=tuple(f["zeros"]), poles=tuple(f["poles"]),
             fit_time_s=float(sum(fits[k]["time"] for k in range(1, n + 1))),
             solver_failures=int(sum(fits[k]["solver_failures"] for k in range(1, n + 1))),
-            order_scan=scan, diagnostics=tuple(diag))
+            order_scan=scan, diagnostics=tuple(diag), nominal_key=env_res.nominal_key)
 
     if all_orders:
         return {n: build(n) for n in orders}
@@ -808,6 +814,28 @@ def fit_weights(frfs_or_envelope, nominal: Any = 1, orders: Sequence[int] = ORDE
         raise UncertaintyError(f"orders: found {orders!r}; expected integers 1 to 6")
     return fit_weight(frfs_or_envelope, nominal=nominal, order=max(orders), _orders=orders,
                       **options)
+
+
+def weight_nominal(weight) -> Any:
+    """The nominal a weight's envelope was built with (what :func:`uncertainty_envelope` takes).
+
+    From its ``nominal_key``; a weight that records none (from before the key, hand-written,
+    a bare (num, den)) was fitted against 1 unless its description says the FRFs' mean. None:
+    a measured nominal FRF, which the weight cannot rebuild (check against its own recorded
+    envelope instead).
+
+    >>> weight_nominal(([1.0], [1.0, 1.0])), weight_nominal(UncertaintyWeight(
+    ...     num=(1.0,), den=(1.0,), order=0, max_violation_db=0.0, mean_excess_db=0.0,
+    ...     max_excess_db=0.0, w=(), envelope=(), nominal_key="mean"))
+    (1.0, 'mean')
+    """
+    key = getattr(weight, "nominal_key", "")
+    if not key and isinstance(weight, dict):
+        key = weight.get("nominal_key", "") or ""
+    if key:
+        return nominal_from_key(key)
+    desc = getattr(weight, "nominal", "")
+    return "mean" if desc == "mean of the experiments" else 1.0
 
 
 _REQUIRED = ("num", "den", "order", "max_violation_db", "mean_excess_db", "max_excess_db", "w",

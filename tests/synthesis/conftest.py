@@ -37,9 +37,10 @@ def synth_frfs():
 @pytest.fixture(scope="session")
 def synth_weight(synth_frfs):
     """W(s) = k s/(s/600 + 1) with k the smallest that overbounds the synthetic envelope."""
-    from rsea_design.synthesis.qfilter import uncertainty_envelope
+    from rsea_design.uncertainty import uncertainty_envelope
 
-    w, env = uncertainty_envelope(synth_frfs)
+    e = uncertainty_envelope(synth_frfs, warn=False)
+    w, env = np.asarray(e.w_rad_s), np.asarray(e.envelope)
     shape = np.abs(1j * w / (1j * w / 600 + 1))
     k = float(np.max(env / shape))
     return ([k, 0.0], [1 / 600, 1.0])

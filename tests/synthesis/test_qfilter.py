@@ -9,7 +9,7 @@ import pytest
 
 from rsea_design.errors import ConfigError, SynthesisError
 from rsea_design.synthesis.qfilter import (TorqueController, bandwidth_3db, design_torque_controller,
-                                           synthesize_q, uncertainty_points, verify_q)
+                                           synthesize_q, verify_q)
 
 PAPER_Q = ([2500.0], [1.0, 70.5, 2500.0])
 
@@ -22,7 +22,8 @@ def test_paper_q_on_bench_frfs(bench_frfs):
     assert v.margin_frf_db >= 15.0
     assert v.q_bandwidth_rad_s == pytest.approx(50.0, abs=0.5)
     # independent numpy: min over all points of -20 log10(|G_i - 1| |Q|)
-    w, m = uncertainty_points(bench_frfs)
+    w = np.concatenate([np.asarray(f.w_rad_s) for f in bench_frfs])
+    m = np.concatenate([np.abs(np.asarray(f.response) - 1) for f in bench_frfs])
     q = np.abs(2500 / ((1j * w) ** 2 + 70.5j * w + 2500))
     assert v.margin_frf_db == pytest.approx(float(np.min(-20 * np.log10(m * q))), abs=1e-9)
 
