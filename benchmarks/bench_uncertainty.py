@@ -1,19 +1,28 @@
-"""Uncertainty weight W(s): tightness against dkpy 0.1.9 and fit time against order.
+"""Uncertainty weight W(s): tightness and fit time against dkpy 0.1.9, order by order.
 
 Datasets: (1) the virtual bench's closed-loop G_RO FRFs (sine dwell, five amplitudes
-0.2-1.0 N m), nominal 1 [TMECH12 Fig. 10a]; (2) the motor-bench multisine (real data,
-data/real/frf/motorbench_flexible_coupling), period-by-period FRFs (first period, a start-up
-transient, and the last skipped) relative to their mean. For each order: our mean/max excess
-over the envelope [dB], dkpy's on the same envelope, both max violations [dB] (> 0: a
-measured point above |W|), and the fit times. Ours fits the orders in one chain (each
-starting from the one below): "ours t" is that order's share, "chain t" the cumulative time.
+0.2-1.0 N m, 24 lines), nominal 1 [TMECH12 Fig. 10a]; (2) the motor-bench multisine (real data,
+data/real/frf/motorbench_flexible_coupling, 240 lines), period-by-period FRFs (first period, a
+start-up transient, and the last skipped) relative to their mean. For each order: our mean/max
+excess over the envelope [dB] and max violation [dB] (> 0: a measured point above |W|), dkpy's
+on the same envelope; the wall time, the time inside the solver (CLARABEL for both), the
+number of solver calls and the largest problem (variables x constraint rows, as the solver
+gets it; dkpy's as cvxpy's size metrics count them).
 
-Run: .venv/bin/python benchmarks/bench_uncertainty.py [--no-dkpy] [--orders 1,2,3,4,5,6]
+Ours fits the orders in one chain (each starting from the one below): "t" is that order's
+share, "chain" the cumulative time (what ``fit_weight(order=n)`` costs). dkpy fits each order
+on its own. Each timing is the median of ``--repeat`` runs, ours and dkpy's interleaved in the
+same process; the load (``os.getloadavg``) is printed before and after, since the machine may
+be shared.
+
+Run: .venv/bin/python benchmarks/bench_uncertainty.py [--no-dkpy] [--orders 1,2,3,4,5,6] [--repeat 3]
 """
 
 from __future__ import annotations
 
 import argparse
+import os
+import statistics
 import time
 import warnings
 
@@ -43,51 +52,102 @@ def motorbench_frfs():
 
 
 def dkpy_stats(w, env, order):
+    """dkpy's fit of one order: (mean, max, violation [dB], wall, solver [s], calls, size)."""
+    import cvxpy
     import dkpy
 
-    t0 = time.perf_counter()
-    with warnings.catch_warnings():
-        warnings.simplefilter("ignore")
-        ss = dkpy.fit_uncertainty_weight(env.reshape(-1, 1, 1).astype(complex), w, order)
-    dt = time.perf_counter() - t0
+    calls = []
+    solve = cvxpy.Problem.solve
+
+    def recording(prob, *a, **k):
+        out = solve(prob, *a, **k)
+        m = prob.size_metrics
+        st = prob.solver_stats
+        calls.append(((st.solve_time or 0.0) + (st.setup_time or 0.0), m.num_scalar_variables,
+                      m.num_scalar_eq_constr + m.num_scalar_leq_constr))
+        return out
+
+    cvxpy.Problem.solve = recording
+    try:
+        t0 = time.perf_counter()
+        with warnings.catch_warnings():
+            warnings.simplefilter("ignore")
+            ss = dkpy.fit_uncertainty_weight(env.reshape(-1, 1, 1).astype(complex), w, order)
+        dt = time.perf_counter() - t0
+    finally:
+        cvxpy.Problem.solve = solve
     ex = 20 * np.log10(np.abs(np.asarray(ss(1j * w))).ravel() / env)
-    return ex.mean(), ex.max(), -ex.min(), dt
+    big = max(calls, key=lambda c: c[2]) if calls else (0, 0, 0)
+    return dict(mean=ex.mean(), max=ex.max(), viol=-ex.min(), t=dt,
+                solver=sum(c[0] for c in calls), calls=len(calls), size=(big[1], big[2]))
+
+
+def ours(env, orders):
+    """One chain of our fits: per order (mean, max, violation, share, chain, solver, calls, size)."""
+    from rsea_design.uncertainty import fit_weights
+
+    t0 = time.perf_counter()
+    fits = fit_weights(env, orders=orders)
+    out, prev_t, prev_s, prev_c = {}, 0.0, 0.0, 0
+    for n in sorted(fits):
+        W = fits[n]
+        st, sc = getattr(W, "solver_time_s", float("nan")), getattr(W, "solver_calls", 0)
+        out[n] = dict(mean=W.mean_excess_db, max=W.max_excess_db, viol=W.max_violation_db,
+                      t=W.fit_time_s - prev_t, chain=W.fit_time_s, solver=st - prev_s,
+                      calls=sc - prev_c, size=tuple(getattr(W, "problem_size", ()) or (0, 0)))
+        prev_t, prev_s, prev_c = W.fit_time_s, st, sc
+    out["wall"] = time.perf_counter() - t0
+    return out
+
+
+def _med(runs, n, key):
+    return statistics.median(r[n][key] for r in runs)
 
 
 def main() -> int:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--no-dkpy", action="store_true", help="skip dkpy")
     ap.add_argument("--orders", default="1,2,3,4,5,6")
+    ap.add_argument("--repeat", type=int, default=3, help="runs of each timing (median)")
+    ap.add_argument("--data", default="bench,motor", help="bench, motor or both")
     args = ap.parse_args()
     orders = [int(x) for x in args.orders.split(",")]
-    from rsea_design.uncertainty import fit_weights, uncertainty_envelope
+    from rsea_design.uncertainty import uncertainty_envelope
 
     warnings.simplefilter("ignore")
-    for name, frfs, nominal in (("bench G_RO, 5 amplitudes, nominal 1", bench_frfs(), 1),
-                                ("motor bench (real), 18 periods, nominal mean", motorbench_frfs(),
-                                 "mean")):
-        env = uncertainty_envelope(frfs, nominal=nominal)
+    sets = {"bench": ("bench G_RO, 5 amplitudes, nominal 1", bench_frfs, 1),
+            "motor": ("motor bench (real), 18 periods, nominal mean", motorbench_frfs, "mean")}
+    print(f"load average before: {' '.join(f'{v:.2f}' for v in os.getloadavg())} "
+          f"({os.cpu_count()} cores); medians of {args.repeat} runs")
+    for key in args.data.split(","):
+        name, make, nominal = sets[key]
+        env = uncertainty_envelope(make(), nominal=nominal)
         w = np.asarray(env.w_rad_s)
         e = np.asarray(env.envelope)
-        t0 = time.perf_counter()
-        fits = fit_weights(env, orders=orders)
-        chain = time.perf_counter() - t0
+        mine, theirs = [], []
+        for _ in range(args.repeat):
+            mine.append(ours(env, orders))
+            if not args.no_dkpy:
+                theirs.append({n: dkpy_stats(w, e, n) for n in orders})
         print(f"\n== {name}: {len(w)} frequencies {w[0]:.3g}-{w[-1]:.3g} rad/s, envelope "
-              f"{20 * np.log10(e.min()):.1f} to {20 * np.log10(e.max()):.1f} dB; chain {chain:.2f} s")
-        print("order | ours mean  max  viol [dB] | ours t [s] chain t [s] | dkpy mean  max  viol [dB] "
-              "| dkpy t [s]")
-        cum = 0.0
+              f"{20 * np.log10(e.min()):.1f} to {20 * np.log10(e.max()):.1f} dB; chain "
+              f"{statistics.median(r['wall'] for r in mine):.2f} s")
+        print("order | ours mean   max   viol | t [s] chain solver calls  vars x rows "
+              "| dkpy mean   max   viol | t [s] solver calls  vars x rows | faster tighter")
         for n in orders:
-            W = fits[n]
-            cum = W.fit_time_s
-            own = W.fit_time_s - (fits[n - 1].fit_time_s if n - 1 in fits else 0.0)
-            line = (f"{n:5d} | {W.mean_excess_db:9.3f} {W.max_excess_db:5.2f} {W.max_violation_db:9.1e} "
-                    f"| {own:10.2f} {cum:11.2f} |")
-            if not args.no_dkpy and n <= 6:
-                dm, dx, dv, dt = dkpy_stats(w, e, n)
-                flag = "  (ours tighter)" if W.mean_excess_db <= dm else "  (dkpy tighter)"
-                line += f" {dm:9.3f} {dx:5.2f} {dv:9.1e} | {dt:10.2f}{flag}"
+            m = mine[0][n]
+            line = (f"{n:5d} | {m['mean']:9.3f} {m['max']:5.2f} {m['viol']:6.1e} | "
+                    f"{_med(mine, n, 't'):5.2f} {_med(mine, n, 'chain'):5.2f} "
+                    f"{_med(mine, n, 'solver'):6.2f} {m['calls']:5d} {m['size'][0]:5d} x {m['size'][1]:4d} |")
+            if theirs:
+                d = theirs[0][n]
+                dt = _med(theirs, n, "t")
+                line += (f" {d['mean']:9.3f} {d['max']:5.2f} {d['viol']:6.1e} | {dt:5.2f} "
+                         f"{_med(theirs, n, 'solver'):6.2f} {d['calls']:5d} {d['size'][0]:5d} x "
+                         f"{d['size'][1]:4d} | {'yes' if _med(mine, n, 't') <= dt else 'NO':>6} "
+                         f"{'yes' if m['mean'] <= d['mean'] else 'NO':>7}")
             print(line)
+    print(f"\nload average after: {' '.join(f'{v:.2f}' for v in os.getloadavg())}")
     return 0
 
 

@@ -64,6 +64,7 @@ import dataclasses
 import time
 import warnings
 from pathlib import Path
+from types import SimpleNamespace
 from typing import Any, Sequence
 
 import numpy as np
@@ -73,6 +74,7 @@ from ..errors import InputError, UncertaintyError
 from ..io import Frf
 from ..limits import load_json_file
 from ..results import Result, timing_column, timing_field
+from .conic import SolveLog, SosLayout, aff, solve
 from .envelope import (UncertaintyEnvelope, UncertaintyWarning, ZeroUncertaintyWarning, _check_frf,
                        interp_envelope, nominal_from_key, uncertainty_envelope)
 
@@ -85,6 +87,29 @@ BETWEEN_POINTS_WEIGHT = 1.0 / 3.0
 
 #: default solver options (CLARABEL)
 DEFAULT_SOLVER_OPTIONS = {"max_iter": 60}
+
+#: at the 3 points between two measured lines |W| is at least the envelope interpolated there
+#: (:func:`~.envelope.interp_envelope`) less this [dB]: no notch of W between the lines (issue 22)
+FIT_DIP_DB = 1.0
+
+#: the fit's rows between two lines (caps and the dip floor) only where the lines are at least
+#: this far apart [decades]; the mean it tightens counts 3 points in every interval
+BETWEEN_ROWS_MIN_DECADES = 0.01
+
+#: curvature of the first try of each "qp" step, against the majorizer's (1): a longer step,
+#: kept when it lowers the mean log excess (else the majorizer's step is taken)
+QP_CURVATURE = 0.25
+
+#: damping floor of W's complex zeros: no lightly damped notch between the lines (issue 22: the
+#: README example's order-3 W had a zero pair at 94.8 rad/s with damping 8.6e-5, 40 dB below
+#: the interpolated envelope)
+ZERO_DAMPING_MIN = 0.05
+
+#: a mean-excess descent stops when a step gains less than this [dB]
+MEAN_STEP_TOLERANCE_DB = 1e-3
+
+#: the bisection of step 1 stops at this width [dB] (its level only caps the tightening)
+CHEBYSHEV_TOLERANCE_DB = 0.2
 
 
 _INFEASIBLE = object()
@@ -137,6 +162,10 @@ class UncertaintyWeight(Result):
         Wall time of the fit (all orders 1..n of the chain).
     solver_failures : int
         Solver calls that failed or were inaccurate (retried, else treated as infeasible).
+    solver_time_s, solver_calls : float, int
+        Time inside CLARABEL and its number of calls (all orders 1..n of the chain).
+    problem_size : (int, int)
+        (variables, constraint rows) of the largest cone program of this order's fit.
     order_scan : tuple of tuple of float
         With ``order="auto"``: rows (order, mean_excess_db, max_excess_db, fit_time_s).
     diagnostics : tuple of str
@@ -174,6 +203,9 @@ class UncertaintyWeight(Result):
     order_scan: tuple[tuple[float, ...], ...] = timing_column(3, ())
     diagnostics: tuple[str, ...] = ()
     nominal_key: str = ""
+    solver_time_s: float = timing_field(0.0)
+    solver_calls: int = 0
+    problem_size: tuple[int, ...] = ()
 
     def tf(self):
         """W(s) as a ``control.TransferFunction``."""
@@ -230,50 +262,7 @@ def frequency_weights(envelope: np.ndarray, weighting: Any = "small-gain") -> tu
     return rho, f"band {lo:g} dB to {hi:g} dB (weight 1 inside, 0.25 far away)"
 
 
-# ----------------------------------------------------------------------------- SOS pieces
-
-
-def _gram_map(mult: np.ndarray, d: int, n: int) -> np.ndarray:
-    """Matrix M with coef(mult * b^T G b) = M vec(G), b = [T_0..T_{d-1}], length n+1."""
-    M = np.zeros((n + 1, d, d))
-    for i in range(d):
-        for j in range(d):
-            c = C.chebmul(mult, C.chebmul(np.eye(d)[i], np.eye(d)[j]))
-            c = c[: n + 1] if len(c) > n + 1 else c
-            M[: len(c), i, j] = c
-    return M.reshape(n + 1, d * d)
-
-
-def _nonneg_on_interval(n: int, cp):
-    """(coefficient expression, PSD variables) of a degree-n polynomial >= 0 on [-1, 1]."""
-    if n % 2 == 0:
-        m = n // 2
-        pieces = [(np.array([1.0]), m + 1)]
-        if m >= 1:
-            pieces.append((np.array([0.5, 0.0, -0.5]), m))
-    else:
-        m = (n - 1) // 2
-        pieces = [(np.array([1.0, 1.0]), m + 1), (np.array([1.0, -1.0]), m + 1)]
-    expr = 0
-    grams = []
-    for mult, d in pieces:
-        G = cp.Variable((d, d), PSD=True)
-        grams.append(G)
-        expr = expr + _gram_map(mult, d, n) @ cp.vec(G, order="F")
-    return expr, grams
-
-
 # ----------------------------------------------------------------------------- core fit
-
-
-def _solve(prob, cp, options: dict) -> str:
-    try:
-        with warnings.catch_warnings():
-            warnings.simplefilter("ignore")
-            prob.solve(solver=cp.CLARABEL, **options)
-    except cp.error.SolverError:
-        return "solver_error"
-    return prob.status
 
 
 def reference_frequency(w: np.ndarray, env: np.ndarray) -> float:
@@ -300,242 +289,279 @@ def reference_frequency(w: np.ndarray, env: np.ndarray) -> float:
     return float(np.exp(np.mean(cross)))
 
 
-def _fit_fixed_order(w: np.ndarray, env: np.ndarray, rho: np.ndarray, n: int,
-                     solver_options: dict, mm_iterations: int, max_excess_slack_db: float | None,
-                     start: tuple[np.ndarray, np.ndarray] | None = None,
-                     mean_method: str = "both") -> dict:
-    """Chebyshev coefficients (p, r) of |W|^2 = P/R for the normalized envelope ``env``.
-
-    ``start``: a feasible (p, r) of a lower order (padded with zeros, it is feasible
-    here too), so the fit of order n is never worse than that of order n - 1.
-    """
-    import cvxpy as cp
-
+def _fit_data(w: np.ndarray, env: np.ndarray, rho: np.ndarray, n: int) -> SimpleNamespace:
+    """The fixed rows of the fit of order n: values of P and R at the lines and between them."""
     w_ref = reference_frequency(w, env)      # the same at every order of a chain
-    x = (w / w_ref) ** 2
-    y = (1 - x) / (1 + x)
-    V = C.chebvander(y, n)
+
+    def vander(wv):
+        x = (wv / w_ref) ** 2
+        return C.chebvander((1 - x) / (1 + x), n)
+
     e2 = env ** 2
-    A = V / e2[:, None]          # P_k / l_k^2
-    B = V                        # R_k
-    # between the measured points (3 per interval, log spaced) |W| may exceed the larger
-    # neighbour by at most the fit's level + 3 dB: no resonance hides between the points
     lw = np.log(w)
-    frac = np.array([0.25, 0.5, 0.75])
+    frac = np.array([0.25, 0.5, 0.75])       # 3 points between each pair of lines, log spaced
     wm = np.exp((lw[:-1, None] + frac[None, :] * np.diff(lw)[:, None]).ravel())
-    xm = (wm / w_ref) ** 2
-    Vm = C.chebvander((1 - xm) / (1 + xm), n)
+    Vm = vander(wm)
+    # between the lines |W| may exceed the larger neighbour by at most the fit's level + 3 dB
+    # (no resonance hides there) and may fall below the interpolated envelope by at most
+    # FIT_DIP_DB (no notch hides there, issue 22)
     cm = 2.0 * np.repeat(np.maximum(e2[:-1], e2[1:]), len(frac))
     rhom = np.repeat(np.minimum(rho[:-1], rho[1:]), len(frac))
-    Am = Vm / cm[:, None]
-    Vg = C.chebvander(np.cos(np.linspace(0, np.pi, 2001)), n)
-    Pp, _ = _nonneg_on_interval(n, cp)
-    Rp, _ = _nonneg_on_interval(n, cp)
-    Mp, _ = _nonneg_on_interval(n, cp)
-    # floors keep the roots of P and R off [-1, 1] (zeros and poles off the jw axis): R >= 1e-7
-    # (R has mean 1) bounds how lightly damped a pole can be, P >= 1e-4 min l^2 how deep a notch
-    delta_r = 1e-7
-    delta_p = 1e-4 * e2.min()
-    # P and R are their SOS certificates themselves (no separate coefficient variables)
-    p = Pp + np.eye(n + 1)[0] * delta_p
-    r = Rp + np.eye(n + 1)[0] * delta_r
-    # |W|^2 <= 4 max l^2 at every frequency (+6 dB over the envelope's peak, also beyond
-    # the measured band): M^2 R - P >= 0 on [-1, 1]
-    peak2 = 4.0 * e2.max()
-    base = [r[0] == 1.0, peak2 * r - p == Mp]
-    # data rows scaled per point; the scaling does not change the feasible set but the
-    # solver's numerics: by 1/R_k of the last accepted solution (R spans decades), and as
-    # fallbacks by 1 and by the row norm
-    sc = cp.Parameter(len(w), nonneg=True)
-    gap = cp.multiply(sc, A @ p - B @ r)
-    row_norm = 1.0 / np.abs(A).max(axis=1)
-    failures = [0]
+    e2i = interp_envelope(w, env, wm) ** 2
+    # the rows between the lines: only in intervals wider than BETWEEN_ROWS_MIN_DECADES (on
+    # dense lines, e.g. the motor bench's 1 Hz lines above 40 Hz, the lines themselves hold W)
+    c = np.repeat(np.diff(np.log10(w)) >= BETWEEN_ROWS_MIN_DECADES, len(frac))
+    V = vander(w)
+    return SimpleNamespace(
+        w_ref=w_ref, e2=e2, V=V, A=V / e2[:, None], rho=rho,
+        Vm=Vm[c], Am=Vm[c] / cm[c, None], rhom=rhom[c], Aic=Vm[c] / e2i[c, None],
+        Vi=Vm, Ai=Vm / e2i[:, None], rhoi=rhom * BETWEEN_POINTS_WEIGHT,
+        Vg=C.chebvander(np.cos(np.linspace(0, np.pi, 2001)), n),
+        # floors keep the roots of P and R off [-1, 1] (zeros and poles off the jw axis): R >=
+        # 1e-7 (R has mean 1) bounds how lightly damped a pole can be, P >= 1e-4 min l^2 a notch
+        delta_r=1e-7, delta_p=1e-4 * e2.min(), peak2=4.0 * e2.max(),
+        row_norm=1.0 / np.abs(V / e2[:, None]).max(axis=1))
 
-    def ratios(pv, rv):
-        rk = B @ rv
+
+class _Fit:
+    """The cone programs of one order: rows over x = [SOS certificates, extra scalars]."""
+
+    def __init__(self, d: SimpleNamespace, n: int, options: dict, log: SolveLog):
+        self.d, self.n, self.options, self.log = d, n, options, log
+        self.lay = SosLayout(n, d.delta_p, d.delta_r)
+        self.failures = 0
+
+    def values(self, x) -> tuple[np.ndarray, np.ndarray]:
+        """(p, r) coefficients of a solution x."""
+        (Mp, cp_), (Mr, cr) = self.lay.p, self.lay.r
+        k = self.lay.n_sos
+        return Mp @ x[:k] + cp_, Mr @ x[:k] + cr
+
+    def rows(self, nx: int, sc: np.ndarray, cap: tuple | None, t: float | None) -> tuple:
+        """(eq, ineq) of the problem over nx variables; ``cap``: (line caps, mid caps) or None;
+        ``t``: the Chebyshev level (then x[n_sos] is the slack)."""
+        d, lay = self.d, self.lay
+        e0 = np.eye(self.n + 1)[:1]
+        r0, r0c = aff(e0, lay.r, nx)
+        pr, prc = aff(d.peak2 * np.eye(self.n + 1), lay.r, nx)
+        pp, ppc = aff(np.eye(self.n + 1), lay.p, nx)
+        pm, pmc = aff(np.eye(self.n + 1), lay.m, nx)
+        eq = (np.vstack([r0, pr - pp - pm]), np.concatenate([1.0 - r0c, -(prc - ppc - pmc)]))
+        Ap, Apc = aff(d.A, lay.p, nx)
+        Br, Brc = aff(d.V, lay.r, nx)
+        Amp, Ampc = aff(d.Am, lay.p, nx)
+        Vmr, Vmrc = aff(d.Vm, lay.r, nx)
+        Aip, Aipc = aff(d.Aic, lay.p, nx)
+        g, gc = sc[:, None] * (Ap - Br), sc * (Apc - Brc)
+        lo = 10 ** (-FIT_DIP_DB / 10)
+        M = [lo * Vmr - Aip]                               # between: P >= 10^(-dip/10) l_i^2 R
+        c = [lo * Vmrc - Aipc]
+        if t is None:
+            M.append(-g)                                   # P_k >= l_k^2 R_k
+            c.append(-gc)
+        else:
+            es = np.zeros((1, nx))
+            es[0, lay.n_sos] = 1.0
+            tsc = sc * t / d.rho
+            M += [es - g, g - tsc[:, None] * Br + es, Amp - Vmr - (t / d.rhom)[:, None] * Vmr, es]
+            c += [-gc, gc - tsc * Brc, Ampc - Vmrc - (t / d.rhom) * Vmrc, np.array([-1.0])]
+        if cap is not None:
+            M += [g - ((cap[0] - 1) * sc)[:, None] * Br, Amp - Vmr - (cap[1] - 1)[:, None] * Vmr]
+            c += [gc - (cap[0] - 1) * sc * Brc, Ampc - Vmrc - (cap[1] - 1) * Vmrc]
+        return eq, (np.vstack(M), -np.concatenate(c))
+
+    def ratios(self, pv, rv, mid=False):
+        d = self.d
+        rk = (d.Vm if mid else d.V) @ rv
         if not (np.isfinite(rk).all() and (rk > 0).all()):
             return None
-        return (A @ pv) / rk
+        return ((d.Am if mid else d.A) @ pv) / rk
 
-    def mid_ratios(pv, rv):
-        rk = Vm @ rv
-        if not (np.isfinite(rk).all() and (rk > 0).all()):
-            return None
-        return (Am @ pv) / rk
-
-    def repaired(cap_ratio):
+    def repaired(self, x, cap_ratio):
         """(p, r) of the solver, P raised to meet the overbound; None if unusable."""
-        if p.value is None or r.value is None:
-            return None
-        q = ratios(p.value, r.value)
+        d = self.d
+        pv, rv = self.values(x)
+        q = self.ratios(pv, rv)
         if q is None or not q.min() > 1 - 2e-2:
             return None
         k = 1.0 / min(q.min(), 1.0)
-        qm = mid_ratios(p.value, r.value)
+        qm = self.ratios(pv, rv, mid=True)
         if qm is None:
             return None
         # the solver's SOS certificates, checked on a dense grid of the whole interval
-        pg, rg = Vg @ p.value * k, Vg @ r.value
-        if not (rg.min() >= 0.5 * delta_r and pg.min() >= 0 and (pg <= 1.01 * peak2 * rg).all()):
+        pg, rg = d.Vg @ pv * k, d.Vg @ rv
+        if not (rg.min() >= 0.5 * d.delta_r and pg.min() >= 0 and (pg <= 1.01 * d.peak2 * rg).all()):
             return None
         if cap_ratio is not None:
-            cap_d, cap_m = cap_ratio
-            if not ((q * k <= cap_d * (1 + 1e-3)).all() and (qm * k <= cap_m * (1 + 1e-3)).all()):
+            if not ((q * k <= cap_ratio[0] * (1 + 1e-3)).all()
+                    and (qm * k <= cap_ratio[1] * (1 + 1e-3)).all()):
                 return None
-        return p.value * k, r.value.copy()
+        return pv * k, rv.copy()
 
-    def solve_scaled(prob, set_params, ok):
-        for rows in ("last", "one", "norm"):
-            set_params(rows)
-            st = _solve(prob, cp, solver_options)
-            if st in ("optimal", "optimal_inaccurate"):
-                got = ok()
+    def solve_scaled(self, r_last, build, ok):
+        """Solve with the rows scaled by 1/R_k of ``r_last``, else by 1, else by the row norm."""
+        d = self.d
+        for sc in (1.0 / (d.V @ r_last), np.ones(len(d.rho)), d.row_norm):
+            st, x = solve(self.lay, options=self.options, log=self.log, **build(sc))
+            if x is not None:
+                got = ok(x)
                 if got is _INFEASIBLE:
                     return None, "infeasible"
                 if got is not None:
                     return got, st
             if st in ("infeasible", "unbounded"):
                 return None, st
-            failures[0] += 1
+            self.failures += 1
         return None, "failed"
 
-    def row_scale(rows, rv):
-        return {"last": 1.0 / (B @ rv), "one": np.ones(len(w)), "norm": row_norm}[rows]
+    def level_of(self, pv, rv):
+        q, qm = self.ratios(pv, rv), self.ratios(pv, rv, mid=True)
+        return float(max(np.max((q - 1) * self.d.rho), np.max((qm - 1) * self.d.rhom)))
 
-    def level_of(pv, rv):
-        q = ratios(pv, rv)
-        qm = mid_ratios(pv, rv)
-        return float(max(np.max((q - 1) * rho), np.max((qm - 1) * rhom)))
+    def chebyshev(self, p_best, r_best):
+        """Step 1: bisection on the weighted max excess (to CHEBYSHEV_TOLERANCE_DB); feasibility as "maximize the
+        slack", strictly feasible for any t, so the interior point method converges."""
+        nx = self.lay.n_sos + 1
+        q = np.zeros(nx)
+        q[self.lay.n_sos] = -1.0
+        u_hi, u_lo = float(np.log1p(self.level_of(p_best, r_best))), 0.0
+        tol = np.log(10 ** (CHEBYSHEV_TOLERANCE_DB / 10))
+        while u_hi - u_lo > tol:
+            u = 0.5 * (u_lo + u_hi)
+            t = float(np.expm1(u))
 
-    # feasible start: the lower-order fit, or the constant weight W = max l
-    if start is not None:
-        p_best = np.zeros(n + 1)
-        r_best = np.zeros(n + 1)
-        p_best[: len(start[0])] = start[0]
-        r_best[: len(start[1])] = start[1]
-        p_start, r_start = p_best.copy(), r_best.copy()
-    else:
-        p_best = np.eye(n + 1)[0] * e2.max()
-        r_best = np.eye(n + 1)[0]
+            def ok(x, t=t):
+                if x[self.lay.n_sos] < -1e-7:
+                    return _INFEASIBLE
+                return self.repaired(x, (1 + t / self.d.rho, 1 + t / self.d.rhom))
 
-    # 1. weighted log-Chebyshev bisection; feasibility as "maximize the slack": strictly
-    # feasible for any t, so the interior point method converges; t is feasible when the
-    # optimal slack is >= 0
-    tsc = cp.Parameter(len(w), nonneg=True)
-    tm = cp.Parameter(len(wm), nonneg=True)
-    slack = cp.Variable()
-    mid_gap = Am @ p - Vm @ r
-    cheb = cp.Problem(cp.Maximize(slack), base + [slack <= 1.0, gap >= slack,
-                                                 gap <= cp.multiply(tsc, B @ r) - slack,
-                                                 mid_gap <= cp.multiply(tm, Vm @ r)])
-    u_hi = float(np.log1p(level_of(p_best, r_best)))
-    u_lo = 0.0
-    tol = np.log(10 ** (0.05 / 10))   # 0.05 dB on the weighted max excess
-    while u_hi - u_lo > tol:
-        u = 0.5 * (u_lo + u_hi)
-        t = float(np.expm1(u))
+            def build(sc, t=t):
+                eq, ineq = self.rows(nx, sc, None, t)
+                return dict(nx=nx, q=q, eq=eq, ineq=ineq)
 
-        def set_params(rows, t=t):
-            scale_rows = row_scale(rows, r_best)
-            sc.value = scale_rows
-            tsc.value = scale_rows * t / rho
-            tm.value = t / rhom
+            got, _ = self.solve_scaled(r_best, build, ok)
+            if got is not None:
+                p_best, r_best = got
+                u_hi = min(u, float(np.log1p(self.level_of(p_best, r_best))))
+            else:
+                u_lo = u
+        return p_best, r_best, self.level_of(p_best, r_best)
 
-        def ok(t=t):
-            if slack.value is None:
-                return None
-            if slack.value < -1e-7:
-                return _INFEASIBLE
-            return repaired((1 + t / rho, 1 + t / rhom))
-
-        got, st = solve_scaled(cheb, set_params, ok)
-        if got is not None:
-            p_best, r_best = got
-            u_hi = min(u, float(np.log1p(level_of(p_best, r_best))))
-        else:
-            u_lo = u
-    level = level_of(p_best, r_best)
-    level_db = float(10 * np.log10(1 + level))
-
-    # 2. majorization-minimization on the weighted mean log excess
-    # between the points: the excess over the log-interpolated envelope, in the mean
-    e2i = np.exp((np.log(e2[:-1])[:, None] * (1 - frac)[None, :]
-                  + np.log(e2[1:])[:, None] * frac[None, :]).ravel())
-    Ai = Vm / e2i[:, None]
-    rhoi = rhom * BETWEEN_POINTS_WEIGHT
-
-    def mean_log(pv, rv):
-        q = ratios(pv, rv)
-        rm_ = Vm @ rv
+    def mean_log(self, pv, rv):
+        """The weighted mean log excess at the lines and (over the interpolated envelope) between."""
+        d = self.d
+        q = self.ratios(pv, rv)
+        rm_ = d.Vi @ rv
         if q is None or (q <= 0).any() or not (rm_ > 0).all():
             return np.inf
-        qi = (Ai @ pv) / rm_
+        qi = (d.Ai @ pv) / rm_
         if not (qi > 0).all():
             return np.inf
-        return float((np.sum(rho * np.log(q)) + np.sum(rhoi * np.log(qi))) / (rho.sum() + rhoi.sum()))
+        return float((np.sum(d.rho * np.log(q)) + np.sum(d.rhoi * np.log(qi)))
+                     / (d.rho.sum() + d.rhoi.sum()))
 
+    def mean_step(self, pb, rb, cap, kind, curvature=1.0):
+        """One Sanathanan-Koerner (``"sk"``: linear objective) or log-majorization (``"mm"``:
+        log P by its tangent, -log R exact, exponential cones) step from (pb, rb)."""
+        d, lay = self.d, self.lay
+        nl, nm = len(d.rho), len(d.rhoi)
+        nx = lay.n_sos + (nl + nm if kind == "mm" else 0)
+        Rp, Rm = d.V @ rb, d.Vi @ rb
+        Ap, _ = aff(d.A, lay.p, nx)
+        Aip, _ = aff(d.Ai, lay.p, nx)
+        Br, Brc = aff(d.V, lay.r, nx)
+        Vmr, Vmrc = aff(d.Vi, lay.r, nx)
+        exp = P = None
+        if kind == "qp":   # the log majorizer with -log u replaced by 1/2 u^2 - 2 u (u = R/R_prev)
+            q = (d.rho / np.maximum(d.A @ pb, 1e-300)) @ Ap \
+                + (d.rhoi / np.maximum(d.Ai @ pb, 1e-300)) @ Aip
+            U = np.vstack([Br / Rp[:, None], Vmr / Rm[:, None]])
+            uc = np.concatenate([Brc / Rp, Vmrc / Rm])
+            wt = np.concatenate([d.rho, d.rhoi])
+            cq = curvature
+            P = cq * U.T @ (wt[:, None] * U)
+            q = q + U.T @ (wt * (cq * (uc - 1.0) - 1.0))
+        elif kind == "sk":   # sum rho_k (P_k - l_k^2 R_k) / (l_k^2 R_prev_k), and between the lines
+            q = (d.rho / Rp) @ (Ap - Br) + (d.rhoi / Rm) @ (Aip - Vmr)
+        else:              # sum rho_k P_k / P_prev_k - rho_k log(R_k / R_prev_k), and between
+            q = (d.rho / np.maximum(d.A @ pb, 1e-300)) @ Ap \
+                + (d.rhoi / np.maximum(d.Ai @ pb, 1e-300)) @ Aip
+            q[lay.n_sos:] = -np.concatenate([d.rho, d.rhoi])
+            u = np.vstack([Br / Rp[:, None], Vmr / Rm[:, None]])
+            uc = np.concatenate([Brc / Rp, Vmrc / Rm])
+            k = nl + nm
+            A3 = np.zeros((3 * k, nx))
+            b3 = np.zeros(3 * k)
+            A3[0::3, lay.n_sos:] = -np.eye(k)            # t_j
+            b3[1::3] = 1.0                               # 1
+            A3[2::3] = -u                                # u_j = R_j / R_prev_j
+            b3[2::3] = uc
+            exp = (A3, b3)
+
+        def build(sc):
+            eq, ineq = self.rows(nx, sc, cap, None)
+            return dict(nx=nx, q=q, eq=eq, ineq=ineq, exp=exp, P=P)
+
+        got, _ = self.solve_scaled(rb, build, lambda x: self.repaired(x, cap))
+        return got
+
+    def descend(self, pb, rb, kind, cap, iterations):
+        """Mean-excess steps from (pb, rb), each kept only when it lowers the mean log excess."""
+        fb = self.mean_log(pb, rb)
+        for _ in range(iterations):
+            # the "qp" surrogate with a quarter of its curvature first (steps 4 times longer:
+            # on the motor bench order 4 in 5 solves instead of 20); the majorizer if rejected
+            for curvature in ((QP_CURVATURE, 1.0) if kind == "qp" else (1.0,)):
+                got = self.mean_step(pb, rb, cap, kind, curvature)
+                f_new = self.mean_log(*got) if got is not None else np.inf
+                if f_new < fb:
+                    break
+            if not f_new < fb:
+                break
+            gain = fb - f_new
+            (pb, rb), fb = got, f_new
+            if gain < np.log(10 ** (MEAN_STEP_TOLERANCE_DB / 10)):
+                break
+        return pb, rb, fb
+
+
+def _fit_fixed_order(w: np.ndarray, env: np.ndarray, rho: np.ndarray, n: int,
+                     solver_options: dict, mm_iterations: int, max_excess_slack_db: float | None,
+                     start: tuple[np.ndarray, np.ndarray] | None = None,
+                     mean_method: str = "qp", log: SolveLog | None = None) -> dict:
+    """Chebyshev coefficients (p, r) of |W|^2 = P/R for the normalized envelope ``env``.
+
+    ``start``: a feasible (p, r) of a lower order (padded with zeros, it is feasible
+    here too), so the fit of order n is never worse than that of order n - 1.
+    """
+    d = _fit_data(w, env, rho, n)
+    fit = _Fit(d, n, solver_options, log if log is not None else SolveLog())
+    # feasible start: the lower-order fit, or the constant weight W = max l
+    if start is not None:
+        p_start, r_start = np.zeros(n + 1), np.zeros(n + 1)
+        p_start[: len(start[0])] = start[0]
+        r_start[: len(start[1])] = start[1]
+        p_best, r_best = p_start.copy(), r_start.copy()
+    else:
+        p_best, r_best = np.eye(n + 1)[0] * d.e2.max(), np.eye(n + 1)[0]
+    p_best, r_best, level = fit.chebyshev(p_best, r_best)
+    level_db = float(10 * np.log10(1 + level))
     if mm_iterations > 0:
-        inv = cp.Parameter(len(w), nonneg=True)
-        invr = cp.Parameter(len(w), nonneg=True)
         cap = None
-        cons = base + [gap >= 0]
         if max_excess_slack_db is not None and np.isfinite(max_excess_slack_db):
-            cap = 10 ** (max_excess_slack_db / 10) * (1 + level / rho)
-            capm = 10 ** (max_excess_slack_db / 10) * (1 + level / rhom)
-            capsc = cp.Parameter(len(w), nonneg=True)
-            cons.append(gap <= cp.multiply(capsc, B @ r))
-            cons.append(mid_gap <= cp.multiply(capm - 1, Vm @ r))
-        # -log(R_k) = -log(R_k / R_prev_k) + const: better scaled for the exponential cone
-        invi = cp.Parameter(len(wm), nonneg=True)
-        invri = cp.Parameter(len(wm), nonneg=True)
-        obj = (cp.sum(cp.multiply(rho * 1.0, cp.multiply(inv, A @ p)))
-               - rho @ cp.log(cp.multiply(invr, B @ r))
-               + cp.sum(cp.multiply(rhoi, cp.multiply(invi, Ai @ p)))
-               - rhoi @ cp.log(cp.multiply(invri, Vm @ r)))
-        mm = cp.Problem(cp.Minimize(obj), cons)
-        # Sanathanan-Koerner step: sum rho_k (P_k - l_k^2 R_k) / (l_k^2 R_prev_k), an SDP with
-        # a linear objective (no exponential cone); its iterates are kept only when better
-        sk = cp.Problem(cp.Minimize(rho @ gap + rhoi @ cp.multiply(invri, Ai @ p - Vm @ r)), cons)
-
-        def descend(pb, rb, prob_mean):
-            fb = mean_log(pb, rb)
-            for _ in range(mm_iterations):
-                rp = B @ rb
-                inv.value = 1.0 / np.maximum(A @ pb, 1e-300)
-                invr.value = 1.0 / rp
-                invi.value = 1.0 / np.maximum(Ai @ pb, 1e-300)
-                invri.value = 1.0 / np.maximum(Vm @ rb, 1e-300)
-
-                def set_params(rows, rb=rb):
-                    scale_rows = row_scale(rows, rb)
-                    sc.value = scale_rows
-                    if cap is not None:
-                        capsc.value = (cap - 1) * scale_rows
-
-                got, st = solve_scaled(prob_mean, set_params,
-                                       lambda: repaired(None if cap is None else (cap, capm)))
-                if got is None:
-                    break
-                f_new = mean_log(*got)
-                if not f_new < fb:
-                    break
-                gain = fb - f_new
-                (pb, rb), fb = got, f_new
-                if gain < np.log(10 ** (1e-4 / 10)):
-                    break
-            return pb, rb, fb
-
-        # from the Chebyshev solution and from the lower-order fit: the better one
-        # SK first (fast, large steps), then the exact log majorizer from there
-        seq = {"both": (sk, mm), "sk": (sk,), "mm": (mm,)}[mean_method]
-        cands = []
-        for pb, rb in [(p_best, r_best)] + ([(p_start, r_start)] if start is not None else []):
-            fb = mean_log(pb, rb)
-            for prob_mean in seq:
-                pb, rb, fb = descend(pb, rb, prob_mean)
-            cands.append((pb, rb, fb))
-        p_best, r_best, _ = min(cands, key=lambda c: c[2])
-    return dict(p=p_best, r=r_best, w_ref=w_ref, level_db=level_db, solver_failures=failures[0])
+            cap = (10 ** (max_excess_slack_db / 10) * (1 + level / d.rho),
+                   10 ** (max_excess_slack_db / 10) * (1 + level / d.rhom))
+        # from the Chebyshev solution and from the lower-order fit: the better one; SK first
+        # (fast, large steps), then the exact log majorizer from there
+        seq = {"both": ("sk", "mm"), "sk": ("sk",), "mm": ("mm",), "qp": ("sk", "qp")}[mean_method]
+        # from the better (in the mean) of the Chebyshev solution and the lower-order fit; both
+        # cost a third more solves on the bench's FRFs for 0.2 dB at order 3 and none at 4
+        cands = [(p_best, r_best)] + ([(p_start, r_start)] if start is not None else [])
+        pb, rb = min(cands, key=lambda c: fit.mean_log(*c))
+        for kind in seq:
+            pb, rb, _ = fit.descend(pb, rb, kind, cap, mm_iterations)
+        p_best, r_best = pb, rb
+    return dict(p=p_best, r=r_best, w_ref=d.w_ref, level_db=level_db, solver_failures=fit.failures)
 
 
 def _roots_to_s(c: np.ndarray, w_ref: float, n: int, what: str, notes: list[str]) -> list[complex]:
@@ -579,6 +605,22 @@ def _roots_to_s(c: np.ndarray, w_ref: float, n: int, what: str, notes: list[str]
     return out
 
 
+def _damping_floor(z: complex) -> complex:
+    """A zero of W with its damping raised to ``ZERO_DAMPING_MIN`` (same natural frequency).
+
+    |(jw)^2 + 2 zeta w0 jw + w0^2| grows with zeta at every w, so |W| only rises: the
+    overbound still holds, and the final rescale takes back what the rise costs elsewhere.
+
+    >>> z = _damping_floor(complex(-1e-4, 100.0))
+    >>> round(-z.real / abs(z), 6), round(abs(z), 6)
+    (0.05, 100.0)
+    """
+    mag = abs(z)
+    if mag == 0 or -z.real >= ZERO_DAMPING_MIN * mag:
+        return z
+    return complex(-ZERO_DAMPING_MIN * mag, np.copysign(mag * np.sqrt(1 - ZERO_DAMPING_MIN ** 2), z.imag))
+
+
 def _poly_from_roots(roots: Sequence[complex]) -> np.ndarray:
     if not len(roots):
         return np.array([1.0])
@@ -598,10 +640,11 @@ def _single_order(w, env, rho, n, margin_db, solver_options, mm_iterations, max_
     t0 = time.perf_counter()
     notes: list[str] = []
     scale = env.max()
+    log = SolveLog()
     fit = _fit_fixed_order(w, env / scale, rho, n, solver_options, mm_iterations,
-                           max_excess_slack_db, start)
+                           max_excess_slack_db, start, log=log)
     p, r, w_ref, level_db = fit["p"], fit["r"], fit["w_ref"], fit["level_db"]
-    zeros = _roots_to_s(p, w_ref, n, "zero", notes)
+    zeros = [_damping_floor(z) for z in _roots_to_s(p, w_ref, n, "zero", notes)]
     poles = _roots_to_s(r, w_ref, n, "pole", notes)
     num = _poly_from_roots(zeros)
     den = _poly_from_roots(poles)
@@ -626,7 +669,8 @@ def _single_order(w, env, rho, n, margin_db, solver_options, mm_iterations, max_
     return dict(num=num_f, den=den, zeros=[complex(z) for z in zeros], poles=[complex(q) for q in poles],
                 viol=viol, mean=mean_ex, max=max_ex, level_db=level_db, w_ref=w_ref,
                 rescale_db=rescale_db, notes=notes, time=time.perf_counter() - t0, p=p, r=r,
-                solver_failures=fit["solver_failures"])
+                solver_failures=fit["solver_failures"], solver_time=log.time_s,
+                solver_calls=log.calls, size=log.size)
 
 
 def _as_envelope(frfs_or_envelope, nominal) -> UncertaintyEnvelope:
@@ -788,6 +832,9 @@ def fit_weight(frfs_or_envelope, nominal: Any = 1, order: int | str = "auto", ma
             zeros=tuple(f["zeros"]), poles=tuple(f["poles"]),
             fit_time_s=float(sum(fits[k]["time"] for k in range(1, n + 1))),
             solver_failures=int(sum(fits[k]["solver_failures"] for k in range(1, n + 1))),
+            solver_time_s=float(sum(fits[k]["solver_time"] for k in range(1, n + 1))),
+            solver_calls=int(sum(fits[k]["solver_calls"] for k in range(1, n + 1))),
+            problem_size=tuple(int(v) for v in f["size"]),
             order_scan=scan, diagnostics=tuple(diag), nominal_key=env_res.nominal_key)
 
     if all_orders:
