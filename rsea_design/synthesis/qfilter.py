@@ -115,11 +115,22 @@ BETWEEN_LINES_POINTS = 16
 WEIGHT_DIP_TOLERANCE_DB = 3.0
 
 
-def between_lines(w: np.ndarray) -> np.ndarray:
-    """``BETWEEN_LINES_POINTS`` log-spaced points strictly inside each interval of ``w``."""
-    lw = np.log(np.asarray(w, dtype=float))
+def between_lines(w: np.ndarray, wtf=None) -> np.ndarray:
+    """``BETWEEN_LINES_POINTS`` log-spaced points strictly inside each interval of ``w``, and
+    where W (``wtf``) has a notch inside the band (the minimum of |W| near each complex zero
+    pair, w_n sqrt(1 - 2 zeta^2), and w_n itself): a grid alone misses a narrow notch."""
+    w = np.asarray(w, dtype=float)
+    lw = np.log(w)
     frac = np.arange(1, BETWEEN_LINES_POINTS + 1) / (BETWEEN_LINES_POINTS + 1)
-    return np.exp((lw[:-1, None] + frac[None, :] * np.diff(lw)[:, None]).ravel())
+    out = np.exp((lw[:-1, None] + frac[None, :] * np.diff(lw)[:, None]).ravel())
+    if wtf is not None:
+        z = np.asarray(wtf.zeros(), dtype=complex)
+        z = z[(np.abs(z.imag) > 0) & (np.abs(z) > 0)]
+        zeta = np.clip(-z.real / np.abs(z), 0.0, 1.0)
+        wn = np.abs(z)
+        cand = np.concatenate([wn, wn * np.sqrt(np.clip(1 - 2 * zeta ** 2, 0.0, 1.0))])
+        out = np.sort(np.concatenate([out, cand[(cand > w[0]) & (cand < w[-1])]]))
+    return out
 
 
 def _wmag(wtf, w):
@@ -1052,7 +1063,7 @@ def verify_q(q_num, q_den, weight=None, frfs=None, *, grid: tuple[float, float, 
         prod = fm * np.abs(_q_resp(q_num, q_den, fw))
         i = int(np.argmax(prod))
         mf, mf_at = float(-20 * np.log10(prod[i])), float(fw[i])
-        wb = between_lines(fw)
+        wb = between_lines(fw, wtf)
         eb = interp_envelope(fw, fm, wb)
         ub = np.maximum(eb, _wmag(wtf, wb)) if wtf is not None else eb
         prod_b = ub * np.abs(_q_resp(q_num, q_den, wb))
