@@ -46,7 +46,9 @@ method, Q_num, Q_den, Q_sos [[b0,b1,b2,a1,a2], ...] (DF2T, a0 = 1), pid_KP,
 pid_KI_Ts, pid_KD_over_Ts, pid_q0, pid_q1, pid_q2, pid_den_z (the PID as
 (q0 + q1 z^-1 + q2 z^-2)/den_z), derivative_filter_cutoff_rad_s,
 q_max_mismatch_db}, and order, source, margin_w_db, margin_frf_db (null when not
-available), solve_time_s, discrete_closed_loop {rig, nominal_mu, nominal_mu_source,
+available), margin_between_lines_db, margin_between_lines_at_rad_s, weight_dip_db,
+weight_dip_at_rad_s (between the measured lines; null without FRFs), weight_nominal,
+solve_time_s, discrete_closed_loop {rig, nominal_mu, nominal_mu_source,
 nominal_max_pole_abs, nominal_stable, mu_range, stable_mu_min, stable_mu_max},
 plant (the WormPlant the loop was checked on; export checks it again).
 An infeasible margin exits 2 with the frequency and the best reachable margin.

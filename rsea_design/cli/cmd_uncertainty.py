@@ -21,7 +21,7 @@ PID loop G_RO at several excitation amplitudes [TMECH12 Fig. 10a].
 The pointwise multiplicative uncertainty |G_i(jw)/G_nom(jw) - 1| of each FRF and
 its envelope over the FRFs are bounded by a stable, minimum-phase W(s) of order
 1..6 (convex fit: sum-of-squares SDP, log-Chebyshev bisection, then the mean
-excess tightened; cvxpy + CLARABEL), with |W(jw)| >= envelope at every measured
+excess tightened; CLARABEL), with |W(jw)| >= envelope at every measured
 frequency. FRFs on different grids are interpolated in log frequency (on
 log-magnitude and unwrapped phase) onto their common range, with a warning.
 

@@ -17,7 +17,6 @@ from __future__ import annotations
 import time
 
 import numpy as np
-import scipy.sparse as sp
 from numpy.polynomial import chebyshev as C
 
 
@@ -130,7 +129,10 @@ def solve(layout: SosLayout, nx: int, q: np.ndarray, eq: tuple, ineq: tuple,
     Returns the status (``optimal``, ``optimal_inaccurate``, ``infeasible``, ``unbounded``,
     ``solver_error``) and x (None unless optimal or inaccurate).
     """
+    # the solver and scipy.sparse here, not at the top: `rsea-design validate` (a W.json) imports
+    # this module and solves nothing (docs/developers.md: heavy packages where they are used)
     import clarabel
+    import scipy.sparse as sp
 
     blocks = [(eq[0], eq[1]), (ineq[0], ineq[1])]
     cones = [clarabel.ZeroConeT(eq[0].shape[0]), clarabel.NonnegativeConeT(ineq[0].shape[0])]
@@ -153,9 +155,9 @@ def solve(layout: SosLayout, nx: int, q: np.ndarray, eq: tuple, ineq: tuple,
     t0 = time.perf_counter()
     try:
         sol = clarabel.DefaultSolver(Pm, np.asarray(q, dtype=float), A, b, cones, settings).solve()
-    except (ValueError, RuntimeError, BaseException) as err:   # noqa: B036 - a panic of the solver
-        if isinstance(err, (KeyboardInterrupt, SystemExit)):
-            raise
+    except BaseException as err:        # pyo3 raises a panic of the solver as a BaseException
+        if not isinstance(err, Exception) and type(err).__name__ != "PanicException":
+            raise                           # KeyboardInterrupt, SystemExit
         log.add(time.perf_counter() - t0, nx, A.shape[0])
         return "solver_error", None
     log.add(time.perf_counter() - t0, nx, A.shape[0])

@@ -1,7 +1,7 @@
 """A stable, minimum-phase rational W(s) that overbounds an uncertainty envelope.
 
-Method (convex, cvxpy + CLARABEL)
----------------------------------
+Method (convex, CLARABEL; the cone programs in :mod:`.conic`)
+--------------------------------------------------------------
 Frequencies are normalized by ``w_ref`` and mapped onto ``y = (1 - x)/(1 + x)`` in
 [-1, 1], ``x = (w/w_ref)^2`` (the bilinear map of the jw axis onto the unit circle,
 ``y = cos(theta)``; ``y = -tanh(ln(w/w_ref))``, so the log-frequency axis is compressed
@@ -21,17 +21,23 @@ Markov-Lukacs sum-of-squares parametrization (PSD Gram matrices):
 ``P(y_k) >= l_k^2 R(y_k)`` at every measured frequency is linear in the coefficients.
 Also linear / SOS: floors ``R >= 1e-7`` (mean of R = 1) and ``P >= 1e-4 min l^2`` (no
 roots on the jw axis), a peak bound ``|W| <= 2 max l`` at every frequency, and at 3
-points between each pair of measured ones ``|W|`` at most the fit's level + 3 dB over the
-larger neighbour (no resonance hidden between the points).
+points between each pair of measured ones (where they are at least 0.01 decade apart:
+``BETWEEN_ROWS_MIN_DECADES``) ``|W|`` at most the fit's level + 3 dB over the larger
+neighbour (no resonance hidden between the points) and at least the envelope interpolated
+there (:func:`~.envelope.interp_envelope`) less ``FIT_DIP_DB`` = 1 dB (no notch, issue 22).
 
-1. Weighted log-Chebyshev fit: bisection (to 0.05 dB) on t with the linear feasibility
+1. Weighted log-Chebyshev fit: bisection (to 0.2 dB) on t with the linear feasibility
    problem ``l_k^2 R_k <= P_k <= (1 + t/rho_k) l_k^2 R_k`` (quasi-convex: minimal
    weighted max excess; rho_k the frequency weights), each posed as "maximize the
    slack", which is strictly feasible so the interior-point method converges.
 2. Tightening of the weighted *mean* excess: Sanathanan-Koerner steps (linear objective
    ``sum rho_k (P_k - l_k^2 R_k) / (l_k^2 R_prev_k)``), then majorization-minimization of
-   ``sum rho_k log(P_k / (l_k^2 R_k))`` (log P replaced by its tangent, -log R exact: an
-   exponential cone), a step kept only when it lowers the weighted mean log excess;
+   ``sum rho_k log(P_k / (l_k^2 R_k))`` (log P replaced by its tangent; -log u, u = R/R_prev,
+   by ``c/2 (u - 1)^2 - (u - 1)``: a quadratic program, first with c = 1/4, a step four times
+   longer, then c = 1, the majorizer for u >= 1), a step kept only when it lowers the
+   weighted mean log excess (the exact exponential-cone step stays, ``mean_method="mm"``: on
+   the motor bench it gave the same mean at orders 3 and 4, 4.99 and 4.00 dB, each solve
+   about twice as long, with one cone per point: 4800 rows against 1940);
    the weighted max excess stays within ``max_excess_slack_db`` of step 1's. The mean
    also counts the excess between the points over the log-interpolated envelope (the 3
    inner points of an interval together weigh as one point, with the smaller weight of its
@@ -40,9 +46,11 @@ larger neighbour (no resonance hidden between the points).
    -3.4 and -0.5 dB at 252 and 317 rad/s, where |Q W| binds: the paper's Q's margin fell
    to 22.8 dB; with it 29.0 dB, the mean excess at the points 4.48 dB instead of 4.39).
 3. Orders are fitted in turn from 1: order n starts from order n - 1 (padded, it is
-   feasible) and keeps the better of the two descents, so it is never looser.
+   feasible); the descent starts from the better of it and step 1's solution, so order n
+   is never looser.
 4. Spectral factor: the roots of P and R in y map to x, then to s = +-j w_ref sqrt(x);
-   the left-half-plane ones are the zeros and poles of W (stable, minimum phase).
+   the left-half-plane ones are the zeros and poles of W (stable, minimum phase); complex
+   zeros get a damping of at least ``ZERO_DAMPING_MIN`` = 0.05 (which only raises |W|).
 5. Final rescale of the gain so that ``|W(jw_k)| >= l_k`` holds at every measured
    frequency from the returned coefficients themselves (``max_violation_db <= 0``,
    ``<= -margin_db`` with a margin); its size is reported as ``rescale_db``.
