@@ -89,7 +89,8 @@ def test_monotone_in_the_order_on_the_bench_frfs(bench_frfs):
     # measured on the shipped logs of the nominal 4 kHz bench (issue 16) at 15 dB, with the
     # weight fit of issue 16's fix (auto order 5, mean excess 3.45 dB): 138.07 / 191.23 /
     # 220.82 rad/s (within 3 %; order 3 is the kong study's design, whose bandwidth the
-    # findings table reports: 191.2 rad/s)
+    # findings table reports: 191.2 rad/s); with the fit of issue 28 (no notch between the
+    # lines, issue 22: auto order 5, 3.76 dB) 141.27 / 193.63 / 222.13 rad/s
     assert bws[0] == pytest.approx(138.07, rel=0.03) and bws[1] == pytest.approx(191.23, rel=0.03)
     assert bws[2] == pytest.approx(217.6, rel=0.03)
     # the +1 dB peak cap binds at the bench's order-2 optimum: reported and warned
