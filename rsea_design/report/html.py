@@ -205,6 +205,11 @@ FIELD_NOTES = {
     "mean_excess_db": "mean of |W| over the envelope (conservatism of the fit)",
     "margin_db": "robust-stability margin: min over w of |W^-1/Q| (small gain: > 0 dB)",
     "margin_frf_db": "the same margin from the measured FRFs pointwise, min |1/((G_i - 1) Q)|",
+    "margin_between_lines_db": "the margin between the measured lines: min |1/(Q max(|W|, envelope))|, "
+                               "the envelope interpolated linearly in log-magnitude against "
+                               "log-frequency",
+    "weight_dip_db": "how far |W| falls below that interpolated envelope between the lines "
+                     "(> 0: below; refused above synthesis.q_filter.weight_dip_tolerance_db)",
     "q_bandwidth_rad_s": "-3 dB bandwidth of Q (disturbance-rejection band)",
     "closed_loop_bandwidth_rad_s": "-3 dB bandwidth of tau_o/tau_d with Q",
     "nominal_max_pole_abs": "largest closed-loop |z| of the sampled loop at the plant's worm friction",
@@ -471,7 +476,8 @@ SUMMARY_FIELDS = {
     "uncertainty_weight": ("order", "nominal", "weighting", "max_violation_db", "mean_excess_db",
                            "max_excess_db", "margin_db", "rescale_db", "fit_time_s", "solver_failures"),
     "torque_controller": ("source", "order", "margin_target_db", "margin_db", "margin_at_rad_s",
-                          "verification.margin_frf_db", "q_bandwidth_rad_s",
+                          "verification.margin_frf_db", "verification.margin_between_lines_db",
+                          "verification.weight_dip_db", "q_bandwidth_rad_s",
                           "closed_loop_bandwidth_rad_s", "verification.q_peak_db",
                           "discrete.q_max_mismatch_db", "stats.solver", "stats.status",
                           "stats.solve_time_s"),
