@@ -3,7 +3,7 @@
 The fit (:mod:`.weight`) solves many small problems of one shape: the Chebyshev coefficients
 of two polynomials P, R (and a third, M, the slack of the peak bound) kept nonnegative on
 [-1, 1] by Markov-Lukacs sum-of-squares certificates, linear rows at the measured lines, and a
-linear or exponential-cone objective. A modelling layer (cvxpy) recompiles each shape, and its
+linear or quadratic objective. A modelling layer (cvxpy) recompiles each shape, and its
 row scalings make the compiled tensor large: on the motor bench's 240 lines that took half of
 the fit's time (profiled on 00336f1). Here the variables are the Gram matrices themselves (their
 upper triangles, as CLARABEL's PSD cone takes them) and each problem is one sparse matrix.
@@ -121,10 +121,9 @@ class SolveLog:
 
 
 def solve(layout: SosLayout, nx: int, q: np.ndarray, eq: tuple, ineq: tuple,
-          options: dict, log: SolveLog, P: np.ndarray | None = None,
-          exp: tuple | None = None) -> tuple[str, np.ndarray | None]:
-    """Minimize ``x'Px/2 + q'x`` s.t. ``eq`` (A x = b), ``ineq`` (A x <= b), ``exp`` (rows of
-    (A, b) in triples: ``b - A x`` in the exponential cone) and the Gram blocks PSD.
+          options: dict, log: SolveLog, P: np.ndarray | None = None) -> tuple[str, np.ndarray | None]:
+    """Minimize ``x'Px/2 + q'x`` s.t. ``eq`` (A x = b), ``ineq`` (A x <= b) and the Gram blocks
+    PSD.
 
     Returns the status (``optimal``, ``optimal_inaccurate``, ``infeasible``, ``unbounded``,
     ``solver_error``) and x (None unless optimal or inaccurate).
@@ -136,9 +135,6 @@ def solve(layout: SosLayout, nx: int, q: np.ndarray, eq: tuple, ineq: tuple,
 
     blocks = [(eq[0], eq[1]), (ineq[0], ineq[1])]
     cones = [clarabel.ZeroConeT(eq[0].shape[0]), clarabel.NonnegativeConeT(ineq[0].shape[0])]
-    if exp is not None and exp[0].shape[0]:
-        blocks.append(exp)
-        cones += [clarabel.ExponentialConeT()] * (exp[0].shape[0] // 3)
     for col, d in layout.psd_cones():
         t = d * (d + 1) // 2
         a = np.zeros((t, nx))

@@ -35,9 +35,9 @@ there (:func:`~.envelope.interp_envelope`) less ``FIT_DIP_DB`` = 1 dB (no notch,
    ``sum rho_k log(P_k / (l_k^2 R_k))`` (log P replaced by its tangent; -log u, u = R/R_prev,
    by ``c/2 (u - 1)^2 - (u - 1)``: a quadratic program, first with c = 1/4, a step four times
    longer, then c = 1, the majorizer for u >= 1), a step kept only when it lowers the
-   weighted mean log excess (the exact exponential-cone step stays, ``mean_method="mm"``: on
-   the motor bench it gave the same mean at orders 3 and 4, 4.99 and 4.00 dB, each solve
-   about twice as long, with one cone per point: 4800 rows against 1940);
+   weighted mean log excess (the exact step, -log R in exponential cones, one per point, gave
+   the same mean on the motor bench at orders 3 and 4, 4.99 and 4.00 dB, each solve about
+   twice as long: 4800 rows against 1940);
    the weighted max excess stays within ``max_excess_slack_db`` of step 1's. The mean
    also counts the excess between the points over the log-interpolated envelope (the 3
    inner points of an interval together weigh as one point, with the smaller weight of its
@@ -469,46 +469,30 @@ class _Fit:
                      / (d.rho.sum() + d.rhoi.sum()))
 
     def mean_step(self, pb, rb, cap, kind, curvature=1.0):
-        """One Sanathanan-Koerner (``"sk"``: linear objective) or log-majorization (``"mm"``:
-        log P by its tangent, -log R exact, exponential cones) step from (pb, rb)."""
+        """One Sanathanan-Koerner (``"sk"``: linear objective) or log-majorization (``"qp"``:
+        log P by its tangent, -log R by a quadratic of curvature ``curvature``) step."""
         d, lay = self.d, self.lay
-        nl, nm = len(d.rho), len(d.rhoi)
-        nx = lay.n_sos + (nl + nm if kind == "mm" else 0)
+        nx = lay.n_sos
         Rp, Rm = d.V @ rb, d.Vi @ rb
         Ap, _ = aff(d.A, lay.p, nx)
         Aip, _ = aff(d.Ai, lay.p, nx)
         Br, Brc = aff(d.V, lay.r, nx)
         Vmr, Vmrc = aff(d.Vi, lay.r, nx)
-        exp = P = None
-        if kind == "qp":   # the log majorizer with -log u replaced by 1/2 u^2 - 2 u (u = R/R_prev)
+        P = None
+        if kind == "qp":   # the log majorizer with -log u replaced by c/2 (u - 1)^2 - (u - 1)
             q = (d.rho / np.maximum(d.A @ pb, 1e-300)) @ Ap \
                 + (d.rhoi / np.maximum(d.Ai @ pb, 1e-300)) @ Aip
-            U = np.vstack([Br / Rp[:, None], Vmr / Rm[:, None]])
+            U = np.vstack([Br / Rp[:, None], Vmr / Rm[:, None]])     # u = R / R_prev
             uc = np.concatenate([Brc / Rp, Vmrc / Rm])
             wt = np.concatenate([d.rho, d.rhoi])
-            cq = curvature
-            P = cq * U.T @ (wt[:, None] * U)
-            q = q + U.T @ (wt * (cq * (uc - 1.0) - 1.0))
-        elif kind == "sk":   # sum rho_k (P_k - l_k^2 R_k) / (l_k^2 R_prev_k), and between the lines
+            P = curvature * U.T @ (wt[:, None] * U)
+            q = q + U.T @ (wt * (curvature * (uc - 1.0) - 1.0))
+        else:              # SK: sum rho_k (P_k - l_k^2 R_k) / (l_k^2 R_prev_k), and between
             q = (d.rho / Rp) @ (Ap - Br) + (d.rhoi / Rm) @ (Aip - Vmr)
-        else:              # sum rho_k P_k / P_prev_k - rho_k log(R_k / R_prev_k), and between
-            q = (d.rho / np.maximum(d.A @ pb, 1e-300)) @ Ap \
-                + (d.rhoi / np.maximum(d.Ai @ pb, 1e-300)) @ Aip
-            q[lay.n_sos:] = -np.concatenate([d.rho, d.rhoi])
-            u = np.vstack([Br / Rp[:, None], Vmr / Rm[:, None]])
-            uc = np.concatenate([Brc / Rp, Vmrc / Rm])
-            k = nl + nm
-            A3 = np.zeros((3 * k, nx))
-            b3 = np.zeros(3 * k)
-            A3[0::3, lay.n_sos:] = -np.eye(k)            # t_j
-            b3[1::3] = 1.0                               # 1
-            A3[2::3] = -u                                # u_j = R_j / R_prev_j
-            b3[2::3] = uc
-            exp = (A3, b3)
 
         def build(sc):
             eq, ineq = self.rows(nx, sc, cap, None)
-            return dict(nx=nx, q=q, eq=eq, ineq=ineq, exp=exp, P=P)
+            return dict(nx=nx, q=q, eq=eq, ineq=ineq, P=P)
 
         got, _ = self.solve_scaled(rb, build, lambda x: self.repaired(x, cap))
         return got
@@ -536,7 +520,7 @@ class _Fit:
 def _fit_fixed_order(w: np.ndarray, env: np.ndarray, rho: np.ndarray, n: int,
                      solver_options: dict, mm_iterations: int, max_excess_slack_db: float | None,
                      start: tuple[np.ndarray, np.ndarray] | None = None,
-                     mean_method: str = "qp", log: SolveLog | None = None) -> dict:
+                     log: SolveLog | None = None) -> dict:
     """Chebyshev coefficients (p, r) of |W|^2 = P/R for the normalized envelope ``env``.
 
     ``start``: a feasible (p, r) of a lower order (padded with zeros, it is feasible
@@ -561,12 +545,11 @@ def _fit_fixed_order(w: np.ndarray, env: np.ndarray, rho: np.ndarray, n: int,
                    10 ** (max_excess_slack_db / 10) * (1 + level / d.rhom))
         # from the Chebyshev solution and from the lower-order fit: the better one; SK first
         # (fast, large steps), then the exact log majorizer from there
-        seq = {"both": ("sk", "mm"), "sk": ("sk",), "mm": ("mm",), "qp": ("sk", "qp")}[mean_method]
         # from the better (in the mean) of the Chebyshev solution and the lower-order fit; both
         # cost a third more solves on the bench's FRFs for 0.2 dB at order 3 and none at 4
         cands = [(p_best, r_best)] + ([(p_start, r_start)] if start is not None else [])
         pb, rb = min(cands, key=lambda c: fit.mean_log(*c))
-        for kind in seq:
+        for kind in ("sk", "qp"):
             pb, rb, _ = fit.descend(pb, rb, kind, cap, mm_iterations)
         p_best, r_best = pb, rb
     return dict(p=p_best, r=r_best, w_ref=d.w_ref, level_db=level_db, solver_failures=fit.failures)
