@@ -86,3 +86,8 @@ class DesignWarning(UserWarning):
     """A design that runs but that a user must look at: an unstable sampled loop, a Monte Carlo
     below 100 % stable, a saturated motor, a margin short of its target, an optimizer at a
     bound, FRFs without a pointwise check. Stage warnings, the report's summary, stderr."""
+
+
+class DriveWarning(UserWarning):
+    """A drive value nobody stated: the loop is designed and checked on a conservative
+    assumption (one sample of delay, a 0.2 ms current loop, ...; :mod:`rsea_design.drive`)."""

@@ -6,11 +6,19 @@ and ``values``: each value a mapping with ``value``, ``unit`` and either
 paper does not). :func:`load_params` returns the typed set for the model:
 :class:`RseaParams` [JMD11] or :class:`CrseaParams` [TMECH12].
 
+An optional ``drive:`` section states the drive the firmware runs on (transport delay,
+current-loop lag, encoders, torque limit, filters; :mod:`rsea_design.drive`), each entry with
+``value``, ``unit`` and one of ``measured``, ``datasheet``, ``assumed``; ``values.sample_time_s``
+and ``values.encoder_counts_per_rev`` feed it, and what nobody states is a conservative
+assumption (one sample of delay, a 0.2 ms current loop), marked ``assumed:``.
+
 >>> p = load_params("bae2011_rsea")
 >>> p.friction_a1_Nm
 1.509
 >>> p.provenance("friction_a1_Nm")
 '[JMD11] Table 1 (bias term a1)'
+>>> p.drive.delay_samples, p.drive.current_lag_s
+(1.0, 0.001)
 """
 
 from __future__ import annotations
@@ -21,6 +29,7 @@ from typing import Any, Union
 
 import yaml
 
+from .drive import Drive, parse_drive
 from .errors import ConfigError, did_you_mean, yaml_problem
 from .resources import data_file
 from .results import Result
@@ -46,6 +55,36 @@ class _ParamsBase(Result):
     #: where the set comes from: ``shipped set '<name>'``, ``file '<file name>'`` or what made
     #: it (an identification); results record the whole set, so nothing has to find it again
     origin: str = dataclasses.field(default="", kw_only=True)
+    #: the drive the firmware runs on (:mod:`rsea_design.drive`); None: the set's values and the
+    #: conservative assumptions (filled in on construction, so it is never None on an object)
+    drive: Drive | None = dataclasses.field(default=None, kw_only=True)
+
+    def __post_init__(self):
+        if self.drive is None:
+            object.__setattr__(self, "drive", parse_drive(
+                {}, self.drive_inputs(), self._drive_provenance(), f"parameter set '{self.name}': drive"))
+
+    def drive_inputs(self) -> dict[str, float]:
+        """The values of the set that feed its drive: sample time, encoder, the motor's torque
+        limit (:data:`DRIVE_TORQUE_LIMIT`)."""
+        return {"sample_time_s": self.sample_time_s, "encoder_counts_per_rev": self.encoder_counts_per_rev,
+                "torque_limit_Nm": getattr(self, DRIVE_TORQUE_LIMIT[type(self).kind])}
+
+    def _drive_provenance(self) -> dict[str, str]:
+        out = {}
+        for name, field in (("sample_time_s", "sample_time_s"),
+                            ("encoder_counts_per_rev", "encoder_counts_per_rev"),
+                            ("torque_limit_Nm", DRIVE_TORQUE_LIMIT[type(self).kind])):
+            s = self.sources.get(field)
+            if s is None:
+                continue
+            text = " ".join((s.source or s.assumed).split())
+            out[name] = f"{'datasheet' if s.source else 'assumed'}: values.{field}: {text}"
+        return out
+
+    def with_drive(self, where: str, **values: float):
+        """A copy whose drive has some values given for one run (``stated: <where>``)."""
+        return dataclasses.replace(self, drive=self.drive.override(where, **values))
 
     def provenance(self, field: str) -> str:
         """The source of ``field``, or ``'assumed: ...'`` when the paper does not print it."""
@@ -53,8 +92,16 @@ class _ParamsBase(Result):
         return s.source if s.source else f"assumed: {s.assumed}"
 
     def replace(self, **changes: Any):
-        """A copy with some values changed (e.g. a bench with other truth values)."""
-        return dataclasses.replace(self, **changes)
+        """A copy with some values changed (e.g. a bench with other truth values); a changed
+        value that feeds the drive (sample time, encoder, torque limit) changes it there too."""
+        new = dataclasses.replace(self, **changes)
+        if "drive" not in changes:
+            fed = {k: v for k, v in new.drive_inputs().items() if v != getattr(self.drive, k)}
+            if fed:
+                d = dataclasses.replace(self.drive, **fed, provenance={
+                    **self.drive.provenance, **{k: v for k, v in new._drive_provenance().items() if k in fed}})
+                new = dataclasses.replace(new, drive=d)
+        return new
 
 
 @dataclasses.dataclass(frozen=True)
@@ -101,6 +148,9 @@ class CrseaParams(_ParamsBase):
 
 
 _MODELS: dict[str, type[_ParamsBase]] = {"rsea": RseaParams, "crsea": CrseaParams}
+
+#: the value of a parameter set that is its drive's torque limit unless the drive states one
+DRIVE_TORQUE_LIMIT = {"rsea_params": "motor_torque_limit_Nm", "crsea_params": "motor_stall_torque_Nm"}
 
 
 def available_params() -> list[str]:
@@ -151,7 +201,8 @@ def load_params(name_or_path: "str | Path | RseaParams | CrseaParams") -> RseaPa
     if model not in _MODELS:
         raise ConfigError(f"{path}: model: found {model!r}, expected one of {', '.join(_MODELS)}")
     cls = _MODELS[model]
-    fields = [f.name for f in dataclasses.fields(cls) if f.name not in ("name", "citation", "sources", "origin")]
+    fields = [f.name for f in dataclasses.fields(cls)
+              if f.name not in ("name", "citation", "sources", "origin", "drive")]
     values = raw["values"]
     if not isinstance(values, dict):
         raise ConfigError(f"{path}: values: expected a mapping of parameter names")
@@ -177,5 +228,12 @@ def load_params(name_or_path: "str | Path | RseaParams | CrseaParams") -> RseaPa
         sources[f] = ParamSource(unit=str(entry["unit"]), source=str(entry.get("source", "") or ""),
                                  assumed=str(entry.get("assumed", "") or ""))
     origin = f"shipped set '{path.stem}'" if shipped else f"file '{path.name}'"
-    return cls(name=str(raw["name"]), citation=str(raw.get("citation", "")), sources=sources,
+    unknown_top = [k for k in raw if k not in ("name", "model", "citation", "values", "drive")]
+    if unknown_top:
+        k = str(unknown_top[0])
+        raise ConfigError(f"{path}: {k}: unknown key{did_you_mean(k, ['name', 'model', 'citation', 'values', 'drive'])}; "
+                          "expected name, model, citation, values, drive")
+    base = cls(name=str(raw["name"]), citation=str(raw.get("citation", "")), sources=sources,
                origin=origin, **kwargs)
+    return dataclasses.replace(base, drive=parse_drive(
+        raw.get("drive"), base.drive_inputs(), base._drive_provenance(), f"{path}: drive"))

@@ -327,6 +327,7 @@ _KINDS: dict[str, type[Result]] = {}
 RESULT_MODULES = (
     "rsea_design.params",
     "rsea_design.bench.rig",
+    "rsea_design.drive",
     "rsea_design.bench.logs",
     "rsea_design.identify.friction",
     "rsea_design.identify.friction_map",
@@ -342,6 +343,7 @@ RESULT_MODULES = (
     "rsea_design.synthesis.qfilter",
     "rsea_design.synthesis.joint",
     "rsea_design.analysis.plant",
+    "rsea_design.analysis.margins",
     "rsea_design.analysis.discrete",
     "rsea_design.analysis.montecarlo",
     "rsea_design.analysis.smc_trial",

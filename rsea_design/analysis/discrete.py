@@ -30,13 +30,16 @@ import math
 
 import numpy as np
 
-from ..bench.rig import default_rig
+from ..bench.rig import default_rig, drive_rig
 from ..bench.sim import firmware_design
 from ..controller.design import ControllerDesign
-from ..controller.linear import torque_loop_linear
+from ..controller.linear import torque_loop_linear, torque_loop_open_at_command
+from ..drive import Drive
 from ..errors import ConfigError
 from ..models.worm import worm_amplification
 from ..results import Result
+from .margins import (LABEL, MARGIN_NAMES, LoopMargins, MarginTargets, loop_margins, shortfall_lines,
+                      shortfalls, unstable_margins, worst_margins)
 
 
 def loop_design(params, rig, pid, ie_scale: float = 1.0, q_sos=()) -> ControllerDesign:
@@ -92,6 +95,18 @@ def discrete_loop(params, rig, pid, q_z=None, mu: float | None = None, ie_scale:
     q_sos : sequence of (b0, b1, b2, a1, a2), optional
         Q(z) as the firmware's second-order sections (in place of ``q_z``).
     """
+    return torque_loop_linear(*_loop_args(params, rig, pid, q_z, mu, ie_scale,
+                                          motor_friction_a3_Nm_s_per_rad, q_sos))
+
+
+def discrete_open_loop(params, rig, pid, q_z=None, mu: float | None = None, ie_scale: float = 1.0,
+                       q_sos=()):
+    """The loop of :func:`discrete_loop` broken at the motor command (the loop gain L(z) of
+    :func:`rsea_design.controller.linear.torque_loop_open_at_command`, for the margins)."""
+    return torque_loop_open_at_command(*_loop_args(params, rig, pid, q_z, mu, ie_scale, None, q_sos))
+
+
+def _loop_args(params, rig, pid, q_z, mu, ie_scale, motor_friction_a3_Nm_s_per_rad, q_sos):
     mu_v = rig.worm_mu_true if mu is None else float(mu)
     if not (np.isfinite(mu_v) and mu_v >= 0):
         raise ConfigError(f"mu: found {mu_v}, expected >= 0")
@@ -99,9 +114,8 @@ def discrete_loop(params, rig, pid, q_z=None, mu: float | None = None, ie_scale:
     a3 = rig.motor_friction_a3_Nm_s_per_rad if motor_friction_a3_Nm_s_per_rad is None \
         else motor_friction_a3_Nm_s_per_rad
     qz = None if q_z is None else tuple(np.atleast_1d(np.asarray(v, dtype=float)) for v in q_z)
-    return torque_loop_linear(loop_design(params, rig, pid, ie_scale, q_sos), a, J,
-                              viscous_Nm_s_per_rad=a3, current_lag_s=rig.current_lag_s,
-                              delay_samples=int(rig.delay_samples), q_z=qz)
+    return (loop_design(params, rig, pid, ie_scale, q_sos), a, J, float(a3),
+            float(rig.current_lag_s), float(rig.delay_samples), qz)
 
 
 @dataclasses.dataclass(frozen=True)
@@ -123,17 +137,44 @@ class DiscreteCheck(Result):
     #: the firmware's filters the loop was checked with (the rig's; NaN: a result from before)
     derivative_filter_cutoff_rad_s: float = math.nan
     accel_filter_cutoff_rad_s: float = math.nan
-    #: the plant's non-idealities the loop was checked with (the rig's: first-order current-loop
-    #: lag, whole samples of transport delay, motor viscous friction a3); NaN lag: a result from
-    #: before they were recorded (the export then checks the idealized plant, with a note)
+    #: the plant's non-idealities the loop was checked with (the drive's first-order current-loop
+    #: lag and transport delay in samples, fractional allowed; the bench's motor viscous friction
+    #: a3); NaN lag: a result from before they were recorded (the export then checks the
+    #: idealized plant, with a note)
     current_lag_s: float = math.nan
-    delay_samples: int = 0
+    delay_samples: float = 0.0
     motor_viscous_Nm_s_per_rad: float = math.nan
+    #: the margins of the loop broken at the motor command (:mod:`.margins`): at the nominal mu,
+    #: at each grid mu, the worst over both; none (NaN) where the loop is unstable; None: a
+    #: result from before they were computed
+    margin_targets: MarginTargets | None = None
+    nominal_margins: LoopMargins | None = None
+    margins: tuple[LoopMargins, ...] = ()
+    worst_margins: LoopMargins | None = None
+    #: one line per margin below its target (value, target, remedy); empty: all met
+    margin_shortfalls: tuple[str, ...] = ()
+
+    @property
+    def meets_margin_targets(self) -> bool:
+        """Stable over the grid with every margin at its target (True for a result from before
+        the margins were computed)."""
+        return self.all_stable and self.nominal_stable and not self.margin_shortfalls
+
+
+def loop_margins_at(params, rig, pid, q_z=None, mu: float | None = None, ie_scale: float = 1.0,
+                    q_sos=(), stable: bool = True) -> LoopMargins:
+    """The margins of the sampled loop at worm friction ``mu`` (:func:`discrete_open_loop`);
+    none (NaN) when the closed loop is not ``stable``."""
+    if not stable:
+        return unstable_margins()
+    return loop_margins(discrete_open_loop(params, rig, pid, q_z, mu=mu, ie_scale=ie_scale,
+                                           q_sos=q_sos))
 
 
 def discrete_check(params, rig, pid, q_z=None, mu_range: tuple[float, float] = (0.15, 0.35),
                    n_mu: int = 21, ie_scale: float = 1.0,
-                   nominal_mu: float | None = None, q_sos=()) -> DiscreteCheck:
+                   nominal_mu: float | None = None, q_sos=(),
+                   targets: MarginTargets | None = None) -> DiscreteCheck:
     """Largest closed-loop |pole| at the nominal mu and on a grid over ``mu_range``.
 
     ``nominal_mu``: the worm friction of the nominal plant (default the rig's
@@ -143,6 +184,10 @@ def discrete_check(params, rig, pid, q_z=None, mu_range: tuple[float, float] = (
 
     ``stable_mu_min``/``stable_mu_max``: the smallest/largest grid mu with a stable loop
     (nan when none).
+
+    ``targets``: margin targets (:class:`~.margins.MarginTargets`); given, the margins of the
+    loop broken at the motor command are computed at the nominal mu and at each grid mu, and
+    each one below its target is a line of ``margin_shortfalls``.
 
     >>> from rsea_design.bench import default_rig
     >>> from rsea_design.params import load_params
@@ -165,6 +210,29 @@ def discrete_check(params, rig, pid, q_z=None, mu_range: tuple[float, float] = (
     mp = [maxpole(m) for m in grid]
     ok = [m < 1.0 for m in mp]
     st = grid[np.array(ok)]
+    extra: dict = {}
+    if targets is not None:
+        def marg(mu, stable):
+            return loop_margins_at(params, rig, pid, q_z, mu, ie_scale, q_sos, stable)
+        nom_m = marg(mu0, nom < 1.0)
+        grid_m = tuple(marg(float(g), o) for g, o in zip(grid, ok))
+        worst = worst_margins([nom_m, *grid_m])
+        lines: list[str] = []
+        # one line per margin short of its target, where it is worst (stable points only)
+        worst_at: dict[str, tuple[float, str, LoopMargins]] = {}
+        for where, m, stable in ((f"worm friction mu = {mu0:g} (nominal)", nom_m, nom < 1.0),
+                                 *((f"worm friction mu = {float(g):g}", m, o)
+                                   for g, m, o in zip(grid, grid_m, ok))):
+            for name, v, _t, _u in shortfalls(m, targets) if stable else ():
+                badness = v if name == "peak_sensitivity_db" else -v
+                if name not in worst_at or badness > worst_at[name][0]:
+                    worst_at[name] = (badness, where, m)
+        for name in MARGIN_NAMES:
+            if name in worst_at:
+                _, where, m = worst_at[name]
+                lines += [x for x in shortfall_lines(m, targets, where) if x.startswith(LABEL[name])]
+        extra = dict(margin_targets=targets, nominal_margins=nom_m, margins=grid_m,
+                     worst_margins=worst, margin_shortfalls=tuple(lines))
     return DiscreteCheck(ts_s=rig.sample_time_s, with_q=q_z is not None or bool(q_sos), nominal_mu=mu0,
                          nominal_max_pole_abs=nom, nominal_stable=nom < 1.0,
                          mu_grid=tuple(float(g) for g in grid), max_pole_abs=tuple(mp),
@@ -174,23 +242,26 @@ def discrete_check(params, rig, pid, q_z=None, mu_range: tuple[float, float] = (
                          derivative_filter_cutoff_rad_s=float(rig.derivative_filter_cutoff_rad_s),
                          accel_filter_cutoff_rad_s=float(rig.accel_filter_cutoff_rad_s),
                          current_lag_s=float(rig.current_lag_s),
-                         delay_samples=int(rig.delay_samples),
-                         motor_viscous_Nm_s_per_rad=float(rig.motor_friction_a3_Nm_s_per_rad))
+                         delay_samples=float(rig.delay_samples),
+                         motor_viscous_Nm_s_per_rad=float(rig.motor_friction_a3_Nm_s_per_rad),
+                         **extra)
 
 
 def bench_rig(sample_time_s: float, derivative_filter_cutoff_rad_s: float | None = None,
               accel_filter_cutoff_rad_s: float | None = None,
-              accel_filter_damping: float | None = None):
-    """The shipped cRSEA bench (``default_rig("crsea")``) running a firmware of its own.
+              accel_filter_damping: float | None = None, drive: Drive | None = None):
+    """The shipped cRSEA bench (``default_rig("crsea")``) running a firmware of its own on
+    ``drive`` (a parameter set's :class:`~rsea_design.drive.Drive`).
 
-    Sample time and filters are the firmware's; the current lag, delay, encoders and motor
-    friction are the bench's. A filter given as None is the bench firmware's (3000 rad/s,
-    damping 0.7); a derivative cut-off of 0 is no filter (a_d = exp(-inf T) = 0).
+    Sample time and filters are the firmware's; the current lag, delay, encoders and torque
+    limit the drive's (default the shipped set's, ``kong2012_crsea``: the bench's own); the
+    motor friction the bench's. A filter given as None is the drive's (damping 0.7); a
+    derivative cut-off of 0 is no filter (a_d = exp(-inf T) = 0).
 
     >>> bench_rig(1e-3, 3000.0, 785.0).accel_filter_cutoff_rad_s
     785.0
     """
-    base = default_rig("crsea")
+    base = default_rig("crsea") if drive is None else drive_rig(default_rig("crsea"), drive)
 
     def pick(v, default):
         return default if v is None or not math.isfinite(v) else float(v)
@@ -208,19 +279,19 @@ def bench_rig(sample_time_s: float, derivative_filter_cutoff_rad_s: float | None
         accel_filter_damping=pick(accel_filter_damping, base.accel_filter_damping))
 
 
-def firmware_rig(discrete):
+def firmware_rig(discrete, drive: Drive | None = None):
     """The bench running the firmware of ``discrete`` (a
-    :class:`~rsea_design.synthesis.qfilter.DiscreteController`): its sample time, derivative
-    filter and acceleration filter, as the C header runs them (:func:`bench_rig`).
+    :class:`~rsea_design.synthesis.qfilter.DiscreteController`) on ``drive``: its sample time,
+    derivative filter and acceleration filter, as the C header runs them (:func:`bench_rig`).
 
     A result from before the filters were recorded (NaN cut-offs) ran the bench firmware's.
     """
     return bench_rig(float(discrete.ts_s), discrete.pid.d_filter_cutoff_rad_s,
-                     discrete.accel_filter_cutoff_rad_s, discrete.accel_filter_damping)
+                     discrete.accel_filter_cutoff_rad_s, discrete.accel_filter_damping, drive)
 
 
 def sampled_loop_check(params, ctl, plant, mu_range: tuple[float, float] | None = None,
-                       n_mu: int = 11) -> DiscreteCheck:
+                       n_mu: int = 11, targets: MarginTargets | None = None) -> DiscreteCheck:
     """The one check of the sampled firmware loop, used by ``synthesize`` and the study alike.
 
     ``ctl``: a :class:`~rsea_design.synthesis.qfilter.TorqueController` (its PID, Q(z) and
@@ -228,15 +299,18 @@ def sampled_loop_check(params, ctl, plant, mu_range: tuple[float, float] | None 
     ``plant``: a :class:`~rsea_design.analysis.plant.WormPlant` (the nominal worm friction: the
     identified one when there is an inertia log, else the parameter set's). The controller is
     the design's firmware as the C header runs it (:func:`firmware_rig`, c_I as ``ie_scale``),
-    on the parameter set's actuator (its spring, gears, I_ww, I_M: J at A(mu)) and the shipped
-    bench's current lag, delay and viscous friction; the grid spans ``mu_range`` (default the
+    on the parameter set's actuator (its spring, gears, I_ww, I_M: J at A(mu)) and drive
+    (``params.drive``: current lag and delay, fractional allowed) with the shipped bench's
+    viscous friction; the grid spans ``mu_range`` (default the
     plant's range). Q(z) is the firmware's cascade of sections (``q_sos``) when the result
     has them, as the export's check (:func:`rsea_design.export.check_design`) evaluates it.
+    The margins are checked against ``targets`` (default :data:`~.margins.DEFAULT_TARGETS`).
     """
     fw = ctl.discrete
     rng = tuple(mu_range) if mu_range is not None else tuple(plant.mu_range)
     sos = tuple(fw.q_sos) if fw.q_sos and all(math.isfinite(c) for s in fw.q_sos for c in s) else ()
-    return discrete_check(params, firmware_rig(fw), ctl.pid,
+    return discrete_check(params, firmware_rig(fw, params.drive), ctl.pid,
                           None if sos else (list(fw.q_num), list(fw.q_den)),
                           mu_range=rng, n_mu=n_mu, nominal_mu=plant.worm_friction_mu,
-                          ie_scale=float(fw.inertia_compensation), q_sos=sos)
+                          ie_scale=float(fw.inertia_compensation), q_sos=sos,
+                          targets=MarginTargets() if targets is None else targets)

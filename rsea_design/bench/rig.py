@@ -42,14 +42,17 @@ compose one controller sample and run it with ``mapaccum``:
 from __future__ import annotations
 
 import dataclasses
+import functools
 import math
 
 import casadi as ca
 import numpy as np
 
+from ..drive import Drive
 from ..errors import ConfigError
 from ..models import crsea as _crsea
 from ..models import rsea as _rsea
+from ..params import load_params
 from ..results import Result
 
 ACTUATORS = ("rsea", "crsea")
@@ -96,8 +99,11 @@ class RigSpec(Result):
         Motor torque saturation (cRSEA: Maxon RE40 stall torque).
     current_lag_s : float
         Time constant of the first-order current loop.
-    delay_samples : int
-        Transport delay of the motor command, in samples.
+    delay_samples : int or float
+        Transport delay of the motor command, in samples (a drive's
+        :attr:`~rsea_design.drive.Drive.delay_samples`). The simulator delays by whole samples
+        (a fractional delay is refused there); the linear analysis
+        (:func:`rsea_design.analysis.discrete_loop`) takes a fractional one.
     worm_mu_true : float
         The rig's true worm friction coefficient (cRSEA; nominal is 0).
     motor_friction_a1_Nm, motor_friction_a2_Nm, motor_friction_a3_Nm_s_per_rad : float
@@ -123,7 +129,7 @@ class RigSpec(Result):
     torque_sensor_noise_std_Nm: float = 0.0
     torque_limit_Nm: float = 2.29
     current_lag_s: float = 2e-4
-    delay_samples: int = 1
+    delay_samples: int | float = 1
     worm_mu_true: float = 0.0
     motor_friction_a1_Nm: float = 0.0
     motor_friction_a2_Nm: float = 0.0
@@ -146,8 +152,8 @@ class RigSpec(Result):
             ("torque_sensor_noise_std_Nm", self.torque_sensor_noise_std_Nm >= 0, ">= 0"),
             ("torque_limit_Nm", self.torque_limit_Nm > 0, "> 0"),
             ("current_lag_s", self.current_lag_s >= 0, ">= 0"),
-            ("delay_samples", int(self.delay_samples) == self.delay_samples and self.delay_samples >= 0,
-             "an integer >= 0"),
+            ("delay_samples", math.isfinite(self.delay_samples) and self.delay_samples >= 0,
+             "a number of samples >= 0"),
             ("worm_mu_true", self.worm_mu_true >= 0, ">= 0"),
             ("motor_friction_a2_Nm", self.motor_friction_a2_Nm >= 0, ">= 0"),
             ("motor_friction_a3_Nm_s_per_rad", self.motor_friction_a3_Nm_s_per_rad >= 0, ">= 0"),
@@ -158,6 +164,17 @@ class RigSpec(Result):
         for name, ok, expected in checks:
             if not ok:
                 raise ConfigError(f"RigSpec.{name}: found {getattr(self, name)!r}, expected {expected}")
+        if float(self.delay_samples) == int(self.delay_samples):   # whole samples: an int (metadata)
+            object.__setattr__(self, "delay_samples", int(self.delay_samples))
+
+    def whole_delay_samples(self) -> int:
+        """The delay in whole samples, as the simulator's delay line holds it (ConfigError for a
+        fractional one)."""
+        if not isinstance(self.delay_samples, int):
+            raise ConfigError(f"RigSpec.delay_samples: found {self.delay_samples:g}, expected whole "
+                              "samples: the bench simulates whole samples of delay (the sampled-loop "
+                              "analysis takes a fractional one)")
+        return self.delay_samples
 
     @property
     def substep_s(self) -> float:
@@ -208,10 +225,10 @@ def default_rig(actuator: str) -> RigSpec:
     (0.001, 0.2)
     """
     if actuator == "rsea":
-        return RigSpec(actuator="rsea", encoder_counts_per_rev=4096.0, output_encoder_counts_per_rev=4096.0,
-                       angle_noise_std_rad=2e-4, torque_sensor_noise_std_Nm=0.01, torque_limit_Nm=15.0,
-                       current_lag_s=1e-3, delay_samples=1, accel_filter_cutoff_rad_s=200.0,
-                       derivative_filter_cutoff_rad_s=200.0)
+        # the drive of bae2011_rsea.yaml: 1 ms, one sample of delay, 1 ms current loop, 4096-count
+        # encoders, 15 N m, 200 rad/s filters
+        return drive_rig(RigSpec(actuator="rsea", angle_noise_std_rad=2e-4,
+                                 torque_sensor_noise_std_Nm=0.01), _shipped_drive("bae2011_rsea"))
     if actuator == "crsea_1khz":
         return RigSpec(actuator="crsea", encoder_counts_per_rev=4096.0, output_encoder_counts_per_rev=4096.0,
                        angle_noise_std_rad=2e-4, torque_sensor_noise_std_Nm=0.005, torque_limit_Nm=2.29,
@@ -231,15 +248,39 @@ def default_rig(actuator: str) -> RigSpec:
         #   count steps through K_D saturate the command (walking error 80-100 %);
         # - no load-cell noise in the controller's tau_O (the paper computes it from the encoders);
         # - the ideal worm mu = 0, so the open-loop test measures I_E itself.
-        step = 2 * math.pi / 65536.0
-        return RigSpec(actuator="crsea", sample_time_s=2.5e-4, plant_substeps=2,
-                       encoder_counts_per_rev=65536.0, output_encoder_counts_per_rev=65536.0,
-                       angle_noise_std_rad=0.13 * step, torque_sensor_noise_std_Nm=0.0, torque_limit_Nm=2.29,
-                       current_lag_s=5e-5, delay_samples=0, worm_mu_true=0.0,
-                       motor_friction_a1_Nm=0.0, motor_friction_a2_Nm=0.004,
-                       motor_friction_a3_Nm_s_per_rad=2e-5, accel_filter_cutoff_rad_s=3000.0,
-                       accel_filter_damping=0.7, derivative_filter_cutoff_rad_s=3000.0)
+        # the drive (sample time, delay, current loop, encoders, torque limit, filters) is
+        # kong2012_crsea.yaml's: 0.25 ms, no delay, 50 us, 65536 counts, 2.29 N m, 3000 rad/s
+        drive = _shipped_drive("kong2012_crsea")
+        step = 2 * math.pi / drive.encoder_counts_per_rev
+        return drive_rig(RigSpec(actuator="crsea", plant_substeps=2, angle_noise_std_rad=0.13 * step,
+                                 torque_sensor_noise_std_Nm=0.0, worm_mu_true=0.0,
+                                 motor_friction_a1_Nm=0.0, motor_friction_a2_Nm=0.004,
+                                 motor_friction_a3_Nm_s_per_rad=2e-5, accel_filter_damping=0.7), drive)
     raise ConfigError(f"default_rig: found {actuator!r}, expected one of {', '.join(RIG_NAMES)}")
+
+
+@functools.lru_cache(maxsize=None)
+def _shipped_drive(name: str) -> Drive:
+    """The drive of a shipped parameter set (read once)."""
+    return load_params(name).drive
+
+
+#: the rig fields a :class:`~rsea_design.drive.Drive` sets (the same names)
+DRIVE_FIELDS = ("sample_time_s", "delay_samples", "current_lag_s", "encoder_counts_per_rev",
+                "output_encoder_counts_per_rev", "torque_limit_Nm", "derivative_filter_cutoff_rad_s",
+                "accel_filter_cutoff_rad_s")
+
+
+def drive_rig(rig: RigSpec, drive: Drive) -> RigSpec:
+    """``rig`` running on ``drive``: its sample time, delay, current lag, encoders, torque limit
+    and filters are the drive's (one source); the rest (noise, friction, substeps) the rig's.
+
+    >>> from rsea_design.params import load_params
+    >>> r = drive_rig(default_rig("crsea"), load_params("kong2012_crsea").with_drive("test", delay_samples=1).drive)
+    >>> r.delay_samples, r.current_lag_s
+    (1, 5e-05)
+    """
+    return dataclasses.replace(rig, **{f: getattr(drive, f) for f in DRIVE_FIELDS})
 
 
 # --------------------------------------------------------------------------- building blocks

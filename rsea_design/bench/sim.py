@@ -171,7 +171,7 @@ def _torque_loop_step(params, rig: RigSpec, pid, q, mu, ie_scale) -> ca.Function
                                        rig.motor_friction_a3_Nm_s_per_rad))
     G = plant_sample(rig)
     qm, qs = quantizer(rig.encoder_counts_per_rev), quantizer(rig.output_encoder_counts_per_rev)
-    nd = int(rig.delay_samples)
+    nd = rig.whole_delay_samples()
     dl = delay_line(nd)
     ns, nw = params.n_spur, params.n_worm
     torque_to_defl = 1.0 / (ns * params.spring_k_Nm_per_rad)
@@ -207,7 +207,7 @@ def open_loop_step(params, rig: RigSpec, free_output: bool = False) -> ca.Functi
         p[4] = 0.0   # spring disconnected: motor + worm gear + worm wheel only
     G = plant_sample(rig)
     qm, qs = quantizer(rig.encoder_counts_per_rev), quantizer(rig.output_encoder_counts_per_rev)
-    nd = int(rig.delay_samples)
+    nd = rig.whole_delay_samples()
     dl = delay_line(nd)
     lim = rig.torque_limit_Nm
     s = ca.SX.sym("s", 3 + max(nd, 1))

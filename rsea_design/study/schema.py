@@ -108,12 +108,32 @@ Band = Annotated[tuple[float, float], AfterValidator(_band)]
 # sections
 
 
+class DriveSection(_Section):
+    """The drive the firmware runs on, for this study only: each key overrides the parameter
+    set's ``drive:`` value (``rsea_design.drive``; provenance ``stated: study key ...``)."""
+
+    delay_samples: float | None = Field(
+        None, ge=0, le=100, allow_inf_nan=False,
+        description="transport delay from the measurement to the applied command [samples], "
+        "fractional allowed")
+    current_lag_s: float | None = Field(None, ge=0, le=0.05, allow_inf_nan=False,
+                                        description="first-order current-loop time constant [s]")
+    encoder_counts_per_rev: PositiveFloat | None = None
+    output_encoder_counts_per_rev: PositiveFloat | None = None
+    torque_limit_Nm: PositiveFloat | None = None
+    derivative_filter_cutoff_rad_s: PositiveFloat | None = None
+    accel_filter_cutoff_rad_s: PositiveFloat | None = None
+
+
 class ActuatorSection(_Section):
     """The actuator's parameter set: a shipped name (``data/params``) or a YAML path."""
 
     type: Literal["rsea", "crsea"] | None = Field(
         None, description="the actuator model; checked against the parameter set's model")
     params: str = Field(description="parameter-set name (e.g. kong2012_crsea) or path to a YAML file")
+    drive: DriveSection | None = Field(
+        None, description="the drive for this study (delay_samples, current_lag_s, ...), over the "
+        "parameter set's drive: section")
 
     @model_validator(mode="after")
     def _model_matches(self):
@@ -217,6 +237,10 @@ class PidSection(_Section):
     """
 
     method: Literal["poles", "fixed", "optimize"] = "poles"
+    inertia_compensation: Annotated[float, Field(ge=0.0, le=1.0, allow_inf_nan=False)] | Literal["optimize"] = Field(
+        1.0, description="c_I, the firmware's inertia-cancellation gain in [0, 1] (1: [TMECH12] "
+        "eq. 11, the whole I_E); 'optimize' (method optimize only): the one of "
+        "0, 0.25, 0.5, 0.75, 1 whose PID is widest under the margin targets")
     poles_rad_s: tuple[PositiveFloat, PositiveFloat] = (10.0, 10.0)
     kp: float | None = Field(5.0, allow_inf_nan=False, description="K_P [1]")
     kd_s: PositiveFloat | None = Field(None, description="K_D [s]")
@@ -233,6 +257,10 @@ class PidSection(_Section):
                 raise ValueError(f"method 'optimize' chooses the gains itself; drop {', '.join(given)}")
         elif self.kd_s is not None and "kp" in self.model_fields_set and self.kp is not None:
             raise ValueError("method 'poles' takes one of kp and kd_s, found both")
+        if self.inertia_compensation == "optimize" and self.method != "optimize":
+            raise ValueError("inertia_compensation: 'optimize' chooses c_I with the PID (method "
+                             "'optimize'); give a number in [0, 1] for method "
+                             f"'{self.method}'")
         return self
 
 
@@ -265,6 +293,19 @@ class DiscretizationSection(_Section):
         "frequency pi/(4T) (785 rad/s at 1 kHz)")
 
 
+class MarginsSection(_Section):
+    """Targets for the margins of the sampled loop on the drive, broken at the motor command
+    (``rsea_design.analysis.margins``): ``pid: optimize`` treats them as constraints, the
+    discrete check warns and export refuses a design below them."""
+
+    delay_margin_samples: float = Field(1.0, ge=0, le=100, allow_inf_nan=False,
+                                        description="extra transport delay the loop survives [samples]")
+    gain_margin_db: float = Field(6.0, ge=0, le=60, allow_inf_nan=False, description="[dB]")
+    phase_margin_deg: float = Field(30.0, ge=0, le=90, allow_inf_nan=False, description="[deg]")
+    peak_sensitivity_db: float = Field(6.0, gt=0, le=40, allow_inf_nan=False,
+                                       description="largest |1/(1 + L)| [dB]")
+
+
 class SynthesisSection(_Section):
     """Torque controller of the compact RSEA [TMECH12]: PID + Q, discretized."""
 
@@ -273,6 +314,7 @@ class SynthesisSection(_Section):
     pid: PidSection = PidSection()
     q_filter: QFilterSection = QFilterSection()
     discretization: DiscretizationSection = DiscretizationSection()
+    margins: MarginsSection = MarginsSection()
     compare_paper_q: bool = Field(
         True, description="also verify the paper's Q on the same W and FRFs (stage synthesis.paper_q)")
 
@@ -297,7 +339,9 @@ class MonteCarloSection(_Section):
         "mu (identified from the effective inertia when the study identifies it) up by 0.1")
     ie_scale: Annotated[tuple[float, float], _range(0.1, 10.0)] = Field(
         (0.8, 1.2), description="error of the controller's I_E: true / modelled")
-    current_lag_s: Annotated[tuple[float, float], _range(0.0, 0.05)] = (2e-5, 1.2e-4)
+    current_lag_s: Annotated[tuple[float, float], _range(0.0, 0.05)] | None = Field(
+        None, description="range of the current-loop lag [s]; default 0.4 to 2.4 times the "
+        "drive's (2e-5 to 1.2e-4 s on kong2012_crsea's 50 us)")
     friction_scale: Annotated[tuple[float, float], _range(0.0, 100.0)] = (0.5, 2.0)
     sine_s: float = Field(2.0, gt=0, le=120, description="length of the sine trial [s]")
     walking_s: float = Field(4.0, gt=0, le=120, description="length of the walking trial [s]")

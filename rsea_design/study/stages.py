@@ -22,7 +22,7 @@ from ..analysis.discrete import bench_rig
 from ..analysis.smc_trial import evaluate_smc
 from ..bench import default_rig
 from ..document import make_record, rebuild
-from ..errors import ConfigError, DesignWarning, ExportError, RseaError
+from ..errors import ConfigError, DesignWarning, DriveWarning, ExportError, RseaError
 from ..executor import run_jobs
 from ..export import export_results
 from ..identify.frf import frf_from_file_or_log
@@ -162,9 +162,37 @@ def _params_file(cfg: StudyConfig) -> list[str]:
     return [params_path(cfg)]
 
 
+def study_params(cfg: StudyConfig):
+    """The study's parameter set on the study's drive: ``actuator.drive`` keys over the set's
+    ``drive:`` section (provenance ``stated: study key actuator.drive.<key>``)."""
+    params = load_params(cfg.actuator.params)
+    over = cfg.actuator.drive.model_dump(exclude_none=True) if cfg.actuator.drive is not None else {}
+    for key, value in over.items():
+        params = params.with_drive(f"study key actuator.drive.{key}", **{key: value})
+    return params
+
+
+def drive_note(params) -> str | None:
+    """The diagnostic of a drive with assumed values (None when every value is stated)."""
+    d = params.drive
+    assumed = d.assumed_fields()
+    if not assumed:
+        return None
+    items = "; ".join(f"{k} = {getattr(d, k):g} ({d.provenance[k][len('assumed: '):].split(';')[0]})"
+                      for k in assumed)
+    return (f"drive of '{params.name}': {len(assumed)} value(s) assumed, not stated: {items}. The "
+            "loop is designed and checked on them: state each in the parameter set's drive: "
+            "section (measured: / datasheet:) or for one run in actuator.drive")
+
+
 def run_actuator(ctx: StageContext) -> Result:
-    """The parameter set (``rsea_design.params.load_params``)."""
-    return load_params(ctx.cfg.actuator.params)
+    """The parameter set (``rsea_design.params.load_params``) on the study's drive; the drive's
+    assumed values are reported (a :class:`~rsea_design.errors.DriveWarning`)."""
+    params = study_params(ctx.cfg)
+    note = drive_note(params)
+    if note:
+        warnings.warn(note, DriveWarning)
+    return params
 
 
 def run_identify_frf(ctx: StageContext) -> Result:

@@ -55,3 +55,27 @@ values:
     value: 650.0
     unit: N
     source: "[JMD11] experiment: body weight about 650 N"
+# The drive the firmware runs on (rsea_design/drive.py). The paper prints none of these: each is
+# the shipped bench's (default_rig('rsea') takes them from here). The sample time, the motor
+# encoder and the torque limit (values.motor_torque_limit_Nm) come from values.
+drive:
+  delay_samples:
+    value: 1
+    unit: samples
+    assumed: "Not printed; one sample of transport delay (the command computed from the sample at k is applied at k + 1), as on most 1 kHz boards."
+  current_lag_s:
+    value: 1.0e-3
+    unit: s
+    assumed: "Not printed; a 1 ms first-order current loop of a geared DC motor's amplifier (a slow one: the sliding mode must survive it)."
+  output_encoder_counts_per_rev:
+    value: 4096
+    unit: counts/rev
+    assumed: "Not printed; a 1024-line quadrature encoder (4096 counts) on the knee side, as on the motor."
+  derivative_filter_cutoff_rad_s:
+    value: 200.0
+    unit: rad/s
+    assumed: "Not printed; a 200 rad/s first-order low-pass of a derivative term, the shipped bench's (the sliding mode filters its own speeds: smc speed filter)."
+  accel_filter_cutoff_rad_s:
+    value: 200.0
+    unit: rad/s
+    assumed: "Not printed; a 200 rad/s low-pass of the encoder's double difference, the shipped bench's."

@@ -90,3 +90,28 @@ values:
     value: 65536
     unit: counts/rev
     assumed: "Not printed; 16-bit encoders (65536 counts/rev) on the motor and the spur gear, as on the nominal bench (default_rig('crsea'), benchmarks/search_crsea_rig.py). At 4 kHz one count of the motor encoder through the inertia cancellation (c_I I_E / T^2 of a 2 pi/counts step) is 0.66 N m at 65536 counts, 21 N m at a 500-line quadrature encoder's 2000: with 2000 the command chatters between its limits (96 % of a walk clamped; measured with export --verify's closed loop)."
+# The drive the firmware runs on (rsea_design/drive.py). The paper prints none of these: each is
+# the shipped bench's (default_rig('crsea') takes them from here), chosen by
+# benchmarks/search_crsea_rig.py so that the paper's printed figures hold together. The sample
+# time, the motor encoder and the torque limit (values.motor_stall_torque_Nm) come from values.
+drive:
+  delay_samples:
+    value: 0
+    unit: samples
+    assumed: "Not printed; no transport delay beyond the zero-order hold (the command computed from the sample at k is applied within that sample), the shipped bench's. A board that applies it at k + 1 has 1: state it."
+  current_lag_s:
+    value: 5.0e-5
+    unit: s
+    assumed: "Not printed; a 50 us first-order current loop (a 3.2 kHz servo amplifier, e.g. a Maxon ESCON/EPOS current loop), the shipped bench's."
+  output_encoder_counts_per_rev:
+    value: 65536
+    unit: counts/rev
+    assumed: "Not printed; a 16-bit encoder on the small spur gear, as on the motor (the shipped bench's)."
+  derivative_filter_cutoff_rad_s:
+    value: 3000.0
+    unit: rad/s
+    assumed: "Not printed; a 3000 rad/s first-order low-pass of the derivative term (benchmarks/search_crsea_rig.py: x2.27 linear gain margin at the 50 us current loop; 1000 rad/s gives x1.72)."
+  accel_filter_cutoff_rad_s:
+    value: 3000.0
+    unit: rad/s
+    assumed: "Not printed; a 3000 rad/s low-pass (damping 0.7) of the motor encoder's double difference, the shipped bench's (0.24 pi/T at 4 kHz)."
