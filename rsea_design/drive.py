@@ -140,10 +140,15 @@ class Drive(Result):
         return dataclasses.replace(self, provenance=prov, **{k: float(v) for k, v in given.items()})
 
     def summary(self) -> str:
-        """One line: the delay and lag, with what is assumed."""
-        a = self.assumed_fields()
-        return (f"T = {self.sample_time_s:g} s, delay {self.delay_samples:g} samples, current lag "
-                f"{self.current_lag_s:g} s" + (f" (assumed: {', '.join(a)})" if a else ""))
+        """One line: the delay and the current lag, each marked when it is assumed.
+
+        >>> default_drive(1e-3, 4096.0, 2.0).summary()
+        'delay 1 samples (assumed), current lag 0.0002 s (assumed)'
+        """
+        def mark(name):
+            return " (assumed)" if self.is_assumed(name) else ""
+        return (f"delay {self.delay_samples:g} samples{mark('delay_samples')}, current lag "
+                f"{self.current_lag_s:g} s{mark('current_lag_s')}")
 
 
 def check_value(name: str, v: Any, where: str) -> float:

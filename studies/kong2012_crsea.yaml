@@ -46,6 +46,14 @@ synthesis:
   # bandwidth is about 81 rad/s against the paper's 50 rad/s (order 2 gets 50.4 rad/s under W)
   q_filter: {source: optimize, order: 3, margin_db: 15.0, band_rad_s: [0.1, 30.0], starts: 6}
   discretization: {sample_time_s: 0.00025, method: matched}   # the bench rig's 4 kHz
+  # The paper's PID on the nominal bench (its drive: no delay, 50 us current loop) is barely
+  # stable: broken at the motor command, its sampled loop has a gain margin of 2.16 dB, a phase
+  # margin of 3.8 deg, a delay margin of 0.12 samples (30 us) and a peak sensitivity of 24.2 dB
+  # (discrete_check, worst over the mu grid). The defaults (1 sample, 6 dB, 30 deg, 6 dB) would
+  # refuse it; this study reproduces the paper, so its targets are the paper PID's margins,
+  # stated here. Do not flash this design on a drive with any transport delay: use
+  # pid: {method: optimize} with the drive stated (the defaults then hold).
+  margins: {delay_margin_samples: 0.1, gain_margin_db: 2.0, phase_margin_deg: 3.0, peak_sensitivity_db: 25.0}
   compare_paper_q: true
 analysis:
   monte_carlo:

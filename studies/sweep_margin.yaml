@@ -28,6 +28,8 @@ synthesis:
   pid: {method: poles, poles_rad_s: [10, 10], kp: 5.0}
   q_filter: {source: optimize, order: 2, margin_db: 15.0, starts: 3}
   discretization: {method: matched}   # at the parameter set's sample time (4 kHz, the bench's)
+  # the paper's PID has these margins on the bench's drive (studies/kong2012_crsea.yaml)
+  margins: {delay_margin_samples: 0.1, gain_margin_db: 2.0, phase_margin_deg: 3.0, peak_sensitivity_db: 25.0}
   compare_paper_q: true
 analysis:
   monte_carlo: {samples: 8, seed: 0, sine_s: 1.0, walking_s: 2.0}

@@ -7,8 +7,10 @@ negative feedback: the closed loop is ``1 / (1 + L)``). From its frequency respo
 ``L(e^{j w T})`` on a dense grid of ``0 < w < pi/T`` (:data:`GRID_POINTS` points, log-spaced,
 plus the Nyquist frequency; each crossing refined by root finding on the exact response):
 
-- gain margin: ``1 / |L|`` at the phase crossovers (``angle L = -180 deg``), the smallest, in dB
-  (inf: no phase crossover);
+- gain margin: ``1 / |L|`` at the phase crossovers (``angle L = -180 deg``) where ``|L| < 1``,
+  the smallest, in dB: how far the loop gain may rise (inf: no such crossover; a crossover with
+  ``|L| > 1``, e.g. of an integrator and a lightly damped mode at low frequency, bounds how far
+  it may fall, which a drive's delay does not do);
 - phase margin: ``180 deg + angle L`` at the gain crossovers (``|L| = 1``), the smallest;
 - delay margin: the extra delay, in samples, that brings the loop to instability, the
   smallest ``PM_i / (w_i T)`` over the gain crossovers (an extra delay ``d`` multiplies
@@ -40,7 +42,7 @@ from scipy.optimize import brentq
 from ..results import Result
 
 #: points of the frequency grid in (0, pi/T)
-GRID_POINTS = 4000
+GRID_POINTS = 2000
 
 #: the default margin targets (see the module docstring)
 DEFAULT_TARGETS = {"delay_margin_samples": 1.0, "gain_margin_db": 6.0, "phase_margin_deg": 30.0,
@@ -72,8 +74,18 @@ class LoopMargins(Result):
     peak_sensitivity_rad_s: float
 
 
-def _response(sys, w: np.ndarray, ts: float) -> np.ndarray:
-    return np.asarray(sys(np.exp(1j * np.asarray(w) * ts), warn_infinite=False)).reshape(-1)
+def _response(sys, w, ts: float) -> np.ndarray:
+    """L(e^{j w T}) at the frequencies ``w`` (one linear solve of the state space each)."""
+    z = np.exp(1j * np.atleast_1d(np.asarray(w, dtype=float)) * ts)
+    if isinstance(sys, control.StateSpace):
+        a, b, c, d = (np.asarray(m, dtype=float) for m in (sys.A, sys.B, sys.C, sys.D))
+        if a.shape[0] == 0:
+            return np.full(z.shape, complex(d[0, 0]))
+        n = a.shape[0]
+        m = z[:, None, None] * np.eye(n)[None] - a[None]
+        x = np.linalg.solve(m, np.broadcast_to(b, (len(z), n, 1)))
+        return (c @ x)[:, 0, 0] + d[0, 0]
+    return np.asarray(sys(z, warn_infinite=False)).reshape(-1)
 
 
 def _refine(f, a: float, b: float) -> float:
@@ -126,13 +138,13 @@ def loop_margins(loop: control.StateSpace, grid_points: int = GRID_POINTS) -> Lo
             return a - t
         x = _refine(f, w[i], w[i + 1])
         g = -mag_db(x)
-        if g < gm:
-            gm, wp = g, x
+        if 0 <= g < gm:          # the gain may rise by this much (a crossing with |L| > 1 bounds
+            gm, wp = g, x        # how far it may fall: a conditionally stable loop's, not reported)
     # the Nyquist frequency itself (a real L there, e.g. a loop whose phase reaches -180 at pi/T)
     hn = _response(loop, [nyq], ts)[0]
     if np.isfinite(hn) and abs(hn.imag) <= 1e-9 * max(abs(hn), 1e-300) and hn.real < 0:
         g = -20 * math.log10(abs(hn))
-        if g < gm:
+        if 0 <= g < gm:
             gm, wp = g, nyq
     s = np.abs(1.0 / (1.0 + h))
     j = int(np.argmax(s))

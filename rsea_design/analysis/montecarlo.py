@@ -2,7 +2,9 @@
 
 Each sample draws, from its own seed, the worm friction mu, the I_E estimate error
 (``ie_scale``), the current-loop lag (the rig's sub-sample delay; on the bench rig a
-lag of 0.1 ms or more destabilizes the paper's PID, see ``data/logs/README.md``)
+lag of 0.1 ms or more destabilizes the paper's PID, see ``data/logs/README.md``; the
+transport delay is the parameter set's drive's, rounded up to whole samples in the simulator
+and exact in the linear check)
 and the motor friction (Coulomb a2, viscous a3, scaled), then runs
 :func:`rsea_design.bench.simulate_torque_loop` for
 
@@ -111,6 +113,16 @@ def _firmware_job(firmware, sample_time_s: float | None) -> dict:
             "inertia_compensation": float(firmware.inertia_compensation)}
 
 
+def lag_range(drive) -> tuple[float, float]:
+    """The default current-lag range around a drive's lag: 0.4 to 2.4 times it (2e-5 to
+    1.2e-4 s on kong2012_crsea's 50 us, the range the study's default was).
+
+    >>> lag_range(load_params("kong2012_crsea").drive)
+    (2e-05, 0.00012)
+    """
+    return (float(f"{0.4 * drive.current_lag_s:.12g}"), float(f"{2.4 * drive.current_lag_s:.12g}"))
+
+
 def sample_jobs(pid, q_z, n_samples: int = 200, seed: int = 0,
                 ranges: dict[str, tuple[float, float]] | None = None, sine_s: float = 2.0,
                 walking_s: float = 4.0, params: CrseaParams | str = "kong2012_crsea",
@@ -162,10 +174,12 @@ def run_sample(job: dict, divergence_Nm: float = 5.0) -> dict:
     p = CrseaParams.from_dict(job["params"])
     base = default_rig("crsea")
     ts = job.get("sample_time_s")
-    # the design's firmware (filters, c_I) on the bench, else the bench firmware's
+    # the design's firmware (filters, c_I) on the bench running the set's drive (its delay), else
+    # the bench firmware's
     fw_rig = bench_rig(base.sample_time_s if ts is None else float(ts),
                        job.get("derivative_filter_cutoff_rad_s"),
-                       job.get("accel_filter_cutoff_rad_s"), job.get("accel_filter_damping"))
+                       job.get("accel_filter_cutoff_rad_s"), job.get("accel_filter_damping"),
+                       drive=p.drive)
     rig = dataclasses.replace(fw_rig, current_lag_s=job["current_lag_s"],
                               motor_friction_a2_Nm=base.motor_friction_a2_Nm * job["friction_scale"],
                               motor_friction_a3_Nm_s_per_rad=base.motor_friction_a3_Nm_s_per_rad
@@ -182,9 +196,11 @@ def run_sample(job: dict, divergence_Nm: float = 5.0) -> dict:
     n_w = int(round(job["walking_s"] / T))
     tau_w, th_w = _walking(n_w, T)
     runs["walking"] = (tau_w, p.n_spur * th_w)
+    # the simulator delays by whole samples: a fractional delay of the drive is rounded up
+    sim_rig = dataclasses.replace(rig, delay_samples=math.ceil(float(rig.delay_samples)))
     for name, (tau_d, th_s) in runs.items():
         try:
-            log = simulate_torque_loop(p, rig, tau_d, theta_s=th_s, pid=tuple(job["pid"]), q=q,
+            log = simulate_torque_loop(p, sim_rig, tau_d, theta_s=th_s, pid=tuple(job["pid"]), q=q,
                                        mu=job["mu"], ie_scale=ie, seed=job["seed"])
             e = np.asarray(log["tau_o"]) - tau_d
             ok = bool(np.all(np.isfinite(e)) and np.max(np.abs(e[len(e) // 2:])) < divergence_Nm)

@@ -37,8 +37,15 @@ Each --frf is an FRF file or a sine-dwell log (data/logs/closed_loop_frf_*.csv).
 
 Also checked: the discrete closed loop (linearized firmware equations, sampled
 plant, one-sample delay of the Q loop) on the bench rig default_rig('crsea') at
---ts, at the worm friction of the study's plant stage (identified from
---inertia-log, else the --params set's) and over that mu up by 0.1.
+--ts running the parameter set's drive (its transport delay and current lag; a set
+without a drive: section gets one sample and 0.2 ms, assumed; --delay-samples and
+--current-lag state them for this run), at the worm friction of the study's plant
+stage (identified from --inertia-log, else the --params set's) and over that mu up
+by 0.1 (11 points, as the study), with the margins of that loop broken at the motor
+command (gain, phase, delay in samples, peak sensitivity) against the targets
+(--min-delay-margin 1, --min-gain-margin 6, --min-phase-margin 30,
+--max-peak-sensitivity 6: the study's synthesis.margins); export refuses a design
+below them.
 
 --json keys: Q {num, den}, pid {KP, KI, KD}, margin_db (verified minimum),
 margin_at_rad_s, q_bandwidth_rad_s, closed_loop_bandwidth_rad_s, discrete {ts,
@@ -48,7 +55,10 @@ pid_KI_Ts, pid_KD_over_Ts, pid_q0, pid_q1, pid_q2, pid_den_z (the PID as
 q_max_mismatch_db}, and order, source, margin_w_db, margin_frf_db (null when not
 available), solve_time_s, discrete_closed_loop {rig, nominal_mu, nominal_mu_source,
 nominal_max_pole_abs, nominal_stable, mu_range, stable_mu_min, stable_mu_max},
-plant (the WormPlant the loop was checked on; export checks it again).
+plant (the WormPlant the loop was checked on; export checks it again), drive (the
+Drive: delay_samples, current_lag_s, ..., provenance), inertia_compensation (c_I),
+margins {worst {gain_margin_db, phase_margin_deg, delay_margin_samples,
+peak_sensitivity_db, ...}, targets, shortfalls, meets_targets}.
 An infeasible margin exits 2 with the frequency and the best reachable margin.
 Every warning (a bound of the Q synthesis active at the optimum, the weight's
 and the result's diagnostics) is printed on stderr as one line 'warning: ...',
@@ -102,7 +112,8 @@ def register(subparsers) -> None:
     p.add_argument("--constrain", choices=["both", "weight", "frf"], default="both",
                    help="what the margin is imposed and verified against (default both)")
     p.add_argument("--ts", type=float, default=None, metavar="S",
-                   help="sample time in s (default: the bench rig's, default_rig('crsea'), 0.00025)")
+                   help="sample time in s (default: the parameter set's sample_time_s, its "
+                        "drive's; kong2012_crsea: 0.00025)")
     p.add_argument("--method", choices=["matched", "tustin", "zoh"], default="matched",
                    help="discretization of Q (default matched, as MATLAB c2d)")
     p.add_argument("--prewarp", type=float, default=None, metavar="RAD_S",
@@ -114,6 +125,26 @@ def register(subparsers) -> None:
                    help="the firmware's acceleration-filter cut-off in rad/s "
                         "(synthesis.discretization.accel_filter_cutoff_rad_s; default 3000, at "
                         "most pi/(4 ts))")
+    p.add_argument("--inertia-compensation", default=None, metavar="C_I|optimize",
+                   help="the firmware's inertia-cancellation gain c_I in [0, 1] "
+                        "(synthesis.pid.inertia_compensation; default 1, the paper's; 'optimize' "
+                        "with --pid optimize: the c_I whose PID is widest)")
+    p.add_argument("--delay-samples", type=float, default=None, metavar="N",
+                   help="the drive's transport delay from measurement to applied command, in "
+                        "samples, fractional allowed (actuator.drive.delay_samples; default the "
+                        "parameter set's drive, 1 when it states none)")
+    p.add_argument("--current-lag", type=float, default=None, metavar="S",
+                   help="the drive's current-loop time constant in s (actuator.drive.current_lag_s;"
+                        " default the parameter set's drive, 0.2 ms when it states none)")
+    p.add_argument("--min-delay-margin", type=float, default=None, metavar="SAMPLES",
+                   help="delay-margin target (synthesis.margins.delay_margin_samples; default 1)")
+    p.add_argument("--min-gain-margin", type=float, default=None, metavar="DB",
+                   help="gain-margin target in dB (synthesis.margins.gain_margin_db; default 6)")
+    p.add_argument("--min-phase-margin", type=float, default=None, metavar="DEG",
+                   help="phase-margin target in deg (synthesis.margins.phase_margin_deg; default 30)")
+    p.add_argument("--max-peak-sensitivity", type=float, default=None, metavar="DB",
+                   help="peak-sensitivity target in dB (synthesis.margins.peak_sensitivity_db; "
+                        "default 6)")
     p.add_argument("--params", default="kong2012_crsea", metavar="NAME|FILE",
                    help="the actuator's parameter set (actuator.params; default kong2012_crsea)")
     p.add_argument("--inertia-log", default=None, metavar="LOG",
@@ -163,8 +194,16 @@ def _check_numbers(args) -> None:
 
 def pid_options(args) -> dict:
     """The ``synthesis.pid`` keys (:class:`rsea_design.study.schema.PidSection`) of the
-    command's --pid, --pid-poles, --kp and --kd: the YAML key of each option."""
+    command's --pid, --pid-poles, --kp, --kd and --inertia-compensation: the YAML key of each
+    option."""
     kw: dict = {"method": args.pid}
+    ci = getattr(args, "inertia_compensation", None)
+    if ci is not None:
+        try:
+            kw["inertia_compensation"] = ci if ci == "optimize" else float(ci)
+        except ValueError:
+            raise ConfigError(f"--inertia-compensation: found {ci!r}, expected a number in [0, 1] "
+                              "or 'optimize'") from None
     if args.pid != "optimize":
         kw["poles_rad_s"] = tuple(args.pid_poles)
         if args.kd is not None:
@@ -186,24 +225,55 @@ def discretization_options(args) -> dict:
     return kw
 
 
+def margins_options(args) -> dict:
+    """The ``synthesis.margins`` keys (:class:`rsea_design.study.schema.MarginsSection`) of the
+    margin-target flags."""
+    keys = (("min_delay_margin", "delay_margin_samples"), ("min_gain_margin", "gain_margin_db"),
+            ("min_phase_margin", "phase_margin_deg"), ("max_peak_sensitivity", "peak_sensitivity_db"))
+    return {key: getattr(args, a) for a, key in keys if getattr(args, a, None) is not None}
+
+
+def drive_options(args) -> dict:
+    """The ``actuator.drive`` keys (:class:`rsea_design.study.schema.DriveSection`) of
+    --delay-samples and --current-lag."""
+    keys = (("delay_samples", "delay_samples"), ("current_lag", "current_lag_s"))
+    return {key: getattr(args, a) for a, key in keys if getattr(args, a, None) is not None}
+
+
 def run(args) -> int:
     """Design, verify, discretize; print a summary or JSON."""
     # imported here, not at the top: `rsea-design --help` and the other commands do not load it
     from pydantic import ValidationError
 
     from ..analysis import sampled_loop_check, worm_plant
-    from ..bench import default_rig
     from ..identify.frf import frf_from_file_or_log
     from ..identify.inertia import identify_inertia
-    from ..study.schema import DiscretizationSection, PidSection, config_error
-    from ..study.stages import INERTIA_COMPENSATION, design_pid, firmware_filters
+    from ..study.schema import (DiscretizationSection, DriveSection, MarginsSection, PidSection,
+                                config_error)
+    from ..study.stages import (SAMPLED_LOOP_MU_POINTS, design_pid_and_ci, drive_note,
+                                firmware_filters, margin_targets)
     from ..synthesis.qfilter import design_torque_controller
     from ..uncertainty import load_weight
 
     refuse_overwriting_inputs(args.out, [args.uncertainty, *args.frf,
                                          *([args.inertia_log] if args.inertia_log else [])])
+    params = load_params(args.params)
+    if params.kind != "crsea_params":
+        raise ConfigError(f"--params {args.params}: a {params.kind} set; the torque loop of "
+                          "[TMECH12] is for a compact RSEA (model: crsea), e.g. kong2012_crsea")
+    # the study's actuator.drive and synthesis.margins keys, from the flags
+    for sec_cls, opts, flags in ((DriveSection, drive_options(args), "--delay-samples/--current-lag"),
+                                 (MarginsSection, margins_options(args), "--min-*-margin/--max-peak-sensitivity")):
+        try:
+            sec_cls(**opts)
+        except ValidationError as err:
+            raise config_error("synthesize", err, sec_cls, prefix=f"{flags}: ") from None
+    flag_of = {"delay_samples": "--delay-samples", "current_lag_s": "--current-lag"}
+    for key, value in drive_options(args).items():
+        params = params.with_drive(flag_of[key], **{key: value})
+    margins = MarginsSection(**margins_options(args))
     if args.ts is None:
-        args.ts = default_rig("crsea").sample_time_s
+        args.ts = params.drive.sample_time_s
     _check_numbers(args)
     weight = load_weight(args.uncertainty)
     frfs = [frf_from_file_or_log(f) for f in args.frf]
@@ -215,12 +285,11 @@ def run(args) -> int:
                              "as data/logs/closed_loop_frf_*.csv)")
     if args.pid == "optimize" and (args.kp is not None or args.kd is not None):
         raise ConfigError("--pid optimize chooses K_P and K_D itself; drop --kp/--kd")
-    params = load_params(args.params)
-    if params.kind != "crsea_params":
-        raise ConfigError(f"--params {args.params}: a {params.kind} set; the torque loop of "
-                          "[TMECH12] is for a compact RSEA (model: crsea), e.g. kong2012_crsea")
     with warnings.catch_warnings(record=True) as caught:   # printed below, one line each
         warnings.simplefilter("always")
+        note = drive_note(params)
+        if note:
+            warnings.warn(note)
         # the study's plant stage: the identified worm friction when an inertia log is given
         fit = identify_inertia(args.inertia_log) if args.inertia_log else None
         plant = worm_plant(params, fit, params_file=args.params, inertia_log=args.inertia_log)
@@ -235,9 +304,9 @@ def run(args) -> int:
             pid_sec = PidSection(**pid_options(args))
         except ValidationError as err:
             raise config_error("synthesize", err, PidSection, prefix="--pid: ") from None
-        wd, wa = firmware_filters(disc, args.ts)
-        pid = design_pid(pid_sec, params, args.ts, plant.worm_friction_mu, disc,
-                         tuple(plant.mu_range))
+        wd, wa = firmware_filters(disc, args.ts, params.drive)
+        pid, c_i = design_pid_and_ci(pid_sec, params, args.ts, plant.worm_friction_mu, disc,
+                                     tuple(plant.mu_range), margins)
         constrain = args.constrain if frfs else "weight"
         ctl = design_torque_controller(weight, frfs or None, pid, order=args.order,
                                        margin_db=args.margin_db, use_paper_q=args.paper_q,
@@ -245,9 +314,14 @@ def run(args) -> int:
                                        prewarp_rad_s=args.prewarp, constrain=constrain,
                                        params=params, derivative_cutoff_rad_s=wd,
                                        accel_filter_cutoff_rad_s=wa,
-                                       inertia_compensation=INERTIA_COMPENSATION)
-        # the one check of the sampled firmware loop (the study's discrete_check stage)
-        chk = sampled_loop_check(params, ctl, plant, n_mu=31)
+                                       inertia_compensation=c_i, warn_loop=False)
+        # the one check of the sampled firmware loop (the study's discrete_check stage: its grid,
+        # its margin targets)
+        chk = sampled_loop_check(params, ctl, plant, n_mu=SAMPLED_LOOP_MU_POINTS,
+                                 targets=margin_targets(margins))
+        for line in chk.margin_shortfalls:
+            warnings.warn(f"the sampled torque loop on the drive ({params.drive.summary()}): "
+                          f"{line}; export refuses it")
     _print_warnings(ctl.diagnostics, caught)
     if args.out:
         # the TorqueController and the plant its sampled loop was checked on (export checks it)
@@ -258,8 +332,14 @@ def run(args) -> int:
         out = ctl.cli_dict()
         out["plant"] = plant.to_dict()
         out["discrete_check"] = chk.to_dict()       # the loop export checks again
+        out["drive"] = params.drive.to_dict()
+        out["inertia_compensation"] = float(ctl.discrete.inertia_compensation)
+        out["margins"] = {"worst": chk.worst_margins.to_dict(), "targets": chk.margin_targets.to_dict(),
+                          "shortfalls": list(chk.margin_shortfalls),
+                          "meets_targets": chk.meets_margin_targets}
         out["discrete_closed_loop"] = {
-            "rig": "default_rig('crsea') running the design's firmware (--ts, its filters)",
+            "rig": "default_rig('crsea') running the design's firmware (--ts, its filters) on the "
+                   "parameter set's drive (its delay and current lag)",
             "nominal_mu": chk.nominal_mu,
             "nominal_mu_source": plant.source,
             "nominal_max_pole_abs": chk.nominal_max_pole_abs, "nominal_stable": chk.nominal_stable,
@@ -285,7 +365,13 @@ def run(args) -> int:
     stable_txt = (f"stable for mu in [{chk.stable_mu_min:.3g}, {chk.stable_mu_max:.3g}]"
                   if math.isfinite(chk.stable_mu_min) and math.isfinite(chk.stable_mu_max)
                   else "stable for no mu")
-    print(f"discrete closed loop on the bench rig (mu = {chk.nominal_mu:g}): max |z| = "
-          f"{chk.nominal_max_pole_abs:.4f} ({'stable' if chk.nominal_stable else 'UNSTABLE'}); "
+    print(f"discrete closed loop on the drive ({params.drive.summary()}, mu = {chk.nominal_mu:g}): "
+          f"max |z| = {chk.nominal_max_pole_abs:.4f} ({'stable' if chk.nominal_stable else 'UNSTABLE'}); "
           f"{stable_txt} of [{chk.mu_grid[0]:.3g}, {chk.mu_grid[-1]:.3g}] ({plant.source})")
+    m, t = chk.worst_margins, chk.margin_targets
+    print(f"margins at the motor command (worst over mu; targets): gain {m.gain_margin_db:.3g} dB "
+          f"(>= {t.gain_margin_db:g}), phase {m.phase_margin_deg:.3g} deg (>= {t.phase_margin_deg:g}), "
+          f"delay {m.delay_margin_samples:.3g} samples (>= {t.delay_margin_samples:g}), peak "
+          f"sensitivity {m.peak_sensitivity_db:.3g} dB (<= {t.peak_sensitivity_db:g}); c_I = "
+          f"{ctl.discrete.inertia_compensation:g}")
     return 0

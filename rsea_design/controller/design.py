@@ -116,9 +116,17 @@ class ControllerDesign(Result):
     #: the export's check evaluates that very loop. ``plant_nonidealities_source`` empty: not
     #: recorded (an older result, a hand-made design): the idealized plant (none of them)
     plant_current_lag_s: float = 0.0
-    plant_delay_samples: int = 0
+    #: the drive's transport delay [samples], fractional allowed
+    plant_delay_samples: float = 0.0
     plant_motor_viscous_Nm_s_per_rad: float = 0.0
     plant_nonidealities_source: str = ""
+    #: the margin targets of the study's sampled-loop check (its ``margin_targets``): the export
+    #: refuses a loop below them; NaN: not recorded (an older result, a hand-made design): the
+    #: margins are not checked
+    target_delay_margin_samples: float = math.nan
+    target_gain_margin_db: float = math.nan
+    target_phase_margin_deg: float = math.nan
+    target_peak_sensitivity_db: float = math.nan
     # gait-phase sliding mode [JMD11]
     has_smc: bool = False
     phi_swing_rad_s: float = 0.0
@@ -146,7 +154,7 @@ class ControllerDesign(Result):
             if isinstance(v, bool) or isinstance(v, str) or f.name in ("params", "plant_mu_range"):
                 continue
             if isinstance(v, (int, float)):
-                if f.name in ("margin_db", "margin_required_db"):
+                if f.name in ("margin_db", "margin_required_db") or f.name.startswith("target_"):
                     continue
                 if f.name == "output_torque_range_Nm" and self.controller != "torque_loop":
                     continue        # the torque loop's clamp: an SMC design keeps the default

@@ -223,11 +223,16 @@ def _check_plant_fields(chk: DiscreteCheck | None, fields: Mapping, name: str) -
                              "the study or synthesize)")
     for key in ("current_lag_s", "motor_viscous_Nm_s_per_rad", "delay_samples"):
         v = getattr(chk, key)
-        if not (math.isfinite(v) and v >= 0) or (key == "delay_samples" and v != int(v)):
-            raise InputError(f"{where}.{key}: found {v}, expected a finite number >= 0"
-                             f"{' (whole samples)' if key == 'delay_samples' else ''}")
+        if not (math.isfinite(v) and v >= 0):
+            raise InputError(f"{where}.{key}: found {v}, expected a finite number >= 0")
+    targets = {}
+    if chk.margin_targets is not None:      # the study's margin targets: export checks them too
+        t = chk.margin_targets
+        for key in ("delay_margin_samples", "gain_margin_db", "phase_margin_deg", "peak_sensitivity_db"):
+            targets[f"target_{key}"] = check_number(f"target_{key}", getattr(t, key),
+                                                    f"{where}.margin_targets.{key}")
     return dict(plant_current_lag_s=float(chk.current_lag_s),
-                plant_delay_samples=int(chk.delay_samples),
+                plant_delay_samples=float(chk.delay_samples), **targets,
                 plant_motor_viscous_Nm_s_per_rad=float(chk.motor_viscous_Nm_s_per_rad),
                 plant_nonidealities_source="the sampled-loop check's bench (discrete_check)",
                 plant_mu_range=tuple(dict.fromkeys(

@@ -6,8 +6,11 @@
 - torque loop [TMECH12]: a discrete closed loop with a pole on or outside the
   unit circle on the design's plant (worm friction ``plant_worm_mu``: the identified
   one when the study identified the effective inertia, else the parameter set's,
-  0 = the ideal worm) or at any worm friction of the study's range, or a verified
-  margin below the required one;
+  0 = the ideal worm) or at any worm friction of the study's range, a verified
+  margin below the required one, or a sampled loop whose margins at the motor command (gain,
+  phase, delay, peak sensitivity; :mod:`rsea_design.analysis.margins`) fall below the targets
+  the study's check recorded (one line naming the margin, its value, the target and the
+  remedy);
 - sliding mode [JMD11]: a non-positive layer, lambda, gain, inertia or spring
   constant, a transition shape that needs libm at run time, or a layer so thin
   that inside it the sampled loop ``S[k+1] = (1 - K T / Phi) S[k]`` (nominal
@@ -48,9 +51,10 @@ import numpy as np
 
 from ..controller import smc_law
 from ..controller.design import ControllerDesign
-from ..controller.linear import max_pole_modulus, torque_loop_linear
+from ..controller.linear import max_pole_modulus, torque_loop_linear, torque_loop_open_at_command
 from ..errors import ExportError
 from ..analysis.discrete import worm_plant_inertia
+from ..analysis.margins import LoopMargins, MarginTargets, loop_margins, shortfall_lines, worst_margins
 from ..results import Result
 from .bounds import check_bounds
 
@@ -79,6 +83,10 @@ class DesignCheck(Result):
     ideal_worm_stable: bool = True
     #: diagnostics in words (e.g. a design that only the rig's worm friction stabilizes)
     notes: tuple[str, ...] = ()
+    #: the worst margins of the loop broken at the motor command over the checked plants, and
+    #: the targets they met (None: the design records no targets)
+    margins: LoopMargins | None = None
+    margin_targets: MarginTargets | None = None
 
 
 def plant_recorded(design: ControllerDesign) -> bool:
@@ -105,7 +113,26 @@ def discrete_closed_loop(design: ControllerDesign, amplification: float | None =
     return torque_loop_linear(design, amplification, effective_inertia_kg_m2,
                               viscous_Nm_s_per_rad=design.plant_motor_viscous_Nm_s_per_rad,
                               current_lag_s=design.plant_current_lag_s,
-                              delay_samples=int(design.plant_delay_samples))
+                              delay_samples=float(design.plant_delay_samples))
+
+
+def design_targets(design: ControllerDesign) -> MarginTargets | None:
+    """The margin targets the design records (None: none recorded, the margins are not checked)."""
+    vals = (design.target_delay_margin_samples, design.target_gain_margin_db,
+            design.target_phase_margin_deg, design.target_peak_sensitivity_db)
+    if not all(math.isfinite(v) for v in vals):
+        return None
+    return MarginTargets(*vals)
+
+
+def design_margins(design: ControllerDesign, amplification: float | None = None,
+                   effective_inertia_kg_m2: float | None = None) -> LoopMargins:
+    """The margins of the exported loop broken at the motor command, on the recorded drive
+    (:func:`rsea_design.analysis.margins.loop_margins`)."""
+    return loop_margins(torque_loop_open_at_command(
+        design, amplification, effective_inertia_kg_m2,
+        viscous_Nm_s_per_rad=design.plant_motor_viscous_Nm_s_per_rad,
+        current_lag_s=design.plant_current_lag_s, delay_samples=float(design.plant_delay_samples)))
 
 
 def _worm_case(design: ControllerDesign, p, mu: float) -> tuple[float | None, float | None]:
@@ -186,6 +213,8 @@ def check_design(design: ControllerDesign, mu_values=()) -> DesignCheck:
                           a, ieff))
             mus = (*mus, float(mu))
         plant_mod = math.nan
+        targets = design_targets(design) if plant_recorded(design) else None
+        worst = None
         for label, a, ieff in cases:
             sys = discrete_closed_loop(design, a, ieff)
             m = max_pole_modulus(sys)
@@ -206,6 +235,14 @@ def check_design(design: ControllerDesign, mu_values=()) -> DesignCheck:
             if math.isnan(plant_mod):
                 plant_mod = m
             max_mod = max(max_mod, m)
+            if targets is not None:
+                lm = design_margins(design, a, ieff)
+                worst = lm if worst is None else worst_margins([worst, lm])
+                lines = shortfall_lines(lm, targets, label)
+                if lines:
+                    raise ExportError(f"sampled loop on the drive (delay {design.plant_delay_samples:g} "
+                                      f"samples, current lag {design.plant_current_lag_s:g} s): "
+                                      f"{lines[0]}")
         if mu0 == 0.0:
             ideal = plant_mod
         else:
@@ -225,7 +262,8 @@ def check_design(design: ControllerDesign, mu_values=()) -> DesignCheck:
                      f"friction mu = {mu0:.4g}{src} stabilizes it (|z| = {plant_mod:.4f}): do not "
                      "run it on a worm with much less friction",)
         extra = dict(plant_worm_mu=mu0, plant_max_pole_modulus=plant_mod,
-                     ideal_worm_max_pole_modulus=ideal, ideal_worm_stable=ideal_stable, notes=notes)
+                     ideal_worm_max_pole_modulus=ideal, ideal_worm_stable=ideal_stable, notes=notes,
+                     margins=worst, margin_targets=targets)
     else:
         for name in ("phi_swing_rad_s", "phi_stance_rad_s", "smc_lambda_per_s",
                      "smc_model_inertia_kg_m2", "smc_inertia_hat_kg_m2", "spring_k_Nm_per_rad"):

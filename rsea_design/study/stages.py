@@ -18,11 +18,13 @@ import numpy as np
 import yaml
 
 from ..analysis import DEFAULT_RANGES, monte_carlo, sampled_loop_check, worm_plant
+from ..analysis.montecarlo import lag_range
 from ..analysis.discrete import bench_rig
+from ..analysis.margins import MarginTargets
 from ..analysis.smc_trial import evaluate_smc
 from ..bench import default_rig
 from ..document import make_record, rebuild
-from ..errors import ConfigError, DesignWarning, DriveWarning, ExportError, RseaError
+from ..errors import ConfigError, DesignWarning, DriveWarning, ExportError, RseaError, SynthesisError
 from ..executor import run_jobs
 from ..export import export_results
 from ..identify.frf import frf_from_file_or_log
@@ -39,8 +41,8 @@ from ..synthesis.closed_loop import PidGains
 from ..synthesis.pid import optimize_pid, pid_from_poles
 from ..synthesis.qfilter import design_torque_controller
 from ..uncertainty import fit_weight, load_weight
-from .schema import (DiscretizationSection, PidSection, StudyConfig, section_data, smc_gait_path,
-                     validate_study)
+from .schema import (DiscretizationSection, MarginsSection, PidSection, StudyConfig, section_data,
+                     smc_gait_path, validate_study)
 from .sweep import (POINT_STAGES, SweepPoint, SweepResult, apply_point, expand, point_metrics,
                     point_records, point_stages)
 
@@ -178,11 +180,11 @@ def drive_note(params) -> str | None:
     assumed = d.assumed_fields()
     if not assumed:
         return None
-    items = "; ".join(f"{k} = {getattr(d, k):g} ({d.provenance[k][len('assumed: '):].split(';')[0]})"
-                      for k in assumed)
-    return (f"drive of '{params.name}': {len(assumed)} value(s) assumed, not stated: {items}. The "
-            "loop is designed and checked on them: state each in the parameter set's drive: "
-            "section (measured: / datasheet:) or for one run in actuator.drive")
+    items = ", ".join(f"{k} = {getattr(d, k):g}" for k in assumed)
+    return (f"drive of '{params.name}': assumed, not stated: {items} (the reasons: the parameter "
+            "set's provenance); the loop is designed and checked on them: state each in the "
+            "parameter set's drive: section (measured: / datasheet:) or for one run in "
+            "actuator.drive")
 
 
 def run_actuator(ctx: StageContext) -> Result:
@@ -252,8 +254,14 @@ def _mu_range(ctx: StageContext) -> tuple[float, float]:
     return tuple(DEFAULT_RANGES["mu"])
 
 
+#: worm-friction points of the sampled-loop check over the plant's range (the study's and the
+#: ``synthesize`` command's one grid)
+SAMPLED_LOOP_MU_POINTS = 11
+
+
 def run_discrete_check(ctx: StageContext) -> Result:
-    """The discrete closed loop of the synthesized design on the bench rig (``analysis.discrete_check``).
+    """The discrete closed loop of the synthesized design on the actuator's drive
+    (``analysis.sampled_loop_check``), with its margins against ``synthesis.margins``.
 
     Nominal plant: the plant stage's worm friction (the identified one when the
     study identifies the inertia); grid over the study's worm-friction range.
@@ -261,7 +269,12 @@ def run_discrete_check(ctx: StageContext) -> Result:
     ctl = ctx.need("synthesis")
     plant = ctx.need("plant")
     chk = sampled_loop_check(
-        ctx.need("actuator"), ctl, plant, _mu_range(ctx), n_mu=11)
+        ctx.need("actuator"), ctl, plant, _mu_range(ctx), n_mu=SAMPLED_LOOP_MU_POINTS,
+        targets=margin_targets(ctx.cfg.synthesis.margins))
+    drive = ctx.need("actuator").drive
+    for line in chk.margin_shortfalls:
+        warnings.warn(f"the sampled torque loop on the drive ({drive.summary()}): {line}; export "
+                      "refuses it", DesignWarning)
     if not chk.nominal_stable:
         remedy = ("synthesis.pid.method: optimize designs a PID for this plant"
                   if ctx.cfg.synthesis.pid.method != "optimize" else
@@ -290,7 +303,8 @@ def run_analysis(ctx: StageContext) -> Result:
     mc = ctx.cfg.analysis.monte_carlo
     ctl = ctx.need("synthesis")
     ranges = {"mu": _mu_range(ctx), "ie_scale": tuple(mc.ie_scale),
-              "current_lag_s": tuple(mc.current_lag_s), "friction_scale": tuple(mc.friction_scale)}
+              "current_lag_s": tuple(mc.current_lag_s) if mc.current_lag_s is not None
+              else lag_range(ctx.need("actuator").drive), "friction_scale": tuple(mc.friction_scale)}
     ex = ctx.executor()
     rep = monte_carlo(
         ctl.pid, (list(ctl.discrete.q_num), list(ctl.discrete.q_den)), n_samples=mc.samples,
@@ -345,58 +359,103 @@ INERTIA_COMPENSATION = 1.0
 ACCEL_FILTER_MAX_NYQUIST_FRACTION = 0.25
 
 
-def firmware_filters(sec: DiscretizationSection, ts_s: float) -> tuple[float, float]:
+def firmware_filters(sec: DiscretizationSection, ts_s: float, drive=None) -> tuple[float, float]:
     """(derivative, acceleration) filter cut-offs [rad/s] of the firmware at ``ts_s``.
 
     The section's ``derivative_filter_cutoff_rad_s`` and ``accel_filter_cutoff_rad_s``, each by
-    default the bench firmware's (``default_rig("crsea")``: 3000 rad/s), the acceleration
-    filter's at most ``ACCEL_FILTER_MAX_NYQUIST_FRACTION`` pi/T (the study's and the
-    ``synthesize`` command's one rule; at 4 kHz both stay 3000 rad/s).
+    default the drive's (``drive``: a parameter set's :class:`~rsea_design.drive.Drive`; None:
+    the shipped bench's, ``default_rig("crsea")``: 3000 rad/s); an acceleration filter the
+    drive only assumes is at most ``ACCEL_FILTER_MAX_NYQUIST_FRACTION`` pi/T (the study's and
+    the ``synthesize`` command's one rule; at 4 kHz both stay 3000 rad/s), a stated one is used
+    as stated.
     """
-    rig = default_rig("crsea")
+    src = drive if drive is not None else default_rig("crsea")
     wd = sec.derivative_filter_cutoff_rad_s
     wa = sec.accel_filter_cutoff_rad_s
     if wd is None:
-        wd = rig.derivative_filter_cutoff_rad_s
+        wd = src.derivative_filter_cutoff_rad_s
     if wa is None:
-        wa = min(rig.accel_filter_cutoff_rad_s,
-                 ACCEL_FILTER_MAX_NYQUIST_FRACTION * math.pi / float(ts_s))
+        wa = src.accel_filter_cutoff_rad_s
+        if drive is None or drive.is_assumed("accel_filter_cutoff_rad_s"):
+            wa = min(wa, ACCEL_FILTER_MAX_NYQUIST_FRACTION * math.pi / float(ts_s))
     return float(wd), float(wa)
+
+
+#: the c_I values ``inertia_compensation: optimize`` tries (the paper's whole I_E first)
+INERTIA_COMPENSATION_GRID = (1.0, 0.75, 0.5, 0.25, 0.0)
+
+
+def margin_targets(sec: MarginsSection | None) -> MarginTargets:
+    """The :class:`~rsea_design.analysis.margins.MarginTargets` of a ``synthesis.margins``
+    section (None: the defaults)."""
+    return MarginTargets(**(sec or MarginsSection()).model_dump())
+
+
+def inertia_compensation_of(sec: PidSection) -> float:
+    """c_I of a ``synthesis.pid`` section given as a number (``optimize``: chosen by
+    :func:`design_pid_and_ci`)."""
+    return INERTIA_COMPENSATION if sec.inertia_compensation == "optimize" else float(sec.inertia_compensation)
 
 
 def design_pid(sec: PidSection, params, ts_s: float | None = None, verify_mu: float | None = None,
                discretization: DiscretizationSection | None = None,
-               mu_range: tuple[float, float] | None = None):
-    """The PID gains of a ``synthesis.pid`` section (the study's and the CLI's one function).
+               mu_range: tuple[float, float] | None = None, margins: MarginsSection | None = None):
+    """The PID gains of a ``synthesis.pid`` section (:func:`design_pid_and_ci` without c_I)."""
+    return design_pid_and_ci(sec, params, ts_s, verify_mu, discretization, mu_range, margins)[0]
+
+
+def design_pid_and_ci(sec: PidSection, params, ts_s: float | None = None,
+                      verify_mu: float | None = None,
+                      discretization: DiscretizationSection | None = None,
+                      mu_range: tuple[float, float] | None = None,
+                      margins: MarginsSection | None = None) -> tuple[PidGains, float]:
+    """The PID gains and c_I of a ``synthesis.pid`` section (the study's and the CLI's one
+    function).
 
     ``poles``: pole placement from K_P or K_D; ``fixed``: as given; ``optimize``: the
     widest bandwidth under limits, verified on the sampled loop of the firmware at
     ``ts_s`` (default the parameter set's ``sample_time_s``) with the filters of
-    ``discretization`` (:func:`firmware_filters`) on the shipped bench, with worm friction
-    ``verify_mu`` (the study's plant; default the rig's) and, with the gains as designed, at
-    the ends of ``mu_range`` (the plant's range, which the discrete check and the export
-    check too).
+    ``discretization`` (:func:`firmware_filters`) on the shipped bench running the parameter
+    set's drive (``params.drive``: delay, current lag), with worm friction ``verify_mu`` (the
+    study's plant; default the rig's) and, with the gains as designed, at the ends of
+    ``mu_range`` (the plant's range, which the discrete check and the export check too),
+    under the margin targets of ``margins`` (``synthesis.margins``) as constraints. c_I is
+    the section's ``inertia_compensation``; ``optimize``: the c_I of
+    :data:`INERTIA_COMPENSATION_GRID` whose PID has the widest bandwidth.
     """
+    c_i = inertia_compensation_of(sec)
     if sec.method == "fixed":
-        return PidGains(KP=float(sec.kp), KI=float(sec.ki_per_s), KD=float(sec.kd_s))
+        return PidGains(KP=float(sec.kp), KI=float(sec.ki_per_s), KD=float(sec.kd_s)), c_i
     if sec.method == "optimize":
         ts_s = float(params.sample_time_s if ts_s is None else ts_s)
-        wd, wa = firmware_filters(discretization or DiscretizationSection(), ts_s)
-        rig = bench_rig(ts_s, wd, wa)
+        wd, wa = firmware_filters(discretization or DiscretizationSection(), ts_s, params.drive)
+        rig = bench_rig(ts_s, wd, wa, drive=params.drive)
         t = np.arange(int(round(PID_TEST_SINE_S / ts_s))) * ts_s
-        d = optimize_pid(
-            np.sin(2 * np.pi * t), t, params, rig=rig, verify_mu=verify_mu,
-            also_mu=tuple(mu_range) if mu_range is not None else (),
-            inertia_compensation=INERTIA_COMPENSATION)
+        grid = INERTIA_COMPENSATION_GRID if sec.inertia_compensation == "optimize" else (c_i,)
+        best, last_err = None, None
+        for ci in grid:
+            try:
+                d = optimize_pid(
+                    np.sin(2 * np.pi * t), t, params, rig=rig, verify_mu=verify_mu,
+                    also_mu=tuple(mu_range) if mu_range is not None else (),
+                    inertia_compensation=ci, margin_targets=margin_targets(margins))
+            except SynthesisError as err:
+                last_err = err
+                continue
+            if best is None or d.bandwidth_rad_s > best[0].bandwidth_rad_s * (1 + 1e-9):
+                best = (d, ci)
+        if best is None:
+            raise last_err
+        d, c_i = best
         cap = d.natural_frequency_cap_rad_s
         if math.isfinite(cap) and d.natural_frequency_rad_s >= 0.999 * cap:
             warnings.warn(f"synthesis.pid: the optimizer stopped at its bound: natural frequency "
                           f"{d.natural_frequency_rad_s:.4g} rad/s = the cap {cap:.4g} rad/s (the "
                           f"sampled loop at mu = {d.discrete_check_mu:g} limits it)", DesignWarning)
-        return d.pid
+        return d.pid, c_i
     kw = {"kd": sec.kd_s} if sec.kd_s is not None else {"kp": sec.kp}
     return pid_from_poles(
-        sec.poles_rad_s[0], sec.poles_rad_s[1], n_spur=params.n_spur, n_worm=params.n_worm, **kw)
+        sec.poles_rad_s[0], sec.poles_rad_s[1], n_spur=params.n_spur, n_worm=params.n_worm, **kw), c_i
 
 
 def sample_time(ctx: StageContext) -> float:
@@ -406,12 +465,13 @@ def sample_time(ctx: StageContext) -> float:
     return float(ctx.need("actuator").sample_time_s if ts is None else ts)
 
 
-def _pid(ctx: StageContext):
+def _pid(ctx: StageContext) -> tuple[PidGains, float]:
     plant = ctx.upstream.get("plant")
-    return design_pid(ctx.cfg.synthesis.pid, ctx.need("actuator"), sample_time(ctx),
-                      plant.worm_friction_mu if plant is not None else None,
-                      ctx.cfg.synthesis.discretization,
-                      _mu_range(ctx) if plant is not None else None)
+    return design_pid_and_ci(ctx.cfg.synthesis.pid, ctx.need("actuator"), sample_time(ctx),
+                             plant.worm_friction_mu if plant is not None else None,
+                             ctx.cfg.synthesis.discretization,
+                             _mu_range(ctx) if plant is not None else None,
+                             ctx.cfg.synthesis.margins)
 
 
 #: a verified margin may fall short of its target by this much before the study warns [dB]
@@ -427,14 +487,16 @@ def _synthesis(ctx: StageContext, paper: bool) -> Result:
     else:
         frfs = None
     q = sec.q_filter
-    wd, wa = firmware_filters(sec.discretization, sample_time(ctx))
+    params = ctx.need("actuator")
+    wd, wa = firmware_filters(sec.discretization, sample_time(ctx), params.drive)
+    pid, c_i = _pid(ctx)
     ctl = design_torque_controller(
-        _weight(ctx), frfs, _pid(ctx), params=ctx.need("actuator"), order=q.order,
+        _weight(ctx), frfs, pid, params=params, order=q.order,
         margin_db=q.margin_db,
         use_paper_q=paper or q.source == "paper", ts=sample_time(ctx),
         method=sec.discretization.method, band_rad_s=tuple(q.band_rad_s),
         max_q_peak_db=q.max_q_peak_db, n_starts=q.starts, derivative_cutoff_rad_s=wd,
-        accel_filter_cutoff_rad_s=wa, inertia_compensation=INERTIA_COMPENSATION)
+        accel_filter_cutoff_rad_s=wa, inertia_compensation=c_i, warn_loop=False)
     what = "synthesis.paper_q" if paper else "synthesis"
     if not frfs:
         warnings.warn(f"{what}: no measured FRFs: the margin is checked against W(s) only, with no "

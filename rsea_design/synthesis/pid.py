@@ -19,7 +19,8 @@ import time
 import casadi as ca
 import numpy as np
 
-from ..analysis.discrete import discrete_check
+from ..analysis.discrete import discrete_check, loop_margins_at
+from ..analysis.margins import shortfalls
 from ..bench import default_rig
 from ..errors import ConfigError, SynthesisError
 from ..models import crsea as _crsea
@@ -182,7 +183,7 @@ HF_GAIN_LIMIT = 100.0
 def optimize_pid(tau_d: np.ndarray, t: np.ndarray, params=None, *, rig=None,
                  verify_mu: float | None = None, also_mu: tuple[float, ...] = (),
                  inertia_compensation: float = 1.0, gain_margin: float = 1.25,
-                 max_backoff_steps: int = 6, **options) -> PidDesign:
+                 max_backoff_steps: int = 6, margin_targets=None, **options) -> PidDesign:
     """PID maximizing the closed-loop bandwidth under limits, verified on the sampled loop.
 
     Solves :func:`optimize_pid_continuous` (all ``options`` go there), then checks the
@@ -197,8 +198,11 @@ def optimize_pid(tau_d: np.ndarray, t: np.ndarray, params=None, *, rig=None,
     not, the natural-frequency bound is lowered along a log grid down to 1 rad/s to the widest
     design that does, then refined by bisection (in log w_n). The gains as designed must
     also keep the loop stable at each worm friction of ``also_mu`` (the plant's range, which
-    the export checks too). Raises SynthesisError when no bound on the grid gives a stable
-    loop.
+    the export checks too). ``margin_targets`` (a
+    :class:`~rsea_design.analysis.margins.MarginTargets`): the loop with the gains as designed
+    must also reach them at ``verify_mu`` and ``also_mu`` (the margins of the loop broken at the motor command,
+    on the rig's drive: its delay and current lag), or the bound is lowered as for an unstable
+    one. Raises SynthesisError when no bound on the grid gives a stable loop.
     """
     p = params if params is not None else load_params("kong2012_crsea")
     rig = rig if rig is not None else default_rig("crsea")
@@ -214,9 +218,15 @@ def optimize_pid(tau_d: np.ndarray, t: np.ndarray, params=None, *, rig=None,
 
     def check(design):  # largest |z| with the gains as designed and scaled by 1/margin, margin,
         g = design.pid  # and with the gains as designed at the other worm frictions
-        return max([pole_abs(PidGains(KP=f * g.KP, KI=f * g.KI, KD=f * g.KD))
-                    for f in (1.0, 1.0 / gain_margin, gain_margin)]
-                   + [pole_abs(g, m) for m in mu_more])
+        m = max([pole_abs(PidGains(KP=f * g.KP, KI=f * g.KI, KD=f * g.KD))
+                 for f in (1.0, 1.0 / gain_margin, gain_margin)]
+                + [pole_abs(g, mu) for mu in mu_more])
+        if m < 1.0 and margin_targets is not None:   # a margin short of its target: as unstable
+            for mu in (mu_v, *mu_more):
+                lm = loop_margins_at(p, rig, g, mu=mu, ie_scale=inertia_compensation)
+                if shortfalls(lm, margin_targets):
+                    return 1.0 + 1e-6
+        return m
 
     def done(design, _m, cap):
         return _dc.replace(design, discrete_max_pole_abs=pole_abs(design.pid), discrete_check_mu=mu_v,
@@ -265,6 +275,16 @@ def optimize_pid(tau_d: np.ndarray, t: np.ndarray, params=None, *, rig=None,
         return None, above
 
     best, above = scan(options.pop("min_kd_s", None))
+    # under margin targets (a drive with delay), a lower ceiling on K_D: the continuous optimum
+    # leaves K_D free up to its crossover bound, and the derivative's high-frequency gain is
+    # what a sample of delay turns into instability
+    for kd_cap in np.geomspace(design.pid.KD / 2, design.pid.KD / 100, 6) \
+            if best is None and margin_targets is not None else ():
+        options["max_kd_s"] = float(kd_cap)
+        best, above = scan(None)
+        if best is not None:
+            break
+        options.pop("max_kd_s")
     floors = np.geomspace(max(design.pid.KD, 1e-3) * 1.5, 2.0, 6)
     for kd_floor in floors if best is None else ():
         best, above = scan(float(kd_floor), quick=True)
@@ -276,7 +296,9 @@ def optimize_pid(tau_d: np.ndarray, t: np.ndarray, params=None, *, rig=None,
             f"optimize_pid: the sampled loop (T = {p.sample_time_s:g} s, worm mu = {mu_v:g}) with "
             f"the gains x{gain_margin:g} is unstable for every bound on the closed-loop poles from "
             f"{top:.4g} down to 1 rad/s, also with K_D held at least {floors[0]:.3g} to "
-            f"{floors[-1]:.3g} s; expected |z| < 1: lower the gain margin, raise the "
+            f"{floors[-1]:.3g} s{' or short of the margin targets' if margin_targets is not None else ''}"
+            f" on the drive (delay {rig.delay_samples:g} samples, current lag "
+            f"{rig.current_lag_s:g} s); expected |z| < 1: lower the gain margin, raise the "
             "high-frequency gain limit, lower the firmware's acceleration-filter cut-off "
             f"({rig.accel_filter_cutoff_rad_s:.4g} rad/s; "
             "synthesis.discretization.accel_filter_cutoff_rad_s), or sample faster")
@@ -298,7 +320,7 @@ def optimize_pid_continuous(tau_d: np.ndarray, t: np.ndarray, params=None, *, mi
                  hf_frequency_rad_s: float = 314.0, mu: float = 0.0, ie_scale: float = 0.8,
                  max_natural_frequency_rad_s: float | None = None,
                  derivative_crossover_fraction: float = 0.5,
-                 min_kd_s: float | None = None,
+                 min_kd_s: float | None = None, max_kd_s: float | None = None,
                  solver_options: dict | None = None) -> PidDesign:
     """PID maximizing the closed-loop bandwidth under limits (CasADi + IPOPT).
 
@@ -363,7 +385,9 @@ def optimize_pid_continuous(tau_d: np.ndarray, t: np.ndarray, params=None, *, mi
                [np.log(5.0), 1.5, np.log(1.0)]):
         kd_lo = np.log(1e-6 if min_kd_s is None else float(min_kd_s))
         x0 = [x0[0], x0[1], max(x0[2], kd_lo)]
-        sol = call_solver(solver, x0=x0, lbx=[np.log(0.1), 0.0, kd_lo], ubx=[np.log(1e4), 10.0, np.log(1e3)],
+        kd_hi = np.log(1e3 if max_kd_s is None else float(max_kd_s))
+        x0 = [x0[0], x0[1], min(x0[2], kd_hi)]
+        sol = call_solver(solver, x0=x0, lbx=[np.log(0.1), 0.0, kd_lo], ubx=[np.log(1e4), 10.0, kd_hi],
                      lbg=0, ubg=np.inf)
         st = solver.stats()
         if st["success"] and (best is None or float(sol["f"]) < float(best[0]["f"])):

@@ -37,8 +37,10 @@ import numpy as np
 from scipy.optimize import brentq
 
 from .. import progress
+from ..analysis.discrete import sampled_loop_check
+from ..analysis.plant import worm_plant
 from ..bench.rig import default_rig
-from ..errors import ConfigError, SynthesisError, did_you_mean
+from ..errors import ConfigError, DesignWarning, SynthesisError, did_you_mean
 from ..io import as_frfs
 from ..models.worm import worm_amplification
 from ..params import CrseaParams, load_params
@@ -1111,7 +1113,8 @@ def design_torque_controller(weight=None, frfs=None, pid: PidGains | None = None
                              params: "CrseaParams | str | None" = None,
                              accel_filter_cutoff_rad_s: float | None = None,
                              accel_filter_damping: float | None = None,
-                             inertia_compensation: float = 1.0) -> TorqueController:
+                             inertia_compensation: float = 1.0,
+                             warn_loop: bool = True) -> TorqueController:
     """PID + Q(s): optimize Q (or take the paper's), verify it, discretize both.
 
     ``pid`` defaults to the paper's pole placement (K_P = 5, p1 = p2 = 10 rad/s).
@@ -1124,6 +1127,12 @@ def design_torque_controller(weight=None, frfs=None, pid: PidGains | None = None
     carried by the result so that the export and the sampled-loop check need nothing else.
     ``constrain``: impose the margin against the ``"weight"``, the measured ``"frf"``
     points, or ``"both"`` (whichever are given); ``margin_db`` is verified on the same.
+
+    ``warn_loop``: check the sampled loop of the result on the parameter set's drive (default
+    ``kong2012_crsea``) at its nominal worm friction and warn (a
+    :class:`~rsea_design.errors.DesignWarning` pointing at the caller's line) when it is
+    unstable or below the default margin targets (:data:`~rsea_design.analysis.margins.DEFAULT_TARGETS`),
+    as the study's discrete check does; the study checks its own plant and passes False.
     """
     if constrain not in BASES:
         raise ConfigError(f"constrain: found {constrain!r}, expected one of {', '.join(BASES)}")
@@ -1161,7 +1170,7 @@ def design_torque_controller(weight=None, frfs=None, pid: PidGains | None = None
                                  accel_filter_cutoff_rad_s, accel_filter_damping,
                                  inertia_compensation)
     wtf = weight_tf(weight)
-    return TorqueController(
+    ctl = TorqueController(
         q_num=tuple(num), q_den=tuple(den), order=order_v, source=src, pid=pid,
         margin_target_db=float(margin_db), margin_db=ver.margin_db,
         margin_at_rad_s=ver.margin_at_rad_s, verification=ver,
@@ -1170,3 +1179,29 @@ def design_torque_controller(weight=None, frfs=None, pid: PidGains | None = None
         weight_num=tuple(float(v) for v in wtf.num[0][0]) if wtf is not None else (),
         weight_den=tuple(float(v) for v in wtf.den[0][0]) if wtf is not None else (),
         diagnostics=tuple(diag), params=params)
+    if warn_loop:
+        msg = sampled_loop_problem(ctl)
+        if msg:
+            warnings.warn(msg, DesignWarning, stacklevel=2)   # the caller's line
+    return ctl
+
+
+def sampled_loop_problem(ctl: TorqueController) -> str | None:
+    """What is wrong with the sampled loop of ``ctl`` on its parameter set's drive (default
+    ``kong2012_crsea``) at the nominal worm friction: unstable, or margins below the default
+    targets; None when nothing is."""
+    params = ctl.params if ctl.params is not None else load_params("kong2012_crsea")
+    plant = worm_plant(params)
+    mu = plant.worm_friction_mu
+    chk = sampled_loop_check(params, ctl, plant, mu_range=(mu, mu), n_mu=1)
+    where = (f"on the drive of '{params.name}' ({params.drive.summary()})"
+             + ("" if ctl.params is not None else " (no params given: the shipped cRSEA's)"))
+    if not chk.nominal_stable:
+        return (f"the sampled torque loop is UNSTABLE {where}: max |z| = "
+                f"{chk.nominal_max_pole_abs:.4f} at worm friction mu = {mu:g}, T = {chk.ts_s:g} s, "
+                f"K_P {ctl.pid.KP:.4g}, K_I {ctl.pid.KI:.4g}, K_D {ctl.pid.KD:.4g}, c_I "
+                f"{ctl.discrete.inertia_compensation:g}; export refuses it: lower K_P and K_D "
+                "(optimize_pid designs for the sampled loop), lower c_I or sample faster")
+    if chk.margin_shortfalls:
+        return f"the sampled torque loop {where}: " + "; ".join(chk.margin_shortfalls)
+    return None
