@@ -71,6 +71,11 @@ BOUNDS: dict[str, tuple[float, float, bool, str]] = {
                       "contact flag decides the phase"),
     "margin_required_db": (0.0, 80.0, True, "a robust-stability margin in [0, 80) dB, as "
                            "synthesize accepts"),
+    # the margin targets of the sampled loop (synthesis.margins), as the study accepts them
+    "target_delay_margin_samples": (0.0, 100.0, True, "a delay-margin target in samples"),
+    "target_gain_margin_db": (0.0, 60.0, True, "a gain-margin target in dB"),
+    "target_phase_margin_deg": (0.0, 90.0, True, "a phase-margin target in deg"),
+    "target_peak_sensitivity_db": (0.0, 40.0, False, "a peak-sensitivity target in dB"),
 }
 #: open upper ends (a filter pole of 1 is an integrator; a margin requirement of 80 dB is none)
 _OPEN_HIGH = {"pid_d_a", "smc_speed_filter_a", "smc_accel_filter_a", "margin_required_db"}
@@ -104,7 +109,7 @@ def check_number(name: str, value: float, label: str | None = None) -> float:
 def check_bounds(design) -> None:
     """Every number of ``design`` the firmware uses within :data:`BOUNDS`; the sampled
     surface contraction ``lambda T < 2``; the clamp within the recorded motor's limit."""
-    fields = [f for f in BOUNDS if f != "margin_required_db"]
+    fields = [f for f in BOUNDS if f != "margin_required_db" and not f.startswith("target_")]
     if design.controller == "torque_loop":
         fields = [f for f in fields if not f.startswith(("phi_", "smc_"))]
         check_number("margin_required_db", design.margin_required_db)

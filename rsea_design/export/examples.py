@@ -103,7 +103,8 @@ def paper_controller(kp: float | None = None, ts: float = PAPER_TS_S,
                                     params=load_params("kong2012_crsea"),
                                     derivative_cutoff_rad_s=fw.derivative_filter_cutoff_rad_s,
                                     accel_filter_cutoff_rad_s=fw.accel_filter_cutoff_rad_s,
-                                    accel_filter_damping=fw.accel_filter_damping)
+                                    accel_filter_damping=fw.accel_filter_damping,
+                                    warn_loop=False)    # an example to check, refusals included
 
 
 def paper_results(margin_db: float = 15.0, study: str = "tmech12-paper",
