@@ -14,6 +14,10 @@ from rsea_design.cli import main
 ROOT = Path(__file__).resolve().parents[2]
 LOGS = ROOT / "data" / "logs"
 FRFS = [str(p) for p in sorted(LOGS.glob("closed_loop_frf_*Nm.csv"))]
+#: no margin targets (issue 22): these tests are about the stability check both commands make;
+#: the paper's PID on the bench's drive has a delay margin of 0.12 samples (tests/drive)
+NO_MARGIN_TARGETS = ["--min-delay-margin", "0", "--min-gain-margin", "0", "--min-phase-margin", "0",
+                     "--max-peak-sensitivity", "40"]
 
 
 @pytest.fixture(scope="module")
@@ -26,7 +30,7 @@ def weight(tmp_path_factory) -> Path:
 def test_identified_plant_travels_to_the_export(tmp_path, capsys, weight):
     out = tmp_path / "s.json"
     assert main(["synthesize", "--uncertainty", str(weight), "--frf", *FRFS, "--inertia-log",
-                 str(LOGS / "inertia.csv"), "--out", str(out), "--json"]) in (0, None)
+                 str(LOGS / "inertia.csv"), "--out", str(out), "--json", *NO_MARGIN_TARGETS]) in (0, None)
     summary = json.loads(capsys.readouterr().out)
     chk = summary["discrete_closed_loop"]
     # the bench rig's true worm friction (default_rig('crsea').worm_mu_true), identified within
@@ -88,7 +92,7 @@ def test_export_checks_the_stage_loop_near_the_edge(tmp_path, kp, weight):
     out = tmp_path / "s.json"
     assert main(["synthesize", "--uncertainty", str(weight), "--frf", *FRFS, "--inertia-log",
                  str(LOGS / "inertia.csv"), "--ts", "0.001", "--kp", str(kp),
-                 "--out", str(out)]) in (0, None)
+                 "--out", str(out), *NO_MARGIN_TARGETS]) in (0, None)
     chk = json.loads(out.read_text())["discrete_check"]
     assert chk["current_lag_s"] > 0 and chk["motor_viscous_Nm_s_per_rad"] > 0
     stage_ok = chk["nominal_stable"] and chk["all_stable"]
