@@ -66,7 +66,9 @@ W      # in a notebook: the result's fields as a table (its _repr_html_)
 # ## 3. W -> Q(s), verified and discretized
 # Q(s) of order 2 with the largest -3 dB bandwidth under |W Q| <= -15 dB (and, pointwise, under
 # the measured |G_i - 1| |Q|), the PID of [TMECH12] (poles 10, 10 rad/s, K_P = 5), Q(z) by
-# pole-zero matching at 1 kHz.
+# pole-zero matching at 1 kHz. The call checks the sampled loop on the parameter set's drive
+# (`params.drive`: its delay and current lag) and warns here, a `DesignWarning` pointing at this
+# line: at 1 kHz on the ideal worm this PID is unstable (section 5).
 
 # %%
 tc = design_torque_controller(W, frds, order=2, margin_db=15.0, n_starts=2, ts=1e-3,

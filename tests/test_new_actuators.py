@@ -64,8 +64,15 @@ def crsea(tmp_path_factory):
     return top
 
 
+#: the drive of the bench that made the lab's logs (`rsea-design bench`: default_rig('crsea'),
+#: no transport delay, a 50 us current loop), stated for the study (issue 22: a set that states
+#: no drive is checked on one sample of delay and 0.2 ms)
+BENCH_DRIVE = {"delay_samples": 0.0, "current_lag_s": 5e-5}
+
+
 def _crsea_study(top: Path, pid: dict, name: str) -> Path:
-    s = {"name": name, "actuator": {"type": "crsea", "params": "../params/lab_crsea.yaml"},
+    s = {"name": name, "actuator": {"type": "crsea", "params": "../params/lab_crsea.yaml",
+                                    "drive": BENCH_DRIVE},
          "identify": {"inertia": {"log": "../data/logs/inertia.csv"},
                       "frf": {"logs": ["../data/logs/closed_loop_frf_0.2Nm.csv",
                                        "../data/logs/closed_loop_frf_1.0Nm.csv"]}},

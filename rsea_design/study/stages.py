@@ -24,6 +24,8 @@ from ..analysis.margins import MarginTargets
 from ..analysis.smc_trial import evaluate_smc
 from ..bench import default_rig
 from ..document import make_record, rebuild
+from ..drive import FIELDS as DRIVE_FIELDS
+from ..drive import FROM_VALUES as DRIVE_FROM_VALUES
 from ..errors import ConfigError, DesignWarning, DriveWarning, ExportError, RseaError, SynthesisError
 from ..executor import run_jobs
 from ..export import export_results
@@ -585,15 +587,23 @@ def _params_yaml(p) -> str:
     """A parameter-set YAML (the ``data/params`` format) of a params object."""
     values = {}
     for f in dataclasses.fields(p):
-        if f.name in ("name", "citation", "sources", "origin"):
+        if f.name in ("name", "citation", "sources", "origin", "drive"):
             continue
         s = p.sources[f.name]
         entry = {"value": float(getattr(p, f.name)), "unit": s.unit}
         entry["source" if s.source else "assumed"] = s.source or s.assumed
         values[f.name] = entry
     model = {"rsea_params": "rsea", "crsea_params": "crsea"}[type(p).kind]
-    return yaml.safe_dump({"name": p.name, "model": model, "citation": p.citation, "values": values},
-                          sort_keys=False)
+    drive = {}
+    for name, (unit, _) in DRIVE_FIELDS.items():
+        if name in DRIVE_FROM_VALUES:
+            continue
+        kind, _, where = p.drive.provenance[name].partition(": ")
+        if kind == "stated":        # given for the run: written as what it is, a statement
+            kind, where = "datasheet", f"stated for the run by {where}"
+        drive[name] = {"value": float(getattr(p.drive, name)), "unit": unit, kind: where}
+    return yaml.safe_dump({"name": p.name, "model": model, "citation": p.citation, "values": values,
+                           "drive": drive}, sort_keys=False)
 
 
 def _smc_inputs(ctx: StageContext):
