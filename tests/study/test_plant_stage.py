@@ -19,7 +19,10 @@ def _study(tmp_path, inertia: bool, **extra):
             "uncertainty": {"frfs": ["g0.csv", "g1.csv"], "order": 2},
             # the paper's PID (K_P 5, poles -10, -10 rad/s) and Q; 10 dB: this W allows it
             "synthesis": {"q_filter": {"source": "paper", "margin_db": 10.0},
-                          "compare_paper_q": False},
+                          "compare_paper_q": False,
+                          # the paper PID's margins on the bench's drive (studies/kong2012_crsea.yaml)
+                          "margins": {"delay_margin_samples": 0.1, "gain_margin_db": 2.0,
+                                      "phase_margin_deg": 3.0, "peak_sensitivity_db": 25.0}},
             "report": {"formats": ["png"]}, "export": {"precision": "double"}, **extra}
     if inertia:
         data["identify"] = {"inertia": {"log": str(ROOT / "data/logs/inertia.csv")}}
