@@ -112,6 +112,9 @@ def test_wheel_examples_then_a_study_to_export(wheel_venv):
              "synthesis": {"pid": {"method": "poles", "poles_rad_s": [10, 10], "kp": 5.0},
                            "q_filter": {"source": "paper", "margin_db": 10.0},
                            "discretization": {"method": "matched"},   # the set's 4 kHz
+                           # the paper PID's margins on the bench's drive (studies/kong2012_crsea.yaml)
+                           "margins": {"delay_margin_samples": 0.1, "gain_margin_db": 2.0,
+                                       "phase_margin_deg": 3.0, "peak_sensitivity_db": 25.0},
                            "compare_paper_q": False},
              "report": {"formats": ["png"]},
              "export": {"header": "rsea_gains.h", "precision": "double",

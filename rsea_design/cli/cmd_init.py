@@ -155,7 +155,19 @@ def params_template(actuator: str, name: str) -> str:
     body = yaml.safe_dump({"name": name, "model": actuator,
                            "citation": f"{name}: a new actuator (values to be measured)",
                            "values": values}, sort_keys=False, width=100)
-    return head + body
+    return head + body + _DRIVE_TEMPLATE
+
+
+#: the drive: section of a new parameter set, commented out: until it is stated, the loop is
+#: designed and checked on the conservative assumptions (rsea_design.drive.DEFAULTS)
+_DRIVE_TEMPLATE = """\
+# The drive the firmware runs on (docs/formats.md). Not stated, it is assumed: one sample of
+# transport delay (the command computed from sample k applied at k + 1) and a 0.2 ms current
+# loop. State what you measured or read in a datasheet, e.g.:
+# drive:
+#   delay_samples: {value: 1, unit: samples, measured: "scope: encoder read to PWM update"}
+#   current_lag_s: {value: 2.0e-4, unit: s, datasheet: "servo amplifier current loop 800 Hz"}
+"""
 
 
 def run(args) -> int:
