@@ -428,6 +428,17 @@ def design_sheet(doc: dict, results: dict[str, Result], base=None) -> dict:
                          f"{fmt(min(chk.mu_grid))} to {fmt(max(chk.mu_grid))} "
                          f"({'PID + Q' if chk.with_q else 'PID only'}, T = {fmt(chk.ts_s * 1e3)} ms)",
                          "|z| < 1", "ok" if chk.all_stable and chk.nominal_stable else "bad"))
+        m, t = getattr(chk, "worst_margins", None), getattr(chk, "margin_targets", None)
+        if m is not None and t is not None:
+            drive = getattr(results.get("actuator"), "drive", None)
+            rows.append(_row(
+                "margins of the sampled loop at the motor command (worst over mu)",
+                f"gain {fmt(m.gain_margin_db)} dB, phase {fmt(m.phase_margin_deg)} deg, delay "
+                f"{fmt(m.delay_margin_samples)} samples, peak sensitivity {fmt(m.peak_sensitivity_db)} dB"
+                + (f" on the drive ({drive.summary()})" if drive is not None else ""),
+                f"gain >= {fmt(t.gain_margin_db)} dB, phase >= {fmt(t.phase_margin_deg)} deg, delay >= "
+                f"{fmt(t.delay_margin_samples)} samples, peak <= {fmt(t.peak_sensitivity_db)} dB",
+                "bad" if chk.margin_shortfalls else "ok"))
     mc = results.get("analysis")
     if mc is not None and hasattr(mc, "n_samples"):
         rows.append(_row("Monte Carlo on the bench",
