@@ -369,6 +369,10 @@ def run(args) -> int:
           f"max |z| = {chk.nominal_max_pole_abs:.4f} ({'stable' if chk.nominal_stable else 'UNSTABLE'}); "
           f"{stable_txt} of [{chk.mu_grid[0]:.3g}, {chk.mu_grid[-1]:.3g}] ({plant.source})")
     m, t = chk.worst_margins, chk.margin_targets
+    if not (chk.nominal_stable and chk.all_stable):
+        print(f"margins at the motor command: none (the loop is unstable for part of the mu "
+              f"range); c_I = {ctl.discrete.inertia_compensation:g}")
+        return 0
     print(f"margins at the motor command (worst over mu; targets): gain {m.gain_margin_db:.3g} dB "
           f"(>= {t.gain_margin_db:g}), phase {m.phase_margin_deg:.3g} deg (>= {t.phase_margin_deg:g}), "
           f"delay {m.delay_margin_samples:.3g} samples (>= {t.delay_margin_samples:g}), peak "

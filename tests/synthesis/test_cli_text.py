@@ -71,4 +71,9 @@ def test_warnings_are_one_clean_line_each_on_stderr(tmp_path, capsys, monkeypatc
     for extra in ([], ["--json"]):
         assert main(["synthesize", "--uncertainty", str(w), "--paper-q", *extra]) == 0
         err = capsys.readouterr().err
-        assert err.splitlines() == [f"warning: {bound}", "warning: another diagnostic"], err
+        # then the drive's assumed values and the margins short of their targets (issue 22),
+        # each one line too
+        lines = err.splitlines()
+        assert lines[:2] == [f"warning: {bound}", "warning: another diagnostic"], err
+        assert all(line.startswith("warning: ") for line in lines) and len(set(lines)) == len(lines)
+        assert any("drive of 'kong2012_crsea': assumed" in line for line in lines[2:])
