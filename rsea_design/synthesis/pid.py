@@ -298,7 +298,9 @@ def optimize_pid(tau_d: np.ndarray, t: np.ndarray, params=None, *, rig=None,
             f"{top:.4g} down to 1 rad/s, also with K_D held at least {floors[0]:.3g} to "
             f"{floors[-1]:.3g} s{' or short of the margin targets' if margin_targets is not None else ''}"
             f" on the drive (delay {rig.delay_samples:g} samples, current lag "
-            f"{rig.current_lag_s:g} s); expected |z| < 1: lower the gain margin, raise the "
+            f"{rig.current_lag_s:g} s); expected |z| < 1: lower c_I (inertia_compensation "
+            f"{inertia_compensation:g}; synthesis.pid.inertia_compensation: optimize chooses it), "
+            "lower the margin targets (synthesis.margins), lower the gain margin, raise the "
             "high-frequency gain limit, lower the firmware's acceleration-filter cut-off "
             f"({rig.accel_filter_cutoff_rad_s:.4g} rad/s; "
             "synthesis.discretization.accel_filter_cutoff_rad_s), or sample faster")

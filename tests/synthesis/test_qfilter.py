@@ -148,7 +148,7 @@ def test_cli_synthesize(tmp_path, capsys, synth_weight):
     out = json.loads(capsys.readouterr().out)
     assert out["pid"]["KD"] == pytest.approx(0.250833, abs=1e-6)
     assert out["Q"]["den"] == [1.0, 70.5, 2500.0]
-    # --ts defaults to the bench rig's sample time
+    # --ts defaults to the parameter set's (its drive's) sample time: the bench rig's
     from rsea_design.bench import default_rig
 
     assert out["discrete"]["method"] == "matched" and out["discrete"]["ts"] == default_rig("crsea").sample_time_s
@@ -161,8 +161,11 @@ def test_cli_synthesize(tmp_path, capsys, synth_weight):
     # worm_friction_mu (kong2012_crsea: 0, the ideal worm), as export checks it
     assert out["discrete_closed_loop"]["nominal_mu"] == 0.0
     # the optimized PID path: on the 4 kHz ideal worm it holds K_D at the sampled loop's floor
+    # (stability only: with c_I = 1 there no PID reaches the default margin targets, issue 22;
+    # --inertia-compensation optimize lowers c_I for them)
     assert main(["synthesize", "--uncertainty", str(wfile), "--pid", "optimize", "--paper-q",
-                 "--json"]) == 0
+                 "--min-delay-margin", "0", "--min-gain-margin", "0", "--min-phase-margin", "0",
+                 "--max-peak-sensitivity", "40", "--json"]) == 0
     out = json.loads(capsys.readouterr().out)
     assert out["pid"]["KD"] > 0 and out["pid"]["KP"] >= 0
     assert out["discrete_closed_loop"]["nominal_stable"]
