@@ -10,7 +10,9 @@
                         load-cell torque tau_o against encoder angles theta_m, theta_h.
 ``closed_loop_frf``     cRSEA [TMECH12] Fig. 9: PID loop (K_P = 5, K_D = 0.251, K_I = 25.1),
                         knee frame fixed, sine dwell of tau_d over a log grid (2 to 400 rad/s)
-                        at ``amplitude_Nm``; columns t, tau_d, tau_o (logged at 500 Hz).
+                        at ``amplitude_Nm``; columns t, tau_d, tau_o (logged at 500 Hz); the
+                        controller it ran in ``pid_*`` (gains, c_I, the I_E cancelled) and
+                        ``rig_*`` (sample time, filters) metadata.
 ``spring`` is logged at 100 Hz; ``inertia`` and ``walking`` at the controller rate.
 ``walking``             cRSEA on a knee replaying a recorded gait (GaitPrint, right knee),
                         PID loop tracking a gait-phase desired torque.
@@ -220,6 +222,10 @@ def _closed_loop_frf(params: CrseaParams, rig: RigSpec, seed: int, amplitude_Nm:
                "dwell_end_s": " ".join(_fmt(x) for x in en),
                "log_decimation": str(decimation),
                "pid_kp": _fmt(params.pid_kp), "pid_ki": _fmt(params.pid_ki), "pid_kd": _fmt(params.pid_kd),
+               # the rest of the controller the loop ran (the filters and sample time are the
+               # rig_* keys): c_I and the I_E of the inertia cancellation
+               "pid_inertia_compensation": _fmt(1.0),
+               "pid_extended_inertia_kg_m2": _fmt(params.extended_inertia_kg_m2),
                "truth_worm_mu": _fmt(rig.worm_mu_true)})
     return Log({"t": log["t"][sl], "tau_d": log["tau_d"][sl], "tau_o": log["tau_o"][sl]}, md,
                "bench:closed_loop_frf")

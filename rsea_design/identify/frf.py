@@ -20,22 +20,34 @@ Three estimators, each returning :class:`~rsea_design.io.Frf` objects
 
 from __future__ import annotations
 
+import dataclasses
+import math
 from pathlib import Path
-from typing import Sequence
+from typing import Mapping, Sequence
 
 import numpy as np
 from scipy import signal
 
 from ..errors import IdentificationError, InputError, UncertaintyError
 from ..io import Frf, Log, read_frf, read_log
+from ..results import Result
 
 __all__ = ["sine_dwell_frf", "h1_frf", "periodic_frf", "mean_periodic_frf",
-           "frf_from_file_or_log", "fit_sinusoid", "periodic_log", "period_frfs"]
+           "frf_from_file_or_log", "fit_sinusoid", "periodic_log", "period_frfs",
+           "LoopController", "frf_controller", "missing_controller_keys", "CONTROLLER_KEYS"]
 
+
+#: the controller a closed-loop log was measured with, as log metadata (:func:`frf_controller`):
+#: the PID gains, c_I and the I_E of the inertia cancellation, the sample time and the filters
+CONTROLLER_KEYS = ("pid_kp", "pid_ki", "pid_kd", "pid_inertia_compensation",
+                   "pid_extended_inertia_kg_m2", "rig_sample_time_s",
+                   "rig_derivative_filter_cutoff_rad_s", "rig_accel_filter_cutoff_rad_s",
+                   "rig_accel_filter_damping")
 
 #: log metadata copied into the FRF's metadata
 _PASS_KEYS = ("amplitude_Nm", "experiment", "actuator", "seed", "rig_current_lag_s",
-              "rig_delay_samples", "rig_sample_time_s")
+              "rig_delay_samples", "rig_sample_time_s") + tuple(
+    k for k in CONTROLLER_KEYS if k != "rig_sample_time_s")
 
 
 def _pass_metadata(log: Log, meta: dict) -> dict:
@@ -162,11 +174,8 @@ def sine_dwell_frf(log: Log) -> Frf:
         qual[i] = qu * qy
     order = np.argsort(w)
     meta = {"method": "sine_dwell", "input": u_name, "output": y_name}
-    for key in _PASS_KEYS:
-        if key in log.metadata:
-            meta[key] = str(log.metadata[key])
-    return Frf(w_rad_s=w[order], response=resp[order], coherence=qual[order], metadata=meta,
-               source=log.source)
+    return Frf(w_rad_s=w[order], response=resp[order], coherence=qual[order],
+               metadata=_pass_metadata(log, meta), source=log.source)
 
 
 def _signals(log: Log, input: str, output: str, purpose: str):
@@ -246,10 +255,8 @@ def h1_frf(log: Log, input: str, output: str, nperseg: int | None = None,
     coh = np.clip(np.abs(puy[keep]) ** 2 / (puu[keep] * np.maximum(pyy[keep], 1e-300)), 0.0, 1.0)
     meta = {"method": "h1_welch", "input": input, "output": output, "nperseg": str(nperseg),
             "averages": str(max(1, (n - nperseg) // (nperseg // 2) + 1))}
-    for key in _PASS_KEYS:
-        if key in log.metadata:
-            meta[key] = str(log.metadata[key])
-    return Frf(w_rad_s=w[keep], response=resp, coherence=coh, metadata=meta, source=log.source)
+    return Frf(w_rad_s=w[keep], response=resp, coherence=coh, metadata=_pass_metadata(log, meta),
+               source=log.source)
 
 
 def _period_spectra(log: Log, input: str, output: str, period_samples: int,
@@ -540,3 +547,102 @@ def period_frfs(path: str | Path, log: Log | None = None) -> list[Frf]:
                                "envelope needs at least 2")
     return periodic_frf(log, u, y, int(n), drop_last=drop, skip_periods=skip, detrend=True,
                         lines=excited_lines(log, int(n)))
+
+
+# --------------------------------------------------------------------------- the loop's controller
+
+@dataclasses.dataclass(frozen=True)
+class LoopController(Result):
+    """The torque controller a closed loop runs: the firmware law of
+    :mod:`rsea_design.controller.design` (backward-Euler integral, first-order filtered
+    derivative, inertia cancellation ``c_I I_E F(z) (1 - z^-1)^2 / T^2 theta_M`` with the
+    acceleration biquad F(z), feed-forward ``r/(N_S N_W)``), no Q loop.
+
+    The controller a closed-loop FRF was measured with (:func:`frf_controller`, or stated in a
+    study's ``identify.frf.measured_with``), or the one a design will flash: an FRF describes
+    the loop of its own controller (:mod:`rsea_design.synthesis.reloop`).
+    ``derivative_filter_cutoff_rad_s`` 0: unfiltered backward difference;
+    ``accel_filter_cutoff_rad_s`` 0: no low-pass. ``source`` says where the values come from.
+    """
+
+    kind = "loop_controller"
+    kp: float
+    ki_per_s: float
+    kd_s: float
+    sample_time_s: float
+    derivative_filter_cutoff_rad_s: float
+    accel_filter_cutoff_rad_s: float
+    accel_filter_damping: float
+    inertia_compensation: float
+    extended_inertia_kg_m2: float
+    source: str = ""
+
+    #: relative difference below which two values are the same controller: the 12 significant
+    #: digits log metadata is written with (:func:`rsea_design.bench.rig.meta_float`)
+    SAME_RTOL = 1e-11
+
+    def differences(self, other: "LoopController") -> list[str]:
+        """The fields (other than ``source``) in which ``other`` differs, ``name a -> b``."""
+        out = []
+        for f in dataclasses.fields(self):
+            if f.name == "source":
+                continue
+            a, b = float(getattr(self, f.name)), float(getattr(other, f.name))
+            if not (a == b or abs(a - b) <= self.SAME_RTOL * max(abs(a), abs(b))):
+                out.append(f"{f.name} {a:.6g} -> {b:.6g}")
+        return out
+
+    def describe(self) -> str:
+        """One line: the gains, c_I, T and the filters."""
+        return (f"K_P {self.kp:.6g}, K_I {self.ki_per_s:.6g} 1/s, K_D {self.kd_s:.6g} s, "
+                f"c_I {self.inertia_compensation:g} (I_E {self.extended_inertia_kg_m2:.5g} kg m^2), "
+                f"T {self.sample_time_s:g} s, derivative filter "
+                f"{self.derivative_filter_cutoff_rad_s:g} rad/s, acceleration filter "
+                f"{self.accel_filter_cutoff_rad_s:g} rad/s (damping {self.accel_filter_damping:g})")
+
+
+#: LoopController field of each CONTROLLER_KEYS metadata key
+_CONTROLLER_FIELDS = {"pid_kp": "kp", "pid_ki": "ki_per_s", "pid_kd": "kd_s",
+                      "pid_inertia_compensation": "inertia_compensation",
+                      "pid_extended_inertia_kg_m2": "extended_inertia_kg_m2",
+                      "rig_sample_time_s": "sample_time_s",
+                      "rig_derivative_filter_cutoff_rad_s": "derivative_filter_cutoff_rad_s",
+                      "rig_accel_filter_cutoff_rad_s": "accel_filter_cutoff_rad_s",
+                      "rig_accel_filter_damping": "accel_filter_damping"}
+
+
+def missing_controller_keys(metadata: Mapping[str, str]) -> list[str]:
+    """The :data:`CONTROLLER_KEYS` a log's or FRF's metadata lacks."""
+    return [k for k in CONTROLLER_KEYS if k not in metadata]
+
+
+def frf_controller(frf) -> LoopController | None:
+    """The controller an FRF (or log) records in its metadata, or None when it records not all
+    of :data:`CONTROLLER_KEYS` (:func:`missing_controller_keys` names them).
+
+    >>> md = {"pid_kp": "5.0", "pid_ki": "25.1", "pid_kd": "0.251", "pid_inertia_compensation":
+    ...       "1.0", "pid_extended_inertia_kg_m2": "0.0004255", "rig_sample_time_s": "0.00025",
+    ...       "rig_derivative_filter_cutoff_rad_s": "3000.0",
+    ...       "rig_accel_filter_cutoff_rad_s": "3000.0", "rig_accel_filter_damping": "0.7"}
+    >>> c = frf_controller(Frf(np.array([1.0, 2.0]), np.ones(2, complex), metadata=md, source="a.csv"))
+    >>> c.kd_s, c.sample_time_s, c.source
+    (0.251, 0.00025, 'a.csv: log metadata')
+    """
+    md = frf.metadata
+    if missing_controller_keys(md):
+        return None
+    vals = {}
+    for key, field in _CONTROLLER_FIELDS.items():
+        text = str(md[key]).strip()
+        try:
+            v = float(text)
+        except ValueError:
+            v = math.nan
+        if not math.isfinite(v) or (v < 0 and key != "pid_kp"):
+            raise InputError(f"{frf.source or 'FRF'}: metadata '{key}': found {text!r}, expected "
+                             "a finite number >= 0")
+        vals[field] = v
+    if vals["sample_time_s"] <= 0:
+        raise InputError(f"{frf.source or 'FRF'}: metadata 'rig_sample_time_s': found "
+                         f"{md['rig_sample_time_s']!r}, expected a sample time > 0 [s]")
+    return LoopController(**vals, source=f"{frf.source or 'FRF'}: log metadata")

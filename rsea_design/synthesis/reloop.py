@@ -1,0 +1,177 @@
+"""Measured closed-loop FRFs carried over to the controller a design will flash.
+
+A closed-loop FRF G_i (tau_D -> tau_O, knee fixed, no Q loop) describes the loop of the
+controller it was measured with, C0; its uncertainty G_i - 1, the weight W fitted to it and
+the pointwise small-gain check all belong to C0. When the design replaces C0 by C1 (other
+PID gains, c_I, filters), the FRFs are re-looped: the plant's response is backed out of each
+measured loop with the known C0 and the loop of C1 is formed on it.
+
+The sampled loop, exact for the firmware law of :mod:`rsea_design.controller.design` (all
+signals at the sample times, responses at z = exp(j w T); the law's difference equations in
+the frequency domain)::
+
+    u       = r/(N_S N_W) + C(z) (r - tau_O) + H(z) theta_M,   tau_O = g theta_M,  g = N_S k/N_W
+    C(z)    = K_P + K_D (1 - a_d)(1 - z^-1)/(T (1 - a_d z^-1)) + K_I T/(1 - z^-1)
+    H(z)    = c_I I_E F(z) (1 - z^-1)^2 / T^2          (F: the acceleration biquad)
+
+With the inertia loop closed, the plant from the PID's command to tau_O is
+``P = g M / (1 - M H)`` (M: the sampled plant u -> theta_M, whatever its delay, lag,
+friction or worm amplification), and ``G = P (1/(N_S N_W) + C) / (1 + P C)``. So::
+
+    P0 = G0 / (1/(N_S N_W) + C0 - G0 C0)                 (closed_loop.equivalent_plant)
+    P1 = P0 / (1 + P0 (H0 - H1) / g)                     (the inertia term of C1 for C0's)
+    G1 = P1 (1/(N_S N_W) + C1) / (1 + P1 C1)             (closed_loop.loop_from_plant)
+
+No model of M is used: the FRF's own values carry it. What cannot be carried over is refused
+or warned by name (:func:`reloop_frfs`): a controller not recorded and not stated, another
+sample time (the plant is sampled at the measurement's), a vanishing denominator. The new
+loop's stability is not decided from the data here: the sampled-loop check does that.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import math
+
+import numpy as np
+
+from ..errors import SynthesisError
+from ..identify.frf import LoopController, frf_controller, missing_controller_keys
+from ..io import Frf, as_frfs
+from ..results import Result
+from .closed_loop import equivalent_plant, loop_from_plant
+from .joint import pid_basis
+from .qfilter import accel_biquad
+
+__all__ = ["ReloopReport", "reloop_frfs", "controller_response", "inertia_response"]
+
+
+def controller_response(c: LoopController, w_rad_s) -> np.ndarray:
+    """C(exp(j w T)) of the firmware PID of ``c`` (:func:`rsea_design.synthesis.joint.pid_basis`)."""
+    wd = c.derivative_filter_cutoff_rad_s
+    one, d, i = pid_basis(w_rad_s, c.sample_time_s, wd if wd > 0 else None)
+    return c.kp * one + c.kd_s * d + c.ki_per_s * i
+
+
+def inertia_response(c: LoopController, w_rad_s) -> np.ndarray:
+    """H(exp(j w T)) = c_I I_E F(z) (1 - z^-1)^2 / T^2: the law's inertia term on theta_M."""
+    ts = c.sample_time_s
+    b0, b1, b2, a1, a2 = accel_biquad(c.accel_filter_cutoff_rad_s, c.accel_filter_damping, ts)
+    zi = np.exp(-1j * np.asarray(w_rad_s, dtype=float) * ts)
+    f = (b0 + b1 * zi + b2 * zi**2) / (1 + a1 * zi + a2 * zi**2)
+    return c.inertia_compensation * c.extended_inertia_kg_m2 * f * (1 - zi) ** 2 / ts**2
+
+
+def reloop(g0, c0: LoopController, c1: LoopController, w_rad_s, n_spur: float, n_worm: float,
+           spring_k_Nm_per_rad: float) -> np.ndarray:
+    """G1 from a measured loop G0 of C0 (module docstring), at ``w_rad_s``."""
+    w = np.asarray(w_rad_s, dtype=float)
+    g = n_spur * spring_k_Nm_per_rad / n_worm
+    p0 = equivalent_plant(g0, controller_response(c0, w), n_spur, n_worm)
+    dh = inertia_response(c0, w) - inertia_response(c1, w)
+    den = 1 + p0 * dh / g
+    if np.any(np.abs(den) < 1e-12):
+        raise SynthesisError("re-looped FRF: 1 + P0 (H0 - H1)/g vanishes at some frequency; the "
+                             "inertia term of the new controller cannot be carried over")
+    return loop_from_plant(p0 / den, controller_response(c1, w), n_spur, n_worm)
+
+
+@dataclasses.dataclass(frozen=True)
+class ReloopReport(Result):
+    """What :func:`reloop_frfs` did with the FRFs.
+
+    ``relooped``: at least one FRF was carried over to ``designed``. ``measured_with``: per
+    FRF, the controller it was measured with (None: unknown). ``max_change``: the largest
+    |G1 - G0| over the lines of the re-looped FRFs; ``max_change_db``: the largest change of the
+    uncertainty |G - 1| [dB]. ``notes``: what was done; ``warnings``: what could not be
+    done (the FRFs concerned are used as measured).
+    """
+
+    kind = "reloop_report"
+    relooped: bool
+    designed: LoopController
+    measured_with: tuple[LoopController | None, ...]
+    max_change: float
+    max_change_db: float
+    notes: tuple[str, ...] = ()
+    warnings: tuple[str, ...] = ()
+
+
+def _stated_for(frf: Frf, stated: LoopController | None) -> tuple[LoopController | None, list, list]:
+    """The measurement controller of one FRF: the study's statement, else the log's record."""
+    notes, warns = [], []
+    name = frf.source or "FRF"
+    recorded = frf_controller(frf)
+    if stated is not None:
+        if recorded is not None and recorded.differences(stated):
+            warns.append(f"FRF controller mismatch: {name} records {recorded.describe()}; the study "
+                         f"states (identify.frf.measured_with) {', '.join(recorded.differences(stated))}"
+                         "; the study's statement is used")
+        return stated, notes, warns
+    if recorded is None:
+        warns.append(
+            f"FRF controller unknown: {name} does not record the controller it was measured with "
+            f"(metadata {', '.join(missing_controller_keys(frf.metadata))} missing) and the study "
+            "states none (identify.frf.measured_with: {kp, ki_per_s, kd_s, ...}): its loop is "
+            "taken as the design's, W and the margin may belong to another loop")
+    return recorded, notes, warns
+
+
+def reloop_frfs(frfs, designed: LoopController, *, n_spur: float, n_worm: float,
+                spring_k_Nm_per_rad: float,
+                stated: LoopController | None = None) -> tuple[list[Frf], ReloopReport]:
+    """The FRFs carried over to the loop of ``designed`` (module docstring), and a report.
+
+    Each FRF's measurement controller is ``stated`` (a study's ``identify.frf.measured_with``)
+    when given, else the one its metadata records (:func:`rsea_design.identify.frf.frf_controller`).
+    An FRF measured with ``designed`` itself (equal to 12 digits) is returned unchanged; one
+    with another controller at the same sample time is re-looped; one whose controller is
+    unknown, or at another sample time, is returned as measured with a named warning in the
+    report (``FRF controller unknown``, ``FRF not re-looped``).
+
+    >>> c = LoopController(5.0, 25.1, 0.251, 2.5e-4, 3000.0, 3000.0, 0.7, 1.0, 4.255e-4)
+    >>> g = Frf(np.array([1.0, 10.0]), np.array([1.0 + 0j, 0.9 - 0.1j]), source="g")
+    >>> out, rep = reloop_frfs([g], c, n_spur=6, n_worm=10,
+    ...                        spring_k_Nm_per_rad=12.0, stated=c)
+    >>> rep.relooped, rep.max_change
+    (False, 0.0)
+    """
+    out, used, notes, warns = [], [], [], []
+    max_change, max_db, any_relooped = 0.0, 0.0, False
+    for f in as_frfs(frfs):
+        if not isinstance(f, Frf):
+            f = Frf.from_frd(f)
+        c0, n, w_ = _stated_for(f, stated)
+        notes += n
+        warns += w_
+        used.append(c0)
+        if c0 is None or not c0.differences(designed):
+            out.append(f)
+            continue
+        name = f.source or "FRF"
+        if not math.isclose(c0.sample_time_s, designed.sample_time_s, rel_tol=1e-9):
+            warns.append(f"FRF not re-looped: {name} was measured at T = {c0.sample_time_s:g} s, the "
+                         f"design runs at T = {designed.sample_time_s:g} s; the plant's response is "
+                         "known only as sampled at the measurement's rate: measure the FRFs at the "
+                         "design's sample time (W and the margin now belong to the measured loop)")
+            out.append(f)
+            continue
+        w = np.asarray(f.w_rad_s, dtype=float)
+        g0 = np.asarray(f.response, dtype=complex)
+        g1 = reloop(g0, c0, designed, w, n_spur, n_worm, spring_k_Nm_per_rad)
+        change = float(np.max(np.abs(g1 - g0)))
+        with np.errstate(divide="ignore"):
+            ddb = np.abs(20 * np.log10(np.abs(g1 - 1) / np.abs(g0 - 1)))
+        ddb = float(np.max(np.where(np.isfinite(ddb), ddb, 0.0)))
+        max_change, max_db = max(max_change, change), max(max_db, ddb)
+        notes.append(f"{name}: re-looped from the measurement's controller to the design's "
+                     f"({', '.join(c0.differences(designed))}); |G1 - G0| up to {change:.3g}, "
+                     f"|G - 1| changed by up to {ddb:.3g} dB")
+        md = dict(f.metadata)
+        md["relooped_from"] = c0.describe()
+        out.append(Frf(w, g1, f.coherence, md, f.source))
+        any_relooped = True
+    rep = ReloopReport(relooped=any_relooped,
+                       designed=designed, measured_with=tuple(used), max_change=max_change,
+                       max_change_db=max_db, notes=tuple(notes), warnings=tuple(warns))
+    return out, rep
