@@ -187,10 +187,40 @@ class SpringSection(_Section):
     log: InputPath
 
 
+class MeasuredWithSection(_Section):
+    """The controller the closed-loop FRFs were measured with, when their logs do not record
+    it (``pid_*``/``rig_*`` metadata; a statement here wins over the record, with a warning
+    when they disagree). A value left out is the toolkit firmware's at the design's sample
+    time (noted in the synthesis result)."""
+
+    kp: float = Field(allow_inf_nan=False, description="K_P of the measurement's PID [1]")
+    ki_per_s: float = Field(ge=0, allow_inf_nan=False, description="K_I [1/s]")
+    kd_s: float = Field(ge=0, allow_inf_nan=False, description="K_D [s]")
+    inertia_compensation: float | None = Field(
+        None, ge=0, le=1, allow_inf_nan=False,
+        description="c_I of the measurement's inertia cancellation; default 1 ([TMECH12] eq. 11)")
+    extended_inertia_kg_m2: PositiveFloat | None = Field(
+        None, description="I_E the measurement's cancellation used; default the parameter set's")
+    sample_time_s: float | None = Field(
+        None, ge=_limits.MIN_SAMPLE_TIME_S, le=0.1, allow_inf_nan=False,
+        description="the measurement controller's sample time [s]; default the design's")
+    derivative_filter_cutoff_rad_s: float | None = Field(
+        None, ge=0, allow_inf_nan=False,
+        description="its derivative low-pass [rad/s] (0: none); default the design's")
+    accel_filter_cutoff_rad_s: float | None = Field(
+        None, ge=0, allow_inf_nan=False,
+        description="its acceleration low-pass [rad/s] (0: none); default the design's")
+    accel_filter_damping: PositiveFloat | None = Field(
+        None, description="its acceleration low-pass damping; default the design's (0.7)")
+
+
 class FrfSection(_Section):
     """Closed-loop FRFs (sine dwell) of the PID loop, one log per excitation amplitude."""
 
     logs: list[InputPath] = Field(min_length=1)
+    measured_with: MeasuredWithSection | None = Field(
+        None, description="the controller the FRFs were measured with (default: as their logs "
+        "record it); the synthesis carries the FRFs over to the designed controller")
 
 
 class IdentifySection(_Section):

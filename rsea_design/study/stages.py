@@ -38,6 +38,7 @@ from ..smc import SmcConfig, design_smc
 from ..synthesis.closed_loop import PidGains
 from ..synthesis.pid import optimize_pid, pid_from_poles
 from ..synthesis.qfilter import design_torque_controller
+from ..synthesis.reloop import design_controller, reloop_frfs, stated_controller, weight_shortfall
 from ..uncertainty import fit_weight, load_weight
 from .schema import (DiscretizationSection, PidSection, StudyConfig, section_data, smc_gait_path,
                      validate_study)
@@ -414,6 +415,46 @@ def _pid(ctx: StageContext):
                       _mu_range(ctx) if plant is not None else None)
 
 
+def _designed_loop(ctx: StageContext, frfs, pid, wd: float, wa: float):
+    """(FRFs, W, notes) of the loop the design flashes (``synthesis.reloop``): FRFs measured
+    with another controller (their logs' record, or ``identify.frf.measured_with``) are carried
+    over to the designed one, and W is fitted again on them with the ``uncertainty`` section's
+    settings, or (a W file, ``synthesis.uncertainty``) checked against them."""
+    weight = _weight(ctx)
+    if not frfs:
+        return frfs, weight, ()
+    p = ctx.need("actuator")
+    designed = design_controller(pid, sample_time(ctx), wd, wa, INERTIA_COMPENSATION,
+                                 p.extended_inertia_kg_m2)
+    sec = ctx.cfg.identify.frf if ctx.cfg.identify is not None else None
+    stated, notes = None, []
+    if sec is not None and sec.measured_with is not None:
+        stated, notes = stated_controller(sec.measured_with.model_dump(), designed)
+    out, rep = reloop_frfs(frfs, designed, n_spur=p.n_spur, n_worm=p.n_worm,
+                           spring_k_Nm_per_rad=p.spring_k_Nm_per_rad, stated=stated)
+    for w in rep.warnings:
+        warnings.warn(w, DesignWarning)
+    notes = tuple(notes) + rep.notes + rep.warnings
+    if not rep.relooped:
+        return out, weight, notes
+    if ctx.cfg.synthesis.uncertainty is None:
+        u = ctx.cfg.uncertainty
+        weight = fit_weight(out, nominal=1 if u.nominal == "1" else u.nominal, order=u.order,
+                            margin_db=u.margin_db)
+        return out, weight, notes + (
+            f"W(s) fitted again on the re-looped FRFs (order {weight.order}, the uncertainty "
+            "section's settings): the margin is that of the designed loop",)
+    gap, at = weight_shortfall(weight, out)
+    if gap > 0:
+        msg = (f"W does not cover the re-looped FRFs: |W| is {gap:.2f} dB below max |G_i - 1| at "
+               f"{at:.4g} rad/s (synthesis.uncertainty was fitted to the measured loop); the "
+               "pointwise check on the re-looped FRFs holds the margin at the lines only: leave "
+               "synthesis.uncertainty out to fit W on the designed loop")
+        warnings.warn(msg, DesignWarning)
+        notes += (msg,)
+    return out, weight, notes
+
+
 #: a verified margin may fall short of its target by this much before the study warns [dB]
 MARGIN_SHORTFALL_DB = 0.01
 
@@ -428,14 +469,18 @@ def _synthesis(ctx: StageContext, paper: bool) -> Result:
         frfs = None
     q = sec.q_filter
     wd, wa = firmware_filters(sec.discretization, sample_time(ctx))
+    pid = _pid(ctx)
+    frfs, weight, loop_notes = _designed_loop(ctx, frfs, pid, wd, wa)
     ctl = design_torque_controller(
-        _weight(ctx), frfs, _pid(ctx), params=ctx.need("actuator"), order=q.order,
+        weight, frfs, pid, params=ctx.need("actuator"), order=q.order,
         margin_db=q.margin_db,
         use_paper_q=paper or q.source == "paper", ts=sample_time(ctx),
         method=sec.discretization.method, band_rad_s=tuple(q.band_rad_s),
         max_q_peak_db=q.max_q_peak_db, n_starts=q.starts, derivative_cutoff_rad_s=wd,
         accel_filter_cutoff_rad_s=wa, inertia_compensation=INERTIA_COMPENSATION)
     what = "synthesis.paper_q" if paper else "synthesis"
+    if loop_notes:
+        ctl = dataclasses.replace(ctl, diagnostics=tuple(ctl.diagnostics) + loop_notes)
     if not frfs:
         warnings.warn(f"{what}: no measured FRFs: the margin is checked against W(s) only, with no "
                       "pointwise check (give identify.frf or uncertainty.frfs)", DesignWarning)

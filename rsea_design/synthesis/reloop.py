@@ -41,9 +41,48 @@ from ..io import Frf, as_frfs
 from ..results import Result
 from .closed_loop import equivalent_plant, loop_from_plant
 from .joint import pid_basis
-from .qfilter import accel_biquad
+from .qfilter import FIRMWARE_RIG, accel_biquad, uncertainty_envelope, weight_tf
 
-__all__ = ["ReloopReport", "reloop_frfs", "controller_response", "inertia_response"]
+__all__ = ["ReloopReport", "reloop_frfs", "controller_response", "inertia_response",
+           "design_controller", "stated_controller", "weight_shortfall"]
+
+
+def design_controller(pid, ts: float, derivative_cutoff_rad_s: float | None,
+                      accel_filter_cutoff_rad_s: float | None, inertia_compensation: float,
+                      extended_inertia_kg_m2: float, accel_filter_damping: float | None = None,
+                      source: str = "the design") -> LoopController:
+    """The :class:`LoopController` a design flashes: ``pid`` (PidGains) at ``ts`` with the
+    firmware's filters (None: the bench firmware's, :data:`~rsea_design.synthesis.qfilter.FIRMWARE_RIG`)."""
+    def pick(v, default):
+        return float(default if v is None else v)
+
+    return LoopController(
+        float(pid.KP), float(pid.KI), float(pid.KD), float(ts),
+        pick(derivative_cutoff_rad_s, FIRMWARE_RIG.derivative_filter_cutoff_rad_s),
+        pick(accel_filter_cutoff_rad_s, FIRMWARE_RIG.accel_filter_cutoff_rad_s),
+        pick(accel_filter_damping, FIRMWARE_RIG.accel_filter_damping),
+        float(inertia_compensation), float(extended_inertia_kg_m2), source)
+
+
+def stated_controller(values: dict, designed: LoopController,
+                      where: str = "identify.frf.measured_with") -> tuple[LoopController, list[str]]:
+    """The measurement controller a study states (``values``: kp, ki_per_s, kd_s and optional
+    inertia_compensation, extended_inertia_kg_m2, sample_time_s and filters); a value left out
+    is ``designed``'s (c_I: 1, the paper's law), listed in the returned notes as assumed."""
+    defaults = dataclasses.asdict(designed)
+    defaults["inertia_compensation"] = 1.0
+    kw, assumed = {}, []
+    for f in dataclasses.fields(LoopController):
+        if f.name == "source":
+            continue
+        v = values.get(f.name)
+        if v is None:
+            assumed.append(f"{f.name} = {defaults[f.name]:g}")
+            v = defaults[f.name]
+        kw[f.name] = float(v)
+    notes = ([f"{where}: not stated, assumed as the design's firmware: {', '.join(assumed)}"]
+             if assumed else [])
+    return LoopController(**kw, source=f"study: {where}"), notes
 
 
 def controller_response(c: LoopController, w_rad_s) -> np.ndarray:
@@ -175,3 +214,14 @@ def reloop_frfs(frfs, designed: LoopController, *, n_spur: float, n_worm: float,
                        designed=designed, measured_with=tuple(used), max_change=max_change,
                        max_change_db=max_db, notes=tuple(notes), warnings=tuple(warns))
     return out, rep
+
+
+def weight_shortfall(weight, frfs) -> tuple[float, float]:
+    """(dB, w): how far |W(jw)| falls below max_i |G_i - 1| at the worst measured line (<= 0:
+    W covers the FRFs), and that line's frequency [rad/s]."""
+    wtf = weight_tf(weight)
+    w, env = uncertainty_envelope(frfs)
+    with np.errstate(divide="ignore"):
+        gap = 20 * np.log10(np.maximum(env, 1e-300) / np.abs(np.asarray(wtf(1j * w)).reshape(-1)))
+    k = int(np.argmax(gap))
+    return float(gap[k]), float(w[k])
