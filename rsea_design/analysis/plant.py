@@ -29,6 +29,7 @@ from ..errors import ConfigError
 from ..models.crsea import worm_friction_from_inertia
 from ..models.worm import worm_amplification
 from ..results import Result
+from .drive_fit import DriveFit, compare_drive
 
 #: width of the worm-friction range above the plant's mu when the study gives none: friction
 #: rises with load, cold lubricant and wear; a lower mu than identified is not expected
@@ -69,6 +70,29 @@ class WormPlant(Result):
     mu_range_source: str
     #: what the plant stage decided and why (e.g. an inertia at I_E within its error: mu = 0)
     notes: tuple[str, ...] = ()
+    #: the drive's delay and current-loop lag estimated from the closed-loop FRFs
+    #: (:mod:`.drive_fit`; None: no FRFs with a known controller), beside the drive's stated or
+    #: assumed values and their provenance; ``drive_warnings``: where they disagree
+    drive_fit: DriveFit | None = None
+    drive_delay_samples: float = math.nan
+    drive_current_lag_s: float = math.nan
+    drive_provenance: dict[str, str] = dataclasses.field(default_factory=dict)
+    drive_warnings: tuple[str, ...] = ()
+
+
+def with_drive_estimate(plant: WormPlant, fit: DriveFit | None, drive,
+                        notes: tuple[str, ...] = ()) -> WormPlant:
+    """``plant`` with the drive estimate ``fit`` beside ``drive``'s delay and lag
+    (:func:`.drive_fit.compare_drive` names a disagreement); ``notes``: why there is no fit."""
+    prov = {k: drive.provenance[k] for k in ("delay_samples", "current_lag_s")}
+    warns = tuple(notes)
+    if fit is not None:
+        where = (f"the drive (delay {prov['delay_samples'].split(':')[0]}, lag "
+                 f"{prov['current_lag_s'].split(':')[0]})")
+        warns += tuple(compare_drive(fit, drive.delay_samples, drive.current_lag_s, where))
+    return dataclasses.replace(plant, drive_fit=fit, drive_delay_samples=float(drive.delay_samples),
+                               drive_current_lag_s=float(drive.current_lag_s),
+                               drive_provenance=prov, drive_warnings=warns)
 
 
 def _mu_at(ie: float, p) -> float:

@@ -19,13 +19,15 @@ import yaml
 
 from ..analysis import DEFAULT_RANGES, monte_carlo, sampled_loop_check, worm_plant
 from ..analysis.discrete import bench_rig
+from ..analysis.drive_fit import fit_drive
+from ..analysis.plant import with_drive_estimate
 from ..analysis.smc_trial import evaluate_smc
 from ..bench import default_rig
 from ..document import make_record, rebuild
 from ..errors import ConfigError, DesignWarning, DriveWarning, ExportError, RseaError
 from ..executor import run_jobs
 from ..export import export_results
-from ..identify.frf import frf_from_file_or_log
+from ..identify.frf import frf_controller, frf_from_file_or_log
 from ..identify.friction import identify_friction
 from ..identify.friction_map import fit_friction_map_files
 from ..identify.inertia import identify_inertia
@@ -237,9 +239,39 @@ def run_plant(ctx: StageContext) -> Result:
     mc = ctx.cfg.analysis.monte_carlo if ctx.cfg.analysis is not None else None
     rng = tuple(mc.worm_friction_mu) if mc is not None and mc.worm_friction_mu is not None else None
     inertia = ctx.cfg.identify.inertia if ctx.cfg.identify is not None else None
-    return worm_plant(
+    plant = worm_plant(
         ctx.need("actuator"), ctx.upstream.get("identify.inertia"), rng,
         params_file=params_path(ctx.cfg), inertia_log=inertia.log if inertia is not None else None)
+    if "identify.frf" not in ctx.upstream:
+        return plant
+    fit, notes = _drive_estimate(ctx, ctx.upstream["identify.frf"].to_frfs(), plant.worm_friction_mu)
+    plant = with_drive_estimate(plant, fit, ctx.need("actuator").drive, notes)
+    for w in plant.drive_warnings:
+        warnings.warn(w, DesignWarning)
+    return plant
+
+
+def _drive_estimate(ctx: StageContext, frfs, mu: float):
+    """(DriveFit or None, notes): the delay and lag fitted to the closed-loop FRFs measured with
+    one known controller (``analysis.drive_fit``; the study's ``identify.frf.measured_with``,
+    else the first FRF's record, and the FRFs that record the same)."""
+    p = ctx.need("actuator")
+    mw = ctx.cfg.identify.frf.measured_with
+    if mw is not None:
+        ts = float(mw.sample_time_s or p.sample_time_s)
+        wd, wa = firmware_filters(DiscretizationSection(), ts)
+        base = design_controller(PidGains(KP=mw.kp, KI=mw.ki_per_s, KD=mw.kd_s), ts, wd, wa, 1.0,
+                                 p.extended_inertia_kg_m2)
+        c, _ = stated_controller(mw.model_dump(), base)
+        use = frfs
+    else:
+        c = frf_controller(frfs[0])
+        if c is None:
+            return None, ("drive not estimated: the closed-loop FRFs do not record the controller "
+                          "they were measured with and the study states none "
+                          "(identify.frf.measured_with)",)
+        use = [f for f in frfs if (x := frf_controller(f)) is not None and not x.differences(c)]
+    return fit_drive(use, c, p, mu=mu, torque_limit_Nm=p.drive.torque_limit_Nm), ()
 
 
 def _mu_range(ctx: StageContext) -> tuple[float, float]:
@@ -430,8 +462,7 @@ def _designed_loop(ctx: StageContext, frfs, pid, wd: float, wa: float):
     stated, notes = None, []
     if sec is not None and sec.measured_with is not None:
         stated, notes = stated_controller(sec.measured_with.model_dump(), designed)
-    out, rep = reloop_frfs(frfs, designed, n_spur=p.n_spur, n_worm=p.n_worm,
-                           spring_k_Nm_per_rad=p.spring_k_Nm_per_rad, stated=stated)
+    out, rep = reloop_frfs(frfs, designed, p, stated=stated)
     for w in rep.warnings:
         warnings.warn(w, DesignWarning)
     notes = tuple(notes) + rep.notes + rep.warnings
@@ -682,10 +713,24 @@ def _plant_present(cfg: StudyConfig) -> bool:
         return False
 
 
+def _measured_with(cfg: StudyConfig) -> dict:
+    """``identify.frf.measured_with`` for the sections of the stages that read it (plant,
+    synthesis): the FRF set's result does not change with it, so its hash does not carry it."""
+    frf = cfg.identify.frf if cfg.identify is not None else None
+    if frf is None or frf.measured_with is None:
+        return {}
+    return {"frf_measured_with": frf.measured_with.model_dump(mode="json")}
+
+
+def _synthesis_section(cfg: StudyConfig):
+    return {**section_data(cfg, "synthesis"), **_measured_with(cfg)} if _measured_with(cfg) \
+        else section_data(cfg, "synthesis")
+
+
 def _plant_section(cfg: StudyConfig):
     mc = cfg.analysis.monte_carlo if cfg.analysis is not None else None
     return {"worm_friction_mu": None if mc is None or mc.worm_friction_mu is None
-            else list(mc.worm_friction_mu)}
+            else list(mc.worm_friction_mu), **_measured_with(cfg)}
 
 
 def _discrete_check_section(cfg: StudyConfig):
@@ -798,12 +843,13 @@ STAGES: list[Stage] = [
           lambda c: () if c.uncertainty.frfs else ("identify.frf",),
           _files(lambda c: c.uncertainty.frfs), run_uncertainty),
     Stage("plant", _plant_present, _plant_section,
-          lambda c: ("actuator",) + (("identify.inertia",) if _identify_present("inertia")(c) else ()),
+          lambda c: ("actuator",) + (("identify.inertia",) if _identify_present("inertia")(c) else ())
+          + (("identify.frf",) if _identify_present("frf")(c) else ()),
           _files(), run_plant),
-    Stage("synthesis", _synth_present(False), _sec("synthesis"), _SYNTH_NEEDS,
+    Stage("synthesis", _synth_present(False), _synthesis_section, _SYNTH_NEEDS,
           _files(lambda c: c.synthesis.uncertainty,
                  lambda c: c.uncertainty.frfs if c.uncertainty is not None else None), run_synthesis),
-    Stage("synthesis.paper_q", _synth_present(True), _sec("synthesis"), _SYNTH_NEEDS,
+    Stage("synthesis.paper_q", _synth_present(True), _synthesis_section, _SYNTH_NEEDS,
           _files(lambda c: c.synthesis.uncertainty,
                  lambda c: c.uncertainty.frfs if c.uncertainty is not None else None),
           run_synthesis_paper_q),

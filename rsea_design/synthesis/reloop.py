@@ -7,12 +7,10 @@ PID gains, c_I, filters), the FRFs are re-looped: the plant's response is backed
 measured loop with the known C0 and the loop of C1 is formed on it.
 
 The sampled loop, exact for the firmware law of :mod:`rsea_design.controller.design` (all
-signals at the sample times, responses at z = exp(j w T); the law's difference equations in
-the frequency domain)::
+signals at the sample times, responses at z = exp(j w T); C and H from
+:func:`rsea_design.analysis.loop_response.law_response`)::
 
     u       = r/(N_S N_W) + C(z) (r - tau_O) + H(z) theta_M,   tau_O = g theta_M,  g = N_S k/N_W
-    C(z)    = K_P + K_D (1 - a_d)(1 - z^-1)/(T (1 - a_d z^-1)) + K_I T/(1 - z^-1)
-    H(z)    = c_I I_E F(z) (1 - z^-1)^2 / T^2          (F: the acceleration biquad)
 
 With the inertia loop closed, the plant from the PID's command to tau_O is
 ``P = g M / (1 - M H)`` (M: the sampled plant u -> theta_M, whatever its delay, lag,
@@ -35,15 +33,15 @@ import math
 
 import numpy as np
 
+from ..analysis.loop_response import firmware_of, law_response
 from ..errors import SynthesisError
 from ..identify.frf import LoopController, frf_controller, missing_controller_keys
 from ..io import Frf, as_frfs
 from ..results import Result
 from .closed_loop import equivalent_plant, loop_from_plant
-from .joint import pid_basis
-from .qfilter import FIRMWARE_RIG, accel_biquad, uncertainty_envelope, weight_tf
+from .qfilter import FIRMWARE_RIG, uncertainty_envelope, weight_tf
 
-__all__ = ["ReloopReport", "reloop_frfs", "controller_response", "inertia_response",
+__all__ = ["ReloopReport", "reloop_frfs", "reloop",
            "design_controller", "stated_controller", "weight_shortfall"]
 
 
@@ -85,34 +83,19 @@ def stated_controller(values: dict, designed: LoopController,
     return LoopController(**kw, source=f"study: {where}"), notes
 
 
-def controller_response(c: LoopController, w_rad_s) -> np.ndarray:
-    """C(exp(j w T)) of the firmware PID of ``c`` (:func:`rsea_design.synthesis.joint.pid_basis`)."""
-    wd = c.derivative_filter_cutoff_rad_s
-    one, d, i = pid_basis(w_rad_s, c.sample_time_s, wd if wd > 0 else None)
-    return c.kp * one + c.kd_s * d + c.ki_per_s * i
-
-
-def inertia_response(c: LoopController, w_rad_s) -> np.ndarray:
-    """H(exp(j w T)) = c_I I_E F(z) (1 - z^-1)^2 / T^2: the law's inertia term on theta_M."""
-    ts = c.sample_time_s
-    b0, b1, b2, a1, a2 = accel_biquad(c.accel_filter_cutoff_rad_s, c.accel_filter_damping, ts)
-    zi = np.exp(-1j * np.asarray(w_rad_s, dtype=float) * ts)
-    f = (b0 + b1 * zi + b2 * zi**2) / (1 + a1 * zi + a2 * zi**2)
-    return c.inertia_compensation * c.extended_inertia_kg_m2 * f * (1 - zi) ** 2 / ts**2
-
-
-def reloop(g0, c0: LoopController, c1: LoopController, w_rad_s, n_spur: float, n_worm: float,
-           spring_k_Nm_per_rad: float) -> np.ndarray:
-    """G1 from a measured loop G0 of C0 (module docstring), at ``w_rad_s``."""
+def reloop(g0, c0: LoopController, c1: LoopController, w_rad_s, params) -> np.ndarray:
+    """G1 from a measured loop G0 of C0 (module docstring), at ``w_rad_s``, on the actuator
+    ``params`` (gears and spring; :func:`rsea_design.analysis.loop_response.law_response`)."""
     w = np.asarray(w_rad_s, dtype=float)
-    g = n_spur * spring_k_Nm_per_rad / n_worm
-    p0 = equivalent_plant(g0, controller_response(c0, w), n_spur, n_worm)
-    dh = inertia_response(c0, w) - inertia_response(c1, w)
-    den = 1 + p0 * dh / g
+    g = params.n_spur * params.spring_k_Nm_per_rad / params.n_worm
+    cz0, h0 = law_response(firmware_of(c0, params), w)
+    cz1, h1 = law_response(firmware_of(c1, params), w)
+    p0 = equivalent_plant(g0, cz0, params.n_spur, params.n_worm)
+    den = 1 + p0 * (h0 - h1) / g
     if np.any(np.abs(den) < 1e-12):
         raise SynthesisError("re-looped FRF: 1 + P0 (H0 - H1)/g vanishes at some frequency; the "
                              "inertia term of the new controller cannot be carried over")
-    return loop_from_plant(p0 / den, controller_response(c1, w), n_spur, n_worm)
+    return loop_from_plant(p0 / den, cz1, params.n_spur, params.n_worm)
 
 
 @dataclasses.dataclass(frozen=True)
@@ -156,8 +139,7 @@ def _stated_for(frf: Frf, stated: LoopController | None) -> tuple[LoopController
     return recorded, notes, warns
 
 
-def reloop_frfs(frfs, designed: LoopController, *, n_spur: float, n_worm: float,
-                spring_k_Nm_per_rad: float,
+def reloop_frfs(frfs, designed: LoopController, params,
                 stated: LoopController | None = None) -> tuple[list[Frf], ReloopReport]:
     """The FRFs carried over to the loop of ``designed`` (module docstring), and a report.
 
@@ -170,8 +152,8 @@ def reloop_frfs(frfs, designed: LoopController, *, n_spur: float, n_worm: float,
 
     >>> c = LoopController(5.0, 25.1, 0.251, 2.5e-4, 3000.0, 3000.0, 0.7, 1.0, 4.255e-4)
     >>> g = Frf(np.array([1.0, 10.0]), np.array([1.0 + 0j, 0.9 - 0.1j]), source="g")
-    >>> out, rep = reloop_frfs([g], c, n_spur=6, n_worm=10,
-    ...                        spring_k_Nm_per_rad=12.0, stated=c)
+    >>> from rsea_design.params import load_params
+    >>> out, rep = reloop_frfs([g], c, load_params("kong2012_crsea"), stated=c)
     >>> rep.relooped, rep.max_change
     (False, 0.0)
     """
@@ -197,7 +179,7 @@ def reloop_frfs(frfs, designed: LoopController, *, n_spur: float, n_worm: float,
             continue
         w = np.asarray(f.w_rad_s, dtype=float)
         g0 = np.asarray(f.response, dtype=complex)
-        g1 = reloop(g0, c0, designed, w, n_spur, n_worm, spring_k_Nm_per_rad)
+        g1 = reloop(g0, c0, designed, w, params)
         change = float(np.max(np.abs(g1 - g0)))
         with np.errstate(divide="ignore"):
             ddb = np.abs(20 * np.log10(np.abs(g1 - 1) / np.abs(g0 - 1)))

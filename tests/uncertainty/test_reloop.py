@@ -43,8 +43,7 @@ def test_reloop_matches_the_state_space_loop_of_the_new_controller(delay, lag, m
     c1 = _ctl((0.8, 12.0, 0.02), ts, 2000.0, 600.0, za=0.8, ci=0.6)
     g0 = _model_frf(c0, mu, delay, lag)
     g1 = _model_frf(c1, mu, delay, lag)
-    out, rep = reloop_frfs([g0], c1, n_spur=P.n_spur, n_worm=P.n_worm,
-                           spring_k_Nm_per_rad=P.spring_k_Nm_per_rad, stated=c0)
+    out, rep = reloop_frfs([g0], c1, P, stated=c0)
     assert rep.relooped and not rep.warnings
     err = np.max(np.abs(out[0].response - g1.response))
     assert err < 1e-8, err
@@ -54,19 +53,18 @@ def test_reloop_matches_the_state_space_loop_of_the_new_controller(delay, lag, m
 def test_the_same_controller_leaves_the_frfs_as_they_are():
     c = _ctl((5.0, 25.1, 0.251), 2.5e-4, 3000.0, 3000.0)
     g = _model_frf(c)
-    out, rep = reloop_frfs([g], dataclasses.replace(c, source="design"), n_spur=6, n_worm=10,
-                           spring_k_Nm_per_rad=12.0, stated=c)
+    out, rep = reloop_frfs([g], dataclasses.replace(c, source="design"), P, stated=c)
     assert out[0] is g and not rep.relooped and rep.max_change == 0.0 and not rep.warnings
 
 
 def test_unknown_controller_and_other_sample_time_are_named():
     c = _ctl((5.0, 25.1, 0.251), 2.5e-4, 3000.0, 3000.0)
     g = _model_frf(c, name="user.csv")
-    out, rep = reloop_frfs([g], c, n_spur=6, n_worm=10, spring_k_Nm_per_rad=12.0)
+    out, rep = reloop_frfs([g], c, P)
     assert out[0] is g and not rep.relooped
     assert len(rep.warnings) == 1 and rep.warnings[0].startswith("FRF controller unknown: user.csv")
     c_fast = dataclasses.replace(c, sample_time_s=1e-3, kd_s=0.1)
-    out, rep = reloop_frfs([g], c_fast, n_spur=6, n_worm=10, spring_k_Nm_per_rad=12.0, stated=c)
+    out, rep = reloop_frfs([g], c_fast, P, stated=c)
     assert out[0] is g and rep.warnings[0].startswith("FRF not re-looped: user.csv")
 
 
