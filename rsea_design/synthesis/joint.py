@@ -42,7 +42,7 @@ from ..io import as_frfs
 from ..errors import ConfigError, SynthesisError
 from ..results import Result
 from ..solver import call_solver
-from .closed_loop import PidGains, frd_from_frf
+from .closed_loop import PidGains, equivalent_plant, frd_from_frf
 from .qfilter import (FIRMWARE_RIG, SolveStats, _PASSBAND_FRACTIONS, _ipopt_opts, _q_eval, _q_from_x,
                       _sections, _x_from_den, bandwidth_3db, synthesize_q)
 
@@ -195,7 +195,7 @@ def joint_design(frfs, pid0: PidGains, *, order: int = 2, margin_db: float = 15.
         one, db, ib = pid_basis(w, ts, derivative_cutoff_rad_s)
         c0 = pid0.KP * one + pid0.KD * db + pid0.KI * ib
         ws.append(w)
-        Ps.append(g / (ff + c0 - g * c0))
+        Ps.append(equivalent_plant(g, c0, n_spur, n_worm))
     w = np.concatenate(ws)
     P = np.concatenate(Ps)
     one, db, ib = pid_basis(w, ts, derivative_cutoff_rad_s)
