@@ -54,9 +54,11 @@ def design_controller(pid, ts: float, derivative_cutoff_rad_s: float | None,
     def pick(v, default):
         return float(default if v is None else v)
 
+    wd = pick(derivative_cutoff_rad_s, FIRMWARE_RIG.derivative_filter_cutoff_rad_s)
+
     return LoopController(
         float(pid.KP), float(pid.KI), float(pid.KD), float(ts),
-        pick(derivative_cutoff_rad_s, FIRMWARE_RIG.derivative_filter_cutoff_rad_s),
+        wd if math.isfinite(wd) else 0.0,         # inf (a drive's "no filter"): 0 here
         pick(accel_filter_cutoff_rad_s, FIRMWARE_RIG.accel_filter_cutoff_rad_s),
         pick(accel_filter_damping, FIRMWARE_RIG.accel_filter_damping),
         float(inertia_compensation), float(extended_inertia_kg_m2), source)
