@@ -204,15 +204,21 @@ DISAGREE_SAMPLES = 0.5
 
 
 def compare_drive(fit: DriveFit, stated_delay_samples: float, stated_current_lag_s: float,
-                  where: str = "the drive") -> list[str]:
+                  where: str = "the drive", stated_sample_time_s: float | None = None) -> list[str]:
     """Named warnings when the estimate and the stated (or assumed) drive disagree by more than
     :data:`DISAGREE_SAMPLES` or by more than :data:`DISAGREE_STDERRS` standard errors: the
     effective delay ``delay T + lag`` (what the phase measures) always; the delay alone when
     the fit determines it to better than half a sample (its standard error below that; with
-    the lag and delay correlated it is not).
+    the lag and delay correlated it is not). ``stated_sample_time_s``: the drive's sample time
+    when it is not the FRFs' (the delay is compared in seconds).
     """
     ts = fit.sample_time_s
     out = []
+    if stated_sample_time_s is not None and not math.isclose(stated_sample_time_s, ts, rel_tol=1e-9):
+        # the drive's delay is in its own samples: compare seconds, in the FRFs' samples
+        stated_delay_samples = float(stated_delay_samples) * float(stated_sample_time_s) / ts
+        where += (f" (its delay in samples of T = {stated_sample_time_s:g} s, here in the FRFs' "
+                  f"T = {ts:g} s)")
     d_sum = (fit.sum_delay_s - (float(stated_delay_samples) * ts + float(stated_current_lag_s))) / ts
     se_sum = fit.stderr_sum_delay_s / ts
     if abs(d_sum) > DISAGREE_SAMPLES or abs(d_sum) > DISAGREE_STDERRS * se_sum:

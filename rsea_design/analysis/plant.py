@@ -89,7 +89,8 @@ def with_drive_estimate(plant: WormPlant, fit: DriveFit | None, drive,
     if fit is not None:
         where = (f"the drive (delay {prov['delay_samples'].split(':')[0]}, lag "
                  f"{prov['current_lag_s'].split(':')[0]})")
-        warns += tuple(compare_drive(fit, drive.delay_samples, drive.current_lag_s, where))
+        warns += tuple(compare_drive(fit, drive.delay_samples, drive.current_lag_s, where,
+                                     drive.sample_time_s))
     return dataclasses.replace(plant, drive_fit=fit, drive_delay_samples=float(drive.delay_samples),
                                drive_current_lag_s=float(drive.current_lag_s),
                                drive_provenance=prov, drive_warnings=warns)

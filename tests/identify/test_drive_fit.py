@@ -51,6 +51,8 @@ def test_one_sample_of_delay_is_recovered_from_an_independent_simulation():
     # the stated zero delay of the bench disagrees by name; the truth does not
     assert compare_drive(fit, 0.0, 5e-5)[0].startswith("drive delay disagrees with the FRFs")
     assert compare_drive(fit, 1.0, 2e-4) == []
+    # a drive at 4 kHz states its delay in its own samples: 4 of 0.25 ms are the 1 ms found
+    assert compare_drive(fit, 4.0, 2e-4, stated_sample_time_s=2.5e-4) == []
 
 
 @pytest.mark.slow
@@ -72,3 +74,37 @@ def test_the_bench_effective_delay_is_recovered(delay):
                     torque_limit_Nm=rig.torque_limit_Nm)
     truth = delay * TS + 2e-4
     assert abs(fit.sum_delay_s - truth) <= 3 * fit.stderr_sum_delay_s + rig.substep_s, fit
+
+
+@pytest.mark.slow
+def test_the_plant_stage_reports_the_estimate_beside_the_drive_and_names_a_disagreement():
+    # the plant stage (study.stages.run_plant) on FRFs of the independent simulator at mu = 0.2
+    # with one sample of delay: a drive that states none is named; one that states the truth
+    # is not. The FRFs' controller comes from their metadata (the simulator records it)
+    from rsea_design.study import stages as S
+    from rsea_design.study.schema import validate_study
+
+    root = Path(__file__).resolve().parents[2]
+    frfs = [sine_dwell_frf(frf_log(P, J, A, PID, TS, 1.0, 2e-4, noise_Nm=2e-4, seed=0))]
+    cfg = validate_study({"name": "p", "actuator": {"type": "crsea", "params": "kong2012_crsea"},
+                          "identify": {"frf": {"logs": [str(root / "data/logs/closed_loop_frf_0.2Nm.csv")]}}},
+                         root / "studies" / "p.yaml")
+    fset = S.FrfSet(tuple(S.FrfData.from_frf(f) for f in frfs))
+    for drive, named in (({"delay_samples": 0.0, "current_lag_s": 5e-5}, True),
+                         ({"delay_samples": 1.0, "current_lag_s": 2e-4}, False)):
+        params = P.replace(worm_friction_mu=MU, sample_time_s=TS).with_drive("test", **drive)
+        ctx = S.StageContext(cfg, root / "studies" / "p.yaml",
+                             {"actuator": params, "identify.frf": fset})
+        with pytest.warns(Warning) if named else _no_warning():
+            plant = S.run_plant(ctx)
+        assert plant.drive_fit is not None and plant.drive_delay_samples == drive["delay_samples"]
+        assert plant.drive_provenance["delay_samples"] == "stated: test"
+        _within(plant.drive_fit, 1.0, 2e-4)
+        assert bool(plant.drive_warnings) == named
+        if named:
+            assert plant.drive_warnings[0].startswith("drive delay disagrees with the FRFs")
+
+
+def _no_warning():
+    import contextlib
+    return contextlib.nullcontext()
