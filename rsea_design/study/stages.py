@@ -42,7 +42,8 @@ from ..smc import SmcConfig, design_smc
 from ..synthesis.closed_loop import PidGains
 from ..synthesis.pid import optimize_pid, pid_from_poles
 from ..synthesis.qfilter import design_torque_controller
-from ..synthesis.reloop import design_controller, reloop_frfs, stated_controller, weight_shortfall
+from ..synthesis.reloop import (REFIT_ABOVE_DB, design_controller, raised_weight, reloop_frfs,
+                                stated_controller, weight_shortfall)
 from ..uncertainty import fit_weight, load_weight
 from .schema import (DiscretizationSection, MarginsSection, PidSection, StudyConfig, section_data,
                      smc_gait_path, validate_study)
@@ -527,6 +528,12 @@ def _designed_loop(ctx: StageContext, frfs, pid, wd: float, wa: float, c_i: floa
     notes = tuple(notes) + rep.notes + rep.warnings
     if not rep.relooped:
         return out, weight, notes
+    if rep.max_change_db <= REFIT_ABOVE_DB:
+        num, den, up = raised_weight(weight, out)
+        return out, (num, den), notes + (
+            f"W(s) kept: the re-loop moves |G - 1| by at most {rep.max_change_db:.3g} dB (below "
+            f"{REFIT_ABOVE_DB:g} dB, what its fit resolves); raised by {up:.3g} dB to cover the "
+            "re-looped FRFs",)
     if ctx.cfg.synthesis.uncertainty is None:
         u = ctx.cfg.uncertainty
         weight = fit_weight(out, nominal=1 if u.nominal == "1" else u.nominal, order=u.order,

@@ -42,7 +42,13 @@ from .closed_loop import equivalent_plant, loop_from_plant
 from .qfilter import FIRMWARE_RIG, uncertainty_envelope, weight_tf
 
 __all__ = ["ReloopReport", "reloop_frfs", "reloop",
-           "design_controller", "stated_controller", "weight_shortfall"]
+           "design_controller", "stated_controller", "weight_shortfall", "raised_weight",
+           "REFIT_ABOVE_DB"]
+
+#: a re-loop that moves |G - 1| by at most this much [dB] does not call for a new fit of W: the
+#: log-Chebyshev bisection of ``uncertainty.fit_weight`` resolves 0.05 dB (its step 1); W is
+#: raised by its shortfall on the re-looped FRFs instead (:func:`raised_weight`, a gain)
+REFIT_ABOVE_DB = 0.05
 
 
 def design_controller(pid, ts: float, derivative_cutoff_rad_s: float | None,
@@ -209,3 +215,13 @@ def weight_shortfall(weight, frfs) -> tuple[float, float]:
         gap = 20 * np.log10(np.maximum(env, 1e-300) / np.abs(np.asarray(wtf(1j * w)).reshape(-1)))
     k = int(np.argmax(gap))
     return float(gap[k]), float(w[k])
+
+
+def raised_weight(weight, frfs) -> tuple[tuple[float, ...], tuple[float, ...], float]:
+    """(num, den, dB): W raised by its shortfall on ``frfs`` (:func:`weight_shortfall`; 0 dB
+    when it covers them), so that |W| >= max_i |G_i - 1| at every line again."""
+    wtf = weight_tf(weight)
+    gap, _ = weight_shortfall(wtf, frfs)
+    k = 10 ** (max(gap, 0.0) / 20)
+    return (tuple(float(v) * k for v in wtf.num[0][0]), tuple(float(v) for v in wtf.den[0][0]),
+            max(gap, 0.0))
