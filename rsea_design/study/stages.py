@@ -20,7 +20,9 @@ import yaml
 from ..analysis import DEFAULT_RANGES, monte_carlo, sampled_loop_check, worm_plant
 from ..analysis.montecarlo import lag_range
 from ..analysis.discrete import bench_rig
+from ..analysis.drive_fit import fit_drive
 from ..analysis.margins import MarginTargets
+from ..analysis.plant import with_drive_estimate
 from ..analysis.smc_trial import evaluate_smc
 from ..bench import default_rig
 from ..document import make_record, rebuild
@@ -29,7 +31,7 @@ from ..drive import FROM_VALUES as DRIVE_FROM_VALUES
 from ..errors import ConfigError, DesignWarning, DriveWarning, ExportError, RseaError, SynthesisError
 from ..executor import run_jobs
 from ..export import export_results
-from ..identify.frf import frf_from_file_or_log
+from ..identify.frf import frf_controller, frf_from_file_or_log
 from ..identify.friction import identify_friction
 from ..identify.friction_map import fit_friction_map_files
 from ..identify.inertia import identify_inertia
@@ -42,6 +44,8 @@ from ..smc import SmcConfig, design_smc
 from ..synthesis.closed_loop import PidGains
 from ..synthesis.pid import optimize_pid, pid_from_poles
 from ..synthesis.qfilter import design_torque_controller
+from ..synthesis.reloop import (REFIT_ABOVE_DB, design_controller, raised_weight, reloop_frfs,
+                                stated_controller, weight_shortfall)
 from ..uncertainty import fit_weight, load_weight
 from .schema import (DiscretizationSection, MarginsSection, PidSection, StudyConfig, section_data,
                      smc_gait_path, validate_study)
@@ -236,9 +240,39 @@ def run_plant(ctx: StageContext) -> Result:
     mc = ctx.cfg.analysis.monte_carlo if ctx.cfg.analysis is not None else None
     rng = tuple(mc.worm_friction_mu) if mc is not None and mc.worm_friction_mu is not None else None
     inertia = ctx.cfg.identify.inertia if ctx.cfg.identify is not None else None
-    return worm_plant(
+    plant = worm_plant(
         ctx.need("actuator"), ctx.upstream.get("identify.inertia"), rng,
         params_file=params_path(ctx.cfg), inertia_log=inertia.log if inertia is not None else None)
+    if "identify.frf" not in ctx.upstream:
+        return plant
+    fit, notes = _drive_estimate(ctx, ctx.upstream["identify.frf"].to_frfs(), plant.worm_friction_mu)
+    plant = with_drive_estimate(plant, fit, ctx.need("actuator").drive, notes)
+    for w in plant.drive_warnings:
+        warnings.warn(w, DesignWarning)
+    return plant
+
+
+def _drive_estimate(ctx: StageContext, frfs, mu: float):
+    """(DriveFit or None, notes): the delay and lag fitted to the closed-loop FRFs measured with
+    one known controller (``analysis.drive_fit``; the study's ``identify.frf.measured_with``,
+    else the first FRF's record, and the FRFs that record the same)."""
+    p = ctx.need("actuator")
+    mw = ctx.cfg.identify.frf.measured_with
+    if mw is not None:
+        ts = float(mw.sample_time_s or p.sample_time_s)
+        wd, wa = firmware_filters(DiscretizationSection(), ts, p.drive)
+        base = design_controller(PidGains(KP=mw.kp, KI=mw.ki_per_s, KD=mw.kd_s), ts, wd, wa, 1.0,
+                                 p.extended_inertia_kg_m2)
+        c, _ = stated_controller(mw.model_dump(), base)
+        use = frfs
+    else:
+        c = frf_controller(frfs[0])
+        if c is None:
+            return None, ("drive not estimated: the closed-loop FRFs do not record the controller "
+                          "they were measured with and the study states none "
+                          "(identify.frf.measured_with)",)
+        use = [f for f in frfs if (x := frf_controller(f)) is not None and not x.differences(c)]
+    return fit_drive(use, c, p, mu=mu, torque_limit_Nm=p.drive.torque_limit_Nm), ()
 
 
 def _mu_range(ctx: StageContext) -> tuple[float, float]:
@@ -472,6 +506,50 @@ def _pid(ctx: StageContext) -> tuple[PidGains, float]:
                              ctx.cfg.synthesis.margins)
 
 
+def _designed_loop(ctx: StageContext, frfs, pid, wd: float, wa: float, c_i: float):
+    """(FRFs, W, notes) of the loop the design flashes (``synthesis.reloop``): FRFs measured
+    with another controller (their logs' record, or ``identify.frf.measured_with``) are carried
+    over to the designed one, and W is fitted again on them with the ``uncertainty`` section's
+    settings, or (a W file, ``synthesis.uncertainty``) checked against them."""
+    weight = _weight(ctx)
+    if not frfs:
+        return frfs, weight, ()
+    p = ctx.need("actuator")
+    designed = design_controller(pid, sample_time(ctx), wd, wa, c_i, p.extended_inertia_kg_m2)
+    sec = ctx.cfg.identify.frf if ctx.cfg.identify is not None else None
+    stated, notes = None, []
+    if sec is not None and sec.measured_with is not None:
+        stated, notes = stated_controller(sec.measured_with.model_dump(), designed)
+    out, rep = reloop_frfs(frfs, designed, p, stated=stated)
+    for w in rep.warnings:
+        warnings.warn(w, DesignWarning)
+    notes = tuple(notes) + rep.notes + rep.warnings
+    if not rep.relooped:
+        return out, weight, notes
+    if rep.max_change_db <= REFIT_ABOVE_DB:
+        num, den, up = raised_weight(weight, out)
+        return out, (num, den), notes + (
+            f"W(s) kept: the re-loop moves |G - 1| by at most {rep.max_change_db:.3g} dB (below "
+            f"{REFIT_ABOVE_DB:g} dB, what its fit resolves); raised by {up:.3g} dB to cover the "
+            "re-looped FRFs",)
+    if ctx.cfg.synthesis.uncertainty is None:
+        u = ctx.cfg.uncertainty
+        weight = fit_weight(out, nominal=1 if u.nominal == "1" else u.nominal, order=u.order,
+                            margin_db=u.margin_db)
+        return out, weight, notes + (
+            f"W(s) fitted again on the re-looped FRFs (order {weight.order}, the uncertainty "
+            "section's settings): the margin is that of the designed loop",)
+    gap, at = weight_shortfall(weight, out)
+    if gap > 0:
+        msg = (f"W does not cover the re-looped FRFs: |W| is {gap:.2f} dB below max |G_i - 1| at "
+               f"{at:.4g} rad/s (synthesis.uncertainty was fitted to the measured loop); the "
+               "pointwise check on the re-looped FRFs holds the margin at the lines only: leave "
+               "synthesis.uncertainty out to fit W on the designed loop")
+        warnings.warn(msg, DesignWarning)
+        notes += (msg,)
+    return out, weight, notes
+
+
 #: a verified margin may fall short of its target by this much before the study warns [dB]
 MARGIN_SHORTFALL_DB = 0.01
 
@@ -488,8 +566,9 @@ def _synthesis(ctx: StageContext, paper: bool) -> Result:
     params = ctx.need("actuator")
     wd, wa = firmware_filters(sec.discretization, sample_time(ctx), params.drive)
     pid, c_i = _pid(ctx)
+    frfs, weight, loop_notes = _designed_loop(ctx, frfs, pid, wd, wa, c_i)
     ctl = design_torque_controller(
-        _weight(ctx), frfs, pid, params=params, order=q.order,
+        weight, frfs, pid, params=params, order=q.order,
         margin_db=q.margin_db,
         use_paper_q=paper or q.source == "paper", ts=sample_time(ctx),
         method=sec.discretization.method, band_rad_s=tuple(q.band_rad_s),
@@ -497,6 +576,8 @@ def _synthesis(ctx: StageContext, paper: bool) -> Result:
         weight_dip_tolerance_db=q.weight_dip_tolerance_db,
         accel_filter_cutoff_rad_s=wa, inertia_compensation=c_i, warn_loop=False)
     what = "synthesis.paper_q" if paper else "synthesis"
+    if loop_notes:
+        ctl = dataclasses.replace(ctl, diagnostics=tuple(ctl.diagnostics) + loop_notes)
     if not frfs:
         warnings.warn(f"{what}: no measured FRFs: the margin is checked against W(s) only, with no "
                       "pointwise check (give identify.frf or uncertainty.frfs)", DesignWarning)
@@ -706,10 +787,24 @@ def _plant_present(cfg: StudyConfig) -> bool:
         return False
 
 
+def _measured_with(cfg: StudyConfig) -> dict:
+    """``identify.frf.measured_with`` for the sections of the stages that read it (plant,
+    synthesis): the FRF set's result does not change with it, so its hash does not carry it."""
+    frf = cfg.identify.frf if cfg.identify is not None else None
+    if frf is None or frf.measured_with is None:
+        return {}
+    return {"frf_measured_with": frf.measured_with.model_dump(mode="json")}
+
+
+def _synthesis_section(cfg: StudyConfig):
+    return {**section_data(cfg, "synthesis"), **_measured_with(cfg)} if _measured_with(cfg) \
+        else section_data(cfg, "synthesis")
+
+
 def _plant_section(cfg: StudyConfig):
     mc = cfg.analysis.monte_carlo if cfg.analysis is not None else None
     return {"worm_friction_mu": None if mc is None or mc.worm_friction_mu is None
-            else list(mc.worm_friction_mu)}
+            else list(mc.worm_friction_mu), **_measured_with(cfg)}
 
 
 def _discrete_check_section(cfg: StudyConfig):
@@ -822,12 +917,13 @@ STAGES: list[Stage] = [
           lambda c: () if c.uncertainty.frfs else ("identify.frf",),
           _files(lambda c: c.uncertainty.frfs), run_uncertainty),
     Stage("plant", _plant_present, _plant_section,
-          lambda c: ("actuator",) + (("identify.inertia",) if _identify_present("inertia")(c) else ()),
+          lambda c: ("actuator",) + (("identify.inertia",) if _identify_present("inertia")(c) else ())
+          + (("identify.frf",) if _identify_present("frf")(c) else ()),
           _files(), run_plant),
-    Stage("synthesis", _synth_present(False), _sec("synthesis"), _SYNTH_NEEDS,
+    Stage("synthesis", _synth_present(False), _synthesis_section, _SYNTH_NEEDS,
           _files(lambda c: c.synthesis.uncertainty,
                  lambda c: c.uncertainty.frfs if c.uncertainty is not None else None), run_synthesis),
-    Stage("synthesis.paper_q", _synth_present(True), _sec("synthesis"), _SYNTH_NEEDS,
+    Stage("synthesis.paper_q", _synth_present(True), _synthesis_section, _SYNTH_NEEDS,
           _files(lambda c: c.synthesis.uncertainty,
                  lambda c: c.uncertainty.frfs if c.uncertainty is not None else None),
           run_synthesis_paper_q),
