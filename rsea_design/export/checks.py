@@ -116,6 +116,13 @@ def _worm_case(design: ControllerDesign, p, mu: float) -> tuple[float | None, fl
     return worm_plant_inertia(p, mu)
 
 
+def nominal_closed_loop(design: ControllerDesign) -> control.StateSpace:
+    """:func:`discrete_closed_loop` on the design's nominal plant (worm friction
+    ``plant_worm_mu``), the first loop :func:`check_design` evaluates; what the design predicts."""
+    return discrete_closed_loop(design, *_worm_case(design, design.params,
+                                                    float(design.plant_worm_mu)))
+
+
 def check_design(design: ControllerDesign, mu_values=()) -> DesignCheck:
     """Refuse (ExportError) a design that must not reach firmware; see the module docstring.
 

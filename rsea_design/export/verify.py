@@ -31,14 +31,17 @@ on the bench, :func:`bench_walk_trajectory`) are run too. Or give a log with
 from __future__ import annotations
 
 import dataclasses
+import math
 import os
 import shutil
 import subprocess
 import tempfile
 from pathlib import Path
 
+import control
 import numpy as np
 
+from ..analysis.smc_trial import SATURATION_WARN_FRACTION, saturation_fractions
 from ..bench.experiments import TREADMILL_SLOW_DOWN
 from ..controller.design import ControllerDesign
 from ..controller.step import Trajectory, controller_init, controller_step, run_reference
@@ -50,6 +53,7 @@ from ..resources import data_file
 from ..results import Result
 from ..smc.gait import Walk, _edges, estimate_body_weight, profile_torque
 from . import lawgen
+from .checks import nominal_closed_loop
 from .ctext import c_name
 from .render import _env, as_exported, render_files
 
@@ -57,6 +61,25 @@ from .render import _env, as_exported, render_files
 TOLERANCE = {"double": 1e-5, "float": 1e-3}
 #: the shipped real walk used by the built-in walking trajectory
 WALK_FILE = data_file("gait", "healthy_young.csv")
+#: loop checks of the closed-loop runs (torque loop; see :func:`loop_checks`): the command at
+#: the torque limit for more than this fraction of a run is refused (the study's SMC evaluation
+#: warns, and export refuses, above the same 5 %: the design's linear loop assumes an
+#: unsaturated motor)
+SATURATION_REFUSE_FRACTION = SATURATION_WARN_FRACTION
+#: a measured RMS tracking error above this multiple of the linear sampled loop's predicted one
+#: on the same run (and above :data:`TRACKING_FLOOR_NM`) is a warning
+TRACKING_WARN_RATIO = 2.0
+#: RMS errors below this are at the encoders' and the knee's level, not judged by the ratio [N m]
+TRACKING_FLOOR_NM = 0.02
+#: the settle run: a step of this size [N m] (at most half the output torque range), held
+#: SETTLE_HOLD_S, then tau_D = 0 for SETTLE_QUIET_S; the loop oscillates when the peak-to-peak of
+#: the measured output over the last half of the quiet part exceeds
+#: max(SETTLE_PP_FLOOR_NM, SETTLE_PP_COUNTS torque quanta of the encoders) (refused)
+SETTLE_STEP_NM = 0.5
+SETTLE_HOLD_S = 0.5
+SETTLE_QUIET_S = 1.0
+SETTLE_PP_FLOOR_NM = 0.02
+SETTLE_PP_COUNTS = 4.0
 STRICT_FLAGS = ("-std=c99", "-Wall", "-Wextra", "-Werror", "-pedantic")
 FLOAT_FLAGS = ("-Wdouble-promotion", "-Wconversion")
 
@@ -76,8 +99,48 @@ class TrajectoryCheck(Result):
 
 
 @dataclasses.dataclass(frozen=True)
+class LoopCheck(Result):
+    """One closed-loop run of the design on the actuator model: the loop, not the arithmetic."""
+
+    kind = "export_loop_check"
+    name: str
+    n_samples: int
+    #: fraction of the samples with the command at the torque limit
+    saturated_fraction: float
+    #: RMS of tau_D - tau_O measured (the encoders' tau_O) over the run
+    rms_error_Nm: float
+    #: RMS of tau_D - tau_O of the linear sampled loop (the export's nominal check) on tau_D
+    predicted_rms_error_Nm: float
+    error_ratio: float
+    #: whether the knee stood still (the prediction has the knee fixed: with a moving knee the
+    #: error holds G_HO's part too, and the ratio is reported, not judged)
+    knee_fixed: bool
+    passed: bool
+    warnings: tuple[str, ...] = ()
+
+
+@dataclasses.dataclass(frozen=True)
+class SettleCheck(Result):
+    """The settle run: a step, held, then tau_D = 0: does the loop come to rest?"""
+
+    kind = "export_settle_check"
+    step_Nm: float
+    hold_s: float
+    quiet_s: float
+    #: peak-to-peak of the measured tau_O over the last half of the quiet part
+    tail_peak_to_peak_Nm: float
+    threshold_Nm: float
+    #: frequency of the largest spectral line of that tail (0: none)
+    tail_peak_hz: float
+    #: overshoot of the measured tau_O over the step while it is held, as a fraction of it
+    overshoot: float
+    settles: bool
+
+
+@dataclasses.dataclass(frozen=True)
 class VerifyReport(Result):
-    """What ``--verify`` measured."""
+    """What ``--verify`` measured: the C against Python (``trajectories``) and, for the torque
+    loop, the closed loop itself (``loop``, ``settle``); ``passed`` needs both."""
 
     kind = "export_verify_report"
     precision: str
@@ -85,10 +148,16 @@ class VerifyReport(Result):
     flags: tuple[str, ...]
     trajectories: tuple[TrajectoryCheck, ...]
     passed: bool
+    loop: tuple[LoopCheck, ...] = ()
+    settle: SettleCheck | None = None
+    #: False when a loop check refuses (saturation, oscillation); its reasons in loop_refusals
+    loop_passed: bool = True
+    loop_refusals: tuple[str, ...] = ()
+    loop_warnings: tuple[str, ...] = ()
 
     def table(self) -> str:
         """A plain-text table of the checks."""
-        w = max([12, *(len(t.name) for t in self.trajectories)])
+        w = max([12, *(len(t.name) for t in self.trajectories), *(len(c.name) for c in self.loop)])
         lines = [f"C step ({self.precision}, {self.compiler}) against the Python reference:",
                  f"{'trajectory':<{w}} {'samples':>8} {'max |err| [N m]':>16} {'range [N m]':>12} "
                  f"{'err/range':>10} {'tol':>8}  result"]
@@ -96,7 +165,41 @@ class VerifyReport(Result):
             lines.append(f"{t.name:<{w}} {t.n_samples:>8d} {t.max_abs_error_Nm:>16.3e} "
                          f"{t.range_Nm:>12.4g} {t.relative_error:>10.2e} {t.tolerance:>8.0e}  "
                          f"{'ok' if t.passed else 'FAIL'}")
+        if self.loop:
+            lines.append(f"closed loop on the actuator model (refused above "
+                         f"{100 * SATURATION_REFUSE_FRACTION:g} % at the limit; warned above "
+                         f"{TRACKING_WARN_RATIO:g} x the error the linear sampled loop predicts "
+                         "with the knee fixed):")
+            lines.append(f"{'run':<{w}} {'at limit':>9} {'rms err [N m]':>14} "
+                         f"{'predicted':>10} {'ratio':>7}  result")
+            for c in self.loop:
+                lines.append(f"{c.name:<{w}} {100 * c.saturated_fraction:>8.1f}% "
+                             f"{c.rms_error_Nm:>14.4g} {c.predicted_rms_error_Nm:>10.4g} "
+                             f"{c.error_ratio:>7.2f}  {'ok' if c.passed else 'FAIL'}"
+                             f"{'' if c.knee_fixed else ' (knee moves: ratio not judged)'}"
+                             f"{' (warning)' if c.warnings else ''}")
+        if self.settle is not None:
+            st = self.settle
+            lines.append(f"settle: {st.step_Nm:g} N m step for {st.hold_s:g} s (overshoot "
+                         f"{100 * st.overshoot:.1f} %), then {st.quiet_s:g} s at 0: peak-to-peak "
+                         f"{st.tail_peak_to_peak_Nm:.4g} N m (limit {st.threshold_Nm:.3g}) "
+                         f"{'settles' if st.settles else f'OSCILLATES at {st.tail_peak_hz:.1f} Hz'}")
+        lines += [f"warning: {m}" for m in self.loop_warnings]
+        lines += [f"refused: {m}" for m in self.loop_refusals]
         return "\n".join(lines)
+
+    def failure(self) -> str:
+        """The one-line reason ``--verify`` refuses (empty when it passed)."""
+        bad = [t for t in self.trajectories if not t.passed]
+        if bad:
+            worst = max(self.trajectories, key=lambda t: t.relative_error / t.tolerance)
+            return (f"--verify: the C step differs from the Python reference on '{worst.name}': "
+                    f"max error {worst.max_abs_error_Nm:.3g} N m = {worst.relative_error:.3g} of "
+                    f"the command's range, above the {worst.tolerance:g} tolerance "
+                    f"({self.precision}); nothing written")
+        if not self.loop_passed:
+            return f"--verify: {'; '.join(self.loop_refusals)}; nothing written"
+        return ""
 
 
 def find_compiler() -> str:
@@ -430,9 +533,11 @@ def run_c(exe: Path, traj: Trajectory) -> np.ndarray:
 
 
 def compare(design: ControllerDesign, traj: Trajectory, c_out: np.ndarray,
-            precision: str) -> TrajectoryCheck:
-    """The check of one trajectory: C output against Python on the same (rounded) inputs."""
-    ref = run_reference(as_exported(design, precision), traj.rounded(precision))
+            precision: str, ref: np.ndarray | None = None) -> TrajectoryCheck:
+    """The check of one trajectory: C output against Python on the same (rounded) inputs
+    (``ref``: that Python command, when already computed by :func:`reference_command`)."""
+    if ref is None:
+        ref = reference_command(design, traj, precision)
     err = float(np.max(np.abs(c_out - ref)))
     rng = float(np.ptp(ref))
     scale = rng if rng > 0 else design.torque_limit_Nm
@@ -443,19 +548,129 @@ def compare(design: ControllerDesign, traj: Trajectory, c_out: np.ndarray,
                            passed=bool(np.isfinite(rel) and rel <= tol))
 
 
+def reference_command(design: ControllerDesign, traj: Trajectory, precision: str) -> np.ndarray:
+    """The Python reference's command on the trajectory, as the C code computes it."""
+    return run_reference(as_exported(design, precision), traj.rounded(precision))
+
+
+# ---------------------------------------------------------------------------------------------
+# the loop: saturation, tracking against the design's prediction, settling
+
+
+def _measured_output(design: ControllerDesign, traj: Trajectory) -> np.ndarray:
+    """tau_O as the firmware measures it: N_S k (theta_M/N_W - theta_S) [TMECH12]."""
+    return design.n_spur * design.spring_k_Nm_per_rad * np.asarray(traj.spring_deflection_rad)
+
+
+def loop_check(design: ControllerDesign, traj: Trajectory, command: np.ndarray,
+               predicted=None) -> LoopCheck:
+    """Saturation and tracking of one closed-loop run (``command``: the reference's u on it).
+
+    The prediction is the linear sampled loop of the export's nominal check
+    (:func:`~.checks.nominal_closed_loop`: the design's plant mu and recorded non-idealities)
+    driven by the run's tau_D (python-control ``forced_response``, knee fixed): the error the
+    design expects; it is judged (:data:`TRACKING_WARN_RATIO`) on runs with the knee fixed.
+    ``predicted``: that loop, when already built.
+    """
+    tau_d = np.asarray(traj.desired_torque_Nm, dtype=float)
+    frac, _ = saturation_fractions(command, design.torque_limit_Nm, np.zeros(tau_d.size),
+                                   np.ones(tau_d.size, bool))
+    err = tau_d - _measured_output(design, traj)
+    rms = float(np.sqrt(np.mean(err * err)))
+    sys = nominal_closed_loop(design) if predicted is None else predicted
+    y = control.forced_response(sys, T=np.arange(tau_d.size) * design.sample_time_s, U=tau_d).y[0]
+    pred = float(np.sqrt(np.mean((tau_d - y) ** 2)))
+    ratio = rms / pred if pred > 0 else math.inf
+    knee_fixed = bool(np.ptp(np.asarray(traj.knee_angle_rad, dtype=float)) == 0.0)
+    warn = ()
+    if knee_fixed and rms > TRACKING_FLOOR_NM and ratio > TRACKING_WARN_RATIO:
+        warn = (f"'{traj.name}': RMS tracking error {rms:.4g} N m is {ratio:.3g} x the "
+                f"{pred:.4g} N m the design's linear sampled loop predicts (above "
+                f"{TRACKING_WARN_RATIO:g} x): the loop that runs is not the one designed "
+                "(saturation, friction, the knee's motion, or a plant the design did not assume)",)
+    return LoopCheck(name=traj.name, n_samples=int(tau_d.size), saturated_fraction=frac,
+                     rms_error_Nm=rms, predicted_rms_error_Nm=pred, error_ratio=float(ratio),
+                     knee_fixed=knee_fixed, passed=bool(frac <= SATURATION_REFUSE_FRACTION), warnings=warn)
+
+
+def settle_check(design: ControllerDesign) -> SettleCheck:
+    """The settle run (:data:`SETTLE_STEP_NM` held :data:`SETTLE_HOLD_S`, then 0 for
+    :data:`SETTLE_QUIET_S`), closed on the actuator model, knee fixed."""
+    ts = design.sample_time_s
+    step = min(SETTLE_STEP_NM, 0.5 * design.output_torque_range_Nm)
+    t0 = 0.05
+    t = np.arange(int(round((t0 + SETTLE_HOLD_S + SETTLE_QUIET_S) / ts))) * ts
+    held = (t >= t0) & (t < t0 + SETTLE_HOLD_S)
+    tau_d = np.where(held, step, 0.0)
+    n = t.size
+    tr = closed_loop_trajectory(design, "settle", t, tau_d, np.zeros(n), np.zeros(n),
+                                np.full(n, -1, dtype=int))
+    tau_o = _measured_output(design, tr)
+    tail = tau_o[t >= t0 + SETTLE_HOLD_S + 0.5 * SETTLE_QUIET_S]
+    pp = float(np.ptp(tail))
+    spec = np.abs(np.fft.rfft(tail - tail.mean()))
+    peak = float(np.fft.rfftfreq(tail.size, ts)[int(np.argmax(spec))]) if pp > 0 else 0.0
+    counts = float(getattr(design.params, "encoder_counts_per_rev", 0.0) or 4096.0)
+    quantum = design.n_spur * design.spring_k_Nm_per_rad * 2.0 * np.pi / counts
+    limit = max(SETTLE_PP_FLOOR_NM, SETTLE_PP_COUNTS * quantum)
+    over = float((tau_o[held].max() - step) / step)
+    return SettleCheck(step_Nm=float(step), hold_s=SETTLE_HOLD_S, quiet_s=SETTLE_QUIET_S,
+                       tail_peak_to_peak_Nm=pp, threshold_Nm=float(limit), tail_peak_hz=peak,
+                       overshoot=over, settles=bool(pp <= limit))
+
+
+def loop_checks(design: ControllerDesign, runs: list[tuple[Trajectory, np.ndarray]]) -> dict:
+    """The loop part of the report: a :func:`loop_check` of each closed-loop run ``(trajectory,
+    command)``, the :func:`settle_check`, and the verdict (fields of :class:`VerifyReport`).
+
+    Refused: a run with the command at the torque limit more than
+    :data:`SATURATION_REFUSE_FRACTION` of the time, or a loop that does not settle. Warned: a
+    tracking error above :data:`TRACKING_WARN_RATIO` x the predicted one.
+    """
+    if design.controller != "torque_loop":
+        return {}
+    sys = nominal_closed_loop(design)
+    loop = tuple(loop_check(design, tr, u, sys) for tr, u in runs)
+    st = settle_check(design)
+    refusals = tuple(f"the command sits at the torque limit +-{design.torque_limit_Nm:g} N m "
+                     f"{100 * c.saturated_fraction:.1f} % of '{c.name}' (above "
+                     f"{100 * SATURATION_REFUSE_FRACTION:g} %): the design's loop assumes an "
+                     "unsaturated motor; lower the bandwidth (Q, PID) or the desired torque"
+                     for c in loop if not c.passed)
+    if not st.settles:
+        refusals += (f"the loop does not settle: after a {st.step_Nm:g} N m step and "
+                     f"{st.quiet_s:g} s at tau_D = 0 the output still moves "
+                     f"{st.tail_peak_to_peak_Nm:.3g} N m peak-to-peak (above {st.threshold_Nm:.3g}) "
+                     f"at {st.tail_peak_hz:.1f} Hz: a limit cycle",)
+    return dict(loop=loop, settle=st, loop_passed=not refusals, loop_refusals=refusals,
+                loop_warnings=tuple(w for c in loop for w in c.warnings))
+
+
 def verify_files(design: ControllerDesign, files: dict[str, str], precision: str,
                  trajectories: list[Trajectory] | None = None,
                  compiler: str | None = None) -> VerifyReport:
     """Compile ``files`` (as :func:`~rsea_design.export.render.render_files` gives them),
-    run them over ``trajectories`` (default :func:`builtin_trajectories`) and compare."""
+    run them over ``trajectories`` (default :func:`builtin_trajectories`) and compare; for the
+    torque loop, check the closed loop on the built-in sine and walk (:func:`loop_checks`)."""
     trajs = builtin_trajectories(design) if trajectories is None else list(trajectories)
     if not trajs:
         raise ExportError("--verify: no trajectory to run")
+    refs = [reference_command(design, tr, precision) for tr in trajs]
     with tempfile.TemporaryDirectory(prefix="rsea_verify_") as tmp:
         exe, cc, flags = compile_step(files, Path(tmp), precision, compiler)
-        checks = tuple(compare(design, tr, run_c(exe, tr), precision) for tr in trajs)
+        checks = tuple(compare(design, tr, run_c(exe, tr), precision, ref)
+                       for tr, ref in zip(trajs, refs))
+    loop = {}
+    if design.controller == "torque_loop":
+        # the closed-loop runs on the actuator model: the built-in sine and walk (a replayed
+        # log's measurements are another controller's loop)
+        runs = (list(zip(trajs[:2], refs[:2])) if trajectories is None else
+                [(tr, reference_command(design, tr, precision))
+                 for tr in (sine_trajectory(design), walking_trajectory(design))])
+        loop = loop_checks(design, runs)
+    ok = all(c.passed for c in checks) and loop.get("loop_passed", True)
     return VerifyReport(precision=precision, compiler=cc, flags=flags, trajectories=checks,
-                        passed=all(c.passed for c in checks))
+                        passed=bool(ok), **loop)
 
 
 def verify_design(design: ControllerDesign, precision: str = "float",

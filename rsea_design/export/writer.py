@@ -129,12 +129,7 @@ def export_design(design: ControllerDesign, header: str | Path = DEFAULT_HEADER,
     if verify:
         rep = verify_files(design, files, precision, trajectories)
         if not rep.passed:
-            worst = max(rep.trajectories, key=lambda t: t.relative_error / t.tolerance)
-            err = ExportError(
-                f"--verify: the C step differs from the Python reference on '{worst.name}': max "
-                f"error {worst.max_abs_error_Nm:.3g} N m = {worst.relative_error:.3g} of the "
-                f"command's range, above the {worst.tolerance:g} tolerance ({precision}); nothing "
-                "written")
+            err = ExportError(rep.failure())
             err.report = rep        # the CLI prints its table
             raise err
     paths = {header.name: header}
