@@ -53,7 +53,11 @@ def step_input(ts: float, amp: float = 0.5, t0: float = 0.1, hold_s: float = 1.0
 def walk_input(ts: float, duration_s: float = 10.0, quiet_s: float = 1.0):
     """The bench walking log's tau_d and theta_h from its start, resampled; then the knee held
     at its last angle and tau_D = 0 for ``quiet_s``."""
-    raw = np.genfromtxt(WALK_LOG, delimiter=",", names=True, comments="#")
+    lines = [ln for ln in WALK_LOG.read_text(encoding="utf-8").splitlines()
+             if ln and not ln.startswith("#")]
+    cols = lines[0].split(",")
+    data = np.array([[float(v) for v in ln.split(",")] for ln in lines[1:]])
+    raw = {c: data[:, i] for i, c in enumerate(cols)}
     n1, n2 = int(round(duration_s / ts)), int(round(quiet_s / ts))
     t = np.arange(n1 + n2) * ts
     tw = np.minimum(t, t[n1 - 1])
