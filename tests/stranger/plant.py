@@ -20,7 +20,8 @@ Mechanics (motor side, the worm wheel rigid on the worm: theta_W = theta_M / N_W
   Stribeck rise to the static level at low speed, plus viscous. Stuck (inside the band): the
   friction takes the net torque up to the static level (the motor holds until that is
   exceeded), and a step that carries w across zero while the net torque is below the static
-  level ends stuck (w = 0), so the stick is caught whatever the step size;
+  level, or ends it inside the band, ends stuck (w = 0), so the stick is caught whatever the
+  step size;
 - cogging and torque ripple ``tau_cog = c sin(n_c theta_M) + r tau_m sin(n_r theta_M)``;
 - the drive: the command issued at sample m is applied at (m + d) T (``d`` samples of
   transport delay, integer part by a queue, fraction by the substep at which the applied value
@@ -206,8 +207,9 @@ class StrangerPlant:
             th += h / 6.0 * (a1 + 2.0 * a2 + 2.0 * a3 + a4)
             w_new = w + h / 6.0 * (b1 + 2.0 * b2 + 2.0 * b3 + b4)
             tm, dtm = ce
-            if w * w_new < 0 and abs(self._net((th, 0.0, tm), thb)) < self.act.static_Nm:
-                w_new = 0.0                         # crossed zero where friction holds: stuck
+            if ((w * w_new < 0 or abs(w_new) < self.act.stick_band_rad_s)
+                    and abs(self._net((th, 0.0, tm), thb)) < self.act.static_Nm):
+                w_new = 0.0                         # slowed to rest where friction holds: stuck
             w = w_new
         if not all(math.isfinite(v) for v in (th, w, tm, dtm)):
             raise FloatingPointError("stranger plant: state not finite")
