@@ -1,0 +1,109 @@
+"""Issue 22's new 1 kHz cRSEA on the stranger's plant (worm 30, spur 4, k = 25 N m/rad,
+I_E = 6.2e-5 kg m^2; drive: 0.2 ms current lag, one sample of transport delay).
+
+The drive is the stranger's (plant.py: second-order current loop, stick-slip, worm efficiency by
+the direction of power flow, cogging and ripple, 14/17-bit encoders); the firmware is the C that
+``rsea-design export`` writes, compiled and stepped through ctypes.
+"""
+
+from __future__ import annotations
+
+import pytest
+
+from conftest import NEW
+from designs import ZERO_DELAY_PID, new_params, paper_style_pid, torque_design
+from plant import StrangerDrive
+from rsea_design.controller.linear import max_pole_modulus, torque_loop_linear
+from rsea_design.export import check_design
+from scenario import run_all, toolkit_max_pole
+
+#: the user's drive (issue 22) and the same drive without the delay
+DRIVE = StrangerDrive(sample_time_s=1e-3, delay_samples=1.0, current_lag_s=2e-4)
+NO_DELAY = StrangerDrive(sample_time_s=1e-3, delay_samples=0.0, current_lag_s=2e-4)
+#: the paper-style PID's K_P: the largest of 0.1, 0.2, 0.4 whose loop is stable on DRIVE
+#: (the toolkit's linear check: |z| = 0.9904, 1.0020, 1.0911; the plant agrees below)
+PID_KP = 0.1
+
+
+@pytest.fixture(scope="module")
+def params():
+    return new_params()
+
+
+@pytest.fixture(scope="module")
+def zero_delay(params):
+    """The design the toolkit made in the issue: the PID of ``pid: optimize`` on its own 1 kHz
+    bench (50 us, no delay), Q of order 2 at the 15 dB margin."""
+    return torque_design(ZERO_DELAY_PID, params)
+
+
+@pytest.fixture(scope="module")
+def paper_pid(params):
+    return paper_style_pid(params, PID_KP)
+
+
+@pytest.fixture(scope="module")
+def outcomes(build, zero_delay, paper_pid):
+    """The three runs with the 10 s walk (about 50 s on two busy cores: the slow tests)."""
+    lim = zero_delay.torque_limit_Nm
+    fz, fp = build(zero_delay), build(paper_pid)
+    return {("zero_delay", "drive"): run_all(fz, NEW, DRIVE, lim),
+            ("zero_delay", "no_delay"): run_all(fz, NEW, NO_DELAY, lim),
+            ("paper_pid", "drive"): run_all(fp, NEW, DRIVE, lim)}
+
+
+def test_zero_delay_design_limit_cycles_sine_and_step(build, zero_delay):
+    # the fast form of the issue's finding: 2 s of the sine and the step
+    o = run_all(build(zero_delay), NEW, DRIVE, zero_delay.torque_limit_Nm, walk=False, sine_s=2.0)
+    assert o.sine.oscillates and o.step.oscillates
+    assert o.sine.saturated_fraction > 0.5 and o.sine.rms_error_Nm > 1.0
+    assert o.step.overshoot > 1.0
+
+
+def test_zero_delay_design_passes_the_toolkit_as_the_issue_says(zero_delay):
+    # the toolkit's own assumption (the bench's 50 us, no delay): stable, and export accepts it
+    assert max_pole_modulus(torque_loop_linear(zero_delay, current_lag_s=5e-5)) < 0.99
+    chk = check_design(zero_delay)
+    assert chk.max_pole_modulus < 1.0
+    # told the drive, the same linear check says unstable
+    assert toolkit_max_pole(zero_delay, DRIVE) > 1.02          # 1.0329
+    assert toolkit_max_pole(zero_delay, NO_DELAY) < 1.0         # 0.9936
+
+
+@pytest.mark.slow
+def test_zero_delay_design_limit_cycles_on_the_delayed_drive(outcomes):
+    o = outcomes[("zero_delay", "drive")]
+    # the issue: a limit cycle, the motor at its limit most of the time, the sine lost
+    assert o.oscillates and o.step.oscillates and o.sine.oscillates
+    assert o.sine.saturated_fraction > 0.5                      # 0.717
+    assert o.sine.rms_error_Nm > 1.0                            # 2.12 N m on a 1 N m sine
+    assert o.step.overshoot > 1.0                               # 593 %
+    assert o.walk.rms_error_Nm > 1.0 and o.walk.saturated_fraction > 0.5
+    assert 20.0 < o.sine.tail_peak_hz < 60.0                    # 36 Hz
+
+
+@pytest.mark.slow
+def test_zero_delay_design_is_good_on_the_drive_it_assumed(outcomes):
+    good, pid = outcomes[("zero_delay", "no_delay")], outcomes[("paper_pid", "drive")]
+    assert not good.oscillates
+    assert good.sine.saturated_fraction == 0.0 and good.walk.saturated_fraction == 0.0
+    # tracks the walk far better than the paper-style PID does on the delayed drive
+    assert good.walk.rms_error_Nm < 0.25 * pid.walk.rms_error_Nm    # 0.042 vs 0.225 N m
+
+
+@pytest.mark.slow
+def test_paper_style_pid_is_stable_on_the_delayed_drive(paper_pid, outcomes):
+    assert toolkit_max_pole(paper_pid, DRIVE) < 1.0            # 0.9904
+    o = outcomes[("paper_pid", "drive")]
+    assert not o.oscillates
+    assert o.walk.saturated_fraction == 0.0
+    assert 0.1 < o.walk.rms_error_Nm < 0.4                      # 0.225 N m: a slow PID
+
+
+@pytest.mark.parametrize("kp", [0.2, 0.4])
+def test_toolkit_and_plant_agree_on_paper_pids(build, params, kp):
+    d = paper_style_pid(params, kp)
+    z = toolkit_max_pole(d, DRIVE)
+    o = run_all(build(d), NEW, DRIVE, d.torque_limit_Nm, walk=False, sine_s=2.0)
+    assert (z >= 1.0) == o.oscillates, (z, o)
+    assert z > 1.0                                             # 1.0020 and 1.0911: both cycle
