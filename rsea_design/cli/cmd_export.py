@@ -41,7 +41,13 @@ when an SMC layer is non-positive or too thin for the sample time.
 --verify compiles the files with the machine's C compiler (cc/gcc/clang, or $CC) as
 strict C99, runs them over a 10 s sine and 10 s of the shipped real walk (or --log),
 prints the maximum error against the Python reference, and exits 2 when it is above
-1e-5 (double) or 1e-3 (float) of the command's range.
+1e-5 (double) or 1e-3 (float) of the command's range. For the torque loop it also checks
+the loop on its closed-loop runs (the built-in sine and walk on the actuator model, and a
+settle run: a 0.5 N m step held 0.5 s, then 1 s at zero): the fraction of time the command
+sits at the torque limit (exit 2 above 5 %), the RMS tracking error against the one the
+design's linear sampled loop predicts on the same desired torque (a warning above 2 x with
+the knee fixed), and whether the output comes to rest (exit 2 when it still moves more than
+max(0.02 N m, 4 encoder quanta of torque) peak-to-peak: a limit cycle).
 """
 
 
@@ -58,8 +64,9 @@ def register(subparsers) -> None:
     p.add_argument("--precision", choices=("float", "double"), default="float",
                    help="type of rsea_real_t and of every literal (default: float)")
     p.add_argument("--verify", action="store_true",
-                   help="compile and compare with the Python reference before writing; "
-                        "exit 2 above tolerance")
+                   help="compile and compare with the Python reference before writing, and "
+                        "check the closed loop (saturation, tracking, settling); exit 2 above "
+                        "tolerance, above 5 %% at the torque limit, or on a limit cycle")
     p.add_argument("--log", metavar="LOG", action="append", default=None,
                    help="with --verify: a closed-loop log (theta_m, theta_h, tau_d) to replay, or "
                         "a walk (theta_h with contact or grf, e.g. from import gaitprint) to run "

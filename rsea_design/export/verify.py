@@ -26,6 +26,15 @@ first 10 s of the bench's shipped walking log ``data/logs/walking.csv`` (recorde
 on the bench, :func:`bench_walk_trajectory`) are run too. Or give a log with
 :func:`trajectory_from_log` (a bench or study log with ``theta_m``, ``theta_h``,
 ``tau_d`` and ``contact`` or ``grf``).
+
+The loop, not only the arithmetic (torque loop, :func:`loop_checks`): on the closed-loop runs
+(the built-in sine and walk) the fraction of samples with the command at the torque limit
+(refused above :data:`SATURATION_REFUSE_FRACTION`), the RMS tracking error against the one the
+design's linear sampled loop predicts on the same tau_D (:func:`~.checks.nominal_closed_loop`,
+python-control ``forced_response``; a warning above :data:`TRACKING_WARN_RATIO` x with the knee
+fixed), and a settle run (:func:`settle_check`: a step, held, then tau_D = 0; refused when the
+output does not come to rest: a limit cycle). They run on the design's actuator model and the
+drive it records, so they cannot see a delay the design was not told about.
 """
 
 from __future__ import annotations
@@ -648,10 +657,13 @@ def loop_checks(design: ControllerDesign, runs: list[tuple[Trajectory, np.ndarra
 
 def verify_files(design: ControllerDesign, files: dict[str, str], precision: str,
                  trajectories: list[Trajectory] | None = None,
-                 compiler: str | None = None) -> VerifyReport:
+                 compiler: str | None = None,
+                 loop_runs: list[Trajectory] | None = None) -> VerifyReport:
     """Compile ``files`` (as :func:`~rsea_design.export.render.render_files` gives them),
     run them over ``trajectories`` (default :func:`builtin_trajectories`) and compare; for the
-    torque loop, check the closed loop on the built-in sine and walk (:func:`loop_checks`)."""
+    torque loop, check the closed loop (:func:`loop_checks`) on ``loop_runs``: closed-loop runs
+    on the actuator model (default the built-in sine and walk; a replayed log's measurements
+    are another controller's loop, so a log given with ``--log`` does not replace them)."""
     trajs = builtin_trajectories(design) if trajectories is None else list(trajectories)
     if not trajs:
         raise ExportError("--verify: no trajectory to run")
@@ -662,11 +674,15 @@ def verify_files(design: ControllerDesign, files: dict[str, str], precision: str
                        for tr, ref in zip(trajs, refs))
     loop = {}
     if design.controller == "torque_loop":
-        # the closed-loop runs on the actuator model: the built-in sine and walk (a replayed
-        # log's measurements are another controller's loop)
-        runs = (list(zip(trajs[:2], refs[:2])) if trajectories is None else
-                [(tr, reference_command(design, tr, precision))
-                 for tr in (sine_trajectory(design), walking_trajectory(design))])
+        if loop_runs is not None:          # a run also compared above keeps its command
+            done = {id(tr): ref for tr, ref in zip(trajs, refs)}
+            runs = [(tr, done[id(tr)] if id(tr) in done else
+                     reference_command(design, tr, precision)) for tr in loop_runs]
+        elif trajectories is None:             # the built-in sine and walk, run above
+            runs = list(zip(trajs[:2], refs[:2]))
+        else:
+            runs = [(tr, reference_command(design, tr, precision))
+                    for tr in (sine_trajectory(design), walking_trajectory(design))]
         loop = loop_checks(design, runs)
     ok = all(c.passed for c in checks) and loop.get("loop_passed", True)
     return VerifyReport(precision=precision, compiler=cc, flags=flags, trajectories=checks,
@@ -674,6 +690,8 @@ def verify_files(design: ControllerDesign, files: dict[str, str], precision: str
 
 
 def verify_design(design: ControllerDesign, precision: str = "float",
-                  trajectories: list[Trajectory] | None = None) -> VerifyReport:
+                  trajectories: list[Trajectory] | None = None,
+                  loop_runs: list[Trajectory] | None = None) -> VerifyReport:
     """Render the design's files and verify them (see :func:`verify_files`)."""
-    return verify_files(design, render_files(design, precision), precision, trajectories)
+    return verify_files(design, render_files(design, precision), precision, trajectories,
+                        loop_runs=loop_runs)
