@@ -10,6 +10,11 @@
 - its Q(s) of order 2 synthesized under W(s) = s / (s + 100) (assumed: a weight that reaches
   0 dB above 100 rad/s, as measured FRFs spread there) at the 15 dB margin: a Q at about 27 rad/s
   (the issue's: 22 rad/s);
+- the design made with the delay stated: ``pid: optimize`` told the user's drive (the rig it
+  checks the sampled loop on: 1 kHz, 0.2 ms current lag, one sample of delay; :func:`stated_rig`).
+  With inertia cancellation (c_I = 1) no PID keeps that loop stable (optimize_pid raises); with
+  c_I = 0 it gives K_P 0.1387, K_I 1.353, K_D 0.008157 (|z| = 0.9911; fixed here, the optimizer
+  takes 50 s), and the same Q synthesis as above;
 - a paper-style PID ([TMECH12]'s pole placement, p1 = p2 = 10 rad/s) without inertia
   cancellation (c_I = 0) and without the Q loop, the user's own kind of controller.
 """
@@ -19,6 +24,7 @@ from __future__ import annotations
 import dataclasses
 import math
 
+from rsea_design.analysis.discrete import bench_rig
 from rsea_design.controller.torque_law import NO_Q
 from rsea_design.export import load_design
 from rsea_design.export.examples import PAPER_W_DEN, PAPER_W_NUM, pole_placement_pid, results_doc
@@ -27,6 +33,8 @@ from rsea_design.synthesis import PidGains, design_torque_controller
 
 #: ``pid: optimize`` for the new actuator on the bench's 1 kHz drive (see the module docstring)
 ZERO_DELAY_PID = PidGains(KP=0.464714, KI=10.2674, KD=0.0111197)
+#: ``pid: optimize`` (c_I = 0) with the user's drive stated (see the module docstring)
+STATED_DELAY_PID = PidGains(KP=0.138729, KI=1.35275, KD=0.00815696)
 #: the assumed weight of the new actuator's Q synthesis
 NEW_W = ((1.0, 0.0), (1.0, 100.0))
 #: the filters of a 1 kHz firmware (the toolkit's 1 kHz rig, ``default_rig("crsea_1khz")``)
@@ -43,6 +51,13 @@ def new_params():
                         worm_wheel_inertia_kg_m2=(6.2e-5 - im) * 900.0,
                         worm_radius_ratio=30.0 / math.tan(base.worm_angle_rad),
                         sample_time_s=1e-3)
+
+
+def stated_rig(delay_samples: int = 1, current_lag_s: float = 2e-4):
+    """The toolkit's 1 kHz bench rig (its firmware's 300 rad/s filters) with the user's drive:
+    what ``optimize_pid`` checks the sampled loop on."""
+    return dataclasses.replace(bench_rig(1e-3, 300.0, 300.0), delay_samples=delay_samples,
+                               current_lag_s=current_lag_s)
 
 
 def as_design(tc, params):

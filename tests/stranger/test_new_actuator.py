@@ -8,13 +8,17 @@ the direction of power flow, cogging and ripple, 14/17-bit encoders); the firmwa
 
 from __future__ import annotations
 
+import numpy as np
 import pytest
 
 from conftest import NEW
-from designs import ZERO_DELAY_PID, new_params, paper_style_pid, torque_design
+from designs import (STATED_DELAY_PID, ZERO_DELAY_PID, new_params, paper_style_pid, stated_rig,
+                     torque_design)
 from plant import StrangerDrive
 from rsea_design.controller.linear import max_pole_modulus, torque_loop_linear
+from rsea_design.errors import SynthesisError
 from rsea_design.export import check_design
+from rsea_design.synthesis import optimize_pid
 from scenario import run_all, toolkit_max_pole
 
 #: the user's drive (issue 22) and the same drive without the delay
@@ -38,6 +42,12 @@ def zero_delay(params):
 
 
 @pytest.fixture(scope="module")
+def stated(params):
+    """The design made with the drive stated (c_I = 0: see designs.py)."""
+    return torque_design(STATED_DELAY_PID, params, inertia_compensation=0.0)
+
+
+@pytest.fixture(scope="module")
 def paper_pid(params):
     return paper_style_pid(params, PID_KP)
 
@@ -50,6 +60,11 @@ def outcomes(build, zero_delay, paper_pid):
     return {("zero_delay", "drive"): run_all(fz, NEW, DRIVE, lim),
             ("zero_delay", "no_delay"): run_all(fz, NEW, NO_DELAY, lim),
             ("paper_pid", "drive"): run_all(fp, NEW, DRIVE, lim)}
+
+
+@pytest.fixture(scope="module")
+def stated_walk(build, stated):
+    return run_all(build(stated), NEW, DRIVE, stated.torque_limit_Nm)
 
 
 def test_zero_delay_design_limit_cycles_sine_and_step(build, zero_delay):
@@ -107,3 +122,35 @@ def test_toolkit_and_plant_agree_on_paper_pids(build, params, kp):
     o = run_all(build(d), NEW, DRIVE, d.torque_limit_Nm, walk=False, sine_s=2.0)
     assert (z >= 1.0) == o.oscillates, (z, o)
     assert z > 1.0                                             # 1.0020 and 1.0911: both cycle
+
+
+def test_design_with_the_delay_stated_is_stable_on_the_drive(build, stated):
+    z = toolkit_max_pole(stated, DRIVE)
+    assert z < 1.0                                              # 0.9912
+    o = run_all(build(stated), NEW, DRIVE, stated.torque_limit_Nm, walk=False, sine_s=2.0)
+    assert not o.oscillates
+    assert o.sine.saturated_fraction == 0.0 and o.step.saturated_fraction == 0.0
+
+
+@pytest.mark.slow
+def test_design_with_the_delay_stated_tracks_a_walk_better_than_the_paper_pid(stated_walk,
+                                                                               outcomes):
+    pid = outcomes[("paper_pid", "drive")]
+    assert not stated_walk.oscillates and stated_walk.walk.saturated_fraction == 0.0
+    # 0.083 against 0.225 N m (measured): the Q loop on a PID that the delay allows
+    assert stated_walk.walk.rms_error_Nm < 0.5 * pid.walk.rms_error_Nm
+    assert stated_walk.sine.rms_error_Nm < 0.5 * pid.sine.rms_error_Nm
+
+
+@pytest.mark.slow
+def test_pid_optimize_told_the_drive(params):
+    """``optimize_pid`` on the rig with the user's drive: no PID with inertia cancellation keeps
+    the sampled loop stable; without it, the gains of designs.STATED_DELAY_PID."""
+    t = np.arange(0.0, 2.0, 1e-3)
+    tau = np.sin(2 * np.pi * t)
+    with pytest.raises(SynthesisError, match="unstable"):
+        optimize_pid(tau, t, params, rig=stated_rig(), verify_mu=0.0, inertia_compensation=1.0)
+    pd = optimize_pid(tau, t, params, rig=stated_rig(), verify_mu=0.0, inertia_compensation=0.0)
+    for k in ("KP", "KI", "KD"):
+        assert getattr(pd.pid, k) == pytest.approx(getattr(STATED_DELAY_PID, k), rel=1e-4)
+    assert pd.discrete_max_pole_abs < 1.0
