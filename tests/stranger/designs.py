@@ -10,11 +10,13 @@
 - its Q(s) of order 2 synthesized under W(s) = s / (s + 100) (assumed: a weight that reaches
   0 dB above 100 rad/s, as measured FRFs spread there) at the 15 dB margin: a Q at about 27 rad/s
   (the issue's: 22 rad/s);
-- the design made with the delay stated: ``pid: optimize`` told the user's drive (the rig it
-  checks the sampled loop on: 1 kHz, 0.2 ms current lag, one sample of delay; :func:`stated_rig`).
-  With inertia cancellation (c_I = 1) no PID keeps that loop stable (optimize_pid raises); with
-  c_I = 0 it gives K_P 0.1387, K_I 1.353, K_D 0.008157 (|z| = 0.9911; fixed here, the optimizer
-  takes 50 s), and the same Q synthesis as above;
+- the design made with the delay stated: the parameter set with its drive stated
+  (:func:`stated_params`: one sample of delay, 0.2 ms current lag, ``Params.with_drive``) and
+  ``synthesis.pid: {method: optimize, inertia_compensation: 0}`` through the study's one design
+  function (``study.stages.design_pid_and_ci``: the sampled loop on that drive under the default
+  margin targets, delay margin >= 1 sample, gain margin >= 6 dB, phase margin >= 30 deg):
+  K_P 0.08305, K_I 2.785, K_D 0.00153 (fixed here, the optimizer takes 70 s; the slow test
+  re-runs it), and the same Q synthesis as above;
 - a paper-style PID ([TMECH12]'s pole placement, p1 = p2 = 10 rad/s) without inertia
   cancellation (c_I = 0) and without the Q loop, the user's own kind of controller.
 """
@@ -24,17 +26,20 @@ from __future__ import annotations
 import dataclasses
 import math
 
-from rsea_design.analysis.discrete import bench_rig
 from rsea_design.controller.torque_law import NO_Q
 from rsea_design.export import load_design
 from rsea_design.export.examples import PAPER_W_DEN, PAPER_W_NUM, pole_placement_pid, results_doc
 from rsea_design.params import load_params
+from rsea_design.study.schema import DiscretizationSection, PidSection
+from rsea_design.study.stages import design_pid_and_ci
 from rsea_design.synthesis import PidGains, design_torque_controller
 
 #: ``pid: optimize`` for the new actuator on the bench's 1 kHz drive (see the module docstring)
 ZERO_DELAY_PID = PidGains(KP=0.464714, KI=10.2674, KD=0.0111197)
 #: ``pid: optimize`` (c_I = 0) with the user's drive stated (see the module docstring)
-STATED_DELAY_PID = PidGains(KP=0.138729, KI=1.35275, KD=0.00815696)
+STATED_DELAY_PID = PidGains(KP=0.083054, KI=2.78511, KD=0.00152994)
+#: the user's drive as the parameter set states it
+USER_DRIVE = dict(delay_samples=1.0, current_lag_s=2e-4)
 #: the assumed weight of the new actuator's Q synthesis
 NEW_W = ((1.0, 0.0), (1.0, 100.0))
 #: the filters of a 1 kHz firmware (the toolkit's 1 kHz rig, ``default_rig("crsea_1khz")``)
@@ -53,11 +58,17 @@ def new_params():
                         sample_time_s=1e-3)
 
 
-def stated_rig(delay_samples: int = 1, current_lag_s: float = 2e-4):
-    """The toolkit's 1 kHz bench rig (its firmware's 300 rad/s filters) with the user's drive:
-    what ``optimize_pid`` checks the sampled loop on."""
-    return dataclasses.replace(bench_rig(1e-3, 300.0, 300.0), delay_samples=delay_samples,
-                               current_lag_s=current_lag_s)
+def stated_params():
+    """:func:`new_params` with the user's drive stated (:data:`USER_DRIVE`)."""
+    return new_params().with_drive("issue 22: the user's drive", **USER_DRIVE)
+
+
+def stated_pid(inertia_compensation=0.0):
+    """``synthesis.pid: optimize`` on the stated drive, as the study and ``synthesize`` run it."""
+    sec = PidSection(method="optimize", inertia_compensation=inertia_compensation)
+    disc = DiscretizationSection(sample_time_s=1e-3, derivative_filter_cutoff_rad_s=300.0,
+                                 accel_filter_cutoff_rad_s=300.0)
+    return design_pid_and_ci(sec, stated_params(), 1e-3, 0.0, disc)
 
 
 def as_design(tc, params):

@@ -35,6 +35,6 @@ def run_all(fw, act, drive: StrangerDrive, limit_Nm: float, walk: bool = True,
 
 def toolkit_max_pole(design, drive: StrangerDrive) -> float:
     """The toolkit's sampled-loop check (the export's linear loop) told the stranger's drive:
-    its current lag (first order) and whole samples of delay, the ideal worm."""
+    its current lag (first order) and its delay in samples (fractional: exact ZOH), the ideal worm."""
     return max_pole_modulus(torque_loop_linear(design, current_lag_s=drive.current_lag_s,
-                                               delay_samples=int(drive.delay_samples)))
+                                               delay_samples=float(drive.delay_samples)))

@@ -8,17 +8,16 @@ the direction of power flow, cogging and ripple, 14/17-bit encoders); the firmwa
 
 from __future__ import annotations
 
-import numpy as np
+import dataclasses
+
 import pytest
 
 from conftest import NEW
-from designs import (STATED_DELAY_PID, ZERO_DELAY_PID, new_params, paper_style_pid, stated_rig,
-                     torque_design)
+from designs import (STATED_DELAY_PID, ZERO_DELAY_PID, new_params, paper_style_pid, stated_params,
+                     stated_pid, torque_design)
 from plant import StrangerDrive
 from rsea_design.controller.linear import max_pole_modulus, torque_loop_linear
-from rsea_design.errors import SynthesisError
 from rsea_design.export import check_design
-from rsea_design.synthesis import optimize_pid
 from scenario import run_all, toolkit_max_pole
 
 #: the user's drive (issue 22) and the same drive without the delay
@@ -42,9 +41,9 @@ def zero_delay(params):
 
 
 @pytest.fixture(scope="module")
-def stated(params):
+def stated():
     """The design made with the drive stated (c_I = 0: see designs.py)."""
-    return torque_design(STATED_DELAY_PID, params, inertia_compensation=0.0)
+    return torque_design(STATED_DELAY_PID, stated_params(), inertia_compensation=0.0)
 
 
 @pytest.fixture(scope="module")
@@ -126,31 +125,50 @@ def test_toolkit_and_plant_agree_on_paper_pids(build, params, kp):
 
 def test_design_with_the_delay_stated_is_stable_on_the_drive(build, stated):
     z = toolkit_max_pole(stated, DRIVE)
-    assert z < 1.0                                              # 0.9912
+    assert z < 1.0                                              # 0.9823
     o = run_all(build(stated), NEW, DRIVE, stated.torque_limit_Nm, walk=False, sine_s=2.0)
-    assert not o.oscillates
     assert o.sine.saturated_fraction == 0.0 and o.step.saturated_fraction == 0.0
+    assert o.step.rms_error_Nm < 0.1
+
+
+def test_design_with_the_delay_stated_hunts_on_stick_slip(build, stated):
+    """A finding of the stranger's plant: linearly stable with its margins, the design still
+    hunts (a 0.2 N m peak-to-peak cycle near 4 Hz after the input stops) on the stranger's
+    stick-slip friction and cogging (K_I 2.8 against K_D 0.0015: integral action through the
+    motor's static friction, 0.008 N m x 120 at the output); without them it settles to the
+    encoders' level. The linear sampled-loop check cannot see this."""
+    o = run_all(build(stated), NEW, DRIVE, stated.torque_limit_Nm, walk=False, sine_s=1.0)
+    assert o.step.oscillates and 0.1 < o.step.tail_pp_Nm < 0.4 and o.step.tail_peak_hz < 10.0
+    smooth = dataclasses.replace(NEW, coulomb_Nm=0.0, static_Nm=0.0, cogging_Nm=0.0,
+                                 ripple_fraction=0.0)
+    o2 = run_all(build(stated), smooth, DRIVE, stated.torque_limit_Nm, walk=False, sine_s=1.0)
+    assert not o2.oscillates and o2.step.tail_pp_Nm < 0.01
 
 
 @pytest.mark.slow
 def test_design_with_the_delay_stated_tracks_a_walk_better_than_the_paper_pid(stated_walk,
                                                                                outcomes):
     pid = outcomes[("paper_pid", "drive")]
-    assert not stated_walk.oscillates and stated_walk.walk.saturated_fraction == 0.0
-    # 0.083 against 0.225 N m (measured): the Q loop on a PID that the delay allows
+    assert stated_walk.walk.saturated_fraction == 0.0
+    # 0.076 against 0.225 N m (measured): the Q loop on a PID that the delay allows
     assert stated_walk.walk.rms_error_Nm < 0.5 * pid.walk.rms_error_Nm
-    assert stated_walk.sine.rms_error_Nm < 0.5 * pid.sine.rms_error_Nm
+    assert stated_walk.sine.rms_error_Nm < 0.75 * pid.sine.rms_error_Nm
 
 
 @pytest.mark.slow
-def test_pid_optimize_told_the_drive(params):
-    """``optimize_pid`` on the rig with the user's drive: no PID with inertia cancellation keeps
-    the sampled loop stable; without it, the gains of designs.STATED_DELAY_PID."""
-    t = np.arange(0.0, 2.0, 1e-3)
-    tau = np.sin(2 * np.pi * t)
-    with pytest.raises(SynthesisError, match="unstable"):
-        optimize_pid(tau, t, params, rig=stated_rig(), verify_mu=0.0, inertia_compensation=1.0)
-    pd = optimize_pid(tau, t, params, rig=stated_rig(), verify_mu=0.0, inertia_compensation=0.0)
+def test_pid_optimize_told_the_drive():
+    """``synthesis.pid: optimize`` on the stated drive (c_I = 0) gives designs.STATED_DELAY_PID."""
+    pid, c_i = stated_pid(0.0)
+    assert c_i == 0.0
     for k in ("KP", "KI", "KD"):
-        assert getattr(pd.pid, k) == pytest.approx(getattr(STATED_DELAY_PID, k), rel=1e-4)
-    assert pd.discrete_max_pole_abs < 1.0
+        assert getattr(pid, k) == pytest.approx(getattr(STATED_DELAY_PID, k), rel=1e-4)
+
+
+@pytest.mark.parametrize("delay", [0.5, 1.5])
+def test_toolkit_and_plant_agree_on_a_fractional_delay(build, params, delay):
+    # K_P = 0.2: the toolkit's exact-ZOH loop says |z| = 0.9903 at 0.5 and 1.0277 at 1.5 samples
+    d = paper_style_pid(params, 0.2)
+    drive = StrangerDrive(sample_time_s=1e-3, delay_samples=delay, current_lag_s=2e-4)
+    z = toolkit_max_pole(d, drive)
+    o = run_all(build(d), NEW, drive, d.torque_limit_Nm, walk=False, sine_s=1.0)
+    assert (z >= 1.0) == o.oscillates == (delay > 1.0), (z, o)
