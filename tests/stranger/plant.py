@@ -72,6 +72,12 @@ class StrangerActuator:
     ripple_per_rev: int = 6
 
 
+#: [TMECH12]'s cRSEA (kong2012_crsea: N_W 10, N_S 6, k 12 N m/rad, I_E 4.255e-4 kg m^2)
+KONG = StrangerActuator(n_worm=10.0, n_spur=6.0, spring_k_Nm_per_rad=12.0, inertia_kg_m2=4.255e-4)
+#: issue 22's new cRSEA (worm 30, spur 4, k = 25 N m/rad, I_E = 6.2e-5 kg m^2)
+NEW = StrangerActuator(n_worm=30.0, n_spur=4.0, spring_k_Nm_per_rad=25.0, inertia_kg_m2=6.2e-5)
+
+
 @dataclasses.dataclass(frozen=True)
 class StrangerDrive:
     """The board and the motor drive the firmware runs on."""

@@ -13,8 +13,7 @@ from pathlib import Path
 
 import pytest
 
-from conftest import KONG
-from plant import StrangerDrive
+from plant import KONG, StrangerDrive
 from rsea_design.cli import main
 from rsea_design.export import load_design, verify_design
 from rsea_design.export.examples import paper_design

@@ -12,10 +12,9 @@ import dataclasses
 
 import pytest
 
-from conftest import NEW
 from designs import (STATED_DELAY_PID, ZERO_DELAY_PID, new_params, paper_style_pid, stated_params,
                      stated_pid, torque_design)
-from plant import StrangerDrive
+from plant import NEW, StrangerDrive
 from rsea_design.controller.linear import max_pole_modulus, torque_loop_linear
 from rsea_design.export import check_design
 from scenario import run_all, toolkit_max_pole

@@ -8,8 +8,7 @@ import math
 import numpy as np
 import pytest
 
-from conftest import KONG
-from plant import StrangerActuator, StrangerDrive, StrangerPlant, close_loop
+from plant import KONG, StrangerDrive, StrangerPlant, close_loop
 from rsea_design.controller.step import run_reference
 from rsea_design.export.examples import paper_design
 from rsea_design.export.verify import sine_trajectory
