@@ -16,6 +16,7 @@ from designs import (STATED_DELAY_PID, ZERO_DELAY_PID, new_params, paper_style_p
                      stated_pid, torque_design)
 from plant import NEW, StrangerDrive
 from rsea_design.controller.linear import max_pole_modulus, torque_loop_linear
+from rsea_design.errors import DesignWarning
 from rsea_design.export import check_design
 from scenario import run_all, toolkit_max_pole
 
@@ -33,10 +34,26 @@ def params():
 
 
 @pytest.fixture(scope="module")
-def zero_delay(params):
+def zero_delay_warned(params):
     """The design the toolkit made in the issue: the PID of ``pid: optimize`` on its own 1 kHz
-    bench (50 us, no delay), Q of order 2 at the 15 dB margin."""
-    return torque_design(ZERO_DELAY_PID, params)
+    bench (50 us, no delay), Q of order 2 at the 15 dB margin; and what the toolkit now says."""
+    with pytest.warns(DesignWarning) as rec:
+        d = torque_design(ZERO_DELAY_PID, params)
+    return d, [str(w.message) for w in rec if issubclass(w.category, DesignWarning)]
+
+
+@pytest.fixture(scope="module")
+def zero_delay(zero_delay_warned):
+    return zero_delay_warned[0]
+
+
+def test_the_toolkit_now_warns_of_the_delay_margin(zero_delay_warned):
+    # with the drive stated (wt-drive), the same design on the drive the set states (the bench's,
+    # no delay, marked assumed) is flagged: a delay margin of 0.315 samples, below the 1-sample
+    # target, which the stranger's drive (one sample) exceeds (the limit cycle below)
+    _, msgs = zero_delay_warned
+    assert any("delay margin 0.315 samples" in m and "below the target 1 samples" in m
+               for m in msgs), msgs
 
 
 @pytest.fixture(scope="module")
