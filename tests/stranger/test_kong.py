@@ -30,7 +30,7 @@ def design():
 @pytest.mark.parametrize("delay,stable", [(0.0, True), (1.0, False)])
 def test_paper_design_at_1khz(build, design, delay, stable):
     drive = StrangerDrive(sample_time_s=1e-3, delay_samples=delay, current_lag_s=1e-4)
-    z = toolkit_max_pole(design, drive)               # 0.9913 and 1.0469 (measured)
+    z = toolkit_max_pole(design, drive)               # 0.9905 and 1.1303 (measured)
     assert (z < 1.0) == stable
     o = run_all(build(design), KONG, drive, design.torque_limit_Nm, walk=False, sine_s=2.0)
     assert o.oscillates == (not stable)
