@@ -93,3 +93,8 @@ def test_export_refuses_a_saturated_design(tmp_path):
     with pytest.raises(ExportError, match=r"--verify: the command sits at the torque limit"):
         export_design(d, tmp_path / "g.h", None, "double", True, runs)
     assert not (tmp_path / "g.h").exists()
+
+
+def test_report_round_trips_through_json(report):
+    again = type(report).from_dict(json.loads(json.dumps(report.to_dict())))
+    assert again == report and again.settle == report.settle and again.loop == report.loop
