@@ -60,10 +60,16 @@ def register(subparsers) -> None:
                               formatter_class=argparse.RawDescriptionHelpFormatter)
     p.add_argument("results", metavar="RESULTS",
                    help="results.json of a study (or its folder), or a synthesis / SMC JSON")
+    p.add_argument("--out", metavar="DIR", default=None,
+                   help="the folder every file is written into (default: RESULTS's folder)")
     p.add_argument("--header", metavar="OUT.h", default=None,
-                   help="constants header to write (default: rsea_gains.h beside RESULTS)")
+                   help="constants header, in --out's folder (default: the study's export.header, "
+                        "else rsea_gains.h)")
     p.add_argument("--source", metavar="OUT.c", default=None,
-                   help="also write the controller step OUT.c and its header OUT.h")
+                   help="also write the controller step OUT.c and its header OUT.h, in --out's "
+                        "folder (default: the study's export.source, if any)")
+    p.add_argument("--force", action="store_true",
+                   help="replace existing files that are not an export of the same study")
     p.add_argument("--precision", choices=("float", "double"), default="float",
                    help="type of rsea_real_t and of every literal (default: float)")
     p.add_argument("--verify", action="store_true",
@@ -139,8 +145,11 @@ def run(args) -> int:
     from ..export import export_results, load_design, trajectory_from_log
     from ..export.target import require_tools, target_from_config
 
+    out_dir = args.out if args.out is not None else str(results_path(args.results).parent)
     for flag in ("--header", "--source"):
-        check_outputs(getattr(args, flag[2:]), [args.results, *(args.log or [])], flag=flag)
+        value = getattr(args, flag[2:])
+        if value is not None:
+            check_outputs(str(Path(out_dir) / value), [args.results, *(args.log or [])], flag=flag)
     if args.params is None:
         args.params = stored_params(args.results)
     target = None
@@ -158,7 +167,8 @@ def run(args) -> int:
         rep = export_results(args.results, args.header, args.source, args.precision, args.verify,
                              params=args.params, controller=args.controller,
                              min_margin_db=args.min_margin_db, trajectories=trajs,
-                             inputs=[*(args.log or []), args.params], target=target)
+                             inputs=[*(args.log or []), args.params], out_dir=out_dir,
+                             force=args.force, target=target)
     except ExportError as err:
         report = getattr(err, "report", None)
         if report is not None:

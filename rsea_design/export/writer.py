@@ -10,6 +10,7 @@ from __future__ import annotations
 
 import dataclasses
 import os
+import re
 import tempfile
 from pathlib import Path
 from typing import Mapping
@@ -17,10 +18,12 @@ from typing import Mapping
 from ..atomic import check_outputs
 from ..controller.design import ControllerDesign
 from ..document import results_path
-from ..errors import ExportError, OutputError
+from ..errors import ExportError, OutputError, RseaError
+from ..limits import load_json_file
 from ..results import Result
 from .adapter import load_design
 from .checks import DesignCheck, check_design
+from .ctext import c_text
 from .render import as_exported, render_files
 from .target import Target, TargetReport, verify_on_target
 from .verify import Trajectory, VerifyReport, builtin_trajectories, verify_files
@@ -102,7 +105,8 @@ def export_design(design: ControllerDesign, header: str | Path = DEFAULT_HEADER,
                   source: str | Path | None = None, precision: str = "float",
                   verify: bool = False, trajectories: list[Trajectory] | None = None,
                   mu_values=(), write_source: bool = True, inputs=(),
-                  target: Target | None = None) -> ExportReport:
+                  target: Target | None = None, force: bool = True,
+                  study: str = "") -> ExportReport:
     """Check ``design`` (and its float-rounded form), render, verify if asked, write.
 
     Parameters
@@ -127,6 +131,9 @@ def export_design(design: ControllerDesign, header: str | Path = DEFAULT_HEADER,
     target : Target, optional
         With ``verify``: also run the files on this target, emulated (:mod:`.target`), and
         refuse when its verdict is ``refuse``.
+    force, study : bool, str
+        Without ``force``, an existing file is replaced only as :func:`replaceable` allows
+        (an export of the same ``study``, or the same text).
     """
     header = Path(header)
     mu_values = tuple(mu_values) or tuple(design.plant_mu_range)
@@ -165,9 +172,38 @@ def export_design(design: ControllerDesign, header: str | Path = DEFAULT_HEADER,
         for name in files:
             if name not in paths and name not in (header.name,):
                 paths[name] = src.parent / name
-    written = [str(p) for p in write_all({p: files[n] for n, p in paths.items()}, inputs)]
+    texts = {p: files[n] for n, p in paths.items()}
+    replaceable(texts, header, study, force)
+    written = [str(p) for p in write_all(texts, inputs)]
     return ExportReport(controller=design.controller, precision=precision, files=tuple(written),
                         check=chk, verify=rep, target=trep)
+
+
+def study_export_names(results: str | Path | Mapping) -> tuple[str | None, str | None]:
+    """The header and source file names a study's ``results.json`` records
+    (``config.export.header``/``source``), each only when it is a plain ``.h``/``.c`` file
+    name (a name, never a path: it is written inside the output folder); else None."""
+    doc = results
+    if not isinstance(results, Mapping):
+        try:
+            doc = load_json_file(results_path(results), "a results.json")
+        except (RseaError, OSError):
+            return None, None
+    cfg = doc.get("config") if isinstance(doc, Mapping) else None
+    sec = cfg.get("export") if isinstance(cfg, Mapping) else None
+    if not isinstance(sec, Mapping):
+        return None, None
+
+    def name(key: str, suffix: str) -> str | None:
+        v = sec.get(key)
+        ok = isinstance(v, str) and v.endswith(suffix) and _PLAIN_NAME.fullmatch(v) is not None
+        return v if ok else None
+
+    return name("header", ".h"), name("source", ".c")
+
+
+#: a file name the export accepts from a results file: letters, digits, _ . - only
+_PLAIN_NAME = re.compile(r"[A-Za-z0-9_][A-Za-z0-9_.-]{0,99}")
 
 
 def export_results(results: str | Path | Mapping, header: str | Path | None = None,
@@ -176,14 +212,20 @@ def export_results(results: str | Path | Mapping, header: str | Path | None = No
                    controller: str | None = None, min_margin_db: float | None = None,
                    trajectories: list[Trajectory] | None = None,
                    write_source: bool | None = None, inputs=(),
-                   target: Target | None = None) -> ExportReport:
+                   target: Target | None = None, out_dir: str | Path | None = None,
+                   force: bool = False) -> ExportReport:
     """Export from a study ``results.json`` (or a synthesis / SMC JSON, or its parsed dict).
 
-    ``header`` defaults to ``rsea_gains.h`` beside the results file. The step
-    (``rsea_controller.c/.h``) is written when ``source`` is given or ``write_source``
-    is true. The torque loop is also checked at the end points of the study's Monte
-    Carlo worm-friction range. No file written may be the results file or one of
-    ``inputs``. See :func:`export_design` for the rest.
+    Every file goes into one folder, ``out_dir`` (default: the results file's folder, the
+    study's): the header ``header`` (default the study's ``export.header``, else
+    ``rsea_gains.h``), and the step ``source`` (default the study's ``export.source``) with its
+    ``.h`` and the law's generated C beside it. A relative ``header``/``source`` is inside
+    ``out_dir``. The step is written when a source name is known or ``write_source`` is true.
+    An existing file is replaced only when ``force``, when it holds what would be written,
+    or when the folder's existing header is an export of the same study (:func:`replaceable`).
+    The torque loop is also checked at the end points of the study's Monte Carlo
+    worm-friction range. No file written may be the results file or one of ``inputs``. See
+    :func:`export_design` for the rest.
 
     Examples
     --------
@@ -200,7 +242,51 @@ def export_results(results: str | Path | Mapping, header: str | Path | None = No
         p = Path(results)
         base = p if p.is_dir() else p.parent
         inputs = [results_path(p), *inputs]
+    out = Path(out_dir) if out_dir is not None else base
+    study_header, study_source = study_export_names(results)
     design = load_design(results, params=params, controller=controller, min_margin_db=min_margin_db)
-    hdr = Path(header) if header is not None else base / DEFAULT_HEADER
-    return export_design(design, hdr, source, precision, verify, trajectories,
-                         write_source=bool(write_source), inputs=inputs, target=target)
+    hdr = out / (header if header is not None else study_header or DEFAULT_HEADER)
+    src_name = source if source is not None else study_source
+    src = None if src_name is None else out / src_name
+    return export_design(design, hdr, src, precision, verify, trajectories,
+                         write_source=bool(write_source), inputs=inputs, target=target,
+                         force=force, study=_study_name(design))
+
+
+def _study_name(design: ControllerDesign) -> str:
+    """The study as the header's provenance writes it (the same escaping, :func:`~.ctext.c_text`)."""
+    return str(c_text(design.study_name, "study")) if design.study_name else ""
+
+
+#: the line of a header's provenance that names its study (rsea_gains.h.j2)
+_STUDY_LINE = re.compile(r"^ \*   study +: (.*)$", re.M)
+
+
+def replaceable(texts: Mapping[Path, str], header: Path, study: str, force: bool) -> None:
+    """Refuse (OutputError, one line, nothing written) to replace an existing file unless
+    ``force``, or it already holds what would be written, or the folder's existing ``header``
+    is rsea-design's export of the same ``study`` (then the whole set is this export's)."""
+    if force:
+        return
+    same = False
+    if study and header.is_file():
+        try:
+            head = header.read_text(encoding="utf-8", errors="replace")[:4000]
+        except OSError:
+            head = ""
+        m = _STUDY_LINE.search(head)
+        same = "Generated by rsea-design" in head and m is not None and m.group(1).strip() == study
+    if same:
+        return
+    for path, text in texts.items():
+        path = Path(path)
+        if not path.exists() or path.is_dir():
+            continue
+        try:
+            if path.read_text(encoding="utf-8", errors="replace") == text:
+                continue
+        except OSError:
+            pass
+        raise OutputError(f"{path}: exists and is not {'an export of study ' + repr(study) if study else 'this export'}"
+                          f"; expected a new file: pass --force to replace it, or write into "
+                          f"another folder (--out DIR); nothing written")

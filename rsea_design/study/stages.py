@@ -977,7 +977,7 @@ def run_export(cfg: StudyConfig, results_path: Path, out_dir: Path, results: dic
             f"{100 * t.saturated_fraction:.1f} % of the {t.role.replace('_', '-')} walk "
             f"{Path(t.gait_file).name} (more than {100 * ev.saturation_warn_fraction:g} %); lower "
             "smc.controller.lambda_per_s or the gain, or use a motor with more torque")
-    rep = export_results(results_path, out_dir / sec.header,
-                         (out_dir / sec.source) if sec.source else None, sec.precision,
-                         sec.verify, controller=controller)
+    # the study's output folder is its own (as results.json and report.html): force
+    rep = export_results(results_path, sec.header, sec.source, sec.precision, sec.verify,
+                         controller=controller, out_dir=out_dir, force=True)
     return rep, extra

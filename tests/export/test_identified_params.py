@@ -71,7 +71,11 @@ def test_export_of_a_moved_results_folder_from_another_cwd(tmp_path, monkeypatch
     cwd = tmp_path / "cwd"
     cwd.mkdir()
     monkeypatch.chdir(cwd)
+    # issue 26: every file into one folder, the results' folder unless --out names another
+    # (a relative --header is a name in that folder, not in the working directory)
     assert main(["export", str(moved / "results.json"), "--header", "g.h"]) == 0
+    assert (moved / "g.h").is_file() and not (cwd / "g.h").exists()
+    assert main(["export", str(moved / "results.json"), "--header", "g.h", "--out", "."]) == 0
     text = (cwd / "g.h").read_text(encoding="utf-8")
     if controller == "smc":
         assert _a1(text) == pytest.approx(A1_IDENTIFIED_NM, rel=1e-6)
