@@ -249,6 +249,25 @@ def _provenance(doc: Mapping) -> dict[str, str]:
             "config_hash": str(prov.get("config_hash", "") or "")}
 
 
+def _identified_friction(doc: Mapping, name: str) -> dict[str, float]:
+    """A cRSEA study's identified friction a1, a2, a3 (``identify.friction`` used in the
+    design, ``use_in_design``), for the header's RSEA_FRICTION_A*: the identified values,
+    not the parameter set's zeros. Empty without them."""
+    stages = doc.get("stages") if isinstance(doc.get("stages"), Mapping) else {}
+    rec = stages.get("identify.friction")
+    cfg = doc.get("config") if isinstance(doc.get("config"), Mapping) else {}
+    sec = ((cfg.get("identify") or {}).get("friction") or {}) if isinstance(cfg.get("identify"), Mapping) else {}
+    if not (isinstance(rec, Mapping) and isinstance(rec.get("result"), Mapping)
+            and isinstance(sec, Mapping) and sec.get("use_in_design", True) is True):
+        return {}
+    res = rec["result"]
+    if not all(k in res for k in ("a1_Nm", "a2_Nm", "a3_Nm_s_per_rad")):
+        return {}
+    return {f"friction_{k}": check_number(f"friction_{k}", _num(res[k], f"{name}: identify.friction.{k}"),
+                                          f"{name}: stages.identify.friction.result.{k}")
+            for k in ("a1_Nm", "a2_Nm", "a3_Nm_s_per_rad")}
+
+
 def _actuator_fields(p) -> dict[str, Any]:
     if isinstance(p, CrseaParams):
         return dict(actuator=p.name, n_spur=p.n_spur, n_worm=p.n_worm,
@@ -417,6 +436,7 @@ def load_design(source: str | Path | Mapping, *, params: Any = None,
     fields: dict[str, Any] = {"controller": controller, **_provenance(doc), **_actuator_fields(p)}
     if controller == "torque_loop":
         fields.update(_torque_fields(torque, where))
+        fields.update(_identified_friction(doc, name))
         if min_margin_db is not None:
             check_number("margin_required_db", min_margin_db, "--min-margin-db")
         fields["margin_required_db"] = float(min_margin_db if min_margin_db is not None

@@ -45,3 +45,23 @@ def test_an_existing_file_of_another_origin_needs_force(tmp_path, capsys):
     # the same study's export is replaced without --force (another precision, a re-run)
     assert main(["export", str(res), "--precision", "double"]) == 0
     assert "typedef double rsea_real_t" in mine.read_text()
+
+
+def test_the_crsea_header_carries_the_identified_friction(tmp_path):
+    # issue 26: the cRSEA header carried A1..A3 = 0 although the study identified friction
+    import re
+
+    from rsea_design.export import export_results
+
+    def a(text, i):
+        return float(re.search(rf"#define RSEA_FRICTION_A{i} (\S+?)f?\s", text).group(1))
+
+    r = paper_results(kp=2.0)
+    r["stages"]["identify.friction"] = {"result": {"a1_Nm": 0.011, "a2_Nm": 0.021,
+                                                    "a3_Nm_s_per_rad": 3.5e-4}}
+    r["config"] = {"identify": {"friction": {"use_in_design": True}}}
+    text = Path(export_results(r, tmp_path / "a.h", precision="double").files[0]).read_text()
+    assert (a(text, 1), a(text, 2), a(text, 3)) == (0.011, 0.021, 3.5e-4)
+    r["config"] = {"identify": {"friction": {"use_in_design": False}}}   # another actuator's
+    text = Path(export_results(r, tmp_path / "b.h", precision="double").files[0]).read_text()
+    assert (a(text, 1), a(text, 2), a(text, 3)) == (0.0, 0.0, 0.0)
