@@ -357,6 +357,7 @@ RESULT_MODULES = (
     "rsea_design.smc.design",
     "rsea_design.export.checks",
     "rsea_design.export.verify",
+    "rsea_design.export.target",
     "rsea_design.export.writer",
     "rsea_design.study.stages",
     "rsea_design.study.sweep",

@@ -271,16 +271,27 @@ DRIVE_FIELDS = ("sample_time_s", "delay_samples", "current_lag_s", "encoder_coun
                 "accel_filter_cutoff_rad_s")
 
 
-def drive_rig(rig: RigSpec, drive: Drive) -> RigSpec:
+def drive_rig(rig: RigSpec, drive: Drive, keep_step: bool = False) -> RigSpec:
     """``rig`` running on ``drive``: its sample time, delay, current lag, encoders, torque limit
-    and filters are the drive's (one source); the rest (noise, friction, substeps) the rig's.
+    and filters are the drive's (one source); the rest (noise, friction, substeps) the rig's;
+    ``keep_step``: the substeps follow the drive's sample time so that the plant keeps the
+    rig's integration step T/substeps (a named bench run on another actuator's drive).
 
     >>> from rsea_design.params import load_params
     >>> r = drive_rig(default_rig("crsea"), load_params("kong2012_crsea").with_drive("test", delay_samples=1).drive)
     >>> r.delay_samples, r.current_lag_s
     (1, 5e-05)
     """
-    return dataclasses.replace(rig, **{f: getattr(drive, f) for f in DRIVE_FIELDS})
+    changes = {f: getattr(drive, f) for f in DRIVE_FIELDS}
+    if keep_step:       # the plant keeps the rig's integration step T/substeps
+        changes["plant_substeps"] = max(1, round(drive.sample_time_s * rig.plant_substeps
+                                                 / rig.sample_time_s))
+    if float(drive.delay_samples) != int(drive.delay_samples):
+        raise ConfigError(f"drive.delay_samples: found {drive.delay_samples:g}, expected whole "
+                          "samples on the bench (its simulator delays by whole samples; the "
+                          "sampled-loop check takes a fractional delay)")
+    changes["delay_samples"] = int(drive.delay_samples)
+    return dataclasses.replace(rig, **changes)
 
 
 # --------------------------------------------------------------------------- building blocks

@@ -11,7 +11,7 @@ from pathlib import Path
 # the bench package is light (about 0.1 s) and the parser lists its experiments
 from ..bench.experiments import EXPERIMENTS, _ACTUATOR, run_experiment
 from ..bench.logs import DIGITS, check_logs, log_files, write_bench_logs
-from ..bench.rig import default_rig
+from ..bench.rig import default_rig, drive_rig
 from ..atomic import check_outputs
 from ..errors import ConfigError
 from ..io import write_log
@@ -96,7 +96,12 @@ def _write_custom(args, names) -> list:
                           "in [0, 1]")
     out = []
     for fname, exp, opts in files:
+        # a user's actuator runs on its own drive (sample time, delay, current loop, encoders,
+        # limit, filters: the parameter set's drive), on the shipped bench's other settings;
+        # --rig names a bench whose drive is its own
         rig = default_rig(args.rig) if args.rig else default_rig(_ACTUATOR[exp])
+        if params is not None and not args.rig:
+            rig = drive_rig(rig, params.drive, keep_step=True)
         if rig.actuator != _ACTUATOR[exp]:
             raise ConfigError(f"--rig {args.rig}: a {rig.actuator} rig; experiment '{exp}' runs "
                               f"the {_ACTUATOR[exp]} actuator")

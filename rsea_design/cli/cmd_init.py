@@ -72,9 +72,13 @@ uncertainty:
   nominal: 1
   order: auto
 synthesis:
-  pid: {{method: optimize}}            # designed on the identified plant (method: poles = the paper's)
+  # designed on the identified plant and the drive (method: poles = the paper's). c_I = 0 (no
+  # inertia cancellation): on a drive that delays the command by one sample (the assumption
+  # when params.yaml states no drive) no PID with c_I = 1 meets the margin targets (measured on
+  # a 1 kHz cRSEA); once the drive is stated, try 1 or `optimize` (slower: it tries five)
+  pid: {{method: optimize, inertia_compensation: 0.0}}
   q_filter: {{source: optimize, order: 2, margin_db: 15.0}}
-  discretization: {{sample_time_s: {ts}, method: matched}}   # the template set's sample_time_s
+  discretization: {{sample_time_s: {ts}, method: matched}}   # params.yaml's sample_time_s
   compare_paper_q: false
 analysis:
   monte_carlo: {{samples: 40, seed: 0}}
@@ -283,14 +287,15 @@ def check_name(name: str, given: bool) -> str:
     return name
 
 
-def study_template(actuator: str, name: str) -> str:
+def study_template(actuator: str, name: str, sample_time_s: float | None = None) -> str:
     """The study YAML of a new actuator; every value taken from outside the toolkit's own
     text (the name, the installed walk's path) is written by :func:`yaml_scalar`."""
     description, title = (t.format(name=name) for t in _TEXTS[actuator])
     values = {"name": yaml_scalar(name), "description": yaml_scalar(description),
               "title": yaml_scalar(title)}
     if actuator == "crsea":
-        return _CRSEA_STUDY.format(ts=repr(float(load_params("kong2012_crsea").sample_time_s)),
+        ts = sample_time_s if sample_time_s is not None else load_params("kong2012_crsea").sample_time_s
+        return _CRSEA_STUDY.format(ts=repr(float(ts)),
                                    **values)
     return _RSEA_STUDY.format(gait=yaml_scalar(str(data_file("gait", "healthy_young.csv")
                                                    .resolve())), **values)
@@ -301,9 +306,9 @@ def run(args) -> int:
     d = Path(args.dir)
     name = check_name(args.name if args.name is not None else
                       (d.resolve().name or args.actuator), args.name is not None)
-    files = {d / "params.yaml": params_template(args.actuator, name,
-                                                given_values(args, args.actuator)),
-             d / "study.yaml": study_template(args.actuator, name),
+    given = given_values(args, args.actuator)
+    files = {d / "params.yaml": params_template(args.actuator, name, given),
+             d / "study.yaml": study_template(args.actuator, name, given.get("sample_time_s")),
              d / "import_mapping.yaml": data_file("templates", "import_mapping.yaml")
              .read_text(encoding="utf-8")}
     check_outputs([*files, d / "logs"], root=d)

@@ -30,6 +30,7 @@ from __future__ import annotations
 
 import dataclasses
 import math
+from pathlib import Path
 
 import numpy as np
 
@@ -39,7 +40,8 @@ from ..identify.frf import LoopController, frf_controller, missing_controller_ke
 from ..io import Frf, as_frfs
 from ..results import Result
 from .closed_loop import equivalent_plant, loop_from_plant
-from .qfilter import FIRMWARE_RIG, uncertainty_envelope, weight_tf
+from ..uncertainty.weight import weight_nominal
+from .qfilter import FIRMWARE_RIG, measured_envelope, weight_tf
 
 __all__ = ["ReloopReport", "reloop_frfs", "reloop",
            "design_controller", "stated_controller", "weight_shortfall", "raised_weight",
@@ -130,7 +132,7 @@ class ReloopReport(Result):
 def _stated_for(frf: Frf, stated: LoopController | None) -> tuple[LoopController | None, list, list]:
     """The measurement controller of one FRF: the study's statement, else the log's record."""
     notes, warns = [], []
-    name = frf.source or "FRF"
+    name = Path(frf.source).name if frf.source else "FRF"    # a name: results stay folder-free
     recorded = frf_controller(frf)
     if stated is not None:
         if recorded is not None and recorded.differences(stated):
@@ -177,7 +179,7 @@ def reloop_frfs(frfs, designed: LoopController, params,
         if c0 is None or not c0.differences(designed):
             out.append(f)
             continue
-        name = f.source or "FRF"
+        name = Path(f.source).name if f.source else "FRF"
         if not math.isclose(c0.sample_time_s, designed.sample_time_s, rel_tol=1e-9):
             warns.append(f"FRF not re-looped: {name} was measured at T = {c0.sample_time_s:g} s, the "
                          f"design runs at T = {designed.sample_time_s:g} s; the plant's response is "
@@ -207,10 +209,11 @@ def reloop_frfs(frfs, designed: LoopController, params,
 
 
 def weight_shortfall(weight, frfs) -> tuple[float, float]:
-    """(dB, w): how far |W(jw)| falls below max_i |G_i - 1| at the worst measured line (<= 0:
-    W covers the FRFs), and that line's frequency [rad/s]."""
+    """(dB, w): how far |W(jw)| falls below max_i |G_i/G_nom - 1| (the nominal W was fitted
+    with, :func:`~rsea_design.uncertainty.weight_nominal`) at the worst measured line (<= 0: W
+    covers the FRFs), and that line's frequency [rad/s]."""
     wtf = weight_tf(weight)
-    w, env = uncertainty_envelope(frfs)
+    w, env = measured_envelope(frfs, weight_nominal(weight), weight)
     with np.errstate(divide="ignore"):
         gap = 20 * np.log10(np.maximum(env, 1e-300) / np.abs(np.asarray(wtf(1j * w)).reshape(-1)))
     k = int(np.argmax(gap))
@@ -221,7 +224,7 @@ def raised_weight(weight, frfs) -> tuple[tuple[float, ...], tuple[float, ...], f
     """(num, den, dB): W raised by its shortfall on ``frfs`` (:func:`weight_shortfall`; 0 dB
     when it covers them), so that |W| >= max_i |G_i - 1| at every line again."""
     wtf = weight_tf(weight)
-    gap, _ = weight_shortfall(wtf, frfs)
+    gap, _ = weight_shortfall(weight, frfs)
     k = 10 ** (max(gap, 0.0) / 20)
     return (tuple(float(v) * k for v in wtf.num[0][0]), tuple(float(v) for v in wtf.den[0][0]),
             max(gap, 0.0))

@@ -84,5 +84,7 @@ def test_worm_friction_from_too_small_inertia_is_an_error():
     from rsea_design.errors import ConfigError
 
     p = load_params("kong2012_crsea")
-    with pytest.raises(ConfigError, match="below the frictionless I_E"):
+    # issue 26: the comparison the right way round (A needed above the geometry's A(phi, 0))
+    with pytest.raises(ConfigError, match=r"below the frictionless worm's 0.0004255 kg m\^2 \(it would "
+                                          r"need A = [\d.]+, above the largest A\(phi, 0\) = 10"):
         crsea.worm_friction_from_inertia(3e-4, p)

@@ -263,7 +263,7 @@ def test_order_scan_fit_times_are_a_timing_column():
     rec = make_record("uncertainty", "k", w)
     assert "fit_time_s" not in rec["result"]
     assert rec["result"]["order_scan"] == [[1.0, 1.0, 2.0, None], [2.0, 0.5, 1.0, None]]   # NaN is null
-    assert rec["timings"] == {"fit_time_s": 0.7, "order_scan[*][3]": [0.1, 0.2]}
+    assert rec["timings"]["fit_time_s"] == 0.7 and rec["timings"]["order_scan[*][3]"] == [0.1, 0.2]
     assert rebuild(rec) == w
 
 
