@@ -9,7 +9,13 @@ randomness from the job itself).
 ``fn`` must be a picklable top-level function (not a lambda or a closure) and
 each job picklable data: the ``local`` executor starts its worker processes by
 *spawning* (not forking), which is safe with threaded libraries such as CasADi
-and dask but means workers import ``fn``'s module afresh.
+and dask but means workers import ``fn``'s module afresh (about 1.5 s of CPU a worker for
+the Monte Carlo's, ``benchmarks/bench_synthesis.py``). So the pool is kept between calls
+(:func:`shutdown_pool` stops it; it is stopped at exit and after any error or Ctrl-C): a
+study's sweep and Monte Carlo, or a notebook's repeated Monte Carlo, start their workers
+once. Jobs travel in batches (:func:`batch_size`, about four a worker): one message each
+way per batch, and what the jobs of a batch share (the same parameter-set dict) is pickled
+once.
 
 >>> run_jobs(abs, [-1, 2, -3], executor="local", max_workers=1)
 [1, 2, 3]
@@ -17,8 +23,8 @@ and dask but means workers import ``fn``'s module afresh.
 
 from __future__ import annotations
 
+import atexit
 import concurrent.futures
-import functools
 import logging
 import multiprocessing
 from collections.abc import Callable, Iterable, Sequence
@@ -40,34 +46,91 @@ def _check(executor: str, max_workers: int) -> None:
         raise ConfigError(f"executor.max_workers: found {max_workers!r}, expected an integer >= 1")
 
 
-def _run_local(fn, jobs: Sequence, max_workers: int, progress) -> list:
-    fn = functools.partial(silent_call, fn)    # a job reports no progress of its own
+def batch_size(n_jobs: int, workers: int) -> int:
+    """Jobs per batch: about :data:`BATCHES_PER_WORKER` batches for each worker.
+
+    A batch is one call in a worker (one pickled message each way), so a job's set-up
+    (unpickling a parameter set the jobs share, warming a worker's caches) is paid once a
+    batch, while enough batches remain to keep every worker busy to the end.
+
+    >>> batch_size(40, 2), batch_size(3, 2), batch_size(200, 1)
+    (5, 1, 50)
+    """
+    return max(1, -(-int(n_jobs) // (max(int(workers), 1) * BATCHES_PER_WORKER)))
+
+
+#: batches per worker when ``run_jobs`` chooses the batch size
+BATCHES_PER_WORKER = 4
+
+
+def run_batch(fn, batch: Sequence) -> list:
+    """``[fn(job) for job in batch]``, progress off: what one worker runs for one batch."""
+    return [silent_call(fn, job) for job in batch]
+
+
+def _batches(jobs: Sequence, size: int) -> list[list]:
+    return [list(jobs[i:i + size]) for i in range(0, len(jobs), size)]
+
+
+#: the local pool, kept between calls (its workers have imported the jobs' modules and
+#: filled their caches): (pool, number of workers) or None
+_POOL: dict[str, Any] = {"pool": None, "workers": 0}
+
+
+def _local_pool(workers: int) -> concurrent.futures.ProcessPoolExecutor:
+    """The kept pool of ``workers`` spawned processes (a new one when the size differs)."""
+    pool = _POOL["pool"]
+    if pool is not None and (_POOL["workers"] != workers or getattr(pool, "_broken", False)):
+        shutdown_pool()
+        pool = None
+    if pool is None:
+        ctx = multiprocessing.get_context("spawn")
+        pool = concurrent.futures.ProcessPoolExecutor(max_workers=workers, mp_context=ctx)
+        _POOL.update(pool=pool, workers=workers)
+    return pool
+
+
+def shutdown_pool() -> None:
+    """Stop the kept local pool, if any (also run at exit); the next call starts a new one.
+
+    >>> shutdown_pool()
+    """
+    pool = _POOL["pool"]
+    _POOL.update(pool=None, workers=0)
+    if pool is not None:
+        pool.shutdown(wait=True, cancel_futures=True)
+
+
+atexit.register(shutdown_pool)
+
+
+def _run_local(fn, jobs: Sequence, max_workers: int, progress, size: int | None) -> list:
     n = len(jobs)
     workers = min(max_workers, n)
     if workers <= 1:
         out = []
         for i, job in enumerate(jobs):
-            out.append(fn(job))
+            out.append(silent_call(fn, job))    # a job reports no progress of its own
             if progress is not None:
                 progress(i + 1, n)
         return out
-    ctx = multiprocessing.get_context("spawn")
-    results: list[Any] = [None] * n
-    pool = concurrent.futures.ProcessPoolExecutor(max_workers=workers, mp_context=ctx)
+    batches = _batches(jobs, size or batch_size(n, workers))
+    results: list[Any] = [None] * len(batches)
+    pool = _local_pool(workers)
     try:
-        futures = {pool.submit(fn, job): i for i, job in enumerate(jobs)}
+        futures = {pool.submit(run_batch, fn, b): i for i, b in enumerate(batches)}
         done = 0
         for fut in concurrent.futures.as_completed(futures):
             results[futures[fut]] = fut.result()
-            done += 1
+            done += len(results[futures[fut]])
             if progress is not None:
                 progress(done, n)
     except BaseException:
         # an error, Ctrl-C or SystemExit: no job is left running or queued
+        _POOL.update(pool=None, workers=0)
         _stop_pool(pool)
         raise
-    pool.shutdown(wait=True)
-    return results
+    return [r for batch in results for r in batch]
 
 
 def _stop_pool(pool: concurrent.futures.ProcessPoolExecutor) -> None:
@@ -89,7 +152,7 @@ def _stop_pool(pool: concurrent.futures.ProcessPoolExecutor) -> None:
 
 
 def _run_dask(fn, jobs: Sequence, address: str | None, max_workers: int, processes: bool,
-              progress) -> list:
+              progress, size: int | None) -> list:
     try:
         from dask.distributed import Client, LocalCluster, as_completed
     except ImportError as err:
@@ -112,16 +175,20 @@ def _run_dask(fn, jobs: Sequence, address: str | None, max_workers: int, process
                               f"{address!r} ({err}); expected a running scheduler, e.g. "
                               f"tcp://host:8786, or no address for a local cluster") from None
     try:
-        futures = client.map(functools.partial(silent_call, fn), list(jobs), pure=False)
+        if size is None:
+            size = batch_size(n, sum(client.nthreads().values()) or max_workers)
+        batches = _batches(jobs, size)
+        futures = client.map(run_batch, [fn] * len(batches), batches, pure=False)
         index = {f.key: i for i, f in enumerate(futures)}
-        results: list[Any] = [None] * n
+        results: list[Any] = [None] * len(batches)
         done = 0
         for fut in as_completed(futures):
-            results[index[fut.key]] = fut.result()
-            done += 1
+            i = index[fut.key]
+            results[i] = fut.result()
+            done += len(results[i])
             if progress is not None:
                 progress(done, n)
-        return results
+        return [r for batch in results for r in batch]
     finally:
         client.close()
         if cluster is not None:
@@ -130,7 +197,8 @@ def _run_dask(fn, jobs: Sequence, address: str | None, max_workers: int, process
 
 def run_jobs(fn: Callable[[Any], Any], jobs: Iterable, executor: str = "local",
              address: str | None = None, max_workers: int = 2, *, processes: bool = True,
-             progress: Callable[[int, int], None] | None = None) -> list:
+             progress: Callable[[int, int], None] | None = None,
+             batch: int | None = None) -> list:
     """Run ``fn(job)`` for every job; return the results in the order of the jobs.
 
     Parameters
@@ -153,9 +221,12 @@ def run_jobs(fn: Callable[[Any], Any], jobs: Iterable, executor: str = "local",
         For a dask ``LocalCluster`` only: workers as processes (default) or
         threads in this process (quick to start, used in tests).
     progress : callable, optional
-        Called as ``progress(done, total)`` after each finished job (e.g.
-        :meth:`rsea_design.progress.Task.jobs_callback`). The jobs themselves run with
-        progress off (:func:`rsea_design.progress.silent_call`).
+        Called as ``progress(done, total)`` after each finished batch, ``done`` counting
+        jobs (e.g. :meth:`rsea_design.progress.Task.jobs_callback`). The jobs themselves run
+        with progress off (:func:`rsea_design.progress.silent_call`).
+    batch : int, optional
+        Jobs sent to a worker together (one call, one message each way); default
+        :func:`batch_size` (about four batches a worker). The results do not depend on it.
 
     Returns
     -------
@@ -177,6 +248,8 @@ def run_jobs(fn: Callable[[Any], Any], jobs: Iterable, executor: str = "local",
     jobs = list(jobs)
     if not jobs:
         return []
+    if batch is not None and (isinstance(batch, bool) or not isinstance(batch, int) or batch < 1):
+        raise ConfigError(f"executor batch: found {batch!r}, expected an integer >= 1")
     if executor == "local":
-        return _run_local(fn, jobs, max_workers, progress)
-    return _run_dask(fn, jobs, address, max_workers, processes, progress)
+        return _run_local(fn, jobs, max_workers, progress, batch)
+    return _run_dask(fn, jobs, address, max_workers, processes, progress, batch)

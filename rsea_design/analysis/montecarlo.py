@@ -22,6 +22,7 @@ dask cluster with the same results.
 from __future__ import annotations
 
 import dataclasses
+import functools
 import math
 import os
 import time
@@ -84,17 +85,24 @@ def _sine(ts: float, duration_s: float) -> np.ndarray:
     return np.sin(2 * math.pi * t)
 
 
+@functools.lru_cache(maxsize=8)
 def _walking(n: int, ts: float) -> tuple[np.ndarray, np.ndarray]:
     """The first n samples at ts of the shipped walk's tau_d and theta_h (linear
-    interpolation in time when the log was recorded at another rate)."""
+    interpolation in time when the log was recorded at another rate).
+
+    Read once per process and length (the shipped log is package data): a worker's samples
+    share it, read-only."""
     log = read_log(WALKING_LOG)
     t_log = np.asarray(log["t"], float)
     t = np.arange(n) * ts
     if t[-1] > t_log[-1] + 1e-9:
         raise ConfigError(f"Monte Carlo walking_s: {n * ts:g} s, expected at most the "
                           f"{t_log[-1]:g} s of {WALKING_LOG}")
-    return (np.interp(t, t_log, np.asarray(log["tau_d"], float)),
-            np.interp(t, t_log, np.asarray(log["theta_h"], float)))
+    out = (np.interp(t, t_log, np.asarray(log["tau_d"], float)),
+           np.interp(t, t_log, np.asarray(log["theta_h"], float)))
+    for a in out:
+        a.flags.writeable = False
+    return out
 
 
 def _firmware_job(firmware, sample_time_s: float | None) -> dict:

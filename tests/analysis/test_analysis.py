@@ -13,6 +13,7 @@ from rsea_design.analysis import (DEFAULT_RANGES, RobustnessReport, discrete_che
                                   monte_carlo, run_sample, sample_jobs)
 from rsea_design.bench import default_rig
 from rsea_design.errors import ConfigError
+from rsea_design.executor import run_jobs
 from rsea_design.params import CrseaParams, load_params
 from rsea_design.synthesis.discretize import c2d
 
@@ -126,6 +127,22 @@ def test_monte_carlo_dask_equals_local():
     b = monte_carlo(PID, QZ, n_samples=4, seed=5, sine_s=1.0, walking_s=1.0, executor="dask",
                     max_workers=2)
     assert a.samples == b.samples
+
+
+def test_monte_carlo_batched_pool_and_dask_equal_one_by_one():
+    # issue 28: how samples are grouped and dispatched changes no sample: the jobs one by one
+    # in this process, in batches of 1, 2 and the default on the kept pool of 2 workers, and
+    # on a dask cluster (threads of this process, batches of 2), bit for bit
+    jobs = sample_jobs(PID, QZ, 5, seed=9, sine_s=0.5, walking_s=0.5)
+    inline = [run_sample(j) for j in jobs]
+    for batch in (1, 2, None):
+        assert run_jobs(run_sample, jobs, max_workers=2, batch=batch) == inline
+    pytest.importorskip("distributed")
+    assert run_jobs(run_sample, jobs, executor="dask", max_workers=2, processes=False,
+                    batch=2) == inline
+    a = monte_carlo(PID, QZ, n_samples=5, seed=9, sine_s=0.5, walking_s=0.5, max_workers=1)
+    b = monte_carlo(PID, QZ, n_samples=5, seed=9, sine_s=0.5, walking_s=0.5, max_workers=2)
+    assert a.samples == b.samples == tuple({k: float(v) for k, v in r.items()} for r in inline)
 
 
 def test_jobs_carry_the_parameter_set_not_its_file(tmp_path):

@@ -1,10 +1,12 @@
 """run_jobs: same results, same order, on local processes and on a dask LocalCluster."""
 
+import os
+
 import numpy as np
 import pytest
 
 from rsea_design.errors import ConfigError
-from rsea_design.executor import run_jobs
+from rsea_design.executor import batch_size, run_jobs, shutdown_pool
 
 
 def _pid_sweep_jobs():
@@ -48,3 +50,40 @@ def test_empty_and_bad_executor():
 def test_job_error_propagates():
     with pytest.raises(ValueError):
         run_jobs(float, ["1.0", "not a number"], executor="local", max_workers=2)
+
+
+def _pid_of(_):
+    return os.getpid()
+
+
+def test_batches_do_not_change_results_or_order():
+    jobs = _pid_sweep_jobs() * 3                      # 15 jobs
+    inline = [np.roots(j) for j in jobs]
+    for batch in (None, 1, 2, 4, 15, 100):
+        got = run_jobs(np.roots, jobs, executor="local", max_workers=2, batch=batch)
+        assert len(got) == len(jobs)
+        for a, b in zip(got, inline):
+            np.testing.assert_array_equal(a, b)       # bitwise, in the jobs' order
+    with pytest.raises(ConfigError, match="batch: found 0"):
+        run_jobs(np.roots, jobs, batch=0)
+    # about four batches a worker, at least one job each
+    assert [batch_size(n, w) for n, w in ((40, 2), (8, 2), (3, 2), (1, 4), (200, 4))] == \
+        [5, 1, 1, 1, 13]
+
+
+def test_local_pool_is_kept_between_calls_and_stopped_on_demand():
+    shutdown_pool()
+    a = set(run_jobs(_pid_of, range(8), max_workers=2, batch=1))
+    b = set(run_jobs(_pid_of, range(8), max_workers=2, batch=1))
+    assert os.getpid() not in a and b <= a           # the second call ran on the same workers
+    shutdown_pool()
+    c = set(run_jobs(_pid_of, range(8), max_workers=2, batch=1))
+    assert not (c & a)                               # a new pool after shutdown_pool
+    shutdown_pool()
+
+
+def test_progress_counts_jobs_of_finished_batches():
+    seen = []
+    run_jobs(abs, list(range(-7, 0)), max_workers=2, batch=3, progress=lambda d, n: seen.append((d, n)))
+    assert sorted(d for d, _ in seen)[-1] == 7 and {n for _, n in seen} == {7}
+    assert sorted(d for d, _ in seen) in ([3, 6, 7], [1, 4, 7], [3, 4, 7])
