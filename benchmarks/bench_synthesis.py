@@ -1,17 +1,210 @@
 """Synthesis benchmark: Q synthesis time per order, Monte Carlo samples per second, joint vs two-stage.
 
-Run: ``.venv/bin/python benchmarks/bench_synthesis.py`` (prints tables; no asserts).
+Run: ``.venv/bin/python benchmarks/bench_synthesis.py`` (prints tables; no asserts);
+``--mc`` prints the Monte Carlo tables only (``--repeat N``: N runs of each row, the median
+quoted, default 3; ``--no-dask`` leaves out the dask cluster).
 Uses the bench's shipped closed-loop FRF logs (data/logs/closed_loop_frf_*.csv).
+
+The Monte Carlo's scaling (issue 28): samples/s at 1 worker (in this process) and at 2 workers
+(the local pool: ``cold``, the pool started in the call; ``warm``, the pool kept from an earlier
+call), the parallel efficiency ``(samples/s at k) / (k x samples/s at 1)``, the worker start-up
+(spawn and import of the Monte Carlo's module), and the same on a dask cluster of separate
+``dask scheduler`` and ``dask worker`` processes on 127.0.0.1 (each worker warmed by one run,
+as a long-lived cluster is). Each row gives the load average when it ran.
 """
 
 from __future__ import annotations
 
 import glob
+import json
+import os
+import statistics
+import subprocess
+import sys
+import tempfile
 import time
 import warnings
 from pathlib import Path
 
 ROOT = Path(__file__).resolve().parents[1]
+
+
+PID0 = (5.0, 25.1, 0.251)
+
+
+def _paper_q():
+    """The paper's Q at the bench's sample time (discretized as the synthesis does)."""
+    from rsea_design.bench import default_rig
+    from rsea_design.synthesis.discretize import c2d
+
+    return c2d([2500.0], [1.0, 70.5, 2500.0], default_rig("crsea").sample_time_s)
+
+
+def _proc_cpu(pids) -> float:
+    """CPU seconds (user + system) the processes ``pids`` have used so far (Linux /proc)."""
+    tick = os.sysconf("SC_CLK_TCK")
+    total = 0.0
+    for pid in pids:
+        try:
+            fields = Path(f"/proc/{pid}/stat").read_text().rsplit(")", 1)[1].split()
+        except OSError:
+            continue
+        total += (int(fields[11]) + int(fields[12])) / tick
+    return total
+
+
+def _pool_pids() -> list[int]:
+    from rsea_design.executor import _POOL
+
+    pool = _POOL["pool"]
+    return list(getattr(pool, "_processes", None) or {}) if pool is not None else []
+
+
+def _mc_rate(q, n, workers, pids=None, **kw) -> tuple[float, float, float]:
+    """(samples/s, wall s, CPU s a sample) of one Monte Carlo of n samples; the CPU of this
+    process (``pids`` None) or of the worker processes ``pids()`` lists after the run (a
+    cold pool's start-up included)."""
+    from rsea_design.analysis import monte_carlo
+
+    before = {p: _proc_cpu([p]) for p in pids()} if pids else None
+    c0 = time.process_time()
+    mc = monte_carlo(PID0, q, n_samples=n, seed=11, max_workers=workers, **kw)
+    cpu = time.process_time() - c0 if pids is None else \
+        sum(_proc_cpu([p]) - before.get(p, 0.0) for p in pids())
+    return mc.samples_per_s, mc.wall_time_s, cpu / n
+
+
+def _start_up(workers: int) -> float:
+    """Wall time for a new pool of ``workers`` to run one Monte Carlo sample on each worker
+    (spawn, import, first sample) minus one in-process sample's wall time."""
+    from rsea_design.analysis.montecarlo import run_sample, sample_jobs
+    from rsea_design.executor import run_jobs, shutdown_pool
+
+    jobs = sample_jobs(PID0, _paper_q(), workers, seed=1)
+    t0 = time.perf_counter()
+    run_sample(jobs[0])
+    one = time.perf_counter() - t0
+    shutdown_pool()
+    t0 = time.perf_counter()
+    run_jobs(run_sample, jobs, max_workers=workers, batch=1)
+    return time.perf_counter() - t0 - one
+
+
+def _load() -> float:
+    return os.getloadavg()[0]
+
+
+def _row(label, workers, n, rates, walls, cpus, loads, base) -> None:
+    """One table row; ``base``: the 1-worker (samples/s, CPU s a sample) medians, or None."""
+    r, c = statistics.median(rates), statistics.median(cpus)
+    eff = f"{100 * r / (workers * base[0]):>6.1f} %" if base else ""
+    ceff = f"{100 * base[1] / c:>6.1f} %" if base else ""
+    print(f"{label:<36} {workers:>7} {n:>7} {statistics.median(walls):>8.2f} {r:>9.2f} {eff:>10} "
+          f"{min(rates):>6.2f}-{max(rates):<6.2f} {c:>8.3f} {ceff:>9} {statistics.median(loads):>5.1f}")
+
+
+def _header() -> None:
+    print(f"{'executor':<36} {'workers':>7} {'samples':>7} {'wall [s]':>8} {'samples/s':>9} "
+          f"{'efficiency':>10} {'range':>13} {'CPU s/smp':>8} {'CPU eff':>9} {'load':>5}")
+    print("(efficiency: samples/s over k x the 1-worker samples/s; CPU eff: the 1-worker CPU "
+          "seconds a sample over these, start-up included; on a loaded machine the first "
+          "depends on the share of the cores the run got, the second much less)")
+
+
+def mc_local(repeat: int) -> float:
+    """The local executor's table; returns the 1-worker samples/s (median)."""
+    from rsea_design.executor import shutdown_pool
+
+    q = _paper_q()
+    _mc_rate(q, 2, 1)                                   # this process's imports and caches
+    print("Monte Carlo on the bench (paper PID + matched paper Q, sine 2 s + walking 4 s per "
+          f"sample), median of {repeat}")
+    starts = [_start_up(2) for _ in range(repeat)]
+    print(f"worker start-up (spawn + imports + first-sample set-up), 2 workers: "
+          f"{statistics.median(starts):.2f} s (range {min(starts):.2f}-{max(starts):.2f}, "
+          f"load {_load():.1f})")
+    _header()
+    rows = {"1 (in this process)": [], "2 cold (pool started in the call)": [],
+            "2 warm (pool kept)": []}
+    for _ in range(repeat):                              # interleaved: the load drifts
+        loads0 = _load()
+        rows["1 (in this process)"].append((*_mc_rate(q, 20, 1), loads0))
+        shutdown_pool()
+        rows["2 cold (pool started in the call)"].append((*_mc_rate(q, 40, 2, _pool_pids),
+                                                         _load()))
+        rows["2 warm (pool kept)"].append((*_mc_rate(q, 40, 2, _pool_pids), _load()))
+    one = rows["1 (in this process)"]
+    base = (statistics.median(g[0] for g in one), statistics.median(g[2] for g in one))
+    for label, got in rows.items():
+        workers, n = (1, 20) if label.startswith("1") else (2, 40)
+        _row(f"local {label}", workers, n, *zip(*got), None if workers == 1 else base)
+    shutdown_pool()
+    return base[0]
+
+
+def _dask_cluster(tmp: str, n_workers: int) -> list[subprocess.Popen]:
+    """A ``dask scheduler`` and ``n_workers`` single-threaded ``dask worker`` processes on
+    127.0.0.1 (the scheduler first); the caller stops them."""
+    dask = str(Path(sys.executable).with_name("dask"))
+    f = str(Path(tmp) / "scheduler.json")
+    quiet = {"stdout": subprocess.DEVNULL, "stderr": subprocess.DEVNULL}
+    procs = [subprocess.Popen([dask, "scheduler", "--host", "127.0.0.1", "--port", "0",
+                               "--no-dashboard", "--scheduler-file", f], **quiet)]
+    for _ in range(600):
+        if Path(f).exists() and Path(f).stat().st_size > 0:
+            break
+        time.sleep(0.1)
+    procs += [subprocess.Popen([dask, "worker", "--scheduler-file", f, "--nthreads", "1",
+                                "--nworkers", "1", "--host", "127.0.0.1", "--no-dashboard",
+                                "--memory-limit", "0", "--no-nanny"], **quiet)
+              for _ in range(n_workers)]
+    return procs
+
+
+def _stop(procs: list[subprocess.Popen]) -> None:
+    """Stop the processes this benchmark started (SIGTERM, then SIGKILL after 10 s)."""
+    for p in reversed(procs):
+        p.terminate()
+    for p in procs:
+        try:
+            p.wait(timeout=10)
+        except subprocess.TimeoutExpired:
+            p.kill()
+            p.wait()
+
+
+def _address(tmp: str) -> str:
+    return json.loads((Path(tmp) / "scheduler.json").read_text())["address"]
+
+
+def mc_dask(repeat: int, counts=(1, 2, 3)) -> None:
+    """The dask table: a scheduler and k worker processes on 127.0.0.1 for each k."""
+    from dask.distributed import Client
+
+    q = _paper_q()
+    print()
+    print(f"Monte Carlo on a dask cluster (dask scheduler + k dask worker processes, 1 thread "
+          f"each, 127.0.0.1; {os.cpu_count()} cores), median of {repeat}; efficiency against k = 1")
+    _header()
+    base = None
+    for k in counts:
+        with tempfile.TemporaryDirectory() as tmp:
+            procs = _dask_cluster(tmp, k)
+            try:
+                addr = _address(tmp)
+                with Client(addr, timeout="60s") as c:
+                    c.wait_for_workers(k, timeout=300)
+                n = 20 * k
+                kw = dict(executor="dask", address=addr)
+                workers = lambda: [p.pid for p in procs[1:]]  # noqa: E731
+                _mc_rate(q, 2 * k, k, workers, **kw)         # each worker imports once
+                got = [(*_mc_rate(q, n, k, workers, **kw), _load()) for _ in range(repeat)]
+            finally:
+                _stop(procs)
+        one = (statistics.median(g[0] for g in got), statistics.median(g[2] for g in got))
+        base = one if base is None else base
+        _row(f"dask, {k} worker process{'es' if k > 1 else ''}", k, n, *zip(*got),
+             None if k == 1 else base)
 
 
 def main() -> None:
@@ -70,13 +263,16 @@ def main() -> None:
                   f"{chk.nominal_max_pole_abs:>10.4f} {mc.n_stable:>5}/{mc.n_samples:<3} "
                   f"{mc.sine_rms_error_median_Nm:>9.4f} {mc.walking_rms_error_median_Nm:>9.4f}")
     print()
-    print("Monte Carlo on the bench (paper PID + matched paper Q, sine 2 s + walking 4 s per sample)")
-    print(f"{'workers':>7} {'samples':>7} {'stable':>6} {'wall [s]':>8} {'samples/s':>9}")
-    q = (paper.discrete.q_num, paper.discrete.q_den)
-    for workers, n in ((1, 20), (2, 40)):
-        mc = monte_carlo(pid0, q, n_samples=n, seed=11, max_workers=workers)
-        print(f"{workers:>7} {n:>7} {mc.n_stable:>6} {mc.wall_time_s:>8.2f} {mc.samples_per_s:>9.2f}")
+
+
+def _arg(name: str, default: int) -> int:
+    return int(sys.argv[sys.argv.index(name) + 1]) if name in sys.argv else default
 
 
 if __name__ == "__main__":
-    main()
+    if "--mc" not in sys.argv:
+        main()
+    reps = _arg("--repeat", 3)
+    mc_local(reps)
+    if "--no-dask" not in sys.argv:
+        mc_dask(reps)
