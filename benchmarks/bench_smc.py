@@ -30,7 +30,7 @@ from rsea_design.smc import design_smc, load_smc_config, prepare
 from rsea_design.smc import gait as gaitmod
 from rsea_design.smc.config import resolve_path
 from rsea_design.smc.metrics import trial_metrics
-from rsea_design.smc.simulate import JIT_FLAGS, TrialRunner, build_step, trial_function
+from rsea_design.smc.simulate import JIT_FLAGS, TrialRunner, build_step, clear_trials
 
 ROOT = Path(__file__).resolve().parents[1]
 STUDY = ROOT / "studies/bae2011_rsea_smc.yaml"
@@ -198,7 +198,7 @@ def main(trial_only: bool = False) -> None:
         rows.append((f"{len(cands)} candidates x {s15:.0f} s (map {how}) + metrics",
                      dt, len(cands) * s15 / dt, f"{len(cands) / dt:.0f} candidates/s"))
     # 3. the whole optimization of the study, compiling its trials as a fresh process does
-    trial_function.cache_clear()
+    clear_trials()
     t0 = time.perf_counter()
     d = design_smc(cfg, act.params, config_path=STUDY)
     dt = time.perf_counter() - t0

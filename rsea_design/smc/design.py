@@ -371,21 +371,34 @@ class _Search:
         self.metrics: list[dict] = []
         self.cost: list[float] = []
         self.feasible: list[bool] = []
+        #: layer bytes -> (metrics, cost, feasible) of every candidate simulated
+        self._seen: dict[bytes, tuple[dict, float, bool]] = {}
+        self.n_simulated = 0
 
     def eval(self, layers: np.ndarray) -> np.ndarray:
+        """Costs of the candidate ``layers`` (n, 3); every candidate is recorded, but one
+        already evaluated (the same three floats: a zoom level's centre, a grid point met
+        again) is not simulated again (a trial is deterministic)."""
         layers = np.atleast_2d(np.asarray(layers, dtype=float))
-        m = self.prep.metrics(layers)
-        j = phase_cost(m, self.cfg)
-        f = _feasible(m, self.cfg)
+        keys = [row.tobytes() for row in layers]
+        todo = [i for i, k in enumerate(keys) if k not in self._seen and keys.index(k) == i]
+        if todo:
+            m = self.prep.metrics(layers[todo])
+            j, f = phase_cost(m, self.cfg), _feasible(m, self.cfg)
+            for r, i in enumerate(todo):
+                self._seen[keys[i]] = (
+                    {k: ({p: float(v[p][r]) for p in PHASES} if isinstance(v, dict)
+                         else float(v[r])) for k, v in m.items()}, float(j[r]), bool(f[r]))
         for i in range(len(layers)):
+            met, cost, feas = self._seen[keys[i]]
             self.layers.append(layers[i])
-            self.metrics.append({k: ({p: float(v[p][i]) for p in PHASES} if isinstance(v, dict)
-                                     else float(v[i])) for k, v in m.items()})
-            self.cost.append(float(j[i]))
-            self.feasible.append(bool(f[i]))
+            self.metrics.append(met)
+            self.cost.append(cost)
+            self.feasible.append(feas)
+        self.n_simulated += len(todo)
         if self.bar is not None:
             self.bar.update(len(layers))
-        return j
+        return np.array([self._seen[k][1] for k in keys])
 
     def best(self, mask=None) -> int:
         j = np.array(self.cost)

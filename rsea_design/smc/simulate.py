@@ -31,7 +31,6 @@ plain-Python loop of the same plant and law lives in ``tests/smc/oracle.py``.
 from __future__ import annotations
 
 import dataclasses
-import functools
 
 import casadi as ca
 import numpy as np
@@ -224,16 +223,41 @@ def initial_state(theta_h0: float, tau_d0: float, k: float, delay_samples: int =
 JIT_FLAGS = ("-O2", *_jit.EXACT_FLAGS)
 
 
-@functools.lru_cache(maxsize=16)
 def trial_function(setup: LoopSetup, law: str, n_samples: int, flags=JIT_FLAGS) -> ca.Function:
     """One whole trial ``(x0[nx], w[8 x N], p[3]) -> y[N x 5]`` (the outputs' time series as
     columns, so that a candidate ``map`` stacks them as (n, 5, N) in C order).
 
     The per-sample step (:func:`build_step`) is run over the walk with ``mapaccum``; the
     Function is JIT-compiled with ``flags`` (``None``: the CasADi VM). Cached by set-up, law,
-    length and flags: a loop built again in the same process (another runner of the same
-    walk, the study's evaluation of its tuning walk) is not compiled again.
+    length and flags (the last :data:`TRIALS_KEPT`): a loop built again in the same process
+    (another runner of the same walk, the study's evaluation of its tuning walk) is not
+    compiled again; :func:`clear_trials` empties the cache.
     """
+    key = (setup, law, int(n_samples), None if flags is None else tuple(flags))
+    f = _TRIALS.get(key)
+    if f is None:
+        if len(_TRIALS) >= TRIALS_KEPT:
+            del _TRIALS[next(iter(_TRIALS))]         # the oldest
+        f = _TRIALS[key] = _build_trial(setup, law, int(n_samples), key[3])
+    return f
+
+
+def has_trial(setup: LoopSetup, law: str, n_samples: int, flags=JIT_FLAGS) -> bool:
+    """True when :func:`trial_function` has this trial built (compiled) in this process."""
+    return (setup, law, int(n_samples), None if flags is None else tuple(flags)) in _TRIALS
+
+
+def clear_trials() -> None:
+    """Forget every built trial (the next :func:`trial_function` call builds it again)."""
+    _TRIALS.clear()
+
+
+#: trials :func:`trial_function` keeps (set-up, law, length, flags -> Function)
+TRIALS_KEPT = 16
+_TRIALS: dict = {}
+
+
+def _build_trial(setup: LoopSetup, law: str, n_samples: int, flags) -> ca.Function:
     step = build_step(setup, law)
     acc = step.mapaccum("trial", int(n_samples), [0], [0])
     x = ca.MX.sym("x", n_states(setup))
@@ -254,8 +278,10 @@ class TrialRunner:
 
     The per-sample step is run over the walk with ``mapaccum``; the whole trial is one
     CasADi Function (:func:`trial_function`, JIT-compiled to C when ``jit`` and a compiler is
-    present, compiled once per set-up, law, length and flags in a process), mapped over
-    candidate layers in chunks with ``map(..., "thread")``.
+    present, compiled once per set-up, law, length and flags in a process, on the first run
+    of more than one candidate), mapped over candidate layers in chunks with
+    ``map(..., "thread")``. A single candidate before that runs on the CasADi VM, which gives
+    the compiled trial's bits: a runner used for one trial compiles nothing.
 
     Parameters
     ----------
@@ -283,6 +309,8 @@ class TrialRunner:
                  threads: int = 2, chunk: int = 16, jit: bool = True, fast_math: bool = False,
                  flags=None):
         self.setup, self.law = setup, law
+        if law not in LAWS:
+            raise ValueError(f"unknown control law {law!r}; expected one of {', '.join(LAWS)}")
         inputs = np.asarray(inputs, dtype=float)
         if inputs.shape[0] != len(INPUT_NAMES):
             raise ValueError(f"inputs: {inputs.shape[0]} rows, expected {len(INPUT_NAMES)}")
@@ -290,11 +318,28 @@ class TrialRunner:
         self.threads, self.chunk = int(threads), int(chunk)
         self.jit = bool(jit) and jit_available()
         flags = (*(JIT_FLAGS if flags is None else flags), *(("-ffast-math",) if fast_math else ()))
-        self.trial = trial_function(setup, law, self.n_samples, flags if self.jit else None)
+        self._flags = flags if self.jit else None
+        #: the CasADi VM evaluates the same operations in order: the outputs of JIT_FLAGS'
+        #: compiled trial to the last bit (tests/smc/test_control.py), so a runner asked for
+        #: single trials only (the sgn run, a held-out walk, a trace) compiles nothing
+        self._vm_is_exact = self._flags is None or tuple(self._flags) == JIT_FLAGS
         self._maps: dict[int, ca.Function] = {}
         self._buffers: dict = {}
         self._x0 = np.ascontiguousarray(np.asarray(x0, dtype=float).ravel())
         self._w = np.ascontiguousarray(inputs.T)            # 8 x N column-major
+
+    @property
+    def trial(self) -> ca.Function:
+        """The whole trial, compiled with the runner's flags (built on first use, cached)."""
+        return trial_function(self.setup, self.law, self.n_samples, self._flags)
+
+    def _single(self) -> ca.Function:
+        """The Function for one candidate: the compiled trial once it exists (or when the
+        VM would not give its bits), else the CasADi VM's (no compile for a one-off trial)."""
+        if not self._vm_is_exact or self._flags is None or \
+                has_trial(self.setup, self.law, self.n_samples, self._flags):
+            return self.trial
+        return trial_function(self.setup, self.law, self.n_samples, None)
 
     def _mapped(self, n: int) -> ca.Function:
         if n not in self._maps:
@@ -327,10 +372,16 @@ class TrialRunner:
         for i in range(0, len(layers), self.chunk):
             blk = layers[i:i + self.chunk]
             m = len(blk)
-            f = self.trial if m == 1 else self._mapped(self.chunk)
-            # one map size only (the last chunk padded), so the map is built once
-            pad = blk if m == 1 else np.vstack([blk, np.repeat(blk[-1:], self.chunk - m, axis=0)])
-            out.append(self._call(f, pad)[:m])
+            if m == 1:
+                out.append(self._call(self._single(), blk))
+                continue
+            # two map sizes only, each built once: full chunks, and the rest in maps of one
+            # candidate a thread (padded by at most threads - 1 repeats, not to a full chunk)
+            size = self.chunk if m == self.chunk else max(min(self.threads, self.chunk), 2)
+            for j in range(0, m, size):
+                part = blk[j:j + size]
+                pad = np.vstack([part, np.repeat(part[-1:], size - len(part), axis=0)])
+                out.append(self._call(self._mapped(size), pad)[:len(part)])
         y = out[0] if len(out) == 1 else np.concatenate(out, axis=0)
         if not np.all(np.isfinite(y)):
             raise SimulationError(f"walking simulation ({self.law}) diverged: non-finite outputs")
