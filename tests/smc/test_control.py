@@ -269,3 +269,26 @@ def test_backlash_with_too_stiff_a_mesh_is_a_config_error():
     with pytest.raises(ValueError, match=r"gear mesh .* a\^2 \+ 4 zeta a = .* expected < 2"):
         LoopSetup(model=MODEL, plant=MODEL, lam_per_s=50, gain_rad_s2=100, inertia_hat_kg_m2=0.02,
                   backlash_rad=0.01, output_inertia_kg_m2=2e-4, gear_damping_ratio=5.0)
+
+
+def test_single_trials_compile_nothing_and_uneven_batches_keep_every_bit():
+    # issue 28: a runner asked for one candidate runs it on the CasADi VM (the compiled
+    # trial's bits, test_compile_flags_change_no_bit) and compiles only for a batch; a batch
+    # whose last chunk is short runs it in maps of one candidate a thread, with the same bits
+    from rsea_design.smc.simulate import JIT_FLAGS, clear_trials, has_trial
+
+    if not jit_available():
+        pytest.skip("no C compiler for CasADi's JIT: nothing is compiled")
+    prep = _prep(duration=3.0)
+    clear_trials()
+    r = TrialRunner(prep.setup, prep.inputs, prep.x0, "sat", threads=2, chunk=4)
+    layers = np.array([[0.3, 1.0, 0.05], [1.0, 0.5, 0.15], [0.6, 0.6, 0.1], [2.0, 0.4, 0.02],
+                       [0.2, 3.0, 0.2]])
+    one = [r.run(layers[i])[0] for i in range(len(layers))]
+    assert not has_trial(prep.setup, "sat", r.n_samples, JIT_FLAGS)   # nothing compiled yet
+    for n in (2, 3, 5):                                   # a short chunk of 2, 3; 4 + 1
+        y = r.run(layers[:n])
+        assert has_trial(prep.setup, "sat", r.n_samples, JIT_FLAGS)
+        for i in range(n):
+            np.testing.assert_array_equal(y[i], one[i])
+    np.testing.assert_array_equal(r.run(layers[4])[0], one[4])     # now the compiled trial

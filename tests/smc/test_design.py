@@ -124,6 +124,17 @@ def _check_limits(d: SmcDesign):
     assert d.cost <= 1.01 * d.dense_grid_best_cost
 
 
+def test_the_study_chooses_the_layers_it_chose_before_the_search_was_sped_up(both_walks):
+    # issue 28 (VM for single trials, short chunks padded to the thread count, a repeated
+    # candidate simulated once) changes no candidate's numbers: the tuning walk's optimum as
+    # main 00336f1 computed it (whole SmcDesign JSON byte-identical when measured)
+    _, a, _ = both_walks
+    assert (a.phi_swing, a.phi_stance, a.transition_s) == (0.9043038394024115,
+                                                           0.8456499442013656, 0.1325)
+    assert (a.cost, a.dense_grid_best_cost, a.n_candidates) == (0.017760277977626512,
+                                                                0.02089809717576905, 594)
+
+
 @pytest.fixture(scope="module")
 def both_walks():
     cfg, a = _study()
@@ -272,3 +283,19 @@ def test_evaluate_section_reports_given_layers(tmp_path):
     m = evaluate_layers(prep, 0.5, 2.0, 0.1)
     assert d.evaluated["cost"] == pytest.approx(m["cost"], rel=1e-12)
     assert d.evaluated["rms_error_Nm"] == pytest.approx(m["rms_error_Nm"], rel=1e-12)
+
+
+def test_a_repeated_candidate_is_simulated_once(small):
+    # the layer search records every candidate it is given, but simulates a repeated one
+    # (the same three floats) once: a trial is deterministic
+    from rsea_design.smc.design import _Search
+
+    path = small[0]
+    act, cfg = load_smc_config(path)
+    s = _Search(prepare(cfg, act.params, config_path=path))
+    a = np.array([[0.5, 1.0, 0.1], [1.0, 1.0, 0.1]])
+    j1 = s.eval(a)
+    j2 = s.eval(np.vstack([a[1], a[0], a[1]]))
+    assert s.n_simulated == 2 and len(s.layers) == 5
+    assert list(j2) == [j1[1], j1[0], j1[1]]
+    assert s.metrics[3] == s.metrics[0] and s.cost[2] == s.cost[4] == s.cost[1]
