@@ -347,14 +347,17 @@ class TrialRunner:
             self._maps[n] = self.trial.map(f"many{n}", par, n, [0, 1], [])
         return self._maps[n]
 
-    def _call(self, f: ca.Function, layers: np.ndarray) -> np.ndarray:
-        """Evaluate f on numpy buffers (no DM conversion): outputs (n, 5, N), C-contiguous."""
+    def _call(self, f: ca.Function, layers: np.ndarray, res: np.ndarray | None = None) -> np.ndarray:
+        """Evaluate f on numpy buffers (no DM conversion): outputs (n, 5, N), C-contiguous,
+        written into ``res`` when given (a C-contiguous (n, 5, N) array, e.g. rows of the
+        caller's output)."""
         n = len(layers)
         if f not in self._buffers:
             self._buffers[f] = f.buffer()
         buf, run = self._buffers[f]
         p = np.ascontiguousarray(layers, dtype=float)          # 3 x n column-major
-        res = np.empty((n, len(OUTPUT_NAMES), self.n_samples))  # N x (5 n) column-major
+        if res is None:
+            res = np.empty((n, len(OUTPUT_NAMES), self.n_samples))  # N x (5 n) column-major
         buf.set_arg(0, memoryview(self._x0))
         buf.set_arg(1, memoryview(self._w))
         buf.set_arg(2, memoryview(p))
@@ -368,21 +371,24 @@ class TrialRunner:
         ``layers`` is an array (n_candidates, 3) of (Phi_SW, Phi_ST, transition_s).
         """
         layers = np.atleast_2d(np.asarray(layers, dtype=float))
-        out = []
+        y = np.empty((len(layers), len(OUTPUT_NAMES), self.n_samples))
         for i in range(0, len(layers), self.chunk):
             blk = layers[i:i + self.chunk]
             m = len(blk)
             if m == 1:
-                out.append(self._call(self._single(), blk))
+                self._call(self._single(), blk, y[i:i + 1])
                 continue
             # two map sizes only, each built once: full chunks, and the rest in maps of one
             # candidate a thread (padded by at most threads - 1 repeats, not to a full chunk)
             size = self.chunk if m == self.chunk else max(min(self.threads, self.chunk), 2)
             for j in range(0, m, size):
                 part = blk[j:j + size]
-                pad = np.vstack([part, np.repeat(part[-1:], size - len(part), axis=0)])
-                out.append(self._call(self._mapped(size), pad)[:len(part)])
-        y = out[0] if len(out) == 1 else np.concatenate(out, axis=0)
+                k = i + j
+                if len(part) == size:                       # straight into the output
+                    self._call(self._mapped(size), part, y[k:k + size])
+                else:
+                    pad = np.vstack([part, np.repeat(part[-1:], size - len(part), axis=0)])
+                    y[k:k + len(part)] = self._call(self._mapped(size), pad)[:len(part)]
         if not np.all(np.isfinite(y)):
             raise SimulationError(f"walking simulation ({self.law}) diverged: non-finite outputs")
         return y
