@@ -10,7 +10,10 @@
    trial, see ``docs/guide/smc.md``, "Speed");
 2. one ``map`` of >= 200 candidate layers over the study's walk;
 3. the whole optimization of ``studies/bae2011_rsea_smc.yaml`` (grid, refinement, dense
-   verification grid, sgn run).
+   verification grid, sgn run): its time, the candidates it records and the trials it
+   simulated (a repeated candidate is simulated once), compiling as a fresh process does;
+4. the whole study, uncached (``rsea-design run --force`` in a fresh process): its wall time
+   and each stage's.
 
 Run: ``.venv/bin/python benchmarks/bench_smc.py`` (``--trial`` for part 1 only). Timings on a
 shared machine are pessimistic.
@@ -27,6 +30,7 @@ from pathlib import Path
 import numpy as np
 
 from rsea_design.smc import design_smc, load_smc_config, prepare
+from rsea_design.smc import design
 from rsea_design.smc import gait as gaitmod
 from rsea_design.smc.config import resolve_path
 from rsea_design.smc.metrics import trial_metrics
@@ -199,12 +203,43 @@ def main(trial_only: bool = False) -> None:
                      dt, len(cands) * s15 / dt, f"{len(cands) / dt:.0f} candidates/s"))
     # 3. the whole optimization of the study, compiling its trials as a fresh process does
     clear_trials()
-    t0 = time.perf_counter()
-    d = design_smc(cfg, act.params, config_path=STUDY)
-    dt = time.perf_counter() - t0
-    rows.append((f"design_smc on the study ({d.n_candidates} candidates)", dt,
-                 d.n_candidates * d.duration_s / dt, f"cost {d.cost:.4f}"))
+    searches = []
+    real_init = design._Search.__init__
+
+    def counted(self, *a, **k):
+        real_init(self, *a, **k)
+        searches.append(self)
+    design._Search.__init__ = counted
+    try:
+        t0 = time.perf_counter()
+        d = design_smc(cfg, act.params, config_path=STUDY)
+        dt = time.perf_counter() - t0
+    finally:
+        design._Search.__init__ = real_init
+    rows.append((f"design_smc on the study ({d.n_candidates} candidates, "
+                 f"{searches[0].n_simulated} simulated)", dt, d.n_candidates * d.duration_s / dt,
+                 f"cost {d.cost:.6f}, layers {d.phi_swing:.4f} / {d.phi_stance:.4f} / "
+                 f"{d.transition_s:.4f}"))
     _print(rows)
+    # 4. the whole study, uncached, in a fresh process
+    import json
+    import subprocess
+    import tempfile
+
+    code = ("import json, sys, time; t0 = time.perf_counter(); "
+            "from rsea_design.study import run_study; "
+            "r = run_study(sys.argv[1], sys.argv[2], force=True, quiet=True); "
+            "print(json.dumps({'wall': time.perf_counter() - t0, 'stages': r.seconds}))")
+    with tempfile.TemporaryDirectory() as tmp:
+        t0 = time.perf_counter()
+        out = subprocess.run([sys.executable, "-c", code, str(STUDY), tmp], capture_output=True,
+                             text=True, check=True)
+        whole = time.perf_counter() - t0
+    got = json.loads(out.stdout.strip().splitlines()[-1])
+    stages = ", ".join(f"{k} {v:.1f}" for k, v in got["stages"].items())
+    print(f"the whole study, uncached (rsea-design run --force, a fresh process): {whole:.1f} s "
+          f"(imports included; run_study {got['wall']:.1f} s: {stages}; load "
+          f"{os.getloadavg()[0]:.1f})")
 
 
 def _print(rows) -> None:
