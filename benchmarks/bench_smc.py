@@ -139,6 +139,7 @@ def main(trial_only: bool = False) -> None:
         t0 = time.perf_counter()
         r = TrialRunner(prep.setup, prep.inputs, prep.x0, "sat", threads=1, jit=jit,
                         fast_math=fast, flags=flags)
+        r.trial                  # compiled now: a single candidate then runs the compiled trial
         build = time.perf_counter() - t0
         t[key], wall, y = _cpu_timed(r.run, layer, repeat=7 if jit else 3)
         name = ("CasADi VM" if not jit else "JIT C -O3 + EXACT_FLAGS" if flags == o3
@@ -192,7 +193,7 @@ def main(trial_only: bool = False) -> None:
     s15 = prep15.inputs.shape[1] * prep15.setup.sample_time_s
     for threads in (1, 2):
         r15 = TrialRunner(prep15.setup, prep15.inputs, prep15.x0, "sat", threads=threads)
-        r15.run(cands[:2])                           # first call of the map
+        r15.run(cands[:r15.chunk])                   # first call of the map
         t0 = time.perf_counter()
         y = r15.run(cands)
         trial_metrics(y[:, 0], y[:, 1], prep15.tau_d, prep15.walk.stance, prep15.valid,
