@@ -124,6 +124,7 @@ def _check_limits(d: SmcDesign):
     assert d.cost <= 1.01 * d.dense_grid_best_cost
 
 
+@pytest.mark.slow
 def test_the_study_chooses_the_layers_it_chose_before_the_search_was_sped_up(both_walks):
     # issue 28 (VM for single trials, short chunks padded to the thread count, a repeated
     # candidate simulated once) changes no candidate's numbers: the tuning walk's optimum as
