@@ -9,7 +9,7 @@ randomness from the job itself).
 ``fn`` must be a picklable top-level function (not a lambda or a closure) and
 each job picklable data: the ``local`` executor starts its worker processes by
 *spawning* (not forking), which is safe with threaded libraries such as CasADi
-and dask but means workers import ``fn``'s module afresh (about 1.5 s of CPU a worker for
+and dask but means workers import ``fn``'s module afresh (about 2.5 s of CPU a worker for
 the Monte Carlo's, ``benchmarks/bench_synthesis.py``). So the pool is kept between calls
 (:func:`shutdown_pool` stops it; it is stopped at exit and after any error or Ctrl-C): a
 study's sweep and Monte Carlo, or a notebook's repeated Monte Carlo, start their workers
