@@ -27,6 +27,7 @@ import atexit
 import concurrent.futures
 import logging
 import multiprocessing
+import os
 from collections.abc import Callable, Iterable, Sequence
 from typing import Any
 
@@ -62,6 +63,10 @@ def batch_size(n_jobs: int, workers: int) -> int:
 #: batches per worker when ``run_jobs`` chooses the batch size
 BATCHES_PER_WORKER = 4
 
+#: the environment variable of OpenBLAS's thread count (numpy's and scipy's), set to 1 in
+#: the local pool's workers and a LocalCluster's unless it is set here
+BLAS_THREADS_VAR = "OPENBLAS_NUM_THREADS"
+
 
 def run_batch(fn, batch: Sequence) -> list:
     """``[fn(job) for job in batch]``, progress off: what one worker runs for one batch."""
@@ -85,7 +90,13 @@ def _local_pool(workers: int) -> concurrent.futures.ProcessPoolExecutor:
         pool = None
     if pool is None:
         ctx = multiprocessing.get_context("spawn")
-        pool = concurrent.futures.ProcessPoolExecutor(max_workers=workers, mp_context=ctx)
+        # one BLAS thread a worker (unless the user chose a number): OpenBLAS reads it when
+        # numpy loads, which in a spawned worker is after this initializer (os.putenv: no
+        # import); its idle threads otherwise spin on the other workers' cores
+        env = () if BLAS_THREADS_VAR in os.environ else (BLAS_THREADS_VAR, "1")
+        pool = concurrent.futures.ProcessPoolExecutor(
+            max_workers=workers, mp_context=ctx, initializer=os.putenv if env else None,
+            initargs=env)
         _POOL.update(pool=pool, workers=workers)
     return pool
 
@@ -163,9 +174,10 @@ def _run_dask(fn, jobs: Sequence, address: str | None, max_workers: int, process
     n = len(jobs)
     cluster = None
     if address is None:
+        env = {} if not processes or BLAS_THREADS_VAR in os.environ else {BLAS_THREADS_VAR: "1"}
         cluster = LocalCluster(n_workers=min(max_workers, max(n, 1)), threads_per_worker=1,
                                processes=processes, dashboard_address=None,
-                               silence_logs=logging.ERROR)
+                               silence_logs=logging.ERROR, **({"env": env} if env else {}))
         client = Client(cluster)
     else:
         try:

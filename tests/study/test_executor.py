@@ -87,3 +87,20 @@ def test_progress_counts_jobs_of_finished_batches():
     run_jobs(abs, list(range(-7, 0)), max_workers=2, batch=3, progress=lambda d, n: seen.append((d, n)))
     assert sorted(d for d, _ in seen)[-1] == 7 and {n for _, n in seen} == {7}
     assert sorted(d for d, _ in seen) in ([3, 6, 7], [1, 4, 7], [3, 4, 7])
+
+
+def _threads_with_numpy(_):
+    import numpy  # noqa: F401  (loaded: OpenBLAS has started its threads, if any)
+
+    return len(os.listdir("/proc/self/task"))
+
+
+@pytest.mark.skipif(not os.path.isdir("/proc/self/task") or "OPENBLAS_NUM_THREADS" in os.environ,
+                    reason="Linux /proc; the user's own OpenBLAS thread count is kept")
+def test_local_workers_run_one_blas_thread():
+    # issue 28: OpenBLAS's idle threads spin; in each of two workers on two cores they took
+    # the other worker's core. The pool's workers start with OPENBLAS_NUM_THREADS=1: one
+    # thread in a worker that loaded numpy
+    shutdown_pool()
+    assert set(run_jobs(_threads_with_numpy, range(4), max_workers=2, batch=1)) == {1}
+    shutdown_pool()
