@@ -154,9 +154,11 @@ def _dask_cluster(tmp: str, n_workers: int) -> list[subprocess.Popen]:
         if Path(f).exists() and Path(f).stat().st_size > 0:
             break
         time.sleep(0.1)
+    # one OpenBLAS thread a worker, as the local pool's (docs/guide/studies.md)
+    env = {**os.environ, "OPENBLAS_NUM_THREADS": os.environ.get("OPENBLAS_NUM_THREADS", "1")}
     procs += [subprocess.Popen([dask, "worker", "--scheduler-file", f, "--nthreads", "1",
                                 "--nworkers", "1", "--host", "127.0.0.1", "--no-dashboard",
-                                "--memory-limit", "0", "--no-nanny"], **quiet)
+                                "--memory-limit", "0", "--no-nanny"], env=env, **quiet)
               for _ in range(n_workers)]
     return procs
 
