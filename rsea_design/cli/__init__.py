@@ -13,6 +13,7 @@ discovered, so adding a command touches no other file. An
 from __future__ import annotations
 
 import argparse
+import errno
 import importlib
 import json
 import os
@@ -32,9 +33,20 @@ def _command_modules():
     return sorted(mods, key=lambda m: (getattr(m, "ORDER", 100), m.__name__))
 
 
+class OneLineParser(argparse.ArgumentParser):
+    """An argument parser whose errors are one line on stderr (``<prog>: error: <message>``,
+    e.g. ``rsea-design run: error: the following arguments are required: STUDY.yaml``),
+    exit 2, without the usage lines (``--help`` shows them). Subcommand parsers are of this
+    class too (argparse makes them with their parent's class)."""
+
+    def error(self, message: str):
+        msg = " ".join(part.strip() for part in str(message).splitlines() if part.strip())
+        self.exit(2, f"{self.prog}: error: {msg}\n")
+
+
 def build_parser() -> argparse.ArgumentParser:
     """The top-level parser with every discovered subcommand."""
-    parser = argparse.ArgumentParser(
+    parser = OneLineParser(
         prog="rsea-design",
         description="From logged bench data of a rotary series elastic actuator to tuned, "
                     "verified controller gains in its firmware.",
@@ -49,12 +61,12 @@ def build_parser() -> argparse.ArgumentParser:
 def add_progress_flags(parser: argparse.ArgumentParser) -> None:
     """``--progress`` (plain progress lines) and ``--quiet`` (none) of a long-running command.
 
-    Without either, progress follows :mod:`rsea_design.progress` (tqdm bars on a terminal
-    when tqdm is installed, plain lines on stderr otherwise).
+    Without either, progress follows :mod:`rsea_design.progress` (on a terminal only: tqdm
+    bars when tqdm is installed, plain lines without it).
     """
     g = parser.add_mutually_exclusive_group()
     g.add_argument("--progress", action="store_true",
-                   help="progress as plain lines on stderr (also when stderr is a terminal)")
+                   help="progress as plain lines on stderr (also when stderr is not a terminal)")
     g.add_argument("--quiet", action="store_true", help="no progress output")
 
 
@@ -80,7 +92,9 @@ def main(argv: list[str] | None = None) -> int:
         return 2
     try:
         with progress.using(_progress_mode(args)):
-            return int(args.func(args) or 0)
+            code = int(args.func(args) or 0)
+        sys.stdout.flush()         # a full disk under stdout fails here, not at exit
+        return code
     except RseaError as err:
         # one line, whatever the message holds (e.g. a parser's multi-line context)
         msg = " ".join(part.strip() for part in str(err).splitlines() if part.strip())
@@ -95,3 +109,28 @@ def main(argv: list[str] | None = None) -> int:
         # does not raise again
         os.dup2(os.open(os.devnull, os.O_WRONLY), sys.stdout.fileno())
         return 141
+    except OSError as err:
+        # the system refused a file or folder (no space, not a directory, permission, a
+        # directory where a file was expected): one line, as a user error
+        print(f"rsea-design {args.command}: error: {os_error_line(err)}", file=sys.stderr)
+        if err.errno == errno.ENOSPC:   # stdout itself may be the full device
+            os.dup2(os.open(os.devnull, os.O_WRONLY), sys.stdout.fileno())
+        return 2
+
+
+def os_error_line(err: OSError) -> str:
+    """One line for an OSError: the file, what the system said, what was expected.
+
+    >>> os_error_line(NotADirectoryError(20, "Not a directory", "/dev/null/x/logs"))
+    '/dev/null/x/logs: Not a directory (errno ENOTDIR); expected a path this command can read, or create and write'
+    >>> os_error_line(OSError(28, "No space left on device"))
+    'the output: No space left on device (errno ENOSPC); expected a device with room to write'
+    """
+    name = errno.errorcode.get(err.errno, str(err.errno)) if err.errno else type(err).__name__
+    what = err.strerror or str(err)
+    if err.errno == errno.ENOSPC:
+        return (f"{err.filename or 'the output'}: {what} (errno {name}); expected a device "
+                f"with room to write")
+    where = f"{err.filename}" + (f" -> {err.filename2}" if err.filename2 else "") \
+        if err.filename else "a file or folder"
+    return f"{where}: {what} (errno {name}); expected a path this command can read, or create and write"

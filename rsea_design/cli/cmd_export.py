@@ -6,10 +6,11 @@ import argparse
 import json
 from pathlib import Path
 
-from ..atomic import refuse_overwriting_inputs
-from ..document import RESULTS_FORMAT, resolve_stored_path
-from ..errors import ExportError
+from ..atomic import check_outputs
+from ..document import RESULTS_FORMAT, resolve_stored_path, results_path
+from ..errors import ConfigError, ExportError
 from ..io import read_log
+from ..limits import check_input_file
 from ..params import available_params
 from . import print_json
 
@@ -41,7 +42,15 @@ when an SMC layer is non-positive or too thin for the sample time.
 --verify compiles the files with the machine's C compiler (cc/gcc/clang, or $CC) as
 strict C99, runs them over a 10 s sine and 10 s of the shipped real walk (or --log),
 prints the maximum error against the Python reference, and exits 2 when it is above
-1e-5 (double) or 1e-3 (float) of the command's range.
+1e-5 (double) or 1e-3 (float) of the command's range. For the torque loop it also checks
+the loop on its closed-loop runs (the built-in sine and walk on the actuator model, and a
+settle run: a 0.5 N m step held 0.5 s, then 1 s at zero): the fraction of time the command
+sits at the torque limit (exit 2 above 5 %), the RMS tracking error against the one the
+design's linear sampled loop predicts on the same desired torque (a warning above 2 x with
+the knee fixed), and whether the output comes to rest (exit 2 when it still moves more than
+max(0.02 N m, 4 encoder quanta of torque) peak-to-peak: a limit cycle). --target cortex-m3 also runs them on an
+emulated Cortex-M3 (Debian's gcc-arm-none-eabi, libnewlib-arm-none-eabi, qemu-system-arm) and
+prints the instructions per step counted in the emulator.
 """
 
 
@@ -58,8 +67,9 @@ def register(subparsers) -> None:
     p.add_argument("--precision", choices=("float", "double"), default="float",
                    help="type of rsea_real_t and of every literal (default: float)")
     p.add_argument("--verify", action="store_true",
-                   help="compile and compare with the Python reference before writing; "
-                        "exit 2 above tolerance")
+                   help="compile and compare with the Python reference before writing, and "
+                        "check the closed loop (saturation, tracking, settling); exit 2 above "
+                        "tolerance, above 5 %% at the torque limit, or on a limit cycle")
     p.add_argument("--log", metavar="LOG", action="append", default=None,
                    help="with --verify: a closed-loop log (theta_m, theta_h, tau_d) to replay, or "
                         "a walk (theta_h with contact or grf, e.g. from import gaitprint) to run "
@@ -72,15 +82,35 @@ def register(subparsers) -> None:
                    help="required robust-stability margin [dB] (default: the study's "
                         "synthesis.q_filter.margin_db, else 15)")
     p.add_argument("--json", action="store_true", help="print the export report as JSON")
+    p.add_argument("--target", metavar="CORE", choices=("cortex-m3",), default=None,
+                   help="with --verify: also cross-compile the files for CORE (arm-none-eabi-gcc) "
+                        "and run them on an emulated board (qemu-system-arm), compare with the "
+                        "host build and Python, and print the instructions per step and their "
+                        "share of the sample period (clock, CPI, memories: the study's target "
+                        "section, else the LM3S8962's); exit 2 when the worst step exceeds "
+                        "the target's max_share at its lowest CPI")
     p.set_defaults(func=run)
+
+
+def stored_config(results: str) -> dict | None:
+    """results.json's ``config`` (for ``--target``: its ``target`` section), None for another
+    kind of RESULTS or an unreadable file (export_results names that problem)."""
+    p = Path(results)
+    p = p / "results.json" if p.is_dir() else p
+    try:
+        doc = json.loads(p.read_text(encoding="utf-8"))
+    except (OSError, ValueError, RecursionError):
+        return None
+    if not isinstance(doc, dict) or doc.get("format") != RESULTS_FORMAT:
+        return None
+    return doc.get("config") if isinstance(doc.get("config"), dict) else None
 
 
 def stored_params(results: str) -> str | None:
     """The parameter-set file a results.json names (``config.actuator.params``), resolved
     against results.json's own folder (the one path rule); None for a shipped set's name or
     another kind of RESULTS (export then finds the set as before)."""
-    p = Path(results)
-    p = p / "results.json" if p.is_dir() else p
+    p = results_path(results)
     try:
         doc = json.loads(p.read_text(encoding="utf-8"))
     except (OSError, ValueError, RecursionError):
@@ -95,17 +125,30 @@ def stored_params(results: str) -> str | None:
     if "smc" in (doc.get("stages") or {}) and ident.is_file() and "exported" in doc \
             and "params_identified.yaml" in doc.get("exported", []):
         return str(ident)                 # the identified set the SMC used
-    return str(resolve_stored_path(value, p.parent))
+    path = resolve_stored_path(value, p.parent)
+    try:
+        check_input_file(path, "a parameter-set YAML file (or a shipped set's name)",
+                         error=ConfigError)
+    except ConfigError as err:
+        raise ConfigError(f"{p}: config.actuator.params: found {value!r}: {err}") from None
+    return str(path)
 
 
 def run(args) -> int:
     # imported here, not at the top: `rsea-design --help` and the other commands do not load it
     from ..export import export_results, load_design, trajectory_from_log
+    from ..export.target import require_tools, target_from_config
 
     for flag in ("--header", "--source"):
-        refuse_overwriting_inputs(getattr(args, flag[2:]), [args.results, *(args.log or [])], flag)
+        check_outputs(getattr(args, flag[2:]), [args.results, *(args.log or [])], flag=flag)
     if args.params is None:
         args.params = stored_params(args.results)
+    target = None
+    if args.target is not None:
+        if not args.verify:
+            raise ExportError("--target: needs --verify (the target runs the verify trajectories)")
+        require_tools()
+        target = target_from_config(stored_config(args.results), args.target)
     trajs = None
     if args.log:
         design = load_design(args.results, params=args.params, controller=args.controller,
@@ -114,7 +157,8 @@ def run(args) -> int:
     try:
         rep = export_results(args.results, args.header, args.source, args.precision, args.verify,
                              params=args.params, controller=args.controller,
-                             min_margin_db=args.min_margin_db, trajectories=trajs)
+                             min_margin_db=args.min_margin_db, trajectories=trajs,
+                             inputs=[*(args.log or []), args.params], target=target)
     except ExportError as err:
         report = getattr(err, "report", None)
         if report is not None:
@@ -125,6 +169,8 @@ def run(args) -> int:
         return 0
     if rep.verify is not None:
         print(rep.verify.table())
+    if rep.target is not None:
+        print(rep.target.table())
     c = rep.check
     if rep.controller == "torque_loop":
         print(f"discrete closed loop: max |pole| {c.max_pole_modulus:.6f} (plant mu "

@@ -43,6 +43,7 @@ from pydantic import (AfterValidator, WithJsonSchema, BaseModel, ConfigDict, Fie
 
 from .. import limits as _limits
 from ..errors import ConfigError, did_you_mean
+from ..export.target import Target as _Target
 from ..limits import MAX_SWEEP_POINTS, read_yaml
 from ..params import available_params, load_params
 from ..results import canonical_hash
@@ -108,12 +109,32 @@ Band = Annotated[tuple[float, float], AfterValidator(_band)]
 # sections
 
 
+class DriveSection(_Section):
+    """The drive the firmware runs on, for this study only: each key overrides the parameter
+    set's ``drive:`` value (``rsea_design.drive``; provenance ``stated: study key ...``)."""
+
+    delay_samples: float | None = Field(
+        None, ge=0, le=100, allow_inf_nan=False,
+        description="transport delay from the measurement to the applied command [samples], "
+        "fractional allowed")
+    current_lag_s: float | None = Field(None, ge=0, le=0.05, allow_inf_nan=False,
+                                        description="first-order current-loop time constant [s]")
+    encoder_counts_per_rev: PositiveFloat | None = None
+    output_encoder_counts_per_rev: PositiveFloat | None = None
+    torque_limit_Nm: PositiveFloat | None = None
+    derivative_filter_cutoff_rad_s: PositiveFloat | None = None
+    accel_filter_cutoff_rad_s: PositiveFloat | None = None
+
+
 class ActuatorSection(_Section):
     """The actuator's parameter set: a shipped name (``data/params``) or a YAML path."""
 
     type: Literal["rsea", "crsea"] | None = Field(
         None, description="the actuator model; checked against the parameter set's model")
     params: str = Field(description="parameter-set name (e.g. kong2012_crsea) or path to a YAML file")
+    drive: DriveSection | None = Field(
+        None, description="the drive for this study (delay_samples, current_lag_s, ...), over the "
+        "parameter set's drive: section")
 
     @model_validator(mode="after")
     def _model_matches(self):
@@ -167,10 +188,40 @@ class SpringSection(_Section):
     log: InputPath
 
 
+class MeasuredWithSection(_Section):
+    """The controller the closed-loop FRFs were measured with, when their logs do not record
+    it (``pid_*``/``rig_*`` metadata; a statement here wins over the record, with a warning
+    when they disagree). A value left out is the toolkit firmware's at the design's sample
+    time (noted in the synthesis result)."""
+
+    kp: float = Field(allow_inf_nan=False, description="K_P of the measurement's PID [1]")
+    ki_per_s: float = Field(ge=0, allow_inf_nan=False, description="K_I [1/s]")
+    kd_s: float = Field(ge=0, allow_inf_nan=False, description="K_D [s]")
+    inertia_compensation: float | None = Field(
+        None, ge=0, le=1, allow_inf_nan=False,
+        description="c_I of the measurement's inertia cancellation; default 1 ([TMECH12] eq. 11)")
+    extended_inertia_kg_m2: PositiveFloat | None = Field(
+        None, description="I_E the measurement's cancellation used; default the parameter set's")
+    sample_time_s: float | None = Field(
+        None, ge=_limits.MIN_SAMPLE_TIME_S, le=0.1, allow_inf_nan=False,
+        description="the measurement controller's sample time [s]; default the design's")
+    derivative_filter_cutoff_rad_s: float | None = Field(
+        None, ge=0, allow_inf_nan=False,
+        description="its derivative low-pass [rad/s] (0: none); default the design's")
+    accel_filter_cutoff_rad_s: float | None = Field(
+        None, ge=0, allow_inf_nan=False,
+        description="its acceleration low-pass [rad/s] (0: none); default the design's")
+    accel_filter_damping: PositiveFloat | None = Field(
+        None, description="its acceleration low-pass damping; default the design's (0.7)")
+
+
 class FrfSection(_Section):
     """Closed-loop FRFs (sine dwell) of the PID loop, one log per excitation amplitude."""
 
     logs: list[InputPath] = Field(min_length=1)
+    measured_with: MeasuredWithSection | None = Field(
+        None, description="the controller the FRFs were measured with (default: as their logs "
+        "record it); the synthesis carries the FRFs over to the designed controller")
 
 
 class IdentifySection(_Section):
@@ -191,7 +242,7 @@ class UncertaintySection(_Section):
     nominal: Annotated[Literal["1", "mean"], WithJsonSchema({"enum": ["1", 1, "mean"]})] = Field(
         "1", description="the nominal model: 1 (G_RO = 1 with an ideal worm) or the FRFs' mean")
     order: int | Literal["auto"] = 2
-    margin_db: float = Field(0.0, ge=0, le=20, allow_inf_nan=False,
+    margin_db: float = Field(0.0, ge=0, le=_limits.MAX_WEIGHT_MARGIN_DB, allow_inf_nan=False,
                              description="safety margin added on top of the envelope [dB]")
 
     @field_validator("nominal", mode="before")
@@ -217,6 +268,10 @@ class PidSection(_Section):
     """
 
     method: Literal["poles", "fixed", "optimize"] = "poles"
+    inertia_compensation: Annotated[float, Field(ge=0.0, le=1.0, allow_inf_nan=False)] | Literal["optimize"] = Field(
+        1.0, description="c_I, the firmware's inertia-cancellation gain in [0, 1] (1: [TMECH12] "
+        "eq. 11, the whole I_E); 'optimize' (method optimize only): the one of "
+        "0, 0.25, 0.5, 0.75, 1 whose PID is widest under the margin targets")
     poles_rad_s: tuple[PositiveFloat, PositiveFloat] = (10.0, 10.0)
     kp: float | None = Field(5.0, allow_inf_nan=False, description="K_P [1]")
     kd_s: PositiveFloat | None = Field(None, description="K_D [s]")
@@ -233,6 +288,10 @@ class PidSection(_Section):
                 raise ValueError(f"method 'optimize' chooses the gains itself; drop {', '.join(given)}")
         elif self.kd_s is not None and "kp" in self.model_fields_set and self.kp is not None:
             raise ValueError("method 'poles' takes one of kp and kd_s, found both")
+        if self.inertia_compensation == "optimize" and self.method != "optimize":
+            raise ValueError("inertia_compensation: 'optimize' chooses c_I with the PID (method "
+                             "'optimize'); give a number in [0, 1] for method "
+                             f"'{self.method}'")
         return self
 
 
@@ -246,6 +305,11 @@ class QFilterSection(_Section):
     band_rad_s: Band = (0.1, 30.0)
     starts: int = Field(6, ge=1, le=50)
     max_q_peak_db: float = Field(1.0, ge=0, le=20, allow_inf_nan=False)
+    weight_dip_tolerance_db: float = Field(
+        3.0, ge=0, le=60, allow_inf_nan=False,
+        description="refuse a W(s) whose magnitude falls below the uncertainty envelope, "
+        "interpolated between the measured lines (linear in log-magnitude against log-frequency), "
+        "by more than this [dB]")
 
 
 class DiscretizationSection(_Section):
@@ -265,6 +329,19 @@ class DiscretizationSection(_Section):
         "frequency pi/(4T) (785 rad/s at 1 kHz)")
 
 
+class MarginsSection(_Section):
+    """Targets for the margins of the sampled loop on the drive, broken at the motor command
+    (``rsea_design.analysis.margins``): ``pid: optimize`` treats them as constraints, the
+    discrete check warns and export refuses a design below them."""
+
+    delay_margin_samples: float = Field(1.0, ge=0, le=100, allow_inf_nan=False,
+                                        description="extra transport delay the loop survives [samples]")
+    gain_margin_db: float = Field(6.0, ge=0, le=60, allow_inf_nan=False, description="[dB]")
+    phase_margin_deg: float = Field(30.0, ge=0, le=90, allow_inf_nan=False, description="[deg]")
+    peak_sensitivity_db: float = Field(6.0, gt=0, le=40, allow_inf_nan=False,
+                                       description="largest |1/(1 + L)| [dB]")
+
+
 class SynthesisSection(_Section):
     """Torque controller of the compact RSEA [TMECH12]: PID + Q, discretized."""
 
@@ -273,8 +350,13 @@ class SynthesisSection(_Section):
     pid: PidSection = PidSection()
     q_filter: QFilterSection = QFilterSection()
     discretization: DiscretizationSection = DiscretizationSection()
+    margins: MarginsSection = MarginsSection()
     compare_paper_q: bool = Field(
         True, description="also verify the paper's Q on the same W and FRFs (stage synthesis.paper_q)")
+
+
+#: the default firmware target (the [TMECH12] board's class)
+_TARGET = _Target()
 
 
 def _range(lo_min: float, hi_max: float):
@@ -297,7 +379,9 @@ class MonteCarloSection(_Section):
         "mu (identified from the effective inertia when the study identifies it) up by 0.1")
     ie_scale: Annotated[tuple[float, float], _range(0.1, 10.0)] = Field(
         (0.8, 1.2), description="error of the controller's I_E: true / modelled")
-    current_lag_s: Annotated[tuple[float, float], _range(0.0, 0.05)] = (2e-5, 1.2e-4)
+    current_lag_s: Annotated[tuple[float, float], _range(0.0, 0.05)] | None = Field(
+        None, description="range of the current-loop lag [s]; default 0.4 to 2.4 times the "
+        "drive's (2e-5 to 1.2e-4 s on kong2012_crsea's 50 us)")
     friction_scale: Annotated[tuple[float, float], _range(0.0, 100.0)] = (0.5, 2.0)
     sine_s: float = Field(2.0, gt=0, le=120, description="length of the sine trial [s]")
     walking_s: float = Field(4.0, gt=0, le=120, description="length of the walking trial [s]")
@@ -335,6 +419,30 @@ class ExportSection(_Section):
             raise ValueError(f"header: found {self.header!r}, expected a file name ending in .h")
         if self.source is not None and not self.source.endswith(".c"):
             raise ValueError(f"source: found {self.source!r}, expected a file name ending in .c")
+        return self
+
+
+class TargetSection(_Section):
+    """The firmware's processor, for ``rsea-design export --verify --target`` (which reads it
+    from results.json's config): the exported step runs on it emulated, and its worst step
+    must fit ``max_share`` of the sample period at the stated clock and CPI range."""
+
+    core: Literal["cortex-m3"] = Field(_TARGET.core, description="the processor core")
+    clock_hz: float = Field(_TARGET.clock_hz, gt=0, le=2e9, description="core clock [Hz]")
+    fpu: bool = Field(_TARGET.fpu, description="a floating-point unit (a Cortex-M3 has none: "
+                                                "false; the build is soft-float)")
+    flash_bytes: int = Field(_TARGET.flash_bytes, gt=0, le=1 << 30, description="flash [B]")
+    ram_bytes: int = Field(_TARGET.ram_bytes, gt=0, le=1 << 30, description="RAM [B]")
+    cpi: Annotated[tuple[float, float], _range(0.1, 20.0)] = Field(
+        _TARGET.cpi, description="cycles per instruction [low, high] for the time estimate")
+    max_share: float = Field(_TARGET.max_share, gt=0, le=1, description="largest share of the "
+                             "sample period the worst step may take (refused above it at the "
+                             "lowest CPI, a warning at the highest)")
+
+    @model_validator(mode="after")
+    def _no_fpu(self):
+        if self.fpu:
+            raise ValueError(f"fpu: found true, expected false (a {self.core} has no FPU)")
         return self
 
 
@@ -395,6 +503,7 @@ class StudyConfig(_Section):
     analysis: AnalysisSection | None = None
     report: ReportSection | None = None
     export: ExportSection | None = None
+    target: TargetSection | None = None
     sweep: SweepSection | None = None
     executor: ExecutorSection = ExecutorSection()
 
@@ -719,7 +828,25 @@ def validate_study(raw: dict, path: str | Path, base_dir: str | Path | None = No
                     "the identified values), found "
                     + ("no identify.friction" if fr is None else "use_in_design: false"))
     _check_dependencies(path, cfg)
+    if cfg.sweep is not None:
+        _check_sweep_values(path, raw, base)
     return cfg
+
+
+def _check_sweep_values(path: Path, raw: dict, base: Path) -> None:
+    """Each value of each sweep key outside ``smc`` (checked per point above), set into the
+    study, validates as the study does: a bad value, NaN or a path is refused before the first
+    point runs. Linear in the values (one validation each)."""
+    for key, values in raw["sweep"]["parameters"].items():
+        if key.startswith("smc."):
+            continue
+        for value in values:
+            point, _ = apply_point(raw, {key: value})
+            try:
+                StudyConfig.model_validate(point, context={"base_dir": str(base)})
+            except ValidationError as err:
+                msg = str(config_error(path, err)).removeprefix(f"{path}: ")
+                raise ConfigError(f"{path}: sweep.parameters.{key}: value {value!r}: {msg}") from None
 
 
 def load_study(path: str | Path) -> StudyConfig:

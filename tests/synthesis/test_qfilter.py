@@ -9,7 +9,7 @@ import pytest
 
 from rsea_design.errors import ConfigError, SynthesisError
 from rsea_design.synthesis.qfilter import (TorqueController, bandwidth_3db, design_torque_controller,
-                                           synthesize_q, uncertainty_points, verify_q)
+                                           synthesize_q, verify_q)
 
 PAPER_Q = ([2500.0], [1.0, 70.5, 2500.0])
 
@@ -22,7 +22,8 @@ def test_paper_q_on_bench_frfs(bench_frfs):
     assert v.margin_frf_db >= 15.0
     assert v.q_bandwidth_rad_s == pytest.approx(50.0, abs=0.5)
     # independent numpy: min over all points of -20 log10(|G_i - 1| |Q|)
-    w, m = uncertainty_points(bench_frfs)
+    w = np.concatenate([np.asarray(f.w_rad_s) for f in bench_frfs])
+    m = np.concatenate([np.abs(np.asarray(f.response) - 1) for f in bench_frfs])
     q = np.abs(2500 / ((1j * w) ** 2 + 70.5j * w + 2500))
     assert v.margin_frf_db == pytest.approx(float(np.min(-20 * np.log10(m * q))), abs=1e-9)
 
@@ -148,7 +149,7 @@ def test_cli_synthesize(tmp_path, capsys, synth_weight):
     out = json.loads(capsys.readouterr().out)
     assert out["pid"]["KD"] == pytest.approx(0.250833, abs=1e-6)
     assert out["Q"]["den"] == [1.0, 70.5, 2500.0]
-    # --ts defaults to the bench rig's sample time
+    # --ts defaults to the parameter set's (its drive's) sample time: the bench rig's
     from rsea_design.bench import default_rig
 
     assert out["discrete"]["method"] == "matched" and out["discrete"]["ts"] == default_rig("crsea").sample_time_s
@@ -161,8 +162,11 @@ def test_cli_synthesize(tmp_path, capsys, synth_weight):
     # worm_friction_mu (kong2012_crsea: 0, the ideal worm), as export checks it
     assert out["discrete_closed_loop"]["nominal_mu"] == 0.0
     # the optimized PID path: on the 4 kHz ideal worm it holds K_D at the sampled loop's floor
+    # (stability only: with c_I = 1 there no PID reaches the default margin targets, issue 22;
+    # --inertia-compensation optimize lowers c_I for them)
     assert main(["synthesize", "--uncertainty", str(wfile), "--pid", "optimize", "--paper-q",
-                 "--json"]) == 0
+                 "--min-delay-margin", "0", "--min-gain-margin", "0", "--min-phase-margin", "0",
+                 "--max-peak-sensitivity", "40", "--json"]) == 0
     out = json.loads(capsys.readouterr().out)
     assert out["pid"]["KD"] > 0 and out["pid"]["KP"] >= 0
     assert out["discrete_closed_loop"]["nominal_stable"]
