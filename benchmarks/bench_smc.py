@@ -10,7 +10,10 @@
    trial, see ``docs/guide/smc.md``, "Speed");
 2. one ``map`` of >= 200 candidate layers over the study's walk;
 3. the whole optimization of ``studies/bae2011_rsea_smc.yaml`` (grid, refinement, dense
-   verification grid, sgn run).
+   verification grid, sgn run): its time, the candidates it records and the trials it
+   simulated (a repeated candidate is simulated once), compiling as a fresh process does;
+4. the whole study, uncached (``rsea-design run --force`` in a fresh process): its wall time
+   and each stage's.
 
 Run: ``.venv/bin/python benchmarks/bench_smc.py`` (``--trial`` for part 1 only). Timings on a
 shared machine are pessimistic.
@@ -27,10 +30,11 @@ from pathlib import Path
 import numpy as np
 
 from rsea_design.smc import design_smc, load_smc_config, prepare
+from rsea_design.smc import design
 from rsea_design.smc import gait as gaitmod
 from rsea_design.smc.config import resolve_path
 from rsea_design.smc.metrics import trial_metrics
-from rsea_design.smc.simulate import JIT_FLAGS, TrialRunner, build_step, trial_function
+from rsea_design.smc.simulate import JIT_FLAGS, TrialRunner, build_step, clear_trials
 
 ROOT = Path(__file__).resolve().parents[1]
 STUDY = ROOT / "studies/bae2011_rsea_smc.yaml"
@@ -135,6 +139,7 @@ def main(trial_only: bool = False) -> None:
         t0 = time.perf_counter()
         r = TrialRunner(prep.setup, prep.inputs, prep.x0, "sat", threads=1, jit=jit,
                         fast_math=fast, flags=flags)
+        r.trial                  # compiled now: a single candidate then runs the compiled trial
         build = time.perf_counter() - t0
         t[key], wall, y = _cpu_timed(r.run, layer, repeat=7 if jit else 3)
         name = ("CasADi VM" if not jit else "JIT C -O3 + EXACT_FLAGS" if flags == o3
@@ -188,7 +193,7 @@ def main(trial_only: bool = False) -> None:
     s15 = prep15.inputs.shape[1] * prep15.setup.sample_time_s
     for threads in (1, 2):
         r15 = TrialRunner(prep15.setup, prep15.inputs, prep15.x0, "sat", threads=threads)
-        r15.run(cands[:2])                           # first call of the map
+        r15.run(cands[:r15.chunk])                   # first call of the map
         t0 = time.perf_counter()
         y = r15.run(cands)
         trial_metrics(y[:, 0], y[:, 1], prep15.tau_d, prep15.walk.stance, prep15.valid,
@@ -198,13 +203,44 @@ def main(trial_only: bool = False) -> None:
         rows.append((f"{len(cands)} candidates x {s15:.0f} s (map {how}) + metrics",
                      dt, len(cands) * s15 / dt, f"{len(cands) / dt:.0f} candidates/s"))
     # 3. the whole optimization of the study, compiling its trials as a fresh process does
-    trial_function.cache_clear()
-    t0 = time.perf_counter()
-    d = design_smc(cfg, act.params, config_path=STUDY)
-    dt = time.perf_counter() - t0
-    rows.append((f"design_smc on the study ({d.n_candidates} candidates)", dt,
-                 d.n_candidates * d.duration_s / dt, f"cost {d.cost:.4f}"))
+    clear_trials()
+    searches = []
+    real_init = design._Search.__init__
+
+    def counted(self, *a, **k):
+        real_init(self, *a, **k)
+        searches.append(self)
+    design._Search.__init__ = counted
+    try:
+        t0 = time.perf_counter()
+        d = design_smc(cfg, act.params, config_path=STUDY)
+        dt = time.perf_counter() - t0
+    finally:
+        design._Search.__init__ = real_init
+    rows.append((f"design_smc on the study ({d.n_candidates} candidates, "
+                 f"{searches[0].n_simulated} simulated)", dt, d.n_candidates * d.duration_s / dt,
+                 f"cost {d.cost:.6f}, layers {d.phi_swing:.4f} / {d.phi_stance:.4f} / "
+                 f"{d.transition_s:.4f}"))
     _print(rows)
+    # 4. the whole study, uncached, in a fresh process
+    import json
+    import subprocess
+    import tempfile
+
+    code = ("import json, sys, time; t0 = time.perf_counter(); "
+            "from rsea_design.study import run_study; "
+            "r = run_study(sys.argv[1], sys.argv[2], force=True, quiet=True); "
+            "print(json.dumps({'wall': time.perf_counter() - t0, 'stages': r.seconds}))")
+    with tempfile.TemporaryDirectory() as tmp:
+        t0 = time.perf_counter()
+        out = subprocess.run([sys.executable, "-c", code, str(STUDY), tmp], capture_output=True,
+                             text=True, check=True)
+        whole = time.perf_counter() - t0
+    got = json.loads(out.stdout.strip().splitlines()[-1])
+    stages = ", ".join(f"{k} {v:.1f}" for k, v in got["stages"].items())
+    print(f"the whole study, uncached (rsea-design run --force, a fresh process): {whole:.1f} s "
+          f"(imports included; run_study {got['wall']:.1f} s: {stages}; load "
+          f"{os.getloadavg()[0]:.1f})")
 
 
 def _print(rows) -> None:
