@@ -70,3 +70,28 @@ def test_a_value_typed_into_the_template_is_refused_with_the_remedy(tmp_path, ca
     ratio = 30.0 / math.tan(p.worm_angle_rad)
     assert "A(phi, 0) = (r_ww/r_wg) tan(phi) = 10" in msg and "values.n_worm = 30" in msg
     assert f"{ratio:.6g}" in msg and "init crsea DIR --n-worm 30" in msg
+
+
+@pytest.mark.slow      # ~70 s: the bench's experiments and the whole study
+def test_init_bench_and_study_of_the_new_crsea_complete_and_export_in_float(tmp_path):
+    """issue 26's done-when: `init crsea DIR --n-worm 30 ...` gives a set whose study completes
+    and exports in float. The user states the drive they measured (here the bench's: no delay,
+    50 us) and the PID the FRF logs were measured with (stable on it at 1 kHz: K_P 2, K_I 10,
+    K_D 0.1, tests/test_new_actuators.py), and runs it from another working directory."""
+    d, work = tmp_path / "act", tmp_path / "work"
+    work.mkdir()
+    cli = [sys.executable, "-m", "rsea_design"]
+    pid = ["--set", "pid_kp=2.0", "--set", "pid_ki=10.0", "--set", "pid_kd=0.1"]
+    subprocess.run([*cli, "init", "crsea", str(d), *FLAGS, *pid], check=True, cwd=work,
+                   capture_output=True)
+    with open(d / "params.yaml", "a", encoding="utf-8") as fh:
+        fh.write("drive:\n"
+                 "  delay_samples: {value: 0, unit: samples, measured: \"scope (test)\"}\n"
+                 "  current_lag_s: {value: 5.0e-5, unit: s, datasheet: \"amplifier (test)\"}\n")
+    subprocess.run([*cli, "bench", "all", "--params", str(d / "params.yaml"), "--seed", "7",
+                    "--out", str(d / "logs")], check=True, cwd=work, capture_output=True)
+    r = subprocess.run([*cli, "run", str(d / "study.yaml"), "--out", str(tmp_path / "out"),
+                        "--quiet", "--json"], cwd=work, capture_output=True, text=True)
+    assert r.returncode == 0, r.stderr[-3000:]
+    header = (tmp_path / "out" / "rsea_gains.h").read_text()
+    assert "typedef float rsea_real_t" in header and "RSEA_SAMPLE_TIME_S 0.001f" in header

@@ -286,11 +286,6 @@ def drive_rig(rig: RigSpec, drive: Drive, keep_step: bool = False) -> RigSpec:
     if keep_step:       # the plant keeps the rig's integration step T/substeps
         changes["plant_substeps"] = max(1, round(drive.sample_time_s * rig.plant_substeps
                                                  / rig.sample_time_s))
-    if float(drive.delay_samples) != int(drive.delay_samples):
-        raise ConfigError(f"drive.delay_samples: found {drive.delay_samples:g}, expected whole "
-                          "samples on the bench (its simulator delays by whole samples; the "
-                          "sampled-loop check takes a fractional delay)")
-    changes["delay_samples"] = int(drive.delay_samples)
     return dataclasses.replace(rig, **changes)
 
 

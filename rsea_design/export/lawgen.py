@@ -83,12 +83,15 @@ def law_files(precision: str) -> dict[str, str]:
 
 @functools.lru_cache(maxsize=None)
 def torque_files(precision: str, n_sections: int, zeros: tuple[int, ...] = ()) -> dict[str, str]:
-    """The torque loop's generated units in ``precision``: ``rsea_torque_law.c`` / ``.h`` and
+    """The torque loop's generated units: ``rsea_torque_law.c`` / ``.h`` in ``precision`` and
     ``rsea_torque_q.c`` / ``.h`` (``n_sections`` biquads, the products of the coefficients
-    ``zeros`` left out: :func:`~rsea_design.controller.torque_law.zero_coefficients`)."""
+    ``zeros`` left out: :func:`~rsea_design.controller.torque_law.zero_coefficients`) in
+    ``double`` whatever the precision: the Q loop's mode at z = 1 integrates rounding, which a
+    float cascade let grow to 2e-2 of the command's range on the full-speed walk
+    (tests/export/test_q_antiwindup.py; 1e-3 allowed), a double one to 3e-5."""
     _check_precision(precision)
     return {**_generate(TORQUE_LAW_NAME, torque_law.pid_function(), precision),
-            **_generate(TORQUE_Q_NAME, torque_law.q_function(n_sections, tuple(zeros)), precision)}
+            **_generate(TORQUE_Q_NAME, torque_law.q_function(n_sections, tuple(zeros)), "double")}
 
 
 def sizes() -> dict[str, int]:
