@@ -14,6 +14,7 @@ from pathlib import Path
 import pytest
 import yaml
 
+from tests.io.test_untrusted_inputs import one_line_error
 from rsea_design.atomic import atomic_write, check_outputs, output_folder
 from rsea_design.cli import main
 from rsea_design.errors import OutputError
@@ -29,14 +30,6 @@ MOTORBENCH = ROOT / "data" / "real" / "frf" / "motorbench_flexible_coupling" / \
     "MultisineTypeA_timeseries.csv"
 
 
-def one_line_error(capsys, argv, *needles) -> str:
-    """Run the CLI in-process; assert exit 2 and exactly one line on stderr holding needles."""
-    assert main([str(a) for a in argv]) == 2
-    err = capsys.readouterr().err
-    assert err.count("\n") == 1 and "Traceback" not in err, err
-    for n in needles:
-        assert str(n) in err, (n, err)
-    return err
 
 
 def tree(folder: Path) -> dict[str, bytes | str]:
