@@ -108,6 +108,9 @@ class ControllerDesign(Result):
     plant_worm_mu: float = 0.0
     #: where ``plant_worm_mu`` comes from (empty: the parameter set's nominal value)
     plant_worm_mu_source: str = ""
+    #: what the study identified (value +- standard error, unit, stage), for the header's
+    #: provenance (comments only; the law uses the fields above)
+    identified: tuple[str, ...] = ()
     #: worm friction coefficients at which the torque loop must also be stable (the study's
     #: plant range; empty: the plant's mu only)
     plant_mu_range: tuple[float, ...] = ()
@@ -151,7 +154,7 @@ class ControllerDesign(Result):
         out: dict[str, float] = {}
         for f in dataclasses.fields(self):
             v = getattr(self, f.name)
-            if isinstance(v, bool) or isinstance(v, str) or f.name in ("params", "plant_mu_range"):
+            if isinstance(v, bool) or isinstance(v, str) or f.name in ("params", "plant_mu_range", "identified"):
                 continue
             if isinstance(v, (int, float)):
                 if f.name in ("margin_db", "margin_required_db") or f.name.startswith("target_"):

@@ -249,6 +249,43 @@ def _provenance(doc: Mapping) -> dict[str, str]:
             "config_hash": str(prov.get("config_hash", "") or "")}
 
 
+#: identified quantities the header's provenance lists: stage -> ((field, stderr field (``stderr.X``:
+#: key X of the result's ``stderr`` dict; empty: none), label, unit))
+_IDENTIFIED = {
+    "identify.friction": (("a1_Nm", "stderr.a1_Nm", "friction a1", "N m"),
+                          ("a2_Nm", "stderr.a2_Nm", "friction a2", "N m"),
+                          ("a3_Nm_s_per_rad", "stderr.a3_Nm_s_per_rad", "friction a3", "N m s/rad")),
+    "identify.spring": (("k_Nm_per_rad", "stderr_k_Nm_per_rad", "spring k", "N m/rad"),),
+    "identify.inertia": (("IE_kg_m2", "stderr_IE_kg_m2", "effective inertia I_E", "kg m^2"),),
+    "plant": (("worm_friction_mu", "", "worm friction mu", "1"),),
+}
+
+
+def _identified_lines(doc: Mapping) -> tuple[str, ...]:
+    """``value +- stderr unit (stage)`` of each quantity the study identified (numbers only:
+    anything else in the file is left out), for the header's provenance comments."""
+    stages = doc.get("stages") if isinstance(doc.get("stages"), Mapping) else {}
+    out = []
+    for stage, items in _IDENTIFIED.items():
+        rec = stages.get(stage)
+        res = rec.get("result") if isinstance(rec, Mapping) else None
+        if not isinstance(res, Mapping) or (stage == "plant" and not res.get("identified")):
+            continue
+        for key, se_key, label, unit in items:
+            v = res.get(key)
+            if isinstance(v, bool) or not isinstance(v, (int, float)) or not math.isfinite(v):
+                continue
+            if se_key.startswith("stderr."):       # a fit's stderr dict (FrictionFit.stderr)
+                errs = res.get("stderr")
+                se = errs.get(se_key[len("stderr."):]) if isinstance(errs, Mapping) else None
+            else:
+                se = res.get(se_key) if se_key else None
+            err = (f" +- {float(se):.3g}" if isinstance(se, (int, float)) and not isinstance(se, bool)
+                   and math.isfinite(se) else "")
+            out.append(f"{label} = {float(v):.7g}{err} {unit} ({stage})")
+    return tuple(out)
+
+
 def _identified_friction(doc: Mapping, name: str) -> dict[str, float]:
     """A cRSEA study's identified friction a1, a2, a3 (``identify.friction`` used in the
     design, ``use_in_design``), for the header's RSEA_FRICTION_A*: the identified values,
@@ -436,7 +473,7 @@ def load_design(source: str | Path | Mapping, *, params: Any = None,
     fields: dict[str, Any] = {"controller": controller, **_provenance(doc), **_actuator_fields(p)}
     if controller == "torque_loop":
         fields.update(_torque_fields(torque, where))
-        fields.update(_identified_friction(doc, name))
+        fields.update(_identified_friction(doc, name), identified=_identified_lines(doc))
         if min_margin_db is not None:
             check_number("margin_required_db", min_margin_db, "--min-margin-db")
         fields["margin_required_db"] = float(min_margin_db if min_margin_db is not None

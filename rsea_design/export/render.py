@@ -329,6 +329,7 @@ def _context(d: ControllerDesign, precision: str, citation: str, names: dict,
         config_hash_text=text(d.config_hash or "(none)", "provenance.config_hash"),
         actuator_text=text(d.actuator + (f" ({citation})" if citation else ""), "actuator"),
         plant_text=text(f"worm friction mu = {d.plant_worm_mu:.4g} ({mu_word})", "plant"),
+        identified_texts=[text(line, "identified") for line in d.identified],
         q_method_text=text(d.q_method or "(unnamed method)", "discrete.method"),
         margin_text=CNum(f"{_finite(d.margin_db, 'margin_db'):.2f}") if crsea else CNum("0"),
         margin_required_text=(CNum(f"{_finite(d.margin_required_db, 'margin_required_db'):.2f}")

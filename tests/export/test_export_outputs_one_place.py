@@ -65,3 +65,21 @@ def test_the_crsea_header_carries_the_identified_friction(tmp_path):
     r["config"] = {"identify": {"friction": {"use_in_design": False}}}   # another actuator's
     text = Path(export_results(r, tmp_path / "b.h", precision="double").files[0]).read_text()
     assert (a(text, 1), a(text, 2), a(text, 3)) == (0.0, 0.0, 0.0)
+
+
+def test_the_header_lists_what_the_study_identified(tmp_path):
+    # issue 26: every identified value in the header (the law's constants stay the design's;
+    # the provenance lists the identified ones with their standard errors)
+    from rsea_design.export import export_results
+
+    r = paper_results(kp=2.0)
+    r["stages"]["identify.spring"] = {"result": {"k_Nm_per_rad": 11.99998, "stderr_k_Nm_per_rad": 2e-4}}
+    r["stages"]["identify.inertia"] = {"result": {"IE_kg_m2": 4.2659e-4, "stderr_IE_kg_m2": 4.7e-7}}
+    r["stages"]["identify.friction"] = {"result": {"a1_Nm": "*/ #error x", "a2_Nm": 0.02,
+                                                    "a3_Nm_s_per_rad": 1e-4}}
+    r["config"] = {"identify": {"friction": {"use_in_design": False}}}
+    text = Path(export_results(r, tmp_path / "a.h", precision="double").files[0]).read_text()
+    assert " *   identified      : spring k = 11.99998 +- 0.0002 N m/rad (identify.spring)" in text
+    assert "effective inertia I_E = 0.00042659 +- 4.7e-07 kg m^2 (identify.inertia)" in text
+    assert "friction a2 = 0.02 N m (identify.friction)" in text
+    assert "#error" not in text                      # a non-number is left out, never pasted
