@@ -25,9 +25,24 @@ INTERRUPTED = 130
 if signal.getsignal(signal.SIGINT) == signal.SIG_IGN:
     signal.signal(signal.SIGINT, signal.default_int_handler)
 
+def _interrupted(err: BaseException) -> bool:
+    """Whether ``err`` is, or was caused by, a Ctrl-C: a C extension whose initialization the
+    interrupt broke raises ImportError("initialization failed") from the KeyboardInterrupt
+    (pybind11's modules, e.g. scipy.optimize's HiGHS: seen once in CI at a random moment)."""
+    seen = 0
+    while err is not None and seen < 20:
+        if isinstance(err, KeyboardInterrupt):
+            return True
+        err = err.__cause__ or err.__context__
+        seen += 1
+    return False
+
+
 try:
     from .cli import main as _cli_main
-except KeyboardInterrupt:
+except BaseException as _err:       # noqa: BLE001 - only an interrupt is kept, see below
+    if not _interrupted(_err):
+        raise
     _cli_main = None
 
 
@@ -50,8 +65,10 @@ def main(argv: list[str] | None = None) -> int:
             if _cli_main is None:       # interrupted while the command line was imported
                 return _after_interrupt()
             return _cli_main(argv)
-        except KeyboardInterrupt:
-            return _after_interrupt()
+        except BaseException as err:    # noqa: BLE001 - only an interrupt is handled here
+            if _interrupted(err):
+                return _after_interrupt()
+            raise
         finally:
             _quiet_exit()
     except KeyboardInterrupt:           # a second Ctrl-C while the first was reported

@@ -550,3 +550,22 @@ def test_duplicate_key_in_an_import_mapping_is_refused(tmp_path):
     with pytest.raises(RseaError, match=r"line 6, column 1: found duplicate key 'experiment' "
                                         r"\(first at line 2\)"):
         import_file("csv", data, mapping=mapping)
+
+
+def test_an_import_broken_by_the_interrupt_is_an_interrupt(monkeypatch, capsys):
+    # CI saw SIGINT land while scipy's pybind11 extension initialized: ImportError
+    # ("initialization failed") from the KeyboardInterrupt, and a traceback
+    import rsea_design.console as console
+
+    def broken(argv):
+        try:
+            raise KeyboardInterrupt
+        except KeyboardInterrupt as ki:
+            raise ImportError("initialization failed") from ki
+
+    monkeypatch.setattr(console, "_cli_main", broken)
+    assert console.main([]) == 130
+    assert capsys.readouterr().err.strip() == "rsea-design: interrupted"
+    monkeypatch.setattr(console, "_cli_main", lambda argv: (_ for _ in ()).throw(ImportError("x")))
+    with pytest.raises(ImportError):
+        console.main([])
