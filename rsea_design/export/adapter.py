@@ -265,8 +265,11 @@ def _identified_lines(doc: Mapping) -> tuple[str, ...]:
     """``value +- stderr unit (stage)`` of each quantity the study identified (numbers only:
     anything else in the file is left out), for the header's provenance comments."""
     stages = doc.get("stages") if isinstance(doc.get("stages"), Mapping) else {}
+    used = _friction_used(doc)
     out = []
     for stage, items in _IDENTIFIED.items():
+        if stage == "identify.friction" and not used:
+            continue            # another actuator's friction (use_in_design: false)
         rec = stages.get(stage)
         res = rec.get("result") if isinstance(rec, Mapping) else None
         if not isinstance(res, Mapping) or (stage == "plant" and not res.get("identified")):
@@ -282,8 +285,17 @@ def _identified_lines(doc: Mapping) -> tuple[str, ...]:
                 se = res.get(se_key) if se_key else None
             err = (f" +- {float(se):.3g}" if isinstance(se, (int, float)) and not isinstance(se, bool)
                    and math.isfinite(se) else "")
-            out.append(f"{label} = {float(v):.7g}{err} {unit} ({stage})")
+            out.append(f"{label} = {float(v):.7g}{err}{'' if unit == '1' else ' ' + unit} ({stage})")
     return tuple(out)
+
+
+def _friction_used(doc: Mapping) -> bool:
+    """The study's ``identify.friction.use_in_design`` (default true): false means the friction
+    test is another actuator's (the kong study's TRO 2021 worm drive)."""
+    cfg = doc.get("config") if isinstance(doc.get("config"), Mapping) else {}
+    ident = cfg.get("identify") if isinstance(cfg.get("identify"), Mapping) else {}
+    sec = ident.get("friction") if isinstance(ident.get("friction"), Mapping) else {}
+    return sec.get("use_in_design", True) is True
 
 
 def _identified_friction(doc: Mapping, name: str) -> dict[str, float]:
@@ -292,10 +304,8 @@ def _identified_friction(doc: Mapping, name: str) -> dict[str, float]:
     not the parameter set's zeros. Empty without them."""
     stages = doc.get("stages") if isinstance(doc.get("stages"), Mapping) else {}
     rec = stages.get("identify.friction")
-    cfg = doc.get("config") if isinstance(doc.get("config"), Mapping) else {}
-    sec = ((cfg.get("identify") or {}).get("friction") or {}) if isinstance(cfg.get("identify"), Mapping) else {}
     if not (isinstance(rec, Mapping) and isinstance(rec.get("result"), Mapping)
-            and isinstance(sec, Mapping) and sec.get("use_in_design", True) is True):
+            and _friction_used(doc)):
         return {}
     res = rec["result"]
     if not all(k in res for k in ("a1_Nm", "a2_Nm", "a3_Nm_s_per_rad")):

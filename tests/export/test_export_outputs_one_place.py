@@ -6,7 +6,10 @@ from __future__ import annotations
 import json
 from pathlib import Path
 
+import pytest
+
 from rsea_design.cli import main
+from rsea_design.errors import InputError
 from rsea_design.export.examples import paper_results
 
 
@@ -81,5 +84,11 @@ def test_the_header_lists_what_the_study_identified(tmp_path):
     text = Path(export_results(r, tmp_path / "a.h", precision="double").files[0]).read_text()
     assert " *   identified      : spring k = 11.99998 +- 0.0002 N m/rad (identify.spring)" in text
     assert "effective inertia I_E = 0.00042659 +- 4.7e-07 kg m^2 (identify.inertia)" in text
-    assert "friction a2 = 0.02 N m (identify.friction)" in text
-    assert "#error" not in text                      # a non-number is left out, never pasted
+    assert "friction a2 = " not in text             # another actuator's: use_in_design false
+    r["config"] = {"identify": {"friction": {"use_in_design": True}}}
+    with pytest.raises(InputError, match=r"identify.friction.a1_Nm: found '\*/ #error x', expected a number"):
+        export_results(r, tmp_path / "c.h", precision="double")      # used: a number or refused
+    r["stages"]["identify.friction"]["result"]["a1_Nm"] = 0.01
+    for_design = Path(export_results(r, tmp_path / "b.h", precision="double").files[0]).read_text()
+    assert "friction a2 = 0.02 N m (identify.friction)" in for_design
+    assert "#error" not in text + for_design        # a non-number is left out, never pasted
