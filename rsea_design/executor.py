@@ -181,6 +181,9 @@ def _stop_pool(pool: concurrent.futures.ProcessPoolExecutor) -> None:
         return list((getattr(pool, "_processes", None) or {}).values())
 
     procs = workers()
+    # the pool's manager thread reaps the workers too (a broken pool's clean-up): a worker it
+    # has reaped but not yet marked (its returncode) looks alive to any other thread
+    manager = getattr(pool, "_executor_manager_thread", None)
     pool.shutdown(wait=False, cancel_futures=True)
     # a worker the pool was still starting (on demand, e.g. under load) appears only now
     procs += [p for p in workers() if p not in procs]
@@ -191,6 +194,9 @@ def _stop_pool(pool: concurrent.futures.ProcessPoolExecutor) -> None:
         p.join(timeout=5)
         if p.is_alive():
             p.kill()
+            p.join(timeout=5)
+    if manager is not None:
+        manager.join(timeout=10)    # it has joined every worker: their exit codes are set
 
 
 def _probe_failure(sock: socket.socket, deadline: float) -> str | None:
