@@ -18,6 +18,9 @@ from __future__ import annotations
 
 import signal
 import sys
+import warnings
+
+from .diagnostics import show_collected
 
 #: exit code of a command stopped by SIGINT (128 + 2, as the shell reports it)
 INTERRUPTED = 130
@@ -60,6 +63,9 @@ def _quiet_exit() -> None:
 
 def main(argv: list[str] | None = None) -> int:
     """Entry point of the console script; returns the exit code."""
+    # the process's edge: a third-party warning goes with the running stage's diagnostics,
+    # or is one line on stderr (no source line); library code leaves the warnings module alone
+    warnings.showwarning = show_collected
     try:
         try:
             if _cli_main is None:       # interrupted while the command line was imported

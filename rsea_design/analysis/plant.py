@@ -23,8 +23,8 @@ from __future__ import annotations
 
 import dataclasses
 import math
-import warnings
 
+from ..diagnostics import warn
 from ..errors import ConfigError
 from ..models.crsea import worm_friction_from_inertia
 from ..models.worm import radius_ratio_for, worm_amplification
@@ -260,5 +260,5 @@ def worm_plant(params, inertia_fit=None, mu_range=None, span: float = DEFAULT_MU
         stderr_effective_inertia_kg_m2=se, ideal_effective_inertia_kg_m2=params.extended_inertia_kg_m2,
         identified=ident, source=src, mu_range=rng, mu_range_source=rsrc, notes=tuple(notes))
     for n in notes:
-        warnings.warn(n, PlantWarning, stacklevel=2)
+        warn(n, PlantWarning, stacklevel=2)
     return out

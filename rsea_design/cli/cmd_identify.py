@@ -5,11 +5,11 @@ from __future__ import annotations
 import argparse
 import math
 import sys
-import warnings
 from pathlib import Path
 
 import numpy as np
 
+from ..diagnostics import collect
 from ..errors import IdentificationError, InputError
 from ..io import read_log
 from ..io.importers import detect_kind, import_file
@@ -266,8 +266,7 @@ def run_inertia(args) -> int:
     check_number_options(args, {"input_gain": ("--input-gain", None, None),
                                 "coherence_min": ("--coherence-min", None, 1.0),
                                 "band": ("--band", 0, None)})
-    with warnings.catch_warnings():
-        warnings.simplefilter("ignore")  # in the result's diagnostics, printed below
+    with collect():  # in the result's diagnostics, printed below
         fit = identify_inertia(args.source, input_gain=args.input_gain, band=args.band,
                                coherence_min=args.coherence_min, viscous=args.viscous,
                                input=args.input, output=args.output)
@@ -290,8 +289,7 @@ def run_two_mass(args) -> int:
     # imported here, not at the top: `rsea-design --help` and the other commands do not load it
     from ..identify import identify_two_mass
 
-    with warnings.catch_warnings():
-        warnings.simplefilter("ignore")  # in the result's diagnostics, printed below
+    with collect():  # in the result's diagnostics, printed below
         fit = identify_two_mass(args.source, band=args.band, coherence_min=args.coherence_min,
                                 input_gain=args.input_gain, input=args.input, output=args.output)
     summ = fit.summary()

@@ -6,9 +6,9 @@ import argparse
 import json
 import math
 import sys
-import warnings
 
 from ..atomic import atomic_write, check_outputs
+from ..diagnostics import collect, warn
 from ..errors import ConfigError, InputError
 from ..params import load_params
 from . import add_progress_flags, print_json
@@ -71,7 +71,7 @@ with or without --json.
 def _print_warnings(diagnostics, caught) -> None:
     """Each diagnostic, then each caught warning not among them, as one 'warning:' line."""
     seen = set()
-    for msg in [*diagnostics, *(str(c.message) for c in caught)]:
+    for msg in [*diagnostics, *(c.message for c in caught)]:
         line = " ".join(str(msg).split())
         if line and line not in seen:
             seen.add(line)
@@ -287,11 +287,10 @@ def run(args) -> int:
                              "as data/logs/closed_loop_frf_*.csv)")
     if args.pid == "optimize" and (args.kp is not None or args.kd is not None):
         raise ConfigError("--pid optimize chooses K_P and K_D itself; drop --kp/--kd")
-    with warnings.catch_warnings(record=True) as caught:   # printed below, one line each
-        warnings.simplefilter("always")
+    with collect() as caught:   # printed below, one line each
         note = drive_note(params)
         if note:
-            warnings.warn(note)
+            warn(note)
         # the study's plant stage: the identified worm friction when an inertia log is given
         fit = identify_inertia(args.inertia_log) if args.inertia_log else None
         plant = worm_plant(params, fit, params_file=args.params, inertia_log=args.inertia_log)
@@ -322,8 +321,8 @@ def run(args) -> int:
         chk = sampled_loop_check(params, ctl, plant, n_mu=SAMPLED_LOOP_MU_POINTS,
                                  targets=margin_targets(margins))
         for line in chk.margin_shortfalls:
-            warnings.warn(f"the sampled torque loop on the drive ({params.drive.summary()}): "
-                          f"{line}; export refuses it")
+            warn(f"the sampled torque loop on the drive ({params.drive.summary()}): "
+                 f"{line}; export refuses it")
     _print_warnings(ctl.diagnostics, caught)
     if args.out:
         # the TorqueController and the plant its sampled loop was checked on (export checks it)

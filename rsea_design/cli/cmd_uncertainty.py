@@ -4,9 +4,9 @@ from __future__ import annotations
 
 import argparse
 import sys
-import warnings
 
 from ..atomic import atomic_write, check_outputs
+from ..diagnostics import collect
 from ..errors import UncertaintyError
 from . import print_json
 
@@ -99,8 +99,7 @@ def run(args) -> int:
     else:
         frfs = [frf_from_file_or_log(p) for p in args.frfs]
     nominal = read_nominal(nominal_arg if nominal_arg is not None else ("mean" if periods else "1"))
-    with warnings.catch_warnings():
-        warnings.simplefilter("ignore")  # recorded in the result's diagnostics, printed below
+    with collect():  # recorded in the result's diagnostics, printed below
         weight = fit_weight(frfs, nominal=nominal, order=order, margin_db=args.margin_db,
                             weighting=args.weighting)
     for d in weight.diagnostics:

@@ -42,7 +42,6 @@ from __future__ import annotations
 import dataclasses
 import functools
 import math
-import warnings
 from typing import Any, Mapping, Sequence
 
 import casadi as ca
@@ -50,7 +49,7 @@ import numpy as np
 import scipy.sparse as sp
 from scipy import fft as sfft
 from scipy.signal import lfilter, oaconvolve, savgol_coeffs, savgol_filter
-from scipy.sparse.linalg import spsolve
+from scipy.sparse.linalg import splu
 
 from .. import jit, progress
 from ..errors import IdentificationError, InputError
@@ -793,12 +792,10 @@ def _solve_kkt(hmat: np.ndarray, cmat: np.ndarray, rhs: np.ndarray) -> np.ndarra
                    [sp.csc_matrix(cmat), None if nc == 0 else sp.csc_matrix((nc, nc))]], format="csc")
     if nc == 0:
         kkt = sp.csc_matrix(hmat)
-    with warnings.catch_warnings():
-        warnings.simplefilter("ignore")
-        x = spsolve(kkt, rhs)
-    x = np.asarray(x, dtype=float)
-    if x.ndim == 1 and rhs.ndim == 2:
-        x = x[:, None]
+    try:
+        x = splu(kkt).solve(np.asarray(rhs, dtype=float))
+    except RuntimeError:                # exactly singular: no factor (no warnings filter needed)
+        x = np.full(rhs.shape, np.nan)
     if not np.all(np.isfinite(x)):
         dense = kkt.toarray()
         x = np.linalg.lstsq(dense, rhs, rcond=None)[0]

@@ -37,10 +37,10 @@ from __future__ import annotations
 
 import hashlib
 import json
-import warnings
 from pathlib import Path
 
 from ..document import make_record, rebuild, record_problem
+from ..diagnostics import warn
 from ..errors import InputError
 from ..io import atomic_write
 from ..limits import MAX_CACHE_ENTRY_BYTES, load_json_file
@@ -103,7 +103,7 @@ class ResultCache:
 
     @staticmethod
     def _refuse(p: Path, why: str) -> None:
-        warnings.warn(f"{p}: cache entry refused, the stage re-runs: {why}", CacheEntryWarning,
+        warn(f"{p}: cache entry refused, the stage re-runs: {why}", CacheEntryWarning,
                       stacklevel=3)
         return None
 

@@ -49,18 +49,18 @@ import os
 import platform
 import sys
 import time
-import warnings
 from pathlib import Path
 from typing import Any, Callable
 
 from .. import __version__
 from .. import progress as _progress
 from ..document import RESULTS_FORMAT, load_results, make_record, rebuild, stored_path
+from ..diagnostics import collect
 from ..errors import ExportError, RseaError
 from ..atomic import atomic_write, check_outputs
 from ..report import build_report, report_outputs
 from ..results import Result
-from .cache import CacheEntryWarning, ResultCache, file_hash
+from .cache import ResultCache, file_hash
 from .schema import StudyConfig, canonical_hash, load_study, validate_study
 from .stages import STAGES, StageContext, run_export
 
@@ -281,11 +281,9 @@ def _run_study(path: "Path | StudyConfig", out_dir: Path, force: bool, quiet: bo
             "toolkit_version": __version__,
             "code": stage_code,
         })
-        with warnings.catch_warnings(record=True) as refused_entry:
-            warnings.simplefilter("always", CacheEntryWarning)
+        with collect() as refused_entry:
             rec = None if force else cache.get(s.name, key)
-        entry_notes = [f"{w.category.__name__}: {w.message}" for w in refused_entry
-                       if issubclass(w.category, CacheEntryWarning)]
+        entry_notes = [str(d) for d in refused_entry]
         for n in entry_notes:
             if not quiet:
                 print(f"rsea-design run: warning: {n}", file=sys.stderr, flush=True)
@@ -299,18 +297,15 @@ def _run_study(path: "Path | StudyConfig", out_dir: Path, force: bool, quiet: bo
             ctx = StageContext(cfg=cfg, study_path=path.resolve(),
                                upstream={n: r["result_obj"] for n, r in upstream.items()},
                                progress=prog)
-            with warnings.catch_warnings(record=True) as caught:
-                warnings.simplefilter("always")
+            with collect() as caught:       # this thread's warnings only
                 result = s.run(ctx)
             if not isinstance(result, Result):
                 raise TypeError(f"stage {s.name} returned {type(result).__name__}, expected a Result")
             seconds[s.name] = time.perf_counter() - t0
             notes = list(entry_notes)
-            for w in caught:
-                text = f"{w.category.__name__}: {w.message}"
-                if text not in notes and not issubclass(w.category, (DeprecationWarning,
-                                                                      PendingDeprecationWarning)):
-                    notes.append(text)
+            for d in caught:
+                if str(d) not in notes:
+                    notes.append(str(d))
             rec = cache.put(s.name, key, result, warnings=notes)
             for n in notes:
                 prog.line(f"    warning: {n}")

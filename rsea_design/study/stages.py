@@ -10,7 +10,6 @@ from __future__ import annotations
 
 import dataclasses
 import math
-import warnings
 from pathlib import Path
 from typing import Any, Callable
 
@@ -28,6 +27,7 @@ from ..bench import default_rig
 from ..document import make_record, rebuild
 from ..drive import FIELDS as DRIVE_FIELDS
 from ..drive import FROM_VALUES as DRIVE_FROM_VALUES
+from ..diagnostics import collect, warn
 from ..errors import ConfigError, DesignWarning, DriveWarning, ExportError, RseaError, SynthesisError
 from ..executor import run_jobs
 from ..export import export_results
@@ -199,7 +199,7 @@ def run_actuator(ctx: StageContext) -> Result:
     params = study_params(ctx.cfg)
     note = drive_note(params)
     if note:
-        warnings.warn(note, DriveWarning)
+        warn(note, DriveWarning)
     return params
 
 
@@ -248,7 +248,7 @@ def run_plant(ctx: StageContext) -> Result:
     fit, notes = _drive_estimate(ctx, ctx.upstream["identify.frf"].to_frfs(), plant.worm_friction_mu)
     plant = with_drive_estimate(plant, fit, ctx.need("actuator").drive, notes)
     for w in plant.drive_warnings:
-        warnings.warn(w, DesignWarning)
+        warn(w, DesignWarning)
     return plant
 
 
@@ -305,7 +305,7 @@ def run_discrete_check(ctx: StageContext) -> Result:
         targets=margin_targets(ctx.cfg.synthesis.margins))
     drive = ctx.need("actuator").drive
     for line in chk.margin_shortfalls:
-        warnings.warn(f"the sampled torque loop on the drive ({drive.summary()}): {line}; export "
+        warn(f"the sampled torque loop on the drive ({drive.summary()}): {line}; export "
                       "refuses it", DesignWarning)
     if not chk.nominal_stable:
         remedy = ("synthesis.pid.method: optimize designs a PID for this plant"
@@ -313,13 +313,13 @@ def run_discrete_check(ctx: StageContext) -> Result:
                   "sample faster, lower synthesis.discretization.accel_filter_cutoff_rad_s "
                   f"(now {ctl.discrete.accel_filter_cutoff_rad_s:.4g} rad/s) or lower the "
                   "synthesis.q_filter bandwidth")
-        warnings.warn(
+        warn(
             f"the sampled torque loop is UNSTABLE on the study's plant: max |z| = "
             f"{chk.nominal_max_pole_abs:.4f} at worm friction mu = {chk.nominal_mu:g} "
             f"({plant.source.split(':')[0]}), T = {chk.ts_s:g} s, K_P {ctl.pid.KP:.4g}, K_I "
             f"{ctl.pid.KI:.4g}, K_D {ctl.pid.KD:.4g}; export refuses it: {remedy}", DesignWarning)
     elif not chk.all_stable:
-        warnings.warn(
+        warn(
             f"the sampled torque loop is unstable for part of the worm-friction range "
             f"[{chk.mu_grid[0]:g}, {chk.mu_grid[-1]:g}] (stable for mu in [{chk.stable_mu_min:.3g}, "
             f"{chk.stable_mu_max:.3g}]; max |z| {max(chk.max_pole_abs):.4f})", DesignWarning)
@@ -344,7 +344,7 @@ def run_analysis(ctx: StageContext) -> Result:
         address=ex.get("address"), sine_s=mc.sine_s, walking_s=mc.walking_s,
         params=ctx.need("actuator"), firmware=ctl.discrete)
     if rep.n_stable < rep.n_samples:
-        warnings.warn(f"Monte Carlo: {rep.n_stable}/{rep.n_samples} samples stable "
+        warn(f"Monte Carlo: {rep.n_stable}/{rep.n_samples} samples stable "
                       f"({100 * rep.fraction_stable:.1f} %, below 100 %) over mu in "
                       f"[{ranges['mu'][0]:g}, {ranges['mu'][1]:g}], I_E error "
                       f"{ranges['ie_scale'][0]:g}..{ranges['ie_scale'][1]:g}", DesignWarning)
@@ -481,7 +481,7 @@ def design_pid_and_ci(sec: PidSection, params, ts_s: float | None = None,
         d, c_i = best
         cap = d.natural_frequency_cap_rad_s
         if math.isfinite(cap) and d.natural_frequency_rad_s >= 0.999 * cap:
-            warnings.warn(f"synthesis.pid: the optimizer stopped at its bound: natural frequency "
+            warn(f"synthesis.pid: the optimizer stopped at its bound: natural frequency "
                           f"{d.natural_frequency_rad_s:.4g} rad/s = the cap {cap:.4g} rad/s (the "
                           f"sampled loop at mu = {d.discrete_check_mu:g} limits it)", DesignWarning)
         return d.pid, c_i
@@ -522,7 +522,7 @@ def _designed_loop(ctx: StageContext, frfs, pid, wd: float, wa: float, c_i: floa
         stated, notes = stated_controller(sec.measured_with.model_dump(), designed)
     out, rep = reloop_frfs(frfs, designed, p, stated=stated)
     for w in rep.warnings:
-        warnings.warn(w, DesignWarning)
+        warn(w, DesignWarning)
     notes = tuple(notes) + rep.notes + rep.warnings
     if not rep.relooped:
         return out, weight, notes
@@ -545,7 +545,7 @@ def _designed_loop(ctx: StageContext, frfs, pid, wd: float, wa: float, c_i: floa
                f"{at:.4g} rad/s (synthesis.uncertainty was fitted to the measured loop); the "
                "pointwise check on the re-looped FRFs holds the margin at the lines only: leave "
                "synthesis.uncertainty out to fit W on the designed loop")
-        warnings.warn(msg, DesignWarning)
+        warn(msg, DesignWarning)
         notes += (msg,)
     return out, weight, notes
 
@@ -579,14 +579,14 @@ def _synthesis(ctx: StageContext, paper: bool) -> Result:
     if loop_notes:
         ctl = dataclasses.replace(ctl, diagnostics=tuple(ctl.diagnostics) + loop_notes)
     if not frfs:
-        warnings.warn(f"{what}: no measured FRFs: the margin is checked against W(s) only, with no "
+        warn(f"{what}: no measured FRFs: the margin is checked against W(s) only, with no "
                       "pointwise check (give identify.frf or uncertainty.frfs)", DesignWarning)
     if ctl.margin_db < ctl.margin_target_db - MARGIN_SHORTFALL_DB:
-        warnings.warn(f"{what}: verified margin {ctl.margin_db:.2f} dB at {ctl.margin_at_rad_s:.4g} "
+        warn(f"{what}: verified margin {ctl.margin_db:.2f} dB at {ctl.margin_at_rad_s:.4g} "
                       f"rad/s is short of the target {ctl.margin_target_db:.2f} dB by "
                       f"{ctl.margin_target_db - ctl.margin_db:.2f} dB", DesignWarning)
     if "lower bound" in ctl.verification.closed_loop_bandwidth_source:
-        warnings.warn(f"{what}: closed-loop bandwidth {ctl.closed_loop_bandwidth_rad_s:.4g} rad/s "
+        warn(f"{what}: closed-loop bandwidth {ctl.closed_loop_bandwidth_rad_s:.4g} rad/s "
                       "is a lower bound (no -3 dB crossing: "
                       f"{ctl.verification.closed_loop_bandwidth_source})", DesignWarning)
     return ctl
@@ -734,7 +734,7 @@ def run_smc_evaluation(ctx: StageContext) -> Result:
     ev = evaluate_smc(design, smc_cfg, params,
                                                               ctx.study_path, walks)
     for t in ev.saturated():
-        warnings.warn(
+        warn(
             f"smc: the motor is at its {t.torque_limit_Nm:g} N m limit for "
             f"{100 * t.saturated_fraction:.1f} % of the {t.role.replace('_', '-')} walk "
             f"{Path(t.gait_file).name} ({100 * t.saturated_fraction_by_phase['swing']:.0f} % of "
@@ -827,16 +827,19 @@ def run_point(job: dict) -> dict:
     upstream = {n: rebuild(r) for n, r in job["upstream"].items()}
     by_name = {s.name: s for s in STAGES}
     produced: dict[str, Result] = {}
-    try:
-        cfg = validate_study(raw, path)
-        for name in job["stages"]:
-            ctx = StageContext(cfg=cfg, study_path=path, upstream={**upstream, **produced},
-                               overrides={"bench": bench, "inner_executor": True})
-            produced[name] = by_name[name].run(ctx)
-    except RseaError as err:
-        return SweepPoint(values=dict(job["point"]), ok=False, error=f"{type(err).__name__}: {err}",
-                          metrics=point_metrics(produced), **point_records(produced)).to_dict()
-    return SweepPoint(values=dict(job["point"]), ok=True, error="", metrics=point_metrics(produced),
+    error = ""
+    with collect() as notes:        # in this worker (process or thread) only
+        try:
+            cfg = validate_study(raw, path)
+            for name in job["stages"]:
+                ctx = StageContext(cfg=cfg, study_path=path, upstream={**upstream, **produced},
+                                   overrides={"bench": bench, "inner_executor": True})
+                produced[name] = by_name[name].run(ctx)
+        except RseaError as err:
+            error = f"{type(err).__name__}: {err}"
+    return SweepPoint(values=dict(job["point"]), ok=not error, error=error,
+                      metrics=point_metrics(produced),
+                      warnings=tuple(dict.fromkeys(str(d) for d in notes)),
                       **point_records(produced)).to_dict()
 
 
@@ -859,6 +862,9 @@ def run_sweep(ctx: StageContext) -> Result:
                    max_workers=ex.max_workers, processes=ex.processes,
                    progress=ctx.jobs_progress("sweep"))
     grid = {k: tuple(v) for k, v in cfg.sweep.parameters.items()}
+    for d in out:                   # the points' warnings, as the sweep stage's own
+        for w in d.get("warnings", ()):
+            warn(f"sweep point {d['values']}: {w}", DesignWarning)
     return SweepResult(parameters=tuple(cfg.sweep.parameters), grid=grid,
                        points=tuple(SweepPoint.from_dict(d) for d in out), executor=ex.kind,
                        stages=tuple(s for s in POINT_STAGES if s in stages_run))

@@ -53,6 +53,8 @@ class SweepPoint(Result):
     error: str
     metrics: dict[str, float]
     results: dict[str, dict[str, Any]]
+    #: what the point's stages warned (``Category: message``), collected in the worker
+    warnings: tuple[str, ...] = ()
     #: the wall-clock fields of each stage's result (outside the hash, see rsea_design.results)
     timings: dict[str, Any] = timing_field(default_factory=dict)
 

@@ -29,7 +29,6 @@ import dataclasses
 import hashlib
 import math
 import time
-import warnings
 
 import casadi as ca
 import control
@@ -40,6 +39,7 @@ from .. import progress
 from ..analysis.discrete import sampled_loop_check
 from ..analysis.plant import worm_plant
 from ..bench.rig import default_rig
+from ..diagnostics import warn
 from ..errors import ConfigError, DesignWarning, SynthesisError, did_you_mean
 from ..io import as_frfs
 from ..models.worm import worm_amplification
@@ -811,7 +811,7 @@ def synthesize_q(weight=None, frfs=None, *, order: int = 2, margin_db: float = 1
                          max_refinements=max_refinements, solver_options=solver_options,
                          nominal=nominal)
         for d in hit.diagnostics:
-            warnings.warn(d, QBoundWarning, stacklevel=2)
+            warn(d, QBoundWarning, stacklevel=2)
         return hit
     level = 10 ** (-margin_db / 20)
     frf_w, frf_m = measured_envelope(frfs, nominal, weight) if frfs else (None, None)
@@ -1012,7 +1012,7 @@ def synthesize_q(weight=None, frfs=None, *, order: int = 2, margin_db: float = 1
     if notes:
         diagnostics.append(f"order {order}: bound(s) active at the optimum: " + "; ".join(notes))
     for d in diagnostics:
-        warnings.warn(d, QBoundWarning, stacklevel=2)
+        warn(d, QBoundWarning, stacklevel=2)
     stats = SolveStats(solver="ipopt", solve_time_s=elapsed, n_starts=n_starts, n_success=n_ok,
                        status=status_out, objective=obj, grid_points=ng, rounds=rounds)
     out = QDesign(num=tuple(num), den=tuple(den), order=order, margin_target_db=float(margin_db),
@@ -1259,7 +1259,7 @@ def design_torque_controller(weight=None, frfs=None, pid: PidGains | None = None
     if warn_loop:
         msg = sampled_loop_problem(ctl)
         if msg:
-            warnings.warn(msg, DesignWarning, stacklevel=2)   # the caller's line
+            warn(msg, DesignWarning, stacklevel=2)   # the caller's line
     return ctl
 
 

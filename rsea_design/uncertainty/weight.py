@@ -70,7 +70,6 @@ from __future__ import annotations
 
 import dataclasses
 import time
-import warnings
 from pathlib import Path
 from types import SimpleNamespace
 from typing import Any, Sequence
@@ -78,6 +77,7 @@ from typing import Any, Sequence
 import numpy as np
 from numpy.polynomial import chebyshev as C
 
+from ..diagnostics import warn
 from ..errors import InputError, UncertaintyError
 from ..io import Frf
 from ..limits import MAX_WEIGHT_MARGIN_DB, load_json_file
@@ -763,11 +763,7 @@ def fit_weight(frfs_or_envelope, nominal: Any = 1, order: int | str = "auto", ma
                                "MAX_WEIGHT_MARGIN_DB)")
     opts = dict(DEFAULT_SOLVER_OPTIONS if solver_options is None else solver_options)
 
-    with warnings.catch_warnings(record=True) as caught:
-        warnings.simplefilter("always")
-        env_res = _as_envelope(frfs_or_envelope, nominal)
-    for c in caught:
-        warnings.warn_explicit(c.message, c.category, c.filename, c.lineno)
+    env_res = _as_envelope(frfs_or_envelope, nominal)
     diagnostics = list(env_res.diagnostics)
     w = np.asarray(env_res.w_rad_s, dtype=float)
     env = np.asarray(env_res.envelope, dtype=float)
@@ -782,7 +778,7 @@ def fit_weight(frfs_or_envelope, nominal: Any = 1, order: int | str = "auto", ma
         msg = (f"the envelope is 0 at {int(np.sum(env <= 0))} frequencies; floored at "
                f"{floor:.3g} (1e-6 of its maximum) for the fit")
         diagnostics.append(msg)
-        warnings.warn(msg, ZeroUncertaintyWarning, stacklevel=2)
+        warn(msg, ZeroUncertaintyWarning, stacklevel=2)
         env = np.maximum(env, floor)
     rho, wdesc = frequency_weights(env, weighting)
 
@@ -813,7 +809,7 @@ def fit_weight(frfs_or_envelope, nominal: Any = 1, order: int | str = "auto", ma
                          "equal their nominal, or a nominal taken from too few FRFs): no useful weight")
         for note in notes:
             diag.append(note)
-            warnings.warn(note, WeightFitWarning, stacklevel=3)
+            warn(note, WeightFitWarning, stacklevel=3)
         bad = [z for z in f["zeros"] + f["poles"] if not z.real < 0]
         if bad:  # cannot happen by construction; a guard, not a validation
             raise UncertaintyError(f"the fitted W has roots {bad} outside the open left half plane")

@@ -1,6 +1,8 @@
 """Sweeps: grid expansion, and a small sweep run on local processes equals the same sweep on a
 dask LocalCluster (same results, same order)."""
 
+import json
+
 import pytest
 import yaml
 
@@ -51,7 +53,13 @@ def test_sweep_local_equals_dask(tmp_path):
     sa, sb = ra.results["sweep"], rb.results["sweep"]
     assert [p.values for p in sa.points] == [p.values for p in sb.points] == expand(
         {"synthesis.pid.kp": [3.0, 8.0], "synthesis.discretization.method": ["matched", "tustin"]})
-    assert sa.points == sb.points  # bitwise-equal results, same order
+    assert sa.points == sb.points  # bitwise-equal results and warnings, same order
+    # what the points warned is collected in their worker, process or thread, and recorded
+    # as the sweep stage's own warnings: the same under both executors
+    assert any(p.warnings for p in sa.points)
+    wa, wb = (json.loads((d / "out" / "results.json").read_text())["stages"]["sweep"]["warnings"]
+              for d in (a, b))
+    assert wa == wb and len(wa) >= sum(len(p.warnings) for p in sa.points) > 0
     assert all(p.ok for p in sa.points)
     # each point used its own K_P (pole placement from K_P, [TMECH12] K_D = (K_P + 1/60)/20)
     for p in sa.points:
