@@ -76,7 +76,8 @@ docs: $(STAMP)
 # findings page) and the README's results block: run after a change that moves a result.
 findings: demo
 	$(BIN)/rsea-design findings $(OUT)/kong2012_crsea $(OUT)/bae2011_rsea_smc \
-	  --out docs/findings.json --readme README.md
+	  --rig docs/_partials/tmech12_bench.json \
+	  --out docs/findings.json --readme README.md --data-page docs/data.md
 
 # Benchmarks: each script prints a table.
 bench: $(STAMP)

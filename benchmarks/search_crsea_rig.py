@@ -12,7 +12,8 @@ prints, for the chosen set, each printed figure of [TMECH12] against the bench's
    onset is the lowest dwell frequency whose settled segment has the command at the stall
    torque in at least 2 % of its samples);
 3. the paper's Q(s) = 2500/(s^2 + 70.5 s + 2500) at a pointwise margin
-   min_w -20 log10(|Q| max_i |G_i - 1|) of 15-18 dB against the bench's FRFs (0.2 to 1.0 N m);
+   min_w -20 log10(|Q| max_i |G_i - 1|) of at least 15 dB against the bench's FRFs (0.2 to
+   1.0 N m; the score wants 15 to 18 dB: a bench with about the paper's uncertainty);
 4. torque-loop bandwidth about 2 Hz with the PID alone and about 20 Hz with Q (the toolkit's
    definition: lowest -3 dB frequency over the FRFs of G_i and of G_i/(1 - Q + G_i Q));
 5. walking RMS torque error near 5.5 % of the RMS desired torque (3.5 % after an 8 rad/s
@@ -30,8 +31,9 @@ Run: ``python benchmarks/search_crsea_rig.py`` (about 3 minutes on 2 cores; the 
 (:func:`rsea_design.bench.default_rig`) instead of searching, and with it the Q optimization's
 gain over the paper's Q at 15 dB on that rig's FRFs (W(s) fitted as the kong study does; the
 paper's Q shape scaled in frequency to a 15 dB margin against the optimized Q of order 2 and 3).
-``--rig crsea --markdown docs/_partials/tmech12_bench.md`` writes both tables for the docs
-(docs/data.md includes that file; nothing in it is typed by hand), ``--json PATH`` the numbers.
+``--rig crsea --json docs/_partials/tmech12_bench.json`` writes the numbers; ``make findings``
+puts their rows (:func:`rsea_design.report.rig_figures.rig_rows`, which computes the verdicts)
+into docs/findings.json and the data page's table.
 """
 
 from __future__ import annotations
@@ -51,6 +53,7 @@ from rsea_design.analysis.discrete import discrete_loop
 from rsea_design.bench import default_rig, run_experiment, simulate_torque_loop
 from rsea_design.bench.experiments import FRF_AMPLITUDES_NM, dwell_grid, sine_dwell_signal
 from rsea_design.params import load_params
+from rsea_design.report.rig_figures import rig_rows
 from rsea_design.synthesis.qfilter import frd_bandwidth_3db
 
 PAPER_PID = (5.0, 25.1, 0.251)
@@ -236,19 +239,6 @@ def q_gain_figures(w, frfs, margin_db=15.0, orders=(2, 3)):
     return out
 
 
-def q_gain_rows(g, margin_db=15.0):
-    """The Q-gain block as (what, bandwidth, margin, against the paper's Q at the same margin)."""
-    base = g["paper_scaled_bw"]
-    rows = [("paper's Q, 2500/(s^2 + 70.5 s + 2500)", f"{g['paper_q_bw']:.1f} rad/s",
-             f"{g['paper_q_margin_db']:.2f} dB", ""),
-            (f"paper's Q scaled to {margin_db:g} dB, Q(s/a), a = {g['paper_scale']:.3f}",
-             f"{base:.1f} rad/s", f"{g['paper_scaled_margin_db']:.2f} dB", "(reference)")]
-    for k, o in sorted(g["ours"].items()):
-        rows.append((f"optimized Q, order {k} (paper's PID)", f"{o['bw']:.1f} rad/s",
-                     f"{o['margin_db']:.2f} dB", f"{100 * (o['bw'] / base - 1):+.0f} %"))
-    return rows
-
-
 def score(f):
     """Distance of a candidate's figures to the paper's (0 = every figure reproduced).
 
@@ -280,70 +270,14 @@ def figure_table(rig, params, mu_nominal=0.0, keep_frfs=False):
         f.update(frf_figures(params, rig, keep=keep_frfs))
         f.update(walking_figures(params, rig))
     f.update(inertia_figures(params, rig))
-    rows = []
-
-    def row(name, paper, bench, ok, why=""):
-        rows.append((name, paper, bench, "reproduced" if ok else "NOT reproduced", why))
-
-    row("paper's PID stable on the nominal sampled plant (mu = 0)", "stable",
-        f"max |z| = {mp:.4f}, gain margin x{gm:.2f} ({20 * math.log10(gm) if gm > 0 else -math.inf:.1f} dB)",
-        mp < 1.0 and gm >= 2.0,
-        "" if mp < 1.0 and gm >= 2.0 else "sampled velocity loop K_D N_S k T/(N_W J) = "
-        f"{pole_bound(params, rig.sample_time_s):.2f} (stable below ~1.6)")
-    if "margin" in f:
-        lo, hi = PAPER["margin"]
-        row("saturation onset at 1 N m", "near 180 rad/s", f"{f['sat_onset']:.0f} rad/s",
-            140 <= f["sat_onset"] <= 230,
-            "" if 140 <= f["sat_onset"] <= 230 else "the stall torque must accelerate J")
-        row("paper's Q pointwise margin on the FRFs", "15-18 dB",
-            f"{f['margin']:.2f} dB at {f['margin_at']:.0f} rad/s", lo <= f["margin"] <= hi,
-            "" if lo <= f["margin"] <= hi else
-            f"measured: max_i |G_i - 1| = {f['env_at']:.2f} where |Q| = {f['q_at']:.3f}; 15-18 dB needs "
-            f"|G_i - 1| of {10 ** (-18 / 20) / f['q_at']:.2f} to {10 ** (-15 / 20) / f['q_at']:.2f} there")
-        bwp = f["bw_pid"] / (2 * math.pi)
-        bwq = f["bw_q"] / (2 * math.pi)
-        txt = (f"{bwp:.1f} Hz" if np.isfinite(bwp) else f"> {f['w_max'] / (2 * math.pi):.0f} Hz")
-        row("torque-loop bandwidth, PID alone", "about 2 Hz", txt, 1.0 <= bwp <= 4.0,
-            "tau_o/tau_d is G_RO = 1 in the paper's own model at A = N_W (its inertia cancellation "
-            "and 1/(N_S N_W) feedforward), so the bench's -3 dB is set by saturation, not by "
-            "the PID poles at 10 rad/s (1.6 Hz); the paper's 2 Hz is the inner-loop pole figure")
-        txt = (f"{bwq:.1f} Hz" if np.isfinite(bwq) else f"> {f['w_max'] / (2 * math.pi):.0f} Hz")
-        row("torque-loop bandwidth with Q", "about 20 Hz", txt, 14.0 <= bwq <= 28.0,
-            "" if 14.0 <= bwq <= 28.0 else "see above")
-        row("walking RMS error / RMS desired", "5.5 %", f"{f['walk_pct']:.2f} % ({f['walk_rms_Nm']:.4f} N m; "
-            f"command saturated {100 * f['walk_sat']:.0f} % of the time)", 3.5 <= f["walk_pct"] <= 8.0,
-            "" if 3.5 <= f["walk_pct"] <= 8.0 else "")
-        row("the same after an 8 rad/s low-pass", "3.5 %", f"{f['walk_filt_pct']:.2f} %",
-            2.0 <= f["walk_filt_pct"] <= 5.5, "")
-    ok = abs(f["ie"] - PAPER_IE) <= 2 * f["ie_se"]
-    row("open-loop test identifies I_E", "4.255e-4 kg m^2",
-        f"{f['ie']:.4e} +- {f['ie_se']:.1e} (SE), {100 * (f['ie'] / PAPER_IE - 1):+.2f} %", ok,
-        "" if ok else f"the rig's effective inertia at mu = {rig.worm_mu_true:g} is not I_E")
-    return f, rows
-
-
-def _cell(x):
-    return str(x).replace("|", "\\|")
-
-
-def table_lines(rows):
-    """The figure table as markdown lines."""
-    out = ["| [TMECH12] figure | paper | bench | verdict |", "|---|---|---|---|"]
-    for name, paper, bench, verdict, why in rows:
-        v = f"**{verdict}**" if verdict != "reproduced" else verdict
-        out.append(f"| {_cell(name)} | {_cell(paper)} | {_cell(bench)} | {v}{': ' + _cell(why) if why else ''} |")
-    return out
-
-
-def q_gain_lines(rows):
-    out = ["| Q(s) | -3 dB bandwidth | verified margin (W and FRFs) | bandwidth against the paper's Q at the same margin |",
-           "|---|---|---|---|"]
-    out += [f"| {_cell(a)} | {b} | {c} | {d} |" for a, b, c, d in rows]
-    return out
+    return f, rig_rows({"figures": f})["rows"]
 
 
 def print_table(rows):
-    print("\n".join(table_lines(rows)))
+    """The figure rows (:func:`rsea_design.report.rig_figures.rig_rows`) as markdown."""
+    print("| [TMECH12] figure | paper | bench | verdict | reason |\n|---|---|---|---|---|")
+    for r in rows:
+        print(" | ".join(["", r["label"], r["paper"], r["ours"], r["verdict"], r["reason"], ""]).strip())
 
 
 def search(quick: bool):
@@ -400,11 +334,10 @@ def main(argv=None):
     ap = argparse.ArgumentParser(description=__doc__.split("\n")[0])
     ap.add_argument("--quick", action="store_true", help="fewer candidates (the linear margin >= 2.5)")
     ap.add_argument("--rig", help="print the figure table of one named rig (default_rig NAME) and stop")
-    ap.add_argument("--markdown", metavar="PATH", help="with --rig: also write both tables as markdown")
     ap.add_argument("--json", metavar="PATH", help="with --rig: also write the figures as JSON")
     a = ap.parse_args(argv)
-    if (a.markdown or a.json) and not a.rig:
-        ap.error("--markdown and --json go with --rig NAME")
+    if a.json and not a.rig:
+        ap.error("--json goes with --rig NAME")
     if a.rig:
         rig = default_rig(a.rig)
         params = load_params("kong2012_crsea")
@@ -412,25 +345,15 @@ def main(argv=None):
         print(f"# {head}")
         f, rows = figure_table(rig, params, mu_nominal=0.0, keep_frfs=True)
         print_table(rows)
-        qrows, g = [], None
+        g = None
         if "_frfs" in f:
             g = q_gain_figures(*f["_frfs"])
-            qrows = q_gain_rows(g)
             print(f"\n# the Q optimization at 15 dB on this rig's FRFs (W(s) of order {g['w_order']}):")
-            print("\n".join(q_gain_lines(qrows)))
-        if a.markdown:
-            text = [f"<!-- written by `python benchmarks/search_crsea_rig.py --rig {a.rig} --markdown "
-                    f"{a.markdown}`; do not edit -->", "", f"On {head}:", "", *table_lines(rows)]
-            if qrows:
-                text += ["", f"The Q optimization at 15 dB on the same FRFs (W(s) of order {g['w_order']}, "
-                         "fitted as the kong study does; the paper's PID):", "", *q_gain_lines(qrows)]
-            with open(a.markdown, "w", encoding="utf-8") as fh:
-                fh.write("\n".join(text) + "\n")
+            print_table(rig_rows({"figures": {k: v for k, v in f.items() if k != "_frfs"},
+                                  "q_gain": g})["rows"][len(rows):])
         if a.json:
-            doc = {"rig": a.rig, "rig_spec": rig.to_dict() if hasattr(rig, "to_dict") else {},
-                   "figures": {k: v for k, v in f.items() if not k.startswith("_")},
-                   "rows": [dict(zip(("figure", "paper", "bench", "verdict", "reason"), r)) for r in rows],
-                   "q_gain": g}
+            doc = {"rig": a.rig, "head": head, "rig_spec": rig.to_dict() if hasattr(rig, "to_dict") else {},
+                   "figures": {k: v for k, v in f.items() if not k.startswith("_")}, "q_gain": g}
             with open(a.json, "w", encoding="utf-8") as fh:
                 json.dump(doc, fh, indent=1, default=float)
                 fh.write("\n")

@@ -67,6 +67,19 @@ smc:
     verify_grid_phi: 10
     verify_grid_transition: 2
     threads: 2
+  # [JMD11]'s own experiments beside the optimizer's (rsea_design.smc.protocol): Table 2 as the
+  # paper ran it (sec. 4.2: the fixed layer's width kept in stance, the swing width thinned),
+  # Fig. 6's 1 rad, 1 Hz sine test, and the walk slowed to the paper's 1.5 km/h. [JMD11] prints
+  # neither width: Phi_F = 3.5 rad/s chatters at most 0.0027 N m in either phase on the young
+  # walk (half the cost's limit: a chatter-free fixed layer, as the paper's hand choice was), and
+  # a swing thinned by 30 % still chatters under 0.0031 N m there.
+  protocol:
+    phi_fixed_rad_s: 3.5
+    swing_ratio: 0.7
+    transition_s: 0.1
+    speed_km_h: 1.5
+    sine_amplitude_rad: 1.0
+    sine_frequency_hz: 1.0
 
 # --- sections added by the study helper (the smc stage above is the smc helper's) ---
 name: bae2011_rsea_smc

@@ -241,17 +241,20 @@ def results_page() -> str:
 def findings_page() -> str:
     from pathlib import Path
 
-    from rsea_design.report.findings import findings_markdown
+    from rsea_design.report.findings import definitions_markdown, findings_markdown, rig_markdown
 
     docs = Path(__file__).resolve().parents[1]
     doc = json.loads((docs / "findings.json").read_text(encoding="utf-8"))
     notes = (docs / "_partials" / "findings_notes.md").read_text(encoding="utf-8")
     studies = ", ".join(f"`{s['study']}`" for s in doc["studies"])
-    out = ["# What it reproduces, and where it does better", "",
+    out = ["# What it reproduces, and what it compares", "",
            f"The papers' numbers beside ours on the demo's studies ({studies}; rsea-design "
            f"{doc['toolkit_version']}), each with the verdict the report computes from the numbers "
            "and a stated tolerance. Written by `make findings` into `docs/findings.json`; nothing "
-           "in this table is typed by hand.", "", findings_markdown(doc), "", notes]
+           "in this table is typed by hand. Each verdict says what was compared:", "",
+           definitions_markdown(), "", findings_markdown(doc), "",
+           "## The cRSEA bench against [TMECH12]'s printed figures", "",
+           "The same table as on the [data page](data.md):", "", rig_markdown(doc), "", notes]
     return "\n".join(out)
 
 

@@ -19,6 +19,7 @@ import numpy as np
 
 from ..results import Result
 from ..smc.design import evaluate_layers, prepare
+from ..smc.protocol import Jmd11Protocol, run_protocol
 
 #: the fraction of a trial above which a saturated motor is a warning (and export refuses)
 SATURATION_WARN_FRACTION = 0.05
@@ -52,6 +53,8 @@ class SmcEvaluation(Result):
     kind = "smc_evaluation"
     trials: tuple[SmcTrial, ...]
     saturation_warn_fraction: float
+    #: [JMD11]'s protocol on the design walk (``smc.protocol``; :mod:`rsea_design.smc.protocol`)
+    protocol: Jmd11Protocol | None = None
 
     def saturated(self) -> list[SmcTrial]:
         """The trials whose motor is saturated more than the warning fraction."""
@@ -83,9 +86,12 @@ def evaluate_smc(design, cfg, params, config_path, walks: list[tuple[str, str]])
     ``cfg``: the ``SmcConfig`` the design was made with; ``params``: its parameter set
     (the object, or its name or path); ``config_path``: the study file (for the config's own relative paths).
     """
-    trials = []
+    trials, protocol = [], None
     for role, gait in walks:
         prep = prepare(cfg, params, config_path, gait)
+        if role == "design" and cfg.protocol is not None:
+            protocol = run_protocol(prep, (design.phi_swing, design.phi_stance, design.transition_s),
+                                    params, config_path)
         layers = np.array([[design.phi_swing, design.phi_stance, design.transition_s]])
         y = prep.simulate(layers)[0]
         m = evaluate_layers(prep, design.phi_swing, design.phi_stance, design.transition_s)
@@ -97,4 +103,5 @@ def evaluate_smc(design, cfg, params, config_path, walks: list[tuple[str, str]])
                                rms_error_Nm=dict(m["rms_error_Nm"]), chatter_Nm=dict(m["chatter_Nm"]),
                                torque_limit_Nm=limit, saturated_fraction=frac,
                                saturated_fraction_by_phase=by))
-    return SmcEvaluation(trials=tuple(trials), saturation_warn_fraction=SATURATION_WARN_FRACTION)
+    return SmcEvaluation(trials=tuple(trials), saturation_warn_fraction=SATURATION_WARN_FRACTION,
+                         protocol=protocol)

@@ -31,6 +31,7 @@ from typing import Any
 import jinja2
 
 from ..results import Result, lookup  # noqa: F401 - lookup: also imported from here
+from .jmd11 import fig6_rows, table2
 from .paper_values import PAPER_MODEL, PAPER_VALUES, citation, verdict
 
 #: sequences longer than this are summarized in tables, not listed
@@ -229,9 +230,10 @@ def _note(field: str) -> str:
 def paper_rows(results: dict[str, Result]) -> list[dict]:
     """The papers' numbers with ours beside them and a verdict (only those whose stage ran).
 
-    The verdict (reproduced, better, not reproduced, not comparable) is computed by
+    The verdict (one of :data:`rsea_design.report.paper_values.VERDICTS`) is computed by
     :func:`rsea_design.report.paper_values.verdict` from the numbers, the row's kind of
-    comparison and its stated tolerance.
+    comparison and its stated tolerance; [JMD11] Fig. 6's rows follow
+    (:func:`rsea_design.report.jmd11.fig6_rows`).
     """
     rows = []
     act = results.get("actuator")
@@ -252,74 +254,12 @@ def paper_rows(results: dict[str, Result]) -> list[dict]:
         if ours is not None and pv.value != 0 and math.isfinite(ours):
             diff = f"{100 * (ours - pv.value) / abs(pv.value):+.1f} %"
         v, why = verdict(pv, ours)
-        rows.append({"label": pv.label, "paper": fmt(pv.value), "unit": pv.unit,
+        rows.append({"key": pv.key, "label": pv.label, "paper": fmt(pv.value), "unit": pv.unit,
                      "source": f"[{pv.paper}] {pv.where}", "note": pv.note,
                      "ours": fmt(ours) if ours is not None else "not in this study's results",
-                     "where": ref_used, "diff": diff if v != "not comparable" else "",
+                     "where": ref_used, "diff": diff if v != "other protocol" else "",
                      "verdict": v, "reason": why})
-    return rows
-
-
-#: [JMD11] Table 2's effect of the gait-phase layer is reproduced when ours is within this
-#: many percentage points of the paper's change (swing -23.3 %, stance -9.1 %)
-TABLE2_TOLERANCE_POINTS = 5.0
-
-
-def _effect_verdict(paper: tuple[float, float], ours: tuple[Any, Any]) -> tuple[str, str]:
-    """Verdict of the varying-against-fixed change per phase [%], within
-    :data:`TABLE2_TOLERANCE_POINTS` percentage points (lower is better)."""
-    if not all(_is_num(o) and math.isfinite(o) for o in ours):
-        return "not comparable", "no change computed"
-    tol = TABLE2_TOLERANCE_POINTS
-    parts, kinds = [], []
-    for phase, p, o in zip(("swing", "stance"), paper, ours):
-        if abs(o - p) <= tol:
-            kinds.append("reproduced")
-        elif o < p - tol:
-            kinds.append("better")
-        else:
-            kinds.append("not reproduced")
-        parts.append(f"{phase}: ours {o:+.1f} % against the paper's {p:+.1f} % ({kinds[-1]})")
-    v = "not reproduced" if "not reproduced" in kinds else \
-        ("better" if "better" in kinds else "reproduced")
-    return v, "; ".join(parts) + f"; tolerance +-{tol:g} percentage points"
-
-
-def table2(results: dict[str, Result]) -> list[dict] | None:
-    """The [JMD11] Table 2 reproduction (RMS torque error per phase), when the study ran SMC.
-
-    The absolute errors are a hardware experiment in the paper and a bench simulation here:
-    not comparable. The effect of the gait-phase layer (varying against fixed, in %) is,
-    and gets a verdict.
-    """
-    if "smc" not in results:
-        return None
-    rows, values = [], []
-    hw = "not comparable", "hardware against bench: the paper's errors are measured while walking " \
-                           "on a treadmill, ours are a bench simulation"
-    for label, base, paper in (("fixed", "smc:fixed.rms_error_Nm", (0.1283, 0.0558)),
-                               ("varying (gait phase)", "smc:rms_error_Nm", (0.0984, 0.0507))):
-        sw, st = lookup(results, base + ".swing"), lookup(results, base + ".stance")
-        values.append((paper, (sw, st)))
-        rows.append({"layer": label, "paper_swing": fmt(paper[0]), "paper_stance": fmt(paper[1]),
-                     "ours_swing": fmt(sw), "ours_stance": fmt(st), "verdict": hw[0], "reason": hw[1]})
-
-    def change(new, old):
-        return 100 * (new / old - 1) if _is_num(new) and _is_num(old) and old else None
-
-    (p_fix, o_fix), (p_var, o_var) = values
-    pc = (change(p_var[0], p_fix[0]), change(p_var[1], p_fix[1]))
-    oc = (change(o_var[0], o_fix[0]), change(o_var[1], o_fix[1]))
-    v, why = _effect_verdict(pc, oc)
-    pct = lambda x: "" if x is None else f"{x:+.1f} %"  # noqa: E731
-    rows.append({"layer": "varying against fixed", "paper_swing": pct(pc[0]), "paper_stance": pct(pc[1]),
-                 "ours_swing": pct(oc[0]), "ours_stance": pct(oc[1]), "verdict": v, "reason": why})
-    sgn = (lookup(results, "smc:sgn.rms_error_Nm.swing"), lookup(results, "smc:sgn.rms_error_Nm.stance"))
-    if any(_is_num(v) for v in sgn):
-        rows.append({"layer": "plain sgn (no layer)", "paper_swing": "", "paper_stance": "",
-                     "ours_swing": fmt(sgn[0]), "ours_stance": fmt(sgn[1]), "verdict": "",
-                     "reason": "not in the paper's table"})
-    return rows
+    return rows + fig6_rows(results)
 
 
 # ---------------------------------------------------------------------------------------------
@@ -417,13 +357,13 @@ def design_sheet(doc: dict, results: dict[str, Result], base=None) -> dict:
                          f"<= {fmt(smc.chatter_limit_Nm)} N m per phase",
                          "ok" if worst <= smc.chatter_limit_Nm * (1 + 1e-9) else "bad"))
         t2 = table2(results) or []
-        eff = [r for r in t2 if r["layer"] == "varying against fixed"]
+        eff = [r for r in t2 if r["key"].startswith("jmd11.t2.paper_protocol.slowed")]
         if eff:
             r = eff[0]
-            rows.append(_row("[JMD11] Table 2 effect of the gait-phase layer",
+            rows.append(_row("[JMD11] Table 2 effect of the gait-phase layer, the paper's protocol",
                              f"swing {r['ours_swing']}, stance {r['ours_stance']}",
                              f"paper: swing {r['paper_swing']}, stance {r['paper_stance']}",
-                             {"not reproduced": "warn", "not comparable": ""}.get(r["verdict"], "ok"),
+                             {"not reproduced": "warn", "other protocol": ""}.get(r["verdict"], "ok"),
                              r["verdict"]))
     chk = results.get("discrete_check")
     if chk is not None:
@@ -630,7 +570,7 @@ nav ol { columns: 3; font-size: .92em; } ul.warnings { font-size: .9em; color: #
 </html>
 """
 
-_VCLASS = {"reproduced": "ok", "better": "ok", "not reproduced": "bad", "not comparable": "muted", "": ""}
+_VCLASS = {"reproduced": "ok", "round trip": "muted", "not reproduced": "bad", "other protocol": "muted", "": ""}
 
 
 def render_html(doc: dict, results: dict[str, Result], figures, exported=(), base=None) -> str:

@@ -260,6 +260,37 @@ class OptimizerSection(_Strict):
         return self
 
 
+class ProtocolSection(_Strict):
+    """``smc.protocol``: [JMD11]'s own experiments on the bench (:mod:`rsea_design.smc.protocol`).
+
+    Table 2 as the paper ran it (sec. 4.2): a fixed layer ``phi_fixed_rad_s``, then the same
+    width in stance and ``swing_ratio`` times it in swing ([JMD11] prints neither width: both
+    are the study's stated choices); the walk slowed to ``speed_km_h``; the Fig. 6 bench test,
+    a desired spring deflection of ``sine_amplitude_rad`` at ``sine_frequency_hz`` with the
+    walk's knee on the human side, plain sgn against the layers.
+    """
+
+    phi_fixed_rad_s: float = Field(gt=0)
+    swing_ratio: float = Field(default=0.7, gt=0, lt=1)
+    transition_s: float = Field(default=0.1, gt=0)
+    speed_km_h: float = Field(default=1.5, gt=0, le=20, description="[JMD11]: treadmill at about 1.5 km/h")
+    walk_speed_km_h: float | None = Field(
+        default=None, gt=0, le=20, description="the recorded walk's speed; None: estimated from a "
+        "GaitPrint file's thigh and shank pitch (rsea_design.smc.gait.walk_speed_m_s)")
+    sine_amplitude_rad: float = Field(default=1.0, gt=0, le=10)
+    sine_frequency_hz: float = Field(default=1.0, gt=0, le=20)
+    gap_k_factors: tuple[float, ...] = Field(
+        default=(2.0, 4.0), max_length=4, description="the spring this many times the assumed "
+        "k, to measure the errors' gap to Table 2")
+
+    @field_validator("gap_k_factors")
+    @classmethod
+    def _factors(cls, v):
+        if any(not (math.isfinite(f) and 0 < f <= MAX_PLANT_SCALE) for f in v):
+            raise ValueError(f"found {list(v)}, expected factors > 0 and at most {MAX_PLANT_SCALE:g}")
+        return v
+
+
 class SmcConfig(_Strict):
     """``smc``: everything of the sliding-mode study."""
 
@@ -272,6 +303,7 @@ class SmcConfig(_Strict):
     rig: RigSection = RigSection()
     cost: CostSection = CostSection()
     optimizer: OptimizerSection = OptimizerSection()
+    protocol: ProtocolSection | None = None
 
     @model_validator(mode="after")
     def _check_cutoff(self):

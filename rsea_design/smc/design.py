@@ -240,10 +240,11 @@ _SCALE_INDEX = {"a1": 0, "a2": 1, "a3": 2, "inertia": 3, "k": 4}
 
 
 def prepare(cfg: SmcConfig, params: "str | RseaParams" = "bae2011_rsea", config_path=None,
-            gait_file: str | None = None) -> Prepared:
+            gait_file: str | None = None, time_stretch: float = 1.0) -> Prepared:
     """Build the walk, desired torque, gain and compiled loop of a config (no optimization).
 
-    ``params``: a parameter-set object, or its name or file (when ``cfg.params`` is not given).
+    ``params``: a parameter-set object, or its name or file (when ``cfg.params`` is not given);
+    ``time_stretch``: the walk that many times slower (:func:`.gait.stretch_time`).
     """
     pset = load_params(cfg.params or params)
     if pset.kind != "rsea_params":
@@ -254,6 +255,8 @@ def prepare(cfg: SmcConfig, params: "str | RseaParams" = "bae2011_rsea", config_
     T = rig.sample_time_s
     gpath = resolve_path(gait_file or cfg.gait.file, config_path)
     log = gaitmod.read_gait(gpath, cfg.gait.side)
+    if time_stretch != 1.0:
+        log = gaitmod.stretch_time(log, time_stretch)
     bw_cfg = cfg.gait.body_weight_N
     walk = gaitmod.walk_from_log(log, T, cfg.gait.duration_s, bw_cfg, cfg.gait.grf_fraction)
     if "grf" in log:

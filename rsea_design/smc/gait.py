@@ -249,6 +249,8 @@ class Segments:
     shank_foot_inertia_kg_m2: float  # about the knee
     thigh_mass_kg: float
     thigh_com_m: float            # hip to centre of mass
+    shank_length_m: float = float("nan")   # knee to ankle
+    thigh_length_m: float = float("nan")   # hip to knee
 
 
 def winter_segments(body_mass_kg: float, height_m: float) -> Segments:
@@ -271,7 +273,47 @@ def winter_segments(body_mass_kg: float, height_m: float) -> Segments:
     l_c = (m_leg * c_leg + m_foot * l_leg) / m_c
     i_leg = m_leg * ((0.302 * l_leg) ** 2 + c_leg ** 2)
     i_foot = m_foot * ((0.475 * l_foot) ** 2 + l_leg ** 2)
-    return Segments(m_c, l_c, i_leg + i_foot, m_thigh, 0.433 * l_thigh)
+    return Segments(m_c, l_c, i_leg + i_foot, m_thigh, 0.433 * l_thigh, l_leg, l_thigh)
+
+
+def stretch_time(log: Log, factor: float) -> Log:
+    """The same walk ``factor`` times slower (every time stamp scaled; angles unchanged)."""
+    cols = dict(log.columns)
+    cols["t"] = np.asarray(cols["t"], dtype=float) * float(factor)
+    return Log(columns=cols, metadata=dict(log.metadata),
+               source=f"{log.source} (time x {float(factor):.3g})")
+
+
+def walk_speed_m_s(path, side: str, segments: Segments) -> float:
+    """Walking speed [m/s] of a GaitPrint file, from its segments' pitch at heel strikes.
+
+    At each heel strike of ``side`` the step length is the distance between the two ankles,
+    ``sum over thigh and shank of l (sin pitch_lead - sin pitch_trail)`` (pitch from the
+    vertical, + forward; lengths of :func:`winter_segments`), and the stride is the two steps
+    around it; speed = mean stride length / mean stride time. The feet and the pelvis's
+    rotation are left out, so this is a low estimate.
+    """
+    path = Path(path)
+    with open(path, encoding="utf-8", errors="replace") as fh:
+        head = fh.readline(4096).strip().split(",")
+    other = {"rt": "lt", "lt": "rt"}[side]
+    want = [f"{seg}_pitch_{s}_deg" for s in (side, other) for seg in ("thigh", "shank")]
+    if not all(c in head for c in want + ["time", f"contact_{side}", f"contact_{other}"]):
+        raise InputError(f"{path}: the walk's speed needs GaitPrint's columns {', '.join(want)} "
+                         "and both contact flags; give smc.protocol.walk_speed_km_h instead")
+    data = np.loadtxt(path, delimiter=",", skiprows=1, ndmin=2)
+    col = {c: data[:, head.index(c)] for c in want + ["time", f"contact_{side}", f"contact_{other}"]}
+    x = {s: segments.thigh_length_m * np.sin(np.radians(col[f"thigh_pitch_{s}_deg"]))
+         + segments.shank_length_m * np.sin(np.radians(col[f"shank_pitch_{s}_deg"]))
+         for s in (side, other)}
+    hs = {s: _edges(col[f"contact_{s}"] > 0.5)[0] for s in (side, other)}
+    if len(hs[side]) < 2 or len(hs[other]) < 1:
+        raise InputError(f"{path}: fewer than two heel strikes to estimate the walk's speed")
+    step_a = x[side][hs[side]] - x[other][hs[side]]
+    step_b = x[other][hs[other]] - x[side][hs[other]]
+    stride = float(np.mean(step_a) + np.mean(step_b))
+    t = col["time"]
+    return stride / float(np.mean(np.diff(t[hs[side]])))
 
 
 def fictitious_gain_torque(walk: Walk, segments: Segments, a: float = 1.5, w_b_rad_s: float = 20.0,

@@ -1,6 +1,7 @@
 """Named rigs of `default_rig` and the closed forms of `benchmarks/search_crsea_rig.py`."""
 
 import importlib.util
+import json
 import math
 from pathlib import Path
 
@@ -99,15 +100,18 @@ def test_crsea_nominal_open_loop_test_identifies_the_papers_inertia():
 
 
 def test_docs_figure_table_is_of_the_shipped_rig():
-    # docs/_partials/tmech12_bench.md is written by the search script (--rig crsea --markdown);
-    # its header names the rig it was computed on: it must be today's default_rig("crsea")
+    # docs/_partials/tmech12_bench.json is written by the search script (--rig crsea --json);
+    # its header names the rig it was computed on: it must be today's default_rig("crsea"), and
+    # docs/findings.json (the data page's table) must carry the same head and every figure
     mod = _search_module()
-    text = (ROOT / "docs" / "_partials" / "tmech12_bench.md").read_text(encoding="utf-8")
+    bench = json.loads((ROOT / "docs" / "_partials" / "tmech12_bench.json").read_text(encoding="utf-8"))
     rig = default_rig("crsea")
-    head = f"On rig `crsea`: {mod.describe(rig, load_params('kong2012_crsea'))}, true worm mu {rig.worm_mu_true:g}:"
-    assert head in text
-    assert "--8<-- \"docs/_partials/tmech12_bench.md\"" in (ROOT / "docs" / "data.md").read_text(encoding="utf-8")
+    head = f"rig `crsea`: {mod.describe(rig, load_params('kong2012_crsea'))}, true worm mu {rig.worm_mu_true:g}"
+    assert bench["head"] == head
+    doc = json.loads((ROOT / "docs" / "findings.json").read_text(encoding="utf-8"))
+    assert doc["rig"]["head"] == head
+    labels = " ".join(r["label"] for r in doc["rig"]["rows"])
     for figure in ("paper's PID stable", "saturation onset at 1 N m", "paper's Q pointwise margin",
                    "torque-loop bandwidth, PID alone", "torque-loop bandwidth with Q",
-                   "walking RMS error", "open-loop test identifies I_E", "optimized Q, order 3"):
-        assert figure in text, figure
+                   "walking RMS error", "open-loop test identifies I_E", "optimized Q of order 3"):
+        assert figure in labels, figure
