@@ -10,8 +10,10 @@
   the fixed layer and the optimized layers; RMS error and chattering on the output torque
   and on the motor command (:mod:`.metrics`, over the whole trial after the settling time).
 * **The walk at 1.5 km/h**: the recorded walk stretched in time by (its speed / 1.5 km/h),
-  stride length kept (:func:`.gait.walk_speed_m_s` estimates a GaitPrint walk's speed), the
-  gain bound recomputed on it as for any walk.
+  stride length kept (:func:`.gait.walk_speed_m_s` estimates a GaitPrint walk's speed), over
+  as many strides as the design walk (``gait.duration_s`` stretched too), the gain bound
+  recomputed on it as for any walk. A person walking at 1.5 km/h also shortens the stride:
+  the stretch slows the knee more than that would.
 
 The knee stays a position source (the recorded angle imposed on the spring's human end) and
 k = 5 N m/rad is the parameter set's assumption: the two reasons the bench's errors are below
@@ -140,15 +142,18 @@ def run_protocol(prep, optimum, params, config_path=None) -> Jmd11Protocol:
     fixed = (pr.phi_fixed_rad_s, pr.phi_fixed_rad_s, pr.transition_s)
     varying = (pr.swing_ratio * pr.phi_fixed_rad_s, pr.phi_fixed_rad_s, pr.transition_s)
     v, stretch = time_stretch(cfg, prep.gait_file)
-    slow = prepare(cfg, params, config_path, prep.gait_file, time_stretch=stretch)
+    g = cfg.gait           # the slowed walk keeps the design walk's strides
+    slow_cfg = cfg.model_copy(update={"gait": g.model_copy(update={
+        "duration_s": None if g.duration_s is None else g.duration_s * stretch})})
+    slow = prepare(slow_cfg, params, config_path, prep.gait_file, time_stretch=stretch)
     sine = sine_prepared(prep, pr.sine_amplitude_rad, pr.sine_frequency_hz)
     k0 = float(params.spring_k_Nm_per_rad)
     gap_k = (k0, *(k0 * f for f in pr.gap_k_factors))
     gap = [layer_trial(slow, fixed)]
     for k in gap_k[1:]:
         stiff = dataclasses.replace(params, spring_k_Nm_per_rad=k)
-        gap.append(layer_trial(prepare(cfg, stiff, config_path, prep.gait_file, time_stretch=stretch),
-                               fixed))
+        gap.append(layer_trial(prepare(slow_cfg, stiff, config_path, prep.gait_file,
+                                       time_stretch=stretch), fixed))
     laws = {"sgn": ("sgn", fixed), "fixed layer": ("sat", fixed),
             "optimized layers": ("sat", tuple(map(float, optimum)))}
     return Jmd11Protocol(

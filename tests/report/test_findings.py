@@ -38,11 +38,11 @@ def test_rows_are_the_reports_with_its_verdicts(friction_study):
     assert st["study"] == "friction-only"
     rows = {r["label"]: r for r in st["rows"]}
     # the bench's friction test has [JMD11] Table 1 as its truth: the regression recovers it
-    # within the row's +-5 % tolerance, so the verdict computed from the numbers is "reproduced"
+    # within the row's +-5 % tolerance, a round trip (an identification check, issue 25)
     for key in ("jmd11.a1", "jmd11.a2", "jmd11.a3"):
         pv = by_key()[key]
         row = rows[pv.label]
-        assert row["verdict"] == verdict(pv, float(row["ours"]))[0] == "reproduced"
+        assert row["verdict"] == verdict(pv, float(row["ours"]))[0] == "round trip"
         assert float(row["paper"]) == pv.value
 
 

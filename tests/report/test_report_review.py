@@ -13,7 +13,8 @@ import pytest
 
 from rsea_design.params import load_params
 from rsea_design.report import caption
-from rsea_design.report.html import flatten, paper_rows, relativize, render_html, table2
+from rsea_design.report.html import flatten, paper_rows, relativize, render_html
+from rsea_design.report.jmd11 import effect_verdict, table2
 from rsea_design.report.paper_values import by_key, verdict
 from rsea_design.results import Result
 
@@ -37,22 +38,25 @@ def test_flatten_leaves_a_text_field_without_a_dict_stderr():
 def test_paper_verdicts_are_computed_from_the_numbers():
     v = by_key()
     # hardware RMS errors [JMD11 Table 2] against a bench simulation: never a "-91.6 %" win
-    assert verdict(v["jmd11.t2.fixed.swing"], 0.01076)[0] == "not comparable"
-    # [JMD11 Table 1] a1 = 1.509 N m, tolerance 5 %
-    assert verdict(v["jmd11.a1"], 1.50899)[0] == "reproduced"
+    assert verdict(v["jmd11.t2.fixed.swing"], 0.01076)[0] == "other protocol"
+    # [JMD11 Table 1] a1 = 1.509 N m is the bench's truth: a round trip, within 5 %
+    assert verdict(v["jmd11.a1"], 1.50899)[0] == "round trip"
     assert verdict(v["jmd11.a1"], 1.7)[0] == "not reproduced"
-    # "at least 15 dB" [TMECH12 Fig. 10b]: 11.94 dB is below the bound, 15.0 meets it
-    assert verdict(v["tmech12.paper_q_margin"], 11.94)[0] == "not reproduced"
-    assert verdict(v["tmech12.margin"], 14.99999999)[0] == "reproduced"
-    # Q bandwidth, paper 50 rad/s, higher is better
-    assert verdict(v["tmech12.q_cutoff"], 81.7)[0] == "better"
-    assert verdict(v["tmech12.q_cutoff"], None)[0] == "not comparable"
+    # the paper's Q on the bench's uncertainty is another protocol whatever its margin (issue 25)
+    assert verdict(v["tmech12.paper_q_margin"], 11.94)[0] == "other protocol"
+    # the design's constraint is the paper's 15 dB: a round trip when met
+    assert verdict(v["tmech12.margin"], 14.99999999)[0] == "round trip"
+    # -3 dB of the paper's own Q(s) = 2500/(s^2 + 70.5 s + 2500): 50.15 rad/s, within 5 % of 50
+    assert verdict(v["tmech12.paper_q_bw"], 50.15)[0] == "reproduced"
+    assert verdict(v["tmech12.q_cutoff"], 81.7)[0] == "other protocol"
+    assert verdict(v["tmech12.q_cutoff"], None)[0] == "not reproduced"
 
 
 @dataclasses.dataclass(frozen=True)
 class _Errors(Result):
     kind = "test_errors"
     rms_error_Nm: dict
+    phi: float = 1.0
 
 
 @dataclasses.dataclass(frozen=True)
@@ -63,19 +67,23 @@ class _Smc(Result):
     fixed: _Errors
     rms_error_Nm: dict
     sgn: _Errors = _Errors({"swing": 0.02, "stance": 0.01})
+    phi_swing: float = 1.0
+    phi_stance: float = 1.0
+    chatter_limit_Nm: float = 0.005
 
 
-def test_table2_effect_of_zero_is_not_reproduced_and_hardware_rows_not_comparable():
+def test_table2_optimizer_rows_are_another_protocol_and_the_effect_verdict_has_a_tolerance():
     same = {"swing": 0.010755, "stance": 0.006868}
-    rows = {r["layer"]: r for r in table2({"smc": _Smc(_Errors(same), same)})}
-    eff = rows["varying against fixed"]
+    rows = {r["key"]: r for r in table2({"smc": _Smc(_Errors(same), same)})}
+    eff = rows["jmd11.t2.change.optimizer"]
     assert (eff["ours_swing"], eff["ours_stance"]) == ("+0.0 %", "+0.0 %")
-    assert eff["paper_swing"] == "-23.3 %" and eff["verdict"] == "not reproduced"
-    assert rows["fixed"]["verdict"] == "not comparable" and "hardware" in rows["fixed"]["reason"]
-    # an effect within 5 points of the paper's (-23.3 %, -9.1 %) is reproduced
-    rows = {r["layer"]: r for r in table2({"smc": _Smc(_Errors(same), {"swing": 0.010755 * 0.78,
-                                                             "stance": 0.006868 * 0.92})})}
-    assert rows["varying against fixed"]["verdict"] == "reproduced"
+    assert eff["paper_swing"] == "-23.3 %" and eff["verdict"] == "other protocol"
+    assert rows["jmd11.t2.fixed"]["verdict"] == "other protocol" and "treadmill" in rows["jmd11.t2.fixed"]["reason"]
+    # the paper's protocol: an effect within 5 points of the paper's (-23.3 %, -9.1 %) is
+    # reproduced, none is not
+    assert effect_verdict((-23.3, -9.1), (-22.0, -8.0))[0] == "reproduced"
+    assert effect_verdict((-23.3, -9.1), (0.0, 0.0))[0] == "not reproduced"
+    assert effect_verdict((-23.3, -9.1), (-30.1, -0.9))[0] == "not reproduced"
 
 
 def test_relativize_rewrites_absolute_paths_only():
@@ -102,7 +110,7 @@ def test_page_starts_with_the_design_sheet_then_contents_and_has_no_absolute_pat
 
 def test_paper_rows_have_a_verdict():
     rows = paper_rows({"actuator": load_params("bae2011_rsea")})
-    assert rows[0]["verdict"] == "reproduced" and rows[0]["reason"]
+    assert rows[0]["verdict"] == "round trip" and rows[0]["reason"]
 
 
 def test_caption_is_a_sentence_without_rst():
