@@ -77,3 +77,27 @@ def test_shipped_findings_json_matches_the_readme_block():
     text = (ROOT / "README.md").read_text(encoding="utf-8")
     block = text[text.index(README_BEGIN) + len(README_BEGIN):text.index(README_END)]
     assert block.strip() == findings_markdown(doc, reasons=False).strip()
+
+
+def test_cli_rig_rows_into_the_data_page_with_verdicts_computed(friction_study, tmp_path, capsys):
+    # the rig's verdicts come from its numbers (rsea_design.report.rig_figures), never the file
+    from rsea_design.report.findings import RIG_BEGIN, RIG_END, rig_markdown
+
+    bench = json.loads((ROOT / "docs" / "_partials" / "tmech12_bench.json").read_text(encoding="utf-8"))
+    bench["rows"] = [{"verdict": "better"}]          # ignored
+    rig = tmp_path / "rig.json"
+    rig.write_text(json.dumps(bench), encoding="utf-8")
+    page = tmp_path / "data.md"
+    page.write_text(f"# d\n{RIG_BEGIN}\nold\n{RIG_END}\n", encoding="utf-8")
+    out = tmp_path / "f.json"
+    assert main(["findings", str(friction_study), "--rig", str(rig), "--data-page", str(page),
+                 "--out", str(out)]) == 0
+    doc = json.loads(out.read_text())
+    assert rig_markdown(doc) in page.read_text() and "better" not in page.read_text()
+    assert {r["verdict"] for r in doc["rig"]["rows"]} <= {"round trip", "other protocol"}
+    # a data page without --rig, and a rig file that is no object, are one-line errors
+    assert main(["findings", str(friction_study), "--data-page", str(page)]) == 2
+    rig.write_text("[1]", encoding="utf-8")
+    assert main(["findings", str(friction_study), "--rig", str(rig)]) == 2
+    err = capsys.readouterr().err
+    assert err.count("\n") == 2 and "--data-page" in err and "--rig" in err
