@@ -106,7 +106,7 @@ PAPER_VALUES: tuple[PaperValue, ...] = (
                "rad/s", "TMECH12", "Q filter design", ("synthesis:q_bandwidth_rad_s",),
                compare="other_protocol", protocol="ours is Q optimized for bandwidth at exactly the "
                "15 dB margin on the bench's W(s); the paper's is a hand-chosen second-order filter"),
-    PaperValue("tmech12.bw_q", "torque-loop bandwidth with the Q loop", 125.7, "rad/s", "TMECH12",
+    PaperValue("tmech12.bw_q", "torque-loop bandwidth with the optimized Q loop", 125.7, "rad/s", "TMECH12",
                "about 20 Hz (Fig. 15)", ("synthesis:closed_loop_bandwidth_rad_s",), note="about",
                tolerance=0.25, compare="other_protocol",
                protocol="the paper's about 20 Hz is the -3 dB point of the sensitivity |E/tau_D| while "

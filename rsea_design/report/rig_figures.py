@@ -64,9 +64,9 @@ def rig_rows(doc: dict[str, Any]) -> dict[str, Any]:
             f"{_num(f, 'env_at'):.3g} where |Q| = {_num(f, 'q_at'):.3g}; the paper's margin is on "
             "the hardware's uncertainty (the person, the worm), which the bench has not")
         w_max = _num(f, "w_max")
-        row("bw_pid", "torque-loop bandwidth, PID alone", "about 2 Hz", _hz(_num(f, "bw_pid"), w_max),
+        row("bw_pid", "torque-loop bandwidth, PID alone, on the bench's FRFs", "about 2 Hz", _hz(_num(f, "bw_pid"), w_max),
             "other protocol", _BW)
-        row("bw_q", "torque-loop bandwidth with Q", "about 20 Hz", _hz(_num(f, "bw_q"), w_max),
+        row("bw_q", "torque-loop bandwidth with the paper's Q, on the bench's FRFs", "about 20 Hz", _hz(_num(f, "bw_q"), w_max),
             "other protocol", _BW)
         walk = ("the bench walk runs PID alone on a smooth Fig. 8-like profile with the command "
                 f"saturated {100 * _num(f, 'walk_sat'):.0f} % of the time; the paper's was PID + Q "
@@ -93,11 +93,8 @@ def _q_rows(g: Any) -> list[dict]:
     order = int(_num(g, "w_order"))
     base = _num(g, "paper_scaled_bw")
     on = f"on the bench's FRFs, W(s) of order {order}"
-    rows = [{"key": "tmech12.rig.q_paper_margin", "label": f"margin of the paper's Q {on}",
-             "paper": "at least 15 dB", "ours": f"{_num(g, 'paper_q_margin_db'):.2f} dB",
-             "verdict": "other protocol", "reason": "the bench's uncertainty, not the hardware's "
-             "(see the pointwise margin above)"},
-            {"key": "tmech12.rig.q_paper_scaled", "label": f"paper's Q shape scaled to 15 dB, "
+    # the paper's Q margin on W is the study's row (its own W fit): not repeated here
+    rows = [{"key": "tmech12.rig.q_paper_scaled", "label": f"paper's Q shape scaled to 15 dB, "
              f"Q(s/a), a = {_num(g, 'paper_scale'):.3f}, {on}", "paper": "50 rad/s (unscaled)",
              "ours": f"{base:.1f} rad/s at {_num(g, 'paper_scaled_margin_db'):.2f} dB",
              "verdict": "other protocol", "reason": "the reference for the optimized Q at the same margin"}]

@@ -112,6 +112,6 @@ def test_docs_figure_table_is_of_the_shipped_rig():
     assert doc["rig"]["head"] == head
     labels = " ".join(r["label"] for r in doc["rig"]["rows"])
     for figure in ("paper's PID stable", "saturation onset at 1 N m", "paper's Q pointwise margin",
-                   "torque-loop bandwidth, PID alone", "torque-loop bandwidth with Q",
+                   "torque-loop bandwidth, PID alone", "torque-loop bandwidth with the paper's Q",
                    "walking RMS error", "open-loop test identifies I_E", "optimized Q of order 3"):
         assert figure in labels, figure
