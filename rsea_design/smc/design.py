@@ -47,7 +47,8 @@ the young walk, measured term by term:
   -5.3 %, cost -2.0 %, with the firmware's law simulated since issue 15; -0.8 %, -3.9 % and
   -2 % before, with tanh and an offline phase clock). The study file sets ``layers.swing_thinner: false`` so that the
   optimizer may order the layers either way; the tests assert what holds and record the
-  literal [JMD11] ordering as an expected failure.
+  literal [JMD11] ordering as an expected failure. That is the optimizer's protocol; the
+  paper's own (a fixed layer, the swing thinned) is :mod:`rsea_design.smc.protocol`.
 
 A scan of the bench's assumptions through the whole optimization (output-side inertia
 0.02-0.1 kg m^2 with k 5-10 N m/rad, motor encoder 4096 or 204800 counts per output turn,
