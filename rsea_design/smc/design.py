@@ -47,7 +47,8 @@ the young walk, measured term by term:
   -5.3 %, cost -2.0 %, with the firmware's law simulated since issue 15; -0.8 %, -3.9 % and
   -2 % before, with tanh and an offline phase clock). The study file sets ``layers.swing_thinner: false`` so that the
   optimizer may order the layers either way; the tests assert what holds and record the
-  literal [JMD11] ordering as an expected failure.
+  literal [JMD11] ordering as an expected failure. That is the optimizer's protocol; the
+  paper's own (a fixed layer, the swing thinned) is :mod:`rsea_design.smc.protocol`.
 
 A scan of the bench's assumptions through the whole optimization (output-side inertia
 0.02-0.1 kg m^2 with k 5-10 N m/rad, motor encoder 4096 or 204800 counts per output turn,
@@ -240,10 +241,11 @@ _SCALE_INDEX = {"a1": 0, "a2": 1, "a3": 2, "inertia": 3, "k": 4}
 
 
 def prepare(cfg: SmcConfig, params: "str | RseaParams" = "bae2011_rsea", config_path=None,
-            gait_file: str | None = None) -> Prepared:
+            gait_file: str | None = None, time_stretch: float = 1.0) -> Prepared:
     """Build the walk, desired torque, gain and compiled loop of a config (no optimization).
 
-    ``params``: a parameter-set object, or its name or file (when ``cfg.params`` is not given).
+    ``params``: a parameter-set object, or its name or file (when ``cfg.params`` is not given);
+    ``time_stretch``: the walk that many times slower (:func:`.gait.stretch_time`).
     """
     pset = load_params(cfg.params or params)
     if pset.kind != "rsea_params":
@@ -254,6 +256,8 @@ def prepare(cfg: SmcConfig, params: "str | RseaParams" = "bae2011_rsea", config_
     T = rig.sample_time_s
     gpath = resolve_path(gait_file or cfg.gait.file, config_path)
     log = gaitmod.read_gait(gpath, cfg.gait.side)
+    if time_stretch != 1.0:
+        log = gaitmod.stretch_time(log, time_stretch)
     bw_cfg = cfg.gait.body_weight_N
     walk = gaitmod.walk_from_log(log, T, cfg.gait.duration_s, bw_cfg, cfg.gait.grf_fraction)
     if "grf" in log:
