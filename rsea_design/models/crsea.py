@@ -10,6 +10,12 @@ From their eq. (2) with the spur-gear side imposed (knee frame fixed or moved)::
 A = A(phi, mu) is the worm amplification (:mod:`.worm`), tau_fm an optional
 motor-side friction a1 + a2 sgn + a3 w (zero by default). State x = (theta_M,
 dtheta_M), input tau_M, exogenous theta_S. Parameters :data:`PARAM_NAMES`.
+
+``worm_directional`` = 1 replaces the one A of [TMECH12]'s equation by the worm's two
+directions (:func:`rsea_design.models.worm.worm_load_terms`): the load torque reaches the motor
+through A(phi, mu) when the motor drives, through A(phi, -mu) when the load drives, and not at
+all (self-locking, a load-proportional Coulomb friction that holds the shaft) for
+mu >= tan(lead angle). 0 (the default, every shipped log) is the paper's model, unchanged.
 """
 
 from __future__ import annotations
@@ -20,20 +26,23 @@ import numpy as np
 from ..errors import ConfigError
 from ..params import CrseaParams
 from .friction import resistive_torque, stick_slip_velocity_step
-from .worm import radius_ratio_for, worm_amplification, worm_friction_for
+from .worm import radius_ratio_for, worm_amplification, worm_friction_for, worm_load_terms
 
 #: order of the parameter vector p of the functions below
 PARAM_NAMES = ("n_worm", "n_spur", "motor_inertia_kg_m2", "worm_wheel_inertia_kg_m2",
                "k_Nm_per_rad", "worm_angle_rad", "worm_radius_ratio", "mu",
-               "fm_a1_Nm", "fm_a2_Nm", "fm_a3_Nm_s_per_rad")
+               "fm_a1_Nm", "fm_a2_Nm", "fm_a3_Nm_s_per_rad", "worm_directional")
 
 
 def param_vector(p: CrseaParams, mu: float | None = None,
-                 motor_friction: tuple[float, float, float] = (0.0, 0.0, 0.0)) -> np.ndarray:
-    """Parameter vector of a parameter set; ``mu`` overrides the nominal worm friction."""
+                 motor_friction: tuple[float, float, float] = (0.0, 0.0, 0.0),
+                 directional: bool = False) -> np.ndarray:
+    """Parameter vector of a parameter set; ``mu`` overrides the nominal worm friction;
+    ``directional``: the worm's two directions (module docstring)."""
     return np.array([p.n_worm, p.n_spur, p.motor_inertia_kg_m2, p.worm_wheel_inertia_kg_m2,
                      p.spring_k_Nm_per_rad, p.worm_angle_rad, p.worm_radius_ratio,
-                     p.worm_friction_mu if mu is None else mu, *motor_friction])
+                     p.worm_friction_mu if mu is None else mu, *motor_friction,
+                     1.0 if directional else 0.0])
 
 
 def amplification(p):
@@ -85,6 +94,11 @@ def _drive_torque(x, u, theta_s, p):
     return u - p[4] * (x[0] / p[0] - theta_s) / amplification(p)
 
 
+def _worm_terms(x, theta_s, p):
+    """(bias, coulomb) of the spring torque through the worm, both directions (module docstring)."""
+    return worm_load_terms(p[4] * (x[0] / p[0] - theta_s), p[5], p[7], p[6], 1.0)
+
+
 def rhs(x, u, theta_s, p, eps: float = 0.0):
     """dx/dt with a smooth (eps > 0) or true (eps = 0) sign in the motor friction."""
     fric = resistive_torque(x[1], p[8], p[9], p[10], eps)
@@ -93,13 +107,17 @@ def rhs(x, u, theta_s, p, eps: float = 0.0):
 
 def stick_slip_step(x, u, theta_s, p, h):
     """One step of length h [s] with true stick-slip of the motor friction (symplectic Euler)."""
-    w_next = stick_slip_velocity_step(x[1], _drive_torque(x, u, theta_s, p), effective_inertia(p),
-                                      p[8], p[9], p[10], h)
+    w_paper = stick_slip_velocity_step(x[1], _drive_torque(x, u, theta_s, p), effective_inertia(p),
+                                       p[8], p[9], p[10], h)
+    bias, coulomb = _worm_terms(x, theta_s, p)
+    w_dir = stick_slip_velocity_step(x[1], u - bias, effective_inertia(p), p[8], p[9] + coulomb,
+                                     p[10], h)
+    w_next = ca.if_else(p[11] > 0.5, w_dir, w_paper)
     return ca.vertcat(x[0] + h * w_next, w_next)
 
 
 def step_function(h: float) -> ca.Function:
-    """CasADi Function ``F(x[2], u, theta_s, p[11]) -> x_next[2]``, step h [s]."""
+    """CasADi Function ``F(x[2], u, theta_s, p[12]) -> x_next[2]``, step h [s]."""
     x, p = ca.SX.sym("x", 2), ca.SX.sym("p", len(PARAM_NAMES))
     u, ths = ca.SX.sym("u"), ca.SX.sym("theta_s")
     return ca.Function("crsea_step", [x, u, ths, p], [stick_slip_step(x, u, ths, p, h)],
@@ -107,7 +125,7 @@ def step_function(h: float) -> ca.Function:
 
 
 def ode_function(eps: float = 0.0) -> ca.Function:
-    """CasADi Function ``f(x[2], u, theta_s, p[11]) -> dx[2]``."""
+    """CasADi Function ``f(x[2], u, theta_s, p[12]) -> dx[2]`` (the paper's one-A model)."""
     x, p = ca.SX.sym("x", 2), ca.SX.sym("p", len(PARAM_NAMES))
     u, ths = ca.SX.sym("u"), ca.SX.sym("theta_s")
     return ca.Function("crsea_ode", [x, u, ths, p], [rhs(x, u, ths, p, eps)],

@@ -25,13 +25,13 @@ import numpy as np
 from scipy import ndimage, signal
 from scipy.interpolate import CubicSpline
 
+from ..bench.person import G, Segments, fictitious_gain_tf, knee_torque_estimate, winter_segments  # noqa: F401
 from ..controller.smc_law import transition_shape
 from ..errors import InputError
 from ..io import Log, read_log
 from ..io.importers import import_file
 from ..limits import check_input_file
 
-G = 9.81
 
 
 @dataclasses.dataclass(frozen=True)
@@ -240,40 +240,6 @@ def profile_torque(walk: Walk, stance_flexion_Nm: float = 1.0, swing_flexion_Nm:
     return tau
 
 
-@dataclasses.dataclass(frozen=True)
-class Segments:
-    """Shank-foot (C) and thigh (U) parameters for the fictitious-gain torque [TMECH12]."""
-
-    shank_foot_mass_kg: float
-    shank_foot_com_m: float       # knee to centre of mass
-    shank_foot_inertia_kg_m2: float  # about the knee
-    thigh_mass_kg: float
-    thigh_com_m: float            # hip to centre of mass
-
-
-def winter_segments(body_mass_kg: float, height_m: float) -> Segments:
-    """Segment parameters from Winter's anthropometric table.
-
-    D. A. Winter, *Biomechanics and Motor Control of Human Movement*, 4th ed., Wiley 2009,
-    Table 4.1: segment mass / body mass (foot 0.0145, leg 0.0465, thigh 0.100), segment
-    length / height (leg 0.246 H, foot length 0.152 H, thigh 0.245 H), centre of mass from
-    proximal end (leg 0.433, thigh 0.433), radius of gyration about the centre of mass
-    (leg 0.302, foot 0.475). The foot is lumped at the ankle (0.246 H below the knee).
-
-    >>> s = winter_segments(70.0, 1.75)
-    >>> round(s.shank_foot_mass_kg, 3), round(s.thigh_mass_kg, 3)
-    (4.27, 7.0)
-    """
-    m_leg, m_foot, m_thigh = 0.0465 * body_mass_kg, 0.0145 * body_mass_kg, 0.100 * body_mass_kg
-    l_leg, l_foot, l_thigh = 0.246 * height_m, 0.152 * height_m, 0.245 * height_m
-    c_leg = 0.433 * l_leg
-    m_c = m_leg + m_foot
-    l_c = (m_leg * c_leg + m_foot * l_leg) / m_c
-    i_leg = m_leg * ((0.302 * l_leg) ** 2 + c_leg ** 2)
-    i_foot = m_foot * ((0.475 * l_foot) ** 2 + l_leg ** 2)
-    return Segments(m_c, l_c, i_leg + i_foot, m_thigh, 0.433 * l_thigh)
-
-
 def fictitious_gain_torque(walk: Walk, segments: Segments, a: float = 1.5, w_b_rad_s: float = 20.0,
                            likelihood_transition_s: float = 0.05) -> np.ndarray:
     """Desired torque [N m] by the fictitious-gain method of [TMECH12] (eqs. 24-28).
@@ -286,9 +252,6 @@ def fictitious_gain_torque(walk: Walk, segments: Segments, a: float = 1.5, w_b_r
     T = float(walk.t[1] - walk.t[0])
     l_st = phase_likelihood(walk.t, walk.stance, likelihood_transition_s)
     dd = np.gradient(np.gradient(walk.theta_h, T), T)
-    tau_sw = (segments.shank_foot_inertia_kg_m2 * dd
-              + segments.shank_foot_mass_kg * G * segments.shank_foot_com_m * np.sin(walk.theta_h))
-    tau_st = -segments.thigh_mass_kg * G * segments.thigh_com_m * np.sin(walk.theta_hip)
-    tau_knee = (1 - l_st) * tau_sw + l_st * tau_st
-    b, den = signal.bilinear([(a - 1) * w_b_rad_s], [1.0, a * w_b_rad_s], fs=1.0 / T)
+    tau_knee = knee_torque_estimate(walk.theta_h, dd, walk.theta_hip, l_st, segments)
+    b, den = signal.bilinear(*fictitious_gain_tf(a, w_b_rad_s), fs=1.0 / T)
     return signal.lfilter(b, den, tau_knee)
