@@ -36,7 +36,8 @@ from ..models.worm import lock_friction, worm_amplification
 from ..resources import data_file
 from ..results import Result
 from ..smc.gait import phase_likelihood, read_gait, walk_from_log
-from ..synthesis.closed_loop import PidGains, g_ho, g_ho_star, g_ro, response
+from ..synthesis.closed_loop import PidGains, g_ho, g_ho_star, g_ro, paper_q, response
+from ..synthesis.discretize import c2d
 
 #: [TMECH12]'s walking figures (sec. V)
 PAPER = {"rms_error_pct": 5.5, "rms_error_lowpass_pct": 3.5, "pid_bandwidth_rad_s": 2 * 2 * math.pi,
@@ -60,6 +61,10 @@ class WalkingRun(Result):
     sensitivity_w_rad_s: tuple[float, ...]
     sensitivity_db: tuple[float, ...]
     sensitivity_bandwidth_rad_s: float | None
+    #: the highest band where tau_D has content: a bandwidth of None lies above it
+    sensitivity_top_rad_s: float
+    #: where |E/tau_D| first reaches -20 dB (ours: a point inside the walk's band, None: above)
+    sensitivity_minus_20db_rad_s: float | None
     sensitivity_at_1_rad_s_db: float | None
     angle_to_error_db: tuple[float, ...]      # 20 log10 |E/theta_L| [dB re 1 N m/rad]
     impedance_w_rad_s: tuple[float, ...]
@@ -122,8 +127,9 @@ def band_ratio(x: np.ndarray, y: np.ndarray, T: float, floor_db: float = -60.0):
 
 
 def _crossing(w, db, level=-3.0):
-    """The first frequency where ``db`` (rising) reaches ``level`` (log interpolation), or None."""
-    for i in range(1, len(w)):
+    """The frequency above which ``db`` stays at or above ``level`` (log interpolation between
+    the bands around it), or None when the last band with content is below it."""
+    for i in reversed(range(1, len(w))):
         if np.isfinite(db[i - 1]) and np.isfinite(db[i]) and db[i - 1] < level <= db[i]:
             f = (level - db[i - 1]) / (db[i] - db[i - 1])
             return float(10 ** (math.log10(w[i - 1]) + f * math.log10(w[i] / w[i - 1])))
@@ -165,7 +171,9 @@ def _one_run(name, params, rig, person, walk, pid, qz, qs, mu, directional, a, w
         saturated_fraction=float(np.mean(np.abs(np.asarray(L["tau_m"])[k]) >= rig.torque_limit_Nm * (1 - 1e-9))),
         max_knee_deviation_rad=float(np.max(np.abs(np.asarray(L["theta_l"]) - walk["theta"])[k])),
         sensitivity_w_rad_s=tuple(wb.tolist()), sensitivity_db=tuple(sdb.tolist()),
-        sensitivity_bandwidth_rad_s=_crossing(wb, sdb), sensitivity_at_1_rad_s_db=_at(wb, sdb, 1.0),
+        sensitivity_bandwidth_rad_s=_crossing(wb, sdb),
+        sensitivity_top_rad_s=float(wb[np.isfinite(sdb)][-1]),
+        sensitivity_minus_20db_rad_s=_crossing(wb, sdb, -20.0), sensitivity_at_1_rad_s_db=_at(wb, sdb, 1.0),
         angle_to_error_db=tuple((20 * np.log10(ang)).tolist()),
         impedance_w_rad_s=tuple(wi.tolist()), impedance_db=tuple(_impedance(params, pid, qs, mu, wi).tolist()),
         excerpt_t_s=tuple((walk["t"][sl] - walk["t"][i0]).tolist()),
@@ -218,3 +226,24 @@ def walking_test(params, controllers: dict[str, tuple | None], person: Person | 
                        slow_down=float(slow_down), duration_s=float(walk["t"][-1]), sample_time_s=rig.sample_time_s,
                        fictitious_gain_a=a, fictitious_gain_w_b_rad_s=w_b_rad_s, runs=tuple(runs), paper=dict(PAPER),
                        diagnostics=tuple(notes))
+
+
+def study_walking_test(params, ctl, section) -> WalkingTest:
+    """The walking test of a study: the PID of the synthesized controller ``ctl`` alone, with the
+    paper's Q (2500/(s^2 + 70.5 s + 2500), pole-zero matched at the controller's sample time)
+    and with ``ctl``'s Q; ``section`` the study's ``analysis.walking_test``."""
+    pq = paper_q()
+    pn, pd = [float(c) for c in pq.num[0][0]], [float(c) for c in pq.den[0][0]]
+    ts = ctl.discrete.ts_s
+    qz = c2d(np.asarray(pn), np.asarray(pd), ts, "matched")
+    controllers = {"PID": None, "PID + paper's Q": (qz, (pn, pd)),
+                   "PID + our Q": ((list(ctl.discrete.q_num), list(ctl.discrete.q_den)),
+                                   (list(ctl.q_num), list(ctl.q_den)))}
+    rig = default_rig("crsea")
+    if abs(rig.sample_time_s - ts) > 1e-12:
+        raise ConfigError(f"analysis.walking_test: the controller's sample time {ts:g} s is not the "
+                          f"bench's {rig.sample_time_s:g} s; expected the bench's")
+    return walking_test(params, controllers, person=load_person(section.person), rig=rig,
+                        pid=(ctl.pid.KP, ctl.pid.KI, ctl.pid.KD), mu=section.worm_friction_mu,
+                        directional=section.directional_worm, duration_s=section.duration_s,
+                        seed=section.seed)

@@ -387,10 +387,25 @@ class MonteCarloSection(_Section):
     walking_s: float = Field(4.0, gt=0, le=120, description="length of the walking trial [s]")
 
 
+class WalkingTestSection(_Section):
+    """[TMECH12]'s walking test with a person on the bench (``rsea_design.analysis.walking``):
+    the PID alone, with the paper's Q and with the synthesized Q, the same PID gains."""
+
+    person: str = Field("winter_70kg", pattern=r"^[A-Za-z0-9_]+$",
+                        description="a shipped person (rsea_design/data/person/<name>.yaml)")
+    duration_s: float = Field(60.0, ge=10.0, le=600.0, description="length of the walk on the bench [s]")
+    worm_friction_mu: float | None = Field(
+        None, ge=0.0, le=1.0, description="the plant's worm friction; default 1.4 x the "
+        "self-locking threshold tan(lead angle) (a worm that self-locks, as [TMECH12] says)")
+    directional_worm: bool = Field(True, description="the worm's two directions (self-locking)")
+    seed: int = Field(0, ge=0)
+
+
 class AnalysisSection(_Section):
     """Robustness analysis of the synthesized design."""
 
     monte_carlo: MonteCarloSection = MonteCarloSection()
+    walking_test: WalkingTestSection | None = None
 
 
 class ReportSection(_Section):

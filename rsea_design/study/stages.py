@@ -24,6 +24,7 @@ from ..analysis.drive_fit import fit_drive
 from ..analysis.margins import MarginTargets
 from ..analysis.plant import with_drive_estimate
 from ..analysis.smc_trial import evaluate_smc
+from ..analysis.walking import study_walking_test
 from ..bench import default_rig
 from ..document import make_record, rebuild
 from ..drive import FIELDS as DRIVE_FIELDS
@@ -349,6 +350,18 @@ def run_analysis(ctx: StageContext) -> Result:
                       f"[{ranges['mu'][0]:g}, {ranges['mu'][1]:g}], I_E error "
                       f"{ranges['ie_scale'][0]:g}..{ranges['ie_scale'][1]:g}", DesignWarning)
     return rep
+
+
+def run_walking_test(ctx: StageContext) -> Result:
+    """[TMECH12]'s walking test with a person on the bench (``analysis.walking.study_walking_test``)."""
+    rep = study_walking_test(ctx.need("actuator"), ctx.need("synthesis"), ctx.cfg.analysis.walking_test)
+    for note in rep.diagnostics:
+        warnings.warn(f"walking test: {note}", DesignWarning)
+    return rep
+
+
+def _walking_present(cfg: StudyConfig) -> bool:
+    return cfg.analysis is not None and cfg.analysis.walking_test is not None and _synth_present(False)(cfg)
 
 
 def _frfs_for(ctx: StageContext, files) -> list:
@@ -935,6 +948,8 @@ STAGES: list[Stage] = [
           lambda c: ("actuator", "identify.friction", "smc"), _smc_gait_files, run_smc_evaluation),
     Stage("analysis", lambda c: c.analysis is not None, _sec("analysis"),
           ("actuator", "synthesis", "plant"), _files(), run_analysis),
+    Stage("analysis.walking_test", _walking_present, _sub("analysis", "walking_test"),
+          ("actuator", "synthesis"), _files(), run_walking_test),
     Stage("sweep", lambda c: c.sweep is not None, _sweep_section,
           lambda c: ("actuator", "identify.friction", "identify.frf", "uncertainty", "plant"),
           _files(lambda c: c.uncertainty.frfs if c.uncertainty else None,
