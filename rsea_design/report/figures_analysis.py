@@ -1,10 +1,12 @@
-"""Figures of the Monte Carlo robustness analysis (draw from a RobustnessReport; never simulate)."""
+"""Figures of the analysis: the Monte Carlo (a RobustnessReport) and [TMECH12]'s walking test
+with a person on the bench (a WalkingTest: Figs. 11, 14, 15, 16); they draw, never simulate."""
 
 from __future__ import annotations
 
 import numpy as np
 
 from ..analysis.montecarlo import RobustnessReport
+from ..analysis.walking import WalkingTest
 from .mplfig import finish, subplots
 
 
@@ -54,4 +56,76 @@ def fig_monte_carlo(rep: RobustnessReport, ax=None):
     fig.suptitle(f"Monte Carlo on the bench: {rep.n_stable}/{rep.n_samples} stable, "
                  f"worst RMS error sine {rep.worst_sine_rms_error_Nm:.3g} N m, "
                  f"walking {rep.worst_walking_rms_error_Nm:.3g} N m ({rep.executor})", fontsize=10)
+    return finish(fig, own)
+
+
+def _walk_title(rep: WalkingTest) -> str:
+    lock = "self-locking" if rep.worm_friction_mu >= rep.worm_lock_friction and rep.directional_worm else "back-drivable"
+    return (f"person {rep.person.name}, worm mu = {rep.worm_friction_mu:.3g} ({lock}), walk "
+            f"{rep.slow_down:g}x slower, {rep.duration_s:.0f} s")
+
+
+def fig_walking_error(rep: WalkingTest, ax=None):
+    """Desired and output torque over two strides, per controller, with the RMS errors
+    [TMECH12 Fig. 14]."""
+    own = ax is None
+    n = len(rep.runs)
+    fig, axes = subplots(ax, n, 1, figsize=(7.5, 2.2 * n + 0.6), sharex=True, squeeze=False)
+    for a, r in zip(axes[:, 0], rep.runs):
+        t = np.asarray(r.excerpt_t_s)
+        a.plot(t, r.excerpt_tau_d_Nm, "k-", lw=1, label="tau_D (fictitious gain)")
+        a.plot(t, r.excerpt_tau_o_Nm, "C0--", lw=1, label="tau_O")
+        a.set_ylabel("torque [N m]")
+        a.set_title(f"{r.controller}: RMS error {r.rms_error_pct:.2f} % ({r.rms_error_lowpass_pct:.2f} % "
+                    f"after 8 rad/s low-pass) [paper, PID + Q: {rep.paper['rms_error_pct']:g} % "
+                    f"({rep.paper['rms_error_lowpass_pct']:g} %)]", fontsize=8)
+        a.grid(True, alpha=0.3)
+    axes[0, 0].legend(fontsize=7)
+    axes[-1, 0].set_xlabel("time [s]")
+    fig.suptitle(f"Walking test [TMECH12 Fig. 14]: {_walk_title(rep)}", fontsize=9)
+    return finish(fig, own)
+
+
+def _per_run(rep: WalkingTest, ax, values, ylabel, title):
+    own = ax is None
+    fig, a = subplots(ax, figsize=(6.8, 4.2))
+    for i, r in enumerate(rep.runs):
+        a.semilogx(r.sensitivity_w_rad_s, values(r), f"C{i}.-", label=r.controller)
+    a.set_xlabel("frequency [rad/s]")
+    a.set_ylabel(ylabel)
+    a.grid(True, which="both", alpha=0.3)
+    a.legend(fontsize=7)
+    a.set_title(title, fontsize=9)
+    return finish(fig, own)
+
+
+def fig_walking_sensitivity(rep: WalkingTest, ax=None):
+    """|E/tau_D| from the Fourier coefficients over the strides, per controller [TMECH12 Fig. 15]."""
+    def label(r):
+        if r.sensitivity_bandwidth_rad_s is None:
+            return f"above {r.sensitivity_top_rad_s:.3g}"
+        return f"{r.sensitivity_bandwidth_rad_s:.3g}"
+    title = ("Torque sensitivity while walking [TMECH12 Fig. 15]\n-3 dB point [rad/s]: "
+             + ", ".join(f"{r.controller} {label(r)}" for r in rep.runs)
+             + "; paper: PID 12.6, PID + Q 126")
+    return _per_run(rep, ax, lambda r: r.sensitivity_db, "|E / tau_D| [dB]", title)
+
+
+def fig_walking_angle_error(rep: WalkingTest, ax=None):
+    """|E / theta_L|, knee angle to torque error, per controller [TMECH12 Fig. 16]."""
+    return _per_run(rep, ax, lambda r: r.angle_to_error_db, "|E / theta_knee| [dB re 1 N m/rad]",
+                    "Knee angle to torque error while walking [TMECH12 Fig. 16]")
+
+
+def fig_walking_impedance(rep: WalkingTest, ax=None):
+    """Output impedance |G*_HO| at the walk's worm friction, per controller [TMECH12 Fig. 11]."""
+    own = ax is None
+    fig, a = subplots(ax, figsize=(6.8, 4.2))
+    for i, r in enumerate(rep.runs):
+        a.semilogx(r.impedance_w_rad_s, r.impedance_db, f"C{i}-", label=r.controller)
+    a.set_xlabel("frequency [rad/s]")
+    a.set_ylabel("|G*_HO| [dB]")
+    a.grid(True, which="both", alpha=0.3)
+    a.legend(fontsize=7)
+    a.set_title(f"Output impedance, mu = {rep.worm_friction_mu:.3g} [TMECH12 Fig. 11]", fontsize=9)
     return finish(fig, own)

@@ -11,6 +11,8 @@ from rsea_design.bench import default_rig
 from rsea_design.bench.person import load_person, simulate_person_walk, winter_segments
 from rsea_design.models import crsea, worm
 from rsea_design.params import load_params
+from rsea_design.report.figures_analysis import (fig_walking_angle_error, fig_walking_error,
+                                                 fig_walking_impedance, fig_walking_sensitivity)
 from rsea_design.synthesis.closed_loop import paper_q
 from rsea_design.synthesis.discretize import c2d
 
@@ -88,3 +90,10 @@ def test_walking_test_q_lowers_the_error_with_a_self_locking_worm():
     assert r.run("PID").rms_error_pct > 1.5 * r.run("Q").rms_error_pct
     back = WalkingTest.from_json(r.to_json())
     assert isinstance(back, WalkingTest) and back.run("Q").rms_error_pct == r.run("Q").rms_error_pct
+
+
+def test_walking_figures_draw():
+    r = walking_test(P, {"PID": None}, duration_s=12.0)
+    assert r.run("PID").rms_desired_Nm > 0.1            # N m: the fictitious-gain torque is there
+    for f in (fig_walking_error, fig_walking_sensitivity, fig_walking_angle_error, fig_walking_impedance):
+        assert f(r) is not None

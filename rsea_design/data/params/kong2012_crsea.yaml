@@ -26,7 +26,13 @@ values:
     unit: kg m^2
     assumed: >-
       Not printed; chosen so that I_E = I_ww / N_W^2 + I_M = 4.255e-4 kg m^2 holds with the
-      assumed rotor inertia: I_ww = (4.255e-4 - 1.42e-5) * 100.
+      assumed rotor inertia: I_ww = (4.255e-4 - 1.42e-5) * 100. NOT PHYSICAL, kept so that the
+      bench gives the paper's I_E: a bronze worm wheel of 3 cm radius and 1 cm face has about
+      1e-4 kg m^2 (I_ww / N_W^2 = 1e-6, a few % of the rotor's 1.42e-5), and 0.041 kg m^2 would
+      take a 3 cm disc of about 90 kg. The paper's I_E = 4.255e-4 is 30 x the rotor: its tau_M
+      is likely in amplifier units (a current command: J / K_t = 1.5e-5 / 0.0302 = 5.0e-4
+      kg m^2 per (N m/A), near the printed value), which the paper does not state. The plant
+      stage's mu-from-inertia inherits this value (a larger I_ww gives a larger mu per excess).
   spring_k_Nm_per_rad:
     value: 12.0
     unit: N m/rad
@@ -49,7 +55,11 @@ values:
     unit: "1"
     assumed: >-
       Nominal design value: the paper's control law uses 1/(N_S N_W), i.e. A = N_W, mu = 0.
-      The bench's true mu differs (see the bench rig settings).
+      The bench's true mu differs (see the bench rig settings). [TMECH12] sec. I: the worm "is
+      self-locked when rotated from the load side", which needs mu >= tan(lead) = 1/tan(phi) =
+      0.105 at phi = 84 deg (rsea_design.models.worm.lock_friction); the walking test
+      (analysis.walking) runs such a worm (1.4 x that, 0.147) with its two directions. mu moves
+      with the lubricant and temperature: a range of 0.1 to 0.2 is usual for steel on bronze.
   motor_torque_constant_Nm_per_A:
     value: 0.0302
     unit: N m/A
