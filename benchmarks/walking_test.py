@@ -5,13 +5,16 @@ paper's Q and an optimized order-3 Q at 15 dB (``design_torque_controller`` on t
 FRF logs, as in the README), on a 60 s walk at the treadmill pace, the worm self-locking
 (mu = 1.4 tan(6 deg)) with its two directions: Figs. 14, 15, 16 and 11 beside the paper's.
 The second: the same PID and PID + paper's Q with the error sources switched one by one
-(ideal worm; the paper's one-A worm at the same mu; the two-direction worm; a stiff strap; no
-person impedance), which says term by term where the Q loop's effect comes from.
+(ideal worm; the paper's one-A worm at the same mu; the two-direction worm; the worm wheel's
+inertia scaled so that the reflected inertia I_ww/(N_W A) + I_M equals the I_E the controller
+cancels; a stiff strap; a softer person), which says term by term where the Q loop's effect
+comes from.
 Run: ``.venv/bin/python benchmarks/walking_test.py [DURATION_S]``.
 """
 
 from __future__ import annotations
 
+import dataclasses
 import sys
 from pathlib import Path
 
@@ -20,7 +23,7 @@ import numpy as np
 from rsea_design.analysis.walking import walking_test
 from rsea_design.bench.person import load_person
 from rsea_design.identify import frf_from_file_or_log
-from rsea_design.models.worm import lock_friction
+from rsea_design.models.worm import lock_friction, worm_amplification
 from rsea_design.params import load_params
 from rsea_design.synthesis import design_torque_controller, pid_from_poles
 from rsea_design.synthesis.closed_loop import paper_q
@@ -75,8 +78,13 @@ def main(duration_s: float = 60.0) -> None:
                                                    person=load_person(strap_stiffness_Nm_per_rad=3000.0))),
              ("the test, person's impedance x 1/4", dict(mu=mu, directional=True, person=load_person(
                  knee_stiffness_Nm_per_rad=5.0, stance_knee_stiffness_Nm_per_rad=150.0)))]
+    a = float(worm_amplification(p.worm_angle_rad, mu, p.worm_radius_ratio))
+    matched = dataclasses.replace(p, worm_wheel_inertia_kg_m2=(p.extended_inertia_kg_m2 - p.motor_inertia_kg_m2)
+                                  * p.n_worm * a)
+    cases.insert(3, (f"the test, I_ww scaled so that I_ww/(N_W A) + I_M = I_E (A = {a:.3g})",
+                     dict(mu=mu, directional=True, params=matched)))
     for label, kw in cases:
-        rr = walking_test(p, ctl_set, duration_s=min(duration_s, 30.0), **kw)
+        rr = walking_test(kw.pop("params", p), ctl_set, duration_s=min(duration_s, 30.0), **kw)
         print(f"| {label} | " + " | ".join(f"{x.rms_error_pct:.3f}" for x in rr.runs) + " |")
 
 

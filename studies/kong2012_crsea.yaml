@@ -68,6 +68,13 @@ analysis:
     # makes the cancellation exceed the plant's inertia: the Monte Carlo says how often.
     current_lag_s: [1.0e-5, 6.0e-5]
     friction_scale: [0.5, 2.0]
+  # [TMECH12]'s walking test with a person on the bench (rsea_design.analysis.walking): the
+  # PID alone, with the paper's Q and with ours, the same PID gains, on the recorded walk at the
+  # treadmill pace; the worm self-locking (mu = 1.4 tan(6 deg) = 0.147) in its two directions;
+  # the desired torque by the fictitious-gain method from the quantized angles (Figs. 11, 14-16).
+  walking_test:
+    person: winter_70kg
+    duration_s: 60.0
 executor:
   kind: local
   max_workers: 2
