@@ -86,6 +86,12 @@ def main(duration_s: float = 60.0) -> None:
     for label, kw in cases:
         rr = walking_test(kw.pop("params", p), ctl_set, duration_s=min(duration_s, 30.0), **kw)
         print(f"| {label} | " + " | ".join(f"{x.rms_error_pct:.3f}" for x in rr.runs) + " |")
+    print()
+    print("| worm mu (two directions; lubricant, temperature) | PID % | PID + paper's Q % | PID + optimized Q % |")
+    print("|---|---|---|---|")
+    for m in (0.5 * lock_friction(p.worm_angle_rad), 1.05 * lock_friction(p.worm_angle_rad), 0.2, 0.3):
+        rr = walking_test(p, ctl_set, duration_s=min(duration_s, 30.0), mu=m, directional=True)
+        print(f"| {m:.3f} | " + " | ".join(f"{x.rms_error_pct:.3f}" for x in rr.runs) + " |")
 
 
 if __name__ == "__main__":

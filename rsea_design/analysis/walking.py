@@ -127,8 +127,12 @@ def band_ratio(x: np.ndarray, y: np.ndarray, T: float, floor_db: float = -60.0):
 
 
 def _crossing(w, db, level=-3.0):
-    """The frequency above which ``db`` stays at or above ``level`` (log interpolation between
-    the bands around it), or None when the last band with content is below it."""
+    """The last upward crossing of ``level`` by ``db`` (bands in rising frequency; log
+    interpolation between the two bands around it), or None when no band pair crosses it.
+
+    >>> round(_crossing(np.array([1.0, 10.0, 100.0]), np.array([-40.0, -20.0, 0.0]), -10.0), 10)
+    31.6227766017
+    """
     for i in reversed(range(1, len(w))):
         if np.isfinite(db[i - 1]) and np.isfinite(db[i]) and db[i - 1] < level <= db[i]:
             f = (level - db[i - 1]) / (db[i] - db[i - 1])
