@@ -2,7 +2,8 @@
 
 :mod:`.rig` holds the settings and CasADi building blocks, :mod:`.sim` the
 compiled closed-loop simulation (:func:`simulate_torque_loop`), :mod:`.experiments`
-the papers' experiments (:func:`run_experiment`) and :mod:`.logs` the shipped logs.
+the papers' experiments (:func:`run_experiment`), :mod:`.logs` the shipped logs and
+:mod:`.person` a person strapped to the cRSEA (:func:`rsea_design.bench.person.simulate_person_walk`).
 """
 
 from .experiments import EXPERIMENTS, FRF_AMPLITUDES_NM, run_experiment

@@ -88,6 +88,8 @@ class Segments:
 def _person_file(name_or_path: str | Path) -> Path:
     p = Path(name_or_path)
     if p.suffix in (".yaml", ".yml"):
+        if not p.is_file():
+            raise ConfigError(f"person: {p}: file not found; expected a person file (.yaml)")
         return p
     f = data_file("person", f"{name_or_path}.yaml")
     if not f.is_file():
@@ -190,10 +192,7 @@ def load_person(name_or_path: str | Path = DEFAULT_PERSON, **overrides: float) -
         v[key] = float(val)
     seg = winter_segments(v["body_mass_kg"], v["height_m"], path)
     return Person(name=name, source=str(path.name), body_mass_kg=v["body_mass_kg"], height_m=v["height_m"],
-                  shank_foot_mass_kg=seg.shank_foot_mass_kg, shank_foot_com_m=seg.shank_foot_com_m,
-                  shank_foot_inertia_kg_m2=seg.shank_foot_inertia_kg_m2, thigh_mass_kg=seg.thigh_mass_kg,
-                  thigh_com_m=seg.thigh_com_m, thigh_length_m=v["height_m"] * _read_values(str(path))[1][
-                      "thigh_length_fraction"],
+                  **dataclasses.asdict(seg), thigh_length_m=v["height_m"] * v["thigh_length_fraction"],
                   stance_mass_kg=v["body_mass_kg"] - seg.shank_foot_mass_kg,
                   **{k: v[k] for k in _VALUES[2:]})
 
