@@ -92,11 +92,13 @@ class WalkingTest(Result):
     paper: dict[str, float]
     diagnostics: tuple[str, ...] = ()
 
+    @property
+    def by_controller(self) -> dict[str, WalkingRun]:
+        """The runs by controller name (``"PID"``, ``"PID + paper's Q"``, ``"PID + our Q"``)."""
+        return {r.controller: r for r in self.runs}
+
     def run(self, controller: str) -> WalkingRun:
-        for r in self.runs:
-            if r.controller == controller:
-                return r
-        raise KeyError(controller)
+        return self.by_controller[controller]
 
 
 def _lowpass(x: np.ndarray, T: float) -> np.ndarray:

@@ -54,6 +54,12 @@ _T2_PROTOCOL = ("the paper's errors are a person walking on a treadmill at about
                 "source, the assumed k = 5 N m/rad and the optimizer's layers (the [JMD11] protocol rows "
                 "measure the gap)")
 
+#: [TMECH12]'s walking test against the bench's person (analysis.walking_test)
+_WALK_PROTOCOL = ("the paper's subject walked on a treadmill with the hardware; ours is the bench's "
+                  "person (Winter's segments, a strap, the recorded walk's inverse dynamics), the walk "
+                  "slowed down (analysis.walking_test), a self-locking worm at the study's assumed "
+                  "mu and the bench's PID, far faster than the paper's")
+
 PAPER_VALUES: tuple[PaperValue, ...] = (
     # [JMD11] Table 1: resistive torque a1 + a2 sgn(w) + a3 w
     PaperValue("jmd11.a1", "friction bias a1", 1.509, "N m", "JMD11", "Table 1",
@@ -112,6 +118,23 @@ PAPER_VALUES: tuple[PaperValue, ...] = (
                protocol="the paper's about 20 Hz is the -3 dB point of the sensitivity |E/tau_D| while "
                "a subject walks (Fig. 15); ours is the -3 dB point of tau_d -> tau_o on the bench's "
                "FRFs with the optimized Q"),
+    # [TMECH12] sec. V, Figs. 14-15: a subject walking with the cRSEA (analysis.walking_test)
+    PaperValue("tmech12.walk_rms_q", "walking RMS error, PID + the paper's Q (% of RMS desired "
+               "torque)", 5.5, "%", "TMECH12", "Fig. 14",
+               ("analysis.walking_test:by_controller.PID + paper's Q.rms_error_pct",),
+               compare="other_protocol", protocol=_WALK_PROTOCOL),
+    PaperValue("tmech12.walk_rms_q_lp", "walking RMS error after an 8 rad/s low-pass, PID + the "
+               "paper's Q", 3.5, "%", "TMECH12", "Fig. 14",
+               ("analysis.walking_test:by_controller.PID + paper's Q.rms_error_lowpass_pct",),
+               compare="other_protocol", protocol=_WALK_PROTOCOL),
+    PaperValue("tmech12.walk_rms_ours", "walking RMS error, PID + our Q (same PID; the paper's "
+               "row: its PID + Q)", 5.5, "%", "TMECH12", "Fig. 14",
+               ("analysis.walking_test:by_controller.PID + our Q.rms_error_pct",),
+               compare="other_protocol", protocol=_WALK_PROTOCOL),
+    PaperValue("tmech12.walk_sens_1", "torque sensitivity |E/tau_D| at 1 rad/s while walking, "
+               "PID + the paper's Q", -50.0, "dB", "TMECH12", "Fig. 15 (about -50 dB)",
+               ("analysis.walking_test:by_controller.PID + paper's Q.sensitivity_at_1_rad_s_db",),
+               note="about", compare="other_protocol", protocol=_WALK_PROTOCOL),
 )
 
 
