@@ -7,6 +7,7 @@ import json
 import math
 import sys
 import warnings
+from pathlib import Path
 
 from ..atomic import atomic_write, check_outputs
 from ..errors import ConfigError, InputError
@@ -111,6 +112,8 @@ def register(subparsers) -> None:
                    help="PID by pole placement (default) or by optimization")
     p.add_argument("--paper-q", action="store_true",
                    help="evaluate the paper's Q(s) = 2500/(s^2 + 70.5 s + 2500) instead of optimizing")
+    p.add_argument("--starts", type=int, default=None, metavar="N",
+                   help="starts of the Q optimization (synthesis.q_filter.starts; default 6)")
     p.add_argument("--constrain", choices=["both", "weight", "frf"], default="both",
                    help="what the margin is imposed and verified against (default both)")
     p.add_argument("--ts", type=float, default=None, metavar="S",
@@ -159,8 +162,9 @@ def register(subparsers) -> None:
     p.set_defaults(func=run)
 
 
-#: the range of --margin-db the synthesis accepts [dB] (as synthesize_q)
-MARGIN_DB_RANGE = (0.0, 80.0)
+#: the range of --margin-db [dB]: the study's synthesis.q_filter.margin_db (the command runs the
+#: study's stages)
+MARGIN_DB_RANGE = (0.0, 40.0)
 
 
 def _check_numbers(args) -> None:
@@ -171,9 +175,9 @@ def _check_numbers(args) -> None:
 
     lo, hi = MARGIN_DB_RANGE
     finite("--margin-db", args.margin_db)
-    if not lo <= args.margin_db < hi:
+    if not lo <= args.margin_db <= hi:
         raise ConfigError(f"--margin-db: found {args.margin_db:g}, expected a margin in "
-                          f"[{lo:g}, {hi:g}) dB")
+                          f"[{lo:g}, {hi:g}] dB (synthesis.q_filter.margin_db)")
     finite("--ts", args.ts)
     if not 0 < args.ts <= 1.0:
         raise ConfigError(f"--ts: found {args.ts:g}, expected a sample time in (0, 1] s")
@@ -242,20 +246,47 @@ def drive_options(args) -> dict:
     return {key: getattr(args, a) for a, key in keys if getattr(args, a, None) is not None}
 
 
+def study_of(args) -> dict:
+    """The one-section study (as a YAML mapping) of the command's flags: ``actuator`` (the
+    --params set on the --delay-samples/--current-lag drive), ``identify.inertia`` (--inertia-log)
+    and ``identify.frf`` (--frf), and ``synthesis`` with W from --uncertainty; a key a flag does
+    not give is left to the study's default. ``rsea-design synthesize`` runs it through the
+    study's stages (:func:`rsea_design.study.stages.run_stages`): the same design as
+    ``rsea-design run`` on that study."""
+    identify = {}
+    if args.inertia_log:
+        identify["inertia"] = {"log": args.inertia_log}
+    if args.frf:
+        identify["frf"] = {"logs": list(args.frf)}
+    q = {"order": args.order, "margin_db": args.margin_db, "constrain": args.constrain}
+    if args.paper_q:
+        q["source"] = "paper"
+    if args.starts is not None:
+        q["starts"] = args.starts
+    disc = {"sample_time_s": args.ts, **discretization_options(args)}
+    if args.prewarp is not None:
+        disc["prewarp_rad_s"] = args.prewarp
+    raw = {"name": "synthesize",
+           "actuator": {"type": "crsea", "params": args.params,
+                        **({"drive": drive_options(args)} if drive_options(args) else {})},
+           "synthesis": {"uncertainty": args.uncertainty, "pid": pid_options(args),
+                         "q_filter": q, "discretization": disc, "margins": margins_options(args),
+                         "compare_paper_q": False}}
+    if identify:
+        raw["identify"] = identify
+    return raw
+
+
 def run(args) -> int:
-    """Design, verify, discretize; print a summary or JSON."""
+    """Design, verify, discretize (the study's stages on :func:`study_of`); print a summary or
+    JSON."""
     # imported here, not at the top: `rsea-design --help` and the other commands do not load it
     from pydantic import ValidationError
 
-    from ..analysis import sampled_loop_check, worm_plant
     from ..identify.frf import frf_from_file_or_log
-    from ..identify.inertia import identify_inertia
     from ..study.schema import (DiscretizationSection, DriveSection, MarginsSection, PidSection,
-                                config_error)
-    from ..study.stages import (SAMPLED_LOOP_MU_POINTS, design_pid_and_ci, drive_note,
-                                firmware_filters, margin_targets)
-    from ..synthesis.qfilter import design_torque_controller
-    from ..uncertainty import load_weight
+                                config_error, validate_study)
+    from ..study.stages import run_stages
 
     check_outputs(args.out, [args.uncertainty, *args.frf,
                              *([args.inertia_log] if args.inertia_log else [])], flag="--out")
@@ -263,23 +294,22 @@ def run(args) -> int:
     if params.kind != "crsea_params":
         raise ConfigError(f"--params {args.params}: a {params.kind} set; the torque loop of "
                           "[TMECH12] is for a compact RSEA (model: crsea), e.g. kong2012_crsea")
-    # the study's actuator.drive and synthesis.margins keys, from the flags
-    for sec_cls, opts, flags in ((DriveSection, drive_options(args), "--delay-samples/--current-lag"),
-                                 (MarginsSection, margins_options(args), "--min-*-margin/--max-peak-sensitivity")):
+    # the flags' sections validated first, so that an error names the flag
+    for sec_cls, opts, flags in (
+            (DriveSection, drive_options(args), "--delay-samples/--current-lag"),
+            (MarginsSection, margins_options(args), "--min-*-margin/--max-peak-sensitivity"),
+            (DiscretizationSection, discretization_options(args),
+             "--derivative-filter/--accel-filter"),
+            (PidSection, pid_options(args), "--pid")):
         try:
             sec_cls(**opts)
         except ValidationError as err:
             raise config_error("synthesize", err, sec_cls, prefix=f"{flags}: ") from None
-    flag_of = {"delay_samples": "--delay-samples", "current_lag_s": "--current-lag"}
-    for key, value in drive_options(args).items():
-        params = params.with_drive(flag_of[key], **{key: value})
-    margins = MarginsSection(**margins_options(args))
     if args.ts is None:
         args.ts = params.drive.sample_time_s
     _check_numbers(args)
-    weight = load_weight(args.uncertainty)
-    frfs = [frf_from_file_or_log(f) for f in args.frf]
-    for f, frf in zip(args.frf, frfs):
+    for f in args.frf:
+        frf = frf_from_file_or_log(f)
         io_ = (frf.metadata.get("input"), frf.metadata.get("output"))
         if any(io_) and io_ != ("tau_d", "tau_o"):
             raise InputError(f"--frf {f}: an FRF of {io_[0]} -> {io_[1]}; expected the closed "
@@ -287,43 +317,13 @@ def run(args) -> int:
                              "as data/logs/closed_loop_frf_*.csv)")
     if args.pid == "optimize" and (args.kp is not None or args.kd is not None):
         raise ConfigError("--pid optimize chooses K_P and K_D itself; drop --kp/--kd")
+    where = Path.cwd() / "synthesize (the command's flags)"   # names the study in messages
+    cfg = validate_study(study_of(args), where, Path.cwd())
     with warnings.catch_warnings(record=True) as caught:   # printed below, one line each
         warnings.simplefilter("always")
-        note = drive_note(params)
-        if note:
-            warnings.warn(note)
-        # the study's plant stage: the identified worm friction when an inertia log is given
-        fit = identify_inertia(args.inertia_log) if args.inertia_log else None
-        plant = worm_plant(params, fit, params_file=args.params, inertia_log=args.inertia_log)
-        # the study's synthesis.pid and .discretization sections and their stage functions
-        # (one orchestration): the firmware's filters and the PID designed on them
-        try:
-            disc = DiscretizationSection(**discretization_options(args))
-        except ValidationError as err:
-            raise config_error("synthesize", err, DiscretizationSection,
-                               prefix="--derivative-filter/--accel-filter: ") from None
-        try:
-            pid_sec = PidSection(**pid_options(args))
-        except ValidationError as err:
-            raise config_error("synthesize", err, PidSection, prefix="--pid: ") from None
-        wd, wa = firmware_filters(disc, args.ts, params.drive)
-        pid, c_i = design_pid_and_ci(pid_sec, params, args.ts, plant.worm_friction_mu, disc,
-                                     tuple(plant.mu_range), margins)
-        constrain = args.constrain if frfs else "weight"
-        ctl = design_torque_controller(weight, frfs or None, pid, order=args.order,
-                                       margin_db=args.margin_db, use_paper_q=args.paper_q,
-                                       ts=args.ts, method=args.method,
-                                       prewarp_rad_s=args.prewarp, constrain=constrain,
-                                       params=params, derivative_cutoff_rad_s=wd,
-                                       accel_filter_cutoff_rad_s=wa,
-                                       inertia_compensation=c_i, warn_loop=False)
-        # the one check of the sampled firmware loop (the study's discrete_check stage: its grid,
-        # its margin targets)
-        chk = sampled_loop_check(params, ctl, plant, n_mu=SAMPLED_LOOP_MU_POINTS,
-                                 targets=margin_targets(margins))
-        for line in chk.margin_shortfalls:
-            warnings.warn(f"the sampled torque loop on the drive ({params.drive.summary()}): "
-                          f"{line}; export refuses it")
+        res = run_stages(cfg, where)
+    params, plant = res["actuator"], res["plant"]
+    ctl, chk = res["synthesis"], res["discrete_check"]
     _print_warnings(ctl.diagnostics, caught)
     if args.out:
         # the TorqueController and the plant its sampled loop was checked on (export checks it)

@@ -310,6 +310,9 @@ class QFilterSection(_Section):
         description="refuse a W(s) whose magnitude falls below the uncertainty envelope, "
         "interpolated between the measured lines (linear in log-magnitude against log-frequency), "
         "by more than this [dB]")
+    constrain: Literal["both", "weight", "frf"] = Field(
+        "both", description="what the margin is imposed and verified against: W(s), the measured "
+        "FRFs pointwise, or both (``rsea-design synthesize --constrain``)")
 
 
 class DiscretizationSection(_Section):
@@ -327,6 +330,9 @@ class DiscretizationSection(_Section):
         None, description="cut-off of the firmware's acceleration-estimate low-pass [rad/s], "
         "below pi/T; default the bench firmware's 3000 rad/s, at most a quarter of the Nyquist "
         "frequency pi/(4T) (785 rad/s at 1 kHz)")
+    prewarp_rad_s: PositiveFloat | None = Field(
+        None, description="Tustin prewarp frequency of Q [rad/s], below pi/T (method tustin; "
+        "``rsea-design synthesize --prewarp``)")
 
 
 class MarginsSection(_Section):

@@ -571,7 +571,8 @@ def _synthesis(ctx: StageContext, paper: bool) -> Result:
         weight, frfs, pid, params=params, order=q.order,
         margin_db=q.margin_db,
         use_paper_q=paper or q.source == "paper", ts=sample_time(ctx),
-        method=sec.discretization.method, band_rad_s=tuple(q.band_rad_s),
+        method=sec.discretization.method, prewarp_rad_s=sec.discretization.prewarp_rad_s,
+        constrain=q.constrain, band_rad_s=tuple(q.band_rad_s),
         max_q_peak_db=q.max_q_peak_db, n_starts=q.starts, derivative_cutoff_rad_s=wd,
         weight_dip_tolerance_db=q.weight_dip_tolerance_db,
         accel_filter_cutoff_rad_s=wa, inertia_compensation=c_i, warn_loop=False)
@@ -816,6 +817,22 @@ def _SYNTH_NEEDS(cfg: StudyConfig) -> tuple[str, ...]:
     return (("actuator", "identify.frf") + (() if cfg.synthesis.uncertainty else ("uncertainty",))
             + plant)
 
+def run_stages(cfg: StudyConfig, study_path: Path, names=None, upstream=None, overrides=None,
+               produced: dict | None = None) -> dict[str, Result]:
+    """Run the stages ``names`` (default: every stage ``cfg`` has, in the registry's order) in
+    memory, each on the results before it and ``upstream``; no cache, nothing written (a sweep
+    point's and ``rsea-design synthesize``'s one loop). ``produced`` is filled as they run (a
+    caller that catches a stage's error keeps what ran before it)."""
+    by_name = {s.name: s for s in STAGES}
+    names = [s.name for s in STAGES if s.present(cfg)] if names is None else names
+    produced = {} if produced is None else produced
+    for name in names:
+        ctx = StageContext(cfg=cfg, study_path=Path(study_path),
+                           upstream={**(upstream or {}), **produced}, overrides=dict(overrides or {}))
+        produced[name] = by_name[name].run(ctx)
+    return produced
+
+
 def run_point(job: dict) -> dict:
     """Run one sweep point (a top-level, picklable job; see :mod:`rsea_design.study.sweep`).
 
@@ -825,14 +842,11 @@ def run_point(job: dict) -> dict:
     path = Path(job["study_path"])
     raw, bench = apply_point(job["raw"], job["point"])
     upstream = {n: rebuild(r) for n, r in job["upstream"].items()}
-    by_name = {s.name: s for s in STAGES}
     produced: dict[str, Result] = {}
     try:
         cfg = validate_study(raw, path)
-        for name in job["stages"]:
-            ctx = StageContext(cfg=cfg, study_path=path, upstream={**upstream, **produced},
-                               overrides={"bench": bench, "inner_executor": True})
-            produced[name] = by_name[name].run(ctx)
+        run_stages(cfg, path, job["stages"], upstream,
+                   {"bench": bench, "inner_executor": True}, produced)
     except RseaError as err:
         return SweepPoint(values=dict(job["point"]), ok=False, error=f"{type(err).__name__}: {err}",
                           metrics=point_metrics(produced), **point_records(produced)).to_dict()

@@ -55,6 +55,7 @@ def test_warnings_are_one_clean_line_each_on_stderr(tmp_path, capsys, monkeypatc
     import dataclasses
     import warnings
 
+    import rsea_design.study.stages as stages
     import rsea_design.synthesis.qfilter as qf
 
     real = qf.design_torque_controller
@@ -65,7 +66,8 @@ def test_warnings_are_one_clean_line_each_on_stderr(tmp_path, capsys, monkeypatc
         ctl = real(*args, **kwargs)
         return dataclasses.replace(ctl, diagnostics=(bound, "another\ndiagnostic"))
 
-    monkeypatch.setattr(qf, "design_torque_controller", warning_design)
+    # the command runs the study's synthesis stage, which designs through this name
+    monkeypatch.setattr(stages, "design_torque_controller", warning_design)
     w = tmp_path / "W.json"
     w.write_text(json.dumps({"num": [0.005, 0.05], "den": [0.001, 1.0]}), encoding="utf-8")
     for extra in ([], ["--json"]):
