@@ -52,6 +52,11 @@ COHERENCE_FLOOR = 1e-6
 #: bounds of the fit: delay in [0, MAX_DELAY_SAMPLES] samples, lag in [0, MAX_LAG_SAMPLES] T
 MAX_DELAY_SAMPLES = 6.0
 MAX_LAG_SAMPLES = 6.0
+#: an estimate this close to a bound of the fit [samples] is at the bound
+AT_BOUND_SAMPLES = 1e-3
+#: beyond this |correlation| of delay and lag (or a delay standard error above half a sample)
+#: the fit measures only their sum, and its notes say so
+SEPARABLE_CORRELATION = 0.9
 
 
 def loop_response(params, c: LoopController, w_rad_s, delay_samples: float, current_lag_s: float,
@@ -180,10 +185,21 @@ def fit_drive(frfs, controller: LoopController, params, *, mu: float = 0.0,
         notes.append("delay and lag are not separable on these lines (J^T J singular): only "
                      "their sum is estimated")
     se_sum = math.sqrt(max(cov[0, 0] + cov[1, 1] + 2 * cov[0, 1], 0.0)) * ts
+    wmax = float(w.max())
+    if math.isfinite(se_d) and (se_d > DISAGREE_SAMPLES or abs(corr) > SEPARABLE_CORRELATION):
+        # e.g. the shipped 4 kHz logs: lines up to 400 rad/s, where a whole sample of delay is
+        # 0.1 rad of phase and the lag's magnitude drop (w tau_c)^2/2 below 1e-3
+        notes.append(
+            f"delay and lag not separated: correlation {corr:.3f}, standard errors "
+            f"{se_d:.2g} samples (delay) and {se_l / ts:.2g} samples (lag); only their sum "
+            f"d T + tau_c = {(sol.x[0] + sol.x[1]) * ts:.3g} +- {se_sum:.2g} s "
+            f"({sol.x[0] + sol.x[1]:.3g} +- {se_sum / ts:.2g} samples) is measured: the lines "
+            f"reach {wmax:.4g} rad/s, where one sample of delay is {wmax * ts:.3g} rad of phase "
+            "(measure lines nearer pi/T to split them)")
     for k, name in ((0, "delay"), (1, "lag")):
         ub = (MAX_DELAY_SAMPLES, MAX_LAG_SAMPLES)[k]
-        if sol.x[k] <= 1e-6 or sol.x[k] >= ub - 1e-6:
-            notes.append(f"the {name} is at the bound of the fit ({sol.x[k]:g} samples); its "
+        if sol.x[k] <= AT_BOUND_SAMPLES or sol.x[k] >= ub - AT_BOUND_SAMPLES:
+            notes.append(f"the {name} is at the bound of the fit ({sol.x[k]:.3g} samples); its "
                          "standard error assumes an interior optimum")
     raw = np.concatenate([sol.fun[: m // 2], sol.fun[m // 2:]]) / np.concatenate([sq, sq])
     return DriveFit(
@@ -191,7 +207,7 @@ def fit_drive(frfs, controller: LoopController, params, *, mu: float = 0.0,
         current_lag_s=float(sol.x[1] * ts), stderr_current_lag_s=float(se_l), correlation=corr,
         sum_delay_s=float(sol.x[0] * ts + sol.x[1] * ts), stderr_sum_delay_s=float(se_sum),
         sample_time_s=ts, n_frfs=len(sources), n_lines=int(w.size), lines_saturated=int(sat),
-        max_frequency_rad_s=float(w.max()), rms_residual=float(np.sqrt(np.mean(raw**2) * 2)),
+        max_frequency_rad_s=wmax, rms_residual=float(np.sqrt(np.mean(raw**2) * 2)),
         worm_friction_mu=float(mu), controller=controller, sources=tuple(sources),
         notes=tuple(notes))
 

@@ -108,3 +108,22 @@ def test_the_plant_stage_reports_the_estimate_beside_the_drive_and_names_a_disag
 def _no_warning():
     import contextlib
     return contextlib.nullcontext()
+
+
+def test_the_shipped_4khz_logs_measure_only_the_sum_and_say_so():
+    # the shipped closed-loop logs (the bench at 4 kHz: 50 us lag, no delay) reach 400 rad/s,
+    # where a sample of delay is 0.1 rad of phase: delay and lag are one parameter there. The
+    # fit says so in its notes (which the plant stage's result carries), with the standard
+    # errors it has: each above half a sample, |correlation| above 0.9 (measured: -0.997,
+    # 1.3 and 1.3 samples; the sum 0 +- 0.1 samples)
+    from rsea_design.identify.frf import frf_from_file_or_log
+
+    root = Path(__file__).resolve().parents[2]
+    frfs = [frf_from_file_or_log(p) for p in sorted((root / "data/logs").glob("closed_loop_frf_*.csv"))]
+    fit = fit_drive(frfs, frf_controller(frfs[0]), P, mu=0.0, torque_limit_Nm=2.29)
+    assert fit.stderr_delay_samples > 0.5 and fit.stderr_current_lag_s / fit.sample_time_s > 0.5
+    assert abs(fit.correlation) > 0.9
+    assert fit.stderr_sum_delay_s / fit.sample_time_s < 0.5      # the sum is measured
+    note = next(n for n in fit.notes if n.startswith("delay and lag not separated"))
+    assert f"correlation {fit.correlation:.3f}" in note and "only their sum" in note
+    assert any("at the bound of the fit" in n for n in fit.notes)
