@@ -222,3 +222,57 @@ def shortfall_lines(m: LoopMargins, targets: MarginTargets, where: str) -> list[
         out.append(f"{LABEL[name]} {v:.3g} {unit} at {where} is {word} the target {t:g} {unit} "
                    f"(synthesis.margins.{name}): {REMEDY[name]}")
     return out
+
+
+@dataclasses.dataclass(frozen=True)
+class FrictionCycle(Result):
+    """The limit cycle of the motor's Coulomb friction with the sampled loop, by the describing
+    function (:func:`friction_limit_cycle`): ``exists`` when the loop seen by the friction
+    crosses -180 deg below ``max_frequency_hz``; then its frequency and the peak-to-peak output
+    torque it predicts (proportional to ``coulomb_Nm``)."""
+
+    kind = "friction_cycle"
+    exists: bool
+    frequency_hz: float
+    output_pp_Nm: float
+    coulomb_Nm: float
+
+
+#: the friction cycles that matter are slow (the Q loop's and the integrator's band); a -180 deg
+#: crossing above this frequency [Hz] has a predicted amplitude of encoder counts (the new 1 kHz
+#: cRSEA: 144 Hz, 1e-3 N m) and is not reported
+FRICTION_CYCLE_MAX_HZ = 50.0
+
+
+def friction_limit_cycle(disturbance_to_angle: control.StateSpace, output_gain_Nm_per_rad: float,
+                         coulomb_Nm: float, max_frequency_hz: float = FRICTION_CYCLE_MAX_HZ,
+                         grid_points: int = GRID_POINTS) -> FrictionCycle:
+    """The describing-function prediction of a Coulomb-friction limit cycle (hunting).
+
+    Friction ``F = F_c sign(v)`` opposes the motor speed v; its describing function is
+    ``N(A) = 4 F_c / (pi A)`` for a speed amplitude A. With ``G(jw) = jw P S(e^{jwT})`` the loop
+    from a motor torque to the motor speed (``disturbance_to_angle``: P S, from
+    :func:`rsea_design.controller.linear.torque_loop_motor_disturbance`), a cycle exists where
+    ``1 + N G = 0``: ``angle G = -180 deg``, with ``A = 4 F_c |G| / pi``; the output torque
+    ``g theta_M`` (``output_gain_Nm_per_rad`` g = N_S k / N_W) then swings ``2 g A / w`` peak
+    to peak. A PID alone leaves ``G`` at +180 deg only as w -> 0 (no cycle); an integral action
+    more (the Q loop's Q(1) = 1 on top of the PID's K_I) puts ``angle G`` near +270 deg at low
+    frequency, so it crosses -180 deg at a finite frequency: the loop hunts on any Coulomb
+    friction. Measured on tests/stranger's plant (stick-slip 0.005/0.008 N m): predicted 3.6 Hz,
+    0.11 / 0.18 N m p-p for Coulomb / static level; seen 4 Hz, 0.13 N m (no stiction) and
+    0.20 N m (with it).
+    """
+    ts = float(disturbance_to_angle.dt)
+    top = min(max_frequency_hz * 2 * math.pi, 0.999 * math.pi / ts)
+    w = np.logspace(-2, math.log10(top), grid_points)
+    ps = _response(disturbance_to_angle, w, ts)
+    ph = np.unwrap(np.angle(1j * w * ps))
+    for k in range(w.size - 1):
+        for m in (-3, -1, 1, 3):            # -180 deg, modulo 360
+            if (ph[k] - m * math.pi) * (ph[k + 1] - m * math.pi) < 0:
+                x = (m * math.pi - ph[k]) / (ph[k + 1] - ph[k])
+                wc = float(w[k] * (w[k + 1] / w[k]) ** x)
+                r = abs(_response(disturbance_to_angle, np.array([wc]), ts)[0])
+                pp = 2 * output_gain_Nm_per_rad * 4 * float(coulomb_Nm) / math.pi * r
+                return FrictionCycle(True, wc / (2 * math.pi), pp, float(coulomb_Nm))
+    return FrictionCycle(False, math.nan, 0.0, float(coulomb_Nm))

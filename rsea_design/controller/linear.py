@@ -148,6 +148,23 @@ def torque_loop_open_at_command(design: ControllerDesign, amplification: float |
     return -g
 
 
+def torque_loop_motor_disturbance(design: ControllerDesign, amplification: float | None = None,
+                                  effective_inertia_kg_m2: float | None = None,
+                                  viscous_Nm_s_per_rad: float = 0.0, current_lag_s: float = 0.0,
+                                  delay_samples: float = 0, q_z=None) -> control.StateSpace:
+    """The closed loop of :func:`torque_loop_linear` (tau_D = 0) from a torque added at the
+    plant's input (friction, cogging: the motor's own torques) to the motor angle theta_M, i.e.
+    ``P S`` with ``S = 1 / (1 + L)`` of :func:`torque_loop_open_at_command`. Same arguments.
+    (The added torque goes through the plant's delay and current lag as the command does: at the
+    frequencies of a friction cycle, a few Hz, that is a fraction of a degree.)"""
+    blocks = _loop_blocks(design, amplification, effective_inertia_kg_m2, viscous_Nm_s_per_rad,
+                          current_lag_s, delay_samples, q_z, "u_plant")
+    blocks.append(control.summing_junction(["u", "d"], "u_plant", name="sum_d",
+                                           dt=design.sample_time_s))
+    return control.interconnect(blocks, inplist="d", outlist="th", dt=design.sample_time_s,
+                                check_unused=False)
+
+
 def _loop_blocks(design, amplification, effective_inertia_kg_m2, viscous_Nm_s_per_rad,
                  current_lag_s, delay_samples, q_z, plant_input: str) -> list:
     """The blocks of the torque loop; the plant's input signal is ``plant_input`` (``u``: the

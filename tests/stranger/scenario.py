@@ -6,7 +6,9 @@ import dataclasses
 
 from metrics import measure, sine_input, step_input, walk_input
 from plant import StrangerDrive, StrangerPlant, close_loop
-from rsea_design.controller.linear import max_pole_modulus, torque_loop_linear
+from rsea_design.analysis.margins import friction_limit_cycle
+from rsea_design.controller.linear import (max_pole_modulus, torque_loop_linear,
+                                           torque_loop_motor_disturbance)
 
 
 @dataclasses.dataclass(frozen=True)
@@ -38,3 +40,12 @@ def toolkit_max_pole(design, drive: StrangerDrive) -> float:
     its current lag (first order) and its delay in samples (fractional: exact ZOH), the ideal worm."""
     return max_pole_modulus(torque_loop_linear(design, current_lag_s=drive.current_lag_s,
                                                delay_samples=float(drive.delay_samples)))
+
+
+def toolkit_friction_cycle(design, drive: StrangerDrive, coulomb_Nm: float):
+    """The toolkit's describing-function prediction of a Coulomb-friction cycle
+    (``analysis.margins.friction_limit_cycle``) on the loop of :func:`toolkit_max_pole`."""
+    ps = torque_loop_motor_disturbance(design, current_lag_s=drive.current_lag_s,
+                                       delay_samples=float(drive.delay_samples))
+    g = design.n_spur * design.spring_k_Nm_per_rad / design.n_worm
+    return friction_limit_cycle(ps, g, coulomb_Nm)

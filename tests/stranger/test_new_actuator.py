@@ -18,7 +18,8 @@ from plant import NEW, StrangerDrive
 from rsea_design.controller.linear import max_pole_modulus, torque_loop_linear
 from rsea_design.errors import DesignWarning
 from rsea_design.export import check_design
-from scenario import run_all, toolkit_max_pole
+from rsea_design.controller.torque_law import NO_Q
+from scenario import run_all, toolkit_friction_cycle, toolkit_max_pole
 
 #: the user's drive (issue 22) and the same drive without the delay
 DRIVE = StrangerDrive(sample_time_s=1e-3, delay_samples=1.0, current_lag_s=2e-4)
@@ -147,18 +148,34 @@ def test_design_with_the_delay_stated_is_stable_on_the_drive(build, stated):
     assert o.step.rms_error_Nm < 0.1
 
 
-def test_design_with_the_delay_stated_hunts_on_stick_slip(build, stated):
-    """A finding of the stranger's plant: linearly stable with its margins, the design still
-    hunts (a 0.2 N m peak-to-peak cycle near 4 Hz after the input stops) on the stranger's
-    stick-slip friction and cogging (K_I 2.8 against K_D 0.0015: integral action through the
-    motor's static friction, 0.008 N m x 120 at the output); without them it settles to the
-    encoders' level. The linear sampled-loop check cannot see this."""
-    o = run_all(build(stated), NEW, DRIVE, stated.torque_limit_Nm, walk=False, sine_s=1.0)
+def test_design_with_the_delay_stated_hunts_on_friction_as_the_describing_function_says(
+        build, stated):
+    """Linearly stable with its margins, the design hunts (a 0.2 N m peak-to-peak cycle near
+    4 Hz after the input stops) on the stranger's friction. Why (measured, 1 s sine and step):
+    not the stiction itself nor K_I (K_I 0.5 to 2.8 with Q: 0.06 to 0.2 N m at 2 to 4 Hz; without
+    the Q loop, K_I 2.8: 0.013 N m, no cycle), and not cogging (without it: 0.14 N m): it is the Q
+    loop's integral action (Q(1) = 1) on top of the PID's, against Coulomb friction (static level =
+    Coulomb: still 0.13 N m; no Coulomb friction: 0.002). The describing function of Coulomb
+    friction on the linear loop (analysis.margins.friction_limit_cycle) predicts it; without the
+    Q loop it predicts no cycle, and there is none."""
+    act = NEW
+    o = run_all(build(stated), act, DRIVE, stated.torque_limit_Nm, walk=False, sine_s=1.0)
     assert o.step.oscillates and 0.1 < o.step.tail_pp_Nm < 0.4 and o.step.tail_peak_hz < 10.0
+    # predicted at the static level (the stuck motor's): 3.6 Hz, 0.18 N m; seen 4.0 Hz, 0.20 N m
+    # (the tail's spectral lines are 1 Hz apart); within 30 % (the describing function's
+    # first-harmonic error with a stick phase)
+    cyc = toolkit_friction_cycle(stated, DRIVE, act.static_Nm)
+    assert cyc.exists and abs(cyc.frequency_hz - o.step.tail_peak_hz) <= 1.0
+    assert cyc.output_pp_Nm == pytest.approx(o.step.tail_pp_Nm, rel=0.3)
+    # the same PID without the Q loop: no cycle predicted, none seen
+    no_q = dataclasses.replace(stated, q_sos=NO_Q)
+    assert not toolkit_friction_cycle(no_q, DRIVE, act.static_Nm).exists
+    o2 = run_all(build(no_q), act, DRIVE, stated.torque_limit_Nm, walk=False, sine_s=1.0)
+    assert not o2.oscillates and o2.step.tail_pp_Nm < 0.05
     smooth = dataclasses.replace(NEW, coulomb_Nm=0.0, static_Nm=0.0, cogging_Nm=0.0,
                                  ripple_fraction=0.0)
-    o2 = run_all(build(stated), smooth, DRIVE, stated.torque_limit_Nm, walk=False, sine_s=1.0)
-    assert not o2.oscillates and o2.step.tail_pp_Nm < 0.01
+    o3 = run_all(build(stated), smooth, DRIVE, stated.torque_limit_Nm, walk=False, sine_s=1.0)
+    assert not o3.oscillates and o3.step.tail_pp_Nm < 0.01
 
 
 @pytest.mark.slow
