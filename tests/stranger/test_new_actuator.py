@@ -15,7 +15,9 @@ import pytest
 from designs import (STATED_DELAY_PID, ZERO_DELAY_PID, new_params, paper_style_pid, stated_params,
                      stated_pid, torque_design)
 from plant import NEW, StrangerDrive
-from rsea_design.controller.linear import max_pole_modulus, torque_loop_linear
+from rsea_design.analysis.margins import DEFAULT_TARGETS, loop_margins
+from rsea_design.controller.linear import (max_pole_modulus, torque_loop_linear,
+                                           torque_loop_open_at_command)
 from rsea_design.errors import DesignWarning
 from rsea_design.export import check_design
 from rsea_design.controller.torque_law import NO_Q
@@ -143,6 +145,12 @@ def test_toolkit_and_plant_agree_on_paper_pids(build, params, kp):
 def test_design_with_the_delay_stated_is_stable_on_the_drive(build, stated):
     z = toolkit_max_pole(stated, DRIVE)
     assert z < 1.0                                              # 0.9823
+    # with the default target delay margin (1 sample; analysis.margins.DEFAULT_TARGETS) on the
+    # drive: 5.38 samples (its Q loop takes the phase margin to 27.8 deg, below the 30 deg target,
+    # which the toolkit warns of)
+    m = loop_margins(torque_loop_open_at_command(stated, current_lag_s=DRIVE.current_lag_s,
+                                                 delay_samples=DRIVE.delay_samples))
+    assert m.delay_margin_samples >= DEFAULT_TARGETS["delay_margin_samples"]
     o = run_all(build(stated), NEW, DRIVE, stated.torque_limit_Nm, walk=False, sine_s=2.0)
     assert o.sine.saturated_fraction == 0.0 and o.step.saturated_fraction == 0.0
     assert o.step.rms_error_Nm < 0.1
