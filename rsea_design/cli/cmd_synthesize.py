@@ -33,6 +33,11 @@ instead. Q and the PID are discretized at --ts (default: the bench rig's, 0.25 m
 (matched = MATLAB c2d 'matched', tustin [with --prewarp], zoh), the PID by
 backward Euler.
 
+The command runs the study's stages (actuator, identify, plant, synthesis,
+discrete_check) on the study its flags make: the design 'rsea-design run'
+gives for it, FRFs measured with another controller re-looped to the designed
+one and W checked on them (synthesis.q_filter.starts: --starts, default 6).
+
 W.json is what 'rsea-design uncertainty --json' prints (keys num, den, ...).
 Each --frf is an FRF file or a sine-dwell log (data/logs/closed_loop_frf_*.csv).
 

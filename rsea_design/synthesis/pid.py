@@ -292,13 +292,21 @@ def optimize_pid(tau_d: np.ndarray, t: np.ndarray, params=None, *, rig=None,
             options["min_kd_s"] = float(kd_floor)
             break
     if best is None:
+        dr = getattr(p, "drive", None)
+        assumed = [k for k in ("delay_samples", "current_lag_s") if dr is not None
+                   and dr.is_assumed(k) and getattr(dr, k) == getattr(rig, k)]
+        stated = (f" ({' and '.join(assumed)} assumed, not stated: the conservative defaults; "
+                  "state the drive's measured delay and lag: drive.delay_samples and "
+                  "drive.current_lag_s in the parameter set's drive: section, "
+                  "actuator.drive.delay_samples in a study, --delay-samples/--current-lag for "
+                  "synthesize)") if assumed else ""
         raise SynthesisError(
             f"optimize_pid: the sampled loop (T = {p.sample_time_s:g} s, worm mu = {mu_v:g}) with "
             f"the gains x{gain_margin:g} is unstable for every bound on the closed-loop poles from "
             f"{top:.4g} down to 1 rad/s, also with K_D held at least {floors[0]:.3g} to "
             f"{floors[-1]:.3g} s{' or short of the margin targets' if margin_targets is not None else ''}"
             f" on the drive (delay {rig.delay_samples:g} samples, current lag "
-            f"{rig.current_lag_s:g} s); expected |z| < 1: lower c_I (inertia_compensation "
+            f"{rig.current_lag_s:g} s{stated}); expected |z| < 1: lower c_I (inertia_compensation "
             f"{inertia_compensation:g}; synthesis.pid.inertia_compensation: optimize chooses it), "
             "lower the margin targets (synthesis.margins), lower the gain margin, raise the "
             "high-frequency gain limit, lower the firmware's acceleration-filter cut-off "

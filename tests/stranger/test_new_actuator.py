@@ -213,3 +213,28 @@ def test_toolkit_and_plant_agree_on_a_fractional_delay(build, params, delay):
     z = toolkit_max_pole(d, drive)
     o = run_all(build(d), NEW, drive, d.torque_limit_Nm, walk=False, sine_s=1.0)
     assert (z >= 1.0) == o.oscillates == (delay > 1.0), (z, o)
+
+
+@pytest.mark.slow
+def test_nothing_stated_is_refused_naming_the_assumed_delay_and_how_to_state_it():
+    """Issue 22's "Done when": the new 1 kHz cRSEA whose user states nothing about the drive (a
+    parameter set without a drive: section). The toolkit assumes one sample of delay and a
+    0.2 ms current loop (rsea_design.drive.DEFAULTS: the stranger's drive, as it happens), and
+    ``synthesis.pid: optimize`` with the paper's c_I = 1 finds no PID with the default margin
+    targets there: it refuses, naming the delay, that it is assumed and how to state it (with
+    c_I = 0, as the refusal suggests and ``rsea-design init`` chooses, the design of
+    test_design_with_the_delay_stated_* is made on that same assumed drive)."""
+    from rsea_design.errors import SynthesisError
+    from rsea_design.study.schema import DiscretizationSection, PidSection
+    from rsea_design.study.stages import design_pid_and_ci
+
+    p = new_params().replace(drive=None)
+    assert p.drive.delay_samples == 1.0 and p.drive.is_assumed("delay_samples")
+    with pytest.raises(SynthesisError) as err:
+        design_pid_and_ci(PidSection(method="optimize"), p, 1e-3, 0.0, DiscretizationSection(),
+                          (0.0, 0.1))
+    msg = str(err.value)
+    assert "on the drive (delay 1 samples, current lag 0.0002 s" in msg
+    assert "delay_samples and current_lag_s assumed, not stated" in msg
+    assert "drive.delay_samples" in msg and "--delay-samples" in msg
+    assert "lower c_I" in msg
