@@ -33,13 +33,15 @@ import numpy as np
 from ..bench.rig import default_rig, drive_rig
 from ..bench.sim import firmware_design
 from ..controller.design import ControllerDesign
-from ..controller.linear import torque_loop_linear, torque_loop_open_at_command
+from ..controller.linear import (torque_loop_linear, torque_loop_motor_disturbance,
+                                 torque_loop_open_at_command)
 from ..drive import Drive
 from ..errors import ConfigError
 from ..models.worm import worm_amplification
 from ..results import Result
-from .margins import (LABEL, MARGIN_NAMES, LoopMargins, MarginTargets, loop_margins, shortfall_lines,
-                      shortfalls, unstable_margins, worst_margins)
+from .margins import (LABEL, MARGIN_NAMES, FrictionCycle, LoopMargins, MarginTargets,
+                      friction_limit_cycle, loop_margins, shortfall_lines, shortfalls,
+                      unstable_margins, worst_margins)
 
 
 def loop_design(params, rig, pid, ie_scale: float = 1.0, q_sos=()) -> ControllerDesign:
@@ -153,6 +155,10 @@ class DiscreteCheck(Result):
     worst_margins: LoopMargins | None = None
     #: one line per margin below its target (value, target, remedy); empty: all met
     margin_shortfalls: tuple[str, ...] = ()
+    #: the Coulomb-friction limit cycle the describing function predicts at the nominal mu
+    #: (:func:`.margins.friction_limit_cycle`: frequency, output p-p per N m of motor Coulomb
+    #: friction), which no margin sees; None: unstable, or a result from before
+    friction_cycle: FrictionCycle | None = None
 
     @property
     def meets_margin_targets(self) -> bool:
@@ -231,8 +237,13 @@ def discrete_check(params, rig, pid, q_z=None, mu_range: tuple[float, float] = (
             if name in worst_at:
                 _, where, m = worst_at[name]
                 lines += [x for x in shortfall_lines(m, targets, where) if x.startswith(LABEL[name])]
+        fc = None
+        if nom < 1.0:
+            ps = torque_loop_motor_disturbance(*_loop_args(params, rig, pid, q_z, mu0, ie_scale,
+                                                           None, q_sos))
+            fc = friction_limit_cycle(ps, params.n_spur * params.spring_k_Nm_per_rad / params.n_worm)
         extra = dict(margin_targets=targets, nominal_margins=nom_m, margins=grid_m,
-                     worst_margins=worst, margin_shortfalls=tuple(lines))
+                     worst_margins=worst, margin_shortfalls=tuple(lines), friction_cycle=fc)
     return DiscreteCheck(ts_s=rig.sample_time_s, with_q=q_z is not None or bool(q_sos), nominal_mu=mu0,
                          nominal_max_pole_abs=nom, nominal_stable=nom < 1.0,
                          mu_grid=tuple(float(g) for g in grid), max_pole_abs=tuple(mp),

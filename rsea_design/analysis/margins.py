@@ -229,11 +229,13 @@ class FrictionCycle(Result):
     """The limit cycle of the motor's Coulomb friction with the sampled loop, by the describing
     function (:func:`friction_limit_cycle`): ``exists`` when the loop seen by the friction
     crosses -180 deg below ``max_frequency_hz``; then its frequency and the peak-to-peak output
-    torque it predicts (proportional to ``coulomb_Nm``)."""
+    torque it predicts: ``output_pp_per_Nm`` per N m of the motor's Coulomb friction, and
+    ``output_pp_Nm`` at ``coulomb_Nm`` (0 when no friction was given)."""
 
     kind = "friction_cycle"
     exists: bool
     frequency_hz: float
+    output_pp_per_Nm: float
     output_pp_Nm: float
     coulomb_Nm: float
 
@@ -245,7 +247,7 @@ FRICTION_CYCLE_MAX_HZ = 50.0
 
 
 def friction_limit_cycle(disturbance_to_angle: control.StateSpace, output_gain_Nm_per_rad: float,
-                         coulomb_Nm: float, max_frequency_hz: float = FRICTION_CYCLE_MAX_HZ,
+                         coulomb_Nm: float = 0.0, max_frequency_hz: float = FRICTION_CYCLE_MAX_HZ,
                          grid_points: int = GRID_POINTS) -> FrictionCycle:
     """The describing-function prediction of a Coulomb-friction limit cycle (hunting).
 
@@ -273,6 +275,7 @@ def friction_limit_cycle(disturbance_to_angle: control.StateSpace, output_gain_N
                 x = (m * math.pi - ph[k]) / (ph[k + 1] - ph[k])
                 wc = float(w[k] * (w[k + 1] / w[k]) ** x)
                 r = abs(_response(disturbance_to_angle, np.array([wc]), ts)[0])
-                pp = 2 * output_gain_Nm_per_rad * 4 * float(coulomb_Nm) / math.pi * r
-                return FrictionCycle(True, wc / (2 * math.pi), pp, float(coulomb_Nm))
-    return FrictionCycle(False, math.nan, 0.0, float(coulomb_Nm))
+                per = 2 * output_gain_Nm_per_rad * 4 / math.pi * r
+                return FrictionCycle(True, wc / (2 * math.pi), per, per * float(coulomb_Nm),
+                                     float(coulomb_Nm))
+    return FrictionCycle(False, math.nan, 0.0, 0.0, float(coulomb_Nm))

@@ -63,6 +63,8 @@ available), margin_between_lines_db, margin_between_lines_at_rad_s, weight_dip_d
 weight_dip_at_rad_s (between the measured lines; null without FRFs), weight_nominal,
 solve_time_s, discrete_closed_loop {rig, nominal_mu, nominal_mu_source,
 nominal_max_pole_abs, nominal_stable, mu_range, stable_mu_min, stable_mu_max},
+discrete_check (the sampled-loop check, with friction_cycle {exists, frequency_hz,
+output_pp_per_Nm}: the Coulomb-friction limit cycle the describing function predicts),
 plant (the WormPlant the loop was checked on; export checks it again), drive (the
 Drive: delay_samples, current_lag_s, ..., provenance), inertia_compensation (c_I),
 margins {worst {gain_margin_db, phase_margin_deg, delay_margin_samples,
@@ -375,6 +377,11 @@ def run(args) -> int:
     print(f"discrete closed loop on the drive ({params.drive.summary()}, mu = {chk.nominal_mu:g}): "
           f"max |z| = {chk.nominal_max_pole_abs:.4f} ({'stable' if chk.nominal_stable else 'UNSTABLE'}); "
           f"{stable_txt} of [{chk.mu_grid[0]:.3g}, {chk.mu_grid[-1]:.3g}] ({plant.source})")
+    fc = chk.friction_cycle
+    if fc is not None and fc.exists:
+        print(f"friction limit cycle (describing function, nominal mu): {fc.frequency_hz:.3g} Hz, "
+              f"{fc.output_pp_per_Nm:.3g} N m p-p of output torque per N m of motor Coulomb "
+              "friction (integral action of the Q loop and K_I; no margin sees it)")
     m, t = chk.worst_margins, chk.margin_targets
     if not (chk.nominal_stable and chk.all_stable):
         print(f"margins at the motor command: none (the loop is unstable for part of the mu "

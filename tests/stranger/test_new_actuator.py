@@ -12,15 +12,17 @@ import dataclasses
 
 import pytest
 
-from designs import (STATED_DELAY_PID, ZERO_DELAY_PID, new_params, paper_style_pid, stated_params,
-                     stated_pid, torque_design)
+from designs import (FILTERS, NEW_W, STATED_DELAY_PID, ZERO_DELAY_PID, new_params,
+                     paper_style_pid, stated_params, stated_pid, torque_design)
 from plant import NEW, StrangerDrive
+from rsea_design.analysis import sampled_loop_check, worm_plant
 from rsea_design.analysis.margins import DEFAULT_TARGETS, loop_margins
 from rsea_design.controller.linear import (max_pole_modulus, torque_loop_linear,
                                            torque_loop_open_at_command)
+from rsea_design.controller.torque_law import NO_Q
 from rsea_design.errors import DesignWarning
 from rsea_design.export import check_design
-from rsea_design.controller.torque_law import NO_Q
+from rsea_design.synthesis import design_torque_controller
 from scenario import run_all, toolkit_friction_cycle, toolkit_max_pole
 
 #: the user's drive (issue 22) and the same drive without the delay
@@ -175,6 +177,14 @@ def test_design_with_the_delay_stated_hunts_on_friction_as_the_describing_functi
     cyc = toolkit_friction_cycle(stated, DRIVE, act.static_Nm)
     assert cyc.exists and abs(cyc.frequency_hz - o.step.tail_peak_hz) <= 1.0
     assert cyc.output_pp_Nm == pytest.approx(o.step.tail_pp_Nm, rel=0.3)
+    # the toolkit's own discrete check (what `run` and `synthesize` report) says the same: its
+    # friction_cycle at the drive the set states, per N m of Coulomb friction
+    tc = design_torque_controller(NEW_W, None, STATED_DELAY_PID, order=2, margin_db=15.0, ts=1e-3,
+                                  params=stated_params(), n_starts=2, inertia_compensation=0.0,
+                                  warn_loop=False, **FILTERS)
+    fc = sampled_loop_check(stated_params(), tc, worm_plant(stated_params()), n_mu=1).friction_cycle
+    assert fc.exists and fc.frequency_hz == pytest.approx(cyc.frequency_hz, rel=0.05)
+    assert fc.output_pp_per_Nm * act.static_Nm == pytest.approx(cyc.output_pp_Nm, rel=0.05)
     # the same PID without the Q loop: no cycle predicted, none seen
     no_q = dataclasses.replace(stated, q_sos=NO_Q)
     assert not toolkit_friction_cycle(no_q, DRIVE, act.static_Nm).exists
