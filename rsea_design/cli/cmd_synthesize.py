@@ -6,10 +6,10 @@ import argparse
 import json
 import math
 import sys
-import warnings
 from pathlib import Path
 
 from ..atomic import atomic_write, check_outputs
+from ..diagnostics import collect
 from ..errors import ConfigError, InputError
 from ..params import load_params
 from . import add_progress_flags, print_json
@@ -79,7 +79,7 @@ with or without --json.
 def _print_warnings(diagnostics, caught) -> None:
     """Each diagnostic, then each caught warning not among them, as one 'warning:' line."""
     seen = set()
-    for msg in [*diagnostics, *(str(c.message) for c in caught)]:
+    for msg in [*diagnostics, *(c.message for c in caught)]:
         line = " ".join(str(msg).split())
         if line and line not in seen:
             seen.add(line)
@@ -326,8 +326,7 @@ def run(args) -> int:
         raise ConfigError("--pid optimize chooses K_P and K_D itself; drop --kp/--kd")
     where = Path.cwd() / "synthesize (the command's flags)"   # names the study in messages
     cfg = validate_study(study_of(args), where, Path.cwd())
-    with warnings.catch_warnings(record=True) as caught:   # printed below, one line each
-        warnings.simplefilter("always")
+    with collect() as caught:   # printed below, one line each
         res = run_stages(cfg, where)
     params, plant = res["actuator"], res["plant"]
     ctl, chk = res["synthesis"], res["discrete_check"]

@@ -53,16 +53,16 @@ def test_warnings_are_one_clean_line_each_on_stderr(tmp_path, capsys, monkeypatc
     # a QBoundWarning (raised by the synthesis and also kept in the result's diagnostics) and a
     # second diagnostic: each printed once as 'warning: ...', no Python warning format
     import dataclasses
-    import warnings
 
     import rsea_design.study.stages as stages
     import rsea_design.synthesis.qfilter as qf
+    from rsea_design.diagnostics import warn
 
     real = qf.design_torque_controller
     bound = "order 2: bound(s) active at the optimum: the peak cap on |Q| is active"
 
     def warning_design(*args, **kwargs):
-        warnings.warn(bound, qf.QBoundWarning, stacklevel=2)
+        warn(bound, qf.QBoundWarning)            # as the library warns (diagnostics.warn)
         ctl = real(*args, **kwargs)
         return dataclasses.replace(ctl, diagnostics=(bound, "another\ndiagnostic"))
 
