@@ -12,13 +12,18 @@ import dataclasses
 
 import pytest
 
-from designs import (STATED_DELAY_PID, ZERO_DELAY_PID, new_params, paper_style_pid, stated_params,
-                     stated_pid, torque_design)
+from designs import (FILTERS, NEW_W, STATED_DELAY_PID, ZERO_DELAY_PID, new_params,
+                     paper_style_pid, stated_params, stated_pid, torque_design)
 from plant import NEW, StrangerDrive
-from rsea_design.controller.linear import max_pole_modulus, torque_loop_linear
+from rsea_design.analysis import sampled_loop_check, worm_plant
+from rsea_design.analysis.margins import DEFAULT_TARGETS, loop_margins
+from rsea_design.controller.linear import (max_pole_modulus, torque_loop_linear,
+                                           torque_loop_open_at_command)
+from rsea_design.controller.torque_law import NO_Q
 from rsea_design.errors import DesignWarning
 from rsea_design.export import check_design
-from scenario import run_all, toolkit_max_pole
+from rsea_design.synthesis import design_torque_controller
+from scenario import run_all, toolkit_friction_cycle, toolkit_max_pole
 
 #: the user's drive (issue 22) and the same drive without the delay
 DRIVE = StrangerDrive(sample_time_s=1e-3, delay_samples=1.0, current_lag_s=2e-4)
@@ -142,23 +147,53 @@ def test_toolkit_and_plant_agree_on_paper_pids(build, params, kp):
 def test_design_with_the_delay_stated_is_stable_on_the_drive(build, stated):
     z = toolkit_max_pole(stated, DRIVE)
     assert z < 1.0                                              # 0.9823
+    # with the default target delay margin (1 sample; analysis.margins.DEFAULT_TARGETS) on the
+    # drive: 5.38 samples (its Q loop takes the phase margin to 27.8 deg, below the 30 deg target,
+    # which the toolkit warns of)
+    m = loop_margins(torque_loop_open_at_command(stated, current_lag_s=DRIVE.current_lag_s,
+                                                 delay_samples=DRIVE.delay_samples))
+    assert m.delay_margin_samples >= DEFAULT_TARGETS["delay_margin_samples"]
     o = run_all(build(stated), NEW, DRIVE, stated.torque_limit_Nm, walk=False, sine_s=2.0)
     assert o.sine.saturated_fraction == 0.0 and o.step.saturated_fraction == 0.0
     assert o.step.rms_error_Nm < 0.1
 
 
-def test_design_with_the_delay_stated_hunts_on_stick_slip(build, stated):
-    """A finding of the stranger's plant: linearly stable with its margins, the design still
-    hunts (a 0.2 N m peak-to-peak cycle near 4 Hz after the input stops) on the stranger's
-    stick-slip friction and cogging (K_I 2.8 against K_D 0.0015: integral action through the
-    motor's static friction, 0.008 N m x 120 at the output); without them it settles to the
-    encoders' level. The linear sampled-loop check cannot see this."""
-    o = run_all(build(stated), NEW, DRIVE, stated.torque_limit_Nm, walk=False, sine_s=1.0)
+def test_design_with_the_delay_stated_hunts_on_friction_as_the_describing_function_says(
+        build, stated):
+    """Linearly stable with its margins, the design hunts (a 0.2 N m peak-to-peak cycle near
+    4 Hz after the input stops) on the stranger's friction. Why (measured, 1 s sine and step):
+    not the stiction itself nor K_I (K_I 0.5 to 2.8 with Q: 0.06 to 0.2 N m at 2 to 4 Hz; without
+    the Q loop, K_I 2.8: 0.013 N m, no cycle), and not cogging (without it: 0.14 N m): it is the Q
+    loop's integral action (Q(1) = 1) on top of the PID's, against Coulomb friction (static level =
+    Coulomb: still 0.13 N m; no Coulomb friction: 0.002). The describing function of Coulomb
+    friction on the linear loop (analysis.margins.friction_limit_cycle) predicts it; without the
+    Q loop it predicts no cycle, and there is none."""
+    act = NEW
+    o = run_all(build(stated), act, DRIVE, stated.torque_limit_Nm, walk=False, sine_s=1.0)
     assert o.step.oscillates and 0.1 < o.step.tail_pp_Nm < 0.4 and o.step.tail_peak_hz < 10.0
+    # predicted at the static level (the stuck motor's): 3.6 Hz, 0.18 N m; seen 4.0 Hz, 0.20 N m
+    # (the tail's spectral lines are 1 Hz apart); within 30 % (the describing function's
+    # first-harmonic error with a stick phase)
+    cyc = toolkit_friction_cycle(stated, DRIVE, act.static_Nm)
+    assert cyc.exists and abs(cyc.frequency_hz - o.step.tail_peak_hz) <= 1.0
+    assert cyc.output_pp_Nm == pytest.approx(o.step.tail_pp_Nm, rel=0.3)
+    # the toolkit's own discrete check (what `run` and `synthesize` report) says the same: its
+    # friction_cycle at the drive the set states, per N m of Coulomb friction
+    tc = design_torque_controller(NEW_W, None, STATED_DELAY_PID, order=2, margin_db=15.0, ts=1e-3,
+                                  params=stated_params(), n_starts=2, inertia_compensation=0.0,
+                                  warn_loop=False, **FILTERS)
+    fc = sampled_loop_check(stated_params(), tc, worm_plant(stated_params()), n_mu=1).friction_cycle
+    assert fc.exists and fc.frequency_hz == pytest.approx(cyc.frequency_hz, rel=0.05)
+    assert fc.output_pp_per_Nm * act.static_Nm == pytest.approx(cyc.output_pp_Nm, rel=0.05)
+    # the same PID without the Q loop: no cycle predicted, none seen
+    no_q = dataclasses.replace(stated, q_sos=NO_Q)
+    assert not toolkit_friction_cycle(no_q, DRIVE, act.static_Nm).exists
+    o2 = run_all(build(no_q), act, DRIVE, stated.torque_limit_Nm, walk=False, sine_s=1.0)
+    assert not o2.oscillates and o2.step.tail_pp_Nm < 0.05
     smooth = dataclasses.replace(NEW, coulomb_Nm=0.0, static_Nm=0.0, cogging_Nm=0.0,
                                  ripple_fraction=0.0)
-    o2 = run_all(build(stated), smooth, DRIVE, stated.torque_limit_Nm, walk=False, sine_s=1.0)
-    assert not o2.oscillates and o2.step.tail_pp_Nm < 0.01
+    o3 = run_all(build(stated), smooth, DRIVE, stated.torque_limit_Nm, walk=False, sine_s=1.0)
+    assert not o3.oscillates and o3.step.tail_pp_Nm < 0.01
 
 
 @pytest.mark.slow
@@ -188,3 +223,28 @@ def test_toolkit_and_plant_agree_on_a_fractional_delay(build, params, delay):
     z = toolkit_max_pole(d, drive)
     o = run_all(build(d), NEW, drive, d.torque_limit_Nm, walk=False, sine_s=1.0)
     assert (z >= 1.0) == o.oscillates == (delay > 1.0), (z, o)
+
+
+@pytest.mark.slow
+def test_nothing_stated_is_refused_naming_the_assumed_delay_and_how_to_state_it():
+    """Issue 22's "Done when": the new 1 kHz cRSEA whose user states nothing about the drive (a
+    parameter set without a drive: section). The toolkit assumes one sample of delay and a
+    0.2 ms current loop (rsea_design.drive.DEFAULTS: the stranger's drive, as it happens), and
+    ``synthesis.pid: optimize`` with the paper's c_I = 1 finds no PID with the default margin
+    targets there: it refuses, naming the delay, that it is assumed and how to state it (with
+    c_I = 0, as the refusal suggests and ``rsea-design init`` chooses, the design of
+    test_design_with_the_delay_stated_* is made on that same assumed drive)."""
+    from rsea_design.errors import SynthesisError
+    from rsea_design.study.schema import DiscretizationSection, PidSection
+    from rsea_design.study.stages import design_pid_and_ci
+
+    p = new_params().replace(drive=None)
+    assert p.drive.delay_samples == 1.0 and p.drive.is_assumed("delay_samples")
+    with pytest.raises(SynthesisError) as err:
+        design_pid_and_ci(PidSection(method="optimize"), p, 1e-3, 0.0, DiscretizationSection(),
+                          (0.0, 0.1))
+    msg = str(err.value)
+    assert "on the drive (delay 1 samples, current lag 0.0002 s" in msg
+    assert "delay_samples and current_lag_s assumed, not stated" in msg
+    assert "drive.delay_samples" in msg and "--delay-samples" in msg
+    assert "lower c_I" in msg
