@@ -34,6 +34,7 @@ from ..bench.rig import default_rig, drive_rig
 from ..bench.sim import firmware_design
 from ..controller.design import ControllerDesign
 from ..controller.linear import torque_loop_linear, torque_loop_open_at_command
+from ..controller.sos import firmware_sos
 from ..drive import Drive
 from ..errors import ConfigError
 from ..models.worm import worm_amplification
@@ -308,7 +309,8 @@ def sampled_loop_check(params, ctl, plant, mu_range: tuple[float, float] | None 
     """
     fw = ctl.discrete
     rng = tuple(mu_range) if mu_range is not None else tuple(plant.mu_range)
-    sos = tuple(fw.q_sos) if fw.q_sos and all(math.isfinite(c) for s in fw.q_sos for c in s) else ()
+    sos = firmware_sos(fw.q_sos) if fw.q_sos and all(math.isfinite(c) for s in fw.q_sos
+                                                     for c in s) else ()
     return discrete_check(params, firmware_rig(fw, params.drive), ctl.pid,
                           None if sos else (list(fw.q_num), list(fw.q_den)),
                           mu_range=rng, n_mu=n_mu, nominal_mu=plant.worm_friction_mu,

@@ -54,10 +54,44 @@ def to_sos(num_z, den_z) -> list[tuple[float, float, float, float, float]]:
     return out[::-1]
 
 
+def scipy_sos(sections) -> tuple[tuple[float, ...], ...]:
+    """Biquads in SciPy's layout ``(b0, b1, b2, 1, a1, a2)`` (``scipy.signal.sosfilt`` runs them).
+
+    Sections already in that layout pass unchanged; the firmware's ``(b0, b1, b2, a1, a2)``
+    (a0 = 1) gain their ``a0``.
+
+    >>> scipy_sos([(0.5, 0.5, 0.0, -0.2, 0.0)])
+    ((0.5, 0.5, 0.0, 1.0, -0.2, 0.0),)
+    """
+    out = []
+    for sec in sections:
+        c = tuple(float(v) for v in sec)
+        if len(c) not in (5, 6):
+            raise ValueError(f"a second-order section: found {len(c)} numbers, expected 6 "
+                             "(b0, b1, b2, 1, a1, a2) or 5 (b0, b1, b2, a1, a2)")
+        out.append(c if len(c) == 6 else (*c[:3], 1.0, *c[3:]))
+    return tuple(out)
+
+
+def firmware_sos(sections) -> tuple[tuple[float, ...], ...]:
+    """SciPy's sections ``(b0, b1, b2, a0, a1, a2)`` as the firmware's ``(b0, b1, b2, a1, a2)``
+    (normalized by ``a0``; 5-number sections pass unchanged).
+
+    >>> firmware_sos([(1.0, 1.0, 0.0, 2.0, -0.4, 0.0)])
+    ((0.5, 0.5, 0.0, -0.2, 0.0),)
+    """
+    out = []
+    for sec in scipy_sos(sections):
+        a0 = sec[3]
+        out.append(sec[:3] + sec[4:] if a0 == 1.0 else tuple(c / a0 for c in sec[:3] + sec[4:]))
+    return tuple(out)
+
+
 def sos_filter(sos, x) -> np.ndarray:
-    """Run biquads (b0, b1, b2, a1, a2) in Direct Form II transposed over the samples ``x``."""
+    """Run biquads (b0, b1, b2, a1, a2) in Direct Form II transposed over the samples ``x``
+    (SciPy's six-number sections are taken too)."""
     y = np.asarray(x, dtype=float).copy()
-    for b0, b1, b2, a1, a2 in sos:
+    for b0, b1, b2, a1, a2 in firmware_sos(sos):
         s1 = s2 = 0.0
         out = np.empty_like(y)
         for i, xi in enumerate(y):

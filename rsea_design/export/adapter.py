@@ -36,6 +36,7 @@ from .. import __version__
 from ..analysis.discrete import DiscreteCheck
 from ..analysis.plant import WormPlant
 from ..controller.design import ControllerDesign
+from ..controller.sos import firmware_sos
 from ..errors import ExportError, InputError
 from ..limits import MAX_RESULTS_BYTES, load_json_file
 from ..params import CrseaParams, RseaParams, load_params
@@ -356,13 +357,13 @@ def _torque_fields(t: _Torque, where: str) -> dict[str, Any]:
         raise InputError(f"{where}.discrete.accel_sos: found {len(fw.accel_sos)} numbers, "
                          "expected 5 (b0, b1, b2, a1, a2)")
     _check_pid(fw, t.pid, where)
-    sos = tuple(tuple(float(c) for c in s) for s in fw.q_sos)
     finite = all(math.isfinite(c) for c in fw.q_num + fw.q_den)
+    for i, s in enumerate(fw.q_sos):
+        if finite and s[3] != 1.0:
+            raise InputError(f"{where}.discrete.q_sos[{i}]: found a0 = {s[3]:g}, expected 1 "
+                             "(b0, b1, b2, 1, a1, a2)")
+    sos = firmware_sos(fw.q_sos)          # the firmware's (b0, b1, b2, a1, a2)
     if finite:
-        for i, s in enumerate(sos):
-            if len(s) != 5:
-                raise InputError(f"{where}.discrete.q_sos[{i}]: found {len(s)} numbers, expected "
-                                 "5 (b0, b1, b2, a1, a2)")
         try:
             check_sos(sos, fw.q_num, fw.q_den)
         except ExportError as err:

@@ -44,8 +44,14 @@ class PidGains(Result):
     KD: float
 
     def tf(self) -> control.TransferFunction:
-        """C(s) = K_P + K_I/s + K_D s as a transfer function."""
-        return control.tf([self.KD, self.KP, self.KI], [1.0, 0.0])
+        """C(s) = K_P + K_I/s + K_D s as a python-control system named ``PID`` (input ``e``, the
+        torque error; output ``u``, the motor command).
+
+        >>> PidGains(5.0, 25.1, 0.251).tf().name
+        'PID'
+        """
+        return control.tf([self.KD, self.KP, self.KI], [1.0, 0.0], inputs="e", outputs="u",
+                          name="PID")
 
 
 def _check_pid(pid: PidGains) -> None:

@@ -40,6 +40,7 @@ from .. import progress
 from ..analysis.discrete import sampled_loop_check
 from ..analysis.plant import worm_plant
 from ..bench.rig import default_rig
+from ..controller.sos import firmware_sos, scipy_sos
 from ..errors import ConfigError, DesignWarning, SynthesisError, did_you_mean
 from ..io import as_frfs
 from ..models.worm import worm_amplification
@@ -248,6 +249,9 @@ class DiscreteController(Result):
     method: str
     q_num: tuple[float, ...]
     q_den: tuple[float, ...]
+    #: Q(z) as second-order sections in SciPy's layout (b0, b1, b2, 1, a1, a2), one row a
+    #: biquad (``scipy.signal.sosfilt`` runs them); a file of an earlier toolkit, which wrote the
+    #: firmware's five numbers (b0, b1, b2, a1, a2), is read into this layout
     q_sos: tuple[tuple[float, ...], ...]
     q_max_mismatch_db: float
     q_mismatch_up_to_rad_s: float
@@ -259,6 +263,9 @@ class DiscreteController(Result):
     accel_filter_damping: float = math.nan
     #: c_I of the inertia term c_I I_E F(z) (1 - z^-1)^2/T^2 theta_M (1: [TMECH12] eq. 11)
     inertia_compensation: float = 1.0
+
+    def __post_init__(self):
+        object.__setattr__(self, "q_sos", scipy_sos(self.q_sos))
 
 
 @dataclasses.dataclass(frozen=True)
@@ -302,7 +309,7 @@ class TorqueController(Result):
             "closed_loop_bandwidth_rad_s": self.closed_loop_bandwidth_rad_s,
             "discrete": {
                 "ts": d.ts_s, "method": d.method, "Q_num": list(d.q_num), "Q_den": list(d.q_den),
-                "Q_sos": [list(s) for s in d.q_sos],
+                "Q_sos": [list(s) for s in firmware_sos(d.q_sos)],     # (b0, b1, b2, a1, a2)
                 "pid_KP": d.pid.KP, "pid_KI_Ts": d.pid.KI_Ts, "pid_KD_over_Ts": d.pid.KD_over_Ts,
                 "pid_q0": d.pid.q0, "pid_q1": d.pid.q1, "pid_q2": d.pid.q2,
                 "pid_den_z": list(d.pid.den_z),
@@ -355,8 +362,9 @@ class TorqueController(Result):
         return control.tf(list(d.q_num), list(d.q_den), d.ts_s, inputs="e", outputs="q", name="Q_z")
 
     def pid_tf(self, discrete: bool = False) -> control.TransferFunction:
-        """C(s) = K_P + K_I/s + K_D s (input ``e``, output ``u``); ``discrete=True``: the
-        firmware's C(z) at ``dt`` = the sample time (backward-Euler integral, filtered derivative).
+        """C(s) = K_P + K_I/s + K_D s, the system ``PID`` (input ``e``, output ``u``; the same
+        as ``self.pid.tf()``); ``discrete=True``: the firmware's C(z), ``PID_z``, at ``dt`` = the
+        sample time (backward-Euler integral, filtered derivative).
 
         Examples
         --------
@@ -367,9 +375,8 @@ class TorqueController(Result):
         if discrete:
             d = self.discrete.pid
             return control.tf(list(d.num_z), list(d.den_z), d.ts_s, inputs="e", outputs="u",
-                              name="C_z")
-        p = self.pid
-        return control.tf([p.KD, p.KP, p.KI], [1.0, 0.0], inputs="e", outputs="u", name="C")
+                              name="PID_z")
+        return self.pid.tf()
 
     def loop(self, params=None, mu: float | None = None) -> control.TransferFunction:
         """The closed torque loop of [TMECH12] as one named 1x2 system: inputs ``tau_d``
@@ -1151,7 +1158,7 @@ def discretize_controller(q_num, q_den, pid: PidGains, ts: float = FIRMWARE_RIG.
     za = FIRMWARE_RIG.accel_filter_damping if accel_filter_damping is None \
         else float(accel_filter_damping)
     return DiscreteController(ts_s=float(ts), method=method, q_num=tuple(nz), q_den=tuple(dz),
-                              q_sos=tuple(tuple(s) for s in to_sos(nz, dz)),
+                              q_sos=scipy_sos(to_sos(nz, dz)),
                               q_max_mismatch_db=max_mismatch_db(q_num, q_den, nz, dz, ts, wmax),
                               q_mismatch_up_to_rad_s=float(wmax),
                               pid=discretize_pid(pid, ts, derivative_cutoff_rad_s),

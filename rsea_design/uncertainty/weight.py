@@ -216,10 +216,16 @@ class UncertaintyWeight(Result):
     problem_size: tuple[int, ...] = ()
 
     def tf(self):
-        """W(s) as a ``control.TransferFunction``."""
+        """W(s) as a python-control system named ``W`` (input ``q``: the uncertainty's input,
+        output ``w``: W(s) q; the multiplicative uncertainty is W Delta, |Delta| <= 1).
+
+        >>> w = UncertaintyWeight((0.2, 0.0), (1.0, 50.0), 1, 0.0, 0.0, 0.0, (), ())
+        >>> w.tf().name, w.tf().input_labels, w.tf().output_labels
+        ('W', ['q'], ['w'])
+        """
         import control
 
-        return control.TransferFunction(list(self.num), list(self.den))
+        return control.tf(list(self.num), list(self.den), inputs="q", outputs="w", name="W")
 
     def magnitude(self, w_rad_s) -> np.ndarray:
         """|W(jw)| at the given frequencies [rad/s]."""

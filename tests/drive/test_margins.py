@@ -173,7 +173,9 @@ def test_synthesize_and_the_study_give_the_same_design_on_the_same_drive(tmp_pat
     cli = json.loads(capsys.readouterr().out)
     assert cli["pid"] == {"KP": st_ctl.pid.KP, "KI": st_ctl.pid.KI, "KD": st_ctl.pid.KD}
     assert cli["inertia_compensation"] == st_ctl.discrete.inertia_compensation == 0.5
-    assert cli["discrete"]["Q_sos"] == [list(s) for s in st_ctl.discrete.q_sos]
+    # the CLI's Q_sos: the firmware's five numbers; the result's q_sos: SciPy's six (a0 = 1)
+    assert [[*s[:3], 1.0, *s[3:]] for s in cli["discrete"]["Q_sos"]] == \
+        [list(s) for s in st_ctl.discrete.q_sos]
     assert cli["discrete_check"]["mu_grid"] == list(st_chk.mu_grid)
     assert cli["discrete_check"]["max_pole_abs"] == list(st_chk.max_pole_abs)
     assert cli["discrete_check"]["delay_samples"] == st_chk.delay_samples == 1.0

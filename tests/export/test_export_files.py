@@ -10,6 +10,7 @@ import pytest
 
 from rsea_design.cli import main
 from rsea_design.controller import ControllerDesign
+from rsea_design.controller.sos import firmware_sos
 from rsea_design.errors import ExportError
 from rsea_design.smc.design import SmcDesign
 from rsea_design.synthesis.qfilter import TorqueController
@@ -74,7 +75,7 @@ def test_export_computes_no_design_number(torque_results):
     tc = TorqueController.from_dict(torque_results["stages"]["synthesis"]["result"])
     d = load_design(torque_results)
     fw = tc.discrete
-    assert d.q_sos == fw.q_sos and d.q_num == fw.q_num and d.q_den == fw.q_den
+    assert d.q_sos == firmware_sos(fw.q_sos) and d.q_num == fw.q_num and d.q_den == fw.q_den
     assert d.accel_sos == fw.accel_sos and d.inertia_compensation == fw.inertia_compensation
     assert (d.pid_i_b0, d.pid_d_a, d.pid_d_b) == (fw.pid.KI_Ts, fw.pid.d_alpha, fw.pid.d_b)
     assert (d.pid_kp, d.pid_ki_per_s, d.pid_kd_s) == (tc.pid.KP, tc.pid.KI, tc.pid.KD)
