@@ -33,7 +33,6 @@ from __future__ import annotations
 
 import dataclasses
 import hashlib
-import html
 import importlib
 import json
 import math
@@ -202,8 +201,20 @@ class Result:
         return _short_repr(self)
 
     def _repr_html_(self) -> str:
-        """The fields as an HTML table (how Jupyter shows a result)."""
-        return _html_repr(self)
+        """How Jupyter shows a result: a table of its fields, value +- standard error and unit a
+        row, its transfer functions written out and its verdict (:mod:`rsea_design.notebook`)."""
+        return _notebook().html_table(self)
+
+    def _repr_markdown_(self) -> str:
+        """The same table in Markdown (:func:`rsea_design.notebook.markdown_table`)."""
+        return _notebook().markdown_table(self)
+
+    def plot(self, ax=None, **kw):
+        """The report's figure of this result, into ``ax`` (Axes, or a sequence of them as the
+        figure needs; None: a new figure); returns the ``matplotlib.figure.Figure``
+        (:func:`rsea_design.notebook.plot`; ``kw``: the figure function's other arguments, e.g.
+        ``frfs=`` the measured FRFs). ``ValueError`` when the report draws no figure of it."""
+        return _notebook().plot(self, ax=ax, **kw)
 
     def __init_subclass__(cls, **kw):
         super().__init_subclass__(**kw)
@@ -304,19 +315,13 @@ def _short_repr(res: "Result") -> str:
     return "\n".join(out)
 
 
-def _html_repr(res: "Result") -> str:
-    rows = []
-    for f in dataclasses.fields(res):
-        v = getattr(res, f.name)
-        if isinstance(v, Result):
-            cell = (f"<details><summary>{html.escape(_inline(v, 1))}</summary>"
-                    f"{_html_repr(v)}</details>")
-        else:
-            cell = html.escape(_cut(_summary(v, 0), 200))
-        rows.append(f"<tr><th style='text-align:left'>{html.escape(f.name)}</th>"
-                    f"<td style='text-align:left'><code>{cell}</code></td></tr>")
-    return (f"<table><caption style='text-align:left'><b>{html.escape(type(res).__name__)}</b>"
-            f"</caption>{''.join(rows)}</table>")
+#: the module that shows a result in a notebook (its tables and figure, the report's): above
+#: this leaf in the pipeline, so looked up by this one fixed name when a notebook asks
+NOTEBOOK_MODULE = "rsea_design.notebook"
+
+
+def _notebook():
+    return importlib.import_module(NOTEBOOK_MODULE)
 
 
 # ---------------------------------------------------------------------------------------------

@@ -99,3 +99,35 @@ def counts_to_rad(x, counts_per_rev: float):
     1.5707963267948966
     """
     return _scale(x) * (2.0 * math.pi / float(counts_per_rev))
+
+
+#: the unit a field name states by its suffix (the naming rule of docs/developers.md: units in
+#: field names), longest suffix first; :func:`field_unit` reads it
+FIELD_UNIT_SUFFIXES: tuple[tuple[str, str], ...] = (
+    ("_Nm_s_per_rad", "N m s/rad"), ("_Nm_per_rad", "N m/rad"), ("_Nm_per_A", "N m/A"),
+    ("_rad_per_s2", "rad/s^2"), ("_rad_s2", "rad/s^2"), ("_kg_m2", "kg m^2"),
+    ("_counts_per_rev", "counts/rev"), ("_per_input_unit", "per unit of input"),
+    ("_rad_s", "rad/s"), ("_per_s", "1/s"), ("_Nm", "N m"), ("_rad", "rad"), ("_deg", "deg"),
+    ("_db", "dB"), ("_hz", "Hz"), ("_Hz", "Hz"), ("_samples", "samples"), ("_percent", "%"),
+    ("_bytes", "bytes"), ("_s", "s"), ("_N", "N"),
+)
+#: fields whose unit their name does not spell: the PID gains of [TMECH12] (K_P [1], K_I [1/s],
+#: K_D [s])
+FIELD_UNITS = {"KP": "1", "KI": "1/s", "KD": "s"}
+
+
+def field_unit(name: str) -> str:
+    """The unit a result field's name states (``""``: none stated).
+
+    >>> field_unit("a3_Nm_s_per_rad"), field_unit("q_bandwidth_rad_s"), field_unit("IE_kg_m2")
+    ('N m s/rad', 'rad/s', 'kg m^2')
+    >>> field_unit("pid.KI"), field_unit("order")
+    ('1/s', '')
+    """
+    last = str(name).rpartition(".")[2]
+    if last in FIELD_UNITS:
+        return FIELD_UNITS[last]
+    for suffix, unit in FIELD_UNIT_SUFFIXES:
+        if last.endswith(suffix) and len(last) > len(suffix):
+            return unit
+    return ""

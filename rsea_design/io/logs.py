@@ -14,6 +14,7 @@ problem of a file, and :mod:`rsea_design.io.read` reads one (raising
 from __future__ import annotations
 
 import dataclasses
+import html
 import io as _io
 import io as _bio
 import re
@@ -64,6 +65,19 @@ class Log:
     metadata: Mapping[str, str] = dataclasses.field(default_factory=dict)
     source: str = ""
 
+    def __repr__(self) -> str:
+        """One line: source, samples, rate, columns (never the data).
+
+        >>> Log({"t": np.arange(3) * 1e-3, "tau_m": np.zeros(3)}, source="f.csv")
+        Log('f.csv': 3 samples at 1000 Hz, columns t, tau_m)
+        """
+        rate = ""
+        if "t" in self.columns and self.n_samples > 1 and self.sample_time_s > 0:
+            rate = f" at {1.0 / self.sample_time_s:.6g} Hz"
+        meta = f", {len(self.metadata)} metadata keys" if self.metadata else ""
+        return (f"Log({self.source or 'unnamed'!r}: {self.n_samples} samples{rate}, columns "
+                f"{', '.join(self.columns) or 'none'}{meta})")
+
     def __getitem__(self, name: str) -> np.ndarray:
         try:
             return self.columns[name]
@@ -110,6 +124,27 @@ class Frf:
         span = f", {w.min():.4g} to {w.max():.4g} rad/s" if w.size else ""
         coh = ", with coherence" if self.coherence is not None else ""
         return f"Frf({self.source or 'unnamed'!r}: {w.size} points{span}{coh})"
+
+    def _repr_html_(self) -> str:
+        """How Jupyter shows an FRF: a table of its points (frequency, |G| and phase, coherence),
+        the first and last few when there are many."""
+        w = np.asarray(self.w_rad_s, dtype=float)
+        g = np.asarray(self.response, dtype=complex)
+        coh = None if self.coherence is None else np.asarray(self.coherence, dtype=float)
+        keep = list(range(len(w))) if len(w) <= 12 else [*range(5), -1, *range(len(w) - 5, len(w))]
+        head = "<th>w [rad/s]</th><th>|G| [dB]</th><th>phase [deg]</th>" + (
+            "<th>coherence [1]</th>" if coh is not None else "")
+        body = []
+        for i in keep:
+            if i < 0:
+                body.append(f"<tr><td colspan='4'>... {len(w) - 10} more points</td></tr>")
+                continue
+            cells = [f"{w[i]:.4g}", f"{20 * np.log10(abs(g[i])):.3f}" if g[i] != 0 else "-inf",
+                     f"{np.degrees(np.angle(g[i])):.2f}"] + ([f"{coh[i]:.3f}"] if coh is not None
+                                                           else [])
+            body.append("<tr>" + "".join(f"<td>{c}</td>" for c in cells) + "</tr>")
+        return (f"<table><caption style='text-align:left'>{html.escape(repr(self))}</caption>"
+                f"<tr>{head}</tr>{''.join(body)}</table>")
 
     def to_frd(self):
         """The response as a ``control.FRD`` (python-control), at ``w_rad_s``.
