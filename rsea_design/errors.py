@@ -13,6 +13,30 @@ number"``.
 from __future__ import annotations
 
 import difflib
+import os
+import sys
+import warnings
+
+#: this package's folder: a warning is reported at the first frame outside it
+_PACKAGE_DIR = os.path.dirname(os.path.abspath(__file__)) + os.sep
+
+
+def warn_at_caller(message: str, category: type[Warning] = UserWarning) -> None:
+    """``warnings.warn`` at the caller's line: the first stack frame outside this package
+    (the notebook cell or script that called the toolkit, however deep inside it the warning
+    arose). Python 3.12's ``skip_file_prefixes``, for 3.11; no warnings filter is touched.
+
+    >>> import warnings
+    >>> with warnings.catch_warnings(record=True) as caught:
+    ...     warnings.simplefilter("always")
+    ...     warn_at_caller("x", UserWarning)
+    >>> caught[0].filename == __file__ or caught[0].filename.startswith("<doctest")
+    True
+    """
+    frame, level = sys._getframe(1), 1
+    while frame is not None and os.path.abspath(frame.f_code.co_filename).startswith(_PACKAGE_DIR):
+        frame, level = frame.f_back, level + 1
+    warnings.warn(message, category, stacklevel=level + 1)
 
 
 class RseaError(Exception):

@@ -23,9 +23,8 @@ from __future__ import annotations
 
 import dataclasses
 import math
-import warnings
 
-from ..errors import ConfigError
+from ..errors import ConfigError, warn_at_caller
 from ..models.crsea import worm_friction_from_inertia
 from ..models.worm import radius_ratio_for, worm_amplification
 from ..results import Result
@@ -260,5 +259,5 @@ def worm_plant(params, inertia_fit=None, mu_range=None, span: float = DEFAULT_MU
         stderr_effective_inertia_kg_m2=se, ideal_effective_inertia_kg_m2=params.extended_inertia_kg_m2,
         identified=ident, source=src, mu_range=rng, mu_range_source=rsrc, notes=tuple(notes))
     for n in notes:
-        warnings.warn(n, PlantWarning, stacklevel=2)
+        warn_at_caller(n, PlantWarning)
     return out

@@ -25,13 +25,12 @@ from __future__ import annotations
 
 import dataclasses
 import math
-import warnings
 from pathlib import Path
 
 import numpy as np
 from scipy.optimize import least_squares
 
-from ..errors import IdentificationError, InputError
+from ..errors import IdentificationError, InputError, warn_at_caller
 from ..io import Frf, Log, read_log
 from ..results import Result
 from .frf import (drop_last_from, excited_lines, frf_from_file_or_log, h1_frf, is_frf_file,
@@ -365,7 +364,7 @@ def fit_inertia(frf: Frf, band: tuple[float, float] | None = None, coherence_min
             f"{w.max():.4g} rad/s exceeds {RESIDUAL_BOUND_DB:g} dB: the response is not 1/(IE s^2) "
             "there and IE (with its stderr) is not to be trusted; give --band where |H| w^2 is flat")
     for d in diagnostics:
-        warnings.warn(d, InertiaFitWarning, stacklevel=2)
+        warn_at_caller(d, InertiaFitWarning)
     return InertiaFit(
         IE_kg_m2=ie_u * gain if known else float("nan"), IE_per_input_unit=ie_u,
         stderr_IE_kg_m2=se_u * gain if known else float("nan"), stderr_IE_per_input_unit=se_u,
@@ -550,7 +549,7 @@ def fit_two_mass(frf: Frf, band_rad_s: tuple[float, float], coherence_min: float
                            "response is not one anti-resonance/resonance pair there (another mode, "
                            "noise); narrow the band")
     for d in diagnostics:
-        warnings.warn(d, InertiaFitWarning, stacklevel=2)
+        warn_at_caller(d, InertiaFitWarning)
     return TwoMassFit(
         J_per_input_unit=float(1 / lvl), rigid_level_per_input_unit=float(lvl),
         fz_Hz=float(wz / (2 * math.pi)), zeta_z=float(zz), fp_Hz=float(wp / (2 * math.pi)), zeta_p=float(zp),

@@ -29,7 +29,6 @@ import dataclasses
 import hashlib
 import math
 import time
-import warnings
 
 import casadi as ca
 import control
@@ -41,7 +40,8 @@ from ..analysis.discrete import sampled_loop_check
 from ..analysis.plant import worm_plant
 from ..bench.rig import default_rig
 from ..controller.sos import firmware_sos, scipy_sos
-from ..errors import ConfigError, DesignWarning, SynthesisError, did_you_mean
+from ..errors import (ConfigError, DesignWarning, SynthesisError, did_you_mean,
+                      warn_at_caller)
 from ..io import as_frfs
 from ..models.worm import worm_amplification
 from ..params import CrseaParams, load_params
@@ -818,7 +818,7 @@ def synthesize_q(weight=None, frfs=None, *, order: int = 2, margin_db: float = 1
                          max_refinements=max_refinements, solver_options=solver_options,
                          nominal=nominal)
         for d in hit.diagnostics:
-            warnings.warn(d, QBoundWarning, stacklevel=2)
+            warn_at_caller(d, QBoundWarning)
         return hit
     level = 10 ** (-margin_db / 20)
     frf_w, frf_m = measured_envelope(frfs, nominal, weight) if frfs else (None, None)
@@ -1019,7 +1019,7 @@ def synthesize_q(weight=None, frfs=None, *, order: int = 2, margin_db: float = 1
     if notes:
         diagnostics.append(f"order {order}: bound(s) active at the optimum: " + "; ".join(notes))
     for d in diagnostics:
-        warnings.warn(d, QBoundWarning, stacklevel=2)
+        warn_at_caller(d, QBoundWarning)
     stats = SolveStats(solver="ipopt", solve_time_s=elapsed, n_starts=n_starts, n_success=n_ok,
                        status=status_out, objective=obj, grid_points=ng, rounds=rounds)
     out = QDesign(num=tuple(num), den=tuple(den), order=order, margin_target_db=float(margin_db),
@@ -1266,7 +1266,7 @@ def design_torque_controller(weight=None, frfs=None, pid: PidGains | None = None
     if warn_loop:
         msg = sampled_loop_problem(ctl)
         if msg:
-            warnings.warn(msg, DesignWarning, stacklevel=2)   # the caller's line
+            warn_at_caller(msg, DesignWarning)   # the caller's line
     return ctl
 
 

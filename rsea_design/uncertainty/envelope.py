@@ -23,14 +23,13 @@ from __future__ import annotations
 
 import dataclasses
 import json
-import warnings
 from pathlib import Path
 from typing import Any, Sequence
 
 import numpy as np
 import yaml
 
-from ..errors import UncertaintyError
+from ..errors import UncertaintyError, warn_at_caller
 from ..io import Frf, as_frf, read_frf
 from ..limits import MAX_JSON_BYTES, bounded_yaml, read_input_text
 from ..results import Result
@@ -326,7 +325,7 @@ def uncertainty_envelope(frfs: Sequence[Frf] | Frf, nominal: Any = 1, *,
     def warn(msg: str, category: type[Warning]) -> None:
         diagnostics.append(msg)
         if emit:
-            warnings.warn(msg, category, stacklevel=3)
+            warn_at_caller(msg, category)
 
     labels = [_label(f, i) for i, f in enumerate(frfs)]
     grids = [_check_frf(f, lab) for f, lab in zip(frfs, labels)]

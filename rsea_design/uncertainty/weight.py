@@ -70,7 +70,6 @@ from __future__ import annotations
 
 import dataclasses
 import time
-import warnings
 from pathlib import Path
 from types import SimpleNamespace
 from typing import Any, Sequence
@@ -78,7 +77,7 @@ from typing import Any, Sequence
 import numpy as np
 from numpy.polynomial import chebyshev as C
 
-from ..errors import InputError, UncertaintyError
+from ..errors import InputError, UncertaintyError, warn_at_caller
 from ..io import Frf
 from ..limits import MAX_WEIGHT_MARGIN_DB, load_json_file
 from ..results import Result, timing_column, timing_field
@@ -769,11 +768,7 @@ def fit_weight(frfs_or_envelope, nominal: Any = 1, order: int | str = "auto", ma
                                "MAX_WEIGHT_MARGIN_DB)")
     opts = dict(DEFAULT_SOLVER_OPTIONS if solver_options is None else solver_options)
 
-    with warnings.catch_warnings(record=True) as caught:
-        warnings.simplefilter("always")
-        env_res = _as_envelope(frfs_or_envelope, nominal)
-    for c in caught:
-        warnings.warn_explicit(c.message, c.category, c.filename, c.lineno)
+    env_res = _as_envelope(frfs_or_envelope, nominal)     # its warnings: at the caller's line
     diagnostics = list(env_res.diagnostics)
     w = np.asarray(env_res.w_rad_s, dtype=float)
     env = np.asarray(env_res.envelope, dtype=float)
@@ -788,7 +783,7 @@ def fit_weight(frfs_or_envelope, nominal: Any = 1, order: int | str = "auto", ma
         msg = (f"the envelope is 0 at {int(np.sum(env <= 0))} frequencies; floored at "
                f"{floor:.3g} (1e-6 of its maximum) for the fit")
         diagnostics.append(msg)
-        warnings.warn(msg, ZeroUncertaintyWarning, stacklevel=2)
+        warn_at_caller(msg, ZeroUncertaintyWarning)
         env = np.maximum(env, floor)
     rho, wdesc = frequency_weights(env, weighting)
 
@@ -819,7 +814,7 @@ def fit_weight(frfs_or_envelope, nominal: Any = 1, order: int | str = "auto", ma
                          "equal their nominal, or a nominal taken from too few FRFs): no useful weight")
         for note in notes:
             diag.append(note)
-            warnings.warn(note, WeightFitWarning, stacklevel=3)
+            warn_at_caller(note, WeightFitWarning)
         bad = [z for z in f["zeros"] + f["poles"] if not z.real < 0]
         if bad:  # cannot happen by construction; a guard, not a validation
             raise UncertaintyError(f"the fitted W has roots {bad} outside the open left half plane")
