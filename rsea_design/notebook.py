@@ -50,6 +50,8 @@ PLOTS: dict[str, tuple[str, str]] = {
     "rsea_design.study.sweep:SweepResult": ("figures_sweep", "fig_bandwidth_and_error"),
 }
 
+#: the longest value shown in a cell (characters)
+_MAX_CELL = 120
 #: the name a transfer function goes by, from the stem of its ``<stem>num``/``<stem>den`` fields
 _TF_NAMES = {"q_": "Q", "q_cont_": "Q", "weight_": "W", "two_stage_q_": "Q (two-stage)", "": ""}
 #: a result's own ``num``/``den`` by its class: W(s) of the uncertainty, C(z) of the PID
@@ -139,6 +141,8 @@ def rows(result: Result) -> list[tuple[str, str, str]]:
         if path in tf_fields:
             continue
         text = fmt(value)
+        if len(text) > _MAX_CELL:
+            text = text[:_MAX_CELL - 3] + "..."
         if se is not None:
             text += f" ± {fmt(se)}"
         out.append((path, text, field_unit(path)))
@@ -147,6 +151,8 @@ def rows(result: Result) -> list[tuple[str, str, str]]:
 
 def _title(result: Result) -> str:
     doc = (inspect.getdoc(type(result)) or "").split("\n\n")[0].replace("\n", " ").strip()
+    if doc.startswith(type(result).__name__ + "("):     # the dataclass's own: its signature
+        return ""
     if doc and not doc.endswith("."):
         doc += "."
     return doc

@@ -213,7 +213,9 @@ def test_repr_of_a_large_result_is_short_and_equality_and_json_survive():
     assert len(r) <= REPR_MAX_CHARS and "fit_speed_rad_s=<100000 values, -20.0 to 20.0>" in r
     assert "k_Nm_per_rad=12.0" in r and "<dict of 50: k0, k1, k2, k3, ...>" in r
     html = big._repr_html_()
-    assert html.startswith("<table>") and "&lt;100000 values" in html and len(html) < 3000
+    # the notebook table: one row a field, long sequences and big dicts summarized
+    assert html.startswith("<table>") and "100000 values, -20 to 20" in html and len(html) < 3000
+    assert "50 entries" in html and "5000 rows of values" in html
     assert Big.from_json(big.to_json()) == big
 
 
@@ -227,8 +229,8 @@ def test_repr_of_real_results_under_the_cap(paper_tc):
         assert type(res).from_json(res.to_json()).to_dict() == res.to_dict()   # NaN != NaN
     assert "fit_speed_rad_s=<2000 values" in repr(fit)
     assert "pid=PidGains(KP=5.0, KI=25.0833, KD=0.250833)" in repr(paper_tc)
-    # nested results fold into <details> in the HTML table
-    assert "<details><summary>PidGains(KP=5.0" in paper_tc._repr_html_()
+    # nested results by dotted name in the tables, with the unit the field name states
+    assert "| pid.KI | 25.08 | 1/s |" in paper_tc._repr_markdown_()
     assert repr(paper_tc.pid) == "PidGains(KP=5.0, KI=25.0833, KD=0.250833)"
 
 
@@ -257,3 +259,153 @@ def test_importing_every_module_keeps_the_backend():
             "print(matplotlib.get_backend())\n")
     out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, check=True)
     assert out.stdout.strip() == "svg"
+
+
+# ------------------------------------------------------------------------------- issue 27: a notebook
+
+def _unit_rows(md: str) -> dict[str, tuple[str, str]]:
+    """``field -> (value, unit)`` of a result's Markdown table."""
+    out = {}
+    for line in md.splitlines():
+        cells = [c.strip() for c in line.strip().strip("|").split("|")]
+        if len(cells) == 3 and line.startswith("| ") and cells[0] not in ("field", "---"):
+            out[cells[0]] = (cells[1], cells[2])
+    return out
+
+
+def test_tables_show_value_standard_error_and_unit():
+    from rsea_design.identify import friction_regression, identify_spring
+
+    fit = friction_regression(read_log(LOGS / "friction.csv"))
+    rows = _unit_rows(fit._repr_markdown_())
+    # every identified parameter with its standard error (the fit's own stderr) and its unit
+    for name, unit in (("a1_Nm", "N m"), ("a2_Nm", "N m"), ("a3_Nm_s_per_rad", "N m s/rad"),
+                       ("IE_kg_m2", "kg m^2")):
+        value, u = rows[name]
+        assert u == unit and " ± " in value, (name, rows[name])
+        assert float(value.split(" ± ")[1]) == pytest.approx(fit.stderr[name], rel=1e-3)
+    assert "stderr.a1_Nm" not in rows            # the errors are beside their values
+    spring = identify_spring(read_log(LOGS / "spring.csv"), model="rsea")
+    value, unit = _unit_rows(spring._repr_markdown_())["k_Nm_per_rad"]
+    assert unit == "N m/rad" and " ± " in value
+    html = spring._repr_html_()
+    assert "<th style='text-align:left'>unit</th>" in html and "N m/rad" in html and "±" in html
+
+
+def test_tables_write_transfer_functions_out(paper_tc):
+    md = paper_tc._repr_markdown_()
+    # [TMECH12]'s Q(s) = 2500/(s^2 + 70.5 s + 2500), and the assumed W = 0.01 s/(0.002 s + 1)
+    assert "`Q(s) = (2500) / (s^2 + 70.5 s + 2500)` (q_num)" in md
+    assert "`W(s) = (0.01 s) / (0.002 s + 1)` (weight_num)" in md
+    assert "`Q(z) = (" in md and "(discrete.q_num)" in md     # the firmware's, in z
+    assert "| q_num |" not in md and "| q_den |" not in md
+    assert "Q(s) = (2500) / (s^2 + 70.5 s + 2500)" in paper_tc._repr_html_()
+
+
+def test_a_result_with_a_verdict_shows_it():
+    from rsea_design.analysis.discrete import DiscreteCheck
+
+    c = DiscreteCheck(ts_s=1e-3, with_q=True, nominal_mu=0.2, nominal_max_pole_abs=1.2,
+                      nominal_stable=False, mu_grid=(0.2, 0.3), max_pole_abs=(1.2, 0.99),
+                      all_stable=False, stable_mu_min=0.3, stable_mu_max=0.3, ie_scale=1.0)
+    assert "verdict: **all stable: NO**" in c._repr_markdown_()
+    assert "verdict: all stable: NO" in c._repr_html_()
+
+
+def test_frf_and_log_reprs(frfs):
+    log = read_log(LOGS / "friction.csv")
+    r = repr(log)
+    # one line, no numpy: was 1.4k characters of arrays
+    assert len(r) < 200 and "\n" not in r and "array" not in r and "samples at 1000 Hz" in r
+    html = frfs[0]._repr_html_()
+    assert html.startswith("<table>") and "|G| [dB]" in html and "coherence [1]" in html
+    assert html.count("<tr>") == 12                 # header, 5 first, "... more", 5 last
+
+
+def test_plot_returns_a_figure_drawn_by_the_report(paper_tc, frfs):
+    from matplotlib.figure import Figure
+
+    from rsea_design.identify import friction_regression
+    from rsea_design.uncertainty import fit_weight
+
+    fit = friction_regression(read_log(LOGS / "friction.csv"))
+    w = fit_weight(frfs, order=2)
+    for fig in (fit.plot(), w.plot(), paper_tc.plot(frfs=frfs)):
+        assert isinstance(fig, Figure) and fig.axes
+    own = Figure()
+    axes = own.subplots(2, 1)
+    assert paper_tc.plot(ax=axes) is own             # into the axes given
+    with pytest.raises(ValueError, match="PidGains.plot: the report draws no figure"):
+        paper_tc.pid.plot()
+
+
+def test_every_result_the_report_draws_has_plot():
+    """Each result type a report figure takes (annotated first parameter) has its .plot figure,
+    and every .plot figure is one of the report's, taking ``ax``."""
+    import inspect
+    import typing
+
+    from rsea_design.notebook import PLOTS, figure_function
+    from rsea_design.report import figure_functions
+    from rsea_design.results import result_class, type_name
+
+    report_fns = {fn for _, fn in figure_functions()}
+    drawn = set()
+    for _, fn in figure_functions():
+        first = next(iter(inspect.signature(fn).parameters))
+        tp = typing.get_type_hints(fn).get(first)
+        drawn |= {type_name(c) for c in (typing.get_args(tp) or (tp,))
+                  if isinstance(c, type) and issubclass(c, Result)}
+    assert drawn and drawn <= set(PLOTS), sorted(drawn - set(PLOTS))
+    for name in PLOTS:
+        fn = figure_function(object.__new__(result_class(name)))
+        assert fn in report_fns and "ax" in inspect.signature(fn).parameters, name
+
+
+def test_q_sos_runs_in_scipy_sosfilt(paper_tc):
+    import scipy.signal
+
+    sos = paper_tc.discrete.q_sos
+    assert np.shape(sos) == (1, 6) and sos[0][3] == 1.0
+    x = np.r_[1.0, np.zeros(199)]
+    # the sections are Q(z) itself, its delay kept: the impulse response of num/den (descending
+    # powers of z; lfilter takes powers of z^-1, so the numerator is padded to the denominator)
+    num, den = paper_tc.discrete.q_num, paper_tc.discrete.q_den
+    b = np.r_[np.zeros(len(den) - len(num)), num]
+    np.testing.assert_allclose(scipy.signal.sosfilt(sos, x), scipy.signal.lfilter(b, den, x),
+                               rtol=0, atol=1e-12)
+    # a result written before (the firmware's five numbers a section) reads into SciPy's layout
+    from rsea_design.synthesis.qfilter import DiscreteController
+
+    old = paper_tc.discrete.to_dict()
+    old["q_sos"] = [[*s[:3], *s[4:]] for s in old["q_sos"]]
+    assert DiscreteController.from_dict(old) == paper_tc.discrete
+
+
+def test_bode_plot_shows_named_systems(paper_tc, frfs):
+    import matplotlib
+
+    from rsea_design.uncertainty import fit_weight
+
+    w = fit_weight(frfs, order=2)
+    assert (paper_tc.q_tf().name, w.tf().name, paper_tc.pid.tf().name) == ("Q", "W", "PID")
+    assert paper_tc.pid_tf().name == "PID" and paper_tc.pid_tf(discrete=True).name == "PID_z"
+    with matplotlib.rc_context({"backend": "agg"}):
+        import matplotlib.pyplot as plt
+
+        cp = control.bode_plot([paper_tc.q_tf(), w.tf(), paper_tc.pid.tf()])
+        labels = [t.get_text() for t in cp.legend.flat[0].get_texts()]
+        plt.close(cp.figure)
+    assert labels == ["Q", "W", "PID"]
+
+
+def test_fit_weight_warns_at_the_callers_line(frfs):
+    import warnings
+
+    from rsea_design.uncertainty import fit_weight
+
+    with warnings.catch_warnings(record=True) as caught:
+        warnings.simplefilter("always")
+        fit_weight(frfs[:1], order=1)            # one FRF: no spread between experiments
+    hits = [w for w in caught if "a single FRF" in str(w.message)]
+    assert hits and all(w.filename == __file__ for w in hits)
