@@ -32,6 +32,8 @@ plugins:
       handlers:
         python:
           options:
+            extensions:               # :func: and the other Sphinx roles as cross-references
+              - docs/hooks/roles.py:RstRoles
             docstring_style: numpy
             show_source: false
             show_root_heading: true

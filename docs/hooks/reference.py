@@ -18,9 +18,11 @@ from __future__ import annotations
 
 import argparse
 import dataclasses
+import importlib.util
 import inspect
 import json
 import typing
+from pathlib import Path
 
 from mkdocs.structure.files import File
 
@@ -29,6 +31,18 @@ from rsea_design.results import Result
 from rsea_design.smc.config import SmcConfig
 from rsea_design.study.json_schema import smc_schema, study_schema
 from rsea_design.study.schema import StudyConfig
+
+
+def _load_roles():
+    """docs/hooks/roles.py (a hook file, not a package module): its Sphinx-role converter."""
+    spec = importlib.util.spec_from_file_location("rsea_docs_roles", Path(__file__).with_name("roles.py"))
+    mod = importlib.util.module_from_spec(spec)
+    spec.loader.exec_module(mod)
+    return mod
+
+
+#: the docstrings' Sphinx roles as cross-references on the pages generated from the code
+convert_markdown = _load_roles().convert_markdown
 
 
 def _md_escape(text: str) -> str:
@@ -239,8 +253,6 @@ def results_page() -> str:
 # --------------------------------------------------------------------------------------------
 
 def findings_page() -> str:
-    from pathlib import Path
-
     from rsea_design.report.findings import findings_markdown
 
     docs = Path(__file__).resolve().parents[1]
@@ -255,8 +267,9 @@ def findings_page() -> str:
     return "\n".join(out)
 
 
-PAGES = {"findings.md": findings_page, "reference/cli.md": cli_page, "reference/study-yaml.md": yaml_page,
-         "reference/results.md": results_page}
+PAGES = {"findings.md": findings_page, "reference/cli.md": cli_page,
+         "reference/study-yaml.md": lambda: convert_markdown(yaml_page()),
+         "reference/results.md": lambda: convert_markdown(results_page())}
 
 
 def on_files(files, config):
