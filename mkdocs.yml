@@ -16,6 +16,9 @@ theme:
 hooks:
   - docs/hooks/reference.py
   - docs/hooks/log_figures.py
+  - docs/hooks/tutorial.py
+extra_css:
+  - stylesheets/extra.css
 markdown_extensions:
   - admonition
   - tables
@@ -24,7 +27,7 @@ markdown_extensions:
   - toc:
       permalink: true
   - pymdownx.superfences
-  - pymdownx.snippets:        # docs/tutorial.md includes docs/tutorial.py (paths from the root)
+  - pymdownx.snippets:
       check_paths: true
 plugins:
   - search

@@ -4,8 +4,10 @@
 # The same pipeline as `rsea-design run studies/kong2012_crsea.yaml`, one stage a cell, on the
 # logs shipped in `data/logs` (the compact RSEA of [TMECH12] on the virtual bench):
 # logs -> FRFs -> uncertainty weight W(s) -> Q(s) -> Bode plot -> C header.
-# Every stage is one import away and returns a frozen result with a short `repr` (and an HTML
-# table in Jupyter); the controller hands out python-control systems. This file is a script
+# Every stage is one import away and returns a frozen result with a short `repr`; in Jupyter
+# (and on this page) a result shows as a table: value +- standard error and unit a row, its
+# transfer functions written out, its verdict when it has one. `result.plot()` draws the
+# report's figure of it; the controller hands out named python-control systems. This file is a script
 # in percent format (`# %%` cells): open it in VS Code, Spyder or JupyterLab (jupytext) as a
 # notebook, or run it with `python docs/tutorial.py`; `make test` runs it
 # (`tests/test_tutorial.py`).
@@ -59,8 +61,8 @@ print(f"|G| at {frds[0].omega[-1]:.0f} rad/s: {abs(frds[0].frdata[0, 0, -1]):.3f
 
 # %%
 W = fit_weight(frds, order=2)
-print(f"W(s) of order {W.order}: num {W.num}, den {W.den}, max violation {W.max_violation_db:.2g} dB")
-W      # in a notebook: the result's fields as a table (its _repr_html_)
+print(f"W(s) of order {W.order}, max violation {W.max_violation_db:.2g} dB")
+W      # a notebook shows the result as a table (its _repr_html_ / _repr_markdown_)
 
 # %% [markdown]
 # ## 3. W -> Q(s), verified and discretized
@@ -79,19 +81,31 @@ Q, Qz, C = tc.q_tf(), tc.q_z(), tc.pid_tf()
 print(Qz.dt, C)
 loop = tc.loop("kong2012_crsea", mu=0.2)       # tau_d, tau_h -> tau_o, worm friction 0.2
 print(loop.input_labels, "->", loop.output_labels)
+tc
+
+# %% [markdown]
+# Q(z) in second-order sections, SciPy's layout (b0, b1, b2, 1, a1, a2): `scipy.signal.sosfilt`
+# runs them as they are (here the step response of Q(z), which settles at Q(1) = 1).
+
+# %%
+import numpy as np  # noqa: E402
+import scipy.signal  # noqa: E402
+
+step = scipy.signal.sosfilt(tc.discrete.q_sos, np.ones(200))
+print(np.shape(tc.discrete.q_sos), f"Q(z) step after 0.2 s: {step[-1]:.4f}")
 
 # %% [markdown]
 # ## 4. Bode plots, into axes you give
-# Every figure of the report draws into the `ax` you pass (here the margin figure into the top
-# two axes); python-control's responses of the named loop go into the third. In a notebook,
-# `fig, axes = plt.subplots(3, 1)` works the same; a `Figure` made directly needs no backend.
+# `tc.plot()` is the report's margin figure (`fig_margin`); like every result's `.plot()` it
+# draws into the `ax` you pass (here the top two axes); python-control's responses of the
+# named loop go into the third. In a notebook, `fig, axes = plt.subplots(3, 1)` works the
+# same; a `Figure` made directly needs no backend. `control.bode_plot([Q, W.tf(), C])` labels
+# its lines with the systems' names: Q, W, PID.
 
 # %%
-from rsea_design.report.figures_synthesis import fig_margin  # noqa: E402
-
 fig = Figure(figsize=(8, 9))
 axes = fig.subplots(3, 1, sharex=True)
-fig_margin(tc, frfs, ax=axes[:2])
+tc.plot(frfs=frfs, ax=axes[:2])
 for i, f in enumerate(frfs):
     axes[2].semilogx(f.w_rad_s, control.mag2db(abs(f.response)), ".", color="0.6", ms=3,
                      label="measured G_i (saturation, sampling)" if i == 0 else None)
@@ -99,9 +113,17 @@ for mu in (0.0, 0.2):
     resp = tc.loop(mu=mu)[0, 0].frequency_response(frds[0].omega)
     axes[2].semilogx(resp.omega, control.mag2db(resp.magnitude.ravel()), label=f"G*_DO, mu = {mu:g}")
 axes[2].set_ylabel("|tau_o / tau_d| [dB]")
+axes[2].set_xlabel("frequency [rad/s]")
+axes[1].set_xlabel("")
 axes[2].legend(fontsize=7)
 fig.savefig("tutorial-bode.png", dpi=80, bbox_inches="tight")
-print(sorted(p.name for p in Path.cwd().glob("tutorial-*.png")))
+
+named = Figure(figsize=(8, 5))
+bode = control.bode_plot([Q, W.tf(), C], omega=np.logspace(-1, 3.5, 300),
+                         ax=named.subplots(2, 1, squeeze=False))
+named.savefig("tutorial-named.png", dpi=80, bbox_inches="tight")
+print(sorted(p.name for p in Path.cwd().glob("tutorial-*.png")),
+      [t.get_text() for t in bode.legend.flat[0].get_texts()])
 
 # %% [markdown]
 # ## 5. The firmware header
