@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import ast
+import html as html_lib
 import importlib
 import json
 import os
@@ -60,6 +61,43 @@ def test_docs_build_strict(tmp_path):
         html = (tmp_path / "site" / "guide" / page / "index.html").read_text(encoding="utf-8")
         assert f'src="../images/{fig}.png"' in html, page
         assert (tmp_path / "site" / "guide" / "images" / f"{fig}.png").stat().st_size > 10_000
+
+    _code_blocks_fit(tmp_path / "site")
+
+
+#: measures each code block in the page: its text's width against the block's
+_FIT_PROBE = """<script>window.addEventListener("load", function () {
+  var over = [];
+  document.querySelectorAll("pre > code").forEach(function (c) {
+    if (c.scrollWidth > c.clientWidth + 1) over.push(c.textContent.slice(0, 60));
+  });
+  var p = document.createElement("pre"); p.id = "fit-probe";
+  p.textContent = JSON.stringify(over); document.body.appendChild(p);
+});</script>"""
+
+
+def _code_blocks_fit(site: Path) -> None:
+    """No code block is cut off (wider than its box) at 1280 and 800 px, in headless Chromium
+    (skipped without it): long lines wrap inside the block (docs/stylesheets/extra.css)."""
+    from rsea_design.report.browser import find_chromium
+
+    binary = find_chromium()
+    if binary is None:
+        return
+    for page in ("index.html", "guide/studies/index.html", "guide/synthesize/index.html",
+                 "tutorial/index.html"):
+        src = site / page
+        probe = src.with_name("fit-probe.html")
+        probe.write_text(src.read_text(encoding="utf-8").replace("</head>", _FIT_PROBE + "</head>"),
+                         encoding="utf-8")
+        for width in (1280, 800):
+            out = subprocess.run([binary, "--headless", "--no-sandbox", "--disable-gpu",
+                                  f"--window-size={width},900", "--virtual-time-budget=5000",
+                                  f"--user-data-dir={site / '.chromium'}", "--dump-dom",
+                                  probe.as_uri()], capture_output=True, text=True, timeout=120)
+            m = re.search(r'<pre id="fit-probe">(.*?)</pre>', out.stdout, re.S)
+            assert m, (page, width, out.stderr[-500:])
+            assert json.loads(html_lib.unescape(m.group(1))) == [], (page, width)
 
 
 #: a Sphinx role as it shows when nothing renders it
