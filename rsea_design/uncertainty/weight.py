@@ -77,7 +77,8 @@ from typing import Any, Sequence
 import numpy as np
 from numpy.polynomial import chebyshev as C
 
-from ..errors import InputError, UncertaintyError, warn_at_caller
+from ..diagnostics import warn
+from ..errors import InputError, UncertaintyError
 from ..io import Frf
 from ..limits import MAX_WEIGHT_MARGIN_DB, load_json_file
 from ..results import Result, timing_column, timing_field
@@ -768,7 +769,7 @@ def fit_weight(frfs_or_envelope, nominal: Any = 1, order: int | str = "auto", ma
                                "MAX_WEIGHT_MARGIN_DB)")
     opts = dict(DEFAULT_SOLVER_OPTIONS if solver_options is None else solver_options)
 
-    env_res = _as_envelope(frfs_or_envelope, nominal)     # its warnings: at the caller's line
+    env_res = _as_envelope(frfs_or_envelope, nominal)
     diagnostics = list(env_res.diagnostics)
     w = np.asarray(env_res.w_rad_s, dtype=float)
     env = np.asarray(env_res.envelope, dtype=float)
@@ -783,7 +784,7 @@ def fit_weight(frfs_or_envelope, nominal: Any = 1, order: int | str = "auto", ma
         msg = (f"the envelope is 0 at {int(np.sum(env <= 0))} frequencies; floored at "
                f"{floor:.3g} (1e-6 of its maximum) for the fit")
         diagnostics.append(msg)
-        warn_at_caller(msg, ZeroUncertaintyWarning)
+        warn(msg, ZeroUncertaintyWarning)
         env = np.maximum(env, floor)
     rho, wdesc = frequency_weights(env, weighting)
 
@@ -814,7 +815,7 @@ def fit_weight(frfs_or_envelope, nominal: Any = 1, order: int | str = "auto", ma
                          "equal their nominal, or a nominal taken from too few FRFs): no useful weight")
         for note in notes:
             diag.append(note)
-            warn_at_caller(note, WeightFitWarning)
+            warn(note, WeightFitWarning)
         bad = [z for z in f["zeros"] + f["poles"] if not z.real < 0]
         if bad:  # cannot happen by construction; a guard, not a validation
             raise UncertaintyError(f"the fitted W has roots {bad} outside the open left half plane")
