@@ -38,11 +38,11 @@ def test_rows_are_the_reports_with_its_verdicts(friction_study):
     assert st["study"] == "friction-only"
     rows = {r["label"]: r for r in st["rows"]}
     # the bench's friction test has [JMD11] Table 1 as its truth: the regression recovers it
-    # within the row's +-5 % tolerance, so the verdict computed from the numbers is "reproduced"
+    # within the row's +-5 % tolerance, a round trip (an identification check, issue 25)
     for key in ("jmd11.a1", "jmd11.a2", "jmd11.a3"):
         pv = by_key()[key]
         row = rows[pv.label]
-        assert row["verdict"] == verdict(pv, float(row["ours"]))[0] == "reproduced"
+        assert row["verdict"] == verdict(pv, float(row["ours"]))[0] == "round trip"
         assert float(row["paper"]) == pv.value
 
 
@@ -77,3 +77,27 @@ def test_shipped_findings_json_matches_the_readme_block():
     text = (ROOT / "README.md").read_text(encoding="utf-8")
     block = text[text.index(README_BEGIN) + len(README_BEGIN):text.index(README_END)]
     assert block.strip() == findings_markdown(doc, reasons=False).strip()
+
+
+def test_cli_rig_rows_into_the_data_page_with_verdicts_computed(friction_study, tmp_path, capsys):
+    # the rig's verdicts come from its numbers (rsea_design.report.rig_figures), never the file
+    from rsea_design.report.findings import RIG_BEGIN, RIG_END, rig_markdown
+
+    bench = json.loads((ROOT / "docs" / "_partials" / "tmech12_bench.json").read_text(encoding="utf-8"))
+    bench["rows"] = [{"verdict": "better"}]          # ignored
+    rig = tmp_path / "rig.json"
+    rig.write_text(json.dumps(bench), encoding="utf-8")
+    page = tmp_path / "data.md"
+    page.write_text(f"# d\n{RIG_BEGIN}\nold\n{RIG_END}\n", encoding="utf-8")
+    out = tmp_path / "f.json"
+    assert main(["findings", str(friction_study), "--rig", str(rig), "--data-page", str(page),
+                 "--out", str(out)]) == 0
+    doc = json.loads(out.read_text())
+    assert rig_markdown(doc) in page.read_text() and "better" not in page.read_text()
+    assert {r["verdict"] for r in doc["rig"]["rows"]} <= {"round trip", "other protocol"}
+    # a data page without --rig, and a rig file that is no object, are one-line errors
+    assert main(["findings", str(friction_study), "--data-page", str(page)]) == 2
+    rig.write_text("[1]", encoding="utf-8")
+    assert main(["findings", str(friction_study), "--rig", str(rig)]) == 2
+    err = capsys.readouterr().err
+    assert err.count("\n") == 2 and "--data-page" in err and "--rig" in err
