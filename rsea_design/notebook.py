@@ -46,6 +46,7 @@ PLOTS: dict[str, tuple[str, str]] = {
     "rsea_design.synthesis.qfilter:TorqueController": ("figures_synthesis", "fig_margin"),
     "rsea_design.analysis.discrete:DiscreteCheck": ("figures_discrete_check", "fig_pole_modulus"),
     "rsea_design.analysis.montecarlo:RobustnessReport": ("figures_analysis", "fig_monte_carlo"),
+    "rsea_design.analysis.walking:WalkingTest": ("figures_analysis", "fig_walking_error"),
     "rsea_design.smc.design:SmcDesign": ("figures_smc", "fig_walking_traces"),
     "rsea_design.study.sweep:SweepResult": ("figures_sweep", "fig_bandwidth_and_error"),
 }
