@@ -187,8 +187,10 @@ def markdown_table(result: Result) -> str:
     out = [f"**{type(result).__name__}**" + (f": {_title(result)}" if _title(result) else "")]
     v = verdict(result)
     if v:
-        out.append(f"verdict: **{_md(v)}**")
-    out += [f"- `{name} = {text}` ({path})" for path, name, text in transfer_functions(result)]
+        out += ["", f"verdict: **{_md(v)}**"]
+    tfs = transfer_functions(result)
+    if tfs:
+        out += [""] + [f"- `{name} = {text}` ({path})" for path, name, text in tfs]
     out += ["", "| field | value | unit |", "|---|---|---|"]
     out += [f"| {_md(p)} | {_md(val)} | {_md(u)} |" for p, val, u in rows(result)]
     return "\n".join(out)

@@ -105,8 +105,9 @@ def run_tutorial(script: Path) -> dict:
         try:
             line = 0
             for kind, text in cells(source):
-                if kind == "markdown":
-                    parts.append(text)
+                if kind == "markdown":      # the page has its title: a cell's H1 goes
+                    parts.append("\n".join(ln for ln in text.splitlines()
+                                           if not ln.startswith("# ")).strip("\n"))
                     continue
                 before = set(Path(tmp).glob("*.png"))
                 line = source[:source.find(text)].count("\n")
