@@ -16,6 +16,9 @@ theme:
 hooks:
   - docs/hooks/reference.py
   - docs/hooks/log_figures.py
+  - docs/hooks/tutorial.py
+extra_css:
+  - stylesheets/extra.css
 markdown_extensions:
   - admonition
   - tables
@@ -24,7 +27,7 @@ markdown_extensions:
   - toc:
       permalink: true
   - pymdownx.superfences
-  - pymdownx.snippets:        # docs/tutorial.md includes docs/tutorial.py (paths from the root)
+  - pymdownx.snippets:
       check_paths: true
 plugins:
   - search
@@ -32,6 +35,8 @@ plugins:
       handlers:
         python:
           options:
+            extensions:               # :func: and the other Sphinx roles as cross-references
+              - docs/hooks/roles.py:RstRoles
             docstring_style: numpy
             show_source: false
             show_root_heading: true

@@ -22,6 +22,7 @@ from __future__ import annotations
 import contextlib
 import contextvars
 import dataclasses
+import os
 import sys
 import warnings
 from collections.abc import Iterator
@@ -42,11 +43,27 @@ _SINK: contextvars.ContextVar[list[Diagnostic] | None] = contextvars.ContextVar(
     "rsea_design_diagnostics", default=None)
 
 
+#: this package's folder: a warning outside a collector points at the first frame outside it
+_PACKAGE_DIR = os.path.dirname(os.path.abspath(__file__)) + os.sep
+
+
+def _outside_package() -> int:
+    """The ``stacklevel`` (from :func:`warn`'s caller) of the first frame outside the package:
+    the user's line, however deep inside the toolkit the warning arose (Python 3.12's
+    ``skip_file_prefixes``, for 3.11)."""
+    frame, level = sys._getframe(2), 1
+    while frame is not None and os.path.abspath(frame.f_code.co_filename).startswith(_PACKAGE_DIR):
+        frame, level = frame.f_back, level + 1
+    return level
+
+
 def warn(message: str | Warning, category: type[Warning] = UserWarning,
-         stacklevel: int = 1) -> None:
+         stacklevel: int | None = None) -> None:
     """Warn: into the innermost :func:`collect` of this thread, else ``warnings.warn``.
 
-    ``stacklevel`` counts as for ``warnings.warn`` from the caller (1: the caller's line).
+    ``stacklevel`` counts as for ``warnings.warn`` from the caller (1: the caller's line);
+    None (the default): the first line outside the toolkit, the script's or notebook cell's
+    that called it.
     """
     if isinstance(message, Warning):
         category, message = type(message), str(message)
@@ -54,7 +71,8 @@ def warn(message: str | Warning, category: type[Warning] = UserWarning,
     if sink is not None:
         sink.append(Diagnostic(category.__name__, str(message)))
         return
-    warnings.warn(message, category, stacklevel=stacklevel + 1)
+    level = _outside_package() if stacklevel is None else stacklevel
+    warnings.warn(message, category, stacklevel=level + 1)
 
 
 @contextlib.contextmanager

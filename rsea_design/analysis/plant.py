@@ -260,5 +260,5 @@ def worm_plant(params, inertia_fit=None, mu_range=None, span: float = DEFAULT_MU
         stderr_effective_inertia_kg_m2=se, ideal_effective_inertia_kg_m2=params.extended_inertia_kg_m2,
         identified=ident, source=src, mu_range=rng, mu_range_source=rsrc, notes=tuple(notes))
     for n in notes:
-        warn(n, PlantWarning, stacklevel=2)
+        warn(n, PlantWarning)
     return out

@@ -326,7 +326,7 @@ def uncertainty_envelope(frfs: Sequence[Frf] | Frf, nominal: Any = 1, *,
     def warn(msg: str, category: type[Warning]) -> None:
         diagnostics.append(msg)
         if emit:
-            diag_warn(msg, category, stacklevel=3)
+            diag_warn(msg, category)
 
     labels = [_label(f, i) for i, f in enumerate(frfs)]
     grids = [_check_frf(f, lab) for f, lab in zip(frfs, labels)]

@@ -216,10 +216,16 @@ class UncertaintyWeight(Result):
     problem_size: tuple[int, ...] = ()
 
     def tf(self):
-        """W(s) as a ``control.TransferFunction``."""
+        """W(s) as a python-control system named ``W`` (input ``q``: the uncertainty's input,
+        output ``w``: W(s) q; the multiplicative uncertainty is W Delta, |Delta| <= 1).
+
+        >>> w = UncertaintyWeight((0.2, 0.0), (1.0, 50.0), 1, 0.0, 0.0, 0.0, (), ())
+        >>> w.tf().name, w.tf().input_labels, w.tf().output_labels
+        ('W', ['q'], ['w'])
+        """
         import control
 
-        return control.TransferFunction(list(self.num), list(self.den))
+        return control.tf(list(self.num), list(self.den), inputs="q", outputs="w", name="W")
 
     def magnitude(self, w_rad_s) -> np.ndarray:
         """|W(jw)| at the given frequencies [rad/s]."""
@@ -778,7 +784,7 @@ def fit_weight(frfs_or_envelope, nominal: Any = 1, order: int | str = "auto", ma
         msg = (f"the envelope is 0 at {int(np.sum(env <= 0))} frequencies; floored at "
                f"{floor:.3g} (1e-6 of its maximum) for the fit")
         diagnostics.append(msg)
-        warn(msg, ZeroUncertaintyWarning, stacklevel=2)
+        warn(msg, ZeroUncertaintyWarning)
         env = np.maximum(env, floor)
     rho, wdesc = frequency_weights(env, weighting)
 
@@ -809,7 +815,7 @@ def fit_weight(frfs_or_envelope, nominal: Any = 1, order: int | str = "auto", ma
                          "equal their nominal, or a nominal taken from too few FRFs): no useful weight")
         for note in notes:
             diag.append(note)
-            warn(note, WeightFitWarning, stacklevel=3)
+            warn(note, WeightFitWarning)
         bad = [z for z in f["zeros"] + f["poles"] if not z.real < 0]
         if bad:  # cannot happen by construction; a guard, not a validation
             raise UncertaintyError(f"the fitted W has roots {bad} outside the open left half plane")
