@@ -32,11 +32,14 @@ True
 from __future__ import annotations
 
 import dataclasses
+import functools
 import hashlib
 import html
 import importlib
+import inspect
 import json
 import math
+import re
 import sys
 import types
 import typing
@@ -570,3 +573,76 @@ def lookup(results: dict[str, Result], ref: str) -> Any:
         else:
             return None
     return obj
+
+
+# ---------------------------------------------------------------------------------------------
+# field docs: what a field means, from the class that declares it
+
+_ENTRY = re.compile(r"^(\w+(?:\s*,\s*\w+)*)\s*:\s*\S")
+_FIELD = re.compile(r"^\s+(\w+)\s*:\s*[^=#]+(?:=[^#]*)?(?:#\s*(.*))?$")
+
+
+def _doc_sections(doc: str) -> dict[str, str]:
+    """Field name -> description from a numpy-style ``Attributes`` or ``Parameters`` section."""
+    out: dict[str, str] = {}
+    lines = inspect.cleandoc(doc or "").splitlines()
+    section, names, text = None, [], []
+
+    def flush():
+        for n in names:
+            out.setdefault(n, " ".join(text).strip())
+    for i, line in enumerate(lines):
+        if i + 1 < len(lines) and set(lines[i + 1].strip()) == {"-"} and line.strip():
+            flush()
+            section, names, text = line.strip(), [], []
+            continue
+        if section not in ("Attributes", "Parameters") or set(line.strip()) == {"-"}:
+            continue
+        m = _ENTRY.match(line)
+        if m and not line.startswith(" "):
+            flush()
+            names, text = [n.strip() for n in m.group(1).split(",")], []
+        elif line.strip():
+            text.append(line.strip())
+    flush()
+    return out
+
+
+@functools.cache
+def field_docs(cls: type) -> dict[str, str]:
+    """What each field of a result class means: its ``#:`` comment (the lines above the
+    field), its trailing ``# comment``, or its entry in the class docstring's ``Attributes`` /
+    ``Parameters`` section; inherited from the base classes.
+
+    >>> from rsea_design.analysis.smc_trial import SmcTrial
+    >>> field_docs(SmcTrial)["role"]
+    '"design" or "held_out"'
+    >>> field_docs(SmcTrial)["saturated_fraction"][:38]
+    'fraction of the evaluated samples with'
+    >>> from rsea_design.uncertainty.weight import UncertaintyWeight
+    >>> field_docs(UncertaintyWeight)["margin_db"]
+    'Safety margin put on top of the envelope.'
+    """
+    out: dict[str, str] = {}
+    for base in reversed(cls.__mro__[1:]):
+        if dataclasses.is_dataclass(base):
+            out.update(field_docs(base))
+    out.update(_doc_sections(cls.__doc__ or ""))
+    try:
+        src = inspect.getsource(cls).splitlines()
+    except (OSError, TypeError):
+        return out
+    names = {f.name for f in dataclasses.fields(cls)} if dataclasses.is_dataclass(cls) else set()
+    comment: list[str] = []
+    for line in src[1:]:
+        s = line.strip()
+        if s.startswith("#:"):
+            comment.append(s[2:].strip())
+            continue
+        m = _FIELD.match(line)
+        if m and m.group(1) in names:
+            doc = " ".join(comment) or (m.group(2) or "").strip()
+            if doc:
+                out[m.group(1)] = doc
+        comment = []
+    return out

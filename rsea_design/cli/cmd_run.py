@@ -28,7 +28,10 @@ Writes:
 Progress goes to stderr on a terminal only: tqdm bars when tqdm is installed, plain
 lines without it; nothing when stderr is not a terminal (a CI log, a pipe) unless
 --progress asks for plain lines; --quiet silences it. --json prints
-{"results", "report", "figures", "exported", "ran", "cached"} on stdout.
+{"results", "report", "figures", "exported", "ran", "cached", "verdict", "reasons"}
+on stdout. The last line is the verdict: "ready to flash", "flash with care" or "do
+not flash", with the checks that set it (results.json's "verdict", report.html's
+first line).
 
 A cache entry whose result no longer hashes to its recorded hash (edited by hand,
 corrupt) is refused with a warning and its stage re-runs. Ctrl-C stops the run,
@@ -65,7 +68,8 @@ def run(args) -> int:
             "report": str(res.report_path) if res.report_path else None,
             "figures": [str(p) for p in res.figures],
             "exported": [str(p) for p in res.exported],
-            "ran": res.ran, "cached": res.cached}
+            "ran": res.ran, "cached": res.cached, "verdict": res.verdict,
+            "reasons": list(res.reasons)}
     if args.json:
         print_json(info)
         return 0
@@ -76,4 +80,5 @@ def run(args) -> int:
         label = "header:" if p.endswith(".h") else "source:" if p.endswith(".c") else "file:"
         print(f"{label:8} {p}")
     print(f"stages run: {', '.join(res.ran) or 'none'}; from cache: {', '.join(res.cached) or 'none'}")
+    print("verdict: " + res.verdict + (": " + "; ".join(res.reasons) if res.reasons else ""))
     return 0

@@ -51,6 +51,8 @@ class FigureFile:
     svg: str | None
     paths: list[Path]
     error: str | None = None
+    #: the width it is shown at [CSS px]: its own size, 1 in = 96 px (the report's style)
+    width_px: int = 0
 
 
 @dataclasses.dataclass
@@ -89,7 +91,8 @@ def _params(fn) -> list[tuple[str, Any, bool]]:
         tp = hints.get(p.name)
         classes = tuple(c for c in (typing.get_args(tp) or (tp,))
                         if isinstance(c, type) and issubclass(c, Result))
-        out.append((p.name, classes or None, p.default is inspect.Parameter.empty))
+        # annotated with no Result class (fig_log's Log): () takes no result
+        out.append((p.name, classes if tp is not None else None, p.default is inspect.Parameter.empty))
     return out
 
 
@@ -122,6 +125,8 @@ def _plan_calls(module_stage: str, fn, results: dict[str, Result]) -> list[tuple
     if not params:
         return []
     name0, classes0, _ = params[0]
+    if classes0 == ():
+        return []
     if classes0 is None:
         first = [(n, r) for n, r in results.items()
                  if n == module_stage or n.startswith(module_stage + ".")]
@@ -232,7 +237,8 @@ def collect_figures(results: dict[str, Result], formats=("png", "svg"), out_dir:
                 paths.append(atomic_write(out_dir / f"{name}.png", png))
             if svg is not None:
                 paths.append(atomic_write(out_dir / f"{name}.svg", svg))
-        figs.append(FigureFile(name, stage, title, png, svg, paths))
+        width_px = round(int.from_bytes(png[16:20], "big") / dpi * 96)   # PNG header: width
+        figs.append(FigureFile(name, stage, title, png, svg, paths, width_px=width_px))
     return figs
 
 

@@ -33,7 +33,7 @@ def fig_monte_carlo(rep: RobustnessReport, ax=None):
             ("walking_rms_error_Nm",
              f"walking: RMS error [N m]\n(desired {rep.walking_rms_desired_Nm:.3g} RMS)")]
     own = ax is None
-    fig, axes = subplots(ax, 2, len(keys), figsize=(11, 5.2), sharey="row", squeeze=False)
+    fig, axes = subplots(ax, 2, len(keys), column="full", height=3.7, sharey="row", squeeze=False)
     stable = np.array([bool(s.get("stable", 1.0)) for s in rep.samples])
     worst = max(range(len(rep.samples)), key=lambda i: rep.samples[i].get("walking_rms_error_Nm", 0.0))
     for j, (key, label, scale) in enumerate(keys):
@@ -50,7 +50,7 @@ def fig_monte_carlo(rep: RobustnessReport, ax=None):
             if j == 0:
                 ax.set_ylabel(ylabel)
             ax.grid(True, alpha=0.3)
-    axes[1][0].legend(fontsize=7)
+    axes[1][0].legend()
     fig.suptitle(f"Monte Carlo on the bench: {rep.n_stable}/{rep.n_samples} stable, "
                  f"worst RMS error sine {rep.worst_sine_rms_error_Nm:.3g} N m, "
                  f"walking {rep.worst_walking_rms_error_Nm:.3g} N m ({rep.executor})", fontsize=10)

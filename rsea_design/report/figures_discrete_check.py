@@ -16,7 +16,7 @@ def fig_pole_modulus(chk, ax=None):
     1
     """
     own = ax is None
-    fig, ax = subplots(ax, figsize=(6.4, 3.8))
+    fig, ax = subplots(ax, column="half", height=3.4)
     ax.plot(chk.mu_grid, chk.max_pole_abs, "b.-", label="max |z| over the range")
     ax.plot([chk.nominal_mu], [chk.nominal_max_pole_abs], "r*", ms=12,
             label=f"nominal plant, mu = {chk.nominal_mu:.4g}: |z| = {chk.nominal_max_pole_abs:.4f}")
@@ -26,5 +26,5 @@ def fig_pole_modulus(chk, ax=None):
     ax.set_title(f"Discrete closed loop at T = {chk.ts_s * 1e3:g} ms, linearized bench "
                  f"({'PID + Q' if chk.with_q else 'PID only'})")
     ax.grid(True, alpha=0.3)
-    ax.legend(fontsize=8)
+    ax.legend()
     return finish(fig, own)

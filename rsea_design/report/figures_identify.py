@@ -5,10 +5,13 @@
 - :func:`fig_open_loop_frf`: measured and fitted open-loop FRF, 1/(I_E s^2) [TMECH12 Fig. 8];
 - :func:`fig_two_mass`: |H| w^2 of a flexible drive with the two-mass fit;
 - :func:`fig_spring`: spring torque against deflection with the fitted line [TMECH12 Fig. 4];
+- :func:`fig_frf_bode`: the measured closed-loop FRFs behind W, with their coherence;
 - :func:`fig_log`: a log's columns against time (what a good log of an experiment looks like).
 """
 
 from __future__ import annotations
+
+from pathlib import PurePath
 
 import numpy as np
 
@@ -24,7 +27,7 @@ def fig_friction_law(fit: FrictionFit, ax=None):
     """Resistive torque tau - I ddtheta against speed: the samples in motion and the fitted law
     [JMD11 Fig. 2], with the residual (data minus law) below."""
     own = ax is None
-    fig, axes = subplots(ax, 2, 1, figsize=(6.8, 5.6), sharex=True, height_ratios=(3, 1))
+    fig, axes = subplots(ax, 2, 1, column="half", height=4.7, sharex=True, height_ratios=(3, 1))
     ax, axr = axes
     w = np.asarray(fit.fit_speed_rad_s)
     tau = np.asarray(fit.fit_torque_Nm)
@@ -41,14 +44,14 @@ def fig_friction_law(fit: FrictionFit, ax=None):
     ax.axvline(0, color="k", lw=0.5)
     ax.set_ylabel("resistive torque [N m]")
     ax.set_title("Resistive torque a1 + a2 sgn(w) + a3 w [JMD11 Fig. 2]")
-    ax.legend(loc="upper left", fontsize=8)
+    ax.legend(loc="upper left")
     ax.grid(True, alpha=0.3)
     res = tau - np.asarray(fit.resistive_torque(w)) if w.size else w
     axr.plot(w, res, ".", ms=2.5, alpha=0.5, color="0.45")
     axr.axhline(0, color="C3", lw=1)
     axr.set_ylabel("residual [N m]")
     axr.set_xlabel("motor speed [rad/s]")
-    axr.set_title(f"residual: RMS {fit.rms_residual_Nm:.3g} N m, R^2 = {fit.r2:.6f}", fontsize=8)
+    axr.set_title(f"residual: RMS {fit.rms_residual_Nm:.3g} N m, R^2 = {fit.r2:.6f}")
     axr.grid(True, alpha=0.3)
     return finish(fig, own)
 
@@ -57,7 +60,7 @@ def fig_friction_map(fit: FrictionMapFit, ax=None):
     """Steady-state friction map (one point per constant-speed run, +- its scatter) with the
     fitted laws, and each law's residual at the runs below."""
     own = ax is None
-    fig, axes = subplots(ax, 2, 1, figsize=(6.8, 5.6), sharex=True, height_ratios=(3, 1))
+    fig, axes = subplots(ax, 2, 1, column="half", height=4.7, sharex=True, height_ratios=(3, 1))
     ax, axr = axes
     w = np.asarray(fit.speed_rad_s)
     tau = np.asarray(fit.torque_Nm)
@@ -73,7 +76,7 @@ def fig_friction_map(fit: FrictionMapFit, ax=None):
         ax.plot([], [], "C3--", label=f"Stribeck: rms {1e3 * fit.stribeck.rms_residual_Nm:.3g} mN m")
     ax.set_ylabel("torque [mN m]")
     ax.set_title(f"Steady-state friction map, chosen: {fit.chosen}")
-    ax.legend(fontsize=8)
+    ax.legend()
     ax.grid(True, alpha=0.3)
     axr.plot(w, 1e3 * (tau - np.asarray(fit.torque(w, "coulomb_viscous"))), "o", ms=3, color="C0",
              label="a1 + a2 sgn + a3 w")
@@ -83,7 +86,7 @@ def fig_friction_map(fit: FrictionMapFit, ax=None):
     axr.axhline(0, color="k", lw=0.6)
     axr.set_ylabel("residual [mN m]")
     axr.set_xlabel("speed [rad/s]")
-    axr.legend(fontsize=7)
+    axr.legend()
     axr.grid(True, alpha=0.3)
     return finish(fig, own)
 
@@ -95,7 +98,7 @@ def fig_open_loop_frf(fit: InertiaFit, ax=None):
     mag = np.asarray(fit.mag_db)
     ph = np.asarray(fit.phase_deg)
     own = ax is None
-    fig, (a1, a2) = subplots(ax, 2, 1, figsize=(6.4, 5.6), sharex=True)
+    fig, (a1, a2) = subplots(ax, 2, 1, column="half", height=5.0, sharex=True)
     a1.semilogx(w[~used], mag[~used], "x", ms=3, color="0.6", label="measured (not used)")
     a1.semilogx(w[used], mag[used], "o", ms=3, color="0.2", label="measured (fitted band)")
     wd = np.geomspace(w.min(), w.max(), 400)
@@ -104,7 +107,7 @@ def fig_open_loop_frf(fit: InertiaFit, ax=None):
     val = fit.IE_kg_m2 if fit.input_gain_known else fit.IE_per_input_unit
     a1.semilogx(wd, 20 * np.log10(np.abs(model)), "C3", lw=1.8, label=f"1/(I_E s^2), I_E = {val:.4g} {unit}")
     a1.set_ylabel(f"|theta/{fit.input}| [dB]")
-    a1.legend(fontsize=8)
+    a1.legend()
     a1.grid(True, which="both", alpha=0.3)
     a1.set_title("Open-loop FRF and rigid-body fit [TMECH12 Fig. 8]")
     def _wrap(deg):
@@ -125,7 +128,7 @@ def fig_two_mass(fit: TwoMassFit, ax=None):
     own = ax is None
     w = np.asarray(fit.w_rad_s)
     g = 10 ** (np.asarray(fit.mag_db) / 20) * w**2
-    fig, ax = subplots(ax, figsize=(6.4, 4.0))
+    fig, ax = subplots(ax, column="half", height=3.6)
     f = w / (2 * np.pi)
     ax.semilogy(f, g, "o", ms=3, color="0.3", label="measured |H| (2 pi f)^2")
     ax.semilogy(f, np.abs(fit.model(w)) * w**2, "C3", lw=1.8,
@@ -135,7 +138,7 @@ def fig_two_mass(fit: TwoMassFit, ax=None):
         ax.axvline(fr, color="C3", lw=0.6, ls=":")
     ax.set_xlabel("frequency [Hz]")
     ax.set_ylabel("|H| w^2 [per unit of input]")
-    ax.legend(fontsize=8)
+    ax.legend()
     ax.grid(True, which="both", alpha=0.3)
     return finish(fig, own)
 
@@ -146,7 +149,7 @@ def fig_spring(fit: SpringFit, ax=None):
     own = ax is None
     x = np.asarray(fit.fit_deflection_rad)
     tau = np.asarray(fit.fit_torque_Nm)
-    fig, (ax, axr) = subplots(ax, 2, 1, figsize=(6.4, 5.4), sharex=True, height_ratios=(3, 1))
+    fig, (ax, axr) = subplots(ax, 2, 1, column="half", height=4.8, sharex=True, height_ratios=(3, 1))
     ax.plot(x, tau, ".", ms=2.5, color="0.35", label="load cell tau_o")
     xd = np.linspace(fit.deflection_range_rad[0], fit.deflection_range_rad[1], 2)
     ax.plot(xd, fit.k_Nm_per_rad * xd + fit.offset_Nm, "C3", lw=1.8,
@@ -155,12 +158,51 @@ def fig_spring(fit: SpringFit, ax=None):
     axr.set_xlabel("deflection [rad]" + (" (N_S (theta_m/N_W - N_S theta_h))" if fit.model.startswith("crsea") else ""))
     ax.set_ylabel("output torque [N m]")
     ax.set_title("Spring torque against deflection [TMECH12 Fig. 4]")
-    ax.legend(fontsize=8)
+    ax.legend()
     ax.grid(True, alpha=0.3)
     axr.plot(x, tau - (fit.k_Nm_per_rad * x + fit.offset_Nm), ".", ms=2.5, color="0.35")
     axr.axhline(0, color="C3", lw=1)
     axr.set_ylabel("residual [N m]")
     axr.grid(True, alpha=0.3)
+    return finish(fig, own)
+
+
+def frf_label(f, i: int) -> str:
+    """A short legend label of a measured FRF: its amplitude, else its file name, else its index."""
+    meta = getattr(f, "metadata", None) or {}
+    if meta.get("amplitude_Nm") not in (None, ""):
+        return f"{meta['amplitude_Nm']} N m"
+    src = getattr(f, "source", "") or ""
+    return PurePath(str(src)).stem if src else f"FRF {i + 1}"
+
+
+def fig_frf_bode(frf_set, ax=None):
+    """Bode plot of the measured closed-loop FRFs tau_o/tau_d (one per excitation amplitude) that
+    W(s) is fitted to, with their coherence below where it was measured."""
+    if not hasattr(frf_set, "to_frfs"):
+        return None                       # an identify.* result that is not an FRF set
+    frfs = frf_set.to_frfs()
+    coh = [f for f in frfs if f.coherence is not None]
+    own = ax is None
+    fig, axes = subplots(ax, 3 if coh else 2, 1, column="half", height=6.2 if coh else 4.8, sharex=True)
+    axes = np.asarray(axes).ravel()
+    for i, f in enumerate(frfs):
+        w, g = np.asarray(f.w_rad_s), np.asarray(f.response)
+        kw = dict(ms=3, lw=0.8, color=f"C{i % 10}")
+        axes[0].semilogx(w, 20 * np.log10(np.maximum(np.abs(g), 1e-300)), "o-", label=frf_label(f, i), **kw)
+        ph = np.degrees(np.unwrap(np.angle(g)))
+        axes[1].semilogx(w, ph - 360.0 * np.round(ph[0] / 360.0) if ph.size else ph, "o-", **kw)
+        if f.coherence is not None:
+            axes[2].semilogx(w, np.asarray(f.coherence), "o-", **kw)
+    axes[0].axhline(-3, color="0.3", ls="--", lw=1, label="-3 dB")
+    axes[0].set_ylabel("|tau_o / tau_d| [dB]")
+    axes[0].set_title(f"Measured closed-loop FRFs ({len(frfs)})")
+    axes[0].legend(loc="lower left", ncol=2)
+    axes[1].set_ylabel("phase [deg]")
+    if coh:
+        axes[2].set_ylabel("coherence")
+        axes[2].set_ylim(0, 1.05)
+    axes[-1].set_xlabel("frequency [rad/s]")
     return finish(fig, own)
 
 
@@ -172,7 +214,7 @@ def fig_log(log: Log, columns=None, title: str | None = None, ax=None):
     """
     own = ax is None
     cols = [c for c in (columns or log.columns) if c != "t"]
-    fig, axes = subplots(ax, len(cols), 1, figsize=(6.4, 1.35 * len(cols) + 0.9), sharex=True,
+    fig, axes = subplots(ax, len(cols), 1, column="half", height=1.35 * len(cols) + 0.9, sharex=True,
                          squeeze=False)
     axes = np.asarray(axes).ravel()
     t = np.asarray(log["t"])

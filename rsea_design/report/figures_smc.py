@@ -34,7 +34,7 @@ def fig_walking_traces(design: SmcDesign, ax=None):
     tr = {k: np.asarray(v) for k, v in design.trace.items()}
     t = tr["t_s"]
     own = ax is None
-    fig, axs = subplots(ax, 5, 1, figsize=(8, 9), sharex=True)
+    fig, axs = subplots(ax, 5, 1, column="full", height=8.9, sharex=True)
     for ax in axs:
         _shade_stance(ax, t, tr["stance"])
     axs[0].plot(t, np.rad2deg(tr["theta_h_rad"]), "k")
@@ -44,7 +44,7 @@ def fig_walking_traces(design: SmcDesign, ax=None):
     axs[2].plot(t, tr["tau_d_Nm"], "k--", label="desired")
     axs[2].plot(t, tr["tau_o_Nm"], "C1", label="output")
     axs[2].set_ylabel("torque [N m]")
-    axs[2].legend(loc="upper right", fontsize=8)
+    axs[2].legend(loc="upper right")
     axs[3].plot(t, tr["tau_o_Nm"] - tr["tau_d_Nm"], "C3")
     axs[3].set_ylabel("error [N m]")
     axs[4].plot(t, tr["phi_rad_s"], "C2", label="layer Phi")
@@ -62,7 +62,7 @@ def fig_walking_traces(design: SmcDesign, ax=None):
 def fig_pareto(design: SmcDesign, ax=None):
     """Pareto fronts of total RMS error against chattering, fixed and phase-varying layers."""
     own = ax is None
-    fig, ax = subplots(ax, figsize=(6, 4.5))
+    fig, ax = subplots(ax, column="half", height=4.3)
     for kind, style in (("fixed", "o-"), ("varying", "s-")):
         pts = sorted((p.chatter_Nm, p.rms_error_Nm) for p in design.pareto if p.layer == kind)
         if pts:
@@ -72,7 +72,7 @@ def fig_pareto(design: SmcDesign, ax=None):
     ax.set_xlabel("chattering: RMS of output torque above cutoff [N m]")
     ax.set_ylabel("RMS torque error [N m]")
     ax.set_title("Error against chattering (whole walk)")
-    ax.legend(fontsize=8)
+    ax.legend()
     return finish(fig, own)
 
 
@@ -81,7 +81,7 @@ def fig_layer_schedule(design: SmcDesign, ax=None):
     optimum is a fixed layer (Phi_SW = Phi_ST) the figure says so."""
     tr = {k: np.asarray(v) for k, v in design.trace.items()}
     own = ax is None
-    fig, ax = subplots(ax, figsize=(8, 3.2))
+    fig, ax = subplots(ax, column="full", height=3.2)
     _shade_stance(ax, tr["t_s"], tr["stance"])
     ax.plot(tr["t_s"], tr["phi_rad_s"], "C2", label="phase-varying Phi(t)")
     ax.axhline(design.fixed.phi, color="C0", ls="--", label="best fixed Phi")
@@ -96,7 +96,7 @@ def fig_layer_schedule(design: SmcDesign, ax=None):
     else:
         ax.set_title(f"Layer schedule: Phi_SW {design.phi_swing:.3g}, Phi_ST {design.phi_stance:.3g} "
                      f"rad/s (transition {design.transition_s * 1e3:.0f} ms)", fontsize=10)
-    ax.legend(fontsize=8, loc="upper right")
+    ax.legend(loc="upper right")
     return finish(fig, own)
 
 
@@ -108,7 +108,7 @@ def fig_phase_curves(design: SmcDesign, ax=None):
         return None
     phi = np.asarray(sc["phi_rad_s"])
     own = ax is None
-    fig, (a0, a1) = subplots(ax, 2, 1, figsize=(7, 6), sharex=True)
+    fig, (a0, a1) = subplots(ax, 2, 1, column="half", height=4.9, sharex=True)
     for ph, color in (("swing", "C1"), ("stance", "C0")):
         a0.plot(phi, sc[f"rms_error_{ph}_Nm"], "o-", color=color, ms=4, label=ph)
         a1.plot(phi, sc[f"chatter_{ph}_Nm"], "o-", color=color, ms=4, label=ph)
@@ -127,8 +127,8 @@ def fig_phase_curves(design: SmcDesign, ax=None):
     a1.xaxis.set_major_locator(FixedLocator(ticks))
     a1.xaxis.set_major_formatter(FormatStrFormatter("%g"))
     a1.xaxis.set_minor_formatter(NullFormatter())
-    a0.legend(fontsize=8)
-    a1.legend(fontsize=8, ncol=2)
+    a0.legend()
+    a1.legend(ncol=2)
     return finish(fig, own)
 
 
@@ -150,7 +150,7 @@ def fig_table2(design: SmcDesign, ax=None):
             ["plain sgn (no layer)", "", "", fmt(design.sgn.rms_error_Nm["swing"]),
              fmt(design.sgn.rms_error_Nm["stance"])]]
     own = ax is None
-    fig, ax = subplots(ax, figsize=(7, 2.2))
+    fig, ax = subplots(ax, column="half", height=1.8)
     ax.axis("off")
     tab = ax.table(cellText=rows, colLabels=["layer", "[JMD11] swing", "[JMD11] stance",
                                              "ours swing", "ours stance"], loc="center")

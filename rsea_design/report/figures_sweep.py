@@ -12,7 +12,7 @@ from __future__ import annotations
 import itertools
 import math
 
-from .mplfig import subplots
+from .mplfig import finish, subplots
 
 
 def _x_key(res) -> str:
@@ -43,7 +43,7 @@ def fig_bandwidth_and_error(res):
     xkey = _x_key(res)
     groups = _series(res, xkey)
     has_err = any("worst_walking_rms_error_Nm" in p.metrics for p in res.points)
-    fig, axes = subplots(None, 2 if has_err else 1, 1, figsize=(7, 6.5 if has_err else 3.8),
+    fig, axes = subplots(None, 2 if has_err else 1, 1, column="half", height=6.5 if has_err else 3.8,
                              sharex=True, squeeze=False)
     markers = itertools.cycle("osd^v<>p")
     for label, pts in groups.items():
@@ -63,15 +63,14 @@ def fig_bandwidth_and_error(res):
     axes[0, 0].set_ylabel("-3 dB bandwidth of Q [rad/s]")
     axes[0, 0].set_yscale("log")
     axes[0, 0].grid(True, which="both", alpha=0.3)
-    axes[0, 0].legend(fontsize=8)
+    axes[0, 0].legend()
     if has_err:
         axes[1, 0].set_ylabel("worst-case RMS torque error, walking [N m]")
         axes[1, 0].grid(True, alpha=0.3)
     axes[-1, 0].set_xlabel(xkey + (" [dB]" if xkey.endswith("_db") else ""))
     axes[0, 0].set_title(f"sweep over {', '.join(k.split('.')[-1] for k in res.parameters)} "
                          f"({len(res.points)} points, executor {res.executor})")
-    fig.tight_layout()
-    return fig
+    return finish(fig, True)
 
 
 def fig_achieved_margin(res):
@@ -79,7 +78,7 @@ def fig_achieved_margin(res):
     if not any("margin_db" in p.metrics for p in res.points):
         return None
     xkey = _x_key(res)
-    fig, ax = subplots(None, figsize=(6, 4))
+    fig, ax = subplots(None, column="half", height=3.8)
     markers = itertools.cycle("osd^v<>p")
     xs_all = []
     for label, pts in _series(res, xkey).items():
@@ -93,9 +92,8 @@ def fig_achieved_margin(res):
     ax.set_xlabel(xkey)
     ax.set_ylabel("verified margin min |W^-1/Q| [dB]")
     ax.grid(True, alpha=0.3)
-    ax.legend(fontsize=8)
-    fig.tight_layout()
-    return fig
+    ax.legend()
+    return finish(fig, True)
 
 
 def fig_smc_layer_gains(res):
@@ -104,7 +102,7 @@ def fig_smc_layer_gains(res):
     pts = [p for p in res.points if p.ok and _finite(p.metrics.get("swing_error_change"))]
     if not pts:
         return None
-    fig, ax = subplots(None, figsize=(7.5, 5))
+    fig, ax = subplots(None, column="full", height=5.3)
     lo = min([-0.5] + [p.metrics["swing_error_change"] for p in pts]) * 100 - 5
     ax.axvspan(lo, -20, ymin=0, ymax=1, color="0.9")
     ax.axhspan(-10, 10, color="tab:green", alpha=0.08)
@@ -117,7 +115,7 @@ def fig_smc_layer_gains(res):
         ax.plot(x, y, "o" if ordered else "s", ms=7,
                 mfc=("tab:blue" if ordered else "tab:orange") if feasible else "none",
                 mec="tab:blue" if ordered else "tab:orange")
-        ax.annotate(str(i + 1), (x, y), textcoords="offset points", xytext=(4, 3), fontsize=7)
+        ax.annotate(str(i + 1), (x, y), textcoords="offset points", xytext=(4, 3))
     ax.plot([], [], "o", color="tab:blue", label="Phi_SW < Phi_ST")
     ax.plot([], [], "s", color="tab:orange", label="Phi_SW >= Phi_ST")
     ax.plot([], [], "o", mfc="none", mec="0.4", label="above the chattering limit")
@@ -127,6 +125,5 @@ def fig_smc_layer_gains(res):
     ax.set_title(f"{len(pts)} points (numbers: grid order), {n_ok} meet every [JMD11] criterion",
                  fontsize=10)
     ax.grid(True, alpha=0.3)
-    ax.legend(fontsize=8, loc="best")
-    fig.tight_layout()
-    return fig
+    ax.legend(loc="best")
+    return finish(fig, True)

@@ -9,8 +9,6 @@ impedance figures (argument ``paper_q``), not in a second set of figures.
 
 from __future__ import annotations
 
-from pathlib import PurePath
-
 import control
 import numpy as np
 
@@ -20,6 +18,7 @@ from ..synthesis.closed_loop import g_ho, g_ho_star, g_ro, response
 from ..synthesis.discretize import freq_response_z
 from ..synthesis.qfilter import measured_envelope
 from ..uncertainty.envelope import nominal_from_key
+from .figures_identify import frf_label
 from .mplfig import finish, subplots
 
 
@@ -52,15 +51,6 @@ def _is_comparison(ctl, paper_q) -> bool:
     return paper_q is not None and ctl is paper_q
 
 
-def frf_label(f, i: int) -> str:
-    """A short legend label of a measured FRF: its amplitude, else its file name, else its index."""
-    meta = getattr(f, "metadata", None) or {}
-    if meta.get("amplitude_Nm") not in (None, ""):
-        return f"{meta['amplitude_Nm']} N m"
-    src = getattr(f, "source", "") or ""
-    return PurePath(str(src)).stem if src else f"FRF {i + 1}"
-
-
 def _wrap(deg):
     d = np.degrees(np.unwrap(np.radians(np.asarray(deg, dtype=float))))
     return d - 360.0 * np.round(d[0] / 360.0) if d.size else d
@@ -69,7 +59,8 @@ def _wrap(deg):
 def fig_margin(ctl, frfs=None, paper_q=None, ax=None):
     """Robust-stability margin |W^-1/Q| of our Q and of the paper's Q on the same W and FRFs.
 
-    Top: |Q| of both filters and |W^-1|; bottom: the margin |W^-1/Q| (lines: from W;
+    Top: |Q| of both filters under |W^-1| and the ceiling |W^-1| - margin that |Q| must stay
+    below, with 1/envelope at the measured lines; bottom: the margin |W^-1/Q| (lines: from W;
     dots: pointwise from the measured FRFs) against the target, with each filter's
     minimum marked [TMECH12 Fig. 10b]. Drawn once, from the optimized design.
 
@@ -82,19 +73,26 @@ def fig_margin(ctl, frfs=None, paper_q=None, ax=None):
     """
     if _is_comparison(ctl, paper_q):
         return None
-    fig, axes = subplots(ax, 2, 1, figsize=(10.0, 6.2), sharex=True)
+    fig, axes = subplots(ax, 2, 1, column="full", height=7.4, sharex=True)
     ax1, ax2 = axes
     w = _grid(frfs)
+    target = ctl.margin_target_db
     ctls = [(ctl, "C0", "-", f"our Q ({ctl.source}, order {ctl.order})")]
     if paper_q is not None:
-        ctls.append((paper_q, "C1", "--", "paper's Q, 2500/(s^2 + 70.5 s + 2500)"))
+        ctls.append((paper_q, "C1", "--", "paper's Q"))
+    shown = []                       # every curve of the top axes, to fit its limits to
     if ctl.weight_num:
-        ax1.semilogx(w, -_db(_w(ctl, w)), "k-", lw=1.4, label="|W^-1|")
+        winv = -_db(_w(ctl, w))
+        ax1.semilogx(w, winv, "k-", lw=1.4, label="|W^-1|")
+        ax1.semilogx(w, winv - target, "k--", lw=1.0,
+                     label=f"|W^-1| - {target:g} dB: ceiling of |Q|")
+        shown += [winv, winv - target]
     we = env = None
     nominal = nominal_from_key(ctl.weight_nominal_key) if ctl.weight_nominal_key else 1.0
     if frfs and nominal is not None:      # None: a measured nominal FRF, not rebuilt here
         we, env = measured_envelope(frfs, nominal)
         ax1.semilogx(we, -_db(env), "k.", ms=5, label="1/max_i |G_i/G_nom - 1| (measured)")
+        shown.append(-_db(env))
     for c, color, ls, label in ctls:
         q = _q(c, w)
         ax1.semilogx(w, _db(q), color=color, ls=ls, label=f"|Q|, {label}")
@@ -106,17 +104,17 @@ def fig_margin(ctl, frfs=None, paper_q=None, ax=None):
         ax2.plot([c.margin_at_rad_s], [c.margin_db], "o", mfc="none", mec=color, ms=9)
     if we is not None:
         ax2.plot([], [], "k.", label="dots: pointwise from the measured FRFs")
-    ax2.axhline(ctl.margin_target_db, color="0.3", ls=":", lw=1.2,
-                label=f"target {ctl.margin_target_db:g} dB")
+    ax2.axhline(target, color="0.3", ls=":", lw=1.2, label=f"target {target:g} dB")
     ax1.set_ylabel("magnitude [dB]")
-    ax1.set_ylim(-60, 25)
+    top = max([5.0] + [float(np.max(y)) for y in shown])      # |W^-1| whole, nothing cut off
+    bottom = min([-40.0] + [float(np.min(y)) for y in shown])
+    ax1.set_ylim(bottom - 5, top + 5)
     ax2.set_ylabel("margin |W^-1/Q| [dB]")
     ax2.set_xlabel("frequency [rad/s]")
     lo = min(c.margin_db for c, *_ in ctls)
-    ax2.set_ylim(min(0.0, lo - 5), max(60.0, ctl.margin_target_db + 30))
-    for a in (ax1, ax2):
-        a.grid(True, which="both", alpha=0.3)
-        a.legend(fontsize=7, loc="upper left", bbox_to_anchor=(1.02, 1.0))
+    ax2.set_ylim(min(0.0, lo - 5), max(60.0, target + 30))
+    ax1.legend(loc="lower left", ncol=2)
+    ax2.legend(loc="upper center", bbox_to_anchor=(0.5, -0.22), ncol=1)
     ax1.set_title("Robust stability margin |W^-1/Q| [TMECH12 Fig. 10b]")
     return finish(fig, ax is None)
 
@@ -130,7 +128,7 @@ def fig_impedance(ctl, params=None, mu: float = 0.2, paper_q=None, ax=None):
     a = float(worm_amplification(p.worm_angle_rad, mu, p.worm_radius_ratio))
     w = np.logspace(-1, 3, 400)
     gr, gh = g_ro(ctl.pid, p.n_spur, p.n_worm, a), g_ho(ctl.pid, p.n_spur, p.n_worm, a)
-    fig, ax_ = subplots(ax, figsize=(6.8, 4.2))
+    fig, ax_ = subplots(ax, column="half", height=3.5)
     ax_.semilogx(w, _db(response(gh, w) / (a * p.n_spur)), "k:", label="PID only (Q = 0)")
     for c, style, label in ((ctl, "C0-", f"with our Q ({ctl.source})"),
                             (paper_q, "C1--", "with the paper's Q")):
@@ -142,7 +140,7 @@ def fig_impedance(ctl, params=None, mu: float = 0.2, paper_q=None, ax=None):
     ax_.set_ylabel("|G*_HO| [dB]")
     ax_.set_title(f"Output impedance with and without Q, mu = {mu:.3g} [TMECH12 Fig. 11]")
     ax_.grid(True, which="both", alpha=0.3)
-    ax_.legend(fontsize=8)
+    ax_.legend()
     return finish(fig, ax is None)
 
 
@@ -151,7 +149,7 @@ def fig_tracking(ctl, frfs, paper_q=None, ax=None):
     right with Q, |G_i/(1 - Q + G_i Q)|; magnitude above, phase below [TMECH12 Fig. 12]."""
     if _is_comparison(ctl, paper_q):
         return None
-    fig, axes = subplots(ax, 2, 2, figsize=(10, 6.2), sharex=True, sharey="row")
+    fig, axes = subplots(ax, 2, 2, column="full", height=4.9, sharex=True, sharey="row")
     axes = np.asarray(axes)
     for i, f in enumerate(frfs):
         w = np.asarray(f.w_rad_s)
@@ -172,9 +170,9 @@ def fig_tracking(ctl, frfs, paper_q=None, ax=None):
     axes[1, 0].set_ylabel("phase [deg]")
     axes[0, 1].annotate(f"closed-loop bandwidth {ctl.closed_loop_bandwidth_rad_s:.3g} rad/s",
                         xy=(ctl.closed_loop_bandwidth_rad_s, -3), xytext=(0.03, 0.08),
-                        textcoords="axes fraction", fontsize=8,
+                        textcoords="axes fraction",
                         arrowprops=dict(arrowstyle="->", color="0.3"))
-    axes[0, 0].legend(fontsize=7, loc="lower left", title="desired amplitude", title_fontsize=7)
+    axes[0, 0].legend(loc="lower left", title="desired amplitude")
     return finish(fig, ax is None)
 
 
@@ -184,7 +182,7 @@ def fig_nyquist_wq(ctl, frfs=None, paper_q=None, ax=None):
     circle (the small-gain limit)."""
     if _is_comparison(ctl, paper_q):
         return None
-    fig, ax_ = subplots(ax, figsize=(6.0, 5.6))
+    fig, ax_ = subplots(ax, column="half", height=6.4)
     th = np.linspace(0, 2 * np.pi, 400)
     r = 10 ** (-ctl.margin_target_db / 20)
     curves = []
@@ -214,14 +212,14 @@ def fig_nyquist_wq(ctl, frfs=None, paper_q=None, ax=None):
     ax_.set_xlabel("real part")
     ax_.set_ylabel("imaginary part")
     ax_.set_title("Nyquist of W Q: inside the margin circle")
-    ax_.legend(fontsize=7, loc="upper left", bbox_to_anchor=(1.02, 1.0))
+    ax_.legend(loc="upper center", bbox_to_anchor=(0.5, -0.14), ncol=2)
     ins = ax_.inset_axes([0.66, 0.0, 0.34, 0.34])
     draw(ins, False)
     ins.set_xlim(-1.1, 1.1)
     ins.set_ylim(-1.1, 1.1)
     ins.set_xticks([])
     ins.set_yticks([])
-    ins.set_title("with the unit circle", fontsize=6)
+    ins.set_title("with the unit circle")
     return finish(fig, ax is None)
 
 
@@ -236,7 +234,7 @@ def fig_discrete_bode(ctl, paper_q=None, ax=None):
     w = np.logspace(-1, np.log10(wn * 0.999), 600)
     hc = _q(ctl, w)
     hd = freq_response_z(d.q_num, d.q_den, d.ts_s, w)
-    fig, axes = subplots(ax, 2, 1, figsize=(6.8, 5.6), sharex=True)
+    fig, axes = subplots(ax, 2, 1, column="half", height=4.7, sharex=True)
     ax1, ax2 = axes
     ax1.semilogx(w, _db(hc), "b-", label="Q(s)")
     ax1.semilogx(w, _db(hd), "r--", label=f"Q(z), {d.method}, T = {d.ts_s:g} s")
@@ -245,14 +243,14 @@ def fig_discrete_bode(ctl, paper_q=None, ax=None):
     top = float(max(np.max(_db(hc)), np.max(_db(hd))))
     ax1.set_ylim(top - 60, top + 5)
     ax1.text(0.02, 0.04, "below -60 dB from the peak: clipped (Q(z) falls to its zero at Nyquist)",
-             transform=ax1.transAxes, fontsize=7, color="0.35")
+             transform=ax1.transAxes, color="0.35")
     for a in (ax1, ax2):
         a.axvline(0.1 * wn, color="0.5", ls=":", lw=1)
         a.grid(True, which="both", alpha=0.3)
     ax1.set_ylabel("magnitude [dB]")
     ax2.set_ylabel("phase [deg]")
     ax2.set_xlabel("frequency [rad/s]")
-    ax1.legend(fontsize=8, loc="upper right")
+    ax1.legend(loc="upper right")
     ax1.set_title(f"Discrete vs continuous Q (max {d.q_max_mismatch_db:.3f} dB up to "
                   f"{d.q_mismatch_up_to_rad_s:.3g} rad/s)")
     return finish(fig, ax is None)

@@ -6,7 +6,7 @@ from pathlib import PurePath
 
 import numpy as np
 
-from .mplfig import subplots
+from .mplfig import finish, subplots
 
 
 def short_source(text: str, i: int) -> str:
@@ -25,7 +25,8 @@ def short_source(text: str, i: int) -> str:
 
 
 def fig_uncertainty_weight(weight, ax=None, n_dense: int = 400):
-    """Pointwise uncertainties of each experiment, their envelope and |W(jw)| [TMECH12 Fig. 10a].
+    """Pointwise uncertainties of each experiment, their envelope at the measured lines W was
+    fitted to (open: lines the fit weighted down) and |W(jw)| [TMECH12 Fig. 10a].
 
     Parameters
     ----------
@@ -48,7 +49,7 @@ def fig_uncertainty_weight(weight, ax=None, n_dense: int = 400):
     True
     """
     own = ax is None
-    fig, ax = subplots(ax, figsize=(8.6, 4.4))
+    fig, ax = subplots(ax, column="full", height=5.2)
     w = np.asarray(weight.w, dtype=float)
     db = lambda x: 20 * np.log10(np.maximum(np.asarray(x, dtype=float), 1e-300))  # noqa: E731
     many = len(weight.pointwise) > 8
@@ -60,7 +61,15 @@ def fig_uncertainty_weight(weight, ax=None, n_dense: int = 400):
             label = f"{len(weight.pointwise)} experiments"
         ax.semilogx(w, db(row), ".", ms=3, alpha=0.6, color=f"C{i % 10}" if not many else "0.55",
                     label=label)
-    ax.semilogx(w, db(weight.envelope), "k-", lw=1.2, label="envelope")
+    env = db(weight.envelope)
+    ax.semilogx(w, env, "k-", lw=1.0)
+    rho = np.asarray(weight.weights, dtype=float) if len(weight.weights) == w.size else np.ones(w.size)
+    full = rho >= 0.999
+    ax.semilogx(w[full], env[full], "ko", ms=4, label=f"envelope max_i at the {w.size} measured lines"
+                + (", filled: full weight in the fit" if not full.all() else " (the fit's data)"))
+    if not full.all():
+        ax.semilogx(w[~full], env[~full], "o", ms=4, mfc="white", mec="k",
+                    label=f"lines weighted down in the fit ({weight.weighting})")
     wd = np.logspace(np.log10(w[0]) - 0.5, np.log10(w[-1]) + 0.5, int(n_dense))
     ax.semilogx(wd, db(weight.magnitude(wd)), "r-", lw=2,
                 label=f"|W(jw)|, order {weight.order} (mean excess {weight.mean_excess_db:.2f} dB)")
@@ -70,12 +79,9 @@ def fig_uncertainty_weight(weight, ax=None, n_dense: int = 400):
     ax.set_xlim(wd[0], wd[-1])
     ax.set_xlabel("frequency [rad/s]")
     ax.set_ylabel("magnitude [dB]")
-    ax.set_title(f"Multiplicative uncertainty |G/G_nom - 1| (nominal: {weight.nominal})", fontsize=9)
-    ax.grid(True, which="both", alpha=0.3)
-    ax.legend(fontsize=7, loc="upper left", bbox_to_anchor=(1.02, 1.0))
-    if own:
-        fig.tight_layout()
-    return fig
+    ax.set_title(f"Multiplicative uncertainty |G/G_nom - 1| (nominal: {weight.nominal})")
+    ax.legend(loc="upper center", bbox_to_anchor=(0.5, -0.16), ncol=2)
+    return finish(fig, own)
 
 
 def fig_uncertainty_order_scan(weight, ax=None):
@@ -88,14 +94,12 @@ def fig_uncertainty_order_scan(weight, ax=None):
     2
     """
     own = ax is None
-    fig, ax = subplots(ax, figsize=(4.8, 3.4))
+    fig, ax = subplots(ax, column="half", height=4.1)
     scan = np.asarray(weight.order_scan, dtype=float).reshape(-1, 4)
     ax.plot(scan[:, 0], scan[:, 1], "o-", label="mean excess")
     ax.plot(scan[:, 0], scan[:, 2], "s--", label="max excess")
     ax.set_xlabel("order of W")
     ax.set_ylabel("excess over the envelope [dB]")
     ax.grid(True, alpha=0.3)
-    ax.legend(fontsize=8)
-    if own:
-        fig.tight_layout()
-    return fig
+    ax.legend()
+    return finish(fig, own)

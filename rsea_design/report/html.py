@@ -30,8 +30,9 @@ from typing import Any
 
 import jinja2
 
-from ..results import Result, lookup  # noqa: F401 - lookup: also imported from here
+from ..results import Result, field_docs, lookup  # noqa: F401 - lookup: also imported from here
 from .paper_values import PAPER_MODEL, PAPER_VALUES, citation, verdict
+from .verdict import RANKS, VERDICTS, Verdict, study_verdict
 
 #: sequences longer than this are summarized in tables, not listed
 _MAX_LIST = 6
@@ -194,32 +195,24 @@ def _show(value: Any, base) -> str:
 # ---------------------------------------------------------------------------------------------
 # field notes: what a bare number means
 
-#: explanation of fields whose name alone does not say it (shown beside the value)
-FIELD_NOTES = {
-    "solver_failures": "SDP solver calls (over all orders tried) that failed or were inaccurate: "
-                       "each was retried with two other row scalings, else that bisection step "
-                       "was treated as infeasible; the fit can then be looser, never invalid "
-                       "(max_violation_db <= 0 is checked on the returned W)",
-    "max_violation_db": "largest excess of the envelope over |W| at a measured frequency "
-                        "(<= 0: W covers every measured uncertainty)",
-    "mean_excess_db": "mean of |W| over the envelope (conservatism of the fit)",
-    "margin_db": "robust-stability margin: min over w of |W^-1/Q| (small gain: > 0 dB)",
-    "margin_frf_db": "the same margin from the measured FRFs pointwise, min |1/((G_i - 1) Q)|",
-    "margin_between_lines_db": "the margin between the measured lines: min |1/(Q max(|W|, envelope))|, "
-                               "the envelope interpolated linearly in log-magnitude against "
-                               "log-frequency",
-    "weight_dip_db": "how far |W| falls below that interpolated envelope between the lines "
-                     "(> 0: below; refused above synthesis.q_filter.weight_dip_tolerance_db)",
-    "q_bandwidth_rad_s": "-3 dB bandwidth of Q (disturbance-rejection band)",
-    "closed_loop_bandwidth_rad_s": "-3 dB bandwidth of tau_o/tau_d with Q",
-    "nominal_max_pole_abs": "largest closed-loop |z| of the sampled loop at the plant's worm friction",
-    "fraction_stable": "fraction of Monte Carlo samples whose closed loop stayed stable",
-    "cost_form": "how the layer optimization weighs error and chattering",
-}
+def meaning(res: Any, path: str) -> str:
+    """What the field ``path`` (dotted into nested results) of ``res`` means: the field doc of
+    the class that declares it (:func:`rsea_design.results.field_docs`), RST markup reduced."""
+    obj, parts = res, path.split(".")
+    for part in parts[:-1]:
+        obj = getattr(obj, part, None) if dataclasses.is_dataclass(obj) else None
+    if not dataclasses.is_dataclass(obj):
+        return ""
+    text = field_docs(type(obj)).get(parts[-1], "")
+    return re.sub(r":\w+:`~?([^`]+)`", lambda m: m.group(1).rpartition(".")[2], text).replace("``", "")
 
 
-def _note(field: str) -> str:
-    return FIELD_NOTES.get(field.rpartition(".")[2], "")
+def _nan_reason(note: str) -> str:
+    """The part of a field's doc that says when it is NaN, else that it was not computed."""
+    for part in re.split(r"(?<=[.;)])\s+|\(", note):
+        if "nan" in part.lower():
+            return part.strip(" ()")
+    return "not computed for this result"
 
 
 # ---------------------------------------------------------------------------------------------
@@ -366,12 +359,20 @@ def _pct(x, of):
     return f" ({100 * x / of:.1f} % of the desired RMS {fmt(of)} N m)" if _is_num(of) and of else ""
 
 
-def design_sheet(doc: dict, results: dict[str, Result], base=None) -> dict:
+#: outcome of a verdict check -> the status of its design-sheet row
+_STATUS = {"pass": "ok", "care": "warn", "stop": "bad"}
+
+
+def design_sheet(doc: dict, results: dict[str, Result], base=None, v: Verdict | None = None) -> dict:
     """The design on one screen: ``{"rows": [...], "warnings": [...]}``.
 
     Each row: ``item``, ``value``, ``target`` and ``status`` ("ok", "bad", "warn" or
-    ""); the warnings are every warning of every stage, with the stage named.
+    ""): a row of a check behind the verdict takes that check's outcome
+    (:func:`rsea_design.report.verdict.study_verdict`, the one rule); the warnings are every
+    warning of every stage but those about discarded candidates, ranked.
     """
+    v = v if v is not None else study_verdict(doc, results)
+    status = {c.name: _STATUS[c.outcome] for c in v.checks}
     rows = []
     syn, paper_q = results.get("synthesis"), results.get("synthesis.paper_q")
     if syn is not None:
@@ -385,13 +386,12 @@ def design_sheet(doc: dict, results: dict[str, Result], base=None) -> dict:
             rows.append(_row(f"Q(z), T = {fmt(d.ts_s * 1e3)} ms, {d.method}", _tf(d.q_num, d.q_den, "z"),
                              f"within {fmt(d.q_max_mismatch_db)} dB of Q(s) up to "
                              f"{fmt(d.q_mismatch_up_to_rad_s)} rad/s"))
-        ok = syn.margin_db >= syn.margin_target_db - 1e-3
         ver = getattr(syn, "verification", None)
         frf = getattr(ver, "margin_frf_db", None) if ver is not None else None
         rows.append(_row("robust margin min |W^-1/Q|",
                          f"{fmt(syn.margin_db)} dB at {fmt(syn.margin_at_rad_s)} rad/s"
                          + (f"; {fmt(frf)} dB from the measured FRFs" if _is_num(frf) else ""),
-                         f">= {fmt(syn.margin_target_db)} dB", "ok" if ok else "bad"))
+                         f">= {fmt(syn.margin_target_db)} dB", status.get("robust margin", "")))
         rows.append(_row("bandwidths", f"Q: {fmt(syn.q_bandwidth_rad_s)} rad/s; closed loop "
                                        f"tau_o/tau_d: {fmt(syn.closed_loop_bandwidth_rad_s)} rad/s "
                                        f"({fmt(syn.closed_loop_bandwidth_rad_s / (2 * math.pi))} Hz)",
@@ -432,7 +432,7 @@ def design_sheet(doc: dict, results: dict[str, Result], base=None) -> dict:
                          f"{'stable' if chk.all_stable else 'NOT stable'} over mu "
                          f"{fmt(min(chk.mu_grid))} to {fmt(max(chk.mu_grid))} "
                          f"({'PID + Q' if chk.with_q else 'PID only'}, T = {fmt(chk.ts_s * 1e3)} ms)",
-                         "|z| < 1", "ok" if chk.all_stable and chk.nominal_stable else "bad"))
+                         "|z| < 1", status.get("sampled loop", "")))
         m, t = getattr(chk, "worst_margins", None), getattr(chk, "margin_targets", None)
         if m is not None and t is not None:
             drive = getattr(results.get("actuator"), "drive", None)
@@ -443,18 +443,19 @@ def design_sheet(doc: dict, results: dict[str, Result], base=None) -> dict:
                 + (f" on the drive ({drive.summary()})" if drive is not None else ""),
                 f"gain >= {fmt(t.gain_margin_db)} dB, phase >= {fmt(t.phase_margin_deg)} deg, delay >= "
                 f"{fmt(t.delay_margin_samples)} samples, peak <= {fmt(t.peak_sensitivity_db)} dB",
-                "bad" if chk.margin_shortfalls else "ok"))
+                status.get("sampled-loop margins", "")))
     mc = results.get("analysis")
     if mc is not None and hasattr(mc, "n_samples"):
         rows.append(_row("Monte Carlo on the bench",
                          f"{mc.n_stable}/{mc.n_samples} stable; worst RMS error walking "
                          f"{fmt(mc.worst_walking_rms_error_Nm)} N m{_pct(mc.worst_walking_rms_error_Nm, mc.walking_rms_desired_Nm)}, "
                          f"sine {fmt(mc.worst_sine_rms_error_Nm)} N m{_pct(mc.worst_sine_rms_error_Nm, mc.sine_rms_desired_Nm)}",
-                         "all stable", "ok" if mc.n_stable == mc.n_samples else "bad"))
+                         "all stable", status.get("Monte Carlo", "")))
     refused = doc.get("export_refused")
     exp = results.get("export")
     if refused:
-        rows.append(_row("firmware export", "refused: " + relativize(str(refused), base), "", "bad"))
+        rows.append(_row("firmware export", "refused: " + relativize(str(refused), base), "",
+                         status.get("export", "")))
     elif exp is not None or doc.get("exported"):
         files = list(doc.get("exported") or [])
         c = getattr(exp, "check", None)
@@ -464,16 +465,11 @@ def design_sheet(doc: dict, results: dict[str, Result], base=None) -> dict:
                    + ", ".join(fmt(m) for m in c.mu_checked)
         elif c is not None and getattr(c, "controller", "") == "smc":
             txt += f"; boundary-layer contraction per sample {fmt(c.smc_layer_contraction)}"
-        rows.append(_row("firmware export", txt, "", "ok" if files else "warn"))
+        rows.append(_row("firmware export", txt, "", status.get("export", "") if files else "warn"))
     else:
         rows.append(_row("firmware export", "not part of this study"))
-    warnings = []
-    for name, rec in (doc.get("stages") or {}).items():
-        for w in (rec or {}).get("warnings") or []:
-            warnings.append({"stage": name, "text": relativize(str(w), base)})
-    c = getattr(exp, "check", None)
-    for n in getattr(c, "notes", ()) or ():
-        warnings.append({"stage": "export", "text": relativize(str(n), base)})
+    warnings = [{"stage": w.stage, "text": relativize(w.text, base), "rank": w.rank}
+                for w in v.warnings]
     for r in rows:
         r["value"] = relativize(r["value"], base)
     return {"rows": rows, "warnings": warnings}
@@ -496,7 +492,14 @@ SUMMARY_FIELDS = {
 _SHORT_MAX = 14
 
 
+def _shown(v: Any) -> bool:
+    """A value that says something: not None, not an empty text or sequence."""
+    return not (v is None or (isinstance(v, (str, list, tuple, dict)) and not v))
+
+
 def _short_rows(res: Result, flat: list, base) -> list[dict]:
+    """The short table of a result: its summary fields with their meaning (the field docs), a
+    NaN with its reason, and no field without a value."""
     kind = getattr(type(res), "kind", "")
     by = {n: (v, e) for n, v, e in flat}
     want = SUMMARY_FIELDS.get(kind)
@@ -505,9 +508,30 @@ def _short_rows(res: Result, flat: list, base) -> list[dict]:
                 (isinstance(v, str) and len(v) <= 60 and not v[:1].isdigit()))][:_SHORT_MAX]
     out = []
     for n in want:
-        if n in by:
-            v, e = by[n]
-            out.append({"name": n, "value": _show(v, base), "se": fmt(e), "note": _note(n)})
+        if n not in by or not _shown(by[n][0]):
+            continue
+        v, e = by[n]
+        note = meaning(res, n)
+        value = _show(v, base)
+        if isinstance(v, float) and math.isnan(v):
+            value = f"NaN: {_nan_reason(note)}"
+        out.append({"name": n, "value": value, "se": fmt(e) if _shown(e) else "", "note": note})
+    return out
+
+
+def _records(res: Result, base) -> list[dict]:
+    """Grid tables of a result's fields that are sequences of records (one row a record, its
+    scalar fields flattened: the walks of ``smc.evaluation``)."""
+    out = []
+    for f in dataclasses.fields(res):
+        seq = getattr(res, f.name)
+        if not (isinstance(seq, (list, tuple)) and seq and all(isinstance(r, Result) for r in seq)):
+            continue
+        rows = [{n: v for n, v, _ in flatten(r) if _shown(v)} for r in seq]
+        cols = list(dict.fromkeys(k for r in rows for k in r))
+        out.append({"name": f.name, "note": meaning(res, f.name), "columns": cols,
+                    "notes": [meaning(seq[0], c) for c in cols],
+                    "rows": [[_show(r.get(c), base) for c in cols] for r in rows]})
     return out
 
 
@@ -525,14 +549,19 @@ h3 { font-size: 1.05em; margin: 1.2em 0 .3em; }
 table { border-collapse: collapse; margin: .6em 0; font-size: .9em; }
 th, td { border: 1px solid #ccc; padding: .2em .55em; text-align: left; vertical-align: top; }
 th { background: #f2f2f2; } td.num { text-align: right; font-variant-numeric: tabular-nums; }
-table.sheet td:first-child { font-weight: 600; white-space: nowrap; }
+table.sheet td:first-child { font-weight: 600; }
+td, th { overflow-wrap: anywhere; } table { display: block; overflow-x: auto; max-width: 100%; }
+.verdict { border: 2px solid; border-radius: 6px; padding: .2em 1em .6em; margin: .8em 0; }
+.v0 { border-color: #116611; background: #f1f8f1; } .v1 { border-color: #b07800; background: #fdf7ea; }
+.v2 { border-color: #a00; background: #fbeeee; } .verdict h2 { border: 0; }
+p.rank { font-weight: 600; margin: .6em 0 0; font-size: .9em; }
 .ok { color: #116611; } .bad { color: #a00; font-weight: 600; } .warn { color: #8a5a00; }
 td.status { white-space: nowrap; }
-.figs { display: flex; flex-wrap: wrap; gap: 1em; }
-figure { margin: .6em 0; flex: 1 1 30em; max-width: 100%; } figure img { width: 100%; height: auto; border: 1px solid #eee; }
+.figs { display: flex; flex-wrap: wrap; gap: 1em; align-items: flex-start; }
+figure { margin: .6em 0; flex: 0 1 auto; max-width: 100%; } figure img { max-width: 100%; height: auto; border: 1px solid #eee; }
 figcaption { font-size: .88em; color: #444; }
 .error { color: #a00; } .warning { color: #8a5a00; font-size: .9em; } code { font-size: .9em; } .muted { color: #777; }
-nav ol { columns: 3; font-size: .92em; } ul.warnings { font-size: .9em; color: #8a5a00; margin: .3em 0; }
+nav ol { columns: 14em; font-size: .92em; } ul.warnings { font-size: .9em; color: #8a5a00; margin: .3em 0; }
 .meta { font-size: .85em; color: #555; }
 </style>
 </head>
@@ -541,20 +570,35 @@ nav ol { columns: 3; font-size: .92em; } ul.warnings { font-size: .9em; color: #
 <p class="meta">{% if description %}{{ description }} &middot; {% endif %}study <code>{{ prov.study_file }}</code>
 &middot; rsea-design {{ prov.toolkit_version }} &middot; config <code>{{ prov.config_hash[:12] }}</code></p>
 
+<section id="verdict" class="verdict v{{ vindex }}">
+<h2 style="margin-top:.4em">Verdict: {{ v.verdict }}</h2>
+{% if v.reasons %}<ul>{% for r in v.reasons %}<li>{{ r }}</li>{% endfor %}</ul>
+{% else %}<p>Every check passed: sampled loop, margins, Monte Carlo, saturation, drive, export.</p>{% endif %}
+<table class="checks"><tr><th>check</th><th>outcome</th><th>found</th></tr>
+{% for c in v.checks %}<tr><td>{{ c.name }}</td><td class="status {{ ostatus[c.outcome] }}">{{ oword[c.outcome] }}</td><td>{{ c.text }}</td></tr>
+{% endfor %}</table>
+</section>
+
 <section id="design">
-<h2 style="margin-top:.6em">Design sheet</h2>
+<h2>Design sheet</h2>
 <table class="sheet">
 <tr><th>item</th><th>this design</th><th>target / reference</th><th>status</th></tr>
 {% for r in sheet.rows %}<tr><td>{{ r.item }}</td><td>{{ r.value }}</td><td>{{ r.target }}</td>
 <td class="status {{ r.status }}">{% if r.note %}{{ r.note }}{% elif r.status == "ok" %}met{% elif r.status == "bad" %}NOT met{% elif r.status == "warn" %}check{% endif %}</td></tr>
 {% endfor %}</table>
-{% if sheet.warnings %}<p><b>{{ sheet.warnings | length }} warning{{ "s" if sheet.warnings | length > 1 }}</b></p>
-<ul class="warnings">{% for w in sheet.warnings %}<li><b>{{ w.stage }}</b>: {{ w.text }}</li>{% endfor %}</ul>
-{% else %}<p class="ok">No stage raised a warning.</p>{% endif %}
+{% set shown = sheet.warnings | rejectattr("rank", "equalto", ranks[-1]) | list %}
+{% if shown %}<h3 id="warnings">{{ shown | length }} warning{{ "s" if shown | length > 1 }}, those that change the verdict first</h3>
+{% for rank in ranks[:-1] %}{% set ws = shown | selectattr("rank", "equalto", rank) | list %}{% if ws %}
+<p class="rank">{{ rank }}</p><ul class="warnings">{% for w in ws %}<li><b>{{ w.stage }}</b>: {{ w.text }}</li>{% endfor %}</ul>
+{% endif %}{% endfor %}
+{% else %}<p class="ok">No stage raised a warning about this design.</p>{% endif %}
+{% set gone = sheet.warnings | selectattr("rank", "equalto", ranks[-1]) | list %}
+{% if gone %}<p class="muted">{{ gone | length }} warning{{ "s" if gone | length > 1 }} about discarded candidates: <a href="#discarded">appendix</a>.</p>{% endif %}
 {% for e in figure_errors %}<p class="error">Figure {{ e.name }} could not be drawn: {{ e.error }}</p>{% endfor %}
 </section>
 
 <nav id="contents"><h2>Contents</h2><ol>
+<li><a href="#verdict">Verdict</a></li>
 <li><a href="#design">Design sheet</a></li>
 {% if paper %}<li><a href="#papers">The papers' numbers beside ours</a></li>{% endif %}
 {% if t2 %}<li><a href="#table2">[JMD11] Table 2</a></li>{% endif %}
@@ -585,12 +629,14 @@ nav ol { columns: 3; font-size: .92em; } ul.warnings { font-size: .9em; color: #
 {% endif %}
 
 {% for s in stages %}
-<h2 id="{{ s.anchor }}">{{ s.name }} <span class="muted">({{ s.kind }})</span></h2>
+<h2 id="{{ s.anchor }}">{{ s.name }}{% if s.unused %}: a data set not used in this design{% endif %} <span class="muted">({{ s.kind }})</span></h2>
+{% if s.unused %}<p class="warning">The study marks this data set <code>use_in_design: false</code>: it is
+identified and shown here, but the design, the checks and the firmware use the parameter set's values.</p>{% endif %}
 {% for w in s.warnings %}<p class="warning">warning: {{ w }}</p>{% endfor %}
 {% if s.figures %}<div class="figs">
 {% for f in s.figures %}
 {% if f.error %}<p class="error">Figure {{ f.name }} could not be drawn: {{ f.error }}</p>
-{% else %}<figure><img src="data:{{ f.mime }};base64,{{ f.b64 }}" alt="{{ f.name }}">
+{% else %}<figure style="width: {{ f.width_px }}px"><img src="data:{{ f.mime }};base64,{{ f.b64 }}" alt="{{ f.name }}" width="{{ f.width_px }}">
 <figcaption>{{ f.title }} <span class="muted">({{ f.name }})</span></figcaption></figure>{% endif %}
 {% endfor %}</div>{% endif %}
 {% if s.grid %}
@@ -599,6 +645,13 @@ nav ol { columns: 3; font-size: .92em; } ul.warnings { font-size: .9em; color: #
 {% for r in s.grid.rows %}<tr>{% for v in r %}<td class="num">{{ v }}</td>{% endfor %}</tr>
 {% endfor %}</table>
 {% endif %}
+{% for t in s.records %}
+<p class="muted"><code>{{ t.name }}</code>{% if t.note %}: {{ t.note }}{% endif %}</p>
+<table>
+<tr>{% for c in t.columns %}<th title="{{ t.notes[loop.index0] }}">{{ c }}</th>{% endfor %}</tr>
+{% for r in t.rows %}<tr>{% for v in r %}<td class="num">{{ v }}</td>{% endfor %}</tr>
+{% endfor %}</table>
+{% endfor %}
 {% if s.short %}
 <table>
 <tr><th>field</th><th>value</th>{% if s.short_se %}<th>standard error</th>{% endif %}<th>meaning</th></tr>
@@ -610,6 +663,8 @@ nav ol { columns: 3; font-size: .92em; } ul.warnings { font-size: .9em; color: #
 {% endfor %}
 
 <h2 id="appendix">Appendix: every field of every result</h2>
+{% if gone %}<h3 id="discarded">Warnings about discarded candidates</h3>
+<ul class="warnings">{% for w in gone %}<li><b>{{ w.stage }}</b>: {{ w.text }}</li>{% endfor %}</ul>{% endif %}
 {% if prov.inputs %}
 <details><summary>input files and their SHA-256</summary>
 <table><tr><th>file</th><th>SHA-256</th></tr>
@@ -640,6 +695,7 @@ def render_html(doc: dict, results: dict[str, Result], figures, exported=(), bas
     """
     env = jinja2.Environment(autoescape=True, undefined=jinja2.StrictUndefined)
     tmpl = env.from_string(_TEMPLATE)
+    v = study_verdict(doc, results)
     stages = []
     for name, res in results.items():
         rows = []
@@ -666,14 +722,22 @@ def render_html(doc: dict, results: dict[str, Result], figures, exported=(), bas
             else:
                 mime, data = "image/png", f.png
             figs.append({"name": f.name, "title": relativize(f.title, base), "error": f.error,
-                         "mime": mime, "b64": base64.b64encode(data).decode("ascii") if data else ""})
+                         "mime": mime, "b64": base64.b64encode(data).decode("ascii") if data else "",
+                         "width_px": f.width_px})
         grid = None
         if callable(getattr(res, "table", None)):
             trows = res.table()
             cols = list(dict.fromkeys(k for r in trows for k in r))
             grid = {"columns": cols, "rows": [[_show(r.get(c), base) for c in cols] for r in trows]}
         short = [] if grid else _short_rows(res, flat, base)
+        sec = ((doc.get("config") or {}).get("identify") or {}).get(name.partition(".")[2]) \
+            if name.startswith("identify.") else None
+        unused = isinstance(sec, dict) and sec.get("use_in_design") is False
+        if unused:
+            for f in figs:
+                f["title"] = "Not used in this design (use_in_design: false). " + f["title"]
         stages.append({"name": name, "anchor": name.replace(".", "-"), "grid": grid,
+                       "unused": unused, "records": [] if grid else _records(res, base),
                        "kind": getattr(type(res), "kind", "result"), "rows": rows,
                        "short": short, "short_se": any(r["se"] for r in short),
                        "has_se": any(r["se"] for r in rows), "sources": bool(sources),
@@ -691,6 +755,8 @@ def render_html(doc: dict, results: dict[str, Result], figures, exported=(), bas
                              "config_hash": prov.get("config_hash", ""),
                              "inputs": {relativize(k, base): v for k, v in (prov.get("inputs") or {}).items()}},
                        stage_names=list(results), exported=list(exported),
-                       sheet=design_sheet(doc, results, base), figure_errors=errs,
+                       sheet=design_sheet(doc, results, base, v), figure_errors=errs, v=v,
+                       vindex=VERDICTS.index(v.verdict), ranks=RANKS, ostatus=_STATUS,
+                       oword={"pass": "passed", "care": "with care", "stop": "do not flash"},
                        paper=paper_rows(results), t2=table2(results), stages=stages, vclass=_VCLASS,
                        cite_jmd=citation("JMD11"), cite_tmech=citation("TMECH12"))

@@ -59,6 +59,7 @@ from ..document import RESULTS_FORMAT, load_results, make_record, rebuild, store
 from ..errors import ExportError, RseaError
 from ..atomic import atomic_write, check_outputs
 from ..report import build_report, report_outputs
+from ..report.verdict import RankedWarning, study_verdict
 from ..results import Result
 from .cache import CacheEntryWarning, ResultCache, file_hash
 from .schema import StudyConfig, canonical_hash, load_study, validate_study
@@ -67,7 +68,13 @@ from .stages import STAGES, StageContext, run_export
 
 @dataclasses.dataclass
 class StudyRun:
-    """What a run did and wrote."""
+    """What a run did and wrote, and its verdict (:func:`rsea_design.report.verdict.study_verdict`).
+
+    ``verdict``: "ready to flash", "flash with care" or "do not flash"; ``reasons``: the checks
+    that set it; ``warnings``: every stage's warnings, ranked (those that change the verdict
+    first, those about discarded candidates last); ``results.json`` holds the same under
+    ``verdict``.
+    """
 
     out_dir: Path
     results_path: Path
@@ -78,6 +85,9 @@ class StudyRun:
     exported: list[Path]
     results: dict[str, Result]
     seconds: dict[str, float]
+    verdict: str = ""
+    reasons: tuple[str, ...] = ()
+    warnings: tuple[RankedWarning, ...] = ()
 
 
 class Progress:
@@ -378,7 +388,9 @@ def _run_study(path: "Path | StudyConfig", out_dir: Path, force: bool, quiet: bo
             results["export"] = rebuild(step["record"])
             for p in exported:
                 prog.line(f"wrote {p}")
-        atomic_write(results_path, json.dumps(doc, indent=1, allow_nan=False), root=out)
+    verdict = study_verdict(doc, results)
+    doc["verdict"] = verdict.to_dict()
+    atomic_write(results_path, json.dumps(doc, indent=1, allow_nan=False), root=out)
 
     if not quiet:
         for w in doc["warnings"]:
@@ -401,11 +413,12 @@ def _run_study(path: "Path | StudyConfig", out_dir: Path, force: bool, quiet: bo
             prog.line(f"wrote {report_path} ({len(figures)} figure files)")
     if refused is not None:
         wrote = f"{results_path}" + (f" and {report_path}" if report_path else "")
-        raise ExportError(f"export refused the design, no header written ({wrote} are written "
+        raise ExportError(f"{verdict.verdict}: export refused the design, no header written ({wrote} are written "
                           f"and show the design): {refused}")
     return StudyRun(out_dir=out, results_path=results_path, report_path=report_path,
                     figures=figures, ran=ran, cached=cached, exported=exported, results=results,
-                    seconds=seconds)
+                    seconds=seconds, verdict=verdict.verdict, reasons=verdict.reasons,
+                    warnings=verdict.warnings)
 
 
 def _outputs(cfg: StudyConfig | None, out: Path, cache_dir) -> list[Path]:
