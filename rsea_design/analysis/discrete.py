@@ -123,16 +123,25 @@ class DiscreteCheck(Result):
     """Stability of the discrete closed loop at nominal and over a range of worm friction mu."""
 
     kind = "discrete_check"
+    #: sample time of the loop [s]
     ts_s: float
+    #: whether the loop has Q (PID + Q) or the PID only
     with_q: bool
+    #: the plant's worm friction mu (identified, else the parameter set's)
     nominal_mu: float
+    #: largest closed-loop |z| of the sampled loop at the plant's worm friction
     nominal_max_pole_abs: float
+    #: whether that loop is stable (|z| < 1)
     nominal_stable: bool
     mu_grid: tuple[float, ...]
     max_pole_abs: tuple[float, ...]
+    #: whether the loop is stable at every mu of the grid
     all_stable: bool
+    #: smallest mu of the grid at which the loop is stable
     stable_mu_min: float
+    #: largest mu of the grid at which the loop is stable
     stable_mu_max: float
+    #: factor on the effective inertia of the checked plant
     ie_scale: float
     #: the firmware's filters the loop was checked with (the rig's; NaN: a result from before)
     derivative_filter_cutoff_rad_s: float = math.nan
@@ -142,7 +151,9 @@ class DiscreteCheck(Result):
     #: a3); NaN lag: a result from before they were recorded (the export then checks the
     #: idealized plant, with a note)
     current_lag_s: float = math.nan
+    #: transport delay of the drive the loop is checked on [samples]
     delay_samples: float = 0.0
+    #: motor viscous friction of the checked plant [N m s/rad]
     motor_viscous_Nm_s_per_rad: float = math.nan
     #: the margins of the loop broken at the motor command (:mod:`.margins`): at the nominal mu,
     #: at each grid mu, the worst over both; none (NaN) where the loop is unstable; None: a

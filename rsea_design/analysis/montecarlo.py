@@ -62,21 +62,32 @@ class RobustnessReport(Result):
     """Monte Carlo of a controller on the bench: stability fraction, RMS errors, worst case."""
 
     kind = "robustness_report"
+    #: Monte Carlo samples of the bench (mu, I_E error, current lag, friction drawn from ranges)
     n_samples: int
+    #: samples whose nonlinear simulation and linearized sampled loop both stayed stable
     n_stable: int
+    #: fraction of Monte Carlo samples whose closed loop stayed stable
     fraction_stable: float
+    #: samples whose linearized sampled loop is stable (largest |z| < 1)
     n_linear_stable: int
     sine_rms_error_Nm: tuple[float, ...]
     walking_rms_error_Nm: tuple[float, ...]
+    #: RMS of the desired sine torque [N m]
     sine_rms_desired_Nm: float
+    #: RMS of the desired walking torque [N m]
     walking_rms_desired_Nm: float
+    #: median over the samples of the RMS sine tracking error [N m]
     sine_rms_error_median_Nm: float
+    #: median over the samples of the RMS walking tracking error [N m]
     walking_rms_error_median_Nm: float
+    #: largest RMS sine tracking error of a stable sample [N m]
     worst_sine_rms_error_Nm: float
+    #: largest RMS walking tracking error of a stable sample [N m]
     worst_walking_rms_error_Nm: float
     worst_sample: dict[str, float]
     samples: tuple[dict[str, float], ...]
     ranges: dict[str, tuple[float, float]]
+    #: where the samples ran (local processes or a dask cluster)
     executor: str
     wall_time_s: float = timing_field()
     samples_per_s: float = timing_field()

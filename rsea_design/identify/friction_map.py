@@ -81,14 +81,22 @@ class FrictionMapFit(Result):
     """
 
     kind = "friction_map_fit"
+    #: friction bias a1 [N m]
     a1_Nm: float
+    #: Coulomb friction a2 [N m]
     a2_Nm: float
+    #: viscous friction a3 [N m s/rad]
     a3_Nm_s_per_rad: float
     stderr: dict[str, float]
+    #: RMS of the runs' mean torque minus the chosen law [N m]
     rms_residual_Nm: float
+    #: that RMS in % of a2
     rms_residual_percent_of_coulomb: float
+    #: coefficient of determination of the chosen law
     r2: float
+    #: constant-speed runs of the map
     n_runs: int
+    #: the law chosen (coulomb_viscous or stribeck)
     chosen: str
     rule: str
     stribeck: StribeckFit | None
@@ -96,7 +104,9 @@ class FrictionMapFit(Result):
     torque_Nm: tuple[float, ...]
     torque_std_Nm: tuple[float, ...]
     source: str = ""
+    #: how the map was fitted
     method: str = "steady_state_map"
+    #: the regression's weighting (fgls: feasible GLS)
     weighting: str = "fgls"
     variance_model: dict[str, float] = dataclasses.field(default_factory=dict)
     alternatives: dict[str, dict] = dataclasses.field(default_factory=dict)

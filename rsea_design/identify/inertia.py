@@ -97,28 +97,43 @@ class InertiaFit(Result):
     """
 
     kind = "inertia_fit"
+    #: effective (extended) inertia I_E [kg m^2]; NaN when the input gain is unknown
     IE_kg_m2: float
+    #: 1/(|H| w^2) per unit of input: I_E when the input is a torque
     IE_per_input_unit: float
     stderr_IE_kg_m2: float
     stderr_IE_per_input_unit: float
+    #: viscous term b of 1/(I_E s^2 + b s) [N m s/rad]; NaN: not fitted (fit_inertia's
+    #: viscous=False, the default: a rigid body)
     b_Nm_s_per_rad: float
     stderr_b_Nm_s_per_rad: float
     band_rad_s: tuple[float, float]
+    #: FRF lines the fit used
     n_lines: int
+    #: lowest coherence a line needs to be used
     coherence_min: float
+    #: RMS of 20 log10(|H_meas|/|H_model|) over the lines used [dB]
     rms_residual_db: float
+    #: the log column of the input (a torque, or a command with input_gain)
     input: str
+    #: the log column of the output (motor angle)
     output: str
+    #: N m per unit of input (1 for a torque input)
     input_gain: float
+    #: whether the input gain is known (else I_E is per unit of input)
     input_gain_known: bool
+    #: the current-loop lag in the model [s]
     lag_s: float
+    #: why I_E is per unit of input, when it is
     per_unit_note: str
     w_rad_s: tuple[float, ...]
     mag_db: tuple[float, ...]
     phase_deg: tuple[float, ...]
     coherence: tuple[float, ...]
     used: tuple[bool, ...]
+    #: the log
     source: str = ""
+    #: how the band was chosen
     band_source: str = "given"
     first_mode_rad_s: float = float("nan")
     diagnostics: tuple[str, ...] = ()

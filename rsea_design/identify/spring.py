@@ -33,21 +33,31 @@ class SpringFit(Result):
     """Spring constant k with its standard error, offset and linearity."""
 
     kind = "spring_fit"
+    #: spring constant k [N m/rad]
     k_Nm_per_rad: float
     stderr_k_Nm_per_rad: float
+    #: torque at zero deflection [N m]
     offset_Nm: float
     stderr_offset_Nm: float
+    #: largest residual in % of the torque range
     linearity_percent: float
+    #: RMS of load cell minus line [N m]
     rms_residual_Nm: float
+    #: coefficient of determination
     r2: float
+    #: samples fitted
     n_samples: int
     deflection_range_rad: tuple[float, float]
     torque_range_Nm: tuple[float, float]
+    #: how deflection is computed from the encoders
     model: str
+    #: worm gear ratio N_W
     n_worm: float
+    #: spur gear ratio N_S
     n_spur: float
     fit_deflection_rad: tuple[float, ...]
     fit_torque_Nm: tuple[float, ...]
+    #: the log
     source: str = ""
 
     def summary(self) -> dict:

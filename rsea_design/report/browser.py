@@ -11,10 +11,12 @@ is taken of the original report at its full height.
 
 from __future__ import annotations
 
+import base64
 import dataclasses
 import html as _html
 import json
 import os
+import re
 import shutil
 import subprocess
 import tempfile
@@ -41,7 +43,8 @@ _PROBE = r"""<script>
   console.error = function () { errors.push("console.error: " + Array.prototype.join.call(arguments, " ")); ce.apply(console, arguments); };
   window.addEventListener("load", function () {
     var imgs = Array.prototype.map.call(document.images, function (im) {
-      return {alt: im.alt, complete: im.complete, naturalWidth: im.naturalWidth, naturalHeight: im.naturalHeight};
+      return {alt: im.alt, complete: im.complete, naturalWidth: im.naturalWidth, naturalHeight: im.naturalHeight,
+              width: im.getBoundingClientRect().width};
     });
     var links = Array.prototype.map.call(document.querySelectorAll('a[href^="#"]'), function (a) {
       var id = decodeURIComponent(a.getAttribute("href").slice(1));
@@ -52,7 +55,8 @@ _PROBE = r"""<script>
     pre.id = "rsea-probe";
     pre.textContent = JSON.stringify({images: imgs, errors: errors, links: links,
       abs_paths: (text.match(/(^|[\s(:,"'=])\/(?:[\w.+@-]+\/)+[\w.+@-]*/g) || []).slice(0, 20),
-      height: Math.max(document.body.scrollHeight, document.documentElement.scrollHeight)});
+      height: Math.max(document.body.scrollHeight, document.documentElement.scrollHeight),
+      scroll_width: document.documentElement.scrollWidth, client_width: document.documentElement.clientWidth});
     document.body.appendChild(pre);
   });
 })();
@@ -72,6 +76,9 @@ class BrowserCheck:
     links: list[dict] = dataclasses.field(default_factory=list)
     #: absolute paths found in the page's visible text
     abs_paths: list[str] = dataclasses.field(default_factory=list)
+    #: the page's width and the window's [CSS px]: wider than the window scrolls sideways
+    scroll_width_px: int = 0
+    client_width_px: int = 0
 
     @property
     def broken_images(self) -> list[dict]:
@@ -156,4 +163,38 @@ def check_report(html_path: str | Path, screenshot: str | Path | None = None, wi
     return BrowserCheck(images=data.get("images", []), errors=data.get("errors", []),
                         console=console, height_px=int(data.get("height", 0)), screenshot=shot,
                         links=data.get("links", []),
-                        abs_paths=[p.strip(" (:,\"'=") for p in data.get("abs_paths", [])])
+                        abs_paths=[p.strip(" (:,\"'=") for p in data.get("abs_paths", [])],
+                        scroll_width_px=int(data.get("scroll_width", 0)),
+                        client_width_px=int(data.get("client_width", 0)))
+
+
+#: matplotlib writes an SVG text (fonttype "path") as glyphs under ``scale(size/100 -size/100)``
+_SVG_TEXT = re.compile(r"scale\(([0-9.]+) -([0-9.]+)\)")
+_SVG_VIEWBOX = re.compile(r'viewBox="0 0 ([0-9.]+) ([0-9.]+)"')
+_IMG = re.compile(r'<img src="data:image/svg\+xml;base64,([A-Za-z0-9+/=]+)" alt="([^"]*)"')
+
+
+def svg_font_sizes(svg: str) -> tuple[float, list[float]]:
+    """``(viewBox width, font sizes)`` of a matplotlib SVG, both in its units (pt).
+
+    >>> svg_font_sizes('<svg viewBox="0 0 360 200"><g transform="translate(1 2) scale(0.09 -0.09)">')
+    (360.0, [9.0])
+    """
+    m = _SVG_VIEWBOX.search(svg)
+    if m is None:
+        raise InputError("an SVG without a viewBox: not matplotlib's")
+    return float(m.group(1)), [100 * float(a) for a, _ in _SVG_TEXT.findall(svg)]
+
+
+def shown_font_pt(html_text: str, check: BrowserCheck) -> dict[str, float]:
+    """The smallest text of each SVG figure of the page as the browser showed it [pt]:
+    its size in the SVG times the width the figure was shown at over its own width.
+
+    ``check`` gives each image's shown width (by its ``alt``, the figure's name)."""
+    shown = {im["alt"]: float(im.get("width", 0)) for im in check.images}
+    out = {}
+    for b64, alt in _IMG.findall(html_text):
+        width, sizes = svg_font_sizes(base64.b64decode(b64).decode("utf-8"))
+        if sizes and alt in shown:
+            out[alt] = min(sizes) * shown[alt] / (width * 4 / 3) if width else 0.0
+    return out

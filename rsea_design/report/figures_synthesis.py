@@ -242,7 +242,7 @@ def fig_discrete_bode(ctl, paper_q=None, ax=None):
     ax2.semilogx(w, np.degrees(np.unwrap(np.angle(hd))), "r--")
     top = float(max(np.max(_db(hc)), np.max(_db(hd))))
     ax1.set_ylim(top - 60, top + 5)
-    ax1.text(0.02, 0.04, "below -60 dB from the peak: clipped (Q(z) falls to its zero at Nyquist)",
+    ax1.text(0.02, 0.04, "clipped 60 dB below the peak",
              transform=ax1.transAxes, color="0.35")
     for a in (ax1, ax2):
         a.axvline(0.1 * wn, color="0.5", ls=":", lw=1)

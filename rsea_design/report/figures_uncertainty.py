@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import re
 from pathlib import PurePath
 
 import numpy as np
@@ -56,7 +57,9 @@ def fig_uncertainty_weight(weight, ax=None, n_dense: int = 400):
     for i, row in enumerate(weight.pointwise):
         label = None
         if not many:
-            label = short_source(weight.sources[i] if i < len(weight.sources) else "", i)
+            src = short_source(weight.sources[i] if i < len(weight.sources) else "", i)
+            amp = re.search(r"amplitude_Nm ([0-9.eE+-]+)", src)
+            label = f"{amp.group(1)} N m" if amp else src
         elif i == 0:
             label = f"{len(weight.pointwise)} experiments"
         ax.semilogx(w, db(row), ".", ms=3, alpha=0.6, color=f"C{i % 10}" if not many else "0.55",
@@ -65,16 +68,16 @@ def fig_uncertainty_weight(weight, ax=None, n_dense: int = 400):
     ax.semilogx(w, env, "k-", lw=1.0)
     rho = np.asarray(weight.weights, dtype=float) if len(weight.weights) == w.size else np.ones(w.size)
     full = rho >= 0.999
-    ax.semilogx(w[full], env[full], "ko", ms=4, label=f"envelope max_i at the {w.size} measured lines"
-                + (", filled: full weight in the fit" if not full.all() else " (the fit's data)"))
+    ax.semilogx(w[full], env[full], "ko", ms=4, label=f"envelope at the {w.size} lines fitted"
+                + (" (full weight)" if not full.all() else ""))
     if not full.all():
         ax.semilogx(w[~full], env[~full], "o", ms=4, mfc="white", mec="k",
-                    label=f"lines weighted down in the fit ({weight.weighting})")
+                    label="lines weighted down in the fit")
     wd = np.logspace(np.log10(w[0]) - 0.5, np.log10(w[-1]) + 0.5, int(n_dense))
     ax.semilogx(wd, db(weight.magnitude(wd)), "r-", lw=2,
-                label=f"|W(jw)|, order {weight.order} (mean excess {weight.mean_excess_db:.2f} dB)")
+                label=f"|W|, order {weight.order}, mean excess {weight.mean_excess_db:.2f} dB")
     ax.axhline(0.0, color="0.3", lw=0.8, ls=":")
-    ax.axvspan(wd[0], w[0], color="0.92", lw=0, label="outside the measured band (W extrapolated)")
+    ax.axvspan(wd[0], w[0], color="0.92", lw=0, label="outside the measured band")
     ax.axvspan(w[-1], wd[-1], color="0.92", lw=0)
     ax.set_xlim(wd[0], wd[-1])
     ax.set_xlabel("frequency [rad/s]")

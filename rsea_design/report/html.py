@@ -208,11 +208,18 @@ def meaning(res: Any, path: str) -> str:
 
 
 def _nan_reason(note: str) -> str:
-    """The part of a field's doc that says when it is NaN, else that it was not computed."""
-    for part in re.split(r"(?<=[.;)])\s+|\(", note):
-        if "nan" in part.lower():
-            return part.strip(" ()")
-    return "not computed for this result"
+    """The clause of a field's doc that says when it is NaN, else that it was not computed.
+
+    >>> _nan_reason("viscous term b [N m s/rad]; NaN: not fitted (a rigid body)")
+    'not fitted (a rigid body)'
+    >>> _nan_reason("mu at the inertia -/+ one error (nan when not identified)")
+    'when not identified'
+    """
+    m = re.search(r"\bnan\b:?\s*([^;]*)", note, flags=re.IGNORECASE)
+    reason = m.group(1).strip() if m else ""
+    if reason.endswith(")") and reason.count(")") > reason.count("("):
+        reason = reason[:-1]
+    return reason or "not computed for this result"
 
 
 # ---------------------------------------------------------------------------------------------
@@ -527,11 +534,14 @@ def _records(res: Result, base) -> list[dict]:
         seq = getattr(res, f.name)
         if not (isinstance(seq, (list, tuple)) and seq and all(isinstance(r, Result) for r in seq)):
             continue
-        rows = [{n: v for n, v, _ in flatten(r) if _shown(v)} for r in seq]
+        rows = [{n: _show(v, base) for n, v, _ in flatten(r) if _shown(v)} for r in seq]
         cols = list(dict.fromkeys(k for r in rows for k in r))
+        same = [c for c in cols if len(rows) > 1 and len({r.get(c) for r in rows}) == 1]
+        cols = [c for c in cols if c not in same and not re.match(r"\d+ (values|rows)", rows[0].get(c, ""))]
         out.append({"name": f.name, "note": meaning(res, f.name), "columns": cols,
                     "notes": [meaning(seq[0], c) for c in cols],
-                    "rows": [[_show(r.get(c), base) for c in cols] for r in rows]})
+                    "same": [f"{c} = {rows[0][c]}" for c in same],
+                    "rows": [[r.get(c, "") for c in cols] for r in rows]})
     return out
 
 
@@ -550,7 +560,7 @@ table { border-collapse: collapse; margin: .6em 0; font-size: .9em; }
 th, td { border: 1px solid #ccc; padding: .2em .55em; text-align: left; vertical-align: top; }
 th { background: #f2f2f2; } td.num { text-align: right; font-variant-numeric: tabular-nums; }
 table.sheet td:first-child { font-weight: 600; }
-td, th { overflow-wrap: anywhere; } table { display: block; overflow-x: auto; max-width: 100%; }
+td, th { overflow-wrap: break-word; } table { display: block; overflow-x: auto; max-width: 100%; }
 .verdict { border: 2px solid; border-radius: 6px; padding: .2em 1em .6em; margin: .8em 0; }
 .v0 { border-color: #116611; background: #f1f8f1; } .v1 { border-color: #b07800; background: #fdf7ea; }
 .v2 { border-color: #a00; background: #fbeeee; } .verdict h2 { border: 0; }
@@ -574,9 +584,8 @@ nav ol { columns: 14em; font-size: .92em; } ul.warnings { font-size: .9em; color
 <h2 style="margin-top:.4em">Verdict: {{ v.verdict }}</h2>
 {% if v.reasons %}<ul>{% for r in v.reasons %}<li>{{ r }}</li>{% endfor %}</ul>
 {% else %}<p>Every check passed: sampled loop, margins, Monte Carlo, saturation, drive, export.</p>{% endif %}
-<table class="checks"><tr><th>check</th><th>outcome</th><th>found</th></tr>
-{% for c in v.checks %}<tr><td>{{ c.name }}</td><td class="status {{ ostatus[c.outcome] }}">{{ oword[c.outcome] }}</td><td>{{ c.text }}</td></tr>
-{% endfor %}</table>
+{% set passed = v.checks | selectattr("outcome", "equalto", "pass") | list %}
+{% if passed %}<p class="meta">Passed: {% for c in passed %}<b>{{ c.name }}</b> ({{ c.text }}){{ "; " if not loop.last }}{% endfor %}.</p>{% endif %}
 </section>
 
 <section id="design">
@@ -651,6 +660,7 @@ identified and shown here, but the design, the checks and the firmware use the p
 <tr>{% for c in t.columns %}<th title="{{ t.notes[loop.index0] }}">{{ c }}</th>{% endfor %}</tr>
 {% for r in t.rows %}<tr>{% for v in r %}<td class="num">{{ v }}</td>{% endfor %}</tr>
 {% endfor %}</table>
+{% if t.same %}<p class="meta">The same in every row: {{ t.same | join("; ") }}.</p>{% endif %}
 {% endfor %}
 {% if s.short %}
 <table>
@@ -741,7 +751,8 @@ def render_html(doc: dict, results: dict[str, Result], figures, exported=(), bas
                        "kind": getattr(type(res), "kind", "result"), "rows": rows,
                        "short": short, "short_se": any(r["se"] for r in short),
                        "has_se": any(r["se"] for r in rows), "sources": bool(sources),
-                       "warnings": [relativize(str(w), base) for w in rec.get("warnings", [])],
+                       "warnings": [relativize(w.text, base) for w in v.warnings
+                                    if w.stage == name and w.rank != RANKS[-1]],
                        "figures": figs})
     prov = doc.get("provenance", {})
     title = ((doc.get("config") or {}).get("report") or {}).get("title") or \

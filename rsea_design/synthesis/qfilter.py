@@ -184,11 +184,13 @@ class QVerification(Result):
     margin_at_rad_s: float
     margin_w_db: float
     margin_w_at_rad_s: float
+    #: the margin pointwise from the measured FRFs, min |1/((G_i - 1) Q)| [dB] (nan: no FRFs)
     margin_frf_db: float
     margin_frf_at_rad_s: float
     q_bandwidth_rad_s: float
     closed_loop_bandwidth_rad_s: float
     closed_loop_bandwidth_source: str
+    #: peak of |Q| [dB] (capped by max_q_peak_db)
     q_peak_db: float
     n_grid: int
     #: between the measured lines (``BETWEEN_LINES_POINTS`` per interval, the envelope
@@ -207,10 +209,12 @@ class SolveStats(Result):
     """What the optimizer did."""
 
     kind = "solve_stats"
+    #: the optimizer (ipopt)
     solver: str
     solve_time_s: float = timing_field()
     n_starts: int
     n_success: int
+    #: its return status
     status: str
     objective: float
     grid_points: int
@@ -249,6 +253,7 @@ class DiscreteController(Result):
     q_num: tuple[float, ...]
     q_den: tuple[float, ...]
     q_sos: tuple[tuple[float, ...], ...]
+    #: largest |Q(z)| - |Q(s)| up to q_mismatch_up_to_rad_s [dB]
     q_max_mismatch_db: float
     q_mismatch_up_to_rad_s: float
     pid: DiscretePid
@@ -268,14 +273,21 @@ class TorqueController(Result):
     kind = "torque_controller"
     q_num: tuple[float, ...]
     q_den: tuple[float, ...]
+    #: order of Q(s) (number of poles)
     order: int
+    #: where Q comes from: optimized, or the paper's 2500/(s^2 + 70.5 s + 2500)
     source: str
     pid: PidGains
+    #: the robust-stability margin Q was designed to (synthesis.q_filter.margin_db) [dB]
     margin_target_db: float
+    #: robust-stability margin: min over w of |W^-1/Q| (small gain: > 0 dB)
     margin_db: float
+    #: the frequency of that minimum [rad/s]
     margin_at_rad_s: float
     verification: QVerification
+    #: -3 dB bandwidth of Q (disturbance-rejection band) [rad/s]
     q_bandwidth_rad_s: float
+    #: -3 dB bandwidth of tau_o/tau_d with Q [rad/s]
     closed_loop_bandwidth_rad_s: float
     discrete: DiscreteController
     stats: SolveStats | None = None
