@@ -19,7 +19,8 @@ stages recorded them (nothing is recomputed):
   drive the closed-loop FRFs disagree with: *flash with care* (every check above ran on it).
 - **export**: refused: *do not flash*; its stability check's notes: *flash with care*.
 
-The verdict is the worst outcome; its reasons are the texts of the checks that set it. Every
+The verdict is the worst outcome; its reasons are the texts of every check that did not pass,
+worst first. Every
 warning of every stage is ranked (:data:`RANKS`): those of a check that changed the verdict
 first, then those about this design, then the stages' notes on what they decided, then those
 about candidates the stage discarded (an order of Q not chosen), shown in the report's appendix.
@@ -86,7 +87,7 @@ class Verdict(Result):
     kind = "verdict"
     #: one of :data:`VERDICTS`
     verdict: str
-    #: the texts of the checks that set the verdict (empty when ready to flash)
+    #: the texts of the checks that did not pass, worst first (empty when ready to flash)
     reasons: tuple[str, ...]
     checks: tuple[VerdictCheck, ...]
     #: every warning of every stage, ranked (:data:`RANKS` order)
@@ -244,17 +245,14 @@ def _checks(doc: dict, results: dict) -> list[VerdictCheck]:
     return out
 
 
-#: check name -> the stages whose warnings it covers (those rank first when it sets the verdict)
-_COVERS = {"sampled loop": ("discrete_check", "synthesis"),
-           "sampled-loop margins": ("discrete_check", "synthesis"), "robust margin": ("synthesis",),
-           "Monte Carlo": ("analysis",), "saturation": ("smc.evaluation",), "drive": ("actuator", "plant"),
-           "export": ("export",)}
-
-#: warning categories a check covers (others of the same stage are ranked on their own)
-_COVERED = {"sampled loop": ("DesignWarning",), "sampled-loop margins": ("DesignWarning",),
-            "robust margin": ("DesignWarning",),
-            "Monte Carlo": ("DesignWarning",), "saturation": ("DesignWarning",),
-            "drive": ("DriveWarning",), "export": ("ExportError", "export")}
+#: check name -> (the stages, the warning categories) it covers: those warnings rank first when
+#: the check sets the verdict (others of the same stage are ranked on their own)
+_COVERS = {"sampled loop": (("discrete_check", "synthesis"), ("DesignWarning",)),
+           "sampled-loop margins": (("discrete_check", "synthesis"), ("DesignWarning",)),
+           "robust margin": (("synthesis",), ("DesignWarning",)),
+           "Monte Carlo": (("analysis",), ("DesignWarning",)),
+           "saturation": (("smc.evaluation",), ("DesignWarning",)),
+           "drive": (("actuator", "plant"), ("DriveWarning",)), "export": (("export",), ("export",))}
 
 _ORDER = re.compile(r"^(\w+): order (\d+):")
 
@@ -262,7 +260,8 @@ _ORDER = re.compile(r"^(\w+): order (\d+):")
 def _rank(stage: str, text: str, results: dict, setting: list[VerdictCheck]) -> str:
     cat = text.split(":", 1)[0]
     for c in setting:
-        if stage in _COVERS.get(c.name, ()) and cat in _COVERED.get(c.name, ()):
+        stages, cats = _COVERS.get(c.name, ((), ()))
+        if stage in stages and cat in cats:
             return RANKS[0]
     m = _ORDER.match(text)
     chosen = getattr(results.get(stage), "order", None)
@@ -289,12 +288,10 @@ def study_verdict(doc: dict, results: dict[str, Result]) -> Verdict:
     Verdict
     """
     checks = _checks(doc, results)
-    worst = max(checks, key=lambda c: VERDICTS.index(_OUTCOME[c.outcome]))
-    verdict = _OUTCOME[worst.outcome]
-    setting = [c for c in checks if c.outcome != "pass"]
-    reasons = tuple(c.text for c in checks if _OUTCOME[c.outcome] == verdict and c.outcome != "pass")
-    if verdict == VERDICTS[1]:     # with care: every care reason
-        reasons = tuple(c.text for c in setting)
+    severity = {"pass": 0, "care": 1, "stop": 2}
+    setting = sorted((c for c in checks if c.outcome != "pass"), key=lambda c: -severity[c.outcome])
+    verdict = _OUTCOME[setting[0].outcome] if setting else VERDICTS[0]
+    reasons = tuple(c.text for c in setting)          # worst first
     raw = [(n, str(w)) for n, rec in (doc.get("stages") or {}).items() for w in (rec or {}).get("warnings") or ()]
     exp = results.get("export")
     raw += [("export", f"export: {n}") for n in getattr(getattr(exp, "check", None), "notes", ()) or ()]

@@ -11,7 +11,8 @@ import pytest
 import yaml
 
 from rsea_design.io import write_frf
-from rsea_design.report.browser import check_report, find_chromium
+from rsea_design.report.browser import check_report, find_chromium, shown_font_pt
+from rsea_design.report.mplfig import MIN_FONT_PT
 from rsea_design.study.runner import run_study
 
 pytestmark = [
@@ -53,6 +54,20 @@ def test_checker_sees_broken_images_and_console_errors(tmp_path):
     assert r.abs_paths == ["/home/someone/data/f.csv"]
 
 
+def test_checker_measures_page_width_and_shown_font_size(tmp_path):
+    # a 360 pt wide SVG with 9 pt text shown at 240 px (its own width: 480 px): 9 * 240/480 = 4.5 pt
+    svg = ('<svg xmlns="http://www.w3.org/2000/svg" width="360pt" height="100pt" viewBox="0 0 360 100">'
+           '<g transform="translate(10 50) scale(0.09 -0.09)"><path d="M0 0 L100 0 L100 100 Z"/></g></svg>')
+    b64 = base64.b64encode(svg.encode()).decode()
+    page = tmp_path / "wide.html"
+    page.write_text(f"""<!DOCTYPE html><html><head><meta charset="utf-8"></head><body style="margin:0">
+<img src="data:image/svg+xml;base64,{b64}" alt="small" width="240">
+<div style="width: 1200px">wide</div></body></html>""", encoding="utf-8")
+    r = check_report(page, width_px=800)
+    assert r.client_width_px == 800 and r.scroll_width_px == 1200     # it scrolls sideways
+    assert shown_font_pt(page.read_text(), r) == {"small": pytest.approx(4.5, abs=0.01)}
+
+
 def test_study_report_in_chromium(tmp_path):
     from rsea_design.report import collect_figures
     from rsea_design.study.runner import load_results
@@ -86,3 +101,8 @@ def test_study_report_in_chromium(tmp_path):
     head = shot.read_bytes()[16:24]
     w, h = int.from_bytes(head[:4], "big"), int.from_bytes(head[4:], "big")
     assert w == 1280 and h >= r.height_px > 900
+    # at 800 px: no sideways scroll, no figure text below 9 pt as shown (the report's style)
+    r8 = check_report(run.report_path, width_px=800)
+    assert r8.client_width_px == 800 and r8.scroll_width_px <= 800
+    sizes = shown_font_pt(html, r8)
+    assert len(sizes) == n_fig and min(sizes.values()) >= MIN_FONT_PT - 0.05, sizes

@@ -69,6 +69,10 @@ def test_each_failing_check_stops_the_design():
         assert v.verdict == "do not flash", name
         assert [c.name for c in v.checks if c.outcome == "stop"] == [name]
         assert len(v.reasons) == 1 and v.line().startswith("verdict: do not flash: ")
+    # the reasons: every check that did not pass, worst first
+    drive = "DriveWarning: drive of 'x': assumed, not stated: sample_time_s = 0.001 (why)"
+    v = study_verdict(_doc(actuator=[drive]), {**_good(), "synthesis": _ctl(margin=14.0)})
+    assert v.verdict == "do not flash" and len(v.reasons) == 2 and "robust" in v.reasons[0]
     refused = study_verdict({**_doc(), "export_refused": "ExportError: unstable"}, _good())
     assert refused.verdict == "do not flash" and "export refused" in refused.reasons[0]
     # the robust margin pointwise from the FRFs counts too
