@@ -12,6 +12,8 @@ from __future__ import annotations
 import itertools
 import math
 
+import numpy as np
+
 from .mplfig import finish, subplots
 
 
@@ -36,15 +38,17 @@ def _finite(v) -> bool:
     return isinstance(v, (int, float)) and math.isfinite(v)
 
 
-def fig_bandwidth_and_error(res):
+def fig_bandwidth_and_error(res, ax=None):
     """Sweep: Q bandwidth and worst-case Monte Carlo RMS error against the margin."""
     if not any("q_bandwidth_rad_s" in p.metrics for p in res.points):
         return None
     xkey = _x_key(res)
     groups = _series(res, xkey)
     has_err = any("worst_walking_rms_error_Nm" in p.metrics for p in res.points)
-    fig, axes = subplots(None, 2 if has_err else 1, 1, column="half", height=6.5 if has_err else 3.8,
-                             sharex=True, squeeze=False)
+    own = ax is None
+    fig, axes = subplots(ax, 2 if has_err else 1, 1, column="half", height=6.5 if has_err else 3.8,
+                         sharex=True, squeeze=False)
+    axes = np.asarray(axes, dtype=object).reshape(-1, 1)
     markers = itertools.cycle("osd^v<>p")
     for label, pts in groups.items():
         m = next(markers)
@@ -70,15 +74,16 @@ def fig_bandwidth_and_error(res):
     axes[-1, 0].set_xlabel(xkey + (" [dB]" if xkey.endswith("_db") else ""))
     axes[0, 0].set_title(f"sweep over {', '.join(k.split('.')[-1] for k in res.parameters)} "
                          f"({len(res.points)} points, executor {res.executor})")
-    return finish(fig, True)
+    return finish(fig, own)
 
 
-def fig_achieved_margin(res):
+def fig_achieved_margin(res, ax=None):
     """Sweep: verified margin against the required one (points on the diagonal meet it exactly)."""
     if not any("margin_db" in p.metrics for p in res.points):
         return None
     xkey = _x_key(res)
-    fig, ax = subplots(None, column="half", height=3.8)
+    own = ax is None
+    fig, ax = subplots(ax, column="half", height=3.8)
     markers = itertools.cycle("osd^v<>p")
     xs_all = []
     for label, pts in _series(res, xkey).items():
@@ -93,16 +98,17 @@ def fig_achieved_margin(res):
     ax.set_ylabel("verified margin min |W^-1/Q| [dB]")
     ax.grid(True, alpha=0.3)
     ax.legend()
-    return finish(fig, True)
+    return finish(fig, own)
 
 
-def fig_smc_layer_gains(res):
+def fig_smc_layer_gains(res, ax=None):
     """Sweep: swing and stance RMS-error change of the gait-phase layer against the best fixed
     layer, per point ([JMD11] Table 2: -23 % / -9 %; shaded: swing <= -20 %, stance +-10 %)."""
     pts = [p for p in res.points if p.ok and _finite(p.metrics.get("swing_error_change"))]
     if not pts:
         return None
-    fig, ax = subplots(None, column="full", height=5.3)
+    own = ax is None
+    fig, ax = subplots(ax, column="full", height=5.3)
     lo = min([-0.5] + [p.metrics["swing_error_change"] for p in pts]) * 100 - 5
     ax.axvspan(lo, -20, ymin=0, ymax=1, color="0.9")
     ax.axhspan(-10, 10, color="tab:green", alpha=0.08)
@@ -126,4 +132,4 @@ def fig_smc_layer_gains(res):
                  fontsize=10)
     ax.grid(True, alpha=0.3)
     ax.legend(loc="best")
-    return finish(fig, True)
+    return finish(fig, own)

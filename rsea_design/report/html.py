@@ -518,12 +518,16 @@ def _short_rows(res: Result, flat: list, base) -> list[dict]:
         if n not in by or not _shown(by[n][0]):
             continue
         v, e = by[n]
-        note = meaning(res, n)
-        value = _show(v, base)
-        if isinstance(v, float) and math.isnan(v):
-            value = f"NaN: {_nan_reason(note)}"
-        out.append({"name": n, "value": value, "se": fmt(e) if _shown(e) else "", "note": note})
+        out.append({"name": n, "value": _cell(res, n, v, base), "se": fmt(e) if _shown(e) else "",
+                    "note": meaning(res, n)})
     return out
+
+
+def _cell(res: Any, name: str, v: Any, base) -> str:
+    """A value as shown; a NaN with its reason (the field doc's clause about NaN)."""
+    if isinstance(v, float) and math.isnan(v):
+        return f"NaN: {_nan_reason(meaning(res, name))}"
+    return _show(v, base)
 
 
 def _records(res: Result, base) -> list[dict]:
@@ -534,7 +538,7 @@ def _records(res: Result, base) -> list[dict]:
         seq = getattr(res, f.name)
         if not (isinstance(seq, (list, tuple)) and seq and all(isinstance(r, Result) for r in seq)):
             continue
-        rows = [{n: _show(v, base) for n, v, _ in flatten(r) if _shown(v)} for r in seq]
+        rows = [{n: _cell(r, n, v, base) for n, v, _ in flatten(r) if _shown(v)} for r in seq]
         cols = list(dict.fromkeys(k for r in rows for k in r))
         same = [c for c in cols if len(rows) > 1 and len({r.get(c) for r in rows}) == 1]
         cols = [c for c in cols if c not in same and not re.match(r"\d+ (values|rows)", rows[0].get(c, ""))]

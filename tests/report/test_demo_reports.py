@@ -6,11 +6,11 @@ Slow (runs both shipped studies, about 5 minutes on 2 cores); the browser checks
 Debian's chromium.
 """
 
-import html as _html
 import re
 from pathlib import Path
 
 import pytest
+from markupsafe import escape
 from matplotlib.backends.backend_agg import FigureCanvasAgg
 
 from rsea_design.report import figure_functions
@@ -49,7 +49,7 @@ def test_report_opens_on_its_verdict(demo, name):
     first = page.index("<h2")
     assert page[first:].startswith('<h2 style="margin-top:.4em">Verdict: ' + run.verdict)
     for r in run.reasons:
-        assert _html.escape(r, quote=False) in page
+        assert str(escape(r)) in page
     # the CLI's line, results.json and StudyRun agree (one function)
     doc, _ = load_results(run.out_dir)
     assert doc["verdict"]["verdict"] == run.verdict and tuple(doc["verdict"]["reasons"]) == run.reasons
