@@ -27,13 +27,13 @@ def fig_monte_carlo(rep: RobustnessReport, ax=None):
     >>> len(fig_monte_carlo(rep).axes)
     8
     """
-    keys = [("mu", "worm friction mu [1]", 1.0), ("ie_scale", "controller I_E / true [1]", 1.0),
-            ("current_lag_s", "current-loop lag [ms]", 1e3), ("friction_scale", "friction scale [1]", 1.0)]
+    keys = [("mu", "worm friction mu", 1.0), ("ie_scale", "I_E: design / true", 1.0),
+            ("current_lag_s", "current lag [ms]", 1e3), ("friction_scale", "friction scale", 1.0)]
     rows = [("sine_rms_error_Nm", f"sine: RMS error [N m]\n(desired {rep.sine_rms_desired_Nm:.3g} RMS)"),
             ("walking_rms_error_Nm",
              f"walking: RMS error [N m]\n(desired {rep.walking_rms_desired_Nm:.3g} RMS)")]
     own = ax is None
-    fig, axes = subplots(ax, 2, len(keys), column="full", height=3.7, sharey="row", squeeze=False)
+    fig, axes = subplots(ax, 2, len(keys), column="full", height=4.6, sharey="row", squeeze=False)
     stable = np.array([bool(s.get("stable", 1.0)) for s in rep.samples])
     worst = max(range(len(rep.samples)), key=lambda i: rep.samples[i].get("walking_rms_error_Nm", 0.0))
     for j, (key, label, scale) in enumerate(keys):
@@ -50,8 +50,8 @@ def fig_monte_carlo(rep: RobustnessReport, ax=None):
             if j == 0:
                 ax.set_ylabel(ylabel)
             ax.grid(True, alpha=0.3)
-    axes[1][0].legend()
+    fig.legend(*axes[1][0].get_legend_handles_labels(), loc="lower center", ncol=3)   # below the axes
     fig.suptitle(f"Monte Carlo on the bench: {rep.n_stable}/{rep.n_samples} stable, "
                  f"worst RMS error sine {rep.worst_sine_rms_error_Nm:.3g} N m, "
                  f"walking {rep.worst_walking_rms_error_Nm:.3g} N m ({rep.executor})", fontsize=10)
-    return finish(fig, own)
+    return finish(fig, own, rect=(0, 0.07, 1, 1))

@@ -518,7 +518,8 @@ def _short_rows(res: Result, flat: list, base) -> list[dict]:
         if n not in by or not _shown(by[n][0]):
             continue
         v, e = by[n]
-        out.append({"name": n, "value": _cell(res, n, v, base), "se": fmt(e) if _shown(e) else "",
+        nan_se = isinstance(e, float) and math.isnan(e)      # no standard error: left blank
+        out.append({"name": n, "value": _cell(res, n, v, base), "se": fmt(e) if _shown(e) and not nan_se else "",
                     "note": meaning(res, n)})
     return out
 

@@ -95,10 +95,11 @@ def style(fig) -> Any:
     return fig
 
 
-def finish(fig, own: bool) -> Any:
-    """The report's style (:func:`style`) and a tight layout when the figure is ours (not the
+def finish(fig, own: bool, rect=None) -> Any:
+    """The report's style (:func:`style`) and a tight layout (within ``rect``, figure fractions
+    (left, bottom, right, top): room for a figure legend) when the figure is ours (not the
     caller's axes); returns the figure."""
     if own:
         style(fig)
-        fig.tight_layout()
+        fig.tight_layout(**({"rect": rect} if rect is not None else {}))
     return fig
