@@ -37,8 +37,9 @@ def fig_friction_law(fit: FrictionFit, ax=None):
     for part in (np.linspace(lo, -1e-9, 100), np.linspace(1e-9, hi, 100)):
         ax.plot(part, fit.resistive_torque(part), "C3", lw=2)
     se = fit.stderr
-    ax.plot([], [], "C3", lw=2, label=(f"a1 = {fit.a1_Nm:.4g} +- {se['a1_Nm']:.1g}, a2 = {fit.a2_Nm:.4g} +- "
-                                       f"{se['a2_Nm']:.1g} N m,\na3 = {fit.a3_Nm_s_per_rad:.4g} N m s/rad, "
+    ax.plot([], [], "C3", lw=2, label=(f"a1 = {fit.a1_Nm:.4g} +- {se['a1_Nm']:.1g} N m,\n"
+                                       f"a2 = {fit.a2_Nm:.4g} +- {se['a2_Nm']:.1g} N m,\n"
+                                       f"a3 = {fit.a3_Nm_s_per_rad:.4g} N m s/rad,\n"
                                        f"I = {fit.IE_kg_m2:.4g} kg m^2 ({fit.method})"))
     ax.axhline(0, color="k", lw=0.5)
     ax.axvline(0, color="k", lw=0.5)
@@ -65,13 +66,12 @@ def fig_friction_map(fit: FrictionMapFit, ax=None):
     w = np.asarray(fit.speed_rad_s)
     tau = np.asarray(fit.torque_Nm)
     ax.errorbar(w, 1e3 * tau, yerr=1e3 * np.asarray(fit.torque_std_Nm), fmt="o", ms=3, color="0.3",
-                elinewidth=0.6, label="constant-speed runs (mean +- std)")
+                elinewidth=0.6, label="runs (mean +- std)")
     for part in (np.linspace(w.min(), -1e-9, 200), np.linspace(1e-9, w.max(), 200)):
         ax.plot(part, 1e3 * np.asarray(fit.torque(part, "coulomb_viscous")), "C0", lw=1.8)
         if fit.stribeck is not None:
             ax.plot(part, 1e3 * np.asarray(fit.torque(part, "stribeck")), "C3--", lw=1.5)
-    ax.plot([], [], "C0", label=f"a1 + a2 sgn + a3 w: rms {1e3 * fit.rms_residual_Nm:.3g} mN m "
-                                f"({fit.rms_residual_percent_of_coulomb:.1f} % of a2)")
+    ax.plot([], [], "C0", label=f"a1 + a2 sgn + a3 w: rms {fit.rms_residual_percent_of_coulomb:.1f} % of a2")
     if fit.stribeck is not None:
         ax.plot([], [], "C3--", label=f"Stribeck: rms {1e3 * fit.stribeck.rms_residual_Nm:.3g} mN m")
     ax.set_ylabel("torque [mN m]")
