@@ -50,7 +50,9 @@ class SmcEvaluation(Result):
     """The SMC design on the study's walks (see the module docstring)."""
 
     kind = "smc_evaluation"
+    #: the optimized layers on each walk of the study: the design walk and the held-out one
     trials: tuple[SmcTrial, ...]
+    #: a walk with the motor at its limit longer than this fraction warns (and export refuses)
     saturation_warn_fraction: float
 
     def saturated(self) -> list[SmcTrial]:

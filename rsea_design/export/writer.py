@@ -37,7 +37,9 @@ class ExportReport(Result):
     """What an export wrote and verified."""
 
     kind = "export_report"
+    #: the controller exported (torque_loop: PID + Q; smc: sliding mode)
     controller: str
+    #: the C floating-point type of the exported step (float or double)
     precision: str
     files: tuple[str, ...]
     check: DesignCheck

@@ -150,25 +150,41 @@ class SmcDesign(Result):
     """
 
     kind = "smc_design"
+    #: boundary-layer thickness Phi in swing [rad/s] (the optimum)
     phi_swing: float
+    #: boundary-layer thickness Phi in stance [rad/s] (the optimum)
     phi_stance: float
+    #: time the layer takes to move between the two phases [s]
     transition_s: float
     rms_error_Nm: dict[str, float]
     chatter_Nm: dict[str, float]
     input_chatter_Nm: dict[str, float]
+    #: the optimum's cost (cost_form: how error and chattering are weighed)
     cost: float
+    #: how the layer optimization weighs error and chattering (constrained: RMS error under a chattering
+    #: limit)
     cost_form: str
+    #: the chattering limit per phase of the constrained cost [N m]
     chatter_limit_Nm: float
     fixed: FixedLayer
     sgn: SgnResult
+    #: the error/chattering trade-off: the non-dominated layers the search evaluated
     pareto: tuple[ParetoPoint, ...]
+    #: the best cost of the dense grid the optimizer started from
     dense_grid_best_cost: float
+    #: layers the search evaluated
     n_candidates: int
+    #: sliding-surface slope lambda [1/s]
     lambda_per_s: float
+    #: switching gain K of the gain bound [rad/s^2]
     K_rad_s2: float
+    #: reaching margin eta [rad/s^2]
     eta_rad_s2: float
+    #: controller sample time [s]
     sample_time_s: float
+    #: stance when the ground reaction force exceeds this fraction of body weight
     stance_grf_fraction: float
+    #: the walker's body weight [N]
     body_weight_N: float
     params: str
     gait_file: str
