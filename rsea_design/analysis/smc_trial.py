@@ -51,7 +51,9 @@ class SmcEvaluation(Result):
     """The SMC design on the study's walks (see the module docstring)."""
 
     kind = "smc_evaluation"
+    #: the optimized layers on each walk of the study: the design walk and the held-out one
     trials: tuple[SmcTrial, ...]
+    #: a walk with the motor at its limit longer than this fraction warns (and export refuses)
     saturation_warn_fraction: float
     #: [JMD11]'s protocol on the design walk (``smc.protocol``; :mod:`rsea_design.smc.protocol`)
     protocol: Jmd11Protocol | None = None

@@ -29,13 +29,13 @@ def fig_monte_carlo(rep: RobustnessReport, ax=None):
     >>> len(fig_monte_carlo(rep).axes)
     8
     """
-    keys = [("mu", "worm friction mu [1]", 1.0), ("ie_scale", "controller I_E / true [1]", 1.0),
-            ("current_lag_s", "current-loop lag [ms]", 1e3), ("friction_scale", "friction scale [1]", 1.0)]
+    keys = [("mu", "worm friction mu", 1.0), ("ie_scale", "I_E: design / true", 1.0),
+            ("current_lag_s", "current lag [ms]", 1e3), ("friction_scale", "friction scale", 1.0)]
     rows = [("sine_rms_error_Nm", f"sine: RMS error [N m]\n(desired {rep.sine_rms_desired_Nm:.3g} RMS)"),
             ("walking_rms_error_Nm",
              f"walking: RMS error [N m]\n(desired {rep.walking_rms_desired_Nm:.3g} RMS)")]
     own = ax is None
-    fig, axes = subplots(ax, 2, len(keys), figsize=(11, 5.2), sharey="row", squeeze=False)
+    fig, axes = subplots(ax, 2, len(keys), column="full", height=4.6, sharey="row", squeeze=False)
     stable = np.array([bool(s.get("stable", 1.0)) for s in rep.samples])
     worst = max(range(len(rep.samples)), key=lambda i: rep.samples[i].get("walking_rms_error_Nm", 0.0))
     for j, (key, label, scale) in enumerate(keys):
@@ -52,11 +52,11 @@ def fig_monte_carlo(rep: RobustnessReport, ax=None):
             if j == 0:
                 ax.set_ylabel(ylabel)
             ax.grid(True, alpha=0.3)
-    axes[1][0].legend(fontsize=7)
+    fig.legend(*axes[1][0].get_legend_handles_labels(), loc="lower center", ncol=3)   # below the axes
     fig.suptitle(f"Monte Carlo on the bench: {rep.n_stable}/{rep.n_samples} stable, "
                  f"worst RMS error sine {rep.worst_sine_rms_error_Nm:.3g} N m, "
                  f"walking {rep.worst_walking_rms_error_Nm:.3g} N m ({rep.executor})", fontsize=10)
-    return finish(fig, own)
+    return finish(fig, own, rect=(0, 0.07, 1, 1))
 
 
 def _walk_title(rep: WalkingTest) -> str:
@@ -70,7 +70,7 @@ def fig_walking_error(rep: WalkingTest, ax=None):
     [TMECH12 Fig. 14]."""
     own = ax is None
     n = len(rep.runs)
-    fig, axes = subplots(ax, n, 1, figsize=(7.5, 2.2 * n + 0.6), sharex=True, squeeze=False)
+    fig, axes = subplots(ax, n, 1, column="full", height=2.3 * n + 0.7, sharex=True, squeeze=False)
     for a, r in zip(axes[:, 0], rep.runs):
         t = np.asarray(r.excerpt_t_s)
         a.plot(t, r.excerpt_tau_d_Nm, "k-", lw=1, label="tau_D (fictitious gain)")
@@ -78,9 +78,9 @@ def fig_walking_error(rep: WalkingTest, ax=None):
         a.set_ylabel("torque [N m]")
         a.set_title(f"{r.controller}: RMS error {r.rms_error_pct:.2f} % ({r.rms_error_lowpass_pct:.2f} % "
                     f"after 8 rad/s low-pass) [paper, PID + Q: {rep.paper['rms_error_pct']:g} % "
-                    f"({rep.paper['rms_error_lowpass_pct']:g} %)]", fontsize=8)
+                    f"({rep.paper['rms_error_lowpass_pct']:g} %)]")
         a.grid(True, alpha=0.3)
-    axes[0, 0].legend(fontsize=7)
+    axes[0, 0].legend()
     axes[-1, 0].set_xlabel("time [s]")
     fig.suptitle(f"Walking test [TMECH12 Fig. 14]: {_walk_title(rep)}", fontsize=9)
     return finish(fig, own)
@@ -88,13 +88,13 @@ def fig_walking_error(rep: WalkingTest, ax=None):
 
 def _per_run(rep: WalkingTest, ax, values, ylabel, title):
     own = ax is None
-    fig, a = subplots(ax, figsize=(6.8, 4.2))
+    fig, a = subplots(ax, column="half", height=3.8)
     for i, r in enumerate(rep.runs):
         a.semilogx(r.sensitivity_w_rad_s, values(r), f"C{i}.-", label=r.controller)
     a.set_xlabel("frequency [rad/s]")
     a.set_ylabel(ylabel)
     a.grid(True, which="both", alpha=0.3)
-    a.legend(fontsize=7)
+    a.legend()
     a.set_title(title, fontsize=9)
     return finish(fig, own)
 
@@ -120,12 +120,12 @@ def fig_walking_angle_error(rep: WalkingTest, ax=None):
 def fig_walking_impedance(rep: WalkingTest, ax=None):
     """Output impedance |G*_HO| at the walk's worm friction, per controller [TMECH12 Fig. 11]."""
     own = ax is None
-    fig, a = subplots(ax, figsize=(6.8, 4.2))
+    fig, a = subplots(ax, column="half", height=3.8)
     for i, r in enumerate(rep.runs):
         a.semilogx(r.impedance_w_rad_s, r.impedance_db, f"C{i}-", label=r.controller)
     a.set_xlabel("frequency [rad/s]")
     a.set_ylabel("|G*_HO| [dB]")
     a.grid(True, which="both", alpha=0.3)
-    a.legend(fontsize=7)
+    a.legend()
     a.set_title(f"Output impedance, mu = {rep.worm_friction_mu:.3g} [TMECH12 Fig. 11]", fontsize=9)
     return finish(fig, own)
