@@ -7,7 +7,9 @@ Uses the bench's shipped closed-loop FRF logs (data/logs/closed_loop_frf_*.csv).
 
 The Monte Carlo's scaling (issue 28): samples/s at 1 worker (in this process) and at 2 workers
 (the local pool: ``cold``, the pool started in the call; ``warm``, the pool kept from an earlier
-call), the parallel efficiency ``(samples/s at k) / (k x samples/s at 1)``, the worker start-up
+call, with the equal batches of before and the guided batches of now, in the same run), the
+parallel efficiency ``(samples/s at k) / (k x samples/s at 1)``, the same with the time each
+worker waited for a core held by other processes taken out (``corr.``), the worker start-up
 (spawn and import of the Monte Carlo's module), and the same on a dask cluster of separate
 ``dask scheduler`` and ``dask worker`` processes on 127.0.0.1 (each worker warmed by one run,
 as a long-lived cluster is). Each row gives the load average when it ran.
@@ -60,18 +62,44 @@ def _pool_pids() -> list[int]:
     return list(getattr(pool, "_processes", None) or {}) if pool is not None else []
 
 
-def _mc_rate(q, n, workers, pids=None, **kw) -> tuple[float, float, float]:
-    """(samples/s, wall s, CPU s a sample) of one Monte Carlo of n samples; the CPU of this
-    process (``pids`` None) or of the worker processes ``pids()`` lists after the run (a
-    cold pool's start-up included)."""
-    from rsea_design.analysis import monte_carlo
+def _rq_wait(pids) -> list[float]:
+    """Seconds each process of ``pids`` (all its threads; None: this thread) has waited on a
+    run queue for a core so far (Linux ``schedstat``: runnable, not running)."""
+    def wait(path):
+        try:
+            return int(Path(path).read_text().split()[1]) / 1e9
+        except (OSError, IndexError, ValueError):
+            return 0.0
+    if pids is None:
+        return [wait("/proc/thread-self/schedstat")]
+    return [sum(wait(t / "schedstat") for t in Path(f"/proc/{pid}/task").glob("*"))
+            for pid in pids]
 
+
+def _mc_rate(q, n, workers, pids=None, batch=None, **kw) -> tuple[float, float, float, float]:
+    """(samples/s, wall s, CPU s a sample, load-corrected samples/s) of one Monte Carlo of n
+    samples (``run_jobs`` of the Monte Carlo's jobs, as ``monte_carlo`` runs them; ``batch``:
+    its batch size, None the default). CPU: of this process (``pids`` None) or of the worker
+    processes ``pids()`` lists after the run (a cold pool's start-up included). Load-corrected:
+    n over the wall time less the mean time a worker (or this thread) waited for a core that
+    other processes held (``_rq_wait``): what is left is the time it ran or had nothing to
+    do, so idle workers (a tail, dispatch) still count against it."""
+    from rsea_design.analysis.montecarlo import run_sample, sample_jobs
+    from rsea_design.executor import run_jobs
+
+    jobs = sample_jobs(PID0, q, n, seed=11)
     before = {p: _proc_cpu([p]) for p in pids()} if pids else None
-    c0 = time.process_time()
-    mc = monte_carlo(PID0, q, n_samples=n, seed=11, max_workers=workers, **kw)
-    cpu = time.process_time() - c0 if pids is None else \
-        sum(_proc_cpu([p]) - before.get(p, 0.0) for p in pids())
-    return mc.samples_per_s, mc.wall_time_s, cpu / n
+    w0 = dict(zip(pids(), _rq_wait(pids()))) if pids else _rq_wait(None)[0]
+    c0, t0 = time.process_time(), time.perf_counter()
+    run_jobs(run_sample, jobs, max_workers=workers, batch=batch, **kw)
+    wall = time.perf_counter() - t0
+    if pids is None:
+        cpu, waited = time.process_time() - c0, _rq_wait(None)[0] - w0
+    else:
+        now = pids()
+        cpu = sum(_proc_cpu([p]) - before.get(p, 0.0) for p in now)
+        waited = statistics.mean(w - w0.get(p, 0.0) for p, w in zip(now, _rq_wait(now)))
+    return n / wall, wall, cpu / n, n / max(wall - waited, 1e-9)
 
 
 def _start_up(workers: int) -> float:
@@ -94,26 +122,33 @@ def _load() -> float:
     return os.getloadavg()[0]
 
 
-def _row(label, workers, n, rates, walls, cpus, loads, base) -> None:
-    """One table row; ``base``: the 1-worker (samples/s, CPU s a sample) medians, or None."""
-    r, c = statistics.median(rates), statistics.median(cpus)
+def _row(label, workers, n, rates, walls, cpus, corrected, loads, base) -> None:
+    """One table row; ``base``: the 1-worker (samples/s, CPU s a sample, load-corrected
+    samples/s) medians, or None."""
+    r, c, rc = statistics.median(rates), statistics.median(cpus), statistics.median(corrected)
     eff = f"{100 * r / (workers * base[0]):>6.1f} %" if base else ""
     ceff = f"{100 * base[1] / c:>6.1f} %" if base else ""
-    print(f"{label:<36} {workers:>7} {n:>7} {statistics.median(walls):>8.2f} {r:>9.2f} {eff:>10} "
-          f"{min(rates):>6.2f}-{max(rates):<6.2f} {c:>8.3f} {ceff:>9} {statistics.median(loads):>5.1f}")
+    reff = f"{100 * rc / (workers * base[2]):>6.1f} %" if base else ""
+    print(f"{label:<40} {workers:>7} {n:>7} {statistics.median(walls):>8.2f} {r:>9.2f} {eff:>10} "
+          f"{min(rates):>6.2f}-{max(rates):<6.2f} {c:>8.3f} {ceff:>9} {rc:>9.2f} {reff:>10} "
+          f"{statistics.median(loads):>5.1f}")
 
 
 def _header() -> None:
-    print(f"{'executor':<36} {'workers':>7} {'samples':>7} {'wall [s]':>8} {'samples/s':>9} "
-          f"{'efficiency':>10} {'range':>13} {'CPU s/smp':>8} {'CPU eff':>9} {'load':>5}")
+    print(f"{'executor':<40} {'workers':>7} {'samples':>7} {'wall [s]':>8} {'samples/s':>9} "
+          f"{'efficiency':>10} {'range':>13} {'CPU s/smp':>8} {'CPU eff':>9} {'corr. s/s':>9} "
+          f"{'corr. eff':>10} {'load':>5}")
     print("(efficiency: samples/s over k x the 1-worker samples/s; CPU eff: the 1-worker CPU "
-          "seconds a sample over these, start-up included; on a loaded machine the first "
-          "depends on the share of the cores the run got, the second much less)")
+          "seconds a sample over these, start-up included; corr.: samples/s and efficiency with "
+          "the time a worker waited for a core held by other processes taken out of the wall "
+          "time (Linux schedstat), idle time left in; on a loaded machine the first efficiency "
+          "is about the share of the cores each run got (fair share: at most (L+1)/(L+2) with "
+          "L other busy processes), the corrected one much less)")
 
 
 def mc_local(repeat: int) -> float:
     """The local executor's table; returns the 1-worker samples/s (median)."""
-    from rsea_design.executor import shutdown_pool
+    from rsea_design.executor import batch_sizes, shutdown_pool
 
     q = _paper_q()
     _mc_rate(q, 2, 1)                                   # this process's imports and caches
@@ -124,17 +159,20 @@ def mc_local(repeat: int) -> float:
           f"{statistics.median(starts):.2f} s (range {min(starts):.2f}-{max(starts):.2f}, "
           f"load {_load():.1f})")
     _header()
+    # before: equal batches, four a worker (5 of 40 on 2); now: batch_sizes' guided batches
     rows = {"1 (in this process)": [], "2 cold (pool started in the call)": [],
-            "2 warm (pool kept)": []}
+            "2 warm, equal batches of 5 (before)": [],
+            f"2 warm, guided {'/'.join(map(str, batch_sizes(40, 2)[:3]))}/../1 (now)": []}
     for _ in range(repeat):                              # interleaved: the load drifts
         loads0 = _load()
-        rows["1 (in this process)"].append((*_mc_rate(q, 20, 1), loads0))
+        got = iter(rows.values())
+        next(got).append((*_mc_rate(q, 20, 1), loads0))
         shutdown_pool()
-        rows["2 cold (pool started in the call)"].append((*_mc_rate(q, 40, 2, _pool_pids),
-                                                         _load()))
-        rows["2 warm (pool kept)"].append((*_mc_rate(q, 40, 2, _pool_pids), _load()))
+        next(got).append((*_mc_rate(q, 40, 2, _pool_pids), _load()))
+        next(got).append((*_mc_rate(q, 40, 2, _pool_pids, batch=5), _load()))
+        next(got).append((*_mc_rate(q, 40, 2, _pool_pids), _load()))
     one = rows["1 (in this process)"]
-    base = (statistics.median(g[0] for g in one), statistics.median(g[2] for g in one))
+    base = tuple(statistics.median(g[i] for g in one) for i in (0, 2, 3))
     for label, got in rows.items():
         workers, n = (1, 20) if label.startswith("1") else (2, 40)
         _row(f"local {label}", workers, n, *zip(*got), None if workers == 1 else base)
@@ -203,7 +241,7 @@ def mc_dask(repeat: int, counts=(1, 2, 3)) -> None:
                 got = [(*_mc_rate(q, n, k, workers, **kw), _load()) for _ in range(repeat)]
             finally:
                 _stop(procs)
-        one = (statistics.median(g[0] for g in got), statistics.median(g[2] for g in got))
+        one = tuple(statistics.median(g[i] for g in got) for i in (0, 2, 3))
         base = one if base is None else base
         _row(f"dask, {k} worker process{'es' if k > 1 else ''}", k, n, *zip(*got),
              None if k == 1 else base)

@@ -13,9 +13,10 @@ and dask but means workers import ``fn``'s module afresh (about 2.5 s of CPU a w
 the Monte Carlo's, ``benchmarks/bench_synthesis.py``). So the pool is kept between calls
 (:func:`shutdown_pool` stops it; it is stopped at exit and after any error or Ctrl-C): a
 study's sweep and Monte Carlo, or a notebook's repeated Monte Carlo, start their workers
-once. Jobs travel in batches (:func:`batch_size`, about four a worker): one message each
-way per batch, and what the jobs of a batch share (the same parameter-set dict) is pickled
-once.
+once. Jobs travel in batches of decreasing size (:func:`batch_sizes`: the first about
+half a worker's share, the last single jobs): one message each way per batch, and what the
+jobs of a batch share (the same parameter-set dict) is pickled once, while no worker waits
+at the end for another's long last batch.
 
 >>> run_jobs(abs, [-1, 2, -3], executor="local", max_workers=1)
 [1, 2, 3]
@@ -26,6 +27,7 @@ from __future__ import annotations
 import atexit
 import concurrent.futures
 import contextlib
+import itertools
 import logging
 import multiprocessing
 import os
@@ -77,21 +79,27 @@ def _workers_without_sigint():
         signal.pthread_sigmask(signal.SIG_SETMASK, old)
 
 
-def batch_size(n_jobs: int, workers: int) -> int:
-    """Jobs per batch: about :data:`BATCHES_PER_WORKER` batches for each worker.
+def batch_sizes(n_jobs: int, workers: int) -> list[int]:
+    """Jobs per batch, in the order sent: guided self-scheduling (each batch 1 / (2 x workers)
+    of the jobs not yet sent, at least one).
 
     A batch is one call in a worker (one pickled message each way), so a job's set-up
-    (unpickling a parameter set the jobs share, warming a worker's caches) is paid once a
-    batch, while enough batches remain to keep every worker busy to the end.
+    (unpickling a parameter set the jobs share) is paid once a batch; the batches shrink to
+    single jobs at the end, so when the last one finishes the other workers have been idle
+    for at most about one job (with equal batches, about half a batch: issue 28 measured
+    0.9 s idle of a 17 s run of 40 samples in batches of 5 on 2 workers).
 
-    >>> batch_size(40, 2), batch_size(3, 2), batch_size(200, 1)
-    (5, 1, 50)
+    >>> batch_sizes(40, 2)
+    [10, 8, 6, 4, 3, 3, 2, 1, 1, 1, 1]
+    >>> batch_sizes(3, 2), batch_sizes(1, 4), batch_sizes(200, 1)[:4]
+    ([1, 1, 1], [1], [100, 50, 25, 13])
     """
-    return max(1, -(-int(n_jobs) // (max(int(workers), 1) * BATCHES_PER_WORKER)))
+    left, out = int(n_jobs), []
+    while left > 0:
+        out.append(max(1, -(-left // (2 * max(int(workers), 1)))))
+        left -= out[-1]
+    return out
 
-
-#: batches per worker when ``run_jobs`` chooses the batch size
-BATCHES_PER_WORKER = 4
 
 #: the environment variable of OpenBLAS's thread count (numpy's and scipy's), set to 1 in
 #: the local pool's workers and a LocalCluster's unless it is set here
@@ -103,8 +111,11 @@ def run_batch(fn, batch: Sequence) -> list:
     return [silent_call(fn, job) for job in batch]
 
 
-def _batches(jobs: Sequence, size: int) -> list[list]:
-    return [list(jobs[i:i + size]) for i in range(0, len(jobs), size)]
+def _batches(jobs: Sequence, size: int | None, workers: int) -> list[list]:
+    """``jobs`` cut in batches of ``size`` each, or of :func:`batch_sizes` when None."""
+    sizes = batch_sizes(len(jobs), workers) if size is None else [size] * -(-len(jobs) // size)
+    edges = list(itertools.accumulate(sizes, initial=0))
+    return [list(jobs[a:b]) for a, b in zip(edges[:-1], edges[1:])]
 
 
 #: the local pool, kept between calls (its workers have imported the jobs' modules and
@@ -155,7 +166,7 @@ def _run_local(fn, jobs: Sequence, max_workers: int, progress, size: int | None)
             if progress is not None:
                 progress(i + 1, n)
         return out
-    batches = _batches(jobs, size or batch_size(n, workers))
+    batches = _batches(jobs, size, workers)
     results: list[Any] = [None] * len(batches)
     pool = _local_pool(workers)
     try:
@@ -322,9 +333,7 @@ def _run_dask(fn, jobs: Sequence, address: str | None, max_workers: int, process
                               f"{address!r} ({err}); expected a running scheduler, e.g. "
                               f"tcp://host:8786, or no address for a local cluster") from None
     try:
-        if size is None:
-            size = batch_size(n, sum(client.nthreads().values()) or max_workers)
-        batches = _batches(jobs, size)
+        batches = _batches(jobs, size, sum(client.nthreads().values()) or max_workers)
         futures = client.map(run_batch, [fn] * len(batches), batches, pure=False)
         index = {f.key: i for i, f in enumerate(futures)}
         results: list[Any] = [None] * len(batches)
@@ -373,7 +382,7 @@ def run_jobs(fn: Callable[[Any], Any], jobs: Iterable, executor: str = "local",
         with progress off (:func:`rsea_design.progress.silent_call`).
     batch : int, optional
         Jobs sent to a worker together (one call, one message each way); default
-        :func:`batch_size` (about four batches a worker). The results do not depend on it.
+        :func:`batch_sizes` (decreasing, single jobs last). The results do not depend on it.
 
     Returns
     -------

@@ -6,7 +6,7 @@ import numpy as np
 import pytest
 
 from rsea_design.errors import ConfigError
-from rsea_design.executor import batch_size, run_jobs, shutdown_pool
+from rsea_design.executor import batch_sizes, run_jobs, shutdown_pool
 
 
 def _pid_sweep_jobs():
@@ -66,9 +66,13 @@ def test_batches_do_not_change_results_or_order():
             np.testing.assert_array_equal(a, b)       # bitwise, in the jobs' order
     with pytest.raises(ConfigError, match="batch: found 0"):
         run_jobs(np.roots, jobs, batch=0)
-    # about four batches a worker, at least one job each
-    assert [batch_size(n, w) for n, w in ((40, 2), (8, 2), (3, 2), (1, 4), (200, 4))] == \
-        [5, 1, 1, 1, 13]
+    # guided: each batch a quarter (2 workers) of the jobs not yet sent, at least one; every
+    # job in exactly one batch, single jobs last
+    for n, w in ((40, 2), (8, 2), (3, 2), (1, 4), (200, 4)):
+        sizes = batch_sizes(n, w)
+        assert sum(sizes) == n and sizes == sorted(sizes, reverse=True) and sizes[-1] == 1
+        assert sizes[0] == -(-n // (2 * w))
+    assert batch_sizes(40, 2) == [10, 8, 6, 4, 3, 3, 2, 1, 1, 1, 1]
 
 
 def test_local_pool_is_kept_between_calls_and_stopped_on_demand():
