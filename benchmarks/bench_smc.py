@@ -10,13 +10,16 @@
    trial, see ``docs/guide/smc.md``, "Speed");
 2. one ``map`` of >= 200 candidate layers over the study's walk;
 3. the whole optimization of ``studies/bae2011_rsea_smc.yaml`` (grid, refinement, dense
-   verification grid, sgn run): its time, the candidates it records and the trials it
-   simulated (a repeated candidate is simulated once), compiling as a fresh process does;
+   verification grid, sgn run) in a fresh process: its time, the candidates it records and
+   the trials it simulated (a repeated candidate is simulated once);
 4. the whole study, uncached (``rsea-design run --force`` in a fresh process): its wall time
    and each stage's.
 
-Run: ``.venv/bin/python benchmarks/bench_smc.py`` (``--trial`` for part 1 only). Timings on a
-shared machine are pessimistic.
+Run: ``.venv/bin/python benchmarks/bench_smc.py`` (``--trial`` for part 1 only; ``--design``
+for parts 3 and 4 only, ``--repeat N`` runs of each, ``--vs DIR`` the same in another checkout
+of the code beside, e.g. ``git archive main | tar -x -C DIR``: before and after a change in one
+run). Parts 3 and 4 run in fresh processes and give their CPU time (the JIT's compiler
+included): on a shared machine the wall times are pessimistic, the CPU times much less.
 """
 
 from __future__ import annotations
@@ -29,12 +32,11 @@ from pathlib import Path
 
 import numpy as np
 
-from rsea_design.smc import design_smc, load_smc_config, prepare
-from rsea_design.smc import design
+from rsea_design.smc import load_smc_config, prepare
 from rsea_design.smc import gait as gaitmod
 from rsea_design.smc.config import resolve_path
 from rsea_design.smc.metrics import trial_metrics
-from rsea_design.smc.simulate import JIT_FLAGS, TrialRunner, build_step, clear_trials
+from rsea_design.smc.simulate import JIT_FLAGS, TrialRunner, build_step
 
 ROOT = Path(__file__).resolve().parents[1]
 STUDY = ROOT / "studies/bae2011_rsea_smc.yaml"
@@ -202,45 +204,98 @@ def main(trial_only: bool = False) -> None:
         how = "thread x2" if threads > 1 else "serial"
         rows.append((f"{len(cands)} candidates x {s15:.0f} s (map {how}) + metrics",
                      dt, len(cands) * s15 / dt, f"{len(cands) / dt:.0f} candidates/s"))
-    # 3. the whole optimization of the study, compiling its trials as a fresh process does
-    clear_trials()
-    searches = []
-    real_init = design._Search.__init__
-
-    def counted(self, *a, **k):
-        real_init(self, *a, **k)
-        searches.append(self)
-    design._Search.__init__ = counted
-    try:
-        t0 = time.perf_counter()
-        d = design_smc(cfg, act.params, config_path=STUDY)
-        dt = time.perf_counter() - t0
-    finally:
-        design._Search.__init__ = real_init
-    rows.append((f"design_smc on the study ({d.n_candidates} candidates, "
-                 f"{searches[0].n_simulated} simulated)", dt, d.n_candidates * d.duration_s / dt,
-                 f"cost {d.cost:.6f}, layers {d.phi_swing:.4f} / {d.phi_stance:.4f} / "
-                 f"{d.transition_s:.4f}"))
     _print(rows)
-    # 4. the whole study, uncached, in a fresh process
+    design_rows(int(_arg("--repeat", 1)), _arg("--vs", None))
+
+
+#: a fresh process: the study's design_smc (its CPU with the JIT's compiler, a child process)
+_DESIGN = """
+import json, resource, sys, time
+from rsea_design.smc import design, design_smc, load_smc_config
+searches = []
+real_init = design._Search.__init__
+def counted(self, *a, **k):
+    real_init(self, *a, **k)
+    searches.append(self)
+design._Search.__init__ = counted
+act, cfg = load_smc_config(sys.argv[1])
+def cpu():
+    return sum(r.ru_utime + r.ru_stime for r in (resource.getrusage(resource.RUSAGE_SELF),
+                                                  resource.getrusage(resource.RUSAGE_CHILDREN)))
+c0, t0 = cpu(), time.perf_counter()
+d = design_smc(cfg, act.params, config_path=sys.argv[1])
+print(json.dumps({"wall": time.perf_counter() - t0, "cpu": cpu() - c0, "n": d.n_candidates,
+                  "simulated": searches[0].n_simulated, "cost": d.cost,
+                  "layers": [d.phi_swing, d.phi_stance, d.transition_s],
+                  "dense": d.dense_grid_best_cost}))
+"""
+
+#: a fresh process: the whole study, uncached (``rsea-design run --force``'s run_study)
+_STUDY = """
+import json, resource, sys, tempfile, time
+t0 = time.perf_counter()
+from rsea_design.study import run_study
+t1 = time.perf_counter()
+with tempfile.TemporaryDirectory() as tmp:
+    r = run_study(sys.argv[1], tmp, force=True, quiet=True)
+cpu = sum(x.ru_utime + x.ru_stime for x in (resource.getrusage(resource.RUSAGE_SELF),
+                                             resource.getrusage(resource.RUSAGE_CHILDREN)))
+print(json.dumps({"wall": time.perf_counter() - t0, "run_study": time.perf_counter() - t1,
+                  "cpu": cpu, "stages": r.seconds}))
+"""
+
+
+def _fresh(code: str, tree: str | None) -> dict:
+    """Run ``code`` on the study in a fresh process, of this checkout or of ``tree`` (another
+    checkout's root, first on the import path: the figures before a change, same venv)."""
     import json
     import subprocess
-    import tempfile
 
-    code = ("import json, sys, time; t0 = time.perf_counter(); "
-            "from rsea_design.study import run_study; "
-            "r = run_study(sys.argv[1], sys.argv[2], force=True, quiet=True); "
-            "print(json.dumps({'wall': time.perf_counter() - t0, 'stages': r.seconds}))")
-    with tempfile.TemporaryDirectory() as tmp:
-        t0 = time.perf_counter()
-        out = subprocess.run([sys.executable, "-c", code, str(STUDY), tmp], capture_output=True,
-                             text=True, check=True)
-        whole = time.perf_counter() - t0
+    env = dict(os.environ)
+    if tree is not None:
+        env["PYTHONPATH"] = os.pathsep.join([str(Path(tree).resolve()),
+                                             *filter(None, [env.get("PYTHONPATH")])])
+    out = subprocess.run([sys.executable, "-c", code, str(STUDY)], capture_output=True,
+                         text=True, check=True, env=env, cwd=str(tree or ROOT))
     got = json.loads(out.stdout.strip().splitlines()[-1])
-    stages = ", ".join(f"{k} {v:.1f}" for k, v in got["stages"].items())
-    print(f"the whole study, uncached (rsea-design run --force, a fresh process): {whole:.1f} s "
-          f"(imports included; run_study {got['wall']:.1f} s: {stages}; load "
-          f"{os.getloadavg()[0]:.1f})")
+    got["load"] = os.getloadavg()[0]
+    return got
+
+
+def design_rows(repeat: int = 1, vs: str | None = None) -> None:
+    """3. design_smc on the study and 4. the whole study uncached, each in fresh processes
+    (compiling as a fresh process does), ``repeat`` times; with ``vs`` (another checkout, e.g.
+    ``git archive main``'s files) its figures beside, run in turn (A B A B: the load drifts).
+    CPU includes the JIT's C compiler (a child process): on a loaded machine it is the
+    steadier figure; wall times there are the share of the cores each run got."""
+    import statistics as st
+
+    trees = [("now", None)] + ([("before", vs)] if vs else [])
+    for title, code in (("design_smc on the study", _DESIGN),
+                        ("the whole study, uncached (run_study --force, fresh process)", _STUDY)):
+        got = {name: [] for name, _ in trees}
+        for _ in range(repeat):
+            for name, tree in trees:
+                got[name].append(_fresh(code, tree))
+        print(f"{title}: median of {repeat}")
+        for name, runs in got.items():
+            wall = st.median(r["wall"] for r in runs)
+            cpu = st.median(r["cpu"] for r in runs)
+            load = st.median(r["load"] for r in runs)
+            r = runs[-1]
+            if "cost" in r:
+                what = (f"{r['n']} candidates, {r['simulated']} simulated, cost {r['cost']:.6f}, "
+                        f"layers {' / '.join(f'{v:.4f}' for v in r['layers'])}, dense grid "
+                        f"{r['dense']:.6f}")
+            else:
+                what = (f"run_study {st.median(x['run_study'] for x in runs):.1f} s: "
+                        + ", ".join(f"{k} {v:.1f}" for k, v in r["stages"].items()))
+            print(f"  {name:<7} wall {wall:6.2f} s (range {min(x['wall'] for x in runs):.2f}-"
+                  f"{max(x['wall'] for x in runs):.2f})  CPU {cpu:6.2f} s  load {load:4.1f}  {what}")
+
+
+def _arg(name: str, default):
+    return sys.argv[sys.argv.index(name) + 1] if name in sys.argv else default
 
 
 def _print(rows) -> None:
@@ -252,4 +307,7 @@ def _print(rows) -> None:
 
 
 if __name__ == "__main__":
-    main(trial_only="--trial" in sys.argv[1:])
+    if "--design" in sys.argv[1:]:
+        design_rows(int(_arg("--repeat", 1)), _arg("--vs", None))
+    else:
+        main(trial_only="--trial" in sys.argv[1:])

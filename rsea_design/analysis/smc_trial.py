@@ -18,7 +18,7 @@ import dataclasses
 import numpy as np
 
 from ..results import Result
-from ..smc.design import evaluate_layers, prepare
+from ..smc.design import PHASES, prepare
 
 #: the fraction of a trial above which a saturated motor is a warning (and export refuses)
 SATURATION_WARN_FRACTION = 0.05
@@ -87,8 +87,10 @@ def evaluate_smc(design, cfg, params, config_path, walks: list[tuple[str, str]])
     for role, gait in walks:
         prep = prepare(cfg, params, config_path, gait)
         layers = np.array([[design.phi_swing, design.phi_stance, design.transition_s]])
-        y = prep.simulate(layers)[0]
-        m = evaluate_layers(prep, design.phi_swing, design.phi_stance, design.transition_s)
+        y = prep.simulate(layers)
+        got = prep.metrics_of(y, input_chatter=False)      # the trial simulated once
+        m = {k: {p: float(got[k][p][0]) for p in PHASES} for k in ("rms_error_Nm", "chatter_Nm")}
+        y = y[0]
         limit = float(prep.setup.torque_limit_Nm)
         frac, by = saturation_fractions(y[1], limit, prep.walk.stance, prep.valid)
         trials.append(SmcTrial(role=role, gait_file=str(prep.gait_file),

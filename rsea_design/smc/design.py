@@ -230,10 +230,16 @@ class Prepared:
         """Outputs (n, 5, N) of the candidate layers (n, 3)."""
         return self.runner(law).run(layers)
 
-    def metrics(self, layers, law: str = "sat") -> dict:
-        y = self.simulate(layers, law)
-        return trial_metrics(y[:, 0], y[:, 1], self.tau_d, self.walk.stance, self.valid,
-                             self.setup.sample_time_s, self.cfg.cost.cutoff_hz)
+    def metrics(self, layers, law: str = "sat", input_chatter: bool = True) -> dict:
+        """:func:`.metrics.trial_metrics` of the candidate layers (n, 3)."""
+        return self.metrics_of(self.simulate(layers, law), input_chatter)
+
+    def metrics_of(self, y: np.ndarray, input_chatter: bool = True) -> dict:
+        """:func:`.metrics.trial_metrics` of simulated outputs ``y`` (n, 5, N) on this walk
+        (``input_chatter`` False: without the motor command's)."""
+        return trial_metrics(y[:, 0], y[:, 1] if input_chatter else None, self.tau_d,
+                             self.walk.stance, self.valid, self.setup.sample_time_s,
+                             self.cfg.cost.cutoff_hz)
 
 
 _SCALE_INDEX = {"a1": 0, "a2": 1, "a3": 2, "inertia": 3, "k": 4}
@@ -379,27 +385,42 @@ class _Search:
         self._seen: dict[bytes, tuple[dict, float, bool]] = {}
         self.n_simulated = 0
 
-    def eval(self, layers: np.ndarray) -> np.ndarray:
-        """Costs of the candidate ``layers`` (n, 3); every candidate is recorded, but one
-        already evaluated (the same three floats: a zoom level's centre, a grid point met
-        again) is not simulated again (a trial is deterministic)."""
-        layers = np.atleast_2d(np.asarray(layers, dtype=float))
+    def simulate(self, layers: np.ndarray) -> list[bytes]:
+        """Simulate the candidates of ``layers`` (n, 3) not simulated yet, in one batch of
+        the compiled map, and remember their metrics without recording them (the grids that
+        depend on no result are run together this way, then recorded in the search's order);
+        returns the candidates' keys. The motor command's chattering is computed only when
+        the cost ranks by it (``cost.chatter_signal: input``; :func:`design_smc` computes it
+        for the optimum)."""
         keys = [row.tobytes() for row in layers]
-        todo = [i for i, k in enumerate(keys) if k not in self._seen and keys.index(k) == i]
+        first = {}
+        for i, k in enumerate(keys):
+            if k not in self._seen:
+                first.setdefault(k, i)
+        todo = list(first.values())
         if todo:
-            m = self.prep.metrics(layers[todo])
+            m = self.prep.metrics(layers[todo],
+                                  input_chatter=self.cfg.cost.chatter_signal == "input")
             j, f = phase_cost(m, self.cfg), _feasible(m, self.cfg)
             for r, i in enumerate(todo):
                 self._seen[keys[i]] = (
                     {k: ({p: float(v[p][r]) for p in PHASES} if isinstance(v, dict)
                          else float(v[r])) for k, v in m.items()}, float(j[r]), bool(f[r]))
+            self.n_simulated += len(todo)
+        return keys
+
+    def eval(self, layers: np.ndarray) -> np.ndarray:
+        """Costs of the candidate ``layers`` (n, 3); every candidate is recorded, but one
+        already evaluated (the same three floats: a zoom level's centre, a grid point met
+        again) is not simulated again (a trial is deterministic)."""
+        layers = np.atleast_2d(np.asarray(layers, dtype=float))
+        keys = self.simulate(layers)
         for i in range(len(layers)):
             met, cost, feas = self._seen[keys[i]]
             self.layers.append(layers[i])
             self.metrics.append(met)
             self.cost.append(cost)
             self.feasible.append(feas)
-        self.n_simulated += len(todo)
         if self.bar is not None:
             self.bar.update(len(layers))
         return np.array([self._seen[k][1] for k in keys])
@@ -542,6 +563,11 @@ def design_smc(cfg: SmcConfig, params: "str | RseaParams" = "bae2011_rsea", conf
     tr_mid = 0.5 * (L.transition_min_s + L.transition_max_s)
     # fixed layers: coarse grid + refinement
     fixed_grid = np.array([[p, p, tr_mid] for p in _grid(L.phi_min_rad_s, L.phi_max_rad_s, O.grid_phi)])
+    dense_var = varying_grid(cfg, O.verify_grid_phi, O.verify_grid_transition)
+    # the grids depend on no result: simulated together (one batch of the compiled map),
+    # recorded below in the search's order
+    search.simulate(np.vstack([fixed_grid, varying_grid(cfg, O.grid_phi, O.grid_transition),
+                               dense_var]))
     search.eval(fixed_grid)
     is_fixed = lambda: np.array([abs(l[0] - l[1]) < 1e-12 for l in search.layers])  # noqa: E731
     if O.refine != "none":
@@ -558,7 +584,6 @@ def design_smc(cfg: SmcConfig, params: "str | RseaParams" = "bae2011_rsea", conf
     i_fix = search.best(fmask)
     i_var_best = search.best(opt_mask)
     # verification on a dense grid (not used to choose the optimum)
-    dense_var = varying_grid(cfg, O.verify_grid_phi, O.verify_grid_transition)
     search.eval(dense_var)
     dense_mask = np.zeros(len(search.layers), dtype=bool)
     dense_mask[n_opt:] = True
@@ -585,7 +610,11 @@ def design_smc(cfg: SmcConfig, params: "str | RseaParams" = "bae2011_rsea", conf
             front = [front[i] for i in idx]
         pareto += [ParetoPoint(*p) for p in front]
     best = search.layers[i_var_best]
-    trace = _trace(prep, best)
+    y_best = prep.simulate(best[None, :])            # the trace's trial, and its input chatter
+    trace = _trace(prep, y_best[0])
+    if "input_chatter_Nm" not in mv:
+        ic = prep.metrics_of(y_best)["input_chatter_Nm"]
+        mv = {**mv, "input_chatter_Nm": {p: float(ic[p][0]) for p in PHASES}}
     fixed_scan = _fixed_scan(search, fmask)
     evaluated = None
     if cfg.evaluate is not None:
@@ -638,9 +667,8 @@ def _fixed_scan(search: _Search, fmask: np.ndarray) -> dict[str, tuple[float, ..
     return out
 
 
-def _trace(prep: Prepared, layer, decimate: int = 10, seconds: float = 5.0) -> dict:
-    """Decimated trace (a few strides) of a trial with the given layer, for figures."""
-    y = prep.simulate(np.asarray(layer)[None, :])[0]
+def _trace(prep: Prepared, y: np.ndarray, decimate: int = 10, seconds: float = 5.0) -> dict:
+    """Decimated trace (a few strides) of a trial's outputs ``y`` (5, N), for figures."""
     T = prep.setup.sample_time_s
     i0 = int(np.argmax(prep.valid))
     sl = slice(i0, min(i0 + int(seconds / T), len(prep.tau_d)), decimate)

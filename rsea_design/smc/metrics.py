@@ -43,15 +43,22 @@ def phase_rms(x: np.ndarray, stance: np.ndarray, valid: np.ndarray) -> dict[str,
             "stance": np.sqrt(np.mean(x[..., st] ** 2, axis=-1))}
 
 
-def trial_metrics(tau_o: np.ndarray, u: np.ndarray, tau_d: np.ndarray, stance: np.ndarray,
+def trial_metrics(tau_o: np.ndarray, u: np.ndarray | None, tau_d: np.ndarray, stance: np.ndarray,
                   valid: np.ndarray, sample_time_s: float, cutoff_hz: float = 20.0) -> dict:
-    """RMS error, output and input chattering per phase for trials ``tau_o`` (n, N)."""
+    """RMS error, output and input chattering per phase for trials ``tau_o`` (n, N).
+
+    ``u`` None: no input chattering (``input_chatter_Nm`` left out; a layer search that does
+    not rank by it skips its high-pass, a third of the metrics' time). Each trial's metrics
+    are computed from its own row alone: the same bits in a batch of any size.
+    """
     tau_o = np.atleast_2d(tau_o)
-    u = np.atleast_2d(u)
     err = tau_o - tau_d[None, :]
     ripple = highpass(err, cutoff_hz, sample_time_s)
-    return {"rms_error_Nm": phase_rms(err, stance, valid),
-            "chatter_Nm": phase_rms(ripple, stance, valid),
-            "input_chatter_Nm": phase_rms(highpass(u, cutoff_hz, sample_time_s), stance, valid),
-            "rms_error_total_Nm": np.sqrt(np.mean(err[:, valid] ** 2, axis=-1)),
-            "chatter_total_Nm": np.sqrt(np.mean(ripple[:, valid] ** 2, axis=-1))}
+    out = {"rms_error_Nm": phase_rms(err, stance, valid),
+           "chatter_Nm": phase_rms(ripple, stance, valid),
+           "rms_error_total_Nm": np.sqrt(np.mean(err[:, valid] ** 2, axis=-1)),
+           "chatter_total_Nm": np.sqrt(np.mean(ripple[:, valid] ** 2, axis=-1))}
+    if u is not None:
+        out["input_chatter_Nm"] = phase_rms(highpass(np.atleast_2d(u), cutoff_hz, sample_time_s),
+                                            stance, valid)
+    return out
