@@ -62,18 +62,32 @@ def _pool_pids() -> list[int]:
     return list(getattr(pool, "_processes", None) or {}) if pool is not None else []
 
 
-def _rq_wait(pids) -> list[float]:
-    """Seconds each process of ``pids`` (all its threads; None: this thread) has waited on a
-    run queue for a core so far (Linux ``schedstat``: runnable, not running)."""
-    def wait(path):
+def _schedstat(pids) -> dict:
+    """(pid, thread id) -> (seconds run, seconds waited on a run queue for a core: runnable,
+    not running) of every thread of the processes ``pids`` so far (Linux ``schedstat``;
+    ``pids`` None: this thread only)."""
+    def read(path):
         try:
-            return int(Path(path).read_text().split()[1]) / 1e9
-        except (OSError, IndexError, ValueError):
-            return 0.0
+            run, wait = Path(path).read_text().split()[:2]
+            return int(run) / 1e9, int(wait) / 1e9
+        except (OSError, ValueError):
+            return 0.0, 0.0
     if pids is None:
-        return [wait("/proc/thread-self/schedstat")]
-    return [sum(wait(t / "schedstat") for t in Path(f"/proc/{pid}/task").glob("*"))
-            for pid in pids]
+        return {(0, 0): read("/proc/thread-self/schedstat")}
+    return {(pid, t.name): read(t / "schedstat") for pid in pids
+            for t in Path(f"/proc/{pid}/task").glob("*")}
+
+
+def _waited(before: dict, after: dict, pids) -> float:
+    """Mean over the processes of the run-queue wait of each one's busiest thread (the one
+    that ran the jobs: a dask worker's other threads wait too, while it computes) between
+    two ``_schedstat`` readings."""
+    per = {}
+    for (pid, tid), (run, wait) in after.items():
+        r0, w0 = before.get((pid, tid), (0.0, 0.0))
+        if run - r0 > per.get(pid, (-1.0, 0.0))[0]:
+            per[pid] = (run - r0, wait - w0)
+    return statistics.mean(w for _, w in per.values()) if per else 0.0
 
 
 def _mc_rate(q, n, workers, pids=None, batch=None, **kw) -> tuple[float, float, float, float]:
@@ -82,23 +96,21 @@ def _mc_rate(q, n, workers, pids=None, batch=None, **kw) -> tuple[float, float, 
     its batch size, None the default). CPU: of this process (``pids`` None) or of the worker
     processes ``pids()`` lists after the run (a cold pool's start-up included). Load-corrected:
     n over the wall time less the mean time a worker (or this thread) waited for a core that
-    other processes held (``_rq_wait``): what is left is the time it ran or had nothing to
+    other processes held (``_waited``): what is left is the time it ran or had nothing to
     do, so idle workers (a tail, dispatch) still count against it."""
     from rsea_design.analysis.montecarlo import run_sample, sample_jobs
     from rsea_design.executor import run_jobs
 
     jobs = sample_jobs(PID0, q, n, seed=11)
     before = {p: _proc_cpu([p]) for p in pids()} if pids else None
-    w0 = dict(zip(pids(), _rq_wait(pids()))) if pids else _rq_wait(None)[0]
+    s0 = _schedstat(pids() if pids else None)
     c0, t0 = time.process_time(), time.perf_counter()
     run_jobs(run_sample, jobs, max_workers=workers, batch=batch, **kw)
     wall = time.perf_counter() - t0
-    if pids is None:
-        cpu, waited = time.process_time() - c0, _rq_wait(None)[0] - w0
-    else:
-        now = pids()
-        cpu = sum(_proc_cpu([p]) - before.get(p, 0.0) for p in now)
-        waited = statistics.mean(w - w0.get(p, 0.0) for p, w in zip(now, _rq_wait(now)))
+    now = pids() if pids else None
+    waited = _waited(s0, _schedstat(now), now)
+    cpu = time.process_time() - c0 if pids is None else \
+        sum(_proc_cpu([p]) - before.get(p, 0.0) for p in now)
     return n / wall, wall, cpu / n, n / max(wall - waited, 1e-9)
 
 
