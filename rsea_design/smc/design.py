@@ -389,19 +389,15 @@ class _Search:
         self._seen: dict[bytes, tuple[dict, float, bool]] = {}
         self.n_simulated = 0
 
-    def simulate(self, layers: np.ndarray) -> list[bytes]:
-        """Simulate the candidates of ``layers`` (n, 3) not simulated yet, in one batch of
-        the compiled map, and remember their metrics without recording them (the grids that
-        depend on no result are run together this way, then recorded in the search's order);
-        returns the candidates' keys. The motor command's chattering is computed only when
-        the cost ranks by it (``cost.chatter_signal: input``; :func:`design_smc` computes it
-        for the optimum)."""
+    def eval(self, layers: np.ndarray) -> np.ndarray:
+        """Costs of the candidate ``layers`` (n, 3); every candidate is recorded, but one
+        already evaluated (the same three floats: a zoom level's centre, a grid point met
+        again) is not simulated again (a trial is deterministic). The motor command's
+        chattering is computed only when the cost ranks by it (``cost.chatter_signal:
+        input``; :func:`design_smc` computes it for the optimum)."""
+        layers = np.atleast_2d(np.asarray(layers, dtype=float))
         keys = [row.tobytes() for row in layers]
-        first = {}
-        for i, k in enumerate(keys):
-            if k not in self._seen:
-                first.setdefault(k, i)
-        todo = list(first.values())
+        todo = [i for i, k in enumerate(keys) if k not in self._seen and keys.index(k) == i]
         if todo:
             m = self.prep.metrics(layers[todo],
                                   input_chatter=self.cfg.cost.chatter_signal == "input")
@@ -410,21 +406,13 @@ class _Search:
                 self._seen[keys[i]] = (
                     {k: ({p: float(v[p][r]) for p in PHASES} if isinstance(v, dict)
                          else float(v[r])) for k, v in m.items()}, float(j[r]), bool(f[r]))
-            self.n_simulated += len(todo)
-        return keys
-
-    def eval(self, layers: np.ndarray) -> np.ndarray:
-        """Costs of the candidate ``layers`` (n, 3); every candidate is recorded, but one
-        already evaluated (the same three floats: a zoom level's centre, a grid point met
-        again) is not simulated again (a trial is deterministic)."""
-        layers = np.atleast_2d(np.asarray(layers, dtype=float))
-        keys = self.simulate(layers)
         for i in range(len(layers)):
             met, cost, feas = self._seen[keys[i]]
             self.layers.append(layers[i])
             self.metrics.append(met)
             self.cost.append(cost)
             self.feasible.append(feas)
+        self.n_simulated += len(todo)
         if self.bar is not None:
             self.bar.update(len(layers))
         return np.array([self._seen[k][1] for k in keys])
@@ -567,11 +555,6 @@ def design_smc(cfg: SmcConfig, params: "str | RseaParams" = "bae2011_rsea", conf
     tr_mid = 0.5 * (L.transition_min_s + L.transition_max_s)
     # fixed layers: coarse grid + refinement
     fixed_grid = np.array([[p, p, tr_mid] for p in _grid(L.phi_min_rad_s, L.phi_max_rad_s, O.grid_phi)])
-    dense_var = varying_grid(cfg, O.verify_grid_phi, O.verify_grid_transition)
-    # the grids depend on no result: simulated together (one batch of the compiled map),
-    # recorded below in the search's order
-    search.simulate(np.vstack([fixed_grid, varying_grid(cfg, O.grid_phi, O.grid_transition),
-                               dense_var]))
     search.eval(fixed_grid)
     is_fixed = lambda: np.array([abs(l[0] - l[1]) < 1e-12 for l in search.layers])  # noqa: E731
     if O.refine != "none":
@@ -588,6 +571,7 @@ def design_smc(cfg: SmcConfig, params: "str | RseaParams" = "bae2011_rsea", conf
     i_fix = search.best(fmask)
     i_var_best = search.best(opt_mask)
     # verification on a dense grid (not used to choose the optimum)
+    dense_var = varying_grid(cfg, O.verify_grid_phi, O.verify_grid_transition)
     search.eval(dense_var)
     dense_mask = np.zeros(len(search.layers), dtype=bool)
     dense_mask[n_opt:] = True
