@@ -132,8 +132,11 @@ def test_the_study_chooses_the_layers_it_chose_before_the_search_was_sped_up(bot
     _, a, _ = both_walks
     assert (a.phi_swing, a.phi_stance, a.transition_s) == (0.9043038394024115,
                                                            0.8456499442013656, 0.1325)
-    assert (a.cost, a.dense_grid_best_cost, a.n_candidates) == (0.017760277977626512,
-                                                                0.02089809717576905, 594)
+    # the costs to 1e-9 relative: the identified friction they rest on moves in its last bits
+    # with the sparse solver's rounding (spsolve -> splu gave cost 0.017760277977631453)
+    assert a.n_candidates == 594
+    assert a.cost == pytest.approx(0.017760277977626512, rel=1e-9)
+    assert a.dense_grid_best_cost == pytest.approx(0.02089809717576905, rel=1e-9)
 
 
 @pytest.fixture(scope="module")
