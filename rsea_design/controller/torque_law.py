@@ -40,12 +40,13 @@ What one sample does (the firmware's semantics; ``T`` the sample time)::
     (first sample: e[k-1] := e, theta_M[k-1] := theta_M[k-2] := theta_M: no start-up kick)
     i'    = i + b_I0 e + b_I1 e[k-1]                      integrator (N m)
     d     = a_D d + b_D (e - e[k-1])                      filtered derivative (N m)
-    a     = F(z) ((theta_M - theta_M[k-1]) - (theta_M[k-1] - theta_M[k-2])) / T^2
+    c_I I_E a = (c_I I_E / T^2) F(z) ((theta_M - theta_M[k-1]) - (theta_M[k-1] - theta_M[k-2]))
+                                        (the gain in F's numerator: accel_law_sos)
     u_lin = r/(N_S N_W) + K_P e + d + c_I I_E a           eq. 11
     i     = i' unless (u_lin + i' > limit and e > 0) or (u_lin + i' < -limit and e < 0)
-    u     = clamp(u_lin + i, -limit, limit)               (conditional integration)
-    q     = Q(z) ((tau_O - tau_D) + q)  if |tau_D - q| <= R     = Q (tau_O - r), used at the
-            Q(z) (tau_O - r)            otherwise (r = +-R)       next sample
+    u     = clamp(u_lin + i, -limit, limit)               (conditional integration; the sum
+                                                           u_lin + i' not formed twice)
+    q     = Q(z) (tau_O - r)                              used at the next sample
 
 The clamp is the Q loop's anti-windup: with Q(1) = 1 the loop 1/(1 - z^-1 Q) has its mode at
 z = 1 (integral action), so while the motor sits at its limit q integrated without bound (the
@@ -75,8 +76,8 @@ PID_STATE_NAMES = ("started", "integ", "deriv", "err_prev", "th_m1", "th_m2", "a
 STATE_UNITS = {"started": "[1] 0 until the first step", "integ": "[N m] integrator of the PID",
                "deriv": "[N m] filtered derivative of the PID", "err_prev": "[N m] e[k-1]",
                "th_m1": "[rad] theta_M[k-1]", "th_m2": "[rad] theta_M[k-2]",
-               "acc_s1": "[rad/s^2] DF2T state 1 of the acceleration filter",
-               "acc_s2": "[rad/s^2] DF2T state 2 of the acceleration filter",
+               "acc_s1": "[N m] DF2T state 1 of the acceleration filter (times c_I I_E)",
+               "acc_s2": "[N m] DF2T state 2 of the acceleration filter (times c_I I_E)",
                "q_out": "[N m] Q output, used at the next sample"}
 #: one sample of measurements, in order (the fields of ``rsea_measurement_t`` the law reads)
 MEASUREMENT_NAMES = ("motor_angle_rad", "spring_deflection_rad", "desired_torque_Nm")
@@ -122,15 +123,16 @@ def _sub(a, b):
     return a if b is None else (-b if a is None else a - b)
 
 
-def _biquad(c, s1, s2, x, zero=()):
+def _biquad(c, s1, s2, x, zero=(), one=()):
     """One DF2T biquad ``c = (b0, b1, b2, a1, a2)``: output and next states.
 
     The coefficients whose index (0-4) is in ``zero`` are exactly zero: their products are
     left out (``0 x`` is an exact zero, so the sums keep their values; only the sign of a
-    zero result can differ); a state with no term left is the constant 0.
+    zero result can differ); a state with no term left is the constant 0. Those in ``one``
+    are exactly 1: the product is its operand (``1 x = x`` exactly).
     """
     def mul(j, v):
-        return None if j in zero else c[j] * v
+        return None if j in zero else (v if j in one else c[j] * v)
 
     y = _add(mul(0, x), s1)
     s1n = _add(_sub(mul(1, x), mul(3, y)), s2)
@@ -153,7 +155,7 @@ def pid_function() -> ca.Function:
     a = ca.SX.sym("a", 5)
     started, integ, deriv, err_prev, th_m1, th_m2, f1, f2 = (x[i] for i in range(8))
     th, defl, tau_d = m[0], m[1], m[2]
-    tau_o_gain, ff, kp, i_b0, i_b1, d_a, d_b, comp, inv_ts2, lim, r_max = (p[i] for i in range(11))
+    tau_o_gain, ff, kp, i_b0, i_b1, d_a, d_b, _, _, lim, r_max = (p[i] for i in range(11))
     tau_o = tau_o_gain * defl
     r = _clamp(tau_d - q[0], r_max)
     e = r - tau_o
@@ -163,12 +165,13 @@ def pid_function() -> ca.Function:
     th_m2 = _select(first, th, th_m2)
     integ_new = integ + i_b0 * e + i_b1 * err_prev
     deriv = d_a * deriv + d_b * (e - err_prev)
-    acc, f1, f2 = _biquad(a, f1, f2, ((th - th_m1) - (th_m1 - th_m2)) * inv_ts2)
-    u_lin = ff * r + kp * e + deriv + comp * acc
+    # the acceleration filter with c_I I_E / T^2 in its numerator (accel_law_sos): c_I I_E a
+    acc, f1, f2 = _biquad(a, f1, f2, (th - th_m1) - (th_m1 - th_m2))
+    u_lin = ff * r + kp * e + deriv + acc
     u_new = u_lin + integ_new
     windup = ca.logic_or(ca.logic_and(u_new > lim, e > 0), ca.logic_and(u_new < -lim, e < 0))
     integ = _select(windup, integ, integ_new)
-    u = u_lin + integ
+    u = _select(windup, u_lin + integ, u_new)           # u_lin + integ, the sum not redone
     u = _select(u > lim, lim, _select(u < -lim, -lim, u))
     x_next = ca.vertcat(1.0, integ, deriv, e, th, th_m1, f1, f2)
     return ca.Function("rsea_torque_law", [x, m, q, p, a], [x_next, u, tau_o, r],
@@ -176,36 +179,34 @@ def pid_function() -> ca.Function:
 
 
 @functools.lru_cache(maxsize=None)
-def q_function(n_sections: int, zeros: tuple[int, ...] = ()) -> ca.Function:
-    """The Q cascade: ``(xq[1 + 2 n], v[2] = (tau_o, tau_d), c[5 n], rr[1]) -> xq_next``.
+def q_function(n_sections: int, zeros: tuple[int, ...] = (), ones: tuple[int, ...] = ()
+               ) -> ca.Function:
+    """The Q cascade: ``(xq[1 + 2 n], v[1], c[5 n]) -> xq_next``.
 
-    ``zeros``: indices into ``c`` of coefficients that are exactly zero
-    (:func:`zero_coefficients`), whose products the cascade leaves out.
+    ``zeros`` / ``ones``: indices into ``c`` of coefficients that are exactly zero / one
+    (:func:`zero_coefficients`, :func:`one_coefficients`), whose products the cascade leaves
+    out / takes as the operand itself.
 
-    ``xq = (q_out, s1, s2 of section 0, ...)``; the input of Q is tau_O - r with r the
-    clamped reference of :func:`pid_function` (``rr`` its bound R): ``(tau_o - tau_d) +
-    q_out`` while ``-R <= tau_d - q_out <= R``, else ``tau_o - R`` or ``tau_o + R``. Its
-    output is the next ``q_out``.
+    ``xq = (q_out, s1, s2 of section 0, ...)``; the input ``v`` of Q is tau_O - r with r the
+    clamped reference of :func:`pid_function`. Its output is the next ``q_out``.
 
     >>> f = q_function(1)
-    >>> f.name(), [f.size1_in(i) for i in range(4)]
-    ('rsea_torque_q', [3, 2, 5, 1])
+    >>> f.name(), [f.size1_in(i) for i in range(3)]
+    ('rsea_torque_q', [3, 1, 5])
     """
     n = _sections(n_sections)
     xq = ca.SX.sym("xq", 1 + 2 * n)
-    v = ca.SX.sym("v", 2)
+    v = ca.SX.sym("v", 1)
     c = ca.SX.sym("c", 5 * n)
-    rr = ca.SX.sym("rr", 1)
-    r_raw = v[1] - xq[0]
-    y = _select(r_raw > rr[0], v[0] - rr[0],
-                _select(r_raw < -rr[0], v[0] + rr[0], (v[0] - v[1]) + xq[0]))
+    y = v[0]
     nxt = []
     for i in range(n):
         zero = tuple(j - 5 * i for j in zeros if 5 * i <= j < 5 * i + 5)
-        y, s1, s2 = _biquad(c[5 * i:5 * i + 5], xq[1 + 2 * i], xq[2 + 2 * i], y, zero)
+        one = tuple(j - 5 * i for j in ones if 5 * i <= j < 5 * i + 5)
+        y, s1, s2 = _biquad(c[5 * i:5 * i + 5], xq[1 + 2 * i], xq[2 + 2 * i], y, zero, one)
         nxt += [s1, s2]
-    return ca.Function("rsea_torque_q", [xq, v, c, rr], [ca.vertcat(y, *nxt)],
-                       ["xq", "v", "c", "rr"], ["xq_next"])
+    return ca.Function("rsea_torque_q", [xq, v, c], [ca.vertcat(y, *nxt)],
+                       ["xq", "v", "c"], ["xq_next"])
 
 
 def _sections(n_sections) -> int:
@@ -216,11 +217,42 @@ def _sections(n_sections) -> int:
 
 
 @functools.lru_cache(maxsize=None)
-def law_function(n_sections: int, zeros: tuple[int, ...] = ()) -> ca.Function:
-    """The whole law, ``(x, m, p) -> (x_next, u, tau_o, r)`` (module docstring).
+def unit_function(n_sections: int, zeros: tuple[int, ...] = (), ones: tuple[int, ...] = ()
+                  ) -> ca.Function:
+    """The firmware's one generated unit: :func:`pid_function` and :func:`q_function` inlined
+    into one Function, ``rsea_torque_law(x, m, p[11], a[5], c[5 n]) -> (x_next, u, tau_o, r)``
+    (the parameter vector of :func:`law_function` in its three arrays: the scalars, the
+    acceleration biquad, the Q sections). One unit computes ``tau_D - q`` and its two
+    comparisons once for the PID's r and Q's input.
 
-    ``zeros``: the Q coefficients that are exactly zero (:func:`zero_coefficients`; the
-    default, none, multiplies every one: the same values but for the sign of a zero).
+    >>> f = unit_function(2)
+    >>> f.name(), [f.size1_in(i) for i in range(5)]
+    ('rsea_torque_law', [13, 3, 11, 5, 10])
+    """
+    n = _sections(n_sections)
+    n_pid, n_p = len(PID_STATE_NAMES), len(PARAM_NAMES)
+    x = ca.SX.sym("x", n_pid + 1 + 2 * n)
+    m = ca.SX.sym("m", len(MEASUREMENT_NAMES))
+    p = ca.SX.sym("p", n_p)
+    a = ca.SX.sym("a", 5)
+    c = ca.SX.sym("c", 5 * n)
+    xq = x[n_pid:]
+    x_pid, u, tau_o, r = pid_function()(x[:n_pid], m, xq[0], p, a)
+    xq_next = q_function(n, tuple(zeros), tuple(ones))(xq, tau_o - r, c)
+    return ca.Function("rsea_torque_law", [x, m, p, a, c],
+                       [ca.vertcat(x_pid, xq_next), u, tau_o, r],
+                       ["x", "m", "p", "a", "c"], ["x_next", *OUTPUT_NAMES])
+
+
+@functools.lru_cache(maxsize=None)
+def law_function(n_sections: int, zeros: tuple[int, ...] = (), ones: tuple[int, ...] = ()
+                 ) -> ca.Function:
+    """The whole law, ``(x, m, p) -> (x_next, u, tau_o, r)`` (module docstring): the
+    generated unit :func:`unit_function` with its three parameter arrays as one ``p``.
+
+    ``zeros`` / ``ones``: the Q coefficients that are exactly zero / one
+    (:func:`zero_coefficients`, :func:`one_coefficients`; the default, none, multiplies every
+    one: the same values but for the sign of a zero).
 
     ``x`` in the order of :func:`state_names`, ``m`` of :data:`MEASUREMENT_NAMES`, ``p`` the
     :data:`PARAM_NAMES`, then the acceleration biquad, then the Q sections.
@@ -230,15 +262,14 @@ def law_function(n_sections: int, zeros: tuple[int, ...] = ()) -> ca.Function:
     ('rsea_torque_loop', 11, 3, 21)
     """
     n = _sections(n_sections)
-    n_pid, n_p = len(PID_STATE_NAMES), len(PARAM_NAMES)
-    x = ca.SX.sym("x", n_pid + 1 + 2 * n)
+    n_p = len(PARAM_NAMES)
+    unit = unit_function(n, tuple(zeros), tuple(ones))
+    x = ca.SX.sym("x", unit.size1_in(0))
     m = ca.SX.sym("m", len(MEASUREMENT_NAMES))
     p = ca.SX.sym("p", n_p + 5 + 5 * n)
-    xq = x[n_pid:]
-    x_pid, u, tau_o, r = pid_function()(x[:n_pid], m, xq[0], p[:n_p], p[n_p:n_p + 5])
-    xq_next = q_function(n, tuple(zeros))(xq, ca.vertcat(tau_o, m[2]), p[n_p + 5:], p[n_p - 1])
-    return ca.Function("rsea_torque_loop", [x, m, p], [ca.vertcat(x_pid, xq_next), u, tau_o, r],
-                       ["x", "m", "p"], ["x_next", *OUTPUT_NAMES])
+    out = unit(x, m, p[:n_p], p[n_p:n_p + 5], p[n_p + 5:])
+    return ca.Function("rsea_torque_loop", [x, m, p], list(out), ["x", "m", "p"],
+                       ["x_next", *OUTPUT_NAMES])
 
 
 def scalar_parameters(d) -> dict[str, float]:
@@ -252,14 +283,27 @@ def scalar_parameters(d) -> dict[str, float]:
     return dict(zip(PARAM_NAMES, (float(v) for v in values)))
 
 
+def accel_law_sos(d) -> list[float]:
+    """The acceleration biquad as the law runs it: ``accel_sos`` with c_I I_E / T^2 in its
+    numerator, ``(g b0, g b1, g b2, a1, a2)``, ``g = (c_I I_E) (1/T^2)`` (the products in
+    this order: the export's C forms the same ones from the gains header's macros), so the
+    filter's output is the inertia cancellation's torque c_I I_E a and the step multiplies
+    twice less."""
+    p = scalar_parameters(d)
+    g = p["inertia_comp_kg_m2"] * p["inv_ts2_per_s2"]
+    c = [float(v) for v in d.accel_sos]
+    return [g * c[0], g * c[1], g * c[2], c[3], c[4]]
+
+
 def design_parameters(d) -> list[float]:
     """The whole parameter vector ``p`` of :func:`law_function` for a design: the scalars,
-    the acceleration biquad ``accel_sos``, the sections ``q_sos`` (:data:`NO_Q` when empty)."""
+    the acceleration biquad (:func:`accel_law_sos`), the sections ``q_sos`` (:data:`NO_Q`
+    when empty)."""
     sos = d.q_sos or NO_Q
     if len(d.accel_sos) != 5 or any(len(s) != 5 for s in sos):
         raise ValueError(f"accel_sos / q_sos: found {len(d.accel_sos)} / "
                          f"{[len(s) for s in sos]} numbers, expected 5 per biquad")
-    return [*scalar_parameters(d).values(), *(float(c) for c in d.accel_sos),
+    return [*scalar_parameters(d).values(), *accel_law_sos(d),
             *(float(c) for s in sos for c in s)]
 
 
@@ -279,3 +323,15 @@ def zero_coefficients(d) -> tuple[int, ...]:
     """
     sos = d.q_sos or NO_Q
     return tuple(5 * i + j for i, sec in enumerate(sos) for j, c in enumerate(sec) if float(c) == 0.0)
+
+
+def one_coefficients(d) -> tuple[int, ...]:
+    """Indices (as in :func:`zero_coefficients`) of the design's Q coefficients that are
+    exactly 1 (a numerator ``z^-1``): the exported law takes the operand for the product.
+
+    >>> from types import SimpleNamespace
+    >>> one_coefficients(SimpleNamespace(q_sos=((0.1, 0.2, 0.1, -0.9, 0.0), (0.0, 1.0, 0.0, -1.9, 0.9))))
+    (6,)
+    """
+    sos = d.q_sos or NO_Q
+    return tuple(5 * i + j for i, sec in enumerate(sos) for j, c in enumerate(sec) if float(c) == 1.0)

@@ -8,13 +8,11 @@ export attributes (``with_export``). The text depends on the precision only (the
 numbers enter as the parameter array of the step, ``rsea_controller.c``), so the same
 precision gives byte-identical files.
 
-:func:`torque_files` does the same for the torque loop's two pieces
-(:mod:`rsea_design.controller.torque_law`): ``rsea_torque_law.c`` / ``.h`` (the PID with
-inertia cancellation) and ``rsea_torque_q.c`` / ``.h`` (the Q cascade, the firmware's
-``rsea_acc_t``), both in the export precision. Their text depends on the precision, the
-number of Q sections and which Q coefficients are exactly zero only. Both headers define the macro
-``casadi_real`` only if it is not defined yet, so the step (``rsea_controller.c``) includes
-them with an ``#undef casadi_real`` after each and writes its own types.
+:func:`torque_files` does the same for the torque loop
+(:func:`rsea_design.controller.torque_law.unit_function`): ``rsea_torque_law.c`` / ``.h``, the
+PID with inertia cancellation and the Q cascade as one unit in the export precision (one unit:
+``tau_D - q`` and its clamp are computed once, and there is no second call). Its text depends
+on the precision, the number of Q sections and which Q coefficients are exactly zero only.
 
 CasADi's C is post-processed (:func:`select_branches`): CasADi writes each ``if_else(c, a,
 b)`` of an SX Function as ``(c?a:0)+(!c?b:0)`` with ``c`` a float, an extra compare and add
@@ -44,9 +42,8 @@ from ..errors import ExportError
 LAW_NAME = "rsea_smc_law"
 #: the torque loop's generated units (entry points of the same names)
 TORQUE_LAW_NAME = "rsea_torque_law"
-TORQUE_Q_NAME = "rsea_torque_q"
 #: every generated C source (compiled with :data:`GENERATED_FLAGS`)
-GENERATED_SOURCES = (LAW_NAME + ".c", TORQUE_LAW_NAME + ".c", TORQUE_Q_NAME + ".c")
+GENERATED_SOURCES = (LAW_NAME + ".c", TORQUE_LAW_NAME + ".c")
 #: flags the generated unit needs on top of the export's strict set
 GENERATED_FLAGS: tuple[str, ...] = ()
 #: library symbols the generated object may need (none: see the module docstring)
@@ -82,16 +79,16 @@ def law_files(precision: str) -> dict[str, str]:
 
 
 @functools.lru_cache(maxsize=None)
-def torque_files(precision: str, n_sections: int, zeros: tuple[int, ...] = ()) -> dict[str, str]:
-    """The torque loop's generated units: ``rsea_torque_law.c`` / ``.h`` in ``precision`` and
-    ``rsea_torque_q.c`` / ``.h`` (``n_sections`` biquads, the products of the coefficients
-    ``zeros`` left out: :func:`~rsea_design.controller.torque_law.zero_coefficients`) in
-    ``double`` whatever the precision: the Q loop's mode at z = 1 integrates rounding, which a
-    float cascade let grow to 2e-2 of the command's range on the full-speed walk
-    (tests/export/test_q_antiwindup.py; 1e-3 allowed), a double one to 3e-5."""
+def torque_files(precision: str, n_sections: int, zeros: tuple[int, ...] = (),
+                 ones: tuple[int, ...] = ()) -> dict[str, str]:
+    """The torque loop's generated unit in ``precision``: ``rsea_torque_law.c`` / ``.h``, the
+    PID and the Q cascade as one Function (:func:`~rsea_design.controller.torque_law.unit_function`:
+    ``n_sections`` biquads, the products of the coefficients ``zeros`` left out and those of
+    ``ones`` taken as their operand: :func:`~rsea_design.controller.torque_law.zero_coefficients`,
+    :func:`~rsea_design.controller.torque_law.one_coefficients`)."""
     _check_precision(precision)
-    return {**_generate(TORQUE_LAW_NAME, torque_law.pid_function(), precision),
-            **_generate(TORQUE_Q_NAME, torque_law.q_function(n_sections, tuple(zeros)), "double")}
+    return _generate(TORQUE_LAW_NAME,
+                     torque_law.unit_function(n_sections, tuple(zeros), tuple(ones)), precision)
 
 
 def sizes() -> dict[str, int]:
@@ -102,11 +99,11 @@ def sizes() -> dict[str, int]:
 
 
 def torque_sizes(n_sections: int) -> dict[str, int]:
-    """Lengths of the torque loop pieces' arrays and of their arg/res work vectors."""
-    f, g = torque_law.pid_function(), torque_law.q_function(n_sections)
-    return {"nx": f.size1_in(0), "nm": f.size1_in(1), "np": f.size1_in(3),
-            "sz_arg": f.sz_arg(), "sz_res": f.sz_res(), "nxq": g.size1_in(0),
-            "q_sz_arg": g.sz_arg(), "q_sz_res": g.sz_res()}
+    """Lengths of the torque loop unit's arrays (state, measurements, scalar parameters) and
+    of its arg/res work vectors."""
+    f = torque_law.unit_function(n_sections)
+    return {"nx": f.size1_in(0), "nm": f.size1_in(1), "np": f.size1_in(2),
+            "sz_arg": f.sz_arg(), "sz_res": f.sz_res()}
 
 
 # ---------------------------------------------------------------------------------------------
@@ -215,16 +212,44 @@ def _cse_and_live(nodes: list, stmts: list) -> tuple[list[int], list[bool]]:
     return rep, live
 
 
+def _lazy_nodes(nodes, stmts, rep, live) -> list[bool]:
+    """Which nodes are written inside their one consumer's expression rather than as a
+    statement: a node used once, by a select's branch, by ``&&`` / ``||``, or by a node that
+    is itself written so, so that C evaluates it only when that branch is taken (``c?a:b``
+    and ``&&`` / ``||`` evaluate lazily). The same operations on the same values when
+    evaluated; they have no side effect when not."""
+    uses, consumer = [0] * len(nodes), [None] * len(nodes)
+    for k, n in enumerate(nodes):
+        if live[k] and rep[k] == k:
+            for i, a in enumerate(_operands(n)):
+                uses[rep[a]] += 1
+                consumer[rep[a]] = (k, i)
+    for s in stmts:
+        if s[0] == "store":
+            uses[rep[s[3]]] += 1
+    lazy = [False] * len(nodes)
+    for k in range(len(nodes) - 1, -1, -1):
+        if uses[k] != 1 or consumer[k] is None or nodes[k][0] in ("load", "const"):
+            continue
+        c, i = consumer[k]
+        lazy[k] = (nodes[c][0] == "sel" and i > 0) or nodes[c][0] in ("&&", "||") or lazy[c]
+    return lazy
+
+
 def _emit_body(nodes, stmts, rep, live) -> list[str]:
     is_bool = [n[0] in _BOOL_OPS for n in nodes]
     name = [f"{'c' if b else 'a'}{k}" for k, b in enumerate(is_bool)]
+    lazy = _lazy_nodes(nodes, stmts, rep, live)
+
+    def ref(a):
+        a = rep[a]
+        return expr(nodes[a]) if lazy[a] else name[a]
 
     def real(a):
-        a = rep[a]
-        return f"(casadi_real){name[a]}" if is_bool[a] else name[a]
+        return f"(casadi_real){ref(a)}" if is_bool[rep[a]] else ref(a)
 
     def cond(a):
-        return name[rep[a]]
+        return ref(a)
 
     def expr(n):
         op = n[0]
@@ -246,11 +271,11 @@ def _emit_body(nodes, stmts, rep, live) -> list[str]:
     out = []
     for typ, flag in (("casadi_real", False), ("int", True)):
         names = [name[k] for k in range(len(nodes)) if live[k] and rep[k] == k
-                 and is_bool[k] == flag]
+                 and not lazy[k] and is_bool[k] == flag]
         for i in range(0, len(names), 12):
             out.append(f"  {typ} {', '.join(names[i:i + 12])};")
     for s in stmts:
-        if s[0] == "def" and live[s[1]] and rep[s[1]] == s[1]:
+        if s[0] == "def" and live[s[1]] and rep[s[1]] == s[1] and not lazy[s[1]]:
             out.append(f"  {name[s[1]]}={expr(nodes[s[1]])};")
         elif s[0] == "store":
             out.append(f"  if (res[{s[1]}]!=0) res[{s[1]}][{s[2]}]={real(s[3])};")

@@ -83,16 +83,41 @@ def _f32(x: float) -> float:
     return float(np.float32(x))
 
 
-def _round_biquad(sec) -> tuple[float, ...]:
-    """A biquad rounded to float with its DC gain kept: the denominator's coefficients are
-    rounded first and the numerator rescaled so that sum(b)/(1 + a1 + a2) stays the
-    double-precision value (plain rounding of a low-pass with poles near z = 1 moves its
-    DC gain by ~1e-5, which a Q loop turns into a drift)."""
+def _dc_scale(sec) -> float:
+    """The factor on a biquad's numerator that keeps its DC gain sum(b)/(1 + a1 + a2) once
+    its denominator is rounded to float (1 when there is no DC gain to keep)."""
     b0, b1, b2, a1, a2 = (float(c) for c in sec)
-    a1f, a2f = _f32(a1), _f32(a2)
-    den, denf, num = 1.0 + a1 + a2, 1.0 + a1f + a2f, b0 + b1 + b2
-    scale = (num / den) * denf / num if (den != 0 and num != 0 and denf != 0) else 1.0
-    return (_f32(b0 * scale), _f32(b1 * scale), _f32(b2 * scale), a1f, a2f)
+    den, denf, num = 1.0 + a1 + a2, 1.0 + _f32(a1) + _f32(a2), b0 + b1 + b2
+    return (num / den) * denf / num if (den != 0 and num != 0 and denf != 0) else 1.0
+
+
+def _round_biquad(sec, scale=None) -> tuple[float, ...]:
+    """A biquad rounded to float with its DC gain kept: the denominator's coefficients are
+    rounded first and the numerator rescaled (by ``scale``, default :func:`_dc_scale`) so
+    that sum(b)/(1 + a1 + a2) stays the double-precision value (plain rounding of a low-pass
+    with poles near z = 1 moves its DC gain by ~1e-5, which a Q loop turns into a drift)."""
+    b0, b1, b2, a1, a2 = (float(c) for c in sec)
+    scale = _dc_scale(sec) if scale is None else scale
+    return (_f32(b0 * scale), _f32(b1 * scale), _f32(b2 * scale), _f32(a1), _f32(a2))
+
+
+def _round_cascade(sos) -> tuple[tuple[float, ...], ...]:
+    """The Q cascade rounded to float with its DC gain kept (:func:`_round_biquad`), the
+    factor of a section whose numerator is a pure delay (one coefficient, exactly 1) moved
+    onto the first section that has another numerator: the product of the sections' DC
+    gains is the same, and the 1 stays exactly 1, a product the law leaves out
+    (:func:`~rsea_design.controller.torque_law.one_coefficients`)."""
+    def pure(sec):
+        return sorted(float(c) for c in sec[:3]) == [0.0, 0.0, 1.0]
+
+    scales = [_dc_scale(sec) for sec in sos]
+    host = next((i for i, sec in enumerate(sos) if not pure(sec)), None)
+    if host is not None:
+        for i, sec in enumerate(sos):
+            if pure(sec):
+                scales[host] *= scales[i]
+                scales[i] = 1.0
+    return tuple(_round_biquad(sec, k) for sec, k in zip(sos, scales))
 
 
 def as_exported(design: ControllerDesign, precision: str) -> ControllerDesign:
@@ -111,7 +136,7 @@ def as_exported(design: ControllerDesign, precision: str) -> ControllerDesign:
     for f in dataclasses.fields(design):
         v = getattr(design, f.name)
         if f.name == "q_sos":
-            changes[f.name] = tuple(_round_biquad(sec) for sec in v)
+            changes[f.name] = _round_cascade(v)
         elif f.name == "accel_sos":
             changes[f.name] = _round_biquad(v)
         elif isinstance(v, float) and f.name not in ("margin_db", "margin_required_db") \
@@ -160,8 +185,8 @@ def render_files(design: ControllerDesign, precision: str = "float",
 
     In float the numbers are those of :func:`as_exported` (rounded to float, biquads
     with their DC gain kept). The SMC adds the law's generated unit, ``rsea_smc_law.c`` /
-    ``.h`` (:func:`~.lawgen.law_files`), the torque loop its two, ``rsea_torque_law.c`` / ``.h``
-    and ``rsea_torque_q.c`` / ``.h`` (:func:`~.lawgen.torque_files`), which the step includes.
+    ``.h`` (:func:`~.lawgen.law_files`), the torque loop its one, ``rsea_torque_law.c`` / ``.h``
+    (:func:`~.lawgen.torque_files`), which the step includes.
 
     Parameters
     ----------
@@ -177,7 +202,7 @@ def render_files(design: ControllerDesign, precision: str = "float",
     >>> files = render_files(paper_design(kp=2.0), "double")
     >>> sorted(files)      # doctest: +NORMALIZE_WHITESPACE
     ['rsea_controller.c', 'rsea_controller.h', 'rsea_gains.h', 'rsea_torque_law.c',
-     'rsea_torque_law.h', 'rsea_torque_q.c', 'rsea_torque_q.h']
+     'rsea_torque_law.h']
     >>> "#define RSEA_Q_NUM_SECTIONS 1" in files["rsea_gains.h"]
     True
     """
@@ -193,9 +218,8 @@ def render_files(design: ControllerDesign, precision: str = "float",
     citation = d.params.citation if d.params is not None else ""
     law_header = c_name(lawgen.LAW_NAME + ".h", "law header")
     torque_law_header = c_name(lawgen.TORQUE_LAW_NAME + ".h", "law header")
-    torque_q_header = c_name(lawgen.TORQUE_Q_NAME + ".h", "law header")
     generated = ({lawgen.LAW_NAME} if d.controller == "smc"
-                 else {lawgen.TORQUE_LAW_NAME, lawgen.TORQUE_Q_NAME})
+                 else {lawgen.TORQUE_LAW_NAME})
     if {header_name, source_name, controller_header} & {g + ext for g in generated
                                                           for ext in (".c", ".h")}:
         raise ExportError(f"header {header_name!r} / source {source_name!r}: the names "
@@ -203,7 +227,7 @@ def render_files(design: ControllerDesign, precision: str = "float",
                           "another name")
     names = dict(header_name=header_name, source_name=source_name,
                  controller_header=controller_header, law_header=law_header,
-                 torque_law_header=torque_law_header, torque_q_header=torque_q_header)
+                 torque_law_header=torque_law_header)
     env = _env(precision)
     out = {}
     for blank in (False, True):
@@ -216,7 +240,8 @@ def render_files(design: ControllerDesign, precision: str = "float",
         if d.controller == "smc":
             files.update(lawgen.law_files(precision))
         else:
-            files.update(lawgen.torque_files(precision, len(d.q_sos), torque_law.zero_coefficients(d)))
+            files.update(lawgen.torque_files(precision, len(d.q_sos), torque_law.zero_coefficients(d),
+                                             torque_law.one_coefficients(d)))
         if not blank:
             out = files
     # every text field went into a comment: the code (comments removed) does not depend on them

@@ -167,8 +167,8 @@ def export_design(design: ControllerDesign, header: str | Path = DEFAULT_HEADER,
     if source is not None or write_source:
         paths[src.name] = src
         paths[src.name[:-2] + ".h"] = src.with_suffix(".h")
-        # the step's generated law (rsea_smc_law.c / .h, or rsea_torque_law.c / .h and
-        # rsea_torque_q.c / .h) goes beside it
+        # the step's generated law (rsea_smc_law.c / .h, or rsea_torque_law.c / .h) goes
+        # beside it
         for name in files:
             if name not in paths and name not in (header.name,):
                 paths[name] = src.parent / name
