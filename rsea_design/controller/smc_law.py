@@ -17,8 +17,9 @@ What one sample does (``T`` the sample time)::
     stance  = contact > 0 when contact >= 0, else ground_force > grf_threshold
     (first sample: every past value := the current one, ramp := 1)
     ramp    := 0 when stance changed;  r = ramp;  ramp := min(ramp + T/transition, 1)
-    (T/transition, 1/T, 1/k and 1/I are parameters, computed once by :func:`parameters`:
-    the step multiplies by them and divides only by Phi and in tanh_r)
+    (T/transition, 1/T, 1/k, 1/I, 1 - a, (1 - a)/T, (1 - a_acc)/T and Phi_ST - Phi_SW
+    are parameters, computed once by :func:`parameters`: the step multiplies by them and
+    divides only by Phi and in tanh_r)
     s       = r^2 (3 - r) - r^2 r (smoothstep) or r (linear);  w = s (stance), 1 - s (swing)
     Phi     = Phi_SW + (Phi_ST - Phi_SW) w                                  ([JMD11] Fig. 5)
     w_M     = a w_M + (1 - a) (theta_M - theta_M[k-1]) / T   (knee speed likewise, knee
@@ -66,7 +67,8 @@ PARAM_NAMES = ("sample_time_s", "phi_swing_rad_s", "phi_stance_rad_s", "phi_tran
                "inertia_kg_m2", "spring_k_Nm_per_rad", "inertia_hat_kg_m2", "speed_filter_a",
                "accel_filter_a", "inv_sign_width_s_per_rad", "grf_threshold_N",
                "torque_limit_Nm", "inv_sample_time_per_s", "ramp_step",
-               "inv_spring_k_rad_per_Nm", "inv_inertia_per_kg_m2")
+               "inv_spring_k_rad_per_Nm", "inv_inertia_per_kg_m2", "speed_filter_b",
+               "speed_gain_per_s", "accel_gain_per_s", "phi_span_rad_s")
 #: the ``fl`` variant's extra parameters (appended)
 FL_PARAM_NAMES = ("fl_c0_per_s2", "fl_c1_per_s")
 #: the outputs after the next state
@@ -152,8 +154,8 @@ def law_function(switching: str = "sat") -> ca.Function:
     n_p = len(PARAM_NAMES) + (len(FL_PARAM_NAMES) if switching == "fl" else 0)
     p = ca.SX.sym("p", n_p)
     (_, phi_sw, phi_st, _, smooth, lam, gain, a1, a2, a3, inertia, k, inertia_hat,
-     a_w, a_acc, inv_width, grf_threshold, limit, inv_ts, ramp_step, inv_k,
-     inv_i) = (p[i] for i in range(len(PARAM_NAMES)))
+     a_w, a_acc, inv_width, grf_threshold, limit, _, ramp_step, inv_k,
+     inv_i, b_w, g_w, g_acc, phi_span) = (p[i] for i in range(len(PARAM_NAMES)))
     started, th_m1, thh1, om0, omh0, alh0, dtd0, stance0, ramp0 = (x[i] for i in range(9))
     th, thh, tau_d, dtau_d, ddtau_d, grf, contact = (m[i] for i in range(7))
 
@@ -171,15 +173,16 @@ def law_function(switching: str = "sat") -> ca.Function:
     # stance is exactly 1 or 0: the select is stance s + (1 - stance) (1 - s) without its
     # two products and sum (the same value but for the sign of a zero)
     w_stance = _select(stance > 0.5, s, 1.0 - s)
-    phi = phi_sw + (phi_st - phi_sw) * w_stance
+    phi = phi_sw + phi_span * w_stance
     ramp_next = ramp + ramp_step
     ramp_next = _select(ramp_next > 1.0, 1.0, ramp_next)
     # filtered backward differences; the desired-torque rate through the speeds' filter, so
     # that de is the filtered rate of the error
-    om = a_w * om0 + (1.0 - a_w) * (th - th_m1) * inv_ts
-    omh = a_w * omh0 + (1.0 - a_w) * (thh - thh1) * inv_ts
-    alh = a_acc * alh0 + (1.0 - a_acc) * (omh - omh0) * inv_ts
-    dtd = a_w * dtd0 + (1.0 - a_w) * dtau_d
+    # (g_w = (1 - a_w)/T, g_acc = (1 - a_acc)/T and b_w = 1 - a_w are parameters)
+    om = a_w * om0 + g_w * (th - th_m1)
+    omh = a_w * omh0 + g_w * (thh - thh1)
+    alh = a_acc * alh0 + g_acc * (omh - omh0)
+    dtd = a_w * dtd0 + b_w * dtau_d
     thmd = tau_d * inv_k + thh
     dthmd = dtd * inv_k + omh
     ddthmd = ddtau_d * inv_k + alh
@@ -225,7 +228,9 @@ def parameters(*, sample_time_s, phi_swing_rad_s, phi_stance_rad_s, phi_transiti
             1.0 if shape == "smoothstep" else 0.0, lambda_per_s, gain_rad_s2, a1, a2, a3,
             inertia, k, inertia_hat_kg_m2, speed_filter_a, accel_filter_a,
             1.0 / width if width > 0.0 else 0.0, grf_threshold_N, torque_limit_Nm,
-            1.0 / sample_time_s, ramp_step, 1.0 / k, 1.0 / inertia]
+            1.0 / sample_time_s, ramp_step, 1.0 / k, 1.0 / inertia, 1.0 - speed_filter_a,
+            (1.0 - speed_filter_a) * (1.0 / sample_time_s),
+            (1.0 - accel_filter_a) * (1.0 / sample_time_s), phi_stance_rad_s - phi_swing_rad_s]
 
 
 def design_parameters(d) -> dict[str, float]:

@@ -39,7 +39,9 @@ SMC_PARAM_MACROS = {
     "inv_sign_width_s_per_rad": "RSEA_SMC_INV_SIGN_WIDTH",
     "grf_threshold_N": "RSEA_STANCE_GRF_THRESHOLD_N", "torque_limit_Nm": "RSEA_TORQUE_LIMIT_NM",
     "inv_sample_time_per_s": "RSEA_INV_SAMPLE_TIME", "ramp_step": "RSEA_PHI_RAMP_STEP",
-    "inv_spring_k_rad_per_Nm": "RSEA_INV_SPRING_K", "inv_inertia_per_kg_m2": "RSEA_SMC_INV_INERTIA"}
+    "inv_spring_k_rad_per_Nm": "RSEA_INV_SPRING_K", "inv_inertia_per_kg_m2": "RSEA_SMC_INV_INERTIA",
+    "speed_filter_b": "RSEA_SMC_SPEED_FILTER_B", "speed_gain_per_s": "RSEA_SMC_SPEED_GAIN",
+    "accel_gain_per_s": "RSEA_SMC_ACCEL_GAIN", "phi_span_rad_s": "RSEA_PHI_SPAN_RAD_S"}
 if tuple(SMC_PARAM_MACROS) != smc_law.PARAM_NAMES:      # pragma: no cover - a coding error
     raise ImportError("export.render.SMC_PARAM_MACROS does not follow smc_law.PARAM_NAMES")
 #: the constants header's macro of each scalar parameter of the torque loop
