@@ -59,8 +59,7 @@ def torque_loop_step(d: ControllerDesign, st: ControllerState, motor_angle_rad: 
     if st.law_p is None:
         st.law_p = torque_law.design_parameters(d)
     m = [motor_angle_rad, spring_deflection_rad, desired_torque_Nm]
-    x_next, u, _, _ = torque_law.law_function(st.n_sections, torque_law.zero_coefficients(d),
-                                             torque_law.one_coefficients(d))(
+    x_next, u, _, _ = torque_law.law_function(st.n_sections, *torque_law.exact_terms(d))(
         st.law_x, m, st.law_p)
     st.law_x = x_next.nonzeros()
     return float(u)

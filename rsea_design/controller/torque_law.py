@@ -46,7 +46,8 @@ What one sample does (the firmware's semantics; ``T`` the sample time)::
     i     = i' unless (u_lin + i' > limit and e > 0) or (u_lin + i' < -limit and e < 0)
     u     = clamp(u_lin + i, -limit, limit)               (conditional integration; the sum
                                                            u_lin + i' not formed twice)
-    q     = Q(z) (tau_O - r)                              used at the next sample
+    q     = Q(z) ((tau_O - tau_D) + q)  if |tau_D - q| <= R     = Q (tau_O - r), used at the
+            Q(z) (tau_O - r)            otherwise (r = +-R)       next sample
 
 The clamp is the Q loop's anti-windup: with Q(1) = 1 the loop 1/(1 - z^-1 Q) has its mode at
 z = 1 (integral action), so while the motor sits at its limit q integrated without bound (the
@@ -123,15 +124,18 @@ def _sub(a, b):
     return a if b is None else (-b if a is None else a - b)
 
 
-def _biquad(c, s1, s2, x, zero=(), one=()):
+def _biquad(c, s1, s2, x, zero=(), one=(), twin=False):
     """One DF2T biquad ``c = (b0, b1, b2, a1, a2)``: output and next states.
 
     The coefficients whose index (0-4) is in ``zero`` are exactly zero: their products are
     left out (``0 x`` is an exact zero, so the sums keep their values; only the sign of a
     zero result can differ); a state with no term left is the constant 0. Those in ``one``
-    are exactly 1: the product is its operand (``1 x = x`` exactly).
+    are exactly 1: the product is its operand (``1 x = x`` exactly). With ``twin`` b2 equals
+    b0 exactly and ``b2 x`` is the product ``b0 x`` (the same value).
     """
     def mul(j, v):
+        if twin and j == 2:
+            j = 0
         return None if j in zero else (v if j in one else c[j] * v)
 
     y = _add(mul(0, x), s1)
@@ -140,9 +144,18 @@ def _biquad(c, s1, s2, x, zero=(), one=()):
     return y, s1n, (0.0 if s2n is None else s2n)
 
 
+#: the PID's gains whose products the law leaves out when they are exactly zero
+#: (:func:`zero_gains`; i_b1 is 0 in the backward-Euler integrator)
+GAIN_NAMES = ("feedforward_gain", "kp", "i_b0", "i_b1", "d_a", "d_b")
+
+
 @functools.lru_cache(maxsize=None)
-def pid_function() -> ca.Function:
+def pid_function(zero: tuple[str, ...] = (), twin: bool = False) -> ca.Function:
     """Everything but Q: ``(x[8], m[3], q[1], p[11], a[5]) -> (x_next[8], u, tau_o, r)``.
+
+    ``zero``: names of :data:`GAIN_NAMES` that are exactly zero (:func:`zero_gains`): their
+    products are left out (the same values but for the sign of a zero, as in :func:`_biquad`);
+    ``twin``: the acceleration filter's b2 equals its b0 (:func:`twin_biquads`).
 
     >>> f = pid_function()
     >>> f.name(), [f.size1_in(i) for i in range(5)]
@@ -155,7 +168,11 @@ def pid_function() -> ca.Function:
     a = ca.SX.sym("a", 5)
     started, integ, deriv, err_prev, th_m1, th_m2, f1, f2 = (x[i] for i in range(8))
     th, defl, tau_d = m[0], m[1], m[2]
-    tau_o_gain, ff, kp, i_b0, i_b1, d_a, d_b, _, _, lim, r_max = (p[i] for i in range(11))
+    tau_o_gain, _, _, _, _, _, _, _, _, lim, r_max = (p[i] for i in range(11))
+
+    def g(name, v):
+        return None if name in zero else p[PARAM_NAMES.index(name)] * v
+
     tau_o = tau_o_gain * defl
     r = _clamp(tau_d - q[0], r_max)
     e = r - tau_o
@@ -163,11 +180,12 @@ def pid_function() -> ca.Function:
     err_prev = _select(first, e, err_prev)
     th_m1 = _select(first, th, th_m1)
     th_m2 = _select(first, th, th_m2)
-    integ_new = integ + i_b0 * e + i_b1 * err_prev
-    deriv = d_a * deriv + d_b * (e - err_prev)
+    integ_new = _add(_add(integ, g("i_b0", e)), g("i_b1", err_prev))
+    deriv = _add(g("d_a", deriv), g("d_b", e - err_prev))
+    deriv = 0.0 if deriv is None else deriv
     # the acceleration filter with c_I I_E / T^2 in its numerator (accel_law_sos): c_I I_E a
-    acc, f1, f2 = _biquad(a, f1, f2, (th - th_m1) - (th_m1 - th_m2))
-    u_lin = ff * r + kp * e + deriv + acc
+    acc, f1, f2 = _biquad(a, f1, f2, (th - th_m1) - (th_m1 - th_m2), twin=twin)
+    u_lin = _add(_add(_add(g("feedforward_gain", r), g("kp", e)), deriv), acc)
     u_new = u_lin + integ_new
     windup = ca.logic_or(ca.logic_and(u_new > lim, e > 0), ca.logic_and(u_new < -lim, e < 0))
     integ = _select(windup, integ, integ_new)
@@ -179,16 +197,17 @@ def pid_function() -> ca.Function:
 
 
 @functools.lru_cache(maxsize=None)
-def q_function(n_sections: int, zeros: tuple[int, ...] = (), ones: tuple[int, ...] = ()
-               ) -> ca.Function:
+def q_function(n_sections: int, zeros: tuple[int, ...] = (), ones: tuple[int, ...] = (),
+               twins: tuple[str, ...] = ()) -> ca.Function:
     """The Q cascade: ``(xq[1 + 2 n], v[1], c[5 n]) -> xq_next``.
 
     ``zeros`` / ``ones``: indices into ``c`` of coefficients that are exactly zero / one
     (:func:`zero_coefficients`, :func:`one_coefficients`), whose products the cascade leaves
-    out / takes as the operand itself.
+    out / takes as the operand itself; ``twins`` as in :func:`twin_biquads` (``"q<i>"``).
 
     ``xq = (q_out, s1, s2 of section 0, ...)``; the input ``v`` of Q is tau_O - r with r the
-    clamped reference of :func:`pid_function`. Its output is the next ``q_out``.
+    clamped reference of :func:`pid_function`, formed by :func:`_q_input`. Its output is the
+    next ``q_out``.
 
     >>> f = q_function(1)
     >>> f.name(), [f.size1_in(i) for i in range(3)]
@@ -203,10 +222,21 @@ def q_function(n_sections: int, zeros: tuple[int, ...] = (), ones: tuple[int, ..
     for i in range(n):
         zero = tuple(j - 5 * i for j in zeros if 5 * i <= j < 5 * i + 5)
         one = tuple(j - 5 * i for j in ones if 5 * i <= j < 5 * i + 5)
-        y, s1, s2 = _biquad(c[5 * i:5 * i + 5], xq[1 + 2 * i], xq[2 + 2 * i], y, zero, one)
+        y, s1, s2 = _biquad(c[5 * i:5 * i + 5], xq[1 + 2 * i], xq[2 + 2 * i], y, zero, one,
+                            f"q{i}" in twins)
         nxt += [s1, s2]
     return ca.Function("rsea_torque_q", [xq, v, c], [ca.vertcat(y, *nxt)],
                        ["xq", "v", "c"], ["xq_next"])
+
+
+def _q_input(tau_o, tau_d, q, bound):
+    """Q's input tau_O - r: ``(tau_o - tau_d) + q`` while ``|tau_d - q| <= bound``, else
+    ``tau_o -+ bound``. Inside the range, q enters by one addition to tau_O - tau_D (the
+    form ``tau_o - r`` rounds it twice: on the [TMECH12] Q at 1 kHz over the imported walk
+    its float command drifted 1.3e-3 of its range from the double one, this form 9.2e-4)."""
+    r_raw = tau_d - q
+    return _select(r_raw > bound, tau_o - bound,
+                   _select(r_raw < -bound, tau_o + bound, (tau_o - tau_d) + q))
 
 
 def _sections(n_sections) -> int:
@@ -217,12 +247,14 @@ def _sections(n_sections) -> int:
 
 
 @functools.lru_cache(maxsize=None)
-def unit_function(n_sections: int, zeros: tuple[int, ...] = (), ones: tuple[int, ...] = ()
-                  ) -> ca.Function:
+def unit_function(n_sections: int, zeros: tuple[int, ...] = (), ones: tuple[int, ...] = (),
+                  gains: tuple[str, ...] = (), twins: tuple[str, ...] = ()) -> ca.Function:
     """The firmware's one generated unit: :func:`pid_function` and :func:`q_function` inlined
     into one Function, ``rsea_torque_law(x, m, p[11], a[5], c[5 n]) -> (x_next, u, tau_o, r)``
     (the parameter vector of :func:`law_function` in its three arrays: the scalars, the
-    acceleration biquad, the Q sections). One unit computes ``tau_D - q`` and its two
+    acceleration biquad, the Q sections); ``zeros`` / ``ones`` as in :func:`q_function`,
+    ``gains`` the zero gains of :func:`pid_function`, ``twins`` :func:`twin_biquads`. One
+    unit computes ``tau_D - q`` and its two
     comparisons once for the PID's r and Q's input.
 
     >>> f = unit_function(2)
@@ -237,22 +269,24 @@ def unit_function(n_sections: int, zeros: tuple[int, ...] = (), ones: tuple[int,
     a = ca.SX.sym("a", 5)
     c = ca.SX.sym("c", 5 * n)
     xq = x[n_pid:]
-    x_pid, u, tau_o, r = pid_function()(x[:n_pid], m, xq[0], p, a)
-    xq_next = q_function(n, tuple(zeros), tuple(ones))(xq, tau_o - r, c)
+    x_pid, u, tau_o, r = pid_function(tuple(gains), "accel" in twins)(x[:n_pid], m, xq[0], p, a)
+    xq_next = q_function(n, tuple(zeros), tuple(ones), tuple(twins))(xq, _q_input(tau_o, m[2], xq[0], p[n_p - 1]),
+                                                      c)
     return ca.Function("rsea_torque_law", [x, m, p, a, c],
                        [ca.vertcat(x_pid, xq_next), u, tau_o, r],
                        ["x", "m", "p", "a", "c"], ["x_next", *OUTPUT_NAMES])
 
 
 @functools.lru_cache(maxsize=None)
-def law_function(n_sections: int, zeros: tuple[int, ...] = (), ones: tuple[int, ...] = ()
-                 ) -> ca.Function:
+def law_function(n_sections: int, zeros: tuple[int, ...] = (), ones: tuple[int, ...] = (),
+                 gains: tuple[str, ...] = (), twins: tuple[str, ...] = ()) -> ca.Function:
     """The whole law, ``(x, m, p) -> (x_next, u, tau_o, r)`` (module docstring): the
     generated unit :func:`unit_function` with its three parameter arrays as one ``p``.
 
     ``zeros`` / ``ones``: the Q coefficients that are exactly zero / one
-    (:func:`zero_coefficients`, :func:`one_coefficients`; the default, none, multiplies every
-    one: the same values but for the sign of a zero).
+    (:func:`zero_coefficients`, :func:`one_coefficients`), ``gains`` the PID's zero gains
+    (:func:`zero_gains`), ``twins`` the biquads whose b2 is b0 (:func:`twin_biquads`; the
+    defaults, none, multiply every one: the same values but for the sign of a zero).
 
     ``x`` in the order of :func:`state_names`, ``m`` of :data:`MEASUREMENT_NAMES`, ``p`` the
     :data:`PARAM_NAMES`, then the acceleration biquad, then the Q sections.
@@ -263,7 +297,7 @@ def law_function(n_sections: int, zeros: tuple[int, ...] = (), ones: tuple[int, 
     """
     n = _sections(n_sections)
     n_p = len(PARAM_NAMES)
-    unit = unit_function(n, tuple(zeros), tuple(ones))
+    unit = unit_function(n, tuple(zeros), tuple(ones), tuple(gains), tuple(twins))
     x = ca.SX.sym("x", unit.size1_in(0))
     m = ca.SX.sym("m", len(MEASUREMENT_NAMES))
     p = ca.SX.sym("p", n_p + 5 + 5 * n)
@@ -335,3 +369,36 @@ def one_coefficients(d) -> tuple[int, ...]:
     """
     sos = d.q_sos or NO_Q
     return tuple(5 * i + j for i, sec in enumerate(sos) for j, c in enumerate(sec) if float(c) == 1.0)
+
+
+def zero_gains(d) -> tuple[str, ...]:
+    """The names of :data:`GAIN_NAMES` whose value in the design is exactly zero (the
+    backward-Euler integrator's ``i_b1``): the exported law leaves their products out."""
+    p = scalar_parameters(d)
+    return tuple(k for k in GAIN_NAMES if p[k] == 0.0)
+
+
+def twin_biquads(d) -> tuple[str, ...]:
+    """The biquads whose b2 equals b0 exactly (a symmetric numerator: the bilinear low-pass),
+    ``"accel"`` (:func:`accel_law_sos`) and ``"q<i>"`` (section i of Q with nonzero b0): the
+    law forms ``b0 x`` once for both.
+
+    >>> from types import SimpleNamespace
+    >>> twin_biquads(SimpleNamespace(accel_sos=(0.2, 0.4, 0.2, -0.5, 0.1), q_sos=((0.0, 1.0, 0.0, -1.9, 0.9),),
+    ...     sample_time_s=1e-3, n_spur=1, spring_k_Nm_per_rad=1, n_worm=1, pid_kp=1, pid_i_b0=0,
+    ...     pid_i_b1=0, pid_d_a=0, pid_d_b=0, inertia_compensation=1, extended_inertia_kg_m2=1,
+    ...     torque_limit_Nm=1, output_torque_range_Nm=1))
+    ('accel',)
+    """
+    acc = accel_law_sos(d)
+    return ((("accel",) if acc[2] == acc[0] else ())
+            + tuple(f"q{i}" for i, sec in enumerate(d.q_sos or NO_Q)
+                    if float(sec[2]) == float(sec[0]) != 0.0))
+
+
+def exact_terms(d) -> tuple:
+    """``(zeros, ones, gains, twins)`` of the design (:func:`zero_coefficients`,
+    :func:`one_coefficients`, :func:`zero_gains`, :func:`twin_biquads`): what
+    :func:`law_function` and the generated unit take so that they leave the same products
+    out."""
+    return zero_coefficients(d), one_coefficients(d), zero_gains(d), twin_biquads(d)

@@ -80,15 +80,19 @@ def law_files(precision: str) -> dict[str, str]:
 
 @functools.lru_cache(maxsize=None)
 def torque_files(precision: str, n_sections: int, zeros: tuple[int, ...] = (),
-                 ones: tuple[int, ...] = ()) -> dict[str, str]:
+                 ones: tuple[int, ...] = (), gains: tuple[str, ...] = (),
+                 twins: tuple[str, ...] = ()) -> dict[str, str]:
     """The torque loop's generated unit in ``precision``: ``rsea_torque_law.c`` / ``.h``, the
     PID and the Q cascade as one Function (:func:`~rsea_design.controller.torque_law.unit_function`:
     ``n_sections`` biquads, the products of the coefficients ``zeros`` left out and those of
     ``ones`` taken as their operand: :func:`~rsea_design.controller.torque_law.zero_coefficients`,
-    :func:`~rsea_design.controller.torque_law.one_coefficients`)."""
+    :func:`~rsea_design.controller.torque_law.one_coefficients`; the PID's zero ``gains``,
+    :func:`~rsea_design.controller.torque_law.zero_gains`, left out too, and ``b0 x`` formed
+    once in the ``twins``, :func:`~rsea_design.controller.torque_law.twin_biquads`)."""
     _check_precision(precision)
     return _generate(TORQUE_LAW_NAME,
-                     torque_law.unit_function(n_sections, tuple(zeros), tuple(ones)), precision)
+                     torque_law.unit_function(n_sections, tuple(zeros), tuple(ones), tuple(gains),
+                                              tuple(twins)), precision)
 
 
 def sizes() -> dict[str, int]:

@@ -242,8 +242,7 @@ def render_files(design: ControllerDesign, precision: str = "float",
         if d.controller == "smc":
             files.update(lawgen.law_files(precision))
         else:
-            files.update(lawgen.torque_files(precision, len(d.q_sos), torque_law.zero_coefficients(d),
-                                             torque_law.one_coefficients(d)))
+            files.update(lawgen.torque_files(precision, len(d.q_sos), *torque_law.exact_terms(d)))
         if not blank:
             out = files
     # every text field went into a comment: the code (comments removed) does not depend on them
