@@ -319,10 +319,9 @@ def scalar_parameters(d) -> dict[str, float]:
 
 def accel_law_sos(d) -> list[float]:
     """The acceleration biquad as the law runs it: ``accel_sos`` with c_I I_E / T^2 in its
-    numerator, ``(g b0, g b1, g b2, a1, a2)``, ``g = (c_I I_E) (1/T^2)`` (the products in
-    this order: the export's C forms the same ones from the gains header's macros), so the
-    filter's output is the inertia cancellation's torque c_I I_E a and the step multiplies
-    twice less."""
+    numerator, ``(g b0, g b1, g b2, a1, a2)``, ``g = (c_I I_E) (1/T^2)`` (the export writes
+    these numbers as the step's ``rsea_accel_law``), so the filter's output is the inertia
+    cancellation's torque c_I I_E a and the step multiplies twice less."""
     p = scalar_parameters(d)
     g = p["inertia_comp_kg_m2"] * p["inv_ts2_per_s2"]
     c = [float(v) for v in d.accel_sos]

@@ -309,6 +309,7 @@ def _torque_context(d: ControllerDesign, crsea: bool) -> dict:
         torque_states=[(c_ident(n, "state"), CText(torque_law.STATE_UNITS[n]))
                        for n in torque_law.PID_STATE_NAMES],
         torque_meas=[c_ident(n, "measurement") for n in torque_law.MEASUREMENT_NAMES],
+        accel_law=tuple(_finite(v, "accel_sos") for v in torque_law.accel_law_sos(d)),
         sizes=SimpleNamespace(**lawgen.torque_sizes(len(d.q_sos))))
 
 

@@ -29,10 +29,9 @@ def test_same_inputs_give_byte_identical_files(tmp_path, torque_results):
         assert main(["export", str(path), "--header", str(tmp_path / run / "rsea_gains.h"),
                      "--source", str(tmp_path / run / "rsea_controller.c")]) == 0
     a, b = _files(tmp_path / "a"), _files(tmp_path / "b")
-    # the step, its header, the constants and the law's two generated units (lawgen)
+    # the step, its header, the constants and the law's generated unit (lawgen)
     assert sorted(a) == ["rsea_controller.c", "rsea_controller.h", "rsea_gains.h",
-                         "rsea_torque_law.c", "rsea_torque_law.h", "rsea_torque_q.c",
-                         "rsea_torque_q.h"]
+                         "rsea_torque_law.c", "rsea_torque_law.h"]
     assert a == b
     # no temporary files left behind by the atomic writes
     assert not [p for p in (tmp_path / "a").iterdir() if p.name.startswith(".")]

@@ -77,8 +77,7 @@ def test_hostile_text_fields_compile_and_stay_comments(tmp_path, gcc, smc_result
         # the only includes are the exporter's own files
         incs = [ln for ln in text.splitlines() if ln.lstrip().startswith("#include")]
         assert set(incs) <= {'#include "rsea_gains.h"', '#include "rsea_controller.h"',
-                             '#include "rsea_smc_law.h"', '#include "rsea_torque_law.h"',
-                             '#include "rsea_torque_q.h"'}, incs
+                             '#include "rsea_smc_law.h"', '#include "rsea_torque_law.h"'}, incs
     pre = _compile(gcc, tmp_path, files)
     for bad in ("passwd", "system", "__attribute__", "constructor", "pwned"):
         assert bad not in pre, bad
@@ -248,8 +247,7 @@ def test_a_failure_on_the_second_file_leaves_the_old_pair(tmp_path, monkeypatch)
     export_results(r, h, c)
     old = {p.name: p.read_text() for p in tmp_path.iterdir()}
     assert sorted(old) == ["rsea_controller.c", "rsea_controller.h", "rsea_gains.h",
-                           "rsea_torque_law.c", "rsea_torque_law.h", "rsea_torque_q.c",
-                           "rsea_torque_q.h"]
+                           "rsea_torque_law.c", "rsea_torque_law.h"]
 
     r2 = synthesis_results(kp=1.5)               # another design: a new header
     calls = []

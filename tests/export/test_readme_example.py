@@ -44,9 +44,9 @@ def test_readme_example_compiles_and_runs(tmp_path, gcc, torque_results):
         (tmp_path / name).write_text(text)
     (tmp_path / "app.c").write_text(STUBS + EXAMPLE + MAIN)
     flags = [*STRICT_FLAGS, *FLOAT_FLAGS]
-    # the law's generated units with their documented extra flag (the guide says so)
+    # the law's generated unit with its documented extra flag (the guide says so)
     objs = []
-    for src in ("rsea_torque_law.c", "rsea_torque_q.c"):
+    for src in ("rsea_torque_law.c",):
         proc = subprocess.run([gcc, *flags, *lawgen.GENERATED_FLAGS, "-c", src], cwd=tmp_path,
                               capture_output=True, text=True)
         assert proc.returncode == 0, proc.stderr

@@ -74,7 +74,7 @@ def test_generated_law_is_the_same_text_for_every_design(smc_results):
 _SMC_CODE = [
     re.compile(r"62370"),
     re.compile(r"\b(s|sl|S)\s*/\s*(phi|Phi)\b"),
-    re.compile(r"\(\s*1(\.0)?\s*-\s*a_w\s*\)"),
+    re.compile(r"\(\s*1(\.0)?\s*-\s*a_w\s*\)|\bg_w\s*\*\s*\(\s*th\w*\s*-"),
     re.compile(r"stance\s*>\s*0\.5\s*,\s*s\s*,\s*1(\.0)?\s*-\s*s\b"),
     re.compile(r"RSEA_SMC_\w+\s*\*|\*\s*RSEA_SMC_\w+"),
 ]

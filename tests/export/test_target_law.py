@@ -36,9 +36,10 @@ def test_branches_are_selects_on_int_conditions():
 
 def test_smc_divides_only_by_phi_and_in_tanh():
     # [JMD11] eq. 25: sat(S / Phi) and the rational tanh's quotient are the only divisions left;
-    # 1/T, 1/k, 1/I and T/transition are parameters (smc_law.parameters)
+    # 1/T, 1/k, 1/I and T/transition are parameters (smc_law.parameters), and so are the
+    # filters' input gains (1 - a)/T, (1 - a_acc)/T, 1 - a and the layer's span
     body = _f0(lawgen.law_files("float")["rsea_smc_law.c"])
-    assert len(re.findall(r"=\(a\d+/a\d+\);", body)) == 2
+    assert len(re.findall(r"[^/*]/[^/*]", body)) == 2
     p = dict(zip(smc_law.PARAM_NAMES, smc_law.parameters(
         sample_time_s=1e-3, phi_swing_rad_s=2.0, phi_stance_rad_s=0.5, phi_transition_s=0.05,
         shape="smoothstep", lambda_per_s=20.0, gain_rad_s2=50.0, model=(0.1, 0.2, 0.3, 0.04, 160.0),
@@ -46,23 +47,27 @@ def test_smc_divides_only_by_phi_and_in_tanh():
         grf_threshold_N=30.0, torque_limit_Nm=10.0)))
     assert (p["inv_sample_time_per_s"], p["ramp_step"], p["inv_spring_k_rad_per_Nm"],
             p["inv_inertia_per_kg_m2"]) == (1.0 / 1e-3, 1e-3 / 0.05, 1.0 / 160.0, 1.0 / 0.04)
+    assert (p["speed_filter_b"], p["speed_gain_per_s"], p["accel_gain_per_s"],
+            p["phi_span_rad_s"]) == (1.0 - 0.9, (1.0 - 0.9) * (1.0 / 1e-3),
+                                     (1.0 - 0.8) * (1.0 / 1e-3), 0.5 - 2.0)
+    assert "(1.-" not in body and "1.0 - a" not in body
 
 
 def test_zero_coefficients_are_not_multiplied_and_change_no_value():
     # kong2012_crsea's Q(z) has this pattern: a first-order section (a2 = 0) and a section
-    # with b0 = b2 = 0 (its delay)
+    # with b0 = b2 = 0 (its delay); the unit is the whole torque loop (torque_law.unit_function)
     sos = ((8.879e-06, 1.7758e-05, 8.879e-06, -0.9798, 0.0), (0.0, 0.99999, 0.0, -1.9807, 0.9825))
     zeros = (4, 5, 7)
-    full = lawgen.torque_files("double", 2)["rsea_torque_q.c"]
-    skip = lawgen.torque_files("double", 2, zeros)["rsea_torque_q.c"]
+    full = lawgen.torque_files("double", 2)["rsea_torque_law.c"]
+    skip = lawgen.torque_files("double", 2, zeros)["rsea_torque_law.c"]
     assert _f0(full).count("*") - _f0(skip).count("*") == 3
     f, g = torque_law.q_function(2), torque_law.q_function(2, zeros)
     rng = np.random.default_rng(29)
     c = [x for s in sos for x in s]
     for _ in range(200):
-        xq, v = rng.normal(size=5), rng.normal(size=2)
-        a = np.asarray(f(xq, v, c, 10.0)).ravel()
-        b = np.asarray(g(xq, v, c, 10.0)).ravel()
+        xq, v = rng.normal(size=5), rng.normal()
+        a = np.asarray(f(xq, v, c)).ravel()
+        b = np.asarray(g(xq, v, c)).ravel()
         assert np.array_equal(a, b)                 # equal values (+0 == -0)
 
 
