@@ -144,7 +144,7 @@ def law_function(switching: str = "sat") -> ca.Function:
 
     >>> f = law_function()
     >>> f.name(), f.size1_in(0), f.size1_in(1), f.size1_in(2)
-    ('rsea_smc_law', 9, 7, 22)
+    ('rsea_smc_law', 9, 7, 26)
     """
     if switching not in SWITCHING:
         raise ValueError(f"unknown control law {switching!r}; expected one of "

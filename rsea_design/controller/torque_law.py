@@ -10,24 +10,27 @@ It is the only definition of the law. The bench's compiled simulation
 the sensor block (encoder quantizers, noise) and the plant and delay blocks, so the bench runs
 the exported controller; the export's Python reference
 (:func:`rsea_design.controller.step.torque_loop_step`) evaluates it sample by sample; the
-firmware C is CasADi's code generation of its two pieces (:mod:`rsea_design.export.lawgen`):
+firmware C is CasADi's code generation of :func:`unit_function` (:mod:`rsea_design.export.lawgen`),
+one unit built from two pieces:
 
-- :func:`pid_function` ``rsea_torque_law(x[8], m[3], q[1], p[11], a[5]) -> (x_next[8], u,
-  tau_o, r)``: everything but Q, in ``rsea_real_t`` (the export precision);
-- :func:`q_function` ``rsea_torque_q(xq[1 + 2 n], v[2], c[5 n], rr[1]) -> xq_next``: the Q
-  cascade, in the export precision too (``rsea_acc_t`` = ``rsea_real_t``; a soft-float
-  Cortex-M3 runs a double cascade at twice the cost), the products of the coefficients that
-  are exactly zero left out (:func:`zero_coefficients`). With Q(1) = 1 the loop's mode
-  1/(1 - z^-1 Q) sits at z = 1 and integrates rounding: in float the command stays within
-  6.5e-4 of its range of the double law over 10 s on kong2012_crsea's design (4 kHz, the
-  bench's walking log; 4.2e-5 on the sine), measured by ``export --verify`` against its 1e-3
-  tolerance (a double cascade: 4e-5). Error feedback on the cascade's sums (TwoSum
-  residuals carried to the next sample) halved that error in a numpy model for five more
-  additions per section, more than the float cascade saves; it is not used.
+- :func:`pid_function` ``(x[8], m[3], q[1], p[11], a[5]) -> (x_next[8], u, tau_o, r)``:
+  everything but Q, in ``rsea_real_t`` (the export precision);
+- :func:`q_function` ``(xq[1 + 2 n], v[1], c[5 n]) -> xq_next``: the Q cascade on its input
+  (:func:`_q_input`), in the export precision too (``rsea_acc_t`` = ``rsea_real_t``; a
+  soft-float Cortex-M3 runs a double cascade at twice the cost). With Q(1) = 1 the loop's
+  mode 1/(1 - z^-1 Q) sits at z = 1 and integrates rounding: in float the command stays
+  within 6.8e-4 of its range of the double law over 10 s on kong2012_crsea's design (4 kHz,
+  the bench's walking log) and 9.2e-4 on the [TMECH12] Q at 1 kHz over an imported walk,
+  measured by ``export --verify`` against its 1e-3 tolerance (a double cascade: 4e-5).
+  Error feedback on the cascade's sums (TwoSum residuals carried to the next sample) halved
+  that error in a numpy model for five more additions per section; it is not used.
 
-:func:`law_function` is the composition of the two (their expressions, inlined), so the
-simulation, the reference and the C run the same operations in the same order (in double the
-C is bit-identical to the Python evaluation; tested).
+The products a design makes trivial are left out of the unit (:func:`exact_terms`): Q
+coefficients exactly 0 or 1, PID gains exactly 0, ``b2 x`` where b2 = b0; the same values but
+for the sign of a zero. :func:`law_function` is :func:`unit_function` with one parameter
+vector (their expressions, inlined), so the simulation, the reference and the C run the same
+operations in the same order (in double the C is bit-identical to the Python evaluation;
+tested).
 
 What one sample does (the firmware's semantics; ``T`` the sample time)::
 
