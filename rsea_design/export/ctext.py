@@ -54,6 +54,12 @@ class CIdent(str):
     __slots__ = ()
 
 
+class CCode(str):
+    """C statements the exporter built from its own numbers and names (:mod:`.qfixed`)."""
+
+    __slots__ = ()
+
+
 class CName(str):
     """A file name checked against ``[A-Za-z0-9_][A-Za-z0-9_.-]*`` (for ``#include "..."``)."""
 
@@ -126,7 +132,7 @@ def c_name(value, field: str = "file name", suffix: str = "") -> CName:
     return CName(value)
 
 
-SAFE_TYPES = (CText, CNum, CIdent, CName)
+SAFE_TYPES = (CText, CNum, CIdent, CName, CCode)
 
 
 def finalize(value):

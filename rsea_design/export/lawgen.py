@@ -10,9 +10,11 @@ precision gives byte-identical files.
 
 :func:`torque_files` does the same for the torque loop
 (:func:`rsea_design.controller.torque_law.unit_function`): ``rsea_torque_law.c`` / ``.h``, the
-PID with inertia cancellation and the Q cascade as one unit in the export precision (one unit:
-``tau_D - q`` and its clamp are computed once, and there is no second call). Its text depends
-on the precision, the number of Q sections and which Q coefficients are exactly zero only.
+PID with inertia cancellation and the Q cascade as one unit in double (one unit: ``tau_D - q``
+and its clamp are computed once, and there is no second call); in float the PID alone
+(:func:`rsea_design.controller.torque_law.pid_function`), the step running the Q loop in
+int64 fixed point (:mod:`rsea_design.export.qfixed`). Its text depends on the precision, the
+number of Q sections and which Q coefficients are exactly zero or one only.
 
 CasADi's C is post-processed (:func:`select_branches`): CasADi writes each ``if_else(c, a,
 b)`` of an SX Function as ``(c?a:0)+(!c?b:0)`` with ``c`` a float, an extra compare and add
@@ -82,7 +84,9 @@ def law_files(precision: str) -> dict[str, str]:
 def torque_files(precision: str, n_sections: int, zeros: tuple[int, ...] = (),
                  ones: tuple[int, ...] = (), gains: tuple[str, ...] = (),
                  twins: tuple[str, ...] = ()) -> dict[str, str]:
-    """The torque loop's generated unit in ``precision``: ``rsea_torque_law.c`` / ``.h``, the
+    """The torque loop's generated unit in ``precision``: ``rsea_torque_law.c`` / ``.h``. In
+    float the PID alone (:func:`~rsea_design.controller.torque_law.pid_function`; the step runs
+    the Q loop in int64 fixed point, :mod:`.qfixed`); in double the
     PID and the Q cascade as one Function (:func:`~rsea_design.controller.torque_law.unit_function`:
     ``n_sections`` biquads, the products of the coefficients ``zeros`` left out and those of
     ``ones`` taken as their operand: :func:`~rsea_design.controller.torque_law.zero_coefficients`,
@@ -90,6 +94,9 @@ def torque_files(precision: str, n_sections: int, zeros: tuple[int, ...] = (),
     :func:`~rsea_design.controller.torque_law.zero_gains`, left out too, and ``b0 x`` formed
     once in the ``twins``, :func:`~rsea_design.controller.torque_law.twin_biquads`)."""
     _check_precision(precision)
+    if precision == "float":
+        return _generate(TORQUE_LAW_NAME,
+                         torque_law.pid_function(tuple(gains), "accel" in twins), precision)
     return _generate(TORQUE_LAW_NAME,
                      torque_law.unit_function(n_sections, tuple(zeros), tuple(ones), tuple(gains),
                                               tuple(twins)), precision)
@@ -102,11 +109,12 @@ def sizes() -> dict[str, int]:
             "sz_arg": f.sz_arg(), "sz_res": f.sz_res(), "n_out": f.n_out()}
 
 
-def torque_sizes(n_sections: int) -> dict[str, int]:
+def torque_sizes(n_sections: int, precision: str = "double") -> dict[str, int]:
     """Lengths of the torque loop unit's arrays (state, measurements, scalar parameters) and
-    of its arg/res work vectors."""
-    f = torque_law.unit_function(n_sections)
-    return {"nx": f.size1_in(0), "nm": f.size1_in(1), "np": f.size1_in(2),
+    of its arg/res work vectors (float: the PID piece, :func:`torque_files`)."""
+    pid = precision == "float"
+    f = torque_law.pid_function() if pid else torque_law.unit_function(n_sections)
+    return {"nx": f.size1_in(0), "nm": f.size1_in(1), "np": f.size1_in(3 if pid else 2),
             "sz_arg": f.sz_arg(), "sz_res": f.sz_res()}
 
 

@@ -22,7 +22,7 @@ import numpy as np
 from ..controller import smc_law, torque_law
 from ..controller.design import ControllerDesign
 from ..errors import ExportError
-from . import lawgen
+from . import lawgen, qfixed
 from .ctext import CIdent, CNum, CText, c_ident, c_name, c_text, finalize, strip_comments
 
 TEMPLATE_DIR = Path(__file__).resolve().parent / "templates"
@@ -294,7 +294,7 @@ def _smc_context(d: ControllerDesign, crsea: bool, precision: str) -> dict:
         sizes=SimpleNamespace(**lawgen.sizes()))
 
 
-def _torque_context(d: ControllerDesign, crsea: bool) -> dict:
+def _torque_context(d: ControllerDesign, crsea: bool, precision: str) -> dict:
     """What the torque-loop templates map onto the generated law: its scalar parameters (the
     numbers of :func:`~rsea_design.controller.torque_law.scalar_parameters`, as macros), state
     and measurement names and the arrays' sizes."""
@@ -310,7 +310,8 @@ def _torque_context(d: ControllerDesign, crsea: bool) -> dict:
                        for n in torque_law.PID_STATE_NAMES],
         torque_meas=[c_ident(n, "measurement") for n in torque_law.MEASUREMENT_NAMES],
         accel_law=tuple(_finite(v, "accel_sos") for v in torque_law.accel_law_sos(d)),
-        sizes=SimpleNamespace(**lawgen.torque_sizes(len(d.q_sos))))
+        sizes=SimpleNamespace(**lawgen.torque_sizes(len(d.q_sos), precision)),
+        **(qfixed.context(d) if precision == "float" else {}))
 
 
 def _context(d: ControllerDesign, precision: str, citation: str, names: dict,
@@ -365,7 +366,7 @@ def _context(d: ControllerDesign, precision: str, citation: str, names: dict,
                                else "gait-phase sliding mode of [JMD11]"),
         zero=c(0.0), one=c(1.0), c=c, c_list=c_list,
         **_smc_context(d, crsea, precision),
-        **_torque_context(d, crsea),
+        **_torque_context(d, crsea, precision),
         q_cont=text(_poly_text(d.q_cont_num, d.q_cont_den, "s") if d.q_cont_num else "(not given)",
                     "Q"),
         q_disc=text(_poly_text(d.q_num, d.q_den, "z") if crsea else "", "discrete.Q_num"),

@@ -29,7 +29,7 @@ def test_every_file_goes_into_the_results_folder_with_the_study_names(tmp_path, 
     monkeypatch.chdir(cwd)
     assert main(["export", str(res), "--precision", "double"]) == 0
     written = sorted(p.name for p in (tmp_path / "study").iterdir())
-    assert {"my_gains.h", "my_ctl.c", "my_ctl.h", "rsea_torque_law.c", "rsea_torque_q.c"} <= set(written)
+    assert {"my_gains.h", "my_ctl.c", "my_ctl.h", "rsea_torque_law.c"} <= set(written)
     assert list(cwd.iterdir()) == []                     # nothing in the working directory
     assert main(["export", str(res), "--out", str(tmp_path / "fw"), "--precision", "double"]) == 0
     assert (tmp_path / "fw" / "my_gains.h").is_file() and (tmp_path / "fw" / "rsea_torque_law.c").is_file()
