@@ -27,8 +27,11 @@ impulse response ``h_i(k - j)``, so after n samples (:func:`rounding_bound`)::
 
 with ``n_i`` the roundings that enter section i's first state (``d y``, ``b1 x``, ``b0 x``
 of the next sections ...; ``a2 y`` enters both states with opposite signs and counts in both).
-On kong2012_crsea's design over the 10 s walk (40,000 samples) that is about 1e-6 N m; the
-reference's own double rounding is 2^-53 relative, smaller still. Values are saturated at
+Over the 10 s walk (40,000 samples at 4 kHz) that is 6.9e-5 N m on kong2012_crsea's design
+(its first section's state reaches q amplified by the second's DC gain, 568) and 1.0e-5 N m
+on [TMECH12]'s Q at 4 kHz, against the float tolerance of 1e-3 of the command's range (1e-2
+N m for R = 10 N m; tests/export/test_q_fixed.py); the reference's own double rounding is
+2^-53 relative, smaller still. Values are saturated at
 +-2^21 N m (:data:`LIMIT_NM`; an R above it, or R = inf, clamps there).
 """
 
@@ -37,6 +40,7 @@ from __future__ import annotations
 import math
 
 import numpy as np
+from scipy import signal
 
 from ..controller import torque_law
 from ..errors import ExportError
@@ -144,20 +148,24 @@ def context(d) -> dict:
 
 def _impulse(sos, section: int, n: int) -> np.ndarray:
     """The closed loop's response of q to a unit added at sample 0 to section ``section``'s
-    first state (``-1``: to the loop's input), exact arithmetic (double), w = 0."""
-    sos = [[float(c) for c in s] for s in sos]
-    st = np.zeros((len(sos), 2))
-    if section >= 0:
-        st[section, 0] = 1.0
-    q, out = 0.0, np.empty(n)
-    for k in range(n):
-        y = q + (1.0 if section < 0 and k == 0 else 0.0)
-        for i, (b0, b1, b2, a1, a2) in enumerate(sos):
-            x = y
-            y = b0 * x + st[i, 0]
-            st[i] = (b1 * x - a1 * y + st[i, 1], b2 * x - a2 * y)
-        q = out[k] = y
-    return out
+    first state (``-1``: to the loop's input): with ``Q = prod B_j / prod A_j``, the unit enters
+    as ``prod_{j>i} B_j / prod_{j>=i} A_j`` (the input: ``Q``) and the loop divides by
+    ``1 - z^-1 Q``, so ``h_i = prod_{j>i} B_j prod_{j<i} A_j / (prod A - z^-1 prod B)``."""
+    b = [np.array([float(c) for c in s[:3]]) for s in sos]
+    a = [np.array([1.0, *(float(c) for c in s[3:])]) for s in sos]
+    num = np.array([1.0])
+    for j in range(len(sos)):
+        if section < 0 or j > section:
+            num = np.convolve(num, b[j])
+        elif j < section:
+            num = np.convolve(num, a[j])
+    pa, pb = np.array([1.0]), np.array([1.0])
+    for j in range(len(sos)):
+        pa, pb = np.convolve(pa, a[j]), np.convolve(pb, b[j])
+    den = np.r_[pa, 0.0] - np.r_[0.0, pb]
+    x = np.zeros(n)
+    x[0] = 1.0
+    return signal.lfilter(num, den, x)
 
 
 def rounding_bound(d, n_samples: int) -> float:
