@@ -6,24 +6,27 @@ from the double law on the full-speed walk (tests/export/test_q_antiwindup.py), 
 costs a soft-float Cortex-M3 about 1,500 instructions a step. A float export runs the loop in
 ``int64_t`` instead, every value ``X 2^-F`` N m with :data:`FRAC_BITS` ``F = 40``:
 
-- the input is exact: ``tau_D`` and ``tau_O = N_S k delta`` (the float gain times the float
-  deflection: a 24 x 24-bit integer product) are taken from their float bits; ``tau_D - q``,
-  the clamp to ``[-R, R]`` and ``tau_O - r`` are integer operations;
+- the input is exact to 2^-F: ``tau_D`` is taken from its float bits, ``tau_O = N_S k delta``
+  is the gain to 31 bits (the reference's, not the float PID's 24) times the deflection's 24
+  (a 55-bit integer product); ``tau_D - q``, the clamp to ``[-R, R]`` and ``tau_O - r`` are
+  integer operations;
 - each coefficient of the float export's sections (:func:`~.render.as_exported`) is
   ``M 2^-S`` exactly (``|M| < 2^31``: every float is); the section runs
   ``y = b0 x + s1;  s1 = b1 x + y + a2 y - d y + s2;  s2 = b2 x - a2 y`` with
   ``d = 1 + a1 + a2`` (exact: a sum of floats, 31 bits), the DF2T biquad of the law
   (``-a1 y = y + a2 y - d y``), so that its DC gain depends on the small ``d`` held to its
   last bit and ``a2 y`` is formed once for both states;
-- each product ``X M 2^-S`` is rounded down (two 32 x 32 -> 64-bit multiplies).
+- each product ``X M 2^-S`` is rounded to the nearest (two 32 x 32 -> 64-bit multiplies);
+  rounded down, the errors of one sign added up in the loop and then in the PID's
+  integrator (kong2012_crsea's sine: the command 1.4e-3 of its range off the reference).
 
 The exact linear system with those coefficients is the Python reference's (which runs the same
 float coefficients in double), so the C's q differs from an exact q only by the products'
-roundings, each in ``(-2^-F, 0]``. While ``|tau_D - q| <= R`` (the loop closed) a rounding
+roundings, each at most ``2^-(F+1)`` (and tau_O's gain, 2^-32 relative). While ``|tau_D - q| <= R`` (the loop closed) a rounding
 ``e`` made in the state of section i at sample j reaches q at sample k through the loop's
 impulse response ``h_i(k - j)``, so after n samples (:func:`rounding_bound`)::
 
-    |q_C - q_exact| <= 2^-F  sum_i  n_i  sum_{k < n} |h_i(k)|
+    |q_C - q_exact| <= 2^-(F+1)  sum_i  n_i  sum_{k < n} |h_i(k)|
 
 with ``n_i`` the roundings that enter section i's first state (``d y``, ``b1 x``, ``b0 x``
 of the next sections ...; ``a2 y`` enters both states with opposite signs and counts in both).
@@ -52,30 +55,22 @@ FRAC_BITS = 40
 LIMIT_NM = 2.0 ** 21
 
 
-def mantissa(c: float, what: str) -> tuple[int, int]:
-    """``(M, S)`` with ``c = M 2^-S`` exactly and ``2^30 <= |M| < 2^31`` (0: ``(0, 0)``).
+def mantissa(c: float, what: str, exact: bool = True) -> tuple[int, int]:
+    """``(M, S)`` with ``c = M 2^-S`` and ``2^30 <= |M| <= 2^31 - 1`` (0: ``(0, 0)``): exactly,
+    or (``exact=False``) rounded to the nearest, a relative error of at most 2^-31.
 
-    >>> mantissa(0.75, "c"), mantissa(-1.0, "c")
-    ((1610612736, 31), (-1073741824, 30))
+    >>> mantissa(0.75, "c"), mantissa(-1.0, "c"), mantissa(1 / 3, "c", exact=False)
+    ((1610612736, 31), (-1073741824, 30), (1431655765, 32))
     """
     if c == 0.0:
         return 0, 0
     m, e = math.frexp(c)
-    big, s = int(m * 2.0 ** 31), 31 - e
-    if big * 2.0 ** -s != c or not 0 <= s < 94:
+    big, s = int(m * 2.0 ** 31) if exact else round(m * 2.0 ** 31), 31 - e
+    if abs(big) == 2 ** 31:
+        big, s = big // 2, s - 1
+    if (exact and big * 2.0 ** -s != c) or not 1 <= s < 94:
         raise ExportError(f"internal: {what} = {c!r} is not a 31-bit fixed-point mantissa")
     return big, s
-
-
-def float_parts(x: float) -> tuple[int, int]:
-    """``(m, e)`` with ``x = m 2^e``, ``|m| < 2^24`` (a float's own mantissa and exponent)."""
-    if x == 0.0:
-        return 0, 0
-    m, e = math.frexp(x)
-    big = int(m * 2.0 ** 24)
-    if big * 2.0 ** (e - 24) != x:
-        raise ExportError(f"internal: {x!r} is not a float")
-    return big, e - 24
 
 
 def section_terms(sec) -> dict:
@@ -138,10 +133,11 @@ def cascade_code(sos) -> CCode:
 def context(d) -> dict:
     """What the float template needs: the cascade's statements, ``tau_O``'s gain as a float's
     mantissa and exponent, R in the word (saturated at :data:`LIMIT_NM`)."""
-    gain = torque_law.scalar_parameters(d)["tau_o_gain_Nm_per_rad"]
-    g_m, g_e = float_parts(float(np.float32(gain)))       # RSEA_TAU_O_GAIN as the C holds it
+    # N_S k as the Python reference holds it, to 31 bits (the float PID's: 24)
+    g_m, g_s = mantissa(torque_law.scalar_parameters(d)["tau_o_gain_Nm_per_rad"], "N_S k",
+                        exact=False)
     r = min(float(d.output_torque_range_Nm), LIMIT_NM)
-    return {"q_fixed_code": cascade_code(d.q_sos), "q_gain_m": g_m, "q_gain_e": g_e,
+    return {"q_fixed_code": cascade_code(d.q_sos), "q_gain_m": g_m, "q_gain_e": -g_s,
             "q_range_fx": int(r * 2.0 ** FRAC_BITS), "q_frac_bits": FRAC_BITS,
             "q_limit_fx": int(LIMIT_NM * 2.0 ** FRAC_BITS)}
 
@@ -170,12 +166,12 @@ def _impulse(sos, section: int, n: int) -> np.ndarray:
 
 def rounding_bound(d, n_samples: int) -> float:
     """The bound [N m] of the module docstring on ``|q_C - q_exact|`` over ``n_samples``
-    with the loop closed: ``2^-F (2 sum|h_in| + sum_i n_i sum_{k<=n} |h_i(k)|)``.
+    with the loop closed: ``2^-(F+1) (2 sum|h_in| + sum_i n_i sum_{k<=n} |h_i(k)|)``.
 
-    Every rounding of section i is a unit of at most 2^-F into its first state at some
+    Every rounding of section i is a unit of at most 2^-(F+1) into its first state at some
     sample: ``b0 x`` (in y, i.e. in the state it reads), ``b1 x`` and ``d y``, ``b2 x`` (via
     the second state, one sample later) and ``a2 y`` twice (+ now, - a sample later); the
-    two input conversions (tau_D; tau_O truncated to 2^-F) enter at the loop's input."""
+    two input conversions (tau_D; tau_O rounded to 2^-F) enter at the loop's input."""
     n = int(n_samples) + 1
     total = 2.0 * float(np.sum(np.abs(_impulse(d.q_sos, -1, n))))
     for i, sec in enumerate(d.q_sos):
@@ -184,4 +180,4 @@ def rounding_bound(d, n_samples: int) -> float:
             + 2 * isinstance(t["a2"], tuple)
         if n_i:
             total += n_i * float(np.sum(np.abs(_impulse(d.q_sos, i, n))))
-    return total * 2.0 ** -FRAC_BITS
+    return total * 2.0 ** -(FRAC_BITS + 1)

@@ -60,11 +60,13 @@ def _c_q(files, tmp, gcc, meas):
 
 def _reference_q(d, meas):
     """The law's Q cascade (torque_law.q_function, double) on its input tau_O - r
-    (torque_law._q_input), tau_O the C's float gain times the float deflection (exact in
-    double, as the fixed-point loop forms it); one CasADi mapaccum over the samples."""
+    (torque_law._q_input), tau_O the fixed-point loop's gain (N_S k to 31 bits) times the
+    float deflection (to 2^-53 relative in double); one CasADi mapaccum over the samples."""
     n = torque_law.n_sections(d)
     c = [float(v) for s in d.q_sos for v in s]
-    gain = float(np.float32(torque_law.scalar_parameters(d)["tau_o_gain_Nm_per_rad"]))
+    m_g, s_g = qfixed.mantissa(torque_law.scalar_parameters(d)["tau_o_gain_Nm_per_rad"], "gain",
+                               exact=False)
+    gain = m_g * 2.0 ** -s_g
     big = float(d.output_torque_range_Nm)
     xq, w = ca.SX.sym("xq", 1 + 2 * n), ca.SX.sym("w", 2)
     v = torque_law._q_input(gain * w[0], w[1], xq[0], big)
