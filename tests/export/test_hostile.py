@@ -77,7 +77,8 @@ def test_hostile_text_fields_compile_and_stay_comments(tmp_path, gcc, smc_result
         # the only includes are the exporter's own files
         incs = [ln for ln in text.splitlines() if ln.lstrip().startswith("#include")]
         assert set(incs) <= {'#include "rsea_gains.h"', '#include "rsea_controller.h"',
-                             '#include "rsea_smc_law.h"', '#include "rsea_torque_law.h"'}, incs
+                             '#include "rsea_smc_law.h"', '#include "rsea_torque_law.h"',
+                             '#include <stdint.h>'}, incs      # the float Q loop's int64_t
     pre = _compile(gcc, tmp_path, files)
     for bad in ("passwd", "system", "__attribute__", "constructor", "pwned"):
         assert bad not in pre, bad
