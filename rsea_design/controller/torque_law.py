@@ -10,20 +10,16 @@ It is the only definition of the law. The bench's compiled simulation
 the sensor block (encoder quantizers, noise) and the plant and delay blocks, so the bench runs
 the exported controller; the export's Python reference
 (:func:`rsea_design.controller.step.torque_loop_step`) evaluates it sample by sample; the
-firmware C is CasADi's code generation of :func:`unit_function` (:mod:`rsea_design.export.lawgen`),
-one unit built from two pieces:
+firmware C is CasADi's code generation of :func:`unit_function` in double, of
+:func:`pid_function` in float (:mod:`rsea_design.export.lawgen`), the unit built from two pieces:
 
 - :func:`pid_function` ``(x[8], m[3], q[1], p[11], a[5]) -> (x_next[8], u, tau_o, r)``:
   everything but Q, in ``rsea_real_t`` (the export precision);
 - :func:`q_function` ``(xq[1 + 2 n], v[1], c[5 n]) -> xq_next``: the Q cascade on its input
-  (:func:`_q_input`), in the export precision too (``rsea_acc_t`` = ``rsea_real_t``; a
-  soft-float Cortex-M3 runs a double cascade at twice the cost). With Q(1) = 1 the loop's
-  mode 1/(1 - z^-1 Q) sits at z = 1 and integrates rounding: in float the command stays
-  within 6.8e-4 of its range of the double law over 10 s on kong2012_crsea's design (4 kHz,
-  the bench's walking log) and 9.2e-4 on the [TMECH12] Q at 1 kHz over an imported walk,
-  measured by ``export --verify`` against its 1e-3 tolerance (a double cascade: 4e-5).
-  Error feedback on the cascade's sums (TwoSum residuals carried to the next sample) halved
-  that error in a numpy model for five more additions per section; it is not used.
+  (:func:`_q_input`). With Q(1) = 1 the loop's mode 1/(1 - z^-1 Q) sits at z = 1 and
+  integrates rounding: a float cascade drifted 2e-2 of the command's range on the full-speed
+  walk, so a float export runs this loop in int64 fixed point instead
+  (:mod:`rsea_design.export.qfixed`, with its error bound against this cascade in double).
 
 The products a design makes trivial are left out of the unit (:func:`exact_terms`): Q
 coefficients exactly 0 or 1, PID gains exactly 0, ``b2 x`` where b2 = b0; the same values but
