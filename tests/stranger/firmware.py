@@ -1,7 +1,7 @@
 """The exported C firmware as a shared library, stepped sample by sample through ctypes.
 
 The files are those ``rsea-design export`` writes (``render_files``: rsea_gains.h,
-rsea_controller.c/.h, rsea_torque_law.c/.h, rsea_torque_q.c/.h), compiled with the system C
+rsea_controller.c/.h, rsea_torque_law.c/.h), compiled with the system C
 compiler as C99 (``-fPIC -shared -O2 -ffp-contract=off``) with one more unit of our own,
 ``stranger_shim.c``, which only allocates nothing and exposes the size of the state, the init and
 one step taking (motor angle, spring deflection, desired torque) with the other measurement
