@@ -110,6 +110,18 @@ def _mib(n: int) -> str:
 
 # ---- reading files --------------------------------------------------------------------------
 
+def special_file_kind(mode: int) -> str:
+    """What a path that is not a regular file or a folder is, from its ``st_mode``.
+
+    >>> special_file_kind(os.stat("/dev/null").st_mode)
+    'a character device'
+    """
+    return ("a FIFO (named pipe)" if stat.S_ISFIFO(mode) else
+            "a character device" if stat.S_ISCHR(mode) else
+            "a block device" if stat.S_ISBLK(mode) else
+            "a socket" if stat.S_ISSOCK(mode) else "not a regular file")
+
+
 def check_input_file(path: str | os.PathLike, what: str = "a file",
                      max_bytes: int = MAX_INPUT_BYTES, error: type[Exception] = InputError) -> Path:
     """Refuse anything but an existing regular file of at most ``max_bytes``; return its path.
@@ -128,11 +140,7 @@ def check_input_file(path: str | os.PathLike, what: str = "a file",
     if stat.S_ISDIR(mode):
         raise error(f"{path}: is a directory, expected {what}")
     if not stat.S_ISREG(mode):
-        kind = ("a FIFO (named pipe)" if stat.S_ISFIFO(mode) else
-                "a character device" if stat.S_ISCHR(mode) else
-                "a block device" if stat.S_ISBLK(mode) else
-                "a socket" if stat.S_ISSOCK(mode) else "not a regular file")
-        raise error(f"{path}: is {kind}, expected {what} (a regular file)")
+        raise error(f"{path}: is {special_file_kind(mode)}, expected {what} (a regular file)")
     if st.st_size > max_bytes:
         raise error(f"{path}: {_mib(st.st_size)}, larger than the {_mib(max_bytes)} read at "
                     f"most; expected {what} of at most that size")

@@ -44,7 +44,7 @@ from pydantic import (AfterValidator, WithJsonSchema, BaseModel, ConfigDict, Fie
 from .. import limits as _limits
 from ..errors import ConfigError, did_you_mean
 from ..export.target import Target as _Target
-from ..limits import MAX_SWEEP_POINTS, read_yaml
+from ..limits import MAX_SWEEP_POINTS, read_yaml, special_file_kind
 from ..params import available_params, load_params
 from ..results import canonical_hash
 from ..smc.config import SmcConfig
@@ -69,8 +69,8 @@ def _existing_path(value: str, info: ValidationInfo) -> str:
         raise ValueError(f"file not found: {value} (looked for {full.resolve()}; "
                          f"paths are relative to the study file's folder)")
     if not (full.is_file() or full.is_dir()):
-        raise ValueError(f"{value}: not a regular file (a FIFO, socket or device); expected a "
-                         "data file or a folder of them")
+        raise ValueError(f"{value}: is {special_file_kind(full.stat().st_mode)}; expected a data "
+                         "file (a regular file) or a folder of them")
     return str(full.resolve())
 
 
