@@ -16,6 +16,7 @@ import pytest
 import yaml
 
 from rsea_design.cli import main
+from rsea_design.controller.sos import firmware_sos
 
 ROOT = Path(__file__).resolve().parents[2]
 #: two of the shipped sine-dwell logs (measured with K_P 5, K_I 25.1, K_D 0.251, c_I 1 at 4 kHz)
@@ -50,7 +51,8 @@ def _same_design(cli, res):
     assert cli["Q"] == {"num": syn["q_num"], "den": syn["q_den"]}
     assert cli["pid"] == {"KP": syn["pid"]["KP"], "KI": syn["pid"]["KI"], "KD": syn["pid"]["KD"]}
     assert cli["margin_db"] == syn["margin_db"]
-    assert cli["discrete"]["Q_sos"] == [list(s) for s in syn["discrete"]["q_sos"]]
+    # the CLI's Q_sos keeps the firmware's five numbers a section, results.json SciPy's six
+    assert cli["discrete"]["Q_sos"] == [list(s) for s in firmware_sos(syn["discrete"]["q_sos"])]
     assert cli["inertia_compensation"] == syn["discrete"]["inertia_compensation"]
     assert cli["discrete_check"]["max_pole_abs"] == chk["max_pole_abs"]
     assert cli["margins"]["worst"] == chk["worst_margins"]
