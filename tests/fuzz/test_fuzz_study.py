@@ -225,4 +225,5 @@ def test_injection_import_of_type_from_results_json(tmp_path, capsys):
 def test_injection_input_path_to_a_device_is_refused(tmp_path, capsys):
     code, err = _run(tmp_path, b"name: dev\nactuator: {params: kong2012_crsea}\n"
                                b"synthesis: {uncertainty: /dev/zero}\n", capsys)
-    assert code == 2 and "not a regular file" in err and err.count("\n") == 1
+    assert code == 2 and "/dev/zero: is a character device" in err and "a regular file" in err
+    assert err.count("\n") == 1
