@@ -36,11 +36,15 @@ GAIT = ROOT / "rsea_design" / "data" / "gait" / "healthy_young.csv"
 RAW_WALK = ROOT / "data" / "real" / "gait" / "gaitprint" / "healthy_middle.csv"
 
 
-def _params(path: Path, actuator: str, name: str, values: dict) -> Path:
+def _params(path: Path, actuator: str, name: str, values: dict, drive: dict | None = None) -> Path:
     raw = yaml.safe_load(params_template(actuator, name))
     for k, v in values.items():
         raw["values"][k] = {"value": v, "unit": raw["values"][k]["unit"],
                             "source": "the lab's measurement (test)"}
+    if drive:
+        units = {"delay_samples": "samples", "current_lag_s": "s"}
+        raw["drive"] = {k: {"value": v, "unit": units[k], "measured": "the lab's drive (test)"}
+                        for k, v in drive.items()}
     path.parent.mkdir(parents=True, exist_ok=True)
     path.write_text(yaml.safe_dump(raw, sort_keys=False), encoding="utf-8")
     return path
@@ -56,7 +60,8 @@ def crsea(tmp_path_factory):
         # the lab's own PID for the FRF test (stable at mu = 0: |z| = 0.99)
         "pid_kp": 2.0, "pid_ki": 10.0, "pid_kd": 0.1,
         # the lab's controller runs at 1 kHz (the template's 4 kHz is the shipped bench's)
-        "sample_time_s": 0.001})
+        "sample_time_s": 0.001}, drive=BENCH_DRIVE)
+    # the logs come from the bench on the set's drive (`bench --params`), the one the studies state
     logs = top / "data" / "logs"
     for exp in ("inertia", "closed_loop_frf"):
         assert main(["bench", exp, "--params", str(p), "--worm-mu", "0", "--out", str(logs)]) == 0

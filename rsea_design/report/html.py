@@ -138,7 +138,9 @@ def fmt(v: Any) -> str:
             return "NaN"
         if math.isinf(v):
             return "inf" if v > 0 else "-inf"
-        if v != 0 and (abs(v) < 1e-3 or abs(v) >= 1e5):
+        if v == 0:
+            return "0"          # -0.0 too (a violation of -0 dB is none)
+        if abs(v) < 1e-3 or abs(v) >= 1e5:
             return f"{v:.4e}"
         return f"{v:.4g}"
     if isinstance(v, complex):
@@ -479,14 +481,19 @@ def _records(res: Result, base) -> list[dict]:
         seq = getattr(res, f.name)
         if not (isinstance(seq, (list, tuple)) and seq and all(isinstance(r, Result) for r in seq)):
             continue
-        rows = [{n: _cell(r, n, v, base) for n, v, _ in flatten(r) if _shown(v)} for r in seq]
+        raw = [{n: v for n, v, _ in flatten(r) if _shown(v)} for r in seq]
+        rows = [{n: _cell(r, n, v, base) for n, v in rw.items()} for r, rw in zip(seq, raw)]
         cols = list(dict.fromkeys(k for r in rows for k in r))
         same = [c for c in cols if len(rows) > 1 and len({r.get(c) for r in rows}) == 1]
         cols = [c for c in cols if c not in same and not re.match(r"\d+ (values|rows)", rows[0].get(c, ""))]
         out.append({"name": f.name, "note": meaning(res, f.name), "columns": cols,
                     "notes": [meaning(seq[0], c) for c in cols],
                     "same": [f"{c} = {rows[0][c]}" for c in same],
-                    "rows": [[r.get(c, "") for c in cols] for r in rows]})
+                    "rows": [[r.get(c, "") for c in cols] for r in rows],
+                    # a number is right-aligned (class num); a text read from a log (metadata,
+                    # a path) is shown as text
+                    "num": [[isinstance(rw.get(c), (int, float)) and not isinstance(rw.get(c), bool)
+                             for c in cols] for rw in raw]})
     return out
 
 
@@ -603,7 +610,7 @@ identified and shown here, but the design, the checks and the firmware use the p
 <p class="muted"><code>{{ t.name }}</code>{% if t.note %}: {{ t.note }}{% endif %}</p>
 <table>
 <tr>{% for c in t.columns %}<th title="{{ t.notes[loop.index0] }}">{{ c }}</th>{% endfor %}</tr>
-{% for r in t.rows %}<tr>{% for v in r %}<td class="num">{{ v }}</td>{% endfor %}</tr>
+{% for r in t.rows %}{% set nr = t.num[loop.index0] %}<tr>{% for v in r %}<td{% if nr[loop.index0] %} class="num"{% endif %}>{{ v }}</td>{% endfor %}</tr>
 {% endfor %}</table>
 {% if t.same %}<p class="meta">The same in every row: {{ t.same | join("; ") }}.</p>{% endif %}
 {% endfor %}
