@@ -29,7 +29,7 @@ from ..bench.person import G, Segments, fictitious_gain_tf, knee_torque_estimate
 from ..controller.smc_law import transition_shape
 from ..errors import InputError
 from ..io import Log, read_log
-from ..io.importers import import_file
+from ..io.importers import gaitprint, import_file
 from ..limits import check_input_file
 
 
@@ -258,19 +258,17 @@ def walk_speed_m_s(path, side: str, segments: Segments) -> float:
     rotation are left out, so this is a low estimate.
     """
     path = Path(path)
-    with open(path, encoding="utf-8", errors="replace") as fh:
-        head = fh.readline(4096).strip().split(",")
     other = {"rt": "lt", "lt": "rt"}[side]
     want = [f"{seg}_pitch_{s}_deg" for s in (side, other) for seg in ("thigh", "shank")]
-    if not all(c in head for c in want + ["time", f"contact_{side}", f"contact_{other}"]):
-        raise InputError(f"{path}: the walk's speed needs GaitPrint's columns {', '.join(want)} "
-                         "and both contact flags; give smc.protocol.walk_speed_km_h instead")
-    data = np.loadtxt(path, delimiter=",", skiprows=1, ndmin=2)
-    col = {c: data[:, head.index(c)] for c in want + ["time", f"contact_{side}", f"contact_{other}"]}
+    try:                            # the importer's reader: the same checks as every input
+        col = gaitprint.read_columns(path, ["time", *want, f"contact_{side}", f"contact_{other}"])
+    except InputError as err:
+        raise InputError(f"{err}; the walk's speed needs them: give smc.protocol.walk_speed_km_h "
+                         "instead") from None
     x = {s: segments.thigh_length_m * np.sin(np.radians(col[f"thigh_pitch_{s}_deg"]))
          + segments.shank_length_m * np.sin(np.radians(col[f"shank_pitch_{s}_deg"]))
          for s in (side, other)}
-    hs = {s: _edges(col[f"contact_{s}"] > 0.5)[0] for s in (side, other)}
+    hs = {s: _edges(col[f"contact_{s}"] >= gaitprint.CONTACT_ON / 2)[0] for s in (side, other)}
     if len(hs[side]) < 2 or len(hs[other]) < 1:
         raise InputError(f"{path}: fewer than two heel strikes to estimate the walk's speed")
     step_a = x[side][hs[side]] - x[other][hs[side]]

@@ -30,6 +30,19 @@ def sniff(lines: list[str]) -> bool:
     return bool(lines) and lines[0].startswith("time,") and "knee_flexion_" in lines[0]
 
 
+def read_columns(path: str | Path, need: list[str]) -> dict[str, np.ndarray]:
+    """Every column of a GaitPrint CSV by its header name, raw (degrees, contact 0/1000), after
+    the format's checks (size, decoding, the header, the ``need``-ed columns, each cell)."""
+    path = Path(path)
+    lines = read_text(path, FORMAT).splitlines()
+    names = [c.strip() for c in lines[0].split(",")]
+    if names[0] != "time" or len(names) < 2:
+        raise InputError(f"{path}: not a GaitPrint CSV (header starts {lines[0][:50]!r}); "
+                         f"expected {FORMAT}")
+    require_columns(path, dict.fromkeys(names), need, "GaitPrint CSV")
+    return parse_table(path, lines[1:], 2, names, ",")
+
+
 def read(path: str | Path, side: str = "rt") -> Log:
     """Read one GaitPrint CSV for one leg.
 
@@ -47,14 +60,8 @@ def read(path: str | Path, side: str = "rt") -> Log:
     """
     path = Path(path)
     side = check_choice(path, "side", side, SIDES)
-    lines = read_text(path, FORMAT).splitlines()
-    names = [c.strip() for c in lines[0].split(",")]
-    if names[0] != "time" or len(names) < 2:
-        raise InputError(f"{path}: not a GaitPrint CSV (header starts {lines[0][:50]!r}); "
-                         f"expected {FORMAT}")
-    need = ["time", f"knee_flexion_{side}_deg", f"hip_flexion_{side}_deg", f"contact_{side}"]
-    require_columns(path, dict.fromkeys(names), need, "GaitPrint CSV")
-    cols = parse_table(path, lines[1:], 2, names, ",")
+    cols = read_columns(path, ["time", f"knee_flexion_{side}_deg", f"hip_flexion_{side}_deg",
+                               f"contact_{side}"])
     raw = cols[f"contact_{side}"]
     odd = int(np.count_nonzero((raw != 0) & (raw != CONTACT_ON)))
     contact = (raw >= CONTACT_ON / 2).astype(float)
