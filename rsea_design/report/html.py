@@ -492,8 +492,7 @@ def _records(res: Result, base) -> list[dict]:
                     "rows": [[r.get(c, "") for c in cols] for r in rows],
                     # a number is right-aligned (class num); a text read from a log (metadata,
                     # a path) is shown as text
-                    "num": [[isinstance(rw.get(c), (int, float)) and not isinstance(rw.get(c), bool)
-                             for c in cols] for rw in raw]})
+                    "num": [[_is_num(rw.get(c)) for c in cols] for rw in raw]})
     return out
 
 
