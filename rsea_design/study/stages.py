@@ -580,15 +580,27 @@ def _synthesis(ctx: StageContext, paper: bool) -> Result:
     wd, wa = firmware_filters(sec.discretization, sample_time(ctx), params.drive)
     pid, c_i = _pid(ctx)
     frfs, weight, loop_notes = _designed_loop(ctx, frfs, pid, wd, wa, c_i)
-    ctl = design_torque_controller(
-        weight, frfs, pid, params=params, order=q.order,
-        margin_db=q.margin_db,
-        use_paper_q=paper or q.source == "paper", ts=sample_time(ctx),
-        method=sec.discretization.method, prewarp_rad_s=sec.discretization.prewarp_rad_s,
-        constrain=q.constrain, band_rad_s=tuple(q.band_rad_s),
-        max_q_peak_db=q.max_q_peak_db, n_starts=q.starts, derivative_cutoff_rad_s=wd,
-        weight_dip_tolerance_db=q.weight_dip_tolerance_db,
-        accel_filter_cutoff_rad_s=wa, inertia_compensation=c_i, warn_loop=False)
+    try:
+        ctl = design_torque_controller(
+            weight, frfs, pid, params=params, order=q.order,
+            margin_db=q.margin_db,
+            use_paper_q=paper or q.source == "paper", ts=sample_time(ctx),
+            method=sec.discretization.method, prewarp_rad_s=sec.discretization.prewarp_rad_s,
+            constrain=q.constrain, band_rad_s=tuple(q.band_rad_s),
+            max_q_peak_db=q.max_q_peak_db, n_starts=q.starts, derivative_cutoff_rad_s=wd,
+            weight_dip_tolerance_db=q.weight_dip_tolerance_db,
+            accel_filter_cutoff_rad_s=wa, inertia_compensation=c_i, warn_loop=False)
+    except SynthesisError as err:
+        if not any("relooped_from" in f.metadata for f in frfs or ()):
+            raise
+        # the W that failed belongs to the designed loop, carried over from FRFs measured with
+        # another controller: say so, with the ways out
+        raise SynthesisError(
+            f"{err}; the FRFs were measured with another controller and re-looped to the designed "
+            f"one (K_P {pid.KP:.4g}, K_I {pid.KI:.4g}, K_D {pid.KD:.4g}, c_I {c_i:g}), which "
+            "carries the measurement's noise over, amplified where the measured loop is near 1: "
+            "measure the FRFs with the designed PID, or design with the measurement's "
+            "(synthesis.pid.method: fixed with its gains)") from None
     what = "synthesis.paper_q" if paper else "synthesis"
     if loop_notes:
         ctl = dataclasses.replace(ctl, diagnostics=tuple(ctl.diagnostics) + loop_notes)
