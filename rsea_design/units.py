@@ -57,9 +57,23 @@ def percent_to_fraction(x):
     return _scale(x) / 100.0
 
 
-def db(x):
-    """Magnitude to decibels, 20 log10 |x|."""
-    return 20.0 * np.log10(np.abs(x))
+def db(x, floor: float = 0.0):
+    """Magnitude to decibels, 20 log10 |x| (|x| raised to ``floor`` first when one is given).
+
+    >>> float(db(-10.0)), float(db(0.0, floor=1e-300))
+    (20.0, -6000.0)
+    """
+    a = np.abs(x)
+    return 20.0 * np.log10(np.maximum(a, floor) if floor else a)
+
+
+def power_db(x):
+    """A power ratio to decibels, 10 log10 x (e.g. 1 + (w tau)^2 of a first-order lag).
+
+    >>> float(power_db(100.0))
+    20.0
+    """
+    return 10.0 * np.log10(x)
 
 
 def from_db(x_db):

@@ -40,6 +40,7 @@ import numpy as np
 from scipy.optimize import brentq
 
 from ..results import Result
+from ..units import db
 
 #: points of the frequency grid in (0, pi/T)
 GRID_POINTS = 2000
@@ -112,7 +113,7 @@ def loop_margins(loop: control.StateSpace, grid_points: int = GRID_POINTS) -> Lo
     ph = np.unwrap(np.angle(h))
 
     def mag_db(x):
-        return 20 * math.log10(abs(_response(loop, [x], ts)[0]))
+        return float(db(_response(loop, [x], ts)[0]))
 
     # gain crossovers: |L| = 1
     pm, wc, dm = math.inf, math.nan, math.inf
@@ -143,7 +144,7 @@ def loop_margins(loop: control.StateSpace, grid_points: int = GRID_POINTS) -> Lo
     # the Nyquist frequency itself (a real L there, e.g. a loop whose phase reaches -180 at pi/T)
     hn = _response(loop, [nyq], ts)[0]
     if np.isfinite(hn) and abs(hn.imag) <= 1e-9 * max(abs(hn), 1e-300) and hn.real < 0:
-        g = -20 * math.log10(abs(hn))
+        g = -float(db(hn))
         if 0 <= g < gm:
             gm, wp = g, nyq
     s = np.abs(1.0 / (1.0 + h))
@@ -151,7 +152,7 @@ def loop_margins(loop: control.StateSpace, grid_points: int = GRID_POINTS) -> Lo
     return LoopMargins(gain_margin_db=float(gm), phase_crossover_rad_s=float(wp),
                        phase_margin_deg=float(pm), gain_crossover_rad_s=float(wc),
                        delay_margin_samples=float(dm),
-                       peak_sensitivity_db=float(20 * math.log10(s[j])),
+                       peak_sensitivity_db=float(db(s[j])),
                        peak_sensitivity_rad_s=float(w[j]))
 
 

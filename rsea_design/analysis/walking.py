@@ -38,6 +38,7 @@ from ..results import Result
 from ..smc.gait import phase_likelihood, read_gait, walk_from_log
 from ..synthesis.closed_loop import PidGains, g_ho, g_ho_star, g_ro, paper_q, response
 from ..synthesis.discretize import c2d
+from ..units import db
 
 #: [TMECH12]'s walking figures (sec. V)
 PAPER = {"rms_error_pct": 5.5, "rms_error_lowpass_pct": 3.5, "pid_bandwidth_rad_s": 2 * 2 * math.pi,
@@ -152,7 +153,7 @@ def _impedance(params, pid, q_s, mu: float, w):
     gains = PidGains(KP=pid[0], KI=pid[1], KD=pid[2])
     gr, gh = g_ro(gains, params.n_spur, params.n_worm, a), g_ho(gains, params.n_spur, params.n_worm, a)
     q = control.tf([0.0], [1.0]) if q_s is None else control.tf(list(q_s[0]), list(q_s[1]))
-    return 20 * np.log10(np.abs(response(g_ho_star(gr, gh, q, a, params.n_spur), w)))
+    return db(response(g_ho_star(gr, gh, q, a, params.n_spur), w))
 
 
 def _one_run(name, params, rig, person, walk, pid, qz, qs, mu, directional, a, w_b, seed):
@@ -165,7 +166,7 @@ def _one_run(name, params, rig, person, walk, pid, qz, qs, mu, directional, a, w
     rms = lambda v: float(np.sqrt(np.mean(v ** 2)))
     wb, s = band_ratio(d, e, T)
     _, ang = band_ratio(np.asarray(L["theta_l"])[k], e, T)
-    sdb = 20 * np.log10(s)
+    sdb = db(s)
     wi = np.logspace(-1, 3, 81)
     n_ex = int(round(2 * 3.4 / T))          # about two strides at the treadmill pace
     dec = max(1, int(round(0.005 / T)))
@@ -180,7 +181,7 @@ def _one_run(name, params, rig, person, walk, pid, qz, qs, mu, directional, a, w
         sensitivity_bandwidth_rad_s=_crossing(wb, sdb),
         sensitivity_top_rad_s=float(wb[np.isfinite(sdb)][-1]),
         sensitivity_minus_20db_rad_s=_crossing(wb, sdb, -20.0), sensitivity_at_1_rad_s_db=_at(wb, sdb, 1.0),
-        angle_to_error_db=tuple((20 * np.log10(ang)).tolist()),
+        angle_to_error_db=tuple(db(ang).tolist()),
         impedance_w_rad_s=tuple(wi.tolist()), impedance_db=tuple(_impedance(params, pid, qs, mu, wi).tolist()),
         excerpt_t_s=tuple((walk["t"][sl] - walk["t"][i0]).tolist()),
         excerpt_tau_d_Nm=tuple(np.asarray(L["tau_d"])[sl].tolist()),

@@ -34,6 +34,7 @@ from ..diagnostics import warn
 from ..errors import IdentificationError, InputError
 from ..io import Frf, Log, read_log
 from ..results import Result
+from ..units import db, power_db
 from .frf import (drop_last_from, excited_lines, frf_from_file_or_log, h1_frf, is_frf_file,
                   mean_periodic_frf, signals_and_period)
 
@@ -297,7 +298,7 @@ def fit_inertia(frf: Frf, band: tuple[float, float] | None = None, coherence_min
     # a rigid body falls at 40 dB/decade: a response that does not (a closed-loop FRF, a
     # spring test) cannot give an inertia, however well a line fits it
     wm = np.asarray(frf.w_rad_s, float)[m]
-    slope = float(np.polyfit(np.log10(wm), 20 * np.log10(np.abs(frf.response[m])), 1)[0])
+    slope = float(np.polyfit(np.log10(wm), db(frf.response[m]), 1)[0])
     if not -60.0 <= slope <= -20.0:
         raise IdentificationError(
             f"{frf.source or 'FRF'}: the response {inp} -> {out} falls at {-slope:.1f} dB/decade over "
@@ -311,8 +312,7 @@ def fit_inertia(frf: Frf, band: tuple[float, float] | None = None, coherence_min
         wa = np.asarray(frf.w_rad_s, float)[idx]
         order = np.argsort(wa)
         idx, wa = idx[order], wa[order]
-        ga = (20 * np.log10(np.abs(np.asarray(frf.response)[idx]) * wa**2)
-              + 10 * np.log10(1 + (wa * lag_s) ** 2))
+        ga = db(np.asarray(frf.response)[idx] * wa**2) + power_db(1 + (wa * lag_s) ** 2)
         i_mode, _, j_flat = first_mode(wa, ga)
         if i_mode is not None:
             mode_w = float(wa[i_mode])
@@ -372,7 +372,7 @@ def fit_inertia(frf: Frf, band: tuple[float, float] | None = None, coherence_min
         rms = float(np.sqrt(np.mean(r**2)))
     note = "" if known else (f"input '{inp}' is not a torque and no input_gain was given: IE is per "
                              f"unit of input ({inp} unit s^2/rad); give input_gain (N m per unit) for kg m^2")
-    mags = 20 * np.log10(np.abs(frf.response))
+    mags = db(frf.response)
     rms_db = rms * 20 / math.log(10)
     if rms_db > RESIDUAL_BOUND_DB:
         diagnostics.append(
@@ -471,7 +471,7 @@ def two_mass_band(frf: Frf, coherence_min: float = 0.8) -> tuple[float, float]:
                                   "two-mass fit needs at least 8")
     order = np.argsort(w)
     w = w[order]
-    g = 20 * np.log10(np.abs(np.asarray(frf.response)[m][order]) * w**2)
+    g = db(np.asarray(frf.response)[m][order] * w**2)
     i_mode, l0, _ = first_mode(w, g)
     if i_mode is None or g[i_mode] > l0:
         what = ("no mode: |H| w^2 stays within "
@@ -574,6 +574,6 @@ def fit_two_mass(frf: Frf, band_rad_s: tuple[float, float], coherence_min: float
                 "J_per_input_unit": float(se[0] / lvl**2)},
         rms_residual_db=rms_db,
         band_rad_s=(float(w.min()), float(w.max())), w_rad_s=tuple(map(float, w)),
-        mag_db=tuple(map(float, 20 * np.log10(h))), source=frf.source,
+        mag_db=tuple(map(float, db(h))), source=frf.source,
         input=str(frf.metadata.get("input", "")), output=str(frf.metadata.get("output", "")),
         diagnostics=tuple(diagnostics))

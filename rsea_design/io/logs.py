@@ -30,6 +30,7 @@ from .. import limits as _limits
 from ..atomic import atomic_write
 from ..errors import InputError
 from ..limits import read_input_bytes
+from ..units import db
 
 #: column name -> (unit, description)
 LOG_COLUMNS: dict[str, tuple[str, str]] = {
@@ -139,7 +140,7 @@ class Frf:
             if i < 0:
                 body.append(f"<tr><td colspan='4'>... {len(w) - 10} more points</td></tr>")
                 continue
-            cells = [f"{w[i]:.4g}", f"{20 * np.log10(abs(g[i])):.3f}" if g[i] != 0 else "-inf",
+            cells = [f"{w[i]:.4g}", f"{db(g[i]):.3f}" if g[i] != 0 else "-inf",
                      f"{np.degrees(np.angle(g[i])):.2f}"] + ([f"{coh[i]:.3f}"] if coh is not None
                                                            else [])
             body.append("<tr>" + "".join(f"<td>{c}</td>" for c in cells) + "</tr>")

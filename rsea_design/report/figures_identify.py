@@ -20,6 +20,7 @@ from ..identify.friction_map import FrictionMapFit
 from ..identify.inertia import InertiaFit, TwoMassFit
 from ..identify.spring import SpringFit
 from ..io.logs import LOG_COLUMNS, Log
+from ..units import db
 from .mplfig import finish, subplots
 
 
@@ -105,7 +106,7 @@ def fig_open_loop_frf(fit: InertiaFit, ax=None):
     model = fit.model(wd)
     unit = "kg m^2" if fit.input_gain_known else "per unit of input"
     val = fit.IE_kg_m2 if fit.input_gain_known else fit.IE_per_input_unit
-    a1.semilogx(wd, 20 * np.log10(np.abs(model)), "C3", lw=1.8, label=f"1/(I_E s^2), I_E = {val:.4g} {unit}")
+    a1.semilogx(wd, db(model), "C3", lw=1.8, label=f"1/(I_E s^2), I_E = {val:.4g} {unit}")
     a1.set_ylabel(f"|theta/{fit.input}| [dB]")
     a1.legend()
     a1.grid(True, which="both", alpha=0.3)
@@ -189,7 +190,7 @@ def fig_frf_bode(frf_set, ax=None):
     for i, f in enumerate(frfs):
         w, g = np.asarray(f.w_rad_s), np.asarray(f.response)
         kw = dict(ms=3, lw=0.8, color=f"C{i % 10}")
-        axes[0].semilogx(w, 20 * np.log10(np.maximum(np.abs(g), 1e-300)), "o-", label=frf_label(f, i), **kw)
+        axes[0].semilogx(w, db(g, floor=1e-300), "o-", label=frf_label(f, i), **kw)
         ph = np.degrees(np.unwrap(np.angle(g)))
         axes[1].semilogx(w, ph - 360.0 * np.round(ph[0] / 360.0) if ph.size else ph, "o-", **kw)
         if f.coherence is not None:

@@ -18,12 +18,13 @@ from ..synthesis.closed_loop import g_ho, g_ho_star, g_ro, response
 from ..synthesis.discretize import freq_response_z
 from ..synthesis.qfilter import measured_envelope
 from ..uncertainty.envelope import nominal_from_key
+from ..units import db
 from .figures_identify import frf_label
 from .mplfig import finish, subplots
 
 
 def _db(x):
-    return 20 * np.log10(np.maximum(np.abs(np.asarray(x)), 1e-300))
+    return db(np.asarray(x), floor=1e-300)
 
 
 def _q(ctl, w):

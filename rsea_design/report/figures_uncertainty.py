@@ -7,6 +7,7 @@ from pathlib import PurePath
 
 import numpy as np
 
+from ..units import db
 from .mplfig import finish, subplots
 
 
@@ -52,7 +53,6 @@ def fig_uncertainty_weight(weight, ax=None, n_dense: int = 400):
     own = ax is None
     fig, ax = subplots(ax, column="full", height=5.2)
     w = np.asarray(weight.w, dtype=float)
-    db = lambda x: 20 * np.log10(np.maximum(np.asarray(x, dtype=float), 1e-300))  # noqa: E731
     many = len(weight.pointwise) > 8
     for i, row in enumerate(weight.pointwise):
         label = None
@@ -62,9 +62,9 @@ def fig_uncertainty_weight(weight, ax=None, n_dense: int = 400):
             label = f"{amp.group(1)} N m" if amp else src
         elif i == 0:
             label = f"{len(weight.pointwise)} experiments"
-        ax.semilogx(w, db(row), ".", ms=3, alpha=0.6, color=f"C{i % 10}" if not many else "0.55",
+        ax.semilogx(w, db(row, floor=1e-300), ".", ms=3, alpha=0.6, color=f"C{i % 10}" if not many else "0.55",
                     label=label)
-    env = db(weight.envelope)
+    env = db(weight.envelope, floor=1e-300)
     ax.semilogx(w, env, "k-", lw=1.0)
     rho = np.asarray(weight.weights, dtype=float) if len(weight.weights) == w.size else np.ones(w.size)
     full = rho >= 0.999
@@ -74,7 +74,7 @@ def fig_uncertainty_weight(weight, ax=None, n_dense: int = 400):
         ax.semilogx(w[~full], env[~full], "o", ms=4, mfc="white", mec="k",
                     label="lines weighted down in the fit")
     wd = np.logspace(np.log10(w[0]) - 0.5, np.log10(w[-1]) + 0.5, int(n_dense))
-    ax.semilogx(wd, db(weight.magnitude(wd)), "r-", lw=2,
+    ax.semilogx(wd, db(weight.magnitude(wd), floor=1e-300), "r-", lw=2,
                 label=f"|W|, order {weight.order}, mean excess {weight.mean_excess_db:.2f} dB")
     ax.axhline(0.0, color="0.3", lw=0.8, ls=":")
     ax.axvspan(wd[0], w[0], color="0.92", lw=0, label="outside the measured band")

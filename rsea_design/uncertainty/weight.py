@@ -82,6 +82,7 @@ from ..errors import InputError, UncertaintyError
 from ..io import Frf
 from ..limits import MAX_WEIGHT_MARGIN_DB, load_json_file
 from ..results import Result, timing_column, timing_field
+from ..units import db, power_db
 from .conic import SolveLog, SosLayout, aff, solve
 from .envelope import (UncertaintyEnvelope, UncertaintyWarning, ZeroUncertaintyWarning, _check_frf,
                        interp_envelope, nominal_from_key, uncertainty_envelope)
@@ -251,7 +252,7 @@ def frequency_weights(envelope: np.ndarray, weighting: Any = "small-gain") -> tu
     >>> np.round(rho, 3).tolist()
     [0.25, 0.526, 1.0, 0.27]
     """
-    env_db = 20 * np.log10(np.maximum(envelope, 1e-300))
+    env_db = db(envelope, floor=1e-300)
     if isinstance(weighting, str):
         key = weighting.strip().lower()
         if key == "uniform":
@@ -543,7 +544,7 @@ def _fit_fixed_order(w: np.ndarray, env: np.ndarray, rho: np.ndarray, n: int,
     else:
         p_best, r_best = np.eye(n + 1)[0] * d.e2.max(), np.eye(n + 1)[0]
     p_best, r_best, level = fit.chebyshev(p_best, r_best)
-    level_db = float(10 * np.log10(1 + level))
+    level_db = float(power_db(1 + level))
     if mm_iterations > 0:
         cap = None
         if max_excess_slack_db is not None and np.isfinite(max_excess_slack_db):
@@ -628,7 +629,7 @@ def _poly_from_roots(roots: Sequence[complex]) -> np.ndarray:
 def _stats(num, den, w, env) -> tuple[float, float, float]:
     s = 1j * w
     mag = np.abs(np.polyval(num, s) / np.polyval(den, s))
-    ex = 20 * np.log10(mag / env)
+    ex = db(mag / env)
     return float(-ex.min()), float(ex.mean()), float(ex.max())
 
 
@@ -662,7 +663,7 @@ def _single_order(w, env, rho, n, margin_db, solver_options, mm_iterations, max_
             break
         num_f = num_f * 10 ** ((viol + margin_db) / 20) * (1 + 1e-12)
     viol, mean_ex, max_ex = _stats(num_f, den, w, env)
-    rescale_db = float(20 * np.log10(k_fix) - margin_db)
+    rescale_db = float(db(k_fix) - margin_db)
     return dict(num=num_f, den=den, zeros=[complex(z) for z in zeros], poles=[complex(q) for q in poles],
                 viol=viol, mean=mean_ex, max=max_ex, level_db=level_db, w_ref=w_ref,
                 rescale_db=rescale_db, notes=notes, time=time.perf_counter() - t0, p=p, r=r,
@@ -775,7 +776,7 @@ def fit_weight(frfs_or_envelope, nominal: Any = 1, order: int | str = "auto", ma
     env = np.asarray(env_res.envelope, dtype=float)
     if env[0] >= 1.0:
         raise UncertaintyError(
-            f"envelope is {20 * np.log10(env[0]):.2f} dB at the lowest frequency {w[0]:g} rad/s "
+            f"envelope is {db(env[0]):.2f} dB at the lowest frequency {w[0]:g} rad/s "
             f"(nominal: {env_res.nominal}); expected below 0 dB: the small-gain condition "
             "|Q(jw) W(jw)| < 1 with Q(0) = 1 then fails at low frequency, so no Q(s) can meet any "
             "margin. Check the nominal model (e.g. its DC gain) or the measurement")
