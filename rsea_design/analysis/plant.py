@@ -159,6 +159,56 @@ def check_ideal_inertia(params, params_file: str | None = None) -> float:
     return ideal
 
 
+def _identified_mu(params, inertia_fit, params_file, inertia_log, notes: list[str]):
+    """The worm friction from an identified effective inertia: (mu, its range for one standard
+    error (lo, hi; nan without one), the inertia, its stderr, the source's text); notes appended."""
+    ie_meas = float(inertia_fit.IE_kg_m2)
+    se = float(getattr(inertia_fit, "stderr_IE_kg_m2", math.nan))
+    if not (math.isfinite(ie_meas) and ie_meas > 0):
+        raise ConfigError(f"identify.inertia: IE_kg_m2 = {ie_meas}: expected a positive "
+                          "effective inertia [kg m^2] (is the input gain known?)")
+    ideal = check_ideal_inertia(params, params_file)
+    log = f" ({inertia_log})" if inertia_log else ""
+    se_ok = math.isfinite(se) and se >= 0
+    if ie_meas < ideal:
+        short = ideal - ie_meas
+        if not (se_ok and short <= se):
+            err_txt = (f" +- {se:.4g} (one standard error)" if se_ok
+                       else " (no standard error)")
+            raise ConfigError(
+                f"identify.inertia{log}: effective inertia {ie_meas:.6g}{err_txt} kg m^2 is "
+                f"below the frictionless I_E = I_ww/N_W^2 + I_M = {ideal:.6g} kg m^2 of "
+                f"{_where(params, params_file)} by {100 * short / ideal:.2f} %: no worm "
+                f"friction mu >= 0 explains it (A would exceed N_W = {params.n_worm:g}); "
+                "expected an inertia at or above I_E: if the log is right, lower "
+                "values.worm_wheel_inertia_kg_m2 or values.motor_inertia_kg_m2 (and "
+                "values.extended_inertia_kg_m2 with them) in the parameter set to the "
+                "actuator's, else check identify.inertia.input_gain")
+        mu = 0.0
+        notes.append(
+            f"identify.inertia{log}: effective inertia {ie_meas:.6g} kg m^2 is below the "
+            f"frictionless I_E = {ideal:.6g} kg m^2 of {_where(params, params_file)} by "
+            f"{100 * short / ideal:.3f} %, within one standard error ({se:.4g} kg m^2): "
+            "taken as the ideal worm, mu = 0")
+    else:
+        mu = float(worm_friction_from_inertia(ie_meas, params))
+        excess = (ie_meas - ideal) / ideal
+        if excess < NEAR_IDEAL_RTOL:
+            a_id = float(worm_amplification(params.worm_angle_rad, mu, params.worm_radius_ratio))
+            n_se = f", {(ie_meas - ideal) / se:.2g} standard errors" if se_ok and se > 0 else ""
+            notes.append(
+                f"identify.inertia{log}: effective inertia {ie_meas:.6g} kg m^2 is "
+                f"{100 * excess:.3f} % above the frictionless I_E = {ideal:.6g} kg m^2 of "
+                f"{_where(params, params_file)}{n_se}: worm friction mu = {mu:.3g} "
+                f"(A = {a_id:.4g} against N_W = {params.n_worm:g}), the ideal worm within "
+                f"{100 * NEAR_IDEAL_RTOL:g} %; the checks use this mu")
+    lo = _mu_at(ie_meas - se, params) if se_ok else math.nan
+    hi = _mu_at(ie_meas + se, params) if se_ok else math.nan
+    src = (f"identified: from the effective inertia {ie_meas:.5g} kg m^2 of identify.inertia and "
+           f"the I_ww, I_M and worm geometry (phi, r_ww/r_wg) of parameter set {params.name}")
+    return mu, lo, hi, ie_meas, se, src
+
+
 def worm_plant(params, inertia_fit=None, mu_range=None, span: float = DEFAULT_MU_SPAN,
                params_file: str | None = None, inertia_log: str | None = None) -> WormPlant:
     """The verification plant's worm friction: from ``inertia_fit`` when given, else nominal.
@@ -198,50 +248,8 @@ def worm_plant(params, inertia_fit=None, mu_range=None, span: float = DEFAULT_MU
                f"({'the ideal worm, A = N_W' if mu == 0 else 'nominal value'}); no inertia identified")
         ident = False
     else:
-        ie_meas = float(inertia_fit.IE_kg_m2)
-        se = float(getattr(inertia_fit, "stderr_IE_kg_m2", math.nan))
-        if not (math.isfinite(ie_meas) and ie_meas > 0):
-            raise ConfigError(f"identify.inertia: IE_kg_m2 = {ie_meas}: expected a positive "
-                              "effective inertia [kg m^2] (is the input gain known?)")
-        ideal = check_ideal_inertia(params, params_file)
-        log = f" ({inertia_log})" if inertia_log else ""
-        se_ok = math.isfinite(se) and se >= 0
-        if ie_meas < ideal:
-            short = ideal - ie_meas
-            if not (se_ok and short <= se):
-                err_txt = (f" +- {se:.4g} (one standard error)" if se_ok
-                           else " (no standard error)")
-                raise ConfigError(
-                    f"identify.inertia{log}: effective inertia {ie_meas:.6g}{err_txt} kg m^2 is "
-                    f"below the frictionless I_E = I_ww/N_W^2 + I_M = {ideal:.6g} kg m^2 of "
-                    f"{_where(params, params_file)} by {100 * short / ideal:.2f} %: no worm "
-                    f"friction mu >= 0 explains it (A would exceed N_W = {params.n_worm:g}); "
-                    "expected an inertia at or above I_E: if the log is right, lower "
-                    "values.worm_wheel_inertia_kg_m2 or values.motor_inertia_kg_m2 (and "
-                    "values.extended_inertia_kg_m2 with them) in the parameter set to the "
-                    "actuator's, else check identify.inertia.input_gain")
-            mu = 0.0
-            notes.append(
-                f"identify.inertia{log}: effective inertia {ie_meas:.6g} kg m^2 is below the "
-                f"frictionless I_E = {ideal:.6g} kg m^2 of {_where(params, params_file)} by "
-                f"{100 * short / ideal:.3f} %, within one standard error ({se:.4g} kg m^2): "
-                "taken as the ideal worm, mu = 0")
-        else:
-            mu = float(worm_friction_from_inertia(ie_meas, params))
-            excess = (ie_meas - ideal) / ideal
-            if excess < NEAR_IDEAL_RTOL:
-                a_id = float(worm_amplification(params.worm_angle_rad, mu, params.worm_radius_ratio))
-                n_se = f", {(ie_meas - ideal) / se:.2g} standard errors" if se_ok and se > 0 else ""
-                notes.append(
-                    f"identify.inertia{log}: effective inertia {ie_meas:.6g} kg m^2 is "
-                    f"{100 * excess:.3f} % above the frictionless I_E = {ideal:.6g} kg m^2 of "
-                    f"{_where(params, params_file)}{n_se}: worm friction mu = {mu:.3g} "
-                    f"(A = {a_id:.4g} against N_W = {params.n_worm:g}), the ideal worm within "
-                    f"{100 * NEAR_IDEAL_RTOL:g} %; the checks use this mu")
-        lo = _mu_at(ie_meas - se, params) if se_ok else math.nan
-        hi = _mu_at(ie_meas + se, params) if se_ok else math.nan
-        src = (f"identified: from the effective inertia {ie_meas:.5g} kg m^2 of identify.inertia and "
-               f"the I_ww, I_M and worm geometry (phi, r_ww/r_wg) of parameter set {params.name}")
+        mu, lo, hi, ie_meas, se, src = _identified_mu(params, inertia_fit, params_file, inertia_log,
+                                                      notes)
         ident = True
     a = float(worm_amplification(params.worm_angle_rad, mu, params.worm_radius_ratio))
     if mu_range is not None:

@@ -308,24 +308,7 @@ def _prepare(log: Log, window_s: float | None, polyorder: int, speed_threshold_r
     if h <= 0 or np.max(np.abs(dt - h)) > 0.01 * h:
         raise InputError(f"{name}: column 't' is not uniformly sampled (steps {dt.min():g} to "
                          f"{dt.max():g} s); expected a constant step within 1 %")
-    lag = _meta_float(log, "rig_current_lag_s", 0.0) if lag_s is None else float(lag_s)
-    if delay_s is None:
-        delay = (_meta_float(log, "rig_delay_samples", 0.0)
-                 * _meta_float(log, "rig_sample_time_s", h))
-        if "rig_plant_substeps" in log.metadata:
-            # a log of the simulated bench (rsea_design.bench): its plant, integrated by
-            # symplectic Euler under a current loop updated once per substep, responds half a
-            # plant substep earlier than the exact model (on a 10-substep bench log the
-            # regression's I error changes sign between delays of 1 and 0.9 ms, and vanishes
-            # at 0.95 ms); the log declares its substeps, so the delay is taken that much shorter
-            sub = _meta_float(log, "rig_plant_substeps", 1.0)
-            if sub >= 1:
-                delay = max(delay - 0.5 * _meta_float(log, "rig_sample_time_s", h) / sub, 0.0)
-    else:
-        delay = float(delay_s)
-    if lag < 0 or delay < 0:
-        raise InputError(f"lag_s, delay_s: found {lag:g}, {delay:g}; expected >= 0")
-
+    lag, delay = _lag_delay(log, h, lag_s, delay_s)
     tau_span = float(np.ptp(tau))
     if tau_span <= 1e-9 * max(1.0, float(np.max(np.abs(tau)))):
         raise IdentificationError(
@@ -364,10 +347,44 @@ def _prepare(log: Log, window_s: float | None, polyorder: int, speed_threshold_r
         thr = float(speed_threshold_rad_s)
     in_motion = np.abs(omega) > thr
     tau_mean, tau_shaft = shaft_torque(tau, h, 1, lag, delay)
-    tau_mean = tau_mean[:, 0]
-    # state-variable filter: choose the shortest kernel whose acceleration noise stays below
-    # 1e-3 of the filtered acceleration's variance (errors-in-variables bias below ~0.1 %)
-    best = None
+    k_half, om_f, al_f, ta_f, moving = _svf_choice(th, tau_mean[:, 0], h, w, noise, in_motion)
+    if k_half is None:
+        k_half, om_f, al_f, ta_f = w // 2, omega, alpha, tau_shaft
+    return _Prepared(t=t, h=h, tau_cmd=tau, tau_shaft=tau_shaft, theta=th, omega=omega, alpha=alpha,
+                     window=w, noise_rad=noise, threshold=thr, moving=moving, omega_f=om_f,
+                     alpha_f=al_f, tau_f=ta_f, kernel_s=k_half * h, lag_s=lag, delay=delay,
+                     source=name)
+
+
+def _lag_delay(log: Log, h: float, lag_s: float | None, delay_s: float | None) -> tuple[float, float]:
+    """The current lag and transport delay [s]: as given, else as the log's rig metadata state."""
+    lag = _meta_float(log, "rig_current_lag_s", 0.0) if lag_s is None else float(lag_s)
+    if delay_s is None:
+        ts = _meta_float(log, "rig_sample_time_s", h)
+        delay = _meta_float(log, "rig_delay_samples", 0.0) * ts
+        if "rig_plant_substeps" in log.metadata:
+            # a log of the simulated bench (rsea_design.bench): its plant, integrated by
+            # symplectic Euler under a current loop updated once per substep, responds half a
+            # plant substep earlier than the exact model (on a 10-substep bench log the
+            # regression's I error changes sign between delays of 1 and 0.9 ms, and vanishes
+            # at 0.95 ms); the log declares its substeps, so the delay is taken that much shorter
+            sub = _meta_float(log, "rig_plant_substeps", 1.0)
+            if sub >= 1:
+                delay = max(delay - 0.5 * ts / sub, 0.0)
+    else:
+        delay = float(delay_s)
+    if lag < 0 or delay < 0:
+        raise InputError(f"lag_s, delay_s: found {lag:g}, {delay:g}; expected >= 0")
+    return lag, delay
+
+
+def _svf_choice(th, tau_mean, h: float, w: int, noise: float, in_motion):
+    """The state-variable filter: the shortest kernel whose acceleration noise stays below 1e-3
+    of the filtered acceleration's variance (errors-in-variables bias below ~0.1 %), as
+    (half-width, omega, alpha, torque, samples used); half-width None: no kernel leaves 10
+    samples in motion."""
+    n = th.size
+    best = (None, None, None, None, np.zeros(n, bool))
     for k_half in _kernel_sizes(h, n):
         om_f, al_f, ta_f = _svf(th, tau_mean, h, k_half)
         mov = in_motion.copy()
@@ -381,15 +398,7 @@ def _prepare(log: Log, window_s: float | None, polyorder: int, speed_threshold_r
         best = (k_half, om_f, al_f, ta_f, mov)
         if sig_var > 0 and noise_var < 1e-3 * sig_var:
             break
-    if best is None:
-        k_half = w // 2
-        om_f, al_f, ta_f = omega, alpha, tau_shaft
-        best = (k_half, om_f, al_f, ta_f, np.zeros(n, bool))
-    k_half, om_f, al_f, ta_f, moving = best
-    return _Prepared(t=t, h=h, tau_cmd=tau, tau_shaft=tau_shaft, theta=th, omega=omega, alpha=alpha,
-                     window=w, noise_rad=noise, threshold=thr, moving=moving, omega_f=om_f,
-                     alpha_f=al_f, tau_f=ta_f, kernel_s=k_half * h, lag_s=lag, delay=delay,
-                     source=name)
+    return best
 
 
 def _kernel_sizes(h: float, n: int):
@@ -952,6 +961,107 @@ def _segments(pre: _Prepared, seg_len: int, rest_s: float):
     return np.array(starts, dtype=int), np.array(linked, dtype=bool)
 
 
+def _gauss_newton_options(solver_options: Mapping[str, Any] | None) -> dict:
+    """The Gauss-Newton solver's options: the defaults updated by ``solver_options``."""
+    opts = {"max_iter": 300, "tol": 1e-9}
+    if solver_options:
+        unknown = set(solver_options) - set(opts)
+        if unknown:
+            raise InputError(f"solver_options: found {sorted(unknown)}, expected keys among "
+                             f"{sorted(opts)} (the Gauss-Newton solver's options)")
+        opts.update({k: solver_options[k] for k in opts if k in solver_options})
+    return opts
+
+
+def _start_params(pre: _Prepared, start: FrictionFit) -> np.ndarray:
+    """The simulation fit's initial parameters: the start fit's, with a_2 > 0 and a_3 >= 0."""
+    p0 = start.params.copy()
+    if not (p0[3] > 0):
+        raise IdentificationError(f"{pre.source}: the regression gives a non-positive inertia "
+                                  f"{p0[3]:.3g} kg m^2; missing excitation: changes of speed")
+    p0[1] = max(p0[1], 1e-6 * max(abs(p0[0]), 1e-12))
+    p0[2] = max(p0[2], 0.0)
+    return p0
+
+
+def _eps_substeps(p0, h: float, speed_scale: float, eps_schedule, substeps):
+    """The smoothing widths [rad/s] and the RK4 substeps (see :func:`friction_simulation`)."""
+    if eps_schedule is None:
+        eps_schedule = [speed_scale * f for f in (0.1, 0.03, 0.01, 0.003)]
+    eps_schedule = [float(e) for e in eps_schedule]
+    if not eps_schedule or min(eps_schedule) <= 0:
+        raise InputError(f"eps_schedule: found {eps_schedule}, expected positive widths [rad/s]")
+    if substeps is None:
+        need = h * abs(p0[1]) / (p0[3] * min(eps_schedule))
+        substeps = int(min(max(math.ceil(need), 1), 20))
+        eps_floor = h * abs(p0[1]) / (p0[3] * substeps)
+        eps_schedule = [max(e, eps_floor) for e in eps_schedule]
+    return eps_schedule, int(substeps)
+
+
+def _continuation(problem: _ShootingProblem, z, eps_schedule, opts, p_scale, bar, source: str):
+    """Solves the stages of eps in turn, each warm-started from the last: (z, iterations,
+    the last status, the parameters after each stage)."""
+    iters = 0
+    stage_params = []
+    status = ""
+    for j, eps in enumerate(eps_schedule):
+        final = j == len(eps_schedule) - 1
+        # an intermediate stage only warm-starts the next one: a looser tolerance suffices
+        tol_j = float(opts["tol"]) if final else max(float(opts["tol"]), 1e-6)
+        z, it, status = problem.solve(z, eps, int(opts["max_iter"]), tol_j)
+        iters += it
+        bar.update()
+        if status != "Solve_Succeeded":
+            near = (len(stage_params) > 0
+                    and np.all(np.abs(p_scale * z[:4] - stage_params[-1])
+                               <= 0.1 * np.abs(stage_params[-1])))
+            if final and not near or not np.all(np.isfinite(z)):
+                raise IdentificationError(
+                    f"{source}: the simulation-error fit failed at eps = {eps:.3g} rad/s ({status}); "
+                    "the log may miss excitation or the model may not fit (check the torque column "
+                    "and the assumed lag/delay)")
+        stage_params.append(p_scale * z[:4])
+    bar.close()
+    return z, iters, status, stage_params
+
+
+def _simulation_stderr(problem: _ShootingProblem, z, eps: float, sigma: float, p_scale, idx,
+                       n_t: int):
+    """Statistical standard errors of the four parameters at the optimum z (the Jacobian
+    restricted to the continuity constraints), and the angle residuals [rad]."""
+    n_seg, seg_len = idx.shape
+    ev = problem.evaluate(z, eps)
+    hmat, cmat = ev["H"], ev["C"]
+    nv = hmat.shape[0]
+    nc = cmat.shape[0]
+    rhs = np.zeros((nv + nc, 4))
+    rhs[:4, :4] = np.eye(4)
+    sol_k = _solve_kkt(hmat, cmat, rhs)
+    rs = ev["r"].ravel()                                           # residuals as the fit scales them
+    rv = rs * sigma                                                # [rad]
+    dof = max(rv.size - (nv - nc), 1)
+    s2 = float(rs @ rs) / dof
+    cov_white = s2 * sol_k[:4, :4]
+    mp = sol_k[:nv, :4]
+    # per-sample influence J M: (n_seg, L, 4)
+    b = (np.einsum("slk,km->slm", ev["Jq"], mp[:4])
+         + np.einsum("slk,skm->slm", ev["Jd"], mp[4:].reshape(n_seg, 2, 4))).reshape(-1, 4)
+    # residuals of a smoothed model on a sticking, quantized rig with unlogged torque errors are
+    # correlated, and the continuity constraints chain the segments of a run of motion into one
+    # trajectory: a HAC (Newey-West) covariance of the per-sample scores on the time grid, the
+    # bandwidth by Andrews' AR(1) rule (at least one segment), in place of M J^T J M
+    scores = np.zeros((n_t, 4))
+    np.add.at(scores, idx.ravel(), b * rs[:, None])
+    meat, _ = _hac_meat(scores, np.unique(idx.ravel()), seg_len)
+    # and the cluster sandwich with the segments as clusters (all lags within a segment at full
+    # weight, where the Bartlett kernel tapers them); the largest of the three is reported
+    contrib = np.einsum("sjk,sj->sk", b.reshape(n_seg, seg_len, 4), rs.reshape(n_seg, seg_len))
+    cov_cluster = contrib.T @ contrib * (n_seg / max(n_seg - 1, 1))
+    var_q = np.max(np.abs([np.diag(cov_white), np.diag(meat), np.diag(cov_cluster)]), axis=0)
+    return p_scale * np.sqrt(var_q), rv
+
+
 def friction_simulation(log: Log, start: FrictionFit | None = None,
                         eps_schedule: Sequence[float] | None = None, substeps: int | None = None,
                         segment_s: float = 0.25, rest_s: float = 0.05, window_s: float | None = None,
@@ -996,30 +1106,16 @@ def friction_simulation(log: Log, start: FrictionFit | None = None,
     FrictionFit
         ``method == "simulation"``, with the regression in ``start``.
     """
+    opts = _gauss_newton_options(solver_options)
     pre = _prepare(log, window_s, polyorder, speed_threshold_rad_s, lag_s, delay_s)
     _check_excitation(pre, _min_samples(min_samples_in_motion, pre))
     if start is None:
         coef, se, rms, r2 = _lstsq(pre, pre.moving)
         start = _make_fit(pre, coef, se, "regression", rms, r2)
-    p0 = start.params.copy()
-    if not (p0[3] > 0):
-        raise IdentificationError(f"{pre.source}: the regression gives a non-positive inertia "
-                                  f"{p0[3]:.3g} kg m^2; missing excitation: changes of speed")
-    p0[1] = max(p0[1], 1e-6 * max(abs(p0[0]), 1e-12))
-    p0[2] = max(p0[2], 0.0)
+    p0 = _start_params(pre, start)
     h = pre.h
     speed_scale = float(np.percentile(np.abs(pre.omega), 99))
-    if eps_schedule is None:
-        eps_schedule = [speed_scale * f for f in (0.1, 0.03, 0.01, 0.003)]
-    eps_schedule = [float(e) for e in eps_schedule]
-    if not eps_schedule or min(eps_schedule) <= 0:
-        raise InputError(f"eps_schedule: found {eps_schedule}, expected positive widths [rad/s]")
-    if substeps is None:
-        need = h * abs(p0[1]) / (p0[3] * min(eps_schedule))
-        substeps = int(min(max(math.ceil(need), 1), 20))
-        eps_floor = h * abs(p0[1]) / (p0[3] * substeps)
-        eps_schedule = [max(e, eps_floor) for e in eps_schedule]
-    substeps = int(substeps)
+    eps_schedule, substeps = _eps_substeps(p0, h, speed_scale, eps_schedule, substeps)
     seg_len = max(int(round(segment_s / h)), 10)
     starts, linked = _segments(pre, seg_len, rest_s)
     if starts.size == 0:
@@ -1049,66 +1145,11 @@ def friction_simulation(log: Log, start: FrictionFit | None = None,
     link_b = np.flatnonzero(linked)
     problem = _ShootingProblem(seg_fun, n_seg, seg_len, u_flat, theta_meas, sigma, p_scale, x_guess,
                                x_scale, link_b)
-    opts = {"max_iter": 300, "tol": 1e-9}
-    if solver_options:
-        unknown = set(solver_options) - set(opts)
-        if unknown:
-            raise InputError(f"solver_options: found {sorted(unknown)}, expected keys among "
-                             f"{sorted(opts)} (the Gauss-Newton solver's options)")
-        opts.update({k: solver_options[k] for k in opts if k in solver_options})
     z = np.concatenate([p0 / p_scale, np.zeros(2 * n_seg)])
-    iters = 0
-    stage_params = []
-    status = ""
-    for j, eps in enumerate(eps_schedule):
-        final = j == len(eps_schedule) - 1
-        # an intermediate stage only warm-starts the next one: a looser tolerance suffices
-        tol_j = float(opts["tol"]) if final else max(float(opts["tol"]), 1e-6)
-        z, it, status = problem.solve(z, eps, int(opts["max_iter"]), tol_j)
-        iters += it
-        bar.update()
-        if status != "Solve_Succeeded":
-            near = (len(stage_params) > 0
-                    and np.all(np.abs(p_scale * z[:4] - stage_params[-1])
-                               <= 0.1 * np.abs(stage_params[-1])))
-            if final and not near or not np.all(np.isfinite(z)):
-                raise IdentificationError(
-                    f"{pre.source}: the simulation-error fit failed at eps = {eps:.3g} rad/s ({status}); "
-                    "the log may miss excitation or the model may not fit (check the torque column "
-                    "and the assumed lag/delay)")
-        stage_params.append(p_scale * z[:4])
-    bar.close()
+    z, iters, status, stage_params = _continuation(problem, z, eps_schedule, opts, p_scale, bar,
+                                                   pre.source)
     params = stage_params[-1]
-    # --- standard errors: the Jacobian at the optimum restricted to the continuity constraints
-    ev = problem.evaluate(z, eps_schedule[-1])
-    hmat, cmat = ev["H"], ev["C"]
-    nv = hmat.shape[0]
-    nc = cmat.shape[0]
-    rhs = np.zeros((nv + nc, 4))
-    rhs[:4, :4] = np.eye(4)
-    sol_k = _solve_kkt(hmat, cmat, rhs)
-    rs = ev["r"].ravel()                                           # residuals as the fit scales them
-    rv = rs * sigma                                                # [rad]
-    dof = max(rv.size - (nv - nc), 1)
-    s2 = float(rs @ rs) / dof
-    cov_white = s2 * sol_k[:4, :4]
-    mp = sol_k[:nv, :4]
-    # per-sample influence J M: (n_seg, L, 4)
-    b = (np.einsum("slk,km->slm", ev["Jq"], mp[:4])
-         + np.einsum("slk,skm->slm", ev["Jd"], mp[4:].reshape(n_seg, 2, 4))).reshape(-1, 4)
-    # residuals of a smoothed model on a sticking, quantized rig with unlogged torque errors are
-    # correlated, and the continuity constraints chain the segments of a run of motion into one
-    # trajectory: a HAC (Newey-West) covariance of the per-sample scores on the time grid, the
-    # bandwidth by Andrews' AR(1) rule (at least one segment), in place of M J^T J M
-    scores = np.zeros((pre.t.size, 4))
-    np.add.at(scores, idx.ravel(), b * rs[:, None])
-    meat, _ = _hac_meat(scores, np.unique(idx.ravel()), seg_len)
-    # and the cluster sandwich with the segments as clusters (all lags within a segment at full
-    # weight, where the Bartlett kernel tapers them); the largest of the three is reported
-    contrib = np.einsum("sjk,sj->sk", b.reshape(n_seg, seg_len, 4), rs.reshape(n_seg, seg_len))
-    cov_cluster = contrib.T @ contrib * (n_seg / max(n_seg - 1, 1))
-    var_q = np.max(np.abs([np.diag(cov_white), np.diag(meat), np.diag(cov_cluster)]), axis=0)
-    se_stat = p_scale * np.sqrt(var_q)
+    se_stat, rv = _simulation_stderr(problem, z, eps_schedule[-1], sigma, p_scale, idx, pre.t.size)
     # the smoothed sign is an approximation: the change of the estimate over the last eps step
     # bounds what smoothing still costs; it is added to the statistical error in quadrature
     se_smooth = (np.abs(stage_params[-1] - stage_params[-2]) if len(stage_params) > 1

@@ -239,6 +239,71 @@ def _band_mask(frf: Frf, band, coherence_min):
     return m
 
 
+def _automatic_band(frf: Frf, m, lag_s: float, need: int, name: str, inp: str, out: str,
+                    diagnostics: list[str], band_source: str):
+    """The rigid-body band of :func:`fit_inertia` (its ``band`` docs): the lines of ``m`` kept, the
+    band's source and the first mode [rad/s] (nan: none); a note on a mode to ``diagnostics``."""
+    idx = np.flatnonzero(m)
+    wa = np.asarray(frf.w_rad_s, float)[idx]
+    order = np.argsort(wa)
+    idx, wa = idx[order], wa[order]
+    ga = db(np.asarray(frf.response)[idx] * wa**2) + power_db(1 + (wa * lag_s) ** 2)
+    i_mode, _, j_flat = first_mode(wa, ga)
+    if i_mode is None:
+        return m, band_source, float("nan")
+    mode_w = float(wa[i_mode])
+    kind = "anti-resonance" if ga[i_mode] < np.median(ga[:min(5, ga.size)]) else "resonance"
+    at = f"{'an' if kind[0] == 'a' else 'a'} {kind}"
+    keep = (np.arange(wa.size) <= j_flat) & (wa <= mode_w / 2)
+    if int(keep.sum()) < need:
+        raise IdentificationError(
+            f"{name}: the response {inp} -> {out} has {at} at {mode_w:.4g} rad/s "
+            f"({mode_w / (2 * math.pi):.4g} Hz) and {int(keep.sum())} coherent line(s) below it "
+            f"where |H| w^2 is flat within {FLAT_DB:g} dB; a rigid body needs at least {need}: "
+            "excite lower frequencies, give --band, or fit the two-mass model "
+            "(rsea-design identify two-mass)")
+    m = np.zeros_like(m)
+    m[idx[keep]] = True
+    diagnostics.append(
+        f"{name}: |H| w^2 of {inp} -> {out} departs by more than {MODE_DB:g} dB from a rigid "
+        f"body at {at} near {mode_w:.4g} rad/s ({mode_w / (2 * math.pi):.4g} Hz): a compliant "
+        f"drive; the rigid body is fitted at {float(wa[keep].min()):.4g} to "
+        f"{float(wa[keep].max()):.4g} rad/s ({int(m.sum())} lines) only; for the modes use "
+        "'rsea-design identify two-mass'")
+    return m, (f"automatic: below the first {kind} at {mode_w:.4g} rad/s, where |H| w^2 "
+               f"is within {FLAT_DB:g} dB of its low-frequency level"), mode_w
+
+
+def _rigid_fit(w, y):
+    """1/(I s^2) to y = log|H| + log|lag| per line: (I, stderr, b, stderr b (nan), rms in log)."""
+    n = w.size
+    z = -y - 2 * np.log(w)                   # = log I per line
+    log_i = float(np.mean(z))
+    r = z - log_i
+    s2 = float(np.sum(r**2)) / max(n - 1, 1)
+    ie_u = math.exp(log_i)
+    return ie_u, ie_u * math.sqrt(s2 / n), float("nan"), float("nan"), float(np.sqrt(np.mean(r**2)))
+
+
+def _viscous_fit(w, y):
+    """1/(I s^2 + b s) to y (as :func:`_rigid_fit`; b per unit of input)."""
+    i0 = math.exp(float(np.mean(-y - 2 * np.log(w))))
+
+    def resid(x):
+        ii, bb = math.exp(x[0]), x[1]
+        return y + np.log(np.abs(ii * (1j * w) ** 2 + bb * i0 * w.mean() * 1j * w))
+
+    # |I s^2 + b s| is flat in b at b = 0: start inside b > 0 (the physical side)
+    sol = least_squares(resid, [math.log(i0), 0.1], bounds=([-np.inf, 0.0], [np.inf, np.inf]),
+                        method="trf", x_scale=[1.0, 0.1])
+    r = sol.fun
+    s2 = float(np.sum(r**2)) / max(w.size - 2, 1)
+    cov = s2 * np.linalg.pinv(sol.jac.T @ sol.jac)
+    ie_u = math.exp(sol.x[0])
+    return (ie_u, ie_u * math.sqrt(abs(cov[0, 0])), float(sol.x[1] * i0 * w.mean()),
+            float(math.sqrt(abs(cov[1, 1])) * i0 * w.mean()), float(np.sqrt(np.mean(r**2))))
+
+
 def fit_inertia(frf: Frf, band: tuple[float, float] | None = None, coherence_min: float = 0.8,
                 input_gain: float | None = None, viscous: bool = False, lag_s: float = 0.0,
                 input_name: str | None = None) -> InertiaFit:
@@ -308,68 +373,16 @@ def fit_inertia(frf: Frf, band: tuple[float, float] | None = None, coherence_min
     band_source = "given" if band is not None else "coherent lines (no mode found)"
     mode_w = float("nan")
     if band is None:
-        idx = np.flatnonzero(m)
-        wa = np.asarray(frf.w_rad_s, float)[idx]
-        order = np.argsort(wa)
-        idx, wa = idx[order], wa[order]
-        ga = db(np.asarray(frf.response)[idx] * wa**2) + power_db(1 + (wa * lag_s) ** 2)
-        i_mode, _, j_flat = first_mode(wa, ga)
-        if i_mode is not None:
-            mode_w = float(wa[i_mode])
-            kind = "anti-resonance" if ga[i_mode] < np.median(ga[:min(5, ga.size)]) else "resonance"
-            keep = (np.arange(wa.size) <= j_flat) & (wa <= mode_w / 2)
-            need = 3 if viscous else 2
-            if int(keep.sum()) < need:
-                raise IdentificationError(
-                    f"{name}: the response {inp} -> {out} has {'an' if kind[0] == 'a' else 'a'} {kind} at {mode_w:.4g} rad/s "
-                    f"({mode_w / (2 * math.pi):.4g} Hz) and {int(keep.sum())} coherent line(s) below it "
-                    f"where |H| w^2 is flat within {FLAT_DB:g} dB; a rigid body needs at least {need}: "
-                    "excite lower frequencies, give --band, or fit the two-mass model "
-                    "(rsea-design identify two-mass)")
-            m = np.zeros_like(m)
-            m[idx[keep]] = True
-            n = int(m.sum())
-            band_source = (f"automatic: below the first {kind} at {mode_w:.4g} rad/s, where |H| w^2 "
-                           f"is within {FLAT_DB:g} dB of its low-frequency level")
-            diagnostics.append(
-                f"{name}: |H| w^2 of {inp} -> {out} departs by more than {MODE_DB:g} dB from a rigid "
-                f"body at {'an' if kind[0] == 'a' else 'a'} {kind} near {mode_w:.4g} rad/s ({mode_w / (2 * math.pi):.4g} Hz): a compliant "
-                f"drive; the rigid body is fitted at {float(wa[keep].min()):.4g} to "
-                f"{float(wa[keep].max()):.4g} rad/s ({n} lines) only; for the modes use "
-                "'rsea-design identify two-mass'")
+        m, band_source, mode_w = _automatic_band(frf, m, lag_s, 3 if viscous else 2, name, inp, out,
+                                                 diagnostics, band_source)
+        n = int(m.sum())
     w = np.asarray(frf.w_rad_s, float)[m]
     h = np.asarray(frf.response)[m]
     lag_mag = np.sqrt(1 + (w * lag_s) ** 2)
     # log|H| = -log(I) - 2 log(w) - log|1 + j w tau|  (rigid body, linear in log I)
     y = np.log(np.abs(h)) + np.log(lag_mag)
-    if not viscous:
-        z = -y - 2 * np.log(w)                   # = log I per line
-        log_i = float(np.mean(z))
-        r = z - log_i
-        s2 = float(np.sum(r**2)) / max(n - 1, 1)
-        se_log = math.sqrt(s2 / n)
-        ie_u = math.exp(log_i)
-        se_u = ie_u * se_log
-        b, se_b = float("nan"), float("nan")
-        rms = float(np.sqrt(np.mean(r**2)))
-    else:
-        i0 = math.exp(float(np.mean(-y - 2 * np.log(w))))
-
-        def resid(x):
-            ii, bb = math.exp(x[0]), x[1]
-            return y + np.log(np.abs(ii * (1j * w) ** 2 + bb * i0 * w.mean() * 1j * w))
-
-        # |I s^2 + b s| is flat in b at b = 0: start inside b > 0 (the physical side)
-        sol = least_squares(resid, [math.log(i0), 0.1], bounds=([-np.inf, 0.0], [np.inf, np.inf]),
-                            method="trf", x_scale=[1.0, 0.1])
-        r = sol.fun
-        s2 = float(np.sum(r**2)) / max(n - 2, 1)
-        cov = s2 * np.linalg.pinv(sol.jac.T @ sol.jac)
-        ie_u = math.exp(sol.x[0])
-        se_u = ie_u * math.sqrt(abs(cov[0, 0]))
-        b = float(sol.x[1] * i0 * w.mean()) * gain
-        se_b = float(math.sqrt(abs(cov[1, 1])) * i0 * w.mean()) * gain
-        rms = float(np.sqrt(np.mean(r**2)))
+    ie_u, se_u, b, se_b, rms = (_viscous_fit if viscous else _rigid_fit)(w, y)
+    b, se_b = b * gain, se_b * gain
     note = "" if known else (f"input '{inp}' is not a torque and no input_gain was given: IE is per "
                              f"unit of input ({inp} unit s^2/rad); give input_gain (N m per unit) for kg m^2")
     mags = db(frf.response)

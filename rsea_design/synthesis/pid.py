@@ -25,7 +25,6 @@ from ..bench import default_rig
 from ..errors import ConfigError, SynthesisError
 from ..models import crsea as _crsea
 from ..models.worm import worm_amplification
-from ..params import load_params
 from ..results import Result, timing_field
 from ..solver import call_solver
 from .closed_loop import PidGains
@@ -180,41 +179,64 @@ def motor_torque_response(tau_d: np.ndarray, t: np.ndarray, pid, params, mu: flo
 HF_GAIN_LIMIT = 100.0
 
 
-def optimize_pid(tau_d: np.ndarray, t: np.ndarray, params=None, *, rig=None,
+def _no_stable_pid(p, rig, mu_v: float, gain_margin: float, top: float, floors, margin_targets,
+                   inertia_compensation: float) -> SynthesisError:
+    """The error of :func:`optimize_pid` when no bound on the grid gives a stable loop: the ways out."""
+    dr = getattr(p, "drive", None)
+    assumed = [k for k in ("delay_samples", "current_lag_s") if dr is not None
+               and dr.is_assumed(k) and getattr(dr, k) == getattr(rig, k)]
+    stated = (f" ({' and '.join(assumed)} assumed, not stated: the conservative defaults; "
+              "state the drive's measured delay and lag: drive.delay_samples and "
+              "drive.current_lag_s in the parameter set's drive: section, "
+              "actuator.drive.delay_samples in a study, --delay-samples/--current-lag for "
+              "synthesize)") if assumed else ""
+    return SynthesisError(
+        f"optimize_pid: the sampled loop (T = {p.sample_time_s:g} s, worm mu = {mu_v:g}) with "
+        f"the gains x{gain_margin:g} is unstable for every bound on the closed-loop poles from "
+        f"{top:.4g} down to 1 rad/s, also with K_D held at least {floors[0]:.3g} to "
+        f"{floors[-1]:.3g} s{' or short of the margin targets' if margin_targets is not None else ''}"
+        f" on the drive (delay {rig.delay_samples:g} samples, current lag "
+        f"{rig.current_lag_s:g} s{stated}); expected |z| < 1: lower c_I (inertia_compensation "
+        f"{inertia_compensation:g}; synthesis.pid.inertia_compensation: optimize chooses it), "
+        "lower the margin targets (synthesis.margins), lower the gain margin, raise the "
+        "high-frequency gain limit, lower the firmware's acceleration-filter cut-off "
+        f"({rig.accel_filter_cutoff_rad_s:.4g} rad/s; "
+        "synthesis.discretization.accel_filter_cutoff_rad_s), or sample faster")
+
+
+def optimize_pid(tau_d: np.ndarray, t: np.ndarray, params, *, rig=None,
                  verify_mu: float | None = None, also_mu: tuple[float, ...] = (),
                  inertia_compensation: float = 1.0, gain_margin: float = 1.25,
                  max_backoff_steps: int = 6, margin_targets=None, **options) -> PidDesign:
     """PID maximizing the closed-loop bandwidth under limits, verified on the sampled loop.
 
-    Solves :func:`optimize_pid_continuous` (all ``options`` go there), then checks the
-    linearized sampled loop of the firmware (:func:`rsea_design.analysis.discrete_check`
-    on ``rig``, default ``default_rig("crsea")``: the rig's sample time, derivative and
-    acceleration filters are the firmware's, so a study passes
-    :func:`rsea_design.analysis.discrete.bench_rig` with its own; the inertia term scaled by
-    the firmware's c_I ``inertia_compensation``) at worm friction ``verify_mu``, default
-    the rig's. The continuous model cannot see the sample time, so the design must keep the
-    sampled loop stable with all three gains as designed and scaled by 1/``gain_margin`` and
-    ``gain_margin`` (default 1.25, about 2 dB; the paper's PID has only about 1.09 on the bench: unstable at 1.1); when it does
-    not, the natural-frequency bound is lowered along a log grid down to 1 rad/s to the widest
-    design that does, then refined by bisection (in log w_n). The gains as designed must
-    also keep the loop stable at each worm friction of ``also_mu`` (the plant's range, which
-    the export checks too). ``margin_targets`` (a
-    :class:`~rsea_design.analysis.margins.MarginTargets`): the loop with the gains as designed
-    must also reach them at ``verify_mu`` and ``also_mu`` (the margins of the loop broken at the motor command,
-    on the rig's drive: its delay and current lag), or the bound is lowered as for an unstable
-    one. Raises SynthesisError when no bound on the grid gives a stable loop.
+    Solves :func:`optimize_pid_continuous` (all ``options`` go there), then checks the linearized
+    sampled loop of the firmware (:func:`rsea_design.analysis.discrete_check` on ``rig``, default
+    ``default_rig("crsea")``: the rig's sample time, derivative and acceleration filters are the
+    firmware's, so a study passes :func:`rsea_design.analysis.discrete.bench_rig` with its own; the
+    inertia term scaled by the firmware's c_I ``inertia_compensation``) at worm friction
+    ``verify_mu``, default the rig's. The continuous model cannot see the sample time, so the design
+    must keep the sampled loop stable with all three gains as designed and scaled by
+    1/``gain_margin`` and ``gain_margin`` (default 1.25, about 2 dB; the paper's PID has only about
+    1.09 on the bench: unstable at 1.1); when it does not, the natural-frequency bound is lowered
+    along a log grid down to 1 rad/s to the widest design that does, then refined by bisection (in
+    log w_n). The gains as designed must also keep the loop stable at each worm friction of
+    ``also_mu`` (the plant's range, which the export checks too). ``margin_targets`` (a
+    :class:`~rsea_design.analysis.margins.MarginTargets`): the loop with the gains as designed must
+    also reach them at ``verify_mu`` and ``also_mu`` (the margins of the loop broken at the motor
+    command, on the rig's drive: its delay and current lag), or the bound is lowered as for an
+    unstable one. Raises SynthesisError when no bound on the grid gives a stable loop.
     """
-    p = params if params is not None else load_params("kong2012_crsea")
     rig = rig if rig is not None else default_rig("crsea")
-    if p.sample_time_s != rig.sample_time_s:     # the firmware's rate bounds the design
-        p = p.replace(sample_time_s=float(rig.sample_time_s))
+    # the firmware's rate bounds the design
+    p = params if params.sample_time_s == rig.sample_time_s else params.replace(
+        sample_time_s=float(rig.sample_time_s))
     mu_v = float(rig.worm_mu_true if verify_mu is None else verify_mu)
     mu_more = tuple(dict.fromkeys(float(m) for m in also_mu if float(m) != mu_v))
 
     def pole_abs(pid, mu=mu_v):
-        c = discrete_check(p, rig, pid, mu_range=(mu, mu), n_mu=1, nominal_mu=mu,
-                           ie_scale=inertia_compensation)
-        return float(c.nominal_max_pole_abs)
+        return float(discrete_check(p, rig, pid, mu_range=(mu, mu), n_mu=1, nominal_mu=mu,
+                                    ie_scale=inertia_compensation).nominal_max_pole_abs)
 
     def check(design):  # largest |z| with the gains as designed and scaled by 1/margin, margin,
         g = design.pid  # and with the gains as designed at the other worm frictions
@@ -228,17 +250,20 @@ def optimize_pid(tau_d: np.ndarray, t: np.ndarray, params=None, *, rig=None,
                     return 1.0 + 1e-6
         return m
 
-    def done(design, _m, cap):
+    def done(design, _m, cap):   # the design with its sampled-loop check
         return _dc.replace(design, discrete_max_pole_abs=pole_abs(design.pid), discrete_check_mu=mu_v,
                            natural_frequency_cap_rad_s=float(cap))
 
+    def solve(wn, **kw):
+        return optimize_pid_continuous(tau_d, t, p, max_natural_frequency_rad_s=float(wn), **kw,
+                                       **options)
+
     cap = options.pop("max_natural_frequency_rad_s", None)
     cap = 0.1 * np.pi / p.sample_time_s if cap is None else float(cap)
-    design = optimize_pid_continuous(tau_d, t, p, max_natural_frequency_rad_s=cap, **options)
+    design = solve(cap)
     if not gain_margin >= 1:
         raise ConfigError(f"gain_margin: found {gain_margin}, expected >= 1")
-    m = check(design)
-    if m < 1.0:
+    if (m := check(design)) < 1.0:
         return done(design, m, cap)
     # the widest stable design on a log grid of natural-frequency bounds, from the continuous
     # optimum down to 1 rad/s: stability need not hold at the low end (on an ideal worm whose
@@ -248,24 +273,18 @@ def optimize_pid(tau_d: np.ndarray, t: np.ndarray, params=None, *, rig=None,
     top = min(cap, design.natural_frequency_rad_s)
     grid = np.geomspace(top, 1.0, 10)
 
-    def solve_check(wn, kd_floor):
-        d = optimize_pid_continuous(tau_d, t, p, max_natural_frequency_rad_s=float(wn),
-                                    min_kd_s=kd_floor, **options)
-        return d, check(d)
-
     def scan(kd_floor, quick=False):
         if quick:
             # a floor that leaves even the slowest poles unstable is passed over with one solve
             try:
-                if not solve_check(grid[-1], kd_floor)[1] < 1.0:
+                if not check(solve(grid[-1], min_kd_s=kd_floor)) < 1.0:
                     return None, top
             except SynthesisError:
                 return None, top
         above = top
         for wn in grid[1:]:
             try:
-                d = optimize_pid_continuous(tau_d, t, p, max_natural_frequency_rad_s=float(wn),
-                                            min_kd_s=kd_floor, **options)
+                d = solve(wn, min_kd_s=kd_floor)
             except SynthesisError:          # no PID meets the limits with this floor
                 return None, above
             m_d = check(d)
@@ -292,31 +311,12 @@ def optimize_pid(tau_d: np.ndarray, t: np.ndarray, params=None, *, rig=None,
             options["min_kd_s"] = float(kd_floor)
             break
     if best is None:
-        dr = getattr(p, "drive", None)
-        assumed = [k for k in ("delay_samples", "current_lag_s") if dr is not None
-                   and dr.is_assumed(k) and getattr(dr, k) == getattr(rig, k)]
-        stated = (f" ({' and '.join(assumed)} assumed, not stated: the conservative defaults; "
-                  "state the drive's measured delay and lag: drive.delay_samples and "
-                  "drive.current_lag_s in the parameter set's drive: section, "
-                  "actuator.drive.delay_samples in a study, --delay-samples/--current-lag for "
-                  "synthesize)") if assumed else ""
-        raise SynthesisError(
-            f"optimize_pid: the sampled loop (T = {p.sample_time_s:g} s, worm mu = {mu_v:g}) with "
-            f"the gains x{gain_margin:g} is unstable for every bound on the closed-loop poles from "
-            f"{top:.4g} down to 1 rad/s, also with K_D held at least {floors[0]:.3g} to "
-            f"{floors[-1]:.3g} s{' or short of the margin targets' if margin_targets is not None else ''}"
-            f" on the drive (delay {rig.delay_samples:g} samples, current lag "
-            f"{rig.current_lag_s:g} s{stated}); expected |z| < 1: lower c_I (inertia_compensation "
-            f"{inertia_compensation:g}; synthesis.pid.inertia_compensation: optimize chooses it), "
-            "lower the margin targets (synthesis.margins), lower the gain margin, raise the "
-            "high-frequency gain limit, lower the firmware's acceleration-filter cut-off "
-            f"({rig.accel_filter_cutoff_rad_s:.4g} rad/s; "
-            "synthesis.discretization.accel_filter_cutoff_rad_s), or sample faster")
+        raise _no_stable_pid(p, rig, mu_v, gain_margin, top, floors, margin_targets, inertia_compensation)
     # refine between the widest stable bound and the unstable one above it
     lo, hi = best[2], above
     for _ in range(max_backoff_steps):
         mid = float(np.sqrt(lo * hi))
-        d_mid = optimize_pid_continuous(tau_d, t, p, max_natural_frequency_rad_s=mid, **options)
+        d_mid = solve(mid)
         m_mid = check(d_mid)
         if m_mid < 1.0:
             lo, best = mid, (d_mid, m_mid, mid)
@@ -325,7 +325,7 @@ def optimize_pid(tau_d: np.ndarray, t: np.ndarray, params=None, *, rig=None,
     return done(*best)
 
 
-def optimize_pid_continuous(tau_d: np.ndarray, t: np.ndarray, params=None, *, min_damping: float = 0.7,
+def optimize_pid_continuous(tau_d: np.ndarray, t: np.ndarray, params, *, min_damping: float = 0.7,
                  motor_torque_limit_Nm: float | None = None, hf_gain_limit: float = HF_GAIN_LIMIT,
                  hf_frequency_rad_s: float = 314.0, mu: float = 0.0, ie_scale: float = 0.8,
                  max_natural_frequency_rad_s: float | None = None,
@@ -355,12 +355,12 @@ def optimize_pid_continuous(tau_d: np.ndarray, t: np.ndarray, params=None, *, mi
     ----------
     tau_d, t : ndarray
         One period of the desired torque [N m] and its uniform time [s].
-    params : CrseaParams, optional
-        Default ``kong2012_crsea``.
+    params : CrseaParams
+        The actuator's parameter set.
     solver_options : dict, optional
         CasADi nlpsol options (merged over quiet IPOPT defaults).
     """
-    p = params if params is not None else load_params("kong2012_crsea")
+    p = params
     tau_d = np.asarray(tau_d, dtype=float)
     t = np.asarray(t, dtype=float)
     if tau_d.shape != t.shape or tau_d.ndim != 1 or len(t) < 8:

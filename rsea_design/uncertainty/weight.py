@@ -699,6 +699,74 @@ def _as_envelope(frfs_or_envelope, nominal) -> UncertaintyEnvelope:
 MEAN_EXCESS_BOUND_DB = 20.0
 
 
+def _fit_orders(order, _orders) -> list[int]:
+    """The orders :func:`fit_weight` fits (``order``; ``_orders``: those of :func:`fit_weights`)."""
+    if isinstance(order, str):
+        if order.strip().lower() != "auto":
+            raise UncertaintyError(f"order: found {order!r}; expected an integer 1 to 6 or 'auto'")
+        orders = list(ORDERS)
+    else:
+        if isinstance(order, bool) or not isinstance(order, (int, np.integer)) or order not in ORDERS:
+            raise UncertaintyError(f"order: found {order!r}; expected an integer 1 to 6 or 'auto'")
+        orders = [int(order)]
+    return orders if _orders is None else sorted(set(int(n) for n in _orders))
+
+
+def _weight_margin(margin_db) -> float:
+    """The weight's safety margin [dB], checked: finite, 0 to MAX_WEIGHT_MARGIN_DB."""
+    try:
+        margin_db = float(margin_db)
+    except (TypeError, ValueError):
+        raise UncertaintyError(f"margin_db: found {margin_db!r}; expected a number of dB") from None
+    if not np.isfinite(margin_db) or margin_db < 0:
+        raise UncertaintyError(f"margin_db: found {margin_db}; expected a finite number >= 0 dB")
+    if margin_db > MAX_WEIGHT_MARGIN_DB:
+        raise UncertaintyError(f"margin_db: found {margin_db:g}; expected at most "
+                               f"{MAX_WEIGHT_MARGIN_DB:g} dB (rsea_design.limits."
+                               "MAX_WEIGHT_MARGIN_DB)")
+    return margin_db
+
+
+def _weight_of_order(n: int, fits: dict, diagnostics: list[str], env_res, w, env, rho, wdesc,
+                     margin_db: float, scan) -> UncertaintyWeight:
+    """The UncertaintyWeight of order n from the chain of fits (times and failures summed up to n),
+    its notes warned."""
+    f = fits[n]
+    diag = list(diagnostics)
+    notes = list(f["notes"])
+    for z in f["zeros"]:
+        if any(abs(z - q) <= 1e-9 * max(abs(q), 1.0) for q in f["poles"]):
+            notes.append(f"W of order {n} has a cancelling pole-zero pair at {z:.4g} rad/s: "
+                         f"no better than order {n - 1} on these data")
+            break
+    if f["mean"] > MEAN_EXCESS_BOUND_DB:
+        notes.append(f"W of order {n}: mean excess {f['mean']:.3g} dB over the envelope (above "
+                     f"{MEAN_EXCESS_BOUND_DB:g} dB): |W| lies far above most measured points, so it "
+                     "bounds a few of them and none of the rest; the envelope has points near zero "
+                     f"(smallest {float(env.min()):.3g}, largest {float(env.max()):.3g}; e.g. FRFs that "
+                     "equal their nominal, or a nominal taken from too few FRFs): no useful weight")
+    for note in notes:
+        diag.append(note)
+        warn(note, WeightFitWarning)
+    bad = [z for z in f["zeros"] + f["poles"] if not z.real < 0]
+    if bad:  # cannot happen by construction; a guard, not a validation
+        raise UncertaintyError(f"the fitted W has roots {bad} outside the open left half plane")
+    return UncertaintyWeight(
+        num=tuple(float(c) for c in f["num"]), den=tuple(float(c) for c in f["den"]), order=n,
+        max_violation_db=f["viol"], mean_excess_db=f["mean"], max_excess_db=f["max"],
+        w=tuple(float(v) for v in w), envelope=tuple(float(v) for v in env),
+        pointwise=env_res.pointwise, sources=env_res.sources, nominal=env_res.nominal,
+        margin_db=margin_db, weighting=wdesc, weights=tuple(float(v) for v in rho),
+        w_ref_rad_s=f["w_ref"], chebyshev_level_db=f["level_db"], rescale_db=f["rescale_db"],
+        zeros=tuple(f["zeros"]), poles=tuple(f["poles"]),
+        fit_time_s=float(sum(fits[k]["time"] for k in range(1, n + 1))),
+        solver_failures=int(sum(fits[k]["solver_failures"] for k in range(1, n + 1))),
+        solver_time_s=float(sum(fits[k]["solver_time"] for k in range(1, n + 1))),
+        solver_calls=int(sum(fits[k]["solver_calls"] for k in range(1, n + 1))),
+        problem_size=tuple(int(v) for v in f["size"]),
+        order_scan=scan, diagnostics=tuple(diag), nominal_key=env_res.nominal_key)
+
+
 def fit_weight(frfs_or_envelope, nominal: Any = 1, order: int | str = "auto", margin_db: float = 0.0,
                weighting: Any = "small-gain", solver_options: dict | None = None,
                mm_iterations: int = 25, max_excess_slack_db: float | None = 6.0,
@@ -747,27 +815,8 @@ def fit_weight(frfs_or_envelope, nominal: Any = 1, order: int | str = "auto", ma
     >>> W.order, W.max_violation_db <= 0, W.mean_excess_db < 0.5
     (1, True, True)
     """
-    if isinstance(order, str):
-        if order.strip().lower() != "auto":
-            raise UncertaintyError(f"order: found {order!r}; expected an integer 1 to 6 or 'auto'")
-        orders = list(ORDERS)
-    else:
-        if isinstance(order, bool) or not isinstance(order, (int, np.integer)) or order not in ORDERS:
-            raise UncertaintyError(f"order: found {order!r}; expected an integer 1 to 6 or 'auto'")
-        orders = [int(order)]
-    all_orders = _orders is not None
-    if all_orders:
-        orders = sorted(set(int(n) for n in _orders))
-    try:
-        margin_db = float(margin_db)
-    except (TypeError, ValueError):
-        raise UncertaintyError(f"margin_db: found {margin_db!r}; expected a number of dB") from None
-    if not np.isfinite(margin_db) or margin_db < 0:
-        raise UncertaintyError(f"margin_db: found {margin_db}; expected a finite number >= 0 dB")
-    if margin_db > MAX_WEIGHT_MARGIN_DB:
-        raise UncertaintyError(f"margin_db: found {margin_db:g}; expected at most "
-                               f"{MAX_WEIGHT_MARGIN_DB:g} dB (rsea_design.limits."
-                               "MAX_WEIGHT_MARGIN_DB)")
+    orders = _fit_orders(order, _orders)
+    margin_db = _weight_margin(margin_db)
     opts = dict(DEFAULT_SOLVER_OPTIONS if solver_options is None else solver_options)
 
     env_res = _as_envelope(frfs_or_envelope, nominal)
@@ -800,42 +849,9 @@ def fit_weight(frfs_or_envelope, nominal: Any = 1, order: int | str = "auto", ma
         if len(orders) > 1 else ()
 
     def build(n: int) -> UncertaintyWeight:
-        f = fits[n]
-        diag = list(diagnostics)
-        notes = list(f["notes"])
-        for z in f["zeros"]:
-            if any(abs(z - q) <= 1e-9 * max(abs(q), 1.0) for q in f["poles"]):
-                notes.append(f"W of order {n} has a cancelling pole-zero pair at {z:.4g} rad/s: "
-                             f"no better than order {n - 1} on these data")
-                break
-        if f["mean"] > MEAN_EXCESS_BOUND_DB:
-            notes.append(f"W of order {n}: mean excess {f['mean']:.3g} dB over the envelope (above "
-                         f"{MEAN_EXCESS_BOUND_DB:g} dB): |W| lies far above most measured points, so it "
-                         "bounds a few of them and none of the rest; the envelope has points near zero "
-                         f"(smallest {float(env.min()):.3g}, largest {float(env.max()):.3g}; e.g. FRFs that "
-                         "equal their nominal, or a nominal taken from too few FRFs): no useful weight")
-        for note in notes:
-            diag.append(note)
-            warn(note, WeightFitWarning)
-        bad = [z for z in f["zeros"] + f["poles"] if not z.real < 0]
-        if bad:  # cannot happen by construction; a guard, not a validation
-            raise UncertaintyError(f"the fitted W has roots {bad} outside the open left half plane")
-        return UncertaintyWeight(
-            num=tuple(float(c) for c in f["num"]), den=tuple(float(c) for c in f["den"]), order=n,
-            max_violation_db=f["viol"], mean_excess_db=f["mean"], max_excess_db=f["max"],
-            w=tuple(float(v) for v in w), envelope=tuple(float(v) for v in env),
-            pointwise=env_res.pointwise, sources=env_res.sources, nominal=env_res.nominal,
-            margin_db=margin_db, weighting=wdesc, weights=tuple(float(v) for v in rho),
-            w_ref_rad_s=f["w_ref"], chebyshev_level_db=f["level_db"], rescale_db=f["rescale_db"],
-            zeros=tuple(f["zeros"]), poles=tuple(f["poles"]),
-            fit_time_s=float(sum(fits[k]["time"] for k in range(1, n + 1))),
-            solver_failures=int(sum(fits[k]["solver_failures"] for k in range(1, n + 1))),
-            solver_time_s=float(sum(fits[k]["solver_time"] for k in range(1, n + 1))),
-            solver_calls=int(sum(fits[k]["solver_calls"] for k in range(1, n + 1))),
-            problem_size=tuple(int(v) for v in f["size"]),
-            order_scan=scan, diagnostics=tuple(diag), nominal_key=env_res.nominal_key)
+        return _weight_of_order(n, fits, diagnostics, env_res, w, env, rho, wdesc, margin_db, scan)
 
-    if all_orders:
+    if _orders is not None:
         return {n: build(n) for n in orders}
     if len(orders) == 1:
         return build(orders[0])
