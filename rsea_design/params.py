@@ -248,3 +248,8 @@ def load_params(name_or_path: "str | Path | RseaParams | CrseaParams") -> RseaPa
                origin=origin, **kwargs)
     return dataclasses.replace(base, drive=parse_drive(
         raw.get("drive"), base.drive_inputs(), base._drive_provenance(), f"{path}: drive"))
+
+#: the shipped parameter sets a function uses when its caller names none (one place for the
+#: defaults): the compact RSEA of [TMECH12] and the RSEA of [JMD11]
+DEFAULT_CRSEA = "kong2012_crsea"
+DEFAULT_RSEA = "bae2011_rsea"

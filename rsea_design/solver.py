@@ -23,16 +23,7 @@ from __future__ import annotations
 
 import signal
 import threading
-from typing import Any, Callable
-
-#: IPOPT / CasADi return statuses of a solve stopped from outside (a signal, a callback)
-INTERRUPTED_STATUSES = ("User_Requested_Stop",)
-
-
-def interrupted_status(stats: Any) -> bool:
-    """True when a solver's ``stats()`` say the solve was stopped on request."""
-    status = stats.get("return_status") if isinstance(stats, dict) else stats
-    return isinstance(status, str) and status in INTERRUPTED_STATUSES
+from typing import Callable
 
 
 def call_solver(fn: Callable, *args, **kwargs):

@@ -13,7 +13,6 @@ import numpy as np
 
 DEG_PER_RAD = 180.0 / math.pi
 RAD_S_PER_RPM = math.pi / 30.0
-RAD_S_PER_HZ = 2.0 * math.pi
 STANDARD_GRAVITY_M_S2 = 9.80665
 
 
@@ -27,24 +26,9 @@ def deg_to_rad(x):
     return _scale(x) / DEG_PER_RAD
 
 
-def rad_to_deg(x):
-    """Radians to degrees (scalars or arrays)."""
-    return _scale(x) * DEG_PER_RAD
-
-
 def rpm_to_rad_s(x):
     """Revolutions per minute to rad/s."""
     return _scale(x) * RAD_S_PER_RPM
-
-
-def hz_to_rad_s(x):
-    """Hz to rad/s."""
-    return _scale(x) * RAD_S_PER_HZ
-
-
-def rad_s_to_hz(x):
-    """rad/s to Hz."""
-    return _scale(x) / RAD_S_PER_HZ
 
 
 def ms_to_s(x):

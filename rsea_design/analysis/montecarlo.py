@@ -36,7 +36,7 @@ from ..bench import default_rig, simulate_torque_loop
 from ..errors import ConfigError, SimulationError, did_you_mean
 from ..executor import run_jobs
 from ..io import read_log
-from ..params import CrseaParams, load_params
+from ..params import DEFAULT_CRSEA, CrseaParams, load_params
 from ..resources import data_file
 from ..results import Result, timing_field
 from .discrete import bench_rig, discrete_loop
@@ -144,7 +144,7 @@ def lag_range(drive) -> tuple[float, float]:
 
 def sample_jobs(pid, q_z, n_samples: int = 200, seed: int = 0,
                 ranges: dict[str, tuple[float, float]] | None = None, sine_s: float = 2.0,
-                walking_s: float = 4.0, params: CrseaParams | str = "kong2012_crsea",
+                walking_s: float = 4.0, params: CrseaParams | str = DEFAULT_CRSEA,
                 sample_time_s: float | None = None, firmware=None) -> list[dict]:
     """The Monte Carlo jobs: one picklable dict per sample, parameters drawn from ``seed``.
 
@@ -236,7 +236,7 @@ def run_sample(job: dict, divergence_Nm: float = 5.0) -> dict:
 def monte_carlo(pid, q_z, n_samples: int = 200, seed: int = 0,
                 ranges: dict[str, tuple[float, float]] | None = None, executor: str = "local",
                 max_workers: int = 1, address: str | None = None, sine_s: float = 2.0,
-                walking_s: float = 4.0, params: CrseaParams | str = "kong2012_crsea",
+                walking_s: float = 4.0, params: CrseaParams | str = DEFAULT_CRSEA,
                 sample_time_s: float | None = None, firmware=None) -> RobustnessReport:
     """Monte Carlo of PID + discrete Q on the bench (see the module docstring).
 

@@ -35,7 +35,7 @@ from ..errors import ConfigError, InputError, did_you_mean
 from ..io import Log
 from ..io.importers import import_file
 from ..models.worm import worm_amplification
-from ..params import CrseaParams, RseaParams, load_params
+from ..params import DEFAULT_CRSEA, DEFAULT_RSEA, CrseaParams, RseaParams, load_params
 from ..resources import data_file
 from .rig import RigSpec, default_rig, meta_float, noise
 from .sim import _initial_state, open_loop_step, run_steps, simulate_torque_loop
@@ -48,7 +48,7 @@ GAIT_FILE = data_file("gait", "healthy_young.csv")
 
 _ACTUATOR = {"friction": "rsea", "inertia": "crsea", "spring": "crsea", "closed_loop_frf": "crsea",
              "walking": "crsea"}
-_DEFAULT_PARAMS = {"rsea": "bae2011_rsea", "crsea": "kong2012_crsea"}
+_DEFAULT_PARAMS = {"rsea": DEFAULT_RSEA, "crsea": DEFAULT_CRSEA}
 
 
 _fmt = meta_float
@@ -355,11 +355,6 @@ def run_experiment(name: str, params=None, rig: RigSpec | None = None, seed: int
             raise ConfigError(f"experiment '{name}': unknown option '{k}'{did_you_mean(k, allowed)}; "
                               f"options: {', '.join(allowed)}")
     return _RUNNERS[name](params, rig, int(seed), **options)
-
-
-def experiment_names() -> tuple[str, ...]:
-    """The experiments, in order."""
-    return EXPERIMENTS
 
 
 __all__ = ["EXPERIMENTS", "FRF_AMPLITUDES_NM", "run_experiment", "dwell_grid", "sine_dwell_signal",

@@ -488,19 +488,6 @@ def _unquote(name: str) -> str:
     return name
 
 
-def _parse_csv(path: Path) -> tuple[dict[str, str], list[str], np.ndarray, int]:
-    """Metadata, header names, data matrix and the line number of the header.
-
-    Raises :class:`InputError` with the first problem met (see :func:`_scan_csv`).
-    """
-    scan = _scan_csv(path)
-    if scan.problems:
-        raise InputError(scan.problems[0])
-    return scan.metadata, scan.names, scan.data, scan.header_line
-
-
-
-
 def _check_mat_size(path: Path) -> None:
     """Refuse a .mat file whose variables decompress to more than :data:`MAX_MAT_DECODED_BYTES`.
 

@@ -13,6 +13,7 @@ import numpy as np
 
 from ..errors import InputError
 from ..limits import check_input_file
+from ..units import from_db
 from .importers import detect_kind
 from .logs import Frf, Log, _read_mat, _scan_csv, duplicates
 from .validate import foreign_format_message, frf_problems, log_problems
@@ -67,7 +68,7 @@ def read_frf(path: str | Path, validate: bool = True) -> Frf:
     if "re" in cols and "im" in cols:
         resp = cols["re"] + 1j * cols["im"]
     elif "mag_db" in cols and "phase_deg" in cols:
-        resp = 10 ** (cols["mag_db"] / 20) * np.exp(1j * np.deg2rad(cols["phase_deg"]))
+        resp = from_db(cols["mag_db"]) * np.exp(1j * np.deg2rad(cols["phase_deg"]))
     else:
         raise InputError(f"{path}: expected columns re,im or mag_db,phase_deg; found {', '.join(cols)}")
     return Frf(w_rad_s=cols["w"], response=resp, coherence=cols.get("coherence"),

@@ -35,11 +35,6 @@ def rhs(x, u, theta_h, p, eps: float = 0.0):
     return ca.vertcat(w, acc)
 
 
-def spring_torque(theta_m, theta_h, k):
-    """Output (spring) torque k (theta_M - theta_H) [N m], the torque applied to the knee."""
-    return k * (theta_m - theta_h)
-
-
 def stick_slip_step(x, u, theta_h, p, h):
     """One integration step of length h [s] with true stick-slip (symplectic Euler)."""
     a1, a2, a3, inertia, k = (p[i] for i in range(5))

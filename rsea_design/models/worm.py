@@ -70,11 +70,6 @@ def lock_friction(phi) -> float:
     return float(1.0 / np.tan(phi))
 
 
-def forward_efficiency(phi, mu):
-    """Motor -> load efficiency A(phi, mu) / A(phi, 0) (dimensionless)."""
-    return worm_amplification(phi, mu, 1.0) / worm_amplification(phi, 0.0, 1.0)
-
-
 def backward_efficiency(phi, mu):
     """Load -> motor efficiency A(phi, 0) / A(phi, -mu); <= 0 when self-locking
     (mu >= :func:`lock_friction`).

@@ -20,7 +20,7 @@ from ..identify.friction_map import FrictionMapFit
 from ..identify.inertia import InertiaFit, TwoMassFit
 from ..identify.spring import SpringFit
 from ..io.logs import LOG_COLUMNS, Log
-from ..units import db
+from ..units import db, from_db
 from .mplfig import finish, subplots
 
 
@@ -128,7 +128,7 @@ def fig_two_mass(fit: TwoMassFit, ax=None):
     """|H| w^2 of a flexible drive and the two-mass fit, anti-resonance and resonance marked."""
     own = ax is None
     w = np.asarray(fit.w_rad_s)
-    g = 10 ** (np.asarray(fit.mag_db) / 20) * w**2
+    g = from_db(fit.mag_db) * w**2
     fig, ax = subplots(ax, column="half", height=3.6)
     f = w / (2 * np.pi)
     ax.semilogy(f, g, "o", ms=3, color="0.3", label="measured |H| (2 pi f)^2")

@@ -13,12 +13,12 @@ import control
 import numpy as np
 
 from ..models.worm import worm_amplification
-from ..params import load_params
+from ..params import DEFAULT_CRSEA, load_params
 from ..synthesis.closed_loop import g_ho, g_ho_star, g_ro, response
 from ..synthesis.discretize import freq_response_z
 from ..synthesis.qfilter import measured_envelope
 from ..uncertainty.envelope import nominal_from_key
-from ..units import db
+from ..units import db, from_db
 from .figures_identify import frf_label
 from .mplfig import finish, subplots
 
@@ -125,7 +125,7 @@ def fig_impedance(ctl, params=None, mu: float = 0.2, paper_q=None, ax=None):
     worm friction mu [TMECH12 Fig. 11]."""
     if _is_comparison(ctl, paper_q):
         return None
-    p = params if params is not None else load_params("kong2012_crsea")
+    p = params if params is not None else load_params(DEFAULT_CRSEA)
     a = float(worm_amplification(p.worm_angle_rad, mu, p.worm_radius_ratio))
     w = np.logspace(-1, 3, 400)
     gr, gh = g_ro(ctl.pid, p.n_spur, p.n_worm, a), g_ho(ctl.pid, p.n_spur, p.n_worm, a)
@@ -185,7 +185,7 @@ def fig_nyquist_wq(ctl, frfs=None, paper_q=None, ax=None):
         return None
     fig, ax_ = subplots(ax, column="half", height=6.4)
     th = np.linspace(0, 2 * np.pi, 400)
-    r = 10 ** (-ctl.margin_target_db / 20)
+    r = from_db(-ctl.margin_target_db)
     curves = []
     w = np.logspace(-2, 4, 2000)
     if ctl.weight_num:

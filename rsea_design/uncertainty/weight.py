@@ -82,7 +82,7 @@ from ..errors import InputError, UncertaintyError
 from ..io import Frf
 from ..limits import MAX_WEIGHT_MARGIN_DB, load_json_file
 from ..results import Result, timing_column, timing_field
-from ..units import db, power_db
+from ..units import db, from_db, power_db
 from .conic import SolveLog, SosLayout, aff, solve
 from .envelope import (UncertaintyEnvelope, UncertaintyWarning, ZeroUncertaintyWarning, _check_frf,
                        interp_envelope, nominal_from_key, uncertainty_envelope)
@@ -655,13 +655,13 @@ def _single_order(w, env, rho, n, margin_db, solver_options, mm_iterations, max_
     k_sdp = float(np.exp(np.mean(target - raw)))
     num = num * k_sdp
     ratio = np.abs(np.polyval(num, s) / np.polyval(den, s)) / env
-    k_fix = 10 ** (margin_db / 20) / ratio.min()
+    k_fix = from_db(margin_db) / ratio.min()
     num_f = num * k_fix
     for _ in range(60):
         viol, _, _ = _stats(num_f, den, w, env)
         if viol <= -margin_db:
             break
-        num_f = num_f * 10 ** ((viol + margin_db) / 20) * (1 + 1e-12)
+        num_f = num_f * from_db(viol + margin_db) * (1 + 1e-12)
     viol, mean_ex, max_ex = _stats(num_f, den, w, env)
     rescale_db = float(db(k_fix) - margin_db)
     return dict(num=num_f, den=den, zeros=[complex(z) for z in zeros], poles=[complex(q) for q in poles],

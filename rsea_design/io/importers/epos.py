@@ -192,11 +192,6 @@ class SteadyStateMap(Result):
     def __iter__(self):
         return iter((np.array(self.speed_rad_s), np.array(self.torque_Nm)))
 
-    def to_log_columns(self) -> dict[str, np.ndarray]:
-        """``omega_m`` [rad/s] and ``tau_m`` [N m] arrays (one point per run)."""
-        return {"omega_m": np.array(self.speed_rad_s), "tau_m": np.array(self.torque_Nm)}
-
-
 def _robust_keep(x: np.ndarray, k: float) -> np.ndarray:
     """True for samples within k robust standard deviations (1.4826 MAD) of the median.
 
