@@ -18,7 +18,8 @@ from pathlib import Path
 from .errors import OutputError
 
 
-def _umask() -> int:
+def current_umask() -> int:
+    """The process's umask (read by setting and restoring it)."""
     mask = os.umask(0)
     os.umask(mask)
     return mask
@@ -46,7 +47,7 @@ def atomic_write(path: str | os.PathLike, data: str | bytes, *,
         raise OutputError(f"{path}: cannot write ({err.strerror or err}); "
                           "expected a path in a writable folder") from err
     try:
-        os.chmod(tmp, 0o666 & ~_umask())  # mkstemp makes 0600; give the usual file mode
+        os.chmod(tmp, 0o666 & ~current_umask())  # mkstemp makes 0600; give the usual file mode
         with os.fdopen(fd, "wb") as fh:
             fh.write(raw)
             fh.flush()

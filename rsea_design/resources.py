@@ -19,7 +19,7 @@ import tempfile
 from importlib import resources as _resources
 from pathlib import Path
 
-from .atomic import atomic_write, check_outputs
+from .atomic import current_umask, atomic_write, check_outputs
 from .errors import InputError, OutputError
 
 #: what ``rsea-design examples`` copies (and the wheel carries), relative to the checkout:
@@ -95,7 +95,7 @@ def copy_examples(dest: str | Path, force: bool = False) -> list[Path]:
                     out = tmp / f.relative_to(src_root)
                     out.parent.mkdir(parents=True, exist_ok=True)
                     shutil.copyfile(f, out)
-                os.chmod(tmp, 0o777 & ~_umask())
+                os.chmod(tmp, 0o777 & ~current_umask())
                 if dest.is_dir():
                     dest.rmdir()                  # empty: replaced by the finished copy
                 os.replace(tmp, dest)
@@ -112,9 +112,3 @@ def copy_examples(dest: str | Path, force: bool = False) -> list[Path]:
                           "a writable folder") from err
     return sorted(dest / f.relative_to(src_root) for f in files
                   if f.relative_to(src_root).parts[0] == "studies" and f.suffix == ".yaml")
-
-
-def _umask() -> int:
-    mask = os.umask(0)
-    os.umask(mask)
-    return mask

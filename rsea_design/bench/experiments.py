@@ -31,7 +31,7 @@ from pathlib import Path
 
 import numpy as np
 
-from ..errors import ConfigError, InputError, did_you_mean
+from ..errors import ConfigError, did_you_mean
 from ..io import Log
 from ..io.importers import import_file
 from ..models.worm import worm_amplification

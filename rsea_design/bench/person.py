@@ -58,7 +58,7 @@ from ..models import crsea as _crsea
 from ..models.friction import _is_symbolic
 from ..resources import data_file
 from ..results import Result
-from .rig import RigSpec, default_rig, delay_line, lag_step, noise, plant_params, quantizer, saturation
+from .rig import RigSpec, default_rig, delay_line, lag_step, noise, quantizer, saturation
 from .sim import firmware_design, run_steps
 
 G = 9.81

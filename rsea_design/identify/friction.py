@@ -379,10 +379,9 @@ def _lag_delay(log: Log, h: float, lag_s: float | None, delay_s: float | None) -
 
 
 def _svf_choice(th, tau_mean, h: float, w: int, noise: float, in_motion):
-    """The state-variable filter: the shortest kernel whose acceleration noise stays below 1e-3
-    of the filtered acceleration's variance (errors-in-variables bias below ~0.1 %), as
-    (half-width, omega, alpha, torque, samples used); half-width None: no kernel leaves 10
-    samples in motion."""
+    """The shortest state-variable filter whose acceleration noise stays below 1e-3 of the filtered
+    acceleration's variance (errors-in-variables bias below ~0.1 %): (half-width (None: none
+    leaves 10 samples in motion), omega, alpha, torque, samples used)."""
     n = th.size
     best = (None, None, None, None, np.zeros(n, bool))
     for k_half in _kernel_sizes(h, n):
@@ -1000,8 +999,7 @@ def _eps_substeps(p0, h: float, speed_scale: float, eps_schedule, substeps):
 
 
 def _continuation(problem: _ShootingProblem, z, eps_schedule, opts, p_scale, bar, source: str):
-    """Solves the stages of eps in turn, each warm-started from the last: (z, iterations,
-    the last status, the parameters after each stage)."""
+    """The stages of eps in turn, each from the last: (z, iterations, status, each stage's p)."""
     iters = 0
     stage_params = []
     status = ""
@@ -1124,8 +1122,6 @@ def friction_simulation(log: Log, start: FrictionFit | None = None,
     n_seg = starts.size
     idx = starts[:, None] + np.arange(seg_len)[None, :]          # (n_seg, L)
     u_sub, _ = shaft_torque(pre.tau_cmd, h, substeps, pre.lag_s, pre.delay)
-    # inputs of the L-1 steps of each segment (the last sample's step feeds the next segment)
-    u_steps = u_sub[idx]                                           # (n_seg, L, m)
     theta_meas = pre.theta[idx]                                    # (n_seg, L)
 
     # progress: compiling the segment functions, then each continuation stage of eps
@@ -1136,15 +1132,14 @@ def friction_simulation(log: Log, start: FrictionFit | None = None,
     sigma = max(pre.noise_rad, 1e-9)
     p_scale = np.abs(p0).copy()
     tau_scale = max(float(np.std(pre.tau_shaft)), 1e-12)
-    p_scale[0] = max(p_scale[0], 0.1 * tau_scale)
-    p_scale[1] = max(p_scale[1], 0.1 * tau_scale)
+    p_scale[:2] = np.maximum(p_scale[:2], 0.1 * tau_scale)
     p_scale[2] = max(p_scale[2], 0.1 * tau_scale / max(speed_scale, 1e-12))
     x_guess = np.vstack([pre.theta[starts], pre.omega[starts]])
     x_scale = np.array([sigma, max(speed_scale * 1e-2, 1e-9)])
-    u_flat = u_steps.transpose(2, 0, 1).reshape(substeps, n_seg * seg_len)
-    link_b = np.flatnonzero(linked)
+    # inputs of the L-1 steps of each segment (the last sample's step feeds the next segment)
+    u_flat = u_sub[idx].transpose(2, 0, 1).reshape(substeps, n_seg * seg_len)
     problem = _ShootingProblem(seg_fun, n_seg, seg_len, u_flat, theta_meas, sigma, p_scale, x_guess,
-                               x_scale, link_b)
+                               x_scale, np.flatnonzero(linked))
     z = np.concatenate([p0 / p_scale, np.zeros(2 * n_seg)])
     z, iters, status, stage_params = _continuation(problem, z, eps_schedule, opts, p_scale, bar,
                                                    pre.source)
@@ -1165,9 +1160,8 @@ def friction_simulation(log: Log, start: FrictionFit | None = None,
     return _make_fit(pre, params, se, "simulation", rms, r2, rms_angle=rms_angle, fit_percent=fit_pct,
                      n_samples=int(rv.size), eps=eps_schedule[-1], status=status,
                      n_segments=int(n_seg), iterations=iters, start=start,
-                     stderr_statistical={f: float(v) for f, v in zip(PARAM_FIELDS, se_stat)},
-                     stderr_smoothing={f: float(v) for f, v in zip(PARAM_FIELDS, se_smooth)},
-                     stderr_method={f: float(v) for f, v in zip(PARAM_FIELDS, se_method)})
+                     **{f"stderr_{k}": dict(zip(PARAM_FIELDS, map(float, v))) for k, v in
+                        (("statistical", se_stat), ("smoothing", se_smooth), ("method", se_method))})
 
 
 def identify_friction(log: Log, method: str = "simulation", **options) -> FrictionFit:

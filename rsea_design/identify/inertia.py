@@ -226,6 +226,16 @@ class TwoMassFit(Result):
         return out
 
 
+def _input_gain(inp: str, input_gain: float | None) -> tuple[bool, float]:
+    """(known, N m per unit of the input): given, else 1 and known for a torque input."""
+    if input_gain is None:
+        return inp in TORQUE_INPUTS, 1.0
+    if not (math.isfinite(input_gain) and input_gain > 0):
+        raise InputError(f"input_gain: found {input_gain!r}, expected a positive number "
+                         "(N m per unit of the logged input)")
+    return True, float(input_gain)
+
+
 def _band_mask(frf: Frf, band, coherence_min):
     w = np.asarray(frf.w_rad_s, float)
     m = np.isfinite(frf.response) & (np.abs(frf.response) > 0) & (w > 0)
@@ -346,14 +356,7 @@ def fit_inertia(frf: Frf, band: tuple[float, float] | None = None, coherence_min
     name = frf.source or "FRF"
     inp = input_name or str(frf.metadata.get("input", "")).strip() or "input"
     out = str(frf.metadata.get("output", "")).strip() or "output"
-    if input_gain is None:
-        known = inp in TORQUE_INPUTS
-        gain = 1.0
-    else:
-        if not (math.isfinite(input_gain) and input_gain > 0):
-            raise InputError(f"input_gain: found {input_gain!r}, expected a positive number "
-                             "(N m per unit of the logged input)")
-        known, gain = True, float(input_gain)
+    known, gain = _input_gain(inp, input_gain)
     m = _band_mask(frf, band, coherence_min)
     n = int(m.sum())
     if n < (3 if viscous else 2):
@@ -510,13 +513,7 @@ def identify_two_mass(source: str | Path | Log | Frf, band: tuple[float, float] 
     frf = inertia_frf(source, input=input, output=output)
     inp = input or str(frf.metadata.get("input", "")).strip() or "input"
     out = str(frf.metadata.get("output", "")).strip() or output or "output"
-    if input_gain is None:
-        known, gain = inp in TORQUE_INPUTS, 1.0
-    else:
-        if not (math.isfinite(input_gain) and input_gain > 0):
-            raise InputError(f"input_gain: found {input_gain!r}, expected a positive number "
-                             "(N m per unit of the logged input)")
-        known, gain = True, float(input_gain)
+    known, gain = _input_gain(inp, input_gain)
     src = "given"
     if band is None:
         band = two_mass_band(frf, coherence_min)

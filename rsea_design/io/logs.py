@@ -16,7 +16,6 @@ from __future__ import annotations
 import dataclasses
 import html
 import io as _io
-import io as _bio
 import re
 import struct
 import zlib
@@ -458,7 +457,7 @@ def _scan_fast(path: Path, raw: bytes, empty) -> _CsvScan | None:
         # no data row: loadtxt would warn ("input contained no data"), the careful parser
         # says why (a check, not a warnings filter: those are process-wide, shared by threads)
         return None
-    fh = _bio.BytesIO(raw)  # shares the bytes, no copy
+    fh = _io.BytesIO(raw)  # shares the bytes, no copy
     fh.seek(min(body_start, len(raw)))
     try:
         data = np.loadtxt(fh, delimiter=",", dtype=float, ndmin=2, comments=None,

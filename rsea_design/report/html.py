@@ -312,86 +312,77 @@ def _pct(x, of):
 _STATUS = {"pass": "ok", "care": "warn", "stop": "bad"}
 
 
-def _synthesis_rows(syn, paper_q, status: dict) -> list[dict]:
+def _synthesis_rows(syn, paper_q, status: dict):
     """The design sheet's rows of a PID + Q design (and of the paper's Q on its W)."""
-    rows = []
-    rows.append(_row("controller", f"PID + Q (DOB-like) torque loop; Q {syn.source}, order {syn.order}"))
+    yield _row("controller", f"PID + Q (DOB-like) torque loop; Q {syn.source}, order {syn.order}")
     pid = syn.pid
-    rows.append(_row("PID gains", f"K_P = {fmt(pid.KP)}, K_I = {fmt(pid.KI)} 1/s, "
-                                  f"K_D = {fmt(pid.KD)} s"))
-    rows.append(_row("Q(s)", _tf(syn.q_num, syn.q_den, "s")))
+    yield _row("PID gains", f"K_P = {fmt(pid.KP)}, K_I = {fmt(pid.KI)} 1/s, K_D = {fmt(pid.KD)} s")
+    yield _row("Q(s)", _tf(syn.q_num, syn.q_den, "s"))
     d = getattr(syn, "discrete", None)
     if d is not None:
-        rows.append(_row(f"Q(z), T = {fmt(d.ts_s * 1e3)} ms, {d.method}", _tf(d.q_num, d.q_den, "z"),
-                         f"within {fmt(d.q_max_mismatch_db)} dB of Q(s) up to "
-                         f"{fmt(d.q_mismatch_up_to_rad_s)} rad/s"))
+        yield _row(f"Q(z), T = {fmt(d.ts_s * 1e3)} ms, {d.method}", _tf(d.q_num, d.q_den, "z"),
+                   f"within {fmt(d.q_max_mismatch_db)} dB of Q(s) up to "
+                   f"{fmt(d.q_mismatch_up_to_rad_s)} rad/s")
     ver = getattr(syn, "verification", None)
     frf = getattr(ver, "margin_frf_db", None) if ver is not None else None
-    rows.append(_row("robust margin min |W^-1/Q|",
-                     f"{fmt(syn.margin_db)} dB at {fmt(syn.margin_at_rad_s)} rad/s"
-                     + (f"; {fmt(frf)} dB from the measured FRFs" if _is_num(frf) else ""),
-                     f">= {fmt(syn.margin_target_db)} dB", status.get("robust margin", "")))
-    rows.append(_row("bandwidths", f"Q: {fmt(syn.q_bandwidth_rad_s)} rad/s; closed loop "
-                                   f"tau_o/tau_d: {fmt(syn.closed_loop_bandwidth_rad_s)} rad/s "
-                                   f"({fmt(syn.closed_loop_bandwidth_rad_s / (2 * math.pi))} Hz)",
-                     "[TMECH12]: about 20 Hz with Q"))
+    yield _row("robust margin min |W^-1/Q|",
+               f"{fmt(syn.margin_db)} dB at {fmt(syn.margin_at_rad_s)} rad/s"
+               + (f"; {fmt(frf)} dB from the measured FRFs" if _is_num(frf) else ""),
+               f">= {fmt(syn.margin_target_db)} dB", status.get("robust margin", ""))
+    yield _row("bandwidths", f"Q: {fmt(syn.q_bandwidth_rad_s)} rad/s; closed loop "
+                             f"tau_o/tau_d: {fmt(syn.closed_loop_bandwidth_rad_s)} rad/s "
+                             f"({fmt(syn.closed_loop_bandwidth_rad_s / (2 * math.pi))} Hz)",
+               "[TMECH12]: about 20 Hz with Q")
     if paper_q is not None:
         okp = paper_q.margin_db >= paper_q.margin_target_db - 1e-3
-        rows.append(_row("the paper's Q on this W", f"margin {fmt(paper_q.margin_db)} dB, Q bandwidth "
-                                                    f"{fmt(paper_q.q_bandwidth_rad_s)} rad/s",
-                         f">= {fmt(paper_q.margin_target_db)} dB", "ok" if okp else "warn"))
-    return rows
+        yield _row("the paper's Q on this W", f"margin {fmt(paper_q.margin_db)} dB, Q bandwidth "
+                                              f"{fmt(paper_q.q_bandwidth_rad_s)} rad/s",
+                   f">= {fmt(paper_q.margin_target_db)} dB", "ok" if okp else "warn")
 
 
-def _smc_rows(smc, results: dict) -> list[dict]:
+def _smc_rows(smc, results: dict):
     """The design sheet's rows of a sliding-mode design."""
-    rows = []
-    rows.append(_row("controller", f"sliding mode with a gait-phase boundary layer; lambda = "
-                                   f"{fmt(smc.lambda_per_s)} 1/s, K = {fmt(smc.K_rad_s2)} rad/s^2, "
-                                   f"eta = {fmt(smc.eta_rad_s2)} rad/s^2, T = {fmt(smc.sample_time_s * 1e3)} ms"))
+    yield _row("controller", f"sliding mode with a gait-phase boundary layer; lambda = "
+                             f"{fmt(smc.lambda_per_s)} 1/s, K = {fmt(smc.K_rad_s2)} rad/s^2, "
+                             f"eta = {fmt(smc.eta_rad_s2)} rad/s^2, T = {fmt(smc.sample_time_s * 1e3)} ms")
     layer = f"Phi_SW = {fmt(smc.phi_swing)}, Phi_ST = {fmt(smc.phi_stance)} rad/s"
-    rows.append(_row("boundary layer", layer + (" (a fixed layer: equal in both phases)"
-                                                if is_fixed_optimum(smc) else "")))
-    rows.append(_row("RMS torque error (bench walk)",
-                     f"swing {fmt(smc.rms_error_Nm['swing'])}, stance {fmt(smc.rms_error_Nm['stance'])} N m"))
+    yield _row("boundary layer", layer + (" (a fixed layer: equal in both phases)" if is_fixed_optimum(smc) else ""))
+    yield _row("RMS torque error (bench walk)",
+               f"swing {fmt(smc.rms_error_Nm['swing'])}, stance {fmt(smc.rms_error_Nm['stance'])} N m")
     worst = max(smc.chatter_Nm.values())
-    rows.append(_row("chattering", f"swing {fmt(smc.chatter_Nm['swing'])}, stance "
-                                   f"{fmt(smc.chatter_Nm['stance'])} N m",
-                     f"<= {fmt(smc.chatter_limit_Nm)} N m per phase",
-                     "ok" if worst <= smc.chatter_limit_Nm * (1 + 1e-9) else "bad"))
+    yield _row("chattering", f"swing {fmt(smc.chatter_Nm['swing'])}, stance {fmt(smc.chatter_Nm['stance'])} N m",
+               f"<= {fmt(smc.chatter_limit_Nm)} N m per phase",
+               "ok" if worst <= smc.chatter_limit_Nm * (1 + 1e-9) else "bad")
     t2 = table2(results) or []
     eff = [r for r in t2 if r["key"].startswith("jmd11.t2.paper_protocol.slowed")]
     if eff:
         r = eff[0]
-        rows.append(_row("[JMD11] Table 2 effect of the gait-phase layer, the paper's protocol",
-                         f"swing {r['ours_swing']}, stance {r['ours_stance']}",
-                         f"paper: swing {r['paper_swing']}, stance {r['paper_stance']}",
-                         {"not reproduced": "warn", "other protocol": ""}.get(r["verdict"], "ok"),
-                         r["verdict"]))
-    return rows
+        yield _row("[JMD11] Table 2 effect of the gait-phase layer, the paper's protocol",
+                   f"swing {r['ours_swing']}, stance {r['ours_stance']}",
+                   f"paper: swing {r['paper_swing']}, stance {r['paper_stance']}",
+                   {"not reproduced": "warn", "other protocol": ""}.get(r["verdict"], "ok"),
+                   r["verdict"])
 
 
-def _sampled_loop_rows(chk, results: dict, status: dict) -> list[dict]:
+def _sampled_loop_rows(chk, results: dict, status: dict):
     """The design sheet's rows of the sampled-loop check: stability and margins."""
-    rows = []
-    rows.append(_row("sampled-loop stability",
-                     f"max |z| = {fmt(chk.nominal_max_pole_abs)} at mu = {fmt(chk.nominal_mu)}; "
-                     f"{'stable' if chk.all_stable else 'NOT stable'} over mu "
-                     f"{fmt(min(chk.mu_grid))} to {fmt(max(chk.mu_grid))} "
-                     f"({'PID + Q' if chk.with_q else 'PID only'}, T = {fmt(chk.ts_s * 1e3)} ms)",
-                     "|z| < 1", status.get("sampled loop", "")))
+    yield _row("sampled-loop stability",
+               f"max |z| = {fmt(chk.nominal_max_pole_abs)} at mu = {fmt(chk.nominal_mu)}; "
+               f"{'stable' if chk.all_stable else 'NOT stable'} over mu "
+               f"{fmt(min(chk.mu_grid))} to {fmt(max(chk.mu_grid))} "
+               f"({'PID + Q' if chk.with_q else 'PID only'}, T = {fmt(chk.ts_s * 1e3)} ms)",
+               "|z| < 1", status.get("sampled loop", ""))
     m, t = getattr(chk, "worst_margins", None), getattr(chk, "margin_targets", None)
     if m is not None and t is not None:
         drive = getattr(results.get("actuator"), "drive", None)
-        rows.append(_row(
+        yield _row(
             "margins of the sampled loop at the motor command (worst over mu)",
             f"gain {fmt(m.gain_margin_db)} dB, phase {fmt(m.phase_margin_deg)} deg, delay "
             f"{fmt(m.delay_margin_samples)} samples, peak sensitivity {fmt(m.peak_sensitivity_db)} dB"
             + (f" on the drive ({drive.summary()})" if drive is not None else ""),
             f"gain >= {fmt(t.gain_margin_db)} dB, phase >= {fmt(t.phase_margin_deg)} deg, delay >= "
             f"{fmt(t.delay_margin_samples)} samples, peak <= {fmt(t.peak_sensitivity_db)} dB",
-            status.get("sampled-loop margins", "")))
-    return rows
+            status.get("sampled-loop margins", ""))
 
 
 def _export_row(doc: dict, results: dict, base, status: dict) -> dict:

@@ -32,7 +32,6 @@ FORMAT = ("a Maxon EPOS Studio recorder export: metadata lines 'Key:;value', a h
           "'ms;rpm;%', then ';'-separated rows")
 #: the motor's nominal torque used by the TRO 2021 authors to convert percent to N m
 NOMINAL_TORQUE_NM = 9.84e-3
-CONCATENATES = False
 OPTIONS = ("sign", "nominal_torque_Nm")
 
 

@@ -21,7 +21,6 @@ from ._common import SIDES, check_choice, parse_table, provenance, read_text, re
 
 FORMAT = ("a Fukuchi 2018 treadmill force file: tab-separated header "
           "'Time\\tFx1\\tFy1\\tFz1\\tCOPx1\\t...\\tFy2\\t...' (Time = frame number, forces in N)")
-CONCATENATES = False
 OPTIONS = ("side", "belts", "rate_hz")
 BELT = {"lt": "1", "rt": "2"}
 #: the header of a Fukuchi force file: every column is required (a file without one is not

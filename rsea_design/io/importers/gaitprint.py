@@ -19,7 +19,6 @@ from ._common import SIDES, check_choice, parse_table, provenance, read_text, re
 
 FORMAT = ("a NONAN GaitPrint CSV: header 'time,...,contact_rt,...,hip_flexion_rt_deg,"
           "knee_flexion_rt_deg,...' (angles in degrees, contact 0/1000)")
-CONCATENATES = False
 OPTIONS = ("side",)
 #: raw contact values: 0 (swing) and this (stance)
 CONTACT_ON = 1000.0

@@ -37,7 +37,6 @@ from ..logs import LOG_COLUMNS, Log
 from ._common import parse_table, read_text
 
 FORMAT = "a delimited text file with one header row of column names, described by a mapping file"
-CONCATENATES = False
 OPTIONS = ("mapping",)
 MAPPING_FORMAT = "rsea-design-import-mapping/1"
 

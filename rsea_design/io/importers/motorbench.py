@@ -27,7 +27,6 @@ from ._common import check_choice, parse_table, provenance, read_text, require_c
 
 FORMAT = ("a motor-bench multisine CSV: header 'time_s,iq_ref_A,iq_meas_A,theta_motor_rad,"
           "theta_load_rad'")
-CONCATENATES = False
 OPTIONS = ("output",)
 OUTPUTS = {"motor": "motor", "load": "load"}
 #: a spectral line is excited when its magnitude exceeds this fraction of the largest
