@@ -326,7 +326,6 @@ def bounded_yaml(text: str, where: str, max_nodes: int = MAX_YAML_NODES,
         loader.dispose()
 
 
-
 def read_yaml(path: str | Path, what: str = "study file") -> dict:
     """Read a study file (or another YAML ``what``) as a mapping, bounded as
     :func:`bounded_yaml` (ConfigError naming the file otherwise)."""

@@ -240,17 +240,13 @@ def worm_plant(params, inertia_fit=None, mu_range=None, span: float = DEFAULT_MU
         raise ConfigError(f"parameter set '{params.name}': not a compact RSEA (model: crsea); the "
                           "worm plant needs the worm geometry")
     check_worm_geometry(params, params_file)
-    if inertia_fit is None:
-        mu = float(params.worm_friction_mu)
-        lo = hi = math.nan
-        ie_meas, se = math.nan, math.nan
+    ident = inertia_fit is not None
+    if ident:
+        mu, lo, hi, ie_meas, se, src = _identified_mu(params, inertia_fit, params_file, inertia_log, notes)
+    else:
+        mu, lo, hi, ie_meas, se = float(params.worm_friction_mu), math.nan, math.nan, math.nan, math.nan
         src = (f"parameter set '{params.name}': worm_friction_mu = {mu:g} "
                f"({'the ideal worm, A = N_W' if mu == 0 else 'nominal value'}); no inertia identified")
-        ident = False
-    else:
-        mu, lo, hi, ie_meas, se, src = _identified_mu(params, inertia_fit, params_file, inertia_log,
-                                                      notes)
-        ident = True
     a = float(worm_amplification(params.worm_angle_rad, mu, params.worm_radius_ratio))
     if mu_range is not None:
         rng = (float(mu_range[0]), float(mu_range[1]))

@@ -466,8 +466,6 @@ def signals_and_period(log: Log, input: str | None = None, output: str | None = 
     return u, y, period_samples
 
 
-
-
 def is_frf_file(path: str | Path) -> bool:
     """True when the file holds an FRF (``w`` with ``re``/``im`` or ``mag_db``/``phase_deg``)."""
     cols = read_log(path, validate=False).columns

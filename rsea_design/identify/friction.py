@@ -791,8 +791,6 @@ def _segment_functions(h: float, substeps: int, seg_len: int) -> tuple[ca.Functi
     return out[0], out[1]
 
 
-
-
 def _solve_kkt(hmat: np.ndarray, cmat: np.ndarray, rhs: np.ndarray) -> np.ndarray:
     """Solve [[H, C^T], [C, 0]] x = rhs (sparse LU: H is block-arrow, C banded), lstsq if singular."""
     nc = cmat.shape[0]

@@ -250,7 +250,7 @@ def _band_mask(frf: Frf, band, coherence_min):
 
 
 def _automatic_band(frf: Frf, m, lag_s: float, need: int, name: str, inp: str, out: str,
-                    diagnostics: list[str], band_source: str):
+                    diagnostics: list[str]):
     """The rigid-body band of :func:`fit_inertia` (its ``band`` docs): the lines of ``m`` kept, the
     band's source and the first mode [rad/s] (nan: none); a note on a mode to ``diagnostics``."""
     idx = np.flatnonzero(m)
@@ -260,7 +260,7 @@ def _automatic_band(frf: Frf, m, lag_s: float, need: int, name: str, inp: str, o
     ga = db(np.asarray(frf.response)[idx] * wa**2) + power_db(1 + (wa * lag_s) ** 2)
     i_mode, _, j_flat = first_mode(wa, ga)
     if i_mode is None:
-        return m, band_source, float("nan")
+        return m, "coherent lines (no mode found)", float("nan")
     mode_w = float(wa[i_mode])
     kind = "anti-resonance" if ga[i_mode] < np.median(ga[:min(5, ga.size)]) else "resonance"
     at = f"{'an' if kind[0] == 'a' else 'a'} {kind}"
@@ -373,22 +373,18 @@ def fit_inertia(frf: Frf, band: tuple[float, float] | None = None, coherence_min
             f"{wm.min():.3g} to {wm.max():.3g} rad/s; expected about 40 dB/decade (a rigid body "
             "1/(I_E s^2)): give an open-loop torque -> motor angle log or FRF")
     diagnostics: list[str] = []
-    band_source = "given" if band is not None else "coherent lines (no mode found)"
-    mode_w = float("nan")
+    band_source, mode_w = "given", float("nan")
     if band is None:
-        m, band_source, mode_w = _automatic_band(frf, m, lag_s, 3 if viscous else 2, name, inp, out,
-                                                 diagnostics, band_source)
+        m, band_source, mode_w = _automatic_band(frf, m, lag_s, 3 if viscous else 2, name, inp, out, diagnostics)
         n = int(m.sum())
     w = np.asarray(frf.w_rad_s, float)[m]
     h = np.asarray(frf.response)[m]
-    lag_mag = np.sqrt(1 + (w * lag_s) ** 2)
     # log|H| = -log(I) - 2 log(w) - log|1 + j w tau|  (rigid body, linear in log I)
-    y = np.log(np.abs(h)) + np.log(lag_mag)
+    y = np.log(np.abs(h)) + np.log(np.sqrt(1 + (w * lag_s) ** 2))
     ie_u, se_u, b, se_b, rms = (_viscous_fit if viscous else _rigid_fit)(w, y)
     b, se_b = b * gain, se_b * gain
     note = "" if known else (f"input '{inp}' is not a torque and no input_gain was given: IE is per "
                              f"unit of input ({inp} unit s^2/rad); give input_gain (N m per unit) for kg m^2")
-    mags = db(frf.response)
     rms_db = rms * 20 / math.log(10)
     if rms_db > RESIDUAL_BOUND_DB:
         diagnostics.append(
@@ -404,7 +400,7 @@ def fit_inertia(frf: Frf, band: tuple[float, float] | None = None, coherence_min
         band_rad_s=(float(w.min()), float(w.max())), n_lines=n, coherence_min=float(coherence_min),
         rms_residual_db=rms_db, input=inp, output=out, input_gain=gain,
         input_gain_known=known, lag_s=float(lag_s), per_unit_note=note,
-        w_rad_s=tuple(map(float, frf.w_rad_s)), mag_db=tuple(map(float, mags)),
+        w_rad_s=tuple(map(float, frf.w_rad_s)), mag_db=tuple(map(float, db(frf.response))),
         phase_deg=tuple(map(float, np.degrees(np.angle(frf.response)))),
         coherence=tuple(map(float, frf.coherence)) if frf.coherence is not None else (),
         used=tuple(bool(v) for v in m), source=frf.source, band_source=band_source,

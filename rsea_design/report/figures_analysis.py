@@ -86,11 +86,11 @@ def fig_walking_error(rep: WalkingTest, ax=None):
     return finish(fig, own)
 
 
-def _per_run(rep: WalkingTest, ax, values, ylabel, title):
+def _per_run(rep: WalkingTest, ax, values, ylabel, title, w=lambda r: r.sensitivity_w_rad_s, style=".-"):
     own = ax is None
     fig, a = subplots(ax, column="half", height=3.8)
     for i, r in enumerate(rep.runs):
-        a.semilogx(r.sensitivity_w_rad_s, values(r), f"C{i}.-", label=r.controller)
+        a.semilogx(w(r), values(r), f"C{i}{style}", label=r.controller)
     a.set_xlabel("frequency [rad/s]")
     a.set_ylabel(ylabel)
     a.grid(True, which="both", alpha=0.3)
@@ -119,13 +119,6 @@ def fig_walking_angle_error(rep: WalkingTest, ax=None):
 
 def fig_walking_impedance(rep: WalkingTest, ax=None):
     """Output impedance |G*_HO| at the walk's worm friction, per controller [TMECH12 Fig. 11]."""
-    own = ax is None
-    fig, a = subplots(ax, column="half", height=3.8)
-    for i, r in enumerate(rep.runs):
-        a.semilogx(r.impedance_w_rad_s, r.impedance_db, f"C{i}-", label=r.controller)
-    a.set_xlabel("frequency [rad/s]")
-    a.set_ylabel("|G*_HO| [dB]")
-    a.grid(True, which="both", alpha=0.3)
-    a.legend()
-    a.set_title(f"Output impedance, mu = {rep.worm_friction_mu:.3g} [TMECH12 Fig. 11]", fontsize=9)
-    return finish(fig, own)
+    return _per_run(rep, ax, lambda r: r.impedance_db, "|G*_HO| [dB]",
+                    f"Output impedance, mu = {rep.worm_friction_mu:.3g} [TMECH12 Fig. 11]",
+                    w=lambda r: r.impedance_w_rad_s, style="-")

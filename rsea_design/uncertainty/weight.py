@@ -751,6 +751,7 @@ def _weight_of_order(n: int, fits: dict, diagnostics: list[str], env_res, w, env
     bad = [z for z in f["zeros"] + f["poles"] if not z.real < 0]
     if bad:  # cannot happen by construction; a guard, not a validation
         raise UncertaintyError(f"the fitted W has roots {bad} outside the open left half plane")
+    upto = lambda key: sum(fits[k][key] for k in range(1, n + 1))  # noqa: E731 - orders 1 to n
     return UncertaintyWeight(
         num=tuple(float(c) for c in f["num"]), den=tuple(float(c) for c in f["den"]), order=n,
         max_violation_db=f["viol"], mean_excess_db=f["mean"], max_excess_db=f["max"],
@@ -759,10 +760,8 @@ def _weight_of_order(n: int, fits: dict, diagnostics: list[str], env_res, w, env
         margin_db=margin_db, weighting=wdesc, weights=tuple(float(v) for v in rho),
         w_ref_rad_s=f["w_ref"], chebyshev_level_db=f["level_db"], rescale_db=f["rescale_db"],
         zeros=tuple(f["zeros"]), poles=tuple(f["poles"]),
-        fit_time_s=float(sum(fits[k]["time"] for k in range(1, n + 1))),
-        solver_failures=int(sum(fits[k]["solver_failures"] for k in range(1, n + 1))),
-        solver_time_s=float(sum(fits[k]["solver_time"] for k in range(1, n + 1))),
-        solver_calls=int(sum(fits[k]["solver_calls"] for k in range(1, n + 1))),
+        fit_time_s=float(upto("time")), solver_failures=int(upto("solver_failures")),
+        solver_time_s=float(upto("solver_time")), solver_calls=int(upto("solver_calls")),
         problem_size=tuple(int(v) for v in f["size"]),
         order_scan=scan, diagnostics=tuple(diag), nominal_key=env_res.nominal_key)
 
