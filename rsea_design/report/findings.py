@@ -107,18 +107,16 @@ def findings_markdown(doc: dict[str, Any], reasons: bool = True) -> str:
         "| quantity | paper | ours | verdict | study |"
     out = [head, "|---" * (6 if reasons else 5) + "|"]
     for st in doc.get("studies", []):
+        rows = []
         for r in st["rows"]:
             unit = f" {r['unit']}" if r.get("unit") not in (None, "", "1") else ""
-            cells = [r["label"], f"{r['paper']}{unit}", f"{r['ours']}{unit}", f"**{r['verdict']}**"]
-            if reasons:
-                cells.append(r["reason"])
-            out.append("| " + " | ".join(_cell(c) for c in cells + [st["study"]]) + " |")
-        for r in st.get("table2", []):
-            cells = [f"[JMD11] Table 2, {r['layer']} (swing / stance)",
-                     f"{r['paper_swing']} / {r['paper_stance']}" if r["paper_swing"] else "",
-                     f"{r['ours_swing']} / {r['ours_stance']}", f"**{r['verdict']}**" if r["verdict"] else ""]
-            if reasons:
-                cells.append(r["reason"])
+            rows.append(([r["label"], f"{r['paper']}{unit}", f"{r['ours']}{unit}", f"**{r['verdict']}**"], r))
+        rows += [([f"[JMD11] Table 2, {r['layer']} (swing / stance)",
+                   f"{r['paper_swing']} / {r['paper_stance']}" if r["paper_swing"] else "",
+                   f"{r['ours_swing']} / {r['ours_stance']}", f"**{r['verdict']}**" if r["verdict"] else ""], r)
+                 for r in st.get("table2", [])]
+        for cells, r in rows:
+            cells += [r["reason"]] if reasons else []
             out.append("| " + " | ".join(_cell(c) for c in cells + [st["study"]]) + " |")
     return "\n".join(out)
 
