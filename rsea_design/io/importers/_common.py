@@ -63,6 +63,18 @@ def parse_table(path: Path, lines: list[str], first_line: int, names: list[str],
     return {n: data[:, i] for i, n in enumerate(names)}
 
 
+def header_table(path: Path, fmt: str, what: str, first: str, need, sep: str = ",",
+                 min_names: int = 1) -> dict[str, np.ndarray]:
+    """The columns of a table with one header row, after the format's checks (size, decoding, the
+    header's first name and length, the ``need``-ed columns, each cell)."""
+    lines = read_text(path, fmt).splitlines()
+    names = [c.strip() for c in lines[0].split(sep)]
+    if names[0] != first or len(names) < min_names:
+        raise InputError(f"{path}: not a {what} (header starts {lines[0][:50]!r}); expected {fmt}")
+    require_columns(path, dict.fromkeys(names), need, what)
+    return parse_table(path, lines[1:], 2, names, sep)
+
+
 def require_columns(path: Path, cols: Mapping[str, np.ndarray], names, fmt: str) -> None:
     """Raise naming the file, the missing columns and the format expected."""
     missing = [n for n in names if n not in cols]

@@ -17,7 +17,7 @@ import numpy as np
 
 from ...errors import InputError
 from ..logs import Log
-from ._common import SIDES, check_choice, parse_table, provenance, read_text, require_columns
+from ._common import SIDES, check_choice, header_table, provenance
 
 FORMAT = ("a Fukuchi 2018 treadmill force file: tab-separated header "
           "'Time\\tFx1\\tFy1\\tFz1\\tCOPx1\\t...\\tFy2\\t...' (Time = frame number, forces in N)")
@@ -72,14 +72,7 @@ def read(path: str | Path, side: str = "rt", belts: str = "side", rate_hz: float
     belts = check_choice(path, "belts", belts, BELTS)
     if not (np.isfinite(rate_hz) and rate_hz > 0):
         raise InputError(f"{path}: option rate_hz={rate_hz!r}; expected a positive rate in Hz")
-    lines = read_text(path, FORMAT).splitlines()
-    names = lines[0].split("\t")
-    if names[0].strip() != "Time" or len(names) < 3:
-        raise InputError(f"{path}: not a Fukuchi force file (header starts "
-                         f"{lines[0][:50]!r}); expected {FORMAT}")
-    names = [n.strip() for n in names]
-    require_columns(path, dict.fromkeys(names), COLUMNS, "Fukuchi force file")
-    cols = parse_table(path, lines[1:], 2, names, "\t")
+    cols = header_table(path, FORMAT, "Fukuchi force file", "Time", COLUMNS, sep="\t", min_names=3)
     t = (cols["Time"] - 1.0) / rate_hz
     off = {s: _swing_offset(cols[f"Fy{b}"]) for s, b in BELT.items()}
     if belts == "sum":

@@ -13,9 +13,8 @@ from pathlib import Path
 import numpy as np
 
 from ... import units
-from ...errors import InputError
 from ..logs import Log
-from ._common import SIDES, check_choice, parse_table, provenance, read_text, require_columns
+from ._common import SIDES, check_choice, header_table, provenance
 
 FORMAT = ("a NONAN GaitPrint CSV: header 'time,...,contact_rt,...,hip_flexion_rt_deg,"
           "knee_flexion_rt_deg,...' (angles in degrees, contact 0/1000)")
@@ -32,14 +31,7 @@ def sniff(lines: list[str]) -> bool:
 def read_columns(path: str | Path, need: list[str]) -> dict[str, np.ndarray]:
     """Every column of a GaitPrint CSV by its header name, raw (degrees, contact 0/1000), after
     the format's checks (size, decoding, the header, the ``need``-ed columns, each cell)."""
-    path = Path(path)
-    lines = read_text(path, FORMAT).splitlines()
-    names = [c.strip() for c in lines[0].split(",")]
-    if names[0] != "time" or len(names) < 2:
-        raise InputError(f"{path}: not a GaitPrint CSV (header starts {lines[0][:50]!r}); "
-                         f"expected {FORMAT}")
-    require_columns(path, dict.fromkeys(names), need, "GaitPrint CSV")
-    return parse_table(path, lines[1:], 2, names, ",")
+    return header_table(Path(path), FORMAT, "GaitPrint CSV", "time", need, min_names=2)
 
 
 def read(path: str | Path, side: str = "rt") -> Log:

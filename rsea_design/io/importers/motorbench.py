@@ -21,9 +21,8 @@ from pathlib import Path
 
 import numpy as np
 
-from ...errors import InputError
 from ..logs import Log
-from ._common import check_choice, parse_table, provenance, read_text, require_columns
+from ._common import check_choice, header_table, provenance
 
 FORMAT = ("a motor-bench multisine CSV: header 'time_s,iq_ref_A,iq_meas_A,theta_motor_rad,"
           "theta_load_rad'")
@@ -55,14 +54,8 @@ def read(path: str | Path, output: str = "motor") -> Log:
     """
     path = Path(path)
     output = check_choice(path, "output", output, OUTPUTS)
-    lines = read_text(path, FORMAT).splitlines()
-    names = [c.strip() for c in lines[0].split(",")]
     need = ["time_s", "iq_ref_A", "iq_meas_A", "theta_motor_rad", "theta_load_rad"]
-    if names[0] != "time_s":
-        raise InputError(f"{path}: not a motor-bench multisine CSV (header starts "
-                         f"{lines[0][:50]!r}); expected {FORMAT}")
-    require_columns(path, dict.fromkeys(names), need, "motor-bench multisine CSV")
-    cols = parse_table(path, lines[1:], 2, names, ",")
+    cols = header_table(path, FORMAT, "motor-bench multisine CSV", "time_s", need)
     theta = cols["theta_motor_rad"] if output == "motor" else -cols["theta_load_rad"]
     meta = {"importer": "motorbench", "source_file": str(path), **provenance(path),
             "input": "i_m", "output": "theta_m", "output_angle": output,
