@@ -160,8 +160,8 @@ def check_ideal_inertia(params, params_file: str | None = None) -> float:
 
 
 def _identified_mu(params, inertia_fit, params_file, inertia_log, notes: list[str]):
-    """The worm friction from an identified effective inertia: (mu, its range for one standard
-    error (lo, hi; nan without one), the inertia, its stderr, the source's text); notes appended."""
+    """mu from an identified inertia: (mu, mu at -/+ one stderr (nan: none), inertia, stderr,
+    source text); notes appended."""
     ie_meas = float(inertia_fit.IE_kg_m2)
     se = float(getattr(inertia_fit, "stderr_IE_kg_m2", math.nan))
     if not (math.isfinite(ie_meas) and ie_meas > 0):

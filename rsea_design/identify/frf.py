@@ -270,18 +270,17 @@ def _period_spectra(log: Log, input: str, output: str, period_samples: int,
     if drop_last:
         n_per -= 1
     first = int(skip_periods)
+    held = (f"{_name(log)}: {len(u)} samples hold {len(u) // n} whole period(s) of {n} samples"
+            f"{' (the last dropped)' if drop_last else ''}, skipping {first}")
     if n_per - first < 1:
-        raise IdentificationError(
-            f"{_name(log)}: {len(u)} samples hold {len(u) // n} whole period(s) of {n} samples"
-            f"{' (the last dropped)' if drop_last else ''}, skipping {first}; expected at least one")
+        raise IdentificationError(f"{held}; expected at least one")
     if detrend and n_per - first < 2 and (n_per * n >= y.size):
         # one period and no sample after it: its drift cannot be told from its periodic part
         # (a one-sample step is no estimate of it; FRFs 9x to 238x off were seen that way)
         raise IdentificationError(
-            f"{_name(log)}: {len(u)} samples hold {len(u) // n} whole period(s) of {n} samples"
-            f"{' (the last dropped)' if drop_last else ''}, skipping {first}: too short for a "
-            "periodic FRF with drift removal, which needs at least 2 periods (the drift of a period "
-            "is read from the start of the next); give the whole record, not one period")
+            f"{held}: too short for a periodic FRF with drift removal, which needs at least 2 "
+            "periods (the drift of a period is read from the start of the next); give the whole "
+            "record, not one period")
     idx = slice(first * n, n_per * n)
     yp = y[idx].reshape(-1, n).copy()
     if detrend:

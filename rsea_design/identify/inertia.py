@@ -160,10 +160,9 @@ class InertiaFit(Result):
             out["b"] = self.b_Nm_s_per_rad
         if self.per_unit_note:
             out["note"] = self.per_unit_note
-        out["band_source"] = self.band_source
-        out["first_mode_rad_s"] = self.first_mode_rad_s if math.isfinite(self.first_mode_rad_s) else None
-        out["residual_bound_db"] = RESIDUAL_BOUND_DB
-        out["diagnostics"] = list(self.diagnostics)
+        mode = self.first_mode_rad_s if math.isfinite(self.first_mode_rad_s) else None
+        out.update(band_source=self.band_source, first_mode_rad_s=mode, residual_bound_db=RESIDUAL_BOUND_DB,
+                   diagnostics=list(self.diagnostics))
         return out
 
 
@@ -201,29 +200,26 @@ class TwoMassFit(Result):
 
     def summary(self) -> dict:
         """The CLI's JSON (``identify two-mass``): rigid level, J, the mode pair, stderr, diagnostics."""
-        known = self.input_gain_known
-        g = self.input_gain
-        se = self.stderr
+        known, g, se = self.input_gain_known, self.input_gain, self.stderr
         unit = f"({self.input or 'input'} unit)"
-        out = {"rigid_level": self.rigid_level_per_input_unit,
-               "J": self.J_per_input_unit * g if known else self.J_per_input_unit,
-               "fz_Hz": self.fz_Hz, "zeta_z": self.zeta_z, "fp_Hz": self.fp_Hz, "zeta_p": self.zeta_p,
-               "wz_rad_s": 2 * math.pi * self.fz_Hz, "wp_rad_s": 2 * math.pi * self.fp_Hz,
-               "stderr": {"rigid_level": se["rigid_level_per_input_unit"],
-                          "J": se["J_per_input_unit"] * (g if known else 1.0),
-                          "fz_Hz": se["fz_Hz"], "zeta_z": se["zeta_z"], "fp_Hz": se["fp_Hz"],
-                          "zeta_p": se["zeta_p"], "wz_rad_s": 2 * math.pi * se["fz_Hz"],
-                          "wp_rad_s": 2 * math.pi * se["fp_Hz"]},
-               "units": {"rigid_level": f"rad/s^2 per {unit}: |H| w^2 below the anti-resonance, 1/J",
-                         "J": "kg m^2" if known else f"{unit} s^2/rad, per unit of input",
-                         "fz_Hz": "Hz (anti-resonance)", "fp_Hz": "Hz (resonance)",
-                         "zeta_z": "1", "zeta_p": "1", "band_rad_s": "rad/s"},
-               "per_unit": not known, "input": self.input, "output": self.output,
-               "input_gain": g if known else None, "band_rad_s": list(self.band_rad_s),
-               "band_source": self.band_source, "n_lines": len(self.w_rad_s),
-               "rms_residual_db": self.rms_residual_db, "residual_bound_db": RESIDUAL_BOUND_DB,
-               "source": self.source, "diagnostics": list(self.diagnostics)}
-        return out
+        return {"rigid_level": self.rigid_level_per_input_unit,
+                "J": self.J_per_input_unit * g if known else self.J_per_input_unit,
+                "fz_Hz": self.fz_Hz, "zeta_z": self.zeta_z, "fp_Hz": self.fp_Hz, "zeta_p": self.zeta_p,
+                "wz_rad_s": 2 * math.pi * self.fz_Hz, "wp_rad_s": 2 * math.pi * self.fp_Hz,
+                "stderr": {"rigid_level": se["rigid_level_per_input_unit"],
+                           "J": se["J_per_input_unit"] * (g if known else 1.0),
+                           "fz_Hz": se["fz_Hz"], "zeta_z": se["zeta_z"], "fp_Hz": se["fp_Hz"],
+                           "zeta_p": se["zeta_p"], "wz_rad_s": 2 * math.pi * se["fz_Hz"],
+                           "wp_rad_s": 2 * math.pi * se["fp_Hz"]},
+                "units": {"rigid_level": f"rad/s^2 per {unit}: |H| w^2 below the anti-resonance, 1/J",
+                          "J": "kg m^2" if known else f"{unit} s^2/rad, per unit of input",
+                          "fz_Hz": "Hz (anti-resonance)", "fp_Hz": "Hz (resonance)",
+                          "zeta_z": "1", "zeta_p": "1", "band_rad_s": "rad/s"},
+                "per_unit": not known, "input": self.input, "output": self.output,
+                "input_gain": g if known else None, "band_rad_s": list(self.band_rad_s),
+                "band_source": self.band_source, "n_lines": len(self.w_rad_s),
+                "rms_residual_db": self.rms_residual_db, "residual_bound_db": RESIDUAL_BOUND_DB,
+                "source": self.source, "diagnostics": list(self.diagnostics)}
 
 
 def _input_gain(inp: str, input_gain: float | None) -> tuple[bool, float]:

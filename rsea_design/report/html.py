@@ -387,9 +387,8 @@ def _sampled_loop_rows(chk, results: dict, status: dict):
 
 def _export_row(doc: dict, results: dict, base, status: dict) -> dict:
     """The design sheet's row of the firmware export: refused, written or not part of the study."""
-    refused = doc.get("export_refused")
     exp = results.get("export")
-    if refused:
+    if refused := doc.get("export_refused"):
         return _row("firmware export", "refused: " + relativize(str(refused), base), "",
                     status.get("export", ""))
     if exp is not None or doc.get("exported"):

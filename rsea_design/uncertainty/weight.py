@@ -729,8 +729,7 @@ def _weight_margin(margin_db) -> float:
 
 def _weight_of_order(n: int, fits: dict, diagnostics: list[str], env_res, w, env, rho, wdesc,
                      margin_db: float, scan) -> UncertaintyWeight:
-    """The UncertaintyWeight of order n from the chain of fits (times and failures summed up to n),
-    its notes warned."""
+    """The W of order n from the chain of fits (times, calls summed up to n), its notes warned."""
     f = fits[n]
     diag = list(diagnostics)
     notes = list(f["notes"])
