@@ -16,7 +16,6 @@ from __future__ import annotations
 import dataclasses
 import html
 import io as _io
-import io as _bio
 import re
 import struct
 import zlib
@@ -30,6 +29,7 @@ from .. import limits as _limits
 from ..atomic import atomic_write
 from ..errors import InputError
 from ..limits import read_input_bytes
+from ..units import db
 
 #: column name -> (unit, description)
 LOG_COLUMNS: dict[str, tuple[str, str]] = {
@@ -139,7 +139,7 @@ class Frf:
             if i < 0:
                 body.append(f"<tr><td colspan='4'>... {len(w) - 10} more points</td></tr>")
                 continue
-            cells = [f"{w[i]:.4g}", f"{20 * np.log10(abs(g[i])):.3f}" if g[i] != 0 else "-inf",
+            cells = [f"{w[i]:.4g}", f"{db(g[i]):.3f}" if g[i] != 0 else "-inf",
                      f"{np.degrees(np.angle(g[i])):.2f}"] + ([f"{coh[i]:.3f}"] if coh is not None
                                                            else [])
             body.append("<tr>" + "".join(f"<td>{c}</td>" for c in cells) + "</tr>")
@@ -457,7 +457,7 @@ def _scan_fast(path: Path, raw: bytes, empty) -> _CsvScan | None:
         # no data row: loadtxt would warn ("input contained no data"), the careful parser
         # says why (a check, not a warnings filter: those are process-wide, shared by threads)
         return None
-    fh = _bio.BytesIO(raw)  # shares the bytes, no copy
+    fh = _io.BytesIO(raw)  # shares the bytes, no copy
     fh.seek(min(body_start, len(raw)))
     try:
         data = np.loadtxt(fh, delimiter=",", dtype=float, ndmin=2, comments=None,
@@ -485,19 +485,6 @@ def _unquote(name: str) -> str:
     if len(name) >= 2 and name[0] == name[-1] and name[0] in "\"'":
         return name[1:-1].strip()
     return name
-
-
-def _parse_csv(path: Path) -> tuple[dict[str, str], list[str], np.ndarray, int]:
-    """Metadata, header names, data matrix and the line number of the header.
-
-    Raises :class:`InputError` with the first problem met (see :func:`_scan_csv`).
-    """
-    scan = _scan_csv(path)
-    if scan.problems:
-        raise InputError(scan.problems[0])
-    return scan.metadata, scan.names, scan.data, scan.header_line
-
-
 
 
 def _check_mat_size(path: Path) -> None:
