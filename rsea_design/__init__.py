@@ -24,7 +24,7 @@ ENTRY_POINTS = {
     "uncertainty_envelope": "uncertainty", "fit_weight": "uncertainty",
     "design_torque_controller": "synthesis", "synthesize_q": "synthesis", "verify_q": "synthesis",
     "pid_from_poles": "synthesis", "joint_design": "synthesis",
-    "design_smc": "smc", "load_smc_config": "smc",
+    "design_smc": "smc",
     "discrete_check": "analysis", "discrete_loop": "analysis", "monte_carlo": "analysis",
     "load_study": "study", "run_study": "study", "run_jobs": "study",
     "build_report": "report", "collect_figures": "report",

@@ -122,6 +122,32 @@ def special_file_kind(mode: int) -> str:
             "a socket" if stat.S_ISSOCK(mode) else "not a regular file")
 
 
+def input_path(value: str, info, *, base_dir: str | os.PathLike | None = None) -> str:
+    """The one path rule of what a file names: a relative ``value`` is relative to the folder of
+    the file that names it (``info.context["base_dir"]``, a pydantic validation context: the
+    study file's folder; ``base_dir`` when given; else the working directory). It must exist (a
+    regular file or a folder); returns it absolute, or raises ValueError naming what was found
+    and expected.
+    """
+    base = Path(base_dir if base_dir is not None
+                else (getattr(info, "context", None) or {}).get("base_dir", "."))
+    if len(value) > 4096 or "\x00" in value:
+        raise ValueError(f"expected a file path, found {value[:60]!r}...")
+    try:
+        p = Path(value).expanduser()
+        full = p if p.is_absolute() else base / p
+        exists = full.exists()
+    except (OSError, RuntimeError) as err:
+        raise ValueError(f"{value[:60]!r}: not a usable path ({type(err).__name__})") from None
+    if not exists:
+        raise ValueError(f"file not found: {value} (looked for {full.resolve()}; "
+                         f"paths are relative to the study file's folder)")
+    if not (full.is_file() or full.is_dir()):
+        raise ValueError(f"{value}: is {special_file_kind(full.stat().st_mode)}; expected a data "
+                         "file (a regular file) or a folder of them")
+    return str(full.resolve())
+
+
 def check_input_file(path: str | os.PathLike, what: str = "a file",
                      max_bytes: int = MAX_INPUT_BYTES, error: type[Exception] = InputError) -> Path:
     """Refuse anything but an existing regular file of at most ``max_bytes``; return its path.

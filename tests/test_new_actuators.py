@@ -238,7 +238,7 @@ def test_rsea_friction_saturating_the_motor_is_warned_and_export_refuses(rsea, m
     assert any("smc.evaluation: DesignWarning: smc: the motor is at its 15 N m limit" in w
                for w in doc["warnings"])
     assert "more than 5 %" in capsys.readouterr().err
-    assert load_study(study).smc["gait"]["held_out_file"] == str((rsea / "logs" / "walk.csv").resolve())
+    assert load_study(study).smc.gait.held_out_file == str((rsea / "logs" / "walk.csv").resolve())
 
 
 def test_rsea_light_friction_exports_a_header_that_compiles_from_another_folder(rsea, monkeypatch,

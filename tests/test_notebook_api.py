@@ -43,7 +43,7 @@ def paper_tc():
     ("identify", ["identify_friction", "identify_inertia", "identify_spring", "sine_dwell_frf"]),
     ("uncertainty", ["fit_weight", "uncertainty_envelope"]),
     ("synthesis", ["design_torque_controller", "synthesize_q", "verify_q", "TorqueController"]),
-    ("smc", ["design_smc", "load_smc_config"]),
+    ("smc", ["design_smc", "prepare", "evaluate_layers"]),
     ("analysis", ["monte_carlo", "discrete_check", "discrete_loop"]),
     ("study", ["run_study", "load_study", "run_jobs"]),
     ("report", ["build_report", "collect_figures"]),

@@ -82,18 +82,18 @@ def saturation_fractions(u: np.ndarray, limit: float, stance: np.ndarray,
     return frac(np.ones_like(valid)), {"stance": frac(st), "swing": frac(~st)}
 
 
-def evaluate_smc(design, cfg, params, config_path, walks: list[tuple[str, str]]) -> SmcEvaluation:
+def evaluate_smc(design, cfg, params, walks: list[tuple[str, str]]) -> SmcEvaluation:
     """The optimized layers of ``design`` on each ``(role, gait file)`` of ``walks``.
 
     ``cfg``: the ``SmcConfig`` the design was made with; ``params``: its parameter set
-    (the object, or its name or path); ``config_path``: the study file (for the config's own relative paths).
+    (the object, or its name or path); ``walks``: the gait files (resolved paths).
     """
     trials, protocol = [], None
     for role, gait in walks:
-        prep = prepare(cfg, params, config_path, gait)
+        prep = prepare(cfg, params, gait)
         if role == "design" and cfg.protocol is not None:
             protocol = run_protocol(prep, (design.phi_swing, design.phi_stance, design.transition_s),
-                                    params, config_path)
+                                    params)
         layers = np.array([[design.phi_swing, design.phi_stance, design.transition_s]])
         y = prep.simulate(layers)
         got = prep.metrics_of(y, input_chatter=False)      # the trial simulated once

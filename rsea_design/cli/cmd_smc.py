@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import argparse
+from pathlib import Path
 
 from . import add_progress_flags, print_json
 
@@ -35,12 +36,40 @@ def register(subparsers) -> None:
     p.set_defaults(func=run)
 
 
+def study_of(args) -> dict:
+    """The one-section study of the command (a YAML mapping): the study file's ``name``,
+    ``actuator`` and ``smc`` sections and ``identify.friction`` (what the smc stage takes), with
+    ``--gait`` as ``smc.gait.file``, resolved here against the working directory (the shell
+    names it). ``rsea-design smc`` runs it through the study's stages: the same design as the
+    smc stage of ``rsea-design run`` on the same study."""
+    from ..errors import ConfigError, did_you_mean
+    from ..limits import read_yaml
+
+    raw = read_yaml(args.config, "config file")
+    if "smc" not in raw:
+        near = [k for k in map(str, raw) if did_you_mean(k, ["smc"])]
+        hint = f" ('{near[0]}' is not 'smc': a typo?)" if near else ""
+        raise ConfigError(f"{args.config}: no 'smc' section{hint}; found sections "
+                          f"{', '.join(map(str, raw)) or 'none'}")
+    study = {k: raw[k] for k in ("name", "actuator", "smc") if k in raw}
+    friction = raw.get("identify", {}).get("friction") if isinstance(raw.get("identify"), dict) else None
+    if friction is not None:
+        study["identify"] = {"friction": friction}
+    smc = study["smc"]
+    if args.gait is not None and isinstance(smc, dict) and isinstance(smc.get("gait"), dict):
+        study["smc"] = {**smc, "gait": {**smc["gait"], "file": str(Path(args.gait).absolute())}}
+    return study
+
+
 def run(args) -> int:
     # imported here, not at the top: `rsea-design --help` and the other commands do not load it
-    from ..smc import design_smc, load_smc_config
+    from ..study.schema import validate_study
+    from ..study.stages import run_stages
 
-    act, cfg = load_smc_config(args.config)
-    design = design_smc(cfg, act.params, config_path=args.config, gait_file=args.gait)
+    cfg = validate_study(study_of(args), args.config)
+    names = [n for n, present in (("actuator", cfg.actuator), ("identify.friction", cfg.identify))
+             if present is not None] + ["smc"]
+    design = run_stages(cfg, Path(args.config).absolute(), names)["smc"]
     if args.json:
         print_json(design)
         return 0

@@ -1,46 +1,45 @@
-"""The ``smc`` (and ``actuator``) sections of a study file, as pydantic v2 models.
+"""The ``smc`` section of a study file (``StudyConfig.smc``), as pydantic v2 models.
 
-A study YAML may hold other sections (``identify``, ``report``, ...); :func:`load_smc_config`
-reads only ``actuator`` and ``smc``, and rejects unknown keys inside them with the key path
-and a close match. Units are in the key names.
+The study's loader (:func:`rsea_design.study.schema.validate_study`) validates it and names
+errors; the parameter set is the study's ``actuator.params``. Paths (``gait.file``,
+``gait.held_out_file``) are relative to the file that names them, resolved once here against
+the validation context's ``base_dir`` (the study file's folder; the working directory when
+none is given). Units are in the key names.
 
->>> cfg = SmcConfig.model_validate({"gait": {"file": "data/real/gait/gaitprint/healthy_young.csv"}})
->>> cfg.controller.lambda_per_s, cfg.cost.form
-(50.0, 'weighted')
+>>> cfg = SmcConfig.model_validate({"gait": {"file": "healthy_young.csv"}},
+...     context={"base_dir": "data/real/gait/gaitprint"})
+>>> cfg.controller.lambda_per_s, cfg.cost.form, Path(cfg.gait.file).is_absolute()
+(50.0, 'weighted', True)
 """
 
 from __future__ import annotations
 
+import dataclasses
 import math
 from pathlib import Path
-from typing import Literal
+from typing import Annotated, Literal
 
-from pydantic import BaseModel, ConfigDict, Field, ValidationError, field_validator, model_validator
+from pydantic import AfterValidator, BaseModel, ConfigDict, Field, field_validator, model_validator
 
 from .. import limits as _limits
-from ..bench.rig import default_rig
-from ..errors import ConfigError, did_you_mean
-from ..limits import read_yaml
+from ..bench.rig import RigSpec, default_rig
+from ..limits import input_path
 from ..models.rsea import backlash_step_problem
+
+#: a file named by the study, resolved against its folder (:func:`rsea_design.limits.input_path`)
+_StudyFile = Annotated[str, AfterValidator(input_path)]
 
 
 class _Strict(BaseModel):
     model_config = ConfigDict(extra="forbid", frozen=True)
 
 
-class ActuatorSection(_Strict):
-    """``actuator``: which actuator and parameter set the study is about."""
-
-    type: Literal["rsea", "crsea"] = "rsea"
-    params: str = "bae2011_rsea"
-
-
 class GaitSection(_Strict):
     """``smc.gait``: the walk imposed on the human side."""
 
-    file: str
+    file: _StudyFile
     side: Literal["rt", "lt"] = "rt"
-    held_out_file: str | None = None
+    held_out_file: _StudyFile | None = None
     duration_s: float | None = Field(default=None, gt=0)
     skip_s: float = Field(default=1.0, ge=0, description="settling time left out of the metrics")
     body_mass_kg: float = Field(default=66.3, gt=0)
@@ -207,12 +206,31 @@ class RigSection(_Strict):
                                  f"{MAX_PLANT_SCALE:g}")
         return v
 
+    def spec(self) -> RigSpec:
+        """The bench: ``default_rig("rsea")`` with this section's RigSpec keys (the one mapping
+        of ``smc.rig`` to a :class:`~rsea_design.bench.rig.RigSpec`)."""
+        over = {f.name: getattr(self, f.name) for f in dataclasses.fields(RigSpec)
+                if f.name in type(self).model_fields and getattr(self, f.name) is not None}
+        return dataclasses.replace(default_rig("rsea"), **over)
+
+    def loop_keys(self) -> dict:
+        """The rig's keywords of :class:`~rsea_design.smc.simulate.LoopSetup`: those of
+        :meth:`spec` and the gear's and static friction's (its defaults are these, of ``RigSection()``)."""
+        r = self.spec()
+        return dict(sample_time_s=r.sample_time_s, substeps=r.plant_substeps,
+                    encoder_counts_per_rev=r.output_encoder_counts_per_rev,
+                    motor_encoder_counts_per_rev=r.encoder_counts_per_rev,
+                    torque_limit_Nm=r.torque_limit_Nm, current_lag_s=r.current_lag_s,
+                    delay_samples=r.whole_delay_samples(),
+                    **{k: getattr(self, k) for k in ("static_friction_ratio", "backlash_rad",
+                                                     "output_inertia_kg_m2", "gear_stiffness_Nm_per_rad",
+                                                     "gear_damping_ratio")})
+
     @model_validator(mode="after")
     def _check_backlash(self):
         if self.backlash_rad == 0:
             return self
-        base = default_rig("rsea")
-        h = (self.sample_time_s or base.sample_time_s) / (self.plant_substeps or base.plant_substeps)
+        h = self.spec().substep_s
         problem = backlash_step_problem(self.backlash_rad, self.output_inertia_kg_m2,
                                         self.gear_stiffness_Nm_per_rad, self.gear_damping_ratio, h,
                                         self.static_friction_ratio)
@@ -294,7 +312,6 @@ class ProtocolSection(_Strict):
 class SmcConfig(_Strict):
     """``smc``: everything of the sliding-mode study."""
 
-    params: str | None = None
     gait: GaitSection
     desired: DesiredSection = DesiredSection()
     controller: ControllerSection = ControllerSection()
@@ -307,7 +324,7 @@ class SmcConfig(_Strict):
 
     @model_validator(mode="after")
     def _check_cutoff(self):
-        ts = self.rig.sample_time_s or default_rig("rsea").sample_time_s
+        ts = self.rig.spec().sample_time_s
         nyquist = 0.5 / ts
         if not self.cost.cutoff_hz < nyquist:
             raise ValueError(f"cost.cutoff_hz: found {self.cost.cutoff_hz:g} Hz, expected below "
@@ -326,69 +343,3 @@ class SmcConfig(_Strict):
                     f"evaluate: phi_swing_rad_s = {ev.phi_swing_rad_s} > phi_stance_rad_s = "
                     f"{ev.phi_stance_rad_s}, but layers.swing_thinner is true (Phi_SW <= Phi_ST)")
         return self
-
-
-def _format_error(err: ValidationError, section: str, path: str, model) -> str:
-    lines = []
-    for e in err.errors():
-        loc = ".".join(str(x) for x in (section, *e["loc"]))
-        if e["type"] == "extra_forbidden":
-            key = str(e["loc"][-1])
-            sub = model
-            for part in e["loc"][:-1]:
-                f = sub.model_fields.get(str(part)) if hasattr(sub, "model_fields") else None
-                ann = getattr(f, "annotation", None) if f else None
-                sub = ann if isinstance(ann, type) and issubclass(ann, BaseModel) else None
-                if sub is None:
-                    break
-            names = list(sub.model_fields) if sub is not None else []
-            lines.append(f"{loc}: unknown key{did_you_mean(key, names)}")
-        else:
-            msg = e["msg"].removeprefix("Value error, ")
-            lines.append(f"{loc}: {msg} (found {e.get('input')!r})" if e["type"] != "value_error"
-                         else f"{loc}: {msg}")
-    return f"{path}: " + "; ".join(lines)
-
-
-def parse_smc_sections(raw: dict, path: str = "<config>") -> tuple[ActuatorSection, SmcConfig]:
-    """Validate the ``actuator`` and ``smc`` sections of a parsed study mapping."""
-    if not isinstance(raw, dict):
-        raise ConfigError(f"{path}: expected a mapping with an 'smc' section")
-    if "smc" not in raw:
-        near = [k for k in map(str, raw) if did_you_mean(k, ["smc"])]
-        hint = f" ('{near[0]}' is not 'smc': a typo?)" if near else ""
-        raise ConfigError(f"{path}: no 'smc' section{hint}; found sections "
-                          f"{', '.join(map(str, raw)) or 'none'}")
-    try:
-        act = ActuatorSection.model_validate(raw.get("actuator") or {})
-    except ValidationError as err:
-        raise ConfigError(_format_error(err, "actuator", path, ActuatorSection)) from None
-    try:
-        smc = SmcConfig.model_validate(raw["smc"] or {})
-    except ValidationError as err:
-        raise ConfigError(_format_error(err, "smc", path, SmcConfig)) from None
-    if act.type != "rsea":
-        raise ConfigError(f"{path}: actuator.type: found {act.type!r}, expected 'rsea' "
-                          "(the sliding-mode study is about the RSEA of [JMD11])")
-    return act, smc
-
-
-def load_smc_config(path) -> tuple[ActuatorSection, SmcConfig]:
-    """Read a study YAML and validate its ``actuator`` and ``smc`` sections.
-
-    Relative gait paths are resolved against the current directory first, then the
-    folder of the YAML file and its parent.
-    """
-    return parse_smc_sections(read_yaml(path, "config file"), str(path))
-
-
-def resolve_path(name: str, config_path=None) -> Path:
-    """A data path as written in a config: absolute, cwd-relative, or next to the config."""
-    p = Path(name)
-    if p.is_absolute() or p.exists() or config_path is None:
-        return p
-    base = Path(config_path).resolve().parent
-    for cand in (base / p, base.parent / p):
-        if cand.exists():
-            return cand
-    return p

@@ -89,13 +89,13 @@ import numpy as np
 from scipy import optimize
 
 from .. import progress
-from ..bench.rig import default_rig, noise
+from ..bench.rig import noise
 from ..errors import ConfigError
 from ..models.rsea import param_vector
 from ..params import RseaParams, load_params
 from ..results import Result
 from . import gait as gaitmod
-from .config import SmcConfig, resolve_path
+from .config import SmcConfig
 from .control import gain_bound, parameter_box
 from .metrics import trial_metrics
 from .simulate import LoopSetup, TrialRunner, initial_state
@@ -262,21 +262,22 @@ class Prepared:
 _SCALE_INDEX = {"a1": 0, "a2": 1, "a3": 2, "inertia": 3, "k": 4}
 
 
-def prepare(cfg: SmcConfig, params: "str | RseaParams" = "bae2011_rsea", config_path=None,
-            gait_file: str | None = None, time_stretch: float = 1.0) -> Prepared:
+def prepare(cfg: SmcConfig, params: "str | RseaParams" = "bae2011_rsea", gait_file: str | None = None,
+            time_stretch: float = 1.0) -> Prepared:
     """Build the walk, desired torque, gain and compiled loop of a config (no optimization).
 
-    ``params``: a parameter-set object, or its name or file (when ``cfg.params`` is not given);
+    ``params``: a parameter-set object, or its name or file; ``gait_file``: another walk than
+    ``cfg.gait.file`` (a path as Python opens it; the study's are resolved when it is validated);
     ``time_stretch``: the walk that many times slower (:func:`.gait.stretch_time`).
     """
-    pset = load_params(cfg.params or params)
+    pset = load_params(params)
     if pset.kind != "rsea_params":
-        raise ConfigError(f"smc.params: '{pset.name}' is a {pset.kind} set; expected an RSEA "
-                          "parameter set (model: rsea), e.g. bae2011_rsea")
+        raise ConfigError(f"actuator.params: '{pset.name}' is a {pset.kind} set; expected an RSEA "
+                          "parameter set (model: rsea) for the smc section, e.g. bae2011_rsea")
     model = tuple(float(v) for v in param_vector(pset))
-    rig = rig_spec(cfg)
+    rig = cfg.rig.spec()
     T = rig.sample_time_s
-    gpath = resolve_path(gait_file or cfg.gait.file, config_path)
+    gpath = gait_file or cfg.gait.file
     log = gaitmod.read_gait(gpath, cfg.gait.side)
     if time_stretch != 1.0:
         log = gaitmod.stretch_time(log, time_stretch)
@@ -325,7 +326,7 @@ def prepare(cfg: SmcConfig, params: "str | RseaParams" = "bae2011_rsea", config_
         gain = float(cfg.controller.gain)
     inertia_hat = float(np.sqrt(lower[3] * upper[3]))
     try:
-        setup = _loop_setup(cfg, rig, model, plant, lam, gain, inertia_hat)
+        setup = _loop_setup(cfg, model, plant, lam, gain, inertia_hat)
     except ValueError as err:
         raise ConfigError(f"smc.rig: {err}") from None
     x0 = initial_state(walk.theta_h[0], tau[0], model[4], rig.delay_samples)
@@ -338,36 +339,13 @@ def prepare(cfg: SmcConfig, params: "str | RseaParams" = "bae2011_rsea", config_
                     param_set=pset)
 
 
-def _loop_setup(cfg, rig, model, plant, lam, gain, inertia_hat) -> LoopSetup:
+def _loop_setup(cfg, model, plant, lam, gain, inertia_hat) -> LoopSetup:
     """The closed loop of a config on its rig (raises ValueError on an impossible rig)."""
-    T = rig.sample_time_s
     return LoopSetup(model=model, plant=tuple(float(v) for v in plant), lam_per_s=lam,
-                     gain_rad_s2=gain, inertia_hat_kg_m2=inertia_hat, sample_time_s=T,
-                     substeps=rig.plant_substeps,
-                     encoder_counts_per_rev=rig.output_encoder_counts_per_rev,
-                     motor_encoder_counts_per_rev=rig.encoder_counts_per_rev,
-                     torque_limit_Nm=rig.torque_limit_Nm,
-                     current_lag_s=rig.current_lag_s, delay_samples=rig.delay_samples,
+                     gain_rad_s2=gain, inertia_hat_kg_m2=inertia_hat, **cfg.rig.loop_keys(),
                      speed_filter_hz=cfg.controller.speed_filter_hz,
                      knee_accel_filter_hz=cfg.controller.knee_accel_filter_hz,
-                     sign_width_rad_s=cfg.controller.sign_width_rad_s, shape=cfg.layers.shape,
-                     static_friction_ratio=cfg.rig.static_friction_ratio,
-                     backlash_rad=cfg.rig.backlash_rad,
-                     output_inertia_kg_m2=cfg.rig.output_inertia_kg_m2,
-                     gear_stiffness_Nm_per_rad=cfg.rig.gear_stiffness_Nm_per_rad,
-                     gear_damping_ratio=cfg.rig.gear_damping_ratio)
-
-
-#: ``smc.rig`` keys of the walking loop that are not RigSpec fields
-_LOOP_ONLY = ("static_friction_ratio", "plant_scale", "backlash_rad", "output_inertia_kg_m2",
-              "gear_stiffness_Nm_per_rad", "gear_damping_ratio")
-
-
-def rig_spec(cfg: SmcConfig):
-    """The bench of the study: ``default_rig("rsea")`` with the config's overrides."""
-    over = {k: v for k, v in cfg.rig.model_dump().items()
-            if k not in _LOOP_ONLY and v is not None}
-    return dataclasses.replace(default_rig("rsea"), **over)
+                     sign_width_rad_s=cfg.controller.sign_width_rad_s, shape=cfg.layers.shape)
 
 
 def phase_cost(m: dict, cfg: SmcConfig) -> np.ndarray:
@@ -546,7 +524,7 @@ def _phase(m: dict, key: str) -> dict[str, float]:
     return {p: float(m[key][p]) for p in PHASES}
 
 
-def design_smc(cfg: SmcConfig, params: "str | RseaParams" = "bae2011_rsea", config_path=None,
+def design_smc(cfg: SmcConfig, params: "str | RseaParams" = "bae2011_rsea",
                gait_file: str | None = None, prepared: Prepared | None = None) -> SmcDesign:
     """Optimize the gait-phase layers of a config on its walk (see module docstring).
 
@@ -555,16 +533,14 @@ def design_smc(cfg: SmcConfig, params: "str | RseaParams" = "bae2011_rsea", conf
     cfg : SmcConfig
         The ``smc`` section.
     params : RseaParams or str
-        Parameter set (the object, or its name or file) when ``cfg.params`` is not given (the
-        study's actuator, or its identified set).
-    config_path : path, optional
-        The study file (relative gait paths are resolved next to it).
+        Parameter set (the object, or its name or file): the study's actuator, or its
+        identified set.
     gait_file : str, optional
         Another walk than ``cfg.gait.file`` (e.g. the held-out one).
     prepared : Prepared, optional
         A walk already prepared with :func:`prepare`.
     """
-    prep = prepared or prepare(cfg, params, config_path, gait_file)
+    prep = prepared or prepare(cfg, params, gait_file)
     L, O = cfg.layers, cfg.optimizer
     # progress: the candidates simulated (coarse grids, refinements, dense verification grid)
     search = _Search(prep, progress.task("SMC boundary layers", unit="candidate"))

@@ -134,7 +134,7 @@ def time_stretch(cfg, gait_file) -> tuple[float, float]:
     return float(v), float(stretch)
 
 
-def run_protocol(prep, optimum, params, config_path=None) -> Jmd11Protocol:
+def run_protocol(prep, optimum, params) -> Jmd11Protocol:
     """[JMD11]'s protocol on a prepared design walk; ``optimum``: the optimized
     (Phi_SW, Phi_ST, transition); ``params``: the parameter set the walk was prepared with."""
     cfg = prep.cfg
@@ -145,15 +145,14 @@ def run_protocol(prep, optimum, params, config_path=None) -> Jmd11Protocol:
     g = cfg.gait           # the slowed walk keeps the design walk's strides
     slow_cfg = cfg.model_copy(update={"gait": g.model_copy(update={
         "duration_s": None if g.duration_s is None else g.duration_s * stretch})})
-    slow = prepare(slow_cfg, params, config_path, prep.gait_file, time_stretch=stretch)
+    slow = prepare(slow_cfg, params, prep.gait_file, time_stretch=stretch)
     sine = sine_prepared(prep, pr.sine_amplitude_rad, pr.sine_frequency_hz)
     k0 = float(params.spring_k_Nm_per_rad)
     gap_k = (k0, *(k0 * f for f in pr.gap_k_factors))
     gap = [layer_trial(slow, fixed)]
     for k in gap_k[1:]:
         stiff = dataclasses.replace(params, spring_k_Nm_per_rad=k)
-        gap.append(layer_trial(prepare(slow_cfg, stiff, config_path, prep.gait_file,
-                                       time_stretch=stretch), fixed))
+        gap.append(layer_trial(prepare(slow_cfg, stiff, prep.gait_file, time_stretch=stretch), fixed))
     laws = {"sgn": ("sgn", fixed), "fixed layer": ("sat", fixed),
             "optimized layers": ("sat", tuple(map(float, optimum)))}
     return Jmd11Protocol(

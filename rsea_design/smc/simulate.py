@@ -40,7 +40,7 @@ from ..bench import rig as blocks
 from ..controller import smc_law
 from ..errors import SimulationError
 from ..models.rsea import backlash_step, backlash_step_problem
-from .config import ControllerSection, LayersSection
+from .config import ControllerSection, LayersSection, RigSection
 
 #: order of the per-sample exogenous input vector (``stance``: the contact flag, 1 or 0)
 INPUT_NAMES = ("theta_h0", "theta_h1", "tau_d", "dtau_d", "ddtau_d", "stance", "noise_m",
@@ -64,6 +64,10 @@ def _default(section, name):
     return section.model_fields[name].default
 
 
+#: the rig's defaults: the study's (``smc.rig`` left out: ``default_rig("rsea")``, no play)
+_RIG = RigSection().loop_keys()
+
+
 @dataclasses.dataclass(frozen=True)
 class LoopSetup:
     """Everything fixed in one closed-loop set-up (controller, rig and plant)."""
@@ -73,13 +77,14 @@ class LoopSetup:
     lam_per_s: float
     gain_rad_s2: float
     inertia_hat_kg_m2: float
-    sample_time_s: float = 1e-3
-    substeps: int = 10
-    encoder_counts_per_rev: float = 4096.0
-    motor_encoder_counts_per_rev: float | None = None   # None: same as the knee encoder
-    torque_limit_Nm: float = 15.0
-    current_lag_s: float = 5e-4
-    delay_samples: int = 0
+    # the rig's defaults are the config's (smc.rig: RigSection.loop_keys)
+    sample_time_s: float = _RIG["sample_time_s"]
+    substeps: int = _RIG["substeps"]
+    encoder_counts_per_rev: float = _RIG["encoder_counts_per_rev"]
+    motor_encoder_counts_per_rev: float | None = _RIG["motor_encoder_counts_per_rev"]  # None: the knee's
+    torque_limit_Nm: float = _RIG["torque_limit_Nm"]
+    current_lag_s: float = _RIG["current_lag_s"]
+    delay_samples: int = _RIG["delay_samples"]
     # the controller's defaults are the config's (smc.controller, smc.layers)
     speed_filter_hz: float = _default(ControllerSection, "speed_filter_hz")
     knee_accel_filter_hz: float = _default(ControllerSection, "knee_accel_filter_hz")
@@ -87,12 +92,12 @@ class LoopSetup:
     shape: str = _default(LayersSection, "shape")
     fl_c0: float = 2500.0
     fl_c1: float = 100.0
-    static_friction_ratio: float = 1.0
+    static_friction_ratio: float = _RIG["static_friction_ratio"]
     #: gearhead backlash [rad] (total play, output side; 0: none) and the output shaft behind it
-    backlash_rad: float = 0.0
-    output_inertia_kg_m2: float = 5e-4
-    gear_stiffness_Nm_per_rad: float = 2000.0
-    gear_damping_ratio: float = 0.1
+    backlash_rad: float = _RIG["backlash_rad"]
+    output_inertia_kg_m2: float = _RIG["output_inertia_kg_m2"]
+    gear_stiffness_Nm_per_rad: float = _RIG["gear_stiffness_Nm_per_rad"]
+    gear_damping_ratio: float = _RIG["gear_damping_ratio"]
 
     def __post_init__(self):
         if self.shape not in smc_law.SHAPES:

@@ -15,7 +15,7 @@ Sections and the stage each one drives (in the order the runner runs them):
 - ``identify``: logs per estimator: ``friction``, ``inertia``, ``spring``, ``frf``.
 - ``uncertainty``: the weight W(s) from the closed-loop FRFs.
 - ``synthesis``: PID (+ Q filter) and its discretization.
-- ``smc``: the sliding-mode design of [JMD11] (the smc package's own config).
+- ``smc``: the sliding-mode design of [JMD11] (:class:`rsea_design.smc.config.SmcConfig`).
 - ``analysis``: Monte Carlo on the bench.
 - ``report``, ``export``: the HTML report and the firmware header.
 - ``sweep``: a grid over config values, each point a job; ``executor``: who runs them.
@@ -44,7 +44,7 @@ from pydantic import (AfterValidator, WithJsonSchema, BaseModel, ConfigDict, Fie
 from .. import limits as _limits
 from ..errors import ConfigError, did_you_mean
 from ..export.target import Target as _Target
-from ..limits import MAX_SWEEP_POINTS, read_yaml, special_file_kind
+from ..limits import MAX_SWEEP_POINTS, input_path, read_yaml
 from ..params import available_params, load_params
 from ..results import canonical_hash
 from ..smc.config import SmcConfig
@@ -54,28 +54,8 @@ from .sweep import SWEEP_BENCH_KEYS, apply_point, expand
 # building blocks
 
 
-def _existing_path(value: str, info: ValidationInfo) -> str:
-    """Resolve ``value`` against the study folder; it must exist."""
-    base = Path((info.context or {}).get("base_dir", "."))
-    if len(value) > 4096 or "\x00" in value:
-        raise ValueError(f"expected a file path, found {value[:60]!r}...")
-    try:
-        p = Path(value).expanduser()
-        full = p if p.is_absolute() else base / p
-        exists = full.exists()
-    except (OSError, RuntimeError) as err:
-        raise ValueError(f"{value[:60]!r}: not a usable path ({type(err).__name__})") from None
-    if not exists:
-        raise ValueError(f"file not found: {value} (looked for {full.resolve()}; "
-                         f"paths are relative to the study file's folder)")
-    if not (full.is_file() or full.is_dir()):
-        raise ValueError(f"{value}: is {special_file_kind(full.stat().st_mode)}; expected a data "
-                         "file (a regular file) or a folder of them")
-    return str(full.resolve())
-
-
 #: a path that must exist, resolved relative to the study file
-InputPath = Annotated[str, AfterValidator(_existing_path)]
+InputPath = Annotated[str, AfterValidator(input_path)]
 
 
 def _output_name(value: str) -> str:
@@ -152,7 +132,7 @@ class ActuatorSection(_Section):
         if v in names:
             return v
         if v.endswith((".yaml", ".yml")):
-            return _existing_path(v, info)
+            return input_path(v, info)
         raise ValueError(f"unknown parameter set {v!r}{did_you_mean(v, names)}; expected one of "
                          f"{', '.join(names)} or a path to a .yaml file")
 
@@ -497,12 +477,12 @@ class SweepSection(_Section):
 
 
 #: section name -> model, in the order the stages run
-SECTIONS: dict[str, type[_Section] | None] = {
+SECTIONS: dict[str, type[BaseModel]] = {
     "actuator": ActuatorSection,
     "identify": IdentifySection,
     "uncertainty": UncertaintySection,
     "synthesis": SynthesisSection,
-    "smc": None,  # validated by rsea_design.smc.config.SmcConfig when the smc package is present
+    "smc": SmcConfig,
     "analysis": AnalysisSection,
     "report": ReportSection,
     "export": ExportSection,
@@ -520,7 +500,7 @@ class StudyConfig(_Section):
     identify: IdentifySection | None = None
     uncertainty: UncertaintySection | None = None
     synthesis: SynthesisSection | None = None
-    smc: dict[str, Any] | None = None
+    smc: SmcConfig | None = None
     analysis: AnalysisSection | None = None
     report: ReportSection | None = None
     export: ExportSection | None = None
@@ -572,7 +552,7 @@ def _keypath(loc: tuple) -> str:
             out += f"[{part}]"
         elif str(part).startswith(("function-", "union[", "literal[", "json-or-python")) or \
                 part in ("int", "float", "str", "bool", "tuple", "list", "dict", "none",
-                         "function-after[_existing_path(), str]"):
+                         "function-after[input_path(), str]"):
             continue
         else:
             out += ("." if out else "") + str(part)
@@ -646,54 +626,13 @@ def config_error(path: str | Path, err: ValidationError, model: type[BaseModel] 
     return ConfigError(text)
 
 
-def _validate_smc(path: Path, raw: Any, base_dir: Path):
-    """Validate the ``smc`` section with the smc package's own config model."""
+def _validate_smc(path: Path, raw: Any, base_dir: Path) -> SmcConfig:
+    """A (sweep point's) ``smc`` section, validated as the study's (paths against ``base_dir``)."""
     try:
-        smc = SmcConfig.model_validate(raw if raw is not None else {},
-                                       context={"base_dir": str(base_dir)})
+        return SmcConfig.model_validate(raw if raw is not None else {},
+                                        context={"base_dir": str(base_dir)})
     except ValidationError as err:
         raise config_error(path, err, SmcConfig, prefix="smc.") from None
-    except ConfigError as err:
-        raise ConfigError(f"{path}: smc: {err}") from None
-    for key in ("file", "held_out_file"):
-        name = getattr(smc.gait, key, None)
-        if name is not None and smc_gait_path(name, base_dir) is None:
-            raise ConfigError(f"{path}: smc.gait.{key}: file not found: {name} (looked for "
-                              f"{(Path(base_dir) / str(name)).resolve()}; paths are relative to "
-                              "the study file's folder)")
-    return smc
-
-
-def _absolute_gait(raw: Any, base_dir: Path) -> Any:
-    """The raw ``smc`` section with its gait paths resolved against the study folder (so that
-    no later reader resolves them by another rule, e.g. against the working directory)."""
-    if not isinstance(raw, dict) or not isinstance(raw.get("gait"), dict):
-        return raw
-    gait = dict(raw["gait"])
-    for key in ("file", "held_out_file"):
-        if isinstance(gait.get(key), str):
-            p = smc_gait_path(gait[key], base_dir)
-            if p is not None:
-                gait[key] = str(p)
-    return {**raw, "gait": gait}
-
-
-def smc_gait_path(name: str, base_dir: Path) -> Path | None:
-    """A gait path of the smc section, resolved by the one path rule (None: missing).
-
-    A relative path is relative to the folder of the file that names it (the study file),
-    as every other input path of a study.
-    """
-    if not isinstance(name, str) or len(name) > 4096 or "\x00" in name:
-        return None
-    try:
-        p = Path(name).expanduser()
-        c = p if p.is_absolute() else Path(base_dir) / p
-        if c.is_file():
-            return c.resolve()
-    except (OSError, ValueError, RuntimeError):   # a name too long, a loop of links
-        return None
-    return None
 
 
 #: stage -> the sections (or alternatives) it needs before it can run
@@ -770,13 +709,10 @@ def _check_sweep_key(path: Path, cfg: StudyConfig, key: str) -> None:
     if getattr(cfg, parts[0]) is None:
         raise ConfigError(f"{path}: sweep.parameters.{key}: varies the '{parts[0]}' section, which "
                           "the study leaves out")
-    model: Any = StudyConfig
     smc = parts[0] == "smc"
-    if smc:                                   # the smc package's own config model
-        model, parts = SmcConfig, parts[1:]
     for i, part in enumerate(parts):
-        fields = _fields_at(model, tuple(parts[:i]))
-        if not fields and i > 0 and smc:
+        fields = _fields_at(StudyConfig, tuple(parts[:i]))
+        if not fields and i > 1 and smc:
             break                             # inside a mapping (rig.plant_scale): checked per point
         if part not in fields:
             raise ConfigError(f"{path}: sweep.parameters.{key}: unknown key '{part}'"
@@ -813,7 +749,7 @@ def _check_smc_sweep_points(path: Path, cfg: StudyConfig, base: Path) -> None:
     params = {k: v for k, v in cfg.sweep.parameters.items() if k.startswith("smc.")}
     _check_sweep_size(path, params)
     for point in expand(params) if params else ():
-        raw, _ = apply_point({"smc": cfg.smc or {}}, point)
+        raw, _ = apply_point({"smc": section_data(cfg, "smc")}, point)
         try:
             _validate_smc(path, raw["smc"], base)
         except ConfigError as err:
@@ -836,18 +772,14 @@ def validate_study(raw: dict, path: str | Path, base_dir: str | Path | None = No
     if cfg.name is None:
         cfg = cfg.model_copy(update={"name": path.stem})
         cfg._base_dir = str(base.resolve())
-    if cfg.smc is not None:
-        smc = _validate_smc(path, cfg.smc, base)
-        cfg = cfg.model_copy(update={"smc": _absolute_gait(cfg.smc, base)})
-        cfg._base_dir = str(base.resolve())
-        if smc.controller.uncertainty.source == "identification":
-            fr = cfg.identify.friction if cfg.identify is not None else None
-            if fr is None or not fr.use_in_design:
-                raise ConfigError(
-                    f"{path}: smc.controller.uncertainty.source: 'identification' needs the "
-                    "study's identify.friction with use_in_design: true (the ranges are around "
-                    "the identified values), found "
-                    + ("no identify.friction" if fr is None else "use_in_design: false"))
+    if cfg.smc is not None and cfg.smc.controller.uncertainty.source == "identification":
+        fr = cfg.identify.friction if cfg.identify is not None else None
+        if fr is None or not fr.use_in_design:
+            raise ConfigError(
+                f"{path}: smc.controller.uncertainty.source: 'identification' needs the "
+                "study's identify.friction with use_in_design: true (the ranges are around "
+                "the identified values), found "
+                + ("no identify.friction" if fr is None else "use_in_design: false"))
     _check_dependencies(path, cfg)
     if cfg.sweep is not None:
         _check_sweep_values(path, raw, base)

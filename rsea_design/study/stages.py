@@ -38,10 +38,10 @@ from ..identify.friction_map import fit_friction_map_files
 from ..identify.inertia import identify_inertia
 from ..identify.spring import identify_spring
 from ..io import Frf, atomic_write, read_log
-from ..limits import read_yaml
+from ..limits import input_path, read_yaml
 from ..params import PARAMS_DIR, ParamSource, available_params, load_params
 from ..results import Result
-from ..smc import SmcConfig, design_smc
+from ..smc import design_smc
 from ..synthesis.closed_loop import PidGains
 from ..synthesis.pid import optimize_pid, pid_from_poles
 from ..synthesis.qfilter import design_torque_controller
@@ -49,7 +49,7 @@ from ..synthesis.reloop import (REFIT_ABOVE_DB, design_controller, raised_weight
                                 stated_controller, weight_shortfall)
 from ..uncertainty import fit_weight, load_weight
 from .schema import (DiscretizationSection, MarginsSection, PidSection, StudyConfig, section_data,
-                     smc_gait_path, validate_study)
+                     validate_study)
 from .sweep import (POINT_STAGES, SweepPoint, SweepResult, apply_point, expand, point_metrics,
                     point_records, point_stages)
 
@@ -629,15 +629,8 @@ def run_synthesis_paper_q(ctx: StageContext) -> Result:
 
 
 def _smc_gait_files(cfg: StudyConfig) -> list[str]:
-    base = Path(cfg.smc_base_dir)
-    gait = (cfg.smc or {}).get("gait") or {}
-    out = []
-    for key in ("file", "held_out_file"):
-        if gait.get(key):
-            p = smc_gait_path(gait[key], base)
-            if p is not None:
-                out.append(str(p))
-    return out
+    """The smc section's walks (resolved against the study file's folder when validated)."""
+    return [f for f in (cfg.smc.gait.file, cfg.smc.gait.held_out_file) if f]
 
 
 def identified_ranges(fit, unc) -> dict:
@@ -711,15 +704,13 @@ def _params_yaml(p) -> str:
 
 
 def _smc_inputs(ctx: StageContext):
-    """``(SmcConfig, parameter set, gait files)`` of the study's smc section: the identified
-    friction and inertia in the model when the study identifies them (``identify.friction``
-    with ``use_in_design``). The parameter set is an object, never a file."""
+    """``(SmcConfig, parameter set)`` of the study's smc section: the study's ``actuator`` set,
+    with the identified friction and inertia in the model when the study identifies them
+    (``identify.friction`` with ``use_in_design``). The parameter set is an object, never a file."""
     cfg = ctx.cfg
-    smc_cfg = SmcConfig.model_validate(cfg.smc)
-    gait = _smc_gait_files(cfg)
+    smc_cfg = cfg.smc
     act = ctx.upstream.get("actuator")
-    params = load_params(smc_cfg.params) if smc_cfg.params else (
-        act if act is not None else load_params("bae2011_rsea"))
+    params = act if act is not None else load_params("bae2011_rsea")
     fit = ctx.upstream.get("identify.friction")
     unc = smc_cfg.controller.uncertainty
     if unc.source == "identification":   # the study's schema ensured identify.friction
@@ -731,7 +722,7 @@ def _smc_inputs(ctx: StageContext):
                               "RSEA set (model: rsea); the sliding-mode stage is about the RSEA of "
                               "[JMD11]")
         params = identified_params(params, fit, cfg.name)
-    return smc_cfg.model_copy(update={"params": None}), params, gait
+    return smc_cfg, params
 
 
 def run_smc(ctx: StageContext) -> Result:
@@ -742,8 +733,7 @@ def run_smc(ctx: StageContext) -> Result:
     parameter set's: the identified set is an object passed to ``design_smc`` (and
     recorded in its result), never a file.
     """
-    smc_cfg, params, gait = _smc_inputs(ctx)
-    return design_smc(smc_cfg, params=params, config_path=ctx.study_path, gait_file=gait[0])
+    return design_smc(*_smc_inputs(ctx))
 
 
 def run_smc_evaluation(ctx: StageContext) -> Result:
@@ -751,14 +741,11 @@ def run_smc_evaluation(ctx: StageContext) -> Result:
     and motor saturation per phase (``analysis.smc_trial.evaluate_smc``); warns when the
     motor is at its limit for more than 5 % of a trial."""
     design = ctx.need("smc")
-    cfg = ctx.cfg
-    gait = (cfg.smc or {}).get("gait") or {}
-    smc_cfg, params, files = _smc_inputs(ctx)
-    walks = [("design", files[0])]
-    if gait.get("held_out_file"):
-        walks.append(("held_out", str(gait["held_out_file"])))
-    ev = evaluate_smc(design, smc_cfg, params,
-                                                              ctx.study_path, walks)
+    smc_cfg, params = _smc_inputs(ctx)
+    walks = [("design", smc_cfg.gait.file)]
+    if smc_cfg.gait.held_out_file:
+        walks.append(("held_out", smc_cfg.gait.held_out_file))
+    ev = evaluate_smc(design, smc_cfg, params, walks)
     for t in ev.saturated():
         warn(
             f"smc: the motor is at its {t.torque_limit_Nm:g} N m limit for "
@@ -914,13 +901,12 @@ def _sweep_smc_files(cfg: StudyConfig) -> list[str]:
     if cfg.smc is None:
         return []
     out = _smc_gait_files(cfg)
-    base = Path(cfg.smc_base_dir)
     for key, values in cfg.sweep.parameters.items():
         if key.startswith("smc.gait."):
-            for v in values:
-                p = smc_gait_path(v, base) if isinstance(v, str) else None
-                if p is not None and str(p) not in out:
-                    out.append(str(p))
+            for v in values:        # each checked to exist when the study was validated
+                p = input_path(v, None, base_dir=cfg.smc_base_dir) if isinstance(v, str) else None
+                if p is not None and p not in out:
+                    out.append(p)
     return out
 
 

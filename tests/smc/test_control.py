@@ -256,16 +256,16 @@ def test_backlash_with_too_stiff_a_mesh_is_a_config_error():
     # checked when the config is read (a^2 + 4 zeta a < 2 with a = sqrt(k_c / J_O) h), and by
     # LoopSetup itself for direct API use
     from rsea_design.errors import ConfigError
-    from rsea_design.smc.config import parse_smc_sections
+    from rsea_design.study.schema import validate_study
 
     raw = {"smc": {"gait": {"file": YOUNG},
                    "rig": {"backlash_rad": 0.01, "output_inertia_kg_m2": 1e-6}}}
     with pytest.raises(ConfigError, match=r"smc\.rig: gear mesh .* too stiff .* raise plant_substeps"):
-        parse_smc_sections(raw, "cfg.yaml")
+        validate_study(raw, "cfg.yaml")
     raw["smc"]["rig"] = {"backlash_rad": 0.01, "static_friction_ratio": 1.4}
     with pytest.raises(ConfigError, match=r"smc\.rig: static_friction_ratio: found 1\.4 with "
                                           r"backlash_rad = 0\.01; expected 1"):
-        parse_smc_sections(raw, "cfg.yaml")
+        validate_study(raw, "cfg.yaml")
     with pytest.raises(ValueError, match=r"gear mesh .* a\^2 \+ 4 zeta a = .* expected < 2"):
         LoopSetup(model=MODEL, plant=MODEL, lam_per_s=50, gain_rad_s2=100, inertia_hat_kg_m2=0.02,
                   backlash_rad=0.01, output_inertia_kg_m2=2e-4, gear_damping_ratio=5.0)

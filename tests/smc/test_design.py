@@ -8,7 +8,8 @@ import pytest
 import yaml
 
 from rsea_design.cli import main
-from rsea_design.smc import SmcDesign, design_smc, evaluate_layers, load_smc_config, prepare
+from rsea_design.smc import SmcDesign, design_smc, evaluate_layers, prepare
+from rsea_design.study.schema import load_study
 
 ROOT = Path(__file__).resolve().parents[2]
 STUDY = ROOT / "studies/bae2011_rsea_smc.yaml"
@@ -16,10 +17,18 @@ KEYS = {"phi_swing", "phi_stance", "transition_s", "rms_error_Nm", "chatter_Nm",
         "chatter_limit_Nm", "fixed", "sgn", "pareto"}
 
 
+def _sections(path):
+    """The study's actuator and smc sections (validated by the study's loader)."""
+    study = load_study(path)
+    return study.actuator, study.smc
+
+
 def _small_config(tmp_path, **smc):
     raw = yaml.safe_load(STUDY.read_text())
     raw["smc"]["gait"]["file"] = str((STUDY.parent / raw["smc"]["gait"]["file"]).resolve())
     raw["smc"]["gait"]["held_out_file"] = None
+    for key in ("identify", "report", "export"):     # the smc stage on the shipped set alone
+        raw.pop(key)
     raw["smc"]["gait"]["duration_s"] = 4.0
     raw["smc"]["optimizer"].update({"grid_phi": 3, "grid_transition": 1, "max_evaluations": 6,
                                     "verify_grid_phi": 3, "verify_grid_transition": 1})
@@ -33,8 +42,8 @@ def _small_config(tmp_path, **smc):
 @pytest.fixture(scope="module")
 def small(tmp_path_factory):
     p = _small_config(tmp_path_factory.mktemp("smc"))
-    act, cfg = load_smc_config(p)
-    return p, cfg, design_smc(cfg, act.params, config_path=p)
+    act, cfg = _sections(p)
+    return p, cfg, design_smc(cfg, act.params)
 
 
 def test_result_round_trip_and_contract(small):
@@ -66,7 +75,7 @@ def test_fixed_scan_holds_the_best_fixed_layer(small):
 
 def test_reported_numbers_are_reproduced_by_a_fresh_simulation(small):
     _, cfg, d = small
-    prep = prepare(cfg, config_path=small[0])
+    prep = prepare(cfg)
     m = evaluate_layers(prep, d.phi_swing, d.phi_stance, d.transition_s)
     assert m["rms_error_Nm"] == pytest.approx(d.rms_error_Nm, rel=1e-9)
     assert m["chatter_Nm"] == pytest.approx(d.chatter_Nm, rel=1e-9)
@@ -106,8 +115,8 @@ def test_cli_bad_config_exits_2(tmp_path, capsys):
 # ---------------------------------------------------------------- the study's claims (slow)
 
 def _study(gait_file=None):
-    act, cfg = load_smc_config(STUDY)
-    return cfg, design_smc(cfg, act.params, config_path=STUDY, gait_file=gait_file)
+    act, cfg = _sections(STUDY)
+    return cfg, design_smc(cfg, act.params, gait_file=gait_file)
 
 
 def _check_limits(d: SmcDesign):
@@ -165,7 +174,7 @@ def test_thin_layers_chatter_no_less_in_swing_than_in_stance(both_walks):
     the motor sticking in stance damps the sampled loop's limit cycle rather than making it
     hunt."""
     cfg = both_walks[0]
-    prep = prepare(cfg, config_path=STUDY)
+    prep = prepare(cfg)
     m = prep.metrics(np.array([[p, p, 0.1] for p in (0.1, 1.0, 4.0)]))
     assert np.all(m["chatter_Nm"]["swing"] >= m["chatter_Nm"]["stance"])
 
@@ -185,10 +194,10 @@ def test_with_gearhead_backlash_stance_chatters_more_and_the_jmd11_ordering_appe
     walks meet every criterion), hence not the shipped study's rig."""
     cfg = _with_backlash(both_walks[0], backlash_rad=float(np.deg2rad(0.5)),
                          output_inertia_kg_m2=2e-4, gear_damping_ratio=0.1)
-    prep = prepare(cfg, config_path=STUDY)
+    prep = prepare(cfg)
     m = prep.metrics(np.array([[p, p, 0.1] for p in (0.1, 1.0, 4.0)]))
     assert np.all(m["chatter_Nm"]["stance"] > m["chatter_Nm"]["swing"])
-    d = design_smc(cfg, config_path=STUDY, prepared=prep)
+    d = design_smc(cfg, prepared=prep)
     assert d.phi_swing < d.phi_stance
     assert 1 - d.rms_error_Nm["swing"] / d.fixed.rms_error_Nm["swing"] >= 0.20
     assert abs(d.rms_error_Nm["stance"] / d.fixed.rms_error_Nm["stance"] - 1) <= 0.10
@@ -198,7 +207,7 @@ def test_with_gearhead_backlash_stance_chatters_more_and_the_jmd11_ordering_appe
 
 def _transfer(cfg, tuned, other_file):
     """Metrics of the tuned varying and fixed layers on the other walk."""
-    prep = prepare(cfg, config_path=STUDY, gait_file=other_file)
+    prep = prepare(cfg, gait_file=other_file)
     var = evaluate_layers(prep, tuned.phi_swing, tuned.phi_stance, tuned.transition_s)
     fix = evaluate_layers(prep, tuned.fixed.phi, tuned.fixed.phi, tuned.transition_s)
     return var, fix
@@ -269,8 +278,8 @@ def test_figures_draw_from_the_result(small):
 def test_fictitious_gain_desired_torque_runs(tmp_path):
     # [TMECH12] desired torque through the same stage (small grids, short walk)
     p = _small_config(tmp_path, desired={"method": "fictitious_gain"})
-    act, cfg = load_smc_config(p)
-    d = design_smc(cfg, act.params, config_path=p)
+    act, cfg = _sections(p)
+    d = design_smc(cfg, act.params)
     assert d.desired_method == "fictitious_gain"
     assert np.ptp(d.trace["tau_d_Nm"]) > 0.1 and d.cost <= d.fixed.cost + 1e-15
 
@@ -280,10 +289,10 @@ def test_evaluate_section_reports_given_layers(tmp_path):
     raw = yaml.safe_load(p.read_text())
     raw["smc"]["evaluate"] = {"phi_swing_rad_s": 0.5, "phi_stance_rad_s": 2.0, "transition_s": 0.1}
     p.write_text(yaml.safe_dump(raw))
-    act, cfg = load_smc_config(p)
-    d = design_smc(cfg, act.params, config_path=p)
+    act, cfg = _sections(p)
+    d = design_smc(cfg, act.params)
     assert SmcDesign.from_json(d.to_json()) == d
-    prep = prepare(cfg, config_path=p)
+    prep = prepare(cfg)
     m = evaluate_layers(prep, 0.5, 2.0, 0.1)
     assert d.evaluated["cost"] == pytest.approx(m["cost"], rel=1e-12)
     assert d.evaluated["rms_error_Nm"] == pytest.approx(m["rms_error_Nm"], rel=1e-12)
@@ -295,8 +304,8 @@ def test_a_repeated_candidate_is_simulated_once(small):
     from rsea_design.smc.design import _Search
 
     path = small[0]
-    act, cfg = load_smc_config(path)
-    s = _Search(prepare(cfg, act.params, config_path=path))
+    act, cfg = _sections(path)
+    s = _Search(prepare(cfg, act.params))
     a = np.array([[0.5, 1.0, 0.1], [1.0, 1.0, 0.1]])
     j1 = s.eval(a)
     j2 = s.eval(np.vstack([a[1], a[0], a[1]]))

@@ -11,7 +11,8 @@ import pytest
 from rsea_design.errors import ConfigError, InputError
 from rsea_design.params import load_params
 from rsea_design.smc import gait
-from rsea_design.smc.config import SmcConfig, load_smc_config
+from rsea_design.smc.config import SmcConfig
+from rsea_design.study.schema import load_study
 from rsea_design.smc.design import prepare
 from rsea_design.smc.protocol import run_protocol, time_stretch
 
@@ -58,7 +59,7 @@ def test_stretch_time_slows_the_walk_and_keeps_the_angles(tmp_path):
 
 
 def test_a_time_stretch_beyond_the_limit_is_a_config_error():
-    _, cfg = load_smc_config(STUDY)
+    cfg = load_study(STUDY).smc
     cfg = cfg.model_copy(update={"protocol": cfg.protocol.model_copy(
         update={"walk_speed_km_h": 4.0, "speed_km_h": 0.1})})
     with pytest.raises(ConfigError, match="smc.protocol.speed_km_h"):
@@ -75,7 +76,7 @@ def test_protocol_section_is_validated():
 
 @pytest.mark.slow
 def test_the_papers_protocol_on_a_short_walk():
-    _, cfg = load_smc_config(STUDY)
+    cfg = load_study(STUDY).smc
     cfg = cfg.model_copy(update={"gait": cfg.gait.model_copy(update={"duration_s": 5.0})})
     params = load_params("bae2011_rsea")
     prep = prepare(cfg, params, STUDY)

@@ -145,8 +145,8 @@ def test_gait_paths_follow_the_one_path_rule(tmp_path):
     smc["gait"]["file"] = "../data/walk.csv"
     smc["gait"]["held_out_file"] = "../data/walk.csv"
     cfg = load_study(_write(tmp_path / "studies", data))
-    assert cfg.smc["gait"]["file"] == str((tmp_path / "data" / "walk.csv").resolve())
-    assert cfg.smc["gait"]["held_out_file"] == str((tmp_path / "data" / "walk.csv").resolve())
+    assert cfg.smc.gait.file == str((tmp_path / "data" / "walk.csv").resolve())
+    assert cfg.smc.gait.held_out_file == str((tmp_path / "data" / "walk.csv").resolve())
 
 
 def test_plant_stage_refusal_names_the_parameter_file_and_the_log(tmp_path):

@@ -131,7 +131,7 @@ def test_smc_sweep_runs_one_design_per_point(tmp_path):
         cfg = dict(raw["smc"])
         cfg["rig"] = {"backlash_rad": p.values["smc.rig.backlash_rad"]}
         cfg["gait"] = dict(cfg["gait"], file=p.values["smc.gait.file"])
-        d = design_smc(SmcConfig.model_validate(cfg), "bae2011_rsea", config_path=tmp_path / "sweep.yaml")
+        d = design_smc(SmcConfig.model_validate(cfg, context={"base_dir": str(tmp_path)}), "bae2011_rsea")
         assert p.results["smc"]["result"]["cost"] == d.cost
         m = p.metrics
         assert m["swing_error_change"] == d.rms_error_Nm["swing"] / d.fixed.rms_error_Nm["swing"] - 1
