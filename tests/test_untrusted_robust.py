@@ -349,12 +349,12 @@ def test_duplicate_key_in_a_study_is_refused(tmp_path, capsys):
 
 
 def test_duplicate_key_in_an_smc_config_is_refused(tmp_path):
-    from rsea_design.smc.config import load_smc_config
+    from rsea_design.study.schema import load_study
 
     p = tmp_path / "smc.yaml"
     p.write_text("smc:\n  gait: {file: g.csv}\n  gait: {file: h.csv}\n", encoding="utf-8")
     with pytest.raises(ConfigError, match="found duplicate key 'gait' .first at line 2."):
-        load_smc_config(p)
+        load_study(p)
 
 
 def test_duplicate_key_in_a_parameter_set_is_refused(tmp_path):
@@ -382,24 +382,24 @@ def test_merge_keys_may_still_be_overridden():
 ])
 def test_smc_config_refuses_impossible_plants_and_windows(tmp_path, rig, gait, match):
     # before: accepted
-    from rsea_design.smc.config import load_smc_config
+    from rsea_design.study.schema import load_study
 
     g = ROOT / "data" / "real" / "gait" / "gaitprint" / "healthy_young.csv"
     cfg = {"smc": {"gait": {"file": str(g), **gait}, "rig": rig}}
     p = tmp_path / "smc.yaml"
     p.write_text(yaml.safe_dump(cfg), encoding="utf-8")
     with pytest.raises(ConfigError, match=match):
-        load_smc_config(p)
+        load_study(p)
 
 
 def test_plant_scale_zero_friction_is_allowed(tmp_path):
-    from rsea_design.smc.config import load_smc_config
+    from rsea_design.study.schema import load_study
 
     g = ROOT / "data" / "real" / "gait" / "gaitprint" / "healthy_young.csv"
     p = tmp_path / "smc.yaml"
     p.write_text(yaml.safe_dump({"smc": {"gait": {"file": str(g)},
                                          "rig": {"plant_scale": {"a1": 0.0}}}}), encoding="utf-8")
-    _, cfg = load_smc_config(p)
+    cfg = load_study(p).smc
     assert cfg.rig.plant_scale == {"a1": 0.0}
 
 

@@ -92,7 +92,7 @@ class DesiredSection(_Strict):
     fictitious_gain: FictitiousGainSection = FictitiousGainSection()
 
 
-class UncertaintySection(_Strict):
+class SmcUncertaintySection(_Strict):
     """Relative +- ranges of the controller's model used in the gain bound.
 
     ``source: configured`` (default) takes the fractions as written. ``source:
@@ -119,7 +119,7 @@ class ControllerSection(_Strict):
     lambda_per_s: float = Field(default=50.0, gt=0)
     eta_rad_s2: float = Field(default=20.0, gt=0)
     gain: Literal["bound"] | float = "bound"
-    uncertainty: UncertaintySection = UncertaintySection()
+    uncertainty: SmcUncertaintySection = SmcUncertaintySection()
     speed_filter_hz: float = Field(default=50.0, gt=0)
     knee_accel_filter_hz: float = Field(
         default=10.0, gt=0, description="at 30 Hz the estimate is the 4096-count encoder's "

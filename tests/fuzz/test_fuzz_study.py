@@ -15,10 +15,9 @@ from hypothesis import strategies as st
 
 from rsea_design.cli import main
 from rsea_design.errors import RseaError
-from rsea_design.smc.config import parse_smc_sections
 from rsea_design.study.cache import CacheEntryWarning, ResultCache, make_record
 from rsea_design.study.runner import RESULTS_FORMAT, load_results
-from rsea_design.study.schema import StudyConfig, load_study
+from rsea_design.study.schema import StudyConfig, load_study, validate_study
 
 FUZZ = settings(max_examples=40, deadline=None,
                 suppress_health_check=[HealthCheck.function_scoped_fixture, HealthCheck.too_slow])
@@ -98,7 +97,7 @@ smc_sections = st.fixed_dictionaries(
 @given(smc=st.one_of(values, smc_sections), actuator=values)
 def test_fuzz_smc_config(smc, actuator):
     try:
-        parse_smc_sections({"actuator": actuator, "smc": smc}, "study.yaml")
+        validate_study({"actuator": actuator, "smc": smc}, "study.yaml")
     except RseaError as err:
         _one_line(err)
 
