@@ -32,11 +32,11 @@ from pathlib import Path
 
 import numpy as np
 
-from rsea_design.smc import load_smc_config, prepare
 from rsea_design.smc import gait as gaitmod
-from rsea_design.smc.config import resolve_path
+from rsea_design.smc import prepare
 from rsea_design.smc.metrics import trial_metrics
 from rsea_design.smc.simulate import JIT_FLAGS, TrialRunner, build_step
+from rsea_design.study.schema import load_study
 
 ROOT = Path(__file__).resolve().parents[1]
 STUDY = ROOT / "studies/bae2011_rsea_smc.yaml"
@@ -117,10 +117,11 @@ def _plant_floor(setup, n_samples: int) -> float | None:
 
 
 def main(trial_only: bool = False) -> None:
-    act, cfg = load_smc_config(STUDY)
+    study = load_study(STUDY)
+    act, cfg = study.actuator, study.smc
     rows = []
     # 1. a 60 s trial
-    log60 = gaitmod.repeat_strides(gaitmod.read_gait(resolve_path(cfg.gait.file, STUDY),
+    log60 = gaitmod.repeat_strides(gaitmod.read_gait(cfg.gait.file,
                                                      cfg.gait.side), 60.0)
     path60 = Path("/tmp") / "rsea_smc_bench_walk60.csv"
     from rsea_design.io import write_log
@@ -188,7 +189,7 @@ def main(trial_only: bool = False) -> None:
         _print(rows)
         return
     # 2. one map over >= 200 candidates on the study's walk
-    prep15 = prepare(cfg, act.params, config_path=STUDY)
+    prep15 = prepare(cfg, act.params)
     from rsea_design.smc.design import varying_grid
 
     cands = varying_grid(cfg, 9, 5)[:225]
@@ -211,19 +212,26 @@ def main(trial_only: bool = False) -> None:
 #: a fresh process: the study's design_smc (its CPU with the JIT's compiler, a child process)
 _DESIGN = """
 import json, resource, sys, time
-from rsea_design.smc import design, design_smc, load_smc_config
+from rsea_design.smc import design, design_smc
 searches = []
 real_init = design._Search.__init__
 def counted(self, *a, **k):
     real_init(self, *a, **k)
     searches.append(self)
 design._Search.__init__ = counted
-act, cfg = load_smc_config(sys.argv[1])
+try:        # a tree (--vs) from before the smc section was the study's own (issue 24)
+    from rsea_design.smc import load_smc_config
+    act, cfg = load_smc_config(sys.argv[1])
+    where = {"config_path": sys.argv[1]}
+except ImportError:
+    from rsea_design.study.schema import load_study
+    study = load_study(sys.argv[1])
+    act, cfg, where = study.actuator, study.smc, {}
 def cpu():
     return sum(r.ru_utime + r.ru_stime for r in (resource.getrusage(resource.RUSAGE_SELF),
                                                   resource.getrusage(resource.RUSAGE_CHILDREN)))
 c0, t0 = cpu(), time.perf_counter()
-d = design_smc(cfg, act.params, config_path=sys.argv[1])
+d = design_smc(cfg, act.params, **where)
 print(json.dumps({"wall": time.perf_counter() - t0, "cpu": cpu() - c0, "n": d.n_candidates,
                   "simulated": searches[0].n_simulated, "cost": d.cost,
                   "layers": [d.phi_swing, d.phi_stance, d.transition_s],

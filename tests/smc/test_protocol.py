@@ -79,8 +79,8 @@ def test_the_papers_protocol_on_a_short_walk():
     cfg = load_study(STUDY).smc
     cfg = cfg.model_copy(update={"gait": cfg.gait.model_copy(update={"duration_s": 5.0})})
     params = load_params("bae2011_rsea")
-    prep = prepare(cfg, params, STUDY)
-    r = run_protocol(prep, (0.9, 0.9, 0.1), params, STUDY)
+    prep = prepare(cfg, params)
+    r = run_protocol(prep, (0.9, 0.9, 0.1), params)
     # the paper's direction (sec. 4.2): a thinner swing layer cuts the swing error, and the
     # stance layer, unchanged, leaves stance within a few per cent
     for fx, vr in ((r.fixed, r.varying), (r.slowed_fixed, r.slowed_varying)):
