@@ -6,9 +6,10 @@ errors; the parameter set is the study's ``actuator.params``. Paths (``gait.file
 the validation context's ``base_dir`` (the study file's folder; the working directory when
 none is given). Units are in the key names.
 
+>>> from rsea_design.resources import data_file
 >>> cfg = SmcConfig.model_validate({"gait": {"file": "healthy_young.csv"}},
-...     context={"base_dir": "data/real/gait/gaitprint"})
->>> cfg.controller.lambda_per_s, cfg.cost.form, Path(cfg.gait.file).is_absolute()
+...                                context={"base_dir": data_file("gait")})
+>>> cfg.controller.lambda_per_s, cfg.cost.form, cfg.gait.file == str(data_file("gait/healthy_young.csv"))
 (50.0, 'weighted', True)
 """
 
@@ -16,7 +17,6 @@ from __future__ import annotations
 
 import dataclasses
 import math
-from pathlib import Path
 from typing import Annotated, Literal
 
 from pydantic import AfterValidator, BaseModel, ConfigDict, Field, field_validator, model_validator

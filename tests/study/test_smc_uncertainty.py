@@ -54,9 +54,10 @@ def test_identification_ranges_need_an_identification(tmp_path, capsys):
                                           r"needs the study's identify\.friction"):
         run_study(p, tmp_path / "out", quiet=True)
     assert not (tmp_path / "out").exists()       # found at load time: nothing written
-    # the smc command has no identification: a clear error, exit 2
+    # the smc command is the study's smc stage: the same error, exit 2
     assert main(["smc", str(p)]) == 2
-    assert "'identification' takes the ranges from the standard errors" in capsys.readouterr().err
+    assert ("smc.controller.uncertainty.source: 'identification' needs the study's "
+            "identify.friction") in capsys.readouterr().err
 
 
 def test_identification_ranges_need_use_in_design(tmp_path):
