@@ -160,9 +160,14 @@ def available_params() -> list[str]:
 
 
 def _resolve(name_or_path: str | Path) -> Path:
-    """The file of a parameter set: a YAML file given by path, or a shipped set looked up by
-    its name among :func:`available_params` (a name never becomes a path)."""
+    """The file of a parameter set: a shipped set by its name among :func:`available_params` (a
+    name stays a name, whatever the working directory holds), else a YAML file by its path, as
+    Python opens it: relative to the working directory, the command line's (``--params FILE``);
+    a study resolves its ``actuator.params`` against its own folder when it is validated."""
     text = str(name_or_path)
+    names = available_params()
+    if text in names:
+        return PARAMS_DIR / f"{text}.yaml"
     p = Path(name_or_path)
     try:
         exists = bool(text.strip()) and p.exists()
@@ -174,14 +179,9 @@ def _resolve(name_or_path: str | Path) -> Path:
         if p.is_dir():
             raise ConfigError(f"{p}: is a folder; expected a parameter-set YAML file")
         return p
-    names = available_params()
-    if text not in names:
-        shown = text if len(text) <= 80 else f"{text[:80]}... ({len(text)} characters)"
-        raise ConfigError(
-            f"unknown parameter set '{shown}'{did_you_mean(text[:200], names)}; "
-            f"available: {', '.join(names)}"
-        )
-    return PARAMS_DIR / f"{text}.yaml"
+    shown = text if len(text) <= 80 else f"{text[:80]}... ({len(text)} characters)"
+    raise ConfigError(f"unknown parameter set '{shown}'{did_you_mean(text[:200], names)}; "
+                      f"available: {', '.join(names)}")
 
 
 #: either kind of parameter set (a type hint for results that carry one)

@@ -170,3 +170,13 @@ def test_missing_section_and_file(tmp_path, capsys):
     with pytest.raises(ConfigError, match=r"actuator: type: found 'crsea', but the parameter set "
                                           r"'bae2011_rsea' is of model 'rsea'"):
         validate_study(raw, STUDY)
+
+
+def test_a_set_name_stays_a_name_and_a_command_lines_file_is_the_shells(tmp_path, monkeypatch):
+    from rsea_design.params import load_params
+
+    monkeypatch.chdir(tmp_path)
+    (tmp_path / "bae2011_rsea").mkdir()      # a folder named as a shipped set is not read
+    assert load_params("bae2011_rsea").origin == "shipped set 'bae2011_rsea'"
+    shutil.copy(PARAMS_DIR / "bae2011_rsea.yaml", tmp_path / "mine.yaml")
+    assert load_params("mine.yaml").origin == "file 'mine.yaml'"      # --params FILE: the cwd's
