@@ -5,6 +5,8 @@ from __future__ import annotations
 import argparse
 from pathlib import Path
 
+from ..errors import ConfigError, did_you_mean
+from ..limits import read_yaml
 from . import add_progress_flags, print_json
 
 ORDER = 50
@@ -42,9 +44,6 @@ def study_of(args) -> dict:
     ``--gait`` as ``smc.gait.file``, resolved here against the working directory (the shell
     names it). ``rsea-design smc`` runs it through the study's stages: the same design as the
     smc stage of ``rsea-design run`` on the same study."""
-    from ..errors import ConfigError, did_you_mean
-    from ..limits import read_yaml
-
     raw = read_yaml(args.config, "config file")
     if "smc" not in raw:
         near = [k for k in map(str, raw) if did_you_mean(k, ["smc"])]
