@@ -305,6 +305,9 @@ def test_smc_cutoff_above_nyquist_is_one_line(tmp_path, capsys):
 
     doc = yaml.safe_load((ROOT / "studies" / "bae2011_rsea_smc.yaml").read_text(encoding="utf-8"))
     doc["smc"].setdefault("cost", {})["cutoff_hz"] = 600.0  # rig: 1 kHz, Nyquist 500 Hz
+    for sec, key in ((doc["smc"]["gait"], "file"), (doc["smc"]["gait"], "held_out_file"),
+                     (doc["identify"]["friction"], "log")):   # relative to the study's folder
+        sec[key] = str((ROOT / "studies" / sec[key]).resolve())
     f = tmp_path / "smc.yaml"
     f.write_text(yaml.safe_dump(doc), encoding="utf-8")
     one_line_error(capsys, ["smc", f], str(f), "cost.cutoff_hz: found 600 Hz, expected below "
