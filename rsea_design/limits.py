@@ -145,7 +145,8 @@ def input_path(value: str, info, *, base_dir: str | os.PathLike | None = None) -
     if not (full.is_file() or full.is_dir()):
         raise ValueError(f"{value}: is {special_file_kind(full.stat().st_mode)}; expected a data "
                          "file (a regular file) or a folder of them")
-    return str(full.resolve())
+    # a command's study (base_dir the cwd) keeps the paths as typed, so its results name them
+    return value if (getattr(info, "context", None) or {}).get("paths_as_given") else str(full.resolve())
 
 
 def check_input_file(path: str | os.PathLike, what: str = "a file",

@@ -9,7 +9,7 @@ from pathlib import Path
 
 from ..atomic import check_outputs, child_path
 from ..errors import InputError
-from ..io import read_log, write_frf
+from ..io import write_frf
 from . import print_json
 
 ORDER = 21
@@ -56,33 +56,37 @@ def register(subparsers) -> None:
     p.set_defaults(func=run)
 
 
+def study_of(args) -> dict:
+    """The one-section study (a YAML mapping) of the command's flags: ``identify.frf`` with the
+    logs and input, output, nperseg, period_samples, drop_last (``identify.frf.*``); a key a flag
+    does not give is left to the study's default. The command runs it through the study's
+    stages and writes one FRF file per log."""
+    keys = ("input", "output", "nperseg", "period_samples")
+    sec = {"logs": list(args.logs), **{k: getattr(args, k) for k in keys if getattr(args, k) is not None}}
+    if args.drop_last:
+        sec["drop_last"] = True
+    return {"name": "frf", "identify": {"frf": sec}}
+
+
 def run(args) -> int:
-    """Estimate and write one FRF file per log."""
+    """Estimate (the study's identify.frf stage on :func:`study_of`) and write one FRF file per log."""
     # imported here, not at the top: `rsea-design --help` and the other commands do not load it
-    from ..identify.frf import frf_from_file_or_log, is_frf_file
+    from ..identify.frf import is_frf_file
+    from ..study.stages import run_command_study
 
     out_dir = Path(args.out)
     # output names come from each input's own file name, numbered when two share it; never
     # from the log's content (metadata such as amplitude_Nm is data, not a path)
     targets = [child_path(out_dir, name) for name in output_names(args.logs)]
     check_outputs(targets, args.logs, root=out_dir, flag="--out")
-    frfs = []
     for path in args.logs:
         if Path(path).is_file() and is_frf_file(path):
             raise InputError(f"{path}: is an FRF file (columns w and re, im or mag_db, phase_deg), "
                              "not a log; expected a time-series log (t and the input and output "
                              "columns) to estimate an FRF from")
-        log = read_log(path)
-        # the log's own 'drop_last_period: true' (e.g. the motor bench's) counts as --drop-last
-        drop = args.drop_last or (
-            str(log.metadata.get("drop_last_period", "")).strip().lower() == "true"
-            and (args.period_samples is not None or "period_samples" in log.metadata))
-        frf = frf_from_file_or_log(log, input=args.input, output=args.output, nperseg=args.nperseg,
-                                   period_samples=args.period_samples, drop_last=drop)
-        if drop:
-            frf = type(frf)(frf.w_rad_s, frf.response, frf.coherence,
-                            {**frf.metadata, "last_period_dropped": "true"}, frf.source)
-        frfs.append((path, frf))
+        if not Path(path).exists():
+            raise InputError(f"{path}: no such file")
+    frfs = zip(args.logs, run_command_study(study_of(args), "frf")["identify.frf"].to_frfs())
     written = []
     for (path, frf), target in zip(frfs, targets):
         meta = dict(frf.metadata)

@@ -7,13 +7,9 @@ import math
 import sys
 from pathlib import Path
 
-import numpy as np
-
 from ..diagnostics import collect
-from ..errors import IdentificationError, InputError
-from ..io import read_log
-from ..io.importers import detect_kind, import_file
-from ..limits import check_number_options, load_json_file
+from ..errors import InputError
+from ..limits import check_number_options
 from . import add_progress_flags, print_json
 
 ORDER = 20
@@ -144,16 +140,6 @@ def register(subparsers) -> None:
     p.set_defaults(func=lambda args: (p.print_help(), 2)[1])
 
 
-def _read(path: str):
-    return read_log(path)
-
-
-def _is_map(paths: list[str]) -> bool:
-    if len(paths) > 1 or Path(paths[0]).is_dir():
-        return True
-    return detect_kind(paths[0]) == "epos"
-
-
 def _fmt(v, se=None, unit=""):
     if v is None or (isinstance(v, float) and not math.isfinite(v)):
         return "n/a"
@@ -163,71 +149,46 @@ def _fmt(v, se=None, unit=""):
     return txt + (f" {unit}" if unit else "")
 
 
-def _read_map_json(path: str):
-    """(speed, torque, torque_std or None) of the MAP.json that ``import epos --steady-state`` writes."""
-    data = load_json_file(path, "the friction map of 'rsea-design import epos ... --steady-state'")
-    if not isinstance(data, dict) or "speed_rad_s" not in data or "torque_Nm" not in data:
-        found = sorted(data)[:8] if isinstance(data, dict) else type(data).__name__
-        raise InputError(f"{path}: expected a steady-state friction map with keys speed_rad_s and "
-                         f"torque_Nm (from 'rsea-design import epos ... --steady-state'), found {found}")
-    out = []
-    for key in ("speed_rad_s", "torque_Nm", "torque_std_Nm"):
-        val = data.get(key)
-        if val is None and key == "torque_std_Nm":
-            out.append(None)
-            continue
-        if not isinstance(val, list) or not all(isinstance(v, (int, float)) and not isinstance(v, bool)
-                                                 for v in val):
-            raise InputError(f"{path}: '{key}' is {str(val)[:60]}; expected a list of numbers")
-        out.append(val)
-    n = len(out[0])
-    for key, val in zip(("torque_Nm", "torque_std_Nm"), out[1:]):
-        if val is not None and len(val) != n:
-            raise InputError(f"{path}: '{key}' has {len(val)} values for {n} speeds; expected one per run")
-    return out
+#: the identify.* section of each subcommand, and its flags' keys (flag attribute -> key)
+_KEYS = {"friction": {"method": "method"},
+         "inertia": {"input_gain": "input_gain", "coherence_min": "coherence_min",
+                     "band": "band_rad_s", "viscous": "viscous", "input": "input", "output": "output"},
+         "two-mass": {"input_gain": "input_gain", "coherence_min": "coherence_min",
+                      "band": "band_rad_s", "input": "input", "output": "output"},
+         "spring": {"n_worm": "n_worm", "n_spur": "n_spur", "model": "model"}}
 
 
-def _not_constant_speed_runs(files: list[str]) -> list[str]:
-    """The runs whose speed reverses (5th and 95th percentiles of opposite sign): start-stop profiles."""
-    found = []
-    for f in files:
-        try:
-            w = np.asarray(import_file("epos", f)["omega_m"], float)
-        except Exception:  # noqa: BLE001 - a file that does not read is reported by the fit itself
-            continue
-        lo, hi = np.percentile(w, [5, 95])
-        if lo < 0 < hi and min(-lo, hi) >= 0.25 * max(-lo, hi):
-            rest = 100 * float(np.mean(np.abs(w) <= 1e-9))
-            found.append(f"{Path(f).name}: {w.min():.3g} to {w.max():.3g} rad/s, at rest {rest:.0f} %")
-    return found
+def study_of(args) -> dict:
+    """The one-section study (a YAML mapping) of ``identify WHAT``'s flags: the section
+    ``identify.<what>`` (two-mass: ``identify.two_mass``) with the log and a key per flag that
+    is given, and for ``spring --params`` the ``actuator`` section; a key a flag does not give is
+    left to the study's default. The command runs it through the study's stages."""
+    paths = args.log if args.what == "friction" else [args.source if args.what != "spring" else args.log]
+    for p in paths:
+        if not Path(p).exists():
+            raise InputError(f"{p}: no such file")
+    sec = {"log": paths[0] if len(paths) == 1 else list(paths)}
+    sec.update({key: getattr(args, a) for a, key in _KEYS[args.what].items()
+                if getattr(args, a) is not None})
+    if args.what == "friction" and args.no_stribeck:
+        sec["stribeck"] = False
+    raw = {"name": f"identify {args.what}", "identify": {args.what.replace("-", "_"): sec}}
+    if getattr(args, "params", None):
+        raw["actuator"] = {"params": args.params}
+    return raw
+
+
+def _run(args):
+    """The command's study (:func:`study_of`) run by the study's stages: its identify result."""
+    from ..study.stages import run_command_study
+
+    return run_command_study(study_of(args), f"identify {args.what}")[
+        f"identify.{args.what.replace('-', '_')}"]
 
 
 def run_friction(args) -> int:
     """Friction from a log (simulation/regression) or a steady-state map."""
-    # imported here, not at the top: `rsea-design --help` and the other commands do not load it
-    from ..identify import fit_friction_map, fit_friction_map_files, identify_friction
-    from ..identify.friction_map import steady_state_files
-
-    if len(args.log) == 1 and Path(args.log[0]).suffix.lower() == ".json":
-        speed, torque, std = _read_map_json(args.log[0])
-        fit = fit_friction_map(speed, torque, std, stribeck=not args.no_stribeck, source=args.log[0])
-    elif _is_map(args.log):
-        if len(args.log) == 1 and not Path(args.log[0]).is_dir():
-            raise InputError(f"{args.log[0]}: one EPOS run is one point of a friction map; give the "
-                             "folder of constant-speed runs or several run files")
-        try:
-            fit = fit_friction_map_files(args.log, stribeck=not args.no_stribeck)
-        except IdentificationError:
-            moving = _not_constant_speed_runs(steady_state_files(args.log))
-            if not moving:
-                raise
-            where = args.log[0] if len(args.log) == 1 else f"{len(args.log)} files"
-            raise IdentificationError(
-                f"{where}: {len(moving)} run(s) whose speed reverses within the run ({'; '.join(moving)}): "
-                "start-stop profiles, not constant-speed runs; a friction map needs one constant speed "
-                "per file, in both directions (e.g. a steady_state folder)") from None
-    else:
-        fit = identify_friction(_read(args.log[0]), method=args.method)
+    fit = _run(args)
     summ = fit.summary()
     if args.json:
         print_json(summ)
@@ -260,16 +221,11 @@ def _warn(diagnostics) -> None:
 
 def run_inertia(args) -> int:
     """I_E from an open-loop log or FRF file."""
-    # imported here, not at the top: `rsea-design --help` and the other commands do not load it
-    from ..identify import identify_inertia
-
     check_number_options(args, {"input_gain": ("--input-gain", None, None),
                                 "coherence_min": ("--coherence-min", None, 1.0),
                                 "band": ("--band", 0, None)})
     with collect():  # in the result's diagnostics, printed below
-        fit = identify_inertia(args.source, input_gain=args.input_gain, band=args.band,
-                               coherence_min=args.coherence_min, viscous=args.viscous,
-                               input=args.input, output=args.output)
+        fit = _run(args)
     summ = fit.summary()
     _warn(fit.diagnostics)
     if args.json:
@@ -286,12 +242,8 @@ def run_inertia(args) -> int:
 
 def run_two_mass(args) -> int:
     """The two-mass fit of an open-loop log or FRF file."""
-    # imported here, not at the top: `rsea-design --help` and the other commands do not load it
-    from ..identify import identify_two_mass
-
     with collect():  # in the result's diagnostics, printed below
-        fit = identify_two_mass(args.source, band=args.band, coherence_min=args.coherence_min,
-                                input_gain=args.input_gain, input=args.input, output=args.output)
+        fit = _run(args)
     summ = fit.summary()
     _warn(fit.diagnostics)
     if args.json:
@@ -311,14 +263,13 @@ def run_two_mass(args) -> int:
 
 def run_spring(args) -> int:
     """k and linearity from a spring test."""
-    # imported here, not at the top: `rsea-design --help` and the other commands do not load it
-    from ..identify import identify_spring
     from ..params import load_params
 
     check_number_options(args, {"n_worm": ("--n-worm", 0, None), "n_spur": ("--n-spur", 0, None)})
-    params = load_params(args.params) if args.params else None
-    fit = identify_spring(_read(args.log), n_worm=args.n_worm, n_spur=args.n_spur, params=params,
-                          model=args.model)
+    if args.params:
+        load_params(args.params)    # a bad name or file refused as the parameter set's own error
+    with collect():  # the actuator stage's drive note concerns the torque loop, not the spring
+        fit = _run(args)
     summ = fit.summary()
     if args.json:
         print_json(summ)

@@ -72,11 +72,13 @@ def register(subparsers) -> None:
     p.add_argument("--json", action="store_true", help="print the weight as JSON")
     p.set_defaults(func=run)
 
-def run(args) -> int:
-    """Fit W(s) and print it (summary or JSON)."""
+def study_of(args) -> dict:
+    """The one-section study (a YAML mapping) of the command's flags: ``uncertainty`` with
+    frfs, periods, nominal, order, margin_db and weighting (``uncertainty.*``). A single periodic
+    log with no --nominal is split into periods (said on stderr). The command runs it through
+    the study's stages."""
     # imported here, not at the top: `rsea-design --help` and the other commands do not load it
-    from ..identify.frf import frf_from_file_or_log, period_frfs, periodic_log
-    from ..uncertainty import fit_weight
+    from ..identify.frf import periodic_log
     from ..uncertainty.envelope import read_nominal
 
     order = args.order.strip().lower()
@@ -85,23 +87,29 @@ def run(args) -> int:
             order = int(order)
         except ValueError:
             raise UncertaintyError(f"--order: found {args.order!r}; expected 1 to 6 or auto") from None
-    periods = bool(getattr(args, "periods", False))
-    nominal_arg = getattr(args, "nominal", None)
-    single = periodic_log(args.frfs[0]) if len(args.frfs) == 1 and not periods else None
-    if single is not None and nominal_arg is None:
+    periods = bool(args.periods)
+    if (len(args.frfs) == 1 and not periods and args.nominal is None
+            and periodic_log(args.frfs[0]) is not None):
         periods = True
         print(f"note: {args.frfs[0]} is a periodic log: one FRF per period, nominal their mean "
               "(the period-to-period envelope; give --nominal to fit its mean FRF instead)",
               file=sys.stderr)
-    check_outputs(args.out, [*args.frfs, *([nominal_arg] if nominal_arg else [])], flag="--out")
-    if periods:
-        frfs = [f for p in args.frfs for f in period_frfs(p, single)]
-    else:
-        frfs = [frf_from_file_or_log(p) for p in args.frfs]
-    nominal = read_nominal(nominal_arg if nominal_arg is not None else ("mean" if periods else "1"))
+    sec = {"frfs": list(args.frfs), "periods": periods, "order": order,
+           "margin_db": args.margin_db, "weighting": args.weighting}
+    if args.nominal is not None:
+        read_nominal(args.nominal)      # a value it cannot read is refused with its message
+        sec["nominal"] = args.nominal
+    return {"name": "uncertainty", "uncertainty": sec}
+
+
+def run(args) -> int:
+    """Fit W(s) (the study's stage on :func:`study_of`) and print it (summary or JSON)."""
+    from ..study.stages import run_command_study
+
+    raw = study_of(args)
+    check_outputs(args.out, [*args.frfs, *([args.nominal] if args.nominal else [])], flag="--out")
     with collect():  # recorded in the result's diagnostics, printed below
-        weight = fit_weight(frfs, nominal=nominal, order=order, margin_db=args.margin_db,
-                            weighting=args.weighting)
+        weight = run_command_study(raw, "uncertainty")["uncertainty"]
     for d in weight.diagnostics:
         print(f"warning: {d}", file=sys.stderr)
     if args.out:

@@ -511,6 +511,9 @@ def frf_from_file_or_log(path: str | Path | Log, input: str | None = None, outpu
         frf = mean_periodic_frf(log, u, y, int(period_samples), drop_last=drop_last,
                                 skip_periods=skip, detrend=True,
                                 lines=excited_lines(log, int(period_samples)))
+        if drop_last:   # said in the FRF file 'rsea-design frf' writes
+            frf = Frf(frf.w_rad_s, frf.response, frf.coherence,
+                      {**frf.metadata, "last_period_dropped": "true"}, frf.source)
         if band is not None:
             keep = (frf.w_rad_s >= band[0]) & (frf.w_rad_s <= band[1])
             frf = Frf(frf.w_rad_s[keep], frf.response[keep], frf.coherence[keep], frf.metadata,

@@ -39,7 +39,7 @@ from scipy.optimize import least_squares, nnls
 
 from ..errors import IdentificationError, InputError
 from ..io import Log
-from ..io.importers import import_file, steady_state_map
+from ..io.importers import detect_kind, import_file, steady_state_map
 from ..models.friction import resistive_torque, stribeck_torque
 from ..results import Result
 
@@ -340,6 +340,79 @@ def fit_friction_map_files(path_or_paths, stribeck: bool = True) -> FrictionMapF
     m = steady_state_map([str(f) for f in files])
     src = str(Path(files[0]).parent) if len({f.parent for f in files}) == 1 else ", ".join(map(str, files))
     return fit_friction_map(m.speed_rad_s, m.torque_Nm, m.torque_std_Nm, stribeck=stribeck, source=src)
+
+
+def _read_map_json(path: str):
+    """(speed, torque, torque_std or None) of the MAP.json that ``import epos --steady-state`` writes."""
+    from ..limits import load_json_file
+
+    data = load_json_file(path, "the friction map of 'rsea-design import epos ... --steady-state'")
+    if not isinstance(data, dict) or "speed_rad_s" not in data or "torque_Nm" not in data:
+        found = sorted(data)[:8] if isinstance(data, dict) else type(data).__name__
+        raise InputError(f"{path}: expected a steady-state friction map with keys speed_rad_s and "
+                         f"torque_Nm (from 'rsea-design import epos ... --steady-state'), found {found}")
+    out = []
+    for key in ("speed_rad_s", "torque_Nm", "torque_std_Nm"):
+        val = data.get(key)
+        if val is None and key == "torque_std_Nm":
+            out.append(None)
+            continue
+        if not isinstance(val, list) or not all(isinstance(v, (int, float)) and not isinstance(v, bool)
+                                                 for v in val):
+            raise InputError(f"{path}: '{key}' is {str(val)[:60]}; expected a list of numbers")
+        out.append(val)
+    n = len(out[0])
+    for key, val in zip(("torque_Nm", "torque_std_Nm"), out[1:]):
+        if val is not None and len(val) != n:
+            raise InputError(f"{path}: '{key}' has {len(val)} values for {n} speeds; expected one per run")
+    return out
+
+
+def _not_constant_speed_runs(files: list[Path]) -> list[str]:
+    """The runs whose speed reverses (5th and 95th percentiles of opposite sign): start-stop profiles."""
+    found = []
+    for f in files:
+        try:
+            w = np.asarray(import_file("epos", f)["omega_m"], float)
+        except Exception:  # noqa: BLE001 - a file that does not read is reported by the fit itself
+            continue
+        lo, hi = np.percentile(w, [5, 95])
+        if lo < 0 < hi and min(-lo, hi) >= 0.25 * max(-lo, hi):
+            rest = 100 * float(np.mean(np.abs(w) <= 1e-9))
+            found.append(f"{Path(f).name}: {w.min():.3g} to {w.max():.3g} rad/s, at rest {rest:.0f} %")
+    return found
+
+
+def identify_friction_source(paths: str | Sequence[str], method: str = "simulation",
+                             stribeck: bool = True):
+    """Friction from what ``paths`` holds (``rsea-design identify friction`` and a study's
+    ``identify.friction``): the MAP.json of ``import epos --steady-state``
+    (:func:`fit_friction_map`), a folder or several EPOS steady-state runs
+    (:func:`fit_friction_map_files`; start-stop runs refused, naming them), else a friction-test
+    log (:func:`~rsea_design.identify.friction.identify_friction` by ``method``)."""
+    paths = [paths] if isinstance(paths, (str, Path)) else [str(p) for p in paths]
+    if len(paths) == 1 and Path(paths[0]).suffix.lower() == ".json":
+        speed, torque, std = _read_map_json(paths[0])
+        return fit_friction_map(speed, torque, std, stribeck=stribeck, source=paths[0])
+    if len(paths) > 1 or Path(paths[0]).is_dir() or detect_kind(paths[0]) == "epos":
+        if len(paths) == 1 and not Path(paths[0]).is_dir():
+            raise InputError(f"{paths[0]}: one EPOS run is one point of a friction map; give the "
+                             "folder of constant-speed runs or several run files")
+        try:
+            return fit_friction_map_files(paths, stribeck=stribeck)
+        except IdentificationError:
+            moving = _not_constant_speed_runs(steady_state_files(paths))
+            if not moving:
+                raise
+            where = paths[0] if len(paths) == 1 else f"{len(paths)} files"
+            raise IdentificationError(
+                f"{where}: {len(moving)} run(s) whose speed reverses within the run ({'; '.join(moving)}): "
+                "start-stop profiles, not constant-speed runs; a friction map needs one constant speed "
+                "per file, in both directions (e.g. a steady_state folder)") from None
+    from ..io import read_log
+    from .friction import identify_friction
+
+    return identify_friction(read_log(paths[0]), method=method)
 
 
 def predict_runs(fit: FrictionMapFit, log: Log, law: str | None = None,

@@ -70,6 +70,9 @@ OutputName = Annotated[str, AfterValidator(_output_name)]
 
 PositiveFloat = Annotated[float, Field(gt=0, allow_inf_nan=False)]
 
+#: a log's column name
+Column = Annotated[str, Field(min_length=1, max_length=200)]
+
 
 class _Section(BaseModel):
     model_config = ConfigDict(extra="forbid", frozen=True, validate_default=True)
@@ -145,8 +148,11 @@ class FrictionSection(_Section):
     optional Stribeck term (no inertia from a map).
     """
 
-    log: InputPath
+    log: InputPath | list[InputPath] = Field(
+        description="a friction-test log; or a folder of EPOS steady-state runs, several run "
+        "files, or the MAP.json of 'import epos --steady-state' (a friction map)")
     method: Literal["simulation", "regression"] = "simulation"
+    stribeck: bool = Field(True, description="maps only: try the Stribeck law")
     use_in_design: bool = Field(
         True, description="the SMC stage uses the identified a1, a2, a3 and inertia")
 
@@ -160,12 +166,31 @@ class InertiaSection(_Section):
     band_rad_s: Band | None = None
     coherence_min: float = Field(0.8, ge=0, le=1)
     viscous: bool = Field(False, description="fit 1/(I_E s^2 + b s) instead of 1/(I_E s^2)")
+    input: Column | None = Field(None, description="input column of a log (default tau_m)")
+    output: Column | None = Field(None, description="output column of a log (default theta_m)")
+
+
+class TwoMassSection(_Section):
+    """Rigid level, anti-resonance and resonance of a compliant drive (open-loop log or FRF)."""
+
+    log: InputPath
+    input_gain: PositiveFloat | None = Field(
+        None, description="N m per unit of the logged input (J in kg m^2)")
+    band_rad_s: Band | None = Field(None, description="default: up to twice the first resonance")
+    coherence_min: float = Field(0.8, ge=0, le=1)
+    input: Column | None = Field(None, description="input column of a log (default tau_m)")
+    output: Column | None = Field(None, description="output column of a log (default theta_m)")
 
 
 class SpringSection(_Section):
-    """Spring constant k from a spring-test log."""
+    """Spring constant k from a spring-test log (ratios from these keys, else the actuator's
+    parameter set, else the log's)."""
 
     log: InputPath
+    n_worm: PositiveFloat | None = Field(None, description="worm ratio N_W (cRSEA)")
+    n_spur: PositiveFloat | None = Field(None, description="spur ratio N_S (cRSEA)")
+    model: Literal["rsea", "crsea"] | None = Field(
+        None, description="the spring model when nothing else gives it (never guessed)")
 
 
 class MeasuredWithSection(_Section):
@@ -202,6 +227,12 @@ class FrfSection(_Section):
     measured_with: MeasuredWithSection | None = Field(
         None, description="the controller the FRFs were measured with (default: as their logs "
         "record it); the synthesis carries the FRFs over to the designed controller")
+    input: Column | None = Field(None, description="input column (default from metadata, else tau_m)")
+    output: Column | None = Field(None, description="output column (default from metadata, else "
+                                  "theta_m)")
+    nperseg: int | None = Field(None, ge=1, description="Welch segment length [samples]")
+    period_samples: int | None = Field(None, ge=1, description="samples per period (multisine)")
+    drop_last: bool = Field(False, description="drop the last period (multisine)")
 
 
 class IdentifySection(_Section):
@@ -209,26 +240,47 @@ class IdentifySection(_Section):
 
     friction: FrictionSection | None = None
     inertia: InertiaSection | None = None
+    two_mass: TwoMassSection | None = None
     spring: SpringSection | None = None
     frf: FrfSection | None = None
+
+
+def _bad_nominal(v):
+    raise ValueError(f"found {v!r}; expected 1, a number, 'mean' or a file")
 
 
 class UncertaintySection(_Section):
     """W(s) bounding |G_i/G_nom - 1| of the closed-loop FRFs."""
 
     frfs: list[InputPath] | None = Field(
-        None, description="FRF files; default: the FRFs estimated by identify.frf")
-    # YAML's bare 1 is accepted too (the validator below); the JSON Schema says so
-    nominal: Annotated[Literal["1", "mean"], WithJsonSchema({"enum": ["1", 1, "mean"]})] = Field(
-        "1", description="the nominal model: 1 (G_RO = 1 with an ideal worm) or the FRFs' mean")
+        None, description="FRF files or logs; default: the FRFs estimated by identify.frf")
+    periods: bool = Field(False, description="each of frfs is a periodic log giving one FRF per "
+                          "period (the period-to-period envelope); nominal default: their mean")
+    # a number (YAML's bare 1 too), 'mean' or a file (the validator below); the JSON Schema says so
+    nominal: Annotated[str | None, WithJsonSchema({"type": ["string", "number", "null"]})] = Field(
+        None, description="the nominal model: 1 (G_RO = 1 with an ideal worm; the default), a "
+        "number, the FRFs' mean (the default with periods), an FRF file or a .json/.yaml {num, den} "
+        "file")
     order: int | Literal["auto"] = 2
     margin_db: float = Field(0.0, ge=0, le=_limits.MAX_WEIGHT_MARGIN_DB, allow_inf_nan=False,
                              description="safety margin added on top of the envelope [dB]")
+    weighting: Literal["small-gain", "uniform"] = Field(
+        "small-gain", description="frequency weighting of the fit (small-gain: tight where the "
+        "envelope is between -15 and 0 dB)")
 
     @field_validator("nominal", mode="before")
     @classmethod
-    def _nominal_str(cls, v):
-        return "1" if v == 1 else v
+    def _nominal_str(cls, v, info: ValidationInfo):
+        if v is None or isinstance(v, bool):
+            return v if v is None else _bad_nominal(v)
+        if isinstance(v, (int, float)):
+            return "1" if v == 1 else repr(float(v))
+        text = str(v).strip()
+        try:
+            float(text)
+        except ValueError:
+            return "mean" if text.lower() == "mean" else input_path(text, info)
+        return text
 
     @field_validator("order")
     @classmethod
@@ -236,6 +288,12 @@ class UncertaintySection(_Section):
         if v != "auto" and not 1 <= v <= 6:
             raise ValueError(f"expected an integer from 1 to 6 or 'auto', found {v}")
         return v
+
+    @model_validator(mode="after")
+    def _periods_need_logs(self):
+        if self.periods and not self.frfs:
+            raise ValueError("periods: true needs frfs (the periodic logs to split), found none")
+        return self
 
 
 class PidSection(_Section):
@@ -637,8 +695,8 @@ def _validate_smc(path: Path, raw: Any, base_dir: Path) -> SmcConfig:
 
 #: stage -> the sections (or alternatives) it needs before it can run
 _NEEDS = {
-    "identify": ("actuator",),
-    "uncertainty": ("actuator",),
+    "identify": (),
+    "uncertainty": (),
     "synthesis": ("actuator",),
     "smc": (),
     "analysis": ("synthesis",),
@@ -758,12 +816,15 @@ def _check_smc_sweep_points(path: Path, cfg: StudyConfig, base: Path) -> None:
             raise ConfigError(f"{path}: sweep point ({where}): {msg}") from None
 
 
-def validate_study(raw: dict, path: str | Path, base_dir: str | Path | None = None) -> StudyConfig:
-    """Validate a study mapping; ``path`` names it in errors, paths resolve against ``base_dir``."""
+def validate_study(raw: dict, path: str | Path, base_dir: str | Path | None = None,
+                   paths_as_given: bool = False) -> StudyConfig:
+    """Validate a study mapping; ``path`` names it in errors, paths resolve against ``base_dir``
+    (``paths_as_given``: checked there, kept as written: a command's study, base_dir the cwd)."""
     path = Path(path)
     base = Path(base_dir) if base_dir is not None else path.parent
     try:
-        cfg = StudyConfig.model_validate(raw, context={"base_dir": str(base)})
+        cfg = StudyConfig.model_validate(raw, context={"base_dir": str(base),
+                                                       "paths_as_given": paths_as_given})
     except ValidationError as err:
         raise config_error(path, err) from None
     if cfg.sweep is not None:      # before any point is looked at

@@ -32,10 +32,9 @@ from ..diagnostics import collect, warn
 from ..errors import ConfigError, DesignWarning, DriveWarning, ExportError, RseaError, SynthesisError
 from ..executor import run_jobs
 from ..export import export_results
-from ..identify.frf import frf_controller, frf_from_file_or_log
-from ..identify.friction import identify_friction
-from ..identify.friction_map import fit_friction_map_files
-from ..identify.inertia import identify_inertia
+from ..identify.frf import frf_controller, frf_from_file_or_log, period_frfs
+from ..identify.friction_map import identify_friction_source
+from ..identify.inertia import identify_inertia, identify_two_mass
 from ..identify.spring import identify_spring
 from ..io import Frf, atomic_write, read_log
 from ..limits import input_path, read_yaml
@@ -48,6 +47,7 @@ from ..synthesis.qfilter import design_torque_controller
 from ..synthesis.reloop import (REFIT_ABOVE_DB, design_controller, raised_weight, reloop_frfs,
                                 stated_controller, weight_shortfall)
 from ..uncertainty import fit_weight, load_weight
+from ..uncertainty.envelope import read_nominal
 from .schema import (DiscretizationSection, MarginsSection, PidSection, StudyConfig, section_data,
                      validate_study)
 from .sweep import (POINT_STAGES, SweepPoint, SweepResult, apply_point, expand, point_metrics,
@@ -205,16 +205,18 @@ def run_actuator(ctx: StageContext) -> Result:
 
 
 def run_identify_frf(ctx: StageContext) -> Result:
-    """Closed-loop FRFs, one per log (``identify.frf.frf_from_file_or_log``)."""
-    return FrfSet(tuple(FrfData.from_frf(frf_from_file_or_log(p)) for p in ctx.cfg.identify.frf.logs))
+    """FRFs, one per log (``identify.frf.frf_from_file_or_log``)."""
+    sec = ctx.cfg.identify.frf
+    return FrfSet(tuple(FrfData.from_frf(frf_from_file_or_log(
+        p, input=sec.input, output=sec.output, nperseg=sec.nperseg,
+        period_samples=sec.period_samples, drop_last=sec.drop_last)) for p in sec.logs))
 
 
 def run_identify_friction(ctx: StageContext) -> Result:
-    """Friction a1, a2, a3 and inertia (``identify.friction.identify_friction``)."""
+    """Friction a1, a2, a3 and inertia from a log, or a friction map
+    (``identify.friction_map.identify_friction_source``)."""
     sec = ctx.cfg.identify.friction
-    if Path(sec.log).is_dir():   # a folder of steady-state runs: a friction map
-        return fit_friction_map_files(sec.log)
-    return identify_friction(read_log(sec.log), method=sec.method)
+    return identify_friction_source(sec.log, method=sec.method, stribeck=sec.stribeck)
 
 
 def run_identify_inertia(ctx: StageContext) -> Result:
@@ -222,13 +224,23 @@ def run_identify_inertia(ctx: StageContext) -> Result:
     sec = ctx.cfg.identify.inertia
     return identify_inertia(
         sec.log, input_gain=sec.input_gain, band=tuple(sec.band_rad_s) if sec.band_rad_s else None,
-        coherence_min=sec.coherence_min, viscous=sec.viscous)
+        coherence_min=sec.coherence_min, viscous=sec.viscous, input=sec.input, output=sec.output)
+
+
+def run_identify_two_mass(ctx: StageContext) -> Result:
+    """Rigid level and mode pair of a compliant drive (``identify.inertia.identify_two_mass``)."""
+    sec = ctx.cfg.identify.two_mass
+    return identify_two_mass(
+        sec.log, band=tuple(sec.band_rad_s) if sec.band_rad_s else None,
+        coherence_min=sec.coherence_min, input_gain=sec.input_gain, input=sec.input,
+        output=sec.output)
 
 
 def run_identify_spring(ctx: StageContext) -> Result:
     """Spring constant from a spring-test log (``identify.spring.identify_spring``)."""
-    return identify_spring(read_log(ctx.cfg.identify.spring.log),
-                           params=ctx.upstream.get("actuator"))
+    sec = ctx.cfg.identify.spring
+    return identify_spring(read_log(sec.log), n_worm=sec.n_worm, n_spur=sec.n_spur,
+                           params=ctx.upstream.get("actuator"), model=sec.model)
 
 
 def run_plant(ctx: StageContext) -> Result:
@@ -371,13 +383,20 @@ def _frfs_for(ctx: StageContext, files) -> list:
     return ctx.need("identify.frf").to_frfs()
 
 
+def weight_options(sec) -> dict:
+    """``fit_weight`` keywords of an ``uncertainty`` section (nominal read by ``read_nominal``)."""
+    nominal = sec.nominal if sec.nominal is not None else ("mean" if sec.periods else "1")
+    return {"nominal": read_nominal(nominal), "order": sec.order, "margin_db": sec.margin_db,
+            "weighting": sec.weighting}
+
+
 def run_uncertainty(ctx: StageContext) -> Result:
-    """W(s) over the closed-loop FRFs (``uncertainty.fit_weight``)."""
+    """W(s) over the FRFs (``uncertainty.fit_weight``): one per file or log, or with ``periods``
+    one per period of each periodic log (``identify.frf.period_frfs``)."""
     sec = ctx.cfg.uncertainty
-    frfs = _frfs_for(ctx, sec.frfs)
-    nominal = 1 if sec.nominal == "1" else sec.nominal
-    return fit_weight(frfs, nominal=nominal, order=sec.order,
-                                                      margin_db=sec.margin_db)
+    frfs = ([f for p in sec.frfs for f in period_frfs(p)] if sec.periods
+            else _frfs_for(ctx, sec.frfs))
+    return fit_weight(frfs, **weight_options(sec))
 
 
 def _weight(ctx: StageContext):
@@ -547,8 +566,7 @@ def _designed_loop(ctx: StageContext, frfs, pid, wd: float, wa: float, c_i: floa
             "re-looped FRFs",)
     if ctx.cfg.synthesis.uncertainty is None:
         u = ctx.cfg.uncertainty
-        weight = fit_weight(out, nominal=1 if u.nominal == "1" else u.nominal, order=u.order,
-                            margin_db=u.margin_db)
+        weight = fit_weight(out, **weight_options(u))
         return out, weight, notes + (
             f"W(s) fitted again on the re-looped FRFs (order {weight.order}, the uncertainty "
             "section's settings): the margin is that of the designed loop",)
@@ -762,8 +780,11 @@ def _identify_present(sub: str):
     return lambda cfg: cfg.identify is not None and getattr(cfg.identify, sub) is not None
 
 
-def _log_or_folder(path: str) -> list[str]:
-    """A log file, or the files of a folder of runs (sorted), as the inputs to hash."""
+def _log_or_folder(path: str | list[str]) -> list[str]:
+    """A log file, or the files of a folder of runs (sorted), or several files, as the inputs
+    to hash."""
+    if not isinstance(path, str):
+        return [f for p in path for f in _log_or_folder(p)]
     p = Path(path)
     return sorted(str(f) for f in p.iterdir() if f.is_file()) if p.is_dir() else [str(p)]
 
@@ -843,6 +864,13 @@ def run_stages(cfg: StudyConfig, study_path: Path, names=None, upstream=None, ov
                            upstream={**(upstream or {}), **produced}, overrides=dict(overrides or {}))
         produced[name] = by_name[name].run(ctx)
     return produced
+
+
+def run_command_study(raw: dict, command: str) -> dict[str, Result]:
+    """A CLI command's one-section study ``raw``: validated with its paths relative to the cwd
+    and kept as typed (its results name the files as given), then run (:func:`run_stages`)."""
+    where = Path.cwd() / f"{command} (the command's flags)"   # names the study in messages
+    return run_stages(validate_study(raw, where, Path.cwd(), paths_as_given=True), where)
 
 
 def run_point(job: dict) -> dict:
@@ -940,13 +968,17 @@ STAGES: list[Stage] = [
           _files(lambda c: _log_or_folder(c.identify.friction.log)), run_identify_friction),
     Stage("identify.inertia", _identify_present("inertia"), _sub("identify", "inertia"), (),
           _files(lambda c: c.identify.inertia.log), run_identify_inertia),
+    Stage("identify.two_mass", _identify_present("two_mass"), _sub("identify", "two_mass"), (),
+          _files(lambda c: c.identify.two_mass.log), run_identify_two_mass),
     Stage("identify.spring", _identify_present("spring"), _sub("identify", "spring"), ("actuator",),
           _files(lambda c: c.identify.spring.log), run_identify_spring),
     Stage("identify.frf", _identify_present("frf"), _sub("identify", "frf"), (),
           lambda c: list(c.identify.frf.logs), run_identify_frf),
     Stage("uncertainty", lambda c: c.uncertainty is not None, _sec("uncertainty"),
           lambda c: () if c.uncertainty.frfs else ("identify.frf",),
-          _files(lambda c: c.uncertainty.frfs), run_uncertainty),
+          _files(lambda c: c.uncertainty.frfs,
+                 lambda c: c.uncertainty.nominal if Path(c.uncertainty.nominal or "").is_file()
+                 else None), run_uncertainty),
     Stage("plant", _plant_present, _plant_section,
           lambda c: ("actuator",) + (("identify.inertia",) if _identify_present("inertia")(c) else ())
           + (("identify.frf",) if _identify_present("frf")(c) else ()),
