@@ -32,11 +32,10 @@ from scipy.optimize import least_squares
 
 from ..diagnostics import warn
 from ..errors import IdentificationError, InputError
-from ..io import Frf, Log, read_log
+from ..io import Frf, Log
 from ..results import Result
 from ..units import db, power_db
-from .frf import (drop_last_from, excited_lines, frf_from_file_or_log, h1_frf, is_frf_file,
-                  mean_periodic_frf, signals_and_period)
+from .frf import frf_from_file_or_log
 
 #: the input columns that are torques [N m] (input_gain 1 unless given)
 TORQUE_INPUTS = ("tau_m", "tau_d", "tau_o")
@@ -405,34 +404,15 @@ def fit_inertia(frf: Frf, band: tuple[float, float] | None = None, coherence_min
 
 def inertia_frf(source: str | Path | Log | Frf, input: str | None = None, output: str | None = None,
                 nperseg: int | None = None, period_samples: int | None = None,
-                drop_last: bool = False, skip_periods: int | None = None) -> Frf:
-    """The open-loop FRF of an inertia test: read from an FRF file, or estimated from a log.
-
-    A log with ``period_samples`` (metadata or argument) is averaged over periods
-    (first period skipped as a transient unless ``skip_periods`` says otherwise,
-    drift removed); any other log by Welch H1. ``input``/``output`` default to
-    ``tau_m`` and ``theta_m``.
-    """
+                drop_last: bool = False) -> Frf:
+    """The open-loop FRF of an inertia test: an Frf as it is, else read from an FRF file or
+    estimated from a log (:func:`~rsea_design.identify.frf.frf_from_file_or_log`: a periodic
+    log averaged over its periods, any other by Welch H1; ``input``/``output`` default to
+    ``tau_m`` and ``theta_m``)."""
     if isinstance(source, Frf):
         return source
-    if not isinstance(source, Log):
-        path = Path(source)
-        if not path.exists():
-            raise InputError(f"{path}: no such file")
-        if is_frf_file(path):
-            return frf_from_file_or_log(path)
-        source = read_log(path)
-    log = source
-    u, y, period_samples = signals_and_period(log, input, output, period_samples)
-    if period_samples:
-        drop_last = drop_last_from(log, drop_last)
-        n_per = log.n_samples // int(period_samples)
-        skip = (1 if n_per - int(drop_last) > 2 else 0) if skip_periods is None else int(skip_periods)
-        frf = mean_periodic_frf(log, u, y, int(period_samples), drop_last=drop_last, skip_periods=skip,
-                                detrend=True, lines=excited_lines(log, int(period_samples)))
-    else:
-        frf = h1_frf(log, u, y, nperseg=nperseg)
-    return frf
+    return frf_from_file_or_log(source, input=input, output=output, nperseg=nperseg,
+                                period_samples=period_samples, drop_last=drop_last)
 
 
 def identify_inertia(source: str | Path | Log | Frf, input_gain: float | None = None,

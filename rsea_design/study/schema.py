@@ -157,29 +157,23 @@ class FrictionSection(_Section):
         True, description="the SMC stage uses the identified a1, a2, a3 and inertia")
 
 
-class InertiaSection(_Section):
-    """Extended inertia I_E from an open-loop log (multisine / chirp) or an FRF file."""
+class TwoMassSection(_Section):
+    """Rigid level, anti-resonance and resonance of a compliant drive (open-loop log or FRF;
+    default band: up to twice the first resonance)."""
 
     log: InputPath
     input_gain: PositiveFloat | None = Field(
         None, description="N m per unit of the logged input (e.g. a torque constant)")
     band_rad_s: Band | None = None
     coherence_min: float = Field(0.8, ge=0, le=1)
+    input: Column | None = Field(None, description="input column of a log (default tau_m)")
+    output: Column | None = Field(None, description="output column of a log (default theta_m)")
+
+
+class InertiaSection(TwoMassSection):
+    """Extended inertia I_E from an open-loop log (multisine / chirp) or an FRF file."""
+
     viscous: bool = Field(False, description="fit 1/(I_E s^2 + b s) instead of 1/(I_E s^2)")
-    input: Column | None = Field(None, description="input column of a log (default tau_m)")
-    output: Column | None = Field(None, description="output column of a log (default theta_m)")
-
-
-class TwoMassSection(_Section):
-    """Rigid level, anti-resonance and resonance of a compliant drive (open-loop log or FRF)."""
-
-    log: InputPath
-    input_gain: PositiveFloat | None = Field(
-        None, description="N m per unit of the logged input (J in kg m^2)")
-    band_rad_s: Band | None = Field(None, description="default: up to twice the first resonance")
-    coherence_min: float = Field(0.8, ge=0, le=1)
-    input: Column | None = Field(None, description="input column of a log (default tau_m)")
-    output: Column | None = Field(None, description="output column of a log (default theta_m)")
 
 
 class SpringSection(_Section):
@@ -231,7 +225,7 @@ class FrfSection(_Section):
     output: Column | None = Field(None, description="output column (default from metadata, else "
                                   "theta_m)")
     nperseg: int | None = Field(None, ge=1, description="Welch segment length [samples]")
-    period_samples: int | None = Field(None, ge=1, description="samples per period (multisine)")
+    period_samples: int | None = Field(None, description="samples per period (multisine)")
     drop_last: bool = Field(False, description="drop the last period (multisine)")
 
 
@@ -243,10 +237,6 @@ class IdentifySection(_Section):
     two_mass: TwoMassSection | None = None
     spring: SpringSection | None = None
     frf: FrfSection | None = None
-
-
-def _bad_nominal(v):
-    raise ValueError(f"found {v!r}; expected 1, a number, 'mean' or a file")
 
 
 class UncertaintySection(_Section):
@@ -271,22 +261,18 @@ class UncertaintySection(_Section):
     @field_validator("nominal", mode="before")
     @classmethod
     def _nominal_str(cls, v, info: ValidationInfo):
-        if v is None or isinstance(v, bool):
-            return v if v is None else _bad_nominal(v)
-        if isinstance(v, (int, float)):
-            return "1" if v == 1 else repr(float(v))
-        text = str(v).strip()
+        if v is None or not isinstance(v, (str, int, float)) or isinstance(v, bool):
+            return v    # None, or refused as not a string
         try:
-            float(text)
+            return "1" if float(v) == 1 else str(float(v))
         except ValueError:
-            return "mean" if text.lower() == "mean" else input_path(text, info)
-        return text
+            return "mean" if v.strip().lower() == "mean" else input_path(v, info)
 
     @field_validator("order")
     @classmethod
     def _order(cls, v):
         if v != "auto" and not 1 <= v <= 6:
-            raise ValueError(f"expected an integer from 1 to 6 or 'auto', found {v}")
+            raise ValueError(f"found {v}; expected an integer 1 to 6 or 'auto'")
         return v
 
     @model_validator(mode="after")
