@@ -681,8 +681,6 @@ def _validate_smc(path: Path, raw: Any, base_dir: Path) -> SmcConfig:
 
 #: stage -> the sections (or alternatives) it needs before it can run
 _NEEDS = {
-    "identify": (),
-    "uncertainty": (),
     "synthesis": ("actuator",),
     "smc": (),
     "analysis": ("synthesis",),
