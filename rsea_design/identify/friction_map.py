@@ -351,20 +351,16 @@ def _read_map_json(path: str):
         found = sorted(data)[:8] if isinstance(data, dict) else type(data).__name__
         raise InputError(f"{path}: expected a steady-state friction map with keys speed_rad_s and "
                          f"torque_Nm (from 'rsea-design import epos ... --steady-state'), found {found}")
-    out = []
-    for key in ("speed_rad_s", "torque_Nm", "torque_std_Nm"):
-        val = data.get(key)
+    out = [data.get(k) for k in ("speed_rad_s", "torque_Nm", "torque_std_Nm")]
+    for key, val in zip(("speed_rad_s", "torque_Nm", "torque_std_Nm"), out):
         if val is None and key == "torque_std_Nm":
-            out.append(None)
             continue
         if not isinstance(val, list) or not all(isinstance(v, (int, float)) and not isinstance(v, bool)
                                                  for v in val):
             raise InputError(f"{path}: '{key}' is {str(val)[:60]}; expected a list of numbers")
-        out.append(val)
-    n = len(out[0])
-    for key, val in zip(("torque_Nm", "torque_std_Nm"), out[1:]):
-        if val is not None and len(val) != n:
-            raise InputError(f"{path}: '{key}' has {len(val)} values for {n} speeds; expected one per run")
+        if len(val) != len(out[0]):
+            raise InputError(f"{path}: '{key}' has {len(val)} values for {len(out[0])} speeds; "
+                             "expected one per run")
     return out
 
 
@@ -385,11 +381,9 @@ def _not_constant_speed_runs(files: list[Path]) -> list[str]:
 
 def identify_friction_source(paths: str | Sequence[str], method: str = "simulation",
                              stribeck: bool = True):
-    """Friction from what ``paths`` holds (``rsea-design identify friction`` and a study's
-    ``identify.friction``): the MAP.json of ``import epos --steady-state``
-    (:func:`fit_friction_map`), a folder or several EPOS steady-state runs
-    (:func:`fit_friction_map_files`; start-stop runs refused, naming them), else a friction-test
-    log (:func:`~rsea_design.identify.friction.identify_friction` by ``method``)."""
+    """Friction from ``paths`` (``identify friction`` and a study's ``identify.friction``): the
+    MAP.json of ``import epos --steady-state`` or a folder / several EPOS runs (a map; start-stop
+    runs refused, named), else a friction-test log (``identify_friction`` by ``method``)."""
     paths = [paths] if isinstance(paths, (str, Path)) else [str(p) for p in paths]
     if len(paths) == 1 and Path(paths[0]).suffix.lower() == ".json":
         speed, torque, std = _read_map_json(paths[0])

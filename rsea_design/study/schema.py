@@ -148,9 +148,8 @@ class FrictionSection(_Section):
     optional Stribeck term (no inertia from a map).
     """
 
-    log: InputPath | list[InputPath] = Field(
-        description="a friction-test log; or a folder of EPOS steady-state runs, several run "
-        "files, or the MAP.json of 'import epos --steady-state' (a friction map)")
+    log: InputPath | list[InputPath] = Field(description="a friction-test log; or a map: a folder "
+                                             "or list of EPOS runs, or 'import epos' MAP.json")
     method: Literal["simulation", "regression"] = "simulation"
     stribeck: bool = Field(True, description="maps only: try the Stribeck law")
     use_in_design: bool = Field(
@@ -177,14 +176,12 @@ class InertiaSection(TwoMassSection):
 
 
 class SpringSection(_Section):
-    """Spring constant k from a spring-test log (ratios from these keys, else the actuator's
-    parameter set, else the log's)."""
+    """Spring constant k from a spring-test log (ratios: these keys, else the actuator's)."""
 
     log: InputPath
     n_worm: PositiveFloat | None = Field(None, description="worm ratio N_W (cRSEA)")
     n_spur: PositiveFloat | None = Field(None, description="spur ratio N_S (cRSEA)")
-    model: Literal["rsea", "crsea"] | None = Field(
-        None, description="the spring model when nothing else gives it (never guessed)")
+    model: Literal["rsea", "crsea"] | None = Field(None, description="when nothing gives it")
 
 
 class MeasuredWithSection(_Section):
@@ -221,9 +218,8 @@ class FrfSection(_Section):
     measured_with: MeasuredWithSection | None = Field(
         None, description="the controller the FRFs were measured with (default: as their logs "
         "record it); the synthesis carries the FRFs over to the designed controller")
-    input: Column | None = Field(None, description="input column (default from metadata, else tau_m)")
-    output: Column | None = Field(None, description="output column (default from metadata, else "
-                                  "theta_m)")
+    input: Column | None = Field(None, description="input column (default: metadata, tau_m)")
+    output: Column | None = Field(None, description="output column (default: metadata, theta_m)")
     nperseg: int | None = Field(None, ge=1, description="Welch segment length [samples]")
     period_samples: int | None = Field(None, description="samples per period (multisine)")
     drop_last: bool = Field(False, description="drop the last period (multisine)")
@@ -244,19 +240,15 @@ class UncertaintySection(_Section):
 
     frfs: list[InputPath] | None = Field(
         None, description="FRF files or logs; default: the FRFs estimated by identify.frf")
-    periods: bool = Field(False, description="each of frfs is a periodic log giving one FRF per "
-                          "period (the period-to-period envelope); nominal default: their mean")
+    periods: bool = Field(False, description="frfs are periodic logs: one FRF per period")
     # a number (YAML's bare 1 too), 'mean' or a file (the validator below); the JSON Schema says so
     nominal: Annotated[str | None, WithJsonSchema({"type": ["string", "number", "null"]})] = Field(
-        None, description="the nominal model: 1 (G_RO = 1 with an ideal worm; the default), a "
-        "number, the FRFs' mean (the default with periods), an FRF file or a .json/.yaml {num, den} "
-        "file")
+        None, description="1 (G_RO = 1, ideal worm; default), a number, mean (the FRFs'; default "
+        "with periods), an FRF file or a .json/.yaml {num, den}")
     order: int | Literal["auto"] = 2
     margin_db: float = Field(0.0, ge=0, le=_limits.MAX_WEIGHT_MARGIN_DB, allow_inf_nan=False,
                              description="safety margin added on top of the envelope [dB]")
-    weighting: Literal["small-gain", "uniform"] = Field(
-        "small-gain", description="frequency weighting of the fit (small-gain: tight where the "
-        "envelope is between -15 and 0 dB)")
+    weighting: Literal["small-gain", "uniform"] = Field("small-gain", description="fit weighting")
 
     @field_validator("nominal", mode="before")
     @classmethod
