@@ -57,10 +57,8 @@ def register(subparsers) -> None:
 
 
 def study_of(args) -> dict:
-    """The one-section study (a YAML mapping) of the command's flags: ``identify.frf`` with the
-    logs and input, output, nperseg, period_samples, drop_last (``identify.frf.*``); a key a flag
-    does not give is left to the study's default. The command runs it through the study's
-    stages and writes one FRF file per log."""
+    """The one-section study (a YAML mapping) of the flags: ``identify.frf`` with the logs and a
+    key per flag given (``identify.frf.*``); the command runs it and writes an FRF file per log."""
     keys = ("input", "output", "nperseg", "period_samples")
     sec = {"logs": list(args.logs), **{k: getattr(args, k) for k in keys if getattr(args, k) is not None}}
     if args.drop_last:
@@ -134,8 +132,6 @@ def output_names(logs) -> list[str]:
 
 def _amplitude(value) -> float | None:
     """The log's amplitude_Nm as a number (None when absent or not a finite number)."""
-    if value is None:
-        return None
     try:
         x = float(value)
     except (TypeError, ValueError):

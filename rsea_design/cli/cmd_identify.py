@@ -178,20 +178,27 @@ def study_of(args) -> dict:
     return raw
 
 
-def _run(args):
-    """The command's study (:func:`study_of`) run by the study's stages: its identify result."""
+def _run(args, warn: bool = False):
+    """The command's study (:func:`study_of`) run by the study's stages, its warnings collected
+    (``warn``: the result's diagnostics printed): (its identify result, its summary; None once
+    printed with --json)."""
     from ..study.stages import run_command_study
 
-    return run_command_study(study_of(args), f"identify {args.what}")[
-        f"identify.{args.what.replace('-', '_')}"]
+    with collect():
+        fit = run_command_study(study_of(args), f"identify {args.what}")[
+            f"identify.{args.what.replace('-', '_')}"]
+    for d in fit.diagnostics if warn else ():
+        print(f"warning: {d}", file=sys.stderr)
+    if args.json:
+        print_json(fit.summary())
+        return fit, None
+    return fit, fit.summary()
 
 
 def run_friction(args) -> int:
     """Friction from a log (simulation/regression) or a steady-state map."""
-    fit = _run(args)
-    summ = fit.summary()
-    if args.json:
-        print_json(summ)
+    fit, summ = _run(args)
+    if summ is None:
         return 0
     se = summ["stderr"]
     print(f"friction ({summ['method']}) from {fit.source}")
@@ -214,22 +221,13 @@ def run_friction(args) -> int:
     return 0
 
 
-def _warn(diagnostics) -> None:
-    for d in diagnostics:
-        print(f"warning: {d}", file=sys.stderr)
-
-
 def run_inertia(args) -> int:
     """I_E from an open-loop log or FRF file."""
     check_number_options(args, {"input_gain": ("--input-gain", None, None),
                                 "coherence_min": ("--coherence-min", None, 1.0),
                                 "band": ("--band", 0, None)})
-    with collect():  # in the result's diagnostics, printed below
-        fit = _run(args)
-    summ = fit.summary()
-    _warn(fit.diagnostics)
-    if args.json:
-        print_json(summ)
+    fit, summ = _run(args, warn=True)
+    if summ is None:
         return 0
     print(f"extended inertia from {fit.source or args.source}")
     print(f"  IE = {_fmt(summ['IE'], summ['stderr'], summ['units']['IE'])}")
@@ -242,12 +240,8 @@ def run_inertia(args) -> int:
 
 def run_two_mass(args) -> int:
     """The two-mass fit of an open-loop log or FRF file."""
-    with collect():  # in the result's diagnostics, printed below
-        fit = _run(args)
-    summ = fit.summary()
-    _warn(fit.diagnostics)
-    if args.json:
-        print_json(summ)
+    fit, summ = _run(args, warn=True)
+    if summ is None:
         return 0
     se = summ["stderr"]
     print(f"two-mass fit from {fit.source or args.source} ({summ['input']} -> {summ['output']})")
@@ -268,11 +262,8 @@ def run_spring(args) -> int:
     check_number_options(args, {"n_worm": ("--n-worm", 0, None), "n_spur": ("--n-spur", 0, None)})
     if args.params:
         load_params(args.params)    # a bad name or file refused as the parameter set's own error
-    with collect():  # the actuator stage's drive note concerns the torque loop, not the spring
-        fit = _run(args)
-    summ = fit.summary()
-    if args.json:
-        print_json(summ)
+    fit, summ = _run(args)     # the actuator stage's drive note: the torque loop's, not shown
+    if summ is None:
         return 0
     print(f"spring constant from {fit.source or args.log} ({fit.model})")
     print(f"  k = {_fmt(summ['k'], summ['stderr'], 'N m/rad')}")

@@ -73,10 +73,8 @@ def register(subparsers) -> None:
     p.set_defaults(func=run)
 
 def study_of(args) -> dict:
-    """The one-section study (a YAML mapping) of the command's flags: ``uncertainty`` with
-    frfs, periods, nominal, order, margin_db and weighting (``uncertainty.*``). A single periodic
-    log with no --nominal is split into periods (said on stderr). The command runs it through
-    the study's stages."""
+    """The one-section study (a YAML mapping) of the flags: ``uncertainty`` with a key per flag
+    (``uncertainty.*``); a single periodic log with no --nominal is split into periods (said)."""
     # imported here, not at the top: `rsea-design --help` and the other commands do not load it
     from ..identify.frf import periodic_log
     from ..uncertainty.envelope import read_nominal

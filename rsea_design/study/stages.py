@@ -219,28 +219,28 @@ def run_identify_friction(ctx: StageContext) -> Result:
     return identify_friction_source(sec.log, method=sec.method, stribeck=sec.stribeck)
 
 
+def _open_loop(sec) -> dict:
+    """The keywords of ``identify_inertia``/``identify_two_mass`` of their section."""
+    kw = sec.model_dump()
+    band = kw.pop("band_rad_s")
+    return {**kw, "source": kw.pop("log"), "band": tuple(band) if band else None}
+
+
 def run_identify_inertia(ctx: StageContext) -> Result:
     """Extended inertia I_E from an open-loop log or FRF (``identify.inertia.identify_inertia``)."""
-    sec = ctx.cfg.identify.inertia
-    return identify_inertia(
-        sec.log, input_gain=sec.input_gain, band=tuple(sec.band_rad_s) if sec.band_rad_s else None,
-        coherence_min=sec.coherence_min, viscous=sec.viscous, input=sec.input, output=sec.output)
+    return identify_inertia(**_open_loop(ctx.cfg.identify.inertia))
 
 
 def run_identify_two_mass(ctx: StageContext) -> Result:
     """Rigid level and mode pair of a compliant drive (``identify.inertia.identify_two_mass``)."""
-    sec = ctx.cfg.identify.two_mass
-    return identify_two_mass(
-        sec.log, band=tuple(sec.band_rad_s) if sec.band_rad_s else None,
-        coherence_min=sec.coherence_min, input_gain=sec.input_gain, input=sec.input,
-        output=sec.output)
+    return identify_two_mass(**_open_loop(ctx.cfg.identify.two_mass))
 
 
 def run_identify_spring(ctx: StageContext) -> Result:
     """Spring constant from a spring-test log (``identify.spring.identify_spring``)."""
     sec = ctx.cfg.identify.spring
-    return identify_spring(read_log(sec.log), n_worm=sec.n_worm, n_spur=sec.n_spur,
-                           params=ctx.upstream.get("actuator"), model=sec.model)
+    return identify_spring(read_log(sec.log), **sec.model_dump(exclude={"log"}),
+                           params=ctx.upstream.get("actuator"))
 
 
 def run_plant(ctx: StageContext) -> Result:
@@ -867,8 +867,8 @@ def run_stages(cfg: StudyConfig, study_path: Path, names=None, upstream=None, ov
 
 
 def run_command_study(raw: dict, command: str) -> dict[str, Result]:
-    """A CLI command's one-section study ``raw``: validated with its paths relative to the cwd
-    and kept as typed (its results name the files as given), then run (:func:`run_stages`)."""
+    """A CLI command's one-section study ``raw`` validated (paths relative to the cwd, kept as
+    typed: its results name the files as given) and run (:func:`run_stages`)."""
     where = Path.cwd() / f"{command} (the command's flags)"   # names the study in messages
     return run_stages(validate_study(raw, where, Path.cwd(), paths_as_given=True), where)
 
