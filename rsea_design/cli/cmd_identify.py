@@ -149,13 +149,10 @@ def _fmt(v, se=None, unit=""):
     return txt + (f" {unit}" if unit else "")
 
 
-#: the identify.* section of each subcommand, and its flags' keys (flag attribute -> key)
-_KEYS = {"friction": {"method": "method"},
-         "inertia": {"input_gain": "input_gain", "coherence_min": "coherence_min",
-                     "band": "band_rad_s", "viscous": "viscous", "input": "input", "output": "output"},
-         "two-mass": {"input_gain": "input_gain", "coherence_min": "coherence_min",
-                      "band": "band_rad_s", "input": "input", "output": "output"},
-         "spring": {"n_worm": "n_worm", "n_spur": "n_spur", "model": "model"}}
+#: the flags of each subcommand that are keys of its identify.* section (--band: band_rad_s)
+_KEYS = {"friction": ("method",), "spring": ("n_worm", "n_spur", "model"),
+         "two-mass": ("input_gain", "coherence_min", "band", "input", "output"),
+         "inertia": ("input_gain", "coherence_min", "band", "viscous", "input", "output")}
 
 
 def study_of(args) -> dict:
@@ -168,7 +165,7 @@ def study_of(args) -> dict:
         if not Path(p).exists():
             raise InputError(f"{p}: no such file")
     sec = {"log": paths[0] if len(paths) == 1 else list(paths)}
-    sec.update({key: getattr(args, a) for a, key in _KEYS[args.what].items()
+    sec.update({"band_rad_s" if a == "band" else a: getattr(args, a) for a in _KEYS[args.what]
                 if getattr(args, a) is not None})
     if args.what == "friction" and args.no_stribeck:
         sec["stribeck"] = False

@@ -70,9 +70,6 @@ OutputName = Annotated[str, AfterValidator(_output_name)]
 
 PositiveFloat = Annotated[float, Field(gt=0, allow_inf_nan=False)]
 
-#: a log's column name
-Column = Annotated[str, Field(min_length=1, max_length=200)]
-
 
 class _Section(BaseModel):
     model_config = ConfigDict(extra="forbid", frozen=True, validate_default=True)
@@ -165,8 +162,8 @@ class TwoMassSection(_Section):
         None, description="N m per unit of the logged input (e.g. a torque constant)")
     band_rad_s: Band | None = None
     coherence_min: float = Field(0.8, ge=0, le=1)
-    input: Column | None = Field(None, description="input column of a log (default tau_m)")
-    output: Column | None = Field(None, description="output column of a log (default theta_m)")
+    input: str | None = Field(None, description="input column of a log (default tau_m)")
+    output: str | None = Field(None, description="output column of a log (default theta_m)")
 
 
 class InertiaSection(TwoMassSection):
@@ -218,8 +215,8 @@ class FrfSection(_Section):
     measured_with: MeasuredWithSection | None = Field(
         None, description="the controller the FRFs were measured with (default: as their logs "
         "record it); the synthesis carries the FRFs over to the designed controller")
-    input: Column | None = Field(None, description="input column (default: metadata, tau_m)")
-    output: Column | None = Field(None, description="output column (default: metadata, theta_m)")
+    input: str | None = Field(None, description="input column (default: metadata, tau_m)")
+    output: str | None = Field(None, description="output column (default: metadata, theta_m)")
     nperseg: int | None = Field(None, ge=1, description="Welch segment length [samples]")
     period_samples: int | None = Field(None, description="samples per period (multisine)")
     drop_last: bool = Field(False, description="drop the last period (multisine)")

@@ -206,10 +206,8 @@ def run_actuator(ctx: StageContext) -> Result:
 
 def run_identify_frf(ctx: StageContext) -> Result:
     """FRFs, one per log (``identify.frf.frf_from_file_or_log``)."""
-    sec = ctx.cfg.identify.frf
-    return FrfSet(tuple(FrfData.from_frf(frf_from_file_or_log(
-        p, input=sec.input, output=sec.output, nperseg=sec.nperseg,
-        period_samples=sec.period_samples, drop_last=sec.drop_last)) for p in sec.logs))
+    sec, kw = ctx.cfg.identify.frf, ctx.cfg.identify.frf.model_dump(exclude={"logs", "measured_with"})
+    return FrfSet(tuple(FrfData.from_frf(frf_from_file_or_log(p, **kw)) for p in sec.logs))
 
 
 def run_identify_friction(ctx: StageContext) -> Result:
@@ -222,8 +220,8 @@ def run_identify_friction(ctx: StageContext) -> Result:
 def _open_loop(sec) -> dict:
     """The keywords of ``identify_inertia``/``identify_two_mass`` of their section."""
     kw = sec.model_dump()
-    band = kw.pop("band_rad_s")
-    return {**kw, "source": kw.pop("log"), "band": tuple(band) if band else None}
+    band, source = kw.pop("band_rad_s"), kw.pop("log")
+    return {**kw, "source": source, "band": tuple(band) if band else None}
 
 
 def run_identify_inertia(ctx: StageContext) -> Result:
