@@ -80,11 +80,8 @@ def study_of(args) -> dict:
     from ..uncertainty.envelope import read_nominal
 
     order = args.order.strip().lower()
-    if order != "auto":
-        try:
-            order = int(order)
-        except ValueError:
-            raise UncertaintyError(f"--order: found {args.order!r}; expected 1 to 6 or auto") from None
+    if order != "auto" and not order.isdigit():
+        raise UncertaintyError(f"--order: found {args.order!r}; expected 1 to 6 or auto")
     periods = bool(args.periods)
     if (len(args.frfs) == 1 and not periods and args.nominal is None
             and periodic_log(args.frfs[0]) is not None):
@@ -92,7 +89,7 @@ def study_of(args) -> dict:
         print(f"note: {args.frfs[0]} is a periodic log: one FRF per period, nominal their mean "
               "(the period-to-period envelope; give --nominal to fit its mean FRF instead)",
               file=sys.stderr)
-    sec = {"frfs": list(args.frfs), "periods": periods, "order": order,
+    sec = {"frfs": list(args.frfs), "periods": periods, "order": int(order) if order.isdigit() else order,
            "margin_db": args.margin_db, "weighting": args.weighting}
     if args.nominal is not None:
         read_nominal(args.nominal)      # a value it cannot read is refused with its message
