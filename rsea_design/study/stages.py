@@ -33,7 +33,7 @@ from ..errors import ConfigError, DesignWarning, DriveWarning, ExportError, Rsea
 from ..executor import run_jobs
 from ..export import export_results
 from ..identify.frf import frf_controller, frf_from_file_or_log, period_frfs
-from ..identify.friction_map import identify_friction_source
+from ..identify.friction_map import identify_friction_source, steady_state_files
 from ..identify.inertia import identify_inertia, identify_two_mass
 from ..identify.spring import identify_spring
 from ..io import Frf, atomic_write, read_log
@@ -778,15 +778,6 @@ def _identify_present(sub: str):
     return lambda cfg: cfg.identify is not None and getattr(cfg.identify, sub) is not None
 
 
-def _log_or_folder(path: str | list[str]) -> list[str]:
-    """A log file, or the files of a folder of runs (sorted), or several files, as the inputs
-    to hash."""
-    if not isinstance(path, str):
-        return [f for p in path for f in _log_or_folder(p)]
-    p = Path(path)
-    return sorted(str(f) for f in p.iterdir() if f.is_file()) if p.is_dir() else [str(p)]
-
-
 def _files(*getters):
     def f(cfg):
         out = []
@@ -963,7 +954,7 @@ STAGES: list[Stage] = [
     Stage("actuator", lambda c: c.actuator is not None, _sec("actuator"), (), _params_file,
           run_actuator),
     Stage("identify.friction", _identify_present("friction"), _sub("identify", "friction"), (),
-          _files(lambda c: _log_or_folder(c.identify.friction.log)), run_identify_friction),
+          _files(lambda c: list(map(str, steady_state_files(c.identify.friction.log)))), run_identify_friction),
     Stage("identify.inertia", _identify_present("inertia"), _sub("identify", "inertia"), (),
           _files(lambda c: c.identify.inertia.log), run_identify_inertia),
     Stage("identify.two_mass", _identify_present("two_mass"), _sub("identify", "two_mass"), (),
