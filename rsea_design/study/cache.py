@@ -27,7 +27,7 @@ stale, of an unknown kind) is refused with a warning and the stage re-runs.
 >>> c = ResultCache(tempfile.mkdtemp())
 >>> p = load_params("bae2011_rsea")
 >>> rec = c.put("actuator", "k1", p)
->>> c.get("actuator", "k1")["result_obj"] == p
+>>> c.get("actuator", "k1").result == p
 True
 >>> c.get("actuator", "other") is None
 True
@@ -35,6 +35,7 @@ True
 
 from __future__ import annotations
 
+import dataclasses
 import hashlib
 import json
 from pathlib import Path
@@ -66,6 +67,14 @@ def file_hash(path: str | Path, _memo: dict | None = None) -> str:
     return h.hexdigest()
 
 
+@dataclasses.dataclass(frozen=True)
+class StageRecord:
+    """A stage's record (the JSON that results.json and the cache hold) and its result."""
+
+    record: dict
+    result: Result
+
+
 class ResultCache:
     """A folder of stage records keyed by the hash of their inputs.
 
@@ -81,8 +90,8 @@ class ResultCache:
     def _path(self, stage: str, key: str) -> Path:
         return self.folder / f"{stage}-{key[:20]}.json"
 
-    def get(self, stage: str, key: str) -> dict | None:
-        """The record for (stage, key) with ``result_obj`` rebuilt, or None when absent/unusable."""
+    def get(self, stage: str, key: str) -> StageRecord | None:
+        """The record for (stage, key) with its result rebuilt, or None when absent/unusable."""
         p = self._path(stage, key)
         if not p.is_file():
             return None
@@ -96,10 +105,9 @@ class ResultCache:
         if problem is not None:
             return self._refuse(p, problem)
         try:
-            rec["result_obj"] = rebuild(rec)
+            return StageRecord(rec, rebuild(rec))
         except Exception as err:   # whatever a corrupt entry does: refused, the stage re-runs
             return self._refuse(p, f"cannot rebuild its result ({type(err).__name__}: {err})")
-        return rec
 
     @staticmethod
     def _refuse(p: Path, why: str) -> None:
@@ -107,12 +115,12 @@ class ResultCache:
                       stacklevel=3)
         return None
 
-    def put(self, stage: str, key: str, result: Result, warnings: list[str] | None = None) -> dict:
-        """Store a result (and the warnings its stage gave); returns its record (with ``result_obj``)."""
+    def put(self, stage: str, key: str, result: Result,
+            warnings: list[str] | None = None) -> StageRecord:
+        """Store a result (and the warnings its stage gave); returns its record."""
         rec = make_record(stage, key, result, warnings)
         atomic_write(self._path(stage, key), json.dumps(rec, indent=1, allow_nan=False))
-        rec["result_obj"] = result
-        return rec
+        return StageRecord(rec, result)
 
     # ---- steps that write files into the output folder (export, report)
 

@@ -61,9 +61,10 @@ from ..atomic import atomic_write, check_outputs
 from ..report import build_report, report_outputs
 from ..report.verdict import RankedWarning, study_verdict
 from ..results import Result
-from .cache import ResultCache, file_hash
+from .cache import ResultCache, StageRecord, file_hash
 from .schema import StudyConfig, canonical_hash, load_study, validate_study
-from .stages import STAGES, StageContext, run_export
+from .graph import StageEnv
+from .stages import REGISTRY, executor_of, run_export
 
 
 @dataclasses.dataclass
@@ -220,8 +221,8 @@ def run_study(path: "str | Path | StudyConfig", out_dir: str | Path, force: bool
         tqdm is installed, plain lines otherwise, e.g. in a CI log).
     cache_dir : str or Path, optional
         Cache folder; default ``out_dir/.cache``.
-    stages : sequence of Stage, optional
-        The stage registry (default :data:`rsea_design.study.stages.STAGES`).
+    stages : Registry, optional
+        The stage registry (default :data:`rsea_design.study.stages.REGISTRY`).
 
     Returns
     -------
@@ -258,8 +259,8 @@ def _run_study(path: "Path | StudyConfig", out_dir: Path, force: bool, quiet: bo
         check_outputs(_outputs(None, out_dir, cache_dir), [path], root=out_dir, flag="--out")
         cfg = load_study(path)
         in_memory = False
-    registry = list(STAGES if stages is None else stages)
-    active = [s for s in registry if s.present(cfg)]
+    registry = REGISTRY if stages is None else stages
+    active = registry.active(cfg)
     out = Path(out_dir)
 
     # hash the input files once
@@ -275,18 +276,18 @@ def _run_study(path: "Path | StudyConfig", out_dir: Path, force: bool, quiet: bo
                   root=out, flag="--out")
 
     cache = ResultCache(Path(cache_dir) if cache_dir is not None else out / ".cache")
-    records: dict[str, dict] = {}
-    results: dict[str, Result] = {}
+    env = StageEnv(path.resolve(), executor=executor_of(cfg), progress=prog)
+    records: dict[str, StageRecord] = {}
     stage_code = code_hash(exclude=_NOT_STAGE_CODE)
     ran: list[str] = []
     cached: list[str] = []
     seconds: dict[str, float] = {}
     for i, s in enumerate(active, 1):
-        upstream = {n: records[n] for n in s.upstream(cfg) if n in records}
+        upstream = registry.upstream_of(s, active)
         key = canonical_hash({
             "stage": s.name,
-            "section": _portable(s.section(cfg), file_hashes),
-            "upstream": {n: r["hash"] for n, r in upstream.items()},
+            "config": _portable(s.config_data(cfg), file_hashes),
+            "upstream": {n: records[n].record["hash"] for n in upstream},
             "inputs": sorted(file_hashes[f] for f in s.inputs(cfg)),
             "toolkit_version": __version__,
             "code": stage_code,
@@ -304,11 +305,8 @@ def _run_study(path: "Path | StudyConfig", out_dir: Path, force: bool, quiet: bo
         else:
             prog.line(f"{label} ...")
             t0 = time.perf_counter()
-            ctx = StageContext(cfg=cfg, study_path=path.resolve(),
-                               upstream={n: r["result_obj"] for n, r in upstream.items()},
-                               progress=prog)
             with collect() as caught:       # this thread's warnings only
-                result = s.run(ctx)
+                result = s.call(cfg, {n: records[n].result for n in upstream}, env)
             if not isinstance(result, Result):
                 raise TypeError(f"stage {s.name} returned {type(result).__name__}, expected a Result")
             seconds[s.name] = time.perf_counter() - t0
@@ -322,7 +320,7 @@ def _run_study(path: "Path | StudyConfig", out_dir: Path, force: bool, quiet: bo
             ran.append(s.name)
             prog.line(f"{label} done in {seconds[s.name]:.1f} s")
         records[s.name] = rec
-        results[s.name] = rec["result_obj"]
+    results: dict[str, Result] = {n: r.result for n, r in records.items()}
 
     config_dump = cfg.model_dump(mode="json")
     doc = {
@@ -337,8 +335,8 @@ def _run_study(path: "Path | StudyConfig", out_dir: Path, force: bool, quiet: bo
             "python": platform.python_version(),
         },
         "config": _portable_paths(config_dump, file_hashes, out),
-        "stages": {n: {k: v for k, v in r.items() if k != "result_obj"} for n, r in records.items()},
-        "warnings": _user_warnings(records),
+        "stages": {n: r.record for n, r in records.items()},
+        "warnings": _user_warnings({n: r.record for n, r in records.items()}),
     }
     results_path = out / "results.json"
     atomic_write(results_path, json.dumps(doc, indent=1, allow_nan=False), root=out)

@@ -696,35 +696,15 @@ def smc_gait_path(name: str, base_dir: Path) -> Path | None:
     return None
 
 
-#: stage -> the sections (or alternatives) it needs before it can run
-_NEEDS = {
-    "identify": ("actuator",),
-    "uncertainty": ("actuator",),
-    "synthesis": ("actuator",),
-    "smc": (),
-    "analysis": ("synthesis",),
-    "export": (),
-}
-
-
 def _check_dependencies(path: Path, cfg: StudyConfig) -> None:
     def need(cond: bool, msg: str):
         if not cond:
             raise ConfigError(f"{path}: {msg}")
 
-    have = {name for name in SECTIONS if getattr(cfg, name, None) is not None}
-    for stage, needs in _NEEDS.items():
-        if stage in have:
-            for n in needs:
-                need(n in have, f"{stage}: needs the '{n}' section, which the study leaves out")
-    if cfg.uncertainty is not None and cfg.uncertainty.frfs is None:
-        need(cfg.identify is not None and cfg.identify.frf is not None,
-             "uncertainty: needs closed-loop FRFs: give uncertainty.frfs (FRF files) or an "
-             "identify.frf section (sine-dwell logs), which the study leaves out")
-    if cfg.synthesis is not None and cfg.synthesis.uncertainty is None:
-        need(cfg.uncertainty is not None,
-             "synthesis: needs the uncertainty weight W(s): add an 'uncertainty' section or give "
-             "synthesis.uncertainty (a W.json file); the study leaves out both")
+    # what each stage reads, from its signature (the stage graph: rsea_design.study.graph)
+    from .stages import REGISTRY
+    problems = REGISTRY.problems(cfg)
+    need(not problems, problems[0] if problems else "")
     if cfg.export is not None:
         need(cfg.synthesis is not None or cfg.smc is not None,
              "export: needs a design to export: a 'synthesis' or an 'smc' section, which the "

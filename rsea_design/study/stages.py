@@ -1,9 +1,12 @@
-"""The stages a study runs, in order, each an adapter onto its package's API.
+"""The stages a study runs, each a typed function of its config and upstream results.
 
-A :class:`Stage` names its config section (hashed for the cache), the upstream
-stages whose results it reads, the input files it reads, and ``run(ctx)``: a
-thin adapter that calls the stage's own API and returns its ``Result``. The
-adapters compute nothing themselves.
+Each stage is declared to the :data:`REGISTRY` (:mod:`rsea_design.study.graph`): its
+parameters are its inputs (config values at the key paths it names, the results of the
+stages it reads, by name), its return annotation the result it gives. The registry derives
+from them the dependency graph, the cache keys, the schema's dependency checks and what a
+sweep point re-runs. The functions are thin adapters onto their packages' APIs: they compute
+nothing themselves; their warnings go to :mod:`rsea_design.diagnostics` and into the stage's
+record.
 """
 
 from __future__ import annotations
@@ -11,19 +14,19 @@ from __future__ import annotations
 import dataclasses
 import math
 from pathlib import Path
-from typing import Any, Callable
+from typing import Any
 
 import numpy as np
 import yaml
 
 from ..analysis import DEFAULT_RANGES, monte_carlo, sampled_loop_check, worm_plant
-from ..analysis.montecarlo import lag_range
-from ..analysis.discrete import bench_rig
+from ..analysis.discrete import DiscreteCheck, bench_rig
 from ..analysis.drive_fit import fit_drive
 from ..analysis.margins import MarginTargets
-from ..analysis.plant import with_drive_estimate
-from ..analysis.smc_trial import evaluate_smc
-from ..analysis.walking import study_walking_test
+from ..analysis.montecarlo import RobustnessReport, lag_range
+from ..analysis.plant import WormPlant, with_drive_estimate
+from ..analysis.smc_trial import SmcEvaluation, evaluate_smc
+from ..analysis.walking import WalkingTest, study_walking_test
 from ..bench import default_rig
 from ..document import make_record, rebuild
 from ..drive import FIELDS as DRIVE_FIELDS
@@ -32,78 +35,32 @@ from ..diagnostics import collect, warn
 from ..errors import ConfigError, DesignWarning, DriveWarning, ExportError, RseaError, SynthesisError
 from ..executor import run_jobs
 from ..export import export_results
+from ..identify.friction import FrictionFit, identify_friction
+from ..identify.friction_map import FrictionMapFit, fit_friction_map_files
 from ..identify.frf import frf_controller, frf_from_file_or_log
-from ..identify.friction import identify_friction
-from ..identify.friction_map import fit_friction_map_files
-from ..identify.inertia import identify_inertia
-from ..identify.spring import identify_spring
+from ..identify.inertia import InertiaFit, identify_inertia
+from ..identify.spring import SpringFit, identify_spring
 from ..io import Frf, atomic_write, read_log
 from ..limits import read_yaml
-from ..params import PARAMS_DIR, ParamSource, available_params, load_params
+from ..params import PARAMS_DIR, CrseaParams, ParamSource, RseaParams, available_params, load_params
 from ..results import Result
-from ..smc import SmcConfig, design_smc
+from ..smc import SmcConfig, SmcDesign, design_smc
 from ..synthesis.closed_loop import PidGains
 from ..synthesis.pid import optimize_pid, pid_from_poles
-from ..synthesis.qfilter import design_torque_controller
+from ..synthesis.qfilter import TorqueController, design_torque_controller
 from ..synthesis.reloop import (REFIT_ABOVE_DB, design_controller, raised_weight, reloop_frfs,
                                 stated_controller, weight_shortfall)
-from ..uncertainty import fit_weight, load_weight
-from .schema import (DiscretizationSection, MarginsSection, PidSection, StudyConfig, section_data,
-                     smc_gait_path, validate_study)
-from .sweep import (POINT_STAGES, SweepPoint, SweepResult, apply_point, expand, point_metrics,
-                    point_records, point_stages)
+from ..uncertainty import UncertaintyWeight, fit_weight, load_weight
+from .graph import Registry, StageEnv, config_value
+from .schema import (ActuatorSection, AnalysisSection, DiscretizationSection, FrictionSection,
+                     InertiaSection, MarginsSection, MeasuredWithSection, MonteCarloSection,
+                     PidSection, SpringSection, StudyConfig, SweepSection, SynthesisSection,
+                     UncertaintySection, WalkingTestSection, validate_study)
+from .sweep import SWEEP_BENCH_KEYS, SweepPoint, SweepResult, apply_point, expand, point_metrics, point_records
 
-# ---------------------------------------------------------------------------------------------
-# the registry
-
-
-@dataclasses.dataclass(frozen=True)
-class StageContext:
-    """What an adapter gets: the whole validated config, the study file, upstream results."""
-
-    cfg: StudyConfig
-    study_path: Path
-    upstream: dict[str, Result]
-    progress: Any = None
-    overrides: dict[str, Any] = dataclasses.field(default_factory=dict)
-
-    def need(self, name: str) -> Result:
-        """The upstream result ``name`` (ConfigError when the study did not produce it)."""
-        if name not in self.upstream:
-            raise ConfigError(f"{self.study_path}: this stage needs the result of '{name}', "
-                              f"which the study leaves out")
-        return self.upstream[name]
-
-    def jobs_progress(self, label: str):
-        """A ``progress(done, total)`` callback for run_jobs (None when quiet)."""
-        return self.progress.jobs(label) if self.progress is not None else None
-
-    def executor(self) -> dict[str, Any]:
-        """``run_jobs`` keyword arguments for jobs inside a stage (Monte Carlo samples).
-
-        Inside a sweep point (already one job of the sweep's executor) they run in-process.
-        """
-        if self.overrides.get("inner_executor"):
-            return {"executor": "local", "max_workers": 1}
-        ex = self.cfg.executor
-        return {"executor": ex.kind, "address": ex.address, "max_workers": ex.max_workers,
-                "processes": ex.processes}
-
-
-@dataclasses.dataclass(frozen=True)
-class Stage:
-    """One stage of a study (see the module docstring)."""
-
-    name: str
-    present: Callable[[StudyConfig], bool]
-    section: Callable[[StudyConfig], Any]
-    needs: tuple[str, ...] | Callable[[StudyConfig], tuple[str, ...]]
-    inputs: Callable[[StudyConfig], list[str]]
-    run: Callable[[StageContext], Result]
-
-    def upstream(self, cfg: StudyConfig) -> tuple[str, ...]:
-        """The upstream stages whose results this stage reads (for this config)."""
-        return tuple(self.needs(cfg)) if callable(self.needs) else tuple(self.needs)
+#: the stages of a study, in order (see :mod:`rsea_design.study.graph`)
+REGISTRY = Registry()
+stage = REGISTRY.stage
 
 
 # ---------------------------------------------------------------------------------------------
@@ -146,36 +103,27 @@ class FrfSet(Result):
 
 
 # ---------------------------------------------------------------------------------------------
-# adapters
 
 
-def _sec(name: str):
-    return lambda cfg: section_data(cfg, name)
+# ---------------------------------------------------------------------------------------------
+# the actuator
 
 
-def _sub(name: str, sub: str):
-    def f(cfg):
-        s = getattr(cfg, name)
-        v = getattr(s, sub) if s is not None else None
-        return None if v is None else v.model_dump(mode="json")
-    return f
-
-
-def params_path(cfg: StudyConfig) -> str:
-    """The file of the study's parameter set (a shipped set's file in ``data/params``)."""
-    p = cfg.actuator.params
-    return str((PARAMS_DIR / f"{p}.yaml").resolve()) if p in available_params() else p
+def params_path(params: str) -> str:
+    """The file of a study's parameter set (``actuator.params``: a shipped set's file in
+    ``data/params``, else the path the schema resolved)."""
+    return str((PARAMS_DIR / f"{params}.yaml").resolve()) if params in available_params() else params
 
 
 def _params_file(cfg: StudyConfig) -> list[str]:
-    return [params_path(cfg)]
+    return [params_path(cfg.actuator.params)]
 
 
-def study_params(cfg: StudyConfig):
+def study_params(sec: ActuatorSection):
     """The study's parameter set on the study's drive: ``actuator.drive`` keys over the set's
     ``drive:`` section (provenance ``stated: study key actuator.drive.<key>``)."""
-    params = load_params(cfg.actuator.params)
-    over = cfg.actuator.drive.model_dump(exclude_none=True) if cfg.actuator.drive is not None else {}
+    params = load_params(sec.params)
+    over = sec.drive.model_dump(exclude_none=True) if sec.drive is not None else {}
     for key, value in over.items():
         params = params.with_drive(f"study key actuator.drive.{key}", **{key: value})
     return params
@@ -194,71 +142,124 @@ def drive_note(params) -> str | None:
             "actuator.drive")
 
 
-def run_actuator(ctx: StageContext) -> Result:
+@stage("actuator", section="actuator", config={"sec": "actuator"}, files=_params_file)
+def run_actuator(sec: ActuatorSection) -> RseaParams | CrseaParams:
     """The parameter set (``rsea_design.params.load_params``) on the study's drive; the drive's
     assumed values are reported (a :class:`~rsea_design.errors.DriveWarning`)."""
-    params = study_params(ctx.cfg)
+    params = study_params(sec)
     note = drive_note(params)
     if note:
         warn(note, DriveWarning)
     return params
 
 
-def run_identify_frf(ctx: StageContext) -> Result:
-    """Closed-loop FRFs, one per log (``identify.frf.frf_from_file_or_log``)."""
-    return FrfSet(tuple(FrfData.from_frf(frf_from_file_or_log(p)) for p in ctx.cfg.identify.frf.logs))
+# ---------------------------------------------------------------------------------------------
+# identification
 
 
-def run_identify_friction(ctx: StageContext) -> Result:
-    """Friction a1, a2, a3 and inertia (``identify.friction.identify_friction``)."""
-    sec = ctx.cfg.identify.friction
-    if Path(sec.log).is_dir():   # a folder of steady-state runs: a friction map
+@stage("identify.friction", section="identify.friction", config={"sec": "identify.friction"})
+def run_identify_friction(sec: FrictionSection) -> FrictionFit | FrictionMapFit:
+    """Friction a1, a2, a3 and inertia (``identify.friction.identify_friction``); a folder of
+    steady-state runs: a friction map."""
+    if Path(sec.log).is_dir():
         return fit_friction_map_files(sec.log)
     return identify_friction(read_log(sec.log), method=sec.method)
 
 
-def run_identify_inertia(ctx: StageContext) -> Result:
+@stage("identify.inertia", section="identify.inertia", config={"sec": "identify.inertia"})
+def run_identify_inertia(sec: InertiaSection) -> InertiaFit:
     """Extended inertia I_E from an open-loop log or FRF (``identify.inertia.identify_inertia``)."""
-    sec = ctx.cfg.identify.inertia
     return identify_inertia(
         sec.log, input_gain=sec.input_gain, band=tuple(sec.band_rad_s) if sec.band_rad_s else None,
         coherence_min=sec.coherence_min, viscous=sec.viscous)
 
 
-def run_identify_spring(ctx: StageContext) -> Result:
+@stage("identify.spring", section="identify.spring", config={"sec": "identify.spring"})
+def run_identify_spring(sec: SpringSection, actuator: RseaParams | CrseaParams) -> SpringFit:
     """Spring constant from a spring-test log (``identify.spring.identify_spring``)."""
-    return identify_spring(read_log(ctx.cfg.identify.spring.log),
-                           params=ctx.upstream.get("actuator"))
+    return identify_spring(read_log(sec.log), params=actuator)
 
 
-def run_plant(ctx: StageContext) -> Result:
+# the FRF set's result does not change with identify.frf.measured_with: its key holds the logs
+@stage("identify.frf", section="identify.frf", config={"logs": "identify.frf.logs"})
+def run_identify_frf(logs: list[str]) -> FrfSet:
+    """Closed-loop FRFs, one per log (``identify.frf.frf_from_file_or_log``)."""
+    return FrfSet(tuple(FrfData.from_frf(frf_from_file_or_log(p)) for p in logs))
+
+
+def _frfs_of(files, identify_frf: FrfSet | None) -> list | None:
+    """The closed-loop FRFs: from the given files, else from the identify.frf stage (None)."""
+    if files:
+        return [frf_from_file_or_log(p) for p in files]
+    return identify_frf.to_frfs() if identify_frf is not None else None
+
+
+def _nominal(sec: UncertaintySection):
+    return 1 if sec.nominal == "1" else sec.nominal
+
+
+def _uncertainty_has_frfs(cfg: StudyConfig) -> str | None:
+    u = cfg.uncertainty
+    if u is not None and u.frfs is None and config_value(cfg, "identify.frf") is None:
+        return ("uncertainty: needs closed-loop FRFs: give uncertainty.frfs (FRF files) or an "
+                "identify.frf section (sine-dwell logs), which the study leaves out")
+    return None
+
+
+@stage("uncertainty", section="uncertainty", config={"sec": "uncertainty"},
+       checks=(_uncertainty_has_frfs,))
+def run_uncertainty(sec: UncertaintySection, identify_frf: FrfSet | None = None) -> UncertaintyWeight:
+    """W(s) over the closed-loop FRFs (``uncertainty.fit_weight``)."""
+    return fit_weight(_frfs_of(sec.frfs, identify_frf), nominal=_nominal(sec), order=sec.order,
+                      margin_db=sec.margin_db)
+
+
+# ---------------------------------------------------------------------------------------------
+# the verification plant
+
+
+def _plant_present(cfg: StudyConfig) -> bool:
+    """A compact-RSEA study with a torque-loop design or a Monte Carlo has a verification plant."""
+    if cfg.actuator is None or (cfg.synthesis is None and cfg.analysis is None):
+        return False
+    if cfg.actuator.type is not None:
+        return cfg.actuator.type == "crsea"
+    try:
+        return type(load_params(cfg.actuator.params)).kind == "crsea_params"
+    except (RseaError, OSError):
+        return False
+
+
+@stage("plant", when=_plant_present,
+       config={"mu_range": "analysis.monte_carlo.worm_friction_mu", "params": "actuator.params",
+               "inertia_log": "identify.inertia.log", "measured_with": "identify.frf.measured_with"})
+def run_plant(mu_range, params: str, inertia_log: str | None,
+              measured_with: MeasuredWithSection | None, actuator: CrseaParams,
+              identify_inertia: InertiaFit | None = None,
+              identify_frf: FrfSet | None = None) -> WormPlant:
     """The verification plant's worm friction (``analysis.worm_plant``).
 
     From the identify.inertia result when the study has one (identify -> model ->
     verify), else the parameter set's ``worm_friction_mu``; the range is the study's
-    ``analysis.monte_carlo.worm_friction_mu`` when set, else from the plant's mu up.
+    ``analysis.monte_carlo.worm_friction_mu`` when set, else from the plant's mu up; with
+    closed-loop FRFs, the drive's delay and lag fitted to them.
     """
-    mc = ctx.cfg.analysis.monte_carlo if ctx.cfg.analysis is not None else None
-    rng = tuple(mc.worm_friction_mu) if mc is not None and mc.worm_friction_mu is not None else None
-    inertia = ctx.cfg.identify.inertia if ctx.cfg.identify is not None else None
-    plant = worm_plant(
-        ctx.need("actuator"), ctx.upstream.get("identify.inertia"), rng,
-        params_file=params_path(ctx.cfg), inertia_log=inertia.log if inertia is not None else None)
-    if "identify.frf" not in ctx.upstream:
+    plant = worm_plant(actuator, identify_inertia, tuple(mu_range) if mu_range is not None else None,
+                       params_file=params_path(params), inertia_log=inertia_log)
+    if identify_frf is None:
         return plant
-    fit, notes = _drive_estimate(ctx, ctx.upstream["identify.frf"].to_frfs(), plant.worm_friction_mu)
-    plant = with_drive_estimate(plant, fit, ctx.need("actuator").drive, notes)
+    fit, notes = _drive_estimate(actuator, measured_with, identify_frf.to_frfs(), plant.worm_friction_mu)
+    plant = with_drive_estimate(plant, fit, actuator.drive, notes)
     for w in plant.drive_warnings:
         warn(w, DesignWarning)
     return plant
 
 
-def _drive_estimate(ctx: StageContext, frfs, mu: float):
+def _drive_estimate(p, measured_with: MeasuredWithSection | None, frfs, mu: float):
     """(DriveFit or None, notes): the delay and lag fitted to the closed-loop FRFs measured with
     one known controller (``analysis.drive_fit``; the study's ``identify.frf.measured_with``,
     else the first FRF's record, and the FRFs that record the same)."""
-    p = ctx.need("actuator")
-    mw = ctx.cfg.identify.frf.measured_with
+    mw = measured_with
     if mw is not None:
         ts = float(mw.sample_time_s or p.sample_time_s)
         wd, wa = firmware_filters(DiscretizationSection(), ts, p.drive)
@@ -276,115 +277,8 @@ def _drive_estimate(ctx: StageContext, frfs, mu: float):
     return fit_drive(use, c, p, mu=mu, torque_limit_Nm=p.drive.torque_limit_Nm), ()
 
 
-def _mu_range(ctx: StageContext) -> tuple[float, float]:
-    """The worm-friction range: the study's, else the plant stage's, else the Monte Carlo default."""
-    mc = ctx.cfg.analysis.monte_carlo if ctx.cfg.analysis is not None else None
-    if mc is not None and mc.worm_friction_mu is not None:
-        return tuple(mc.worm_friction_mu)
-    plant = ctx.upstream.get("plant")
-    if plant is not None:
-        return tuple(plant.mu_range)
-    return tuple(DEFAULT_RANGES["mu"])
-
-
-#: worm-friction points of the sampled-loop check over the plant's range (the study's and the
-#: ``synthesize`` command's one grid)
-SAMPLED_LOOP_MU_POINTS = 11
-
-
-def run_discrete_check(ctx: StageContext) -> Result:
-    """The discrete closed loop of the synthesized design on the actuator's drive
-    (``analysis.sampled_loop_check``), with its margins against ``synthesis.margins``.
-
-    Nominal plant: the plant stage's worm friction (the identified one when the
-    study identifies the inertia); grid over the study's worm-friction range.
-    """
-    ctl = ctx.need("synthesis")
-    plant = ctx.need("plant")
-    chk = sampled_loop_check(
-        ctx.need("actuator"), ctl, plant, _mu_range(ctx), n_mu=SAMPLED_LOOP_MU_POINTS,
-        targets=margin_targets(ctx.cfg.synthesis.margins))
-    drive = ctx.need("actuator").drive
-    for line in chk.margin_shortfalls:
-        warn(f"the sampled torque loop on the drive ({drive.summary()}): {line}; export "
-                      "refuses it", DesignWarning)
-    if not chk.nominal_stable:
-        remedy = ("synthesis.pid.method: optimize designs a PID for this plant"
-                  if ctx.cfg.synthesis.pid.method != "optimize" else
-                  "sample faster, lower synthesis.discretization.accel_filter_cutoff_rad_s "
-                  f"(now {ctl.discrete.accel_filter_cutoff_rad_s:.4g} rad/s) or lower the "
-                  "synthesis.q_filter bandwidth")
-        warn(
-            f"the sampled torque loop is UNSTABLE on the study's plant: max |z| = "
-            f"{chk.nominal_max_pole_abs:.4f} at worm friction mu = {chk.nominal_mu:g} "
-            f"({plant.source.split(':')[0]}), T = {chk.ts_s:g} s, K_P {ctl.pid.KP:.4g}, K_I "
-            f"{ctl.pid.KI:.4g}, K_D {ctl.pid.KD:.4g}; export refuses it: {remedy}", DesignWarning)
-    elif not chk.all_stable:
-        warn(
-            f"the sampled torque loop is unstable for part of the worm-friction range "
-            f"[{chk.mu_grid[0]:g}, {chk.mu_grid[-1]:g}] (stable for mu in [{chk.stable_mu_min:.3g}, "
-            f"{chk.stable_mu_max:.3g}]; max |z| {max(chk.max_pole_abs):.4f})", DesignWarning)
-    return chk
-
-
-def run_analysis(ctx: StageContext) -> Result:
-    """Monte Carlo of the synthesized torque loop on the bench (``analysis.monte_carlo``).
-
-    The worm-friction range: ``analysis.monte_carlo.worm_friction_mu`` when the study
-    sets it, else the plant stage's (from the identified mu up).
-    """
-    mc = ctx.cfg.analysis.monte_carlo
-    ctl = ctx.need("synthesis")
-    ranges = {"mu": _mu_range(ctx), "ie_scale": tuple(mc.ie_scale),
-              "current_lag_s": tuple(mc.current_lag_s) if mc.current_lag_s is not None
-              else lag_range(ctx.need("actuator").drive), "friction_scale": tuple(mc.friction_scale)}
-    ex = ctx.executor()
-    rep = monte_carlo(
-        ctl.pid, (list(ctl.discrete.q_num), list(ctl.discrete.q_den)), n_samples=mc.samples,
-        seed=mc.seed, ranges=ranges, executor=ex["executor"], max_workers=ex["max_workers"],
-        address=ex.get("address"), sine_s=mc.sine_s, walking_s=mc.walking_s,
-        params=ctx.need("actuator"), firmware=ctl.discrete)
-    if rep.n_stable < rep.n_samples:
-        warn(f"Monte Carlo: {rep.n_stable}/{rep.n_samples} samples stable "
-                      f"({100 * rep.fraction_stable:.1f} %, below 100 %) over mu in "
-                      f"[{ranges['mu'][0]:g}, {ranges['mu'][1]:g}], I_E error "
-                      f"{ranges['ie_scale'][0]:g}..{ranges['ie_scale'][1]:g}", DesignWarning)
-    return rep
-
-
-def run_walking_test(ctx: StageContext) -> Result:
-    """[TMECH12]'s walking test with a person on the bench (``analysis.walking.study_walking_test``)."""
-    rep = study_walking_test(ctx.need("actuator"), ctx.need("synthesis"), ctx.cfg.analysis.walking_test)
-    for note in rep.diagnostics:
-        warn(f"walking test: {note}", DesignWarning)
-    return rep
-
-
-def _walking_present(cfg: StudyConfig) -> bool:
-    return cfg.analysis is not None and cfg.analysis.walking_test is not None and _synth_present(False)(cfg)
-
-
-def _frfs_for(ctx: StageContext, files) -> list:
-    """The closed-loop FRFs: from the given files, else from the identify.frf stage."""
-    if files:
-        return [frf_from_file_or_log(p) for p in files]
-    return ctx.need("identify.frf").to_frfs()
-
-
-def run_uncertainty(ctx: StageContext) -> Result:
-    """W(s) over the closed-loop FRFs (``uncertainty.fit_weight``)."""
-    sec = ctx.cfg.uncertainty
-    frfs = _frfs_for(ctx, sec.frfs)
-    nominal = 1 if sec.nominal == "1" else sec.nominal
-    return fit_weight(frfs, nominal=nominal, order=sec.order,
-                                                      margin_db=sec.margin_db)
-
-
-def _weight(ctx: StageContext):
-    sec = ctx.cfg.synthesis
-    if sec.uncertainty is not None:
-        return load_weight(sec.uncertainty)
-    return ctx.need("uncertainty")
+# ---------------------------------------------------------------------------------------------
+# the torque-loop design
 
 
 #: the test signal of ``pid: optimize`` (study and ``synthesize --pid optimize``): 1 Hz, 1 N m
@@ -503,36 +397,26 @@ def design_pid_and_ci(sec: PidSection, params, ts_s: float | None = None,
         sec.poles_rad_s[0], sec.poles_rad_s[1], n_spur=params.n_spur, n_worm=params.n_worm, **kw), c_i
 
 
-def sample_time(ctx: StageContext) -> float:
+def sample_time(sec: SynthesisSection, actuator) -> float:
     """The controller's sample time: ``synthesis.discretization.sample_time_s``, else the
     parameter set's ``sample_time_s``."""
-    ts = ctx.cfg.synthesis.discretization.sample_time_s
-    return float(ctx.need("actuator").sample_time_s if ts is None else ts)
+    ts = sec.discretization.sample_time_s
+    return float(actuator.sample_time_s if ts is None else ts)
 
 
-def _pid(ctx: StageContext) -> tuple[PidGains, float]:
-    plant = ctx.upstream.get("plant")
-    return design_pid_and_ci(ctx.cfg.synthesis.pid, ctx.need("actuator"), sample_time(ctx),
-                             plant.worm_friction_mu if plant is not None else None,
-                             ctx.cfg.synthesis.discretization,
-                             _mu_range(ctx) if plant is not None else None,
-                             ctx.cfg.synthesis.margins)
-
-
-def _designed_loop(ctx: StageContext, frfs, pid, wd: float, wa: float, c_i: float):
+def _designed_loop(sec: SynthesisSection, unc: UncertaintySection | None,
+                   measured_with: MeasuredWithSection | None, p, weight, frfs, pid, wd: float,
+                   wa: float, c_i: float):
     """(FRFs, W, notes) of the loop the design flashes (``synthesis.reloop``): FRFs measured
     with another controller (their logs' record, or ``identify.frf.measured_with``) are carried
     over to the designed one, and W is fitted again on them with the ``uncertainty`` section's
     settings, or (a W file, ``synthesis.uncertainty``) checked against them."""
-    weight = _weight(ctx)
     if not frfs:
         return frfs, weight, ()
-    p = ctx.need("actuator")
-    designed = design_controller(pid, sample_time(ctx), wd, wa, c_i, p.extended_inertia_kg_m2)
-    sec = ctx.cfg.identify.frf if ctx.cfg.identify is not None else None
+    designed = design_controller(pid, sample_time(sec, p), wd, wa, c_i, p.extended_inertia_kg_m2)
     stated, notes = None, []
-    if sec is not None and sec.measured_with is not None:
-        stated, notes = stated_controller(sec.measured_with.model_dump(), designed)
+    if measured_with is not None:
+        stated, notes = stated_controller(measured_with.model_dump(), designed)
     out, rep = reloop_frfs(frfs, designed, p, stated=stated)
     for w in rep.warnings:
         warn(w, DesignWarning)
@@ -545,10 +429,8 @@ def _designed_loop(ctx: StageContext, frfs, pid, wd: float, wa: float, c_i: floa
             f"W(s) kept: the re-loop moves |G - 1| by at most {rep.max_change_db:.3g} dB (below "
             f"{REFIT_ABOVE_DB:g} dB, what its fit resolves); raised by {up:.3g} dB to cover the "
             "re-looped FRFs",)
-    if ctx.cfg.synthesis.uncertainty is None:
-        u = ctx.cfg.uncertainty
-        weight = fit_weight(out, nominal=1 if u.nominal == "1" else u.nominal, order=u.order,
-                            margin_db=u.margin_db)
+    if sec.uncertainty is None:
+        weight = fit_weight(out, nominal=_nominal(unc), order=unc.order, margin_db=unc.margin_db)
         return out, weight, notes + (
             f"W(s) fitted again on the re-looped FRFs (order {weight.order}, the uncertainty "
             "section's settings): the margin is that of the designed loop",)
@@ -567,24 +449,26 @@ def _designed_loop(ctx: StageContext, frfs, pid, wd: float, wa: float, c_i: floa
 MARGIN_SHORTFALL_DB = 0.01
 
 
-def _synthesis(ctx: StageContext, paper: bool) -> Result:
-    sec = ctx.cfg.synthesis
-    if "identify.frf" in ctx.upstream:
-        frfs = ctx.upstream["identify.frf"].to_frfs()
-    elif ctx.cfg.uncertainty is not None and ctx.cfg.uncertainty.frfs:   # the README's key
-        frfs = _frfs_for(ctx, ctx.cfg.uncertainty.frfs)
-    else:
-        frfs = None
+def _synthesis(sec: SynthesisSection, unc: UncertaintySection | None,
+               measured_with: MeasuredWithSection | None, params, identify_frf: FrfSet | None,
+               uncertainty: UncertaintyWeight | None, plant: WormPlant | None,
+               paper: bool) -> TorqueController:
+    frfs = identify_frf.to_frfs() if identify_frf is not None else (
+        _frfs_of(unc.frfs, None) if unc is not None else None)   # uncertainty.frfs: the README's key
     q = sec.q_filter
-    params = ctx.need("actuator")
-    wd, wa = firmware_filters(sec.discretization, sample_time(ctx), params.drive)
-    pid, c_i = _pid(ctx)
-    frfs, weight, loop_notes = _designed_loop(ctx, frfs, pid, wd, wa, c_i)
+    ts = sample_time(sec, params)
+    wd, wa = firmware_filters(sec.discretization, ts, params.drive)
+    pid, c_i = design_pid_and_ci(sec.pid, params, ts,
+                                 plant.worm_friction_mu if plant is not None else None,
+                                 sec.discretization, plant.mu_range if plant is not None else None,
+                                 sec.margins)
+    weight = load_weight(sec.uncertainty) if sec.uncertainty is not None else uncertainty
+    frfs, weight, loop_notes = _designed_loop(sec, unc, measured_with, params, weight, frfs, pid,
+                                              wd, wa, c_i)
     try:
         ctl = design_torque_controller(
-            weight, frfs, pid, params=params, order=q.order,
-            margin_db=q.margin_db,
-            use_paper_q=paper or q.source == "paper", ts=sample_time(ctx),
+            weight, frfs, pid, params=params, order=q.order, margin_db=q.margin_db,
+            use_paper_q=paper or q.source == "paper", ts=ts,
             method=sec.discretization.method, prewarp_rad_s=sec.discretization.prewarp_rad_s,
             constrain=q.constrain, band_rad_s=tuple(q.band_rad_s),
             max_q_peak_db=q.max_q_peak_db, n_starts=q.starts, derivative_cutoff_rad_s=wd,
@@ -606,38 +490,92 @@ def _synthesis(ctx: StageContext, paper: bool) -> Result:
         ctl = dataclasses.replace(ctl, diagnostics=tuple(ctl.diagnostics) + loop_notes)
     if not frfs:
         warn(f"{what}: no measured FRFs: the margin is checked against W(s) only, with no "
-                      "pointwise check (give identify.frf or uncertainty.frfs)", DesignWarning)
+             "pointwise check (give identify.frf or uncertainty.frfs)", DesignWarning)
     if ctl.margin_db < ctl.margin_target_db - MARGIN_SHORTFALL_DB:
         warn(f"{what}: verified margin {ctl.margin_db:.2f} dB at {ctl.margin_at_rad_s:.4g} "
-                      f"rad/s is short of the target {ctl.margin_target_db:.2f} dB by "
-                      f"{ctl.margin_target_db - ctl.margin_db:.2f} dB", DesignWarning)
+             f"rad/s is short of the target {ctl.margin_target_db:.2f} dB by "
+             f"{ctl.margin_target_db - ctl.margin_db:.2f} dB", DesignWarning)
     if "lower bound" in ctl.verification.closed_loop_bandwidth_source:
         warn(f"{what}: closed-loop bandwidth {ctl.closed_loop_bandwidth_rad_s:.4g} rad/s "
-                      "is a lower bound (no -3 dB crossing: "
-                      f"{ctl.verification.closed_loop_bandwidth_source})", DesignWarning)
+             "is a lower bound (no -3 dB crossing: "
+             f"{ctl.verification.closed_loop_bandwidth_source})", DesignWarning)
     return ctl
 
 
-def run_synthesis(ctx: StageContext) -> Result:
+def _synthesis_has_weight(cfg: StudyConfig) -> str | None:
+    if cfg.synthesis is not None and cfg.synthesis.uncertainty is None and cfg.uncertainty is None:
+        return ("synthesis: needs the uncertainty weight W(s): add an 'uncertainty' section or give "
+                "synthesis.uncertainty (a W.json file); the study leaves out both")
+    return None
+
+
+def _compares_paper_q(cfg: StudyConfig) -> bool:
+    return cfg.synthesis.compare_paper_q and cfg.synthesis.q_filter.source != "paper"
+
+
+#: what the two syntheses read of the study (the uncertainty section: W's refit on re-looped FRFs)
+_SYNTHESIS_CONFIG = {"sec": "synthesis", "unc": "uncertainty",
+                     "measured_with": "identify.frf.measured_with"}
+
+
+@stage("synthesis", section="synthesis", config=_SYNTHESIS_CONFIG, checks=(_synthesis_has_weight,))
+def run_synthesis(sec: SynthesisSection, unc: UncertaintySection | None,
+                  measured_with: MeasuredWithSection | None, actuator: RseaParams | CrseaParams,
+                  identify_frf: FrfSet | None = None, uncertainty: UncertaintyWeight | None = None,
+                  plant: WormPlant | None = None) -> TorqueController:
     """PID + Q(s), verified and discretized (``synthesis.qfilter.design_torque_controller``)."""
-    return _synthesis(ctx, paper=False)
+    return _synthesis(sec, unc, measured_with, actuator, identify_frf, uncertainty, plant, paper=False)
 
 
-def run_synthesis_paper_q(ctx: StageContext) -> Result:
+@stage("synthesis.paper_q", section="synthesis", when=_compares_paper_q, config=_SYNTHESIS_CONFIG)
+def run_synthesis_paper_q(sec: SynthesisSection, unc: UncertaintySection | None,
+                          measured_with: MeasuredWithSection | None,
+                          actuator: RseaParams | CrseaParams, identify_frf: FrfSet | None = None,
+                          uncertainty: UncertaintyWeight | None = None,
+                          plant: WormPlant | None = None) -> TorqueController:
     """The paper's Q(s) = 2500/(s^2 + 70.5 s + 2500) verified on the same W and FRFs."""
-    return _synthesis(ctx, paper=True)
+    return _synthesis(sec, unc, measured_with, actuator, identify_frf, uncertainty, plant, paper=True)
 
 
-def _smc_gait_files(cfg: StudyConfig) -> list[str]:
-    base = Path(cfg.smc_base_dir)
-    gait = (cfg.smc or {}).get("gait") or {}
-    out = []
-    for key in ("file", "held_out_file"):
-        if gait.get(key):
-            p = smc_gait_path(gait[key], base)
-            if p is not None:
-                out.append(str(p))
-    return out
+#: worm-friction points of the sampled-loop check over the plant's range (the study's and the
+#: ``synthesize`` command's one grid)
+SAMPLED_LOOP_MU_POINTS = 11
+
+
+@stage("discrete_check", config={"margins": "synthesis.margins", "pid_method": "synthesis.pid.method"})
+def run_discrete_check(margins: MarginsSection, pid_method: str, actuator: CrseaParams,
+                       plant: WormPlant, synthesis: TorqueController) -> DiscreteCheck:
+    """The discrete closed loop of the synthesized design on the actuator's drive
+    (``analysis.sampled_loop_check``), with its margins against ``synthesis.margins``.
+
+    Nominal plant: the plant stage's worm friction (the identified one when the
+    study identifies the inertia); grid over the plant's worm-friction range.
+    """
+    ctl = synthesis
+    chk = sampled_loop_check(actuator, ctl, plant, tuple(plant.mu_range),
+                             n_mu=SAMPLED_LOOP_MU_POINTS, targets=margin_targets(margins))
+    for line in chk.margin_shortfalls:
+        warn(f"the sampled torque loop on the drive ({actuator.drive.summary()}): {line}; export "
+             "refuses it", DesignWarning)
+    if not chk.nominal_stable:
+        remedy = ("synthesis.pid.method: optimize designs a PID for this plant"
+                  if pid_method != "optimize" else
+                  "sample faster, lower synthesis.discretization.accel_filter_cutoff_rad_s "
+                  f"(now {ctl.discrete.accel_filter_cutoff_rad_s:.4g} rad/s) or lower the "
+                  "synthesis.q_filter bandwidth")
+        warn(f"the sampled torque loop is UNSTABLE on the study's plant: max |z| = "
+             f"{chk.nominal_max_pole_abs:.4f} at worm friction mu = {chk.nominal_mu:g} "
+             f"({plant.source.split(':')[0]}), T = {chk.ts_s:g} s, K_P {ctl.pid.KP:.4g}, K_I "
+             f"{ctl.pid.KI:.4g}, K_D {ctl.pid.KD:.4g}; export refuses it: {remedy}", DesignWarning)
+    elif not chk.all_stable:
+        warn(f"the sampled torque loop is unstable for part of the worm-friction range "
+             f"[{chk.mu_grid[0]:g}, {chk.mu_grid[-1]:g}] (stable for mu in [{chk.stable_mu_min:.3g}, "
+             f"{chk.stable_mu_max:.3g}]; max |z| {max(chk.max_pole_abs):.4f})", DesignWarning)
+    return chk
+
+
+# ---------------------------------------------------------------------------------------------
+# the sliding-mode design
 
 
 def identified_ranges(fit, unc) -> dict:
@@ -710,31 +648,38 @@ def _params_yaml(p) -> str:
                            "drive": drive}, sort_keys=False)
 
 
-def _smc_inputs(ctx: StageContext):
+def _smc_inputs(sec: dict, use_identified: bool | None, study: str, actuator, identify_friction,
+                study_path: Path):
     """``(SmcConfig, parameter set, gait files)`` of the study's smc section: the identified
     friction and inertia in the model when the study identifies them (``identify.friction``
     with ``use_in_design``). The parameter set is an object, never a file."""
-    cfg = ctx.cfg
-    smc_cfg = SmcConfig.model_validate(cfg.smc)
-    gait = _smc_gait_files(cfg)
-    act = ctx.upstream.get("actuator")
+    smc_cfg = SmcConfig.model_validate(sec)
+    gait = [str(g) for g in (smc_cfg.gait.file, smc_cfg.gait.held_out_file) if g]
     params = load_params(smc_cfg.params) if smc_cfg.params else (
-        act if act is not None else load_params("bae2011_rsea"))
-    fit = ctx.upstream.get("identify.friction")
+        actuator if actuator is not None else load_params("bae2011_rsea"))
+    fit = identify_friction
     unc = smc_cfg.controller.uncertainty
     if unc.source == "identification":   # the study's schema ensured identify.friction
         smc_cfg = smc_cfg.model_copy(update={"controller": smc_cfg.controller.model_copy(
             update={"uncertainty": unc.model_copy(update=identified_ranges(fit, unc))})})
-    if fit is not None and _uses_identified_friction(cfg):
+    if fit is not None and use_identified:
         if type(params).kind != "rsea_params":
-            raise ConfigError(f"{ctx.study_path}: smc: the parameter set '{params.name}' is not an "
+            raise ConfigError(f"{study_path}: smc: the parameter set '{params.name}' is not an "
                               "RSEA set (model: rsea); the sliding-mode stage is about the RSEA of "
                               "[JMD11]")
-        params = identified_params(params, fit, cfg.name)
+        params = identified_params(params, fit, study)
     return smc_cfg.model_copy(update={"params": None}), params, gait
 
 
-def run_smc(ctx: StageContext) -> Result:
+#: what the two SMC stages read of the study (use_in_design: which friction the model takes)
+_SMC_CONFIG = {"sec": "smc", "use_identified": "identify.friction.use_in_design", "study": "name"}
+
+
+@stage("smc", section="smc", config=_SMC_CONFIG)
+def run_smc(sec: dict, use_identified: bool | None, study: str,
+            actuator: RseaParams | CrseaParams | None = None,
+            identify_friction: FrictionFit | FrictionMapFit | None = None, *,
+            env: StageEnv) -> SmcDesign:
     """Gait-phase boundary layers of the RSEA SMC (``smc.design_smc``) on the study's walk.
 
     When the study identifies friction (``identify.friction`` with ``use_in_design``),
@@ -742,252 +687,198 @@ def run_smc(ctx: StageContext) -> Result:
     parameter set's: the identified set is an object passed to ``design_smc`` (and
     recorded in its result), never a file.
     """
-    smc_cfg, params, gait = _smc_inputs(ctx)
-    return design_smc(smc_cfg, params=params, config_path=ctx.study_path, gait_file=gait[0])
+    smc_cfg, params, gait = _smc_inputs(sec, use_identified, study, actuator, identify_friction,
+                                        env.study_path)
+    return design_smc(smc_cfg, params=params, config_path=env.study_path, gait_file=gait[0])
 
 
-def run_smc_evaluation(ctx: StageContext) -> Result:
+@stage("smc.evaluation", section="smc", config=_SMC_CONFIG)
+def run_smc_evaluation(sec: dict, use_identified: bool | None, study: str, smc: SmcDesign,
+                       actuator: RseaParams | CrseaParams | None = None,
+                       identify_friction: FrictionFit | FrictionMapFit | None = None, *,
+                       env: StageEnv) -> SmcEvaluation:
     """The SMC design on the design walk and ``smc.gait.held_out_file`` (when given): errors
     and motor saturation per phase (``analysis.smc_trial.evaluate_smc``); warns when the
     motor is at its limit for more than 5 % of a trial."""
-    design = ctx.need("smc")
-    cfg = ctx.cfg
-    gait = (cfg.smc or {}).get("gait") or {}
-    smc_cfg, params, files = _smc_inputs(ctx)
-    walks = [("design", files[0])]
-    if gait.get("held_out_file"):
-        walks.append(("held_out", str(gait["held_out_file"])))
-    ev = evaluate_smc(design, smc_cfg, params,
-                                                              ctx.study_path, walks)
+    smc_cfg, params, files = _smc_inputs(sec, use_identified, study, actuator, identify_friction,
+                                         env.study_path)
+    walks = [("design", files[0])] + ([("held_out", files[1])] if len(files) > 1 else [])
+    ev = evaluate_smc(smc, smc_cfg, params, env.study_path, walks)
     for t in ev.saturated():
-        warn(
-            f"smc: the motor is at its {t.torque_limit_Nm:g} N m limit for "
-            f"{100 * t.saturated_fraction:.1f} % of the {t.role.replace('_', '-')} walk "
-            f"{Path(t.gait_file).name} ({100 * t.saturated_fraction_by_phase['swing']:.0f} % of "
-            f"swing, {100 * t.saturated_fraction_by_phase['stance']:.0f} % of stance), more than "
-            f"{100 * ev.saturation_warn_fraction:g} %: the sliding-mode law assumes an "
-            f"unsaturated motor; export refuses it: lower smc.controller.lambda_per_s or the "
-            f"gain, or use a motor with more torque", DesignWarning)
+        warn(f"smc: the motor is at its {t.torque_limit_Nm:g} N m limit for "
+             f"{100 * t.saturated_fraction:.1f} % of the {t.role.replace('_', '-')} walk "
+             f"{Path(t.gait_file).name} ({100 * t.saturated_fraction_by_phase['swing']:.0f} % of "
+             f"swing, {100 * t.saturated_fraction_by_phase['stance']:.0f} % of stance), more than "
+             f"{100 * ev.saturation_warn_fraction:g} %: the sliding-mode law assumes an "
+             f"unsaturated motor; export refuses it: lower smc.controller.lambda_per_s or the "
+             f"gain, or use a motor with more torque", DesignWarning)
     return ev
 
 
-def _identify_present(sub: str):
-    return lambda cfg: cfg.identify is not None and getattr(cfg.identify, sub) is not None
+# ---------------------------------------------------------------------------------------------
+# evaluation
 
 
-def _log_or_folder(path: str) -> list[str]:
-    """A log file, or the files of a folder of runs (sorted), as the inputs to hash."""
-    p = Path(path)
-    return sorted(str(f) for f in p.iterdir() if f.is_file()) if p.is_dir() else [str(p)]
+@stage("analysis", section="analysis", config={"mc": "analysis.monte_carlo"})
+def run_analysis(mc: MonteCarloSection, actuator: RseaParams | CrseaParams,
+                 synthesis: TorqueController, plant: WormPlant | None = None, *,
+                 env: StageEnv) -> RobustnessReport:
+    """Monte Carlo of the synthesized torque loop on the bench (``analysis.monte_carlo``).
+
+    The worm-friction range: ``analysis.monte_carlo.worm_friction_mu`` when the study
+    sets it, else the plant stage's (from the identified mu up).
+    """
+    ctl = synthesis
+    mu = (tuple(mc.worm_friction_mu) if mc.worm_friction_mu is not None else
+          tuple(plant.mu_range) if plant is not None else tuple(DEFAULT_RANGES["mu"]))
+    ranges = {"mu": mu, "ie_scale": tuple(mc.ie_scale),
+              "current_lag_s": tuple(mc.current_lag_s) if mc.current_lag_s is not None
+              else lag_range(actuator.drive), "friction_scale": tuple(mc.friction_scale)}
+    ex = env.run_jobs_kwargs()
+    rep = monte_carlo(
+        ctl.pid, (list(ctl.discrete.q_num), list(ctl.discrete.q_den)), n_samples=mc.samples,
+        seed=mc.seed, ranges=ranges, executor=ex["executor"], max_workers=ex["max_workers"],
+        address=ex.get("address"), sine_s=mc.sine_s, walking_s=mc.walking_s,
+        params=actuator, firmware=ctl.discrete)
+    if rep.n_stable < rep.n_samples:
+        warn(f"Monte Carlo: {rep.n_stable}/{rep.n_samples} samples stable "
+             f"({100 * rep.fraction_stable:.1f} %, below 100 %) over mu in "
+             f"[{ranges['mu'][0]:g}, {ranges['mu'][1]:g}], I_E error "
+             f"{ranges['ie_scale'][0]:g}..{ranges['ie_scale'][1]:g}", DesignWarning)
+    return rep
 
 
-def _files(*getters):
-    def f(cfg):
-        out = []
-        for g in getters:
-            v = g(cfg)
-            if v:
-                out.extend([v] if isinstance(v, str) else list(v))
-        return out
-    return f
+@stage("analysis.walking_test", section="analysis.walking_test",
+       config={"sec": "analysis.walking_test"})
+def run_walking_test(sec: WalkingTestSection, actuator: RseaParams | CrseaParams,
+                     synthesis: TorqueController) -> WalkingTest:
+    """[TMECH12]'s walking test with a person on the bench (``analysis.walking.study_walking_test``)."""
+    rep = study_walking_test(actuator, synthesis, sec)
+    for note in rep.diagnostics:
+        warn(f"walking test: {note}", DesignWarning)
+    return rep
 
 
-def _synth_present(paper: bool):
-    def f(cfg):
-        s = cfg.synthesis
-        if s is None:
-            return False
-        return (s.compare_paper_q and s.q_filter.source != "paper") if paper else True
-    return f
+# ---------------------------------------------------------------------------------------------
+# running stages in memory, and the sweep
 
 
-def _plant_present(cfg: StudyConfig) -> bool:
-    """A compact-RSEA study with a torque-loop design or a Monte Carlo has a verification plant."""
-    if cfg.actuator is None or (cfg.synthesis is None and cfg.analysis is None):
-        return False
-    if cfg.actuator.type is not None:
-        return cfg.actuator.type == "crsea"
-    try:
-        return type(load_params(cfg.actuator.params)).kind == "crsea_params"
-    except (RseaError, OSError):
-        return False
-
-
-def _measured_with(cfg: StudyConfig) -> dict:
-    """``identify.frf.measured_with`` for the sections of the stages that read it (plant,
-    synthesis): the FRF set's result does not change with it, so its hash does not carry it."""
-    frf = cfg.identify.frf if cfg.identify is not None else None
-    if frf is None or frf.measured_with is None:
-        return {}
-    return {"frf_measured_with": frf.measured_with.model_dump(mode="json")}
-
-
-def _synthesis_section(cfg: StudyConfig):
-    return {**section_data(cfg, "synthesis"), **_measured_with(cfg)} if _measured_with(cfg) \
-        else section_data(cfg, "synthesis")
-
-
-def _plant_section(cfg: StudyConfig):
-    mc = cfg.analysis.monte_carlo if cfg.analysis is not None else None
-    return {"worm_friction_mu": None if mc is None or mc.worm_friction_mu is None
-            else list(mc.worm_friction_mu), **_measured_with(cfg)}
-
-
-def _discrete_check_section(cfg: StudyConfig):
-    return {"synthesis": section_data(cfg, "synthesis"), **_plant_section(cfg)}
-
-
-def _SYNTH_NEEDS(cfg: StudyConfig) -> tuple[str, ...]:
-    plant = ("plant",) if cfg.synthesis.pid.method == "optimize" and _plant_present(cfg) else ()
-    return (("actuator", "identify.frf") + (() if cfg.synthesis.uncertainty else ("uncertainty",))
-            + plant)
-
-def run_stages(cfg: StudyConfig, study_path: Path, names=None, upstream=None, overrides=None,
-               produced: dict | None = None) -> dict[str, Result]:
-    """Run the stages ``names`` (default: every stage ``cfg`` has, in the registry's order) in
-    memory, each on the results before it and ``upstream``; no cache, nothing written (a sweep
-    point's and ``rsea-design synthesize``'s one loop). ``produced`` is filled as they run (a
-    caller that catches a stage's error keeps what ran before it)."""
-    by_name = {s.name: s for s in STAGES}
-    names = [s.name for s in STAGES if s.present(cfg)] if names is None else names
+def run_stages(cfg: StudyConfig, study_path: Path, names=None, upstream=None,
+               env: StageEnv | None = None, produced: dict | None = None) -> dict[str, Result]:
+    """Run the stages ``names`` (default: every stage ``cfg`` has, in order) in memory, each on
+    the results before it and ``upstream``; no cache, nothing written (a sweep point's and the
+    one-section commands' one loop). ``produced`` is filled as they run (a caller that catches
+    a stage's error keeps what ran before it)."""
+    names = [s.name for s in REGISTRY.active(cfg)] if names is None else names
     produced = {} if produced is None else produced
+    env = env or StageEnv(Path(study_path), executor=executor_of(cfg))
     for name in names:
-        ctx = StageContext(cfg=cfg, study_path=Path(study_path),
-                           upstream={**(upstream or {}), **produced}, overrides=dict(overrides or {}))
-        produced[name] = by_name[name].run(ctx)
+        produced[name] = REGISTRY[name].call(cfg, {**(upstream or {}), **produced}, env)
     return produced
 
 
-def run_point(job: dict) -> dict:
-    """Run one sweep point (a top-level, picklable job; see :mod:`rsea_design.study.sweep`).
+def executor_of(cfg: StudyConfig) -> dict[str, Any]:
+    """``run_jobs`` keyword arguments of the study's executor section."""
+    ex = cfg.executor
+    return {"executor": ex.kind, "address": ex.address, "max_workers": ex.max_workers,
+            "processes": ex.processes}
 
-    ``job``: ``{"study_path", "raw", "point", "upstream": {stage: record}, "stages": [...]}``.
-    Returns the :class:`SweepPoint` as a dict.
-    """
-    path = Path(job["study_path"])
-    raw, bench = apply_point(job["raw"], job["point"])
-    upstream = {n: rebuild(r) for n, r in job["upstream"].items()}
+
+@dataclasses.dataclass(frozen=True)
+class PointJob:
+    """One sweep point as a job (plain data: the local pool and a dask cluster run it alike)."""
+
+    study_path: str
+    raw: dict
+    point: dict
+    #: stage -> record of the results the point reuses
+    upstream: dict
+    stages: tuple[str, ...]
+
+
+def point_keys(point: dict) -> list[str]:
+    """The config key paths a point sets (a ``bench.*`` key: the Monte Carlo range it pins)."""
+    return [f"analysis.monte_carlo.{SWEEP_BENCH_KEYS[k.split('.', 1)[1]]}"
+            if k.startswith("bench.") else k for k in point]
+
+
+def point_stages(point: dict, cfg: StudyConfig) -> list[str]:
+    """The stages a sweep point re-runs: those whose config it changes, and every stage
+    downstream of them (:meth:`~rsea_design.study.graph.Registry.reruns`)."""
+    before = [s for s in REGISTRY.active(cfg) if s.name != "sweep"]
+    return REGISTRY.reruns(point_keys(point), before)
+
+
+def run_point(job: PointJob) -> dict:
+    """Run one sweep point (a top-level, picklable job); returns the :class:`SweepPoint` as a dict."""
+    path = Path(job.study_path)
+    raw, bench = apply_point(job.raw, job.point)
+    upstream = {n: rebuild(r) for n, r in job.upstream.items()}
     produced: dict[str, Result] = {}
     error = ""
     with collect() as notes:        # in this worker (process or thread) only
         try:
             cfg = validate_study(raw, path)
-            run_stages(cfg, path, job["stages"], upstream,
-                       {"bench": bench, "inner_executor": True}, produced)
+            env = StageEnv(path, executor=executor_of(cfg),
+                           overrides={"bench": bench, "inner_executor": True})
+            run_stages(cfg, path, job.stages, upstream, env, produced)
         except RseaError as err:
             error = f"{type(err).__name__}: {err}"
-    return SweepPoint(values=dict(job["point"]), ok=not error, error=error,
+    return SweepPoint(values=dict(job.point), ok=not error, error=error,
                       metrics=point_metrics(produced),
                       warnings=tuple(dict.fromkeys(str(d) for d in notes)),
                       **point_records(produced)).to_dict()
 
 
-def run_sweep(ctx: StageContext) -> Result:
-    """The ``sweep`` stage: expand the grid and run every point through ``run_jobs``."""
-    cfg = ctx.cfg
-    raw = read_yaml(ctx.study_path)
-    present = {s for s in POINT_STAGES if getattr(cfg, s, None) is not None}
-    points = expand(cfg.sweep.parameters)
-    upstream = {n: make_record(n, "", r) for n, r in ctx.upstream.items()}
-    jobs = []
-    stages_run: set[str] = set()
-    for p in points:
-        st = point_stages(p, present)
-        stages_run.update(st)
-        jobs.append({"study_path": str(ctx.study_path), "raw": raw, "point": p,
-                     "upstream": {n: r for n, r in upstream.items() if n not in st}, "stages": st})
-    ex = cfg.executor
-    out = run_jobs(run_point, jobs, executor=ex.kind, address=ex.address,
-                   max_workers=ex.max_workers, processes=ex.processes,
-                   progress=ctx.jobs_progress("sweep"))
-    grid = {k: tuple(v) for k, v in cfg.sweep.parameters.items()}
-    for d in out:                   # the points' warnings, as the sweep stage's own
-        for w in d.get("warnings", ()):
-            warn(f"sweep point {d['values']}: {w}", DesignWarning)
-    return SweepResult(parameters=tuple(cfg.sweep.parameters), grid=grid,
-                       points=tuple(SweepPoint.from_dict(d) for d in out), executor=ex.kind,
-                       stages=tuple(s for s in POINT_STAGES if s in stages_run))
-
-
-def _sweep_smc_files(cfg: StudyConfig) -> list[str]:
-    """The smc section's walks and every walk a sweep puts in ``smc.gait.*`` (cache inputs)."""
-    if cfg.smc is None:
-        return []
-    out = _smc_gait_files(cfg)
-    base = Path(cfg.smc_base_dir)
+def _sweep_files(cfg: StudyConfig) -> list[str]:
+    """Every walk a sweep puts in ``smc.gait.*`` (cache inputs; the schema checked them)."""
+    out = []
     for key, values in cfg.sweep.parameters.items():
         if key.startswith("smc.gait."):
             for v in values:
-                p = smc_gait_path(v, base) if isinstance(v, str) else None
-                if p is not None and str(p) not in out:
-                    out.append(str(p))
+                p = Path(cfg.smc_base_dir) / v if isinstance(v, str) else None
+                if p is not None and p.is_file() and str(p.resolve()) not in out:
+                    out.append(str(p.resolve()))
     return out
 
 
-def _uses_identified_friction(cfg: StudyConfig) -> bool:
-    fr = cfg.identify.friction if cfg.identify is not None else None
-    return fr is not None and bool(fr.use_in_design)
-
-
-def _smc_section(cfg: StudyConfig):
-    # use_in_design decides which friction the SMC's model takes: part of the key
-    return {"smc": section_data(cfg, "smc"), "use_identified_friction": _uses_identified_friction(cfg)}
-
-
-def _sweep_section(cfg: StudyConfig):
-    """The sweep, and the sections of the stages its points re-run (only those)."""
-    present = {s for s in POINT_STAGES if getattr(cfg, s, None) is not None}
-    run: set[str] = set()
+def sweep_reruns(cfg: StudyConfig) -> list[str]:
+    """The stages any point of the study's sweep re-runs, in order."""
+    hit: set[str] = set()
     for point in expand(cfg.sweep.parameters):
-        run.update(point_stages(point, present))
-    out = {"sweep": section_data(cfg, "sweep"),
-           **{s: section_data(cfg, s) for s in POINT_STAGES if s in run}}
-    if "smc" in run:
-        out["use_identified_friction"] = _uses_identified_friction(cfg)
-    return out
+        hit.update(point_stages(point, cfg))
+    return [s.name for s in REGISTRY.active(cfg) if s.name in hit]
 
 
-STAGES: list[Stage] = [
-    Stage("actuator", lambda c: c.actuator is not None, _sec("actuator"), (), _params_file,
-          run_actuator),
-    Stage("identify.friction", _identify_present("friction"), _sub("identify", "friction"), (),
-          _files(lambda c: _log_or_folder(c.identify.friction.log)), run_identify_friction),
-    Stage("identify.inertia", _identify_present("inertia"), _sub("identify", "inertia"), (),
-          _files(lambda c: c.identify.inertia.log), run_identify_inertia),
-    Stage("identify.spring", _identify_present("spring"), _sub("identify", "spring"), ("actuator",),
-          _files(lambda c: c.identify.spring.log), run_identify_spring),
-    Stage("identify.frf", _identify_present("frf"), _sub("identify", "frf"), (),
-          lambda c: list(c.identify.frf.logs), run_identify_frf),
-    Stage("uncertainty", lambda c: c.uncertainty is not None, _sec("uncertainty"),
-          lambda c: () if c.uncertainty.frfs else ("identify.frf",),
-          _files(lambda c: c.uncertainty.frfs), run_uncertainty),
-    Stage("plant", _plant_present, _plant_section,
-          lambda c: ("actuator",) + (("identify.inertia",) if _identify_present("inertia")(c) else ())
-          + (("identify.frf",) if _identify_present("frf")(c) else ()),
-          _files(), run_plant),
-    Stage("synthesis", _synth_present(False), _synthesis_section, _SYNTH_NEEDS,
-          _files(lambda c: c.synthesis.uncertainty,
-                 lambda c: c.uncertainty.frfs if c.uncertainty is not None else None), run_synthesis),
-    Stage("synthesis.paper_q", _synth_present(True), _synthesis_section, _SYNTH_NEEDS,
-          _files(lambda c: c.synthesis.uncertainty,
-                 lambda c: c.uncertainty.frfs if c.uncertainty is not None else None),
-          run_synthesis_paper_q),
-    Stage("discrete_check", lambda c: _synth_present(False)(c) and _plant_present(c),
-          _discrete_check_section, ("actuator", "plant", "synthesis"), _files(), run_discrete_check),
-    Stage("smc", lambda c: c.smc is not None, _smc_section,
-          lambda c: ("actuator", "identify.friction"), _smc_gait_files, run_smc),
-    Stage("smc.evaluation", lambda c: c.smc is not None, _smc_section,
-          lambda c: ("actuator", "identify.friction", "smc"), _smc_gait_files, run_smc_evaluation),
-    Stage("analysis", lambda c: c.analysis is not None, _sec("analysis"),
-          ("actuator", "synthesis", "plant"), _files(), run_analysis),
-    Stage("analysis.walking_test", _walking_present, _sub("analysis", "walking_test"),
-          ("actuator", "synthesis"), _files(), run_walking_test),
-    Stage("sweep", lambda c: c.sweep is not None, _sweep_section,
-          lambda c: ("actuator", "identify.friction", "identify.frf", "uncertainty", "plant"),
-          _files(lambda c: c.uncertainty.frfs if c.uncertainty else None,
-                 lambda c: c.synthesis.uncertainty if c.synthesis else None, _sweep_smc_files),
-          run_sweep),
-]
+def sweep_key_config(cfg: StudyConfig) -> dict[str, Any]:
+    """The config the sweep's points read: the config of every stage they re-run."""
+    return {n: REGISTRY[n].config_data(cfg) for n in sweep_reruns(cfg)}
+
+
+@stage("sweep", section="sweep", config={"sec": "sweep"}, files=_sweep_files, reads_all=True,
+       key_extra=sweep_key_config)
+def run_sweep(sec: SweepSection, *, env: StageEnv) -> SweepResult:
+    """The ``sweep`` stage: expand the grid and run every point through ``run_jobs``; each point
+    re-runs :func:`point_stages` on the results of the stages before it (``env.results``)."""
+    raw = read_yaml(env.study_path)
+    cfg = env.cfg
+    upstream = {n: make_record(n, "", r) for n, r in env.results.items()}
+    jobs = []
+    for p in expand(sec.parameters):
+        st = tuple(point_stages(p, cfg))
+        jobs.append(PointJob(str(env.study_path), raw, p,
+                             {n: r for n, r in upstream.items() if n not in st}, st))
+    ex = env.executor
+    out = run_jobs(run_point, jobs, executor=ex["executor"], address=ex["address"],
+                   max_workers=ex["max_workers"], processes=ex["processes"],
+                   progress=env.jobs_progress("sweep"))
+    for d in out:                   # the points' warnings, as the sweep stage's own
+        for w in d.get("warnings", ()):
+            warn(f"sweep point {d['values']}: {w}", DesignWarning)
+    return SweepResult(parameters=tuple(sec.parameters),
+                       grid={k: tuple(v) for k, v in sec.parameters.items()},
+                       points=tuple(SweepPoint.from_dict(d) for d in out), executor=ex["executor"],
+                       stages=tuple(sweep_reruns(cfg)))
 
 
 def effective_params(cfg: StudyConfig, results: dict[str, Result]):

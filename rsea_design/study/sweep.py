@@ -10,11 +10,11 @@ The ``sweep`` section maps dotted key paths to lists of values::
 
 The grid is the Cartesian product, in the order the keys are written (the last
 key varies fastest). Each point is the study with those values set, validated
-like the study itself, and runs the stages that depend on what it changes
-(``uncertainty`` when it changes an ``uncertainty.*`` key, then ``synthesis``,
-then ``analysis``; ``smc`` alone for ``smc.*`` keys, e.g. ``smc.rig.backlash_rad`` or
-``smc.gait.file``), reusing the results of the stages before (identification,
-W) from the main run. ``bench.worm_mu_true`` (the bench's true worm friction) and
+like the study itself, and re-runs the stages whose config it changes and every stage
+downstream of them in the stage graph (:func:`rsea_design.study.stages.point_stages`:
+``synthesis.*`` re-runs the syntheses, the discrete check and the analyses; ``smc.*``, e.g.
+``smc.rig.backlash_rad`` or ``smc.gait.file``, the SMC design and its evaluation), reusing the
+results of the stages before (identification, W) from the main run. ``bench.worm_mu_true`` (the bench's true worm friction) and
 ``bench.current_lag_s`` pin the Monte Carlo's range of that quantity to the point's
 value (the other ranges are still sampled).
 
@@ -33,11 +33,6 @@ from typing import Any
 
 from ..document import make_record
 from ..results import Result, lookup, timing_field
-
-#: the torque-loop chain a sweep point may re-run, in order
-CHAIN = ("uncertainty", "synthesis", "analysis")
-#: stages a sweep point may re-run, in order
-POINT_STAGES = CHAIN + ("smc",)
 
 #: bench settings a sweep may vary -> the Monte Carlo range they pin to one value
 SWEEP_BENCH_KEYS = {"worm_mu_true": "worm_friction_mu", "current_lag_s": "current_lag_s"}
@@ -118,31 +113,6 @@ def apply_point(raw: dict, point: dict[str, Any]) -> tuple[dict, dict[str, Any]]
             cur = nxt
         cur[parts[-1]] = value
     return out, bench
-
-
-def point_stages(point: dict[str, Any], present: set[str]) -> list[str]:
-    """The stages a point re-runs.
-
-    For the torque loop, from the first of :data:`CHAIN` it changes (at the latest
-    ``synthesis``) on, those present; ``smc`` when it changes an ``smc.*`` key.
-
-    >>> point_stages({"synthesis.q_filter.order": 3}, {"synthesis", "analysis", "smc"})
-    ['synthesis', 'analysis']
-    >>> point_stages({"smc.rig.backlash_rad": 0.01}, {"synthesis", "smc"})
-    ['smc']
-    """
-    touched = {k.split(".")[0] for k in point}
-    out = []
-    if touched - {"smc"}:
-        first = len(CHAIN)
-        for i, s in enumerate(CHAIN):
-            if s in touched or (s == "analysis" and "bench" in touched):
-                first = min(first, i)
-        first = min(first, CHAIN.index("synthesis"))
-        out = [s for s in CHAIN[first:] if s in present]
-    if "smc" in touched and "smc" in present:
-        out.append("smc")
-    return out
 
 
 def point_metrics(results: dict[str, Result]) -> dict[str, float]:

@@ -12,7 +12,7 @@ from rsea_design.bench import default_rig
 from rsea_design.errors import ConfigError
 from rsea_design.limits import read_yaml
 from rsea_design.study.schema import validate_study
-from rsea_design.study.stages import STAGES
+from rsea_design.study.stages import REGISTRY
 from rsea_design.bench.person import load_person, simulate_person_walk, winter_segments
 from rsea_design.models import crsea, worm
 from rsea_design.params import load_params
@@ -108,8 +108,8 @@ def test_study_key_walking_test_is_a_stage_and_is_checked(tmp_path):
     root = Path(__file__).resolve().parents[2] / "studies" / "kong2012_crsea.yaml"
     raw = read_yaml(root)
     cfg = validate_study(raw, root)
-    stage = next(s for s in STAGES if s.name == "analysis.walking_test")
-    assert stage.present(cfg) and stage.upstream(cfg) == ("actuator", "synthesis")
+    stage = REGISTRY["analysis.walking_test"]
+    assert stage in REGISTRY.active(cfg) and stage.needs == ("actuator", "synthesis")
     raw["analysis"]["walking_test"]["duration_s"] = 5.0          # below the 10 s floor
     with pytest.raises(ConfigError, match="duration_s"):
         validate_study(raw, root)

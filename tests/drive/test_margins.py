@@ -143,11 +143,11 @@ def _study(tmp_path: Path, extra: dict) -> Path:
 
 def test_study_key_states_the_drive_for_one_run(tmp_path):
     cfg = load_study(_study(tmp_path, {"actuator": {"drive": {"delay_samples": 1, "current_lag_s": 2e-4}}}))
-    p = study_params(cfg)
+    p = study_params(cfg.actuator)
     assert (p.drive.delay_samples, p.drive.current_lag_s) == (1.0, 2e-4)
     assert p.drive.provenance["delay_samples"] == "stated: study key actuator.drive.delay_samples"
     with pytest.warns(DriveWarning, match="assumed, not stated"):
-        run_actuator(type("Ctx", (), {"cfg": cfg})())
+        run_actuator(cfg.actuator)
     with pytest.raises(ValueError, match="inertia_compensation"):
         PidSection(method="poles", inertia_compensation="optimize")
     assert PidSection(inertia_compensation=0.5).inertia_compensation == 0.5

@@ -93,10 +93,9 @@ def test_the_plant_stage_reports_the_estimate_beside_the_drive_and_names_a_disag
     for drive, named in (({"delay_samples": 0.0, "current_lag_s": 5e-5}, True),
                          ({"delay_samples": 1.0, "current_lag_s": 2e-4}, False)):
         params = P.replace(worm_friction_mu=MU, sample_time_s=TS).with_drive("test", **drive)
-        ctx = S.StageContext(cfg, root / "studies" / "p.yaml",
-                             {"actuator": params, "identify.frf": fset})
         with pytest.warns(Warning) if named else _no_warning():
-            plant = S.run_plant(ctx)
+            plant = S.REGISTRY["plant"].call(cfg, {"actuator": params, "identify.frf": fset},
+                                             S.StageEnv(root / "studies" / "p.yaml"))
         assert plant.drive_fit is not None and plant.drive_delay_samples == drive["delay_samples"]
         assert plant.drive_provenance["delay_samples"] == "stated: test"
         _within(plant.drive_fit, 1.0, 2e-4)

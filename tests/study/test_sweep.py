@@ -2,6 +2,7 @@
 dask LocalCluster (same results, same order)."""
 
 import json
+from pathlib import Path
 
 import pytest
 import yaml
@@ -9,7 +10,8 @@ import yaml
 from rsea_design.errors import ConfigError
 from rsea_design.study.runner import run_study
 from rsea_design.study.schema import load_study
-from rsea_design.study.sweep import apply_point, expand, point_stages
+from rsea_design.study.stages import point_stages, sweep_key_config
+from rsea_design.study.sweep import apply_point, expand
 
 from .conftest import synthetic_frfs
 
@@ -22,10 +24,20 @@ def test_expand_and_apply():
     assert raw == {"synthesis": {"pid": {"kp": 5}, "q_filter": {"margin_db": 15}},
                    "analysis": {"monte_carlo": {"worm_friction_mu": [0.2, 0.2]}}}
     assert bench == {"worm_mu_true": 0.2}
-    present = {"uncertainty", "synthesis", "analysis"}
-    assert point_stages({"synthesis.q_filter.order": 3}, present) == ["synthesis", "analysis"]
-    assert point_stages({"uncertainty.order": 3}, present) == ["uncertainty", "synthesis", "analysis"]
-    assert point_stages({"bench.worm_mu_true": 0.1}, {"synthesis"}) == ["synthesis"]
+
+
+def test_a_point_reruns_what_its_keys_reach_in_the_stage_graph():
+    # read from the stage signatures (rsea_design.study.graph): the stages whose config a point
+    # sets, and every stage downstream of them, in the study's order; the kong study has
+    # compare_paper_q, a plant (compact RSEA), a Monte Carlo and a walking test
+    cfg = load_study(Path(__file__).resolve().parents[2] / "studies" / "kong2012_crsea.yaml")
+    loop = ["synthesis", "synthesis.paper_q", "discrete_check", "analysis", "analysis.walking_test"]
+    assert point_stages({"synthesis.q_filter.order": 3}, cfg) == loop
+    assert point_stages({"uncertainty.order": 3}, cfg) == ["uncertainty"] + loop
+    # the bench's worm friction pins the Monte Carlo's range, which the plant carries
+    assert point_stages({"bench.worm_mu_true": 0.1}, cfg) == ["plant"] + loop
+    assert point_stages({"analysis.monte_carlo.samples": 3}, cfg) == ["analysis"]
+    assert point_stages({"analysis.walking_test.duration_s": 20.0}, cfg) == ["analysis.walking_test"]
 
 
 def _study(d, executor):
@@ -120,10 +132,11 @@ def test_smc_sweep_runs_one_design_per_point(tmp_path):
     from rsea_design.smc import design_smc
     from rsea_design.smc.config import SmcConfig
 
-    assert point_stages({"smc.rig.backlash_rad": 0.01}, {"synthesis", "smc"}) == ["smc"]
+    assert point_stages({"smc.rig.backlash_rad": 0.01}, load_study(_smc_sweep(tmp_path))) == \
+        ["smc", "smc.evaluation"]
     r = run_study(_smc_sweep(tmp_path), tmp_path / "out", quiet=True)
     sw = r.results["sweep"]
-    assert [p.ok for p in sw.points] == [True] * 4 and sw.stages == ("smc",)
+    assert [p.ok for p in sw.points] == [True] * 4 and sw.stages == ("smc", "smc.evaluation")
     base = r.results["smc"]
     assert sw.points[0].results["smc"]["result"]["cost"] == base.cost
     raw = yaml.safe_load((tmp_path / "sweep.yaml").read_text())
@@ -174,8 +187,5 @@ def test_smc_sweep_points_are_validated_at_load(tmp_path):
 
 
 def test_smc_only_sweep_key_leaves_out_the_torque_loop_sections(tmp_path):
-    from rsea_design.study.stages import _sweep_section
-
     cfg = load_study(_smc_sweep(tmp_path))
-    sec = _sweep_section(cfg)
-    assert set(sec) == {"sweep", "smc", "use_identified_friction"}
+    assert set(sweep_key_config(cfg)) == {"smc", "smc.evaluation"}

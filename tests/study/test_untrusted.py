@@ -196,7 +196,7 @@ def test_a_hand_edited_cache_entry_is_refused_and_the_stage_reruns(tmp_path):
 
     c = ResultCache(tmp_path)
     c.put("synthesis", "k1", PidGains(KP=5.0, KI=2.0, KD=0.1))
-    assert c.get("synthesis", "k1")["result_obj"].KI == 2.0
+    assert c.get("synthesis", "k1").result.KI == 2.0
     f = next(tmp_path.glob("synthesis-*.json"))
     rec = json.loads(f.read_text())
     rec["result"]["KI"] = 20.0                        # the edited K_I

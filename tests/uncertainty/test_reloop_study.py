@@ -27,13 +27,10 @@ def _study(pid, measured_with=None):
                          "q_filter": {"order": 2, "margin_db": 15.0, "starts": 1},
                          "discretization": {"sample_time_s": 0.00025}}}
     cfg = validate_study(raw, ROOT / "studies" / "reloop.yaml")
-    up = {}
-    for name, fn in (("actuator", S.run_actuator), ("identify.frf", S.run_identify_frf),
-                     ("uncertainty", S.run_uncertainty)):
-        up[name] = fn(S.StageContext(cfg, ROOT / "studies" / "reloop.yaml", dict(up)))
+    up = S.run_stages(cfg, ROOT / "studies" / "reloop.yaml", ["actuator", "identify.frf", "uncertainty"])
     with warnings.catch_warnings(record=True) as caught:
         warnings.simplefilter("always")
-        ctl = S.run_synthesis(S.StageContext(cfg, ROOT / "studies" / "reloop.yaml", dict(up)))
+        ctl = S.run_stages(cfg, ROOT / "studies" / "reloop.yaml", ["synthesis"], up)["synthesis"]
     return up["uncertainty"], ctl, [str(w.message) for w in caught]
 
 
