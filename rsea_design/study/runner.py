@@ -245,27 +245,137 @@ def run_study(path: "str | Path | StudyConfig", out_dir: str | Path, force: bool
                           force, quiet, prog, cache_dir, stages)
 
 
-def _run_study(path: "Path | StudyConfig", out_dir: Path, force: bool, quiet: bool, prog: Progress,
-               cache_dir, stages) -> StudyRun:
+def _config(path: "Path | StudyConfig", out_dir: Path, cache_dir) -> tuple[StudyConfig, Path, bool]:
+    """(validated config, the study file, in memory?): nothing is written before this."""
     if isinstance(path, StudyConfig):
         base = Path(path.smc_base_dir).resolve()
         name = f"<in-memory study '{path.name or 'study'}'>"
         # the dependency checks and path resolution of a file, on what the caller set
         cfg = validate_study(path.model_dump(mode="json", exclude_unset=True), name, base)
-        path = base / f"{cfg.name}.yaml"       # names the study in messages; need not exist
-        in_memory = True
-    else:
-        path = Path(path)
-        check_outputs(_outputs(None, out_dir, cache_dir), [path], root=out_dir, flag="--out")
-        cfg = load_study(path)
-        in_memory = False
-    registry = REGISTRY if stages is None else stages
-    active = registry.active(cfg)
-    out = Path(out_dir)
+        return cfg, base / f"{cfg.name}.yaml", True       # names the study in messages
+    check_outputs(_outputs(None, out_dir, cache_dir), [path], root=out_dir, flag="--out")
+    return load_study(path), Path(path), False
 
-    # hash the input files once
-    file_hashes: dict[str, str] = {}
-    for s in active:
+
+@dataclasses.dataclass
+class _Ran:
+    """What the stage loop did."""
+
+    records: dict[str, StageRecord] = dataclasses.field(default_factory=dict)
+    ran: list[str] = dataclasses.field(default_factory=list)
+    cached: list[str] = dataclasses.field(default_factory=list)
+    seconds: dict[str, float] = dataclasses.field(default_factory=dict)
+
+
+def _run_stages(registry, cfg: StudyConfig, path: Path, file_hashes: dict[str, str],
+                cache: ResultCache, force: bool, quiet: bool, prog: Progress) -> _Ran:
+    """Each active stage from the cache when its key matches, else run; in order."""
+    active = registry.active(cfg)
+    env = StageEnv(path.resolve(), executor=executor_of(cfg), progress=prog)
+    stage_code = code_hash(exclude=_NOT_STAGE_CODE)
+    out = _Ran()
+    for i, s in enumerate(active, 1):
+        upstream = registry.upstream_of(s, active)
+        key = canonical_hash({
+            "stage": s.name,
+            "config": _portable(s.config_data(cfg), file_hashes),
+            "upstream": {n: out.records[n].record["hash"] for n in upstream},
+            "inputs": sorted(file_hashes[f] for f in s.inputs(cfg)),
+            "toolkit_version": __version__,
+            "code": stage_code,
+        })
+        with collect() as refused_entry:
+            rec = None if force else cache.get(s.name, key)
+        notes = [str(d) for d in refused_entry]
+        for n in notes:
+            if not quiet:
+                print(f"rsea-design run: warning: {n}", file=sys.stderr, flush=True)
+        label = f"[{i}/{len(active)}] {s.name}"
+        if rec is not None:
+            out.cached.append(s.name)
+            prog.line(f"{label} (cached)")
+        else:
+            prog.line(f"{label} ...")
+            t0 = time.perf_counter()
+            with collect() as caught:       # this thread's warnings only
+                result = s.call(cfg, {n: out.records[n].result for n in upstream}, env)
+            if not isinstance(result, Result):
+                raise TypeError(f"stage {s.name} returned {type(result).__name__}, expected a Result")
+            out.seconds[s.name] = time.perf_counter() - t0
+            notes += [m for m in dict.fromkeys(str(d) for d in caught) if m not in notes]
+            rec = cache.put(s.name, key, result, warnings=notes)
+            for n in notes:
+                prog.line(f"    warning: {n}")
+            out.ran.append(s.name)
+            prog.line(f"{label} done in {out.seconds[s.name]:.1f} s")
+        out.records[s.name] = rec
+    return out
+
+
+def _export(cfg: StudyConfig, doc: dict, results: dict[str, Result], results_path: Path,
+            out: Path, cache: ResultCache, code: str, force: bool, prog: Progress) -> tuple[list[Path], str | None]:
+    """The export step (cached by what the run computed): (files written, refusal or None);
+    ``doc`` and ``results`` get its record."""
+    # keyed by what the run computed (results.json less the timings), so that two identical
+    # runs give the same export record
+    computed = {**doc, "stages": {n: {k: v for k, v in r.items() if k != "timings"}
+                                  for n, r in doc["stages"].items()}}
+    key = canonical_hash({"results": canonical_hash(computed), "export": doc["config"]["export"],
+                          "code": code, "force": False})
+    step = None if force else cache.get_step("export", key, out)
+    if step is not None and step.get("refused") is not None:
+        step = None     # a refusal is never replayed: it may depend on a file since changed
+    if step is not None:
+        prog.line("export (cached)")
+    else:
+        prog.line("export ...")
+        try:
+            rep, extra = run_export(cfg, results_path, out, results)
+        except RseaError as err:
+            step = {"refused": f"{type(err).__name__}: {err}", "files": [], "record": None}
+        else:
+            files = [Path(f) for f in rep.files] + extra
+            # the record names the files inside the output folder (not where it is)
+            named = dataclasses.replace(rep, files=tuple(Path(f).name for f in rep.files))
+            step = {"refused": None, "files": [p.name for p in files],
+                    "record": make_record("export", key, named)}
+        cache.put_step("export", key, out, step)
+    if step["refused"] is not None:
+        doc["export_refused"] = step["refused"]
+        doc["warnings"].append(f"export: refused, no header written: {step['refused']}")
+        return [], step["refused"]
+    exported = [out / n for n in step["files"]]
+    doc["exported"] = list(step["files"])
+    doc["stages"]["export"] = step["record"]
+    results["export"] = rebuild(step["record"])
+    for p in exported:
+        prog.line(f"wrote {p}")
+    return exported, None
+
+
+def _report(out: Path, results_path: Path, exported: list[Path], cache: ResultCache, code: str,
+            force: bool, prog: Progress) -> tuple[Path, list[Path]]:
+    """The report step (cached by the hash of results.json and of the toolkit)."""
+    key = canonical_hash({"results": file_hash(results_path), "code": code})
+    step = None if force else cache.get_step("report", key, out)
+    if step is not None:
+        prog.line(f"report (cached): {out / 'report.html'}")
+        return out / "report.html", [out / "figures" / n for n in step["figures"]]
+    rep = build_report(out, exported=exported)
+    cache.put_step("report", key, out,
+                   {"files": ["report.html"] + [f"figures/{p.name}" for p in rep.figures],
+                    "figures": [p.name for p in rep.figures]})
+    prog.line(f"wrote {rep.html_path} ({len(rep.figures)} figure files)")
+    return rep.html_path, rep.figures
+
+
+def _run_study(path: "Path | StudyConfig", out_dir: Path, force: bool, quiet: bool, prog: Progress,
+               cache_dir, stages) -> StudyRun:
+    out = Path(out_dir)
+    cfg, path, in_memory = _config(path, out, cache_dir)
+    registry = REGISTRY if stages is None else stages
+    file_hashes: dict[str, str] = {}      # the input files, hashed once
+    for s in registry.active(cfg):
         for f in s.inputs(cfg):
             if f not in file_hashes:
                 file_hashes[f] = file_hash(f)
@@ -274,53 +384,9 @@ def _run_study(path: "Path | StudyConfig", out_dir: Path, force: bool, quiet: bo
     # link, and figures/ and .cache/ are folders the run creates itself
     check_outputs(_outputs(cfg, out, cache_dir), [*([] if in_memory else [path]), *inputs],
                   root=out, flag="--out")
-
     cache = ResultCache(Path(cache_dir) if cache_dir is not None else out / ".cache")
-    env = StageEnv(path.resolve(), executor=executor_of(cfg), progress=prog)
-    records: dict[str, StageRecord] = {}
-    stage_code = code_hash(exclude=_NOT_STAGE_CODE)
-    ran: list[str] = []
-    cached: list[str] = []
-    seconds: dict[str, float] = {}
-    for i, s in enumerate(active, 1):
-        upstream = registry.upstream_of(s, active)
-        key = canonical_hash({
-            "stage": s.name,
-            "config": _portable(s.config_data(cfg), file_hashes),
-            "upstream": {n: records[n].record["hash"] for n in upstream},
-            "inputs": sorted(file_hashes[f] for f in s.inputs(cfg)),
-            "toolkit_version": __version__,
-            "code": stage_code,
-        })
-        with collect() as refused_entry:
-            rec = None if force else cache.get(s.name, key)
-        entry_notes = [str(d) for d in refused_entry]
-        for n in entry_notes:
-            if not quiet:
-                print(f"rsea-design run: warning: {n}", file=sys.stderr, flush=True)
-        label = f"[{i}/{len(active)}] {s.name}"
-        if rec is not None:
-            cached.append(s.name)
-            prog.line(f"{label} (cached)")
-        else:
-            prog.line(f"{label} ...")
-            t0 = time.perf_counter()
-            with collect() as caught:       # this thread's warnings only
-                result = s.call(cfg, {n: records[n].result for n in upstream}, env)
-            if not isinstance(result, Result):
-                raise TypeError(f"stage {s.name} returned {type(result).__name__}, expected a Result")
-            seconds[s.name] = time.perf_counter() - t0
-            notes = list(entry_notes)
-            for d in caught:
-                if str(d) not in notes:
-                    notes.append(str(d))
-            rec = cache.put(s.name, key, result, warnings=notes)
-            for n in notes:
-                prog.line(f"    warning: {n}")
-            ran.append(s.name)
-            prog.line(f"{label} done in {seconds[s.name]:.1f} s")
-        records[s.name] = rec
-    results: dict[str, Result] = {n: r.result for n, r in records.items()}
+    run = _run_stages(registry, cfg, path, file_hashes, cache, force, quiet, prog)
+    results: dict[str, Result] = {n: r.result for n, r in run.records.items()}
 
     config_dump = cfg.model_dump(mode="json")
     doc = {
@@ -335,52 +401,16 @@ def _run_study(path: "Path | StudyConfig", out_dir: Path, force: bool, quiet: bo
             "python": platform.python_version(),
         },
         "config": _portable_paths(config_dump, file_hashes, out),
-        "stages": {n: r.record for n, r in records.items()},
-        "warnings": _user_warnings({n: r.record for n, r in records.items()}),
+        "stages": {n: r.record for n, r in run.records.items()},
+        "warnings": _user_warnings({n: r.record for n, r in run.records.items()}),
     }
     results_path = out / "results.json"
     atomic_write(results_path, json.dumps(doc, indent=1, allow_nan=False), root=out)
     prog.line(f"wrote {results_path}")
 
-    exported: list[Path] = []
-    refused: str | None = None
     code = code_hash()
-    if cfg.export is not None:
-        # keyed by what the run computed (results.json less the timings), so that two identical
-        # runs give the same export record
-        computed = {**doc, "stages": {n: {k: v for k, v in r.items() if k != "timings"}
-                                      for n, r in doc["stages"].items()}}
-        key = canonical_hash({"results": canonical_hash(computed), "export": doc["config"]["export"],
-                              "code": code, "force": False})
-        step = None if force else cache.get_step("export", key, out)
-        if step is not None and step.get("refused") is not None:
-            step = None     # a refusal is never replayed: it may depend on a file since changed
-        if step is not None:
-            prog.line("export (cached)")
-        else:
-            prog.line("export ...")
-            try:
-                rep, extra = run_export(cfg, results_path, out, results)
-            except RseaError as err:
-                step = {"refused": f"{type(err).__name__}: {err}", "files": [], "record": None}
-            else:
-                files = [Path(f) for f in rep.files] + extra
-                # the record names the files inside the output folder (not where it is)
-                named = dataclasses.replace(rep, files=tuple(Path(f).name for f in rep.files))
-                step = {"refused": None, "files": [p.name for p in files],
-                        "record": make_record("export", key, named)}
-            cache.put_step("export", key, out, step)
-        if step["refused"] is not None:
-            refused = step["refused"]
-            doc["export_refused"] = refused
-            doc["warnings"].append(f"export: refused, no header written: {refused}")
-        else:
-            exported = [out / n for n in step["files"]]
-            doc["exported"] = list(step["files"])
-            doc["stages"]["export"] = step["record"]
-            results["export"] = rebuild(step["record"])
-            for p in exported:
-                prog.line(f"wrote {p}")
+    exported, refused = ([], None) if cfg.export is None else \
+        _export(cfg, doc, results, results_path, out, cache, code, force, prog)
     verdict = study_verdict(doc, results)
     doc["verdict"] = verdict.to_dict()
     atomic_write(results_path, json.dumps(doc, indent=1, allow_nan=False), root=out)
@@ -388,30 +418,17 @@ def _run_study(path: "Path | StudyConfig", out_dir: Path, force: bool, quiet: bo
     if not quiet:
         for w in doc["warnings"]:
             print(f"rsea-design run: warning: {w}", file=sys.stderr, flush=True)
-    report_path = None
-    figures: list[Path] = []
+    report_path, figures = None, []
     if cfg.report is not None:
-        key = canonical_hash({"results": file_hash(results_path), "code": code})
-        step = None if force else cache.get_step("report", key, out)
-        if step is not None:
-            report_path = out / "report.html"
-            figures = [out / "figures" / n for n in step["figures"]]
-            prog.line(f"report (cached): {report_path}")
-        else:
-            rep = build_report(out, exported=exported)
-            report_path, figures = rep.html_path, rep.figures
-            cache.put_step("report", key, out,
-                           {"files": ["report.html"] + [f"figures/{p.name}" for p in figures],
-                            "figures": [p.name for p in figures]})
-            prog.line(f"wrote {report_path} ({len(figures)} figure files)")
+        report_path, figures = _report(out, results_path, exported, cache, code, force, prog)
     if refused is not None:
         wrote = f"{results_path}" + (f" and {report_path}" if report_path else "")
         raise ExportError(f"{verdict.verdict}: export refused the design, no header written ({wrote} are written "
                           f"and show the design): {refused}")
     return StudyRun(out_dir=out, results_path=results_path, report_path=report_path,
-                    figures=figures, ran=ran, cached=cached, exported=exported, results=results,
-                    seconds=seconds, verdict=verdict.verdict, reasons=verdict.reasons,
-                    warnings=verdict.warnings)
+                    figures=figures, ran=run.ran, cached=run.cached, exported=exported,
+                    results=results, seconds=run.seconds, verdict=verdict.verdict,
+                    reasons=verdict.reasons, warnings=verdict.warnings)
 
 
 def _outputs(cfg: StudyConfig | None, out: Path, cache_dir) -> list[Path]:

@@ -45,11 +45,12 @@ def test_cache_reruns_only_what_changed(frf_files):
     changed = run_study(_study(d, uncertainty={"frfs": ["g0.csv", "g1.csv"], "order": 2}), out, quiet=True)
     assert changed.ran == ["uncertainty"] and changed.cached == ["actuator", "identify.frf"]
 
-    # an input file changed: its stage and the ones reading its result re-run
+    # an input file changed: its stage and the ones that may read its result re-run (the
+    # uncertainty stage takes the identify.frf result when the study has one, whatever its
+    # frfs key says: its signature is its key)
     dwell_log(d / "dwell.csv", gain=0.9)
     changed = run_study(_study(d), out, quiet=True)
-    assert changed.ran == ["identify.frf"], "uncertainty reads g*.csv, not identify.frf"
-    assert changed.cached == ["actuator", "uncertainty"]
+    assert changed.ran == ["identify.frf", "uncertainty"] and changed.cached == ["actuator"]
 
     forced = run_study(_study(d), out, force=True, quiet=True)
     assert forced.ran == ["actuator", "identify.frf", "uncertainty"]
