@@ -224,6 +224,9 @@ class Registry:
 
     def problems(self, cfg) -> list[str]:
         """What the study lacks for the stages it has (the schema's dependency checks)."""
+        if not self.stages:
+            raise RuntimeError("the stage registry is empty: rsea_design.study.stages declares "
+                               "the stages (the study package imports it)")
         active = self.active(cfg)
         names = {s.name for s in active}
         out = []
@@ -256,3 +259,7 @@ class Registry:
         config it changes and every stage downstream of them, in order."""
         hit = {s.name for s in active if any(_overlaps(k, path) for k in keys for _, path in s.config)}
         return self.downstream(hit, active)
+
+
+#: the stages of a study, in the order :mod:`rsea_design.study.stages` declares them
+REGISTRY = Registry()

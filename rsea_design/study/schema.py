@@ -48,6 +48,7 @@ from ..limits import MAX_SWEEP_POINTS, read_yaml, special_file_kind
 from ..params import available_params, load_params
 from ..results import canonical_hash
 from ..smc.config import SmcConfig
+from .graph import REGISTRY
 from .sweep import SWEEP_BENCH_KEYS, apply_point, expand
 
 # ---------------------------------------------------------------------------------------------
@@ -702,7 +703,6 @@ def _check_dependencies(path: Path, cfg: StudyConfig) -> None:
             raise ConfigError(f"{path}: {msg}")
 
     # what each stage reads, from its signature (the stage graph: rsea_design.study.graph)
-    from .stages import REGISTRY
     problems = REGISTRY.problems(cfg)
     need(not problems, problems[0] if problems else "")
     if cfg.export is not None:

@@ -51,15 +51,13 @@ from ..synthesis.qfilter import TorqueController, design_torque_controller
 from ..synthesis.reloop import (REFIT_ABOVE_DB, design_controller, raised_weight, reloop_frfs,
                                 stated_controller, weight_shortfall)
 from ..uncertainty import UncertaintyWeight, fit_weight, load_weight
-from .graph import Registry, StageEnv, config_value
+from .graph import REGISTRY, StageEnv, config_value
 from .schema import (ActuatorSection, AnalysisSection, DiscretizationSection, FrictionSection,
                      InertiaSection, MarginsSection, MeasuredWithSection, MonteCarloSection,
                      PidSection, SpringSection, StudyConfig, SweepSection, SynthesisSection,
                      UncertaintySection, WalkingTestSection, validate_study)
 from .sweep import SWEEP_BENCH_KEYS, SweepPoint, SweepResult, apply_point, expand, point_metrics, point_records
 
-#: the stages of a study, in order (see :mod:`rsea_design.study.graph`)
-REGISTRY = Registry()
 stage = REGISTRY.stage
 
 
@@ -855,19 +853,25 @@ def sweep_key_config(cfg: StudyConfig) -> dict[str, Any]:
     return {n: REGISTRY[n].config_data(cfg) for n in sweep_reruns(cfg)}
 
 
+def sweep_jobs(cfg: StudyConfig, study_path: Path, results: dict[str, Result]) -> list[PointJob]:
+    """The sweep's points as jobs, each with the records of the results it reuses."""
+    raw = read_yaml(study_path)
+    upstream = {n: make_record(n, "", r) for n, r in results.items()}
+    jobs = []
+    for p in expand(cfg.sweep.parameters):
+        st = tuple(point_stages(p, cfg))
+        jobs.append(PointJob(str(study_path), raw, p,
+                             {n: r for n, r in upstream.items() if n not in st}, st))
+    return jobs
+
+
 @stage("sweep", section="sweep", config={"sec": "sweep"}, files=_sweep_files, reads_all=True,
        key_extra=sweep_key_config)
 def run_sweep(sec: SweepSection, *, env: StageEnv) -> SweepResult:
     """The ``sweep`` stage: expand the grid and run every point through ``run_jobs``; each point
     re-runs :func:`point_stages` on the results of the stages before it (``env.results``)."""
-    raw = read_yaml(env.study_path)
     cfg = env.cfg
-    upstream = {n: make_record(n, "", r) for n, r in env.results.items()}
-    jobs = []
-    for p in expand(sec.parameters):
-        st = tuple(point_stages(p, cfg))
-        jobs.append(PointJob(str(env.study_path), raw, p,
-                             {n: r for n, r in upstream.items() if n not in st}, st))
+    jobs = sweep_jobs(cfg, env.study_path, env.results)
     ex = env.executor
     out = run_jobs(run_point, jobs, executor=ex["executor"], address=ex["address"],
                    max_workers=ex["max_workers"], processes=ex["processes"],
