@@ -725,15 +725,10 @@ def _check_dependencies(path: Path, cfg: StudyConfig) -> None:
             _check_smc_sweep_points(path, cfg, Path(cfg.smc_base_dir))
 
 
-def sweep_bench_keys() -> tuple[str, ...]:
-    """Bench settings a sweep may vary (each pins a Monte Carlo range to one value)."""
-    return tuple(SWEEP_BENCH_KEYS)
-
-
 def _check_sweep_key(path: Path, cfg: StudyConfig, key: str) -> None:
     parts = key.split(".")
     if parts[0] == "bench":
-        keys = sweep_bench_keys()
+        keys = tuple(SWEEP_BENCH_KEYS)
         if len(parts) != 2 or parts[1] not in keys:
             word = parts[1] if len(parts) > 1 else ""
             raise ConfigError(f"{path}: sweep.parameters.{key}: unknown bench setting"
@@ -869,15 +864,3 @@ def load_study(path: str | Path) -> StudyConfig:
         Naming the file, the key path and what was expected.
     """
     return validate_study(read_yaml(path), path)
-
-
-
-
-def section_data(cfg: StudyConfig, name: str) -> Any:
-    """The validated section ``name`` as plain JSON-able data (None when left out)."""
-    value = getattr(cfg, name)
-    if value is None:
-        return None
-    if isinstance(value, BaseModel):
-        return value.model_dump(mode="json")
-    return value

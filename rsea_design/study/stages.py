@@ -334,13 +334,6 @@ def inertia_compensation_of(sec: PidSection) -> float:
     return INERTIA_COMPENSATION if sec.inertia_compensation == "optimize" else float(sec.inertia_compensation)
 
 
-def design_pid(sec: PidSection, params, ts_s: float | None = None, verify_mu: float | None = None,
-               discretization: DiscretizationSection | None = None,
-               mu_range: tuple[float, float] | None = None, margins: MarginsSection | None = None):
-    """The PID gains of a ``synthesis.pid`` section (:func:`design_pid_and_ci` without c_I)."""
-    return design_pid_and_ci(sec, params, ts_s, verify_mu, discretization, mu_range, margins)[0]
-
-
 def design_pid_and_ci(sec: PidSection, params, ts_s: float | None = None,
                       verify_mu: float | None = None,
                       discretization: DiscretizationSection | None = None,

@@ -72,7 +72,7 @@ def test_pid_optimize_is_a_yaml_key_and_refuses_given_gains(tmp_path):
 
 def test_cli_and_study_build_the_same_pid_section():
     # one orchestration: synthesize's --pid/--pid-poles/--kp/--kd are synthesis.pid's keys and
-    # go through the stage's own function (design_pid)
+    # go through the stage's own function (design_pid_and_ci)
     from rsea_design.cli.cmd_synthesize import pid_options
     from rsea_design.params import load_params
 
@@ -82,10 +82,10 @@ def test_cli_and_study_build_the_same_pid_section():
     ns = argparse.Namespace(pid="poles", pid_poles=(8.0, 12.0), kp=None, kd=0.2)
     sec = PidSection(**pid_options(ns))
     assert sec == PidSection(poles_rad_s=(8.0, 12.0), kd_s=0.2)
-    assert stages_mod.design_pid(sec, p) == stages_mod.design_pid(
+    assert stages_mod.design_pid_and_ci(sec, p) == stages_mod.design_pid_and_ci(
         PidSection.model_validate({"poles_rad_s": [8, 12], "kd_s": 0.2}), p)
     # the paper's gains from the defaults ([TMECH12]: K_D = 0.2508, K_I = 25.08 at K_P = 5)
-    g = stages_mod.design_pid(PidSection(), p)
+    g, _ = stages_mod.design_pid_and_ci(PidSection(), p)
     assert (g.KP, round(g.KD, 4), round(g.KI, 2)) == (5.0, 0.2508, 25.08)
     ns = argparse.Namespace(pid="optimize", pid_poles=(10.0, 10.0), kp=None, kd=None)
     assert PidSection(**pid_options(ns)) == PidSection(method="optimize")
