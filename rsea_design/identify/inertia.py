@@ -34,6 +34,7 @@ from ..diagnostics import warn
 from ..errors import IdentificationError, InputError
 from ..io import Frf, Log, read_log
 from ..results import Result
+from ..units import db, power_db
 from .frf import (drop_last_from, excited_lines, frf_from_file_or_log, h1_frf, is_frf_file,
                   mean_periodic_frf, signals_and_period)
 
@@ -159,10 +160,9 @@ class InertiaFit(Result):
             out["b"] = self.b_Nm_s_per_rad
         if self.per_unit_note:
             out["note"] = self.per_unit_note
-        out["band_source"] = self.band_source
-        out["first_mode_rad_s"] = self.first_mode_rad_s if math.isfinite(self.first_mode_rad_s) else None
-        out["residual_bound_db"] = RESIDUAL_BOUND_DB
-        out["diagnostics"] = list(self.diagnostics)
+        mode = self.first_mode_rad_s if math.isfinite(self.first_mode_rad_s) else None
+        out.update(band_source=self.band_source, first_mode_rad_s=mode, residual_bound_db=RESIDUAL_BOUND_DB,
+                   diagnostics=list(self.diagnostics))
         return out
 
 
@@ -200,29 +200,36 @@ class TwoMassFit(Result):
 
     def summary(self) -> dict:
         """The CLI's JSON (``identify two-mass``): rigid level, J, the mode pair, stderr, diagnostics."""
-        known = self.input_gain_known
-        g = self.input_gain
-        se = self.stderr
+        known, g, se = self.input_gain_known, self.input_gain, self.stderr
         unit = f"({self.input or 'input'} unit)"
-        out = {"rigid_level": self.rigid_level_per_input_unit,
-               "J": self.J_per_input_unit * g if known else self.J_per_input_unit,
-               "fz_Hz": self.fz_Hz, "zeta_z": self.zeta_z, "fp_Hz": self.fp_Hz, "zeta_p": self.zeta_p,
-               "wz_rad_s": 2 * math.pi * self.fz_Hz, "wp_rad_s": 2 * math.pi * self.fp_Hz,
-               "stderr": {"rigid_level": se["rigid_level_per_input_unit"],
-                          "J": se["J_per_input_unit"] * (g if known else 1.0),
-                          "fz_Hz": se["fz_Hz"], "zeta_z": se["zeta_z"], "fp_Hz": se["fp_Hz"],
-                          "zeta_p": se["zeta_p"], "wz_rad_s": 2 * math.pi * se["fz_Hz"],
-                          "wp_rad_s": 2 * math.pi * se["fp_Hz"]},
-               "units": {"rigid_level": f"rad/s^2 per {unit}: |H| w^2 below the anti-resonance, 1/J",
-                         "J": "kg m^2" if known else f"{unit} s^2/rad, per unit of input",
-                         "fz_Hz": "Hz (anti-resonance)", "fp_Hz": "Hz (resonance)",
-                         "zeta_z": "1", "zeta_p": "1", "band_rad_s": "rad/s"},
-               "per_unit": not known, "input": self.input, "output": self.output,
-               "input_gain": g if known else None, "band_rad_s": list(self.band_rad_s),
-               "band_source": self.band_source, "n_lines": len(self.w_rad_s),
-               "rms_residual_db": self.rms_residual_db, "residual_bound_db": RESIDUAL_BOUND_DB,
-               "source": self.source, "diagnostics": list(self.diagnostics)}
-        return out
+        return {"rigid_level": self.rigid_level_per_input_unit,
+                "J": self.J_per_input_unit * g if known else self.J_per_input_unit,
+                "fz_Hz": self.fz_Hz, "zeta_z": self.zeta_z, "fp_Hz": self.fp_Hz, "zeta_p": self.zeta_p,
+                "wz_rad_s": 2 * math.pi * self.fz_Hz, "wp_rad_s": 2 * math.pi * self.fp_Hz,
+                "stderr": {"rigid_level": se["rigid_level_per_input_unit"],
+                           "J": se["J_per_input_unit"] * (g if known else 1.0),
+                           "fz_Hz": se["fz_Hz"], "zeta_z": se["zeta_z"], "fp_Hz": se["fp_Hz"],
+                           "zeta_p": se["zeta_p"], "wz_rad_s": 2 * math.pi * se["fz_Hz"],
+                           "wp_rad_s": 2 * math.pi * se["fp_Hz"]},
+                "units": {"rigid_level": f"rad/s^2 per {unit}: |H| w^2 below the anti-resonance, 1/J",
+                          "J": "kg m^2" if known else f"{unit} s^2/rad, per unit of input",
+                          "fz_Hz": "Hz (anti-resonance)", "fp_Hz": "Hz (resonance)",
+                          "zeta_z": "1", "zeta_p": "1", "band_rad_s": "rad/s"},
+                "per_unit": not known, "input": self.input, "output": self.output,
+                "input_gain": g if known else None, "band_rad_s": list(self.band_rad_s),
+                "band_source": self.band_source, "n_lines": len(self.w_rad_s),
+                "rms_residual_db": self.rms_residual_db, "residual_bound_db": RESIDUAL_BOUND_DB,
+                "source": self.source, "diagnostics": list(self.diagnostics)}
+
+
+def _input_gain(inp: str, input_gain: float | None) -> tuple[bool, float]:
+    """(known, N m per unit of the input): given, else 1 and known for a torque input."""
+    if input_gain is None:
+        return inp in TORQUE_INPUTS, 1.0
+    if not (math.isfinite(input_gain) and input_gain > 0):
+        raise InputError(f"input_gain: found {input_gain!r}, expected a positive number "
+                         "(N m per unit of the logged input)")
+    return True, float(input_gain)
 
 
 def _band_mask(frf: Frf, band, coherence_min):
@@ -236,6 +243,71 @@ def _band_mask(frf: Frf, band, coherence_min):
     if frf.coherence is not None and coherence_min > 0:
         m &= np.asarray(frf.coherence, float) >= coherence_min
     return m
+
+
+def _automatic_band(frf: Frf, m, lag_s: float, need: int, name: str, inp: str, out: str,
+                    diagnostics: list[str]):
+    """The rigid-body band of :func:`fit_inertia` (its ``band`` docs): the lines of ``m`` kept, the
+    band's source and the first mode [rad/s] (nan: none); a note on a mode to ``diagnostics``."""
+    idx = np.flatnonzero(m)
+    wa = np.asarray(frf.w_rad_s, float)[idx]
+    order = np.argsort(wa)
+    idx, wa = idx[order], wa[order]
+    ga = db(np.asarray(frf.response)[idx] * wa**2) + power_db(1 + (wa * lag_s) ** 2)
+    i_mode, _, j_flat = first_mode(wa, ga)
+    if i_mode is None:
+        return m, "coherent lines (no mode found)", float("nan")
+    mode_w = float(wa[i_mode])
+    kind = "anti-resonance" if ga[i_mode] < np.median(ga[:min(5, ga.size)]) else "resonance"
+    at = f"{'an' if kind[0] == 'a' else 'a'} {kind}"
+    keep = (np.arange(wa.size) <= j_flat) & (wa <= mode_w / 2)
+    if int(keep.sum()) < need:
+        raise IdentificationError(
+            f"{name}: the response {inp} -> {out} has {at} at {mode_w:.4g} rad/s "
+            f"({mode_w / (2 * math.pi):.4g} Hz) and {int(keep.sum())} coherent line(s) below it "
+            f"where |H| w^2 is flat within {FLAT_DB:g} dB; a rigid body needs at least {need}: "
+            "excite lower frequencies, give --band, or fit the two-mass model "
+            "(rsea-design identify two-mass)")
+    m = np.zeros_like(m)
+    m[idx[keep]] = True
+    diagnostics.append(
+        f"{name}: |H| w^2 of {inp} -> {out} departs by more than {MODE_DB:g} dB from a rigid "
+        f"body at {at} near {mode_w:.4g} rad/s ({mode_w / (2 * math.pi):.4g} Hz): a compliant "
+        f"drive; the rigid body is fitted at {float(wa[keep].min()):.4g} to "
+        f"{float(wa[keep].max()):.4g} rad/s ({int(m.sum())} lines) only; for the modes use "
+        "'rsea-design identify two-mass'")
+    return m, (f"automatic: below the first {kind} at {mode_w:.4g} rad/s, where |H| w^2 "
+               f"is within {FLAT_DB:g} dB of its low-frequency level"), mode_w
+
+
+def _rigid_fit(w, y):
+    """1/(I s^2) to y = log|H| + log|lag| per line: (I, stderr, b, stderr b (nan), rms in log)."""
+    n = w.size
+    z = -y - 2 * np.log(w)                   # = log I per line
+    log_i = float(np.mean(z))
+    r = z - log_i
+    s2 = float(np.sum(r**2)) / max(n - 1, 1)
+    ie_u = math.exp(log_i)
+    return ie_u, ie_u * math.sqrt(s2 / n), float("nan"), float("nan"), float(np.sqrt(np.mean(r**2)))
+
+
+def _viscous_fit(w, y):
+    """1/(I s^2 + b s) to y (as :func:`_rigid_fit`; b per unit of input)."""
+    i0 = math.exp(float(np.mean(-y - 2 * np.log(w))))
+
+    def resid(x):
+        ii, bb = math.exp(x[0]), x[1]
+        return y + np.log(np.abs(ii * (1j * w) ** 2 + bb * i0 * w.mean() * 1j * w))
+
+    # |I s^2 + b s| is flat in b at b = 0: start inside b > 0 (the physical side)
+    sol = least_squares(resid, [math.log(i0), 0.1], bounds=([-np.inf, 0.0], [np.inf, np.inf]),
+                        method="trf", x_scale=[1.0, 0.1])
+    r = sol.fun
+    s2 = float(np.sum(r**2)) / max(w.size - 2, 1)
+    cov = s2 * np.linalg.pinv(sol.jac.T @ sol.jac)
+    ie_u = math.exp(sol.x[0])
+    return (ie_u, ie_u * math.sqrt(abs(cov[0, 0])), float(sol.x[1] * i0 * w.mean()),
+            float(math.sqrt(abs(cov[1, 1])) * i0 * w.mean()), float(np.sqrt(np.mean(r**2))))
 
 
 def fit_inertia(frf: Frf, band: tuple[float, float] | None = None, coherence_min: float = 0.8,
@@ -280,14 +352,7 @@ def fit_inertia(frf: Frf, band: tuple[float, float] | None = None, coherence_min
     name = frf.source or "FRF"
     inp = input_name or str(frf.metadata.get("input", "")).strip() or "input"
     out = str(frf.metadata.get("output", "")).strip() or "output"
-    if input_gain is None:
-        known = inp in TORQUE_INPUTS
-        gain = 1.0
-    else:
-        if not (math.isfinite(input_gain) and input_gain > 0):
-            raise InputError(f"input_gain: found {input_gain!r}, expected a positive number "
-                             "(N m per unit of the logged input)")
-        known, gain = True, float(input_gain)
+    known, gain = _input_gain(inp, input_gain)
     m = _band_mask(frf, band, coherence_min)
     n = int(m.sum())
     if n < (3 if viscous else 2):
@@ -297,82 +362,25 @@ def fit_inertia(frf: Frf, band: tuple[float, float] | None = None, coherence_min
     # a rigid body falls at 40 dB/decade: a response that does not (a closed-loop FRF, a
     # spring test) cannot give an inertia, however well a line fits it
     wm = np.asarray(frf.w_rad_s, float)[m]
-    slope = float(np.polyfit(np.log10(wm), 20 * np.log10(np.abs(frf.response[m])), 1)[0])
+    slope = float(np.polyfit(np.log10(wm), db(frf.response[m]), 1)[0])
     if not -60.0 <= slope <= -20.0:
         raise IdentificationError(
             f"{frf.source or 'FRF'}: the response {inp} -> {out} falls at {-slope:.1f} dB/decade over "
             f"{wm.min():.3g} to {wm.max():.3g} rad/s; expected about 40 dB/decade (a rigid body "
             "1/(I_E s^2)): give an open-loop torque -> motor angle log or FRF")
     diagnostics: list[str] = []
-    band_source = "given" if band is not None else "coherent lines (no mode found)"
-    mode_w = float("nan")
+    band_source, mode_w = "given", float("nan")
     if band is None:
-        idx = np.flatnonzero(m)
-        wa = np.asarray(frf.w_rad_s, float)[idx]
-        order = np.argsort(wa)
-        idx, wa = idx[order], wa[order]
-        ga = (20 * np.log10(np.abs(np.asarray(frf.response)[idx]) * wa**2)
-              + 10 * np.log10(1 + (wa * lag_s) ** 2))
-        i_mode, _, j_flat = first_mode(wa, ga)
-        if i_mode is not None:
-            mode_w = float(wa[i_mode])
-            kind = "anti-resonance" if ga[i_mode] < np.median(ga[:min(5, ga.size)]) else "resonance"
-            keep = (np.arange(wa.size) <= j_flat) & (wa <= mode_w / 2)
-            need = 3 if viscous else 2
-            if int(keep.sum()) < need:
-                raise IdentificationError(
-                    f"{name}: the response {inp} -> {out} has {'an' if kind[0] == 'a' else 'a'} {kind} at {mode_w:.4g} rad/s "
-                    f"({mode_w / (2 * math.pi):.4g} Hz) and {int(keep.sum())} coherent line(s) below it "
-                    f"where |H| w^2 is flat within {FLAT_DB:g} dB; a rigid body needs at least {need}: "
-                    "excite lower frequencies, give --band, or fit the two-mass model "
-                    "(rsea-design identify two-mass)")
-            m = np.zeros_like(m)
-            m[idx[keep]] = True
-            n = int(m.sum())
-            band_source = (f"automatic: below the first {kind} at {mode_w:.4g} rad/s, where |H| w^2 "
-                           f"is within {FLAT_DB:g} dB of its low-frequency level")
-            diagnostics.append(
-                f"{name}: |H| w^2 of {inp} -> {out} departs by more than {MODE_DB:g} dB from a rigid "
-                f"body at {'an' if kind[0] == 'a' else 'a'} {kind} near {mode_w:.4g} rad/s ({mode_w / (2 * math.pi):.4g} Hz): a compliant "
-                f"drive; the rigid body is fitted at {float(wa[keep].min()):.4g} to "
-                f"{float(wa[keep].max()):.4g} rad/s ({n} lines) only; for the modes use "
-                "'rsea-design identify two-mass'")
+        m, band_source, mode_w = _automatic_band(frf, m, lag_s, 3 if viscous else 2, name, inp, out, diagnostics)
+        n = int(m.sum())
     w = np.asarray(frf.w_rad_s, float)[m]
     h = np.asarray(frf.response)[m]
-    lag_mag = np.sqrt(1 + (w * lag_s) ** 2)
     # log|H| = -log(I) - 2 log(w) - log|1 + j w tau|  (rigid body, linear in log I)
-    y = np.log(np.abs(h)) + np.log(lag_mag)
-    if not viscous:
-        z = -y - 2 * np.log(w)                   # = log I per line
-        log_i = float(np.mean(z))
-        r = z - log_i
-        s2 = float(np.sum(r**2)) / max(n - 1, 1)
-        se_log = math.sqrt(s2 / n)
-        ie_u = math.exp(log_i)
-        se_u = ie_u * se_log
-        b, se_b = float("nan"), float("nan")
-        rms = float(np.sqrt(np.mean(r**2)))
-    else:
-        i0 = math.exp(float(np.mean(-y - 2 * np.log(w))))
-
-        def resid(x):
-            ii, bb = math.exp(x[0]), x[1]
-            return y + np.log(np.abs(ii * (1j * w) ** 2 + bb * i0 * w.mean() * 1j * w))
-
-        # |I s^2 + b s| is flat in b at b = 0: start inside b > 0 (the physical side)
-        sol = least_squares(resid, [math.log(i0), 0.1], bounds=([-np.inf, 0.0], [np.inf, np.inf]),
-                            method="trf", x_scale=[1.0, 0.1])
-        r = sol.fun
-        s2 = float(np.sum(r**2)) / max(n - 2, 1)
-        cov = s2 * np.linalg.pinv(sol.jac.T @ sol.jac)
-        ie_u = math.exp(sol.x[0])
-        se_u = ie_u * math.sqrt(abs(cov[0, 0]))
-        b = float(sol.x[1] * i0 * w.mean()) * gain
-        se_b = float(math.sqrt(abs(cov[1, 1])) * i0 * w.mean()) * gain
-        rms = float(np.sqrt(np.mean(r**2)))
+    y = np.log(np.abs(h)) + np.log(np.sqrt(1 + (w * lag_s) ** 2))
+    ie_u, se_u, b, se_b, rms = (_viscous_fit if viscous else _rigid_fit)(w, y)
+    b, se_b = b * gain, se_b * gain
     note = "" if known else (f"input '{inp}' is not a torque and no input_gain was given: IE is per "
                              f"unit of input ({inp} unit s^2/rad); give input_gain (N m per unit) for kg m^2")
-    mags = 20 * np.log10(np.abs(frf.response))
     rms_db = rms * 20 / math.log(10)
     if rms_db > RESIDUAL_BOUND_DB:
         diagnostics.append(
@@ -388,7 +396,7 @@ def fit_inertia(frf: Frf, band: tuple[float, float] | None = None, coherence_min
         band_rad_s=(float(w.min()), float(w.max())), n_lines=n, coherence_min=float(coherence_min),
         rms_residual_db=rms_db, input=inp, output=out, input_gain=gain,
         input_gain_known=known, lag_s=float(lag_s), per_unit_note=note,
-        w_rad_s=tuple(map(float, frf.w_rad_s)), mag_db=tuple(map(float, mags)),
+        w_rad_s=tuple(map(float, frf.w_rad_s)), mag_db=tuple(map(float, db(frf.response))),
         phase_deg=tuple(map(float, np.degrees(np.angle(frf.response)))),
         coherence=tuple(map(float, frf.coherence)) if frf.coherence is not None else (),
         used=tuple(bool(v) for v in m), source=frf.source, band_source=band_source,
@@ -471,7 +479,7 @@ def two_mass_band(frf: Frf, coherence_min: float = 0.8) -> tuple[float, float]:
                                   "two-mass fit needs at least 8")
     order = np.argsort(w)
     w = w[order]
-    g = 20 * np.log10(np.abs(np.asarray(frf.response)[m][order]) * w**2)
+    g = db(np.asarray(frf.response)[m][order] * w**2)
     i_mode, l0, _ = first_mode(w, g)
     if i_mode is None or g[i_mode] > l0:
         what = ("no mode: |H| w^2 stays within "
@@ -497,13 +505,7 @@ def identify_two_mass(source: str | Path | Log | Frf, band: tuple[float, float] 
     frf = inertia_frf(source, input=input, output=output)
     inp = input or str(frf.metadata.get("input", "")).strip() or "input"
     out = str(frf.metadata.get("output", "")).strip() or output or "output"
-    if input_gain is None:
-        known, gain = inp in TORQUE_INPUTS, 1.0
-    else:
-        if not (math.isfinite(input_gain) and input_gain > 0):
-            raise InputError(f"input_gain: found {input_gain!r}, expected a positive number "
-                             "(N m per unit of the logged input)")
-        known, gain = True, float(input_gain)
+    known, gain = _input_gain(inp, input_gain)
     src = "given"
     if band is None:
         band = two_mass_band(frf, coherence_min)
@@ -574,6 +576,6 @@ def fit_two_mass(frf: Frf, band_rad_s: tuple[float, float], coherence_min: float
                 "J_per_input_unit": float(se[0] / lvl**2)},
         rms_residual_db=rms_db,
         band_rad_s=(float(w.min()), float(w.max())), w_rad_s=tuple(map(float, w)),
-        mag_db=tuple(map(float, 20 * np.log10(h))), source=frf.source,
+        mag_db=tuple(map(float, db(h))), source=frf.source,
         input=str(frf.metadata.get("input", "")), output=str(frf.metadata.get("output", "")),
         diagnostics=tuple(diagnostics))

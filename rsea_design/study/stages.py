@@ -41,8 +41,9 @@ from ..identify.frf import frf_controller, frf_from_file_or_log
 from ..identify.inertia import InertiaFit, identify_inertia
 from ..identify.spring import SpringFit, identify_spring
 from ..io import Frf, atomic_write, read_log
-from ..limits import read_yaml
-from ..params import PARAMS_DIR, CrseaParams, ParamSource, RseaParams, available_params, load_params
+from ..limits import input_path, read_yaml
+from ..params import (DEFAULT_RSEA, PARAMS_DIR, CrseaParams, ParamSource, RseaParams,
+                      available_params, load_params)
 from ..results import Result
 from ..smc import SmcConfig, SmcDesign, design_smc
 from ..synthesis.closed_loop import PidGains
@@ -639,19 +640,16 @@ def _params_yaml(p) -> str:
                            "drive": drive}, sort_keys=False)
 
 
-def _smc_inputs(sec: dict, use_identified: bool | None, study: str, actuator, identify_friction,
-                study_path: Path):
-    """``(SmcConfig, parameter set, gait files)`` of the study's smc section: the identified
-    friction and inertia in the model when the study identifies them (``identify.friction``
-    with ``use_in_design``). The parameter set is an object, never a file."""
-    smc_cfg = SmcConfig.model_validate(sec)
-    gait = [str(g) for g in (smc_cfg.gait.file, smc_cfg.gait.held_out_file) if g]
-    params = load_params(smc_cfg.params) if smc_cfg.params else (
-        actuator if actuator is not None else load_params("bae2011_rsea"))
+def _smc_inputs(sec: SmcConfig, use_identified: bool | None, study: str, actuator,
+                identify_friction, study_path: Path) -> tuple[SmcConfig, RseaParams]:
+    """``(SmcConfig, parameter set)`` of the study's smc section: the study's ``actuator`` set,
+    with the identified friction and inertia in the model when the study identifies them
+    (``identify.friction`` with ``use_in_design``). The parameter set is an object, never a file."""
+    params = actuator if actuator is not None else load_params(DEFAULT_RSEA)
     fit = identify_friction
-    unc = smc_cfg.controller.uncertainty
+    unc = sec.controller.uncertainty
     if unc.source == "identification":   # the study's schema ensured identify.friction
-        smc_cfg = smc_cfg.model_copy(update={"controller": smc_cfg.controller.model_copy(
+        sec = sec.model_copy(update={"controller": sec.controller.model_copy(
             update={"uncertainty": unc.model_copy(update=identified_ranges(fit, unc))})})
     if fit is not None and use_identified:
         if type(params).kind != "rsea_params":
@@ -659,7 +657,7 @@ def _smc_inputs(sec: dict, use_identified: bool | None, study: str, actuator, id
                               "RSEA set (model: rsea); the sliding-mode stage is about the RSEA of "
                               "[JMD11]")
         params = identified_params(params, fit, study)
-    return smc_cfg.model_copy(update={"params": None}), params, gait
+    return sec, params
 
 
 #: what the two SMC stages read of the study (use_in_design: which friction the model takes)
@@ -667,7 +665,7 @@ _SMC_CONFIG = {"sec": "smc", "use_identified": "identify.friction.use_in_design"
 
 
 @stage("smc", section="smc", config=_SMC_CONFIG)
-def run_smc(sec: dict, use_identified: bool | None, study: str,
+def run_smc(sec: SmcConfig, use_identified: bool | None, study: str,
             actuator: RseaParams | CrseaParams | None = None,
             identify_friction: FrictionFit | FrictionMapFit | None = None, *,
             env: StageEnv) -> SmcDesign:
@@ -678,23 +676,24 @@ def run_smc(sec: dict, use_identified: bool | None, study: str,
     parameter set's: the identified set is an object passed to ``design_smc`` (and
     recorded in its result), never a file.
     """
-    smc_cfg, params, gait = _smc_inputs(sec, use_identified, study, actuator, identify_friction,
-                                        env.study_path)
-    return design_smc(smc_cfg, params=params, config_path=env.study_path, gait_file=gait[0])
+    return design_smc(*_smc_inputs(sec, use_identified, study, actuator, identify_friction,
+                                   env.study_path))
 
 
 @stage("smc.evaluation", section="smc", config=_SMC_CONFIG)
-def run_smc_evaluation(sec: dict, use_identified: bool | None, study: str, smc: SmcDesign,
+def run_smc_evaluation(sec: SmcConfig, use_identified: bool | None, study: str, smc: SmcDesign,
                        actuator: RseaParams | CrseaParams | None = None,
                        identify_friction: FrictionFit | FrictionMapFit | None = None, *,
                        env: StageEnv) -> SmcEvaluation:
     """The SMC design on the design walk and ``smc.gait.held_out_file`` (when given): errors
     and motor saturation per phase (``analysis.smc_trial.evaluate_smc``); warns when the
     motor is at its limit for more than 5 % of a trial."""
-    smc_cfg, params, files = _smc_inputs(sec, use_identified, study, actuator, identify_friction,
-                                         env.study_path)
-    walks = [("design", files[0])] + ([("held_out", files[1])] if len(files) > 1 else [])
-    ev = evaluate_smc(smc, smc_cfg, params, env.study_path, walks)
+    smc_cfg, params = _smc_inputs(sec, use_identified, study, actuator, identify_friction,
+                                  env.study_path)
+    walks = [("design", smc_cfg.gait.file)]
+    if smc_cfg.gait.held_out_file:
+        walks.append(("held_out", smc_cfg.gait.held_out_file))
+    ev = evaluate_smc(smc, smc_cfg, params, walks)
     for t in ev.saturated():
         warn(f"smc: the motor is at its {t.torque_limit_Nm:g} N m limit for "
              f"{100 * t.saturated_fraction:.1f} % of the {t.role.replace('_', '-')} walk "
@@ -822,15 +821,13 @@ def run_point(job: PointJob) -> dict:
 
 
 def _sweep_files(cfg: StudyConfig) -> list[str]:
-    """Every walk a sweep puts in ``smc.gait.*`` (cache inputs; the schema checked them)."""
+    """Every walk a sweep puts in ``smc.gait.*`` (cache inputs; each checked to exist when the
+    study was validated)."""
     out = []
     for key, values in cfg.sweep.parameters.items():
         if key.startswith("smc.gait."):
-            for v in values:
-                p = Path(cfg.smc_base_dir) / v if isinstance(v, str) else None
-                if p is not None and p.is_file() and str(p.resolve()) not in out:
-                    out.append(str(p.resolve()))
-    return out
+            out += [input_path(v, None, base_dir=cfg.smc_base_dir) for v in values if isinstance(v, str)]
+    return list(dict.fromkeys(out))
 
 
 def sweep_reruns(cfg: StudyConfig) -> list[str]:

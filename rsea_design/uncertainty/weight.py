@@ -82,6 +82,7 @@ from ..errors import InputError, UncertaintyError
 from ..io import Frf
 from ..limits import MAX_WEIGHT_MARGIN_DB, load_json_file
 from ..results import Result, timing_column, timing_field
+from ..units import db, from_db, power_db
 from .conic import SolveLog, SosLayout, aff, solve
 from .envelope import (UncertaintyEnvelope, UncertaintyWarning, ZeroUncertaintyWarning, _check_frf,
                        interp_envelope, nominal_from_key, uncertainty_envelope)
@@ -251,7 +252,7 @@ def frequency_weights(envelope: np.ndarray, weighting: Any = "small-gain") -> tu
     >>> np.round(rho, 3).tolist()
     [0.25, 0.526, 1.0, 0.27]
     """
-    env_db = 20 * np.log10(np.maximum(envelope, 1e-300))
+    env_db = db(envelope, floor=1e-300)
     if isinstance(weighting, str):
         key = weighting.strip().lower()
         if key == "uniform":
@@ -543,7 +544,7 @@ def _fit_fixed_order(w: np.ndarray, env: np.ndarray, rho: np.ndarray, n: int,
     else:
         p_best, r_best = np.eye(n + 1)[0] * d.e2.max(), np.eye(n + 1)[0]
     p_best, r_best, level = fit.chebyshev(p_best, r_best)
-    level_db = float(10 * np.log10(1 + level))
+    level_db = float(power_db(1 + level))
     if mm_iterations > 0:
         cap = None
         if max_excess_slack_db is not None and np.isfinite(max_excess_slack_db):
@@ -628,7 +629,7 @@ def _poly_from_roots(roots: Sequence[complex]) -> np.ndarray:
 def _stats(num, den, w, env) -> tuple[float, float, float]:
     s = 1j * w
     mag = np.abs(np.polyval(num, s) / np.polyval(den, s))
-    ex = 20 * np.log10(mag / env)
+    ex = db(mag / env)
     return float(-ex.min()), float(ex.mean()), float(ex.max())
 
 
@@ -654,15 +655,15 @@ def _single_order(w, env, rho, n, margin_db, solver_options, mm_iterations, max_
     k_sdp = float(np.exp(np.mean(target - raw)))
     num = num * k_sdp
     ratio = np.abs(np.polyval(num, s) / np.polyval(den, s)) / env
-    k_fix = 10 ** (margin_db / 20) / ratio.min()
+    k_fix = from_db(margin_db) / ratio.min()
     num_f = num * k_fix
     for _ in range(60):
         viol, _, _ = _stats(num_f, den, w, env)
         if viol <= -margin_db:
             break
-        num_f = num_f * 10 ** ((viol + margin_db) / 20) * (1 + 1e-12)
+        num_f = num_f * from_db(viol + margin_db) * (1 + 1e-12)
     viol, mean_ex, max_ex = _stats(num_f, den, w, env)
-    rescale_db = float(20 * np.log10(k_fix) - margin_db)
+    rescale_db = float(db(k_fix) - margin_db)
     return dict(num=num_f, den=den, zeros=[complex(z) for z in zeros], poles=[complex(q) for q in poles],
                 viol=viol, mean=mean_ex, max=max_ex, level_db=level_db, w_ref=w_ref,
                 rescale_db=rescale_db, notes=notes, time=time.perf_counter() - t0, p=p, r=r,
@@ -696,6 +697,72 @@ def _as_envelope(frfs_or_envelope, nominal) -> UncertaintyEnvelope:
 #: a mean excess of W over the envelope above this [dB] is no useful fit (warned): the bench's
 #: FRFs give 12.0, 8.4, 4.5 dB at orders 2, 3, 4, the motor bench's periods 7.8 dB at order 2
 MEAN_EXCESS_BOUND_DB = 20.0
+
+
+def _fit_orders(order, _orders) -> list[int]:
+    """The orders :func:`fit_weight` fits (``order``; ``_orders``: those of :func:`fit_weights`)."""
+    if isinstance(order, str):
+        if order.strip().lower() != "auto":
+            raise UncertaintyError(f"order: found {order!r}; expected an integer 1 to 6 or 'auto'")
+        orders = list(ORDERS)
+    else:
+        if isinstance(order, bool) or not isinstance(order, (int, np.integer)) or order not in ORDERS:
+            raise UncertaintyError(f"order: found {order!r}; expected an integer 1 to 6 or 'auto'")
+        orders = [int(order)]
+    return orders if _orders is None else sorted(set(int(n) for n in _orders))
+
+
+def _weight_margin(margin_db) -> float:
+    """The weight's safety margin [dB], checked: finite, 0 to MAX_WEIGHT_MARGIN_DB."""
+    try:
+        margin_db = float(margin_db)
+    except (TypeError, ValueError):
+        raise UncertaintyError(f"margin_db: found {margin_db!r}; expected a number of dB") from None
+    if not np.isfinite(margin_db) or margin_db < 0:
+        raise UncertaintyError(f"margin_db: found {margin_db}; expected a finite number >= 0 dB")
+    if margin_db > MAX_WEIGHT_MARGIN_DB:
+        raise UncertaintyError(f"margin_db: found {margin_db:g}; expected at most "
+                               f"{MAX_WEIGHT_MARGIN_DB:g} dB (rsea_design.limits."
+                               "MAX_WEIGHT_MARGIN_DB)")
+    return margin_db
+
+
+def _weight_of_order(n: int, fits: dict, diagnostics: list[str], env_res, w, env, rho, wdesc,
+                     margin_db: float, scan) -> UncertaintyWeight:
+    """The W of order n from the chain of fits (times, calls summed up to n), its notes warned."""
+    f = fits[n]
+    diag = list(diagnostics)
+    notes = list(f["notes"])
+    for z in f["zeros"]:
+        if any(abs(z - q) <= 1e-9 * max(abs(q), 1.0) for q in f["poles"]):
+            notes.append(f"W of order {n} has a cancelling pole-zero pair at {z:.4g} rad/s: "
+                         f"no better than order {n - 1} on these data")
+            break
+    if f["mean"] > MEAN_EXCESS_BOUND_DB:
+        notes.append(f"W of order {n}: mean excess {f['mean']:.3g} dB over the envelope (above "
+                     f"{MEAN_EXCESS_BOUND_DB:g} dB): |W| lies far above most measured points, so it "
+                     "bounds a few of them and none of the rest; the envelope has points near zero "
+                     f"(smallest {float(env.min()):.3g}, largest {float(env.max()):.3g}; e.g. FRFs that "
+                     "equal their nominal, or a nominal taken from too few FRFs): no useful weight")
+    for note in notes:
+        diag.append(note)
+        warn(note, WeightFitWarning)
+    bad = [z for z in f["zeros"] + f["poles"] if not z.real < 0]
+    if bad:  # cannot happen by construction; a guard, not a validation
+        raise UncertaintyError(f"the fitted W has roots {bad} outside the open left half plane")
+    upto = lambda key: sum(fits[k][key] for k in range(1, n + 1))  # noqa: E731 - orders 1 to n
+    return UncertaintyWeight(
+        num=tuple(float(c) for c in f["num"]), den=tuple(float(c) for c in f["den"]), order=n,
+        max_violation_db=f["viol"], mean_excess_db=f["mean"], max_excess_db=f["max"],
+        w=tuple(float(v) for v in w), envelope=tuple(float(v) for v in env),
+        pointwise=env_res.pointwise, sources=env_res.sources, nominal=env_res.nominal,
+        margin_db=margin_db, weighting=wdesc, weights=tuple(float(v) for v in rho),
+        w_ref_rad_s=f["w_ref"], chebyshev_level_db=f["level_db"], rescale_db=f["rescale_db"],
+        zeros=tuple(f["zeros"]), poles=tuple(f["poles"]),
+        fit_time_s=float(upto("time")), solver_failures=int(upto("solver_failures")),
+        solver_time_s=float(upto("solver_time")), solver_calls=int(upto("solver_calls")),
+        problem_size=tuple(int(v) for v in f["size"]),
+        order_scan=scan, diagnostics=tuple(diag), nominal_key=env_res.nominal_key)
 
 
 def fit_weight(frfs_or_envelope, nominal: Any = 1, order: int | str = "auto", margin_db: float = 0.0,
@@ -746,27 +813,8 @@ def fit_weight(frfs_or_envelope, nominal: Any = 1, order: int | str = "auto", ma
     >>> W.order, W.max_violation_db <= 0, W.mean_excess_db < 0.5
     (1, True, True)
     """
-    if isinstance(order, str):
-        if order.strip().lower() != "auto":
-            raise UncertaintyError(f"order: found {order!r}; expected an integer 1 to 6 or 'auto'")
-        orders = list(ORDERS)
-    else:
-        if isinstance(order, bool) or not isinstance(order, (int, np.integer)) or order not in ORDERS:
-            raise UncertaintyError(f"order: found {order!r}; expected an integer 1 to 6 or 'auto'")
-        orders = [int(order)]
-    all_orders = _orders is not None
-    if all_orders:
-        orders = sorted(set(int(n) for n in _orders))
-    try:
-        margin_db = float(margin_db)
-    except (TypeError, ValueError):
-        raise UncertaintyError(f"margin_db: found {margin_db!r}; expected a number of dB") from None
-    if not np.isfinite(margin_db) or margin_db < 0:
-        raise UncertaintyError(f"margin_db: found {margin_db}; expected a finite number >= 0 dB")
-    if margin_db > MAX_WEIGHT_MARGIN_DB:
-        raise UncertaintyError(f"margin_db: found {margin_db:g}; expected at most "
-                               f"{MAX_WEIGHT_MARGIN_DB:g} dB (rsea_design.limits."
-                               "MAX_WEIGHT_MARGIN_DB)")
+    orders = _fit_orders(order, _orders)
+    margin_db = _weight_margin(margin_db)
     opts = dict(DEFAULT_SOLVER_OPTIONS if solver_options is None else solver_options)
 
     env_res = _as_envelope(frfs_or_envelope, nominal)
@@ -775,7 +823,7 @@ def fit_weight(frfs_or_envelope, nominal: Any = 1, order: int | str = "auto", ma
     env = np.asarray(env_res.envelope, dtype=float)
     if env[0] >= 1.0:
         raise UncertaintyError(
-            f"envelope is {20 * np.log10(env[0]):.2f} dB at the lowest frequency {w[0]:g} rad/s "
+            f"envelope is {db(env[0]):.2f} dB at the lowest frequency {w[0]:g} rad/s "
             f"(nominal: {env_res.nominal}); expected below 0 dB: the small-gain condition "
             "|Q(jw) W(jw)| < 1 with Q(0) = 1 then fails at low frequency, so no Q(s) can meet any "
             "margin. Check the nominal model (e.g. its DC gain) or the measurement")
@@ -799,42 +847,9 @@ def fit_weight(frfs_or_envelope, nominal: Any = 1, order: int | str = "auto", ma
         if len(orders) > 1 else ()
 
     def build(n: int) -> UncertaintyWeight:
-        f = fits[n]
-        diag = list(diagnostics)
-        notes = list(f["notes"])
-        for z in f["zeros"]:
-            if any(abs(z - q) <= 1e-9 * max(abs(q), 1.0) for q in f["poles"]):
-                notes.append(f"W of order {n} has a cancelling pole-zero pair at {z:.4g} rad/s: "
-                             f"no better than order {n - 1} on these data")
-                break
-        if f["mean"] > MEAN_EXCESS_BOUND_DB:
-            notes.append(f"W of order {n}: mean excess {f['mean']:.3g} dB over the envelope (above "
-                         f"{MEAN_EXCESS_BOUND_DB:g} dB): |W| lies far above most measured points, so it "
-                         "bounds a few of them and none of the rest; the envelope has points near zero "
-                         f"(smallest {float(env.min()):.3g}, largest {float(env.max()):.3g}; e.g. FRFs that "
-                         "equal their nominal, or a nominal taken from too few FRFs): no useful weight")
-        for note in notes:
-            diag.append(note)
-            warn(note, WeightFitWarning)
-        bad = [z for z in f["zeros"] + f["poles"] if not z.real < 0]
-        if bad:  # cannot happen by construction; a guard, not a validation
-            raise UncertaintyError(f"the fitted W has roots {bad} outside the open left half plane")
-        return UncertaintyWeight(
-            num=tuple(float(c) for c in f["num"]), den=tuple(float(c) for c in f["den"]), order=n,
-            max_violation_db=f["viol"], mean_excess_db=f["mean"], max_excess_db=f["max"],
-            w=tuple(float(v) for v in w), envelope=tuple(float(v) for v in env),
-            pointwise=env_res.pointwise, sources=env_res.sources, nominal=env_res.nominal,
-            margin_db=margin_db, weighting=wdesc, weights=tuple(float(v) for v in rho),
-            w_ref_rad_s=f["w_ref"], chebyshev_level_db=f["level_db"], rescale_db=f["rescale_db"],
-            zeros=tuple(f["zeros"]), poles=tuple(f["poles"]),
-            fit_time_s=float(sum(fits[k]["time"] for k in range(1, n + 1))),
-            solver_failures=int(sum(fits[k]["solver_failures"] for k in range(1, n + 1))),
-            solver_time_s=float(sum(fits[k]["solver_time"] for k in range(1, n + 1))),
-            solver_calls=int(sum(fits[k]["solver_calls"] for k in range(1, n + 1))),
-            problem_size=tuple(int(v) for v in f["size"]),
-            order_scan=scan, diagnostics=tuple(diag), nominal_key=env_res.nominal_key)
+        return _weight_of_order(n, fits, diagnostics, env_res, w, env, rho, wdesc, margin_db, scan)
 
-    if all_orders:
+    if _orders is not None:
         return {n: build(n) for n in orders}
     if len(orders) == 1:
         return build(orders[0])
