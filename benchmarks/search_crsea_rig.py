@@ -54,7 +54,7 @@ from rsea_design.bench import default_rig, run_experiment, simulate_torque_loop
 from rsea_design.bench.experiments import FRF_AMPLITUDES_NM, dwell_grid, sine_dwell_signal
 from rsea_design.params import load_params
 from rsea_design.report.rig_figures import rig_rows
-from rsea_design.synthesis.qfilter import frd_bandwidth_3db
+from rsea_design.synthesis.qproblem import frd_bandwidth_3db
 
 PAPER_PID = (5.0, 25.1, 0.251)
 PAPER_IE = 4.255e-4
@@ -210,7 +210,9 @@ def q_gain_figures(w, frfs, margin_db=15.0, orders=(2, 3)):
     import control
 
     from rsea_design.synthesis.closed_loop import PidGains
-    from rsea_design.synthesis.qfilter import bandwidth_3db, design_torque_controller, verify_q
+    from rsea_design.synthesis.qfilter import design_torque_controller
+    from rsea_design.synthesis.qproblem import bandwidth_3db
+    from rsea_design.synthesis.qverify import verify_q
     from rsea_design.uncertainty import fit_weight
 
     data = [control.FRD(g, w) for g in frfs.values()]

@@ -16,7 +16,7 @@ from ..models.worm import worm_amplification
 from ..params import load_params
 from ..synthesis.closed_loop import g_ho, g_ho_star, g_ro, response
 from ..synthesis.discretize import freq_response_z
-from ..synthesis.qfilter import measured_envelope
+from ..synthesis.qproblem import measured_envelope
 from ..uncertainty.envelope import nominal_from_key
 from .figures_identify import frf_label
 from .mplfig import finish, subplots

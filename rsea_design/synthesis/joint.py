@@ -38,13 +38,16 @@ import time
 import casadi as ca
 import numpy as np
 
+from .. import units
 from ..io import as_frfs
 from ..errors import ConfigError, SynthesisError
 from ..results import Result
 from ..solver import call_solver
 from .closed_loop import PidGains, equivalent_plant, frd_from_frf
-from .qfilter import (FIRMWARE_RIG, SolveStats, _PASSBAND_FRACTIONS, _ipopt_opts, _q_eval, _q_from_x,
-                      _sections, _x_from_den, bandwidth_3db, synthesize_q)
+from .qfilter import FIRMWARE_RIG
+from .qparam import box_bounds, log_q2, n_section_params, q_from_x, x_from_den
+from .qproblem import PASSBAND_FRACTIONS, bandwidth_3db
+from .qsolve import SolveStats, ipopt_opts, synthesize_q
 
 
 def pid_basis(w_rad_s, ts: float | None = None, derivative_cutoff_rad_s: float | None = None):
@@ -170,7 +173,7 @@ def joint_design(frfs, pid0: PidGains, *, order: int = 2, margin_db: float = 15.
     pid0 : PidGains
         The PID in the loop when the FRFs were measured.
     order, margin_db, max_q_peak_db, passband_ripple_db
-        As :func:`rsea_design.synthesis.qfilter.synthesize_q`.
+        As :func:`rsea_design.synthesis.qsolve.synthesize_q`.
     ts, derivative_cutoff_rad_s : float or None
         Firmware PID (sample time, derivative filter; default the bench firmware's,
         :data:`~rsea_design.synthesis.qfilter.FIRMWARE_RIG`); ``ts=None``: continuous PID.
@@ -190,59 +193,21 @@ def joint_design(frfs, pid0: PidGains, *, order: int = 2, margin_db: float = 15.
     ws, Ps = [], []
     for f in frfs:
         d = frd_from_frf(f)
-        w = d.omega
-        g = d.frdata[0, 0, :]
-        one, db, ib = pid_basis(w, ts, derivative_cutoff_rad_s)
-        c0 = pid0.KP * one + pid0.KD * db + pid0.KI * ib
-        ws.append(w)
-        Ps.append(equivalent_plant(g, c0, n_spur, n_worm))
-    w = np.concatenate(ws)
-    P = np.concatenate(Ps)
-    one, db, ib = pid_basis(w, ts, derivative_cutoff_rad_s)
-    level = 10 ** (-margin_db / 20)
+        one, db, ib = pid_basis(d.omega, ts, derivative_cutoff_rad_s)
+        ws.append(d.omega)
+        Ps.append(equivalent_plant(d.frdata[0, 0, :], pid0.KP * one + pid0.KD * db + pid0.KI * ib,
+                                   n_spur, n_worm))
     two = synthesize_q(None, frfs, order=order, margin_db=margin_db, max_q_peak_db=max_q_peak_db,
                        passband_ripple_db=passband_ripple_db, solver_options=solver_options)
     bw2 = bandwidth_3db(two.num, two.den)
     w_ref = bw2
-    nsec = _sections(order)
-    nx = sum(nsec)
-    xq = ca.SX.sym("xq", nx + order - 1)
-    lg = ca.SX.sym("lg", 3)      # log gains relative to pid0
-    lb = ca.SX.sym("lb")         # log bandwidth / w_ref
-    kp, kd, ki = pid0.KP * ca.exp(lg[0]), pid0.KD * ca.exp(lg[1]), pid0.KI * ca.exp(lg[2])
-    c_re = kp * one.real + kd * db.real + ki * ib.real
-    c_im = kp * one.imag + kd * db.imag + ki * ib.imag
-    pr, pi_ = P.real, P.imag
-    l_re = 1 + pr * c_re - pi_ * c_im          # 1 + P C
-    l_im = pr * c_im + pi_ * c_re
-    mod2 = l_re**2 + l_im**2
-    num2 = np.abs(P * ff - 1) ** 2              # |P/60 - 1|^2 (data)
-    _, _, loga2, bre, bim = _q_eval(xq, order, ca.DM(w / w_ref))
-    logq2 = ca.log(bre**2 + bim**2 + 1e-300) - loga2
-    g_margin = ca.log(ca.DM(num2)) - ca.log(mod2) + logq2 - 2 * math.log(level)
-    wpk = np.logspace(-2, 4, 200) / w_ref
-    _, _, loga2p, brep, bimp = _q_eval(xq, order, ca.DM(wpk))
-    g_peak = ca.log(brep**2 + bimp**2 + 1e-300) - loga2p - 2 * math.log(10 ** (max_q_peak_db / 20))
-    nub = ca.exp(lb) * ca.DM(_PASSBAND_FRACTIONS)
-    _, _, loga2b, breb, bimb = _q_eval(xq, order, nub)
-    rip = 10 ** (-passband_ripple_db / 20)
-    floor = np.where(_PASSBAND_FRACTIONS <= 0.5, 2 * math.log(rip), math.log(0.5))
-    g_pass = ca.DM(floor) - (ca.log(breb**2 + bimb**2 + 1e-300) - loga2b)
-    g_mod = 2 * math.log(min_modulus) - ca.log(mod2)
-    x = ca.vertcat(xq, lg, lb)
-    g = ca.vertcat(g_margin, g_peak, g_pass, g_mod)
-    solver = ca.nlpsol("joint", "ipopt", {"x": x, "f": -lb, "g": g}, _ipopt_opts(solver_options))
+    solver, ng = _joint_solver(np.concatenate(ws), np.concatenate(Ps), pid0, order, margin_db, ts,
+                               derivative_cutoff_rad_s, ff, w_ref, min_modulus, max_q_peak_db,
+                               passband_ripple_db, solver_options)
     # start: the two-stage Q (all-pole, in this parametrization) and C0
-    den2 = np.asarray(two.den)
-    x0q = _x_from_den(den2, order, w_ref)
+    x0q = x_from_den(np.asarray(two.den), order, w_ref)
     lr = math.log(gain_ratio)
-    lbx = []
-    ubx = []
-    for kind in nsec:
-        lbx += [math.log(1e-3)] + ([math.log(0.05)] if kind == 2 else [])
-        ubx += [math.log(1e3)] + ([math.log(5.0)] if kind == 2 else [])
-    lbx += [0.0] * (order - 1)
-    ubx += [0.0] * (order - 1)
+    lbx, ubx = box_bounds(order, zeros=False)
     lbx += [-lr, -lr, -lr, math.log(1e-3)]
     ubx += [lr, lr if allow_kd_increase else 0.0, lr, math.log(1e3)]
     t0 = time.perf_counter()
@@ -254,33 +219,16 @@ def joint_design(frfs, pid0: PidGains, *, order: int = 2, margin_db: float = 15.
     if not (st["success"] or st["return_status"] == "Solved_To_Acceptable_Level") or np.max(gv) > 1e-6:
         raise SynthesisError(f"joint design (order {order}, margin {margin_db:g} dB): IPOPT did not "
                              f"find a feasible point ({st['return_status']})")
-    num, den = _q_from_x(xs[:nx + order - 1], order, w_ref)
-    lgv = xs[nx + order - 1:nx + order + 2]
+    nq = n_section_params(order) + order - 1
+    num, den = q_from_x(xs[:nq], order, w_ref)
+    lgv = xs[nq:nq + 3]
     pid = PidGains(KP=float(pid0.KP * math.exp(lgv[0])), KI=float(pid0.KI * math.exp(lgv[2])),
                    KD=float(pid0.KD * math.exp(lgv[1])))
-    # verification on the data: margin, modulus, unstable poles gained against C0 per FRF
-    margins, mods, changes, resolved, lo, hi, t_lo, t_hi = ([] for _ in range(8))
-    for wi, Pi, f in zip(ws, Ps, frfs):
-        o, d_, i_ = pid_basis(wi, ts, derivative_cutoff_rad_s)
-        c = pid.KP * o + pid.KD * d_ + pid.KI * i_
-        c0 = pid0.KP * o + pid0.KD * d_ + pid0.KI * i_
-        L = Pi * c
-        delta = (Pi * ff - 1) / (1 + L)
-        q = np.polyval(num, 1j * wi) / np.polyval(den, 1j * wi)
-        margins.append(np.min(-20 * np.log10(np.abs(delta * q))))
-        mods.append(np.min(np.abs(1 + L)))
-        gi = frd_from_frf(f).frdata[0, 0, :]
-        ratio = 1 + gi * (c - c0) / (ff + c0)
-        changes.append(pole_count_change(ratio))
-        resolved.append(bool(np.all(np.abs(np.angle(ratio[1:] / ratio[:-1])) < math.pi / 2)))
-        a, b = _tail_factors(float(wi[0]), float(wi[-1]), pid, pid0, ts, derivative_cutoff_rad_s, ff)
-        t_lo.append(a)
-        t_hi.append(b)
-        lo.append(abs(gi[0]) * a)
-        hi.append(abs(gi[-1]) * b)
+    checks = _check_on_data(ws, Ps, frfs, pid, pid0, num, den, ts, derivative_cutoff_rad_s, ff)
+    margins, mods, changes, resolved, lo, hi, t_lo, t_hi = checks
     stats = SolveStats(solver="ipopt", solve_time_s=elapsed, n_starts=1,
                        n_success=1, status=st["return_status"], objective=float(math.exp(xs[-1]) * w_ref),
-                       grid_points=int(g.shape[0]))
+                       grid_points=ng)
     return JointDesign(pid=pid, q_num=tuple(num), q_den=tuple(den), order=order,
                        margin_db=float(min(margins)), q_bandwidth_rad_s=bandwidth_3db(num, den),
                        min_modulus=float(min(mods)), pole_count_change=tuple(changes),
@@ -291,3 +239,58 @@ def joint_design(frfs, pid0: PidGains, *, order: int = 2, margin_db: float = 15.
                        two_stage_pid=pid0,
                        two_stage_q_num=tuple(two.num), two_stage_q_den=tuple(two.den),
                        two_stage_q_bandwidth_rad_s=bw2, stats=stats)
+
+
+def _joint_solver(w, P, pid0: PidGains, order, margin_db, ts, derivative_cutoff_rad_s, ff, w_ref,
+                  min_modulus, max_q_peak_db, passband_ripple_db, solver_options):
+    """The NLP over (Q's sections, log gains / pid0, log bandwidth / w_ref) on the data:
+    (solver, number of constraints)."""
+    one, db, ib = pid_basis(w, ts, derivative_cutoff_rad_s)
+    level = 10 ** (-margin_db / 20)
+    xq = ca.SX.sym("xq", n_section_params(order) + order - 1)
+    lg = ca.SX.sym("lg", 3)      # log gains relative to pid0
+    lb = ca.SX.sym("lb")         # log bandwidth / w_ref
+    kp, kd, ki = pid0.KP * ca.exp(lg[0]), pid0.KD * ca.exp(lg[1]), pid0.KI * ca.exp(lg[2])
+    c_re = kp * one.real + kd * db.real + ki * ib.real
+    c_im = kp * one.imag + kd * db.imag + ki * ib.imag
+    pr, pi_ = P.real, P.imag
+    l_re = 1 + pr * c_re - pi_ * c_im          # 1 + P C
+    l_im = pr * c_im + pi_ * c_re
+    mod2 = l_re**2 + l_im**2
+    num2 = np.abs(P * ff - 1) ** 2              # |P/60 - 1|^2 (data)
+    g_margin = ca.log(ca.DM(num2)) - ca.log(mod2) + log_q2(xq, order, ca.DM(w / w_ref)) - 2 * math.log(level)
+    wpk = np.logspace(-2, 4, 200) / w_ref
+    g_peak = log_q2(xq, order, ca.DM(wpk)) - 2 * math.log(10 ** (max_q_peak_db / 20))
+    rip = 10 ** (-passband_ripple_db / 20)
+    floor = np.where(PASSBAND_FRACTIONS <= 0.5, 2 * math.log(rip), math.log(0.5))
+    g_pass = ca.DM(floor) - log_q2(xq, order, ca.exp(lb) * ca.DM(PASSBAND_FRACTIONS))
+    g_mod = 2 * math.log(min_modulus) - ca.log(mod2)
+    g = ca.vertcat(g_margin, g_peak, g_pass, g_mod)
+    solver = ca.nlpsol("joint", "ipopt", {"x": ca.vertcat(xq, lg, lb), "f": -lb, "g": g},
+                       ipopt_opts(solver_options))
+    return solver, int(g.shape[0])
+
+
+def _check_on_data(ws, Ps, frfs, pid, pid0, num, den, ts, derivative_cutoff_rad_s, ff):
+    """Per FRF: the margin, the modulus, the unstable poles gained against C0, whether the
+    phase of R_i is resolved, |G_i| at the ends against the tail limits."""
+    margins, mods, changes, resolved, lo, hi, t_lo, t_hi = ([] for _ in range(8))
+    for wi, Pi, f in zip(ws, Ps, frfs):
+        o, d_, i_ = pid_basis(wi, ts, derivative_cutoff_rad_s)
+        c = pid.KP * o + pid.KD * d_ + pid.KI * i_
+        c0 = pid0.KP * o + pid0.KD * d_ + pid0.KI * i_
+        L = Pi * c
+        delta = (Pi * ff - 1) / (1 + L)
+        q = np.polyval(num, 1j * wi) / np.polyval(den, 1j * wi)
+        margins.append(np.min(-units.db(delta * q)))
+        mods.append(np.min(np.abs(1 + L)))
+        gi = frd_from_frf(f).frdata[0, 0, :]
+        ratio = 1 + gi * (c - c0) / (ff + c0)
+        changes.append(pole_count_change(ratio))
+        resolved.append(bool(np.all(np.abs(np.angle(ratio[1:] / ratio[:-1])) < math.pi / 2)))
+        a, b = _tail_factors(float(wi[0]), float(wi[-1]), pid, pid0, ts, derivative_cutoff_rad_s, ff)
+        t_lo.append(a)
+        t_hi.append(b)
+        lo.append(abs(gi[0]) * a)
+        hi.append(abs(gi[-1]) * b)
+    return margins, mods, changes, resolved, lo, hi, t_lo, t_hi

@@ -41,7 +41,8 @@ from ..io import Frf, as_frfs
 from ..results import Result
 from .closed_loop import equivalent_plant, loop_from_plant
 from ..uncertainty.weight import weight_nominal
-from .qfilter import FIRMWARE_RIG, measured_envelope, weight_tf
+from .qfilter import FIRMWARE_RIG
+from .qproblem import measured_envelope, weight_tf
 
 __all__ = ["ReloopReport", "reloop_frfs", "reloop",
            "design_controller", "stated_controller", "weight_shortfall", "raised_weight",

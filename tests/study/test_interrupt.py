@@ -19,7 +19,7 @@ from .conftest import synthetic_frfs
 _DRIVER = """
 import sys
 import rsea_design.solver as s
-import rsea_design.synthesis.qfilter as q
+import rsea_design.synthesis.qsolve as q
 real = s.call_solver
 def announced(fn, *a, **k):
     print("SOLVING", file=sys.stderr, flush=True)

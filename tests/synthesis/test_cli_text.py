@@ -56,13 +56,14 @@ def test_warnings_are_one_clean_line_each_on_stderr(tmp_path, capsys, monkeypatc
 
     import rsea_design.study.stages as stages
     import rsea_design.synthesis.qfilter as qf
+    from rsea_design.synthesis.qsolve import QBoundWarning
     from rsea_design.diagnostics import warn
 
     real = qf.design_torque_controller
     bound = "order 2: bound(s) active at the optimum: the peak cap on |Q| is active"
 
     def warning_design(*args, **kwargs):
-        warn(bound, qf.QBoundWarning)            # as the library warns (diagnostics.warn)
+        warn(bound, QBoundWarning)            # as the library warns (diagnostics.warn)
         ctl = real(*args, **kwargs)
         return dataclasses.replace(ctl, diagnostics=(bound, "another\ndiagnostic"))
 

@@ -12,7 +12,10 @@ import warnings
 import numpy as np
 import pytest
 
-from rsea_design.synthesis import qfilter as QF
+from rsea_design.errors import ConfigError
+from rsea_design.synthesis import qparam, qsolve as QF
+from rsea_design.synthesis.qproblem import bandwidth_3db
+from rsea_design.synthesis.qverify import verify_q
 
 W_GRID = np.logspace(-2, 4, 3000)
 #: what the far pole of the embedding may cost in bandwidth (relative; see below)
@@ -30,11 +33,11 @@ def _design(num, den, order, objective):
     (list(np.polymul([30.0], [3600.0])), list(np.polymul([1.0, 30.0], [1.0, 60.0, 3600.0])), 3),
 ])
 def test_embedding_is_the_lower_q_times_a_far_pole(num, den, order):
-    lower = _design(num, den, order, QF.bandwidth_3db(num, den))
+    lower = _design(num, den, order, bandwidth_3db(num, den))
     w_ref = 40.0
-    x, num_e, den_e, = QF._embed_lower(lower, order + 1, w_ref)
+    x, num_e, den_e, = qparam.embed_lower(lower, order + 1, w_ref)
     # the decision vector reproduces the embedded Q (unit DC gain, one more pole)
-    n2, d2 = QF._q_from_x(np.asarray(x), order + 1, w_ref)
+    n2, d2 = qparam.q_from_x(np.asarray(x), order + 1, w_ref)
     np.testing.assert_allclose(np.polyval(n2, 1j * W_GRID) / np.polyval(d2, 1j * W_GRID),
                                np.polyval(num_e, 1j * W_GRID) / np.polyval(den_e, 1j * W_GRID), rtol=1e-9)
     assert len(den_e) == len(den) + 1
@@ -44,20 +47,20 @@ def test_embedding_is_the_lower_q_times_a_far_pole(num, den, order):
     # a pole p at 90x the others (or the real pole w1) moves the -3 dB bandwidth by under
     # 5e-4: |1/(1 + j w/p)| = 1 - (w/p)^2/2 >= 1 - 1e-4 for w <= p/70, and |Q| falls at least
     # 0.5 in log-log slope at -3 dB (order 3 below: p = 2700, w_b = 38.4 rad/s)
-    assert QF.bandwidth_3db(num_e, den_e) == pytest.approx(QF.bandwidth_3db(num, den), rel=TOL)
+    assert bandwidth_3db(num_e, den_e) == pytest.approx(bandwidth_3db(num, den), rel=TOL)
 
 
 def test_order_keeps_the_lower_optimum_when_no_start_converges(synth_weight):
     num, den = [2500.0], [1.0, 70.5, 2500.0]
-    margin = QF.verify_q(num, den, synth_weight).margin_w_db - 0.5   # the paper's Q is feasible
-    lower = _design(num, den, 2, QF.bandwidth_3db(num, den))
+    margin = verify_q(num, den, synth_weight).margin_w_db - 0.5   # the paper's Q is feasible
+    lower = _design(num, den, 2, bandwidth_3db(num, den))
     with pytest.warns(QF.QBoundWarning, match="none of 2 starts converged .* the order-2 optimum is kept"):
         q = QF.synthesize_q(synth_weight, order=3, margin_db=margin, lower=lower, n_starts=2,
                             solver_options={"ipopt.max_iter": 1}, max_refinements=0)
     assert q.order == 3 and len(q.den) == 4
-    assert QF.bandwidth_3db(q.num, q.den) >= QF.bandwidth_3db(num, den) * (1 - TOL)
-    assert QF.verify_q(q.num, q.den, synth_weight).margin_w_db >= margin - 1e-9
-    with pytest.raises(QF.ConfigError, match="lower: an order-2 Q given for order 4"):
+    assert bandwidth_3db(q.num, q.den) >= bandwidth_3db(num, den) * (1 - TOL)
+    assert verify_q(q.num, q.den, synth_weight).margin_w_db >= margin - 1e-9
+    with pytest.raises(ConfigError, match="lower: an order-2 Q given for order 4"):
         QF.synthesize_q(synth_weight, order=4, margin_db=margin, lower=lower)
 
 
@@ -68,7 +71,7 @@ def _chain(weight, frfs, margin):
             warnings.simplefilter("always")
             q = QF.synthesize_q(weight, frfs, order=n, margin_db=margin, lower=lower)
         lower = q
-        ver = QF.verify_q(q.num, q.den, weight, frfs)
+        ver = verify_q(q.num, q.den, weight, frfs)
         out.append((q, ver, [str(c.message) for c in caught if c.category is QF.QBoundWarning]))
     return out
 
