@@ -16,7 +16,7 @@ The controller: the firmware's law, :func:`rsea_design.controller.torque_law.law
 integrator, the rig's first-order derivative filter a_D = exp(-w_d T)), the rig's acceleration
 biquad F(z) (Tustin of w_a^2/(s^2 + 2 z_a w_a s + w_a^2)), the inertia term ie_scale I_E, the
 feed-forward 1/(N_S N_W), the rig's torque limit, and Q(z) as the firmware's second-order
-sections (:func:`rsea_design.synthesis.discretize.to_sos` of ``q``; no ``q``: the law's zero
+sections (:func:`rsea_design.controller.sos.to_sos` of ``q``; no ``q``: the law's zero
 section, r = tau_D). Its first sample starts its history from the first measurement
 (e[-1] = e[0], thM[-1] = thM[-2] = thM[0]), as the firmware does.
 

@@ -1,47 +1,97 @@
 """The firmware's filter form: second-order sections in Direct Form II transposed.
 
-:func:`to_sos` factors a discrete transfer function into the biquads the firmware runs (the
-Q(z) cascade of :mod:`.torque_law`, the bench's filters); :func:`sos_filter` runs them over
-samples. A leaf module: the bench (which runs the firmware) and the synthesis (which designs
-it) both use it, and neither imports the other for it.
+:func:`to_sos` is the one factorization of a discrete transfer function into the biquads the
+firmware runs (the Q(z) cascade of :mod:`.torque_law`, the bench's filters; the export writes
+them): a filter in descending powers of z, ``H(z) = (b_0 z^m + ... + b_m) / (z^n + a_1 z^(n-1)
++ ...)`` with ``n > m`` has ``n - m`` samples of delay, which the sections keep (in ``z^-1``
+form the numerator starts with ``n - m`` zeros; ``scipy.signal.zpk2sos`` alone would return
+``z^(n-m) H``, a filter that runs early), and their cascade is checked against ``H`` on the
+unit circle (:func:`check_sos`); ``scipy.signal.sosfilt`` runs them (:func:`scipy_sos`). A leaf module: the
+bench (which runs the firmware), the synthesis (which designs it) and the export (which writes
+it) all use it, and none imports another for it.
 """
 
 from __future__ import annotations
 
+import math
+
 import numpy as np
-import scipy.signal
 
 from ..errors import SynthesisError
 
 
-def to_sos(num_z, den_z) -> list[tuple[float, float, float, float, float]]:
-    """Second-order sections (b0, b1, b2, a1, a2), a0 = 1, of a discrete filter.
+def _trim(c, what: str, error) -> np.ndarray:
+    c = np.atleast_1d(np.asarray(c, dtype=float))
+    nz = np.flatnonzero(c)
+    if len(nz) == 0:
+        raise error(f"Q(z) {what}: the coefficients are all zero")
+    return c[nz[0]:]
 
-    The filter is given in descending powers of z (numerator degree <= denominator);
-    the sections multiply to it; each runs in Direct Form II transposed::
+
+def _check_conjugates(roots: np.ndarray, tol: float, error) -> np.ndarray:
+    """The roots with those within ``tol`` (relative) of the real axis made real; an error
+    when a complex root has no complex-conjugate partner."""
+    roots = np.asarray(roots, dtype=complex).copy()
+    real = np.abs(roots.imag) <= tol * (1 + np.abs(roots))
+    roots[real] = roots[real].real
+    for r in roots[~real]:
+        if np.min(np.abs(roots[~real] - np.conj(r))) > 1e-6 * (1 + abs(r)):
+            raise error(f"Q(z): root {r} has no complex-conjugate partner (real coefficients "
+                        "expected)")
+    return roots
+
+
+def to_sos(num_z, den_z, tol: float = 1e-9, rtol: float = math.inf,
+           error: type[Exception] = SynthesisError) -> tuple[tuple[float, float, float, float, float], ...]:
+    """Second-order sections ``(b0, b1, b2, a1, a2)``, a0 = 1, whose cascade is ``num_z/den_z``.
+
+    The filter is given in descending powers of z (numerator degree <= denominator); roots
+    within ``tol`` of the real axis count as real; poles and zeros are paired as
+    ``scipy.signal.zpk2sos`` pairs them (the poles nearest the unit circle in the last
+    section); multiple zeros near z = -1 (pole-zero matching puts them there; ill-conditioned
+    roots) are tried snapped to -1 as well, and the cascade closer to H kept. Each section
+    runs in Direct Form II transposed::
 
         y = b0 x + s1;  s1 = b1 x - a1 y + s2;  s2 = b2 x - a2 y
+
+    ``error`` (default SynthesisError) when the filter is improper or the cascade differs from
+    it by more than ``rtol`` (relative, on the unit circle; the export asks 1e-9, a repeated
+    pole pair at 4 kHz factors to about 5e-8).
 
     >>> sos = to_sos([0.5, 0.5], [1.0, -0.2])
     >>> [round(c, 6) for c in sos[0]]
     [0.5, 0.5, 0.0, -0.2, 0.0]
     >>> [round(c, 6) for c in to_sos([0.4], [1.0, -0.6])[0]]    # 0.4 z^-1 / (1 - 0.6 z^-1)
     [0.0, 0.4, 0.0, -0.6, 0.0]
+    >>> [[round(c, 12) for c in s] for s in to_sos([0.5, 0.5], [1.0, -0.2, 0.0])]   # one delay
+    [[0.0, 0.5, 0.5, -0.2, 0.0]]
     """
-    b = np.atleast_1d(np.asarray(num_z, dtype=float))
-    a = np.atleast_1d(np.asarray(den_z, dtype=float))
-    if len(b) > len(a):
-        raise SynthesisError(f"to_sos: improper filter (numerator length {len(b)} > denominator {len(a)})")
-    b = np.trim_zeros(b, "f")
-    if len(b) == 0:
-        raise SynthesisError("to_sos: the numerator is all zeros")
-    k = b[0] / a[0]
-    if len(a) == 1:
-        return [(float(k), 0.0, 0.0, 0.0, 0.0)]
-    # zpk2sos pairs poles and zeros and pads the missing zeros at z = 0, which makes the
-    # sections H(z) z^(n-m); undo that by turning n - m of those padded zeros into delays
-    sos = scipy.signal.zpk2sos(np.roots(b), np.roots(a), k)
-    delay = (len(a) - 1) - (len(b) - 1)
+    b, a = _trim(num_z, "numerator", error), _trim(den_z, "denominator", error)
+    m, n = len(b) - 1, len(a) - 1
+    if m > n:
+        raise error(f"Q(z): improper (numerator degree {m} > denominator degree {n}); "
+                    "a firmware filter must be causal")
+    gain = b[0] / a[0]
+    if n == 0:
+        return ((float(gain), 0.0, 0.0, 0.0, 0.0),)
+    poles = _check_conjugates(np.roots(a), tol, error)
+    zeros = _check_conjugates(np.roots(b), tol, error) if m else np.zeros(0, dtype=complex)
+    best, best_err = None, np.inf
+    snapped = np.where(np.abs(zeros + 1.0) < 1e-4, -1.0 + 0j, zeros)
+    for zs in (snapped, zeros):          # prefer exact -1 unless clearly worse
+        sos = _sections(zs, poles, gain, n - m, error)
+        err = check_sos(sos, b, a, rtol=np.inf)
+        if err < 0.1 * best_err:
+            best, best_err = sos, err
+    check_sos(best, b, a, rtol, error)
+    return best
+
+
+def _sections(zeros, poles, gain, delay: int, error) -> tuple[tuple[float, ...], ...]:
+    """zpk2sos's sections with the ``delay`` zeros it pads at z = 0 turned into delays."""
+    import scipy.signal          # here: the command line starts without scipy.signal
+
+    sos = scipy.signal.zpk2sos(zeros, poles, gain)
     out = []
     for sec in reversed(sos.tolist()):
         b0, b1, b2 = sec[0], sec[1], sec[2]
@@ -50,8 +100,31 @@ def to_sos(num_z, den_z) -> list[tuple[float, float, float, float, float]]:
             delay -= 1
         out.append((float(b0), float(b1), float(b2), float(sec[4]), float(sec[5])))
     if delay:
-        raise SynthesisError("to_sos: could not place the filter's delay in the sections")
-    return out[::-1]
+        raise error("Q(z): could not place the filter's delay in the sections")
+    return tuple(out[::-1])
+
+
+def sos_response(sos, w_rad_per_sample) -> np.ndarray:
+    """Frequency response of a biquad cascade ``(b0, b1, b2, a1, a2)`` at ``w`` [rad/sample]."""
+    zi = np.exp(-1j * np.asarray(w_rad_per_sample, dtype=float))
+    h = np.ones_like(zi)
+    for b0, b1, b2, a1, a2 in sos:
+        h = h * (b0 + b1 * zi + b2 * zi**2) / (1.0 + a1 * zi + a2 * zi**2)
+    return h
+
+
+def check_sos(sos, num_z, den_z, rtol: float = 1e-9, error: type[Exception] = SynthesisError) -> float:
+    """Largest difference of the cascade from ``num_z/den_z`` on the unit circle, relative to
+    the peak of ``|num_z/den_z|``; ``error`` above ``rtol``."""
+    w = np.linspace(1e-3, np.pi - 1e-3, 64)
+    z = np.exp(1j * w)
+    h = np.polyval(num_z, z) / np.polyval(den_z, z)
+    err = float(np.max(np.abs(sos_response(sos, w) - h)) / max(float(np.max(np.abs(h))), 1e-300))
+    if not err <= rtol:
+        raise error(f"Q(z): the second-order sections do not multiply to Q(z) (difference"
+                    f" {err:.3g} on the unit circle, expected <= {rtol:g}); a "
+                    "section set that drops a delay runs the filter early")
+    return err
 
 
 def scipy_sos(sections) -> tuple[tuple[float, ...], ...]:
@@ -85,19 +158,3 @@ def firmware_sos(sections) -> tuple[tuple[float, ...], ...]:
         a0 = sec[3]
         out.append(sec[:3] + sec[4:] if a0 == 1.0 else tuple(c / a0 for c in sec[:3] + sec[4:]))
     return tuple(out)
-
-
-def sos_filter(sos, x) -> np.ndarray:
-    """Run biquads (b0, b1, b2, a1, a2) in Direct Form II transposed over the samples ``x``
-    (SciPy's six-number sections are taken too)."""
-    y = np.asarray(x, dtype=float).copy()
-    for b0, b1, b2, a1, a2 in firmware_sos(sos):
-        s1 = s2 = 0.0
-        out = np.empty_like(y)
-        for i, xi in enumerate(y):
-            yi = b0 * xi + s1
-            s1 = b1 * xi - a1 * yi + s2
-            s2 = b2 * xi - a2 * yi
-            out[i] = yi
-        y = out
-    return y

@@ -15,9 +15,9 @@ Golden value (MATLAB): ``c2d(tf(11,[1 1 0]), 0.1, 'matched')`` is
 >>> [round(c, 6) for c in num], [round(c, 4) for c in den]
 ([0.052339, 0.052339], [1.0, -1.9048, 0.9048])
 
-Tustin (optionally prewarped) and ZOH use python-control's ``sample_system``.
-:func:`to_sos` splits a discrete filter into biquads (b0, b1, b2, a1, a2), a0 = 1,
-for Direct Form II transposed (CMSIS-DSP's ``arm_biquad_cascade_df2T`` wants
+Tustin (optionally prewarped) and ZOH use python-control's ``sample_system``. The biquads
+(b0, b1, b2, a1, a2), a0 = 1, of a discrete filter for Direct Form II transposed are
+:func:`rsea_design.controller.sos.to_sos`'s (CMSIS-DSP's ``arm_biquad_cascade_df2T`` wants
 a1, a2 negated).
 """
 
@@ -28,9 +28,7 @@ import math
 
 import control
 import numpy as np
-import scipy.signal
 
-from ..controller.sos import sos_filter, to_sos  # noqa: F401  (the firmware form, re-exported)
 from ..errors import ConfigError, SynthesisError, did_you_mean
 from ..results import Result
 

@@ -17,8 +17,8 @@ frequency, above any measured point; on the 1 kHz rig the paper's K_D already do
 Afterwards the inner loop is checked on the data against the measured one
 (:func:`pole_count_change`): C0 ran stably on the bench, and the ratio of the two
 closed-loop characteristic polynomials ``R_i = (1 + P_i C)/(1 + P_i C0) = 1 + G_i (C - C0)/(1/(N_S N_W) + C0)``
-winds around 0 by minus the number of unstable poles C adds. The absolute count of
-:func:`nyquist_crossings` cannot decide this on the bench: the inertia cancellation makes
+winds around 0 by minus the number of unstable poles C adds. The absolute Nyquist count of
+L = P_i C cannot decide this on the bench: the inertia cancellation makes
 the equivalent plant P_i unstable (on the nominal 4 kHz bench a pole pair at |z| = 1.0084,
 so a stable loop L = P C encircles -1 twice counter-clockwise), and the measured points stop
 at 400 rad/s with |L| near 30 and its phase near -180 deg (the crossover |L| = 1 lies near
@@ -61,25 +61,6 @@ def pid_basis(w_rad_s, ts: float | None = None, derivative_cutoff_rad_s: float |
     d = (1 - ad) * (1 - 1 / z) / (ts * (1 - ad / z))
     i = ts / (1 - 1 / z)
     return np.ones_like(z), d, i
-
-
-def nyquist_crossings(loop: np.ndarray) -> int:
-    """Net number of crossings of the real axis left of -1 by L(jw) along the data.
-
-    For a stable plant with the PID's integrator (L ~ K/(jw) at low frequency, |L| >> 1
-    below the first point) the closed loop 1 + L is stable when this count is 0 (no net
-    encirclement of -1), provided nothing happens above the last measured frequency. Not
-    for the joint design's check: its equivalent plant may be unstable and the data may end
-    below the crossover (see the module docstring and :func:`pole_count_change`).
-    """
-    L = np.asarray(loop, dtype=complex)
-    n = 0
-    for a, b in zip(L[:-1], L[1:]):
-        if (a.imag < 0) != (b.imag < 0) and a.imag != b.imag:
-            x = a.real - a.imag * (b.real - a.real) / (b.imag - a.imag)
-            if x < -1:
-                n += 1 if b.imag > a.imag else -1
-    return n
 
 
 def pole_count_change(ratio: np.ndarray) -> int:

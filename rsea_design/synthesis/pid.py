@@ -211,22 +211,8 @@ def optimize_pid(tau_d: np.ndarray, t: np.ndarray, params=None, *, rig=None,
     mu_v = float(rig.worm_mu_true if verify_mu is None else verify_mu)
     mu_more = tuple(dict.fromkeys(float(m) for m in also_mu if float(m) != mu_v))
 
-    def pole_abs(pid, mu=mu_v):
-        c = discrete_check(p, rig, pid, mu_range=(mu, mu), n_mu=1, nominal_mu=mu,
-                           ie_scale=inertia_compensation)
-        return float(c.nominal_max_pole_abs)
-
-    def check(design):  # largest |z| with the gains as designed and scaled by 1/margin, margin,
-        g = design.pid  # and with the gains as designed at the other worm frictions
-        m = max([pole_abs(PidGains(KP=f * g.KP, KI=f * g.KI, KD=f * g.KD))
-                 for f in (1.0, 1.0 / gain_margin, gain_margin)]
-                + [pole_abs(g, mu) for mu in mu_more])
-        if m < 1.0 and margin_targets is not None:   # a margin short of its target: as unstable
-            for mu in (mu_v, *mu_more):
-                lm = loop_margins_at(p, rig, g, mu=mu, ie_scale=inertia_compensation)
-                if shortfalls(lm, margin_targets):
-                    return 1.0 + 1e-6
-        return m
+    pole_abs, check = _stability_checks(p, rig, mu_v, mu_more, gain_margin, inertia_compensation,
+                                        margin_targets)
 
     def done(design, _m, cap):
         return _dc.replace(design, discrete_max_pole_abs=pole_abs(design.pid), discrete_check_mu=mu_v,
@@ -264,11 +250,9 @@ def optimize_pid(tau_d: np.ndarray, t: np.ndarray, params=None, *, rig=None,
         above = top
         for wn in grid[1:]:
             try:
-                d = optimize_pid_continuous(tau_d, t, p, max_natural_frequency_rad_s=float(wn),
-                                            min_kd_s=kd_floor, **options)
+                d, m_d = solve_check(wn, kd_floor)
             except SynthesisError:          # no PID meets the limits with this floor
                 return None, above
-            m_d = check(d)
             if m_d < 1.0:
                 return (d, m_d, float(wn)), above
             above = float(wn)
@@ -292,26 +276,8 @@ def optimize_pid(tau_d: np.ndarray, t: np.ndarray, params=None, *, rig=None,
             options["min_kd_s"] = float(kd_floor)
             break
     if best is None:
-        dr = getattr(p, "drive", None)
-        assumed = [k for k in ("delay_samples", "current_lag_s") if dr is not None
-                   and dr.is_assumed(k) and getattr(dr, k) == getattr(rig, k)]
-        stated = (f" ({' and '.join(assumed)} assumed, not stated: the conservative defaults; "
-                  "state the drive's measured delay and lag: drive.delay_samples and "
-                  "drive.current_lag_s in the parameter set's drive: section, "
-                  "actuator.drive.delay_samples in a study, --delay-samples/--current-lag for "
-                  "synthesize)") if assumed else ""
-        raise SynthesisError(
-            f"optimize_pid: the sampled loop (T = {p.sample_time_s:g} s, worm mu = {mu_v:g}) with "
-            f"the gains x{gain_margin:g} is unstable for every bound on the closed-loop poles from "
-            f"{top:.4g} down to 1 rad/s, also with K_D held at least {floors[0]:.3g} to "
-            f"{floors[-1]:.3g} s{' or short of the margin targets' if margin_targets is not None else ''}"
-            f" on the drive (delay {rig.delay_samples:g} samples, current lag "
-            f"{rig.current_lag_s:g} s{stated}); expected |z| < 1: lower c_I (inertia_compensation "
-            f"{inertia_compensation:g}; synthesis.pid.inertia_compensation: optimize chooses it), "
-            "lower the margin targets (synthesis.margins), lower the gain margin, raise the "
-            "high-frequency gain limit, lower the firmware's acceleration-filter cut-off "
-            f"({rig.accel_filter_cutoff_rad_s:.4g} rad/s; "
-            "synthesis.discretization.accel_filter_cutoff_rad_s), or sample faster")
+        raise _no_stable_bound(p, rig, mu_v, gain_margin, top, floors, margin_targets,
+                               inertia_compensation)
     # refine between the widest stable bound and the unstable one above it
     lo, hi = best[2], above
     for _ in range(max_backoff_steps):
@@ -323,6 +289,54 @@ def optimize_pid(tau_d: np.ndarray, t: np.ndarray, params=None, *, rig=None,
         else:
             hi = mid
     return done(*best)
+
+
+def _stability_checks(p, rig, mu_v, mu_more, gain_margin, inertia_compensation, margin_targets):
+    """(largest |z| of the sampled loop of a PID at a worm friction, largest |z| of a design
+    with its gains as designed and scaled by 1/margin and margin, and as designed at the other
+    worm frictions; a margin short of its target counts as unstable)."""
+    def pole_abs(pid, mu=mu_v):
+        c = discrete_check(p, rig, pid, mu_range=(mu, mu), n_mu=1, nominal_mu=mu,
+                           ie_scale=inertia_compensation)
+        return float(c.nominal_max_pole_abs)
+
+    def check(design):
+        g = design.pid
+        m = max([pole_abs(PidGains(KP=f * g.KP, KI=f * g.KI, KD=f * g.KD))
+                 for f in (1.0, 1.0 / gain_margin, gain_margin)]
+                + [pole_abs(g, mu) for mu in mu_more])
+        if m < 1.0 and margin_targets is not None:
+            for mu in (mu_v, *mu_more):
+                lm = loop_margins_at(p, rig, g, mu=mu, ie_scale=inertia_compensation)
+                if shortfalls(lm, margin_targets):
+                    return 1.0 + 1e-6
+        return m
+    return pole_abs, check
+
+
+def _no_stable_bound(p, rig, mu_v, gain_margin, top, floors, margin_targets,
+                     inertia_compensation) -> SynthesisError:
+    """What :func:`optimize_pid` says when no natural-frequency bound gives a stable loop."""
+    dr = getattr(p, "drive", None)
+    assumed = [k for k in ("delay_samples", "current_lag_s") if dr is not None
+               and dr.is_assumed(k) and getattr(dr, k) == getattr(rig, k)]
+    stated = (f" ({' and '.join(assumed)} assumed, not stated: the conservative defaults; "
+              "state the drive's measured delay and lag: drive.delay_samples and "
+              "drive.current_lag_s in the parameter set's drive: section, "
+              "actuator.drive.delay_samples in a study, --delay-samples/--current-lag for "
+              "synthesize)") if assumed else ""
+    return SynthesisError(
+        f"optimize_pid: the sampled loop (T = {p.sample_time_s:g} s, worm mu = {mu_v:g}) with "
+        f"the gains x{gain_margin:g} is unstable for every bound on the closed-loop poles from "
+        f"{top:.4g} down to 1 rad/s, also with K_D held at least {floors[0]:.3g} to "
+        f"{floors[-1]:.3g} s{' or short of the margin targets' if margin_targets is not None else ''}"
+        f" on the drive (delay {rig.delay_samples:g} samples, current lag "
+        f"{rig.current_lag_s:g} s{stated}); expected |z| < 1: lower c_I (inertia_compensation "
+        f"{inertia_compensation:g}; synthesis.pid.inertia_compensation: optimize chooses it), "
+        "lower the margin targets (synthesis.margins), lower the gain margin, raise the "
+        "high-frequency gain limit, lower the firmware's acceleration-filter cut-off "
+        f"({rig.accel_filter_cutoff_rad_s:.4g} rad/s; "
+        "synthesis.discretization.accel_filter_cutoff_rad_s), or sample faster")
 
 
 def optimize_pid_continuous(tau_d: np.ndarray, t: np.ndarray, params=None, *, min_damping: float = 0.7,

@@ -18,7 +18,8 @@ import pytest
 from rsea_design.bench import default_rig, simulate_torque_loop
 from rsea_design.bench.rig import noise
 from rsea_design.params import load_params
-from rsea_design.synthesis.discretize import c2d, to_sos
+from rsea_design.controller.sos import to_sos
+from rsea_design.synthesis.discretize import c2d
 
 from .oracle import torque_loop
 

@@ -141,7 +141,8 @@ def test_torque_controller_result_and_cli_json_forms(tmp_path):
     """The synthesis stage's TorqueController (study results.json) and `synthesize --json`."""
     from rsea_design.export.examples import PAPER_W_DEN, PAPER_W_NUM, results_doc
     from rsea_design.params import load_params
-    from rsea_design.synthesis.discretize import c2d_matched, to_sos
+    from rsea_design.controller.sos import to_sos
+    from rsea_design.synthesis.discretize import c2d_matched
     from rsea_design.synthesis.pid import pid_from_poles
     from rsea_design.synthesis.qfilter import design_torque_controller
 

@@ -11,8 +11,9 @@ import scipy.signal
 
 from rsea_design.errors import ConfigError, SynthesisError
 from rsea_design.synthesis.closed_loop import PidGains
+from rsea_design.controller.sos import scipy_sos, to_sos
 from rsea_design.synthesis.discretize import (c2d, c2d_matched, discretize_pid, freq_response_z,
-                                              max_mismatch_db, sos_filter, to_sos)
+                                              max_mismatch_db)
 
 
 def test_matched_golden_value_matlab():
@@ -86,8 +87,10 @@ def test_sos_equals_transfer_function():
         assert len(sos) == (len(dz) - 1 + 1) // 2
         x = np.random.default_rng(0).standard_normal(300)
         b = np.r_[np.zeros(len(dz) - len(nz)), nz]
-        # scipy lfilter on the whole filter (z^-1 form) as the independent reference, 1e-12
-        np.testing.assert_allclose(sos_filter(sos, x), scipy.signal.lfilter(b, dz, x), atol=1e-12)
+        # the sections run by sosfilt (DF2T, as the firmware) against lfilter on the whole filter
+        # (z^-1 form, the independent reference): a dropped delay shifts the output; 1e-12
+        np.testing.assert_allclose(scipy.signal.sosfilt(scipy_sos(sos), x),
+                                   scipy.signal.lfilter(b, dz, x), atol=1e-12)
 
 
 def test_discrete_pid_closed_form():

@@ -1,4 +1,4 @@
-"""Joint PID + Q design on the data, and the Nyquist check on data."""
+"""Joint PID + Q design on the data, and the count of unstable poles it adds on the data."""
 
 from __future__ import annotations
 
@@ -7,7 +7,7 @@ import pytest
 
 from rsea_design.errors import ConfigError
 from rsea_design.synthesis.closed_loop import PidGains
-from rsea_design.synthesis.joint import (JointDesign, joint_design, nyquist_crossings, pid_basis,
+from rsea_design.synthesis.joint import (JointDesign, joint_design, pid_basis,
                                          pole_count_change)
 
 
@@ -25,15 +25,6 @@ def _bench_model(pid, w):
     eye = np.eye(A.shape[0])
     g = np.array([(C @ np.linalg.solve(zi * eye - A, B) + D)[0, 0] for zi in z])
     return g, int(np.sum(np.abs(np.linalg.eigvals(A)) > 1))
-
-
-def test_nyquist_crossings_closed_form():
-    # L = K/(s (s+1)^2): 1 + L stable iff K < 2 (Routh on s^3 + 2 s^2 + s + K); the curve
-    # crosses the real axis at w = 1 with L = -K/2
-    w = np.logspace(-2, 2, 2000)
-    s = 1j * w
-    assert nyquist_crossings(1.0 / (s * (s + 1) ** 2)) == 0
-    assert nyquist_crossings(4.0 / (s * (s + 1) ** 2)) != 0
 
 
 def test_pole_count_change_closed_form():
@@ -60,7 +51,7 @@ def test_pole_count_change_against_bench_model_poles():
     g0, n0 = _bench_model(pid0, w)
     one, d, i = pid_basis(w, ts, wd)
     c0 = pid0.KP * one + pid0.KD * d + pid0.KI * i
-    assert n0 == 0 and nyquist_crossings(g0 / (1 / 60 + c0 - g0 * c0) * c0) == -1
+    assert n0 == 0
     counts = []
     for pid in (PidGains(2.5, 12.55, 0.251), PidGains(10.0, 50.2, 0.251), PidGains(5.0, 25.1, 0.2),
                 PidGains(5.0, 25.1, 0.753), PidGains(50.0, 25.1, 0.251), PidGains(5.0, 25.1, 0.12)):
