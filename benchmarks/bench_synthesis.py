@@ -267,8 +267,7 @@ def main() -> None:
     from rsea_design.params import load_params
     from rsea_design.synthesis.closed_loop import PidGains
     from rsea_design.synthesis.joint import joint_design
-    from rsea_design.synthesis.qfilter import design_torque_controller, discretize_controller
-    from rsea_design.synthesis.qverify import verify_q
+    from rsea_design.synthesis.qfilter import design_torque_controller, discretize_controller, verify_q
     from rsea_design.uncertainty import fit_weight
 
     warnings.simplefilter("ignore")

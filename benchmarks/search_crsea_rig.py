@@ -210,9 +210,8 @@ def q_gain_figures(w, frfs, margin_db=15.0, orders=(2, 3)):
     import control
 
     from rsea_design.synthesis.closed_loop import PidGains
-    from rsea_design.synthesis.qfilter import design_torque_controller
+    from rsea_design.synthesis.qfilter import design_torque_controller, verify_q
     from rsea_design.synthesis.qproblem import bandwidth_3db
-    from rsea_design.synthesis.qverify import verify_q
     from rsea_design.uncertainty import fit_weight
 
     data = [control.FRD(g, w) for g in frfs.values()]

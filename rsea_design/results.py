@@ -354,7 +354,6 @@ RESULT_MODULES = (
     "rsea_design.synthesis.discretize",
     "rsea_design.synthesis.pid",
     "rsea_design.synthesis.qsolve",
-    "rsea_design.synthesis.qverify",
     "rsea_design.synthesis.qfilter",
     "rsea_design.synthesis.joint",
     "rsea_design.synthesis.reloop",

@@ -1,14 +1,8 @@
 """The firmware's filter form: second-order sections in Direct Form II transposed.
 
-:func:`to_sos` is the one factorization of a discrete transfer function into the biquads the
-firmware runs (the Q(z) cascade of :mod:`.torque_law`, the bench's filters; the export writes
-them): a filter in descending powers of z, ``H(z) = (b_0 z^m + ... + b_m) / (z^n + a_1 z^(n-1)
-+ ...)`` with ``n > m`` has ``n - m`` samples of delay, which the sections keep (in ``z^-1``
-form the numerator starts with ``n - m`` zeros; ``scipy.signal.zpk2sos`` alone would return
-``z^(n-m) H``, a filter that runs early), and their cascade is checked against ``H`` on the
-unit circle (:func:`check_sos`); ``scipy.signal.sosfilt`` runs them (:func:`scipy_sos`). A leaf module: the
-bench (which runs the firmware), the synthesis (which designs it) and the export (which writes
-it) all use it, and none imports another for it.
+:func:`to_sos` is the one factorization of a discrete filter into the biquads the firmware runs
+(the Q(z) cascade of :mod:`.torque_law`); ``scipy.signal.sosfilt`` runs them (:func:`scipy_sos`).
+A leaf module: the bench, the synthesis and the export use it, none imports another for it.
 """
 
 from __future__ import annotations
@@ -43,20 +37,16 @@ def _check_conjugates(roots: np.ndarray, tol: float, error) -> np.ndarray:
 
 def to_sos(num_z, den_z, tol: float = 1e-9, rtol: float = math.inf,
            error: type[Exception] = SynthesisError) -> tuple[tuple[float, float, float, float, float], ...]:
-    """Second-order sections ``(b0, b1, b2, a1, a2)``, a0 = 1, whose cascade is ``num_z/den_z``.
+    """Second-order sections ``(b0, b1, b2, a1, a2)``, a0 = 1, whose cascade is ``num_z/den_z``
+    (descending powers of z), each run as ``y = b0 x + s1; s1 = b1 x - a1 y + s2; s2 = b2 x - a2 y``.
 
-    The filter is given in descending powers of z (numerator degree <= denominator); roots
-    within ``tol`` of the real axis count as real; poles and zeros are paired as
-    ``scipy.signal.zpk2sos`` pairs them (the poles nearest the unit circle in the last
-    section); multiple zeros near z = -1 (pole-zero matching puts them there; ill-conditioned
-    roots) are tried snapped to -1 as well, and the cascade closer to H kept. Each section
-    runs in Direct Form II transposed::
-
-        y = b0 x + s1;  s1 = b1 x - a1 y + s2;  s2 = b2 x - a2 y
-
-    ``error`` (default SynthesisError) when the filter is improper or the cascade differs from
-    it by more than ``rtol`` (relative, on the unit circle; the export asks 1e-9, a repeated
-    pole pair at 4 kHz factors to about 5e-8).
+    H with n poles and m < n zeros has n - m samples of delay, which the sections keep
+    (``scipy.signal.zpk2sos`` alone returns ``z^(n-m) H``, a filter that runs early); roots
+    within ``tol`` of the real axis are real; paired as zpk2sos pairs them (the poles nearest
+    the unit circle last); zeros near z = -1 (pole-zero matching puts several there) are also
+    tried snapped to -1, and the cascade closer to H kept. ``error`` (default SynthesisError)
+    when H is improper or the cascade differs from it by more than ``rtol`` (relative, on the
+    unit circle; the export asks 1e-9, a repeated pole pair at 4 kHz factors to about 5e-8).
 
     >>> sos = to_sos([0.5, 0.5], [1.0, -0.2])
     >>> [round(c, 6) for c in sos[0]]

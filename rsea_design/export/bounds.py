@@ -4,7 +4,7 @@ A ``results.json`` is untrusted input (it can be hand-edited or shared). The exp
 re-derives every verdict it prints from the design's own numbers:
 
 - the robust-stability margin ``min_w -20 log10 |W(jw) Q(jw)|`` ([TMECH12] small gain, the
-  synthesis's :func:`rsea_design.synthesis.qverify.verify_q` on the weight) from the design's
+  synthesis's :func:`rsea_design.synthesis.qfilter.verify_q` on the weight) from the design's
   Q(s) and the W(s) the results record (:func:`verified_margin`); the stored ``margin_db`` and
   ``verification.margin_w_db`` are compared with it and a stored value above it is refused;
   Q(z) must be a discretization of Q(s) (:data:`Q_MISMATCH_DB`);
@@ -26,7 +26,7 @@ import numpy as np
 
 from ..errors import ExportError, RseaError
 from ..synthesis.discretize import max_mismatch_db
-from ..synthesis.qverify import verify_q
+from ..synthesis.qfilter import verify_q
 
 #: field: (low, high, low inclusive, reason)
 BOUNDS: dict[str, tuple[float, float, bool, str]] = {

@@ -24,9 +24,9 @@ from ..controller.sos import to_sos
 from .discretize import DiscretePid, c2d, c2d_matched, discretize_pid
 from .joint import JointDesign, joint_design
 from .pid import PidDesign, optimize_pid, pid_from_poles, pid_poles
-from .qfilter import DiscreteController, TorqueController, design_torque_controller, discretize_controller
+from .qfilter import (DiscreteController, QVerification, TorqueController, design_torque_controller,
+                      discretize_controller, verify_q)
 from .qsolve import QDesign, synthesize_q
-from .qverify import QVerification, verify_q
 from .synthetic import synthetic_frfs
 
 __all__ = ["PidGains", "g_do_star", "g_ho", "g_ho_star", "g_ro", "paper_q", "pid_response",

@@ -1,32 +1,20 @@
 """Joint PID + Q design on measured data (beyond [TMECH12]).
 
-The weight W was measured with one PID C0 in the loop. From each measured closed loop
-G_i and C0 the equivalent plant is ``P_i = G_i / (1/(N_S N_W) + C0 - G_i C0)``; for
-candidate gains C the loop would be ``G_i(C) = P_i (1/(N_S N_W) + C) / (1 + P_i C)``, so
-its uncertainty is::
+From each measured closed loop G_i with the PID C0 the equivalent plant is
+``P_i = G_i / (1/(N_S N_W) + C0 - G_i C0)``; with gains C the uncertainty would be
+``Delta_i(C) = (P_i/(N_S N_W) - 1) / (1 + P_i C)``. :func:`joint_design` maximizes the -3 dB
+bandwidth of Q over the gains and Q together (CasADi + IPOPT) subject to
+|Delta_i(C) Q| <= 10^(-margin/20) at every measured point, |1 + P_i C| >= ``min_modulus``,
+and gains within a trust region around C0 (K_D may not grow by default: on a sampled bench a
+larger K_D destabilizes the loop near the Nyquist frequency, above any measured point).
 
-    Delta_i(C) = G_i(C) - 1 = (P_i/(N_S N_W) - 1) / (1 + P_i C)
-
-:func:`joint_design` maximizes the -3 dB bandwidth of Q over the PID gains and Q
-together (CasADi + IPOPT) subject to |Delta_i(C) Q| <= 10^(-margin/20) at every
-measured point, a modulus margin |1 + P_i C| >= ``min_modulus`` on the data, and gains
-within a trust region around C0 (the P_i are linear estimates near C0; by default K_D
-may not grow: on a sampled bench a larger K_D destabilizes the loop near the Nyquist
-frequency, above any measured point; on the 1 kHz rig the paper's K_D already does).
-
-Afterwards the inner loop is checked on the data against the measured one
-(:func:`pole_count_change`): C0 ran stably on the bench, and the ratio of the two
-closed-loop characteristic polynomials ``R_i = (1 + P_i C)/(1 + P_i C0) = 1 + G_i (C - C0)/(1/(N_S N_W) + C0)``
-winds around 0 by minus the number of unstable poles C adds. The absolute Nyquist count of
-L = P_i C cannot decide this on the bench: the inertia cancellation makes
-the equivalent plant P_i unstable (on the nominal 4 kHz bench a pole pair at |z| = 1.0084,
-so a stable loop L = P C encircles -1 twice counter-clockwise), and the measured points stop
-at 400 rad/s with |L| near 30 and its phase near -180 deg (the crossover |L| = 1 lies near
-2150 rad/s), where noise and the saturated points of the larger amplitudes move the curve
-across the negative real axis.
-
-C is the PID as the firmware runs it when ``ts`` is given (backward-Euler integral,
-first-order filtered derivative, see :mod:`rsea_design.bench.sim`), else continuous.
+Afterwards the inner loop is checked on the data (:func:`pole_count_change`): C0 ran stably,
+and ``R_i = (1 + P_i C)/(1 + P_i C0) = 1 + G_i (C - C0)/(1/(N_S N_W) + C0)`` winds around 0 by
+minus the number of unstable poles C adds. The absolute Nyquist count of L = P_i C cannot
+decide this on the bench: the inertia cancellation makes P_i unstable (a pole pair at
+|z| = 1.0084 on the nominal 4 kHz bench), and the data stop at 400 rad/s, far below the
+crossover near 2150 rad/s. C is the firmware's PID when ``ts`` is given (backward-Euler
+integral, filtered derivative, :mod:`rsea_design.bench.sim`), else continuous.
 """
 
 from __future__ import annotations
@@ -45,7 +33,7 @@ from ..results import Result
 from ..solver import call_solver
 from .closed_loop import PidGains, equivalent_plant, frd_from_frf
 from .qfilter import FIRMWARE_RIG
-from .qparam import box_bounds, log_q2, n_section_params, q_from_x, x_from_den
+from .qparam import box_bounds, log_q2, q_from_x, sections, x_from_den
 from .qproblem import PASSBAND_FRACTIONS, bandwidth_3db
 from .qsolve import SolveStats, ipopt_opts, synthesize_q
 
@@ -66,15 +54,13 @@ def pid_basis(w_rad_s, ts: float | None = None, derivative_cutoff_rad_s: float |
 def pole_count_change(ratio: np.ndarray) -> int:
     """Unstable closed-loop poles gained from the measured loop to a candidate, by the argument principle.
 
-    ``ratio`` is ``R(jw) = (1 + P C)/(1 + P C0)`` along increasing frequency (for a measured
-    loop G with C0 in it, ``R = 1 + G (C - C0)/(1/(N_S N_W) + C0)``). When C and C0 share
-    their poles (the integrator, the derivative filter), R is the ratio of the two closed-loop
-    characteristic polynomials, of equal degree, and its phase grows by ``-pi`` per unstable
-    pole C has more than C0 as w runs from 0 to the top of the contour (pi/T sampled, infinity
-    continuous); the plant's own unstable poles cancel. R is real and positive at both ends
-    when ``|R - 1| < 1`` there (at w = 0 it is K_I/K_I0); this function takes it so, i.e. it
-    counts the phase from 0 to the first point, along the points (each step wrapped into
-    (-pi, pi], so they must resolve the curve) and back to 0 after the last.
+    ``ratio`` is ``R(jw) = (1 + P C)/(1 + P C0)`` along increasing frequency (module
+    docstring). When C and C0 share their poles (integrator, derivative filter), R is the ratio
+    of the two closed-loop characteristic polynomials, and its phase grows by ``-pi`` per
+    unstable pole C has more than C0 from w = 0 to the top of the contour; the plant's own
+    unstable poles cancel. R is taken real and positive at both ends (so when ``|R - 1| < 1``
+    there): the phase counts from 0 to the first point, along the points (each step wrapped
+    into (-pi, pi], so they must resolve the curve) and back to 0 after the last.
 
     >>> w = np.logspace(-2, 2, 400)
     >>> s = 1j * w                      # P = 1/(s (s + 1)^2) with C0 = 1 (stable), C = 4
@@ -200,7 +186,7 @@ def joint_design(frfs, pid0: PidGains, *, order: int = 2, margin_db: float = 15.
     if not (st["success"] or st["return_status"] == "Solved_To_Acceptable_Level") or np.max(gv) > 1e-6:
         raise SynthesisError(f"joint design (order {order}, margin {margin_db:g} dB): IPOPT did not "
                              f"find a feasible point ({st['return_status']})")
-    nq = n_section_params(order) + order - 1
+    nq = sum(sections(order)) + order - 1
     num, den = q_from_x(xs[:nq], order, w_ref)
     lgv = xs[nq:nq + 3]
     pid = PidGains(KP=float(pid0.KP * math.exp(lgv[0])), KI=float(pid0.KI * math.exp(lgv[2])),
@@ -228,7 +214,7 @@ def _joint_solver(w, P, pid0: PidGains, order, margin_db, ts, derivative_cutoff_
     (solver, number of constraints)."""
     one, db, ib = pid_basis(w, ts, derivative_cutoff_rad_s)
     level = 10 ** (-margin_db / 20)
-    xq = ca.SX.sym("xq", n_section_params(order) + order - 1)
+    xq = ca.SX.sym("xq", sum(sections(order)) + order - 1)
     lg = ca.SX.sym("lg", 3)      # log gains relative to pid0
     lb = ca.SX.sym("lb")         # log bandwidth / w_ref
     kp, kd, ki = pid0.KP * ca.exp(lg[0]), pid0.KD * ca.exp(lg[1]), pid0.KI * ca.exp(lg[2])

@@ -187,22 +187,18 @@ def optimize_pid(tau_d: np.ndarray, t: np.ndarray, params=None, *, rig=None,
     """PID maximizing the closed-loop bandwidth under limits, verified on the sampled loop.
 
     Solves :func:`optimize_pid_continuous` (all ``options`` go there), then checks the
-    linearized sampled loop of the firmware (:func:`rsea_design.analysis.discrete_check`
-    on ``rig``, default ``default_rig("crsea")``: the rig's sample time, derivative and
-    acceleration filters are the firmware's, so a study passes
-    :func:`rsea_design.analysis.discrete.bench_rig` with its own; the inertia term scaled by
-    the firmware's c_I ``inertia_compensation``) at worm friction ``verify_mu``, default
-    the rig's. The continuous model cannot see the sample time, so the design must keep the
+    linearized sampled loop of the firmware (:func:`rsea_design.analysis.discrete_check` on
+    ``rig``, default ``default_rig("crsea")``, whose sample time and filters are the firmware's: a
+    study passes :func:`rsea_design.analysis.discrete.bench_rig`; the inertia term scaled by c_I
+    ``inertia_compensation``) at worm friction ``verify_mu``, default the rig's. The continuous model cannot see the sample time, so the design must keep the
     sampled loop stable with all three gains as designed and scaled by 1/``gain_margin`` and
-    ``gain_margin`` (default 1.25, about 2 dB; the paper's PID has only about 1.09 on the bench: unstable at 1.1); when it does
-    not, the natural-frequency bound is lowered along a log grid down to 1 rad/s to the widest
-    design that does, then refined by bisection (in log w_n). The gains as designed must
-    also keep the loop stable at each worm friction of ``also_mu`` (the plant's range, which
-    the export checks too). ``margin_targets`` (a
-    :class:`~rsea_design.analysis.margins.MarginTargets`): the loop with the gains as designed
-    must also reach them at ``verify_mu`` and ``also_mu`` (the margins of the loop broken at the motor command,
-    on the rig's drive: its delay and current lag), or the bound is lowered as for an unstable
-    one. Raises SynthesisError when no bound on the grid gives a stable loop.
+    ``gain_margin`` (default 1.25, about 2 dB; the paper's PID has about 1.09 on the bench);
+    else the natural-frequency bound is lowered along a log grid down to 1 rad/s to the widest
+    design that does, then refined by bisection (in log w_n). The gains as designed must also
+    keep the loop stable at each worm friction of ``also_mu`` (the plant's range, which the
+    export checks too) and reach ``margin_targets`` (a :class:`~rsea_design.analysis.margins.MarginTargets`,
+    the loop broken at the motor command on the rig's drive) at ``verify_mu`` and ``also_mu``,
+    or the bound is lowered as for an unstable one. SynthesisError when no bound is stable.
     """
     p = params if params is not None else load_params("kong2012_crsea")
     rig = rig if rig is not None else default_rig("crsea")
@@ -211,8 +207,22 @@ def optimize_pid(tau_d: np.ndarray, t: np.ndarray, params=None, *, rig=None,
     mu_v = float(rig.worm_mu_true if verify_mu is None else verify_mu)
     mu_more = tuple(dict.fromkeys(float(m) for m in also_mu if float(m) != mu_v))
 
-    pole_abs, check = _stability_checks(p, rig, mu_v, mu_more, gain_margin, inertia_compensation,
-                                        margin_targets)
+    def pole_abs(pid, mu=mu_v):
+        c = discrete_check(p, rig, pid, mu_range=(mu, mu), n_mu=1, nominal_mu=mu,
+                           ie_scale=inertia_compensation)
+        return float(c.nominal_max_pole_abs)
+
+    def check(design):  # largest |z|: gains as designed, x 1/margin, x margin; other mu
+        g = design.pid
+        m = max([pole_abs(PidGains(KP=f * g.KP, KI=f * g.KI, KD=f * g.KD))
+                 for f in (1.0, 1.0 / gain_margin, gain_margin)]
+                + [pole_abs(g, mu) for mu in mu_more])
+        if m < 1.0 and margin_targets is not None:   # a margin short of its target: as unstable
+            for mu in (mu_v, *mu_more):
+                lm = loop_margins_at(p, rig, g, mu=mu, ie_scale=inertia_compensation)
+                if shortfalls(lm, margin_targets):
+                    return 1.0 + 1e-6
+        return m
 
     def done(design, _m, cap):
         return _dc.replace(design, discrete_max_pole_abs=pole_abs(design.pid), discrete_check_mu=mu_v,
@@ -291,32 +301,8 @@ def optimize_pid(tau_d: np.ndarray, t: np.ndarray, params=None, *, rig=None,
     return done(*best)
 
 
-def _stability_checks(p, rig, mu_v, mu_more, gain_margin, inertia_compensation, margin_targets):
-    """(largest |z| of the sampled loop of a PID at a worm friction, largest |z| of a design
-    with its gains as designed and scaled by 1/margin and margin, and as designed at the other
-    worm frictions; a margin short of its target counts as unstable)."""
-    def pole_abs(pid, mu=mu_v):
-        c = discrete_check(p, rig, pid, mu_range=(mu, mu), n_mu=1, nominal_mu=mu,
-                           ie_scale=inertia_compensation)
-        return float(c.nominal_max_pole_abs)
-
-    def check(design):
-        g = design.pid
-        m = max([pole_abs(PidGains(KP=f * g.KP, KI=f * g.KI, KD=f * g.KD))
-                 for f in (1.0, 1.0 / gain_margin, gain_margin)]
-                + [pole_abs(g, mu) for mu in mu_more])
-        if m < 1.0 and margin_targets is not None:
-            for mu in (mu_v, *mu_more):
-                lm = loop_margins_at(p, rig, g, mu=mu, ie_scale=inertia_compensation)
-                if shortfalls(lm, margin_targets):
-                    return 1.0 + 1e-6
-        return m
-    return pole_abs, check
-
-
-def _no_stable_bound(p, rig, mu_v, gain_margin, top, floors, margin_targets,
-                     inertia_compensation) -> SynthesisError:
-    """What :func:`optimize_pid` says when no natural-frequency bound gives a stable loop."""
+def _no_stable_bound(p, rig, mu_v, gain_margin, top, floors, margin_targets, inertia_compensation):
+    """The SynthesisError of :func:`optimize_pid` when no natural-frequency bound is stable."""
     dr = getattr(p, "drive", None)
     assumed = [k for k in ("delay_samples", "current_lag_s") if dr is not None
                and dr.is_assumed(k) and getattr(dr, k) == getattr(rig, k)]

@@ -1,11 +1,7 @@
-"""How Q(s) is parameterized for the optimizer (the "method" of the Q problem).
-
-- Stable by construction: the denominator is a cascade of sections ``s^2 + 2 zeta w s + w^2``
-  (and ``s + w`` for odd orders) with ``w = w_ref exp(.)``, ``zeta = exp(.)`` > 0,
-- unit DC gain and strictly proper: ``Q = a(0) (1 + c_1 s/w_ref + ... ) / a(s)``.
-
-The decision vector is the section parameters (log w/w_ref, log zeta) followed by the
-numerator coefficients c_k (zero unless zeros are free), within the box of :func:`box_bounds`.
+"""How Q(s) is parameterized (the "method" of the Q problem): stable by construction, a cascade
+of sections ``s^2 + 2 zeta w s + w^2`` (and ``s + w`` for odd orders), ``w = w_ref exp(.)``,
+``zeta = exp(.)``; unit DC gain, strictly proper: ``Q = a(0) (1 + c_1 s/w_ref + ...) / a(s)``.
+The decision vector: (log w/w_ref, log zeta) per section, then the c_k (0 unless zeros are free).
 """
 
 from __future__ import annotations
@@ -15,7 +11,6 @@ import math
 import casadi as ca
 import numpy as np
 
-from ..errors import ConfigError
 
 #: box of the sections: pole frequencies w/w_ref, damping ratios; the numerator's |c_k|
 POLE_RATIO_RANGE = (1e-3, 1e3)
@@ -27,21 +22,9 @@ NUMERATOR_LIMIT = 1e3
 FAR_POLE_RATIO = 90.0
 
 
-def check_order(order) -> int:
-    """The order of Q (2, 3 or 4), or a ConfigError naming the one found."""
-    if isinstance(order, bool) or not isinstance(order, int) or not 2 <= order <= 4:
-        raise ConfigError(f"Q order: found {order!r}, expected an integer 2, 3 or 4")
-    return order
-
-
 def sections(order: int) -> list[int]:
     """Kinds of the denominator sections: 1 (s + w) or 2 (s^2 + 2 zeta w s + w^2)."""
     return ([1] if order % 2 else []) + [2] * (order // 2)
-
-
-def n_section_params(order: int) -> int:
-    """Length of the section part of the decision vector."""
-    return sum(sections(order))
 
 
 def box_bounds(order: int, zeros: bool) -> tuple[list[float], list[float]]:

@@ -1,14 +1,8 @@
-"""The Q problem, stated once: what Q(s) must satisfy, on which grids (the "Ocp" of the Q filter).
-
-Robust stability of the Q loop [TMECH12]: with G = 1 + W Delta, ||Delta|| < 1, the loop is
-stable if |W(jw) Q(jw)| < 1 for all w; a margin of M dB asks |W Q| <= 10^(-M/20).
-
-:class:`QProblem` holds the weight W, the measured FRFs (their uncertainty max_i |G_i/G_nom - 1|
-at every measured point, against the nominal W was fitted with), the margin, the |Q| peak cap,
-the passband floors and the objective with its grids, validated once by :meth:`QProblem.state`,
-which also refuses a margin no unit-DC-gain Q can meet. How Q is parameterized is
-:mod:`.qparam`'s; how it is solved, :mod:`.qsolve`'s; how a Q is checked afterwards,
-:mod:`.qverify`'s.
+"""The Q problem, stated once (the "Ocp" of the Q filter): with G = 1 + W Delta, ||Delta|| < 1,
+the Q loop is robustly stable if |W Q| < 1 [TMECH12]; a margin of M dB asks |W Q| <= 10^(-M/20),
+and max_i |(G_i/G_nom - 1) Q| <= 10^(-M/20) on the measured lines. :class:`QProblem` holds W,
+the FRFs, the margin, the |Q| peak cap, the passband floors, the objective and the grids.
+Parameterized by :mod:`.qparam`, solved by :mod:`.qsolve`, checked by :mod:`.qfilter`'s ``verify_q``.
 """
 
 from __future__ import annotations
@@ -34,9 +28,8 @@ DEFAULT_BAND = (0.1, 30.0)
 OBJECTIVES = ("bandwidth", "band")
 #: relative frequencies r_k at which |Q(j w_b r_k)| >= -3 dB is imposed (bandwidth mode)
 PASSBAND_FRACTIONS = np.logspace(-3, 0, 40)
-#: the dense fractions on which the passband is verified (between the 40 points an optimum of
-#: order 4 could dip below -3 dB and come back: a -3 dB bandwidth of 39.6 rad/s was seen for
-#: w_b = 48.3); the local minima that break the floor are added to the constraint points
+#: the dense fractions on which the passband is verified (an order-4 optimum dipped below -3 dB
+#: between the 40: 39.6 rad/s for w_b = 48.3); its dips become constraint points
 PASSBAND_DENSE = np.logspace(-3, 0, 3000)
 #: the verification grid is this many times denser than the constraint grid
 DENSE_FACTOR = 10
@@ -134,15 +127,11 @@ def frd_bandwidth_3db(w: np.ndarray, h: np.ndarray) -> float:
 
 # --------------------------------------------------------------------------- passband
 
-def passband_floor(r, ripple: float) -> np.ndarray:
-    """The lowest |Q| allowed at the fractions ``r`` of w_b: ``ripple`` up to half, -3 dB above."""
-    return np.where(np.asarray(r) <= 0.5, ripple, math.sqrt(0.5))
-
-
 def passband_violations(num, den, w_b: float, ripple: float) -> np.ndarray:
-    """Fractions r (dense grid) at local minima of |Q(j w_b r)| below the passband floor."""
+    """Fractions r (dense grid) at local minima of |Q(j w_b r)| below the passband floor
+    (``ripple`` up to w_b/2, -3 dB above)."""
     r = PASSBAND_DENSE
-    mag = np.abs(q_response(num, den, w_b * r)) / passband_floor(r, ripple)
+    mag = np.abs(q_response(num, den, w_b * r)) / np.where(r <= 0.5, ripple, math.sqrt(0.5))
     loc = (mag < 1 - 1e-4) & (mag <= np.r_[np.inf, mag[:-1]]) & (mag <= np.r_[mag[1:], np.inf])
     return r[loc]
 
@@ -184,13 +173,10 @@ def _log_grid(grid, factor: int = 1) -> np.ndarray:
 
 @dataclasses.dataclass(frozen=True, eq=False)
 class QProblem:
-    """The Q problem: |W Q| and max_i |(G_i - 1) Q| <= ``level``, |Q| <= ``peak``, and the
-    ``objective`` (the -3 dB bandwidth with a flat passband, or the mean |1 - Q|^2 over
-    ``band_rad_s``). Built and validated by :meth:`state`; the constraint points are
-    normalized by ``w_ref``, where the uncertainty first reaches the margin level."""
+    """|W Q| and max_i |(G_i - 1) Q| <= ``level``, |Q| <= ``peak``, the ``objective``; built by
+    :meth:`state`; frequencies normalized by ``w_ref``, where the uncertainty reaches ``level``."""
 
-    #: the weight as given (its nominal and recorded envelope), W(s) and the FRFs
-    weight: Any
+    weight: Any                 # as given: its nominal and recorded envelope
     wtf: control.TransferFunction | None
     frfs: list | None
     nominal: Any
@@ -200,20 +186,14 @@ class QProblem:
     grid: tuple[float, float, int]
     max_q_peak_db: float
     passband_ripple_db: float
-    #: 10^(-margin/20), 10^(peak/20), 10^(-ripple/20)
-    level: float
+    level: float                # 10^(-margin/20); peak 10^(peak/20); ripple 10^(-ripple/20)
     peak: float
     ripple: float
-    #: the reference frequency of the decision variables [rad/s]
     w_ref: float
-    #: constraint points nu = w/w_ref and log |W|^2 (or the FRFs' envelope) there; the |Q|
-    #: peak points carry -700 (no uncertainty)
-    nu_con: np.ndarray
+    nu_con: np.ndarray          # constraint points w/w_ref, log |W|^2 there (-700: |Q| peak points)
     logw2_con: np.ndarray
-    #: the band of the ``"band"`` objective, normalized
-    nu_band: np.ndarray
-    #: the verification grid (``DENSE_FACTOR`` x ``grid``) and |W| on it (None: no weight)
-    w_dense: np.ndarray
+    nu_band: np.ndarray         # the band of the "band" objective / w_ref
+    w_dense: np.ndarray         # the verification grid (DENSE_FACTOR x grid), |W| on it
     m_dense: np.ndarray | None
 
     @classmethod
@@ -221,8 +201,8 @@ class QProblem:
               band_rad_s: tuple[float, float] = DEFAULT_BAND,
               grid: tuple[float, float, int] = DEFAULT_GRID, max_q_peak_db: float = 1.0,
               passband_ripple_db: float = 1.0, nominal=1) -> "QProblem":
-        """Validate the inputs (ConfigError naming the one found and the one expected), refuse
-        a margin no unit-DC-gain Q meets (SynthesisError), and lay out the constraint points."""
+        """Validated inputs (ConfigError: found, expected); SynthesisError when no unit-DC-gain Q
+        meets the margin."""
         if not (np.isfinite(margin_db) and 0 <= margin_db < 80):
             raise ConfigError(f"margin_db: found {margin_db}, expected a number in [0, 80) dB")
         if objective not in OBJECTIVES:
@@ -262,11 +242,3 @@ class QProblem:
                    logw2_con=np.concatenate([2 * np.log(mc[active]), np.full(len(wpk), -700.0)]),
                    nu_band=np.logspace(np.log10(band_rad_s[0]), np.log10(band_rad_s[1]), 120) / w_ref,
                    w_dense=w_dense, m_dense=weight_mag(wtf, w_dense) if wtf is not None else None)
-
-    def restate(self, **changes) -> "QProblem":
-        """The same problem with some of its inputs changed (validated again)."""
-        inputs = dict(weight=self.weight, frfs=self.frfs, margin_db=self.margin_db,
-                      objective=self.objective, band_rad_s=self.band_rad_s, grid=self.grid,
-                      max_q_peak_db=self.max_q_peak_db, passband_ripple_db=self.passband_ripple_db,
-                      nominal=self.nominal)
-        return QProblem.state(**{**inputs, **changes})

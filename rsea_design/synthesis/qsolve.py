@@ -1,11 +1,6 @@
-"""Q(s) solved: CasADi + IPOPT from several starts, monotone in the order (the "solver").
-
-:func:`synthesize_q` states the :class:`~.qproblem.QProblem` and :func:`solve_q` solves it
-for one order of the :mod:`.qparam` parameterization: several starts, then exchange rounds
-(the local maxima of |W Q| above the level on the verification grid, of |Q| above the peak
-cap, and the passband dips become constraint points, solved again from the optimum). An
-order n > 2 also starts from the order n-1 optimum embedded with a far real pole and keeps
-it when nothing does better. Results are kept in this process by a digest of the inputs.
+"""Q(s) solved (the "solver"): :func:`synthesize_q` states the :class:`~.qproblem.QProblem`,
+:func:`solve_q` solves it for one order of :mod:`.qparam` with CasADi + IPOPT: several starts,
+then exchange rounds, monotone in the order; results kept in this process by their inputs.
 """
 
 from __future__ import annotations
@@ -24,8 +19,7 @@ from ..errors import ConfigError, SynthesisError
 from ..results import Result, timing_field
 from ..solver import call_solver
 from .pid import ipopt_options
-from .qparam import (bound_names, box_bounds, check_order, embed_lower, log_q2, n_section_params,
-                     q_eval, q_from_x, sections, x_from_den)
+from .qparam import bound_names, box_bounds, embed_lower, log_q2, q_eval, q_from_x, sections, x_from_den
 from .qproblem import (DEFAULT_BAND, DEFAULT_GRID, PASSBAND_FRACTIONS, QProblem, bandwidth_3db,
                        passband_ok, passband_violations, q_response)
 
@@ -77,7 +71,7 @@ def ipopt_opts(options):
 def build_solver(order, nu_con, logw2_con, nu_band, level, peak, objective, options,
                  ripple=10 ** (-1 / 20), fractions=PASSBAND_FRACTIONS):
     """The CasADi NLP of one order: (solver, length of Q's decision vector, constraints)."""
-    nx = n_section_params(order) + (order - 1)
+    nx = sum(sections(order)) + (order - 1)
     x = ca.SX.sym("x", nx + (1 if objective == "bandwidth" else 0))
     xq = x[:nx]
     logq2 = log_q2(xq, order, ca.DM(nu_con))
@@ -104,18 +98,14 @@ def build_solver(order, nu_con, logw2_con, nu_band, level, peak, objective, opti
 _MEMO: dict[str, QDesign] = {}
 
 
-def _memo_key(problem: QProblem, *rest) -> str | None:
+def _memo_key(problem: QProblem, *rest) -> str:
     h = hashlib.sha256()
     wtf = problem.wtf
     if wtf is not None:
         h.update(np.asarray(wtf.num[0][0], float).tobytes() + b"|" + np.asarray(wtf.den[0][0], float).tobytes())
     h.update(b"#")
-    for f in problem.frfs or ():
-        try:
-            h.update(np.asarray(f.w_rad_s, float).tobytes() + np.asarray(f.response, complex).tobytes())
-        except (AttributeError, TypeError, ValueError):
-            return None
-        h.update(b";")
+    for f in problem.frfs or ():           # Frf objects (QProblem.state)
+        h.update(np.asarray(f.w_rad_s, float).tobytes() + np.asarray(f.response, complex).tobytes() + b";")
     envelope = getattr(problem.weight, "envelope", None) if problem.nominal is None else None
     for v in (problem.margin_db, problem.objective, problem.band_rad_s, problem.grid,
               problem.max_q_peak_db, problem.passband_ripple_db, problem.nominal, envelope, *rest):
@@ -136,55 +126,34 @@ def synthesize_q(weight=None, frfs=None, *, order: int = 2, margin_db: float = 1
     """Optimize Q(s) of ``order`` (2..4) under |W Q| <= 10^(-margin/20) (CasADi + IPOPT).
 
     Monotone in the order (``monotone``, default): an order n > 2 also starts from the
-    order n-1 optimum (``lower``, else solved first with the same arguments) embedded as an
-    order-n Q with one more, far real pole (feasible: |Q| only drops), and keeps that
-    embedded Q when no start does better, so the objective of order n is never worse than
-    that of order n-1 (the far pole costs at most ~1e-4 of the bandwidth).
+    order n-1 optimum (``lower``, else solved first with the same arguments) embedded with one
+    more, far real pole (feasible: |Q| only drops) and keeps it when no start does better
+    (the far pole costs at most ~1e-4 of the bandwidth).
 
     Parameters
     ----------
     weight : (num, den) or UncertaintyWeight or dict or TransferFunction, optional
-        The uncertainty weight W(s). At least one of ``weight`` and ``frfs``.
+        W(s). At least one of ``weight`` and ``frfs``.
     frfs : list of Frf or control.FRD, optional
-        Measured closed-loop FRFs of the PID loop; the envelope max_i |G_i - 1| at each
-        measured frequency adds the constraint max_i |(G_i - 1) Q| <= level there.
-    order : int
-        Order of Q, 2 to 4.
-    margin_db : float
-        Robust-stability margin [dB] (|W^-1/Q| >= margin).
+        Measured closed loops of the PID; max_i |(G_i/G_nom - 1) Q| <= level at their lines,
+        ``nominal`` the one W was fitted against (:func:`~rsea_design.uncertainty.weight_nominal`;
+        None: the envelope the weight records).
+    order, margin_db : int, float
+        Order of Q (2 to 4); robust-stability margin [dB] (|W^-1/Q| >= margin).
     objective : {"bandwidth", "band"}
-        ``"bandwidth"`` (default): maximize w_b such that |Q(jw)| >= -3 dB for all
-        w <= w_b and >= -``passband_ripple_db`` for w <= w_b/2 (imposed at w_b r_k, r_k
-        log-spaced in [1e-3, 1]), i.e. the -3 dB bandwidth with a flat passband (without
-        the ripple bound the optimum sags by 3 dB over the whole band). ``"band"``: minimize the mean of |1 - Q(jw)|^2 over ``band_rad_s``
-        (this keeps Q near 1 in the band but, with a free numerator, may trade the -3 dB
-        bandwidth for a smaller low-frequency |1 - Q|).
-    band_rad_s : (float, float)
-        Human-motion band of the ``"band"`` objective.
-    grid : (float, float, int)
-        Log grid (w_min, w_max [rad/s], points) of the W constraint.
-    max_q_peak_db : float
-        Bound on |Q| [dB] on the grid (no resonant Q).
-    passband_ripple_db : float
-        Lowest |Q| [-dB] allowed up to half the bandwidth (``"bandwidth"`` objective).
+        ``"bandwidth"`` (default): the largest w_b with |Q(jw)| >= -3 dB up to w_b and >=
+        -``passband_ripple_db`` up to w_b/2 (imposed at w_b r_k, r_k log-spaced in [1e-3, 1]);
+        ``"band"``: the least mean |1 - Q(jw)|^2 over ``band_rad_s`` (with a free numerator it
+        may trade the -3 dB bandwidth for a smaller low-frequency |1 - Q|).
+    grid, max_q_peak_db : (float, float, int), float
+        Log grid (w_min, w_max [rad/s], points) of the W constraint; the cap on |Q| [dB].
     zeros : bool
-        Free numerator (zeros of Q; relative degree 1). Default False: all-pole Q like
-        the paper's, which IPOPT solves reliably; with zeros the problem is badly
-        conditioned (near pole-zero cancellations) and converges less often.
-    n_starts : int
-        Number of starting points.
-    lower, monotone : QDesign, bool
-        See above; ``monotone=False`` solves this order from its own starts only.
-    max_refinements : int
-        Exchange rounds: after a solve, the local maxima of |W Q| on the 10x denser
-        verification grid that exceed the level are added as constraint points and the
-        best solution is re-solved from there (at most this many times).
-    solver_options : dict, optional
+        Free numerator (relative degree 1); default all-pole like the paper's Q (with zeros
+        the problem is badly conditioned, near pole-zero cancellations).
+    n_starts, max_refinements, solver_options
+        Starting points; exchange rounds (the local maxima of |W Q| above the level on the 10x
+        denser verification grid become constraint points, solved again from the optimum);
         CasADi ``nlpsol`` options merged over quiet IPOPT defaults.
-    nominal : 1, "mean", ... or None
-        The nominal of the FRFs' uncertainty max_i |G_i/G_nom - 1|
-        (:func:`~rsea_design.synthesis.qproblem.measured_envelope`): the one W was fitted
-        against (:func:`~rsea_design.uncertainty.weight_nominal`).
 
     Raises
     ------
@@ -192,7 +161,8 @@ def synthesize_q(weight=None, frfs=None, *, order: int = 2, margin_db: float = 1
         When no unit-DC-gain Q can meet the margin (says where and the best reachable
         margin), or when no start converges to a feasible Q.
     """
-    check_order(order)
+    if isinstance(order, bool) or not isinstance(order, int) or not 2 <= order <= 4:
+        raise ConfigError(f"Q order: found {order!r}, expected an integer 2, 3 or 4")
     if isinstance(n_starts, bool) or not isinstance(n_starts, int) or n_starts < 1:
         raise ConfigError(f"n_starts: found {n_starts!r}, expected an integer >= 1")
     problem = QProblem.state(weight, frfs, margin_db=margin_db, objective=objective,
@@ -207,7 +177,7 @@ def solve_q(problem: QProblem, order: int, *, zeros: bool = False, n_starts: int
             lower: QDesign | None = None, monotone: bool = True) -> QDesign:
     """The Q of ``order`` solving ``problem`` (see :func:`synthesize_q` for the arguments)."""
     key = _memo_key(problem, order, zeros, n_starts, max_refinements, solver_options, lower, monotone)
-    if key is not None and key in _MEMO:
+    if key in _MEMO:
         hit = _MEMO[key]
         if monotone and order > 2 and lower is None:
             # the order n-1 design this one started from (a memo hit too): its warnings come
@@ -239,18 +209,19 @@ def solve_q(problem: QProblem, order: int, *, zeros: bool = False, n_starts: int
         # |1 - Q|^2 has a plateau (Q ~ 0 in the band) that IPOPT walks into from poor starts;
         # start from the bandwidth-optimal Q instead (feasible, near the useful region)
         try:
-            bw_q = solve_q(problem.restate(objective="bandwidth", band_rad_s=DEFAULT_BAND), order,
-                           n_starts=n_starts, max_refinements=max_refinements,
+            p = problem
+            bw = QProblem.state(p.weight, p.frfs, margin_db=p.margin_db, grid=p.grid, nominal=p.nominal,
+                                max_q_peak_db=p.max_q_peak_db, passband_ripple_db=p.passband_ripple_db)
+            bw_q = solve_q(bw, order, n_starts=n_starts, max_refinements=max_refinements,
                            solver_options=solver_options)
             starts.insert(0, x_from_den(bw_q.den, order, problem.w_ref))
         except SynthesisError:
             pass
     run = _exchange_rounds(problem, order, starts, lbx, ubx, max_refinements, solver_options)
     out = _design(problem, order, run, emb, lbx, ubx, n_starts)
-    if key is not None:
-        if len(_MEMO) >= 32:
-            _MEMO.pop(next(iter(_MEMO)))
-        _MEMO[key] = out
+    if len(_MEMO) >= 32:
+        _MEMO.pop(next(iter(_MEMO)))
+    _MEMO[key] = out
     return out
 
 

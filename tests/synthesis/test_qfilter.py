@@ -8,10 +8,9 @@ import numpy as np
 import pytest
 
 from rsea_design.errors import ConfigError, SynthesisError
-from rsea_design.synthesis.qfilter import TorqueController, design_torque_controller
+from rsea_design.synthesis.qfilter import TorqueController, design_torque_controller, verify_q
 from rsea_design.synthesis.qproblem import bandwidth_3db
 from rsea_design.synthesis.qsolve import synthesize_q
-from rsea_design.synthesis.qverify import verify_q
 
 PAPER_Q = ([2500.0], [1.0, 70.5, 2500.0])
 

@@ -15,7 +15,7 @@ import pytest
 from rsea_design.errors import ConfigError
 from rsea_design.synthesis import qparam, qsolve as QF
 from rsea_design.synthesis.qproblem import bandwidth_3db
-from rsea_design.synthesis.qverify import verify_q
+from rsea_design.synthesis.qfilter import verify_q
 
 W_GRID = np.logspace(-2, 4, 3000)
 #: what the far pole of the embedding may cost in bandwidth (relative; see below)

@@ -71,7 +71,7 @@ def test_synthesis_reports_the_worst_point_between_the_lines():
     ctl = design_torque_controller(W, frfs, pid_from_poles(10.0, 10.0, kp=5.0), use_paper_q=True)
     v = ctl.verification
     w, env = _envelope(frfs)
-    wb = _between(w, 16)                 # qverify.BETWEEN_LINES_POINTS = 16 per interval
+    wb = _between(w, 16)                 # qfilter.BETWEEN_LINES_POINTS = 16 per interval
     env_b = np.exp(np.interp(np.log(wb), np.log(w), np.log(env)))
     mag = np.abs(np.asarray(control.TransferFunction(list(W.num), list(W.den))(1j * wb))).ravel()
     q = np.abs(np.polyval(PAPER_Q[0], 1j * wb) / np.polyval(PAPER_Q[1], 1j * wb))

@@ -13,8 +13,9 @@ import json
 import numpy as np
 import pytest
 
+from rsea_design.errors import SynthesisError
 from rsea_design.io import Frf
-from rsea_design.synthesis import design_torque_controller
+from rsea_design.synthesis import design_torque_controller, synthesize_q
 from rsea_design.uncertainty import (fit_weight, load_weight, nominal_from_key, nominal_key,
                                      uncertainty_envelope, weight_nominal)
 
@@ -74,3 +75,21 @@ def test_a_weight_without_a_recorded_nominal_is_taken_against_one():
     env_one = np.max(np.abs(np.vstack([np.asarray(f.response) for f in frfs]) - 1), axis=0)
     want = -20 * np.log10(np.max(env_one * _qmag(ctl, W_LINES)))
     assert ctl.verification.margin_frf_db == pytest.approx(want, abs=1e-9)
+
+
+@pytest.mark.filterwarnings("ignore::rsea_design.synthesis.qsolve.QBoundWarning")
+def test_the_synthesis_constrains_q_by_the_weights_own_envelope():
+    # not only the check afterwards: the Q problem takes max_i |G_i/mean - 1| too. Against
+    # |G_i - 1| (-5.8 dB at the lowest line) no unit-DC-gain Q meets 15 dB; against the mean's
+    # envelope (about -40 dB there) the optimum sits on the 15 dB constraint at a measured line,
+    # to IPOPT's feasibility tolerance (1e-6 in log |.|^2, 4.3e-6 dB): 1e-4 dB here
+    frfs = _frfs()
+    with pytest.raises(SynthesisError, match="no Q can meet a 15 dB margin"):
+        synthesize_q(None, frfs, order=2, margin_db=15.0, n_starts=2)
+    W = fit_weight(frfs, nominal="mean", order=1)
+    ctl = design_torque_controller(W, frfs, order=2, margin_db=15.0, constrain="frf", n_starts=2,
+                                   warn_loop=False)
+    g = np.vstack([np.asarray(f.response) for f in frfs])
+    env_mean = np.max(np.abs(g / g.mean(axis=0) - 1), axis=0)      # numpy, from the FRFs
+    assert -20 * np.log10(np.max(env_mean * _qmag(ctl, W_LINES))) == pytest.approx(15.0, abs=1e-4)
+    assert ctl.verification.margin_frf_db == pytest.approx(15.0, abs=1e-4)
