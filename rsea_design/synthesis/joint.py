@@ -1,32 +1,20 @@
 """Joint PID + Q design on measured data (beyond [TMECH12]).
 
-The weight W was measured with one PID C0 in the loop. From each measured closed loop
-G_i and C0 the equivalent plant is ``P_i = G_i / (1/(N_S N_W) + C0 - G_i C0)``; for
-candidate gains C the loop would be ``G_i(C) = P_i (1/(N_S N_W) + C) / (1 + P_i C)``, so
-its uncertainty is::
+From each measured closed loop G_i with the PID C0 the equivalent plant is
+``P_i = G_i / (1/(N_S N_W) + C0 - G_i C0)``; with gains C the uncertainty would be
+``Delta_i(C) = (P_i/(N_S N_W) - 1) / (1 + P_i C)``. :func:`joint_design` maximizes the -3 dB
+bandwidth of Q over the gains and Q together (CasADi + IPOPT) subject to
+|Delta_i(C) Q| <= 10^(-margin/20) at every measured point, |1 + P_i C| >= ``min_modulus``,
+and gains within a trust region around C0 (K_D may not grow by default: on a sampled bench a
+larger K_D destabilizes the loop near the Nyquist frequency, above any measured point).
 
-    Delta_i(C) = G_i(C) - 1 = (P_i/(N_S N_W) - 1) / (1 + P_i C)
-
-:func:`joint_design` maximizes the -3 dB bandwidth of Q over the PID gains and Q
-together (CasADi + IPOPT) subject to |Delta_i(C) Q| <= 10^(-margin/20) at every
-measured point, a modulus margin |1 + P_i C| >= ``min_modulus`` on the data, and gains
-within a trust region around C0 (the P_i are linear estimates near C0; by default K_D
-may not grow: on a sampled bench a larger K_D destabilizes the loop near the Nyquist
-frequency, above any measured point; on the 1 kHz rig the paper's K_D already does).
-
-Afterwards the inner loop is checked on the data against the measured one
-(:func:`pole_count_change`): C0 ran stably on the bench, and the ratio of the two
-closed-loop characteristic polynomials ``R_i = (1 + P_i C)/(1 + P_i C0) = 1 + G_i (C - C0)/(1/(N_S N_W) + C0)``
-winds around 0 by minus the number of unstable poles C adds. The absolute count of
-:func:`nyquist_crossings` cannot decide this on the bench: the inertia cancellation makes
-the equivalent plant P_i unstable (on the nominal 4 kHz bench a pole pair at |z| = 1.0084,
-so a stable loop L = P C encircles -1 twice counter-clockwise), and the measured points stop
-at 400 rad/s with |L| near 30 and its phase near -180 deg (the crossover |L| = 1 lies near
-2150 rad/s), where noise and the saturated points of the larger amplitudes move the curve
-across the negative real axis.
-
-C is the PID as the firmware runs it when ``ts`` is given (backward-Euler integral,
-first-order filtered derivative, see :mod:`rsea_design.bench.sim`), else continuous.
+Afterwards the inner loop is checked on the data (:func:`pole_count_change`): C0 ran stably,
+and ``R_i = (1 + P_i C)/(1 + P_i C0) = 1 + G_i (C - C0)/(1/(N_S N_W) + C0)`` winds around 0 by
+minus the number of unstable poles C adds. The absolute Nyquist count of L = P_i C cannot
+decide this on the bench: the inertia cancellation makes P_i unstable (a pole pair at
+|z| = 1.0084 on the nominal 4 kHz bench), and the data stop at 400 rad/s, far below the
+crossover near 2150 rad/s. C is the firmware's PID when ``ts`` is given (backward-Euler
+integral, filtered derivative, :mod:`rsea_design.bench.sim`), else continuous.
 """
 
 from __future__ import annotations
@@ -38,13 +26,16 @@ import time
 import casadi as ca
 import numpy as np
 
+from .. import units
 from ..io import as_frfs
 from ..errors import ConfigError, SynthesisError
 from ..results import Result
 from ..solver import call_solver
 from .closed_loop import PidGains, equivalent_plant, frd_from_frf
-from .qfilter import (FIRMWARE_RIG, SolveStats, _PASSBAND_FRACTIONS, _ipopt_opts, _q_eval, _q_from_x,
-                      _sections, _x_from_den, bandwidth_3db, synthesize_q)
+from .qfilter import FIRMWARE_RIG
+from .qparam import box_bounds, log_q2, q_from_x, sections, x_from_den
+from .qproblem import PASSBAND_FRACTIONS, bandwidth_3db
+from .qsolve import SolveStats, ipopt_opts, synthesize_q
 
 
 def pid_basis(w_rad_s, ts: float | None = None, derivative_cutoff_rad_s: float | None = None):
@@ -60,37 +51,16 @@ def pid_basis(w_rad_s, ts: float | None = None, derivative_cutoff_rad_s: float |
     return np.ones_like(z), d, i
 
 
-def nyquist_crossings(loop: np.ndarray) -> int:
-    """Net number of crossings of the real axis left of -1 by L(jw) along the data.
-
-    For a stable plant with the PID's integrator (L ~ K/(jw) at low frequency, |L| >> 1
-    below the first point) the closed loop 1 + L is stable when this count is 0 (no net
-    encirclement of -1), provided nothing happens above the last measured frequency. Not
-    for the joint design's check: its equivalent plant may be unstable and the data may end
-    below the crossover (see the module docstring and :func:`pole_count_change`).
-    """
-    L = np.asarray(loop, dtype=complex)
-    n = 0
-    for a, b in zip(L[:-1], L[1:]):
-        if (a.imag < 0) != (b.imag < 0) and a.imag != b.imag:
-            x = a.real - a.imag * (b.real - a.real) / (b.imag - a.imag)
-            if x < -1:
-                n += 1 if b.imag > a.imag else -1
-    return n
-
-
 def pole_count_change(ratio: np.ndarray) -> int:
     """Unstable closed-loop poles gained from the measured loop to a candidate, by the argument principle.
 
-    ``ratio`` is ``R(jw) = (1 + P C)/(1 + P C0)`` along increasing frequency (for a measured
-    loop G with C0 in it, ``R = 1 + G (C - C0)/(1/(N_S N_W) + C0)``). When C and C0 share
-    their poles (the integrator, the derivative filter), R is the ratio of the two closed-loop
-    characteristic polynomials, of equal degree, and its phase grows by ``-pi`` per unstable
-    pole C has more than C0 as w runs from 0 to the top of the contour (pi/T sampled, infinity
-    continuous); the plant's own unstable poles cancel. R is real and positive at both ends
-    when ``|R - 1| < 1`` there (at w = 0 it is K_I/K_I0); this function takes it so, i.e. it
-    counts the phase from 0 to the first point, along the points (each step wrapped into
-    (-pi, pi], so they must resolve the curve) and back to 0 after the last.
+    ``ratio`` is ``R(jw) = (1 + P C)/(1 + P C0)`` along increasing frequency (module
+    docstring). When C and C0 share their poles (integrator, derivative filter), R is the ratio
+    of the two closed-loop characteristic polynomials, and its phase grows by ``-pi`` per
+    unstable pole C has more than C0 from w = 0 to the top of the contour; the plant's own
+    unstable poles cancel. R is taken real and positive at both ends (so when ``|R - 1| < 1``
+    there): the phase counts from 0 to the first point, along the points (each step wrapped
+    into (-pi, pi], so they must resolve the curve) and back to 0 after the last.
 
     >>> w = np.logspace(-2, 2, 400)
     >>> s = 1j * w                      # P = 1/(s (s + 1)^2) with C0 = 1 (stable), C = 4
@@ -170,7 +140,7 @@ def joint_design(frfs, pid0: PidGains, *, order: int = 2, margin_db: float = 15.
     pid0 : PidGains
         The PID in the loop when the FRFs were measured.
     order, margin_db, max_q_peak_db, passband_ripple_db
-        As :func:`rsea_design.synthesis.qfilter.synthesize_q`.
+        As :func:`rsea_design.synthesis.qsolve.synthesize_q`.
     ts, derivative_cutoff_rad_s : float or None
         Firmware PID (sample time, derivative filter; default the bench firmware's,
         :data:`~rsea_design.synthesis.qfilter.FIRMWARE_RIG`); ``ts=None``: continuous PID.
@@ -190,59 +160,21 @@ def joint_design(frfs, pid0: PidGains, *, order: int = 2, margin_db: float = 15.
     ws, Ps = [], []
     for f in frfs:
         d = frd_from_frf(f)
-        w = d.omega
-        g = d.frdata[0, 0, :]
-        one, db, ib = pid_basis(w, ts, derivative_cutoff_rad_s)
-        c0 = pid0.KP * one + pid0.KD * db + pid0.KI * ib
-        ws.append(w)
-        Ps.append(equivalent_plant(g, c0, n_spur, n_worm))
-    w = np.concatenate(ws)
-    P = np.concatenate(Ps)
-    one, db, ib = pid_basis(w, ts, derivative_cutoff_rad_s)
-    level = 10 ** (-margin_db / 20)
+        one, db, ib = pid_basis(d.omega, ts, derivative_cutoff_rad_s)
+        ws.append(d.omega)
+        Ps.append(equivalent_plant(d.frdata[0, 0, :], pid0.KP * one + pid0.KD * db + pid0.KI * ib,
+                                   n_spur, n_worm))
     two = synthesize_q(None, frfs, order=order, margin_db=margin_db, max_q_peak_db=max_q_peak_db,
                        passband_ripple_db=passband_ripple_db, solver_options=solver_options)
     bw2 = bandwidth_3db(two.num, two.den)
     w_ref = bw2
-    nsec = _sections(order)
-    nx = sum(nsec)
-    xq = ca.SX.sym("xq", nx + order - 1)
-    lg = ca.SX.sym("lg", 3)      # log gains relative to pid0
-    lb = ca.SX.sym("lb")         # log bandwidth / w_ref
-    kp, kd, ki = pid0.KP * ca.exp(lg[0]), pid0.KD * ca.exp(lg[1]), pid0.KI * ca.exp(lg[2])
-    c_re = kp * one.real + kd * db.real + ki * ib.real
-    c_im = kp * one.imag + kd * db.imag + ki * ib.imag
-    pr, pi_ = P.real, P.imag
-    l_re = 1 + pr * c_re - pi_ * c_im          # 1 + P C
-    l_im = pr * c_im + pi_ * c_re
-    mod2 = l_re**2 + l_im**2
-    num2 = np.abs(P * ff - 1) ** 2              # |P/60 - 1|^2 (data)
-    _, _, loga2, bre, bim = _q_eval(xq, order, ca.DM(w / w_ref))
-    logq2 = ca.log(bre**2 + bim**2 + 1e-300) - loga2
-    g_margin = ca.log(ca.DM(num2)) - ca.log(mod2) + logq2 - 2 * math.log(level)
-    wpk = np.logspace(-2, 4, 200) / w_ref
-    _, _, loga2p, brep, bimp = _q_eval(xq, order, ca.DM(wpk))
-    g_peak = ca.log(brep**2 + bimp**2 + 1e-300) - loga2p - 2 * math.log(10 ** (max_q_peak_db / 20))
-    nub = ca.exp(lb) * ca.DM(_PASSBAND_FRACTIONS)
-    _, _, loga2b, breb, bimb = _q_eval(xq, order, nub)
-    rip = 10 ** (-passband_ripple_db / 20)
-    floor = np.where(_PASSBAND_FRACTIONS <= 0.5, 2 * math.log(rip), math.log(0.5))
-    g_pass = ca.DM(floor) - (ca.log(breb**2 + bimb**2 + 1e-300) - loga2b)
-    g_mod = 2 * math.log(min_modulus) - ca.log(mod2)
-    x = ca.vertcat(xq, lg, lb)
-    g = ca.vertcat(g_margin, g_peak, g_pass, g_mod)
-    solver = ca.nlpsol("joint", "ipopt", {"x": x, "f": -lb, "g": g}, _ipopt_opts(solver_options))
+    solver, ng = _joint_solver(np.concatenate(ws), np.concatenate(Ps), pid0, order, margin_db, ts,
+                               derivative_cutoff_rad_s, ff, w_ref, min_modulus, max_q_peak_db,
+                               passband_ripple_db, solver_options)
     # start: the two-stage Q (all-pole, in this parametrization) and C0
-    den2 = np.asarray(two.den)
-    x0q = _x_from_den(den2, order, w_ref)
+    x0q = x_from_den(np.asarray(two.den), order, w_ref)
     lr = math.log(gain_ratio)
-    lbx = []
-    ubx = []
-    for kind in nsec:
-        lbx += [math.log(1e-3)] + ([math.log(0.05)] if kind == 2 else [])
-        ubx += [math.log(1e3)] + ([math.log(5.0)] if kind == 2 else [])
-    lbx += [0.0] * (order - 1)
-    ubx += [0.0] * (order - 1)
+    lbx, ubx = box_bounds(order, zeros=False)
     lbx += [-lr, -lr, -lr, math.log(1e-3)]
     ubx += [lr, lr if allow_kd_increase else 0.0, lr, math.log(1e3)]
     t0 = time.perf_counter()
@@ -254,33 +186,16 @@ def joint_design(frfs, pid0: PidGains, *, order: int = 2, margin_db: float = 15.
     if not (st["success"] or st["return_status"] == "Solved_To_Acceptable_Level") or np.max(gv) > 1e-6:
         raise SynthesisError(f"joint design (order {order}, margin {margin_db:g} dB): IPOPT did not "
                              f"find a feasible point ({st['return_status']})")
-    num, den = _q_from_x(xs[:nx + order - 1], order, w_ref)
-    lgv = xs[nx + order - 1:nx + order + 2]
+    nq = sum(sections(order)) + order - 1
+    num, den = q_from_x(xs[:nq], order, w_ref)
+    lgv = xs[nq:nq + 3]
     pid = PidGains(KP=float(pid0.KP * math.exp(lgv[0])), KI=float(pid0.KI * math.exp(lgv[2])),
                    KD=float(pid0.KD * math.exp(lgv[1])))
-    # verification on the data: margin, modulus, unstable poles gained against C0 per FRF
-    margins, mods, changes, resolved, lo, hi, t_lo, t_hi = ([] for _ in range(8))
-    for wi, Pi, f in zip(ws, Ps, frfs):
-        o, d_, i_ = pid_basis(wi, ts, derivative_cutoff_rad_s)
-        c = pid.KP * o + pid.KD * d_ + pid.KI * i_
-        c0 = pid0.KP * o + pid0.KD * d_ + pid0.KI * i_
-        L = Pi * c
-        delta = (Pi * ff - 1) / (1 + L)
-        q = np.polyval(num, 1j * wi) / np.polyval(den, 1j * wi)
-        margins.append(np.min(-20 * np.log10(np.abs(delta * q))))
-        mods.append(np.min(np.abs(1 + L)))
-        gi = frd_from_frf(f).frdata[0, 0, :]
-        ratio = 1 + gi * (c - c0) / (ff + c0)
-        changes.append(pole_count_change(ratio))
-        resolved.append(bool(np.all(np.abs(np.angle(ratio[1:] / ratio[:-1])) < math.pi / 2)))
-        a, b = _tail_factors(float(wi[0]), float(wi[-1]), pid, pid0, ts, derivative_cutoff_rad_s, ff)
-        t_lo.append(a)
-        t_hi.append(b)
-        lo.append(abs(gi[0]) * a)
-        hi.append(abs(gi[-1]) * b)
+    checks = _check_on_data(ws, Ps, frfs, pid, pid0, num, den, ts, derivative_cutoff_rad_s, ff)
+    margins, mods, changes, resolved, lo, hi, t_lo, t_hi = checks
     stats = SolveStats(solver="ipopt", solve_time_s=elapsed, n_starts=1,
                        n_success=1, status=st["return_status"], objective=float(math.exp(xs[-1]) * w_ref),
-                       grid_points=int(g.shape[0]))
+                       grid_points=ng)
     return JointDesign(pid=pid, q_num=tuple(num), q_den=tuple(den), order=order,
                        margin_db=float(min(margins)), q_bandwidth_rad_s=bandwidth_3db(num, den),
                        min_modulus=float(min(mods)), pole_count_change=tuple(changes),
@@ -291,3 +206,58 @@ def joint_design(frfs, pid0: PidGains, *, order: int = 2, margin_db: float = 15.
                        two_stage_pid=pid0,
                        two_stage_q_num=tuple(two.num), two_stage_q_den=tuple(two.den),
                        two_stage_q_bandwidth_rad_s=bw2, stats=stats)
+
+
+def _joint_solver(w, P, pid0: PidGains, order, margin_db, ts, derivative_cutoff_rad_s, ff, w_ref,
+                  min_modulus, max_q_peak_db, passband_ripple_db, solver_options):
+    """The NLP over (Q's sections, log gains / pid0, log bandwidth / w_ref) on the data:
+    (solver, number of constraints)."""
+    one, db, ib = pid_basis(w, ts, derivative_cutoff_rad_s)
+    level = 10 ** (-margin_db / 20)
+    xq = ca.SX.sym("xq", sum(sections(order)) + order - 1)
+    lg = ca.SX.sym("lg", 3)      # log gains relative to pid0
+    lb = ca.SX.sym("lb")         # log bandwidth / w_ref
+    kp, kd, ki = pid0.KP * ca.exp(lg[0]), pid0.KD * ca.exp(lg[1]), pid0.KI * ca.exp(lg[2])
+    c_re = kp * one.real + kd * db.real + ki * ib.real
+    c_im = kp * one.imag + kd * db.imag + ki * ib.imag
+    pr, pi_ = P.real, P.imag
+    l_re = 1 + pr * c_re - pi_ * c_im          # 1 + P C
+    l_im = pr * c_im + pi_ * c_re
+    mod2 = l_re**2 + l_im**2
+    num2 = np.abs(P * ff - 1) ** 2              # |P/60 - 1|^2 (data)
+    g_margin = ca.log(ca.DM(num2)) - ca.log(mod2) + log_q2(xq, order, ca.DM(w / w_ref)) - 2 * math.log(level)
+    wpk = np.logspace(-2, 4, 200) / w_ref
+    g_peak = log_q2(xq, order, ca.DM(wpk)) - 2 * math.log(10 ** (max_q_peak_db / 20))
+    rip = 10 ** (-passband_ripple_db / 20)
+    floor = np.where(PASSBAND_FRACTIONS <= 0.5, 2 * math.log(rip), math.log(0.5))
+    g_pass = ca.DM(floor) - log_q2(xq, order, ca.exp(lb) * ca.DM(PASSBAND_FRACTIONS))
+    g_mod = 2 * math.log(min_modulus) - ca.log(mod2)
+    g = ca.vertcat(g_margin, g_peak, g_pass, g_mod)
+    solver = ca.nlpsol("joint", "ipopt", {"x": ca.vertcat(xq, lg, lb), "f": -lb, "g": g},
+                       ipopt_opts(solver_options))
+    return solver, int(g.shape[0])
+
+
+def _check_on_data(ws, Ps, frfs, pid, pid0, num, den, ts, derivative_cutoff_rad_s, ff):
+    """Per FRF: the margin, the modulus, the unstable poles gained against C0, whether the
+    phase of R_i is resolved, |G_i| at the ends against the tail limits."""
+    margins, mods, changes, resolved, lo, hi, t_lo, t_hi = ([] for _ in range(8))
+    for wi, Pi, f in zip(ws, Ps, frfs):
+        o, d_, i_ = pid_basis(wi, ts, derivative_cutoff_rad_s)
+        c = pid.KP * o + pid.KD * d_ + pid.KI * i_
+        c0 = pid0.KP * o + pid0.KD * d_ + pid0.KI * i_
+        L = Pi * c
+        delta = (Pi * ff - 1) / (1 + L)
+        q = np.polyval(num, 1j * wi) / np.polyval(den, 1j * wi)
+        margins.append(np.min(-units.db(delta * q)))
+        mods.append(np.min(np.abs(1 + L)))
+        gi = frd_from_frf(f).frdata[0, 0, :]
+        ratio = 1 + gi * (c - c0) / (ff + c0)
+        changes.append(pole_count_change(ratio))
+        resolved.append(bool(np.all(np.abs(np.angle(ratio[1:] / ratio[:-1])) < math.pi / 2)))
+        a, b = _tail_factors(float(wi[0]), float(wi[-1]), pid, pid0, ts, derivative_cutoff_rad_s, ff)
+        t_lo.append(a)
+        t_hi.append(b)
+        lo.append(abs(gi[0]) * a)
+        hi.append(abs(gi[-1]) * b)
+    return margins, mods, changes, resolved, lo, hi, t_lo, t_hi
