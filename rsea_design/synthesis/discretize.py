@@ -31,6 +31,7 @@ import numpy as np
 
 from ..errors import ConfigError, SynthesisError, did_you_mean
 from ..results import Result
+from ..units import db
 
 
 #: accepted discretization methods
@@ -133,7 +134,7 @@ def max_mismatch_db(num, den, num_z, den_z, ts: float, w_max_rad_s: float | None
     w = np.logspace(np.log10(wmax) - 4, np.log10(wmax), n)
     hc = np.polyval(num, 1j * w) / np.polyval(den, 1j * w)
     hd = freq_response_z(num_z, den_z, ts, w)
-    return float(np.max(np.abs(20 * np.log10(np.abs(hd) / np.abs(hc)))))
+    return float(np.max(np.abs(db(np.abs(hd) / np.abs(hc)))))
 
 
 @dataclasses.dataclass(frozen=True)

@@ -39,6 +39,7 @@ from ..errors import SynthesisError
 from ..identify.frf import LoopController, frf_controller, missing_controller_keys
 from ..io import Frf, as_frfs
 from ..results import Result
+from ..units import db
 from .closed_loop import equivalent_plant, loop_from_plant
 from ..uncertainty.weight import weight_nominal
 from .qfilter import FIRMWARE_RIG
@@ -193,7 +194,7 @@ def reloop_frfs(frfs, designed: LoopController, params,
         g1 = reloop(g0, c0, designed, w, params)
         change = float(np.max(np.abs(g1 - g0)))
         with np.errstate(divide="ignore"):
-            ddb = np.abs(20 * np.log10(np.abs(g1 - 1) / np.abs(g0 - 1)))
+            ddb = np.abs(db(np.abs(g1 - 1) / np.abs(g0 - 1)))
         ddb = float(np.max(np.where(np.isfinite(ddb), ddb, 0.0)))
         max_change, max_db = max(max_change, change), max(max_db, ddb)
         notes.append(f"{name}: re-looped from the measurement's controller to the design's "
@@ -216,7 +217,7 @@ def weight_shortfall(weight, frfs) -> tuple[float, float]:
     wtf = weight_tf(weight)
     w, env = measured_envelope(frfs, weight_nominal(weight), weight)
     with np.errstate(divide="ignore"):
-        gap = 20 * np.log10(np.maximum(env, 1e-300) / np.abs(np.asarray(wtf(1j * w)).reshape(-1)))
+        gap = db(np.maximum(env, 1e-300) / np.abs(np.asarray(wtf(1j * w)).reshape(-1)))
     k = int(np.argmax(gap))
     return float(gap[k]), float(w[k])
 
