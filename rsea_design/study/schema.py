@@ -48,6 +48,7 @@ from ..limits import MAX_SWEEP_POINTS, input_path, read_yaml
 from ..params import available_params, load_params
 from ..results import canonical_hash
 from ..smc.config import SmcConfig
+from .graph import REGISTRY
 from .sweep import SWEEP_BENCH_KEYS, apply_point, expand
 
 # ---------------------------------------------------------------------------------------------
@@ -635,35 +636,14 @@ def _validate_smc(path: Path, raw: Any, base_dir: Path) -> SmcConfig:
         raise config_error(path, err, SmcConfig, prefix="smc.") from None
 
 
-#: stage -> the sections (or alternatives) it needs before it can run
-_NEEDS = {
-    "identify": ("actuator",),
-    "uncertainty": ("actuator",),
-    "synthesis": ("actuator",),
-    "smc": (),
-    "analysis": ("synthesis",),
-    "export": (),
-}
-
-
 def _check_dependencies(path: Path, cfg: StudyConfig) -> None:
     def need(cond: bool, msg: str):
         if not cond:
             raise ConfigError(f"{path}: {msg}")
 
-    have = {name for name in SECTIONS if getattr(cfg, name, None) is not None}
-    for stage, needs in _NEEDS.items():
-        if stage in have:
-            for n in needs:
-                need(n in have, f"{stage}: needs the '{n}' section, which the study leaves out")
-    if cfg.uncertainty is not None and cfg.uncertainty.frfs is None:
-        need(cfg.identify is not None and cfg.identify.frf is not None,
-             "uncertainty: needs closed-loop FRFs: give uncertainty.frfs (FRF files) or an "
-             "identify.frf section (sine-dwell logs), which the study leaves out")
-    if cfg.synthesis is not None and cfg.synthesis.uncertainty is None:
-        need(cfg.uncertainty is not None,
-             "synthesis: needs the uncertainty weight W(s): add an 'uncertainty' section or give "
-             "synthesis.uncertainty (a W.json file); the study leaves out both")
+    # what each stage reads, from its signature (the stage graph: rsea_design.study.graph)
+    problems = REGISTRY.problems(cfg)
+    need(not problems, problems[0] if problems else "")
     if cfg.export is not None:
         need(cfg.synthesis is not None or cfg.smc is not None,
              "export: needs a design to export: a 'synthesis' or an 'smc' section, which the "
@@ -684,15 +664,10 @@ def _check_dependencies(path: Path, cfg: StudyConfig) -> None:
             _check_smc_sweep_points(path, cfg, Path(cfg.smc_base_dir))
 
 
-def sweep_bench_keys() -> tuple[str, ...]:
-    """Bench settings a sweep may vary (each pins a Monte Carlo range to one value)."""
-    return tuple(SWEEP_BENCH_KEYS)
-
-
 def _check_sweep_key(path: Path, cfg: StudyConfig, key: str) -> None:
     parts = key.split(".")
     if parts[0] == "bench":
-        keys = sweep_bench_keys()
+        keys = tuple(SWEEP_BENCH_KEYS)
         if len(parts) != 2 or parts[1] not in keys:
             word = parts[1] if len(parts) > 1 else ""
             raise ConfigError(f"{path}: sweep.parameters.{key}: unknown bench setting"
@@ -749,7 +724,7 @@ def _check_smc_sweep_points(path: Path, cfg: StudyConfig, base: Path) -> None:
     params = {k: v for k, v in cfg.sweep.parameters.items() if k.startswith("smc.")}
     _check_sweep_size(path, params)
     for point in expand(params) if params else ():
-        raw, _ = apply_point({"smc": section_data(cfg, "smc")}, point)
+        raw, _ = apply_point({"smc": cfg.smc.model_dump(mode="json")}, point)
         try:
             _validate_smc(path, raw["smc"], base)
         except ConfigError as err:
@@ -821,15 +796,3 @@ def load_study(path: str | Path) -> StudyConfig:
         Naming the file, the key path and what was expected.
     """
     return validate_study(read_yaml(path), path)
-
-
-
-
-def section_data(cfg: StudyConfig, name: str) -> Any:
-    """The validated section ``name`` as plain JSON-able data (None when left out)."""
-    value = getattr(cfg, name)
-    if value is None:
-        return None
-    if isinstance(value, BaseModel):
-        return value.model_dump(mode="json")
-    return value
