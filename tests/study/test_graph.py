@@ -52,9 +52,14 @@ def test_the_schemas_dependency_check_comes_from_the_signatures(tmp_path):
            "identify": {"spring": {"log": str(ROOT / "data/logs/spring.csv")}}}
     assert [s.name for s in REGISTRY.active(validate_study(raw, tmp_path / "x.yaml"))] == \
         ["actuator", "identify.spring"]
-    # identify.spring takes the actuator's result (a required parameter)
+    # identify.spring takes the actuator's result when there is one (an optional parameter:
+    # `identify spring LOG --n-worm --n-spur` is a study without it)
     del raw["actuator"]
-    with pytest.raises(ConfigError, match=r"identify\.spring: needs the 'actuator' section, which "
+    assert [s.name for s in REGISTRY.active(validate_study(raw, tmp_path / "x.yaml"))] == \
+        ["identify.spring"]
+    # analysis takes the synthesized controller's result (a required parameter)
+    raw = {"name": "x", "actuator": {"params": "kong2012_crsea"}, "analysis": {}}
+    with pytest.raises(ConfigError, match=r"analysis: needs the 'synthesis' section, which "
                                           r"the study leaves out"):
         validate_study(raw, tmp_path / "x.yaml")
 
