@@ -248,8 +248,10 @@ class Prepared:
         return self.runner(law).run(layers)
 
     def metrics(self, layers, law: str = "sat", input_chatter: bool = True) -> dict:
-        """:func:`.metrics.trial_metrics` of the candidate layers (n, 3)."""
-        return self.metrics_of(self.simulate(layers, law), input_chatter)
+        """:func:`.metrics.trial_metrics` of the candidate layers (n, 3), each block of
+        candidates reduced to its metrics on the thread that simulated it."""
+        parts = self.runner(law).run(layers, lambda y: self.metrics_of(y, input_chatter))
+        return _joined(parts)
 
     def metrics_of(self, y: np.ndarray, input_chatter: bool = True) -> dict:
         """:func:`.metrics.trial_metrics` of simulated outputs ``y`` (n, 5, N) on this walk
@@ -257,6 +259,12 @@ class Prepared:
         return trial_metrics(y[:, 0], y[:, 1] if input_chatter else None, self.tau_d,
                              self.walk.stance, self.valid, self.setup.sample_time_s,
                              self.cfg.cost.cutoff_hz)
+
+
+def _joined(parts: list[dict]) -> dict:
+    """Metrics of consecutive blocks of candidates as one (each array concatenated)."""
+    return {k: _joined([p[k] for p in parts]) if isinstance(v, dict)
+            else np.concatenate([p[k] for p in parts]) for k, v in parts[0].items()}
 
 
 _SCALE_INDEX = {"a1": 0, "a2": 1, "a3": 2, "inertia": 3, "k": 4}

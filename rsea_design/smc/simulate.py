@@ -31,6 +31,7 @@ plain-Python loop of the same plant and law lives in ``tests/smc/oracle.py``.
 from __future__ import annotations
 
 import dataclasses
+from concurrent.futures import ThreadPoolExecutor
 
 import casadi as ca
 import numpy as np
@@ -279,23 +280,26 @@ class TrialRunner:
     The per-sample step is run over the walk with ``mapaccum``; the whole trial is one
     CasADi Function (:func:`trial_function`, JIT-compiled to C when ``jit`` and a compiler is
     present, compiled once per set-up, law, length and flags in a process, on the first run
-    of more than one candidate), mapped over candidate layers in chunks with
-    ``map(..., "thread")``. A single candidate before that runs on the CasADi VM, which gives
-    the compiled trial's bits: a runner used for one trial compiles nothing.
+    of more than one candidate; the compiled library is reused across processes, see
+    :func:`rsea_design.jit.function`). Candidates run in blocks on ``threads`` Python threads
+    (CasADi releases the GIL while a Function runs), each block's outputs reduced there when
+    :meth:`run` is given ``reduce`` (the metrics then overlap the other thread's trials). A
+    single candidate before the compile runs on the CasADi VM, which gives the compiled
+    trial's bits: a runner used for one trial compiles nothing.
 
     Parameters
     ----------
     setup : LoopSetup
-    inputs : ndarray, shape (9, N)
+    inputs : ndarray, shape (8, N)
         Per-sample exogenous inputs in the order :data:`INPUT_NAMES`.
     x0 : ndarray
         Initial state.
     law : str
         ``"sat"`` (layer), ``"sgn"`` or ``"fl"``.
     threads : int
-        Threads of the candidate ``map`` (1: serial).
+        Threads running candidates (1: serial).
     chunk : int
-        Candidates per ``map`` call.
+        Candidates per block at most (a thread's unit of work).
     jit : bool
         Compile the trial to C (CasADi ``shell`` JIT, :data:`JIT_FLAGS`) when possible.
     fast_math : bool
@@ -315,7 +319,7 @@ class TrialRunner:
         if inputs.shape[0] != len(INPUT_NAMES):
             raise ValueError(f"inputs: {inputs.shape[0]} rows, expected {len(INPUT_NAMES)}")
         self.n_samples = int(inputs.shape[1])
-        self.threads, self.chunk = int(threads), int(chunk)
+        self.threads, self.chunk = max(int(threads), 1), max(int(chunk), 1)
         self.jit = bool(jit) and jit_available()
         flags = (*(JIT_FLAGS if flags is None else flags), *(("-ffast-math",) if fast_math else ()))
         self._flags = flags if self.jit else None
@@ -323,8 +327,6 @@ class TrialRunner:
         #: compiled trial to the last bit (tests/smc/test_control.py), so a runner asked for
         #: single trials only (the sgn run, a held-out walk, a trace) compiles nothing
         self._vm_is_exact = self._flags is None or tuple(self._flags) == JIT_FLAGS
-        self._maps: dict[int, ca.Function] = {}
-        self._buffers: dict = {}
         self._x0 = np.ascontiguousarray(np.asarray(x0, dtype=float).ravel())
         self._w = np.ascontiguousarray(inputs.T)            # 8 x N column-major
 
@@ -333,62 +335,53 @@ class TrialRunner:
         """The whole trial, compiled with the runner's flags (built on first use, cached)."""
         return trial_function(self.setup, self.law, self.n_samples, self._flags)
 
-    def _single(self) -> ca.Function:
-        """The Function for one candidate: the compiled trial once it exists (or when the
-        VM would not give its bits), else the CasADi VM's (no compile for a one-off trial)."""
-        if not self._vm_is_exact or self._flags is None or \
+    def _function(self, n: int) -> ca.Function:
+        """The Function for ``n`` candidates: the compiled trial once it exists, for a batch,
+        or when the VM would not give its bits; else the CasADi VM's (no compile for a
+        one-off trial)."""
+        if n > 1 or not self._vm_is_exact or self._flags is None or \
                 has_trial(self.setup, self.law, self.n_samples, self._flags):
             return self.trial
         return trial_function(self.setup, self.law, self.n_samples, None)
 
-    def _mapped(self, n: int) -> ca.Function:
-        if n not in self._maps:
-            par = "thread" if self.threads > 1 and n > 1 else "serial"
-            self._maps[n] = self.trial.map(f"many{n}", par, n, [0, 1], [])
-        return self._maps[n]
-
-    def _call(self, f: ca.Function, layers: np.ndarray, res: np.ndarray | None = None) -> np.ndarray:
-        """Evaluate f on numpy buffers (no DM conversion): outputs (n, 5, N), C-contiguous,
-        written into ``res`` when given (a C-contiguous (n, 5, N) array, e.g. rows of the
-        caller's output)."""
-        n = len(layers)
-        if f not in self._buffers:
-            self._buffers[f] = f.buffer()
-        buf, run = self._buffers[f]
-        p = np.ascontiguousarray(layers, dtype=float)          # 3 x n column-major
-        if res is None:
-            res = np.empty((n, len(OUTPUT_NAMES), self.n_samples))  # N x (5 n) column-major
+    def _block(self, f: ca.Function, layers: np.ndarray) -> np.ndarray:
+        """Outputs (n, 5, N) of ``layers`` (n, 3), C-contiguous, one trial a call on a buffer
+        of this thread's own (numpy memory, no DM conversion)."""
+        buf, run = f.buffer()
+        y = np.empty((len(layers), len(OUTPUT_NAMES), self.n_samples))
+        p = np.empty(3)
         buf.set_arg(0, memoryview(self._x0))
         buf.set_arg(1, memoryview(self._w))
         buf.set_arg(2, memoryview(p))
-        buf.set_res(0, memoryview(res.reshape(-1)))
-        run()
-        return res
+        for i, layer in enumerate(layers):
+            p[:] = layer
+            buf.set_res(0, memoryview(y[i].reshape(-1)))     # N x 5 column-major = (5, N)
+            run()
+        if not np.all(np.isfinite(y)):
+            raise SimulationError(f"walking simulation ({self.law}) diverged: non-finite outputs")
+        return y
 
-    def run(self, layers) -> np.ndarray:
-        """Outputs of every candidate: array (n_candidates, 5, N) in :data:`OUTPUT_NAMES` order.
+    def run(self, layers, reduce=None):
+        """Outputs of every candidate: array (n_candidates, 5, N) in :data:`OUTPUT_NAMES` order;
+        with ``reduce``, the list of ``reduce(outputs)`` of consecutive blocks of candidates
+        instead (computed on the block's thread; the outputs are not kept).
 
         ``layers`` is an array (n_candidates, 3) of (Phi_SW, Phi_ST, transition_s).
         """
         layers = np.atleast_2d(np.asarray(layers, dtype=float))
-        y = np.empty((len(layers), len(OUTPUT_NAMES), self.n_samples))
-        for i in range(0, len(layers), self.chunk):
-            blk = layers[i:i + self.chunk]
-            m = len(blk)
-            if m == 1:
-                self._call(self._single(), blk, y[i:i + 1])
-                continue
-            # two map sizes only, each built once: full chunks, and the rest in maps of one
-            # candidate a thread (padded by at most threads - 1 repeats, not to a full chunk)
-            size = self.chunk if m == self.chunk else max(min(self.threads, self.chunk), 2)
-            for j in range(0, m, size):
-                part = blk[j:j + size]
-                k = i + j
-                if len(part) == size:                       # straight into the output
-                    self._call(self._mapped(size), part, y[k:k + size])
-                else:
-                    pad = np.vstack([part, np.repeat(part[-1:], size - len(part), axis=0)])
-                    y[k:k + len(part)] = self._call(self._mapped(size), pad)[:len(part)]
-        if not np.all(np.isfinite(y)):
-            raise SimulationError(f"walking simulation ({self.law}) diverged: non-finite outputs")
-        return y
+        n = len(layers)
+        f = self._function(n)
+        # blocks of equal size, a whole number of them per thread (at most chunk candidates)
+        n_blocks = self.threads * -(-n // (self.threads * self.chunk)) if n > 1 else 1
+        edges = np.linspace(0, n, min(n_blocks, n) + 1).round().astype(int)
+
+        def work(i):
+            y = self._block(f, layers[edges[i]:edges[i + 1]])
+            return y if reduce is None else reduce(y)
+
+        if self.threads > 1 and len(edges) > 2:
+            with ThreadPoolExecutor(self.threads) as pool:
+                out = list(pool.map(work, range(len(edges) - 1)))
+        else:
+            out = [work(i) for i in range(len(edges) - 1)]
+        return out if reduce is not None else np.concatenate(out)

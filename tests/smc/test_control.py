@@ -273,8 +273,8 @@ def test_backlash_with_too_stiff_a_mesh_is_a_config_error():
 
 def test_single_trials_compile_nothing_and_uneven_batches_keep_every_bit():
     # issue 28: a runner asked for one candidate runs it on the CasADi VM (the compiled
-    # trial's bits, test_compile_flags_change_no_bit) and compiles only for a batch; a batch
-    # whose last chunk is short runs it in maps of one candidate a thread, with the same bits
+    # trial's bits, test_compile_flags_change_no_bit) and compiles only for a batch; batches
+    # split into uneven blocks over two threads give each candidate the same bits
     from rsea_design.smc.simulate import JIT_FLAGS, clear_trials, has_trial
 
     if not jit_available():
@@ -286,9 +286,14 @@ def test_single_trials_compile_nothing_and_uneven_batches_keep_every_bit():
                        [0.2, 3.0, 0.2]])
     one = [r.run(layers[i])[0] for i in range(len(layers))]
     assert not has_trial(prep.setup, "sat", r.n_samples, JIT_FLAGS)   # nothing compiled yet
-    for n in (2, 3, 5):                                   # a short chunk of 2, 3; 4 + 1
+    for n in (2, 3, 5):                                   # blocks of 1 + 1, 2 + 1, 3 + 2
         y = r.run(layers[:n])
         assert has_trial(prep.setup, "sat", r.n_samples, JIT_FLAGS)
         for i in range(n):
             np.testing.assert_array_equal(y[i], one[i])
     np.testing.assert_array_equal(r.run(layers[4])[0], one[4])     # now the compiled trial
+    # the metrics reduced block by block on the threads are those of the whole batch's outputs
+    got, whole = prep.metrics(layers), prep.metrics_of(np.stack(one))
+    for key, v in whole.items():
+        for a, b in ((got[key][p], v[p]) for p in v) if isinstance(v, dict) else [(got[key], v)]:
+            np.testing.assert_array_equal(a, b)
