@@ -245,13 +245,16 @@ print(json.dumps({"wall": time.perf_counter() - t0, "run_study": time.perf_count
 """
 
 
-def _fresh(code: str, tree: str | None) -> dict:
+def _fresh(code: str, tree: str | None, jit_cache: str | None = None) -> dict:
     """Run ``code`` on the study in a fresh process, of this checkout or of ``tree`` (another
-    checkout's root, first on the import path: the figures before a change, same venv)."""
+    checkout's root, first on the import path: the figures before a change, same venv), with
+    ``jit_cache`` the folder of compiled libraries (``rsea_design.jit.CACHE_ENV``)."""
     import json
     import subprocess
 
     env = dict(os.environ)
+    if jit_cache is not None:
+        env["RSEA_DESIGN_JIT_CACHE"] = jit_cache
     if tree is not None:
         env["PYTHONPATH"] = os.pathsep.join([str(Path(tree).resolve()),
                                              *filter(None, [env.get("PYTHONPATH")])])
@@ -267,16 +270,20 @@ def design_rows(repeat: int = 1, vs: str | None = None) -> None:
     (compiling as a fresh process does), ``repeat`` times; with ``vs`` (another checkout, e.g.
     ``git archive main``'s files) its figures beside, run in turn (A B A B: the load drifts).
     CPU includes the JIT's C compiler (a child process): on a loaded machine it is the
-    steadier figure; wall times there are the share of the cores each run got."""
+    steadier figure; wall times there are the share of the cores each run got. This checkout
+    runs twice: ``cold``, its JIT cache an empty folder (a first run on the machine, every
+    trial compiled), then ``now``, the same folder (the compiled libraries found)."""
     import statistics as st
+    import tempfile
 
-    trees = [("now", None)] + ([("before", vs)] if vs else [])
+    trees = [("cold", None), ("now", None)] + ([("before", vs)] if vs else [])
     for title, code in (("design_smc on the study", _DESIGN),
                         ("the whole study, uncached (run_study --force, fresh process)", _STUDY)):
         got = {name: [] for name, _ in trees}
         for _ in range(repeat):
-            for name, tree in trees:
-                got[name].append(_fresh(code, tree))
+            with tempfile.TemporaryDirectory() as cache:
+                for name, tree in trees:
+                    got[name].append(_fresh(code, tree, cache))
         print(f"{title}: median of {repeat}")
         for name, runs in got.items():
             wall = st.median(r["wall"] for r in runs)

@@ -1,81 +1,66 @@
-"""CasADi's just-in-time compilation (the ``shell`` compiler plugin), in one place.
+"""Compiling CasADi Functions to C (gcc), in one place.
 
-CasADi writes the generated C, the object and the shared library of a JIT-compiled Function
-into the working directory by default (``jit_tmp*.c``, ``tmp_casadi_compiler_shell*.so``),
-and leaves them there when the process is killed. Here they go into one private temporary
-folder per process, removed at exit, so a user's folder never receives them.
+:func:`function` generates a Function's C code (CasADi's code generator), compiles it into a
+shared library with gcc and loads it (``casadi.external``): what CasADi's ``shell`` JIT does,
+but the files go into one private temporary folder per process, removed at exit (CasADi's JIT
+writes ``jit_tmp*.c`` and ``tmp_casadi_compiler_shell*.so`` into the working directory by
+default and leaves them when the process is killed), and gcc runs as a child process of
+Python's own, so a Ctrl-C interrupts the compile with ``KeyboardInterrupt`` (CasADi compiles
+through the C library's ``system()``, which ignores SIGINT in the caller: the failed compile
+looked like a machine without a compiler).
 
-CasADi runs the compiler through the C library's ``system()``, which ignores SIGINT in the
-calling process while the compiler runs: a Ctrl-C then kills only the compiler, and the
-failed compile looked like a machine without one (the caller fell back to CasADi's virtual
-machine and the run went on). The compiler is therefore called through a small shell
-script whose trap marks an interrupted compile, and :func:`function` turns the mark into
-``KeyboardInterrupt``.
+With ``cache=True`` the library is kept between processes in :func:`cache_directory`, named by
+the SHA-256 of the C source, the flags and the compiler's version: the same Function compiles
+once per machine (a study run again, every fresh worker), and a changed one compiles anew.
 """
 
 from __future__ import annotations
 
 import atexit
 import functools
+import hashlib
 import os
 import shutil
+import subprocess
 import tempfile
+from pathlib import Path
 
 import casadi as ca
 
+#: the environment variable naming the folder of compiled libraries kept between processes
+#: (``off``: none, every process compiles)
+CACHE_ENV = "RSEA_DESIGN_JIT_CACHE"
+#: libraries the cache keeps (the oldest used are removed beyond)
+CACHE_KEPT = 64
+
 
 def available() -> bool:
-    """True when CasADi's ``shell`` JIT plugin and a C compiler (gcc) are present."""
-    return ca.Importer.has_plugin("shell") and shutil.which("gcc") is not None
+    """True when a C compiler (gcc) is on the PATH."""
+    return shutil.which("gcc") is not None
 
 
 @functools.lru_cache(maxsize=1)
-def _directory() -> str:
+def _directory() -> Path:
     d = tempfile.mkdtemp(prefix="rsea-design-jit-")
     atexit.register(shutil.rmtree, d, True)
-    return d + "/"
+    return Path(d)
 
 
-#: the file the compiler's wrapper writes when SIGINT stopped a compile
-_MARK = "interrupted"
+def cache_directory() -> Path | None:
+    """The folder of compiled libraries kept between processes: ``$RSEA_DESIGN_JIT_CACHE``, else
+    ``$XDG_CACHE_HOME/rsea-design/jit`` (``~/.cache`` without it); None when it is ``off``."""
+    env = os.environ.get(CACHE_ENV, "")
+    if env.lower() == "off":
+        return None
+    if env:
+        return Path(env)
+    return Path(os.environ.get("XDG_CACHE_HOME") or Path.home() / ".cache") / "rsea-design" / "jit"
 
 
 @functools.lru_cache(maxsize=1)
-def _compiler() -> str:
-    """The compiler command CasADi runs: gcc, through a script that marks an interrupt."""
-    path = os.path.join(_directory(), "cc")
-    mark = os.path.join(_directory(), _MARK)
-    with open(path, "w", encoding="utf-8") as fh:
-        fh.write("#!/bin/sh\n"
-                 "# rsea_design.jit: the JIT's C compiler; a SIGINT (Ctrl-C) leaves a mark\n"
-                 f"trap ': > \"{mark}\"; exit 130' INT\n"
-                 'gcc "$@"\n')
-    os.chmod(path, 0o700)
-    return path
-
-
-def interrupted() -> bool:
-    """True (once) when SIGINT stopped a JIT compile since the last call."""
-    mark = os.path.join(_directory(), _MARK)
-    if os.path.exists(mark):
-        os.remove(mark)
-        return True
-    return False
-
-
-def function(*args, flags=("-O2",)) -> ca.Function:
-    """``casadi.Function(*args, options(flags))``, JIT-compiled; ``KeyboardInterrupt`` when
-    SIGINT stopped the compiler (else the compiler's failure as CasADi raises it)."""
-    interrupted()                        # a mark left from before is not this compile's
-    try:
-        f = ca.Function(*args, options(flags))
-    except Exception:
-        if interrupted():
-            raise KeyboardInterrupt from None
-        raise
-    if interrupted():
-        raise KeyboardInterrupt
-    return f
+def _compiler_version() -> str:
+    out = subprocess.run(["gcc", "--version"], capture_output=True, text=True, check=True)
+    return out.stdout.splitlines()[0] if out.stdout else ""
 
 
 #: gcc flags that change no floating-point result: each operation of the generated C stays the
@@ -89,15 +74,50 @@ def function(*args, flags=("-O2",)) -> ca.Function:
 EXACT_FLAGS = ("-fno-semantic-interposition", "-ffp-contract=off")
 
 
-def options(flags=("-O2",)) -> dict:
-    """Function options that JIT-compile with ``flags``, the files in a private temporary folder.
+def function(*args, flags=("-O2",), cache: bool = False) -> ca.Function:
+    """``casadi.Function(*args)`` compiled to C with gcc ``flags`` and loaded (its name and
+    its inputs' and outputs' names are the Function's); ``cache``: the library kept in
+    :func:`cache_directory` and reused by any process. gcc's failure raises
+    ``subprocess.CalledProcessError`` (with its messages), a Ctrl-C ``KeyboardInterrupt``."""
+    f = ca.Function(*args)
+    name = f.name()
+    gen = ca.CodeGenerator(f"{name}.c", {"with_header": False})
+    gen.add(f)
+    src = gen.dump()
+    digest = hashlib.sha256("\0".join([src, *flags, _compiler_version()]).encode()).hexdigest()
+    folder = cache_directory() if cache else None
+    if folder is not None:
+        try:
+            folder.mkdir(parents=True, exist_ok=True)
+        except OSError:                     # not writable: this process compiles for itself
+            folder = None
+    lib = (folder or _directory()) / f"{name}-{digest[:24]}.so"
+    if lib.exists():
+        os.utime(lib)                       # used: the last to be removed
+    else:
+        _compile(src, lib, flags)
+        if folder is not None:
+            _prune(folder)
+    return ca.external(name, str(lib))
 
-    >>> import os
-    >>> opts = options(["-O2"])
-    >>> opts["compiler"], opts["jit_options"]["flags"], os.path.isdir(opts["jit_options"]["directory"])
-    ('shell', ['-O2'], True)
-    """
-    return {"jit": True, "compiler": "shell", "jit_cleanup": False,
-            # the folder is removed at exit (CasADi's own clean-up would run after it and warn)
-            "jit_options": {"flags": list(flags), "verbose": False, "directory": _directory(),
-                            "cleanup": False, "compiler": _compiler(), "linker": _compiler()}}
+
+def _compile(src: str, lib: Path, flags) -> None:
+    """gcc ``flags`` on the C source ``src`` into the shared library ``lib``, written whole
+    (another process finds either no file or the finished one)."""
+    work = Path(tempfile.mkdtemp(prefix="compile-", dir=_directory()))
+    try:
+        (work / "f.c").write_text(src, encoding="utf-8")
+        subprocess.run(["gcc", *flags, "-fPIC", "-shared", "f.c", "-o", "f.so"], cwd=work,
+                       check=True, capture_output=True, text=True)
+        part = lib.with_name(f"{lib.name}.{os.getpid()}.part")     # lib's folder: one rename
+        shutil.move(str(work / "f.so"), str(part))
+        os.replace(part, lib)
+    finally:
+        shutil.rmtree(work, True)
+
+
+def _prune(folder: Path) -> None:
+    """Keep the :data:`CACHE_KEPT` most recently used libraries of the cache."""
+    libs = sorted(folder.glob("*.so"), key=lambda p: p.stat().st_mtime, reverse=True)
+    for old in libs[CACHE_KEPT:]:
+        old.unlink(missing_ok=True)

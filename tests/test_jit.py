@@ -1,4 +1,5 @@
-"""CasADi's JIT writes nothing into the user's working directory, and cleans up at exit."""
+"""The JIT writes nothing into the user's working directory, cleans up at exit, and keeps a
+cached library only in its cache folder, named by its source."""
 
 from __future__ import annotations
 
@@ -10,22 +11,42 @@ from pathlib import Path
 import pytest
 
 SCRIPT = """
-import casadi as ca, os
+import casadi as ca, os, sys
 from rsea_design import jit
 x = ca.SX.sym("x")
-f = ca.Function("f", [x], [x ** 3], jit.options(["-O1"]))
-assert float(f(2.0)) == 8.0
-d = jit.options()["jit_options"]["directory"]
-print(d)
-assert os.listdir(d), "the compiled files are in the private folder"
+f = jit.function("f", [x], [x ** 3], flags=["-O1"])
+g = jit.function("g", [x], [x ** 2], flags=["-O1"], cache=True)
+assert float(f(2.0)) == 8.0 and float(g(3.0)) == 9.0
+print(jit._directory())
+assert os.listdir(jit._directory()), "the uncached library is in the private folder"
 """
 
 
-@pytest.mark.skipif(shutil.which("gcc") is None, reason="no C compiler for CasADi's JIT")
+@pytest.mark.skipif(shutil.which("gcc") is None, reason="no C compiler for the JIT")
 def test_jit_leaves_no_file_in_the_working_directory(tmp_path):
-    proc = subprocess.run([sys.executable, "-c", SCRIPT], cwd=tmp_path, capture_output=True,
-                          text=True, timeout=300)
-    assert proc.returncode == 0, proc.stderr
-    assert list(tmp_path.iterdir()) == []
-    assert not Path(proc.stdout.strip()).exists()        # removed at exit
-    assert "WARNING" not in proc.stderr                   # and no clean-up warning from CasADi
+    work, cache = tmp_path / "work", tmp_path / "cache"
+    work.mkdir()
+    env = {"RSEA_DESIGN_JIT_CACHE": str(cache), "PATH": shutil.os.environ["PATH"],
+           "PYTHONPATH": shutil.os.environ.get("PYTHONPATH", "")}
+    for run in range(2):
+        proc = subprocess.run([sys.executable, "-c", SCRIPT], cwd=work, capture_output=True,
+                              text=True, timeout=300, env=env)
+        assert proc.returncode == 0, proc.stderr
+        assert list(work.iterdir()) == []
+        assert not Path(proc.stdout.strip()).exists()        # removed at exit
+        assert "WARNING" not in proc.stderr
+        libs = list(cache.iterdir())
+        if run == 0:
+            inode = libs[0].stat().st_ino
+    # one library, g's, made by the first run and found by the second
+    assert [p.name[:2] for p in libs] == ["g-"] and libs[0].suffix == ".so"
+    assert libs[0].stat().st_ino == inode                    # not compiled again
+
+
+def test_the_cache_folder_can_be_turned_off(monkeypatch):
+    from rsea_design import jit
+
+    monkeypatch.setenv("RSEA_DESIGN_JIT_CACHE", "off")
+    assert jit.cache_directory() is None
+    monkeypatch.setenv("RSEA_DESIGN_JIT_CACHE", "/some/where")
+    assert jit.cache_directory() == Path("/some/where")

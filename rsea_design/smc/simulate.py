@@ -266,11 +266,13 @@ def _build_trial(setup: LoopSetup, law: str, n_samples: int, flags) -> ca.Functi
     p = ca.MX.sym("p", 3)
     _, ys = acc(x, w, ca.repmat(p, 1, int(n_samples)))
     args = (f"trial_{law}", [x, w, p], [ys.T], ["x0", "w", "p"], ["y"])
-    return _jit.function(*args, flags=list(flags)) if flags is not None else ca.Function(*args)
+    if flags is None:
+        return ca.Function(*args)
+    return _jit.function(*args, flags=list(flags), cache=True)      # compiled once a machine
 
 
 def jit_available() -> bool:
-    """True when a C compiler is on the PATH for CasADi's ``shell`` JIT."""
+    """True when a C compiler is on the PATH for the JIT (:mod:`rsea_design.jit`)."""
     return _jit.available()
 
 
@@ -301,7 +303,7 @@ class TrialRunner:
     chunk : int
         Candidates per block at most (a thread's unit of work).
     jit : bool
-        Compile the trial to C (CasADi ``shell`` JIT, :data:`JIT_FLAGS`) when possible.
+        Compile the trial to C (:mod:`rsea_design.jit`, :data:`JIT_FLAGS`) when possible.
     fast_math : bool
         Add ``-ffast-math`` (about 1.5x faster here; floating-point reassociation can move a
         value across an encoder count and so change a trajectory, hence off by default).
