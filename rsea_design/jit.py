@@ -75,11 +75,17 @@ EXACT_FLAGS = ("-fno-semantic-interposition", "-ffp-contract=off")
 
 
 def function(*args, flags=("-O2",), cache: bool = False) -> ca.Function:
-    """``casadi.Function(*args)`` compiled to C with gcc ``flags`` and loaded (its name and
-    its inputs' and outputs' names are the Function's); ``cache``: the library kept in
-    :func:`cache_directory` and reused by any process. gcc's failure raises
-    ``subprocess.CalledProcessError`` (with its messages), a Ctrl-C ``KeyboardInterrupt``."""
-    f = ca.Function(*args)
+    """``casadi.Function(*args)`` compiled: :func:`compiled`."""
+    return compiled(ca.Function(*args), flags, cache)
+
+
+def compiled(f: ca.Function, flags=("-O2",), cache: bool = True,
+             build: bool = True) -> ca.Function | None:
+    """``f`` compiled to C with gcc ``flags`` and loaded (its name and its inputs' and outputs'
+    names are ``f``'s); ``cache``: the library kept in :func:`cache_directory` and reused by
+    any process; ``build`` False: None rather than a compile when the cache does not have it.
+    gcc's failure raises ``subprocess.CalledProcessError`` (with its messages), a Ctrl-C
+    ``KeyboardInterrupt``."""
     name = f.name()
     gen = ca.CodeGenerator(f"{name}.c", {"with_header": False})
     gen.add(f)
@@ -94,6 +100,8 @@ def function(*args, flags=("-O2",), cache: bool = False) -> ca.Function:
     lib = (folder or _directory()) / f"{name}-{digest[:24]}.so"
     if lib.exists():
         os.utime(lib)                       # used: the last to be removed
+    elif not build:
+        return None
     else:
         _compile(src, lib, flags)
         if folder is not None:

@@ -416,11 +416,14 @@ class _Search:
     def eval(self, layers: np.ndarray) -> np.ndarray:
         """Costs of the candidate ``layers`` (n, 3); every candidate is recorded, but one
         already evaluated (the same three floats: a zoom level's centre, a grid point met
-        again) is not simulated again (a trial is deterministic). The motor command's
+        again; a fixed layer at another transition) is not simulated again (a trial is
+        deterministic). The motor command's
         chattering is computed only when the cost ranks by it (``cost.chatter_signal:
         input``; :func:`design_smc` computes it for the optimum)."""
         layers = np.atleast_2d(np.asarray(layers, dtype=float))
-        keys = [row.tobytes() for row in layers]
+        # equal layers in both phases: the transition moves nothing (phi = Phi_SW + (Phi_ST -
+        # Phi_SW) w), so a fixed layer is one trial whatever its transition
+        keys = [(row if row[0] != row[1] else np.r_[row[:2], 0.0]).tobytes() for row in layers]
         todo = [i for i, k in enumerate(keys) if k not in self._seen and keys.index(k) == i]
         if todo:
             m = self.prep.metrics(layers[todo],

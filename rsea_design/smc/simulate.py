@@ -224,22 +224,31 @@ def initial_state(theta_h0: float, tau_d0: float, k: float, delay_samples: int =
 JIT_FLAGS = ("-O2", *_jit.EXACT_FLAGS)
 
 
-def trial_function(setup: LoopSetup, law: str, n_samples: int, flags=JIT_FLAGS) -> ca.Function:
+def trial_function(setup: LoopSetup, law: str, n_samples: int, flags=JIT_FLAGS,
+                   cached_only: bool = False) -> ca.Function | None:
     """One whole trial ``(x0[nx], w[8 x N], p[3]) -> y[N x 5]`` (the outputs' time series as
     columns, so that a candidate ``map`` stacks them as (n, 5, N) in C order).
 
     The per-sample step (:func:`build_step`) is run over the walk with ``mapaccum``; the
-    Function is JIT-compiled with ``flags`` (``None``: the CasADi VM). Cached by set-up, law,
-    length and flags (the last :data:`TRIALS_KEPT`): a loop built again in the same process
-    (another runner of the same walk, the study's evaluation of its tuning walk) is not
-    compiled again; :func:`clear_trials` empties the cache.
+    Function is JIT-compiled with ``flags`` (``None``: the CasADi VM), the library kept in
+    the JIT's cache (:func:`rsea_design.jit.function`); ``cached_only``: None rather than a
+    compile when the cache does not have it. Kept by set-up, law, length and flags (the last
+    :data:`TRIALS_KEPT`): a loop built again in the same process (another runner of the same
+    walk, the study's evaluation of its tuning walk) is not built again; :func:`clear_trials`
+    forgets them.
     """
     key = (setup, law, int(n_samples), None if flags is None else tuple(flags))
     f = _TRIALS.get(key)
     if f is None:
+        if cached_only and flags is not None:
+            f = _jit.compiled(trial_function(setup, law, n_samples, None), key[3], build=False)
+            if f is None:
+                return None
+        else:
+            f = _build_trial(setup, law, int(n_samples), key[3])
         if len(_TRIALS) >= TRIALS_KEPT:
             del _TRIALS[next(iter(_TRIALS))]         # the oldest
-        f = _TRIALS[key] = _build_trial(setup, law, int(n_samples), key[3])
+        _TRIALS[key] = f
     return f
 
 
@@ -259,16 +268,15 @@ _TRIALS: dict = {}
 
 
 def _build_trial(setup: LoopSetup, law: str, n_samples: int, flags) -> ca.Function:
+    if flags is not None:                # the VM's trial (kept too), compiled once a machine
+        return _jit.compiled(trial_function(setup, law, n_samples, None), list(flags))
     step = build_step(setup, law)
     acc = step.mapaccum("trial", int(n_samples), [0], [0])
     x = ca.MX.sym("x", n_states(setup))
     w = ca.MX.sym("w", len(INPUT_NAMES), int(n_samples))
     p = ca.MX.sym("p", 3)
     _, ys = acc(x, w, ca.repmat(p, 1, int(n_samples)))
-    args = (f"trial_{law}", [x, w, p], [ys.T], ["x0", "w", "p"], ["y"])
-    if flags is None:
-        return ca.Function(*args)
-    return _jit.function(*args, flags=list(flags), cache=True)      # compiled once a machine
+    return ca.Function(f"trial_{law}", [x, w, p], [ys.T], ["x0", "w", "p"], ["y"])
 
 
 def jit_available() -> bool:
@@ -338,13 +346,13 @@ class TrialRunner:
         return trial_function(self.setup, self.law, self.n_samples, self._flags)
 
     def _function(self, n: int) -> ca.Function:
-        """The Function for ``n`` candidates: the compiled trial once it exists, for a batch,
-        or when the VM would not give its bits; else the CasADi VM's (no compile for a
-        one-off trial)."""
-        if n > 1 or not self._vm_is_exact or self._flags is None or \
-                has_trial(self.setup, self.law, self.n_samples, self._flags):
+        """The Function for ``n`` candidates: the compiled trial for a batch, or when the VM
+        would not give its bits; for one, the compiled trial when it is built or in the JIT's
+        cache, else the CasADi VM's (no compile for a one-off trial)."""
+        if n > 1 or not self._vm_is_exact or self._flags is None:
             return self.trial
-        return trial_function(self.setup, self.law, self.n_samples, None)
+        f = trial_function(self.setup, self.law, self.n_samples, self._flags, cached_only=True)
+        return f if f is not None else trial_function(self.setup, self.law, self.n_samples, None)
 
     def _block(self, f: ca.Function, layers: np.ndarray) -> np.ndarray:
         """Outputs (n, 5, N) of ``layers`` (n, 3), C-contiguous, one trial a call on a buffer

@@ -271,14 +271,16 @@ def test_backlash_with_too_stiff_a_mesh_is_a_config_error():
                   backlash_rad=0.01, output_inertia_kg_m2=2e-4, gear_damping_ratio=5.0)
 
 
-def test_single_trials_compile_nothing_and_uneven_batches_keep_every_bit():
+def test_single_trials_compile_nothing_and_uneven_batches_keep_every_bit(tmp_path, monkeypatch):
     # issue 28: a runner asked for one candidate runs it on the CasADi VM (the compiled
-    # trial's bits, test_compile_flags_change_no_bit) and compiles only for a batch; batches
-    # split into uneven blocks over two threads give each candidate the same bits
+    # trial's bits, test_compile_flags_change_no_bit) and compiles only for a batch, or loads
+    # the compiled library when the JIT's cache has it; batches split into uneven blocks over
+    # two threads give each candidate the same bits
     from rsea_design.smc.simulate import JIT_FLAGS, clear_trials, has_trial
 
     if not jit_available():
         pytest.skip("no C compiler for CasADi's JIT: nothing is compiled")
+    monkeypatch.setenv("RSEA_DESIGN_JIT_CACHE", str(tmp_path))        # an empty cache
     prep = _prep(duration=3.0)
     clear_trials()
     r = TrialRunner(prep.setup, prep.inputs, prep.x0, "sat", threads=2, chunk=4)
@@ -292,6 +294,9 @@ def test_single_trials_compile_nothing_and_uneven_batches_keep_every_bit():
         for i in range(n):
             np.testing.assert_array_equal(y[i], one[i])
     np.testing.assert_array_equal(r.run(layers[4])[0], one[4])     # now the compiled trial
+    clear_trials()                  # another process: one candidate loads the cached library
+    np.testing.assert_array_equal(r.run(layers[3])[0], one[3])
+    assert has_trial(prep.setup, "sat", r.n_samples, JIT_FLAGS)
     # the metrics reduced block by block on the threads are those of the whole batch's outputs
     got, whole = prep.metrics(layers), prep.metrics_of(np.stack(one))
     for key, v in whole.items():

@@ -303,3 +303,20 @@ def test_a_repeated_candidate_is_simulated_once(small):
     assert s.n_simulated == 2 and len(s.layers) == 5
     assert list(j2) == [j1[1], j1[0], j1[1]]
     assert s.metrics[3] == s.metrics[0] and s.cost[2] == s.cost[4] == s.cost[1]
+
+
+def test_a_fixed_layer_is_one_trial_whatever_its_transition(small):
+    # the search simulates a fixed layer once for all transitions (the schedule moves phi by
+    # (Phi_ST - Phi_SW) w = 0): the claim it rests on, every output bit, and the record
+    from rsea_design.smc.design import _Search
+
+    path = small[0]
+    act, cfg = load_smc_config(path)
+    prep = prepare(cfg, act.params, config_path=path)
+    y = prep.simulate(np.array([[0.7, 0.7, 0.02], [0.7, 0.7, 0.2], [0.7, 0.8, 0.2]]))
+    np.testing.assert_array_equal(y[0], y[1])
+    assert not np.array_equal(y[1], y[2])          # with unequal layers it does move them
+    s = _Search(prep)
+    j = s.eval(np.array([[0.7, 0.7, 0.02], [0.7, 0.7, 0.2]]))
+    assert s.n_simulated == 1 and len(s.layers) == 2 and j[0] == j[1]
+    assert list(s.layers[1]) == [0.7, 0.7, 0.2]
