@@ -224,20 +224,35 @@ def initial_state(theta_h0: float, tau_d0: float, k: float, delay_samples: int =
 JIT_FLAGS = ("-O2", *_jit.EXACT_FLAGS)
 
 
+#: samples of one compiled piece of a trial at most: a walk runs in pieces of equal length
+#: (the last padded with its final inputs), so that building a trial takes the same time for
+#: any walk (CasADi's ``mapaccum`` takes time in proportion to its length) and walks of nearly
+#: the same length share one Function
+PIECE_SAMPLES = 4096
+
+
+def piece_samples(n_samples: int) -> int:
+    """Length of the pieces a walk of ``n_samples`` samples runs in (at most
+    :data:`PIECE_SAMPLES`, as equal as can be: under one padded sample a piece)."""
+    n = max(int(n_samples), 1)
+    return -(-n // -(-n // PIECE_SAMPLES))
+
+
 def trial_function(setup: LoopSetup, law: str, n_samples: int, flags=JIT_FLAGS,
                    cached_only: bool = False) -> ca.Function | None:
-    """One whole trial ``(x0[nx], w[8 x N], p[3]) -> y[N x 5]`` (the outputs' time series as
-    columns, so that a candidate ``map`` stacks them as (n, 5, N) in C order).
+    """One piece of a trial of ``n_samples`` samples, ``(x0[nx], w[8 x M], p[3]) -> (x_end[nx],
+    y[M x 5])`` with M = :func:`piece_samples` (the outputs' time series as columns: (5, M)
+    in C order).
 
-    The per-sample step (:func:`build_step`) is run over the walk with ``mapaccum``; the
+    The per-sample step (:func:`build_step`) is run over the piece with ``mapaccum``; the
     Function is JIT-compiled with ``flags`` (``None``: the CasADi VM), the library kept in
-    the JIT's cache (:func:`rsea_design.jit.function`); ``cached_only``: None rather than a
-    compile when the cache does not have it. Kept by set-up, law, length and flags (the last
-    :data:`TRIALS_KEPT`): a loop built again in the same process (another runner of the same
-    walk, the study's evaluation of its tuning walk) is not built again; :func:`clear_trials`
-    forgets them.
+    the JIT's cache (:func:`rsea_design.jit.compiled`); ``cached_only``: None rather than a
+    compile when the cache does not have it. Kept by set-up, law, piece length and flags (the
+    last :data:`TRIALS_KEPT`): a loop built again in the same process (another runner of the
+    same walk, the study's evaluation of its tuning walk) is not built again;
+    :func:`clear_trials` forgets them.
     """
-    key = (setup, law, int(n_samples), None if flags is None else tuple(flags))
+    key = (setup, law, piece_samples(n_samples), None if flags is None else tuple(flags))
     f = _TRIALS.get(key)
     if f is None:
         if cached_only and flags is not None:
@@ -245,7 +260,7 @@ def trial_function(setup: LoopSetup, law: str, n_samples: int, flags=JIT_FLAGS,
             if f is None:
                 return None
         else:
-            f = _build_trial(setup, law, int(n_samples), key[3])
+            f = _build_trial(setup, law, key[2], key[3])
         if len(_TRIALS) >= TRIALS_KEPT:
             del _TRIALS[next(iter(_TRIALS))]         # the oldest
         _TRIALS[key] = f
@@ -254,7 +269,8 @@ def trial_function(setup: LoopSetup, law: str, n_samples: int, flags=JIT_FLAGS,
 
 def has_trial(setup: LoopSetup, law: str, n_samples: int, flags=JIT_FLAGS) -> bool:
     """True when :func:`trial_function` has this trial built (compiled) in this process."""
-    return (setup, law, int(n_samples), None if flags is None else tuple(flags)) in _TRIALS
+    key = (setup, law, piece_samples(n_samples), None if flags is None else tuple(flags))
+    return key in _TRIALS
 
 
 def clear_trials() -> None:
@@ -267,16 +283,16 @@ TRIALS_KEPT = 16
 _TRIALS: dict = {}
 
 
-def _build_trial(setup: LoopSetup, law: str, n_samples: int, flags) -> ca.Function:
-    if flags is not None:                # the VM's trial (kept too), compiled once a machine
-        return _jit.compiled(trial_function(setup, law, n_samples, None), list(flags))
-    step = build_step(setup, law)
-    acc = step.mapaccum("trial", int(n_samples), [0], [0])
+def _build_trial(setup: LoopSetup, law: str, n: int, flags) -> ca.Function:
+    if flags is not None:                # the VM's piece (kept too), compiled once a machine
+        return _jit.compiled(trial_function(setup, law, n, None), list(flags))
+    acc = build_step(setup, law).mapaccum("trial", n, [0], [0])
     x = ca.MX.sym("x", n_states(setup))
-    w = ca.MX.sym("w", len(INPUT_NAMES), int(n_samples))
+    w = ca.MX.sym("w", len(INPUT_NAMES), n)
     p = ca.MX.sym("p", 3)
-    _, ys = acc(x, w, ca.repmat(p, 1, int(n_samples)))
-    return ca.Function(f"trial_{law}", [x, w, p], [ys.T], ["x0", "w", "p"], ["y"])
+    xs, ys = acc(x, w, ca.repmat(p, 1, n))
+    return ca.Function(f"trial_{law}", [x, w, p], [xs[:, -1], ys.T], ["x0", "w", "p"],
+                       ["x_end", "y"])
 
 
 def jit_available() -> bool:
@@ -338,7 +354,10 @@ class TrialRunner:
         #: single trials only (the sgn run, a held-out walk, a trace) compiles nothing
         self._vm_is_exact = self._flags is None or tuple(self._flags) == JIT_FLAGS
         self._x0 = np.ascontiguousarray(np.asarray(x0, dtype=float).ravel())
-        self._w = np.ascontiguousarray(inputs.T)            # 8 x N column-major
+        m = piece_samples(self.n_samples)
+        w = np.pad(inputs.T, ((0, -self.n_samples % m), (0, 0)), mode="edge")
+        self._w = [memoryview(np.ascontiguousarray(w[i:i + m]).reshape(-1))   # 8 x m pieces,
+                   for i in range(0, len(w), m)]                             # column-major
 
     @property
     def trial(self) -> ca.Function:
@@ -355,18 +374,24 @@ class TrialRunner:
         return f if f is not None else trial_function(self.setup, self.law, self.n_samples, None)
 
     def _block(self, f: ca.Function, layers: np.ndarray) -> np.ndarray:
-        """Outputs (n, 5, N) of ``layers`` (n, 3), C-contiguous, one trial a call on a buffer
-        of this thread's own (numpy memory, no DM conversion)."""
+        """Outputs (n, 5, N) of ``layers`` (n, 3), C-contiguous: each trial piece by piece, the
+        state carried, on a buffer of this thread's own (numpy memory, no DM conversion)."""
         buf, run = f.buffer()
-        y = np.empty((len(layers), len(OUTPUT_NAMES), self.n_samples))
-        p = np.empty(3)
-        buf.set_arg(0, memoryview(self._x0))
-        buf.set_arg(1, memoryview(self._w))
+        n, m = self.n_samples, piece_samples(self.n_samples)
+        y = np.empty((len(layers), len(OUTPUT_NAMES), n))
+        p, x, x_end = np.empty(3), np.empty(len(self._x0)), np.empty(len(self._x0))
+        piece = np.empty((len(OUTPUT_NAMES), m))        # M x 5 column-major
+        buf.set_arg(0, memoryview(x))
         buf.set_arg(2, memoryview(p))
+        buf.set_res(0, memoryview(x_end))
+        buf.set_res(1, memoryview(piece.reshape(-1)))
         for i, layer in enumerate(layers):
-            p[:] = layer
-            buf.set_res(0, memoryview(y[i].reshape(-1)))     # N x 5 column-major = (5, N)
-            run()
+            p[:], x[:] = layer, self._x0
+            for k, w in enumerate(self._w):
+                buf.set_arg(1, w)
+                run()
+                y[i, :, k * m:(k + 1) * m] = piece[:, :n - k * m]
+                x[:] = x_end
         if not np.all(np.isfinite(y)):
             raise SimulationError(f"walking simulation ({self.law}) diverged: non-finite outputs")
         return y
