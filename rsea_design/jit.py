@@ -1,25 +1,22 @@
 """Compiling CasADi Functions to C (gcc), in one place.
 
-:func:`function` generates a Function's C code (CasADi's code generator), compiles it into a
-shared library with gcc and loads it (``casadi.external``): what CasADi's ``shell`` JIT does,
-but the files go into one private temporary folder per process, removed at exit (CasADi's JIT
-writes ``jit_tmp*.c`` and ``tmp_casadi_compiler_shell*.so`` into the working directory by
-default and leaves them when the process is killed), and gcc runs as a child process of
-Python's own, so a Ctrl-C interrupts the compile with ``KeyboardInterrupt`` (CasADi compiles
-through the C library's ``system()``, which ignores SIGINT in the caller: the failed compile
-looked like a machine without a compiler).
-
-With ``cache=True`` the library is kept between processes in :func:`cache_directory`, named by
-the SHA-256 of the C source, the flags and the compiler's version: the same Function compiles
-once per machine (a study run again, every fresh worker), and a changed one compiles anew.
+:func:`compiled` generates a Function's C code, compiles it with gcc into a shared library in a
+private temporary folder (removed at exit; CasADi's own JIT writes into the working directory
+and leaves its files there when the process is killed) and loads it. gcc runs as Python's
+child, so a Ctrl-C is ``KeyboardInterrupt`` (CasADi compiles through ``system()``, which
+ignores SIGINT in the caller: the failed compile looked like a machine without a compiler).
+With ``cache`` the library is kept between processes in :func:`cache_directory`, named by the
+SHA-256 of its C source, flags and machine: a Function compiles once a machine.
 """
 
 from __future__ import annotations
 
 import atexit
+import contextlib
 import functools
 import hashlib
 import os
+import platform
 import shutil
 import subprocess
 import tempfile
@@ -27,11 +24,8 @@ from pathlib import Path
 
 import casadi as ca
 
-#: the environment variable naming the folder of compiled libraries kept between processes
-#: (``off``: none, every process compiles)
-CACHE_ENV = "RSEA_DESIGN_JIT_CACHE"
-#: libraries the cache keeps (the oldest used are removed beyond)
-CACHE_KEPT = 64
+#: the environment variable naming the cache folder (``off``: none); libraries it keeps
+CACHE_ENV, CACHE_KEPT = "RSEA_DESIGN_JIT_CACHE", 64
 
 
 def available() -> bool:
@@ -52,15 +46,8 @@ def cache_directory() -> Path | None:
     env = os.environ.get(CACHE_ENV, "")
     if env.lower() == "off":
         return None
-    if env:
-        return Path(env)
-    return Path(os.environ.get("XDG_CACHE_HOME") or Path.home() / ".cache") / "rsea-design" / "jit"
-
-
-@functools.lru_cache(maxsize=1)
-def _compiler_version() -> str:
-    out = subprocess.run(["gcc", "--version"], capture_output=True, text=True, check=True)
-    return out.stdout.splitlines()[0] if out.stdout else ""
+    return Path(env or Path(os.environ.get("XDG_CACHE_HOME") or Path.home() / ".cache")
+                / "rsea-design" / "jit")
 
 
 #: gcc flags that change no floating-point result: each operation of the generated C stays the
@@ -90,42 +77,29 @@ def compiled(f: ca.Function, flags=("-O2",), cache: bool = True,
     gen = ca.CodeGenerator(f"{name}.c", {"with_header": False})
     gen.add(f)
     src = gen.dump()
-    digest = hashlib.sha256("\0".join([src, *flags, _compiler_version()]).encode()).hexdigest()
+    digest = hashlib.sha256("\0".join([src, *flags, platform.machine()]).encode()).hexdigest()
     folder = cache_directory() if cache else None
-    if folder is not None:
-        try:
-            folder.mkdir(parents=True, exist_ok=True)
-        except OSError:                     # not writable: this process compiles for itself
-            folder = None
+    try:
+        folder and folder.mkdir(parents=True, exist_ok=True)
+    except OSError:                         # not writable: this process compiles for itself
+        folder = None
     lib = (folder or _directory()) / f"{name}-{digest[:24]}.so"
     if lib.exists():
         os.utime(lib)                       # used: the last to be removed
-    elif not build:
+        return ca.external(name, str(lib))
+    if not build:
         return None
-    else:
-        _compile(src, lib, flags)
-        if folder is not None:
-            _prune(folder)
-    return ca.external(name, str(lib))
-
-
-def _compile(src: str, lib: Path, flags) -> None:
-    """gcc ``flags`` on the C source ``src`` into the shared library ``lib``, written whole
-    (another process finds either no file or the finished one)."""
-    work = Path(tempfile.mkdtemp(prefix="compile-", dir=_directory()))
-    try:
-        (work / "f.c").write_text(src, encoding="utf-8")
-        subprocess.run(["gcc", *flags, "-fPIC", "-shared", "f.c", "-o", "f.so"], cwd=work,
-                       check=True, capture_output=True, text=True)
-        part = lib.with_name(f"{lib.name}.{os.getpid()}.part")     # lib's folder: one rename
-        shutil.move(str(work / "f.so"), str(part))
+    c, part = _directory() / f"{lib.stem}.c", lib.with_name(f"{lib.name}.{os.getpid()}.part")
+    c.write_text(src, encoding="utf-8")
+    try:                                    # written whole: another process finds no file or it
+        subprocess.run(["gcc", *flags, "-fPIC", "-shared", str(c), "-o", str(part)], check=True,
+                       capture_output=True, text=True)
         os.replace(part, lib)
     finally:
-        shutil.rmtree(work, True)
-
-
-def _prune(folder: Path) -> None:
-    """Keep the :data:`CACHE_KEPT` most recently used libraries of the cache."""
-    libs = sorted(folder.glob("*.so"), key=lambda p: p.stat().st_mtime, reverse=True)
-    for old in libs[CACHE_KEPT:]:
-        old.unlink(missing_ok=True)
+        c.unlink(missing_ok=True)
+        part.unlink(missing_ok=True)
+    if folder is not None:                  # the cache keeps the CACHE_KEPT last used
+        with contextlib.suppress(OSError):
+            for old in sorted(folder.glob("*.so"), key=lambda p: p.stat().st_mtime)[:-CACHE_KEPT]:
+                old.unlink()
+    return ca.external(name, str(lib))

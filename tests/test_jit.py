@@ -50,3 +50,19 @@ def test_the_cache_folder_can_be_turned_off(monkeypatch):
     assert jit.cache_directory() is None
     monkeypatch.setenv("RSEA_DESIGN_JIT_CACHE", "/some/where")
     assert jit.cache_directory() == Path("/some/where")
+
+
+@pytest.mark.skipif(shutil.which("gcc") is None, reason="no C compiler for the JIT")
+def test_the_cache_keeps_the_last_used_and_finds_without_compiling(tmp_path, monkeypatch):
+    import casadi as ca
+
+    from rsea_design import jit
+
+    monkeypatch.setenv("RSEA_DESIGN_JIT_CACHE", str(tmp_path))
+    monkeypatch.setattr(jit, "CACHE_KEPT", 2)
+    x = ca.SX.sym("x")
+    assert jit.compiled(ca.Function("h0", [x], [x]), build=False) is None   # nothing built
+    for k in range(3):
+        assert float(jit.function(f"h{k}", [x], [x * k], cache=True)(2.0)) == 2.0 * k
+    assert sorted(p.name[:2] for p in tmp_path.iterdir()) == ["h1", "h2"]
+    assert float(jit.compiled(ca.Function("h2", [x], [x * 2]), build=False)(3.0)) == 6.0

@@ -248,8 +248,7 @@ class Prepared:
         return self.runner(law).run(layers)
 
     def metrics(self, layers, law: str = "sat", input_chatter: bool = True) -> dict:
-        """:func:`.metrics.trial_metrics` of the candidate layers (n, 3), each block of
-        candidates reduced to its metrics on the thread that simulated it."""
+        """:func:`.metrics.trial_metrics` of the candidate layers (n, 3) (on the trials' threads)."""
         parts = self.runner(law).run(layers, lambda y: self.metrics_of(y, input_chatter))
         return _joined(parts)
 
@@ -259,6 +258,11 @@ class Prepared:
         return trial_metrics(y[:, 0], y[:, 1] if input_chatter else None, self.tau_d,
                              self.walk.stance, self.valid, self.setup.sample_time_s,
                              self.cfg.cost.cutoff_hz)
+
+
+def _row(m: dict, r: int) -> dict:
+    """Candidate ``r``'s metrics of ``m`` (:func:`.metrics.trial_metrics`) as floats."""
+    return {k: _row(v, r) if isinstance(v, dict) else float(v[r]) for k, v in m.items()}
 
 
 def _joined(parts: list[dict]) -> dict:
@@ -403,8 +407,7 @@ class _Search:
     """Evaluations of one prepared walk, remembered (candidates -> metrics, cost)."""
 
     def __init__(self, prep: Prepared, bar: progress.Task | None = None):
-        self.prep, self.cfg = prep, prep.cfg
-        self.bar = bar
+        self.prep, self.cfg, self.bar = prep, prep.cfg, bar
         self.layers: list[np.ndarray] = []
         self.metrics: list[dict] = []
         self.cost: list[float] = []
@@ -421,8 +424,7 @@ class _Search:
         chattering is computed only when the cost ranks by it (``cost.chatter_signal:
         input``; :func:`design_smc` computes it for the optimum)."""
         layers = np.atleast_2d(np.asarray(layers, dtype=float))
-        # equal layers in both phases: the transition moves nothing (phi = Phi_SW + (Phi_ST -
-        # Phi_SW) w), so a fixed layer is one trial whatever its transition
+        # a fixed layer's transition moves nothing (phi = Phi_SW + (Phi_ST - Phi_SW) w = Phi_SW)
         keys = [(row if row[0] != row[1] else np.r_[row[:2], 0.0]).tobytes() for row in layers]
         todo = [i for i, k in enumerate(keys) if k not in self._seen and keys.index(k) == i]
         if todo:
@@ -430,9 +432,7 @@ class _Search:
                                   input_chatter=self.cfg.cost.chatter_signal == "input")
             j, f = phase_cost(m, self.cfg), _feasible(m, self.cfg)
             for r, i in enumerate(todo):
-                self._seen[keys[i]] = (
-                    {k: ({p: float(v[p][r]) for p in PHASES} if isinstance(v, dict)
-                         else float(v[r])) for k, v in m.items()}, float(j[r]), bool(f[r]))
+                self._seen[keys[i]] = (_row(m, r), float(j[r]), bool(f[r]))
         for i in range(len(layers)):
             met, cost, feas = self._seen[keys[i]]
             self.layers.append(layers[i])
@@ -443,6 +443,10 @@ class _Search:
         if self.bar is not None:
             self.bar.update(len(layers))
         return np.array([self._seen[k][1] for k in keys])
+
+    def fixed(self) -> np.ndarray:
+        """Which candidates evaluated are fixed layers (Phi_SW = Phi_ST)."""
+        return np.array([abs(l[0] - l[1]) < 1e-12 for l in self.layers])
 
     def best(self, mask=None) -> int:
         j = np.array(self.cost)
@@ -484,8 +488,7 @@ def _zoom(search: _Search, x0: np.ndarray, fixed: bool, cfg: SmcConfig, spans) -
             cand = np.array([[np.exp(x), np.exp(y), z] for x in a for y in b for z in t
                              if not (L.swing_thinner and x > y)])
         search.eval(np.unique(cand, axis=0))
-        mask = np.array([abs(l[0] - l[1]) < 1e-12 for l in search.layers]) if fixed else None
-        best = search.layers[search.best(mask)]
+        best = search.layers[search.best(search.fixed() if fixed else None)]
 
 
 def _refine(search: _Search, x0: np.ndarray, fixed: bool, cfg: SmcConfig) -> None:
@@ -493,8 +496,7 @@ def _refine(search: _Search, x0: np.ndarray, fixed: bool, cfg: SmcConfig) -> Non
     O = cfg.optimizer
     if O.refine in ("zoom", "zoom+nelder-mead"):
         _zoom(search, x0, fixed, cfg, (0.5, 0.25, 0.125))
-        mask = np.array([abs(l[0] - l[1]) < 1e-12 for l in search.layers]) if fixed else None
-        x0 = search.layers[search.best(mask)]
+        x0 = search.layers[search.best(search.fixed() if fixed else None)]
     if O.refine in ("nelder-mead", "zoom+nelder-mead"):
         _nelder_mead(search, x0, fixed, cfg)
 
@@ -553,10 +555,6 @@ def _pareto(points: list[tuple]) -> list[tuple]:
     return front
 
 
-def _phase(m: dict, key: str) -> dict[str, float]:
-    return {p: float(m[key][p]) for p in PHASES}
-
-
 def design_smc(cfg: SmcConfig, params: "str | RseaParams" = "bae2011_rsea", config_path=None,
                gait_file: str | None = None, prepared: Prepared | None = None) -> SmcDesign:
     """Optimize the gait-phase layers of a config on its walk (see module docstring).
@@ -583,36 +581,26 @@ def design_smc(cfg: SmcConfig, params: "str | RseaParams" = "bae2011_rsea", conf
     # fixed layers: coarse grid + refinement
     fixed_grid = np.array([[p, p, tr_mid] for p in _grid(L.phi_min_rad_s, L.phi_max_rad_s, O.grid_phi)])
     search.eval(fixed_grid)
-    is_fixed = lambda: np.array([abs(l[0] - l[1]) < 1e-12 for l in search.layers])  # noqa: E731
     if O.refine != "none":
-        _refine(search, search.layers[search.best(is_fixed())], True, cfg)
+        _refine(search, search.layers[search.best(search.fixed())], True, cfg)
     # phase-varying layers
     search.eval(varying_grid(cfg, O.grid_phi, O.grid_transition))
     if O.refine != "none":
         _refine(search, search.layers[search.best()], False, cfg)
     n_opt = len(search.layers)
-    opt_mask = np.ones(n_opt, dtype=bool)
-    fmask = is_fixed()
     # the optimizer's results: a fixed layer is a special case of the schedule, so the
     # phase-varying optimum is the best of everything the optimizer evaluated
-    i_fix = search.best(fmask)
-    i_var_best = search.best(opt_mask)
+    i_fix, i_var_best = search.best(search.fixed()), search.best()
     # verification on a dense grid (not used to choose the optimum)
-    dense_var = varying_grid(cfg, O.verify_grid_phi, O.verify_grid_transition)
-    search.eval(dense_var)
-    dense_mask = np.zeros(len(search.layers), dtype=bool)
-    dense_mask[n_opt:] = True
-    i_dense = search.best(dense_mask)
-    fmask = is_fixed()
-    # sgn SMC
+    search.eval(varying_grid(cfg, O.verify_grid_phi, O.verify_grid_transition))
+    i_dense = search.best(np.arange(len(search.layers)) >= n_opt)
+    fmask = search.fixed()
     search.bar.close()
-    ms = prep.metrics(np.array([[1.0, 1.0, tr_mid]]), law="sgn")
-    sgn = SgnResult({p: float(ms["rms_error_Nm"][p][0]) for p in PHASES},
-                    {p: float(ms["chatter_Nm"][p][0]) for p in PHASES},
-                    {p: float(ms["input_chatter_Nm"][p][0]) for p in PHASES})
+    ms = evaluate_layers(prep, 1.0, 1.0, tr_mid, law="sgn")
+    sgn = SgnResult(ms["rms_error_Nm"], ms["chatter_Nm"], ms["input_chatter_Nm"])
     mf, mv = search.metrics[i_fix], search.metrics[i_var_best]
-    fixed = FixedLayer(float(search.layers[i_fix][0]), _phase(mf, "rms_error_Nm"),
-                       _phase(mf, "chatter_Nm"), search.cost[i_fix])
+    fixed = FixedLayer(float(search.layers[i_fix][0]), dict(mf["rms_error_Nm"]),
+                       dict(mf["chatter_Nm"]), search.cost[i_fix])
     # Pareto fronts over everything evaluated
     pts = [("fixed" if fmask[i] else "varying", *map(float, search.layers[i]),
             search.metrics[i]["rms_error_total_Nm"], search.metrics[i]["chatter_total_Nm"])
@@ -626,11 +614,8 @@ def design_smc(cfg: SmcConfig, params: "str | RseaParams" = "bae2011_rsea", conf
         pareto += [ParetoPoint(*p) for p in front]
     best = search.layers[i_var_best]
     y_best = prep.simulate(best[None, :])            # the trace's trial, and its input chatter
-    trace = _trace(prep, y_best[0])
     if "input_chatter_Nm" not in mv:
-        ic = prep.metrics_of(y_best)["input_chatter_Nm"]
-        mv = {**mv, "input_chatter_Nm": {p: float(ic[p][0]) for p in PHASES}}
-    fixed_scan = _fixed_scan(search, fmask)
+        mv = {**mv, "input_chatter_Nm": _row(prep.metrics_of(y_best), 0)["input_chatter_Nm"]}
     evaluated = None
     if cfg.evaluate is not None:
         ev = cfg.evaluate
@@ -640,8 +625,8 @@ def design_smc(cfg: SmcConfig, params: "str | RseaParams" = "bae2011_rsea", conf
                      "chatter_Nm": m["chatter_Nm"], "cost": m["cost"]}
     return SmcDesign(
         phi_swing=float(best[0]), phi_stance=float(best[1]), transition_s=float(best[2]),
-        rms_error_Nm=_phase(mv, "rms_error_Nm"), chatter_Nm=_phase(mv, "chatter_Nm"),
-        input_chatter_Nm=_phase(mv, "input_chatter_Nm"), cost=search.cost[i_var_best],
+        rms_error_Nm=dict(mv["rms_error_Nm"]), chatter_Nm=dict(mv["chatter_Nm"]),
+        input_chatter_Nm=dict(mv["input_chatter_Nm"]), cost=search.cost[i_var_best],
         cost_form=cfg.cost.form, chatter_limit_Nm=cfg.cost.chatter_limit_Nm, fixed=fixed,
         sgn=sgn, pareto=tuple(pareto), dense_grid_best_cost=search.cost[i_dense],
         n_candidates=len(search.layers), lambda_per_s=prep.setup.lam_per_s, K_rad_s2=prep.gain,
@@ -649,7 +634,7 @@ def design_smc(cfg: SmcConfig, params: "str | RseaParams" = "bae2011_rsea", conf
         stance_grf_fraction=cfg.gait.grf_fraction, body_weight_N=prep.body_weight_N,
         params=prep.params_name, gait_file=prep.gait_file, n_strides=prep.walk.n_strides,
         duration_s=float(prep.walk.t[-1] - prep.walk.t[0]), desired_method=cfg.desired.method,
-        trace=trace, evaluated=evaluated, fixed_scan=fixed_scan,
+        trace=_trace(prep, y_best[0]), evaluated=evaluated, fixed_scan=_fixed_scan(search, fmask),
         uncertainty={k: float(getattr(cfg.controller.uncertainty, k))
                      for k in ("a1", "a2", "a3", "inertia", "k")},
         **firmware_law(prep))
@@ -698,7 +683,6 @@ def evaluate_layers(prep: Prepared, phi_swing: float, phi_stance: float, transit
                     law: str = "sat") -> dict:
     """Per-phase metrics and cost of given layers on a prepared walk."""
     m = prep.metrics(np.array([[phi_swing, phi_stance, transition_s]]), law)
-    out = {k: ({p: float(v[p][0]) for p in PHASES} if isinstance(v, dict) else float(v[0]))
-           for k, v in m.items()}
+    out = _row(m, 0)
     out["cost"] = float(phase_cost(m, prep.cfg)[0])
     return out

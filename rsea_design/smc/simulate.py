@@ -22,8 +22,8 @@ One controller sample (period T, default 1 ms) is compiled as a CasADi Function:
    (of the output shaft's angle when there is backlash; the controller, which knows no
    backlash, computes it from the motor angle).
 
-A trial is that step run with ``mapaccum`` over the whole walk; many candidate layers are
-run at once with ``map`` (threads). The plant is the truth (``plant`` parameters), the
+A trial is that step run with ``mapaccum`` over the walk, in pieces; candidate layers run
+on threads. The plant is the truth (``plant`` parameters), the
 controller uses its own model (``model``) and never sees the truth. An independent
 plain-Python loop of the same plant and law lives in ``tests/smc/oracle.py``.
 """
@@ -166,8 +166,7 @@ def build_step(setup: LoopSetup, law: str = "sat") -> ca.Function:
         substep = lambda xp, u, th: plant_substep(xp, u, th, setup.plant, h,  # noqa: E731
                                                   setup.static_friction_ratio)
     n_pl, n_c = len(PLANT_STATE_NAMES), len(smc_law.STATE_NAMES)
-    nb = max(int(setup.delay_samples), 1)
-    x = ca.SX.sym("x", n_pl + n_c + nb)
+    x = ca.SX.sym("x", n_states(setup))
     w = ca.SX.sym("w", len(INPUT_NAMES))
     p = ca.SX.sym("p", 3)
     th_m, om_m, tau_act, th_o, om_o = (x[i] for i in range(n_pl))
@@ -224,16 +223,14 @@ def initial_state(theta_h0: float, tau_d0: float, k: float, delay_samples: int =
 JIT_FLAGS = ("-O2", *_jit.EXACT_FLAGS)
 
 
-#: samples of one compiled piece of a trial at most: a walk runs in pieces of equal length
-#: (the last padded with its final inputs), so that building a trial takes the same time for
-#: any walk (CasADi's ``mapaccum`` takes time in proportion to its length) and walks of nearly
-#: the same length share one Function
+#: samples of a trial's compiled piece at most: a walk runs in equal pieces (the last padded
+#: with its final inputs; under one sample a piece), so a trial builds as fast for any walk
+#: (CasADi's ``mapaccum`` takes time in proportion to its length)
 PIECE_SAMPLES = 4096
 
 
 def piece_samples(n_samples: int) -> int:
-    """Length of the pieces a walk of ``n_samples`` samples runs in (at most
-    :data:`PIECE_SAMPLES`, as equal as can be: under one padded sample a piece)."""
+    """Length of the pieces a walk of ``n_samples`` samples runs in."""
     n = max(int(n_samples), 1)
     return -(-n // -(-n // PIECE_SAMPLES))
 
@@ -244,13 +241,10 @@ def trial_function(setup: LoopSetup, law: str, n_samples: int, flags=JIT_FLAGS,
     y[M x 5])`` with M = :func:`piece_samples` (the outputs' time series as columns: (5, M)
     in C order).
 
-    The per-sample step (:func:`build_step`) is run over the piece with ``mapaccum``; the
-    Function is JIT-compiled with ``flags`` (``None``: the CasADi VM), the library kept in
-    the JIT's cache (:func:`rsea_design.jit.compiled`); ``cached_only``: None rather than a
-    compile when the cache does not have it. Kept by set-up, law, piece length and flags (the
-    last :data:`TRIALS_KEPT`): a loop built again in the same process (another runner of the
-    same walk, the study's evaluation of its tuning walk) is not built again;
-    :func:`clear_trials` forgets them.
+    The step (:func:`build_step`) run over the piece with ``mapaccum``, compiled with ``flags``
+    (``None``: the CasADi VM; :func:`rsea_design.jit.compiled`, cached on disk; ``cached_only``:
+    None rather than a compile). Kept by set-up, law, piece length and flags (the last
+    :data:`TRIALS_KEPT`; :func:`clear_trials` forgets them).
     """
     key = (setup, law, piece_samples(n_samples), None if flags is None else tuple(flags))
     f = _TRIALS.get(key)
@@ -295,23 +289,13 @@ def _build_trial(setup: LoopSetup, law: str, n: int, flags) -> ca.Function:
                        ["x_end", "y"])
 
 
-def jit_available() -> bool:
-    """True when a C compiler is on the PATH for the JIT (:mod:`rsea_design.jit`)."""
-    return _jit.available()
-
-
 class TrialRunner:
     """Compiled walking trials for one set-up and one walk; call :meth:`run` with layers.
 
-    The per-sample step is run over the walk with ``mapaccum``; the whole trial is one
-    CasADi Function (:func:`trial_function`, JIT-compiled to C when ``jit`` and a compiler is
-    present, compiled once per set-up, law, length and flags in a process, on the first run
-    of more than one candidate; the compiled library is reused across processes, see
-    :func:`rsea_design.jit.function`). Candidates run in blocks on ``threads`` Python threads
-    (CasADi releases the GIL while a Function runs), each block's outputs reduced there when
-    :meth:`run` is given ``reduce`` (the metrics then overlap the other thread's trials). A
-    single candidate before the compile runs on the CasADi VM, which gives the compiled
-    trial's bits: a runner used for one trial compiles nothing.
+    A trial runs :func:`trial_function`'s pieces in turn (compiled on the first run of more
+    than one candidate; one candidate runs on the CasADi VM, with the same bits, unless the
+    compiled trial is at hand). Candidates run in blocks on ``threads`` Python threads (CasADi
+    releases the GIL), each block reduced there by :meth:`run`'s ``reduce`` when given.
 
     Parameters
     ----------
@@ -346,12 +330,11 @@ class TrialRunner:
             raise ValueError(f"inputs: {inputs.shape[0]} rows, expected {len(INPUT_NAMES)}")
         self.n_samples = int(inputs.shape[1])
         self.threads, self.chunk = max(int(threads), 1), max(int(chunk), 1)
-        self.jit = bool(jit) and jit_available()
+        self.jit = bool(jit) and _jit.available()
         flags = (*(JIT_FLAGS if flags is None else flags), *(("-ffast-math",) if fast_math else ()))
         self._flags = flags if self.jit else None
-        #: the CasADi VM evaluates the same operations in order: the outputs of JIT_FLAGS'
-        #: compiled trial to the last bit (tests/smc/test_control.py), so a runner asked for
-        #: single trials only (the sgn run, a held-out walk, a trace) compiles nothing
+        #: the CasADi VM gives JIT_FLAGS' compiled trial's bits (tests/smc/test_control.py):
+        #: a runner asked for single trials only compiles nothing
         self._vm_is_exact = self._flags is None or tuple(self._flags) == JIT_FLAGS
         self._x0 = np.ascontiguousarray(np.asarray(x0, dtype=float).ravel())
         m = piece_samples(self.n_samples)
@@ -365,9 +348,8 @@ class TrialRunner:
         return trial_function(self.setup, self.law, self.n_samples, self._flags)
 
     def _function(self, n: int) -> ca.Function:
-        """The Function for ``n`` candidates: the compiled trial for a batch, or when the VM
-        would not give its bits; for one, the compiled trial when it is built or in the JIT's
-        cache, else the CasADi VM's (no compile for a one-off trial)."""
+        """The Function for ``n`` candidates: the compiled trial, but for one candidate the VM's
+        unless the compiled trial is built or on disk (no compile for a one-off trial)."""
         if n > 1 or not self._vm_is_exact or self._flags is None:
             return self.trial
         f = trial_function(self.setup, self.law, self.n_samples, self._flags, cached_only=True)
@@ -397,15 +379,11 @@ class TrialRunner:
         return y
 
     def run(self, layers, reduce=None):
-        """Outputs of every candidate: array (n_candidates, 5, N) in :data:`OUTPUT_NAMES` order;
-        with ``reduce``, the list of ``reduce(outputs)`` of consecutive blocks of candidates
-        instead (computed on the block's thread; the outputs are not kept).
-
-        ``layers`` is an array (n_candidates, 3) of (Phi_SW, Phi_ST, transition_s).
-        """
+        """Outputs (n, 5, N) in :data:`OUTPUT_NAMES` order of the candidate ``layers`` (n, 3) of
+        (Phi_SW, Phi_ST, transition_s); with ``reduce``, the list of ``reduce(outputs)`` of
+        consecutive blocks of candidates instead (on the block's thread, outputs not kept)."""
         layers = np.atleast_2d(np.asarray(layers, dtype=float))
-        n = len(layers)
-        f = self._function(n)
+        n, f = len(layers), self._function(len(layers))
         # blocks of equal size, a whole number of them per thread (at most chunk candidates)
         n_blocks = self.threads * -(-n // (self.threads * self.chunk)) if n > 1 else 1
         edges = np.linspace(0, n, min(n_blocks, n) + 1).round().astype(int)
@@ -414,9 +392,6 @@ class TrialRunner:
             y = self._block(f, layers[edges[i]:edges[i + 1]])
             return y if reduce is None else reduce(y)
 
-        if self.threads > 1 and len(edges) > 2:
-            with ThreadPoolExecutor(self.threads) as pool:
-                out = list(pool.map(work, range(len(edges) - 1)))
-        else:
-            out = [work(i) for i in range(len(edges) - 1)]
+        with ThreadPoolExecutor(self.threads) as pool:
+            out = list(pool.map(work, range(len(edges) - 1)))
         return out if reduce is not None else np.concatenate(out)

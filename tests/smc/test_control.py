@@ -9,7 +9,8 @@ from rsea_design.smc import control
 from rsea_design.smc.config import SmcConfig
 from rsea_design.smc.design import prepare
 from rsea_design.smc.metrics import highpass
-from rsea_design.smc.simulate import LoopSetup, TrialRunner, jit_available
+from rsea_design.jit import available as jit_available
+from rsea_design.smc.simulate import LoopSetup, TrialRunner
 
 ROOT = Path(__file__).resolve().parents[2]
 YOUNG = str(ROOT / "data/real/gait/gaitprint/healthy_young.csv")
