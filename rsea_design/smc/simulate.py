@@ -392,6 +392,6 @@ class TrialRunner:
             y = self._block(f, layers[edges[i]:edges[i + 1]])
             return y if reduce is None else reduce(y)
 
-        with ThreadPoolExecutor(self.threads) as pool:
-            out = list(pool.map(work, range(len(edges) - 1)))
+        with ThreadPoolExecutor(self.threads) as pool:      # one block: the caller's thread
+            out = list((pool.map if len(edges) > 2 else map)(work, range(len(edges) - 1)))
         return out if reduce is not None else np.concatenate(out)
