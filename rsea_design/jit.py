@@ -20,6 +20,7 @@ import platform
 import shutil
 import subprocess
 import tempfile
+import threading
 from pathlib import Path
 
 import casadi as ca
@@ -89,7 +90,8 @@ def compiled(f: ca.Function, flags=("-O2",), cache: bool = True,
         return ca.external(name, str(lib))
     if not build:
         return None
-    c, part = _directory() / f"{lib.stem}.c", lib.with_name(f"{lib.name}.{os.getpid()}.part")
+    mine = f"{os.getpid()}.{threading.get_ident()}"      # this thread's files
+    c, part = _directory() / f"{lib.stem}.{mine}.c", lib.with_name(f"{lib.name}.{mine}.part")
     c.write_text(src, encoding="utf-8")
     try:                                    # written whole: another process finds no file or it
         subprocess.run(["gcc", *flags, "-fPIC", "-shared", str(c), "-o", str(part)], check=True,

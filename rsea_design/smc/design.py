@@ -433,12 +433,10 @@ class _Search:
             j, f = phase_cost(m, self.cfg), _feasible(m, self.cfg)
             for r, i in enumerate(todo):
                 self._seen[keys[i]] = (_row(m, r), float(j[r]), bool(f[r]))
-        for i in range(len(layers)):
-            met, cost, feas = self._seen[keys[i]]
-            self.layers.append(layers[i])
-            self.metrics.append(met)
-            self.cost.append(cost)
-            self.feasible.append(feas)
+        for layer, key in zip(layers, keys):
+            self.layers.append(layer)
+            for out, v in zip((self.metrics, self.cost, self.feasible), self._seen[key]):
+                out.append(v)
         self.n_simulated += len(todo)
         if self.bar is not None:
             self.bar.update(len(layers))

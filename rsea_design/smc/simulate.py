@@ -363,10 +363,9 @@ class TrialRunner:
         y = np.empty((len(layers), len(OUTPUT_NAMES), n))
         p, x, x_end = np.empty(3), np.empty(len(self._x0)), np.empty(len(self._x0))
         piece = np.empty((len(OUTPUT_NAMES), m))        # M x 5 column-major
-        buf.set_arg(0, memoryview(x))
-        buf.set_arg(2, memoryview(p))
-        buf.set_res(0, memoryview(x_end))
-        buf.set_res(1, memoryview(piece.reshape(-1)))
+        for put, i, v in ((buf.set_arg, 0, x), (buf.set_arg, 2, p), (buf.set_res, 0, x_end),
+                          (buf.set_res, 1, piece.reshape(-1))):
+            put(i, memoryview(v))
         for i, layer in enumerate(layers):
             p[:], x[:] = layer, self._x0
             for k, w in enumerate(self._w):
