@@ -49,7 +49,8 @@ def trial_metrics(tau_o: np.ndarray, u: np.ndarray | None, tau_d: np.ndarray, st
 
     ``u`` None: no input chattering (``input_chatter_Nm`` left out; a layer search that does
     not rank by it skips its high-pass, a third of the metrics' time). Each trial's metrics
-    are computed from its own row alone: the same bits in a batch of any size.
+    are its row's alone, the same bits in any batch of two or more (not one: numpy sums it in
+    another order).
     """
     tau_o = np.atleast_2d(tau_o)
     err = tau_o - tau_d[None, :]

@@ -383,9 +383,9 @@ class TrialRunner:
         consecutive blocks of candidates instead (on the block's thread, outputs not kept)."""
         layers = np.atleast_2d(np.asarray(layers, dtype=float))
         n, f = len(layers), self._function(len(layers))
-        # blocks of equal size, a whole number of them per thread (at most chunk candidates)
+        # equal blocks (at most chunk), a whole number a thread, none of one: see trial_metrics
         n_blocks = self.threads * -(-n // (self.threads * self.chunk)) if n > 1 else 1
-        edges = np.linspace(0, n, min(n_blocks, n) + 1).round().astype(int)
+        edges = np.linspace(0, n, max(min(n_blocks, n // 2), 1) + 1).round().astype(int)
 
         def work(i):
             y = self._block(f, layers[edges[i]:edges[i + 1]])
