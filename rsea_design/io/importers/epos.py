@@ -32,7 +32,6 @@ FORMAT = ("a Maxon EPOS Studio recorder export: metadata lines 'Key:;value', a h
           "'ms;rpm;%', then ';'-separated rows")
 #: the motor's nominal torque used by the TRO 2021 authors to convert percent to N m
 NOMINAL_TORQUE_NM = 9.84e-3
-CONCATENATES = False
 OPTIONS = ("sign", "nominal_torque_Nm")
 
 
@@ -191,11 +190,6 @@ class SteadyStateMap(Result):
 
     def __iter__(self):
         return iter((np.array(self.speed_rad_s), np.array(self.torque_Nm)))
-
-    def to_log_columns(self) -> dict[str, np.ndarray]:
-        """``omega_m`` [rad/s] and ``tau_m`` [N m] arrays (one point per run)."""
-        return {"omega_m": np.array(self.speed_rad_s), "tau_m": np.array(self.torque_Nm)}
-
 
 def _robust_keep(x: np.ndarray, k: float) -> np.ndarray:
     """True for samples within k robust standard deviations (1.4826 MAD) of the median.
