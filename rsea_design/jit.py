@@ -1,81 +1,54 @@
-"""CasADi's just-in-time compilation (the ``shell`` compiler plugin), in one place.
+"""Compiling CasADi Functions to C (gcc), in one place.
 
-CasADi writes the generated C, the object and the shared library of a JIT-compiled Function
-into the working directory by default (``jit_tmp*.c``, ``tmp_casadi_compiler_shell*.so``),
-and leaves them there when the process is killed. Here they go into one private temporary
-folder per process, removed at exit, so a user's folder never receives them.
-
-CasADi runs the compiler through the C library's ``system()``, which ignores SIGINT in the
-calling process while the compiler runs: a Ctrl-C then kills only the compiler, and the
-failed compile looked like a machine without one (the caller fell back to CasADi's virtual
-machine and the run went on). The compiler is therefore called through a small shell
-script whose trap marks an interrupted compile, and :func:`function` turns the mark into
-``KeyboardInterrupt``.
+:func:`compiled` generates a Function's C code, compiles it with gcc into a shared library in a
+private temporary folder (removed at exit; CasADi's own JIT writes into the working directory
+and leaves its files there when the process is killed) and loads it. gcc runs as Python's
+child, so a Ctrl-C is ``KeyboardInterrupt`` (CasADi compiles through ``system()``, which
+ignores SIGINT in the caller: the failed compile looked like a machine without a compiler).
+With ``cache`` the library is kept between processes in :func:`cache_directory`, named by the
+SHA-256 of its C source, flags and machine: a Function compiles once a machine.
 """
 
 from __future__ import annotations
 
 import atexit
+import contextlib
 import functools
+import hashlib
 import os
+import platform
 import shutil
+import subprocess
 import tempfile
+import threading
+from pathlib import Path
 
 import casadi as ca
 
+#: the environment variable naming the cache folder (``off``: none); libraries it keeps
+CACHE_ENV, CACHE_KEPT = "RSEA_DESIGN_JIT_CACHE", 64
+
 
 def available() -> bool:
-    """True when CasADi's ``shell`` JIT plugin and a C compiler (gcc) are present."""
-    return ca.Importer.has_plugin("shell") and shutil.which("gcc") is not None
+    """True when a C compiler (gcc) is on the PATH."""
+    return shutil.which("gcc") is not None
 
 
 @functools.lru_cache(maxsize=1)
-def _directory() -> str:
+def _directory() -> Path:
     d = tempfile.mkdtemp(prefix="rsea-design-jit-")
     atexit.register(shutil.rmtree, d, True)
-    return d + "/"
+    return Path(d)
 
 
-#: the file the compiler's wrapper writes when SIGINT stopped a compile
-_MARK = "interrupted"
-
-
-@functools.lru_cache(maxsize=1)
-def _compiler() -> str:
-    """The compiler command CasADi runs: gcc, through a script that marks an interrupt."""
-    path = os.path.join(_directory(), "cc")
-    mark = os.path.join(_directory(), _MARK)
-    with open(path, "w", encoding="utf-8") as fh:
-        fh.write("#!/bin/sh\n"
-                 "# rsea_design.jit: the JIT's C compiler; a SIGINT (Ctrl-C) leaves a mark\n"
-                 f"trap ': > \"{mark}\"; exit 130' INT\n"
-                 'gcc "$@"\n')
-    os.chmod(path, 0o700)
-    return path
-
-
-def interrupted() -> bool:
-    """True (once) when SIGINT stopped a JIT compile since the last call."""
-    mark = os.path.join(_directory(), _MARK)
-    if os.path.exists(mark):
-        os.remove(mark)
-        return True
-    return False
-
-
-def function(*args, flags=("-O2",)) -> ca.Function:
-    """``casadi.Function(*args, options(flags))``, JIT-compiled; ``KeyboardInterrupt`` when
-    SIGINT stopped the compiler (else the compiler's failure as CasADi raises it)."""
-    interrupted()                        # a mark left from before is not this compile's
-    try:
-        f = ca.Function(*args, options(flags))
-    except Exception:
-        if interrupted():
-            raise KeyboardInterrupt from None
-        raise
-    if interrupted():
-        raise KeyboardInterrupt
-    return f
+def cache_directory() -> Path | None:
+    """The folder of compiled libraries kept between processes: ``$RSEA_DESIGN_JIT_CACHE``, else
+    ``$XDG_CACHE_HOME/rsea-design/jit`` (``~/.cache`` without it); None when it is ``off``."""
+    env = os.environ.get(CACHE_ENV, "")
+    if env.lower() == "off":
+        return None
+    return Path(env or Path(os.environ.get("XDG_CACHE_HOME") or Path.home() / ".cache")
+                / "rsea-design" / "jit")
 
 
 #: gcc flags that change no floating-point result: each operation of the generated C stays the
@@ -89,15 +62,46 @@ def function(*args, flags=("-O2",)) -> ca.Function:
 EXACT_FLAGS = ("-fno-semantic-interposition", "-ffp-contract=off")
 
 
-def options(flags=("-O2",)) -> dict:
-    """Function options that JIT-compile with ``flags``, the files in a private temporary folder.
+def function(*args, flags=("-O2",), cache: bool = False) -> ca.Function:
+    """``casadi.Function(*args)`` compiled: :func:`compiled`."""
+    return compiled(ca.Function(*args), flags, cache)
 
-    >>> import os
-    >>> opts = options(["-O2"])
-    >>> opts["compiler"], opts["jit_options"]["flags"], os.path.isdir(opts["jit_options"]["directory"])
-    ('shell', ['-O2'], True)
-    """
-    return {"jit": True, "compiler": "shell", "jit_cleanup": False,
-            # the folder is removed at exit (CasADi's own clean-up would run after it and warn)
-            "jit_options": {"flags": list(flags), "verbose": False, "directory": _directory(),
-                            "cleanup": False, "compiler": _compiler(), "linker": _compiler()}}
+
+def compiled(f: ca.Function, flags=("-O2",), cache: bool = True,
+             build: bool = True) -> ca.Function | None:
+    """``f`` compiled to C with gcc ``flags`` and loaded (its name and its inputs' and outputs'
+    names are ``f``'s); ``cache``: the library kept in :func:`cache_directory` and reused by
+    any process; ``build`` False: None rather than a compile when the cache does not have it.
+    gcc's failure raises ``subprocess.CalledProcessError`` (with its messages), a Ctrl-C
+    ``KeyboardInterrupt``."""
+    name = f.name()
+    gen = ca.CodeGenerator(f"{name}.c", {"with_header": False})
+    gen.add(f)
+    src = gen.dump()
+    digest = hashlib.sha256("\0".join([src, *flags, platform.machine()]).encode()).hexdigest()
+    folder = cache_directory() if cache else None
+    try:
+        folder and folder.mkdir(parents=True, exist_ok=True)
+    except OSError:                         # not writable: this process compiles for itself
+        folder = None
+    lib = (folder or _directory()) / f"{name}-{digest[:24]}.so"
+    if lib.exists():
+        os.utime(lib)                       # used: the last to be removed
+        return ca.external(name, str(lib))
+    if not build:
+        return None
+    mine = f"{os.getpid()}.{threading.get_ident()}"      # this thread's files
+    c, part = _directory() / f"{lib.stem}.{mine}.c", lib.with_name(f"{lib.name}.{mine}.part")
+    c.write_text(src, encoding="utf-8")
+    try:                                    # written whole: another process finds no file or it
+        subprocess.run(["gcc", *flags, "-fPIC", "-shared", str(c), "-o", str(part)], check=True,
+                       capture_output=True, text=True)
+        os.replace(part, lib)
+    finally:
+        c.unlink(missing_ok=True)
+        part.unlink(missing_ok=True)
+    if folder is not None:                  # the cache keeps the CACHE_KEPT last used
+        with contextlib.suppress(OSError):
+            for old in sorted(folder.glob("*.so"), key=lambda p: p.stat().st_mtime)[:-CACHE_KEPT]:
+                old.unlink()
+    return ca.external(name, str(lib))

@@ -22,8 +22,8 @@ One controller sample (period T, default 1 ms) is compiled as a CasADi Function:
    (of the output shaft's angle when there is backlash; the controller, which knows no
    backlash, computes it from the motor angle).
 
-A trial is that step run with ``mapaccum`` over the whole walk; many candidate layers are
-run at once with ``map`` (threads). The plant is the truth (``plant`` parameters), the
+A trial is that step run with ``mapaccum`` over the walk, in pieces; candidate layers run
+on threads. The plant is the truth (``plant`` parameters), the
 controller uses its own model (``model``) and never sees the truth. An independent
 plain-Python loop of the same plant and law lives in ``tests/smc/oracle.py``.
 """
@@ -31,6 +31,7 @@ plain-Python loop of the same plant and law lives in ``tests/smc/oracle.py``.
 from __future__ import annotations
 
 import dataclasses
+from concurrent.futures import ThreadPoolExecutor
 
 import casadi as ca
 import numpy as np
@@ -170,8 +171,7 @@ def build_step(setup: LoopSetup, law: str = "sat") -> ca.Function:
         substep = lambda xp, u, th: plant_substep(xp, u, th, setup.plant, h,  # noqa: E731
                                                   setup.static_friction_ratio)
     n_pl, n_c = len(PLANT_STATE_NAMES), len(smc_law.STATE_NAMES)
-    nb = max(int(setup.delay_samples), 1)
-    x = ca.SX.sym("x", n_pl + n_c + nb)
+    x = ca.SX.sym("x", n_states(setup))
     w = ca.SX.sym("w", len(INPUT_NAMES))
     p = ca.SX.sym("p", 3)
     th_m, om_m, tau_act, th_o, om_o = (x[i] for i in range(n_pl))
@@ -228,28 +228,48 @@ def initial_state(theta_h0: float, tau_d0: float, k: float, delay_samples: int =
 JIT_FLAGS = ("-O2", *_jit.EXACT_FLAGS)
 
 
-def trial_function(setup: LoopSetup, law: str, n_samples: int, flags=JIT_FLAGS) -> ca.Function:
-    """One whole trial ``(x0[nx], w[8 x N], p[3]) -> y[N x 5]`` (the outputs' time series as
-    columns, so that a candidate ``map`` stacks them as (n, 5, N) in C order).
+#: samples of a trial's compiled piece at most: a walk runs in equal pieces (the last padded
+#: with its final inputs; under one sample a piece), so a trial builds as fast for any walk
+#: (CasADi's ``mapaccum`` takes time in proportion to its length)
+PIECE_SAMPLES = 4096
 
-    The per-sample step (:func:`build_step`) is run over the walk with ``mapaccum``; the
-    Function is JIT-compiled with ``flags`` (``None``: the CasADi VM). Cached by set-up, law,
-    length and flags (the last :data:`TRIALS_KEPT`): a loop built again in the same process
-    (another runner of the same walk, the study's evaluation of its tuning walk) is not
-    compiled again; :func:`clear_trials` empties the cache.
+
+def piece_samples(n_samples: int) -> int:
+    """Length of the pieces a walk of ``n_samples`` samples runs in."""
+    n = max(int(n_samples), 1)
+    return -(-n // -(-n // PIECE_SAMPLES))
+
+
+def trial_function(setup: LoopSetup, law: str, n_samples: int, flags=JIT_FLAGS,
+                   cached_only: bool = False) -> ca.Function | None:
+    """One piece of a trial of ``n_samples`` samples, ``(x0[nx], w[8 x M], p[3]) -> (x_end[nx],
+    y[M x 5])`` with M = :func:`piece_samples` (the outputs' time series as columns: (5, M)
+    in C order).
+
+    The step (:func:`build_step`) run over the piece with ``mapaccum``, compiled with ``flags``
+    (``None``: the CasADi VM; :func:`rsea_design.jit.compiled`, cached on disk; ``cached_only``:
+    None rather than a compile). Kept by set-up, law, piece length and flags (the last
+    :data:`TRIALS_KEPT`; :func:`clear_trials` forgets them).
     """
-    key = (setup, law, int(n_samples), None if flags is None else tuple(flags))
+    key = (setup, law, piece_samples(n_samples), None if flags is None else tuple(flags))
     f = _TRIALS.get(key)
     if f is None:
+        if cached_only and flags is not None:
+            f = _jit.compiled(trial_function(setup, law, n_samples, None), key[3], build=False)
+            if f is None:
+                return None
+        else:
+            f = _build_trial(setup, law, key[2], key[3])
         if len(_TRIALS) >= TRIALS_KEPT:
             del _TRIALS[next(iter(_TRIALS))]         # the oldest
-        f = _TRIALS[key] = _build_trial(setup, law, int(n_samples), key[3])
+        _TRIALS[key] = f
     return f
 
 
 def has_trial(setup: LoopSetup, law: str, n_samples: int, flags=JIT_FLAGS) -> bool:
     """True when :func:`trial_function` has this trial built (compiled) in this process."""
-    return (setup, law, int(n_samples), None if flags is None else tuple(flags)) in _TRIALS
+    key = (setup, law, piece_samples(n_samples), None if flags is None else tuple(flags))
+    return key in _TRIALS
 
 
 def clear_trials() -> None:
@@ -262,47 +282,41 @@ TRIALS_KEPT = 16
 _TRIALS: dict = {}
 
 
-def _build_trial(setup: LoopSetup, law: str, n_samples: int, flags) -> ca.Function:
-    step = build_step(setup, law)
-    acc = step.mapaccum("trial", int(n_samples), [0], [0])
+def _build_trial(setup: LoopSetup, law: str, n: int, flags) -> ca.Function:
+    if flags is not None:                # the VM's piece (kept too), compiled once a machine
+        return _jit.compiled(trial_function(setup, law, n, None), list(flags))
+    acc = build_step(setup, law).mapaccum("trial", n, [0], [0])
     x = ca.MX.sym("x", n_states(setup))
-    w = ca.MX.sym("w", len(INPUT_NAMES), int(n_samples))
+    w = ca.MX.sym("w", len(INPUT_NAMES), n)
     p = ca.MX.sym("p", 3)
-    _, ys = acc(x, w, ca.repmat(p, 1, int(n_samples)))
-    args = (f"trial_{law}", [x, w, p], [ys.T], ["x0", "w", "p"], ["y"])
-    return _jit.function(*args, flags=list(flags)) if flags is not None else ca.Function(*args)
-
-
-def jit_available() -> bool:
-    """True when a C compiler is on the PATH for CasADi's ``shell`` JIT."""
-    return _jit.available()
+    xs, ys = acc(x, w, ca.repmat(p, 1, n))
+    return ca.Function(f"trial_{law}", [x, w, p], [xs[:, -1], ys.T], ["x0", "w", "p"],
+                       ["x_end", "y"])
 
 
 class TrialRunner:
     """Compiled walking trials for one set-up and one walk; call :meth:`run` with layers.
 
-    The per-sample step is run over the walk with ``mapaccum``; the whole trial is one
-    CasADi Function (:func:`trial_function`, JIT-compiled to C when ``jit`` and a compiler is
-    present, compiled once per set-up, law, length and flags in a process, on the first run
-    of more than one candidate), mapped over candidate layers in chunks with
-    ``map(..., "thread")``. A single candidate before that runs on the CasADi VM, which gives
-    the compiled trial's bits: a runner used for one trial compiles nothing.
+    A trial runs :func:`trial_function`'s pieces in turn (compiled on the first run of more
+    than one candidate; one candidate runs on the CasADi VM, with the same bits, unless the
+    compiled trial is at hand). Candidates run in blocks on ``threads`` Python threads (CasADi
+    releases the GIL), each block reduced there by :meth:`run`'s ``reduce`` when given.
 
     Parameters
     ----------
     setup : LoopSetup
-    inputs : ndarray, shape (9, N)
+    inputs : ndarray, shape (8, N)
         Per-sample exogenous inputs in the order :data:`INPUT_NAMES`.
     x0 : ndarray
         Initial state.
     law : str
         ``"sat"`` (layer), ``"sgn"`` or ``"fl"``.
     threads : int
-        Threads of the candidate ``map`` (1: serial).
+        Threads running candidates (1: serial).
     chunk : int
-        Candidates per ``map`` call.
+        Candidates per block at most (a thread's unit of work).
     jit : bool
-        Compile the trial to C (CasADi ``shell`` JIT, :data:`JIT_FLAGS`) when possible.
+        Compile the trial to C (:mod:`rsea_design.jit`, :data:`JIT_FLAGS`) when possible.
     fast_math : bool
         Add ``-ffast-math`` (about 1.5x faster here; floating-point reassociation can move a
         value across an encoder count and so change a trajectory, hence off by default).
@@ -320,80 +334,68 @@ class TrialRunner:
         if inputs.shape[0] != len(INPUT_NAMES):
             raise ValueError(f"inputs: {inputs.shape[0]} rows, expected {len(INPUT_NAMES)}")
         self.n_samples = int(inputs.shape[1])
-        self.threads, self.chunk = int(threads), int(chunk)
-        self.jit = bool(jit) and jit_available()
+        self.threads, self.chunk = max(int(threads), 1), max(int(chunk), 1)
+        self.jit = bool(jit) and _jit.available()
         flags = (*(JIT_FLAGS if flags is None else flags), *(("-ffast-math",) if fast_math else ()))
         self._flags = flags if self.jit else None
-        #: the CasADi VM evaluates the same operations in order: the outputs of JIT_FLAGS'
-        #: compiled trial to the last bit (tests/smc/test_control.py), so a runner asked for
-        #: single trials only (the sgn run, a held-out walk, a trace) compiles nothing
+        #: the CasADi VM gives JIT_FLAGS' compiled trial's bits (tests/smc/test_control.py):
+        #: a runner asked for single trials only compiles nothing
         self._vm_is_exact = self._flags is None or tuple(self._flags) == JIT_FLAGS
-        self._maps: dict[int, ca.Function] = {}
-        self._buffers: dict = {}
         self._x0 = np.ascontiguousarray(np.asarray(x0, dtype=float).ravel())
-        self._w = np.ascontiguousarray(inputs.T)            # 8 x N column-major
+        m = piece_samples(self.n_samples)
+        w = np.pad(inputs.T, ((0, -self.n_samples % m), (0, 0)), mode="edge")
+        self._w = [memoryview(np.ascontiguousarray(w[i:i + m]).reshape(-1))   # 8 x m pieces,
+                   for i in range(0, len(w), m)]                             # column-major
 
     @property
     def trial(self) -> ca.Function:
         """The whole trial, compiled with the runner's flags (built on first use, cached)."""
         return trial_function(self.setup, self.law, self.n_samples, self._flags)
 
-    def _single(self) -> ca.Function:
-        """The Function for one candidate: the compiled trial once it exists (or when the
-        VM would not give its bits), else the CasADi VM's (no compile for a one-off trial)."""
-        if not self._vm_is_exact or self._flags is None or \
-                has_trial(self.setup, self.law, self.n_samples, self._flags):
+    def _function(self, n: int) -> ca.Function:
+        """The Function for ``n`` candidates: the compiled trial, but for one candidate the VM's
+        unless the compiled trial is built or on disk (no compile for a one-off trial)."""
+        if n > 1 or not self._vm_is_exact or self._flags is None:
             return self.trial
-        return trial_function(self.setup, self.law, self.n_samples, None)
+        f = trial_function(self.setup, self.law, self.n_samples, self._flags, cached_only=True)
+        return f if f is not None else trial_function(self.setup, self.law, self.n_samples, None)
 
-    def _mapped(self, n: int) -> ca.Function:
-        if n not in self._maps:
-            par = "thread" if self.threads > 1 and n > 1 else "serial"
-            self._maps[n] = self.trial.map(f"many{n}", par, n, [0, 1], [])
-        return self._maps[n]
-
-    def _call(self, f: ca.Function, layers: np.ndarray, res: np.ndarray | None = None) -> np.ndarray:
-        """Evaluate f on numpy buffers (no DM conversion): outputs (n, 5, N), C-contiguous,
-        written into ``res`` when given (a C-contiguous (n, 5, N) array, e.g. rows of the
-        caller's output)."""
-        n = len(layers)
-        if f not in self._buffers:
-            self._buffers[f] = f.buffer()
-        buf, run = self._buffers[f]
-        p = np.ascontiguousarray(layers, dtype=float)          # 3 x n column-major
-        if res is None:
-            res = np.empty((n, len(OUTPUT_NAMES), self.n_samples))  # N x (5 n) column-major
-        buf.set_arg(0, memoryview(self._x0))
-        buf.set_arg(1, memoryview(self._w))
-        buf.set_arg(2, memoryview(p))
-        buf.set_res(0, memoryview(res.reshape(-1)))
-        run()
-        return res
-
-    def run(self, layers) -> np.ndarray:
-        """Outputs of every candidate: array (n_candidates, 5, N) in :data:`OUTPUT_NAMES` order.
-
-        ``layers`` is an array (n_candidates, 3) of (Phi_SW, Phi_ST, transition_s).
-        """
-        layers = np.atleast_2d(np.asarray(layers, dtype=float))
-        y = np.empty((len(layers), len(OUTPUT_NAMES), self.n_samples))
-        for i in range(0, len(layers), self.chunk):
-            blk = layers[i:i + self.chunk]
-            m = len(blk)
-            if m == 1:
-                self._call(self._single(), blk, y[i:i + 1])
-                continue
-            # two map sizes only, each built once: full chunks, and the rest in maps of one
-            # candidate a thread (padded by at most threads - 1 repeats, not to a full chunk)
-            size = self.chunk if m == self.chunk else max(min(self.threads, self.chunk), 2)
-            for j in range(0, m, size):
-                part = blk[j:j + size]
-                k = i + j
-                if len(part) == size:                       # straight into the output
-                    self._call(self._mapped(size), part, y[k:k + size])
-                else:
-                    pad = np.vstack([part, np.repeat(part[-1:], size - len(part), axis=0)])
-                    y[k:k + len(part)] = self._call(self._mapped(size), pad)[:len(part)]
+    def _block(self, f: ca.Function, layers: np.ndarray) -> np.ndarray:
+        """Outputs (n, 5, N) of ``layers`` (n, 3), C-contiguous: each trial piece by piece, the
+        state carried, on a buffer of this thread's own (numpy memory, no DM conversion)."""
+        buf, run = f.buffer()
+        n, m = self.n_samples, piece_samples(self.n_samples)
+        y = np.empty((len(layers), len(OUTPUT_NAMES), n))
+        p, x, x_end = np.empty(3), np.empty(len(self._x0)), np.empty(len(self._x0))
+        piece = np.empty((len(OUTPUT_NAMES), m))        # M x 5 column-major
+        for put, i, v in ((buf.set_arg, 0, x), (buf.set_arg, 2, p), (buf.set_res, 0, x_end),
+                          (buf.set_res, 1, piece.reshape(-1))):
+            put(i, memoryview(v))
+        for i, layer in enumerate(layers):
+            p[:], x[:] = layer, self._x0
+            for k, w in enumerate(self._w):
+                buf.set_arg(1, w)
+                run()
+                y[i, :, k * m:(k + 1) * m] = piece[:, :n - k * m]
+                x[:] = x_end
         if not np.all(np.isfinite(y)):
             raise SimulationError(f"walking simulation ({self.law}) diverged: non-finite outputs")
         return y
+
+    def run(self, layers, reduce=None):
+        """Outputs (n, 5, N) in :data:`OUTPUT_NAMES` order of the candidate ``layers`` (n, 3) of
+        (Phi_SW, Phi_ST, transition_s); with ``reduce``, the list of ``reduce(outputs)`` of
+        consecutive blocks of candidates instead (on the block's thread, outputs not kept)."""
+        layers = np.atleast_2d(np.asarray(layers, dtype=float))
+        n, f = len(layers), self._function(len(layers))
+        # equal blocks (at most chunk), a whole number a thread, none of one: see trial_metrics
+        n_blocks = self.threads * -(-n // (self.threads * self.chunk)) if n > 1 else 1
+        edges = np.linspace(0, n, max(min(n_blocks, n // 2), 1) + 1).round().astype(int)
+
+        def work(i):
+            y = self._block(f, layers[edges[i]:edges[i + 1]])
+            return y if reduce is None else reduce(y)
+
+        with ThreadPoolExecutor(self.threads) as pool:      # one block: the caller's thread
+            out = list((pool.map if len(edges) > 2 else map)(work, range(len(edges) - 1)))
+        return out if reduce is not None else np.concatenate(out)

@@ -9,7 +9,8 @@ from rsea_design.smc import control
 from rsea_design.smc.config import SmcConfig
 from rsea_design.smc.design import prepare
 from rsea_design.smc.metrics import highpass
-from rsea_design.smc.simulate import LoopSetup, TrialRunner, jit_available
+from rsea_design.jit import available as jit_available
+from rsea_design.smc.simulate import LoopSetup, TrialRunner
 
 ROOT = Path(__file__).resolve().parents[2]
 YOUNG = str(ROOT / "data/real/gait/gaitprint/healthy_young.csv")
@@ -271,14 +272,16 @@ def test_backlash_with_too_stiff_a_mesh_is_a_config_error():
                   backlash_rad=0.01, output_inertia_kg_m2=2e-4, gear_damping_ratio=5.0)
 
 
-def test_single_trials_compile_nothing_and_uneven_batches_keep_every_bit():
+def test_single_trials_compile_nothing_and_uneven_batches_keep_every_bit(tmp_path, monkeypatch):
     # issue 28: a runner asked for one candidate runs it on the CasADi VM (the compiled
-    # trial's bits, test_compile_flags_change_no_bit) and compiles only for a batch; a batch
-    # whose last chunk is short runs it in maps of one candidate a thread, with the same bits
+    # trial's bits, test_compile_flags_change_no_bit) and compiles only for a batch, or loads
+    # the compiled library when the JIT's cache has it; batches split into uneven blocks over
+    # two threads give each candidate the same bits
     from rsea_design.smc.simulate import JIT_FLAGS, clear_trials, has_trial
 
     if not jit_available():
         pytest.skip("no C compiler for CasADi's JIT: nothing is compiled")
+    monkeypatch.setenv("RSEA_DESIGN_JIT_CACHE", str(tmp_path))        # an empty cache
     prep = _prep(duration=3.0)
     clear_trials()
     r = TrialRunner(prep.setup, prep.inputs, prep.x0, "sat", threads=2, chunk=4)
@@ -286,9 +289,19 @@ def test_single_trials_compile_nothing_and_uneven_batches_keep_every_bit():
                        [0.2, 3.0, 0.2]])
     one = [r.run(layers[i])[0] for i in range(len(layers))]
     assert not has_trial(prep.setup, "sat", r.n_samples, JIT_FLAGS)   # nothing compiled yet
-    for n in (2, 3, 5):                                   # a short chunk of 2, 3; 4 + 1
+    for n in (2, 3, 5):                                   # blocks of 2, 3, 3 + 2
         y = r.run(layers[:n])
         assert has_trial(prep.setup, "sat", r.n_samples, JIT_FLAGS)
         for i in range(n):
             np.testing.assert_array_equal(y[i], one[i])
     np.testing.assert_array_equal(r.run(layers[4])[0], one[4])     # now the compiled trial
+    clear_trials()                  # another process: one candidate loads the cached library
+    np.testing.assert_array_equal(r.run(layers[3])[0], one[3])
+    assert has_trial(prep.setup, "sat", r.n_samples, JIT_FLAGS)
+    # the metrics reduced block by block on the threads are those of the whole batch's outputs
+    # (no block of one: numpy sums a single row's masked samples in another order)
+    for n in (3, 5):
+        got, whole = prep.metrics(layers[:n]), prep.metrics_of(np.stack(one[:n]))
+        for key, v in whole.items():
+            for a, b in ((got[key][p], v[p]) for p in v) if isinstance(v, dict) else [(got[key], v)]:
+                np.testing.assert_array_equal(a, b)
