@@ -6,7 +6,9 @@ and leaves its files there when the process is killed) and loads it. gcc runs as
 child, so a Ctrl-C is ``KeyboardInterrupt`` (CasADi compiles through ``system()``, which
 ignores SIGINT in the caller: the failed compile looked like a machine without a compiler).
 With ``cache`` the library is kept between processes in :func:`cache_directory`, named by the
-SHA-256 of its C source, flags and machine: a Function compiles once a machine.
+SHA-256 of its C source, flags and machine: a Function compiles once a machine. A cached
+library is loaded only from a folder, and as a file, that this user owns and no one else can
+write (a folder shared with others: each process compiles for itself).
 """
 
 from __future__ import annotations
@@ -51,6 +53,22 @@ def cache_directory() -> Path | None:
                 / "rsea-design" / "jit")
 
 
+def _private(path: Path | None) -> Path | None:
+    """``path`` (a cache folder, created 0700, or a library in it) when only this user can write
+    it: a library loaded from the cache is code, so it comes from no place another user could
+    have put it; None otherwise (this process compiles for itself, in its private folder)."""
+    if path is None:
+        return None
+    try:
+        if path.suffix != ".so":
+            path.mkdir(mode=0o700, parents=True, exist_ok=True)
+        st = path.lstat()
+    except OSError:                         # not writable: this process compiles for itself
+        return None
+    mine = st.st_uid == os.getuid() and not st.st_mode & 0o022
+    return path if mine and not path.is_symlink() else None
+
+
 #: gcc flags that change no floating-point result: each operation of the generated C stays the
 #: IEEE operation CasADi wrote, in its order. ``-fno-semantic-interposition``: CasADi's helpers
 #: (``casadi_sign``, ``casadi_fabs``, ``casadi_copy``) have external linkage in the generated
@@ -79,13 +97,9 @@ def compiled(f: ca.Function, flags=("-O2",), cache: bool = True,
     gen.add(f)
     src = gen.dump()
     digest = hashlib.sha256("\0".join([src, *flags, platform.machine()]).encode()).hexdigest()
-    folder = cache_directory() if cache else None
-    try:
-        folder and folder.mkdir(parents=True, exist_ok=True)
-    except OSError:                         # not writable: this process compiles for itself
-        folder = None
+    folder = _private(cache_directory()) if cache else None
     lib = (folder or _directory()) / f"{name}-{digest[:24]}.so"
-    if lib.exists():
+    if lib.exists() and (folder is None or _private(lib) is not None):
         os.utime(lib)                       # used: the last to be removed
         return ca.external(name, str(lib))
     if not build:

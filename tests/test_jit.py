@@ -66,3 +66,25 @@ def test_the_cache_keeps_the_last_used_and_finds_without_compiling(tmp_path, mon
         assert float(jit.function(f"h{k}", [x], [x * k], cache=True)(2.0)) == 2.0 * k
     assert sorted(p.name[:2] for p in tmp_path.iterdir()) == ["h1", "h2"]
     assert float(jit.compiled(ca.Function("h2", [x], [x * 2]), build=False)(3.0)) == 6.0
+
+
+@pytest.mark.skipif(shutil.which("gcc") is None, reason="no C compiler for the JIT")
+def test_a_cached_library_others_could_write_is_not_loaded(tmp_path, monkeypatch):
+    # a cached library is code: it is loaded only from a folder, and as a file, that no other
+    # user can write; else the process compiles for itself (the result is the same)
+    import casadi as ca
+
+    from rsea_design import jit
+
+    cache = tmp_path / "c"
+    monkeypatch.setenv("RSEA_DESIGN_JIT_CACHE", str(cache))
+    x = ca.SX.sym("x")
+    assert float(jit.function("s", [x], [x * x], cache=True)(3.0)) == 9.0
+    assert cache.stat().st_mode & 0o777 == 0o700
+    (lib,) = cache.glob("*.so")
+    lib.chmod(0o666)                               # anyone may have replaced it
+    assert jit.compiled(ca.Function("s", [x], [x * x]), build=False) is None
+    assert float(jit.function("s", [x], [x * x], cache=True)(3.0)) == 9.0   # compiled again
+    assert lib.stat().st_mode & 0o022 == 0          # and the cache holds this user's file
+    cache.chmod(0o777)                             # a folder shared with everyone: not used
+    assert jit.compiled(ca.Function("s", [x], [x * x]), build=False) is None
