@@ -5,7 +5,7 @@ and the findings table read it, and the cache stores the same stage records, so 
 them imports another to read or write one.
 
 A *stage record* is ``{"stage", "key", "type", "kind", "hash", "warnings", "result",
-"timings"}`` (and ``cli`` when the result has a ``cli_dict()``): ``result`` is the result's
+"timings"}``: ``result`` is the result's
 ``to_dict()`` less its wall-clock fields (those are in ``timings``, outside ``hash``), and
 ``type`` the ``module:QualName`` looked up in the registry of :mod:`rsea_design.results` to
 rebuild it (nothing named in a file is imported).
@@ -21,8 +21,7 @@ from pathlib import Path
 
 from .errors import InputError
 from .limits import MAX_RESULTS_BYTES, load_json_file
-from .results import (Result, canonical_hash, merge_timings, result_class, split_timings,
-                      to_jsonable)
+from .results import Result, canonical_hash, merge_timings, result_class, split_timings
 from .results import type_name as _class_name
 
 #: the ``format`` of a study's results.json
@@ -30,9 +29,6 @@ RESULTS_FORMAT = "rsea-design-results/1"
 
 #: the folder holding the ``rsea_design`` package (a checkout, or site-packages)
 _TOOLKIT = Path(__file__).resolve().parents[1]
-
-#: command-line JSON keys that are wall-clock measurements (moved to a record's timings)
-_TIMING_KEYS = ("solve_time_s", "fit_time_s", "wall_time_s", "samples_per_s")
 
 
 def type_name(obj: Result) -> str:
@@ -46,13 +42,6 @@ def make_record(stage: str, key: str, result: Result, warnings: list[str] | None
     rec = {"stage": stage, "key": key, "type": type_name(result),
            "kind": getattr(type(result), "kind", "result"), "hash": canonical_hash(data),
            "warnings": list(warnings or []), "result": data, "timings": timings}
-    if callable(getattr(result, "cli_dict", None)):
-        # the stage's command-line JSON (e.g. `rsea-design synthesize --json` keys), read by
-        # export; its wall-clock keys go to the timings too
-        cli = to_jsonable(result.cli_dict())
-        for k in [k for k in cli if k in _TIMING_KEYS]:
-            timings[f"cli.{k}"] = cli.pop(k)
-        rec["cli"] = cli
     return rec
 
 

@@ -42,7 +42,7 @@ import casadi as ca
 import numpy as np
 
 from ..controller import torque_law
-from ..controller.design import ControllerDesign
+from ..controller.design import TorqueLoopDesign
 from ..errors import ConfigError, SimulationError
 from ..io import Log
 from ..models import crsea as _crsea
@@ -112,9 +112,9 @@ def _key(*parts) -> str:
     return json.dumps([to_jsonable(p) for p in parts], sort_keys=True)
 
 
-def firmware_design(params, rig: RigSpec, pid, q=None, ie_scale: float = 1.0) -> ControllerDesign:
+def firmware_design(params, rig: RigSpec, pid, q=None, ie_scale: float = 1.0) -> TorqueLoopDesign:
     """The bench firmware's torque controller as a typed
-    :class:`~rsea_design.controller.ControllerDesign` (module docstring).
+    :class:`~rsea_design.controller.TorqueLoopDesign` (module docstring).
 
     ``pid`` = (KP, KI, KD); ``q`` = (num_z, den_z) at the rig's sample time or None.
 
@@ -129,13 +129,13 @@ def firmware_design(params, rig: RigSpec, pid, q=None, ie_scale: float = 1.0) ->
     T = rig.sample_time_s
     ad = math.exp(-rig.derivative_filter_cutoff_rad_s * T)
     b, a = accel_filter_coefficients(rig)
-    return ControllerDesign(
-        controller="torque_loop", toolkit_version="", study_name="", config_hash="",
+    return TorqueLoopDesign(
+        toolkit_version="", study_name="", config_hash="",
         actuator=params.name, sample_time_s=T, n_spur=params.n_spur, n_worm=params.n_worm,
         spring_k_Nm_per_rad=params.spring_k_Nm_per_rad,
         extended_inertia_kg_m2=params.extended_inertia_kg_m2, friction_a1_Nm=0.0,
         friction_a2_Nm=0.0, friction_a3_Nm_s_per_rad=0.0, torque_limit_Nm=rig.torque_limit_Nm,
-        has_torque_loop=True, pid_kp=kp, pid_ki_per_s=ki, pid_kd_s=kd, pid_i_b0=ki * T,
+        pid_kp=kp, pid_ki_per_s=ki, pid_kd_s=kd, pid_i_b0=ki * T,
         pid_i_b1=0.0, pid_d_a=ad, pid_d_b=kd * (1 - ad) / T,
         pid_method=f"backward Euler, derivative filter {rig.derivative_filter_cutoff_rad_s:g} rad/s",
         inertia_compensation=float(ie_scale),

@@ -1,15 +1,18 @@
 """The firmware controller: each law written once as a CasADi Function, and its Python reference.
 
-- :class:`ControllerDesign`: every number of the controller, in SI units;
+- :class:`TorqueLoopDesign`, :class:`SlidingModeDesign` (base :class:`ControllerDesign`): every
+  number of the controller, in SI units, one type per controller kind;
 - :mod:`.torque_law` (PID + Q(z) [TMECH12]) and :mod:`.smc_law` (gait-phase sliding mode
   [JMD11]): the laws, simulated, evaluated and code-generated to C from the same Function;
 - :func:`controller_init`, :func:`controller_step`: the step, those Functions sample by sample;
 - :class:`Trajectory`, :func:`run_reference`: a run over sampled measurements.
 """
 
-from .design import CONTROLLER_KINDS, ControllerDesign
+from .design import (CONTROLLER_KINDS, DESIGN_TYPES, ControllerDesign, SlidingModeDesign,
+                     TorqueLoopDesign)
 from .step import (ControllerState, Trajectory, controller_init, controller_step, run_reference,
                    smc_step, torque_loop_step)
 
-__all__ = ["CONTROLLER_KINDS", "ControllerDesign", "ControllerState", "Trajectory",
+__all__ = ["CONTROLLER_KINDS", "DESIGN_TYPES", "ControllerDesign", "ControllerState",
+           "SlidingModeDesign", "TorqueLoopDesign", "Trajectory",
            "controller_init", "controller_step", "run_reference", "smc_step", "torque_loop_step"]

@@ -1,9 +1,11 @@
 """The complete discrete controller that firmware runs: every number, in SI units.
 
-:class:`ControllerDesign` gathers what the export writes into the C header and
-what the laws (:mod:`.torque_law`, :mod:`.smc_law`) run with: the
-actuator constants, the discrete PID and Q(z) of the torque loop [TMECH12], the
-gait-phase sliding-mode layer [JMD11], the torque limit and the provenance.
+:class:`ControllerDesign` holds what every design carries (provenance, actuator constants,
+the torque limit); one type per controller kind adds its law's numbers:
+:class:`TorqueLoopDesign`, the discrete PID and Q(z) of the torque loop [TMECH12], run by
+:mod:`.torque_law`, and :class:`SlidingModeDesign`, the gait-phase sliding-mode layer
+[JMD11], run by :mod:`.smc_law`. The type is the kind: code that differs per controller
+tests ``isinstance``, and ``controller`` (a class attribute) only names it in outputs.
 It holds no computation of a design: the synthesis and SMC stages make the
 numbers, :func:`rsea_design.export.load_design` reads them into this object.
 
@@ -49,22 +51,23 @@ from __future__ import annotations
 
 import dataclasses
 import math
+from typing import ClassVar
 
 from ..params import ParamSet
 from ..results import Result
 
-#: names of the controllers a design can hold
-CONTROLLER_KINDS = ("torque_loop", "smc")
 
-
-@dataclasses.dataclass(frozen=True)
+@dataclasses.dataclass(frozen=True, kw_only=True)
 class ControllerDesign(Result):
-    """Every number the firmware controller needs (see the module docstring for the laws)."""
+    """What every firmware design carries: provenance and actuator constants (the base of
+    :class:`TorqueLoopDesign` and :class:`SlidingModeDesign`)."""
 
     kind = "controller_design"
+    #: the controller's name in outputs (the header's RSEA_CONTROLLER_*, reports' JSON)
+    controller: ClassVar[str] = ""
+    #: fields outside the NaN/inf check (:meth:`numbers`): text, the set, bookkeeping
+    _NOT_NUMBERS: ClassVar[tuple[str, ...]] = ("params", "identified")
 
-    #: which controller ``rsea_controller_step`` runs: ``"torque_loop"`` or ``"smc"``
-    controller: str
     # provenance
     toolkit_version: str
     study_name: str
@@ -80,20 +83,55 @@ class ControllerDesign(Result):
     friction_a2_Nm: float
     friction_a3_Nm_s_per_rad: float
     torque_limit_Nm: float
+    #: what the study identified (value +- standard error, unit, stage), for the header's
+    #: provenance (comments only; the law uses the fields above)
+    identified: tuple[str, ...] = ()
+    #: the parameter set the design was made for (its content, from the results): the
+    #: citation, the motor's torque limit and the worm geometry of the check come from it
+    params: ParamSet | None = None
+
+    def numbers(self) -> dict[str, float]:
+        """Every float the firmware uses, by field name (for the NaN/inf check)."""
+        out: dict[str, float] = {}
+        for f in dataclasses.fields(self):
+            v = getattr(self, f.name)
+            if isinstance(v, (bool, str)) or f.name in self._NOT_NUMBERS:
+                continue
+            if isinstance(v, (int, float)):
+                out[f.name] = float(v)
+            elif isinstance(v, tuple):
+                for i, c in enumerate(v):
+                    if isinstance(c, tuple):
+                        out.update((f"{f.name}[{i}][{j}]", float(x)) for j, x in enumerate(c))
+                    else:
+                        out[f"{f.name}[{i}]"] = float(c)
+        return out
+
+
+@dataclasses.dataclass(frozen=True, kw_only=True)
+class TorqueLoopDesign(ControllerDesign):
+    """The torque loop of [TMECH12]: PID + Q(z) (module docstring), and the plant it was
+    verified on."""
+
+    kind = "torque_loop_design"
+    controller: ClassVar[str] = "torque_loop"
+    _NOT_NUMBERS: ClassVar[tuple[str, ...]] = (
+        "params", "identified", "plant_mu_range", "margin_db", "margin_required_db",
+        "target_delay_margin_samples", "target_gain_margin_db", "target_phase_margin_deg",
+        "target_peak_sensitivity_db")
+
     #: [N m] bound R of the torque loop's reference, |r| <= R (anti-windup of the Q loop,
     #: :mod:`.torque_law`): the parameter set's ``output_torque_range_Nm``; inf: no clamp
     output_torque_range_Nm: float = math.inf
-    # torque loop [TMECH12]: PID (continuous gains and discrete form) and Q(z)
-    has_torque_loop: bool = False
-    pid_kp: float = 0.0
-    pid_ki_per_s: float = 0.0
-    pid_kd_s: float = 0.0
-    pid_i_b0: float = 0.0
-    pid_i_b1: float = 0.0
-    pid_d_a: float = 0.0
-    pid_d_b: float = 0.0
+    pid_kp: float
+    pid_ki_per_s: float
+    pid_kd_s: float
+    pid_i_b0: float
+    pid_i_b1: float
+    pid_d_a: float
+    pid_d_b: float
     pid_method: str = ""
-    inertia_compensation: float = 0.0
+    inertia_compensation: float
     accel_sos: tuple[float, ...] = (1.0, 0.0, 0.0, 0.0, 0.0)
     q_method: str = ""
     q_cont_num: tuple[float, ...] = ()
@@ -108,9 +146,6 @@ class ControllerDesign(Result):
     plant_worm_mu: float = 0.0
     #: where ``plant_worm_mu`` comes from (empty: the parameter set's nominal value)
     plant_worm_mu_source: str = ""
-    #: what the study identified (value +- standard error, unit, stage), for the header's
-    #: provenance (comments only; the law uses the fields above)
-    identified: tuple[str, ...] = ()
     #: worm friction coefficients at which the torque loop must also be stable (the study's
     #: plant range; empty: the plant's mu only)
     plant_mu_range: tuple[float, ...] = ()
@@ -130,43 +165,32 @@ class ControllerDesign(Result):
     target_gain_margin_db: float = math.nan
     target_phase_margin_deg: float = math.nan
     target_peak_sensitivity_db: float = math.nan
-    # gait-phase sliding mode [JMD11]
-    has_smc: bool = False
-    phi_swing_rad_s: float = 0.0
-    phi_stance_rad_s: float = 0.0
-    phi_transition_s: float = 0.0
-    phi_shape: str = "smoothstep"
-    smc_lambda_per_s: float = 0.0
-    smc_k_rad_per_s2: float = 0.0
-    smc_model_inertia_kg_m2: float = 0.0
-    smc_inertia_hat_kg_m2: float = 0.0
-    smc_speed_filter_a: float = 0.0
-    smc_accel_filter_a: float = 0.0
-    smc_sign_width_rad_s: float = 0.0
-    stance_grf_fraction: float = 0.05
-    body_weight_N: float = 0.0
-    #: the parameter set the design was made for (its content, from the results): the
-    #: citation, the motor's torque limit and the worm geometry of the check come from it
-    params: ParamSet | None = None
 
-    def numbers(self) -> dict[str, float]:
-        """Every float the firmware uses, by field name (for the NaN/inf check)."""
-        out: dict[str, float] = {}
-        for f in dataclasses.fields(self):
-            v = getattr(self, f.name)
-            if isinstance(v, bool) or isinstance(v, str) or f.name in ("params", "plant_mu_range", "identified"):
-                continue
-            if isinstance(v, (int, float)):
-                if f.name in ("margin_db", "margin_required_db") or f.name.startswith("target_"):
-                    continue
-                if f.name == "output_torque_range_Nm" and self.controller != "torque_loop":
-                    continue        # the torque loop's clamp: an SMC design keeps the default
-                out[f.name] = float(v)
-            elif f.name == "q_sos":  # noqa: SIM114
-                for i, sec in enumerate(v):
-                    for j, c in enumerate(sec):
-                        out[f"q_sos[{i}][{j}]"] = float(c)
-            elif isinstance(v, tuple):
-                for i, c in enumerate(v):
-                    out[f"{f.name}[{i}]"] = float(c)
-        return out
+
+@dataclasses.dataclass(frozen=True, kw_only=True)
+class SlidingModeDesign(ControllerDesign):
+    """The gait-phase sliding mode of [JMD11] (module docstring)."""
+
+    kind = "sliding_mode_design"
+    controller: ClassVar[str] = "smc"
+
+    phi_swing_rad_s: float
+    phi_stance_rad_s: float
+    phi_transition_s: float
+    phi_shape: str = "smoothstep"
+    smc_lambda_per_s: float
+    smc_k_rad_per_s2: float
+    smc_model_inertia_kg_m2: float
+    smc_inertia_hat_kg_m2: float
+    smc_speed_filter_a: float
+    smc_accel_filter_a: float
+    smc_sign_width_rad_s: float
+    stance_grf_fraction: float
+    body_weight_N: float
+
+
+#: the design type of each controller name (``export.controller``, ``--controller``)
+DESIGN_TYPES: dict[str, type[ControllerDesign]] = {
+    cls.controller: cls for cls in (TorqueLoopDesign, SlidingModeDesign)}
+#: names of the controllers a design can be
+CONTROLLER_KINDS = tuple(DESIGN_TYPES)

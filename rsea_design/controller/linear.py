@@ -39,7 +39,7 @@ import control
 import numpy as np
 import scipy.linalg
 
-from .design import ControllerDesign
+from .design import TorqueLoopDesign
 
 
 def _tf(num, den, dt):
@@ -93,7 +93,7 @@ def zoh_delayed(num, den, ts: float, delay_samples: float) -> control.StateSpace
     return pz
 
 
-def torque_loop_linear(design: ControllerDesign, amplification: float | None = None,
+def torque_loop_linear(design: TorqueLoopDesign, amplification: float | None = None,
                        effective_inertia_kg_m2: float | None = None,
                        viscous_Nm_s_per_rad: float = 0.0, current_lag_s: float = 0.0,
                        delay_samples: float = 0, q_z=None) -> control.StateSpace:
@@ -101,7 +101,7 @@ def torque_loop_linear(design: ControllerDesign, amplification: float | None = N
 
     Parameters
     ----------
-    design : ControllerDesign
+    design : TorqueLoopDesign
         The controller (PID, derivative filter, inertia term, Q sections, constants).
     amplification : float, optional
         Worm amplification A of the plant (default N_W: the ideal worm, mu = 0).
@@ -126,7 +126,7 @@ def torque_loop_linear(design: ControllerDesign, amplification: float | None = N
     return control.interconnect(blocks, inplist="tau_d", outlist="tau_o", dt=design.sample_time_s)
 
 
-def torque_loop_open_at_command(design: ControllerDesign, amplification: float | None = None,
+def torque_loop_open_at_command(design: TorqueLoopDesign, amplification: float | None = None,
                                 effective_inertia_kg_m2: float | None = None,
                                 viscous_Nm_s_per_rad: float = 0.0, current_lag_s: float = 0.0,
                                 delay_samples: float = 0, q_z=None) -> control.StateSpace:
@@ -148,7 +148,7 @@ def torque_loop_open_at_command(design: ControllerDesign, amplification: float |
     return -g
 
 
-def torque_loop_motor_disturbance(design: ControllerDesign, amplification: float | None = None,
+def torque_loop_motor_disturbance(design: TorqueLoopDesign, amplification: float | None = None,
                                   effective_inertia_kg_m2: float | None = None,
                                   viscous_Nm_s_per_rad: float = 0.0, current_lag_s: float = 0.0,
                                   delay_samples: float = 0, q_z=None) -> control.StateSpace:

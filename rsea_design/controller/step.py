@@ -22,7 +22,7 @@ import dataclasses
 import numpy as np
 
 from . import smc_law, torque_law
-from .design import ControllerDesign
+from .design import ControllerDesign, SlidingModeDesign, TorqueLoopDesign
 
 
 @dataclasses.dataclass
@@ -46,10 +46,11 @@ class ControllerState:
 
 def controller_init(design: ControllerDesign) -> ControllerState:
     """A fresh state (``rsea_controller_init``)."""
-    return ControllerState(n_sections=torque_law.n_sections(design))
+    return ControllerState(n_sections=torque_law.n_sections(design)
+                           if isinstance(design, TorqueLoopDesign) else len(torque_law.NO_Q))
 
 
-def torque_loop_step(d: ControllerDesign, st: ControllerState, motor_angle_rad: float,
+def torque_loop_step(d: TorqueLoopDesign, st: ControllerState, motor_angle_rad: float,
                      spring_deflection_rad: float, desired_torque_Nm: float) -> float:
     """One sample of the Q-filter torque loop with PID [TMECH12]; returns tau_M [N m].
 
@@ -65,7 +66,7 @@ def torque_loop_step(d: ControllerDesign, st: ControllerState, motor_angle_rad: 
     return float(u)
 
 
-def smc_step(d: ControllerDesign, st: ControllerState, motor_angle_rad: float,
+def smc_step(d: SlidingModeDesign, st: ControllerState, motor_angle_rad: float,
              knee_angle_rad: float, desired_torque_Nm: float, desired_torque_rate_Nm_s: float,
              desired_torque_accel_Nm_s2: float, ground_force_N: float, contact: int) -> float:
     """One sample of the gait-phase sliding-mode control [JMD11] eq. 25; returns tau_M [N m].
@@ -86,8 +87,8 @@ def controller_step(d: ControllerDesign, st: ControllerState, motor_angle_rad: f
                     knee_angle_rad: float, spring_deflection_rad: float, desired_torque_Nm: float,
                     desired_torque_rate_Nm_s: float = 0.0, desired_torque_accel_Nm_s2: float = 0.0,
                     ground_force_N: float = 0.0, contact: int = -1) -> float:
-    """``rsea_controller_step``: the design's controller (``d.controller``) for one sample."""
-    if d.controller == "smc":
+    """``rsea_controller_step``: the design's controller (its type) for one sample."""
+    if isinstance(d, SlidingModeDesign):
         return smc_step(d, st, motor_angle_rad, knee_angle_rad, desired_torque_Nm,
                         desired_torque_rate_Nm_s, desired_torque_accel_Nm_s2, ground_force_N,
                         contact)

@@ -1,6 +1,8 @@
 """Firmware export: C header and controller step from a design, verified against Python.
 
-- :func:`load_design`: a study ``results.json`` / synthesis JSON / SMC JSON -> ControllerDesign;
+- :func:`design_from_results`: typed stage results -> TorqueLoopDesign or SlidingModeDesign;
+  :func:`load_design`: the same from a document of a declared kind (a study ``results.json``,
+  synthesize's JSON, an SmcDesign);
 - :func:`check_design`: the refusals (non-finite numbers, unstable discrete loop, margin);
 - :func:`render_files`: the C files from the jinja2 templates (``templates/``);
 - :func:`verify_design`, :func:`verify_files`: compile with the machine's C compiler and
@@ -8,7 +10,7 @@
 - :func:`export_design`, :func:`export_results`: all of it, then write atomically.
 """
 
-from .adapter import DEFAULT_MARGIN_DB, load_design
+from .adapter import DEFAULT_MARGIN_DB, design_from_results, load_design
 from .checks import DesignCheck, check_design, discrete_closed_loop
 from .render import as_exported, c_literal, render_files
 from .sos import check_sos, tf_to_sos
@@ -18,6 +20,7 @@ from .writer import DEFAULT_HEADER, DEFAULT_SOURCE, ExportReport, export_design,
 
 __all__ = ["DEFAULT_MARGIN_DB", "DEFAULT_HEADER", "DEFAULT_SOURCE", "DesignCheck", "ExportReport",
            "TrajectoryCheck", "VerifyReport", "as_exported", "builtin_trajectories", "c_literal",
-           "check_design", "check_sos", "discrete_closed_loop", "export_design", "export_results",
-           "load_design", "render_files", "sine_trajectory", "tf_to_sos", "trajectory_from_log",
-           "verify_design", "verify_files", "walking_trajectory"]
+           "check_design", "check_sos", "design_from_results", "discrete_closed_loop",
+           "export_design", "export_results", "load_design", "render_files", "sine_trajectory",
+           "tf_to_sos", "trajectory_from_log", "verify_design", "verify_files",
+           "walking_trajectory"]

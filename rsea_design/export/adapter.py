@@ -1,24 +1,34 @@
-"""Read a design to export from typed results: a pure constructor, no design numbers made here.
+"""Build the design to export from typed results, and read the documents that hold them.
 
-:func:`load_design` accepts
+:func:`design_from_results` is the export stage's constructor: from typed results (the
+``synthesis`` stage's :class:`~rsea_design.synthesis.qfilter.TorqueController`, the ``smc``
+stage's :class:`~rsea_design.smc.design.SmcDesign`, the ``plant``
+(:class:`~rsea_design.analysis.plant.WormPlant`), ``discrete_check``, ``actuator`` and
+``identify.*`` results) it builds a
+:class:`~rsea_design.controller.TorqueLoopDesign` or a
+:class:`~rsea_design.controller.SlidingModeDesign`. A study calls it with its results in
+memory (:func:`rsea_design.study.stages.run_export`).
 
-- a study's ``results.json`` (``{"format": "rsea-design-results/1", "stages": {...}}``): the
-  ``synthesis`` record (a :class:`~rsea_design.synthesis.qfilter.TorqueController`), the
-  ``smc`` record (a :class:`~rsea_design.smc.design.SmcDesign`), the ``plant`` record
-  (:class:`~rsea_design.analysis.plant.WormPlant`) and the ``actuator`` record (the
-  parameter set's content), each rebuilt through the registry of result kinds
-  (:func:`rsea_design.results.result_class`) by its class's ``from_dict``;
-- what ``rsea-design synthesize --out`` writes (a ``TorqueController``) or ``rsea-design smc
-  --json`` prints (an ``SmcDesign``);
-- what ``rsea-design synthesize --json`` prints: its ``firmware`` key (a
-  :class:`~rsea_design.synthesis.qfilter.DiscreteController`), ``Q``, ``pid``, ``weight``,
-  ``margin_db``, ``margin_w_db``, ``margin_target_db``, ``params``;
+:func:`load_design` reads one document and hands its typed results to the same
+constructor. Each document declares its kind, and each kind has one shape
+(:data:`DOCUMENT_KINDS`):
 
-and returns a :class:`~rsea_design.controller.ControllerDesign`. Every firmware number is
-the result's own (the synthesis stage discretized the PID, the filters and Q(z); the SMC
-stage computed I_hat and the filter poles); the parameter set is the one the results
-record, so the export never looks for a file. What is checked here is consistency
-(Q(z) sections against Q(z), the discrete PID against the continuous one) and the
+- ``"format": "rsea-design-results/1"``: a study's ``results.json`` (or its folder); its stage
+  records are rebuilt through the registry of result kinds
+  (:func:`rsea_design.results.result_class`);
+- ``"kind": "torque_controller"``: what ``rsea-design synthesize --out`` writes, a
+  ``TorqueController`` with the ``plant`` and ``discrete_check`` its sampled loop was
+  checked on;
+- ``"kind": "synthesize"``: what ``rsea-design synthesize --json`` prints: its ``firmware``
+  key (a :class:`~rsea_design.synthesis.qfilter.DiscreteController`), ``Q``, ``pid``,
+  ``weight``, ``margin_db``, ``margin_w_db``, ``margin_target_db``, ``params``, ``plant``,
+  ``discrete_check``;
+- ``"kind": "smc_design"``: an ``SmcDesign`` (``rsea-design smc --json``'s result).
+
+Every firmware number is the result's own (the synthesis stage discretized the PID, the
+filters and Q(z); the SMC stage computed I_hat and the filter poles); the parameter set is
+the one the results record, so the export never looks for a file. What is checked here is
+consistency (Q(z) sections against Q(z), the discrete PID against the continuous one) and the
 robust-stability margin, recomputed from Q(s) and W(s) (:mod:`.bounds`); the sampled loop
 and the bounds are checked by :func:`~rsea_design.export.check_design`. Missing or
 malformed results raise :class:`~rsea_design.errors.InputError` naming the file and the
@@ -35,12 +45,14 @@ from typing import Any, Mapping
 from .. import __version__
 from ..analysis.discrete import DiscreteCheck
 from ..analysis.plant import WormPlant
-from ..controller.design import ControllerDesign
+from ..controller.design import (DESIGN_TYPES, ControllerDesign, SlidingModeDesign,
+                                 TorqueLoopDesign)
 from ..controller.sos import firmware_sos
+from ..document import RESULTS_FORMAT
 from ..errors import ExportError, InputError
 from ..limits import MAX_RESULTS_BYTES, load_json_file
 from ..params import CrseaParams, RseaParams, load_params
-from ..results import merge_timings, result_class
+from ..results import Result, merge_timings, result_class
 from ..smc.design import SmcDesign
 from ..synthesis.closed_loop import PidGains
 from ..synthesis.qfilter import DiscreteController, TorqueController
@@ -50,11 +62,17 @@ from .sos import check_sos
 #: the paper's robust-stability requirement [TMECH12] (synthesize's default; the results
 #: record their own target, ``margin_target_db``)
 DEFAULT_MARGIN_DB = 15.0
-#: the ``format`` of a study's results.json (``rsea_design.study.runner.RESULTS_FORMAT``)
-RESULTS_FORMAT = "rsea-design-results/1"
 #: the SMC stage's metrics: stored numbers that must be finite (a NaN means the optimization
 #: never measured the design, e.g. a skip longer than the walk)
 SMC_METRICS = ("rms_error_Nm", "chatter_Nm", "input_chatter_Nm")
+#: the document kinds :func:`load_design` reads (the declared ``format`` of a results.json,
+#: else the declared ``kind``), and what writes each
+DOCUMENT_KINDS = {RESULTS_FORMAT: "a study's results.json (rsea-design run)",
+                  "torque_controller": "rsea-design synthesize --out",
+                  "synthesize": "rsea-design synthesize --json",
+                  "smc_design": "an SmcDesign (rsea-design smc --json)"}
+#: the stages whose results the torque loop's header lists as identified (provenance)
+_IDENTIFY_STAGES = ("identify.friction", "identify.spring", "identify.inertia")
 
 
 def _read(source: str | Path | Mapping) -> tuple[dict, str]:
@@ -70,6 +88,27 @@ def _read(source: str | Path | Mapping) -> tuple[dict, str]:
     if not isinstance(doc, dict):
         raise InputError(f"{p}: expected a JSON object, found {type(doc).__name__}")
     return doc, str(p)
+
+
+def document_kind(doc: Mapping, name: str) -> str:
+    """The kind a document declares (its ``format``, else its ``kind``: a key of
+    :data:`DOCUMENT_KINDS`); InputError naming what was found and what is expected."""
+    expected = ("expected a study results.json ('format': " + repr(RESULTS_FORMAT) + ") or a "
+                "document declaring its 'kind': " + ", ".join(
+                    f"{k!r} ({v})" for k, v in DOCUMENT_KINDS.items() if k != RESULTS_FORMAT))
+    if "format" in doc or "stages" in doc:
+        if doc.get("format") != RESULTS_FORMAT:
+            raise InputError(f"{name}: 'format': found {doc.get('format')!r:.60}, expected "
+                             f"{RESULTS_FORMAT!r} (a results.json written by `rsea-design run`)")
+        return RESULTS_FORMAT
+    kind = doc.get("kind")
+    if kind is None:
+        raise InputError(f"{name}: holds no design to export: declares no document kind (no "
+                         f"'format' or 'kind' key); {expected}; found top-level keys: "
+                         f"{', '.join(sorted(map(str, doc)))[:300]}")
+    if kind not in DOCUMENT_KINDS or kind == RESULTS_FORMAT:
+        raise InputError(f"{name}: 'kind': found {kind!r:.60}; {expected}")
+    return kind
 
 
 def _decode(cls, data: Any, where: str):
@@ -174,41 +213,54 @@ def _params_from_data(data: Any, where: str) -> CrseaParams | RseaParams:
     raise InputError(f"{where}: not a parameter set ({'; '.join(errors)})")
 
 
-def _form(doc: dict, name: str):
-    """(torque, smc, plant, actuator) of a document: each typed, or None."""
-    if "format" in doc or "stages" in doc:
-        if doc.get("format") != RESULTS_FORMAT:
-            raise InputError(f"{name}: 'format': found {doc.get('format')!r:.60}, expected "
-                             f"{RESULTS_FORMAT!r} (a results.json written by `rsea-design run`)")
-        syn = _record(doc, "synthesis", (TorqueController,), name)
-        smc = _record(doc, "smc", (SmcDesign,), name)
-        plant = _record(doc, "plant", (WormPlant,), name)
-        act = _record(doc, "actuator", (CrseaParams, RseaParams), name)
-        return (_Torque.from_result(syn) if syn is not None else None), smc, plant, act
-    # synthesize's --json and --out: the plant its sampled loop was checked on, when recorded
-    plant = (_decode(WormPlant, doc["plant"], f"{name}: plant")
-             if isinstance(doc.get("plant"), Mapping) else None)
-    if "firmware" in doc and "Q" in doc:
-        return _Torque.from_cli(doc, name), None, plant, None
-    if "q_num" in doc and "discrete" in doc:
-        ctl = {k: v for k, v in doc.items() if k not in ("plant", "discrete_check")}
-        return _Torque.from_result(_decode(TorqueController, ctl, name)), None, plant, None
-    if "phi_swing" in doc and "phi_stance" in doc:
-        return None, _decode(SmcDesign, doc, name), None, None
-    raise InputError(f"{name}: holds no design to export: expected a study results.json (key "
-                     "'format'), the JSON of rsea-design synthesize --json (keys Q, firmware, ...) "
-                     "or --out (a TorqueController), or of rsea-design smc --json (an SmcDesign); "
-                     f"found top-level keys: {', '.join(sorted(map(str, doc)))[:300]}")
+def _staged(doc: dict, name: str) -> dict[str, Any]:
+    """The typed results of a results.json that the export reads (absent stages left out)."""
+    out = {}
+    for stage, expected in (("synthesis", (TorqueController,)), ("smc", (SmcDesign,)),
+                            ("plant", (WormPlant,)), ("actuator", (CrseaParams, RseaParams)),
+                            ("discrete_check", (DiscreteCheck,)),
+                            *((s, (Result,)) for s in _IDENTIFY_STAGES)):
+        res = _record(doc, stage, expected, name)
+        if res is not None:
+            out[stage] = res
+    return out
 
 
-def _discrete_check(doc: dict, name: str) -> DiscreteCheck | None:
-    """The sampled-loop check the stage ran (a study's ``discrete_check`` record, or the
-    ``discrete_check`` key synthesize writes), or None."""
-    if "stages" in doc:
-        return _record(doc, "discrete_check", (DiscreteCheck,), name)
-    if isinstance(doc.get("discrete_check"), Mapping):
-        return _decode(DiscreteCheck, doc["discrete_check"], f"{name}: discrete_check")
-    return None
+def _loop_records(doc: Mapping, name: str) -> dict[str, Any]:
+    """The ``plant`` and ``discrete_check`` keys synthesize writes beside its controller."""
+    out = {}
+    for key, cls in (("plant", WormPlant), ("discrete_check", DiscreteCheck)):
+        if doc.get(key) is not None:
+            out[key] = _decode(cls, doc[key], f"{name}: {key}")
+    return out
+
+
+def _bare(doc: Mapping, name: str, kind: str) -> dict[str, Any]:
+    """The typed results of a document of ``kind`` other than a results.json."""
+    body = {k: v for k, v in doc.items() if k != "kind"}
+    if kind == "smc_design":
+        return {"smc": _decode(SmcDesign, body, name)}
+    if kind == "synthesize":
+        return {"synthesis": _Torque.from_cli(body, name), **_loop_records(body, name)}
+    ctl = {k: v for k, v in body.items() if k not in ("plant", "discrete_check")}
+    return {"synthesis": _decode(TorqueController, ctl, name), **_loop_records(body, name)}
+
+
+def _friction_used(doc: Mapping) -> bool:
+    """The study's ``identify.friction.use_in_design`` (default true) from a results.json's
+    ``config``: false means the friction test is another actuator's (the kong study's TRO 2021
+    worm drive)."""
+    cfg = doc.get("config") if isinstance(doc.get("config"), Mapping) else {}
+    ident = cfg.get("identify") if isinstance(cfg.get("identify"), Mapping) else {}
+    sec = ident.get("friction") if isinstance(ident.get("friction"), Mapping) else {}
+    return sec.get("use_in_design", True) is True
+
+
+def _provenance(doc: Mapping) -> dict[str, str]:
+    prov = doc.get("provenance") if isinstance(doc.get("provenance"), Mapping) else {}
+    return {"toolkit_version": str(prov.get("toolkit_version", __version__)),
+            "study_name": str(doc.get("study", "") or ""),
+            "config_hash": str(prov.get("config_hash", "") or "")}
 
 
 def _check_plant_fields(chk: DiscreteCheck | None, fields: Mapping, name: str) -> dict[str, Any]:
@@ -243,13 +295,6 @@ def _check_plant_fields(chk: DiscreteCheck | None, fields: Mapping, name: str) -
                     for i, m in enumerate(chk.mu_grid))))
 
 
-def _provenance(doc: Mapping) -> dict[str, str]:
-    prov = doc.get("provenance") if isinstance(doc.get("provenance"), Mapping) else {}
-    return {"toolkit_version": str(prov.get("toolkit_version", __version__)),
-            "study_name": str(doc.get("study", "") or ""),
-            "config_hash": str(prov.get("config_hash", "") or "")}
-
-
 #: identified quantities the header's provenance lists: stage -> ((field, stderr field (``stderr.X``:
 #: key X of the result's ``stderr`` dict; empty: none), label, unit))
 _IDENTIFIED = {
@@ -262,58 +307,43 @@ _IDENTIFIED = {
 }
 
 
-def _identified_lines(doc: Mapping) -> tuple[str, ...]:
-    """``value +- stderr unit (stage)`` of each quantity the study identified (numbers only:
-    anything else in the file is left out), for the header's provenance comments."""
-    stages = doc.get("stages") if isinstance(doc.get("stages"), Mapping) else {}
-    used = _friction_used(doc)
+def _identified_lines(results: Mapping[str, Any], friction_used: bool) -> tuple[str, ...]:
+    """``value +- stderr unit (stage)`` of each quantity the study identified (finite numbers
+    only), for the header's provenance comments."""
     out = []
     for stage, items in _IDENTIFIED.items():
-        if stage == "identify.friction" and not used:
-            continue            # another actuator's friction (use_in_design: false)
-        rec = stages.get(stage)
-        res = rec.get("result") if isinstance(rec, Mapping) else None
-        if not isinstance(res, Mapping) or (stage == "plant" and not res.get("identified")):
-            continue
+        res = results.get(stage)
+        if res is None or (stage == "identify.friction" and not friction_used) \
+                or (stage == "plant" and not getattr(res, "identified", False)):
+            continue        # absent, or another actuator's friction (use_in_design: false)
         for key, se_key, label, unit in items:
-            v = res.get(key)
+            v = getattr(res, key, None)
             if isinstance(v, bool) or not isinstance(v, (int, float)) or not math.isfinite(v):
                 continue
             if se_key.startswith("stderr."):       # a fit's stderr dict (FrictionFit.stderr)
-                errs = res.get("stderr")
+                errs = getattr(res, "stderr", None)
                 se = errs.get(se_key[len("stderr."):]) if isinstance(errs, Mapping) else None
             else:
-                se = res.get(se_key) if se_key else None
+                se = getattr(res, se_key, None) if se_key else None
             err = (f" +- {float(se):.3g}" if isinstance(se, (int, float)) and not isinstance(se, bool)
                    and math.isfinite(se) else "")
             out.append(f"{label} = {float(v):.7g}{err}{'' if unit == '1' else ' ' + unit} ({stage})")
     return tuple(out)
 
 
-def _friction_used(doc: Mapping) -> bool:
-    """The study's ``identify.friction.use_in_design`` (default true): false means the friction
-    test is another actuator's (the kong study's TRO 2021 worm drive)."""
-    cfg = doc.get("config") if isinstance(doc.get("config"), Mapping) else {}
-    ident = cfg.get("identify") if isinstance(cfg.get("identify"), Mapping) else {}
-    sec = ident.get("friction") if isinstance(ident.get("friction"), Mapping) else {}
-    return sec.get("use_in_design", True) is True
-
-
-def _identified_friction(doc: Mapping, name: str) -> dict[str, float]:
+def _identified_friction(results: Mapping[str, Any], friction_used: bool,
+                         name: str) -> dict[str, float]:
     """A cRSEA study's identified friction a1, a2, a3 (``identify.friction`` used in the
     design, ``use_in_design``), for the header's RSEA_FRICTION_A*: the identified values,
     not the parameter set's zeros. Empty without them."""
-    stages = doc.get("stages") if isinstance(doc.get("stages"), Mapping) else {}
-    rec = stages.get("identify.friction")
-    if not (isinstance(rec, Mapping) and isinstance(rec.get("result"), Mapping)
-            and _friction_used(doc)):
+    res = results.get("identify.friction")
+    keys = ("a1_Nm", "a2_Nm", "a3_Nm_s_per_rad")
+    if res is None or not friction_used or not all(hasattr(res, k) for k in keys):
         return {}
-    res = rec["result"]
-    if not all(k in res for k in ("a1_Nm", "a2_Nm", "a3_Nm_s_per_rad")):
-        return {}
-    return {f"friction_{k}": check_number(f"friction_{k}", _num(res[k], f"{name}: identify.friction.{k}"),
+    return {f"friction_{k}": check_number(f"friction_{k}", _num(getattr(res, k), f"{name}: "
+                                                               f"identify.friction.{k}"),
                                           f"{name}: stages.identify.friction.result.{k}")
-            for k in ("a1_Nm", "a2_Nm", "a3_Nm_s_per_rad")}
+            for k in keys}
 
 
 def _actuator_fields(p) -> dict[str, Any]:
@@ -327,8 +357,7 @@ def _actuator_fields(p) -> dict[str, Any]:
     return dict(actuator=p.name, n_spur=1.0, n_worm=1.0, spring_k_Nm_per_rad=p.spring_k_Nm_per_rad,
                 extended_inertia_kg_m2=p.inertia_kg_m2, friction_a1_Nm=p.friction_a1_Nm,
                 friction_a2_Nm=p.friction_a2_Nm, friction_a3_Nm_s_per_rad=p.friction_a3_Nm_s_per_rad,
-                torque_limit_Nm=p.motor_torque_limit_Nm, sample_time_s=p.sample_time_s,
-                stance_grf_fraction=p.stance_grf_fraction, body_weight_N=p.body_weight_N, params=p)
+                torque_limit_Nm=p.motor_torque_limit_Nm, sample_time_s=p.sample_time_s, params=p)
 
 
 def _check_pid(fw: DiscreteController, pid: PidGains, where: str) -> None:
@@ -370,7 +399,7 @@ def _torque_fields(t: _Torque, where: str) -> dict[str, Any]:
             raise ExportError(f"{where}.discrete.q_sos: {err}") from None
     wd = fw.pid.d_filter_cutoff_rad_s
     return dict(
-        has_torque_loop=True, sample_time_s=ts, pid_kp=t.pid.KP, pid_ki_per_s=t.pid.KI,
+        sample_time_s=ts, pid_kp=t.pid.KP, pid_ki_per_s=t.pid.KI,
         pid_kd_s=t.pid.KD, pid_i_b0=fw.pid.KI_Ts, pid_i_b1=0.0, pid_d_a=fw.pid.d_alpha,
         pid_d_b=fw.pid.d_b,
         pid_method=(f"backward Euler, derivative filter {wd:g} rad/s" if wd > 0
@@ -404,7 +433,7 @@ def _smc_fields(smc: SmcDesign, where: str) -> dict[str, Any]:
                           "export its result")
     m = smc.model
     return dict(
-        has_smc=True, sample_time_s=check_number("sample_time_s", smc.sample_time_s,
+        sample_time_s=check_number("sample_time_s", smc.sample_time_s,
                                                  f"{where}.sample_time_s"),
         friction_a1_Nm=m[0], friction_a2_Nm=m[1], friction_a3_Nm_s_per_rad=m[2],
         extended_inertia_kg_m2=m[3], spring_k_Nm_per_rad=m[4], smc_model_inertia_kg_m2=m[3],
@@ -420,88 +449,135 @@ def _smc_fields(smc: SmcDesign, where: str) -> dict[str, Any]:
 def load_design(source: str | Path | Mapping, *, params: Any = None,
                 controller: str | None = None, min_margin_db: float | None = None,
                 torque_limit_Nm: float | None = None) -> ControllerDesign:
-    """The :class:`ControllerDesign` held by typed results (a file or its parsed JSON).
+    """The design held by one document (a file or its parsed JSON) of a declared kind
+    (:data:`DOCUMENT_KINDS`), built by :func:`design_from_results`.
 
     Parameters
     ----------
     source : path or mapping
         A study ``results.json`` (or its folder), a ``synthesize --json``/``--out`` JSON or an
-        ``smc --json`` JSON.
+        SmcDesign JSON (``"kind": "smc_design"``).
+    params, controller, min_margin_db, torque_limit_Nm
+        As :func:`design_from_results`.
+
+    Examples
+    --------
+    >>> from rsea_design.export.examples import paper_results
+    >>> d = load_design(paper_results())
+    >>> type(d).__name__, len(d.q_sos), d.pid_kp
+    ('TorqueLoopDesign', 1, 5.0)
+    """
+    doc, name = _read(source)
+    kind = document_kind(doc, name)
+    if kind == RESULTS_FORMAT:
+        return design_from_results(_staged(doc, name), name=name, provenance=_provenance(doc),
+                                   friction_used=_friction_used(doc), params=params,
+                                   controller=controller, min_margin_db=min_margin_db,
+                                   torque_limit_Nm=torque_limit_Nm)
+    return design_from_results(_bare(doc, name, kind), name=name, staged=False, params=params,
+                               controller=controller, min_margin_db=min_margin_db,
+                               torque_limit_Nm=torque_limit_Nm)
+
+
+def _design_type(results: Mapping[str, Any], controller: str | None,
+                 name: str) -> type[ControllerDesign]:
+    """The design type asked for (``controller``), else the torque loop when the results hold
+    a synthesis, else the sliding mode; ExportError when the results do not hold it."""
+    if controller is None:
+        controller = "torque_loop" if results.get("synthesis") is not None else "smc"
+    cls = DESIGN_TYPES.get(controller)
+    if cls is None:
+        raise ExportError(f"controller: found {controller!r}, expected "
+                          f"{' or '.join(map(repr, DESIGN_TYPES))}")
+    stage, what = ((("synthesis", "synthesis result (a TorqueController)"))
+                   if cls is TorqueLoopDesign else ("smc", "SMC result (an SmcDesign)"))
+    if results.get(stage) is None:
+        if results.get("synthesis") is None and results.get("smc") is None:
+            raise InputError(f"{name}: holds no design to export: expected a 'synthesis' or an "
+                             "'smc' stage result")
+        raise ExportError(f"{name}: controller {controller!r} asked for, but the file holds no "
+                          f"{what}")
+    return cls
+
+
+def design_from_results(results: Mapping[str, Any], *, name: str = "<results>",
+                        staged: bool = True, provenance: Mapping[str, str] | None = None,
+                        friction_used: bool = True, params: Any = None,
+                        controller: str | None = None, min_margin_db: float | None = None,
+                        torque_limit_Nm: float | None = None) -> ControllerDesign:
+    """The :class:`TorqueLoopDesign` or :class:`SlidingModeDesign` of typed stage results.
+
+    Parameters
+    ----------
+    results : mapping
+        Stage name -> result: ``synthesis`` (TorqueController) and/or ``smc`` (SmcDesign),
+        optionally ``plant``, ``discrete_check``, ``actuator``, ``identify.*``.
+    name, staged : str, bool
+        What error messages call the source (a file), and whether its results are stage
+        records (``stages.synthesis.result``) or the document itself.
+    provenance : mapping, optional
+        ``toolkit_version``, ``study_name``, ``config_hash`` (default: this toolkit, none).
+    friction_used : bool
+        The study's ``identify.friction.use_in_design``.
     params : str, path or parameter set, optional
         Another parameter set than the one the results record (default: the recorded one:
         the SMC result's own set, else the study's actuator stage, else the synthesis
         result's).
     controller : {"torque_loop", "smc"}, optional
-        Which design to export when the results hold both (default the torque loop).
+        Which design to build when the results hold both (default the torque loop).
     min_margin_db : float, optional
         Required robust-stability margin [dB]; default the synthesis's target
         (``margin_target_db``), else 15 dB ([TMECH12]).
     torque_limit_Nm : float, optional
         Motor torque command limit; default the SMC loop's, else the parameter set's stall
         torque (cRSEA).
-
-    Examples
-    --------
-    >>> from rsea_design.export.examples import paper_results
-    >>> d = load_design(paper_results())
-    >>> d.controller, len(d.q_sos), d.pid_kp
-    ('torque_loop', 1, 5.0)
     """
-    doc, name = _read(source)
-    torque, smc, plant, act = _form(doc, name)
-    if torque is None and smc is None:
-        raise InputError(f"{name}: holds no design to export: expected a 'synthesis' or an 'smc' "
-                         "stage result")
-    if controller is None:
-        controller = "torque_loop" if torque is not None else "smc"
-    if controller not in ("torque_loop", "smc"):
-        raise ExportError(f"controller: found {controller!r}, expected 'torque_loop' or 'smc'")
-    if controller == "torque_loop" and torque is None:
-        raise ExportError(f"{name}: controller 'torque_loop' asked for, but the file holds no "
-                          "synthesis result (a TorqueController)")
-    if controller == "smc" and smc is None:
-        raise ExportError(f"{name}: controller 'smc' asked for, but the file holds no SMC result "
-                          "(an SmcDesign)")
-    where = f"{name}: stages.synthesis.result" if controller == "torque_loop" else \
-        f"{name}: stages.smc.result"
-    if "stages" not in doc:
-        where = name
+    cls = _design_type(results, controller, name)
+    act, smc, syn = results.get("actuator"), results.get("smc"), results.get("synthesis")
+    torque = None if syn is None else (syn if isinstance(syn, _Torque) else _Torque.from_result(syn))
+    stage = "synthesis" if cls is TorqueLoopDesign else "smc"
+    where = f"{name}: stages.{stage}.result" if staged else name
     if params is not None:
         p = load_params(params)
-    elif controller == "smc":
+    elif cls is SlidingModeDesign:
         p = smc.param_set if smc.param_set is not None else act
     else:
         p = torque.params if torque.params is not None else act
     if p is None:
         raise ExportError(f"{where}: the results record no parameter set (the design's actuator); "
                           "re-run the stage with this toolkit, or name one with --params")
-    if controller == "torque_loop" and not isinstance(p, CrseaParams):
-        raise ExportError(f"parameter set '{p.name}': a {type(p).kind} set; the torque loop of "
-                          "[TMECH12] needs a compact-RSEA set (model: crsea)")
-    if controller == "smc" and not isinstance(p, RseaParams):
-        raise ExportError(f"parameter set '{p.name}': a {type(p).kind} set; the sliding mode of "
-                          "[JMD11] needs an RSEA set (model: rsea)")
-    fields: dict[str, Any] = {"controller": controller, **_provenance(doc), **_actuator_fields(p)}
-    if controller == "torque_loop":
+    need = CrseaParams if cls is TorqueLoopDesign else RseaParams
+    if not isinstance(p, need):
+        raise ExportError(f"parameter set '{p.name}': a {type(p).kind} set; " + (
+            "the torque loop of [TMECH12] needs a compact-RSEA set (model: crsea)"
+            if cls is TorqueLoopDesign else
+            "the sliding mode of [JMD11] needs an RSEA set (model: rsea)"))
+    prov = dict(provenance) if provenance is not None else {
+        "toolkit_version": __version__, "study_name": "", "config_hash": ""}
+    fields: dict[str, Any] = {**prov, **_actuator_fields(p)}
+    if cls is TorqueLoopDesign:
         fields.update(_torque_fields(torque, where))
-        fields.update(_identified_friction(doc, name), identified=_identified_lines(doc))
+        fields.update(_identified_friction(results, friction_used, name),
+                      identified=_identified_lines(results, friction_used))
         if min_margin_db is not None:
             check_number("margin_required_db", min_margin_db, "--min-margin-db")
         fields["margin_required_db"] = float(min_margin_db if min_margin_db is not None
                                              else torque.margin_target_db)
-        if plant is not None:
-            fields.update(plant_worm_mu=plant.worm_friction_mu,
-                          plant_worm_mu_source=plant.source,
-                          plant_mu_range=tuple(dict.fromkeys(
-                              check_number("plant_worm_mu", m,
-                                           f"{name}: stages.plant.result.mu_range[{i}]")
-                              for i, m in enumerate(plant.mu_range))))
-        else:
-            fields.update(plant_worm_mu=p.worm_friction_mu,
-                          plant_worm_mu_source=f"parameter set '{p.name}' (worm_friction_mu)")
-        fields.update(_check_plant_fields(_discrete_check(doc, name), fields, name))
+        fields.update(_plant_fields(results.get("plant"), p, name))
+        fields.update(_check_plant_fields(results.get("discrete_check"), fields, name))
     else:
         fields.update(_smc_fields(smc, where))
     if torque_limit_Nm is not None:
         fields["torque_limit_Nm"] = float(torque_limit_Nm)
-    return ControllerDesign(**fields)
+    return cls(**fields)
+
+
+def _plant_fields(plant: WormPlant | None, p: CrseaParams, name: str) -> dict[str, Any]:
+    """The worm friction the torque loop is verified on: the study's plant, else the set's."""
+    if plant is None:
+        return dict(plant_worm_mu=p.worm_friction_mu,
+                    plant_worm_mu_source=f"parameter set '{p.name}' (worm_friction_mu)")
+    return dict(plant_worm_mu=plant.worm_friction_mu, plant_worm_mu_source=plant.source,
+                plant_mu_range=tuple(dict.fromkeys(
+                    check_number("plant_worm_mu", m, f"{name}: stages.plant.result.mu_range[{i}]")
+                    for i, m in enumerate(plant.mu_range))))

@@ -20,10 +20,12 @@ control); a value outside is a corrupted or hostile file, not a design:
 
 from __future__ import annotations
 
+import dataclasses
 import math
 
 import numpy as np
 
+from ..controller.design import SlidingModeDesign, TorqueLoopDesign
 from ..errors import ExportError, RseaError
 from ..synthesis.discretize import max_mismatch_db
 from ..synthesis.qfilter import verify_q
@@ -111,16 +113,14 @@ def check_number(name: str, value: float, label: str | None = None) -> float:
 def check_bounds(design) -> None:
     """Every number of ``design`` the firmware uses within :data:`BOUNDS`; the sampled
     surface contraction ``lambda T < 2``; the clamp within the recorded motor's limit."""
-    fields = [f for f in BOUNDS if f != "margin_required_db" and not f.startswith("target_")]
-    if design.controller == "torque_loop":
-        fields = [f for f in fields if not f.startswith(("phi_", "smc_"))]
+    if isinstance(design, TorqueLoopDesign):
         check_number("margin_required_db", design.margin_required_db)
-    else:
-        fields = [f for f in fields if not f.startswith(("pid_", "plant_"))
-                  and f != "inertia_compensation"]
-    for f in fields:
-        check_number(f, getattr(design, f))
-    if design.controller == "smc" and not design.smc_lambda_per_s * design.sample_time_s < 2.0:
+    own = {f.name for f in dataclasses.fields(design)}
+    for f in BOUNDS:
+        if f in own and f != "margin_required_db" and not f.startswith("target_"):
+            check_number(f, getattr(design, f))
+    if isinstance(design, SlidingModeDesign) and \
+            not design.smc_lambda_per_s * design.sample_time_s < 2.0:
         raise ExportError(f"smc_lambda_per_s: lambda T = {design.smc_lambda_per_s * design.sample_time_s:g}"
                           f" (lambda {design.smc_lambda_per_s:g} 1/s, T {design.sample_time_s:g} s), "
                           "expected < 2 so that the sampled surface e[k+1] = (1 - lambda T) e[k] "

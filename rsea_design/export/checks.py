@@ -50,7 +50,7 @@ import control
 import numpy as np
 
 from ..controller import smc_law
-from ..controller.design import ControllerDesign
+from ..controller.design import ControllerDesign, SlidingModeDesign, TorqueLoopDesign
 from ..controller.linear import max_pole_modulus, torque_loop_linear, torque_loop_open_at_command
 from ..errors import ExportError
 from ..analysis.discrete import worm_plant_inertia
@@ -89,12 +89,12 @@ class DesignCheck(Result):
     margin_targets: MarginTargets | None = None
 
 
-def plant_recorded(design: ControllerDesign) -> bool:
+def plant_recorded(design: TorqueLoopDesign) -> bool:
     """Whether the design carries the plant non-idealities of the study's sampled-loop check."""
     return bool(design.plant_nonidealities_source)
 
 
-def discrete_closed_loop(design: ControllerDesign, amplification: float | None = None,
+def discrete_closed_loop(design: TorqueLoopDesign, amplification: float | None = None,
                          effective_inertia_kg_m2: float | None = None) -> control.StateSpace:
     """The linearized sampled closed loop tau_D -> tau_O of the exported torque loop.
 
@@ -116,7 +116,7 @@ def discrete_closed_loop(design: ControllerDesign, amplification: float | None =
                               delay_samples=float(design.plant_delay_samples))
 
 
-def design_targets(design: ControllerDesign) -> MarginTargets | None:
+def design_targets(design: TorqueLoopDesign) -> MarginTargets | None:
     """The margin targets the design records (None: none recorded, the margins are not checked)."""
     vals = (design.target_delay_margin_samples, design.target_gain_margin_db,
             design.target_phase_margin_deg, design.target_peak_sensitivity_db)
@@ -125,7 +125,7 @@ def design_targets(design: ControllerDesign) -> MarginTargets | None:
     return MarginTargets(*vals)
 
 
-def design_margins(design: ControllerDesign, amplification: float | None = None,
+def design_margins(design: TorqueLoopDesign, amplification: float | None = None,
                    effective_inertia_kg_m2: float | None = None) -> LoopMargins:
     """The margins of the exported loop broken at the motor command, on the recorded drive
     (:func:`rsea_design.analysis.margins.loop_margins`)."""
@@ -135,7 +135,7 @@ def design_margins(design: ControllerDesign, amplification: float | None = None,
         current_lag_s=design.plant_current_lag_s, delay_samples=float(design.plant_delay_samples)))
 
 
-def _worm_case(design: ControllerDesign, p, mu: float) -> tuple[float | None, float | None]:
+def _worm_case(design: TorqueLoopDesign, p, mu: float) -> tuple[float | None, float | None]:
     """(A, I_eff) of the plant at worm friction ``mu`` (None, None: the ideal worm at mu = 0 of
     a design that records no plant; one that does gets the check's own A(phi, 0) and J)."""
     if (mu == 0.0 and not plant_recorded(design)) or p is None or not hasattr(p, "worm_angle_rad"):
@@ -143,7 +143,7 @@ def _worm_case(design: ControllerDesign, p, mu: float) -> tuple[float | None, fl
     return worm_plant_inertia(p, mu)
 
 
-def nominal_closed_loop(design: ControllerDesign) -> control.StateSpace:
+def nominal_closed_loop(design: TorqueLoopDesign) -> control.StateSpace:
     """:func:`discrete_closed_loop` on the design's nominal plant (worm friction
     ``plant_worm_mu``), the first loop :func:`check_design` evaluates; what the design predicts."""
     return discrete_closed_loop(design, *_worm_case(design, design.params,
@@ -155,7 +155,7 @@ def check_design(design: ControllerDesign, mu_values=()) -> DesignCheck:
 
     Parameters
     ----------
-    design : ControllerDesign
+    design : TorqueLoopDesign or SlidingModeDesign
     mu_values : sequence of float
         Worm friction coefficients at which the torque loop must also be stable.
 
@@ -174,6 +174,19 @@ def check_design(design: ControllerDesign, mu_values=()) -> DesignCheck:
     >>> chk.max_pole_modulus < 1.0, chk.ideal_worm_stable    # the rig's worm friction stabilizes it
     (True, False)
     """
+    check_finite(design)
+    if isinstance(design, TorqueLoopDesign):
+        return check_torque_loop(design, mu_values)
+    if isinstance(design, SlidingModeDesign):
+        return DesignCheck(controller=design.controller, max_pole_modulus=0.0, mu_checked=(),
+                           margin_db=math.nan, margin_required_db=math.nan,
+                           smc_layer_contraction=check_sliding_mode(design))
+    raise ExportError(f"design: found a {type(design).__name__}, expected a TorqueLoopDesign or "
+                      "a SlidingModeDesign")
+
+
+def check_finite(design: ControllerDesign) -> None:
+    """Every number the firmware uses finite; a positive sample time and torque limit."""
     bad = {k: v for k, v in design.numbers().items() if not math.isfinite(v)}
     if bad:
         first = ", ".join(f"{k} = {v}" for k, v in list(bad.items())[:4])
@@ -183,118 +196,145 @@ def check_design(design: ControllerDesign, mu_values=()) -> DesignCheck:
         raise ExportError(f"sample_time_s: found {design.sample_time_s}, expected > 0 [s]")
     if design.torque_limit_Nm <= 0:
         raise ExportError(f"torque_limit_Nm: found {design.torque_limit_Nm}, expected > 0 [N m]")
-    max_mod, mus, contraction = 0.0, (), math.nan
-    extra: dict = {}
-    if design.controller == "torque_loop":
-        if not design.q_sos:
-            raise ExportError("torque loop: Q(z) has no sections")
-        for name in ("n_spur", "n_worm", "spring_k_Nm_per_rad", "extended_inertia_kg_m2"):
-            if getattr(design, name) <= 0:
-                raise ExportError(f"{name}: found {getattr(design, name)}, expected > 0")
-        check_bounds(design)
-        if not math.isfinite(design.margin_db):
-            raise ExportError(f"margin_db: found {design.margin_db}; the design carries no verified "
-                              "robust-stability margin")
-        if design.margin_db < design.margin_required_db - MARGIN_TOL_DB:
-            raise ExportError(
-                f"margin_db: the verified robust-stability margin {design.margin_db:.3f} dB is below "
-                f"the required {design.margin_required_db:.3f} dB (min |W^-1/Q|); re-run the "
-                "synthesis with a smaller Q bandwidth, or lower the requirement")
-        p = design.params
-        mu0 = float(design.plant_worm_mu)
-        if not (math.isfinite(mu0) and mu0 >= 0):
-            raise ExportError(f"plant_worm_mu: found {mu0}, expected a worm friction >= 0")
-        if (mu0 > 0 or plant_recorded(design)) and (p is None or not hasattr(p, "worm_angle_rad")):
-            raise ExportError(f"plant_worm_mu = {mu0:g}: the parameter set '{design.actuator}' has no "
-                              "worm geometry to evaluate A(phi, mu); expected a compact-RSEA set")
-        a0, ie0 = _worm_case(design, p, mu0)
-        src = f" ({design.plant_worm_mu_source})" if design.plant_worm_mu_source else ""
-        plant_label = (f"nominal plant (worm mu = {mu0:g}, A = {a0:.3f}){src}" if mu0 > 0
-                       else "nominal plant (worm mu = 0: the ideal worm, A = N_W)")
-        cases: list[tuple[str, float | None, float | None]] = [(plant_label, a0, ie0)]
-        for mu in mu_values:
-            if p is None or not hasattr(p, "worm_angle_rad"):
-                break
-            a, ieff = _worm_case(design, p, float(mu))
-            cases.append((f"worm friction mu = {mu:g} (A = {a if a is not None else design.n_worm:.3f})",
-                          a, ieff))
-            mus = (*mus, float(mu))
-        plant_mod = math.nan
-        targets = design_targets(design) if plant_recorded(design) else None
-        worst = None
-        for label, a, ieff in cases:
-            sys = discrete_closed_loop(design, a, ieff)
-            m = max_pole_modulus(sys)
-            if not m < 1.0 - 1e-9:
-                poles = np.linalg.eigvals(sys.A)
-                worst = poles[int(np.argmax(np.abs(poles)))]
-                w_c = (design.pid_kd_s * design.n_spur * design.spring_k_Nm_per_rad
-                       / (design.n_worm * design.extended_inertia_kg_m2))
-                hint = (f"; the derivative term crosses over near K_D N_S k/(N_W I_E) = {w_c:.0f} "
-                        f"rad/s, above the Nyquist frequency pi/T = {math.pi / design.sample_time_s:.0f}"
-                        " rad/s: lower K_D (and K_P) or sample faster"
-                        if w_c > math.pi / design.sample_time_s else "")
-                raise ExportError(
-                    f"discrete closed loop unstable at {label}: pole {worst.real:.6f}"
-                    f"{worst.imag:+.6f}j, |z| = {m:.6f} (expected every |z| < 1) with the PID "
-                    f"(K_P {design.pid_kp:g}, K_I {design.pid_ki_per_s:g}, K_D {design.pid_kd_s:g}), "
-                    f"Q(z) and T = {design.sample_time_s:g} s{hint}")
-            if math.isnan(plant_mod):
-                plant_mod = m
-            max_mod = max(max_mod, m)
-            if targets is not None:
-                lm = design_margins(design, a, ieff)
-                worst = lm if worst is None else worst_margins([worst, lm])
-                lines = shortfall_lines(lm, targets, label)
-                if lines:
-                    raise ExportError(f"sampled loop on the drive (delay {design.plant_delay_samples:g} "
-                                      f"samples, current lag {design.plant_current_lag_s:g} s): "
-                                      f"{lines[0]}")
-        if mu0 == 0.0:
-            ideal = plant_mod
-        else:
-            ideal = max_pole_modulus(discrete_closed_loop(design, *_worm_case(design, p, 0.0)))
-        ideal_stable = ideal < 1.0 - 1e-9
-        notes: tuple[str, ...] = ()
-        if not plant_recorded(design):
-            notes += ("the plant non-idealities (current-loop lag, transport delay, motor viscous "
-                      "friction) were not recorded with this design: the loop was checked on the "
-                      "idealized plant (none of them), which the study's sampled-loop check did "
-                      "not evaluate; re-run the study with this toolkit (rsea-design run "
-                      "--force: its discrete_check stage records them) or synthesize --out, and "
-                      "export that to check the same loop",)
-        if not ideal_stable:
-            notes += (f"with an ideal worm (mu = 0, A = N_W) this design is unstable at "
-                     f"{1.0 / design.sample_time_s:g} Hz: |z| = {ideal:.4f}; the plant's worm "
-                     f"friction mu = {mu0:.4g}{src} stabilizes it (|z| = {plant_mod:.4f}): do not "
-                     "run it on a worm with much less friction",)
-        extra = dict(plant_worm_mu=mu0, plant_max_pole_modulus=plant_mod,
-                     ideal_worm_max_pole_modulus=ideal, ideal_worm_stable=ideal_stable, notes=notes,
-                     margins=worst, margin_targets=targets)
-    else:
-        for name in ("phi_swing_rad_s", "phi_stance_rad_s", "smc_lambda_per_s",
-                     "smc_model_inertia_kg_m2", "smc_inertia_hat_kg_m2", "spring_k_Nm_per_rad"):
-            if not getattr(design, name) > 0:
-                raise ExportError(f"{name}: found {getattr(design, name)}, expected > 0")
-        if design.smc_k_rad_per_s2 < 0:
-            raise ExportError(f"smc_k_rad_per_s2: found {design.smc_k_rad_per_s2}, expected >= 0")
-        if design.phi_transition_s < 0:
-            raise ExportError(f"phi_transition_s: found {design.phi_transition_s}, expected >= 0 [s]")
-        check_bounds(design)
-        if design.phi_shape not in smc_law.SHAPES:     # a result of an older toolkit
-            raise ExportError(f"phi_shape: found {design.phi_shape!r}, expected one of "
-                              f"{', '.join(smc_law.SHAPES)} (the shapes the law implements); "
-                              "re-run the smc stage with this toolkit")
-        for name in ("smc_speed_filter_a", "smc_accel_filter_a"):
-            if not 0.0 <= getattr(design, name) < 1.0:
-                raise ExportError(f"{name}: found {getattr(design, name)}, expected in [0, 1)")
-        phi_min = min(design.phi_swing_rad_s, design.phi_stance_rad_s)
-        contraction = design.smc_k_rad_per_s2 * design.sample_time_s / phi_min
-        if not contraction < 2.0:
-            raise ExportError(
-                f"sliding layer too thin for the sample time: K T / Phi = {contraction:.3g} "
-                f"(K {design.smc_k_rad_per_s2:g} rad/s^2, T {design.sample_time_s:g} s, Phi "
-                f"{phi_min:g} rad/s), expected < 2 so that S[k+1] = (1 - K T/Phi) S[k] contracts")
-    return DesignCheck(controller=design.controller, max_pole_modulus=max_mod, mu_checked=mus,
+
+
+def check_torque_constants(design: TorqueLoopDesign) -> None:
+    """Q(z) present, positive gears, spring and inertia, the bounds, and a verified margin at
+    least the required one."""
+    if not design.q_sos:
+        raise ExportError("torque loop: Q(z) has no sections")
+    for name in ("n_spur", "n_worm", "spring_k_Nm_per_rad", "extended_inertia_kg_m2"):
+        if getattr(design, name) <= 0:
+            raise ExportError(f"{name}: found {getattr(design, name)}, expected > 0")
+    check_bounds(design)
+    if not math.isfinite(design.margin_db):
+        raise ExportError(f"margin_db: found {design.margin_db}; the design carries no verified "
+                          "robust-stability margin")
+    if design.margin_db < design.margin_required_db - MARGIN_TOL_DB:
+        raise ExportError(
+            f"margin_db: the verified robust-stability margin {design.margin_db:.3f} dB is below "
+            f"the required {design.margin_required_db:.3f} dB (min |W^-1/Q|); re-run the "
+            "synthesis with a smaller Q bandwidth, or lower the requirement")
+
+
+def _worm_geometry(p) -> bool:
+    return p is not None and hasattr(p, "worm_angle_rad")
+
+
+def plant_cases(design: TorqueLoopDesign, mu_values) -> list[tuple[str, float | None, float | None]]:
+    """(label, A, I_eff) of the plants the torque loop is checked on: the nominal one (worm
+    friction ``plant_worm_mu``), then each of ``mu_values``."""
+    p, mu0 = design.params, float(design.plant_worm_mu)
+    if not (math.isfinite(mu0) and mu0 >= 0):
+        raise ExportError(f"plant_worm_mu: found {mu0}, expected a worm friction >= 0")
+    if (mu0 > 0 or plant_recorded(design)) and not _worm_geometry(p):
+        raise ExportError(f"plant_worm_mu = {mu0:g}: the parameter set '{design.actuator}' has no "
+                          "worm geometry to evaluate A(phi, mu); expected a compact-RSEA set")
+    a0, ie0 = _worm_case(design, p, mu0)
+    src = f" ({design.plant_worm_mu_source})" if design.plant_worm_mu_source else ""
+    cases = [(f"nominal plant (worm mu = {mu0:g}, A = {a0:.3f}){src}" if mu0 > 0
+              else "nominal plant (worm mu = 0: the ideal worm, A = N_W)", a0, ie0)]
+    for mu in (mu_values if _worm_geometry(p) else ()):
+        a, ieff = _worm_case(design, p, float(mu))
+        cases.append((f"worm friction mu = {mu:g} (A = {a if a is not None else design.n_worm:.3f})",
+                      a, ieff))
+    return cases
+
+
+def _unstable(design: TorqueLoopDesign, sys, m: float, label: str) -> ExportError:
+    """The refusal of a loop with a pole |z| = ``m`` >= 1 at plant ``label``."""
+    poles = np.linalg.eigvals(sys.A)
+    worst = poles[int(np.argmax(np.abs(poles)))]
+    w_c = (design.pid_kd_s * design.n_spur * design.spring_k_Nm_per_rad
+           / (design.n_worm * design.extended_inertia_kg_m2))
+    hint = (f"; the derivative term crosses over near K_D N_S k/(N_W I_E) = {w_c:.0f} "
+            f"rad/s, above the Nyquist frequency pi/T = {math.pi / design.sample_time_s:.0f}"
+            " rad/s: lower K_D (and K_P) or sample faster"
+            if w_c > math.pi / design.sample_time_s else "")
+    return ExportError(
+        f"discrete closed loop unstable at {label}: pole {worst.real:.6f}"
+        f"{worst.imag:+.6f}j, |z| = {m:.6f} (expected every |z| < 1) with the PID "
+        f"(K_P {design.pid_kp:g}, K_I {design.pid_ki_per_s:g}, K_D {design.pid_kd_s:g}), "
+        f"Q(z) and T = {design.sample_time_s:g} s{hint}")
+
+
+def check_torque_loop(design: TorqueLoopDesign, mu_values=()) -> DesignCheck:
+    """The torque loop's checks: constants and margin (:func:`check_torque_constants`), a
+    stable sampled loop at every plant of :func:`plant_cases` with the recorded margin targets
+    met, and the ideal worm as a diagnostic."""
+    check_torque_constants(design)
+    cases = plant_cases(design, mu_values)
+    targets = design_targets(design) if plant_recorded(design) else None
+    max_mod, plant_mod, worst = 0.0, math.nan, None
+    for label, a, ieff in cases:
+        sys = discrete_closed_loop(design, a, ieff)
+        m = max_pole_modulus(sys)
+        if not m < 1.0 - 1e-9:
+            raise _unstable(design, sys, m, label)
+        plant_mod = m if math.isnan(plant_mod) else plant_mod
+        max_mod = max(max_mod, m)
+        if targets is not None:
+            lm = design_margins(design, a, ieff)
+            worst = lm if worst is None else worst_margins([worst, lm])
+            lines = shortfall_lines(lm, targets, label)
+            if lines:
+                raise ExportError(f"sampled loop on the drive (delay {design.plant_delay_samples:g} "
+                                  f"samples, current lag {design.plant_current_lag_s:g} s): "
+                                  f"{lines[0]}")
+    mu0 = float(design.plant_worm_mu)
+    ideal = plant_mod if mu0 == 0.0 else max_pole_modulus(
+        discrete_closed_loop(design, *_worm_case(design, design.params, 0.0)))
+    return DesignCheck(controller=design.controller, max_pole_modulus=max_mod,
+                       mu_checked=tuple(float(mu) for _, mu in zip(cases[1:], mu_values)),
                        margin_db=design.margin_db, margin_required_db=design.margin_required_db,
-                       smc_layer_contraction=contraction, **extra)
+                       smc_layer_contraction=math.nan, plant_worm_mu=mu0,
+                       plant_max_pole_modulus=plant_mod, ideal_worm_max_pole_modulus=ideal,
+                       ideal_worm_stable=ideal < 1.0 - 1e-9,
+                       notes=_torque_notes(design, ideal, plant_mod), margins=worst,
+                       margin_targets=targets)
+
+
+def _torque_notes(design: TorqueLoopDesign, ideal: float, plant_mod: float) -> tuple[str, ...]:
+    notes: tuple[str, ...] = ()
+    if not plant_recorded(design):
+        notes += ("the plant non-idealities (current-loop lag, transport delay, motor viscous "
+                  "friction) were not recorded with this design: the loop was checked on the "
+                  "idealized plant (none of them), which the study's sampled-loop check did "
+                  "not evaluate; re-run the study with this toolkit (rsea-design run "
+                  "--force: its discrete_check stage records them) or synthesize --out, and "
+                  "export that to check the same loop",)
+    if not ideal < 1.0 - 1e-9:
+        src = f" ({design.plant_worm_mu_source})" if design.plant_worm_mu_source else ""
+        notes += (f"with an ideal worm (mu = 0, A = N_W) this design is unstable at "
+                  f"{1.0 / design.sample_time_s:g} Hz: |z| = {ideal:.4f}; the plant's worm "
+                  f"friction mu = {float(design.plant_worm_mu):.4g}{src} stabilizes it (|z| = "
+                  f"{plant_mod:.4f}): do not run it on a worm with much less friction",)
+    return notes
+
+
+def check_sliding_mode(design: SlidingModeDesign) -> float:
+    """The sliding mode's checks (module docstring); returns the layer's contraction K T / Phi."""
+    for name in ("phi_swing_rad_s", "phi_stance_rad_s", "smc_lambda_per_s",
+                 "smc_model_inertia_kg_m2", "smc_inertia_hat_kg_m2", "spring_k_Nm_per_rad"):
+        if not getattr(design, name) > 0:
+            raise ExportError(f"{name}: found {getattr(design, name)}, expected > 0")
+    if design.smc_k_rad_per_s2 < 0:
+        raise ExportError(f"smc_k_rad_per_s2: found {design.smc_k_rad_per_s2}, expected >= 0")
+    if design.phi_transition_s < 0:
+        raise ExportError(f"phi_transition_s: found {design.phi_transition_s}, expected >= 0 [s]")
+    check_bounds(design)
+    if design.phi_shape not in smc_law.SHAPES:     # a result of an older toolkit
+        raise ExportError(f"phi_shape: found {design.phi_shape!r}, expected one of "
+                          f"{', '.join(smc_law.SHAPES)} (the shapes the law implements); "
+                          "re-run the smc stage with this toolkit")
+    for name in ("smc_speed_filter_a", "smc_accel_filter_a"):
+        if not 0.0 <= getattr(design, name) < 1.0:
+            raise ExportError(f"{name}: found {getattr(design, name)}, expected in [0, 1)")
+    phi_min = min(design.phi_swing_rad_s, design.phi_stance_rad_s)
+    contraction = design.smc_k_rad_per_s2 * design.sample_time_s / phi_min
+    if not contraction < 2.0:
+        raise ExportError(
+            f"sliding layer too thin for the sample time: K T / Phi = {contraction:.3g} "
+            f"(K {design.smc_k_rad_per_s2:g} rad/s^2, T {design.sample_time_s:g} s, Phi "
+            f"{phi_min:g} rad/s), expected < 2 so that S[k+1] = (1 - K T/Phi) S[k] contracts")
+    return contraction

@@ -20,7 +20,7 @@ import jinja2
 import numpy as np
 
 from ..controller import smc_law, torque_law
-from ..controller.design import ControllerDesign
+from ..controller.design import ControllerDesign, SlidingModeDesign, TorqueLoopDesign
 from ..errors import ExportError
 from . import lawgen, qfixed
 from .ctext import CIdent, CNum, CText, c_ident, c_name, c_text, finalize, strip_comments
@@ -220,7 +220,7 @@ def render_files(design: ControllerDesign, precision: str = "float",
     citation = d.params.citation if d.params is not None else ""
     law_header = c_name(lawgen.LAW_NAME + ".h", "law header")
     torque_law_header = c_name(lawgen.TORQUE_LAW_NAME + ".h", "law header")
-    generated = ({lawgen.LAW_NAME} if d.controller == "smc"
+    generated = ({lawgen.LAW_NAME} if isinstance(d, SlidingModeDesign)
                  else {lawgen.TORQUE_LAW_NAME})
     if {header_name, source_name, controller_header} & {g + ext for g in generated
                                                           for ext in (".c", ".h")}:
@@ -239,7 +239,7 @@ def render_files(design: ControllerDesign, precision: str = "float",
             controller_header: env.get_template("rsea_controller.h.j2").render(**ctx),
             source_name: env.get_template("rsea_controller.c.j2").render(**ctx),
         }
-        if d.controller == "smc":
+        if isinstance(d, SlidingModeDesign):
             files.update(lawgen.law_files(precision))
         else:
             files.update(lawgen.torque_files(precision, len(d.q_sos), *torque_law.exact_terms(d)))
@@ -254,16 +254,19 @@ def render_files(design: ControllerDesign, precision: str = "float",
     return out
 
 
-#: the fields of a ControllerDesign the templates see, as numbers (everything else is text or
+#: the fields of each design type the templates see, as numbers (everything else is text or
 #: a checked name, built in _context); a template naming any other field fails (StrictUndefined)
-_NUMBER_FIELDS = (
+_COMMON_NUMBERS = (
     "sample_time_s", "n_spur", "n_worm", "spring_k_Nm_per_rad", "extended_inertia_kg_m2",
-    "friction_a1_Nm", "friction_a2_Nm", "friction_a3_Nm_s_per_rad", "torque_limit_Nm",
+    "friction_a1_Nm", "friction_a2_Nm", "friction_a3_Nm_s_per_rad", "torque_limit_Nm")
+_TORQUE_NUMBERS = _COMMON_NUMBERS + (
     "pid_kp", "pid_ki_per_s", "pid_kd_s", "pid_i_b0", "pid_i_b1", "pid_d_a", "pid_d_b",
-    "inertia_compensation", "plant_worm_mu", "phi_swing_rad_s", "phi_stance_rad_s",
-    "phi_transition_s", "smc_lambda_per_s", "smc_k_rad_per_s2", "smc_model_inertia_kg_m2",
-    "smc_inertia_hat_kg_m2", "smc_speed_filter_a", "smc_accel_filter_a", "smc_sign_width_rad_s",
-    "stance_grf_fraction", "body_weight_N")
+    "inertia_compensation", "plant_worm_mu")
+_SMC_NUMBERS = _COMMON_NUMBERS + (
+    "phi_swing_rad_s", "phi_stance_rad_s", "phi_transition_s", "smc_lambda_per_s",
+    "smc_k_rad_per_s2", "smc_model_inertia_kg_m2", "smc_inertia_hat_kg_m2",
+    "smc_speed_filter_a", "smc_accel_filter_a", "smc_sign_width_rad_s", "stance_grf_fraction",
+    "body_weight_N")
 
 
 def _finite(x: float, field: str) -> float:
@@ -273,12 +276,10 @@ def _finite(x: float, field: str) -> float:
     return v
 
 
-def _smc_context(d: ControllerDesign, crsea: bool, precision: str) -> dict:
+def _smc_context(d: SlidingModeDesign, precision: str) -> dict:
     """What the SMC templates map onto the generated law: its parameters (the numbers of
     :func:`~rsea_design.controller.smc_law.design_parameters`, as macros), state and
     measurement names, the initial state and the arrays' sizes."""
-    if crsea:
-        return dict(smc_p=None)
     try:
         p = smc_law.design_parameters(d)
     except ValueError as err:
@@ -294,12 +295,10 @@ def _smc_context(d: ControllerDesign, crsea: bool, precision: str) -> dict:
         sizes=SimpleNamespace(**lawgen.sizes()))
 
 
-def _torque_context(d: ControllerDesign, crsea: bool, precision: str) -> dict:
+def _torque_context(d: TorqueLoopDesign, precision: str) -> dict:
     """What the torque-loop templates map onto the generated law: its scalar parameters (the
     numbers of :func:`~rsea_design.controller.torque_law.scalar_parameters`, as macros), state
     and measurement names and the arrays' sizes."""
-    if not crsea:
-        return dict(torque_p=None)
     if not d.q_sos:
         raise ExportError("q_sos: found no section, expected Q(z) as one or more biquads")
     p = torque_law.scalar_parameters(d)
@@ -322,24 +321,15 @@ def _context(d: ControllerDesign, precision: str, citation: str, names: dict,
     def text(value, field):
         return CText("text") if blank else c_text(value, field)
 
-    crsea = d.controller == "torque_loop"
-    if d.controller not in ("torque_loop", "smc"):
-        raise ExportError(f"controller: found {d.controller!r}, expected 'torque_loop' or 'smc'")
-    dd = {f: _finite(getattr(d, f), f) for f in _NUMBER_FIELDS}
-    dd.update(
-        controller=c_ident(d.controller, "controller"),
-        phi_shape=c_ident(d.phi_shape, "phi_shape"),
-        toolkit_version=text(d.toolkit_version, "provenance.toolkit_version"),
-        pid_method=text(d.pid_method, "pid_method"),
-        q_sos=tuple(tuple(_finite(c, "q_sos") for c in sec) for sec in d.q_sos),
-        accel_sos=tuple(_finite(c, "accel_sos") for c in d.accel_sos),
-    )
+    crsea = isinstance(d, TorqueLoopDesign)
+    if not (crsea or isinstance(d, SlidingModeDesign)):
+        raise ExportError(f"design: found a {type(d).__name__}, expected a TorqueLoopDesign or a "
+                          "SlidingModeDesign")
+    dd = {f: _finite(getattr(d, f), f) for f in (_TORQUE_NUMBERS if crsea else _SMC_NUMBERS)}
+    dd["toolkit_version"] = text(d.toolkit_version, "provenance.toolkit_version")
     ts = dd["sample_time_s"]
     if not ts > 0:
         raise ExportError(f"sample_time_s: found {ts}, expected > 0 [s]")
-    src = d.plant_worm_mu_source or ""
-    mu_word = ("identified from the effective inertia" if src.startswith("identified")
-               else ("the ideal worm, A = N_W" if d.plant_worm_mu == 0 else "nominal"))
 
     def c(x):
         return c_literal(x, precision)
@@ -347,6 +337,14 @@ def _context(d: ControllerDesign, precision: str, citation: str, names: dict,
     def c_list(xs):
         return CNum(", ".join(c(x) for x in xs))
 
+    if crsea:
+        dd.update(pid_method=text(d.pid_method, "pid_method"),
+                  q_sos=tuple(tuple(_finite(c, "q_sos") for c in sec) for sec in d.q_sos),
+                  accel_sos=tuple(_finite(c, "accel_sos") for c in d.accel_sos))
+        law = dict(**_torque_context(d, precision), **_torque_texts(d, text))
+    else:
+        dd["phi_shape"] = c_ident(d.phi_shape, "phi_shape")
+        law = _smc_context(d, precision)
     return dict(
         d=SimpleNamespace(**dd), precision=c_ident(precision, "precision"),
         ctype=CIdent("float" if precision == "float" else "double"),
@@ -356,18 +354,22 @@ def _context(d: ControllerDesign, precision: str, citation: str, names: dict,
         study_short=text(d.study_name or "(none)", "study"),
         config_hash_text=text(d.config_hash or "(none)", "provenance.config_hash"),
         actuator_text=text(d.actuator + (f" ({citation})" if citation else ""), "actuator"),
-        plant_text=text(f"worm friction mu = {d.plant_worm_mu:.4g} ({mu_word})", "plant"),
         identified_texts=[text(line, "identified") for line in d.identified],
-        q_method_text=text(d.q_method or "(unnamed method)", "discrete.method"),
-        margin_text=CNum(f"{_finite(d.margin_db, 'margin_db'):.2f}") if crsea else CNum("0"),
-        margin_required_text=(CNum(f"{_finite(d.margin_required_db, 'margin_required_db'):.2f}")
-                              if crsea else CNum("0")),
         controller_title=CText("torque loop: PID + Q(z) of [TMECH12]" if crsea
                                else "gait-phase sliding mode of [JMD11]"),
-        zero=c(0.0), one=c(1.0), c=c, c_list=c_list,
-        **_smc_context(d, crsea, precision),
-        **_torque_context(d, crsea, precision),
+        zero=c(0.0), one=c(1.0), c=c, c_list=c_list, **law)
+
+
+def _torque_texts(d: TorqueLoopDesign, text) -> dict:
+    """The torque loop's comment texts: the verified plant, Q(s), Q(z) and the margins."""
+    src = d.plant_worm_mu_source or ""
+    mu_word = ("identified from the effective inertia" if src.startswith("identified")
+               else ("the ideal worm, A = N_W" if d.plant_worm_mu == 0 else "nominal"))
+    return dict(
+        plant_text=text(f"worm friction mu = {d.plant_worm_mu:.4g} ({mu_word})", "plant"),
+        q_method_text=text(d.q_method or "(unnamed method)", "discrete.method"),
+        margin_text=CNum(f"{_finite(d.margin_db, 'margin_db'):.2f}"),
+        margin_required_text=CNum(f"{_finite(d.margin_required_db, 'margin_required_db'):.2f}"),
         q_cont=text(_poly_text(d.q_cont_num, d.q_cont_den, "s") if d.q_cont_num else "(not given)",
                     "Q"),
-        q_disc=text(_poly_text(d.q_num, d.q_den, "z") if crsea else "", "discrete.Q_num"),
-    )
+        q_disc=text(_poly_text(d.q_num, d.q_den, "z"), "discrete.Q_num"))

@@ -52,7 +52,7 @@ import numpy as np
 
 from ..analysis.smc_trial import SATURATION_WARN_FRACTION, saturation_fractions
 from ..bench.experiments import TREADMILL_SLOW_DOWN
-from ..controller.design import ControllerDesign
+from ..controller.design import ControllerDesign, SlidingModeDesign, TorqueLoopDesign
 from ..controller.step import Trajectory, controller_init, controller_step, run_reference
 from ..errors import ExportError, InputError
 from ..io import Log, read_log
@@ -234,7 +234,7 @@ def _quantize(x, counts_per_rev: float):
 def _plant(design: ControllerDesign, substeps: int):
     """(F, p): CasADi plant step over one sample (``substeps`` stick-slip steps) and params."""
     h = design.sample_time_s / substeps
-    if design.controller == "torque_loop":
+    if isinstance(design, TorqueLoopDesign):
         # the parameter set the design records (its content, from the results): never found
         # again by its name, which need not be a shipped set's
         pset = design.params
@@ -276,7 +276,7 @@ def closed_loop_trajectory(design: ControllerDesign, name: str, t: np.ndarray,
     F, p = _plant(design, substeps)
     dtau, ddtau = _derivs(tau_d, ts)
     n = t.size
-    if design.controller == "torque_loop":
+    if isinstance(design, TorqueLoopDesign):
         theta_ext = design.n_spur * knee       # theta_S = N_S theta_H
         x = np.array([design.n_worm * theta_ext[0], 0.0])
     else:
@@ -290,7 +290,7 @@ def closed_loop_trajectory(design: ControllerDesign, name: str, t: np.ndarray,
     st = controller_init(design)
     for k in range(n):
         th_m[k] = _quantize(x[0], counts_motor)
-        defl[k] = (th_m[k] / design.n_worm - th_ext_meas[k] if design.controller == "torque_loop"
+        defl[k] = (th_m[k] / design.n_worm - th_ext_meas[k] if isinstance(design, TorqueLoopDesign)
                    else th_m[k] - th_h[k])
         u = controller_step(design, st, float(th_m[k]), float(th_h[k]), float(defl[k]),
                             float(tau_d[k]), float(dtau[k]), float(ddtau[k]), float(grf[k]),
@@ -314,7 +314,7 @@ def sine_trajectory(design: ControllerDesign, duration_s: float = 10.0) -> Traje
     the [JMD11] bench test (1 rad of spring deflection at 1 Hz, knee 0.3 rad at 0.4 Hz)."""
     ts = design.sample_time_s
     t = np.arange(int(round(duration_s / ts))) * ts
-    if design.controller == "torque_loop":
+    if isinstance(design, TorqueLoopDesign):
         tau_d = np.sin(2 * np.pi * t)
         knee = np.zeros_like(t)
     else:
@@ -352,7 +352,7 @@ def walking_trajectory(design: ControllerDesign, duration_s: float = 10.0,
         if col not in raw.dtype.names:
             raise InputError(f"{path}: no column '{col}' (columns: {', '.join(raw.dtype.names)})")
     if slow_down is None:
-        slow_down = TREADMILL_SLOW_DOWN if design.controller == "torque_loop" else 1.0
+        slow_down = TREADMILL_SLOW_DOWN if isinstance(design, TorqueLoopDesign) else 1.0
     ts = design.sample_time_s
     t = np.arange(int(round(duration_s / ts))) * ts
     t_src = t / float(slow_down)
@@ -363,10 +363,10 @@ def walking_trajectory(design: ControllerDesign, duration_s: float = 10.0,
     idx = np.clip(np.searchsorted(raw["time"], t_src, side="right") - 1, 0, raw.size - 1)
     stance = (raw["contact_rt"][idx] > 0.5).astype(float)
     if amp_Nm is None:
-        amp_Nm = 1.0 if design.controller == "torque_loop" else 2.0
+        amp_Nm = 1.0 if isinstance(design, TorqueLoopDesign) else 2.0
     tau_d = _fig8_torque(stance, amp_Nm)
     n = t.size
-    bw = design.body_weight_N if design.body_weight_N > 0 else 650.0
+    bw = _body_weight(design) or 650.0
     grf = stance * bw            # a force sensor's view of the flag: full weight in stance
     contact = np.full(n, -1, dtype=int)   # the step detects the phase from the force
     return closed_loop_trajectory(design, "walking", t, tau_d, knee, grf, contact)
@@ -408,9 +408,19 @@ def _replayed_log(log: Log, design: ControllerDesign, name: str) -> Trajectory:
                else np.full(n, -1, dtype=int))
     th_m = np.asarray(log["theta_m"], float)
     th_h = np.asarray(log["theta_h"], float)
-    defl = (th_m / design.n_worm - design.n_spur * th_h if design.controller == "torque_loop"
+    defl = (th_m / design.n_worm - design.n_spur * th_h if isinstance(design, TorqueLoopDesign)
             else th_m - th_h)
     return Trajectory(name, t, th_m, th_h, defl, tau_d, dtau, ddtau, grf, contact)
+
+
+#: the stance threshold (fraction of body weight) of a walk replayed to a torque-loop design,
+#: which states none: [JMD11]'s 5 %
+WALK_STANCE_GRF_FRACTION = 0.05
+
+
+def _body_weight(design: ControllerDesign) -> float:
+    """The SMC design's body weight [N] (0: a torque loop, which states none)."""
+    return float(design.body_weight_N) if isinstance(design, SlidingModeDesign) else 0.0
 
 
 def _walk_from_log(log: Log, design: ControllerDesign, name: str, duration_s: float) -> Trajectory:
@@ -425,8 +435,8 @@ def _walk_from_log(log: Log, design: ControllerDesign, name: str, duration_s: fl
     knee = np.interp(t, t_log, np.asarray(log["theta_h"], dtype=float))
     idx = np.clip(np.searchsorted(t_log, t, side="right") - 1, 0, t_log.size - 1)
     grf_log = np.asarray(log["grf"], dtype=float) if "grf" in log else None
-    if design.body_weight_N > 0:
-        bw = float(design.body_weight_N)
+    if _body_weight(design) > 0:
+        bw = _body_weight(design)
     elif grf_log is not None:
         bw = float(estimate_body_weight(grf_log))
     else:
@@ -434,12 +444,14 @@ def _walk_from_log(log: Log, design: ControllerDesign, name: str, duration_s: fl
     if "contact" in log:
         stance = (np.asarray(log["contact"], dtype=float)[idx] > 0.5).astype(float)
     else:
-        stance = (grf_log[idx] > design.stance_grf_fraction * bw).astype(float)
+        frac = (design.stance_grf_fraction if isinstance(design, SlidingModeDesign)
+                else WALK_STANCE_GRF_FRACTION)
+        stance = (grf_log[idx] > frac * bw).astype(float)
     if not (stance.any() and not stance.all()):
         raise InputError(f"{name}: no stance/swing change in the first {span:.3g} s "
                          f"({'contact' if 'contact' in log else 'grf'}); expected a walk")
     grf = grf_log[idx] if grf_log is not None else stance * bw
-    amp_Nm = 1.0 if design.controller == "torque_loop" else 2.0
+    amp_Nm = 1.0 if isinstance(design, TorqueLoopDesign) else 2.0
     return closed_loop_trajectory(design, name, t, _fig8_torque(stance, amp_Nm), knee, grf,
                                   np.full(n, -1, dtype=int))
 
@@ -453,7 +465,7 @@ def bench_walk_trajectory(design: ControllerDesign, duration_s: float = 10.0,
     """The first ``duration_s`` of the bench's walking log, for a torque loop on the cRSEA
     it was recorded on (None when the log is missing or from another actuator)."""
     path = Path(path)
-    if design.controller != "torque_loop" or not path.is_file():
+    if not isinstance(design, TorqueLoopDesign) or not path.is_file():
         return None
     log = read_log(path)
     if log.metadata.get("actuator", "") != design.actuator:
@@ -636,7 +648,7 @@ def loop_checks(design: ControllerDesign, runs: list[tuple[Trajectory, np.ndarra
     :data:`SATURATION_REFUSE_FRACTION` of the time, or a loop that does not settle. Warned: a
     tracking error above :data:`TRACKING_WARN_RATIO` x the predicted one.
     """
-    if design.controller != "torque_loop":
+    if not isinstance(design, TorqueLoopDesign):
         return {}
     sys = nominal_closed_loop(design)
     loop = tuple(loop_check(design, tr, u, sys) for tr, u in runs)
@@ -673,7 +685,7 @@ def verify_files(design: ControllerDesign, files: dict[str, str], precision: str
         checks = tuple(compare(design, tr, run_c(exe, tr), precision, ref)
                        for tr, ref in zip(trajs, refs))
     loop = {}
-    if design.controller == "torque_loop":
+    if isinstance(design, TorqueLoopDesign):
         if loop_runs is not None:          # a run also compared above keeps its command
             done = {id(tr): ref for tr, ref in zip(trajs, refs)}
             runs = [(tr, done[id(tr)] if id(tr) in done else

@@ -16,7 +16,7 @@ from pathlib import Path
 from typing import Mapping
 
 from ..atomic import check_outputs
-from ..controller.design import ControllerDesign
+from ..controller.design import ControllerDesign, TorqueLoopDesign
 from ..document import results_path
 from ..errors import ExportError, OutputError, RseaError
 from ..limits import load_json_file
@@ -127,7 +127,7 @@ def export_design(design: ControllerDesign, header: str | Path = DEFAULT_HEADER,
         For the verification (default: the built-in sine and walk).
     mu_values : sequence of float
         Worm friction coefficients at which the torque loop must also be stable (default
-        the design's ``plant_mu_range``: the study's plant range).
+        a TorqueLoopDesign's ``plant_mu_range``: the study's plant range).
     inputs : sequence of path
         Files the export read (results, parameter set, logs): no file written may be one.
     target : Target, optional
@@ -139,7 +139,8 @@ def export_design(design: ControllerDesign, header: str | Path = DEFAULT_HEADER,
         header in the output folder, whose provenance vouches for the set beside it).
     """
     header = Path(header)
-    mu_values = tuple(mu_values) or tuple(design.plant_mu_range)
+    mu_values = tuple(mu_values) or (tuple(design.plant_mu_range)
+                                     if isinstance(design, TorqueLoopDesign) else ())
     src = Path(source) if source is not None else header.parent / DEFAULT_SOURCE
     chk = check_design(design, mu_values)
     if precision == "float":

@@ -30,6 +30,7 @@ from typing import Any
 
 import jinja2
 
+from ..controller.design import SlidingModeDesign, TorqueLoopDesign
 from ..results import Result, field_docs, lookup  # noqa: F401 - lookup: also imported from here
 from .jmd11 import fig6_rows, table2
 from .paper_values import PAPER_MODEL, PAPER_VALUES, citation, verdict
@@ -409,10 +410,11 @@ def design_sheet(doc: dict, results: dict[str, Result], base=None, v: Verdict | 
         files = list(doc.get("exported") or [])
         c = getattr(exp, "check", None)
         txt = "written: " + ", ".join(files) if files else "no files"
-        if c is not None and getattr(c, "controller", "") == "torque_loop":
+        # the check's declared controller, named by the design types
+        if c is not None and getattr(c, "controller", "") == TorqueLoopDesign.controller:
             txt += f"; discrete check max |z| = {fmt(c.max_pole_modulus)} over mu = " \
                    + ", ".join(fmt(m) for m in c.mu_checked)
-        elif c is not None and getattr(c, "controller", "") == "smc":
+        elif c is not None and getattr(c, "controller", "") == SlidingModeDesign.controller:
             txt += f"; boundary-layer contraction per sample {fmt(c.smc_layer_contraction)}"
         rows.append(_row("firmware export", txt, "", status.get("export", "") if files else "warn"))
     else:

@@ -31,14 +31,14 @@ from ..drive import FROM_VALUES as DRIVE_FROM_VALUES
 from ..diagnostics import collect, warn
 from ..errors import ConfigError, DesignWarning, DriveWarning, ExportError, RseaError, SynthesisError
 from ..executor import run_jobs
-from ..export import export_results
+from ..export import design_from_results, export_design
 from ..identify.frf import frf_controller, frf_from_file_or_log
 from ..identify.friction import identify_friction
 from ..identify.friction_map import fit_friction_map_files
 from ..identify.inertia import identify_inertia
 from ..identify.spring import identify_spring
 from ..io import Frf, atomic_write, read_log
-from ..limits import read_yaml
+from ..limits import load_json_file, read_yaml
 from ..params import PARAMS_DIR, ParamSource, available_params, load_params
 from ..results import Result
 from ..smc import SmcConfig, design_smc
@@ -1001,13 +1001,14 @@ def effective_params(cfg: StudyConfig, results: dict[str, Result]):
 
 
 def run_export(cfg: StudyConfig, results_path: Path, out_dir: Path, results: dict[str, Result]):
-    """Write the firmware header (and the C step) from ``results.json`` (``export.export_results``).
+    """Write the firmware header (and the C step) of the study's typed ``results``.
 
-    The export reads everything from the typed results (the SMC result carries the
-    parameter set it used). When the design used identified parameters, they are also
-    written to ``out_dir/params_identified.yaml`` (the ``data/params`` format), for the
-    user only. Returns ``(export report, extra files written)``; raises the export's
-    ``ExportError`` when it refuses the design (no header written).
+    The design is built from the results in memory (:func:`~rsea_design.export.design_from_results`:
+    the SMC result carries the parameter set it used); of ``results.json`` only its provenance
+    (toolkit version, config hash) is read, for the header. When the design used identified
+    parameters, they are also written to ``out_dir/params_identified.yaml`` (the ``data/params``
+    format), for the user only. Returns ``(export report, extra files written)``; raises the
+    export's ``ExportError`` when it refuses the design (no header written).
     """
     sec = cfg.export
     controller = sec.controller or ("torque_loop" if cfg.synthesis is not None else "smc")
@@ -1024,7 +1025,15 @@ def run_export(cfg: StudyConfig, results_path: Path, out_dir: Path, results: dic
             f"{100 * t.saturated_fraction:.1f} % of the {t.role.replace('_', '-')} walk "
             f"{Path(t.gait_file).name} (more than {100 * ev.saturation_warn_fraction:g} %); lower "
             "smc.controller.lambda_per_s or the gain, or use a motor with more torque")
+    prov = load_json_file(results_path, "the study's results.json").get("provenance", {})
+    fric = cfg.identify.friction if cfg.identify is not None else None
+    design = design_from_results(
+        results, name=str(results_path), controller=controller,
+        provenance={"toolkit_version": str(prov.get("toolkit_version", "")),
+                    "study_name": cfg.name, "config_hash": str(prov.get("config_hash", ""))},
+        friction_used=fric is None or fric.use_in_design)
     # the study's output folder is its own (as results.json and report.html): force
-    rep = export_results(results_path, sec.header, sec.source, sec.precision, sec.verify,
-                         controller=controller, out_dir=out_dir, force=True)
+    rep = export_design(design, out_dir / sec.header,
+                        None if sec.source is None else out_dir / sec.source, sec.precision,
+                        sec.verify, write_source=False, inputs=[results_path], force=True)
     return rep, extra

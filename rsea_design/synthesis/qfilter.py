@@ -39,7 +39,7 @@ from .. import progress
 from ..analysis.discrete import sampled_loop_check
 from ..analysis.plant import worm_plant
 from ..bench.rig import default_rig
-from ..controller.sos import firmware_sos, scipy_sos
+from ..controller.sos import scipy_sos
 from ..diagnostics import warn
 from ..errors import ConfigError, DesignWarning, SynthesisError, did_you_mean
 from ..io import as_frfs
@@ -308,46 +308,6 @@ class TorqueController(Result):
     #: (:func:`~rsea_design.uncertainty.nominal_key`; "": no weight)
     weight_nominal_key: str = ""
 
-    def cli_dict(self) -> dict:
-        """The JSON of ``rsea-design synthesize --json`` (a contract: keys as in the issue)."""
-        d = self.discrete
-        return {
-            "Q": {"num": list(self.q_num), "den": list(self.q_den)},
-            "pid": {"KP": self.pid.KP, "KI": self.pid.KI, "KD": self.pid.KD},
-            "margin_db": self.margin_db,
-            "margin_target_db": self.margin_target_db,
-            "margin_at_rad_s": self.margin_at_rad_s,
-            "q_bandwidth_rad_s": self.q_bandwidth_rad_s,
-            "closed_loop_bandwidth_rad_s": self.closed_loop_bandwidth_rad_s,
-            "discrete": {
-                "ts": d.ts_s, "method": d.method, "Q_num": list(d.q_num), "Q_den": list(d.q_den),
-                "Q_sos": [list(s) for s in firmware_sos(d.q_sos)],     # (b0, b1, b2, a1, a2)
-                "pid_KP": d.pid.KP, "pid_KI_Ts": d.pid.KI_Ts, "pid_KD_over_Ts": d.pid.KD_over_Ts,
-                "pid_q0": d.pid.q0, "pid_q1": d.pid.q1, "pid_q2": d.pid.q2,
-                "pid_den_z": list(d.pid.den_z),
-                "derivative_filter_cutoff_rad_s": d.pid.d_filter_cutoff_rad_s,
-                "q_max_mismatch_db": d.q_max_mismatch_db,
-            },
-            "order": self.order,
-            "source": self.source,
-            "margin_w_db": _finite_or_none(self.verification.margin_w_db),
-            "margin_frf_db": _finite_or_none(self.verification.margin_frf_db),
-            "margin_between_lines_db": _finite_or_none(self.verification.margin_between_lines_db),
-            "margin_between_lines_at_rad_s": _finite_or_none(
-                self.verification.margin_between_lines_at_rad_s),
-            "weight_dip_db": _finite_or_none(self.verification.weight_dip_db),
-            "weight_dip_at_rad_s": _finite_or_none(self.verification.weight_dip_at_rad_s),
-            "weight_nominal": self.weight_nominal_key,
-            "solve_time_s": self.stats.solve_time_s if self.stats else 0.0,
-            "diagnostics": list(self.diagnostics),
-            # what `rsea-design export` needs: W(s) to re-verify the margin, the firmware
-            # controller (typed: DiscreteController.to_dict()) and the actuator (its content)
-            "weight": ({"num": list(self.weight_num), "den": list(self.weight_den)}
-                       if self.weight_num else None),
-            "firmware": d.to_dict(),
-            "params": self.params.to_dict() if self.params is not None else None,
-        }
-
     # --- LTI objects (python-control) for a notebook: Bode, margins, step responses
 
     def q_tf(self) -> control.TransferFunction:
@@ -433,10 +393,6 @@ class TorqueController(Result):
         return control.tf([[list(gdo.num[0][0]), list(gho.num[0][0])]],
                           [[list(gdo.den[0][0]), list(gho.den[0][0])]],
                           inputs=["tau_d", "tau_h"], outputs=["tau_o"], name="torque_loop")
-
-
-def _finite_or_none(x: float) -> float | None:
-    return float(x) if np.isfinite(x) else None
 
 
 # --------------------------------------------------------------------------- feasibility

@@ -9,7 +9,7 @@ import numpy as np
 import pytest
 
 from rsea_design.cli import main
-from rsea_design.controller import ControllerDesign
+from rsea_design.controller import SlidingModeDesign, TorqueLoopDesign
 from rsea_design.controller.sos import firmware_sos
 from rsea_design.errors import ExportError
 from rsea_design.smc.design import SmcDesign
@@ -52,13 +52,13 @@ def test_bare_result_json_forms(torque_results, smc_results):
     """What `synthesize --out` writes (a TorqueController) and `smc --json` prints (an SmcDesign)
     load as they are: typed, carrying their parameter set, nothing looked up by a name."""
     tc = torque_results["stages"]["synthesis"]["result"]
-    d = load_design(tc)
-    assert d.controller == "torque_loop" and d.actuator == "kong2012_crsea"
+    d = load_design({"kind": "torque_controller", **tc})
+    assert isinstance(d, TorqueLoopDesign) and d.actuator == "kong2012_crsea"
     assert d.margin_required_db == 15.0           # the result's own margin_target_db
     assert d.study_name == "" and d.params is not None
     sd = SmcDesign.from_dict(smc_results["stages"]["smc"]["result"])
-    ds = load_design(sd.to_dict())
-    assert ds.controller == "smc" and ds.smc_k_rad_per_s2 == 300.0
+    ds = load_design({"kind": "smc_design", **sd.to_dict()})
+    assert isinstance(ds, SlidingModeDesign) and ds.smc_k_rad_per_s2 == 300.0
     assert ds.friction_a1_Nm == 1.509 and ds.friction_a2_Nm == 0.9572   # [JMD11] Table 1
     # the SMC stage's numbers, exactly (the export computes none of them)
     assert ds.smc_inertia_hat_kg_m2 == sd.inertia_hat_kg_m2
@@ -82,7 +82,8 @@ def test_export_computes_no_design_number(torque_results):
     assert d.extended_inertia_kg_m2 == tc.params.extended_inertia_kg_m2
     # a result changed on purpose (a 10 Hz acceleration filter): the export writes that one
     changed = dataclasses.replace(tc, discrete=dataclasses.replace(fw, accel_sos=(1.0, 0, 0, 0, 0)))
-    assert load_design(changed.to_dict()).accel_sos == (1.0, 0, 0, 0, 0)
+    assert load_design({"kind": "torque_controller", **changed.to_dict()}).accel_sos == \
+        (1.0, 0, 0, 0, 0)
 
 
 def test_results_folder_and_default_header_location(tmp_path, torque_results):
@@ -93,7 +94,7 @@ def test_results_folder_and_default_header_location(tmp_path, torque_results):
 
 def test_result_round_trips(tmp_path, torque_results):
     d = load_design(torque_results)
-    assert ControllerDesign.from_json(d.to_json()) == d
+    assert TorqueLoopDesign.from_json(d.to_json()) == d
     chk = check_design(d)
     assert DesignCheck.from_json(chk.to_json()) == chk
     rep = export_results(torque_results, tmp_path / "g.h", verify=False)
@@ -154,7 +155,9 @@ def test_torque_controller_result_and_cli_json_forms(tmp_path):
     doc = results_doc("s", "h", synthesis=tc)
     d1 = load_design(doc)
     # the CLI JSON carries W(s), the firmware controller and the parameter set: it exports
-    cli = json.loads(json.dumps(tc.cli_dict()))
+    from rsea_design.cli.cmd_synthesize import controller_keys
+
+    cli = json.loads(json.dumps({"kind": "synthesize", **controller_keys(tc)}))
     assert cli["weight"] == {"num": list(PAPER_W_NUM), "den": list(PAPER_W_DEN)}
     d2 = load_design(cli)
     # margin_w_db: the paper's Q against the assumed W = 0.2 s/(s + 50) is 19.53 dB (numpy, see
