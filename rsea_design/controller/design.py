@@ -65,8 +65,10 @@ class ControllerDesign(Result):
     kind = "controller_design"
     #: the controller's name in outputs (the header's RSEA_CONTROLLER_*, reports' JSON)
     controller: ClassVar[str] = ""
-    #: fields outside the NaN/inf check (:meth:`numbers`): text, the set, bookkeeping
-    _NOT_NUMBERS: ClassVar[tuple[str, ...]] = ("params", "identified")
+    #: fields outside the NaN/inf check (:meth:`numbers`): the set, the provenance text, a torque
+    #: loop's mu range, margins and margin targets (``target_*``; NaN: not recorded)
+    _NOT_NUMBERS: ClassVar[tuple[str, ...]] = ("params", "identified", "plant_mu_range",
+                                               "margin_db", "margin_required_db")
 
     # provenance
     toolkit_version: str
@@ -95,7 +97,8 @@ class ControllerDesign(Result):
         out: dict[str, float] = {}
         for f in dataclasses.fields(self):
             v = getattr(self, f.name)
-            if isinstance(v, (bool, str)) or f.name in self._NOT_NUMBERS:
+            if isinstance(v, (bool, str)) or f.name in self._NOT_NUMBERS \
+                    or f.name.startswith("target_"):
                 continue
             if isinstance(v, (int, float)):
                 out[f.name] = float(v)
@@ -115,10 +118,6 @@ class TorqueLoopDesign(ControllerDesign):
 
     kind = "torque_loop_design"
     controller: ClassVar[str] = "torque_loop"
-    _NOT_NUMBERS: ClassVar[tuple[str, ...]] = (
-        "params", "identified", "plant_mu_range", "margin_db", "margin_required_db",
-        "target_delay_margin_samples", "target_gain_margin_db", "target_phase_margin_deg",
-        "target_peak_sensitivity_db")
 
     #: [N m] bound R of the torque loop's reference, |r| <= R (anti-windup of the Q loop,
     #: :mod:`.torque_law`): the parameter set's ``output_torque_range_Nm``; inf: no clamp

@@ -344,29 +344,25 @@ def n_sections(d) -> int:
     return len(d.q_sos) or len(NO_Q)
 
 
-def zero_coefficients(d) -> tuple[int, ...]:
+def zero_coefficients(d, value: float = 0.0) -> tuple[int, ...]:
     """Indices (``5 section + j``, j in b0, b1, b2, a1, a2) of the design's Q coefficients that
-    are exactly zero (a first-order section's a2, a numerator's leading zeros): the exported
-    law leaves their products out (:func:`q_function`).
+    are exactly ``value``: 0 (a first-order section's a2, a numerator's leading zeros), whose
+    products the exported law leaves out (:func:`q_function`), or 1 (:func:`one_coefficients`).
 
     >>> from types import SimpleNamespace
-    >>> zero_coefficients(SimpleNamespace(q_sos=((0.1, 0.2, 0.1, -0.9, 0.0), (0.0, 1.0, 0.0, -1.9, 0.9))))
-    (4, 5, 7)
+    >>> d = SimpleNamespace(q_sos=((0.1, 0.2, 0.1, -0.9, 0.0), (0.0, 1.0, 0.0, -1.9, 0.9)))
+    >>> zero_coefficients(d), one_coefficients(d)
+    ((4, 5, 7), (6,))
     """
     sos = d.q_sos or NO_Q
-    return tuple(5 * i + j for i, sec in enumerate(sos) for j, c in enumerate(sec) if float(c) == 0.0)
+    return tuple(5 * i + j for i, sec in enumerate(sos) for j, c in enumerate(sec)
+                 if float(c) == value)
 
 
 def one_coefficients(d) -> tuple[int, ...]:
-    """Indices (as in :func:`zero_coefficients`) of the design's Q coefficients that are
-    exactly 1 (a numerator ``z^-1``): the exported law takes the operand for the product.
-
-    >>> from types import SimpleNamespace
-    >>> one_coefficients(SimpleNamespace(q_sos=((0.1, 0.2, 0.1, -0.9, 0.0), (0.0, 1.0, 0.0, -1.9, 0.9))))
-    (6,)
-    """
-    sos = d.q_sos or NO_Q
-    return tuple(5 * i + j for i, sec in enumerate(sos) for j, c in enumerate(sec) if float(c) == 1.0)
+    """The Q coefficients exactly 1 (a numerator ``z^-1``; :func:`zero_coefficients`): the
+    exported law takes the operand for the product."""
+    return zero_coefficients(d, 1.0)
 
 
 def zero_gains(d) -> tuple[str, ...]:

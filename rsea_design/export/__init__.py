@@ -10,7 +10,7 @@
 - :func:`export_design`, :func:`export_results`: all of it, then write atomically.
 """
 
-from .adapter import DEFAULT_MARGIN_DB, design_from_results, load_design
+from .adapter import design_from_results, load_design
 from .checks import DesignCheck, check_design, discrete_closed_loop
 from .render import as_exported, c_literal, render_files
 from .sos import check_sos, tf_to_sos
@@ -18,7 +18,7 @@ from .verify import (TrajectoryCheck, VerifyReport, builtin_trajectories, sine_t
                      trajectory_from_log, verify_design, verify_files, walking_trajectory)
 from .writer import DEFAULT_HEADER, DEFAULT_SOURCE, ExportReport, export_design, export_results
 
-__all__ = ["DEFAULT_MARGIN_DB", "DEFAULT_HEADER", "DEFAULT_SOURCE", "DesignCheck", "ExportReport",
+__all__ = ["DEFAULT_HEADER", "DEFAULT_SOURCE", "DesignCheck", "ExportReport",
            "TrajectoryCheck", "VerifyReport", "as_exported", "builtin_trajectories", "c_literal",
            "check_design", "check_sos", "design_from_results", "discrete_closed_loop",
            "export_design", "export_results", "load_design", "render_files", "sine_trajectory",

@@ -1,43 +1,31 @@
-"""Build the design to export from typed results, and read the documents that hold them.
+"""The export stage's input: the design built from typed results, or read from a document.
 
-:func:`design_from_results` is the export stage's constructor: from typed results (the
-``synthesis`` stage's :class:`~rsea_design.synthesis.qfilter.TorqueController`, the ``smc``
-stage's :class:`~rsea_design.smc.design.SmcDesign`, the ``plant``
-(:class:`~rsea_design.analysis.plant.WormPlant`), ``discrete_check``, ``actuator`` and
-``identify.*`` results) it builds a
-:class:`~rsea_design.controller.TorqueLoopDesign` or a
-:class:`~rsea_design.controller.SlidingModeDesign`. A study calls it with its results in
-memory (:func:`rsea_design.study.stages.run_export`).
+:func:`design_from_results` builds a :class:`~rsea_design.controller.TorqueLoopDesign` or a
+:class:`~rsea_design.controller.SlidingModeDesign` from typed stage results (``synthesis``: a
+TorqueController, ``smc``: an SmcDesign, ``plant``, ``discrete_check``, ``actuator``,
+``identify.*``); a study passes its results in memory. :func:`load_design` reads one
+document of the kind it declares (:data:`DOCUMENT_KINDS`, one shape each) into those results:
 
-:func:`load_design` reads one document and hands its typed results to the same
-constructor. Each document declares its kind, and each kind has one shape
-(:data:`DOCUMENT_KINDS`):
+- ``"format": "rsea-design-results/1"``: a study's ``results.json`` (or its folder), its stage
+  records rebuilt through the registry of result kinds;
+- ``"kind": "torque_controller"``: ``synthesize --out``, a TorqueController with the ``plant``
+  and ``discrete_check`` its sampled loop was checked on;
+- ``"kind": "synthesize"``: ``synthesize --json``, read for its keys of :class:`TorqueInputs`
+  and ``plant``, ``discrete_check``;
+- ``"kind": "smc_design"``: an SmcDesign.
 
-- ``"format": "rsea-design-results/1"``: a study's ``results.json`` (or its folder); its stage
-  records are rebuilt through the registry of result kinds
-  (:func:`rsea_design.results.result_class`);
-- ``"kind": "torque_controller"``: what ``rsea-design synthesize --out`` writes, a
-  ``TorqueController`` with the ``plant`` and ``discrete_check`` its sampled loop was
-  checked on;
-- ``"kind": "synthesize"``: what ``rsea-design synthesize --json`` prints: its ``firmware``
-  key (a :class:`~rsea_design.synthesis.qfilter.DiscreteController`), ``Q``, ``pid``,
-  ``weight``, ``margin_db``, ``margin_w_db``, ``margin_target_db``, ``params``, ``plant``,
-  ``discrete_check``;
-- ``"kind": "smc_design"``: an ``SmcDesign`` (``rsea-design smc --json``'s result).
-
-Every firmware number is the result's own (the synthesis stage discretized the PID, the
-filters and Q(z); the SMC stage computed I_hat and the filter poles); the parameter set is
-the one the results record, so the export never looks for a file. What is checked here is
-consistency (Q(z) sections against Q(z), the discrete PID against the continuous one) and the
-robust-stability margin, recomputed from Q(s) and W(s) (:mod:`.bounds`); the sampled loop
-and the bounds are checked by :func:`~rsea_design.export.check_design`. Missing or
-malformed results raise :class:`~rsea_design.errors.InputError` naming the file and the
-key; results without what the firmware needs raise :class:`~rsea_design.errors.ExportError`
-saying what to re-run.
+Every firmware number is the result's own; the parameter set is the one the results record
+(the export never looks for a file). Checked here: consistency (Q(z) sections against Q(z),
+the discrete PID against the continuous one) and the robust-stability margin, recomputed
+from Q(s) and W(s) (:mod:`.bounds`); the sampled loop and the bounds by
+:func:`~rsea_design.export.check_design`. Malformed results raise
+:class:`~rsea_design.errors.InputError` naming the file and the key; results without what
+the firmware needs :class:`~rsea_design.errors.ExportError` saying what to re-run.
 """
 
 from __future__ import annotations
 
+import dataclasses
 import math
 from pathlib import Path
 from typing import Any, Mapping
@@ -59,9 +47,6 @@ from ..synthesis.qfilter import DiscreteController, TorqueController
 from .bounds import check_number, verified_margin
 from .sos import check_sos
 
-#: the paper's robust-stability requirement [TMECH12] (synthesize's default; the results
-#: record their own target, ``margin_target_db``)
-DEFAULT_MARGIN_DB = 15.0
 #: the SMC stage's metrics: stored numbers that must be finite (a NaN means the optimization
 #: never measured the design, e.g. a skip longer than the walk)
 SMC_METRICS = ("rms_error_Nm", "chatter_Nm", "input_chatter_Nm")
@@ -71,8 +56,6 @@ DOCUMENT_KINDS = {RESULTS_FORMAT: "a study's results.json (rsea-design run)",
                   "torque_controller": "rsea-design synthesize --out",
                   "synthesize": "rsea-design synthesize --json",
                   "smc_design": "an SmcDesign (rsea-design smc --json)"}
-#: the stages whose results the torque loop's header lists as identified (provenance)
-_IDENTIFY_STAGES = ("identify.friction", "identify.spring", "identify.inertia")
 
 
 def _read(source: str | Path | Mapping) -> tuple[dict, str]:
@@ -111,10 +94,11 @@ def document_kind(doc: Mapping, name: str) -> str:
     return kind
 
 
-def _decode(cls, data: Any, where: str):
-    """``cls.from_dict(data)``; InputError naming ``where`` when the data is not such a result."""
+def _decode(cls, data: Any, where: str, timings: Any = None):
+    """``cls.from_dict(data)`` (with a stage record's ``timings`` merged back when given);
+    InputError naming ``where`` when the data is not such a result."""
     try:
-        return cls.from_dict(data)
+        return cls.from_dict(data if timings is None else merge_timings(cls, dict(data), timings))
     except (LookupError, AttributeError, TypeError, ValueError, RecursionError,
             ArithmeticError) as err:
         raise InputError(f"{where}: not a {cls.__name__} "
@@ -140,77 +124,41 @@ def _record(doc: Mapping, stage: str, expected: tuple[type, ...], name: str):
     if not any(issubclass(cls, e) for e in expected):
         raise InputError(f"{where}.type: found {cls.__name__}, expected "
                          f"{' or '.join(e.__name__ for e in expected)}")
-    data = rec["result"]
-    try:
-        data = merge_timings(cls, dict(data), rec.get("timings"))
-    except (TypeError, ValueError, AttributeError) as err:
-        raise InputError(f"{where}.timings: {str(err)[:200]}") from None
-    return _decode(cls, data, f"{where}.result")
+    return _decode(cls, rec["result"], f"{where}.result", timings=rec.get("timings", {}))
 
 
-class _Torque:
-    """What the torque-loop export reads, from a TorqueController or the CLI's JSON."""
+@dataclasses.dataclass(frozen=True)
+class TfData(Result):
+    """A transfer function's ``{num, den}`` (descending powers of s) in synthesize's JSON."""
 
-    def __init__(self, fw: DiscreteController, q_num, q_den, pid: PidGains, weight,
-                 margin_db: float, margin_w_db: float | None, margin_target_db: float,
-                 params: CrseaParams | None):
-        self.fw, self.q_num, self.q_den, self.pid, self.weight = fw, q_num, q_den, pid, weight
-        self.margin_db, self.margin_w_db, self.margin_target_db = margin_db, margin_w_db, \
-            margin_target_db
-        self.params = params
+    num: tuple[float, ...]
+    den: tuple[float, ...]
+
+
+@dataclasses.dataclass(frozen=True)
+class TorqueInputs(Result):
+    """What the torque-loop export reads: of a TorqueController (:meth:`of`), or the keys of
+    these names of ``synthesize --json`` (:meth:`from_document`; its other keys are views)."""
+
+    firmware: DiscreteController
+    Q: TfData
+    pid: PidGains
+    margin_db: float
+    margin_target_db: float
+    weight: TfData | None = None
+    margin_w_db: float = math.nan
+    params: CrseaParams | RseaParams | None = None
 
     @classmethod
-    def from_result(cls, tc: TorqueController) -> "_Torque":
-        w = (tuple(tc.weight_num), tuple(tc.weight_den)) if tc.weight_num else None
-        return cls(tc.discrete, tuple(tc.q_num), tuple(tc.q_den), tc.pid, w, tc.margin_db,
-                   tc.verification.margin_w_db, tc.margin_target_db, tc.params)
+    def of(cls, tc: TorqueController) -> "TorqueInputs":
+        w = TfData(tuple(tc.weight_num), tuple(tc.weight_den)) if tc.weight_num else None
+        return cls(tc.discrete, TfData(tuple(tc.q_num), tuple(tc.q_den)), tc.pid, tc.margin_db,
+                   tc.margin_target_db, w, tc.verification.margin_w_db, tc.params)
 
     @classmethod
-    def from_cli(cls, d: Mapping, name: str) -> "_Torque":
-        """The keys of ``rsea-design synthesize --json`` (see the module docstring)."""
-        fw = _decode(DiscreteController, d["firmware"], f"{name}: firmware")
-        q = d.get("Q")
-        if not isinstance(q, Mapping):
-            raise InputError(f"{name}: Q: expected an object with num and den")
-        pid = _decode(PidGains, d.get("pid"), f"{name}: pid")
-        w = d.get("weight")
-        if w is not None and not isinstance(w, Mapping):
-            raise InputError(f"{name}: weight: expected an object with num and den, or null")
-        par = d.get("params")
-        params = None if par is None else _params_from_data(par, f"{name}: params")
-        mw = d.get("margin_w_db")
-        return cls(fw, _nums(q.get("num"), f"{name}: Q.num"), _nums(q.get("den"), f"{name}: Q.den"),
-                   pid, None if w is None else (_nums(w.get("num"), f"{name}: weight.num"),
-                                                _nums(w.get("den"), f"{name}: weight.den")),
-                   _num(d.get("margin_db"), f"{name}: margin_db"),
-                   None if mw is None else _num(mw, f"{name}: margin_w_db"),
-                   _num(d.get("margin_target_db"), f"{name}: margin_target_db"), params)
-
-
-def _num(v: Any, where: str) -> float:
-    if v is None:
-        return math.nan                 # JSON null: NaN (rsea_design.results)
-    if isinstance(v, str) and v in ("nan", "inf", "-inf"):
-        return float(v)
-    if isinstance(v, bool) or not isinstance(v, (int, float)):
-        raise InputError(f"{where}: found {v!r:.40}, expected a number")
-    return float(v)
-
-
-def _nums(v: Any, where: str) -> tuple[float, ...]:
-    if not isinstance(v, (list, tuple)) or not v or len(v) > 40:
-        raise InputError(f"{where}: found {v!r:.80}, expected a list of 1 to 40 numbers")
-    return tuple(_num(x, f"{where}[{i}]") for i, x in enumerate(v))
-
-
-def _params_from_data(data: Any, where: str) -> CrseaParams | RseaParams:
-    errors = []
-    for cls in (CrseaParams, RseaParams):
-        try:
-            return cls.from_dict(data)
-        except (TypeError, ValueError, KeyError, AttributeError) as err:
-            errors.append(f"{cls.__name__}: {' '.join(str(err).split())[:150]}")
-    raise InputError(f"{where}: not a parameter set ({'; '.join(errors)})")
+    def from_document(cls, doc: Mapping, name: str) -> "TorqueInputs":
+        keys = {f.name for f in dataclasses.fields(cls)}
+        return _decode(cls, {k: v for k, v in doc.items() if k in keys}, name)
 
 
 def _staged(doc: dict, name: str) -> dict[str, Any]:
@@ -219,37 +167,30 @@ def _staged(doc: dict, name: str) -> dict[str, Any]:
     for stage, expected in (("synthesis", (TorqueController,)), ("smc", (SmcDesign,)),
                             ("plant", (WormPlant,)), ("actuator", (CrseaParams, RseaParams)),
                             ("discrete_check", (DiscreteCheck,)),
-                            *((s, (Result,)) for s in _IDENTIFY_STAGES)):
+                            *((s, (Result,)) for s in _IDENTIFIED if s != "plant")):
         res = _record(doc, stage, expected, name)
         if res is not None:
             out[stage] = res
     return out
 
 
-def _loop_records(doc: Mapping, name: str) -> dict[str, Any]:
-    """The ``plant`` and ``discrete_check`` keys synthesize writes beside its controller."""
-    out = {}
-    for key, cls in (("plant", WormPlant), ("discrete_check", DiscreteCheck)):
-        if doc.get(key) is not None:
-            out[key] = _decode(cls, doc[key], f"{name}: {key}")
-    return out
-
-
 def _bare(doc: Mapping, name: str, kind: str) -> dict[str, Any]:
-    """The typed results of a document of ``kind`` other than a results.json."""
+    """The typed results of a document of ``kind`` other than a results.json (synthesize's
+    carry the ``plant`` and ``discrete_check`` its loop was checked on)."""
     body = {k: v for k, v in doc.items() if k != "kind"}
     if kind == "smc_design":
         return {"smc": _decode(SmcDesign, body, name)}
-    if kind == "synthesize":
-        return {"synthesis": _Torque.from_cli(body, name), **_loop_records(body, name)}
+    out = {k: _decode(cls, body[k], f"{name}: {k}") for k, cls in
+           (("plant", WormPlant), ("discrete_check", DiscreteCheck)) if body.get(k) is not None}
     ctl = {k: v for k, v in body.items() if k not in ("plant", "discrete_check")}
-    return {"synthesis": _decode(TorqueController, ctl, name), **_loop_records(body, name)}
+    out["synthesis"] = (TorqueInputs.from_document(ctl, name) if kind == "synthesize"
+                        else _decode(TorqueController, ctl, name))
+    return out
 
 
 def _friction_used(doc: Mapping) -> bool:
-    """The study's ``identify.friction.use_in_design`` (default true) from a results.json's
-    ``config``: false means the friction test is another actuator's (the kong study's TRO 2021
-    worm drive)."""
+    """A results.json's ``config.identify.friction.use_in_design`` (default true; false: the
+    friction test is another actuator's, the kong study's TRO 2021 worm drive)."""
     cfg = doc.get("config") if isinstance(doc.get("config"), Mapping) else {}
     ident = cfg.get("identify") if isinstance(cfg.get("identify"), Mapping) else {}
     sec = ident.get("friction") if isinstance(ident.get("friction"), Mapping) else {}
@@ -340,8 +281,7 @@ def _identified_friction(results: Mapping[str, Any], friction_used: bool,
     keys = ("a1_Nm", "a2_Nm", "a3_Nm_s_per_rad")
     if res is None or not friction_used or not all(hasattr(res, k) for k in keys):
         return {}
-    return {f"friction_{k}": check_number(f"friction_{k}", _num(getattr(res, k), f"{name}: "
-                                                               f"identify.friction.{k}"),
+    return {f"friction_{k}": check_number(f"friction_{k}", getattr(res, k),
                                           f"{name}: stages.identify.friction.result.{k}")
             for k in keys}
 
@@ -375,8 +315,8 @@ def _check_pid(fw: DiscreteController, pid: PidGains, where: str) -> None:
                              "the continuous one, not believed)")
 
 
-def _torque_fields(t: _Torque, where: str) -> dict[str, Any]:
-    fw = t.fw
+def _torque_fields(t: TorqueInputs, where: str) -> dict[str, Any]:
+    fw = t.firmware
     ts = check_number("sample_time_s", fw.ts_s, f"{where}.discrete.ts_s")
     if not fw.accel_sos or math.isnan(fw.pid.d_b):
         raise ExportError(f"{where}.discrete: the result carries no firmware filters (accel_sos, "
@@ -406,9 +346,10 @@ def _torque_fields(t: _Torque, where: str) -> dict[str, Any]:
                     else "backward Euler"),
         accel_sos=tuple(float(c) for c in fw.accel_sos),
         inertia_compensation=float(fw.inertia_compensation), q_method=fw.method,
-        q_num=tuple(fw.q_num), q_den=tuple(fw.q_den), q_cont_num=t.q_num, q_cont_den=t.q_den,
+        q_num=tuple(fw.q_num), q_den=tuple(fw.q_den), q_cont_num=t.Q.num, q_cont_den=t.Q.den,
         q_sos=sos if finite else ((math.nan,) * 5,),
-        margin_db=(verified_margin(t.q_num, t.q_den, fw.q_num, fw.q_den, ts, t.weight,
+        margin_db=(verified_margin(t.Q.num, t.Q.den, fw.q_num, fw.q_den, ts,
+                                   None if t.weight is None else (t.weight.num, t.weight.den),
                                    t.margin_db, t.margin_w_db, where) if finite else math.nan))
 
 
@@ -507,34 +448,21 @@ def design_from_results(results: Mapping[str, Any], *, name: str = "<results>",
                         torque_limit_Nm: float | None = None) -> ControllerDesign:
     """The :class:`TorqueLoopDesign` or :class:`SlidingModeDesign` of typed stage results.
 
-    Parameters
-    ----------
-    results : mapping
-        Stage name -> result: ``synthesis`` (TorqueController) and/or ``smc`` (SmcDesign),
-        optionally ``plant``, ``discrete_check``, ``actuator``, ``identify.*``.
-    name, staged : str, bool
-        What error messages call the source (a file), and whether its results are stage
-        records (``stages.synthesis.result``) or the document itself.
-    provenance : mapping, optional
-        ``toolkit_version``, ``study_name``, ``config_hash`` (default: this toolkit, none).
-    friction_used : bool
-        The study's ``identify.friction.use_in_design``.
-    params : str, path or parameter set, optional
-        Another parameter set than the one the results record (default: the recorded one:
-        the SMC result's own set, else the study's actuator stage, else the synthesis
-        result's).
-    controller : {"torque_loop", "smc"}, optional
-        Which design to build when the results hold both (default the torque loop).
-    min_margin_db : float, optional
-        Required robust-stability margin [dB]; default the synthesis's target
-        (``margin_target_db``), else 15 dB ([TMECH12]).
-    torque_limit_Nm : float, optional
-        Motor torque command limit; default the SMC loop's, else the parameter set's stall
-        torque (cRSEA).
+    ``results``: stage name -> result (``synthesis``: a TorqueController, or the
+    :class:`TorqueInputs` of a document; ``smc``: an SmcDesign; optionally ``plant``,
+    ``discrete_check``, ``actuator``, ``identify.*``). ``name``: the source in messages;
+    ``staged``: its results are stage records (``stages.synthesis.result``).
+    ``provenance``: ``toolkit_version``, ``study_name``, ``config_hash`` (default this toolkit,
+    none); ``friction_used``: the study's ``identify.friction.use_in_design``. ``params``:
+    another parameter set than the recorded one (the SMC result's own set, else the actuator
+    stage's, else the synthesis result's); ``controller``: ``"torque_loop"`` or ``"smc"``
+    when the results hold both (default the torque loop); ``min_margin_db``: the required
+    margin (default the synthesis's ``margin_target_db``); ``torque_limit_Nm``: the command
+    limit (default the SMC loop's, else the set's stall torque).
     """
     cls = _design_type(results, controller, name)
     act, smc, syn = results.get("actuator"), results.get("smc"), results.get("synthesis")
-    torque = None if syn is None else (syn if isinstance(syn, _Torque) else _Torque.from_result(syn))
+    torque = syn if syn is None or isinstance(syn, TorqueInputs) else TorqueInputs.of(syn)
     stage = "synthesis" if cls is TorqueLoopDesign else "smc"
     where = f"{name}: stages.{stage}.result" if staged else name
     if params is not None:

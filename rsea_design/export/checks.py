@@ -1,44 +1,32 @@
 """Checks a design must pass before it is written as firmware (nothing is written otherwise).
 
-:func:`check_design` refuses, with :class:`~rsea_design.errors.ExportError`:
+:func:`check_design` refuses, with :class:`~rsea_design.errors.ExportError`, any NaN or
+infinite number the firmware would use (:func:`check_finite`), and per design type:
 
-- any NaN or infinite number the firmware would use (named by field);
-- torque loop [TMECH12]: a discrete closed loop with a pole on or outside the
-  unit circle on the design's plant (worm friction ``plant_worm_mu``: the identified
-  one when the study identified the effective inertia, else the parameter set's,
-  0 = the ideal worm) or at any worm friction of the study's range, a verified
-  margin below the required one, or a sampled loop whose margins at the motor command (gain,
-  phase, delay, peak sensitivity; :mod:`rsea_design.analysis.margins`) fall below the targets
-  the study's check recorded (one line naming the margin, its value, the target and the
-  remedy);
-- sliding mode [JMD11]: a non-positive layer, lambda, gain, inertia or spring
-  constant, a transition shape that needs libm at run time, or a layer so thin
-  that inside it the sampled loop ``S[k+1] = (1 - K T / Phi) S[k]`` (nominal
-  model) is not contractive (``K T / Phi >= 2``).
+- :func:`check_torque_loop` [TMECH12]: bad constants or a verified margin below the required
+  one (:func:`check_torque_constants`); a discrete closed loop with a pole on or outside the
+  unit circle on the design's plant (worm friction ``plant_worm_mu``: the identified one
+  when the study identified the effective inertia, else the parameter set's, 0 = the ideal
+  worm) or at any worm friction of the study's range (:func:`plant_cases`); a sampled loop
+  whose margins at the motor command (:mod:`rsea_design.analysis.margins`) fall below the
+  targets the study's check recorded (one line naming the margin, its value, the target and
+  the remedy);
+- :func:`check_sliding_mode` [JMD11]: a non-positive layer, lambda, gain, inertia or spring
+  constant, a transition shape that needs libm at run time, or a layer so thin that inside it
+  the sampled loop ``S[k+1] = (1 - K T / Phi) S[k]`` is not contractive (``K T / Phi >= 2``).
 
-The discrete closed loop is built from the very difference equations the
-firmware runs (:mod:`rsea_design.controller.step`), linearized (no saturation,
-no friction), around the zero-order-hold sampled plant of [TMECH12] with the
-knee fixed: ``I_eff ddtheta_M = tau_M - k theta_M / (N_W A)``,
-``tau_O = N_S k theta_M / N_W``, ``I_eff = I_ww/(N_W A) + I_M``, at the plant's
-A(phi, mu) and at every worm friction coefficient asked for
-(:func:`rsea_design.controller.linear.torque_loop_linear`).
-
-It is the loop the study's ``discrete_check`` stage and ``synthesize`` evaluated
-(:func:`rsea_design.analysis.sampled_loop_check`): when the design records that check's
-plant non-idealities (``plant_current_lag_s``, ``plant_delay_samples``,
-``plant_motor_viscous_Nm_s_per_rad``, taken from the check's result by
-:func:`~rsea_design.export.load_design`, with its mu grid as ``plant_mu_range``), the plant is
-``1 / ((J s^2 + a3 s + k/(N_W A)) (tau_c s + 1))`` delayed by whole samples, with
-A and J from :func:`rsea_design.analysis.discrete.worm_plant_inertia` at every mu (0
-included), so the export's largest |z| is the stage's. A design without them (an older
-results.json, a hand-made design) is checked on the idealized plant above, with a note
-in :class:`DesignCheck` ``notes`` saying so.
-
-The ideal worm (A = N_W, mu = 0) is always evaluated too; when the plant's mu is
-not 0 its result is a diagnostic in :class:`DesignCheck` (``ideal_worm_*``,
-``notes``), not a refusal: a loop that the rig's worm friction stabilizes is
-stable on the rig, but would not be on a better-lubricated or lower-friction worm.
+The discrete closed loop is the firmware's difference equations, linearized, around the
+zero-order-hold sampled plant of [TMECH12] with the knee fixed (``I_eff ddtheta_M = tau_M - k
+theta_M / (N_W A)``, ``tau_O = N_S k theta_M / N_W``, ``I_eff = I_ww/(N_W A) + I_M``;
+:func:`rsea_design.controller.linear.torque_loop_linear`). It is the loop the study's
+``discrete_check`` stage evaluated (:func:`rsea_design.analysis.sampled_loop_check`): when the
+design records that check's current-loop lag, transport delay and motor viscous friction
+(and its mu grid as ``plant_mu_range``), the plant has them, with A and J from
+:func:`rsea_design.analysis.discrete.worm_plant_inertia` at every mu, so the export's
+largest |z| is the stage's. A design without them is checked on the idealized plant, with a
+note in :class:`DesignCheck` ``notes`` saying so. The ideal worm (A = N_W, mu = 0) is always
+evaluated too: when the plant's mu is not 0 its result is a diagnostic (``ideal_worm_*``,
+``notes``), not a refusal.
 """
 
 from __future__ import annotations
@@ -138,7 +126,7 @@ def design_margins(design: TorqueLoopDesign, amplification: float | None = None,
 def _worm_case(design: TorqueLoopDesign, p, mu: float) -> tuple[float | None, float | None]:
     """(A, I_eff) of the plant at worm friction ``mu`` (None, None: the ideal worm at mu = 0 of
     a design that records no plant; one that does gets the check's own A(phi, 0) and J)."""
-    if (mu == 0.0 and not plant_recorded(design)) or p is None or not hasattr(p, "worm_angle_rad"):
+    if (mu == 0.0 and not plant_recorded(design)) or not _worm_geometry(p):
         return None, None
     return worm_plant_inertia(p, mu)
 
@@ -186,27 +174,19 @@ def check_design(design: ControllerDesign, mu_values=()) -> DesignCheck:
 
 
 def check_finite(design: ControllerDesign) -> None:
-    """Every number the firmware uses finite; a positive sample time and torque limit."""
+    """Every number the firmware uses finite and within its bounds (:mod:`.bounds`)."""
     bad = {k: v for k, v in design.numbers().items() if not math.isfinite(v)}
     if bad:
         first = ", ".join(f"{k} = {v}" for k, v in list(bad.items())[:4])
         raise ExportError(f"design holds non-finite numbers: {first}"
                           f"{' ...' if len(bad) > 4 else ''}; expected finite values everywhere")
-    if design.sample_time_s <= 0:
-        raise ExportError(f"sample_time_s: found {design.sample_time_s}, expected > 0 [s]")
-    if design.torque_limit_Nm <= 0:
-        raise ExportError(f"torque_limit_Nm: found {design.torque_limit_Nm}, expected > 0 [N m]")
+    check_bounds(design)        # positive sample time, limit, gears, spring, inertias, layers
 
 
 def check_torque_constants(design: TorqueLoopDesign) -> None:
-    """Q(z) present, positive gears, spring and inertia, the bounds, and a verified margin at
-    least the required one."""
+    """Q(z) present and a verified margin at least the required one."""
     if not design.q_sos:
         raise ExportError("torque loop: Q(z) has no sections")
-    for name in ("n_spur", "n_worm", "spring_k_Nm_per_rad", "extended_inertia_kg_m2"):
-        if getattr(design, name) <= 0:
-            raise ExportError(f"{name}: found {getattr(design, name)}, expected > 0")
-    check_bounds(design)
     if not math.isfinite(design.margin_db):
         raise ExportError(f"margin_db: found {design.margin_db}; the design carries no verified "
                           "robust-stability margin")
@@ -224,9 +204,7 @@ def _worm_geometry(p) -> bool:
 def plant_cases(design: TorqueLoopDesign, mu_values) -> list[tuple[str, float | None, float | None]]:
     """(label, A, I_eff) of the plants the torque loop is checked on: the nominal one (worm
     friction ``plant_worm_mu``), then each of ``mu_values``."""
-    p, mu0 = design.params, float(design.plant_worm_mu)
-    if not (math.isfinite(mu0) and mu0 >= 0):
-        raise ExportError(f"plant_worm_mu: found {mu0}, expected a worm friction >= 0")
+    p, mu0 = design.params, float(design.plant_worm_mu)     # in [0, 1]: check_finite
     if (mu0 > 0 or plant_recorded(design)) and not _worm_geometry(p):
         raise ExportError(f"plant_worm_mu = {mu0:g}: the parameter set '{design.actuator}' has no "
                           "worm geometry to evaluate A(phi, mu); expected a compact-RSEA set")
@@ -313,23 +291,12 @@ def _torque_notes(design: TorqueLoopDesign, ideal: float, plant_mod: float) -> t
 
 
 def check_sliding_mode(design: SlidingModeDesign) -> float:
-    """The sliding mode's checks (module docstring); returns the layer's contraction K T / Phi."""
-    for name in ("phi_swing_rad_s", "phi_stance_rad_s", "smc_lambda_per_s",
-                 "smc_model_inertia_kg_m2", "smc_inertia_hat_kg_m2", "spring_k_Nm_per_rad"):
-        if not getattr(design, name) > 0:
-            raise ExportError(f"{name}: found {getattr(design, name)}, expected > 0")
-    if design.smc_k_rad_per_s2 < 0:
-        raise ExportError(f"smc_k_rad_per_s2: found {design.smc_k_rad_per_s2}, expected >= 0")
-    if design.phi_transition_s < 0:
-        raise ExportError(f"phi_transition_s: found {design.phi_transition_s}, expected >= 0 [s]")
-    check_bounds(design)
+    """The sliding mode's checks beyond the bounds (module docstring); returns the layer's
+    contraction K T / Phi."""
     if design.phi_shape not in smc_law.SHAPES:     # a result of an older toolkit
         raise ExportError(f"phi_shape: found {design.phi_shape!r}, expected one of "
                           f"{', '.join(smc_law.SHAPES)} (the shapes the law implements); "
                           "re-run the smc stage with this toolkit")
-    for name in ("smc_speed_filter_a", "smc_accel_filter_a"):
-        if not 0.0 <= getattr(design, name) < 1.0:
-            raise ExportError(f"{name}: found {getattr(design, name)}, expected in [0, 1)")
     phi_min = min(design.phi_swing_rad_s, design.phi_stance_rad_s)
     contraction = design.smc_k_rad_per_s2 * design.sample_time_s / phi_min
     if not contraction < 2.0:

@@ -31,8 +31,6 @@ from .adapter import RESULTS_FORMAT, load_design
 
 #: [TMECH12]: Q(s) = 2500 / (s^2 + 70.5 s + 2500), K_P, K_I, K_D, 1 ms (the earlier assumed
 #: sample time, default_rig("crsea_1khz"), whose filters the examples use)
-PAPER_Q_NUM = (2500.0,)
-PAPER_Q_DEN = (1.0, 70.5, 2500.0)
 PAPER_PID = {"KP": 5.0, "KI": 25.1, "KD": 0.251}
 PAPER_TS_S = 1e-3
 #: an uncertainty weight W(s) = 0.2 s / (s + 50) (assumed: [TMECH12] plots |W| but prints no
@@ -162,8 +160,3 @@ def paper_smc_results(study: str = "jmd11-paper") -> dict:
 def paper_design(kp: float | None = None):
     """:func:`paper_results` read by :func:`~rsea_design.export.load_design`."""
     return load_design(paper_results(kp=kp))
-
-
-def paper_smc_design():
-    """:func:`paper_smc_results` read by :func:`~rsea_design.export.load_design`."""
-    return load_design(paper_smc_results())

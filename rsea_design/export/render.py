@@ -254,21 +254,6 @@ def render_files(design: ControllerDesign, precision: str = "float",
     return out
 
 
-#: the fields of each design type the templates see, as numbers (everything else is text or
-#: a checked name, built in _context); a template naming any other field fails (StrictUndefined)
-_COMMON_NUMBERS = (
-    "sample_time_s", "n_spur", "n_worm", "spring_k_Nm_per_rad", "extended_inertia_kg_m2",
-    "friction_a1_Nm", "friction_a2_Nm", "friction_a3_Nm_s_per_rad", "torque_limit_Nm")
-_TORQUE_NUMBERS = _COMMON_NUMBERS + (
-    "pid_kp", "pid_ki_per_s", "pid_kd_s", "pid_i_b0", "pid_i_b1", "pid_d_a", "pid_d_b",
-    "inertia_compensation", "plant_worm_mu")
-_SMC_NUMBERS = _COMMON_NUMBERS + (
-    "phi_swing_rad_s", "phi_stance_rad_s", "phi_transition_s", "smc_lambda_per_s",
-    "smc_k_rad_per_s2", "smc_model_inertia_kg_m2", "smc_inertia_hat_kg_m2",
-    "smc_speed_filter_a", "smc_accel_filter_a", "smc_sign_width_rad_s", "stance_grf_fraction",
-    "body_weight_N")
-
-
 def _finite(x: float, field: str) -> float:
     v = float(x)
     if not math.isfinite(v):
@@ -325,7 +310,9 @@ def _context(d: ControllerDesign, precision: str, citation: str, names: dict,
     if not (crsea or isinstance(d, SlidingModeDesign)):
         raise ExportError(f"design: found a {type(d).__name__}, expected a TorqueLoopDesign or a "
                           "SlidingModeDesign")
-    dd = {f: _finite(getattr(d, f), f) for f in (_TORQUE_NUMBERS if crsea else _SMC_NUMBERS)}
+    # the templates see the design's scalar numbers (everything else is text or a checked name,
+    # built here); a template naming any other field fails (StrictUndefined)
+    dd = {k: _finite(v, k) for k, v in d.numbers().items() if "[" not in k}
     dd["toolkit_version"] = text(d.toolkit_version, "provenance.toolkit_version")
     ts = dd["sample_time_s"]
     if not ts > 0:

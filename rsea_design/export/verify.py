@@ -435,12 +435,9 @@ def _walk_from_log(log: Log, design: ControllerDesign, name: str, duration_s: fl
     knee = np.interp(t, t_log, np.asarray(log["theta_h"], dtype=float))
     idx = np.clip(np.searchsorted(t_log, t, side="right") - 1, 0, t_log.size - 1)
     grf_log = np.asarray(log["grf"], dtype=float) if "grf" in log else None
-    if _body_weight(design) > 0:
-        bw = _body_weight(design)
-    elif grf_log is not None:
-        bw = float(estimate_body_weight(grf_log))
-    else:
-        bw = 650.0          # the built-in walk's force for the flag: only the step's phase detection reads it
+    # else the built-in walk's force for the flag (only the step's phase detection reads it)
+    bw = _body_weight(design) or (float(estimate_body_weight(grf_log)) if grf_log is not None
+                                  else 650.0)
     if "contact" in log:
         stance = (np.asarray(log["contact"], dtype=float)[idx] > 0.5).astype(float)
     else:
@@ -640,7 +637,7 @@ def settle_check(design: ControllerDesign) -> SettleCheck:
                        overshoot=over, settles=bool(pp <= limit))
 
 
-def loop_checks(design: ControllerDesign, runs: list[tuple[Trajectory, np.ndarray]]) -> dict:
+def loop_checks(design: TorqueLoopDesign, runs: list[tuple[Trajectory, np.ndarray]]) -> dict:
     """The loop part of the report: a :func:`loop_check` of each closed-loop run ``(trajectory,
     command)``, the :func:`settle_check`, and the verdict (fields of :class:`VerifyReport`).
 
@@ -648,8 +645,6 @@ def loop_checks(design: ControllerDesign, runs: list[tuple[Trajectory, np.ndarra
     :data:`SATURATION_REFUSE_FRACTION` of the time, or a loop that does not settle. Warned: a
     tracking error above :data:`TRACKING_WARN_RATIO` x the predicted one.
     """
-    if not isinstance(design, TorqueLoopDesign):
-        return {}
     sys = nominal_closed_loop(design)
     loop = tuple(loop_check(design, tr, u, sys) for tr, u in runs)
     st = settle_check(design)

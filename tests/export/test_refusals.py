@@ -144,9 +144,10 @@ def test_sos_that_drop_the_delay_are_refused():
 
 
 @pytest.mark.parametrize("key,value,match", [
-    ("phi_swing", 0.0, r"phi_swing_rad_s: found 0.0, expected > 0"),
-    ("phi_stance", -1.0, r"phi_stance_rad_s: found -1.0, expected > 0"),
-    ("lambda_per_s", 0.0, r"smc_lambda_per_s: found 0.0, expected > 0"),
+    # the bounds of export/bounds.py: (low, high] for the layers and lambda
+    ("phi_swing", 0.0, r"phi_swing_rad_s: found 0, expected \(0, 10000\]"),
+    ("phi_stance", -1.0, r"phi_stance_rad_s: found -1, expected \(0, 10000\]"),
+    ("lambda_per_s", 0.0, r"smc_lambda_per_s: found 0, expected \(0, 10000\]"),
     # an SmcDesign of an older toolkit (the config offers only the law's shapes now)
     ("shape", "cosine", r"phi_shape: found 'cosine', expected one of smoothstep, linear"),
     ("K_rad_s2", 7000.0, r"sliding layer too thin for the sample time: K T / Phi = 2.33"),
