@@ -36,7 +36,7 @@ from ..analysis.plant import WormPlant
 from ..controller.design import (DESIGN_TYPES, ControllerDesign, SlidingModeDesign,
                                  TorqueLoopDesign)
 from ..controller.sos import firmware_sos
-from ..document import RESULTS_FORMAT
+from ..document import RESULTS_FORMAT, results_path
 from ..errors import ExportError, InputError
 from ..limits import MAX_RESULTS_BYTES, load_json_file
 from ..params import CrseaParams, RseaParams, load_params
@@ -44,6 +44,7 @@ from ..results import Result, merge_timings, result_class
 from ..smc.design import SmcDesign
 from ..synthesis.closed_loop import PidGains
 from ..synthesis.qfilter import DiscreteController, TorqueController
+from ..units import field_unit
 from .bounds import check_number, verified_margin
 from .sos import check_sos
 
@@ -61,9 +62,7 @@ DOCUMENT_KINDS = {RESULTS_FORMAT: "a study's results.json (rsea-design run)",
 def _read(source: str | Path | Mapping) -> tuple[dict, str]:
     if isinstance(source, Mapping):
         return dict(source), "<results>"
-    p = Path(source)
-    if p.is_dir():
-        p = p / "results.json"
+    p = results_path(source)
     if not p.is_file():
         raise InputError(f"{p}: no such file; expected a study results.json, the JSON of "
                          "rsea-design synthesize --json / --out or of rsea-design smc --json")
@@ -236,16 +235,20 @@ def _check_plant_fields(chk: DiscreteCheck | None, fields: Mapping, name: str) -
                     for i, m in enumerate(chk.mu_grid))))
 
 
-#: identified quantities the header's provenance lists: stage -> ((field, stderr field (``stderr.X``:
-#: key X of the result's ``stderr`` dict; empty: none), label, unit))
+#: identified quantities the header's provenance lists: stage -> ((field, label)); the unit is
+#: the field's (:func:`~rsea_design.units.field_unit`), the standard error the result's
+#: ``stderr[field]`` or ``stderr_<field>``
 _IDENTIFIED = {
-    "identify.friction": (("a1_Nm", "stderr.a1_Nm", "friction a1", "N m"),
-                          ("a2_Nm", "stderr.a2_Nm", "friction a2", "N m"),
-                          ("a3_Nm_s_per_rad", "stderr.a3_Nm_s_per_rad", "friction a3", "N m s/rad")),
-    "identify.spring": (("k_Nm_per_rad", "stderr_k_Nm_per_rad", "spring k", "N m/rad"),),
-    "identify.inertia": (("IE_kg_m2", "stderr_IE_kg_m2", "effective inertia I_E", "kg m^2"),),
-    "plant": (("worm_friction_mu", "", "worm friction mu", "1"),),
+    "identify.friction": (("a1_Nm", "friction a1"), ("a2_Nm", "friction a2"),
+                          ("a3_Nm_s_per_rad", "friction a3")),
+    "identify.spring": (("k_Nm_per_rad", "spring k"),),
+    "identify.inertia": (("IE_kg_m2", "effective inertia I_E"),),
+    "plant": (("worm_friction_mu", "worm friction mu"),),
 }
+
+
+def _finite(v) -> bool:
+    return isinstance(v, (int, float)) and not isinstance(v, bool) and math.isfinite(v)
 
 
 def _identified_lines(results: Mapping[str, Any], friction_used: bool) -> tuple[str, ...]:
@@ -257,18 +260,15 @@ def _identified_lines(results: Mapping[str, Any], friction_used: bool) -> tuple[
         if res is None or (stage == "identify.friction" and not friction_used) \
                 or (stage == "plant" and not getattr(res, "identified", False)):
             continue        # absent, or another actuator's friction (use_in_design: false)
-        for key, se_key, label, unit in items:
+        errs = getattr(res, "stderr", None)
+        for key, label in items:
             v = getattr(res, key, None)
-            if isinstance(v, bool) or not isinstance(v, (int, float)) or not math.isfinite(v):
-                continue
-            if se_key.startswith("stderr."):       # a fit's stderr dict (FrictionFit.stderr)
-                errs = getattr(res, "stderr", None)
-                se = errs.get(se_key[len("stderr."):]) if isinstance(errs, Mapping) else None
-            else:
-                se = getattr(res, se_key, None) if se_key else None
-            err = (f" +- {float(se):.3g}" if isinstance(se, (int, float)) and not isinstance(se, bool)
-                   and math.isfinite(se) else "")
-            out.append(f"{label} = {float(v):.7g}{err}{'' if unit == '1' else ' ' + unit} ({stage})")
+            se = (errs[key] if isinstance(errs, Mapping) and key in errs
+                  else getattr(res, f"stderr_{key}", None))
+            unit = field_unit(key)
+            if _finite(v):
+                out.append(f"{label} = {float(v):.7g}{f' +- {float(se):.3g}' if _finite(se) else ''}"
+                           f"{' ' + unit if unit else ''} ({stage})")
     return tuple(out)
 
 
@@ -354,15 +354,11 @@ def _torque_fields(t: TorqueInputs, where: str) -> dict[str, Any]:
 
 
 def _check_smc_metrics(smc: SmcDesign, where: str) -> None:
-    for key in SMC_METRICS:
-        for k, x in getattr(smc, key).items():
-            if not math.isfinite(x):
-                raise ExportError(f"{where}.{key}.{k}: found {x}, expected a finite metric; the "
-                                  "SMC design was never measured (e.g. skip_s longer than the "
-                                  "walk), refused")
-    if not math.isfinite(smc.cost):
-        raise ExportError(f"{where}.cost: found {smc.cost}, expected a finite metric; the SMC "
-                          "design was never measured (e.g. skip_s longer than the walk), refused")
+    for key, x in [*((f"{m}.{k}", x) for m in SMC_METRICS for k, x in getattr(smc, m).items()),
+                   ("cost", smc.cost)]:
+        if not math.isfinite(x):
+            raise ExportError(f"{where}.{key}: found {x}, expected a finite metric; the SMC "
+                              "design was never measured (e.g. skip_s longer than the walk), refused")
 
 
 def _smc_fields(smc: SmcDesign, where: str) -> dict[str, Any]:

@@ -22,7 +22,7 @@ import math
 
 from ..bench.rig import default_rig
 from ..params import load_params
-from ..results import split_timings, type_name
+from ..document import make_record
 from ..smc.config import ControllerSection
 from ..smc.design import FixedLayer, SgnResult, SmcDesign
 from ..synthesis.closed_loop import PidGains
@@ -73,18 +73,11 @@ def pole_placement_pid(kp: float, p1: float = 10.0, p2: float = 10.0, n_spur: fl
     return {"KP": float(kp), "KI": kd * p1 * p2, "KD": kd}
 
 
-def record(stage: str, result) -> dict:
-    """A stage record of ``result`` as a study's results.json holds it (type, kind, result)."""
-    data, timings = split_timings(type(result), result.to_dict())
-    return {"stage": stage, "type": type_name(type(result)), "kind": type(result).kind,
-            "result": data, "timings": timings}
-
-
 def results_doc(study: str, config_hash: str, **stages) -> dict:
     """A results.json document holding the given stage results."""
     return {"format": RESULTS_FORMAT, "study": study,
             "provenance": {"toolkit_version": "0.1.0", "config_hash": config_hash},
-            "stages": {name.replace("__", "."): record(name.replace("__", "."), r)
+            "stages": {name.replace("__", "."): make_record(name.replace("__", "."), "", r)
                        for name, r in stages.items()}}
 
 

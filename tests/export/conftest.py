@@ -32,10 +32,10 @@ def synthesis_results(kp: float | None = 2.0, margin_db: float = 15.0, ts: float
 def plant_record(mu: float, mu_range, source: str = "identified: from the effective inertia (test)"):
     """A study's plant stage record (the verification plant's worm friction and its range)."""
     from rsea_design.analysis.plant import WormPlant
-    from rsea_design.export.examples import record
+    from rsea_design.document import make_record
 
     nan = float("nan")
-    return record("plant", WormPlant(
+    return make_record("plant", "", WormPlant(
         worm_friction_mu=mu, worm_friction_mu_low=nan, worm_friction_mu_high=nan,
         worm_amplification=nan, effective_inertia_kg_m2=nan, stderr_effective_inertia_kg_m2=nan,
         ideal_effective_inertia_kg_m2=nan, identified=True, source=source,

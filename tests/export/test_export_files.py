@@ -11,7 +11,7 @@ import pytest
 from rsea_design.cli import main
 from rsea_design.controller import SlidingModeDesign, TorqueLoopDesign
 from rsea_design.controller.sos import firmware_sos
-from rsea_design.errors import ExportError
+from rsea_design.errors import ExportError, InputError
 from rsea_design.smc.design import SmcDesign
 from rsea_design.synthesis.qfilter import TorqueController
 from rsea_design.export import (DesignCheck, ExportReport, VerifyReport, c_literal, check_design,
@@ -155,7 +155,7 @@ def test_torque_controller_result_and_cli_json_forms(tmp_path):
     doc = results_doc("s", "h", synthesis=tc)
     d1 = load_design(doc)
     # the CLI JSON carries W(s), the firmware controller and the parameter set: it exports
-    from rsea_design.cli.cmd_synthesize import controller_keys
+    from rsea_design.cli.synthesize_view import controller_keys
 
     cli = json.loads(json.dumps({"kind": "synthesize", **controller_keys(tc)}))
     assert cli["weight"] == {"num": list(PAPER_W_NUM), "den": list(PAPER_W_DEN)}
@@ -174,3 +174,24 @@ def test_torque_controller_result_and_cli_json_forms(tmp_path):
         load_design({**cli, "weight": None})
     rep = export_results(doc, tmp_path / "g.h")
     assert rep.check.max_pole_modulus < 1
+
+
+def test_documents_declare_their_kind(tmp_path, torque_results):
+    """load_design reads one shape per declared kind (adapter.DOCUMENT_KINDS): a document
+    declaring none, or another kind, is refused naming the file, what it found and what it
+    expects; a declared kind is decoded as that kind only."""
+    tc = torque_results["stages"]["synthesis"]["result"]
+    p = tmp_path / "tc.json"
+    p.write_text(json.dumps(tc))
+    with pytest.raises(InputError, match=r"tc.json: holds no design to export: declares no "
+                       r"document kind .*'torque_controller' \(rsea-design synthesize --out\).*"
+                       r"found top-level keys: "):
+        load_design(p)
+    p.write_text(json.dumps({"kind": "frf", **tc}))
+    with pytest.raises(InputError, match=r"tc.json: 'kind': found 'frf'; expected a study "
+                                         r"results.json"):
+        load_design(p)
+    with pytest.raises(InputError, match=r"<results>: not a SmcDesign \(SmcDesign: unknown keys"):
+        load_design({"kind": "smc_design", **tc})
+    p.write_text(json.dumps({"kind": "torque_controller", **tc}))
+    assert isinstance(load_design(p), TorqueLoopDesign)

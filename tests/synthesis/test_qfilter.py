@@ -129,7 +129,7 @@ def test_bad_inputs():
 def test_torque_controller_json_round_trip_and_cli_keys(synth_weight):
     c = design_torque_controller(synth_weight, None, order=2)
     assert TorqueController.from_json(c.to_json()) == c
-    from rsea_design.cli.cmd_synthesize import controller_keys
+    from rsea_design.cli.synthesize_view import controller_keys
 
     d = controller_keys(c)
     assert set(d) >= {"Q", "pid", "margin_db", "margin_at_rad_s", "q_bandwidth_rad_s",

@@ -80,7 +80,7 @@ def test_synthesis_reports_the_worst_point_between_the_lines():
     assert v.margin_between_lines_at_rad_s == pytest.approx(wb[np.argmax(prod)], rel=1e-9)
     assert v.weight_dip_db == pytest.approx(np.max(20 * np.log10(env_b / mag)), abs=1e-6)
     assert v.weight_dip_db <= 3.0
-    from rsea_design.cli.cmd_synthesize import controller_keys
+    from rsea_design.cli.synthesize_view import controller_keys
 
     d = controller_keys(ctl)
     assert d["margin_between_lines_db"] == pytest.approx(v.margin_between_lines_db)
