@@ -7,15 +7,12 @@ from __future__ import annotations
 import math
 
 from ..controller.sos import firmware_sos
-def _finite_or_none(x: float) -> float | None:
-    return float(x) if math.isfinite(x) else None
 
 
 def synthesize_json(ctl, plant, chk, params) -> dict:
-    """The JSON of ``rsea-design synthesize --json`` (its keys are a contract: the epilog), a
-    view of the stage results: the synthesis's TorqueController ``ctl`` (:func:`controller_keys`),
-    the ``plant`` and sampled-loop check ``chk`` it was checked on, the parameter set
-    ``params``. ``kind`` declares the document for ``rsea-design export``."""
+    """The view of the synthesis's TorqueController ``ctl`` (:func:`controller_keys`), the
+    ``plant`` and sampled-loop check ``chk`` it was checked on and the parameter set ``params``;
+    ``kind`` declares the document for ``rsea-design export``."""
     return {
         "kind": "synthesize", **controller_keys(ctl),
         "plant": plant.to_dict(),
@@ -58,7 +55,7 @@ def controller_keys(ctl) -> dict:
         },
         "order": ctl.order,
         "source": ctl.source,
-        **{k: _finite_or_none(getattr(v, k)) for k in (
+        **{k: (float(x) if math.isfinite(x := getattr(v, k)) else None) for k in (
             "margin_w_db", "margin_frf_db", "margin_between_lines_db",
             "margin_between_lines_at_rad_s", "weight_dip_db", "weight_dip_at_rad_s")},
         "weight_nominal": ctl.weight_nominal_key,

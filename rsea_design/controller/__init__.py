@@ -8,11 +8,10 @@
 - :class:`Trajectory`, :func:`run_reference`: a run over sampled measurements.
 """
 
-from .design import (CONTROLLER_KINDS, DESIGN_TYPES, ControllerDesign, SlidingModeDesign,
-                     TorqueLoopDesign)
+from .design import DESIGN_TYPES, ControllerDesign, SlidingModeDesign, TorqueLoopDesign
 from .step import (ControllerState, Trajectory, controller_init, controller_step, run_reference,
                    smc_step, torque_loop_step)
 
-__all__ = ["CONTROLLER_KINDS", "DESIGN_TYPES", "ControllerDesign", "ControllerState",
-           "SlidingModeDesign", "TorqueLoopDesign", "Trajectory",
-           "controller_init", "controller_step", "run_reference", "smc_step", "torque_loop_step"]
+__all__ = ["DESIGN_TYPES", "ControllerDesign", "ControllerState", "SlidingModeDesign",
+           "TorqueLoopDesign", "Trajectory", "controller_init", "controller_step", "run_reference",
+           "smc_step", "torque_loop_step"]

@@ -191,5 +191,3 @@ class SlidingModeDesign(ControllerDesign):
 #: the design type of each controller name (``export.controller``, ``--controller``)
 DESIGN_TYPES: dict[str, type[ControllerDesign]] = {
     cls.controller: cls for cls in (TorqueLoopDesign, SlidingModeDesign)}
-#: names of the controllers a design can be
-CONTROLLER_KINDS = tuple(DESIGN_TYPES)

@@ -10,7 +10,7 @@
 - :func:`export_design`, :func:`export_results`: all of it, then write atomically.
 """
 
-from .adapter import design_from_results, load_design
+from .adapter import design_from_results, load_design, provenance_of
 from .checks import DesignCheck, check_design, discrete_closed_loop
 from .render import as_exported, c_literal, render_files
 from .sos import check_sos, tf_to_sos
@@ -21,6 +21,6 @@ from .writer import DEFAULT_HEADER, DEFAULT_SOURCE, ExportReport, export_design,
 __all__ = ["DEFAULT_HEADER", "DEFAULT_SOURCE", "DesignCheck", "ExportReport",
            "TrajectoryCheck", "VerifyReport", "as_exported", "builtin_trajectories", "c_literal",
            "check_design", "check_sos", "design_from_results", "discrete_closed_loop",
-           "export_design", "export_results", "load_design", "render_files", "sine_trajectory",
-           "tf_to_sos", "trajectory_from_log", "verify_design", "verify_files",
+           "export_design", "export_results", "load_design", "provenance_of", "render_files",
+           "sine_trajectory", "tf_to_sos", "trajectory_from_log", "verify_design", "verify_files",
            "walking_trajectory"]

@@ -28,6 +28,7 @@ from __future__ import annotations
 import dataclasses
 import math
 from pathlib import Path
+from types import SimpleNamespace
 from typing import Any, Mapping
 
 from .. import __version__
@@ -165,11 +166,16 @@ def _staged(doc: dict, name: str) -> dict[str, Any]:
     out = {}
     for stage, expected in (("synthesis", (TorqueController,)), ("smc", (SmcDesign,)),
                             ("plant", (WormPlant,)), ("actuator", (CrseaParams, RseaParams)),
-                            ("discrete_check", (DiscreteCheck,)),
-                            *((s, (Result,)) for s in _IDENTIFIED if s != "plant")):
+                            ("discrete_check", (DiscreteCheck,))):
         res = _record(doc, stage, expected, name)
         if res is not None:
             out[stage] = res
+    # the identify stages give the header's provenance comments and the cRSEA's identified
+    # friction: their numbers only, each checked where it is used (a hand-edited record too)
+    for stage in _IDENTIFIED:
+        rec = doc["stages"].get(stage) if stage != "plant" else None
+        if isinstance(rec, Mapping) and isinstance(rec.get("result"), Mapping):
+            out[stage] = SimpleNamespace(**{str(k): v for k, v in rec["result"].items()})
     return out
 
 
@@ -196,7 +202,8 @@ def _friction_used(doc: Mapping) -> bool:
     return sec.get("use_in_design", True) is True
 
 
-def _provenance(doc: Mapping) -> dict[str, str]:
+def provenance_of(doc: Mapping) -> dict[str, str]:
+    """A results.json's provenance as a design records it."""
     prov = doc.get("provenance") if isinstance(doc.get("provenance"), Mapping) else {}
     return {"toolkit_version": str(prov.get("toolkit_version", __version__)),
             "study_name": str(doc.get("study", "") or ""),
@@ -281,9 +288,18 @@ def _identified_friction(results: Mapping[str, Any], friction_used: bool,
     keys = ("a1_Nm", "a2_Nm", "a3_Nm_s_per_rad")
     if res is None or not friction_used or not all(hasattr(res, k) for k in keys):
         return {}
-    return {f"friction_{k}": check_number(f"friction_{k}", getattr(res, k),
+    return {f"friction_{k}": check_number(f"friction_{k}", _num(getattr(res, k),
+                                                               f"{name}: identify.friction.{k}"),
                                           f"{name}: stages.identify.friction.result.{k}")
             for k in keys}
+
+
+def _num(v: Any, where: str) -> float:
+    if v is None or (isinstance(v, str) and v in ("nan", "inf", "-inf")):
+        return math.nan if v is None else float(v)      # JSON null: NaN (rsea_design.results)
+    if isinstance(v, bool) or not isinstance(v, (int, float)):
+        raise InputError(f"{where}: found {v!r:.40}, expected a number")
+    return float(v)
 
 
 def _actuator_fields(p) -> dict[str, Any]:
@@ -389,13 +405,8 @@ def load_design(source: str | Path | Mapping, *, params: Any = None,
     """The design held by one document (a file or its parsed JSON) of a declared kind
     (:data:`DOCUMENT_KINDS`), built by :func:`design_from_results`.
 
-    Parameters
-    ----------
-    source : path or mapping
-        A study ``results.json`` (or its folder), a ``synthesize --json``/``--out`` JSON or an
-        SmcDesign JSON (``"kind": "smc_design"``).
-    params, controller, min_margin_db, torque_limit_Nm
-        As :func:`design_from_results`.
+    ``source``: a file, a results folder, or the parsed JSON; the other arguments as
+    :func:`design_from_results`.
 
     Examples
     --------
@@ -406,14 +417,12 @@ def load_design(source: str | Path | Mapping, *, params: Any = None,
     """
     doc, name = _read(source)
     kind = document_kind(doc, name)
-    if kind == RESULTS_FORMAT:
-        return design_from_results(_staged(doc, name), name=name, provenance=_provenance(doc),
-                                   friction_used=_friction_used(doc), params=params,
-                                   controller=controller, min_margin_db=min_margin_db,
-                                   torque_limit_Nm=torque_limit_Nm)
-    return design_from_results(_bare(doc, name, kind), name=name, staged=False, params=params,
-                               controller=controller, min_margin_db=min_margin_db,
-                               torque_limit_Nm=torque_limit_Nm)
+    staged = kind == RESULTS_FORMAT
+    return design_from_results(
+        _staged(doc, name) if staged else _bare(doc, name, kind), name=name, staged=staged,
+        provenance=provenance_of(doc) if staged else None, friction_used=_friction_used(doc),
+        params=params, controller=controller, min_margin_db=min_margin_db,
+        torque_limit_Nm=torque_limit_Nm)
 
 
 def _design_type(results: Mapping[str, Any], controller: str | None,

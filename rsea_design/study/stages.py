@@ -31,7 +31,7 @@ from ..drive import FROM_VALUES as DRIVE_FROM_VALUES
 from ..diagnostics import collect, warn
 from ..errors import ConfigError, DesignWarning, DriveWarning, ExportError, RseaError, SynthesisError
 from ..executor import run_jobs
-from ..export import design_from_results, export_design
+from ..export import design_from_results, export_design, provenance_of
 from ..identify.frf import frf_controller, frf_from_file_or_log
 from ..identify.friction import identify_friction
 from ..identify.friction_map import fit_friction_map_files
@@ -1025,13 +1025,10 @@ def run_export(cfg: StudyConfig, results_path: Path, out_dir: Path, results: dic
             f"{100 * t.saturated_fraction:.1f} % of the {t.role.replace('_', '-')} walk "
             f"{Path(t.gait_file).name} (more than {100 * ev.saturation_warn_fraction:g} %); lower "
             "smc.controller.lambda_per_s or the gain, or use a motor with more torque")
-    prov = load_json_file(results_path, "the study's results.json").get("provenance", {})
     fric = cfg.identify.friction if cfg.identify is not None else None
     design = design_from_results(
-        results, name=str(results_path), controller=controller,
-        provenance={"toolkit_version": str(prov.get("toolkit_version", "")),
-                    "study_name": cfg.name, "config_hash": str(prov.get("config_hash", ""))},
-        friction_used=fric is None or fric.use_in_design)
+        results, name=str(results_path), controller=controller, friction_used=fric is None
+        or fric.use_in_design, provenance=provenance_of(load_json_file(results_path, "results")))
     # the study's output folder is its own (as results.json and report.html): force
     rep = export_design(design, out_dir / sec.header,
                         None if sec.source is None else out_dir / sec.source, sec.precision,
