@@ -32,6 +32,7 @@ the Debian packages (:data:`PACKAGES`).
 from __future__ import annotations
 
 import dataclasses
+import math
 import os
 import re
 import shutil
@@ -90,10 +91,12 @@ class Target(Result):
             raise ExportError(f"target fpu: found true, expected false (a {self.core} has no "
                               "FPU: the build is soft-float, -mfloat-abi=soft)")
         lo, hi = self.cpi
-        if not (0 < lo <= hi <= 20) or not (0 < self.max_share <= 1) or self.clock_hz <= 0:
+        if not (0 < lo <= hi <= 20) or not (0 < self.max_share <= 1) \
+                or not 0 < self.clock_hz < math.inf or min(self.flash_bytes, self.ram_bytes) <= 0:
             raise ExportError(f"target: cpi {self.cpi}, max_share {self.max_share}, clock "
-                              f"{self.clock_hz} Hz; expected 0 < cpi_min <= cpi_max <= 20, "
-                              "0 < max_share <= 1, clock > 0")
+                              f"{self.clock_hz} Hz, flash_bytes {self.flash_bytes}, ram_bytes "
+                              f"{self.ram_bytes}; expected 0 < cpi_min <= cpi_max <= 20, "
+                              "0 < max_share <= 1, a finite clock > 0, memories > 0")
 
 
 @dataclasses.dataclass(frozen=True)
@@ -385,27 +388,10 @@ def target_from_config(config, core: str) -> Target:
     sec = config.get("target") if isinstance(config, dict) else None
     if not isinstance(sec, dict) or sec.get("core", core) != core:
         return Target(core=core)
-    fields = {f.name: f for f in dataclasses.fields(Target)}
-    kw = {}
-    for key, value in sec.items():
-        if key not in fields:
-            raise ExportError(f"config.target.{key}: unknown field (expected "
-                              f"{', '.join(fields)})")
-        if key == "cpi":
-            ok = isinstance(value, (list, tuple)) and len(value) == 2 and all(
-                isinstance(v, (int, float)) and not isinstance(v, bool) for v in value)
-            value = tuple(float(v) for v in value) if ok else value
-        elif key == "fpu":
-            ok = isinstance(value, bool)
-        elif key == "core":
-            ok = True
-        else:
-            ok = isinstance(value, (int, float)) and not isinstance(value, bool) \
-                and np.isfinite(value)
-            if ok and key in ("flash_bytes", "ram_bytes"):
-                ok, value = float(value).is_integer() and value > 0, int(value)
-        if not ok:
-            raise ExportError(f"config.target.{key}: found {value!r:.60}, expected "
-                              f"{'[low, high] numbers' if key == 'cpi' else 'a number'}")
-        kw[key] = value
-    return Target(**kw)
+    for key, value in sec.items():     # one field at a time: the error names it
+        try:
+            Target.from_dict({key: value})
+        except (TypeError, ValueError) as err:
+            raise ExportError(f"config.target.{key}: found {value!r:.60} "
+                              f"({' '.join(str(err).split())[:200]})") from None
+    return Target.from_dict(dict(sec))
