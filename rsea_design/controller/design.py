@@ -1,13 +1,11 @@
 """The complete discrete controller that firmware runs: every number, in SI units.
 
 :class:`ControllerDesign` holds what every design carries (provenance, actuator constants,
-the torque limit); one type per controller kind adds its law's numbers:
-:class:`TorqueLoopDesign`, the discrete PID and Q(z) of the torque loop [TMECH12], run by
-:mod:`.torque_law`, and :class:`SlidingModeDesign`, the gait-phase sliding-mode layer
-[JMD11], run by :mod:`.smc_law`. The type is the kind: code that differs per controller
-tests ``isinstance``, and ``controller`` (a class attribute) only names it in outputs.
-It holds no computation of a design: the synthesis and SMC stages make the
-numbers, :func:`rsea_design.export.load_design` reads them into this object.
+torque limit); :class:`TorqueLoopDesign` adds the PID and Q(z) of [TMECH12] (:mod:`.torque_law`),
+:class:`SlidingModeDesign` the gait-phase sliding mode of [JMD11] (:mod:`.smc_law`). The type
+is the kind (``isinstance``; ``controller`` only names it in outputs). No design is computed
+here: the synthesis and SMC stages make the numbers, :mod:`rsea_design.export.adapter` reads
+them into these objects.
 
 The discrete PID (error ``e = r - tau_O``, sample ``k``)::
 

@@ -420,9 +420,8 @@ def load_design(source: str | Path | Mapping, *, params: Any = None,
     staged = kind == RESULTS_FORMAT
     return design_from_results(
         _staged(doc, name) if staged else _bare(doc, name, kind), name=name, staged=staged,
-        provenance=provenance_of(doc) if staged else None, friction_used=_friction_used(doc),
-        params=params, controller=controller, min_margin_db=min_margin_db,
-        torque_limit_Nm=torque_limit_Nm)
+        provenance=provenance_of(doc), friction_used=_friction_used(doc), params=params,
+        controller=controller, min_margin_db=min_margin_db, torque_limit_Nm=torque_limit_Nm)
 
 
 def _design_type(results: Mapping[str, Any], controller: str | None,
@@ -485,9 +484,7 @@ def design_from_results(results: Mapping[str, Any], *, name: str = "<results>",
             "the torque loop of [TMECH12] needs a compact-RSEA set (model: crsea)"
             if cls is TorqueLoopDesign else
             "the sliding mode of [JMD11] needs an RSEA set (model: rsea)"))
-    prov = dict(provenance) if provenance is not None else {
-        "toolkit_version": __version__, "study_name": "", "config_hash": ""}
-    fields: dict[str, Any] = {**prov, **_actuator_fields(p)}
+    fields: dict[str, Any] = {**(provenance or provenance_of({})), **_actuator_fields(p)}
     if cls is TorqueLoopDesign:
         fields.update(_torque_fields(torque, where))
         fields.update(_identified_friction(results, friction_used, name),

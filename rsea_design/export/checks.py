@@ -165,12 +165,9 @@ def check_design(design: ControllerDesign, mu_values=()) -> DesignCheck:
     check_finite(design)
     if isinstance(design, TorqueLoopDesign):
         return check_torque_loop(design, mu_values)
-    if isinstance(design, SlidingModeDesign):
-        return DesignCheck(controller=design.controller, max_pole_modulus=0.0, mu_checked=(),
-                           margin_db=math.nan, margin_required_db=math.nan,
-                           smc_layer_contraction=check_sliding_mode(design))
-    raise ExportError(f"design: found a {type(design).__name__}, expected a TorqueLoopDesign or "
-                      "a SlidingModeDesign")
+    return DesignCheck(controller=design.controller, max_pole_modulus=0.0, mu_checked=(),
+                       margin_db=math.nan, margin_required_db=math.nan,
+                       smc_layer_contraction=check_sliding_mode(design))
 
 
 def check_finite(design: ControllerDesign) -> None:

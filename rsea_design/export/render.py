@@ -306,10 +306,7 @@ def _context(d: ControllerDesign, precision: str, citation: str, names: dict,
     def text(value, field):
         return CText("text") if blank else c_text(value, field)
 
-    crsea = isinstance(d, TorqueLoopDesign)
-    if not (crsea or isinstance(d, SlidingModeDesign)):
-        raise ExportError(f"design: found a {type(d).__name__}, expected a TorqueLoopDesign or a "
-                          "SlidingModeDesign")
+    crsea = isinstance(d, TorqueLoopDesign)      # else a SlidingModeDesign
     # the templates see the design's scalar numbers (everything else is text or a checked name,
     # built here); a template naming any other field fails (StrictUndefined)
     dd = {k: _finite(v, k) for k, v in d.numbers().items() if "[" not in k}
