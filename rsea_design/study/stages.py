@@ -38,7 +38,7 @@ from ..identify.friction_map import fit_friction_map_files
 from ..identify.inertia import identify_inertia
 from ..identify.spring import identify_spring
 from ..io import Frf, atomic_write, read_log
-from ..limits import load_json_file, read_yaml
+from ..limits import MAX_RESULTS_BYTES, load_json_file, read_yaml
 from ..params import PARAMS_DIR, ParamSource, available_params, load_params
 from ..results import Result
 from ..smc import SmcConfig, design_smc
@@ -1028,7 +1028,7 @@ def run_export(cfg: StudyConfig, results_path: Path, out_dir: Path, results: dic
     fric = cfg.identify.friction if cfg.identify is not None else None
     design = design_from_results(
         results, name=str(results_path), controller=controller, friction_used=fric is None
-        or fric.use_in_design, provenance=provenance_of(load_json_file(results_path, "results")))
+        or fric.use_in_design, provenance=provenance_of(load_json_file(results_path, "results", MAX_RESULTS_BYTES)))
     # the study's output folder is its own (as results.json and report.html): force
     rep = export_design(design, out_dir / sec.header,
                         None if sec.source is None else out_dir / sec.source, sec.precision,
