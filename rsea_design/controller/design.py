@@ -57,8 +57,7 @@ from ..results import Result
 
 @dataclasses.dataclass(frozen=True, kw_only=True)
 class ControllerDesign(Result):
-    """What every firmware design carries: provenance and actuator constants (the base of
-    :class:`TorqueLoopDesign` and :class:`SlidingModeDesign`)."""
+    """What every firmware design carries: provenance and actuator constants."""
 
     kind = "controller_design"
     #: the controller's name in outputs (the header's RSEA_CONTROLLER_*, reports' JSON)
@@ -111,8 +110,7 @@ class ControllerDesign(Result):
 
 @dataclasses.dataclass(frozen=True, kw_only=True)
 class TorqueLoopDesign(ControllerDesign):
-    """The torque loop of [TMECH12]: PID + Q(z) (module docstring), and the plant it was
-    verified on."""
+    """The torque loop of [TMECH12], PID + Q(z) (module docstring), and its verified plant."""
 
     kind = "torque_loop_design"
     controller: ClassVar[str] = "torque_loop"

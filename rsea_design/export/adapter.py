@@ -227,12 +227,10 @@ def _check_plant_fields(chk: DiscreteCheck | None, fields: Mapping, name: str) -
         v = getattr(chk, key)
         if not (math.isfinite(v) and v >= 0):
             raise InputError(f"{where}.{key}: found {v}, expected a finite number >= 0")
-    targets = {}
-    if chk.margin_targets is not None:      # the study's margin targets: export checks them too
-        t = chk.margin_targets
-        for key in ("delay_margin_samples", "gain_margin_db", "phase_margin_deg", "peak_sensitivity_db"):
-            targets[f"target_{key}"] = check_number(f"target_{key}", getattr(t, key),
-                                                    f"{where}.margin_targets.{key}")
+    t = chk.margin_targets          # the study's margin targets: export checks them too
+    targets = {} if t is None else {
+        f"target_{k}": check_number(f"target_{k}", getattr(t, k), f"{where}.margin_targets.{k}")
+        for k in ("delay_margin_samples", "gain_margin_db", "phase_margin_deg", "peak_sensitivity_db")}
     return dict(plant_current_lag_s=float(chk.current_lag_s),
                 plant_delay_samples=float(chk.delay_samples), **targets,
                 plant_motor_viscous_Nm_s_per_rad=float(chk.motor_viscous_Nm_s_per_rad),
@@ -434,9 +432,9 @@ def _design_type(results: Mapping[str, Any], controller: str | None,
     if cls is None:
         raise ExportError(f"controller: found {controller!r}, expected "
                           f"{' or '.join(map(repr, DESIGN_TYPES))}")
-    stage, what = ((("synthesis", "synthesis result (a TorqueController)"))
-                   if cls is TorqueLoopDesign else ("smc", "SMC result (an SmcDesign)"))
-    if results.get(stage) is None:
+    what = "synthesis result (a TorqueController)" if cls is TorqueLoopDesign else \
+        "SMC result (an SmcDesign)"
+    if results.get("synthesis" if cls is TorqueLoopDesign else "smc") is None:
         if results.get("synthesis") is None and results.get("smc") is None:
             raise InputError(f"{name}: holds no design to export: expected a 'synthesis' or an "
                              "'smc' stage result")
@@ -467,8 +465,8 @@ def design_from_results(results: Mapping[str, Any], *, name: str = "<results>",
     cls = _design_type(results, controller, name)
     act, smc, syn = results.get("actuator"), results.get("smc"), results.get("synthesis")
     torque = syn if syn is None or isinstance(syn, TorqueInputs) else TorqueInputs.of(syn)
-    stage = "synthesis" if cls is TorqueLoopDesign else "smc"
-    where = f"{name}: stages.{stage}.result" if staged else name
+    where = (f"{name}: stages.{'synthesis' if cls is TorqueLoopDesign else 'smc'}.result"
+             if staged else name)
     if params is not None:
         p = load_params(params)
     elif cls is SlidingModeDesign:

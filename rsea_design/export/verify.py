@@ -366,7 +366,7 @@ def walking_trajectory(design: ControllerDesign, duration_s: float = 10.0,
         amp_Nm = 1.0 if isinstance(design, TorqueLoopDesign) else 2.0
     tau_d = _fig8_torque(stance, amp_Nm)
     n = t.size
-    bw = _body_weight(design) or 650.0
+    bw = (design.body_weight_N if isinstance(design, SlidingModeDesign) else 0.0) or 650.0
     grf = stance * bw            # a force sensor's view of the flag: full weight in stance
     contact = np.full(n, -1, dtype=int)   # the step detects the phase from the force
     return closed_loop_trajectory(design, "walking", t, tau_d, knee, grf, contact)
@@ -418,11 +418,6 @@ def _replayed_log(log: Log, design: ControllerDesign, name: str) -> Trajectory:
 WALK_STANCE_GRF_FRACTION = 0.05
 
 
-def _body_weight(design: ControllerDesign) -> float:
-    """The SMC design's body weight [N] (0: a torque loop, which states none)."""
-    return float(design.body_weight_N) if isinstance(design, SlidingModeDesign) else 0.0
-
-
 def _walk_from_log(log: Log, design: ControllerDesign, name: str, duration_s: float) -> Trajectory:
     t_log = np.asarray(log["t"], dtype=float) - float(log["t"][0])
     ts = design.sample_time_s
@@ -435,14 +430,14 @@ def _walk_from_log(log: Log, design: ControllerDesign, name: str, duration_s: fl
     knee = np.interp(t, t_log, np.asarray(log["theta_h"], dtype=float))
     idx = np.clip(np.searchsorted(t_log, t, side="right") - 1, 0, t_log.size - 1)
     grf_log = np.asarray(log["grf"], dtype=float) if "grf" in log else None
+    smc = isinstance(design, SlidingModeDesign)      # a torque loop states no body weight
     # else the built-in walk's force for the flag (only the step's phase detection reads it)
-    bw = _body_weight(design) or (float(estimate_body_weight(grf_log)) if grf_log is not None
-                                  else 650.0)
+    bw = (design.body_weight_N if smc else 0.0) or (
+        float(estimate_body_weight(grf_log)) if grf_log is not None else 650.0)
     if "contact" in log:
         stance = (np.asarray(log["contact"], dtype=float)[idx] > 0.5).astype(float)
     else:
-        frac = (design.stance_grf_fraction if isinstance(design, SlidingModeDesign)
-                else WALK_STANCE_GRF_FRACTION)
+        frac = design.stance_grf_fraction if smc else WALK_STANCE_GRF_FRACTION
         stance = (grf_log[idx] > frac * bw).astype(float)
     if not (stance.any() and not stance.all()):
         raise InputError(f"{name}: no stance/swing change in the first {span:.3g} s "
