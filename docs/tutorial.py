@@ -13,6 +13,7 @@
 # (`tests/test_tutorial.py`).
 
 # %%
+import json
 from pathlib import Path
 
 import control
@@ -127,13 +128,13 @@ print(sorted(p.name for p in Path.cwd().glob("tutorial-*.png")),
 
 # %% [markdown]
 # ## 5. The firmware header
-# As a user would: the design written as the synthesis JSON the toolkit writes
-# (`rsea-design synthesize --json`), then `export_results`. The export checks the sampled loop
+# As a user would: the design written as the JSON `rsea-design synthesize --out` writes (a
+# TorqueController declaring its kind), then `export_results`. The export checks the sampled loop
 # first, and with the ideal worm (mu = 0) the paper's PID (K_P = 5) is unstable at 1 kHz
 # (the bench's worm friction, mu near 0.2, is what stabilizes it), so it refuses:
 
 # %%
-Path("synthesis.json").write_text(tc.to_json())
+Path("synthesis.json").write_text(json.dumps({"kind": tc.kind, **tc.to_dict()}))
 try:
     export_results("synthesis.json", "rsea_gains.h")
 except ExportError as err:
