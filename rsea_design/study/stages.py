@@ -25,6 +25,7 @@ from ..analysis.plant import with_drive_estimate
 from ..analysis.smc_trial import evaluate_smc
 from ..analysis.walking import study_walking_test
 from ..bench import default_rig
+from ..controller.design import SlidingModeDesign
 from ..document import make_record, rebuild
 from ..drive import FIELDS as DRIVE_FIELDS
 from ..drive import FROM_VALUES as DRIVE_FROM_VALUES
@@ -1017,18 +1018,18 @@ def run_export(cfg: StudyConfig, results_path: Path, out_dir: Path, results: dic
     if eff is not None:
         extra.append(atomic_write(out_dir / "params_identified.yaml", _params_yaml(eff),
                                   root=out_dir))
+    fric = cfg.identify.friction if cfg.identify is not None else None
+    prov = provenance_of(load_json_file(results_path, "results", MAX_RESULTS_BYTES))
+    design = design_from_results(results, name=str(results_path), controller=controller,
+                                 friction_used=fric is None or fric.use_in_design, provenance=prov)
     ev = results.get("smc.evaluation")
-    if controller == "smc" and ev is not None and ev.saturated():
+    if isinstance(design, SlidingModeDesign) and ev is not None and ev.saturated():
         t = ev.saturated()[0]
         raise ExportError(
             f"the SMC design saturates the motor: at its {t.torque_limit_Nm:g} N m limit for "
             f"{100 * t.saturated_fraction:.1f} % of the {t.role.replace('_', '-')} walk "
             f"{Path(t.gait_file).name} (more than {100 * ev.saturation_warn_fraction:g} %); lower "
             "smc.controller.lambda_per_s or the gain, or use a motor with more torque")
-    fric = cfg.identify.friction if cfg.identify is not None else None
-    design = design_from_results(
-        results, name=str(results_path), controller=controller, friction_used=fric is None
-        or fric.use_in_design, provenance=provenance_of(load_json_file(results_path, "results", MAX_RESULTS_BYTES)))
     # the study's output folder is its own (as results.json and report.html): force
     rep = export_design(design, out_dir / sec.header,
                         None if sec.source is None else out_dir / sec.source, sec.precision,
