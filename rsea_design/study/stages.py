@@ -1004,12 +1004,11 @@ def effective_params(cfg: StudyConfig, results: dict[str, Result]):
 def run_export(cfg: StudyConfig, results_path: Path, out_dir: Path, results: dict[str, Result]):
     """Write the firmware header (and the C step) of the study's typed ``results``.
 
-    The design is built from the results in memory (:func:`~rsea_design.export.design_from_results`:
-    the SMC result carries the parameter set it used); of ``results.json`` only its provenance
-    (toolkit version, config hash) is read, for the header. When the design used identified
-    parameters, they are also written to ``out_dir/params_identified.yaml`` (the ``data/params``
-    format), for the user only. Returns ``(export report, extra files written)``; raises the
-    export's ``ExportError`` when it refuses the design (no header written).
+    The design is built from the results in memory (``export.design_from_results``); of
+    ``results.json`` only the provenance is read, for the header. Identified parameters the
+    design used are also written to ``out_dir/params_identified.yaml`` (for the user only).
+    Returns ``(export report, extra files written)``; raises the export's ``ExportError`` when
+    it refuses the design (no header written).
     """
     sec = cfg.export
     controller = sec.controller or ("torque_loop" if cfg.synthesis is not None else "smc")
