@@ -1,7 +1,6 @@
 """The firmware controller: each law written once as a CasADi Function, and its Python reference.
 
-- :class:`TorqueLoopDesign`, :class:`SlidingModeDesign` (base :class:`ControllerDesign`): every
-  number of the controller, in SI units, one type per controller kind;
+- :class:`TorqueLoopDesign`, :class:`SlidingModeDesign`: every number of a controller, one type each;
 - :mod:`.torque_law` (PID + Q(z) [TMECH12]) and :mod:`.smc_law` (gait-phase sliding mode
   [JMD11]): the laws, simulated, evaluated and code-generated to C from the same Function;
 - :func:`controller_init`, :func:`controller_step`: the step, those Functions sample by sample;

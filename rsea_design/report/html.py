@@ -410,7 +410,6 @@ def design_sheet(doc: dict, results: dict[str, Result], base=None, v: Verdict | 
         files = list(doc.get("exported") or [])
         c = getattr(exp, "check", None)
         txt = "written: " + ", ".join(files) if files else "no files"
-        # the check's declared controller, named by the design types
         if c is not None and getattr(c, "controller", "") == TorqueLoopDesign.controller:
             txt += f"; discrete check max |z| = {fmt(c.max_pole_modulus)} over mu = " \
                    + ", ".join(fmt(m) for m in c.mu_checked)
