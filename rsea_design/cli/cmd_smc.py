@@ -70,7 +70,7 @@ def run(args) -> int:
              if present is not None] + ["smc"]
     design = run_stages(cfg, Path(args.config).absolute(), names)["smc"]
     if args.json:
-        print_json(design)
+        print_json({"kind": design.kind, **design.to_dict()})   # export reads the declared kind
         return 0
     d = design
     print(f"walk: {d.gait_file} ({d.n_strides} strides, {d.duration_s:.1f} s), "

@@ -1,44 +1,32 @@
 """Checks a design must pass before it is written as firmware (nothing is written otherwise).
 
-:func:`check_design` refuses, with :class:`~rsea_design.errors.ExportError`:
+:func:`check_design` refuses, with :class:`~rsea_design.errors.ExportError`, any NaN or
+infinite number the firmware would use (:func:`check_finite`), and per design type:
 
-- any NaN or infinite number the firmware would use (named by field);
-- torque loop [TMECH12]: a discrete closed loop with a pole on or outside the
-  unit circle on the design's plant (worm friction ``plant_worm_mu``: the identified
-  one when the study identified the effective inertia, else the parameter set's,
-  0 = the ideal worm) or at any worm friction of the study's range, a verified
-  margin below the required one, or a sampled loop whose margins at the motor command (gain,
-  phase, delay, peak sensitivity; :mod:`rsea_design.analysis.margins`) fall below the targets
-  the study's check recorded (one line naming the margin, its value, the target and the
-  remedy);
-- sliding mode [JMD11]: a non-positive layer, lambda, gain, inertia or spring
-  constant, a transition shape that needs libm at run time, or a layer so thin
-  that inside it the sampled loop ``S[k+1] = (1 - K T / Phi) S[k]`` (nominal
-  model) is not contractive (``K T / Phi >= 2``).
+- :func:`check_torque_loop` [TMECH12]: bad constants or a verified margin below the required
+  one (:func:`check_torque_constants`); a discrete closed loop with a pole on or outside the
+  unit circle on the design's plant (worm friction ``plant_worm_mu``: the identified one
+  when the study identified the effective inertia, else the parameter set's, 0 = the ideal
+  worm) or at any worm friction of the study's range (:func:`plant_cases`); a sampled loop
+  whose margins at the motor command (:mod:`rsea_design.analysis.margins`) fall below the
+  targets the study's check recorded (one line naming the margin, its value, the target and
+  the remedy);
+- :func:`check_sliding_mode` [JMD11]: a non-positive layer, lambda, gain, inertia or spring
+  constant, a transition shape that needs libm at run time, or a layer so thin that inside it
+  the sampled loop ``S[k+1] = (1 - K T / Phi) S[k]`` is not contractive (``K T / Phi >= 2``).
 
-The discrete closed loop is built from the very difference equations the
-firmware runs (:mod:`rsea_design.controller.step`), linearized (no saturation,
-no friction), around the zero-order-hold sampled plant of [TMECH12] with the
-knee fixed: ``I_eff ddtheta_M = tau_M - k theta_M / (N_W A)``,
-``tau_O = N_S k theta_M / N_W``, ``I_eff = I_ww/(N_W A) + I_M``, at the plant's
-A(phi, mu) and at every worm friction coefficient asked for
-(:func:`rsea_design.controller.linear.torque_loop_linear`).
-
-It is the loop the study's ``discrete_check`` stage and ``synthesize`` evaluated
-(:func:`rsea_design.analysis.sampled_loop_check`): when the design records that check's
-plant non-idealities (``plant_current_lag_s``, ``plant_delay_samples``,
-``plant_motor_viscous_Nm_s_per_rad``, taken from the check's result by
-:func:`~rsea_design.export.load_design`, with its mu grid as ``plant_mu_range``), the plant is
-``1 / ((J s^2 + a3 s + k/(N_W A)) (tau_c s + 1))`` delayed by whole samples, with
-A and J from :func:`rsea_design.analysis.discrete.worm_plant_inertia` at every mu (0
-included), so the export's largest |z| is the stage's. A design without them (an older
-results.json, a hand-made design) is checked on the idealized plant above, with a note
-in :class:`DesignCheck` ``notes`` saying so.
-
-The ideal worm (A = N_W, mu = 0) is always evaluated too; when the plant's mu is
-not 0 its result is a diagnostic in :class:`DesignCheck` (``ideal_worm_*``,
-``notes``), not a refusal: a loop that the rig's worm friction stabilizes is
-stable on the rig, but would not be on a better-lubricated or lower-friction worm.
+The discrete closed loop is the firmware's difference equations, linearized, around the
+zero-order-hold sampled plant of [TMECH12] with the knee fixed (``I_eff ddtheta_M = tau_M - k
+theta_M / (N_W A)``, ``tau_O = N_S k theta_M / N_W``, ``I_eff = I_ww/(N_W A) + I_M``;
+:func:`rsea_design.controller.linear.torque_loop_linear`). It is the loop the study's
+``discrete_check`` stage evaluated (:func:`rsea_design.analysis.sampled_loop_check`): when the
+design records that check's current-loop lag, transport delay and motor viscous friction
+(and its mu grid as ``plant_mu_range``), the plant has them, with A and J from
+:func:`rsea_design.analysis.discrete.worm_plant_inertia` at every mu, so the export's
+largest |z| is the stage's. A design without them is checked on the idealized plant, with a
+note in :class:`DesignCheck` ``notes`` saying so. The ideal worm (A = N_W, mu = 0) is always
+evaluated too: when the plant's mu is not 0 its result is a diagnostic (``ideal_worm_*``,
+``notes``), not a refusal.
 """
 
 from __future__ import annotations
@@ -50,7 +38,7 @@ import control
 import numpy as np
 
 from ..controller import smc_law
-from ..controller.design import ControllerDesign
+from ..controller.design import ControllerDesign, SlidingModeDesign, TorqueLoopDesign
 from ..controller.linear import max_pole_modulus, torque_loop_linear, torque_loop_open_at_command
 from ..errors import ExportError
 from ..analysis.discrete import worm_plant_inertia
@@ -89,12 +77,12 @@ class DesignCheck(Result):
     margin_targets: MarginTargets | None = None
 
 
-def plant_recorded(design: ControllerDesign) -> bool:
+def plant_recorded(design: TorqueLoopDesign) -> bool:
     """Whether the design carries the plant non-idealities of the study's sampled-loop check."""
     return bool(design.plant_nonidealities_source)
 
 
-def discrete_closed_loop(design: ControllerDesign, amplification: float | None = None,
+def discrete_closed_loop(design: TorqueLoopDesign, amplification: float | None = None,
                          effective_inertia_kg_m2: float | None = None) -> control.StateSpace:
     """The linearized sampled closed loop tau_D -> tau_O of the exported torque loop.
 
@@ -116,7 +104,7 @@ def discrete_closed_loop(design: ControllerDesign, amplification: float | None =
                               delay_samples=float(design.plant_delay_samples))
 
 
-def design_targets(design: ControllerDesign) -> MarginTargets | None:
+def design_targets(design: TorqueLoopDesign) -> MarginTargets | None:
     """The margin targets the design records (None: none recorded, the margins are not checked)."""
     vals = (design.target_delay_margin_samples, design.target_gain_margin_db,
             design.target_phase_margin_deg, design.target_peak_sensitivity_db)
@@ -125,7 +113,7 @@ def design_targets(design: ControllerDesign) -> MarginTargets | None:
     return MarginTargets(*vals)
 
 
-def design_margins(design: ControllerDesign, amplification: float | None = None,
+def design_margins(design: TorqueLoopDesign, amplification: float | None = None,
                    effective_inertia_kg_m2: float | None = None) -> LoopMargins:
     """The margins of the exported loop broken at the motor command, on the recorded drive
     (:func:`rsea_design.analysis.margins.loop_margins`)."""
@@ -135,15 +123,15 @@ def design_margins(design: ControllerDesign, amplification: float | None = None,
         current_lag_s=design.plant_current_lag_s, delay_samples=float(design.plant_delay_samples)))
 
 
-def _worm_case(design: ControllerDesign, p, mu: float) -> tuple[float | None, float | None]:
+def _worm_case(design: TorqueLoopDesign, p, mu: float) -> tuple[float | None, float | None]:
     """(A, I_eff) of the plant at worm friction ``mu`` (None, None: the ideal worm at mu = 0 of
     a design that records no plant; one that does gets the check's own A(phi, 0) and J)."""
-    if (mu == 0.0 and not plant_recorded(design)) or p is None or not hasattr(p, "worm_angle_rad"):
+    if (mu == 0.0 and not plant_recorded(design)) or not _worm_geometry(p):
         return None, None
     return worm_plant_inertia(p, mu)
 
 
-def nominal_closed_loop(design: ControllerDesign) -> control.StateSpace:
+def nominal_closed_loop(design: TorqueLoopDesign) -> control.StateSpace:
     """:func:`discrete_closed_loop` on the design's nominal plant (worm friction
     ``plant_worm_mu``), the first loop :func:`check_design` evaluates; what the design predicts."""
     return discrete_closed_loop(design, *_worm_case(design, design.params,
@@ -155,7 +143,7 @@ def check_design(design: ControllerDesign, mu_values=()) -> DesignCheck:
 
     Parameters
     ----------
-    design : ControllerDesign
+    design : TorqueLoopDesign or SlidingModeDesign
     mu_values : sequence of float
         Worm friction coefficients at which the torque loop must also be stable.
 
@@ -174,127 +162,143 @@ def check_design(design: ControllerDesign, mu_values=()) -> DesignCheck:
     >>> chk.max_pole_modulus < 1.0, chk.ideal_worm_stable    # the rig's worm friction stabilizes it
     (True, False)
     """
+    check_finite(design)
+    if isinstance(design, TorqueLoopDesign):
+        return check_torque_loop(design, mu_values)
+    return DesignCheck(controller=design.controller, max_pole_modulus=0.0, mu_checked=(),
+                       margin_db=math.nan, margin_required_db=math.nan,
+                       smc_layer_contraction=check_sliding_mode(design))
+
+
+def check_finite(design: ControllerDesign) -> None:
+    """Every number the firmware uses finite and within its bounds (:mod:`.bounds`)."""
     bad = {k: v for k, v in design.numbers().items() if not math.isfinite(v)}
     if bad:
         first = ", ".join(f"{k} = {v}" for k, v in list(bad.items())[:4])
         raise ExportError(f"design holds non-finite numbers: {first}"
                           f"{' ...' if len(bad) > 4 else ''}; expected finite values everywhere")
-    if design.sample_time_s <= 0:
-        raise ExportError(f"sample_time_s: found {design.sample_time_s}, expected > 0 [s]")
-    if design.torque_limit_Nm <= 0:
-        raise ExportError(f"torque_limit_Nm: found {design.torque_limit_Nm}, expected > 0 [N m]")
-    max_mod, mus, contraction = 0.0, (), math.nan
-    extra: dict = {}
-    if design.controller == "torque_loop":
-        if not design.q_sos:
-            raise ExportError("torque loop: Q(z) has no sections")
-        for name in ("n_spur", "n_worm", "spring_k_Nm_per_rad", "extended_inertia_kg_m2"):
-            if getattr(design, name) <= 0:
-                raise ExportError(f"{name}: found {getattr(design, name)}, expected > 0")
-        check_bounds(design)
-        if not math.isfinite(design.margin_db):
-            raise ExportError(f"margin_db: found {design.margin_db}; the design carries no verified "
-                              "robust-stability margin")
-        if design.margin_db < design.margin_required_db - MARGIN_TOL_DB:
-            raise ExportError(
-                f"margin_db: the verified robust-stability margin {design.margin_db:.3f} dB is below "
-                f"the required {design.margin_required_db:.3f} dB (min |W^-1/Q|); re-run the "
-                "synthesis with a smaller Q bandwidth, or lower the requirement")
-        p = design.params
-        mu0 = float(design.plant_worm_mu)
-        if not (math.isfinite(mu0) and mu0 >= 0):
-            raise ExportError(f"plant_worm_mu: found {mu0}, expected a worm friction >= 0")
-        if (mu0 > 0 or plant_recorded(design)) and (p is None or not hasattr(p, "worm_angle_rad")):
-            raise ExportError(f"plant_worm_mu = {mu0:g}: the parameter set '{design.actuator}' has no "
-                              "worm geometry to evaluate A(phi, mu); expected a compact-RSEA set")
-        a0, ie0 = _worm_case(design, p, mu0)
-        src = f" ({design.plant_worm_mu_source})" if design.plant_worm_mu_source else ""
-        plant_label = (f"nominal plant (worm mu = {mu0:g}, A = {a0:.3f}){src}" if mu0 > 0
-                       else "nominal plant (worm mu = 0: the ideal worm, A = N_W)")
-        cases: list[tuple[str, float | None, float | None]] = [(plant_label, a0, ie0)]
-        for mu in mu_values:
-            if p is None or not hasattr(p, "worm_angle_rad"):
-                break
-            a, ieff = _worm_case(design, p, float(mu))
-            cases.append((f"worm friction mu = {mu:g} (A = {a if a is not None else design.n_worm:.3f})",
-                          a, ieff))
-            mus = (*mus, float(mu))
-        plant_mod = math.nan
-        targets = design_targets(design) if plant_recorded(design) else None
-        worst = None
-        for label, a, ieff in cases:
-            sys = discrete_closed_loop(design, a, ieff)
-            m = max_pole_modulus(sys)
-            if not m < 1.0 - 1e-9:
-                poles = np.linalg.eigvals(sys.A)
-                worst = poles[int(np.argmax(np.abs(poles)))]
-                w_c = (design.pid_kd_s * design.n_spur * design.spring_k_Nm_per_rad
-                       / (design.n_worm * design.extended_inertia_kg_m2))
-                hint = (f"; the derivative term crosses over near K_D N_S k/(N_W I_E) = {w_c:.0f} "
-                        f"rad/s, above the Nyquist frequency pi/T = {math.pi / design.sample_time_s:.0f}"
-                        " rad/s: lower K_D (and K_P) or sample faster"
-                        if w_c > math.pi / design.sample_time_s else "")
-                raise ExportError(
-                    f"discrete closed loop unstable at {label}: pole {worst.real:.6f}"
-                    f"{worst.imag:+.6f}j, |z| = {m:.6f} (expected every |z| < 1) with the PID "
-                    f"(K_P {design.pid_kp:g}, K_I {design.pid_ki_per_s:g}, K_D {design.pid_kd_s:g}), "
-                    f"Q(z) and T = {design.sample_time_s:g} s{hint}")
-            if math.isnan(plant_mod):
-                plant_mod = m
-            max_mod = max(max_mod, m)
-            if targets is not None:
-                lm = design_margins(design, a, ieff)
-                worst = lm if worst is None else worst_margins([worst, lm])
-                lines = shortfall_lines(lm, targets, label)
-                if lines:
-                    raise ExportError(f"sampled loop on the drive (delay {design.plant_delay_samples:g} "
-                                      f"samples, current lag {design.plant_current_lag_s:g} s): "
-                                      f"{lines[0]}")
-        if mu0 == 0.0:
-            ideal = plant_mod
-        else:
-            ideal = max_pole_modulus(discrete_closed_loop(design, *_worm_case(design, p, 0.0)))
-        ideal_stable = ideal < 1.0 - 1e-9
-        notes: tuple[str, ...] = ()
-        if not plant_recorded(design):
-            notes += ("the plant non-idealities (current-loop lag, transport delay, motor viscous "
-                      "friction) were not recorded with this design: the loop was checked on the "
-                      "idealized plant (none of them), which the study's sampled-loop check did "
-                      "not evaluate; re-run the study with this toolkit (rsea-design run "
-                      "--force: its discrete_check stage records them) or synthesize --out, and "
-                      "export that to check the same loop",)
-        if not ideal_stable:
-            notes += (f"with an ideal worm (mu = 0, A = N_W) this design is unstable at "
-                     f"{1.0 / design.sample_time_s:g} Hz: |z| = {ideal:.4f}; the plant's worm "
-                     f"friction mu = {mu0:.4g}{src} stabilizes it (|z| = {plant_mod:.4f}): do not "
-                     "run it on a worm with much less friction",)
-        extra = dict(plant_worm_mu=mu0, plant_max_pole_modulus=plant_mod,
-                     ideal_worm_max_pole_modulus=ideal, ideal_worm_stable=ideal_stable, notes=notes,
-                     margins=worst, margin_targets=targets)
-    else:
-        for name in ("phi_swing_rad_s", "phi_stance_rad_s", "smc_lambda_per_s",
-                     "smc_model_inertia_kg_m2", "smc_inertia_hat_kg_m2", "spring_k_Nm_per_rad"):
-            if not getattr(design, name) > 0:
-                raise ExportError(f"{name}: found {getattr(design, name)}, expected > 0")
-        if design.smc_k_rad_per_s2 < 0:
-            raise ExportError(f"smc_k_rad_per_s2: found {design.smc_k_rad_per_s2}, expected >= 0")
-        if design.phi_transition_s < 0:
-            raise ExportError(f"phi_transition_s: found {design.phi_transition_s}, expected >= 0 [s]")
-        check_bounds(design)
-        if design.phi_shape not in smc_law.SHAPES:     # a result of an older toolkit
-            raise ExportError(f"phi_shape: found {design.phi_shape!r}, expected one of "
-                              f"{', '.join(smc_law.SHAPES)} (the shapes the law implements); "
-                              "re-run the smc stage with this toolkit")
-        for name in ("smc_speed_filter_a", "smc_accel_filter_a"):
-            if not 0.0 <= getattr(design, name) < 1.0:
-                raise ExportError(f"{name}: found {getattr(design, name)}, expected in [0, 1)")
-        phi_min = min(design.phi_swing_rad_s, design.phi_stance_rad_s)
-        contraction = design.smc_k_rad_per_s2 * design.sample_time_s / phi_min
-        if not contraction < 2.0:
-            raise ExportError(
-                f"sliding layer too thin for the sample time: K T / Phi = {contraction:.3g} "
-                f"(K {design.smc_k_rad_per_s2:g} rad/s^2, T {design.sample_time_s:g} s, Phi "
-                f"{phi_min:g} rad/s), expected < 2 so that S[k+1] = (1 - K T/Phi) S[k] contracts")
-    return DesignCheck(controller=design.controller, max_pole_modulus=max_mod, mu_checked=mus,
+    check_bounds(design)        # positive sample time, limit, gears, spring, inertias, layers
+
+
+def check_torque_constants(design: TorqueLoopDesign) -> None:
+    """Q(z) present and a verified margin at least the required one."""
+    if not design.q_sos:
+        raise ExportError("torque loop: Q(z) has no sections")
+    if not math.isfinite(design.margin_db):
+        raise ExportError(f"margin_db: found {design.margin_db}; the design carries no verified "
+                          "robust-stability margin")
+    if design.margin_db < design.margin_required_db - MARGIN_TOL_DB:
+        raise ExportError(
+            f"margin_db: the verified robust-stability margin {design.margin_db:.3f} dB is below "
+            f"the required {design.margin_required_db:.3f} dB (min |W^-1/Q|); re-run the "
+            "synthesis with a smaller Q bandwidth, or lower the requirement")
+
+
+def _worm_geometry(p) -> bool:
+    return p is not None and hasattr(p, "worm_angle_rad")
+
+
+def plant_cases(design: TorqueLoopDesign, mu_values) -> list[tuple[str, float | None, float | None]]:
+    """(label, A, I_eff) of the plants the torque loop is checked on: the nominal one (worm
+    friction ``plant_worm_mu``), then each of ``mu_values``."""
+    p, mu0 = design.params, float(design.plant_worm_mu)     # in [0, 1]: check_finite
+    if (mu0 > 0 or plant_recorded(design)) and not _worm_geometry(p):
+        raise ExportError(f"plant_worm_mu = {mu0:g}: the parameter set '{design.actuator}' has no "
+                          "worm geometry to evaluate A(phi, mu); expected a compact-RSEA set")
+    a0, ie0 = _worm_case(design, p, mu0)
+    src = f" ({design.plant_worm_mu_source})" if design.plant_worm_mu_source else ""
+    cases = [(f"nominal plant (worm mu = {mu0:g}, A = {a0:.3f}){src}" if mu0 > 0
+              else "nominal plant (worm mu = 0: the ideal worm, A = N_W)", a0, ie0)]
+    for mu in (mu_values if _worm_geometry(p) else ()):
+        a, ieff = _worm_case(design, p, float(mu))
+        cases.append((f"worm friction mu = {mu:g} (A = {a if a is not None else design.n_worm:.3f})",
+                      a, ieff))
+    return cases
+
+
+def _unstable(design: TorqueLoopDesign, sys, m: float, label: str) -> ExportError:
+    """The refusal of a loop with a pole |z| = ``m`` >= 1 at plant ``label``."""
+    poles = np.linalg.eigvals(sys.A)
+    worst = poles[int(np.argmax(np.abs(poles)))]
+    w_c = (design.pid_kd_s * design.n_spur * design.spring_k_Nm_per_rad
+           / (design.n_worm * design.extended_inertia_kg_m2))
+    hint = (f"; the derivative term crosses over near K_D N_S k/(N_W I_E) = {w_c:.0f} "
+            f"rad/s, above the Nyquist frequency pi/T = {math.pi / design.sample_time_s:.0f}"
+            " rad/s: lower K_D (and K_P) or sample faster"
+            if w_c > math.pi / design.sample_time_s else "")
+    return ExportError(
+        f"discrete closed loop unstable at {label}: pole {worst.real:.6f}"
+        f"{worst.imag:+.6f}j, |z| = {m:.6f} (expected every |z| < 1) with the PID "
+        f"(K_P {design.pid_kp:g}, K_I {design.pid_ki_per_s:g}, K_D {design.pid_kd_s:g}), "
+        f"Q(z) and T = {design.sample_time_s:g} s{hint}")
+
+
+def check_torque_loop(design: TorqueLoopDesign, mu_values=()) -> DesignCheck:
+    """The torque loop's checks: constants and margin (:func:`check_torque_constants`), a
+    stable sampled loop at every plant of :func:`plant_cases` with the recorded margin targets
+    met, and the ideal worm as a diagnostic."""
+    check_torque_constants(design)
+    cases = plant_cases(design, mu_values)
+    targets = design_targets(design) if plant_recorded(design) else None
+    max_mod, plant_mod, worst = 0.0, math.nan, None
+    for label, a, ieff in cases:
+        sys = discrete_closed_loop(design, a, ieff)
+        m = max_pole_modulus(sys)
+        if not m < 1.0 - 1e-9:
+            raise _unstable(design, sys, m, label)
+        plant_mod = m if math.isnan(plant_mod) else plant_mod
+        max_mod = max(max_mod, m)
+        if targets is not None:
+            lm = design_margins(design, a, ieff)
+            worst = lm if worst is None else worst_margins([worst, lm])
+            lines = shortfall_lines(lm, targets, label)
+            if lines:
+                raise ExportError(f"sampled loop on the drive (delay {design.plant_delay_samples:g} "
+                                  f"samples, current lag {design.plant_current_lag_s:g} s): "
+                                  f"{lines[0]}")
+    mu0 = float(design.plant_worm_mu)
+    ideal = plant_mod if mu0 == 0.0 else max_pole_modulus(
+        discrete_closed_loop(design, *_worm_case(design, design.params, 0.0)))
+    return DesignCheck(controller=design.controller, max_pole_modulus=max_mod,
+                       mu_checked=tuple(float(mu) for _, mu in zip(cases[1:], mu_values)),
                        margin_db=design.margin_db, margin_required_db=design.margin_required_db,
-                       smc_layer_contraction=contraction, **extra)
+                       smc_layer_contraction=math.nan, plant_worm_mu=mu0,
+                       plant_max_pole_modulus=plant_mod, ideal_worm_max_pole_modulus=ideal,
+                       ideal_worm_stable=ideal < 1.0 - 1e-9,
+                       notes=_torque_notes(design, ideal, plant_mod), margins=worst,
+                       margin_targets=targets)
+
+
+def _torque_notes(design: TorqueLoopDesign, ideal: float, plant_mod: float) -> tuple[str, ...]:
+    notes: tuple[str, ...] = ()
+    if not plant_recorded(design):
+        notes += ("the plant non-idealities (current-loop lag, transport delay, motor viscous "
+                  "friction) were not recorded with this design: the loop was checked on the "
+                  "idealized plant (none of them), which the study's sampled-loop check did "
+                  "not evaluate; re-run the study with this toolkit (rsea-design run "
+                  "--force: its discrete_check stage records them) or synthesize --out, and "
+                  "export that to check the same loop",)
+    if not ideal < 1.0 - 1e-9:
+        src = f" ({design.plant_worm_mu_source})" if design.plant_worm_mu_source else ""
+        notes += (f"with an ideal worm (mu = 0, A = N_W) this design is unstable at "
+                  f"{1.0 / design.sample_time_s:g} Hz: |z| = {ideal:.4f}; the plant's worm "
+                  f"friction mu = {float(design.plant_worm_mu):.4g}{src} stabilizes it (|z| = "
+                  f"{plant_mod:.4f}): do not run it on a worm with much less friction",)
+    return notes
+
+
+def check_sliding_mode(design: SlidingModeDesign) -> float:
+    """The sliding mode's checks beyond the bounds (module docstring); returns the layer's
+    contraction K T / Phi."""
+    if design.phi_shape not in smc_law.SHAPES:     # a result of an older toolkit
+        raise ExportError(f"phi_shape: found {design.phi_shape!r}, expected one of "
+                          f"{', '.join(smc_law.SHAPES)} (the shapes the law implements); "
+                          "re-run the smc stage with this toolkit")
+    phi_min = min(design.phi_swing_rad_s, design.phi_stance_rad_s)
+    contraction = design.smc_k_rad_per_s2 * design.sample_time_s / phi_min
+    if not contraction < 2.0:
+        raise ExportError(
+            f"sliding layer too thin for the sample time: K T / Phi = {contraction:.3g} "
+            f"(K {design.smc_k_rad_per_s2:g} rad/s^2, T {design.sample_time_s:g} s, Phi "
+            f"{phi_min:g} rad/s), expected < 2 so that S[k+1] = (1 - K T/Phi) S[k] contracts")
+    return contraction

@@ -22,7 +22,7 @@ import math
 
 from ..bench.rig import default_rig
 from ..params import load_params
-from ..results import split_timings, type_name
+from ..document import make_record
 from ..smc.config import ControllerSection
 from ..smc.design import FixedLayer, SgnResult, SmcDesign
 from ..synthesis.closed_loop import PidGains
@@ -31,8 +31,6 @@ from .adapter import RESULTS_FORMAT, load_design
 
 #: [TMECH12]: Q(s) = 2500 / (s^2 + 70.5 s + 2500), K_P, K_I, K_D, 1 ms (the earlier assumed
 #: sample time, default_rig("crsea_1khz"), whose filters the examples use)
-PAPER_Q_NUM = (2500.0,)
-PAPER_Q_DEN = (1.0, 70.5, 2500.0)
 PAPER_PID = {"KP": 5.0, "KI": 25.1, "KD": 0.251}
 PAPER_TS_S = 1e-3
 #: an uncertainty weight W(s) = 0.2 s / (s + 50) (assumed: [TMECH12] plots |W| but prints no
@@ -75,18 +73,11 @@ def pole_placement_pid(kp: float, p1: float = 10.0, p2: float = 10.0, n_spur: fl
     return {"KP": float(kp), "KI": kd * p1 * p2, "KD": kd}
 
 
-def record(stage: str, result) -> dict:
-    """A stage record of ``result`` as a study's results.json holds it (type, kind, result)."""
-    data, timings = split_timings(type(result), result.to_dict())
-    return {"stage": stage, "type": type_name(type(result)), "kind": type(result).kind,
-            "result": data, "timings": timings}
-
-
 def results_doc(study: str, config_hash: str, **stages) -> dict:
     """A results.json document holding the given stage results."""
     return {"format": RESULTS_FORMAT, "study": study,
             "provenance": {"toolkit_version": "0.1.0", "config_hash": config_hash},
-            "stages": {name.replace("__", "."): record(name.replace("__", "."), r)
+            "stages": {name.replace("__", "."): make_record(name.replace("__", "."), "", r)
                        for name, r in stages.items()}}
 
 
@@ -162,8 +153,3 @@ def paper_smc_results(study: str = "jmd11-paper") -> dict:
 def paper_design(kp: float | None = None):
     """:func:`paper_results` read by :func:`~rsea_design.export.load_design`."""
     return load_design(paper_results(kp=kp))
-
-
-def paper_smc_design():
-    """:func:`paper_smc_results` read by :func:`~rsea_design.export.load_design`."""
-    return load_design(paper_smc_results())

@@ -8,11 +8,9 @@ into ``results.json``)::
 
     {"stage": "identify.friction", "key": "...", "type": "rsea_design.identify...:FrictionFit",
      "kind": "friction_fit", "hash": "<sha256 of the result's JSON>",
-     "warnings": ["WeightFitWarning: ...", ...], "result": {...}, "timings": {...},
-     "cli": {...}}
+     "warnings": ["WeightFitWarning: ...", ...], "result": {...}, "timings": {...}}
 
-(``cli``: the stage's command-line JSON, when its result has a ``cli_dict()``;
-``timings``: the result's wall-clock fields, ``"stats.solve_time_s": 1.2``, which
+(``timings``: the result's wall-clock fields, ``"stats.solve_time_s": 1.2``, which
 are neither in ``result`` nor in ``hash``, so two identical runs give identical
 results and keys.)
 

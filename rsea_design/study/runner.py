@@ -12,9 +12,7 @@ Output folder ``DIR``:
   ``export``) to its record ``{"stage", "key", "type", "kind", "hash", "warnings",
   "result", "timings"}``: ``result`` is the stage result's ``to_dict()`` less its wall-clock
   fields (those are in ``timings``, outside ``hash``), ``type`` the ``module:Class`` looked up
-  in the registry of result kinds to rebuild it, ``warnings`` what the stage warned, and ``cli``
-  (when the result has a ``cli_dict()``) the stage's command-line JSON, e.g. the keys
-  of ``rsea-design synthesize --json``. A compact-RSEA study with a synthesis or a
+  in the registry of result kinds to rebuild it, and ``warnings`` what the stage warned. A compact-RSEA study with a synthesis or a
   Monte Carlo also has ``plant`` (:class:`rsea_design.analysis.WormPlant`: the worm
   friction mu of the verification plant, identified from ``identify.inertia`` when the
   study has it, its source and the worm-friction range) and ``discrete_check`` (the

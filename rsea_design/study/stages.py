@@ -28,20 +28,21 @@ from ..analysis.plant import WormPlant, with_drive_estimate
 from ..analysis.smc_trial import SmcEvaluation, evaluate_smc
 from ..analysis.walking import WalkingTest, study_walking_test
 from ..bench import default_rig
+from ..controller.design import SlidingModeDesign
 from ..document import make_record, rebuild
 from ..drive import FIELDS as DRIVE_FIELDS
 from ..drive import FROM_VALUES as DRIVE_FROM_VALUES
 from ..diagnostics import collect, warn
 from ..errors import ConfigError, DesignWarning, DriveWarning, ExportError, RseaError, SynthesisError
 from ..executor import run_jobs
-from ..export import export_results
+from ..export import design_from_results, export_design, provenance_of
 from ..identify.friction import FrictionFit
 from ..identify.friction_map import FrictionMapFit, identify_friction_source
 from ..identify.frf import frf_controller, frf_from_file_or_log, period_frfs
 from ..identify.inertia import InertiaFit, TwoMassFit, identify_inertia, identify_two_mass
 from ..identify.spring import SpringFit, identify_spring
 from ..io import Frf, atomic_write, read_log
-from ..limits import input_path, read_yaml
+from ..limits import MAX_RESULTS_BYTES, input_path, load_json_file, read_yaml
 from ..params import (DEFAULT_RSEA, PARAMS_DIR, CrseaParams, ParamSource, RseaParams,
                       available_params, load_params)
 from ..results import Result
@@ -914,13 +915,13 @@ def effective_params(cfg: StudyConfig, results: dict[str, Result]):
 
 
 def run_export(cfg: StudyConfig, results_path: Path, out_dir: Path, results: dict[str, Result]):
-    """Write the firmware header (and the C step) from ``results.json`` (``export.export_results``).
+    """Write the firmware header (and the C step) of the study's typed ``results``.
 
-    The export reads everything from the typed results (the SMC result carries the
-    parameter set it used). When the design used identified parameters, they are also
-    written to ``out_dir/params_identified.yaml`` (the ``data/params`` format), for the
-    user only. Returns ``(export report, extra files written)``; raises the export's
-    ``ExportError`` when it refuses the design (no header written).
+    The design is built from the results in memory (``export.design_from_results``); of
+    ``results.json`` only the provenance is read, for the header. Identified parameters the
+    design used are also written to ``out_dir/params_identified.yaml`` (for the user only).
+    Returns ``(export report, extra files written)``; raises the export's ``ExportError`` when
+    it refuses the design (no header written).
     """
     sec = cfg.export
     controller = sec.controller or ("torque_loop" if cfg.synthesis is not None else "smc")
@@ -929,8 +930,12 @@ def run_export(cfg: StudyConfig, results_path: Path, out_dir: Path, results: dic
     if eff is not None:
         extra.append(atomic_write(out_dir / "params_identified.yaml", _params_yaml(eff),
                                   root=out_dir))
+    fric = cfg.identify.friction if cfg.identify is not None else None
+    prov = provenance_of(load_json_file(results_path, "results", MAX_RESULTS_BYTES))
+    design = design_from_results(results, name=str(results_path), controller=controller,
+                                 friction_used=fric is None or fric.use_in_design, provenance=prov)
     ev = results.get("smc.evaluation")
-    if controller == "smc" and ev is not None and ev.saturated():
+    if isinstance(design, SlidingModeDesign) and ev is not None and ev.saturated():
         t = ev.saturated()[0]
         raise ExportError(
             f"the SMC design saturates the motor: at its {t.torque_limit_Nm:g} N m limit for "
@@ -938,6 +943,7 @@ def run_export(cfg: StudyConfig, results_path: Path, out_dir: Path, results: dic
             f"{Path(t.gait_file).name} (more than {100 * ev.saturation_warn_fraction:g} %); lower "
             "smc.controller.lambda_per_s or the gain, or use a motor with more torque")
     # the study's output folder is its own (as results.json and report.html): force
-    rep = export_results(results_path, sec.header, sec.source, sec.precision, sec.verify,
-                         controller=controller, out_dir=out_dir, force=True)
+    rep = export_design(design, out_dir / sec.header,
+                        None if sec.source is None else out_dir / sec.source, sec.precision,
+                        sec.verify, write_source=False, inputs=[results_path], force=True)
     return rep, extra
