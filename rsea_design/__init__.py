@@ -10,6 +10,7 @@ Models and equations follow Kong, Bae & Tomizuka [JMD11], [TMECH12].
 __version__ = "0.1.0"
 
 import importlib  # noqa: E402
+import sys  # noqa: E402
 
 from .errors import RseaError  # noqa: E402
 
@@ -34,12 +35,21 @@ ENTRY_POINTS = {
 __all__ = ["__version__", "RseaError", *ENTRY_POINTS]
 
 
-def __getattr__(name):
-    mod = ENTRY_POINTS.get(name)
-    if mod is None:
-        raise AttributeError(f"module {__name__!r} has no attribute {name!r}")
-    return getattr(importlib.import_module(f"{__name__}.{mod}"), name)
+def lazy_names(package: str, names: dict[str, str]):
+    """``(__getattr__, __dir__)`` of a package whose public names load on first use (PEP 562):
+    ``names`` maps each name to the submodule of ``package`` that defines it. Importing the
+    package imports none of them; ``from package import name`` works as before."""
+
+    def __getattr__(name):
+        mod = names.get(name)
+        if mod is None:
+            raise AttributeError(f"module {package!r} has no attribute {name!r}")
+        return getattr(importlib.import_module(f"{package}.{mod}"), name)
+
+    def __dir__():
+        return sorted(set(vars(sys.modules[package])) | set(names))
+
+    return __getattr__, __dir__
 
 
-def __dir__():
-    return sorted(set(globals()) | set(ENTRY_POINTS))
+__getattr__, __dir__ = lazy_names(__name__, ENTRY_POINTS)

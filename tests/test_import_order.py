@@ -8,9 +8,10 @@ two cores): it is marked slow.
 
 The pipeline: errors/limits/results/params/io -> identify -> plant/analysis -> uncertainty
 -> synthesis -> controller/smc -> evaluation -> report/export; study wires them; cli parses.
-In ``cli/`` a subcommand's handler may import the stages' API in one block at its top (so
-that ``rsea-design --help`` and the other subcommands do not load it; measured by
-``benchmarks/bench_startup.py``); nothing else in the package imports inside a function.
+In ``cli/`` a subcommand's handler, or a module-level helper of one, may import the stages'
+API in one block at its top (so that ``rsea-design --help`` and the other subcommands do not
+load it; measured by ``benchmarks/bench_startup.py``, held by tests/test_startup.py); nothing
+else in the package imports inside a function.
 """
 
 from __future__ import annotations
@@ -91,16 +92,6 @@ def _function_local_imports(tree: ast.AST):
     return out
 
 
-def _handlers(tree: ast.Module) -> set[str]:
-    """Names of the functions a cli module registers as ``set_defaults(func=...)``."""
-    names = set()
-    for n in ast.walk(tree):
-        if isinstance(n, ast.Call) and getattr(n.func, "attr", "") == "set_defaults":
-            names.update(k.value.id for k in n.keywords
-                         if k.arg == "func" and isinstance(k.value, ast.Name))
-    return names
-
-
 def _where(module: str, node) -> str:
     return f"{MODULES[module][0].relative_to(ROOT.parent)}:{node.lineno}: {ast.unparse(node)}"
 
@@ -120,16 +111,16 @@ def test_no_function_local_import_of_the_package_outside_cli():
                          + "\n".join(found))
 
 
-def test_cli_defers_imports_only_in_one_block_at_the_top_of_a_handler():
+def test_cli_defers_imports_only_in_one_block_at_the_top_of_a_function():
     found = []
     for module, (path, is_pkg) in MODULES.items():
         if not module.startswith(f"{PKG}.cli."):
             continue
         tree = _tree(module)
-        handlers = _handlers(tree)
+        module_level = [n for n in tree.body if isinstance(n, ast.FunctionDef)]
         for fn, node in _function_local_imports(tree):
-            if getattr(fn, "name", None) not in handlers:
-                found.append(f"{_where(module, node)} (in the helper {getattr(fn, 'name', 'lambda')})")
+            if not any(fn is f for f in module_level):
+                found.append(f"{_where(module, node)} (in the nested {getattr(fn, 'name', 'lambda')})")
                 continue
             body = fn.body[1:] if (isinstance(fn.body[0], ast.Expr) and
                                    isinstance(fn.body[0].value, ast.Constant)) else fn.body

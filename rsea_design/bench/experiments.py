@@ -37,10 +37,10 @@ from ..io.importers import import_file
 from ..models.worm import worm_amplification
 from ..params import CrseaParams, RseaParams, load_params
 from ..resources import data_file
+from . import EXPERIMENTS
 from .rig import RigSpec, default_rig, meta_float, noise
 from .sim import _initial_state, open_loop_step, run_steps, simulate_torque_loop
 
-EXPERIMENTS = ("friction", "inertia", "spring", "closed_loop_frf", "walking")
 FRF_AMPLITUDES_NM = (0.2, 0.4, 0.6, 0.8, 1.0)
 #: the recorded walk the ``walking`` experiment replays (package data; the same file as the
 #: studies' ``data/real/gait/gaitprint/healthy_young.csv``)

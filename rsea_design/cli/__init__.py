@@ -22,7 +22,6 @@ import sys
 
 from .. import __version__, progress
 from ..errors import RseaError
-from ..results import to_jsonable
 
 
 def _command_modules():
@@ -80,6 +79,8 @@ def _progress_mode(args) -> str:
 
 def print_json(data) -> None:
     """Print JSON data (standard JSON: no NaN) on stdout."""
+    from ..results import to_jsonable      # NumPy: not loaded by building the parser
+
     print(json.dumps(to_jsonable(data), indent=2, allow_nan=False))
 
 

@@ -8,14 +8,9 @@ import math
 import sys
 from pathlib import Path
 
-# the bench package is light (about 0.1 s) and the parser lists its experiments
-from ..bench.experiments import EXPERIMENTS, _ACTUATOR, run_experiment
-from ..bench.logs import DIGITS, check_logs, log_files, write_bench_logs
-from ..bench.rig import default_rig, drive_rig
 from ..atomic import check_outputs
+from ..bench import EXPERIMENTS     # the package is light: its modules load on first use
 from ..errors import ConfigError
-from ..io import write_log
-from ..params import load_params
 from . import print_json
 
 ORDER = 20
@@ -54,6 +49,9 @@ def register(subparsers) -> None:
 
 
 def run(args) -> int:
+    # imported here, not at the top: `rsea-design --help` and the other commands do not load it
+    from ..bench.logs import check_logs, log_files, write_bench_logs
+
     names = None if args.experiment == "all" else [args.experiment]
     if args.check and (args.params or args.rig or args.worm_mu is not None):
         raise ConfigError("--check compares with the shipped logs; drop --params, --rig and "
@@ -81,6 +79,12 @@ def run(args) -> int:
 
 def _write_custom(args, names) -> list:
     """The logs of a user's actuator (--params) on a named rig (--rig, --worm-mu)."""
+    from ..bench.experiments import _ACTUATOR, run_experiment
+    from ..bench.logs import DIGITS, log_files
+    from ..bench.rig import default_rig, drive_rig
+    from ..io import write_log
+    from ..params import load_params
+
     params = load_params(args.params) if args.params else None
     kind = None if params is None else {"rsea_params": "rsea", "crsea_params": "crsea"}[params.kind]
     files = log_files(names)

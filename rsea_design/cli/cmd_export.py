@@ -7,11 +7,7 @@ import json
 from pathlib import Path
 
 from ..atomic import check_outputs
-from ..document import RESULTS_FORMAT, resolve_stored_path, results_path
 from ..errors import ConfigError, ExportError
-from ..io import read_log
-from ..limits import check_input_file
-from ..params import available_params
 from . import print_json
 
 ORDER = 80
@@ -101,6 +97,8 @@ def register(subparsers) -> None:
 def stored_config(results: str) -> dict | None:
     """results.json's ``config`` (for ``--target``: its ``target`` section), None for another
     kind of RESULTS or an unreadable file (export_results names that problem)."""
+    from ..document import RESULTS_FORMAT
+
     p = Path(results)
     p = p / "results.json" if p.is_dir() else p
     try:
@@ -116,6 +114,10 @@ def stored_params(results: str) -> str | None:
     """The parameter-set file a results.json names (``config.actuator.params``), resolved
     against results.json's own folder (the one path rule); None for a shipped set's name or
     another kind of RESULTS (export then finds the set as before)."""
+    from ..document import RESULTS_FORMAT, resolve_stored_path, results_path
+    from ..limits import check_input_file
+    from ..params import available_params
+
     p = results_path(results)
     try:
         doc = json.loads(p.read_text(encoding="utf-8"))
@@ -142,8 +144,10 @@ def stored_params(results: str) -> str | None:
 
 def run(args) -> int:
     # imported here, not at the top: `rsea-design --help` and the other commands do not load it
+    from ..document import results_path
     from ..export import export_results, load_design, trajectory_from_log
     from ..export.target import require_tools, target_from_config
+    from ..io import read_log
 
     out_dir = args.out if args.out is not None else str(results_path(args.results).parent)
     for flag in ("--header", "--source"):

@@ -7,7 +7,6 @@ import json
 from pathlib import Path
 
 from ..atomic import atomic_write, check_outputs
-from ..document import results_path
 from ..errors import OutputError
 
 ORDER = 92
@@ -45,6 +44,7 @@ def register(subparsers) -> None:
 def run(args) -> int:
     """Collect, then write or print."""
     # imported here, not at the top: `rsea-design --help` and the other commands do not load it
+    from ..document import results_path
     from ..errors import InputError
     from ..limits import load_json_file
     from ..report.findings import (RIG_BEGIN, RIG_END, collect_findings, findings_markdown,

@@ -9,7 +9,6 @@ from pathlib import Path
 
 from ..atomic import check_outputs, child_path
 from ..errors import InputError
-from ..io import read_log, write_frf
 from . import print_json
 
 ORDER = 21
@@ -60,6 +59,7 @@ def run(args) -> int:
     """Estimate and write one FRF file per log."""
     # imported here, not at the top: `rsea-design --help` and the other commands do not load it
     from ..identify.frf import frf_from_file_or_log, is_frf_file
+    from ..io import read_log, write_frf
 
     out_dir = Path(args.out)
     # output names come from each input's own file name, numbered when two share it; never

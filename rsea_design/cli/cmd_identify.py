@@ -7,13 +7,8 @@ import math
 import sys
 from pathlib import Path
 
-import numpy as np
-
 from ..diagnostics import collect
 from ..errors import IdentificationError, InputError
-from ..io import read_log
-from ..io.importers import detect_kind, import_file
-from ..limits import check_number_options, load_json_file
 from . import add_progress_flags, print_json
 
 ORDER = 20
@@ -145,10 +140,14 @@ def register(subparsers) -> None:
 
 
 def _read(path: str):
+    from ..io import read_log
+
     return read_log(path)
 
 
 def _is_map(paths: list[str]) -> bool:
+    from ..io.importers import detect_kind
+
     if len(paths) > 1 or Path(paths[0]).is_dir():
         return True
     return detect_kind(paths[0]) == "epos"
@@ -165,6 +164,8 @@ def _fmt(v, se=None, unit=""):
 
 def _read_map_json(path: str):
     """(speed, torque, torque_std or None) of the MAP.json that ``import epos --steady-state`` writes."""
+    from ..limits import load_json_file
+
     data = load_json_file(path, "the friction map of 'rsea-design import epos ... --steady-state'")
     if not isinstance(data, dict) or "speed_rad_s" not in data or "torque_Nm" not in data:
         found = sorted(data)[:8] if isinstance(data, dict) else type(data).__name__
@@ -189,6 +190,10 @@ def _read_map_json(path: str):
 
 def _not_constant_speed_runs(files: list[str]) -> list[str]:
     """The runs whose speed reverses (5th and 95th percentiles of opposite sign): start-stop profiles."""
+    import numpy as np
+
+    from ..io.importers import import_file
+
     found = []
     for f in files:
         try:
@@ -262,6 +267,7 @@ def run_inertia(args) -> int:
     """I_E from an open-loop log or FRF file."""
     # imported here, not at the top: `rsea-design --help` and the other commands do not load it
     from ..identify import identify_inertia
+    from ..limits import check_number_options
 
     check_number_options(args, {"input_gain": ("--input-gain", None, None),
                                 "coherence_min": ("--coherence-min", None, 1.0),
@@ -313,6 +319,7 @@ def run_spring(args) -> int:
     """k and linearity from a spring test."""
     # imported here, not at the top: `rsea-design --help` and the other commands do not load it
     from ..identify import identify_spring
+    from ..limits import check_number_options
     from ..params import load_params
 
     check_number_options(args, {"n_worm": ("--n-worm", 0, None), "n_spur": ("--n-spur", 0, None)})

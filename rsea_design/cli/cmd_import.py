@@ -7,13 +7,8 @@ import os
 import tempfile
 from pathlib import Path
 
-import numpy as np
-
 from ..atomic import atomic_write, check_outputs
 from ..errors import InputError, OutputError
-from ..io import write_log
-from ..io.importers import KINDS, import_file, steady_state_map
-from ..io.validate import validate_table
 from . import print_json
 
 ORDER = 11
@@ -86,6 +81,11 @@ _OPTION_FLAGS = {"side": "--side", "belts": "--belts", "rate_hz": "--rate-hz",
 
 def run(args) -> int:
     """Convert, write atomically, print a one-line (or JSON) summary."""
+    # imported here, not at the top: `rsea-design --help` and the other commands do not load it
+    import numpy as np
+
+    from ..io.importers import KINDS, import_file, steady_state_map
+
     check_outputs(args.out, [*args.files, args.mapping], flag="--out")
 
     given = {"side": args.side, "belts": args.belts, "rate_hz": args.rate_hz,
@@ -165,6 +165,9 @@ def _write_valid_log(out, log, digits, kind: str, sources):
     check as ``validate``), then renamed onto ``out``: a refused log leaves ``out`` as
     it was.
     """
+    from ..io import write_log
+    from ..io.validate import validate_table
+
     out = Path(out)
     check_outputs([out], sources, flag="--out")
     try:

@@ -11,7 +11,6 @@ from pathlib import Path
 from ..atomic import atomic_write, check_outputs
 from ..diagnostics import collect
 from ..errors import ConfigError, InputError
-from ..params import load_params
 from . import add_progress_flags, print_json
 
 ORDER = 50
@@ -291,6 +290,7 @@ def run(args) -> int:
     from pydantic import ValidationError
 
     from ..identify.frf import frf_from_file_or_log
+    from ..params import load_params
     from ..study.schema import (DiscretizationSection, DriveSection, MarginsSection, PidSection,
                                 config_error, validate_study)
     from ..study.stages import run_stages
