@@ -4,7 +4,12 @@ Run: ``.venv/bin/python benchmarks/bench_startup.py [--repeat N]``. Each row is 
 wall-clock time of N fresh interpreters (default 5) running the command; ``modules`` is how
 many modules of the package (and in total) the command leaves in ``sys.modules``, which says
 how much of the package a command pulls in independent of the machine's load. The machine's
-load average is printed: on a shared machine the times are pessimistic.
+load average is printed: on a shared machine the times are pessimistic. So is whether Python
+writes bytecode: with PYTHONDONTWRITEBYTECODE set and no ``__pycache__`` in the checkout, every
+run compiles each module of the package it loads (an installed wheel has its bytecode).
+
+``--baseline DIR`` times another checkout (e.g. ``git archive main | tar -x -C DIR``) in the
+same run, each of its runs beside one of this checkout's, and prints both.
 """
 
 from __future__ import annotations
@@ -42,9 +47,11 @@ ROWS = {
 }
 
 
-def _once(code: str, cwd: str) -> tuple[float, str]:
+def _once(code: str, cwd: str, root: Path) -> tuple[float, str]:
+    env = {**os.environ, "PYTHONPATH": str(root)}
     t0 = time.perf_counter()
-    p = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, cwd=cwd)
+    p = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, cwd=cwd,
+                       env=env)
     dt = time.perf_counter() - t0
     if p.returncode != 0:
         raise SystemExit(f"{code!r} failed:\n{p.stderr}")
@@ -55,17 +62,28 @@ def _once(code: str, cwd: str) -> tuple[float, str]:
 def main() -> None:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--repeat", type=int, default=5, help="fresh interpreters per row (median)")
-    n = ap.parse_args().repeat
+    ap.add_argument("--baseline", type=Path, default=None, metavar="DIR",
+                    help="another checkout to time in the same run (its rsea_design/ is used)")
+    args = ap.parse_args()
+    n, roots = args.repeat, {"": Path(rsea_design.__file__).resolve().parent.parent}
+    if args.baseline is not None:
+        roots = {"baseline ": args.baseline.resolve(), "this ": roots[""]}
     print(f"load average (1 min): {os.getloadavg()[0]:.1f} on {os.cpu_count()} cores; "
-          f"median of {n} runs; rsea_design from {Path(rsea_design.__file__).parent}")
-    print(f"{'command':36s} {'median_s':>8s} {'min_s':>6s} {'modules (pkg/all)':>18s}")
+          f"median of {n} runs; bytecode written: {not sys.dont_write_bytecode}; "
+          + "; ".join(f"{k}rsea_design from {r / 'rsea_design'}" for k, r in roots.items()))
+    print(f"{'command':46s} {'median_s':>8s} {'min_s':>6s} {'modules (pkg/all)':>18s}")
     # an empty working folder: `python -c` puts it first on sys.path, so the package comes from
-    # PYTHONPATH or the installation (to compare two checkouts), not from the folder run in
+    # PYTHONPATH (to compare two checkouts), not from the folder run in
     with tempfile.TemporaryDirectory() as cwd:
-        rows = {name: [_once(code, cwd) for _ in range(n)] for name, code in ROWS.items()}
-    for name, runs in rows.items():
+        rows = {(name, key): [] for name in ROWS for key in roots}
+        for name, code in ROWS.items():
+            for _ in range(n):                 # the checkouts alternate: the same load for both
+                for key, root in roots.items():
+                    rows[name, key].append(_once(code, cwd, root))
+    for (name, key), runs in rows.items():
         times = [t for t, _ in runs]
-        print(f"{name:36s} {statistics.median(times):8.3f} {min(times):6.3f} {runs[-1][1]:>18s}")
+        print(f"{key + name:46s} {statistics.median(times):8.3f} {min(times):6.3f} "
+              f"{runs[-1][1]:>18s}")
 
 
 if __name__ == "__main__":

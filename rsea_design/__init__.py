@@ -36,20 +36,18 @@ __all__ = ["__version__", "RseaError", *ENTRY_POINTS]
 
 
 def lazy_names(package: str, names: dict[str, str]):
-    """``(__getattr__, __dir__)`` of a package whose public names load on first use (PEP 562):
-    ``names`` maps each name to the submodule of ``package`` that defines it. Importing the
-    package imports none of them; ``from package import name`` works as before."""
+    """``(__all__, __getattr__, __dir__)`` of a package whose names load on first use (PEP 562):
+    ``names`` maps names (space-separated) to the submodule of ``package`` that defines them.
+    Importing the package imports none of them; ``from package import name`` works as before."""
+    where = {n: mod for key, mod in names.items() for n in key.split()}
 
     def __getattr__(name):
-        mod = names.get(name)
-        if mod is None:
+        if name not in where:
             raise AttributeError(f"module {package!r} has no attribute {name!r}")
-        return getattr(importlib.import_module(f"{package}.{mod}"), name)
+        return getattr(importlib.import_module(f"{package}.{where[name]}"), name)
 
-    def __dir__():
-        return sorted(set(vars(sys.modules[package])) | set(names))
-
-    return __getattr__, __dir__
+    __getattr__.names = where        # name -> submodule (tests/test_import_order.py reads it)
+    return list(where), __getattr__, lambda: sorted(set(vars(sys.modules[package])) | set(where))
 
 
-__getattr__, __dir__ = lazy_names(__name__, ENTRY_POINTS)
+_, __getattr__, __dir__ = lazy_names(__name__, ENTRY_POINTS)

@@ -18,6 +18,7 @@ from __future__ import annotations
 
 import ast
 import functools
+import importlib
 import subprocess
 import sys
 import textwrap
@@ -71,9 +72,19 @@ def _own(node, module: str, is_pkg: bool) -> list[str]:
         t = _target(node, module, is_pkg)
         if t != PKG and not t.startswith(PKG + "."):
             return []
-        # `from . import x` names the module x when it is one, else its package
-        return [f"{t}.{a.name}" if f"{t}.{a.name}" in MODULES else t for a in node.names]
+        # `from . import x` names the module x when it is one, else its package (or, for a
+        # name the package loads on first use, the module that defines it)
+        return [f"{t}.{a.name}" if f"{t}.{a.name}" in MODULES else
+                f"{t}.{_lazy(t)[a.name]}" if a.name in _lazy(t) else t for a in node.names]
     return [a.name for a in node.names if a.name == PKG or a.name.startswith(PKG + ".")]
+
+
+@functools.cache
+def _lazy(package: str) -> dict[str, str]:
+    """Name -> submodule of the names a package loads on first use (rsea_design.lazy_names)."""
+    if package not in MODULES or "lazy_names(" not in MODULES[package][0].read_text(encoding="utf-8"):
+        return {}
+    return dict(getattr(importlib.import_module(package).__getattr__, "names", {}))
 
 
 def _function_local_imports(tree: ast.AST):
