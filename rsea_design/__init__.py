@@ -10,7 +10,6 @@ Models and equations follow Kong, Bae & Tomizuka [JMD11], [TMECH12].
 __version__ = "0.1.0"
 
 import importlib  # noqa: E402
-import sys  # noqa: E402
 
 from .errors import RseaError  # noqa: E402
 
@@ -35,11 +34,11 @@ ENTRY_POINTS = {
 __all__ = ["__version__", "RseaError", *ENTRY_POINTS]
 
 
-def lazy_names(package: str, names: dict[str, str]):
-    """``(__all__, __getattr__, __dir__)`` of a package whose names load on first use (PEP 562):
-    ``names`` maps names (space-separated) to the submodule of ``package`` that defines them.
-    Importing the package imports none of them; ``from package import name`` works as before."""
-    where = {n: mod for key, mod in names.items() for n in key.split()}
+def lazy_names(namespace: dict, names: dict[str, str]):
+    """``(__all__, __getattr__, __dir__)`` of a package (its ``globals()``) whose names load on first
+    use (PEP 562): ``names`` maps names (space-separated) to the submodule defining them; importing
+    the package imports none of them, ``from package import name`` works as before."""
+    package, where = namespace["__name__"], {n: mod for key, mod in names.items() for n in key.split()}
 
     def __getattr__(name):
         if name not in where:
@@ -47,7 +46,7 @@ def lazy_names(package: str, names: dict[str, str]):
         return getattr(importlib.import_module(f"{package}.{where[name]}"), name)
 
     __getattr__.names = where        # name -> submodule (tests/test_import_order.py reads it)
-    return list(where), __getattr__, lambda: sorted(set(vars(sys.modules[package])) | set(where))
+    return list(where), __getattr__, lambda: sorted({*namespace, *where})
 
 
-_, __getattr__, __dir__ = lazy_names(__name__, ENTRY_POINTS)
+_, __getattr__, __dir__ = lazy_names(globals(), ENTRY_POINTS)

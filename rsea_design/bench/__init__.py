@@ -9,10 +9,10 @@ The names load their module on first use: the CLI's parser lists the experiments
 
 from .. import lazy_names
 
-#: the experiments of :func:`~rsea_design.bench.experiments.run_experiment` (the CLI's choices)
+#: the experiments of :func:`~.experiments.run_experiment` (the CLI's choices)
 EXPERIMENTS = ("friction", "inertia", "spring", "closed_loop_frf", "walking")
 
-__all__, __getattr__, __dir__ = lazy_names(__name__, {
+__all__, __getattr__, __dir__ = lazy_names(globals(), {
     "FRF_AMPLITUDES_NM run_experiment": "experiments", "simulate_torque_loop": "sim",
     "RIG_NAMES RigSpec default_rig delay_line lag_step plant_params plant_sample plant_substep "
     "quantizer saturation": "rig"})

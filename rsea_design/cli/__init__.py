@@ -25,10 +25,8 @@ from ..errors import RseaError
 
 
 def _command_modules():
-    mods = []
-    for info in pkgutil.iter_modules(__path__):
-        if info.name.startswith("cmd_"):
-            mods.append(importlib.import_module(f"{__name__}.{info.name}"))
+    mods = [importlib.import_module(f"{__name__}.{info.name}")
+            for info in pkgutil.iter_modules(__path__) if info.name.startswith("cmd_")]
     return sorted(mods, key=lambda m: (getattr(m, "ORDER", 100), m.__name__))
 
 
@@ -80,7 +78,6 @@ def _progress_mode(args) -> str:
 def print_json(data) -> None:
     """Print JSON data (standard JSON: no NaN) on stdout."""
     from ..results import to_jsonable      # NumPy: not loaded by building the parser
-
     print(json.dumps(to_jsonable(data), indent=2, allow_nan=False))
 
 

@@ -84,7 +84,6 @@ def _write_custom(args, names) -> list:
     from ..bench.rig import default_rig, drive_rig
     from ..io import write_log
     from ..params import load_params
-
     params = load_params(args.params) if args.params else None
     kind = None if params is None else {"rsea_params": "rsea", "crsea_params": "crsea"}[params.kind]
     files = log_files(names)

@@ -98,7 +98,6 @@ def stored_config(results: str) -> dict | None:
     """results.json's ``config`` (for ``--target``: its ``target`` section), None for another
     kind of RESULTS or an unreadable file (export_results names that problem)."""
     from ..document import RESULTS_FORMAT
-
     p = Path(results)
     p = p / "results.json" if p.is_dir() else p
     try:
@@ -117,7 +116,6 @@ def stored_params(results: str) -> str | None:
     from ..document import RESULTS_FORMAT, resolve_stored_path, results_path
     from ..limits import check_input_file
     from ..params import available_params
-
     p = results_path(results)
     try:
         doc = json.loads(p.read_text(encoding="utf-8"))

@@ -141,13 +141,11 @@ def register(subparsers) -> None:
 
 def _read(path: str):
     from ..io import read_log
-
     return read_log(path)
 
 
 def _is_map(paths: list[str]) -> bool:
     from ..io.importers import detect_kind
-
     if len(paths) > 1 or Path(paths[0]).is_dir():
         return True
     return detect_kind(paths[0]) == "epos"
@@ -165,7 +163,6 @@ def _fmt(v, se=None, unit=""):
 def _read_map_json(path: str):
     """(speed, torque, torque_std or None) of the MAP.json that ``import epos --steady-state`` writes."""
     from ..limits import load_json_file
-
     data = load_json_file(path, "the friction map of 'rsea-design import epos ... --steady-state'")
     if not isinstance(data, dict) or "speed_rad_s" not in data or "torque_Nm" not in data:
         found = sorted(data)[:8] if isinstance(data, dict) else type(data).__name__
@@ -191,9 +188,7 @@ def _read_map_json(path: str):
 def _not_constant_speed_runs(files: list[str]) -> list[str]:
     """The runs whose speed reverses (5th and 95th percentiles of opposite sign): start-stop profiles."""
     import numpy as np
-
     from ..io.importers import import_file
-
     found = []
     for f in files:
         try:

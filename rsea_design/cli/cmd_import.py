@@ -83,7 +83,6 @@ def run(args) -> int:
     """Convert, write atomically, print a one-line (or JSON) summary."""
     # imported here, not at the top: `rsea-design --help` and the other commands do not load it
     import numpy as np
-
     from ..io.importers import KINDS, import_file, steady_state_map
 
     check_outputs(args.out, [*args.files, args.mapping], flag="--out")
@@ -167,7 +166,6 @@ def _write_valid_log(out, log, digits, kind: str, sources):
     """
     from ..io import write_log
     from ..io.validate import validate_table
-
     out = Path(out)
     check_outputs([out], sources, flag="--out")
     try:

@@ -179,7 +179,6 @@ def given_values(args, actuator: str) -> dict[str, float]:
     """The values stated on the command line (flags and ``--set KEY=VALUE``), checked: known
     keys of the actuator's set, finite numbers; ConfigError (one line) naming the flag."""
     from ..params import CrseaParams, RseaParams
-
     fields = [f.name for f in dataclasses.fields(CrseaParams if actuator == "crsea" else RseaParams)
               if f.name not in ("name", "citation", "sources", "origin")]
     out: dict[str, float] = {}
@@ -216,11 +215,9 @@ def params_template(actuator: str, name: str, given: dict[str, float] | None = N
     radius ratio, one inertia) derived from them, so that the set passes the plant stage as
     written (:func:`rsea_design.models.crsea.derive_dependent_values`)."""
     import yaml
-
     from ..limits import read_yaml
     from ..models.crsea import derive_dependent_values
     from ..params import PARAMS_DIR
-
     given = dict(given or {})
     base = {"rsea": "bae2011_rsea", "crsea": "kong2012_crsea"}[actuator]
     raw = read_yaml(PARAMS_DIR / f"{base}.yaml", "parameter-set file")
@@ -277,7 +274,6 @@ def yaml_scalar(text: str) -> str:
     True
     """
     import yaml
-
     return yaml.safe_dump(text, default_style='"', allow_unicode=False,
                           width=float("inf")).rstrip("\n").removesuffix("\n...")
 
@@ -297,7 +293,6 @@ def study_template(actuator: str, name: str, sample_time_s: float | None = None)
     """The study YAML of a new actuator; every value taken from outside the toolkit's own
     text (the name, the installed walk's path) is written by :func:`yaml_scalar`."""
     from ..params import load_params
-
     description, title = (t.format(name=name) for t in _TEXTS[actuator])
     values = {"name": yaml_scalar(name), "description": yaml_scalar(description),
               "title": yaml_scalar(title)}

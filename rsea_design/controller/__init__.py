@@ -7,9 +7,9 @@
 - :class:`Trajectory`, :func:`run_reference`: a run over sampled measurements.
 """
 
-from .design import CONTROLLER_KINDS, ControllerDesign
-from .step import (ControllerState, Trajectory, controller_init, controller_step, run_reference,
-                   smc_step, torque_loop_step)
+from .. import lazy_names
 
-__all__ = ["CONTROLLER_KINDS", "ControllerDesign", "ControllerState", "Trajectory",
-           "controller_init", "controller_step", "run_reference", "smc_step", "torque_loop_step"]
+__all__, __getattr__, __dir__ = lazy_names(globals(), {
+    "CONTROLLER_KINDS ControllerDesign": "design",
+    "ControllerState Trajectory controller_init controller_step run_reference smc_step "
+    "torque_loop_step": "step"})

@@ -16,18 +16,12 @@ estimate, its standard error, fit diagnostics and the data to draw the fit:
 ======================================  ===============================================
 """
 
-from .frf import (frf_from_file_or_log, h1_frf, mean_periodic_frf, periodic_frf,
-                  sine_dwell_frf)
-from .friction import FrictionFit, friction_regression, friction_simulation, identify_friction
-from .friction_map import (FrictionMapFit, RunPrediction, StribeckFit, fit_friction_map,
-                           fit_friction_map_files, predict_files, predict_runs)
-from .inertia import (InertiaFit, TwoMassFit, fit_inertia, fit_two_mass, identify_inertia,
-                      identify_two_mass)
-from .spring import SpringFit, identify_spring
+from .. import lazy_names
 
-__all__ = ["frf_from_file_or_log", "h1_frf", "mean_periodic_frf", "periodic_frf", "sine_dwell_frf",
-           "FrictionFit", "friction_regression", "friction_simulation", "identify_friction",
-           "FrictionMapFit", "RunPrediction", "StribeckFit", "fit_friction_map",
-           "fit_friction_map_files", "predict_files", "predict_runs",
-           "InertiaFit", "TwoMassFit", "fit_inertia", "fit_two_mass", "identify_inertia", "identify_two_mass",
-           "SpringFit", "identify_spring"]
+__all__, __getattr__, __dir__ = lazy_names(globals(), {
+    "frf_from_file_or_log h1_frf mean_periodic_frf periodic_frf sine_dwell_frf": "frf",
+    "FrictionFit friction_regression friction_simulation identify_friction": "friction",
+    "FrictionMapFit RunPrediction StribeckFit fit_friction_map fit_friction_map_files "
+    "predict_files predict_runs": "friction_map",
+    "InertiaFit TwoMassFit fit_inertia fit_two_mass identify_inertia identify_two_mass": "inertia",
+    "SpringFit identify_spring": "spring"})

@@ -55,8 +55,7 @@ W_RANGE_RAD_S = (1e-6, 1e9)
 
 def _num(x) -> str:
     """A number as Python writes it (``nan``, ``inf``, ``0.017``), not ``np.float64(..)``."""
-    x = complex(x) if np.iscomplexobj(x) else float(x)
-    return repr(x)
+    return repr(complex(x) if np.iscomplexobj(x) else float(x))
 
 
 def _where(lines: np.ndarray | None, idx: int) -> str:
@@ -67,8 +66,7 @@ def _where(lines: np.ndarray | None, idx: int) -> str:
 
 
 def _extra_declared(log: Log) -> set[str]:
-    raw = log.metadata.get(EXTRA_COLUMNS_KEY, "")
-    return {c for c in re.split(r"[\s,]+", raw) if c}
+    return {c for c in re.split(r"[\s,]+", log.metadata.get(EXTRA_COLUMNS_KEY, "")) if c}
 
 
 def _name_problems(src: str, names: Sequence[str], known: dict, declared: set[str],
@@ -181,7 +179,8 @@ def _time_problems(src: str, t: np.ndarray, lines) -> list[str]:
     return out
 
 
-def log_problems(log: Log, lines: np.ndarray | None = None) -> list[str]:
+def log_problems(log: Log, lines: np.ndarray | None = None,
+                 skip: dict[str, np.ndarray] | None = None) -> list[str]:
     """Every problem of a time-series log, one message each (empty: valid).
 
     Parameters
@@ -191,16 +190,14 @@ def log_problems(log: Log, lines: np.ndarray | None = None) -> list[str]:
     lines : array of int, optional
         The file line of each row (CSV), so messages say ``line N``; without it they
         say ``sample N``.
+    skip : dict of column -> bool array, optional
+        Cells not to report as NaN (non-numeric cells the CSV scan reported already).
 
     Returns
     -------
     list of str
         Problems in the order: columns, lengths, values, time axis, sample count.
     """
-    return _log_problems(log, lines, None)
-
-
-def _log_problems(log: Log, lines, skip) -> list[str]:
     src = log.source or "log"
     out = []
     if not log.columns:
@@ -227,7 +224,8 @@ def _log_problems(log: Log, lines, skip) -> list[str]:
     return out
 
 
-def frf_problems(log: Log, lines: np.ndarray | None = None) -> list[str]:
+def frf_problems(log: Log, lines: np.ndarray | None = None,
+                 skip: dict[str, np.ndarray] | None = None) -> list[str]:
     """Every problem of a frequency-response file read as columns (empty: valid).
 
     Parameters
@@ -237,6 +235,8 @@ def frf_problems(log: Log, lines: np.ndarray | None = None) -> list[str]:
         optional ``coherence``) as a :class:`Log`.
     lines : array of int, optional
         The file line of each row, for ``line N`` in the messages.
+    skip : dict of column -> bool array, optional
+        As for :func:`log_problems`.
 
     Returns
     -------
@@ -248,10 +248,6 @@ def frf_problems(log: Log, lines: np.ndarray | None = None) -> list[str]:
     >>> frf_problems(Log({"w": np.array([1.0, 2.0]), "re": np.ones(2)}, source="f.csv"))
     ["f.csv: column 're' without 'im'; expected both re,im (or mag_db,phase_deg)"]
     """
-    return _frf_problems(log, lines, None)
-
-
-def _frf_problems(log: Log, lines, skip) -> list[str]:
     src = log.source or "frf"
     cols = log.columns
     out = []
@@ -346,8 +342,6 @@ class FileReport(Result):
         return f"{self.path}: {self.kind}, columns {cols}, {self.samples} samples, {rate}, {dur}"
 
 
-_OK_SUFFIXES = (".csv", ".mat")
-
 #: the JSON formats :func:`rsea_design.validate.validate_file` recognises -> what writes them
 JSON_KINDS = {
     "weight": "an uncertainty weight W(s) ('rsea-design uncertainty --json' or --out)",
@@ -399,8 +393,7 @@ def validate_table(path: str | Path) -> FileReport:
     problems: list[str] = []
 
     def report(kind="unknown", cols=None, **kw):
-        cols = cols or {}
-        return FileReport(path=src, kind=kind, columns=tuple(cols), samples=kw.get("n", 0),
+        return FileReport(path=src, kind=kind, columns=tuple(cols or ()), samples=kw.get("n", 0),
                           rate_hz=kw.get("rate"), duration_s=kw.get("dur"),
                           problems=tuple(problems), w_min_rad_s=kw.get("wmin"),
                           w_max_rad_s=kw.get("wmax"))
@@ -411,8 +404,7 @@ def validate_table(path: str | Path) -> FileReport:
         problems.append(str(err))
         return report()
     suffix = path.suffix.lower()
-    lines = None
-    skip = None
+    lines = skip = None
     if suffix == ".mat":
         try:
             metadata, cols, mat_problems = _mat_columns(path)
@@ -429,7 +421,7 @@ def validate_table(path: str | Path) -> FileReport:
         if kind:
             problems.append(foreign_format_message(path, kind))
             return report()
-        if suffix not in _OK_SUFFIXES:
+        if suffix not in (".csv", ".mat"):
             problems.append(f"{src}: extension '{path.suffix or '(none)'}' is not a known "
                             "format; expected a .csv or .mat file")
         scan = _scan_csv(path)
@@ -456,9 +448,9 @@ def validate_table(path: str | Path) -> FileReport:
     is_frf = "w" in cols or ("t" not in cols and any(c in cols for c in FRF_COLUMNS))
     if is_frf:
         # non-numeric cells (NaN here) were reported by the scan: skip them
-        problems += _frf_problems(log, lines, skip)
+        problems += frf_problems(log, lines, skip)
     else:
-        problems += _log_problems(log, lines, skip)
+        problems += log_problems(log, lines, skip)
     n = log.n_samples
     if is_frf:
         w = np.asarray(np.real(cols.get("w", [])), dtype=float)   # complex: a problem above

@@ -8,15 +8,11 @@
 True
 """
 
-from .envelope import (FrequencyGridWarning, SingleExperimentWarning, UncertaintyEnvelope,
-                       UncertaintyWarning, ZeroUncertaintyWarning, interp_envelope,
-                       interp_log_frequency, nominal_from_key, nominal_key, uncertainty_envelope)
-from .weight import (DEFAULT_SOLVER_OPTIONS, ORDERS, UncertaintyWeight, WeightFitWarning,
-                     fit_weight, fit_weights, frequency_weights, load_weight, reference_frequency,
-                     weight_nominal)
+from .. import lazy_names
 
-__all__ = ["DEFAULT_SOLVER_OPTIONS", "FrequencyGridWarning", "ORDERS", "SingleExperimentWarning",
-           "UncertaintyEnvelope", "UncertaintyWarning", "UncertaintyWeight", "WeightFitWarning",
-           "ZeroUncertaintyWarning", "fit_weight", "fit_weights", "frequency_weights", "interp_envelope",
-           "interp_log_frequency", "load_weight", "nominal_from_key", "nominal_key", "reference_frequency",
-           "uncertainty_envelope", "weight_nominal"]
+__all__, __getattr__, __dir__ = lazy_names(globals(), {
+    "FrequencyGridWarning SingleExperimentWarning UncertaintyEnvelope UncertaintyWarning "
+    "ZeroUncertaintyWarning interp_envelope interp_log_frequency nominal_from_key nominal_key "
+    "uncertainty_envelope": "envelope",
+    "DEFAULT_SOLVER_OPTIONS ORDERS UncertaintyWeight WeightFitWarning fit_weight fit_weights "
+    "frequency_weights load_weight reference_frequency weight_nominal": "weight"})
