@@ -1,8 +1,8 @@
 """Analysis stage: the verification plant, discrete closed-loop checks, Monte Carlo on the bench."""
 
-from .. import lazy_names
+from .discrete import DiscreteCheck, discrete_check, discrete_loop, loop_design, sampled_loop_check
+from .montecarlo import DEFAULT_RANGES, RobustnessReport, monte_carlo, run_sample, sample_jobs
+from .plant import PlantWarning, WormPlant, worm_plant
 
-__all__, __getattr__, __dir__ = lazy_names(globals(), {
-    "DiscreteCheck discrete_check discrete_loop loop_design sampled_loop_check": "discrete",
-    "DEFAULT_RANGES RobustnessReport monte_carlo run_sample sample_jobs": "montecarlo",
-    "PlantWarning WormPlant worm_plant": "plant"})
+__all__ = ["PlantWarning", "DEFAULT_RANGES", "DiscreteCheck", "RobustnessReport", "WormPlant", "discrete_check", "sampled_loop_check",
+           "discrete_loop", "loop_design", "monte_carlo", "run_sample", "sample_jobs", "worm_plant"]
