@@ -21,7 +21,6 @@ from .io.importers.epos import SteadyStateMap
 from .io.validate import JSON_KINDS, FileReport, validate_table
 from .limits import check_input_file, load_json_file
 from .results import result_class
-from .uncertainty.weight import load_weight
 
 __all__ = ["validate_file", "validate_files"]
 
@@ -95,6 +94,7 @@ def _json_report(path: Path) -> tuple[str, str, list[str], int, list[str]]:
     keys = list(data)
     try:
         if kind == "weight":
+            from .uncertainty.weight import load_weight   # not loaded for a log (start-up)
             w = load_weight(path)
             fit = (f", max violation {w.max_violation_db:.3g} dB, mean excess "
                    f"{w.mean_excess_db:.3g} dB" if w.w else ", no fit statistics (num, den only)")

@@ -34,7 +34,9 @@ PKG = "rsea_design"
 #: function-local imports of the package's own modules allowed outside cli/: ``"<file>:<function>"
 #: -> the reason``; keep it empty (an entry needs a reason a reviewer accepts, e.g. a measured
 #: start-up cost)
-ALLOWED_LOCAL: dict[str, str] = {}
+ALLOWED_LOCAL: dict[str, str] = {
+    "rsea_design/validate.py:_json_report": "rsea-design validate LOG.csv does not load the weight "
+    "fit (uncertainty: 4 modules, 0.025 s of CPU without bytecode; benchmarks/bench_startup.py)"}
 
 
 def _modules() -> dict[str, tuple[Path, bool]]:

@@ -26,11 +26,13 @@ STAGE_LIBRARIES = ("scipy", "casadi", "control", "cvxpy", "matplotlib", "dask")
 
 
 def _loaded(argv: list[str]) -> tuple[int, list[str]]:
-    """(exit code, the top-level modules loaded) of ``main(argv)`` in a fresh interpreter."""
+    """(exit code, the modules loaded, top-level names and the package's) of ``main(argv)`` in
+    a fresh interpreter."""
     code = ("import contextlib, io, json, sys\nfrom rsea_design.cli import main\n"
             "with contextlib.redirect_stdout(io.StringIO()):\n"
             "    try:\n        rc = main(%r)\n    except SystemExit as e:\n        rc = e.code\n"
-            "print(json.dumps([rc, sorted({m.split('.')[0] for m in sys.modules})]))" % argv)
+            "print(json.dumps([rc, sorted({m.split('.')[0] for m in sys.modules} | "
+            "{m for m in sys.modules if m.startswith('rsea_design.')})]))" % argv)
     out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, check=True)
     rc, mods = json.loads(out.stdout.splitlines()[-1])
     return rc, mods
@@ -48,6 +50,8 @@ def test_validate_of_a_log_loads_no_stage_library():
     rc, mods = _loaded(["validate", str(LOG)])
     assert rc == 0 and "numpy" in mods              # it reads the log (and so counts for something)
     assert sorted(set(mods) & set(STAGE_LIBRARIES)) == []
+    # nor the weight fit, which a weight JSON needs (rsea_design/validate.py)
+    assert [m for m in mods if m.startswith("rsea_design.uncertainty")] == []
 
 
 def test_the_check_sees_a_heavy_import():
