@@ -13,7 +13,6 @@ import numpy as np
 
 DEG_PER_RAD = 180.0 / math.pi
 RAD_S_PER_RPM = math.pi / 30.0
-RAD_S_PER_HZ = 2.0 * math.pi
 STANDARD_GRAVITY_M_S2 = 9.80665
 
 
@@ -27,24 +26,9 @@ def deg_to_rad(x):
     return _scale(x) / DEG_PER_RAD
 
 
-def rad_to_deg(x):
-    """Radians to degrees (scalars or arrays)."""
-    return _scale(x) * DEG_PER_RAD
-
-
 def rpm_to_rad_s(x):
     """Revolutions per minute to rad/s."""
     return _scale(x) * RAD_S_PER_RPM
-
-
-def hz_to_rad_s(x):
-    """Hz to rad/s."""
-    return _scale(x) * RAD_S_PER_HZ
-
-
-def rad_s_to_hz(x):
-    """rad/s to Hz."""
-    return _scale(x) / RAD_S_PER_HZ
 
 
 def ms_to_s(x):
@@ -57,9 +41,23 @@ def percent_to_fraction(x):
     return _scale(x) / 100.0
 
 
-def db(x):
-    """Magnitude to decibels, 20 log10 |x|."""
-    return 20.0 * np.log10(np.abs(x))
+def db(x, floor: float = 0.0):
+    """Magnitude to decibels, 20 log10 |x| (|x| raised to ``floor`` first when one is given).
+
+    >>> float(db(-10.0)), float(db(0.0, floor=1e-300))
+    (20.0, -6000.0)
+    """
+    a = np.abs(x)
+    return 20.0 * np.log10(np.maximum(a, floor) if floor else a)
+
+
+def power_db(x):
+    """A power ratio to decibels, 10 log10 x (e.g. 1 + (w tau)^2 of a first-order lag).
+
+    >>> float(power_db(100.0))
+    20.0
+    """
+    return 10.0 * np.log10(x)
 
 
 def from_db(x_db):
