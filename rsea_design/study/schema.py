@@ -146,27 +146,40 @@ class FrictionSection(_Section):
     optional Stribeck term (no inertia from a map).
     """
 
-    log: InputPath
+    log: InputPath | list[InputPath] = Field(description="a friction-test log; or a map: a folder "
+                                             "or list of EPOS runs, or 'import epos' MAP.json")
     method: Literal["simulation", "regression"] = "simulation"
+    stribeck: bool = Field(True, description="maps only: try the Stribeck law")
     use_in_design: bool = Field(
         True, description="the SMC stage uses the identified a1, a2, a3 and inertia")
 
 
-class InertiaSection(_Section):
-    """Extended inertia I_E from an open-loop log (multisine / chirp) or an FRF file."""
+class TwoMassSection(_Section):
+    """Rigid level, anti-resonance and resonance of a compliant drive (open-loop log or FRF;
+    default band: up to twice the first resonance)."""
 
     log: InputPath
     input_gain: PositiveFloat | None = Field(
         None, description="N m per unit of the logged input (e.g. a torque constant)")
     band_rad_s: Band | None = None
     coherence_min: float = Field(0.8, ge=0, le=1)
+    input: str | None = Field(None, description="input column of a log (default tau_m)")
+    output: str | None = Field(None, description="output column of a log (default theta_m)")
+
+
+class InertiaSection(TwoMassSection):
+    """Extended inertia I_E from an open-loop log (multisine / chirp) or an FRF file."""
+
     viscous: bool = Field(False, description="fit 1/(I_E s^2 + b s) instead of 1/(I_E s^2)")
 
 
 class SpringSection(_Section):
-    """Spring constant k from a spring-test log."""
+    """Spring constant k from a spring-test log (ratios: these keys, else the actuator's)."""
 
     log: InputPath
+    n_worm: PositiveFloat | None = Field(None, description="worm ratio N_W (cRSEA)")
+    n_spur: PositiveFloat | None = Field(None, description="spur ratio N_S (cRSEA)")
+    model: Literal["rsea", "crsea"] | None = Field(None, description="when nothing gives it")
 
 
 class MeasuredWithSection(_Section):
@@ -203,6 +216,11 @@ class FrfSection(_Section):
     measured_with: MeasuredWithSection | None = Field(
         None, description="the controller the FRFs were measured with (default: as their logs "
         "record it); the synthesis carries the FRFs over to the designed controller")
+    input: str | None = Field(None, description="input column (default: metadata, tau_m)")
+    output: str | None = Field(None, description="output column (default: metadata, theta_m)")
+    nperseg: int | None = Field(None, ge=1, description="Welch segment length [samples]")
+    period_samples: int | None = Field(None, description="samples per period (multisine)")
+    drop_last: bool = Field(False, description="drop the last period (multisine)")
 
 
 class IdentifySection(_Section):
@@ -210,6 +228,7 @@ class IdentifySection(_Section):
 
     friction: FrictionSection | None = None
     inertia: InertiaSection | None = None
+    two_mass: TwoMassSection | None = None
     spring: SpringSection | None = None
     frf: FrfSection | None = None
 
@@ -218,25 +237,39 @@ class UncertaintySection(_Section):
     """W(s) bounding |G_i/G_nom - 1| of the closed-loop FRFs."""
 
     frfs: list[InputPath] | None = Field(
-        None, description="FRF files; default: the FRFs estimated by identify.frf")
-    # YAML's bare 1 is accepted too (the validator below); the JSON Schema says so
-    nominal: Annotated[Literal["1", "mean"], WithJsonSchema({"enum": ["1", 1, "mean"]})] = Field(
-        "1", description="the nominal model: 1 (G_RO = 1 with an ideal worm) or the FRFs' mean")
+        None, description="FRF files or logs; default: the FRFs estimated by identify.frf")
+    periods: bool = Field(False, description="frfs are periodic logs: one FRF per period")
+    # a number (YAML's bare 1 too), 'mean' or a file (the validator below); the JSON Schema says so
+    nominal: Annotated[str | None, WithJsonSchema({"type": ["string", "number", "null"]})] = Field(
+        None, description="1 (G_RO = 1, ideal worm; default), a number, mean (the FRFs'; default "
+        "with periods), an FRF file or a .json/.yaml {num, den}")
     order: int | Literal["auto"] = 2
     margin_db: float = Field(0.0, ge=0, le=_limits.MAX_WEIGHT_MARGIN_DB, allow_inf_nan=False,
                              description="safety margin added on top of the envelope [dB]")
+    weighting: Literal["small-gain", "uniform"] = Field("small-gain", description="fit weighting")
 
     @field_validator("nominal", mode="before")
     @classmethod
-    def _nominal_str(cls, v):
-        return "1" if v == 1 else v
+    def _nominal_str(cls, v, info: ValidationInfo):
+        if v is None or not isinstance(v, (str, int, float)) or isinstance(v, bool):
+            return v    # None, or refused as not a string
+        try:
+            return "1" if float(v) == 1 else str(float(v))
+        except ValueError:
+            return "mean" if v.strip().lower() == "mean" else input_path(v, info)
 
     @field_validator("order")
     @classmethod
     def _order(cls, v):
         if v != "auto" and not 1 <= v <= 6:
-            raise ValueError(f"expected an integer from 1 to 6 or 'auto', found {v}")
+            raise ValueError(f"found {v}; expected an integer 1 to 6 or 'auto'")
         return v
+
+    @model_validator(mode="after")
+    def _periods_need_logs(self):
+        if self.periods and not self.frfs:
+            raise ValueError("periods: true needs frfs (the periodic logs to split), found none")
+        return self
 
 
 class PidSection(_Section):
@@ -733,12 +766,15 @@ def _check_smc_sweep_points(path: Path, cfg: StudyConfig, base: Path) -> None:
             raise ConfigError(f"{path}: sweep point ({where}): {msg}") from None
 
 
-def validate_study(raw: dict, path: str | Path, base_dir: str | Path | None = None) -> StudyConfig:
-    """Validate a study mapping; ``path`` names it in errors, paths resolve against ``base_dir``."""
+def validate_study(raw: dict, path: str | Path, base_dir: str | Path | None = None,
+                   paths_as_given: bool = False) -> StudyConfig:
+    """Validate a study mapping; ``path`` names it in errors, paths resolve against ``base_dir``
+    (``paths_as_given``: checked there, kept as written: a command's study, base_dir the cwd)."""
     path = Path(path)
     base = Path(base_dir) if base_dir is not None else path.parent
     try:
-        cfg = StudyConfig.model_validate(raw, context={"base_dir": str(base)})
+        cfg = StudyConfig.model_validate(raw, context={"base_dir": str(base),
+                                                       "paths_as_given": paths_as_given})
     except ValidationError as err:
         raise config_error(path, err) from None
     if cfg.sweep is not None:      # before any point is looked at

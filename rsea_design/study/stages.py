@@ -35,10 +35,10 @@ from ..diagnostics import collect, warn
 from ..errors import ConfigError, DesignWarning, DriveWarning, ExportError, RseaError, SynthesisError
 from ..executor import run_jobs
 from ..export import export_results
-from ..identify.friction import FrictionFit, identify_friction
-from ..identify.friction_map import FrictionMapFit, fit_friction_map_files
-from ..identify.frf import frf_controller, frf_from_file_or_log
-from ..identify.inertia import InertiaFit, identify_inertia
+from ..identify.friction import FrictionFit
+from ..identify.friction_map import FrictionMapFit, identify_friction_source
+from ..identify.frf import frf_controller, frf_from_file_or_log, period_frfs
+from ..identify.inertia import InertiaFit, TwoMassFit, identify_inertia, identify_two_mass
 from ..identify.spring import SpringFit, identify_spring
 from ..io import Frf, atomic_write, read_log
 from ..limits import input_path, read_yaml
@@ -52,11 +52,12 @@ from ..synthesis.qfilter import TorqueController, design_torque_controller
 from ..synthesis.reloop import (REFIT_ABOVE_DB, design_controller, raised_weight, reloop_frfs,
                                 stated_controller, weight_shortfall)
 from ..uncertainty import UncertaintyWeight, fit_weight, load_weight
+from ..uncertainty.envelope import read_nominal
 from .graph import REGISTRY, StageEnv, config_value
 from .schema import (ActuatorSection, AnalysisSection, DiscretizationSection, FrictionSection,
                      InertiaSection, MarginsSection, MeasuredWithSection, MonteCarloSection,
                      PidSection, SpringSection, StudyConfig, SweepSection, SynthesisSection,
-                     UncertaintySection, WalkingTestSection, validate_study)
+                     TwoMassSection, UncertaintySection, WalkingTestSection, validate_study)
 from .sweep import SWEEP_BENCH_KEYS, SweepPoint, SweepResult, apply_point, expand, point_metrics, point_records
 
 stage = REGISTRY.stage
@@ -158,32 +159,47 @@ def run_actuator(sec: ActuatorSection) -> RseaParams | CrseaParams:
 
 @stage("identify.friction", section="identify.friction", config={"sec": "identify.friction"})
 def run_identify_friction(sec: FrictionSection) -> FrictionFit | FrictionMapFit:
-    """Friction a1, a2, a3 and inertia (``identify.friction.identify_friction``); a folder of
-    steady-state runs: a friction map."""
-    if Path(sec.log).is_dir():
-        return fit_friction_map_files(sec.log)
-    return identify_friction(read_log(sec.log), method=sec.method)
+    """Friction a1, a2, a3 and inertia from a log, or a friction map
+    (``identify.friction_map.identify_friction_source``)."""
+    return identify_friction_source(sec.log, method=sec.method, stribeck=sec.stribeck)
+
+
+def _open_loop(sec: TwoMassSection) -> dict:
+    """The keywords of ``identify_inertia``/``identify_two_mass`` of their section."""
+    kw = sec.model_dump()
+    band, source = kw.pop("band_rad_s"), kw.pop("log")
+    return {**kw, "source": source, "band": tuple(band) if band else None}
 
 
 @stage("identify.inertia", section="identify.inertia", config={"sec": "identify.inertia"})
 def run_identify_inertia(sec: InertiaSection) -> InertiaFit:
     """Extended inertia I_E from an open-loop log or FRF (``identify.inertia.identify_inertia``)."""
-    return identify_inertia(
-        sec.log, input_gain=sec.input_gain, band=tuple(sec.band_rad_s) if sec.band_rad_s else None,
-        coherence_min=sec.coherence_min, viscous=sec.viscous)
+    return identify_inertia(**_open_loop(sec))
+
+
+@stage("identify.two_mass", section="identify.two_mass", config={"sec": "identify.two_mass"})
+def run_identify_two_mass(sec: TwoMassSection) -> TwoMassFit:
+    """Rigid level and mode pair of a compliant drive (``identify.inertia.identify_two_mass``)."""
+    return identify_two_mass(**_open_loop(sec))
 
 
 @stage("identify.spring", section="identify.spring", config={"sec": "identify.spring"})
-def run_identify_spring(sec: SpringSection, actuator: RseaParams | CrseaParams) -> SpringFit:
+def run_identify_spring(sec: SpringSection,
+                        actuator: RseaParams | CrseaParams | None = None) -> SpringFit:
     """Spring constant from a spring-test log (``identify.spring.identify_spring``)."""
-    return identify_spring(read_log(sec.log), params=actuator)
+    return identify_spring(read_log(sec.log), **sec.model_dump(exclude={"log"}), params=actuator)
 
 
-# the FRF set's result does not change with identify.frf.measured_with: its key holds the logs
-@stage("identify.frf", section="identify.frf", config={"logs": "identify.frf.logs"})
-def run_identify_frf(logs: list[str]) -> FrfSet:
-    """Closed-loop FRFs, one per log (``identify.frf.frf_from_file_or_log``)."""
-    return FrfSet(tuple(FrfData.from_frf(frf_from_file_or_log(p)) for p in logs))
+# the FRF set's result does not change with identify.frf.measured_with: its key holds the rest
+@stage("identify.frf", section="identify.frf", config={
+    k: f"identify.frf.{k}" for k in ("logs", "input", "output", "nperseg", "period_samples",
+                                     "drop_last")})
+def run_identify_frf(logs: list[str], input: str | None, output: str | None, nperseg: int | None,
+                     period_samples: int | None, drop_last: bool) -> FrfSet:
+    """FRFs, one per log (``identify.frf.frf_from_file_or_log``)."""
+    return FrfSet(tuple(FrfData.from_frf(frf_from_file_or_log(
+        p, input=input, output=output, nperseg=nperseg, period_samples=period_samples,
+        drop_last=drop_last)) for p in logs))
 
 
 def _frfs_of(files, identify_frf: FrfSet | None) -> list | None:
@@ -193,8 +209,11 @@ def _frfs_of(files, identify_frf: FrfSet | None) -> list | None:
     return identify_frf.to_frfs() if identify_frf is not None else None
 
 
-def _nominal(sec: UncertaintySection):
-    return 1 if sec.nominal == "1" else sec.nominal
+def weight_options(sec: UncertaintySection) -> dict:
+    """``fit_weight`` keywords of an ``uncertainty`` section (nominal read by ``read_nominal``)."""
+    nominal = sec.nominal if sec.nominal is not None else ("mean" if sec.periods else "1")
+    return {"nominal": read_nominal(nominal), "order": sec.order, "margin_db": sec.margin_db,
+            "weighting": sec.weighting}
 
 
 def _uncertainty_has_frfs(cfg: StudyConfig) -> str | None:
@@ -208,9 +227,11 @@ def _uncertainty_has_frfs(cfg: StudyConfig) -> str | None:
 @stage("uncertainty", section="uncertainty", config={"sec": "uncertainty"},
        checks=(_uncertainty_has_frfs,))
 def run_uncertainty(sec: UncertaintySection, identify_frf: FrfSet | None = None) -> UncertaintyWeight:
-    """W(s) over the closed-loop FRFs (``uncertainty.fit_weight``)."""
-    return fit_weight(_frfs_of(sec.frfs, identify_frf), nominal=_nominal(sec), order=sec.order,
-                      margin_db=sec.margin_db)
+    """W(s) over the FRFs (``uncertainty.fit_weight``): one per file or log, or with ``periods``
+    one per period of each periodic log (``identify.frf.period_frfs``)."""
+    frfs = ([f for p in sec.frfs for f in period_frfs(p)] if sec.periods
+            else _frfs_of(sec.frfs, identify_frf))
+    return fit_weight(frfs, **weight_options(sec))
 
 
 # ---------------------------------------------------------------------------------------------
@@ -422,7 +443,7 @@ def _designed_loop(sec: SynthesisSection, unc: UncertaintySection | None,
             f"{REFIT_ABOVE_DB:g} dB, what its fit resolves); raised by {up:.3g} dB to cover the "
             "re-looped FRFs",)
     if sec.uncertainty is None:
-        weight = fit_weight(out, nominal=_nominal(unc), order=unc.order, margin_db=unc.margin_db)
+        weight = fit_weight(out, **weight_options(unc))
         return out, weight, notes + (
             f"W(s) fitted again on the re-looped FRFs (order {weight.order}, the uncertainty "
             "section's settings): the margin is that of the designed loop",)
@@ -765,6 +786,13 @@ def run_stages(cfg: StudyConfig, study_path: Path, names=None, upstream=None,
     for name in names:
         produced[name] = REGISTRY[name].call(cfg, {**(upstream or {}), **produced}, env)
     return produced
+
+
+def run_command_study(raw: dict, command: str) -> dict[str, Result]:
+    """A CLI command's one-section study ``raw`` validated (paths relative to the cwd, kept as
+    typed: its results name the files as given) and run (:func:`run_stages`)."""
+    where = Path.cwd() / f"{command} (the command's flags)"   # names the study in messages
+    return run_stages(validate_study(raw, where, Path.cwd(), paths_as_given=True), where)
 
 
 def executor_of(cfg: StudyConfig) -> dict[str, Any]:
