@@ -34,12 +34,19 @@ ENTRY_POINTS = {
 __all__ = ["__version__", "RseaError", *ENTRY_POINTS]
 
 
-def __getattr__(name):
-    mod = ENTRY_POINTS.get(name)
-    if mod is None:
-        raise AttributeError(f"module {__name__!r} has no attribute {name!r}")
-    return getattr(importlib.import_module(f"{__name__}.{mod}"), name)
+def lazy_names(namespace: dict, names: dict[str, str]):
+    """``(__all__, __getattr__, __dir__)`` of a package (its ``globals()``) whose names load on first
+    use (PEP 562): ``names`` maps names (space-separated) to the submodule defining them; importing
+    the package imports none of them, ``from package import name`` works as before."""
+    package, where = namespace["__name__"], {n: mod for key, mod in names.items() for n in key.split()}
+
+    def __getattr__(name):
+        if name not in where:
+            raise AttributeError(f"module {package!r} has no attribute {name!r}")
+        return getattr(importlib.import_module(f"{package}.{where[name]}"), name)
+
+    __getattr__.names = where        # name -> submodule (tests/test_import_order.py reads it)
+    return list(where), __getattr__, lambda: sorted({*namespace, *where})
 
 
-def __dir__():
-    return sorted(set(globals()) | set(ENTRY_POINTS))
+_, __getattr__, __dir__ = lazy_names(globals(), ENTRY_POINTS)

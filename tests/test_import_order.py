@@ -8,15 +8,17 @@ two cores): it is marked slow.
 
 The pipeline: errors/limits/results/params/io -> identify -> plant/analysis -> uncertainty
 -> synthesis -> controller/smc -> evaluation -> report/export; study wires them; cli parses.
-In ``cli/`` a subcommand's handler may import the stages' API in one block at its top (so
-that ``rsea-design --help`` and the other subcommands do not load it; measured by
-``benchmarks/bench_startup.py``); nothing else in the package imports inside a function.
+In ``cli/`` a subcommand's handler, or a module-level helper of one, may import the stages'
+API in one block at its top (so that ``rsea-design --help`` and the other subcommands do not
+load it; measured by ``benchmarks/bench_startup.py``, held by tests/test_startup.py); nothing
+else in the package imports inside a function.
 """
 
 from __future__ import annotations
 
 import ast
 import functools
+import importlib
 import subprocess
 import sys
 import textwrap
@@ -32,7 +34,9 @@ PKG = "rsea_design"
 #: function-local imports of the package's own modules allowed outside cli/: ``"<file>:<function>"
 #: -> the reason``; keep it empty (an entry needs a reason a reviewer accepts, e.g. a measured
 #: start-up cost)
-ALLOWED_LOCAL: dict[str, str] = {}
+ALLOWED_LOCAL: dict[str, str] = {
+    "rsea_design/validate.py:_json_report": "rsea-design validate LOG.csv does not load the weight "
+    "fit (uncertainty: 4 modules, 0.025 s of CPU without bytecode; benchmarks/bench_startup.py)"}
 
 
 def _modules() -> dict[str, tuple[Path, bool]]:
@@ -70,9 +74,19 @@ def _own(node, module: str, is_pkg: bool) -> list[str]:
         t = _target(node, module, is_pkg)
         if t != PKG and not t.startswith(PKG + "."):
             return []
-        # `from . import x` names the module x when it is one, else its package
-        return [f"{t}.{a.name}" if f"{t}.{a.name}" in MODULES else t for a in node.names]
+        # `from . import x` names the module x when it is one, else its package (or, for a
+        # name the package loads on first use, the module that defines it)
+        return [f"{t}.{a.name}" if f"{t}.{a.name}" in MODULES else
+                f"{t}.{_lazy(t)[a.name]}" if a.name in _lazy(t) else t for a in node.names]
     return [a.name for a in node.names if a.name == PKG or a.name.startswith(PKG + ".")]
+
+
+@functools.cache
+def _lazy(package: str) -> dict[str, str]:
+    """Name -> submodule of the names a package loads on first use (rsea_design.lazy_names)."""
+    if package not in MODULES or "lazy_names(" not in MODULES[package][0].read_text(encoding="utf-8"):
+        return {}
+    return dict(getattr(importlib.import_module(package).__getattr__, "names", {}))
 
 
 def _function_local_imports(tree: ast.AST):
@@ -89,16 +103,6 @@ def _function_local_imports(tree: ast.AST):
 
     visit(tree, None)
     return out
-
-
-def _handlers(tree: ast.Module) -> set[str]:
-    """Names of the functions a cli module registers as ``set_defaults(func=...)``."""
-    names = set()
-    for n in ast.walk(tree):
-        if isinstance(n, ast.Call) and getattr(n.func, "attr", "") == "set_defaults":
-            names.update(k.value.id for k in n.keywords
-                         if k.arg == "func" and isinstance(k.value, ast.Name))
-    return names
 
 
 def _where(module: str, node) -> str:
@@ -120,16 +124,16 @@ def test_no_function_local_import_of_the_package_outside_cli():
                          + "\n".join(found))
 
 
-def test_cli_defers_imports_only_in_one_block_at_the_top_of_a_handler():
+def test_cli_defers_imports_only_in_one_block_at_the_top_of_a_function():
     found = []
     for module, (path, is_pkg) in MODULES.items():
         if not module.startswith(f"{PKG}.cli."):
             continue
         tree = _tree(module)
-        handlers = _handlers(tree)
+        module_level = [n for n in tree.body if isinstance(n, ast.FunctionDef)]
         for fn, node in _function_local_imports(tree):
-            if getattr(fn, "name", None) not in handlers:
-                found.append(f"{_where(module, node)} (in the helper {getattr(fn, 'name', 'lambda')})")
+            if not any(fn is f for f in module_level):
+                found.append(f"{_where(module, node)} (in the nested {getattr(fn, 'name', 'lambda')})")
                 continue
             body = fn.body[1:] if (isinstance(fn.body[0], ast.Expr) and
                                    isinstance(fn.body[0].value, ast.Constant)) else fn.body

@@ -4,13 +4,16 @@
 compiled closed-loop simulation (:func:`simulate_torque_loop`), :mod:`.experiments`
 the papers' experiments (:func:`run_experiment`), :mod:`.logs` the shipped logs and
 :mod:`.person` a person strapped to the cRSEA (:func:`rsea_design.bench.person.simulate_person_walk`).
+The names load their module on first use: the CLI's parser lists the experiments only.
 """
 
-from .experiments import EXPERIMENTS, FRF_AMPLITUDES_NM, run_experiment
-from .rig import (RIG_NAMES, RigSpec, default_rig, delay_line, lag_step, plant_params, plant_sample, plant_substep,
-                  quantizer, saturation)
-from .sim import simulate_torque_loop
+from .. import lazy_names
 
-__all__ = ["EXPERIMENTS", "FRF_AMPLITUDES_NM", "RIG_NAMES", "RigSpec", "default_rig", "delay_line", "lag_step",
-           "plant_params", "plant_sample", "plant_substep", "quantizer", "run_experiment", "saturation",
-           "simulate_torque_loop"]
+#: the experiments of :func:`~.experiments.run_experiment` (the CLI's choices)
+EXPERIMENTS = ("friction", "inertia", "spring", "closed_loop_frf", "walking")
+
+__all__, __getattr__, __dir__ = lazy_names(globals(), {
+    "FRF_AMPLITUDES_NM run_experiment": "experiments", "simulate_torque_loop": "sim",
+    "RIG_NAMES RigSpec default_rig delay_line lag_step plant_params plant_sample plant_substep "
+    "quantizer saturation": "rig"})
+__all__ = ["EXPERIMENTS", *__all__]

@@ -22,14 +22,11 @@ import sys
 
 from .. import __version__, progress
 from ..errors import RseaError
-from ..results import to_jsonable
 
 
 def _command_modules():
-    mods = []
-    for info in pkgutil.iter_modules(__path__):
-        if info.name.startswith("cmd_"):
-            mods.append(importlib.import_module(f"{__name__}.{info.name}"))
+    mods = [importlib.import_module(f"{__name__}.{info.name}")
+            for info in pkgutil.iter_modules(__path__) if info.name.startswith("cmd_")]
     return sorted(mods, key=lambda m: (getattr(m, "ORDER", 100), m.__name__))
 
 
@@ -80,6 +77,7 @@ def _progress_mode(args) -> str:
 
 def print_json(data) -> None:
     """Print JSON data (standard JSON: no NaN) on stdout."""
+    from ..results import to_jsonable      # NumPy: not loaded by building the parser
     print(json.dumps(to_jsonable(data), indent=2, allow_nan=False))
 
 

@@ -9,7 +9,6 @@ from pathlib import Path
 
 from ..atomic import check_outputs, child_path
 from ..errors import InputError
-from ..io import write_frf
 from . import print_json
 
 ORDER = 21
@@ -70,6 +69,7 @@ def run(args) -> int:
     """Estimate (the study's identify.frf stage on :func:`study_of`) and write one FRF file per log."""
     # imported here, not at the top: `rsea-design --help` and the other commands do not load it
     from ..identify.frf import is_frf_file
+    from ..io import write_frf
     from ..study.stages import run_command_study
 
     out_dir = Path(args.out)

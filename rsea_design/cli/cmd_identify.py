@@ -9,7 +9,6 @@ from pathlib import Path
 
 from ..diagnostics import collect
 from ..errors import InputError
-from ..limits import check_number_options
 from . import add_progress_flags, print_json
 
 ORDER = 20
@@ -220,6 +219,8 @@ def run_friction(args) -> int:
 
 def run_inertia(args) -> int:
     """I_E from an open-loop log or FRF file."""
+    from ..limits import check_number_options      # YAML: not loaded by building the parser
+
     check_number_options(args, {"input_gain": ("--input-gain", None, None),
                                 "coherence_min": ("--coherence-min", None, 1.0),
                                 "band": ("--band", 0, None)})
@@ -254,6 +255,7 @@ def run_two_mass(args) -> int:
 
 def run_spring(args) -> int:
     """k and linearity from a spring test."""
+    from ..limits import check_number_options
     from ..params import load_params
 
     check_number_options(args, {"n_worm": ("--n-worm", 0, None), "n_spur": ("--n-spur", 0, None)})

@@ -7,10 +7,9 @@
 - :class:`Trajectory`, :func:`run_reference`: a run over sampled measurements.
 """
 
-from .design import DESIGN_TYPES, ControllerDesign, SlidingModeDesign, TorqueLoopDesign
-from .step import (ControllerState, Trajectory, controller_init, controller_step, run_reference,
-                   smc_step, torque_loop_step)
+from .. import lazy_names
 
-__all__ = ["DESIGN_TYPES", "ControllerDesign", "ControllerState", "SlidingModeDesign",
-           "TorqueLoopDesign", "Trajectory", "controller_init", "controller_step", "run_reference",
-           "smc_step", "torque_loop_step"]
+__all__, __getattr__, __dir__ = lazy_names(globals(), {
+    "DESIGN_TYPES ControllerDesign SlidingModeDesign TorqueLoopDesign": "design",
+    "ControllerState Trajectory controller_init controller_step run_reference smc_step "
+    "torque_loop_step": "step"})

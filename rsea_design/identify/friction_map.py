@@ -38,10 +38,12 @@ from scipy import stats
 from scipy.optimize import least_squares, nnls
 
 from ..errors import IdentificationError, InputError
-from ..io import Log
+from ..io import Log, read_log
 from ..io.importers import detect_kind, import_file, steady_state_map
+from ..limits import load_json_file
 from ..models.friction import resistive_torque, stribeck_torque
 from ..results import Result
+from .friction import identify_friction
 
 #: the selection rule of the Stribeck extension, as reported
 STRIBECK_RULE = ("Stribeck chosen when it lowers the RMS residual by >= 25 % and the F test of its "
@@ -344,8 +346,6 @@ def fit_friction_map_files(path_or_paths, stribeck: bool = True) -> FrictionMapF
 
 def _read_map_json(path: str):
     """(speed, torque, torque_std or None) of the MAP.json that ``import epos --steady-state`` writes."""
-    from ..limits import load_json_file
-
     data = load_json_file(path, "the friction map of 'rsea-design import epos ... --steady-state'")
     if not isinstance(data, dict) or "speed_rad_s" not in data or "torque_Nm" not in data:
         found = sorted(data)[:8] if isinstance(data, dict) else type(data).__name__
@@ -403,9 +403,6 @@ def identify_friction_source(paths: str | Sequence[str], method: str = "simulati
                 f"{where}: {len(moving)} run(s) whose speed reverses within the run ({'; '.join(moving)}): "
                 "start-stop profiles, not constant-speed runs; a friction map needs one constant speed "
                 "per file, in both directions (e.g. a steady_state folder)") from None
-    from ..io import read_log
-    from .friction import identify_friction
-
     return identify_friction(read_log(paths[0]), method=method)
 
 
