@@ -174,7 +174,7 @@ def test_fuzz_cache_entries(tmp_path_factory, path, value):
             warnings.simplefilter("ignore", CacheEntryWarning)
             got = cache.get(name, rec["key"])
         if got is not None:      # served only when it still hashes to its record's hash
-            assert got["hash"] == rec["hash"] and got["result"] == rec["result"]
+            assert got.record["hash"] == rec["hash"] and got.record["result"] == rec["result"]
 
 
 # --------------------------------------------------------------------------- issue 12 cases
