@@ -116,7 +116,7 @@ def test_paths_are_relative_to_the_study_file_from_any_cwd(tmp_path, monkeypatch
     monkeypatch.chdir(tmp_path)
     capsys.readouterr()
     assert main(["smc", str(Path("a") / "studies" / "s.yaml"), "--json"]) == 0
-    assert json.loads(capsys.readouterr().out) == json.loads(designs[0].to_json())
+    assert json.loads(capsys.readouterr().out) == {"kind": "smc_design", **json.loads(designs[0].to_json())}
 
 
 def test_cli_gait_is_relative_to_the_shell(tmp_path, monkeypatch, capsys):
