@@ -367,6 +367,7 @@ RESULT_MODULES = (
     "rsea_design.controller.design",
     "rsea_design.smc.design",
     "rsea_design.smc.protocol",
+    "rsea_design.export.adapter",
     "rsea_design.export.checks",
     "rsea_design.export.verify",
     "rsea_design.export.target",

@@ -149,7 +149,8 @@ def test_uncertainty_margin_beyond_its_bound_is_one_line(tmp_path, capsys):
     # before: OverflowError (10 ** (1e9 / 20)) traceback
     assert main(["uncertainty", *_frf_pair(tmp_path), "--order", "1", "--margin-db", "1e9"]) == 2
     err = _one_line_error(capsys, "uncertainty")
-    assert "margin_db: found 1e+09" in err and "at most 20 dB" in err
+    # the command is a one-section study: the flag is checked as its study key (the schema's bound)
+    assert "uncertainty.margin_db: found 1000000000.0, expected less than or equal to 20" in err
 
 
 def test_export_with_a_folder_as_parameter_set_is_one_line(tmp_path, capsys):
