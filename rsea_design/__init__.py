@@ -49,4 +49,20 @@ def lazy_names(namespace: dict, names: dict[str, str]):
     return list(where), __getattr__, lambda: sorted({*namespace, *where})
 
 
+class LazyModule:
+    """A heavy third-party module imported on its first attribute use (``control =
+    LazyModule("control")`` at a module's top, where ``import control`` stood): python-control
+    takes 1.5 s to import (scipy.signal, scipy.stats, matplotlib.pyplot), which a study that uses
+    no transfer function (the SMC of [JMD11]) need not pay. The import is Python's own
+    (``importlib.import_module``, under the import lock: safe from threads)."""
+
+    def __init__(self, name: str):
+        self._name = name
+
+    def __getattr__(self, attr: str):
+        value = getattr(importlib.import_module(self._name), attr)
+        setattr(self, attr, value)
+        return value
+
+
 _, __getattr__, __dir__ = lazy_names(globals(), ENTRY_POINTS)

@@ -35,12 +35,14 @@ from __future__ import annotations
 import dataclasses
 import math
 
-import control
 import numpy as np
 from scipy.optimize import brentq
 
+from .. import LazyModule
 from ..results import Result
 from ..units import db
+
+control = LazyModule("control")   # python-control loads on first use
 
 #: points of the frequency grid in (0, pi/T)
 GRID_POINTS = 2000

@@ -24,10 +24,10 @@ from __future__ import annotations
 import dataclasses
 import math
 
-import control
 import numpy as np
 from scipy import signal
 
+from .. import LazyModule
 from ..bench import default_rig
 from ..bench.experiments import TREADMILL_SLOW_DOWN
 from ..bench.person import Person, load_person, simulate_person_walk
@@ -39,6 +39,8 @@ from ..smc.gait import phase_likelihood, read_gait, walk_from_log
 from ..synthesis.closed_loop import PidGains, g_ho, g_ho_star, g_ro, paper_q, response
 from ..synthesis.discretize import c2d
 from ..units import db
+
+control = LazyModule("control")   # python-control loads on first use
 
 #: [TMECH12]'s walking figures (sec. V)
 PAPER = {"rms_error_pct": 5.5, "rms_error_lowpass_pct": 3.5, "pid_bandwidth_rad_s": 2 * 2 * math.pi,

@@ -35,11 +35,13 @@ from __future__ import annotations
 
 import math
 
-import control
 import numpy as np
 import scipy.linalg
 
+from .. import LazyModule
 from .design import TorqueLoopDesign
+
+control = LazyModule("control")   # python-control loads on first use
 
 
 def _tf(num, den, dt):

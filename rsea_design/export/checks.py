@@ -34,9 +34,9 @@ from __future__ import annotations
 import dataclasses
 import math
 
-import control
 import numpy as np
 
+from .. import LazyModule
 from ..controller import smc_law
 from ..controller.design import ControllerDesign, SlidingModeDesign, TorqueLoopDesign
 from ..controller.linear import max_pole_modulus, torque_loop_linear, torque_loop_open_at_command
@@ -45,6 +45,8 @@ from ..analysis.discrete import worm_plant_inertia
 from ..analysis.margins import LoopMargins, MarginTargets, loop_margins, shortfall_lines, worst_margins
 from ..results import Result
 from .bounds import check_bounds
+
+control = LazyModule("control")   # python-control loads on first use
 
 #: a verified margin this far below the requirement still passes: the synthesis optimizes to
 #: the constraint itself, and its solver tolerance leaves ~1e-8 dB (1e-3 dB is far below any

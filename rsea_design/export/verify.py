@@ -47,9 +47,9 @@ import subprocess
 import tempfile
 from pathlib import Path
 
-import control
 import numpy as np
 
+from .. import LazyModule
 from ..analysis.smc_trial import SATURATION_WARN_FRACTION, saturation_fractions
 from ..bench.experiments import TREADMILL_SLOW_DOWN
 from ..controller.design import ControllerDesign, SlidingModeDesign, TorqueLoopDesign
@@ -65,6 +65,8 @@ from . import lawgen
 from .checks import nominal_closed_loop
 from .ctext import c_name
 from .render import _env, as_exported, render_files
+
+control = LazyModule("control")   # python-control loads on first use
 
 #: relative tolerance of the C step against Python, by precision (of the command's range)
 TOLERANCE = {"double": 1e-5, "float": 1e-3}

@@ -9,9 +9,9 @@ impedance figures (argument ``paper_q``), not in a second set of figures.
 
 from __future__ import annotations
 
-import control
 import numpy as np
 
+from .. import LazyModule
 from ..models.worm import worm_amplification
 from ..params import DEFAULT_CRSEA, load_params
 from ..synthesis.closed_loop import g_ho, g_ho_star, g_ro, response
@@ -21,6 +21,8 @@ from ..uncertainty.envelope import nominal_from_key
 from ..units import db, from_db
 from .figures_identify import frf_label
 from .mplfig import finish, subplots
+
+control = LazyModule("control")   # python-control loads on first use
 
 
 def _db(x):

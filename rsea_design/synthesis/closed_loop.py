@@ -26,12 +26,14 @@ from __future__ import annotations
 
 import dataclasses
 
-import control
 import numpy as np
 
+from .. import LazyModule
 from ..errors import InputError, SynthesisError
 from ..io import as_frf
 from ..results import Result
+
+control = LazyModule("control")   # python-control loads on first use
 
 
 @dataclasses.dataclass(frozen=True)

@@ -26,12 +26,14 @@ from __future__ import annotations
 import dataclasses
 import math
 
-import control
 import numpy as np
 
+from .. import LazyModule
 from ..errors import ConfigError, SynthesisError, did_you_mean
 from ..results import Result
 from ..units import db
+
+control = LazyModule("control")   # python-control loads on first use
 
 
 #: accepted discretization methods

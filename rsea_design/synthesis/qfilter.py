@@ -12,10 +12,9 @@ from __future__ import annotations
 import dataclasses
 import math
 
-import control
 import numpy as np
 
-from .. import units
+from .. import LazyModule, units
 from ..analysis.discrete import sampled_loop_check
 from ..analysis.plant import worm_plant
 from ..bench.rig import default_rig
@@ -34,6 +33,8 @@ from .pid import pid_from_poles
 from .qproblem import (DEFAULT_BAND, DEFAULT_GRID, bandwidth_3db, frd_bandwidth_3db,
                        measured_envelope, q_response, weight_mag, weight_tf)
 from .qsolve import SolveStats, synthesize_q
+
+control = LazyModule("control")   # python-control loads on first use
 
 #: the bench firmware (``default_rig("crsea")``): the defaults of the discrete controller's
 #: sample time, derivative filter and acceleration low-pass, in one place

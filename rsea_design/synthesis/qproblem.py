@@ -11,14 +11,15 @@ import dataclasses
 import math
 from typing import Any
 
-import control
 import numpy as np
 from scipy.optimize import brentq
 
-from .. import units
+from .. import LazyModule, units
 from ..errors import ConfigError, SynthesisError, did_you_mean
 from ..io import as_frfs
 from ..uncertainty.envelope import uncertainty_envelope
+
+control = LazyModule("control")   # python-control loads on first use
 
 #: default frequency grid of the constraint [rad/s] (min, max, points)
 DEFAULT_GRID = (1e-2, 1e4, 300)
