@@ -43,7 +43,7 @@ from ..identify.inertia import InertiaFit, TwoMassFit, identify_inertia, identif
 from ..identify.spring import SpringFit, identify_spring
 from ..io import Frf, atomic_write, read_log
 from ..limits import MAX_RESULTS_BYTES, input_path, load_json_file, read_yaml
-from ..params import (DEFAULT_RSEA, PARAMS_DIR, CrseaParams, ParamSource, RseaParams,
+from ..params import (PARAMS_DIR, CrseaParams, ParamSource, RseaParams,
                       available_params, load_params)
 from ..results import Result
 from ..smc import SmcConfig, SmcDesign, design_smc
@@ -667,8 +667,7 @@ def _smc_inputs(sec: SmcConfig, use_identified: bool | None, study: str, actuato
     """``(SmcConfig, parameter set)`` of the study's smc section: the study's ``actuator`` set,
     with the identified friction and inertia in the model when the study identifies them
     (``identify.friction`` with ``use_in_design``). The parameter set is an object, never a file."""
-    params = actuator if actuator is not None else load_params(DEFAULT_RSEA)
-    fit = identify_friction
+    params, fit = actuator, identify_friction
     unc = sec.controller.uncertainty
     if unc.source == "identification":   # the study's schema ensured identify.friction
         sec = sec.model_copy(update={"controller": sec.controller.model_copy(
@@ -688,7 +687,7 @@ _SMC_CONFIG = {"sec": "smc", "use_identified": "identify.friction.use_in_design"
 
 @stage("smc", section="smc", config=_SMC_CONFIG)
 def run_smc(sec: SmcConfig, use_identified: bool | None, study: str,
-            actuator: RseaParams | CrseaParams | None = None,
+            actuator: RseaParams | CrseaParams,
             identify_friction: FrictionFit | FrictionMapFit | None = None, *,
             env: StageEnv) -> SmcDesign:
     """Gait-phase boundary layers of the RSEA SMC (``smc.design_smc``) on the study's walk.
@@ -704,7 +703,7 @@ def run_smc(sec: SmcConfig, use_identified: bool | None, study: str,
 
 @stage("smc.evaluation", section="smc", config=_SMC_CONFIG)
 def run_smc_evaluation(sec: SmcConfig, use_identified: bool | None, study: str, smc: SmcDesign,
-                       actuator: RseaParams | CrseaParams | None = None,
+                       actuator: RseaParams | CrseaParams,
                        identify_friction: FrictionFit | FrictionMapFit | None = None, *,
                        env: StageEnv) -> SmcEvaluation:
     """The SMC design on the design walk and ``smc.gait.held_out_file`` (when given): errors

@@ -62,6 +62,16 @@ def test_the_schemas_dependency_check_comes_from_the_signatures(tmp_path):
     with pytest.raises(ConfigError, match=r"analysis: needs the 'synthesis' section, which "
                                           r"the study leaves out"):
         validate_study(raw, tmp_path / "x.yaml")
+    # the SMC designs on the study's parameter set, which it requires: a study without an
+    # actuator section is refused, not designed on a default set
+    import yaml
+
+    raw = yaml.safe_load((ROOT / "studies" / "bae2011_rsea_smc.yaml").read_text())
+    for key in ("actuator", "identify", "export"):
+        raw.pop(key, None)
+    with pytest.raises(ConfigError, match=r"smc: needs the 'actuator' section, which the study "
+                                          r"leaves out"):
+        validate_study(raw, ROOT / "studies" / "x.yaml")
 
 
 def test_a_stage_without_a_section_runs_when_what_it_requires_runs():
