@@ -100,8 +100,12 @@ def compiled(f: ca.Function, flags=("-O2",), cache: bool = True,
     folder = _private(cache_directory()) if cache else None
     lib = (folder or _directory()) / f"{name}-{digest[:24]}.so"
     if lib.exists() and (folder is None or _private(lib) is not None):
-        os.utime(lib)                       # used: the last to be removed
-        return ca.external(name, str(lib))
+        try:                                # another process may trim it from the cache
+            loaded = ca.external(name, str(lib))     # between the check and the load, or
+            os.utime(lib)                   # it may be unreadable: then compile it again
+            return loaded                   # (used: the last to be removed)
+        except (OSError, RuntimeError):
+            pass
     if not build:
         return None
     mine = f"{os.getpid()}.{threading.get_ident()}"      # this thread's files

@@ -3,6 +3,7 @@ cached library only in its cache folder, named by its source."""
 
 from __future__ import annotations
 
+import os
 import shutil
 import subprocess
 import sys
@@ -88,3 +89,38 @@ def test_a_cached_library_others_could_write_is_not_loaded(tmp_path, monkeypatch
     assert lib.stat().st_mode & 0o022 == 0          # and the cache holds this user's file
     cache.chmod(0o777)                             # a folder shared with everyone: not used
     assert jit.compiled(ca.Function("s", [x], [x * x]), build=False) is None
+
+
+@pytest.mark.skipif(shutil.which("gcc") is None, reason="no C compiler for the JIT")
+@pytest.mark.parametrize("damage", ["removed", "truncated"])
+def test_a_cached_library_gone_or_broken_at_load_is_compiled_again(tmp_path, monkeypatch, damage):
+    # the cache keeps its 64 last used: another process's trimming may remove a library between
+    # this process's check and its load (seen once in a parallel test run), or a full disk may
+    # have left it short; the process then compiles it again, the same result
+    import casadi as ca
+
+    from rsea_design import jit
+
+    cache = tmp_path / "c"
+    monkeypatch.setenv("RSEA_DESIGN_JIT_CACHE", str(cache))
+    code = ("import casadi as ca; from rsea_design import jit; x = ca.SX.sym('x'); "
+            f"jit.function('g_{damage}', [x], [x + 1], cache=True)")
+    subprocess.run([sys.executable, "-c", code], check=True, env={**os.environ})
+    (lib,) = cache.glob("*.so")                     # made by another process, not loaded here
+    real, calls = ca.external, []
+
+    def trimmed_meanwhile(name, path):
+        calls.append(path)
+        if len(calls) > 1:                          # the library compiled again: untouched
+            return real(name, path)
+        if damage == "removed":
+            Path(path).unlink(missing_ok=True)
+        else:
+            Path(path).write_bytes(b"\x7fELF")
+        return real(name, path)
+
+    monkeypatch.setattr(jit.ca, "external", trimmed_meanwhile, raising=True)
+    x = ca.SX.sym("x")
+    f = jit.compiled(ca.Function(f"g_{damage}", [x], [x + 1]))
+    assert float(f(2.0)) == 3.0
+    assert len(calls) == 2 and lib.exists()         # tried the cached one, then its rebuild

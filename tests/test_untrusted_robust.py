@@ -398,7 +398,8 @@ def test_plant_scale_zero_friction_is_allowed(tmp_path):
 
     g = ROOT / "data" / "real" / "gait" / "gaitprint" / "healthy_young.csv"
     p = tmp_path / "smc.yaml"
-    p.write_text(yaml.safe_dump({"smc": {"gait": {"file": str(g)},
+    p.write_text(yaml.safe_dump({"actuator": {"params": "bae2011_rsea"},
+                                 "smc": {"gait": {"file": str(g)},
                                          "rig": {"plant_scale": {"a1": 0.0}}}}), encoding="utf-8")
     cfg = load_study(p).smc
     assert cfg.rig.plant_scale == {"a1": 0.0}
