@@ -47,26 +47,8 @@ from ..errors import ConfigError, SimulationError
 from ..io import Log
 from ..models import crsea as _crsea
 from ..results import to_jsonable
-from ..controller.sos import to_sos
+from ..controller.sos import accel_biquad, to_sos
 from .rig import RigSpec, default_rig, delay_line, noise, plant_params, plant_sample, quantizer
-
-
-def accel_filter_coefficients(rig: RigSpec) -> tuple[np.ndarray, np.ndarray]:
-    """Biquad (b, a) of the acceleration-estimate low-pass (Tustin, a[0] = 1).
-
-    s = K (z - 1)/(z + 1), K = 2/T, in w_a^2 / (s^2 + 2 z_a w_a s + w_a^2) (no prewarping,
-    as ``scipy.signal.bilinear``).
-
-    >>> from rsea_design.bench.rig import default_rig
-    >>> b, a = accel_filter_coefficients(default_rig("crsea"))
-    >>> round(float(sum(b) / sum(a)), 12)        # unit DC gain
-    1.0
-    """
-    wa, za = rig.accel_filter_cutoff_rad_s, rig.accel_filter_damping
-    K = 2.0 / rig.sample_time_s
-    a = np.array([K * K + 2 * za * wa * K + wa * wa, 2 * wa * wa - 2 * K * K, K * K - 2 * za * wa * K + wa * wa])
-    b = wa * wa * np.array([1.0, 2.0, 1.0])
-    return b / a[0], a / a[0]
 
 
 def _normalize_q(q):
@@ -128,7 +110,6 @@ def firmware_design(params, rig: RigSpec, pid, q=None, ie_scale: float = 1.0) ->
     qn = _normalize_q(q)
     T = rig.sample_time_s
     ad = math.exp(-rig.derivative_filter_cutoff_rad_s * T)
-    b, a = accel_filter_coefficients(rig)
     return TorqueLoopDesign(
         toolkit_version="", study_name="", config_hash="",
         actuator=params.name, sample_time_s=T, n_spur=params.n_spur, n_worm=params.n_worm,
@@ -140,7 +121,7 @@ def firmware_design(params, rig: RigSpec, pid, q=None, ie_scale: float = 1.0) ->
         pid_method=f"backward Euler, derivative filter {rig.derivative_filter_cutoff_rad_s:g} rad/s",
         inertia_compensation=float(ie_scale),
         output_torque_range_Nm=float(params.output_torque_range_Nm),
-        accel_sos=(float(b[0]), float(b[1]), float(b[2]), float(a[1]), float(a[2])),
+        accel_sos=accel_biquad(rig.accel_filter_cutoff_rad_s, rig.accel_filter_damping, T),
         q_num=() if qn is None else tuple(qn[0].tolist()),
         q_den=() if qn is None else tuple(qn[1].tolist()),
         q_sos=() if qn is None else tuple(tuple(sec) for sec in to_sos(*qn)))

@@ -11,7 +11,7 @@ import math
 
 import numpy as np
 
-from ..errors import SynthesisError
+from ..errors import ConfigError, SynthesisError
 
 
 def _trim(c, what: str, error) -> np.ndarray:
@@ -148,3 +148,26 @@ def firmware_sos(sections) -> tuple[tuple[float, ...], ...]:
         a0 = sec[3]
         out.append(sec[:3] + sec[4:] if a0 == 1.0 else tuple(c / a0 for c in sec[:3] + sec[4:]))
     return tuple(out)
+
+
+def accel_biquad(cutoff_rad_s: float, damping: float, ts: float) -> tuple[float, ...]:
+    """Tustin of w^2 / (s^2 + 2 zeta w s + w^2) as (b0, b1, b2, a1, a2), no prewarping: the
+    acceleration low-pass of the firmware (the bench's and the exported design's ``accel_sos``);
+    ``(1, 0, 0, 0, 0)`` for a cut-off of 0 (no filter).
+
+    >>> b = accel_biquad(300.0, 0.7, 1e-3)
+    >>> round((b[0] + b[1] + b[2]) / (1 + b[3] + b[4]), 12)     # unit DC gain
+    1.0
+    """
+    if not (np.isfinite(cutoff_rad_s) and 0.0 <= cutoff_rad_s < math.pi / ts):
+        raise ConfigError(f"acceleration filter cut-off: found {cutoff_rad_s:g} rad/s, expected 0 "
+                          f"(no filter) up to the Nyquist frequency pi/T = {math.pi / ts:.0f} rad/s")
+    if cutoff_rad_s == 0.0:
+        return (1.0, 0.0, 0.0, 0.0, 0.0)
+    if not (np.isfinite(damping) and 0.0 < damping <= 10.0):
+        raise ConfigError(f"acceleration filter damping: found {damping:g}, expected (0, 10]")
+    wa, k = float(cutoff_rad_s), 2.0 / ts
+    a = (k * k + 2 * damping * wa * k + wa * wa, 2 * wa * wa - 2 * k * k,
+         k * k - 2 * damping * wa * k + wa * wa)
+    b = wa * wa
+    return (b / a[0], 2 * b / a[0], b / a[0], a[1] / a[0], a[2] / a[0])

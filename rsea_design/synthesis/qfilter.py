@@ -18,7 +18,7 @@ from .. import LazyModule, units
 from ..analysis.discrete import sampled_loop_check
 from ..analysis.plant import worm_plant
 from ..bench.rig import default_rig
-from ..controller.sos import scipy_sos, to_sos
+from ..controller.sos import accel_biquad, scipy_sos, to_sos
 from ..diagnostics import warn
 from ..errors import ConfigError, DesignWarning, SynthesisError
 from ..io import as_frfs
@@ -321,29 +321,6 @@ class TorqueController(Result):
         return control.tf([[list(gdo.num[0][0]), list(gho.num[0][0])]],
                           [[list(gdo.den[0][0]), list(gho.den[0][0])]],
                           inputs=["tau_d", "tau_h"], outputs=["tau_o"], name="torque_loop")
-
-
-def accel_biquad(cutoff_rad_s: float, damping: float, ts: float) -> tuple[float, ...]:
-    """Tustin of w^2 / (s^2 + 2 zeta w s + w^2) as (b0, b1, b2, a1, a2), no prewarping: the
-    acceleration low-pass of the bench firmware (as :func:`rsea_design.bench.sim.accel_filter_coefficients`);
-    ``(1, 0, 0, 0, 0)`` for a cut-off of 0 (no filter).
-
-    >>> b = accel_biquad(300.0, 0.7, 1e-3)
-    >>> round((b[0] + b[1] + b[2]) / (1 + b[3] + b[4]), 12)     # unit DC gain
-    1.0
-    """
-    if not (np.isfinite(cutoff_rad_s) and 0.0 <= cutoff_rad_s < math.pi / ts):
-        raise ConfigError(f"acceleration filter cut-off: found {cutoff_rad_s:g} rad/s, expected 0 "
-                          f"(no filter) up to the Nyquist frequency pi/T = {math.pi / ts:.0f} rad/s")
-    if cutoff_rad_s == 0.0:
-        return (1.0, 0.0, 0.0, 0.0, 0.0)
-    if not (np.isfinite(damping) and 0.0 < damping <= 10.0):
-        raise ConfigError(f"acceleration filter damping: found {damping:g}, expected (0, 10]")
-    wa, k = float(cutoff_rad_s), 2.0 / ts
-    a = (k * k + 2 * damping * wa * k + wa * wa, 2 * wa * wa - 2 * k * k,
-         k * k - 2 * damping * wa * k + wa * wa)
-    b = wa * wa
-    return (b / a[0], 2 * b / a[0], b / a[0], a[1] / a[0], a[2] / a[0])
 
 
 def discretize_controller(q_num, q_den, pid: PidGains, ts: float = FIRMWARE_RIG.sample_time_s,
