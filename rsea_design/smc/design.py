@@ -274,7 +274,7 @@ def _joined(parts: list[dict]) -> dict:
 _SCALE_INDEX = {"a1": 0, "a2": 1, "a3": 2, "inertia": 3, "k": 4}
 
 
-def prepare(cfg: SmcConfig, params: "str | RseaParams" = "bae2011_rsea", gait_file: str | None = None,
+def prepare(cfg: SmcConfig, params: "str | RseaParams", gait_file: str | None = None,
             time_stretch: float = 1.0) -> Prepared:
     """Build the walk, desired torque, gain and compiled loop of a config (no optimization).
 
@@ -531,7 +531,7 @@ def _pareto(points: list[tuple]) -> list[tuple]:
     return front
 
 
-def design_smc(cfg: SmcConfig, params: "str | RseaParams" = "bae2011_rsea",
+def design_smc(cfg: SmcConfig, params: "str | RseaParams | None" = None,
                gait_file: str | None = None, prepared: Prepared | None = None) -> SmcDesign:
     """Optimize the gait-phase layers of a config on its walk (see module docstring).
 
@@ -541,12 +541,15 @@ def design_smc(cfg: SmcConfig, params: "str | RseaParams" = "bae2011_rsea",
         The ``smc`` section.
     params : RseaParams or str
         Parameter set (the object, or its name or file): the study's actuator, or its
-        identified set.
+        identified set; required unless ``prepared`` is given (it carries its own).
     gait_file : str, optional
         Another walk than ``cfg.gait.file`` (e.g. the held-out one).
     prepared : Prepared, optional
         A walk already prepared with :func:`prepare`.
     """
+    if prepared is None and params is None:
+        raise ConfigError("design_smc: no parameter set; expected params (an RSEA parameter set, "
+                          "e.g. 'bae2011_rsea') or a walk prepared with prepare(cfg, params)")
     prep = prepared or prepare(cfg, params, gait_file)
     L, O = cfg.layers, cfg.optimizer
     # progress: the candidates simulated (coarse grids, refinements, dense verification grid)

@@ -70,7 +70,7 @@ def test_layer_schedule_moves_smoothly_between_phases():
 def _prep(duration=4.0, **rig):
     d = {"gait": {"file": YOUNG, "duration_s": duration, "skip_s": 1.0},
          "rig": {"plant_scale": {"inertia": 1.15}, **rig}}
-    return prepare(SmcConfig.model_validate(d))
+    return prepare(SmcConfig.model_validate(d), "bae2011_rsea")   # MODEL's set
 
 
 def test_boundary_layer_is_attractive_under_the_bound():

@@ -13,6 +13,7 @@ from rsea_design.study.schema import load_study
 
 ROOT = Path(__file__).resolve().parents[2]
 STUDY = ROOT / "studies/bae2011_rsea_smc.yaml"
+PARAMS = "bae2011_rsea"                # the shipped study's actuator.params
 KEYS = {"phi_swing", "phi_stance", "transition_s", "rms_error_Nm", "chatter_Nm", "cost",
         "chatter_limit_Nm", "fixed", "sgn", "pareto"}
 
@@ -75,7 +76,7 @@ def test_fixed_scan_holds_the_best_fixed_layer(small):
 
 def test_reported_numbers_are_reproduced_by_a_fresh_simulation(small):
     _, cfg, d = small
-    prep = prepare(cfg)
+    prep = prepare(cfg, PARAMS)
     m = evaluate_layers(prep, d.phi_swing, d.phi_stance, d.transition_s)
     assert m["rms_error_Nm"] == pytest.approx(d.rms_error_Nm, rel=1e-9)
     assert m["chatter_Nm"] == pytest.approx(d.chatter_Nm, rel=1e-9)
@@ -174,7 +175,7 @@ def test_thin_layers_chatter_no_less_in_swing_than_in_stance(both_walks):
     the motor sticking in stance damps the sampled loop's limit cycle rather than making it
     hunt."""
     cfg = both_walks[0]
-    prep = prepare(cfg)
+    prep = prepare(cfg, PARAMS)
     m = prep.metrics(np.array([[p, p, 0.1] for p in (0.1, 1.0, 4.0)]))
     assert np.all(m["chatter_Nm"]["swing"] >= m["chatter_Nm"]["stance"])
 
@@ -194,7 +195,7 @@ def test_with_gearhead_backlash_stance_chatters_more_and_the_jmd11_ordering_appe
     walks meet every criterion), hence not the shipped study's rig."""
     cfg = _with_backlash(both_walks[0], backlash_rad=float(np.deg2rad(0.5)),
                          output_inertia_kg_m2=2e-4, gear_damping_ratio=0.1)
-    prep = prepare(cfg)
+    prep = prepare(cfg, PARAMS)
     m = prep.metrics(np.array([[p, p, 0.1] for p in (0.1, 1.0, 4.0)]))
     assert np.all(m["chatter_Nm"]["stance"] > m["chatter_Nm"]["swing"])
     d = design_smc(cfg, prepared=prep)
@@ -207,7 +208,7 @@ def test_with_gearhead_backlash_stance_chatters_more_and_the_jmd11_ordering_appe
 
 def _transfer(cfg, tuned, other_file):
     """Metrics of the tuned varying and fixed layers on the other walk."""
-    prep = prepare(cfg, gait_file=other_file)
+    prep = prepare(cfg, PARAMS, gait_file=other_file)
     var = evaluate_layers(prep, tuned.phi_swing, tuned.phi_stance, tuned.transition_s)
     fix = evaluate_layers(prep, tuned.fixed.phi, tuned.fixed.phi, tuned.transition_s)
     return var, fix
@@ -292,7 +293,7 @@ def test_evaluate_section_reports_given_layers(tmp_path):
     act, cfg = _sections(p)
     d = design_smc(cfg, act.params)
     assert SmcDesign.from_json(d.to_json()) == d
-    prep = prepare(cfg)
+    prep = prepare(cfg, PARAMS)
     m = evaluate_layers(prep, 0.5, 2.0, 0.1)
     assert d.evaluated["cost"] == pytest.approx(m["cost"], rel=1e-12)
     assert d.evaluated["rms_error_Nm"] == pytest.approx(m["rms_error_Nm"], rel=1e-12)
@@ -328,3 +329,11 @@ def test_a_fixed_layer_is_one_trial_whatever_its_transition(small):
     j = s.eval(np.array([[0.7, 0.7, 0.02], [0.7, 0.7, 0.2]]))
     assert s.n_simulated == 1 and len(s.layers) == 2 and j[0] == j[1]
     assert list(s.layers[1]) == [0.7, 0.7, 0.2]
+
+
+def test_design_without_a_parameter_set_is_refused(small):
+    # no hidden default set: the caller names the actuator (the study: actuator.params)
+    from rsea_design.errors import ConfigError
+
+    with pytest.raises(ConfigError, match=r"design_smc: no parameter set; expected params"):
+        design_smc(small[1])
