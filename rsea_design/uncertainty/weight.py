@@ -20,7 +20,8 @@ Markov-Lukacs sum-of-squares parametrization (PSD Gram matrices):
 ``s0 + (1 - y^2) s1`` for even n, ``(1 + y) s0 + (1 - y) s1`` for odd n. The overbound
 ``P(y_k) >= l_k^2 R(y_k)`` at every measured frequency is linear in the coefficients.
 Also linear / SOS: floors ``R >= 1e-7`` (mean of R = 1) and ``P >= 1e-4 min l^2`` (no
-roots on the jw axis), a peak bound ``|W| <= 2 max l`` at every frequency, and at 3
+roots on the jw axis), a peak bound ``|W| <= 2 max l`` at every frequency (a proper weight with
+a bounded high-frequency gain, as r_inf ~ 2 in [Skogestad & Postlethwaite 7.4]), and at 3
 points between each pair of measured ones (where they are at least 0.01 decade apart:
 ``BETWEEN_ROWS_MIN_DECADES``) ``|W|`` at most the fit's level + 3 dB over the larger
 neighbour (no resonance hidden between the points) and at least the envelope interpolated
