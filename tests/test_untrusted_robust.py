@@ -59,10 +59,19 @@ class _Quiet(http.server.BaseHTTPRequestHandler):
         pass
 
 
+class _QuietServer(http.server.ThreadingHTTPServer):
+    def handle_error(self, request, client_address):
+        # the probe reads the status line and hangs up while the server still writes its
+        # error page: the server's thread then gets a reset connection, and socketserver
+        # printed that traceback to this process's stderr, where a test reading the CLI's one
+        # line of error found it (once in a CI run: a race of the two threads, not the CLI's)
+        pass
+
+
 @pytest.fixture
 def http_peer():
     """An HTTP server on 127.0.0.1 (as a dask dashboard's port answers)."""
-    srv = http.server.ThreadingHTTPServer(("127.0.0.1", 0), _Quiet)
+    srv = _QuietServer(("127.0.0.1", 0), _Quiet)
     th = threading.Thread(target=srv.serve_forever, daemon=True)
     th.start()
     yield f"tcp://127.0.0.1:{srv.server_address[1]}"
