@@ -102,10 +102,12 @@ def compiled(f: ca.Function, flags=("-O2",), cache: bool = True,
     if lib.exists() and (folder is None or _private(lib) is not None):
         try:                                # another process may trim it from the cache
             loaded = ca.external(name, str(lib))     # between the check and the load, or
-            os.utime(lib)                   # it may be unreadable: then compile it again
-            return loaded                   # (used: the last to be removed)
-        except (OSError, RuntimeError):
-            pass
+        except (OSError, RuntimeError):     # it may be unreadable: then compile it again
+            loaded = None
+        if loaded is not None:
+            with contextlib.suppress(OSError):
+                os.utime(lib)               # used: the last to be removed
+            return loaded
     if not build:
         return None
     mine = f"{os.getpid()}.{threading.get_ident()}"      # this thread's files
