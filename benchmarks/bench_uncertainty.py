@@ -59,7 +59,7 @@ def motorbench_frfs():
 
 
 def dkpy_stats(w, env, order):
-    """dkpy's fit of one order: (mean, max, violation [dB], wall, solver [s], calls, size)."""
+    """dkpy's fit of one order: (mean, max, violation, peak [dB], wall, solver [s], calls, size)."""
     import cvxpy
     import dkpy
 
@@ -125,7 +125,7 @@ def order1_optimum(w, env, peak=None, max_db=None):
 
 
 def ours(env, orders):
-    """One chain of our fits: per order (mean, max, violation, share, chain, solver, calls, size)."""
+    """One chain of our fits: per order (mean, max, violation, peak, share, chain, solver, calls, size)."""
     from rsea_design.uncertainty import fit_weights
 
     t0 = time.perf_counter()
